@@ -1,0 +1,253 @@
+//! The `chain` command's work: scene file in, streamed CSV files, summary.json and SVG
+//! plots out.
+//!
+//! Output interface (kept stable; later versions only add):
+//! * `nodes.csv`: `t,x1,y1,...,x{N+1},y{N+1}` (s, m), one row per output time;
+//! * `forces.csv`: `t,H1,V1,...,H{N+1},V{N+1}` (s, N), pin forces in the seed's convention:
+//!   the right support pushes the chain with (H{N+1}, V{N+1}), the left with (-H1, -V1);
+//! * `summary.json`: the scene as understood, run statistics, warnings, status;
+//! * `initial_shape.svg`, `right_end_trajectory.svg`, `snapshots.svg`, `end_forces.svg`,
+//!   `node_displacement.svg`: the seed's Figs. 3 to 8 for the scene.
+//!
+//! Numbers are written with Rust's `{}` formatting of f64, which round-trips exactly.
+
+mod plots;
+
+use std::fs::File;
+use std::io::{BufWriter, IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use chain_core::initial::initial_state;
+use chain_core::kernel::GenericKernel;
+use chain_core::run::{Observer, Report, Row, RunOptions};
+use chain_core::scene::{parse_scene, InitialSpec, Scene};
+use chain_core::stepper::Stepper;
+use serde_json::json;
+
+pub use plots::PlotData;
+
+/// What `chain run` was asked to do.
+#[derive(Clone, Debug)]
+pub struct RunArgs {
+    pub scene: PathBuf,
+    pub out: PathBuf,
+    /// Overrides the scene's output.duration.
+    pub duration: Option<f64>,
+    /// Show a progress bar on stderr when it is a terminal and the run is long.
+    pub progress: bool,
+}
+
+/// A scene or set-up error, before any stepping: one line naming what is wrong.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    #[error("{path}: cannot read the scene: {source}")]
+    ReadScene { path: String, source: std::io::Error },
+    #[error("{path}: {source}")]
+    Scene { path: String, source: chain_core::scene::SceneError },
+    #[error("--duration: {0}")]
+    Duration(String),
+    #[error("{path}: cannot write: {source}")]
+    Write { path: String, source: std::io::Error },
+}
+
+/// How a run ended.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    pub completed: bool,
+    pub error: Option<String>,
+    pub report: Report,
+    pub summary: serde_json::Value,
+}
+
+fn write_err(path: &Path) -> impl FnOnce(std::io::Error) -> CliError + '_ {
+    move |source| CliError::Write { path: path.display().to_string(), source }
+}
+
+/// Reads and validates a scene file.
+pub fn load_scene(path: &Path) -> Result<Scene, CliError> {
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| CliError::ReadScene { path: shown.clone(), source })?;
+    parse_scene(&text).map_err(|source| CliError::Scene { path: shown, source })
+}
+
+/// Streams rows to `nodes.csv` and `forces.csv` and keeps a bounded sample for the plots.
+struct Writers {
+    nodes: BufWriter<File>,
+    forces: BufWriter<File>,
+    plot: PlotData,
+    row_index: u64,
+    series_stride: u64,
+    snapshot_stride: u64,
+    bar: Option<indicatif::ProgressBar>,
+    progress: bool,
+    started: Instant,
+    duration: f64,
+}
+
+fn write_row(w: &mut impl Write, t: f64, values: &[[f64; 2]]) -> std::io::Result<()> {
+    write!(w, "{t}")?;
+    for v in values {
+        write!(w, ",{},{}", v[0], v[1])?;
+    }
+    writeln!(w)
+}
+
+impl Observer for Writers {
+    fn row(&mut self, row: &Row) -> Result<(), String> {
+        write_row(&mut self.nodes, row.t, row.nodes).map_err(|e| format!("nodes.csv: {e}"))?;
+        write_row(&mut self.forces, row.t, row.forces).map_err(|e| format!("forces.csv: {e}"))?;
+        if self.row_index % self.series_stride == 0 {
+            self.plot.record(row);
+        }
+        if self.row_index % self.snapshot_stride == 0 {
+            self.plot.snapshot(row);
+        }
+        self.row_index += 1;
+        Ok(())
+    }
+
+    fn progress(&mut self, t: f64) {
+        if !self.progress {
+            return;
+        }
+        if self.bar.is_none() && self.started.elapsed().as_secs_f64() > 1.0 {
+            let bar = indicatif::ProgressBar::new(1000);
+            if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {msg} (eta {eta})") {
+                bar.set_style(style);
+            }
+            self.bar = Some(bar);
+        }
+        if let Some(bar) = &self.bar {
+            bar.set_position((1000.0 * t / self.duration) as u64);
+            bar.set_message(format!("t = {t:.3} s"));
+        }
+    }
+}
+
+/// Runs a scene and writes every output; returns how the run ended. Errors before the run
+/// (scene, output directory) are `Err`; a run that fails part-way is `Ok` with
+/// `completed == false`, and everything written up to the failure is kept.
+pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
+    let started = Instant::now();
+    let scene = load_scene(&args.scene)?;
+    let mut output = scene.output;
+    if let Some(d) = args.duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(CliError::Duration(format!("must be a positive number of seconds, got {d}")));
+        }
+        output.duration = d;
+    }
+    let scene_path = args.scene.display().to_string();
+    let init = initial_state(&scene.model, &scene.initial).map_err(|source| CliError::Scene { path: scene_path, source })?;
+    let model = &scene.model;
+    let n = model.chain.links;
+
+    std::fs::create_dir_all(&args.out).map_err(write_err(&args.out))?;
+    let open = |name: &str| -> Result<BufWriter<File>, CliError> {
+        let p = args.out.join(name);
+        File::create(&p).map(BufWriter::new).map_err(|source| CliError::Write { path: p.display().to_string(), source })
+    };
+    let mut nodes_csv = open("nodes.csv")?;
+    let mut forces_csv = open("forces.csv")?;
+    let mut header_nodes = String::from("t");
+    let mut header_forces = String::from("t");
+    for k in 1..=n + 1 {
+        header_nodes.push_str(&format!(",x{k},y{k}"));
+        header_forces.push_str(&format!(",H{k},V{k}"));
+    }
+    let nodes_path = args.out.join("nodes.csv");
+    let forces_path = args.out.join("forces.csv");
+    writeln!(nodes_csv, "{header_nodes}").map_err(write_err(&nodes_path))?;
+    writeln!(forces_csv, "{header_forces}").map_err(write_err(&forces_path))?;
+
+    let opts = RunOptions { duration: output.duration, interval: output.interval };
+    let rows = opts.rows();
+    let mut summary = json!({
+        "status": "running",
+        "completed": false,
+        "scene_file": args.scene.display().to_string(),
+        "scene": scene.file,
+        "model": {
+            "links": n,
+            "length_m": model.chain.length,
+            "link_length_m": model.chain.link_length(),
+            "mass_per_length_kg_m": model.chain.mass_per_length,
+            "weight_per_length_n_m": model.chain.weight_per_length(),
+            "gravity_m_s2": model.chain.gravity,
+            "effects": {
+                "self_weight": model.effects().self_weight,
+                "distributed_loads": model.effects().distributed_loads,
+            },
+        },
+        "solver": { "engine": "generic", "terms": scene.solver.terms, "step_s": scene.solver.step },
+        "output": { "duration_s": output.duration, "interval_s": output.interval, "rows_planned": rows, "plot_node": output.node + 1 },
+        "initial": initial_json(&scene, &init),
+    });
+    let summary_path = args.out.join("summary.json");
+    write_summary(&summary_path, &summary)?;
+
+    let kernel = GenericKernel::new(n, scene.solver.terms);
+    let mut stepper = Stepper::new(model, kernel, &init.state, scene.solver.step);
+    let mut writers = Writers {
+        nodes: nodes_csv,
+        forces: forces_csv,
+        plot: PlotData::new(&init.state.nodes, output.node),
+        row_index: 0,
+        series_stride: rows.div_ceil(4000).max(1),
+        snapshot_stride: rows.div_ceil(40).max(1),
+        bar: None,
+        progress: args.progress && std::io::stderr().is_terminal(),
+        started,
+        duration: output.duration,
+    };
+    let report = chain_core::run::run(model, &mut stepper, opts, &mut writers);
+    if let Some(bar) = writers.bar.take() {
+        bar.finish_and_clear();
+    }
+    let mut error = report.error.clone();
+    for (w, p) in [(&mut writers.nodes, &nodes_path), (&mut writers.forces, &forces_path)] {
+        if let Err(e) = w.flush() {
+            error.get_or_insert(format!("{}: {e}", p.display()));
+        }
+    }
+    if let Err(e) = plots::draw_all(&writers.plot, &args.out) {
+        error.get_or_insert(format!("plots: {e}"));
+    }
+    let completed = error.is_none();
+    let s = summary.as_object_mut().expect("summary is an object");
+    s.insert("status".into(), json!(if completed { "completed" } else { "failed" }));
+    s.insert("completed".into(), json!(completed));
+    s.insert("error".into(), json!(error));
+    s.insert("failed_at_s".into(), json!(report.failed_at));
+    s.insert("subintervals".into(), json!(report.subintervals));
+    s.insert("output_rows".into(), json!(report.output_rows));
+    s.insert("last_output_t_s".into(), json!(if report.last_output_t.is_nan() { None } else { Some(report.last_output_t) }));
+    s.insert("solve_wall_time_s".into(), json!(report.solve_wall_time_s));
+    s.insert("run_wall_time_s".into(), json!(started.elapsed().as_secs_f64()));
+    s.insert("max_link_length_error_m".into(), json!(report.max_link_length_error));
+    s.insert("end_forces_n".into(), json!(report.end_forces));
+    s.insert("compression".into(), json!(report.compression));
+    s.insert("warnings".into(), json!(report.warnings));
+    write_summary(&summary_path, &summary)?;
+    Ok(Outcome { completed, error, report, summary })
+}
+
+fn initial_json(scene: &Scene, init: &chain_core::initial::Initial) -> serde_json::Value {
+    let shape = match scene.initial {
+        InitialSpec::Catenary => "catenary",
+        InitialSpec::Explicit { .. } => "explicit",
+    };
+    let mut v = json!({ "shape": shape, "nodes": init.state.nodes, "velocities": init.state.velocities });
+    if let Some(c) = &init.catenary {
+        let n = c.pin_forces.len() - 1;
+        v["static_pin_forces_n"] = json!({ "H": c.pin_forces[0][0], "V1": c.pin_forces[0][1], "V_last": c.pin_forces[n][1] });
+        v["catenary_iterations"] = json!(c.iterations);
+    }
+    v
+}
+
+fn write_summary(path: &Path, summary: &serde_json::Value) -> Result<(), CliError> {
+    let text = serde_json::to_string_pretty(summary).expect("json values serialise");
+    std::fs::write(path, text + "\n").map_err(write_err(path))
+}

@@ -1,0 +1,47 @@
+//! `chain run SCENE.toml --out DIR [--duration SECONDS]`
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "chain", version, about = "Dynamics of plane chains of inextensible links by power series in time")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene: writes nodes.csv, forces.csv, summary.json and SVG plots into DIR.
+    Run {
+        /// Scene file (TOML).
+        scene: std::path::PathBuf,
+        /// Output directory (created if missing).
+        #[arg(long)]
+        out: std::path::PathBuf,
+        /// Simulated time in seconds, instead of the scene's output.duration.
+        #[arg(long)]
+        duration: Option<f64>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run { scene, out, duration } => {
+            let opts = chain_cli::RunArgs { scene, out, duration, progress: true };
+            match chain_cli::run(&opts) {
+                Ok(summary) if summary.completed => ExitCode::SUCCESS,
+                Ok(summary) => {
+                    eprintln!("error: {}", summary.error.as_deref().unwrap_or("the run failed"));
+                    ExitCode::from(1)
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,97 @@
+//! The initial state (the seed's Section 2.2): positions satisfying Eq. (15) and velocities
+//! satisfying Eq. (16).
+
+use crate::expr::{EvalError, Expr};
+use crate::kernel::GenericKernel;
+use crate::model::{EndMotion, Model};
+use crate::scene::{InitialSpec, SceneError};
+use crate::statics::{catenary, Catenary};
+use crate::stepper::State;
+
+/// Position and velocity of a prescribed end at time t, from its Taylor coefficients.
+pub fn end_state(end: &EndMotion, t: f64) -> Result<([f64; 2], [f64; 2]), EvalError> {
+    let coeffs = |e: &Expr| -> Result<[f64; 2], EvalError> {
+        let mut out = [0.0; 2];
+        let mut work = e.work(2);
+        e.taylor_in_time(t, 1.0, &mut out, &mut work)?;
+        Ok(out)
+    };
+    let x = coeffs(&end.x)?;
+    let y = coeffs(&end.y)?;
+    Ok(([x[0], y[0]], [x[1], y[1]]))
+}
+
+/// The initial state and, when it is the catenary, the static solution it came from.
+#[derive(Clone, Debug)]
+pub struct Initial {
+    pub state: State,
+    pub catenary: Option<Catenary>,
+}
+
+/// Relative tolerance of Eqs. (15) and (16) for given initial data: 1e-9 a (m), and
+/// 1e-9 a per second for the rate of change of a link's length.
+pub const CONSISTENCY: f64 = 1e-9;
+
+/// Builds the initial state at t = 0.
+pub fn initial_state(model: &Model, spec: &InitialSpec) -> Result<Initial, SceneError> {
+    let t = 0.0;
+    let n = model.chain.links;
+    let a = model.chain.link_length();
+    let ends = |end: &EndMotion, key: &str| {
+        end_state(end, t).map_err(|e| SceneError::new(key, format!("cannot be evaluated at t = 0: {e}")))
+    };
+    let (left_pos, left_vel) = ends(&model.left, "left")?;
+    let (right_pos, right_vel) = ends(&model.right, "right")?;
+    for (key, v) in [("left", left_pos), ("left", left_vel), ("right", right_pos), ("right", right_vel)] {
+        if !v[0].is_finite() || !v[1].is_finite() {
+            return Err(SceneError::new(key, "is not finite at t = 0"));
+        }
+    }
+    let mut kernel = GenericKernel::new(n, 1);
+    let (nodes, given_velocities, cat) = match spec {
+        InitialSpec::Catenary => {
+            let c = catenary(&model.chain, left_pos, right_pos).map_err(|e| SceneError::new("initial.shape", e.to_string()))?;
+            (c.nodes.clone(), None, Some(c))
+        }
+        InitialSpec::Explicit { nodes, velocities } => {
+            let tol = CONSISTENCY * a;
+            for (key, given, prescribed) in [("initial.x/y of node 1", nodes[0], left_pos), ("initial.x/y of the last node", nodes[n], right_pos)] {
+                let d = (given[0] - prescribed[0]).hypot(given[1] - prescribed[1]);
+                if d > tol {
+                    return Err(SceneError::new(key, format!("is {d} m from the prescribed end position ({}, {}) at t = 0", prescribed[0], prescribed[1])));
+                }
+            }
+            for l in 0..n {
+                let len = (nodes[l + 1][0] - nodes[l][0]).hypot(nodes[l + 1][1] - nodes[l][1]);
+                if (len - a).abs() > tol {
+                    return Err(SceneError::new("initial.x/y", format!("link {} is {len} m long, not a = {a} m (Eq. 15)", l + 1)));
+                }
+            }
+            if let Some(v) = velocities {
+                for (key, given, prescribed) in [("initial.vx/vy of node 1", v[0], left_vel), ("initial.vx/vy of the last node", v[n], right_vel)] {
+                    let d = (given[0] - prescribed[0]).hypot(given[1] - prescribed[1]);
+                    if d > tol {
+                        return Err(SceneError::new(key, format!("differs by {d} m/s from the prescribed end velocity at t = 0")));
+                    }
+                }
+                for l in 0..n {
+                    let d = [nodes[l + 1][0] - nodes[l][0], nodes[l + 1][1] - nodes[l][1]];
+                    let dv = [v[l + 1][0] - v[l][0], v[l + 1][1] - v[l][1]];
+                    let rate = (d[0] * dv[0] + d[1] * dv[1]) / a;
+                    if rate.abs() > tol {
+                        return Err(SceneError::new("initial.vx/vy", format!("link {} changes length at {rate} m/s (Eq. 16)", l + 1)));
+                    }
+                }
+            }
+            (nodes.clone(), velocities.clone(), None)
+        }
+    };
+    let velocities = match given_velocities {
+        Some(v) => v,
+        None if left_vel == [0.0; 2] && right_vel == [0.0; 2] => vec![[0.0; 2]; n + 1],
+        None => kernel
+            .impulse_velocities(a, &nodes, left_vel, right_vel)
+            .map_err(|e| SceneError::new("initial", format!("no consistent velocities: {e}")))?,
+    };
+    Ok(Initial { state: State { t, nodes, velocities }, catenary: cat })
+}

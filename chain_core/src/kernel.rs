@@ -1,0 +1,399 @@
+//! The per-subinterval solve: all orders of the series from the orders already known.
+//!
+//! # Scaled unknowns
+//! At order j the unknowns of the seed are A_{k,j+2}, B_{k,j+2} (interior nodes) and
+//! C_{kj}, D_{kj} (all nodes), Eq. (36). This module solves instead for
+//!
+//! * X_{kj} = phi_{2j} A_{k,j+2}, Y_{kj} = phi_{2j} B_{k,j+2}: the coefficient j of the
+//!   second derivative in tau (Eq. 28), in metres;
+//! * H_{kj} = T^2 C_{kj} / R, V_{kj} = T^2 D_{kj} / R: pin forces times T^2 per link mass,
+//!   also in metres.
+//!
+//! Each link's four equations are divided by R (35a, 35b), by R a (35c) and by 2a/phi_{2j}
+//! (37). Then every coefficient of the matrix is 1, 1/2, 1/3, 1/6 or a direction cosine
+//! c_k = (A_{k+1,0} - A_{k0})/a, s_k = (B_{k+1,0} - B_{k0})/a of link k at the start of the
+//! subinterval: the matrix is the same for every order j, for every step T and for every
+//! mass, so one factorisation per subinterval serves all M + 1 orders
+//! (physics notes, "Structure worth exploiting").
+//!
+//! # Equations of link k at order j (scaled; the erratum of Eq. 35c applied)
+//! * (35a) `H_{k+1} - H_k - (X_{k+1} + X_k)/2 = -T^2 q_{kj} / mu`
+//! * (35b) `V_{k+1} - V_k - (Y_{k+1} + Y_k)/2 = T^2 (g delta_{j0} + p_{kj} / mu)`
+//! * (35c) `s_k [H_{k+1} - (2X_{k+1} + X_k)/6] - c_k [V_{k+1} - (2Y_{k+1} + Y_k)/6]
+//!   = -T^2 g dA_{kj} / (2a) - T^2 M_{kj} / (R a)
+//!     - (1/a) sum_{r<j} (Fx_{kr} dB_{k,j-r} - Fy_{kr} dA_{k,j-r})`
+//!   with `Fx_{kr} = H_{k+1,r} - (2X_{k+1,r} + X_{kr})/6` (the Cauchy products 34a-34d),
+//!   and `M_{kj} = (a/2) sum_r (q_{kr} dB_{k,j-r} + p_{kr} dA_{k,j-r})` (Eq. 10b for loads
+//!   uniform along the link; p positive downwards, like the weight, as in Eqs. 2 and 13b);
+//! * (37) `c_k (X_{k+1} - X_k) + s_k (Y_{k+1} - Y_k)
+//!   = -(phi_{2j} / 2a) sum_{r=1}^{j+1} (dA_{kr} dA_{k,j+2-r} + dB_{kr} dB_{k,j+2-r})`
+//!   (Eqs. 34e, 34f),
+//!
+//! where dA_{kj} = A_{k+1,j} - A_{kj}, dB likewise, mu the mass per unit length and
+//! q, p the distributed loads per unit length. Known end-node terms move to the right side.
+//!
+//! # Ordering
+//! Columns node by node: node 1 (H, V), interior node k (H, V, X, Y), node N+1 (H, V);
+//! rows link by link in the order (35a), (35b), (35c), (37). The matrix is then banded with
+//! 3 sub-diagonals and 4 super-diagonals ([`crate::banded`]).
+
+use crate::banded::{BandLu, Singular};
+
+/// Sub-diagonals of the per-subinterval matrix in the ordering above.
+pub const LOWER_BANDS: usize = 3;
+/// Super-diagonals of the per-subinterval matrix in the ordering above.
+pub const UPPER_BANDS: usize = 4;
+
+/// phi_{2j} = (j + 1)(j + 2), Eq. (27).
+#[inline]
+pub fn phi2(j: usize) -> f64 {
+    ((j + 1) * (j + 2)) as f64
+}
+
+/// Physical constants of a uniform chain, as the kernel uses them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinkConstants {
+    /// Link length a (m).
+    pub link_length: f64,
+    /// Mass per unit length mu (kg/m).
+    pub mass_per_length: f64,
+    /// Gravity g (m/s^2) when the self-weight effect is on, else 0.
+    pub gravity: f64,
+}
+
+/// The series of one subinterval (Eq. 22 for one p): inputs and outputs of a kernel.
+///
+/// Node k (zero-based, 0..=N) has position coefficients `x[k*(M+3) + j]`, j = 0..=M+2
+/// (the seed's A_{k+1,j}) and `y` likewise (B), and scaled pin-force coefficients
+/// `h[k*(M+1) + j]` = T^2 C_{k+1,j} / R, j = 0..=M, and `v` likewise (D).
+#[derive(Clone, Debug)]
+pub struct Series {
+    pub links: usize,
+    pub terms: usize,
+    /// Subinterval length T (s).
+    pub step: f64,
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub h: Vec<f64>,
+    pub v: Vec<f64>,
+    /// Distributed loads per unit length on link k, `q[k*(M+1) + j]` (N/m); empty when the
+    /// distributed-load effect is off.
+    pub q: Vec<f64>,
+    /// Like `q`, the vertical load p (positive downwards).
+    pub p: Vec<f64>,
+}
+
+impl Series {
+    /// Zeroed series for N links and M terms; `loads` reserves the load series.
+    pub fn new(links: usize, terms: usize, loads: bool) -> Self {
+        let nodes = links + 1;
+        let load_len = if loads { links * (terms + 1) } else { 0 };
+        Self {
+            links,
+            terms,
+            step: 0.0,
+            x: vec![0.0; nodes * (terms + 3)],
+            y: vec![0.0; nodes * (terms + 3)],
+            h: vec![0.0; nodes * (terms + 1)],
+            v: vec![0.0; nodes * (terms + 1)],
+            q: vec![0.0; load_len],
+            p: vec![0.0; load_len],
+        }
+    }
+    /// Number of position coefficients per node, M + 3.
+    #[inline]
+    pub fn position_len(&self) -> usize {
+        self.terms + 3
+    }
+    /// Number of force coefficients per node, M + 1.
+    #[inline]
+    pub fn force_len(&self) -> usize {
+        self.terms + 1
+    }
+    /// Position coefficients of node k (zero-based).
+    pub fn node_x(&self, k: usize) -> &[f64] {
+        let l = self.position_len();
+        &self.x[k * l..(k + 1) * l]
+    }
+    /// Position coefficients of node k (zero-based).
+    pub fn node_y(&self, k: usize) -> &[f64] {
+        let l = self.position_len();
+        &self.y[k * l..(k + 1) * l]
+    }
+    /// Scaled force coefficients of node k (zero-based).
+    pub fn node_h(&self, k: usize) -> &[f64] {
+        let l = self.force_len();
+        &self.h[k * l..(k + 1) * l]
+    }
+    /// Scaled force coefficients of node k (zero-based).
+    pub fn node_v(&self, k: usize) -> &[f64] {
+        let l = self.force_len();
+        &self.v[k * l..(k + 1) * l]
+    }
+}
+
+/// A kernel could not solve a subinterval.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum KernelError {
+    #[error("the subinterval's matrix is singular (elimination step {step}): the chain is taut or folded")]
+    Singular { step: usize },
+}
+
+impl From<Singular> for KernelError {
+    fn from(s: Singular) -> Self {
+        KernelError::Singular { step: s.step }
+    }
+}
+
+/// Solves the orders of one subinterval. Implemented by the hand-written generic kernel
+/// and by generated fixed-size kernels; the stepper drives either through this trait.
+pub trait Kernel {
+    /// Number of links N.
+    fn links(&self) -> usize;
+    /// Number of orders M (orders j = 0..=M are solved).
+    fn terms(&self) -> usize;
+    /// Given, in `s`, orders 0 and 1 of the interior nodes' positions, every order of the
+    /// end nodes' positions and (when on) the load series, fills orders 2..=M+2 of the
+    /// interior positions and orders 0..=M of every pin force: the M + 1 linear systems
+    /// (35a-35c, 37), one factorisation, one back-substitution per order.
+    fn solve(&mut self, c: &LinkConstants, s: &mut Series) -> Result<(), KernelError>;
+}
+
+/// Column of the scaled H of node k (zero-based).
+#[inline]
+fn col_h(k: usize) -> usize {
+    if k == 0 { 0 } else { 4 * k - 2 }
+}
+/// Column of X of interior node k (1..N-1).
+#[inline]
+fn col_x(k: usize) -> usize {
+    4 * k
+}
+
+/// Assembles the matrix of Eqs. (35a-35c, 37) in scaled form for the configuration at the
+/// start of the subinterval: only the direction cosines of the links enter.
+pub fn assemble(lu: &mut BandLu, n: usize, dirs: &[[f64; 2]]) {
+    lu.clear();
+    for l in 0..n {
+        let [c, s] = dirs[l];
+        let r = 4 * l;
+        let (left, right) = (l, l + 1);
+        let left_interior = left > 0;
+        let right_interior = right < n;
+        // (35a): H_{k+1} - H_k - X_{k+1}/2 - X_k/2
+        lu.set(r, col_h(right), 1.0);
+        lu.set(r, col_h(left), -1.0);
+        // (35b): V_{k+1} - V_k - Y_{k+1}/2 - Y_k/2
+        lu.set(r + 1, col_h(right) + 1, 1.0);
+        lu.set(r + 1, col_h(left) + 1, -1.0);
+        // (35c): s H_{k+1} - c V_{k+1} - s (2X_{k+1} + X_k)/6 + c (2Y_{k+1} + Y_k)/6
+        lu.set(r + 2, col_h(right), s);
+        lu.set(r + 2, col_h(right) + 1, -c);
+        if left_interior {
+            let cx = col_x(left);
+            lu.set(r, cx, -0.5);
+            lu.set(r + 1, cx + 1, -0.5);
+            lu.set(r + 2, cx, -s / 6.0);
+            lu.set(r + 2, cx + 1, c / 6.0);
+            // (37): c (X_{k+1} - X_k) + s (Y_{k+1} - Y_k)
+            lu.set(r + 3, cx, -c);
+            lu.set(r + 3, cx + 1, -s);
+        }
+        if right_interior {
+            let cx = col_x(right);
+            lu.set(r, cx, -0.5);
+            lu.set(r + 1, cx + 1, -0.5);
+            lu.set(r + 2, cx, -s / 3.0);
+            lu.set(r + 2, cx + 1, c / 3.0);
+            lu.set(r + 3, cx, c);
+            lu.set(r + 3, cx + 1, s);
+        }
+    }
+}
+
+/// The hand-written kernel for any N >= 2 and M chosen at run time.
+#[derive(Clone, Debug)]
+pub struct GenericKernel {
+    links: usize,
+    terms: usize,
+    lu: BandLu,
+    rhs: Vec<f64>,
+    dirs: Vec<[f64; 2]>,
+    /// X_{kr}, Y_{kr} of every node (ends included): `ax[k*(M+1) + r]`.
+    ax: Vec<f64>,
+    ay: Vec<f64>,
+}
+
+impl GenericKernel {
+    /// Buffers for N links and M terms; nothing is allocated after this.
+    pub fn new(links: usize, terms: usize) -> Self {
+        let n = links;
+        let f = terms + 1;
+        Self {
+            links,
+            terms,
+            lu: BandLu::new(4 * n, LOWER_BANDS, UPPER_BANDS),
+            rhs: vec![0.0; 4 * n],
+            dirs: vec![[0.0; 2]; n],
+            ax: vec![0.0; (n + 1) * f],
+            ay: vec![0.0; (n + 1) * f],
+        }
+    }
+
+    /// Factorisation of the last solved subinterval (for diagnostics).
+    pub fn factors(&self) -> &BandLu {
+        &self.lu
+    }
+
+    /// Direction cosines of each link from the order-0 positions, divided by a.
+    fn load_directions(&mut self, a: f64, s: &Series) {
+        let pl = s.position_len();
+        for l in 0..self.links {
+            let dx = s.x[(l + 1) * pl] - s.x[l * pl];
+            let dy = s.y[(l + 1) * pl] - s.y[l * pl];
+            self.dirs[l] = [dx / a, dy / a];
+        }
+    }
+
+    /// Velocities of minimum kinetic energy consistent with the end velocities and the
+    /// velocity constraints (16) at the configuration `nodes`: the velocities an impulsive
+    /// start from rest produces (Kelvin's theorem). The impulse problem is the system of
+    /// the subinterval with the accelerations replaced by velocities, the pin forces by
+    /// pin impulses and no lower-order terms, so it reuses [`assemble`].
+    pub fn impulse_velocities(
+        &mut self,
+        a: f64,
+        nodes: &[[f64; 2]],
+        left_velocity: [f64; 2],
+        right_velocity: [f64; 2],
+    ) -> Result<Vec<[f64; 2]>, KernelError> {
+        let n = self.links;
+        for l in 0..n {
+            self.dirs[l] = [(nodes[l + 1][0] - nodes[l][0]) / a, (nodes[l + 1][1] - nodes[l][1]) / a];
+        }
+        assemble(&mut self.lu, n, &self.dirs);
+        self.lu.factor()?;
+        self.rhs.fill(0.0);
+        let [c0, s0] = self.dirs[0];
+        let [vx, vy] = left_velocity;
+        self.rhs[0] += 0.5 * vx;
+        self.rhs[1] += 0.5 * vy;
+        self.rhs[2] += s0 / 6.0 * vx - c0 / 6.0 * vy;
+        self.rhs[3] += c0 * vx + s0 * vy;
+        let [cn, sn] = self.dirs[n - 1];
+        let [vx, vy] = right_velocity;
+        let r = 4 * (n - 1);
+        self.rhs[r] += 0.5 * vx;
+        self.rhs[r + 1] += 0.5 * vy;
+        self.rhs[r + 2] += sn / 3.0 * vx - cn / 3.0 * vy;
+        self.rhs[r + 3] -= cn * vx + sn * vy;
+        self.lu.solve(&mut self.rhs);
+        let mut v = Vec::with_capacity(n + 1);
+        v.push(left_velocity);
+        for k in 1..n {
+            v.push([self.rhs[col_x(k)], self.rhs[col_x(k) + 1]]);
+        }
+        v.push(right_velocity);
+        Ok(v)
+    }
+}
+
+impl Kernel for GenericKernel {
+    fn links(&self) -> usize {
+        self.links
+    }
+    fn terms(&self) -> usize {
+        self.terms
+    }
+
+    fn solve(&mut self, c: &LinkConstants, s: &mut Series) -> Result<(), KernelError> {
+        let n = self.links;
+        let m = self.terms;
+        let pl = m + 3;
+        let fl = m + 1;
+        let a = c.link_length;
+        let t2 = s.step * s.step;
+        let loads = !s.q.is_empty();
+        self.load_directions(a, s);
+        assemble(&mut self.lu, n, &self.dirs);
+        self.lu.factor()?;
+        // Second-derivative coefficients of the prescribed ends, for every order.
+        for &k in &[0, n] {
+            for j in 0..=m {
+                self.ax[k * fl + j] = phi2(j) * s.x[k * pl + j + 2];
+                self.ay[k * fl + j] = phi2(j) * s.y[k * pl + j + 2];
+            }
+        }
+        for j in 0..=m {
+            for l in 0..n {
+                let (k0, k1) = (l, l + 1);
+                let [cl, sl] = self.dirs[l];
+                let da = |i: usize| s.x[k1 * pl + i] - s.x[k0 * pl + i];
+                let db = |i: usize| s.y[k1 * pl + i] - s.y[k0 * pl + i];
+                let mut ra = 0.0;
+                let mut rb = if j == 0 { t2 * c.gravity } else { 0.0 };
+                // Weight moment (P/2) dA_{kj}, scaled by 1/(R a): g dA / (2a).
+                let mut rc = -t2 * c.gravity * da(j) / (2.0 * a);
+                // Known parts of the Cauchy products (34a-34d): r < j.
+                let mut cauchy = 0.0;
+                for r in 0..j {
+                    let fx = s.h[k1 * fl + r] - (2.0 * self.ax[k1 * fl + r] + self.ax[k0 * fl + r]) / 6.0;
+                    let fy = s.v[k1 * fl + r] - (2.0 * self.ay[k1 * fl + r] + self.ay[k0 * fl + r]) / 6.0;
+                    cauchy += fx * db(j - r) - fy * da(j - r);
+                }
+                rc -= cauchy / a;
+                if loads {
+                    let q = &s.q[l * fl..(l + 1) * fl];
+                    let p = &s.p[l * fl..(l + 1) * fl];
+                    ra -= t2 * q[j] / c.mass_per_length;
+                    rb += t2 * p[j] / c.mass_per_length;
+                    let mut moment = 0.0;
+                    for r in 0..=j {
+                        moment += q[r] * db(j - r) + p[r] * da(j - r);
+                    }
+                    rc -= t2 * moment / (2.0 * c.mass_per_length * a);
+                }
+                // (37): the known part of alpha_{j+2} + beta_{j+2}.
+                let mut quad = 0.0;
+                for r in 1..=j + 1 {
+                    quad += da(r) * da(j + 2 - r) + db(r) * db(j + 2 - r);
+                }
+                let mut rd = -phi2(j) * quad / (2.0 * a);
+                // Known accelerations of the end nodes move to the right side.
+                if k0 == 0 {
+                    let (xa, ya) = (self.ax[j], self.ay[j]);
+                    ra += 0.5 * xa;
+                    rb += 0.5 * ya;
+                    rc += sl / 6.0 * xa - cl / 6.0 * ya;
+                    rd += cl * xa + sl * ya;
+                }
+                if k1 == n {
+                    let (xa, ya) = (self.ax[n * fl + j], self.ay[n * fl + j]);
+                    ra += 0.5 * xa;
+                    rb += 0.5 * ya;
+                    rc += sl / 3.0 * xa - cl / 3.0 * ya;
+                    rd -= cl * xa + sl * ya;
+                }
+                let row = 4 * l;
+                self.rhs[row] = ra;
+                self.rhs[row + 1] = rb;
+                self.rhs[row + 2] = rc;
+                self.rhs[row + 3] = rd;
+            }
+            self.lu.solve(&mut self.rhs);
+            for k in 0..=n {
+                let ch = col_h(k);
+                s.h[k * fl + j] = self.rhs[ch];
+                s.v[k * fl + j] = self.rhs[ch + 1];
+                if k > 0 && k < n {
+                    let (xa, ya) = (self.rhs[col_x(k)], self.rhs[col_x(k) + 1]);
+                    self.ax[k * fl + j] = xa;
+                    self.ay[k * fl + j] = ya;
+                    s.x[k * pl + j + 2] = xa / phi2(j);
+                    s.y[k * pl + j + 2] = ya / phi2(j);
+                }
+            }
+        }
+        Ok(())
+    }
+}

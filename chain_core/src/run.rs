@@ -1,0 +1,271 @@
+//! A whole run: steps, dense output at the exact output times, statistics and warnings.
+//!
+//! Rows are handed to an [`Observer`] as they are produced (the CLI streams them to files),
+//! so memory does not grow with the duration.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::kernel::Kernel;
+use crate::model::Model;
+use crate::stepper::Stepper;
+
+/// One output row: time, node positions and pin forces.
+#[derive(Clone, Copy, Debug)]
+pub struct Row<'a> {
+    pub t: f64,
+    /// (x_k, y_k), k = 1..N+1 (m).
+    pub nodes: &'a [[f64; 2]],
+    /// (H_k, V_k), k = 1..N+1 (N), seed convention.
+    pub forces: &'a [[f64; 2]],
+}
+
+/// Receives the rows of a run.
+pub trait Observer {
+    /// One output row; an error stops the run.
+    fn row(&mut self, row: &Row) -> Result<(), String>;
+    /// Called after each subinterval with the time reached.
+    fn progress(&mut self, _t: f64) {}
+}
+
+/// Minimum and maximum of a quantity over the output rows.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Range {
+    pub min: f64,
+    pub max: f64,
+}
+
+impl Range {
+    fn empty() -> Self {
+        Self { min: f64::INFINITY, max: f64::NEG_INFINITY }
+    }
+    fn add(&mut self, v: f64) {
+        self.min = self.min.min(v);
+        self.max = self.max.max(v);
+    }
+}
+
+/// Extremes of the end support forces over the output rows (N).
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct EndForces {
+    /// H_1 and V_1: the left support pushes the chain with (-H_1, -V_1).
+    pub left_h: Range,
+    pub left_v: Range,
+    /// H_{N+1} and V_{N+1}: the right support pushes the chain with them.
+    pub right_h: Range,
+    pub right_v: Range,
+}
+
+/// Where and when a link carried compression (a negative link force).
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Compression {
+    /// Link number (1..=N).
+    pub link: usize,
+    /// First and last output or step-start time with compression (s).
+    pub first_t: f64,
+    pub last_t: f64,
+    /// Most negative link force seen (N) and its time.
+    pub min_force: f64,
+    pub t_of_min: f64,
+}
+
+/// Statistics and status of a run.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    pub completed: bool,
+    pub error: Option<String>,
+    /// Time at which the run failed (s), if it did.
+    pub failed_at: Option<f64>,
+    pub subintervals: u64,
+    pub output_rows: u64,
+    /// Time of the last output row (s).
+    pub last_output_t: f64,
+    /// Wall time spent computing subintervals (series and solves), excluding output (s).
+    pub solve_wall_time_s: f64,
+    /// Largest | |x_{k+1} - x_k| - a | over output rows and subinterval starts (m).
+    pub max_link_length_error: f64,
+    pub end_forces: EndForces,
+    pub compression: Vec<Compression>,
+    pub warnings: Vec<String>,
+}
+
+/// Output times and duration of a run.
+#[derive(Clone, Copy, Debug)]
+pub struct RunOptions {
+    pub duration: f64,
+    pub interval: f64,
+}
+
+impl RunOptions {
+    /// Number of output rows: t = i * interval for i = 0.. up to the duration.
+    pub fn rows(&self) -> u64 {
+        (self.duration / self.interval * (1.0 + 1e-12)).floor() as u64 + 1
+    }
+}
+
+struct Stats {
+    a: f64,
+    max_len_err: f64,
+    ends: EndForces,
+    compression: Vec<Option<Compression>>,
+}
+
+impl Stats {
+    fn observe_geometry(&mut self, nodes: &[[f64; 2]]) {
+        for w in nodes.windows(2) {
+            let len = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+            self.max_len_err = self.max_len_err.max((len - self.a).abs());
+        }
+    }
+    /// Link force at both ends of each link: the pin force along the link direction.
+    fn observe_forces(&mut self, t: f64, nodes: &[[f64; 2]], forces: &[[f64; 2]]) {
+        for l in 0..nodes.len() - 1 {
+            let d = [nodes[l + 1][0] - nodes[l][0], nodes[l + 1][1] - nodes[l][1]];
+            let len = d[0].hypot(d[1]);
+            let tension = |f: [f64; 2]| (f[0] * d[0] + f[1] * d[1]) / len;
+            let least = tension(forces[l]).min(tension(forces[l + 1]));
+            if least < 0.0 {
+                let c = self.compression[l].get_or_insert(Compression { link: l + 1, first_t: t, last_t: t, min_force: least, t_of_min: t });
+                c.last_t = t;
+                if least < c.min_force {
+                    c.min_force = least;
+                    c.t_of_min = t;
+                }
+            }
+        }
+    }
+    fn observe_ends(&mut self, forces: &[[f64; 2]]) {
+        let n = forces.len() - 1;
+        self.ends.left_h.add(forces[0][0]);
+        self.ends.left_v.add(forces[0][1]);
+        self.ends.right_h.add(forces[n][0]);
+        self.ends.right_v.add(forces[n][1]);
+    }
+}
+
+/// Distance between the ends at local time tau of the stepper's current subinterval.
+fn chord<K: Kernel>(stepper: &Stepper<K>, tau: f64) -> f64 {
+    let s = stepper.series();
+    let ev = |c: &[f64]| c.iter().rev().fold(0.0, |acc, &v| acc * tau + v);
+    let n = s.links;
+    (ev(s.node_x(n)) - ev(s.node_x(0))).hypot(ev(s.node_y(n)) - ev(s.node_y(0)))
+}
+
+/// First local time in the current subinterval where the ends are farther apart than
+/// `length`, sampled at 16 points and refined by bisection.
+fn beyond_reach<K: Kernel>(stepper: &Stepper<K>, length: f64) -> Option<f64> {
+    const SAMPLES: usize = 16;
+    let mut prev = 0.0;
+    if chord(stepper, 0.0) > length {
+        return Some(0.0);
+    }
+    for i in 1..=SAMPLES {
+        let tau = i as f64 / SAMPLES as f64;
+        if chord(stepper, tau) > length {
+            let (mut lo, mut hi) = (prev, tau);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if chord(stepper, mid) > length { hi = mid } else { lo = mid }
+            }
+            return Some(hi);
+        }
+        prev = tau;
+    }
+    None
+}
+
+/// Runs `stepper` for `opts.duration`, handing each output row to `observer`.
+pub fn run<K: Kernel>(model: &Model, stepper: &mut Stepper<K>, opts: RunOptions, observer: &mut dyn Observer) -> Report {
+    let n = model.chain.links;
+    let a = model.chain.link_length();
+    let mut nodes = vec![[0.0; 2]; n + 1];
+    let mut forces = vec![[0.0; 2]; n + 1];
+    let mut stats = Stats {
+        a,
+        max_len_err: 0.0,
+        ends: EndForces { left_h: Range::empty(), left_v: Range::empty(), right_h: Range::empty(), right_v: Range::empty() },
+        compression: vec![None; n],
+    };
+    let rows = opts.rows();
+    let mut next_row = 0u64;
+    let mut subintervals = 0u64;
+    let mut last_output_t = f64::NAN;
+    let mut solve_time = 0.0;
+    let mut error = None;
+    let mut failed_at = None;
+    let step = stepper.step();
+    'steps: while next_row < rows {
+        let p = subintervals;
+        let started = Instant::now();
+        let result = stepper.advance();
+        solve_time += started.elapsed().as_secs_f64();
+        if let Err(e) = result {
+            failed_at = Some(stepper.start_of(p));
+            error = Some(e.to_string());
+            break;
+        }
+        subintervals += 1;
+        let t0 = stepper.start_of(p);
+        let t1 = stepper.start_of(p + 1);
+        let reach = beyond_reach(stepper, model.chain.length);
+        let limit = reach.map_or(t1, |tau| t0 + tau * step);
+        {
+            let dense = stepper.dense();
+            dense.positions(0.0, &mut nodes);
+            dense.pin_forces(0.0, &mut forces);
+            stats.observe_geometry(&nodes);
+            stats.observe_forces(t0, &nodes, &forces);
+        }
+        while next_row < rows {
+            let t = next_row as f64 * opts.interval;
+            if t > t1 || (reach.is_some() && t >= limit) {
+                break;
+            }
+            let tau = ((t - t0) / step).clamp(0.0, 1.0);
+            let dense = stepper.dense();
+            dense.positions(tau, &mut nodes);
+            dense.pin_forces(tau, &mut forces);
+            stats.observe_geometry(&nodes);
+            stats.observe_forces(t, &nodes, &forces);
+            stats.observe_ends(&forces);
+            if let Err(e) = observer.row(&Row { t, nodes: &nodes, forces: &forces }) {
+                error = Some(format!("writing output at t = {t} s: {e}"));
+                failed_at = Some(t);
+                break 'steps;
+            }
+            last_output_t = t;
+            next_row += 1;
+        }
+        if reach.is_some() {
+            error = Some(format!(
+                "at t = {limit} s: the prescribed ends are farther apart than the chain length {} m",
+                model.chain.length
+            ));
+            failed_at = Some(limit);
+            break;
+        }
+        observer.progress(t1.min(opts.duration));
+    }
+    let compression: Vec<Compression> = stats.compression.iter().flatten().copied().collect();
+    let mut warnings = Vec::new();
+    for c in &compression {
+        warnings.push(format!(
+            "compression: link {} carries a negative link force between t = {} s and t = {} s (most negative {} N at t = {} s); a real chain would go slack",
+            c.link, c.first_t, c.last_t, c.min_force, c.t_of_min
+        ));
+    }
+    Report {
+        completed: error.is_none(),
+        error,
+        failed_at,
+        subintervals,
+        output_rows: next_row,
+        last_output_t,
+        solve_wall_time_s: solve_time,
+        max_link_length_error: stats.max_len_err,
+        end_forces: stats.ends,
+        compression,
+        warnings,
+    }
+}

@@ -1,0 +1,354 @@
+//! Scene files (TOML): parsing and validation into a [`Model`] and run settings.
+//!
+//! Every error names the key it is about and the reason, on one line.
+
+use serde::{Deserialize, Serialize};
+
+use crate::expr::Expr;
+use crate::model::{Chain, EndMotion, LinkLoad, Model};
+
+/// Largest number of series orders M accepted.
+pub const MAX_TERMS: usize = 32;
+
+/// An invalid scene: the key (dotted path, e.g. `chain.links`) and what is wrong.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{key}: {message}")]
+pub struct SceneError {
+    pub key: String,
+    pub message: String,
+}
+
+impl SceneError {
+    pub fn new(key: impl Into<String>, message: impl Into<String>) -> Self {
+        Self { key: key.into(), message: message.into() }
+    }
+}
+
+/// An expression given as a TOML string or number.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(untagged)]
+pub enum ExprText {
+    Number(f64),
+    Text(String),
+}
+
+impl ExprText {
+    fn source(&self) -> String {
+        match self {
+            ExprText::Number(v) => format!("{v}"),
+            ExprText::Text(s) => s.clone(),
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChainSection {
+    /// Number of links N (>= 2).
+    pub links: i64,
+    /// Total length L (m).
+    pub length: f64,
+    /// Weight per unit length (N/m) under `gravity`; give this or `mass`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weight: Option<f64>,
+    /// Mass per unit length (kg/m); give this or `weight` (needed when gravity is 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass: Option<f64>,
+    /// Gravity (m/s^2), default 9.81.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity: Option<f64>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct EndSection {
+    pub x: ExprText,
+    pub y: ExprText,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSection {
+    /// "catenary" (default) or "explicit".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shape: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vx: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vy: Option<Vec<f64>>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSection {
+    /// Series orders M: orders j = 0..=M are solved each subinterval.
+    pub terms: i64,
+    /// Subinterval length T (s).
+    pub step: f64,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSection {
+    /// Simulated time (s).
+    pub duration: f64,
+    /// Output interval (s): rows at t = k * interval.
+    pub interval: f64,
+    /// Node whose displacements are plotted (1..=N+1), default 4 (or N+1 when smaller).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub node: Option<i64>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadSection {
+    /// Links (1..=N) the load acts on; all links when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub links: Option<Vec<i64>>,
+    /// Horizontal load per unit length (N/m), positive towards +X.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q: Option<ExprText>,
+    /// Vertical load per unit length (N/m), positive downwards like the weight.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub p: Option<ExprText>,
+}
+
+/// The scene file as written (after TOML parsing, before validation).
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    pub chain: ChainSection,
+    pub left: EndSection,
+    pub right: EndSection,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial: Option<InitialSection>,
+    pub solver: SolverSection,
+    pub output: OutputSection,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub loads: Vec<LoadSection>,
+}
+
+/// How the initial state is made.
+#[derive(Clone, Debug, PartialEq)]
+pub enum InitialSpec {
+    /// Static catenary between the ends at t = 0; minimum-kinetic-energy velocities.
+    Catenary,
+    /// Given node positions (all N + 1 nodes), and velocities or none (then the
+    /// minimum-kinetic-energy velocities consistent with the ends).
+    Explicit { nodes: Vec<[f64; 2]>, velocities: Option<Vec<[f64; 2]>> },
+}
+
+/// Step settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SolverSettings {
+    pub terms: usize,
+    pub step: f64,
+}
+
+/// Output settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct OutputSettings {
+    pub duration: f64,
+    pub interval: f64,
+    /// Zero-based node for the displacement plot.
+    pub node: usize,
+}
+
+/// A validated scene.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub model: Model,
+    pub initial: InitialSpec,
+    pub solver: SolverSettings,
+    pub output: OutputSettings,
+    /// The file as read, for echoing in outputs.
+    pub file: SceneFile,
+}
+
+/// Parses and validates a scene from TOML text.
+pub fn parse_scene(text: &str) -> Result<Scene, SceneError> {
+    let line_col = |offset: usize| {
+        let before = &text[..offset.min(text.len())];
+        let line = before.matches('\n').count() + 1;
+        let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        (line, col)
+    };
+    let de = toml::de::Deserializer::parse(text).map_err(|e| {
+        let at = e.span().map(|s| line_col(s.start));
+        let msg = e.message().trim().to_string();
+        match at {
+            Some((l, c)) => SceneError::new(format!("line {l}, column {c}"), format!("invalid TOML: {msg}")),
+            None => SceneError::new("scene", format!("invalid TOML: {msg}")),
+        }
+    })?;
+    let file: SceneFile = serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.inner();
+        let at = inner.span().map(|s| line_col(s.start));
+        let msg = inner.message().trim().replace('\n', " ");
+        let key = if path == "." || path.is_empty() { "scene".to_string() } else { path };
+        match at {
+            Some((l, _)) => SceneError::new(key, format!("{msg} (line {l})")),
+            None => SceneError::new(key, msg),
+        }
+    })?;
+    validate(file)
+}
+
+fn finite(key: &str, v: f64) -> Result<f64, SceneError> {
+    if v.is_finite() { Ok(v) } else { Err(SceneError::new(key, format!("must be a finite number, got {v}"))) }
+}
+
+fn positive(key: &str, v: f64) -> Result<f64, SceneError> {
+    finite(key, v)?;
+    if v > 0.0 { Ok(v) } else { Err(SceneError::new(key, format!("must be positive, got {v}"))) }
+}
+
+fn expression(key: &str, e: &ExprText) -> Result<Expr, SceneError> {
+    if let ExprText::Number(v) = e {
+        finite(key, *v)?;
+    }
+    Expr::parse(&e.source(), &["t"]).map_err(|err| SceneError::new(key, format!("{err} in \"{}\"", e.source())))
+}
+
+fn node_list(key: &str, values: &[f64], n: usize) -> Result<Vec<f64>, SceneError> {
+    if values.len() != n {
+        return Err(SceneError::new(key, format!("needs {n} values (one per node), got {}", values.len())));
+    }
+    for (i, v) in values.iter().enumerate() {
+        finite(&format!("{key}[{i}]"), *v)?;
+    }
+    Ok(values.to_vec())
+}
+
+/// Checks a parsed scene file and builds the model and settings.
+pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
+    let c = &file.chain;
+    if c.links < 2 {
+        return Err(SceneError::new("chain.links", format!("must be at least 2, got {}", c.links)));
+    }
+    if c.links > 1_000_000 {
+        return Err(SceneError::new("chain.links", format!("must be at most 1000000, got {}", c.links)));
+    }
+    let links = c.links as usize;
+    let length = positive("chain.length", c.length)?;
+    let gravity = match c.gravity {
+        Some(g) => {
+            finite("chain.gravity", g)?;
+            if g < 0.0 {
+                return Err(SceneError::new("chain.gravity", format!("must not be negative (it acts towards -Y), got {g}")));
+            }
+            g
+        }
+        None => 9.81,
+    };
+    let mass_per_length = match (c.weight, c.mass) {
+        (Some(_), Some(_)) => return Err(SceneError::new("chain.mass", "give either chain.weight or chain.mass, not both")),
+        (Some(w), None) => {
+            positive("chain.weight", w)?;
+            if gravity == 0.0 {
+                return Err(SceneError::new("chain.weight", "with gravity = 0 the weight gives no mass: give chain.mass (kg/m)"));
+            }
+            w / gravity
+        }
+        (None, Some(m)) => positive("chain.mass", m)?,
+        (None, None) => return Err(SceneError::new("chain.weight", "missing: give chain.weight (N/m) or chain.mass (kg/m)")),
+    };
+    let chain = Chain { links, length, mass_per_length, gravity };
+    let left = EndMotion { x: expression("left.x", &file.left.x)?, y: expression("left.y", &file.left.y)? };
+    let right = EndMotion { x: expression("right.x", &file.right.x)?, y: expression("right.y", &file.right.y)? };
+
+    let mut loads = Vec::new();
+    for (i, l) in file.loads.iter().enumerate() {
+        let key = format!("loads[{i}]");
+        let ids = match &l.links {
+            None => (0..links).collect::<Vec<_>>(),
+            Some(list) => {
+                if list.is_empty() {
+                    return Err(SceneError::new(format!("{key}.links"), "must list at least one link"));
+                }
+                let mut ids = Vec::with_capacity(list.len());
+                for &k in list {
+                    if k < 1 || k > links as i64 {
+                        return Err(SceneError::new(format!("{key}.links"), format!("link {k} is not in 1..={links}")));
+                    }
+                    ids.push((k - 1) as usize);
+                }
+                ids.sort_unstable();
+                if ids.windows(2).any(|w| w[0] == w[1]) {
+                    return Err(SceneError::new(format!("{key}.links"), "lists a link more than once"));
+                }
+                ids
+            }
+        };
+        let q = l.q.as_ref().map(|e| expression(&format!("{key}.q"), e)).transpose()?;
+        let p = l.p.as_ref().map(|e| expression(&format!("{key}.p"), e)).transpose()?;
+        if q.is_none() && p.is_none() {
+            return Err(SceneError::new(key, "a load needs q or p"));
+        }
+        loads.push(LinkLoad { links: ids, q, p });
+    }
+
+    let terms = file.solver.terms;
+    if terms < 1 || terms > MAX_TERMS as i64 {
+        return Err(SceneError::new("solver.terms", format!("must be in 1..={MAX_TERMS}, got {terms}")));
+    }
+    let step = positive("solver.step", file.solver.step)?;
+    let duration = positive("output.duration", file.output.duration)?;
+    let interval = positive("output.interval", file.output.interval)?;
+    let node = match file.output.node {
+        None => 4.min(links + 1) - 1,
+        Some(k) if k >= 1 && k <= links as i64 + 1 => (k - 1) as usize,
+        Some(k) => return Err(SceneError::new("output.node", format!("node {k} is not in 1..={}", links + 1))),
+    };
+
+    let initial = match &file.initial {
+        None => InitialSpec::Catenary,
+        Some(init) => {
+            let shape = init.shape.as_deref().unwrap_or(if init.x.is_some() { "explicit" } else { "catenary" });
+            match shape {
+                "catenary" => {
+                    for (k, v) in [("x", &init.x), ("y", &init.y), ("vx", &init.vx), ("vy", &init.vy)] {
+                        if v.is_some() {
+                            return Err(SceneError::new(format!("initial.{k}"), "only with shape = \"explicit\""));
+                        }
+                    }
+                    InitialSpec::Catenary
+                }
+                "explicit" => {
+                    let nn = links + 1;
+                    let xs = init.x.as_ref().ok_or_else(|| SceneError::new("initial.x", "missing: explicit shape needs x and y"))?;
+                    let ys = init.y.as_ref().ok_or_else(|| SceneError::new("initial.y", "missing: explicit shape needs x and y"))?;
+                    let xs = node_list("initial.x", xs, nn)?;
+                    let ys = node_list("initial.y", ys, nn)?;
+                    let nodes = xs.iter().zip(&ys).map(|(&x, &y)| [x, y]).collect();
+                    let velocities = match (&init.vx, &init.vy) {
+                        (None, None) => None,
+                        (Some(vx), Some(vy)) => {
+                            let vx = node_list("initial.vx", vx, nn)?;
+                            let vy = node_list("initial.vy", vy, nn)?;
+                            Some(vx.iter().zip(&vy).map(|(&x, &y)| [x, y]).collect())
+                        }
+                        (Some(_), None) => return Err(SceneError::new("initial.vy", "missing: give both vx and vy, or neither")),
+                        (None, Some(_)) => return Err(SceneError::new("initial.vx", "missing: give both vx and vy, or neither")),
+                    };
+                    InitialSpec::Explicit { nodes, velocities }
+                }
+                other => {
+                    return Err(SceneError::new("initial.shape", format!("unknown shape \"{other}\": expected \"catenary\" or \"explicit\"")));
+                }
+            }
+        }
+    };
+    Ok(Scene {
+        model: Model { chain, left, right, loads },
+        initial,
+        solver: SolverSettings { terms: terms as usize, step },
+        output: OutputSettings { duration, interval, node },
+        file,
+    })
+}

@@ -1,0 +1,97 @@
+//! Helpers shared by the integration tests: run a scene through `chain_core` and keep the
+//! rows in memory, and compare with the reference integrator.
+#![allow(dead_code)]
+
+use chain_core::initial::{initial_state, Initial};
+use chain_core::kernel::GenericKernel;
+use chain_core::run::{run, Observer, Report, Row, RunOptions};
+use chain_core::scene::{parse_scene, Scene};
+use chain_core::stepper::Stepper;
+
+/// One stored output row.
+#[derive(Clone, Debug)]
+pub struct Stored {
+    pub t: f64,
+    pub nodes: Vec<[f64; 2]>,
+    pub forces: Vec<[f64; 2]>,
+}
+
+#[derive(Default)]
+pub struct Collect {
+    pub rows: Vec<Stored>,
+}
+
+impl Observer for Collect {
+    fn row(&mut self, row: &Row) -> Result<(), String> {
+        self.rows.push(Stored { t: row.t, nodes: row.nodes.to_vec(), forces: row.forces.to_vec() });
+        Ok(())
+    }
+}
+
+/// Parses a scene from TOML text, panicking with the error (tests only).
+pub fn scene(text: &str) -> Scene {
+    parse_scene(text).unwrap_or_else(|e| panic!("scene does not parse: {e}"))
+}
+
+/// Runs a scene with its own settings, or with `terms`/`step` overridden.
+pub fn solve(scene: &Scene, terms: Option<usize>, step: Option<f64>) -> (Initial, Report, Vec<Stored>) {
+    let init = initial_state(&scene.model, &scene.initial).unwrap_or_else(|e| panic!("initial state: {e}"));
+    let m = terms.unwrap_or(scene.solver.terms);
+    let t = step.unwrap_or(scene.solver.step);
+    let kernel = GenericKernel::new(scene.model.chain.links, m);
+    let mut stepper = Stepper::new(&scene.model, kernel, &init.state, t);
+    let mut rows = Collect::default();
+    let opts = RunOptions { duration: scene.output.duration, interval: scene.output.interval };
+    let report = run(&scene.model, &mut stepper, opts, &mut rows);
+    (init, report, rows.rows)
+}
+
+/// Largest coordinate difference between two node lists (m).
+pub fn max_position_diff(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+    a.iter().zip(b).map(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs())).fold(0.0, f64::max)
+}
+
+/// Largest component difference of the end forces (nodes 1 and N+1) (N).
+pub fn max_end_force_diff(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+    let n = a.len() - 1;
+    [0, n]
+        .iter()
+        .map(|&k| (a[k][0] - b[k][0]).abs().max((a[k][1] - b[k][1]).abs()))
+        .fold(0.0, f64::max)
+}
+
+/// Largest end-force magnitude over a run (N): the scale for relative force errors.
+pub fn end_force_scale(rows: &[Stored]) -> f64 {
+    rows.iter()
+        .flat_map(|r| {
+            let n = r.forces.len() - 1;
+            [r.forces[0], r.forces[n]]
+        })
+        .map(|f| f[0].abs().max(f[1].abs()))
+        .fold(0.0, f64::max)
+}
+
+/// Example 1 of the seed as TOML, with solver settings and duration substituted.
+pub fn example1(terms: usize, step: f64, duration: f64, interval: f64) -> String {
+    format!(
+        r#"
+[chain]
+links = 10
+length = 47.0
+weight = 50.0
+gravity = 9.81
+[left]
+x = "0"
+y = "0"
+[right]
+x = "30 + 5*cos(0.5*t)"
+y = "20 + 3*cos(1.25*t)"
+[solver]
+terms = {terms}
+step = {step}
+[output]
+duration = {duration}
+interval = {interval}
+"#
+    )
+}
