@@ -21,7 +21,7 @@ use std::time::Instant;
 use chain_core::initial::initial_state;
 use chain_core::kernel::GenericKernel;
 use chain_core::run::{Observer, Report, Row, RunOptions};
-use chain_core::scene::{parse_scene, InitialSpec, Scene};
+use chain_core::scene::{InitialSpec, Scene, parse_scene};
 use chain_core::stepper::Stepper;
 use serde_json::json;
 
@@ -42,13 +42,22 @@ pub struct RunArgs {
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
     #[error("{path}: cannot read the scene: {source}")]
-    ReadScene { path: String, source: std::io::Error },
+    ReadScene {
+        path: String,
+        source: std::io::Error,
+    },
     #[error("{path}: {source}")]
-    Scene { path: String, source: chain_core::scene::SceneError },
+    Scene {
+        path: String,
+        source: chain_core::scene::SceneError,
+    },
     #[error("--duration: {0}")]
     Duration(String),
     #[error("{path}: cannot write: {source}")]
-    Write { path: String, source: std::io::Error },
+    Write {
+        path: String,
+        source: std::io::Error,
+    },
 }
 
 /// How a run ended.
@@ -61,14 +70,23 @@ pub struct Outcome {
 }
 
 fn write_err(path: &Path) -> impl FnOnce(std::io::Error) -> CliError + '_ {
-    move |source| CliError::Write { path: path.display().to_string(), source }
+    move |source| CliError::Write {
+        path: path.display().to_string(),
+        source,
+    }
 }
 
 /// Reads and validates a scene file.
 pub fn load_scene(path: &Path) -> Result<Scene, CliError> {
     let shown = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| CliError::ReadScene { path: shown.clone(), source })?;
-    parse_scene(&text).map_err(|source| CliError::Scene { path: shown, source })
+    let text = std::fs::read_to_string(path).map_err(|source| CliError::ReadScene {
+        path: shown.clone(),
+        source,
+    })?;
+    parse_scene(&text).map_err(|source| CliError::Scene {
+        path: shown,
+        source,
+    })
 }
 
 /// Streams rows to `nodes.csv` and `forces.csv` and keeps a bounded sample for the plots.
@@ -113,7 +131,8 @@ impl Observer for Writers {
         }
         if self.bar.is_none() && self.started.elapsed().as_secs_f64() > 1.0 {
             let bar = indicatif::ProgressBar::new(1000);
-            if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {msg} (eta {eta})") {
+            if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {msg} (eta {eta})")
+            {
                 bar.set_style(style);
             }
             self.bar = Some(bar);
@@ -134,19 +153,29 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
     let mut output = scene.output;
     if let Some(d) = args.duration {
         if !(d.is_finite() && d > 0.0) {
-            return Err(CliError::Duration(format!("must be a positive number of seconds, got {d}")));
+            return Err(CliError::Duration(format!(
+                "must be a positive number of seconds, got {d}"
+            )));
         }
         output.duration = d;
     }
     let scene_path = args.scene.display().to_string();
-    let init = initial_state(&scene.model, &scene.initial).map_err(|source| CliError::Scene { path: scene_path, source })?;
+    let init = initial_state(&scene.model, &scene.initial).map_err(|source| CliError::Scene {
+        path: scene_path,
+        source,
+    })?;
     let model = &scene.model;
     let n = model.chain.links;
 
     std::fs::create_dir_all(&args.out).map_err(write_err(&args.out))?;
     let open = |name: &str| -> Result<BufWriter<File>, CliError> {
         let p = args.out.join(name);
-        File::create(&p).map(BufWriter::new).map_err(|source| CliError::Write { path: p.display().to_string(), source })
+        File::create(&p)
+            .map(BufWriter::new)
+            .map_err(|source| CliError::Write {
+                path: p.display().to_string(),
+                source,
+            })
     };
     let mut nodes_csv = open("nodes.csv")?;
     let mut forces_csv = open("forces.csv")?;
@@ -161,7 +190,10 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
     writeln!(nodes_csv, "{header_nodes}").map_err(write_err(&nodes_path))?;
     writeln!(forces_csv, "{header_forces}").map_err(write_err(&forces_path))?;
 
-    let opts = RunOptions { duration: output.duration, interval: output.interval };
+    let opts = RunOptions {
+        duration: output.duration,
+        interval: output.interval,
+    };
     let rows = opts.rows();
     let mut summary = json!({
         "status": "running",
@@ -206,7 +238,10 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
         bar.finish_and_clear();
     }
     let mut error = report.error.clone();
-    for (w, p) in [(&mut writers.nodes, &nodes_path), (&mut writers.forces, &forces_path)] {
+    for (w, p) in [
+        (&mut writers.nodes, &nodes_path),
+        (&mut writers.forces, &forces_path),
+    ] {
         if let Err(e) = w.flush() {
             error.get_or_insert(format!("{}: {e}", p.display()));
         }
@@ -216,21 +251,42 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
     }
     let completed = error.is_none();
     let s = summary.as_object_mut().expect("summary is an object");
-    s.insert("status".into(), json!(if completed { "completed" } else { "failed" }));
+    s.insert(
+        "status".into(),
+        json!(if completed { "completed" } else { "failed" }),
+    );
     s.insert("completed".into(), json!(completed));
     s.insert("error".into(), json!(error));
     s.insert("failed_at_s".into(), json!(report.failed_at));
     s.insert("subintervals".into(), json!(report.subintervals));
     s.insert("output_rows".into(), json!(report.output_rows));
-    s.insert("last_output_t_s".into(), json!(if report.last_output_t.is_nan() { None } else { Some(report.last_output_t) }));
+    s.insert(
+        "last_output_t_s".into(),
+        json!(if report.last_output_t.is_nan() {
+            None
+        } else {
+            Some(report.last_output_t)
+        }),
+    );
     s.insert("solve_wall_time_s".into(), json!(report.solve_wall_time_s));
-    s.insert("run_wall_time_s".into(), json!(started.elapsed().as_secs_f64()));
-    s.insert("max_link_length_error_m".into(), json!(report.max_link_length_error));
+    s.insert(
+        "run_wall_time_s".into(),
+        json!(started.elapsed().as_secs_f64()),
+    );
+    s.insert(
+        "max_link_length_error_m".into(),
+        json!(report.max_link_length_error),
+    );
     s.insert("end_forces_n".into(), json!(report.end_forces));
     s.insert("compression".into(), json!(report.compression));
     s.insert("warnings".into(), json!(report.warnings));
     write_summary(&summary_path, &summary)?;
-    Ok(Outcome { completed, error, report, summary })
+    Ok(Outcome {
+        completed,
+        error,
+        report,
+        summary,
+    })
 }
 
 fn initial_json(scene: &Scene, init: &chain_core::initial::Initial) -> serde_json::Value {
@@ -238,7 +294,8 @@ fn initial_json(scene: &Scene, init: &chain_core::initial::Initial) -> serde_jso
         InitialSpec::Catenary => "catenary",
         InitialSpec::Explicit { .. } => "explicit",
     };
-    let mut v = json!({ "shape": shape, "nodes": init.state.nodes, "velocities": init.state.velocities });
+    let mut v =
+        json!({ "shape": shape, "nodes": init.state.nodes, "velocities": init.state.velocities });
     if let Some(c) = &init.catenary {
         let n = c.pin_forces.len() - 1;
         v["static_pin_forces_n"] = json!({ "H": c.pin_forces[0][0], "V1": c.pin_forces[0][1], "V_last": c.pin_forces[n][1] });

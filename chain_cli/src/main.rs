@@ -5,7 +5,11 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "chain", version, about = "Dynamics of plane chains of inextensible links by power series in time")]
+#[command(
+    name = "chain",
+    version,
+    about = "Dynamics of plane chains of inextensible links by power series in time"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -21,7 +25,7 @@ enum Command {
         #[arg(long)]
         out: std::path::PathBuf,
         /// Simulated time in seconds, instead of the scene's output.duration.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         duration: Option<f64>,
     },
 }
@@ -29,12 +33,24 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { scene, out, duration } => {
-            let opts = chain_cli::RunArgs { scene, out, duration, progress: true };
+        Command::Run {
+            scene,
+            out,
+            duration,
+        } => {
+            let opts = chain_cli::RunArgs {
+                scene,
+                out,
+                duration,
+                progress: true,
+            };
             match chain_cli::run(&opts) {
                 Ok(summary) if summary.completed => ExitCode::SUCCESS,
                 Ok(summary) => {
-                    eprintln!("error: {}", summary.error.as_deref().unwrap_or("the run failed"));
+                    eprintln!(
+                        "error: {}",
+                        summary.error.as_deref().unwrap_or("the run failed")
+                    );
                     ExitCode::from(1)
                 }
                 Err(e) => {

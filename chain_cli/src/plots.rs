@@ -18,12 +18,23 @@ pub struct PlotData {
 
 impl PlotData {
     pub fn new(initial: &[[f64; 2]], node: usize) -> Self {
-        Self { initial: initial.to_vec(), node, series: Vec::new(), snapshots: Vec::new() }
+        Self {
+            initial: initial.to_vec(),
+            node,
+            series: Vec::new(),
+            snapshots: Vec::new(),
+        }
     }
     pub fn record(&mut self, row: &Row) {
         let n = row.nodes.len() - 1;
-        let (r, f0, fr, nd) = (row.nodes[n], row.forces[0], row.forces[n], row.nodes[self.node]);
-        self.series.push([row.t, r[0], r[1], f0[0], f0[1], fr[0], fr[1], nd[0], nd[1]]);
+        let (r, f0, fr, nd) = (
+            row.nodes[n],
+            row.forces[0],
+            row.forces[n],
+            row.nodes[self.node],
+        );
+        self.series
+            .push([row.t, r[0], r[1], f0[0], f0[1], fr[0], fr[1], nd[0], nd[1]]);
     }
     pub fn snapshot(&mut self, row: &Row) {
         self.snapshots.push((row.t, row.nodes.to_vec()));
@@ -46,12 +57,19 @@ fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 /// Equal-scale x and y ranges around a set of points, for a figure of aspect w:h.
-fn equal_bounds(points: impl Iterator<Item = [f64; 2]> + Clone, w: f64, h: f64) -> ((f64, f64), (f64, f64)) {
+fn equal_bounds(
+    points: impl Iterator<Item = [f64; 2]> + Clone,
+    w: f64,
+    h: f64,
+) -> ((f64, f64), (f64, f64)) {
     let (x0, x1) = bounds(points.clone().map(|p| p[0]));
     let (y0, y1) = bounds(points.map(|p| p[1]));
     let scale = ((x1 - x0) / w).max((y1 - y0) / h);
     let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-    ((cx - scale * w / 2.0, cx + scale * w / 2.0), (cy - scale * h / 2.0, cy + scale * h / 2.0))
+    (
+        (cx - scale * w / 2.0, cx + scale * w / 2.0),
+        (cy - scale * h / 2.0, cy + scale * h / 2.0),
+    )
 }
 
 const ORANGE: RGBColor = RGBColor(255, 140, 0);
@@ -85,7 +103,11 @@ fn initial_shape(data: &PlotData, path: &Path) -> PlotResult {
         .x_label_area_size(40)
         .y_label_area_size(50)
         .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
-    chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .draw()?;
     let pts: Vec<(f64, f64)> = data.initial.iter().map(|p| (p[0], p[1])).collect();
     chart.draw_series(LineSeries::new(pts.clone(), &BLUE))?;
     chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, BLUE.filled())))?;
@@ -104,7 +126,11 @@ fn right_end(data: &PlotData, path: &Path) -> PlotResult {
         .x_label_area_size(40)
         .y_label_area_size(50)
         .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
-    chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .draw()?;
     let pts: Vec<(f64, f64)> = data.series.iter().map(|r| (r[1], r[2])).collect();
     chart.draw_series(LineSeries::new(pts.clone(), &BLUE))?;
     let every = (pts.len() / 60).max(1);
@@ -117,23 +143,43 @@ fn right_end(data: &PlotData, path: &Path) -> PlotResult {
 fn snapshots(data: &PlotData, path: &Path) -> PlotResult {
     let root = SVGBackend::new(path, (900, 650)).into_drawing_area();
     root.fill(&WHITE)?;
-    let all = data.snapshots.iter().flat_map(|(_, s)| s.iter().copied()).chain(data.initial.iter().copied());
+    let all = data
+        .snapshots
+        .iter()
+        .flat_map(|(_, s)| s.iter().copied())
+        .chain(data.initial.iter().copied());
     let (xr, yr) = equal_bounds(all, 800.0, 530.0);
-    let t_end = data.snapshots.last().map_or(1.0, |s| s.0).max(f64::MIN_POSITIVE);
+    let t_end = data
+        .snapshots
+        .last()
+        .map_or(1.0, |s| s.0)
+        .max(f64::MIN_POSITIVE);
     let mut chart = ChartBuilder::on(&root)
-        .caption(format!("Chain motion, t = 0 to {t_end} s (blue to orange)"), ("sans-serif", 22))
+        .caption(
+            format!("Chain motion, t = 0 to {t_end} s (blue to orange)"),
+            ("sans-serif", 22),
+        )
         .margin(15)
         .x_label_area_size(40)
         .y_label_area_size(50)
         .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
-    chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .draw()?;
     for (t, nodes) in &data.snapshots {
         let color = blue_to_orange(t / t_end);
         chart.draw_series(LineSeries::new(nodes.iter().map(|p| (p[0], p[1])), &color))?;
     }
     let right: Vec<(f64, f64)> = data.series.iter().map(|r| (r[1], r[2])).collect();
     let every = (right.len() / 60).max(1);
-    chart.draw_series(right.iter().step_by(every).map(|&p| Circle::new(p, 2, BLUE)))?;
+    chart.draw_series(
+        right
+            .iter()
+            .step_by(every)
+            .map(|&p| Circle::new(p, 2, BLUE)),
+    )?;
     root.present()?;
     Ok(())
 }
@@ -146,21 +192,36 @@ fn time_panel(
     curves: &[(usize, &str, RGBColor)],
 ) -> PlotResult {
     let (t0, t1) = bounds(data.series.iter().map(|r| r[0]));
-    let (y0, y1) = bounds(data.series.iter().flat_map(|r| curves.iter().map(move |c| r[c.0])));
+    let (y0, y1) = bounds(
+        data.series
+            .iter()
+            .flat_map(|r| curves.iter().map(move |c| r[c.0])),
+    );
     let mut chart = ChartBuilder::on(area)
         .caption(caption, ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
         .build_cartesian_2d(t0..t1, y0..y1)?;
-    chart.configure_mesh().x_desc("t (s)").y_desc(y_desc).draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc(y_desc)
+        .draw()?;
     for &(col, label, color) in curves {
         chart
-            .draw_series(LineSeries::new(data.series.iter().map(|r| (r[0], r[col])), &color))?
+            .draw_series(LineSeries::new(
+                data.series.iter().map(|r| (r[0], r[col])),
+                &color,
+            ))?
             .label(label)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
     }
-    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
     Ok(())
 }
 

@@ -176,7 +176,9 @@ mod tests {
     /// Deterministic pseudo-random numbers in [-1, 1) (a linear congruential generator),
     /// so the test needs no extra crate.
     fn lcg(state: &mut u64) -> f64 {
-        *state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((*state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     }
 
@@ -191,7 +193,11 @@ mod tests {
             let mut dense = vec![vec![0.0; n]; n];
             for i in 0..n {
                 for j in i.saturating_sub(kl)..=(i + ku).min(n - 1) {
-                    let v = if i == j && i % 3 == 1 { 0.0 } else { lcg(&mut seed) };
+                    let v = if i == j && i % 3 == 1 {
+                        0.0
+                    } else {
+                        lcg(&mut seed)
+                    };
                     band.set(i, j, v);
                     dense[i][j] = v;
                 }

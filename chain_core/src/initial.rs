@@ -5,7 +5,7 @@ use crate::expr::{EvalError, Expr};
 use crate::kernel::GenericKernel;
 use crate::model::{EndMotion, Model};
 use crate::scene::{InitialSpec, SceneError};
-use crate::statics::{catenary, Catenary};
+use crate::statics::{Catenary, catenary};
 use crate::stepper::State;
 
 /// Position and velocity of a prescribed end at time t, from its Taylor coefficients.
@@ -38,11 +38,17 @@ pub fn initial_state(model: &Model, spec: &InitialSpec) -> Result<Initial, Scene
     let n = model.chain.links;
     let a = model.chain.link_length();
     let ends = |end: &EndMotion, key: &str| {
-        end_state(end, t).map_err(|e| SceneError::new(key, format!("cannot be evaluated at t = 0: {e}")))
+        end_state(end, t)
+            .map_err(|e| SceneError::new(key, format!("cannot be evaluated at t = 0: {e}")))
     };
     let (left_pos, left_vel) = ends(&model.left, "left")?;
     let (right_pos, right_vel) = ends(&model.right, "right")?;
-    for (key, v) in [("left", left_pos), ("left", left_vel), ("right", right_pos), ("right", right_vel)] {
+    for (key, v) in [
+        ("left", left_pos),
+        ("left", left_vel),
+        ("right", right_pos),
+        ("right", right_vel),
+    ] {
         if !v[0].is_finite() || !v[1].is_finite() {
             return Err(SceneError::new(key, "is not finite at t = 0"));
         }
@@ -50,28 +56,47 @@ pub fn initial_state(model: &Model, spec: &InitialSpec) -> Result<Initial, Scene
     let mut kernel = GenericKernel::new(n, 1);
     let (nodes, given_velocities, cat) = match spec {
         InitialSpec::Catenary => {
-            let c = catenary(&model.chain, left_pos, right_pos).map_err(|e| SceneError::new("initial.shape", e.to_string()))?;
+            let c = catenary(&model.chain, left_pos, right_pos)
+                .map_err(|e| SceneError::new("initial.shape", e.to_string()))?;
             (c.nodes.clone(), None, Some(c))
         }
         InitialSpec::Explicit { nodes, velocities } => {
             let tol = CONSISTENCY * a;
-            for (key, given, prescribed) in [("initial.x/y of node 1", nodes[0], left_pos), ("initial.x/y of the last node", nodes[n], right_pos)] {
+            for (key, given, prescribed) in [
+                ("initial.x/y of node 1", nodes[0], left_pos),
+                ("initial.x/y of the last node", nodes[n], right_pos),
+            ] {
                 let d = (given[0] - prescribed[0]).hypot(given[1] - prescribed[1]);
                 if d > tol {
-                    return Err(SceneError::new(key, format!("is {d} m from the prescribed end position ({}, {}) at t = 0", prescribed[0], prescribed[1])));
+                    return Err(SceneError::new(
+                        key,
+                        format!(
+                            "is {d} m from the prescribed end position ({}, {}) at t = 0",
+                            prescribed[0], prescribed[1]
+                        ),
+                    ));
                 }
             }
             for l in 0..n {
                 let len = (nodes[l + 1][0] - nodes[l][0]).hypot(nodes[l + 1][1] - nodes[l][1]);
                 if (len - a).abs() > tol {
-                    return Err(SceneError::new("initial.x/y", format!("link {} is {len} m long, not a = {a} m (Eq. 15)", l + 1)));
+                    return Err(SceneError::new(
+                        "initial.x/y",
+                        format!("link {} is {len} m long, not a = {a} m (Eq. 15)", l + 1),
+                    ));
                 }
             }
             if let Some(v) = velocities {
-                for (key, given, prescribed) in [("initial.vx/vy of node 1", v[0], left_vel), ("initial.vx/vy of the last node", v[n], right_vel)] {
+                for (key, given, prescribed) in [
+                    ("initial.vx/vy of node 1", v[0], left_vel),
+                    ("initial.vx/vy of the last node", v[n], right_vel),
+                ] {
                     let d = (given[0] - prescribed[0]).hypot(given[1] - prescribed[1]);
                     if d > tol {
-                        return Err(SceneError::new(key, format!("differs by {d} m/s from the prescribed end velocity at t = 0")));
+                        return Err(SceneError::new(
+                            key,
+                            format!("differs by {d} m/s from the prescribed end velocity at t = 0"),
+                        ));
                     }
                 }
                 for l in 0..n {
@@ -79,7 +104,10 @@ pub fn initial_state(model: &Model, spec: &InitialSpec) -> Result<Initial, Scene
                     let dv = [v[l + 1][0] - v[l][0], v[l + 1][1] - v[l][1]];
                     let rate = (d[0] * dv[0] + d[1] * dv[1]) / a;
                     if rate.abs() > tol {
-                        return Err(SceneError::new("initial.vx/vy", format!("link {} changes length at {rate} m/s (Eq. 16)", l + 1)));
+                        return Err(SceneError::new(
+                            "initial.vx/vy",
+                            format!("link {} changes length at {rate} m/s (Eq. 16)", l + 1),
+                        ));
                     }
                 }
             }
@@ -93,5 +121,12 @@ pub fn initial_state(model: &Model, spec: &InitialSpec) -> Result<Initial, Scene
             .impulse_velocities(a, &nodes, left_vel, right_vel)
             .map_err(|e| SceneError::new("initial", format!("no consistent velocities: {e}")))?,
     };
-    Ok(Initial { state: State { t, nodes, velocities }, catenary: cat })
+    Ok(Initial {
+        state: State {
+            t,
+            nodes,
+            velocities,
+        },
+        catenary: cat,
+    })
 }

@@ -135,7 +135,9 @@ impl Series {
 /// A kernel could not solve a subinterval.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum KernelError {
-    #[error("the subinterval's matrix is singular (elimination step {step}): the chain is taut or folded")]
+    #[error(
+        "the subinterval's matrix is singular (elimination step {step}): the chain is taut or folded"
+    )]
     Singular { step: usize },
 }
 
@@ -269,7 +271,10 @@ impl GenericKernel {
     ) -> Result<Vec<[f64; 2]>, KernelError> {
         let n = self.links;
         for l in 0..n {
-            self.dirs[l] = [(nodes[l + 1][0] - nodes[l][0]) / a, (nodes[l + 1][1] - nodes[l][1]) / a];
+            self.dirs[l] = [
+                (nodes[l + 1][0] - nodes[l][0]) / a,
+                (nodes[l + 1][1] - nodes[l][1]) / a,
+            ];
         }
         assemble(&mut self.lu, n, &self.dirs);
         self.lu.factor()?;
@@ -337,8 +342,10 @@ impl Kernel for GenericKernel {
                 // Known parts of the Cauchy products (34a-34d): r < j.
                 let mut cauchy = 0.0;
                 for r in 0..j {
-                    let fx = s.h[k1 * fl + r] - (2.0 * self.ax[k1 * fl + r] + self.ax[k0 * fl + r]) / 6.0;
-                    let fy = s.v[k1 * fl + r] - (2.0 * self.ay[k1 * fl + r] + self.ay[k0 * fl + r]) / 6.0;
+                    let fx = s.h[k1 * fl + r]
+                        - (2.0 * self.ax[k1 * fl + r] + self.ax[k0 * fl + r]) / 6.0;
+                    let fy = s.v[k1 * fl + r]
+                        - (2.0 * self.ay[k1 * fl + r] + self.ay[k0 * fl + r]) / 6.0;
                     cauchy += fx * db(j - r) - fy * da(j - r);
                 }
                 rc -= cauchy / a;

@@ -38,7 +38,10 @@ pub struct Range {
 
 impl Range {
     fn empty() -> Self {
-        Self { min: f64::INFINITY, max: f64::NEG_INFINITY }
+        Self {
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+        }
     }
     fn add(&mut self, v: f64) {
         self.min = self.min.min(v);
@@ -126,7 +129,13 @@ impl Stats {
             let tension = |f: [f64; 2]| (f[0] * d[0] + f[1] * d[1]) / len;
             let least = tension(forces[l]).min(tension(forces[l + 1]));
             if least < 0.0 {
-                let c = self.compression[l].get_or_insert(Compression { link: l + 1, first_t: t, last_t: t, min_force: least, t_of_min: t });
+                let c = self.compression[l].get_or_insert(Compression {
+                    link: l + 1,
+                    first_t: t,
+                    last_t: t,
+                    min_force: least,
+                    t_of_min: t,
+                });
                 c.last_t = t;
                 if least < c.min_force {
                     c.min_force = least;
@@ -166,7 +175,11 @@ fn beyond_reach<K: Kernel>(stepper: &Stepper<K>, length: f64) -> Option<f64> {
             let (mut lo, mut hi) = (prev, tau);
             for _ in 0..60 {
                 let mid = 0.5 * (lo + hi);
-                if chord(stepper, mid) > length { hi = mid } else { lo = mid }
+                if chord(stepper, mid) > length {
+                    hi = mid
+                } else {
+                    lo = mid
+                }
             }
             return Some(hi);
         }
@@ -176,7 +189,12 @@ fn beyond_reach<K: Kernel>(stepper: &Stepper<K>, length: f64) -> Option<f64> {
 }
 
 /// Runs `stepper` for `opts.duration`, handing each output row to `observer`.
-pub fn run<K: Kernel>(model: &Model, stepper: &mut Stepper<K>, opts: RunOptions, observer: &mut dyn Observer) -> Report {
+pub fn run<K: Kernel>(
+    model: &Model,
+    stepper: &mut Stepper<K>,
+    opts: RunOptions,
+    observer: &mut dyn Observer,
+) -> Report {
     let n = model.chain.links;
     let a = model.chain.link_length();
     let mut nodes = vec![[0.0; 2]; n + 1];
@@ -184,7 +202,12 @@ pub fn run<K: Kernel>(model: &Model, stepper: &mut Stepper<K>, opts: RunOptions,
     let mut stats = Stats {
         a,
         max_len_err: 0.0,
-        ends: EndForces { left_h: Range::empty(), left_v: Range::empty(), right_h: Range::empty(), right_v: Range::empty() },
+        ends: EndForces {
+            left_h: Range::empty(),
+            left_v: Range::empty(),
+            right_h: Range::empty(),
+            right_v: Range::empty(),
+        },
         compression: vec![None; n],
     };
     let rows = opts.rows();
@@ -229,7 +252,11 @@ pub fn run<K: Kernel>(model: &Model, stepper: &mut Stepper<K>, opts: RunOptions,
             stats.observe_geometry(&nodes);
             stats.observe_forces(t, &nodes, &forces);
             stats.observe_ends(&forces);
-            if let Err(e) = observer.row(&Row { t, nodes: &nodes, forces: &forces }) {
+            if let Err(e) = observer.row(&Row {
+                t,
+                nodes: &nodes,
+                forces: &forces,
+            }) {
                 error = Some(format!("writing output at t = {t} s: {e}"));
                 failed_at = Some(t);
                 break 'steps;

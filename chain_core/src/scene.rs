@@ -20,7 +20,10 @@ pub struct SceneError {
 
 impl SceneError {
     pub fn new(key: impl Into<String>, message: impl Into<String>) -> Self {
-        Self { key: key.into(), message: message.into() }
+        Self {
+            key: key.into(),
+            message: message.into(),
+        }
     }
 }
 
@@ -139,7 +142,10 @@ pub enum InitialSpec {
     Catenary,
     /// Given node positions (all N + 1 nodes), and velocities or none (then the
     /// minimum-kinetic-energy velocities consistent with the ends).
-    Explicit { nodes: Vec<[f64; 2]>, velocities: Option<Vec<[f64; 2]>> },
+    Explicit {
+        nodes: Vec<[f64; 2]>,
+        velocities: Option<Vec<[f64; 2]>>,
+    },
 }
 
 /// Step settings.
@@ -181,7 +187,10 @@ pub fn parse_scene(text: &str) -> Result<Scene, SceneError> {
         let at = e.span().map(|s| line_col(s.start));
         let msg = e.message().trim().to_string();
         match at {
-            Some((l, c)) => SceneError::new(format!("line {l}, column {c}"), format!("invalid TOML: {msg}")),
+            Some((l, c)) => SceneError::new(
+                format!("line {l}, column {c}"),
+                format!("invalid TOML: {msg}"),
+            ),
             None => SceneError::new("scene", format!("invalid TOML: {msg}")),
         }
     })?;
@@ -190,7 +199,11 @@ pub fn parse_scene(text: &str) -> Result<Scene, SceneError> {
         let inner = e.inner();
         let at = inner.span().map(|s| line_col(s.start));
         let msg = inner.message().trim().replace('\n', " ");
-        let key = if path == "." || path.is_empty() { "scene".to_string() } else { path };
+        let key = if path == "." || path.is_empty() {
+            "scene".to_string()
+        } else {
+            path
+        };
         match at {
             Some((l, _)) => SceneError::new(key, format!("{msg} (line {l})")),
             None => SceneError::new(key, msg),
@@ -200,24 +213,39 @@ pub fn parse_scene(text: &str) -> Result<Scene, SceneError> {
 }
 
 fn finite(key: &str, v: f64) -> Result<f64, SceneError> {
-    if v.is_finite() { Ok(v) } else { Err(SceneError::new(key, format!("must be a finite number, got {v}"))) }
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(SceneError::new(
+            key,
+            format!("must be a finite number, got {v}"),
+        ))
+    }
 }
 
 fn positive(key: &str, v: f64) -> Result<f64, SceneError> {
     finite(key, v)?;
-    if v > 0.0 { Ok(v) } else { Err(SceneError::new(key, format!("must be positive, got {v}"))) }
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(SceneError::new(key, format!("must be positive, got {v}")))
+    }
 }
 
 fn expression(key: &str, e: &ExprText) -> Result<Expr, SceneError> {
     if let ExprText::Number(v) = e {
         finite(key, *v)?;
     }
-    Expr::parse(&e.source(), &["t"]).map_err(|err| SceneError::new(key, format!("{err} in \"{}\"", e.source())))
+    Expr::parse(&e.source(), &["t"])
+        .map_err(|err| SceneError::new(key, format!("{err} in \"{}\"", e.source())))
 }
 
 fn node_list(key: &str, values: &[f64], n: usize) -> Result<Vec<f64>, SceneError> {
     if values.len() != n {
-        return Err(SceneError::new(key, format!("needs {n} values (one per node), got {}", values.len())));
+        return Err(SceneError::new(
+            key,
+            format!("needs {n} values (one per node), got {}", values.len()),
+        ));
     }
     for (i, v) in values.iter().enumerate() {
         finite(&format!("{key}[{i}]"), *v)?;
@@ -229,10 +257,16 @@ fn node_list(key: &str, values: &[f64], n: usize) -> Result<Vec<f64>, SceneError
 pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
     let c = &file.chain;
     if c.links < 2 {
-        return Err(SceneError::new("chain.links", format!("must be at least 2, got {}", c.links)));
+        return Err(SceneError::new(
+            "chain.links",
+            format!("must be at least 2, got {}", c.links),
+        ));
     }
     if c.links > 1_000_000 {
-        return Err(SceneError::new("chain.links", format!("must be at most 1000000, got {}", c.links)));
+        return Err(SceneError::new(
+            "chain.links",
+            format!("must be at most 1000000, got {}", c.links),
+        ));
     }
     let links = c.links as usize;
     let length = positive("chain.length", c.length)?;
@@ -240,27 +274,54 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
         Some(g) => {
             finite("chain.gravity", g)?;
             if g < 0.0 {
-                return Err(SceneError::new("chain.gravity", format!("must not be negative (it acts towards -Y), got {g}")));
+                return Err(SceneError::new(
+                    "chain.gravity",
+                    format!("must not be negative (it acts towards -Y), got {g}"),
+                ));
             }
             g
         }
         None => 9.81,
     };
     let mass_per_length = match (c.weight, c.mass) {
-        (Some(_), Some(_)) => return Err(SceneError::new("chain.mass", "give either chain.weight or chain.mass, not both")),
+        (Some(_), Some(_)) => {
+            return Err(SceneError::new(
+                "chain.mass",
+                "give either chain.weight or chain.mass, not both",
+            ));
+        }
         (Some(w), None) => {
             positive("chain.weight", w)?;
             if gravity == 0.0 {
-                return Err(SceneError::new("chain.weight", "with gravity = 0 the weight gives no mass: give chain.mass (kg/m)"));
+                return Err(SceneError::new(
+                    "chain.weight",
+                    "with gravity = 0 the weight gives no mass: give chain.mass (kg/m)",
+                ));
             }
             w / gravity
         }
         (None, Some(m)) => positive("chain.mass", m)?,
-        (None, None) => return Err(SceneError::new("chain.weight", "missing: give chain.weight (N/m) or chain.mass (kg/m)")),
+        (None, None) => {
+            return Err(SceneError::new(
+                "chain.weight",
+                "missing: give chain.weight (N/m) or chain.mass (kg/m)",
+            ));
+        }
     };
-    let chain = Chain { links, length, mass_per_length, gravity };
-    let left = EndMotion { x: expression("left.x", &file.left.x)?, y: expression("left.y", &file.left.y)? };
-    let right = EndMotion { x: expression("right.x", &file.right.x)?, y: expression("right.y", &file.right.y)? };
+    let chain = Chain {
+        links,
+        length,
+        mass_per_length,
+        gravity,
+    };
+    let left = EndMotion {
+        x: expression("left.x", &file.left.x)?,
+        y: expression("left.y", &file.left.y)?,
+    };
+    let right = EndMotion {
+        x: expression("right.x", &file.right.x)?,
+        y: expression("right.y", &file.right.y)?,
+    };
 
     let mut loads = Vec::new();
     for (i, l) in file.loads.iter().enumerate() {
@@ -269,24 +330,39 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
             None => (0..links).collect::<Vec<_>>(),
             Some(list) => {
                 if list.is_empty() {
-                    return Err(SceneError::new(format!("{key}.links"), "must list at least one link"));
+                    return Err(SceneError::new(
+                        format!("{key}.links"),
+                        "must list at least one link",
+                    ));
                 }
                 let mut ids = Vec::with_capacity(list.len());
                 for &k in list {
                     if k < 1 || k > links as i64 {
-                        return Err(SceneError::new(format!("{key}.links"), format!("link {k} is not in 1..={links}")));
+                        return Err(SceneError::new(
+                            format!("{key}.links"),
+                            format!("link {k} is not in 1..={links}"),
+                        ));
                     }
                     ids.push((k - 1) as usize);
                 }
                 ids.sort_unstable();
                 if ids.windows(2).any(|w| w[0] == w[1]) {
-                    return Err(SceneError::new(format!("{key}.links"), "lists a link more than once"));
+                    return Err(SceneError::new(
+                        format!("{key}.links"),
+                        "lists a link more than once",
+                    ));
                 }
                 ids
             }
         };
-        let q = l.q.as_ref().map(|e| expression(&format!("{key}.q"), e)).transpose()?;
-        let p = l.p.as_ref().map(|e| expression(&format!("{key}.p"), e)).transpose()?;
+        let q =
+            l.q.as_ref()
+                .map(|e| expression(&format!("{key}.q"), e))
+                .transpose()?;
+        let p =
+            l.p.as_ref()
+                .map(|e| expression(&format!("{key}.p"), e))
+                .transpose()?;
         if q.is_none() && p.is_none() {
             return Err(SceneError::new(key, "a load needs q or p"));
         }
@@ -295,7 +371,10 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
 
     let terms = file.solver.terms;
     if terms < 1 || terms > MAX_TERMS as i64 {
-        return Err(SceneError::new("solver.terms", format!("must be in 1..={MAX_TERMS}, got {terms}")));
+        return Err(SceneError::new(
+            "solver.terms",
+            format!("must be in 1..={MAX_TERMS}, got {terms}"),
+        ));
     }
     let step = positive("solver.step", file.solver.step)?;
     let duration = positive("output.duration", file.output.duration)?;
@@ -303,26 +382,47 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
     let node = match file.output.node {
         None => 4.min(links + 1) - 1,
         Some(k) if k >= 1 && k <= links as i64 + 1 => (k - 1) as usize,
-        Some(k) => return Err(SceneError::new("output.node", format!("node {k} is not in 1..={}", links + 1))),
+        Some(k) => {
+            return Err(SceneError::new(
+                "output.node",
+                format!("node {k} is not in 1..={}", links + 1),
+            ));
+        }
     };
 
     let initial = match &file.initial {
         None => InitialSpec::Catenary,
         Some(init) => {
-            let shape = init.shape.as_deref().unwrap_or(if init.x.is_some() { "explicit" } else { "catenary" });
+            let shape = init.shape.as_deref().unwrap_or(if init.x.is_some() {
+                "explicit"
+            } else {
+                "catenary"
+            });
             match shape {
                 "catenary" => {
-                    for (k, v) in [("x", &init.x), ("y", &init.y), ("vx", &init.vx), ("vy", &init.vy)] {
+                    for (k, v) in [
+                        ("x", &init.x),
+                        ("y", &init.y),
+                        ("vx", &init.vx),
+                        ("vy", &init.vy),
+                    ] {
                         if v.is_some() {
-                            return Err(SceneError::new(format!("initial.{k}"), "only with shape = \"explicit\""));
+                            return Err(SceneError::new(
+                                format!("initial.{k}"),
+                                "only with shape = \"explicit\"",
+                            ));
                         }
                     }
                     InitialSpec::Catenary
                 }
                 "explicit" => {
                     let nn = links + 1;
-                    let xs = init.x.as_ref().ok_or_else(|| SceneError::new("initial.x", "missing: explicit shape needs x and y"))?;
-                    let ys = init.y.as_ref().ok_or_else(|| SceneError::new("initial.y", "missing: explicit shape needs x and y"))?;
+                    let xs = init.x.as_ref().ok_or_else(|| {
+                        SceneError::new("initial.x", "missing: explicit shape needs x and y")
+                    })?;
+                    let ys = init.y.as_ref().ok_or_else(|| {
+                        SceneError::new("initial.y", "missing: explicit shape needs x and y")
+                    })?;
                     let xs = node_list("initial.x", xs, nn)?;
                     let ys = node_list("initial.y", ys, nn)?;
                     let nodes = xs.iter().zip(&ys).map(|(&x, &y)| [x, y]).collect();
@@ -333,22 +433,47 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
                             let vy = node_list("initial.vy", vy, nn)?;
                             Some(vx.iter().zip(&vy).map(|(&x, &y)| [x, y]).collect())
                         }
-                        (Some(_), None) => return Err(SceneError::new("initial.vy", "missing: give both vx and vy, or neither")),
-                        (None, Some(_)) => return Err(SceneError::new("initial.vx", "missing: give both vx and vy, or neither")),
+                        (Some(_), None) => {
+                            return Err(SceneError::new(
+                                "initial.vy",
+                                "missing: give both vx and vy, or neither",
+                            ));
+                        }
+                        (None, Some(_)) => {
+                            return Err(SceneError::new(
+                                "initial.vx",
+                                "missing: give both vx and vy, or neither",
+                            ));
+                        }
                     };
                     InitialSpec::Explicit { nodes, velocities }
                 }
                 other => {
-                    return Err(SceneError::new("initial.shape", format!("unknown shape \"{other}\": expected \"catenary\" or \"explicit\"")));
+                    return Err(SceneError::new(
+                        "initial.shape",
+                        format!("unknown shape \"{other}\": expected \"catenary\" or \"explicit\""),
+                    ));
                 }
             }
         }
     };
     Ok(Scene {
-        model: Model { chain, left, right, loads },
+        model: Model {
+            chain,
+            left,
+            right,
+            loads,
+        },
         initial,
-        solver: SolverSettings { terms: terms as usize, step },
-        output: OutputSettings { duration, interval, node },
+        solver: SolverSettings {
+            terms: terms as usize,
+            step,
+        },
+        output: OutputSettings {
+            duration,
+            interval,
+            node,
+        },
         file,
     })
 }

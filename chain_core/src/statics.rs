@@ -158,5 +158,9 @@ pub fn catenary(chain: &Chain, left: [f64; 2], right: [f64; 2]) -> Result<Catena
     for k in 0..=n {
         pin_forces.push([sign * u * p, (w + k as f64) * p]);
     }
-    Ok(Catenary { nodes, pin_forces, iterations })
+    Ok(Catenary {
+        nodes,
+        pin_forces,
+        iterations,
+    })
 }

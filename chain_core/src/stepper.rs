@@ -25,7 +25,11 @@ pub enum StepError {
     #[error("at t = {t} s: {source}")]
     Kernel { t: f64, source: KernelError },
     #[error("at t = {t} s: {what}: {source}")]
-    Expression { t: f64, what: String, source: EvalError },
+    Expression {
+        t: f64,
+        what: String,
+        source: EvalError,
+    },
     #[error("at t = {t} s: the solution is no longer finite")]
     NonFinite { t: f64 },
 }
@@ -41,16 +45,31 @@ struct TimeSeries {
 
 impl TimeSeries {
     fn new(expr: &Expr, what: &str, len: usize) -> Self {
-        Self { work: expr.work(len), expr: expr.clone(), what: what.to_string(), out: vec![0.0; len] }
+        Self {
+            work: expr.work(len),
+            expr: expr.clone(),
+            what: what.to_string(),
+            out: vec![0.0; len],
+        }
     }
     fn fill(&mut self, t0: f64, step: f64) -> Result<(), StepError> {
         self.expr
             .taylor_in_time(t0, step, &mut self.out, &mut self.work)
-            .map_err(|source| StepError::Expression { t: t0, what: self.what.clone(), source })?;
+            .map_err(|source| StepError::Expression {
+                t: t0,
+                what: self.what.clone(),
+                source,
+            })?;
         if self.out.iter().all(|v| v.is_finite()) {
             Ok(())
         } else {
-            Err(StepError::Expression { t: t0, what: self.what.clone(), source: EvalError::NonFinite { op: "the expression" } })
+            Err(StepError::Expression {
+                t: t0,
+                what: self.what.clone(),
+                source: EvalError::NonFinite {
+                    op: "the expression",
+                },
+            })
         }
     }
 }
@@ -108,16 +127,36 @@ impl<K: Kernel> Stepper<K> {
             .enumerate()
             .map(|(i, load)| LoadSeries {
                 links: load.links.clone(),
-                q: load.q.as_ref().map(|e| TimeSeries::new(e, &format!("loads[{i}].q"), m + 1)),
-                p: load.p.as_ref().map(|e| TimeSeries::new(e, &format!("loads[{i}].p"), m + 1)),
+                q: load
+                    .q
+                    .as_ref()
+                    .map(|e| TimeSeries::new(e, &format!("loads[{i}].q"), m + 1)),
+                p: load
+                    .p
+                    .as_ref()
+                    .map(|e| TimeSeries::new(e, &format!("loads[{i}].p"), m + 1)),
             })
             .collect();
         let constants = LinkConstants {
             link_length: model.chain.link_length(),
             mass_per_length: model.chain.mass_per_length,
-            gravity: if effects.self_weight { model.chain.gravity } else { 0.0 },
+            gravity: if effects.self_weight {
+                model.chain.gravity
+            } else {
+                0.0
+            },
         };
-        Self { kernel, constants, series, ends, loads, step, t_start: state.t, next: 0, solved: false }
+        Self {
+            kernel,
+            constants,
+            series,
+            ends,
+            loads,
+            step,
+            t_start: state.t,
+            next: 0,
+            solved: false,
+        }
     }
 
     /// Subinterval length T (s).
@@ -132,7 +171,11 @@ impl<K: Kernel> Stepper<K> {
 
     /// Index of the last solved subinterval.
     pub fn current(&self) -> Option<u64> {
-        if self.solved { Some(self.next - 1) } else { None }
+        if self.solved {
+            Some(self.next - 1)
+        } else {
+            None
+        }
     }
 
     /// The series of the last solved subinterval.
@@ -193,7 +236,8 @@ impl<K: Kernel> Stepper<K> {
                 if let Some(q) = &mut load.q {
                     q.fill(t0, step)?;
                     for &l in &load.links {
-                        for (dst, src) in self.series.q[l * fl..(l + 1) * fl].iter_mut().zip(&q.out) {
+                        for (dst, src) in self.series.q[l * fl..(l + 1) * fl].iter_mut().zip(&q.out)
+                        {
                             *dst += src;
                         }
                     }
@@ -201,7 +245,9 @@ impl<K: Kernel> Stepper<K> {
                 if let Some(pp) = &mut load.p {
                     pp.fill(t0, step)?;
                     for &l in &load.links {
-                        for (dst, src) in self.series.p[l * fl..(l + 1) * fl].iter_mut().zip(&pp.out) {
+                        for (dst, src) in
+                            self.series.p[l * fl..(l + 1) * fl].iter_mut().zip(&pp.out)
+                        {
                             *dst += src;
                         }
                     }
@@ -212,7 +258,14 @@ impl<K: Kernel> Stepper<K> {
         self.kernel
             .solve(&self.constants, &mut self.series)
             .map_err(|source| StepError::Kernel { t: t0, source })?;
-        let finite = self.series.x.iter().chain(&self.series.y).chain(&self.series.h).chain(&self.series.v).all(|v| v.is_finite());
+        let finite = self
+            .series
+            .x
+            .iter()
+            .chain(&self.series.y)
+            .chain(&self.series.h)
+            .chain(&self.series.v)
+            .all(|v| v.is_finite());
         if !finite {
             return Err(StepError::NonFinite { t: t0 });
         }
@@ -223,7 +276,10 @@ impl<K: Kernel> Stepper<K> {
 
     /// Dense output of the last solved subinterval at local time tau in [0, 1].
     pub fn dense(&self) -> Dense<'_> {
-        Dense { series: &self.series, constants: &self.constants }
+        Dense {
+            series: &self.series,
+            constants: &self.constants,
+        }
     }
 }
 
@@ -257,12 +313,21 @@ impl Dense<'_> {
     /// Node positions (m) at tau into `out` (N + 1 entries).
     pub fn positions(&self, tau: f64, out: &mut [[f64; 2]]) {
         for (k, o) in out.iter_mut().enumerate() {
-            *o = [horner(self.series.node_x(k), tau), horner(self.series.node_y(k), tau)];
+            *o = [
+                horner(self.series.node_x(k), tau),
+                horner(self.series.node_y(k), tau),
+            ];
         }
     }
 
     /// Positions (m), velocities (m/s) and accelerations (m/s^2) at tau.
-    pub fn kinematics(&self, tau: f64, pos: &mut [[f64; 2]], vel: &mut [[f64; 2]], acc: &mut [[f64; 2]]) {
+    pub fn kinematics(
+        &self,
+        tau: f64,
+        pos: &mut [[f64; 2]],
+        vel: &mut [[f64; 2]],
+        acc: &mut [[f64; 2]],
+    ) {
         let t = self.series.step;
         for k in 0..pos.len() {
             let hx = horner2(self.series.node_x(k), tau);
@@ -277,7 +342,10 @@ impl Dense<'_> {
     pub fn pin_forces(&self, tau: f64, out: &mut [[f64; 2]]) {
         let scale = self.force_scale();
         for (k, o) in out.iter_mut().enumerate() {
-            *o = [scale * horner(self.series.node_h(k), tau), scale * horner(self.series.node_v(k), tau)];
+            *o = [
+                scale * horner(self.series.node_h(k), tau),
+                scale * horner(self.series.node_v(k), tau),
+            ];
         }
     }
 

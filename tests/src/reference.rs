@@ -167,7 +167,14 @@ impl ReferenceChain {
     }
 
     /// Accelerations (full) and end support forces at (t, z, v) with the ends' kinematics given.
-    fn dynamics(&self, t: f64, z: &[[f64; 2]], v: &[[f64; 2]], le: &EndKinematics, re: &EndKinematics) -> Dynamics {
+    fn dynamics(
+        &self,
+        t: f64,
+        z: &[[f64; 2]],
+        v: &[[f64; 2]],
+        le: &EndKinematics,
+        re: &EndKinematics,
+    ) -> Dynamics {
         let n = self.links;
         let ni = self.n_int();
         let c = self.r() / 6.0;
@@ -217,13 +224,23 @@ impl ReferenceChain {
             r0[d] = ma[0][d] - d0[d] * lam_first - f[0][d];
             rn[d] = ma[n][d] + dn[d] * lam_last - f[n][d];
         }
-        Dynamics { acc, left_force: [-r0[0], -r0[1]], right_force: rn }
+        Dynamics {
+            acc,
+            left_force: [-r0[0], -r0[1]],
+            right_force: rn,
+        }
     }
 
     /// Minimise (v - w)^T M (v - w) over interior velocities subject to the velocity constraints,
     /// with the ends' velocities prescribed (vl, vr). `w` is a full-length vector (its end entries
     /// enter the metric: pass zeros for minimum kinetic energy, the prescribed values for a projection).
-    fn project_velocities_full(&self, z: &[[f64; 2]], w: &[[f64; 2]], vl: [f64; 2], vr: [f64; 2]) -> Vec<[f64; 2]> {
+    fn project_velocities_full(
+        &self,
+        z: &[[f64; 2]],
+        w: &[[f64; 2]],
+        vl: [f64; 2],
+        vr: [f64; 2],
+    ) -> Vec<[f64; 2]> {
         let n = self.links;
         let ni = self.n_int();
         let c = self.r() / 6.0;
@@ -291,7 +308,12 @@ impl ReferenceChain {
 
     /// Velocities closest to `guess` in the kinetic-energy metric that satisfy the velocity
     /// constraints with the ends' velocities at t (the ends' entries of `guess` are ignored).
-    pub fn project_velocities(&self, t: f64, nodes: &[[f64; 2]], guess: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    pub fn project_velocities(
+        &self,
+        t: f64,
+        nodes: &[[f64; 2]],
+        guess: &[[f64; 2]],
+    ) -> Vec<[f64; 2]> {
         let n = self.links;
         assert!(n >= 2 && nodes.len() == n + 1 && guess.len() == n + 1);
         let (vl, vr) = ((self.left)(t).vel, (self.right)(t).vel);
@@ -335,7 +357,9 @@ impl ReferenceChain {
     /// One classical RK4 step of size h on (x, v).
     fn rk4_step(&self, t: f64, h: f64, x: &mut [f64], v: &mut [f64]) {
         let m = x.len();
-        let axpy = |base: &[f64], k: &[f64], s: f64| -> Vec<f64> { (0..m).map(|i| base[i] + s * k[i]).collect() };
+        let axpy = |base: &[f64], k: &[f64], s: f64| -> Vec<f64> {
+            (0..m).map(|i| base[i] + s * k[i]).collect()
+        };
         let k1x = v.to_vec();
         let k1v = self.rhs(t, x, v);
         let x2 = axpy(x, &k1x, 0.5 * h);
@@ -356,7 +380,14 @@ impl ReferenceChain {
         }
     }
 
-    fn sample(&self, t: f64, x: &[f64], v: &[f64], le: &EndKinematics, re: &EndKinematics) -> Sample {
+    fn sample(
+        &self,
+        t: f64,
+        x: &[f64],
+        v: &[f64],
+        le: &EndKinematics,
+        re: &EndKinematics,
+    ) -> Sample {
         let n = self.links;
         let z = self.full(x, le.pos, re.pos);
         let vf = self.full(v, le.vel, re.vel);
@@ -374,14 +405,28 @@ impl ReferenceChain {
         }
         let marched = pins[n];
         pins[n] = dy.right_force;
-        Sample { t, nodes: z, velocities: vf, accelerations: dy.acc, pin_forces: pins, right_end_force_marched: marched }
+        Sample {
+            t,
+            nodes: z,
+            velocities: vf,
+            accelerations: dy.acc,
+            pin_forces: pins,
+            right_end_force_marched: marched,
+        }
     }
 
     /// Integrate from t0 with the given state, fixed step `h` (the step is shortened to land exactly on
     /// each sample time), and return a Sample at each of `times` (ascending, >= t0).
     /// The initial state is first made consistent (ends set to their prescribed values, positions and
     /// velocities projected onto the constraints), which leaves a consistent state unchanged.
-    pub fn integrate(&self, t0: f64, nodes: &[[f64; 2]], velocities: &[[f64; 2]], h: f64, times: &[f64]) -> Vec<Sample> {
+    pub fn integrate(
+        &self,
+        t0: f64,
+        nodes: &[[f64; 2]],
+        velocities: &[[f64; 2]],
+        h: f64,
+        times: &[f64],
+    ) -> Vec<Sample> {
         let n = self.links;
         assert!(n >= 2 && nodes.len() == n + 1 && velocities.len() == n + 1 && h > 0.0);
         let mut x: Vec<f64> = nodes[1..n].iter().flat_map(|p| [p[0], p[1]]).collect();
@@ -396,7 +441,11 @@ impl ReferenceChain {
             let mut i: u64 = 0;
             while t < target {
                 let next = start + (i + 1) as f64 * h;
-                let (step_end, last) = if next >= target - 1e-9 * h { (target, true) } else { (next, false) };
+                let (step_end, last) = if next >= target - 1e-9 * h {
+                    (target, true)
+                } else {
+                    (next, false)
+                };
                 let step = step_end - t;
                 self.rk4_step(t, step, &mut x, &mut v);
                 t = step_end;
@@ -459,7 +508,13 @@ impl ReferenceChain {
 /// tan(theta_k) = (V_k + V_{k+1}) / (2 H) = (V_1 + w a (k - 1/2)) / H; the two closure conditions
 /// sum a cos(theta_k) = dx, sum a sin(theta_k) = dy are solved for (H, V_1) by damped Newton.
 /// For self-tests only.
-pub fn static_catenary(links: usize, length: f64, weight_per_length: f64, left: [f64; 2], right: [f64; 2]) -> StaticCatenary {
+pub fn static_catenary(
+    links: usize,
+    length: f64,
+    weight_per_length: f64,
+    left: [f64; 2],
+    right: [f64; 2],
+) -> StaticCatenary {
     let n = links;
     let a = length / n as f64;
     let wa = weight_per_length * a;

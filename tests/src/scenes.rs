@@ -9,7 +9,11 @@ pub const LEFT: [f64; 2] = [0.0, 0.0];
 pub const RIGHT: [f64; 2] = [35.0, 23.0];
 
 pub fn fixed(p: [f64; 2]) -> Box<dyn Fn(f64) -> EndKinematics> {
-    Box::new(move |_| EndKinematics { pos: p, vel: [0.0; 2], acc: [0.0; 2] })
+    Box::new(move |_| EndKinematics {
+        pos: p,
+        vel: [0.0; 2],
+        acc: [0.0; 2],
+    })
 }
 
 /// Right end x = 30 + 5 cos(0.5 t), y = 20 + 3 cos(1.25 t).
@@ -21,7 +25,10 @@ pub fn moving_right(t: f64) -> EndKinematics {
     }
 }
 
-pub fn chain(left: Box<dyn Fn(f64) -> EndKinematics>, right: Box<dyn Fn(f64) -> EndKinematics>) -> ReferenceChain {
+pub fn chain(
+    left: Box<dyn Fn(f64) -> EndKinematics>,
+    right: Box<dyn Fn(f64) -> EndKinematics>,
+) -> ReferenceChain {
     ReferenceChain {
         links: N,
         length: L,

@@ -17,12 +17,23 @@ const REFERENCE_STEP: f64 = 5e-4;
 /// Runs the solver and the reference from the solver's initial state; returns the largest
 /// position difference (m) and the largest end-force difference relative to the run's
 /// largest end force.
-fn compare(text: &str, reference: &ReferenceChain, terms: Option<usize>, step: Option<f64>) -> (f64, f64) {
+fn compare(
+    text: &str,
+    reference: &ReferenceChain,
+    terms: Option<usize>,
+    step: Option<f64>,
+) -> (f64, f64) {
     let s = scene(text);
     let (init, report, rows) = solve(&s, terms, step);
     assert!(report.completed, "{:?}", report.error);
     let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
-    let samples = reference.integrate(0.0, &init.state.nodes, &init.state.velocities, REFERENCE_STEP, &times);
+    let samples = reference.integrate(
+        0.0,
+        &init.state.nodes,
+        &init.state.velocities,
+        REFERENCE_STEP,
+        &times,
+    );
     let scale = end_force_scale(&rows);
     let mut pos: f64 = 0.0;
     let mut force: f64 = 0.0;
@@ -37,18 +48,38 @@ fn compare(text: &str, reference: &ReferenceChain, terms: Option<usize>, step: O
 
 #[test]
 fn example1_seed_settings() {
-    let (pos, force) = compare(&example1(5, 0.0125, 10.0, 0.1), &scenes::moving_chain(), None, None);
-    assert!(pos < 1e-8 && force < 1e-7, "positions {pos} m, end forces {force}");
+    let (pos, force) = compare(
+        &example1(5, 0.0125, 10.0, 0.1),
+        &scenes::moving_chain(),
+        None,
+        None,
+    );
+    assert!(
+        pos < 1e-8 && force < 1e-7,
+        "positions {pos} m, end forces {force}"
+    );
 }
 
 #[test]
 fn example1_tight_settings() {
-    let (pos, force) = compare(&example1(5, 0.0125, 10.0, 0.1), &scenes::moving_chain(), Some(8), Some(0.005));
-    assert!(pos < 1e-8 && force < 1e-6, "positions {pos} m, end forces {force}");
+    let (pos, force) = compare(
+        &example1(5, 0.0125, 10.0, 0.1),
+        &scenes::moving_chain(),
+        Some(8),
+        Some(0.005),
+    );
+    assert!(
+        pos < 1e-8 && force < 1e-6,
+        "positions {pos} m, end forces {force}"
+    );
 }
 
 fn example2_text() -> String {
-    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/example2.toml")).unwrap()
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenes/example2.toml"
+    ))
+    .unwrap()
 }
 
 fn example2_reference() -> ReferenceChain {
@@ -66,13 +97,24 @@ fn example2_reference() -> ReferenceChain {
 #[test]
 fn example2_seed_settings() {
     let (pos, force) = compare(&example2_text(), &example2_reference(), None, None);
-    assert!(pos < 1e-8 && force < 1e-7, "positions {pos} m, end forces {force}");
+    assert!(
+        pos < 1e-8 && force < 1e-7,
+        "positions {pos} m, end forces {force}"
+    );
 }
 
 #[test]
 fn example2_tight_settings() {
-    let (pos, force) = compare(&example2_text(), &example2_reference(), Some(8), Some(0.005));
-    assert!(pos < 1e-8 && force < 1e-6, "positions {pos} m, end forces {force}");
+    let (pos, force) = compare(
+        &example2_text(),
+        &example2_reference(),
+        Some(8),
+        Some(0.005),
+    );
+    assert!(
+        pos < 1e-8 && force < 1e-6,
+        "positions {pos} m, end forces {force}"
+    );
 }
 
 /// Both ends moving, N = 7, other length, weight and gravity, ends starting with non-zero
@@ -121,7 +163,10 @@ fn both_moving_reference() -> ReferenceChain {
 #[test]
 fn both_ends_moving_other_chain() {
     let (pos, force) = compare(BOTH_MOVING, &both_moving_reference(), None, None);
-    assert!(pos < 1e-8 && force < 1e-6, "positions {pos} m, end forces {force}");
+    assert!(
+        pos < 1e-8 && force < 1e-6,
+        "positions {pos} m, end forces {force}"
+    );
 }
 
 /// The default initial velocities are the reference's minimum-kinetic-energy velocities
@@ -131,7 +176,12 @@ fn initial_velocities_have_minimum_kinetic_energy() {
     let s = scene(BOTH_MOVING);
     let init = chain_core::initial::initial_state(&s.model, &s.initial).unwrap();
     let theirs = both_moving_reference().min_kinetic_energy_velocities(0.0, &init.state.nodes);
-    assert!(init.state.velocities.iter().any(|v| v[0].abs() + v[1].abs() > 0.1));
+    assert!(
+        init.state
+            .velocities
+            .iter()
+            .any(|v| v[0].abs() + v[1].abs() > 0.1)
+    );
     let d = max_position_diff(&init.state.velocities, &theirs);
     assert!(d < 1e-12, "velocities differ by {d} m/s");
 }
@@ -143,13 +193,24 @@ fn interior_pin_forces_match() {
     let s = scene(&example1(8, 0.005, 4.0, 0.1));
     let (init, _, rows) = solve(&s, None, None);
     let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
-    let samples = scenes::moving_chain().integrate(0.0, &init.state.nodes, &init.state.velocities, REFERENCE_STEP, &times);
+    let samples = scenes::moving_chain().integrate(
+        0.0,
+        &init.state.nodes,
+        &init.state.velocities,
+        REFERENCE_STEP,
+        &times,
+    );
     let scale = end_force_scale(&rows);
     for (r, smp) in rows.iter().zip(&samples) {
         for k in 0..=10 {
             for c in 0..2 {
                 let d = (r.forces[k][c] - smp.pin_forces[k][c]).abs();
-                assert!(d < 1e-6 * scale, "t = {}: pin {} component {c}: {d} N", r.t, k + 1);
+                assert!(
+                    d < 1e-6 * scale,
+                    "t = {}: pin {} component {c}: {d} N",
+                    r.t,
+                    k + 1
+                );
             }
         }
     }
@@ -161,19 +222,24 @@ fn interior_pin_forces_match() {
 /// forces from virtual work.
 #[test]
 fn distributed_loads_match() {
-    let text = example1(8, 0.005, 6.0, 0.05) + "[[loads]]\nq = \"20*sin(0.7*t)\"\np = \"15 + 5*cos(t)\"\n";
+    let text =
+        example1(8, 0.005, 6.0, 0.05) + "[[loads]]\nq = \"20*sin(0.7*t)\"\np = \"15 + 5*cos(t)\"\n";
     let mut reference = scenes::moving_chain();
     reference.q = Box::new(|t: f64| 20.0 * (0.7 * t).sin());
     reference.p = Box::new(|t: f64| 15.0 + 5.0 * t.cos());
     let (pos, force) = compare(&text, &reference, None, None);
-    assert!(pos < 1e-8 && force < 1e-6, "positions {pos} m, end forces {force}");
+    assert!(
+        pos < 1e-8 && force < 1e-6,
+        "positions {pos} m, end forces {force}"
+    );
 }
 
 /// Loads on some links only, given as two groups that add on the links they share.
 #[test]
 fn per_link_loads_add_up() {
     let base = example1(6, 0.01, 3.0, 0.1);
-    let split = base.clone() + "[[loads]]\nlinks = [1, 2, 3, 4, 5]\nq = \"8*t\"\n[[loads]]\nlinks = [6, 7, 8, 9, 10]\nq = \"8*t\"\n";
+    let split = base.clone()
+        + "[[loads]]\nlinks = [1, 2, 3, 4, 5]\nq = \"8*t\"\n[[loads]]\nlinks = [6, 7, 8, 9, 10]\nq = \"8*t\"\n";
     let whole = base + "[[loads]]\nq = \"8*t\"\n";
     let (_, _, a) = solve(&scene(&split), None, None);
     let (_, _, b) = solve(&scene(&whole), None, None);

@@ -40,14 +40,23 @@ fn catenary_stays_at_rest() {
     assert!(report.completed, "{:?}", report.error);
     assert_eq!(rows.len(), 201);
     let cat = init.catenary.unwrap();
-    let scale = cat.pin_forces.iter().map(|f| f[0].abs().max(f[1].abs())).fold(0.0, f64::max);
+    let scale = cat
+        .pin_forces
+        .iter()
+        .map(|f| f[0].abs().max(f[1].abs()))
+        .fold(0.0, f64::max);
     for r in &rows {
         let moved = max_position_diff(&r.nodes, &cat.nodes);
         assert!(moved < 1e-9, "t = {}: moved {moved} m", r.t);
         for k in 0..=10 {
             for c in 0..2 {
                 let d = (r.forces[k][c] - cat.pin_forces[k][c]).abs();
-                assert!(d < 1e-8 * scale, "t = {}: pin force {} differs by {d} N", r.t, k + 1);
+                assert!(
+                    d < 1e-8 * scale,
+                    "t = {}: pin force {} differs by {d} N",
+                    r.t,
+                    k + 1
+                );
             }
         }
     }
@@ -55,7 +64,9 @@ fn catenary_stays_at_rest() {
 
 /// Deterministic pseudo-random numbers in [-1, 1).
 fn lcg(state: &mut u64) -> f64 {
-    *state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    *state = state
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     ((*state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
 }
 
@@ -64,7 +75,10 @@ fn lcg(state: &mut u64) -> f64 {
 fn energy(r: f64, g: f64, pos: &[[f64; 2]], vel: &[[f64; 2]]) -> f64 {
     let dot = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
     (0..pos.len() - 1)
-        .map(|k| r / 6.0 * (dot(vel[k], vel[k]) + dot(vel[k], vel[k + 1]) + dot(vel[k + 1], vel[k + 1])) + r * g * 0.5 * (pos[k][1] + pos[k + 1][1]))
+        .map(|k| {
+            r / 6.0 * (dot(vel[k], vel[k]) + dot(vel[k], vel[k + 1]) + dot(vel[k + 1], vel[k + 1]))
+                + r * g * 0.5 * (pos[k][1] + pos[k + 1][1])
+        })
         .sum()
 }
 
@@ -78,12 +92,24 @@ fn energy(r: f64, g: f64, pos: &[[f64; 2]], vel: &[[f64; 2]]) -> f64 {
 #[test]
 fn energy_is_conserved_with_fixed_ends() {
     let reference = scenes::fixed_chain();
-    let chain = chain_core::model::Chain { links: 10, length: 47.0, mass_per_length: 50.0 / 9.81, gravity: 9.81 };
+    let chain = chain_core::model::Chain {
+        links: 10,
+        length: 47.0,
+        mass_per_length: 50.0 / 9.81,
+        gravity: 9.81,
+    };
     let cat = catenary(&chain, [0.0, 0.0], [35.0, 23.0]).unwrap();
     let mut seed = 3;
-    let guess: Vec<[f64; 2]> = (0..11).map(|_| [3.0 * lcg(&mut seed), 3.0 * lcg(&mut seed)]).collect();
+    let guess: Vec<[f64; 2]> = (0..11)
+        .map(|_| [3.0 * lcg(&mut seed), 3.0 * lcg(&mut seed)])
+        .collect();
     let vel = reference.project_velocities(0.0, &cat.nodes, &guess);
-    let list = |f: &dyn Fn(usize) -> f64| (0..11).map(|k| format!("{:?}", f(k))).collect::<Vec<_>>().join(", ");
+    let list = |f: &dyn Fn(usize) -> f64| {
+        (0..11)
+            .map(|k| format!("{:?}", f(k)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     let text = format!(
         "{FIXED_ENDS}\n[initial]\nshape = \"explicit\"\nx = [{}]\ny = [{}]\nvx = [{}]\nvy = [{}]\n",
         list(&|k| cat.nodes[k][0]),
@@ -97,7 +123,10 @@ fn energy_is_conserved_with_fixed_ends() {
     let e_static = energy(r, 9.81, &cat.nodes, &vec![[0.0; 2]; 11]);
     let e0 = energy(r, 9.81, &init.state.nodes, &init.state.velocities);
     let excess = e0 - e_static;
-    assert!(excess > 10.0, "the perturbation must carry energy ({excess} J)");
+    assert!(
+        excess > 10.0,
+        "the perturbation must carry energy ({excess} J)"
+    );
     let mut stepper = Stepper::new(&s.model, GenericKernel::new(10, 12), &init.state, 0.01);
     let (mut p, mut v, mut acc) = (vec![[0.0; 2]; 11], vec![[0.0; 2]; 11], vec![[0.0; 2]; 11]);
     let mut worst: f64 = 0.0;
@@ -111,7 +140,10 @@ fn energy_is_conserved_with_fixed_ends() {
     let lowest = cat.nodes.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
     let total = e0 - 10.0 * r * 9.81 * lowest;
     assert!(worst < 1e-9 * total, "energy drift {worst} J of {total} J");
-    assert!(worst < 1e-8 * excess, "energy drift {worst} J of {excess} J above the static state");
+    assert!(
+        worst < 1e-8 * excess,
+        "energy drift {worst} J of {excess} J above the static state"
+    );
 }
 
 /// Right end x = 30 + 5 cos(0.5 t), y = 20 + 3 cos(1.25 t): the rate of the chain's
@@ -126,7 +158,12 @@ fn energy_rate_equals_support_power() {
     let r = s.model.chain.link_mass();
     let g = 9.81;
     let mut stepper = Stepper::new(&s.model, GenericKernel::new(10, 5), &init.state, 0.0125);
-    let (mut p, mut v, mut acc, mut f) = (vec![[0.0; 2]; 11], vec![[0.0; 2]; 11], vec![[0.0; 2]; 11], vec![[0.0; 2]; 11]);
+    let (mut p, mut v, mut acc, mut f) = (
+        vec![[0.0; 2]; 11],
+        vec![[0.0; 2]; 11],
+        vec![[0.0; 2]; 11],
+        vec![[0.0; 2]; 11],
+    );
     let dot = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
     let mut pairs = Vec::new();
     for _ in 0..800 {
@@ -139,7 +176,11 @@ fn energy_rate_equals_support_power() {
             let mut rate = 0.0;
             for k in 0..10 {
                 // d/dt of R/6 (|v_k|^2 + v_k.v_{k+1} + |v_{k+1}|^2) + R g (y_k + y_{k+1})/2
-                rate += r / 6.0 * (2.0 * dot(v[k], acc[k]) + dot(acc[k], v[k + 1]) + dot(v[k], acc[k + 1]) + 2.0 * dot(v[k + 1], acc[k + 1]));
+                rate += r / 6.0
+                    * (2.0 * dot(v[k], acc[k])
+                        + dot(acc[k], v[k + 1])
+                        + dot(v[k], acc[k + 1])
+                        + 2.0 * dot(v[k + 1], acc[k + 1]));
                 rate += r * g * 0.5 * (v[k][1] + v[k + 1][1]);
             }
             let power = dot(f[10], v[10]) - dot(f[0], v[0]);
@@ -149,7 +190,9 @@ fn energy_rate_equals_support_power() {
     let scale = pairs.iter().map(|p| p.1.abs()).fold(0.0, f64::max);
     assert!(scale > 100.0, "the supports must do work ({scale} W)");
     for (rate, power) in pairs {
-        assert!((rate - power).abs() < 1e-7 * scale, "dE/dt = {rate} W, support power = {power} W");
+        assert!(
+            (rate - power).abs() < 1e-7 * scale,
+            "dE/dt = {rate} W, support power = {power} W"
+        );
     }
 }
-

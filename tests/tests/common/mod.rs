@@ -2,10 +2,10 @@
 //! rows in memory, and compare with the reference integrator.
 #![allow(dead_code)]
 
-use chain_core::initial::{initial_state, Initial};
+use chain_core::initial::{Initial, initial_state};
 use chain_core::kernel::GenericKernel;
-use chain_core::run::{run, Observer, Report, Row, RunOptions};
-use chain_core::scene::{parse_scene, Scene};
+use chain_core::run::{Observer, Report, Row, RunOptions, run};
+use chain_core::scene::{Scene, parse_scene};
 use chain_core::stepper::Stepper;
 
 /// One stored output row.
@@ -23,7 +23,11 @@ pub struct Collect {
 
 impl Observer for Collect {
     fn row(&mut self, row: &Row) -> Result<(), String> {
-        self.rows.push(Stored { t: row.t, nodes: row.nodes.to_vec(), forces: row.forces.to_vec() });
+        self.rows.push(Stored {
+            t: row.t,
+            nodes: row.nodes.to_vec(),
+            forces: row.forces.to_vec(),
+        });
         Ok(())
     }
 }
@@ -34,21 +38,32 @@ pub fn scene(text: &str) -> Scene {
 }
 
 /// Runs a scene with its own settings, or with `terms`/`step` overridden.
-pub fn solve(scene: &Scene, terms: Option<usize>, step: Option<f64>) -> (Initial, Report, Vec<Stored>) {
-    let init = initial_state(&scene.model, &scene.initial).unwrap_or_else(|e| panic!("initial state: {e}"));
+pub fn solve(
+    scene: &Scene,
+    terms: Option<usize>,
+    step: Option<f64>,
+) -> (Initial, Report, Vec<Stored>) {
+    let init = initial_state(&scene.model, &scene.initial)
+        .unwrap_or_else(|e| panic!("initial state: {e}"));
     let m = terms.unwrap_or(scene.solver.terms);
     let t = step.unwrap_or(scene.solver.step);
     let kernel = GenericKernel::new(scene.model.chain.links, m);
     let mut stepper = Stepper::new(&scene.model, kernel, &init.state, t);
     let mut rows = Collect::default();
-    let opts = RunOptions { duration: scene.output.duration, interval: scene.output.interval };
+    let opts = RunOptions {
+        duration: scene.output.duration,
+        interval: scene.output.interval,
+    };
     let report = run(&scene.model, &mut stepper, opts, &mut rows);
     (init, report, rows.rows)
 }
 
 /// Largest coordinate difference between two node lists (m).
 pub fn max_position_diff(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
-    a.iter().zip(b).map(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs())).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs()))
+        .fold(0.0, f64::max)
 }
 
 /// Largest component difference of the end forces (nodes 1 and N+1) (N).

@@ -1,0 +1,272 @@
+//! The `chain` binary end to end: outputs, exit codes, errors, failed runs.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn chain() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_chain"))
+}
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// A fresh, empty directory under the target directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn read_csv(path: &Path) -> (String, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().to_string();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn example1_writes_every_output() {
+    let out = scratch("example1");
+    let status = chain()
+        .arg("run")
+        .arg(repo().join("scenes/example1.toml"))
+        .arg("--out")
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let (h, nodes) = read_csv(&out.join("nodes.csv"));
+    let expected: Vec<String> = std::iter::once("t".to_string())
+        .chain((1..=11).flat_map(|k| [format!("x{k}"), format!("y{k}")]))
+        .collect();
+    assert_eq!(h, expected.join(","));
+    let (h, forces) = read_csv(&out.join("forces.csv"));
+    let expected: Vec<String> = std::iter::once("t".to_string())
+        .chain((1..=11).flat_map(|k| [format!("H{k}"), format!("V{k}")]))
+        .collect();
+    assert_eq!(h, expected.join(","));
+    assert_eq!(nodes.len(), 101);
+    assert_eq!(forces.len(), 101);
+    for (i, (n, f)) in nodes.iter().zip(&forces).enumerate() {
+        assert_eq!(n.len(), 23);
+        assert_eq!(f.len(), 23);
+        assert_eq!(
+            n[0],
+            i as f64 * 0.1,
+            "output times are exact multiples of the interval"
+        );
+        assert_eq!(f[0], n[0]);
+    }
+    // The right support's force jumps at t = 0+ to about (448.63, 1003.48) N (physics notes).
+    assert!((forces[0][21] - 448.63).abs() < 0.01 && (forces[0][22] - 1003.48).abs() < 0.01);
+    let s = summary(&out);
+    assert_eq!(s["status"], "completed");
+    assert_eq!(s["completed"], true);
+    assert_eq!(s["subintervals"], 800);
+    assert_eq!(s["output_rows"], 101);
+    assert_eq!(s["model"]["links"], 10);
+    assert_eq!(s["solver"]["terms"], 5);
+    assert!(s["max_link_length_error_m"].as_f64().unwrap() < 1e-10);
+    assert!(s["solve_wall_time_s"].as_f64().unwrap() > 0.0);
+    assert_eq!(s["warnings"].as_array().unwrap().len(), 0);
+    for plot in [
+        "initial_shape.svg",
+        "right_end_trajectory.svg",
+        "snapshots.svg",
+        "end_forces.svg",
+        "node_displacement.svg",
+    ] {
+        let text = std::fs::read_to_string(out.join(plot)).unwrap();
+        assert!(
+            text.starts_with("<svg") && text.contains("polyline"),
+            "{plot}"
+        );
+    }
+}
+
+/// The CSV numbers are the solver's f64 values exactly (shortest round-trip formatting).
+#[test]
+fn csv_values_round_trip() {
+    let out = scratch("round_trip");
+    let scene = repo().join("scenes/example2.toml");
+    let status = chain()
+        .arg("run")
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .arg("--duration")
+        .arg("0.5")
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let (_, forces) = read_csv(&out.join("forces.csv"));
+    assert_eq!(forces.len(), 51);
+    // The same run in-process.
+    let s = chain_cli::load_scene(&scene).unwrap();
+    let init = chain_core::initial::initial_state(&s.model, &s.initial).unwrap();
+    let kernel = chain_core::kernel::GenericKernel::new(10, 5);
+    let mut stepper = chain_core::stepper::Stepper::new(&s.model, kernel, &init.state, 0.005);
+    struct Keep(Vec<Vec<[f64; 2]>>);
+    impl chain_core::run::Observer for Keep {
+        fn row(&mut self, row: &chain_core::run::Row) -> Result<(), String> {
+            self.0.push(row.forces.to_vec());
+            Ok(())
+        }
+    }
+    let mut keep = Keep(Vec::new());
+    chain_core::run::run(
+        &s.model,
+        &mut stepper,
+        chain_core::run::RunOptions {
+            duration: 0.5,
+            interval: 0.01,
+        },
+        &mut keep,
+    );
+    for (file_row, mem_row) in forces.iter().zip(&keep.0) {
+        for k in 0..11 {
+            assert_eq!(file_row[1 + 2 * k].to_bits(), mem_row[k][0].to_bits());
+            assert_eq!(file_row[2 + 2 * k].to_bits(), mem_row[k][1].to_bits());
+        }
+    }
+    // Example 2's compression is reported as warnings with times.
+    let s = summary(&out);
+    let warnings = s["warnings"].as_array().unwrap();
+    assert!(
+        !warnings.is_empty()
+            && warnings[0]
+                .as_str()
+                .unwrap()
+                .starts_with("compression: link")
+    );
+    assert_eq!(s["compression"][0]["first_t"], 0.0);
+}
+
+fn write_scene(dir: &Path, text: &str) -> PathBuf {
+    let p = dir.join("scene.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+const EXAMPLE1: &str = include_str!("../../scenes/example1.toml");
+
+#[test]
+fn bad_scene_is_one_line_and_exit_2() {
+    let dir = scratch("bad_scene");
+    let scene = write_scene(&dir, &EXAMPLE1.replace("links = 10", "links = 1"));
+    let out = chain()
+        .arg("run")
+        .arg(&scene)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("error: ") && err.contains("scene.toml: chain.links: must be at least 2"),
+        "{err}"
+    );
+    assert!(
+        !dir.join("out").exists(),
+        "nothing is written for an invalid scene"
+    );
+
+    let missing = chain()
+        .arg("run")
+        .arg(dir.join("nope.toml"))
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(
+        String::from_utf8(missing.stderr)
+            .unwrap()
+            .contains("cannot read the scene")
+    );
+
+    let scene = write_scene(&dir, EXAMPLE1);
+    let bad_duration = chain()
+        .arg("run")
+        .arg(&scene)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .arg("--duration")
+        .arg("-3")
+        .output()
+        .unwrap();
+    assert_eq!(bad_duration.status.code(), Some(2));
+    assert!(
+        String::from_utf8(bad_duration.stderr)
+            .unwrap()
+            .contains("--duration: must be a positive")
+    );
+}
+
+/// The right end moves away until the ends are 47 m apart at
+/// t* = (sqrt(47^2 - 23^2) - 35) / 10 = 0.598780...: the run stops there with an error
+/// naming the time, keeps the rows before it and marks the summary as failed.
+#[test]
+fn ends_beyond_reach_stop_the_run_and_keep_rows() {
+    let dir = scratch("beyond_reach");
+    let text = EXAMPLE1
+        .replace("\"30 + 5*cos(0.5*t)\"", "\"35 + 10*t\"")
+        .replace("\"20 + 3*cos(1.25*t)\"", "23");
+    let scene = write_scene(&dir, &text);
+    let out = chain()
+        .arg("run")
+        .arg(&scene)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    let t_star = ((47.0f64 * 47.0 - 23.0 * 23.0).sqrt() - 35.0) / 10.0;
+    assert!(err.contains("farther apart than the chain length"), "{err}");
+    let s = summary(&dir.join("out"));
+    assert_eq!(s["status"], "failed");
+    let failed_at = s["failed_at_s"].as_f64().unwrap();
+    assert!(
+        (failed_at - t_star).abs() < 1e-9,
+        "failed at {failed_at}, expected {t_star}"
+    );
+    assert!(err.contains(&format!("t = {failed_at} s")), "{err}");
+    let (_, rows) = read_csv(&dir.join("out/nodes.csv"));
+    assert_eq!(rows.len(), 6, "rows at t = 0..0.5 are kept");
+    assert!(dir.join("out/end_forces.svg").exists());
+}
+
+/// A straight, folded explicit shape (all links collinear) makes the matrix singular at
+/// t = 0: the run reports it with the time.
+#[test]
+fn singular_system_is_reported() {
+    let dir = scratch("singular");
+    let text = "[chain]\nlinks = 3\nlength = 3.0\nweight = 10\n[left]\nx = 0\ny = 0\n[right]\nx = 1\ny = 0\n[initial]\nx = [0, 1, 2, 1]\ny = [0, 0, 0, 0]\n[solver]\nterms = 3\nstep = 0.01\n[output]\nduration = 1\ninterval = 0.1\n";
+    let scene = write_scene(&dir, text);
+    let out = chain()
+        .arg("run")
+        .arg(&scene)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("at t = 0 s") && err.contains("singular"),
+        "{err}"
+    );
+    assert_eq!(summary(&dir.join("out"))["status"], "failed");
+}
