@@ -6,9 +6,9 @@
 //! `tan(theta_k) = (V_1 + (k - 1/2) P) / H`, with theta_k the angle of link k and V_1 the
 //! vertical pin force at node 1. Two closure equations,
 //! `sum a cos(theta_k) = x_{N+1} - x_1` and `sum a sin(theta_k) = y_{N+1} - y_1`, fix
-//! (H, V_1). They are solved by Newton's method in the scaled unknowns u = H/P,
-//! w = V_1/P (the shape does not depend on P), from the continuous catenary as the first
-//! guess.
+//! (H, V_1). They are solved in the scaled unknowns u = H/P, w = V_1/P (the shape does
+//! not depend on P): a bracketed search along the curve that closes the vertical span,
+//! which cannot fail for any N or geometry, then Newton's method in (u, w) to round-off.
 
 use crate::model::Chain;
 
@@ -36,7 +36,13 @@ pub enum StaticsError {
         "the ends are vertically aligned at t = 0: the catenary has no horizontal force; give explicit initial positions"
     )]
     VerticallyAligned,
-    #[error("the catenary iteration did not converge (residual {residual} m)")]
+    #[error(
+        "no hanging shape with every link in tension exists for {links} links between these ends (the links are too long for the chord): give explicit initial positions or more links"
+    )]
+    TooSlack { links: usize },
+    #[error(
+        "the catenary iteration did not converge (residual {residual} m): the chain hangs almost vertically for these ends; give explicit initial positions"
+    )]
     NoConvergence { residual: f64 },
 }
 
@@ -58,32 +64,95 @@ fn closure(n: usize, a: f64, u: f64, w: f64, dx: f64, dy: f64) -> ([f64; 2], [[f
     ([fx, fy], jac)
 }
 
-/// The continuous catenary's (u, w) for the same ends, the first Newton guess.
-/// With xi = dx / (2 c) (c the catenary parameter), `sinh(xi)/xi = sqrt(L^2 - dy^2)/dx`.
-fn continuous_guess(length: f64, a: f64, dx: f64, dy: f64) -> (f64, f64) {
-    let r = (length * length - dy * dy).sqrt() / dx;
-    let f = |xi: f64| xi.sinh() - r * xi;
-    let mut xi = if r < 3.0 {
-        (6.0 * (r - 1.0)).sqrt()
-    } else {
-        (2.0 * r).ln() + (2.0 * r).ln().ln().max(0.0)
-    };
-    xi = xi.max(1e-8);
-    while f(xi) < 0.0 && xi < 700.0 {
-        xi *= 2.0;
-    }
-    // f is convex on xi > 0, so Newton from the right of the root decreases monotonically.
+/// Safeguarded Newton on a monotone increasing function `f` with `f(lo) < 0 < f(hi)`:
+/// a Newton step is taken when it stays inside the bracket, else the bracket is bisected.
+fn monotone_root(f: impl Fn(f64) -> (f64, f64), mut lo: f64, mut hi: f64) -> f64 {
+    let mut x = 0.5 * (lo + hi);
     for _ in 0..200 {
-        let step = f(xi) / (xi.cosh() - r);
-        xi -= step;
-        if step.abs() <= 1e-15 * xi {
-            break;
+        let (fx, dfx) = f(x);
+        if fx == 0.0 {
+            return x;
         }
+        if fx < 0.0 {
+            lo = x;
+        } else {
+            hi = x;
+        }
+        let newton = x - fx / dfx;
+        let next = if dfx > 0.0 && newton > lo && newton < hi {
+            newton
+        } else {
+            0.5 * (lo + hi)
+        };
+        if (next - x).abs() <= 1e-16 * x.abs().max(1.0) || hi - lo <= 1e-16 * hi.abs().max(1.0) {
+            return next;
+        }
+        x = next;
     }
-    let c = dx / (2.0 * xi);
-    let eta = (dy / (2.0 * c * xi.sinh())).asinh();
-    let u = c / a;
-    (u, u * (eta - xi).sinh())
+    x
+}
+
+/// For a given u = H/P > 0, the w = V_1/P that closes the vertical span: the vertical
+/// closure `sum a m_k / rho_k = dy` (m_k = w + k - 1/2) increases strictly with w from -L
+/// to L, so it has one root for |dy| < L.
+fn vertical_closure(n: usize, a: f64, u: f64, dy: f64) -> f64 {
+    let g = |w: f64| {
+        let (mut f, mut df) = (-dy, 0.0);
+        for k in 0..n {
+            let m = w + k as f64 + 0.5;
+            let rho = u.hypot(m);
+            f += a * m / rho;
+            df += a * u * u / (rho * rho * rho);
+        }
+        (f, df)
+    };
+    let (mut lo, mut hi) = (-0.5 * n as f64 - 1.0, -0.5 * n as f64 + 1.0);
+    let mut widen = 1.0;
+    while g(lo).0 > 0.0 {
+        lo -= widen;
+        widen *= 2.0;
+    }
+    widen = 1.0;
+    while g(hi).0 < 0.0 {
+        hi += widen;
+        widen *= 2.0;
+    }
+    monotone_root(g, lo, hi)
+}
+
+/// The (u, w) of the hanging chain: along the curve w(u) that closes the vertical span,
+/// the horizontal span grows with u (a tauter chain reaches farther) towards
+/// sqrt(L^2 - dy^2) > dx, so a bracketed one-dimensional root search on ln u finds it;
+/// [`catenary`] then polishes it with Newton in (u, w). As u -> 0 the span tends to that
+/// of the links left over by the vertical closure; when that alone exceeds dx (few, long
+/// links between close ends), no equilibrium with every link in tension exists.
+fn bracketed_solution(n: usize, a: f64, dx: f64, dy: f64) -> Result<(f64, f64), StaticsError> {
+    let span = |ln_u: f64| {
+        let u = ln_u.exp();
+        let w = vertical_closure(n, a, u, dy);
+        let (f, j) = closure(n, a, u, w, dx, dy);
+        // Total derivative along the curve w(u), times du/d(ln u) = u.
+        let d = (j[0][0] - j[0][1] * j[1][0] / j[1][1]) * u;
+        (f[0], d)
+    };
+    let (mut lo, mut hi) = (-1.0f64, 1.0f64);
+    while span(lo).0 > 0.0 {
+        if lo < -600.0 {
+            return Err(StaticsError::TooSlack { links: n });
+        }
+        lo -= 4.0;
+    }
+    while span(hi).0 < 0.0 {
+        if hi > 600.0 {
+            return Err(StaticsError::NoConvergence {
+                residual: span(hi).0.abs(),
+            });
+        }
+        hi += 4.0;
+    }
+    let ln_u = monotone_root(span, lo, hi);
+    let u = ln_u.exp();
+    Ok((u, vertical_closure(n, a, u, dy)))
 }
 
 /// Static catenary of `chain` hanging from `left` (node 1) to `right` (node N+1).
@@ -105,7 +174,7 @@ pub fn catenary(chain: &Chain, left: [f64; 2], right: [f64; 2]) -> Result<Catena
     }
     // Solve the mirrored problem with dx > 0; H changes sign with dx.
     let dx = dx_signed.abs();
-    let (mut u, mut w) = continuous_guess(length, a, dx, dy);
+    let (mut u, mut w) = bracketed_solution(n, a, dx, dy)?;
     let tol = 1e-14 * length;
     let norm = |f: [f64; 2]| f[0].hypot(f[1]);
     let (mut f, mut jac) = closure(n, a, u, w, dx, dy);
