@@ -22,6 +22,8 @@ pub struct BandLu {
     ab: Vec<f64>,
     width: usize,
     pivots: Vec<usize>,
+    /// Reciprocals of U's diagonal, so back-substitution multiplies instead of dividing.
+    inv_diag: Vec<f64>,
     factored: bool,
 }
 
@@ -43,6 +45,7 @@ impl BandLu {
             ab: vec![0.0; n * width],
             width,
             pivots: vec![0; n],
+            inv_diag: vec![0.0; n],
             factored: false,
         }
     }
@@ -109,16 +112,22 @@ impl BandLu {
                     self.ab.swap(a, b);
                 }
             }
-            let d = self.ab[self.idx(i, i)];
+            let inv = 1.0 / self.ab[self.idx(i, i)];
+            self.inv_diag[i] = inv;
+            let w = self.width;
+            // Row i's entries right of the diagonal, columns i+1..=last_col.
+            let count = last_col - i;
             for r in i + 1..=last_row {
                 let ri = self.idx(r, i);
-                let l = self.ab[ri] / d;
+                let l = self.ab[ri] * inv;
                 self.ab[ri] = l;
                 if l != 0.0 {
-                    for j in i + 1..=last_col {
-                        let rj = self.idx(r, j);
-                        let ij = self.idx(i, j);
-                        self.ab[rj] -= l * self.ab[ij];
+                    // Row r's column i+1 sits at offset (i + 1 + kl - r) in its row.
+                    let (upper, lower) = self.ab.split_at_mut(r * w);
+                    let pivot_row = &upper[i * w + kl + 1..i * w + kl + 1 + count];
+                    let start = i + 1 + kl - r;
+                    for (dst, &src) in lower[start..start + count].iter_mut().zip(pivot_row) {
+                        *dst -= l * src;
                     }
                 }
             }
@@ -145,13 +154,16 @@ impl BandLu {
                 }
             }
         }
-        // Backward with U (kl + ku super-diagonals).
+        // Backward with U (kl + ku super-diagonals), row by row.
+        let w = self.width;
         for i in (0..n).rev() {
+            let count = (kl + ku).min(n - 1 - i);
+            let row = &self.ab[i * w + kl + 1..i * w + kl + 1 + count];
             let mut s = b[i];
-            for j in i + 1..=(i + kl + ku).min(n - 1) {
-                s -= self.ab[self.idx(i, j)] * b[j];
+            for (&u, &x) in row.iter().zip(&b[i + 1..i + 1 + count]) {
+                s -= u * x;
             }
-            b[i] = s / self.ab[self.idx(i, i)];
+            b[i] = s * self.inv_diag[i];
         }
     }
 
