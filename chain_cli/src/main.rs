@@ -45,8 +45,12 @@ fn main() -> ExitCode {
                 progress: true,
             };
             match chain_cli::run(&opts) {
-                Ok(summary) if summary.completed => ExitCode::SUCCESS,
+                Ok(summary) if summary.completed => {
+                    warn(&summary);
+                    ExitCode::SUCCESS
+                }
                 Ok(summary) => {
+                    warn(&summary);
                     eprintln!(
                         "error: {}",
                         summary.error.as_deref().unwrap_or("the run failed")
@@ -59,5 +63,12 @@ fn main() -> ExitCode {
                 }
             }
         }
+    }
+}
+
+/// Repeats the run's warnings (also in summary.json) on stderr.
+fn warn(outcome: &chain_cli::Outcome) {
+    for w in &outcome.report.warnings {
+        eprintln!("warning: {w}");
     }
 }

@@ -9,12 +9,14 @@ use chain_core::initial::initial_state;
 use chain_core::kernel::GenericKernel;
 use chain_core::scene::parse_scene;
 use chain_core::stepper::Stepper;
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 
 const EXAMPLE1: &str = include_str!("../../scenes/example1.toml");
 
 fn example1_with(terms: usize, step: f64) -> String {
-    EXAMPLE1.replace("terms = 5", &format!("terms = {terms}")).replace("step = 0.0125", &format!("step = {step}"))
+    EXAMPLE1
+        .replace("terms = 5", &format!("terms = {terms}"))
+        .replace("step = 0.0125", &format!("step = {step}"))
 }
 
 fn bench(c: &mut Criterion) {
@@ -24,7 +26,14 @@ fn bench(c: &mut Criterion) {
         let init = initial_state(&scene.model, &scene.initial).unwrap();
         c.bench_function(&format!("subinterval N={links} M={terms}"), |b| {
             b.iter_batched_ref(
-                || Stepper::new(&scene.model, GenericKernel::new(links, terms), &init.state, 0.0125),
+                || {
+                    Stepper::new(
+                        &scene.model,
+                        GenericKernel::new(links, terms),
+                        &init.state,
+                        0.0125,
+                    )
+                },
                 |stepper| stepper.advance().unwrap(),
                 BatchSize::SmallInput,
             )
@@ -36,7 +45,12 @@ fn bench(c: &mut Criterion) {
         let init = initial_state(&scene.model, &scene.initial).unwrap();
         group.bench_function(format!("M={terms} T={step}"), |b| {
             b.iter(|| {
-                let mut stepper = Stepper::new(&scene.model, GenericKernel::new(10, terms), &init.state, step);
+                let mut stepper = Stepper::new(
+                    &scene.model,
+                    GenericKernel::new(10, terms),
+                    &init.state,
+                    step,
+                );
                 for _ in 0..steps {
                     stepper.advance().unwrap();
                 }

@@ -107,18 +107,26 @@ impl RunOptions {
     }
 }
 
+/// Link-length error (relative to a) past which a run is reported as losing accuracy.
+pub const LENGTH_ERROR_WARNING: f64 = 1e-6;
+
 struct Stats {
     a: f64,
     max_len_err: f64,
+    /// First time the link-length error passed LENGTH_ERROR_WARNING a.
+    drift_at: Option<f64>,
     ends: EndForces,
     compression: Vec<Option<Compression>>,
 }
 
 impl Stats {
-    fn observe_geometry(&mut self, nodes: &[[f64; 2]]) {
+    fn observe_geometry(&mut self, t: f64, nodes: &[[f64; 2]]) {
         for w in nodes.windows(2) {
             let len = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
             self.max_len_err = self.max_len_err.max((len - self.a).abs());
+        }
+        if self.drift_at.is_none() && self.max_len_err > LENGTH_ERROR_WARNING * self.a {
+            self.drift_at = Some(t);
         }
     }
     /// Link force at both ends of each link: the pin force along the link direction.
@@ -150,6 +158,15 @@ impl Stats {
         self.ends.left_v.add(forces[0][1]);
         self.ends.right_h.add(forces[n][0]);
         self.ends.right_v.add(forces[n][1]);
+    }
+}
+
+/// A number for a message: plain when of ordinary size, else in exponent form.
+fn readable(v: f64) -> String {
+    if v == 0.0 || (1e-4..1e12).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
     }
 }
 
@@ -202,6 +219,7 @@ pub fn run<K: Kernel>(
     let mut stats = Stats {
         a,
         max_len_err: 0.0,
+        drift_at: None,
         ends: EndForces {
             left_h: Range::empty(),
             left_v: Range::empty(),
@@ -237,7 +255,7 @@ pub fn run<K: Kernel>(
             let dense = stepper.dense();
             dense.positions(0.0, &mut nodes);
             dense.pin_forces(0.0, &mut forces);
-            stats.observe_geometry(&nodes);
+            stats.observe_geometry(t0, &nodes);
             stats.observe_forces(t0, &nodes, &forces);
         }
         while next_row < rows {
@@ -249,7 +267,7 @@ pub fn run<K: Kernel>(
             let dense = stepper.dense();
             dense.positions(tau, &mut nodes);
             dense.pin_forces(tau, &mut forces);
-            stats.observe_geometry(&nodes);
+            stats.observe_geometry(t, &nodes);
             stats.observe_forces(t, &nodes, &forces);
             stats.observe_ends(&forces);
             if let Err(e) = observer.row(&Row {
@@ -279,7 +297,17 @@ pub fn run<K: Kernel>(
     for c in &compression {
         warnings.push(format!(
             "compression: link {} carries a negative link force between t = {} s and t = {} s (most negative {} N at t = {} s); a real chain would go slack",
-            c.link, c.first_t, c.last_t, c.min_force, c.t_of_min
+            c.link,
+            c.first_t,
+            c.last_t,
+            readable(c.min_force),
+            c.t_of_min
+        ));
+    }
+    if let Some(t) = stats.drift_at {
+        warnings.push(format!(
+            "accuracy: a link's length is off by more than {LENGTH_ERROR_WARNING:e} a from t = {t} s on (largest error {:e} m): the step is too long for this motion; reduce solver.step or raise solver.terms",
+            stats.max_len_err
         ));
     }
     Report {

@@ -30,7 +30,9 @@ pub enum StepError {
         what: String,
         source: EvalError,
     },
-    #[error("at t = {t} s: the solution is no longer finite")]
+    #[error(
+        "at t = {t} s: the solution is no longer finite (the series diverged: reduce solver.step or raise solver.terms)"
+    )]
     NonFinite { t: f64 },
 }
 
