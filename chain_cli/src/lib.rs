@@ -115,12 +115,13 @@ impl Observer for Writers {
     fn row(&mut self, row: &Row) -> Result<(), String> {
         write_row(&mut self.nodes, row.t, row.nodes).map_err(|e| format!("nodes.csv: {e}"))?;
         write_row(&mut self.forces, row.t, row.forces).map_err(|e| format!("forces.csv: {e}"))?;
-        if self.row_index % self.series_stride == 0 {
+        if self.row_index.is_multiple_of(self.series_stride) {
             self.plot.record(row);
         }
-        if self.row_index % self.snapshot_stride == 0 {
+        if self.row_index.is_multiple_of(self.snapshot_stride) {
             self.plot.snapshot(row);
         }
+        self.plot.remember(row);
         self.row_index += 1;
         Ok(())
     }
@@ -246,6 +247,7 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
             error.get_or_insert(format!("{}: {e}", p.display()));
         }
     }
+    writers.plot.finish();
     if let Err(e) = plots::draw_all(&writers.plot, &args.out) {
         error.get_or_insert(format!("plots: {e}"));
     }

@@ -14,6 +14,8 @@ pub struct PlotData {
     /// t, right end (x, y), left (H1, V1), right (H, V), plotted node (x, y).
     pub series: Vec<[f64; 9]>,
     pub snapshots: Vec<(f64, Vec<[f64; 2]>)>,
+    /// The last row seen, so the snapshots end at the end of the run.
+    pub last: Option<(f64, Vec<[f64; 2]>)>,
 }
 
 impl PlotData {
@@ -23,6 +25,7 @@ impl PlotData {
             node,
             series: Vec::new(),
             snapshots: Vec::new(),
+            last: None,
         }
     }
     pub fn record(&mut self, row: &Row) {
@@ -38,6 +41,24 @@ impl PlotData {
     }
     pub fn snapshot(&mut self, row: &Row) {
         self.snapshots.push((row.t, row.nodes.to_vec()));
+    }
+    /// Keeps the latest row (buffer reused: no allocation per row).
+    pub fn remember(&mut self, row: &Row) {
+        match &mut self.last {
+            Some((t, nodes)) => {
+                *t = row.t;
+                nodes.copy_from_slice(row.nodes);
+            }
+            None => self.last = Some((row.t, row.nodes.to_vec())),
+        }
+    }
+    /// Appends the last row to the snapshots if it is not the last one already.
+    pub fn finish(&mut self) {
+        if let Some((t, nodes)) = self.last.take()
+            && self.snapshots.last().is_none_or(|s| s.0 < t)
+        {
+            self.snapshots.push((t, nodes));
+        }
     }
 }
 
@@ -230,12 +251,14 @@ fn end_forces(data: &PlotData, path: &Path) -> PlotResult {
     let root = SVGBackend::new(path, (900, 800)).into_drawing_area();
     root.fill(&WHITE)?;
     let panels = root.split_evenly((2, 1));
+    let last = data.initial.len();
+    let (h, v) = (format!("H{last}"), format!("V{last}"));
     time_panel(
         &panels[0],
-        "Right end: the support pushes the chain with (H, V)",
+        &format!("Right end: the support pushes the chain with ({h}, {v})"),
         "force (N)",
         data,
-        &[(5, "H (N+1)", BLUE), (6, "V (N+1)", RED)],
+        &[(5, h.as_str(), BLUE), (6, v.as_str(), RED)],
     )?;
     time_panel(
         &panels[1],
@@ -268,6 +291,7 @@ fn node_displacement(data: &PlotData, path: &Path) -> PlotResult {
             })
             .collect(),
         snapshots: Vec::new(),
+        last: None,
     };
     time_panel(
         &root,

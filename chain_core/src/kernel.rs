@@ -17,20 +17,29 @@
 //! (physics notes, "Structure worth exploiting").
 //!
 //! # Equations of link k at order j (scaled; the erratum of Eq. 35c applied)
-//! * (35a) `H_{k+1} - H_k - (X_{k+1} + X_k)/2 = -T^2 q_{kj} / mu`
-//! * (35b) `V_{k+1} - V_k - (Y_{k+1} + Y_k)/2 = T^2 (g delta_{j0} + p_{kj} / mu)`
-//! * (35c) `s_k [H_{k+1} - (2X_{k+1} + X_k)/6] - c_k [V_{k+1} - (2Y_{k+1} + Y_k)/6]
-//!   = -T^2 g dA_{kj} / (2a) - T^2 M_{kj} / (R a)
-//!     - (1/a) sum_{r<j} (Fx_{kr} dB_{k,j-r} - Fy_{kr} dA_{k,j-r})`
-//!   with `Fx_{kr} = H_{k+1,r} - (2X_{k+1,r} + X_{kr})/6` (the Cauchy products 34a-34d),
-//!   and `M_{kj} = (a/2) sum_r (q_{kr} dB_{k,j-r} + p_{kr} dA_{k,j-r})` (Eq. 10b for loads
-//!   uniform along the link; p positive downwards, like the weight, as in Eqs. 2 and 13b);
-//! * (37) `c_k (X_{k+1} - X_k) + s_k (Y_{k+1} - Y_k)
-//!   = -(phi_{2j} / 2a) sum_{r=1}^{j+1} (dA_{kr} dA_{k,j+2-r} + dB_{kr} dB_{k,j+2-r})`
-//!   (Eqs. 34e, 34f),
 //!
-//! where dA_{kj} = A_{k+1,j} - A_{kj}, dB likewise, mu the mass per unit length and
-//! q, p the distributed loads per unit length. Known end-node terms move to the right side.
+//! ```text
+//! (35a)  H_{k+1} - H_k - (X_{k+1} + X_k)/2 = -T^2 q_{kj} / mu
+//! (35b)  V_{k+1} - V_k - (Y_{k+1} + Y_k)/2 =  T^2 (g delta_{j0} + p_{kj} / mu)
+//! (35c)  s_k [H_{k+1} - (2X_{k+1} + X_k)/6] - c_k [V_{k+1} - (2Y_{k+1} + Y_k)/6]
+//!          = -T^2 g dA_{kj} / (2a) - T^2 M_{kj} / (R a)
+//!            - (1/a) sum_{r<j} (Fx_{kr} dB_{k,j-r} - Fy_{kr} dA_{k,j-r})
+//! (37)   c_k (X_{k+1} - X_k) + s_k (Y_{k+1} - Y_k)
+//!          = -(phi_{2j} / 2a) sum_{r=1}^{j+1} (dA_{kr} dA_{k,j+2-r} + dB_{kr} dB_{k,j+2-r})
+//! ```
+//!
+//! with `Fx_{kr} = H_{k+1,r} - (2X_{k+1,r} + X_{kr})/6` and `Fy` likewise (the known parts
+//! of the Cauchy products 34a-34d), `M_{kj} = (a/2) sum_r (q_{kr} dB_{k,j-r} + p_{kr}
+//! dA_{k,j-r})` (Eq. 10b for loads uniform along the link, with p positive downwards like
+//! the weight, as in Eqs. 2 and 13b; the sum 34e-34f in Eq. 37), dA_{kj} = A_{k+1,j} -
+//! A_{kj}, dB likewise, mu the mass per unit length and q, p the distributed loads per unit
+//! length. Known end-node terms move to the right side.
+//!
+//! The moment of p: Eq. (10a) prints the integrand as `q (y - y_k) - p* (x - x_k)` but
+//! states its value as `(P/2)(x_{k+1} - x_k) + M_k`, which is what Eq. (13c) uses; the
+//! value is the consistent one (a downward load to the right of node k turns the link the
+//! same way as the weight), so p enters M_k with a plus sign. The tests check it against
+//! an integrator that applies the loads by virtual work.
 //!
 //! # Ordering
 //! Columns node by node: node 1 (H, V), interior node k (H, V, X, Y), node N+1 (H, V);

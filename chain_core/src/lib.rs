@@ -5,6 +5,9 @@
 //! Data flows one way: [`scene`] (file) -> [`model`] -> [`initial`] state -> [`stepper`]
 //! (which drives a [`kernel::Kernel`]) -> dense output -> [`run`] observers (writers).
 
+// Numerical loops over links and orders read best with explicit indices.
+#![allow(clippy::needless_range_loop)]
+
 pub mod banded;
 pub mod expr;
 pub mod initial;

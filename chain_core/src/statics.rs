@@ -163,7 +163,7 @@ pub fn catenary(chain: &Chain, left: [f64; 2], right: [f64; 2]) -> Result<Catena
     let dx_signed = right[0] - left[0];
     let dy = right[1] - left[1];
     let chord = dx_signed.hypot(dy);
-    if !(chord < length) {
+    if chord >= length || chord.is_nan() {
         return Err(StaticsError::ChordTooLong { chord, length });
     }
     if chain.gravity == 0.0 || chain.mass_per_length == 0.0 {

@@ -6,5 +6,7 @@
 //! fixed step, projecting back onto the constraints after each step. It does not depend on
 //! `chain_core`.
 
+#![allow(clippy::needless_range_loop)]
+
 pub mod reference;
 pub mod scenes;

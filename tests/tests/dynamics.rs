@@ -120,7 +120,7 @@ fn energy_is_conserved_with_fixed_ends() {
     let s = scene(&text);
     let init = initial_state(&s.model, &s.initial).unwrap();
     let r = chain.link_mass();
-    let e_static = energy(r, 9.81, &cat.nodes, &vec![[0.0; 2]; 11]);
+    let e_static = energy(r, 9.81, &cat.nodes, &[[0.0; 2]; 11]);
     let e0 = energy(r, 9.81, &init.state.nodes, &init.state.velocities);
     let excess = e0 - e_static;
     assert!(

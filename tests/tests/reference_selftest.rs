@@ -1,4 +1,5 @@
 //! Self-tests of the reference integrator. Built optimised by the workspace test profile.
+#![allow(clippy::doc_lazy_continuation, clippy::needless_range_loop)]
 use chain_tests::reference::*;
 use chain_tests::scenes::*;
 
