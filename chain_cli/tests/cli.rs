@@ -146,7 +146,7 @@ fn csv_values_round_trip() {
             && warnings[0]
                 .as_str()
                 .unwrap()
-                .starts_with("compression: link")
+                .starts_with("compression: 9 links")
     );
     assert_eq!(s["compression"][0]["first_t"], 0.0);
 }

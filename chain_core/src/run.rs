@@ -294,14 +294,29 @@ pub fn run<K: Kernel>(
     }
     let compression: Vec<Compression> = stats.compression.iter().flatten().copied().collect();
     let mut warnings = Vec::new();
-    for c in &compression {
+    // One line for all links (per-link details are in `compression`).
+    if let Some(worst) = compression
+        .iter()
+        .min_by(|a, b| a.min_force.total_cmp(&b.min_force))
+    {
+        let first = compression
+            .iter()
+            .map(|c| c.first_t)
+            .fold(f64::INFINITY, f64::min);
+        let last = compression
+            .iter()
+            .map(|c| c.last_t)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let links = if compression.len() == 1 {
+            format!("link {}", worst.link)
+        } else {
+            format!("{} links", compression.len())
+        };
         warnings.push(format!(
-            "compression: link {} carries a negative link force between t = {} s and t = {} s (most negative {} N at t = {} s); a real chain would go slack",
-            c.link,
-            c.first_t,
-            c.last_t,
-            readable(c.min_force),
-            c.t_of_min
+            "compression: {links} carry a negative link force between t = {first} s and t = {last} s (most negative {} N, link {} at t = {} s); a real chain would go slack",
+            readable(worst.min_force),
+            worst.link,
+            worst.t_of_min
         ));
     }
     if let Some(t) = stats.drift_at {
