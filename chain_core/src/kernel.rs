@@ -42,16 +42,11 @@
 //! an integrator that applies the loads by virtual work.
 //!
 //! # Ordering
-//! Columns node by node: node 1 (H, V), interior node k (H, V, X, Y), node N+1 (H, V);
-//! rows link by link in the order (35a), (35b), (35c), (37). The matrix is then banded with
-//! 3 sub-diagonals and 4 super-diagonals ([`crate::banded`]).
+//! Unknowns node by node: node 1 (H, V), interior node k (H, V, X, Y), node N+1 (H, V);
+//! rows link by link in the order (35a), (35b), (35c), (37). Each link's rows touch only its
+//! two nodes' unknowns: [`crate::block`] eliminates along the chain in O(N).
 
-use crate::banded::{BandLu, Singular};
-
-/// Sub-diagonals of the per-subinterval matrix in the ordering above.
-pub const LOWER_BANDS: usize = 3;
-/// Super-diagonals of the per-subinterval matrix in the ordering above.
-pub const UPPER_BANDS: usize = 4;
+use crate::block::{BlockLu, MAX_COLS, Singular, node_width};
 
 /// phi_{2j} = (j + 1)(j + 2), Eq. (27).
 #[inline]
@@ -145,14 +140,14 @@ impl Series {
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum KernelError {
     #[error(
-        "the subinterval's matrix is singular (elimination step {step}): the chain is taut or folded"
+        "the subinterval's matrix is singular (at node {node}): the chain is taut or folded straight"
     )]
-    Singular { step: usize },
+    Singular { node: usize },
 }
 
 impl From<Singular> for KernelError {
     fn from(s: Singular) -> Self {
-        KernelError::Singular { step: s.step }
+        KernelError::Singular { node: s.node + 1 }
     }
 }
 
@@ -170,56 +165,51 @@ pub trait Kernel {
     fn solve(&mut self, c: &LinkConstants, s: &mut Series) -> Result<(), KernelError>;
 }
 
-/// Column of the scaled H of node k (zero-based).
-#[inline]
-fn col_h(k: usize) -> usize {
-    if k == 0 { 0 } else { 4 * k - 2 }
-}
-/// Column of X of interior node k (1..N-1).
-#[inline]
-fn col_x(k: usize) -> usize {
-    4 * k
+/// The four rows of link `l` (35a, 35b, 35c, 37 in that order) in scaled form, for the
+/// configuration at the start of the subinterval: only the link's direction cosines
+/// (c, s) enter. Columns: node l's unknowns (H, V and, inside the chain, X, Y), then node
+/// l+1's.
+pub fn link_block(l: usize, links: usize, dir: [f64; 2]) -> [[f64; MAX_COLS]; 4] {
+    let [c, s] = dir;
+    let mut rows = [[0.0; MAX_COLS]; 4];
+    let w = node_width(l, links);
+    // (35a): H_{k+1} - H_k - X_{k+1}/2 - X_k/2
+    rows[0][0] = -1.0;
+    rows[0][w] = 1.0;
+    // (35b): V_{k+1} - V_k - Y_{k+1}/2 - Y_k/2
+    rows[1][1] = -1.0;
+    rows[1][w + 1] = 1.0;
+    // (35c): s H_{k+1} - c V_{k+1} - s (2X_{k+1} + X_k)/6 + c (2Y_{k+1} + Y_k)/6
+    rows[2][w] = s;
+    rows[2][w + 1] = -c;
+    if l > 0 {
+        rows[0][2] = -0.5;
+        rows[1][3] = -0.5;
+        rows[2][2] = -s / 6.0;
+        rows[2][3] = c / 6.0;
+        // (37): c (X_{k+1} - X_k) + s (Y_{k+1} - Y_k)
+        rows[3][2] = -c;
+        rows[3][3] = -s;
+    }
+    if l + 1 < links {
+        rows[0][w + 2] = -0.5;
+        rows[1][w + 3] = -0.5;
+        rows[2][w + 2] = -s / 3.0;
+        rows[2][w + 3] = c / 3.0;
+        rows[3][w + 2] = c;
+        rows[3][w + 3] = s;
+    }
+    rows
 }
 
-/// Assembles the matrix of Eqs. (35a-35c, 37) in scaled form for the configuration at the
-/// start of the subinterval: only the direction cosines of the links enter.
-pub fn assemble(lu: &mut BandLu, n: usize, dirs: &[[f64; 2]]) {
-    lu.clear();
-    for l in 0..n {
-        let [c, s] = dirs[l];
-        let r = 4 * l;
-        let (left, right) = (l, l + 1);
-        let left_interior = left > 0;
-        let right_interior = right < n;
-        // (35a): H_{k+1} - H_k - X_{k+1}/2 - X_k/2
-        lu.set(r, col_h(right), 1.0);
-        lu.set(r, col_h(left), -1.0);
-        // (35b): V_{k+1} - V_k - Y_{k+1}/2 - Y_k/2
-        lu.set(r + 1, col_h(right) + 1, 1.0);
-        lu.set(r + 1, col_h(left) + 1, -1.0);
-        // (35c): s H_{k+1} - c V_{k+1} - s (2X_{k+1} + X_k)/6 + c (2Y_{k+1} + Y_k)/6
-        lu.set(r + 2, col_h(right), s);
-        lu.set(r + 2, col_h(right) + 1, -c);
-        if left_interior {
-            let cx = col_x(left);
-            lu.set(r, cx, -0.5);
-            lu.set(r + 1, cx + 1, -0.5);
-            lu.set(r + 2, cx, -s / 6.0);
-            lu.set(r + 2, cx + 1, c / 6.0);
-            // (37): c (X_{k+1} - X_k) + s (Y_{k+1} - Y_k)
-            lu.set(r + 3, cx, -c);
-            lu.set(r + 3, cx + 1, -s);
-        }
-        if right_interior {
-            let cx = col_x(right);
-            lu.set(r, cx, -0.5);
-            lu.set(r + 1, cx + 1, -0.5);
-            lu.set(r + 2, cx, -s / 3.0);
-            lu.set(r + 2, cx + 1, c / 3.0);
-            lu.set(r + 3, cx, c);
-            lu.set(r + 3, cx + 1, s);
-        }
+/// Assembles and factorises the matrix of Eqs. (35a-35c, 37) for the link directions
+/// `dirs`.
+pub fn factor(lu: &mut BlockLu, dirs: &[[f64; 2]]) -> Result<(), Singular> {
+    let n = lu.links();
+    for (l, &d) in dirs.iter().enumerate() {
+        lu.set_link(l, &link_block(l, n, d));
     }
+    lu.factor()
 }
 
 /// The hand-written kernel for any N >= 2 and M chosen at run time.
@@ -227,8 +217,10 @@ pub fn assemble(lu: &mut BandLu, n: usize, dirs: &[[f64; 2]]) {
 pub struct GenericKernel {
     links: usize,
     terms: usize,
-    lu: BandLu,
+    lu: BlockLu,
     rhs: Vec<f64>,
+    /// Unknowns of each node from the last solve: H, V and (inside) X, Y.
+    sol: Vec<[f64; 4]>,
     dirs: Vec<[f64; 2]>,
     /// X_{kr}, Y_{kr} of every node (ends included): `ax[k*(M+1) + r]`.
     ax: Vec<f64>,
@@ -243,8 +235,9 @@ impl GenericKernel {
         Self {
             links,
             terms,
-            lu: BandLu::new(4 * n, LOWER_BANDS, UPPER_BANDS),
+            lu: BlockLu::new(n),
             rhs: vec![0.0; 4 * n],
+            sol: vec![[0.0; 4]; n + 1],
             dirs: vec![[0.0; 2]; n],
             ax: vec![0.0; (n + 1) * f],
             ay: vec![0.0; (n + 1) * f],
@@ -252,7 +245,7 @@ impl GenericKernel {
     }
 
     /// Factorisation of the last solved subinterval (for diagnostics).
-    pub fn factors(&self) -> &BandLu {
+    pub fn factors(&self) -> &BlockLu {
         &self.lu
     }
 
@@ -285,8 +278,7 @@ impl GenericKernel {
                 (nodes[l + 1][1] - nodes[l][1]) / a,
             ];
         }
-        assemble(&mut self.lu, n, &self.dirs);
-        self.lu.factor()?;
+        factor(&mut self.lu, &self.dirs)?;
         self.rhs.fill(0.0);
         let [c0, s0] = self.dirs[0];
         let [vx, vy] = left_velocity;
@@ -301,11 +293,11 @@ impl GenericKernel {
         self.rhs[r + 1] += 0.5 * vy;
         self.rhs[r + 2] += sn / 3.0 * vx - cn / 3.0 * vy;
         self.rhs[r + 3] -= cn * vx + sn * vy;
-        self.lu.solve(&mut self.rhs);
+        self.lu.solve(&self.rhs, &mut self.sol);
         let mut v = Vec::with_capacity(n + 1);
         v.push(left_velocity);
         for k in 1..n {
-            v.push([self.rhs[col_x(k)], self.rhs[col_x(k) + 1]]);
+            v.push([self.sol[k][2], self.sol[k][3]]);
         }
         v.push(right_velocity);
         Ok(v)
@@ -329,8 +321,7 @@ impl Kernel for GenericKernel {
         let t2 = s.step * s.step;
         let loads = !s.q.is_empty();
         self.load_directions(a, s);
-        assemble(&mut self.lu, n, &self.dirs);
-        self.lu.factor()?;
+        factor(&mut self.lu, &self.dirs)?;
         // Second-derivative coefficients of the prescribed ends, for every order.
         for &k in &[0, n] {
             for j in 0..=m {
@@ -396,13 +387,13 @@ impl Kernel for GenericKernel {
                 self.rhs[row + 2] = rc;
                 self.rhs[row + 3] = rd;
             }
-            self.lu.solve(&mut self.rhs);
+            self.lu.solve(&self.rhs, &mut self.sol);
             for k in 0..=n {
-                let ch = col_h(k);
-                s.h[k * fl + j] = self.rhs[ch];
-                s.v[k * fl + j] = self.rhs[ch + 1];
+                let u = self.sol[k];
+                s.h[k * fl + j] = u[0];
+                s.v[k * fl + j] = u[1];
                 if k > 0 && k < n {
-                    let (xa, ya) = (self.rhs[col_x(k)], self.rhs[col_x(k) + 1]);
+                    let (xa, ya) = (u[2], u[3]);
                     self.ax[k * fl + j] = xa;
                     self.ay[k * fl + j] = ya;
                     s.x[k * pl + j + 2] = xa / phi2(j);
@@ -411,5 +402,78 @@ impl Kernel for GenericKernel {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic pseudo-random numbers in [-1, 1).
+    fn lcg(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
+    /// Column of node k's first unknown in the global node-by-node ordering.
+    fn offset(k: usize, n: usize) -> usize {
+        (0..k).map(|i| node_width(i, n)).sum()
+    }
+
+    /// The block elimination solves the staircase system of random link directions: the
+    /// residual against the dense matrix built from the same link blocks is at round-off
+    /// (1e-13 of the right side's size times the order; partial pivoting is backward
+    /// stable and these systems are well conditioned, so more would be a bug).
+    #[test]
+    fn block_solve_has_round_off_residual() {
+        let mut seed = 11u64;
+        for &n in &[2usize, 3, 5, 17, 60] {
+            let dirs: Vec<[f64; 2]> = (0..n)
+                .map(|_| {
+                    let t = 3.0 * lcg(&mut seed);
+                    [t.cos(), t.sin()]
+                })
+                .collect();
+            let mut lu = BlockLu::new(n);
+            factor(&mut lu, &dirs).unwrap();
+            let size = 4 * n;
+            let mut dense = vec![vec![0.0; size]; size];
+            for l in 0..n {
+                let block = link_block(l, n, dirs[l]);
+                let (w0, w1) = (node_width(l, n), node_width(l + 1, n));
+                for r in 0..4 {
+                    for c in 0..w0 + w1 {
+                        let col = if c < w0 {
+                            offset(l, n) + c
+                        } else {
+                            offset(l + 1, n) + c - w0
+                        };
+                        dense[4 * l + r][col] = block[r][c];
+                    }
+                }
+            }
+            let rhs: Vec<f64> = (0..size).map(|_| lcg(&mut seed)).collect();
+            let mut x = vec![[0.0; 4]; n + 1];
+            lu.solve(&rhs, &mut x);
+            let flat: Vec<f64> = (0..=n)
+                .flat_map(|k| x[k][..node_width(k, n)].to_vec())
+                .collect();
+            for i in 0..size {
+                let r: f64 = (0..size).map(|j| dense[i][j] * flat[j]).sum::<f64>() - rhs[i];
+                assert!(
+                    r.abs() < 1e-13 * size as f64,
+                    "N = {n}, row {i}: residual {r}"
+                );
+            }
+        }
+    }
+
+    /// All links along one line (a chain folded straight): the system is singular.
+    #[test]
+    fn straight_chain_is_singular() {
+        let mut lu = BlockLu::new(3);
+        assert!(factor(&mut lu, &[[1.0, 0.0], [1.0, 0.0], [-1.0, 0.0]]).is_err());
     }
 }

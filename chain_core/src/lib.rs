@@ -8,7 +8,7 @@
 // Numerical loops over links and orders read best with explicit indices.
 #![allow(clippy::needless_range_loop)]
 
-pub mod banded;
+pub mod block;
 pub mod expr;
 pub mod initial;
 pub mod kernel;
