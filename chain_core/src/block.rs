@@ -20,6 +20,9 @@
 //! repeat exactly these operations in this order, so generic and generated results agree
 //! to the last bit. Nothing is allocated after [`BlockLu::new`].
 
+use alloc::vec;
+use alloc::vec::Vec;
+
 /// Rows of the largest block: 2 carried rows and a link's 4 rows.
 pub const MAX_ROWS: usize = 6;
 /// Columns of the largest block: an interior node's 4 unknowns and the next node's 4.

@@ -46,6 +46,9 @@
 //! rows link by link in the order (35a), (35b), (35c), (37). Each link's rows touch only its
 //! two nodes' unknowns: [`crate::block`] eliminates along the chain in O(N).
 
+use alloc::vec;
+use alloc::vec::Vec;
+
 use crate::block::{BlockLu, MAX_COLS, Singular, node_width};
 
 /// phi_{2j} = (j + 1)(j + 2), Eq. (27).
@@ -136,6 +139,29 @@ impl Series {
     }
 }
 
+/// A borrowed view of one subinterval's series, in the layout of [`Series`]: what a
+/// kernel reads and writes. Generated kernels check the lengths once and then work on
+/// fixed-size arrays.
+#[derive(Debug)]
+pub struct SeriesMut<'a> {
+    /// Subinterval length T (s).
+    pub step: f64,
+    pub x: &'a mut [f64],
+    pub y: &'a mut [f64],
+    pub h: &'a mut [f64],
+    pub v: &'a mut [f64],
+    /// Load series per link, empty when the distributed-load effect is off.
+    pub q: &'a [f64],
+    pub p: &'a [f64],
+}
+
+impl Series {
+    /// The view a kernel works on.
+    pub fn view(&mut self) -> SeriesMut<'_> {
+        SeriesMut { step: self.step, x: &mut self.x, y: &mut self.y, h: &mut self.h, v: &mut self.v, q: &self.q, p: &self.p }
+    }
+}
+
 /// A kernel could not solve a subinterval.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum KernelError {
@@ -143,6 +169,8 @@ pub enum KernelError {
         "the subinterval's matrix is singular (at node {node}): the chain is taut or folded straight"
     )]
     Singular { node: usize },
+    #[error("the series buffers do not fit this kernel (N = {links}, M = {terms})")]
+    Shape { links: usize, terms: usize },
 }
 
 impl From<Singular> for KernelError {
@@ -162,7 +190,9 @@ pub trait Kernel {
     /// end nodes' positions and (when on) the load series, fills orders 2..=M+2 of the
     /// interior positions and orders 0..=M of every pin force: the M + 1 linear systems
     /// (35a-35c, 37), one factorisation, one back-substitution per order.
-    fn solve(&mut self, c: &LinkConstants, s: &mut Series) -> Result<(), KernelError>;
+    fn solve(&mut self, c: &LinkConstants, s: SeriesMut<'_>) -> Result<(), KernelError>;
+    /// What ran, for summaries: `generic`, or the generated kernel's name.
+    fn engine(&self) -> &str;
 }
 
 /// The four rows of link `l` (35a, 35b, 35c, 37 in that order) in scaled form, for the
@@ -250,8 +280,8 @@ impl GenericKernel {
     }
 
     /// Direction cosines of each link from the order-0 positions, divided by a.
-    fn load_directions(&mut self, a: f64, s: &Series) {
-        let pl = s.position_len();
+    fn load_directions(&mut self, a: f64, s: &SeriesMut<'_>) {
+        let pl = self.terms + 3;
         for l in 0..self.links {
             let dx = s.x[(l + 1) * pl] - s.x[l * pl];
             let dy = s.y[(l + 1) * pl] - s.y[l * pl];
@@ -312,7 +342,11 @@ impl Kernel for GenericKernel {
         self.terms
     }
 
-    fn solve(&mut self, c: &LinkConstants, s: &mut Series) -> Result<(), KernelError> {
+    fn engine(&self) -> &str {
+        "generic"
+    }
+
+    fn solve(&mut self, c: &LinkConstants, s: SeriesMut<'_>) -> Result<(), KernelError> {
         let n = self.links;
         let m = self.terms;
         let pl = m + 3;
@@ -320,7 +354,10 @@ impl Kernel for GenericKernel {
         let a = c.link_length;
         let t2 = s.step * s.step;
         let loads = !s.q.is_empty();
-        self.load_directions(a, s);
+        if s.x.len() != (n + 1) * pl || s.y.len() != (n + 1) * pl || s.h.len() != (n + 1) * fl || s.v.len() != (n + 1) * fl || (loads && (s.q.len() != n * fl || s.p.len() != n * fl)) {
+            return Err(KernelError::Shape { links: n, terms: m });
+        }
+        self.load_directions(a, &s);
         factor(&mut self.lu, &self.dirs)?;
         // Second-derivative coefficients of the prescribed ends, for every order.
         for &k in &[0, n] {

@@ -5,15 +5,30 @@
 //! Data flows one way: [`scene`] (file) -> [`model`] -> [`initial`] state -> [`stepper`]
 //! (which drives a [`kernel::Kernel`]) -> dense output -> [`run`] observers (writers).
 
+//!
+//! Without the default `std` feature only [`kernel`] and [`block`] are built, `no_std`
+//! (with `alloc` for the generic kernel's buffers): what generated kernels implement and
+//! share.
+
 // Numerical loops over links and orders read best with explicit indices.
 #![allow(clippy::needless_range_loop)]
+#![cfg_attr(not(feature = "std"), no_std)]
+
+extern crate alloc;
 
 pub mod block;
+#[cfg(feature = "std")]
 pub mod expr;
+#[cfg(feature = "std")]
 pub mod initial;
 pub mod kernel;
+#[cfg(feature = "std")]
 pub mod model;
+#[cfg(feature = "std")]
 pub mod run;
+#[cfg(feature = "std")]
 pub mod scene;
+#[cfg(feature = "std")]
 pub mod statics;
+#[cfg(feature = "std")]
 pub mod stepper;

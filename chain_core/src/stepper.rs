@@ -258,7 +258,7 @@ impl<K: Kernel> Stepper<K> {
         }
         self.series.step = step;
         self.kernel
-            .solve(&self.constants, &mut self.series)
+            .solve(&self.constants, self.series.view())
             .map_err(|source| StepError::Kernel { t: t0, source })?;
         let finite = self
             .series
