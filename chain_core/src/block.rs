@@ -44,10 +44,12 @@ pub struct Step {
     /// Unknowns of the next node (coupling columns), 0 at the last node.
     pub next: usize,
     /// The block. After factorisation: rows 0..width hold U (columns 0..width) and the
-    /// coupling to the next node (columns width..width+next); below the diagonal of the
-    /// first `width` columns, the multipliers; rows width..rows, columns width..width+next,
-    /// the rows carried to the next node.
+    /// coupling to the next node (columns width..width+next); rows width..rows, columns
+    /// width..width+next, the rows carried to the next node; eliminated entries are zero.
     pub a: [[f64; MAX_COLS]; MAX_ROWS],
+    /// Multipliers: `l[r][c]` eliminated column c from row r (kept apart from `a` so that
+    /// a pivot exchange can swap whole rows of `a`: their eliminated columns are zero).
+    pub l: [[f64; 4]; MAX_ROWS],
     /// Row exchanged with row c at pivot column c.
     pub pivot: [usize; MAX_ROWS],
     /// Reciprocals of U's diagonal.
@@ -60,6 +62,7 @@ impl Step {
         width: 0,
         next: 0,
         a: [[0.0; MAX_COLS]; MAX_ROWS],
+        l: [[0.0; 4]; MAX_ROWS],
         pivot: [0; MAX_ROWS],
         inv: [0.0; MAX_ROWS],
     };
@@ -93,19 +96,17 @@ pub fn eliminate(step: &mut Step, node: usize) -> Result<(), Singular> {
         }
         step.pivot[c] = p;
         if p != c {
-            // Columns from c on only: the multipliers of earlier columns stay with the
-            // rows they were computed for, as the sequential forward pass expects.
-            for j in c..cols {
-                let t = step.a[c][j];
-                step.a[c][j] = step.a[p][j];
-                step.a[p][j] = t;
-            }
+            // Whole rows: their columns before c are already zero. The multipliers of
+            // earlier columns (in `l`) stay with the rows they were computed for, as the
+            // sequential forward pass expects.
+            step.a.swap(p, c);
         }
         let inv = 1.0 / step.a[c][c];
         step.inv[c] = inv;
         for r in c + 1..step.rows {
             let l = step.a[r][c] * inv;
-            step.a[r][c] = l;
+            step.l[r][c] = l;
+            step.a[r][c] = 0.0;
             if l != 0.0 {
                 for j in c + 1..cols {
                     step.a[r][j] -= l * step.a[c][j];
@@ -140,7 +141,7 @@ pub fn forward(step: &Step, b: &mut [f64; MAX_ROWS]) {
         }
         let bc = b[c];
         for r in c + 1..step.rows {
-            b[r] -= step.a[r][c] * bc;
+            b[r] -= step.l[r][c] * bc;
         }
     }
 }

@@ -158,7 +158,15 @@ pub struct SeriesMut<'a> {
 impl Series {
     /// The view a kernel works on.
     pub fn view(&mut self) -> SeriesMut<'_> {
-        SeriesMut { step: self.step, x: &mut self.x, y: &mut self.y, h: &mut self.h, v: &mut self.v, q: &self.q, p: &self.p }
+        SeriesMut {
+            step: self.step,
+            x: &mut self.x,
+            y: &mut self.y,
+            h: &mut self.h,
+            v: &mut self.v,
+            q: &self.q,
+            p: &self.p,
+        }
     }
 }
 
@@ -354,7 +362,12 @@ impl Kernel for GenericKernel {
         let a = c.link_length;
         let t2 = s.step * s.step;
         let loads = !s.q.is_empty();
-        if s.x.len() != (n + 1) * pl || s.y.len() != (n + 1) * pl || s.h.len() != (n + 1) * fl || s.v.len() != (n + 1) * fl || (loads && (s.q.len() != n * fl || s.p.len() != n * fl)) {
+        if s.x.len() != (n + 1) * pl
+            || s.y.len() != (n + 1) * pl
+            || s.h.len() != (n + 1) * fl
+            || s.v.len() != (n + 1) * fl
+            || (loads && (s.q.len() != n * fl || s.p.len() != n * fl))
+        {
             return Err(KernelError::Shape { links: n, terms: m });
         }
         self.load_directions(a, &s);

@@ -1,0 +1,768 @@
+//! Generator of fixed-size kernels for the chain's power-series method.
+//!
+//! For a [`Spec`] (links N, terms M, effects) it emits the Rust source of a kernel that
+//! implements `chain_core::kernel::Kernel` for exactly that N and M: fixed-size arrays,
+//! every order's Cauchy products (Eqs. 34a-34f) written out with their fixed lengths, the
+//! constants phi_{2j} (Eq. 27) folded, the block elimination along the chain
+//! (`chain_core::block`) written out node by node with each block's fixed shape, so no
+//! block outside the chain's staircase is touched, and every index a literal into a
+//! fixed-size array. The emitted code repeats the generic kernel's floating-point
+//! operations in the same order, so both give the same numbers.
+//!
+//! One generator serves the proc-macro (`chain_macros`) and `cargo xtask gen`: a
+//! proc-macro crate can export only macros, so the generator is this ordinary library.
+
+use std::fmt;
+
+use proc_macro2::{Literal, TokenStream};
+use quote::{format_ident, quote};
+
+/// Largest number of orders M (the runtime accepts the same range).
+pub const MAX_TERMS: usize = 32;
+/// Largest number of links a kernel is generated for (the code grows like N M^2).
+pub const MAX_LINKS: usize = 200;
+
+/// The effects a kernel contains code for.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Effects {
+    /// Self-weight (gravity terms of Eqs. 35b, 35c).
+    pub weight: bool,
+    /// Distributed loads q, p (Eqs. 3, 10b, 25).
+    pub loads: bool,
+}
+
+impl Effects {
+    /// Every effect name a spec may list.
+    pub const NAMES: [&'static str; 2] = ["weight", "loads"];
+
+    /// Sets the effect called `name`; false when there is no such effect.
+    pub fn set(&mut self, name: &str) -> bool {
+        match name {
+            "weight" => self.weight = true,
+            "loads" => self.loads = true,
+            _ => return false,
+        }
+        true
+    }
+
+    /// The names of the effects on, in canonical order.
+    pub fn names(&self) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        if self.weight {
+            v.push("weight");
+        }
+        if self.loads {
+            v.push("loads");
+        }
+        v
+    }
+}
+
+/// What to generate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Spec {
+    pub links: usize,
+    pub terms: usize,
+    pub effects: Effects,
+}
+
+/// A spec outside what the generator supports.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum SpecError {
+    Links(usize),
+    Terms(usize),
+    UnknownEffect(String),
+}
+
+impl fmt::Display for SpecError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SpecError::Links(n) => write!(f, "links must be in 2..={MAX_LINKS}, got {n}"),
+            SpecError::Terms(m) => write!(f, "terms must be in 1..={MAX_TERMS}, got {m}"),
+            SpecError::UnknownEffect(e) => {
+                write!(
+                    f,
+                    "unknown effect `{e}`: expected one of {}",
+                    Effects::NAMES.join(", ")
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for SpecError {}
+
+impl Spec {
+    /// A checked spec.
+    pub fn new(links: usize, terms: usize, effects: Effects) -> Result<Self, SpecError> {
+        if !(2..=MAX_LINKS).contains(&links) {
+            return Err(SpecError::Links(links));
+        }
+        if !(1..=MAX_TERMS).contains(&terms) {
+            return Err(SpecError::Terms(terms));
+        }
+        Ok(Self {
+            links,
+            terms,
+            effects,
+        })
+    }
+
+    /// Module name of the kernel, e.g. `n10_m5_weight`.
+    pub fn module_name(&self) -> String {
+        let mut s = format!("n{}_m{}", self.links, self.terms);
+        for e in self.effects.names() {
+            s.push('_');
+            s.push_str(e);
+        }
+        s
+    }
+
+    /// Type name of the kernel, e.g. `KernelN10M5Weight`.
+    pub fn type_name(&self) -> String {
+        let mut s = format!("KernelN{}M{}", self.links, self.terms);
+        for e in self.effects.names() {
+            let mut c = e.chars();
+            if let Some(first) = c.next() {
+                s.push(first.to_ascii_uppercase());
+                s.extend(c);
+            }
+        }
+        s
+    }
+
+    /// Unknowns of node k: 2 at the ends, 4 inside (as `chain_core::block::node_width`).
+    fn width(&self, k: usize) -> usize {
+        if k == 0 || k == self.links { 2 } else { 4 }
+    }
+
+    /// Rows of node k's block: carried rows and the link's rows.
+    fn rows(&self, k: usize) -> usize {
+        if k == 0 {
+            4
+        } else if k < self.links {
+            6
+        } else {
+            2
+        }
+    }
+
+    /// Unknowns of node k + 1 (0 after the last node).
+    fn next(&self, k: usize) -> usize {
+        if k < self.links { self.width(k + 1) } else { 0 }
+    }
+}
+
+fn lit(v: usize) -> Literal {
+    Literal::usize_unsuffixed(v)
+}
+
+/// phi_{2j} = (j + 1)(j + 2) (Eq. 27), as a floating-point literal.
+fn phi2(j: usize) -> Literal {
+    Literal::f64_suffixed(((j + 1) * (j + 2)) as f64)
+}
+
+/// The tokens of the kernel for `spec`. `core` is the path of the runtime crate
+/// (`::chain_core` normally).
+pub fn kernel_tokens(spec: &Spec, core: &TokenStream) -> TokenStream {
+    let g = Gen {
+        s: *spec,
+        core: core.clone(),
+    };
+    g.kernel()
+}
+
+/// The formatted source file of the kernel for `spec`, with a header naming `command`.
+pub fn kernel_file(spec: &Spec, command: &str) -> String {
+    let body = kernel_tokens(spec, &quote!(::chain_core));
+    // Checked-in generated files keep the generator's formatting: rustfmt leaves them.
+    let tokens = quote! {
+        #![cfg_attr(rustfmt, rustfmt::skip)]
+        #body
+    };
+    let file: syn::File = match syn::parse2(tokens) {
+        Ok(f) => f,
+        Err(e) => panic!("the generator emitted invalid Rust: {e}"),
+    };
+    let effects = spec.effects.names();
+    let effects = if effects.is_empty() {
+        "none".to_string()
+    } else {
+        effects.join(", ")
+    };
+    format!(
+        "// @generated by `{command}`: do not edit.\n// Kernel for N = {} links, M = {} terms, effects: {effects}.\n// Regenerate with the command above; `cargo xtask gen --check` verifies it.\n\n{}",
+        spec.links,
+        spec.terms,
+        prettyplease::unparse(&file)
+    )
+}
+
+struct Gen {
+    s: Spec,
+    core: TokenStream,
+}
+
+impl Gen {
+    fn n(&self) -> usize {
+        self.s.links
+    }
+    fn m(&self) -> usize {
+        self.s.terms
+    }
+    /// Position coefficients per node, M + 3.
+    fn pl(&self) -> usize {
+        self.s.terms + 3
+    }
+    /// Force coefficients per node, M + 1.
+    fn fl(&self) -> usize {
+        self.s.terms + 1
+    }
+
+    fn kernel(&self) -> TokenStream {
+        let core = &self.core;
+        let ty = format_ident!("{}", self.s.type_name());
+        let n = self.n();
+        let m = self.m();
+        let nn = lit(n + 1);
+        let fl = lit(self.fl());
+        let xlen = lit((n + 1) * self.pl());
+        let hlen = lit((n + 1) * self.fl());
+        let qlen = lit(n * self.fl());
+        let name = format!("generated {}", self.s.module_name());
+        let nlit = lit(n);
+        let mlit = lit(m);
+        let doc = format!(
+            " Generated kernel for N = {n} links and M = {m} terms (effects: {}). It implements the generic kernel's arithmetic for these sizes only; positions are in metres, forces in the kernel's scaled units (T^2 C / R, see `chain_core::kernel`), and the pin-force convention is the seed's: link k carries +(H_{{k+1}}, V_{{k+1}}) at node k+1 and -(H_k, V_k) at node k.",
+            if self.s.effects.names().is_empty() {
+                "none".to_string()
+            } else {
+                self.s.effects.names().join(", ")
+            }
+        );
+        let factor_fns: Vec<TokenStream> = (0..=n).map(|k| self.factor_node(k)).collect();
+        let factor_calls: Vec<TokenStream> = (0..=n)
+            .map(|k| {
+                let f = format_ident!("factor_node_{}", k);
+                quote!(self.#f(&dirs)?;)
+            })
+            .collect();
+        let order_fns: Vec<TokenStream> = (0..=m).map(|j| self.order(j)).collect();
+        let (load_args, load_params) = self.load_args();
+        let order_calls: Vec<TokenStream> = (0..=m)
+            .map(|j| {
+                let f = format_ident!("order_{}", j);
+                quote!(self.#f(x, y, h, v, #load_args &dirs, a, t2, gravity, mu);)
+            })
+            .collect();
+        let _ = load_params;
+        let loads_check = if self.s.effects.loads {
+            quote! {
+                let q: &[f64; #qlen] = s.q.try_into().map_err(|_| shape)?;
+                let p: &[f64; #qlen] = s.p.try_into().map_err(|_| shape)?;
+            }
+        } else {
+            quote!()
+        };
+        let dirs: Vec<TokenStream> = (0..n)
+            .map(|l| {
+                let (i0, i1) = (lit(l * self.pl()), lit((l + 1) * self.pl()));
+                let li = lit(l);
+                quote!(dirs[#li] = [(x[#i1] - x[#i0]) / a, (y[#i1] - y[#i0]) / a];)
+            })
+            .collect();
+        let end_acc: Vec<TokenStream> = [0, n]
+            .iter()
+            .flat_map(|&k| {
+                (0..=m).map(move |j| {
+                    let (kl, jl, xi, ph) = (lit(k), lit(j), lit(k * self.pl() + j + 2), phi2(j));
+                    quote! {
+                        self.ax[#kl][#jl] = #ph * x[#xi];
+                        self.ay[#kl][#jl] = #ph * y[#xi];
+                    }
+                })
+            })
+            .collect();
+        quote! {
+            #[doc = #doc]
+            #[derive(Clone, Debug)]
+            pub struct #ty {
+                /// Block of each node after elimination (`chain_core::block::Step::a`).
+                a: [[[f64; 8]; 6]; #nn],
+                /// Multipliers of each node's elimination.
+                l: [[[f64; 4]; 6]; #nn],
+                /// Pivot row chosen at each column of each node.
+                piv: [[usize; 4]; #nn],
+                /// Reciprocals of U's diagonal.
+                inv: [[f64; 4]; #nn],
+                /// Second-derivative coefficients X_{kr}, Y_{kr} of every node.
+                ax: [[f64; #fl]; #nn],
+                ay: [[f64; #fl]; #nn],
+            }
+
+            impl #ty {
+                /// Number of links N.
+                pub const LINKS: usize = #nlit;
+                /// Number of orders M.
+                pub const TERMS: usize = #mlit;
+
+                /// A kernel with zeroed buffers; it allocates nothing, ever.
+                pub const fn new() -> Self {
+                    Self {
+                        a: [[[0.0; 8]; 6]; #nn],
+                        l: [[[0.0; 4]; 6]; #nn],
+                        piv: [[0; 4]; #nn],
+                        inv: [[0.0; 4]; #nn],
+                        ax: [[0.0; #fl]; #nn],
+                        ay: [[0.0; #fl]; #nn],
+                    }
+                }
+
+                #(#factor_fns)*
+                #(#order_fns)*
+            }
+
+            impl Default for #ty {
+                fn default() -> Self {
+                    Self::new()
+                }
+            }
+
+            impl #core::kernel::Kernel for #ty {
+                fn links(&self) -> usize {
+                    #nlit
+                }
+                fn terms(&self) -> usize {
+                    #mlit
+                }
+                fn engine(&self) -> &str {
+                    #name
+                }
+                fn solve(
+                    &mut self,
+                    c: &#core::kernel::LinkConstants,
+                    s: #core::kernel::SeriesMut<'_>,
+                ) -> Result<(), #core::kernel::KernelError> {
+                    let shape = #core::kernel::KernelError::Shape { links: #nlit, terms: #mlit };
+                    let x: &mut [f64; #xlen] = s.x.try_into().map_err(|_| shape)?;
+                    let y: &mut [f64; #xlen] = s.y.try_into().map_err(|_| shape)?;
+                    let h: &mut [f64; #hlen] = s.h.try_into().map_err(|_| shape)?;
+                    let v: &mut [f64; #hlen] = s.v.try_into().map_err(|_| shape)?;
+                    #loads_check
+                    let a = c.link_length;
+                    let t2 = s.step * s.step;
+                    let gravity = c.gravity;
+                    let mu = c.mass_per_length;
+                    let mut dirs = [[0.0f64; 2]; #nlit];
+                    #(#dirs)*
+                    #(#factor_calls)*
+                    #(#end_acc)*
+                    #(#order_calls)*
+                    Ok(())
+                }
+            }
+        }
+    }
+
+    /// Arguments and parameters for the load series, when the effect is on.
+    fn load_args(&self) -> (TokenStream, TokenStream) {
+        if self.s.effects.loads {
+            let qlen = lit(self.n() * self.fl());
+            (quote!(q, p,), quote!(q: &[f64; #qlen], p: &[f64; #qlen],))
+        } else {
+            (quote!(), quote!())
+        }
+    }
+
+    /// Link l's rows into node l's block (`chain_core::kernel::link_block`).
+    fn link_rows(&self, l: usize) -> TokenStream {
+        let n = self.n();
+        let w = self.s.width(l);
+        let carried = if l == 0 { 0 } else { 2 };
+        let k = lit(l);
+        let mut cells: Vec<Vec<TokenStream>> = (0..4)
+            .map(|_| (0..8).map(|_| quote!(0.0)).collect())
+            .collect();
+        cells[0][0] = quote!(-1.0);
+        cells[0][w] = quote!(1.0);
+        cells[1][1] = quote!(-1.0);
+        cells[1][w + 1] = quote!(1.0);
+        cells[2][w] = quote!(s);
+        cells[2][w + 1] = quote!(-c);
+        if l > 0 {
+            cells[0][2] = quote!(-0.5);
+            cells[1][3] = quote!(-0.5);
+            cells[2][2] = quote!(-s / 6.0);
+            cells[2][3] = quote!(c / 6.0);
+            cells[3][2] = quote!(-c);
+            cells[3][3] = quote!(-s);
+        }
+        if l + 1 < n {
+            cells[0][w + 2] = quote!(-0.5);
+            cells[1][w + 3] = quote!(-0.5);
+            cells[2][w + 2] = quote!(-s / 3.0);
+            cells[2][w + 3] = quote!(c / 3.0);
+            cells[3][w + 2] = quote!(c);
+            cells[3][w + 3] = quote!(s);
+        }
+        let rows = cells.iter().enumerate().map(|(r, row)| {
+            let ri = lit(carried + r);
+            quote!(self.a[#k][#ri] = [#(#row),*];)
+        });
+        quote! {
+            let [c, s] = dirs[#k];
+            #(#rows)*
+        }
+    }
+
+    /// Carry of node k - 1's leftover rows, link k's rows and the elimination at node k
+    /// (`chain_core::block::{carry, eliminate}`).
+    fn factor_node(&self, k: usize) -> TokenStream {
+        let core = &self.core;
+        let f = format_ident!("factor_node_{}", k);
+        let kl = lit(k);
+        let mut body = Vec::new();
+        if k > 0 {
+            let prev = k - 1;
+            let pw = self.s.width(prev);
+            let carried = self.s.rows(prev) - pw;
+            let pl = lit(prev);
+            for i in 0..carried {
+                let il = lit(i);
+                let cells = (0..8).map(|j| {
+                    if j < self.s.next(prev) {
+                        let (r, c) = (lit(pw + i), lit(pw + j));
+                        quote!(self.a[#pl][#r][#c])
+                    } else {
+                        quote!(0.0)
+                    }
+                });
+                body.push(quote!(self.a[#kl][#il] = [#(#cells),*];));
+            }
+        }
+        if k < self.n() {
+            body.push(self.link_rows(k));
+        }
+        let rows = self.s.rows(k);
+        let width = self.s.width(k);
+        let cols = width + self.s.next(k);
+        let node = lit(k + 1);
+        for c in 0..width {
+            let cl = lit(c);
+            let search = (c + 1..rows).map(|r| {
+                let rl = lit(r);
+                quote! {
+                    let value = self.a[#kl][#rl][#cl].abs();
+                    if value > best {
+                        best = value;
+                        p = #rl;
+                    }
+                }
+            });
+            let swaps = (c + 1..rows).map(|r| {
+                let rl = lit(r);
+                quote!(#rl => self.a[#kl].swap(#rl, #cl),)
+            });
+            let updates = (c + 1..rows).map(|r| {
+                let rl = lit(r);
+                let cells = (c + 1..cols).map(|j| {
+                    let jl = lit(j);
+                    quote!(self.a[#kl][#rl][#jl] -= l * self.a[#kl][#cl][#jl];)
+                });
+                quote! {
+                    let l = self.a[#kl][#rl][#cl] * inv;
+                    self.l[#kl][#rl][#cl] = l;
+                    self.a[#kl][#rl][#cl] = 0.0;
+                    if l != 0.0 {
+                        #(#cells)*
+                    }
+                }
+            });
+            body.push(quote! {
+                let mut p = #cl;
+                let mut best = self.a[#kl][#cl][#cl].abs();
+                #(#search)*
+                if best == 0.0 || !best.is_finite() {
+                    return Err(#core::kernel::KernelError::Singular { node: #node });
+                }
+                self.piv[#kl][#cl] = p;
+                match p {
+                    #(#swaps)*
+                    _ => {}
+                }
+                let inv = 1.0 / self.a[#kl][#cl][#cl];
+                self.inv[#kl][#cl] = inv;
+                #(#updates)*
+            });
+        }
+        let n = lit(self.n());
+        let doc = format!(
+            " Node {k}: carried rows, link {k}'s rows and elimination of the node's unknowns."
+        );
+        quote! {
+            #[doc = #doc]
+            #[allow(unused_mut, unused_assignments)]
+            fn #f(&mut self, dirs: &[[f64; 2]; #n]) -> Result<(), #core::kernel::KernelError> {
+                let _ = dirs;
+                #(#body)*
+                Ok(())
+            }
+        }
+    }
+
+    /// Order j: right sides of Eqs. (35a-35c, 37) with the Cauchy products written out,
+    /// forward and back substitution through every node's block, and the new coefficients.
+    fn order(&self, j: usize) -> TokenStream {
+        let n = self.n();
+        let pl = self.pl();
+        let fl = self.fl();
+        let f = format_ident!("order_{}", j);
+        let (_, load_params) = self.load_args();
+        let weight = self.s.effects.weight;
+        let loads = self.s.effects.loads;
+        let jl = lit(j);
+        let xi = |k: usize, i: usize| lit(k * pl + i);
+        let fi = |k: usize, i: usize| lit(k * fl + i);
+        let da = |k0: usize, i: usize| {
+            let (a1, a0) = (xi(k0 + 1, i), xi(k0, i));
+            quote!((x[#a1] - x[#a0]))
+        };
+        let db = |k0: usize, i: usize| {
+            let (a1, a0) = (xi(k0 + 1, i), xi(k0, i));
+            quote!((y[#a1] - y[#a0]))
+        };
+        let mut links = Vec::new();
+        for l in 0..n {
+            let (k0, k1) = (l, l + 1);
+            let (k0l, k1l, ll) = (lit(k0), lit(k1), lit(l));
+            let rb0 = if weight && j == 0 {
+                quote!(t2 * gravity)
+            } else {
+                quote!(0.0)
+            };
+            let daj = da(l, j);
+            let rc0 = if weight {
+                quote!(-t2 * gravity * #daj / (2.0 * a))
+            } else {
+                quote!(0.0)
+            };
+            let mut stmts = vec![quote! {
+                let [cl, sl] = dirs[#ll];
+                let mut ra = 0.0f64;
+                let mut rb: f64 = #rb0;
+                let mut rc: f64 = #rc0;
+            }];
+            if j > 0 {
+                let terms = (0..j).map(|r| {
+                    let rl = lit(r);
+                    let (h1, v1) = (fi(k1, r), fi(k1, r));
+                    let (dbr, dar) = (db(l, j - r), da(l, j - r));
+                    quote! {
+                        cauchy += (h[#h1] - (2.0 * self.ax[#k1l][#rl] + self.ax[#k0l][#rl]) / 6.0) * #dbr
+                            - (v[#v1] - (2.0 * self.ay[#k1l][#rl] + self.ay[#k0l][#rl]) / 6.0) * #dar;
+                    }
+                });
+                stmts.push(quote! {
+                    let mut cauchy = 0.0f64;
+                    #(#terms)*
+                    rc -= cauchy / a;
+                });
+            }
+            if loads {
+                let qj = fi(l, j);
+                let terms = (0..=j).map(|r| {
+                    let qr = fi(l, r);
+                    let (dbr, dar) = (db(l, j - r), da(l, j - r));
+                    quote!(moment += q[#qr] * #dbr + p[#qr] * #dar;)
+                });
+                stmts.push(quote! {
+                    ra -= t2 * q[#qj] / mu;
+                    rb += t2 * p[#qj] / mu;
+                    let mut moment = 0.0f64;
+                    #(#terms)*
+                    rc -= t2 * moment / (2.0 * mu * a);
+                });
+            }
+            let quad = (1..=j + 1).map(|r| {
+                let (d1, d2, e1, e2) = (da(l, r), da(l, j + 2 - r), db(l, r), db(l, j + 2 - r));
+                quote!(quad += #d1 * #d2 + #e1 * #e2;)
+            });
+            let ph = phi2(j);
+            stmts.push(quote! {
+                let mut quad = 0.0f64;
+                #(#quad)*
+                let mut rd = -#ph * quad / (2.0 * a);
+            });
+            if k0 == 0 {
+                stmts.push(quote! {
+                    let (xa, ya) = (self.ax[0][#jl], self.ay[0][#jl]);
+                    ra += 0.5 * xa;
+                    rb += 0.5 * ya;
+                    rc += sl / 6.0 * xa - cl / 6.0 * ya;
+                    rd += cl * xa + sl * ya;
+                });
+            }
+            if k1 == n {
+                stmts.push(quote! {
+                    let (xa, ya) = (self.ax[#k1l][#jl], self.ay[#k1l][#jl]);
+                    ra += 0.5 * xa;
+                    rb += 0.5 * ya;
+                    rc += sl / 3.0 * xa - cl / 3.0 * ya;
+                    rd -= cl * xa + sl * ya;
+                });
+            }
+            let r0 = lit(4 * l);
+            let (r1, r2, r3) = (lit(4 * l + 1), lit(4 * l + 2), lit(4 * l + 3));
+            stmts.push(quote! {
+                rhs[#r0] = ra;
+                rhs[#r1] = rb;
+                rhs[#r2] = rc;
+                rhs[#r3] = rd;
+            });
+            links.push(quote!({ #(#stmts)* }));
+        }
+        // Forward substitution node by node (`chain_core::block::forward`).
+        let mut forward = Vec::new();
+        for k in 0..=n {
+            let kl = lit(k);
+            let rows = self.s.rows(k);
+            let width = self.s.width(k);
+            let carried = rows - if k < n { 4 } else { 0 };
+            let mut init: Vec<TokenStream> = (0..carried)
+                .map(|i| {
+                    let il = lit(i);
+                    quote!(carried[#il])
+                })
+                .collect();
+            if k < n {
+                init.extend((0..4).map(|i| {
+                    let ri = lit(4 * k + i);
+                    quote!(rhs[#ri])
+                }));
+            }
+            let rl = lit(rows);
+            let mut steps = Vec::new();
+            for c in 0..width {
+                let cl = lit(c);
+                let swaps = (c + 1..rows).map(|r| {
+                    let r = lit(r);
+                    quote!(#r => b.swap(#r, #cl),)
+                });
+                let upd = (c + 1..rows).map(|r| {
+                    let r = lit(r);
+                    quote!(b[#r] -= self.l[#kl][#r][#cl] * bc;)
+                });
+                steps.push(quote! {
+                    match self.piv[#kl][#cl] {
+                        #(#swaps)*
+                        _ => {}
+                    }
+                    let bc = b[#cl];
+                    #(#upd)*
+                });
+            }
+            let yk = format_ident!("y{}", k);
+            let ys = (0..width).map(|c| {
+                let c = lit(c);
+                quote!(b[#c])
+            });
+            let left = rows - width;
+            let carry_out = (0..left).map(|i| {
+                let (il, bi) = (lit(i), lit(width + i));
+                quote!(carried[#il] = b[#bi];)
+            });
+            forward.push(quote! {
+                let mut b: [f64; #rl] = [#(#init),*];
+                #(#steps)*
+                let #yk = [#(#ys),*];
+                #(#carry_out)*
+            });
+        }
+        // Back substitution from the last node (`chain_core::block::backward`).
+        let mut backward = Vec::new();
+        for k in (0..=n).rev() {
+            let kl = lit(k);
+            let width = self.s.width(k);
+            let next = self.s.next(k);
+            let (uk, yk, un) = (
+                format_ident!("u{}", k),
+                format_ident!("y{}", k),
+                format_ident!("u{}", k + 1),
+            );
+            let wl = lit(width);
+            let mut stmts = Vec::new();
+            for c in (0..width).rev() {
+                let cl = lit(c);
+                let own = (c + 1..width).map(|jj| {
+                    let jl = lit(jj);
+                    quote!(s -= self.a[#kl][#cl][#jl] * #uk[#jl];)
+                });
+                let coupled = (0..next).map(|jj| {
+                    let (col, jl) = (lit(width + jj), lit(jj));
+                    quote!(s -= self.a[#kl][#cl][#col] * #un[#jl];)
+                });
+                stmts.push(quote! {
+                    let mut s = #yk[#cl];
+                    #(#own)*
+                    #(#coupled)*
+                    #uk[#cl] = s * self.inv[#kl][#cl];
+                });
+            }
+            backward.push(quote! {
+                let mut #uk = [0.0f64; #wl];
+                #(#stmts)*
+            });
+        }
+        // New coefficients.
+        let scatter = (0..=n).map(|k| {
+            let uk = format_ident!("u{}", k);
+            let (hi, kl) = (fi(k, j), lit(k));
+            let mut s = quote! {
+                h[#hi] = #uk[0];
+                v[#hi] = #uk[1];
+            };
+            if k > 0 && k < n {
+                let xi2 = xi(k, j + 2);
+                let ph = phi2(j);
+                s.extend(quote! {
+                    self.ax[#kl][#jl] = #uk[2];
+                    self.ay[#kl][#jl] = #uk[3];
+                    x[#xi2] = #uk[2] / #ph;
+                    y[#xi2] = #uk[3] / #ph;
+                });
+            }
+            s
+        });
+        let xlen = lit((n + 1) * pl);
+        let hlen = lit((n + 1) * fl);
+        let nlit = lit(n);
+        let rhs_len = lit(4 * n);
+        let doc = format!(
+            " Order j = {j}: the linear system for X_{{k{j}}}, Y_{{k{j}}}, H_{{k{j}}}, V_{{k{j}}}."
+        );
+        quote! {
+            #[doc = #doc]
+            #[allow(clippy::too_many_arguments, unused_variables, unused_mut, clippy::eq_op, clippy::identity_op)]
+            fn #f(
+                &mut self,
+                x: &mut [f64; #xlen],
+                y: &mut [f64; #xlen],
+                h: &mut [f64; #hlen],
+                v: &mut [f64; #hlen],
+                #load_params
+                dirs: &[[f64; 2]; #nlit],
+                a: f64,
+                t2: f64,
+                gravity: f64,
+                mu: f64,
+            ) {
+                let mut rhs = [0.0f64; #rhs_len];
+                #(#links)*
+                let mut carried = [0.0f64; 2];
+                #(#forward)*
+                #(#backward)*
+                #(#scatter)*
+            }
+        }
+    }
+}

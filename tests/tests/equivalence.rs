@@ -1,0 +1,110 @@
+//! Generated kernels against the generic path: every order's coefficients and the pin
+//! forces agree to 1e-13 relative (both evaluate the same operations in the same order,
+//! so in practice they agree to the last bit), on random consistent configurations and end
+//! motions.
+
+use chain_core::kernel::{GenericKernel, Kernel, LinkConstants, Series};
+use proptest::prelude::*;
+
+/// A random subinterval: link angles, velocities and end coefficients of every order.
+fn random_series(links: usize, terms: usize, loads: bool, seed: &[f64]) -> (Series, LinkConstants) {
+    let mut it = seed.iter().copied().cycle();
+    let mut next = move || it.next().unwrap_or(0.3);
+    let a = 0.5 + 4.0 * next().abs();
+    let mut s = Series::new(links, terms, loads);
+    s.step = 0.005 + 0.05 * next().abs();
+    let pl = terms + 3;
+    // Positions: a random walk of links of length a (Eq. 15 holds exactly up to rounding).
+    let (mut x, mut y) = (0.0, 0.0);
+    for k in 0..=links {
+        s.x[k * pl] = x;
+        s.y[k * pl] = y;
+        let angle = -1.2 + 2.4 * next().abs() + 0.5 * next();
+        x += a * angle.cos();
+        y += a * angle.sin();
+    }
+    // Velocities of interior nodes (times T) and every order of the ends.
+    for k in 0..=links {
+        s.x[k * pl + 1] = 0.1 * next();
+        s.y[k * pl + 1] = 0.1 * next();
+        if k == 0 || k == links {
+            for j in 2..pl {
+                s.x[k * pl + j] = 0.05 * next() / j as f64;
+                s.y[k * pl + j] = 0.05 * next() / j as f64;
+            }
+        }
+    }
+    if loads {
+        for v in s.q.iter_mut().chain(s.p.iter_mut()) {
+            *v = 10.0 * next();
+        }
+    }
+    let c = LinkConstants {
+        link_length: a,
+        mass_per_length: 0.5 + 20.0 * next().abs(),
+        gravity: 9.81,
+    };
+    (s, c)
+}
+
+fn pl_of(terms: usize) -> usize {
+    terms + 3
+}
+
+fn relative_max_diff(a: &[f64], b: &[f64]) -> f64 {
+    let scale = a
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.abs()))
+        .max(f64::MIN_POSITIVE);
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs() / scale)
+        .fold(0.0, f64::max)
+}
+
+/// Compares the two kernels on one subinterval; returns the largest difference of any
+/// coefficient, relative to the largest coefficient of its kind and order.
+fn compare(
+    generated: &mut dyn Kernel,
+    links: usize,
+    terms: usize,
+    loads: bool,
+    seed: &[f64],
+) -> f64 {
+    let (mut s1, c) = random_series(links, terms, loads, seed);
+    let mut s2 = s1.clone();
+    GenericKernel::new(links, terms)
+        .solve(&c, s1.view())
+        .unwrap();
+    generated.solve(&c, s2.view()).unwrap();
+    // Guard against a vacuous comparison: the solve produced forces and accelerations.
+    assert!(s1.h.iter().any(|v| v.abs() > 1e-6) && s1.x[pl_of(terms) + 2] != 0.0);
+    let mut worst: f64 = 0.0;
+    let (pl, fl) = (terms + 3, terms + 1);
+    for j in 0..pl {
+        let pick = |v: &[f64]| (0..=links).map(|k| v[k * pl + j]).collect::<Vec<_>>();
+        worst = worst
+            .max(relative_max_diff(&pick(&s1.x), &pick(&s2.x)))
+            .max(relative_max_diff(&pick(&s1.y), &pick(&s2.y)));
+    }
+    for j in 0..fl {
+        let pick = |v: &[f64]| (0..=links).map(|k| v[k * fl + j]).collect::<Vec<_>>();
+        worst = worst
+            .max(relative_max_diff(&pick(&s1.h), &pick(&s2.h)))
+            .max(relative_max_diff(&pick(&s1.v), &pick(&s2.v)));
+    }
+    worst
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(5), ..ProptestConfig::default() })]
+
+    #[test]
+    fn shipped_kernels_match_generic(seed in proptest::collection::vec(-1.0..1.0f64, 64)) {
+        for &(links, terms, weight, loads) in generated::KERNELS {
+            let mut k = generated::kernel_for(links, terms, weight, loads).unwrap();
+            let d = compare(&mut k, links, terms, loads, &seed);
+            prop_assert!(d <= 1e-13, "N = {}, M = {}: coefficients differ by {:e}", links, terms, d);
+        }
+    }
+}
