@@ -19,13 +19,31 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use chain_core::initial::initial_state;
-use chain_core::kernel::GenericKernel;
+use chain_core::kernel::{GenericKernel, Kernel};
 use chain_core::run::{Observer, Report, Row, RunOptions};
 use chain_core::scene::{InitialSpec, Scene, parse_scene};
 use chain_core::stepper::Stepper;
 use serde_json::json;
 
 pub use plots::PlotData;
+
+/// Which kernel computes the subintervals.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Engine {
+    /// The generated kernel when one matches the scene's (N, M, effects), else the generic.
+    #[default]
+    Auto,
+    /// The hand-written generic kernel.
+    Generic,
+    /// A generated kernel; an error when none matches.
+    Generated,
+}
+
+/// A kernel chosen at run time: the generic one or a generated one.
+enum Chosen {
+    Generic(GenericKernel),
+    Generated(generated::AnyKernel),
+}
 
 /// What `chain run` was asked to do.
 #[derive(Clone, Debug)]
@@ -36,6 +54,8 @@ pub struct RunArgs {
     pub duration: Option<f64>,
     /// Show a progress bar on stderr when it is a terminal and the run is long.
     pub progress: bool,
+    /// Which kernel to use.
+    pub engine: Engine,
 }
 
 /// A scene or set-up error, before any stepping: one line naming what is wrong.
@@ -53,6 +73,8 @@ pub enum CliError {
     },
     #[error("--duration: {0}")]
     Duration(String),
+    #[error("--engine generated: {0}")]
+    NoGeneratedKernel(String),
     #[error("{path}: cannot write: {source}")]
     Write {
         path: String,
@@ -168,6 +190,38 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
     let model = &scene.model;
     let n = model.chain.links;
 
+    let effects = model.effects();
+    let terms = scene.solver.terms;
+    let found = generated::kernel_for(n, terms, effects.self_weight, effects.distributed_loads);
+    let chosen = match (args.engine, found) {
+        (Engine::Generic, _) | (Engine::Auto, None) => {
+            Chosen::Generic(GenericKernel::new(n, terms))
+        }
+        (Engine::Generated | Engine::Auto, Some(k)) => Chosen::Generated(k),
+        (Engine::Generated, None) => {
+            let mut names = Vec::new();
+            if effects.self_weight {
+                names.push("weight");
+            }
+            if effects.distributed_loads {
+                names.push("loads");
+            }
+            let names = if names.is_empty() {
+                "none".to_string()
+            } else {
+                names.join(",")
+            };
+            let available: Vec<String> = generated::KERNELS
+                .iter()
+                .map(|(n, m, w, l)| format!("N = {n}, M = {m} (weight {w}, loads {l})"))
+                .collect();
+            return Err(CliError::NoGeneratedKernel(format!(
+                "no generated kernel for N = {n}, M = {terms}, effects {names}; available: {}; generate one with `cargo xtask gen --links {n} --terms {terms} --effects {names}` and rebuild",
+                available.join("; ")
+            )));
+        }
+    };
+
     std::fs::create_dir_all(&args.out).map_err(write_err(&args.out))?;
     let open = |name: &str| -> Result<BufWriter<File>, CliError> {
         let p = args.out.join(name);
@@ -213,15 +267,13 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
                 "distributed_loads": model.effects().distributed_loads,
             },
         },
-        "solver": { "engine": "generic", "terms": scene.solver.terms, "step_s": scene.solver.step },
+        "solver": { "engine": match &chosen { Chosen::Generic(k) => k.engine().to_string(), Chosen::Generated(k) => k.engine().to_string() }, "terms": scene.solver.terms, "step_s": scene.solver.step },
         "output": { "duration_s": output.duration, "interval_s": output.interval, "rows_planned": rows, "plot_node": output.node + 1 },
         "initial": initial_json(&scene, &init),
     });
     let summary_path = args.out.join("summary.json");
     write_summary(&summary_path, &summary)?;
 
-    let kernel = GenericKernel::new(n, scene.solver.terms);
-    let mut stepper = Stepper::new(model, kernel, &init.state, scene.solver.step);
     let mut writers = Writers {
         nodes: nodes_csv,
         forces: forces_csv,
@@ -234,7 +286,20 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
         started,
         duration: output.duration,
     };
-    let report = chain_core::run::run(model, &mut stepper, opts, &mut writers);
+    let report = match chosen {
+        Chosen::Generic(k) => chain_core::run::run(
+            model,
+            &mut Stepper::new(model, k, &init.state, scene.solver.step),
+            opts,
+            &mut writers,
+        ),
+        Chosen::Generated(k) => chain_core::run::run(
+            model,
+            &mut Stepper::new(model, k, &init.state, scene.solver.step),
+            opts,
+            &mut writers,
+        ),
+    };
     if let Some(bar) = writers.bar.take() {
         bar.finish_and_clear();
     }

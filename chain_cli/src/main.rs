@@ -27,7 +27,17 @@ enum Command {
         /// Simulated time in seconds, instead of the scene's output.duration.
         #[arg(long, allow_negative_numbers = true)]
         duration: Option<f64>,
+        /// Kernel: a generated one when it matches the scene (auto), or force one.
+        #[arg(long, value_enum, default_value_t = EngineArg::Auto)]
+        engine: EngineArg,
     },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum EngineArg {
+    Auto,
+    Generic,
+    Generated,
 }
 
 fn main() -> ExitCode {
@@ -37,12 +47,19 @@ fn main() -> ExitCode {
             scene,
             out,
             duration,
+            engine,
         } => {
+            let engine = match engine {
+                EngineArg::Auto => chain_cli::Engine::Auto,
+                EngineArg::Generic => chain_cli::Engine::Generic,
+                EngineArg::Generated => chain_cli::Engine::Generated,
+            };
             let opts = chain_cli::RunArgs {
                 scene,
                 out,
                 duration,
                 progress: true,
+                engine,
             };
             match chain_cli::run(&opts) {
                 Ok(summary) if summary.completed => {

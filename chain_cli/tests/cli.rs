@@ -270,3 +270,76 @@ fn singular_system_is_reported() {
     );
     assert_eq!(summary(&dir.join("out"))["status"], "failed");
 }
+
+/// Both engines on example 1: the generated kernel repeats the generic arithmetic, so the
+/// files agree to 1e-12 relative (in fact to the last bit); summary.json names the engine;
+/// forcing a generated kernel where none matches is a clear error.
+#[test]
+fn engines_agree_and_are_named() {
+    let dir = scratch("engines");
+    let scene = repo().join("scenes/example1.toml");
+    let mut forces = Vec::new();
+    for engine in ["generic", "generated"] {
+        let out = dir.join(engine);
+        let status = chain()
+            .arg("run")
+            .arg(&scene)
+            .arg("--out")
+            .arg(&out)
+            .arg("--engine")
+            .arg(engine)
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let name = summary(&out)["solver"]["engine"]
+            .as_str()
+            .unwrap()
+            .to_string();
+        assert!(name.starts_with(engine), "{name}");
+        forces.push(read_csv(&out.join("forces.csv")).1);
+    }
+    let scale = forces[0]
+        .iter()
+        .flat_map(|r| r[1..].iter())
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    for (a, b) in forces[0].iter().zip(&forces[1]) {
+        for (x, y) in a.iter().zip(b) {
+            assert!((x - y).abs() <= 1e-12 * scale, "{x} vs {y}");
+        }
+    }
+    let auto = dir.join("auto");
+    assert!(
+        chain()
+            .arg("run")
+            .arg(&scene)
+            .arg("--out")
+            .arg(&auto)
+            .status()
+            .unwrap()
+            .success()
+    );
+    assert!(
+        summary(&auto)["solver"]["engine"]
+            .as_str()
+            .unwrap()
+            .starts_with("generated")
+    );
+
+    let odd = write_scene(&dir, &EXAMPLE1.replace("terms = 5", "terms = 7"));
+    let out = chain()
+        .arg("run")
+        .arg(&odd)
+        .arg("--out")
+        .arg(dir.join("odd"))
+        .arg("--engine")
+        .arg("generated")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("no generated kernel for N = 10, M = 7")
+            && err.contains("cargo xtask gen --links 10 --terms 7"),
+        "{err}"
+    );
+}

@@ -178,6 +178,7 @@ pub fn kernel_file(spec: &Spec, command: &str) -> String {
     // Checked-in generated files keep the generator's formatting: rustfmt leaves them.
     let tokens = quote! {
         #![cfg_attr(rustfmt, rustfmt::skip)]
+        #![allow(clippy::match_single_binding, clippy::single_match)]
         #body
     };
     let file: syn::File = match syn::parse2(tokens) {

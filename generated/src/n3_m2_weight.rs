@@ -3,6 +3,7 @@
 // Regenerate with the command above; `cargo xtask gen --check` verifies it.
 
 #![cfg_attr(rustfmt, rustfmt::skip)]
+#![allow(clippy::match_single_binding, clippy::single_match)]
 /// Generated kernel for N = 3 links and M = 2 terms (effects: weight). It implements the generic kernel's arithmetic for these sizes only; positions are in metres, forces in the kernel's scaled units (T^2 C / R, see `chain_core::kernel`), and the pin-force convention is the seed's: link k carries +(H_{k+1}, V_{k+1}) at node k+1 and -(H_k, V_k) at node k.
 #[derive(Clone, Debug)]
 pub struct KernelN3M2Weight {
