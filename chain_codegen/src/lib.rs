@@ -232,6 +232,8 @@ impl Gen {
         let qlen = lit(n * self.fl());
         let name = format!("generated {}", self.s.module_name());
         let nlit = lit(n);
+        let nl = lit(n);
+        let pl = lit(self.pl());
         let mlit = lit(m);
         let doc = format!(
             " Generated kernel for N = {n} links and M = {m} terms (effects: {}). It implements the generic kernel's arithmetic for these sizes only; positions are in metres, forces in the kernel's scaled units (T^2 C / R, see `chain_core::kernel`), and the pin-force convention is the seed's: link k carries +(H_{{k+1}}, V_{{k+1}}) at node k+1 and -(H_k, V_k) at node k.",
@@ -272,6 +274,22 @@ impl Gen {
                 quote!(dirs[#li] = [(x[#i1] - x[#i0]) / a, (y[#i1] - y[#i0]) / a];)
             })
             .collect();
+        let first_diffs: Vec<TokenStream> = (0..n)
+            .flat_map(|l| {
+                (0..2).map(move |i| {
+                    let (ll, il, i1, i0) = (
+                        lit(l),
+                        lit(i),
+                        lit((l + 1) * self.pl() + i),
+                        lit(l * self.pl() + i),
+                    );
+                    quote! {
+                        self.da[#ll][#il] = x[#i1] - x[#i0];
+                        self.db[#ll][#il] = y[#i1] - y[#i0];
+                    }
+                })
+            })
+            .collect();
         let end_acc: Vec<TokenStream> = [0, n]
             .iter()
             .flat_map(|&k| {
@@ -299,6 +317,12 @@ impl Gen {
                 /// Second-derivative coefficients X_{kr}, Y_{kr} of every node.
                 ax: [[f64; #fl]; #nn],
                 ay: [[f64; #fl]; #nn],
+                /// Link differences dA_{li}, dB_{li} of the orders known so far.
+                da: [[f64; #pl]; #nl],
+                db: [[f64; #pl]; #nl],
+                /// Effective forces Fx_{lr}, Fy_{lr} at each link's far node.
+                fx: [[f64; #fl]; #nl],
+                fy: [[f64; #fl]; #nl],
             }
 
             impl #ty {
@@ -316,6 +340,10 @@ impl Gen {
                         inv: [[0.0; 4]; #nn],
                         ax: [[0.0; #fl]; #nn],
                         ay: [[0.0; #fl]; #nn],
+                        da: [[0.0; #pl]; #nl],
+                        db: [[0.0; #pl]; #nl],
+                        fx: [[0.0; #fl]; #nl],
+                        fy: [[0.0; #fl]; #nl],
                     }
                 }
 
@@ -358,6 +386,7 @@ impl Gen {
                     #(#dirs)*
                     #(#factor_calls)*
                     #(#end_acc)*
+                    #(#first_diffs)*
                     #(#order_calls)*
                     Ok(())
                 }
@@ -524,13 +553,13 @@ impl Gen {
         let jl = lit(j);
         let xi = |k: usize, i: usize| lit(k * pl + i);
         let fi = |k: usize, i: usize| lit(k * fl + i);
-        let da = |k0: usize, i: usize| {
-            let (a1, a0) = (xi(k0 + 1, i), xi(k0, i));
-            quote!((x[#a1] - x[#a0]))
+        let da = |l: usize, i: usize| {
+            let (ll, il) = (lit(l), lit(i));
+            quote!(self.da[#ll][#il])
         };
-        let db = |k0: usize, i: usize| {
-            let (a1, a0) = (xi(k0 + 1, i), xi(k0, i));
-            quote!((y[#a1] - y[#a0]))
+        let db = |l: usize, i: usize| {
+            let (ll, il) = (lit(l), lit(i));
+            quote!(self.db[#ll][#il])
         };
         let mut links = Vec::new();
         for l in 0..n {
@@ -556,11 +585,9 @@ impl Gen {
             if j > 0 {
                 let terms = (0..j).map(|r| {
                     let rl = lit(r);
-                    let (h1, v1) = (fi(k1, r), fi(k1, r));
                     let (dbr, dar) = (db(l, j - r), da(l, j - r));
                     quote! {
-                        cauchy += (h[#h1] - (2.0 * self.ax[#k1l][#rl] + self.ax[#k0l][#rl]) / 6.0) * #dbr
-                            - (v[#v1] - (2.0 * self.ay[#k1l][#rl] + self.ay[#k0l][#rl]) / 6.0) * #dar;
+                        cauchy += self.fx[#ll][#rl] * #dbr - self.fy[#ll][#rl] * #dar;
                     }
                 });
                 stmts.push(quote! {
@@ -734,6 +761,18 @@ impl Gen {
             }
             s
         });
+        // What later orders reuse: effective forces of order j and differences of order j+2.
+        let reuse = (0..n).map(|l| {
+            let (ll, k0l, k1l) = (lit(l), lit(l), lit(l + 1));
+            let h1 = fi(l + 1, j);
+            let (i1, i0, i2) = (xi(l + 1, j + 2), xi(l, j + 2), lit(j + 2));
+            quote! {
+                self.fx[#ll][#jl] = h[#h1] - (2.0 * self.ax[#k1l][#jl] + self.ax[#k0l][#jl]) / 6.0;
+                self.fy[#ll][#jl] = v[#h1] - (2.0 * self.ay[#k1l][#jl] + self.ay[#k0l][#jl]) / 6.0;
+                self.da[#ll][#i2] = x[#i1] - x[#i0];
+                self.db[#ll][#i2] = y[#i1] - y[#i0];
+            }
+        });
         let xlen = lit((n + 1) * pl);
         let hlen = lit((n + 1) * fl);
         let nlit = lit(n);
@@ -763,6 +802,7 @@ impl Gen {
                 #(#forward)*
                 #(#backward)*
                 #(#scatter)*
+                #(#reuse)*
             }
         }
     }

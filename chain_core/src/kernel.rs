@@ -263,6 +263,12 @@ pub struct GenericKernel {
     /// X_{kr}, Y_{kr} of every node (ends included): `ax[k*(M+1) + r]`.
     ax: Vec<f64>,
     ay: Vec<f64>,
+    /// Link differences dA_{li} = A_{l+1,i} - A_{li} and dB_{li}: `da[l*(M+3) + i]`.
+    da: Vec<f64>,
+    db: Vec<f64>,
+    /// Effective forces Fx_{lr} = H_{l+1,r} - (2X_{l+1,r} + X_{lr})/6 and Fy: `fx[l*(M+1) + r]`.
+    fx: Vec<f64>,
+    fy: Vec<f64>,
 }
 
 impl GenericKernel {
@@ -279,6 +285,10 @@ impl GenericKernel {
             dirs: vec![[0.0; 2]; n],
             ax: vec![0.0; (n + 1) * f],
             ay: vec![0.0; (n + 1) * f],
+            da: vec![0.0; n * (terms + 3)],
+            db: vec![0.0; n * (terms + 3)],
+            fx: vec![0.0; n * f],
+            fy: vec![0.0; n * f],
         }
     }
 
@@ -301,7 +311,7 @@ impl GenericKernel {
     /// velocity constraints (16) at the configuration `nodes`: the velocities an impulsive
     /// start from rest produces (Kelvin's theorem). The impulse problem is the system of
     /// the subinterval with the accelerations replaced by velocities, the pin forces by
-    /// pin impulses and no lower-order terms, so it reuses [`assemble`].
+    /// pin impulses and no lower-order terms, so it reuses [`factor`].
     pub fn impulse_velocities(
         &mut self,
         a: f64,
@@ -379,24 +389,28 @@ impl Kernel for GenericKernel {
                 self.ay[k * fl + j] = phi2(j) * s.y[k * pl + j + 2];
             }
         }
+        // Link differences dA_{li}, dB_{li} of the orders known so far (0 and 1 now; order
+        // i + 2 once order i is solved), each computed once.
+        for l in 0..n {
+            for i in 0..2 {
+                self.da[l * pl + i] = s.x[(l + 1) * pl + i] - s.x[l * pl + i];
+                self.db[l * pl + i] = s.y[(l + 1) * pl + i] - s.y[l * pl + i];
+            }
+        }
         for j in 0..=m {
             for l in 0..n {
                 let (k0, k1) = (l, l + 1);
                 let [cl, sl] = self.dirs[l];
-                let da = |i: usize| s.x[k1 * pl + i] - s.x[k0 * pl + i];
-                let db = |i: usize| s.y[k1 * pl + i] - s.y[k0 * pl + i];
+                let da = &self.da[l * pl..(l + 1) * pl];
+                let db = &self.db[l * pl..(l + 1) * pl];
                 let mut ra = 0.0;
                 let mut rb = if j == 0 { t2 * c.gravity } else { 0.0 };
                 // Weight moment (P/2) dA_{kj}, scaled by 1/(R a): g dA / (2a).
-                let mut rc = -t2 * c.gravity * da(j) / (2.0 * a);
+                let mut rc = -t2 * c.gravity * da[j] / (2.0 * a);
                 // Known parts of the Cauchy products (34a-34d): r < j.
                 let mut cauchy = 0.0;
                 for r in 0..j {
-                    let fx = s.h[k1 * fl + r]
-                        - (2.0 * self.ax[k1 * fl + r] + self.ax[k0 * fl + r]) / 6.0;
-                    let fy = s.v[k1 * fl + r]
-                        - (2.0 * self.ay[k1 * fl + r] + self.ay[k0 * fl + r]) / 6.0;
-                    cauchy += fx * db(j - r) - fy * da(j - r);
+                    cauchy += self.fx[l * fl + r] * db[j - r] - self.fy[l * fl + r] * da[j - r];
                 }
                 rc -= cauchy / a;
                 if loads {
@@ -406,14 +420,14 @@ impl Kernel for GenericKernel {
                     rb += t2 * p[j] / c.mass_per_length;
                     let mut moment = 0.0;
                     for r in 0..=j {
-                        moment += q[r] * db(j - r) + p[r] * da(j - r);
+                        moment += q[r] * db[j - r] + p[r] * da[j - r];
                     }
                     rc -= t2 * moment / (2.0 * c.mass_per_length * a);
                 }
                 // (37): the known part of alpha_{j+2} + beta_{j+2}.
                 let mut quad = 0.0;
                 for r in 1..=j + 1 {
-                    quad += da(r) * da(j + 2 - r) + db(r) * db(j + 2 - r);
+                    quad += da[r] * da[j + 2 - r] + db[r] * db[j + 2 - r];
                 }
                 let mut rd = -phi2(j) * quad / (2.0 * a);
                 // Known accelerations of the end nodes move to the right side.
@@ -449,6 +463,19 @@ impl Kernel for GenericKernel {
                     s.x[k * pl + j + 2] = xa / phi2(j);
                     s.y[k * pl + j + 2] = ya / phi2(j);
                 }
+            }
+            // What later orders reuse: the effective forces of order j at each link's far
+            // node, Fx_{lj} = H_{l+1,j} - (2X_{l+1,j} + X_{lj})/6 (and Fy), and the link
+            // differences of order j + 2.
+            for l in 0..n {
+                let (k0, k1) = (l, l + 1);
+                self.fx[l * fl + j] =
+                    s.h[k1 * fl + j] - (2.0 * self.ax[k1 * fl + j] + self.ax[k0 * fl + j]) / 6.0;
+                self.fy[l * fl + j] =
+                    s.v[k1 * fl + j] - (2.0 * self.ay[k1 * fl + j] + self.ay[k0 * fl + j]) / 6.0;
+                let i = j + 2;
+                self.da[l * pl + i] = s.x[k1 * pl + i] - s.x[k0 * pl + i];
+                self.db[l * pl + i] = s.y[k1 * pl + i] - s.y[k0 * pl + i];
             }
         }
         Ok(())

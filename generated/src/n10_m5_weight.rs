@@ -18,6 +18,12 @@ pub struct KernelN10M5Weight {
     /// Second-derivative coefficients X_{kr}, Y_{kr} of every node.
     ax: [[f64; 6]; 11],
     ay: [[f64; 6]; 11],
+    /// Link differences dA_{li}, dB_{li} of the orders known so far.
+    da: [[f64; 8]; 10],
+    db: [[f64; 8]; 10],
+    /// Effective forces Fx_{lr}, Fy_{lr} at each link's far node.
+    fx: [[f64; 6]; 10],
+    fy: [[f64; 6]; 10],
 }
 impl KernelN10M5Weight {
     /// Number of links N.
@@ -33,6 +39,10 @@ impl KernelN10M5Weight {
             inv: [[0.0; 4]; 11],
             ax: [[0.0; 6]; 11],
             ay: [[0.0; 6]; 11],
+            da: [[0.0; 8]; 10],
+            db: [[0.0; 8]; 10],
+            fx: [[0.0; 6]; 10],
+            fy: [[0.0; 6]; 10],
         }
     }
     /// Node 0: carried rows, link 0's rows and elimination of the node's unknowns.
@@ -3097,9 +3107,9 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[0];
             let mut ra = 0.0f64;
             let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * (x[8] - x[0]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[0][0] / (2.0 * a);
             let mut quad = 0.0f64;
-            quad += (x[9] - x[1]) * (x[9] - x[1]) + (y[9] - y[1]) * (y[9] - y[1]);
+            quad += self.da[0][1] * self.da[0][1] + self.db[0][1] * self.db[0][1];
             let mut rd = -2f64 * quad / (2.0 * a);
             let (xa, ya) = (self.ax[0][0], self.ay[0][0]);
             ra += 0.5 * xa;
@@ -3115,9 +3125,9 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[1];
             let mut ra = 0.0f64;
             let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * (x[16] - x[8]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[1][0] / (2.0 * a);
             let mut quad = 0.0f64;
-            quad += (x[17] - x[9]) * (x[17] - x[9]) + (y[17] - y[9]) * (y[17] - y[9]);
+            quad += self.da[1][1] * self.da[1][1] + self.db[1][1] * self.db[1][1];
             let mut rd = -2f64 * quad / (2.0 * a);
             rhs[4] = ra;
             rhs[5] = rb;
@@ -3128,10 +3138,9 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[2];
             let mut ra = 0.0f64;
             let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * (x[24] - x[16]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[2][0] / (2.0 * a);
             let mut quad = 0.0f64;
-            quad
-                += (x[25] - x[17]) * (x[25] - x[17]) + (y[25] - y[17]) * (y[25] - y[17]);
+            quad += self.da[2][1] * self.da[2][1] + self.db[2][1] * self.db[2][1];
             let mut rd = -2f64 * quad / (2.0 * a);
             rhs[8] = ra;
             rhs[9] = rb;
@@ -3142,10 +3151,9 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[3];
             let mut ra = 0.0f64;
             let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * (x[32] - x[24]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[3][0] / (2.0 * a);
             let mut quad = 0.0f64;
-            quad
-                += (x[33] - x[25]) * (x[33] - x[25]) + (y[33] - y[25]) * (y[33] - y[25]);
+            quad += self.da[3][1] * self.da[3][1] + self.db[3][1] * self.db[3][1];
             let mut rd = -2f64 * quad / (2.0 * a);
             rhs[12] = ra;
             rhs[13] = rb;
@@ -3156,10 +3164,9 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[4];
             let mut ra = 0.0f64;
             let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * (x[40] - x[32]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[4][0] / (2.0 * a);
             let mut quad = 0.0f64;
-            quad
-                += (x[41] - x[33]) * (x[41] - x[33]) + (y[41] - y[33]) * (y[41] - y[33]);
+            quad += self.da[4][1] * self.da[4][1] + self.db[4][1] * self.db[4][1];
             let mut rd = -2f64 * quad / (2.0 * a);
             rhs[16] = ra;
             rhs[17] = rb;
@@ -3170,10 +3177,9 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[5];
             let mut ra = 0.0f64;
             let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * (x[48] - x[40]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[5][0] / (2.0 * a);
             let mut quad = 0.0f64;
-            quad
-                += (x[49] - x[41]) * (x[49] - x[41]) + (y[49] - y[41]) * (y[49] - y[41]);
+            quad += self.da[5][1] * self.da[5][1] + self.db[5][1] * self.db[5][1];
             let mut rd = -2f64 * quad / (2.0 * a);
             rhs[20] = ra;
             rhs[21] = rb;
@@ -3184,10 +3190,9 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[6];
             let mut ra = 0.0f64;
             let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * (x[56] - x[48]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[6][0] / (2.0 * a);
             let mut quad = 0.0f64;
-            quad
-                += (x[57] - x[49]) * (x[57] - x[49]) + (y[57] - y[49]) * (y[57] - y[49]);
+            quad += self.da[6][1] * self.da[6][1] + self.db[6][1] * self.db[6][1];
             let mut rd = -2f64 * quad / (2.0 * a);
             rhs[24] = ra;
             rhs[25] = rb;
@@ -3198,10 +3203,9 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[7];
             let mut ra = 0.0f64;
             let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * (x[64] - x[56]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[7][0] / (2.0 * a);
             let mut quad = 0.0f64;
-            quad
-                += (x[65] - x[57]) * (x[65] - x[57]) + (y[65] - y[57]) * (y[65] - y[57]);
+            quad += self.da[7][1] * self.da[7][1] + self.db[7][1] * self.db[7][1];
             let mut rd = -2f64 * quad / (2.0 * a);
             rhs[28] = ra;
             rhs[29] = rb;
@@ -3212,10 +3216,9 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[8];
             let mut ra = 0.0f64;
             let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * (x[72] - x[64]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[8][0] / (2.0 * a);
             let mut quad = 0.0f64;
-            quad
-                += (x[73] - x[65]) * (x[73] - x[65]) + (y[73] - y[65]) * (y[73] - y[65]);
+            quad += self.da[8][1] * self.da[8][1] + self.db[8][1] * self.db[8][1];
             let mut rd = -2f64 * quad / (2.0 * a);
             rhs[32] = ra;
             rhs[33] = rb;
@@ -3226,10 +3229,9 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[9];
             let mut ra = 0.0f64;
             let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * (x[80] - x[72]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[9][0] / (2.0 * a);
             let mut quad = 0.0f64;
-            quad
-                += (x[81] - x[73]) * (x[81] - x[73]) + (y[81] - y[73]) * (y[81] - y[73]);
+            quad += self.da[9][1] * self.da[9][1] + self.db[9][1] * self.db[9][1];
             let mut rd = -2f64 * quad / (2.0 * a);
             let (xa, ya) = (self.ax[10][0], self.ay[10][0]);
             ra += 0.5 * xa;
@@ -4106,6 +4108,46 @@ impl KernelN10M5Weight {
         y[74] = u9[3] / 2f64;
         h[60] = u10[0];
         v[60] = u10[1];
+        self.fx[0][0] = h[6] - (2.0 * self.ax[1][0] + self.ax[0][0]) / 6.0;
+        self.fy[0][0] = v[6] - (2.0 * self.ay[1][0] + self.ay[0][0]) / 6.0;
+        self.da[0][2] = x[10] - x[2];
+        self.db[0][2] = y[10] - y[2];
+        self.fx[1][0] = h[12] - (2.0 * self.ax[2][0] + self.ax[1][0]) / 6.0;
+        self.fy[1][0] = v[12] - (2.0 * self.ay[2][0] + self.ay[1][0]) / 6.0;
+        self.da[1][2] = x[18] - x[10];
+        self.db[1][2] = y[18] - y[10];
+        self.fx[2][0] = h[18] - (2.0 * self.ax[3][0] + self.ax[2][0]) / 6.0;
+        self.fy[2][0] = v[18] - (2.0 * self.ay[3][0] + self.ay[2][0]) / 6.0;
+        self.da[2][2] = x[26] - x[18];
+        self.db[2][2] = y[26] - y[18];
+        self.fx[3][0] = h[24] - (2.0 * self.ax[4][0] + self.ax[3][0]) / 6.0;
+        self.fy[3][0] = v[24] - (2.0 * self.ay[4][0] + self.ay[3][0]) / 6.0;
+        self.da[3][2] = x[34] - x[26];
+        self.db[3][2] = y[34] - y[26];
+        self.fx[4][0] = h[30] - (2.0 * self.ax[5][0] + self.ax[4][0]) / 6.0;
+        self.fy[4][0] = v[30] - (2.0 * self.ay[5][0] + self.ay[4][0]) / 6.0;
+        self.da[4][2] = x[42] - x[34];
+        self.db[4][2] = y[42] - y[34];
+        self.fx[5][0] = h[36] - (2.0 * self.ax[6][0] + self.ax[5][0]) / 6.0;
+        self.fy[5][0] = v[36] - (2.0 * self.ay[6][0] + self.ay[5][0]) / 6.0;
+        self.da[5][2] = x[50] - x[42];
+        self.db[5][2] = y[50] - y[42];
+        self.fx[6][0] = h[42] - (2.0 * self.ax[7][0] + self.ax[6][0]) / 6.0;
+        self.fy[6][0] = v[42] - (2.0 * self.ay[7][0] + self.ay[6][0]) / 6.0;
+        self.da[6][2] = x[58] - x[50];
+        self.db[6][2] = y[58] - y[50];
+        self.fx[7][0] = h[48] - (2.0 * self.ax[8][0] + self.ax[7][0]) / 6.0;
+        self.fy[7][0] = v[48] - (2.0 * self.ay[8][0] + self.ay[7][0]) / 6.0;
+        self.da[7][2] = x[66] - x[58];
+        self.db[7][2] = y[66] - y[58];
+        self.fx[8][0] = h[54] - (2.0 * self.ax[9][0] + self.ax[8][0]) / 6.0;
+        self.fy[8][0] = v[54] - (2.0 * self.ay[9][0] + self.ay[8][0]) / 6.0;
+        self.da[8][2] = x[74] - x[66];
+        self.db[8][2] = y[74] - y[66];
+        self.fx[9][0] = h[60] - (2.0 * self.ax[10][0] + self.ax[9][0]) / 6.0;
+        self.fy[9][0] = v[60] - (2.0 * self.ay[10][0] + self.ay[9][0]) / 6.0;
+        self.da[9][2] = x[82] - x[74];
+        self.db[9][2] = y[82] - y[74];
     }
     /// Order j = 1: the linear system for X_{k1}, Y_{k1}, H_{k1}, V_{k1}.
     #[allow(
@@ -4132,16 +4174,13 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[0];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[9] - x[1]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[0][1] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[6] - (2.0 * self.ax[1][0] + self.ax[0][0]) / 6.0) * (y[9] - y[1])
-                    - (v[6] - (2.0 * self.ay[1][0] + self.ay[0][0]) / 6.0)
-                        * (x[9] - x[1]);
+            cauchy += self.fx[0][0] * self.db[0][1] - self.fy[0][0] * self.da[0][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad += (x[9] - x[1]) * (x[10] - x[2]) + (y[9] - y[1]) * (y[10] - y[2]);
-            quad += (x[10] - x[2]) * (x[9] - x[1]) + (y[10] - y[2]) * (y[9] - y[1]);
+            quad += self.da[0][1] * self.da[0][2] + self.db[0][1] * self.db[0][2];
+            quad += self.da[0][2] * self.da[0][1] + self.db[0][2] * self.db[0][1];
             let mut rd = -6f64 * quad / (2.0 * a);
             let (xa, ya) = (self.ax[0][1], self.ay[0][1]);
             ra += 0.5 * xa;
@@ -4157,16 +4196,13 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[1];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[17] - x[9]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[1][1] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[12] - (2.0 * self.ax[2][0] + self.ax[1][0]) / 6.0) * (y[17] - y[9])
-                    - (v[12] - (2.0 * self.ay[2][0] + self.ay[1][0]) / 6.0)
-                        * (x[17] - x[9]);
+            cauchy += self.fx[1][0] * self.db[1][1] - self.fy[1][0] * self.da[1][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad += (x[17] - x[9]) * (x[18] - x[10]) + (y[17] - y[9]) * (y[18] - y[10]);
-            quad += (x[18] - x[10]) * (x[17] - x[9]) + (y[18] - y[10]) * (y[17] - y[9]);
+            quad += self.da[1][1] * self.da[1][2] + self.db[1][1] * self.db[1][2];
+            quad += self.da[1][2] * self.da[1][1] + self.db[1][2] * self.db[1][1];
             let mut rd = -6f64 * quad / (2.0 * a);
             rhs[4] = ra;
             rhs[5] = rb;
@@ -4177,19 +4213,13 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[2];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[25] - x[17]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[2][1] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[18] - (2.0 * self.ax[3][0] + self.ax[2][0]) / 6.0)
-                    * (y[25] - y[17])
-                    - (v[18] - (2.0 * self.ay[3][0] + self.ay[2][0]) / 6.0)
-                        * (x[25] - x[17]);
+            cauchy += self.fx[2][0] * self.db[2][1] - self.fy[2][0] * self.da[2][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[25] - x[17]) * (x[26] - x[18]) + (y[25] - y[17]) * (y[26] - y[18]);
-            quad
-                += (x[26] - x[18]) * (x[25] - x[17]) + (y[26] - y[18]) * (y[25] - y[17]);
+            quad += self.da[2][1] * self.da[2][2] + self.db[2][1] * self.db[2][2];
+            quad += self.da[2][2] * self.da[2][1] + self.db[2][2] * self.db[2][1];
             let mut rd = -6f64 * quad / (2.0 * a);
             rhs[8] = ra;
             rhs[9] = rb;
@@ -4200,19 +4230,13 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[3];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[33] - x[25]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[3][1] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[24] - (2.0 * self.ax[4][0] + self.ax[3][0]) / 6.0)
-                    * (y[33] - y[25])
-                    - (v[24] - (2.0 * self.ay[4][0] + self.ay[3][0]) / 6.0)
-                        * (x[33] - x[25]);
+            cauchy += self.fx[3][0] * self.db[3][1] - self.fy[3][0] * self.da[3][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[33] - x[25]) * (x[34] - x[26]) + (y[33] - y[25]) * (y[34] - y[26]);
-            quad
-                += (x[34] - x[26]) * (x[33] - x[25]) + (y[34] - y[26]) * (y[33] - y[25]);
+            quad += self.da[3][1] * self.da[3][2] + self.db[3][1] * self.db[3][2];
+            quad += self.da[3][2] * self.da[3][1] + self.db[3][2] * self.db[3][1];
             let mut rd = -6f64 * quad / (2.0 * a);
             rhs[12] = ra;
             rhs[13] = rb;
@@ -4223,19 +4247,13 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[4];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[41] - x[33]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[4][1] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[30] - (2.0 * self.ax[5][0] + self.ax[4][0]) / 6.0)
-                    * (y[41] - y[33])
-                    - (v[30] - (2.0 * self.ay[5][0] + self.ay[4][0]) / 6.0)
-                        * (x[41] - x[33]);
+            cauchy += self.fx[4][0] * self.db[4][1] - self.fy[4][0] * self.da[4][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[41] - x[33]) * (x[42] - x[34]) + (y[41] - y[33]) * (y[42] - y[34]);
-            quad
-                += (x[42] - x[34]) * (x[41] - x[33]) + (y[42] - y[34]) * (y[41] - y[33]);
+            quad += self.da[4][1] * self.da[4][2] + self.db[4][1] * self.db[4][2];
+            quad += self.da[4][2] * self.da[4][1] + self.db[4][2] * self.db[4][1];
             let mut rd = -6f64 * quad / (2.0 * a);
             rhs[16] = ra;
             rhs[17] = rb;
@@ -4246,19 +4264,13 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[5];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[49] - x[41]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[5][1] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[36] - (2.0 * self.ax[6][0] + self.ax[5][0]) / 6.0)
-                    * (y[49] - y[41])
-                    - (v[36] - (2.0 * self.ay[6][0] + self.ay[5][0]) / 6.0)
-                        * (x[49] - x[41]);
+            cauchy += self.fx[5][0] * self.db[5][1] - self.fy[5][0] * self.da[5][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[49] - x[41]) * (x[50] - x[42]) + (y[49] - y[41]) * (y[50] - y[42]);
-            quad
-                += (x[50] - x[42]) * (x[49] - x[41]) + (y[50] - y[42]) * (y[49] - y[41]);
+            quad += self.da[5][1] * self.da[5][2] + self.db[5][1] * self.db[5][2];
+            quad += self.da[5][2] * self.da[5][1] + self.db[5][2] * self.db[5][1];
             let mut rd = -6f64 * quad / (2.0 * a);
             rhs[20] = ra;
             rhs[21] = rb;
@@ -4269,19 +4281,13 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[6];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[57] - x[49]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[6][1] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[42] - (2.0 * self.ax[7][0] + self.ax[6][0]) / 6.0)
-                    * (y[57] - y[49])
-                    - (v[42] - (2.0 * self.ay[7][0] + self.ay[6][0]) / 6.0)
-                        * (x[57] - x[49]);
+            cauchy += self.fx[6][0] * self.db[6][1] - self.fy[6][0] * self.da[6][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[57] - x[49]) * (x[58] - x[50]) + (y[57] - y[49]) * (y[58] - y[50]);
-            quad
-                += (x[58] - x[50]) * (x[57] - x[49]) + (y[58] - y[50]) * (y[57] - y[49]);
+            quad += self.da[6][1] * self.da[6][2] + self.db[6][1] * self.db[6][2];
+            quad += self.da[6][2] * self.da[6][1] + self.db[6][2] * self.db[6][1];
             let mut rd = -6f64 * quad / (2.0 * a);
             rhs[24] = ra;
             rhs[25] = rb;
@@ -4292,19 +4298,13 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[7];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[65] - x[57]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[7][1] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[48] - (2.0 * self.ax[8][0] + self.ax[7][0]) / 6.0)
-                    * (y[65] - y[57])
-                    - (v[48] - (2.0 * self.ay[8][0] + self.ay[7][0]) / 6.0)
-                        * (x[65] - x[57]);
+            cauchy += self.fx[7][0] * self.db[7][1] - self.fy[7][0] * self.da[7][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[65] - x[57]) * (x[66] - x[58]) + (y[65] - y[57]) * (y[66] - y[58]);
-            quad
-                += (x[66] - x[58]) * (x[65] - x[57]) + (y[66] - y[58]) * (y[65] - y[57]);
+            quad += self.da[7][1] * self.da[7][2] + self.db[7][1] * self.db[7][2];
+            quad += self.da[7][2] * self.da[7][1] + self.db[7][2] * self.db[7][1];
             let mut rd = -6f64 * quad / (2.0 * a);
             rhs[28] = ra;
             rhs[29] = rb;
@@ -4315,19 +4315,13 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[8];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[73] - x[65]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[8][1] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[54] - (2.0 * self.ax[9][0] + self.ax[8][0]) / 6.0)
-                    * (y[73] - y[65])
-                    - (v[54] - (2.0 * self.ay[9][0] + self.ay[8][0]) / 6.0)
-                        * (x[73] - x[65]);
+            cauchy += self.fx[8][0] * self.db[8][1] - self.fy[8][0] * self.da[8][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[73] - x[65]) * (x[74] - x[66]) + (y[73] - y[65]) * (y[74] - y[66]);
-            quad
-                += (x[74] - x[66]) * (x[73] - x[65]) + (y[74] - y[66]) * (y[73] - y[65]);
+            quad += self.da[8][1] * self.da[8][2] + self.db[8][1] * self.db[8][2];
+            quad += self.da[8][2] * self.da[8][1] + self.db[8][2] * self.db[8][1];
             let mut rd = -6f64 * quad / (2.0 * a);
             rhs[32] = ra;
             rhs[33] = rb;
@@ -4338,19 +4332,13 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[9];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[81] - x[73]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[9][1] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[60] - (2.0 * self.ax[10][0] + self.ax[9][0]) / 6.0)
-                    * (y[81] - y[73])
-                    - (v[60] - (2.0 * self.ay[10][0] + self.ay[9][0]) / 6.0)
-                        * (x[81] - x[73]);
+            cauchy += self.fx[9][0] * self.db[9][1] - self.fy[9][0] * self.da[9][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[81] - x[73]) * (x[82] - x[74]) + (y[81] - y[73]) * (y[82] - y[74]);
-            quad
-                += (x[82] - x[74]) * (x[81] - x[73]) + (y[82] - y[74]) * (y[81] - y[73]);
+            quad += self.da[9][1] * self.da[9][2] + self.db[9][1] * self.db[9][2];
+            quad += self.da[9][2] * self.da[9][1] + self.db[9][2] * self.db[9][1];
             let mut rd = -6f64 * quad / (2.0 * a);
             let (xa, ya) = (self.ax[10][1], self.ay[10][1]);
             ra += 0.5 * xa;
@@ -5227,6 +5215,46 @@ impl KernelN10M5Weight {
         y[75] = u9[3] / 6f64;
         h[61] = u10[0];
         v[61] = u10[1];
+        self.fx[0][1] = h[7] - (2.0 * self.ax[1][1] + self.ax[0][1]) / 6.0;
+        self.fy[0][1] = v[7] - (2.0 * self.ay[1][1] + self.ay[0][1]) / 6.0;
+        self.da[0][3] = x[11] - x[3];
+        self.db[0][3] = y[11] - y[3];
+        self.fx[1][1] = h[13] - (2.0 * self.ax[2][1] + self.ax[1][1]) / 6.0;
+        self.fy[1][1] = v[13] - (2.0 * self.ay[2][1] + self.ay[1][1]) / 6.0;
+        self.da[1][3] = x[19] - x[11];
+        self.db[1][3] = y[19] - y[11];
+        self.fx[2][1] = h[19] - (2.0 * self.ax[3][1] + self.ax[2][1]) / 6.0;
+        self.fy[2][1] = v[19] - (2.0 * self.ay[3][1] + self.ay[2][1]) / 6.0;
+        self.da[2][3] = x[27] - x[19];
+        self.db[2][3] = y[27] - y[19];
+        self.fx[3][1] = h[25] - (2.0 * self.ax[4][1] + self.ax[3][1]) / 6.0;
+        self.fy[3][1] = v[25] - (2.0 * self.ay[4][1] + self.ay[3][1]) / 6.0;
+        self.da[3][3] = x[35] - x[27];
+        self.db[3][3] = y[35] - y[27];
+        self.fx[4][1] = h[31] - (2.0 * self.ax[5][1] + self.ax[4][1]) / 6.0;
+        self.fy[4][1] = v[31] - (2.0 * self.ay[5][1] + self.ay[4][1]) / 6.0;
+        self.da[4][3] = x[43] - x[35];
+        self.db[4][3] = y[43] - y[35];
+        self.fx[5][1] = h[37] - (2.0 * self.ax[6][1] + self.ax[5][1]) / 6.0;
+        self.fy[5][1] = v[37] - (2.0 * self.ay[6][1] + self.ay[5][1]) / 6.0;
+        self.da[5][3] = x[51] - x[43];
+        self.db[5][3] = y[51] - y[43];
+        self.fx[6][1] = h[43] - (2.0 * self.ax[7][1] + self.ax[6][1]) / 6.0;
+        self.fy[6][1] = v[43] - (2.0 * self.ay[7][1] + self.ay[6][1]) / 6.0;
+        self.da[6][3] = x[59] - x[51];
+        self.db[6][3] = y[59] - y[51];
+        self.fx[7][1] = h[49] - (2.0 * self.ax[8][1] + self.ax[7][1]) / 6.0;
+        self.fy[7][1] = v[49] - (2.0 * self.ay[8][1] + self.ay[7][1]) / 6.0;
+        self.da[7][3] = x[67] - x[59];
+        self.db[7][3] = y[67] - y[59];
+        self.fx[8][1] = h[55] - (2.0 * self.ax[9][1] + self.ax[8][1]) / 6.0;
+        self.fy[8][1] = v[55] - (2.0 * self.ay[9][1] + self.ay[8][1]) / 6.0;
+        self.da[8][3] = x[75] - x[67];
+        self.db[8][3] = y[75] - y[67];
+        self.fx[9][1] = h[61] - (2.0 * self.ax[10][1] + self.ax[9][1]) / 6.0;
+        self.fy[9][1] = v[61] - (2.0 * self.ay[10][1] + self.ay[9][1]) / 6.0;
+        self.da[9][3] = x[83] - x[75];
+        self.db[9][3] = y[83] - y[75];
     }
     /// Order j = 2: the linear system for X_{k2}, Y_{k2}, H_{k2}, V_{k2}.
     #[allow(
@@ -5253,21 +5281,15 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[0];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[10] - x[2]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[0][2] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[6] - (2.0 * self.ax[1][0] + self.ax[0][0]) / 6.0) * (y[10] - y[2])
-                    - (v[6] - (2.0 * self.ay[1][0] + self.ay[0][0]) / 6.0)
-                        * (x[10] - x[2]);
-            cauchy
-                += (h[7] - (2.0 * self.ax[1][1] + self.ax[0][1]) / 6.0) * (y[9] - y[1])
-                    - (v[7] - (2.0 * self.ay[1][1] + self.ay[0][1]) / 6.0)
-                        * (x[9] - x[1]);
+            cauchy += self.fx[0][0] * self.db[0][2] - self.fy[0][0] * self.da[0][2];
+            cauchy += self.fx[0][1] * self.db[0][1] - self.fy[0][1] * self.da[0][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad += (x[9] - x[1]) * (x[11] - x[3]) + (y[9] - y[1]) * (y[11] - y[3]);
-            quad += (x[10] - x[2]) * (x[10] - x[2]) + (y[10] - y[2]) * (y[10] - y[2]);
-            quad += (x[11] - x[3]) * (x[9] - x[1]) + (y[11] - y[3]) * (y[9] - y[1]);
+            quad += self.da[0][1] * self.da[0][3] + self.db[0][1] * self.db[0][3];
+            quad += self.da[0][2] * self.da[0][2] + self.db[0][2] * self.db[0][2];
+            quad += self.da[0][3] * self.da[0][1] + self.db[0][3] * self.db[0][1];
             let mut rd = -12f64 * quad / (2.0 * a);
             let (xa, ya) = (self.ax[0][2], self.ay[0][2]);
             ra += 0.5 * xa;
@@ -5283,23 +5305,15 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[1];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[18] - x[10]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[1][2] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[12] - (2.0 * self.ax[2][0] + self.ax[1][0]) / 6.0)
-                    * (y[18] - y[10])
-                    - (v[12] - (2.0 * self.ay[2][0] + self.ay[1][0]) / 6.0)
-                        * (x[18] - x[10]);
-            cauchy
-                += (h[13] - (2.0 * self.ax[2][1] + self.ax[1][1]) / 6.0) * (y[17] - y[9])
-                    - (v[13] - (2.0 * self.ay[2][1] + self.ay[1][1]) / 6.0)
-                        * (x[17] - x[9]);
+            cauchy += self.fx[1][0] * self.db[1][2] - self.fy[1][0] * self.da[1][2];
+            cauchy += self.fx[1][1] * self.db[1][1] - self.fy[1][1] * self.da[1][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad += (x[17] - x[9]) * (x[19] - x[11]) + (y[17] - y[9]) * (y[19] - y[11]);
-            quad
-                += (x[18] - x[10]) * (x[18] - x[10]) + (y[18] - y[10]) * (y[18] - y[10]);
-            quad += (x[19] - x[11]) * (x[17] - x[9]) + (y[19] - y[11]) * (y[17] - y[9]);
+            quad += self.da[1][1] * self.da[1][3] + self.db[1][1] * self.db[1][3];
+            quad += self.da[1][2] * self.da[1][2] + self.db[1][2] * self.db[1][2];
+            quad += self.da[1][3] * self.da[1][1] + self.db[1][3] * self.db[1][1];
             let mut rd = -12f64 * quad / (2.0 * a);
             rhs[4] = ra;
             rhs[5] = rb;
@@ -5310,26 +5324,15 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[2];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[26] - x[18]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[2][2] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[18] - (2.0 * self.ax[3][0] + self.ax[2][0]) / 6.0)
-                    * (y[26] - y[18])
-                    - (v[18] - (2.0 * self.ay[3][0] + self.ay[2][0]) / 6.0)
-                        * (x[26] - x[18]);
-            cauchy
-                += (h[19] - (2.0 * self.ax[3][1] + self.ax[2][1]) / 6.0)
-                    * (y[25] - y[17])
-                    - (v[19] - (2.0 * self.ay[3][1] + self.ay[2][1]) / 6.0)
-                        * (x[25] - x[17]);
+            cauchy += self.fx[2][0] * self.db[2][2] - self.fy[2][0] * self.da[2][2];
+            cauchy += self.fx[2][1] * self.db[2][1] - self.fy[2][1] * self.da[2][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[25] - x[17]) * (x[27] - x[19]) + (y[25] - y[17]) * (y[27] - y[19]);
-            quad
-                += (x[26] - x[18]) * (x[26] - x[18]) + (y[26] - y[18]) * (y[26] - y[18]);
-            quad
-                += (x[27] - x[19]) * (x[25] - x[17]) + (y[27] - y[19]) * (y[25] - y[17]);
+            quad += self.da[2][1] * self.da[2][3] + self.db[2][1] * self.db[2][3];
+            quad += self.da[2][2] * self.da[2][2] + self.db[2][2] * self.db[2][2];
+            quad += self.da[2][3] * self.da[2][1] + self.db[2][3] * self.db[2][1];
             let mut rd = -12f64 * quad / (2.0 * a);
             rhs[8] = ra;
             rhs[9] = rb;
@@ -5340,26 +5343,15 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[3];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[34] - x[26]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[3][2] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[24] - (2.0 * self.ax[4][0] + self.ax[3][0]) / 6.0)
-                    * (y[34] - y[26])
-                    - (v[24] - (2.0 * self.ay[4][0] + self.ay[3][0]) / 6.0)
-                        * (x[34] - x[26]);
-            cauchy
-                += (h[25] - (2.0 * self.ax[4][1] + self.ax[3][1]) / 6.0)
-                    * (y[33] - y[25])
-                    - (v[25] - (2.0 * self.ay[4][1] + self.ay[3][1]) / 6.0)
-                        * (x[33] - x[25]);
+            cauchy += self.fx[3][0] * self.db[3][2] - self.fy[3][0] * self.da[3][2];
+            cauchy += self.fx[3][1] * self.db[3][1] - self.fy[3][1] * self.da[3][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[33] - x[25]) * (x[35] - x[27]) + (y[33] - y[25]) * (y[35] - y[27]);
-            quad
-                += (x[34] - x[26]) * (x[34] - x[26]) + (y[34] - y[26]) * (y[34] - y[26]);
-            quad
-                += (x[35] - x[27]) * (x[33] - x[25]) + (y[35] - y[27]) * (y[33] - y[25]);
+            quad += self.da[3][1] * self.da[3][3] + self.db[3][1] * self.db[3][3];
+            quad += self.da[3][2] * self.da[3][2] + self.db[3][2] * self.db[3][2];
+            quad += self.da[3][3] * self.da[3][1] + self.db[3][3] * self.db[3][1];
             let mut rd = -12f64 * quad / (2.0 * a);
             rhs[12] = ra;
             rhs[13] = rb;
@@ -5370,26 +5362,15 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[4];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[42] - x[34]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[4][2] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[30] - (2.0 * self.ax[5][0] + self.ax[4][0]) / 6.0)
-                    * (y[42] - y[34])
-                    - (v[30] - (2.0 * self.ay[5][0] + self.ay[4][0]) / 6.0)
-                        * (x[42] - x[34]);
-            cauchy
-                += (h[31] - (2.0 * self.ax[5][1] + self.ax[4][1]) / 6.0)
-                    * (y[41] - y[33])
-                    - (v[31] - (2.0 * self.ay[5][1] + self.ay[4][1]) / 6.0)
-                        * (x[41] - x[33]);
+            cauchy += self.fx[4][0] * self.db[4][2] - self.fy[4][0] * self.da[4][2];
+            cauchy += self.fx[4][1] * self.db[4][1] - self.fy[4][1] * self.da[4][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[41] - x[33]) * (x[43] - x[35]) + (y[41] - y[33]) * (y[43] - y[35]);
-            quad
-                += (x[42] - x[34]) * (x[42] - x[34]) + (y[42] - y[34]) * (y[42] - y[34]);
-            quad
-                += (x[43] - x[35]) * (x[41] - x[33]) + (y[43] - y[35]) * (y[41] - y[33]);
+            quad += self.da[4][1] * self.da[4][3] + self.db[4][1] * self.db[4][3];
+            quad += self.da[4][2] * self.da[4][2] + self.db[4][2] * self.db[4][2];
+            quad += self.da[4][3] * self.da[4][1] + self.db[4][3] * self.db[4][1];
             let mut rd = -12f64 * quad / (2.0 * a);
             rhs[16] = ra;
             rhs[17] = rb;
@@ -5400,26 +5381,15 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[5];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[50] - x[42]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[5][2] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[36] - (2.0 * self.ax[6][0] + self.ax[5][0]) / 6.0)
-                    * (y[50] - y[42])
-                    - (v[36] - (2.0 * self.ay[6][0] + self.ay[5][0]) / 6.0)
-                        * (x[50] - x[42]);
-            cauchy
-                += (h[37] - (2.0 * self.ax[6][1] + self.ax[5][1]) / 6.0)
-                    * (y[49] - y[41])
-                    - (v[37] - (2.0 * self.ay[6][1] + self.ay[5][1]) / 6.0)
-                        * (x[49] - x[41]);
+            cauchy += self.fx[5][0] * self.db[5][2] - self.fy[5][0] * self.da[5][2];
+            cauchy += self.fx[5][1] * self.db[5][1] - self.fy[5][1] * self.da[5][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[49] - x[41]) * (x[51] - x[43]) + (y[49] - y[41]) * (y[51] - y[43]);
-            quad
-                += (x[50] - x[42]) * (x[50] - x[42]) + (y[50] - y[42]) * (y[50] - y[42]);
-            quad
-                += (x[51] - x[43]) * (x[49] - x[41]) + (y[51] - y[43]) * (y[49] - y[41]);
+            quad += self.da[5][1] * self.da[5][3] + self.db[5][1] * self.db[5][3];
+            quad += self.da[5][2] * self.da[5][2] + self.db[5][2] * self.db[5][2];
+            quad += self.da[5][3] * self.da[5][1] + self.db[5][3] * self.db[5][1];
             let mut rd = -12f64 * quad / (2.0 * a);
             rhs[20] = ra;
             rhs[21] = rb;
@@ -5430,26 +5400,15 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[6];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[58] - x[50]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[6][2] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[42] - (2.0 * self.ax[7][0] + self.ax[6][0]) / 6.0)
-                    * (y[58] - y[50])
-                    - (v[42] - (2.0 * self.ay[7][0] + self.ay[6][0]) / 6.0)
-                        * (x[58] - x[50]);
-            cauchy
-                += (h[43] - (2.0 * self.ax[7][1] + self.ax[6][1]) / 6.0)
-                    * (y[57] - y[49])
-                    - (v[43] - (2.0 * self.ay[7][1] + self.ay[6][1]) / 6.0)
-                        * (x[57] - x[49]);
+            cauchy += self.fx[6][0] * self.db[6][2] - self.fy[6][0] * self.da[6][2];
+            cauchy += self.fx[6][1] * self.db[6][1] - self.fy[6][1] * self.da[6][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[57] - x[49]) * (x[59] - x[51]) + (y[57] - y[49]) * (y[59] - y[51]);
-            quad
-                += (x[58] - x[50]) * (x[58] - x[50]) + (y[58] - y[50]) * (y[58] - y[50]);
-            quad
-                += (x[59] - x[51]) * (x[57] - x[49]) + (y[59] - y[51]) * (y[57] - y[49]);
+            quad += self.da[6][1] * self.da[6][3] + self.db[6][1] * self.db[6][3];
+            quad += self.da[6][2] * self.da[6][2] + self.db[6][2] * self.db[6][2];
+            quad += self.da[6][3] * self.da[6][1] + self.db[6][3] * self.db[6][1];
             let mut rd = -12f64 * quad / (2.0 * a);
             rhs[24] = ra;
             rhs[25] = rb;
@@ -5460,26 +5419,15 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[7];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[66] - x[58]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[7][2] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[48] - (2.0 * self.ax[8][0] + self.ax[7][0]) / 6.0)
-                    * (y[66] - y[58])
-                    - (v[48] - (2.0 * self.ay[8][0] + self.ay[7][0]) / 6.0)
-                        * (x[66] - x[58]);
-            cauchy
-                += (h[49] - (2.0 * self.ax[8][1] + self.ax[7][1]) / 6.0)
-                    * (y[65] - y[57])
-                    - (v[49] - (2.0 * self.ay[8][1] + self.ay[7][1]) / 6.0)
-                        * (x[65] - x[57]);
+            cauchy += self.fx[7][0] * self.db[7][2] - self.fy[7][0] * self.da[7][2];
+            cauchy += self.fx[7][1] * self.db[7][1] - self.fy[7][1] * self.da[7][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[65] - x[57]) * (x[67] - x[59]) + (y[65] - y[57]) * (y[67] - y[59]);
-            quad
-                += (x[66] - x[58]) * (x[66] - x[58]) + (y[66] - y[58]) * (y[66] - y[58]);
-            quad
-                += (x[67] - x[59]) * (x[65] - x[57]) + (y[67] - y[59]) * (y[65] - y[57]);
+            quad += self.da[7][1] * self.da[7][3] + self.db[7][1] * self.db[7][3];
+            quad += self.da[7][2] * self.da[7][2] + self.db[7][2] * self.db[7][2];
+            quad += self.da[7][3] * self.da[7][1] + self.db[7][3] * self.db[7][1];
             let mut rd = -12f64 * quad / (2.0 * a);
             rhs[28] = ra;
             rhs[29] = rb;
@@ -5490,26 +5438,15 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[8];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[74] - x[66]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[8][2] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[54] - (2.0 * self.ax[9][0] + self.ax[8][0]) / 6.0)
-                    * (y[74] - y[66])
-                    - (v[54] - (2.0 * self.ay[9][0] + self.ay[8][0]) / 6.0)
-                        * (x[74] - x[66]);
-            cauchy
-                += (h[55] - (2.0 * self.ax[9][1] + self.ax[8][1]) / 6.0)
-                    * (y[73] - y[65])
-                    - (v[55] - (2.0 * self.ay[9][1] + self.ay[8][1]) / 6.0)
-                        * (x[73] - x[65]);
+            cauchy += self.fx[8][0] * self.db[8][2] - self.fy[8][0] * self.da[8][2];
+            cauchy += self.fx[8][1] * self.db[8][1] - self.fy[8][1] * self.da[8][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[73] - x[65]) * (x[75] - x[67]) + (y[73] - y[65]) * (y[75] - y[67]);
-            quad
-                += (x[74] - x[66]) * (x[74] - x[66]) + (y[74] - y[66]) * (y[74] - y[66]);
-            quad
-                += (x[75] - x[67]) * (x[73] - x[65]) + (y[75] - y[67]) * (y[73] - y[65]);
+            quad += self.da[8][1] * self.da[8][3] + self.db[8][1] * self.db[8][3];
+            quad += self.da[8][2] * self.da[8][2] + self.db[8][2] * self.db[8][2];
+            quad += self.da[8][3] * self.da[8][1] + self.db[8][3] * self.db[8][1];
             let mut rd = -12f64 * quad / (2.0 * a);
             rhs[32] = ra;
             rhs[33] = rb;
@@ -5520,26 +5457,15 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[9];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[82] - x[74]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[9][2] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[60] - (2.0 * self.ax[10][0] + self.ax[9][0]) / 6.0)
-                    * (y[82] - y[74])
-                    - (v[60] - (2.0 * self.ay[10][0] + self.ay[9][0]) / 6.0)
-                        * (x[82] - x[74]);
-            cauchy
-                += (h[61] - (2.0 * self.ax[10][1] + self.ax[9][1]) / 6.0)
-                    * (y[81] - y[73])
-                    - (v[61] - (2.0 * self.ay[10][1] + self.ay[9][1]) / 6.0)
-                        * (x[81] - x[73]);
+            cauchy += self.fx[9][0] * self.db[9][2] - self.fy[9][0] * self.da[9][2];
+            cauchy += self.fx[9][1] * self.db[9][1] - self.fy[9][1] * self.da[9][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[81] - x[73]) * (x[83] - x[75]) + (y[81] - y[73]) * (y[83] - y[75]);
-            quad
-                += (x[82] - x[74]) * (x[82] - x[74]) + (y[82] - y[74]) * (y[82] - y[74]);
-            quad
-                += (x[83] - x[75]) * (x[81] - x[73]) + (y[83] - y[75]) * (y[81] - y[73]);
+            quad += self.da[9][1] * self.da[9][3] + self.db[9][1] * self.db[9][3];
+            quad += self.da[9][2] * self.da[9][2] + self.db[9][2] * self.db[9][2];
+            quad += self.da[9][3] * self.da[9][1] + self.db[9][3] * self.db[9][1];
             let mut rd = -12f64 * quad / (2.0 * a);
             let (xa, ya) = (self.ax[10][2], self.ay[10][2]);
             ra += 0.5 * xa;
@@ -6416,6 +6342,46 @@ impl KernelN10M5Weight {
         y[76] = u9[3] / 12f64;
         h[62] = u10[0];
         v[62] = u10[1];
+        self.fx[0][2] = h[8] - (2.0 * self.ax[1][2] + self.ax[0][2]) / 6.0;
+        self.fy[0][2] = v[8] - (2.0 * self.ay[1][2] + self.ay[0][2]) / 6.0;
+        self.da[0][4] = x[12] - x[4];
+        self.db[0][4] = y[12] - y[4];
+        self.fx[1][2] = h[14] - (2.0 * self.ax[2][2] + self.ax[1][2]) / 6.0;
+        self.fy[1][2] = v[14] - (2.0 * self.ay[2][2] + self.ay[1][2]) / 6.0;
+        self.da[1][4] = x[20] - x[12];
+        self.db[1][4] = y[20] - y[12];
+        self.fx[2][2] = h[20] - (2.0 * self.ax[3][2] + self.ax[2][2]) / 6.0;
+        self.fy[2][2] = v[20] - (2.0 * self.ay[3][2] + self.ay[2][2]) / 6.0;
+        self.da[2][4] = x[28] - x[20];
+        self.db[2][4] = y[28] - y[20];
+        self.fx[3][2] = h[26] - (2.0 * self.ax[4][2] + self.ax[3][2]) / 6.0;
+        self.fy[3][2] = v[26] - (2.0 * self.ay[4][2] + self.ay[3][2]) / 6.0;
+        self.da[3][4] = x[36] - x[28];
+        self.db[3][4] = y[36] - y[28];
+        self.fx[4][2] = h[32] - (2.0 * self.ax[5][2] + self.ax[4][2]) / 6.0;
+        self.fy[4][2] = v[32] - (2.0 * self.ay[5][2] + self.ay[4][2]) / 6.0;
+        self.da[4][4] = x[44] - x[36];
+        self.db[4][4] = y[44] - y[36];
+        self.fx[5][2] = h[38] - (2.0 * self.ax[6][2] + self.ax[5][2]) / 6.0;
+        self.fy[5][2] = v[38] - (2.0 * self.ay[6][2] + self.ay[5][2]) / 6.0;
+        self.da[5][4] = x[52] - x[44];
+        self.db[5][4] = y[52] - y[44];
+        self.fx[6][2] = h[44] - (2.0 * self.ax[7][2] + self.ax[6][2]) / 6.0;
+        self.fy[6][2] = v[44] - (2.0 * self.ay[7][2] + self.ay[6][2]) / 6.0;
+        self.da[6][4] = x[60] - x[52];
+        self.db[6][4] = y[60] - y[52];
+        self.fx[7][2] = h[50] - (2.0 * self.ax[8][2] + self.ax[7][2]) / 6.0;
+        self.fy[7][2] = v[50] - (2.0 * self.ay[8][2] + self.ay[7][2]) / 6.0;
+        self.da[7][4] = x[68] - x[60];
+        self.db[7][4] = y[68] - y[60];
+        self.fx[8][2] = h[56] - (2.0 * self.ax[9][2] + self.ax[8][2]) / 6.0;
+        self.fy[8][2] = v[56] - (2.0 * self.ay[9][2] + self.ay[8][2]) / 6.0;
+        self.da[8][4] = x[76] - x[68];
+        self.db[8][4] = y[76] - y[68];
+        self.fx[9][2] = h[62] - (2.0 * self.ax[10][2] + self.ax[9][2]) / 6.0;
+        self.fy[9][2] = v[62] - (2.0 * self.ay[10][2] + self.ay[9][2]) / 6.0;
+        self.da[9][4] = x[84] - x[76];
+        self.db[9][4] = y[84] - y[76];
     }
     /// Order j = 3: the linear system for X_{k3}, Y_{k3}, H_{k3}, V_{k3}.
     #[allow(
@@ -6442,26 +6408,17 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[0];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[11] - x[3]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[0][3] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[6] - (2.0 * self.ax[1][0] + self.ax[0][0]) / 6.0) * (y[11] - y[3])
-                    - (v[6] - (2.0 * self.ay[1][0] + self.ay[0][0]) / 6.0)
-                        * (x[11] - x[3]);
-            cauchy
-                += (h[7] - (2.0 * self.ax[1][1] + self.ax[0][1]) / 6.0) * (y[10] - y[2])
-                    - (v[7] - (2.0 * self.ay[1][1] + self.ay[0][1]) / 6.0)
-                        * (x[10] - x[2]);
-            cauchy
-                += (h[8] - (2.0 * self.ax[1][2] + self.ax[0][2]) / 6.0) * (y[9] - y[1])
-                    - (v[8] - (2.0 * self.ay[1][2] + self.ay[0][2]) / 6.0)
-                        * (x[9] - x[1]);
+            cauchy += self.fx[0][0] * self.db[0][3] - self.fy[0][0] * self.da[0][3];
+            cauchy += self.fx[0][1] * self.db[0][2] - self.fy[0][1] * self.da[0][2];
+            cauchy += self.fx[0][2] * self.db[0][1] - self.fy[0][2] * self.da[0][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad += (x[9] - x[1]) * (x[12] - x[4]) + (y[9] - y[1]) * (y[12] - y[4]);
-            quad += (x[10] - x[2]) * (x[11] - x[3]) + (y[10] - y[2]) * (y[11] - y[3]);
-            quad += (x[11] - x[3]) * (x[10] - x[2]) + (y[11] - y[3]) * (y[10] - y[2]);
-            quad += (x[12] - x[4]) * (x[9] - x[1]) + (y[12] - y[4]) * (y[9] - y[1]);
+            quad += self.da[0][1] * self.da[0][4] + self.db[0][1] * self.db[0][4];
+            quad += self.da[0][2] * self.da[0][3] + self.db[0][2] * self.db[0][3];
+            quad += self.da[0][3] * self.da[0][2] + self.db[0][3] * self.db[0][2];
+            quad += self.da[0][4] * self.da[0][1] + self.db[0][4] * self.db[0][1];
             let mut rd = -20f64 * quad / (2.0 * a);
             let (xa, ya) = (self.ax[0][3], self.ay[0][3]);
             ra += 0.5 * xa;
@@ -6477,30 +6434,17 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[1];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[19] - x[11]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[1][3] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[12] - (2.0 * self.ax[2][0] + self.ax[1][0]) / 6.0)
-                    * (y[19] - y[11])
-                    - (v[12] - (2.0 * self.ay[2][0] + self.ay[1][0]) / 6.0)
-                        * (x[19] - x[11]);
-            cauchy
-                += (h[13] - (2.0 * self.ax[2][1] + self.ax[1][1]) / 6.0)
-                    * (y[18] - y[10])
-                    - (v[13] - (2.0 * self.ay[2][1] + self.ay[1][1]) / 6.0)
-                        * (x[18] - x[10]);
-            cauchy
-                += (h[14] - (2.0 * self.ax[2][2] + self.ax[1][2]) / 6.0) * (y[17] - y[9])
-                    - (v[14] - (2.0 * self.ay[2][2] + self.ay[1][2]) / 6.0)
-                        * (x[17] - x[9]);
+            cauchy += self.fx[1][0] * self.db[1][3] - self.fy[1][0] * self.da[1][3];
+            cauchy += self.fx[1][1] * self.db[1][2] - self.fy[1][1] * self.da[1][2];
+            cauchy += self.fx[1][2] * self.db[1][1] - self.fy[1][2] * self.da[1][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad += (x[17] - x[9]) * (x[20] - x[12]) + (y[17] - y[9]) * (y[20] - y[12]);
-            quad
-                += (x[18] - x[10]) * (x[19] - x[11]) + (y[18] - y[10]) * (y[19] - y[11]);
-            quad
-                += (x[19] - x[11]) * (x[18] - x[10]) + (y[19] - y[11]) * (y[18] - y[10]);
-            quad += (x[20] - x[12]) * (x[17] - x[9]) + (y[20] - y[12]) * (y[17] - y[9]);
+            quad += self.da[1][1] * self.da[1][4] + self.db[1][1] * self.db[1][4];
+            quad += self.da[1][2] * self.da[1][3] + self.db[1][2] * self.db[1][3];
+            quad += self.da[1][3] * self.da[1][2] + self.db[1][3] * self.db[1][2];
+            quad += self.da[1][4] * self.da[1][1] + self.db[1][4] * self.db[1][1];
             let mut rd = -20f64 * quad / (2.0 * a);
             rhs[4] = ra;
             rhs[5] = rb;
@@ -6511,33 +6455,17 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[2];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[27] - x[19]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[2][3] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[18] - (2.0 * self.ax[3][0] + self.ax[2][0]) / 6.0)
-                    * (y[27] - y[19])
-                    - (v[18] - (2.0 * self.ay[3][0] + self.ay[2][0]) / 6.0)
-                        * (x[27] - x[19]);
-            cauchy
-                += (h[19] - (2.0 * self.ax[3][1] + self.ax[2][1]) / 6.0)
-                    * (y[26] - y[18])
-                    - (v[19] - (2.0 * self.ay[3][1] + self.ay[2][1]) / 6.0)
-                        * (x[26] - x[18]);
-            cauchy
-                += (h[20] - (2.0 * self.ax[3][2] + self.ax[2][2]) / 6.0)
-                    * (y[25] - y[17])
-                    - (v[20] - (2.0 * self.ay[3][2] + self.ay[2][2]) / 6.0)
-                        * (x[25] - x[17]);
+            cauchy += self.fx[2][0] * self.db[2][3] - self.fy[2][0] * self.da[2][3];
+            cauchy += self.fx[2][1] * self.db[2][2] - self.fy[2][1] * self.da[2][2];
+            cauchy += self.fx[2][2] * self.db[2][1] - self.fy[2][2] * self.da[2][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[25] - x[17]) * (x[28] - x[20]) + (y[25] - y[17]) * (y[28] - y[20]);
-            quad
-                += (x[26] - x[18]) * (x[27] - x[19]) + (y[26] - y[18]) * (y[27] - y[19]);
-            quad
-                += (x[27] - x[19]) * (x[26] - x[18]) + (y[27] - y[19]) * (y[26] - y[18]);
-            quad
-                += (x[28] - x[20]) * (x[25] - x[17]) + (y[28] - y[20]) * (y[25] - y[17]);
+            quad += self.da[2][1] * self.da[2][4] + self.db[2][1] * self.db[2][4];
+            quad += self.da[2][2] * self.da[2][3] + self.db[2][2] * self.db[2][3];
+            quad += self.da[2][3] * self.da[2][2] + self.db[2][3] * self.db[2][2];
+            quad += self.da[2][4] * self.da[2][1] + self.db[2][4] * self.db[2][1];
             let mut rd = -20f64 * quad / (2.0 * a);
             rhs[8] = ra;
             rhs[9] = rb;
@@ -6548,33 +6476,17 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[3];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[35] - x[27]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[3][3] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[24] - (2.0 * self.ax[4][0] + self.ax[3][0]) / 6.0)
-                    * (y[35] - y[27])
-                    - (v[24] - (2.0 * self.ay[4][0] + self.ay[3][0]) / 6.0)
-                        * (x[35] - x[27]);
-            cauchy
-                += (h[25] - (2.0 * self.ax[4][1] + self.ax[3][1]) / 6.0)
-                    * (y[34] - y[26])
-                    - (v[25] - (2.0 * self.ay[4][1] + self.ay[3][1]) / 6.0)
-                        * (x[34] - x[26]);
-            cauchy
-                += (h[26] - (2.0 * self.ax[4][2] + self.ax[3][2]) / 6.0)
-                    * (y[33] - y[25])
-                    - (v[26] - (2.0 * self.ay[4][2] + self.ay[3][2]) / 6.0)
-                        * (x[33] - x[25]);
+            cauchy += self.fx[3][0] * self.db[3][3] - self.fy[3][0] * self.da[3][3];
+            cauchy += self.fx[3][1] * self.db[3][2] - self.fy[3][1] * self.da[3][2];
+            cauchy += self.fx[3][2] * self.db[3][1] - self.fy[3][2] * self.da[3][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[33] - x[25]) * (x[36] - x[28]) + (y[33] - y[25]) * (y[36] - y[28]);
-            quad
-                += (x[34] - x[26]) * (x[35] - x[27]) + (y[34] - y[26]) * (y[35] - y[27]);
-            quad
-                += (x[35] - x[27]) * (x[34] - x[26]) + (y[35] - y[27]) * (y[34] - y[26]);
-            quad
-                += (x[36] - x[28]) * (x[33] - x[25]) + (y[36] - y[28]) * (y[33] - y[25]);
+            quad += self.da[3][1] * self.da[3][4] + self.db[3][1] * self.db[3][4];
+            quad += self.da[3][2] * self.da[3][3] + self.db[3][2] * self.db[3][3];
+            quad += self.da[3][3] * self.da[3][2] + self.db[3][3] * self.db[3][2];
+            quad += self.da[3][4] * self.da[3][1] + self.db[3][4] * self.db[3][1];
             let mut rd = -20f64 * quad / (2.0 * a);
             rhs[12] = ra;
             rhs[13] = rb;
@@ -6585,33 +6497,17 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[4];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[43] - x[35]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[4][3] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[30] - (2.0 * self.ax[5][0] + self.ax[4][0]) / 6.0)
-                    * (y[43] - y[35])
-                    - (v[30] - (2.0 * self.ay[5][0] + self.ay[4][0]) / 6.0)
-                        * (x[43] - x[35]);
-            cauchy
-                += (h[31] - (2.0 * self.ax[5][1] + self.ax[4][1]) / 6.0)
-                    * (y[42] - y[34])
-                    - (v[31] - (2.0 * self.ay[5][1] + self.ay[4][1]) / 6.0)
-                        * (x[42] - x[34]);
-            cauchy
-                += (h[32] - (2.0 * self.ax[5][2] + self.ax[4][2]) / 6.0)
-                    * (y[41] - y[33])
-                    - (v[32] - (2.0 * self.ay[5][2] + self.ay[4][2]) / 6.0)
-                        * (x[41] - x[33]);
+            cauchy += self.fx[4][0] * self.db[4][3] - self.fy[4][0] * self.da[4][3];
+            cauchy += self.fx[4][1] * self.db[4][2] - self.fy[4][1] * self.da[4][2];
+            cauchy += self.fx[4][2] * self.db[4][1] - self.fy[4][2] * self.da[4][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[41] - x[33]) * (x[44] - x[36]) + (y[41] - y[33]) * (y[44] - y[36]);
-            quad
-                += (x[42] - x[34]) * (x[43] - x[35]) + (y[42] - y[34]) * (y[43] - y[35]);
-            quad
-                += (x[43] - x[35]) * (x[42] - x[34]) + (y[43] - y[35]) * (y[42] - y[34]);
-            quad
-                += (x[44] - x[36]) * (x[41] - x[33]) + (y[44] - y[36]) * (y[41] - y[33]);
+            quad += self.da[4][1] * self.da[4][4] + self.db[4][1] * self.db[4][4];
+            quad += self.da[4][2] * self.da[4][3] + self.db[4][2] * self.db[4][3];
+            quad += self.da[4][3] * self.da[4][2] + self.db[4][3] * self.db[4][2];
+            quad += self.da[4][4] * self.da[4][1] + self.db[4][4] * self.db[4][1];
             let mut rd = -20f64 * quad / (2.0 * a);
             rhs[16] = ra;
             rhs[17] = rb;
@@ -6622,33 +6518,17 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[5];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[51] - x[43]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[5][3] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[36] - (2.0 * self.ax[6][0] + self.ax[5][0]) / 6.0)
-                    * (y[51] - y[43])
-                    - (v[36] - (2.0 * self.ay[6][0] + self.ay[5][0]) / 6.0)
-                        * (x[51] - x[43]);
-            cauchy
-                += (h[37] - (2.0 * self.ax[6][1] + self.ax[5][1]) / 6.0)
-                    * (y[50] - y[42])
-                    - (v[37] - (2.0 * self.ay[6][1] + self.ay[5][1]) / 6.0)
-                        * (x[50] - x[42]);
-            cauchy
-                += (h[38] - (2.0 * self.ax[6][2] + self.ax[5][2]) / 6.0)
-                    * (y[49] - y[41])
-                    - (v[38] - (2.0 * self.ay[6][2] + self.ay[5][2]) / 6.0)
-                        * (x[49] - x[41]);
+            cauchy += self.fx[5][0] * self.db[5][3] - self.fy[5][0] * self.da[5][3];
+            cauchy += self.fx[5][1] * self.db[5][2] - self.fy[5][1] * self.da[5][2];
+            cauchy += self.fx[5][2] * self.db[5][1] - self.fy[5][2] * self.da[5][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[49] - x[41]) * (x[52] - x[44]) + (y[49] - y[41]) * (y[52] - y[44]);
-            quad
-                += (x[50] - x[42]) * (x[51] - x[43]) + (y[50] - y[42]) * (y[51] - y[43]);
-            quad
-                += (x[51] - x[43]) * (x[50] - x[42]) + (y[51] - y[43]) * (y[50] - y[42]);
-            quad
-                += (x[52] - x[44]) * (x[49] - x[41]) + (y[52] - y[44]) * (y[49] - y[41]);
+            quad += self.da[5][1] * self.da[5][4] + self.db[5][1] * self.db[5][4];
+            quad += self.da[5][2] * self.da[5][3] + self.db[5][2] * self.db[5][3];
+            quad += self.da[5][3] * self.da[5][2] + self.db[5][3] * self.db[5][2];
+            quad += self.da[5][4] * self.da[5][1] + self.db[5][4] * self.db[5][1];
             let mut rd = -20f64 * quad / (2.0 * a);
             rhs[20] = ra;
             rhs[21] = rb;
@@ -6659,33 +6539,17 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[6];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[59] - x[51]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[6][3] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[42] - (2.0 * self.ax[7][0] + self.ax[6][0]) / 6.0)
-                    * (y[59] - y[51])
-                    - (v[42] - (2.0 * self.ay[7][0] + self.ay[6][0]) / 6.0)
-                        * (x[59] - x[51]);
-            cauchy
-                += (h[43] - (2.0 * self.ax[7][1] + self.ax[6][1]) / 6.0)
-                    * (y[58] - y[50])
-                    - (v[43] - (2.0 * self.ay[7][1] + self.ay[6][1]) / 6.0)
-                        * (x[58] - x[50]);
-            cauchy
-                += (h[44] - (2.0 * self.ax[7][2] + self.ax[6][2]) / 6.0)
-                    * (y[57] - y[49])
-                    - (v[44] - (2.0 * self.ay[7][2] + self.ay[6][2]) / 6.0)
-                        * (x[57] - x[49]);
+            cauchy += self.fx[6][0] * self.db[6][3] - self.fy[6][0] * self.da[6][3];
+            cauchy += self.fx[6][1] * self.db[6][2] - self.fy[6][1] * self.da[6][2];
+            cauchy += self.fx[6][2] * self.db[6][1] - self.fy[6][2] * self.da[6][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[57] - x[49]) * (x[60] - x[52]) + (y[57] - y[49]) * (y[60] - y[52]);
-            quad
-                += (x[58] - x[50]) * (x[59] - x[51]) + (y[58] - y[50]) * (y[59] - y[51]);
-            quad
-                += (x[59] - x[51]) * (x[58] - x[50]) + (y[59] - y[51]) * (y[58] - y[50]);
-            quad
-                += (x[60] - x[52]) * (x[57] - x[49]) + (y[60] - y[52]) * (y[57] - y[49]);
+            quad += self.da[6][1] * self.da[6][4] + self.db[6][1] * self.db[6][4];
+            quad += self.da[6][2] * self.da[6][3] + self.db[6][2] * self.db[6][3];
+            quad += self.da[6][3] * self.da[6][2] + self.db[6][3] * self.db[6][2];
+            quad += self.da[6][4] * self.da[6][1] + self.db[6][4] * self.db[6][1];
             let mut rd = -20f64 * quad / (2.0 * a);
             rhs[24] = ra;
             rhs[25] = rb;
@@ -6696,33 +6560,17 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[7];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[67] - x[59]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[7][3] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[48] - (2.0 * self.ax[8][0] + self.ax[7][0]) / 6.0)
-                    * (y[67] - y[59])
-                    - (v[48] - (2.0 * self.ay[8][0] + self.ay[7][0]) / 6.0)
-                        * (x[67] - x[59]);
-            cauchy
-                += (h[49] - (2.0 * self.ax[8][1] + self.ax[7][1]) / 6.0)
-                    * (y[66] - y[58])
-                    - (v[49] - (2.0 * self.ay[8][1] + self.ay[7][1]) / 6.0)
-                        * (x[66] - x[58]);
-            cauchy
-                += (h[50] - (2.0 * self.ax[8][2] + self.ax[7][2]) / 6.0)
-                    * (y[65] - y[57])
-                    - (v[50] - (2.0 * self.ay[8][2] + self.ay[7][2]) / 6.0)
-                        * (x[65] - x[57]);
+            cauchy += self.fx[7][0] * self.db[7][3] - self.fy[7][0] * self.da[7][3];
+            cauchy += self.fx[7][1] * self.db[7][2] - self.fy[7][1] * self.da[7][2];
+            cauchy += self.fx[7][2] * self.db[7][1] - self.fy[7][2] * self.da[7][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[65] - x[57]) * (x[68] - x[60]) + (y[65] - y[57]) * (y[68] - y[60]);
-            quad
-                += (x[66] - x[58]) * (x[67] - x[59]) + (y[66] - y[58]) * (y[67] - y[59]);
-            quad
-                += (x[67] - x[59]) * (x[66] - x[58]) + (y[67] - y[59]) * (y[66] - y[58]);
-            quad
-                += (x[68] - x[60]) * (x[65] - x[57]) + (y[68] - y[60]) * (y[65] - y[57]);
+            quad += self.da[7][1] * self.da[7][4] + self.db[7][1] * self.db[7][4];
+            quad += self.da[7][2] * self.da[7][3] + self.db[7][2] * self.db[7][3];
+            quad += self.da[7][3] * self.da[7][2] + self.db[7][3] * self.db[7][2];
+            quad += self.da[7][4] * self.da[7][1] + self.db[7][4] * self.db[7][1];
             let mut rd = -20f64 * quad / (2.0 * a);
             rhs[28] = ra;
             rhs[29] = rb;
@@ -6733,33 +6581,17 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[8];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[75] - x[67]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[8][3] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[54] - (2.0 * self.ax[9][0] + self.ax[8][0]) / 6.0)
-                    * (y[75] - y[67])
-                    - (v[54] - (2.0 * self.ay[9][0] + self.ay[8][0]) / 6.0)
-                        * (x[75] - x[67]);
-            cauchy
-                += (h[55] - (2.0 * self.ax[9][1] + self.ax[8][1]) / 6.0)
-                    * (y[74] - y[66])
-                    - (v[55] - (2.0 * self.ay[9][1] + self.ay[8][1]) / 6.0)
-                        * (x[74] - x[66]);
-            cauchy
-                += (h[56] - (2.0 * self.ax[9][2] + self.ax[8][2]) / 6.0)
-                    * (y[73] - y[65])
-                    - (v[56] - (2.0 * self.ay[9][2] + self.ay[8][2]) / 6.0)
-                        * (x[73] - x[65]);
+            cauchy += self.fx[8][0] * self.db[8][3] - self.fy[8][0] * self.da[8][3];
+            cauchy += self.fx[8][1] * self.db[8][2] - self.fy[8][1] * self.da[8][2];
+            cauchy += self.fx[8][2] * self.db[8][1] - self.fy[8][2] * self.da[8][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[73] - x[65]) * (x[76] - x[68]) + (y[73] - y[65]) * (y[76] - y[68]);
-            quad
-                += (x[74] - x[66]) * (x[75] - x[67]) + (y[74] - y[66]) * (y[75] - y[67]);
-            quad
-                += (x[75] - x[67]) * (x[74] - x[66]) + (y[75] - y[67]) * (y[74] - y[66]);
-            quad
-                += (x[76] - x[68]) * (x[73] - x[65]) + (y[76] - y[68]) * (y[73] - y[65]);
+            quad += self.da[8][1] * self.da[8][4] + self.db[8][1] * self.db[8][4];
+            quad += self.da[8][2] * self.da[8][3] + self.db[8][2] * self.db[8][3];
+            quad += self.da[8][3] * self.da[8][2] + self.db[8][3] * self.db[8][2];
+            quad += self.da[8][4] * self.da[8][1] + self.db[8][4] * self.db[8][1];
             let mut rd = -20f64 * quad / (2.0 * a);
             rhs[32] = ra;
             rhs[33] = rb;
@@ -6770,33 +6602,17 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[9];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[83] - x[75]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[9][3] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[60] - (2.0 * self.ax[10][0] + self.ax[9][0]) / 6.0)
-                    * (y[83] - y[75])
-                    - (v[60] - (2.0 * self.ay[10][0] + self.ay[9][0]) / 6.0)
-                        * (x[83] - x[75]);
-            cauchy
-                += (h[61] - (2.0 * self.ax[10][1] + self.ax[9][1]) / 6.0)
-                    * (y[82] - y[74])
-                    - (v[61] - (2.0 * self.ay[10][1] + self.ay[9][1]) / 6.0)
-                        * (x[82] - x[74]);
-            cauchy
-                += (h[62] - (2.0 * self.ax[10][2] + self.ax[9][2]) / 6.0)
-                    * (y[81] - y[73])
-                    - (v[62] - (2.0 * self.ay[10][2] + self.ay[9][2]) / 6.0)
-                        * (x[81] - x[73]);
+            cauchy += self.fx[9][0] * self.db[9][3] - self.fy[9][0] * self.da[9][3];
+            cauchy += self.fx[9][1] * self.db[9][2] - self.fy[9][1] * self.da[9][2];
+            cauchy += self.fx[9][2] * self.db[9][1] - self.fy[9][2] * self.da[9][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[81] - x[73]) * (x[84] - x[76]) + (y[81] - y[73]) * (y[84] - y[76]);
-            quad
-                += (x[82] - x[74]) * (x[83] - x[75]) + (y[82] - y[74]) * (y[83] - y[75]);
-            quad
-                += (x[83] - x[75]) * (x[82] - x[74]) + (y[83] - y[75]) * (y[82] - y[74]);
-            quad
-                += (x[84] - x[76]) * (x[81] - x[73]) + (y[84] - y[76]) * (y[81] - y[73]);
+            quad += self.da[9][1] * self.da[9][4] + self.db[9][1] * self.db[9][4];
+            quad += self.da[9][2] * self.da[9][3] + self.db[9][2] * self.db[9][3];
+            quad += self.da[9][3] * self.da[9][2] + self.db[9][3] * self.db[9][2];
+            quad += self.da[9][4] * self.da[9][1] + self.db[9][4] * self.db[9][1];
             let mut rd = -20f64 * quad / (2.0 * a);
             let (xa, ya) = (self.ax[10][3], self.ay[10][3]);
             ra += 0.5 * xa;
@@ -7673,6 +7489,46 @@ impl KernelN10M5Weight {
         y[77] = u9[3] / 20f64;
         h[63] = u10[0];
         v[63] = u10[1];
+        self.fx[0][3] = h[9] - (2.0 * self.ax[1][3] + self.ax[0][3]) / 6.0;
+        self.fy[0][3] = v[9] - (2.0 * self.ay[1][3] + self.ay[0][3]) / 6.0;
+        self.da[0][5] = x[13] - x[5];
+        self.db[0][5] = y[13] - y[5];
+        self.fx[1][3] = h[15] - (2.0 * self.ax[2][3] + self.ax[1][3]) / 6.0;
+        self.fy[1][3] = v[15] - (2.0 * self.ay[2][3] + self.ay[1][3]) / 6.0;
+        self.da[1][5] = x[21] - x[13];
+        self.db[1][5] = y[21] - y[13];
+        self.fx[2][3] = h[21] - (2.0 * self.ax[3][3] + self.ax[2][3]) / 6.0;
+        self.fy[2][3] = v[21] - (2.0 * self.ay[3][3] + self.ay[2][3]) / 6.0;
+        self.da[2][5] = x[29] - x[21];
+        self.db[2][5] = y[29] - y[21];
+        self.fx[3][3] = h[27] - (2.0 * self.ax[4][3] + self.ax[3][3]) / 6.0;
+        self.fy[3][3] = v[27] - (2.0 * self.ay[4][3] + self.ay[3][3]) / 6.0;
+        self.da[3][5] = x[37] - x[29];
+        self.db[3][5] = y[37] - y[29];
+        self.fx[4][3] = h[33] - (2.0 * self.ax[5][3] + self.ax[4][3]) / 6.0;
+        self.fy[4][3] = v[33] - (2.0 * self.ay[5][3] + self.ay[4][3]) / 6.0;
+        self.da[4][5] = x[45] - x[37];
+        self.db[4][5] = y[45] - y[37];
+        self.fx[5][3] = h[39] - (2.0 * self.ax[6][3] + self.ax[5][3]) / 6.0;
+        self.fy[5][3] = v[39] - (2.0 * self.ay[6][3] + self.ay[5][3]) / 6.0;
+        self.da[5][5] = x[53] - x[45];
+        self.db[5][5] = y[53] - y[45];
+        self.fx[6][3] = h[45] - (2.0 * self.ax[7][3] + self.ax[6][3]) / 6.0;
+        self.fy[6][3] = v[45] - (2.0 * self.ay[7][3] + self.ay[6][3]) / 6.0;
+        self.da[6][5] = x[61] - x[53];
+        self.db[6][5] = y[61] - y[53];
+        self.fx[7][3] = h[51] - (2.0 * self.ax[8][3] + self.ax[7][3]) / 6.0;
+        self.fy[7][3] = v[51] - (2.0 * self.ay[8][3] + self.ay[7][3]) / 6.0;
+        self.da[7][5] = x[69] - x[61];
+        self.db[7][5] = y[69] - y[61];
+        self.fx[8][3] = h[57] - (2.0 * self.ax[9][3] + self.ax[8][3]) / 6.0;
+        self.fy[8][3] = v[57] - (2.0 * self.ay[9][3] + self.ay[8][3]) / 6.0;
+        self.da[8][5] = x[77] - x[69];
+        self.db[8][5] = y[77] - y[69];
+        self.fx[9][3] = h[63] - (2.0 * self.ax[10][3] + self.ax[9][3]) / 6.0;
+        self.fy[9][3] = v[63] - (2.0 * self.ay[10][3] + self.ay[9][3]) / 6.0;
+        self.da[9][5] = x[85] - x[77];
+        self.db[9][5] = y[85] - y[77];
     }
     /// Order j = 4: the linear system for X_{k4}, Y_{k4}, H_{k4}, V_{k4}.
     #[allow(
@@ -7699,31 +7555,19 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[0];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[12] - x[4]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[0][4] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[6] - (2.0 * self.ax[1][0] + self.ax[0][0]) / 6.0) * (y[12] - y[4])
-                    - (v[6] - (2.0 * self.ay[1][0] + self.ay[0][0]) / 6.0)
-                        * (x[12] - x[4]);
-            cauchy
-                += (h[7] - (2.0 * self.ax[1][1] + self.ax[0][1]) / 6.0) * (y[11] - y[3])
-                    - (v[7] - (2.0 * self.ay[1][1] + self.ay[0][1]) / 6.0)
-                        * (x[11] - x[3]);
-            cauchy
-                += (h[8] - (2.0 * self.ax[1][2] + self.ax[0][2]) / 6.0) * (y[10] - y[2])
-                    - (v[8] - (2.0 * self.ay[1][2] + self.ay[0][2]) / 6.0)
-                        * (x[10] - x[2]);
-            cauchy
-                += (h[9] - (2.0 * self.ax[1][3] + self.ax[0][3]) / 6.0) * (y[9] - y[1])
-                    - (v[9] - (2.0 * self.ay[1][3] + self.ay[0][3]) / 6.0)
-                        * (x[9] - x[1]);
+            cauchy += self.fx[0][0] * self.db[0][4] - self.fy[0][0] * self.da[0][4];
+            cauchy += self.fx[0][1] * self.db[0][3] - self.fy[0][1] * self.da[0][3];
+            cauchy += self.fx[0][2] * self.db[0][2] - self.fy[0][2] * self.da[0][2];
+            cauchy += self.fx[0][3] * self.db[0][1] - self.fy[0][3] * self.da[0][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad += (x[9] - x[1]) * (x[13] - x[5]) + (y[9] - y[1]) * (y[13] - y[5]);
-            quad += (x[10] - x[2]) * (x[12] - x[4]) + (y[10] - y[2]) * (y[12] - y[4]);
-            quad += (x[11] - x[3]) * (x[11] - x[3]) + (y[11] - y[3]) * (y[11] - y[3]);
-            quad += (x[12] - x[4]) * (x[10] - x[2]) + (y[12] - y[4]) * (y[10] - y[2]);
-            quad += (x[13] - x[5]) * (x[9] - x[1]) + (y[13] - y[5]) * (y[9] - y[1]);
+            quad += self.da[0][1] * self.da[0][5] + self.db[0][1] * self.db[0][5];
+            quad += self.da[0][2] * self.da[0][4] + self.db[0][2] * self.db[0][4];
+            quad += self.da[0][3] * self.da[0][3] + self.db[0][3] * self.db[0][3];
+            quad += self.da[0][4] * self.da[0][2] + self.db[0][4] * self.db[0][2];
+            quad += self.da[0][5] * self.da[0][1] + self.db[0][5] * self.db[0][1];
             let mut rd = -30f64 * quad / (2.0 * a);
             let (xa, ya) = (self.ax[0][4], self.ay[0][4]);
             ra += 0.5 * xa;
@@ -7739,37 +7583,19 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[1];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[20] - x[12]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[1][4] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[12] - (2.0 * self.ax[2][0] + self.ax[1][0]) / 6.0)
-                    * (y[20] - y[12])
-                    - (v[12] - (2.0 * self.ay[2][0] + self.ay[1][0]) / 6.0)
-                        * (x[20] - x[12]);
-            cauchy
-                += (h[13] - (2.0 * self.ax[2][1] + self.ax[1][1]) / 6.0)
-                    * (y[19] - y[11])
-                    - (v[13] - (2.0 * self.ay[2][1] + self.ay[1][1]) / 6.0)
-                        * (x[19] - x[11]);
-            cauchy
-                += (h[14] - (2.0 * self.ax[2][2] + self.ax[1][2]) / 6.0)
-                    * (y[18] - y[10])
-                    - (v[14] - (2.0 * self.ay[2][2] + self.ay[1][2]) / 6.0)
-                        * (x[18] - x[10]);
-            cauchy
-                += (h[15] - (2.0 * self.ax[2][3] + self.ax[1][3]) / 6.0) * (y[17] - y[9])
-                    - (v[15] - (2.0 * self.ay[2][3] + self.ay[1][3]) / 6.0)
-                        * (x[17] - x[9]);
+            cauchy += self.fx[1][0] * self.db[1][4] - self.fy[1][0] * self.da[1][4];
+            cauchy += self.fx[1][1] * self.db[1][3] - self.fy[1][1] * self.da[1][3];
+            cauchy += self.fx[1][2] * self.db[1][2] - self.fy[1][2] * self.da[1][2];
+            cauchy += self.fx[1][3] * self.db[1][1] - self.fy[1][3] * self.da[1][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad += (x[17] - x[9]) * (x[21] - x[13]) + (y[17] - y[9]) * (y[21] - y[13]);
-            quad
-                += (x[18] - x[10]) * (x[20] - x[12]) + (y[18] - y[10]) * (y[20] - y[12]);
-            quad
-                += (x[19] - x[11]) * (x[19] - x[11]) + (y[19] - y[11]) * (y[19] - y[11]);
-            quad
-                += (x[20] - x[12]) * (x[18] - x[10]) + (y[20] - y[12]) * (y[18] - y[10]);
-            quad += (x[21] - x[13]) * (x[17] - x[9]) + (y[21] - y[13]) * (y[17] - y[9]);
+            quad += self.da[1][1] * self.da[1][5] + self.db[1][1] * self.db[1][5];
+            quad += self.da[1][2] * self.da[1][4] + self.db[1][2] * self.db[1][4];
+            quad += self.da[1][3] * self.da[1][3] + self.db[1][3] * self.db[1][3];
+            quad += self.da[1][4] * self.da[1][2] + self.db[1][4] * self.db[1][2];
+            quad += self.da[1][5] * self.da[1][1] + self.db[1][5] * self.db[1][1];
             let mut rd = -30f64 * quad / (2.0 * a);
             rhs[4] = ra;
             rhs[5] = rb;
@@ -7780,40 +7606,19 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[2];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[28] - x[20]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[2][4] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[18] - (2.0 * self.ax[3][0] + self.ax[2][0]) / 6.0)
-                    * (y[28] - y[20])
-                    - (v[18] - (2.0 * self.ay[3][0] + self.ay[2][0]) / 6.0)
-                        * (x[28] - x[20]);
-            cauchy
-                += (h[19] - (2.0 * self.ax[3][1] + self.ax[2][1]) / 6.0)
-                    * (y[27] - y[19])
-                    - (v[19] - (2.0 * self.ay[3][1] + self.ay[2][1]) / 6.0)
-                        * (x[27] - x[19]);
-            cauchy
-                += (h[20] - (2.0 * self.ax[3][2] + self.ax[2][2]) / 6.0)
-                    * (y[26] - y[18])
-                    - (v[20] - (2.0 * self.ay[3][2] + self.ay[2][2]) / 6.0)
-                        * (x[26] - x[18]);
-            cauchy
-                += (h[21] - (2.0 * self.ax[3][3] + self.ax[2][3]) / 6.0)
-                    * (y[25] - y[17])
-                    - (v[21] - (2.0 * self.ay[3][3] + self.ay[2][3]) / 6.0)
-                        * (x[25] - x[17]);
+            cauchy += self.fx[2][0] * self.db[2][4] - self.fy[2][0] * self.da[2][4];
+            cauchy += self.fx[2][1] * self.db[2][3] - self.fy[2][1] * self.da[2][3];
+            cauchy += self.fx[2][2] * self.db[2][2] - self.fy[2][2] * self.da[2][2];
+            cauchy += self.fx[2][3] * self.db[2][1] - self.fy[2][3] * self.da[2][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[25] - x[17]) * (x[29] - x[21]) + (y[25] - y[17]) * (y[29] - y[21]);
-            quad
-                += (x[26] - x[18]) * (x[28] - x[20]) + (y[26] - y[18]) * (y[28] - y[20]);
-            quad
-                += (x[27] - x[19]) * (x[27] - x[19]) + (y[27] - y[19]) * (y[27] - y[19]);
-            quad
-                += (x[28] - x[20]) * (x[26] - x[18]) + (y[28] - y[20]) * (y[26] - y[18]);
-            quad
-                += (x[29] - x[21]) * (x[25] - x[17]) + (y[29] - y[21]) * (y[25] - y[17]);
+            quad += self.da[2][1] * self.da[2][5] + self.db[2][1] * self.db[2][5];
+            quad += self.da[2][2] * self.da[2][4] + self.db[2][2] * self.db[2][4];
+            quad += self.da[2][3] * self.da[2][3] + self.db[2][3] * self.db[2][3];
+            quad += self.da[2][4] * self.da[2][2] + self.db[2][4] * self.db[2][2];
+            quad += self.da[2][5] * self.da[2][1] + self.db[2][5] * self.db[2][1];
             let mut rd = -30f64 * quad / (2.0 * a);
             rhs[8] = ra;
             rhs[9] = rb;
@@ -7824,40 +7629,19 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[3];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[36] - x[28]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[3][4] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[24] - (2.0 * self.ax[4][0] + self.ax[3][0]) / 6.0)
-                    * (y[36] - y[28])
-                    - (v[24] - (2.0 * self.ay[4][0] + self.ay[3][0]) / 6.0)
-                        * (x[36] - x[28]);
-            cauchy
-                += (h[25] - (2.0 * self.ax[4][1] + self.ax[3][1]) / 6.0)
-                    * (y[35] - y[27])
-                    - (v[25] - (2.0 * self.ay[4][1] + self.ay[3][1]) / 6.0)
-                        * (x[35] - x[27]);
-            cauchy
-                += (h[26] - (2.0 * self.ax[4][2] + self.ax[3][2]) / 6.0)
-                    * (y[34] - y[26])
-                    - (v[26] - (2.0 * self.ay[4][2] + self.ay[3][2]) / 6.0)
-                        * (x[34] - x[26]);
-            cauchy
-                += (h[27] - (2.0 * self.ax[4][3] + self.ax[3][3]) / 6.0)
-                    * (y[33] - y[25])
-                    - (v[27] - (2.0 * self.ay[4][3] + self.ay[3][3]) / 6.0)
-                        * (x[33] - x[25]);
+            cauchy += self.fx[3][0] * self.db[3][4] - self.fy[3][0] * self.da[3][4];
+            cauchy += self.fx[3][1] * self.db[3][3] - self.fy[3][1] * self.da[3][3];
+            cauchy += self.fx[3][2] * self.db[3][2] - self.fy[3][2] * self.da[3][2];
+            cauchy += self.fx[3][3] * self.db[3][1] - self.fy[3][3] * self.da[3][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[33] - x[25]) * (x[37] - x[29]) + (y[33] - y[25]) * (y[37] - y[29]);
-            quad
-                += (x[34] - x[26]) * (x[36] - x[28]) + (y[34] - y[26]) * (y[36] - y[28]);
-            quad
-                += (x[35] - x[27]) * (x[35] - x[27]) + (y[35] - y[27]) * (y[35] - y[27]);
-            quad
-                += (x[36] - x[28]) * (x[34] - x[26]) + (y[36] - y[28]) * (y[34] - y[26]);
-            quad
-                += (x[37] - x[29]) * (x[33] - x[25]) + (y[37] - y[29]) * (y[33] - y[25]);
+            quad += self.da[3][1] * self.da[3][5] + self.db[3][1] * self.db[3][5];
+            quad += self.da[3][2] * self.da[3][4] + self.db[3][2] * self.db[3][4];
+            quad += self.da[3][3] * self.da[3][3] + self.db[3][3] * self.db[3][3];
+            quad += self.da[3][4] * self.da[3][2] + self.db[3][4] * self.db[3][2];
+            quad += self.da[3][5] * self.da[3][1] + self.db[3][5] * self.db[3][1];
             let mut rd = -30f64 * quad / (2.0 * a);
             rhs[12] = ra;
             rhs[13] = rb;
@@ -7868,40 +7652,19 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[4];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[44] - x[36]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[4][4] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[30] - (2.0 * self.ax[5][0] + self.ax[4][0]) / 6.0)
-                    * (y[44] - y[36])
-                    - (v[30] - (2.0 * self.ay[5][0] + self.ay[4][0]) / 6.0)
-                        * (x[44] - x[36]);
-            cauchy
-                += (h[31] - (2.0 * self.ax[5][1] + self.ax[4][1]) / 6.0)
-                    * (y[43] - y[35])
-                    - (v[31] - (2.0 * self.ay[5][1] + self.ay[4][1]) / 6.0)
-                        * (x[43] - x[35]);
-            cauchy
-                += (h[32] - (2.0 * self.ax[5][2] + self.ax[4][2]) / 6.0)
-                    * (y[42] - y[34])
-                    - (v[32] - (2.0 * self.ay[5][2] + self.ay[4][2]) / 6.0)
-                        * (x[42] - x[34]);
-            cauchy
-                += (h[33] - (2.0 * self.ax[5][3] + self.ax[4][3]) / 6.0)
-                    * (y[41] - y[33])
-                    - (v[33] - (2.0 * self.ay[5][3] + self.ay[4][3]) / 6.0)
-                        * (x[41] - x[33]);
+            cauchy += self.fx[4][0] * self.db[4][4] - self.fy[4][0] * self.da[4][4];
+            cauchy += self.fx[4][1] * self.db[4][3] - self.fy[4][1] * self.da[4][3];
+            cauchy += self.fx[4][2] * self.db[4][2] - self.fy[4][2] * self.da[4][2];
+            cauchy += self.fx[4][3] * self.db[4][1] - self.fy[4][3] * self.da[4][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[41] - x[33]) * (x[45] - x[37]) + (y[41] - y[33]) * (y[45] - y[37]);
-            quad
-                += (x[42] - x[34]) * (x[44] - x[36]) + (y[42] - y[34]) * (y[44] - y[36]);
-            quad
-                += (x[43] - x[35]) * (x[43] - x[35]) + (y[43] - y[35]) * (y[43] - y[35]);
-            quad
-                += (x[44] - x[36]) * (x[42] - x[34]) + (y[44] - y[36]) * (y[42] - y[34]);
-            quad
-                += (x[45] - x[37]) * (x[41] - x[33]) + (y[45] - y[37]) * (y[41] - y[33]);
+            quad += self.da[4][1] * self.da[4][5] + self.db[4][1] * self.db[4][5];
+            quad += self.da[4][2] * self.da[4][4] + self.db[4][2] * self.db[4][4];
+            quad += self.da[4][3] * self.da[4][3] + self.db[4][3] * self.db[4][3];
+            quad += self.da[4][4] * self.da[4][2] + self.db[4][4] * self.db[4][2];
+            quad += self.da[4][5] * self.da[4][1] + self.db[4][5] * self.db[4][1];
             let mut rd = -30f64 * quad / (2.0 * a);
             rhs[16] = ra;
             rhs[17] = rb;
@@ -7912,40 +7675,19 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[5];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[52] - x[44]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[5][4] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[36] - (2.0 * self.ax[6][0] + self.ax[5][0]) / 6.0)
-                    * (y[52] - y[44])
-                    - (v[36] - (2.0 * self.ay[6][0] + self.ay[5][0]) / 6.0)
-                        * (x[52] - x[44]);
-            cauchy
-                += (h[37] - (2.0 * self.ax[6][1] + self.ax[5][1]) / 6.0)
-                    * (y[51] - y[43])
-                    - (v[37] - (2.0 * self.ay[6][1] + self.ay[5][1]) / 6.0)
-                        * (x[51] - x[43]);
-            cauchy
-                += (h[38] - (2.0 * self.ax[6][2] + self.ax[5][2]) / 6.0)
-                    * (y[50] - y[42])
-                    - (v[38] - (2.0 * self.ay[6][2] + self.ay[5][2]) / 6.0)
-                        * (x[50] - x[42]);
-            cauchy
-                += (h[39] - (2.0 * self.ax[6][3] + self.ax[5][3]) / 6.0)
-                    * (y[49] - y[41])
-                    - (v[39] - (2.0 * self.ay[6][3] + self.ay[5][3]) / 6.0)
-                        * (x[49] - x[41]);
+            cauchy += self.fx[5][0] * self.db[5][4] - self.fy[5][0] * self.da[5][4];
+            cauchy += self.fx[5][1] * self.db[5][3] - self.fy[5][1] * self.da[5][3];
+            cauchy += self.fx[5][2] * self.db[5][2] - self.fy[5][2] * self.da[5][2];
+            cauchy += self.fx[5][3] * self.db[5][1] - self.fy[5][3] * self.da[5][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[49] - x[41]) * (x[53] - x[45]) + (y[49] - y[41]) * (y[53] - y[45]);
-            quad
-                += (x[50] - x[42]) * (x[52] - x[44]) + (y[50] - y[42]) * (y[52] - y[44]);
-            quad
-                += (x[51] - x[43]) * (x[51] - x[43]) + (y[51] - y[43]) * (y[51] - y[43]);
-            quad
-                += (x[52] - x[44]) * (x[50] - x[42]) + (y[52] - y[44]) * (y[50] - y[42]);
-            quad
-                += (x[53] - x[45]) * (x[49] - x[41]) + (y[53] - y[45]) * (y[49] - y[41]);
+            quad += self.da[5][1] * self.da[5][5] + self.db[5][1] * self.db[5][5];
+            quad += self.da[5][2] * self.da[5][4] + self.db[5][2] * self.db[5][4];
+            quad += self.da[5][3] * self.da[5][3] + self.db[5][3] * self.db[5][3];
+            quad += self.da[5][4] * self.da[5][2] + self.db[5][4] * self.db[5][2];
+            quad += self.da[5][5] * self.da[5][1] + self.db[5][5] * self.db[5][1];
             let mut rd = -30f64 * quad / (2.0 * a);
             rhs[20] = ra;
             rhs[21] = rb;
@@ -7956,40 +7698,19 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[6];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[60] - x[52]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[6][4] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[42] - (2.0 * self.ax[7][0] + self.ax[6][0]) / 6.0)
-                    * (y[60] - y[52])
-                    - (v[42] - (2.0 * self.ay[7][0] + self.ay[6][0]) / 6.0)
-                        * (x[60] - x[52]);
-            cauchy
-                += (h[43] - (2.0 * self.ax[7][1] + self.ax[6][1]) / 6.0)
-                    * (y[59] - y[51])
-                    - (v[43] - (2.0 * self.ay[7][1] + self.ay[6][1]) / 6.0)
-                        * (x[59] - x[51]);
-            cauchy
-                += (h[44] - (2.0 * self.ax[7][2] + self.ax[6][2]) / 6.0)
-                    * (y[58] - y[50])
-                    - (v[44] - (2.0 * self.ay[7][2] + self.ay[6][2]) / 6.0)
-                        * (x[58] - x[50]);
-            cauchy
-                += (h[45] - (2.0 * self.ax[7][3] + self.ax[6][3]) / 6.0)
-                    * (y[57] - y[49])
-                    - (v[45] - (2.0 * self.ay[7][3] + self.ay[6][3]) / 6.0)
-                        * (x[57] - x[49]);
+            cauchy += self.fx[6][0] * self.db[6][4] - self.fy[6][0] * self.da[6][4];
+            cauchy += self.fx[6][1] * self.db[6][3] - self.fy[6][1] * self.da[6][3];
+            cauchy += self.fx[6][2] * self.db[6][2] - self.fy[6][2] * self.da[6][2];
+            cauchy += self.fx[6][3] * self.db[6][1] - self.fy[6][3] * self.da[6][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[57] - x[49]) * (x[61] - x[53]) + (y[57] - y[49]) * (y[61] - y[53]);
-            quad
-                += (x[58] - x[50]) * (x[60] - x[52]) + (y[58] - y[50]) * (y[60] - y[52]);
-            quad
-                += (x[59] - x[51]) * (x[59] - x[51]) + (y[59] - y[51]) * (y[59] - y[51]);
-            quad
-                += (x[60] - x[52]) * (x[58] - x[50]) + (y[60] - y[52]) * (y[58] - y[50]);
-            quad
-                += (x[61] - x[53]) * (x[57] - x[49]) + (y[61] - y[53]) * (y[57] - y[49]);
+            quad += self.da[6][1] * self.da[6][5] + self.db[6][1] * self.db[6][5];
+            quad += self.da[6][2] * self.da[6][4] + self.db[6][2] * self.db[6][4];
+            quad += self.da[6][3] * self.da[6][3] + self.db[6][3] * self.db[6][3];
+            quad += self.da[6][4] * self.da[6][2] + self.db[6][4] * self.db[6][2];
+            quad += self.da[6][5] * self.da[6][1] + self.db[6][5] * self.db[6][1];
             let mut rd = -30f64 * quad / (2.0 * a);
             rhs[24] = ra;
             rhs[25] = rb;
@@ -8000,40 +7721,19 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[7];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[68] - x[60]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[7][4] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[48] - (2.0 * self.ax[8][0] + self.ax[7][0]) / 6.0)
-                    * (y[68] - y[60])
-                    - (v[48] - (2.0 * self.ay[8][0] + self.ay[7][0]) / 6.0)
-                        * (x[68] - x[60]);
-            cauchy
-                += (h[49] - (2.0 * self.ax[8][1] + self.ax[7][1]) / 6.0)
-                    * (y[67] - y[59])
-                    - (v[49] - (2.0 * self.ay[8][1] + self.ay[7][1]) / 6.0)
-                        * (x[67] - x[59]);
-            cauchy
-                += (h[50] - (2.0 * self.ax[8][2] + self.ax[7][2]) / 6.0)
-                    * (y[66] - y[58])
-                    - (v[50] - (2.0 * self.ay[8][2] + self.ay[7][2]) / 6.0)
-                        * (x[66] - x[58]);
-            cauchy
-                += (h[51] - (2.0 * self.ax[8][3] + self.ax[7][3]) / 6.0)
-                    * (y[65] - y[57])
-                    - (v[51] - (2.0 * self.ay[8][3] + self.ay[7][3]) / 6.0)
-                        * (x[65] - x[57]);
+            cauchy += self.fx[7][0] * self.db[7][4] - self.fy[7][0] * self.da[7][4];
+            cauchy += self.fx[7][1] * self.db[7][3] - self.fy[7][1] * self.da[7][3];
+            cauchy += self.fx[7][2] * self.db[7][2] - self.fy[7][2] * self.da[7][2];
+            cauchy += self.fx[7][3] * self.db[7][1] - self.fy[7][3] * self.da[7][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[65] - x[57]) * (x[69] - x[61]) + (y[65] - y[57]) * (y[69] - y[61]);
-            quad
-                += (x[66] - x[58]) * (x[68] - x[60]) + (y[66] - y[58]) * (y[68] - y[60]);
-            quad
-                += (x[67] - x[59]) * (x[67] - x[59]) + (y[67] - y[59]) * (y[67] - y[59]);
-            quad
-                += (x[68] - x[60]) * (x[66] - x[58]) + (y[68] - y[60]) * (y[66] - y[58]);
-            quad
-                += (x[69] - x[61]) * (x[65] - x[57]) + (y[69] - y[61]) * (y[65] - y[57]);
+            quad += self.da[7][1] * self.da[7][5] + self.db[7][1] * self.db[7][5];
+            quad += self.da[7][2] * self.da[7][4] + self.db[7][2] * self.db[7][4];
+            quad += self.da[7][3] * self.da[7][3] + self.db[7][3] * self.db[7][3];
+            quad += self.da[7][4] * self.da[7][2] + self.db[7][4] * self.db[7][2];
+            quad += self.da[7][5] * self.da[7][1] + self.db[7][5] * self.db[7][1];
             let mut rd = -30f64 * quad / (2.0 * a);
             rhs[28] = ra;
             rhs[29] = rb;
@@ -8044,40 +7744,19 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[8];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[76] - x[68]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[8][4] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[54] - (2.0 * self.ax[9][0] + self.ax[8][0]) / 6.0)
-                    * (y[76] - y[68])
-                    - (v[54] - (2.0 * self.ay[9][0] + self.ay[8][0]) / 6.0)
-                        * (x[76] - x[68]);
-            cauchy
-                += (h[55] - (2.0 * self.ax[9][1] + self.ax[8][1]) / 6.0)
-                    * (y[75] - y[67])
-                    - (v[55] - (2.0 * self.ay[9][1] + self.ay[8][1]) / 6.0)
-                        * (x[75] - x[67]);
-            cauchy
-                += (h[56] - (2.0 * self.ax[9][2] + self.ax[8][2]) / 6.0)
-                    * (y[74] - y[66])
-                    - (v[56] - (2.0 * self.ay[9][2] + self.ay[8][2]) / 6.0)
-                        * (x[74] - x[66]);
-            cauchy
-                += (h[57] - (2.0 * self.ax[9][3] + self.ax[8][3]) / 6.0)
-                    * (y[73] - y[65])
-                    - (v[57] - (2.0 * self.ay[9][3] + self.ay[8][3]) / 6.0)
-                        * (x[73] - x[65]);
+            cauchy += self.fx[8][0] * self.db[8][4] - self.fy[8][0] * self.da[8][4];
+            cauchy += self.fx[8][1] * self.db[8][3] - self.fy[8][1] * self.da[8][3];
+            cauchy += self.fx[8][2] * self.db[8][2] - self.fy[8][2] * self.da[8][2];
+            cauchy += self.fx[8][3] * self.db[8][1] - self.fy[8][3] * self.da[8][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[73] - x[65]) * (x[77] - x[69]) + (y[73] - y[65]) * (y[77] - y[69]);
-            quad
-                += (x[74] - x[66]) * (x[76] - x[68]) + (y[74] - y[66]) * (y[76] - y[68]);
-            quad
-                += (x[75] - x[67]) * (x[75] - x[67]) + (y[75] - y[67]) * (y[75] - y[67]);
-            quad
-                += (x[76] - x[68]) * (x[74] - x[66]) + (y[76] - y[68]) * (y[74] - y[66]);
-            quad
-                += (x[77] - x[69]) * (x[73] - x[65]) + (y[77] - y[69]) * (y[73] - y[65]);
+            quad += self.da[8][1] * self.da[8][5] + self.db[8][1] * self.db[8][5];
+            quad += self.da[8][2] * self.da[8][4] + self.db[8][2] * self.db[8][4];
+            quad += self.da[8][3] * self.da[8][3] + self.db[8][3] * self.db[8][3];
+            quad += self.da[8][4] * self.da[8][2] + self.db[8][4] * self.db[8][2];
+            quad += self.da[8][5] * self.da[8][1] + self.db[8][5] * self.db[8][1];
             let mut rd = -30f64 * quad / (2.0 * a);
             rhs[32] = ra;
             rhs[33] = rb;
@@ -8088,40 +7767,19 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[9];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[84] - x[76]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[9][4] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[60] - (2.0 * self.ax[10][0] + self.ax[9][0]) / 6.0)
-                    * (y[84] - y[76])
-                    - (v[60] - (2.0 * self.ay[10][0] + self.ay[9][0]) / 6.0)
-                        * (x[84] - x[76]);
-            cauchy
-                += (h[61] - (2.0 * self.ax[10][1] + self.ax[9][1]) / 6.0)
-                    * (y[83] - y[75])
-                    - (v[61] - (2.0 * self.ay[10][1] + self.ay[9][1]) / 6.0)
-                        * (x[83] - x[75]);
-            cauchy
-                += (h[62] - (2.0 * self.ax[10][2] + self.ax[9][2]) / 6.0)
-                    * (y[82] - y[74])
-                    - (v[62] - (2.0 * self.ay[10][2] + self.ay[9][2]) / 6.0)
-                        * (x[82] - x[74]);
-            cauchy
-                += (h[63] - (2.0 * self.ax[10][3] + self.ax[9][3]) / 6.0)
-                    * (y[81] - y[73])
-                    - (v[63] - (2.0 * self.ay[10][3] + self.ay[9][3]) / 6.0)
-                        * (x[81] - x[73]);
+            cauchy += self.fx[9][0] * self.db[9][4] - self.fy[9][0] * self.da[9][4];
+            cauchy += self.fx[9][1] * self.db[9][3] - self.fy[9][1] * self.da[9][3];
+            cauchy += self.fx[9][2] * self.db[9][2] - self.fy[9][2] * self.da[9][2];
+            cauchy += self.fx[9][3] * self.db[9][1] - self.fy[9][3] * self.da[9][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[81] - x[73]) * (x[85] - x[77]) + (y[81] - y[73]) * (y[85] - y[77]);
-            quad
-                += (x[82] - x[74]) * (x[84] - x[76]) + (y[82] - y[74]) * (y[84] - y[76]);
-            quad
-                += (x[83] - x[75]) * (x[83] - x[75]) + (y[83] - y[75]) * (y[83] - y[75]);
-            quad
-                += (x[84] - x[76]) * (x[82] - x[74]) + (y[84] - y[76]) * (y[82] - y[74]);
-            quad
-                += (x[85] - x[77]) * (x[81] - x[73]) + (y[85] - y[77]) * (y[81] - y[73]);
+            quad += self.da[9][1] * self.da[9][5] + self.db[9][1] * self.db[9][5];
+            quad += self.da[9][2] * self.da[9][4] + self.db[9][2] * self.db[9][4];
+            quad += self.da[9][3] * self.da[9][3] + self.db[9][3] * self.db[9][3];
+            quad += self.da[9][4] * self.da[9][2] + self.db[9][4] * self.db[9][2];
+            quad += self.da[9][5] * self.da[9][1] + self.db[9][5] * self.db[9][1];
             let mut rd = -30f64 * quad / (2.0 * a);
             let (xa, ya) = (self.ax[10][4], self.ay[10][4]);
             ra += 0.5 * xa;
@@ -8998,6 +8656,46 @@ impl KernelN10M5Weight {
         y[78] = u9[3] / 30f64;
         h[64] = u10[0];
         v[64] = u10[1];
+        self.fx[0][4] = h[10] - (2.0 * self.ax[1][4] + self.ax[0][4]) / 6.0;
+        self.fy[0][4] = v[10] - (2.0 * self.ay[1][4] + self.ay[0][4]) / 6.0;
+        self.da[0][6] = x[14] - x[6];
+        self.db[0][6] = y[14] - y[6];
+        self.fx[1][4] = h[16] - (2.0 * self.ax[2][4] + self.ax[1][4]) / 6.0;
+        self.fy[1][4] = v[16] - (2.0 * self.ay[2][4] + self.ay[1][4]) / 6.0;
+        self.da[1][6] = x[22] - x[14];
+        self.db[1][6] = y[22] - y[14];
+        self.fx[2][4] = h[22] - (2.0 * self.ax[3][4] + self.ax[2][4]) / 6.0;
+        self.fy[2][4] = v[22] - (2.0 * self.ay[3][4] + self.ay[2][4]) / 6.0;
+        self.da[2][6] = x[30] - x[22];
+        self.db[2][6] = y[30] - y[22];
+        self.fx[3][4] = h[28] - (2.0 * self.ax[4][4] + self.ax[3][4]) / 6.0;
+        self.fy[3][4] = v[28] - (2.0 * self.ay[4][4] + self.ay[3][4]) / 6.0;
+        self.da[3][6] = x[38] - x[30];
+        self.db[3][6] = y[38] - y[30];
+        self.fx[4][4] = h[34] - (2.0 * self.ax[5][4] + self.ax[4][4]) / 6.0;
+        self.fy[4][4] = v[34] - (2.0 * self.ay[5][4] + self.ay[4][4]) / 6.0;
+        self.da[4][6] = x[46] - x[38];
+        self.db[4][6] = y[46] - y[38];
+        self.fx[5][4] = h[40] - (2.0 * self.ax[6][4] + self.ax[5][4]) / 6.0;
+        self.fy[5][4] = v[40] - (2.0 * self.ay[6][4] + self.ay[5][4]) / 6.0;
+        self.da[5][6] = x[54] - x[46];
+        self.db[5][6] = y[54] - y[46];
+        self.fx[6][4] = h[46] - (2.0 * self.ax[7][4] + self.ax[6][4]) / 6.0;
+        self.fy[6][4] = v[46] - (2.0 * self.ay[7][4] + self.ay[6][4]) / 6.0;
+        self.da[6][6] = x[62] - x[54];
+        self.db[6][6] = y[62] - y[54];
+        self.fx[7][4] = h[52] - (2.0 * self.ax[8][4] + self.ax[7][4]) / 6.0;
+        self.fy[7][4] = v[52] - (2.0 * self.ay[8][4] + self.ay[7][4]) / 6.0;
+        self.da[7][6] = x[70] - x[62];
+        self.db[7][6] = y[70] - y[62];
+        self.fx[8][4] = h[58] - (2.0 * self.ax[9][4] + self.ax[8][4]) / 6.0;
+        self.fy[8][4] = v[58] - (2.0 * self.ay[9][4] + self.ay[8][4]) / 6.0;
+        self.da[8][6] = x[78] - x[70];
+        self.db[8][6] = y[78] - y[70];
+        self.fx[9][4] = h[64] - (2.0 * self.ax[10][4] + self.ax[9][4]) / 6.0;
+        self.fy[9][4] = v[64] - (2.0 * self.ay[10][4] + self.ay[9][4]) / 6.0;
+        self.da[9][6] = x[86] - x[78];
+        self.db[9][6] = y[86] - y[78];
     }
     /// Order j = 5: the linear system for X_{k5}, Y_{k5}, H_{k5}, V_{k5}.
     #[allow(
@@ -9024,36 +8722,21 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[0];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[13] - x[5]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[0][5] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[6] - (2.0 * self.ax[1][0] + self.ax[0][0]) / 6.0) * (y[13] - y[5])
-                    - (v[6] - (2.0 * self.ay[1][0] + self.ay[0][0]) / 6.0)
-                        * (x[13] - x[5]);
-            cauchy
-                += (h[7] - (2.0 * self.ax[1][1] + self.ax[0][1]) / 6.0) * (y[12] - y[4])
-                    - (v[7] - (2.0 * self.ay[1][1] + self.ay[0][1]) / 6.0)
-                        * (x[12] - x[4]);
-            cauchy
-                += (h[8] - (2.0 * self.ax[1][2] + self.ax[0][2]) / 6.0) * (y[11] - y[3])
-                    - (v[8] - (2.0 * self.ay[1][2] + self.ay[0][2]) / 6.0)
-                        * (x[11] - x[3]);
-            cauchy
-                += (h[9] - (2.0 * self.ax[1][3] + self.ax[0][3]) / 6.0) * (y[10] - y[2])
-                    - (v[9] - (2.0 * self.ay[1][3] + self.ay[0][3]) / 6.0)
-                        * (x[10] - x[2]);
-            cauchy
-                += (h[10] - (2.0 * self.ax[1][4] + self.ax[0][4]) / 6.0) * (y[9] - y[1])
-                    - (v[10] - (2.0 * self.ay[1][4] + self.ay[0][4]) / 6.0)
-                        * (x[9] - x[1]);
+            cauchy += self.fx[0][0] * self.db[0][5] - self.fy[0][0] * self.da[0][5];
+            cauchy += self.fx[0][1] * self.db[0][4] - self.fy[0][1] * self.da[0][4];
+            cauchy += self.fx[0][2] * self.db[0][3] - self.fy[0][2] * self.da[0][3];
+            cauchy += self.fx[0][3] * self.db[0][2] - self.fy[0][3] * self.da[0][2];
+            cauchy += self.fx[0][4] * self.db[0][1] - self.fy[0][4] * self.da[0][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad += (x[9] - x[1]) * (x[14] - x[6]) + (y[9] - y[1]) * (y[14] - y[6]);
-            quad += (x[10] - x[2]) * (x[13] - x[5]) + (y[10] - y[2]) * (y[13] - y[5]);
-            quad += (x[11] - x[3]) * (x[12] - x[4]) + (y[11] - y[3]) * (y[12] - y[4]);
-            quad += (x[12] - x[4]) * (x[11] - x[3]) + (y[12] - y[4]) * (y[11] - y[3]);
-            quad += (x[13] - x[5]) * (x[10] - x[2]) + (y[13] - y[5]) * (y[10] - y[2]);
-            quad += (x[14] - x[6]) * (x[9] - x[1]) + (y[14] - y[6]) * (y[9] - y[1]);
+            quad += self.da[0][1] * self.da[0][6] + self.db[0][1] * self.db[0][6];
+            quad += self.da[0][2] * self.da[0][5] + self.db[0][2] * self.db[0][5];
+            quad += self.da[0][3] * self.da[0][4] + self.db[0][3] * self.db[0][4];
+            quad += self.da[0][4] * self.da[0][3] + self.db[0][4] * self.db[0][3];
+            quad += self.da[0][5] * self.da[0][2] + self.db[0][5] * self.db[0][2];
+            quad += self.da[0][6] * self.da[0][1] + self.db[0][6] * self.db[0][1];
             let mut rd = -42f64 * quad / (2.0 * a);
             let (xa, ya) = (self.ax[0][5], self.ay[0][5]);
             ra += 0.5 * xa;
@@ -9069,44 +8752,21 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[1];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[21] - x[13]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[1][5] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[12] - (2.0 * self.ax[2][0] + self.ax[1][0]) / 6.0)
-                    * (y[21] - y[13])
-                    - (v[12] - (2.0 * self.ay[2][0] + self.ay[1][0]) / 6.0)
-                        * (x[21] - x[13]);
-            cauchy
-                += (h[13] - (2.0 * self.ax[2][1] + self.ax[1][1]) / 6.0)
-                    * (y[20] - y[12])
-                    - (v[13] - (2.0 * self.ay[2][1] + self.ay[1][1]) / 6.0)
-                        * (x[20] - x[12]);
-            cauchy
-                += (h[14] - (2.0 * self.ax[2][2] + self.ax[1][2]) / 6.0)
-                    * (y[19] - y[11])
-                    - (v[14] - (2.0 * self.ay[2][2] + self.ay[1][2]) / 6.0)
-                        * (x[19] - x[11]);
-            cauchy
-                += (h[15] - (2.0 * self.ax[2][3] + self.ax[1][3]) / 6.0)
-                    * (y[18] - y[10])
-                    - (v[15] - (2.0 * self.ay[2][3] + self.ay[1][3]) / 6.0)
-                        * (x[18] - x[10]);
-            cauchy
-                += (h[16] - (2.0 * self.ax[2][4] + self.ax[1][4]) / 6.0) * (y[17] - y[9])
-                    - (v[16] - (2.0 * self.ay[2][4] + self.ay[1][4]) / 6.0)
-                        * (x[17] - x[9]);
+            cauchy += self.fx[1][0] * self.db[1][5] - self.fy[1][0] * self.da[1][5];
+            cauchy += self.fx[1][1] * self.db[1][4] - self.fy[1][1] * self.da[1][4];
+            cauchy += self.fx[1][2] * self.db[1][3] - self.fy[1][2] * self.da[1][3];
+            cauchy += self.fx[1][3] * self.db[1][2] - self.fy[1][3] * self.da[1][2];
+            cauchy += self.fx[1][4] * self.db[1][1] - self.fy[1][4] * self.da[1][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad += (x[17] - x[9]) * (x[22] - x[14]) + (y[17] - y[9]) * (y[22] - y[14]);
-            quad
-                += (x[18] - x[10]) * (x[21] - x[13]) + (y[18] - y[10]) * (y[21] - y[13]);
-            quad
-                += (x[19] - x[11]) * (x[20] - x[12]) + (y[19] - y[11]) * (y[20] - y[12]);
-            quad
-                += (x[20] - x[12]) * (x[19] - x[11]) + (y[20] - y[12]) * (y[19] - y[11]);
-            quad
-                += (x[21] - x[13]) * (x[18] - x[10]) + (y[21] - y[13]) * (y[18] - y[10]);
-            quad += (x[22] - x[14]) * (x[17] - x[9]) + (y[22] - y[14]) * (y[17] - y[9]);
+            quad += self.da[1][1] * self.da[1][6] + self.db[1][1] * self.db[1][6];
+            quad += self.da[1][2] * self.da[1][5] + self.db[1][2] * self.db[1][5];
+            quad += self.da[1][3] * self.da[1][4] + self.db[1][3] * self.db[1][4];
+            quad += self.da[1][4] * self.da[1][3] + self.db[1][4] * self.db[1][3];
+            quad += self.da[1][5] * self.da[1][2] + self.db[1][5] * self.db[1][2];
+            quad += self.da[1][6] * self.da[1][1] + self.db[1][6] * self.db[1][1];
             let mut rd = -42f64 * quad / (2.0 * a);
             rhs[4] = ra;
             rhs[5] = rb;
@@ -9117,47 +8777,21 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[2];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[29] - x[21]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[2][5] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[18] - (2.0 * self.ax[3][0] + self.ax[2][0]) / 6.0)
-                    * (y[29] - y[21])
-                    - (v[18] - (2.0 * self.ay[3][0] + self.ay[2][0]) / 6.0)
-                        * (x[29] - x[21]);
-            cauchy
-                += (h[19] - (2.0 * self.ax[3][1] + self.ax[2][1]) / 6.0)
-                    * (y[28] - y[20])
-                    - (v[19] - (2.0 * self.ay[3][1] + self.ay[2][1]) / 6.0)
-                        * (x[28] - x[20]);
-            cauchy
-                += (h[20] - (2.0 * self.ax[3][2] + self.ax[2][2]) / 6.0)
-                    * (y[27] - y[19])
-                    - (v[20] - (2.0 * self.ay[3][2] + self.ay[2][2]) / 6.0)
-                        * (x[27] - x[19]);
-            cauchy
-                += (h[21] - (2.0 * self.ax[3][3] + self.ax[2][3]) / 6.0)
-                    * (y[26] - y[18])
-                    - (v[21] - (2.0 * self.ay[3][3] + self.ay[2][3]) / 6.0)
-                        * (x[26] - x[18]);
-            cauchy
-                += (h[22] - (2.0 * self.ax[3][4] + self.ax[2][4]) / 6.0)
-                    * (y[25] - y[17])
-                    - (v[22] - (2.0 * self.ay[3][4] + self.ay[2][4]) / 6.0)
-                        * (x[25] - x[17]);
+            cauchy += self.fx[2][0] * self.db[2][5] - self.fy[2][0] * self.da[2][5];
+            cauchy += self.fx[2][1] * self.db[2][4] - self.fy[2][1] * self.da[2][4];
+            cauchy += self.fx[2][2] * self.db[2][3] - self.fy[2][2] * self.da[2][3];
+            cauchy += self.fx[2][3] * self.db[2][2] - self.fy[2][3] * self.da[2][2];
+            cauchy += self.fx[2][4] * self.db[2][1] - self.fy[2][4] * self.da[2][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[25] - x[17]) * (x[30] - x[22]) + (y[25] - y[17]) * (y[30] - y[22]);
-            quad
-                += (x[26] - x[18]) * (x[29] - x[21]) + (y[26] - y[18]) * (y[29] - y[21]);
-            quad
-                += (x[27] - x[19]) * (x[28] - x[20]) + (y[27] - y[19]) * (y[28] - y[20]);
-            quad
-                += (x[28] - x[20]) * (x[27] - x[19]) + (y[28] - y[20]) * (y[27] - y[19]);
-            quad
-                += (x[29] - x[21]) * (x[26] - x[18]) + (y[29] - y[21]) * (y[26] - y[18]);
-            quad
-                += (x[30] - x[22]) * (x[25] - x[17]) + (y[30] - y[22]) * (y[25] - y[17]);
+            quad += self.da[2][1] * self.da[2][6] + self.db[2][1] * self.db[2][6];
+            quad += self.da[2][2] * self.da[2][5] + self.db[2][2] * self.db[2][5];
+            quad += self.da[2][3] * self.da[2][4] + self.db[2][3] * self.db[2][4];
+            quad += self.da[2][4] * self.da[2][3] + self.db[2][4] * self.db[2][3];
+            quad += self.da[2][5] * self.da[2][2] + self.db[2][5] * self.db[2][2];
+            quad += self.da[2][6] * self.da[2][1] + self.db[2][6] * self.db[2][1];
             let mut rd = -42f64 * quad / (2.0 * a);
             rhs[8] = ra;
             rhs[9] = rb;
@@ -9168,47 +8802,21 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[3];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[37] - x[29]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[3][5] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[24] - (2.0 * self.ax[4][0] + self.ax[3][0]) / 6.0)
-                    * (y[37] - y[29])
-                    - (v[24] - (2.0 * self.ay[4][0] + self.ay[3][0]) / 6.0)
-                        * (x[37] - x[29]);
-            cauchy
-                += (h[25] - (2.0 * self.ax[4][1] + self.ax[3][1]) / 6.0)
-                    * (y[36] - y[28])
-                    - (v[25] - (2.0 * self.ay[4][1] + self.ay[3][1]) / 6.0)
-                        * (x[36] - x[28]);
-            cauchy
-                += (h[26] - (2.0 * self.ax[4][2] + self.ax[3][2]) / 6.0)
-                    * (y[35] - y[27])
-                    - (v[26] - (2.0 * self.ay[4][2] + self.ay[3][2]) / 6.0)
-                        * (x[35] - x[27]);
-            cauchy
-                += (h[27] - (2.0 * self.ax[4][3] + self.ax[3][3]) / 6.0)
-                    * (y[34] - y[26])
-                    - (v[27] - (2.0 * self.ay[4][3] + self.ay[3][3]) / 6.0)
-                        * (x[34] - x[26]);
-            cauchy
-                += (h[28] - (2.0 * self.ax[4][4] + self.ax[3][4]) / 6.0)
-                    * (y[33] - y[25])
-                    - (v[28] - (2.0 * self.ay[4][4] + self.ay[3][4]) / 6.0)
-                        * (x[33] - x[25]);
+            cauchy += self.fx[3][0] * self.db[3][5] - self.fy[3][0] * self.da[3][5];
+            cauchy += self.fx[3][1] * self.db[3][4] - self.fy[3][1] * self.da[3][4];
+            cauchy += self.fx[3][2] * self.db[3][3] - self.fy[3][2] * self.da[3][3];
+            cauchy += self.fx[3][3] * self.db[3][2] - self.fy[3][3] * self.da[3][2];
+            cauchy += self.fx[3][4] * self.db[3][1] - self.fy[3][4] * self.da[3][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[33] - x[25]) * (x[38] - x[30]) + (y[33] - y[25]) * (y[38] - y[30]);
-            quad
-                += (x[34] - x[26]) * (x[37] - x[29]) + (y[34] - y[26]) * (y[37] - y[29]);
-            quad
-                += (x[35] - x[27]) * (x[36] - x[28]) + (y[35] - y[27]) * (y[36] - y[28]);
-            quad
-                += (x[36] - x[28]) * (x[35] - x[27]) + (y[36] - y[28]) * (y[35] - y[27]);
-            quad
-                += (x[37] - x[29]) * (x[34] - x[26]) + (y[37] - y[29]) * (y[34] - y[26]);
-            quad
-                += (x[38] - x[30]) * (x[33] - x[25]) + (y[38] - y[30]) * (y[33] - y[25]);
+            quad += self.da[3][1] * self.da[3][6] + self.db[3][1] * self.db[3][6];
+            quad += self.da[3][2] * self.da[3][5] + self.db[3][2] * self.db[3][5];
+            quad += self.da[3][3] * self.da[3][4] + self.db[3][3] * self.db[3][4];
+            quad += self.da[3][4] * self.da[3][3] + self.db[3][4] * self.db[3][3];
+            quad += self.da[3][5] * self.da[3][2] + self.db[3][5] * self.db[3][2];
+            quad += self.da[3][6] * self.da[3][1] + self.db[3][6] * self.db[3][1];
             let mut rd = -42f64 * quad / (2.0 * a);
             rhs[12] = ra;
             rhs[13] = rb;
@@ -9219,47 +8827,21 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[4];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[45] - x[37]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[4][5] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[30] - (2.0 * self.ax[5][0] + self.ax[4][0]) / 6.0)
-                    * (y[45] - y[37])
-                    - (v[30] - (2.0 * self.ay[5][0] + self.ay[4][0]) / 6.0)
-                        * (x[45] - x[37]);
-            cauchy
-                += (h[31] - (2.0 * self.ax[5][1] + self.ax[4][1]) / 6.0)
-                    * (y[44] - y[36])
-                    - (v[31] - (2.0 * self.ay[5][1] + self.ay[4][1]) / 6.0)
-                        * (x[44] - x[36]);
-            cauchy
-                += (h[32] - (2.0 * self.ax[5][2] + self.ax[4][2]) / 6.0)
-                    * (y[43] - y[35])
-                    - (v[32] - (2.0 * self.ay[5][2] + self.ay[4][2]) / 6.0)
-                        * (x[43] - x[35]);
-            cauchy
-                += (h[33] - (2.0 * self.ax[5][3] + self.ax[4][3]) / 6.0)
-                    * (y[42] - y[34])
-                    - (v[33] - (2.0 * self.ay[5][3] + self.ay[4][3]) / 6.0)
-                        * (x[42] - x[34]);
-            cauchy
-                += (h[34] - (2.0 * self.ax[5][4] + self.ax[4][4]) / 6.0)
-                    * (y[41] - y[33])
-                    - (v[34] - (2.0 * self.ay[5][4] + self.ay[4][4]) / 6.0)
-                        * (x[41] - x[33]);
+            cauchy += self.fx[4][0] * self.db[4][5] - self.fy[4][0] * self.da[4][5];
+            cauchy += self.fx[4][1] * self.db[4][4] - self.fy[4][1] * self.da[4][4];
+            cauchy += self.fx[4][2] * self.db[4][3] - self.fy[4][2] * self.da[4][3];
+            cauchy += self.fx[4][3] * self.db[4][2] - self.fy[4][3] * self.da[4][2];
+            cauchy += self.fx[4][4] * self.db[4][1] - self.fy[4][4] * self.da[4][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[41] - x[33]) * (x[46] - x[38]) + (y[41] - y[33]) * (y[46] - y[38]);
-            quad
-                += (x[42] - x[34]) * (x[45] - x[37]) + (y[42] - y[34]) * (y[45] - y[37]);
-            quad
-                += (x[43] - x[35]) * (x[44] - x[36]) + (y[43] - y[35]) * (y[44] - y[36]);
-            quad
-                += (x[44] - x[36]) * (x[43] - x[35]) + (y[44] - y[36]) * (y[43] - y[35]);
-            quad
-                += (x[45] - x[37]) * (x[42] - x[34]) + (y[45] - y[37]) * (y[42] - y[34]);
-            quad
-                += (x[46] - x[38]) * (x[41] - x[33]) + (y[46] - y[38]) * (y[41] - y[33]);
+            quad += self.da[4][1] * self.da[4][6] + self.db[4][1] * self.db[4][6];
+            quad += self.da[4][2] * self.da[4][5] + self.db[4][2] * self.db[4][5];
+            quad += self.da[4][3] * self.da[4][4] + self.db[4][3] * self.db[4][4];
+            quad += self.da[4][4] * self.da[4][3] + self.db[4][4] * self.db[4][3];
+            quad += self.da[4][5] * self.da[4][2] + self.db[4][5] * self.db[4][2];
+            quad += self.da[4][6] * self.da[4][1] + self.db[4][6] * self.db[4][1];
             let mut rd = -42f64 * quad / (2.0 * a);
             rhs[16] = ra;
             rhs[17] = rb;
@@ -9270,47 +8852,21 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[5];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[53] - x[45]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[5][5] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[36] - (2.0 * self.ax[6][0] + self.ax[5][0]) / 6.0)
-                    * (y[53] - y[45])
-                    - (v[36] - (2.0 * self.ay[6][0] + self.ay[5][0]) / 6.0)
-                        * (x[53] - x[45]);
-            cauchy
-                += (h[37] - (2.0 * self.ax[6][1] + self.ax[5][1]) / 6.0)
-                    * (y[52] - y[44])
-                    - (v[37] - (2.0 * self.ay[6][1] + self.ay[5][1]) / 6.0)
-                        * (x[52] - x[44]);
-            cauchy
-                += (h[38] - (2.0 * self.ax[6][2] + self.ax[5][2]) / 6.0)
-                    * (y[51] - y[43])
-                    - (v[38] - (2.0 * self.ay[6][2] + self.ay[5][2]) / 6.0)
-                        * (x[51] - x[43]);
-            cauchy
-                += (h[39] - (2.0 * self.ax[6][3] + self.ax[5][3]) / 6.0)
-                    * (y[50] - y[42])
-                    - (v[39] - (2.0 * self.ay[6][3] + self.ay[5][3]) / 6.0)
-                        * (x[50] - x[42]);
-            cauchy
-                += (h[40] - (2.0 * self.ax[6][4] + self.ax[5][4]) / 6.0)
-                    * (y[49] - y[41])
-                    - (v[40] - (2.0 * self.ay[6][4] + self.ay[5][4]) / 6.0)
-                        * (x[49] - x[41]);
+            cauchy += self.fx[5][0] * self.db[5][5] - self.fy[5][0] * self.da[5][5];
+            cauchy += self.fx[5][1] * self.db[5][4] - self.fy[5][1] * self.da[5][4];
+            cauchy += self.fx[5][2] * self.db[5][3] - self.fy[5][2] * self.da[5][3];
+            cauchy += self.fx[5][3] * self.db[5][2] - self.fy[5][3] * self.da[5][2];
+            cauchy += self.fx[5][4] * self.db[5][1] - self.fy[5][4] * self.da[5][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[49] - x[41]) * (x[54] - x[46]) + (y[49] - y[41]) * (y[54] - y[46]);
-            quad
-                += (x[50] - x[42]) * (x[53] - x[45]) + (y[50] - y[42]) * (y[53] - y[45]);
-            quad
-                += (x[51] - x[43]) * (x[52] - x[44]) + (y[51] - y[43]) * (y[52] - y[44]);
-            quad
-                += (x[52] - x[44]) * (x[51] - x[43]) + (y[52] - y[44]) * (y[51] - y[43]);
-            quad
-                += (x[53] - x[45]) * (x[50] - x[42]) + (y[53] - y[45]) * (y[50] - y[42]);
-            quad
-                += (x[54] - x[46]) * (x[49] - x[41]) + (y[54] - y[46]) * (y[49] - y[41]);
+            quad += self.da[5][1] * self.da[5][6] + self.db[5][1] * self.db[5][6];
+            quad += self.da[5][2] * self.da[5][5] + self.db[5][2] * self.db[5][5];
+            quad += self.da[5][3] * self.da[5][4] + self.db[5][3] * self.db[5][4];
+            quad += self.da[5][4] * self.da[5][3] + self.db[5][4] * self.db[5][3];
+            quad += self.da[5][5] * self.da[5][2] + self.db[5][5] * self.db[5][2];
+            quad += self.da[5][6] * self.da[5][1] + self.db[5][6] * self.db[5][1];
             let mut rd = -42f64 * quad / (2.0 * a);
             rhs[20] = ra;
             rhs[21] = rb;
@@ -9321,47 +8877,21 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[6];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[61] - x[53]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[6][5] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[42] - (2.0 * self.ax[7][0] + self.ax[6][0]) / 6.0)
-                    * (y[61] - y[53])
-                    - (v[42] - (2.0 * self.ay[7][0] + self.ay[6][0]) / 6.0)
-                        * (x[61] - x[53]);
-            cauchy
-                += (h[43] - (2.0 * self.ax[7][1] + self.ax[6][1]) / 6.0)
-                    * (y[60] - y[52])
-                    - (v[43] - (2.0 * self.ay[7][1] + self.ay[6][1]) / 6.0)
-                        * (x[60] - x[52]);
-            cauchy
-                += (h[44] - (2.0 * self.ax[7][2] + self.ax[6][2]) / 6.0)
-                    * (y[59] - y[51])
-                    - (v[44] - (2.0 * self.ay[7][2] + self.ay[6][2]) / 6.0)
-                        * (x[59] - x[51]);
-            cauchy
-                += (h[45] - (2.0 * self.ax[7][3] + self.ax[6][3]) / 6.0)
-                    * (y[58] - y[50])
-                    - (v[45] - (2.0 * self.ay[7][3] + self.ay[6][3]) / 6.0)
-                        * (x[58] - x[50]);
-            cauchy
-                += (h[46] - (2.0 * self.ax[7][4] + self.ax[6][4]) / 6.0)
-                    * (y[57] - y[49])
-                    - (v[46] - (2.0 * self.ay[7][4] + self.ay[6][4]) / 6.0)
-                        * (x[57] - x[49]);
+            cauchy += self.fx[6][0] * self.db[6][5] - self.fy[6][0] * self.da[6][5];
+            cauchy += self.fx[6][1] * self.db[6][4] - self.fy[6][1] * self.da[6][4];
+            cauchy += self.fx[6][2] * self.db[6][3] - self.fy[6][2] * self.da[6][3];
+            cauchy += self.fx[6][3] * self.db[6][2] - self.fy[6][3] * self.da[6][2];
+            cauchy += self.fx[6][4] * self.db[6][1] - self.fy[6][4] * self.da[6][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[57] - x[49]) * (x[62] - x[54]) + (y[57] - y[49]) * (y[62] - y[54]);
-            quad
-                += (x[58] - x[50]) * (x[61] - x[53]) + (y[58] - y[50]) * (y[61] - y[53]);
-            quad
-                += (x[59] - x[51]) * (x[60] - x[52]) + (y[59] - y[51]) * (y[60] - y[52]);
-            quad
-                += (x[60] - x[52]) * (x[59] - x[51]) + (y[60] - y[52]) * (y[59] - y[51]);
-            quad
-                += (x[61] - x[53]) * (x[58] - x[50]) + (y[61] - y[53]) * (y[58] - y[50]);
-            quad
-                += (x[62] - x[54]) * (x[57] - x[49]) + (y[62] - y[54]) * (y[57] - y[49]);
+            quad += self.da[6][1] * self.da[6][6] + self.db[6][1] * self.db[6][6];
+            quad += self.da[6][2] * self.da[6][5] + self.db[6][2] * self.db[6][5];
+            quad += self.da[6][3] * self.da[6][4] + self.db[6][3] * self.db[6][4];
+            quad += self.da[6][4] * self.da[6][3] + self.db[6][4] * self.db[6][3];
+            quad += self.da[6][5] * self.da[6][2] + self.db[6][5] * self.db[6][2];
+            quad += self.da[6][6] * self.da[6][1] + self.db[6][6] * self.db[6][1];
             let mut rd = -42f64 * quad / (2.0 * a);
             rhs[24] = ra;
             rhs[25] = rb;
@@ -9372,47 +8902,21 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[7];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[69] - x[61]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[7][5] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[48] - (2.0 * self.ax[8][0] + self.ax[7][0]) / 6.0)
-                    * (y[69] - y[61])
-                    - (v[48] - (2.0 * self.ay[8][0] + self.ay[7][0]) / 6.0)
-                        * (x[69] - x[61]);
-            cauchy
-                += (h[49] - (2.0 * self.ax[8][1] + self.ax[7][1]) / 6.0)
-                    * (y[68] - y[60])
-                    - (v[49] - (2.0 * self.ay[8][1] + self.ay[7][1]) / 6.0)
-                        * (x[68] - x[60]);
-            cauchy
-                += (h[50] - (2.0 * self.ax[8][2] + self.ax[7][2]) / 6.0)
-                    * (y[67] - y[59])
-                    - (v[50] - (2.0 * self.ay[8][2] + self.ay[7][2]) / 6.0)
-                        * (x[67] - x[59]);
-            cauchy
-                += (h[51] - (2.0 * self.ax[8][3] + self.ax[7][3]) / 6.0)
-                    * (y[66] - y[58])
-                    - (v[51] - (2.0 * self.ay[8][3] + self.ay[7][3]) / 6.0)
-                        * (x[66] - x[58]);
-            cauchy
-                += (h[52] - (2.0 * self.ax[8][4] + self.ax[7][4]) / 6.0)
-                    * (y[65] - y[57])
-                    - (v[52] - (2.0 * self.ay[8][4] + self.ay[7][4]) / 6.0)
-                        * (x[65] - x[57]);
+            cauchy += self.fx[7][0] * self.db[7][5] - self.fy[7][0] * self.da[7][5];
+            cauchy += self.fx[7][1] * self.db[7][4] - self.fy[7][1] * self.da[7][4];
+            cauchy += self.fx[7][2] * self.db[7][3] - self.fy[7][2] * self.da[7][3];
+            cauchy += self.fx[7][3] * self.db[7][2] - self.fy[7][3] * self.da[7][2];
+            cauchy += self.fx[7][4] * self.db[7][1] - self.fy[7][4] * self.da[7][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[65] - x[57]) * (x[70] - x[62]) + (y[65] - y[57]) * (y[70] - y[62]);
-            quad
-                += (x[66] - x[58]) * (x[69] - x[61]) + (y[66] - y[58]) * (y[69] - y[61]);
-            quad
-                += (x[67] - x[59]) * (x[68] - x[60]) + (y[67] - y[59]) * (y[68] - y[60]);
-            quad
-                += (x[68] - x[60]) * (x[67] - x[59]) + (y[68] - y[60]) * (y[67] - y[59]);
-            quad
-                += (x[69] - x[61]) * (x[66] - x[58]) + (y[69] - y[61]) * (y[66] - y[58]);
-            quad
-                += (x[70] - x[62]) * (x[65] - x[57]) + (y[70] - y[62]) * (y[65] - y[57]);
+            quad += self.da[7][1] * self.da[7][6] + self.db[7][1] * self.db[7][6];
+            quad += self.da[7][2] * self.da[7][5] + self.db[7][2] * self.db[7][5];
+            quad += self.da[7][3] * self.da[7][4] + self.db[7][3] * self.db[7][4];
+            quad += self.da[7][4] * self.da[7][3] + self.db[7][4] * self.db[7][3];
+            quad += self.da[7][5] * self.da[7][2] + self.db[7][5] * self.db[7][2];
+            quad += self.da[7][6] * self.da[7][1] + self.db[7][6] * self.db[7][1];
             let mut rd = -42f64 * quad / (2.0 * a);
             rhs[28] = ra;
             rhs[29] = rb;
@@ -9423,47 +8927,21 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[8];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[77] - x[69]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[8][5] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[54] - (2.0 * self.ax[9][0] + self.ax[8][0]) / 6.0)
-                    * (y[77] - y[69])
-                    - (v[54] - (2.0 * self.ay[9][0] + self.ay[8][0]) / 6.0)
-                        * (x[77] - x[69]);
-            cauchy
-                += (h[55] - (2.0 * self.ax[9][1] + self.ax[8][1]) / 6.0)
-                    * (y[76] - y[68])
-                    - (v[55] - (2.0 * self.ay[9][1] + self.ay[8][1]) / 6.0)
-                        * (x[76] - x[68]);
-            cauchy
-                += (h[56] - (2.0 * self.ax[9][2] + self.ax[8][2]) / 6.0)
-                    * (y[75] - y[67])
-                    - (v[56] - (2.0 * self.ay[9][2] + self.ay[8][2]) / 6.0)
-                        * (x[75] - x[67]);
-            cauchy
-                += (h[57] - (2.0 * self.ax[9][3] + self.ax[8][3]) / 6.0)
-                    * (y[74] - y[66])
-                    - (v[57] - (2.0 * self.ay[9][3] + self.ay[8][3]) / 6.0)
-                        * (x[74] - x[66]);
-            cauchy
-                += (h[58] - (2.0 * self.ax[9][4] + self.ax[8][4]) / 6.0)
-                    * (y[73] - y[65])
-                    - (v[58] - (2.0 * self.ay[9][4] + self.ay[8][4]) / 6.0)
-                        * (x[73] - x[65]);
+            cauchy += self.fx[8][0] * self.db[8][5] - self.fy[8][0] * self.da[8][5];
+            cauchy += self.fx[8][1] * self.db[8][4] - self.fy[8][1] * self.da[8][4];
+            cauchy += self.fx[8][2] * self.db[8][3] - self.fy[8][2] * self.da[8][3];
+            cauchy += self.fx[8][3] * self.db[8][2] - self.fy[8][3] * self.da[8][2];
+            cauchy += self.fx[8][4] * self.db[8][1] - self.fy[8][4] * self.da[8][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[73] - x[65]) * (x[78] - x[70]) + (y[73] - y[65]) * (y[78] - y[70]);
-            quad
-                += (x[74] - x[66]) * (x[77] - x[69]) + (y[74] - y[66]) * (y[77] - y[69]);
-            quad
-                += (x[75] - x[67]) * (x[76] - x[68]) + (y[75] - y[67]) * (y[76] - y[68]);
-            quad
-                += (x[76] - x[68]) * (x[75] - x[67]) + (y[76] - y[68]) * (y[75] - y[67]);
-            quad
-                += (x[77] - x[69]) * (x[74] - x[66]) + (y[77] - y[69]) * (y[74] - y[66]);
-            quad
-                += (x[78] - x[70]) * (x[73] - x[65]) + (y[78] - y[70]) * (y[73] - y[65]);
+            quad += self.da[8][1] * self.da[8][6] + self.db[8][1] * self.db[8][6];
+            quad += self.da[8][2] * self.da[8][5] + self.db[8][2] * self.db[8][5];
+            quad += self.da[8][3] * self.da[8][4] + self.db[8][3] * self.db[8][4];
+            quad += self.da[8][4] * self.da[8][3] + self.db[8][4] * self.db[8][3];
+            quad += self.da[8][5] * self.da[8][2] + self.db[8][5] * self.db[8][2];
+            quad += self.da[8][6] * self.da[8][1] + self.db[8][6] * self.db[8][1];
             let mut rd = -42f64 * quad / (2.0 * a);
             rhs[32] = ra;
             rhs[33] = rb;
@@ -9474,47 +8952,21 @@ impl KernelN10M5Weight {
             let [cl, sl] = dirs[9];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[85] - x[77]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[9][5] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[60] - (2.0 * self.ax[10][0] + self.ax[9][0]) / 6.0)
-                    * (y[85] - y[77])
-                    - (v[60] - (2.0 * self.ay[10][0] + self.ay[9][0]) / 6.0)
-                        * (x[85] - x[77]);
-            cauchy
-                += (h[61] - (2.0 * self.ax[10][1] + self.ax[9][1]) / 6.0)
-                    * (y[84] - y[76])
-                    - (v[61] - (2.0 * self.ay[10][1] + self.ay[9][1]) / 6.0)
-                        * (x[84] - x[76]);
-            cauchy
-                += (h[62] - (2.0 * self.ax[10][2] + self.ax[9][2]) / 6.0)
-                    * (y[83] - y[75])
-                    - (v[62] - (2.0 * self.ay[10][2] + self.ay[9][2]) / 6.0)
-                        * (x[83] - x[75]);
-            cauchy
-                += (h[63] - (2.0 * self.ax[10][3] + self.ax[9][3]) / 6.0)
-                    * (y[82] - y[74])
-                    - (v[63] - (2.0 * self.ay[10][3] + self.ay[9][3]) / 6.0)
-                        * (x[82] - x[74]);
-            cauchy
-                += (h[64] - (2.0 * self.ax[10][4] + self.ax[9][4]) / 6.0)
-                    * (y[81] - y[73])
-                    - (v[64] - (2.0 * self.ay[10][4] + self.ay[9][4]) / 6.0)
-                        * (x[81] - x[73]);
+            cauchy += self.fx[9][0] * self.db[9][5] - self.fy[9][0] * self.da[9][5];
+            cauchy += self.fx[9][1] * self.db[9][4] - self.fy[9][1] * self.da[9][4];
+            cauchy += self.fx[9][2] * self.db[9][3] - self.fy[9][2] * self.da[9][3];
+            cauchy += self.fx[9][3] * self.db[9][2] - self.fy[9][3] * self.da[9][2];
+            cauchy += self.fx[9][4] * self.db[9][1] - self.fy[9][4] * self.da[9][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[81] - x[73]) * (x[86] - x[78]) + (y[81] - y[73]) * (y[86] - y[78]);
-            quad
-                += (x[82] - x[74]) * (x[85] - x[77]) + (y[82] - y[74]) * (y[85] - y[77]);
-            quad
-                += (x[83] - x[75]) * (x[84] - x[76]) + (y[83] - y[75]) * (y[84] - y[76]);
-            quad
-                += (x[84] - x[76]) * (x[83] - x[75]) + (y[84] - y[76]) * (y[83] - y[75]);
-            quad
-                += (x[85] - x[77]) * (x[82] - x[74]) + (y[85] - y[77]) * (y[82] - y[74]);
-            quad
-                += (x[86] - x[78]) * (x[81] - x[73]) + (y[86] - y[78]) * (y[81] - y[73]);
+            quad += self.da[9][1] * self.da[9][6] + self.db[9][1] * self.db[9][6];
+            quad += self.da[9][2] * self.da[9][5] + self.db[9][2] * self.db[9][5];
+            quad += self.da[9][3] * self.da[9][4] + self.db[9][3] * self.db[9][4];
+            quad += self.da[9][4] * self.da[9][3] + self.db[9][4] * self.db[9][3];
+            quad += self.da[9][5] * self.da[9][2] + self.db[9][5] * self.db[9][2];
+            quad += self.da[9][6] * self.da[9][1] + self.db[9][6] * self.db[9][1];
             let mut rd = -42f64 * quad / (2.0 * a);
             let (xa, ya) = (self.ax[10][5], self.ay[10][5]);
             ra += 0.5 * xa;
@@ -10391,6 +9843,46 @@ impl KernelN10M5Weight {
         y[79] = u9[3] / 42f64;
         h[65] = u10[0];
         v[65] = u10[1];
+        self.fx[0][5] = h[11] - (2.0 * self.ax[1][5] + self.ax[0][5]) / 6.0;
+        self.fy[0][5] = v[11] - (2.0 * self.ay[1][5] + self.ay[0][5]) / 6.0;
+        self.da[0][7] = x[15] - x[7];
+        self.db[0][7] = y[15] - y[7];
+        self.fx[1][5] = h[17] - (2.0 * self.ax[2][5] + self.ax[1][5]) / 6.0;
+        self.fy[1][5] = v[17] - (2.0 * self.ay[2][5] + self.ay[1][5]) / 6.0;
+        self.da[1][7] = x[23] - x[15];
+        self.db[1][7] = y[23] - y[15];
+        self.fx[2][5] = h[23] - (2.0 * self.ax[3][5] + self.ax[2][5]) / 6.0;
+        self.fy[2][5] = v[23] - (2.0 * self.ay[3][5] + self.ay[2][5]) / 6.0;
+        self.da[2][7] = x[31] - x[23];
+        self.db[2][7] = y[31] - y[23];
+        self.fx[3][5] = h[29] - (2.0 * self.ax[4][5] + self.ax[3][5]) / 6.0;
+        self.fy[3][5] = v[29] - (2.0 * self.ay[4][5] + self.ay[3][5]) / 6.0;
+        self.da[3][7] = x[39] - x[31];
+        self.db[3][7] = y[39] - y[31];
+        self.fx[4][5] = h[35] - (2.0 * self.ax[5][5] + self.ax[4][5]) / 6.0;
+        self.fy[4][5] = v[35] - (2.0 * self.ay[5][5] + self.ay[4][5]) / 6.0;
+        self.da[4][7] = x[47] - x[39];
+        self.db[4][7] = y[47] - y[39];
+        self.fx[5][5] = h[41] - (2.0 * self.ax[6][5] + self.ax[5][5]) / 6.0;
+        self.fy[5][5] = v[41] - (2.0 * self.ay[6][5] + self.ay[5][5]) / 6.0;
+        self.da[5][7] = x[55] - x[47];
+        self.db[5][7] = y[55] - y[47];
+        self.fx[6][5] = h[47] - (2.0 * self.ax[7][5] + self.ax[6][5]) / 6.0;
+        self.fy[6][5] = v[47] - (2.0 * self.ay[7][5] + self.ay[6][5]) / 6.0;
+        self.da[6][7] = x[63] - x[55];
+        self.db[6][7] = y[63] - y[55];
+        self.fx[7][5] = h[53] - (2.0 * self.ax[8][5] + self.ax[7][5]) / 6.0;
+        self.fy[7][5] = v[53] - (2.0 * self.ay[8][5] + self.ay[7][5]) / 6.0;
+        self.da[7][7] = x[71] - x[63];
+        self.db[7][7] = y[71] - y[63];
+        self.fx[8][5] = h[59] - (2.0 * self.ax[9][5] + self.ax[8][5]) / 6.0;
+        self.fy[8][5] = v[59] - (2.0 * self.ay[9][5] + self.ay[8][5]) / 6.0;
+        self.da[8][7] = x[79] - x[71];
+        self.db[8][7] = y[79] - y[71];
+        self.fx[9][5] = h[65] - (2.0 * self.ax[10][5] + self.ax[9][5]) / 6.0;
+        self.fy[9][5] = v[65] - (2.0 * self.ay[10][5] + self.ay[9][5]) / 6.0;
+        self.da[9][7] = x[87] - x[79];
+        self.db[9][7] = y[87] - y[79];
     }
 }
 impl Default for KernelN10M5Weight {
@@ -10471,6 +9963,46 @@ impl ::chain_core::kernel::Kernel for KernelN10M5Weight {
         self.ay[10][4] = 30f64 * y[86];
         self.ax[10][5] = 42f64 * x[87];
         self.ay[10][5] = 42f64 * y[87];
+        self.da[0][0] = x[8] - x[0];
+        self.db[0][0] = y[8] - y[0];
+        self.da[0][1] = x[9] - x[1];
+        self.db[0][1] = y[9] - y[1];
+        self.da[1][0] = x[16] - x[8];
+        self.db[1][0] = y[16] - y[8];
+        self.da[1][1] = x[17] - x[9];
+        self.db[1][1] = y[17] - y[9];
+        self.da[2][0] = x[24] - x[16];
+        self.db[2][0] = y[24] - y[16];
+        self.da[2][1] = x[25] - x[17];
+        self.db[2][1] = y[25] - y[17];
+        self.da[3][0] = x[32] - x[24];
+        self.db[3][0] = y[32] - y[24];
+        self.da[3][1] = x[33] - x[25];
+        self.db[3][1] = y[33] - y[25];
+        self.da[4][0] = x[40] - x[32];
+        self.db[4][0] = y[40] - y[32];
+        self.da[4][1] = x[41] - x[33];
+        self.db[4][1] = y[41] - y[33];
+        self.da[5][0] = x[48] - x[40];
+        self.db[5][0] = y[48] - y[40];
+        self.da[5][1] = x[49] - x[41];
+        self.db[5][1] = y[49] - y[41];
+        self.da[6][0] = x[56] - x[48];
+        self.db[6][0] = y[56] - y[48];
+        self.da[6][1] = x[57] - x[49];
+        self.db[6][1] = y[57] - y[49];
+        self.da[7][0] = x[64] - x[56];
+        self.db[7][0] = y[64] - y[56];
+        self.da[7][1] = x[65] - x[57];
+        self.db[7][1] = y[65] - y[57];
+        self.da[8][0] = x[72] - x[64];
+        self.db[8][0] = y[72] - y[64];
+        self.da[8][1] = x[73] - x[65];
+        self.db[8][1] = y[73] - y[65];
+        self.da[9][0] = x[80] - x[72];
+        self.db[9][0] = y[80] - y[72];
+        self.da[9][1] = x[81] - x[73];
+        self.db[9][1] = y[81] - y[73];
         self.order_0(x, y, h, v, &dirs, a, t2, gravity, mu);
         self.order_1(x, y, h, v, &dirs, a, t2, gravity, mu);
         self.order_2(x, y, h, v, &dirs, a, t2, gravity, mu);

@@ -18,6 +18,12 @@ pub struct KernelN3M2Weight {
     /// Second-derivative coefficients X_{kr}, Y_{kr} of every node.
     ax: [[f64; 3]; 4],
     ay: [[f64; 3]; 4],
+    /// Link differences dA_{li}, dB_{li} of the orders known so far.
+    da: [[f64; 5]; 3],
+    db: [[f64; 5]; 3],
+    /// Effective forces Fx_{lr}, Fy_{lr} at each link's far node.
+    fx: [[f64; 3]; 3],
+    fy: [[f64; 3]; 3],
 }
 impl KernelN3M2Weight {
     /// Number of links N.
@@ -33,6 +39,10 @@ impl KernelN3M2Weight {
             inv: [[0.0; 4]; 4],
             ax: [[0.0; 3]; 4],
             ay: [[0.0; 3]; 4],
+            da: [[0.0; 5]; 3],
+            db: [[0.0; 5]; 3],
+            fx: [[0.0; 3]; 3],
+            fy: [[0.0; 3]; 3],
         }
     }
     /// Node 0: carried rows, link 0's rows and elimination of the node's unknowns.
@@ -843,9 +853,9 @@ impl KernelN3M2Weight {
             let [cl, sl] = dirs[0];
             let mut ra = 0.0f64;
             let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * (x[5] - x[0]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[0][0] / (2.0 * a);
             let mut quad = 0.0f64;
-            quad += (x[6] - x[1]) * (x[6] - x[1]) + (y[6] - y[1]) * (y[6] - y[1]);
+            quad += self.da[0][1] * self.da[0][1] + self.db[0][1] * self.db[0][1];
             let mut rd = -2f64 * quad / (2.0 * a);
             let (xa, ya) = (self.ax[0][0], self.ay[0][0]);
             ra += 0.5 * xa;
@@ -861,9 +871,9 @@ impl KernelN3M2Weight {
             let [cl, sl] = dirs[1];
             let mut ra = 0.0f64;
             let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * (x[10] - x[5]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[1][0] / (2.0 * a);
             let mut quad = 0.0f64;
-            quad += (x[11] - x[6]) * (x[11] - x[6]) + (y[11] - y[6]) * (y[11] - y[6]);
+            quad += self.da[1][1] * self.da[1][1] + self.db[1][1] * self.db[1][1];
             let mut rd = -2f64 * quad / (2.0 * a);
             rhs[4] = ra;
             rhs[5] = rb;
@@ -874,10 +884,9 @@ impl KernelN3M2Weight {
             let [cl, sl] = dirs[2];
             let mut ra = 0.0f64;
             let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * (x[15] - x[10]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[2][0] / (2.0 * a);
             let mut quad = 0.0f64;
-            quad
-                += (x[16] - x[11]) * (x[16] - x[11]) + (y[16] - y[11]) * (y[16] - y[11]);
+            quad += self.da[2][1] * self.da[2][1] + self.db[2][1] * self.db[2][1];
             let mut rd = -2f64 * quad / (2.0 * a);
             let (xa, ya) = (self.ax[3][0], self.ay[3][0]);
             ra += 0.5 * xa;
@@ -1110,6 +1119,18 @@ impl KernelN3M2Weight {
         y[12] = u2[3] / 2f64;
         h[9] = u3[0];
         v[9] = u3[1];
+        self.fx[0][0] = h[3] - (2.0 * self.ax[1][0] + self.ax[0][0]) / 6.0;
+        self.fy[0][0] = v[3] - (2.0 * self.ay[1][0] + self.ay[0][0]) / 6.0;
+        self.da[0][2] = x[7] - x[2];
+        self.db[0][2] = y[7] - y[2];
+        self.fx[1][0] = h[6] - (2.0 * self.ax[2][0] + self.ax[1][0]) / 6.0;
+        self.fy[1][0] = v[6] - (2.0 * self.ay[2][0] + self.ay[1][0]) / 6.0;
+        self.da[1][2] = x[12] - x[7];
+        self.db[1][2] = y[12] - y[7];
+        self.fx[2][0] = h[9] - (2.0 * self.ax[3][0] + self.ax[2][0]) / 6.0;
+        self.fy[2][0] = v[9] - (2.0 * self.ay[3][0] + self.ay[2][0]) / 6.0;
+        self.da[2][2] = x[17] - x[12];
+        self.db[2][2] = y[17] - y[12];
     }
     /// Order j = 1: the linear system for X_{k1}, Y_{k1}, H_{k1}, V_{k1}.
     #[allow(
@@ -1136,16 +1157,13 @@ impl KernelN3M2Weight {
             let [cl, sl] = dirs[0];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[6] - x[1]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[0][1] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[3] - (2.0 * self.ax[1][0] + self.ax[0][0]) / 6.0) * (y[6] - y[1])
-                    - (v[3] - (2.0 * self.ay[1][0] + self.ay[0][0]) / 6.0)
-                        * (x[6] - x[1]);
+            cauchy += self.fx[0][0] * self.db[0][1] - self.fy[0][0] * self.da[0][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad += (x[6] - x[1]) * (x[7] - x[2]) + (y[6] - y[1]) * (y[7] - y[2]);
-            quad += (x[7] - x[2]) * (x[6] - x[1]) + (y[7] - y[2]) * (y[6] - y[1]);
+            quad += self.da[0][1] * self.da[0][2] + self.db[0][1] * self.db[0][2];
+            quad += self.da[0][2] * self.da[0][1] + self.db[0][2] * self.db[0][1];
             let mut rd = -6f64 * quad / (2.0 * a);
             let (xa, ya) = (self.ax[0][1], self.ay[0][1]);
             ra += 0.5 * xa;
@@ -1161,16 +1179,13 @@ impl KernelN3M2Weight {
             let [cl, sl] = dirs[1];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[11] - x[6]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[1][1] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[6] - (2.0 * self.ax[2][0] + self.ax[1][0]) / 6.0) * (y[11] - y[6])
-                    - (v[6] - (2.0 * self.ay[2][0] + self.ay[1][0]) / 6.0)
-                        * (x[11] - x[6]);
+            cauchy += self.fx[1][0] * self.db[1][1] - self.fy[1][0] * self.da[1][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad += (x[11] - x[6]) * (x[12] - x[7]) + (y[11] - y[6]) * (y[12] - y[7]);
-            quad += (x[12] - x[7]) * (x[11] - x[6]) + (y[12] - y[7]) * (y[11] - y[6]);
+            quad += self.da[1][1] * self.da[1][2] + self.db[1][1] * self.db[1][2];
+            quad += self.da[1][2] * self.da[1][1] + self.db[1][2] * self.db[1][1];
             let mut rd = -6f64 * quad / (2.0 * a);
             rhs[4] = ra;
             rhs[5] = rb;
@@ -1181,18 +1196,13 @@ impl KernelN3M2Weight {
             let [cl, sl] = dirs[2];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[16] - x[11]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[2][1] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[9] - (2.0 * self.ax[3][0] + self.ax[2][0]) / 6.0) * (y[16] - y[11])
-                    - (v[9] - (2.0 * self.ay[3][0] + self.ay[2][0]) / 6.0)
-                        * (x[16] - x[11]);
+            cauchy += self.fx[2][0] * self.db[2][1] - self.fy[2][0] * self.da[2][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[16] - x[11]) * (x[17] - x[12]) + (y[16] - y[11]) * (y[17] - y[12]);
-            quad
-                += (x[17] - x[12]) * (x[16] - x[11]) + (y[17] - y[12]) * (y[16] - y[11]);
+            quad += self.da[2][1] * self.da[2][2] + self.db[2][1] * self.db[2][2];
+            quad += self.da[2][2] * self.da[2][1] + self.db[2][2] * self.db[2][1];
             let mut rd = -6f64 * quad / (2.0 * a);
             let (xa, ya) = (self.ax[3][1], self.ay[3][1]);
             ra += 0.5 * xa;
@@ -1425,6 +1435,18 @@ impl KernelN3M2Weight {
         y[13] = u2[3] / 6f64;
         h[10] = u3[0];
         v[10] = u3[1];
+        self.fx[0][1] = h[4] - (2.0 * self.ax[1][1] + self.ax[0][1]) / 6.0;
+        self.fy[0][1] = v[4] - (2.0 * self.ay[1][1] + self.ay[0][1]) / 6.0;
+        self.da[0][3] = x[8] - x[3];
+        self.db[0][3] = y[8] - y[3];
+        self.fx[1][1] = h[7] - (2.0 * self.ax[2][1] + self.ax[1][1]) / 6.0;
+        self.fy[1][1] = v[7] - (2.0 * self.ay[2][1] + self.ay[1][1]) / 6.0;
+        self.da[1][3] = x[13] - x[8];
+        self.db[1][3] = y[13] - y[8];
+        self.fx[2][1] = h[10] - (2.0 * self.ax[3][1] + self.ax[2][1]) / 6.0;
+        self.fy[2][1] = v[10] - (2.0 * self.ay[3][1] + self.ay[2][1]) / 6.0;
+        self.da[2][3] = x[18] - x[13];
+        self.db[2][3] = y[18] - y[13];
     }
     /// Order j = 2: the linear system for X_{k2}, Y_{k2}, H_{k2}, V_{k2}.
     #[allow(
@@ -1451,21 +1473,15 @@ impl KernelN3M2Weight {
             let [cl, sl] = dirs[0];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[7] - x[2]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[0][2] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[3] - (2.0 * self.ax[1][0] + self.ax[0][0]) / 6.0) * (y[7] - y[2])
-                    - (v[3] - (2.0 * self.ay[1][0] + self.ay[0][0]) / 6.0)
-                        * (x[7] - x[2]);
-            cauchy
-                += (h[4] - (2.0 * self.ax[1][1] + self.ax[0][1]) / 6.0) * (y[6] - y[1])
-                    - (v[4] - (2.0 * self.ay[1][1] + self.ay[0][1]) / 6.0)
-                        * (x[6] - x[1]);
+            cauchy += self.fx[0][0] * self.db[0][2] - self.fy[0][0] * self.da[0][2];
+            cauchy += self.fx[0][1] * self.db[0][1] - self.fy[0][1] * self.da[0][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad += (x[6] - x[1]) * (x[8] - x[3]) + (y[6] - y[1]) * (y[8] - y[3]);
-            quad += (x[7] - x[2]) * (x[7] - x[2]) + (y[7] - y[2]) * (y[7] - y[2]);
-            quad += (x[8] - x[3]) * (x[6] - x[1]) + (y[8] - y[3]) * (y[6] - y[1]);
+            quad += self.da[0][1] * self.da[0][3] + self.db[0][1] * self.db[0][3];
+            quad += self.da[0][2] * self.da[0][2] + self.db[0][2] * self.db[0][2];
+            quad += self.da[0][3] * self.da[0][1] + self.db[0][3] * self.db[0][1];
             let mut rd = -12f64 * quad / (2.0 * a);
             let (xa, ya) = (self.ax[0][2], self.ay[0][2]);
             ra += 0.5 * xa;
@@ -1481,21 +1497,15 @@ impl KernelN3M2Weight {
             let [cl, sl] = dirs[1];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[12] - x[7]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[1][2] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[6] - (2.0 * self.ax[2][0] + self.ax[1][0]) / 6.0) * (y[12] - y[7])
-                    - (v[6] - (2.0 * self.ay[2][0] + self.ay[1][0]) / 6.0)
-                        * (x[12] - x[7]);
-            cauchy
-                += (h[7] - (2.0 * self.ax[2][1] + self.ax[1][1]) / 6.0) * (y[11] - y[6])
-                    - (v[7] - (2.0 * self.ay[2][1] + self.ay[1][1]) / 6.0)
-                        * (x[11] - x[6]);
+            cauchy += self.fx[1][0] * self.db[1][2] - self.fy[1][0] * self.da[1][2];
+            cauchy += self.fx[1][1] * self.db[1][1] - self.fy[1][1] * self.da[1][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad += (x[11] - x[6]) * (x[13] - x[8]) + (y[11] - y[6]) * (y[13] - y[8]);
-            quad += (x[12] - x[7]) * (x[12] - x[7]) + (y[12] - y[7]) * (y[12] - y[7]);
-            quad += (x[13] - x[8]) * (x[11] - x[6]) + (y[13] - y[8]) * (y[11] - y[6]);
+            quad += self.da[1][1] * self.da[1][3] + self.db[1][1] * self.db[1][3];
+            quad += self.da[1][2] * self.da[1][2] + self.db[1][2] * self.db[1][2];
+            quad += self.da[1][3] * self.da[1][1] + self.db[1][3] * self.db[1][1];
             let mut rd = -12f64 * quad / (2.0 * a);
             rhs[4] = ra;
             rhs[5] = rb;
@@ -1506,25 +1516,15 @@ impl KernelN3M2Weight {
             let [cl, sl] = dirs[2];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * (x[17] - x[12]) / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[2][2] / (2.0 * a);
             let mut cauchy = 0.0f64;
-            cauchy
-                += (h[9] - (2.0 * self.ax[3][0] + self.ax[2][0]) / 6.0) * (y[17] - y[12])
-                    - (v[9] - (2.0 * self.ay[3][0] + self.ay[2][0]) / 6.0)
-                        * (x[17] - x[12]);
-            cauchy
-                += (h[10] - (2.0 * self.ax[3][1] + self.ax[2][1]) / 6.0)
-                    * (y[16] - y[11])
-                    - (v[10] - (2.0 * self.ay[3][1] + self.ay[2][1]) / 6.0)
-                        * (x[16] - x[11]);
+            cauchy += self.fx[2][0] * self.db[2][2] - self.fy[2][0] * self.da[2][2];
+            cauchy += self.fx[2][1] * self.db[2][1] - self.fy[2][1] * self.da[2][1];
             rc -= cauchy / a;
             let mut quad = 0.0f64;
-            quad
-                += (x[16] - x[11]) * (x[18] - x[13]) + (y[16] - y[11]) * (y[18] - y[13]);
-            quad
-                += (x[17] - x[12]) * (x[17] - x[12]) + (y[17] - y[12]) * (y[17] - y[12]);
-            quad
-                += (x[18] - x[13]) * (x[16] - x[11]) + (y[18] - y[13]) * (y[16] - y[11]);
+            quad += self.da[2][1] * self.da[2][3] + self.db[2][1] * self.db[2][3];
+            quad += self.da[2][2] * self.da[2][2] + self.db[2][2] * self.db[2][2];
+            quad += self.da[2][3] * self.da[2][1] + self.db[2][3] * self.db[2][1];
             let mut rd = -12f64 * quad / (2.0 * a);
             let (xa, ya) = (self.ax[3][2], self.ay[3][2]);
             ra += 0.5 * xa;
@@ -1757,6 +1757,18 @@ impl KernelN3M2Weight {
         y[14] = u2[3] / 12f64;
         h[11] = u3[0];
         v[11] = u3[1];
+        self.fx[0][2] = h[5] - (2.0 * self.ax[1][2] + self.ax[0][2]) / 6.0;
+        self.fy[0][2] = v[5] - (2.0 * self.ay[1][2] + self.ay[0][2]) / 6.0;
+        self.da[0][4] = x[9] - x[4];
+        self.db[0][4] = y[9] - y[4];
+        self.fx[1][2] = h[8] - (2.0 * self.ax[2][2] + self.ax[1][2]) / 6.0;
+        self.fy[1][2] = v[8] - (2.0 * self.ay[2][2] + self.ay[1][2]) / 6.0;
+        self.da[1][4] = x[14] - x[9];
+        self.db[1][4] = y[14] - y[9];
+        self.fx[2][2] = h[11] - (2.0 * self.ax[3][2] + self.ax[2][2]) / 6.0;
+        self.fy[2][2] = v[11] - (2.0 * self.ay[3][2] + self.ay[2][2]) / 6.0;
+        self.da[2][4] = x[19] - x[14];
+        self.db[2][4] = y[19] - y[14];
     }
 }
 impl Default for KernelN3M2Weight {
@@ -1811,6 +1823,18 @@ impl ::chain_core::kernel::Kernel for KernelN3M2Weight {
         self.ay[3][1] = 6f64 * y[18];
         self.ax[3][2] = 12f64 * x[19];
         self.ay[3][2] = 12f64 * y[19];
+        self.da[0][0] = x[5] - x[0];
+        self.db[0][0] = y[5] - y[0];
+        self.da[0][1] = x[6] - x[1];
+        self.db[0][1] = y[6] - y[1];
+        self.da[1][0] = x[10] - x[5];
+        self.db[1][0] = y[10] - y[5];
+        self.da[1][1] = x[11] - x[6];
+        self.db[1][1] = y[11] - y[6];
+        self.da[2][0] = x[15] - x[10];
+        self.db[2][0] = y[15] - y[10];
+        self.da[2][1] = x[16] - x[11];
+        self.db[2][1] = y[16] - y[11];
         self.order_0(x, y, h, v, &dirs, a, t2, gravity, mu);
         self.order_1(x, y, h, v, &dirs, a, t2, gravity, mu);
         self.order_2(x, y, h, v, &dirs, a, t2, gravity, mu);
