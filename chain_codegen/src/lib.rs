@@ -564,7 +564,7 @@ impl Gen {
         let mut links = Vec::new();
         for l in 0..n {
             let (k0, k1) = (l, l + 1);
-            let (k0l, k1l, ll) = (lit(k0), lit(k1), lit(l));
+            let (k1l, ll) = (lit(k1), lit(l));
             let rb0 = if weight && j == 0 {
                 quote!(t2 * gravity)
             } else {

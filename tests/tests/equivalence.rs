@@ -7,7 +7,13 @@ use chain_core::kernel::{GenericKernel, Kernel, LinkConstants, Series};
 use proptest::prelude::*;
 
 /// A random subinterval: link angles, velocities and end coefficients of every order.
-fn random_series(links: usize, terms: usize, loads: bool, seed: &[f64]) -> (Series, LinkConstants) {
+fn random_series(
+    links: usize,
+    terms: usize,
+    loads: bool,
+    weight: bool,
+    seed: &[f64],
+) -> (Series, LinkConstants) {
     let mut it = seed.iter().copied().cycle();
     let mut next = move || it.next().unwrap_or(0.3);
     let a = 0.5 + 4.0 * next().abs();
@@ -39,10 +45,12 @@ fn random_series(links: usize, terms: usize, loads: bool, seed: &[f64]) -> (Seri
             *v = 10.0 * next();
         }
     }
+    // Without the weight effect the kernel contains no gravity terms: the runtime passes
+    // g = 0 then (the self-weight effect is on exactly when g != 0).
     let c = LinkConstants {
         link_length: a,
         mass_per_length: 0.5 + 20.0 * next().abs(),
-        gravity: 9.81,
+        gravity: if weight { 9.81 } else { 0.0 },
     };
     (s, c)
 }
@@ -64,18 +72,22 @@ fn relative_max_diff(a: &[f64], b: &[f64]) -> f64 {
 
 /// Compares the two kernels on one subinterval; returns the largest difference of any
 /// coefficient, relative to the largest coefficient of its kind and order.
-fn compare(
-    generated: &mut dyn Kernel,
-    links: usize,
-    terms: usize,
-    loads: bool,
-    seed: &[f64],
-) -> f64 {
-    let (mut s1, c) = random_series(links, terms, loads, seed);
+fn compare(generated: &mut dyn Kernel, weight: bool, loads: bool, seed: &[f64]) -> f64 {
+    let (links, terms) = (generated.links(), generated.terms());
+    let (mut s1, c) = random_series(links, terms, loads, weight, seed);
     let mut s2 = s1.clone();
-    GenericKernel::new(links, terms)
-        .solve(&c, s1.view())
-        .unwrap();
+    if let Err(e) = GenericKernel::new(links, terms).solve(&c, s1.view()) {
+        let pl = terms + 3;
+        let dirs: Vec<(f64, f64)> = (0..links)
+            .map(|l| {
+                (
+                    s1.x[(l + 1) * pl] - s1.x[l * pl],
+                    s1.y[(l + 1) * pl] - s1.y[l * pl],
+                )
+            })
+            .collect();
+        panic!("{e}: N = {links}, links {dirs:?}, c = {c:?}");
+    }
     generated.solve(&c, s2.view()).unwrap();
     // Guard against a vacuous comparison: the solve produced forces and accelerations.
     assert!(s1.h.iter().any(|v| v.abs() > 1e-6) && s1.x[pl_of(terms) + 2] != 0.0);
@@ -96,6 +108,12 @@ fn compare(
     worst
 }
 
+// Kernels expanded by the proc-macro in this crate: other sizes and effect sets than the
+// shipped ones.
+chain_macros::chain_solver!(links = 4, terms = 3, effects = [weight, loads]);
+chain_macros::chain_solver!(links = 7, terms = 8, effects = []);
+chain_macros::chain_solver!(links = 2, terms = 1, effects = [weight]);
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(5), ..ProptestConfig::default() })]
 
@@ -103,8 +121,35 @@ proptest! {
     fn shipped_kernels_match_generic(seed in proptest::collection::vec(-1.0..1.0f64, 64)) {
         for &(links, terms, weight, loads) in generated::KERNELS {
             let mut k = generated::kernel_for(links, terms, weight, loads).unwrap();
-            let d = compare(&mut k, links, terms, loads, &seed);
+            let d = compare(&mut k, weight, loads, &seed);
             prop_assert!(d <= 1e-13, "N = {}, M = {}: coefficients differ by {:e}", links, terms, d);
         }
     }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(6), ..ProptestConfig::default() })]
+
+    #[test]
+    fn macro_kernels_match_generic(seed in proptest::collection::vec(-1.0..1.0f64, 64)) {
+        let d = compare(&mut KernelN4M3WeightLoads::new(), true, true, &seed);
+        prop_assert!(d <= 1e-13, "N = 4, M = 3 with loads: {:e}", d);
+        let d = compare(&mut KernelN7M8::new(), false, false, &seed);
+        prop_assert!(d <= 1e-13, "N = 7, M = 8 without weight: {:e}", d);
+        let d = compare(&mut KernelN2M1Weight::new(), true, false, &seed);
+        prop_assert!(d <= 1e-13, "N = 2, M = 1: {:e}", d);
+    }
+}
+
+/// A kernel refuses buffers of another size instead of reading out of bounds.
+#[test]
+fn wrong_sizes_are_an_error() {
+    let (mut s, c) = random_series(5, 3, false, true, &[0.2, -0.4, 0.7]);
+    let err = KernelN4M3WeightLoads::new()
+        .solve(&c, s.view())
+        .unwrap_err();
+    assert_eq!(
+        err,
+        chain_core::kernel::KernelError::Shape { links: 4, terms: 3 }
+    );
 }

@@ -1,0 +1,13 @@
+//! Compile-time behaviour of `chain_solver!`: a valid call expands into a kernel; each
+//! invalid argument is an error pointing at its token (expected messages in `ui/*.stderr`).
+
+#[test]
+fn ui() {
+    let t = trybuild::TestCases::new();
+    t.pass("tests/ui/expands.rs");
+    t.compile_fail("tests/ui/links_too_few.rs");
+    t.compile_fail("tests/ui/terms_out_of_range.rs");
+    t.compile_fail("tests/ui/unknown_effect.rs");
+    t.compile_fail("tests/ui/repeated_key.rs");
+    t.compile_fail("tests/ui/unknown_key.rs");
+}
