@@ -330,6 +330,10 @@ impl Gen {
                 pub const LINKS: usize = #nlit;
                 /// Number of orders M.
                 pub const TERMS: usize = #mlit;
+                /// Length of each position-coefficient buffer, (N + 1)(M + 3).
+                pub const X_LEN: usize = #xlen;
+                /// Length of each force-coefficient buffer, (N + 1)(M + 1).
+                pub const H_LEN: usize = #hlen;
 
                 /// A kernel with zeroed buffers; it allocates nothing, ever.
                 pub const fn new() -> Self {

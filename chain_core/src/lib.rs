@@ -6,7 +6,7 @@
 //! (which drives a [`kernel::Kernel`]) -> dense output -> [`run`] observers (writers).
 
 //!
-//! Without the default `std` feature only [`kernel`] and [`block`] are built, `no_std`
+//! Without the default `std` feature only [`kernel`], [`block`] and [`fixed`] are built, `no_std`
 //! (with `alloc` for the generic kernel's buffers): what generated kernels implement and
 //! share.
 
@@ -19,6 +19,7 @@ extern crate alloc;
 pub mod block;
 #[cfg(feature = "std")]
 pub mod expr;
+pub mod fixed;
 #[cfg(feature = "std")]
 pub mod initial;
 pub mod kernel;

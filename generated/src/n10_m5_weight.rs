@@ -30,6 +30,10 @@ impl KernelN10M5Weight {
     pub const LINKS: usize = 10;
     /// Number of orders M.
     pub const TERMS: usize = 5;
+    /// Length of each position-coefficient buffer, (N + 1)(M + 3).
+    pub const X_LEN: usize = 88;
+    /// Length of each force-coefficient buffer, (N + 1)(M + 1).
+    pub const H_LEN: usize = 66;
     /// A kernel with zeroed buffers; it allocates nothing, ever.
     pub const fn new() -> Self {
         Self {

@@ -30,6 +30,10 @@ impl KernelN3M2Weight {
     pub const LINKS: usize = 3;
     /// Number of orders M.
     pub const TERMS: usize = 2;
+    /// Length of each position-coefficient buffer, (N + 1)(M + 3).
+    pub const X_LEN: usize = 20;
+    /// Length of each force-coefficient buffer, (N + 1)(M + 1).
+    pub const H_LEN: usize = 12;
     /// A kernel with zeroed buffers; it allocates nothing, ever.
     pub const fn new() -> Self {
         Self {
