@@ -8,7 +8,7 @@
 //! `X_LEN` and `H_LEN`, so `FixedChain<KernelN10M5Weight, { KernelN10M5Weight::X_LEN },
 //! { KernelN10M5Weight::H_LEN }>` names the type.
 
-use crate::kernel::{Kernel, KernelError, LinkConstants, SeriesMut};
+use crate::kernel::{Kernel, KernelError, LinkConstants, SeriesMut, continue_coordinate};
 
 /// Position (m), velocity (m/s) and acceleration (m/s^2) of a prescribed end at a tick.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -87,16 +87,8 @@ impl<K: Kernel, const X: usize, const H: usize> FixedChain<K, X, H> {
         let pl = self.kernel.terms() + 3;
         if self.solved {
             for k in 1..n {
-                for coords in [&mut self.x, &mut self.y] {
-                    let c = &mut coords[k * pl..(k + 1) * pl];
-                    let (mut pos, mut vel) = (0.0, 0.0);
-                    for (j, cj) in c.iter().enumerate() {
-                        pos += cj;
-                        vel += j as f64 * cj;
-                    }
-                    c[0] = pos;
-                    c[1] = vel;
-                }
+                continue_coordinate(&mut self.x[k * pl..(k + 1) * pl]);
+                continue_coordinate(&mut self.y[k * pl..(k + 1) * pl]);
             }
         }
         self.set_end(0, left);

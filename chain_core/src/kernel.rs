@@ -139,6 +139,19 @@ impl Series {
     }
 }
 
+/// Analytic continuation of one coordinate of one node (Eqs. 19, 22): its value and its
+/// derivative in tau at tau = 1 become orders 0 and 1 of the next subinterval (same T).
+#[inline]
+pub fn continue_coordinate(coeffs: &mut [f64]) {
+    let (mut pos, mut vel) = (0.0, 0.0);
+    for (j, cj) in coeffs.iter().enumerate() {
+        pos += cj;
+        vel += j as f64 * cj;
+    }
+    coeffs[0] = pos;
+    coeffs[1] = vel;
+}
+
 /// A borrowed view of one subinterval's series, in the layout of [`Series`]: what a
 /// kernel reads and writes. Generated kernels check the lengths once and then work on
 /// fixed-size arrays.

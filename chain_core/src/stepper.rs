@@ -8,7 +8,7 @@
 //! f^{(j)}(t_p) T^j / j! (physics notes).
 
 use crate::expr::{EvalError, Expr, TaylorWork};
-use crate::kernel::{Kernel, KernelError, LinkConstants, Series};
+use crate::kernel::{Kernel, KernelError, LinkConstants, Series, continue_coordinate};
 use crate::model::Model;
 
 /// Positions and velocities of every node at one time.
@@ -205,17 +205,8 @@ impl<K: Kernel> Stepper<K> {
         if self.solved {
             // Continuation: position and velocity at tau = 1 become orders 0 and 1.
             for k in 1..n {
-                for coords in [&mut self.series.x, &mut self.series.y] {
-                    let c = &mut coords[k * pl..(k + 1) * pl];
-                    let mut pos = 0.0;
-                    let mut vel = 0.0;
-                    for (j, cj) in c.iter().enumerate() {
-                        pos += cj;
-                        vel += j as f64 * cj;
-                    }
-                    c[0] = pos;
-                    c[1] = vel;
-                }
+                continue_coordinate(&mut self.series.x[k * pl..(k + 1) * pl]);
+                continue_coordinate(&mut self.series.y[k * pl..(k + 1) * pl]);
             }
         }
         self.solved = false;

@@ -7,7 +7,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use chain_core::fixed::{EndSample, FixedChain};
-use chain_core::kernel::{Kernel, LinkConstants};
+use chain_core::kernel::{Kernel, LinkConstants, continue_coordinate};
 use generated::KernelN10M5Weight as K;
 
 struct Counting;
@@ -73,16 +73,8 @@ fn ticks_do_not_allocate_and_match_the_stepper() {
         // Generic: continuation then the same end coefficients.
         if tick > 0 {
             for k in 1..10 {
-                for c in [&mut series.x, &mut series.y] {
-                    let s = &mut c[k * 8..(k + 1) * 8];
-                    let (mut p, mut v) = (0.0, 0.0);
-                    for (j, cj) in s.iter().enumerate() {
-                        p += cj;
-                        v += j as f64 * cj;
-                    }
-                    s[0] = p;
-                    s[1] = v;
-                }
+                continue_coordinate(&mut series.x[k * 8..(k + 1) * 8]);
+                continue_coordinate(&mut series.y[k * 8..(k + 1) * 8]);
             }
         }
         let e = fairlead(t);
