@@ -39,7 +39,9 @@ pub enum Engine {
     Generated,
 }
 
-/// A kernel chosen at run time: the generic one or a generated one.
+/// A kernel chosen at run time: the generic one or a generated one (held by value: the
+/// generated kernels are fixed-size, and one of them lives for the whole run).
+#[allow(clippy::large_enum_variant)]
 enum Chosen {
     Generic(GenericKernel),
     Generated(generated::AnyKernel),
