@@ -204,6 +204,19 @@ struct Gen {
     core: TokenStream,
 }
 
+/// What can be non-zero in one node's elimination, whatever the pivots turn out to be
+/// (a conservative symbolic pass over the block's structure). Skipping what is always
+/// zero leaves every computed value unchanged: the generic path's operations on those
+/// entries add or subtract exact zeros.
+struct NodePlan {
+    /// Rows that may hold the pivot of each column (the column's own row first).
+    candidates: Vec<Vec<usize>>,
+    /// Rows eliminated (non-zero multiplier possible) at each column.
+    eliminated: Vec<Vec<usize>>,
+    /// Columns after the diagonal where each pivot row may be non-zero (U's pattern).
+    upper: Vec<Vec<usize>>,
+}
+
 impl Gen {
     fn n(&self) -> usize {
         self.s.links
@@ -408,6 +421,87 @@ impl Gen {
         }
     }
 
+    /// Non-zero structure of link l's rows (as [`Gen::link_rows`] fills them).
+    fn link_pattern(&self, l: usize) -> [[bool; 8]; 4] {
+        let n = self.n();
+        let w = self.s.width(l);
+        let mut p = [[false; 8]; 4];
+        p[0][0] = true;
+        p[0][w] = true;
+        p[1][1] = true;
+        p[1][w + 1] = true;
+        p[2][w] = true;
+        p[2][w + 1] = true;
+        if l > 0 {
+            p[0][2] = true;
+            p[1][3] = true;
+            p[2][2] = true;
+            p[2][3] = true;
+            p[3][2] = true;
+            p[3][3] = true;
+        }
+        if l + 1 < n {
+            p[0][w + 2] = true;
+            p[1][w + 3] = true;
+            p[2][w + 2] = true;
+            p[2][w + 3] = true;
+            p[3][w + 2] = true;
+            p[3][w + 3] = true;
+        }
+        p
+    }
+
+    /// The symbolic elimination of node k's block (`chain_core::block::eliminate`).
+    fn plan(&self, k: usize) -> NodePlan {
+        let rows = self.s.rows(k);
+        let width = self.s.width(k);
+        let cols = width + self.s.next(k);
+        let carried = if k == 0 { 0 } else { 2 };
+        let mut pat = vec![[false; 8]; rows];
+        for row in pat.iter_mut().take(carried) {
+            for cell in row.iter_mut().take(width) {
+                *cell = true;
+            }
+        }
+        if k < self.n() {
+            for (r, row) in self.link_pattern(k).iter().enumerate() {
+                pat[carried + r] = *row;
+            }
+        }
+        let mut plan = NodePlan {
+            candidates: Vec::new(),
+            eliminated: Vec::new(),
+            upper: Vec::new(),
+        };
+        for c in 0..width {
+            let mut cand = vec![c];
+            cand.extend((c + 1..rows).filter(|&r| pat[r][c]));
+            // Any candidate may become the pivot row: each of them may then hold what
+            // any other held.
+            let mut union = [false; 8];
+            for &r in &cand {
+                for j in 0..8 {
+                    union[j] |= pat[r][j];
+                }
+            }
+            for &r in &cand {
+                pat[r] = union;
+            }
+            let pivot: Vec<usize> = (c + 1..cols).filter(|&j| pat[c][j]).collect();
+            let elim: Vec<usize> = (c + 1..rows).filter(|&r| pat[r][c]).collect();
+            for &r in &elim {
+                for &j in &pivot {
+                    pat[r][j] = true;
+                }
+                pat[r][c] = false;
+            }
+            plan.upper.push(pivot);
+            plan.candidates.push(cand);
+            plan.eliminated.push(elim);
+        }
+        plan
+    }
+
     /// Link l's rows into node l's block (`chain_core::kernel::link_block`).
     fn link_rows(&self, l: usize) -> TokenStream {
         let n = self.n();
@@ -477,13 +571,17 @@ impl Gen {
         if k < self.n() {
             body.push(self.link_rows(k));
         }
-        let rows = self.s.rows(k);
         let width = self.s.width(k);
-        let cols = width + self.s.next(k);
         let node = lit(k + 1);
+        let plan = self.plan(k);
         for c in 0..width {
             let cl = lit(c);
-            let search = (c + 1..rows).map(|r| {
+            let others: Vec<usize> = plan.candidates[c]
+                .iter()
+                .copied()
+                .filter(|&r| r != c)
+                .collect();
+            let search = others.iter().map(|&r| {
                 let rl = lit(r);
                 quote! {
                     let value = self.a[#kl][#rl][#cl].abs();
@@ -493,13 +591,13 @@ impl Gen {
                     }
                 }
             });
-            let swaps = (c + 1..rows).map(|r| {
+            let swaps = others.iter().map(|&r| {
                 let rl = lit(r);
                 quote!(#rl => self.a[#kl].swap(#rl, #cl),)
             });
-            let updates = (c + 1..rows).map(|r| {
+            let updates = plan.eliminated[c].iter().map(|&r| {
                 let rl = lit(r);
-                let cells = (c + 1..cols).map(|j| {
+                let cells = plan.upper[c].iter().map(|&j| {
                     let jl = lit(j);
                     quote!(self.a[#kl][#rl][#jl] -= l * self.a[#kl][#cl][#jl];)
                 });
@@ -673,14 +771,15 @@ impl Gen {
                 }));
             }
             let rl = lit(rows);
+            let plan = self.plan(k);
             let mut steps = Vec::new();
             for c in 0..width {
                 let cl = lit(c);
-                let swaps = (c + 1..rows).map(|r| {
+                let swaps = plan.candidates[c].iter().filter(|&&r| r != c).map(|&r| {
                     let r = lit(r);
                     quote!(#r => b.swap(#r, #cl),)
                 });
-                let upd = (c + 1..rows).map(|r| {
+                let upd = plan.eliminated[c].iter().map(|&r| {
                     let r = lit(r);
                     quote!(b[#r] -= self.l[#kl][#r][#cl] * bc;)
                 });
@@ -722,17 +821,21 @@ impl Gen {
                 format_ident!("u{}", k + 1),
             );
             let wl = lit(width);
+            let plan = self.plan(k);
             let mut stmts = Vec::new();
             for c in (0..width).rev() {
                 let cl = lit(c);
-                let own = (c + 1..width).map(|jj| {
+                let upper = &plan.upper[c];
+                let own = (c + 1..width).filter(|j| upper.contains(j)).map(|jj| {
                     let jl = lit(jj);
                     quote!(s -= self.a[#kl][#cl][#jl] * #uk[#jl];)
                 });
-                let coupled = (0..next).map(|jj| {
-                    let (col, jl) = (lit(width + jj), lit(jj));
-                    quote!(s -= self.a[#kl][#cl][#col] * #un[#jl];)
-                });
+                let coupled = (0..next)
+                    .filter(|j| upper.contains(&(width + j)))
+                    .map(|jj| {
+                        let (col, jl) = (lit(width + jj), lit(jj));
+                        quote!(s -= self.a[#kl][#cl][#col] * #un[#jl];)
+                    });
                 stmts.push(quote! {
                     let mut s = #yk[#cl];
                     #(#own)*

@@ -51,7 +51,9 @@ fn bench(c: &mut Criterion) {
             )
         });
         group.finish();
-        // The kernel alone, on the series of the first subinterval.
+        // The kernel alone, on the series of the first subinterval: a solve reads only
+        // orders 0 and 1 of the interior nodes and the ends, and rewrites the rest, so it
+        // can be repeated on the same buffers.
         let mut stepper = Stepper::new(
             &scene.model,
             GenericKernel::new(links, terms),
@@ -59,24 +61,16 @@ fn bench(c: &mut Criterion) {
             0.0125,
         );
         stepper.advance().unwrap();
-        let series = stepper.series().clone();
+        let mut series = stepper.series().clone();
         let consts = *stepper.constants();
         let mut group = c.benchmark_group(format!("kernel only N={links} M={terms}"));
         let mut generic = GenericKernel::new(links, terms);
         let mut gen_kernel = generated::kernel_for(links, terms, weight, loads).unwrap();
         group.bench_function("generic", |b| {
-            b.iter_batched_ref(
-                || series.clone(),
-                |s| generic.solve(&consts, s.view()).unwrap(),
-                BatchSize::SmallInput,
-            )
+            b.iter(|| generic.solve(&consts, series.view()).unwrap())
         });
         group.bench_function("generated", |b| {
-            b.iter_batched_ref(
-                || series.clone(),
-                |s| gen_kernel.solve(&consts, s.view()).unwrap(),
-                BatchSize::SmallInput,
-            )
+            b.iter(|| gen_kernel.solve(&consts, series.view()).unwrap())
         });
         group.finish();
     }

@@ -63,21 +63,6 @@ impl KernelN10M5Weight {
         self.a[0][3] = [0.0, 0.0, 0.0, 0.0, c, s, 0.0, 0.0];
         let mut p = 0;
         let mut best = self.a[0][0][0].abs();
-        let value = self.a[0][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
-        }
-        let value = self.a[0][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[0][3][0].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 1,
@@ -85,55 +70,12 @@ impl KernelN10M5Weight {
         }
         self.piv[0][0] = p;
         match p {
-            1 => self.a[0].swap(1, 0),
-            2 => self.a[0].swap(2, 0),
-            3 => self.a[0].swap(3, 0),
             _ => {}
         }
         let inv = 1.0 / self.a[0][0][0];
         self.inv[0][0] = inv;
-        let l = self.a[0][1][0] * inv;
-        self.l[0][1][0] = l;
-        self.a[0][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[0][1][1] -= l * self.a[0][0][1];
-            self.a[0][1][2] -= l * self.a[0][0][2];
-            self.a[0][1][3] -= l * self.a[0][0][3];
-            self.a[0][1][4] -= l * self.a[0][0][4];
-            self.a[0][1][5] -= l * self.a[0][0][5];
-        }
-        let l = self.a[0][2][0] * inv;
-        self.l[0][2][0] = l;
-        self.a[0][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[0][2][1] -= l * self.a[0][0][1];
-            self.a[0][2][2] -= l * self.a[0][0][2];
-            self.a[0][2][3] -= l * self.a[0][0][3];
-            self.a[0][2][4] -= l * self.a[0][0][4];
-            self.a[0][2][5] -= l * self.a[0][0][5];
-        }
-        let l = self.a[0][3][0] * inv;
-        self.l[0][3][0] = l;
-        self.a[0][3][0] = 0.0;
-        if l != 0.0 {
-            self.a[0][3][1] -= l * self.a[0][0][1];
-            self.a[0][3][2] -= l * self.a[0][0][2];
-            self.a[0][3][3] -= l * self.a[0][0][3];
-            self.a[0][3][4] -= l * self.a[0][0][4];
-            self.a[0][3][5] -= l * self.a[0][0][5];
-        }
         let mut p = 1;
         let mut best = self.a[0][1][1].abs();
-        let value = self.a[0][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[0][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 1,
@@ -141,30 +83,10 @@ impl KernelN10M5Weight {
         }
         self.piv[0][1] = p;
         match p {
-            2 => self.a[0].swap(2, 1),
-            3 => self.a[0].swap(3, 1),
             _ => {}
         }
         let inv = 1.0 / self.a[0][1][1];
         self.inv[0][1] = inv;
-        let l = self.a[0][2][1] * inv;
-        self.l[0][2][1] = l;
-        self.a[0][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[0][2][2] -= l * self.a[0][1][2];
-            self.a[0][2][3] -= l * self.a[0][1][3];
-            self.a[0][2][4] -= l * self.a[0][1][4];
-            self.a[0][2][5] -= l * self.a[0][1][5];
-        }
-        let l = self.a[0][3][1] * inv;
-        self.l[0][3][1] = l;
-        self.a[0][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[0][3][2] -= l * self.a[0][1][2];
-            self.a[0][3][3] -= l * self.a[0][1][3];
-            self.a[0][3][4] -= l * self.a[0][1][4];
-            self.a[0][3][5] -= l * self.a[0][1][5];
-        }
         Ok(())
     }
     /// Node 1: carried rows, link 1's rows and elimination of the node's unknowns.
@@ -211,21 +133,6 @@ impl KernelN10M5Weight {
             best = value;
             p = 2;
         }
-        let value = self.a[1][3][0].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[1][4][0].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[1][5][0].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 2,
@@ -235,9 +142,6 @@ impl KernelN10M5Weight {
         match p {
             1 => self.a[1].swap(1, 0),
             2 => self.a[1].swap(2, 0),
-            3 => self.a[1].swap(3, 0),
-            4 => self.a[1].swap(4, 0),
-            5 => self.a[1].swap(5, 0),
             _ => {}
         }
         let inv = 1.0 / self.a[1][0][0];
@@ -250,9 +154,7 @@ impl KernelN10M5Weight {
             self.a[1][1][2] -= l * self.a[1][0][2];
             self.a[1][1][3] -= l * self.a[1][0][3];
             self.a[1][1][4] -= l * self.a[1][0][4];
-            self.a[1][1][5] -= l * self.a[1][0][5];
             self.a[1][1][6] -= l * self.a[1][0][6];
-            self.a[1][1][7] -= l * self.a[1][0][7];
         }
         let l = self.a[1][2][0] * inv;
         self.l[1][2][0] = l;
@@ -262,45 +164,7 @@ impl KernelN10M5Weight {
             self.a[1][2][2] -= l * self.a[1][0][2];
             self.a[1][2][3] -= l * self.a[1][0][3];
             self.a[1][2][4] -= l * self.a[1][0][4];
-            self.a[1][2][5] -= l * self.a[1][0][5];
             self.a[1][2][6] -= l * self.a[1][0][6];
-            self.a[1][2][7] -= l * self.a[1][0][7];
-        }
-        let l = self.a[1][3][0] * inv;
-        self.l[1][3][0] = l;
-        self.a[1][3][0] = 0.0;
-        if l != 0.0 {
-            self.a[1][3][1] -= l * self.a[1][0][1];
-            self.a[1][3][2] -= l * self.a[1][0][2];
-            self.a[1][3][3] -= l * self.a[1][0][3];
-            self.a[1][3][4] -= l * self.a[1][0][4];
-            self.a[1][3][5] -= l * self.a[1][0][5];
-            self.a[1][3][6] -= l * self.a[1][0][6];
-            self.a[1][3][7] -= l * self.a[1][0][7];
-        }
-        let l = self.a[1][4][0] * inv;
-        self.l[1][4][0] = l;
-        self.a[1][4][0] = 0.0;
-        if l != 0.0 {
-            self.a[1][4][1] -= l * self.a[1][0][1];
-            self.a[1][4][2] -= l * self.a[1][0][2];
-            self.a[1][4][3] -= l * self.a[1][0][3];
-            self.a[1][4][4] -= l * self.a[1][0][4];
-            self.a[1][4][5] -= l * self.a[1][0][5];
-            self.a[1][4][6] -= l * self.a[1][0][6];
-            self.a[1][4][7] -= l * self.a[1][0][7];
-        }
-        let l = self.a[1][5][0] * inv;
-        self.l[1][5][0] = l;
-        self.a[1][5][0] = 0.0;
-        if l != 0.0 {
-            self.a[1][5][1] -= l * self.a[1][0][1];
-            self.a[1][5][2] -= l * self.a[1][0][2];
-            self.a[1][5][3] -= l * self.a[1][0][3];
-            self.a[1][5][4] -= l * self.a[1][0][4];
-            self.a[1][5][5] -= l * self.a[1][0][5];
-            self.a[1][5][6] -= l * self.a[1][0][6];
-            self.a[1][5][7] -= l * self.a[1][0][7];
         }
         let mut p = 1;
         let mut best = self.a[1][1][1].abs();
@@ -314,16 +178,6 @@ impl KernelN10M5Weight {
             best = value;
             p = 3;
         }
-        let value = self.a[1][4][1].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[1][5][1].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 2,
@@ -333,8 +187,6 @@ impl KernelN10M5Weight {
         match p {
             2 => self.a[1].swap(2, 1),
             3 => self.a[1].swap(3, 1),
-            4 => self.a[1].swap(4, 1),
-            5 => self.a[1].swap(5, 1),
             _ => {}
         }
         let inv = 1.0 / self.a[1][1][1];
@@ -360,28 +212,6 @@ impl KernelN10M5Weight {
             self.a[1][3][5] -= l * self.a[1][1][5];
             self.a[1][3][6] -= l * self.a[1][1][6];
             self.a[1][3][7] -= l * self.a[1][1][7];
-        }
-        let l = self.a[1][4][1] * inv;
-        self.l[1][4][1] = l;
-        self.a[1][4][1] = 0.0;
-        if l != 0.0 {
-            self.a[1][4][2] -= l * self.a[1][1][2];
-            self.a[1][4][3] -= l * self.a[1][1][3];
-            self.a[1][4][4] -= l * self.a[1][1][4];
-            self.a[1][4][5] -= l * self.a[1][1][5];
-            self.a[1][4][6] -= l * self.a[1][1][6];
-            self.a[1][4][7] -= l * self.a[1][1][7];
-        }
-        let l = self.a[1][5][1] * inv;
-        self.l[1][5][1] = l;
-        self.a[1][5][1] = 0.0;
-        if l != 0.0 {
-            self.a[1][5][2] -= l * self.a[1][1][2];
-            self.a[1][5][3] -= l * self.a[1][1][3];
-            self.a[1][5][4] -= l * self.a[1][1][4];
-            self.a[1][5][5] -= l * self.a[1][1][5];
-            self.a[1][5][6] -= l * self.a[1][1][6];
-            self.a[1][5][7] -= l * self.a[1][1][7];
         }
         let mut p = 2;
         let mut best = self.a[1][2][2].abs();
@@ -533,21 +363,6 @@ impl KernelN10M5Weight {
             best = value;
             p = 2;
         }
-        let value = self.a[2][3][0].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[2][4][0].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[2][5][0].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 3,
@@ -557,9 +372,6 @@ impl KernelN10M5Weight {
         match p {
             1 => self.a[2].swap(1, 0),
             2 => self.a[2].swap(2, 0),
-            3 => self.a[2].swap(3, 0),
-            4 => self.a[2].swap(4, 0),
-            5 => self.a[2].swap(5, 0),
             _ => {}
         }
         let inv = 1.0 / self.a[2][0][0];
@@ -572,9 +384,7 @@ impl KernelN10M5Weight {
             self.a[2][1][2] -= l * self.a[2][0][2];
             self.a[2][1][3] -= l * self.a[2][0][3];
             self.a[2][1][4] -= l * self.a[2][0][4];
-            self.a[2][1][5] -= l * self.a[2][0][5];
             self.a[2][1][6] -= l * self.a[2][0][6];
-            self.a[2][1][7] -= l * self.a[2][0][7];
         }
         let l = self.a[2][2][0] * inv;
         self.l[2][2][0] = l;
@@ -584,45 +394,7 @@ impl KernelN10M5Weight {
             self.a[2][2][2] -= l * self.a[2][0][2];
             self.a[2][2][3] -= l * self.a[2][0][3];
             self.a[2][2][4] -= l * self.a[2][0][4];
-            self.a[2][2][5] -= l * self.a[2][0][5];
             self.a[2][2][6] -= l * self.a[2][0][6];
-            self.a[2][2][7] -= l * self.a[2][0][7];
-        }
-        let l = self.a[2][3][0] * inv;
-        self.l[2][3][0] = l;
-        self.a[2][3][0] = 0.0;
-        if l != 0.0 {
-            self.a[2][3][1] -= l * self.a[2][0][1];
-            self.a[2][3][2] -= l * self.a[2][0][2];
-            self.a[2][3][3] -= l * self.a[2][0][3];
-            self.a[2][3][4] -= l * self.a[2][0][4];
-            self.a[2][3][5] -= l * self.a[2][0][5];
-            self.a[2][3][6] -= l * self.a[2][0][6];
-            self.a[2][3][7] -= l * self.a[2][0][7];
-        }
-        let l = self.a[2][4][0] * inv;
-        self.l[2][4][0] = l;
-        self.a[2][4][0] = 0.0;
-        if l != 0.0 {
-            self.a[2][4][1] -= l * self.a[2][0][1];
-            self.a[2][4][2] -= l * self.a[2][0][2];
-            self.a[2][4][3] -= l * self.a[2][0][3];
-            self.a[2][4][4] -= l * self.a[2][0][4];
-            self.a[2][4][5] -= l * self.a[2][0][5];
-            self.a[2][4][6] -= l * self.a[2][0][6];
-            self.a[2][4][7] -= l * self.a[2][0][7];
-        }
-        let l = self.a[2][5][0] * inv;
-        self.l[2][5][0] = l;
-        self.a[2][5][0] = 0.0;
-        if l != 0.0 {
-            self.a[2][5][1] -= l * self.a[2][0][1];
-            self.a[2][5][2] -= l * self.a[2][0][2];
-            self.a[2][5][3] -= l * self.a[2][0][3];
-            self.a[2][5][4] -= l * self.a[2][0][4];
-            self.a[2][5][5] -= l * self.a[2][0][5];
-            self.a[2][5][6] -= l * self.a[2][0][6];
-            self.a[2][5][7] -= l * self.a[2][0][7];
         }
         let mut p = 1;
         let mut best = self.a[2][1][1].abs();
@@ -636,16 +408,6 @@ impl KernelN10M5Weight {
             best = value;
             p = 3;
         }
-        let value = self.a[2][4][1].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[2][5][1].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 3,
@@ -655,8 +417,6 @@ impl KernelN10M5Weight {
         match p {
             2 => self.a[2].swap(2, 1),
             3 => self.a[2].swap(3, 1),
-            4 => self.a[2].swap(4, 1),
-            5 => self.a[2].swap(5, 1),
             _ => {}
         }
         let inv = 1.0 / self.a[2][1][1];
@@ -682,28 +442,6 @@ impl KernelN10M5Weight {
             self.a[2][3][5] -= l * self.a[2][1][5];
             self.a[2][3][6] -= l * self.a[2][1][6];
             self.a[2][3][7] -= l * self.a[2][1][7];
-        }
-        let l = self.a[2][4][1] * inv;
-        self.l[2][4][1] = l;
-        self.a[2][4][1] = 0.0;
-        if l != 0.0 {
-            self.a[2][4][2] -= l * self.a[2][1][2];
-            self.a[2][4][3] -= l * self.a[2][1][3];
-            self.a[2][4][4] -= l * self.a[2][1][4];
-            self.a[2][4][5] -= l * self.a[2][1][5];
-            self.a[2][4][6] -= l * self.a[2][1][6];
-            self.a[2][4][7] -= l * self.a[2][1][7];
-        }
-        let l = self.a[2][5][1] * inv;
-        self.l[2][5][1] = l;
-        self.a[2][5][1] = 0.0;
-        if l != 0.0 {
-            self.a[2][5][2] -= l * self.a[2][1][2];
-            self.a[2][5][3] -= l * self.a[2][1][3];
-            self.a[2][5][4] -= l * self.a[2][1][4];
-            self.a[2][5][5] -= l * self.a[2][1][5];
-            self.a[2][5][6] -= l * self.a[2][1][6];
-            self.a[2][5][7] -= l * self.a[2][1][7];
         }
         let mut p = 2;
         let mut best = self.a[2][2][2].abs();
@@ -855,21 +593,6 @@ impl KernelN10M5Weight {
             best = value;
             p = 2;
         }
-        let value = self.a[3][3][0].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[3][4][0].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[3][5][0].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 4,
@@ -879,9 +602,6 @@ impl KernelN10M5Weight {
         match p {
             1 => self.a[3].swap(1, 0),
             2 => self.a[3].swap(2, 0),
-            3 => self.a[3].swap(3, 0),
-            4 => self.a[3].swap(4, 0),
-            5 => self.a[3].swap(5, 0),
             _ => {}
         }
         let inv = 1.0 / self.a[3][0][0];
@@ -894,9 +614,7 @@ impl KernelN10M5Weight {
             self.a[3][1][2] -= l * self.a[3][0][2];
             self.a[3][1][3] -= l * self.a[3][0][3];
             self.a[3][1][4] -= l * self.a[3][0][4];
-            self.a[3][1][5] -= l * self.a[3][0][5];
             self.a[3][1][6] -= l * self.a[3][0][6];
-            self.a[3][1][7] -= l * self.a[3][0][7];
         }
         let l = self.a[3][2][0] * inv;
         self.l[3][2][0] = l;
@@ -906,45 +624,7 @@ impl KernelN10M5Weight {
             self.a[3][2][2] -= l * self.a[3][0][2];
             self.a[3][2][3] -= l * self.a[3][0][3];
             self.a[3][2][4] -= l * self.a[3][0][4];
-            self.a[3][2][5] -= l * self.a[3][0][5];
             self.a[3][2][6] -= l * self.a[3][0][6];
-            self.a[3][2][7] -= l * self.a[3][0][7];
-        }
-        let l = self.a[3][3][0] * inv;
-        self.l[3][3][0] = l;
-        self.a[3][3][0] = 0.0;
-        if l != 0.0 {
-            self.a[3][3][1] -= l * self.a[3][0][1];
-            self.a[3][3][2] -= l * self.a[3][0][2];
-            self.a[3][3][3] -= l * self.a[3][0][3];
-            self.a[3][3][4] -= l * self.a[3][0][4];
-            self.a[3][3][5] -= l * self.a[3][0][5];
-            self.a[3][3][6] -= l * self.a[3][0][6];
-            self.a[3][3][7] -= l * self.a[3][0][7];
-        }
-        let l = self.a[3][4][0] * inv;
-        self.l[3][4][0] = l;
-        self.a[3][4][0] = 0.0;
-        if l != 0.0 {
-            self.a[3][4][1] -= l * self.a[3][0][1];
-            self.a[3][4][2] -= l * self.a[3][0][2];
-            self.a[3][4][3] -= l * self.a[3][0][3];
-            self.a[3][4][4] -= l * self.a[3][0][4];
-            self.a[3][4][5] -= l * self.a[3][0][5];
-            self.a[3][4][6] -= l * self.a[3][0][6];
-            self.a[3][4][7] -= l * self.a[3][0][7];
-        }
-        let l = self.a[3][5][0] * inv;
-        self.l[3][5][0] = l;
-        self.a[3][5][0] = 0.0;
-        if l != 0.0 {
-            self.a[3][5][1] -= l * self.a[3][0][1];
-            self.a[3][5][2] -= l * self.a[3][0][2];
-            self.a[3][5][3] -= l * self.a[3][0][3];
-            self.a[3][5][4] -= l * self.a[3][0][4];
-            self.a[3][5][5] -= l * self.a[3][0][5];
-            self.a[3][5][6] -= l * self.a[3][0][6];
-            self.a[3][5][7] -= l * self.a[3][0][7];
         }
         let mut p = 1;
         let mut best = self.a[3][1][1].abs();
@@ -958,16 +638,6 @@ impl KernelN10M5Weight {
             best = value;
             p = 3;
         }
-        let value = self.a[3][4][1].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[3][5][1].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 4,
@@ -977,8 +647,6 @@ impl KernelN10M5Weight {
         match p {
             2 => self.a[3].swap(2, 1),
             3 => self.a[3].swap(3, 1),
-            4 => self.a[3].swap(4, 1),
-            5 => self.a[3].swap(5, 1),
             _ => {}
         }
         let inv = 1.0 / self.a[3][1][1];
@@ -1004,28 +672,6 @@ impl KernelN10M5Weight {
             self.a[3][3][5] -= l * self.a[3][1][5];
             self.a[3][3][6] -= l * self.a[3][1][6];
             self.a[3][3][7] -= l * self.a[3][1][7];
-        }
-        let l = self.a[3][4][1] * inv;
-        self.l[3][4][1] = l;
-        self.a[3][4][1] = 0.0;
-        if l != 0.0 {
-            self.a[3][4][2] -= l * self.a[3][1][2];
-            self.a[3][4][3] -= l * self.a[3][1][3];
-            self.a[3][4][4] -= l * self.a[3][1][4];
-            self.a[3][4][5] -= l * self.a[3][1][5];
-            self.a[3][4][6] -= l * self.a[3][1][6];
-            self.a[3][4][7] -= l * self.a[3][1][7];
-        }
-        let l = self.a[3][5][1] * inv;
-        self.l[3][5][1] = l;
-        self.a[3][5][1] = 0.0;
-        if l != 0.0 {
-            self.a[3][5][2] -= l * self.a[3][1][2];
-            self.a[3][5][3] -= l * self.a[3][1][3];
-            self.a[3][5][4] -= l * self.a[3][1][4];
-            self.a[3][5][5] -= l * self.a[3][1][5];
-            self.a[3][5][6] -= l * self.a[3][1][6];
-            self.a[3][5][7] -= l * self.a[3][1][7];
         }
         let mut p = 2;
         let mut best = self.a[3][2][2].abs();
@@ -1177,21 +823,6 @@ impl KernelN10M5Weight {
             best = value;
             p = 2;
         }
-        let value = self.a[4][3][0].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[4][4][0].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[4][5][0].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 5,
@@ -1201,9 +832,6 @@ impl KernelN10M5Weight {
         match p {
             1 => self.a[4].swap(1, 0),
             2 => self.a[4].swap(2, 0),
-            3 => self.a[4].swap(3, 0),
-            4 => self.a[4].swap(4, 0),
-            5 => self.a[4].swap(5, 0),
             _ => {}
         }
         let inv = 1.0 / self.a[4][0][0];
@@ -1216,9 +844,7 @@ impl KernelN10M5Weight {
             self.a[4][1][2] -= l * self.a[4][0][2];
             self.a[4][1][3] -= l * self.a[4][0][3];
             self.a[4][1][4] -= l * self.a[4][0][4];
-            self.a[4][1][5] -= l * self.a[4][0][5];
             self.a[4][1][6] -= l * self.a[4][0][6];
-            self.a[4][1][7] -= l * self.a[4][0][7];
         }
         let l = self.a[4][2][0] * inv;
         self.l[4][2][0] = l;
@@ -1228,45 +854,7 @@ impl KernelN10M5Weight {
             self.a[4][2][2] -= l * self.a[4][0][2];
             self.a[4][2][3] -= l * self.a[4][0][3];
             self.a[4][2][4] -= l * self.a[4][0][4];
-            self.a[4][2][5] -= l * self.a[4][0][5];
             self.a[4][2][6] -= l * self.a[4][0][6];
-            self.a[4][2][7] -= l * self.a[4][0][7];
-        }
-        let l = self.a[4][3][0] * inv;
-        self.l[4][3][0] = l;
-        self.a[4][3][0] = 0.0;
-        if l != 0.0 {
-            self.a[4][3][1] -= l * self.a[4][0][1];
-            self.a[4][3][2] -= l * self.a[4][0][2];
-            self.a[4][3][3] -= l * self.a[4][0][3];
-            self.a[4][3][4] -= l * self.a[4][0][4];
-            self.a[4][3][5] -= l * self.a[4][0][5];
-            self.a[4][3][6] -= l * self.a[4][0][6];
-            self.a[4][3][7] -= l * self.a[4][0][7];
-        }
-        let l = self.a[4][4][0] * inv;
-        self.l[4][4][0] = l;
-        self.a[4][4][0] = 0.0;
-        if l != 0.0 {
-            self.a[4][4][1] -= l * self.a[4][0][1];
-            self.a[4][4][2] -= l * self.a[4][0][2];
-            self.a[4][4][3] -= l * self.a[4][0][3];
-            self.a[4][4][4] -= l * self.a[4][0][4];
-            self.a[4][4][5] -= l * self.a[4][0][5];
-            self.a[4][4][6] -= l * self.a[4][0][6];
-            self.a[4][4][7] -= l * self.a[4][0][7];
-        }
-        let l = self.a[4][5][0] * inv;
-        self.l[4][5][0] = l;
-        self.a[4][5][0] = 0.0;
-        if l != 0.0 {
-            self.a[4][5][1] -= l * self.a[4][0][1];
-            self.a[4][5][2] -= l * self.a[4][0][2];
-            self.a[4][5][3] -= l * self.a[4][0][3];
-            self.a[4][5][4] -= l * self.a[4][0][4];
-            self.a[4][5][5] -= l * self.a[4][0][5];
-            self.a[4][5][6] -= l * self.a[4][0][6];
-            self.a[4][5][7] -= l * self.a[4][0][7];
         }
         let mut p = 1;
         let mut best = self.a[4][1][1].abs();
@@ -1280,16 +868,6 @@ impl KernelN10M5Weight {
             best = value;
             p = 3;
         }
-        let value = self.a[4][4][1].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[4][5][1].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 5,
@@ -1299,8 +877,6 @@ impl KernelN10M5Weight {
         match p {
             2 => self.a[4].swap(2, 1),
             3 => self.a[4].swap(3, 1),
-            4 => self.a[4].swap(4, 1),
-            5 => self.a[4].swap(5, 1),
             _ => {}
         }
         let inv = 1.0 / self.a[4][1][1];
@@ -1326,28 +902,6 @@ impl KernelN10M5Weight {
             self.a[4][3][5] -= l * self.a[4][1][5];
             self.a[4][3][6] -= l * self.a[4][1][6];
             self.a[4][3][7] -= l * self.a[4][1][7];
-        }
-        let l = self.a[4][4][1] * inv;
-        self.l[4][4][1] = l;
-        self.a[4][4][1] = 0.0;
-        if l != 0.0 {
-            self.a[4][4][2] -= l * self.a[4][1][2];
-            self.a[4][4][3] -= l * self.a[4][1][3];
-            self.a[4][4][4] -= l * self.a[4][1][4];
-            self.a[4][4][5] -= l * self.a[4][1][5];
-            self.a[4][4][6] -= l * self.a[4][1][6];
-            self.a[4][4][7] -= l * self.a[4][1][7];
-        }
-        let l = self.a[4][5][1] * inv;
-        self.l[4][5][1] = l;
-        self.a[4][5][1] = 0.0;
-        if l != 0.0 {
-            self.a[4][5][2] -= l * self.a[4][1][2];
-            self.a[4][5][3] -= l * self.a[4][1][3];
-            self.a[4][5][4] -= l * self.a[4][1][4];
-            self.a[4][5][5] -= l * self.a[4][1][5];
-            self.a[4][5][6] -= l * self.a[4][1][6];
-            self.a[4][5][7] -= l * self.a[4][1][7];
         }
         let mut p = 2;
         let mut best = self.a[4][2][2].abs();
@@ -1499,21 +1053,6 @@ impl KernelN10M5Weight {
             best = value;
             p = 2;
         }
-        let value = self.a[5][3][0].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[5][4][0].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[5][5][0].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 6,
@@ -1523,9 +1062,6 @@ impl KernelN10M5Weight {
         match p {
             1 => self.a[5].swap(1, 0),
             2 => self.a[5].swap(2, 0),
-            3 => self.a[5].swap(3, 0),
-            4 => self.a[5].swap(4, 0),
-            5 => self.a[5].swap(5, 0),
             _ => {}
         }
         let inv = 1.0 / self.a[5][0][0];
@@ -1538,9 +1074,7 @@ impl KernelN10M5Weight {
             self.a[5][1][2] -= l * self.a[5][0][2];
             self.a[5][1][3] -= l * self.a[5][0][3];
             self.a[5][1][4] -= l * self.a[5][0][4];
-            self.a[5][1][5] -= l * self.a[5][0][5];
             self.a[5][1][6] -= l * self.a[5][0][6];
-            self.a[5][1][7] -= l * self.a[5][0][7];
         }
         let l = self.a[5][2][0] * inv;
         self.l[5][2][0] = l;
@@ -1550,45 +1084,7 @@ impl KernelN10M5Weight {
             self.a[5][2][2] -= l * self.a[5][0][2];
             self.a[5][2][3] -= l * self.a[5][0][3];
             self.a[5][2][4] -= l * self.a[5][0][4];
-            self.a[5][2][5] -= l * self.a[5][0][5];
             self.a[5][2][6] -= l * self.a[5][0][6];
-            self.a[5][2][7] -= l * self.a[5][0][7];
-        }
-        let l = self.a[5][3][0] * inv;
-        self.l[5][3][0] = l;
-        self.a[5][3][0] = 0.0;
-        if l != 0.0 {
-            self.a[5][3][1] -= l * self.a[5][0][1];
-            self.a[5][3][2] -= l * self.a[5][0][2];
-            self.a[5][3][3] -= l * self.a[5][0][3];
-            self.a[5][3][4] -= l * self.a[5][0][4];
-            self.a[5][3][5] -= l * self.a[5][0][5];
-            self.a[5][3][6] -= l * self.a[5][0][6];
-            self.a[5][3][7] -= l * self.a[5][0][7];
-        }
-        let l = self.a[5][4][0] * inv;
-        self.l[5][4][0] = l;
-        self.a[5][4][0] = 0.0;
-        if l != 0.0 {
-            self.a[5][4][1] -= l * self.a[5][0][1];
-            self.a[5][4][2] -= l * self.a[5][0][2];
-            self.a[5][4][3] -= l * self.a[5][0][3];
-            self.a[5][4][4] -= l * self.a[5][0][4];
-            self.a[5][4][5] -= l * self.a[5][0][5];
-            self.a[5][4][6] -= l * self.a[5][0][6];
-            self.a[5][4][7] -= l * self.a[5][0][7];
-        }
-        let l = self.a[5][5][0] * inv;
-        self.l[5][5][0] = l;
-        self.a[5][5][0] = 0.0;
-        if l != 0.0 {
-            self.a[5][5][1] -= l * self.a[5][0][1];
-            self.a[5][5][2] -= l * self.a[5][0][2];
-            self.a[5][5][3] -= l * self.a[5][0][3];
-            self.a[5][5][4] -= l * self.a[5][0][4];
-            self.a[5][5][5] -= l * self.a[5][0][5];
-            self.a[5][5][6] -= l * self.a[5][0][6];
-            self.a[5][5][7] -= l * self.a[5][0][7];
         }
         let mut p = 1;
         let mut best = self.a[5][1][1].abs();
@@ -1602,16 +1098,6 @@ impl KernelN10M5Weight {
             best = value;
             p = 3;
         }
-        let value = self.a[5][4][1].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[5][5][1].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 6,
@@ -1621,8 +1107,6 @@ impl KernelN10M5Weight {
         match p {
             2 => self.a[5].swap(2, 1),
             3 => self.a[5].swap(3, 1),
-            4 => self.a[5].swap(4, 1),
-            5 => self.a[5].swap(5, 1),
             _ => {}
         }
         let inv = 1.0 / self.a[5][1][1];
@@ -1648,28 +1132,6 @@ impl KernelN10M5Weight {
             self.a[5][3][5] -= l * self.a[5][1][5];
             self.a[5][3][6] -= l * self.a[5][1][6];
             self.a[5][3][7] -= l * self.a[5][1][7];
-        }
-        let l = self.a[5][4][1] * inv;
-        self.l[5][4][1] = l;
-        self.a[5][4][1] = 0.0;
-        if l != 0.0 {
-            self.a[5][4][2] -= l * self.a[5][1][2];
-            self.a[5][4][3] -= l * self.a[5][1][3];
-            self.a[5][4][4] -= l * self.a[5][1][4];
-            self.a[5][4][5] -= l * self.a[5][1][5];
-            self.a[5][4][6] -= l * self.a[5][1][6];
-            self.a[5][4][7] -= l * self.a[5][1][7];
-        }
-        let l = self.a[5][5][1] * inv;
-        self.l[5][5][1] = l;
-        self.a[5][5][1] = 0.0;
-        if l != 0.0 {
-            self.a[5][5][2] -= l * self.a[5][1][2];
-            self.a[5][5][3] -= l * self.a[5][1][3];
-            self.a[5][5][4] -= l * self.a[5][1][4];
-            self.a[5][5][5] -= l * self.a[5][1][5];
-            self.a[5][5][6] -= l * self.a[5][1][6];
-            self.a[5][5][7] -= l * self.a[5][1][7];
         }
         let mut p = 2;
         let mut best = self.a[5][2][2].abs();
@@ -1821,21 +1283,6 @@ impl KernelN10M5Weight {
             best = value;
             p = 2;
         }
-        let value = self.a[6][3][0].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[6][4][0].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[6][5][0].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 7,
@@ -1845,9 +1292,6 @@ impl KernelN10M5Weight {
         match p {
             1 => self.a[6].swap(1, 0),
             2 => self.a[6].swap(2, 0),
-            3 => self.a[6].swap(3, 0),
-            4 => self.a[6].swap(4, 0),
-            5 => self.a[6].swap(5, 0),
             _ => {}
         }
         let inv = 1.0 / self.a[6][0][0];
@@ -1860,9 +1304,7 @@ impl KernelN10M5Weight {
             self.a[6][1][2] -= l * self.a[6][0][2];
             self.a[6][1][3] -= l * self.a[6][0][3];
             self.a[6][1][4] -= l * self.a[6][0][4];
-            self.a[6][1][5] -= l * self.a[6][0][5];
             self.a[6][1][6] -= l * self.a[6][0][6];
-            self.a[6][1][7] -= l * self.a[6][0][7];
         }
         let l = self.a[6][2][0] * inv;
         self.l[6][2][0] = l;
@@ -1872,45 +1314,7 @@ impl KernelN10M5Weight {
             self.a[6][2][2] -= l * self.a[6][0][2];
             self.a[6][2][3] -= l * self.a[6][0][3];
             self.a[6][2][4] -= l * self.a[6][0][4];
-            self.a[6][2][5] -= l * self.a[6][0][5];
             self.a[6][2][6] -= l * self.a[6][0][6];
-            self.a[6][2][7] -= l * self.a[6][0][7];
-        }
-        let l = self.a[6][3][0] * inv;
-        self.l[6][3][0] = l;
-        self.a[6][3][0] = 0.0;
-        if l != 0.0 {
-            self.a[6][3][1] -= l * self.a[6][0][1];
-            self.a[6][3][2] -= l * self.a[6][0][2];
-            self.a[6][3][3] -= l * self.a[6][0][3];
-            self.a[6][3][4] -= l * self.a[6][0][4];
-            self.a[6][3][5] -= l * self.a[6][0][5];
-            self.a[6][3][6] -= l * self.a[6][0][6];
-            self.a[6][3][7] -= l * self.a[6][0][7];
-        }
-        let l = self.a[6][4][0] * inv;
-        self.l[6][4][0] = l;
-        self.a[6][4][0] = 0.0;
-        if l != 0.0 {
-            self.a[6][4][1] -= l * self.a[6][0][1];
-            self.a[6][4][2] -= l * self.a[6][0][2];
-            self.a[6][4][3] -= l * self.a[6][0][3];
-            self.a[6][4][4] -= l * self.a[6][0][4];
-            self.a[6][4][5] -= l * self.a[6][0][5];
-            self.a[6][4][6] -= l * self.a[6][0][6];
-            self.a[6][4][7] -= l * self.a[6][0][7];
-        }
-        let l = self.a[6][5][0] * inv;
-        self.l[6][5][0] = l;
-        self.a[6][5][0] = 0.0;
-        if l != 0.0 {
-            self.a[6][5][1] -= l * self.a[6][0][1];
-            self.a[6][5][2] -= l * self.a[6][0][2];
-            self.a[6][5][3] -= l * self.a[6][0][3];
-            self.a[6][5][4] -= l * self.a[6][0][4];
-            self.a[6][5][5] -= l * self.a[6][0][5];
-            self.a[6][5][6] -= l * self.a[6][0][6];
-            self.a[6][5][7] -= l * self.a[6][0][7];
         }
         let mut p = 1;
         let mut best = self.a[6][1][1].abs();
@@ -1924,16 +1328,6 @@ impl KernelN10M5Weight {
             best = value;
             p = 3;
         }
-        let value = self.a[6][4][1].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[6][5][1].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 7,
@@ -1943,8 +1337,6 @@ impl KernelN10M5Weight {
         match p {
             2 => self.a[6].swap(2, 1),
             3 => self.a[6].swap(3, 1),
-            4 => self.a[6].swap(4, 1),
-            5 => self.a[6].swap(5, 1),
             _ => {}
         }
         let inv = 1.0 / self.a[6][1][1];
@@ -1970,28 +1362,6 @@ impl KernelN10M5Weight {
             self.a[6][3][5] -= l * self.a[6][1][5];
             self.a[6][3][6] -= l * self.a[6][1][6];
             self.a[6][3][7] -= l * self.a[6][1][7];
-        }
-        let l = self.a[6][4][1] * inv;
-        self.l[6][4][1] = l;
-        self.a[6][4][1] = 0.0;
-        if l != 0.0 {
-            self.a[6][4][2] -= l * self.a[6][1][2];
-            self.a[6][4][3] -= l * self.a[6][1][3];
-            self.a[6][4][4] -= l * self.a[6][1][4];
-            self.a[6][4][5] -= l * self.a[6][1][5];
-            self.a[6][4][6] -= l * self.a[6][1][6];
-            self.a[6][4][7] -= l * self.a[6][1][7];
-        }
-        let l = self.a[6][5][1] * inv;
-        self.l[6][5][1] = l;
-        self.a[6][5][1] = 0.0;
-        if l != 0.0 {
-            self.a[6][5][2] -= l * self.a[6][1][2];
-            self.a[6][5][3] -= l * self.a[6][1][3];
-            self.a[6][5][4] -= l * self.a[6][1][4];
-            self.a[6][5][5] -= l * self.a[6][1][5];
-            self.a[6][5][6] -= l * self.a[6][1][6];
-            self.a[6][5][7] -= l * self.a[6][1][7];
         }
         let mut p = 2;
         let mut best = self.a[6][2][2].abs();
@@ -2143,21 +1513,6 @@ impl KernelN10M5Weight {
             best = value;
             p = 2;
         }
-        let value = self.a[7][3][0].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[7][4][0].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[7][5][0].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 8,
@@ -2167,9 +1522,6 @@ impl KernelN10M5Weight {
         match p {
             1 => self.a[7].swap(1, 0),
             2 => self.a[7].swap(2, 0),
-            3 => self.a[7].swap(3, 0),
-            4 => self.a[7].swap(4, 0),
-            5 => self.a[7].swap(5, 0),
             _ => {}
         }
         let inv = 1.0 / self.a[7][0][0];
@@ -2182,9 +1534,7 @@ impl KernelN10M5Weight {
             self.a[7][1][2] -= l * self.a[7][0][2];
             self.a[7][1][3] -= l * self.a[7][0][3];
             self.a[7][1][4] -= l * self.a[7][0][4];
-            self.a[7][1][5] -= l * self.a[7][0][5];
             self.a[7][1][6] -= l * self.a[7][0][6];
-            self.a[7][1][7] -= l * self.a[7][0][7];
         }
         let l = self.a[7][2][0] * inv;
         self.l[7][2][0] = l;
@@ -2194,45 +1544,7 @@ impl KernelN10M5Weight {
             self.a[7][2][2] -= l * self.a[7][0][2];
             self.a[7][2][3] -= l * self.a[7][0][3];
             self.a[7][2][4] -= l * self.a[7][0][4];
-            self.a[7][2][5] -= l * self.a[7][0][5];
             self.a[7][2][6] -= l * self.a[7][0][6];
-            self.a[7][2][7] -= l * self.a[7][0][7];
-        }
-        let l = self.a[7][3][0] * inv;
-        self.l[7][3][0] = l;
-        self.a[7][3][0] = 0.0;
-        if l != 0.0 {
-            self.a[7][3][1] -= l * self.a[7][0][1];
-            self.a[7][3][2] -= l * self.a[7][0][2];
-            self.a[7][3][3] -= l * self.a[7][0][3];
-            self.a[7][3][4] -= l * self.a[7][0][4];
-            self.a[7][3][5] -= l * self.a[7][0][5];
-            self.a[7][3][6] -= l * self.a[7][0][6];
-            self.a[7][3][7] -= l * self.a[7][0][7];
-        }
-        let l = self.a[7][4][0] * inv;
-        self.l[7][4][0] = l;
-        self.a[7][4][0] = 0.0;
-        if l != 0.0 {
-            self.a[7][4][1] -= l * self.a[7][0][1];
-            self.a[7][4][2] -= l * self.a[7][0][2];
-            self.a[7][4][3] -= l * self.a[7][0][3];
-            self.a[7][4][4] -= l * self.a[7][0][4];
-            self.a[7][4][5] -= l * self.a[7][0][5];
-            self.a[7][4][6] -= l * self.a[7][0][6];
-            self.a[7][4][7] -= l * self.a[7][0][7];
-        }
-        let l = self.a[7][5][0] * inv;
-        self.l[7][5][0] = l;
-        self.a[7][5][0] = 0.0;
-        if l != 0.0 {
-            self.a[7][5][1] -= l * self.a[7][0][1];
-            self.a[7][5][2] -= l * self.a[7][0][2];
-            self.a[7][5][3] -= l * self.a[7][0][3];
-            self.a[7][5][4] -= l * self.a[7][0][4];
-            self.a[7][5][5] -= l * self.a[7][0][5];
-            self.a[7][5][6] -= l * self.a[7][0][6];
-            self.a[7][5][7] -= l * self.a[7][0][7];
         }
         let mut p = 1;
         let mut best = self.a[7][1][1].abs();
@@ -2246,16 +1558,6 @@ impl KernelN10M5Weight {
             best = value;
             p = 3;
         }
-        let value = self.a[7][4][1].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[7][5][1].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 8,
@@ -2265,8 +1567,6 @@ impl KernelN10M5Weight {
         match p {
             2 => self.a[7].swap(2, 1),
             3 => self.a[7].swap(3, 1),
-            4 => self.a[7].swap(4, 1),
-            5 => self.a[7].swap(5, 1),
             _ => {}
         }
         let inv = 1.0 / self.a[7][1][1];
@@ -2292,28 +1592,6 @@ impl KernelN10M5Weight {
             self.a[7][3][5] -= l * self.a[7][1][5];
             self.a[7][3][6] -= l * self.a[7][1][6];
             self.a[7][3][7] -= l * self.a[7][1][7];
-        }
-        let l = self.a[7][4][1] * inv;
-        self.l[7][4][1] = l;
-        self.a[7][4][1] = 0.0;
-        if l != 0.0 {
-            self.a[7][4][2] -= l * self.a[7][1][2];
-            self.a[7][4][3] -= l * self.a[7][1][3];
-            self.a[7][4][4] -= l * self.a[7][1][4];
-            self.a[7][4][5] -= l * self.a[7][1][5];
-            self.a[7][4][6] -= l * self.a[7][1][6];
-            self.a[7][4][7] -= l * self.a[7][1][7];
-        }
-        let l = self.a[7][5][1] * inv;
-        self.l[7][5][1] = l;
-        self.a[7][5][1] = 0.0;
-        if l != 0.0 {
-            self.a[7][5][2] -= l * self.a[7][1][2];
-            self.a[7][5][3] -= l * self.a[7][1][3];
-            self.a[7][5][4] -= l * self.a[7][1][4];
-            self.a[7][5][5] -= l * self.a[7][1][5];
-            self.a[7][5][6] -= l * self.a[7][1][6];
-            self.a[7][5][7] -= l * self.a[7][1][7];
         }
         let mut p = 2;
         let mut best = self.a[7][2][2].abs();
@@ -2465,21 +1743,6 @@ impl KernelN10M5Weight {
             best = value;
             p = 2;
         }
-        let value = self.a[8][3][0].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[8][4][0].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[8][5][0].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 9,
@@ -2489,9 +1752,6 @@ impl KernelN10M5Weight {
         match p {
             1 => self.a[8].swap(1, 0),
             2 => self.a[8].swap(2, 0),
-            3 => self.a[8].swap(3, 0),
-            4 => self.a[8].swap(4, 0),
-            5 => self.a[8].swap(5, 0),
             _ => {}
         }
         let inv = 1.0 / self.a[8][0][0];
@@ -2504,9 +1764,7 @@ impl KernelN10M5Weight {
             self.a[8][1][2] -= l * self.a[8][0][2];
             self.a[8][1][3] -= l * self.a[8][0][3];
             self.a[8][1][4] -= l * self.a[8][0][4];
-            self.a[8][1][5] -= l * self.a[8][0][5];
             self.a[8][1][6] -= l * self.a[8][0][6];
-            self.a[8][1][7] -= l * self.a[8][0][7];
         }
         let l = self.a[8][2][0] * inv;
         self.l[8][2][0] = l;
@@ -2516,45 +1774,7 @@ impl KernelN10M5Weight {
             self.a[8][2][2] -= l * self.a[8][0][2];
             self.a[8][2][3] -= l * self.a[8][0][3];
             self.a[8][2][4] -= l * self.a[8][0][4];
-            self.a[8][2][5] -= l * self.a[8][0][5];
             self.a[8][2][6] -= l * self.a[8][0][6];
-            self.a[8][2][7] -= l * self.a[8][0][7];
-        }
-        let l = self.a[8][3][0] * inv;
-        self.l[8][3][0] = l;
-        self.a[8][3][0] = 0.0;
-        if l != 0.0 {
-            self.a[8][3][1] -= l * self.a[8][0][1];
-            self.a[8][3][2] -= l * self.a[8][0][2];
-            self.a[8][3][3] -= l * self.a[8][0][3];
-            self.a[8][3][4] -= l * self.a[8][0][4];
-            self.a[8][3][5] -= l * self.a[8][0][5];
-            self.a[8][3][6] -= l * self.a[8][0][6];
-            self.a[8][3][7] -= l * self.a[8][0][7];
-        }
-        let l = self.a[8][4][0] * inv;
-        self.l[8][4][0] = l;
-        self.a[8][4][0] = 0.0;
-        if l != 0.0 {
-            self.a[8][4][1] -= l * self.a[8][0][1];
-            self.a[8][4][2] -= l * self.a[8][0][2];
-            self.a[8][4][3] -= l * self.a[8][0][3];
-            self.a[8][4][4] -= l * self.a[8][0][4];
-            self.a[8][4][5] -= l * self.a[8][0][5];
-            self.a[8][4][6] -= l * self.a[8][0][6];
-            self.a[8][4][7] -= l * self.a[8][0][7];
-        }
-        let l = self.a[8][5][0] * inv;
-        self.l[8][5][0] = l;
-        self.a[8][5][0] = 0.0;
-        if l != 0.0 {
-            self.a[8][5][1] -= l * self.a[8][0][1];
-            self.a[8][5][2] -= l * self.a[8][0][2];
-            self.a[8][5][3] -= l * self.a[8][0][3];
-            self.a[8][5][4] -= l * self.a[8][0][4];
-            self.a[8][5][5] -= l * self.a[8][0][5];
-            self.a[8][5][6] -= l * self.a[8][0][6];
-            self.a[8][5][7] -= l * self.a[8][0][7];
         }
         let mut p = 1;
         let mut best = self.a[8][1][1].abs();
@@ -2568,16 +1788,6 @@ impl KernelN10M5Weight {
             best = value;
             p = 3;
         }
-        let value = self.a[8][4][1].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[8][5][1].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 9,
@@ -2587,8 +1797,6 @@ impl KernelN10M5Weight {
         match p {
             2 => self.a[8].swap(2, 1),
             3 => self.a[8].swap(3, 1),
-            4 => self.a[8].swap(4, 1),
-            5 => self.a[8].swap(5, 1),
             _ => {}
         }
         let inv = 1.0 / self.a[8][1][1];
@@ -2614,28 +1822,6 @@ impl KernelN10M5Weight {
             self.a[8][3][5] -= l * self.a[8][1][5];
             self.a[8][3][6] -= l * self.a[8][1][6];
             self.a[8][3][7] -= l * self.a[8][1][7];
-        }
-        let l = self.a[8][4][1] * inv;
-        self.l[8][4][1] = l;
-        self.a[8][4][1] = 0.0;
-        if l != 0.0 {
-            self.a[8][4][2] -= l * self.a[8][1][2];
-            self.a[8][4][3] -= l * self.a[8][1][3];
-            self.a[8][4][4] -= l * self.a[8][1][4];
-            self.a[8][4][5] -= l * self.a[8][1][5];
-            self.a[8][4][6] -= l * self.a[8][1][6];
-            self.a[8][4][7] -= l * self.a[8][1][7];
-        }
-        let l = self.a[8][5][1] * inv;
-        self.l[8][5][1] = l;
-        self.a[8][5][1] = 0.0;
-        if l != 0.0 {
-            self.a[8][5][2] -= l * self.a[8][1][2];
-            self.a[8][5][3] -= l * self.a[8][1][3];
-            self.a[8][5][4] -= l * self.a[8][1][4];
-            self.a[8][5][5] -= l * self.a[8][1][5];
-            self.a[8][5][6] -= l * self.a[8][1][6];
-            self.a[8][5][7] -= l * self.a[8][1][7];
         }
         let mut p = 2;
         let mut best = self.a[8][2][2].abs();
@@ -2787,21 +1973,6 @@ impl KernelN10M5Weight {
             best = value;
             p = 2;
         }
-        let value = self.a[9][3][0].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[9][4][0].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[9][5][0].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 10,
@@ -2811,9 +1982,6 @@ impl KernelN10M5Weight {
         match p {
             1 => self.a[9].swap(1, 0),
             2 => self.a[9].swap(2, 0),
-            3 => self.a[9].swap(3, 0),
-            4 => self.a[9].swap(4, 0),
-            5 => self.a[9].swap(5, 0),
             _ => {}
         }
         let inv = 1.0 / self.a[9][0][0];
@@ -2826,7 +1994,6 @@ impl KernelN10M5Weight {
             self.a[9][1][2] -= l * self.a[9][0][2];
             self.a[9][1][3] -= l * self.a[9][0][3];
             self.a[9][1][4] -= l * self.a[9][0][4];
-            self.a[9][1][5] -= l * self.a[9][0][5];
         }
         let l = self.a[9][2][0] * inv;
         self.l[9][2][0] = l;
@@ -2836,37 +2003,6 @@ impl KernelN10M5Weight {
             self.a[9][2][2] -= l * self.a[9][0][2];
             self.a[9][2][3] -= l * self.a[9][0][3];
             self.a[9][2][4] -= l * self.a[9][0][4];
-            self.a[9][2][5] -= l * self.a[9][0][5];
-        }
-        let l = self.a[9][3][0] * inv;
-        self.l[9][3][0] = l;
-        self.a[9][3][0] = 0.0;
-        if l != 0.0 {
-            self.a[9][3][1] -= l * self.a[9][0][1];
-            self.a[9][3][2] -= l * self.a[9][0][2];
-            self.a[9][3][3] -= l * self.a[9][0][3];
-            self.a[9][3][4] -= l * self.a[9][0][4];
-            self.a[9][3][5] -= l * self.a[9][0][5];
-        }
-        let l = self.a[9][4][0] * inv;
-        self.l[9][4][0] = l;
-        self.a[9][4][0] = 0.0;
-        if l != 0.0 {
-            self.a[9][4][1] -= l * self.a[9][0][1];
-            self.a[9][4][2] -= l * self.a[9][0][2];
-            self.a[9][4][3] -= l * self.a[9][0][3];
-            self.a[9][4][4] -= l * self.a[9][0][4];
-            self.a[9][4][5] -= l * self.a[9][0][5];
-        }
-        let l = self.a[9][5][0] * inv;
-        self.l[9][5][0] = l;
-        self.a[9][5][0] = 0.0;
-        if l != 0.0 {
-            self.a[9][5][1] -= l * self.a[9][0][1];
-            self.a[9][5][2] -= l * self.a[9][0][2];
-            self.a[9][5][3] -= l * self.a[9][0][3];
-            self.a[9][5][4] -= l * self.a[9][0][4];
-            self.a[9][5][5] -= l * self.a[9][0][5];
         }
         let mut p = 1;
         let mut best = self.a[9][1][1].abs();
@@ -2880,16 +2016,6 @@ impl KernelN10M5Weight {
             best = value;
             p = 3;
         }
-        let value = self.a[9][4][1].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[9][5][1].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 10,
@@ -2899,8 +2025,6 @@ impl KernelN10M5Weight {
         match p {
             2 => self.a[9].swap(2, 1),
             3 => self.a[9].swap(3, 1),
-            4 => self.a[9].swap(4, 1),
-            5 => self.a[9].swap(5, 1),
             _ => {}
         }
         let inv = 1.0 / self.a[9][1][1];
@@ -2922,24 +2046,6 @@ impl KernelN10M5Weight {
             self.a[9][3][3] -= l * self.a[9][1][3];
             self.a[9][3][4] -= l * self.a[9][1][4];
             self.a[9][3][5] -= l * self.a[9][1][5];
-        }
-        let l = self.a[9][4][1] * inv;
-        self.l[9][4][1] = l;
-        self.a[9][4][1] = 0.0;
-        if l != 0.0 {
-            self.a[9][4][2] -= l * self.a[9][1][2];
-            self.a[9][4][3] -= l * self.a[9][1][3];
-            self.a[9][4][4] -= l * self.a[9][1][4];
-            self.a[9][4][5] -= l * self.a[9][1][5];
-        }
-        let l = self.a[9][5][1] * inv;
-        self.l[9][5][1] = l;
-        self.a[9][5][1] = 0.0;
-        if l != 0.0 {
-            self.a[9][5][2] -= l * self.a[9][1][2];
-            self.a[9][5][3] -= l * self.a[9][1][3];
-            self.a[9][5][4] -= l * self.a[9][1][4];
-            self.a[9][5][5] -= l * self.a[9][1][5];
         }
         let mut p = 2;
         let mut best = self.a[9][2][2].abs();
@@ -3250,23 +2356,13 @@ impl KernelN10M5Weight {
         let mut carried = [0.0f64; 2];
         let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
         match self.piv[0][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
             _ => {}
         }
         let bc = b[0];
-        b[1] -= self.l[0][1][0] * bc;
-        b[2] -= self.l[0][2][0] * bc;
-        b[3] -= self.l[0][3][0] * bc;
         match self.piv[0][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
             _ => {}
         }
         let bc = b[1];
-        b[2] -= self.l[0][2][1] * bc;
-        b[3] -= self.l[0][3][1] * bc;
         let y0 = [b[0], b[1]];
         carried[0] = b[2];
         carried[1] = b[3];
@@ -3274,29 +2370,19 @@ impl KernelN10M5Weight {
         match self.piv[1][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[1][1][0] * bc;
         b[2] -= self.l[1][2][0] * bc;
-        b[3] -= self.l[1][3][0] * bc;
-        b[4] -= self.l[1][4][0] * bc;
-        b[5] -= self.l[1][5][0] * bc;
         match self.piv[1][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[1][2][1] * bc;
         b[3] -= self.l[1][3][1] * bc;
-        b[4] -= self.l[1][4][1] * bc;
-        b[5] -= self.l[1][5][1] * bc;
         match self.piv[1][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -3322,29 +2408,19 @@ impl KernelN10M5Weight {
         match self.piv[2][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[2][1][0] * bc;
         b[2] -= self.l[2][2][0] * bc;
-        b[3] -= self.l[2][3][0] * bc;
-        b[4] -= self.l[2][4][0] * bc;
-        b[5] -= self.l[2][5][0] * bc;
         match self.piv[2][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[2][2][1] * bc;
         b[3] -= self.l[2][3][1] * bc;
-        b[4] -= self.l[2][4][1] * bc;
-        b[5] -= self.l[2][5][1] * bc;
         match self.piv[2][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -3377,29 +2453,19 @@ impl KernelN10M5Weight {
         match self.piv[3][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[3][1][0] * bc;
         b[2] -= self.l[3][2][0] * bc;
-        b[3] -= self.l[3][3][0] * bc;
-        b[4] -= self.l[3][4][0] * bc;
-        b[5] -= self.l[3][5][0] * bc;
         match self.piv[3][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[3][2][1] * bc;
         b[3] -= self.l[3][3][1] * bc;
-        b[4] -= self.l[3][4][1] * bc;
-        b[5] -= self.l[3][5][1] * bc;
         match self.piv[3][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -3432,29 +2498,19 @@ impl KernelN10M5Weight {
         match self.piv[4][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[4][1][0] * bc;
         b[2] -= self.l[4][2][0] * bc;
-        b[3] -= self.l[4][3][0] * bc;
-        b[4] -= self.l[4][4][0] * bc;
-        b[5] -= self.l[4][5][0] * bc;
         match self.piv[4][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[4][2][1] * bc;
         b[3] -= self.l[4][3][1] * bc;
-        b[4] -= self.l[4][4][1] * bc;
-        b[5] -= self.l[4][5][1] * bc;
         match self.piv[4][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -3487,29 +2543,19 @@ impl KernelN10M5Weight {
         match self.piv[5][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[5][1][0] * bc;
         b[2] -= self.l[5][2][0] * bc;
-        b[3] -= self.l[5][3][0] * bc;
-        b[4] -= self.l[5][4][0] * bc;
-        b[5] -= self.l[5][5][0] * bc;
         match self.piv[5][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[5][2][1] * bc;
         b[3] -= self.l[5][3][1] * bc;
-        b[4] -= self.l[5][4][1] * bc;
-        b[5] -= self.l[5][5][1] * bc;
         match self.piv[5][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -3542,29 +2588,19 @@ impl KernelN10M5Weight {
         match self.piv[6][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[6][1][0] * bc;
         b[2] -= self.l[6][2][0] * bc;
-        b[3] -= self.l[6][3][0] * bc;
-        b[4] -= self.l[6][4][0] * bc;
-        b[5] -= self.l[6][5][0] * bc;
         match self.piv[6][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[6][2][1] * bc;
         b[3] -= self.l[6][3][1] * bc;
-        b[4] -= self.l[6][4][1] * bc;
-        b[5] -= self.l[6][5][1] * bc;
         match self.piv[6][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -3597,29 +2633,19 @@ impl KernelN10M5Weight {
         match self.piv[7][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[7][1][0] * bc;
         b[2] -= self.l[7][2][0] * bc;
-        b[3] -= self.l[7][3][0] * bc;
-        b[4] -= self.l[7][4][0] * bc;
-        b[5] -= self.l[7][5][0] * bc;
         match self.piv[7][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[7][2][1] * bc;
         b[3] -= self.l[7][3][1] * bc;
-        b[4] -= self.l[7][4][1] * bc;
-        b[5] -= self.l[7][5][1] * bc;
         match self.piv[7][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -3652,29 +2678,19 @@ impl KernelN10M5Weight {
         match self.piv[8][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[8][1][0] * bc;
         b[2] -= self.l[8][2][0] * bc;
-        b[3] -= self.l[8][3][0] * bc;
-        b[4] -= self.l[8][4][0] * bc;
-        b[5] -= self.l[8][5][0] * bc;
         match self.piv[8][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[8][2][1] * bc;
         b[3] -= self.l[8][3][1] * bc;
-        b[4] -= self.l[8][4][1] * bc;
-        b[5] -= self.l[8][5][1] * bc;
         match self.piv[8][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -3707,29 +2723,19 @@ impl KernelN10M5Weight {
         match self.piv[9][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[9][1][0] * bc;
         b[2] -= self.l[9][2][0] * bc;
-        b[3] -= self.l[9][3][0] * bc;
-        b[4] -= self.l[9][4][0] * bc;
-        b[5] -= self.l[9][5][0] * bc;
         match self.piv[9][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[9][2][1] * bc;
         b[3] -= self.l[9][3][1] * bc;
-        b[4] -= self.l[9][4][1] * bc;
-        b[5] -= self.l[9][5][1] * bc;
         match self.piv[9][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -3790,7 +2796,6 @@ impl KernelN10M5Weight {
         s -= self.a[9][0][2] * u9[2];
         s -= self.a[9][0][3] * u9[3];
         s -= self.a[9][0][4] * u10[0];
-        s -= self.a[9][0][5] * u10[1];
         u9[0] = s * self.inv[9][0];
         let mut u8 = [0.0f64; 4];
         let mut s = y8[3];
@@ -3819,9 +2824,7 @@ impl KernelN10M5Weight {
         s -= self.a[8][0][2] * u8[2];
         s -= self.a[8][0][3] * u8[3];
         s -= self.a[8][0][4] * u9[0];
-        s -= self.a[8][0][5] * u9[1];
         s -= self.a[8][0][6] * u9[2];
-        s -= self.a[8][0][7] * u9[3];
         u8[0] = s * self.inv[8][0];
         let mut u7 = [0.0f64; 4];
         let mut s = y7[3];
@@ -3850,9 +2853,7 @@ impl KernelN10M5Weight {
         s -= self.a[7][0][2] * u7[2];
         s -= self.a[7][0][3] * u7[3];
         s -= self.a[7][0][4] * u8[0];
-        s -= self.a[7][0][5] * u8[1];
         s -= self.a[7][0][6] * u8[2];
-        s -= self.a[7][0][7] * u8[3];
         u7[0] = s * self.inv[7][0];
         let mut u6 = [0.0f64; 4];
         let mut s = y6[3];
@@ -3881,9 +2882,7 @@ impl KernelN10M5Weight {
         s -= self.a[6][0][2] * u6[2];
         s -= self.a[6][0][3] * u6[3];
         s -= self.a[6][0][4] * u7[0];
-        s -= self.a[6][0][5] * u7[1];
         s -= self.a[6][0][6] * u7[2];
-        s -= self.a[6][0][7] * u7[3];
         u6[0] = s * self.inv[6][0];
         let mut u5 = [0.0f64; 4];
         let mut s = y5[3];
@@ -3912,9 +2911,7 @@ impl KernelN10M5Weight {
         s -= self.a[5][0][2] * u5[2];
         s -= self.a[5][0][3] * u5[3];
         s -= self.a[5][0][4] * u6[0];
-        s -= self.a[5][0][5] * u6[1];
         s -= self.a[5][0][6] * u6[2];
-        s -= self.a[5][0][7] * u6[3];
         u5[0] = s * self.inv[5][0];
         let mut u4 = [0.0f64; 4];
         let mut s = y4[3];
@@ -3943,9 +2940,7 @@ impl KernelN10M5Weight {
         s -= self.a[4][0][2] * u4[2];
         s -= self.a[4][0][3] * u4[3];
         s -= self.a[4][0][4] * u5[0];
-        s -= self.a[4][0][5] * u5[1];
         s -= self.a[4][0][6] * u5[2];
-        s -= self.a[4][0][7] * u5[3];
         u4[0] = s * self.inv[4][0];
         let mut u3 = [0.0f64; 4];
         let mut s = y3[3];
@@ -3974,9 +2969,7 @@ impl KernelN10M5Weight {
         s -= self.a[3][0][2] * u3[2];
         s -= self.a[3][0][3] * u3[3];
         s -= self.a[3][0][4] * u4[0];
-        s -= self.a[3][0][5] * u4[1];
         s -= self.a[3][0][6] * u4[2];
-        s -= self.a[3][0][7] * u4[3];
         u3[0] = s * self.inv[3][0];
         let mut u2 = [0.0f64; 4];
         let mut s = y2[3];
@@ -4005,9 +2998,7 @@ impl KernelN10M5Weight {
         s -= self.a[2][0][2] * u2[2];
         s -= self.a[2][0][3] * u2[3];
         s -= self.a[2][0][4] * u3[0];
-        s -= self.a[2][0][5] * u3[1];
         s -= self.a[2][0][6] * u3[2];
-        s -= self.a[2][0][7] * u3[3];
         u2[0] = s * self.inv[2][0];
         let mut u1 = [0.0f64; 4];
         let mut s = y1[3];
@@ -4036,23 +3027,16 @@ impl KernelN10M5Weight {
         s -= self.a[1][0][2] * u1[2];
         s -= self.a[1][0][3] * u1[3];
         s -= self.a[1][0][4] * u2[0];
-        s -= self.a[1][0][5] * u2[1];
         s -= self.a[1][0][6] * u2[2];
-        s -= self.a[1][0][7] * u2[3];
         u1[0] = s * self.inv[1][0];
         let mut u0 = [0.0f64; 2];
         let mut s = y0[1];
-        s -= self.a[0][1][2] * u1[0];
         s -= self.a[0][1][3] * u1[1];
-        s -= self.a[0][1][4] * u1[2];
         s -= self.a[0][1][5] * u1[3];
         u0[1] = s * self.inv[0][1];
         let mut s = y0[0];
-        s -= self.a[0][0][1] * u0[1];
         s -= self.a[0][0][2] * u1[0];
-        s -= self.a[0][0][3] * u1[1];
         s -= self.a[0][0][4] * u1[2];
-        s -= self.a[0][0][5] * u1[3];
         u0[0] = s * self.inv[0][0];
         h[0] = u0[0];
         v[0] = u0[1];
@@ -4357,23 +3341,13 @@ impl KernelN10M5Weight {
         let mut carried = [0.0f64; 2];
         let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
         match self.piv[0][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
             _ => {}
         }
         let bc = b[0];
-        b[1] -= self.l[0][1][0] * bc;
-        b[2] -= self.l[0][2][0] * bc;
-        b[3] -= self.l[0][3][0] * bc;
         match self.piv[0][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
             _ => {}
         }
         let bc = b[1];
-        b[2] -= self.l[0][2][1] * bc;
-        b[3] -= self.l[0][3][1] * bc;
         let y0 = [b[0], b[1]];
         carried[0] = b[2];
         carried[1] = b[3];
@@ -4381,29 +3355,19 @@ impl KernelN10M5Weight {
         match self.piv[1][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[1][1][0] * bc;
         b[2] -= self.l[1][2][0] * bc;
-        b[3] -= self.l[1][3][0] * bc;
-        b[4] -= self.l[1][4][0] * bc;
-        b[5] -= self.l[1][5][0] * bc;
         match self.piv[1][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[1][2][1] * bc;
         b[3] -= self.l[1][3][1] * bc;
-        b[4] -= self.l[1][4][1] * bc;
-        b[5] -= self.l[1][5][1] * bc;
         match self.piv[1][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -4429,29 +3393,19 @@ impl KernelN10M5Weight {
         match self.piv[2][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[2][1][0] * bc;
         b[2] -= self.l[2][2][0] * bc;
-        b[3] -= self.l[2][3][0] * bc;
-        b[4] -= self.l[2][4][0] * bc;
-        b[5] -= self.l[2][5][0] * bc;
         match self.piv[2][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[2][2][1] * bc;
         b[3] -= self.l[2][3][1] * bc;
-        b[4] -= self.l[2][4][1] * bc;
-        b[5] -= self.l[2][5][1] * bc;
         match self.piv[2][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -4484,29 +3438,19 @@ impl KernelN10M5Weight {
         match self.piv[3][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[3][1][0] * bc;
         b[2] -= self.l[3][2][0] * bc;
-        b[3] -= self.l[3][3][0] * bc;
-        b[4] -= self.l[3][4][0] * bc;
-        b[5] -= self.l[3][5][0] * bc;
         match self.piv[3][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[3][2][1] * bc;
         b[3] -= self.l[3][3][1] * bc;
-        b[4] -= self.l[3][4][1] * bc;
-        b[5] -= self.l[3][5][1] * bc;
         match self.piv[3][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -4539,29 +3483,19 @@ impl KernelN10M5Weight {
         match self.piv[4][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[4][1][0] * bc;
         b[2] -= self.l[4][2][0] * bc;
-        b[3] -= self.l[4][3][0] * bc;
-        b[4] -= self.l[4][4][0] * bc;
-        b[5] -= self.l[4][5][0] * bc;
         match self.piv[4][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[4][2][1] * bc;
         b[3] -= self.l[4][3][1] * bc;
-        b[4] -= self.l[4][4][1] * bc;
-        b[5] -= self.l[4][5][1] * bc;
         match self.piv[4][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -4594,29 +3528,19 @@ impl KernelN10M5Weight {
         match self.piv[5][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[5][1][0] * bc;
         b[2] -= self.l[5][2][0] * bc;
-        b[3] -= self.l[5][3][0] * bc;
-        b[4] -= self.l[5][4][0] * bc;
-        b[5] -= self.l[5][5][0] * bc;
         match self.piv[5][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[5][2][1] * bc;
         b[3] -= self.l[5][3][1] * bc;
-        b[4] -= self.l[5][4][1] * bc;
-        b[5] -= self.l[5][5][1] * bc;
         match self.piv[5][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -4649,29 +3573,19 @@ impl KernelN10M5Weight {
         match self.piv[6][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[6][1][0] * bc;
         b[2] -= self.l[6][2][0] * bc;
-        b[3] -= self.l[6][3][0] * bc;
-        b[4] -= self.l[6][4][0] * bc;
-        b[5] -= self.l[6][5][0] * bc;
         match self.piv[6][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[6][2][1] * bc;
         b[3] -= self.l[6][3][1] * bc;
-        b[4] -= self.l[6][4][1] * bc;
-        b[5] -= self.l[6][5][1] * bc;
         match self.piv[6][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -4704,29 +3618,19 @@ impl KernelN10M5Weight {
         match self.piv[7][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[7][1][0] * bc;
         b[2] -= self.l[7][2][0] * bc;
-        b[3] -= self.l[7][3][0] * bc;
-        b[4] -= self.l[7][4][0] * bc;
-        b[5] -= self.l[7][5][0] * bc;
         match self.piv[7][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[7][2][1] * bc;
         b[3] -= self.l[7][3][1] * bc;
-        b[4] -= self.l[7][4][1] * bc;
-        b[5] -= self.l[7][5][1] * bc;
         match self.piv[7][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -4759,29 +3663,19 @@ impl KernelN10M5Weight {
         match self.piv[8][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[8][1][0] * bc;
         b[2] -= self.l[8][2][0] * bc;
-        b[3] -= self.l[8][3][0] * bc;
-        b[4] -= self.l[8][4][0] * bc;
-        b[5] -= self.l[8][5][0] * bc;
         match self.piv[8][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[8][2][1] * bc;
         b[3] -= self.l[8][3][1] * bc;
-        b[4] -= self.l[8][4][1] * bc;
-        b[5] -= self.l[8][5][1] * bc;
         match self.piv[8][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -4814,29 +3708,19 @@ impl KernelN10M5Weight {
         match self.piv[9][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[9][1][0] * bc;
         b[2] -= self.l[9][2][0] * bc;
-        b[3] -= self.l[9][3][0] * bc;
-        b[4] -= self.l[9][4][0] * bc;
-        b[5] -= self.l[9][5][0] * bc;
         match self.piv[9][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[9][2][1] * bc;
         b[3] -= self.l[9][3][1] * bc;
-        b[4] -= self.l[9][4][1] * bc;
-        b[5] -= self.l[9][5][1] * bc;
         match self.piv[9][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -4897,7 +3781,6 @@ impl KernelN10M5Weight {
         s -= self.a[9][0][2] * u9[2];
         s -= self.a[9][0][3] * u9[3];
         s -= self.a[9][0][4] * u10[0];
-        s -= self.a[9][0][5] * u10[1];
         u9[0] = s * self.inv[9][0];
         let mut u8 = [0.0f64; 4];
         let mut s = y8[3];
@@ -4926,9 +3809,7 @@ impl KernelN10M5Weight {
         s -= self.a[8][0][2] * u8[2];
         s -= self.a[8][0][3] * u8[3];
         s -= self.a[8][0][4] * u9[0];
-        s -= self.a[8][0][5] * u9[1];
         s -= self.a[8][0][6] * u9[2];
-        s -= self.a[8][0][7] * u9[3];
         u8[0] = s * self.inv[8][0];
         let mut u7 = [0.0f64; 4];
         let mut s = y7[3];
@@ -4957,9 +3838,7 @@ impl KernelN10M5Weight {
         s -= self.a[7][0][2] * u7[2];
         s -= self.a[7][0][3] * u7[3];
         s -= self.a[7][0][4] * u8[0];
-        s -= self.a[7][0][5] * u8[1];
         s -= self.a[7][0][6] * u8[2];
-        s -= self.a[7][0][7] * u8[3];
         u7[0] = s * self.inv[7][0];
         let mut u6 = [0.0f64; 4];
         let mut s = y6[3];
@@ -4988,9 +3867,7 @@ impl KernelN10M5Weight {
         s -= self.a[6][0][2] * u6[2];
         s -= self.a[6][0][3] * u6[3];
         s -= self.a[6][0][4] * u7[0];
-        s -= self.a[6][0][5] * u7[1];
         s -= self.a[6][0][6] * u7[2];
-        s -= self.a[6][0][7] * u7[3];
         u6[0] = s * self.inv[6][0];
         let mut u5 = [0.0f64; 4];
         let mut s = y5[3];
@@ -5019,9 +3896,7 @@ impl KernelN10M5Weight {
         s -= self.a[5][0][2] * u5[2];
         s -= self.a[5][0][3] * u5[3];
         s -= self.a[5][0][4] * u6[0];
-        s -= self.a[5][0][5] * u6[1];
         s -= self.a[5][0][6] * u6[2];
-        s -= self.a[5][0][7] * u6[3];
         u5[0] = s * self.inv[5][0];
         let mut u4 = [0.0f64; 4];
         let mut s = y4[3];
@@ -5050,9 +3925,7 @@ impl KernelN10M5Weight {
         s -= self.a[4][0][2] * u4[2];
         s -= self.a[4][0][3] * u4[3];
         s -= self.a[4][0][4] * u5[0];
-        s -= self.a[4][0][5] * u5[1];
         s -= self.a[4][0][6] * u5[2];
-        s -= self.a[4][0][7] * u5[3];
         u4[0] = s * self.inv[4][0];
         let mut u3 = [0.0f64; 4];
         let mut s = y3[3];
@@ -5081,9 +3954,7 @@ impl KernelN10M5Weight {
         s -= self.a[3][0][2] * u3[2];
         s -= self.a[3][0][3] * u3[3];
         s -= self.a[3][0][4] * u4[0];
-        s -= self.a[3][0][5] * u4[1];
         s -= self.a[3][0][6] * u4[2];
-        s -= self.a[3][0][7] * u4[3];
         u3[0] = s * self.inv[3][0];
         let mut u2 = [0.0f64; 4];
         let mut s = y2[3];
@@ -5112,9 +3983,7 @@ impl KernelN10M5Weight {
         s -= self.a[2][0][2] * u2[2];
         s -= self.a[2][0][3] * u2[3];
         s -= self.a[2][0][4] * u3[0];
-        s -= self.a[2][0][5] * u3[1];
         s -= self.a[2][0][6] * u3[2];
-        s -= self.a[2][0][7] * u3[3];
         u2[0] = s * self.inv[2][0];
         let mut u1 = [0.0f64; 4];
         let mut s = y1[3];
@@ -5143,23 +4012,16 @@ impl KernelN10M5Weight {
         s -= self.a[1][0][2] * u1[2];
         s -= self.a[1][0][3] * u1[3];
         s -= self.a[1][0][4] * u2[0];
-        s -= self.a[1][0][5] * u2[1];
         s -= self.a[1][0][6] * u2[2];
-        s -= self.a[1][0][7] * u2[3];
         u1[0] = s * self.inv[1][0];
         let mut u0 = [0.0f64; 2];
         let mut s = y0[1];
-        s -= self.a[0][1][2] * u1[0];
         s -= self.a[0][1][3] * u1[1];
-        s -= self.a[0][1][4] * u1[2];
         s -= self.a[0][1][5] * u1[3];
         u0[1] = s * self.inv[0][1];
         let mut s = y0[0];
-        s -= self.a[0][0][1] * u0[1];
         s -= self.a[0][0][2] * u1[0];
-        s -= self.a[0][0][3] * u1[1];
         s -= self.a[0][0][4] * u1[2];
-        s -= self.a[0][0][5] * u1[3];
         u0[0] = s * self.inv[0][0];
         h[1] = u0[0];
         v[1] = u0[1];
@@ -5484,23 +4346,13 @@ impl KernelN10M5Weight {
         let mut carried = [0.0f64; 2];
         let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
         match self.piv[0][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
             _ => {}
         }
         let bc = b[0];
-        b[1] -= self.l[0][1][0] * bc;
-        b[2] -= self.l[0][2][0] * bc;
-        b[3] -= self.l[0][3][0] * bc;
         match self.piv[0][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
             _ => {}
         }
         let bc = b[1];
-        b[2] -= self.l[0][2][1] * bc;
-        b[3] -= self.l[0][3][1] * bc;
         let y0 = [b[0], b[1]];
         carried[0] = b[2];
         carried[1] = b[3];
@@ -5508,29 +4360,19 @@ impl KernelN10M5Weight {
         match self.piv[1][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[1][1][0] * bc;
         b[2] -= self.l[1][2][0] * bc;
-        b[3] -= self.l[1][3][0] * bc;
-        b[4] -= self.l[1][4][0] * bc;
-        b[5] -= self.l[1][5][0] * bc;
         match self.piv[1][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[1][2][1] * bc;
         b[3] -= self.l[1][3][1] * bc;
-        b[4] -= self.l[1][4][1] * bc;
-        b[5] -= self.l[1][5][1] * bc;
         match self.piv[1][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -5556,29 +4398,19 @@ impl KernelN10M5Weight {
         match self.piv[2][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[2][1][0] * bc;
         b[2] -= self.l[2][2][0] * bc;
-        b[3] -= self.l[2][3][0] * bc;
-        b[4] -= self.l[2][4][0] * bc;
-        b[5] -= self.l[2][5][0] * bc;
         match self.piv[2][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[2][2][1] * bc;
         b[3] -= self.l[2][3][1] * bc;
-        b[4] -= self.l[2][4][1] * bc;
-        b[5] -= self.l[2][5][1] * bc;
         match self.piv[2][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -5611,29 +4443,19 @@ impl KernelN10M5Weight {
         match self.piv[3][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[3][1][0] * bc;
         b[2] -= self.l[3][2][0] * bc;
-        b[3] -= self.l[3][3][0] * bc;
-        b[4] -= self.l[3][4][0] * bc;
-        b[5] -= self.l[3][5][0] * bc;
         match self.piv[3][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[3][2][1] * bc;
         b[3] -= self.l[3][3][1] * bc;
-        b[4] -= self.l[3][4][1] * bc;
-        b[5] -= self.l[3][5][1] * bc;
         match self.piv[3][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -5666,29 +4488,19 @@ impl KernelN10M5Weight {
         match self.piv[4][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[4][1][0] * bc;
         b[2] -= self.l[4][2][0] * bc;
-        b[3] -= self.l[4][3][0] * bc;
-        b[4] -= self.l[4][4][0] * bc;
-        b[5] -= self.l[4][5][0] * bc;
         match self.piv[4][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[4][2][1] * bc;
         b[3] -= self.l[4][3][1] * bc;
-        b[4] -= self.l[4][4][1] * bc;
-        b[5] -= self.l[4][5][1] * bc;
         match self.piv[4][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -5721,29 +4533,19 @@ impl KernelN10M5Weight {
         match self.piv[5][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[5][1][0] * bc;
         b[2] -= self.l[5][2][0] * bc;
-        b[3] -= self.l[5][3][0] * bc;
-        b[4] -= self.l[5][4][0] * bc;
-        b[5] -= self.l[5][5][0] * bc;
         match self.piv[5][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[5][2][1] * bc;
         b[3] -= self.l[5][3][1] * bc;
-        b[4] -= self.l[5][4][1] * bc;
-        b[5] -= self.l[5][5][1] * bc;
         match self.piv[5][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -5776,29 +4578,19 @@ impl KernelN10M5Weight {
         match self.piv[6][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[6][1][0] * bc;
         b[2] -= self.l[6][2][0] * bc;
-        b[3] -= self.l[6][3][0] * bc;
-        b[4] -= self.l[6][4][0] * bc;
-        b[5] -= self.l[6][5][0] * bc;
         match self.piv[6][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[6][2][1] * bc;
         b[3] -= self.l[6][3][1] * bc;
-        b[4] -= self.l[6][4][1] * bc;
-        b[5] -= self.l[6][5][1] * bc;
         match self.piv[6][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -5831,29 +4623,19 @@ impl KernelN10M5Weight {
         match self.piv[7][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[7][1][0] * bc;
         b[2] -= self.l[7][2][0] * bc;
-        b[3] -= self.l[7][3][0] * bc;
-        b[4] -= self.l[7][4][0] * bc;
-        b[5] -= self.l[7][5][0] * bc;
         match self.piv[7][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[7][2][1] * bc;
         b[3] -= self.l[7][3][1] * bc;
-        b[4] -= self.l[7][4][1] * bc;
-        b[5] -= self.l[7][5][1] * bc;
         match self.piv[7][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -5886,29 +4668,19 @@ impl KernelN10M5Weight {
         match self.piv[8][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[8][1][0] * bc;
         b[2] -= self.l[8][2][0] * bc;
-        b[3] -= self.l[8][3][0] * bc;
-        b[4] -= self.l[8][4][0] * bc;
-        b[5] -= self.l[8][5][0] * bc;
         match self.piv[8][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[8][2][1] * bc;
         b[3] -= self.l[8][3][1] * bc;
-        b[4] -= self.l[8][4][1] * bc;
-        b[5] -= self.l[8][5][1] * bc;
         match self.piv[8][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -5941,29 +4713,19 @@ impl KernelN10M5Weight {
         match self.piv[9][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[9][1][0] * bc;
         b[2] -= self.l[9][2][0] * bc;
-        b[3] -= self.l[9][3][0] * bc;
-        b[4] -= self.l[9][4][0] * bc;
-        b[5] -= self.l[9][5][0] * bc;
         match self.piv[9][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[9][2][1] * bc;
         b[3] -= self.l[9][3][1] * bc;
-        b[4] -= self.l[9][4][1] * bc;
-        b[5] -= self.l[9][5][1] * bc;
         match self.piv[9][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -6024,7 +4786,6 @@ impl KernelN10M5Weight {
         s -= self.a[9][0][2] * u9[2];
         s -= self.a[9][0][3] * u9[3];
         s -= self.a[9][0][4] * u10[0];
-        s -= self.a[9][0][5] * u10[1];
         u9[0] = s * self.inv[9][0];
         let mut u8 = [0.0f64; 4];
         let mut s = y8[3];
@@ -6053,9 +4814,7 @@ impl KernelN10M5Weight {
         s -= self.a[8][0][2] * u8[2];
         s -= self.a[8][0][3] * u8[3];
         s -= self.a[8][0][4] * u9[0];
-        s -= self.a[8][0][5] * u9[1];
         s -= self.a[8][0][6] * u9[2];
-        s -= self.a[8][0][7] * u9[3];
         u8[0] = s * self.inv[8][0];
         let mut u7 = [0.0f64; 4];
         let mut s = y7[3];
@@ -6084,9 +4843,7 @@ impl KernelN10M5Weight {
         s -= self.a[7][0][2] * u7[2];
         s -= self.a[7][0][3] * u7[3];
         s -= self.a[7][0][4] * u8[0];
-        s -= self.a[7][0][5] * u8[1];
         s -= self.a[7][0][6] * u8[2];
-        s -= self.a[7][0][7] * u8[3];
         u7[0] = s * self.inv[7][0];
         let mut u6 = [0.0f64; 4];
         let mut s = y6[3];
@@ -6115,9 +4872,7 @@ impl KernelN10M5Weight {
         s -= self.a[6][0][2] * u6[2];
         s -= self.a[6][0][3] * u6[3];
         s -= self.a[6][0][4] * u7[0];
-        s -= self.a[6][0][5] * u7[1];
         s -= self.a[6][0][6] * u7[2];
-        s -= self.a[6][0][7] * u7[3];
         u6[0] = s * self.inv[6][0];
         let mut u5 = [0.0f64; 4];
         let mut s = y5[3];
@@ -6146,9 +4901,7 @@ impl KernelN10M5Weight {
         s -= self.a[5][0][2] * u5[2];
         s -= self.a[5][0][3] * u5[3];
         s -= self.a[5][0][4] * u6[0];
-        s -= self.a[5][0][5] * u6[1];
         s -= self.a[5][0][6] * u6[2];
-        s -= self.a[5][0][7] * u6[3];
         u5[0] = s * self.inv[5][0];
         let mut u4 = [0.0f64; 4];
         let mut s = y4[3];
@@ -6177,9 +4930,7 @@ impl KernelN10M5Weight {
         s -= self.a[4][0][2] * u4[2];
         s -= self.a[4][0][3] * u4[3];
         s -= self.a[4][0][4] * u5[0];
-        s -= self.a[4][0][5] * u5[1];
         s -= self.a[4][0][6] * u5[2];
-        s -= self.a[4][0][7] * u5[3];
         u4[0] = s * self.inv[4][0];
         let mut u3 = [0.0f64; 4];
         let mut s = y3[3];
@@ -6208,9 +4959,7 @@ impl KernelN10M5Weight {
         s -= self.a[3][0][2] * u3[2];
         s -= self.a[3][0][3] * u3[3];
         s -= self.a[3][0][4] * u4[0];
-        s -= self.a[3][0][5] * u4[1];
         s -= self.a[3][0][6] * u4[2];
-        s -= self.a[3][0][7] * u4[3];
         u3[0] = s * self.inv[3][0];
         let mut u2 = [0.0f64; 4];
         let mut s = y2[3];
@@ -6239,9 +4988,7 @@ impl KernelN10M5Weight {
         s -= self.a[2][0][2] * u2[2];
         s -= self.a[2][0][3] * u2[3];
         s -= self.a[2][0][4] * u3[0];
-        s -= self.a[2][0][5] * u3[1];
         s -= self.a[2][0][6] * u3[2];
-        s -= self.a[2][0][7] * u3[3];
         u2[0] = s * self.inv[2][0];
         let mut u1 = [0.0f64; 4];
         let mut s = y1[3];
@@ -6270,23 +5017,16 @@ impl KernelN10M5Weight {
         s -= self.a[1][0][2] * u1[2];
         s -= self.a[1][0][3] * u1[3];
         s -= self.a[1][0][4] * u2[0];
-        s -= self.a[1][0][5] * u2[1];
         s -= self.a[1][0][6] * u2[2];
-        s -= self.a[1][0][7] * u2[3];
         u1[0] = s * self.inv[1][0];
         let mut u0 = [0.0f64; 2];
         let mut s = y0[1];
-        s -= self.a[0][1][2] * u1[0];
         s -= self.a[0][1][3] * u1[1];
-        s -= self.a[0][1][4] * u1[2];
         s -= self.a[0][1][5] * u1[3];
         u0[1] = s * self.inv[0][1];
         let mut s = y0[0];
-        s -= self.a[0][0][1] * u0[1];
         s -= self.a[0][0][2] * u1[0];
-        s -= self.a[0][0][3] * u1[1];
         s -= self.a[0][0][4] * u1[2];
-        s -= self.a[0][0][5] * u1[3];
         u0[0] = s * self.inv[0][0];
         h[2] = u0[0];
         v[2] = u0[1];
@@ -6631,23 +5371,13 @@ impl KernelN10M5Weight {
         let mut carried = [0.0f64; 2];
         let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
         match self.piv[0][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
             _ => {}
         }
         let bc = b[0];
-        b[1] -= self.l[0][1][0] * bc;
-        b[2] -= self.l[0][2][0] * bc;
-        b[3] -= self.l[0][3][0] * bc;
         match self.piv[0][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
             _ => {}
         }
         let bc = b[1];
-        b[2] -= self.l[0][2][1] * bc;
-        b[3] -= self.l[0][3][1] * bc;
         let y0 = [b[0], b[1]];
         carried[0] = b[2];
         carried[1] = b[3];
@@ -6655,29 +5385,19 @@ impl KernelN10M5Weight {
         match self.piv[1][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[1][1][0] * bc;
         b[2] -= self.l[1][2][0] * bc;
-        b[3] -= self.l[1][3][0] * bc;
-        b[4] -= self.l[1][4][0] * bc;
-        b[5] -= self.l[1][5][0] * bc;
         match self.piv[1][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[1][2][1] * bc;
         b[3] -= self.l[1][3][1] * bc;
-        b[4] -= self.l[1][4][1] * bc;
-        b[5] -= self.l[1][5][1] * bc;
         match self.piv[1][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -6703,29 +5423,19 @@ impl KernelN10M5Weight {
         match self.piv[2][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[2][1][0] * bc;
         b[2] -= self.l[2][2][0] * bc;
-        b[3] -= self.l[2][3][0] * bc;
-        b[4] -= self.l[2][4][0] * bc;
-        b[5] -= self.l[2][5][0] * bc;
         match self.piv[2][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[2][2][1] * bc;
         b[3] -= self.l[2][3][1] * bc;
-        b[4] -= self.l[2][4][1] * bc;
-        b[5] -= self.l[2][5][1] * bc;
         match self.piv[2][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -6758,29 +5468,19 @@ impl KernelN10M5Weight {
         match self.piv[3][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[3][1][0] * bc;
         b[2] -= self.l[3][2][0] * bc;
-        b[3] -= self.l[3][3][0] * bc;
-        b[4] -= self.l[3][4][0] * bc;
-        b[5] -= self.l[3][5][0] * bc;
         match self.piv[3][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[3][2][1] * bc;
         b[3] -= self.l[3][3][1] * bc;
-        b[4] -= self.l[3][4][1] * bc;
-        b[5] -= self.l[3][5][1] * bc;
         match self.piv[3][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -6813,29 +5513,19 @@ impl KernelN10M5Weight {
         match self.piv[4][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[4][1][0] * bc;
         b[2] -= self.l[4][2][0] * bc;
-        b[3] -= self.l[4][3][0] * bc;
-        b[4] -= self.l[4][4][0] * bc;
-        b[5] -= self.l[4][5][0] * bc;
         match self.piv[4][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[4][2][1] * bc;
         b[3] -= self.l[4][3][1] * bc;
-        b[4] -= self.l[4][4][1] * bc;
-        b[5] -= self.l[4][5][1] * bc;
         match self.piv[4][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -6868,29 +5558,19 @@ impl KernelN10M5Weight {
         match self.piv[5][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[5][1][0] * bc;
         b[2] -= self.l[5][2][0] * bc;
-        b[3] -= self.l[5][3][0] * bc;
-        b[4] -= self.l[5][4][0] * bc;
-        b[5] -= self.l[5][5][0] * bc;
         match self.piv[5][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[5][2][1] * bc;
         b[3] -= self.l[5][3][1] * bc;
-        b[4] -= self.l[5][4][1] * bc;
-        b[5] -= self.l[5][5][1] * bc;
         match self.piv[5][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -6923,29 +5603,19 @@ impl KernelN10M5Weight {
         match self.piv[6][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[6][1][0] * bc;
         b[2] -= self.l[6][2][0] * bc;
-        b[3] -= self.l[6][3][0] * bc;
-        b[4] -= self.l[6][4][0] * bc;
-        b[5] -= self.l[6][5][0] * bc;
         match self.piv[6][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[6][2][1] * bc;
         b[3] -= self.l[6][3][1] * bc;
-        b[4] -= self.l[6][4][1] * bc;
-        b[5] -= self.l[6][5][1] * bc;
         match self.piv[6][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -6978,29 +5648,19 @@ impl KernelN10M5Weight {
         match self.piv[7][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[7][1][0] * bc;
         b[2] -= self.l[7][2][0] * bc;
-        b[3] -= self.l[7][3][0] * bc;
-        b[4] -= self.l[7][4][0] * bc;
-        b[5] -= self.l[7][5][0] * bc;
         match self.piv[7][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[7][2][1] * bc;
         b[3] -= self.l[7][3][1] * bc;
-        b[4] -= self.l[7][4][1] * bc;
-        b[5] -= self.l[7][5][1] * bc;
         match self.piv[7][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -7033,29 +5693,19 @@ impl KernelN10M5Weight {
         match self.piv[8][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[8][1][0] * bc;
         b[2] -= self.l[8][2][0] * bc;
-        b[3] -= self.l[8][3][0] * bc;
-        b[4] -= self.l[8][4][0] * bc;
-        b[5] -= self.l[8][5][0] * bc;
         match self.piv[8][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[8][2][1] * bc;
         b[3] -= self.l[8][3][1] * bc;
-        b[4] -= self.l[8][4][1] * bc;
-        b[5] -= self.l[8][5][1] * bc;
         match self.piv[8][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -7088,29 +5738,19 @@ impl KernelN10M5Weight {
         match self.piv[9][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[9][1][0] * bc;
         b[2] -= self.l[9][2][0] * bc;
-        b[3] -= self.l[9][3][0] * bc;
-        b[4] -= self.l[9][4][0] * bc;
-        b[5] -= self.l[9][5][0] * bc;
         match self.piv[9][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[9][2][1] * bc;
         b[3] -= self.l[9][3][1] * bc;
-        b[4] -= self.l[9][4][1] * bc;
-        b[5] -= self.l[9][5][1] * bc;
         match self.piv[9][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -7171,7 +5811,6 @@ impl KernelN10M5Weight {
         s -= self.a[9][0][2] * u9[2];
         s -= self.a[9][0][3] * u9[3];
         s -= self.a[9][0][4] * u10[0];
-        s -= self.a[9][0][5] * u10[1];
         u9[0] = s * self.inv[9][0];
         let mut u8 = [0.0f64; 4];
         let mut s = y8[3];
@@ -7200,9 +5839,7 @@ impl KernelN10M5Weight {
         s -= self.a[8][0][2] * u8[2];
         s -= self.a[8][0][3] * u8[3];
         s -= self.a[8][0][4] * u9[0];
-        s -= self.a[8][0][5] * u9[1];
         s -= self.a[8][0][6] * u9[2];
-        s -= self.a[8][0][7] * u9[3];
         u8[0] = s * self.inv[8][0];
         let mut u7 = [0.0f64; 4];
         let mut s = y7[3];
@@ -7231,9 +5868,7 @@ impl KernelN10M5Weight {
         s -= self.a[7][0][2] * u7[2];
         s -= self.a[7][0][3] * u7[3];
         s -= self.a[7][0][4] * u8[0];
-        s -= self.a[7][0][5] * u8[1];
         s -= self.a[7][0][6] * u8[2];
-        s -= self.a[7][0][7] * u8[3];
         u7[0] = s * self.inv[7][0];
         let mut u6 = [0.0f64; 4];
         let mut s = y6[3];
@@ -7262,9 +5897,7 @@ impl KernelN10M5Weight {
         s -= self.a[6][0][2] * u6[2];
         s -= self.a[6][0][3] * u6[3];
         s -= self.a[6][0][4] * u7[0];
-        s -= self.a[6][0][5] * u7[1];
         s -= self.a[6][0][6] * u7[2];
-        s -= self.a[6][0][7] * u7[3];
         u6[0] = s * self.inv[6][0];
         let mut u5 = [0.0f64; 4];
         let mut s = y5[3];
@@ -7293,9 +5926,7 @@ impl KernelN10M5Weight {
         s -= self.a[5][0][2] * u5[2];
         s -= self.a[5][0][3] * u5[3];
         s -= self.a[5][0][4] * u6[0];
-        s -= self.a[5][0][5] * u6[1];
         s -= self.a[5][0][6] * u6[2];
-        s -= self.a[5][0][7] * u6[3];
         u5[0] = s * self.inv[5][0];
         let mut u4 = [0.0f64; 4];
         let mut s = y4[3];
@@ -7324,9 +5955,7 @@ impl KernelN10M5Weight {
         s -= self.a[4][0][2] * u4[2];
         s -= self.a[4][0][3] * u4[3];
         s -= self.a[4][0][4] * u5[0];
-        s -= self.a[4][0][5] * u5[1];
         s -= self.a[4][0][6] * u5[2];
-        s -= self.a[4][0][7] * u5[3];
         u4[0] = s * self.inv[4][0];
         let mut u3 = [0.0f64; 4];
         let mut s = y3[3];
@@ -7355,9 +5984,7 @@ impl KernelN10M5Weight {
         s -= self.a[3][0][2] * u3[2];
         s -= self.a[3][0][3] * u3[3];
         s -= self.a[3][0][4] * u4[0];
-        s -= self.a[3][0][5] * u4[1];
         s -= self.a[3][0][6] * u4[2];
-        s -= self.a[3][0][7] * u4[3];
         u3[0] = s * self.inv[3][0];
         let mut u2 = [0.0f64; 4];
         let mut s = y2[3];
@@ -7386,9 +6013,7 @@ impl KernelN10M5Weight {
         s -= self.a[2][0][2] * u2[2];
         s -= self.a[2][0][3] * u2[3];
         s -= self.a[2][0][4] * u3[0];
-        s -= self.a[2][0][5] * u3[1];
         s -= self.a[2][0][6] * u3[2];
-        s -= self.a[2][0][7] * u3[3];
         u2[0] = s * self.inv[2][0];
         let mut u1 = [0.0f64; 4];
         let mut s = y1[3];
@@ -7417,23 +6042,16 @@ impl KernelN10M5Weight {
         s -= self.a[1][0][2] * u1[2];
         s -= self.a[1][0][3] * u1[3];
         s -= self.a[1][0][4] * u2[0];
-        s -= self.a[1][0][5] * u2[1];
         s -= self.a[1][0][6] * u2[2];
-        s -= self.a[1][0][7] * u2[3];
         u1[0] = s * self.inv[1][0];
         let mut u0 = [0.0f64; 2];
         let mut s = y0[1];
-        s -= self.a[0][1][2] * u1[0];
         s -= self.a[0][1][3] * u1[1];
-        s -= self.a[0][1][4] * u1[2];
         s -= self.a[0][1][5] * u1[3];
         u0[1] = s * self.inv[0][1];
         let mut s = y0[0];
-        s -= self.a[0][0][1] * u0[1];
         s -= self.a[0][0][2] * u1[0];
-        s -= self.a[0][0][3] * u1[1];
         s -= self.a[0][0][4] * u1[2];
-        s -= self.a[0][0][5] * u1[3];
         u0[0] = s * self.inv[0][0];
         h[3] = u0[0];
         v[3] = u0[1];
@@ -7798,23 +6416,13 @@ impl KernelN10M5Weight {
         let mut carried = [0.0f64; 2];
         let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
         match self.piv[0][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
             _ => {}
         }
         let bc = b[0];
-        b[1] -= self.l[0][1][0] * bc;
-        b[2] -= self.l[0][2][0] * bc;
-        b[3] -= self.l[0][3][0] * bc;
         match self.piv[0][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
             _ => {}
         }
         let bc = b[1];
-        b[2] -= self.l[0][2][1] * bc;
-        b[3] -= self.l[0][3][1] * bc;
         let y0 = [b[0], b[1]];
         carried[0] = b[2];
         carried[1] = b[3];
@@ -7822,29 +6430,19 @@ impl KernelN10M5Weight {
         match self.piv[1][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[1][1][0] * bc;
         b[2] -= self.l[1][2][0] * bc;
-        b[3] -= self.l[1][3][0] * bc;
-        b[4] -= self.l[1][4][0] * bc;
-        b[5] -= self.l[1][5][0] * bc;
         match self.piv[1][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[1][2][1] * bc;
         b[3] -= self.l[1][3][1] * bc;
-        b[4] -= self.l[1][4][1] * bc;
-        b[5] -= self.l[1][5][1] * bc;
         match self.piv[1][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -7870,29 +6468,19 @@ impl KernelN10M5Weight {
         match self.piv[2][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[2][1][0] * bc;
         b[2] -= self.l[2][2][0] * bc;
-        b[3] -= self.l[2][3][0] * bc;
-        b[4] -= self.l[2][4][0] * bc;
-        b[5] -= self.l[2][5][0] * bc;
         match self.piv[2][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[2][2][1] * bc;
         b[3] -= self.l[2][3][1] * bc;
-        b[4] -= self.l[2][4][1] * bc;
-        b[5] -= self.l[2][5][1] * bc;
         match self.piv[2][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -7925,29 +6513,19 @@ impl KernelN10M5Weight {
         match self.piv[3][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[3][1][0] * bc;
         b[2] -= self.l[3][2][0] * bc;
-        b[3] -= self.l[3][3][0] * bc;
-        b[4] -= self.l[3][4][0] * bc;
-        b[5] -= self.l[3][5][0] * bc;
         match self.piv[3][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[3][2][1] * bc;
         b[3] -= self.l[3][3][1] * bc;
-        b[4] -= self.l[3][4][1] * bc;
-        b[5] -= self.l[3][5][1] * bc;
         match self.piv[3][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -7980,29 +6558,19 @@ impl KernelN10M5Weight {
         match self.piv[4][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[4][1][0] * bc;
         b[2] -= self.l[4][2][0] * bc;
-        b[3] -= self.l[4][3][0] * bc;
-        b[4] -= self.l[4][4][0] * bc;
-        b[5] -= self.l[4][5][0] * bc;
         match self.piv[4][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[4][2][1] * bc;
         b[3] -= self.l[4][3][1] * bc;
-        b[4] -= self.l[4][4][1] * bc;
-        b[5] -= self.l[4][5][1] * bc;
         match self.piv[4][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -8035,29 +6603,19 @@ impl KernelN10M5Weight {
         match self.piv[5][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[5][1][0] * bc;
         b[2] -= self.l[5][2][0] * bc;
-        b[3] -= self.l[5][3][0] * bc;
-        b[4] -= self.l[5][4][0] * bc;
-        b[5] -= self.l[5][5][0] * bc;
         match self.piv[5][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[5][2][1] * bc;
         b[3] -= self.l[5][3][1] * bc;
-        b[4] -= self.l[5][4][1] * bc;
-        b[5] -= self.l[5][5][1] * bc;
         match self.piv[5][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -8090,29 +6648,19 @@ impl KernelN10M5Weight {
         match self.piv[6][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[6][1][0] * bc;
         b[2] -= self.l[6][2][0] * bc;
-        b[3] -= self.l[6][3][0] * bc;
-        b[4] -= self.l[6][4][0] * bc;
-        b[5] -= self.l[6][5][0] * bc;
         match self.piv[6][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[6][2][1] * bc;
         b[3] -= self.l[6][3][1] * bc;
-        b[4] -= self.l[6][4][1] * bc;
-        b[5] -= self.l[6][5][1] * bc;
         match self.piv[6][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -8145,29 +6693,19 @@ impl KernelN10M5Weight {
         match self.piv[7][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[7][1][0] * bc;
         b[2] -= self.l[7][2][0] * bc;
-        b[3] -= self.l[7][3][0] * bc;
-        b[4] -= self.l[7][4][0] * bc;
-        b[5] -= self.l[7][5][0] * bc;
         match self.piv[7][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[7][2][1] * bc;
         b[3] -= self.l[7][3][1] * bc;
-        b[4] -= self.l[7][4][1] * bc;
-        b[5] -= self.l[7][5][1] * bc;
         match self.piv[7][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -8200,29 +6738,19 @@ impl KernelN10M5Weight {
         match self.piv[8][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[8][1][0] * bc;
         b[2] -= self.l[8][2][0] * bc;
-        b[3] -= self.l[8][3][0] * bc;
-        b[4] -= self.l[8][4][0] * bc;
-        b[5] -= self.l[8][5][0] * bc;
         match self.piv[8][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[8][2][1] * bc;
         b[3] -= self.l[8][3][1] * bc;
-        b[4] -= self.l[8][4][1] * bc;
-        b[5] -= self.l[8][5][1] * bc;
         match self.piv[8][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -8255,29 +6783,19 @@ impl KernelN10M5Weight {
         match self.piv[9][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[9][1][0] * bc;
         b[2] -= self.l[9][2][0] * bc;
-        b[3] -= self.l[9][3][0] * bc;
-        b[4] -= self.l[9][4][0] * bc;
-        b[5] -= self.l[9][5][0] * bc;
         match self.piv[9][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[9][2][1] * bc;
         b[3] -= self.l[9][3][1] * bc;
-        b[4] -= self.l[9][4][1] * bc;
-        b[5] -= self.l[9][5][1] * bc;
         match self.piv[9][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -8338,7 +6856,6 @@ impl KernelN10M5Weight {
         s -= self.a[9][0][2] * u9[2];
         s -= self.a[9][0][3] * u9[3];
         s -= self.a[9][0][4] * u10[0];
-        s -= self.a[9][0][5] * u10[1];
         u9[0] = s * self.inv[9][0];
         let mut u8 = [0.0f64; 4];
         let mut s = y8[3];
@@ -8367,9 +6884,7 @@ impl KernelN10M5Weight {
         s -= self.a[8][0][2] * u8[2];
         s -= self.a[8][0][3] * u8[3];
         s -= self.a[8][0][4] * u9[0];
-        s -= self.a[8][0][5] * u9[1];
         s -= self.a[8][0][6] * u9[2];
-        s -= self.a[8][0][7] * u9[3];
         u8[0] = s * self.inv[8][0];
         let mut u7 = [0.0f64; 4];
         let mut s = y7[3];
@@ -8398,9 +6913,7 @@ impl KernelN10M5Weight {
         s -= self.a[7][0][2] * u7[2];
         s -= self.a[7][0][3] * u7[3];
         s -= self.a[7][0][4] * u8[0];
-        s -= self.a[7][0][5] * u8[1];
         s -= self.a[7][0][6] * u8[2];
-        s -= self.a[7][0][7] * u8[3];
         u7[0] = s * self.inv[7][0];
         let mut u6 = [0.0f64; 4];
         let mut s = y6[3];
@@ -8429,9 +6942,7 @@ impl KernelN10M5Weight {
         s -= self.a[6][0][2] * u6[2];
         s -= self.a[6][0][3] * u6[3];
         s -= self.a[6][0][4] * u7[0];
-        s -= self.a[6][0][5] * u7[1];
         s -= self.a[6][0][6] * u7[2];
-        s -= self.a[6][0][7] * u7[3];
         u6[0] = s * self.inv[6][0];
         let mut u5 = [0.0f64; 4];
         let mut s = y5[3];
@@ -8460,9 +6971,7 @@ impl KernelN10M5Weight {
         s -= self.a[5][0][2] * u5[2];
         s -= self.a[5][0][3] * u5[3];
         s -= self.a[5][0][4] * u6[0];
-        s -= self.a[5][0][5] * u6[1];
         s -= self.a[5][0][6] * u6[2];
-        s -= self.a[5][0][7] * u6[3];
         u5[0] = s * self.inv[5][0];
         let mut u4 = [0.0f64; 4];
         let mut s = y4[3];
@@ -8491,9 +7000,7 @@ impl KernelN10M5Weight {
         s -= self.a[4][0][2] * u4[2];
         s -= self.a[4][0][3] * u4[3];
         s -= self.a[4][0][4] * u5[0];
-        s -= self.a[4][0][5] * u5[1];
         s -= self.a[4][0][6] * u5[2];
-        s -= self.a[4][0][7] * u5[3];
         u4[0] = s * self.inv[4][0];
         let mut u3 = [0.0f64; 4];
         let mut s = y3[3];
@@ -8522,9 +7029,7 @@ impl KernelN10M5Weight {
         s -= self.a[3][0][2] * u3[2];
         s -= self.a[3][0][3] * u3[3];
         s -= self.a[3][0][4] * u4[0];
-        s -= self.a[3][0][5] * u4[1];
         s -= self.a[3][0][6] * u4[2];
-        s -= self.a[3][0][7] * u4[3];
         u3[0] = s * self.inv[3][0];
         let mut u2 = [0.0f64; 4];
         let mut s = y2[3];
@@ -8553,9 +7058,7 @@ impl KernelN10M5Weight {
         s -= self.a[2][0][2] * u2[2];
         s -= self.a[2][0][3] * u2[3];
         s -= self.a[2][0][4] * u3[0];
-        s -= self.a[2][0][5] * u3[1];
         s -= self.a[2][0][6] * u3[2];
-        s -= self.a[2][0][7] * u3[3];
         u2[0] = s * self.inv[2][0];
         let mut u1 = [0.0f64; 4];
         let mut s = y1[3];
@@ -8584,23 +7087,16 @@ impl KernelN10M5Weight {
         s -= self.a[1][0][2] * u1[2];
         s -= self.a[1][0][3] * u1[3];
         s -= self.a[1][0][4] * u2[0];
-        s -= self.a[1][0][5] * u2[1];
         s -= self.a[1][0][6] * u2[2];
-        s -= self.a[1][0][7] * u2[3];
         u1[0] = s * self.inv[1][0];
         let mut u0 = [0.0f64; 2];
         let mut s = y0[1];
-        s -= self.a[0][1][2] * u1[0];
         s -= self.a[0][1][3] * u1[1];
-        s -= self.a[0][1][4] * u1[2];
         s -= self.a[0][1][5] * u1[3];
         u0[1] = s * self.inv[0][1];
         let mut s = y0[0];
-        s -= self.a[0][0][1] * u0[1];
         s -= self.a[0][0][2] * u1[0];
-        s -= self.a[0][0][3] * u1[1];
         s -= self.a[0][0][4] * u1[2];
-        s -= self.a[0][0][5] * u1[3];
         u0[0] = s * self.inv[0][0];
         h[4] = u0[0];
         v[4] = u0[1];
@@ -8985,23 +7481,13 @@ impl KernelN10M5Weight {
         let mut carried = [0.0f64; 2];
         let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
         match self.piv[0][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
             _ => {}
         }
         let bc = b[0];
-        b[1] -= self.l[0][1][0] * bc;
-        b[2] -= self.l[0][2][0] * bc;
-        b[3] -= self.l[0][3][0] * bc;
         match self.piv[0][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
             _ => {}
         }
         let bc = b[1];
-        b[2] -= self.l[0][2][1] * bc;
-        b[3] -= self.l[0][3][1] * bc;
         let y0 = [b[0], b[1]];
         carried[0] = b[2];
         carried[1] = b[3];
@@ -9009,29 +7495,19 @@ impl KernelN10M5Weight {
         match self.piv[1][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[1][1][0] * bc;
         b[2] -= self.l[1][2][0] * bc;
-        b[3] -= self.l[1][3][0] * bc;
-        b[4] -= self.l[1][4][0] * bc;
-        b[5] -= self.l[1][5][0] * bc;
         match self.piv[1][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[1][2][1] * bc;
         b[3] -= self.l[1][3][1] * bc;
-        b[4] -= self.l[1][4][1] * bc;
-        b[5] -= self.l[1][5][1] * bc;
         match self.piv[1][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -9057,29 +7533,19 @@ impl KernelN10M5Weight {
         match self.piv[2][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[2][1][0] * bc;
         b[2] -= self.l[2][2][0] * bc;
-        b[3] -= self.l[2][3][0] * bc;
-        b[4] -= self.l[2][4][0] * bc;
-        b[5] -= self.l[2][5][0] * bc;
         match self.piv[2][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[2][2][1] * bc;
         b[3] -= self.l[2][3][1] * bc;
-        b[4] -= self.l[2][4][1] * bc;
-        b[5] -= self.l[2][5][1] * bc;
         match self.piv[2][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -9112,29 +7578,19 @@ impl KernelN10M5Weight {
         match self.piv[3][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[3][1][0] * bc;
         b[2] -= self.l[3][2][0] * bc;
-        b[3] -= self.l[3][3][0] * bc;
-        b[4] -= self.l[3][4][0] * bc;
-        b[5] -= self.l[3][5][0] * bc;
         match self.piv[3][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[3][2][1] * bc;
         b[3] -= self.l[3][3][1] * bc;
-        b[4] -= self.l[3][4][1] * bc;
-        b[5] -= self.l[3][5][1] * bc;
         match self.piv[3][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -9167,29 +7623,19 @@ impl KernelN10M5Weight {
         match self.piv[4][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[4][1][0] * bc;
         b[2] -= self.l[4][2][0] * bc;
-        b[3] -= self.l[4][3][0] * bc;
-        b[4] -= self.l[4][4][0] * bc;
-        b[5] -= self.l[4][5][0] * bc;
         match self.piv[4][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[4][2][1] * bc;
         b[3] -= self.l[4][3][1] * bc;
-        b[4] -= self.l[4][4][1] * bc;
-        b[5] -= self.l[4][5][1] * bc;
         match self.piv[4][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -9222,29 +7668,19 @@ impl KernelN10M5Weight {
         match self.piv[5][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[5][1][0] * bc;
         b[2] -= self.l[5][2][0] * bc;
-        b[3] -= self.l[5][3][0] * bc;
-        b[4] -= self.l[5][4][0] * bc;
-        b[5] -= self.l[5][5][0] * bc;
         match self.piv[5][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[5][2][1] * bc;
         b[3] -= self.l[5][3][1] * bc;
-        b[4] -= self.l[5][4][1] * bc;
-        b[5] -= self.l[5][5][1] * bc;
         match self.piv[5][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -9277,29 +7713,19 @@ impl KernelN10M5Weight {
         match self.piv[6][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[6][1][0] * bc;
         b[2] -= self.l[6][2][0] * bc;
-        b[3] -= self.l[6][3][0] * bc;
-        b[4] -= self.l[6][4][0] * bc;
-        b[5] -= self.l[6][5][0] * bc;
         match self.piv[6][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[6][2][1] * bc;
         b[3] -= self.l[6][3][1] * bc;
-        b[4] -= self.l[6][4][1] * bc;
-        b[5] -= self.l[6][5][1] * bc;
         match self.piv[6][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -9332,29 +7758,19 @@ impl KernelN10M5Weight {
         match self.piv[7][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[7][1][0] * bc;
         b[2] -= self.l[7][2][0] * bc;
-        b[3] -= self.l[7][3][0] * bc;
-        b[4] -= self.l[7][4][0] * bc;
-        b[5] -= self.l[7][5][0] * bc;
         match self.piv[7][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[7][2][1] * bc;
         b[3] -= self.l[7][3][1] * bc;
-        b[4] -= self.l[7][4][1] * bc;
-        b[5] -= self.l[7][5][1] * bc;
         match self.piv[7][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -9387,29 +7803,19 @@ impl KernelN10M5Weight {
         match self.piv[8][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[8][1][0] * bc;
         b[2] -= self.l[8][2][0] * bc;
-        b[3] -= self.l[8][3][0] * bc;
-        b[4] -= self.l[8][4][0] * bc;
-        b[5] -= self.l[8][5][0] * bc;
         match self.piv[8][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[8][2][1] * bc;
         b[3] -= self.l[8][3][1] * bc;
-        b[4] -= self.l[8][4][1] * bc;
-        b[5] -= self.l[8][5][1] * bc;
         match self.piv[8][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -9442,29 +7848,19 @@ impl KernelN10M5Weight {
         match self.piv[9][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[9][1][0] * bc;
         b[2] -= self.l[9][2][0] * bc;
-        b[3] -= self.l[9][3][0] * bc;
-        b[4] -= self.l[9][4][0] * bc;
-        b[5] -= self.l[9][5][0] * bc;
         match self.piv[9][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[9][2][1] * bc;
         b[3] -= self.l[9][3][1] * bc;
-        b[4] -= self.l[9][4][1] * bc;
-        b[5] -= self.l[9][5][1] * bc;
         match self.piv[9][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -9525,7 +7921,6 @@ impl KernelN10M5Weight {
         s -= self.a[9][0][2] * u9[2];
         s -= self.a[9][0][3] * u9[3];
         s -= self.a[9][0][4] * u10[0];
-        s -= self.a[9][0][5] * u10[1];
         u9[0] = s * self.inv[9][0];
         let mut u8 = [0.0f64; 4];
         let mut s = y8[3];
@@ -9554,9 +7949,7 @@ impl KernelN10M5Weight {
         s -= self.a[8][0][2] * u8[2];
         s -= self.a[8][0][3] * u8[3];
         s -= self.a[8][0][4] * u9[0];
-        s -= self.a[8][0][5] * u9[1];
         s -= self.a[8][0][6] * u9[2];
-        s -= self.a[8][0][7] * u9[3];
         u8[0] = s * self.inv[8][0];
         let mut u7 = [0.0f64; 4];
         let mut s = y7[3];
@@ -9585,9 +7978,7 @@ impl KernelN10M5Weight {
         s -= self.a[7][0][2] * u7[2];
         s -= self.a[7][0][3] * u7[3];
         s -= self.a[7][0][4] * u8[0];
-        s -= self.a[7][0][5] * u8[1];
         s -= self.a[7][0][6] * u8[2];
-        s -= self.a[7][0][7] * u8[3];
         u7[0] = s * self.inv[7][0];
         let mut u6 = [0.0f64; 4];
         let mut s = y6[3];
@@ -9616,9 +8007,7 @@ impl KernelN10M5Weight {
         s -= self.a[6][0][2] * u6[2];
         s -= self.a[6][0][3] * u6[3];
         s -= self.a[6][0][4] * u7[0];
-        s -= self.a[6][0][5] * u7[1];
         s -= self.a[6][0][6] * u7[2];
-        s -= self.a[6][0][7] * u7[3];
         u6[0] = s * self.inv[6][0];
         let mut u5 = [0.0f64; 4];
         let mut s = y5[3];
@@ -9647,9 +8036,7 @@ impl KernelN10M5Weight {
         s -= self.a[5][0][2] * u5[2];
         s -= self.a[5][0][3] * u5[3];
         s -= self.a[5][0][4] * u6[0];
-        s -= self.a[5][0][5] * u6[1];
         s -= self.a[5][0][6] * u6[2];
-        s -= self.a[5][0][7] * u6[3];
         u5[0] = s * self.inv[5][0];
         let mut u4 = [0.0f64; 4];
         let mut s = y4[3];
@@ -9678,9 +8065,7 @@ impl KernelN10M5Weight {
         s -= self.a[4][0][2] * u4[2];
         s -= self.a[4][0][3] * u4[3];
         s -= self.a[4][0][4] * u5[0];
-        s -= self.a[4][0][5] * u5[1];
         s -= self.a[4][0][6] * u5[2];
-        s -= self.a[4][0][7] * u5[3];
         u4[0] = s * self.inv[4][0];
         let mut u3 = [0.0f64; 4];
         let mut s = y3[3];
@@ -9709,9 +8094,7 @@ impl KernelN10M5Weight {
         s -= self.a[3][0][2] * u3[2];
         s -= self.a[3][0][3] * u3[3];
         s -= self.a[3][0][4] * u4[0];
-        s -= self.a[3][0][5] * u4[1];
         s -= self.a[3][0][6] * u4[2];
-        s -= self.a[3][0][7] * u4[3];
         u3[0] = s * self.inv[3][0];
         let mut u2 = [0.0f64; 4];
         let mut s = y2[3];
@@ -9740,9 +8123,7 @@ impl KernelN10M5Weight {
         s -= self.a[2][0][2] * u2[2];
         s -= self.a[2][0][3] * u2[3];
         s -= self.a[2][0][4] * u3[0];
-        s -= self.a[2][0][5] * u3[1];
         s -= self.a[2][0][6] * u3[2];
-        s -= self.a[2][0][7] * u3[3];
         u2[0] = s * self.inv[2][0];
         let mut u1 = [0.0f64; 4];
         let mut s = y1[3];
@@ -9771,23 +8152,16 @@ impl KernelN10M5Weight {
         s -= self.a[1][0][2] * u1[2];
         s -= self.a[1][0][3] * u1[3];
         s -= self.a[1][0][4] * u2[0];
-        s -= self.a[1][0][5] * u2[1];
         s -= self.a[1][0][6] * u2[2];
-        s -= self.a[1][0][7] * u2[3];
         u1[0] = s * self.inv[1][0];
         let mut u0 = [0.0f64; 2];
         let mut s = y0[1];
-        s -= self.a[0][1][2] * u1[0];
         s -= self.a[0][1][3] * u1[1];
-        s -= self.a[0][1][4] * u1[2];
         s -= self.a[0][1][5] * u1[3];
         u0[1] = s * self.inv[0][1];
         let mut s = y0[0];
-        s -= self.a[0][0][1] * u0[1];
         s -= self.a[0][0][2] * u1[0];
-        s -= self.a[0][0][3] * u1[1];
         s -= self.a[0][0][4] * u1[2];
-        s -= self.a[0][0][5] * u1[3];
         u0[0] = s * self.inv[0][0];
         h[5] = u0[0];
         v[5] = u0[1];

@@ -63,21 +63,6 @@ impl KernelN3M2Weight {
         self.a[0][3] = [0.0, 0.0, 0.0, 0.0, c, s, 0.0, 0.0];
         let mut p = 0;
         let mut best = self.a[0][0][0].abs();
-        let value = self.a[0][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
-        }
-        let value = self.a[0][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[0][3][0].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 1,
@@ -85,55 +70,12 @@ impl KernelN3M2Weight {
         }
         self.piv[0][0] = p;
         match p {
-            1 => self.a[0].swap(1, 0),
-            2 => self.a[0].swap(2, 0),
-            3 => self.a[0].swap(3, 0),
             _ => {}
         }
         let inv = 1.0 / self.a[0][0][0];
         self.inv[0][0] = inv;
-        let l = self.a[0][1][0] * inv;
-        self.l[0][1][0] = l;
-        self.a[0][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[0][1][1] -= l * self.a[0][0][1];
-            self.a[0][1][2] -= l * self.a[0][0][2];
-            self.a[0][1][3] -= l * self.a[0][0][3];
-            self.a[0][1][4] -= l * self.a[0][0][4];
-            self.a[0][1][5] -= l * self.a[0][0][5];
-        }
-        let l = self.a[0][2][0] * inv;
-        self.l[0][2][0] = l;
-        self.a[0][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[0][2][1] -= l * self.a[0][0][1];
-            self.a[0][2][2] -= l * self.a[0][0][2];
-            self.a[0][2][3] -= l * self.a[0][0][3];
-            self.a[0][2][4] -= l * self.a[0][0][4];
-            self.a[0][2][5] -= l * self.a[0][0][5];
-        }
-        let l = self.a[0][3][0] * inv;
-        self.l[0][3][0] = l;
-        self.a[0][3][0] = 0.0;
-        if l != 0.0 {
-            self.a[0][3][1] -= l * self.a[0][0][1];
-            self.a[0][3][2] -= l * self.a[0][0][2];
-            self.a[0][3][3] -= l * self.a[0][0][3];
-            self.a[0][3][4] -= l * self.a[0][0][4];
-            self.a[0][3][5] -= l * self.a[0][0][5];
-        }
         let mut p = 1;
         let mut best = self.a[0][1][1].abs();
-        let value = self.a[0][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[0][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 1,
@@ -141,30 +83,10 @@ impl KernelN3M2Weight {
         }
         self.piv[0][1] = p;
         match p {
-            2 => self.a[0].swap(2, 1),
-            3 => self.a[0].swap(3, 1),
             _ => {}
         }
         let inv = 1.0 / self.a[0][1][1];
         self.inv[0][1] = inv;
-        let l = self.a[0][2][1] * inv;
-        self.l[0][2][1] = l;
-        self.a[0][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[0][2][2] -= l * self.a[0][1][2];
-            self.a[0][2][3] -= l * self.a[0][1][3];
-            self.a[0][2][4] -= l * self.a[0][1][4];
-            self.a[0][2][5] -= l * self.a[0][1][5];
-        }
-        let l = self.a[0][3][1] * inv;
-        self.l[0][3][1] = l;
-        self.a[0][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[0][3][2] -= l * self.a[0][1][2];
-            self.a[0][3][3] -= l * self.a[0][1][3];
-            self.a[0][3][4] -= l * self.a[0][1][4];
-            self.a[0][3][5] -= l * self.a[0][1][5];
-        }
         Ok(())
     }
     /// Node 1: carried rows, link 1's rows and elimination of the node's unknowns.
@@ -211,21 +133,6 @@ impl KernelN3M2Weight {
             best = value;
             p = 2;
         }
-        let value = self.a[1][3][0].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[1][4][0].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[1][5][0].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 2,
@@ -235,9 +142,6 @@ impl KernelN3M2Weight {
         match p {
             1 => self.a[1].swap(1, 0),
             2 => self.a[1].swap(2, 0),
-            3 => self.a[1].swap(3, 0),
-            4 => self.a[1].swap(4, 0),
-            5 => self.a[1].swap(5, 0),
             _ => {}
         }
         let inv = 1.0 / self.a[1][0][0];
@@ -250,9 +154,7 @@ impl KernelN3M2Weight {
             self.a[1][1][2] -= l * self.a[1][0][2];
             self.a[1][1][3] -= l * self.a[1][0][3];
             self.a[1][1][4] -= l * self.a[1][0][4];
-            self.a[1][1][5] -= l * self.a[1][0][5];
             self.a[1][1][6] -= l * self.a[1][0][6];
-            self.a[1][1][7] -= l * self.a[1][0][7];
         }
         let l = self.a[1][2][0] * inv;
         self.l[1][2][0] = l;
@@ -262,45 +164,7 @@ impl KernelN3M2Weight {
             self.a[1][2][2] -= l * self.a[1][0][2];
             self.a[1][2][3] -= l * self.a[1][0][3];
             self.a[1][2][4] -= l * self.a[1][0][4];
-            self.a[1][2][5] -= l * self.a[1][0][5];
             self.a[1][2][6] -= l * self.a[1][0][6];
-            self.a[1][2][7] -= l * self.a[1][0][7];
-        }
-        let l = self.a[1][3][0] * inv;
-        self.l[1][3][0] = l;
-        self.a[1][3][0] = 0.0;
-        if l != 0.0 {
-            self.a[1][3][1] -= l * self.a[1][0][1];
-            self.a[1][3][2] -= l * self.a[1][0][2];
-            self.a[1][3][3] -= l * self.a[1][0][3];
-            self.a[1][3][4] -= l * self.a[1][0][4];
-            self.a[1][3][5] -= l * self.a[1][0][5];
-            self.a[1][3][6] -= l * self.a[1][0][6];
-            self.a[1][3][7] -= l * self.a[1][0][7];
-        }
-        let l = self.a[1][4][0] * inv;
-        self.l[1][4][0] = l;
-        self.a[1][4][0] = 0.0;
-        if l != 0.0 {
-            self.a[1][4][1] -= l * self.a[1][0][1];
-            self.a[1][4][2] -= l * self.a[1][0][2];
-            self.a[1][4][3] -= l * self.a[1][0][3];
-            self.a[1][4][4] -= l * self.a[1][0][4];
-            self.a[1][4][5] -= l * self.a[1][0][5];
-            self.a[1][4][6] -= l * self.a[1][0][6];
-            self.a[1][4][7] -= l * self.a[1][0][7];
-        }
-        let l = self.a[1][5][0] * inv;
-        self.l[1][5][0] = l;
-        self.a[1][5][0] = 0.0;
-        if l != 0.0 {
-            self.a[1][5][1] -= l * self.a[1][0][1];
-            self.a[1][5][2] -= l * self.a[1][0][2];
-            self.a[1][5][3] -= l * self.a[1][0][3];
-            self.a[1][5][4] -= l * self.a[1][0][4];
-            self.a[1][5][5] -= l * self.a[1][0][5];
-            self.a[1][5][6] -= l * self.a[1][0][6];
-            self.a[1][5][7] -= l * self.a[1][0][7];
         }
         let mut p = 1;
         let mut best = self.a[1][1][1].abs();
@@ -314,16 +178,6 @@ impl KernelN3M2Weight {
             best = value;
             p = 3;
         }
-        let value = self.a[1][4][1].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[1][5][1].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 2,
@@ -333,8 +187,6 @@ impl KernelN3M2Weight {
         match p {
             2 => self.a[1].swap(2, 1),
             3 => self.a[1].swap(3, 1),
-            4 => self.a[1].swap(4, 1),
-            5 => self.a[1].swap(5, 1),
             _ => {}
         }
         let inv = 1.0 / self.a[1][1][1];
@@ -360,28 +212,6 @@ impl KernelN3M2Weight {
             self.a[1][3][5] -= l * self.a[1][1][5];
             self.a[1][3][6] -= l * self.a[1][1][6];
             self.a[1][3][7] -= l * self.a[1][1][7];
-        }
-        let l = self.a[1][4][1] * inv;
-        self.l[1][4][1] = l;
-        self.a[1][4][1] = 0.0;
-        if l != 0.0 {
-            self.a[1][4][2] -= l * self.a[1][1][2];
-            self.a[1][4][3] -= l * self.a[1][1][3];
-            self.a[1][4][4] -= l * self.a[1][1][4];
-            self.a[1][4][5] -= l * self.a[1][1][5];
-            self.a[1][4][6] -= l * self.a[1][1][6];
-            self.a[1][4][7] -= l * self.a[1][1][7];
-        }
-        let l = self.a[1][5][1] * inv;
-        self.l[1][5][1] = l;
-        self.a[1][5][1] = 0.0;
-        if l != 0.0 {
-            self.a[1][5][2] -= l * self.a[1][1][2];
-            self.a[1][5][3] -= l * self.a[1][1][3];
-            self.a[1][5][4] -= l * self.a[1][1][4];
-            self.a[1][5][5] -= l * self.a[1][1][5];
-            self.a[1][5][6] -= l * self.a[1][1][6];
-            self.a[1][5][7] -= l * self.a[1][1][7];
         }
         let mut p = 2;
         let mut best = self.a[1][2][2].abs();
@@ -533,21 +363,6 @@ impl KernelN3M2Weight {
             best = value;
             p = 2;
         }
-        let value = self.a[2][3][0].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[2][4][0].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[2][5][0].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 3,
@@ -557,9 +372,6 @@ impl KernelN3M2Weight {
         match p {
             1 => self.a[2].swap(1, 0),
             2 => self.a[2].swap(2, 0),
-            3 => self.a[2].swap(3, 0),
-            4 => self.a[2].swap(4, 0),
-            5 => self.a[2].swap(5, 0),
             _ => {}
         }
         let inv = 1.0 / self.a[2][0][0];
@@ -572,7 +384,6 @@ impl KernelN3M2Weight {
             self.a[2][1][2] -= l * self.a[2][0][2];
             self.a[2][1][3] -= l * self.a[2][0][3];
             self.a[2][1][4] -= l * self.a[2][0][4];
-            self.a[2][1][5] -= l * self.a[2][0][5];
         }
         let l = self.a[2][2][0] * inv;
         self.l[2][2][0] = l;
@@ -582,37 +393,6 @@ impl KernelN3M2Weight {
             self.a[2][2][2] -= l * self.a[2][0][2];
             self.a[2][2][3] -= l * self.a[2][0][3];
             self.a[2][2][4] -= l * self.a[2][0][4];
-            self.a[2][2][5] -= l * self.a[2][0][5];
-        }
-        let l = self.a[2][3][0] * inv;
-        self.l[2][3][0] = l;
-        self.a[2][3][0] = 0.0;
-        if l != 0.0 {
-            self.a[2][3][1] -= l * self.a[2][0][1];
-            self.a[2][3][2] -= l * self.a[2][0][2];
-            self.a[2][3][3] -= l * self.a[2][0][3];
-            self.a[2][3][4] -= l * self.a[2][0][4];
-            self.a[2][3][5] -= l * self.a[2][0][5];
-        }
-        let l = self.a[2][4][0] * inv;
-        self.l[2][4][0] = l;
-        self.a[2][4][0] = 0.0;
-        if l != 0.0 {
-            self.a[2][4][1] -= l * self.a[2][0][1];
-            self.a[2][4][2] -= l * self.a[2][0][2];
-            self.a[2][4][3] -= l * self.a[2][0][3];
-            self.a[2][4][4] -= l * self.a[2][0][4];
-            self.a[2][4][5] -= l * self.a[2][0][5];
-        }
-        let l = self.a[2][5][0] * inv;
-        self.l[2][5][0] = l;
-        self.a[2][5][0] = 0.0;
-        if l != 0.0 {
-            self.a[2][5][1] -= l * self.a[2][0][1];
-            self.a[2][5][2] -= l * self.a[2][0][2];
-            self.a[2][5][3] -= l * self.a[2][0][3];
-            self.a[2][5][4] -= l * self.a[2][0][4];
-            self.a[2][5][5] -= l * self.a[2][0][5];
         }
         let mut p = 1;
         let mut best = self.a[2][1][1].abs();
@@ -626,16 +406,6 @@ impl KernelN3M2Weight {
             best = value;
             p = 3;
         }
-        let value = self.a[2][4][1].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[2][5][1].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
         if best == 0.0 || !best.is_finite() {
             return Err(::chain_core::kernel::KernelError::Singular {
                 node: 3,
@@ -645,8 +415,6 @@ impl KernelN3M2Weight {
         match p {
             2 => self.a[2].swap(2, 1),
             3 => self.a[2].swap(3, 1),
-            4 => self.a[2].swap(4, 1),
-            5 => self.a[2].swap(5, 1),
             _ => {}
         }
         let inv = 1.0 / self.a[2][1][1];
@@ -668,24 +436,6 @@ impl KernelN3M2Weight {
             self.a[2][3][3] -= l * self.a[2][1][3];
             self.a[2][3][4] -= l * self.a[2][1][4];
             self.a[2][3][5] -= l * self.a[2][1][5];
-        }
-        let l = self.a[2][4][1] * inv;
-        self.l[2][4][1] = l;
-        self.a[2][4][1] = 0.0;
-        if l != 0.0 {
-            self.a[2][4][2] -= l * self.a[2][1][2];
-            self.a[2][4][3] -= l * self.a[2][1][3];
-            self.a[2][4][4] -= l * self.a[2][1][4];
-            self.a[2][4][5] -= l * self.a[2][1][5];
-        }
-        let l = self.a[2][5][1] * inv;
-        self.l[2][5][1] = l;
-        self.a[2][5][1] = 0.0;
-        if l != 0.0 {
-            self.a[2][5][2] -= l * self.a[2][1][2];
-            self.a[2][5][3] -= l * self.a[2][1][3];
-            self.a[2][5][4] -= l * self.a[2][1][4];
-            self.a[2][5][5] -= l * self.a[2][1][5];
         }
         let mut p = 2;
         let mut best = self.a[2][2][2].abs();
@@ -905,23 +655,13 @@ impl KernelN3M2Weight {
         let mut carried = [0.0f64; 2];
         let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
         match self.piv[0][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
             _ => {}
         }
         let bc = b[0];
-        b[1] -= self.l[0][1][0] * bc;
-        b[2] -= self.l[0][2][0] * bc;
-        b[3] -= self.l[0][3][0] * bc;
         match self.piv[0][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
             _ => {}
         }
         let bc = b[1];
-        b[2] -= self.l[0][2][1] * bc;
-        b[3] -= self.l[0][3][1] * bc;
         let y0 = [b[0], b[1]];
         carried[0] = b[2];
         carried[1] = b[3];
@@ -929,29 +669,19 @@ impl KernelN3M2Weight {
         match self.piv[1][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[1][1][0] * bc;
         b[2] -= self.l[1][2][0] * bc;
-        b[3] -= self.l[1][3][0] * bc;
-        b[4] -= self.l[1][4][0] * bc;
-        b[5] -= self.l[1][5][0] * bc;
         match self.piv[1][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[1][2][1] * bc;
         b[3] -= self.l[1][3][1] * bc;
-        b[4] -= self.l[1][4][1] * bc;
-        b[5] -= self.l[1][5][1] * bc;
         match self.piv[1][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -977,29 +707,19 @@ impl KernelN3M2Weight {
         match self.piv[2][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[2][1][0] * bc;
         b[2] -= self.l[2][2][0] * bc;
-        b[3] -= self.l[2][3][0] * bc;
-        b[4] -= self.l[2][4][0] * bc;
-        b[5] -= self.l[2][5][0] * bc;
         match self.piv[2][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[2][2][1] * bc;
         b[3] -= self.l[2][3][1] * bc;
-        b[4] -= self.l[2][4][1] * bc;
-        b[5] -= self.l[2][5][1] * bc;
         match self.piv[2][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -1060,7 +780,6 @@ impl KernelN3M2Weight {
         s -= self.a[2][0][2] * u2[2];
         s -= self.a[2][0][3] * u2[3];
         s -= self.a[2][0][4] * u3[0];
-        s -= self.a[2][0][5] * u3[1];
         u2[0] = s * self.inv[2][0];
         let mut u1 = [0.0f64; 4];
         let mut s = y1[3];
@@ -1089,23 +808,16 @@ impl KernelN3M2Weight {
         s -= self.a[1][0][2] * u1[2];
         s -= self.a[1][0][3] * u1[3];
         s -= self.a[1][0][4] * u2[0];
-        s -= self.a[1][0][5] * u2[1];
         s -= self.a[1][0][6] * u2[2];
-        s -= self.a[1][0][7] * u2[3];
         u1[0] = s * self.inv[1][0];
         let mut u0 = [0.0f64; 2];
         let mut s = y0[1];
-        s -= self.a[0][1][2] * u1[0];
         s -= self.a[0][1][3] * u1[1];
-        s -= self.a[0][1][4] * u1[2];
         s -= self.a[0][1][5] * u1[3];
         u0[1] = s * self.inv[0][1];
         let mut s = y0[0];
-        s -= self.a[0][0][1] * u0[1];
         s -= self.a[0][0][2] * u1[0];
-        s -= self.a[0][0][3] * u1[1];
         s -= self.a[0][0][4] * u1[2];
-        s -= self.a[0][0][5] * u1[3];
         u0[0] = s * self.inv[0][0];
         h[0] = u0[0];
         v[0] = u0[1];
@@ -1221,23 +933,13 @@ impl KernelN3M2Weight {
         let mut carried = [0.0f64; 2];
         let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
         match self.piv[0][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
             _ => {}
         }
         let bc = b[0];
-        b[1] -= self.l[0][1][0] * bc;
-        b[2] -= self.l[0][2][0] * bc;
-        b[3] -= self.l[0][3][0] * bc;
         match self.piv[0][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
             _ => {}
         }
         let bc = b[1];
-        b[2] -= self.l[0][2][1] * bc;
-        b[3] -= self.l[0][3][1] * bc;
         let y0 = [b[0], b[1]];
         carried[0] = b[2];
         carried[1] = b[3];
@@ -1245,29 +947,19 @@ impl KernelN3M2Weight {
         match self.piv[1][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[1][1][0] * bc;
         b[2] -= self.l[1][2][0] * bc;
-        b[3] -= self.l[1][3][0] * bc;
-        b[4] -= self.l[1][4][0] * bc;
-        b[5] -= self.l[1][5][0] * bc;
         match self.piv[1][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[1][2][1] * bc;
         b[3] -= self.l[1][3][1] * bc;
-        b[4] -= self.l[1][4][1] * bc;
-        b[5] -= self.l[1][5][1] * bc;
         match self.piv[1][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -1293,29 +985,19 @@ impl KernelN3M2Weight {
         match self.piv[2][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[2][1][0] * bc;
         b[2] -= self.l[2][2][0] * bc;
-        b[3] -= self.l[2][3][0] * bc;
-        b[4] -= self.l[2][4][0] * bc;
-        b[5] -= self.l[2][5][0] * bc;
         match self.piv[2][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[2][2][1] * bc;
         b[3] -= self.l[2][3][1] * bc;
-        b[4] -= self.l[2][4][1] * bc;
-        b[5] -= self.l[2][5][1] * bc;
         match self.piv[2][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -1376,7 +1058,6 @@ impl KernelN3M2Weight {
         s -= self.a[2][0][2] * u2[2];
         s -= self.a[2][0][3] * u2[3];
         s -= self.a[2][0][4] * u3[0];
-        s -= self.a[2][0][5] * u3[1];
         u2[0] = s * self.inv[2][0];
         let mut u1 = [0.0f64; 4];
         let mut s = y1[3];
@@ -1405,23 +1086,16 @@ impl KernelN3M2Weight {
         s -= self.a[1][0][2] * u1[2];
         s -= self.a[1][0][3] * u1[3];
         s -= self.a[1][0][4] * u2[0];
-        s -= self.a[1][0][5] * u2[1];
         s -= self.a[1][0][6] * u2[2];
-        s -= self.a[1][0][7] * u2[3];
         u1[0] = s * self.inv[1][0];
         let mut u0 = [0.0f64; 2];
         let mut s = y0[1];
-        s -= self.a[0][1][2] * u1[0];
         s -= self.a[0][1][3] * u1[1];
-        s -= self.a[0][1][4] * u1[2];
         s -= self.a[0][1][5] * u1[3];
         u0[1] = s * self.inv[0][1];
         let mut s = y0[0];
-        s -= self.a[0][0][1] * u0[1];
         s -= self.a[0][0][2] * u1[0];
-        s -= self.a[0][0][3] * u1[1];
         s -= self.a[0][0][4] * u1[2];
-        s -= self.a[0][0][5] * u1[3];
         u0[0] = s * self.inv[0][0];
         h[1] = u0[0];
         v[1] = u0[1];
@@ -1543,23 +1217,13 @@ impl KernelN3M2Weight {
         let mut carried = [0.0f64; 2];
         let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
         match self.piv[0][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
             _ => {}
         }
         let bc = b[0];
-        b[1] -= self.l[0][1][0] * bc;
-        b[2] -= self.l[0][2][0] * bc;
-        b[3] -= self.l[0][3][0] * bc;
         match self.piv[0][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
             _ => {}
         }
         let bc = b[1];
-        b[2] -= self.l[0][2][1] * bc;
-        b[3] -= self.l[0][3][1] * bc;
         let y0 = [b[0], b[1]];
         carried[0] = b[2];
         carried[1] = b[3];
@@ -1567,29 +1231,19 @@ impl KernelN3M2Weight {
         match self.piv[1][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[1][1][0] * bc;
         b[2] -= self.l[1][2][0] * bc;
-        b[3] -= self.l[1][3][0] * bc;
-        b[4] -= self.l[1][4][0] * bc;
-        b[5] -= self.l[1][5][0] * bc;
         match self.piv[1][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[1][2][1] * bc;
         b[3] -= self.l[1][3][1] * bc;
-        b[4] -= self.l[1][4][1] * bc;
-        b[5] -= self.l[1][5][1] * bc;
         match self.piv[1][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -1615,29 +1269,19 @@ impl KernelN3M2Weight {
         match self.piv[2][0] {
             1 => b.swap(1, 0),
             2 => b.swap(2, 0),
-            3 => b.swap(3, 0),
-            4 => b.swap(4, 0),
-            5 => b.swap(5, 0),
             _ => {}
         }
         let bc = b[0];
         b[1] -= self.l[2][1][0] * bc;
         b[2] -= self.l[2][2][0] * bc;
-        b[3] -= self.l[2][3][0] * bc;
-        b[4] -= self.l[2][4][0] * bc;
-        b[5] -= self.l[2][5][0] * bc;
         match self.piv[2][1] {
             2 => b.swap(2, 1),
             3 => b.swap(3, 1),
-            4 => b.swap(4, 1),
-            5 => b.swap(5, 1),
             _ => {}
         }
         let bc = b[1];
         b[2] -= self.l[2][2][1] * bc;
         b[3] -= self.l[2][3][1] * bc;
-        b[4] -= self.l[2][4][1] * bc;
-        b[5] -= self.l[2][5][1] * bc;
         match self.piv[2][2] {
             3 => b.swap(3, 2),
             4 => b.swap(4, 2),
@@ -1698,7 +1342,6 @@ impl KernelN3M2Weight {
         s -= self.a[2][0][2] * u2[2];
         s -= self.a[2][0][3] * u2[3];
         s -= self.a[2][0][4] * u3[0];
-        s -= self.a[2][0][5] * u3[1];
         u2[0] = s * self.inv[2][0];
         let mut u1 = [0.0f64; 4];
         let mut s = y1[3];
@@ -1727,23 +1370,16 @@ impl KernelN3M2Weight {
         s -= self.a[1][0][2] * u1[2];
         s -= self.a[1][0][3] * u1[3];
         s -= self.a[1][0][4] * u2[0];
-        s -= self.a[1][0][5] * u2[1];
         s -= self.a[1][0][6] * u2[2];
-        s -= self.a[1][0][7] * u2[3];
         u1[0] = s * self.inv[1][0];
         let mut u0 = [0.0f64; 2];
         let mut s = y0[1];
-        s -= self.a[0][1][2] * u1[0];
         s -= self.a[0][1][3] * u1[1];
-        s -= self.a[0][1][4] * u1[2];
         s -= self.a[0][1][5] * u1[3];
         u0[1] = s * self.inv[0][1];
         let mut s = y0[0];
-        s -= self.a[0][0][1] * u0[1];
         s -= self.a[0][0][2] * u1[0];
-        s -= self.a[0][0][3] * u1[1];
         s -= self.a[0][0][4] * u1[2];
-        s -= self.a[0][0][5] * u1[3];
         u0[0] = s * self.inv[0][0];
         h[2] = u0[0];
         v[2] = u0[1];
