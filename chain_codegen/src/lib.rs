@@ -421,32 +421,14 @@ impl Gen {
         }
     }
 
-    /// Non-zero structure of link l's rows (as [`Gen::link_rows`] fills them).
+    /// Non-zero structure of link l's rows: the entries [`Gen::link_cells`] fills.
     fn link_pattern(&self, l: usize) -> [[bool; 8]; 4] {
-        let n = self.n();
-        let w = self.s.width(l);
+        let cells = self.link_cells(l);
         let mut p = [[false; 8]; 4];
-        p[0][0] = true;
-        p[0][w] = true;
-        p[1][1] = true;
-        p[1][w + 1] = true;
-        p[2][w] = true;
-        p[2][w + 1] = true;
-        if l > 0 {
-            p[0][2] = true;
-            p[1][3] = true;
-            p[2][2] = true;
-            p[2][3] = true;
-            p[3][2] = true;
-            p[3][3] = true;
-        }
-        if l + 1 < n {
-            p[0][w + 2] = true;
-            p[1][w + 3] = true;
-            p[2][w + 2] = true;
-            p[2][w + 3] = true;
-            p[3][w + 2] = true;
-            p[3][w + 3] = true;
+        for (r, row) in cells.iter().enumerate() {
+            for (j, cell) in row.iter().enumerate() {
+                p[r][j] = cell.is_some();
+            }
         }
         p
     }
@@ -502,37 +484,51 @@ impl Gen {
         plan
     }
 
-    /// Link l's rows into node l's block (`chain_core::kernel::link_block`).
-    fn link_rows(&self, l: usize) -> TokenStream {
+    /// The entries of link l's rows (`chain_core::kernel::link_block`) that are not
+    /// structurally zero, as expressions of the link's direction cosines (c, s).
+    fn link_cells(&self, l: usize) -> Vec<Vec<Option<TokenStream>>> {
         let n = self.n();
         let w = self.s.width(l);
-        let carried = if l == 0 { 0 } else { 2 };
-        let k = lit(l);
-        let mut cells: Vec<Vec<TokenStream>> = (0..4)
-            .map(|_| (0..8).map(|_| quote!(0.0)).collect())
-            .collect();
-        cells[0][0] = quote!(-1.0);
-        cells[0][w] = quote!(1.0);
-        cells[1][1] = quote!(-1.0);
-        cells[1][w + 1] = quote!(1.0);
-        cells[2][w] = quote!(s);
-        cells[2][w + 1] = quote!(-c);
+        let mut cells: Vec<Vec<Option<TokenStream>>> =
+            (0..4).map(|_| (0..8).map(|_| None).collect()).collect();
+        cells[0][0] = Some(quote!(-1.0));
+        cells[0][w] = Some(quote!(1.0));
+        cells[1][1] = Some(quote!(-1.0));
+        cells[1][w + 1] = Some(quote!(1.0));
+        cells[2][w] = Some(quote!(s));
+        cells[2][w + 1] = Some(quote!(-c));
         if l > 0 {
-            cells[0][2] = quote!(-0.5);
-            cells[1][3] = quote!(-0.5);
-            cells[2][2] = quote!(-s / 6.0);
-            cells[2][3] = quote!(c / 6.0);
-            cells[3][2] = quote!(-c);
-            cells[3][3] = quote!(-s);
+            cells[0][2] = Some(quote!(-0.5));
+            cells[1][3] = Some(quote!(-0.5));
+            cells[2][2] = Some(quote!(-s / 6.0));
+            cells[2][3] = Some(quote!(c / 6.0));
+            cells[3][2] = Some(quote!(-c));
+            cells[3][3] = Some(quote!(-s));
         }
         if l + 1 < n {
-            cells[0][w + 2] = quote!(-0.5);
-            cells[1][w + 3] = quote!(-0.5);
-            cells[2][w + 2] = quote!(-s / 3.0);
-            cells[2][w + 3] = quote!(c / 3.0);
-            cells[3][w + 2] = quote!(c);
-            cells[3][w + 3] = quote!(s);
+            cells[0][w + 2] = Some(quote!(-0.5));
+            cells[1][w + 3] = Some(quote!(-0.5));
+            cells[2][w + 2] = Some(quote!(-s / 3.0));
+            cells[2][w + 3] = Some(quote!(c / 3.0));
+            cells[3][w + 2] = Some(quote!(c));
+            cells[3][w + 3] = Some(quote!(s));
         }
+        cells
+    }
+
+    /// Link l's rows into node l's block.
+    fn link_rows(&self, l: usize) -> TokenStream {
+        let carried = if l == 0 { 0 } else { 2 };
+        let k = lit(l);
+        let cells: Vec<Vec<TokenStream>> = self
+            .link_cells(l)
+            .into_iter()
+            .map(|row| {
+                row.into_iter()
+                    .map(|c| c.unwrap_or_else(|| quote!(0.0)))
+                    .collect()
+            })
+            .collect();
         let rows = cells.iter().enumerate().map(|(r, row)| {
             let ri = lit(carried + r);
             quote!(self.a[#k][#ri] = [#(#row),*];)

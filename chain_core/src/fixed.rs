@@ -8,7 +8,7 @@
 //! `X_LEN` and `H_LEN`, so `FixedChain<KernelN10M5Weight, { KernelN10M5Weight::X_LEN },
 //! { KernelN10M5Weight::H_LEN }>` names the type.
 
-use crate::kernel::{Kernel, KernelError, LinkConstants, SeriesMut, continue_coordinate};
+use crate::kernel::{Kernel, KernelError, LinkConstants, SeriesMut, continue_coordinate, horner};
 
 /// Position (m), velocity (m/s) and acceleration (m/s^2) of a prescribed end at a tick.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -114,24 +114,14 @@ impl<K: Kernel, const X: usize, const H: usize> FixedChain<K, X, H> {
         let fl = self.kernel.terms() + 1;
         let c = &self.constants;
         let scale = c.mass_per_length * c.link_length / (self.step * self.step);
-        let ev = |s: &[f64]| {
-            s[k * fl..(k + 1) * fl]
-                .iter()
-                .rev()
-                .fold(0.0, |acc, &v| acc * tau + v)
-        };
+        let ev = |s: &[f64]| horner(&s[k * fl..(k + 1) * fl], tau);
         [scale * ev(&self.h), scale * ev(&self.v)]
     }
 
     /// Position of node k (zero-based) at local time tau of the last tick (m).
     pub fn position(&self, k: usize, tau: f64) -> [f64; 2] {
         let pl = self.kernel.terms() + 3;
-        let ev = |s: &[f64]| {
-            s[k * pl..(k + 1) * pl]
-                .iter()
-                .rev()
-                .fold(0.0, |acc, &v| acc * tau + v)
-        };
+        let ev = |s: &[f64]| horner(&s[k * pl..(k + 1) * pl], tau);
         [ev(&self.x), ev(&self.y)]
     }
 }

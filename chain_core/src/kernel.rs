@@ -139,6 +139,32 @@ impl Series {
     }
 }
 
+/// Value at tau of the polynomial with coefficients `c` (Horner's rule): the dense output
+/// of a subinterval (Eq. 22).
+#[inline]
+pub fn horner(c: &[f64], tau: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, &cj| acc * tau + cj)
+}
+
+/// Adds to link 0's four right sides (35a, 35b, 35c, 37) the terms of node 1's known
+/// second derivatives (or, in the impulse problem, velocities) `(xa, ya)`.
+#[inline]
+fn add_left_end(r: &mut [f64; 4], [c, s]: [f64; 2], xa: f64, ya: f64) {
+    r[0] += 0.5 * xa;
+    r[1] += 0.5 * ya;
+    r[2] += s / 6.0 * xa - c / 6.0 * ya;
+    r[3] += c * xa + s * ya;
+}
+
+/// Adds to link N's right sides the terms of node N+1's known `(xa, ya)`.
+#[inline]
+fn add_right_end(r: &mut [f64; 4], [c, s]: [f64; 2], xa: f64, ya: f64) {
+    r[0] += 0.5 * xa;
+    r[1] += 0.5 * ya;
+    r[2] += s / 3.0 * xa - c / 3.0 * ya;
+    r[3] -= c * xa + s * ya;
+}
+
 /// Analytic continuation of one coordinate of one node (Eqs. 19, 22): its value and its
 /// derivative in tau at tau = 1 become orders 0 and 1 of the next subinterval (same T).
 #[inline]
@@ -341,19 +367,17 @@ impl GenericKernel {
         }
         factor(&mut self.lu, &self.dirs)?;
         self.rhs.fill(0.0);
-        let [c0, s0] = self.dirs[0];
-        let [vx, vy] = left_velocity;
-        self.rhs[0] += 0.5 * vx;
-        self.rhs[1] += 0.5 * vy;
-        self.rhs[2] += s0 / 6.0 * vx - c0 / 6.0 * vy;
-        self.rhs[3] += c0 * vx + s0 * vy;
-        let [cn, sn] = self.dirs[n - 1];
-        let [vx, vy] = right_velocity;
-        let r = 4 * (n - 1);
-        self.rhs[r] += 0.5 * vx;
-        self.rhs[r + 1] += 0.5 * vy;
-        self.rhs[r + 2] += sn / 3.0 * vx - cn / 3.0 * vy;
-        self.rhs[r + 3] -= cn * vx + sn * vy;
+        let mut first = [0.0; 4];
+        add_left_end(&mut first, self.dirs[0], left_velocity[0], left_velocity[1]);
+        let mut last = [0.0; 4];
+        add_right_end(
+            &mut last,
+            self.dirs[n - 1],
+            right_velocity[0],
+            right_velocity[1],
+        );
+        self.rhs[..4].copy_from_slice(&first);
+        self.rhs[4 * (n - 1)..4 * n].copy_from_slice(&last);
         self.lu.solve(&self.rhs, &mut self.sol);
         let mut v = Vec::with_capacity(n + 1);
         v.push(left_velocity);
@@ -442,27 +466,16 @@ impl Kernel for GenericKernel {
                 for r in 1..=j + 1 {
                     quad += da[r] * da[j + 2 - r] + db[r] * db[j + 2 - r];
                 }
-                let mut rd = -phi2(j) * quad / (2.0 * a);
+                let rd = -phi2(j) * quad / (2.0 * a);
                 // Known accelerations of the end nodes move to the right side.
+                let mut r = [ra, rb, rc, rd];
                 if k0 == 0 {
-                    let (xa, ya) = (self.ax[j], self.ay[j]);
-                    ra += 0.5 * xa;
-                    rb += 0.5 * ya;
-                    rc += sl / 6.0 * xa - cl / 6.0 * ya;
-                    rd += cl * xa + sl * ya;
+                    add_left_end(&mut r, [cl, sl], self.ax[j], self.ay[j]);
                 }
                 if k1 == n {
-                    let (xa, ya) = (self.ax[n * fl + j], self.ay[n * fl + j]);
-                    ra += 0.5 * xa;
-                    rb += 0.5 * ya;
-                    rc += sl / 3.0 * xa - cl / 3.0 * ya;
-                    rd -= cl * xa + sl * ya;
+                    add_right_end(&mut r, [cl, sl], self.ax[n * fl + j], self.ay[n * fl + j]);
                 }
-                let row = 4 * l;
-                self.rhs[row] = ra;
-                self.rhs[row + 1] = rb;
-                self.rhs[row + 2] = rc;
-                self.rhs[row + 3] = rd;
+                self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
             }
             self.lu.solve(&self.rhs, &mut self.sol);
             for k in 0..=n {

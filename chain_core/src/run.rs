@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::kernel::Kernel;
+use crate::kernel::{Kernel, horner};
 use crate::model::Model;
 use crate::stepper::Stepper;
 
@@ -173,7 +173,7 @@ fn readable(v: f64) -> String {
 /// Distance between the ends at local time tau of the stepper's current subinterval.
 fn chord<K: Kernel>(stepper: &Stepper<K>, tau: f64) -> f64 {
     let s = stepper.series();
-    let ev = |c: &[f64]| c.iter().rev().fold(0.0, |acc, &v| acc * tau + v);
+    let ev = |c: &[f64]| horner(c, tau);
     let n = s.links;
     (ev(s.node_x(n)) - ev(s.node_x(0))).hypot(ev(s.node_y(n)) - ev(s.node_y(0)))
 }

@@ -8,7 +8,7 @@
 //! f^{(j)}(t_p) T^j / j! (physics notes).
 
 use crate::expr::{EvalError, Expr, TaylorWork};
-use crate::kernel::{Kernel, KernelError, LinkConstants, Series, continue_coordinate};
+use crate::kernel::{Kernel, KernelError, LinkConstants, Series, continue_coordinate, horner};
 use crate::model::Model;
 
 /// Positions and velocities of every node at one time.
@@ -295,11 +295,6 @@ fn horner2(c: &[f64], tau: f64) -> [f64; 3] {
         p = p * tau + cj;
     }
     [p, d1, d2]
-}
-
-#[inline]
-fn horner(c: &[f64], tau: f64) -> f64 {
-    c.iter().rev().fold(0.0, |acc, &cj| acc * tau + cj)
 }
 
 impl Dense<'_> {
