@@ -226,22 +226,16 @@ impl<K: Kernel> Stepper<K> {
             self.series.q.fill(0.0);
             self.series.p.fill(0.0);
             for load in &mut self.loads {
-                if let Some(q) = &mut load.q {
-                    q.fill(t0, step)?;
-                    for &l in &load.links {
-                        for (dst, src) in self.series.q[l * fl..(l + 1) * fl].iter_mut().zip(&q.out)
-                        {
-                            *dst += src;
-                        }
-                    }
-                }
-                if let Some(pp) = &mut load.p {
-                    pp.fill(t0, step)?;
-                    for &l in &load.links {
-                        for (dst, src) in
-                            self.series.p[l * fl..(l + 1) * fl].iter_mut().zip(&pp.out)
-                        {
-                            *dst += src;
+                for (series, dst) in [
+                    (&mut load.q, &mut self.series.q),
+                    (&mut load.p, &mut self.series.p),
+                ] {
+                    if let Some(series) = series {
+                        series.fill(t0, step)?;
+                        for &l in &load.links {
+                            for (d, v) in dst[l * fl..(l + 1) * fl].iter_mut().zip(&series.out) {
+                                *d += v;
+                            }
                         }
                     }
                 }
