@@ -22,7 +22,7 @@ use chain_core::initial::initial_state;
 use chain_core::kernel::{GenericKernel, Kernel};
 use chain_core::run::{Observer, Report, Row, RunOptions};
 use chain_core::scene::{InitialSpec, Scene, parse_scene};
-use chain_core::stepper::Stepper;
+use chain_core::stepper::{Stepper, Stepping};
 use serde_json::json;
 
 pub use plots::PlotData;
@@ -269,7 +269,7 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
                 "distributed_loads": model.effects().distributed_loads,
             },
         },
-        "solver": { "engine": match &chosen { Chosen::Generic(k) => k.engine().to_string(), Chosen::Generated(k) => k.engine().to_string() }, "terms": scene.solver.terms, "step_s": scene.solver.step },
+        "solver": solver_json(&scene, match &chosen { Chosen::Generic(k) => k.engine().to_string(), Chosen::Generated(k) => k.engine().to_string() }),
         "output": { "duration_s": output.duration, "interval_s": output.interval, "rows_planned": rows, "plot_node": output.node + 1 },
         "initial": initial_json(&scene, &init),
     });
@@ -291,13 +291,13 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
     let report = match chosen {
         Chosen::Generic(k) => chain_core::run::run(
             model,
-            &mut Stepper::new(model, k, &init.state, scene.solver.step),
+            &mut Stepper::with_stepping(model, k, &init.state, scene.solver.stepping),
             opts,
             &mut writers,
         ),
         Chosen::Generated(k) => chain_core::run::run(
             model,
-            &mut Stepper::new(model, k, &init.state, scene.solver.step),
+            &mut Stepper::with_stepping(model, k, &init.state, scene.solver.stepping),
             opts,
             &mut writers,
         ),
@@ -349,6 +349,17 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
     s.insert("end_forces_n".into(), json!(report.end_forces));
     s.insert("compression".into(), json!(report.compression));
     s.insert("warnings".into(), json!(report.warnings));
+    let st = report.steps;
+    s.insert(
+        "steps".into(),
+        json!({
+            "accepted": st.accepted,
+            "rejected": st.rejected,
+            "min_step_s": if st.accepted > 0 { Some(st.min_step) } else { None },
+            "max_step_s": if st.accepted > 0 { Some(st.max_step) } else { None },
+            "terms": scene.solver.terms,
+        }),
+    );
     write_summary(&summary_path, &summary)?;
     Ok(Outcome {
         completed,
@@ -356,6 +367,31 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
         report,
         summary,
     })
+}
+
+/// The solver settings as run: the keys of fixed stepping (`engine`, `terms`, `step_s`)
+/// first, then `stepping` and, for tolerance-driven steps, `tolerance` and `max_step_s`
+/// (null: no cap); `step_s` is null when T is chosen per subinterval.
+fn solver_json(scene: &Scene, engine: String) -> serde_json::Value {
+    match scene.solver.stepping {
+        Stepping::Fixed { step } => json!({
+            "engine": engine,
+            "terms": scene.solver.terms,
+            "step_s": step,
+            "stepping": "fixed",
+        }),
+        Stepping::Adaptive {
+            tolerance,
+            max_step,
+        } => json!({
+            "engine": engine,
+            "terms": scene.solver.terms,
+            "step_s": null,
+            "stepping": "tolerance",
+            "tolerance": tolerance,
+            "max_step_s": if max_step.is_finite() { Some(max_step) } else { None },
+        }),
+    }
 }
 
 fn initial_json(scene: &Scene, init: &chain_core::initial::Initial) -> serde_json::Value {

@@ -343,3 +343,64 @@ fn engines_agree_and_are_named() {
         "{err}"
     );
 }
+
+/// `solver.tolerance`: T chosen per subinterval, reported in summary.json; the generated
+/// and generic engines take the same steps (their series agree bit for bit) and write the
+/// same numbers.
+#[test]
+fn tolerance_driven_run_reports_its_steps() {
+    let dir = scratch("tolerance");
+    let text = EXAMPLE1
+        .replace("step = 0.0125", "tolerance = 1e-9\nmax_step = 0.05")
+        .replace("duration = 10.0", "duration = 5.0");
+    let scene = write_scene(&dir, &text);
+    let mut forces = Vec::new();
+    for engine in ["generic", "generated"] {
+        let out = dir.join(engine);
+        let status = chain()
+            .arg("run")
+            .arg(&scene)
+            .arg("--out")
+            .arg(&out)
+            .arg("--engine")
+            .arg(engine)
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let s = summary(&out);
+        assert_eq!(s["solver"]["stepping"], "tolerance");
+        assert_eq!(s["solver"]["tolerance"], 1e-9);
+        assert_eq!(s["solver"]["max_step_s"], 0.05);
+        assert!(s["solver"]["step_s"].is_null());
+        let steps = &s["steps"];
+        assert_eq!(steps["terms"], 5);
+        assert_eq!(steps["accepted"], s["subintervals"]);
+        assert!(steps["rejected"].as_u64().is_some());
+        let (lo, hi) = (
+            steps["min_step_s"].as_f64().unwrap(),
+            steps["max_step_s"].as_f64().unwrap(),
+        );
+        assert!(0.0 < lo && lo <= hi && hi <= 0.05, "{steps}");
+        // At least duration / max_step subintervals (about 400 measured at M = 5).
+        let n = steps["accepted"].as_u64().unwrap();
+        assert!((100..2000).contains(&n), "{n} subintervals");
+        forces.push(read_csv(&out.join("forces.csv")).1);
+    }
+    assert_eq!(forces[0], forces[1]);
+    // A fixed step reports its stepping too, and the step counts.
+    let out = dir.join("fixed");
+    assert!(
+        chain()
+            .args(["run", "--out"])
+            .arg(&out)
+            .arg(repo().join("scenes/example2.toml"))
+            .status()
+            .unwrap()
+            .success()
+    );
+    let s = summary(&out);
+    assert_eq!(s["solver"]["stepping"], "fixed");
+    assert_eq!(s["steps"]["accepted"], 400);
+    assert_eq!(s["steps"]["rejected"], 0);
+    assert_eq!(s["steps"]["min_step_s"], 0.005);
+}

@@ -9,7 +9,7 @@ use serde::Serialize;
 
 use crate::kernel::{Kernel, horner};
 use crate::model::Model;
-use crate::stepper::Stepper;
+use crate::stepper::{StepStats, Stepper, Stepping};
 
 /// One output row: time, node positions and pin forces.
 #[derive(Clone, Copy, Debug)]
@@ -91,6 +91,8 @@ pub struct Report {
     pub end_forces: EndForces,
     pub compression: Vec<Compression>,
     pub warnings: Vec<String>,
+    /// Subintervals accepted and rejected, smallest and largest T.
+    pub steps: StepStats,
 }
 
 /// Output times and duration of a run.
@@ -235,20 +237,18 @@ pub fn run<K: Kernel>(
     let mut solve_time = 0.0;
     let mut error = None;
     let mut failed_at = None;
-    let step = stepper.step();
     'steps: while next_row < rows {
-        let p = subintervals;
         let started = Instant::now();
         let result = stepper.advance();
         solve_time += started.elapsed().as_secs_f64();
         if let Err(e) = result {
-            failed_at = Some(stepper.start_of(p));
+            failed_at = Some(stepper.next_start());
             error = Some(e.to_string());
             break;
         }
         subintervals += 1;
-        let t0 = stepper.start_of(p);
-        let t1 = stepper.start_of(p + 1);
+        let (t0, t1) = stepper.span();
+        let step = stepper.step();
         let reach = beyond_reach(stepper, model.chain.length);
         let limit = reach.map_or(t1, |tau| t0 + tau * step);
         {
@@ -320,8 +320,16 @@ pub fn run<K: Kernel>(
         ));
     }
     if let Some(t) = stats.drift_at {
+        let advice = match stepper.stepping() {
+            Stepping::Fixed { .. } => {
+                "the step is too long for this motion; reduce solver.step or raise solver.terms"
+            }
+            Stepping::Adaptive { .. } => {
+                "the local errors have accumulated; tighten solver.tolerance"
+            }
+        };
         warnings.push(format!(
-            "accuracy: a link's length is off by more than {LENGTH_ERROR_WARNING:e} a from t = {t} s on (largest error {:e} m): the step is too long for this motion; reduce solver.step or raise solver.terms",
+            "accuracy: a link's length is off by more than {LENGTH_ERROR_WARNING:e} a from t = {t} s on (largest error {:e} m): {advice}",
             stats.max_len_err
         ));
     }
@@ -337,5 +345,6 @@ pub fn run<K: Kernel>(
         end_forces: stats.ends,
         compression,
         warnings,
+        steps: stepper.stats(),
     }
 }

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::expr::Expr;
 use crate::model::{Chain, EndMotion, LinkLoad, Model};
+pub use crate::stepper::Stepping;
 
 /// Largest number of series orders M accepted.
 pub const MAX_TERMS: usize = 32;
@@ -88,10 +89,21 @@ pub struct InitialSection {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolverSection {
-    /// Series orders M: orders j = 0..=M are solved each subinterval.
-    pub terms: i64,
-    /// Subinterval length T (s).
-    pub step: f64,
+    /// Series orders M: orders j = 0..=M are solved each subinterval. Required with
+    /// `step`; with `tolerance` it defaults to ceil(-ln(tolerance)/2 + 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub terms: Option<i64>,
+    /// Fixed subinterval length T (s). Give this or `tolerance`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step: Option<f64>,
+    /// Local error tolerance (relative to the link length for positions and to the
+    /// chain's force scale for pin forces): T is chosen per subinterval. Give this or
+    /// `step`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
+    /// Largest T (s) the tolerance-driven stepping may take (default: no cap).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_step: Option<f64>,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -152,7 +164,16 @@ pub enum InitialSpec {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct SolverSettings {
     pub terms: usize,
-    pub step: f64,
+    pub stepping: Stepping,
+}
+
+/// Smallest tolerance accepted: below it the residual checks meet round-off.
+pub const MIN_TOLERANCE: f64 = 1e-15;
+
+/// Series orders M that the tolerance-driven stepping uses when `solver.terms` is absent:
+/// ceil(-ln(tol)/2 + 1) (Jorba and Zou 2005, Eq. 3.9), at least 2.
+pub fn terms_for_tolerance(tolerance: f64) -> usize {
+    ((-tolerance.ln() / 2.0 + 1.0).ceil() as usize).clamp(2, MAX_TERMS)
 }
 
 /// Output settings.
@@ -369,14 +390,69 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
         loads.push(LinkLoad { links: ids, q, p });
     }
 
-    let terms = file.solver.terms;
-    if terms < 1 || terms > MAX_TERMS as i64 {
-        return Err(SceneError::new(
-            "solver.terms",
-            format!("must be in 1..={MAX_TERMS}, got {terms}"),
-        ));
-    }
-    let step = positive("solver.step", file.solver.step)?;
+    let solver = &file.solver;
+    let stepping = match (solver.step, solver.tolerance) {
+        (Some(_), Some(_)) => {
+            return Err(SceneError::new(
+                "solver.tolerance",
+                "give solver.step (fixed subintervals) or solver.tolerance (chosen per subinterval), not both",
+            ));
+        }
+        (None, None) => {
+            return Err(SceneError::new(
+                "solver.step",
+                "missing: give solver.step (fixed subintervals, s) or solver.tolerance (chosen per subinterval)",
+            ));
+        }
+        (Some(step), None) => {
+            if solver.max_step.is_some() {
+                return Err(SceneError::new(
+                    "solver.max_step",
+                    "only with solver.tolerance (a fixed solver.step is already the step)",
+                ));
+            }
+            Stepping::Fixed {
+                step: positive("solver.step", step)?,
+            }
+        }
+        (None, Some(tolerance)) => {
+            let tolerance = positive("solver.tolerance", tolerance)?;
+            if !(MIN_TOLERANCE..1.0).contains(&tolerance) {
+                return Err(SceneError::new(
+                    "solver.tolerance",
+                    format!(
+                        "must be in {MIN_TOLERANCE:e}..1 (below that the checks meet round-off), got {tolerance:e}"
+                    ),
+                ));
+            }
+            let max_step = match solver.max_step {
+                Some(v) => positive("solver.max_step", v)?,
+                None => f64::INFINITY,
+            };
+            Stepping::Adaptive {
+                tolerance,
+                max_step,
+            }
+        }
+    };
+    let terms = match (solver.terms, stepping) {
+        (Some(terms), _) => {
+            if terms < 1 || terms > MAX_TERMS as i64 {
+                return Err(SceneError::new(
+                    "solver.terms",
+                    format!("must be in 1..={MAX_TERMS}, got {terms}"),
+                ));
+            }
+            terms as usize
+        }
+        (None, Stepping::Adaptive { tolerance, .. }) => terms_for_tolerance(tolerance),
+        (None, Stepping::Fixed { .. }) => {
+            return Err(SceneError::new(
+                "solver.terms",
+                "missing: a fixed solver.step needs solver.terms (or give solver.tolerance instead of step)",
+            ));
+        }
+    };
     let duration = positive("output.duration", file.output.duration)?;
     let interval = positive("output.interval", file.output.interval)?;
     let node = match file.output.node {
@@ -465,10 +541,7 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
             loads,
         },
         initial,
-        solver: SolverSettings {
-            terms: terms as usize,
-            step,
-        },
+        solver: SolverSettings { terms, stepping },
         output: OutputSettings {
             duration,
             interval,

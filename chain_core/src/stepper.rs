@@ -6,6 +6,16 @@
 //! A_{k1} = T x_k'(1) / T_prev. The end nodes' coefficients of every order come from
 //! Taylor-mode arithmetic on their expressions: coefficient j of f(t_p + T tau) is
 //! f^{(j)}(t_p) T^j / j! (physics notes).
+//!
+//! # Step control
+//! With [`Stepping::Fixed`] every subinterval has the same T and t_p = t_0 + p T. With
+//! [`Stepping::Adaptive`] each subinterval is first solved with the previous T (the trial),
+//! then T is chosen from the series by Jorba and Zou's rule and the solved coefficients are
+//! rescaled to it: coefficient j of a Taylor series in tau = (t - t_p)/T is
+//! f^{(j)}(t_p) T^j / j!, so changing T to s T multiplies position and load coefficient j
+//! by s^j and scaled force coefficient j (H = T^2 C / R) by s^(j+2), exactly, with no
+//! second solve. The step is then checked a posteriori by the residuals at tau = 1 (see
+//! [`Residual`]); a step that fails is shortened by rescaling again (counted as rejected).
 
 use crate::expr::{EvalError, Expr, TaylorWork};
 use crate::kernel::{Kernel, KernelError, LinkConstants, Series, continue_coordinate, horner};
@@ -34,6 +44,67 @@ pub enum StepError {
         "at t = {t} s: the solution is no longer finite (the series diverged: reduce solver.step or raise solver.terms)"
     )]
     NonFinite { t: f64 },
+    #[error(
+        "at t = {t} s: no step meets solver.tolerance = {tolerance:e} (step shrank to {step:e} s, residual {residual:e}): the motion is too violent for the tolerance, or the tolerance is below what round-off allows here; loosen solver.tolerance or raise solver.terms"
+    )]
+    StepTooSmall {
+        t: f64,
+        step: f64,
+        tolerance: f64,
+        residual: f64,
+    },
+}
+
+/// How each subinterval's length T is chosen.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub enum Stepping {
+    /// The same T (s) for every subinterval.
+    Fixed { step: f64 },
+    /// T chosen per subinterval for a local error `tolerance` (relative: positions to the
+    /// link length a, pin forces to the chain's force scale), at most `max_step` (s).
+    Adaptive { tolerance: f64, max_step: f64 },
+}
+
+/// Counts and extremes of the subintervals taken.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct StepStats {
+    /// Subintervals solved and kept.
+    pub accepted: u64,
+    /// Trial lengths that failed the residual check and were shortened.
+    pub rejected: u64,
+    /// Smallest and largest accepted T (s).
+    pub min_step: f64,
+    pub max_step: f64,
+}
+
+/// Largest growth of T from one subinterval to the next (after the first).
+const MAX_GROWTH: f64 = 10.0;
+/// Most consecutive shortenings of one subinterval before giving up.
+const MAX_REJECTIONS: u32 = 40;
+
+/// Residuals of the truncated series at tau = 1 of a subinterval, each relative to its
+/// scale; what the orders j = 0..=M leave unsatisfied.
+///
+/// * `length`: the change over the subinterval of (|d_k|^2 - a^2) / (2 a^2) beyond its
+///   inherited first two orders (d_k the vector of link k). Eq. (37) makes orders 2..=M+2
+///   of |d_k|^2 vanish, so this is the truncation of the length constraint (14).
+/// * `rate`: likewise for d_k . d_k' / a^2 (the constraint's time derivative, Eq. 16,
+///   in tau units).
+/// * `moment`: Eq. (35c) of each link evaluated with the polynomials at tau = 1, divided
+///   by the force scale (largest |H|, |V|, |X|, |Y| and T^2 g, all in metres after
+///   scaling). Eqs. (35a, 35b) are linear and hold for the polynomials exactly.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Residual {
+    pub length: f64,
+    pub rate: f64,
+    pub moment: f64,
+}
+
+impl Residual {
+    /// The largest of the three.
+    pub fn max(&self) -> f64 {
+        self.length.max(self.rate).max(self.moment)
+    }
 }
 
 /// An expression with its preallocated Taylor buffers and its output series.
@@ -91,19 +162,42 @@ pub struct Stepper<K: Kernel> {
     series: Series,
     ends: [TimeSeries; 4],
     loads: Vec<LoadSeries>,
+    stepping: Stepping,
+    /// T of the last solved subinterval (fixed: the step; adaptive: the next trial).
     step: f64,
     /// Start of subinterval 0 (s).
     t_start: f64,
+    /// Start of the last solved subinterval and of the next one (s).
+    t0: f64,
+    t_next: f64,
     /// Index p of the next subinterval to compute.
     next: u64,
     /// Whether `series` holds a solved subinterval.
     solved: bool,
+    stats: StepStats,
+    residual: Residual,
 }
 
 impl<K: Kernel> Stepper<K> {
     /// A stepper with subinterval length `step`, starting at `state`: subinterval p starts
     /// at t_p = state.t + p T.
     pub fn new(model: &Model, kernel: K, state: &State, step: f64) -> Self {
+        Self::with_stepping(model, kernel, state, Stepping::Fixed { step })
+    }
+
+    /// A stepper whose subinterval lengths follow `stepping`, starting at `state`.
+    pub fn with_stepping(model: &Model, kernel: K, state: &State, stepping: Stepping) -> Self {
+        let step = match stepping {
+            Stepping::Fixed { step } => step,
+            // The first trial: a fraction of the link's pendulum time (any value works,
+            // the solved series is rescaled to the chosen T).
+            Stepping::Adaptive { max_step, .. } => {
+                let a = model.chain.link_length();
+                let g = model.chain.gravity;
+                let guess = if g > 0.0 { 0.1 * (a / g).sqrt() } else { 0.01 };
+                guess.min(max_step)
+            }
+        };
         let n = model.chain.links;
         let m = kernel.terms();
         assert_eq!(kernel.links(), n, "kernel and model disagree on N");
@@ -154,21 +248,53 @@ impl<K: Kernel> Stepper<K> {
             series,
             ends,
             loads,
+            stepping,
             step,
             t_start: state.t,
+            t0: state.t,
+            t_next: state.t,
             next: 0,
             solved: false,
+            stats: StepStats {
+                accepted: 0,
+                rejected: 0,
+                min_step: f64::INFINITY,
+                max_step: 0.0,
+            },
+            residual: Residual::default(),
         }
     }
 
-    /// Subinterval length T (s).
+    /// Length T (s) of the last solved subinterval.
     pub fn step(&self) -> f64 {
         self.step
     }
 
-    /// Start time t_p of subinterval p.
-    pub fn start_of(&self, p: u64) -> f64 {
-        self.t_start + p as f64 * self.step
+    /// How subinterval lengths are chosen.
+    pub fn stepping(&self) -> Stepping {
+        self.stepping
+    }
+
+    /// Start and end time of the last solved subinterval (s). With fixed steps the ends
+    /// are t_0 + p T and t_0 + (p + 1) T exactly.
+    pub fn span(&self) -> (f64, f64) {
+        (self.t0, self.t_next)
+    }
+
+    /// Start time of the subinterval [`Stepper::advance`] computes next (s).
+    pub fn next_start(&self) -> f64 {
+        self.t_next
+    }
+
+    /// Subintervals accepted and rejected, smallest and largest T.
+    pub fn stats(&self) -> StepStats {
+        self.stats
+    }
+
+    /// Residuals at tau = 1 of the last solved subinterval (computed with adaptive
+    /// stepping only; zero otherwise).
+    pub fn residual(&self) -> Residual {
+        self.residual
     }
 
     /// Index of the last solved subinterval.
@@ -201,7 +327,10 @@ impl<K: Kernel> Stepper<K> {
         let n = self.series.links;
         let pl = self.series.position_len();
         let p = self.next;
-        let t0 = self.start_of(p);
+        let t0 = match self.stepping {
+            Stepping::Fixed { step } => self.t_start + p as f64 * step,
+            Stepping::Adaptive { .. } => self.t_next,
+        };
         if self.solved {
             // Continuation: position and velocity at tau = 1 become orders 0 and 1.
             for k in 1..n {
@@ -256,8 +385,61 @@ impl<K: Kernel> Stepper<K> {
         if !finite {
             return Err(StepError::NonFinite { t: t0 });
         }
+        let t1 = match self.stepping {
+            Stepping::Fixed { step } => self.t_start + (p + 1) as f64 * step,
+            Stepping::Adaptive {
+                tolerance,
+                max_step,
+            } => {
+                self.control(t0, p == 0, tolerance, max_step)?;
+                t0 + self.step
+            }
+        };
+        self.t0 = t0;
+        self.t_next = t1;
+        self.stats.accepted += 1;
+        self.stats.min_step = self.stats.min_step.min(self.step);
+        self.stats.max_step = self.stats.max_step.max(self.step);
         self.next += 1;
         self.solved = true;
+        Ok(())
+    }
+
+    /// Chooses T for the subinterval just solved with the trial `self.step`, rescales the
+    /// series to it and checks the residuals, shortening until they meet `tolerance`.
+    fn control(
+        &mut self,
+        t0: f64,
+        first: bool,
+        tolerance: f64,
+        max_step: f64,
+    ) -> Result<(), StepError> {
+        let trial = self.step;
+        let mut step = jorba_zou_step(&self.series, &self.constants, tolerance);
+        if !first {
+            step = step.min(MAX_GROWTH * trial);
+        }
+        if !step.is_finite() {
+            // Nothing changes (all high orders vanish): grow as far as allowed.
+            step = MAX_GROWTH * trial;
+        }
+        step = step.min(max_step);
+        // Below this T, t0 + T hardly differs from t0 in floating point.
+        let min_step = 1e-13 * t0.abs().max(1.0);
+        let checked =
+            shorten_until_accepted(&mut self.series, &self.constants, tolerance, step, min_step);
+        self.residual = checked.residual;
+        self.stats.rejected += u64::from(checked.rejections);
+        let step = checked.step;
+        if !checked.accepted {
+            return Err(StepError::StepTooSmall {
+                t: t0,
+                step,
+                tolerance,
+                residual: checked.residual.max(),
+            });
+        }
+        self.step = step;
         Ok(())
     }
 
@@ -268,6 +450,205 @@ impl<K: Kernel> Stepper<K> {
             constants: &self.constants,
         }
     }
+}
+
+/// Jorba and Zou's step (2005, Eqs. 3.8-3.9, with heyoka's safety factor
+/// exp(-0.7/(p-1))): for the last two orders of each kind of series, the T at which that
+/// order's term would equal the tolerance, the smallest of them.
+///
+/// Positions (the state) use their last two orders M+1 and M+2 against tolerance * a;
+/// pin forces (the algebraic unknowns) their last order M against tolerance * the force
+/// scale, the largest |H|, |V|, |X|, |Y| at tau = 0 and T^2 g (mixed absolute-relative:
+/// a chain's force scale, not each node's). Force order M-1 is left out: at small M its
+/// root 1/(M-1) makes the rule far stricter than the error it guards (at M = 5 on
+/// example 1, 8 times too short a step by the residual check), and the residual check
+/// catches what the last order misses.
+/// Coefficient j of a series solved with trial T is f_j T^j, so its term equals eps at
+/// T (eps / |c_j|)^(1/j).
+pub fn jorba_zou_step(series: &Series, c: &LinkConstants, tolerance: f64) -> f64 {
+    let m = series.terms;
+    let t = series.step;
+    let nodes = series.links + 1;
+    let (pl, fl) = (series.position_len(), series.force_len());
+    let largest = |v: &[f64], len: usize, j: usize| -> f64 {
+        (0..nodes).fold(0.0f64, |acc, k| acc.max(v[k * len + j].abs()))
+    };
+    let mut force_scale = t * t * c.gravity;
+    for k in 0..nodes {
+        force_scale = force_scale
+            .max(series.h[k * fl].abs())
+            .max(series.v[k * fl].abs())
+            // X_{k0} = phi_0 A_{k2} = 2 A_{k2}.
+            .max(2.0 * series.x[k * pl + 2].abs())
+            .max(2.0 * series.y[k * pl + 2].abs());
+    }
+    let mut rho = f64::INFINITY;
+    let mut consider = |coefficient: f64, scale: f64, j: usize| {
+        if coefficient > 0.0 && j > 0 {
+            rho = rho.min((tolerance * scale / coefficient).powf(1.0 / j as f64));
+        }
+    };
+    for j in [m + 1, m + 2] {
+        let cj = largest(&series.x, pl, j).max(largest(&series.y, pl, j));
+        consider(cj, c.link_length, j);
+    }
+    let cm = largest(&series.h, fl, m).max(largest(&series.v, fl, m));
+    consider(cm, force_scale, m);
+    let order = (m + 2) as f64;
+    t * rho * (-0.7 / (order - 1.0)).exp()
+}
+
+/// Outcome of [`shorten_until_accepted`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Checked {
+    /// Whether the residuals met the tolerance (false: gave up).
+    pub accepted: bool,
+    /// The last T tried (s); the series is rescaled to it.
+    pub step: f64,
+    /// Trial lengths that failed.
+    pub rejections: u32,
+    /// Residuals at the last T.
+    pub residual: Residual,
+}
+
+/// Rescales a solved subinterval to `step` and checks its [`residual`]; while it exceeds
+/// `tolerance`, shortens T by 0.9 (tol / r)^(1/(M+1)) (the residual is dominated by the
+/// first neglected order, ~T^(M+1)), kept in [0.2, 0.9], and checks again. No solve is
+/// repeated: the series is rescaled. Gives up after [`MAX_REJECTIONS`] shortenings or
+/// when T falls below `min_step`.
+pub fn shorten_until_accepted(
+    series: &mut Series,
+    constants: &LinkConstants,
+    tolerance: f64,
+    mut step: f64,
+    min_step: f64,
+) -> Checked {
+    let mut rejections = 0;
+    loop {
+        rescale(series, step);
+        let residual = residual(series, constants);
+        let r = residual.max();
+        if r <= tolerance {
+            return Checked {
+                accepted: true,
+                step,
+                rejections,
+                residual,
+            };
+        }
+        if rejections >= MAX_REJECTIONS || step < min_step {
+            return Checked {
+                accepted: false,
+                step,
+                rejections,
+                residual,
+            };
+        }
+        rejections += 1;
+        let order = (series.terms + 1) as f64;
+        step *= (0.9 * (tolerance / r).powf(1.0 / order)).clamp(0.2, 0.9);
+    }
+}
+
+/// Rescales a solved subinterval to length `step`: position and load coefficient j times
+/// s^j, scaled force coefficient j times s^(j+2), s = step / T (exact for Taylor series in
+/// tau = (t - t_p)/T; see the module docs).
+pub fn rescale(series: &mut Series, step: f64) {
+    let s = step / series.step;
+    if s == 1.0 {
+        return;
+    }
+    let (pl, fl) = (series.position_len(), series.force_len());
+    let powers = |len: usize, first: f64| {
+        let mut w = first;
+        (0..len).map(move |_| {
+            let v = w;
+            w *= s;
+            v
+        })
+    };
+    for v in [&mut series.x, &mut series.y] {
+        for node in v.chunks_exact_mut(pl) {
+            for (c, w) in node.iter_mut().zip(powers(pl, 1.0)) {
+                *c *= w;
+            }
+        }
+    }
+    for v in [&mut series.h, &mut series.v] {
+        for node in v.chunks_exact_mut(fl) {
+            for (c, w) in node.iter_mut().zip(powers(fl, s * s)) {
+                *c *= w;
+            }
+        }
+    }
+    for v in [&mut series.q, &mut series.p] {
+        for link in v.chunks_exact_mut(fl) {
+            for (c, w) in link.iter_mut().zip(powers(fl, 1.0)) {
+                *c *= w;
+            }
+        }
+    }
+    series.step = step;
+}
+
+/// The residuals of a solved subinterval at tau = 1 (see [`Residual`]).
+pub fn residual(series: &Series, c: &LinkConstants) -> Residual {
+    let n = series.links;
+    let a = c.link_length;
+    let t = series.step;
+    let fl = series.force_len();
+    let loads = !series.q.is_empty();
+    let at_end = |k: usize| {
+        let hx = horner2(series.node_x(k), 1.0);
+        let hy = horner2(series.node_y(k), 1.0);
+        // Position, tau-velocity, X and Y (second tau-derivatives), start values.
+        (
+            [hx[0], hy[0]],
+            [hx[1], hy[1]],
+            [hx[2], hy[2]],
+            [series.node_x(k)[0], series.node_y(k)[0]],
+            [series.node_x(k)[1], series.node_y(k)[1]],
+        )
+    };
+    let mut scale = t * t * c.gravity;
+    for k in 0..=n {
+        let (_, _, acc, _, _) = at_end(k);
+        scale = scale
+            .max(horner(series.node_h(k), 1.0).abs())
+            .max(horner(series.node_v(k), 1.0).abs())
+            .max(acc[0].abs())
+            .max(acc[1].abs());
+    }
+    let mut r = Residual::default();
+    let mut left = at_end(0);
+    for k in 0..n {
+        let right = at_end(k + 1);
+        let d = [right.0[0] - left.0[0], right.0[1] - left.0[1]];
+        let dv = [right.1[0] - left.1[0], right.1[1] - left.1[1]];
+        let d0 = [right.3[0] - left.3[0], right.3[1] - left.3[1]];
+        let d1 = [right.4[0] - left.4[0], right.4[1] - left.4[1]];
+        let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
+        let inherited = dot(d0, d0) + 2.0 * dot(d0, d1);
+        r.length = r
+            .length
+            .max(((dot(d, d) - inherited) / (2.0 * a * a)).abs());
+        r.rate = r.rate.max(((dot(d, dv) - dot(d0, d1)) / (a * a)).abs());
+        let h1 = horner(series.node_h(k + 1), 1.0);
+        let v1 = horner(series.node_v(k + 1), 1.0);
+        let fx = h1 - (2.0 * right.2[0] + left.2[0]) / 6.0;
+        let fy = v1 - (2.0 * right.2[1] + left.2[1]) / 6.0;
+        let mut moment = (d[1] * fx - d[0] * fy) / a + t * t * c.gravity * d[0] / (2.0 * a);
+        if loads {
+            let q = horner(&series.q[k * fl..(k + 1) * fl], 1.0);
+            let p = horner(&series.p[k * fl..(k + 1) * fl], 1.0);
+            moment += t * t * (q * d[1] + p * d[0]) / (2.0 * c.mass_per_length * a);
+        }
+        if scale > 0.0 {
+            r.moment = r.moment.max(moment.abs() / scale);
+        }
+        left = right;
+    }
+    r
 }
 
 /// Evaluation of one subinterval's polynomials (positions to tau^(M+2), pin forces to

@@ -5,6 +5,10 @@
 //! tight settings; with the seed's own settings on its examples, 1e-8 m and 1e-7. The
 //! reference at h = 5e-4 s agrees with itself at h/2 to 2e-12 m and 4e-13 relative in the
 //! end forces on example 1 (its self-tests), far below these bounds.
+//!
+//! With `solver.tolerance = 1e-10` (T chosen per subinterval, M from the tolerance) every
+//! scene here agrees with the reference to 1e-8 relative in end forces and 1e-8 m: the
+//! accuracy the tolerance-driven stepping promises for it.
 
 mod common;
 
@@ -251,4 +255,38 @@ fn per_link_loads_add_up() {
     let one = example1(6, 0.01, 3.0, 0.1) + "[[loads]]\nlinks = [3]\nq = \"8*t\"\n";
     let (_, _, c) = solve(&scene(&one), None, None);
     assert!(max_position_diff(&c.last().unwrap().nodes, &b.last().unwrap().nodes) > 1e-3);
+}
+
+/// The tolerance-driven stepping at 1e-10 on every scene of this file: end forces to 1e-8
+/// of the largest end force and positions to 1e-8 m against the reference.
+#[test]
+fn tolerance_1e_10_meets_1e_8() {
+    let loads =
+        example1(8, 0.005, 6.0, 0.05) + "[[loads]]\nq = \"20*sin(0.7*t)\"\np = \"15 + 5*cos(t)\"\n";
+    let mut loaded = scenes::moving_chain();
+    loaded.q = Box::new(|t: f64| 20.0 * (0.7 * t).sin());
+    loaded.p = Box::new(|t: f64| 15.0 + 5.0 * t.cos());
+    let cases: [(&str, String, ReferenceChain); 4] = [
+        (
+            "example 1",
+            example1(5, 0.0125, 10.0, 0.1),
+            scenes::moving_chain(),
+        ),
+        ("example 2", example2_text(), example2_reference()),
+        (
+            "both ends moving",
+            BOTH_MOVING.to_string(),
+            both_moving_reference(),
+        ),
+        ("distributed loads", loads, loaded),
+    ];
+    for (name, text, reference) in cases {
+        let text = with_tolerance(&text, 1e-10, "");
+        let (pos, force) = compare(&text, &reference, None, None);
+        eprintln!("{name}: positions {pos:e} m, end forces {force:e}");
+        assert!(
+            pos < 1e-8 && force < 1e-8,
+            "{name}: positions {pos} m, end forces {force}"
+        );
+    }
 }

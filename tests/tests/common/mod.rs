@@ -6,7 +6,7 @@ use chain_core::initial::{Initial, initial_state};
 use chain_core::kernel::GenericKernel;
 use chain_core::run::{Observer, Report, Row, RunOptions, run};
 use chain_core::scene::{Scene, parse_scene};
-use chain_core::stepper::Stepper;
+use chain_core::stepper::{Stepper, Stepping};
 
 /// One stored output row.
 #[derive(Clone, Debug)]
@@ -46,9 +46,9 @@ pub fn solve(
     let init = initial_state(&scene.model, &scene.initial)
         .unwrap_or_else(|e| panic!("initial state: {e}"));
     let m = terms.unwrap_or(scene.solver.terms);
-    let t = step.unwrap_or(scene.solver.step);
+    let stepping = step.map_or(scene.solver.stepping, |step| Stepping::Fixed { step });
     let kernel = GenericKernel::new(scene.model.chain.links, m);
-    let mut stepper = Stepper::new(&scene.model, kernel, &init.state, t);
+    let mut stepper = Stepper::with_stepping(&scene.model, kernel, &init.state, stepping);
     let mut rows = Collect::default();
     let opts = RunOptions {
         duration: scene.output.duration,
@@ -109,4 +109,22 @@ duration = {duration}
 interval = {interval}
 "#
     )
+}
+
+/// The scene text with its `[solver]` settings replaced by `tolerance` (and `extra` lines,
+/// e.g. `terms = 5` or `max_step = 0.01`): drops the `terms` and `step` lines.
+pub fn with_tolerance(text: &str, tolerance: f64, extra: &str) -> String {
+    let mut out = String::new();
+    for line in text.lines() {
+        let key = line.split('=').next().unwrap_or("").trim();
+        if key == "terms" || key == "step" {
+            continue;
+        }
+        out.push_str(line);
+        out.push('\n');
+        if line.trim() == "[solver]" {
+            out.push_str(&format!("tolerance = {tolerance:e}\n{extra}\n"));
+        }
+    }
+    out
 }
