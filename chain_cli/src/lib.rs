@@ -279,7 +279,14 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
     let mut writers = Writers {
         nodes: nodes_csv,
         forces: forces_csv,
-        plot: PlotData::new(&init.state.nodes, output.node),
+        // At most 4000 plot samples and 41 snapshots, reserved up front: the memory of a
+        // run does not depend on its duration.
+        plot: PlotData::with_capacity(
+            &init.state.nodes,
+            output.node,
+            rows.div_ceil(rows.div_ceil(4000).max(1)) as usize + 1,
+            rows.div_ceil(rows.div_ceil(40).max(1)) as usize + 1,
+        ),
         row_index: 0,
         series_stride: rows.div_ceil(4000).max(1),
         snapshot_stride: rows.div_ceil(40).max(1),

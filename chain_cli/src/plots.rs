@@ -28,6 +28,18 @@ impl PlotData {
             last: None,
         }
     }
+    /// Like [`PlotData::new`], with room for `series` samples and `snapshots` snapshots.
+    pub fn with_capacity(
+        initial: &[[f64; 2]],
+        node: usize,
+        series: usize,
+        snapshots: usize,
+    ) -> Self {
+        let mut p = Self::new(initial, node);
+        p.series.reserve_exact(series);
+        p.snapshots.reserve_exact(snapshots + 1);
+        p
+    }
     pub fn record(&mut self, row: &Row) {
         let n = row.nodes.len() - 1;
         let (r, f0, fr, nd) = (

@@ -206,7 +206,12 @@ impl BlockLu {
     /// [`BlockLu::factor`].
     pub fn set_link(&mut self, l: usize, rows: &[[f64; MAX_COLS]; 4]) {
         let carried = if l == 0 { 0 } else { 2 };
-        self.steps[l].a[carried..carried + 4].copy_from_slice(rows);
+        // Element copies: `copy_from_slice` with a run-time offset becomes a `memcpy` call,
+        // measurable at this size (here and in `solve`).
+        let a = &mut self.steps[l].a;
+        for (i, row) in rows.iter().enumerate() {
+            a[carried + i] = *row;
+        }
     }
 
     /// Eliminates node by node. Link rows must have been filled for every link.
@@ -223,6 +228,8 @@ impl BlockLu {
 
     /// Solves with the right sides `rhs` (4 per link, link-major, in the rows' order) and
     /// writes node k's unknowns to `x[k]` (2 or 4 of them).
+    // Element loops, not `copy_from_slice`: run-time lengths make that a `memcpy` call.
+    #[allow(clippy::manual_memcpy)]
     pub fn solve(&mut self, rhs: &[f64], x: &mut [[f64; 4]]) {
         let n = self.links;
         let mut b = [0.0; MAX_ROWS];
@@ -230,14 +237,21 @@ impl BlockLu {
         for k in 0..=n {
             let step = &self.steps[k];
             let c = step.rows - if k < n { 4 } else { 0 };
-            b[..c].copy_from_slice(&carried[..c]);
+            for i in 0..c {
+                b[i] = carried[i];
+            }
             if k < n {
-                b[c..c + 4].copy_from_slice(&rhs[4 * k..4 * k + 4]);
+                for i in 0..4 {
+                    b[c + i] = rhs[4 * k + i];
+                }
             }
             forward(step, &mut b);
-            self.y[k][..step.width].copy_from_slice(&b[..step.width]);
-            let left = step.rows - step.width;
-            carried[..left].copy_from_slice(&b[step.width..step.rows]);
+            for i in 0..step.width {
+                self.y[k][i] = b[i];
+            }
+            for i in 0..step.rows - step.width {
+                carried[i] = b[step.width + i];
+            }
         }
         let mut after = [0.0; 4];
         for k in (0..=n).rev() {

@@ -475,7 +475,9 @@ impl Kernel for GenericKernel {
                 if k1 == n {
                     add_right_end(&mut r, [cl, sl], self.ax[n * fl + j], self.ay[n * fl + j]);
                 }
-                self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+                for (i, v) in r.into_iter().enumerate() {
+                    self.rhs[4 * l + i] = v;
+                }
             }
             self.lu.solve(&self.rhs, &mut self.sol);
             for k in 0..=n {

@@ -124,7 +124,10 @@ struct Stats {
 impl Stats {
     fn observe_geometry(&mut self, t: f64, nodes: &[[f64; 2]]) {
         for w in nodes.windows(2) {
-            let len = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+            let (dx, dy) = (w[1][0] - w[0][0], w[1][1] - w[0][1]);
+            // sqrt of the sum of squares (not hypot): lengths near a cannot overflow, and
+            // this runs at every subinterval start.
+            let len = (dx * dx + dy * dy).sqrt();
             self.max_len_err = self.max_len_err.max((len - self.a).abs());
         }
         if self.drift_at.is_none() && self.max_len_err > LENGTH_ERROR_WARNING * self.a {
@@ -135,10 +138,10 @@ impl Stats {
     fn observe_forces(&mut self, t: f64, nodes: &[[f64; 2]], forces: &[[f64; 2]]) {
         for l in 0..nodes.len() - 1 {
             let d = [nodes[l + 1][0] - nodes[l][0], nodes[l + 1][1] - nodes[l][1]];
-            let len = d[0].hypot(d[1]);
-            let tension = |f: [f64; 2]| (f[0] * d[0] + f[1] * d[1]) / len;
-            let least = tension(forces[l]).min(tension(forces[l + 1]));
-            if least < 0.0 {
+            let along = |f: [f64; 2]| f[0] * d[0] + f[1] * d[1];
+            let least_along = along(forces[l]).min(along(forces[l + 1]));
+            if least_along < 0.0 {
+                let least = least_along / (d[0] * d[0] + d[1] * d[1]).sqrt();
                 let c = self.compression[l].get_or_insert(Compression {
                     link: l + 1,
                     first_t: t,
@@ -180,10 +183,25 @@ fn chord<K: Kernel>(stepper: &Stepper<K>, tau: f64) -> f64 {
     (ev(s.node_x(n)) - ev(s.node_x(0))).hypot(ev(s.node_y(n)) - ev(s.node_y(0)))
 }
 
+/// Whether the ends may be farther apart than `length` somewhere in the current
+/// subinterval: |d(tau)| <= sum_j |d_j| componentwise for tau in [0, 1] (d the ends'
+/// difference), a bound of O(M) cost that clears almost every subinterval.
+fn may_reach<K: Kernel>(stepper: &Stepper<K>, length: f64) -> bool {
+    let s = stepper.series();
+    let n = s.links;
+    let bound = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| (q - p).abs()).sum::<f64>();
+    let bx = bound(s.node_x(0), s.node_x(n));
+    let by = bound(s.node_y(0), s.node_y(n));
+    bx * bx + by * by > length * length
+}
+
 /// First local time in the current subinterval where the ends are farther apart than
 /// `length`, sampled at 16 points and refined by bisection.
 fn beyond_reach<K: Kernel>(stepper: &Stepper<K>, length: f64) -> Option<f64> {
     const SAMPLES: usize = 16;
+    if !may_reach(stepper, length) {
+        return None;
+    }
     let mut prev = 0.0;
     if chord(stepper, 0.0) > length {
         return Some(0.0);

@@ -591,43 +591,40 @@ pub fn rescale(series: &mut Series, step: f64) {
     series.step = step;
 }
 
-/// The residuals of a solved subinterval at tau = 1 (see [`Residual`]).
+/// The residuals of a solved subinterval at tau = 1 (see [`Residual`]). One pass over the
+/// nodes: each node's polynomials are evaluated once (Horner with two derivatives).
 pub fn residual(series: &Series, c: &LinkConstants) -> Residual {
     let n = series.links;
     let a = c.link_length;
     let t = series.step;
     let fl = series.force_len();
     let loads = !series.q.is_empty();
-    let at_end = |k: usize| {
-        let hx = horner2(series.node_x(k), 1.0);
-        let hy = horner2(series.node_y(k), 1.0);
-        // Position, tau-velocity, X and Y (second tau-derivatives), start values.
+    let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
+    let sub = |u: [f64; 2], w: [f64; 2]| [u[0] - w[0], u[1] - w[1]];
+    // Position, tau-velocity and X, Y (second tau-derivatives) at tau = 1, orders 0 and 1.
+    let node = |k: usize| {
+        let (xs, ys) = (series.node_x(k), series.node_y(k));
+        let hx = horner2(xs, 1.0);
+        let hy = horner2(ys, 1.0);
         (
             [hx[0], hy[0]],
             [hx[1], hy[1]],
             [hx[2], hy[2]],
-            [series.node_x(k)[0], series.node_y(k)[0]],
-            [series.node_x(k)[1], series.node_y(k)[1]],
+            [xs[0], ys[0]],
+            [xs[1], ys[1]],
         )
     };
     let mut scale = t * t * c.gravity;
-    for k in 0..=n {
-        let (_, _, acc, _, _) = at_end(k);
-        scale = scale
-            .max(horner(series.node_h(k), 1.0).abs())
-            .max(horner(series.node_v(k), 1.0).abs())
-            .max(acc[0].abs())
-            .max(acc[1].abs());
-    }
+    let mut moment_max = 0.0f64;
     let mut r = Residual::default();
-    let mut left = at_end(0);
+    let mut left = node(0);
+    scale = scale.max(left.2[0].abs()).max(left.2[1].abs());
     for k in 0..n {
-        let right = at_end(k + 1);
-        let d = [right.0[0] - left.0[0], right.0[1] - left.0[1]];
-        let dv = [right.1[0] - left.1[0], right.1[1] - left.1[1]];
-        let d0 = [right.3[0] - left.3[0], right.3[1] - left.3[1]];
-        let d1 = [right.4[0] - left.4[0], right.4[1] - left.4[1]];
-        let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
+        let right = node(k + 1);
+        let d = sub(right.0, left.0);
+        let dv = sub(right.1, left.1);
+        let d0 = sub(right.3, left.3);
+        let d1 = sub(right.4, left.4);
         let inherited = dot(d0, d0) + 2.0 * dot(d0, d1);
         r.length = r
             .length
@@ -635,6 +632,16 @@ pub fn residual(series: &Series, c: &LinkConstants) -> Residual {
         r.rate = r.rate.max(((dot(d, dv) - dot(d0, d1)) / (a * a)).abs());
         let h1 = horner(series.node_h(k + 1), 1.0);
         let v1 = horner(series.node_v(k + 1), 1.0);
+        if k == 0 {
+            let h0 = horner(series.node_h(0), 1.0);
+            let v0 = horner(series.node_v(0), 1.0);
+            scale = scale.max(h0.abs()).max(v0.abs());
+        }
+        scale = scale
+            .max(h1.abs())
+            .max(v1.abs())
+            .max(right.2[0].abs())
+            .max(right.2[1].abs());
         let fx = h1 - (2.0 * right.2[0] + left.2[0]) / 6.0;
         let fy = v1 - (2.0 * right.2[1] + left.2[1]) / 6.0;
         let mut moment = (d[1] * fx - d[0] * fy) / a + t * t * c.gravity * d[0] / (2.0 * a);
@@ -643,10 +650,11 @@ pub fn residual(series: &Series, c: &LinkConstants) -> Residual {
             let p = horner(&series.p[k * fl..(k + 1) * fl], 1.0);
             moment += t * t * (q * d[1] + p * d[0]) / (2.0 * c.mass_per_length * a);
         }
-        if scale > 0.0 {
-            r.moment = r.moment.max(moment.abs() / scale);
-        }
+        moment_max = moment_max.max(moment.abs());
         left = right;
+    }
+    if scale > 0.0 {
+        r.moment = moment_max / scale;
     }
     r
 }
@@ -675,6 +683,13 @@ fn horner2(c: &[f64], tau: f64) -> [f64; 3] {
 impl Dense<'_> {
     /// Node positions (m) at tau into `out` (N + 1 entries).
     pub fn positions(&self, tau: f64, out: &mut [[f64; 2]]) {
+        if tau == 0.0 {
+            // Horner at 0 is the constant coefficient, exactly.
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = [self.series.node_x(k)[0], self.series.node_y(k)[0]];
+            }
+            return;
+        }
         for (k, o) in out.iter_mut().enumerate() {
             *o = [
                 horner(self.series.node_x(k), tau),
@@ -704,6 +719,15 @@ impl Dense<'_> {
     /// Pin forces (H_k, V_k) in newtons at tau, in the seed's convention.
     pub fn pin_forces(&self, tau: f64, out: &mut [[f64; 2]]) {
         let scale = self.force_scale();
+        if tau == 0.0 {
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = [
+                    scale * self.series.node_h(k)[0],
+                    scale * self.series.node_v(k)[0],
+                ];
+            }
+            return;
+        }
         for (k, o) in out.iter_mut().enumerate() {
             *o = [
                 scale * horner(self.series.node_h(k), tau),

@@ -1,6 +1,6 @@
 //! No allocation in a step after set-up: a counting global allocator watches 200
 //! subintervals of the generic path (ends, distributed loads, M + 1 solves, continuation,
-//! dense output).
+//! dense output), with fixed and with tolerance-driven steps.
 
 mod common;
 
@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use chain_core::initial::initial_state;
 use chain_core::kernel::GenericKernel;
-use chain_core::stepper::Stepper;
+use chain_core::stepper::{Stepper, Stepping};
 
 struct Counting;
 
@@ -56,4 +56,26 @@ fn stepping_does_not_allocate() {
     let after = ALLOCATIONS.load(Ordering::Relaxed);
     assert_eq!(after - before, 0, "allocations during 200 subintervals");
     assert!(f[10][1] > 0.0);
+
+    // Tolerance-driven steps too (Jorba-Zou step, rescaling, residual check). In the same
+    // test: the counter is global, and tests of one binary run in parallel.
+    let stepping = Stepping::Adaptive {
+        tolerance: 1e-9,
+        max_step: 0.05,
+    };
+    let mut stepper =
+        Stepper::with_stepping(&s.model, GenericKernel::new(10, 8), &init.state, stepping);
+    stepper.advance().unwrap();
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    for _ in 0..200 {
+        stepper.advance().unwrap();
+        stepper.dense().pin_forces(0.5, &mut f);
+    }
+    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    assert_eq!(
+        after - before,
+        0,
+        "allocations during 200 tolerance-driven subintervals"
+    );
+    assert!(stepper.stats().accepted == 201 && stepper.next_start() > 1.0);
 }

@@ -2,6 +2,12 @@
 //! a fixed-size kernel into `generated/` and registers it; `cargo xtask gen` regenerates
 //! every registered kernel; `cargo xtask gen --check` fails, naming the command to run,
 //! when a checked-in file differs from what the generator makes now.
+//! `cargo xtask accuracy SCENE --out DIR` writes a work-precision report (see
+//! [`accuracy`]); `cargo xtask scaling` the cost per subinterval against N (see
+//! [`scaling`]).
+
+mod accuracy;
+mod scaling;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -34,6 +40,25 @@ enum Command {
         #[arg(long, conflicts_with_all = ["links", "terms"])]
         check: bool,
     },
+    /// Work-precision report of a scene: runs.csv, work_precision.svg, summary.md.
+    Accuracy {
+        /// Scene file (TOML).
+        scene: PathBuf,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// Timed runs per setting (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+        /// Simulated time (s), instead of the scene's output.duration.
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Stop refining a grid line once one run takes longer than this (s).
+        #[arg(long, default_value_t = 1.0)]
+        max_run_seconds: f64,
+    },
+    /// Cost per subinterval for N = 10 ... 1000 links (example 1's geometry).
+    Scaling,
 }
 
 /// The workspace root (xtask lives one level below it).
@@ -274,6 +299,20 @@ fn main() -> ExitCode {
             effects,
             check,
         } => generate(links, terms, &effects, check),
+        Command::Accuracy {
+            scene,
+            out,
+            repeats,
+            duration,
+            max_run_seconds,
+        } => accuracy::report(&accuracy::Options {
+            scene,
+            out,
+            repeats,
+            duration,
+            max_run_seconds,
+        }),
+        Command::Scaling => scaling::report(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
