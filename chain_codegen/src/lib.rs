@@ -818,25 +818,39 @@ impl Gen {
             );
             let wl = lit(width);
             let plan = self.plan(k);
+            // The coupling to the next node first, row by row, then the triangular part
+            // from the last row up, each row's known unknowns from the last computed
+            // down (the order of `chain_core::block::backward`).
             let mut stmts = Vec::new();
-            for c in (0..width).rev() {
+            for c in 0..width {
                 let cl = lit(c);
+                let pc = format_ident!("p{}", c);
                 let upper = &plan.upper[c];
-                let own = (c + 1..width).filter(|j| upper.contains(j)).map(|jj| {
-                    let jl = lit(jj);
-                    quote!(s -= self.a[#kl][#cl][#jl] * #uk[#jl];)
-                });
                 let coupled = (0..next)
                     .filter(|j| upper.contains(&(width + j)))
                     .map(|jj| {
                         let (col, jl) = (lit(width + jj), lit(jj));
-                        quote!(s -= self.a[#kl][#cl][#col] * #un[#jl];)
+                        quote!(#pc -= self.a[#kl][#cl][#col] * #un[#jl];)
                     });
                 stmts.push(quote! {
-                    let mut s = #yk[#cl];
-                    #(#own)*
+                    let mut #pc = #yk[#cl];
                     #(#coupled)*
-                    #uk[#cl] = s * self.inv[#kl][#cl];
+                });
+            }
+            for c in (0..width).rev() {
+                let cl = lit(c);
+                let pc = format_ident!("p{}", c);
+                let upper = &plan.upper[c];
+                let own = (c + 1..width)
+                    .rev()
+                    .filter(|j| upper.contains(j))
+                    .map(|jj| {
+                        let jl = lit(jj);
+                        quote!(#pc -= self.a[#kl][#cl][#jl] * #uk[#jl];)
+                    });
+                stmts.push(quote! {
+                    #(#own)*
+                    #uk[#cl] = #pc * self.inv[#kl][#cl];
                 });
             }
             backward.push(quote! {

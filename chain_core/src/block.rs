@@ -148,15 +148,26 @@ pub fn forward(step: &Step, b: &mut [f64; MAX_ROWS]) {
 
 /// Back substitution through one step: node unknowns `x` from the pivot rows' right sides
 /// `y` and the next node's unknowns `after`.
+///
+/// The order of the operations shortens the chain of dependent ones, which bounds the
+/// solve's speed: the coupling to the next node is subtracted first, for every row at
+/// once (the rows are independent there); then the triangular part, each row subtracting
+/// its known unknowns from the last computed down, so that the one just computed, x[c+1],
+/// enters last.
 #[inline]
 pub fn backward(step: &Step, y: &[f64], after: &[f64], x: &mut [f64]) {
-    for c in (0..step.width).rev() {
+    let mut partial = [0.0; 4];
+    for c in 0..step.width {
         let mut s = y[c];
-        for j in c + 1..step.width {
-            s -= step.a[c][j] * x[j];
-        }
         for j in 0..step.next {
             s -= step.a[c][step.width + j] * after[j];
+        }
+        partial[c] = s;
+    }
+    for c in (0..step.width).rev() {
+        let mut s = partial[c];
+        for j in (c + 1..step.width).rev() {
+            s -= step.a[c][j] * x[j];
         }
         x[c] = s * step.inv[c];
     }

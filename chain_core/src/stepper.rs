@@ -374,14 +374,18 @@ impl<K: Kernel> Stepper<K> {
         self.kernel
             .solve(&self.constants, self.series.view())
             .map_err(|source| StepError::Kernel { t: t0, source })?;
-        let finite = self
-            .series
-            .x
-            .iter()
-            .chain(&self.series.y)
-            .chain(&self.series.h)
-            .chain(&self.series.v)
-            .all(|v| v.is_finite());
+        // A sum is finite only if every term is (an infinity or NaN propagates; finite
+        // terms of these sizes cannot overflow): one vectorisable pass.
+        let sum: f64 = [
+            &self.series.x,
+            &self.series.y,
+            &self.series.h,
+            &self.series.v,
+        ]
+        .iter()
+        .map(|v| v.iter().map(|c| c * 1e-150).sum::<f64>())
+        .sum();
+        let finite = sum.is_finite();
         if !finite {
             return Err(StepError::NonFinite { t: t0 });
         }
@@ -591,8 +595,22 @@ pub fn rescale(series: &mut Series, step: f64) {
     series.step = step;
 }
 
+/// Value, first and second tau-derivatives of a polynomial at tau = 1: the sums of c_j,
+/// j c_j and j (j - 1) c_j, accumulated independently (no Horner dependency chain).
+#[inline]
+fn at_one(c: &[f64]) -> [f64; 3] {
+    let (mut p, mut d1, mut d2) = (0.0, 0.0, 0.0);
+    for (j, &cj) in c.iter().enumerate() {
+        let jf = j as f64;
+        p += cj;
+        d1 += jf * cj;
+        d2 += jf * (jf - 1.0) * cj;
+    }
+    [p, d1, d2]
+}
+
 /// The residuals of a solved subinterval at tau = 1 (see [`Residual`]). One pass over the
-/// nodes: each node's polynomials are evaluated once (Horner with two derivatives).
+/// nodes: each node's polynomials are evaluated once.
 pub fn residual(series: &Series, c: &LinkConstants) -> Residual {
     let n = series.links;
     let a = c.link_length;
@@ -604,8 +622,8 @@ pub fn residual(series: &Series, c: &LinkConstants) -> Residual {
     // Position, tau-velocity and X, Y (second tau-derivatives) at tau = 1, orders 0 and 1.
     let node = |k: usize| {
         let (xs, ys) = (series.node_x(k), series.node_y(k));
-        let hx = horner2(xs, 1.0);
-        let hy = horner2(ys, 1.0);
+        let hx = at_one(xs);
+        let hy = at_one(ys);
         (
             [hx[0], hy[0]],
             [hx[1], hy[1]],
@@ -630,11 +648,12 @@ pub fn residual(series: &Series, c: &LinkConstants) -> Residual {
             .length
             .max(((dot(d, d) - inherited) / (2.0 * a * a)).abs());
         r.rate = r.rate.max(((dot(d, dv) - dot(d0, d1)) / (a * a)).abs());
-        let h1 = horner(series.node_h(k + 1), 1.0);
-        let v1 = horner(series.node_v(k + 1), 1.0);
+        let sum = |c: &[f64]| c.iter().sum::<f64>();
+        let h1 = sum(series.node_h(k + 1));
+        let v1 = sum(series.node_v(k + 1));
         if k == 0 {
-            let h0 = horner(series.node_h(0), 1.0);
-            let v0 = horner(series.node_v(0), 1.0);
+            let h0 = sum(series.node_h(0));
+            let v0 = sum(series.node_v(0));
             scale = scale.max(h0.abs()).max(v0.abs());
         }
         scale = scale
