@@ -404,3 +404,83 @@ fn tolerance_driven_run_reports_its_steps() {
     assert_eq!(s["steps"]["rejected"], 0);
     assert_eq!(s["steps"]["min_step_s"], 0.005);
 }
+
+/// Two runs of the same scene write byte-identical CSV files and plots (summary.json
+/// differs only in its wall times), with fixed and with tolerance-driven steps; and the
+/// values at a time do not depend on the output interval (dense output of the same
+/// subintervals: equal to 1e-14 relative, observed equal).
+#[test]
+fn runs_are_reproducible_and_independent_of_the_interval() {
+    let dir = scratch("reproducible");
+    let tolerance = EXAMPLE1.replace("step = 0.0125", "tolerance = 1e-9");
+    for (name, text) in [("fixed", EXAMPLE1.to_string()), ("tolerance", tolerance)] {
+        let scene = write_scene(&dir, &text.replace("duration = 10.0", "duration = 4.0"));
+        let mut outs = Vec::new();
+        for run in ["a", "b"] {
+            let out = dir.join(format!("{name}_{run}"));
+            assert!(
+                chain()
+                    .arg("run")
+                    .arg(&scene)
+                    .arg("--out")
+                    .arg(&out)
+                    .status()
+                    .unwrap()
+                    .success()
+            );
+            outs.push(out);
+        }
+        for file in [
+            "nodes.csv",
+            "forces.csv",
+            "initial_shape.svg",
+            "right_end_trajectory.svg",
+            "snapshots.svg",
+            "end_forces.svg",
+            "node_displacement.svg",
+        ] {
+            let a = std::fs::read(outs[0].join(file)).unwrap();
+            let b = std::fs::read(outs[1].join(file)).unwrap();
+            assert!(a == b, "{name}: {file} differs between two runs");
+        }
+        // Rows every 0.1 s against rows every 0.025 s: the common times agree.
+        let fine = write_scene(
+            &dir,
+            &text
+                .replace("duration = 10.0", "duration = 4.0")
+                .replace("interval = 0.1", "interval = 0.025"),
+        );
+        let out = dir.join(format!("{name}_fine"));
+        assert!(
+            chain()
+                .arg("run")
+                .arg(&fine)
+                .arg("--out")
+                .arg(&out)
+                .status()
+                .unwrap()
+                .success()
+        );
+        for file in ["nodes.csv", "forces.csv"] {
+            let (_, coarse) = read_csv(&outs[0].join(file));
+            let (_, fine) = read_csv(&out.join(file));
+            assert_eq!(coarse.len(), 41);
+            for (i, row) in coarse.iter().enumerate() {
+                let other = &fine[4 * i];
+                assert!(
+                    (row[0] - other[0]).abs() < 1e-12,
+                    "{} vs {}",
+                    row[0],
+                    other[0]
+                );
+                for (p, q) in row[1..].iter().zip(&other[1..]) {
+                    assert!(
+                        (p - q).abs() <= 1e-14 * p.abs().max(1.0),
+                        "{name} {file} t = {}: {p} vs {q}",
+                        row[0]
+                    );
+                }
+            }
+        }
+    }
+}
