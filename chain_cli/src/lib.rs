@@ -298,13 +298,15 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
     let report = match chosen {
         Chosen::Generic(k) => chain_core::run::run(
             model,
-            &mut Stepper::with_stepping(model, k, &init.state, scene.solver.stepping),
+            &mut Stepper::with_stepping(model, k, &init.state, scene.solver.stepping)
+                .with_projection(scene.solver.projection),
             opts,
             &mut writers,
         ),
         Chosen::Generated(k) => chain_core::run::run(
             model,
-            &mut Stepper::with_stepping(model, k, &init.state, scene.solver.stepping),
+            &mut Stepper::with_stepping(model, k, &init.state, scene.solver.stepping)
+                .with_projection(scene.solver.projection),
             opts,
             &mut writers,
         ),
@@ -365,6 +367,14 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
             "min_step_s": if st.accepted > 0 { Some(st.min_step) } else { None },
             "max_step_s": if st.accepted > 0 { Some(st.max_step) } else { None },
             "terms": scene.solver.terms,
+        }),
+    );
+    s.insert(
+        "projection".into(),
+        json!({
+            "enabled": scene.solver.projection,
+            "max_position_correction_m": report.projection.map(|p| p[0]),
+            "max_velocity_correction_m_s": report.projection.map(|p| p[1]),
         }),
     );
     write_summary(&summary_path, &summary)?;

@@ -93,6 +93,8 @@ pub struct Report {
     pub warnings: Vec<String>,
     /// Subintervals accepted and rejected, smallest and largest T.
     pub steps: StepStats,
+    /// Largest projection corrections (m, m/s), when drift control is on.
+    pub projection: Option<[f64; 2]>,
 }
 
 /// Output times and duration of a run.
@@ -364,5 +366,6 @@ pub fn run<K: Kernel>(
         compression,
         warnings,
         steps: stepper.stats(),
+        projection: stepper.projection_corrections(),
     }
 }

@@ -104,6 +104,10 @@ pub struct SolverSection {
     /// Largest T (s) the tolerance-driven stepping may take (default: no cap).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_step: Option<f64>,
+    /// Project each subinterval's starting positions and velocities onto the constraints
+    /// (drift control; default true). `false` runs the seed's method as published.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub projection: Option<bool>,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -165,6 +169,8 @@ pub enum InitialSpec {
 pub struct SolverSettings {
     pub terms: usize,
     pub stepping: Stepping,
+    /// Drift control at each subinterval start ([`crate::stepper::Projector`]).
+    pub projection: bool,
 }
 
 /// Smallest tolerance accepted: below it the residual checks meet round-off.
@@ -541,7 +547,11 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
             loads,
         },
         initial,
-        solver: SolverSettings { terms, stepping },
+        solver: SolverSettings {
+            terms,
+            stepping,
+            projection: solver.projection.unwrap_or(true),
+        },
         output: OutputSettings {
             duration,
             interval,

@@ -176,6 +176,8 @@ pub struct Stepper<K: Kernel> {
     solved: bool,
     stats: StepStats,
     residual: Residual,
+    /// Projection onto the constraints at each subinterval start, when on.
+    projector: Option<Projector>,
 }
 
 impl<K: Kernel> Stepper<K> {
@@ -262,7 +264,24 @@ impl<K: Kernel> Stepper<K> {
                 max_step: 0.0,
             },
             residual: Residual::default(),
+            projector: None,
         }
+    }
+
+    /// Turns the projection of each subinterval's starting positions and velocities onto
+    /// the length constraints (14) and their rate (16) on or off (off by default: the
+    /// seed's method as published). See [`Projector`].
+    pub fn with_projection(mut self, on: bool) -> Self {
+        self.projector = on.then(|| Projector::new(self.series.links));
+        self
+    }
+
+    /// Largest corrections the projection has made (positions in m, velocities in m/s),
+    /// if it is on.
+    pub fn projection_corrections(&self) -> Option<[f64; 2]> {
+        self.projector
+            .as_ref()
+            .map(|p| [p.max_position, p.max_velocity])
     }
 
     /// Length T (s) of the last solved subinterval.
@@ -371,6 +390,9 @@ impl<K: Kernel> Stepper<K> {
             }
         }
         self.series.step = step;
+        if let Some(projector) = &mut self.projector {
+            projector.project(&mut self.series, self.constants.link_length);
+        }
         self.kernel
             .solve(&self.constants, self.series.view())
             .map_err(|source| StepError::Kernel { t: t0, source })?;
@@ -500,6 +522,123 @@ pub fn jorba_zou_step(series: &Series, c: &LinkConstants, tolerance: f64) -> f64
     consider(cm, force_scale, m);
     let order = (m + 2) as f64;
     t * rho * (-0.7 / (order - 1.0)).exp()
+}
+
+/// Drift control: brings the interior nodes' positions and velocities at a subinterval's
+/// start (orders 0 and 1 of its series, after continuation) back onto the length
+/// constraints (14), |d_k|^2 = a^2, and their rate (16), d_k . d_k' = 0, with the ends
+/// as prescribed.
+///
+/// Positions: Gauss-Newton on phi_k = (|d_k|^2 - a^2)/2 with the least-squares (minimum
+/// Euclidean norm) correction dz = -J^T (J J^T)^-1 phi, J the constraints' Jacobian (row
+/// k: -d_k at node k, +d_k at node k+1, interior nodes only). J J^T is tridiagonal (links
+/// share one node), so each iteration is O(N) (Thomas' algorithm, no pivoting: J J^T is
+/// symmetric positive definite while the chain is not folded onto itself); at most three
+/// iterations, stopping once every |phi_k| <= 1e-15 a^2. Velocities: the same projection
+/// onto J v = 0 (with the ends' prescribed velocities on the right), exact in one solve.
+/// Hand-written: the tridiagonal structure is what makes it O(N) and allocation-free.
+#[derive(Clone, Debug)]
+pub struct Projector {
+    d: Vec<[f64; 2]>,
+    diag: Vec<f64>,
+    off: Vec<f64>,
+    rhs: Vec<f64>,
+    /// Largest position (m) and velocity (m/s) corrections so far.
+    pub max_position: f64,
+    pub max_velocity: f64,
+}
+
+impl Projector {
+    pub fn new(links: usize) -> Self {
+        Self {
+            d: vec![[0.0; 2]; links],
+            diag: vec![0.0; links],
+            off: vec![0.0; links],
+            rhs: vec![0.0; links],
+            max_position: 0.0,
+            max_velocity: 0.0,
+        }
+    }
+
+    /// Solves (J J^T) lambda = rhs in place (`rhs` becomes lambda), with J from `d`.
+    fn solve_normal(&mut self) {
+        let n = self.d.len();
+        let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
+        for k in 0..n {
+            let interior = (k > 0) as u8 + (k + 1 < n) as u8;
+            self.diag[k] = f64::from(interior) * dot(self.d[k], self.d[k]);
+            // Links k and k+1 share interior node k+1: J_k J_{k+1}^T = -d_k . d_{k+1}.
+            self.off[k] = if k + 1 < n {
+                -dot(self.d[k], self.d[k + 1])
+            } else {
+                0.0
+            };
+        }
+        // Thomas' algorithm: forward elimination, back substitution.
+        for k in 1..n {
+            let w = self.off[k - 1] / self.diag[k - 1];
+            self.diag[k] -= w * self.off[k - 1];
+            self.rhs[k] -= w * self.rhs[k - 1];
+        }
+        self.rhs[n - 1] /= self.diag[n - 1];
+        for k in (0..n - 1).rev() {
+            self.rhs[k] = (self.rhs[k] - self.off[k] * self.rhs[k + 1]) / self.diag[k];
+        }
+    }
+
+    /// Projects orders 0 (positions) and 1 (tau-velocities, T v) of `series`' interior
+    /// nodes; records the largest corrections.
+    pub fn project(&mut self, series: &mut Series, a: f64) {
+        let n = series.links;
+        let pl = series.position_len();
+        let t = series.step;
+        let pos = |s: &Series, k: usize| [s.x[k * pl], s.y[k * pl]];
+        for _ in 0..3 {
+            let mut worst = 0.0f64;
+            for k in 0..n {
+                let (p0, p1) = (pos(series, k), pos(series, k + 1));
+                let d = [p1[0] - p0[0], p1[1] - p0[1]];
+                self.d[k] = d;
+                let phi = 0.5 * (d[0] * d[0] + d[1] * d[1] - a * a);
+                self.rhs[k] = phi;
+                worst = worst.max(phi.abs());
+            }
+            if worst <= 1e-15 * a * a {
+                break;
+            }
+            self.solve_normal();
+            // dz_i = d_i lambda_i - d_{i-1} lambda_{i-1} (interior node i).
+            for i in 1..n {
+                let dz = [
+                    self.d[i][0] * self.rhs[i] - self.d[i - 1][0] * self.rhs[i - 1],
+                    self.d[i][1] * self.rhs[i] - self.d[i - 1][1] * self.rhs[i - 1],
+                ];
+                series.x[i * pl] += dz[0];
+                series.y[i * pl] += dz[1];
+                self.max_position = self.max_position.max(dz[0].abs().max(dz[1].abs()));
+            }
+        }
+        // Velocities at the projected positions.
+        for k in 0..n {
+            let (p0, p1) = (pos(series, k), pos(series, k + 1));
+            self.d[k] = [p1[0] - p0[0], p1[1] - p0[1]];
+            let dv = [
+                series.x[(k + 1) * pl + 1] - series.x[k * pl + 1],
+                series.y[(k + 1) * pl + 1] - series.y[k * pl + 1],
+            ];
+            self.rhs[k] = self.d[k][0] * dv[0] + self.d[k][1] * dv[1];
+        }
+        self.solve_normal();
+        for i in 1..n {
+            let dv = [
+                self.d[i][0] * self.rhs[i] - self.d[i - 1][0] * self.rhs[i - 1],
+                self.d[i][1] * self.rhs[i] - self.d[i - 1][1] * self.rhs[i - 1],
+            ];
+            series.x[i * pl + 1] += dv[0];
+            series.y[i * pl + 1] += dv[1];
+            self.max_velocity = self.max_velocity.max(dv[0].abs().max(dv[1].abs()) / t);
+        }
+    }
 }
 
 /// Outcome of [`shorten_until_accepted`].

@@ -137,14 +137,16 @@ impl Context<'_> {
         let mut keep = Keep::default();
         let mut times = Vec::new();
         let started = Instant::now();
-        let mut stepper = Stepper::with_stepping(model, kernel.clone(), &self.init.state, stepping);
+        let mut stepper = Stepper::with_stepping(model, kernel.clone(), &self.init.state, stepping)
+            .with_projection(self.scene.solver.projection);
         let report = run(model, &mut stepper, self.opts, &mut keep);
         times.push(started.elapsed().as_secs_f64());
         if report.completed {
             for _ in 1..self.repeats {
                 let started = Instant::now();
                 let mut stepper =
-                    Stepper::with_stepping(model, kernel.clone(), &self.init.state, stepping);
+                    Stepper::with_stepping(model, kernel.clone(), &self.init.state, stepping)
+                        .with_projection(self.scene.solver.projection);
                 run(model, &mut stepper, self.opts, &mut Discard);
                 times.push(started.elapsed().as_secs_f64());
             }

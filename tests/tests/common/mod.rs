@@ -48,7 +48,8 @@ pub fn solve(
     let m = terms.unwrap_or(scene.solver.terms);
     let stepping = step.map_or(scene.solver.stepping, |step| Stepping::Fixed { step });
     let kernel = GenericKernel::new(scene.model.chain.links, m);
-    let mut stepper = Stepper::with_stepping(&scene.model, kernel, &init.state, stepping);
+    let mut stepper = Stepper::with_stepping(&scene.model, kernel, &init.state, stepping)
+        .with_projection(scene.solver.projection);
     let mut rows = Collect::default();
     let opts = RunOptions {
         duration: scene.output.duration,
