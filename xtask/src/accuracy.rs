@@ -628,9 +628,9 @@ fn summary(
         if let Some((ratio, e, f)) = worst {
             let _ = writeln!(
                 s,
-                "\nTolerance-driven steps ({what}) against the cheapest fixed {} with the same kernel reaching the same end-force error: at worst {ratio:.2}x ({}: {:.2e} s, error {:.1e}; {}: {:.2e} s, error {:.1e}).",
+                "\nTolerance-driven steps ({what}) against the cheapest fixed {}, same kernel, reaching the same end-force error: at worst {ratio:.2}x ({}: {:.2e} s, error {:.1e}; {}: {:.2e} s, error {:.1e}).",
                 if same_m {
-                    "T with the same M and kernel"
+                    "T with the same M"
                 } else {
                     "(T, M)"
                 },
