@@ -243,3 +243,114 @@ interval = {i:?}
         );
     }
 }
+
+/// Ends vertically aligned (no catenary between them: the scene starts from an explicit
+/// shape, a V hanging to the side of the vertical through the ends), the lower end moving:
+/// agrees with the reference (RK4 at 2.5e-4 s) to 1e-8 m and 1e-8 relative over 4 s
+/// (measured 3.5e-10 m; at 5e-4 s the reference's own error, 5e-9 m, dominates).
+#[test]
+fn vertically_aligned_ends_from_an_explicit_shape() {
+    let (n, length) = (8usize, 16.0);
+    let a = length / n as f64;
+    // Left end at (0, 0), right end at (0, -6): half the links go out to the side and down,
+    // half come back, each half spanning 3 m down: a sin(theta) * 4 = 3.
+    let down = 3.0 / 4.0 / a;
+    let side = (1.0 - down * down).sqrt();
+    let (mut xs, mut ys) = (Vec::new(), Vec::new());
+    for k in 0..=n {
+        let out = k.min(n - k) as f64;
+        xs.push(out * a * side);
+        ys.push(-(k as f64) * a * down);
+    }
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:?}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let text = format!(
+        r#"
+[chain]
+links = {n}
+length = {length}
+weight = 40.0
+[left]
+x = "0"
+y = "0"
+[right]
+x = "0.3*sin(1.5*t)"
+y = "-6 + 0.2*sin(t)"
+[initial]
+shape = "explicit"
+x = [{}]
+y = [{}]
+[solver]
+tolerance = 1e-10
+[output]
+duration = 4.0
+interval = 0.05
+"#,
+        list(&xs),
+        list(&ys)
+    );
+    let reference = ReferenceChain {
+        links: n,
+        length,
+        mass_per_length: 40.0 / 9.81,
+        gravity: 9.81,
+        q: Box::new(|_| 0.0),
+        p: Box::new(|_| 0.0),
+        left: scenes::fixed([0.0, 0.0]),
+        right: Box::new(|t: f64| EndKinematics {
+            pos: [0.3 * (1.5 * t).sin(), -6.0 + 0.2 * t.sin()],
+            vel: [0.45 * (1.5 * t).cos(), 0.2 * t.cos()],
+            acc: [-0.675 * (1.5 * t).sin(), -0.2 * t.sin()],
+        }),
+    };
+    let (pos, force, _) = against_reference(&text, &reference, 2.5e-4);
+    eprintln!("vertical ends: positions {pos:e} m, end forces {force:e}");
+    assert!(
+        pos < 1e-8 && force < 1e-8,
+        "positions {pos}, end forces {force}"
+    );
+}
+
+/// A nearly straight horizontal chain (chord 0.999 L, static tension about 60 times the
+/// chain's weight) whose right end moves by a centimetre: agrees with the reference to
+/// 1e-8 m and 1e-7 of the largest end force over 2 s (the reference, RK4 at 1e-4 s, is
+/// the looser of the two here: the transverse waves of the taut chain are fast).
+#[test]
+fn nearly_straight_horizontal_chain() {
+    let chord = 0.999 * 47.0;
+    let text = format!(
+        r#"
+[chain]
+links = 10
+length = 47.0
+weight = 50.0
+[left]
+x = "0"
+y = "0"
+[right]
+x = "{chord:?} - 0.01*(1 - cos(2*t))"
+y = "0"
+[solver]
+tolerance = 1e-10
+[output]
+duration = 2.0
+interval = 0.02
+"#
+    );
+    let mut reference = scenes::moving_chain();
+    reference.right = Box::new(move |t: f64| EndKinematics {
+        pos: [chord - 0.01 * (1.0 - (2.0 * t).cos()), 0.0],
+        vel: [-0.02 * (2.0 * t).sin(), 0.0],
+        acc: [-0.04 * (2.0 * t).cos(), 0.0],
+    });
+    let (pos, force, steps) = against_reference(&text, &reference, 1e-4);
+    eprintln!("nearly straight: positions {pos:e} m, end forces {force:e}, {steps:?}");
+    assert!(
+        pos < 1e-8 && force < 1e-7,
+        "positions {pos}, end forces {force}"
+    );
+}
