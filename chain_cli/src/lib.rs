@@ -182,6 +182,7 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
                 "must be a positive number of seconds, got {d}"
             )));
         }
+        chain_core::scene::check_rows(d, output.interval).map_err(CliError::Duration)?;
         output.duration = d;
     }
     let scene_path = args.scene.display().to_string();

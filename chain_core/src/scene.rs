@@ -173,6 +173,22 @@ pub struct SolverSettings {
     pub projection: bool,
 }
 
+/// Most output rows a run may write: beyond this an interval is surely a mistake (the
+/// files alone would pass a petabyte).
+pub const MAX_ROWS: f64 = 1e9;
+
+/// Checks that `duration / interval` rows stay below [`MAX_ROWS`].
+pub fn check_rows(duration: f64, interval: f64) -> Result<(), String> {
+    let rows = duration / interval;
+    if rows <= MAX_ROWS {
+        Ok(())
+    } else {
+        Err(format!(
+            "an interval of {interval:e} s over {duration} s gives {rows:e} rows, more than {MAX_ROWS:e}; choose a longer output.interval"
+        ))
+    }
+}
+
 /// Smallest tolerance accepted: below it the residual checks meet round-off.
 pub const MIN_TOLERANCE: f64 = 1e-15;
 
@@ -461,6 +477,7 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
     };
     let duration = positive("output.duration", file.output.duration)?;
     let interval = positive("output.interval", file.output.interval)?;
+    check_rows(duration, interval).map_err(|m| SceneError::new("output.interval", m))?;
     let node = match file.output.node {
         None => 4.min(links + 1) - 1,
         Some(k) if k >= 1 && k <= links as i64 + 1 => (k - 1) as usize,

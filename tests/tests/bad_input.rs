@@ -215,6 +215,13 @@ const CASES: &[(&str, &str, &str, &str, &str)] = &[
         "missing",
     ),
     (
+        "absurdly many rows",
+        "interval = 0.1",
+        "interval = 1e-300",
+        "output.interval",
+        "more than 1e9",
+    ),
+    (
         "zero interval",
         "interval = 0.1",
         "interval = 0",
