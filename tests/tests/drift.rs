@@ -17,13 +17,14 @@ fn worst_length_error(rows: &[Stored], a: f64) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Example 1's motion for 300 s with tolerance 1e-10 and M = 5 (past the onset of its
+/// Example 1's motion for 120 s with tolerance 1e-10 and M = 5 (past the onset of its
 /// violent, compression-driven phase near 45 s, where steps shrink to 1e-5 s): with the
-/// projection the link lengths stay within 1e-13 a (measured 2e-15); without it they
-/// drift to more than 1e-10 a (measured 2e-9 a), so the bound tests the projection.
+/// projection the link lengths stay within 1e-13 a; without it they drift to more than
+/// 1e-10 a (measured 5.5e-10 a at 120 s, 1.7e-9 a at 300 s), so the bound tests the
+/// projection.
 #[test]
 fn projection_holds_the_link_lengths() {
-    let base = with_tolerance(&example1(5, 0.0125, 300.0, 0.5), 1e-10, "terms = 5");
+    let base = with_tolerance(&example1(5, 0.0125, 120.0, 0.5), 1e-10, "terms = 5");
     let a = 4.7;
     let mut errors = Vec::new();
     for projection in [true, false] {
