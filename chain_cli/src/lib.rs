@@ -299,15 +299,13 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
     let report = match chosen {
         Chosen::Generic(k) => chain_core::run::run(
             model,
-            &mut Stepper::with_stepping(model, k, &init.state, scene.solver.stepping)
-                .with_projection(scene.solver.projection),
+            &mut Stepper::with_settings(model, k, &init.state, &scene.solver),
             opts,
             &mut writers,
         ),
         Chosen::Generated(k) => chain_core::run::run(
             model,
-            &mut Stepper::with_stepping(model, k, &init.state, scene.solver.stepping)
-                .with_projection(scene.solver.projection),
+            &mut Stepper::with_settings(model, k, &init.state, &scene.solver),
             opts,
             &mut writers,
         ),

@@ -114,8 +114,8 @@ fn csv_values_round_trip() {
     let s = chain_cli::load_scene(&scene).unwrap();
     let init = chain_core::initial::initial_state(&s.model, &s.initial).unwrap();
     let kernel = chain_core::kernel::GenericKernel::new(10, 5);
-    let mut stepper = chain_core::stepper::Stepper::new(&s.model, kernel, &init.state, 0.005)
-        .with_projection(s.solver.projection);
+    let mut stepper =
+        chain_core::stepper::Stepper::with_settings(&s.model, kernel, &init.state, &s.solver);
     struct Keep(Vec<Vec<[f64; 2]>>);
     impl chain_core::run::Observer for Keep {
         fn row(&mut self, row: &chain_core::run::Row) -> Result<(), String> {

@@ -10,15 +10,22 @@ use crate::stepper::State;
 
 /// Position and velocity of a prescribed end at time t, from its Taylor coefficients.
 pub fn end_state(end: &EndMotion, t: f64) -> Result<([f64; 2], [f64; 2]), EvalError> {
-    let coeffs = |e: &Expr| -> Result<[f64; 2], EvalError> {
-        let mut out = [0.0; 2];
-        let mut work = e.work(2);
+    let [pos, vel, _] = end_kinematics(end, t)?;
+    Ok((pos, vel))
+}
+
+/// Position, velocity and acceleration of a prescribed end at time t: its Taylor
+/// coefficients f, f' and f''/2 at t.
+pub fn end_kinematics(end: &EndMotion, t: f64) -> Result<[[f64; 2]; 3], EvalError> {
+    let coeffs = |e: &Expr| -> Result<[f64; 3], EvalError> {
+        let mut out = [0.0; 3];
+        let mut work = e.work(3);
         e.taylor_in_time(t, 1.0, &mut out, &mut work)?;
         Ok(out)
     };
     let x = coeffs(&end.x)?;
     let y = coeffs(&end.y)?;
-    Ok(([x[0], y[0]], [x[1], y[1]]))
+    Ok([[x[0], y[0]], [x[1], y[1]], [2.0 * x[2], 2.0 * y[2]]])
 }
 
 /// The initial state and, when it is the catenary, the static solution it came from.

@@ -175,7 +175,6 @@ pub struct Stepper<K: Kernel> {
     /// Whether `series` holds a solved subinterval.
     solved: bool,
     stats: StepStats,
-    residual: Residual,
     /// Projection onto the constraints at each subinterval start, when on.
     projector: Option<Projector>,
 }
@@ -185,6 +184,18 @@ impl<K: Kernel> Stepper<K> {
     /// at t_p = state.t + p T.
     pub fn new(model: &Model, kernel: K, state: &State, step: f64) -> Self {
         Self::with_stepping(model, kernel, state, Stepping::Fixed { step })
+    }
+
+    /// A stepper as a scene's `[solver]` settings ask for: their stepping and projection
+    /// (the kernel brings M).
+    pub fn with_settings(
+        model: &Model,
+        kernel: K,
+        state: &State,
+        settings: &crate::scene::SolverSettings,
+    ) -> Self {
+        Self::with_stepping(model, kernel, state, settings.stepping)
+            .with_projection(settings.projection)
     }
 
     /// A stepper whose subinterval lengths follow `stepping`, starting at `state`.
@@ -263,7 +274,6 @@ impl<K: Kernel> Stepper<K> {
                 min_step: f64::INFINITY,
                 max_step: 0.0,
             },
-            residual: Residual::default(),
             projector: None,
         }
     }
@@ -308,12 +318,6 @@ impl<K: Kernel> Stepper<K> {
     /// Subintervals accepted and rejected, smallest and largest T.
     pub fn stats(&self) -> StepStats {
         self.stats
-    }
-
-    /// Residuals at tau = 1 of the last solved subinterval (computed with adaptive
-    /// stepping only; zero otherwise).
-    pub fn residual(&self) -> Residual {
-        self.residual
     }
 
     /// Index of the last solved subinterval.
@@ -454,7 +458,6 @@ impl<K: Kernel> Stepper<K> {
         let min_step = 1e-13 * t0.abs().max(1.0);
         let checked =
             shorten_until_accepted(&mut self.series, &self.constants, tolerance, step, min_step);
-        self.residual = checked.residual;
         self.stats.rejected += u64::from(checked.rejections);
         let step = checked.step;
         if !checked.accepted {
@@ -586,6 +589,24 @@ impl Projector {
         }
     }
 
+    /// Subtracts J^T lambda (lambda in `rhs`) from coefficient `order` of the interior
+    /// nodes: node i moves by d_i lambda_i - d_{i-1} lambda_{i-1}. Returns the largest
+    /// component moved.
+    fn correct(&self, series: &mut Series, order: usize) -> f64 {
+        let pl = series.position_len();
+        let mut largest = 0.0f64;
+        for i in 1..series.links {
+            let delta = [
+                self.d[i][0] * self.rhs[i] - self.d[i - 1][0] * self.rhs[i - 1],
+                self.d[i][1] * self.rhs[i] - self.d[i - 1][1] * self.rhs[i - 1],
+            ];
+            series.x[i * pl + order] += delta[0];
+            series.y[i * pl + order] += delta[1];
+            largest = largest.max(delta[0].abs().max(delta[1].abs()));
+        }
+        largest
+    }
+
     /// Projects orders 0 (positions) and 1 (tau-velocities, T v) of `series`' interior
     /// nodes; records the largest corrections.
     pub fn project(&mut self, series: &mut Series, a: f64) {
@@ -607,16 +628,8 @@ impl Projector {
                 break;
             }
             self.solve_normal();
-            // dz_i = d_i lambda_i - d_{i-1} lambda_{i-1} (interior node i).
-            for i in 1..n {
-                let dz = [
-                    self.d[i][0] * self.rhs[i] - self.d[i - 1][0] * self.rhs[i - 1],
-                    self.d[i][1] * self.rhs[i] - self.d[i - 1][1] * self.rhs[i - 1],
-                ];
-                series.x[i * pl] += dz[0];
-                series.y[i * pl] += dz[1];
-                self.max_position = self.max_position.max(dz[0].abs().max(dz[1].abs()));
-            }
+            let dz = self.correct(series, 0);
+            self.max_position = self.max_position.max(dz);
         }
         // Velocities at the projected positions.
         for k in 0..n {
@@ -629,15 +642,8 @@ impl Projector {
             self.rhs[k] = self.d[k][0] * dv[0] + self.d[k][1] * dv[1];
         }
         self.solve_normal();
-        for i in 1..n {
-            let dv = [
-                self.d[i][0] * self.rhs[i] - self.d[i - 1][0] * self.rhs[i - 1],
-                self.d[i][1] * self.rhs[i] - self.d[i - 1][1] * self.rhs[i - 1],
-            ];
-            series.x[i * pl + 1] += dv[0];
-            series.y[i * pl + 1] += dv[1];
-            self.max_velocity = self.max_velocity.max(dv[0].abs().max(dv[1].abs()) / t);
-        }
+        let dv = self.correct(series, 1);
+        self.max_velocity = self.max_velocity.max(dv / t);
     }
 }
 

@@ -25,11 +25,11 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use chain_core::expr::Expr;
-use chain_core::initial::{Initial, initial_state};
+use chain_core::initial::{Initial, end_kinematics, initial_state};
 use chain_core::kernel::{GenericKernel, Kernel};
-use chain_core::model::Model;
+use chain_core::model::{EndMotion, Model};
 use chain_core::run::{Observer, Row, RunOptions, run};
-use chain_core::scene::{Scene, parse_scene, terms_for_tolerance};
+use chain_core::scene::{Scene, SolverSettings, parse_scene, terms_for_tolerance};
 use chain_core::stepper::{Stepper, Stepping};
 use chain_tests::reference::{EndKinematics, ReferenceChain};
 use plotters::prelude::*;
@@ -134,21 +134,23 @@ impl Context<'_> {
     /// Runs once keeping rows, then `repeats - 1` more times for the timing.
     fn series<K: Kernel + Clone>(&self, kernel: K, stepping: Stepping) -> (Keep, Entry) {
         let model = &self.scene.model;
+        let settings = SolverSettings {
+            stepping,
+            ..self.scene.solver
+        };
+        let timed = |observer: &mut dyn Observer| {
+            let started = Instant::now();
+            let mut stepper =
+                Stepper::with_settings(model, kernel.clone(), &self.init.state, &settings);
+            let report = run(model, &mut stepper, self.opts, observer);
+            (report, started.elapsed().as_secs_f64())
+        };
         let mut keep = Keep::default();
-        let mut times = Vec::new();
-        let started = Instant::now();
-        let mut stepper = Stepper::with_stepping(model, kernel.clone(), &self.init.state, stepping)
-            .with_projection(self.scene.solver.projection);
-        let report = run(model, &mut stepper, self.opts, &mut keep);
-        times.push(started.elapsed().as_secs_f64());
+        let (report, first) = timed(&mut keep);
+        let mut times = vec![first];
         if report.completed {
             for _ in 1..self.repeats {
-                let started = Instant::now();
-                let mut stepper =
-                    Stepper::with_stepping(model, kernel.clone(), &self.init.state, stepping)
-                        .with_projection(self.scene.solver.projection);
-                run(model, &mut stepper, self.opts, &mut Discard);
-                times.push(started.elapsed().as_secs_f64());
+                times.push(timed(&mut Discard).1);
             }
         }
         let (method, step, tolerance) = match stepping {
@@ -172,24 +174,13 @@ impl Context<'_> {
     }
 }
 
-/// End kinematics from an end's expressions: position, velocity and acceleration from
-/// their Taylor coefficients at t.
-fn kinematics(x: &Expr, y: &Expr) -> Box<dyn Fn(f64) -> EndKinematics> {
-    let (x, y) = (x.clone(), y.clone());
+/// End kinematics of a prescribed end, for the reference integrator.
+fn kinematics(end: &EndMotion) -> Box<dyn Fn(f64) -> EndKinematics> {
+    let end = end.clone();
     Box::new(move |t| {
-        let mut cx = [0.0; 3];
-        let mut cy = [0.0; 3];
-        let mut work = x.work(3);
-        x.taylor_in_time(t, 1.0, &mut cx, &mut work)
-            .expect("end expression evaluates (checked by the run)");
-        let mut work = y.work(3);
-        y.taylor_in_time(t, 1.0, &mut cy, &mut work)
-            .expect("end expression evaluates (checked by the run)");
-        EndKinematics {
-            pos: [cx[0], cy[0]],
-            vel: [cx[1], cy[1]],
-            acc: [2.0 * cx[2], 2.0 * cy[2]],
-        }
+        let [pos, vel, acc] =
+            end_kinematics(&end, t).expect("end expression evaluates (checked by the run)");
+        EndKinematics { pos, vel, acc }
     })
 }
 
@@ -225,8 +216,8 @@ fn reference_chain(model: &Model) -> Option<ReferenceChain> {
         },
         q: sum(q),
         p: sum(p),
-        left: kinematics(&model.left.x, &model.left.y),
-        right: kinematics(&model.right.x, &model.right.y),
+        left: kinematics(&model.left),
+        right: kinematics(&model.right),
     })
 }
 
