@@ -52,25 +52,7 @@ fn projection_holds_the_link_lengths() {
 #[test]
 fn energy_is_conserved_over_10000_s() {
     let (n, length, chord) = (6usize, 12.0, 7.2);
-    let a = length / n as f64;
-    let cos = chord / length;
-    let sin = (1.0 - cos * cos).sqrt();
-    let (mut xs, mut ys) = (Vec::new(), Vec::new());
-    for k in 0..=n {
-        let down = k.min(n - k) as f64;
-        xs.push(if k <= n / 2 {
-            k as f64 * a * cos
-        } else {
-            chord - (n - k) as f64 * a * cos
-        });
-        ys.push(-down * a * sin);
-    }
-    let list = |v: &[f64]| {
-        v.iter()
-            .map(|x| format!("{x:?}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+    let (xs, ys) = v_shape(n, length, chord);
     let text = format!(
         r#"
 [chain]
@@ -93,8 +75,8 @@ tolerance = 1e-12
 duration = 10000.0
 interval = 1.0
 "#,
-        list(&xs),
-        list(&ys)
+        toml_list(&xs),
+        toml_list(&ys)
     );
     let s = scene(&text);
     let init = initial_state(&s.model, &s.initial).unwrap();

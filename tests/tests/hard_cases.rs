@@ -116,25 +116,7 @@ interval = 0.02
 #[test]
 fn zero_gravity_from_an_explicit_shape() {
     let (n, length, chord) = (6usize, 10.0, 7.0);
-    let a = length / n as f64;
-    let cos = chord / length;
-    let sin = (1.0 - cos * cos).sqrt();
-    let mut xs = Vec::new();
-    let mut ys = Vec::new();
-    for k in 0..=n {
-        xs.push(if k <= n / 2 {
-            k as f64 * a * cos
-        } else {
-            chord - (n - k) as f64 * a * cos
-        });
-        ys.push(-(k.min(n - k) as f64) * a * sin);
-    }
-    let list = |v: &[f64]| {
-        v.iter()
-            .map(|x| format!("{x:?}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+    let (xs, ys) = v_shape(n, length, chord);
     let text = format!(
         r#"
 [chain]
@@ -158,8 +140,8 @@ tolerance = 1e-10
 duration = 4.0
 interval = 0.05
 "#,
-        list(&xs),
-        list(&ys)
+        toml_list(&xs),
+        toml_list(&ys)
     );
     let reference = ReferenceChain {
         links: n,
@@ -262,12 +244,6 @@ fn vertically_aligned_ends_from_an_explicit_shape() {
         xs.push(out * a * side);
         ys.push(-(k as f64) * a * down);
     }
-    let list = |v: &[f64]| {
-        v.iter()
-            .map(|x| format!("{x:?}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
     let text = format!(
         r#"
 [chain]
@@ -290,8 +266,8 @@ tolerance = 1e-10
 duration = 4.0
 interval = 0.05
 "#,
-        list(&xs),
-        list(&ys)
+        toml_list(&xs),
+        toml_list(&ys)
     );
     let reference = ReferenceChain {
         links: n,

@@ -5,7 +5,7 @@
 use chain_core::initial::{Initial, initial_state};
 use chain_core::kernel::GenericKernel;
 use chain_core::run::{Observer, Report, Row, RunOptions, run};
-use chain_core::scene::{Scene, parse_scene};
+use chain_core::scene::{Scene, SolverSettings, parse_scene};
 use chain_core::stepper::{Stepper, Stepping};
 
 /// One stored output row.
@@ -46,10 +46,12 @@ pub fn solve(
     let init = initial_state(&scene.model, &scene.initial)
         .unwrap_or_else(|e| panic!("initial state: {e}"));
     let m = terms.unwrap_or(scene.solver.terms);
-    let stepping = step.map_or(scene.solver.stepping, |step| Stepping::Fixed { step });
+    let settings = SolverSettings {
+        stepping: step.map_or(scene.solver.stepping, |step| Stepping::Fixed { step }),
+        ..scene.solver
+    };
     let kernel = GenericKernel::new(scene.model.chain.links, m);
-    let mut stepper = Stepper::with_stepping(&scene.model, kernel, &init.state, stepping)
-        .with_projection(scene.solver.projection);
+    let mut stepper = Stepper::with_settings(&scene.model, kernel, &init.state, &settings);
     let mut rows = Collect::default();
     let opts = RunOptions {
         duration: scene.output.duration,
@@ -128,4 +130,30 @@ pub fn with_tolerance(text: &str, tolerance: f64, extra: &str) -> String {
         }
     }
     out
+}
+
+/// Nodes of a V of `n` links (n even) hanging between (0, 0) and (chord, 0): half the
+/// links go down to the right, half come back up; every link exactly length / n long.
+pub fn v_shape(n: usize, length: f64, chord: f64) -> (Vec<f64>, Vec<f64>) {
+    let a = length / n as f64;
+    let cos = chord / length;
+    let sin = (1.0 - cos * cos).sqrt();
+    (0..=n)
+        .map(|k| {
+            let x = if k <= n / 2 {
+                k as f64 * a * cos
+            } else {
+                chord - (n - k) as f64 * a * cos
+            };
+            (x, -(k.min(n - k) as f64) * a * sin)
+        })
+        .unzip()
+}
+
+/// A TOML array of numbers, each written to round-trip.
+pub fn toml_list(v: &[f64]) -> String {
+    v.iter()
+        .map(|x| format!("{x:?}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
