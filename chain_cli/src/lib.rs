@@ -125,6 +125,10 @@ struct Writers {
     progress: bool,
     started: Instant,
     duration: f64,
+    /// Calls to `progress` so far and the bar position last shown: the clock is read and
+    /// the bar redrawn only when that changes, not at every subinterval.
+    progress_calls: u64,
+    shown: u64,
 }
 
 fn write_row(w: &mut impl Write, t: f64, values: &[[f64; 2]]) -> std::io::Result<()> {
@@ -154,7 +158,11 @@ impl Observer for Writers {
         if !self.progress {
             return;
         }
-        if self.bar.is_none() && self.started.elapsed().as_secs_f64() > 1.0 {
+        self.progress_calls += 1;
+        if self.bar.is_none()
+            && self.progress_calls.is_multiple_of(256)
+            && self.started.elapsed().as_secs_f64() > 1.0
+        {
             let bar = indicatif::ProgressBar::new(1000);
             if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {msg} (eta {eta})")
             {
@@ -163,8 +171,12 @@ impl Observer for Writers {
             self.bar = Some(bar);
         }
         if let Some(bar) = &self.bar {
-            bar.set_position((1000.0 * t / self.duration) as u64);
-            bar.set_message(format!("t = {t:.3} s"));
+            let position = (1000.0 * t / self.duration) as u64;
+            if position != self.shown {
+                self.shown = position;
+                bar.set_position(position);
+                bar.set_message(format!("t = {t:.3} s"));
+            }
         }
     }
 }
@@ -292,6 +304,8 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
         series_stride: rows.div_ceil(4000).max(1),
         snapshot_stride: rows.div_ceil(40).max(1),
         bar: None,
+        progress_calls: 0,
+        shown: u64::MAX,
         progress: args.progress && std::io::stderr().is_terminal(),
         started,
         duration: output.duration,

@@ -284,7 +284,7 @@ impl Gen {
             .map(|l| {
                 let (i0, i1) = (lit(l * self.pl()), lit((l + 1) * self.pl()));
                 let li = lit(l);
-                quote!(dirs[#li] = [(x[#i1] - x[#i0]) / a, (y[#i1] - y[#i0]) / a];)
+                quote!(dirs[#li] = [(x[#i1] - x[#i0]) * inv_a, (y[#i1] - y[#i0]) * inv_a];)
             })
             .collect();
         let first_diffs: Vec<TokenStream> = (0..n)
@@ -396,6 +396,7 @@ impl Gen {
                     let v: &mut [f64; #hlen] = s.v.try_into().map_err(|_| shape)?;
                     #loads_check
                     let a = c.link_length;
+                    let inv_a = 1.0 / a;
                     let t2 = s.step * s.step;
                     let gravity = c.gravity;
                     let mu = c.mass_per_length;
@@ -500,16 +501,16 @@ impl Gen {
         if l > 0 {
             cells[0][2] = Some(quote!(-0.5));
             cells[1][3] = Some(quote!(-0.5));
-            cells[2][2] = Some(quote!(-s / 6.0));
-            cells[2][3] = Some(quote!(c / 6.0));
+            cells[2][2] = Some(quote!(-s * (1.0 / 6.0)));
+            cells[2][3] = Some(quote!(c * (1.0 / 6.0)));
             cells[3][2] = Some(quote!(-c));
             cells[3][3] = Some(quote!(-s));
         }
         if l + 1 < n {
             cells[0][w + 2] = Some(quote!(-0.5));
             cells[1][w + 3] = Some(quote!(-0.5));
-            cells[2][w + 2] = Some(quote!(-s / 3.0));
-            cells[2][w + 3] = Some(quote!(c / 3.0));
+            cells[2][w + 2] = Some(quote!(-s * (1.0 / 3.0)));
+            cells[2][w + 3] = Some(quote!(c * (1.0 / 3.0)));
             cells[3][w + 2] = Some(quote!(c));
             cells[3][w + 3] = Some(quote!(s));
         }
@@ -670,7 +671,7 @@ impl Gen {
             };
             let daj = da(l, j);
             let rc0 = if weight {
-                quote!(-t2 * gravity * #daj / (2.0 * a))
+                quote!(-t2 * gravity * #daj * half_inv_a)
             } else {
                 quote!(0.0)
             };
@@ -691,7 +692,7 @@ impl Gen {
                 stmts.push(quote! {
                     let mut cauchy = 0.0f64;
                     #(#terms)*
-                    rc -= cauchy / a;
+                    rc -= cauchy * inv_a;
                 });
             }
             if loads {
@@ -702,29 +703,39 @@ impl Gen {
                     quote!(moment += q[#qr] * #dbr + p[#qr] * #dar;)
                 });
                 stmts.push(quote! {
-                    ra -= t2 * q[#qj] / mu;
-                    rb += t2 * p[#qj] / mu;
+                    ra -= t2 * q[#qj] * inv_mu;
+                    rb += t2 * p[#qj] * inv_mu;
                     let mut moment = 0.0f64;
                     #(#terms)*
-                    rc -= t2 * moment / (2.0 * mu * a);
+                    rc -= t2 * moment * (half_inv_a * inv_mu);
                 });
             }
-            let quad = (1..=j + 1).map(|r| {
+            // `chain_core::kernel::quad_sum`: symmetric pairs once, doubled, then the middle term.
+            let pairs = (1..(j + 3) / 2).map(|r| {
                 let (d1, d2, e1, e2) = (da(l, r), da(l, j + 2 - r), db(l, r), db(l, j + 2 - r));
-                quote!(quad += #d1 * #d2 + #e1 * #e2;)
+                quote!(pairs += #d1 * #d2 + #e1 * #e2;)
             });
+            let middle = if j % 2 == 0 {
+                let r = j / 2 + 1;
+                let (d, e) = (da(l, r), db(l, r));
+                quote!(quad += #d * #d + #e * #e;)
+            } else {
+                quote!()
+            };
             let ph = phi2(j);
             stmts.push(quote! {
-                let mut quad = 0.0f64;
-                #(#quad)*
-                let mut rd = -#ph * quad / (2.0 * a);
+                let mut pairs = 0.0f64;
+                #(#pairs)*
+                let mut quad = 2.0 * pairs;
+                #middle
+                let mut rd = quad * (-#ph * half_inv_a);
             });
             if k0 == 0 {
                 stmts.push(quote! {
                     let (xa, ya) = (self.ax[0][#jl], self.ay[0][#jl]);
                     ra += 0.5 * xa;
                     rb += 0.5 * ya;
-                    rc += sl / 6.0 * xa - cl / 6.0 * ya;
+                    rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
                     rd += cl * xa + sl * ya;
                 });
             }
@@ -733,7 +744,7 @@ impl Gen {
                     let (xa, ya) = (self.ax[#k1l][#jl], self.ay[#k1l][#jl]);
                     ra += 0.5 * xa;
                     rb += 0.5 * ya;
-                    rc += sl / 3.0 * xa - cl / 3.0 * ya;
+                    rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
                     rd -= cl * xa + sl * ya;
                 });
             }
@@ -872,8 +883,8 @@ impl Gen {
                 s.extend(quote! {
                     self.ax[#kl][#jl] = #uk[2];
                     self.ay[#kl][#jl] = #uk[3];
-                    x[#xi2] = #uk[2] / #ph;
-                    y[#xi2] = #uk[3] / #ph;
+                    x[#xi2] = #uk[2] * (1.0 / #ph);
+                    y[#xi2] = #uk[3] * (1.0 / #ph);
                 });
             }
             s
@@ -884,8 +895,8 @@ impl Gen {
             let h1 = fi(l + 1, j);
             let (i1, i0, i2) = (xi(l + 1, j + 2), xi(l, j + 2), lit(j + 2));
             quote! {
-                self.fx[#ll][#jl] = h[#h1] - (2.0 * self.ax[#k1l][#jl] + self.ax[#k0l][#jl]) / 6.0;
-                self.fy[#ll][#jl] = v[#h1] - (2.0 * self.ay[#k1l][#jl] + self.ay[#k0l][#jl]) / 6.0;
+                self.fx[#ll][#jl] = h[#h1] - (2.0 * self.ax[#k1l][#jl] + self.ax[#k0l][#jl]) * (1.0 / 6.0);
+                self.fy[#ll][#jl] = v[#h1] - (2.0 * self.ay[#k1l][#jl] + self.ay[#k0l][#jl]) * (1.0 / 6.0);
                 self.da[#ll][#i2] = x[#i1] - x[#i0];
                 self.db[#ll][#i2] = y[#i1] - y[#i0];
             }
@@ -913,6 +924,10 @@ impl Gen {
                 gravity: f64,
                 mu: f64,
             ) {
+                // Reciprocals, as `chain_core::kernel::GenericKernel::solve` uses them.
+                let inv_a = 1.0 / a;
+                let half_inv_a = 0.5 * inv_a;
+                let inv_mu = 1.0 / mu;
                 let mut rhs = [0.0f64; #rhs_len];
                 #(#links)*
                 let mut carried = [0.0f64; 2];

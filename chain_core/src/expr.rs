@@ -486,9 +486,18 @@ fn dot_rev(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b.iter().rev()).map(|(x, y)| x * y).sum()
 }
 
-/// `Σ_{j=1}^{k} j u_j v_{k-j}`, the weighted convolution of the derivative recurrences.
-fn weighted(u: &[f64], v: &[f64], k: usize) -> f64 {
-    (1..=k).map(|j| j as f64 * u[j] * v[k - j]).sum()
+/// `Σ_{j=1}^{k} j u_j v_{k-j}`, the weighted convolution of the derivative recurrences,
+/// for an argument `u` whose coefficients above `degree` are zero (they are left out: the
+/// common argument `ω t + φ` has degree 1, which makes sin, cos and exp O(K), not O(K²)).
+fn weighted(u: &[f64], v: &[f64], k: usize, degree: usize) -> f64 {
+    (1..=k.min(degree))
+        .map(|j| j as f64 * u[j] * v[k - j])
+        .sum()
+}
+
+/// Index of the last nonzero coefficient of `u` (0 for a constant).
+fn degree(u: &[f64]) -> usize {
+    u.iter().rposition(|&x| x != 0.0).unwrap_or(0)
 }
 
 /// Cauchy product `w = u·v`: `w_k = Σ_{j=0}^{k} u_j v_{k-j}`.
@@ -565,8 +574,9 @@ fn pow_real(u: &[f64], p: f64, w: &mut [f64]) {
 /// `w_0 = e^{u_0}`, `w_k = (1/k) Σ_{j=1}^{k} j u_j w_{k-j}`.
 fn exp(u: &[f64], w: &mut [f64]) {
     w[0] = u[0].exp();
+    let deg = degree(&u[..w.len()]);
     for k in 1..w.len() {
-        w[k] = weighted(u, w, k) / k as f64;
+        w[k] = weighted(u, w, k, deg) / k as f64;
     }
 }
 
@@ -594,9 +604,10 @@ fn sqrt(u: &[f64], w: &mut [f64]) {
 /// `s_k = (1/k) Σ_{j=1}^{k} j u_j c_{k-j}`, `c_k = −(1/k) Σ_{j=1}^{k} j u_j s_{k-j}`.
 fn sin_cos(u: &[f64], s: &mut [f64], c: &mut [f64]) {
     (s[0], c[0]) = u[0].sin_cos();
+    let deg = degree(&u[..s.len()]);
     for k in 1..s.len() {
-        s[k] = weighted(u, c, k) / k as f64;
-        c[k] = -weighted(u, s, k) / k as f64;
+        s[k] = weighted(u, c, k, deg) / k as f64;
+        c[k] = -weighted(u, s, k, deg) / k as f64;
     }
 }
 
@@ -606,8 +617,9 @@ fn sin_cos(u: &[f64], s: &mut [f64], c: &mut [f64]) {
 fn tan(u: &[f64], t: &mut [f64], v: &mut [f64]) {
     t[0] = u[0].tan();
     v[0] = 1.0 + t[0] * t[0];
+    let deg = degree(&u[..t.len()]);
     for k in 1..t.len() {
-        t[k] = weighted(u, v, k) / k as f64;
+        t[k] = weighted(u, v, k, deg) / k as f64;
         v[k] = dot_rev(&t[..=k], &t[..=k]);
     }
 }
@@ -618,8 +630,9 @@ fn tan(u: &[f64], t: &mut [f64], v: &mut [f64]) {
 fn tanh(u: &[f64], t: &mut [f64], v: &mut [f64]) {
     t[0] = u[0].tanh();
     v[0] = 1.0 - t[0] * t[0];
+    let deg = degree(&u[..t.len()]);
     for k in 1..t.len() {
-        t[k] = weighted(u, v, k) / k as f64;
+        t[k] = weighted(u, v, k, deg) / k as f64;
         v[k] = -dot_rev(&t[..=k], &t[..=k]);
     }
 }

@@ -57,6 +57,39 @@ pub fn phi2(j: usize) -> f64 {
     ((j + 1) * (j + 2)) as f64
 }
 
+/// 1/6 and 1/3, the coefficients of the link's moment equation (35c). Both kernels
+/// multiply by reciprocals (here, of a, of phi_{2j}, of mu) instead of dividing: a
+/// division costs several multiplications' time and sits on the solves' dependency
+/// chains; the generated kernels fold the same reciprocals, so the results stay equal to
+/// the last bit.
+pub const SIXTH: f64 = 1.0 / 6.0;
+pub const THIRD: f64 = 1.0 / 3.0;
+
+/// The known part of the quadratic sum of Eq. (37) at order j,
+/// sum_{r=1}^{j+1} (dA_r dA_{j+2-r} + dB_r dB_{j+2-r}): the sum is symmetric in
+/// r <-> j + 2 - r, so it is twice the pairs r < (j + 2)/2 plus, for even j, the middle
+/// term r = (j + 2)/2. The generated kernels write out these same operations in this
+/// order.
+#[inline]
+pub fn quad_sum(j: usize, da: &[f64], db: &[f64]) -> f64 {
+    let mut pairs = 0.0;
+    for r in 1..quad_pairs_end(j) {
+        pairs += da[r] * da[j + 2 - r] + db[r] * db[j + 2 - r];
+    }
+    let mut quad = 2.0 * pairs;
+    if j % 2 == 0 {
+        let r = j / 2 + 1;
+        quad += da[r] * da[r] + db[r] * db[r];
+    }
+    quad
+}
+
+/// One past the last r of the symmetric pairs in [`quad_sum`]: r < (j + 2)/2.
+#[inline]
+pub fn quad_pairs_end(j: usize) -> usize {
+    (j + 3) / 2
+}
+
 /// Physical constants of a uniform chain, as the kernel uses them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LinkConstants {
@@ -152,7 +185,7 @@ pub fn horner(c: &[f64], tau: f64) -> f64 {
 fn add_left_end(r: &mut [f64; 4], [c, s]: [f64; 2], xa: f64, ya: f64) {
     r[0] += 0.5 * xa;
     r[1] += 0.5 * ya;
-    r[2] += s / 6.0 * xa - c / 6.0 * ya;
+    r[2] += s * SIXTH * xa - c * SIXTH * ya;
     r[3] += c * xa + s * ya;
 }
 
@@ -161,7 +194,7 @@ fn add_left_end(r: &mut [f64; 4], [c, s]: [f64; 2], xa: f64, ya: f64) {
 fn add_right_end(r: &mut [f64; 4], [c, s]: [f64; 2], xa: f64, ya: f64) {
     r[0] += 0.5 * xa;
     r[1] += 0.5 * ya;
-    r[2] += s / 3.0 * xa - c / 3.0 * ya;
+    r[2] += s * THIRD * xa - c * THIRD * ya;
     r[3] -= c * xa + s * ya;
 }
 
@@ -262,8 +295,8 @@ pub fn link_block(l: usize, links: usize, dir: [f64; 2]) -> [[f64; MAX_COLS]; 4]
     if l > 0 {
         rows[0][2] = -0.5;
         rows[1][3] = -0.5;
-        rows[2][2] = -s / 6.0;
-        rows[2][3] = c / 6.0;
+        rows[2][2] = -s * SIXTH;
+        rows[2][3] = c * SIXTH;
         // (37): c (X_{k+1} - X_k) + s (Y_{k+1} - Y_k)
         rows[3][2] = -c;
         rows[3][3] = -s;
@@ -271,8 +304,8 @@ pub fn link_block(l: usize, links: usize, dir: [f64; 2]) -> [[f64; MAX_COLS]; 4]
     if l + 1 < links {
         rows[0][w + 2] = -0.5;
         rows[1][w + 3] = -0.5;
-        rows[2][w + 2] = -s / 3.0;
-        rows[2][w + 3] = c / 3.0;
+        rows[2][w + 2] = -s * THIRD;
+        rows[2][w + 3] = c * THIRD;
         rows[3][w + 2] = c;
         rows[3][w + 3] = s;
     }
@@ -336,13 +369,13 @@ impl GenericKernel {
         &self.lu
     }
 
-    /// Direction cosines of each link from the order-0 positions, divided by a.
-    fn load_directions(&mut self, a: f64, s: &SeriesMut<'_>) {
+    /// Direction cosines of each link from the order-0 positions, times 1/a.
+    fn load_directions(&mut self, inv_a: f64, s: &SeriesMut<'_>) {
         let pl = self.terms + 3;
         for l in 0..self.links {
             let dx = s.x[(l + 1) * pl] - s.x[l * pl];
             let dy = s.y[(l + 1) * pl] - s.y[l * pl];
-            self.dirs[l] = [dx / a, dy / a];
+            self.dirs[l] = [dx * inv_a, dy * inv_a];
         }
     }
 
@@ -359,10 +392,11 @@ impl GenericKernel {
         right_velocity: [f64; 2],
     ) -> Result<Vec<[f64; 2]>, KernelError> {
         let n = self.links;
+        let inv_a = 1.0 / a;
         for l in 0..n {
             self.dirs[l] = [
-                (nodes[l + 1][0] - nodes[l][0]) / a,
-                (nodes[l + 1][1] - nodes[l][1]) / a,
+                (nodes[l + 1][0] - nodes[l][0]) * inv_a,
+                (nodes[l + 1][1] - nodes[l][1]) * inv_a,
             ];
         }
         factor(&mut self.lu, &self.dirs)?;
@@ -417,7 +451,10 @@ impl Kernel for GenericKernel {
         {
             return Err(KernelError::Shape { links: n, terms: m });
         }
-        self.load_directions(a, &s);
+        let inv_a = 1.0 / a;
+        let half_inv_a = 0.5 * inv_a;
+        let inv_mu = 1.0 / c.mass_per_length;
+        self.load_directions(inv_a, &s);
         factor(&mut self.lu, &self.dirs)?;
         // Second-derivative coefficients of the prescribed ends, for every order.
         for &k in &[0, n] {
@@ -435,6 +472,8 @@ impl Kernel for GenericKernel {
             }
         }
         for j in 0..=m {
+            let rd_scale = -phi2(j) * half_inv_a;
+            let inv_phi = 1.0 / phi2(j);
             for l in 0..n {
                 let (k0, k1) = (l, l + 1);
                 let [cl, sl] = self.dirs[l];
@@ -443,30 +482,26 @@ impl Kernel for GenericKernel {
                 let mut ra = 0.0;
                 let mut rb = if j == 0 { t2 * c.gravity } else { 0.0 };
                 // Weight moment (P/2) dA_{kj}, scaled by 1/(R a): g dA / (2a).
-                let mut rc = -t2 * c.gravity * da[j] / (2.0 * a);
+                let mut rc = -t2 * c.gravity * da[j] * half_inv_a;
                 // Known parts of the Cauchy products (34a-34d): r < j.
                 let mut cauchy = 0.0;
                 for r in 0..j {
                     cauchy += self.fx[l * fl + r] * db[j - r] - self.fy[l * fl + r] * da[j - r];
                 }
-                rc -= cauchy / a;
+                rc -= cauchy * inv_a;
                 if loads {
                     let q = &s.q[l * fl..(l + 1) * fl];
                     let p = &s.p[l * fl..(l + 1) * fl];
-                    ra -= t2 * q[j] / c.mass_per_length;
-                    rb += t2 * p[j] / c.mass_per_length;
+                    ra -= t2 * q[j] * inv_mu;
+                    rb += t2 * p[j] * inv_mu;
                     let mut moment = 0.0;
                     for r in 0..=j {
                         moment += q[r] * db[j - r] + p[r] * da[j - r];
                     }
-                    rc -= t2 * moment / (2.0 * c.mass_per_length * a);
+                    rc -= t2 * moment * (half_inv_a * inv_mu);
                 }
                 // (37): the known part of alpha_{j+2} + beta_{j+2}.
-                let mut quad = 0.0;
-                for r in 1..=j + 1 {
-                    quad += da[r] * da[j + 2 - r] + db[r] * db[j + 2 - r];
-                }
-                let rd = -phi2(j) * quad / (2.0 * a);
+                let rd = quad_sum(j, da, db) * rd_scale;
                 // Known accelerations of the end nodes move to the right side.
                 let mut r = [ra, rb, rc, rd];
                 if k0 == 0 {
@@ -488,8 +523,8 @@ impl Kernel for GenericKernel {
                     let (xa, ya) = (u[2], u[3]);
                     self.ax[k * fl + j] = xa;
                     self.ay[k * fl + j] = ya;
-                    s.x[k * pl + j + 2] = xa / phi2(j);
-                    s.y[k * pl + j + 2] = ya / phi2(j);
+                    s.x[k * pl + j + 2] = xa * inv_phi;
+                    s.y[k * pl + j + 2] = ya * inv_phi;
                 }
             }
             // What later orders reuse: the effective forces of order j at each link's far
@@ -498,9 +533,9 @@ impl Kernel for GenericKernel {
             for l in 0..n {
                 let (k0, k1) = (l, l + 1);
                 self.fx[l * fl + j] =
-                    s.h[k1 * fl + j] - (2.0 * self.ax[k1 * fl + j] + self.ax[k0 * fl + j]) / 6.0;
+                    s.h[k1 * fl + j] - (2.0 * self.ax[k1 * fl + j] + self.ax[k0 * fl + j]) * SIXTH;
                 self.fy[l * fl + j] =
-                    s.v[k1 * fl + j] - (2.0 * self.ay[k1 * fl + j] + self.ay[k0 * fl + j]) / 6.0;
+                    s.v[k1 * fl + j] - (2.0 * self.ay[k1 * fl + j] + self.ay[k0 * fl + j]) * SIXTH;
                 let i = j + 2;
                 self.da[l * pl + i] = s.x[k1 * pl + i] - s.x[k0 * pl + i];
                 self.db[l * pl + i] = s.y[k1 * pl + i] - s.y[k0 * pl + i];

@@ -18,7 +18,9 @@
 //! [`Residual`]); a step that fails is shortened by rescaling again (counted as rejected).
 
 use crate::expr::{EvalError, Expr, TaylorWork};
-use crate::kernel::{Kernel, KernelError, LinkConstants, Series, continue_coordinate, horner};
+use crate::kernel::{
+    Kernel, KernelError, LinkConstants, SIXTH, Series, continue_coordinate, horner,
+};
 use crate::model::Model;
 
 /// Positions and velocities of every node at one time.
@@ -537,61 +539,96 @@ pub fn jorba_zou_step(series: &Series, c: &LinkConstants, tolerance: f64) -> f64
 /// k: -d_k at node k, +d_k at node k+1, interior nodes only). J J^T is tridiagonal (links
 /// share one node), so each iteration is O(N) (Thomas' algorithm, no pivoting: J J^T is
 /// symmetric positive definite while the chain is not folded onto itself); at most three
-/// iterations, stopping once every |phi_k| <= 1e-15 a^2. Velocities: the same projection
-/// onto J v = 0 (with the ends' prescribed velocities on the right), exact in one solve.
-/// Hand-written: the tridiagonal structure is what makes it O(N) and allocation-free.
+/// iterations, stopping once every |phi_k| <= 1e-15 a^2. J J^T is factorised once, at the
+/// configuration before the correction, and the factors are reused by the later
+/// iterations (a chord iteration: each one multiplies the error by about the relative
+/// size of the correction, 1e-10 or less here) and by the velocity projection onto
+/// J v = 0 (with the ends' prescribed velocities on the right), whose residual is then
+/// that relative size times the velocity drift. A correction larger than 1e-6 a is
+/// refactorised. Hand-written: the tridiagonal structure is what makes it O(N) and
+/// allocation-free.
 #[derive(Clone, Debug)]
 pub struct Projector {
+    /// Link vectors d_k of the configuration J is taken at.
     d: Vec<[f64; 2]>,
-    diag: Vec<f64>,
+    /// Thomas factors of J J^T: the off-diagonal, the elimination multipliers and the
+    /// reciprocals of the eliminated diagonal.
     off: Vec<f64>,
+    mult: Vec<f64>,
+    inv_diag: Vec<f64>,
     rhs: Vec<f64>,
     /// Largest position (m) and velocity (m/s) corrections so far.
     pub max_position: f64,
     pub max_velocity: f64,
 }
 
+/// Corrections above this fraction of a are followed by a fresh factorisation of J J^T.
+const REFACTOR: f64 = 1e-6;
+
 impl Projector {
     pub fn new(links: usize) -> Self {
         Self {
             d: vec![[0.0; 2]; links],
-            diag: vec![0.0; links],
             off: vec![0.0; links],
+            mult: vec![0.0; links],
+            inv_diag: vec![0.0; links],
             rhs: vec![0.0; links],
             max_position: 0.0,
             max_velocity: 0.0,
         }
     }
 
-    /// Solves (J J^T) lambda = rhs in place (`rhs` becomes lambda), with J from `d`.
-    fn solve_normal(&mut self) {
+    /// Link vectors of order 0 of `series` into `d`.
+    fn load_links(&mut self, series: &Series) {
+        let pl = series.position_len();
+        for k in 0..series.links {
+            self.d[k] = [
+                series.x[(k + 1) * pl] - series.x[k * pl],
+                series.y[(k + 1) * pl] - series.y[k * pl],
+            ];
+        }
+    }
+
+    /// Factorises J J^T at `d` (Thomas' forward elimination).
+    fn factor(&mut self) {
         let n = self.d.len();
         let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
+        let mut prev_inv = 0.0;
         for k in 0..n {
+            // The end links touch one interior node, the others two.
             let interior = (k > 0) as u8 + (k + 1 < n) as u8;
-            self.diag[k] = f64::from(interior) * dot(self.d[k], self.d[k]);
             // Links k and k+1 share interior node k+1: J_k J_{k+1}^T = -d_k . d_{k+1}.
             self.off[k] = if k + 1 < n {
                 -dot(self.d[k], self.d[k + 1])
             } else {
                 0.0
             };
-        }
-        // Thomas' algorithm: forward elimination, back substitution.
-        for k in 1..n {
-            let w = self.off[k - 1] / self.diag[k - 1];
-            self.diag[k] -= w * self.off[k - 1];
-            self.rhs[k] -= w * self.rhs[k - 1];
-        }
-        self.rhs[n - 1] /= self.diag[n - 1];
-        for k in (0..n - 1).rev() {
-            self.rhs[k] = (self.rhs[k] - self.off[k] * self.rhs[k + 1]) / self.diag[k];
+            let mut diag = f64::from(interior) * dot(self.d[k], self.d[k]);
+            if k > 0 {
+                let w = self.off[k - 1] * prev_inv;
+                self.mult[k] = w;
+                diag -= w * self.off[k - 1];
+            }
+            prev_inv = 1.0 / diag;
+            self.inv_diag[k] = prev_inv;
         }
     }
 
-    /// Subtracts J^T lambda (lambda in `rhs`) from coefficient `order` of the interior
-    /// nodes: node i moves by d_i lambda_i - d_{i-1} lambda_{i-1}. Returns the largest
-    /// component moved.
+    /// Solves (J J^T) lambda = rhs in place with the factors (`rhs` becomes lambda).
+    fn solve(&mut self) {
+        let n = self.d.len();
+        for k in 1..n {
+            self.rhs[k] -= self.mult[k] * self.rhs[k - 1];
+        }
+        self.rhs[n - 1] *= self.inv_diag[n - 1];
+        for k in (0..n - 1).rev() {
+            self.rhs[k] = (self.rhs[k] - self.off[k] * self.rhs[k + 1]) * self.inv_diag[k];
+        }
+    }
+
+    /// Subtracts J^T lambda (lambda in `rhs`, J at the current `d`) from coefficient
+    /// `order` of the interior nodes: node i moves by d_i lambda_i - d_{i-1} lambda_{i-1}.
+    /// Returns the largest component moved.
     fn correct(&self, series: &mut Series, order: usize) -> f64 {
         let pl = series.position_len();
         let mut largest = 0.0f64;
@@ -613,13 +650,13 @@ impl Projector {
         let n = series.links;
         let pl = series.position_len();
         let t = series.step;
-        let pos = |s: &Series, k: usize| [s.x[k * pl], s.y[k * pl]];
+        let mut factored = false;
+        let mut moved = 0.0f64;
         for _ in 0..3 {
+            self.load_links(series);
             let mut worst = 0.0f64;
             for k in 0..n {
-                let (p0, p1) = (pos(series, k), pos(series, k + 1));
-                let d = [p1[0] - p0[0], p1[1] - p0[1]];
-                self.d[k] = d;
+                let d = self.d[k];
                 let phi = 0.5 * (d[0] * d[0] + d[1] * d[1] - a * a);
                 self.rhs[k] = phi;
                 worst = worst.max(phi.abs());
@@ -627,21 +664,28 @@ impl Projector {
             if worst <= 1e-15 * a * a {
                 break;
             }
-            self.solve_normal();
+            if !factored {
+                self.factor();
+                factored = true;
+            }
+            self.solve();
             let dz = self.correct(series, 0);
-            self.max_position = self.max_position.max(dz);
+            moved = moved.max(dz);
         }
+        self.max_position = self.max_position.max(moved);
         // Velocities at the projected positions.
+        self.load_links(series);
         for k in 0..n {
-            let (p0, p1) = (pos(series, k), pos(series, k + 1));
-            self.d[k] = [p1[0] - p0[0], p1[1] - p0[1]];
             let dv = [
                 series.x[(k + 1) * pl + 1] - series.x[k * pl + 1],
                 series.y[(k + 1) * pl + 1] - series.y[k * pl + 1],
             ];
             self.rhs[k] = self.d[k][0] * dv[0] + self.d[k][1] * dv[1];
         }
-        self.solve_normal();
+        if !factored || moved > REFACTOR * a {
+            self.factor();
+        }
+        self.solve();
         let dv = self.correct(series, 1);
         self.max_velocity = self.max_velocity.max(dv / t);
     }
@@ -777,6 +821,14 @@ pub fn residual(series: &Series, c: &LinkConstants) -> Residual {
             [xs[1], ys[1]],
         )
     };
+    // Reciprocals once: divisions in the loop would cost more than the rest of it.
+    let (inv_a, inv_a2) = (1.0 / a, 1.0 / (a * a));
+    let weight_moment = 0.5 * t * t * c.gravity * inv_a;
+    let load_moment = if loads {
+        0.5 * t * t * inv_a / c.mass_per_length
+    } else {
+        0.0
+    };
     let mut scale = t * t * c.gravity;
     let mut moment_max = 0.0f64;
     let mut r = Residual::default();
@@ -791,8 +843,8 @@ pub fn residual(series: &Series, c: &LinkConstants) -> Residual {
         let inherited = dot(d0, d0) + 2.0 * dot(d0, d1);
         r.length = r
             .length
-            .max(((dot(d, d) - inherited) / (2.0 * a * a)).abs());
-        r.rate = r.rate.max(((dot(d, dv) - dot(d0, d1)) / (a * a)).abs());
+            .max(((dot(d, d) - inherited) * (0.5 * inv_a2)).abs());
+        r.rate = r.rate.max(((dot(d, dv) - dot(d0, d1)) * inv_a2).abs());
         let sum = |c: &[f64]| c.iter().sum::<f64>();
         let h1 = sum(series.node_h(k + 1));
         let v1 = sum(series.node_v(k + 1));
@@ -806,13 +858,13 @@ pub fn residual(series: &Series, c: &LinkConstants) -> Residual {
             .max(v1.abs())
             .max(right.2[0].abs())
             .max(right.2[1].abs());
-        let fx = h1 - (2.0 * right.2[0] + left.2[0]) / 6.0;
-        let fy = v1 - (2.0 * right.2[1] + left.2[1]) / 6.0;
-        let mut moment = (d[1] * fx - d[0] * fy) / a + t * t * c.gravity * d[0] / (2.0 * a);
+        let fx = h1 - (2.0 * right.2[0] + left.2[0]) * SIXTH;
+        let fy = v1 - (2.0 * right.2[1] + left.2[1]) * SIXTH;
+        let mut moment = (d[1] * fx - d[0] * fy) * inv_a + weight_moment * d[0];
         if loads {
             let q = horner(&series.q[k * fl..(k + 1) * fl], 1.0);
             let p = horner(&series.p[k * fl..(k + 1) * fl], 1.0);
-            moment += t * t * (q * d[1] + p * d[0]) / (2.0 * c.mass_per_length * a);
+            moment += load_moment * (q * d[1] + p * d[0]);
         }
         moment_max = moment_max.max(moment.abs());
         left = right;

@@ -59,7 +59,7 @@ impl KernelN3M2Weight {
         let [c, s] = dirs[0];
         self.a[0][0] = [-1.0, 0.0, 1.0, 0.0, -0.5, 0.0, 0.0, 0.0];
         self.a[0][1] = [0.0, -1.0, 0.0, 1.0, 0.0, -0.5, 0.0, 0.0];
-        self.a[0][2] = [0.0, 0.0, s, -c, -s / 3.0, c / 3.0, 0.0, 0.0];
+        self.a[0][2] = [0.0, 0.0, s, -c, -s * (1.0 / 3.0), c * (1.0 / 3.0), 0.0, 0.0];
         self.a[0][3] = [0.0, 0.0, 0.0, 0.0, c, s, 0.0, 0.0];
         let mut p = 0;
         let mut best = self.a[0][0][0].abs();
@@ -119,7 +119,16 @@ impl KernelN3M2Weight {
         let [c, s] = dirs[1];
         self.a[1][2] = [-1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5, 0.0];
         self.a[1][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5];
-        self.a[1][4] = [0.0, 0.0, -s / 6.0, c / 6.0, s, -c, -s / 3.0, c / 3.0];
+        self.a[1][4] = [
+            0.0,
+            0.0,
+            -s * (1.0 / 6.0),
+            c * (1.0 / 6.0),
+            s,
+            -c,
+            -s * (1.0 / 3.0),
+            c * (1.0 / 3.0),
+        ];
         self.a[1][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
         let mut p = 0;
         let mut best = self.a[1][0][0].abs();
@@ -349,7 +358,7 @@ impl KernelN3M2Weight {
         let [c, s] = dirs[2];
         self.a[2][2] = [-1.0, 0.0, -0.5, 0.0, 1.0, 0.0, 0.0, 0.0];
         self.a[2][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, 0.0];
-        self.a[2][4] = [0.0, 0.0, -s / 6.0, c / 6.0, s, -c, 0.0, 0.0];
+        self.a[2][4] = [0.0, 0.0, -s * (1.0 / 6.0), c * (1.0 / 6.0), s, -c, 0.0, 0.0];
         self.a[2][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, 0.0, 0.0];
         let mut p = 0;
         let mut best = self.a[2][0][0].abs();
@@ -602,19 +611,23 @@ impl KernelN3M2Weight {
         gravity: f64,
         mu: f64,
     ) {
+        let inv_a = 1.0 / a;
+        let half_inv_a = 0.5 * inv_a;
+        let inv_mu = 1.0 / mu;
         let mut rhs = [0.0f64; 12];
         {
             let [cl, sl] = dirs[0];
             let mut ra = 0.0f64;
             let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * self.da[0][0] / (2.0 * a);
-            let mut quad = 0.0f64;
+            let mut rc: f64 = -t2 * gravity * self.da[0][0] * half_inv_a;
+            let mut pairs = 0.0f64;
+            let mut quad = 2.0 * pairs;
             quad += self.da[0][1] * self.da[0][1] + self.db[0][1] * self.db[0][1];
-            let mut rd = -2f64 * quad / (2.0 * a);
+            let mut rd = quad * (-2f64 * half_inv_a);
             let (xa, ya) = (self.ax[0][0], self.ay[0][0]);
             ra += 0.5 * xa;
             rb += 0.5 * ya;
-            rc += sl / 6.0 * xa - cl / 6.0 * ya;
+            rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
             rd += cl * xa + sl * ya;
             rhs[0] = ra;
             rhs[1] = rb;
@@ -625,10 +638,11 @@ impl KernelN3M2Weight {
             let [cl, sl] = dirs[1];
             let mut ra = 0.0f64;
             let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * self.da[1][0] / (2.0 * a);
-            let mut quad = 0.0f64;
+            let mut rc: f64 = -t2 * gravity * self.da[1][0] * half_inv_a;
+            let mut pairs = 0.0f64;
+            let mut quad = 2.0 * pairs;
             quad += self.da[1][1] * self.da[1][1] + self.db[1][1] * self.db[1][1];
-            let mut rd = -2f64 * quad / (2.0 * a);
+            let mut rd = quad * (-2f64 * half_inv_a);
             rhs[4] = ra;
             rhs[5] = rb;
             rhs[6] = rc;
@@ -638,14 +652,15 @@ impl KernelN3M2Weight {
             let [cl, sl] = dirs[2];
             let mut ra = 0.0f64;
             let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * self.da[2][0] / (2.0 * a);
-            let mut quad = 0.0f64;
+            let mut rc: f64 = -t2 * gravity * self.da[2][0] * half_inv_a;
+            let mut pairs = 0.0f64;
+            let mut quad = 2.0 * pairs;
             quad += self.da[2][1] * self.da[2][1] + self.db[2][1] * self.db[2][1];
-            let mut rd = -2f64 * quad / (2.0 * a);
+            let mut rd = quad * (-2f64 * half_inv_a);
             let (xa, ya) = (self.ax[3][0], self.ay[3][0]);
             ra += 0.5 * xa;
             rb += 0.5 * ya;
-            rc += sl / 3.0 * xa - cl / 3.0 * ya;
+            rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
             rd -= cl * xa + sl * ya;
             rhs[8] = ra;
             rhs[9] = rb;
@@ -825,26 +840,26 @@ impl KernelN3M2Weight {
         v[3] = u1[1];
         self.ax[1][0] = u1[2];
         self.ay[1][0] = u1[3];
-        x[7] = u1[2] / 2f64;
-        y[7] = u1[3] / 2f64;
+        x[7] = u1[2] * (1.0 / 2f64);
+        y[7] = u1[3] * (1.0 / 2f64);
         h[6] = u2[0];
         v[6] = u2[1];
         self.ax[2][0] = u2[2];
         self.ay[2][0] = u2[3];
-        x[12] = u2[2] / 2f64;
-        y[12] = u2[3] / 2f64;
+        x[12] = u2[2] * (1.0 / 2f64);
+        y[12] = u2[3] * (1.0 / 2f64);
         h[9] = u3[0];
         v[9] = u3[1];
-        self.fx[0][0] = h[3] - (2.0 * self.ax[1][0] + self.ax[0][0]) / 6.0;
-        self.fy[0][0] = v[3] - (2.0 * self.ay[1][0] + self.ay[0][0]) / 6.0;
+        self.fx[0][0] = h[3] - (2.0 * self.ax[1][0] + self.ax[0][0]) * (1.0 / 6.0);
+        self.fy[0][0] = v[3] - (2.0 * self.ay[1][0] + self.ay[0][0]) * (1.0 / 6.0);
         self.da[0][2] = x[7] - x[2];
         self.db[0][2] = y[7] - y[2];
-        self.fx[1][0] = h[6] - (2.0 * self.ax[2][0] + self.ax[1][0]) / 6.0;
-        self.fy[1][0] = v[6] - (2.0 * self.ay[2][0] + self.ay[1][0]) / 6.0;
+        self.fx[1][0] = h[6] - (2.0 * self.ax[2][0] + self.ax[1][0]) * (1.0 / 6.0);
+        self.fy[1][0] = v[6] - (2.0 * self.ay[2][0] + self.ay[1][0]) * (1.0 / 6.0);
         self.da[1][2] = x[12] - x[7];
         self.db[1][2] = y[12] - y[7];
-        self.fx[2][0] = h[9] - (2.0 * self.ax[3][0] + self.ax[2][0]) / 6.0;
-        self.fy[2][0] = v[9] - (2.0 * self.ay[3][0] + self.ay[2][0]) / 6.0;
+        self.fx[2][0] = h[9] - (2.0 * self.ax[3][0] + self.ax[2][0]) * (1.0 / 6.0);
+        self.fy[2][0] = v[9] - (2.0 * self.ay[3][0] + self.ay[2][0]) * (1.0 / 6.0);
         self.da[2][2] = x[17] - x[12];
         self.db[2][2] = y[17] - y[12];
     }
@@ -868,23 +883,26 @@ impl KernelN3M2Weight {
         gravity: f64,
         mu: f64,
     ) {
+        let inv_a = 1.0 / a;
+        let half_inv_a = 0.5 * inv_a;
+        let inv_mu = 1.0 / mu;
         let mut rhs = [0.0f64; 12];
         {
             let [cl, sl] = dirs[0];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[0][1] / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[0][1] * half_inv_a;
             let mut cauchy = 0.0f64;
             cauchy += self.fx[0][0] * self.db[0][1] - self.fy[0][0] * self.da[0][1];
-            rc -= cauchy / a;
-            let mut quad = 0.0f64;
-            quad += self.da[0][1] * self.da[0][2] + self.db[0][1] * self.db[0][2];
-            quad += self.da[0][2] * self.da[0][1] + self.db[0][2] * self.db[0][1];
-            let mut rd = -6f64 * quad / (2.0 * a);
+            rc -= cauchy * inv_a;
+            let mut pairs = 0.0f64;
+            pairs += self.da[0][1] * self.da[0][2] + self.db[0][1] * self.db[0][2];
+            let mut quad = 2.0 * pairs;
+            let mut rd = quad * (-6f64 * half_inv_a);
             let (xa, ya) = (self.ax[0][1], self.ay[0][1]);
             ra += 0.5 * xa;
             rb += 0.5 * ya;
-            rc += sl / 6.0 * xa - cl / 6.0 * ya;
+            rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
             rd += cl * xa + sl * ya;
             rhs[0] = ra;
             rhs[1] = rb;
@@ -895,14 +913,14 @@ impl KernelN3M2Weight {
             let [cl, sl] = dirs[1];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[1][1] / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[1][1] * half_inv_a;
             let mut cauchy = 0.0f64;
             cauchy += self.fx[1][0] * self.db[1][1] - self.fy[1][0] * self.da[1][1];
-            rc -= cauchy / a;
-            let mut quad = 0.0f64;
-            quad += self.da[1][1] * self.da[1][2] + self.db[1][1] * self.db[1][2];
-            quad += self.da[1][2] * self.da[1][1] + self.db[1][2] * self.db[1][1];
-            let mut rd = -6f64 * quad / (2.0 * a);
+            rc -= cauchy * inv_a;
+            let mut pairs = 0.0f64;
+            pairs += self.da[1][1] * self.da[1][2] + self.db[1][1] * self.db[1][2];
+            let mut quad = 2.0 * pairs;
+            let mut rd = quad * (-6f64 * half_inv_a);
             rhs[4] = ra;
             rhs[5] = rb;
             rhs[6] = rc;
@@ -912,18 +930,18 @@ impl KernelN3M2Weight {
             let [cl, sl] = dirs[2];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[2][1] / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[2][1] * half_inv_a;
             let mut cauchy = 0.0f64;
             cauchy += self.fx[2][0] * self.db[2][1] - self.fy[2][0] * self.da[2][1];
-            rc -= cauchy / a;
-            let mut quad = 0.0f64;
-            quad += self.da[2][1] * self.da[2][2] + self.db[2][1] * self.db[2][2];
-            quad += self.da[2][2] * self.da[2][1] + self.db[2][2] * self.db[2][1];
-            let mut rd = -6f64 * quad / (2.0 * a);
+            rc -= cauchy * inv_a;
+            let mut pairs = 0.0f64;
+            pairs += self.da[2][1] * self.da[2][2] + self.db[2][1] * self.db[2][2];
+            let mut quad = 2.0 * pairs;
+            let mut rd = quad * (-6f64 * half_inv_a);
             let (xa, ya) = (self.ax[3][1], self.ay[3][1]);
             ra += 0.5 * xa;
             rb += 0.5 * ya;
-            rc += sl / 3.0 * xa - cl / 3.0 * ya;
+            rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
             rd -= cl * xa + sl * ya;
             rhs[8] = ra;
             rhs[9] = rb;
@@ -1103,26 +1121,26 @@ impl KernelN3M2Weight {
         v[4] = u1[1];
         self.ax[1][1] = u1[2];
         self.ay[1][1] = u1[3];
-        x[8] = u1[2] / 6f64;
-        y[8] = u1[3] / 6f64;
+        x[8] = u1[2] * (1.0 / 6f64);
+        y[8] = u1[3] * (1.0 / 6f64);
         h[7] = u2[0];
         v[7] = u2[1];
         self.ax[2][1] = u2[2];
         self.ay[2][1] = u2[3];
-        x[13] = u2[2] / 6f64;
-        y[13] = u2[3] / 6f64;
+        x[13] = u2[2] * (1.0 / 6f64);
+        y[13] = u2[3] * (1.0 / 6f64);
         h[10] = u3[0];
         v[10] = u3[1];
-        self.fx[0][1] = h[4] - (2.0 * self.ax[1][1] + self.ax[0][1]) / 6.0;
-        self.fy[0][1] = v[4] - (2.0 * self.ay[1][1] + self.ay[0][1]) / 6.0;
+        self.fx[0][1] = h[4] - (2.0 * self.ax[1][1] + self.ax[0][1]) * (1.0 / 6.0);
+        self.fy[0][1] = v[4] - (2.0 * self.ay[1][1] + self.ay[0][1]) * (1.0 / 6.0);
         self.da[0][3] = x[8] - x[3];
         self.db[0][3] = y[8] - y[3];
-        self.fx[1][1] = h[7] - (2.0 * self.ax[2][1] + self.ax[1][1]) / 6.0;
-        self.fy[1][1] = v[7] - (2.0 * self.ay[2][1] + self.ay[1][1]) / 6.0;
+        self.fx[1][1] = h[7] - (2.0 * self.ax[2][1] + self.ax[1][1]) * (1.0 / 6.0);
+        self.fy[1][1] = v[7] - (2.0 * self.ay[2][1] + self.ay[1][1]) * (1.0 / 6.0);
         self.da[1][3] = x[13] - x[8];
         self.db[1][3] = y[13] - y[8];
-        self.fx[2][1] = h[10] - (2.0 * self.ax[3][1] + self.ax[2][1]) / 6.0;
-        self.fy[2][1] = v[10] - (2.0 * self.ay[3][1] + self.ay[2][1]) / 6.0;
+        self.fx[2][1] = h[10] - (2.0 * self.ax[3][1] + self.ax[2][1]) * (1.0 / 6.0);
+        self.fy[2][1] = v[10] - (2.0 * self.ay[3][1] + self.ay[2][1]) * (1.0 / 6.0);
         self.da[2][3] = x[18] - x[13];
         self.db[2][3] = y[18] - y[13];
     }
@@ -1146,25 +1164,28 @@ impl KernelN3M2Weight {
         gravity: f64,
         mu: f64,
     ) {
+        let inv_a = 1.0 / a;
+        let half_inv_a = 0.5 * inv_a;
+        let inv_mu = 1.0 / mu;
         let mut rhs = [0.0f64; 12];
         {
             let [cl, sl] = dirs[0];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[0][2] / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[0][2] * half_inv_a;
             let mut cauchy = 0.0f64;
             cauchy += self.fx[0][0] * self.db[0][2] - self.fy[0][0] * self.da[0][2];
             cauchy += self.fx[0][1] * self.db[0][1] - self.fy[0][1] * self.da[0][1];
-            rc -= cauchy / a;
-            let mut quad = 0.0f64;
-            quad += self.da[0][1] * self.da[0][3] + self.db[0][1] * self.db[0][3];
+            rc -= cauchy * inv_a;
+            let mut pairs = 0.0f64;
+            pairs += self.da[0][1] * self.da[0][3] + self.db[0][1] * self.db[0][3];
+            let mut quad = 2.0 * pairs;
             quad += self.da[0][2] * self.da[0][2] + self.db[0][2] * self.db[0][2];
-            quad += self.da[0][3] * self.da[0][1] + self.db[0][3] * self.db[0][1];
-            let mut rd = -12f64 * quad / (2.0 * a);
+            let mut rd = quad * (-12f64 * half_inv_a);
             let (xa, ya) = (self.ax[0][2], self.ay[0][2]);
             ra += 0.5 * xa;
             rb += 0.5 * ya;
-            rc += sl / 6.0 * xa - cl / 6.0 * ya;
+            rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
             rd += cl * xa + sl * ya;
             rhs[0] = ra;
             rhs[1] = rb;
@@ -1175,16 +1196,16 @@ impl KernelN3M2Weight {
             let [cl, sl] = dirs[1];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[1][2] / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[1][2] * half_inv_a;
             let mut cauchy = 0.0f64;
             cauchy += self.fx[1][0] * self.db[1][2] - self.fy[1][0] * self.da[1][2];
             cauchy += self.fx[1][1] * self.db[1][1] - self.fy[1][1] * self.da[1][1];
-            rc -= cauchy / a;
-            let mut quad = 0.0f64;
-            quad += self.da[1][1] * self.da[1][3] + self.db[1][1] * self.db[1][3];
+            rc -= cauchy * inv_a;
+            let mut pairs = 0.0f64;
+            pairs += self.da[1][1] * self.da[1][3] + self.db[1][1] * self.db[1][3];
+            let mut quad = 2.0 * pairs;
             quad += self.da[1][2] * self.da[1][2] + self.db[1][2] * self.db[1][2];
-            quad += self.da[1][3] * self.da[1][1] + self.db[1][3] * self.db[1][1];
-            let mut rd = -12f64 * quad / (2.0 * a);
+            let mut rd = quad * (-12f64 * half_inv_a);
             rhs[4] = ra;
             rhs[5] = rb;
             rhs[6] = rc;
@@ -1194,20 +1215,20 @@ impl KernelN3M2Weight {
             let [cl, sl] = dirs[2];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[2][2] / (2.0 * a);
+            let mut rc: f64 = -t2 * gravity * self.da[2][2] * half_inv_a;
             let mut cauchy = 0.0f64;
             cauchy += self.fx[2][0] * self.db[2][2] - self.fy[2][0] * self.da[2][2];
             cauchy += self.fx[2][1] * self.db[2][1] - self.fy[2][1] * self.da[2][1];
-            rc -= cauchy / a;
-            let mut quad = 0.0f64;
-            quad += self.da[2][1] * self.da[2][3] + self.db[2][1] * self.db[2][3];
+            rc -= cauchy * inv_a;
+            let mut pairs = 0.0f64;
+            pairs += self.da[2][1] * self.da[2][3] + self.db[2][1] * self.db[2][3];
+            let mut quad = 2.0 * pairs;
             quad += self.da[2][2] * self.da[2][2] + self.db[2][2] * self.db[2][2];
-            quad += self.da[2][3] * self.da[2][1] + self.db[2][3] * self.db[2][1];
-            let mut rd = -12f64 * quad / (2.0 * a);
+            let mut rd = quad * (-12f64 * half_inv_a);
             let (xa, ya) = (self.ax[3][2], self.ay[3][2]);
             ra += 0.5 * xa;
             rb += 0.5 * ya;
-            rc += sl / 3.0 * xa - cl / 3.0 * ya;
+            rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
             rd -= cl * xa + sl * ya;
             rhs[8] = ra;
             rhs[9] = rb;
@@ -1387,26 +1408,26 @@ impl KernelN3M2Weight {
         v[5] = u1[1];
         self.ax[1][2] = u1[2];
         self.ay[1][2] = u1[3];
-        x[9] = u1[2] / 12f64;
-        y[9] = u1[3] / 12f64;
+        x[9] = u1[2] * (1.0 / 12f64);
+        y[9] = u1[3] * (1.0 / 12f64);
         h[8] = u2[0];
         v[8] = u2[1];
         self.ax[2][2] = u2[2];
         self.ay[2][2] = u2[3];
-        x[14] = u2[2] / 12f64;
-        y[14] = u2[3] / 12f64;
+        x[14] = u2[2] * (1.0 / 12f64);
+        y[14] = u2[3] * (1.0 / 12f64);
         h[11] = u3[0];
         v[11] = u3[1];
-        self.fx[0][2] = h[5] - (2.0 * self.ax[1][2] + self.ax[0][2]) / 6.0;
-        self.fy[0][2] = v[5] - (2.0 * self.ay[1][2] + self.ay[0][2]) / 6.0;
+        self.fx[0][2] = h[5] - (2.0 * self.ax[1][2] + self.ax[0][2]) * (1.0 / 6.0);
+        self.fy[0][2] = v[5] - (2.0 * self.ay[1][2] + self.ay[0][2]) * (1.0 / 6.0);
         self.da[0][4] = x[9] - x[4];
         self.db[0][4] = y[9] - y[4];
-        self.fx[1][2] = h[8] - (2.0 * self.ax[2][2] + self.ax[1][2]) / 6.0;
-        self.fy[1][2] = v[8] - (2.0 * self.ay[2][2] + self.ay[1][2]) / 6.0;
+        self.fx[1][2] = h[8] - (2.0 * self.ax[2][2] + self.ax[1][2]) * (1.0 / 6.0);
+        self.fy[1][2] = v[8] - (2.0 * self.ay[2][2] + self.ay[1][2]) * (1.0 / 6.0);
         self.da[1][4] = x[14] - x[9];
         self.db[1][4] = y[14] - y[9];
-        self.fx[2][2] = h[11] - (2.0 * self.ax[3][2] + self.ax[2][2]) / 6.0;
-        self.fy[2][2] = v[11] - (2.0 * self.ay[3][2] + self.ay[2][2]) / 6.0;
+        self.fx[2][2] = h[11] - (2.0 * self.ax[3][2] + self.ax[2][2]) * (1.0 / 6.0);
+        self.fy[2][2] = v[11] - (2.0 * self.ay[3][2] + self.ay[2][2]) * (1.0 / 6.0);
         self.da[2][4] = x[19] - x[14];
         self.db[2][4] = y[19] - y[14];
     }
@@ -1440,13 +1461,14 @@ impl ::chain_core::kernel::Kernel for KernelN3M2Weight {
         let h: &mut [f64; 12] = s.h.try_into().map_err(|_| shape)?;
         let v: &mut [f64; 12] = s.v.try_into().map_err(|_| shape)?;
         let a = c.link_length;
+        let inv_a = 1.0 / a;
         let t2 = s.step * s.step;
         let gravity = c.gravity;
         let mu = c.mass_per_length;
         let mut dirs = [[0.0f64; 2]; 3];
-        dirs[0] = [(x[5] - x[0]) / a, (y[5] - y[0]) / a];
-        dirs[1] = [(x[10] - x[5]) / a, (y[10] - y[5]) / a];
-        dirs[2] = [(x[15] - x[10]) / a, (y[15] - y[10]) / a];
+        dirs[0] = [(x[5] - x[0]) * inv_a, (y[5] - y[0]) * inv_a];
+        dirs[1] = [(x[10] - x[5]) * inv_a, (y[10] - y[5]) * inv_a];
+        dirs[2] = [(x[15] - x[10]) * inv_a, (y[15] - y[10]) * inv_a];
         self.factor_node_0(&dirs)?;
         self.factor_node_1(&dirs)?;
         self.factor_node_2(&dirs)?;
