@@ -39,6 +39,23 @@ pub enum Engine {
     Generated,
 }
 
+/// A run with a kernel known by its type (see [`generated::WithKernel`]).
+struct RunWith<'a> {
+    model: &'a chain_core::model::Model,
+    state: &'a chain_core::stepper::State,
+    solver: &'a chain_core::scene::SolverSettings,
+    opts: chain_core::run::RunOptions,
+    observer: &'a mut dyn chain_core::run::Observer,
+}
+
+impl generated::WithKernel for RunWith<'_> {
+    type Output = chain_core::run::Report;
+    fn call<K: Kernel>(self, kernel: K) -> Self::Output {
+        let mut stepper = Stepper::with_settings(self.model, kernel, self.state, self.solver);
+        chain_core::run::run(self.model, &mut stepper, self.opts, self.observer)
+    }
+}
+
 /// A kernel chosen at run time: the generic one or a generated one (held by value: the
 /// generated kernels are fixed-size, and one of them lives for the whole run).
 #[allow(clippy::large_enum_variant)]
@@ -317,12 +334,14 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
             opts,
             &mut writers,
         ),
-        Chosen::Generated(k) => chain_core::run::run(
+        // By the kernel's own type, so the stepper is compiled for its fixed sizes.
+        Chosen::Generated(k) => k.with(RunWith {
             model,
-            &mut Stepper::with_settings(model, k, &init.state, &scene.solver),
+            state: &init.state,
+            solver: &scene.solver,
             opts,
-            &mut writers,
-        ),
+            observer: &mut writers,
+        }),
     };
     if let Some(bar) = writers.bar.take() {
         bar.finish_and_clear();

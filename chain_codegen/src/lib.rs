@@ -375,6 +375,10 @@ impl Gen {
             }
 
             impl #core::kernel::Kernel for #ty {
+                type Shape = #core::kernel::Fixed<#nlit, #mlit>;
+                fn shape(&self) -> Self::Shape {
+                    #core::kernel::Fixed
+                }
                 fn links(&self) -> usize {
                     #nlit
                 }

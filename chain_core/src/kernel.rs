@@ -259,9 +259,76 @@ impl From<Singular> for KernelError {
     }
 }
 
+/// The sizes of a subinterval's series: N links and M terms, known at run time
+/// ([`Dynamic`], the generic kernel) or at compile time ([`Fixed`], generated kernels).
+///
+/// The stepper's per-subinterval routines (continuation, step-length rule, rescaling,
+/// residual check, drift projection) are written once against this trait. With a
+/// [`Fixed`] shape every loop bound is a constant, and the compiler unrolls and
+/// specialises the same source for the generated kernel's size: the arithmetic, and so
+/// the result, is the same to the last bit either way.
+pub trait Shape: Copy + core::fmt::Debug {
+    /// Number of links N.
+    fn links(self) -> usize;
+    /// Number of orders M.
+    fn terms(self) -> usize;
+    /// Nodes, N + 1.
+    #[inline(always)]
+    fn nodes(self) -> usize {
+        self.links() + 1
+    }
+    /// Position coefficients per node, M + 3.
+    #[inline(always)]
+    fn position_len(self) -> usize {
+        self.terms() + 3
+    }
+    /// Force coefficients per node, M + 1.
+    #[inline(always)]
+    fn force_len(self) -> usize {
+        self.terms() + 1
+    }
+}
+
+/// Sizes known at run time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Dynamic {
+    pub links: usize,
+    pub terms: usize,
+}
+
+impl Shape for Dynamic {
+    #[inline(always)]
+    fn links(self) -> usize {
+        self.links
+    }
+    #[inline(always)]
+    fn terms(self) -> usize {
+        self.terms
+    }
+}
+
+/// Sizes fixed at compile time: N links, M terms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Fixed<const N: usize, const M: usize>;
+
+impl<const N: usize, const M: usize> Shape for Fixed<N, M> {
+    #[inline(always)]
+    fn links(self) -> usize {
+        N
+    }
+    #[inline(always)]
+    fn terms(self) -> usize {
+        M
+    }
+}
+
 /// Solves the orders of one subinterval. Implemented by the hand-written generic kernel
 /// and by generated fixed-size kernels; the stepper drives either through this trait.
 pub trait Kernel {
+    /// The series' sizes, as the per-subinterval routines of the stepper see them.
+    type Shape: Shape;
+    /// This kernel's sizes.
+    fn shape(&self) -> Self::Shape;
     /// Number of links N.
     fn links(&self) -> usize;
     /// Number of orders M (orders j = 0..=M are solved).
@@ -424,6 +491,13 @@ impl GenericKernel {
 }
 
 impl Kernel for GenericKernel {
+    type Shape = Dynamic;
+    fn shape(&self) -> Dynamic {
+        Dynamic {
+            links: self.links,
+            terms: self.terms,
+        }
+    }
     fn links(&self) -> usize {
         self.links
     }

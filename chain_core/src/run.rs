@@ -84,7 +84,10 @@ pub struct Report {
     pub output_rows: u64,
     /// Time of the last output row (s).
     pub last_output_t: f64,
-    /// Wall time spent computing subintervals (series and solves), excluding output (s).
+    /// Wall time of the run's loop less the time spent handing output rows to the
+    /// observer (s): the series, the solves, the step control and the per-subinterval
+    /// checks. (The clock is read around each subinterval's output rows, not around every
+    /// subinterval: reading it costs as much as a small part of a step.)
     pub solve_wall_time_s: f64,
     /// Largest | |x_{k+1} - x_k| - a | over output rows and subinterval starts (m).
     pub max_link_length_error: f64,
@@ -254,13 +257,12 @@ pub fn run<K: Kernel>(
     let mut next_row = 0u64;
     let mut subintervals = 0u64;
     let mut last_output_t = f64::NAN;
-    let mut solve_time = 0.0;
+    let loop_started = Instant::now();
+    let mut output_time = 0.0;
     let mut error = None;
     let mut failed_at = None;
     'steps: while next_row < rows {
-        let started = Instant::now();
         let result = stepper.advance();
-        solve_time += started.elapsed().as_secs_f64();
         if let Err(e) = result {
             failed_at = Some(stepper.next_start());
             error = Some(e.to_string());
@@ -278,6 +280,8 @@ pub fn run<K: Kernel>(
             stats.observe_geometry(t0, &nodes);
             stats.observe_forces(t0, &nodes, &forces);
         }
+        let rows_started =
+            (next_row < rows && (next_row as f64 * opts.interval) <= t1).then(Instant::now);
         while next_row < rows {
             let t = next_row as f64 * opts.interval;
             if t > t1 || (reach.is_some() && t >= limit) {
@@ -301,6 +305,9 @@ pub fn run<K: Kernel>(
             }
             last_output_t = t;
             next_row += 1;
+        }
+        if let Some(started) = rows_started {
+            output_time += started.elapsed().as_secs_f64();
         }
         if reach.is_some() {
             error = Some(format!(
@@ -360,7 +367,7 @@ pub fn run<K: Kernel>(
         subintervals,
         output_rows: next_row,
         last_output_t,
-        solve_wall_time_s: solve_time,
+        solve_wall_time_s: (loop_started.elapsed().as_secs_f64() - output_time).max(0.0),
         max_link_length_error: stats.max_len_err,
         end_forces: stats.ends,
         compression,

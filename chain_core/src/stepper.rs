@@ -19,7 +19,7 @@
 
 use crate::expr::{EvalError, Expr, TaylorWork};
 use crate::kernel::{
-    Kernel, KernelError, LinkConstants, SIXTH, Series, continue_coordinate, horner,
+    Dynamic, Kernel, KernelError, LinkConstants, SIXTH, Series, Shape, continue_coordinate, horner,
 };
 use crate::model::Model;
 
@@ -116,6 +116,9 @@ struct TimeSeries {
     what: String,
     work: TaylorWork,
     out: Vec<f64>,
+    /// The expression has no variable, and `out` already holds its series.
+    constant: bool,
+    filled: bool,
 }
 
 impl TimeSeries {
@@ -125,9 +128,15 @@ impl TimeSeries {
             expr: expr.clone(),
             what: what.to_string(),
             out: vec![0.0; len],
+            constant: expr.is_constant(),
+            filled: false,
         }
     }
     fn fill(&mut self, t0: f64, step: f64) -> Result<(), StepError> {
+        if self.constant && self.filled {
+            // A constant's series is (c, 0, 0, ...) at any t0 and T.
+            return Ok(());
+        }
         self.expr
             .taylor_in_time(t0, step, &mut self.out, &mut self.work)
             .map_err(|source| StepError::Expression {
@@ -136,6 +145,7 @@ impl TimeSeries {
                 source,
             })?;
         if self.out.iter().all(|v| v.is_finite()) {
+            self.filled = true;
             Ok(())
         } else {
             Err(StepError::Expression {
@@ -349,8 +359,9 @@ impl<K: Kernel> Stepper<K> {
     /// Computes the next subinterval: continuation from the previous one (if any), end and
     /// load series, then the kernel's M + 1 solves.
     pub fn advance(&mut self) -> Result<(), StepError> {
-        let n = self.series.links;
-        let pl = self.series.position_len();
+        let shape = self.kernel.shape();
+        let n = shape.links();
+        let pl = shape.position_len();
         let p = self.next;
         let t0 = match self.stepping {
             Stepping::Fixed { step } => self.t_start + p as f64 * step,
@@ -376,7 +387,7 @@ impl<K: Kernel> Stepper<K> {
             coords[k * pl..(k + 1) * pl].copy_from_slice(&end.out);
         }
         if !self.loads.is_empty() {
-            let fl = self.series.force_len();
+            let fl = shape.force_len();
             self.series.q.fill(0.0);
             self.series.p.fill(0.0);
             for load in &mut self.loads {
@@ -397,18 +408,19 @@ impl<K: Kernel> Stepper<K> {
         }
         self.series.step = step;
         if let Some(projector) = &mut self.projector {
-            projector.project(&mut self.series, self.constants.link_length);
+            projector.project_in(shape, &mut self.series, self.constants.link_length);
         }
         self.kernel
             .solve(&self.constants, self.series.view())
             .map_err(|source| StepError::Kernel { t: t0, source })?;
         // A sum is finite only if every term is (an infinity or NaN propagates; finite
         // terms of these sizes cannot overflow): one vectorisable pass.
+        let (xl, hl) = (shape.nodes() * pl, shape.nodes() * shape.force_len());
         let sum: f64 = [
-            &self.series.x,
-            &self.series.y,
-            &self.series.h,
-            &self.series.v,
+            &self.series.x[..xl],
+            &self.series.y[..xl],
+            &self.series.h[..hl],
+            &self.series.v[..hl],
         ]
         .iter()
         .map(|v| v.iter().map(|c| c * 1e-150).sum::<f64>())
@@ -446,8 +458,9 @@ impl<K: Kernel> Stepper<K> {
         tolerance: f64,
         max_step: f64,
     ) -> Result<(), StepError> {
+        let shape = self.kernel.shape();
         let trial = self.step;
-        let mut step = jorba_zou_step(&self.series, &self.constants, tolerance);
+        let mut step = jorba_zou_step_in(shape, &self.series, &self.constants, tolerance);
         if !first {
             step = step.min(MAX_GROWTH * trial);
         }
@@ -458,8 +471,14 @@ impl<K: Kernel> Stepper<K> {
         step = step.min(max_step);
         // Below this T, t0 + T hardly differs from t0 in floating point.
         let min_step = 1e-13 * t0.abs().max(1.0);
-        let checked =
-            shorten_until_accepted(&mut self.series, &self.constants, tolerance, step, min_step);
+        let checked = shorten_until_accepted_in(
+            shape,
+            &mut self.series,
+            &self.constants,
+            tolerance,
+            step,
+            min_step,
+        );
         self.stats.rejected += u64::from(checked.rejections);
         let step = checked.step;
         if !checked.accepted {
@@ -497,10 +516,29 @@ impl<K: Kernel> Stepper<K> {
 /// Coefficient j of a series solved with trial T is f_j T^j, so its term equals eps at
 /// T (eps / |c_j|)^(1/j).
 pub fn jorba_zou_step(series: &Series, c: &LinkConstants, tolerance: f64) -> f64 {
-    let m = series.terms;
+    jorba_zou_step_in(dynamic(series), series, c, tolerance)
+}
+
+/// The run-time shape of a series.
+fn dynamic(series: &Series) -> Dynamic {
+    Dynamic {
+        links: series.links,
+        terms: series.terms,
+    }
+}
+
+/// [`jorba_zou_step`] for a series of shape `shape`.
+#[inline]
+pub fn jorba_zou_step_in<S: Shape>(
+    shape: S,
+    series: &Series,
+    c: &LinkConstants,
+    tolerance: f64,
+) -> f64 {
+    let m = shape.terms();
     let t = series.step;
-    let nodes = series.links + 1;
-    let (pl, fl) = (series.position_len(), series.force_len());
+    let nodes = shape.nodes();
+    let (pl, fl) = (shape.position_len(), shape.force_len());
     let largest = |v: &[f64], len: usize, j: usize| -> f64 {
         (0..nodes).fold(0.0f64, |acc, k| acc.max(v[k * len + j].abs()))
     };
@@ -513,10 +551,11 @@ pub fn jorba_zou_step(series: &Series, c: &LinkConstants, tolerance: f64) -> f64
             .max(2.0 * series.x[k * pl + 2].abs())
             .max(2.0 * series.y[k * pl + 2].abs());
     }
-    let mut rho = f64::INFINITY;
+    // In logarithms: one ln per candidate and one exp, not a pow per candidate.
+    let mut ln_rho = f64::INFINITY;
     let mut consider = |coefficient: f64, scale: f64, j: usize| {
         if coefficient > 0.0 && j > 0 {
-            rho = rho.min((tolerance * scale / coefficient).powf(1.0 / j as f64));
+            ln_rho = ln_rho.min((tolerance * scale / coefficient).ln() / j as f64);
         }
     };
     for j in [m + 1, m + 2] {
@@ -526,7 +565,7 @@ pub fn jorba_zou_step(series: &Series, c: &LinkConstants, tolerance: f64) -> f64
     let cm = largest(&series.h, fl, m).max(largest(&series.v, fl, m));
     consider(cm, force_scale, m);
     let order = (m + 2) as f64;
-    t * rho * (-0.7 / (order - 1.0)).exp()
+    t * (ln_rho - 0.7 / (order - 1.0)).exp()
 }
 
 /// Drift control: brings the interior nodes' positions and velocities at a subinterval's
@@ -579,9 +618,10 @@ impl Projector {
     }
 
     /// Link vectors of order 0 of `series` into `d`.
-    fn load_links(&mut self, series: &Series) {
-        let pl = series.position_len();
-        for k in 0..series.links {
+    #[inline]
+    fn load_links<S: Shape>(&mut self, shape: S, series: &Series) {
+        let pl = shape.position_len();
+        for k in 0..shape.links() {
             self.d[k] = [
                 series.x[(k + 1) * pl] - series.x[k * pl],
                 series.y[(k + 1) * pl] - series.y[k * pl],
@@ -590,8 +630,9 @@ impl Projector {
     }
 
     /// Factorises J J^T at `d` (Thomas' forward elimination).
-    fn factor(&mut self) {
-        let n = self.d.len();
+    #[inline]
+    fn factor<S: Shape>(&mut self, shape: S) {
+        let n = shape.links();
         let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
         let mut prev_inv = 0.0;
         for k in 0..n {
@@ -615,8 +656,9 @@ impl Projector {
     }
 
     /// Solves (J J^T) lambda = rhs in place with the factors (`rhs` becomes lambda).
-    fn solve(&mut self) {
-        let n = self.d.len();
+    #[inline]
+    fn solve<S: Shape>(&mut self, shape: S) {
+        let n = shape.links();
         for k in 1..n {
             self.rhs[k] -= self.mult[k] * self.rhs[k - 1];
         }
@@ -629,10 +671,11 @@ impl Projector {
     /// Subtracts J^T lambda (lambda in `rhs`, J at the current `d`) from coefficient
     /// `order` of the interior nodes: node i moves by d_i lambda_i - d_{i-1} lambda_{i-1}.
     /// Returns the largest component moved.
-    fn correct(&self, series: &mut Series, order: usize) -> f64 {
-        let pl = series.position_len();
+    #[inline]
+    fn correct<S: Shape>(&self, shape: S, series: &mut Series, order: usize) -> f64 {
+        let pl = shape.position_len();
         let mut largest = 0.0f64;
-        for i in 1..series.links {
+        for i in 1..shape.links() {
             let delta = [
                 self.d[i][0] * self.rhs[i] - self.d[i - 1][0] * self.rhs[i - 1],
                 self.d[i][1] * self.rhs[i] - self.d[i - 1][1] * self.rhs[i - 1],
@@ -647,13 +690,19 @@ impl Projector {
     /// Projects orders 0 (positions) and 1 (tau-velocities, T v) of `series`' interior
     /// nodes; records the largest corrections.
     pub fn project(&mut self, series: &mut Series, a: f64) {
-        let n = series.links;
-        let pl = series.position_len();
+        self.project_in(dynamic(series), series, a)
+    }
+
+    /// [`Projector::project`] for a series of shape `shape`.
+    #[inline]
+    pub fn project_in<S: Shape>(&mut self, shape: S, series: &mut Series, a: f64) {
+        let n = shape.links();
+        let pl = shape.position_len();
         let t = series.step;
         let mut factored = false;
         let mut moved = 0.0f64;
         for _ in 0..3 {
-            self.load_links(series);
+            self.load_links(shape, series);
             let mut worst = 0.0f64;
             for k in 0..n {
                 let d = self.d[k];
@@ -665,16 +714,16 @@ impl Projector {
                 break;
             }
             if !factored {
-                self.factor();
+                self.factor(shape);
                 factored = true;
             }
-            self.solve();
-            let dz = self.correct(series, 0);
+            self.solve(shape);
+            let dz = self.correct(shape, series, 0);
             moved = moved.max(dz);
         }
         self.max_position = self.max_position.max(moved);
         // Velocities at the projected positions.
-        self.load_links(series);
+        self.load_links(shape, series);
         for k in 0..n {
             let dv = [
                 series.x[(k + 1) * pl + 1] - series.x[k * pl + 1],
@@ -683,10 +732,10 @@ impl Projector {
             self.rhs[k] = self.d[k][0] * dv[0] + self.d[k][1] * dv[1];
         }
         if !factored || moved > REFACTOR * a {
-            self.factor();
+            self.factor(shape);
         }
-        self.solve();
-        let dv = self.correct(series, 1);
+        self.solve(shape);
+        let dv = self.correct(shape, series, 1);
         self.max_velocity = self.max_velocity.max(dv / t);
     }
 }
@@ -713,13 +762,33 @@ pub fn shorten_until_accepted(
     series: &mut Series,
     constants: &LinkConstants,
     tolerance: f64,
+    step: f64,
+    min_step: f64,
+) -> Checked {
+    shorten_until_accepted_in(
+        dynamic(series),
+        series,
+        constants,
+        tolerance,
+        step,
+        min_step,
+    )
+}
+
+/// [`shorten_until_accepted`] for a series of shape `shape`.
+#[inline]
+pub fn shorten_until_accepted_in<S: Shape>(
+    shape: S,
+    series: &mut Series,
+    constants: &LinkConstants,
+    tolerance: f64,
     mut step: f64,
     min_step: f64,
 ) -> Checked {
     let mut rejections = 0;
     loop {
-        rescale(series, step);
-        let residual = residual(series, constants);
+        rescale_in(shape, series, step);
+        let residual = residual_in(shape, series, constants);
         let r = residual.max();
         if r <= tolerance {
             return Checked {
@@ -738,7 +807,7 @@ pub fn shorten_until_accepted(
             };
         }
         rejections += 1;
-        let order = (series.terms + 1) as f64;
+        let order = (shape.terms() + 1) as f64;
         step *= (0.9 * (tolerance / r).powf(1.0 / order)).clamp(0.2, 0.9);
     }
 }
@@ -747,11 +816,17 @@ pub fn shorten_until_accepted(
 /// s^j, scaled force coefficient j times s^(j+2), s = step / T (exact for Taylor series in
 /// tau = (t - t_p)/T; see the module docs).
 pub fn rescale(series: &mut Series, step: f64) {
+    rescale_in(dynamic(series), series, step)
+}
+
+/// [`rescale`] for a series of shape `shape`.
+#[inline]
+pub fn rescale_in<S: Shape>(shape: S, series: &mut Series, step: f64) {
     let s = step / series.step;
     if s == 1.0 {
         return;
     }
-    let (pl, fl) = (series.position_len(), series.force_len());
+    let (pl, fl) = (shape.position_len(), shape.force_len());
     let powers = |len: usize, first: f64| {
         let mut w = first;
         (0..len).map(move |_| {
@@ -801,16 +876,25 @@ fn at_one(c: &[f64]) -> [f64; 3] {
 /// The residuals of a solved subinterval at tau = 1 (see [`Residual`]). One pass over the
 /// nodes: each node's polynomials are evaluated once.
 pub fn residual(series: &Series, c: &LinkConstants) -> Residual {
-    let n = series.links;
+    residual_in(dynamic(series), series, c)
+}
+
+/// [`residual`] for a series of shape `shape`.
+#[inline]
+pub fn residual_in<S: Shape>(shape: S, series: &Series, c: &LinkConstants) -> Residual {
+    let n = shape.links();
     let a = c.link_length;
     let t = series.step;
-    let fl = series.force_len();
+    let (pl, fl) = (shape.position_len(), shape.force_len());
     let loads = !series.q.is_empty();
     let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
     let sub = |u: [f64; 2], w: [f64; 2]| [u[0] - w[0], u[1] - w[1]];
     // Position, tau-velocity and X, Y (second tau-derivatives) at tau = 1, orders 0 and 1.
     let node = |k: usize| {
-        let (xs, ys) = (series.node_x(k), series.node_y(k));
+        let (xs, ys) = (
+            &series.x[k * pl..(k + 1) * pl],
+            &series.y[k * pl..(k + 1) * pl],
+        );
         let hx = at_one(xs);
         let hy = at_one(ys);
         (
@@ -846,11 +930,11 @@ pub fn residual(series: &Series, c: &LinkConstants) -> Residual {
             .max(((dot(d, d) - inherited) * (0.5 * inv_a2)).abs());
         r.rate = r.rate.max(((dot(d, dv) - dot(d0, d1)) * inv_a2).abs());
         let sum = |c: &[f64]| c.iter().sum::<f64>();
-        let h1 = sum(series.node_h(k + 1));
-        let v1 = sum(series.node_v(k + 1));
+        let h1 = sum(&series.h[(k + 1) * fl..(k + 2) * fl]);
+        let v1 = sum(&series.v[(k + 1) * fl..(k + 2) * fl]);
         if k == 0 {
-            let h0 = sum(series.node_h(0));
-            let v0 = sum(series.node_v(0));
+            let h0 = sum(&series.h[..fl]);
+            let v0 = sum(&series.v[..fl]);
             scale = scale.max(h0.abs()).max(v0.abs());
         }
         scale = scale

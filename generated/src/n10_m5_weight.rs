@@ -8329,6 +8329,10 @@ impl Default for KernelN10M5Weight {
     }
 }
 impl ::chain_core::kernel::Kernel for KernelN10M5Weight {
+    type Shape = ::chain_core::kernel::Fixed<10, 5>;
+    fn shape(&self) -> Self::Shape {
+        ::chain_core::kernel::Fixed
+    }
     fn links(&self) -> usize {
         10
     }

@@ -1438,6 +1438,10 @@ impl Default for KernelN3M2Weight {
     }
 }
 impl ::chain_core::kernel::Kernel for KernelN3M2Weight {
+    type Shape = ::chain_core::kernel::Fixed<3, 2>;
+    fn shape(&self) -> Self::Shape {
+        ::chain_core::kernel::Fixed
+    }
     fn links(&self) -> usize {
         3
     }

@@ -72,7 +72,7 @@ fn relative_max_diff(a: &[f64], b: &[f64]) -> f64 {
 
 /// Compares the two kernels on one subinterval; returns the largest difference of any
 /// coefficient, relative to the largest coefficient of its kind and order.
-fn compare(generated: &mut dyn Kernel, weight: bool, loads: bool, seed: &[f64]) -> f64 {
+fn compare<K: Kernel>(generated: &mut K, weight: bool, loads: bool, seed: &[f64]) -> f64 {
     let (links, terms) = (generated.links(), generated.terms());
     let (mut s1, c) = random_series(links, terms, loads, weight, seed);
     let mut s2 = s1.clone();

@@ -193,7 +193,26 @@ fn lib_text(specs: &[Spec]) -> String {
             }
         }
 
+        /// Work to do with one concrete kernel type: code generic over the kernel is then
+        /// compiled for each generated kernel's fixed sizes (see `chain_core::kernel::Shape`),
+        /// which going through `AnyKernel` (run-time sizes) would lose.
+        pub trait WithKernel {
+            type Output;
+            fn call<K: chain_core::kernel::Kernel>(self, kernel: K) -> Self::Output;
+        }
+
+        impl AnyKernel {
+            /// Hands the kernel inside, by its own type, to `work`.
+            pub fn with<W: WithKernel>(self, work: W) -> W::Output {
+                match self { #(AnyKernel::#tys(k) => work.call(k),)* }
+            }
+        }
+
         impl chain_core::kernel::Kernel for AnyKernel {
+            type Shape = chain_core::kernel::Dynamic;
+            fn shape(&self) -> Self::Shape {
+                chain_core::kernel::Dynamic { links: self.links(), terms: self.terms() }
+            }
             fn links(&self) -> usize {
                 match self { #(AnyKernel::#tys(k) => k.links(),)* }
             }
