@@ -611,7 +611,7 @@ impl Gen {
                     }
                 }
             });
-            body.push(quote! {
+            let general = quote! {
                 let mut p = #cl;
                 let mut best = self.a[#kl][#cl][#cl].abs();
                 #(#search)*
@@ -626,7 +626,13 @@ impl Gen {
                 let inv = 1.0 / self.a[#kl][#cl][#cl];
                 self.inv[#kl][#cl] = inv;
                 #(#updates)*
-            });
+            };
+            match self.link_pivot(k, c, &plan) {
+                Some((condition, fast)) => body.push(quote! {
+                    if #condition { #fast } else { #general }
+                }),
+                None => body.push(general),
+            }
         }
         let n = lit(self.n());
         let doc = format!(
@@ -641,6 +647,162 @@ impl Gen {
                 Ok(())
             }
         }
+    }
+
+    /// Back substitution of rows `rows` of node k's U (`chain_core::block::backward`):
+    /// the coupling to the next node first, row by row, then the triangular part from
+    /// the last row up, each row's known unknowns from the last computed down.
+    fn backward_rows(&self, k: usize, rows: std::ops::Range<usize>) -> TokenStream {
+        let kl = lit(k);
+        let width = self.s.width(k);
+        let next = self.s.next(k);
+        let (uk, yk, un) = (
+            format_ident!("u{}", k),
+            format_ident!("y{}", k),
+            format_ident!("u{}", k + 1),
+        );
+        let plan = self.plan(k);
+        let mut stmts = Vec::new();
+        for c in rows.clone() {
+            let cl = lit(c);
+            let pc = format_ident!("p{}", c);
+            let upper = &plan.upper[c];
+            let coupled = (0..next)
+                .filter(|j| upper.contains(&(width + j)))
+                .map(|jj| {
+                    let (col, jl) = (lit(width + jj), lit(jj));
+                    quote!(#pc -= self.a[#kl][#cl][#col] * #un[#jl];)
+                });
+            stmts.push(quote! {
+                let mut #pc = #yk[#cl];
+                #(#coupled)*
+            });
+        }
+        for c in rows.rev() {
+            let cl = lit(c);
+            let pc = format_ident!("p{}", c);
+            let upper = &plan.upper[c];
+            let own = (c + 1..width)
+                .rev()
+                .filter(|j| upper.contains(j))
+                .map(|jj| {
+                    let jl = lit(jj);
+                    quote!(#pc -= self.a[#kl][#cl][#jl] * #uk[#jl];)
+                });
+            stmts.push(quote! {
+                #(#own)*
+                #uk[#cl] = #pc * self.inv[#kl][#cl];
+            });
+        }
+        quote!(#(#stmts)*)
+    }
+
+    /// Back substitution of rows 0 and 1 of node k's U when they are link k's rows (35a)
+    /// and (35b) as set up (their pivots -1, so the reciprocals are -1): the constants of
+    /// [`Gen::link_cells`] folded into [`Gen::backward_rows`]' operations, in its order.
+    /// A term with a zero coefficient is left out (subtracting an exact zero changes
+    /// nothing but, at most, the sign of a zero); a coefficient -0.5 subtracts exactly
+    /// -(0.5 u), which is adding 0.5 u.
+    fn backward_link_rows(&self, k: usize) -> TokenStream {
+        let n = self.n();
+        let (uk, yk, un) = (
+            format_ident!("u{}", k),
+            format_ident!("y{}", k),
+            format_ident!("u{}", k + 1),
+        );
+        // Node k+1's X, Y enter (35a, 35b) only when it is an interior node.
+        let next_interior = k + 1 < n;
+        let mut out = Vec::new();
+        for (c, x) in [(0usize, 2usize), (1, 3)] {
+            let pc = format_ident!("p{}", c);
+            let (cl, xl) = (lit(c), lit(x));
+            let far = if next_interior {
+                quote!(#pc += 0.5 * #un[#xl];)
+            } else {
+                quote!()
+            };
+            out.push(quote! {
+                let mut #pc = #yk[#cl] - #un[#cl];
+                #far
+            });
+        }
+        // Triangular part, last row first: u1 after u3, u0 after u2 (rows 2 and 3 are done).
+        for (c, x) in [(1usize, 3usize), (0, 2)] {
+            let pc = format_ident!("p{}", c);
+            let (cl, xl) = (lit(c), lit(x));
+            let own = if k > 0 {
+                quote!(#pc += 0.5 * #uk[#xl];)
+            } else {
+                quote!()
+            };
+            out.push(quote! {
+                #own
+                #uk[#cl] = -#pc;
+            });
+        }
+        quote!(#(#out)*)
+    }
+
+    /// At an interior node k, columns 0 (H_k) and 1 (V_k): when both rows that compete
+    /// with link k's own row (35a), resp. (35b), hold less than 1 in magnitude there, partial
+    /// pivoting picks that row, whose entry is exactly -1 (it is as set up: nothing has
+    /// touched it). The elimination is then written with the row's constants folded
+    /// (reciprocal -1, so multipliers are exact negatives; a -0.5 entry subtracts exactly
+    /// -(0.5 l); zero entries are left out, which changes at most the sign of a zero), in
+    /// the order of `chain_core::block::eliminate`. Returns the condition and the fast
+    /// branch, or `None` where this does not apply.
+    fn link_pivot(
+        &self,
+        k: usize,
+        c: usize,
+        plan: &NodePlan,
+    ) -> Option<(TokenStream, TokenStream)> {
+        let n = self.n();
+        if k == 0 || k >= n || c > 1 {
+            return None;
+        }
+        // Rows at column c: the two competitors, then the link row.
+        let (competitors, link_row) = if c == 0 { ([0, 1], 2) } else { ([1, 2], 3) };
+        let eliminated = if c == 0 { vec![1, 2] } else { vec![2, 3] };
+        if plan.candidates[c] != [competitors[0], competitors[1], link_row]
+            || plan.eliminated[c] != eliminated
+        {
+            return None;
+        }
+        let (kl, cl, ll) = (lit(k), lit(c), lit(link_row));
+        let (r0, r1) = (lit(competitors[0]), lit(competitors[1]));
+        let w = self.s.width(k);
+        // (35a) for c = 0: -0.5 at X_k (col 2), 1 at H_{k+1} (col w), -0.5 at X_{k+1}
+        // (col w + 2) when node k+1 is interior; (35b) the same one column on.
+        let own = lit(2 + c);
+        let far = lit(w + c);
+        let far_x = lit(w + 2 + c);
+        let next_interior = k + 1 < n;
+        let updates = eliminated.iter().map(|&r| {
+            let rl = lit(r);
+            let x_next = if next_interior {
+                quote!(self.a[#kl][#rl][#far_x] += 0.5 * l;)
+            } else {
+                quote!()
+            };
+            quote! {
+                let l = -self.a[#kl][#rl][#cl];
+                self.l[#kl][#rl][#cl] = l;
+                self.a[#kl][#rl][#cl] = 0.0;
+                self.a[#kl][#rl][#own] += 0.5 * l;
+                self.a[#kl][#rl][#far] -= l;
+                #x_next
+            }
+        });
+        Some((
+            quote!(self.a[#kl][#r0][#cl].abs() < 1.0 && self.a[#kl][#r1][#cl].abs() < 1.0),
+            quote! {
+                self.piv[#kl][#cl] = #ll;
+                self.a[#kl].swap(#ll, #cl);
+                self.inv[#kl][#cl] = -1.0;
+                #(#updates)*
+            },
+        ))
     }
 
     /// Order j: right sides of Eqs. (35a-35c, 37) with the Cauchy products written out,
@@ -825,52 +987,33 @@ impl Gen {
         for k in (0..=n).rev() {
             let kl = lit(k);
             let width = self.s.width(k);
-            let next = self.s.next(k);
-            let (uk, yk, un) = (
-                format_ident!("u{}", k),
-                format_ident!("y{}", k),
-                format_ident!("u{}", k + 1),
-            );
+            let (uk, un) = (format_ident!("u{}", k), format_ident!("u{}", k + 1));
             let wl = lit(width);
-            let plan = self.plan(k);
-            // The coupling to the next node first, row by row, then the triangular part
-            // from the last row up, each row's known unknowns from the last computed
-            // down (the order of `chain_core::block::backward`).
-            let mut stmts = Vec::new();
-            for c in 0..width {
-                let cl = lit(c);
-                let pc = format_ident!("p{}", c);
-                let upper = &plan.upper[c];
-                let coupled = (0..next)
-                    .filter(|j| upper.contains(&(width + j)))
-                    .map(|jj| {
-                        let (col, jl) = (lit(width + jj), lit(jj));
-                        quote!(#pc -= self.a[#kl][#cl][#col] * #un[#jl];)
-                    });
-                stmts.push(quote! {
-                    let mut #pc = #yk[#cl];
-                    #(#coupled)*
-                });
-            }
-            for c in (0..width).rev() {
-                let cl = lit(c);
-                let pc = format_ident!("p{}", c);
-                let upper = &plan.upper[c];
-                let own = (c + 1..width)
-                    .rev()
-                    .filter(|j| upper.contains(j))
-                    .map(|jj| {
-                        let jl = lit(jj);
-                        quote!(#pc -= self.a[#kl][#cl][#jl] * #uk[#jl];)
-                    });
-                stmts.push(quote! {
-                    #(#own)*
-                    #uk[#cl] = #pc * self.inv[#kl][#cl];
-                });
-            }
+            let general = self.backward_rows(k, 0..width);
+            let body = if k < n {
+                // Node 0 always, an interior node when its first two pivots were link k's
+                // own rows (35a, 35b): those rows of U are constants (see `link_cells`).
+                let fast = self.backward_link_rows(k);
+                if k == 0 {
+                    quote! { #fast }
+                } else {
+                    let rest = self.backward_rows(k, 2..width);
+                    quote! {
+                        if self.piv[#kl][0] == 2 && self.piv[#kl][1] == 3 {
+                            #rest
+                            #fast
+                        } else {
+                            #general
+                        }
+                    }
+                }
+            } else {
+                general
+            };
+            let _ = &un;
             backward.push(quote! {
                 let mut #uk = [0.0f64; #wl];
-                #(#stmts)*
+                #body
             });
         }
         // New coefficients.

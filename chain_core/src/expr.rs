@@ -605,6 +605,17 @@ fn sqrt(u: &[f64], w: &mut [f64]) {
 fn sin_cos(u: &[f64], s: &mut [f64], c: &mut [f64]) {
     (s[0], c[0]) = u[0].sin_cos();
     let deg = degree(&u[..s.len()]);
+    if deg <= 1 {
+        // The common argument w t + phi: one term per order, s_k = (u_1/k) c_{k-1} and
+        // c_k = -(u_1/k) s_{k-1}, with the quotients u_1/k off the recurrence's chain.
+        let u1 = if deg == 1 { u[1] } else { 0.0 };
+        for k in 1..s.len() {
+            let r = u1 / k as f64;
+            s[k] = r * c[k - 1];
+            c[k] = -(r * s[k - 1]);
+        }
+        return;
+    }
     for k in 1..s.len() {
         s[k] = weighted(u, c, k, deg) / k as f64;
         c[k] = -weighted(u, s, k, deg) / k as f64;

@@ -57,6 +57,26 @@ pub enum StepError {
     },
 }
 
+/// Whether every value is finite: a sum is finite only if every term is (an infinity or
+/// NaN propagates; scaled by 1e-150, finite terms cannot overflow). Eight independent
+/// partial sums, so that the additions do not wait on each other (one running sum would
+/// be a chain of dependent additions as long as the series).
+#[inline]
+fn all_finite(v: &[f64]) -> bool {
+    let mut lanes = [0.0f64; 8];
+    let chunks = v.chunks_exact(8);
+    let mut total: f64 = chunks.remainder().iter().map(|c| c * 1e-150).sum();
+    for chunk in chunks {
+        for (lane, c) in lanes.iter_mut().zip(chunk) {
+            *lane += c * 1e-150;
+        }
+    }
+    for lane in lanes {
+        total += lane;
+    }
+    total.is_finite()
+}
+
 /// How each subinterval's length T is chosen.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub enum Stepping {
@@ -413,19 +433,11 @@ impl<K: Kernel> Stepper<K> {
         self.kernel
             .solve(&self.constants, self.series.view())
             .map_err(|source| StepError::Kernel { t: t0, source })?;
-        // A sum is finite only if every term is (an infinity or NaN propagates; finite
-        // terms of these sizes cannot overflow): one vectorisable pass.
         let (xl, hl) = (shape.nodes() * pl, shape.nodes() * shape.force_len());
-        let sum: f64 = [
-            &self.series.x[..xl],
-            &self.series.y[..xl],
-            &self.series.h[..hl],
-            &self.series.v[..hl],
-        ]
-        .iter()
-        .map(|v| v.iter().map(|c| c * 1e-150).sum::<f64>())
-        .sum();
-        let finite = sum.is_finite();
+        let finite = all_finite(&self.series.x[..xl])
+            && all_finite(&self.series.y[..xl])
+            && all_finite(&self.series.h[..hl])
+            && all_finite(&self.series.v[..hl]);
         if !finite {
             return Err(StepError::NonFinite { t: t0 });
         }
@@ -539,17 +551,35 @@ pub fn jorba_zou_step_in<S: Shape>(
     let t = series.step;
     let nodes = shape.nodes();
     let (pl, fl) = (shape.position_len(), shape.force_len());
-    let largest = |v: &[f64], len: usize, j: usize| -> f64 {
-        (0..nodes).fold(0.0f64, |acc, k| acc.max(v[k * len + j].abs()))
+    // One pass over the nodes for every largest magnitude; the series are finite here
+    // (checked after the solve), so plain comparisons serve as max.
+    let bigger = |acc: &mut f64, v: f64| {
+        let v = v.abs();
+        if v > *acc {
+            *acc = v;
+        }
     };
-    let mut force_scale = t * t * c.gravity;
+    let (mut force_scale, mut c1, mut c2, mut cm) = (t * t * c.gravity, 0.0, 0.0, 0.0);
     for k in 0..nodes {
-        force_scale = force_scale
-            .max(series.h[k * fl].abs())
-            .max(series.v[k * fl].abs())
-            // X_{k0} = phi_0 A_{k2} = 2 A_{k2}.
-            .max(2.0 * series.x[k * pl + 2].abs())
-            .max(2.0 * series.y[k * pl + 2].abs());
+        let (x, y) = (
+            &series.x[k * pl..(k + 1) * pl],
+            &series.y[k * pl..(k + 1) * pl],
+        );
+        let (h, v) = (
+            &series.h[k * fl..(k + 1) * fl],
+            &series.v[k * fl..(k + 1) * fl],
+        );
+        bigger(&mut force_scale, h[0]);
+        bigger(&mut force_scale, v[0]);
+        // X_{k0} = phi_0 A_{k2} = 2 A_{k2}.
+        bigger(&mut force_scale, 2.0 * x[2]);
+        bigger(&mut force_scale, 2.0 * y[2]);
+        bigger(&mut c1, x[m + 1]);
+        bigger(&mut c1, y[m + 1]);
+        bigger(&mut c2, x[m + 2]);
+        bigger(&mut c2, y[m + 2]);
+        bigger(&mut cm, h[m]);
+        bigger(&mut cm, v[m]);
     }
     // In logarithms: one ln per candidate and one exp, not a pow per candidate.
     let mut ln_rho = f64::INFINITY;
@@ -558,11 +588,8 @@ pub fn jorba_zou_step_in<S: Shape>(
             ln_rho = ln_rho.min((tolerance * scale / coefficient).ln() / j as f64);
         }
     };
-    for j in [m + 1, m + 2] {
-        let cj = largest(&series.x, pl, j).max(largest(&series.y, pl, j));
-        consider(cj, c.link_length, j);
-    }
-    let cm = largest(&series.h, fl, m).max(largest(&series.v, fl, m));
+    consider(c1, c.link_length, m + 1);
+    consider(c2, c.link_length, m + 2);
     consider(cm, force_scale, m);
     let order = (m + 2) as f64;
     t * (ln_rho - 0.7 / (order - 1.0)).exp()
@@ -827,31 +854,32 @@ pub fn rescale_in<S: Shape>(shape: S, series: &mut Series, step: f64) {
         return;
     }
     let (pl, fl) = (shape.position_len(), shape.force_len());
-    let powers = |len: usize, first: f64| {
-        let mut w = first;
-        (0..len).map(move |_| {
-            let v = w;
-            w *= s;
-            v
-        })
-    };
+    // s^j for j < M + 3 (running products, once); forces use s^(j+2).
+    let mut powers = [0.0; crate::scene::MAX_TERMS + 3];
+    let powers = &mut powers[..pl];
+    let mut w = 1.0;
+    for p in powers.iter_mut() {
+        *p = w;
+        w *= s;
+    }
+    let powers = &*powers;
     for v in [&mut series.x, &mut series.y] {
         for node in v.chunks_exact_mut(pl) {
-            for (c, w) in node.iter_mut().zip(powers(pl, 1.0)) {
+            for (c, w) in node.iter_mut().zip(powers) {
                 *c *= w;
             }
         }
     }
     for v in [&mut series.h, &mut series.v] {
         for node in v.chunks_exact_mut(fl) {
-            for (c, w) in node.iter_mut().zip(powers(fl, s * s)) {
+            for (c, w) in node.iter_mut().zip(&powers[2..]) {
                 *c *= w;
             }
         }
     }
     for v in [&mut series.q, &mut series.p] {
         for link in v.chunks_exact_mut(fl) {
-            for (c, w) in link.iter_mut().zip(powers(fl, 1.0)) {
+            for (c, w) in link.iter_mut().zip(powers) {
                 *c *= w;
             }
         }

@@ -130,97 +130,133 @@ impl KernelN10M5Weight {
             c * (1.0 / 3.0),
         ];
         self.a[1][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
-        let mut p = 0;
-        let mut best = self.a[1][0][0].abs();
-        let value = self.a[1][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
+        if self.a[1][0][0].abs() < 1.0 && self.a[1][1][0].abs() < 1.0 {
+            self.piv[1][0] = 2;
+            self.a[1].swap(2, 0);
+            self.inv[1][0] = -1.0;
+            let l = -self.a[1][1][0];
+            self.l[1][1][0] = l;
+            self.a[1][1][0] = 0.0;
+            self.a[1][1][2] += 0.5 * l;
+            self.a[1][1][4] -= l;
+            self.a[1][1][6] += 0.5 * l;
+            let l = -self.a[1][2][0];
+            self.l[1][2][0] = l;
+            self.a[1][2][0] = 0.0;
+            self.a[1][2][2] += 0.5 * l;
+            self.a[1][2][4] -= l;
+            self.a[1][2][6] += 0.5 * l;
+        } else {
+            let mut p = 0;
+            let mut best = self.a[1][0][0].abs();
+            let value = self.a[1][1][0].abs();
+            if value > best {
+                best = value;
+                p = 1;
+            }
+            let value = self.a[1][2][0].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 2,
+                });
+            }
+            self.piv[1][0] = p;
+            match p {
+                1 => self.a[1].swap(1, 0),
+                2 => self.a[1].swap(2, 0),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[1][0][0];
+            self.inv[1][0] = inv;
+            let l = self.a[1][1][0] * inv;
+            self.l[1][1][0] = l;
+            self.a[1][1][0] = 0.0;
+            if l != 0.0 {
+                self.a[1][1][1] -= l * self.a[1][0][1];
+                self.a[1][1][2] -= l * self.a[1][0][2];
+                self.a[1][1][3] -= l * self.a[1][0][3];
+                self.a[1][1][4] -= l * self.a[1][0][4];
+                self.a[1][1][6] -= l * self.a[1][0][6];
+            }
+            let l = self.a[1][2][0] * inv;
+            self.l[1][2][0] = l;
+            self.a[1][2][0] = 0.0;
+            if l != 0.0 {
+                self.a[1][2][1] -= l * self.a[1][0][1];
+                self.a[1][2][2] -= l * self.a[1][0][2];
+                self.a[1][2][3] -= l * self.a[1][0][3];
+                self.a[1][2][4] -= l * self.a[1][0][4];
+                self.a[1][2][6] -= l * self.a[1][0][6];
+            }
         }
-        let value = self.a[1][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 2,
-            });
-        }
-        self.piv[1][0] = p;
-        match p {
-            1 => self.a[1].swap(1, 0),
-            2 => self.a[1].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[1][0][0];
-        self.inv[1][0] = inv;
-        let l = self.a[1][1][0] * inv;
-        self.l[1][1][0] = l;
-        self.a[1][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[1][1][1] -= l * self.a[1][0][1];
-            self.a[1][1][2] -= l * self.a[1][0][2];
-            self.a[1][1][3] -= l * self.a[1][0][3];
-            self.a[1][1][4] -= l * self.a[1][0][4];
-            self.a[1][1][6] -= l * self.a[1][0][6];
-        }
-        let l = self.a[1][2][0] * inv;
-        self.l[1][2][0] = l;
-        self.a[1][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[1][2][1] -= l * self.a[1][0][1];
-            self.a[1][2][2] -= l * self.a[1][0][2];
-            self.a[1][2][3] -= l * self.a[1][0][3];
-            self.a[1][2][4] -= l * self.a[1][0][4];
-            self.a[1][2][6] -= l * self.a[1][0][6];
-        }
-        let mut p = 1;
-        let mut best = self.a[1][1][1].abs();
-        let value = self.a[1][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[1][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 2,
-            });
-        }
-        self.piv[1][1] = p;
-        match p {
-            2 => self.a[1].swap(2, 1),
-            3 => self.a[1].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[1][1][1];
-        self.inv[1][1] = inv;
-        let l = self.a[1][2][1] * inv;
-        self.l[1][2][1] = l;
-        self.a[1][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[1][2][2] -= l * self.a[1][1][2];
-            self.a[1][2][3] -= l * self.a[1][1][3];
-            self.a[1][2][4] -= l * self.a[1][1][4];
-            self.a[1][2][5] -= l * self.a[1][1][5];
-            self.a[1][2][6] -= l * self.a[1][1][6];
-            self.a[1][2][7] -= l * self.a[1][1][7];
-        }
-        let l = self.a[1][3][1] * inv;
-        self.l[1][3][1] = l;
-        self.a[1][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[1][3][2] -= l * self.a[1][1][2];
-            self.a[1][3][3] -= l * self.a[1][1][3];
-            self.a[1][3][4] -= l * self.a[1][1][4];
-            self.a[1][3][5] -= l * self.a[1][1][5];
-            self.a[1][3][6] -= l * self.a[1][1][6];
-            self.a[1][3][7] -= l * self.a[1][1][7];
+        if self.a[1][1][1].abs() < 1.0 && self.a[1][2][1].abs() < 1.0 {
+            self.piv[1][1] = 3;
+            self.a[1].swap(3, 1);
+            self.inv[1][1] = -1.0;
+            let l = -self.a[1][2][1];
+            self.l[1][2][1] = l;
+            self.a[1][2][1] = 0.0;
+            self.a[1][2][3] += 0.5 * l;
+            self.a[1][2][5] -= l;
+            self.a[1][2][7] += 0.5 * l;
+            let l = -self.a[1][3][1];
+            self.l[1][3][1] = l;
+            self.a[1][3][1] = 0.0;
+            self.a[1][3][3] += 0.5 * l;
+            self.a[1][3][5] -= l;
+            self.a[1][3][7] += 0.5 * l;
+        } else {
+            let mut p = 1;
+            let mut best = self.a[1][1][1].abs();
+            let value = self.a[1][2][1].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            let value = self.a[1][3][1].abs();
+            if value > best {
+                best = value;
+                p = 3;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 2,
+                });
+            }
+            self.piv[1][1] = p;
+            match p {
+                2 => self.a[1].swap(2, 1),
+                3 => self.a[1].swap(3, 1),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[1][1][1];
+            self.inv[1][1] = inv;
+            let l = self.a[1][2][1] * inv;
+            self.l[1][2][1] = l;
+            self.a[1][2][1] = 0.0;
+            if l != 0.0 {
+                self.a[1][2][2] -= l * self.a[1][1][2];
+                self.a[1][2][3] -= l * self.a[1][1][3];
+                self.a[1][2][4] -= l * self.a[1][1][4];
+                self.a[1][2][5] -= l * self.a[1][1][5];
+                self.a[1][2][6] -= l * self.a[1][1][6];
+                self.a[1][2][7] -= l * self.a[1][1][7];
+            }
+            let l = self.a[1][3][1] * inv;
+            self.l[1][3][1] = l;
+            self.a[1][3][1] = 0.0;
+            if l != 0.0 {
+                self.a[1][3][2] -= l * self.a[1][1][2];
+                self.a[1][3][3] -= l * self.a[1][1][3];
+                self.a[1][3][4] -= l * self.a[1][1][4];
+                self.a[1][3][5] -= l * self.a[1][1][5];
+                self.a[1][3][6] -= l * self.a[1][1][6];
+                self.a[1][3][7] -= l * self.a[1][1][7];
+            }
         }
         let mut p = 2;
         let mut best = self.a[1][2][2].abs();
@@ -369,97 +405,133 @@ impl KernelN10M5Weight {
             c * (1.0 / 3.0),
         ];
         self.a[2][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
-        let mut p = 0;
-        let mut best = self.a[2][0][0].abs();
-        let value = self.a[2][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
+        if self.a[2][0][0].abs() < 1.0 && self.a[2][1][0].abs() < 1.0 {
+            self.piv[2][0] = 2;
+            self.a[2].swap(2, 0);
+            self.inv[2][0] = -1.0;
+            let l = -self.a[2][1][0];
+            self.l[2][1][0] = l;
+            self.a[2][1][0] = 0.0;
+            self.a[2][1][2] += 0.5 * l;
+            self.a[2][1][4] -= l;
+            self.a[2][1][6] += 0.5 * l;
+            let l = -self.a[2][2][0];
+            self.l[2][2][0] = l;
+            self.a[2][2][0] = 0.0;
+            self.a[2][2][2] += 0.5 * l;
+            self.a[2][2][4] -= l;
+            self.a[2][2][6] += 0.5 * l;
+        } else {
+            let mut p = 0;
+            let mut best = self.a[2][0][0].abs();
+            let value = self.a[2][1][0].abs();
+            if value > best {
+                best = value;
+                p = 1;
+            }
+            let value = self.a[2][2][0].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 3,
+                });
+            }
+            self.piv[2][0] = p;
+            match p {
+                1 => self.a[2].swap(1, 0),
+                2 => self.a[2].swap(2, 0),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[2][0][0];
+            self.inv[2][0] = inv;
+            let l = self.a[2][1][0] * inv;
+            self.l[2][1][0] = l;
+            self.a[2][1][0] = 0.0;
+            if l != 0.0 {
+                self.a[2][1][1] -= l * self.a[2][0][1];
+                self.a[2][1][2] -= l * self.a[2][0][2];
+                self.a[2][1][3] -= l * self.a[2][0][3];
+                self.a[2][1][4] -= l * self.a[2][0][4];
+                self.a[2][1][6] -= l * self.a[2][0][6];
+            }
+            let l = self.a[2][2][0] * inv;
+            self.l[2][2][0] = l;
+            self.a[2][2][0] = 0.0;
+            if l != 0.0 {
+                self.a[2][2][1] -= l * self.a[2][0][1];
+                self.a[2][2][2] -= l * self.a[2][0][2];
+                self.a[2][2][3] -= l * self.a[2][0][3];
+                self.a[2][2][4] -= l * self.a[2][0][4];
+                self.a[2][2][6] -= l * self.a[2][0][6];
+            }
         }
-        let value = self.a[2][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 3,
-            });
-        }
-        self.piv[2][0] = p;
-        match p {
-            1 => self.a[2].swap(1, 0),
-            2 => self.a[2].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[2][0][0];
-        self.inv[2][0] = inv;
-        let l = self.a[2][1][0] * inv;
-        self.l[2][1][0] = l;
-        self.a[2][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[2][1][1] -= l * self.a[2][0][1];
-            self.a[2][1][2] -= l * self.a[2][0][2];
-            self.a[2][1][3] -= l * self.a[2][0][3];
-            self.a[2][1][4] -= l * self.a[2][0][4];
-            self.a[2][1][6] -= l * self.a[2][0][6];
-        }
-        let l = self.a[2][2][0] * inv;
-        self.l[2][2][0] = l;
-        self.a[2][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[2][2][1] -= l * self.a[2][0][1];
-            self.a[2][2][2] -= l * self.a[2][0][2];
-            self.a[2][2][3] -= l * self.a[2][0][3];
-            self.a[2][2][4] -= l * self.a[2][0][4];
-            self.a[2][2][6] -= l * self.a[2][0][6];
-        }
-        let mut p = 1;
-        let mut best = self.a[2][1][1].abs();
-        let value = self.a[2][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[2][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 3,
-            });
-        }
-        self.piv[2][1] = p;
-        match p {
-            2 => self.a[2].swap(2, 1),
-            3 => self.a[2].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[2][1][1];
-        self.inv[2][1] = inv;
-        let l = self.a[2][2][1] * inv;
-        self.l[2][2][1] = l;
-        self.a[2][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[2][2][2] -= l * self.a[2][1][2];
-            self.a[2][2][3] -= l * self.a[2][1][3];
-            self.a[2][2][4] -= l * self.a[2][1][4];
-            self.a[2][2][5] -= l * self.a[2][1][5];
-            self.a[2][2][6] -= l * self.a[2][1][6];
-            self.a[2][2][7] -= l * self.a[2][1][7];
-        }
-        let l = self.a[2][3][1] * inv;
-        self.l[2][3][1] = l;
-        self.a[2][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[2][3][2] -= l * self.a[2][1][2];
-            self.a[2][3][3] -= l * self.a[2][1][3];
-            self.a[2][3][4] -= l * self.a[2][1][4];
-            self.a[2][3][5] -= l * self.a[2][1][5];
-            self.a[2][3][6] -= l * self.a[2][1][6];
-            self.a[2][3][7] -= l * self.a[2][1][7];
+        if self.a[2][1][1].abs() < 1.0 && self.a[2][2][1].abs() < 1.0 {
+            self.piv[2][1] = 3;
+            self.a[2].swap(3, 1);
+            self.inv[2][1] = -1.0;
+            let l = -self.a[2][2][1];
+            self.l[2][2][1] = l;
+            self.a[2][2][1] = 0.0;
+            self.a[2][2][3] += 0.5 * l;
+            self.a[2][2][5] -= l;
+            self.a[2][2][7] += 0.5 * l;
+            let l = -self.a[2][3][1];
+            self.l[2][3][1] = l;
+            self.a[2][3][1] = 0.0;
+            self.a[2][3][3] += 0.5 * l;
+            self.a[2][3][5] -= l;
+            self.a[2][3][7] += 0.5 * l;
+        } else {
+            let mut p = 1;
+            let mut best = self.a[2][1][1].abs();
+            let value = self.a[2][2][1].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            let value = self.a[2][3][1].abs();
+            if value > best {
+                best = value;
+                p = 3;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 3,
+                });
+            }
+            self.piv[2][1] = p;
+            match p {
+                2 => self.a[2].swap(2, 1),
+                3 => self.a[2].swap(3, 1),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[2][1][1];
+            self.inv[2][1] = inv;
+            let l = self.a[2][2][1] * inv;
+            self.l[2][2][1] = l;
+            self.a[2][2][1] = 0.0;
+            if l != 0.0 {
+                self.a[2][2][2] -= l * self.a[2][1][2];
+                self.a[2][2][3] -= l * self.a[2][1][3];
+                self.a[2][2][4] -= l * self.a[2][1][4];
+                self.a[2][2][5] -= l * self.a[2][1][5];
+                self.a[2][2][6] -= l * self.a[2][1][6];
+                self.a[2][2][7] -= l * self.a[2][1][7];
+            }
+            let l = self.a[2][3][1] * inv;
+            self.l[2][3][1] = l;
+            self.a[2][3][1] = 0.0;
+            if l != 0.0 {
+                self.a[2][3][2] -= l * self.a[2][1][2];
+                self.a[2][3][3] -= l * self.a[2][1][3];
+                self.a[2][3][4] -= l * self.a[2][1][4];
+                self.a[2][3][5] -= l * self.a[2][1][5];
+                self.a[2][3][6] -= l * self.a[2][1][6];
+                self.a[2][3][7] -= l * self.a[2][1][7];
+            }
         }
         let mut p = 2;
         let mut best = self.a[2][2][2].abs();
@@ -608,97 +680,133 @@ impl KernelN10M5Weight {
             c * (1.0 / 3.0),
         ];
         self.a[3][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
-        let mut p = 0;
-        let mut best = self.a[3][0][0].abs();
-        let value = self.a[3][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
+        if self.a[3][0][0].abs() < 1.0 && self.a[3][1][0].abs() < 1.0 {
+            self.piv[3][0] = 2;
+            self.a[3].swap(2, 0);
+            self.inv[3][0] = -1.0;
+            let l = -self.a[3][1][0];
+            self.l[3][1][0] = l;
+            self.a[3][1][0] = 0.0;
+            self.a[3][1][2] += 0.5 * l;
+            self.a[3][1][4] -= l;
+            self.a[3][1][6] += 0.5 * l;
+            let l = -self.a[3][2][0];
+            self.l[3][2][0] = l;
+            self.a[3][2][0] = 0.0;
+            self.a[3][2][2] += 0.5 * l;
+            self.a[3][2][4] -= l;
+            self.a[3][2][6] += 0.5 * l;
+        } else {
+            let mut p = 0;
+            let mut best = self.a[3][0][0].abs();
+            let value = self.a[3][1][0].abs();
+            if value > best {
+                best = value;
+                p = 1;
+            }
+            let value = self.a[3][2][0].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 4,
+                });
+            }
+            self.piv[3][0] = p;
+            match p {
+                1 => self.a[3].swap(1, 0),
+                2 => self.a[3].swap(2, 0),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[3][0][0];
+            self.inv[3][0] = inv;
+            let l = self.a[3][1][0] * inv;
+            self.l[3][1][0] = l;
+            self.a[3][1][0] = 0.0;
+            if l != 0.0 {
+                self.a[3][1][1] -= l * self.a[3][0][1];
+                self.a[3][1][2] -= l * self.a[3][0][2];
+                self.a[3][1][3] -= l * self.a[3][0][3];
+                self.a[3][1][4] -= l * self.a[3][0][4];
+                self.a[3][1][6] -= l * self.a[3][0][6];
+            }
+            let l = self.a[3][2][0] * inv;
+            self.l[3][2][0] = l;
+            self.a[3][2][0] = 0.0;
+            if l != 0.0 {
+                self.a[3][2][1] -= l * self.a[3][0][1];
+                self.a[3][2][2] -= l * self.a[3][0][2];
+                self.a[3][2][3] -= l * self.a[3][0][3];
+                self.a[3][2][4] -= l * self.a[3][0][4];
+                self.a[3][2][6] -= l * self.a[3][0][6];
+            }
         }
-        let value = self.a[3][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 4,
-            });
-        }
-        self.piv[3][0] = p;
-        match p {
-            1 => self.a[3].swap(1, 0),
-            2 => self.a[3].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[3][0][0];
-        self.inv[3][0] = inv;
-        let l = self.a[3][1][0] * inv;
-        self.l[3][1][0] = l;
-        self.a[3][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[3][1][1] -= l * self.a[3][0][1];
-            self.a[3][1][2] -= l * self.a[3][0][2];
-            self.a[3][1][3] -= l * self.a[3][0][3];
-            self.a[3][1][4] -= l * self.a[3][0][4];
-            self.a[3][1][6] -= l * self.a[3][0][6];
-        }
-        let l = self.a[3][2][0] * inv;
-        self.l[3][2][0] = l;
-        self.a[3][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[3][2][1] -= l * self.a[3][0][1];
-            self.a[3][2][2] -= l * self.a[3][0][2];
-            self.a[3][2][3] -= l * self.a[3][0][3];
-            self.a[3][2][4] -= l * self.a[3][0][4];
-            self.a[3][2][6] -= l * self.a[3][0][6];
-        }
-        let mut p = 1;
-        let mut best = self.a[3][1][1].abs();
-        let value = self.a[3][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[3][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 4,
-            });
-        }
-        self.piv[3][1] = p;
-        match p {
-            2 => self.a[3].swap(2, 1),
-            3 => self.a[3].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[3][1][1];
-        self.inv[3][1] = inv;
-        let l = self.a[3][2][1] * inv;
-        self.l[3][2][1] = l;
-        self.a[3][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[3][2][2] -= l * self.a[3][1][2];
-            self.a[3][2][3] -= l * self.a[3][1][3];
-            self.a[3][2][4] -= l * self.a[3][1][4];
-            self.a[3][2][5] -= l * self.a[3][1][5];
-            self.a[3][2][6] -= l * self.a[3][1][6];
-            self.a[3][2][7] -= l * self.a[3][1][7];
-        }
-        let l = self.a[3][3][1] * inv;
-        self.l[3][3][1] = l;
-        self.a[3][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[3][3][2] -= l * self.a[3][1][2];
-            self.a[3][3][3] -= l * self.a[3][1][3];
-            self.a[3][3][4] -= l * self.a[3][1][4];
-            self.a[3][3][5] -= l * self.a[3][1][5];
-            self.a[3][3][6] -= l * self.a[3][1][6];
-            self.a[3][3][7] -= l * self.a[3][1][7];
+        if self.a[3][1][1].abs() < 1.0 && self.a[3][2][1].abs() < 1.0 {
+            self.piv[3][1] = 3;
+            self.a[3].swap(3, 1);
+            self.inv[3][1] = -1.0;
+            let l = -self.a[3][2][1];
+            self.l[3][2][1] = l;
+            self.a[3][2][1] = 0.0;
+            self.a[3][2][3] += 0.5 * l;
+            self.a[3][2][5] -= l;
+            self.a[3][2][7] += 0.5 * l;
+            let l = -self.a[3][3][1];
+            self.l[3][3][1] = l;
+            self.a[3][3][1] = 0.0;
+            self.a[3][3][3] += 0.5 * l;
+            self.a[3][3][5] -= l;
+            self.a[3][3][7] += 0.5 * l;
+        } else {
+            let mut p = 1;
+            let mut best = self.a[3][1][1].abs();
+            let value = self.a[3][2][1].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            let value = self.a[3][3][1].abs();
+            if value > best {
+                best = value;
+                p = 3;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 4,
+                });
+            }
+            self.piv[3][1] = p;
+            match p {
+                2 => self.a[3].swap(2, 1),
+                3 => self.a[3].swap(3, 1),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[3][1][1];
+            self.inv[3][1] = inv;
+            let l = self.a[3][2][1] * inv;
+            self.l[3][2][1] = l;
+            self.a[3][2][1] = 0.0;
+            if l != 0.0 {
+                self.a[3][2][2] -= l * self.a[3][1][2];
+                self.a[3][2][3] -= l * self.a[3][1][3];
+                self.a[3][2][4] -= l * self.a[3][1][4];
+                self.a[3][2][5] -= l * self.a[3][1][5];
+                self.a[3][2][6] -= l * self.a[3][1][6];
+                self.a[3][2][7] -= l * self.a[3][1][7];
+            }
+            let l = self.a[3][3][1] * inv;
+            self.l[3][3][1] = l;
+            self.a[3][3][1] = 0.0;
+            if l != 0.0 {
+                self.a[3][3][2] -= l * self.a[3][1][2];
+                self.a[3][3][3] -= l * self.a[3][1][3];
+                self.a[3][3][4] -= l * self.a[3][1][4];
+                self.a[3][3][5] -= l * self.a[3][1][5];
+                self.a[3][3][6] -= l * self.a[3][1][6];
+                self.a[3][3][7] -= l * self.a[3][1][7];
+            }
         }
         let mut p = 2;
         let mut best = self.a[3][2][2].abs();
@@ -847,97 +955,133 @@ impl KernelN10M5Weight {
             c * (1.0 / 3.0),
         ];
         self.a[4][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
-        let mut p = 0;
-        let mut best = self.a[4][0][0].abs();
-        let value = self.a[4][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
+        if self.a[4][0][0].abs() < 1.0 && self.a[4][1][0].abs() < 1.0 {
+            self.piv[4][0] = 2;
+            self.a[4].swap(2, 0);
+            self.inv[4][0] = -1.0;
+            let l = -self.a[4][1][0];
+            self.l[4][1][0] = l;
+            self.a[4][1][0] = 0.0;
+            self.a[4][1][2] += 0.5 * l;
+            self.a[4][1][4] -= l;
+            self.a[4][1][6] += 0.5 * l;
+            let l = -self.a[4][2][0];
+            self.l[4][2][0] = l;
+            self.a[4][2][0] = 0.0;
+            self.a[4][2][2] += 0.5 * l;
+            self.a[4][2][4] -= l;
+            self.a[4][2][6] += 0.5 * l;
+        } else {
+            let mut p = 0;
+            let mut best = self.a[4][0][0].abs();
+            let value = self.a[4][1][0].abs();
+            if value > best {
+                best = value;
+                p = 1;
+            }
+            let value = self.a[4][2][0].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 5,
+                });
+            }
+            self.piv[4][0] = p;
+            match p {
+                1 => self.a[4].swap(1, 0),
+                2 => self.a[4].swap(2, 0),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[4][0][0];
+            self.inv[4][0] = inv;
+            let l = self.a[4][1][0] * inv;
+            self.l[4][1][0] = l;
+            self.a[4][1][0] = 0.0;
+            if l != 0.0 {
+                self.a[4][1][1] -= l * self.a[4][0][1];
+                self.a[4][1][2] -= l * self.a[4][0][2];
+                self.a[4][1][3] -= l * self.a[4][0][3];
+                self.a[4][1][4] -= l * self.a[4][0][4];
+                self.a[4][1][6] -= l * self.a[4][0][6];
+            }
+            let l = self.a[4][2][0] * inv;
+            self.l[4][2][0] = l;
+            self.a[4][2][0] = 0.0;
+            if l != 0.0 {
+                self.a[4][2][1] -= l * self.a[4][0][1];
+                self.a[4][2][2] -= l * self.a[4][0][2];
+                self.a[4][2][3] -= l * self.a[4][0][3];
+                self.a[4][2][4] -= l * self.a[4][0][4];
+                self.a[4][2][6] -= l * self.a[4][0][6];
+            }
         }
-        let value = self.a[4][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 5,
-            });
-        }
-        self.piv[4][0] = p;
-        match p {
-            1 => self.a[4].swap(1, 0),
-            2 => self.a[4].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[4][0][0];
-        self.inv[4][0] = inv;
-        let l = self.a[4][1][0] * inv;
-        self.l[4][1][0] = l;
-        self.a[4][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[4][1][1] -= l * self.a[4][0][1];
-            self.a[4][1][2] -= l * self.a[4][0][2];
-            self.a[4][1][3] -= l * self.a[4][0][3];
-            self.a[4][1][4] -= l * self.a[4][0][4];
-            self.a[4][1][6] -= l * self.a[4][0][6];
-        }
-        let l = self.a[4][2][0] * inv;
-        self.l[4][2][0] = l;
-        self.a[4][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[4][2][1] -= l * self.a[4][0][1];
-            self.a[4][2][2] -= l * self.a[4][0][2];
-            self.a[4][2][3] -= l * self.a[4][0][3];
-            self.a[4][2][4] -= l * self.a[4][0][4];
-            self.a[4][2][6] -= l * self.a[4][0][6];
-        }
-        let mut p = 1;
-        let mut best = self.a[4][1][1].abs();
-        let value = self.a[4][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[4][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 5,
-            });
-        }
-        self.piv[4][1] = p;
-        match p {
-            2 => self.a[4].swap(2, 1),
-            3 => self.a[4].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[4][1][1];
-        self.inv[4][1] = inv;
-        let l = self.a[4][2][1] * inv;
-        self.l[4][2][1] = l;
-        self.a[4][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[4][2][2] -= l * self.a[4][1][2];
-            self.a[4][2][3] -= l * self.a[4][1][3];
-            self.a[4][2][4] -= l * self.a[4][1][4];
-            self.a[4][2][5] -= l * self.a[4][1][5];
-            self.a[4][2][6] -= l * self.a[4][1][6];
-            self.a[4][2][7] -= l * self.a[4][1][7];
-        }
-        let l = self.a[4][3][1] * inv;
-        self.l[4][3][1] = l;
-        self.a[4][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[4][3][2] -= l * self.a[4][1][2];
-            self.a[4][3][3] -= l * self.a[4][1][3];
-            self.a[4][3][4] -= l * self.a[4][1][4];
-            self.a[4][3][5] -= l * self.a[4][1][5];
-            self.a[4][3][6] -= l * self.a[4][1][6];
-            self.a[4][3][7] -= l * self.a[4][1][7];
+        if self.a[4][1][1].abs() < 1.0 && self.a[4][2][1].abs() < 1.0 {
+            self.piv[4][1] = 3;
+            self.a[4].swap(3, 1);
+            self.inv[4][1] = -1.0;
+            let l = -self.a[4][2][1];
+            self.l[4][2][1] = l;
+            self.a[4][2][1] = 0.0;
+            self.a[4][2][3] += 0.5 * l;
+            self.a[4][2][5] -= l;
+            self.a[4][2][7] += 0.5 * l;
+            let l = -self.a[4][3][1];
+            self.l[4][3][1] = l;
+            self.a[4][3][1] = 0.0;
+            self.a[4][3][3] += 0.5 * l;
+            self.a[4][3][5] -= l;
+            self.a[4][3][7] += 0.5 * l;
+        } else {
+            let mut p = 1;
+            let mut best = self.a[4][1][1].abs();
+            let value = self.a[4][2][1].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            let value = self.a[4][3][1].abs();
+            if value > best {
+                best = value;
+                p = 3;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 5,
+                });
+            }
+            self.piv[4][1] = p;
+            match p {
+                2 => self.a[4].swap(2, 1),
+                3 => self.a[4].swap(3, 1),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[4][1][1];
+            self.inv[4][1] = inv;
+            let l = self.a[4][2][1] * inv;
+            self.l[4][2][1] = l;
+            self.a[4][2][1] = 0.0;
+            if l != 0.0 {
+                self.a[4][2][2] -= l * self.a[4][1][2];
+                self.a[4][2][3] -= l * self.a[4][1][3];
+                self.a[4][2][4] -= l * self.a[4][1][4];
+                self.a[4][2][5] -= l * self.a[4][1][5];
+                self.a[4][2][6] -= l * self.a[4][1][6];
+                self.a[4][2][7] -= l * self.a[4][1][7];
+            }
+            let l = self.a[4][3][1] * inv;
+            self.l[4][3][1] = l;
+            self.a[4][3][1] = 0.0;
+            if l != 0.0 {
+                self.a[4][3][2] -= l * self.a[4][1][2];
+                self.a[4][3][3] -= l * self.a[4][1][3];
+                self.a[4][3][4] -= l * self.a[4][1][4];
+                self.a[4][3][5] -= l * self.a[4][1][5];
+                self.a[4][3][6] -= l * self.a[4][1][6];
+                self.a[4][3][7] -= l * self.a[4][1][7];
+            }
         }
         let mut p = 2;
         let mut best = self.a[4][2][2].abs();
@@ -1086,97 +1230,133 @@ impl KernelN10M5Weight {
             c * (1.0 / 3.0),
         ];
         self.a[5][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
-        let mut p = 0;
-        let mut best = self.a[5][0][0].abs();
-        let value = self.a[5][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
+        if self.a[5][0][0].abs() < 1.0 && self.a[5][1][0].abs() < 1.0 {
+            self.piv[5][0] = 2;
+            self.a[5].swap(2, 0);
+            self.inv[5][0] = -1.0;
+            let l = -self.a[5][1][0];
+            self.l[5][1][0] = l;
+            self.a[5][1][0] = 0.0;
+            self.a[5][1][2] += 0.5 * l;
+            self.a[5][1][4] -= l;
+            self.a[5][1][6] += 0.5 * l;
+            let l = -self.a[5][2][0];
+            self.l[5][2][0] = l;
+            self.a[5][2][0] = 0.0;
+            self.a[5][2][2] += 0.5 * l;
+            self.a[5][2][4] -= l;
+            self.a[5][2][6] += 0.5 * l;
+        } else {
+            let mut p = 0;
+            let mut best = self.a[5][0][0].abs();
+            let value = self.a[5][1][0].abs();
+            if value > best {
+                best = value;
+                p = 1;
+            }
+            let value = self.a[5][2][0].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 6,
+                });
+            }
+            self.piv[5][0] = p;
+            match p {
+                1 => self.a[5].swap(1, 0),
+                2 => self.a[5].swap(2, 0),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[5][0][0];
+            self.inv[5][0] = inv;
+            let l = self.a[5][1][0] * inv;
+            self.l[5][1][0] = l;
+            self.a[5][1][0] = 0.0;
+            if l != 0.0 {
+                self.a[5][1][1] -= l * self.a[5][0][1];
+                self.a[5][1][2] -= l * self.a[5][0][2];
+                self.a[5][1][3] -= l * self.a[5][0][3];
+                self.a[5][1][4] -= l * self.a[5][0][4];
+                self.a[5][1][6] -= l * self.a[5][0][6];
+            }
+            let l = self.a[5][2][0] * inv;
+            self.l[5][2][0] = l;
+            self.a[5][2][0] = 0.0;
+            if l != 0.0 {
+                self.a[5][2][1] -= l * self.a[5][0][1];
+                self.a[5][2][2] -= l * self.a[5][0][2];
+                self.a[5][2][3] -= l * self.a[5][0][3];
+                self.a[5][2][4] -= l * self.a[5][0][4];
+                self.a[5][2][6] -= l * self.a[5][0][6];
+            }
         }
-        let value = self.a[5][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 6,
-            });
-        }
-        self.piv[5][0] = p;
-        match p {
-            1 => self.a[5].swap(1, 0),
-            2 => self.a[5].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[5][0][0];
-        self.inv[5][0] = inv;
-        let l = self.a[5][1][0] * inv;
-        self.l[5][1][0] = l;
-        self.a[5][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[5][1][1] -= l * self.a[5][0][1];
-            self.a[5][1][2] -= l * self.a[5][0][2];
-            self.a[5][1][3] -= l * self.a[5][0][3];
-            self.a[5][1][4] -= l * self.a[5][0][4];
-            self.a[5][1][6] -= l * self.a[5][0][6];
-        }
-        let l = self.a[5][2][0] * inv;
-        self.l[5][2][0] = l;
-        self.a[5][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[5][2][1] -= l * self.a[5][0][1];
-            self.a[5][2][2] -= l * self.a[5][0][2];
-            self.a[5][2][3] -= l * self.a[5][0][3];
-            self.a[5][2][4] -= l * self.a[5][0][4];
-            self.a[5][2][6] -= l * self.a[5][0][6];
-        }
-        let mut p = 1;
-        let mut best = self.a[5][1][1].abs();
-        let value = self.a[5][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[5][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 6,
-            });
-        }
-        self.piv[5][1] = p;
-        match p {
-            2 => self.a[5].swap(2, 1),
-            3 => self.a[5].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[5][1][1];
-        self.inv[5][1] = inv;
-        let l = self.a[5][2][1] * inv;
-        self.l[5][2][1] = l;
-        self.a[5][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[5][2][2] -= l * self.a[5][1][2];
-            self.a[5][2][3] -= l * self.a[5][1][3];
-            self.a[5][2][4] -= l * self.a[5][1][4];
-            self.a[5][2][5] -= l * self.a[5][1][5];
-            self.a[5][2][6] -= l * self.a[5][1][6];
-            self.a[5][2][7] -= l * self.a[5][1][7];
-        }
-        let l = self.a[5][3][1] * inv;
-        self.l[5][3][1] = l;
-        self.a[5][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[5][3][2] -= l * self.a[5][1][2];
-            self.a[5][3][3] -= l * self.a[5][1][3];
-            self.a[5][3][4] -= l * self.a[5][1][4];
-            self.a[5][3][5] -= l * self.a[5][1][5];
-            self.a[5][3][6] -= l * self.a[5][1][6];
-            self.a[5][3][7] -= l * self.a[5][1][7];
+        if self.a[5][1][1].abs() < 1.0 && self.a[5][2][1].abs() < 1.0 {
+            self.piv[5][1] = 3;
+            self.a[5].swap(3, 1);
+            self.inv[5][1] = -1.0;
+            let l = -self.a[5][2][1];
+            self.l[5][2][1] = l;
+            self.a[5][2][1] = 0.0;
+            self.a[5][2][3] += 0.5 * l;
+            self.a[5][2][5] -= l;
+            self.a[5][2][7] += 0.5 * l;
+            let l = -self.a[5][3][1];
+            self.l[5][3][1] = l;
+            self.a[5][3][1] = 0.0;
+            self.a[5][3][3] += 0.5 * l;
+            self.a[5][3][5] -= l;
+            self.a[5][3][7] += 0.5 * l;
+        } else {
+            let mut p = 1;
+            let mut best = self.a[5][1][1].abs();
+            let value = self.a[5][2][1].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            let value = self.a[5][3][1].abs();
+            if value > best {
+                best = value;
+                p = 3;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 6,
+                });
+            }
+            self.piv[5][1] = p;
+            match p {
+                2 => self.a[5].swap(2, 1),
+                3 => self.a[5].swap(3, 1),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[5][1][1];
+            self.inv[5][1] = inv;
+            let l = self.a[5][2][1] * inv;
+            self.l[5][2][1] = l;
+            self.a[5][2][1] = 0.0;
+            if l != 0.0 {
+                self.a[5][2][2] -= l * self.a[5][1][2];
+                self.a[5][2][3] -= l * self.a[5][1][3];
+                self.a[5][2][4] -= l * self.a[5][1][4];
+                self.a[5][2][5] -= l * self.a[5][1][5];
+                self.a[5][2][6] -= l * self.a[5][1][6];
+                self.a[5][2][7] -= l * self.a[5][1][7];
+            }
+            let l = self.a[5][3][1] * inv;
+            self.l[5][3][1] = l;
+            self.a[5][3][1] = 0.0;
+            if l != 0.0 {
+                self.a[5][3][2] -= l * self.a[5][1][2];
+                self.a[5][3][3] -= l * self.a[5][1][3];
+                self.a[5][3][4] -= l * self.a[5][1][4];
+                self.a[5][3][5] -= l * self.a[5][1][5];
+                self.a[5][3][6] -= l * self.a[5][1][6];
+                self.a[5][3][7] -= l * self.a[5][1][7];
+            }
         }
         let mut p = 2;
         let mut best = self.a[5][2][2].abs();
@@ -1325,97 +1505,133 @@ impl KernelN10M5Weight {
             c * (1.0 / 3.0),
         ];
         self.a[6][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
-        let mut p = 0;
-        let mut best = self.a[6][0][0].abs();
-        let value = self.a[6][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
+        if self.a[6][0][0].abs() < 1.0 && self.a[6][1][0].abs() < 1.0 {
+            self.piv[6][0] = 2;
+            self.a[6].swap(2, 0);
+            self.inv[6][0] = -1.0;
+            let l = -self.a[6][1][0];
+            self.l[6][1][0] = l;
+            self.a[6][1][0] = 0.0;
+            self.a[6][1][2] += 0.5 * l;
+            self.a[6][1][4] -= l;
+            self.a[6][1][6] += 0.5 * l;
+            let l = -self.a[6][2][0];
+            self.l[6][2][0] = l;
+            self.a[6][2][0] = 0.0;
+            self.a[6][2][2] += 0.5 * l;
+            self.a[6][2][4] -= l;
+            self.a[6][2][6] += 0.5 * l;
+        } else {
+            let mut p = 0;
+            let mut best = self.a[6][0][0].abs();
+            let value = self.a[6][1][0].abs();
+            if value > best {
+                best = value;
+                p = 1;
+            }
+            let value = self.a[6][2][0].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 7,
+                });
+            }
+            self.piv[6][0] = p;
+            match p {
+                1 => self.a[6].swap(1, 0),
+                2 => self.a[6].swap(2, 0),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[6][0][0];
+            self.inv[6][0] = inv;
+            let l = self.a[6][1][0] * inv;
+            self.l[6][1][0] = l;
+            self.a[6][1][0] = 0.0;
+            if l != 0.0 {
+                self.a[6][1][1] -= l * self.a[6][0][1];
+                self.a[6][1][2] -= l * self.a[6][0][2];
+                self.a[6][1][3] -= l * self.a[6][0][3];
+                self.a[6][1][4] -= l * self.a[6][0][4];
+                self.a[6][1][6] -= l * self.a[6][0][6];
+            }
+            let l = self.a[6][2][0] * inv;
+            self.l[6][2][0] = l;
+            self.a[6][2][0] = 0.0;
+            if l != 0.0 {
+                self.a[6][2][1] -= l * self.a[6][0][1];
+                self.a[6][2][2] -= l * self.a[6][0][2];
+                self.a[6][2][3] -= l * self.a[6][0][3];
+                self.a[6][2][4] -= l * self.a[6][0][4];
+                self.a[6][2][6] -= l * self.a[6][0][6];
+            }
         }
-        let value = self.a[6][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 7,
-            });
-        }
-        self.piv[6][0] = p;
-        match p {
-            1 => self.a[6].swap(1, 0),
-            2 => self.a[6].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[6][0][0];
-        self.inv[6][0] = inv;
-        let l = self.a[6][1][0] * inv;
-        self.l[6][1][0] = l;
-        self.a[6][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[6][1][1] -= l * self.a[6][0][1];
-            self.a[6][1][2] -= l * self.a[6][0][2];
-            self.a[6][1][3] -= l * self.a[6][0][3];
-            self.a[6][1][4] -= l * self.a[6][0][4];
-            self.a[6][1][6] -= l * self.a[6][0][6];
-        }
-        let l = self.a[6][2][0] * inv;
-        self.l[6][2][0] = l;
-        self.a[6][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[6][2][1] -= l * self.a[6][0][1];
-            self.a[6][2][2] -= l * self.a[6][0][2];
-            self.a[6][2][3] -= l * self.a[6][0][3];
-            self.a[6][2][4] -= l * self.a[6][0][4];
-            self.a[6][2][6] -= l * self.a[6][0][6];
-        }
-        let mut p = 1;
-        let mut best = self.a[6][1][1].abs();
-        let value = self.a[6][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[6][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 7,
-            });
-        }
-        self.piv[6][1] = p;
-        match p {
-            2 => self.a[6].swap(2, 1),
-            3 => self.a[6].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[6][1][1];
-        self.inv[6][1] = inv;
-        let l = self.a[6][2][1] * inv;
-        self.l[6][2][1] = l;
-        self.a[6][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[6][2][2] -= l * self.a[6][1][2];
-            self.a[6][2][3] -= l * self.a[6][1][3];
-            self.a[6][2][4] -= l * self.a[6][1][4];
-            self.a[6][2][5] -= l * self.a[6][1][5];
-            self.a[6][2][6] -= l * self.a[6][1][6];
-            self.a[6][2][7] -= l * self.a[6][1][7];
-        }
-        let l = self.a[6][3][1] * inv;
-        self.l[6][3][1] = l;
-        self.a[6][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[6][3][2] -= l * self.a[6][1][2];
-            self.a[6][3][3] -= l * self.a[6][1][3];
-            self.a[6][3][4] -= l * self.a[6][1][4];
-            self.a[6][3][5] -= l * self.a[6][1][5];
-            self.a[6][3][6] -= l * self.a[6][1][6];
-            self.a[6][3][7] -= l * self.a[6][1][7];
+        if self.a[6][1][1].abs() < 1.0 && self.a[6][2][1].abs() < 1.0 {
+            self.piv[6][1] = 3;
+            self.a[6].swap(3, 1);
+            self.inv[6][1] = -1.0;
+            let l = -self.a[6][2][1];
+            self.l[6][2][1] = l;
+            self.a[6][2][1] = 0.0;
+            self.a[6][2][3] += 0.5 * l;
+            self.a[6][2][5] -= l;
+            self.a[6][2][7] += 0.5 * l;
+            let l = -self.a[6][3][1];
+            self.l[6][3][1] = l;
+            self.a[6][3][1] = 0.0;
+            self.a[6][3][3] += 0.5 * l;
+            self.a[6][3][5] -= l;
+            self.a[6][3][7] += 0.5 * l;
+        } else {
+            let mut p = 1;
+            let mut best = self.a[6][1][1].abs();
+            let value = self.a[6][2][1].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            let value = self.a[6][3][1].abs();
+            if value > best {
+                best = value;
+                p = 3;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 7,
+                });
+            }
+            self.piv[6][1] = p;
+            match p {
+                2 => self.a[6].swap(2, 1),
+                3 => self.a[6].swap(3, 1),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[6][1][1];
+            self.inv[6][1] = inv;
+            let l = self.a[6][2][1] * inv;
+            self.l[6][2][1] = l;
+            self.a[6][2][1] = 0.0;
+            if l != 0.0 {
+                self.a[6][2][2] -= l * self.a[6][1][2];
+                self.a[6][2][3] -= l * self.a[6][1][3];
+                self.a[6][2][4] -= l * self.a[6][1][4];
+                self.a[6][2][5] -= l * self.a[6][1][5];
+                self.a[6][2][6] -= l * self.a[6][1][6];
+                self.a[6][2][7] -= l * self.a[6][1][7];
+            }
+            let l = self.a[6][3][1] * inv;
+            self.l[6][3][1] = l;
+            self.a[6][3][1] = 0.0;
+            if l != 0.0 {
+                self.a[6][3][2] -= l * self.a[6][1][2];
+                self.a[6][3][3] -= l * self.a[6][1][3];
+                self.a[6][3][4] -= l * self.a[6][1][4];
+                self.a[6][3][5] -= l * self.a[6][1][5];
+                self.a[6][3][6] -= l * self.a[6][1][6];
+                self.a[6][3][7] -= l * self.a[6][1][7];
+            }
         }
         let mut p = 2;
         let mut best = self.a[6][2][2].abs();
@@ -1564,97 +1780,133 @@ impl KernelN10M5Weight {
             c * (1.0 / 3.0),
         ];
         self.a[7][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
-        let mut p = 0;
-        let mut best = self.a[7][0][0].abs();
-        let value = self.a[7][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
+        if self.a[7][0][0].abs() < 1.0 && self.a[7][1][0].abs() < 1.0 {
+            self.piv[7][0] = 2;
+            self.a[7].swap(2, 0);
+            self.inv[7][0] = -1.0;
+            let l = -self.a[7][1][0];
+            self.l[7][1][0] = l;
+            self.a[7][1][0] = 0.0;
+            self.a[7][1][2] += 0.5 * l;
+            self.a[7][1][4] -= l;
+            self.a[7][1][6] += 0.5 * l;
+            let l = -self.a[7][2][0];
+            self.l[7][2][0] = l;
+            self.a[7][2][0] = 0.0;
+            self.a[7][2][2] += 0.5 * l;
+            self.a[7][2][4] -= l;
+            self.a[7][2][6] += 0.5 * l;
+        } else {
+            let mut p = 0;
+            let mut best = self.a[7][0][0].abs();
+            let value = self.a[7][1][0].abs();
+            if value > best {
+                best = value;
+                p = 1;
+            }
+            let value = self.a[7][2][0].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 8,
+                });
+            }
+            self.piv[7][0] = p;
+            match p {
+                1 => self.a[7].swap(1, 0),
+                2 => self.a[7].swap(2, 0),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[7][0][0];
+            self.inv[7][0] = inv;
+            let l = self.a[7][1][0] * inv;
+            self.l[7][1][0] = l;
+            self.a[7][1][0] = 0.0;
+            if l != 0.0 {
+                self.a[7][1][1] -= l * self.a[7][0][1];
+                self.a[7][1][2] -= l * self.a[7][0][2];
+                self.a[7][1][3] -= l * self.a[7][0][3];
+                self.a[7][1][4] -= l * self.a[7][0][4];
+                self.a[7][1][6] -= l * self.a[7][0][6];
+            }
+            let l = self.a[7][2][0] * inv;
+            self.l[7][2][0] = l;
+            self.a[7][2][0] = 0.0;
+            if l != 0.0 {
+                self.a[7][2][1] -= l * self.a[7][0][1];
+                self.a[7][2][2] -= l * self.a[7][0][2];
+                self.a[7][2][3] -= l * self.a[7][0][3];
+                self.a[7][2][4] -= l * self.a[7][0][4];
+                self.a[7][2][6] -= l * self.a[7][0][6];
+            }
         }
-        let value = self.a[7][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 8,
-            });
-        }
-        self.piv[7][0] = p;
-        match p {
-            1 => self.a[7].swap(1, 0),
-            2 => self.a[7].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[7][0][0];
-        self.inv[7][0] = inv;
-        let l = self.a[7][1][0] * inv;
-        self.l[7][1][0] = l;
-        self.a[7][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[7][1][1] -= l * self.a[7][0][1];
-            self.a[7][1][2] -= l * self.a[7][0][2];
-            self.a[7][1][3] -= l * self.a[7][0][3];
-            self.a[7][1][4] -= l * self.a[7][0][4];
-            self.a[7][1][6] -= l * self.a[7][0][6];
-        }
-        let l = self.a[7][2][0] * inv;
-        self.l[7][2][0] = l;
-        self.a[7][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[7][2][1] -= l * self.a[7][0][1];
-            self.a[7][2][2] -= l * self.a[7][0][2];
-            self.a[7][2][3] -= l * self.a[7][0][3];
-            self.a[7][2][4] -= l * self.a[7][0][4];
-            self.a[7][2][6] -= l * self.a[7][0][6];
-        }
-        let mut p = 1;
-        let mut best = self.a[7][1][1].abs();
-        let value = self.a[7][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[7][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 8,
-            });
-        }
-        self.piv[7][1] = p;
-        match p {
-            2 => self.a[7].swap(2, 1),
-            3 => self.a[7].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[7][1][1];
-        self.inv[7][1] = inv;
-        let l = self.a[7][2][1] * inv;
-        self.l[7][2][1] = l;
-        self.a[7][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[7][2][2] -= l * self.a[7][1][2];
-            self.a[7][2][3] -= l * self.a[7][1][3];
-            self.a[7][2][4] -= l * self.a[7][1][4];
-            self.a[7][2][5] -= l * self.a[7][1][5];
-            self.a[7][2][6] -= l * self.a[7][1][6];
-            self.a[7][2][7] -= l * self.a[7][1][7];
-        }
-        let l = self.a[7][3][1] * inv;
-        self.l[7][3][1] = l;
-        self.a[7][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[7][3][2] -= l * self.a[7][1][2];
-            self.a[7][3][3] -= l * self.a[7][1][3];
-            self.a[7][3][4] -= l * self.a[7][1][4];
-            self.a[7][3][5] -= l * self.a[7][1][5];
-            self.a[7][3][6] -= l * self.a[7][1][6];
-            self.a[7][3][7] -= l * self.a[7][1][7];
+        if self.a[7][1][1].abs() < 1.0 && self.a[7][2][1].abs() < 1.0 {
+            self.piv[7][1] = 3;
+            self.a[7].swap(3, 1);
+            self.inv[7][1] = -1.0;
+            let l = -self.a[7][2][1];
+            self.l[7][2][1] = l;
+            self.a[7][2][1] = 0.0;
+            self.a[7][2][3] += 0.5 * l;
+            self.a[7][2][5] -= l;
+            self.a[7][2][7] += 0.5 * l;
+            let l = -self.a[7][3][1];
+            self.l[7][3][1] = l;
+            self.a[7][3][1] = 0.0;
+            self.a[7][3][3] += 0.5 * l;
+            self.a[7][3][5] -= l;
+            self.a[7][3][7] += 0.5 * l;
+        } else {
+            let mut p = 1;
+            let mut best = self.a[7][1][1].abs();
+            let value = self.a[7][2][1].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            let value = self.a[7][3][1].abs();
+            if value > best {
+                best = value;
+                p = 3;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 8,
+                });
+            }
+            self.piv[7][1] = p;
+            match p {
+                2 => self.a[7].swap(2, 1),
+                3 => self.a[7].swap(3, 1),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[7][1][1];
+            self.inv[7][1] = inv;
+            let l = self.a[7][2][1] * inv;
+            self.l[7][2][1] = l;
+            self.a[7][2][1] = 0.0;
+            if l != 0.0 {
+                self.a[7][2][2] -= l * self.a[7][1][2];
+                self.a[7][2][3] -= l * self.a[7][1][3];
+                self.a[7][2][4] -= l * self.a[7][1][4];
+                self.a[7][2][5] -= l * self.a[7][1][5];
+                self.a[7][2][6] -= l * self.a[7][1][6];
+                self.a[7][2][7] -= l * self.a[7][1][7];
+            }
+            let l = self.a[7][3][1] * inv;
+            self.l[7][3][1] = l;
+            self.a[7][3][1] = 0.0;
+            if l != 0.0 {
+                self.a[7][3][2] -= l * self.a[7][1][2];
+                self.a[7][3][3] -= l * self.a[7][1][3];
+                self.a[7][3][4] -= l * self.a[7][1][4];
+                self.a[7][3][5] -= l * self.a[7][1][5];
+                self.a[7][3][6] -= l * self.a[7][1][6];
+                self.a[7][3][7] -= l * self.a[7][1][7];
+            }
         }
         let mut p = 2;
         let mut best = self.a[7][2][2].abs();
@@ -1803,97 +2055,133 @@ impl KernelN10M5Weight {
             c * (1.0 / 3.0),
         ];
         self.a[8][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
-        let mut p = 0;
-        let mut best = self.a[8][0][0].abs();
-        let value = self.a[8][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
+        if self.a[8][0][0].abs() < 1.0 && self.a[8][1][0].abs() < 1.0 {
+            self.piv[8][0] = 2;
+            self.a[8].swap(2, 0);
+            self.inv[8][0] = -1.0;
+            let l = -self.a[8][1][0];
+            self.l[8][1][0] = l;
+            self.a[8][1][0] = 0.0;
+            self.a[8][1][2] += 0.5 * l;
+            self.a[8][1][4] -= l;
+            self.a[8][1][6] += 0.5 * l;
+            let l = -self.a[8][2][0];
+            self.l[8][2][0] = l;
+            self.a[8][2][0] = 0.0;
+            self.a[8][2][2] += 0.5 * l;
+            self.a[8][2][4] -= l;
+            self.a[8][2][6] += 0.5 * l;
+        } else {
+            let mut p = 0;
+            let mut best = self.a[8][0][0].abs();
+            let value = self.a[8][1][0].abs();
+            if value > best {
+                best = value;
+                p = 1;
+            }
+            let value = self.a[8][2][0].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 9,
+                });
+            }
+            self.piv[8][0] = p;
+            match p {
+                1 => self.a[8].swap(1, 0),
+                2 => self.a[8].swap(2, 0),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[8][0][0];
+            self.inv[8][0] = inv;
+            let l = self.a[8][1][0] * inv;
+            self.l[8][1][0] = l;
+            self.a[8][1][0] = 0.0;
+            if l != 0.0 {
+                self.a[8][1][1] -= l * self.a[8][0][1];
+                self.a[8][1][2] -= l * self.a[8][0][2];
+                self.a[8][1][3] -= l * self.a[8][0][3];
+                self.a[8][1][4] -= l * self.a[8][0][4];
+                self.a[8][1][6] -= l * self.a[8][0][6];
+            }
+            let l = self.a[8][2][0] * inv;
+            self.l[8][2][0] = l;
+            self.a[8][2][0] = 0.0;
+            if l != 0.0 {
+                self.a[8][2][1] -= l * self.a[8][0][1];
+                self.a[8][2][2] -= l * self.a[8][0][2];
+                self.a[8][2][3] -= l * self.a[8][0][3];
+                self.a[8][2][4] -= l * self.a[8][0][4];
+                self.a[8][2][6] -= l * self.a[8][0][6];
+            }
         }
-        let value = self.a[8][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 9,
-            });
-        }
-        self.piv[8][0] = p;
-        match p {
-            1 => self.a[8].swap(1, 0),
-            2 => self.a[8].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[8][0][0];
-        self.inv[8][0] = inv;
-        let l = self.a[8][1][0] * inv;
-        self.l[8][1][0] = l;
-        self.a[8][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[8][1][1] -= l * self.a[8][0][1];
-            self.a[8][1][2] -= l * self.a[8][0][2];
-            self.a[8][1][3] -= l * self.a[8][0][3];
-            self.a[8][1][4] -= l * self.a[8][0][4];
-            self.a[8][1][6] -= l * self.a[8][0][6];
-        }
-        let l = self.a[8][2][0] * inv;
-        self.l[8][2][0] = l;
-        self.a[8][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[8][2][1] -= l * self.a[8][0][1];
-            self.a[8][2][2] -= l * self.a[8][0][2];
-            self.a[8][2][3] -= l * self.a[8][0][3];
-            self.a[8][2][4] -= l * self.a[8][0][4];
-            self.a[8][2][6] -= l * self.a[8][0][6];
-        }
-        let mut p = 1;
-        let mut best = self.a[8][1][1].abs();
-        let value = self.a[8][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[8][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 9,
-            });
-        }
-        self.piv[8][1] = p;
-        match p {
-            2 => self.a[8].swap(2, 1),
-            3 => self.a[8].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[8][1][1];
-        self.inv[8][1] = inv;
-        let l = self.a[8][2][1] * inv;
-        self.l[8][2][1] = l;
-        self.a[8][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[8][2][2] -= l * self.a[8][1][2];
-            self.a[8][2][3] -= l * self.a[8][1][3];
-            self.a[8][2][4] -= l * self.a[8][1][4];
-            self.a[8][2][5] -= l * self.a[8][1][5];
-            self.a[8][2][6] -= l * self.a[8][1][6];
-            self.a[8][2][7] -= l * self.a[8][1][7];
-        }
-        let l = self.a[8][3][1] * inv;
-        self.l[8][3][1] = l;
-        self.a[8][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[8][3][2] -= l * self.a[8][1][2];
-            self.a[8][3][3] -= l * self.a[8][1][3];
-            self.a[8][3][4] -= l * self.a[8][1][4];
-            self.a[8][3][5] -= l * self.a[8][1][5];
-            self.a[8][3][6] -= l * self.a[8][1][6];
-            self.a[8][3][7] -= l * self.a[8][1][7];
+        if self.a[8][1][1].abs() < 1.0 && self.a[8][2][1].abs() < 1.0 {
+            self.piv[8][1] = 3;
+            self.a[8].swap(3, 1);
+            self.inv[8][1] = -1.0;
+            let l = -self.a[8][2][1];
+            self.l[8][2][1] = l;
+            self.a[8][2][1] = 0.0;
+            self.a[8][2][3] += 0.5 * l;
+            self.a[8][2][5] -= l;
+            self.a[8][2][7] += 0.5 * l;
+            let l = -self.a[8][3][1];
+            self.l[8][3][1] = l;
+            self.a[8][3][1] = 0.0;
+            self.a[8][3][3] += 0.5 * l;
+            self.a[8][3][5] -= l;
+            self.a[8][3][7] += 0.5 * l;
+        } else {
+            let mut p = 1;
+            let mut best = self.a[8][1][1].abs();
+            let value = self.a[8][2][1].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            let value = self.a[8][3][1].abs();
+            if value > best {
+                best = value;
+                p = 3;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 9,
+                });
+            }
+            self.piv[8][1] = p;
+            match p {
+                2 => self.a[8].swap(2, 1),
+                3 => self.a[8].swap(3, 1),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[8][1][1];
+            self.inv[8][1] = inv;
+            let l = self.a[8][2][1] * inv;
+            self.l[8][2][1] = l;
+            self.a[8][2][1] = 0.0;
+            if l != 0.0 {
+                self.a[8][2][2] -= l * self.a[8][1][2];
+                self.a[8][2][3] -= l * self.a[8][1][3];
+                self.a[8][2][4] -= l * self.a[8][1][4];
+                self.a[8][2][5] -= l * self.a[8][1][5];
+                self.a[8][2][6] -= l * self.a[8][1][6];
+                self.a[8][2][7] -= l * self.a[8][1][7];
+            }
+            let l = self.a[8][3][1] * inv;
+            self.l[8][3][1] = l;
+            self.a[8][3][1] = 0.0;
+            if l != 0.0 {
+                self.a[8][3][2] -= l * self.a[8][1][2];
+                self.a[8][3][3] -= l * self.a[8][1][3];
+                self.a[8][3][4] -= l * self.a[8][1][4];
+                self.a[8][3][5] -= l * self.a[8][1][5];
+                self.a[8][3][6] -= l * self.a[8][1][6];
+                self.a[8][3][7] -= l * self.a[8][1][7];
+            }
         }
         let mut p = 2;
         let mut best = self.a[8][2][2].abs();
@@ -2033,91 +2321,123 @@ impl KernelN10M5Weight {
         self.a[9][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, 0.0];
         self.a[9][4] = [0.0, 0.0, -s * (1.0 / 6.0), c * (1.0 / 6.0), s, -c, 0.0, 0.0];
         self.a[9][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, 0.0, 0.0];
-        let mut p = 0;
-        let mut best = self.a[9][0][0].abs();
-        let value = self.a[9][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
+        if self.a[9][0][0].abs() < 1.0 && self.a[9][1][0].abs() < 1.0 {
+            self.piv[9][0] = 2;
+            self.a[9].swap(2, 0);
+            self.inv[9][0] = -1.0;
+            let l = -self.a[9][1][0];
+            self.l[9][1][0] = l;
+            self.a[9][1][0] = 0.0;
+            self.a[9][1][2] += 0.5 * l;
+            self.a[9][1][4] -= l;
+            let l = -self.a[9][2][0];
+            self.l[9][2][0] = l;
+            self.a[9][2][0] = 0.0;
+            self.a[9][2][2] += 0.5 * l;
+            self.a[9][2][4] -= l;
+        } else {
+            let mut p = 0;
+            let mut best = self.a[9][0][0].abs();
+            let value = self.a[9][1][0].abs();
+            if value > best {
+                best = value;
+                p = 1;
+            }
+            let value = self.a[9][2][0].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 10,
+                });
+            }
+            self.piv[9][0] = p;
+            match p {
+                1 => self.a[9].swap(1, 0),
+                2 => self.a[9].swap(2, 0),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[9][0][0];
+            self.inv[9][0] = inv;
+            let l = self.a[9][1][0] * inv;
+            self.l[9][1][0] = l;
+            self.a[9][1][0] = 0.0;
+            if l != 0.0 {
+                self.a[9][1][1] -= l * self.a[9][0][1];
+                self.a[9][1][2] -= l * self.a[9][0][2];
+                self.a[9][1][3] -= l * self.a[9][0][3];
+                self.a[9][1][4] -= l * self.a[9][0][4];
+            }
+            let l = self.a[9][2][0] * inv;
+            self.l[9][2][0] = l;
+            self.a[9][2][0] = 0.0;
+            if l != 0.0 {
+                self.a[9][2][1] -= l * self.a[9][0][1];
+                self.a[9][2][2] -= l * self.a[9][0][2];
+                self.a[9][2][3] -= l * self.a[9][0][3];
+                self.a[9][2][4] -= l * self.a[9][0][4];
+            }
         }
-        let value = self.a[9][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 10,
-            });
-        }
-        self.piv[9][0] = p;
-        match p {
-            1 => self.a[9].swap(1, 0),
-            2 => self.a[9].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[9][0][0];
-        self.inv[9][0] = inv;
-        let l = self.a[9][1][0] * inv;
-        self.l[9][1][0] = l;
-        self.a[9][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[9][1][1] -= l * self.a[9][0][1];
-            self.a[9][1][2] -= l * self.a[9][0][2];
-            self.a[9][1][3] -= l * self.a[9][0][3];
-            self.a[9][1][4] -= l * self.a[9][0][4];
-        }
-        let l = self.a[9][2][0] * inv;
-        self.l[9][2][0] = l;
-        self.a[9][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[9][2][1] -= l * self.a[9][0][1];
-            self.a[9][2][2] -= l * self.a[9][0][2];
-            self.a[9][2][3] -= l * self.a[9][0][3];
-            self.a[9][2][4] -= l * self.a[9][0][4];
-        }
-        let mut p = 1;
-        let mut best = self.a[9][1][1].abs();
-        let value = self.a[9][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[9][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 10,
-            });
-        }
-        self.piv[9][1] = p;
-        match p {
-            2 => self.a[9].swap(2, 1),
-            3 => self.a[9].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[9][1][1];
-        self.inv[9][1] = inv;
-        let l = self.a[9][2][1] * inv;
-        self.l[9][2][1] = l;
-        self.a[9][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[9][2][2] -= l * self.a[9][1][2];
-            self.a[9][2][3] -= l * self.a[9][1][3];
-            self.a[9][2][4] -= l * self.a[9][1][4];
-            self.a[9][2][5] -= l * self.a[9][1][5];
-        }
-        let l = self.a[9][3][1] * inv;
-        self.l[9][3][1] = l;
-        self.a[9][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[9][3][2] -= l * self.a[9][1][2];
-            self.a[9][3][3] -= l * self.a[9][1][3];
-            self.a[9][3][4] -= l * self.a[9][1][4];
-            self.a[9][3][5] -= l * self.a[9][1][5];
+        if self.a[9][1][1].abs() < 1.0 && self.a[9][2][1].abs() < 1.0 {
+            self.piv[9][1] = 3;
+            self.a[9].swap(3, 1);
+            self.inv[9][1] = -1.0;
+            let l = -self.a[9][2][1];
+            self.l[9][2][1] = l;
+            self.a[9][2][1] = 0.0;
+            self.a[9][2][3] += 0.5 * l;
+            self.a[9][2][5] -= l;
+            let l = -self.a[9][3][1];
+            self.l[9][3][1] = l;
+            self.a[9][3][1] = 0.0;
+            self.a[9][3][3] += 0.5 * l;
+            self.a[9][3][5] -= l;
+        } else {
+            let mut p = 1;
+            let mut best = self.a[9][1][1].abs();
+            let value = self.a[9][2][1].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            let value = self.a[9][3][1].abs();
+            if value > best {
+                best = value;
+                p = 3;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 10,
+                });
+            }
+            self.piv[9][1] = p;
+            match p {
+                2 => self.a[9].swap(2, 1),
+                3 => self.a[9].swap(3, 1),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[9][1][1];
+            self.inv[9][1] = inv;
+            let l = self.a[9][2][1] * inv;
+            self.l[9][2][1] = l;
+            self.a[9][2][1] = 0.0;
+            if l != 0.0 {
+                self.a[9][2][2] -= l * self.a[9][1][2];
+                self.a[9][2][3] -= l * self.a[9][1][3];
+                self.a[9][2][4] -= l * self.a[9][1][4];
+                self.a[9][2][5] -= l * self.a[9][1][5];
+            }
+            let l = self.a[9][3][1] * inv;
+            self.l[9][3][1] = l;
+            self.a[9][3][1] = 0.0;
+            if l != 0.0 {
+                self.a[9][3][2] -= l * self.a[9][1][2];
+                self.a[9][3][3] -= l * self.a[9][1][3];
+                self.a[9][3][4] -= l * self.a[9][1][4];
+                self.a[9][3][5] -= l * self.a[9][1][5];
+            }
         }
         let mut p = 2;
         let mut best = self.a[9][2][2].abs();
@@ -2861,268 +3181,476 @@ impl KernelN10M5Weight {
         p0 -= self.a[10][0][1] * u10[1];
         u10[0] = p0 * self.inv[10][0];
         let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
+        if self.piv[9][0] == 2 && self.piv[9][1] == 3 {
+            let mut p2 = y9[2];
+            p2 -= self.a[9][2][4] * u10[0];
+            p2 -= self.a[9][2][5] * u10[1];
+            let mut p3 = y9[3];
+            p3 -= self.a[9][3][4] * u10[0];
+            p3 -= self.a[9][3][5] * u10[1];
+            u9[3] = p3 * self.inv[9][3];
+            p2 -= self.a[9][2][3] * u9[3];
+            u9[2] = p2 * self.inv[9][2];
+            let mut p0 = y9[0] - u10[0];
+            let mut p1 = y9[1] - u10[1];
+            p1 += 0.5 * u9[3];
+            u9[1] = -p1;
+            p0 += 0.5 * u9[2];
+            u9[0] = -p0;
+        } else {
+            let mut p0 = y9[0];
+            p0 -= self.a[9][0][4] * u10[0];
+            let mut p1 = y9[1];
+            p1 -= self.a[9][1][4] * u10[0];
+            p1 -= self.a[9][1][5] * u10[1];
+            let mut p2 = y9[2];
+            p2 -= self.a[9][2][4] * u10[0];
+            p2 -= self.a[9][2][5] * u10[1];
+            let mut p3 = y9[3];
+            p3 -= self.a[9][3][4] * u10[0];
+            p3 -= self.a[9][3][5] * u10[1];
+            u9[3] = p3 * self.inv[9][3];
+            p2 -= self.a[9][2][3] * u9[3];
+            u9[2] = p2 * self.inv[9][2];
+            p1 -= self.a[9][1][3] * u9[3];
+            p1 -= self.a[9][1][2] * u9[2];
+            u9[1] = p1 * self.inv[9][1];
+            p0 -= self.a[9][0][3] * u9[3];
+            p0 -= self.a[9][0][2] * u9[2];
+            p0 -= self.a[9][0][1] * u9[1];
+            u9[0] = p0 * self.inv[9][0];
+        }
         let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
+        if self.piv[8][0] == 2 && self.piv[8][1] == 3 {
+            let mut p2 = y8[2];
+            p2 -= self.a[8][2][4] * u9[0];
+            p2 -= self.a[8][2][5] * u9[1];
+            p2 -= self.a[8][2][6] * u9[2];
+            p2 -= self.a[8][2][7] * u9[3];
+            let mut p3 = y8[3];
+            p3 -= self.a[8][3][4] * u9[0];
+            p3 -= self.a[8][3][5] * u9[1];
+            p3 -= self.a[8][3][6] * u9[2];
+            p3 -= self.a[8][3][7] * u9[3];
+            u8[3] = p3 * self.inv[8][3];
+            p2 -= self.a[8][2][3] * u8[3];
+            u8[2] = p2 * self.inv[8][2];
+            let mut p0 = y8[0] - u9[0];
+            p0 += 0.5 * u9[2];
+            let mut p1 = y8[1] - u9[1];
+            p1 += 0.5 * u9[3];
+            p1 += 0.5 * u8[3];
+            u8[1] = -p1;
+            p0 += 0.5 * u8[2];
+            u8[0] = -p0;
+        } else {
+            let mut p0 = y8[0];
+            p0 -= self.a[8][0][4] * u9[0];
+            p0 -= self.a[8][0][6] * u9[2];
+            let mut p1 = y8[1];
+            p1 -= self.a[8][1][4] * u9[0];
+            p1 -= self.a[8][1][5] * u9[1];
+            p1 -= self.a[8][1][6] * u9[2];
+            p1 -= self.a[8][1][7] * u9[3];
+            let mut p2 = y8[2];
+            p2 -= self.a[8][2][4] * u9[0];
+            p2 -= self.a[8][2][5] * u9[1];
+            p2 -= self.a[8][2][6] * u9[2];
+            p2 -= self.a[8][2][7] * u9[3];
+            let mut p3 = y8[3];
+            p3 -= self.a[8][3][4] * u9[0];
+            p3 -= self.a[8][3][5] * u9[1];
+            p3 -= self.a[8][3][6] * u9[2];
+            p3 -= self.a[8][3][7] * u9[3];
+            u8[3] = p3 * self.inv[8][3];
+            p2 -= self.a[8][2][3] * u8[3];
+            u8[2] = p2 * self.inv[8][2];
+            p1 -= self.a[8][1][3] * u8[3];
+            p1 -= self.a[8][1][2] * u8[2];
+            u8[1] = p1 * self.inv[8][1];
+            p0 -= self.a[8][0][3] * u8[3];
+            p0 -= self.a[8][0][2] * u8[2];
+            p0 -= self.a[8][0][1] * u8[1];
+            u8[0] = p0 * self.inv[8][0];
+        }
         let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
+        if self.piv[7][0] == 2 && self.piv[7][1] == 3 {
+            let mut p2 = y7[2];
+            p2 -= self.a[7][2][4] * u8[0];
+            p2 -= self.a[7][2][5] * u8[1];
+            p2 -= self.a[7][2][6] * u8[2];
+            p2 -= self.a[7][2][7] * u8[3];
+            let mut p3 = y7[3];
+            p3 -= self.a[7][3][4] * u8[0];
+            p3 -= self.a[7][3][5] * u8[1];
+            p3 -= self.a[7][3][6] * u8[2];
+            p3 -= self.a[7][3][7] * u8[3];
+            u7[3] = p3 * self.inv[7][3];
+            p2 -= self.a[7][2][3] * u7[3];
+            u7[2] = p2 * self.inv[7][2];
+            let mut p0 = y7[0] - u8[0];
+            p0 += 0.5 * u8[2];
+            let mut p1 = y7[1] - u8[1];
+            p1 += 0.5 * u8[3];
+            p1 += 0.5 * u7[3];
+            u7[1] = -p1;
+            p0 += 0.5 * u7[2];
+            u7[0] = -p0;
+        } else {
+            let mut p0 = y7[0];
+            p0 -= self.a[7][0][4] * u8[0];
+            p0 -= self.a[7][0][6] * u8[2];
+            let mut p1 = y7[1];
+            p1 -= self.a[7][1][4] * u8[0];
+            p1 -= self.a[7][1][5] * u8[1];
+            p1 -= self.a[7][1][6] * u8[2];
+            p1 -= self.a[7][1][7] * u8[3];
+            let mut p2 = y7[2];
+            p2 -= self.a[7][2][4] * u8[0];
+            p2 -= self.a[7][2][5] * u8[1];
+            p2 -= self.a[7][2][6] * u8[2];
+            p2 -= self.a[7][2][7] * u8[3];
+            let mut p3 = y7[3];
+            p3 -= self.a[7][3][4] * u8[0];
+            p3 -= self.a[7][3][5] * u8[1];
+            p3 -= self.a[7][3][6] * u8[2];
+            p3 -= self.a[7][3][7] * u8[3];
+            u7[3] = p3 * self.inv[7][3];
+            p2 -= self.a[7][2][3] * u7[3];
+            u7[2] = p2 * self.inv[7][2];
+            p1 -= self.a[7][1][3] * u7[3];
+            p1 -= self.a[7][1][2] * u7[2];
+            u7[1] = p1 * self.inv[7][1];
+            p0 -= self.a[7][0][3] * u7[3];
+            p0 -= self.a[7][0][2] * u7[2];
+            p0 -= self.a[7][0][1] * u7[1];
+            u7[0] = p0 * self.inv[7][0];
+        }
         let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
+        if self.piv[6][0] == 2 && self.piv[6][1] == 3 {
+            let mut p2 = y6[2];
+            p2 -= self.a[6][2][4] * u7[0];
+            p2 -= self.a[6][2][5] * u7[1];
+            p2 -= self.a[6][2][6] * u7[2];
+            p2 -= self.a[6][2][7] * u7[3];
+            let mut p3 = y6[3];
+            p3 -= self.a[6][3][4] * u7[0];
+            p3 -= self.a[6][3][5] * u7[1];
+            p3 -= self.a[6][3][6] * u7[2];
+            p3 -= self.a[6][3][7] * u7[3];
+            u6[3] = p3 * self.inv[6][3];
+            p2 -= self.a[6][2][3] * u6[3];
+            u6[2] = p2 * self.inv[6][2];
+            let mut p0 = y6[0] - u7[0];
+            p0 += 0.5 * u7[2];
+            let mut p1 = y6[1] - u7[1];
+            p1 += 0.5 * u7[3];
+            p1 += 0.5 * u6[3];
+            u6[1] = -p1;
+            p0 += 0.5 * u6[2];
+            u6[0] = -p0;
+        } else {
+            let mut p0 = y6[0];
+            p0 -= self.a[6][0][4] * u7[0];
+            p0 -= self.a[6][0][6] * u7[2];
+            let mut p1 = y6[1];
+            p1 -= self.a[6][1][4] * u7[0];
+            p1 -= self.a[6][1][5] * u7[1];
+            p1 -= self.a[6][1][6] * u7[2];
+            p1 -= self.a[6][1][7] * u7[3];
+            let mut p2 = y6[2];
+            p2 -= self.a[6][2][4] * u7[0];
+            p2 -= self.a[6][2][5] * u7[1];
+            p2 -= self.a[6][2][6] * u7[2];
+            p2 -= self.a[6][2][7] * u7[3];
+            let mut p3 = y6[3];
+            p3 -= self.a[6][3][4] * u7[0];
+            p3 -= self.a[6][3][5] * u7[1];
+            p3 -= self.a[6][3][6] * u7[2];
+            p3 -= self.a[6][3][7] * u7[3];
+            u6[3] = p3 * self.inv[6][3];
+            p2 -= self.a[6][2][3] * u6[3];
+            u6[2] = p2 * self.inv[6][2];
+            p1 -= self.a[6][1][3] * u6[3];
+            p1 -= self.a[6][1][2] * u6[2];
+            u6[1] = p1 * self.inv[6][1];
+            p0 -= self.a[6][0][3] * u6[3];
+            p0 -= self.a[6][0][2] * u6[2];
+            p0 -= self.a[6][0][1] * u6[1];
+            u6[0] = p0 * self.inv[6][0];
+        }
         let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
+        if self.piv[5][0] == 2 && self.piv[5][1] == 3 {
+            let mut p2 = y5[2];
+            p2 -= self.a[5][2][4] * u6[0];
+            p2 -= self.a[5][2][5] * u6[1];
+            p2 -= self.a[5][2][6] * u6[2];
+            p2 -= self.a[5][2][7] * u6[3];
+            let mut p3 = y5[3];
+            p3 -= self.a[5][3][4] * u6[0];
+            p3 -= self.a[5][3][5] * u6[1];
+            p3 -= self.a[5][3][6] * u6[2];
+            p3 -= self.a[5][3][7] * u6[3];
+            u5[3] = p3 * self.inv[5][3];
+            p2 -= self.a[5][2][3] * u5[3];
+            u5[2] = p2 * self.inv[5][2];
+            let mut p0 = y5[0] - u6[0];
+            p0 += 0.5 * u6[2];
+            let mut p1 = y5[1] - u6[1];
+            p1 += 0.5 * u6[3];
+            p1 += 0.5 * u5[3];
+            u5[1] = -p1;
+            p0 += 0.5 * u5[2];
+            u5[0] = -p0;
+        } else {
+            let mut p0 = y5[0];
+            p0 -= self.a[5][0][4] * u6[0];
+            p0 -= self.a[5][0][6] * u6[2];
+            let mut p1 = y5[1];
+            p1 -= self.a[5][1][4] * u6[0];
+            p1 -= self.a[5][1][5] * u6[1];
+            p1 -= self.a[5][1][6] * u6[2];
+            p1 -= self.a[5][1][7] * u6[3];
+            let mut p2 = y5[2];
+            p2 -= self.a[5][2][4] * u6[0];
+            p2 -= self.a[5][2][5] * u6[1];
+            p2 -= self.a[5][2][6] * u6[2];
+            p2 -= self.a[5][2][7] * u6[3];
+            let mut p3 = y5[3];
+            p3 -= self.a[5][3][4] * u6[0];
+            p3 -= self.a[5][3][5] * u6[1];
+            p3 -= self.a[5][3][6] * u6[2];
+            p3 -= self.a[5][3][7] * u6[3];
+            u5[3] = p3 * self.inv[5][3];
+            p2 -= self.a[5][2][3] * u5[3];
+            u5[2] = p2 * self.inv[5][2];
+            p1 -= self.a[5][1][3] * u5[3];
+            p1 -= self.a[5][1][2] * u5[2];
+            u5[1] = p1 * self.inv[5][1];
+            p0 -= self.a[5][0][3] * u5[3];
+            p0 -= self.a[5][0][2] * u5[2];
+            p0 -= self.a[5][0][1] * u5[1];
+            u5[0] = p0 * self.inv[5][0];
+        }
         let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
+        if self.piv[4][0] == 2 && self.piv[4][1] == 3 {
+            let mut p2 = y4[2];
+            p2 -= self.a[4][2][4] * u5[0];
+            p2 -= self.a[4][2][5] * u5[1];
+            p2 -= self.a[4][2][6] * u5[2];
+            p2 -= self.a[4][2][7] * u5[3];
+            let mut p3 = y4[3];
+            p3 -= self.a[4][3][4] * u5[0];
+            p3 -= self.a[4][3][5] * u5[1];
+            p3 -= self.a[4][3][6] * u5[2];
+            p3 -= self.a[4][3][7] * u5[3];
+            u4[3] = p3 * self.inv[4][3];
+            p2 -= self.a[4][2][3] * u4[3];
+            u4[2] = p2 * self.inv[4][2];
+            let mut p0 = y4[0] - u5[0];
+            p0 += 0.5 * u5[2];
+            let mut p1 = y4[1] - u5[1];
+            p1 += 0.5 * u5[3];
+            p1 += 0.5 * u4[3];
+            u4[1] = -p1;
+            p0 += 0.5 * u4[2];
+            u4[0] = -p0;
+        } else {
+            let mut p0 = y4[0];
+            p0 -= self.a[4][0][4] * u5[0];
+            p0 -= self.a[4][0][6] * u5[2];
+            let mut p1 = y4[1];
+            p1 -= self.a[4][1][4] * u5[0];
+            p1 -= self.a[4][1][5] * u5[1];
+            p1 -= self.a[4][1][6] * u5[2];
+            p1 -= self.a[4][1][7] * u5[3];
+            let mut p2 = y4[2];
+            p2 -= self.a[4][2][4] * u5[0];
+            p2 -= self.a[4][2][5] * u5[1];
+            p2 -= self.a[4][2][6] * u5[2];
+            p2 -= self.a[4][2][7] * u5[3];
+            let mut p3 = y4[3];
+            p3 -= self.a[4][3][4] * u5[0];
+            p3 -= self.a[4][3][5] * u5[1];
+            p3 -= self.a[4][3][6] * u5[2];
+            p3 -= self.a[4][3][7] * u5[3];
+            u4[3] = p3 * self.inv[4][3];
+            p2 -= self.a[4][2][3] * u4[3];
+            u4[2] = p2 * self.inv[4][2];
+            p1 -= self.a[4][1][3] * u4[3];
+            p1 -= self.a[4][1][2] * u4[2];
+            u4[1] = p1 * self.inv[4][1];
+            p0 -= self.a[4][0][3] * u4[3];
+            p0 -= self.a[4][0][2] * u4[2];
+            p0 -= self.a[4][0][1] * u4[1];
+            u4[0] = p0 * self.inv[4][0];
+        }
         let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
+        if self.piv[3][0] == 2 && self.piv[3][1] == 3 {
+            let mut p2 = y3[2];
+            p2 -= self.a[3][2][4] * u4[0];
+            p2 -= self.a[3][2][5] * u4[1];
+            p2 -= self.a[3][2][6] * u4[2];
+            p2 -= self.a[3][2][7] * u4[3];
+            let mut p3 = y3[3];
+            p3 -= self.a[3][3][4] * u4[0];
+            p3 -= self.a[3][3][5] * u4[1];
+            p3 -= self.a[3][3][6] * u4[2];
+            p3 -= self.a[3][3][7] * u4[3];
+            u3[3] = p3 * self.inv[3][3];
+            p2 -= self.a[3][2][3] * u3[3];
+            u3[2] = p2 * self.inv[3][2];
+            let mut p0 = y3[0] - u4[0];
+            p0 += 0.5 * u4[2];
+            let mut p1 = y3[1] - u4[1];
+            p1 += 0.5 * u4[3];
+            p1 += 0.5 * u3[3];
+            u3[1] = -p1;
+            p0 += 0.5 * u3[2];
+            u3[0] = -p0;
+        } else {
+            let mut p0 = y3[0];
+            p0 -= self.a[3][0][4] * u4[0];
+            p0 -= self.a[3][0][6] * u4[2];
+            let mut p1 = y3[1];
+            p1 -= self.a[3][1][4] * u4[0];
+            p1 -= self.a[3][1][5] * u4[1];
+            p1 -= self.a[3][1][6] * u4[2];
+            p1 -= self.a[3][1][7] * u4[3];
+            let mut p2 = y3[2];
+            p2 -= self.a[3][2][4] * u4[0];
+            p2 -= self.a[3][2][5] * u4[1];
+            p2 -= self.a[3][2][6] * u4[2];
+            p2 -= self.a[3][2][7] * u4[3];
+            let mut p3 = y3[3];
+            p3 -= self.a[3][3][4] * u4[0];
+            p3 -= self.a[3][3][5] * u4[1];
+            p3 -= self.a[3][3][6] * u4[2];
+            p3 -= self.a[3][3][7] * u4[3];
+            u3[3] = p3 * self.inv[3][3];
+            p2 -= self.a[3][2][3] * u3[3];
+            u3[2] = p2 * self.inv[3][2];
+            p1 -= self.a[3][1][3] * u3[3];
+            p1 -= self.a[3][1][2] * u3[2];
+            u3[1] = p1 * self.inv[3][1];
+            p0 -= self.a[3][0][3] * u3[3];
+            p0 -= self.a[3][0][2] * u3[2];
+            p0 -= self.a[3][0][1] * u3[1];
+            u3[0] = p0 * self.inv[3][0];
+        }
         let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
+        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            p2 -= self.a[2][2][6] * u3[2];
+            p2 -= self.a[2][2][7] * u3[3];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            p3 -= self.a[2][3][6] * u3[2];
+            p3 -= self.a[2][3][7] * u3[3];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            let mut p0 = y2[0] - u3[0];
+            p0 += 0.5 * u3[2];
+            let mut p1 = y2[1] - u3[1];
+            p1 += 0.5 * u3[3];
+            p1 += 0.5 * u2[3];
+            u2[1] = -p1;
+            p0 += 0.5 * u2[2];
+            u2[0] = -p0;
+        } else {
+            let mut p0 = y2[0];
+            p0 -= self.a[2][0][4] * u3[0];
+            p0 -= self.a[2][0][6] * u3[2];
+            let mut p1 = y2[1];
+            p1 -= self.a[2][1][4] * u3[0];
+            p1 -= self.a[2][1][5] * u3[1];
+            p1 -= self.a[2][1][6] * u3[2];
+            p1 -= self.a[2][1][7] * u3[3];
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            p2 -= self.a[2][2][6] * u3[2];
+            p2 -= self.a[2][2][7] * u3[3];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            p3 -= self.a[2][3][6] * u3[2];
+            p3 -= self.a[2][3][7] * u3[3];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            p1 -= self.a[2][1][3] * u2[3];
+            p1 -= self.a[2][1][2] * u2[2];
+            u2[1] = p1 * self.inv[2][1];
+            p0 -= self.a[2][0][3] * u2[3];
+            p0 -= self.a[2][0][2] * u2[2];
+            p0 -= self.a[2][0][1] * u2[1];
+            u2[0] = p0 * self.inv[2][0];
+        }
         let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
+        if self.piv[1][0] == 2 && self.piv[1][1] == 3 {
+            let mut p2 = y1[2];
+            p2 -= self.a[1][2][4] * u2[0];
+            p2 -= self.a[1][2][5] * u2[1];
+            p2 -= self.a[1][2][6] * u2[2];
+            p2 -= self.a[1][2][7] * u2[3];
+            let mut p3 = y1[3];
+            p3 -= self.a[1][3][4] * u2[0];
+            p3 -= self.a[1][3][5] * u2[1];
+            p3 -= self.a[1][3][6] * u2[2];
+            p3 -= self.a[1][3][7] * u2[3];
+            u1[3] = p3 * self.inv[1][3];
+            p2 -= self.a[1][2][3] * u1[3];
+            u1[2] = p2 * self.inv[1][2];
+            let mut p0 = y1[0] - u2[0];
+            p0 += 0.5 * u2[2];
+            let mut p1 = y1[1] - u2[1];
+            p1 += 0.5 * u2[3];
+            p1 += 0.5 * u1[3];
+            u1[1] = -p1;
+            p0 += 0.5 * u1[2];
+            u1[0] = -p0;
+        } else {
+            let mut p0 = y1[0];
+            p0 -= self.a[1][0][4] * u2[0];
+            p0 -= self.a[1][0][6] * u2[2];
+            let mut p1 = y1[1];
+            p1 -= self.a[1][1][4] * u2[0];
+            p1 -= self.a[1][1][5] * u2[1];
+            p1 -= self.a[1][1][6] * u2[2];
+            p1 -= self.a[1][1][7] * u2[3];
+            let mut p2 = y1[2];
+            p2 -= self.a[1][2][4] * u2[0];
+            p2 -= self.a[1][2][5] * u2[1];
+            p2 -= self.a[1][2][6] * u2[2];
+            p2 -= self.a[1][2][7] * u2[3];
+            let mut p3 = y1[3];
+            p3 -= self.a[1][3][4] * u2[0];
+            p3 -= self.a[1][3][5] * u2[1];
+            p3 -= self.a[1][3][6] * u2[2];
+            p3 -= self.a[1][3][7] * u2[3];
+            u1[3] = p3 * self.inv[1][3];
+            p2 -= self.a[1][2][3] * u1[3];
+            u1[2] = p2 * self.inv[1][2];
+            p1 -= self.a[1][1][3] * u1[3];
+            p1 -= self.a[1][1][2] * u1[2];
+            u1[1] = p1 * self.inv[1][1];
+            p0 -= self.a[1][0][3] * u1[3];
+            p0 -= self.a[1][0][2] * u1[2];
+            p0 -= self.a[1][0][1] * u1[1];
+            u1[0] = p0 * self.inv[1][0];
+        }
         let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
+        let mut p0 = y0[0] - u1[0];
+        p0 += 0.5 * u1[2];
+        let mut p1 = y0[1] - u1[1];
+        p1 += 0.5 * u1[3];
+        u0[1] = -p1;
+        u0[0] = -p0;
         h[0] = u0[0];
         v[0] = u0[1];
         h[6] = u1[0];
@@ -3849,268 +4377,476 @@ impl KernelN10M5Weight {
         p0 -= self.a[10][0][1] * u10[1];
         u10[0] = p0 * self.inv[10][0];
         let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
+        if self.piv[9][0] == 2 && self.piv[9][1] == 3 {
+            let mut p2 = y9[2];
+            p2 -= self.a[9][2][4] * u10[0];
+            p2 -= self.a[9][2][5] * u10[1];
+            let mut p3 = y9[3];
+            p3 -= self.a[9][3][4] * u10[0];
+            p3 -= self.a[9][3][5] * u10[1];
+            u9[3] = p3 * self.inv[9][3];
+            p2 -= self.a[9][2][3] * u9[3];
+            u9[2] = p2 * self.inv[9][2];
+            let mut p0 = y9[0] - u10[0];
+            let mut p1 = y9[1] - u10[1];
+            p1 += 0.5 * u9[3];
+            u9[1] = -p1;
+            p0 += 0.5 * u9[2];
+            u9[0] = -p0;
+        } else {
+            let mut p0 = y9[0];
+            p0 -= self.a[9][0][4] * u10[0];
+            let mut p1 = y9[1];
+            p1 -= self.a[9][1][4] * u10[0];
+            p1 -= self.a[9][1][5] * u10[1];
+            let mut p2 = y9[2];
+            p2 -= self.a[9][2][4] * u10[0];
+            p2 -= self.a[9][2][5] * u10[1];
+            let mut p3 = y9[3];
+            p3 -= self.a[9][3][4] * u10[0];
+            p3 -= self.a[9][3][5] * u10[1];
+            u9[3] = p3 * self.inv[9][3];
+            p2 -= self.a[9][2][3] * u9[3];
+            u9[2] = p2 * self.inv[9][2];
+            p1 -= self.a[9][1][3] * u9[3];
+            p1 -= self.a[9][1][2] * u9[2];
+            u9[1] = p1 * self.inv[9][1];
+            p0 -= self.a[9][0][3] * u9[3];
+            p0 -= self.a[9][0][2] * u9[2];
+            p0 -= self.a[9][0][1] * u9[1];
+            u9[0] = p0 * self.inv[9][0];
+        }
         let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
+        if self.piv[8][0] == 2 && self.piv[8][1] == 3 {
+            let mut p2 = y8[2];
+            p2 -= self.a[8][2][4] * u9[0];
+            p2 -= self.a[8][2][5] * u9[1];
+            p2 -= self.a[8][2][6] * u9[2];
+            p2 -= self.a[8][2][7] * u9[3];
+            let mut p3 = y8[3];
+            p3 -= self.a[8][3][4] * u9[0];
+            p3 -= self.a[8][3][5] * u9[1];
+            p3 -= self.a[8][3][6] * u9[2];
+            p3 -= self.a[8][3][7] * u9[3];
+            u8[3] = p3 * self.inv[8][3];
+            p2 -= self.a[8][2][3] * u8[3];
+            u8[2] = p2 * self.inv[8][2];
+            let mut p0 = y8[0] - u9[0];
+            p0 += 0.5 * u9[2];
+            let mut p1 = y8[1] - u9[1];
+            p1 += 0.5 * u9[3];
+            p1 += 0.5 * u8[3];
+            u8[1] = -p1;
+            p0 += 0.5 * u8[2];
+            u8[0] = -p0;
+        } else {
+            let mut p0 = y8[0];
+            p0 -= self.a[8][0][4] * u9[0];
+            p0 -= self.a[8][0][6] * u9[2];
+            let mut p1 = y8[1];
+            p1 -= self.a[8][1][4] * u9[0];
+            p1 -= self.a[8][1][5] * u9[1];
+            p1 -= self.a[8][1][6] * u9[2];
+            p1 -= self.a[8][1][7] * u9[3];
+            let mut p2 = y8[2];
+            p2 -= self.a[8][2][4] * u9[0];
+            p2 -= self.a[8][2][5] * u9[1];
+            p2 -= self.a[8][2][6] * u9[2];
+            p2 -= self.a[8][2][7] * u9[3];
+            let mut p3 = y8[3];
+            p3 -= self.a[8][3][4] * u9[0];
+            p3 -= self.a[8][3][5] * u9[1];
+            p3 -= self.a[8][3][6] * u9[2];
+            p3 -= self.a[8][3][7] * u9[3];
+            u8[3] = p3 * self.inv[8][3];
+            p2 -= self.a[8][2][3] * u8[3];
+            u8[2] = p2 * self.inv[8][2];
+            p1 -= self.a[8][1][3] * u8[3];
+            p1 -= self.a[8][1][2] * u8[2];
+            u8[1] = p1 * self.inv[8][1];
+            p0 -= self.a[8][0][3] * u8[3];
+            p0 -= self.a[8][0][2] * u8[2];
+            p0 -= self.a[8][0][1] * u8[1];
+            u8[0] = p0 * self.inv[8][0];
+        }
         let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
+        if self.piv[7][0] == 2 && self.piv[7][1] == 3 {
+            let mut p2 = y7[2];
+            p2 -= self.a[7][2][4] * u8[0];
+            p2 -= self.a[7][2][5] * u8[1];
+            p2 -= self.a[7][2][6] * u8[2];
+            p2 -= self.a[7][2][7] * u8[3];
+            let mut p3 = y7[3];
+            p3 -= self.a[7][3][4] * u8[0];
+            p3 -= self.a[7][3][5] * u8[1];
+            p3 -= self.a[7][3][6] * u8[2];
+            p3 -= self.a[7][3][7] * u8[3];
+            u7[3] = p3 * self.inv[7][3];
+            p2 -= self.a[7][2][3] * u7[3];
+            u7[2] = p2 * self.inv[7][2];
+            let mut p0 = y7[0] - u8[0];
+            p0 += 0.5 * u8[2];
+            let mut p1 = y7[1] - u8[1];
+            p1 += 0.5 * u8[3];
+            p1 += 0.5 * u7[3];
+            u7[1] = -p1;
+            p0 += 0.5 * u7[2];
+            u7[0] = -p0;
+        } else {
+            let mut p0 = y7[0];
+            p0 -= self.a[7][0][4] * u8[0];
+            p0 -= self.a[7][0][6] * u8[2];
+            let mut p1 = y7[1];
+            p1 -= self.a[7][1][4] * u8[0];
+            p1 -= self.a[7][1][5] * u8[1];
+            p1 -= self.a[7][1][6] * u8[2];
+            p1 -= self.a[7][1][7] * u8[3];
+            let mut p2 = y7[2];
+            p2 -= self.a[7][2][4] * u8[0];
+            p2 -= self.a[7][2][5] * u8[1];
+            p2 -= self.a[7][2][6] * u8[2];
+            p2 -= self.a[7][2][7] * u8[3];
+            let mut p3 = y7[3];
+            p3 -= self.a[7][3][4] * u8[0];
+            p3 -= self.a[7][3][5] * u8[1];
+            p3 -= self.a[7][3][6] * u8[2];
+            p3 -= self.a[7][3][7] * u8[3];
+            u7[3] = p3 * self.inv[7][3];
+            p2 -= self.a[7][2][3] * u7[3];
+            u7[2] = p2 * self.inv[7][2];
+            p1 -= self.a[7][1][3] * u7[3];
+            p1 -= self.a[7][1][2] * u7[2];
+            u7[1] = p1 * self.inv[7][1];
+            p0 -= self.a[7][0][3] * u7[3];
+            p0 -= self.a[7][0][2] * u7[2];
+            p0 -= self.a[7][0][1] * u7[1];
+            u7[0] = p0 * self.inv[7][0];
+        }
         let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
+        if self.piv[6][0] == 2 && self.piv[6][1] == 3 {
+            let mut p2 = y6[2];
+            p2 -= self.a[6][2][4] * u7[0];
+            p2 -= self.a[6][2][5] * u7[1];
+            p2 -= self.a[6][2][6] * u7[2];
+            p2 -= self.a[6][2][7] * u7[3];
+            let mut p3 = y6[3];
+            p3 -= self.a[6][3][4] * u7[0];
+            p3 -= self.a[6][3][5] * u7[1];
+            p3 -= self.a[6][3][6] * u7[2];
+            p3 -= self.a[6][3][7] * u7[3];
+            u6[3] = p3 * self.inv[6][3];
+            p2 -= self.a[6][2][3] * u6[3];
+            u6[2] = p2 * self.inv[6][2];
+            let mut p0 = y6[0] - u7[0];
+            p0 += 0.5 * u7[2];
+            let mut p1 = y6[1] - u7[1];
+            p1 += 0.5 * u7[3];
+            p1 += 0.5 * u6[3];
+            u6[1] = -p1;
+            p0 += 0.5 * u6[2];
+            u6[0] = -p0;
+        } else {
+            let mut p0 = y6[0];
+            p0 -= self.a[6][0][4] * u7[0];
+            p0 -= self.a[6][0][6] * u7[2];
+            let mut p1 = y6[1];
+            p1 -= self.a[6][1][4] * u7[0];
+            p1 -= self.a[6][1][5] * u7[1];
+            p1 -= self.a[6][1][6] * u7[2];
+            p1 -= self.a[6][1][7] * u7[3];
+            let mut p2 = y6[2];
+            p2 -= self.a[6][2][4] * u7[0];
+            p2 -= self.a[6][2][5] * u7[1];
+            p2 -= self.a[6][2][6] * u7[2];
+            p2 -= self.a[6][2][7] * u7[3];
+            let mut p3 = y6[3];
+            p3 -= self.a[6][3][4] * u7[0];
+            p3 -= self.a[6][3][5] * u7[1];
+            p3 -= self.a[6][3][6] * u7[2];
+            p3 -= self.a[6][3][7] * u7[3];
+            u6[3] = p3 * self.inv[6][3];
+            p2 -= self.a[6][2][3] * u6[3];
+            u6[2] = p2 * self.inv[6][2];
+            p1 -= self.a[6][1][3] * u6[3];
+            p1 -= self.a[6][1][2] * u6[2];
+            u6[1] = p1 * self.inv[6][1];
+            p0 -= self.a[6][0][3] * u6[3];
+            p0 -= self.a[6][0][2] * u6[2];
+            p0 -= self.a[6][0][1] * u6[1];
+            u6[0] = p0 * self.inv[6][0];
+        }
         let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
+        if self.piv[5][0] == 2 && self.piv[5][1] == 3 {
+            let mut p2 = y5[2];
+            p2 -= self.a[5][2][4] * u6[0];
+            p2 -= self.a[5][2][5] * u6[1];
+            p2 -= self.a[5][2][6] * u6[2];
+            p2 -= self.a[5][2][7] * u6[3];
+            let mut p3 = y5[3];
+            p3 -= self.a[5][3][4] * u6[0];
+            p3 -= self.a[5][3][5] * u6[1];
+            p3 -= self.a[5][3][6] * u6[2];
+            p3 -= self.a[5][3][7] * u6[3];
+            u5[3] = p3 * self.inv[5][3];
+            p2 -= self.a[5][2][3] * u5[3];
+            u5[2] = p2 * self.inv[5][2];
+            let mut p0 = y5[0] - u6[0];
+            p0 += 0.5 * u6[2];
+            let mut p1 = y5[1] - u6[1];
+            p1 += 0.5 * u6[3];
+            p1 += 0.5 * u5[3];
+            u5[1] = -p1;
+            p0 += 0.5 * u5[2];
+            u5[0] = -p0;
+        } else {
+            let mut p0 = y5[0];
+            p0 -= self.a[5][0][4] * u6[0];
+            p0 -= self.a[5][0][6] * u6[2];
+            let mut p1 = y5[1];
+            p1 -= self.a[5][1][4] * u6[0];
+            p1 -= self.a[5][1][5] * u6[1];
+            p1 -= self.a[5][1][6] * u6[2];
+            p1 -= self.a[5][1][7] * u6[3];
+            let mut p2 = y5[2];
+            p2 -= self.a[5][2][4] * u6[0];
+            p2 -= self.a[5][2][5] * u6[1];
+            p2 -= self.a[5][2][6] * u6[2];
+            p2 -= self.a[5][2][7] * u6[3];
+            let mut p3 = y5[3];
+            p3 -= self.a[5][3][4] * u6[0];
+            p3 -= self.a[5][3][5] * u6[1];
+            p3 -= self.a[5][3][6] * u6[2];
+            p3 -= self.a[5][3][7] * u6[3];
+            u5[3] = p3 * self.inv[5][3];
+            p2 -= self.a[5][2][3] * u5[3];
+            u5[2] = p2 * self.inv[5][2];
+            p1 -= self.a[5][1][3] * u5[3];
+            p1 -= self.a[5][1][2] * u5[2];
+            u5[1] = p1 * self.inv[5][1];
+            p0 -= self.a[5][0][3] * u5[3];
+            p0 -= self.a[5][0][2] * u5[2];
+            p0 -= self.a[5][0][1] * u5[1];
+            u5[0] = p0 * self.inv[5][0];
+        }
         let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
+        if self.piv[4][0] == 2 && self.piv[4][1] == 3 {
+            let mut p2 = y4[2];
+            p2 -= self.a[4][2][4] * u5[0];
+            p2 -= self.a[4][2][5] * u5[1];
+            p2 -= self.a[4][2][6] * u5[2];
+            p2 -= self.a[4][2][7] * u5[3];
+            let mut p3 = y4[3];
+            p3 -= self.a[4][3][4] * u5[0];
+            p3 -= self.a[4][3][5] * u5[1];
+            p3 -= self.a[4][3][6] * u5[2];
+            p3 -= self.a[4][3][7] * u5[3];
+            u4[3] = p3 * self.inv[4][3];
+            p2 -= self.a[4][2][3] * u4[3];
+            u4[2] = p2 * self.inv[4][2];
+            let mut p0 = y4[0] - u5[0];
+            p0 += 0.5 * u5[2];
+            let mut p1 = y4[1] - u5[1];
+            p1 += 0.5 * u5[3];
+            p1 += 0.5 * u4[3];
+            u4[1] = -p1;
+            p0 += 0.5 * u4[2];
+            u4[0] = -p0;
+        } else {
+            let mut p0 = y4[0];
+            p0 -= self.a[4][0][4] * u5[0];
+            p0 -= self.a[4][0][6] * u5[2];
+            let mut p1 = y4[1];
+            p1 -= self.a[4][1][4] * u5[0];
+            p1 -= self.a[4][1][5] * u5[1];
+            p1 -= self.a[4][1][6] * u5[2];
+            p1 -= self.a[4][1][7] * u5[3];
+            let mut p2 = y4[2];
+            p2 -= self.a[4][2][4] * u5[0];
+            p2 -= self.a[4][2][5] * u5[1];
+            p2 -= self.a[4][2][6] * u5[2];
+            p2 -= self.a[4][2][7] * u5[3];
+            let mut p3 = y4[3];
+            p3 -= self.a[4][3][4] * u5[0];
+            p3 -= self.a[4][3][5] * u5[1];
+            p3 -= self.a[4][3][6] * u5[2];
+            p3 -= self.a[4][3][7] * u5[3];
+            u4[3] = p3 * self.inv[4][3];
+            p2 -= self.a[4][2][3] * u4[3];
+            u4[2] = p2 * self.inv[4][2];
+            p1 -= self.a[4][1][3] * u4[3];
+            p1 -= self.a[4][1][2] * u4[2];
+            u4[1] = p1 * self.inv[4][1];
+            p0 -= self.a[4][0][3] * u4[3];
+            p0 -= self.a[4][0][2] * u4[2];
+            p0 -= self.a[4][0][1] * u4[1];
+            u4[0] = p0 * self.inv[4][0];
+        }
         let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
+        if self.piv[3][0] == 2 && self.piv[3][1] == 3 {
+            let mut p2 = y3[2];
+            p2 -= self.a[3][2][4] * u4[0];
+            p2 -= self.a[3][2][5] * u4[1];
+            p2 -= self.a[3][2][6] * u4[2];
+            p2 -= self.a[3][2][7] * u4[3];
+            let mut p3 = y3[3];
+            p3 -= self.a[3][3][4] * u4[0];
+            p3 -= self.a[3][3][5] * u4[1];
+            p3 -= self.a[3][3][6] * u4[2];
+            p3 -= self.a[3][3][7] * u4[3];
+            u3[3] = p3 * self.inv[3][3];
+            p2 -= self.a[3][2][3] * u3[3];
+            u3[2] = p2 * self.inv[3][2];
+            let mut p0 = y3[0] - u4[0];
+            p0 += 0.5 * u4[2];
+            let mut p1 = y3[1] - u4[1];
+            p1 += 0.5 * u4[3];
+            p1 += 0.5 * u3[3];
+            u3[1] = -p1;
+            p0 += 0.5 * u3[2];
+            u3[0] = -p0;
+        } else {
+            let mut p0 = y3[0];
+            p0 -= self.a[3][0][4] * u4[0];
+            p0 -= self.a[3][0][6] * u4[2];
+            let mut p1 = y3[1];
+            p1 -= self.a[3][1][4] * u4[0];
+            p1 -= self.a[3][1][5] * u4[1];
+            p1 -= self.a[3][1][6] * u4[2];
+            p1 -= self.a[3][1][7] * u4[3];
+            let mut p2 = y3[2];
+            p2 -= self.a[3][2][4] * u4[0];
+            p2 -= self.a[3][2][5] * u4[1];
+            p2 -= self.a[3][2][6] * u4[2];
+            p2 -= self.a[3][2][7] * u4[3];
+            let mut p3 = y3[3];
+            p3 -= self.a[3][3][4] * u4[0];
+            p3 -= self.a[3][3][5] * u4[1];
+            p3 -= self.a[3][3][6] * u4[2];
+            p3 -= self.a[3][3][7] * u4[3];
+            u3[3] = p3 * self.inv[3][3];
+            p2 -= self.a[3][2][3] * u3[3];
+            u3[2] = p2 * self.inv[3][2];
+            p1 -= self.a[3][1][3] * u3[3];
+            p1 -= self.a[3][1][2] * u3[2];
+            u3[1] = p1 * self.inv[3][1];
+            p0 -= self.a[3][0][3] * u3[3];
+            p0 -= self.a[3][0][2] * u3[2];
+            p0 -= self.a[3][0][1] * u3[1];
+            u3[0] = p0 * self.inv[3][0];
+        }
         let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
+        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            p2 -= self.a[2][2][6] * u3[2];
+            p2 -= self.a[2][2][7] * u3[3];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            p3 -= self.a[2][3][6] * u3[2];
+            p3 -= self.a[2][3][7] * u3[3];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            let mut p0 = y2[0] - u3[0];
+            p0 += 0.5 * u3[2];
+            let mut p1 = y2[1] - u3[1];
+            p1 += 0.5 * u3[3];
+            p1 += 0.5 * u2[3];
+            u2[1] = -p1;
+            p0 += 0.5 * u2[2];
+            u2[0] = -p0;
+        } else {
+            let mut p0 = y2[0];
+            p0 -= self.a[2][0][4] * u3[0];
+            p0 -= self.a[2][0][6] * u3[2];
+            let mut p1 = y2[1];
+            p1 -= self.a[2][1][4] * u3[0];
+            p1 -= self.a[2][1][5] * u3[1];
+            p1 -= self.a[2][1][6] * u3[2];
+            p1 -= self.a[2][1][7] * u3[3];
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            p2 -= self.a[2][2][6] * u3[2];
+            p2 -= self.a[2][2][7] * u3[3];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            p3 -= self.a[2][3][6] * u3[2];
+            p3 -= self.a[2][3][7] * u3[3];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            p1 -= self.a[2][1][3] * u2[3];
+            p1 -= self.a[2][1][2] * u2[2];
+            u2[1] = p1 * self.inv[2][1];
+            p0 -= self.a[2][0][3] * u2[3];
+            p0 -= self.a[2][0][2] * u2[2];
+            p0 -= self.a[2][0][1] * u2[1];
+            u2[0] = p0 * self.inv[2][0];
+        }
         let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
+        if self.piv[1][0] == 2 && self.piv[1][1] == 3 {
+            let mut p2 = y1[2];
+            p2 -= self.a[1][2][4] * u2[0];
+            p2 -= self.a[1][2][5] * u2[1];
+            p2 -= self.a[1][2][6] * u2[2];
+            p2 -= self.a[1][2][7] * u2[3];
+            let mut p3 = y1[3];
+            p3 -= self.a[1][3][4] * u2[0];
+            p3 -= self.a[1][3][5] * u2[1];
+            p3 -= self.a[1][3][6] * u2[2];
+            p3 -= self.a[1][3][7] * u2[3];
+            u1[3] = p3 * self.inv[1][3];
+            p2 -= self.a[1][2][3] * u1[3];
+            u1[2] = p2 * self.inv[1][2];
+            let mut p0 = y1[0] - u2[0];
+            p0 += 0.5 * u2[2];
+            let mut p1 = y1[1] - u2[1];
+            p1 += 0.5 * u2[3];
+            p1 += 0.5 * u1[3];
+            u1[1] = -p1;
+            p0 += 0.5 * u1[2];
+            u1[0] = -p0;
+        } else {
+            let mut p0 = y1[0];
+            p0 -= self.a[1][0][4] * u2[0];
+            p0 -= self.a[1][0][6] * u2[2];
+            let mut p1 = y1[1];
+            p1 -= self.a[1][1][4] * u2[0];
+            p1 -= self.a[1][1][5] * u2[1];
+            p1 -= self.a[1][1][6] * u2[2];
+            p1 -= self.a[1][1][7] * u2[3];
+            let mut p2 = y1[2];
+            p2 -= self.a[1][2][4] * u2[0];
+            p2 -= self.a[1][2][5] * u2[1];
+            p2 -= self.a[1][2][6] * u2[2];
+            p2 -= self.a[1][2][7] * u2[3];
+            let mut p3 = y1[3];
+            p3 -= self.a[1][3][4] * u2[0];
+            p3 -= self.a[1][3][5] * u2[1];
+            p3 -= self.a[1][3][6] * u2[2];
+            p3 -= self.a[1][3][7] * u2[3];
+            u1[3] = p3 * self.inv[1][3];
+            p2 -= self.a[1][2][3] * u1[3];
+            u1[2] = p2 * self.inv[1][2];
+            p1 -= self.a[1][1][3] * u1[3];
+            p1 -= self.a[1][1][2] * u1[2];
+            u1[1] = p1 * self.inv[1][1];
+            p0 -= self.a[1][0][3] * u1[3];
+            p0 -= self.a[1][0][2] * u1[2];
+            p0 -= self.a[1][0][1] * u1[1];
+            u1[0] = p0 * self.inv[1][0];
+        }
         let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
+        let mut p0 = y0[0] - u1[0];
+        p0 += 0.5 * u1[2];
+        let mut p1 = y0[1] - u1[1];
+        p1 += 0.5 * u1[3];
+        u0[1] = -p1;
+        u0[0] = -p0;
         h[1] = u0[0];
         v[1] = u0[1];
         h[7] = u1[0];
@@ -4857,268 +5593,476 @@ impl KernelN10M5Weight {
         p0 -= self.a[10][0][1] * u10[1];
         u10[0] = p0 * self.inv[10][0];
         let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
+        if self.piv[9][0] == 2 && self.piv[9][1] == 3 {
+            let mut p2 = y9[2];
+            p2 -= self.a[9][2][4] * u10[0];
+            p2 -= self.a[9][2][5] * u10[1];
+            let mut p3 = y9[3];
+            p3 -= self.a[9][3][4] * u10[0];
+            p3 -= self.a[9][3][5] * u10[1];
+            u9[3] = p3 * self.inv[9][3];
+            p2 -= self.a[9][2][3] * u9[3];
+            u9[2] = p2 * self.inv[9][2];
+            let mut p0 = y9[0] - u10[0];
+            let mut p1 = y9[1] - u10[1];
+            p1 += 0.5 * u9[3];
+            u9[1] = -p1;
+            p0 += 0.5 * u9[2];
+            u9[0] = -p0;
+        } else {
+            let mut p0 = y9[0];
+            p0 -= self.a[9][0][4] * u10[0];
+            let mut p1 = y9[1];
+            p1 -= self.a[9][1][4] * u10[0];
+            p1 -= self.a[9][1][5] * u10[1];
+            let mut p2 = y9[2];
+            p2 -= self.a[9][2][4] * u10[0];
+            p2 -= self.a[9][2][5] * u10[1];
+            let mut p3 = y9[3];
+            p3 -= self.a[9][3][4] * u10[0];
+            p3 -= self.a[9][3][5] * u10[1];
+            u9[3] = p3 * self.inv[9][3];
+            p2 -= self.a[9][2][3] * u9[3];
+            u9[2] = p2 * self.inv[9][2];
+            p1 -= self.a[9][1][3] * u9[3];
+            p1 -= self.a[9][1][2] * u9[2];
+            u9[1] = p1 * self.inv[9][1];
+            p0 -= self.a[9][0][3] * u9[3];
+            p0 -= self.a[9][0][2] * u9[2];
+            p0 -= self.a[9][0][1] * u9[1];
+            u9[0] = p0 * self.inv[9][0];
+        }
         let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
+        if self.piv[8][0] == 2 && self.piv[8][1] == 3 {
+            let mut p2 = y8[2];
+            p2 -= self.a[8][2][4] * u9[0];
+            p2 -= self.a[8][2][5] * u9[1];
+            p2 -= self.a[8][2][6] * u9[2];
+            p2 -= self.a[8][2][7] * u9[3];
+            let mut p3 = y8[3];
+            p3 -= self.a[8][3][4] * u9[0];
+            p3 -= self.a[8][3][5] * u9[1];
+            p3 -= self.a[8][3][6] * u9[2];
+            p3 -= self.a[8][3][7] * u9[3];
+            u8[3] = p3 * self.inv[8][3];
+            p2 -= self.a[8][2][3] * u8[3];
+            u8[2] = p2 * self.inv[8][2];
+            let mut p0 = y8[0] - u9[0];
+            p0 += 0.5 * u9[2];
+            let mut p1 = y8[1] - u9[1];
+            p1 += 0.5 * u9[3];
+            p1 += 0.5 * u8[3];
+            u8[1] = -p1;
+            p0 += 0.5 * u8[2];
+            u8[0] = -p0;
+        } else {
+            let mut p0 = y8[0];
+            p0 -= self.a[8][0][4] * u9[0];
+            p0 -= self.a[8][0][6] * u9[2];
+            let mut p1 = y8[1];
+            p1 -= self.a[8][1][4] * u9[0];
+            p1 -= self.a[8][1][5] * u9[1];
+            p1 -= self.a[8][1][6] * u9[2];
+            p1 -= self.a[8][1][7] * u9[3];
+            let mut p2 = y8[2];
+            p2 -= self.a[8][2][4] * u9[0];
+            p2 -= self.a[8][2][5] * u9[1];
+            p2 -= self.a[8][2][6] * u9[2];
+            p2 -= self.a[8][2][7] * u9[3];
+            let mut p3 = y8[3];
+            p3 -= self.a[8][3][4] * u9[0];
+            p3 -= self.a[8][3][5] * u9[1];
+            p3 -= self.a[8][3][6] * u9[2];
+            p3 -= self.a[8][3][7] * u9[3];
+            u8[3] = p3 * self.inv[8][3];
+            p2 -= self.a[8][2][3] * u8[3];
+            u8[2] = p2 * self.inv[8][2];
+            p1 -= self.a[8][1][3] * u8[3];
+            p1 -= self.a[8][1][2] * u8[2];
+            u8[1] = p1 * self.inv[8][1];
+            p0 -= self.a[8][0][3] * u8[3];
+            p0 -= self.a[8][0][2] * u8[2];
+            p0 -= self.a[8][0][1] * u8[1];
+            u8[0] = p0 * self.inv[8][0];
+        }
         let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
+        if self.piv[7][0] == 2 && self.piv[7][1] == 3 {
+            let mut p2 = y7[2];
+            p2 -= self.a[7][2][4] * u8[0];
+            p2 -= self.a[7][2][5] * u8[1];
+            p2 -= self.a[7][2][6] * u8[2];
+            p2 -= self.a[7][2][7] * u8[3];
+            let mut p3 = y7[3];
+            p3 -= self.a[7][3][4] * u8[0];
+            p3 -= self.a[7][3][5] * u8[1];
+            p3 -= self.a[7][3][6] * u8[2];
+            p3 -= self.a[7][3][7] * u8[3];
+            u7[3] = p3 * self.inv[7][3];
+            p2 -= self.a[7][2][3] * u7[3];
+            u7[2] = p2 * self.inv[7][2];
+            let mut p0 = y7[0] - u8[0];
+            p0 += 0.5 * u8[2];
+            let mut p1 = y7[1] - u8[1];
+            p1 += 0.5 * u8[3];
+            p1 += 0.5 * u7[3];
+            u7[1] = -p1;
+            p0 += 0.5 * u7[2];
+            u7[0] = -p0;
+        } else {
+            let mut p0 = y7[0];
+            p0 -= self.a[7][0][4] * u8[0];
+            p0 -= self.a[7][0][6] * u8[2];
+            let mut p1 = y7[1];
+            p1 -= self.a[7][1][4] * u8[0];
+            p1 -= self.a[7][1][5] * u8[1];
+            p1 -= self.a[7][1][6] * u8[2];
+            p1 -= self.a[7][1][7] * u8[3];
+            let mut p2 = y7[2];
+            p2 -= self.a[7][2][4] * u8[0];
+            p2 -= self.a[7][2][5] * u8[1];
+            p2 -= self.a[7][2][6] * u8[2];
+            p2 -= self.a[7][2][7] * u8[3];
+            let mut p3 = y7[3];
+            p3 -= self.a[7][3][4] * u8[0];
+            p3 -= self.a[7][3][5] * u8[1];
+            p3 -= self.a[7][3][6] * u8[2];
+            p3 -= self.a[7][3][7] * u8[3];
+            u7[3] = p3 * self.inv[7][3];
+            p2 -= self.a[7][2][3] * u7[3];
+            u7[2] = p2 * self.inv[7][2];
+            p1 -= self.a[7][1][3] * u7[3];
+            p1 -= self.a[7][1][2] * u7[2];
+            u7[1] = p1 * self.inv[7][1];
+            p0 -= self.a[7][0][3] * u7[3];
+            p0 -= self.a[7][0][2] * u7[2];
+            p0 -= self.a[7][0][1] * u7[1];
+            u7[0] = p0 * self.inv[7][0];
+        }
         let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
+        if self.piv[6][0] == 2 && self.piv[6][1] == 3 {
+            let mut p2 = y6[2];
+            p2 -= self.a[6][2][4] * u7[0];
+            p2 -= self.a[6][2][5] * u7[1];
+            p2 -= self.a[6][2][6] * u7[2];
+            p2 -= self.a[6][2][7] * u7[3];
+            let mut p3 = y6[3];
+            p3 -= self.a[6][3][4] * u7[0];
+            p3 -= self.a[6][3][5] * u7[1];
+            p3 -= self.a[6][3][6] * u7[2];
+            p3 -= self.a[6][3][7] * u7[3];
+            u6[3] = p3 * self.inv[6][3];
+            p2 -= self.a[6][2][3] * u6[3];
+            u6[2] = p2 * self.inv[6][2];
+            let mut p0 = y6[0] - u7[0];
+            p0 += 0.5 * u7[2];
+            let mut p1 = y6[1] - u7[1];
+            p1 += 0.5 * u7[3];
+            p1 += 0.5 * u6[3];
+            u6[1] = -p1;
+            p0 += 0.5 * u6[2];
+            u6[0] = -p0;
+        } else {
+            let mut p0 = y6[0];
+            p0 -= self.a[6][0][4] * u7[0];
+            p0 -= self.a[6][0][6] * u7[2];
+            let mut p1 = y6[1];
+            p1 -= self.a[6][1][4] * u7[0];
+            p1 -= self.a[6][1][5] * u7[1];
+            p1 -= self.a[6][1][6] * u7[2];
+            p1 -= self.a[6][1][7] * u7[3];
+            let mut p2 = y6[2];
+            p2 -= self.a[6][2][4] * u7[0];
+            p2 -= self.a[6][2][5] * u7[1];
+            p2 -= self.a[6][2][6] * u7[2];
+            p2 -= self.a[6][2][7] * u7[3];
+            let mut p3 = y6[3];
+            p3 -= self.a[6][3][4] * u7[0];
+            p3 -= self.a[6][3][5] * u7[1];
+            p3 -= self.a[6][3][6] * u7[2];
+            p3 -= self.a[6][3][7] * u7[3];
+            u6[3] = p3 * self.inv[6][3];
+            p2 -= self.a[6][2][3] * u6[3];
+            u6[2] = p2 * self.inv[6][2];
+            p1 -= self.a[6][1][3] * u6[3];
+            p1 -= self.a[6][1][2] * u6[2];
+            u6[1] = p1 * self.inv[6][1];
+            p0 -= self.a[6][0][3] * u6[3];
+            p0 -= self.a[6][0][2] * u6[2];
+            p0 -= self.a[6][0][1] * u6[1];
+            u6[0] = p0 * self.inv[6][0];
+        }
         let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
+        if self.piv[5][0] == 2 && self.piv[5][1] == 3 {
+            let mut p2 = y5[2];
+            p2 -= self.a[5][2][4] * u6[0];
+            p2 -= self.a[5][2][5] * u6[1];
+            p2 -= self.a[5][2][6] * u6[2];
+            p2 -= self.a[5][2][7] * u6[3];
+            let mut p3 = y5[3];
+            p3 -= self.a[5][3][4] * u6[0];
+            p3 -= self.a[5][3][5] * u6[1];
+            p3 -= self.a[5][3][6] * u6[2];
+            p3 -= self.a[5][3][7] * u6[3];
+            u5[3] = p3 * self.inv[5][3];
+            p2 -= self.a[5][2][3] * u5[3];
+            u5[2] = p2 * self.inv[5][2];
+            let mut p0 = y5[0] - u6[0];
+            p0 += 0.5 * u6[2];
+            let mut p1 = y5[1] - u6[1];
+            p1 += 0.5 * u6[3];
+            p1 += 0.5 * u5[3];
+            u5[1] = -p1;
+            p0 += 0.5 * u5[2];
+            u5[0] = -p0;
+        } else {
+            let mut p0 = y5[0];
+            p0 -= self.a[5][0][4] * u6[0];
+            p0 -= self.a[5][0][6] * u6[2];
+            let mut p1 = y5[1];
+            p1 -= self.a[5][1][4] * u6[0];
+            p1 -= self.a[5][1][5] * u6[1];
+            p1 -= self.a[5][1][6] * u6[2];
+            p1 -= self.a[5][1][7] * u6[3];
+            let mut p2 = y5[2];
+            p2 -= self.a[5][2][4] * u6[0];
+            p2 -= self.a[5][2][5] * u6[1];
+            p2 -= self.a[5][2][6] * u6[2];
+            p2 -= self.a[5][2][7] * u6[3];
+            let mut p3 = y5[3];
+            p3 -= self.a[5][3][4] * u6[0];
+            p3 -= self.a[5][3][5] * u6[1];
+            p3 -= self.a[5][3][6] * u6[2];
+            p3 -= self.a[5][3][7] * u6[3];
+            u5[3] = p3 * self.inv[5][3];
+            p2 -= self.a[5][2][3] * u5[3];
+            u5[2] = p2 * self.inv[5][2];
+            p1 -= self.a[5][1][3] * u5[3];
+            p1 -= self.a[5][1][2] * u5[2];
+            u5[1] = p1 * self.inv[5][1];
+            p0 -= self.a[5][0][3] * u5[3];
+            p0 -= self.a[5][0][2] * u5[2];
+            p0 -= self.a[5][0][1] * u5[1];
+            u5[0] = p0 * self.inv[5][0];
+        }
         let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
+        if self.piv[4][0] == 2 && self.piv[4][1] == 3 {
+            let mut p2 = y4[2];
+            p2 -= self.a[4][2][4] * u5[0];
+            p2 -= self.a[4][2][5] * u5[1];
+            p2 -= self.a[4][2][6] * u5[2];
+            p2 -= self.a[4][2][7] * u5[3];
+            let mut p3 = y4[3];
+            p3 -= self.a[4][3][4] * u5[0];
+            p3 -= self.a[4][3][5] * u5[1];
+            p3 -= self.a[4][3][6] * u5[2];
+            p3 -= self.a[4][3][7] * u5[3];
+            u4[3] = p3 * self.inv[4][3];
+            p2 -= self.a[4][2][3] * u4[3];
+            u4[2] = p2 * self.inv[4][2];
+            let mut p0 = y4[0] - u5[0];
+            p0 += 0.5 * u5[2];
+            let mut p1 = y4[1] - u5[1];
+            p1 += 0.5 * u5[3];
+            p1 += 0.5 * u4[3];
+            u4[1] = -p1;
+            p0 += 0.5 * u4[2];
+            u4[0] = -p0;
+        } else {
+            let mut p0 = y4[0];
+            p0 -= self.a[4][0][4] * u5[0];
+            p0 -= self.a[4][0][6] * u5[2];
+            let mut p1 = y4[1];
+            p1 -= self.a[4][1][4] * u5[0];
+            p1 -= self.a[4][1][5] * u5[1];
+            p1 -= self.a[4][1][6] * u5[2];
+            p1 -= self.a[4][1][7] * u5[3];
+            let mut p2 = y4[2];
+            p2 -= self.a[4][2][4] * u5[0];
+            p2 -= self.a[4][2][5] * u5[1];
+            p2 -= self.a[4][2][6] * u5[2];
+            p2 -= self.a[4][2][7] * u5[3];
+            let mut p3 = y4[3];
+            p3 -= self.a[4][3][4] * u5[0];
+            p3 -= self.a[4][3][5] * u5[1];
+            p3 -= self.a[4][3][6] * u5[2];
+            p3 -= self.a[4][3][7] * u5[3];
+            u4[3] = p3 * self.inv[4][3];
+            p2 -= self.a[4][2][3] * u4[3];
+            u4[2] = p2 * self.inv[4][2];
+            p1 -= self.a[4][1][3] * u4[3];
+            p1 -= self.a[4][1][2] * u4[2];
+            u4[1] = p1 * self.inv[4][1];
+            p0 -= self.a[4][0][3] * u4[3];
+            p0 -= self.a[4][0][2] * u4[2];
+            p0 -= self.a[4][0][1] * u4[1];
+            u4[0] = p0 * self.inv[4][0];
+        }
         let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
+        if self.piv[3][0] == 2 && self.piv[3][1] == 3 {
+            let mut p2 = y3[2];
+            p2 -= self.a[3][2][4] * u4[0];
+            p2 -= self.a[3][2][5] * u4[1];
+            p2 -= self.a[3][2][6] * u4[2];
+            p2 -= self.a[3][2][7] * u4[3];
+            let mut p3 = y3[3];
+            p3 -= self.a[3][3][4] * u4[0];
+            p3 -= self.a[3][3][5] * u4[1];
+            p3 -= self.a[3][3][6] * u4[2];
+            p3 -= self.a[3][3][7] * u4[3];
+            u3[3] = p3 * self.inv[3][3];
+            p2 -= self.a[3][2][3] * u3[3];
+            u3[2] = p2 * self.inv[3][2];
+            let mut p0 = y3[0] - u4[0];
+            p0 += 0.5 * u4[2];
+            let mut p1 = y3[1] - u4[1];
+            p1 += 0.5 * u4[3];
+            p1 += 0.5 * u3[3];
+            u3[1] = -p1;
+            p0 += 0.5 * u3[2];
+            u3[0] = -p0;
+        } else {
+            let mut p0 = y3[0];
+            p0 -= self.a[3][0][4] * u4[0];
+            p0 -= self.a[3][0][6] * u4[2];
+            let mut p1 = y3[1];
+            p1 -= self.a[3][1][4] * u4[0];
+            p1 -= self.a[3][1][5] * u4[1];
+            p1 -= self.a[3][1][6] * u4[2];
+            p1 -= self.a[3][1][7] * u4[3];
+            let mut p2 = y3[2];
+            p2 -= self.a[3][2][4] * u4[0];
+            p2 -= self.a[3][2][5] * u4[1];
+            p2 -= self.a[3][2][6] * u4[2];
+            p2 -= self.a[3][2][7] * u4[3];
+            let mut p3 = y3[3];
+            p3 -= self.a[3][3][4] * u4[0];
+            p3 -= self.a[3][3][5] * u4[1];
+            p3 -= self.a[3][3][6] * u4[2];
+            p3 -= self.a[3][3][7] * u4[3];
+            u3[3] = p3 * self.inv[3][3];
+            p2 -= self.a[3][2][3] * u3[3];
+            u3[2] = p2 * self.inv[3][2];
+            p1 -= self.a[3][1][3] * u3[3];
+            p1 -= self.a[3][1][2] * u3[2];
+            u3[1] = p1 * self.inv[3][1];
+            p0 -= self.a[3][0][3] * u3[3];
+            p0 -= self.a[3][0][2] * u3[2];
+            p0 -= self.a[3][0][1] * u3[1];
+            u3[0] = p0 * self.inv[3][0];
+        }
         let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
+        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            p2 -= self.a[2][2][6] * u3[2];
+            p2 -= self.a[2][2][7] * u3[3];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            p3 -= self.a[2][3][6] * u3[2];
+            p3 -= self.a[2][3][7] * u3[3];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            let mut p0 = y2[0] - u3[0];
+            p0 += 0.5 * u3[2];
+            let mut p1 = y2[1] - u3[1];
+            p1 += 0.5 * u3[3];
+            p1 += 0.5 * u2[3];
+            u2[1] = -p1;
+            p0 += 0.5 * u2[2];
+            u2[0] = -p0;
+        } else {
+            let mut p0 = y2[0];
+            p0 -= self.a[2][0][4] * u3[0];
+            p0 -= self.a[2][0][6] * u3[2];
+            let mut p1 = y2[1];
+            p1 -= self.a[2][1][4] * u3[0];
+            p1 -= self.a[2][1][5] * u3[1];
+            p1 -= self.a[2][1][6] * u3[2];
+            p1 -= self.a[2][1][7] * u3[3];
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            p2 -= self.a[2][2][6] * u3[2];
+            p2 -= self.a[2][2][7] * u3[3];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            p3 -= self.a[2][3][6] * u3[2];
+            p3 -= self.a[2][3][7] * u3[3];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            p1 -= self.a[2][1][3] * u2[3];
+            p1 -= self.a[2][1][2] * u2[2];
+            u2[1] = p1 * self.inv[2][1];
+            p0 -= self.a[2][0][3] * u2[3];
+            p0 -= self.a[2][0][2] * u2[2];
+            p0 -= self.a[2][0][1] * u2[1];
+            u2[0] = p0 * self.inv[2][0];
+        }
         let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
+        if self.piv[1][0] == 2 && self.piv[1][1] == 3 {
+            let mut p2 = y1[2];
+            p2 -= self.a[1][2][4] * u2[0];
+            p2 -= self.a[1][2][5] * u2[1];
+            p2 -= self.a[1][2][6] * u2[2];
+            p2 -= self.a[1][2][7] * u2[3];
+            let mut p3 = y1[3];
+            p3 -= self.a[1][3][4] * u2[0];
+            p3 -= self.a[1][3][5] * u2[1];
+            p3 -= self.a[1][3][6] * u2[2];
+            p3 -= self.a[1][3][7] * u2[3];
+            u1[3] = p3 * self.inv[1][3];
+            p2 -= self.a[1][2][3] * u1[3];
+            u1[2] = p2 * self.inv[1][2];
+            let mut p0 = y1[0] - u2[0];
+            p0 += 0.5 * u2[2];
+            let mut p1 = y1[1] - u2[1];
+            p1 += 0.5 * u2[3];
+            p1 += 0.5 * u1[3];
+            u1[1] = -p1;
+            p0 += 0.5 * u1[2];
+            u1[0] = -p0;
+        } else {
+            let mut p0 = y1[0];
+            p0 -= self.a[1][0][4] * u2[0];
+            p0 -= self.a[1][0][6] * u2[2];
+            let mut p1 = y1[1];
+            p1 -= self.a[1][1][4] * u2[0];
+            p1 -= self.a[1][1][5] * u2[1];
+            p1 -= self.a[1][1][6] * u2[2];
+            p1 -= self.a[1][1][7] * u2[3];
+            let mut p2 = y1[2];
+            p2 -= self.a[1][2][4] * u2[0];
+            p2 -= self.a[1][2][5] * u2[1];
+            p2 -= self.a[1][2][6] * u2[2];
+            p2 -= self.a[1][2][7] * u2[3];
+            let mut p3 = y1[3];
+            p3 -= self.a[1][3][4] * u2[0];
+            p3 -= self.a[1][3][5] * u2[1];
+            p3 -= self.a[1][3][6] * u2[2];
+            p3 -= self.a[1][3][7] * u2[3];
+            u1[3] = p3 * self.inv[1][3];
+            p2 -= self.a[1][2][3] * u1[3];
+            u1[2] = p2 * self.inv[1][2];
+            p1 -= self.a[1][1][3] * u1[3];
+            p1 -= self.a[1][1][2] * u1[2];
+            u1[1] = p1 * self.inv[1][1];
+            p0 -= self.a[1][0][3] * u1[3];
+            p0 -= self.a[1][0][2] * u1[2];
+            p0 -= self.a[1][0][1] * u1[1];
+            u1[0] = p0 * self.inv[1][0];
+        }
         let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
+        let mut p0 = y0[0] - u1[0];
+        p0 += 0.5 * u1[2];
+        let mut p1 = y0[1] - u1[1];
+        p1 += 0.5 * u1[3];
+        u0[1] = -p1;
+        u0[0] = -p0;
         h[2] = u0[0];
         v[2] = u0[1];
         h[8] = u1[0];
@@ -5875,268 +6819,476 @@ impl KernelN10M5Weight {
         p0 -= self.a[10][0][1] * u10[1];
         u10[0] = p0 * self.inv[10][0];
         let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
+        if self.piv[9][0] == 2 && self.piv[9][1] == 3 {
+            let mut p2 = y9[2];
+            p2 -= self.a[9][2][4] * u10[0];
+            p2 -= self.a[9][2][5] * u10[1];
+            let mut p3 = y9[3];
+            p3 -= self.a[9][3][4] * u10[0];
+            p3 -= self.a[9][3][5] * u10[1];
+            u9[3] = p3 * self.inv[9][3];
+            p2 -= self.a[9][2][3] * u9[3];
+            u9[2] = p2 * self.inv[9][2];
+            let mut p0 = y9[0] - u10[0];
+            let mut p1 = y9[1] - u10[1];
+            p1 += 0.5 * u9[3];
+            u9[1] = -p1;
+            p0 += 0.5 * u9[2];
+            u9[0] = -p0;
+        } else {
+            let mut p0 = y9[0];
+            p0 -= self.a[9][0][4] * u10[0];
+            let mut p1 = y9[1];
+            p1 -= self.a[9][1][4] * u10[0];
+            p1 -= self.a[9][1][5] * u10[1];
+            let mut p2 = y9[2];
+            p2 -= self.a[9][2][4] * u10[0];
+            p2 -= self.a[9][2][5] * u10[1];
+            let mut p3 = y9[3];
+            p3 -= self.a[9][3][4] * u10[0];
+            p3 -= self.a[9][3][5] * u10[1];
+            u9[3] = p3 * self.inv[9][3];
+            p2 -= self.a[9][2][3] * u9[3];
+            u9[2] = p2 * self.inv[9][2];
+            p1 -= self.a[9][1][3] * u9[3];
+            p1 -= self.a[9][1][2] * u9[2];
+            u9[1] = p1 * self.inv[9][1];
+            p0 -= self.a[9][0][3] * u9[3];
+            p0 -= self.a[9][0][2] * u9[2];
+            p0 -= self.a[9][0][1] * u9[1];
+            u9[0] = p0 * self.inv[9][0];
+        }
         let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
+        if self.piv[8][0] == 2 && self.piv[8][1] == 3 {
+            let mut p2 = y8[2];
+            p2 -= self.a[8][2][4] * u9[0];
+            p2 -= self.a[8][2][5] * u9[1];
+            p2 -= self.a[8][2][6] * u9[2];
+            p2 -= self.a[8][2][7] * u9[3];
+            let mut p3 = y8[3];
+            p3 -= self.a[8][3][4] * u9[0];
+            p3 -= self.a[8][3][5] * u9[1];
+            p3 -= self.a[8][3][6] * u9[2];
+            p3 -= self.a[8][3][7] * u9[3];
+            u8[3] = p3 * self.inv[8][3];
+            p2 -= self.a[8][2][3] * u8[3];
+            u8[2] = p2 * self.inv[8][2];
+            let mut p0 = y8[0] - u9[0];
+            p0 += 0.5 * u9[2];
+            let mut p1 = y8[1] - u9[1];
+            p1 += 0.5 * u9[3];
+            p1 += 0.5 * u8[3];
+            u8[1] = -p1;
+            p0 += 0.5 * u8[2];
+            u8[0] = -p0;
+        } else {
+            let mut p0 = y8[0];
+            p0 -= self.a[8][0][4] * u9[0];
+            p0 -= self.a[8][0][6] * u9[2];
+            let mut p1 = y8[1];
+            p1 -= self.a[8][1][4] * u9[0];
+            p1 -= self.a[8][1][5] * u9[1];
+            p1 -= self.a[8][1][6] * u9[2];
+            p1 -= self.a[8][1][7] * u9[3];
+            let mut p2 = y8[2];
+            p2 -= self.a[8][2][4] * u9[0];
+            p2 -= self.a[8][2][5] * u9[1];
+            p2 -= self.a[8][2][6] * u9[2];
+            p2 -= self.a[8][2][7] * u9[3];
+            let mut p3 = y8[3];
+            p3 -= self.a[8][3][4] * u9[0];
+            p3 -= self.a[8][3][5] * u9[1];
+            p3 -= self.a[8][3][6] * u9[2];
+            p3 -= self.a[8][3][7] * u9[3];
+            u8[3] = p3 * self.inv[8][3];
+            p2 -= self.a[8][2][3] * u8[3];
+            u8[2] = p2 * self.inv[8][2];
+            p1 -= self.a[8][1][3] * u8[3];
+            p1 -= self.a[8][1][2] * u8[2];
+            u8[1] = p1 * self.inv[8][1];
+            p0 -= self.a[8][0][3] * u8[3];
+            p0 -= self.a[8][0][2] * u8[2];
+            p0 -= self.a[8][0][1] * u8[1];
+            u8[0] = p0 * self.inv[8][0];
+        }
         let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
+        if self.piv[7][0] == 2 && self.piv[7][1] == 3 {
+            let mut p2 = y7[2];
+            p2 -= self.a[7][2][4] * u8[0];
+            p2 -= self.a[7][2][5] * u8[1];
+            p2 -= self.a[7][2][6] * u8[2];
+            p2 -= self.a[7][2][7] * u8[3];
+            let mut p3 = y7[3];
+            p3 -= self.a[7][3][4] * u8[0];
+            p3 -= self.a[7][3][5] * u8[1];
+            p3 -= self.a[7][3][6] * u8[2];
+            p3 -= self.a[7][3][7] * u8[3];
+            u7[3] = p3 * self.inv[7][3];
+            p2 -= self.a[7][2][3] * u7[3];
+            u7[2] = p2 * self.inv[7][2];
+            let mut p0 = y7[0] - u8[0];
+            p0 += 0.5 * u8[2];
+            let mut p1 = y7[1] - u8[1];
+            p1 += 0.5 * u8[3];
+            p1 += 0.5 * u7[3];
+            u7[1] = -p1;
+            p0 += 0.5 * u7[2];
+            u7[0] = -p0;
+        } else {
+            let mut p0 = y7[0];
+            p0 -= self.a[7][0][4] * u8[0];
+            p0 -= self.a[7][0][6] * u8[2];
+            let mut p1 = y7[1];
+            p1 -= self.a[7][1][4] * u8[0];
+            p1 -= self.a[7][1][5] * u8[1];
+            p1 -= self.a[7][1][6] * u8[2];
+            p1 -= self.a[7][1][7] * u8[3];
+            let mut p2 = y7[2];
+            p2 -= self.a[7][2][4] * u8[0];
+            p2 -= self.a[7][2][5] * u8[1];
+            p2 -= self.a[7][2][6] * u8[2];
+            p2 -= self.a[7][2][7] * u8[3];
+            let mut p3 = y7[3];
+            p3 -= self.a[7][3][4] * u8[0];
+            p3 -= self.a[7][3][5] * u8[1];
+            p3 -= self.a[7][3][6] * u8[2];
+            p3 -= self.a[7][3][7] * u8[3];
+            u7[3] = p3 * self.inv[7][3];
+            p2 -= self.a[7][2][3] * u7[3];
+            u7[2] = p2 * self.inv[7][2];
+            p1 -= self.a[7][1][3] * u7[3];
+            p1 -= self.a[7][1][2] * u7[2];
+            u7[1] = p1 * self.inv[7][1];
+            p0 -= self.a[7][0][3] * u7[3];
+            p0 -= self.a[7][0][2] * u7[2];
+            p0 -= self.a[7][0][1] * u7[1];
+            u7[0] = p0 * self.inv[7][0];
+        }
         let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
+        if self.piv[6][0] == 2 && self.piv[6][1] == 3 {
+            let mut p2 = y6[2];
+            p2 -= self.a[6][2][4] * u7[0];
+            p2 -= self.a[6][2][5] * u7[1];
+            p2 -= self.a[6][2][6] * u7[2];
+            p2 -= self.a[6][2][7] * u7[3];
+            let mut p3 = y6[3];
+            p3 -= self.a[6][3][4] * u7[0];
+            p3 -= self.a[6][3][5] * u7[1];
+            p3 -= self.a[6][3][6] * u7[2];
+            p3 -= self.a[6][3][7] * u7[3];
+            u6[3] = p3 * self.inv[6][3];
+            p2 -= self.a[6][2][3] * u6[3];
+            u6[2] = p2 * self.inv[6][2];
+            let mut p0 = y6[0] - u7[0];
+            p0 += 0.5 * u7[2];
+            let mut p1 = y6[1] - u7[1];
+            p1 += 0.5 * u7[3];
+            p1 += 0.5 * u6[3];
+            u6[1] = -p1;
+            p0 += 0.5 * u6[2];
+            u6[0] = -p0;
+        } else {
+            let mut p0 = y6[0];
+            p0 -= self.a[6][0][4] * u7[0];
+            p0 -= self.a[6][0][6] * u7[2];
+            let mut p1 = y6[1];
+            p1 -= self.a[6][1][4] * u7[0];
+            p1 -= self.a[6][1][5] * u7[1];
+            p1 -= self.a[6][1][6] * u7[2];
+            p1 -= self.a[6][1][7] * u7[3];
+            let mut p2 = y6[2];
+            p2 -= self.a[6][2][4] * u7[0];
+            p2 -= self.a[6][2][5] * u7[1];
+            p2 -= self.a[6][2][6] * u7[2];
+            p2 -= self.a[6][2][7] * u7[3];
+            let mut p3 = y6[3];
+            p3 -= self.a[6][3][4] * u7[0];
+            p3 -= self.a[6][3][5] * u7[1];
+            p3 -= self.a[6][3][6] * u7[2];
+            p3 -= self.a[6][3][7] * u7[3];
+            u6[3] = p3 * self.inv[6][3];
+            p2 -= self.a[6][2][3] * u6[3];
+            u6[2] = p2 * self.inv[6][2];
+            p1 -= self.a[6][1][3] * u6[3];
+            p1 -= self.a[6][1][2] * u6[2];
+            u6[1] = p1 * self.inv[6][1];
+            p0 -= self.a[6][0][3] * u6[3];
+            p0 -= self.a[6][0][2] * u6[2];
+            p0 -= self.a[6][0][1] * u6[1];
+            u6[0] = p0 * self.inv[6][0];
+        }
         let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
+        if self.piv[5][0] == 2 && self.piv[5][1] == 3 {
+            let mut p2 = y5[2];
+            p2 -= self.a[5][2][4] * u6[0];
+            p2 -= self.a[5][2][5] * u6[1];
+            p2 -= self.a[5][2][6] * u6[2];
+            p2 -= self.a[5][2][7] * u6[3];
+            let mut p3 = y5[3];
+            p3 -= self.a[5][3][4] * u6[0];
+            p3 -= self.a[5][3][5] * u6[1];
+            p3 -= self.a[5][3][6] * u6[2];
+            p3 -= self.a[5][3][7] * u6[3];
+            u5[3] = p3 * self.inv[5][3];
+            p2 -= self.a[5][2][3] * u5[3];
+            u5[2] = p2 * self.inv[5][2];
+            let mut p0 = y5[0] - u6[0];
+            p0 += 0.5 * u6[2];
+            let mut p1 = y5[1] - u6[1];
+            p1 += 0.5 * u6[3];
+            p1 += 0.5 * u5[3];
+            u5[1] = -p1;
+            p0 += 0.5 * u5[2];
+            u5[0] = -p0;
+        } else {
+            let mut p0 = y5[0];
+            p0 -= self.a[5][0][4] * u6[0];
+            p0 -= self.a[5][0][6] * u6[2];
+            let mut p1 = y5[1];
+            p1 -= self.a[5][1][4] * u6[0];
+            p1 -= self.a[5][1][5] * u6[1];
+            p1 -= self.a[5][1][6] * u6[2];
+            p1 -= self.a[5][1][7] * u6[3];
+            let mut p2 = y5[2];
+            p2 -= self.a[5][2][4] * u6[0];
+            p2 -= self.a[5][2][5] * u6[1];
+            p2 -= self.a[5][2][6] * u6[2];
+            p2 -= self.a[5][2][7] * u6[3];
+            let mut p3 = y5[3];
+            p3 -= self.a[5][3][4] * u6[0];
+            p3 -= self.a[5][3][5] * u6[1];
+            p3 -= self.a[5][3][6] * u6[2];
+            p3 -= self.a[5][3][7] * u6[3];
+            u5[3] = p3 * self.inv[5][3];
+            p2 -= self.a[5][2][3] * u5[3];
+            u5[2] = p2 * self.inv[5][2];
+            p1 -= self.a[5][1][3] * u5[3];
+            p1 -= self.a[5][1][2] * u5[2];
+            u5[1] = p1 * self.inv[5][1];
+            p0 -= self.a[5][0][3] * u5[3];
+            p0 -= self.a[5][0][2] * u5[2];
+            p0 -= self.a[5][0][1] * u5[1];
+            u5[0] = p0 * self.inv[5][0];
+        }
         let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
+        if self.piv[4][0] == 2 && self.piv[4][1] == 3 {
+            let mut p2 = y4[2];
+            p2 -= self.a[4][2][4] * u5[0];
+            p2 -= self.a[4][2][5] * u5[1];
+            p2 -= self.a[4][2][6] * u5[2];
+            p2 -= self.a[4][2][7] * u5[3];
+            let mut p3 = y4[3];
+            p3 -= self.a[4][3][4] * u5[0];
+            p3 -= self.a[4][3][5] * u5[1];
+            p3 -= self.a[4][3][6] * u5[2];
+            p3 -= self.a[4][3][7] * u5[3];
+            u4[3] = p3 * self.inv[4][3];
+            p2 -= self.a[4][2][3] * u4[3];
+            u4[2] = p2 * self.inv[4][2];
+            let mut p0 = y4[0] - u5[0];
+            p0 += 0.5 * u5[2];
+            let mut p1 = y4[1] - u5[1];
+            p1 += 0.5 * u5[3];
+            p1 += 0.5 * u4[3];
+            u4[1] = -p1;
+            p0 += 0.5 * u4[2];
+            u4[0] = -p0;
+        } else {
+            let mut p0 = y4[0];
+            p0 -= self.a[4][0][4] * u5[0];
+            p0 -= self.a[4][0][6] * u5[2];
+            let mut p1 = y4[1];
+            p1 -= self.a[4][1][4] * u5[0];
+            p1 -= self.a[4][1][5] * u5[1];
+            p1 -= self.a[4][1][6] * u5[2];
+            p1 -= self.a[4][1][7] * u5[3];
+            let mut p2 = y4[2];
+            p2 -= self.a[4][2][4] * u5[0];
+            p2 -= self.a[4][2][5] * u5[1];
+            p2 -= self.a[4][2][6] * u5[2];
+            p2 -= self.a[4][2][7] * u5[3];
+            let mut p3 = y4[3];
+            p3 -= self.a[4][3][4] * u5[0];
+            p3 -= self.a[4][3][5] * u5[1];
+            p3 -= self.a[4][3][6] * u5[2];
+            p3 -= self.a[4][3][7] * u5[3];
+            u4[3] = p3 * self.inv[4][3];
+            p2 -= self.a[4][2][3] * u4[3];
+            u4[2] = p2 * self.inv[4][2];
+            p1 -= self.a[4][1][3] * u4[3];
+            p1 -= self.a[4][1][2] * u4[2];
+            u4[1] = p1 * self.inv[4][1];
+            p0 -= self.a[4][0][3] * u4[3];
+            p0 -= self.a[4][0][2] * u4[2];
+            p0 -= self.a[4][0][1] * u4[1];
+            u4[0] = p0 * self.inv[4][0];
+        }
         let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
+        if self.piv[3][0] == 2 && self.piv[3][1] == 3 {
+            let mut p2 = y3[2];
+            p2 -= self.a[3][2][4] * u4[0];
+            p2 -= self.a[3][2][5] * u4[1];
+            p2 -= self.a[3][2][6] * u4[2];
+            p2 -= self.a[3][2][7] * u4[3];
+            let mut p3 = y3[3];
+            p3 -= self.a[3][3][4] * u4[0];
+            p3 -= self.a[3][3][5] * u4[1];
+            p3 -= self.a[3][3][6] * u4[2];
+            p3 -= self.a[3][3][7] * u4[3];
+            u3[3] = p3 * self.inv[3][3];
+            p2 -= self.a[3][2][3] * u3[3];
+            u3[2] = p2 * self.inv[3][2];
+            let mut p0 = y3[0] - u4[0];
+            p0 += 0.5 * u4[2];
+            let mut p1 = y3[1] - u4[1];
+            p1 += 0.5 * u4[3];
+            p1 += 0.5 * u3[3];
+            u3[1] = -p1;
+            p0 += 0.5 * u3[2];
+            u3[0] = -p0;
+        } else {
+            let mut p0 = y3[0];
+            p0 -= self.a[3][0][4] * u4[0];
+            p0 -= self.a[3][0][6] * u4[2];
+            let mut p1 = y3[1];
+            p1 -= self.a[3][1][4] * u4[0];
+            p1 -= self.a[3][1][5] * u4[1];
+            p1 -= self.a[3][1][6] * u4[2];
+            p1 -= self.a[3][1][7] * u4[3];
+            let mut p2 = y3[2];
+            p2 -= self.a[3][2][4] * u4[0];
+            p2 -= self.a[3][2][5] * u4[1];
+            p2 -= self.a[3][2][6] * u4[2];
+            p2 -= self.a[3][2][7] * u4[3];
+            let mut p3 = y3[3];
+            p3 -= self.a[3][3][4] * u4[0];
+            p3 -= self.a[3][3][5] * u4[1];
+            p3 -= self.a[3][3][6] * u4[2];
+            p3 -= self.a[3][3][7] * u4[3];
+            u3[3] = p3 * self.inv[3][3];
+            p2 -= self.a[3][2][3] * u3[3];
+            u3[2] = p2 * self.inv[3][2];
+            p1 -= self.a[3][1][3] * u3[3];
+            p1 -= self.a[3][1][2] * u3[2];
+            u3[1] = p1 * self.inv[3][1];
+            p0 -= self.a[3][0][3] * u3[3];
+            p0 -= self.a[3][0][2] * u3[2];
+            p0 -= self.a[3][0][1] * u3[1];
+            u3[0] = p0 * self.inv[3][0];
+        }
         let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
+        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            p2 -= self.a[2][2][6] * u3[2];
+            p2 -= self.a[2][2][7] * u3[3];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            p3 -= self.a[2][3][6] * u3[2];
+            p3 -= self.a[2][3][7] * u3[3];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            let mut p0 = y2[0] - u3[0];
+            p0 += 0.5 * u3[2];
+            let mut p1 = y2[1] - u3[1];
+            p1 += 0.5 * u3[3];
+            p1 += 0.5 * u2[3];
+            u2[1] = -p1;
+            p0 += 0.5 * u2[2];
+            u2[0] = -p0;
+        } else {
+            let mut p0 = y2[0];
+            p0 -= self.a[2][0][4] * u3[0];
+            p0 -= self.a[2][0][6] * u3[2];
+            let mut p1 = y2[1];
+            p1 -= self.a[2][1][4] * u3[0];
+            p1 -= self.a[2][1][5] * u3[1];
+            p1 -= self.a[2][1][6] * u3[2];
+            p1 -= self.a[2][1][7] * u3[3];
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            p2 -= self.a[2][2][6] * u3[2];
+            p2 -= self.a[2][2][7] * u3[3];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            p3 -= self.a[2][3][6] * u3[2];
+            p3 -= self.a[2][3][7] * u3[3];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            p1 -= self.a[2][1][3] * u2[3];
+            p1 -= self.a[2][1][2] * u2[2];
+            u2[1] = p1 * self.inv[2][1];
+            p0 -= self.a[2][0][3] * u2[3];
+            p0 -= self.a[2][0][2] * u2[2];
+            p0 -= self.a[2][0][1] * u2[1];
+            u2[0] = p0 * self.inv[2][0];
+        }
         let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
+        if self.piv[1][0] == 2 && self.piv[1][1] == 3 {
+            let mut p2 = y1[2];
+            p2 -= self.a[1][2][4] * u2[0];
+            p2 -= self.a[1][2][5] * u2[1];
+            p2 -= self.a[1][2][6] * u2[2];
+            p2 -= self.a[1][2][7] * u2[3];
+            let mut p3 = y1[3];
+            p3 -= self.a[1][3][4] * u2[0];
+            p3 -= self.a[1][3][5] * u2[1];
+            p3 -= self.a[1][3][6] * u2[2];
+            p3 -= self.a[1][3][7] * u2[3];
+            u1[3] = p3 * self.inv[1][3];
+            p2 -= self.a[1][2][3] * u1[3];
+            u1[2] = p2 * self.inv[1][2];
+            let mut p0 = y1[0] - u2[0];
+            p0 += 0.5 * u2[2];
+            let mut p1 = y1[1] - u2[1];
+            p1 += 0.5 * u2[3];
+            p1 += 0.5 * u1[3];
+            u1[1] = -p1;
+            p0 += 0.5 * u1[2];
+            u1[0] = -p0;
+        } else {
+            let mut p0 = y1[0];
+            p0 -= self.a[1][0][4] * u2[0];
+            p0 -= self.a[1][0][6] * u2[2];
+            let mut p1 = y1[1];
+            p1 -= self.a[1][1][4] * u2[0];
+            p1 -= self.a[1][1][5] * u2[1];
+            p1 -= self.a[1][1][6] * u2[2];
+            p1 -= self.a[1][1][7] * u2[3];
+            let mut p2 = y1[2];
+            p2 -= self.a[1][2][4] * u2[0];
+            p2 -= self.a[1][2][5] * u2[1];
+            p2 -= self.a[1][2][6] * u2[2];
+            p2 -= self.a[1][2][7] * u2[3];
+            let mut p3 = y1[3];
+            p3 -= self.a[1][3][4] * u2[0];
+            p3 -= self.a[1][3][5] * u2[1];
+            p3 -= self.a[1][3][6] * u2[2];
+            p3 -= self.a[1][3][7] * u2[3];
+            u1[3] = p3 * self.inv[1][3];
+            p2 -= self.a[1][2][3] * u1[3];
+            u1[2] = p2 * self.inv[1][2];
+            p1 -= self.a[1][1][3] * u1[3];
+            p1 -= self.a[1][1][2] * u1[2];
+            u1[1] = p1 * self.inv[1][1];
+            p0 -= self.a[1][0][3] * u1[3];
+            p0 -= self.a[1][0][2] * u1[2];
+            p0 -= self.a[1][0][1] * u1[1];
+            u1[0] = p0 * self.inv[1][0];
+        }
         let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
+        let mut p0 = y0[0] - u1[0];
+        p0 += 0.5 * u1[2];
+        let mut p1 = y0[1] - u1[1];
+        p1 += 0.5 * u1[3];
+        u0[1] = -p1;
+        u0[0] = -p0;
         h[3] = u0[0];
         v[3] = u0[1];
         h[9] = u1[0];
@@ -6913,268 +8065,476 @@ impl KernelN10M5Weight {
         p0 -= self.a[10][0][1] * u10[1];
         u10[0] = p0 * self.inv[10][0];
         let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
+        if self.piv[9][0] == 2 && self.piv[9][1] == 3 {
+            let mut p2 = y9[2];
+            p2 -= self.a[9][2][4] * u10[0];
+            p2 -= self.a[9][2][5] * u10[1];
+            let mut p3 = y9[3];
+            p3 -= self.a[9][3][4] * u10[0];
+            p3 -= self.a[9][3][5] * u10[1];
+            u9[3] = p3 * self.inv[9][3];
+            p2 -= self.a[9][2][3] * u9[3];
+            u9[2] = p2 * self.inv[9][2];
+            let mut p0 = y9[0] - u10[0];
+            let mut p1 = y9[1] - u10[1];
+            p1 += 0.5 * u9[3];
+            u9[1] = -p1;
+            p0 += 0.5 * u9[2];
+            u9[0] = -p0;
+        } else {
+            let mut p0 = y9[0];
+            p0 -= self.a[9][0][4] * u10[0];
+            let mut p1 = y9[1];
+            p1 -= self.a[9][1][4] * u10[0];
+            p1 -= self.a[9][1][5] * u10[1];
+            let mut p2 = y9[2];
+            p2 -= self.a[9][2][4] * u10[0];
+            p2 -= self.a[9][2][5] * u10[1];
+            let mut p3 = y9[3];
+            p3 -= self.a[9][3][4] * u10[0];
+            p3 -= self.a[9][3][5] * u10[1];
+            u9[3] = p3 * self.inv[9][3];
+            p2 -= self.a[9][2][3] * u9[3];
+            u9[2] = p2 * self.inv[9][2];
+            p1 -= self.a[9][1][3] * u9[3];
+            p1 -= self.a[9][1][2] * u9[2];
+            u9[1] = p1 * self.inv[9][1];
+            p0 -= self.a[9][0][3] * u9[3];
+            p0 -= self.a[9][0][2] * u9[2];
+            p0 -= self.a[9][0][1] * u9[1];
+            u9[0] = p0 * self.inv[9][0];
+        }
         let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
+        if self.piv[8][0] == 2 && self.piv[8][1] == 3 {
+            let mut p2 = y8[2];
+            p2 -= self.a[8][2][4] * u9[0];
+            p2 -= self.a[8][2][5] * u9[1];
+            p2 -= self.a[8][2][6] * u9[2];
+            p2 -= self.a[8][2][7] * u9[3];
+            let mut p3 = y8[3];
+            p3 -= self.a[8][3][4] * u9[0];
+            p3 -= self.a[8][3][5] * u9[1];
+            p3 -= self.a[8][3][6] * u9[2];
+            p3 -= self.a[8][3][7] * u9[3];
+            u8[3] = p3 * self.inv[8][3];
+            p2 -= self.a[8][2][3] * u8[3];
+            u8[2] = p2 * self.inv[8][2];
+            let mut p0 = y8[0] - u9[0];
+            p0 += 0.5 * u9[2];
+            let mut p1 = y8[1] - u9[1];
+            p1 += 0.5 * u9[3];
+            p1 += 0.5 * u8[3];
+            u8[1] = -p1;
+            p0 += 0.5 * u8[2];
+            u8[0] = -p0;
+        } else {
+            let mut p0 = y8[0];
+            p0 -= self.a[8][0][4] * u9[0];
+            p0 -= self.a[8][0][6] * u9[2];
+            let mut p1 = y8[1];
+            p1 -= self.a[8][1][4] * u9[0];
+            p1 -= self.a[8][1][5] * u9[1];
+            p1 -= self.a[8][1][6] * u9[2];
+            p1 -= self.a[8][1][7] * u9[3];
+            let mut p2 = y8[2];
+            p2 -= self.a[8][2][4] * u9[0];
+            p2 -= self.a[8][2][5] * u9[1];
+            p2 -= self.a[8][2][6] * u9[2];
+            p2 -= self.a[8][2][7] * u9[3];
+            let mut p3 = y8[3];
+            p3 -= self.a[8][3][4] * u9[0];
+            p3 -= self.a[8][3][5] * u9[1];
+            p3 -= self.a[8][3][6] * u9[2];
+            p3 -= self.a[8][3][7] * u9[3];
+            u8[3] = p3 * self.inv[8][3];
+            p2 -= self.a[8][2][3] * u8[3];
+            u8[2] = p2 * self.inv[8][2];
+            p1 -= self.a[8][1][3] * u8[3];
+            p1 -= self.a[8][1][2] * u8[2];
+            u8[1] = p1 * self.inv[8][1];
+            p0 -= self.a[8][0][3] * u8[3];
+            p0 -= self.a[8][0][2] * u8[2];
+            p0 -= self.a[8][0][1] * u8[1];
+            u8[0] = p0 * self.inv[8][0];
+        }
         let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
+        if self.piv[7][0] == 2 && self.piv[7][1] == 3 {
+            let mut p2 = y7[2];
+            p2 -= self.a[7][2][4] * u8[0];
+            p2 -= self.a[7][2][5] * u8[1];
+            p2 -= self.a[7][2][6] * u8[2];
+            p2 -= self.a[7][2][7] * u8[3];
+            let mut p3 = y7[3];
+            p3 -= self.a[7][3][4] * u8[0];
+            p3 -= self.a[7][3][5] * u8[1];
+            p3 -= self.a[7][3][6] * u8[2];
+            p3 -= self.a[7][3][7] * u8[3];
+            u7[3] = p3 * self.inv[7][3];
+            p2 -= self.a[7][2][3] * u7[3];
+            u7[2] = p2 * self.inv[7][2];
+            let mut p0 = y7[0] - u8[0];
+            p0 += 0.5 * u8[2];
+            let mut p1 = y7[1] - u8[1];
+            p1 += 0.5 * u8[3];
+            p1 += 0.5 * u7[3];
+            u7[1] = -p1;
+            p0 += 0.5 * u7[2];
+            u7[0] = -p0;
+        } else {
+            let mut p0 = y7[0];
+            p0 -= self.a[7][0][4] * u8[0];
+            p0 -= self.a[7][0][6] * u8[2];
+            let mut p1 = y7[1];
+            p1 -= self.a[7][1][4] * u8[0];
+            p1 -= self.a[7][1][5] * u8[1];
+            p1 -= self.a[7][1][6] * u8[2];
+            p1 -= self.a[7][1][7] * u8[3];
+            let mut p2 = y7[2];
+            p2 -= self.a[7][2][4] * u8[0];
+            p2 -= self.a[7][2][5] * u8[1];
+            p2 -= self.a[7][2][6] * u8[2];
+            p2 -= self.a[7][2][7] * u8[3];
+            let mut p3 = y7[3];
+            p3 -= self.a[7][3][4] * u8[0];
+            p3 -= self.a[7][3][5] * u8[1];
+            p3 -= self.a[7][3][6] * u8[2];
+            p3 -= self.a[7][3][7] * u8[3];
+            u7[3] = p3 * self.inv[7][3];
+            p2 -= self.a[7][2][3] * u7[3];
+            u7[2] = p2 * self.inv[7][2];
+            p1 -= self.a[7][1][3] * u7[3];
+            p1 -= self.a[7][1][2] * u7[2];
+            u7[1] = p1 * self.inv[7][1];
+            p0 -= self.a[7][0][3] * u7[3];
+            p0 -= self.a[7][0][2] * u7[2];
+            p0 -= self.a[7][0][1] * u7[1];
+            u7[0] = p0 * self.inv[7][0];
+        }
         let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
+        if self.piv[6][0] == 2 && self.piv[6][1] == 3 {
+            let mut p2 = y6[2];
+            p2 -= self.a[6][2][4] * u7[0];
+            p2 -= self.a[6][2][5] * u7[1];
+            p2 -= self.a[6][2][6] * u7[2];
+            p2 -= self.a[6][2][7] * u7[3];
+            let mut p3 = y6[3];
+            p3 -= self.a[6][3][4] * u7[0];
+            p3 -= self.a[6][3][5] * u7[1];
+            p3 -= self.a[6][3][6] * u7[2];
+            p3 -= self.a[6][3][7] * u7[3];
+            u6[3] = p3 * self.inv[6][3];
+            p2 -= self.a[6][2][3] * u6[3];
+            u6[2] = p2 * self.inv[6][2];
+            let mut p0 = y6[0] - u7[0];
+            p0 += 0.5 * u7[2];
+            let mut p1 = y6[1] - u7[1];
+            p1 += 0.5 * u7[3];
+            p1 += 0.5 * u6[3];
+            u6[1] = -p1;
+            p0 += 0.5 * u6[2];
+            u6[0] = -p0;
+        } else {
+            let mut p0 = y6[0];
+            p0 -= self.a[6][0][4] * u7[0];
+            p0 -= self.a[6][0][6] * u7[2];
+            let mut p1 = y6[1];
+            p1 -= self.a[6][1][4] * u7[0];
+            p1 -= self.a[6][1][5] * u7[1];
+            p1 -= self.a[6][1][6] * u7[2];
+            p1 -= self.a[6][1][7] * u7[3];
+            let mut p2 = y6[2];
+            p2 -= self.a[6][2][4] * u7[0];
+            p2 -= self.a[6][2][5] * u7[1];
+            p2 -= self.a[6][2][6] * u7[2];
+            p2 -= self.a[6][2][7] * u7[3];
+            let mut p3 = y6[3];
+            p3 -= self.a[6][3][4] * u7[0];
+            p3 -= self.a[6][3][5] * u7[1];
+            p3 -= self.a[6][3][6] * u7[2];
+            p3 -= self.a[6][3][7] * u7[3];
+            u6[3] = p3 * self.inv[6][3];
+            p2 -= self.a[6][2][3] * u6[3];
+            u6[2] = p2 * self.inv[6][2];
+            p1 -= self.a[6][1][3] * u6[3];
+            p1 -= self.a[6][1][2] * u6[2];
+            u6[1] = p1 * self.inv[6][1];
+            p0 -= self.a[6][0][3] * u6[3];
+            p0 -= self.a[6][0][2] * u6[2];
+            p0 -= self.a[6][0][1] * u6[1];
+            u6[0] = p0 * self.inv[6][0];
+        }
         let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
+        if self.piv[5][0] == 2 && self.piv[5][1] == 3 {
+            let mut p2 = y5[2];
+            p2 -= self.a[5][2][4] * u6[0];
+            p2 -= self.a[5][2][5] * u6[1];
+            p2 -= self.a[5][2][6] * u6[2];
+            p2 -= self.a[5][2][7] * u6[3];
+            let mut p3 = y5[3];
+            p3 -= self.a[5][3][4] * u6[0];
+            p3 -= self.a[5][3][5] * u6[1];
+            p3 -= self.a[5][3][6] * u6[2];
+            p3 -= self.a[5][3][7] * u6[3];
+            u5[3] = p3 * self.inv[5][3];
+            p2 -= self.a[5][2][3] * u5[3];
+            u5[2] = p2 * self.inv[5][2];
+            let mut p0 = y5[0] - u6[0];
+            p0 += 0.5 * u6[2];
+            let mut p1 = y5[1] - u6[1];
+            p1 += 0.5 * u6[3];
+            p1 += 0.5 * u5[3];
+            u5[1] = -p1;
+            p0 += 0.5 * u5[2];
+            u5[0] = -p0;
+        } else {
+            let mut p0 = y5[0];
+            p0 -= self.a[5][0][4] * u6[0];
+            p0 -= self.a[5][0][6] * u6[2];
+            let mut p1 = y5[1];
+            p1 -= self.a[5][1][4] * u6[0];
+            p1 -= self.a[5][1][5] * u6[1];
+            p1 -= self.a[5][1][6] * u6[2];
+            p1 -= self.a[5][1][7] * u6[3];
+            let mut p2 = y5[2];
+            p2 -= self.a[5][2][4] * u6[0];
+            p2 -= self.a[5][2][5] * u6[1];
+            p2 -= self.a[5][2][6] * u6[2];
+            p2 -= self.a[5][2][7] * u6[3];
+            let mut p3 = y5[3];
+            p3 -= self.a[5][3][4] * u6[0];
+            p3 -= self.a[5][3][5] * u6[1];
+            p3 -= self.a[5][3][6] * u6[2];
+            p3 -= self.a[5][3][7] * u6[3];
+            u5[3] = p3 * self.inv[5][3];
+            p2 -= self.a[5][2][3] * u5[3];
+            u5[2] = p2 * self.inv[5][2];
+            p1 -= self.a[5][1][3] * u5[3];
+            p1 -= self.a[5][1][2] * u5[2];
+            u5[1] = p1 * self.inv[5][1];
+            p0 -= self.a[5][0][3] * u5[3];
+            p0 -= self.a[5][0][2] * u5[2];
+            p0 -= self.a[5][0][1] * u5[1];
+            u5[0] = p0 * self.inv[5][0];
+        }
         let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
+        if self.piv[4][0] == 2 && self.piv[4][1] == 3 {
+            let mut p2 = y4[2];
+            p2 -= self.a[4][2][4] * u5[0];
+            p2 -= self.a[4][2][5] * u5[1];
+            p2 -= self.a[4][2][6] * u5[2];
+            p2 -= self.a[4][2][7] * u5[3];
+            let mut p3 = y4[3];
+            p3 -= self.a[4][3][4] * u5[0];
+            p3 -= self.a[4][3][5] * u5[1];
+            p3 -= self.a[4][3][6] * u5[2];
+            p3 -= self.a[4][3][7] * u5[3];
+            u4[3] = p3 * self.inv[4][3];
+            p2 -= self.a[4][2][3] * u4[3];
+            u4[2] = p2 * self.inv[4][2];
+            let mut p0 = y4[0] - u5[0];
+            p0 += 0.5 * u5[2];
+            let mut p1 = y4[1] - u5[1];
+            p1 += 0.5 * u5[3];
+            p1 += 0.5 * u4[3];
+            u4[1] = -p1;
+            p0 += 0.5 * u4[2];
+            u4[0] = -p0;
+        } else {
+            let mut p0 = y4[0];
+            p0 -= self.a[4][0][4] * u5[0];
+            p0 -= self.a[4][0][6] * u5[2];
+            let mut p1 = y4[1];
+            p1 -= self.a[4][1][4] * u5[0];
+            p1 -= self.a[4][1][5] * u5[1];
+            p1 -= self.a[4][1][6] * u5[2];
+            p1 -= self.a[4][1][7] * u5[3];
+            let mut p2 = y4[2];
+            p2 -= self.a[4][2][4] * u5[0];
+            p2 -= self.a[4][2][5] * u5[1];
+            p2 -= self.a[4][2][6] * u5[2];
+            p2 -= self.a[4][2][7] * u5[3];
+            let mut p3 = y4[3];
+            p3 -= self.a[4][3][4] * u5[0];
+            p3 -= self.a[4][3][5] * u5[1];
+            p3 -= self.a[4][3][6] * u5[2];
+            p3 -= self.a[4][3][7] * u5[3];
+            u4[3] = p3 * self.inv[4][3];
+            p2 -= self.a[4][2][3] * u4[3];
+            u4[2] = p2 * self.inv[4][2];
+            p1 -= self.a[4][1][3] * u4[3];
+            p1 -= self.a[4][1][2] * u4[2];
+            u4[1] = p1 * self.inv[4][1];
+            p0 -= self.a[4][0][3] * u4[3];
+            p0 -= self.a[4][0][2] * u4[2];
+            p0 -= self.a[4][0][1] * u4[1];
+            u4[0] = p0 * self.inv[4][0];
+        }
         let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
+        if self.piv[3][0] == 2 && self.piv[3][1] == 3 {
+            let mut p2 = y3[2];
+            p2 -= self.a[3][2][4] * u4[0];
+            p2 -= self.a[3][2][5] * u4[1];
+            p2 -= self.a[3][2][6] * u4[2];
+            p2 -= self.a[3][2][7] * u4[3];
+            let mut p3 = y3[3];
+            p3 -= self.a[3][3][4] * u4[0];
+            p3 -= self.a[3][3][5] * u4[1];
+            p3 -= self.a[3][3][6] * u4[2];
+            p3 -= self.a[3][3][7] * u4[3];
+            u3[3] = p3 * self.inv[3][3];
+            p2 -= self.a[3][2][3] * u3[3];
+            u3[2] = p2 * self.inv[3][2];
+            let mut p0 = y3[0] - u4[0];
+            p0 += 0.5 * u4[2];
+            let mut p1 = y3[1] - u4[1];
+            p1 += 0.5 * u4[3];
+            p1 += 0.5 * u3[3];
+            u3[1] = -p1;
+            p0 += 0.5 * u3[2];
+            u3[0] = -p0;
+        } else {
+            let mut p0 = y3[0];
+            p0 -= self.a[3][0][4] * u4[0];
+            p0 -= self.a[3][0][6] * u4[2];
+            let mut p1 = y3[1];
+            p1 -= self.a[3][1][4] * u4[0];
+            p1 -= self.a[3][1][5] * u4[1];
+            p1 -= self.a[3][1][6] * u4[2];
+            p1 -= self.a[3][1][7] * u4[3];
+            let mut p2 = y3[2];
+            p2 -= self.a[3][2][4] * u4[0];
+            p2 -= self.a[3][2][5] * u4[1];
+            p2 -= self.a[3][2][6] * u4[2];
+            p2 -= self.a[3][2][7] * u4[3];
+            let mut p3 = y3[3];
+            p3 -= self.a[3][3][4] * u4[0];
+            p3 -= self.a[3][3][5] * u4[1];
+            p3 -= self.a[3][3][6] * u4[2];
+            p3 -= self.a[3][3][7] * u4[3];
+            u3[3] = p3 * self.inv[3][3];
+            p2 -= self.a[3][2][3] * u3[3];
+            u3[2] = p2 * self.inv[3][2];
+            p1 -= self.a[3][1][3] * u3[3];
+            p1 -= self.a[3][1][2] * u3[2];
+            u3[1] = p1 * self.inv[3][1];
+            p0 -= self.a[3][0][3] * u3[3];
+            p0 -= self.a[3][0][2] * u3[2];
+            p0 -= self.a[3][0][1] * u3[1];
+            u3[0] = p0 * self.inv[3][0];
+        }
         let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
+        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            p2 -= self.a[2][2][6] * u3[2];
+            p2 -= self.a[2][2][7] * u3[3];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            p3 -= self.a[2][3][6] * u3[2];
+            p3 -= self.a[2][3][7] * u3[3];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            let mut p0 = y2[0] - u3[0];
+            p0 += 0.5 * u3[2];
+            let mut p1 = y2[1] - u3[1];
+            p1 += 0.5 * u3[3];
+            p1 += 0.5 * u2[3];
+            u2[1] = -p1;
+            p0 += 0.5 * u2[2];
+            u2[0] = -p0;
+        } else {
+            let mut p0 = y2[0];
+            p0 -= self.a[2][0][4] * u3[0];
+            p0 -= self.a[2][0][6] * u3[2];
+            let mut p1 = y2[1];
+            p1 -= self.a[2][1][4] * u3[0];
+            p1 -= self.a[2][1][5] * u3[1];
+            p1 -= self.a[2][1][6] * u3[2];
+            p1 -= self.a[2][1][7] * u3[3];
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            p2 -= self.a[2][2][6] * u3[2];
+            p2 -= self.a[2][2][7] * u3[3];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            p3 -= self.a[2][3][6] * u3[2];
+            p3 -= self.a[2][3][7] * u3[3];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            p1 -= self.a[2][1][3] * u2[3];
+            p1 -= self.a[2][1][2] * u2[2];
+            u2[1] = p1 * self.inv[2][1];
+            p0 -= self.a[2][0][3] * u2[3];
+            p0 -= self.a[2][0][2] * u2[2];
+            p0 -= self.a[2][0][1] * u2[1];
+            u2[0] = p0 * self.inv[2][0];
+        }
         let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
+        if self.piv[1][0] == 2 && self.piv[1][1] == 3 {
+            let mut p2 = y1[2];
+            p2 -= self.a[1][2][4] * u2[0];
+            p2 -= self.a[1][2][5] * u2[1];
+            p2 -= self.a[1][2][6] * u2[2];
+            p2 -= self.a[1][2][7] * u2[3];
+            let mut p3 = y1[3];
+            p3 -= self.a[1][3][4] * u2[0];
+            p3 -= self.a[1][3][5] * u2[1];
+            p3 -= self.a[1][3][6] * u2[2];
+            p3 -= self.a[1][3][7] * u2[3];
+            u1[3] = p3 * self.inv[1][3];
+            p2 -= self.a[1][2][3] * u1[3];
+            u1[2] = p2 * self.inv[1][2];
+            let mut p0 = y1[0] - u2[0];
+            p0 += 0.5 * u2[2];
+            let mut p1 = y1[1] - u2[1];
+            p1 += 0.5 * u2[3];
+            p1 += 0.5 * u1[3];
+            u1[1] = -p1;
+            p0 += 0.5 * u1[2];
+            u1[0] = -p0;
+        } else {
+            let mut p0 = y1[0];
+            p0 -= self.a[1][0][4] * u2[0];
+            p0 -= self.a[1][0][6] * u2[2];
+            let mut p1 = y1[1];
+            p1 -= self.a[1][1][4] * u2[0];
+            p1 -= self.a[1][1][5] * u2[1];
+            p1 -= self.a[1][1][6] * u2[2];
+            p1 -= self.a[1][1][7] * u2[3];
+            let mut p2 = y1[2];
+            p2 -= self.a[1][2][4] * u2[0];
+            p2 -= self.a[1][2][5] * u2[1];
+            p2 -= self.a[1][2][6] * u2[2];
+            p2 -= self.a[1][2][7] * u2[3];
+            let mut p3 = y1[3];
+            p3 -= self.a[1][3][4] * u2[0];
+            p3 -= self.a[1][3][5] * u2[1];
+            p3 -= self.a[1][3][6] * u2[2];
+            p3 -= self.a[1][3][7] * u2[3];
+            u1[3] = p3 * self.inv[1][3];
+            p2 -= self.a[1][2][3] * u1[3];
+            u1[2] = p2 * self.inv[1][2];
+            p1 -= self.a[1][1][3] * u1[3];
+            p1 -= self.a[1][1][2] * u1[2];
+            u1[1] = p1 * self.inv[1][1];
+            p0 -= self.a[1][0][3] * u1[3];
+            p0 -= self.a[1][0][2] * u1[2];
+            p0 -= self.a[1][0][1] * u1[1];
+            u1[0] = p0 * self.inv[1][0];
+        }
         let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
+        let mut p0 = y0[0] - u1[0];
+        p0 += 0.5 * u1[2];
+        let mut p1 = y0[1] - u1[1];
+        p1 += 0.5 * u1[3];
+        u0[1] = -p1;
+        u0[0] = -p0;
         h[4] = u0[0];
         v[4] = u0[1];
         h[10] = u1[0];
@@ -7961,268 +9321,476 @@ impl KernelN10M5Weight {
         p0 -= self.a[10][0][1] * u10[1];
         u10[0] = p0 * self.inv[10][0];
         let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
+        if self.piv[9][0] == 2 && self.piv[9][1] == 3 {
+            let mut p2 = y9[2];
+            p2 -= self.a[9][2][4] * u10[0];
+            p2 -= self.a[9][2][5] * u10[1];
+            let mut p3 = y9[3];
+            p3 -= self.a[9][3][4] * u10[0];
+            p3 -= self.a[9][3][5] * u10[1];
+            u9[3] = p3 * self.inv[9][3];
+            p2 -= self.a[9][2][3] * u9[3];
+            u9[2] = p2 * self.inv[9][2];
+            let mut p0 = y9[0] - u10[0];
+            let mut p1 = y9[1] - u10[1];
+            p1 += 0.5 * u9[3];
+            u9[1] = -p1;
+            p0 += 0.5 * u9[2];
+            u9[0] = -p0;
+        } else {
+            let mut p0 = y9[0];
+            p0 -= self.a[9][0][4] * u10[0];
+            let mut p1 = y9[1];
+            p1 -= self.a[9][1][4] * u10[0];
+            p1 -= self.a[9][1][5] * u10[1];
+            let mut p2 = y9[2];
+            p2 -= self.a[9][2][4] * u10[0];
+            p2 -= self.a[9][2][5] * u10[1];
+            let mut p3 = y9[3];
+            p3 -= self.a[9][3][4] * u10[0];
+            p3 -= self.a[9][3][5] * u10[1];
+            u9[3] = p3 * self.inv[9][3];
+            p2 -= self.a[9][2][3] * u9[3];
+            u9[2] = p2 * self.inv[9][2];
+            p1 -= self.a[9][1][3] * u9[3];
+            p1 -= self.a[9][1][2] * u9[2];
+            u9[1] = p1 * self.inv[9][1];
+            p0 -= self.a[9][0][3] * u9[3];
+            p0 -= self.a[9][0][2] * u9[2];
+            p0 -= self.a[9][0][1] * u9[1];
+            u9[0] = p0 * self.inv[9][0];
+        }
         let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
+        if self.piv[8][0] == 2 && self.piv[8][1] == 3 {
+            let mut p2 = y8[2];
+            p2 -= self.a[8][2][4] * u9[0];
+            p2 -= self.a[8][2][5] * u9[1];
+            p2 -= self.a[8][2][6] * u9[2];
+            p2 -= self.a[8][2][7] * u9[3];
+            let mut p3 = y8[3];
+            p3 -= self.a[8][3][4] * u9[0];
+            p3 -= self.a[8][3][5] * u9[1];
+            p3 -= self.a[8][3][6] * u9[2];
+            p3 -= self.a[8][3][7] * u9[3];
+            u8[3] = p3 * self.inv[8][3];
+            p2 -= self.a[8][2][3] * u8[3];
+            u8[2] = p2 * self.inv[8][2];
+            let mut p0 = y8[0] - u9[0];
+            p0 += 0.5 * u9[2];
+            let mut p1 = y8[1] - u9[1];
+            p1 += 0.5 * u9[3];
+            p1 += 0.5 * u8[3];
+            u8[1] = -p1;
+            p0 += 0.5 * u8[2];
+            u8[0] = -p0;
+        } else {
+            let mut p0 = y8[0];
+            p0 -= self.a[8][0][4] * u9[0];
+            p0 -= self.a[8][0][6] * u9[2];
+            let mut p1 = y8[1];
+            p1 -= self.a[8][1][4] * u9[0];
+            p1 -= self.a[8][1][5] * u9[1];
+            p1 -= self.a[8][1][6] * u9[2];
+            p1 -= self.a[8][1][7] * u9[3];
+            let mut p2 = y8[2];
+            p2 -= self.a[8][2][4] * u9[0];
+            p2 -= self.a[8][2][5] * u9[1];
+            p2 -= self.a[8][2][6] * u9[2];
+            p2 -= self.a[8][2][7] * u9[3];
+            let mut p3 = y8[3];
+            p3 -= self.a[8][3][4] * u9[0];
+            p3 -= self.a[8][3][5] * u9[1];
+            p3 -= self.a[8][3][6] * u9[2];
+            p3 -= self.a[8][3][7] * u9[3];
+            u8[3] = p3 * self.inv[8][3];
+            p2 -= self.a[8][2][3] * u8[3];
+            u8[2] = p2 * self.inv[8][2];
+            p1 -= self.a[8][1][3] * u8[3];
+            p1 -= self.a[8][1][2] * u8[2];
+            u8[1] = p1 * self.inv[8][1];
+            p0 -= self.a[8][0][3] * u8[3];
+            p0 -= self.a[8][0][2] * u8[2];
+            p0 -= self.a[8][0][1] * u8[1];
+            u8[0] = p0 * self.inv[8][0];
+        }
         let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
+        if self.piv[7][0] == 2 && self.piv[7][1] == 3 {
+            let mut p2 = y7[2];
+            p2 -= self.a[7][2][4] * u8[0];
+            p2 -= self.a[7][2][5] * u8[1];
+            p2 -= self.a[7][2][6] * u8[2];
+            p2 -= self.a[7][2][7] * u8[3];
+            let mut p3 = y7[3];
+            p3 -= self.a[7][3][4] * u8[0];
+            p3 -= self.a[7][3][5] * u8[1];
+            p3 -= self.a[7][3][6] * u8[2];
+            p3 -= self.a[7][3][7] * u8[3];
+            u7[3] = p3 * self.inv[7][3];
+            p2 -= self.a[7][2][3] * u7[3];
+            u7[2] = p2 * self.inv[7][2];
+            let mut p0 = y7[0] - u8[0];
+            p0 += 0.5 * u8[2];
+            let mut p1 = y7[1] - u8[1];
+            p1 += 0.5 * u8[3];
+            p1 += 0.5 * u7[3];
+            u7[1] = -p1;
+            p0 += 0.5 * u7[2];
+            u7[0] = -p0;
+        } else {
+            let mut p0 = y7[0];
+            p0 -= self.a[7][0][4] * u8[0];
+            p0 -= self.a[7][0][6] * u8[2];
+            let mut p1 = y7[1];
+            p1 -= self.a[7][1][4] * u8[0];
+            p1 -= self.a[7][1][5] * u8[1];
+            p1 -= self.a[7][1][6] * u8[2];
+            p1 -= self.a[7][1][7] * u8[3];
+            let mut p2 = y7[2];
+            p2 -= self.a[7][2][4] * u8[0];
+            p2 -= self.a[7][2][5] * u8[1];
+            p2 -= self.a[7][2][6] * u8[2];
+            p2 -= self.a[7][2][7] * u8[3];
+            let mut p3 = y7[3];
+            p3 -= self.a[7][3][4] * u8[0];
+            p3 -= self.a[7][3][5] * u8[1];
+            p3 -= self.a[7][3][6] * u8[2];
+            p3 -= self.a[7][3][7] * u8[3];
+            u7[3] = p3 * self.inv[7][3];
+            p2 -= self.a[7][2][3] * u7[3];
+            u7[2] = p2 * self.inv[7][2];
+            p1 -= self.a[7][1][3] * u7[3];
+            p1 -= self.a[7][1][2] * u7[2];
+            u7[1] = p1 * self.inv[7][1];
+            p0 -= self.a[7][0][3] * u7[3];
+            p0 -= self.a[7][0][2] * u7[2];
+            p0 -= self.a[7][0][1] * u7[1];
+            u7[0] = p0 * self.inv[7][0];
+        }
         let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
+        if self.piv[6][0] == 2 && self.piv[6][1] == 3 {
+            let mut p2 = y6[2];
+            p2 -= self.a[6][2][4] * u7[0];
+            p2 -= self.a[6][2][5] * u7[1];
+            p2 -= self.a[6][2][6] * u7[2];
+            p2 -= self.a[6][2][7] * u7[3];
+            let mut p3 = y6[3];
+            p3 -= self.a[6][3][4] * u7[0];
+            p3 -= self.a[6][3][5] * u7[1];
+            p3 -= self.a[6][3][6] * u7[2];
+            p3 -= self.a[6][3][7] * u7[3];
+            u6[3] = p3 * self.inv[6][3];
+            p2 -= self.a[6][2][3] * u6[3];
+            u6[2] = p2 * self.inv[6][2];
+            let mut p0 = y6[0] - u7[0];
+            p0 += 0.5 * u7[2];
+            let mut p1 = y6[1] - u7[1];
+            p1 += 0.5 * u7[3];
+            p1 += 0.5 * u6[3];
+            u6[1] = -p1;
+            p0 += 0.5 * u6[2];
+            u6[0] = -p0;
+        } else {
+            let mut p0 = y6[0];
+            p0 -= self.a[6][0][4] * u7[0];
+            p0 -= self.a[6][0][6] * u7[2];
+            let mut p1 = y6[1];
+            p1 -= self.a[6][1][4] * u7[0];
+            p1 -= self.a[6][1][5] * u7[1];
+            p1 -= self.a[6][1][6] * u7[2];
+            p1 -= self.a[6][1][7] * u7[3];
+            let mut p2 = y6[2];
+            p2 -= self.a[6][2][4] * u7[0];
+            p2 -= self.a[6][2][5] * u7[1];
+            p2 -= self.a[6][2][6] * u7[2];
+            p2 -= self.a[6][2][7] * u7[3];
+            let mut p3 = y6[3];
+            p3 -= self.a[6][3][4] * u7[0];
+            p3 -= self.a[6][3][5] * u7[1];
+            p3 -= self.a[6][3][6] * u7[2];
+            p3 -= self.a[6][3][7] * u7[3];
+            u6[3] = p3 * self.inv[6][3];
+            p2 -= self.a[6][2][3] * u6[3];
+            u6[2] = p2 * self.inv[6][2];
+            p1 -= self.a[6][1][3] * u6[3];
+            p1 -= self.a[6][1][2] * u6[2];
+            u6[1] = p1 * self.inv[6][1];
+            p0 -= self.a[6][0][3] * u6[3];
+            p0 -= self.a[6][0][2] * u6[2];
+            p0 -= self.a[6][0][1] * u6[1];
+            u6[0] = p0 * self.inv[6][0];
+        }
         let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
+        if self.piv[5][0] == 2 && self.piv[5][1] == 3 {
+            let mut p2 = y5[2];
+            p2 -= self.a[5][2][4] * u6[0];
+            p2 -= self.a[5][2][5] * u6[1];
+            p2 -= self.a[5][2][6] * u6[2];
+            p2 -= self.a[5][2][7] * u6[3];
+            let mut p3 = y5[3];
+            p3 -= self.a[5][3][4] * u6[0];
+            p3 -= self.a[5][3][5] * u6[1];
+            p3 -= self.a[5][3][6] * u6[2];
+            p3 -= self.a[5][3][7] * u6[3];
+            u5[3] = p3 * self.inv[5][3];
+            p2 -= self.a[5][2][3] * u5[3];
+            u5[2] = p2 * self.inv[5][2];
+            let mut p0 = y5[0] - u6[0];
+            p0 += 0.5 * u6[2];
+            let mut p1 = y5[1] - u6[1];
+            p1 += 0.5 * u6[3];
+            p1 += 0.5 * u5[3];
+            u5[1] = -p1;
+            p0 += 0.5 * u5[2];
+            u5[0] = -p0;
+        } else {
+            let mut p0 = y5[0];
+            p0 -= self.a[5][0][4] * u6[0];
+            p0 -= self.a[5][0][6] * u6[2];
+            let mut p1 = y5[1];
+            p1 -= self.a[5][1][4] * u6[0];
+            p1 -= self.a[5][1][5] * u6[1];
+            p1 -= self.a[5][1][6] * u6[2];
+            p1 -= self.a[5][1][7] * u6[3];
+            let mut p2 = y5[2];
+            p2 -= self.a[5][2][4] * u6[0];
+            p2 -= self.a[5][2][5] * u6[1];
+            p2 -= self.a[5][2][6] * u6[2];
+            p2 -= self.a[5][2][7] * u6[3];
+            let mut p3 = y5[3];
+            p3 -= self.a[5][3][4] * u6[0];
+            p3 -= self.a[5][3][5] * u6[1];
+            p3 -= self.a[5][3][6] * u6[2];
+            p3 -= self.a[5][3][7] * u6[3];
+            u5[3] = p3 * self.inv[5][3];
+            p2 -= self.a[5][2][3] * u5[3];
+            u5[2] = p2 * self.inv[5][2];
+            p1 -= self.a[5][1][3] * u5[3];
+            p1 -= self.a[5][1][2] * u5[2];
+            u5[1] = p1 * self.inv[5][1];
+            p0 -= self.a[5][0][3] * u5[3];
+            p0 -= self.a[5][0][2] * u5[2];
+            p0 -= self.a[5][0][1] * u5[1];
+            u5[0] = p0 * self.inv[5][0];
+        }
         let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
+        if self.piv[4][0] == 2 && self.piv[4][1] == 3 {
+            let mut p2 = y4[2];
+            p2 -= self.a[4][2][4] * u5[0];
+            p2 -= self.a[4][2][5] * u5[1];
+            p2 -= self.a[4][2][6] * u5[2];
+            p2 -= self.a[4][2][7] * u5[3];
+            let mut p3 = y4[3];
+            p3 -= self.a[4][3][4] * u5[0];
+            p3 -= self.a[4][3][5] * u5[1];
+            p3 -= self.a[4][3][6] * u5[2];
+            p3 -= self.a[4][3][7] * u5[3];
+            u4[3] = p3 * self.inv[4][3];
+            p2 -= self.a[4][2][3] * u4[3];
+            u4[2] = p2 * self.inv[4][2];
+            let mut p0 = y4[0] - u5[0];
+            p0 += 0.5 * u5[2];
+            let mut p1 = y4[1] - u5[1];
+            p1 += 0.5 * u5[3];
+            p1 += 0.5 * u4[3];
+            u4[1] = -p1;
+            p0 += 0.5 * u4[2];
+            u4[0] = -p0;
+        } else {
+            let mut p0 = y4[0];
+            p0 -= self.a[4][0][4] * u5[0];
+            p0 -= self.a[4][0][6] * u5[2];
+            let mut p1 = y4[1];
+            p1 -= self.a[4][1][4] * u5[0];
+            p1 -= self.a[4][1][5] * u5[1];
+            p1 -= self.a[4][1][6] * u5[2];
+            p1 -= self.a[4][1][7] * u5[3];
+            let mut p2 = y4[2];
+            p2 -= self.a[4][2][4] * u5[0];
+            p2 -= self.a[4][2][5] * u5[1];
+            p2 -= self.a[4][2][6] * u5[2];
+            p2 -= self.a[4][2][7] * u5[3];
+            let mut p3 = y4[3];
+            p3 -= self.a[4][3][4] * u5[0];
+            p3 -= self.a[4][3][5] * u5[1];
+            p3 -= self.a[4][3][6] * u5[2];
+            p3 -= self.a[4][3][7] * u5[3];
+            u4[3] = p3 * self.inv[4][3];
+            p2 -= self.a[4][2][3] * u4[3];
+            u4[2] = p2 * self.inv[4][2];
+            p1 -= self.a[4][1][3] * u4[3];
+            p1 -= self.a[4][1][2] * u4[2];
+            u4[1] = p1 * self.inv[4][1];
+            p0 -= self.a[4][0][3] * u4[3];
+            p0 -= self.a[4][0][2] * u4[2];
+            p0 -= self.a[4][0][1] * u4[1];
+            u4[0] = p0 * self.inv[4][0];
+        }
         let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
+        if self.piv[3][0] == 2 && self.piv[3][1] == 3 {
+            let mut p2 = y3[2];
+            p2 -= self.a[3][2][4] * u4[0];
+            p2 -= self.a[3][2][5] * u4[1];
+            p2 -= self.a[3][2][6] * u4[2];
+            p2 -= self.a[3][2][7] * u4[3];
+            let mut p3 = y3[3];
+            p3 -= self.a[3][3][4] * u4[0];
+            p3 -= self.a[3][3][5] * u4[1];
+            p3 -= self.a[3][3][6] * u4[2];
+            p3 -= self.a[3][3][7] * u4[3];
+            u3[3] = p3 * self.inv[3][3];
+            p2 -= self.a[3][2][3] * u3[3];
+            u3[2] = p2 * self.inv[3][2];
+            let mut p0 = y3[0] - u4[0];
+            p0 += 0.5 * u4[2];
+            let mut p1 = y3[1] - u4[1];
+            p1 += 0.5 * u4[3];
+            p1 += 0.5 * u3[3];
+            u3[1] = -p1;
+            p0 += 0.5 * u3[2];
+            u3[0] = -p0;
+        } else {
+            let mut p0 = y3[0];
+            p0 -= self.a[3][0][4] * u4[0];
+            p0 -= self.a[3][0][6] * u4[2];
+            let mut p1 = y3[1];
+            p1 -= self.a[3][1][4] * u4[0];
+            p1 -= self.a[3][1][5] * u4[1];
+            p1 -= self.a[3][1][6] * u4[2];
+            p1 -= self.a[3][1][7] * u4[3];
+            let mut p2 = y3[2];
+            p2 -= self.a[3][2][4] * u4[0];
+            p2 -= self.a[3][2][5] * u4[1];
+            p2 -= self.a[3][2][6] * u4[2];
+            p2 -= self.a[3][2][7] * u4[3];
+            let mut p3 = y3[3];
+            p3 -= self.a[3][3][4] * u4[0];
+            p3 -= self.a[3][3][5] * u4[1];
+            p3 -= self.a[3][3][6] * u4[2];
+            p3 -= self.a[3][3][7] * u4[3];
+            u3[3] = p3 * self.inv[3][3];
+            p2 -= self.a[3][2][3] * u3[3];
+            u3[2] = p2 * self.inv[3][2];
+            p1 -= self.a[3][1][3] * u3[3];
+            p1 -= self.a[3][1][2] * u3[2];
+            u3[1] = p1 * self.inv[3][1];
+            p0 -= self.a[3][0][3] * u3[3];
+            p0 -= self.a[3][0][2] * u3[2];
+            p0 -= self.a[3][0][1] * u3[1];
+            u3[0] = p0 * self.inv[3][0];
+        }
         let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
+        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            p2 -= self.a[2][2][6] * u3[2];
+            p2 -= self.a[2][2][7] * u3[3];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            p3 -= self.a[2][3][6] * u3[2];
+            p3 -= self.a[2][3][7] * u3[3];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            let mut p0 = y2[0] - u3[0];
+            p0 += 0.5 * u3[2];
+            let mut p1 = y2[1] - u3[1];
+            p1 += 0.5 * u3[3];
+            p1 += 0.5 * u2[3];
+            u2[1] = -p1;
+            p0 += 0.5 * u2[2];
+            u2[0] = -p0;
+        } else {
+            let mut p0 = y2[0];
+            p0 -= self.a[2][0][4] * u3[0];
+            p0 -= self.a[2][0][6] * u3[2];
+            let mut p1 = y2[1];
+            p1 -= self.a[2][1][4] * u3[0];
+            p1 -= self.a[2][1][5] * u3[1];
+            p1 -= self.a[2][1][6] * u3[2];
+            p1 -= self.a[2][1][7] * u3[3];
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            p2 -= self.a[2][2][6] * u3[2];
+            p2 -= self.a[2][2][7] * u3[3];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            p3 -= self.a[2][3][6] * u3[2];
+            p3 -= self.a[2][3][7] * u3[3];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            p1 -= self.a[2][1][3] * u2[3];
+            p1 -= self.a[2][1][2] * u2[2];
+            u2[1] = p1 * self.inv[2][1];
+            p0 -= self.a[2][0][3] * u2[3];
+            p0 -= self.a[2][0][2] * u2[2];
+            p0 -= self.a[2][0][1] * u2[1];
+            u2[0] = p0 * self.inv[2][0];
+        }
         let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
+        if self.piv[1][0] == 2 && self.piv[1][1] == 3 {
+            let mut p2 = y1[2];
+            p2 -= self.a[1][2][4] * u2[0];
+            p2 -= self.a[1][2][5] * u2[1];
+            p2 -= self.a[1][2][6] * u2[2];
+            p2 -= self.a[1][2][7] * u2[3];
+            let mut p3 = y1[3];
+            p3 -= self.a[1][3][4] * u2[0];
+            p3 -= self.a[1][3][5] * u2[1];
+            p3 -= self.a[1][3][6] * u2[2];
+            p3 -= self.a[1][3][7] * u2[3];
+            u1[3] = p3 * self.inv[1][3];
+            p2 -= self.a[1][2][3] * u1[3];
+            u1[2] = p2 * self.inv[1][2];
+            let mut p0 = y1[0] - u2[0];
+            p0 += 0.5 * u2[2];
+            let mut p1 = y1[1] - u2[1];
+            p1 += 0.5 * u2[3];
+            p1 += 0.5 * u1[3];
+            u1[1] = -p1;
+            p0 += 0.5 * u1[2];
+            u1[0] = -p0;
+        } else {
+            let mut p0 = y1[0];
+            p0 -= self.a[1][0][4] * u2[0];
+            p0 -= self.a[1][0][6] * u2[2];
+            let mut p1 = y1[1];
+            p1 -= self.a[1][1][4] * u2[0];
+            p1 -= self.a[1][1][5] * u2[1];
+            p1 -= self.a[1][1][6] * u2[2];
+            p1 -= self.a[1][1][7] * u2[3];
+            let mut p2 = y1[2];
+            p2 -= self.a[1][2][4] * u2[0];
+            p2 -= self.a[1][2][5] * u2[1];
+            p2 -= self.a[1][2][6] * u2[2];
+            p2 -= self.a[1][2][7] * u2[3];
+            let mut p3 = y1[3];
+            p3 -= self.a[1][3][4] * u2[0];
+            p3 -= self.a[1][3][5] * u2[1];
+            p3 -= self.a[1][3][6] * u2[2];
+            p3 -= self.a[1][3][7] * u2[3];
+            u1[3] = p3 * self.inv[1][3];
+            p2 -= self.a[1][2][3] * u1[3];
+            u1[2] = p2 * self.inv[1][2];
+            p1 -= self.a[1][1][3] * u1[3];
+            p1 -= self.a[1][1][2] * u1[2];
+            u1[1] = p1 * self.inv[1][1];
+            p0 -= self.a[1][0][3] * u1[3];
+            p0 -= self.a[1][0][2] * u1[2];
+            p0 -= self.a[1][0][1] * u1[1];
+            u1[0] = p0 * self.inv[1][0];
+        }
         let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
+        let mut p0 = y0[0] - u1[0];
+        p0 += 0.5 * u1[2];
+        let mut p1 = y0[1] - u1[1];
+        p1 += 0.5 * u1[3];
+        u0[1] = -p1;
+        u0[0] = -p0;
         h[5] = u0[0];
         v[5] = u0[1];
         h[11] = u1[0];

@@ -130,97 +130,133 @@ impl KernelN3M2Weight {
             c * (1.0 / 3.0),
         ];
         self.a[1][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
-        let mut p = 0;
-        let mut best = self.a[1][0][0].abs();
-        let value = self.a[1][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
+        if self.a[1][0][0].abs() < 1.0 && self.a[1][1][0].abs() < 1.0 {
+            self.piv[1][0] = 2;
+            self.a[1].swap(2, 0);
+            self.inv[1][0] = -1.0;
+            let l = -self.a[1][1][0];
+            self.l[1][1][0] = l;
+            self.a[1][1][0] = 0.0;
+            self.a[1][1][2] += 0.5 * l;
+            self.a[1][1][4] -= l;
+            self.a[1][1][6] += 0.5 * l;
+            let l = -self.a[1][2][0];
+            self.l[1][2][0] = l;
+            self.a[1][2][0] = 0.0;
+            self.a[1][2][2] += 0.5 * l;
+            self.a[1][2][4] -= l;
+            self.a[1][2][6] += 0.5 * l;
+        } else {
+            let mut p = 0;
+            let mut best = self.a[1][0][0].abs();
+            let value = self.a[1][1][0].abs();
+            if value > best {
+                best = value;
+                p = 1;
+            }
+            let value = self.a[1][2][0].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 2,
+                });
+            }
+            self.piv[1][0] = p;
+            match p {
+                1 => self.a[1].swap(1, 0),
+                2 => self.a[1].swap(2, 0),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[1][0][0];
+            self.inv[1][0] = inv;
+            let l = self.a[1][1][0] * inv;
+            self.l[1][1][0] = l;
+            self.a[1][1][0] = 0.0;
+            if l != 0.0 {
+                self.a[1][1][1] -= l * self.a[1][0][1];
+                self.a[1][1][2] -= l * self.a[1][0][2];
+                self.a[1][1][3] -= l * self.a[1][0][3];
+                self.a[1][1][4] -= l * self.a[1][0][4];
+                self.a[1][1][6] -= l * self.a[1][0][6];
+            }
+            let l = self.a[1][2][0] * inv;
+            self.l[1][2][0] = l;
+            self.a[1][2][0] = 0.0;
+            if l != 0.0 {
+                self.a[1][2][1] -= l * self.a[1][0][1];
+                self.a[1][2][2] -= l * self.a[1][0][2];
+                self.a[1][2][3] -= l * self.a[1][0][3];
+                self.a[1][2][4] -= l * self.a[1][0][4];
+                self.a[1][2][6] -= l * self.a[1][0][6];
+            }
         }
-        let value = self.a[1][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 2,
-            });
-        }
-        self.piv[1][0] = p;
-        match p {
-            1 => self.a[1].swap(1, 0),
-            2 => self.a[1].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[1][0][0];
-        self.inv[1][0] = inv;
-        let l = self.a[1][1][0] * inv;
-        self.l[1][1][0] = l;
-        self.a[1][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[1][1][1] -= l * self.a[1][0][1];
-            self.a[1][1][2] -= l * self.a[1][0][2];
-            self.a[1][1][3] -= l * self.a[1][0][3];
-            self.a[1][1][4] -= l * self.a[1][0][4];
-            self.a[1][1][6] -= l * self.a[1][0][6];
-        }
-        let l = self.a[1][2][0] * inv;
-        self.l[1][2][0] = l;
-        self.a[1][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[1][2][1] -= l * self.a[1][0][1];
-            self.a[1][2][2] -= l * self.a[1][0][2];
-            self.a[1][2][3] -= l * self.a[1][0][3];
-            self.a[1][2][4] -= l * self.a[1][0][4];
-            self.a[1][2][6] -= l * self.a[1][0][6];
-        }
-        let mut p = 1;
-        let mut best = self.a[1][1][1].abs();
-        let value = self.a[1][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[1][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 2,
-            });
-        }
-        self.piv[1][1] = p;
-        match p {
-            2 => self.a[1].swap(2, 1),
-            3 => self.a[1].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[1][1][1];
-        self.inv[1][1] = inv;
-        let l = self.a[1][2][1] * inv;
-        self.l[1][2][1] = l;
-        self.a[1][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[1][2][2] -= l * self.a[1][1][2];
-            self.a[1][2][3] -= l * self.a[1][1][3];
-            self.a[1][2][4] -= l * self.a[1][1][4];
-            self.a[1][2][5] -= l * self.a[1][1][5];
-            self.a[1][2][6] -= l * self.a[1][1][6];
-            self.a[1][2][7] -= l * self.a[1][1][7];
-        }
-        let l = self.a[1][3][1] * inv;
-        self.l[1][3][1] = l;
-        self.a[1][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[1][3][2] -= l * self.a[1][1][2];
-            self.a[1][3][3] -= l * self.a[1][1][3];
-            self.a[1][3][4] -= l * self.a[1][1][4];
-            self.a[1][3][5] -= l * self.a[1][1][5];
-            self.a[1][3][6] -= l * self.a[1][1][6];
-            self.a[1][3][7] -= l * self.a[1][1][7];
+        if self.a[1][1][1].abs() < 1.0 && self.a[1][2][1].abs() < 1.0 {
+            self.piv[1][1] = 3;
+            self.a[1].swap(3, 1);
+            self.inv[1][1] = -1.0;
+            let l = -self.a[1][2][1];
+            self.l[1][2][1] = l;
+            self.a[1][2][1] = 0.0;
+            self.a[1][2][3] += 0.5 * l;
+            self.a[1][2][5] -= l;
+            self.a[1][2][7] += 0.5 * l;
+            let l = -self.a[1][3][1];
+            self.l[1][3][1] = l;
+            self.a[1][3][1] = 0.0;
+            self.a[1][3][3] += 0.5 * l;
+            self.a[1][3][5] -= l;
+            self.a[1][3][7] += 0.5 * l;
+        } else {
+            let mut p = 1;
+            let mut best = self.a[1][1][1].abs();
+            let value = self.a[1][2][1].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            let value = self.a[1][3][1].abs();
+            if value > best {
+                best = value;
+                p = 3;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 2,
+                });
+            }
+            self.piv[1][1] = p;
+            match p {
+                2 => self.a[1].swap(2, 1),
+                3 => self.a[1].swap(3, 1),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[1][1][1];
+            self.inv[1][1] = inv;
+            let l = self.a[1][2][1] * inv;
+            self.l[1][2][1] = l;
+            self.a[1][2][1] = 0.0;
+            if l != 0.0 {
+                self.a[1][2][2] -= l * self.a[1][1][2];
+                self.a[1][2][3] -= l * self.a[1][1][3];
+                self.a[1][2][4] -= l * self.a[1][1][4];
+                self.a[1][2][5] -= l * self.a[1][1][5];
+                self.a[1][2][6] -= l * self.a[1][1][6];
+                self.a[1][2][7] -= l * self.a[1][1][7];
+            }
+            let l = self.a[1][3][1] * inv;
+            self.l[1][3][1] = l;
+            self.a[1][3][1] = 0.0;
+            if l != 0.0 {
+                self.a[1][3][2] -= l * self.a[1][1][2];
+                self.a[1][3][3] -= l * self.a[1][1][3];
+                self.a[1][3][4] -= l * self.a[1][1][4];
+                self.a[1][3][5] -= l * self.a[1][1][5];
+                self.a[1][3][6] -= l * self.a[1][1][6];
+                self.a[1][3][7] -= l * self.a[1][1][7];
+            }
         }
         let mut p = 2;
         let mut best = self.a[1][2][2].abs();
@@ -360,91 +396,123 @@ impl KernelN3M2Weight {
         self.a[2][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, 0.0];
         self.a[2][4] = [0.0, 0.0, -s * (1.0 / 6.0), c * (1.0 / 6.0), s, -c, 0.0, 0.0];
         self.a[2][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, 0.0, 0.0];
-        let mut p = 0;
-        let mut best = self.a[2][0][0].abs();
-        let value = self.a[2][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
+        if self.a[2][0][0].abs() < 1.0 && self.a[2][1][0].abs() < 1.0 {
+            self.piv[2][0] = 2;
+            self.a[2].swap(2, 0);
+            self.inv[2][0] = -1.0;
+            let l = -self.a[2][1][0];
+            self.l[2][1][0] = l;
+            self.a[2][1][0] = 0.0;
+            self.a[2][1][2] += 0.5 * l;
+            self.a[2][1][4] -= l;
+            let l = -self.a[2][2][0];
+            self.l[2][2][0] = l;
+            self.a[2][2][0] = 0.0;
+            self.a[2][2][2] += 0.5 * l;
+            self.a[2][2][4] -= l;
+        } else {
+            let mut p = 0;
+            let mut best = self.a[2][0][0].abs();
+            let value = self.a[2][1][0].abs();
+            if value > best {
+                best = value;
+                p = 1;
+            }
+            let value = self.a[2][2][0].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 3,
+                });
+            }
+            self.piv[2][0] = p;
+            match p {
+                1 => self.a[2].swap(1, 0),
+                2 => self.a[2].swap(2, 0),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[2][0][0];
+            self.inv[2][0] = inv;
+            let l = self.a[2][1][0] * inv;
+            self.l[2][1][0] = l;
+            self.a[2][1][0] = 0.0;
+            if l != 0.0 {
+                self.a[2][1][1] -= l * self.a[2][0][1];
+                self.a[2][1][2] -= l * self.a[2][0][2];
+                self.a[2][1][3] -= l * self.a[2][0][3];
+                self.a[2][1][4] -= l * self.a[2][0][4];
+            }
+            let l = self.a[2][2][0] * inv;
+            self.l[2][2][0] = l;
+            self.a[2][2][0] = 0.0;
+            if l != 0.0 {
+                self.a[2][2][1] -= l * self.a[2][0][1];
+                self.a[2][2][2] -= l * self.a[2][0][2];
+                self.a[2][2][3] -= l * self.a[2][0][3];
+                self.a[2][2][4] -= l * self.a[2][0][4];
+            }
         }
-        let value = self.a[2][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 3,
-            });
-        }
-        self.piv[2][0] = p;
-        match p {
-            1 => self.a[2].swap(1, 0),
-            2 => self.a[2].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[2][0][0];
-        self.inv[2][0] = inv;
-        let l = self.a[2][1][0] * inv;
-        self.l[2][1][0] = l;
-        self.a[2][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[2][1][1] -= l * self.a[2][0][1];
-            self.a[2][1][2] -= l * self.a[2][0][2];
-            self.a[2][1][3] -= l * self.a[2][0][3];
-            self.a[2][1][4] -= l * self.a[2][0][4];
-        }
-        let l = self.a[2][2][0] * inv;
-        self.l[2][2][0] = l;
-        self.a[2][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[2][2][1] -= l * self.a[2][0][1];
-            self.a[2][2][2] -= l * self.a[2][0][2];
-            self.a[2][2][3] -= l * self.a[2][0][3];
-            self.a[2][2][4] -= l * self.a[2][0][4];
-        }
-        let mut p = 1;
-        let mut best = self.a[2][1][1].abs();
-        let value = self.a[2][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[2][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 3,
-            });
-        }
-        self.piv[2][1] = p;
-        match p {
-            2 => self.a[2].swap(2, 1),
-            3 => self.a[2].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[2][1][1];
-        self.inv[2][1] = inv;
-        let l = self.a[2][2][1] * inv;
-        self.l[2][2][1] = l;
-        self.a[2][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[2][2][2] -= l * self.a[2][1][2];
-            self.a[2][2][3] -= l * self.a[2][1][3];
-            self.a[2][2][4] -= l * self.a[2][1][4];
-            self.a[2][2][5] -= l * self.a[2][1][5];
-        }
-        let l = self.a[2][3][1] * inv;
-        self.l[2][3][1] = l;
-        self.a[2][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[2][3][2] -= l * self.a[2][1][2];
-            self.a[2][3][3] -= l * self.a[2][1][3];
-            self.a[2][3][4] -= l * self.a[2][1][4];
-            self.a[2][3][5] -= l * self.a[2][1][5];
+        if self.a[2][1][1].abs() < 1.0 && self.a[2][2][1].abs() < 1.0 {
+            self.piv[2][1] = 3;
+            self.a[2].swap(3, 1);
+            self.inv[2][1] = -1.0;
+            let l = -self.a[2][2][1];
+            self.l[2][2][1] = l;
+            self.a[2][2][1] = 0.0;
+            self.a[2][2][3] += 0.5 * l;
+            self.a[2][2][5] -= l;
+            let l = -self.a[2][3][1];
+            self.l[2][3][1] = l;
+            self.a[2][3][1] = 0.0;
+            self.a[2][3][3] += 0.5 * l;
+            self.a[2][3][5] -= l;
+        } else {
+            let mut p = 1;
+            let mut best = self.a[2][1][1].abs();
+            let value = self.a[2][2][1].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            let value = self.a[2][3][1].abs();
+            if value > best {
+                best = value;
+                p = 3;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 3,
+                });
+            }
+            self.piv[2][1] = p;
+            match p {
+                2 => self.a[2].swap(2, 1),
+                3 => self.a[2].swap(3, 1),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[2][1][1];
+            self.inv[2][1] = inv;
+            let l = self.a[2][2][1] * inv;
+            self.l[2][2][1] = l;
+            self.a[2][2][1] = 0.0;
+            if l != 0.0 {
+                self.a[2][2][2] -= l * self.a[2][1][2];
+                self.a[2][2][3] -= l * self.a[2][1][3];
+                self.a[2][2][4] -= l * self.a[2][1][4];
+                self.a[2][2][5] -= l * self.a[2][1][5];
+            }
+            let l = self.a[2][3][1] * inv;
+            self.l[2][3][1] = l;
+            self.a[2][3][1] = 0.0;
+            if l != 0.0 {
+                self.a[2][3][2] -= l * self.a[2][1][2];
+                self.a[2][3][3] -= l * self.a[2][1][3];
+                self.a[2][3][4] -= l * self.a[2][1][4];
+                self.a[2][3][5] -= l * self.a[2][1][5];
+            }
         }
         let mut p = 2;
         let mut best = self.a[2][2][2].abs();
@@ -775,65 +843,105 @@ impl KernelN3M2Weight {
         p0 -= self.a[3][0][1] * u3[1];
         u3[0] = p0 * self.inv[3][0];
         let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
+        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            let mut p0 = y2[0] - u3[0];
+            let mut p1 = y2[1] - u3[1];
+            p1 += 0.5 * u2[3];
+            u2[1] = -p1;
+            p0 += 0.5 * u2[2];
+            u2[0] = -p0;
+        } else {
+            let mut p0 = y2[0];
+            p0 -= self.a[2][0][4] * u3[0];
+            let mut p1 = y2[1];
+            p1 -= self.a[2][1][4] * u3[0];
+            p1 -= self.a[2][1][5] * u3[1];
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            p1 -= self.a[2][1][3] * u2[3];
+            p1 -= self.a[2][1][2] * u2[2];
+            u2[1] = p1 * self.inv[2][1];
+            p0 -= self.a[2][0][3] * u2[3];
+            p0 -= self.a[2][0][2] * u2[2];
+            p0 -= self.a[2][0][1] * u2[1];
+            u2[0] = p0 * self.inv[2][0];
+        }
         let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
+        if self.piv[1][0] == 2 && self.piv[1][1] == 3 {
+            let mut p2 = y1[2];
+            p2 -= self.a[1][2][4] * u2[0];
+            p2 -= self.a[1][2][5] * u2[1];
+            p2 -= self.a[1][2][6] * u2[2];
+            p2 -= self.a[1][2][7] * u2[3];
+            let mut p3 = y1[3];
+            p3 -= self.a[1][3][4] * u2[0];
+            p3 -= self.a[1][3][5] * u2[1];
+            p3 -= self.a[1][3][6] * u2[2];
+            p3 -= self.a[1][3][7] * u2[3];
+            u1[3] = p3 * self.inv[1][3];
+            p2 -= self.a[1][2][3] * u1[3];
+            u1[2] = p2 * self.inv[1][2];
+            let mut p0 = y1[0] - u2[0];
+            p0 += 0.5 * u2[2];
+            let mut p1 = y1[1] - u2[1];
+            p1 += 0.5 * u2[3];
+            p1 += 0.5 * u1[3];
+            u1[1] = -p1;
+            p0 += 0.5 * u1[2];
+            u1[0] = -p0;
+        } else {
+            let mut p0 = y1[0];
+            p0 -= self.a[1][0][4] * u2[0];
+            p0 -= self.a[1][0][6] * u2[2];
+            let mut p1 = y1[1];
+            p1 -= self.a[1][1][4] * u2[0];
+            p1 -= self.a[1][1][5] * u2[1];
+            p1 -= self.a[1][1][6] * u2[2];
+            p1 -= self.a[1][1][7] * u2[3];
+            let mut p2 = y1[2];
+            p2 -= self.a[1][2][4] * u2[0];
+            p2 -= self.a[1][2][5] * u2[1];
+            p2 -= self.a[1][2][6] * u2[2];
+            p2 -= self.a[1][2][7] * u2[3];
+            let mut p3 = y1[3];
+            p3 -= self.a[1][3][4] * u2[0];
+            p3 -= self.a[1][3][5] * u2[1];
+            p3 -= self.a[1][3][6] * u2[2];
+            p3 -= self.a[1][3][7] * u2[3];
+            u1[3] = p3 * self.inv[1][3];
+            p2 -= self.a[1][2][3] * u1[3];
+            u1[2] = p2 * self.inv[1][2];
+            p1 -= self.a[1][1][3] * u1[3];
+            p1 -= self.a[1][1][2] * u1[2];
+            u1[1] = p1 * self.inv[1][1];
+            p0 -= self.a[1][0][3] * u1[3];
+            p0 -= self.a[1][0][2] * u1[2];
+            p0 -= self.a[1][0][1] * u1[1];
+            u1[0] = p0 * self.inv[1][0];
+        }
         let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
+        let mut p0 = y0[0] - u1[0];
+        p0 += 0.5 * u1[2];
+        let mut p1 = y0[1] - u1[1];
+        p1 += 0.5 * u1[3];
+        u0[1] = -p1;
+        u0[0] = -p0;
         h[0] = u0[0];
         v[0] = u0[1];
         h[3] = u1[0];
@@ -1056,65 +1164,105 @@ impl KernelN3M2Weight {
         p0 -= self.a[3][0][1] * u3[1];
         u3[0] = p0 * self.inv[3][0];
         let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
+        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            let mut p0 = y2[0] - u3[0];
+            let mut p1 = y2[1] - u3[1];
+            p1 += 0.5 * u2[3];
+            u2[1] = -p1;
+            p0 += 0.5 * u2[2];
+            u2[0] = -p0;
+        } else {
+            let mut p0 = y2[0];
+            p0 -= self.a[2][0][4] * u3[0];
+            let mut p1 = y2[1];
+            p1 -= self.a[2][1][4] * u3[0];
+            p1 -= self.a[2][1][5] * u3[1];
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            p1 -= self.a[2][1][3] * u2[3];
+            p1 -= self.a[2][1][2] * u2[2];
+            u2[1] = p1 * self.inv[2][1];
+            p0 -= self.a[2][0][3] * u2[3];
+            p0 -= self.a[2][0][2] * u2[2];
+            p0 -= self.a[2][0][1] * u2[1];
+            u2[0] = p0 * self.inv[2][0];
+        }
         let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
+        if self.piv[1][0] == 2 && self.piv[1][1] == 3 {
+            let mut p2 = y1[2];
+            p2 -= self.a[1][2][4] * u2[0];
+            p2 -= self.a[1][2][5] * u2[1];
+            p2 -= self.a[1][2][6] * u2[2];
+            p2 -= self.a[1][2][7] * u2[3];
+            let mut p3 = y1[3];
+            p3 -= self.a[1][3][4] * u2[0];
+            p3 -= self.a[1][3][5] * u2[1];
+            p3 -= self.a[1][3][6] * u2[2];
+            p3 -= self.a[1][3][7] * u2[3];
+            u1[3] = p3 * self.inv[1][3];
+            p2 -= self.a[1][2][3] * u1[3];
+            u1[2] = p2 * self.inv[1][2];
+            let mut p0 = y1[0] - u2[0];
+            p0 += 0.5 * u2[2];
+            let mut p1 = y1[1] - u2[1];
+            p1 += 0.5 * u2[3];
+            p1 += 0.5 * u1[3];
+            u1[1] = -p1;
+            p0 += 0.5 * u1[2];
+            u1[0] = -p0;
+        } else {
+            let mut p0 = y1[0];
+            p0 -= self.a[1][0][4] * u2[0];
+            p0 -= self.a[1][0][6] * u2[2];
+            let mut p1 = y1[1];
+            p1 -= self.a[1][1][4] * u2[0];
+            p1 -= self.a[1][1][5] * u2[1];
+            p1 -= self.a[1][1][6] * u2[2];
+            p1 -= self.a[1][1][7] * u2[3];
+            let mut p2 = y1[2];
+            p2 -= self.a[1][2][4] * u2[0];
+            p2 -= self.a[1][2][5] * u2[1];
+            p2 -= self.a[1][2][6] * u2[2];
+            p2 -= self.a[1][2][7] * u2[3];
+            let mut p3 = y1[3];
+            p3 -= self.a[1][3][4] * u2[0];
+            p3 -= self.a[1][3][5] * u2[1];
+            p3 -= self.a[1][3][6] * u2[2];
+            p3 -= self.a[1][3][7] * u2[3];
+            u1[3] = p3 * self.inv[1][3];
+            p2 -= self.a[1][2][3] * u1[3];
+            u1[2] = p2 * self.inv[1][2];
+            p1 -= self.a[1][1][3] * u1[3];
+            p1 -= self.a[1][1][2] * u1[2];
+            u1[1] = p1 * self.inv[1][1];
+            p0 -= self.a[1][0][3] * u1[3];
+            p0 -= self.a[1][0][2] * u1[2];
+            p0 -= self.a[1][0][1] * u1[1];
+            u1[0] = p0 * self.inv[1][0];
+        }
         let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
+        let mut p0 = y0[0] - u1[0];
+        p0 += 0.5 * u1[2];
+        let mut p1 = y0[1] - u1[1];
+        p1 += 0.5 * u1[3];
+        u0[1] = -p1;
+        u0[0] = -p0;
         h[1] = u0[0];
         v[1] = u0[1];
         h[4] = u1[0];
@@ -1343,65 +1491,105 @@ impl KernelN3M2Weight {
         p0 -= self.a[3][0][1] * u3[1];
         u3[0] = p0 * self.inv[3][0];
         let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
+        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            let mut p0 = y2[0] - u3[0];
+            let mut p1 = y2[1] - u3[1];
+            p1 += 0.5 * u2[3];
+            u2[1] = -p1;
+            p0 += 0.5 * u2[2];
+            u2[0] = -p0;
+        } else {
+            let mut p0 = y2[0];
+            p0 -= self.a[2][0][4] * u3[0];
+            let mut p1 = y2[1];
+            p1 -= self.a[2][1][4] * u3[0];
+            p1 -= self.a[2][1][5] * u3[1];
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            p1 -= self.a[2][1][3] * u2[3];
+            p1 -= self.a[2][1][2] * u2[2];
+            u2[1] = p1 * self.inv[2][1];
+            p0 -= self.a[2][0][3] * u2[3];
+            p0 -= self.a[2][0][2] * u2[2];
+            p0 -= self.a[2][0][1] * u2[1];
+            u2[0] = p0 * self.inv[2][0];
+        }
         let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
+        if self.piv[1][0] == 2 && self.piv[1][1] == 3 {
+            let mut p2 = y1[2];
+            p2 -= self.a[1][2][4] * u2[0];
+            p2 -= self.a[1][2][5] * u2[1];
+            p2 -= self.a[1][2][6] * u2[2];
+            p2 -= self.a[1][2][7] * u2[3];
+            let mut p3 = y1[3];
+            p3 -= self.a[1][3][4] * u2[0];
+            p3 -= self.a[1][3][5] * u2[1];
+            p3 -= self.a[1][3][6] * u2[2];
+            p3 -= self.a[1][3][7] * u2[3];
+            u1[3] = p3 * self.inv[1][3];
+            p2 -= self.a[1][2][3] * u1[3];
+            u1[2] = p2 * self.inv[1][2];
+            let mut p0 = y1[0] - u2[0];
+            p0 += 0.5 * u2[2];
+            let mut p1 = y1[1] - u2[1];
+            p1 += 0.5 * u2[3];
+            p1 += 0.5 * u1[3];
+            u1[1] = -p1;
+            p0 += 0.5 * u1[2];
+            u1[0] = -p0;
+        } else {
+            let mut p0 = y1[0];
+            p0 -= self.a[1][0][4] * u2[0];
+            p0 -= self.a[1][0][6] * u2[2];
+            let mut p1 = y1[1];
+            p1 -= self.a[1][1][4] * u2[0];
+            p1 -= self.a[1][1][5] * u2[1];
+            p1 -= self.a[1][1][6] * u2[2];
+            p1 -= self.a[1][1][7] * u2[3];
+            let mut p2 = y1[2];
+            p2 -= self.a[1][2][4] * u2[0];
+            p2 -= self.a[1][2][5] * u2[1];
+            p2 -= self.a[1][2][6] * u2[2];
+            p2 -= self.a[1][2][7] * u2[3];
+            let mut p3 = y1[3];
+            p3 -= self.a[1][3][4] * u2[0];
+            p3 -= self.a[1][3][5] * u2[1];
+            p3 -= self.a[1][3][6] * u2[2];
+            p3 -= self.a[1][3][7] * u2[3];
+            u1[3] = p3 * self.inv[1][3];
+            p2 -= self.a[1][2][3] * u1[3];
+            u1[2] = p2 * self.inv[1][2];
+            p1 -= self.a[1][1][3] * u1[3];
+            p1 -= self.a[1][1][2] * u1[2];
+            u1[1] = p1 * self.inv[1][1];
+            p0 -= self.a[1][0][3] * u1[3];
+            p0 -= self.a[1][0][2] * u1[2];
+            p0 -= self.a[1][0][1] * u1[1];
+            u1[0] = p0 * self.inv[1][0];
+        }
         let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
+        let mut p0 = y0[0] - u1[0];
+        p0 += 0.5 * u1[2];
+        let mut p1 = y0[1] - u1[1];
+        p1 += 0.5 * u1[3];
+        u0[1] = -p1;
+        u0[0] = -p0;
         h[2] = u0[0];
         v[2] = u0[1];
         h[5] = u1[0];

@@ -4,9 +4,11 @@
 //! when a checked-in file differs from what the generator makes now.
 //! `cargo xtask accuracy SCENE --out DIR` writes a work-precision report (see
 //! [`accuracy`]); `cargo xtask scaling` the cost per subinterval against N (see
-//! [`scaling`]).
+//! [`scaling`]); `cargo xtask engines SCENE` times the generic and generated kernels side by
+//! side on one run (see [`engines`]).
 
 mod accuracy;
+mod engines;
 mod scaling;
 
 use std::path::{Path, PathBuf};
@@ -59,6 +61,17 @@ enum Command {
     },
     /// Cost per subinterval for N = 10 ... 1000 links (example 1's geometry).
     Scaling,
+    /// Generic and generated kernel on the same run, advanced in alternation.
+    Engines {
+        /// Scene file (TOML); a generated kernel must match its N, M and effects.
+        scene: PathBuf,
+        /// Simulated time (s), instead of the scene's output.duration.
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Simulated seconds per turn of each engine.
+        #[arg(long, default_value_t = 1.0)]
+        chunk: f64,
+    },
 }
 
 /// The workspace root (xtask lives one level below it).
@@ -332,6 +345,15 @@ fn main() -> ExitCode {
             max_run_seconds,
         }),
         Command::Scaling => scaling::report(),
+        Command::Engines {
+            scene,
+            duration,
+            chunk,
+        } => engines::report(&engines::Options {
+            scene,
+            duration,
+            chunk,
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,123 @@
+//! `cargo xtask engines SCENE`: the generic and the generated kernel on the same run, side
+//! by side in one process.
+//!
+//! Both steppers start from the scene's initial state and are advanced in alternation,
+//! `--chunk` seconds of simulated time at a time (which one goes first alternates too), so
+//! that a drift of the machine's speed over minutes affects both alike. Each is timed
+//! around `Stepper::advance` only (the series, the kernel, step control, residual check
+//! and drift projection: what differs between the engines plus the shared stepper); the
+//! CLI's outputs and per-step checks are left out. After every chunk the two steppers'
+//! series must be bitwise equal (the engines take the same steps), or the command fails.
+
+use std::time::Instant;
+
+use chain_core::initial::initial_state;
+use chain_core::kernel::{GenericKernel, Kernel};
+use chain_core::scene::parse_scene;
+use chain_core::stepper::Stepper;
+
+pub struct Options {
+    pub scene: std::path::PathBuf,
+    pub duration: Option<f64>,
+    pub chunk: f64,
+}
+
+/// Time spent advancing `stepper` until its next subinterval starts at or after `until`.
+fn advance_to<K: Kernel>(stepper: &mut Stepper<K>, until: f64) -> Result<(f64, u64), String> {
+    let started = Instant::now();
+    let mut steps = 0;
+    while stepper.next_start() < until {
+        stepper.advance().map_err(|e| e.to_string())?;
+        steps += 1;
+    }
+    Ok((started.elapsed().as_secs_f64(), steps))
+}
+
+struct Lockstep<'a> {
+    opts: &'a Options,
+    text: String,
+}
+
+impl generated::WithKernel for Lockstep<'_> {
+    type Output = Result<(), String>;
+    fn call<K: Kernel>(self, kernel: K) -> Self::Output {
+        let scene = parse_scene(&self.text).map_err(|e| e.to_string())?;
+        let init = initial_state(&scene.model, &scene.initial).map_err(|e| e.to_string())?;
+        let name = kernel.engine().to_string();
+        let (n, m) = (kernel.links(), kernel.terms());
+        let mut generated =
+            Stepper::with_settings(&scene.model, kernel, &init.state, &scene.solver);
+        let mut generic = Stepper::with_settings(
+            &scene.model,
+            GenericKernel::new(n, m),
+            &init.state,
+            &scene.solver,
+        );
+        let duration = self.opts.duration.unwrap_or(scene.output.duration);
+        let (mut t_generic, mut t_generated, mut steps) = (0.0, 0.0, 0u64);
+        let mut until = 0.0;
+        let mut chunk = 0u64;
+        while until < duration {
+            until = (until + self.opts.chunk).min(duration);
+            let (a, b) = if chunk % 2 == 0 {
+                let a = advance_to(&mut generic, until)?;
+                (a, advance_to(&mut generated, until)?)
+            } else {
+                let b = advance_to(&mut generated, until)?;
+                (advance_to(&mut generic, until)?, b)
+            };
+            t_generic += a.0;
+            t_generated += b.0;
+            steps += a.1;
+            let (s, g) = (generic.series(), generated.series());
+            if a.1 != b.1 || s.x != g.x || s.y != g.y || s.h != g.h || s.v != g.v {
+                return Err(format!(
+                    "the engines' series differ by t = {until} s: not the same steps"
+                ));
+            }
+            chunk += 1;
+        }
+        println!(
+            "{} s of simulation, {steps} subintervals each (N = {n}, M = {m})",
+            generic.next_start()
+        );
+        println!(
+            "generic:   {t_generic:.3} s ({:.3} us per subinterval)",
+            1e6 * t_generic / steps as f64
+        );
+        println!(
+            "generated: {t_generated:.3} s ({:.3} us per subinterval), {name}",
+            1e6 * t_generated / steps as f64
+        );
+        println!("generic / generated: {:.2}", t_generic / t_generated);
+        Ok(())
+    }
+}
+
+pub fn report(opts: &Options) -> Result<(), String> {
+    if cfg!(debug_assertions) {
+        return Err(
+            "timings need an optimised build: cargo run --release -p xtask -- engines SCENE".into(),
+        );
+    }
+    if !(opts.chunk > 0.0) {
+        return Err(format!("--chunk must be positive, got {}", opts.chunk));
+    }
+    let text = std::fs::read_to_string(&opts.scene)
+        .map_err(|e| format!("{}: {e}", opts.scene.display()))?;
+    let scene = parse_scene(&text).map_err(|e| format!("{}: {e}", opts.scene.display()))?;
+    let effects = scene.model.effects();
+    let kernel = generated::kernel_for(
+        scene.model.chain.links,
+        scene.solver.terms,
+        effects.self_weight,
+        effects.distributed_loads,
+    )
+    .ok_or_else(|| {
+        format!(
+            "no generated kernel for N = {}, M = {} and this scene's effects (see generated/kernels.txt)",
+            scene.model.chain.links, scene.solver.terms
+        )
+    })?;
+    kernel.with(Lockstep { opts, text })
+}
