@@ -71,7 +71,9 @@ fn example1_writes_every_output() {
     let s = summary(&out);
     assert_eq!(s["status"], "completed");
     assert_eq!(s["completed"], true);
-    assert_eq!(s["subintervals"], 800);
+    // Tolerance-driven steps (the seed's fixed T is scenes/example1_seed.toml, below).
+    assert_eq!(s["solver"]["stepping"], "tolerance");
+    assert_eq!(s["subintervals"], s["steps"]["accepted"]);
     assert_eq!(s["output_rows"], 101);
     assert_eq!(s["model"]["links"], 10);
     assert_eq!(s["solver"]["terms"], 5);
@@ -90,6 +92,49 @@ fn example1_writes_every_output() {
             text.starts_with("<svg") && text.contains("polyline"),
             "{plot}"
         );
+    }
+}
+
+/// The seed's own settings (fixed T = 0.0125 s, M = 5: 800 subintervals) and the shipped
+/// tolerance-driven example 1 draw the same curves: their end forces agree to 1e-8 of the
+/// largest force (the seed's settings are within 1e-10 of the reference integrator in the
+/// tests' cross-check, the tolerance run within a few 1e-10).
+#[test]
+fn seed_settings_agree_with_the_shipped_example() {
+    let dir = scratch("seed_settings");
+    let mut forces = Vec::new();
+    for name in ["example1_seed", "example1"] {
+        let out = dir.join(name);
+        let status = chain()
+            .arg("run")
+            .arg(repo().join(format!("scenes/{name}.toml")))
+            .arg("--out")
+            .arg(&out)
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let s = summary(&out);
+        if name == "example1_seed" {
+            assert_eq!(s["solver"]["stepping"], "fixed");
+            assert_eq!(s["subintervals"], 800);
+        }
+        forces.push(read_csv(&out.join("forces.csv")).1);
+    }
+    let scale = forces[1]
+        .iter()
+        .flat_map(|r| [r[1], r[2], r[21], r[22]])
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    for (a, b) in forces[0].iter().zip(&forces[1]) {
+        assert_eq!(a[0], b[0]);
+        for c in [1, 2, 21, 22] {
+            assert!(
+                (a[c] - b[c]).abs() < 1e-8 * scale,
+                "t = {}: column {c}: {} vs {}",
+                a[0],
+                a[c],
+                b[c]
+            );
+        }
     }
 }
 
@@ -158,7 +203,8 @@ fn write_scene(dir: &Path, text: &str) -> PathBuf {
     p
 }
 
-const EXAMPLE1: &str = include_str!("../../scenes/example1.toml");
+/// The seed's settings (fixed T): the variants below replace its `step = 0.0125`.
+const EXAMPLE1: &str = include_str!("../../scenes/example1_seed.toml");
 
 #[test]
 fn bad_scene_is_one_line_and_exit_2() {
@@ -247,6 +293,45 @@ fn ends_beyond_reach_stop_the_run_and_keep_rows() {
     let (_, rows) = read_csv(&dir.join("out/nodes.csv"));
     assert_eq!(rows.len(), 6, "rows at t = 0..0.5 are kept");
     assert!(dir.join("out/end_forces.svg").exists());
+}
+
+/// The same motion with tolerance-driven steps (the shipped example 1's solver): as the
+/// chain is pulled taut the steps the tolerance allows shrink without bound (tension and
+/// accelerations grow without bound there); the run stops, within a bounded number of
+/// subintervals, with an error that names the time (t* to 1e-6 s) and the taut chain,
+/// and keeps the rows before it.
+#[test]
+fn ends_pulled_taut_stop_a_tolerance_driven_run() {
+    let dir = scratch("pulled_taut");
+    let text = std::fs::read_to_string(repo().join("scenes/example1.toml"))
+        .unwrap()
+        .replace("\"30 + 5*cos(0.5*t)\"", "\"35 + 10*t\"")
+        .replace("\"20 + 3*cos(1.25*t)\"", "23");
+    assert!(text.contains("tolerance = 1e-10"));
+    let scene = write_scene(&dir, &text);
+    let out = chain()
+        .arg("run")
+        .arg(&scene)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("pulled taut"), "{err}");
+    let t_star = ((47.0f64 * 47.0 - 23.0 * 23.0).sqrt() - 35.0) / 10.0;
+    let s = summary(&dir.join("out"));
+    assert_eq!(s["status"], "failed");
+    let failed_at = s["failed_at_s"].as_f64().unwrap();
+    assert!(
+        (failed_at - t_star).abs() < 1e-6,
+        "failed at {failed_at}, expected {t_star}"
+    );
+    assert!(err.contains(&format!("t = {failed_at} s")), "{err}");
+    // Measured 7275 before the step fell below 1e-13 s: a bound, not a hang.
+    assert!(s["steps"]["accepted"].as_u64().unwrap() < 100_000);
+    let (_, rows) = read_csv(&dir.join("out/nodes.csv"));
+    assert_eq!(rows.len(), 6, "rows at t = 0..0.5 are kept");
 }
 
 /// A straight, folded explicit shape (all links collinear) makes the matrix singular at

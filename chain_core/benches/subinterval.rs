@@ -11,7 +11,7 @@ use chain_core::scene::parse_scene;
 use chain_core::stepper::Stepper;
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 
-const EXAMPLE1: &str = include_str!("../../scenes/example1.toml");
+const EXAMPLE1: &str = include_str!("../../scenes/example1_seed.toml");
 
 fn example1_with(terms: usize, step: f64) -> String {
     EXAMPLE1

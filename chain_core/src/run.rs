@@ -9,7 +9,7 @@ use serde::Serialize;
 
 use crate::kernel::{Kernel, horner};
 use crate::model::Model;
-use crate::stepper::{StepStats, Stepper, Stepping};
+use crate::stepper::{StepError, StepStats, Stepper, Stepping};
 
 /// One output row: time, node positions and pin forces.
 #[derive(Clone, Copy, Debug)]
@@ -188,6 +188,15 @@ fn chord<K: Kernel>(stepper: &Stepper<K>, tau: f64) -> f64 {
     (ev(s.node_x(n)) - ev(s.node_x(0))).hypot(ev(s.node_y(n)) - ev(s.node_y(0)))
 }
 
+/// The distance between the prescribed ends at time t when it is within 1e-6 of the chain
+/// length L or beyond (the chain is then pulled taut), else `None`.
+fn taut_at(model: &Model, t: f64) -> Option<f64> {
+    let left = crate::initial::end_kinematics(&model.left, t).ok()?[0];
+    let right = crate::initial::end_kinematics(&model.right, t).ok()?[0];
+    let chord = (right[0] - left[0]).hypot(right[1] - left[1]);
+    (chord >= (1.0 - 1e-6) * model.chain.length).then_some(chord)
+}
+
 /// Whether the ends may be farther apart than `length` somewhere in the current
 /// subinterval: |d(tau)| <= sum_j |d_j| componentwise for tau in [0, 1] (d the ends'
 /// difference), a bound of O(M) cost that clears almost every subinterval.
@@ -264,8 +273,16 @@ pub fn run<K: Kernel>(
     'steps: while next_row < rows {
         let result = stepper.advance();
         if let Err(e) = result {
-            failed_at = Some(stepper.next_start());
-            error = Some(e.to_string());
+            let t = stepper.next_start();
+            failed_at = Some(t);
+            error = Some(match (&e, taut_at(model, t)) {
+                // Steps that vanish as the ends reach the chain's length: say so.
+                (StepError::StepVanishes { .. }, Some(chord)) => format!(
+                    "at t = {t} s: the prescribed ends are {chord} m apart, the chain length {} m: the chain is pulled taut (the steps the tolerance allows vanish there)",
+                    model.chain.length
+                ),
+                _ => e.to_string(),
+            });
             break;
         }
         subintervals += 1;

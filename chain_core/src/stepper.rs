@@ -55,6 +55,10 @@ pub enum StepError {
         tolerance: f64,
         residual: f64,
     },
+    #[error(
+        "at t = {t} s: the step that meets solver.tolerance = {tolerance:e} has shrunk to {step:e} s, which t can no longer resolve: the solution is singular here (a chain pulled taut, an end accelerating without bound) or the tolerance is below what round-off allows"
+    )]
+    StepVanishes { t: f64, step: f64, tolerance: f64 },
 }
 
 /// Whether every value is finite: a sum is finite only if every term is (an infinity or
@@ -481,8 +485,16 @@ impl<K: Kernel> Stepper<K> {
             step = MAX_GROWTH * trial;
         }
         step = step.min(max_step);
-        // Below this T, t0 + T hardly differs from t0 in floating point.
+        // Below this T, t0 + T hardly differs from t0 in floating point: steps that shrink
+        // towards a singularity (Zeno-like, each a fraction of the time left) stop here.
         let min_step = 1e-13 * t0.abs().max(1.0);
+        if step < min_step {
+            return Err(StepError::StepVanishes {
+                t: t0,
+                step,
+                tolerance,
+            });
+        }
         let checked = shorten_until_accepted_in(
             shape,
             &mut self.series,
@@ -941,11 +953,20 @@ pub fn residual_in<S: Shape>(shape: S, series: &Series, c: &LinkConstants) -> Re
     } else {
         0.0
     };
+    // The series are finite here (checked after the solve): plain comparisons serve as
+    // max, without the NaN handling of f64::max on every dependent step.
+    let bigger = |acc: &mut f64, v: f64| {
+        let v = v.abs();
+        if v > *acc {
+            *acc = v;
+        }
+    };
     let mut scale = t * t * c.gravity;
     let mut moment_max = 0.0f64;
     let mut r = Residual::default();
     let mut left = node(0);
-    scale = scale.max(left.2[0].abs()).max(left.2[1].abs());
+    bigger(&mut scale, left.2[0]);
+    bigger(&mut scale, left.2[1]);
     for k in 0..n {
         let right = node(k + 1);
         let d = sub(right.0, left.0);
@@ -953,23 +974,21 @@ pub fn residual_in<S: Shape>(shape: S, series: &Series, c: &LinkConstants) -> Re
         let d0 = sub(right.3, left.3);
         let d1 = sub(right.4, left.4);
         let inherited = dot(d0, d0) + 2.0 * dot(d0, d1);
-        r.length = r
-            .length
-            .max(((dot(d, d) - inherited) * (0.5 * inv_a2)).abs());
-        r.rate = r.rate.max(((dot(d, dv) - dot(d0, d1)) * inv_a2).abs());
+        bigger(&mut r.length, (dot(d, d) - inherited) * (0.5 * inv_a2));
+        bigger(&mut r.rate, (dot(d, dv) - dot(d0, d1)) * inv_a2);
         let sum = |c: &[f64]| c.iter().sum::<f64>();
         let h1 = sum(&series.h[(k + 1) * fl..(k + 2) * fl]);
         let v1 = sum(&series.v[(k + 1) * fl..(k + 2) * fl]);
         if k == 0 {
             let h0 = sum(&series.h[..fl]);
             let v0 = sum(&series.v[..fl]);
-            scale = scale.max(h0.abs()).max(v0.abs());
+            bigger(&mut scale, h0);
+            bigger(&mut scale, v0);
         }
-        scale = scale
-            .max(h1.abs())
-            .max(v1.abs())
-            .max(right.2[0].abs())
-            .max(right.2[1].abs());
+        bigger(&mut scale, h1);
+        bigger(&mut scale, v1);
+        bigger(&mut scale, right.2[0]);
+        bigger(&mut scale, right.2[1]);
         let fx = h1 - (2.0 * right.2[0] + left.2[0]) * SIXTH;
         let fy = v1 - (2.0 * right.2[1] + left.2[1]) * SIXTH;
         let mut moment = (d[1] * fx - d[0] * fy) * inv_a + weight_moment * d[0];
@@ -978,7 +997,7 @@ pub fn residual_in<S: Shape>(shape: S, series: &Series, c: &LinkConstants) -> Re
             let p = horner(&series.p[k * fl..(k + 1) * fl], 1.0);
             moment += load_moment * (q * d[1] + p * d[0]);
         }
-        moment_max = moment_max.max(moment.abs());
+        bigger(&mut moment_max, moment);
         left = right;
     }
     if scale > 0.0 {
