@@ -409,6 +409,16 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
             "max_velocity_correction_m_s": report.projection.map(|p| p[1]),
         }),
     );
+    let c = report.conditioning;
+    s.insert(
+        "conditioning".into(),
+        json!({
+            "max_pivot_ratio": c.max_pivot_ratio,
+            "t_of_max_s": if c.t_of_max.is_finite() { Some(c.t_of_max) } else { None },
+            "threshold": c.threshold,
+            "first_above_threshold_s": c.first_above,
+        }),
+    );
     write_summary(&summary_path, &summary)?;
     Ok(Outcome {
         completed,

@@ -257,6 +257,19 @@ impl Gen {
             }
         );
         let factor_fns: Vec<TokenStream> = (0..=n).map(|k| self.factor_node(k)).collect();
+        // `chain_core::block::BlockLu::pivot_ratio`: every pivot's reciprocal.
+        let pivot_terms: Vec<TokenStream> = (0..=n)
+            .flat_map(|k| {
+                (0..self.s.width(k)).map(move |c| {
+                    let (kl, cl) = (lit(k), lit(c));
+                    quote! {
+                        let r = self.inv[#kl][#cl].abs();
+                        lo = lo.min(r);
+                        hi = hi.max(r);
+                    }
+                })
+            })
+            .collect();
         let factor_calls: Vec<TokenStream> = (0..=n)
             .map(|k| {
                 let f = format_ident!("factor_node_{}", k);
@@ -387,6 +400,11 @@ impl Gen {
                 }
                 fn engine(&self) -> &str {
                     #name
+                }
+                fn pivot_ratio(&self) -> f64 {
+                    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+                    #(#pivot_terms)*
+                    hi / lo
                 }
                 fn solve(
                     &mut self,

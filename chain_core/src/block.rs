@@ -280,14 +280,15 @@ impl BlockLu {
     }
 
     /// Largest pivot magnitude over the smallest, from the last factorisation: a cheap
-    /// indicator of how close the system came to singular (not a condition number).
+    /// indicator of how close the system came to singular (not a condition number). From
+    /// the pivots' reciprocals, which the factorisation keeps: max |1/p| / min |1/p|.
     pub fn pivot_ratio(&self) -> f64 {
         let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
         for s in &self.steps {
             for c in 0..s.width {
-                let d = 1.0 / s.inv[c].abs();
-                lo = lo.min(d);
-                hi = hi.max(d);
+                let r = s.inv[c].abs();
+                lo = lo.min(r);
+                hi = hi.max(r);
             }
         }
         hi / lo

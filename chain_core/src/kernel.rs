@@ -340,6 +340,12 @@ pub trait Kernel {
     fn solve(&mut self, c: &LinkConstants, s: SeriesMut<'_>) -> Result<(), KernelError>;
     /// What ran, for summaries: `generic`, or the generated kernel's name.
     fn engine(&self) -> &str;
+    /// The largest pivot magnitude over the smallest in the last factorisation: a cheap
+    /// estimate of the per-subinterval matrix's condition, infinite when the system is
+    /// singular (a chain taut or folded straight). Its square estimates the condition
+    /// number: `tests/tests/conditioning.rs` finds the condition number of the assembled
+    /// matrix between 0.37 and 6 times it, on nearly straight and random chains.
+    fn pivot_ratio(&self) -> f64;
 }
 
 /// The four rows of link `l` (35a, 35b, 35c, 37 in that order) in scaled form, for the
@@ -507,6 +513,10 @@ impl Kernel for GenericKernel {
 
     fn engine(&self) -> &str {
         "generic"
+    }
+
+    fn pivot_ratio(&self) -> f64 {
+        self.lu.pivot_ratio()
     }
 
     fn solve(&mut self, c: &LinkConstants, s: SeriesMut<'_>) -> Result<(), KernelError> {

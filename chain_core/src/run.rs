@@ -98,6 +98,48 @@ pub struct Report {
     pub steps: StepStats,
     /// Largest projection corrections (m, m/s), when drift control is on.
     pub projection: Option<[f64; 2]>,
+    /// The per-subinterval matrix's pivot ratio over the run.
+    pub conditioning: Conditioning,
+}
+
+/// The pivot ratio of the per-subinterval matrix ([`Kernel::pivot_ratio`]) over a run.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Conditioning {
+    /// Largest pivot ratio and the start of its subinterval (s).
+    pub max_pivot_ratio: f64,
+    pub t_of_max: f64,
+    /// Ratio above which round-off amplified by the condition number (about the ratio
+    /// squared, see [`Kernel::pivot_ratio`]) may exceed the accuracy asked for: the
+    /// square root of the tolerance (1e-10 with a fixed step) over the machine epsilon.
+    pub threshold: f64,
+    /// First subinterval start with the ratio above `threshold` (s), if any.
+    pub first_above: Option<f64>,
+}
+
+impl Conditioning {
+    fn new(stepping: Stepping) -> Self {
+        let accuracy = match stepping {
+            Stepping::Adaptive { tolerance, .. } => tolerance.max(1e-10),
+            Stepping::Fixed { .. } => 1e-10,
+        };
+        Self {
+            max_pivot_ratio: 0.0,
+            t_of_max: f64::NAN,
+            threshold: (accuracy / f64::EPSILON).sqrt(),
+            first_above: None,
+        }
+    }
+
+    #[inline]
+    fn observe(&mut self, t: f64, ratio: f64) {
+        if ratio > self.max_pivot_ratio {
+            self.max_pivot_ratio = ratio;
+            self.t_of_max = t;
+        }
+        if ratio > self.threshold && self.first_above.is_none() {
+            self.first_above = Some(t);
+        }
+    }
 }
 
 /// Output times and duration of a run.
@@ -262,6 +304,7 @@ pub fn run<K: Kernel>(
         },
         compression: vec![None; n],
     };
+    let mut conditioning = Conditioning::new(stepper.stepping());
     let rows = opts.rows();
     let mut next_row = 0u64;
     let mut subintervals = 0u64;
@@ -287,6 +330,7 @@ pub fn run<K: Kernel>(
         }
         subintervals += 1;
         let (t0, t1) = stepper.span();
+        conditioning.observe(t0, stepper.kernel().pivot_ratio());
         let step = stepper.step();
         let reach = beyond_reach(stepper, model.chain.length);
         let limit = reach.map_or(t1, |tau| t0 + tau * step);
@@ -363,6 +407,15 @@ pub fn run<K: Kernel>(
             worst.t_of_min
         ));
     }
+    if let Some(t) = conditioning.first_above {
+        warnings.push(format!(
+            "conditioning: the per-step matrix's pivot ratio exceeded {:e} from t = {t} s on (largest {:e} at t = {} s, a condition number near {:e}): round-off amplified this much may exceed the accuracy asked for; the chain is nearly taut or folded straight there",
+            conditioning.threshold,
+            conditioning.max_pivot_ratio,
+            conditioning.t_of_max,
+            conditioning.max_pivot_ratio * conditioning.max_pivot_ratio
+        ));
+    }
     if let Some(t) = stats.drift_at {
         let advice = match stepper.stepping() {
             Stepping::Fixed { .. } => {
@@ -391,5 +444,6 @@ pub fn run<K: Kernel>(
         warnings,
         steps: stepper.stats(),
         projection: stepper.projection_corrections(),
+        conditioning,
     }
 }

@@ -78,6 +78,12 @@ impl chain_core::kernel::Kernel for AnyKernel {
             AnyKernel::KernelN10M5Weight(k) => k.engine(),
         }
     }
+    fn pivot_ratio(&self) -> f64 {
+        match self {
+            AnyKernel::KernelN3M2Weight(k) => k.pivot_ratio(),
+            AnyKernel::KernelN10M5Weight(k) => k.pivot_ratio(),
+        }
+    }
     fn solve(
         &mut self,
         c: &chain_core::kernel::LinkConstants,

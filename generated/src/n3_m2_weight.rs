@@ -1639,6 +1639,46 @@ impl ::chain_core::kernel::Kernel for KernelN3M2Weight {
     fn engine(&self) -> &str {
         "generated n3_m2_weight"
     }
+    fn pivot_ratio(&self) -> f64 {
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        let r = self.inv[0][0].abs();
+        lo = lo.min(r);
+        hi = hi.max(r);
+        let r = self.inv[0][1].abs();
+        lo = lo.min(r);
+        hi = hi.max(r);
+        let r = self.inv[1][0].abs();
+        lo = lo.min(r);
+        hi = hi.max(r);
+        let r = self.inv[1][1].abs();
+        lo = lo.min(r);
+        hi = hi.max(r);
+        let r = self.inv[1][2].abs();
+        lo = lo.min(r);
+        hi = hi.max(r);
+        let r = self.inv[1][3].abs();
+        lo = lo.min(r);
+        hi = hi.max(r);
+        let r = self.inv[2][0].abs();
+        lo = lo.min(r);
+        hi = hi.max(r);
+        let r = self.inv[2][1].abs();
+        lo = lo.min(r);
+        hi = hi.max(r);
+        let r = self.inv[2][2].abs();
+        lo = lo.min(r);
+        hi = hi.max(r);
+        let r = self.inv[2][3].abs();
+        lo = lo.min(r);
+        hi = hi.max(r);
+        let r = self.inv[3][0].abs();
+        lo = lo.min(r);
+        hi = hi.max(r);
+        let r = self.inv[3][1].abs();
+        lo = lo.min(r);
+        hi = hi.max(r);
+        hi / lo
+    }
     fn solve(
         &mut self,
         c: &::chain_core::kernel::LinkConstants,

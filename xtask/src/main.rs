@@ -235,6 +235,9 @@ fn lib_text(specs: &[Spec]) -> String {
             fn engine(&self) -> &str {
                 match self { #(AnyKernel::#tys(k) => k.engine(),)* }
             }
+            fn pivot_ratio(&self) -> f64 {
+                match self { #(AnyKernel::#tys(k) => k.pivot_ratio(),)* }
+            }
             fn solve(&mut self, c: &chain_core::kernel::LinkConstants, s: chain_core::kernel::SeriesMut<'_>) -> Result<(), chain_core::kernel::KernelError> {
                 match self { #(AnyKernel::#tys(k) => k.solve(c, s),)* }
             }
