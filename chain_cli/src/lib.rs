@@ -50,7 +50,7 @@ struct RunWith<'a> {
 
 impl generated::WithKernel for RunWith<'_> {
     type Output = chain_core::run::Report;
-    fn call<K: Kernel>(self, kernel: K) -> Self::Output {
+    fn call<K: Kernel + Clone>(self, kernel: K) -> Self::Output {
         let mut stepper = Stepper::with_settings(self.model, kernel, self.state, self.solver);
         chain_core::run::run(self.model, &mut stepper, self.opts, self.observer)
     }

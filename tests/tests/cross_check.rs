@@ -290,3 +290,21 @@ fn tolerance_1e_10_meets_1e_8() {
         );
     }
 }
+
+/// The shipped scenes against the reference: `scenes/example1.toml` (tolerance 1e-10, M =
+/// 5) and `scenes/example1_fast.toml` (tolerance 1e-8, M = 11, the speed target's setting)
+/// keep the end forces within 1e-8 of the largest end force and positions within 1e-8 m
+/// (the fast one measured 3.8e-9 against a tolerance-1e-13 run).
+#[test]
+fn shipped_example1_scenes_meet_1e_8() {
+    for name in ["example1", "example1_fast"] {
+        let path = format!("{}/../scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let (pos, force) = compare(&text, &scenes::moving_chain(), None, None);
+        eprintln!("{name}: positions {pos:e} m, end forces {force:e}");
+        assert!(
+            pos < 1e-8 && force < 1e-8,
+            "{name}: positions {pos} m, end forces {force}"
+        );
+    }
+}

@@ -130,6 +130,20 @@ struct Context<'a> {
     repeats: usize,
 }
 
+/// [`Context::series`] with a generated kernel by its own type (so that the stepper is
+/// compiled for its fixed sizes, as `chain run` does).
+struct SeriesWith<'a, 'b> {
+    cx: &'a Context<'b>,
+    stepping: Stepping,
+}
+
+impl generated::WithKernel for SeriesWith<'_, '_> {
+    type Output = (Keep, Entry);
+    fn call<K: Kernel + Clone>(self, kernel: K) -> Self::Output {
+        self.cx.series(kernel, self.stepping)
+    }
+}
+
 impl Context<'_> {
     /// Runs once keeping rows, then `repeats - 1` more times for the timing.
     fn series<K: Kernel + Clone>(&self, kernel: K, stepping: Stepping) -> (Keep, Entry) {
@@ -326,7 +340,10 @@ pub fn report(o: &Options) -> Result<(), String> {
             if let Some(g) = generated_for(m)
                 && done
             {
-                let (keep, e) = cx.series(g, Stepping::Fixed { step });
+                let (keep, e) = g.with(SeriesWith {
+                    cx: &cx,
+                    stepping: Stepping::Fixed { step },
+                });
                 push(&keep, e, &mut entries);
             }
             if !done || !err.is_finite() {
@@ -356,7 +373,7 @@ pub fn report(o: &Options) -> Result<(), String> {
         let (keep, e) = cx.series(GenericKernel::new(n, default_m), stepping);
         push(&keep, e, &mut entries);
         if let Some(g) = generated_for(default_m) {
-            let (keep, e) = cx.series(g, stepping);
+            let (keep, e) = g.with(SeriesWith { cx: &cx, stepping });
             push(&keep, e, &mut entries);
         }
         for &m in kernel_terms.iter().filter(|&&m| m != default_m) {
@@ -364,7 +381,7 @@ pub fn report(o: &Options) -> Result<(), String> {
             let slow = e.wall > o.max_run_seconds;
             push(&keep, e, &mut entries);
             if let Some(g) = generated_for(m) {
-                let (keep, e) = cx.series(g, stepping);
+                let (keep, e) = g.with(SeriesWith { cx: &cx, stepping });
                 push(&keep, e, &mut entries);
             }
             if slow {

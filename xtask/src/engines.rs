@@ -40,7 +40,7 @@ struct Lockstep<'a> {
 
 impl generated::WithKernel for Lockstep<'_> {
     type Output = Result<(), String>;
-    fn call<K: Kernel>(self, kernel: K) -> Self::Output {
+    fn call<K: Kernel + Clone>(self, kernel: K) -> Self::Output {
         let scene = parse_scene(&self.text).map_err(|e| e.to_string())?;
         let init = initial_state(&scene.model, &scene.initial).map_err(|e| e.to_string())?;
         let name = kernel.engine().to_string();

@@ -211,7 +211,7 @@ fn lib_text(specs: &[Spec]) -> String {
         /// which going through `AnyKernel` (run-time sizes) would lose.
         pub trait WithKernel {
             type Output;
-            fn call<K: chain_core::kernel::Kernel>(self, kernel: K) -> Self::Output;
+            fn call<K: chain_core::kernel::Kernel + Clone>(self, kernel: K) -> Self::Output;
         }
 
         impl AnyKernel {
