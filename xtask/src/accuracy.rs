@@ -1,8 +1,9 @@
 //! `cargo xtask accuracy SCENE --out DIR`: what accuracy costs in time, for one scene.
 //!
-//! Runs the scene over a grid of settings, each timed (median of repeats, the whole
-//! `chain_core::run::run` with rows kept in memory: stepping, dense output and statistics,
-//! no file output) and compared with a reference run:
+//! Runs the scene over a grid of settings, each timed (median of repeats, at least 0.05 s
+//! of them, of the whole `chain_core::run::run`: stepping, dense output and statistics, no
+//! file output; the rows compared come from one more, untimed run) and compared with a
+//! reference run:
 //!
 //! * fixed steps: M in {2, 3, 5, 8, 12, 16}, T = 0.4 s / 2^k from the largest step that
 //!   completes down to the round-off floor (until the error stops falling or reaches
@@ -144,8 +145,13 @@ impl generated::WithKernel for SeriesWith<'_, '_> {
     }
 }
 
+/// Least total time of the timed repeats of one setting (s).
+const MIN_TIMED: f64 = 0.05;
+
 impl Context<'_> {
-    /// Runs once keeping rows, then `repeats - 1` more times for the timing.
+    /// Runs once keeping rows (untimed), then for the timing `repeats` more times, or as
+    /// many more as fill `MIN_TIMED` seconds (at most 10 000): sub-millisecond runs timed
+    /// five times are at the mercy of a single interruption.
     fn series<K: Kernel + Clone>(&self, kernel: K, stepping: Stepping) -> (Keep, Entry) {
         let model = &self.scene.model;
         let settings = SolverSettings {
@@ -161,11 +167,16 @@ impl Context<'_> {
         };
         let mut keep = Keep::default();
         let (report, first) = timed(&mut keep);
-        let mut times = vec![first];
+        let mut times = Vec::new();
         if report.completed {
-            for _ in 1..self.repeats {
-                times.push(timed(&mut Discard).1);
+            let mut total = 0.0;
+            while times.len() < self.repeats || (total < MIN_TIMED && times.len() < 10_000) {
+                let t = timed(&mut Discard).1;
+                total += t;
+                times.push(t);
             }
+        } else {
+            times.push(first);
         }
         let (method, step, tolerance) = match stepping {
             Stepping::Fixed { step } => ("fixed", step, f64::NAN),
@@ -583,7 +594,7 @@ fn summary(
     );
     let _ = writeln!(
         s,
-        "Reference: tolerance 1e-14, M = {} ({} subintervals); {rk_note}. Times: median of {repeats} runs of the whole run loop (rows kept in memory, no files); the Runge-Kutta times are single runs.\n",
+        "Reference: tolerance 1e-14, M = {} ({} subintervals); {rk_note}. Times: median of at least {repeats} runs of the whole run loop, and of as many as fill 0.05 s (no rows kept, no files); the Runge-Kutta times are single runs.\n",
         reference.terms, reference.steps
     );
     let _ = writeln!(
