@@ -261,13 +261,13 @@ fn bad_scene_is_one_line_and_exit_2() {
     );
 }
 
-/// The right end moves away until the ends are 47 m apart at
-/// t* = (sqrt(47^2 - 23^2) - 35) / 10 = 0.598780...: the run stops there with an error
-/// naming the time, keeps the rows before it and marks the summary as failed.
-#[test]
-fn ends_beyond_reach_stop_the_run_and_keep_rows() {
-    let dir = scratch("beyond_reach");
-    let text = EXAMPLE1
+/// Example 1's scene `base` with the right end moving away, x = 35 + 10 t, y = 23, until
+/// the ends are 47 m apart at t* = (sqrt(47^2 - 23^2) - 35) / 10 = 0.598780...: runs it
+/// in `scratch(name)/out`, checks that it fails (exit 1, summary `failed`) and returns
+/// stderr, the summary, the time it failed at, t* and the output directory.
+fn pull_ends_apart(name: &str, base: &str) -> (String, serde_json::Value, f64, f64, PathBuf) {
+    let dir = scratch(name);
+    let text = base
         .replace("\"30 + 5*cos(0.5*t)\"", "\"35 + 10*t\"")
         .replace("\"20 + 3*cos(1.25*t)\"", "23");
     let scene = write_scene(&dir, &text);
@@ -280,19 +280,28 @@ fn ends_beyond_reach_stop_the_run_and_keep_rows() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8(out.stderr).unwrap();
-    let t_star = ((47.0f64 * 47.0 - 23.0 * 23.0).sqrt() - 35.0) / 10.0;
-    assert!(err.contains("farther apart than the chain length"), "{err}");
     let s = summary(&dir.join("out"));
     assert_eq!(s["status"], "failed");
     let failed_at = s["failed_at_s"].as_f64().unwrap();
+    assert!(err.contains(&format!("t = {failed_at} s")), "{err}");
+    let (_, rows) = read_csv(&dir.join("out/nodes.csv"));
+    assert_eq!(rows.len(), 6, "rows at t = 0..0.5 are kept");
+    let t_star = ((47.0f64 * 47.0 - 23.0 * 23.0).sqrt() - 35.0) / 10.0;
+    (err, s, failed_at, t_star, dir.join("out"))
+}
+
+/// With the seed's fixed steps the ends pass beyond reach inside a subinterval: the run
+/// stops at t* (to 1e-9 s) with an error naming the time, keeps the rows before it and its
+/// plots, and marks the summary as failed.
+#[test]
+fn ends_beyond_reach_stop_the_run_and_keep_rows() {
+    let (err, _, failed_at, t_star, out) = pull_ends_apart("beyond_reach", EXAMPLE1);
+    assert!(err.contains("farther apart than the chain length"), "{err}");
     assert!(
         (failed_at - t_star).abs() < 1e-9,
         "failed at {failed_at}, expected {t_star}"
     );
-    assert!(err.contains(&format!("t = {failed_at} s")), "{err}");
-    let (_, rows) = read_csv(&dir.join("out/nodes.csv"));
-    assert_eq!(rows.len(), 6, "rows at t = 0..0.5 are kept");
-    assert!(dir.join("out/end_forces.svg").exists());
+    assert!(out.join("end_forces.svg").exists());
 }
 
 /// The same motion with tolerance-driven steps (the shipped example 1's solver): as the
@@ -302,36 +311,16 @@ fn ends_beyond_reach_stop_the_run_and_keep_rows() {
 /// and keeps the rows before it.
 #[test]
 fn ends_pulled_taut_stop_a_tolerance_driven_run() {
-    let dir = scratch("pulled_taut");
-    let text = std::fs::read_to_string(repo().join("scenes/example1.toml"))
-        .unwrap()
-        .replace("\"30 + 5*cos(0.5*t)\"", "\"35 + 10*t\"")
-        .replace("\"20 + 3*cos(1.25*t)\"", "23");
-    assert!(text.contains("tolerance = 1e-10"));
-    let scene = write_scene(&dir, &text);
-    let out = chain()
-        .arg("run")
-        .arg(&scene)
-        .arg("--out")
-        .arg(dir.join("out"))
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    let err = String::from_utf8(out.stderr).unwrap();
+    let shipped = std::fs::read_to_string(repo().join("scenes/example1.toml")).unwrap();
+    assert!(shipped.contains("tolerance = 1e-10"));
+    let (err, s, failed_at, t_star, _) = pull_ends_apart("pulled_taut", &shipped);
     assert!(err.contains("pulled taut"), "{err}");
-    let t_star = ((47.0f64 * 47.0 - 23.0 * 23.0).sqrt() - 35.0) / 10.0;
-    let s = summary(&dir.join("out"));
-    assert_eq!(s["status"], "failed");
-    let failed_at = s["failed_at_s"].as_f64().unwrap();
     assert!(
         (failed_at - t_star).abs() < 1e-6,
         "failed at {failed_at}, expected {t_star}"
     );
-    assert!(err.contains(&format!("t = {failed_at} s")), "{err}");
     // Measured 7275 before the step fell below 1e-13 s: a bound, not a hang.
     assert!(s["steps"]["accepted"].as_u64().unwrap() < 100_000);
-    let (_, rows) = read_csv(&dir.join("out/nodes.csv"));
-    assert_eq!(rows.len(), 6, "rows at t = 0..0.5 are kept");
 }
 
 /// A straight, folded explicit shape (all links collinear) makes the matrix singular at

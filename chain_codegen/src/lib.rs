@@ -899,7 +899,7 @@ impl Gen {
                 let (d1, d2, e1, e2) = (da(l, r), da(l, j + 2 - r), db(l, r), db(l, j + 2 - r));
                 quote!(pairs += #d1 * #d2 + #e1 * #e2;)
             });
-            let middle = if j % 2 == 0 {
+            let middle = if j.is_multiple_of(2) {
                 let r = j / 2 + 1;
                 let (d, e) = (da(l, r), db(l, r));
                 quote!(quad += #d * #d + #e * #e;)
@@ -1005,7 +1005,7 @@ impl Gen {
         for k in (0..=n).rev() {
             let kl = lit(k);
             let width = self.s.width(k);
-            let (uk, un) = (format_ident!("u{}", k), format_ident!("u{}", k + 1));
+            let uk = format_ident!("u{}", k);
             let wl = lit(width);
             let general = self.backward_rows(k, 0..width);
             let body = if k < n {
@@ -1028,7 +1028,6 @@ impl Gen {
             } else {
                 general
             };
-            let _ = &un;
             backward.push(quote! {
                 let mut #uk = [0.0f64; #wl];
                 #body

@@ -213,11 +213,6 @@ impl BlockLu {
         self.links
     }
 
-    /// The elimination at each node, from the last factorisation.
-    pub fn steps(&self) -> &[Step] {
-        &self.steps
-    }
-
     /// Sets link `l`'s four rows (columns: node l's unknowns, then node l+1's), before
     /// [`BlockLu::factor`].
     pub fn set_link(&mut self, l: usize, rows: &[[f64; MAX_COLS]; 4]) {

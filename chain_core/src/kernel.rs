@@ -73,21 +73,16 @@ pub const THIRD: f64 = 1.0 / 3.0;
 #[inline]
 pub fn quad_sum(j: usize, da: &[f64], db: &[f64]) -> f64 {
     let mut pairs = 0.0;
-    for r in 1..quad_pairs_end(j) {
+    // r < (j + 2)/2.
+    for r in 1..(j + 3) / 2 {
         pairs += da[r] * da[j + 2 - r] + db[r] * db[j + 2 - r];
     }
     let mut quad = 2.0 * pairs;
-    if j % 2 == 0 {
+    if j.is_multiple_of(2) {
         let r = j / 2 + 1;
         quad += da[r] * da[r] + db[r] * db[r];
     }
     quad
-}
-
-/// One past the last r of the symmetric pairs in [`quad_sum`]: r < (j + 2)/2.
-#[inline]
-pub fn quad_pairs_end(j: usize) -> usize {
-    (j + 3) / 2
 }
 
 /// Physical constants of a uniform chain, as the kernel uses them.

@@ -81,6 +81,17 @@ fn all_finite(v: &[f64]) -> bool {
     total.is_finite()
 }
 
+/// Raises `acc` to |v| when that is larger: the running maxima of the step rule and the
+/// residual check. The series are finite there (checked after the solve), so a plain
+/// comparison serves, without the NaN handling of f64::max on every dependent step.
+#[inline(always)]
+fn raise_to_magnitude(acc: &mut f64, v: f64) {
+    let v = v.abs();
+    if v > *acc {
+        *acc = v;
+    }
+}
+
 /// How each subinterval's length T is chosen.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub enum Stepping {
@@ -563,14 +574,7 @@ pub fn jorba_zou_step_in<S: Shape>(
     let t = series.step;
     let nodes = shape.nodes();
     let (pl, fl) = (shape.position_len(), shape.force_len());
-    // One pass over the nodes for every largest magnitude; the series are finite here
-    // (checked after the solve), so plain comparisons serve as max.
-    let bigger = |acc: &mut f64, v: f64| {
-        let v = v.abs();
-        if v > *acc {
-            *acc = v;
-        }
-    };
+    // One pass over the nodes for every largest magnitude.
     let (mut force_scale, mut c1, mut c2, mut cm) = (t * t * c.gravity, 0.0, 0.0, 0.0);
     for k in 0..nodes {
         let (x, y) = (
@@ -581,17 +585,17 @@ pub fn jorba_zou_step_in<S: Shape>(
             &series.h[k * fl..(k + 1) * fl],
             &series.v[k * fl..(k + 1) * fl],
         );
-        bigger(&mut force_scale, h[0]);
-        bigger(&mut force_scale, v[0]);
+        raise_to_magnitude(&mut force_scale, h[0]);
+        raise_to_magnitude(&mut force_scale, v[0]);
         // X_{k0} = phi_0 A_{k2} = 2 A_{k2}.
-        bigger(&mut force_scale, 2.0 * x[2]);
-        bigger(&mut force_scale, 2.0 * y[2]);
-        bigger(&mut c1, x[m + 1]);
-        bigger(&mut c1, y[m + 1]);
-        bigger(&mut c2, x[m + 2]);
-        bigger(&mut c2, y[m + 2]);
-        bigger(&mut cm, h[m]);
-        bigger(&mut cm, v[m]);
+        raise_to_magnitude(&mut force_scale, 2.0 * x[2]);
+        raise_to_magnitude(&mut force_scale, 2.0 * y[2]);
+        raise_to_magnitude(&mut c1, x[m + 1]);
+        raise_to_magnitude(&mut c1, y[m + 1]);
+        raise_to_magnitude(&mut c2, x[m + 2]);
+        raise_to_magnitude(&mut c2, y[m + 2]);
+        raise_to_magnitude(&mut cm, h[m]);
+        raise_to_magnitude(&mut cm, v[m]);
     }
     // In logarithms: one ln per candidate and one exp, not a pow per candidate.
     let mut ln_rho = f64::INFINITY;
@@ -953,20 +957,12 @@ pub fn residual_in<S: Shape>(shape: S, series: &Series, c: &LinkConstants) -> Re
     } else {
         0.0
     };
-    // The series are finite here (checked after the solve): plain comparisons serve as
-    // max, without the NaN handling of f64::max on every dependent step.
-    let bigger = |acc: &mut f64, v: f64| {
-        let v = v.abs();
-        if v > *acc {
-            *acc = v;
-        }
-    };
     let mut scale = t * t * c.gravity;
     let mut moment_max = 0.0f64;
     let mut r = Residual::default();
     let mut left = node(0);
-    bigger(&mut scale, left.2[0]);
-    bigger(&mut scale, left.2[1]);
+    raise_to_magnitude(&mut scale, left.2[0]);
+    raise_to_magnitude(&mut scale, left.2[1]);
     for k in 0..n {
         let right = node(k + 1);
         let d = sub(right.0, left.0);
@@ -974,21 +970,21 @@ pub fn residual_in<S: Shape>(shape: S, series: &Series, c: &LinkConstants) -> Re
         let d0 = sub(right.3, left.3);
         let d1 = sub(right.4, left.4);
         let inherited = dot(d0, d0) + 2.0 * dot(d0, d1);
-        bigger(&mut r.length, (dot(d, d) - inherited) * (0.5 * inv_a2));
-        bigger(&mut r.rate, (dot(d, dv) - dot(d0, d1)) * inv_a2);
+        raise_to_magnitude(&mut r.length, (dot(d, d) - inherited) * (0.5 * inv_a2));
+        raise_to_magnitude(&mut r.rate, (dot(d, dv) - dot(d0, d1)) * inv_a2);
         let sum = |c: &[f64]| c.iter().sum::<f64>();
         let h1 = sum(&series.h[(k + 1) * fl..(k + 2) * fl]);
         let v1 = sum(&series.v[(k + 1) * fl..(k + 2) * fl]);
         if k == 0 {
             let h0 = sum(&series.h[..fl]);
             let v0 = sum(&series.v[..fl]);
-            bigger(&mut scale, h0);
-            bigger(&mut scale, v0);
+            raise_to_magnitude(&mut scale, h0);
+            raise_to_magnitude(&mut scale, v0);
         }
-        bigger(&mut scale, h1);
-        bigger(&mut scale, v1);
-        bigger(&mut scale, right.2[0]);
-        bigger(&mut scale, right.2[1]);
+        raise_to_magnitude(&mut scale, h1);
+        raise_to_magnitude(&mut scale, v1);
+        raise_to_magnitude(&mut scale, right.2[0]);
+        raise_to_magnitude(&mut scale, right.2[1]);
         let fx = h1 - (2.0 * right.2[0] + left.2[0]) * SIXTH;
         let fy = v1 - (2.0 * right.2[1] + left.2[1]) * SIXTH;
         let mut moment = (d[1] * fx - d[0] * fy) * inv_a + weight_moment * d[0];
@@ -997,7 +993,7 @@ pub fn residual_in<S: Shape>(shape: S, series: &Series, c: &LinkConstants) -> Re
             let p = horner(&series.p[k * fl..(k + 1) * fl], 1.0);
             moment += load_moment * (q * d[1] + p * d[0]);
         }
-        bigger(&mut moment_max, moment);
+        raise_to_magnitude(&mut moment_max, moment);
         left = right;
     }
     if scale > 0.0 {

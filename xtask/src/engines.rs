@@ -59,7 +59,7 @@ impl generated::WithKernel for Lockstep<'_> {
         let mut chunk = 0u64;
         while until < duration {
             until = (until + self.opts.chunk).min(duration);
-            let (a, b) = if chunk % 2 == 0 {
+            let (a, b) = if chunk.is_multiple_of(2) {
                 let a = advance_to(&mut generic, until)?;
                 (a, advance_to(&mut generated, until)?)
             } else {
@@ -100,7 +100,7 @@ pub fn report(opts: &Options) -> Result<(), String> {
             "timings need an optimised build: cargo run --release -p xtask -- engines SCENE".into(),
         );
     }
-    if !(opts.chunk > 0.0) {
+    if opts.chunk.is_nan() || opts.chunk <= 0.0 {
         return Err(format!("--chunk must be positive, got {}", opts.chunk));
     }
     let text = std::fs::read_to_string(&opts.scene)
