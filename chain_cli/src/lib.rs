@@ -18,6 +18,7 @@ use std::io::{BufWriter, IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use chain_core::effects::EffectKernel;
 use chain_core::initial::initial_state;
 use chain_core::kernel::{GenericKernel, Kernel};
 use chain_core::run::{Observer, Report, Row, RunOptions};
@@ -62,6 +63,8 @@ impl generated::WithKernel for RunWith<'_> {
 enum Chosen {
     Generic(GenericKernel),
     Generated(generated::AnyKernel),
+    /// A scene with effects beyond the seed's ([`chain_core::effects`]).
+    Effects(EffectKernel),
 }
 
 /// What `chain run` was asked to do.
@@ -226,6 +229,15 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
     let terms = scene.solver.terms;
     let found = generated::kernel_for(n, terms, effects.self_weight, effects.distributed_loads);
     let chosen = match (args.engine, found) {
+        _ if model.has_extra_effects() && args.engine != Engine::Generated => {
+            Chosen::Effects(EffectKernel::for_model(model, terms))
+        }
+        (Engine::Generated, _) if model.has_extra_effects() => {
+            return Err(CliError::NoGeneratedKernel(format!(
+                "no generated kernel for the effects {} yet: run with --engine generic (or auto)",
+                model.physics.names().join(", ")
+            )));
+        }
         (Engine::Generic, _) | (Engine::Auto, None) => {
             Chosen::Generic(GenericKernel::new(n, terms))
         }
@@ -297,9 +309,11 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
             "effects": {
                 "self_weight": model.effects().self_weight,
                 "distributed_loads": model.effects().distributed_loads,
+                "others": model.physics.names(),
+                "free_end": model.physics.free_end,
             },
         },
-        "solver": solver_json(&scene, match &chosen { Chosen::Generic(k) => k.engine().to_string(), Chosen::Generated(k) => k.engine().to_string() }),
+        "solver": solver_json(&scene, match &chosen { Chosen::Generic(k) => k.engine().to_string(), Chosen::Generated(k) => k.engine().to_string(), Chosen::Effects(k) => k.engine().to_string() }),
         "output": { "duration_s": output.duration, "interval_s": output.interval, "rows_planned": rows, "plot_node": output.node + 1 },
         "initial": initial_json(&scene, &init),
     });
@@ -329,6 +343,12 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
     };
     let report = match chosen {
         Chosen::Generic(k) => chain_core::run::run(
+            model,
+            &mut Stepper::with_settings(model, k, &init.state, &scene.solver),
+            opts,
+            &mut writers,
+        ),
+        Chosen::Effects(k) => chain_core::run::run(
             model,
             &mut Stepper::with_settings(model, k, &init.state, &scene.solver),
             opts,

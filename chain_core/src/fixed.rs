@@ -101,6 +101,8 @@ impl<K: Kernel, const X: usize, const H: usize> FixedChain<K, X, H> {
             v: &mut self.v,
             q: &[],
             p: &[],
+            gx: &[],
+            gy: &[],
         };
         self.kernel.solve(&self.constants, view)?;
         self.solved = true;

@@ -1,6 +1,7 @@
 //! The initial state (the seed's Section 2.2): positions satisfying Eq. (15) and velocities
 //! satisfying Eq. (16).
 
+use crate::effects::{EffectKernel, LinkTable, Side};
 use crate::expr::{EvalError, Expr};
 use crate::kernel::GenericKernel;
 use crate::model::{EndMotion, Model};
@@ -61,18 +62,32 @@ pub fn initial_state(model: &Model, spec: &InitialSpec) -> Result<Initial, Scene
         }
     }
     let mut kernel = GenericKernel::new(n, 1);
+    let effects = model.has_extra_effects();
+    let lengths = LinkTable::of(model).length;
     let (nodes, given_velocities, cat) = match spec {
         InitialSpec::Catenary => {
-            let c = catenary(&model.chain, left_pos, right_pos)
-                .map_err(|e| SceneError::new("initial.shape", e.to_string()))?;
+            let c = if effects {
+                crate::effects::statics::equilibrium(model, left_pos, right_pos)
+            } else {
+                catenary(&model.chain, left_pos, right_pos)
+            }
+            .map_err(|e| SceneError::new("initial.shape", e.to_string()))?;
             (c.nodes.clone(), None, Some(c))
         }
         InitialSpec::Explicit { nodes, velocities } => {
             let tol = CONSISTENCY * a;
-            for (key, given, prescribed) in [
-                ("initial.x/y of node 1", nodes[0], left_pos),
-                ("initial.x/y of the last node", nodes[n], right_pos),
+            for (key, given, prescribed, free) in [
+                ("initial.x/y of node 1", nodes[0], left_pos, Side::Left),
+                (
+                    "initial.x/y of the last node",
+                    nodes[n],
+                    right_pos,
+                    Side::Right,
+                ),
             ] {
+                if model.physics.free_end == Some(free) {
+                    continue;
+                }
                 let d = (given[0] - prescribed[0]).hypot(given[1] - prescribed[1]);
                 if d > tol {
                     return Err(SceneError::new(
@@ -86,18 +101,27 @@ pub fn initial_state(model: &Model, spec: &InitialSpec) -> Result<Initial, Scene
             }
             for l in 0..n {
                 let len = (nodes[l + 1][0] - nodes[l][0]).hypot(nodes[l + 1][1] - nodes[l][1]);
-                if (len - a).abs() > tol {
+                let al = lengths[l];
+                if (len - al).abs() > tol {
                     return Err(SceneError::new(
                         "initial.x/y",
-                        format!("link {} is {len} m long, not a = {a} m (Eq. 15)", l + 1),
+                        format!("link {} is {len} m long, not a = {al} m (Eq. 15)", l + 1),
                     ));
                 }
             }
             if let Some(v) = velocities {
-                for (key, given, prescribed) in [
-                    ("initial.vx/vy of node 1", v[0], left_vel),
-                    ("initial.vx/vy of the last node", v[n], right_vel),
+                for (key, given, prescribed, free) in [
+                    ("initial.vx/vy of node 1", v[0], left_vel, Side::Left),
+                    (
+                        "initial.vx/vy of the last node",
+                        v[n],
+                        right_vel,
+                        Side::Right,
+                    ),
                 ] {
+                    if model.physics.free_end == Some(free) {
+                        continue;
+                    }
                     let d = (given[0] - prescribed[0]).hypot(given[1] - prescribed[1]);
                     if d > tol {
                         return Err(SceneError::new(
@@ -109,7 +133,7 @@ pub fn initial_state(model: &Model, spec: &InitialSpec) -> Result<Initial, Scene
                 for l in 0..n {
                     let d = [nodes[l + 1][0] - nodes[l][0], nodes[l + 1][1] - nodes[l][1]];
                     let dv = [v[l + 1][0] - v[l][0], v[l + 1][1] - v[l][1]];
-                    let rate = (d[0] * dv[0] + d[1] * dv[1]) / a;
+                    let rate = (d[0] * dv[0] + d[1] * dv[1]) / lengths[l];
                     if rate.abs() > tol {
                         return Err(SceneError::new(
                             "initial.vx/vy",
@@ -124,6 +148,9 @@ pub fn initial_state(model: &Model, spec: &InitialSpec) -> Result<Initial, Scene
     let velocities = match given_velocities {
         Some(v) => v,
         None if left_vel == [0.0; 2] && right_vel == [0.0; 2] => vec![[0.0; 2]; n + 1],
+        None if effects => EffectKernel::for_model(model, 1)
+            .impulse_velocities(&nodes, left_vel, right_vel)
+            .map_err(|e| SceneError::new("initial", format!("no consistent velocities: {e}")))?,
         None => kernel
             .impulse_velocities(a, &nodes, left_vel, right_vel)
             .map_err(|e| SceneError::new("initial", format!("no consistent velocities: {e}")))?,

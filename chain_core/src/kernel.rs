@@ -116,6 +116,11 @@ pub struct Series {
     pub q: Vec<f64>,
     /// Like `q`, the vertical load p (positive downwards).
     pub p: Vec<f64>,
+    /// Point forces at nodes (N, towards +X), `gx[k*(M+1) + j]`; empty unless a point
+    /// body has a force ([`crate::effects::points`]).
+    pub gx: Vec<f64>,
+    /// Like `gx`, towards +Y.
+    pub gy: Vec<f64>,
 }
 
 impl Series {
@@ -133,7 +138,16 @@ impl Series {
             v: vec![0.0; nodes * (terms + 1)],
             q: vec![0.0; load_len],
             p: vec![0.0; load_len],
+            gx: Vec::new(),
+            gy: Vec::new(),
         }
+    }
+    /// Reserves the point-force series of every node.
+    pub fn with_node_forces(mut self) -> Self {
+        let len = (self.links + 1) * (self.terms + 1);
+        self.gx = vec![0.0; len];
+        self.gy = vec![0.0; len];
+        self
     }
     /// Number of position coefficients per node, M + 3.
     #[inline]
@@ -220,6 +234,9 @@ pub struct SeriesMut<'a> {
     /// Load series per link, empty when the distributed-load effect is off.
     pub q: &'a [f64],
     pub p: &'a [f64],
+    /// Point-force series per node, empty when no point body has a force.
+    pub gx: &'a [f64],
+    pub gy: &'a [f64],
 }
 
 impl Series {
@@ -233,6 +250,8 @@ impl Series {
             v: &mut self.v,
             q: &self.q,
             p: &self.p,
+            gx: &self.gx,
+            gy: &self.gy,
         }
     }
 }

@@ -18,6 +18,8 @@ extern crate alloc;
 
 pub mod block;
 #[cfg(feature = "std")]
+pub mod effects;
+#[cfg(feature = "std")]
 pub mod expr;
 pub mod fixed;
 #[cfg(feature = "std")]

@@ -1,5 +1,6 @@
 //! The validated physical model: the chain, its prescribed ends and the loads on it.
 
+use crate::effects::Physics;
 use crate::expr::Expr;
 
 /// N uniform, inextensible links pinned end to end (the seed's Section 2).
@@ -9,14 +10,15 @@ pub struct Chain {
     pub links: usize,
     /// Total length L = N a (m).
     pub length: f64,
-    /// Mass per unit length rho Omega (kg/m).
+    /// Mass per unit length rho Omega (kg/m); with segments, the chain's mean (its total
+    /// mass over L), which sets the force scale.
     pub mass_per_length: f64,
     /// Gravity g (m/s^2), acting towards -Y.
     pub gravity: f64,
 }
 
 impl Chain {
-    /// Link length a = L / N (m).
+    /// Link length a = L / N (m); with segments, the mean link length.
     pub fn link_length(&self) -> f64 {
         self.length / self.links as f64
     }
@@ -74,6 +76,9 @@ pub struct Model {
     /// Node N + 1.
     pub right: EndMotion,
     pub loads: Vec<LinkLoad>,
+    /// The effects beyond the seed's model (segments, point bodies, a free end, water,
+    /// added mass), each off unless the scene declares it.
+    pub physics: Physics,
 }
 
 impl Model {
@@ -83,5 +88,11 @@ impl Model {
             self_weight: self.chain.gravity != 0.0,
             distributed_loads: !self.loads.is_empty(),
         }
+    }
+
+    /// Whether the model needs the effects kernel ([`crate::effects::EffectKernel`]):
+    /// any effect beyond the seed's self-weight and distributed loads.
+    pub fn has_extra_effects(&self) -> bool {
+        self.physics.any()
     }
 }

@@ -161,6 +161,8 @@ pub const LENGTH_ERROR_WARNING: f64 = 1e-6;
 
 struct Stats {
     a: f64,
+    /// Each link's length (all a unless the chain has segments).
+    lengths: Vec<f64>,
     max_len_err: f64,
     /// First time the link-length error passed LENGTH_ERROR_WARNING a.
     drift_at: Option<f64>,
@@ -170,12 +172,12 @@ struct Stats {
 
 impl Stats {
     fn observe_geometry(&mut self, t: f64, nodes: &[[f64; 2]]) {
-        for w in nodes.windows(2) {
+        for (w, a) in nodes.windows(2).zip(&self.lengths) {
             let (dx, dy) = (w[1][0] - w[0][0], w[1][1] - w[0][1]);
             // sqrt of the sum of squares (not hypot): lengths near a cannot overflow, and
             // this runs at every subinterval start.
             let len = (dx * dx + dy * dy).sqrt();
-            self.max_len_err = self.max_len_err.max((len - self.a).abs());
+            self.max_len_err = self.max_len_err.max((len - a).abs());
         }
         if self.drift_at.is_none() && self.max_len_err > LENGTH_ERROR_WARNING * self.a {
             self.drift_at = Some(t);
@@ -233,6 +235,9 @@ fn chord<K: Kernel>(stepper: &Stepper<K>, tau: f64) -> f64 {
 /// The distance between the prescribed ends at time t when it is within 1e-6 of the chain
 /// length L or beyond (the chain is then pulled taut), else `None`.
 fn taut_at(model: &Model, t: f64) -> Option<f64> {
+    if model.physics.free_end.is_some() {
+        return None;
+    }
     let left = crate::initial::end_kinematics(&model.left, t).ok()?[0];
     let right = crate::initial::end_kinematics(&model.right, t).ok()?[0];
     let chord = (right[0] - left[0]).hypot(right[1] - left[1]);
@@ -294,6 +299,7 @@ pub fn run<K: Kernel>(
     let mut forces = vec![[0.0; 2]; n + 1];
     let mut stats = Stats {
         a,
+        lengths: crate::effects::LinkTable::of(model).length,
         max_len_err: 0.0,
         drift_at: None,
         ends: EndForces {
@@ -332,7 +338,12 @@ pub fn run<K: Kernel>(
         let (t0, t1) = stepper.span();
         conditioning.observe(t0, stepper.kernel().pivot_ratio());
         let step = stepper.step();
-        let reach = beyond_reach(stepper, model.chain.length);
+        // With a free end nothing holds the chain's ends apart.
+        let reach = if model.physics.free_end.is_none() {
+            beyond_reach(stepper, model.chain.length)
+        } else {
+            None
+        };
         let limit = reach.map_or(t1, |tau| t0 + tau * step);
         {
             let dense = stepper.dense();

@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::effects::{AddedMass, Physics, PointBody, Segment, Side, Water};
 use crate::expr::Expr;
 use crate::model::{Chain, EndMotion, LinkLoad, Model};
 pub use crate::stepper::Stepping;
@@ -48,10 +49,15 @@ impl ExprText {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ChainSection {
-    /// Number of links N (>= 2).
-    pub links: i64,
-    /// Total length L (m).
-    pub length: f64,
+    /// Number of links N (>= 2); absent when `[[segments]]` are given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub links: Option<i64>,
+    /// Total length L (m); absent when `[[segments]]` are given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub length: Option<f64>,
+    /// Displaced volume per unit length (m^3/m), for buoyancy and added mass (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub displacement: Option<f64>,
     /// Weight per unit length (N/m) under `gravity`; give this or `mass`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub weight: Option<f64>,
@@ -66,8 +72,73 @@ pub struct ChainSection {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct EndSection {
-    pub x: ExprText,
-    pub y: ExprText,
+    /// Prescribed motion x(t), y(t) (m); absent for a free end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x: Option<ExprText>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y: Option<ExprText>,
+    /// `true`: this end moves freely (at most one end).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub free: Option<bool>,
+}
+
+/// One run of identical links (`[[segments]]`, from node 1 on).
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmentSection {
+    /// Links in the segment (>= 1).
+    pub links: i64,
+    /// Length of the segment (m).
+    pub length: f64,
+    /// Weight per unit length (N/m) under the chain's gravity; or `mass`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weight: Option<f64>,
+    /// Mass per unit length (kg/m); or `weight`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass: Option<f64>,
+    /// Displaced volume per unit length (m^3/m), default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub displacement: Option<f64>,
+}
+
+/// Still water (`[water]`): buoyancy on the links below `level`.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaterSection {
+    /// Surface height (m), default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub level: Option<f64>,
+    /// Density (kg/m^3), default 1025.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub density: Option<f64>,
+}
+
+/// Normal added mass (`[added_mass]`), with `[water]`.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct AddedMassSection {
+    /// Ca: added mass per unit length Ca rho_w times the displaced area (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coefficient: Option<f64>,
+}
+
+/// A point body at a node (`[[points]]`): clump weight, buoy, applied force.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointSection {
+    /// Node (1..=N+1; not a prescribed end).
+    pub node: i64,
+    /// Mass (kg), default 0; its weight acts with the chain's gravity.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass: Option<f64>,
+    /// Displaced volume (m^3), default 0: buoyancy while the node is under water.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub volume: Option<f64>,
+    /// Applied force (N) towards +X and +Y, expressions in t.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fx: Option<ExprText>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fy: Option<ExprText>,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -149,6 +220,14 @@ pub struct SceneFile {
     pub output: OutputSection,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub loads: Vec<LoadSection>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub segments: Vec<SegmentSection>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub water: Option<WaterSection>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub added_mass: Option<AddedMassSection>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub points: Vec<PointSection>,
 }
 
 /// How the initial state is made.
@@ -299,20 +378,6 @@ fn node_list(key: &str, values: &[f64], n: usize) -> Result<Vec<f64>, SceneError
 /// Checks a parsed scene file and builds the model and settings.
 pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
     let c = &file.chain;
-    if c.links < 2 {
-        return Err(SceneError::new(
-            "chain.links",
-            format!("must be at least 2, got {}", c.links),
-        ));
-    }
-    if c.links > 1_000_000 {
-        return Err(SceneError::new(
-            "chain.links",
-            format!("must be at most 1000000, got {}", c.links),
-        ));
-    }
-    let links = c.links as usize;
-    let length = positive("chain.length", c.length)?;
     let gravity = match c.gravity {
         Some(g) => {
             finite("chain.gravity", g)?;
@@ -326,30 +391,125 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
         }
         None => 9.81,
     };
-    let mass_per_length = match (c.weight, c.mass) {
-        (Some(_), Some(_)) => {
-            return Err(SceneError::new(
-                "chain.mass",
-                "give either chain.weight or chain.mass, not both",
-            ));
-        }
+    let mass_of = |key: &str, weight: Option<f64>, mass: Option<f64>| match (weight, mass) {
+        (Some(_), Some(_)) => Err(SceneError::new(
+            format!("{key}.mass"),
+            format!("give either {key}.weight or {key}.mass, not both"),
+        )),
         (Some(w), None) => {
-            positive("chain.weight", w)?;
+            positive(&format!("{key}.weight"), w)?;
             if gravity == 0.0 {
                 return Err(SceneError::new(
-                    "chain.weight",
-                    "with gravity = 0 the weight gives no mass: give chain.mass (kg/m)",
+                    format!("{key}.weight"),
+                    format!("with gravity = 0 the weight gives no mass: give {key}.mass (kg/m)"),
                 ));
             }
-            w / gravity
+            Ok(w / gravity)
         }
-        (None, Some(m)) => positive("chain.mass", m)?,
-        (None, None) => {
+        (None, Some(m)) => positive(&format!("{key}.mass"), m),
+        (None, None) => Err(SceneError::new(
+            format!("{key}.weight"),
+            format!("missing: give {key}.weight (N/m) or {key}.mass (kg/m)"),
+        )),
+    };
+    let displacement_of = |key: &str, v: Option<f64>| -> Result<f64, SceneError> {
+        match v {
+            None => Ok(0.0),
+            Some(v) => {
+                finite(key, v)?;
+                if v < 0.0 {
+                    return Err(SceneError::new(
+                        key,
+                        format!("must not be negative, got {v}"),
+                    ));
+                }
+                Ok(v)
+            }
+        }
+    };
+    let mut segments = Vec::new();
+    let (links, length, mass_per_length) = if file.segments.is_empty() {
+        let links = match c.links {
+            None => {
+                return Err(SceneError::new(
+                    "chain.links",
+                    "missing: give chain.links (or [[segments]])",
+                ));
+            }
+            Some(l) if l < 2 => {
+                return Err(SceneError::new(
+                    "chain.links",
+                    format!("must be at least 2, got {l}"),
+                ));
+            }
+            Some(l) if l > 1_000_000 => {
+                return Err(SceneError::new(
+                    "chain.links",
+                    format!("must be at most 1000000, got {l}"),
+                ));
+            }
+            Some(l) => l as usize,
+        };
+        let length = match c.length {
+            None => {
+                return Err(SceneError::new(
+                    "chain.length",
+                    "missing: give chain.length (m) (or [[segments]])",
+                ));
+            }
+            Some(v) => positive("chain.length", v)?,
+        };
+        (links, length, mass_of("chain", c.weight, c.mass)?)
+    } else {
+        for (key, given) in [
+            ("chain.links", c.links.is_some()),
+            ("chain.length", c.length.is_some()),
+            ("chain.weight", c.weight.is_some()),
+            ("chain.mass", c.mass.is_some()),
+            ("chain.displacement", c.displacement.is_some()),
+        ] {
+            if given {
+                return Err(SceneError::new(
+                    key,
+                    "with [[segments]] each segment gives its links, length and weight: remove it from [chain]",
+                ));
+            }
+        }
+        let (mut links, mut length, mut mass) = (0usize, 0.0, 0.0);
+        for (i, seg) in file.segments.iter().enumerate() {
+            let key = format!("segments[{i}]");
+            if seg.links < 1 || seg.links > 1_000_000 {
+                return Err(SceneError::new(
+                    format!("{key}.links"),
+                    format!("must be in 1..=1000000, got {}", seg.links),
+                ));
+            }
+            let seg_length = positive(&format!("{key}.length"), seg.length)?;
+            let mu = mass_of(&key, seg.weight, seg.mass)?;
+            let displacement = displacement_of(&format!("{key}.displacement"), seg.displacement)?;
+            links += seg.links as usize;
+            length += seg_length;
+            mass += mu * seg_length;
+            segments.push(Segment {
+                links: seg.links as usize,
+                length: seg_length,
+                mass_per_length: mu,
+                displacement,
+            });
+        }
+        if links < 2 {
             return Err(SceneError::new(
-                "chain.weight",
-                "missing: give chain.weight (N/m) or chain.mass (kg/m)",
+                "segments",
+                format!("the segments have {links} link in all; at least 2 are needed"),
             ));
         }
+        if links > 1_000_000 {
+            return Err(SceneError::new(
+                "segments",
+                format!("the segments have {links} links in all, more than 1000000"),
+            ));
+        }
+        (links, length, mass / length)
     };
     let chain = Chain {
         links,
@@ -357,13 +517,157 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
         mass_per_length,
         gravity,
     };
-    let left = EndMotion {
-        x: expression("left.x", &file.left.x)?,
-        y: expression("left.y", &file.left.y)?,
+    let mut free_end = None;
+    let mut end = |key: &str, e: &EndSection, side: Side| -> Result<EndMotion, SceneError> {
+        if e.free == Some(true) {
+            for (k, v) in [("x", &e.x), ("y", &e.y)] {
+                if v.is_some() {
+                    return Err(SceneError::new(
+                        format!("{key}.{k}"),
+                        format!(
+                            "a free end has no prescribed motion: remove {key}.{k} or {key}.free"
+                        ),
+                    ));
+                }
+            }
+            if free_end.is_some() {
+                return Err(SceneError::new(
+                    format!("{key}.free"),
+                    "only one end may be free",
+                ));
+            }
+            free_end = Some(side);
+            // Never evaluated: the stepper solves for a free end's motion.
+            let zero = Expr::parse("0", &["t"]).expect("constant expression");
+            return Ok(EndMotion {
+                x: zero.clone(),
+                y: zero,
+            });
+        }
+        let get = |k: &str, v: &Option<ExprText>| {
+            v.as_ref()
+                .ok_or_else(|| {
+                    SceneError::new(
+                        format!("{key}.{k}"),
+                        format!("missing: give {key}.x and {key}.y (the end's motion), or {key}.free = true"),
+                    )
+                })
+                .and_then(|e| expression(&format!("{key}.{k}"), e))
+        };
+        Ok(EndMotion {
+            x: get("x", &e.x)?,
+            y: get("y", &e.y)?,
+        })
     };
-    let right = EndMotion {
-        x: expression("right.x", &file.right.x)?,
-        y: expression("right.y", &file.right.y)?,
+    let left = end("left", &file.left, Side::Left)?;
+    let right = end("right", &file.right, Side::Right)?;
+    let water = match &file.water {
+        None => None,
+        Some(w) => {
+            let level = match w.level {
+                Some(v) => finite("water.level", v)?,
+                None => 0.0,
+            };
+            let density = match w.density {
+                Some(v) => positive("water.density", v)?,
+                None => 1025.0,
+            };
+            Some(Water { level, density })
+        }
+    };
+    let added_mass = match &file.added_mass {
+        None => None,
+        Some(a) => {
+            if water.is_none() {
+                return Err(SceneError::new(
+                    "added_mass",
+                    "needs [water] (the added mass is that of the displaced water)",
+                ));
+            }
+            let coefficient = match a.coefficient {
+                Some(v) => {
+                    finite("added_mass.coefficient", v)?;
+                    if v < 0.0 {
+                        return Err(SceneError::new(
+                            "added_mass.coefficient",
+                            format!("must not be negative, got {v}"),
+                        ));
+                    }
+                    v
+                }
+                None => 1.0,
+            };
+            Some(AddedMass { coefficient })
+        }
+    };
+    let displacement = displacement_of("chain.displacement", c.displacement)?;
+    let mut points = Vec::new();
+    for (i, b) in file.points.iter().enumerate() {
+        let key = format!("points[{i}]");
+        if b.node < 1 || b.node > links as i64 + 1 {
+            return Err(SceneError::new(
+                format!("{key}.node"),
+                format!("node {} is not in 1..={}", b.node, links + 1),
+            ));
+        }
+        let node = (b.node - 1) as usize;
+        let prescribed = (node == 0 && free_end != Some(Side::Left))
+            || (node == links && free_end != Some(Side::Right));
+        if prescribed {
+            return Err(SceneError::new(
+                format!("{key}.node"),
+                format!(
+                    "node {} is a prescribed end: a body there moves with the end (include it in what drives the end)",
+                    b.node
+                ),
+            ));
+        }
+        let nonneg = |k: &str, v: Option<f64>| -> Result<f64, SceneError> {
+            match v {
+                None => Ok(0.0),
+                Some(v) => {
+                    finite(&format!("{key}.{k}"), v)?;
+                    if v < 0.0 {
+                        return Err(SceneError::new(
+                            format!("{key}.{k}"),
+                            format!("must not be negative, got {v}"),
+                        ));
+                    }
+                    Ok(v)
+                }
+            }
+        };
+        let mass = nonneg("mass", b.mass)?;
+        let volume = nonneg("volume", b.volume)?;
+        let fx =
+            b.fx.as_ref()
+                .map(|e| expression(&format!("{key}.fx"), e))
+                .transpose()?;
+        let fy =
+            b.fy.as_ref()
+                .map(|e| expression(&format!("{key}.fy"), e))
+                .transpose()?;
+        if mass == 0.0 && volume == 0.0 && fx.is_none() && fy.is_none() {
+            return Err(SceneError::new(
+                key,
+                "a point body needs a mass, a volume or a force (fx, fy)",
+            ));
+        }
+        points.push(PointBody {
+            node,
+            mass,
+            volume,
+            fx,
+            fy,
+        });
+    }
+    let physics = Physics {
+        segments,
+        displacement,
+        points,
+        free_end,
+        water,
+        added_mass,
     };
 
     let mut loads = Vec::new();
@@ -562,6 +866,7 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
             left,
             right,
             loads,
+            physics,
         },
         initial,
         solver: SolverSettings {

@@ -17,6 +17,8 @@
 //! second solve. The step is then checked a posteriori by the residuals at tau = 1 (see
 //! [`Residual`]); a step that fails is shortened by rescaling again (counted as rejected).
 
+use crate::effects::Side;
+use crate::effects::kernel::ChainProps;
 use crate::expr::{EvalError, Expr, TaylorWork};
 use crate::kernel::{
     Dynamic, Kernel, KernelError, LinkConstants, SIXTH, Series, Shape, continue_coordinate, horner,
@@ -207,8 +209,17 @@ pub struct Stepper<K: Kernel> {
     kernel: K,
     constants: LinkConstants,
     series: Series,
-    ends: [TimeSeries; 4],
+    /// The prescribed ends' coordinate series (left x, y, right x, y); `None` for a free
+    /// end's.
+    ends: [Option<TimeSeries>; 4],
     loads: Vec<LoadSeries>,
+    /// Point forces: node and series of each component given.
+    node_forces: Vec<(usize, Option<TimeSeries>, Option<TimeSeries>)>,
+    /// The chain's per-link and per-node properties when it has effects beyond the seed's
+    /// ([`crate::effects`]): they set the residual check and the projection.
+    props: Option<ChainProps>,
+    /// Nodes whose motion is solved for: interior nodes and a free end.
+    moving: core::ops::Range<usize>,
     stepping: Stepping,
     /// T of the last solved subinterval (fixed: the step; adaptive: the next trial).
     step: f64,
@@ -262,7 +273,15 @@ impl<K: Kernel> Stepper<K> {
         let m = kernel.terms();
         assert_eq!(kernel.links(), n, "kernel and model disagree on N");
         let effects = model.effects();
+        let physics = &model.physics;
+        let forced = physics
+            .points
+            .iter()
+            .any(|b| b.fx.is_some() || b.fy.is_some());
         let mut series = Series::new(n, m, effects.distributed_loads);
+        if forced {
+            series = series.with_node_forces();
+        }
         let pl = series.position_len();
         for k in 0..=n {
             series.x[k * pl] = state.nodes[k][0];
@@ -271,12 +290,34 @@ impl<K: Kernel> Stepper<K> {
             series.y[k * pl + 1] = step * state.velocities[k][1];
         }
         series.step = step;
+        let free = physics.free_end;
+        let left = (free != Some(Side::Left)).then_some(&model.left);
+        let right = (free != Some(Side::Right)).then_some(&model.right);
         let ends = [
-            TimeSeries::new(&model.left.x, "left.x", pl),
-            TimeSeries::new(&model.left.y, "left.y", pl),
-            TimeSeries::new(&model.right.x, "right.x", pl),
-            TimeSeries::new(&model.right.y, "right.y", pl),
+            left.map(|e| TimeSeries::new(&e.x, "left.x", pl)),
+            left.map(|e| TimeSeries::new(&e.y, "left.y", pl)),
+            right.map(|e| TimeSeries::new(&e.x, "right.x", pl)),
+            right.map(|e| TimeSeries::new(&e.y, "right.y", pl)),
         ];
+        let node_forces = physics
+            .points
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.fx.is_some() || b.fy.is_some())
+            .map(|(i, b)| {
+                let series = |e: &Option<Expr>, c: &str| {
+                    e.as_ref()
+                        .map(|e| TimeSeries::new(e, &format!("points[{i}].{c}"), m + 1))
+                };
+                (b.node, series(&b.fx, "fx"), series(&b.fy, "fy"))
+            })
+            .collect();
+        let props = model.has_extra_effects().then(|| ChainProps::of(model));
+        let moving = match free {
+            None => 1..n,
+            Some(Side::Left) => 0..n,
+            Some(Side::Right) => 1..n + 1,
+        };
         let loads = model
             .loads
             .iter()
@@ -308,6 +349,9 @@ impl<K: Kernel> Stepper<K> {
             series,
             ends,
             loads,
+            node_forces,
+            props,
+            moving,
             stepping,
             step,
             t_start: state.t,
@@ -329,7 +373,13 @@ impl<K: Kernel> Stepper<K> {
     /// the length constraints (14) and their rate (16) on or off (off by default: the
     /// seed's method as published). See [`Projector`].
     pub fn with_projection(mut self, on: bool) -> Self {
-        self.projector = on.then(|| Projector::new(self.series.links));
+        self.projector = on.then(|| {
+            let p = Projector::new(self.series.links);
+            match &self.props {
+                Some(props) => p.with_geometry(props.a.clone(), props.free),
+                None => p,
+            }
+        });
         self
     }
 
@@ -404,7 +454,7 @@ impl<K: Kernel> Stepper<K> {
         };
         if self.solved {
             // Continuation: position and velocity at tau = 1 become orders 0 and 1.
-            for k in 1..n {
+            for k in self.moving.clone() {
                 continue_coordinate(&mut self.series.x[k * pl..(k + 1) * pl]);
                 continue_coordinate(&mut self.series.y[k * pl..(k + 1) * pl]);
             }
@@ -412,6 +462,7 @@ impl<K: Kernel> Stepper<K> {
         self.solved = false;
         let step = self.step;
         for (i, end) in self.ends.iter_mut().enumerate() {
+            let Some(end) = end else { continue };
             end.fill(t0, step)?;
             let (k, coords) = match i {
                 0 => (0, &mut self.series.x),
@@ -436,6 +487,21 @@ impl<K: Kernel> Stepper<K> {
                             for (d, v) in dst[l * fl..(l + 1) * fl].iter_mut().zip(&series.out) {
                                 *d += v;
                             }
+                        }
+                    }
+                }
+            }
+        }
+        if !self.node_forces.is_empty() {
+            let fl = shape.force_len();
+            self.series.gx.fill(0.0);
+            self.series.gy.fill(0.0);
+            for (k, fx, fy) in &mut self.node_forces {
+                for (series, dst) in [(fx, &mut self.series.gx), (fy, &mut self.series.gy)] {
+                    if let Some(series) = series {
+                        series.fill(t0, step)?;
+                        for (d, v) in dst[*k * fl..(*k + 1) * fl].iter_mut().zip(&series.out) {
+                            *d += v;
                         }
                     }
                 }
@@ -506,14 +572,24 @@ impl<K: Kernel> Stepper<K> {
                 tolerance,
             });
         }
-        let checked = shorten_until_accepted_in(
-            shape,
-            &mut self.series,
-            &self.constants,
-            tolerance,
-            step,
-            min_step,
-        );
+        let checked = match &self.props {
+            None => shorten_until_accepted_in(
+                shape,
+                &mut self.series,
+                &self.constants,
+                tolerance,
+                step,
+                min_step,
+            ),
+            Some(props) => shorten_until_accepted_with(
+                shape,
+                &mut self.series,
+                |s| crate::effects::kernel::residual(props, s),
+                tolerance,
+                step,
+                min_step,
+            ),
+        };
         self.stats.rejected += u64::from(checked.rejections);
         let step = checked.step;
         if !checked.accepted {
@@ -639,6 +715,10 @@ pub struct Projector {
     mult: Vec<f64>,
     inv_diag: Vec<f64>,
     rhs: Vec<f64>,
+    /// Each link's length when they differ (segments); `None`: all equal to the `a` given.
+    lengths: Option<Vec<f64>>,
+    /// A free end, whose node is projected like an interior one.
+    free: Option<Side>,
     /// Largest position (m) and velocity (m/s) corrections so far.
     pub max_position: f64,
     pub max_velocity: f64,
@@ -655,9 +735,19 @@ impl Projector {
             mult: vec![0.0; links],
             inv_diag: vec![0.0; links],
             rhs: vec![0.0; links],
+            lengths: None,
+            free: None,
             max_position: 0.0,
             max_velocity: 0.0,
         }
+    }
+
+    /// Projects onto links of lengths `lengths` (the `a` of [`Projector::project`] is then
+    /// only the scale of its thresholds), with `free`'s node moving too.
+    pub fn with_geometry(mut self, lengths: Vec<f64>, free: Option<Side>) -> Self {
+        self.lengths = Some(lengths);
+        self.free = free;
+        self
     }
 
     /// Link vectors of order 0 of `series` into `d`.
@@ -679,8 +769,9 @@ impl Projector {
         let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
         let mut prev_inv = 0.0;
         for k in 0..n {
-            // The end links touch one interior node, the others two.
-            let interior = (k > 0) as u8 + (k + 1 < n) as u8;
+            // The end links touch one moving node (two at a free end), the others two.
+            let interior = (k > 0 || self.free == Some(Side::Left)) as u8
+                + (k + 1 < n || self.free == Some(Side::Right)) as u8;
             // Links k and k+1 share interior node k+1: J_k J_{k+1}^T = -d_k . d_{k+1}.
             self.off[k] = if k + 1 < n {
                 -dot(self.d[k], self.d[k + 1])
@@ -717,12 +808,31 @@ impl Projector {
     #[inline]
     fn correct<S: Shape>(&self, shape: S, series: &mut Series, order: usize) -> f64 {
         let pl = shape.position_len();
+        let n = shape.links();
         let mut largest = 0.0f64;
-        for i in 1..shape.links() {
+        for i in 1..n {
             let delta = [
                 self.d[i][0] * self.rhs[i] - self.d[i - 1][0] * self.rhs[i - 1],
                 self.d[i][1] * self.rhs[i] - self.d[i - 1][1] * self.rhs[i - 1],
             ];
+            series.x[i * pl + order] += delta[0];
+            series.y[i * pl + order] += delta[1];
+            largest = largest.max(delta[0].abs().max(delta[1].abs()));
+        }
+        // A free end moves with its one link: +d_0 lambda_0 at node 1, -d_{N-1} lambda_{N-1}
+        // at node N+1.
+        let end = match self.free {
+            None => None,
+            Some(Side::Left) => Some((0, [self.d[0][0] * self.rhs[0], self.d[0][1] * self.rhs[0]])),
+            Some(Side::Right) => Some((
+                n,
+                [
+                    -self.d[n - 1][0] * self.rhs[n - 1],
+                    -self.d[n - 1][1] * self.rhs[n - 1],
+                ],
+            )),
+        };
+        if let Some((i, delta)) = end {
             series.x[i * pl + order] += delta[0];
             series.y[i * pl + order] += delta[1];
             largest = largest.max(delta[0].abs().max(delta[1].abs()));
@@ -749,7 +859,11 @@ impl Projector {
             let mut worst = 0.0f64;
             for k in 0..n {
                 let d = self.d[k];
-                let phi = 0.5 * (d[0] * d[0] + d[1] * d[1] - a * a);
+                let ak = match &self.lengths {
+                    None => a,
+                    Some(l) => l[k],
+                };
+                let phi = 0.5 * (d[0] * d[0] + d[1] * d[1] - ak * ak);
                 self.rhs[k] = phi;
                 worst = worst.max(phi.abs());
             }
@@ -825,13 +939,34 @@ pub fn shorten_until_accepted_in<S: Shape>(
     series: &mut Series,
     constants: &LinkConstants,
     tolerance: f64,
+    step: f64,
+    min_step: f64,
+) -> Checked {
+    shorten_until_accepted_with(
+        shape,
+        series,
+        |s| residual_in(shape, s, constants),
+        tolerance,
+        step,
+        min_step,
+    )
+}
+
+/// [`shorten_until_accepted_in`] with the residuals given by `residual` (the effects'
+/// chains check their own equations, [`crate::effects::kernel::residual`]).
+#[inline]
+pub fn shorten_until_accepted_with<S: Shape>(
+    shape: S,
+    series: &mut Series,
+    residual: impl Fn(&Series) -> Residual,
+    tolerance: f64,
     mut step: f64,
     min_step: f64,
 ) -> Checked {
     let mut rejections = 0;
     loop {
         rescale_in(shape, series, step);
-        let residual = residual_in(shape, series, constants);
+        let residual = residual(series);
         let r = residual.max();
         if r <= tolerance {
             return Checked {
@@ -893,7 +1028,7 @@ pub fn rescale_in<S: Shape>(shape: S, series: &mut Series, step: f64) {
             }
         }
     }
-    for v in [&mut series.q, &mut series.p] {
+    for v in [&mut series.q, &mut series.p, &mut series.gx, &mut series.gy] {
         for link in v.chunks_exact_mut(fl) {
             for (c, w) in link.iter_mut().zip(powers) {
                 *c *= w;

@@ -8,5 +8,6 @@
 
 #![allow(clippy::needless_range_loop)]
 
+pub mod general;
 pub mod reference;
 pub mod scenes;

@@ -2,6 +2,7 @@
 //! rows in memory, and compare with the reference integrator.
 #![allow(dead_code)]
 
+use chain_core::effects::EffectKernel;
 use chain_core::initial::{Initial, initial_state};
 use chain_core::kernel::GenericKernel;
 use chain_core::run::{Observer, Report, Row, RunOptions, run};
@@ -50,14 +51,21 @@ pub fn solve(
         stepping: step.map_or(scene.solver.stepping, |step| Stepping::Fixed { step }),
         ..scene.solver
     };
-    let kernel = GenericKernel::new(scene.model.chain.links, m);
-    let mut stepper = Stepper::with_settings(&scene.model, kernel, &init.state, &settings);
     let mut rows = Collect::default();
     let opts = RunOptions {
         duration: scene.output.duration,
         interval: scene.output.interval,
     };
-    let report = run(&scene.model, &mut stepper, opts, &mut rows);
+    // Scenes with effects beyond the seed's run the effects kernel, as the CLI does.
+    let report = if scene.model.has_extra_effects() {
+        let kernel = EffectKernel::for_model(&scene.model, m);
+        let mut stepper = Stepper::with_settings(&scene.model, kernel, &init.state, &settings);
+        run(&scene.model, &mut stepper, opts, &mut rows)
+    } else {
+        let kernel = GenericKernel::new(scene.model.chain.links, m);
+        let mut stepper = Stepper::with_settings(&scene.model, kernel, &init.state, &settings);
+        run(&scene.model, &mut stepper, opts, &mut rows)
+    };
     (init, report, rows.rows)
 }
 

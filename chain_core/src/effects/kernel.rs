@@ -1,0 +1,635 @@
+//! The hand-written kernel for chains with effects: segments, point bodies, a free end,
+//! buoyancy and normal added mass, in any combination, for any N and M.
+//!
+//! # Equations of link l at order j (scaled as in [`crate::kernel`], by the reference mass R)
+//! With rho = R_l / R, alpha = A_l / R (added mass), I = rho + alpha, mu_k = m_k / R (point
+//! mass at node k), G_k = T^2 F_k / R - delta_{j0} T^2 w_k (point force less the point
+//! body's submerged weight w_k / R), N = n n^T ([`super::added_mass`]), S = X_l + X_{l+1},
+//! and the far node's force as link l sees it, H'_{l+1} = H_{l+1} + G_{l+1,x} - mu_{l+1}
+//! X_{l+1} ([`super::points`]; at a free right end H_{l+1} is absent, [`super::free_end`]):
+//!
+//! ```text
+//! (35a)  H'_{l+1} - H_l - rho S_x/2 - alpha (N S)_x/2 = -T^2 Q_l / R
+//! (35b)  V'_{l+1} - V_l - rho S_y/2 - alpha (N S)_y/2 =  T^2 (P_l delta_{j0} + P_{lj}) / R
+//! (35c)  sum_r [F_x,r dB_{l,j-r} - F_y,r dA_{l,j-r}] / a_l
+//!          = -T^2 W_l dA_{lj} / (R a_l) - T^2 M_{lj} / (R a_l),
+//!        F_x = H'_{l+1} - I (2 X_{l+1} + X_l)/6, F_y likewise
+//! (37)   c_l (X_{l+1} - X_l) + s_l (Y_{l+1} - Y_l) = -(phi_{2j}/2a_l) sum (dA dA + dB dB)
+//! ```
+//!
+//! with P_l the link's net constant vertical load (weight less uplift, [`super::buoyancy`])
+//! and W_l its moment factor (P_l / 2 when fully submerged or dry). At a free left end
+//! H_l = mu_l X_l - G_{l,x}. Order-0 parts of products with the directions go to the
+//! matrix, the rest to the right side; the matrix is the same for every order.
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use super::added_mass::normal_tensor;
+use super::buoyancy::uplift_factors;
+use super::free_end::{NodeKind, Side};
+use super::{LinkTable, Physics};
+use crate::block::{BlockLu, MAX_COLS, node_width};
+use crate::kernel::{
+    Dynamic, Kernel, KernelError, LinkConstants, SIXTH, Series, SeriesMut, THIRD, horner, phi2,
+    quad_sum,
+};
+use crate::model::Model;
+use crate::stepper::Residual;
+
+/// The chain's constant properties, per link and per node, relative to the reference link
+/// mass R (the chain's total mass over N).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChainProps {
+    pub links: usize,
+    /// Link lengths a_l (m) and their reciprocals.
+    pub a: Vec<f64>,
+    pub inv_a: Vec<f64>,
+    /// R_l / R.
+    pub rho: Vec<f64>,
+    /// Weight g R_l / R of each link (m/s^2), and its full submerged uplift (zero without
+    /// water): rho_w g A_l a_l / R.
+    pub weight: Vec<f64>,
+    pub uplift: Vec<f64>,
+    /// Normal added mass of each link when fully submerged, over R.
+    pub added: Vec<f64>,
+    /// Point mass over R at each node, its weight g m_k / R and its full uplift
+    /// rho_w g V_k / R (m/s^2).
+    pub node_mass: Vec<f64>,
+    pub node_weight: Vec<f64>,
+    pub node_uplift: Vec<f64>,
+    pub free: Option<Side>,
+    /// Still water level, when there is water.
+    pub level: Option<f64>,
+    /// Reference link mass R (kg).
+    pub reference_mass: f64,
+    pub gravity: f64,
+}
+
+impl ChainProps {
+    /// The properties of `model`'s chain and effects.
+    pub fn of(model: &Model) -> Self {
+        let c = &model.chain;
+        let n = c.links;
+        let g = c.gravity;
+        let table = LinkTable::of(model);
+        let r = c.link_mass();
+        let inv_r = 1.0 / r;
+        let p: &Physics = &model.physics;
+        let density = p.water.map_or(0.0, |w| w.density);
+        let ca = p.added_mass.map_or(0.0, |m| m.coefficient);
+        let mut node_mass = vec![0.0; n + 1];
+        let mut node_weight = vec![0.0; n + 1];
+        let mut node_uplift = vec![0.0; n + 1];
+        for b in &p.points {
+            node_mass[b.node] += b.mass * inv_r;
+            node_weight[b.node] += g * b.mass * inv_r;
+            node_uplift[b.node] += density * g * b.volume * inv_r;
+        }
+        Self {
+            links: n,
+            inv_a: table.length.iter().map(|a| 1.0 / a).collect(),
+            rho: table.mass.iter().map(|m| m * inv_r).collect(),
+            weight: table.mass.iter().map(|m| g * m * inv_r).collect(),
+            uplift: (0..n)
+                .map(|l| density * g * table.displacement[l] * table.length[l] * inv_r)
+                .collect(),
+            added: (0..n)
+                .map(|l| ca * density * table.displacement[l] * table.length[l] * inv_r)
+                .collect(),
+            a: table.length,
+            node_mass,
+            node_weight,
+            node_uplift,
+            free: p.free_end,
+            level: p.water.map(|w| w.level),
+            reference_mass: r,
+            gravity: g,
+        }
+    }
+
+    /// The kind of node k.
+    #[inline]
+    pub fn kind(&self, k: usize) -> NodeKind {
+        NodeKind::of(k, self.links, self.free)
+    }
+}
+
+/// What the effects load each link and node with over one subinterval, from its start.
+#[derive(Clone, Debug)]
+struct Frozen {
+    /// Net constant downward load P_l / R (m/s^2) and its moment factor W_l / R.
+    vert: Vec<f64>,
+    vert_moment: Vec<f64>,
+    /// Added mass over R.
+    alpha: Vec<f64>,
+    /// Net downward constant load of each point body over R (m/s^2).
+    node_vert: Vec<f64>,
+}
+
+impl Frozen {
+    fn new(n: usize) -> Self {
+        Self {
+            vert: vec![0.0; n],
+            vert_moment: vec![0.0; n],
+            alpha: vec![0.0; n],
+            node_vert: vec![0.0; n + 1],
+        }
+    }
+
+    /// The loads for node heights `y(k)` at the subinterval's start ([`super::buoyancy`]).
+    fn update(&mut self, p: &ChainProps, y: impl Fn(usize) -> f64) {
+        for l in 0..p.links {
+            let (f, fm) = match p.level {
+                Some(level) => uplift_factors(y(l), y(l + 1), level),
+                None => (0.0, 0.0),
+            };
+            self.vert[l] = p.weight[l] - p.uplift[l] * f;
+            self.vert_moment[l] = 0.5 * p.weight[l] - p.uplift[l] * fm;
+            // The added mass of the submerged fraction, spread along the link.
+            self.alpha[l] = p.added[l] * f;
+        }
+        for k in 0..=p.links {
+            let wet = p.level.is_some_and(|level| y(k) <= level);
+            self.node_vert[k] = p.node_weight[k] - if wet { p.node_uplift[k] } else { 0.0 };
+        }
+    }
+}
+
+/// The four rows of link `l` for directions `[c, s]`, with the effects' coefficients.
+/// Columns: node l's unknowns, then node l+1's ([`NodeKind`] gives their layout).
+fn link_rows(p: &ChainProps, alpha: f64, l: usize, [c, s]: [f64; 2]) -> [[f64; MAX_COLS]; 4] {
+    let n = p.links;
+    let (near, far) = (p.kind(l), p.kind(l + 1));
+    let w = node_width(l, n);
+    let rho = p.rho[l];
+    let inertia = rho + alpha;
+    let mu_far = p.node_mass[l + 1];
+    let mut rows = [[0.0; MAX_COLS]; 4];
+    // (35a), (35b): H'_{l+1} - H_l.
+    if let Some(h) = far.h_col() {
+        rows[0][w + h] = 1.0;
+        rows[1][w + h + 1] = 1.0;
+        rows[2][w + h] = s;
+        rows[2][w + h + 1] = -c;
+    }
+    if let Some(h) = near.h_col() {
+        rows[0][h] = -1.0;
+        rows[1][h + 1] = -1.0;
+    }
+    // N_0 = n n^T at the start: [[s^2, -cs], [-cs, c^2]].
+    let (nxx, nxy, nyy) = (s * s, -c * s, c * c);
+    if let Some(x) = near.x_col() {
+        rows[0][x] = -0.5 * rho - 0.5 * alpha * nxx;
+        rows[0][x + 1] = -0.5 * alpha * nxy;
+        rows[1][x] = -0.5 * alpha * nxy;
+        rows[1][x + 1] = -0.5 * rho - 0.5 * alpha * nyy;
+        if near == NodeKind::Free {
+            // Free left end: -H_l = -mu_l X_l + G_l.
+            let mu = p.node_mass[l];
+            rows[0][x] -= mu;
+            rows[1][x + 1] -= mu;
+        }
+        rows[2][x] = -s * inertia * SIXTH;
+        rows[2][x + 1] = c * inertia * SIXTH;
+        rows[3][x] = -c;
+        rows[3][x + 1] = -s;
+    }
+    if let Some(x) = far.x_col() {
+        rows[0][w + x] = -0.5 * rho - 0.5 * alpha * nxx - mu_far;
+        rows[0][w + x + 1] = -0.5 * alpha * nxy;
+        rows[1][w + x] = -0.5 * alpha * nxy;
+        rows[1][w + x + 1] = -0.5 * rho - 0.5 * alpha * nyy - mu_far;
+        let k = inertia * THIRD + mu_far;
+        rows[2][w + x] = -s * k;
+        rows[2][w + x + 1] = c * k;
+        rows[3][w + x] = c;
+        rows[3][w + x + 1] = s;
+    }
+    rows
+}
+
+/// The generic kernel for chains with effects ([`crate::effects`]).
+#[derive(Clone, Debug)]
+pub struct EffectKernel {
+    props: ChainProps,
+    terms: usize,
+    frozen: Frozen,
+    lu: BlockLu,
+    rhs: Vec<f64>,
+    sol: Vec<[f64; 4]>,
+    dirs: Vec<[f64; 2]>,
+    /// X_{kr}, Y_{kr} of every node: `ax[k*(M+1) + r]`.
+    ax: Vec<f64>,
+    ay: Vec<f64>,
+    /// Link differences `da[l*(M+3) + i]`.
+    da: Vec<f64>,
+    db: Vec<f64>,
+    /// Effective far forces F_x,lr, F_y,lr (35c): `fx[l*(M+1) + r]`.
+    fx: Vec<f64>,
+    fy: Vec<f64>,
+    /// n n^T series of each link, `nn[l*(M+1) + r]` = (xx, xy, yy).
+    nn: Vec<[f64; 3]>,
+}
+
+impl EffectKernel {
+    /// Buffers for `props`' chain and M = `terms`; nothing is allocated after this.
+    pub fn new(props: ChainProps, terms: usize) -> Self {
+        let n = props.links;
+        let f = terms + 1;
+        Self {
+            frozen: Frozen::new(n),
+            lu: BlockLu::new(n),
+            rhs: vec![0.0; 4 * n],
+            sol: vec![[0.0; 4]; n + 1],
+            dirs: vec![[0.0; 2]; n],
+            ax: vec![0.0; (n + 1) * f],
+            ay: vec![0.0; (n + 1) * f],
+            da: vec![0.0; n * (terms + 3)],
+            db: vec![0.0; n * (terms + 3)],
+            fx: vec![0.0; n * f],
+            fy: vec![0.0; n * f],
+            nn: vec![[0.0; 3]; n * f],
+            props,
+            terms,
+        }
+    }
+
+    /// The kernel of `model` with M = `terms`.
+    pub fn for_model(model: &Model, terms: usize) -> Self {
+        Self::new(ChainProps::of(model), terms)
+    }
+
+    /// The chain's properties.
+    pub fn props(&self) -> &ChainProps {
+        &self.props
+    }
+
+    /// Sets the directions and the frozen loads from node positions, and factorises.
+    fn prepare(&mut self, pos: impl Fn(usize) -> [f64; 2]) -> Result<(), KernelError> {
+        let n = self.props.links;
+        for l in 0..n {
+            let (p0, p1) = (pos(l), pos(l + 1));
+            let inv_a = self.props.inv_a[l];
+            self.dirs[l] = [(p1[0] - p0[0]) * inv_a, (p1[1] - p0[1]) * inv_a];
+        }
+        self.frozen.update(&self.props, |k| pos(k)[1]);
+        for l in 0..n {
+            let rows = link_rows(&self.props, self.frozen.alpha[l], l, self.dirs[l]);
+            self.lu.set_link(l, &rows);
+        }
+        self.lu.factor()?;
+        Ok(())
+    }
+
+    /// Adds to link l's right sides the terms of a prescribed end's known second
+    /// derivatives (or velocities) `(xa, ya)`: `near` for node l, else node l+1.
+    fn add_prescribed(&self, r: &mut [f64; 4], l: usize, near: bool, xa: f64, ya: f64) {
+        let [c, s] = self.dirs[l];
+        let rho = self.props.rho[l];
+        let alpha = self.frozen.alpha[l];
+        let inertia = rho + alpha;
+        let (nxx, nxy, nyy) = (s * s, -c * s, c * c);
+        r[0] += 0.5 * rho * xa + 0.5 * alpha * (nxx * xa + nxy * ya);
+        r[1] += 0.5 * rho * ya + 0.5 * alpha * (nxy * xa + nyy * ya);
+        if near {
+            r[2] += inertia * SIXTH * (s * xa - c * ya);
+            r[3] += c * xa + s * ya;
+        } else {
+            r[2] += inertia * THIRD * (s * xa - c * ya);
+            r[3] -= c * xa + s * ya;
+        }
+    }
+
+    /// Velocities of minimum kinetic energy (links, added mass and point masses) consistent
+    /// with the prescribed ends' velocities and the constraints (16) at `nodes`: the
+    /// impulse problem of [`crate::kernel::GenericKernel::impulse_velocities`] with the
+    /// effects' inertia. A free end's velocity is solved for; `left`/`right` of a free end
+    /// are ignored.
+    pub fn impulse_velocities(
+        &mut self,
+        nodes: &[[f64; 2]],
+        left_velocity: [f64; 2],
+        right_velocity: [f64; 2],
+    ) -> Result<Vec<[f64; 2]>, KernelError> {
+        let n = self.props.links;
+        self.prepare(|k| nodes[k])?;
+        self.rhs.fill(0.0);
+        let mut first = [0.0; 4];
+        if self.props.kind(0) == NodeKind::Prescribed {
+            self.add_prescribed(&mut first, 0, true, left_velocity[0], left_velocity[1]);
+        }
+        let mut last = [0.0; 4];
+        if self.props.kind(n) == NodeKind::Prescribed {
+            self.add_prescribed(
+                &mut last,
+                n - 1,
+                false,
+                right_velocity[0],
+                right_velocity[1],
+            );
+        }
+        for i in 0..4 {
+            self.rhs[i] += first[i];
+            self.rhs[4 * (n - 1) + i] += last[i];
+        }
+        self.lu.solve(&self.rhs, &mut self.sol);
+        Ok((0..=n)
+            .map(|k| match self.props.kind(k) {
+                NodeKind::Prescribed if k == 0 => left_velocity,
+                NodeKind::Prescribed => right_velocity,
+                kind => {
+                    let x = kind.x_col().unwrap_or(0);
+                    [self.sol[k][x], self.sol[k][x + 1]]
+                }
+            })
+            .collect())
+    }
+}
+
+impl Kernel for EffectKernel {
+    type Shape = Dynamic;
+    fn shape(&self) -> Dynamic {
+        Dynamic {
+            links: self.props.links,
+            terms: self.terms,
+        }
+    }
+    fn links(&self) -> usize {
+        self.props.links
+    }
+    fn terms(&self) -> usize {
+        self.terms
+    }
+    fn engine(&self) -> &str {
+        "generic"
+    }
+    fn pivot_ratio(&self) -> f64 {
+        self.lu.pivot_ratio()
+    }
+
+    fn solve(&mut self, _c: &LinkConstants, s: SeriesMut<'_>) -> Result<(), KernelError> {
+        let n = self.props.links;
+        let m = self.terms;
+        let pl = m + 3;
+        let fl = m + 1;
+        let t2 = s.step * s.step;
+        let loads = !s.q.is_empty();
+        let forces = !s.gx.is_empty();
+        if s.x.len() != (n + 1) * pl
+            || s.y.len() != (n + 1) * pl
+            || s.h.len() != (n + 1) * fl
+            || s.v.len() != (n + 1) * fl
+            || (loads && (s.q.len() != n * fl || s.p.len() != n * fl))
+            || (forces && (s.gx.len() != (n + 1) * fl || s.gy.len() != (n + 1) * fl))
+        {
+            return Err(KernelError::Shape { links: n, terms: m });
+        }
+        let inv_r = 1.0 / self.props.reference_mass;
+        self.prepare(|k| [s.x[k * pl], s.y[k * pl]])?;
+        let added = self.frozen.alpha.iter().any(|&a| a != 0.0);
+        for k in [0, n] {
+            if self.props.kind(k) == NodeKind::Prescribed {
+                for j in 0..=m {
+                    self.ax[k * fl + j] = phi2(j) * s.x[k * pl + j + 2];
+                    self.ay[k * fl + j] = phi2(j) * s.y[k * pl + j + 2];
+                }
+            }
+        }
+        for l in 0..n {
+            for i in 0..2 {
+                self.da[l * pl + i] = s.x[(l + 1) * pl + i] - s.x[l * pl + i];
+                self.db[l * pl + i] = s.y[(l + 1) * pl + i] - s.y[l * pl + i];
+            }
+        }
+        // The point load G_kj of node k at order j (scaled): force less submerged weight.
+        let node_load = |k: usize, j: usize, node_vert: &[f64]| -> [f64; 2] {
+            let (gx, mut gy) = if forces {
+                (t2 * s.gx[k * fl + j] * inv_r, t2 * s.gy[k * fl + j] * inv_r)
+            } else {
+                (0.0, 0.0)
+            };
+            if j == 0 {
+                gy -= t2 * node_vert[k];
+            }
+            [gx, gy]
+        };
+        for j in 0..=m {
+            let inv_phi = 1.0 / phi2(j);
+            for l in 0..n {
+                let (k0, k1) = (l, l + 1);
+                let [cl, sl] = self.dirs[l];
+                let a = self.props.a[l];
+                let inv_a = self.props.inv_a[l];
+                let da = &self.da[l * pl..(l + 1) * pl];
+                let db = &self.db[l * pl..(l + 1) * pl];
+                if added {
+                    self.nn[l * fl + j] = normal_tensor(j, da, db, inv_a * inv_a);
+                }
+                let mut ra = 0.0;
+                let mut rb = if j == 0 {
+                    t2 * self.frozen.vert[l]
+                } else {
+                    0.0
+                };
+                let mut rc = -t2 * self.frozen.vert_moment[l] * da[j] * inv_a;
+                let mut cauchy = 0.0;
+                for r in 0..j {
+                    cauchy += self.fx[l * fl + r] * db[j - r] - self.fy[l * fl + r] * da[j - r];
+                }
+                rc -= cauchy * inv_a;
+                if loads {
+                    let q = &s.q[l * fl..(l + 1) * fl];
+                    let p = &s.p[l * fl..(l + 1) * fl];
+                    ra -= t2 * q[j] * a * inv_r;
+                    rb += t2 * p[j] * a * inv_r;
+                    let mut moment = 0.0;
+                    for r in 0..=j {
+                        moment += q[r] * db[j - r] + p[r] * da[j - r];
+                    }
+                    rc -= t2 * moment * 0.5 * inv_r;
+                }
+                // Point loads at the far node (interior or free) and at a free near end.
+                if self.props.kind(k1).moves() {
+                    let [gx, gy] = node_load(k1, j, &self.frozen.node_vert);
+                    ra -= gx;
+                    rb -= gy;
+                    rc -= sl * gx - cl * gy;
+                }
+                if self.props.kind(k0) == NodeKind::Free {
+                    let [gx, gy] = node_load(k0, j, &self.frozen.node_vert);
+                    ra -= gx;
+                    rb -= gy;
+                }
+                // Added mass: n n^T of orders r >= 1 times the known S_{j-r}.
+                let alpha = self.frozen.alpha[l];
+                if alpha != 0.0 {
+                    let (mut sx, mut sy) = (0.0, 0.0);
+                    for r in 1..=j {
+                        let [nxx, nxy, nyy] = self.nn[l * fl + r];
+                        let ux = self.ax[k0 * fl + j - r] + self.ax[k1 * fl + j - r];
+                        let uy = self.ay[k0 * fl + j - r] + self.ay[k1 * fl + j - r];
+                        sx += nxx * ux + nxy * uy;
+                        sy += nxy * ux + nyy * uy;
+                    }
+                    ra += 0.5 * alpha * sx;
+                    rb += 0.5 * alpha * sy;
+                }
+                let rd = quad_sum(j, da, db) * (-phi2(j) * 0.5 * inv_a);
+                let mut r = [ra, rb, rc, rd];
+                if k0 == 0 && self.props.kind(0) == NodeKind::Prescribed {
+                    self.add_prescribed(&mut r, l, true, self.ax[j], self.ay[j]);
+                }
+                if k1 == n && self.props.kind(n) == NodeKind::Prescribed {
+                    self.add_prescribed(&mut r, l, false, self.ax[n * fl + j], self.ay[n * fl + j]);
+                }
+                for (i, v) in r.into_iter().enumerate() {
+                    self.rhs[4 * l + i] = v;
+                }
+            }
+            self.lu.solve(&self.rhs, &mut self.sol);
+            for k in 0..=n {
+                let u = self.sol[k];
+                let kind = self.props.kind(k);
+                if let Some(x) = kind.x_col() {
+                    let (xa, ya) = (u[x], u[x + 1]);
+                    self.ax[k * fl + j] = xa;
+                    self.ay[k * fl + j] = ya;
+                    s.x[k * pl + j + 2] = xa * inv_phi;
+                    s.y[k * pl + j + 2] = ya * inv_phi;
+                }
+                match kind {
+                    NodeKind::Free => {
+                        // The end's pin force from its own balance (free_end).
+                        let [gx, gy] = node_load(k, j, &self.frozen.node_vert);
+                        let mu = self.props.node_mass[k];
+                        let (xa, ya) = (self.ax[k * fl + j], self.ay[k * fl + j]);
+                        let sign = if k == 0 { -1.0 } else { 1.0 };
+                        s.h[k * fl + j] = sign * (gx - mu * xa);
+                        s.v[k * fl + j] = sign * (gy - mu * ya);
+                    }
+                    _ => {
+                        s.h[k * fl + j] = u[0];
+                        s.v[k * fl + j] = u[1];
+                    }
+                }
+            }
+            for l in 0..n {
+                let (k0, k1) = (l, l + 1);
+                let inertia = self.props.rho[l] + self.frozen.alpha[l];
+                // H'_{l+1}: the far node's force as link l sees it.
+                let (mut hx, mut hy) = (s.h[k1 * fl + j], s.v[k1 * fl + j]);
+                if self.props.kind(k1) == NodeKind::Interior {
+                    let [gx, gy] = node_load(k1, j, &self.frozen.node_vert);
+                    let mu = self.props.node_mass[k1];
+                    hx += gx - mu * self.ax[k1 * fl + j];
+                    hy += gy - mu * self.ay[k1 * fl + j];
+                }
+                self.fx[l * fl + j] =
+                    hx - inertia * (2.0 * self.ax[k1 * fl + j] + self.ax[k0 * fl + j]) * SIXTH;
+                self.fy[l * fl + j] =
+                    hy - inertia * (2.0 * self.ay[k1 * fl + j] + self.ay[k0 * fl + j]) * SIXTH;
+                let i = j + 2;
+                self.da[l * pl + i] = s.x[k1 * pl + i] - s.x[k0 * pl + i];
+                self.db[l * pl + i] = s.y[k1 * pl + i] - s.y[k0 * pl + i];
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Value, first and second tau-derivatives of a polynomial at tau = 1.
+#[inline]
+fn at_one(c: &[f64]) -> [f64; 3] {
+    let (mut p, mut d1, mut d2) = (0.0, 0.0, 0.0);
+    for (j, &cj) in c.iter().enumerate() {
+        let jf = j as f64;
+        p += cj;
+        d1 += jf * cj;
+        d2 += jf * (jf - 1.0) * cj;
+    }
+    [p, d1, d2]
+}
+
+/// The residuals of a solved subinterval at tau = 1 for a chain with effects: as
+/// [`crate::stepper::residual`] (length, rate, moment), with each link's own length and
+/// the effects' terms in the moment equation (35c) as this module's docs write it. The
+/// frozen loads are taken, like the kernel's, at the subinterval's start.
+pub fn residual(props: &ChainProps, series: &Series) -> Residual {
+    let n = props.links;
+    let t = series.step;
+    let t2 = t * t;
+    let (pl, fl) = (series.position_len(), series.force_len());
+    let inv_r = 1.0 / props.reference_mass;
+    let mut frozen = Frozen::new(n);
+    frozen.update(props, |k| series.y[k * pl]);
+    let loads = !series.q.is_empty();
+    let forces = !series.gx.is_empty();
+    let node = |k: usize| {
+        let xs = &series.x[k * pl..(k + 1) * pl];
+        let ys = &series.y[k * pl..(k + 1) * pl];
+        (at_one(xs), at_one(ys), [xs[0], ys[0]], [xs[1], ys[1]])
+    };
+    let node_load = |k: usize| -> [f64; 2] {
+        let (mut gx, mut gy) = (0.0, -t2 * frozen.node_vert[k]);
+        if forces {
+            gx += t2 * horner(&series.gx[k * fl..(k + 1) * fl], 1.0) * inv_r;
+            gy += t2 * horner(&series.gy[k * fl..(k + 1) * fl], 1.0) * inv_r;
+        }
+        [gx, gy]
+    };
+    let sum = |c: &[f64]| c.iter().sum::<f64>();
+    let mut scale = t2 * props.gravity;
+    let mut moment_max = 0.0f64;
+    let mut r = Residual::default();
+    let raise = |m: &mut f64, v: f64| *m = m.max(v.abs());
+    for k in 0..=n {
+        raise(&mut scale, sum(&series.h[k * fl..(k + 1) * fl]));
+        raise(&mut scale, sum(&series.v[k * fl..(k + 1) * fl]));
+    }
+    let mut left = node(0);
+    raise(&mut scale, left.0[2]);
+    raise(&mut scale, left.1[2]);
+    for l in 0..n {
+        let right = node(l + 1);
+        let inv_a = props.inv_a[l];
+        let inv_a2 = inv_a * inv_a;
+        let d = [right.0[0] - left.0[0], right.1[0] - left.1[0]];
+        let dv = [right.0[1] - left.0[1], right.1[1] - left.1[1]];
+        let d0 = [right.2[0] - left.2[0], right.2[1] - left.2[1]];
+        let d1 = [right.3[0] - left.3[0], right.3[1] - left.3[1]];
+        let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
+        let inherited = dot(d0, d0) + 2.0 * dot(d0, d1);
+        raise(&mut r.length, (dot(d, d) - inherited) * 0.5 * inv_a2);
+        raise(&mut r.rate, (dot(d, dv) - dot(d0, d1)) * inv_a2);
+        raise(&mut scale, right.0[2]);
+        raise(&mut scale, right.1[2]);
+        let k1 = l + 1;
+        let (mut hx, mut hy) = (
+            sum(&series.h[k1 * fl..(k1 + 1) * fl]),
+            sum(&series.v[k1 * fl..(k1 + 1) * fl]),
+        );
+        if props.kind(k1) == NodeKind::Interior {
+            let [gx, gy] = node_load(k1);
+            let mu = props.node_mass[k1];
+            hx += gx - mu * right.0[2];
+            hy += gy - mu * right.1[2];
+        }
+        let inertia = props.rho[l] + frozen.alpha[l];
+        let fx = hx - inertia * (2.0 * right.0[2] + left.0[2]) * SIXTH;
+        let fy = hy - inertia * (2.0 * right.1[2] + left.1[2]) * SIXTH;
+        let mut moment =
+            (d[1] * fx - d[0] * fy) * inv_a + t2 * frozen.vert_moment[l] * d[0] * inv_a;
+        if loads {
+            let q = horner(&series.q[l * fl..(l + 1) * fl], 1.0);
+            let p = horner(&series.p[l * fl..(l + 1) * fl], 1.0);
+            moment += 0.5 * t2 * inv_r * (q * d[1] + p * d[0]);
+        }
+        raise(&mut moment_max, moment);
+        left = right;
+    }
+    if scale > 0.0 {
+        r.moment = moment_max / scale;
+    }
+    r
+}

@@ -1,0 +1,28 @@
+//! Point masses and point forces at nodes (clump weights, buoys).
+//!
+//! The seed's formulation has no nodal loads: the pin force is the same on both sides of a
+//! node. A point body of mass m at interior node k with applied force F(t) (and its weight
+//! m g, less its buoyancy when under water) makes the two sides differ: the node's balance
+//! m r''_k = (H_k^+ - H_k^-, V_k^+ - V_k^-) + F - (0, m g) relates the force link k - 1
+//! carries at node k, H_k^-, to the force on link k, H_k^+. The unknown kept is H_k^+ (what
+//! the outputs report as node k's pin force); link k - 1's rows (35a-35c) see
+//! H_k^- = H_k^+ + F_x - m x''_k (and V likewise), which adds m to the coefficients of
+//! node k's accelerations in those rows (the matrix stays the same for every order) and
+//! G = F - (0, m g) to their right sides. At a free end the same balance gives the end's
+//! pin force ([`crate::effects::free_end`]).
+
+use crate::expr::Expr;
+
+/// A point body at a node.
+#[derive(Clone, Debug)]
+pub struct PointBody {
+    /// Zero-based node (an interior node or a free end).
+    pub node: usize,
+    /// Mass (kg); its weight acts with the chain's gravity.
+    pub mass: f64,
+    /// Displaced volume (m^3): buoyancy rho_w g V while the node is under water.
+    pub volume: f64,
+    /// Applied force components (N, towards +X and +Y) as expressions in t.
+    pub fx: Option<Expr>,
+    pub fy: Option<Expr>,
+}
