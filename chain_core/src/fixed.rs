@@ -103,6 +103,7 @@ impl<K: Kernel, const X: usize, const H: usize> FixedChain<K, X, H> {
             p: &[],
             gx: &[],
             gy: &[],
+            signs: &mut [],
         };
         self.kernel.solve(&self.constants, view)?;
         self.solved = true;

@@ -121,6 +121,10 @@ pub struct Series {
     pub gx: Vec<f64>,
     /// Like `gx`, towards +Y.
     pub gy: Vec<f64>,
+    /// Drag branch signs, 4 per link (normal at node l, at node l+1, tangential at node l,
+    /// at node l+1; [`crate::effects::drag`]): hints in, the signs used out. Empty without
+    /// drag.
+    pub signs: Vec<f64>,
 }
 
 impl Series {
@@ -140,7 +144,13 @@ impl Series {
             p: vec![0.0; load_len],
             gx: Vec::new(),
             gy: Vec::new(),
+            signs: Vec::new(),
         }
+    }
+    /// Reserves the drag branch signs.
+    pub fn with_drag_signs(mut self) -> Self {
+        self.signs = vec![0.0; 4 * self.links];
+        self
     }
     /// Reserves the point-force series of every node.
     pub fn with_node_forces(mut self) -> Self {
@@ -237,6 +247,8 @@ pub struct SeriesMut<'a> {
     /// Point-force series per node, empty when no point body has a force.
     pub gx: &'a [f64],
     pub gy: &'a [f64],
+    /// Drag branch signs (see [`Series::signs`]), empty without drag.
+    pub signs: &'a mut [f64],
 }
 
 impl Series {
@@ -252,6 +264,7 @@ impl Series {
             p: &self.p,
             gx: &self.gx,
             gy: &self.gy,
+            signs: &mut self.signs,
         }
     }
 }

@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::effects::{AddedMass, Physics, PointBody, Segment, Side, Water};
+use crate::effects::{AddedMass, Current, Drag, Physics, PointBody, Segment, Side, Water};
 use crate::expr::Expr;
 use crate::model::{Chain, EndMotion, LinkLoad, Model};
 pub use crate::stepper::Stepping;
@@ -58,6 +58,9 @@ pub struct ChainSection {
     /// Displaced volume per unit length (m^3/m), for buoyancy and added mass (default 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub displacement: Option<f64>,
+    /// Hydrodynamic diameter (m), for drag.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diameter: Option<f64>,
     /// Weight per unit length (N/m) under `gravity`; give this or `mass`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub weight: Option<f64>,
@@ -99,6 +102,29 @@ pub struct SegmentSection {
     /// Displaced volume per unit length (m^3/m), default 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub displacement: Option<f64>,
+    /// Hydrodynamic diameter (m), for drag.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diameter: Option<f64>,
+}
+
+/// Morison drag (`[drag]`), with `[water]` and a diameter.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct DragSection {
+    /// Normal coefficient C_n (on the diameter), default 1.2.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal: Option<f64>,
+    /// Tangential coefficient C_t (on the perimeter pi d), default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tangential: Option<f64>,
+}
+
+/// A horizontal current (`[current]`), with `[drag]`.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CurrentSection {
+    /// U(y) (m/s, towards +X): a number or an expression in `y`.
+    pub x: ExprText,
 }
 
 /// Still water (`[water]`): buoyancy on the links below `level`.
@@ -228,6 +254,10 @@ pub struct SceneFile {
     pub added_mass: Option<AddedMassSection>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub points: Vec<PointSection>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drag: Option<DragSection>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub current: Option<CurrentSection>,
 }
 
 /// How the initial state is made.
@@ -467,6 +497,7 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
             ("chain.weight", c.weight.is_some()),
             ("chain.mass", c.mass.is_some()),
             ("chain.displacement", c.displacement.is_some()),
+            ("chain.diameter", c.diameter.is_some()),
         ] {
             if given {
                 return Err(SceneError::new(
@@ -487,6 +518,7 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
             let seg_length = positive(&format!("{key}.length"), seg.length)?;
             let mu = mass_of(&key, seg.weight, seg.mass)?;
             let displacement = displacement_of(&format!("{key}.displacement"), seg.displacement)?;
+            let diameter = displacement_of(&format!("{key}.diameter"), seg.diameter)?;
             links += seg.links as usize;
             length += seg_length;
             mass += mu * seg_length;
@@ -495,6 +527,7 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
                 length: seg_length,
                 mass_per_length: mu,
                 displacement,
+                diameter,
             });
         }
         if links < 2 {
@@ -601,6 +634,68 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
         }
     };
     let displacement = displacement_of("chain.displacement", c.displacement)?;
+    let diameter = displacement_of("chain.diameter", c.diameter)?;
+    let drag = match &file.drag {
+        None => None,
+        Some(d) => {
+            if water.is_none() {
+                return Err(SceneError::new("drag", "needs [water] (its density)"));
+            }
+            let coefficient = |k: &str, v: Option<f64>, default: f64| -> Result<f64, SceneError> {
+                match v {
+                    None => Ok(default),
+                    Some(v) => {
+                        finite(&format!("drag.{k}"), v)?;
+                        if v < 0.0 {
+                            return Err(SceneError::new(
+                                format!("drag.{k}"),
+                                format!("must not be negative, got {v}"),
+                            ));
+                        }
+                        Ok(v)
+                    }
+                }
+            };
+            let no_diameter = if segments.is_empty() {
+                diameter == 0.0
+            } else {
+                segments.iter().all(|s| s.diameter == 0.0)
+            };
+            if no_diameter {
+                return Err(SceneError::new(
+                    "drag",
+                    "needs a hydrodynamic diameter: give chain.diameter (or each segment's diameter)",
+                ));
+            }
+            Some(Drag {
+                normal: coefficient("normal", d.normal, 1.2)?,
+                tangential: coefficient("tangential", d.tangential, 0.0)?,
+            })
+        }
+    };
+    let current = match &file.current {
+        None => None,
+        Some(c) => {
+            if drag.is_none() {
+                return Err(SceneError::new(
+                    "current",
+                    "acts through drag: needs [drag]",
+                ));
+            }
+            Some(match &c.x {
+                ExprText::Number(v) => Current::Uniform(finite("current.x", *v)?),
+                ExprText::Text(src) => {
+                    let e = Expr::parse(src, &["y"]).map_err(|err| {
+                        SceneError::new("current.x", format!("{err} in \"{src}\""))
+                    })?;
+                    match e.constant_value() {
+                        Some(v) => Current::Uniform(finite("current.x", v)?),
+                        None => Current::Profile(e),
+                    }
+                }
+            })
+        }
+    };
     let mut points = Vec::new();
     for (i, b) in file.points.iter().enumerate() {
         let key = format!("points[{i}]");
@@ -664,10 +759,13 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
     let physics = Physics {
         segments,
         displacement,
+        diameter,
         points,
         free_end,
         water,
         added_mass,
+        drag,
+        current,
     };
 
     let mut loads = Vec::new();

@@ -18,6 +18,7 @@
 //! [`Residual`]); a step that fails is shortened by rescaling again (counted as rejected).
 
 use crate::effects::Side;
+use crate::effects::drag::DragCheck;
 use crate::effects::kernel::ChainProps;
 use crate::expr::{EvalError, Expr, TaylorWork};
 use crate::kernel::{
@@ -132,17 +133,21 @@ const MAX_REJECTIONS: u32 = 40;
 /// * `moment`: Eq. (35c) of each link evaluated with the polynomials at tau = 1, divided
 ///   by the force scale (largest |H|, |V|, |X|, |Y| and T^2 g, all in metres after
 ///   scaling). Eqs. (35a, 35b) are linear and hold for the polynomials exactly.
+///
+/// * `force`: Eqs. (35a, 35b) at tau = 1, for chains whose loads are not polynomials in
+///   tau (added mass, drag: [`crate::effects::kernel::residual`]); 0 otherwise.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Residual {
     pub length: f64,
     pub rate: f64,
     pub moment: f64,
+    pub force: f64,
 }
 
 impl Residual {
-    /// The largest of the three.
+    /// The largest of them.
     pub fn max(&self) -> f64 {
-        self.length.max(self.rate).max(self.moment)
+        self.length.max(self.rate).max(self.moment).max(self.force)
     }
 }
 
@@ -220,6 +225,8 @@ pub struct Stepper<K: Kernel> {
     props: Option<ChainProps>,
     /// Nodes whose motion is solved for: interior nodes and a free end.
     moving: core::ops::Range<usize>,
+    /// Drag's crossing search and residual terms, when the chain has drag.
+    drag: Option<DragCheck>,
     stepping: Stepping,
     /// T of the last solved subinterval (fixed: the step; adaptive: the next trial).
     step: f64,
@@ -282,6 +289,9 @@ impl<K: Kernel> Stepper<K> {
         if forced {
             series = series.with_node_forces();
         }
+        if physics.drag.is_some() {
+            series = series.with_drag_signs();
+        }
         let pl = series.position_len();
         for k in 0..=n {
             series.x[k * pl] = state.nodes[k][0];
@@ -313,6 +323,10 @@ impl<K: Kernel> Stepper<K> {
             })
             .collect();
         let props = model.has_extra_effects().then(|| ChainProps::of(model));
+        let drag = physics
+            .drag
+            .is_some()
+            .then(|| DragCheck::new(physics.current.as_ref(), n, m));
         let moving = match free {
             None => 1..n,
             Some(Side::Left) => 0..n,
@@ -352,6 +366,7 @@ impl<K: Kernel> Stepper<K> {
             node_forces,
             props,
             moving,
+            drag,
             stepping,
             step,
             t_start: state.t,
@@ -532,6 +547,9 @@ impl<K: Kernel> Stepper<K> {
                 t0 + self.step
             }
         };
+        if let (Some(check), Some(props)) = (&mut self.drag, &self.props) {
+            check.hints(props, &mut self.series);
+        }
         self.t0 = t0;
         self.t_next = t1;
         self.stats.accepted += 1;
@@ -581,14 +599,26 @@ impl<K: Kernel> Stepper<K> {
                 step,
                 min_step,
             ),
-            Some(props) => shorten_until_accepted_with(
-                shape,
-                &mut self.series,
-                |s| crate::effects::kernel::residual(props, s),
-                tolerance,
-                step,
-                min_step,
-            ),
+            Some(props) => {
+                let mut step = step;
+                if let Some(check) = &mut self.drag {
+                    // End the subinterval where a relative velocity changes sign
+                    // (effects::drag, "Zero crossings").
+                    rescale_in(shape, &mut self.series, step);
+                    if let Some(tau) = check.first_crossing(props, &self.series) {
+                        step *= tau;
+                    }
+                }
+                let mut drag = self.drag.as_mut();
+                shorten_until_accepted_with(
+                    shape,
+                    &mut self.series,
+                    |s| crate::effects::kernel::residual(props, s, drag.as_deref_mut()),
+                    tolerance,
+                    step,
+                    min_step,
+                )
+            }
         };
         self.stats.rejected += u64::from(checked.rejections);
         let step = checked.step;
@@ -958,7 +988,7 @@ pub fn shorten_until_accepted_in<S: Shape>(
 pub fn shorten_until_accepted_with<S: Shape>(
     shape: S,
     series: &mut Series,
-    residual: impl Fn(&Series) -> Residual,
+    mut residual: impl FnMut(&Series) -> Residual,
     tolerance: f64,
     mut step: f64,
     min_step: f64,

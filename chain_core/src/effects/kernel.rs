@@ -27,6 +27,7 @@ use alloc::vec::Vec;
 
 use super::added_mass::normal_tensor;
 use super::buoyancy::uplift_factors;
+use super::drag::{DragCheck, PairSeries, ZERO_SPEED};
 use super::free_end::{NodeKind, Side};
 use super::{LinkTable, Physics};
 use crate::block::{BlockLu, MAX_COLS, node_width};
@@ -39,7 +40,7 @@ use crate::stepper::Residual;
 
 /// The chain's constant properties, per link and per node, relative to the reference link
 /// mass R (the chain's total mass over N).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct ChainProps {
     pub links: usize,
     /// Link lengths a_l (m) and their reciprocals.
@@ -61,6 +62,12 @@ pub struct ChainProps {
     pub free: Option<Side>,
     /// Still water level, when there is water.
     pub level: Option<f64>,
+    /// Drag coefficients per unit length of each link when fully submerged:
+    /// c_n = rho_w d C_n / 2 and c_t = rho_w pi d C_t / 2 ([`super::drag`]); empty without drag.
+    pub drag_n: Vec<f64>,
+    pub drag_t: Vec<f64>,
+    /// The current, with drag.
+    pub current: Option<super::Current>,
     /// Reference link mass R (kg).
     pub reference_mass: f64,
     pub gravity: f64,
@@ -88,6 +95,7 @@ impl ChainProps {
         }
         Self {
             links: n,
+            a: table.length.clone(),
             inv_a: table.length.iter().map(|a| 1.0 / a).collect(),
             rho: table.mass.iter().map(|m| m * inv_r).collect(),
             weight: table.mass.iter().map(|m| g * m * inv_r).collect(),
@@ -97,10 +105,26 @@ impl ChainProps {
             added: (0..n)
                 .map(|l| ca * density * table.displacement[l] * table.length[l] * inv_r)
                 .collect(),
-            a: table.length,
             node_mass,
             node_weight,
             node_uplift,
+            drag_n: match p.drag {
+                Some(d) => table
+                    .diameter
+                    .iter()
+                    .map(|dia| 0.5 * density * dia * d.normal)
+                    .collect(),
+                None => Vec::new(),
+            },
+            drag_t: match p.drag {
+                Some(d) => table
+                    .diameter
+                    .iter()
+                    .map(|dia| 0.5 * density * core::f64::consts::PI * dia * d.tangential)
+                    .collect(),
+                None => Vec::new(),
+            },
+            current: p.current.clone(),
             free: p.free_end,
             level: p.water.map(|w| w.level),
             reference_mass: r,
@@ -123,6 +147,8 @@ struct Frozen {
     vert_moment: Vec<f64>,
     /// Added mass over R.
     alpha: Vec<f64>,
+    /// Submerged fraction of each link (1 without water).
+    wet: Vec<f64>,
     /// Net downward constant load of each point body over R (m/s^2).
     node_vert: Vec<f64>,
 }
@@ -133,6 +159,7 @@ impl Frozen {
             vert: vec![0.0; n],
             vert_moment: vec![0.0; n],
             alpha: vec![0.0; n],
+            wet: vec![1.0; n],
             node_vert: vec![0.0; n + 1],
         }
     }
@@ -148,6 +175,7 @@ impl Frozen {
             self.vert_moment[l] = 0.5 * p.weight[l] - p.uplift[l] * fm;
             // The added mass of the submerged fraction, spread along the link.
             self.alpha[l] = p.added[l] * f;
+            self.wet[l] = if p.level.is_some() { f } else { 1.0 };
         }
         for k in 0..=p.links {
             let wet = p.level.is_some_and(|level| y(k) <= level);
@@ -209,6 +237,42 @@ fn link_rows(p: &ChainProps, alpha: f64, l: usize, [c, s]: [f64; 2]) -> [[f64; M
     rows
 }
 
+/// The drag's running series over one subinterval ([`super::drag`]).
+#[derive(Clone, Debug)]
+struct DragState {
+    /// Relative velocities of each node (m/s): `ux[k*(M+1) + i]`.
+    ux: Vec<f64>,
+    uy: Vec<f64>,
+    /// The current's series at each node, and the expression's work area.
+    cur: Vec<f64>,
+    work: Option<crate::expr::TaylorWork>,
+    /// Normal and tangential pair series of each link.
+    normal: Vec<PairSeries>,
+    tangential: Vec<PairSeries>,
+    /// I_0 series of each link, normal and tangential: `i0n[l*(M+1) + i]`.
+    i0n: Vec<f64>,
+    i0t: Vec<f64>,
+}
+
+impl DragState {
+    fn new(props: &ChainProps, terms: usize) -> Self {
+        let (n, f) = (props.links, terms + 1);
+        Self {
+            ux: vec![0.0; (n + 1) * f],
+            uy: vec![0.0; (n + 1) * f],
+            cur: vec![0.0; (n + 1) * f],
+            work: match &props.current {
+                Some(super::Current::Profile(e)) => Some(e.work(f)),
+                _ => None,
+            },
+            normal: (0..n).map(|_| PairSeries::new(f)).collect(),
+            tangential: (0..n).map(|_| PairSeries::new(f)).collect(),
+            i0n: vec![0.0; n * f],
+            i0t: vec![0.0; n * f],
+        }
+    }
+}
+
 /// The generic kernel for chains with effects ([`crate::effects`]).
 #[derive(Clone, Debug)]
 pub struct EffectKernel {
@@ -230,6 +294,8 @@ pub struct EffectKernel {
     fy: Vec<f64>,
     /// n n^T series of each link, `nn[l*(M+1) + r]` = (xx, xy, yy).
     nn: Vec<[f64; 3]>,
+    /// Drag's series, when on.
+    drag: Option<DragState>,
 }
 
 impl EffectKernel {
@@ -250,6 +316,7 @@ impl EffectKernel {
             fx: vec![0.0; n * f],
             fy: vec![0.0; n * f],
             nn: vec![[0.0; 3]; n * f],
+            drag: (!props.drag_n.is_empty()).then(|| DragState::new(&props, terms)),
             props,
             terms,
         }
@@ -382,6 +449,7 @@ impl Kernel for EffectKernel {
             || s.v.len() != (n + 1) * fl
             || (loads && (s.q.len() != n * fl || s.p.len() != n * fl))
             || (forces && (s.gx.len() != (n + 1) * fl || s.gy.len() != (n + 1) * fl))
+            || (self.drag.is_some() && s.signs.len() != 4 * n)
         {
             return Err(KernelError::Shape { links: n, terms: m });
         }
@@ -414,8 +482,29 @@ impl Kernel for EffectKernel {
             }
             [gx, gy]
         };
+        let inv_t = 1.0 / s.step;
         for j in 0..=m {
             let inv_phi = 1.0 / phi2(j);
+            if let Some(d) = &mut self.drag {
+                // Order j of every node's velocity relative to the current (positions of
+                // order j + 1 are known).
+                for k in 0..=n {
+                    let u = match &self.props.current {
+                        None => 0.0,
+                        Some(super::Current::Uniform(u)) if j == 0 => *u,
+                        Some(super::Current::Uniform(_)) => 0.0,
+                        Some(super::Current::Profile(e)) => {
+                            let work = d.work.as_mut().expect("work for a profile");
+                            let out = &mut d.cur[k * fl..k * fl + j + 1];
+                            e.taylor(&[&s.y[k * pl..k * pl + j + 1]], out, work)
+                                .map_err(|_| KernelError::Shape { links: n, terms: m })?;
+                            out[j]
+                        }
+                    };
+                    d.ux[k * fl + j] = (j + 1) as f64 * s.x[k * pl + j + 1] * inv_t - u;
+                    d.uy[k * fl + j] = (j + 1) as f64 * s.y[k * pl + j + 1] * inv_t;
+                }
+            }
             for l in 0..n {
                 let (k0, k1) = (l, l + 1);
                 let [cl, sl] = self.dirs[l];
@@ -474,6 +563,19 @@ impl Kernel for EffectKernel {
                     }
                     ra += 0.5 * alpha * sx;
                     rb += 0.5 * alpha * sy;
+                }
+                // Drag (explicit at order j).
+                if let Some(d) = &mut self.drag {
+                    let wet = self.frozen.wet[l];
+                    let (cn, ct) = (self.props.drag_n[l] * wet, self.props.drag_t[l] * wet);
+                    if cn != 0.0 || ct != 0.0 {
+                        let zero = ZERO_SPEED * a * inv_t;
+                        let [fx, fy, mo] =
+                            drag_order(d, s.signs, l, j, fl, (da, db, inv_a), zero, (cn, ct, a));
+                        ra -= t2 * fx * inv_r;
+                        rb -= t2 * fy * inv_r;
+                        rc -= t2 * mo * inv_r * inv_a;
+                    }
                 }
                 let rd = quad_sum(j, da, db) * (-phi2(j) * 0.5 * inv_a);
                 let mut r = [ra, rb, rc, rd];
@@ -534,8 +636,108 @@ impl Kernel for EffectKernel {
                 self.db[l * pl + i] = s.y[k1 * pl + i] - s.y[k0 * pl + i];
             }
         }
+        if let Some(d) = &self.drag {
+            // The branches used, for the residual check and the crossing search.
+            for l in 0..n {
+                let (pn, pt) = (&d.normal[l], &d.tangential[l]);
+                for (e, v) in [pn.s0, pn.s1, pt.s0, pt.s1].into_iter().enumerate() {
+                    if v != 0.0 {
+                        s.signs[4 * l + e] = v;
+                    }
+                }
+            }
+        }
         Ok(())
     }
+}
+
+/// Order j of link l's drag force (F_x, F_y, N) and moment about node l (the seed's sense):
+/// the endpoint series' coefficient j, the branch signs (decided at order 0 from the
+/// start values, or from `signs`' hints, or at order 1 from the series), the closed-form
+/// integrals' coefficient j and their products with the direction series.
+#[allow(clippy::too_many_arguments)]
+fn drag_order(
+    d: &mut DragState,
+    signs: &[f64],
+    l: usize,
+    j: usize,
+    fl: usize,
+    (da, db, inv_a): (&[f64], &[f64], f64),
+    zero: f64,
+    (cn, ct, a): (f64, f64, f64),
+) -> [f64; 3] {
+    let (k0, k1) = (l, l + 1);
+    // Coefficient j of n . u_k and e . u_k, n = (-dB, dA)/a, e = (dA, dB)/a.
+    let project = |k: usize, normal: bool| -> f64 {
+        let mut acc = 0.0;
+        for i in 0..=j {
+            let (ux, uy) = (d.ux[k * fl + j - i], d.uy[k * fl + j - i]);
+            acc += if normal {
+                -db[i] * ux + da[i] * uy
+            } else {
+                da[i] * ux + db[i] * uy
+            };
+        }
+        acc * inv_a
+    };
+    let values = [
+        project(k0, true),
+        project(k1, true),
+        project(k0, false),
+        project(k1, false),
+    ];
+    for (p, pair) in [&mut d.normal[l], &mut d.tangential[l]]
+        .into_iter()
+        .enumerate()
+    {
+        let (v0, v1) = (values[2 * p], values[2 * p + 1]);
+        if j == 0 {
+            let h0 = signs[4 * l + 2 * p];
+            let h1 = signs[4 * l + 2 * p + 1];
+            pair.s0 = super::drag::branch(v0, h0, zero);
+            pair.s1 = super::drag::branch(v1, h1, zero);
+            // Zero to round-off: exactly zero (the branch is then what the motion selects).
+            pair.w0[0] = if v0.abs() > zero { v0 } else { 0.0 };
+            pair.w1[0] = if v1.abs() > zero { v1 } else { 0.0 };
+        } else {
+            pair.w0[j] = v0;
+            pair.w1[j] = v1;
+            if j == 1 {
+                let undecided = (pair.s0 == 0.0, pair.s1 == 0.0);
+                if pair.s0 == 0.0 && v0.abs() > zero {
+                    pair.s0 = v0.signum();
+                }
+                if pair.s1 == 0.0 && v1.abs() > zero {
+                    pair.s1 = v1.signum();
+                }
+                // Both nodes at rest relative to the water at the start and leaving in
+                // opposite directions: the quotient branch has no order 0 to divide by; the
+                // larger takes both (the residual check sees the difference).
+                if undecided == (true, true) && pair.s0 * pair.s1 < 0.0 {
+                    let s = if v0.abs() > v1.abs() {
+                        pair.s0
+                    } else {
+                        pair.s1
+                    };
+                    pair.s0 = s;
+                    pair.s1 = s;
+                }
+            }
+        }
+    }
+    let [i0n, i1n] = d.normal[l].integrals(j, true);
+    let [i0t, _] = d.tangential[l].integrals(j, false);
+    d.i0n[l * fl + j] = i0n;
+    d.i0t[l * fl + j] = i0t;
+    // F = -a (c_n I0n n + c_t I0t e): Cauchy products with the direction series.
+    let (mut fx, mut fy) = (0.0, 0.0);
+    for i in 0..=j {
+        let (dai, dbi) = (da[j - i] * inv_a, db[j - i] * inv_a);
+        let (gn, gt) = (cn * d.i0n[l * fl + i], ct * d.i0t[l * fl + i]);
+        fx += gn * -dbi + gt * dai;
+        fy += gn * dai + gt * dbi;
+    }
+    [-a * fx, -a * fy, cn * a * a * i1n]
 }
 
 /// Value, first and second tau-derivatives of a polynomial at tau = 1.
@@ -553,9 +755,12 @@ fn at_one(c: &[f64]) -> [f64; 3] {
 
 /// The residuals of a solved subinterval at tau = 1 for a chain with effects: as
 /// [`crate::stepper::residual`] (length, rate, moment), with each link's own length and
-/// the effects' terms in the moment equation (35c) as this module's docs write it. The
-/// frozen loads are taken, like the kernel's, at the subinterval's start.
-pub fn residual(props: &ChainProps, series: &Series) -> Residual {
+/// the effects' terms in the moment equation (35c) as this module's docs write it, and
+/// (35a, 35b) as `force`. With drag, the drag at tau = 1 is the closed form of
+/// [`super::drag`] at that instant's relative velocities and signs, not the series: what
+/// the truncated series or a wrong branch miss shows here. The frozen loads are taken,
+/// like the kernel's, at the subinterval's start.
+pub fn residual(props: &ChainProps, series: &Series, mut drag: Option<&mut DragCheck>) -> Residual {
     let n = props.links;
     let t = series.step;
     let t2 = t * t;
@@ -581,6 +786,7 @@ pub fn residual(props: &ChainProps, series: &Series) -> Residual {
     let sum = |c: &[f64]| c.iter().sum::<f64>();
     let mut scale = t2 * props.gravity;
     let mut moment_max = 0.0f64;
+    let mut force_max = 0.0f64;
     let mut r = Residual::default();
     let raise = |m: &mut f64, v: f64| *m = m.max(v.abs());
     for k in 0..=n {
@@ -590,9 +796,11 @@ pub fn residual(props: &ChainProps, series: &Series) -> Residual {
     let mut left = node(0);
     raise(&mut scale, left.0[2]);
     raise(&mut scale, left.1[2]);
+    let inv_t = 1.0 / t;
     for l in 0..n {
         let right = node(l + 1);
         let inv_a = props.inv_a[l];
+        let a = props.a[l];
         let inv_a2 = inv_a * inv_a;
         let d = [right.0[0] - left.0[0], right.1[0] - left.1[0]];
         let dv = [right.0[1] - left.0[1], right.1[1] - left.1[1]];
@@ -604,7 +812,7 @@ pub fn residual(props: &ChainProps, series: &Series) -> Residual {
         raise(&mut r.rate, (dot(d, dv) - dot(d0, d1)) * inv_a2);
         raise(&mut scale, right.0[2]);
         raise(&mut scale, right.1[2]);
-        let k1 = l + 1;
+        let (k0, k1) = (l, l + 1);
         let (mut hx, mut hy) = (
             sum(&series.h[k1 * fl..(k1 + 1) * fl]),
             sum(&series.v[k1 * fl..(k1 + 1) * fl]),
@@ -615,21 +823,70 @@ pub fn residual(props: &ChainProps, series: &Series) -> Residual {
             hx += gx - mu * right.0[2];
             hy += gy - mu * right.1[2];
         }
-        let inertia = props.rho[l] + frozen.alpha[l];
+        // The near node's force as link l sees it: -(H_l, V_l) (for a free left end, the
+        // series already hold mu X - G).
+        let (h0, v0) = (
+            sum(&series.h[k0 * fl..(k0 + 1) * fl]),
+            sum(&series.v[k0 * fl..(k0 + 1) * fl]),
+        );
+        let rho = props.rho[l];
+        let alpha = frozen.alpha[l];
+        let inertia = rho + alpha;
         let fx = hx - inertia * (2.0 * right.0[2] + left.0[2]) * SIXTH;
         let fy = hy - inertia * (2.0 * right.1[2] + left.1[2]) * SIXTH;
         let mut moment =
             (d[1] * fx - d[0] * fy) * inv_a + t2 * frozen.vert_moment[l] * d[0] * inv_a;
+        // (35a, 35b): H'_{l+1} - H_l - rho S/2 - alpha (N S)/2 + T^2 (Q, -P)/R.
+        let sx = left.0[2] + right.0[2];
+        let sy = left.1[2] + right.1[2];
+        let (c, sn) = (d[0] * inv_a, d[1] * inv_a);
+        let (nxx, nxy, nyy) = (sn * sn, -c * sn, c * c);
+        let mut fa = hx - h0 - 0.5 * rho * sx - 0.5 * alpha * (nxx * sx + nxy * sy);
+        let mut fb =
+            hy - v0 - 0.5 * rho * sy - 0.5 * alpha * (nxy * sx + nyy * sy) - t2 * frozen.vert[l];
         if loads {
             let q = horner(&series.q[l * fl..(l + 1) * fl], 1.0);
             let p = horner(&series.p[l * fl..(l + 1) * fl], 1.0);
             moment += 0.5 * t2 * inv_r * (q * d[1] + p * d[0]);
+            fa += t2 * q * a * inv_r;
+            fb -= t2 * p * a * inv_r;
         }
+        if let Some(check) = drag.as_deref_mut() {
+            let wet = frozen.wet[l];
+            let (cn, ct) = (props.drag_n[l] * wet, props.drag_t[l] * wet);
+            if cn != 0.0 || ct != 0.0 {
+                let cur = props.current.as_ref();
+                let u0 = [
+                    left.0[1] * inv_t - check.current_at(cur, left.1[0]),
+                    left.1[1] * inv_t,
+                ];
+                let u1 = [
+                    right.0[1] * inv_t - check.current_at(cur, right.1[0]),
+                    right.1[1] * inv_t,
+                ];
+                let nrm = [-sn, c];
+                let tan = [c, sn];
+                let [i0n, i1n] = super::drag::exact_integrals(dot(nrm, u0), dot(nrm, u1));
+                let [i0t, _] = super::drag::exact_integrals(dot(tan, u0), dot(tan, u1));
+                let f_drag = [
+                    -a * (cn * i0n * nrm[0] + ct * i0t * tan[0]),
+                    -a * (cn * i0n * nrm[1] + ct * i0t * tan[1]),
+                ];
+                fa += t2 * f_drag[0] * inv_r;
+                fb += t2 * f_drag[1] * inv_r;
+                moment += t2 * cn * a * a * i1n * inv_r * inv_a;
+            }
+        }
+        raise(&mut force_max, fa);
+        raise(&mut force_max, fb);
         raise(&mut moment_max, moment);
         left = right;
     }
     if scale > 0.0 {
         r.moment = moment_max / scale;
+        if drag.is_some() || frozen.alpha.iter().any(|&a| a != 0.0) {
+            r.force = force_max / scale;
+        }
     }
     r
 }

@@ -8,6 +8,7 @@
 //! | a free end | [`free_end`] | the end node's unknowns (X, Y instead of H, V) |
 //! | buoyancy (still water) | [`buoyancy`] | each link's vertical load P and its moment (25a, 25d) |
 //! | normal added mass | [`added_mass`] | each link's inertia |
+//! | Morison drag in a current | [`drag`] | each link's loads Q, P and moment M (25b-25d), order by order |
 //!
 //! # One factorisation per subinterval
 //! Every effect here is linear in the accelerations or independent of them, so the matrix
@@ -20,6 +21,8 @@
 //!   are), and the products of n n^T's higher orders with lower-order accelerations move
 //!   to the right side (Cauchy products like 34a-34d);
 //! * buoyancy and point forces are loads known before the solve;
+//! * drag depends on the velocities, but its order j needs positions up to order j + 1
+//!   only, which are known when order j is solved: it is explicit, on the right side;
 //! * a free end exchanges the end's two pin-force unknowns for its two accelerations (the
 //!   end's pin force is then the point load minus the point mass's inertia), which keeps
 //!   the staircase of [`crate::block`] unchanged.
@@ -34,12 +37,14 @@
 
 pub mod added_mass;
 pub mod buoyancy;
+pub mod drag;
 pub mod free_end;
 pub mod kernel;
 pub mod points;
 pub mod segments;
 pub mod statics;
 
+pub use drag::{Current, Drag};
 pub use free_end::{NodeKind, Side};
 pub use kernel::EffectKernel;
 pub use points::PointBody;
@@ -71,10 +76,16 @@ pub struct Physics {
     /// Displaced volume per unit length (m^3/m) of the uniform chain (segments carry their
     /// own); used by buoyancy and added mass.
     pub displacement: f64,
+    /// Hydrodynamic diameter (m) of the uniform chain (segments carry their own); used by
+    /// drag.
+    pub diameter: f64,
     pub points: Vec<PointBody>,
     pub free_end: Option<Side>,
     pub water: Option<Water>,
     pub added_mass: Option<AddedMass>,
+    pub drag: Option<Drag>,
+    /// The current, with drag (none: still water).
+    pub current: Option<Current>,
 }
 
 impl Physics {
@@ -85,6 +96,7 @@ impl Physics {
             || self.free_end.is_some()
             || self.water.is_some()
             || self.added_mass.is_some()
+            || self.drag.is_some()
     }
 
     /// Names of the effects on, for summaries.
@@ -105,6 +117,12 @@ impl Physics {
         if self.added_mass.is_some() {
             v.push("added_mass");
         }
+        if self.drag.is_some() {
+            v.push("drag");
+        }
+        if self.current.is_some() {
+            v.push("current");
+        }
         v
     }
 }
@@ -118,6 +136,8 @@ pub struct LinkTable {
     pub mass: Vec<f64>,
     /// Displaced volume per unit length of each link (m^3/m).
     pub displacement: Vec<f64>,
+    /// Hydrodynamic diameter of each link (m).
+    pub diameter: Vec<f64>,
 }
 
 impl LinkTable {
@@ -130,12 +150,14 @@ impl LinkTable {
                 length: vec![a; c.links],
                 mass: vec![c.link_mass(); c.links],
                 displacement: vec![model.physics.displacement; c.links],
+                diameter: vec![model.physics.diameter; c.links],
             };
         }
         let mut t = Self {
             length: Vec::with_capacity(c.links),
             mass: Vec::with_capacity(c.links),
             displacement: Vec::with_capacity(c.links),
+            diameter: Vec::with_capacity(c.links),
         };
         for s in &model.physics.segments {
             let a = s.link_length();
@@ -143,6 +165,7 @@ impl LinkTable {
                 t.length.push(a);
                 t.mass.push(s.mass_per_length * a);
                 t.displacement.push(s.displacement);
+                t.diameter.push(s.diameter);
             }
         }
         t

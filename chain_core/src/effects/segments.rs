@@ -18,6 +18,8 @@ pub struct Segment {
     pub mass_per_length: f64,
     /// Displaced volume per unit length (m^3/m), for buoyancy and added mass.
     pub displacement: f64,
+    /// Hydrodynamic diameter (m), for drag.
+    pub diameter: f64,
 }
 
 impl Segment {

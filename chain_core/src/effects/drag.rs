@@ -1,0 +1,555 @@
+//! Morison drag in a current: the water's resistance to a link moving through it.
+//!
+//! Per unit length of link l, with u(s) = r'(s) - (U(y(s)), 0) the velocity relative to the
+//! current, n and e the link's unit normal and tangent:
+//!
+//! ```text
+//! f = -c_n |u.n| (u.n) n - c_t |u.e| (u.e) e,   c_n = rho_w d C_n / 2,  c_t = rho_w pi d C_t / 2
+//! ```
+//!
+//! (the tangential coefficient refers to the wetted perimeter pi d, as in MoorDyn). The
+//! velocity of a rigid link is linear along it; the current is taken linear along it too,
+//! between its values at the two nodes (exact for a uniform or linear profile U(y)). So
+//! both components are linear in the fraction sigma of the link, w(sigma) = w_0 + (w_1 -
+//! w_0) sigma, with w_0, w_1 their values at the nodes, and the integrals along the link are
+//! closed forms in w_0, w_1 (Phi(w) = |w| w^2/3 is an antiderivative of |w| w, and
+//! Psi(w) = |w| w^3/12 one of Phi; I_1 follows by parts):
+//!
+//! ```text
+//! I_0 = int_0^1 |w| w dsigma:  s (w_0^2 + w_0 w_1 + w_1^2)/3            (same sign s)
+//!                              s_1 (w_1^3 + w_0^3) / (3 (w_1 - w_0))     (opposite signs)
+//! I_1 = int_0^1 sigma |w| w:   s (w_0^2/12 + w_0 w_1/6 + w_1^2/4)
+//!                              s_1 (3 w_1^4 - 4 w_1^3 w_0 - w_0^4) / (12 (w_1 - w_0)^2)
+//! ```
+//!
+//! The link's drag force is -a (c_n I_0(normal) n + c_t I_0(tangential) e) and its moment
+//! about node k (the seed's sense, Eq. 10) c_n a^2 I_1(normal): only the normal part turns
+//! the link. These enter the loads Q, P and the moment M of Eq. (25).
+//!
+//! # Series
+//! Each quantity is a power series in tau: w_0, w_1 are Cauchy products of the direction's
+//! series (from the positions) with the nodes' relative velocities (coefficient j needs
+//! position order j + 1, known when order j is solved) and of U(y(tau)) (Taylor-mode
+//! arithmetic on the profile's expression); squares, cubes and the quotient by w_1 - w_0
+//! are recurrences over the orders. The drag of order j is then explicit: the matrix and
+//! its one factorisation per subinterval are unchanged.
+//!
+//! # Zero crossings
+//! |w| w = s w^2 is analytic while w keeps its sign s; where a node's normal or tangential
+//! relative velocity changes sign the law has a kink (continuous first derivative, jumping
+//! second), and a series carried across it would continue the wrong branch. So:
+//! * each subinterval fixes the signs at its start (the sign of w_0 at tau = 0; when that
+//!   is zero to round-off, the sign the motion takes it to: from the end of the previous
+//!   subinterval, or from the next order of the series at a start from rest);
+//! * after the step length is chosen, the polynomials w(tau) of every link's nodes are
+//!   searched for their first sign change in (0, 1] ([`first_sign_change`]: Bernstein
+//!   coefficients and subdivision, so that two close crossings are not missed), and the
+//!   subinterval is cut there: the next one starts at the kink with the other branch;
+//! * the residual check evaluates the drag at tau = 1 with the closed forms above and the
+//!   signs of that instant, so a branch taken wrongly (a start from rest where two nodes
+//!   leave in opposite directions) shows as a residual and shortens the step.
+//!
+//! With fixed steps (no step control) the crossings are not located: the error of a
+//! subinterval containing one is of the order of (c_n/mu) T^2 |w'|^2 there.
+
+/// Drag coefficients of the scene.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Drag {
+    /// Normal coefficient C_n (on the diameter).
+    pub normal: f64,
+    /// Tangential coefficient C_t (on the perimeter pi d).
+    pub tangential: f64,
+}
+
+/// The current's profile U(y) (m/s towards +X).
+#[derive(Clone, Debug)]
+pub enum Current {
+    Uniform(f64),
+    /// An expression in `y`.
+    Profile(crate::expr::Expr),
+}
+
+/// Tolerance below which a node's relative velocity counts as zero when the sign of the
+/// branch is chosen: a fraction of the velocity that moves a link by its length in a
+/// subinterval.
+pub const ZERO_SPEED: f64 = 1e-11;
+
+/// The sign of the branch for a relative velocity starting at `w0` with next coefficient
+/// `w1` (tau units), `hint` the sign the previous subinterval ended with (0: none), `zero`
+/// the speed below which w0 is taken as zero.
+#[inline]
+pub fn branch(w0: f64, hint: f64, zero: f64) -> f64 {
+    if w0.abs() > zero { w0.signum() } else { hint }
+}
+
+/// Running series of one link's drag integrals for one component (normal or tangential):
+/// the endpoint series and the products and quotients their closed forms need.
+#[derive(Clone, Debug)]
+pub struct PairSeries {
+    pub w0: Vec<f64>,
+    pub w1: Vec<f64>,
+    sq0: Vec<f64>,
+    sq1: Vec<f64>,
+    cu0: Vec<f64>,
+    cu1: Vec<f64>,
+    p01: Vec<f64>,
+    q0: Vec<f64>,
+    q1: Vec<f64>,
+    /// (w1 - w0)^2, the second quotient's divisor.
+    bsq: Vec<f64>,
+    /// Branch signs at the two nodes (0 while undecided).
+    pub s0: f64,
+    pub s1: f64,
+}
+
+impl PairSeries {
+    pub fn new(len: usize) -> Self {
+        let z = vec![0.0; len];
+        Self {
+            w0: z.clone(),
+            w1: z.clone(),
+            sq0: z.clone(),
+            sq1: z.clone(),
+            cu0: z.clone(),
+            cu1: z.clone(),
+            p01: z.clone(),
+            q0: z.clone(),
+            q1: z.clone(),
+            bsq: z,
+            s0: 0.0,
+            s1: 0.0,
+        }
+    }
+
+    /// Coefficient j of I_0 and I_1, once `w0[j]`, `w1[j]` (and all lower orders) are set and
+    /// the signs decided (an undecided sign takes the other's, or +1).
+    pub fn integrals(&mut self, j: usize, with_moment: bool) -> [f64; 2] {
+        let cauchy = |a: &[f64], b: &[f64]| -> f64 { (0..=j).map(|i| a[i] * b[j - i]).sum() };
+        self.sq0[j] = cauchy(&self.w0, &self.w0);
+        self.sq1[j] = cauchy(&self.w1, &self.w1);
+        self.p01[j] = cauchy(&self.w0, &self.w1);
+        self.cu0[j] = cauchy(&self.sq0, &self.w0);
+        self.cu1[j] = cauchy(&self.sq1, &self.w1);
+        // The quotients by beta = w1 - w0 of the opposite-sign branch, kept up to date while
+        // beta_0 is not zero (a sign decided at order 1 may still select that branch).
+        let beta = |i: usize| self.w1[i] - self.w0[i];
+        let b0 = beta(0);
+        if b0 != 0.0 {
+            let inv_b0 = 1.0 / b0;
+            let mut acc = self.cu1[j] + self.cu0[j];
+            for i in 1..=j {
+                acc -= beta(i) * self.q0[j - i];
+            }
+            self.q0[j] = acc * inv_b0;
+            if with_moment {
+                // N1 = 3 w1^4 - 4 w1^3 w0 - w0^4 over beta^2.
+                let mut b2 = 0.0;
+                for i in 0..=j {
+                    b2 += beta(i) * beta(j - i);
+                }
+                self.bsq[j] = b2;
+                let mut acc = 3.0 * cauchy(&self.sq1, &self.sq1)
+                    - 4.0 * cauchy(&self.cu1, &self.w0)
+                    - cauchy(&self.sq0, &self.sq0);
+                for i in 1..=j {
+                    acc -= self.bsq[i] * self.q1[j - i];
+                }
+                self.q1[j] = acc * (inv_b0 * inv_b0);
+            }
+        }
+        let (s0, s1) = match (self.s0, self.s1) {
+            (0.0, 0.0) => (1.0, 1.0),
+            (0.0, s) | (s, 0.0) => (s, s),
+            (a, b) => (a, b),
+        };
+        if s0 == s1 {
+            let i0 = s0 * (self.sq0[j] + self.p01[j] + self.sq1[j]) * (1.0 / 3.0);
+            let i1 = if with_moment {
+                s0 * (self.sq0[j] * (1.0 / 12.0) + self.p01[j] * (1.0 / 6.0) + self.sq1[j] * 0.25)
+            } else {
+                0.0
+            };
+            return [i0, i1];
+        }
+        // Opposite signs (beta_0 = |w1_0| + |w0_0| > 0 once both are decided by order 0).
+        let i1 = if with_moment {
+            s1 * self.q1[j] * (1.0 / 12.0)
+        } else {
+            0.0
+        };
+        [s1 * self.q0[j] * (1.0 / 3.0), i1]
+    }
+}
+
+/// I_0 and I_1 of the closed forms for values `w0`, `w1` with branch signs `s0`, `s1`.
+#[inline]
+pub fn integrals_at(w0: f64, w1: f64, s0: f64, s1: f64) -> [f64; 2] {
+    if s0 == s1 || s0 == 0.0 || s1 == 0.0 {
+        let s = if s0 != 0.0 {
+            s0
+        } else if s1 != 0.0 {
+            s1
+        } else {
+            1.0
+        };
+        [
+            s * (w0 * w0 + w0 * w1 + w1 * w1) / 3.0,
+            s * (w0 * w0 / 12.0 + w0 * w1 / 6.0 + w1 * w1 / 4.0),
+        ]
+    } else {
+        let b = w1 - w0;
+        let (w0_2, w1_2) = (w0 * w0, w1 * w1);
+        [
+            s1 * (w1_2 * w1 + w0_2 * w0) / (3.0 * b),
+            s1 * (3.0 * w1_2 * w1_2 - 4.0 * w1_2 * w1 * w0 - w0_2 * w0_2) / (12.0 * b * b),
+        ]
+    }
+}
+
+/// The exact closed forms (true signs of `w0`, `w1`): the drag the residual check compares
+/// the series with.
+#[inline]
+pub fn exact_integrals(w0: f64, w1: f64) -> [f64; 2] {
+    integrals_at(w0, w1, w0.signum(), w1.signum())
+}
+
+/// Value of the polynomial `c` at `tau` (Horner).
+#[inline]
+fn value(c: &[f64], tau: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, &x| acc * tau + x)
+}
+
+/// First tau in (`from`, 1] where the polynomial with coefficients `c` (in tau) changes
+/// sign, if any. The polynomial's Bernstein coefficients on an interval bound it (their
+/// signs change at least as often as the polynomial's on the interval), so intervals with
+/// coefficients of one sign are cleared and the others halved (de Casteljau), left first:
+/// no pair of close crossings is missed down to a width of 2^-40. Tangencies (a root of
+/// even multiplicity) do not change the branch and are not reported. Written by hand: the
+/// degree is at most M + 1 and this runs on every subinterval without allocating.
+pub fn first_sign_change(c: &[f64], from: f64) -> Option<f64> {
+    const MAX_DEGREE: usize = crate::scene::MAX_TERMS + 3;
+    let d = c.len() - 1;
+    if c.iter().skip(1).all(|&x| x == 0.0) {
+        return None;
+    }
+    // Bernstein coefficients on [0, 1]: b_k = sum_{i<=k} C(k,i)/C(d,i) c_i.
+    let mut b = [0.0; MAX_DEGREE + 1];
+    for k in 0..=d {
+        let mut s = 0.0;
+        let mut ck_i = 1.0; // C(k, i)
+        let mut cd_i = 1.0; // C(d, i)
+        for i in 0..=k {
+            if i > 0 {
+                ck_i *= (k + 1 - i) as f64 / i as f64;
+                cd_i *= (d + 1 - i) as f64 / i as f64;
+            }
+            s += ck_i / cd_i * c[i];
+        }
+        b[k] = s;
+    }
+    search(&b[..=d], 0.0, 1.0, from, c, 0)
+}
+
+/// Subdivision search on [lo, hi] with Bernstein coefficients `b`.
+fn search(b: &[f64], lo: f64, hi: f64, from: f64, c: &[f64], depth: u32) -> Option<f64> {
+    const MAX_DEGREE: usize = crate::scene::MAX_TERMS + 3;
+    if hi <= from {
+        return None;
+    }
+    let positive = b.iter().all(|&x| x > 0.0);
+    let negative = b.iter().all(|&x| x < 0.0);
+    if positive || negative {
+        return None;
+    }
+    let start = lo.max(from);
+    let (fa, fb) = (value(c, start), value(c, hi));
+    if depth >= 40 || hi - lo < 1e-12 {
+        // Resolved: a crossing here if the ends' signs differ.
+        return (fa * fb < 0.0 || fb == 0.0 && fa != 0.0).then(|| bisect(c, start, hi));
+    }
+    // De Casteljau at the midpoint.
+    let d = b.len() - 1;
+    let mut left = [0.0; MAX_DEGREE + 1];
+    let mut right = [0.0; MAX_DEGREE + 1];
+    let mut work = [0.0; MAX_DEGREE + 1];
+    work[..=d].copy_from_slice(b);
+    for r in 0..=d {
+        left[r] = work[0];
+        right[d - r] = work[d - r];
+        for i in 0..d - r {
+            work[i] = 0.5 * (work[i] + work[i + 1]);
+        }
+    }
+    let mid = 0.5 * (lo + hi);
+    search(&left[..=d], lo, mid, from, c, depth + 1)
+        .or_else(|| search(&right[..=d], mid, hi, from, c, depth + 1))
+}
+
+/// The sign change of `c` between `lo` and `hi` to round-off, by bisection.
+fn bisect(c: &[f64], mut lo: f64, mut hi: f64) -> f64 {
+    let flo = value(c, lo);
+    for _ in 0..80 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        let fm = value(c, mid);
+        if (fm > 0.0) == (flo > 0.0) && fm != 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    hi
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The closed forms against a fine midpoint rule, for both branches (bound 1e-9: the
+    /// rule's error with 10^5 panels and a kink).
+    #[test]
+    fn closed_forms_match_quadrature() {
+        for &(w0, w1) in &[
+            (0.3, 1.2),
+            (-0.7, -0.2),
+            (-0.5, 0.9),
+            (1.1, -0.4),
+            (0.0, 0.8),
+        ] {
+            let m = 100_000;
+            let (mut i0, mut i1) = (0.0, 0.0);
+            for k in 0..m {
+                let s = (k as f64 + 0.5) / m as f64;
+                let w: f64 = w0 + (w1 - w0) * s;
+                i0 += w.abs() * w / m as f64;
+                i1 += s * w.abs() * w / m as f64;
+            }
+            let [e0, e1] = exact_integrals(w0, w1);
+            assert!(
+                (e0 - i0).abs() < 1e-9 && (e1 - i1).abs() < 1e-9,
+                "{w0} {w1}"
+            );
+        }
+    }
+
+    /// The running series of [`PairSeries`] are those of the closed forms along a path:
+    /// for polynomial endpoint velocities, the series of I_0, I_1 summed at tau = 0.3 agree
+    /// with the closed forms at the velocities of that instant, on both branches (bound
+    /// 1e-12: 30 orders of series whose ratio to the nearest singularity is below 0.5).
+    #[test]
+    fn running_series_match_the_closed_forms() {
+        let k = 30;
+        for &(a0, a1, b0, b1) in &[
+            (0.5, 0.3, 0.8, -0.2),
+            (-0.6, 0.1, 0.9, 0.4),
+            (1.0, -0.5, -0.7, 0.2),
+        ] {
+            let mut p = PairSeries::new(k + 1);
+            p.s0 = f64::signum(a0);
+            p.s1 = f64::signum(b0);
+            let mut sums = [0.0; 2];
+            let tau: f64 = 0.3;
+            for j in 0..=k {
+                p.w0[j] = [a0, a1].get(j).copied().unwrap_or(0.0);
+                p.w1[j] = [b0, b1].get(j).copied().unwrap_or(0.0);
+                let [i0, i1] = p.integrals(j, true);
+                sums[0] += i0 * tau.powi(j as i32);
+                sums[1] += i1 * tau.powi(j as i32);
+            }
+            let exact = exact_integrals(a0 + a1 * tau, b0 + b1 * tau);
+            assert!(
+                (sums[0] - exact[0]).abs() < 1e-12 && (sums[1] - exact[1]).abs() < 1e-12,
+                "{sums:?} {exact:?}"
+            );
+        }
+    }
+
+    /// Sign changes: a simple root, a close pair (both inside (0, 1): the first is found
+    /// though the ends have the same sign) and a tangency (not reported).
+    #[test]
+    fn sign_changes_are_isolated() {
+        // (tau - 0.3)
+        let r = first_sign_change(&[-0.3, 1.0], 0.0).unwrap();
+        assert!((r - 0.3).abs() < 1e-12);
+        // (tau - 0.5)(tau - 0.5001) = tau^2 - 1.0001 tau + 0.25005
+        let r = first_sign_change(&[0.25005, -1.0001, 1.0], 0.0).unwrap();
+        assert!((r - 0.5).abs() < 1e-9, "{r}");
+        // (tau - 0.5)^2 + 0: tangency
+        assert!(first_sign_change(&[0.25, -1.0, 1.0], 0.0).is_none());
+        // No root in (0.6, 1] for (tau - 0.3)
+        assert!(first_sign_change(&[-0.3, 1.0], 0.6).is_none());
+    }
+}
+
+/// The drag's checks between the kernel's solves: the first sign change of the nodes'
+/// relative velocities in a subinterval, the branch hints for the next one, and the drag at
+/// tau = 1 for the residual check. Buffers are allocated once.
+#[derive(Clone, Debug)]
+pub struct DragCheck {
+    /// Relative velocity series of each node (m/s), degree M + 1: `vx[k*(M+2) + i]`.
+    vx: Vec<f64>,
+    vy: Vec<f64>,
+    /// Current series at one node, and the expression's work area.
+    cur: Vec<f64>,
+    work: Option<crate::expr::TaylorWork>,
+    /// One endpoint's w(tau), degree M + 1.
+    w: Vec<f64>,
+    terms: usize,
+}
+
+/// Which relative velocity of a link: (normal or tangential, near node or far node).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Endpoint {
+    pub normal: bool,
+    pub far: bool,
+}
+
+/// The four endpoints in the order of [`crate::kernel::Series::signs`].
+pub const ENDPOINTS: [Endpoint; 4] = [
+    Endpoint {
+        normal: true,
+        far: false,
+    },
+    Endpoint {
+        normal: true,
+        far: true,
+    },
+    Endpoint {
+        normal: false,
+        far: false,
+    },
+    Endpoint {
+        normal: false,
+        far: true,
+    },
+];
+
+impl DragCheck {
+    pub fn new(current: Option<&Current>, links: usize, terms: usize) -> Self {
+        let len = terms + 2;
+        Self {
+            vx: vec![0.0; (links + 1) * len],
+            vy: vec![0.0; (links + 1) * len],
+            cur: vec![0.0; len],
+            work: match current {
+                Some(Current::Profile(e)) => Some(e.work(len)),
+                _ => None,
+            },
+            w: vec![0.0; len],
+            terms,
+        }
+    }
+
+    /// The current at height `y` (m/s).
+    pub fn current_at(&mut self, current: Option<&Current>, y: f64) -> f64 {
+        match current {
+            None => 0.0,
+            Some(Current::Uniform(u)) => *u,
+            Some(Current::Profile(e)) => {
+                let work = self.work.as_mut().expect("work for a profile");
+                let input = [y];
+                let mut out = [0.0];
+                e.taylor(&[&input], &mut out, work)
+                    .map_or(f64::NAN, |_| out[0])
+            }
+        }
+    }
+
+    /// Relative velocity series of every node from `series` (degree M + 1).
+    fn velocities(&mut self, current: Option<&Current>, series: &crate::kernel::Series) {
+        let len = self.terms + 2;
+        let pl = series.position_len();
+        let inv_t = 1.0 / series.step;
+        for k in 0..=series.links {
+            let x = &series.x[k * pl..(k + 1) * pl];
+            let y = &series.y[k * pl..(k + 1) * pl];
+            match current {
+                None => self.cur.fill(0.0),
+                Some(Current::Uniform(u)) => {
+                    self.cur.fill(0.0);
+                    self.cur[0] = *u;
+                }
+                Some(Current::Profile(e)) => {
+                    let work = self.work.as_mut().expect("work for a profile");
+                    if e.taylor(&[y], &mut self.cur, work).is_err() {
+                        self.cur.fill(f64::NAN);
+                    }
+                }
+            }
+            for i in 0..len {
+                self.vx[k * len + i] = (i + 1) as f64 * x[i + 1] * inv_t - self.cur[i];
+                self.vy[k * len + i] = (i + 1) as f64 * y[i + 1] * inv_t;
+            }
+        }
+    }
+
+    /// Fills `self.w` with link l's relative velocity `which` as a polynomial in tau.
+    fn endpoint(&mut self, series: &crate::kernel::Series, inv_a: f64, l: usize, which: Endpoint) {
+        let len = self.terms + 2;
+        let pl = series.position_len();
+        let k = if which.far { l + 1 } else { l };
+        for j in 0..len {
+            let mut acc = 0.0;
+            for i in 0..=j {
+                let da = series.x[(l + 1) * pl + i] - series.x[l * pl + i];
+                let db = series.y[(l + 1) * pl + i] - series.y[l * pl + i];
+                let (ux, uy) = (self.vx[k * len + j - i], self.vy[k * len + j - i]);
+                acc += if which.normal {
+                    -db * ux + da * uy
+                } else {
+                    da * ux + db * uy
+                };
+            }
+            self.w[j] = acc * inv_a;
+        }
+    }
+
+    /// The first tau in (0, 1] of the subinterval in `series` where a submerged link's
+    /// relative velocity changes sign ([`first_sign_change`]), if any.
+    pub fn first_crossing(
+        &mut self,
+        props: &super::kernel::ChainProps,
+        series: &crate::kernel::Series,
+    ) -> Option<f64> {
+        self.velocities(props.current.as_ref(), series);
+        let mut first: Option<f64> = None;
+        for l in 0..series.links {
+            for which in ENDPOINTS {
+                let c = if which.normal {
+                    props.drag_n[l]
+                } else {
+                    props.drag_t[l]
+                };
+                if c == 0.0 {
+                    continue;
+                }
+                self.endpoint(series, props.inv_a[l], l, which);
+                if let Some(tau) = first_sign_change(&self.w, 1e-9) {
+                    first = Some(first.map_or(tau, |f: f64| f.min(tau)));
+                }
+            }
+        }
+        first
+    }
+
+    /// Writes into `series.signs` the branch each relative velocity leaves the subinterval
+    /// with: the sign of w(1) + 1e-9 w'(1) (at a crossing, where w(1) is zero to round-off,
+    /// the sign it is heading to). The next subinterval uses it when its start value is zero
+    /// to round-off.
+    pub fn hints(&mut self, props: &super::kernel::ChainProps, series: &mut crate::kernel::Series) {
+        self.velocities(props.current.as_ref(), series);
+        for l in 0..series.links {
+            for (e, which) in ENDPOINTS.into_iter().enumerate() {
+                self.endpoint(series, props.inv_a[l], l, which);
+                let (mut v, mut d) = (0.0, 0.0);
+                for (j, &c) in self.w.iter().enumerate() {
+                    v += c;
+                    d += j as f64 * c;
+                }
+                series.signs[4 * l + e] = (v + 1e-9 * d).signum();
+            }
+        }
+    }
+}

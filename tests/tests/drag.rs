@@ -1,0 +1,286 @@
+//! Morison drag in a current (`chain_core::effects::drag`) against analytic limits, the
+//! energy balance and the independent reference integrator of `chain_tests::general`.
+
+mod common;
+
+use chain_core::effects::EffectKernel;
+use chain_core::initial::initial_state;
+use chain_core::stepper::Stepper;
+use chain_tests::general::{self, End, GeneralChain};
+use chain_tests::reference::EndKinematics;
+use common::{end_force_scale, max_position_diff, scene, solve, toml_list};
+
+const G: f64 = 9.81;
+const RHO: f64 = 1025.0;
+
+/// A chain of 10 links, 10 m, 50 N/m in air, displacement 0.002 m^3/m, diameter 0.05 m,
+/// under water, hung from `left`, its lower end free, with `extra` TOML (drag, current,
+/// initial shape, solver) appended.
+fn water_chain(left: (&str, &str), extra: &str) -> String {
+    format!(
+        r#"
+[chain]
+links = 10
+length = 10.0
+weight = 50.0
+displacement = 0.002
+diameter = 0.05
+[water]
+level = 100.0
+density = {RHO}
+[left]
+x = "{}"
+y = "{}"
+[right]
+free = true
+{extra}
+"#,
+        left.0, left.1
+    )
+}
+
+/// Submerged weight per unit length of [`water_chain`] (N/m).
+fn submerged() -> f64 {
+    50.0 - RHO * G * 0.002
+}
+
+/// The steady shape of a chain with a free end in a uniform current U: straight, at the
+/// angle phi to the flow where the normal drag c_n (U sin phi)^2 balances the normal part of
+/// the submerged weight w' cos phi (the tangential drag acts along the line and only adds
+/// tension), for any N. Started hanging vertically at rest, the run settles on it (the drag
+/// damps the swing). Bounds: the free end within 1e-9 m of the analytic position and the
+/// support force within 1e-9 of its size (measured 4e-14 m), with C_t = 0 and C_t = 0.4.
+#[test]
+fn chain_in_a_steady_current_settles_on_the_analytic_straight_line() {
+    let (u, cn_coef) = (1.0, 1.2);
+    let cn = 0.5 * RHO * 0.05 * cn_coef;
+    let w = submerged();
+    // c_n U^2 sin^2 phi = w cos phi.
+    let (mut lo, mut hi) = (0.0f64, std::f64::consts::FRAC_PI_2);
+    for _ in 0..200 {
+        let m = 0.5 * (lo + hi);
+        if cn * u * u * m.sin().powi(2) > w * m.cos() {
+            hi = m;
+        } else {
+            lo = m;
+        }
+    }
+    let phi = lo;
+    for ct_coef in [0.0, 0.4] {
+        let ct = 0.5 * RHO * std::f64::consts::PI * 0.05 * ct_coef;
+        let text = water_chain(
+            ("0", "0"),
+            &format!(
+                "[drag]\nnormal = {cn_coef}\ntangential = {ct_coef}\n[current]\nx = {u}\n[solver]\ntolerance = 1e-10\n[output]\nduration = 200.0\ninterval = 10.0"
+            ),
+        );
+        let (_, report, rows) = solve(&scene(&text), None, None);
+        assert!(report.error.is_none(), "{:?}", report.error);
+        let last = rows.last().unwrap();
+        let end = last.nodes[10];
+        let expected = [10.0 * phi.cos(), -10.0 * phi.sin()];
+        let dp = (end[0] - expected[0]).hypot(end[1] - expected[1]);
+        // (H_1, V_1) = weight + drag: the support pushes with -(H_1, V_1).
+        let (n, e) = ([phi.sin(), phi.cos()], [phi.cos(), -phi.sin()]);
+        let (un, ut) = (u * n[0], u * e[0]);
+        let drag = [
+            10.0 * (cn * un.abs() * un * n[0] + ct * ut.abs() * ut * e[0]),
+            10.0 * (cn * un.abs() * un * n[1] + ct * ut.abs() * ut * e[1]),
+        ];
+        let expected_force = [drag[0], drag[1] - w * 10.0];
+        let f = last.forces[0];
+        let df = (f[0] - expected_force[0]).hypot(f[1] - expected_force[1]);
+        let size = expected_force[0].hypot(expected_force[1]);
+        println!(
+            "C_t = {ct_coef}: phi = {phi:.12} rad; free end {dp:e} m from the line, support force {:e} of {size:.3} N after {} subintervals",
+            df / size,
+            report.subintervals
+        );
+        assert!(dp < 1e-9, "{dp}");
+        assert!(df < 1e-9 * size, "{df}");
+    }
+}
+
+/// Terminal velocity: a vertical chain whose top descends at speed V through still water
+/// feels tangential drag c_t V^2 per unit length upwards, so the top carries
+/// (w' - c_t V^2) L; at the terminal velocity V_t = sqrt(w'/c_t) the chain falls freely and
+/// the top carries nothing. Started at rest with the top moving (the impulsive start
+/// gives every node the top's velocity), it is in that steady state at once.
+/// Bound: the top force within 1e-9 of the chain's submerged weight w' L.
+#[test]
+fn chain_falling_at_its_terminal_velocity_hangs_from_nothing() {
+    let ct_coef = 0.5;
+    let ct = 0.5 * RHO * std::f64::consts::PI * 0.05 * ct_coef;
+    let w = submerged();
+    let vt = (w / ct).sqrt();
+    for fraction in [0.5, 1.0] {
+        let v = fraction * vt;
+        let text = water_chain(
+            ("0", &format!("-{v}*t")),
+            &format!(
+                "[drag]\nnormal = 1.2\ntangential = {ct_coef}\n[solver]\ntolerance = 1e-10\n[output]\nduration = 5.0\ninterval = 0.5"
+            ),
+        );
+        let (_, report, rows) = solve(&scene(&text), None, None);
+        assert!(report.error.is_none(), "{:?}", report.error);
+        let expected = -(w - ct * v * v) * 10.0;
+        let mut worst = 0.0f64;
+        for r in &rows[1..] {
+            worst = worst
+                .max((r.forces[0][1] - expected).abs())
+                .max(r.forces[0][0].abs());
+        }
+        println!(
+            "V = {fraction} V_t (V_t = {vt:.6} m/s): top force within {:e} of (0, {expected:.6}) N",
+            worst
+        );
+        assert!(worst < 1e-9 * w * 10.0, "{worst}");
+    }
+}
+
+/// The reference chain of [`water_chain`] with drag coefficients and current.
+fn reference_chain(left: End, cn: f64, ct: f64, current: general::Current) -> GeneralChain {
+    let a = 1.0;
+    let mass = 50.0 / G * a;
+    let mut c = GeneralChain::new(vec![a; 10], vec![mass; 10], G, left, End::Free);
+    for l in 0..10 {
+        c.uplift[l] = RHO * G * 0.002 * a;
+    }
+    c.drag = Some(general::Drag {
+        rho_w: RHO,
+        diameter: 0.05,
+        cn,
+        ct,
+        current,
+    });
+    c
+}
+
+/// Gauss-Legendre nodes and weights on [0, 1], 8 points.
+fn gauss8() -> [(f64, f64); 8] {
+    let x = [
+        0.1834346424956498,
+        0.525_532_409_916_329,
+        0.7966664774136267,
+        0.9602898564975363,
+    ];
+    let w = [
+        0.362_683_783_378_362,
+        0.3137066458778873,
+        0.2223810344533745,
+        0.1012285362903763,
+    ];
+    let mut out = [(0.0, 0.0); 8];
+    for i in 0..4 {
+        out[2 * i] = (0.5 - 0.5 * x[i], 0.5 * w[i]);
+        out[2 * i + 1] = (0.5 + 0.5 * x[i], 0.5 * w[i]);
+    }
+    out
+}
+
+/// Energy: a chain swinging from a fixed point in still water loses exactly the work of
+/// the drag on it. The energy (kinetic, weight and uplift; the reference's formula) is
+/// taken at every subinterval's end from the dense output, the drag's power (the
+/// reference's quadrature along each link) integrated over each subinterval by 8-point
+/// Gauss-Legendre: the subintervals end where a relative velocity changes sign, so the
+/// power is smooth inside each. Bound: the balance within 1e-8 of the energy lost.
+#[test]
+fn energy_lost_equals_the_work_of_the_drag() {
+    let n = 10;
+    let theta: Vec<f64> = (0..n).map(|l| 0.6 + 0.05 * l as f64).collect();
+    let (mut x, mut y) = (vec![0.0], vec![0.0]);
+    for th in &theta {
+        x.push(x.last().unwrap() + th.sin());
+        y.push(y.last().unwrap() - th.cos());
+    }
+    let text = water_chain(
+        ("0", "0"),
+        &format!(
+            "[drag]\nnormal = 1.2\ntangential = 0.4\n[initial]\nshape = \"explicit\"\nx = [{}]\ny = [{}]\n[solver]\ntolerance = 1e-11\n[output]\nduration = 6.0\ninterval = 0.1",
+            toml_list(&x),
+            toml_list(&y)
+        ),
+    );
+    let s = scene(&text);
+    let init = initial_state(&s.model, &s.initial).unwrap();
+    let reference = reference_chain(
+        End::fixed([0.0, 0.0]),
+        1.2,
+        0.4,
+        general::Current::Uniform(0.0),
+    );
+    let kernel = EffectKernel::for_model(&s.model, s.solver.terms);
+    let mut stepper = Stepper::with_settings(&s.model, kernel, &init.state, &s.solver);
+    let e0 = reference.energy(&init.state.nodes, &init.state.velocities);
+    let (mut work, mut e1) = (0.0, e0);
+    let (mut pos, mut vel, mut acc) = (
+        vec![[0.0; 2]; n + 1],
+        vec![[0.0; 2]; n + 1],
+        vec![[0.0; 2]; n + 1],
+    );
+    let mut steps = 0;
+    while stepper.next_start() < 6.0 {
+        stepper.advance().unwrap();
+        steps += 1;
+        let (t0, t1) = stepper.span();
+        let dense = stepper.dense();
+        for (tau, weight) in gauss8() {
+            dense.kinematics(tau, &mut pos, &mut vel, &mut acc);
+            work += weight * (t1 - t0) * reference.drag_power(t0 + tau * (t1 - t0), &pos, &vel);
+        }
+        dense.kinematics(1.0, &mut pos, &mut vel, &mut acc);
+        e1 = reference.energy(&pos, &vel);
+    }
+    let lost = e0 - e1;
+    let balance = (lost + work).abs();
+    println!(
+        "over {steps} subintervals: energy lost {lost:.9} J, drag work {work:.9} J, balance {:e} of the loss",
+        balance / lost
+    );
+    assert!(lost > 0.0 && balance < 1e-8 * lost, "{lost} {work}");
+}
+
+/// A free end in a current that varies with depth, hung from a point moving on an ellipse,
+/// normal and tangential drag, uplift: 8 s against the reference integrator (RK4 at
+/// h = 5e-4 s with drag quadrature along the links). Bounds: positions 1e-9 m and the
+/// support force 1e-9 of its largest (measured 1.4e-11 m and 3e-11; the solver takes the
+/// current linear along each link, exact for this linear profile).
+#[test]
+fn free_end_in_a_sheared_current_matches_the_reference_integrator() {
+    let text = water_chain(
+        ("1.5*sin(0.9*t)", "0.5*sin(1.3*t)"),
+        "[drag]\nnormal = 1.2\ntangential = 0.4\n[current]\nx = \"0.6 + 0.05*y\"\n[solver]\ntolerance = 1e-11\n[output]\nduration = 8.0\ninterval = 0.1",
+    );
+    let s = scene(&text);
+    let (init, report, rows) = solve(&s, None, None);
+    assert!(report.error.is_none(), "{:?}", report.error);
+    let left = End::Prescribed(Box::new(|t: f64| EndKinematics {
+        pos: [1.5 * (0.9 * t).sin(), 0.5 * (1.3 * t).sin()],
+        vel: [1.35 * (0.9 * t).cos(), 0.65 * (1.3 * t).cos()],
+        acc: [-1.215 * (0.9 * t).sin(), -0.845 * (1.3 * t).sin()],
+    }));
+    let reference = reference_chain(
+        left,
+        1.2,
+        0.4,
+        general::Current::Profile(Box::new(|y: f64| 0.6 + 0.05 * y)),
+    );
+    let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
+    let samples = reference.integrate(0.0, &init.state.nodes, &init.state.velocities, 5e-4, &times);
+    let scale = end_force_scale(&rows);
+    let (mut dp, mut df) = (0.0f64, 0.0f64);
+    for (r, sample) in rows.iter().zip(&samples) {
+        dp = dp.max(max_position_diff(&r.nodes, &sample.nodes));
+        let support = sample.left_support.unwrap();
+        df = df
+            .max((r.forces[0][0] - support[0]).abs())
+            .max((r.forces[0][1] - support[1]).abs());
+    }
+    println!(
+        "over 8 s ({} subintervals): positions {dp:e} m, support force {:e} of {scale} N",
+        report.subintervals,
+        df / scale
+    );
+    assert!(dp < 1e-9, "{dp}");
+    assert!(df < 1e-9 * scale, "{df}");
+}
