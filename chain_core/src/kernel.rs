@@ -278,6 +278,8 @@ pub enum KernelError {
     Singular { node: usize },
     #[error("the series buffers do not fit this kernel (N = {links}, M = {terms})")]
     Shape { links: usize, terms: usize },
+    #[error("the current's profile U(y) cannot be evaluated at a node's height (node {node})")]
+    Current { node: usize },
 }
 
 impl From<Singular> for KernelError {

@@ -18,8 +18,7 @@
 //! [`Residual`]); a step that fails is shortened by rescaling again (counted as rejected).
 
 use crate::effects::Side;
-use crate::effects::drag::DragCheck;
-use crate::effects::kernel::ChainProps;
+use crate::effects::kernel::{ChainProps, ResidualWork};
 use crate::expr::{EvalError, Expr, TaylorWork};
 use crate::kernel::{
     Dynamic, Kernel, KernelError, LinkConstants, SIXTH, Series, Shape, continue_coordinate, horner,
@@ -225,8 +224,9 @@ pub struct Stepper<K: Kernel> {
     props: Option<ChainProps>,
     /// Nodes whose motion is solved for: interior nodes and a free end.
     moving: core::ops::Range<usize>,
-    /// Drag's crossing search and residual terms, when the chain has drag.
-    drag: Option<DragCheck>,
+    /// The effects' residual buffers (with the drag's crossing search), when the chain has
+    /// effects.
+    work: Option<ResidualWork>,
     stepping: Stepping,
     /// T of the last solved subinterval (fixed: the step; adaptive: the next trial).
     step: f64,
@@ -323,10 +323,7 @@ impl<K: Kernel> Stepper<K> {
             })
             .collect();
         let props = model.has_extra_effects().then(|| ChainProps::of(model));
-        let drag = physics
-            .drag
-            .is_some()
-            .then(|| DragCheck::new(physics.current.as_ref(), n, m));
+        let work = props.as_ref().map(|p| ResidualWork::new(p, m));
         let moving = match free {
             None => 1..n,
             Some(Side::Left) => 0..n,
@@ -366,7 +363,7 @@ impl<K: Kernel> Stepper<K> {
             node_forces,
             props,
             moving,
-            drag,
+            work,
             stepping,
             step,
             t_start: state.t,
@@ -547,7 +544,13 @@ impl<K: Kernel> Stepper<K> {
                 t0 + self.step
             }
         };
-        if let (Some(check), Some(props)) = (&mut self.drag, &self.props) {
+        if let (
+            Some(ResidualWork {
+                drag: Some(check), ..
+            }),
+            Some(props),
+        ) = (&mut self.work, &self.props)
+        {
             check.hints(props, &mut self.series);
         }
         self.t0 = t0;
@@ -601,7 +604,8 @@ impl<K: Kernel> Stepper<K> {
             ),
             Some(props) => {
                 let mut step = step;
-                if let Some(check) = &mut self.drag {
+                let work = self.work.as_mut().expect("buffers with the properties");
+                if let Some(check) = &mut work.drag {
                     // End the subinterval where a relative velocity changes sign
                     // (effects::drag, "Zero crossings").
                     rescale_in(shape, &mut self.series, step);
@@ -609,11 +613,10 @@ impl<K: Kernel> Stepper<K> {
                         step *= tau;
                     }
                 }
-                let mut drag = self.drag.as_mut();
                 shorten_until_accepted_with(
                     shape,
                     &mut self.series,
-                    |s| crate::effects::kernel::residual(props, s, drag.as_deref_mut()),
+                    |s| crate::effects::kernel::residual(props, s, work),
                     tolerance,
                     step,
                     min_step,

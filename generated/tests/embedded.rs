@@ -4,18 +4,32 @@
 //! (constant-acceleration) end motion to 1e-9 relative in the fairlead force.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use chain_core::fixed::{EndSample, FixedChain};
 use chain_core::kernel::{Kernel, LinkConstants, continue_coordinate};
 use generated::KernelN10M5Weight as K;
 
 struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Allocations made by this thread: the test harness's own threads may allocate
+    /// meanwhile, and a process-wide count would see them.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Counts one allocation on the calling thread (not during its teardown).
+fn count() {
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+/// Allocations made so far by the calling thread.
+fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -65,7 +79,7 @@ fn ticks_do_not_allocate_and_match_the_stepper() {
         series.x[k * 8] = start.nodes[k][0];
         series.y[k * 8] = start.nodes[k][1];
     }
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = allocations();
     let mut worst: f64 = 0.0;
     for tick in 0..400u32 {
         let t = f64::from(tick) * dt;
@@ -91,7 +105,7 @@ fn ticks_do_not_allocate_and_match_the_stepper() {
         let g = [scale * series.h[60], scale * series.v[60]];
         worst = worst.max((f[0] - g[0]).abs().max((f[1] - g[1]).abs()) / g[1].abs());
     }
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    let after = allocations();
     assert_eq!(
         after - before,
         0,

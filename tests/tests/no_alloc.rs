@@ -5,7 +5,7 @@
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use chain_core::initial::initial_state;
 use chain_core::kernel::GenericKernel;
@@ -13,18 +13,32 @@ use chain_core::stepper::{Stepper, Stepping};
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Allocations made by this thread: the test harness's own threads may allocate
+    /// meanwhile, and a process-wide count would see them.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Counts one allocation on the calling thread (not during its teardown).
+fn count() {
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+/// Allocations made so far by the calling thread.
+fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -46,19 +60,18 @@ fn stepping_does_not_allocate() {
         vec![[0.0; 2]; 11],
     );
     stepper.advance().unwrap();
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = allocations();
     for _ in 0..200 {
         stepper.advance().unwrap();
         let dense = stepper.dense();
         dense.kinematics(0.5, &mut p, &mut v, &mut a);
         dense.pin_forces(0.5, &mut f);
     }
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    let after = allocations();
     assert_eq!(after - before, 0, "allocations during 200 subintervals");
     assert!(f[10][1] > 0.0);
 
-    // Tolerance-driven steps too (Jorba-Zou step, rescaling, residual check). In the same
-    // test: the counter is global, and tests of one binary run in parallel.
+    // Tolerance-driven steps too (Jorba-Zou step, rescaling, residual check).
     let stepping = Stepping::Adaptive {
         tolerance: 1e-9,
         max_step: 0.05,
@@ -66,16 +79,81 @@ fn stepping_does_not_allocate() {
     let mut stepper =
         Stepper::with_stepping(&s.model, GenericKernel::new(10, 8), &init.state, stepping);
     stepper.advance().unwrap();
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = allocations();
     for _ in 0..200 {
         stepper.advance().unwrap();
         stepper.dense().pin_forces(0.5, &mut f);
     }
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    let after = allocations();
     assert_eq!(
         after - before,
         0,
         "allocations during 200 tolerance-driven subintervals"
     );
     assert!(stepper.stats().accepted == 201 && stepper.next_start() > 1.0);
+}
+
+/// The effects kernel and its checks allocate nothing per step either: segments, a point
+/// body with a time-varying force, a free end, buoyancy, added mass and drag in a current
+/// that varies with depth, with tolerance-driven steps (crossing search, residual check).
+#[test]
+fn stepping_with_every_effect_does_not_allocate() {
+    let text = r#"
+[chain]
+gravity = 9.81
+[[segments]]
+links = 4
+length = 8.0
+weight = 300.0
+displacement = 0.004
+diameter = 0.08
+[[segments]]
+links = 6
+length = 12.0
+weight = 40.0
+displacement = 0.003
+diameter = 0.05
+[[points]]
+node = 11
+mass = 50.0
+volume = 0.01
+fx = "20*sin(2*t)"
+[water]
+level = 50.0
+[added_mass]
+coefficient = 1.0
+[drag]
+normal = 1.2
+tangential = 0.4
+[current]
+x = "0.5 + 0.02*y"
+[left]
+x = "1.5*sin(0.9*t)"
+y = "0.5*sin(1.3*t)"
+[right]
+free = true
+[solver]
+tolerance = 1e-9
+[output]
+duration = 10.0
+interval = 0.1
+"#;
+    let s = common::scene(text);
+    let init = initial_state(&s.model, &s.initial).unwrap();
+    let kernel = chain_core::effects::EffectKernel::for_model(&s.model, s.solver.terms);
+    let mut stepper = Stepper::with_settings(&s.model, kernel, &init.state, &s.solver);
+    let mut f = vec![[0.0; 2]; 11];
+    stepper.advance().unwrap();
+    let before = allocations();
+    for _ in 0..200 {
+        stepper.advance().unwrap();
+        stepper.dense().pin_forces(0.5, &mut f);
+    }
+    let after = allocations();
+    assert_eq!(
+        after - before,
+        0,
+        "allocations during 200 subintervals with effects"
+    );
+    assert!(stepper.next_start() > 0.5 && f[0][1] < 0.0);
 }

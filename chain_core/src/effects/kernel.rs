@@ -497,7 +497,7 @@ impl Kernel for EffectKernel {
                             let work = d.work.as_mut().expect("work for a profile");
                             let out = &mut d.cur[k * fl..k * fl + j + 1];
                             e.taylor(&[&s.y[k * pl..k * pl + j + 1]], out, work)
-                                .map_err(|_| KernelError::Shape { links: n, terms: m })?;
+                                .map_err(|_| KernelError::Current { node: k + 1 })?;
                             out[j]
                         }
                     };
@@ -753,6 +753,24 @@ fn at_one(c: &[f64]) -> [f64; 3] {
     [p, d1, d2]
 }
 
+/// Buffers of [`residual`], allocated once: the frozen loads and the drag's check.
+#[derive(Clone, Debug)]
+pub struct ResidualWork {
+    frozen: Frozen,
+    /// The drag's buffers, when the chain has drag.
+    pub drag: Option<DragCheck>,
+}
+
+impl ResidualWork {
+    pub fn new(props: &ChainProps, terms: usize) -> Self {
+        Self {
+            frozen: Frozen::new(props.links),
+            drag: (!props.drag_n.is_empty())
+                .then(|| DragCheck::new(props.current.as_ref(), props.links, terms)),
+        }
+    }
+}
+
 /// The residuals of a solved subinterval at tau = 1 for a chain with effects: as
 /// [`crate::stepper::residual`] (length, rate, moment), with each link's own length and
 /// the effects' terms in the moment equation (35c) as this module's docs write it, and
@@ -760,14 +778,16 @@ fn at_one(c: &[f64]) -> [f64; 3] {
 /// [`super::drag`] at that instant's relative velocities and signs, not the series: what
 /// the truncated series or a wrong branch miss shows here. The frozen loads are taken,
 /// like the kernel's, at the subinterval's start.
-pub fn residual(props: &ChainProps, series: &Series, mut drag: Option<&mut DragCheck>) -> Residual {
+pub fn residual(props: &ChainProps, series: &Series, work: &mut ResidualWork) -> Residual {
     let n = props.links;
     let t = series.step;
     let t2 = t * t;
     let (pl, fl) = (series.position_len(), series.force_len());
     let inv_r = 1.0 / props.reference_mass;
-    let mut frozen = Frozen::new(n);
+    let ResidualWork { frozen, drag } = work;
+    let mut drag = drag.as_mut();
     frozen.update(props, |k| series.y[k * pl]);
+    let frozen = &*frozen;
     let loads = !series.q.is_empty();
     let forces = !series.gx.is_empty();
     let node = |k: usize| {
