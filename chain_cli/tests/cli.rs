@@ -559,3 +559,83 @@ fn runs_are_reproducible_and_independent_of_the_interval() {
         }
     }
 }
+
+/// The shipped scenes with effects run from the CLI: every output file, the effects named
+/// in summary.json, the free end's pin force zero (no body there), and `--engine
+/// generated` refused with a message naming the effects.
+#[test]
+fn scenes_with_effects_run_from_the_cli() {
+    for (name, effects, free) in [
+        (
+            "hanging_current",
+            vec!["free_end", "buoyancy", "drag", "current"],
+            true,
+        ),
+        (
+            "mooring_segments",
+            vec!["segments", "points", "buoyancy", "added_mass", "drag"],
+            false,
+        ),
+    ] {
+        let out = scratch(&format!("effects_{name}"));
+        let scene = repo().join(format!("scenes/{name}.toml"));
+        let status = chain()
+            .args([
+                "run",
+                scene.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .args(["--duration", "5"])
+            .status()
+            .unwrap();
+        assert!(status.success(), "{name}");
+        for f in [
+            "nodes.csv",
+            "forces.csv",
+            "summary.json",
+            "initial_shape.svg",
+            "snapshots.svg",
+            "end_forces.svg",
+        ] {
+            assert!(out.join(f).exists(), "{name}: {f}");
+        }
+        let s = summary(&out);
+        assert_eq!(s["status"], "completed", "{name}");
+        let listed: Vec<&str> = s["model"]["effects"]["others"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap())
+            .collect();
+        assert_eq!(listed, effects, "{name}");
+        let (header, rows) = read_csv(&out.join("forces.csv"));
+        assert!(header.starts_with("t,H1,V1"), "{name}");
+        if free {
+            // Node N+1 is free and carries no body: its pin force is zero at every row.
+            for r in &rows {
+                let n = r.len();
+                assert!(
+                    r[n - 2].abs() < 1e-9 && r[n - 1].abs() < 1e-9,
+                    "{name}: {r:?}"
+                );
+            }
+        }
+        let refused = chain()
+            .args([
+                "run",
+                scene.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .args(["--engine", "generated"])
+            .output()
+            .unwrap();
+        assert_eq!(refused.status.code(), Some(2), "{name}");
+        let err = String::from_utf8_lossy(&refused.stderr);
+        assert!(
+            err.contains("no generated kernel for the effects"),
+            "{name}: {err}"
+        );
+    }
+}

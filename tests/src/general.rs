@@ -102,6 +102,8 @@ pub struct GeneralChain {
     pub node_force: Box<dyn Fn(f64, usize) -> [f64; 2]>,
     pub gravity: f64,
     pub drag: Option<Drag>,
+    /// Per-link drag diameters overriding `drag.diameter` (segments of different lines).
+    pub drag_diameters: Option<Vec<f64>>,
     pub left: End,
     pub right: End,
 }
@@ -245,6 +247,7 @@ impl GeneralChain {
             node_force: Box::new(|_, _| [0.0; 2]),
             gravity,
             drag: None,
+            drag_diameters: None,
             left,
             right,
         }
@@ -398,8 +401,9 @@ impl GeneralChain {
         let (z0, z1, v0, v1) = (z[l], z[l + 1], v[l], v[l + 1]);
         let a = self.lengths[l];
         let (e, nv) = frame(z0, z1);
-        let cn = 0.5 * d.rho_w * d.diameter * d.cn;
-        let ct = 0.5 * d.rho_w * std::f64::consts::PI * d.diameter * d.ct;
+        let dia = self.drag_diameters.as_ref().map_or(d.diameter, |v| v[l]);
+        let cn = 0.5 * d.rho_w * dia * d.cn;
+        let ct = 0.5 * d.rho_w * std::f64::consts::PI * dia * d.ct;
         // Relative normal and tangential velocity components at sigma.
         let comps = |s: f64| -> (f64, f64) {
             let vs = lerp(v0, v1, s);

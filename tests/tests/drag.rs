@@ -284,3 +284,83 @@ fn free_end_in_a_sheared_current_matches_the_reference_integrator() {
     assert!(dp < 1e-9, "{dp}");
     assert!(df < 1e-9 * scale, "{df}");
 }
+
+/// The shipped `scenes/mooring_segments.toml` (chain - wire - chain, a clump weight with its
+/// buoyancy, added mass and drag, both ends prescribed, the fairlead heaving and surging)
+/// for 4 s against the reference integrator (RK4 at h = 1e-3 s). Bounds: positions 1e-6 m
+/// and the fairlead force 1e-7 of its largest (the scene's tolerance is 1e-8; measured
+/// 2e-9 m and 1e-9 over 10 s).
+#[test]
+fn shipped_mooring_scene_matches_the_reference_integrator() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenes/mooring_segments.toml"
+    ))
+    .unwrap()
+    .replace("duration = 60.0", "duration = 4.0");
+    let s = scene(&text);
+    let (init, report, rows) = solve(&s, None, None);
+    assert!(report.error.is_none(), "{:?}", report.error);
+    let mut lengths = Vec::new();
+    let mut masses = Vec::new();
+    let mut disp = Vec::new();
+    let mut dia = Vec::new();
+    for &(n, len, w, v, d) in &[
+        (10, 100.0, 1400.0, 0.0182, 0.12),
+        (10, 150.0, 200.0, 0.005, 0.08),
+        (5, 50.0, 1400.0, 0.0182, 0.12),
+    ] {
+        let a = len / n as f64;
+        for _ in 0..n {
+            lengths.push(a);
+            masses.push(w / G * a);
+            disp.push(v);
+            dia.push(d);
+        }
+    }
+    let right = End::Prescribed(Box::new(|t: f64| EndKinematics {
+        pos: [260.0 + 3.0 * (0.1 * t).sin(), -10.0 + 2.0 * (0.6 * t).sin()],
+        vel: [0.3 * (0.1 * t).cos(), 1.2 * (0.6 * t).cos()],
+        acc: [-0.03 * (0.1 * t).sin(), -0.72 * (0.6 * t).sin()],
+    }));
+    let mut reference =
+        GeneralChain::new(lengths.clone(), masses, G, End::fixed([0.0, -100.0]), right);
+    for l in 0..25 {
+        reference.uplift[l] = RHO * G * disp[l] * lengths[l];
+        reference.added_masses[l] = RHO * disp[l] * lengths[l];
+    }
+    reference.node_masses[10] = 5000.0;
+    reference.node_force = Box::new(|_, k| {
+        if k == 10 {
+            [0.0, RHO * G * 0.64]
+        } else {
+            [0.0; 2]
+        }
+    });
+    reference.drag = Some(general::Drag {
+        rho_w: RHO,
+        diameter: 0.0,
+        cn: 1.2,
+        ct: 0.4,
+        current: general::Current::Uniform(0.0),
+    });
+    reference.drag_diameters = Some(dia);
+    let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
+    let samples = reference.integrate(0.0, &init.state.nodes, &init.state.velocities, 1e-3, &times);
+    let scale = end_force_scale(&rows);
+    let (mut dp, mut df) = (0.0f64, 0.0f64);
+    for (r, sample) in rows.iter().zip(&samples) {
+        dp = dp.max(max_position_diff(&r.nodes, &sample.nodes));
+        let support = sample.right_support.unwrap();
+        df = df
+            .max((r.forces[25][0] - support[0]).abs())
+            .max((r.forces[25][1] - support[1]).abs());
+    }
+    println!(
+        "over 4 s ({} subintervals): positions {dp:e} m, fairlead force {:e} of {scale} N",
+        report.subintervals,
+        df / scale
+    );
+    assert!(dp < 1e-6, "{dp}");
+    assert!(df < 1e-7 * scale, "{df}");
+}

@@ -69,10 +69,9 @@ pub enum Current {
     Profile(crate::expr::Expr),
 }
 
-/// Tolerance below which a node's relative velocity counts as zero when the sign of the
-/// branch is chosen: a fraction of the velocity that moves a link by its length in a
-/// subinterval.
-pub const ZERO_SPEED: f64 = 1e-11;
+/// Relative velocities below this fraction of the link's nodes' relative speeds count as
+/// zero (round-off) when the sign of the branch is chosen.
+pub const ZERO_SPEED: f64 = 1e-10;
 
 /// The sign of the branch for a relative velocity starting at `w0` with next coefficient
 /// `w1` (tau units), `hint` the sign the previous subinterval ended with (0: none), `zero`
@@ -506,8 +505,18 @@ impl DragCheck {
         }
     }
 
+    /// Below this a relative velocity of link l counts as zero: [`ZERO_SPEED`] times its
+    /// nodes' relative speeds at the start of the subinterval.
+    fn zero(&self, l: usize) -> f64 {
+        let len = self.terms + 2;
+        let speed = |k: usize| self.vx[k * len].hypot(self.vy[k * len]);
+        ZERO_SPEED * speed(l).max(speed(l + 1))
+    }
+
     /// The first tau in (0, 1] of the subinterval in `series` where a submerged link's
-    /// relative velocity changes sign ([`first_sign_change`]), if any.
+    /// relative velocity leaves the branch the kernel took (`series.signs`): where
+    /// s w(tau) falls below -zero ([`first_sign_change`] of s w + zero). A velocity that
+    /// starts at zero to round-off on the branch it is heading to is not stopped for.
     pub fn first_crossing(
         &mut self,
         props: &super::kernel::ChainProps,
@@ -516,7 +525,8 @@ impl DragCheck {
         self.velocities(props.current.as_ref(), series);
         let mut first: Option<f64> = None;
         for l in 0..series.links {
-            for which in ENDPOINTS {
+            let zero = self.zero(l);
+            for (e, which) in ENDPOINTS.into_iter().enumerate() {
                 let c = if which.normal {
                     props.drag_n[l]
                 } else {
@@ -526,7 +536,15 @@ impl DragCheck {
                     continue;
                 }
                 self.endpoint(series, props.inv_a[l], l, which);
-                if let Some(tau) = first_sign_change(&self.w, 1e-9) {
+                let s = match series.signs[4 * l + e] {
+                    0.0 => 1.0,
+                    s => s,
+                };
+                for v in self.w.iter_mut() {
+                    *v *= s;
+                }
+                self.w[0] += zero;
+                if let Some(tau) = first_sign_change(&self.w, 0.0) {
                     first = Some(first.map_or(tau, |f: f64| f.min(tau)));
                 }
             }
@@ -535,12 +553,23 @@ impl DragCheck {
     }
 
     /// Writes into `series.signs` the branch each relative velocity leaves the subinterval
-    /// with: the sign of w(1) + 1e-9 w'(1) (at a crossing, where w(1) is zero to round-off,
-    /// the sign it is heading to). The next subinterval uses it when its start value is zero
-    /// to round-off.
+    /// with: the sign of w(1), or where that is zero to round-off (at a crossing) the sign
+    /// of w'(1), the branch it is heading to. The next subinterval uses it when its start
+    /// value is zero to round-off.
     pub fn hints(&mut self, props: &super::kernel::ChainProps, series: &mut crate::kernel::Series) {
         self.velocities(props.current.as_ref(), series);
+        let len = self.terms + 2;
         for l in 0..series.links {
+            // The zero of the next start: speeds at tau = 1.
+            let speed = |k: usize| -> f64 {
+                let (mut x, mut y) = (0.0, 0.0);
+                for i in 0..len {
+                    x += self.vx[k * len + i];
+                    y += self.vy[k * len + i];
+                }
+                x.hypot(y)
+            };
+            let zero = ZERO_SPEED * speed(l).max(speed(l + 1));
             for (e, which) in ENDPOINTS.into_iter().enumerate() {
                 self.endpoint(series, props.inv_a[l], l, which);
                 let (mut v, mut d) = (0.0, 0.0);
@@ -548,7 +577,12 @@ impl DragCheck {
                     v += c;
                     d += j as f64 * c;
                 }
-                series.signs[4 * l + e] = (v + 1e-9 * d).signum();
+                let hint = if v.abs() > zero || d == 0.0 { v } else { d };
+                series.signs[4 * l + e] = if hint == 0.0 {
+                    series.signs[4 * l + e]
+                } else {
+                    hint.signum()
+                };
             }
         }
     }

@@ -569,9 +569,8 @@ impl Kernel for EffectKernel {
                     let wet = self.frozen.wet[l];
                     let (cn, ct) = (self.props.drag_n[l] * wet, self.props.drag_t[l] * wet);
                     if cn != 0.0 || ct != 0.0 {
-                        let zero = ZERO_SPEED * a * inv_t;
                         let [fx, fy, mo] =
-                            drag_order(d, s.signs, l, j, fl, (da, db, inv_a), zero, (cn, ct, a));
+                            drag_order(d, s.signs, l, j, fl, (da, db, inv_a), (cn, ct, a));
                         ra -= t2 * fx * inv_r;
                         rb -= t2 * fy * inv_r;
                         rc -= t2 * mo * inv_r * inv_a;
@@ -663,10 +662,13 @@ fn drag_order(
     j: usize,
     fl: usize,
     (da, db, inv_a): (&[f64], &[f64], f64),
-    zero: f64,
     (cn, ct, a): (f64, f64, f64),
 ) -> [f64; 3] {
     let (k0, k1) = (l, l + 1);
+    // Relative velocities below this are zero to round-off: a fraction of the link's
+    // nodes' relative speeds at the start (zero at a start from rest in still water).
+    let speed = |k: usize| d.ux[k * fl].hypot(d.uy[k * fl]);
+    let zero = ZERO_SPEED * speed(k0).max(speed(k1));
     // Coefficient j of n . u_k and e . u_k, n = (-dB, dA)/a, e = (dA, dB)/a.
     let project = |k: usize, normal: bool| -> f64 {
         let mut acc = 0.0;
@@ -696,6 +698,12 @@ fn drag_order(
             let h1 = signs[4 * l + 2 * p + 1];
             pair.s0 = super::drag::branch(v0, h0, zero);
             pair.s1 = super::drag::branch(v1, h1, zero);
+            if pair.s0 * pair.s1 < 0.0 && v0.abs() <= zero && v1.abs() <= zero {
+                // Both at zero with opposite hints (the tangential velocity, the same at both
+                // nodes, crossing zero): no order 0 to divide by; decided at order 1.
+                pair.s0 = 0.0;
+                pair.s1 = 0.0;
+            }
             // Zero to round-off: exactly zero (the branch is then what the motion selects).
             pair.w0[0] = if v0.abs() > zero { v0 } else { 0.0 };
             pair.w1[0] = if v1.abs() > zero { v1 } else { 0.0 };
