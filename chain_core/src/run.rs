@@ -161,8 +161,9 @@ pub const LENGTH_ERROR_WARNING: f64 = 1e-6;
 
 struct Stats {
     a: f64,
-    /// Each link's length (all a unless the chain has segments).
+    /// Each link's length (all a unless the chain has segments), and whether they are all a.
     lengths: Vec<f64>,
+    uniform: bool,
     max_len_err: f64,
     /// First time the link-length error passed LENGTH_ERROR_WARNING a.
     drift_at: Option<f64>,
@@ -172,12 +173,21 @@ struct Stats {
 
 impl Stats {
     fn observe_geometry(&mut self, t: f64, nodes: &[[f64; 2]]) {
-        for (w, a) in nodes.windows(2).zip(&self.lengths) {
+        // sqrt of the sum of squares (not hypot): lengths near a cannot overflow, and this
+        // runs at every subinterval start. The uniform chain's loop apart (no per-link
+        // length to load).
+        let len = |w: &[[f64; 2]]| {
             let (dx, dy) = (w[1][0] - w[0][0], w[1][1] - w[0][1]);
-            // sqrt of the sum of squares (not hypot): lengths near a cannot overflow, and
-            // this runs at every subinterval start.
-            let len = (dx * dx + dy * dy).sqrt();
-            self.max_len_err = self.max_len_err.max((len - a).abs());
+            (dx * dx + dy * dy).sqrt()
+        };
+        if self.uniform {
+            for w in nodes.windows(2) {
+                self.max_len_err = self.max_len_err.max((len(w) - self.a).abs());
+            }
+        } else {
+            for (w, a) in nodes.windows(2).zip(&self.lengths) {
+                self.max_len_err = self.max_len_err.max((len(w) - a).abs());
+            }
         }
         if self.drift_at.is_none() && self.max_len_err > LENGTH_ERROR_WARNING * self.a {
             self.drift_at = Some(t);
@@ -300,6 +310,7 @@ pub fn run<K: Kernel>(
     let mut stats = Stats {
         a,
         lengths: crate::effects::LinkTable::of(model).length,
+        uniform: model.physics.segments.is_empty(),
         max_len_err: 0.0,
         drift_at: None,
         ends: EndForces {

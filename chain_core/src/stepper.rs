@@ -801,10 +801,13 @@ impl Projector {
         let n = shape.links();
         let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
         let mut prev_inv = 0.0;
+        let (free_left, free_right) = (
+            self.free == Some(Side::Left),
+            self.free == Some(Side::Right),
+        );
         for k in 0..n {
             // The end links touch one moving node (two at a free end), the others two.
-            let interior = (k > 0 || self.free == Some(Side::Left)) as u8
-                + (k + 1 < n || self.free == Some(Side::Right)) as u8;
+            let interior = (k > 0 || free_left) as u8 + (k + 1 < n || free_right) as u8;
             // Links k and k+1 share interior node k+1: J_k J_{k+1}^T = -d_k . d_{k+1}.
             self.off[k] = if k + 1 < n {
                 -dot(self.d[k], self.d[k + 1])
@@ -890,15 +893,24 @@ impl Projector {
         for _ in 0..3 {
             self.load_links(shape, series);
             let mut worst = 0.0f64;
-            for k in 0..n {
-                let d = self.d[k];
-                let ak = match &self.lengths {
-                    None => a,
-                    Some(l) => l[k],
-                };
-                let phi = 0.5 * (d[0] * d[0] + d[1] * d[1] - ak * ak);
-                self.rhs[k] = phi;
-                worst = worst.max(phi.abs());
+            // The uniform chain's loop apart: no per-link length to load.
+            match &self.lengths {
+                None => {
+                    for k in 0..n {
+                        let d = self.d[k];
+                        let phi = 0.5 * (d[0] * d[0] + d[1] * d[1] - a * a);
+                        self.rhs[k] = phi;
+                        worst = worst.max(phi.abs());
+                    }
+                }
+                Some(lengths) => {
+                    for k in 0..n {
+                        let (d, ak) = (self.d[k], lengths[k]);
+                        let phi = 0.5 * (d[0] * d[0] + d[1] * d[1] - ak * ak);
+                        self.rhs[k] = phi;
+                        worst = worst.max(phi.abs());
+                    }
+                }
             }
             if worst <= 1e-15 * a * a {
                 break;

@@ -8,6 +8,7 @@
 //! side on one run (see [`engines`]).
 
 mod accuracy;
+mod effects;
 mod engines;
 mod scaling;
 
@@ -61,6 +62,8 @@ enum Command {
     },
     /// Cost per subinterval for N = 10 ... 1000 links (example 1's geometry).
     Scaling,
+    /// Cost per subinterval of each effect, against the seed's paths (example 1's chain).
+    Effects,
     /// Generic and generated kernel on the same run, advanced in alternation.
     Engines {
         /// Scene file (TOML); a generated kernel must match its N, M and effects.
@@ -348,6 +351,7 @@ fn main() -> ExitCode {
             max_run_seconds,
         }),
         Command::Scaling => scaling::report(),
+        Command::Effects => effects::run(),
         Command::Engines {
             scene,
             duration,

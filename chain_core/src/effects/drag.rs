@@ -127,13 +127,15 @@ impl PairSeries {
         self.sq0[j] = cauchy(&self.w0, &self.w0);
         self.sq1[j] = cauchy(&self.w1, &self.w1);
         self.p01[j] = cauchy(&self.w0, &self.w1);
-        self.cu0[j] = cauchy(&self.sq0, &self.w0);
-        self.cu1[j] = cauchy(&self.sq1, &self.w1);
-        // The quotients by beta = w1 - w0 of the opposite-sign branch, kept up to date while
-        // beta_0 is not zero (a sign decided at order 1 may still select that branch).
+        // The opposite-sign branch's series, kept up to date unless both signs are decided
+        // and equal (a sign decided at order 1 may still select that branch), while
+        // beta_0 = w1_0 - w0_0 is not zero.
+        let may_mix = !(self.s0 != 0.0 && self.s0 == self.s1);
         let beta = |i: usize| self.w1[i] - self.w0[i];
         let b0 = beta(0);
-        if b0 != 0.0 {
+        if may_mix && b0 != 0.0 {
+            self.cu0[j] = cauchy(&self.sq0, &self.w0);
+            self.cu1[j] = cauchy(&self.sq1, &self.w1);
             let inv_b0 = 1.0 / b0;
             let mut acc = self.cu1[j] + self.cu0[j];
             for i in 1..=j {
