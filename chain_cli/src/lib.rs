@@ -419,6 +419,7 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
             "min_step_s": if st.accepted > 0 { Some(st.min_step) } else { None },
             "max_step_s": if st.accepted > 0 { Some(st.max_step) } else { None },
             "terms": scene.solver.terms,
+            "drag_crossings": st.drag_crossings,
         }),
     );
     s.insert(

@@ -452,6 +452,11 @@ pub fn run<K: Kernel>(
             stats.max_len_err
         ));
     }
+    if model.physics.drag.is_some() && matches!(stepper.stepping(), Stepping::Fixed { .. }) {
+        warnings.push(
+            "drag with a fixed solver.step: the subintervals do not stop where a node's velocity relative to the water changes sign, so the drag's kink is crossed inside them (an error of order T^2 there); give solver.tolerance instead".to_string(),
+        );
+    }
     Report {
         completed: error.is_none(),
         error,

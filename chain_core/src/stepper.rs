@@ -114,6 +114,9 @@ pub struct StepStats {
     /// Smallest and largest accepted T (s).
     pub min_step: f64,
     pub max_step: f64,
+    /// Subintervals ended where a relative velocity of the drag changed sign
+    /// ([`crate::effects::drag`]).
+    pub drag_crossings: u64,
 }
 
 /// Largest growth of T from one subinterval to the next (after the first).
@@ -376,6 +379,7 @@ impl<K: Kernel> Stepper<K> {
                 rejected: 0,
                 min_step: f64::INFINITY,
                 max_step: 0.0,
+                drag_crossings: 0,
             },
             projector: None,
         }
@@ -611,6 +615,7 @@ impl<K: Kernel> Stepper<K> {
                     rescale_in(shape, &mut self.series, step);
                     if let Some(tau) = check.first_crossing(props, &self.series) {
                         step *= tau;
+                        self.stats.drag_crossings += 1;
                     }
                 }
                 shorten_until_accepted_with(

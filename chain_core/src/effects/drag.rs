@@ -557,35 +557,77 @@ impl DragCheck {
     /// Writes into `series.signs` the branch each relative velocity leaves the subinterval
     /// with: the sign of w(1), or where that is zero to round-off (at a crossing) the sign
     /// of w'(1), the branch it is heading to. The next subinterval uses it when its start
-    /// value is zero to round-off.
+    /// value is zero to round-off. From the polynomials' values and derivatives at tau = 1
+    /// (O(N M), no products of series).
     pub fn hints(&mut self, props: &super::kernel::ChainProps, series: &mut crate::kernel::Series) {
-        self.velocities(props.current.as_ref(), series);
-        let len = self.terms + 2;
-        for l in 0..series.links {
-            // The zero of the next start: speeds at tau = 1.
-            let speed = |k: usize| -> f64 {
-                let (mut x, mut y) = (0.0, 0.0);
-                for i in 0..len {
-                    x += self.vx[k * len + i];
-                    y += self.vy[k * len + i];
+        let pl = series.position_len();
+        let inv_t = 1.0 / series.step;
+        let current = props.current.as_ref();
+        // Value, tau-derivative and second tau-derivative at tau = 1 of node k's coordinates,
+        // and its velocity relative to the current with that velocity's tau-derivative.
+        let end = |k: usize, work: &mut Option<crate::expr::TaylorWork>| {
+            let at = |c: &[f64]| {
+                let (mut p, mut d1, mut d2) = (0.0, 0.0, 0.0);
+                for (j, &cj) in c.iter().enumerate() {
+                    let jf = j as f64;
+                    p += cj;
+                    d1 += jf * cj;
+                    d2 += jf * (jf - 1.0) * cj;
                 }
-                x.hypot(y)
+                [p, d1, d2]
             };
-            let zero = ZERO_SPEED * speed(l).max(speed(l + 1));
-            for (e, which) in ENDPOINTS.into_iter().enumerate() {
-                self.endpoint(series, props.inv_a[l], l, which);
-                let (mut v, mut d) = (0.0, 0.0);
-                for (j, &c) in self.w.iter().enumerate() {
-                    v += c;
-                    d += j as f64 * c;
+            let x = at(&series.x[k * pl..(k + 1) * pl]);
+            let y = at(&series.y[k * pl..(k + 1) * pl]);
+            let (u, du) = match current {
+                None => (0.0, 0.0),
+                Some(Current::Uniform(u)) => (*u, 0.0),
+                Some(Current::Profile(e)) => {
+                    let w = work.as_mut().expect("work for a profile");
+                    let mut out = [0.0; 2];
+                    match e.taylor(&[&[y[0], y[1]]], &mut out, w) {
+                        Ok(()) => (out[0], out[1]),
+                        Err(_) => (f64::NAN, f64::NAN),
+                    }
                 }
-                let hint = if v.abs() > zero || d == 0.0 { v } else { d };
-                series.signs[4 * l + e] = if hint == 0.0 {
-                    series.signs[4 * l + e]
+            };
+            (
+                [x[0], y[0]],
+                [x[1], y[1]],
+                [x[1] * inv_t - u, y[1] * inv_t],
+                [x[2] * inv_t - du, y[2] * inv_t],
+            )
+        };
+        let mut left = end(0, &mut self.work);
+        for l in 0..series.links {
+            let right = end(l + 1, &mut self.work);
+            let inv_a = props.inv_a[l];
+            let d = [
+                (right.0[0] - left.0[0]) * inv_a,
+                (right.0[1] - left.0[1]) * inv_a,
+            ];
+            let dd = [
+                (right.1[0] - left.1[0]) * inv_a,
+                (right.1[1] - left.1[1]) * inv_a,
+            ];
+            let speed = |u: [f64; 2]| u[0].hypot(u[1]);
+            let zero = ZERO_SPEED * speed(left.2).max(speed(right.2));
+            for (e, which) in ENDPOINTS.into_iter().enumerate() {
+                let node = if which.far { &right } else { &left };
+                let (u, du) = (node.2, node.3);
+                // w = n . u with n = (-dy, dx)/a (normal) or e = (dx, dy)/a (tangential).
+                let (dir, ddir) = if which.normal {
+                    ([-d[1], d[0]], [-dd[1], dd[0]])
                 } else {
-                    hint.signum()
+                    (d, dd)
                 };
+                let v = dir[0] * u[0] + dir[1] * u[1];
+                let dv = ddir[0] * u[0] + ddir[1] * u[1] + dir[0] * du[0] + dir[1] * du[1];
+                let hint = if v.abs() > zero || dv == 0.0 { v } else { dv };
+                if hint != 0.0 {
+                    series.signs[4 * l + e] = hint.signum();
+                }
             }
+            left = right;
         }
     }
 }
