@@ -17,6 +17,7 @@
 extern crate alloc;
 
 pub mod block;
+pub mod effect_terms;
 #[cfg(feature = "std")]
 pub mod effects;
 #[cfg(feature = "std")]

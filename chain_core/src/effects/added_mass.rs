@@ -12,15 +12,4 @@
 //! r >= 1 the known accelerations of order j - r (right side). [`normal_tensor`] gives
 //! order j of the three entries.
 
-/// Order j of (dy^2, -dx dy, dx^2) / a^2 from the link differences' coefficients `da`,
-/// `db` (orders 0..=j known): the Cauchy products of Eq. (34) for n n^T.
-#[inline]
-pub fn normal_tensor(j: usize, da: &[f64], db: &[f64], inv_a2: f64) -> [f64; 3] {
-    let (mut xx, mut xy, mut yy) = (0.0, 0.0, 0.0);
-    for i in 0..=j {
-        xx += db[i] * db[j - i];
-        xy += da[i] * db[j - i];
-        yy += da[i] * da[j - i];
-    }
-    [xx * inv_a2, -xy * inv_a2, yy * inv_a2]
-}
+pub use crate::effect_terms::normal_tensor;

@@ -13,24 +13,4 @@
 //! changes within the subinterval); the step control does not see it. Point bodies are
 //! likewise submerged or not by their node's height at the start of the subinterval.
 
-/// The submerged part [sigma_0, sigma_1] of a link from height `y0` (node k) to `y1`
-/// (node k+1) under a surface at `level`: (0, 1) fully submerged, (0, 0) dry.
-#[inline]
-pub fn submerged_span(y0: f64, y1: f64, level: f64) -> (f64, f64) {
-    let (below0, below1) = (y0 <= level, y1 <= level);
-    match (below0, below1) {
-        (true, true) => (0.0, 1.0),
-        (false, false) => (0.0, 0.0),
-        // Crossing: the surface is at sigma = (level - y0)/(y1 - y0), strictly inside.
-        (true, false) => (0.0, (level - y0) / (y1 - y0)),
-        (false, true) => ((level - y0) / (y1 - y0), 1.0),
-    }
-}
-
-/// The uplift force factor (sigma_1 - sigma_0) and moment factor (sigma_1^2 - sigma_0^2)/2
-/// of a link's submerged part.
-#[inline]
-pub fn uplift_factors(y0: f64, y1: f64, level: f64) -> (f64, f64) {
-    let (s0, s1) = submerged_span(y0, y1, level);
-    (s1 - s0, 0.5 * (s1 * s1 - s0 * s0))
-}
+pub use crate::effect_terms::{submerged_span, uplift_factors};

@@ -69,150 +69,7 @@ pub enum Current {
     Profile(crate::expr::Expr),
 }
 
-/// Relative velocities below this fraction of the link's nodes' relative speeds count as
-/// zero (round-off) when the sign of the branch is chosen.
-pub const ZERO_SPEED: f64 = 1e-10;
-
-/// The sign of the branch for a relative velocity starting at `w0` with next coefficient
-/// `w1` (tau units), `hint` the sign the previous subinterval ended with (0: none), `zero`
-/// the speed below which w0 is taken as zero.
-#[inline]
-pub fn branch(w0: f64, hint: f64, zero: f64) -> f64 {
-    if w0.abs() > zero { w0.signum() } else { hint }
-}
-
-/// Running series of one link's drag integrals for one component (normal or tangential):
-/// the endpoint series and the products and quotients their closed forms need.
-#[derive(Clone, Debug)]
-pub struct PairSeries {
-    pub w0: Vec<f64>,
-    pub w1: Vec<f64>,
-    sq0: Vec<f64>,
-    sq1: Vec<f64>,
-    cu0: Vec<f64>,
-    cu1: Vec<f64>,
-    p01: Vec<f64>,
-    q0: Vec<f64>,
-    q1: Vec<f64>,
-    /// (w1 - w0)^2, the second quotient's divisor.
-    bsq: Vec<f64>,
-    /// Branch signs at the two nodes (0 while undecided).
-    pub s0: f64,
-    pub s1: f64,
-}
-
-impl PairSeries {
-    pub fn new(len: usize) -> Self {
-        let z = vec![0.0; len];
-        Self {
-            w0: z.clone(),
-            w1: z.clone(),
-            sq0: z.clone(),
-            sq1: z.clone(),
-            cu0: z.clone(),
-            cu1: z.clone(),
-            p01: z.clone(),
-            q0: z.clone(),
-            q1: z.clone(),
-            bsq: z,
-            s0: 0.0,
-            s1: 0.0,
-        }
-    }
-
-    /// Coefficient j of I_0 and I_1, once `w0[j]`, `w1[j]` (and all lower orders) are set and
-    /// the signs decided (an undecided sign takes the other's, or +1).
-    pub fn integrals(&mut self, j: usize, with_moment: bool) -> [f64; 2] {
-        let cauchy = |a: &[f64], b: &[f64]| -> f64 { (0..=j).map(|i| a[i] * b[j - i]).sum() };
-        self.sq0[j] = cauchy(&self.w0, &self.w0);
-        self.sq1[j] = cauchy(&self.w1, &self.w1);
-        self.p01[j] = cauchy(&self.w0, &self.w1);
-        // The opposite-sign branch's series, kept up to date unless both signs are decided
-        // and equal (a sign decided at order 1 may still select that branch), while
-        // beta_0 = w1_0 - w0_0 is not zero.
-        let may_mix = !(self.s0 != 0.0 && self.s0 == self.s1);
-        let beta = |i: usize| self.w1[i] - self.w0[i];
-        let b0 = beta(0);
-        if may_mix && b0 != 0.0 {
-            self.cu0[j] = cauchy(&self.sq0, &self.w0);
-            self.cu1[j] = cauchy(&self.sq1, &self.w1);
-            let inv_b0 = 1.0 / b0;
-            let mut acc = self.cu1[j] + self.cu0[j];
-            for i in 1..=j {
-                acc -= beta(i) * self.q0[j - i];
-            }
-            self.q0[j] = acc * inv_b0;
-            if with_moment {
-                // N1 = 3 w1^4 - 4 w1^3 w0 - w0^4 over beta^2.
-                let mut b2 = 0.0;
-                for i in 0..=j {
-                    b2 += beta(i) * beta(j - i);
-                }
-                self.bsq[j] = b2;
-                let mut acc = 3.0 * cauchy(&self.sq1, &self.sq1)
-                    - 4.0 * cauchy(&self.cu1, &self.w0)
-                    - cauchy(&self.sq0, &self.sq0);
-                for i in 1..=j {
-                    acc -= self.bsq[i] * self.q1[j - i];
-                }
-                self.q1[j] = acc * (inv_b0 * inv_b0);
-            }
-        }
-        let (s0, s1) = match (self.s0, self.s1) {
-            (0.0, 0.0) => (1.0, 1.0),
-            (0.0, s) | (s, 0.0) => (s, s),
-            (a, b) => (a, b),
-        };
-        if s0 == s1 {
-            let i0 = s0 * (self.sq0[j] + self.p01[j] + self.sq1[j]) * (1.0 / 3.0);
-            let i1 = if with_moment {
-                s0 * (self.sq0[j] * (1.0 / 12.0) + self.p01[j] * (1.0 / 6.0) + self.sq1[j] * 0.25)
-            } else {
-                0.0
-            };
-            return [i0, i1];
-        }
-        // Opposite signs (beta_0 = |w1_0| + |w0_0| > 0 once both are decided by order 0).
-        let i1 = if with_moment {
-            s1 * self.q1[j] * (1.0 / 12.0)
-        } else {
-            0.0
-        };
-        [s1 * self.q0[j] * (1.0 / 3.0), i1]
-    }
-}
-
-/// I_0 and I_1 of the closed forms for values `w0`, `w1` with branch signs `s0`, `s1`.
-#[inline]
-pub fn integrals_at(w0: f64, w1: f64, s0: f64, s1: f64) -> [f64; 2] {
-    if s0 == s1 || s0 == 0.0 || s1 == 0.0 {
-        let s = if s0 != 0.0 {
-            s0
-        } else if s1 != 0.0 {
-            s1
-        } else {
-            1.0
-        };
-        [
-            s * (w0 * w0 + w0 * w1 + w1 * w1) / 3.0,
-            s * (w0 * w0 / 12.0 + w0 * w1 / 6.0 + w1 * w1 / 4.0),
-        ]
-    } else {
-        let b = w1 - w0;
-        let (w0_2, w1_2) = (w0 * w0, w1 * w1);
-        [
-            s1 * (w1_2 * w1 + w0_2 * w0) / (3.0 * b),
-            s1 * (3.0 * w1_2 * w1_2 - 4.0 * w1_2 * w1 * w0 - w0_2 * w0_2) / (12.0 * b * b),
-        ]
-    }
-}
-
-/// The exact closed forms (true signs of `w0`, `w1`): the drag the residual check compares
-/// the series with.
-#[inline]
-pub fn exact_integrals(w0: f64, w1: f64) -> [f64; 2] {
-    integrals_at(w0, w1, w0.signum(), w1.signum())
-}
+pub use crate::effect_terms::{PairSeries, ZERO_SPEED, branch, exact_integrals, integrals_at};
 
 /// Value of the polynomial `c` at `tau` (Horner).
 #[inline]
@@ -347,7 +204,7 @@ mod tests {
             (-0.6, 0.1, 0.9, 0.4),
             (1.0, -0.5, -0.7, 0.2),
         ] {
-            let mut p = PairSeries::new(k + 1);
+            let mut p = PairSeries::<31>::ZERO;
             p.s0 = f64::signum(a0);
             p.s1 = f64::signum(b0);
             let mut sums = [0.0; 2];
@@ -511,8 +368,11 @@ impl DragCheck {
     /// nodes' relative speeds at the start of the subinterval.
     fn zero(&self, l: usize) -> f64 {
         let len = self.terms + 2;
-        let speed = |k: usize| self.vx[k * len].hypot(self.vy[k * len]);
-        ZERO_SPEED * speed(l).max(speed(l + 1))
+        let speed2 = |k: usize| {
+            let (x, y) = (self.vx[k * len], self.vy[k * len]);
+            x * x + y * y
+        };
+        ZERO_SPEED * speed2(l).max(speed2(l + 1)).sqrt()
     }
 
     /// The first tau in (0, 1] of the subinterval in `series` where a submerged link's

@@ -26,14 +26,19 @@ use alloc::vec;
 use alloc::vec::Vec;
 
 use super::added_mass::normal_tensor;
-use super::buoyancy::uplift_factors;
-use super::drag::{DragCheck, PairSeries, ZERO_SPEED};
+use super::drag::DragCheck;
+use crate::effect_terms::{
+    LinkCoefficients, NodeVelocities, PairSeries, add_prescribed as add_prescribed_terms,
+    drag_order, frozen_link, frozen_node,
+};
+
+/// Orders the drag's pair series hold in the hand-written kernel: every M accepted.
+const PAIR: usize = crate::scene::MAX_TERMS + 1;
 use super::free_end::{NodeKind, Side};
 use super::{LinkTable, Physics};
 use crate::block::{BlockLu, MAX_COLS, node_width};
 use crate::kernel::{
-    Dynamic, Kernel, KernelError, LinkConstants, SIXTH, Series, SeriesMut, THIRD, horner, phi2,
-    quad_sum,
+    Dynamic, Kernel, KernelError, LinkConstants, SIXTH, Series, SeriesMut, horner, phi2, quad_sum,
 };
 use crate::model::Model;
 use crate::stepper::Residual;
@@ -167,74 +172,34 @@ impl Frozen {
     /// The loads for node heights `y(k)` at the subinterval's start ([`super::buoyancy`]).
     fn update(&mut self, p: &ChainProps, y: impl Fn(usize) -> f64) {
         for l in 0..p.links {
-            let (f, fm) = match p.level {
-                Some(level) => uplift_factors(y(l), y(l + 1), level),
-                None => (0.0, 0.0),
-            };
-            self.vert[l] = p.weight[l] - p.uplift[l] * f;
-            self.vert_moment[l] = 0.5 * p.weight[l] - p.uplift[l] * fm;
-            // The added mass of the submerged fraction, spread along the link.
-            self.alpha[l] = p.added[l] * f;
-            self.wet[l] = if p.level.is_some() { f } else { 1.0 };
+            let [vert, vert_moment, alpha, wet] = frozen_link(
+                p.weight[l],
+                p.uplift[l],
+                p.added[l],
+                p.level,
+                y(l),
+                y(l + 1),
+            );
+            self.vert[l] = vert;
+            self.vert_moment[l] = vert_moment;
+            self.alpha[l] = alpha;
+            self.wet[l] = wet;
         }
         for k in 0..=p.links {
-            let wet = p.level.is_some_and(|level| y(k) <= level);
-            self.node_vert[k] = p.node_weight[k] - if wet { p.node_uplift[k] } else { 0.0 };
+            self.node_vert[k] = frozen_node(p.node_weight[k], p.node_uplift[k], p.level, y(k));
         }
     }
 }
 
-/// The four rows of link `l` for directions `[c, s]`, with the effects' coefficients.
-/// Columns: node l's unknowns, then node l+1's ([`NodeKind`] gives their layout).
-fn link_rows(p: &ChainProps, alpha: f64, l: usize, [c, s]: [f64; 2]) -> [[f64; MAX_COLS]; 4] {
-    let n = p.links;
-    let (near, far) = (p.kind(l), p.kind(l + 1));
-    let w = node_width(l, n);
-    let rho = p.rho[l];
-    let inertia = rho + alpha;
-    let mu_far = p.node_mass[l + 1];
-    let mut rows = [[0.0; MAX_COLS]; 4];
-    // (35a), (35b): H'_{l+1} - H_l.
-    if let Some(h) = far.h_col() {
-        rows[0][w + h] = 1.0;
-        rows[1][w + h + 1] = 1.0;
-        rows[2][w + h] = s;
-        rows[2][w + h + 1] = -c;
-    }
-    if let Some(h) = near.h_col() {
-        rows[0][h] = -1.0;
-        rows[1][h + 1] = -1.0;
-    }
-    // N_0 = n n^T at the start: [[s^2, -cs], [-cs, c^2]].
-    let (nxx, nxy, nyy) = (s * s, -c * s, c * c);
-    if let Some(x) = near.x_col() {
-        rows[0][x] = -0.5 * rho - 0.5 * alpha * nxx;
-        rows[0][x + 1] = -0.5 * alpha * nxy;
-        rows[1][x] = -0.5 * alpha * nxy;
-        rows[1][x + 1] = -0.5 * rho - 0.5 * alpha * nyy;
-        if near == NodeKind::Free {
-            // Free left end: -H_l = -mu_l X_l + G_l.
-            let mu = p.node_mass[l];
-            rows[0][x] -= mu;
-            rows[1][x + 1] -= mu;
-        }
-        rows[2][x] = -s * inertia * SIXTH;
-        rows[2][x + 1] = c * inertia * SIXTH;
-        rows[3][x] = -c;
-        rows[3][x + 1] = -s;
-    }
-    if let Some(x) = far.x_col() {
-        rows[0][w + x] = -0.5 * rho - 0.5 * alpha * nxx - mu_far;
-        rows[0][w + x + 1] = -0.5 * alpha * nxy;
-        rows[1][w + x] = -0.5 * alpha * nxy;
-        rows[1][w + x + 1] = -0.5 * rho - 0.5 * alpha * nyy - mu_far;
-        let k = inertia * THIRD + mu_far;
-        rows[2][w + x] = -s * k;
-        rows[2][w + x + 1] = c * k;
-        rows[3][w + x] = c;
-        rows[3][w + x + 1] = s;
-    }
-    rows
+/// The four rows of link `l` for directions `dir` ([`crate::effect_terms::link_rows`]).
+fn link_rows(p: &ChainProps, alpha: f64, l: usize, dir: [f64; 2]) -> [[f64; MAX_COLS]; 4] {
+    let k = LinkCoefficients {
+        rho: p.rho[l],
+        alpha,
+        mu_near: p.node_mass[l],
+        mu_far: p.node_mass[l + 1],
+    };
+    crate::effect_terms::link_rows(p.kind(l), p.kind(l + 1), node_width(l, p.links), &k, dir)
 }
 
 /// The drag's running series over one subinterval ([`super::drag`]).
@@ -247,8 +212,8 @@ struct DragState {
     cur: Vec<f64>,
     work: Option<crate::expr::TaylorWork>,
     /// Normal and tangential pair series of each link.
-    normal: Vec<PairSeries>,
-    tangential: Vec<PairSeries>,
+    normal: Vec<PairSeries<PAIR>>,
+    tangential: Vec<PairSeries<PAIR>>,
     /// I_0 series of each link, normal and tangential: `i0n[l*(M+1) + i]`.
     i0n: Vec<f64>,
     i0t: Vec<f64>,
@@ -265,8 +230,8 @@ impl DragState {
                 Some(super::Current::Profile(e)) => Some(e.work(f)),
                 _ => None,
             },
-            normal: (0..n).map(|_| PairSeries::new(f)).collect(),
-            tangential: (0..n).map(|_| PairSeries::new(f)).collect(),
+            normal: vec![PairSeries::ZERO; n],
+            tangential: vec![PairSeries::ZERO; n],
             i0n: vec![0.0; n * f],
             i0t: vec![0.0; n * f],
         }
@@ -352,20 +317,8 @@ impl EffectKernel {
     /// Adds to link l's right sides the terms of a prescribed end's known second
     /// derivatives (or velocities) `(xa, ya)`: `near` for node l, else node l+1.
     fn add_prescribed(&self, r: &mut [f64; 4], l: usize, near: bool, xa: f64, ya: f64) {
-        let [c, s] = self.dirs[l];
-        let rho = self.props.rho[l];
-        let alpha = self.frozen.alpha[l];
-        let inertia = rho + alpha;
-        let (nxx, nxy, nyy) = (s * s, -c * s, c * c);
-        r[0] += 0.5 * rho * xa + 0.5 * alpha * (nxx * xa + nxy * ya);
-        r[1] += 0.5 * rho * ya + 0.5 * alpha * (nxy * xa + nyy * ya);
-        if near {
-            r[2] += inertia * SIXTH * (s * xa - c * ya);
-            r[3] += c * xa + s * ya;
-        } else {
-            r[2] += inertia * THIRD * (s * xa - c * ya);
-            r[3] -= c * xa + s * ya;
-        }
+        let (rho, alpha) = (self.props.rho[l], self.frozen.alpha[l]);
+        add_prescribed_terms(r, near, rho, alpha, self.dirs[l], xa, ya);
     }
 
     /// Velocities of minimum kinetic energy (links, added mass and point masses) consistent
@@ -569,8 +522,22 @@ impl Kernel for EffectKernel {
                     let wet = self.frozen.wet[l];
                     let (cn, ct) = (self.props.drag_n[l] * wet, self.props.drag_t[l] * wet);
                     if cn != 0.0 || ct != 0.0 {
-                        let [fx, fy, mo] =
-                            drag_order(d, s.signs, l, j, fl, (da, db, inv_a), (cn, ct, a));
+                        let (ux, uy) = (&d.ux, &d.uy);
+                        let u = NodeVelocities {
+                            near: [&ux[k0 * fl..(k0 + 1) * fl], &uy[k0 * fl..(k0 + 1) * fl]],
+                            far: [&ux[k1 * fl..(k1 + 1) * fl], &uy[k1 * fl..(k1 + 1) * fl]],
+                        };
+                        let [fx, fy, mo] = drag_order(
+                            &mut d.normal[l],
+                            &mut d.tangential[l],
+                            &mut d.i0n[l * fl..(l + 1) * fl],
+                            &mut d.i0t[l * fl..(l + 1) * fl],
+                            u,
+                            &s.signs[4 * l..4 * l + 4],
+                            j,
+                            (da, db, inv_a),
+                            (cn, ct, a),
+                        );
                         ra -= t2 * fx * inv_r;
                         rb -= t2 * fy * inv_r;
                         rc -= t2 * mo * inv_r * inv_a;
@@ -648,104 +615,6 @@ impl Kernel for EffectKernel {
         }
         Ok(())
     }
-}
-
-/// Order j of link l's drag force (F_x, F_y, N) and moment about node l (the seed's sense):
-/// the endpoint series' coefficient j, the branch signs (decided at order 0 from the
-/// start values, or from `signs`' hints, or at order 1 from the series), the closed-form
-/// integrals' coefficient j and their products with the direction series.
-#[allow(clippy::too_many_arguments)]
-fn drag_order(
-    d: &mut DragState,
-    signs: &[f64],
-    l: usize,
-    j: usize,
-    fl: usize,
-    (da, db, inv_a): (&[f64], &[f64], f64),
-    (cn, ct, a): (f64, f64, f64),
-) -> [f64; 3] {
-    let (k0, k1) = (l, l + 1);
-    // Relative velocities below this are zero to round-off: a fraction of the link's
-    // nodes' relative speeds at the start (zero at a start from rest in still water).
-    let speed = |k: usize| d.ux[k * fl].hypot(d.uy[k * fl]);
-    let zero = ZERO_SPEED * speed(k0).max(speed(k1));
-    // Coefficient j of n . u_k and e . u_k, n = (-dB, dA)/a, e = (dA, dB)/a.
-    let project = |k: usize, normal: bool| -> f64 {
-        let mut acc = 0.0;
-        for i in 0..=j {
-            let (ux, uy) = (d.ux[k * fl + j - i], d.uy[k * fl + j - i]);
-            acc += if normal {
-                -db[i] * ux + da[i] * uy
-            } else {
-                da[i] * ux + db[i] * uy
-            };
-        }
-        acc * inv_a
-    };
-    let values = [
-        project(k0, true),
-        project(k1, true),
-        project(k0, false),
-        project(k1, false),
-    ];
-    for (p, pair) in [&mut d.normal[l], &mut d.tangential[l]]
-        .into_iter()
-        .enumerate()
-    {
-        let (v0, v1) = (values[2 * p], values[2 * p + 1]);
-        if j == 0 {
-            let h0 = signs[4 * l + 2 * p];
-            let h1 = signs[4 * l + 2 * p + 1];
-            pair.s0 = super::drag::branch(v0, h0, zero);
-            pair.s1 = super::drag::branch(v1, h1, zero);
-            if pair.s0 * pair.s1 < 0.0 && v0.abs() <= zero && v1.abs() <= zero {
-                // Both at zero with opposite hints (the tangential velocity, the same at both
-                // nodes, crossing zero): no order 0 to divide by; decided at order 1.
-                pair.s0 = 0.0;
-                pair.s1 = 0.0;
-            }
-            // Zero to round-off: exactly zero (the branch is then what the motion selects).
-            pair.w0[0] = if v0.abs() > zero { v0 } else { 0.0 };
-            pair.w1[0] = if v1.abs() > zero { v1 } else { 0.0 };
-        } else {
-            pair.w0[j] = v0;
-            pair.w1[j] = v1;
-            if j == 1 {
-                let undecided = (pair.s0 == 0.0, pair.s1 == 0.0);
-                if pair.s0 == 0.0 && v0.abs() > zero {
-                    pair.s0 = v0.signum();
-                }
-                if pair.s1 == 0.0 && v1.abs() > zero {
-                    pair.s1 = v1.signum();
-                }
-                // Both nodes at rest relative to the water at the start and leaving in
-                // opposite directions: the quotient branch has no order 0 to divide by; the
-                // larger takes both (the residual check sees the difference).
-                if undecided == (true, true) && pair.s0 * pair.s1 < 0.0 {
-                    let s = if v0.abs() > v1.abs() {
-                        pair.s0
-                    } else {
-                        pair.s1
-                    };
-                    pair.s0 = s;
-                    pair.s1 = s;
-                }
-            }
-        }
-    }
-    let [i0n, i1n] = d.normal[l].integrals(j, true);
-    let [i0t, _] = d.tangential[l].integrals(j, false);
-    d.i0n[l * fl + j] = i0n;
-    d.i0t[l * fl + j] = i0t;
-    // F = -a (c_n I0n n + c_t I0t e): Cauchy products with the direction series.
-    let (mut fx, mut fy) = (0.0, 0.0);
-    for i in 0..=j {
-        let (dai, dbi) = (da[j - i] * inv_a, db[j - i] * inv_a);
-        let (gn, gt) = (cn * d.i0n[l * fl + i], ct * d.i0t[l * fl + i]);
-        fx += gn * -dbi + gt * dai;
-        fy += gn * dai + gt * dbi;
-    }
-    [-a * fx, -a * fy, cn * a * a * i1n]
 }
 
 /// Value, first and second tau-derivatives of a polynomial at tau = 1.

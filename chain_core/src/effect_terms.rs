@@ -1,0 +1,506 @@
+//! The effects' arithmetic that both the hand-written effects kernel
+//! ([`crate::effects::EffectKernel`]) and generated kernels for effect sets run: each
+//! link's rows of the subinterval matrix with the effects' coefficients, the known terms
+//! of prescribed ends, the loads frozen over a subinterval (buoyancy), the normal tensor
+//! of the added mass, and the drag's running series. One definition, so that both paths
+//! give the same numbers to the last bit. `no_std`, no allocation. The physics of each
+//! effect is documented in its module of [`crate::effects`] (with the `std` feature).
+
+use crate::block::MAX_COLS;
+use crate::kernel::{SIXTH, THIRD};
+
+/// Which end of the chain.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "std", derive(serde::Serialize))]
+#[cfg_attr(feature = "std", serde(rename_all = "lowercase"))]
+pub enum Side {
+    /// Node 1.
+    Left,
+    /// Node N + 1.
+    Right,
+}
+
+/// How a node's unknowns in the subinterval system are laid out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NodeKind {
+    /// A prescribed end: (H, V).
+    Prescribed,
+    /// An interior node: (H, V, X, Y).
+    Interior,
+    /// A free end: (X, Y).
+    Free,
+}
+
+impl NodeKind {
+    /// The kind of node k (zero-based) of a chain of `links` links.
+    #[inline]
+    pub fn of(k: usize, links: usize, free: Option<Side>) -> Self {
+        match (k == 0, k == links, free) {
+            (true, _, Some(Side::Left)) | (_, true, Some(Side::Right)) => NodeKind::Free,
+            (true, _, _) | (_, true, _) => NodeKind::Prescribed,
+            _ => NodeKind::Interior,
+        }
+    }
+    /// Column of H within the node's unknowns, if it has one.
+    #[inline]
+    pub fn h_col(self) -> Option<usize> {
+        match self {
+            NodeKind::Free => None,
+            _ => Some(0),
+        }
+    }
+    /// Column of X within the node's unknowns, if it has one.
+    #[inline]
+    pub fn x_col(self) -> Option<usize> {
+        match self {
+            NodeKind::Prescribed => None,
+            NodeKind::Interior => Some(2),
+            NodeKind::Free => Some(0),
+        }
+    }
+    /// Whether the node's motion is solved for (interior or free).
+    #[inline]
+    pub fn moves(self) -> bool {
+        self != NodeKind::Prescribed
+    }
+}
+
+/// Order j of (dy^2, -dx dy, dx^2) / a^2 from the link differences' coefficients `da`,
+/// `db` (orders 0..=j known): the Cauchy products of Eq. (34) for n n^T.
+#[inline]
+pub fn normal_tensor(j: usize, da: &[f64], db: &[f64], inv_a2: f64) -> [f64; 3] {
+    let (mut xx, mut xy, mut yy) = (0.0, 0.0, 0.0);
+    for i in 0..=j {
+        xx += db[i] * db[j - i];
+        xy += da[i] * db[j - i];
+        yy += da[i] * da[j - i];
+    }
+    [xx * inv_a2, -xy * inv_a2, yy * inv_a2]
+}
+
+/// The submerged part [sigma_0, sigma_1] of a link from height `y0` (node k) to `y1`
+/// (node k+1) under a surface at `level`: (0, 1) fully submerged, (0, 0) dry.
+#[inline]
+pub fn submerged_span(y0: f64, y1: f64, level: f64) -> (f64, f64) {
+    let (below0, below1) = (y0 <= level, y1 <= level);
+    match (below0, below1) {
+        (true, true) => (0.0, 1.0),
+        (false, false) => (0.0, 0.0),
+        // Crossing: the surface is at sigma = (level - y0)/(y1 - y0), strictly inside.
+        (true, false) => (0.0, (level - y0) / (y1 - y0)),
+        (false, true) => ((level - y0) / (y1 - y0), 1.0),
+    }
+}
+
+/// The uplift force factor (sigma_1 - sigma_0) and moment factor (sigma_1^2 - sigma_0^2)/2
+/// of a link's submerged part.
+#[inline]
+pub fn uplift_factors(y0: f64, y1: f64, level: f64) -> (f64, f64) {
+    let (s0, s1) = submerged_span(y0, y1, level);
+    (s1 - s0, 0.5 * (s1 * s1 - s0 * s0))
+}
+
+/// Relative velocities below this fraction of the link's nodes' relative speeds count as
+/// zero (round-off) when the sign of the branch is chosen.
+pub const ZERO_SPEED: f64 = 1e-10;
+
+/// The sign of the branch for a relative velocity starting at `w0`, `hint` the sign the
+/// previous subinterval ended with (0: none), `zero2` the square of the speed below which
+/// w0 is taken as zero.
+#[inline]
+pub fn branch(w0: f64, hint: f64, zero2: f64) -> f64 {
+    if w0 * w0 > zero2 { w0.signum() } else { hint }
+}
+
+/// Running series of one link's drag integrals for one component (normal or tangential):
+/// the endpoint series and the products and quotients their closed forms need.
+/// `L` is the number of orders held (M + 1 or more).
+#[derive(Clone, Copy, Debug)]
+pub struct PairSeries<const L: usize> {
+    pub w0: [f64; L],
+    pub w1: [f64; L],
+    sq0: [f64; L],
+    sq1: [f64; L],
+    cu0: [f64; L],
+    cu1: [f64; L],
+    p01: [f64; L],
+    q0: [f64; L],
+    q1: [f64; L],
+    /// (w1 - w0)^2, the second quotient's divisor.
+    bsq: [f64; L],
+    /// Branch signs at the two nodes (0 while undecided).
+    pub s0: f64,
+    pub s1: f64,
+}
+
+impl<const L: usize> PairSeries<L> {
+    pub const ZERO: Self = Self {
+        w0: [0.0; L],
+        w1: [0.0; L],
+        sq0: [0.0; L],
+        sq1: [0.0; L],
+        cu0: [0.0; L],
+        cu1: [0.0; L],
+        p01: [0.0; L],
+        q0: [0.0; L],
+        q1: [0.0; L],
+        bsq: [0.0; L],
+        s0: 0.0,
+        s1: 0.0,
+    };
+
+    /// Coefficient j of I_0 and I_1, once `w0[j]`, `w1[j]` (and all lower orders) are set and
+    /// the signs decided (an undecided sign takes the other's, or +1).
+    pub fn integrals(&mut self, j: usize, with_moment: bool) -> [f64; 2] {
+        let cauchy = |a: &[f64], b: &[f64]| -> f64 { (0..=j).map(|i| a[i] * b[j - i]).sum() };
+        self.sq0[j] = cauchy(&self.w0, &self.w0);
+        self.sq1[j] = cauchy(&self.w1, &self.w1);
+        self.p01[j] = cauchy(&self.w0, &self.w1);
+        // The opposite-sign branch's series, kept up to date unless both signs are decided
+        // and equal (a sign decided at order 1 may still select that branch), while
+        // beta_0 = w1_0 - w0_0 is not zero.
+        let may_mix = !(self.s0 != 0.0 && self.s0 == self.s1);
+        let beta = |i: usize| self.w1[i] - self.w0[i];
+        let b0 = beta(0);
+        if may_mix && b0 != 0.0 {
+            self.cu0[j] = cauchy(&self.sq0, &self.w0);
+            self.cu1[j] = cauchy(&self.sq1, &self.w1);
+            let inv_b0 = 1.0 / b0;
+            let mut acc = self.cu1[j] + self.cu0[j];
+            for i in 1..=j {
+                acc -= beta(i) * self.q0[j - i];
+            }
+            self.q0[j] = acc * inv_b0;
+            if with_moment {
+                // N1 = 3 w1^4 - 4 w1^3 w0 - w0^4 over beta^2.
+                let mut b2 = 0.0;
+                for i in 0..=j {
+                    b2 += beta(i) * beta(j - i);
+                }
+                self.bsq[j] = b2;
+                let mut acc = 3.0 * cauchy(&self.sq1, &self.sq1)
+                    - 4.0 * cauchy(&self.cu1, &self.w0)
+                    - cauchy(&self.sq0, &self.sq0);
+                for i in 1..=j {
+                    acc -= self.bsq[i] * self.q1[j - i];
+                }
+                self.q1[j] = acc * (inv_b0 * inv_b0);
+            }
+        }
+        let (s0, s1) = match (self.s0, self.s1) {
+            (0.0, 0.0) => (1.0, 1.0),
+            (0.0, s) | (s, 0.0) => (s, s),
+            (a, b) => (a, b),
+        };
+        if s0 == s1 {
+            let i0 = s0 * (self.sq0[j] + self.p01[j] + self.sq1[j]) * (1.0 / 3.0);
+            let i1 = if with_moment {
+                s0 * (self.sq0[j] * (1.0 / 12.0) + self.p01[j] * (1.0 / 6.0) + self.sq1[j] * 0.25)
+            } else {
+                0.0
+            };
+            return [i0, i1];
+        }
+        // Opposite signs (beta_0 = |w1_0| + |w0_0| > 0 once both are decided by order 0).
+        let i1 = if with_moment {
+            s1 * self.q1[j] * (1.0 / 12.0)
+        } else {
+            0.0
+        };
+        [s1 * self.q0[j] * (1.0 / 3.0), i1]
+    }
+}
+
+/// I_0 and I_1 of the closed forms for values `w0`, `w1` with branch signs `s0`, `s1`.
+#[inline]
+pub fn integrals_at(w0: f64, w1: f64, s0: f64, s1: f64) -> [f64; 2] {
+    if s0 == s1 || s0 == 0.0 || s1 == 0.0 {
+        let s = if s0 != 0.0 {
+            s0
+        } else if s1 != 0.0 {
+            s1
+        } else {
+            1.0
+        };
+        [
+            s * (w0 * w0 + w0 * w1 + w1 * w1) / 3.0,
+            s * (w0 * w0 / 12.0 + w0 * w1 / 6.0 + w1 * w1 / 4.0),
+        ]
+    } else {
+        let b = w1 - w0;
+        let (w0_2, w1_2) = (w0 * w0, w1 * w1);
+        [
+            s1 * (w1_2 * w1 + w0_2 * w0) / (3.0 * b),
+            s1 * (3.0 * w1_2 * w1_2 - 4.0 * w1_2 * w1 * w0 - w0_2 * w0_2) / (12.0 * b * b),
+        ]
+    }
+}
+
+/// The exact closed forms (true signs of `w0`, `w1`): the drag the residual check compares
+/// the series with.
+#[inline]
+pub fn exact_integrals(w0: f64, w1: f64) -> [f64; 2] {
+    integrals_at(w0, w1, w0.signum(), w1.signum())
+}
+
+/// The effects' coefficients of link l's rows: its mass ratio rho = R_l / R, its added
+/// mass ratio alpha (of its submerged part), the point masses over R at its near node (used
+/// at a free near end) and at its far node.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinkCoefficients {
+    pub rho: f64,
+    pub alpha: f64,
+    pub mu_near: f64,
+    pub mu_far: f64,
+}
+
+/// The four rows of a link (35a, 35b, 35c, 37) for directions `[c, s]` with the effects'
+/// coefficients (`crate::effects::kernel` writes the equations). Columns: the near node's
+/// unknowns (`near` gives their layout), then the far node's from column `w`.
+#[inline]
+pub fn link_rows(
+    near: NodeKind,
+    far: NodeKind,
+    w: usize,
+    k: &LinkCoefficients,
+    [c, s]: [f64; 2],
+) -> [[f64; MAX_COLS]; 4] {
+    let (rho, alpha) = (k.rho, k.alpha);
+    let inertia = rho + alpha;
+    let mu_far = k.mu_far;
+    let mut rows = [[0.0; MAX_COLS]; 4];
+    // (35a), (35b): H'_{l+1} - H_l.
+    if let Some(h) = far.h_col() {
+        rows[0][w + h] = 1.0;
+        rows[1][w + h + 1] = 1.0;
+        rows[2][w + h] = s;
+        rows[2][w + h + 1] = -c;
+    }
+    if let Some(h) = near.h_col() {
+        rows[0][h] = -1.0;
+        rows[1][h + 1] = -1.0;
+    }
+    // N_0 = n n^T at the start: [[s^2, -cs], [-cs, c^2]].
+    let (nxx, nxy, nyy) = (s * s, -c * s, c * c);
+    if let Some(x) = near.x_col() {
+        rows[0][x] = -0.5 * rho - 0.5 * alpha * nxx;
+        rows[0][x + 1] = -0.5 * alpha * nxy;
+        rows[1][x] = -0.5 * alpha * nxy;
+        rows[1][x + 1] = -0.5 * rho - 0.5 * alpha * nyy;
+        if near == NodeKind::Free {
+            // Free left end: -H_l = -mu_l X_l + G_l.
+            rows[0][x] -= k.mu_near;
+            rows[1][x + 1] -= k.mu_near;
+        }
+        rows[2][x] = -s * inertia * SIXTH;
+        rows[2][x + 1] = c * inertia * SIXTH;
+        rows[3][x] = -c;
+        rows[3][x + 1] = -s;
+    }
+    if let Some(x) = far.x_col() {
+        rows[0][w + x] = -0.5 * rho - 0.5 * alpha * nxx - mu_far;
+        rows[0][w + x + 1] = -0.5 * alpha * nxy;
+        rows[1][w + x] = -0.5 * alpha * nxy;
+        rows[1][w + x + 1] = -0.5 * rho - 0.5 * alpha * nyy - mu_far;
+        let kf = inertia * THIRD + mu_far;
+        rows[2][w + x] = -s * kf;
+        rows[2][w + x + 1] = c * kf;
+        rows[3][w + x] = c;
+        rows[3][w + x + 1] = s;
+    }
+    rows
+}
+
+/// Adds to a link's right sides the terms of a prescribed end's known second derivatives
+/// (or velocities) `(xa, ya)`: `near` for the link's near node, else its far node.
+#[inline]
+pub fn add_prescribed(
+    r: &mut [f64; 4],
+    near: bool,
+    rho: f64,
+    alpha: f64,
+    [c, s]: [f64; 2],
+    xa: f64,
+    ya: f64,
+) {
+    let inertia = rho + alpha;
+    let (nxx, nxy, nyy) = (s * s, -c * s, c * c);
+    r[0] += 0.5 * rho * xa + 0.5 * alpha * (nxx * xa + nxy * ya);
+    r[1] += 0.5 * rho * ya + 0.5 * alpha * (nxy * xa + nyy * ya);
+    if near {
+        r[2] += inertia * SIXTH * (s * xa - c * ya);
+        r[3] += c * xa + s * ya;
+    } else {
+        r[2] += inertia * THIRD * (s * xa - c * ya);
+        r[3] -= c * xa + s * ya;
+    }
+}
+
+/// A link's loads frozen over a subinterval from its nodes' heights `y0`, `y1` at the
+/// start: net downward load P_l / R, its moment factor W_l / R, the added mass over R of
+/// its submerged part and the submerged fraction (1 without water), from its weight,
+/// full uplift and full added mass over R (`crate::effects::buoyancy`).
+#[inline]
+pub fn frozen_link(
+    weight: f64,
+    uplift: f64,
+    added: f64,
+    level: Option<f64>,
+    y0: f64,
+    y1: f64,
+) -> [f64; 4] {
+    let (f, fm) = match level {
+        Some(level) => uplift_factors(y0, y1, level),
+        None => (0.0, 0.0),
+    };
+    [
+        weight - uplift * f,
+        0.5 * weight - uplift * fm,
+        added * f,
+        if level.is_some() { f } else { 1.0 },
+    ]
+}
+
+/// A point body's net downward load over R (weight less uplift while under water).
+#[inline]
+pub fn frozen_node(weight: f64, uplift: f64, level: Option<f64>, y: f64) -> f64 {
+    let wet = match level {
+        Some(level) => y <= level,
+        None => false,
+    };
+    weight - if wet { uplift } else { 0.0 }
+}
+
+/// The chain's per-link and per-node constants relative to the reference link mass R, as a
+/// kernel for effects takes them (`crate::effects::kernel::ChainProps::params`).
+#[derive(Clone, Copy, Debug)]
+pub struct EffectParams<'a> {
+    /// Link lengths a_l (m), mass ratios R_l / R, weights g R_l / R and full uplifts
+    /// rho_w g A_l a_l / R (m/s^2), full added masses over R, drag coefficients per unit
+    /// length c_n, c_t (empty without drag).
+    pub a: &'a [f64],
+    pub rho: &'a [f64],
+    pub weight: &'a [f64],
+    pub uplift: &'a [f64],
+    pub added: &'a [f64],
+    pub drag_n: &'a [f64],
+    pub drag_t: &'a [f64],
+    /// Point masses over R, their weights and full uplifts over R (m/s^2), per node.
+    pub node_mass: &'a [f64],
+    pub node_weight: &'a [f64],
+    pub node_uplift: &'a [f64],
+    pub level: Option<f64>,
+    pub reference_mass: f64,
+    pub gravity: f64,
+    /// A uniform current (m/s), or `None` (still water, or a profile, which kernels
+    /// taking these parameters do not handle).
+    pub current: Option<f64>,
+}
+
+/// The relative velocities' series of one link's two nodes (m/s), coefficient i at [i]:
+/// near node (x, y), far node (x, y).
+#[derive(Clone, Copy, Debug)]
+pub struct NodeVelocities<'a> {
+    pub near: [&'a [f64]; 2],
+    pub far: [&'a [f64]; 2],
+}
+
+/// Order j of a link's drag force (F_x, F_y, N) and moment about its near node (the seed's
+/// sense): the endpoint series' coefficient j, the branch signs (decided at order 0 from
+/// the start values, or from `hints` when those are zero to round-off, or at order 1 from
+/// the series), the closed-form integrals' coefficient j and their products with the
+/// direction series (`crate::effects::drag`). `i0n`, `i0t` hold the link's I_0 series
+/// (orders below j set by earlier calls); `hints` its four branch hints.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn drag_order<const L: usize>(
+    normal: &mut PairSeries<L>,
+    tangential: &mut PairSeries<L>,
+    i0n: &mut [f64],
+    i0t: &mut [f64],
+    u: NodeVelocities<'_>,
+    hints: &[f64],
+    j: usize,
+    (da, db, inv_a): (&[f64], &[f64], f64),
+    (cn, ct, a): (f64, f64, f64),
+) -> [f64; 3] {
+    // Relative velocities below this are zero to round-off: a fraction of the link's
+    // nodes' relative speeds at the start (zero at a start from rest in still water).
+    // Squared, to compare without a square root (none in `core`).
+    let speed2 = |v: [&[f64]; 2]| v[0][0] * v[0][0] + v[1][0] * v[1][0];
+    let zero2 = ZERO_SPEED * ZERO_SPEED * speed2(u.near).max(speed2(u.far));
+    // Coefficient j of n . u_k and e . u_k, n = (-dB, dA)/a, e = (dA, dB)/a.
+    let project = |v: [&[f64]; 2], normal: bool| -> f64 {
+        let mut acc = 0.0;
+        for i in 0..=j {
+            let (ux, uy) = (v[0][j - i], v[1][j - i]);
+            acc += if normal {
+                -db[i] * ux + da[i] * uy
+            } else {
+                da[i] * ux + db[i] * uy
+            };
+        }
+        acc * inv_a
+    };
+    let values = [
+        project(u.near, true),
+        project(u.far, true),
+        project(u.near, false),
+        project(u.far, false),
+    ];
+    for (p, pair) in [&mut *normal, &mut *tangential].into_iter().enumerate() {
+        let (v0, v1) = (values[2 * p], values[2 * p + 1]);
+        if j == 0 {
+            let h0 = hints[2 * p];
+            let h1 = hints[2 * p + 1];
+            pair.s0 = branch(v0, h0, zero2);
+            pair.s1 = branch(v1, h1, zero2);
+            if pair.s0 * pair.s1 < 0.0 && v0 * v0 <= zero2 && v1 * v1 <= zero2 {
+                // Both at zero with opposite hints (the tangential velocity, the same at both
+                // nodes, crossing zero): no order 0 to divide by; decided at order 1.
+                pair.s0 = 0.0;
+                pair.s1 = 0.0;
+            }
+            // Zero to round-off: exactly zero (the branch is then what the motion selects).
+            pair.w0[0] = if v0 * v0 > zero2 { v0 } else { 0.0 };
+            pair.w1[0] = if v1 * v1 > zero2 { v1 } else { 0.0 };
+        } else {
+            pair.w0[j] = v0;
+            pair.w1[j] = v1;
+            if j == 1 {
+                let undecided = (pair.s0 == 0.0, pair.s1 == 0.0);
+                if pair.s0 == 0.0 && v0 * v0 > zero2 {
+                    pair.s0 = v0.signum();
+                }
+                if pair.s1 == 0.0 && v1 * v1 > zero2 {
+                    pair.s1 = v1.signum();
+                }
+                // Both nodes at rest relative to the water at the start and leaving in
+                // opposite directions: the quotient branch has no order 0 to divide by; the
+                // larger takes both (the residual check sees the difference).
+                if undecided == (true, true) && pair.s0 * pair.s1 < 0.0 {
+                    let s = if v0.abs() > v1.abs() {
+                        pair.s0
+                    } else {
+                        pair.s1
+                    };
+                    pair.s0 = s;
+                    pair.s1 = s;
+                }
+            }
+        }
+    }
+    let [n0, n1] = normal.integrals(j, true);
+    let [t0, _] = tangential.integrals(j, false);
+    i0n[j] = n0;
+    i0t[j] = t0;
+    // F = -a (c_n I0n n + c_t I0t e): Cauchy products with the direction series.
+    let (mut fx, mut fy) = (0.0, 0.0);
+    for i in 0..=j {
+        let (dai, dbi) = (da[j - i] * inv_a, db[j - i] * inv_a);
+        let (gn, gt) = (cn * i0n[i], ct * i0t[i]);
+        fx += gn * -dbi + gt * dai;
+        fy += gn * dai + gt * dbi;
+    }
+    [-a * fx, -a * fy, cn * a * a * n1]
+}
