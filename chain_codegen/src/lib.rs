@@ -14,6 +14,8 @@
 
 use std::fmt;
 
+mod effects;
+
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 
@@ -29,17 +31,48 @@ pub struct Effects {
     pub weight: bool,
     /// Distributed loads q, p (Eqs. 3, 10b, 25).
     pub loads: bool,
+    /// Links of their own lengths and masses (`chain_core::effects::segments`).
+    pub segments: bool,
+    /// Point masses and point forces at nodes (`chain_core::effects::points`).
+    pub points: bool,
+    /// Node 1 free (`chain_core::effects::free_end`).
+    pub free_left: bool,
+    /// Node N+1 free.
+    pub free_right: bool,
+    /// Still water: submerged weights (`chain_core::effects::buoyancy`).
+    pub buoyancy: bool,
+    /// Normal added mass (`chain_core::effects::added_mass`).
+    pub added_mass: bool,
+    /// Morison drag (`chain_core::effects::drag`), in still water or a uniform current.
+    pub drag: bool,
 }
 
 impl Effects {
     /// Every effect name a spec may list.
-    pub const NAMES: [&'static str; 2] = ["weight", "loads"];
+    pub const NAMES: [&'static str; 9] = [
+        "weight",
+        "loads",
+        "segments",
+        "points",
+        "free_left",
+        "free_right",
+        "buoyancy",
+        "added_mass",
+        "drag",
+    ];
 
     /// Sets the effect called `name`; false when there is no such effect.
     pub fn set(&mut self, name: &str) -> bool {
         match name {
             "weight" => self.weight = true,
             "loads" => self.loads = true,
+            "segments" => self.segments = true,
+            "points" => self.points = true,
+            "free_left" => self.free_left = true,
+            "free_right" => self.free_right = true,
+            "buoyancy" => self.buoyancy = true,
+            "added_mass" => self.added_mass = true,
+            "drag" => self.drag = true,
             _ => return false,
         }
         true
@@ -47,14 +80,34 @@ impl Effects {
 
     /// The names of the effects on, in canonical order.
     pub fn names(&self) -> Vec<&'static str> {
-        let mut v = Vec::new();
-        if self.weight {
-            v.push("weight");
-        }
-        if self.loads {
-            v.push("loads");
-        }
-        v
+        let on = [
+            self.weight,
+            self.loads,
+            self.segments,
+            self.points,
+            self.free_left,
+            self.free_right,
+            self.buoyancy,
+            self.added_mass,
+            self.drag,
+        ];
+        Self::NAMES
+            .iter()
+            .zip(on)
+            .filter_map(|(n, on)| on.then_some(*n))
+            .collect()
+    }
+
+    /// Whether any effect beyond the seed's (weight, loads) is on: the kernel is then one
+    /// of `chain_core::effects` (see [`effects`](crate::effects)).
+    pub fn beyond_seed(&self) -> bool {
+        self.segments
+            || self.points
+            || self.free_left
+            || self.free_right
+            || self.buoyancy
+            || self.added_mass
+            || self.drag
     }
 }
 
@@ -72,6 +125,8 @@ pub enum SpecError {
     Links(usize),
     Terms(usize),
     UnknownEffect(String),
+    /// Effects that cannot go together.
+    Combination(&'static str),
 }
 
 impl fmt::Display for SpecError {
@@ -86,6 +141,7 @@ impl fmt::Display for SpecError {
                     Effects::NAMES.join(", ")
                 )
             }
+            SpecError::Combination(why) => write!(f, "effects {why}"),
         }
     }
 }
@@ -100,6 +156,21 @@ impl Spec {
         }
         if !(1..=MAX_TERMS).contains(&terms) {
             return Err(SpecError::Terms(terms));
+        }
+        let mut effects = effects;
+        if effects.beyond_seed() {
+            // A kernel with effects always takes each link's length and mass (segments).
+            effects.segments = true;
+        }
+        if effects.drag && !effects.buoyancy {
+            return Err(SpecError::Combination(
+                "drag needs buoyancy (the water's density)",
+            ));
+        }
+        if effects.free_left && effects.free_right {
+            return Err(SpecError::Combination(
+                "free_left and free_right: at most one end is free",
+            ));
         }
         Ok(Self {
             links,
@@ -122,10 +193,12 @@ impl Spec {
     pub fn type_name(&self) -> String {
         let mut s = format!("KernelN{}M{}", self.links, self.terms);
         for e in self.effects.names() {
-            let mut c = e.chars();
-            if let Some(first) = c.next() {
-                s.push(first.to_ascii_uppercase());
-                s.extend(c);
+            for part in e.split('_') {
+                let mut c = part.chars();
+                if let Some(first) = c.next() {
+                    s.push(first.to_ascii_uppercase());
+                    s.extend(c);
+                }
             }
         }
         s
@@ -169,7 +242,11 @@ pub fn kernel_tokens(spec: &Spec, core: &TokenStream) -> TokenStream {
         s: *spec,
         core: core.clone(),
     };
-    g.kernel()
+    if spec.effects.beyond_seed() {
+        g.effect_kernel()
+    } else {
+        g.kernel()
+    }
 }
 
 /// The formatted source file of the kernel for `spec`, with a header naming `command`.
@@ -446,6 +523,9 @@ impl Gen {
 
     /// Non-zero structure of link l's rows: the entries [`Gen::link_cells`] fills.
     fn link_pattern(&self, l: usize) -> [[bool; 8]; 4] {
+        if self.s.effects.beyond_seed() {
+            return self.effect_pattern(l);
+        }
         let cells = self.link_cells(l);
         let mut p = [[false; 8]; 4];
         for (r, row) in cells.iter().enumerate() {
@@ -541,6 +621,9 @@ impl Gen {
 
     /// Link l's rows into node l's block.
     fn link_rows(&self, l: usize) -> TokenStream {
+        if self.s.effects.beyond_seed() {
+            return self.effect_link_rows(l);
+        }
         let carried = if l == 0 { 0 } else { 2 };
         let k = lit(l);
         let cells: Vec<Vec<TokenStream>> = self
@@ -776,7 +859,7 @@ impl Gen {
         plan: &NodePlan,
     ) -> Option<(TokenStream, TokenStream)> {
         let n = self.n();
-        if k == 0 || k >= n || c > 1 {
+        if k == 0 || k >= n || c > 1 || self.s.effects.beyond_seed() {
             return None;
         }
         // Rows at column c: the two competitors, then the link row.
@@ -821,6 +904,108 @@ impl Gen {
                 #(#updates)*
             },
         ))
+    }
+
+    /// Forward substitution node by node (`chain_core::block::forward`), from `rhs`.
+    fn forward_tokens(&self) -> Vec<TokenStream> {
+        let n = self.n();
+        let mut forward = Vec::new();
+        for k in 0..=n {
+            let kl = lit(k);
+            let rows = self.s.rows(k);
+            let width = self.s.width(k);
+            let carried = rows - if k < n { 4 } else { 0 };
+            let mut init: Vec<TokenStream> = (0..carried)
+                .map(|i| {
+                    let il = lit(i);
+                    quote!(carried[#il])
+                })
+                .collect();
+            if k < n {
+                init.extend((0..4).map(|i| {
+                    let ri = lit(4 * k + i);
+                    quote!(rhs[#ri])
+                }));
+            }
+            let rl = lit(rows);
+            let plan = self.plan(k);
+            let mut steps = Vec::new();
+            for c in 0..width {
+                let cl = lit(c);
+                let swaps = plan.candidates[c].iter().filter(|&&r| r != c).map(|&r| {
+                    let r = lit(r);
+                    quote!(#r => b.swap(#r, #cl),)
+                });
+                let upd = plan.eliminated[c].iter().map(|&r| {
+                    let r = lit(r);
+                    quote!(b[#r] -= self.l[#kl][#r][#cl] * bc;)
+                });
+                steps.push(quote! {
+                    match self.piv[#kl][#cl] {
+                        #(#swaps)*
+                        _ => {}
+                    }
+                    let bc = b[#cl];
+                    #(#upd)*
+                });
+            }
+            let yk = format_ident!("y{}", k);
+            let ys = (0..width).map(|c| {
+                let c = lit(c);
+                quote!(b[#c])
+            });
+            let left = rows - width;
+            let carry_out = (0..left).map(|i| {
+                let (il, bi) = (lit(i), lit(width + i));
+                quote!(carried[#il] = b[#bi];)
+            });
+            forward.push(quote! {
+                let mut b: [f64; #rl] = [#(#init),*];
+                #(#steps)*
+                let #yk = [#(#ys),*];
+                #(#carry_out)*
+            });
+        }
+        forward
+    }
+
+    /// Back substitution from the last node (`chain_core::block::backward`), into `u0`,
+    /// `u1`, ...; with the seed's link-row fast paths unless the kernel has effects.
+    fn backward_tokens(&self) -> Vec<TokenStream> {
+        let n = self.n();
+        let mut backward = Vec::new();
+        for k in (0..=n).rev() {
+            let kl = lit(k);
+            let width = self.s.width(k);
+            let uk = format_ident!("u{}", k);
+            let wl = lit(width);
+            let general = self.backward_rows(k, 0..width);
+            let body = if k < n && !self.s.effects.beyond_seed() {
+                // Node 0 always, an interior node when its first two pivots were link k's
+                // own rows (35a, 35b): those rows of U are constants (see `link_cells`).
+                let fast = self.backward_link_rows(k);
+                if k == 0 {
+                    quote! { #fast }
+                } else {
+                    let rest = self.backward_rows(k, 2..width);
+                    quote! {
+                        if self.piv[#kl][0] == 2 && self.piv[#kl][1] == 3 {
+                            #rest
+                            #fast
+                        } else {
+                            #general
+                        }
+                    }
+                }
+            } else {
+                general
+            };
+            backward.push(quote! {
+                let mut #uk = [0.0f64; #wl];
+                #body
+            });
+        }
+        backward
     }
 
     /// Order j: right sides of Eqs. (35a-35c, 37) with the Cauchy products written out,
@@ -942,97 +1127,8 @@ impl Gen {
             });
             links.push(quote!({ #(#stmts)* }));
         }
-        // Forward substitution node by node (`chain_core::block::forward`).
-        let mut forward = Vec::new();
-        for k in 0..=n {
-            let kl = lit(k);
-            let rows = self.s.rows(k);
-            let width = self.s.width(k);
-            let carried = rows - if k < n { 4 } else { 0 };
-            let mut init: Vec<TokenStream> = (0..carried)
-                .map(|i| {
-                    let il = lit(i);
-                    quote!(carried[#il])
-                })
-                .collect();
-            if k < n {
-                init.extend((0..4).map(|i| {
-                    let ri = lit(4 * k + i);
-                    quote!(rhs[#ri])
-                }));
-            }
-            let rl = lit(rows);
-            let plan = self.plan(k);
-            let mut steps = Vec::new();
-            for c in 0..width {
-                let cl = lit(c);
-                let swaps = plan.candidates[c].iter().filter(|&&r| r != c).map(|&r| {
-                    let r = lit(r);
-                    quote!(#r => b.swap(#r, #cl),)
-                });
-                let upd = plan.eliminated[c].iter().map(|&r| {
-                    let r = lit(r);
-                    quote!(b[#r] -= self.l[#kl][#r][#cl] * bc;)
-                });
-                steps.push(quote! {
-                    match self.piv[#kl][#cl] {
-                        #(#swaps)*
-                        _ => {}
-                    }
-                    let bc = b[#cl];
-                    #(#upd)*
-                });
-            }
-            let yk = format_ident!("y{}", k);
-            let ys = (0..width).map(|c| {
-                let c = lit(c);
-                quote!(b[#c])
-            });
-            let left = rows - width;
-            let carry_out = (0..left).map(|i| {
-                let (il, bi) = (lit(i), lit(width + i));
-                quote!(carried[#il] = b[#bi];)
-            });
-            forward.push(quote! {
-                let mut b: [f64; #rl] = [#(#init),*];
-                #(#steps)*
-                let #yk = [#(#ys),*];
-                #(#carry_out)*
-            });
-        }
-        // Back substitution from the last node (`chain_core::block::backward`).
-        let mut backward = Vec::new();
-        for k in (0..=n).rev() {
-            let kl = lit(k);
-            let width = self.s.width(k);
-            let uk = format_ident!("u{}", k);
-            let wl = lit(width);
-            let general = self.backward_rows(k, 0..width);
-            let body = if k < n {
-                // Node 0 always, an interior node when its first two pivots were link k's
-                // own rows (35a, 35b): those rows of U are constants (see `link_cells`).
-                let fast = self.backward_link_rows(k);
-                if k == 0 {
-                    quote! { #fast }
-                } else {
-                    let rest = self.backward_rows(k, 2..width);
-                    quote! {
-                        if self.piv[#kl][0] == 2 && self.piv[#kl][1] == 3 {
-                            #rest
-                            #fast
-                        } else {
-                            #general
-                        }
-                    }
-                }
-            } else {
-                general
-            };
-            backward.push(quote! {
-                let mut #uk = [0.0f64; #wl];
-                #body
-            });
-        }
+        let forward = self.forward_tokens();
+        let backward = self.backward_tokens();
         // New coefficients.
         let scatter = (0..=n).map(|k| {
             let uk = format_ident!("u{}", k);

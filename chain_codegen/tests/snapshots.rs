@@ -12,7 +12,7 @@ const SPECS: &[(&str, usize, usize, Effects)] = &[
         2,
         Effects {
             weight: true,
-            loads: false,
+            ..NONE
         },
     ),
     (
@@ -22,9 +22,39 @@ const SPECS: &[(&str, usize, usize, Effects)] = &[
         Effects {
             weight: true,
             loads: true,
+            ..NONE
+        },
+    ),
+    // An effect set: only its effects' terms appear (points and drag here, and a free
+    // right end; no added mass, no distributed loads).
+    (
+        "n2_m1_weight_segments_points_free_right_buoyancy_drag",
+        2,
+        1,
+        Effects {
+            weight: true,
+            segments: true,
+            points: true,
+            free_right: true,
+            buoyancy: true,
+            drag: true,
+            ..NONE
         },
     ),
 ];
+
+/// No effect at all.
+const NONE: Effects = Effects {
+    weight: false,
+    loads: false,
+    segments: false,
+    points: false,
+    free_left: false,
+    free_right: false,
+    buoyancy: false,
+    added_mass: false,
+    drag: false,
+};
 
 #[test]
 fn kernels() {
@@ -67,7 +97,7 @@ fn no_unreferenced_snapshots() {
 fn invalid_specs_are_refused() {
     let e = Effects {
         weight: true,
-        loads: false,
+        ..Effects::default()
     };
     assert_eq!(
         Spec::new(1, 5, e).unwrap_err().to_string(),
@@ -78,5 +108,49 @@ fn invalid_specs_are_refused() {
         "terms must be in 1..=32, got 0"
     );
     let mut effects = Effects::default();
-    assert!(!effects.set("drag"));
+    assert!(!effects.set("wind"));
+    assert!(effects.set("drag"));
+    // Drag needs water; two free ends are refused.
+    assert!(Spec::new(4, 3, effects).is_err());
+    let mut two = Effects::default();
+    two.set("free_left");
+    two.set("free_right");
+    assert!(Spec::new(4, 3, two).is_err());
+}
+
+/// A kernel for an effect set contains the code of those effects and of no other: each
+/// effect's characteristic call or term appears in the source exactly when it is on.
+#[test]
+fn effect_kernels_contain_only_their_effects() {
+    let markers: [(&str, &str); 5] = [
+        ("loads", "moment += q["),
+        ("points", "node_load"),
+        ("buoyancy", "self.uplift[l]"),
+        ("added_mass", "normal_tensor"),
+        ("drag", "drag_order"),
+    ];
+    for (on, _) in markers {
+        let mut effects = Effects::default();
+        effects.set("weight");
+        effects.set(on);
+        if on == "drag" {
+            effects.set("buoyancy");
+        }
+        if on == "loads" {
+            // Loads alone are a seed kernel; with a free end, an effects kernel.
+            effects.set("free_right");
+        }
+        let spec = Spec::new(3, 2, effects).unwrap();
+        let source = kernel_file(&spec, "test");
+        for (name, marker) in markers {
+            let expected = name == on || (on == "drag" && name == "buoyancy");
+            assert_eq!(
+                source.contains(marker),
+                expected,
+                "kernel {}: {marker:?} present = {}",
+                spec.module_name(),
+                source.contains(marker)
+            );
+        }
+    }
 }

@@ -141,7 +141,7 @@ pub fn parse(input: TokenStream) -> syn::Result<Spec> {
         terms,
         effects.unwrap_or(Effects {
             weight: true,
-            loads: false,
+            ..Effects::default()
         }),
     )
     .map_err(|e| syn::Error::new(Span::call_site(), e.to_string()))

@@ -396,7 +396,7 @@ mod tests {
             5,
             Effects {
                 weight: true,
-                loads: false,
+                ..Effects::default()
             },
         )
         .unwrap();

@@ -137,6 +137,31 @@ impl ChainProps {
         }
     }
 
+    /// The constants as generated kernels for effect sets take them
+    /// ([`crate::effect_terms::EffectParams`]).
+    pub fn params(&self) -> crate::effect_terms::EffectParams<'_> {
+        crate::effect_terms::EffectParams {
+            a: &self.a,
+            rho: &self.rho,
+            weight: &self.weight,
+            uplift: &self.uplift,
+            added: &self.added,
+            drag_n: &self.drag_n,
+            drag_t: &self.drag_t,
+            node_mass: &self.node_mass,
+            node_weight: &self.node_weight,
+            node_uplift: &self.node_uplift,
+            level: self.level,
+            reference_mass: self.reference_mass,
+            gravity: self.gravity,
+            current: match &self.current {
+                None => Some(0.0),
+                Some(super::Current::Uniform(u)) => Some(*u),
+                Some(super::Current::Profile(_)) => None,
+            },
+        }
+    }
+
     /// The kind of node k.
     #[inline]
     pub fn kind(&self, k: usize) -> NodeKind {

@@ -1,2 +1,2 @@
-chain_macros::chain_solver!(links = 10, terms = 5, effects = [weight, drag]);
+chain_macros::chain_solver!(links = 10, terms = 5, effects = [weight, wind]);
 fn main() {}

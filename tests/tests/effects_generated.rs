@@ -1,0 +1,206 @@
+//! Generated kernels for effect sets against the hand-written effects kernel: whole
+//! tolerance-driven runs of scenes with those effects, series compared after every
+//! subinterval (both kernels call the same effect terms in the same order).
+
+mod common;
+
+use chain_core::effects::EffectKernel;
+use chain_core::effects::kernel::ChainProps;
+use chain_core::initial::initial_state;
+use chain_core::kernel::{Kernel, Series};
+
+use chain_core::stepper::Stepper;
+
+chain_macros::chain_solver!(
+    links = 6,
+    terms = 7,
+    effects = [weight, points, free_right, buoyancy, added_mass, drag]
+);
+
+/// Largest difference between two steppers' series, relative to each array's largest entry.
+fn differ(a: &Series, b: &Series) -> f64 {
+    let mut worst = 0.0f64;
+    for (u, w) in [(&a.x, &b.x), (&a.y, &b.y), (&a.h, &b.h), (&a.v, &b.v)] {
+        let scale = u.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+        for (p, q) in u.iter().zip(w) {
+            worst = worst.max((p - q).abs() / scale);
+        }
+    }
+    worst
+}
+
+/// Runs `text` with the effects kernel and with `generated` side by side and returns the
+/// largest difference of their series over the run and the number of subintervals.
+fn compare<K: Kernel>(
+    text: &str,
+    mut generated: K,
+    set: impl FnOnce(&mut K, &ChainProps),
+) -> (f64, u64) {
+    let s = common::scene(text);
+    let init = initial_state(&s.model, &s.initial).unwrap();
+    let props = ChainProps::of(&s.model);
+    set(&mut generated, &props);
+    let m = generated.terms();
+    let mut a = Stepper::with_settings(
+        &s.model,
+        EffectKernel::for_model(&s.model, m),
+        &init.state,
+        &s.solver,
+    );
+    let mut b = Stepper::with_settings(&s.model, generated, &init.state, &s.solver);
+    let (mut worst, mut steps) = (0.0f64, 0u64);
+    while a.next_start() < s.output.duration {
+        a.advance().unwrap();
+        b.advance().unwrap();
+        worst = worst.max(differ(a.series(), b.series()));
+        steps += 1;
+    }
+    println!(
+        "{} over {steps} subintervals: largest difference {worst:e}",
+        b.kernel().engine()
+    );
+    (worst, steps)
+}
+
+/// Every effect but loads, a free right end: segments, a point body with a force and a
+/// volume, buoyancy, added mass, drag in a uniform current, tolerance-driven steps (with
+/// the drag's crossings). Bound: bitwise equal (compared with ==, which does not tell the
+/// sign of a zero apart).
+#[test]
+fn generated_kernel_with_drag_and_a_free_end_matches() {
+    let text = r#"
+[chain]
+gravity = 9.81
+[[segments]]
+links = 3
+length = 6.0
+weight = 300.0
+displacement = 0.004
+diameter = 0.08
+[[segments]]
+links = 3
+length = 9.0
+weight = 40.0
+displacement = 0.003
+diameter = 0.05
+[[points]]
+node = 7
+mass = 50.0
+volume = 0.01
+fx = "20*sin(2*t)"
+[[points]]
+node = 3
+mass = 10.0
+[water]
+level = 50.0
+[added_mass]
+[drag]
+tangential = 0.4
+[current]
+x = 0.4
+[left]
+x = "1.5*sin(0.9*t)"
+y = "0.5*sin(1.3*t)"
+[right]
+free = true
+[solver]
+tolerance = 1e-9
+terms = 7
+[output]
+duration = 3.0
+interval = 0.1
+"#;
+    let (worst, steps) = compare(
+        text,
+        KernelN6M7WeightSegmentsPointsFreeRightBuoyancyAddedMassDrag::new(),
+        |k, p| k.set_params(&p.params()).unwrap(),
+    );
+    assert!(steps > 50);
+    assert_eq!(worst, 0.0);
+}
+
+chain_macros::chain_solver!(
+    links = 5,
+    terms = 4,
+    effects = [weight, points, free_left, buoyancy]
+);
+
+/// A free left end carrying a body, a chain hung from its moving right end, partly out of
+/// the water (links crossing the surface), a body inside the chain.
+#[test]
+fn generated_kernel_with_a_free_left_end_matches() {
+    let text = r#"
+[chain]
+links = 5
+length = 10.0
+weight = 50.0
+displacement = 0.002
+[[points]]
+node = 1
+mass = 30.0
+volume = 0.005
+[[points]]
+node = 4
+fy = "5*cos(t)"
+[water]
+level = -4.0
+[left]
+free = true
+[right]
+x = "2*sin(0.7*t)"
+y = "0.3*cos(1.1*t)"
+[solver]
+tolerance = 1e-9
+terms = 4
+[output]
+duration = 3.0
+interval = 0.1
+"#;
+    let (worst, steps) = compare(
+        text,
+        KernelN5M4WeightSegmentsPointsFreeLeftBuoyancy::new(),
+        |k, p| k.set_params(&p.params()).unwrap(),
+    );
+    assert!(steps > 20);
+    assert_eq!(worst, 0.0);
+}
+
+chain_macros::chain_solver!(links = 4, terms = 5, effects = [weight, loads, segments]);
+
+/// Both ends prescribed, segments and distributed loads.
+#[test]
+fn generated_kernel_with_segments_and_loads_matches() {
+    let text = r#"
+[chain]
+gravity = 9.81
+[[segments]]
+links = 2
+length = 20.0
+weight = 80.0
+[[segments]]
+links = 2
+length = 27.0
+weight = 30.0
+[[loads]]
+links = [2, 3]
+q = "3*sin(t)"
+p = "2 + t"
+[left]
+x = "0"
+y = "0"
+[right]
+x = "30 + 5*cos(0.5*t)"
+y = "20 + 3*cos(1.25*t)"
+[solver]
+tolerance = 1e-10
+terms = 5
+[output]
+duration = 4.0
+interval = 0.1
+"#;
+    let (worst, steps) = compare(text, KernelN4M5WeightLoadsSegments::new(), |k, p| {
+        k.set_params(&p.params()).unwrap()
+    });
+    assert!(steps > 20);
+    assert_eq!(worst, 0.0);
+}
