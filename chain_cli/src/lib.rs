@@ -201,6 +201,78 @@ impl Observer for Writers {
     }
 }
 
+/// The generated kernels on offer, for error messages.
+fn available() -> String {
+    let list: Vec<String> = generated::KERNELS
+        .iter()
+        .map(|(n, m, w, l)| format!("N = {n}, M = {m} (weight {w}, loads {l})"))
+        .collect();
+    list.join("; ")
+}
+
+/// The kernel for a scene with effects beyond the seed's: a generated one for its size and
+/// effect set when there is one (and `engine` allows), else the hand-written effects kernel.
+fn choose_with_effects(
+    model: &chain_core::model::Model,
+    engine: Engine,
+    terms: usize,
+) -> Result<Chosen, CliError> {
+    let n = model.chain.links;
+    let props = chain_core::effects::kernel::ChainProps::of(model);
+    let found = model
+        .effect_set()
+        .and_then(|set| generated::kernel_for_set(n, terms, set))
+        .and_then(|mut k| k.set_params(&props.params()).ok().map(|_| k));
+    match (engine, found) {
+        (Engine::Generic, _) | (Engine::Auto, None) => {
+            Ok(Chosen::Effects(EffectKernel::new(props, terms)))
+        }
+        (Engine::Generated | Engine::Auto, Some(k)) => Ok(Chosen::Generated(k)),
+        (Engine::Generated, None) => {
+            let names = model.physics.names().join(", ");
+            let hint = match model.effect_set() {
+                None => {
+                    "a current given as a profile U(y) is for the generic kernel only".to_string()
+                }
+                Some(_) => {
+                    let mut flags = Vec::new();
+                    if model.effects().self_weight {
+                        flags.push("weight");
+                    }
+                    if model.effects().distributed_loads {
+                        flags.push("loads");
+                    }
+                    for (on, name) in [
+                        (!model.physics.points.is_empty(), "points"),
+                        (
+                            model.physics.free_end == Some(chain_core::effects::Side::Left),
+                            "free_left",
+                        ),
+                        (
+                            model.physics.free_end == Some(chain_core::effects::Side::Right),
+                            "free_right",
+                        ),
+                        (model.physics.water.is_some(), "buoyancy"),
+                        (model.physics.added_mass.is_some(), "added_mass"),
+                        (model.physics.drag.is_some(), "drag"),
+                    ] {
+                        if on {
+                            flags.push(name);
+                        }
+                    }
+                    format!(
+                        "generate one with `cargo xtask gen --links {n} --terms {terms} --effects {}` and rebuild",
+                        flags.join(",")
+                    )
+                }
+            };
+            Err(CliError::NoGeneratedKernel(format!(
+                "no generated kernel for N = {n}, M = {terms} and the effects {names}; {hint}"
+            )))
+        }
+    }
+}
+
 /// Runs a scene and writes every output; returns how the run ended. Errors before the run
 /// (scene, output directory) are `Err`; a run that fails part-way is `Ok` with
 /// `completed == false`, and everything written up to the failure is kept.
@@ -227,42 +299,33 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
 
     let effects = model.effects();
     let terms = scene.solver.terms;
-    let found = generated::kernel_for(n, terms, effects.self_weight, effects.distributed_loads);
-    let chosen = match (args.engine, found) {
-        _ if model.has_extra_effects() && args.engine != Engine::Generated => {
-            Chosen::Effects(EffectKernel::for_model(model, terms))
-        }
-        (Engine::Generated, _) if model.has_extra_effects() => {
-            return Err(CliError::NoGeneratedKernel(format!(
-                "no generated kernel for the effects {} yet: run with --engine generic (or auto)",
-                model.physics.names().join(", ")
-            )));
-        }
-        (Engine::Generic, _) | (Engine::Auto, None) => {
-            Chosen::Generic(GenericKernel::new(n, terms))
-        }
-        (Engine::Generated | Engine::Auto, Some(k)) => Chosen::Generated(k),
-        (Engine::Generated, None) => {
-            let mut names = Vec::new();
-            if effects.self_weight {
-                names.push("weight");
+    let chosen = if model.has_extra_effects() {
+        choose_with_effects(model, args.engine, terms)?
+    } else {
+        let found = generated::kernel_for(n, terms, effects.self_weight, effects.distributed_loads);
+        match (args.engine, found) {
+            (Engine::Generic, _) | (Engine::Auto, None) => {
+                Chosen::Generic(GenericKernel::new(n, terms))
             }
-            if effects.distributed_loads {
-                names.push("loads");
+            (Engine::Generated | Engine::Auto, Some(k)) => Chosen::Generated(k),
+            (Engine::Generated, None) => {
+                let mut names = Vec::new();
+                if effects.self_weight {
+                    names.push("weight");
+                }
+                if effects.distributed_loads {
+                    names.push("loads");
+                }
+                let names = if names.is_empty() {
+                    "none".to_string()
+                } else {
+                    names.join(",")
+                };
+                return Err(CliError::NoGeneratedKernel(format!(
+                    "no generated kernel for N = {n}, M = {terms}, effects {names}; available: {}; generate one with `cargo xtask gen --links {n} --terms {terms} --effects {names}` and rebuild",
+                    available()
+                )));
             }
-            let names = if names.is_empty() {
-                "none".to_string()
-            } else {
-                names.join(",")
-            };
-            let available: Vec<String> = generated::KERNELS
-                .iter()
-                .map(|(n, m, w, l)| format!("N = {n}, M = {m} (weight {w}, loads {l})"))
-                .collect();
-            return Err(CliError::NoGeneratedKernel(format!(
-                "no generated kernel for N = {n}, M = {terms}, effects {names}; available: {}; generate one with `cargo xtask gen --links {n} --terms {terms} --effects {names}` and rebuild",
-                available.join("; ")
-            )));
         }
     };
 

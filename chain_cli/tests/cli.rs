@@ -561,8 +561,10 @@ fn runs_are_reproducible_and_independent_of_the_interval() {
 }
 
 /// The shipped scenes with effects run from the CLI: every output file, the effects named
-/// in summary.json, the free end's pin force zero (no body there), and `--engine
-/// generated` refused with a message naming the effects.
+/// in summary.json, the free end's pin force zero (no body there); with `--engine
+/// generated`, the shipped kernel for `hanging_current` writes the same files to the last
+/// bit, and `mooring_segments` (no kernel shipped for it) is refused with a message naming
+/// the effects and the command that generates one.
 #[test]
 fn scenes_with_effects_run_from_the_cli() {
     for (name, effects, free) in [
@@ -621,21 +623,39 @@ fn scenes_with_effects_run_from_the_cli() {
                 );
             }
         }
-        let refused = chain()
+        let out_g = scratch(&format!("effects_{name}_generated"));
+        let generated = chain()
             .args([
                 "run",
                 scene.to_str().unwrap(),
                 "--out",
-                out.to_str().unwrap(),
+                out_g.to_str().unwrap(),
             ])
-            .args(["--engine", "generated"])
+            .args(["--duration", "5", "--engine", "generated"])
             .output()
             .unwrap();
-        assert_eq!(refused.status.code(), Some(2), "{name}");
-        let err = String::from_utf8_lossy(&refused.stderr);
-        assert!(
-            err.contains("no generated kernel for the effects"),
-            "{name}: {err}"
-        );
+        if free {
+            assert!(generated.status.success(), "{name}");
+            let engine = summary(&out_g)["solver"]["engine"].clone();
+            assert!(
+                engine.as_str().unwrap().starts_with("generated n10_m13"),
+                "{engine}"
+            );
+            for f in ["nodes.csv", "forces.csv"] {
+                assert_eq!(
+                    std::fs::read(out.join(f)).unwrap(),
+                    std::fs::read(out_g.join(f)).unwrap(),
+                    "{name}: {f}"
+                );
+            }
+        } else {
+            assert_eq!(generated.status.code(), Some(2), "{name}");
+            let err = String::from_utf8_lossy(&generated.stderr);
+            assert!(
+                err.contains("no generated kernel for N = 25, M = 11 and the effects")
+                    && err.contains("cargo xtask gen --links 25 --terms 11 --effects"),
+                "{name}: {err}"
+            );
+        }
     }
 }

@@ -504,3 +504,19 @@ pub fn drag_order<const L: usize>(
     }
     [-a * fx, -a * fy, cn * a * a * n1]
 }
+
+/// The effects a kernel has code for: a generated kernel's set (`chain_codegen::Effects`),
+/// or what a model needs ([`crate::model::Model::effect_set`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EffectSet {
+    pub weight: bool,
+    pub loads: bool,
+    /// Each link's own length and mass: every kernel for effects beyond the seed's.
+    pub segments: bool,
+    pub points: bool,
+    pub free_left: bool,
+    pub free_right: bool,
+    pub buoyancy: bool,
+    pub added_mass: bool,
+    pub drag: bool,
+}

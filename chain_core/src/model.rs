@@ -90,6 +90,30 @@ impl Model {
         }
     }
 
+    /// The effect set a generated kernel for this model must have, or `None` when no
+    /// generated kernel can serve it (a current given as a profile U(y): generated kernels
+    /// take a uniform current). Models with effects beyond the seed's need a kernel with
+    /// `segments` (each link's own constants) set.
+    pub fn effect_set(&self) -> Option<crate::effect_terms::EffectSet> {
+        use crate::effects::{Current, Side};
+        let p = &self.physics;
+        if matches!(p.current, Some(Current::Profile(_))) {
+            return None;
+        }
+        let e = self.effects();
+        Some(crate::effect_terms::EffectSet {
+            weight: e.self_weight,
+            loads: e.distributed_loads,
+            segments: self.has_extra_effects(),
+            points: !p.points.is_empty(),
+            free_left: p.free_end == Some(Side::Left),
+            free_right: p.free_end == Some(Side::Right),
+            buoyancy: p.water.is_some(),
+            added_mass: p.added_mass.is_some(),
+            drag: p.drag.is_some(),
+        })
+    }
+
     /// Whether the model needs the effects kernel ([`crate::effects::EffectKernel`]):
     /// any effect beyond the seed's self-weight and distributed loads.
     pub fn has_extra_effects(&self) -> bool {

@@ -6,14 +6,34 @@
 pub mod n3_m2_weight;
 pub mod n10_m5_weight;
 pub mod n10_m11_weight;
+pub mod n10_m13_weight_segments_free_right_buoyancy_drag;
 pub use n3_m2_weight::KernelN3M2Weight;
 pub use n10_m5_weight::KernelN10M5Weight;
 pub use n10_m11_weight::KernelN10M11Weight;
-/// (links, terms, weight, loads) of every kernel in this crate.
+pub use n10_m13_weight_segments_free_right_buoyancy_drag::KernelN10M13WeightSegmentsFreeRightBuoyancyDrag;
+/// (links, terms, weight, loads) of every kernel of the seed's effects in this crate.
 pub const KERNELS: &[(usize, usize, bool, bool)] = &[
     (3usize, 2usize, true, false),
     (10usize, 5usize, true, false),
     (10usize, 11usize, true, false),
+];
+/// (links, terms, effects) of every kernel for effects beyond the seed's.
+pub const EFFECT_KERNELS: &[(usize, usize, EffectSet)] = &[
+    (
+        10usize,
+        13usize,
+        EffectSet {
+            weight: true,
+            loads: false,
+            segments: true,
+            points: false,
+            free_left: false,
+            free_right: true,
+            buoyancy: true,
+            added_mass: false,
+            drag: true,
+        },
+    ),
 ];
 /// Any of this crate's kernels, as one type (no allocation needed).
 #[derive(Clone, Debug)]
@@ -22,26 +42,100 @@ pub enum AnyKernel {
     KernelN3M2Weight(KernelN3M2Weight),
     KernelN10M5Weight(KernelN10M5Weight),
     KernelN10M11Weight(KernelN10M11Weight),
+    KernelN10M13WeightSegmentsFreeRightBuoyancyDrag(
+        KernelN10M13WeightSegmentsFreeRightBuoyancyDrag,
+    ),
 }
-/// The kernel generated for exactly these links, terms and effects, if any.
+pub use chain_core::effect_terms::EffectSet;
+/// The kernel generated for exactly these links, terms and effects, if any. A kernel
+/// for effects beyond the seed's needs its constants ([`AnyKernel::set_params`]).
+pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyKernel> {
+    match (links, terms, set) {
+        (
+            3usize,
+            2usize,
+            EffectSet {
+                weight: true,
+                loads: false,
+                segments: false,
+                points: false,
+                free_left: false,
+                free_right: false,
+                buoyancy: false,
+                added_mass: false,
+                drag: false,
+            },
+        ) => Some(AnyKernel::KernelN3M2Weight(KernelN3M2Weight::new())),
+        (
+            10usize,
+            5usize,
+            EffectSet {
+                weight: true,
+                loads: false,
+                segments: false,
+                points: false,
+                free_left: false,
+                free_right: false,
+                buoyancy: false,
+                added_mass: false,
+                drag: false,
+            },
+        ) => Some(AnyKernel::KernelN10M5Weight(KernelN10M5Weight::new())),
+        (
+            10usize,
+            11usize,
+            EffectSet {
+                weight: true,
+                loads: false,
+                segments: false,
+                points: false,
+                free_left: false,
+                free_right: false,
+                buoyancy: false,
+                added_mass: false,
+                drag: false,
+            },
+        ) => Some(AnyKernel::KernelN10M11Weight(KernelN10M11Weight::new())),
+        (
+            10usize,
+            13usize,
+            EffectSet {
+                weight: true,
+                loads: false,
+                segments: true,
+                points: false,
+                free_left: false,
+                free_right: true,
+                buoyancy: true,
+                added_mass: false,
+                drag: true,
+            },
+        ) => {
+            Some(
+                AnyKernel::KernelN10M13WeightSegmentsFreeRightBuoyancyDrag(
+                    KernelN10M13WeightSegmentsFreeRightBuoyancyDrag::new(),
+                ),
+            )
+        }
+        _ => None,
+    }
+}
+/// The kernel generated for exactly these links, terms and the seed's effects, if any.
 pub fn kernel_for(
     links: usize,
     terms: usize,
     weight: bool,
     loads: bool,
 ) -> Option<AnyKernel> {
-    match (links, terms, weight, loads) {
-        (3usize, 2usize, true, false) => {
-            Some(AnyKernel::KernelN3M2Weight(KernelN3M2Weight::new()))
-        }
-        (10usize, 5usize, true, false) => {
-            Some(AnyKernel::KernelN10M5Weight(KernelN10M5Weight::new()))
-        }
-        (10usize, 11usize, true, false) => {
-            Some(AnyKernel::KernelN10M11Weight(KernelN10M11Weight::new()))
-        }
-        _ => None,
-    }
+    kernel_for_set(
+        links,
+        terms,
+        EffectSet {
+            weight,
+            loads,
+            ..EffectSet::default()
+        },
+    )
 }
 /// Work to do with one concrete kernel type: code generic over the kernel is then
 /// compiled for each generated kernel's fixed sizes (see `chain_core::kernel::Shape`),
@@ -51,12 +145,28 @@ pub trait WithKernel {
     fn call<K: chain_core::kernel::Kernel + Clone>(self, kernel: K) -> Self::Output;
 }
 impl AnyKernel {
+    /// Gives a kernel for effects its chain's constants (kernels of the seed's effects
+    /// take none).
+    pub fn set_params(
+        &mut self,
+        p: &chain_core::effect_terms::EffectParams<'_>,
+    ) -> Result<(), chain_core::kernel::KernelError> {
+        match self {
+            AnyKernel::KernelN3M2Weight(_) => Ok(()),
+            AnyKernel::KernelN10M5Weight(_) => Ok(()),
+            AnyKernel::KernelN10M11Weight(_) => Ok(()),
+            AnyKernel::KernelN10M13WeightSegmentsFreeRightBuoyancyDrag(k) => {
+                k.set_params(p)
+            }
+        }
+    }
     /// Hands the kernel inside, by its own type, to `work`.
     pub fn with<W: WithKernel>(self, work: W) -> W::Output {
         match self {
             AnyKernel::KernelN3M2Weight(k) => work.call(k),
             AnyKernel::KernelN10M5Weight(k) => work.call(k),
             AnyKernel::KernelN10M11Weight(k) => work.call(k),
+            AnyKernel::KernelN10M13WeightSegmentsFreeRightBuoyancyDrag(k) => work.call(k),
         }
     }
 }
@@ -73,6 +183,7 @@ impl chain_core::kernel::Kernel for AnyKernel {
             AnyKernel::KernelN3M2Weight(k) => k.links(),
             AnyKernel::KernelN10M5Weight(k) => k.links(),
             AnyKernel::KernelN10M11Weight(k) => k.links(),
+            AnyKernel::KernelN10M13WeightSegmentsFreeRightBuoyancyDrag(k) => k.links(),
         }
     }
     fn terms(&self) -> usize {
@@ -80,6 +191,7 @@ impl chain_core::kernel::Kernel for AnyKernel {
             AnyKernel::KernelN3M2Weight(k) => k.terms(),
             AnyKernel::KernelN10M5Weight(k) => k.terms(),
             AnyKernel::KernelN10M11Weight(k) => k.terms(),
+            AnyKernel::KernelN10M13WeightSegmentsFreeRightBuoyancyDrag(k) => k.terms(),
         }
     }
     fn engine(&self) -> &str {
@@ -87,6 +199,7 @@ impl chain_core::kernel::Kernel for AnyKernel {
             AnyKernel::KernelN3M2Weight(k) => k.engine(),
             AnyKernel::KernelN10M5Weight(k) => k.engine(),
             AnyKernel::KernelN10M11Weight(k) => k.engine(),
+            AnyKernel::KernelN10M13WeightSegmentsFreeRightBuoyancyDrag(k) => k.engine(),
         }
     }
     fn pivot_ratio(&self) -> f64 {
@@ -94,6 +207,9 @@ impl chain_core::kernel::Kernel for AnyKernel {
             AnyKernel::KernelN3M2Weight(k) => k.pivot_ratio(),
             AnyKernel::KernelN10M5Weight(k) => k.pivot_ratio(),
             AnyKernel::KernelN10M11Weight(k) => k.pivot_ratio(),
+            AnyKernel::KernelN10M13WeightSegmentsFreeRightBuoyancyDrag(k) => {
+                k.pivot_ratio()
+            }
         }
     }
     fn solve(
@@ -105,6 +221,9 @@ impl chain_core::kernel::Kernel for AnyKernel {
             AnyKernel::KernelN3M2Weight(k) => k.solve(c, s),
             AnyKernel::KernelN10M5Weight(k) => k.solve(c, s),
             AnyKernel::KernelN10M11Weight(k) => k.solve(c, s),
+            AnyKernel::KernelN10M13WeightSegmentsFreeRightBuoyancyDrag(k) => {
+                k.solve(c, s)
+            }
         }
     }
 }

@@ -11,8 +11,57 @@
 
 use std::time::Instant;
 
+use chain_core::effects::EffectKernel;
 use chain_core::initial::initial_state;
-use chain_core::kernel::{GenericKernel, Kernel};
+use chain_core::kernel::{GenericKernel, Kernel, KernelError, LinkConstants, SeriesMut};
+
+/// The hand-written kernel of a scene: the seed's generic kernel or the effects kernel.
+#[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)]
+enum Hand {
+    Generic(GenericKernel),
+    Effects(EffectKernel),
+}
+
+impl Kernel for Hand {
+    type Shape = chain_core::kernel::Dynamic;
+    fn shape(&self) -> Self::Shape {
+        match self {
+            Hand::Generic(k) => k.shape(),
+            Hand::Effects(k) => k.shape(),
+        }
+    }
+    fn links(&self) -> usize {
+        match self {
+            Hand::Generic(k) => k.links(),
+            Hand::Effects(k) => k.links(),
+        }
+    }
+    fn terms(&self) -> usize {
+        match self {
+            Hand::Generic(k) => k.terms(),
+            Hand::Effects(k) => k.terms(),
+        }
+    }
+    fn engine(&self) -> &str {
+        match self {
+            Hand::Generic(k) => k.engine(),
+            Hand::Effects(k) => k.engine(),
+        }
+    }
+    fn pivot_ratio(&self) -> f64 {
+        match self {
+            Hand::Generic(k) => k.pivot_ratio(),
+            Hand::Effects(k) => k.pivot_ratio(),
+        }
+    }
+    fn solve(&mut self, c: &LinkConstants, s: SeriesMut<'_>) -> Result<(), KernelError> {
+        match self {
+            Hand::Generic(k) => k.solve(c, s),
+            Hand::Effects(k) => k.solve(c, s),
+        }
+    }
+}
 use chain_core::scene::parse_scene;
 use chain_core::stepper::Stepper;
 
@@ -36,6 +85,8 @@ fn advance_to<K: Kernel>(stepper: &mut Stepper<K>, until: f64) -> Result<(f64, u
 struct Lockstep<'a> {
     opts: &'a Options,
     text: String,
+    /// The scene has effects beyond the seed's: the hand-written side is the effects kernel.
+    effects: bool,
 }
 
 impl generated::WithKernel for Lockstep<'_> {
@@ -47,12 +98,13 @@ impl generated::WithKernel for Lockstep<'_> {
         let (n, m) = (kernel.links(), kernel.terms());
         let mut generated =
             Stepper::with_settings(&scene.model, kernel, &init.state, &scene.solver);
-        let mut generic = Stepper::with_settings(
-            &scene.model,
-            GenericKernel::new(n, m),
-            &init.state,
-            &scene.solver,
-        );
+        let hand_written = if self.effects {
+            Hand::Effects(EffectKernel::for_model(&scene.model, m))
+        } else {
+            Hand::Generic(GenericKernel::new(n, m))
+        };
+        let mut generic =
+            Stepper::with_settings(&scene.model, hand_written, &init.state, &scene.solver);
         let duration = self.opts.duration.unwrap_or(scene.output.duration);
         let (mut t_generic, mut t_generated, mut steps) = (0.0, 0.0, 0u64);
         let mut until = 0.0;
@@ -106,18 +158,34 @@ pub fn report(opts: &Options) -> Result<(), String> {
     let text = std::fs::read_to_string(&opts.scene)
         .map_err(|e| format!("{}: {e}", opts.scene.display()))?;
     let scene = parse_scene(&text).map_err(|e| format!("{}: {e}", opts.scene.display()))?;
-    let effects = scene.model.effects();
-    let kernel = generated::kernel_for(
-        scene.model.chain.links,
-        scene.solver.terms,
-        effects.self_weight,
-        effects.distributed_loads,
-    )
-    .ok_or_else(|| {
+    let model = &scene.model;
+    let (n, m) = (model.chain.links, scene.solver.terms);
+    let missing = || {
         format!(
-            "no generated kernel for N = {}, M = {} and this scene's effects (see generated/kernels.txt)",
-            scene.model.chain.links, scene.solver.terms
+            "no generated kernel for N = {n}, M = {m} and this scene's effects (see generated/kernels.txt)"
         )
-    })?;
-    kernel.with(Lockstep { opts, text })
+    };
+    if model.has_extra_effects() {
+        let props = chain_core::effects::kernel::ChainProps::of(model);
+        let mut kernel = model
+            .effect_set()
+            .and_then(|set| generated::kernel_for_set(n, m, set))
+            .ok_or_else(missing)?;
+        kernel
+            .set_params(&props.params())
+            .map_err(|e| e.to_string())?;
+        return kernel.with(Lockstep {
+            opts,
+            text,
+            effects: true,
+        });
+    }
+    let effects = model.effects();
+    let kernel = generated::kernel_for(n, m, effects.self_weight, effects.distributed_loads)
+        .ok_or_else(missing)?;
+    kernel.with(Lockstep {
+        opts,
+        text,
+        effects: false,
+    })
 }

@@ -17,6 +17,7 @@ use std::process::ExitCode;
 
 use chain_codegen::{Effects, Spec, kernel_file};
 use clap::{Parser, Subcommand};
+use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
 #[derive(Parser)]
@@ -175,13 +176,54 @@ fn lib_text(specs: &[Spec]) -> String {
         .iter()
         .map(|s| format_ident!("{}", s.type_name()))
         .collect();
-    let entries = specs.iter().map(|s| {
+    let entries = specs.iter().filter(|s| !s.effects.beyond_seed()).map(|s| {
         let (n, m, w, l) = (s.links, s.terms, s.effects.weight, s.effects.loads);
         quote!((#n, #m, #w, #l))
     });
-    let arms = specs.iter().zip(&tys).map(|(s, ty)| {
-        let (n, m, w, l) = (s.links, s.terms, s.effects.weight, s.effects.loads);
-        quote!((#n, #m, #w, #l) => Some(AnyKernel::#ty(#ty::new())),)
+    let sets = specs.iter().map(|s| {
+        let e = s.effects;
+        let (w, l, sg, pt, fl, fr, b, am, d) = (
+            e.weight,
+            e.loads,
+            e.segments,
+            e.points,
+            e.free_left,
+            e.free_right,
+            e.buoyancy,
+            e.added_mass,
+            e.drag,
+        );
+        quote!(EffectSet {
+            weight: #w,
+            loads: #l,
+            segments: #sg,
+            points: #pt,
+            free_left: #fl,
+            free_right: #fr,
+            buoyancy: #b,
+            added_mass: #am,
+            drag: #d,
+        })
+    });
+    let sets: Vec<TokenStream> = sets.collect();
+    let effect_entries = specs
+        .iter()
+        .zip(&sets)
+        .filter(|(s, _)| s.effects.beyond_seed())
+        .map(|(s, set)| {
+            let (n, m) = (s.links, s.terms);
+            quote!((#n, #m, #set))
+        });
+    let arms = specs.iter().zip(&tys).zip(&sets).map(|((s, ty), set)| {
+        let (n, m) = (s.links, s.terms);
+        quote!((#n, #m, #set) => Some(AnyKernel::#ty(#ty::new())),)
+    });
+    let params_arms = specs.iter().zip(&tys).map(|(s, ty)| {
+        if s.effects.beyond_seed() {
+            quote!(AnyKernel::#ty(k) => k.set_params(p),)
+        } else {
+            quote!(AnyKernel::#ty(_) => Ok(()),)
+        }
     });
     let tokens = quote! {
         #![no_std]
@@ -191,8 +233,11 @@ fn lib_text(specs: &[Spec]) -> String {
         #(pub mod #mods;)*
         #(pub use #mods::#tys;)*
 
-        /// (links, terms, weight, loads) of every kernel in this crate.
+        /// (links, terms, weight, loads) of every kernel of the seed's effects in this crate.
         pub const KERNELS: &[(usize, usize, bool, bool)] = &[#(#entries),*];
+
+        /// (links, terms, effects) of every kernel for effects beyond the seed's.
+        pub const EFFECT_KERNELS: &[(usize, usize, EffectSet)] = &[#(#effect_entries),*];
 
         /// Any of this crate's kernels, as one type (no allocation needed).
         #[derive(Clone, Debug)]
@@ -201,12 +246,20 @@ fn lib_text(specs: &[Spec]) -> String {
             #(#tys(#tys),)*
         }
 
-        /// The kernel generated for exactly these links, terms and effects, if any.
-        pub fn kernel_for(links: usize, terms: usize, weight: bool, loads: bool) -> Option<AnyKernel> {
-            match (links, terms, weight, loads) {
+        pub use chain_core::effect_terms::EffectSet;
+
+        /// The kernel generated for exactly these links, terms and effects, if any. A kernel
+        /// for effects beyond the seed's needs its constants ([`AnyKernel::set_params`]).
+        pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyKernel> {
+            match (links, terms, set) {
                 #(#arms)*
                 _ => None,
             }
+        }
+
+        /// The kernel generated for exactly these links, terms and the seed's effects, if any.
+        pub fn kernel_for(links: usize, terms: usize, weight: bool, loads: bool) -> Option<AnyKernel> {
+            kernel_for_set(links, terms, EffectSet { weight, loads, ..EffectSet::default() })
         }
 
         /// Work to do with one concrete kernel type: code generic over the kernel is then
@@ -218,6 +271,12 @@ fn lib_text(specs: &[Spec]) -> String {
         }
 
         impl AnyKernel {
+            /// Gives a kernel for effects its chain's constants (kernels of the seed's effects
+            /// take none).
+            pub fn set_params(&mut self, p: &chain_core::effect_terms::EffectParams<'_>) -> Result<(), chain_core::kernel::KernelError> {
+                match self { #(#params_arms)* }
+            }
+
             /// Hands the kernel inside, by its own type, to `work`.
             pub fn with<W: WithKernel>(self, work: W) -> W::Output {
                 match self { #(AnyKernel::#tys(k) => work.call(k),)* }
@@ -315,7 +374,7 @@ fn generate(
         let spec = Spec::new(links, terms, parse_effects(effects)?).map_err(|e| e.to_string())?;
         if !specs.contains(&spec) {
             specs.push(spec);
-            specs.sort_by_key(|s| (s.links, s.terms, s.effects.weight, s.effects.loads));
+            specs.sort_by_key(|s| (s.links, s.terms, s.effects.names().join(",")));
         }
     }
     for (p, text, _) in expected(&specs) {
