@@ -9,6 +9,11 @@ use chain_cli::{Engine, RunArgs, run};
 use proptest::prelude::*;
 
 const EXAMPLE1: &str = include_str!("../../scenes/example1.toml");
+/// Scenes with effects: a free end in a current; segments, a body, water, drag.
+const WITH_EFFECTS: [&str; 2] = [
+    include_str!("../../scenes/hanging_current.toml"),
+    include_str!("../../scenes/mooring_segments.toml"),
+];
 
 /// Values to put in place of a key's value: wrong types, extremes, bad expressions.
 const VALUES: &[&str] = &[
@@ -70,6 +75,20 @@ const EXTRA: &[&str] = &[
     "= 3",
     "[chain",
     "\u{0}",
+    "[water]",
+    "[drag]",
+    "[added_mass]",
+    "[current]",
+    "x = \"y\"",
+    "x = \"1/y\"",
+    "free = true",
+    "[[points]]",
+    "node = 1",
+    "volume = 1e9",
+    "[[segments]]",
+    "diameter = 0",
+    "displacement = 1e9",
+    "coefficient = -1",
 ];
 
 #[derive(Clone, Debug)]
@@ -122,7 +141,7 @@ fn edit() -> impl Strategy<Value = Edit> {
     prop_oneof![
         4 => (0..64usize, 0..64usize).prop_map(|(i, v)| Edit::Value(i, v)),
         2 => (0..64usize).prop_map(Edit::Delete),
-        2 => (0..64usize, 0..32usize).prop_map(|(i, x)| Edit::Insert(i, x)),
+        2 => (0..64usize, 0..48usize).prop_map(|(i, x)| Edit::Insert(i, x)),
         1 => (0..2048usize, any::<u8>()).prop_map(|(i, b)| Edit::Byte(i, b)),
     ]
 }
@@ -170,6 +189,33 @@ proptest! {
         let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fuzz");
         std::fs::create_dir_all(&dir).unwrap();
         let text = apply(EXAMPLE1, &edits);
+        match attempt(&dir, 0, &text) {
+            Ok(_) => {}
+            Err(e) => {
+                prop_assert!(!e.is_empty(), "empty error for\n{text}");
+                prop_assert!(!e.contains('\n'), "error of more than one line: {e:?}\nfor\n{text}");
+            }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 300,
+        failure_persistence: None,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20261215),
+        ..ProptestConfig::default()
+    })]
+    /// The same for scenes with effects (free ends, water, drag, currents, bodies,
+    /// segments), with effect keys among the lines inserted.
+    #[test]
+    fn mutated_effect_scenes_never_panic(
+        base in 0..2usize,
+        edits in proptest::collection::vec(edit(), 1..4),
+    ) {
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fuzz_effects");
+        std::fs::create_dir_all(&dir).unwrap();
+        let text = apply(WITH_EFFECTS[base], &edits);
         match attempt(&dir, 0, &text) {
             Ok(_) => {}
             Err(e) => {

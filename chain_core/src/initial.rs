@@ -61,6 +61,20 @@ pub fn initial_state(model: &Model, spec: &InitialSpec) -> Result<Initial, Scene
             return Err(SceneError::new(key, "is not finite at t = 0"));
         }
     }
+    // Coordinates far from the origin keep too few digits for the links: 1e6 L away, a
+    // link's length is resolved only to about 1e-10 of itself.
+    let far = 1e6 * model.chain.length;
+    for (key, v) in [("left", left_pos), ("right", right_pos)] {
+        if v[0].abs().max(v[1].abs()) > far {
+            return Err(SceneError::new(
+                key,
+                format!(
+                    "is at ({}, {}) at t = 0, more than 1e6 chain lengths from the origin: coordinates there keep too few digits for the links; move the scene's origin near the chain",
+                    v[0], v[1]
+                ),
+            ));
+        }
+    }
     let mut kernel = GenericKernel::new(n, 1);
     let effects = model.has_extra_effects();
     let lengths = LinkTable::of(model).length;
