@@ -233,3 +233,271 @@ pub fn catenary(chain: &Chain, left: [f64; 2], right: [f64; 2]) -> Result<Catena
         iterations,
     })
 }
+
+/// The continuous catenary of a cable partly lying on a flat, frictionless seabed: the
+/// closed form the N-link seabed statics converge to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SeabedCatenary {
+    /// Horizontal force H (N), the same along the cable (no friction on the bottom).
+    pub horizontal: f64,
+    /// Vertical force at the fairlead (N): the suspended length's weight.
+    pub vertical: f64,
+    /// Length lying on the seabed (m) and suspended length (m).
+    pub lying: f64,
+    pub suspended: f64,
+    /// Horizontal span of the suspended part (m).
+    pub suspended_span: f64,
+}
+
+/// The continuous seabed catenary of a cable of `length` and `weight` per unit length
+/// (N/m) from an anchor on the seabed to a fairlead `span` away horizontally and `height`
+/// above the bed, in still equilibrium with no friction on the bottom.
+///
+/// The suspended part leaves the bed tangentially (the touchdown point carries no vertical
+/// force), so with c = H / w: height = c (cosh(x_s / c) - 1), suspended length
+/// l_s = c sinh(x_s / c) = sqrt(height^2 + 2 c height), and span = (length - l_s) + x_s.
+/// The span closure is monotone in c and is solved by bisection on ln c to round-off. An
+/// error when the cable cannot reach the fairlead (sqrt(span^2 + height^2) >= length) or
+/// when it is long enough to reach it with no tension (span + height <= length, where the
+/// lying part is slack and H = 0).
+pub fn seabed_catenary(
+    length: f64,
+    weight: f64,
+    span: f64,
+    height: f64,
+) -> Result<SeabedCatenary, StaticsError> {
+    let chord = span.hypot(height);
+    if !(chord < length) {
+        return Err(StaticsError::ChordTooLong { chord, length });
+    }
+    if span + height <= length {
+        return Err(StaticsError::TooSlack { links: 0 });
+    }
+    if !(weight > 0.0) {
+        return Err(StaticsError::NoGravity);
+    }
+    // span(c) - span: increasing in c (a tauter cable lies less and reaches farther).
+    let closure = |c: f64| {
+        let ls = (height * height + 2.0 * c * height).sqrt();
+        let xs = c * (ls / c).asinh();
+        (length - ls) + xs - span
+    };
+    let (mut lo, mut hi) = (1e-12 * length, 1.0 * length);
+    while closure(hi) < 0.0 {
+        hi *= 2.0;
+        if hi > 1e30 * length {
+            return Err(StaticsError::NoConvergence {
+                residual: closure(hi).abs(),
+            });
+        }
+    }
+    for _ in 0..200 {
+        let mid = (lo * hi).sqrt();
+        if closure(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo <= 1e-15 * hi {
+            break;
+        }
+    }
+    let c = 0.5 * (lo + hi);
+    let suspended = (height * height + 2.0 * c * height).sqrt();
+    Ok(SeabedCatenary {
+        horizontal: c * weight,
+        vertical: suspended * weight,
+        lying: length - suspended,
+        suspended,
+        suspended_span: c * (suspended / c).asinh(),
+    })
+}
+
+/// The static shape of N uniform links from an anchor on a flat, frictionless seabed to a
+/// fairlead above it, with the links near the anchor lying on the bottom.
+#[derive(Clone, Debug)]
+pub struct SeabedStatics {
+    /// Node positions (m) and pin forces (N, the seed's convention; at a node on the bed,
+    /// the force on the link after it).
+    pub nodes: Vec<[f64; 2]>,
+    pub pin_forces: Vec<[f64; 2]>,
+    /// The touchdown node (zero-based): nodes 0..=touchdown lie on the bed.
+    pub touchdown: usize,
+    /// The bed's upward reaction at each node (N), zero off the bed.
+    pub reactions: Vec<f64>,
+}
+
+/// Statics of `chain` from `anchor` (on the bed, which is at the anchor's height) to
+/// `fairlead` (above the bed, farther along +x), with seabed contact and no friction.
+///
+/// With k links lying on the bed (nodes 0..=k on it), equilibrium of the lying links gives
+/// a constant H and vertical pin forces -P/2 on each lying link (each bed node carries one
+/// link's weight P); the suspended links k..N-1 form the discrete catenary of
+/// [`catenary`] between the touchdown node and the fairlead, with H and the vertical force
+/// V_k on link k at node k. Contact is one-sided: link k must not point into the bed
+/// (V_k + P/2 >= 0) and the bed must push, not pull, at node k (reaction P/2 - V_k >= 0).
+/// V_k grows with k (a shorter suspended part between the same points is tauter), so the
+/// touchdown is the smallest k with V_k >= -P/2, found by bisection.
+pub fn seabed_statics(
+    chain: &Chain,
+    anchor: [f64; 2],
+    fairlead: [f64; 2],
+) -> Result<SeabedStatics, StaticsError> {
+    let n = chain.links;
+    let a = chain.link_length();
+    let p = chain.link_weight();
+    let bed = anchor[1];
+    if chain.gravity == 0.0 {
+        return Err(StaticsError::NoGravity);
+    }
+    // The suspended part with k links lying: its catenary, if it exists.
+    let suspended = |k: usize| -> Option<Catenary> {
+        let sub = Chain {
+            links: n - k,
+            length: (n - k) as f64 * a,
+            ..chain.clone()
+        };
+        if sub.links < 2 {
+            return None;
+        }
+        catenary(&sub, [anchor[0] + k as f64 * a, bed], fairlead).ok()
+    };
+    // V_k of the suspended part; beyond reach counts as taut (V_k large).
+    let v_k = |k: usize| suspended(k).map_or(f64::INFINITY, |c| c.pin_forces[0][1]);
+    if v_k(0) >= -0.5 * p {
+        // Nothing lies on the bed: the hanging chain clears it.
+        let c = catenary(chain, anchor, fairlead)?;
+        let mut reactions = vec![0.0; n + 1];
+        reactions[0] = 0.0;
+        return Ok(SeabedStatics {
+            nodes: c.nodes,
+            pin_forces: c.pin_forces,
+            touchdown: 0,
+            reactions,
+        });
+    }
+    // Smallest k with V_k >= -P/2 (V_0 < -P/2 here).
+    let (mut lo, mut hi) = (0usize, n - 2);
+    if v_k(hi) < -0.5 * p {
+        return Err(StaticsError::TooSlack { links: n });
+    }
+    while hi - lo > 1 {
+        let mid = (lo + hi) / 2;
+        if v_k(mid) >= -0.5 * p {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let k = hi;
+    let c = suspended(k).ok_or(StaticsError::NoConvergence { residual: 0.0 })?;
+    let [h, vk] = c.pin_forces[0];
+    if vk > 0.5 * p {
+        // No integer touchdown with the bed pushing: the discrete chain would have to
+        // lift node k; report it rather than a shape that pulls on the bed.
+        return Err(StaticsError::NoConvergence {
+            residual: vk - 0.5 * p,
+        });
+    }
+    let mut nodes = Vec::with_capacity(n + 1);
+    let mut pin_forces = Vec::with_capacity(n + 1);
+    let mut reactions = vec![0.0; n + 1];
+    for i in 0..k {
+        nodes.push([anchor[0] + i as f64 * a, bed]);
+        pin_forces.push([h, -0.5 * p]);
+        if i > 0 {
+            reactions[i] = p;
+        }
+    }
+    nodes.extend_from_slice(&c.nodes);
+    pin_forces.extend_from_slice(&c.pin_forces);
+    if k > 0 {
+        reactions[k] = 0.5 * p - vk;
+    }
+    Ok(SeabedStatics {
+        nodes,
+        pin_forces,
+        touchdown: k,
+        reactions,
+    })
+}
+
+#[cfg(test)]
+mod seabed_tests {
+    use super::*;
+
+    /// The reference case of the issue on unilateral contact: 500 m of 800 N/m from an
+    /// anchor to a fairlead 400 m away and 200 m up: H about 96.64 kN, V about 237.75 kN,
+    /// about 202.8 m on the bottom (bounds: the quoted digits). The closure holds to
+    /// 1e-9 m, and the solution satisfies the catenary's own height equation.
+    #[test]
+    fn reference_seabed_catenary() {
+        let s = seabed_catenary(500.0, 800.0, 400.0, 200.0).unwrap();
+        assert!((s.horizontal - 96_640.0).abs() < 10.0, "{s:?}");
+        assert!((s.vertical - 237_750.0).abs() < 10.0, "{s:?}");
+        assert!((s.lying - 202.8).abs() < 0.05, "{s:?}");
+        let c = s.horizontal / 800.0;
+        assert!((s.lying + s.suspended_span - 400.0).abs() < 1e-9);
+        assert!((c * ((s.suspended_span / c).cosh() - 1.0) - 200.0).abs() < 1e-9);
+        assert!((c * (s.suspended_span / c).sinh() - s.suspended).abs() < 1e-9);
+    }
+
+    /// N links on the seabed converge to the continuous closed form as N grows (the
+    /// reference case): the fairlead's forces and the lying length, with observed orders
+    /// printed. Bounds: the force errors fall at every doubling and are below 1e-3 at
+    /// N = 640; the lying length (a whole number of links) is within one link of the limit. The shape is an equilibrium: every link of length a,
+    /// the bed nodes on the bed, the reactions non-negative.
+    #[test]
+    fn seabed_statics_converge_to_the_closed_form() {
+        let exact = seabed_catenary(500.0, 800.0, 400.0, 200.0).unwrap();
+        let mut last = [f64::INFINITY; 3];
+        for n in [10usize, 20, 40, 80, 160, 320, 640] {
+            let chain = Chain {
+                links: n,
+                length: 500.0,
+                mass_per_length: 800.0 / 9.81,
+                gravity: 9.81,
+            };
+            let s = seabed_statics(&chain, [0.0, 0.0], [400.0, 200.0]).unwrap();
+            let a = chain.link_length();
+            for w in s.nodes.windows(2) {
+                let len = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+                assert!((len - a).abs() < 1e-9 * a);
+            }
+            assert!(s.reactions.iter().all(|&r| r >= 0.0));
+            assert!(s.nodes.iter().all(|p| p[1] >= -1e-9));
+            let f = s.pin_forces[n];
+            let lying = s.touchdown as f64 * a;
+            let err = [
+                (f[0] - exact.horizontal).abs() / exact.horizontal,
+                (f[1] - exact.vertical).abs() / exact.vertical,
+                (lying - exact.lying).abs() / 500.0,
+            ];
+            println!(
+                "N = {n:3}: H {:.2} N (rel. {:.2e}), V {:.2} N ({:.2e}), lying {lying:.3} m ({:.2e}); orders {:.2} {:.2} {:.2}",
+                f[0],
+                err[0],
+                f[1],
+                err[1],
+                err[2],
+                (last[0] / err[0]).log2(),
+                (last[1] / err[1]).log2(),
+                (last[2] / err[2]).log2()
+            );
+            for i in 0..2 {
+                assert!(err[i] < last[i], "N = {n}: {err:?} after {last:?}");
+            }
+            // The lying length is a whole number of links: within one link of the limit.
+            assert!((lying - exact.lying).abs() <= a, "N = {n}: lying {lying}");
+            last = err;
+        }
+        assert!(last[0] < 1e-3 && last[1] < 1e-3, "{last:?}");
+    }
+
+    /// Beyond reach and too slack are refused.
+    #[test]
+    fn impossible_seabed_catenaries_are_refused() {
+        assert!(seabed_catenary(300.0, 800.0, 400.0, 200.0).is_err());
+        assert!(seabed_catenary(700.0, 800.0, 400.0, 200.0).is_err());
+    }
+}
