@@ -267,13 +267,14 @@ pub fn seabed_catenary(
     height: f64,
 ) -> Result<SeabedCatenary, StaticsError> {
     let chord = span.hypot(height);
-    if !(chord < length) {
+    // NaN-explicit: a NaN chord or weight is refused too.
+    if chord >= length || chord.is_nan() {
         return Err(StaticsError::ChordTooLong { chord, length });
     }
     if span + height <= length {
         return Err(StaticsError::TooSlack { links: 0 });
     }
-    if !(weight > 0.0) {
+    if weight <= 0.0 || weight.is_nan() {
         return Err(StaticsError::NoGravity);
     }
     // span(c) - span: increasing in c (a tauter cable lies less and reaches farther).
