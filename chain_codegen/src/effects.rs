@@ -245,24 +245,8 @@ impl Gen {
             });
         }
         let factor_fns: Vec<TokenStream> = (0..=n).map(|k| self.factor_node(k)).collect();
-        let factor_calls: Vec<TokenStream> = (0..=n)
-            .map(|k| {
-                let f = format_ident!("factor_node_{}", k);
-                quote!(self.#f(&dirs)?;)
-            })
-            .collect();
-        let pivot_terms: Vec<TokenStream> = (0..=n)
-            .flat_map(|k| {
-                (0..self.s.width(k)).map(move |c| {
-                    let (kl, cl) = (lit(k), lit(c));
-                    quote! {
-                        let r = self.inv[#kl][#cl].abs();
-                        lo = lo.min(r);
-                        hi = hi.max(r);
-                    }
-                })
-            })
-            .collect();
+        let factor_calls = self.factor_calls();
+        let common = self.kernel_common(&name);
         let order_fns: Vec<TokenStream> = (0..=m).map(|j| self.effect_order(j)).collect();
         let order_calls: Vec<TokenStream> = (0..=m)
             .map(|j| {
@@ -439,23 +423,7 @@ impl Gen {
             #[allow(clippy::possible_missing_comma)]
             impl #core::kernel::Kernel for #ty {
                 type Shape = #core::kernel::Fixed<#nl, #mlit>;
-                fn shape(&self) -> Self::Shape {
-                    #core::kernel::Fixed
-                }
-                fn links(&self) -> usize {
-                    #nl
-                }
-                fn terms(&self) -> usize {
-                    #mlit
-                }
-                fn engine(&self) -> &str {
-                    #name
-                }
-                fn pivot_ratio(&self) -> f64 {
-                    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-                    #(#pivot_terms)*
-                    hi / lo
-                }
+                #common
                 fn solve(
                     &mut self,
                     _c: &#core::kernel::LinkConstants,

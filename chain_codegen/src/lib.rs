@@ -334,25 +334,8 @@ impl Gen {
             }
         );
         let factor_fns: Vec<TokenStream> = (0..=n).map(|k| self.factor_node(k)).collect();
-        // `chain_core::block::BlockLu::pivot_ratio`: every pivot's reciprocal.
-        let pivot_terms: Vec<TokenStream> = (0..=n)
-            .flat_map(|k| {
-                (0..self.s.width(k)).map(move |c| {
-                    let (kl, cl) = (lit(k), lit(c));
-                    quote! {
-                        let r = self.inv[#kl][#cl].abs();
-                        lo = lo.min(r);
-                        hi = hi.max(r);
-                    }
-                })
-            })
-            .collect();
-        let factor_calls: Vec<TokenStream> = (0..=n)
-            .map(|k| {
-                let f = format_ident!("factor_node_{}", k);
-                quote!(self.#f(&dirs)?;)
-            })
-            .collect();
+        let factor_calls = self.factor_calls();
+        let common = self.kernel_common(&name);
         let order_fns: Vec<TokenStream> = (0..=m).map(|j| self.order(j)).collect();
         let (load_args, load_params) = self.load_args();
         let order_calls: Vec<TokenStream> = (0..=m)
@@ -466,23 +449,7 @@ impl Gen {
 
             impl #core::kernel::Kernel for #ty {
                 type Shape = #core::kernel::Fixed<#nlit, #mlit>;
-                fn shape(&self) -> Self::Shape {
-                    #core::kernel::Fixed
-                }
-                fn links(&self) -> usize {
-                    #nlit
-                }
-                fn terms(&self) -> usize {
-                    #mlit
-                }
-                fn engine(&self) -> &str {
-                    #name
-                }
-                fn pivot_ratio(&self) -> f64 {
-                    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-                    #(#pivot_terms)*
-                    hi / lo
-                }
+                #common
                 fn solve(
                     &mut self,
                     c: &#core::kernel::LinkConstants,
@@ -507,6 +474,52 @@ impl Gen {
                     #(#order_calls)*
                     Ok(())
                 }
+            }
+        }
+    }
+
+    /// The calls of the node factorisations, in order.
+    fn factor_calls(&self) -> Vec<TokenStream> {
+        (0..=self.n())
+            .map(|k| {
+                let f = format_ident!("factor_node_{}", k);
+                quote!(self.#f(&dirs)?;)
+            })
+            .collect()
+    }
+
+    /// The `Kernel` methods every generated kernel has alike: sizes, name and the pivot
+    /// ratio (`chain_core::block::BlockLu::pivot_ratio`: every pivot's reciprocal).
+    fn kernel_common(&self, name: &str) -> TokenStream {
+        let core = &self.core;
+        let (nl, ml) = (lit(self.n()), lit(self.m()));
+        let pivot_terms = (0..=self.n()).flat_map(|k| {
+            (0..self.s.width(k)).map(move |c| {
+                let (kl, cl) = (lit(k), lit(c));
+                quote! {
+                    let r = self.inv[#kl][#cl].abs();
+                    lo = lo.min(r);
+                    hi = hi.max(r);
+                }
+            })
+        });
+        quote! {
+            fn shape(&self) -> Self::Shape {
+                #core::kernel::Fixed
+            }
+            fn links(&self) -> usize {
+                #nl
+            }
+            fn terms(&self) -> usize {
+                #ml
+            }
+            fn engine(&self) -> &str {
+                #name
+            }
+            fn pivot_ratio(&self) -> f64 {
+                let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+                #(#pivot_terms)*
+                hi / lo
             }
         }
     }
