@@ -20,6 +20,7 @@ pub mod block;
 pub mod effect_terms;
 #[cfg(feature = "std")]
 pub mod effects;
+pub mod events;
 #[cfg(feature = "std")]
 pub mod expr;
 pub mod fixed;

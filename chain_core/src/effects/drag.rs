@@ -71,95 +71,7 @@ pub enum Current {
 
 pub use crate::effect_terms::{PairSeries, ZERO_SPEED, branch, exact_integrals, integrals_at};
 
-/// Value of the polynomial `c` at `tau` (Horner).
-#[inline]
-fn value(c: &[f64], tau: f64) -> f64 {
-    c.iter().rev().fold(0.0, |acc, &x| acc * tau + x)
-}
-
-/// First tau in (`from`, 1] where the polynomial with coefficients `c` (in tau) changes
-/// sign, if any. The polynomial's Bernstein coefficients on an interval bound it (their
-/// signs change at least as often as the polynomial's on the interval), so intervals with
-/// coefficients of one sign are cleared and the others halved (de Casteljau), left first:
-/// no pair of close crossings is missed down to a width of 2^-40. Tangencies (a root of
-/// even multiplicity) do not change the branch and are not reported. Written by hand: the
-/// degree is at most M + 1 and this runs on every subinterval without allocating.
-pub fn first_sign_change(c: &[f64], from: f64) -> Option<f64> {
-    const MAX_DEGREE: usize = crate::scene::MAX_TERMS + 3;
-    let d = c.len() - 1;
-    if c.iter().skip(1).all(|&x| x == 0.0) {
-        return None;
-    }
-    // Bernstein coefficients on [0, 1]: b_k = sum_{i<=k} C(k,i)/C(d,i) c_i.
-    let mut b = [0.0; MAX_DEGREE + 1];
-    for k in 0..=d {
-        let mut s = 0.0;
-        let mut ck_i = 1.0; // C(k, i)
-        let mut cd_i = 1.0; // C(d, i)
-        for i in 0..=k {
-            if i > 0 {
-                ck_i *= (k + 1 - i) as f64 / i as f64;
-                cd_i *= (d + 1 - i) as f64 / i as f64;
-            }
-            s += ck_i / cd_i * c[i];
-        }
-        b[k] = s;
-    }
-    search(&b[..=d], 0.0, 1.0, from, c, 0)
-}
-
-/// Subdivision search on [lo, hi] with Bernstein coefficients `b`.
-fn search(b: &[f64], lo: f64, hi: f64, from: f64, c: &[f64], depth: u32) -> Option<f64> {
-    const MAX_DEGREE: usize = crate::scene::MAX_TERMS + 3;
-    if hi <= from {
-        return None;
-    }
-    let positive = b.iter().all(|&x| x > 0.0);
-    let negative = b.iter().all(|&x| x < 0.0);
-    if positive || negative {
-        return None;
-    }
-    let start = lo.max(from);
-    let (fa, fb) = (value(c, start), value(c, hi));
-    if depth >= 40 || hi - lo < 1e-12 {
-        // Resolved: a crossing here if the ends' signs differ.
-        return (fa * fb < 0.0 || fb == 0.0 && fa != 0.0).then(|| bisect(c, start, hi));
-    }
-    // De Casteljau at the midpoint.
-    let d = b.len() - 1;
-    let mut left = [0.0; MAX_DEGREE + 1];
-    let mut right = [0.0; MAX_DEGREE + 1];
-    let mut work = [0.0; MAX_DEGREE + 1];
-    work[..=d].copy_from_slice(b);
-    for r in 0..=d {
-        left[r] = work[0];
-        right[d - r] = work[d - r];
-        for i in 0..d - r {
-            work[i] = 0.5 * (work[i] + work[i + 1]);
-        }
-    }
-    let mid = 0.5 * (lo + hi);
-    search(&left[..=d], lo, mid, from, c, depth + 1)
-        .or_else(|| search(&right[..=d], mid, hi, from, c, depth + 1))
-}
-
-/// The sign change of `c` between `lo` and `hi` to round-off, by bisection.
-fn bisect(c: &[f64], mut lo: f64, mut hi: f64) -> f64 {
-    let flo = value(c, lo);
-    for _ in 0..80 {
-        let mid = 0.5 * (lo + hi);
-        if mid <= lo || mid >= hi {
-            break;
-        }
-        let fm = value(c, mid);
-        if (fm > 0.0) == (flo > 0.0) && fm != 0.0 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    hi
-}
+pub use crate::events::first_sign_change;
 
 #[cfg(test)]
 mod tests {
@@ -222,22 +134,6 @@ mod tests {
                 "{sums:?} {exact:?}"
             );
         }
-    }
-
-    /// Sign changes: a simple root, a close pair (both inside (0, 1): the first is found
-    /// though the ends have the same sign) and a tangency (not reported).
-    #[test]
-    fn sign_changes_are_isolated() {
-        // (tau - 0.3)
-        let r = first_sign_change(&[-0.3, 1.0], 0.0).unwrap();
-        assert!((r - 0.3).abs() < 1e-12);
-        // (tau - 0.5)(tau - 0.5001) = tau^2 - 1.0001 tau + 0.25005
-        let r = first_sign_change(&[0.25005, -1.0001, 1.0], 0.0).unwrap();
-        assert!((r - 0.5).abs() < 1e-9, "{r}");
-        // (tau - 0.5)^2 + 0: tangency
-        assert!(first_sign_change(&[0.25, -1.0, 1.0], 0.0).is_none());
-        // No root in (0.6, 1] for (tau - 0.3)
-        assert!(first_sign_change(&[-0.3, 1.0], 0.6).is_none());
     }
 }
 
