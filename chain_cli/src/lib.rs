@@ -234,37 +234,12 @@ fn choose_with_effects(
                 None => {
                     "a current given as a profile U(y) is for the generic kernel only".to_string()
                 }
-                Some(_) => {
-                    let mut flags = Vec::new();
-                    if model.effects().self_weight {
-                        flags.push("weight");
-                    }
-                    if model.effects().distributed_loads {
-                        flags.push("loads");
-                    }
-                    for (on, name) in [
-                        (!model.physics.points.is_empty(), "points"),
-                        (
-                            model.physics.free_end == Some(chain_core::effects::Side::Left),
-                            "free_left",
-                        ),
-                        (
-                            model.physics.free_end == Some(chain_core::effects::Side::Right),
-                            "free_right",
-                        ),
-                        (model.physics.water.is_some(), "buoyancy"),
-                        (model.physics.added_mass.is_some(), "added_mass"),
-                        (model.physics.drag.is_some(), "drag"),
-                    ] {
-                        if on {
-                            flags.push(name);
-                        }
-                    }
-                    format!(
-                        "generate one with `cargo xtask gen --links {n} --terms {terms} --effects {}` and rebuild",
-                        flags.join(",")
-                    )
-                }
+                // The generator's names of the set (`segments` included: every kernel for
+                // effects takes each link's constants).
+                Some(set) => format!(
+                    "generate one with `cargo xtask gen --links {n} --terms {terms} --effects {}` and rebuild",
+                    set.names().join(",")
+                ),
             };
             Err(CliError::NoGeneratedKernel(format!(
                 "no generated kernel for N = {n}, M = {terms} and the effects {names}; {hint}"

@@ -20,7 +20,7 @@ use super::{Gen, lit, phi2};
 
 impl Gen {
     /// The kind of node k in this kernel.
-    fn node_kind(&self, k: usize) -> NodeKind {
+    pub(crate) fn node_kind(&self, k: usize) -> NodeKind {
         let e = &self.s.effects;
         if (k == 0 && e.free_left) || (k == self.n() && e.free_right) {
             NodeKind::Free
@@ -291,19 +291,7 @@ impl Gen {
         } else {
             quote!()
         };
-        let end_acc: Vec<TokenStream> = [0, n]
-            .iter()
-            .filter(|&&k| self.node_kind(k) == NodeKind::Prescribed)
-            .flat_map(|&k| {
-                (0..=m).map(move |j| {
-                    let (kl, jl, xi, ph) = (lit(k), lit(j), lit(k * self.pl() + j + 2), phi2(j));
-                    quote! {
-                        self.ax[#kl][#jl] = #ph * x[#xi];
-                        self.ay[#kl][#jl] = #ph * y[#xi];
-                    }
-                })
-            })
-            .collect();
+        let end_acc = self.end_accelerations();
         // Series of the loads on, or none (a kernel without the effect takes no series).
         let loads_check = if e.loads {
             quote! {

@@ -24,92 +24,9 @@ pub const MAX_TERMS: usize = 32;
 /// Largest number of links a kernel is generated for (the code grows like N M^2).
 pub const MAX_LINKS: usize = 200;
 
-/// The effects a kernel contains code for.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub struct Effects {
-    /// Self-weight (gravity terms of Eqs. 35b, 35c).
-    pub weight: bool,
-    /// Distributed loads q, p (Eqs. 3, 10b, 25).
-    pub loads: bool,
-    /// Links of their own lengths and masses (`chain_core::effects::segments`).
-    pub segments: bool,
-    /// Point masses and point forces at nodes (`chain_core::effects::points`).
-    pub points: bool,
-    /// Node 1 free (`chain_core::effects::free_end`).
-    pub free_left: bool,
-    /// Node N+1 free.
-    pub free_right: bool,
-    /// Still water: submerged weights (`chain_core::effects::buoyancy`).
-    pub buoyancy: bool,
-    /// Normal added mass (`chain_core::effects::added_mass`).
-    pub added_mass: bool,
-    /// Morison drag (`chain_core::effects::drag`), in still water or a uniform current.
-    pub drag: bool,
-}
-
-impl Effects {
-    /// Every effect name a spec may list.
-    pub const NAMES: [&'static str; 9] = [
-        "weight",
-        "loads",
-        "segments",
-        "points",
-        "free_left",
-        "free_right",
-        "buoyancy",
-        "added_mass",
-        "drag",
-    ];
-
-    /// Sets the effect called `name`; false when there is no such effect.
-    pub fn set(&mut self, name: &str) -> bool {
-        match name {
-            "weight" => self.weight = true,
-            "loads" => self.loads = true,
-            "segments" => self.segments = true,
-            "points" => self.points = true,
-            "free_left" => self.free_left = true,
-            "free_right" => self.free_right = true,
-            "buoyancy" => self.buoyancy = true,
-            "added_mass" => self.added_mass = true,
-            "drag" => self.drag = true,
-            _ => return false,
-        }
-        true
-    }
-
-    /// The names of the effects on, in canonical order.
-    pub fn names(&self) -> Vec<&'static str> {
-        let on = [
-            self.weight,
-            self.loads,
-            self.segments,
-            self.points,
-            self.free_left,
-            self.free_right,
-            self.buoyancy,
-            self.added_mass,
-            self.drag,
-        ];
-        Self::NAMES
-            .iter()
-            .zip(on)
-            .filter_map(|(n, on)| on.then_some(*n))
-            .collect()
-    }
-
-    /// Whether any effect beyond the seed's (weight, loads) is on: the kernel is then one
-    /// of `chain_core::effects` (see [`effects`](crate::effects)).
-    pub fn beyond_seed(&self) -> bool {
-        self.segments
-            || self.points
-            || self.free_left
-            || self.free_right
-            || self.buoyancy
-            || self.added_mass
-            || self.drag
-    }
-}
+/// The effects a kernel contains code for (one definition with the runtime's, which
+/// looks kernels up by it).
+pub use chain_core::effect_terms::EffectSet as Effects;
 
 /// What to generate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -376,18 +293,7 @@ impl Gen {
                 })
             })
             .collect();
-        let end_acc: Vec<TokenStream> = [0, n]
-            .iter()
-            .flat_map(|&k| {
-                (0..=m).map(move |j| {
-                    let (kl, jl, xi, ph) = (lit(k), lit(j), lit(k * self.pl() + j + 2), phi2(j));
-                    quote! {
-                        self.ax[#kl][#jl] = #ph * x[#xi];
-                        self.ay[#kl][#jl] = #ph * y[#xi];
-                    }
-                })
-            })
-            .collect();
+        let end_acc = self.end_accelerations();
         quote! {
             #[doc = #doc]
             #[derive(Clone, Debug)]
@@ -476,6 +382,24 @@ impl Gen {
                 }
             }
         }
+    }
+
+    /// The prescribed ends' second-derivative coefficients X, Y of every order (Eq. 28).
+    fn end_accelerations(&self) -> Vec<TokenStream> {
+        let (n, m) = (self.n(), self.m());
+        [0, n]
+            .iter()
+            .filter(|&&k| self.node_kind(k) == chain_core::effect_terms::NodeKind::Prescribed)
+            .flat_map(|&k| {
+                (0..=m).map(move |j| {
+                    let (kl, jl, xi, ph) = (lit(k), lit(j), lit(k * self.pl() + j + 2), phi2(j));
+                    quote! {
+                        self.ax[#kl][#jl] = #ph * x[#xi];
+                        self.ay[#kl][#jl] = #ph * y[#xi];
+                    }
+                })
+            })
+            .collect()
     }
 
     /// The calls of the node factorisations, in order.

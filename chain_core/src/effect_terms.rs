@@ -505,18 +505,91 @@ pub fn drag_order<const L: usize>(
     [-a * fx, -a * fy, cn * a * a * n1]
 }
 
-/// The effects a kernel has code for: a generated kernel's set (`chain_codegen::Effects`),
-/// or what a model needs ([`crate::model::Model::effect_set`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// The effects a kernel has code for: a generated kernel's set (`chain_codegen::Effects`
+/// is this type), or what a model needs ([`crate::model::Model::effect_set`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct EffectSet {
+    /// Self-weight (gravity terms of Eqs. 35b, 35c).
     pub weight: bool,
+    /// Distributed loads q, p (Eqs. 3, 10b, 25).
     pub loads: bool,
-    /// Each link's own length and mass: every kernel for effects beyond the seed's.
+    /// Links of their own lengths and masses (`crate::effects::segments`): every kernel
+    /// for effects beyond the seed's.
     pub segments: bool,
+    /// Point masses and point forces at nodes (`crate::effects::points`).
     pub points: bool,
+    /// Node 1 free (`crate::effects::free_end`).
     pub free_left: bool,
+    /// Node N+1 free.
     pub free_right: bool,
+    /// Still water: submerged weights (`crate::effects::buoyancy`).
     pub buoyancy: bool,
+    /// Normal added mass (`crate::effects::added_mass`).
     pub added_mass: bool,
+    /// Morison drag (`crate::effects::drag`), in still water or a uniform current.
     pub drag: bool,
+}
+
+impl EffectSet {
+    /// Every effect name a spec may list.
+    pub const NAMES: [&'static str; 9] = [
+        "weight",
+        "loads",
+        "segments",
+        "points",
+        "free_left",
+        "free_right",
+        "buoyancy",
+        "added_mass",
+        "drag",
+    ];
+
+    /// Sets the effect called `name`; false when there is no such effect.
+    pub fn set(&mut self, name: &str) -> bool {
+        match name {
+            "weight" => self.weight = true,
+            "loads" => self.loads = true,
+            "segments" => self.segments = true,
+            "points" => self.points = true,
+            "free_left" => self.free_left = true,
+            "free_right" => self.free_right = true,
+            "buoyancy" => self.buoyancy = true,
+            "added_mass" => self.added_mass = true,
+            "drag" => self.drag = true,
+            _ => return false,
+        }
+        true
+    }
+
+    /// The names of the effects on, in canonical order.
+    pub fn names(&self) -> alloc::vec::Vec<&'static str> {
+        let on = [
+            self.weight,
+            self.loads,
+            self.segments,
+            self.points,
+            self.free_left,
+            self.free_right,
+            self.buoyancy,
+            self.added_mass,
+            self.drag,
+        ];
+        Self::NAMES
+            .iter()
+            .zip(on)
+            .filter_map(|(n, on)| on.then_some(*n))
+            .collect()
+    }
+
+    /// Whether any effect beyond the seed's (weight, loads) is on: the kernel is then one
+    /// for `crate::effects` (the effects kernel's arithmetic).
+    pub fn beyond_seed(&self) -> bool {
+        self.segments
+            || self.points
+            || self.free_left
+            || self.free_right
+            || self.buoyancy
+            || self.added_mass
+            || self.drag
+    }
 }

@@ -6,11 +6,7 @@
 //! [`first_sign_change`] isolates them with the polynomial's Bernstein coefficients.
 //! `no_std`, no allocation.
 
-/// Value of the polynomial `c` at `tau` (Horner).
-#[inline]
-fn value(c: &[f64], tau: f64) -> f64 {
-    c.iter().rev().fold(0.0, |acc, &x| acc * tau + x)
-}
+use crate::kernel::horner;
 
 /// First tau in (`from`, 1] where the polynomial with coefficients `c` (in tau) changes
 /// sign, if any. The polynomial's Bernstein coefficients on an interval bound it (their
@@ -53,7 +49,7 @@ fn search(b: &[f64], lo: f64, hi: f64, from: f64, c: &[f64], depth: u32) -> Opti
         return None;
     }
     let start = lo.max(from);
-    let (fa, fb) = (value(c, start), value(c, hi));
+    let (fa, fb) = (horner(c, start), horner(c, hi));
     if depth >= 40 || hi - lo < 1e-12 {
         // Resolved: a crossing here if the ends' signs differ.
         if fa * fb < 0.0 || (fb == 0.0 && fa != 0.0) {
@@ -89,13 +85,13 @@ fn search(b: &[f64], lo: f64, hi: f64, from: f64, c: &[f64], depth: u32) -> Opti
 
 /// The sign change of `c` between `lo` and `hi` to round-off, by bisection.
 fn bisect(c: &[f64], mut lo: f64, mut hi: f64) -> f64 {
-    let flo = value(c, lo);
+    let flo = horner(c, lo);
     for _ in 0..80 {
         let mid = 0.5 * (lo + hi);
         if mid <= lo || mid >= hi {
             break;
         }
-        let fm = value(c, mid);
+        let fm = horner(c, mid);
         if (fm > 0.0) == (flo > 0.0) && fm != 0.0 {
             lo = mid;
         } else {

@@ -365,16 +365,15 @@ pub fn seabed_statics(
     };
     // V_k of the suspended part; beyond reach counts as taut (V_k large).
     let v_k = |k: usize| suspended(k).map_or(f64::INFINITY, |c| c.pin_forces[0][1]);
-    if v_k(0) >= -0.5 * p {
-        // Nothing lies on the bed: the hanging chain clears it.
-        let c = catenary(chain, anchor, fairlead)?;
-        let mut reactions = vec![0.0; n + 1];
-        reactions[0] = 0.0;
+    // With nothing on the bed: the whole chain's catenary (its errors are the scene's).
+    let full = catenary(chain, anchor, fairlead)?;
+    if full.pin_forces[0][1] >= -0.5 * p {
+        // The hanging chain clears the bed.
         return Ok(SeabedStatics {
-            nodes: c.nodes,
-            pin_forces: c.pin_forces,
+            nodes: full.nodes,
+            pin_forces: full.pin_forces,
             touchdown: 0,
-            reactions,
+            reactions: vec![0.0; n + 1],
         });
     }
     // Smallest k with V_k >= -P/2 (V_0 < -P/2 here).

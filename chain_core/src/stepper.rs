@@ -87,7 +87,7 @@ fn all_finite(v: &[f64]) -> bool {
 /// residual check. The series are finite there (checked after the solve), so a plain
 /// comparison serves, without the NaN handling of f64::max on every dependent step.
 #[inline(always)]
-fn raise_to_magnitude(acc: &mut f64, v: f64) {
+pub(crate) fn raise_to_magnitude(acc: &mut f64, v: f64) {
     let v = v.abs();
     if v > *acc {
         *acc = v;
@@ -1091,7 +1091,7 @@ pub fn rescale_in<S: Shape>(shape: S, series: &mut Series, step: f64) {
 /// Value, first and second tau-derivatives of a polynomial at tau = 1: the sums of c_j,
 /// j c_j and j (j - 1) c_j, accumulated independently (no Horner dependency chain).
 #[inline]
-fn at_one(c: &[f64]) -> [f64; 3] {
+pub(crate) fn at_one(c: &[f64]) -> [f64; 3] {
     let (mut p, mut d1, mut d2) = (0.0, 0.0, 0.0);
     for (j, &cj) in c.iter().enumerate() {
         let jf = j as f64;

@@ -8,7 +8,7 @@ use chain_core::initial::initial_state;
 use chain_core::stepper::Stepper;
 use chain_tests::general::{self, End, GeneralChain};
 use chain_tests::reference::EndKinematics;
-use common::{end_force_scale, max_position_diff, scene, solve, toml_list};
+use common::{end_force_scale, scene, solve, toml_list};
 
 const G: f64 = 9.81;
 const RHO: f64 = 1025.0;
@@ -268,14 +268,7 @@ fn free_end_in_a_sheared_current_matches_the_reference_integrator() {
     let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
     let samples = reference.integrate(0.0, &init.state.nodes, &init.state.velocities, 5e-4, &times);
     let scale = end_force_scale(&rows);
-    let (mut dp, mut df) = (0.0f64, 0.0f64);
-    for (r, sample) in rows.iter().zip(&samples) {
-        dp = dp.max(max_position_diff(&r.nodes, &sample.nodes));
-        let support = sample.left_support.unwrap();
-        df = df
-            .max((r.forces[0][0] - support[0]).abs())
-            .max((r.forces[0][1] - support[1]).abs());
-    }
+    let (dp, df) = common::against_general(&rows, &samples, 0);
     println!(
         "over 8 s ({} subintervals): positions {dp:e} m, support force {:e} of {scale} N",
         report.subintervals,
@@ -348,14 +341,7 @@ fn shipped_mooring_scene_matches_the_reference_integrator() {
     let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
     let samples = reference.integrate(0.0, &init.state.nodes, &init.state.velocities, 1e-3, &times);
     let scale = end_force_scale(&rows);
-    let (mut dp, mut df) = (0.0f64, 0.0f64);
-    for (r, sample) in rows.iter().zip(&samples) {
-        dp = dp.max(max_position_diff(&r.nodes, &sample.nodes));
-        let support = sample.right_support.unwrap();
-        df = df
-            .max((r.forces[25][0] - support[0]).abs())
-            .max((r.forces[25][1] - support[1]).abs());
-    }
+    let (dp, df) = common::against_general(&rows, &samples, 25);
     println!(
         "over 4 s ({} subintervals): positions {dp:e} m, fairlead force {:e} of {scale} N",
         report.subintervals,

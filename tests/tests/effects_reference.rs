@@ -202,14 +202,7 @@ fn free_end_with_bodies_segments_and_added_mass_matches_the_reference_integrator
     let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
     let samples = reference.integrate(0.0, &init.state.nodes, &v_ref, 5e-4, &times);
     let scale = end_force_scale(&rows);
-    let (mut dp, mut df) = (0.0f64, 0.0f64);
-    for (r, sample) in rows.iter().zip(&samples) {
-        dp = dp.max(max_position_diff(&r.nodes, &sample.nodes));
-        let support = sample.left_support.unwrap();
-        df = df
-            .max((r.forces[0][0] - support[0]).abs())
-            .max((r.forces[0][1] - support[1]).abs());
-    }
+    let (dp, df) = common::against_general(&rows, &samples, 0);
     println!(
         "statics {d_static:e} m, start velocities {d_vel:e} m/s; over {duration} s: positions {dp:e} m, left support {:e} of {scale} N",
         df / scale

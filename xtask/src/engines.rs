@@ -13,55 +13,8 @@ use std::time::Instant;
 
 use chain_core::effects::EffectKernel;
 use chain_core::initial::initial_state;
-use chain_core::kernel::{GenericKernel, Kernel, KernelError, LinkConstants, SeriesMut};
+use chain_core::kernel::{GenericKernel, Kernel};
 
-/// The hand-written kernel of a scene: the seed's generic kernel or the effects kernel.
-#[derive(Clone, Debug)]
-#[allow(clippy::large_enum_variant)]
-enum Hand {
-    Generic(GenericKernel),
-    Effects(EffectKernel),
-}
-
-impl Kernel for Hand {
-    type Shape = chain_core::kernel::Dynamic;
-    fn shape(&self) -> Self::Shape {
-        match self {
-            Hand::Generic(k) => k.shape(),
-            Hand::Effects(k) => k.shape(),
-        }
-    }
-    fn links(&self) -> usize {
-        match self {
-            Hand::Generic(k) => k.links(),
-            Hand::Effects(k) => k.links(),
-        }
-    }
-    fn terms(&self) -> usize {
-        match self {
-            Hand::Generic(k) => k.terms(),
-            Hand::Effects(k) => k.terms(),
-        }
-    }
-    fn engine(&self) -> &str {
-        match self {
-            Hand::Generic(k) => k.engine(),
-            Hand::Effects(k) => k.engine(),
-        }
-    }
-    fn pivot_ratio(&self) -> f64 {
-        match self {
-            Hand::Generic(k) => k.pivot_ratio(),
-            Hand::Effects(k) => k.pivot_ratio(),
-        }
-    }
-    fn solve(&mut self, c: &LinkConstants, s: SeriesMut<'_>) -> Result<(), KernelError> {
-        match self {
-            Hand::Generic(k) => k.solve(c, s),
-            Hand::Effects(k) => k.solve(c, s),
-        }
-    }
-}
 use chain_core::scene::parse_scene;
 use chain_core::stepper::Stepper;
 
@@ -93,57 +46,68 @@ impl generated::WithKernel for Lockstep<'_> {
     type Output = Result<(), String>;
     fn call<K: Kernel + Clone>(self, kernel: K) -> Self::Output {
         let scene = parse_scene(&self.text).map_err(|e| e.to_string())?;
-        let init = initial_state(&scene.model, &scene.initial).map_err(|e| e.to_string())?;
-        let name = kernel.engine().to_string();
         let (n, m) = (kernel.links(), kernel.terms());
-        let mut generated =
-            Stepper::with_settings(&scene.model, kernel, &init.state, &scene.solver);
-        let hand_written = if self.effects {
-            Hand::Effects(EffectKernel::for_model(&scene.model, m))
+        if self.effects {
+            let hand_written = EffectKernel::for_model(&scene.model, m);
+            lockstep(self.opts, &scene, hand_written, kernel)
         } else {
-            Hand::Generic(GenericKernel::new(n, m))
-        };
-        let mut generic =
-            Stepper::with_settings(&scene.model, hand_written, &init.state, &scene.solver);
-        let duration = self.opts.duration.unwrap_or(scene.output.duration);
-        let (mut t_generic, mut t_generated, mut steps) = (0.0, 0.0, 0u64);
-        let mut until = 0.0;
-        let mut chunk = 0u64;
-        while until < duration {
-            until = (until + self.opts.chunk).min(duration);
-            let (a, b) = if chunk.is_multiple_of(2) {
-                let a = advance_to(&mut generic, until)?;
-                (a, advance_to(&mut generated, until)?)
-            } else {
-                let b = advance_to(&mut generated, until)?;
-                (advance_to(&mut generic, until)?, b)
-            };
-            t_generic += a.0;
-            t_generated += b.0;
-            steps += a.1;
-            let (s, g) = (generic.series(), generated.series());
-            if a.1 != b.1 || s.x != g.x || s.y != g.y || s.h != g.h || s.v != g.v {
-                return Err(format!(
-                    "the engines' series differ by t = {until} s: not the same steps"
-                ));
-            }
-            chunk += 1;
+            lockstep(self.opts, &scene, GenericKernel::new(n, m), kernel)
         }
-        println!(
-            "{} s of simulation, {steps} subintervals each (N = {n}, M = {m})",
-            generic.next_start()
-        );
-        println!(
-            "generic:   {t_generic:.3} s ({:.3} us per subinterval)",
-            1e6 * t_generic / steps as f64
-        );
-        println!(
-            "generated: {t_generated:.3} s ({:.3} us per subinterval), {name}",
-            1e6 * t_generated / steps as f64
-        );
-        println!("generic / generated: {:.2}", t_generic / t_generated);
-        Ok(())
     }
+}
+
+/// The hand-written kernel `hand_written` and the generated `kernel` advanced in
+/// alternation on `scene`, timed, their series compared after every chunk.
+fn lockstep<H: Kernel, K: Kernel>(
+    opts: &Options,
+    scene: &chain_core::scene::Scene,
+    hand_written: H,
+    kernel: K,
+) -> Result<(), String> {
+    let init = initial_state(&scene.model, &scene.initial).map_err(|e| e.to_string())?;
+    let name = kernel.engine().to_string();
+    let (n, m) = (kernel.links(), kernel.terms());
+    let mut generated = Stepper::with_settings(&scene.model, kernel, &init.state, &scene.solver);
+    let mut generic =
+        Stepper::with_settings(&scene.model, hand_written, &init.state, &scene.solver);
+    let duration = opts.duration.unwrap_or(scene.output.duration);
+    let (mut t_generic, mut t_generated, mut steps) = (0.0, 0.0, 0u64);
+    let mut until = 0.0;
+    let mut chunk = 0u64;
+    while until < duration {
+        until = (until + opts.chunk).min(duration);
+        let (a, b) = if chunk.is_multiple_of(2) {
+            let a = advance_to(&mut generic, until)?;
+            (a, advance_to(&mut generated, until)?)
+        } else {
+            let b = advance_to(&mut generated, until)?;
+            (advance_to(&mut generic, until)?, b)
+        };
+        t_generic += a.0;
+        t_generated += b.0;
+        steps += a.1;
+        let (s, g) = (generic.series(), generated.series());
+        if a.1 != b.1 || s.x != g.x || s.y != g.y || s.h != g.h || s.v != g.v {
+            return Err(format!(
+                "the engines' series differ by t = {until} s: not the same steps"
+            ));
+        }
+        chunk += 1;
+    }
+    println!(
+        "{} s of simulation, {steps} subintervals each (N = {n}, M = {m})",
+        generic.next_start()
+    );
+    println!(
+        "generic:   {t_generic:.3} s ({:.3} us per subinterval)",
+        1e6 * t_generic / steps as f64
+    );
+    println!(
+        "generated: {t_generated:.3} s ({:.3} us per subinterval), {name}",
+        1e6 * t_generated / steps as f64
+    );
+    println!("generic / generated: {:.2}", t_generic / t_generated);
+    Ok(())
 }
 
 pub fn report(opts: &Options) -> Result<(), String> {

@@ -322,18 +322,8 @@ impl DragCheck {
         // Value, tau-derivative and second tau-derivative at tau = 1 of node k's coordinates,
         // and its velocity relative to the current with that velocity's tau-derivative.
         let end = |k: usize, work: &mut Option<crate::expr::TaylorWork>| {
-            let at = |c: &[f64]| {
-                let (mut p, mut d1, mut d2) = (0.0, 0.0, 0.0);
-                for (j, &cj) in c.iter().enumerate() {
-                    let jf = j as f64;
-                    p += cj;
-                    d1 += jf * cj;
-                    d2 += jf * (jf - 1.0) * cj;
-                }
-                [p, d1, d2]
-            };
-            let x = at(&series.x[k * pl..(k + 1) * pl]);
-            let y = at(&series.y[k * pl..(k + 1) * pl]);
+            let x = crate::stepper::at_one(&series.x[k * pl..(k + 1) * pl]);
+            let y = crate::stepper::at_one(&series.y[k * pl..(k + 1) * pl]);
             let (u, du) = match current {
                 None => (0.0, 0.0),
                 Some(Current::Uniform(u)) => (*u, 0.0),

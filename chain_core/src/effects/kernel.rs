@@ -41,7 +41,7 @@ use crate::kernel::{
     Dynamic, Kernel, KernelError, LinkConstants, SIXTH, Series, SeriesMut, horner, phi2, quad_sum,
 };
 use crate::model::Model;
-use crate::stepper::Residual;
+use crate::stepper::{Residual, at_one, raise_to_magnitude};
 
 /// The chain's constant properties, per link and per node, relative to the reference link
 /// mass R (the chain's total mass over N).
@@ -642,19 +642,6 @@ impl Kernel for EffectKernel {
     }
 }
 
-/// Value, first and second tau-derivatives of a polynomial at tau = 1.
-#[inline]
-fn at_one(c: &[f64]) -> [f64; 3] {
-    let (mut p, mut d1, mut d2) = (0.0, 0.0, 0.0);
-    for (j, &cj) in c.iter().enumerate() {
-        let jf = j as f64;
-        p += cj;
-        d1 += jf * cj;
-        d2 += jf * (jf - 1.0) * cj;
-    }
-    [p, d1, d2]
-}
-
 /// Buffers of [`residual`], allocated once: the frozen loads and the drag's check.
 #[derive(Clone, Debug)]
 pub struct ResidualWork {
@@ -710,7 +697,7 @@ pub fn residual(props: &ChainProps, series: &Series, work: &mut ResidualWork) ->
     let mut moment_max = 0.0f64;
     let mut force_max = 0.0f64;
     let mut r = Residual::default();
-    let raise = |m: &mut f64, v: f64| *m = m.max(v.abs());
+    let raise = raise_to_magnitude;
     for k in 0..=n {
         raise(&mut scale, sum(&series.h[k * fl..(k + 1) * fl]));
         raise(&mut scale, sum(&series.v[k * fl..(k + 1) * fl]));

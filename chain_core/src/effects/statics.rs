@@ -14,9 +14,9 @@
 //! * One free end: its pin force is its point load, so marching from the free end gives
 //!   every link's direction with no unknown; the nodes follow from the fixed end.
 
+use super::Side;
 use super::buoyancy::uplift_factors;
 use super::kernel::ChainProps;
-use super::{NodeKind, Side};
 use crate::model::Model;
 use crate::statics::{Catenary, StaticsError, catenary};
 
@@ -93,21 +93,28 @@ pub fn equilibrium(
     if props.gravity == 0.0 {
         return Err(StaticsError::NoGravity);
     }
-    // A first shape: the uniform catenary (both ends) or a vertical line (free end).
-    let mut nodes: Vec<[f64; 2]> = match props.free {
-        None => catenary(&model.chain, left, right)?.nodes,
-        Some(side) => {
-            let (start, sign) = match side {
-                Side::Right => (left, -1.0),
-                Side::Left => (right, -1.0),
+    // Both ends prescribed: the uniform chain's catenary, the first shape and the first
+    // guess of node 1's force.
+    let uniform = match props.free {
+        None => Some(catenary(&model.chain, left, right)?),
+        Some(_) => None,
+    };
+    // A first shape: that catenary, or a vertical line down from the prescribed end.
+    let mut nodes: Vec<[f64; 2]> = match (&uniform, props.free) {
+        (Some(c), _) => c.nodes.clone(),
+        (None, side) => {
+            let start = if side == Some(Side::Left) {
+                right
+            } else {
+                left
             };
             let mut y = start[1];
             let mut v = vec![start];
             for l in 0..n {
-                y += sign * props.a[l];
+                y -= props.a[l];
                 v.push([start[0], y]);
             }
-            if side == Side::Left {
+            if side == Some(Side::Left) {
                 v.reverse();
             }
             v
@@ -150,8 +157,8 @@ pub fn equilibrium(
                 (d, f)
             }
             None => {
-                let guess = catenary(&model.chain, left, right)?;
-                let start = solve_closure(&props, &w, &g, left, right, guess.pin_forces[0])?;
+                let guess = uniform.as_ref().expect("both ends prescribed").pin_forces[0];
+                let start = solve_closure(&props, &w, &g, left, right, guess)?;
                 march(&props, &w, &g, start)
             }
         };
@@ -191,10 +198,6 @@ pub fn equilibrium(
         }
     }
     let pin_forces = result.expect("at least one pass");
-    debug_assert!(matches!(
-        props.kind(0),
-        NodeKind::Prescribed | NodeKind::Free
-    ));
     Ok(Catenary {
         nodes,
         pin_forces,

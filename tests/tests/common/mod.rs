@@ -69,6 +69,30 @@ pub fn solve(
     (init, report, rows.rows)
 }
 
+/// Largest position difference (m) and largest difference of the support force at the
+/// prescribed end node `end` (0 or N) (N) between the solver's rows and the samples of the
+/// general reference integrator at the same times.
+pub fn against_general(
+    rows: &[Stored],
+    samples: &[chain_tests::general::GeneralSample],
+    end: usize,
+) -> (f64, f64) {
+    let (mut dp, mut df) = (0.0f64, 0.0f64);
+    for (r, sample) in rows.iter().zip(samples) {
+        dp = dp.max(max_position_diff(&r.nodes, &sample.nodes));
+        let support = if end == 0 {
+            sample.left_support
+        } else {
+            sample.right_support
+        }
+        .expect("a prescribed end");
+        df = df
+            .max((r.forces[end][0] - support[0]).abs())
+            .max((r.forces[end][1] - support[1]).abs());
+    }
+    (dp, df)
+}
+
 /// Largest coordinate difference between two node lists (m).
 pub fn max_position_diff(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
     a.iter()
