@@ -6,6 +6,15 @@
 //! * `forces.csv`: `t,H1,V1,...,H{N+1},V{N+1}` (s, N), pin forces in the seed's convention:
 //!   the right support pushes the chain with (H{N+1}, V{N+1}), the left with (-H1, -V1);
 //! * `summary.json`: the scene as understood, run statistics, warnings, status;
+//! * with a `[seabed]`: `seabed.csv`, `t,touchdown_node,touchdown_x,touchdown_y,lying_length,resting_nodes`
+//!   (the end of the run of nodes resting on the bed from the anchor: the left end if it
+//!   rests there, else the right; empty fields when neither does; the length of the links
+//!   with both nodes on the bed, m) and `reactions.csv`, `t,R1,...,R{N+1}` (the bed's
+//!   upward reaction on each node, N);
+//! * with `[slack]`: `tensions.csv`, `t,T1,...,TN` (each link's mean tension, N) and
+//!   `slack.csv`, `t,slack_links,s1,...,sN` (1 for a slack link);
+//! * with either: `events.csv`, `t,kind,index,impulse,energy_loss` (landing, lift_off,
+//!   slack, snap; the node or link number; N s; J), written as the events happen;
 //! * `initial_shape.svg`, `right_end_trajectory.svg`, `snapshots.svg`, `end_forces.svg`,
 //!   `node_displacement.svg`: the seed's Figs. 3 to 8 for the scene.
 //!
@@ -137,6 +146,7 @@ pub fn load_scene(path: &Path) -> Result<Scene, CliError> {
 struct Writers {
     nodes: BufWriter<File>,
     forces: BufWriter<File>,
+    unilateral: Option<UnilateralWriters>,
     plot: PlotData,
     row_index: u64,
     series_stride: u64,
@@ -159,10 +169,122 @@ fn write_row(w: &mut impl Write, t: f64, values: &[[f64; 2]]) -> std::io::Result
     writeln!(w)
 }
 
+/// The one-sided constraints' files ([`chain_core::unilateral`]).
+struct UnilateralWriters {
+    /// `seabed.csv` and `reactions.csv`, with a seabed.
+    seabed: Option<(BufWriter<File>, BufWriter<File>)>,
+    /// `tensions.csv` and `slack.csv`, with slack links.
+    slack: Option<(BufWriter<File>, BufWriter<File>)>,
+    events: BufWriter<File>,
+    bed: f64,
+    lengths: Vec<f64>,
+    /// Prescribed ends (zero-based nodes) that can rest on the bed.
+    ends: Vec<usize>,
+    /// Extremes of the touchdown's x and of the lying length over the rows.
+    touchdown_x: [f64; 2],
+    lying: [f64; 2],
+}
+
+impl UnilateralWriters {
+    fn row(&mut self, row: &Row) -> std::io::Result<()> {
+        let t = row.t;
+        if let Some((seabed, reactions)) = &mut self.seabed {
+            let n = row.nodes.len() - 1;
+            let tol = 1e-9 * self.lengths[0];
+            let rests = |k: usize| {
+                if k < row.contact.len() && row.contact[k] {
+                    return true;
+                }
+                self.ends.contains(&k) && (row.nodes[k][1] - self.bed).abs() <= tol
+            };
+            let touchdown = if rests(0) {
+                Some((0..=n).take_while(|&k| rests(k)).last().unwrap_or(0))
+            } else if rests(n) {
+                Some((0..=n).rev().take_while(|&k| rests(k)).last().unwrap_or(n))
+            } else {
+                None
+            };
+            let lying: f64 = (0..n)
+                .filter(|&l| rests(l) && rests(l + 1))
+                .map(|l| self.lengths[l])
+                .sum();
+            let resting = (0..=n).filter(|&k| rests(k)).count();
+            match touchdown {
+                Some(k) => {
+                    let p = row.nodes[k];
+                    writeln!(seabed, "{t},{},{},{},{lying},{resting}", k + 1, p[0], p[1])?;
+                    self.touchdown_x[0] = self.touchdown_x[0].min(p[0]);
+                    self.touchdown_x[1] = self.touchdown_x[1].max(p[0]);
+                }
+                None => writeln!(seabed, "{t},,,,{lying},{resting}")?,
+            }
+            self.lying[0] = self.lying[0].min(lying);
+            self.lying[1] = self.lying[1].max(lying);
+            write!(reactions, "{t}")?;
+            for r in row.reactions {
+                write!(reactions, ",{r}")?;
+            }
+            writeln!(reactions)?;
+        }
+        if let Some((tensions, slack)) = &mut self.slack {
+            write!(tensions, "{t}")?;
+            for v in row.tensions {
+                write!(tensions, ",{v}")?;
+            }
+            writeln!(tensions)?;
+            let count = row.slack.iter().filter(|&&s| s).count();
+            write!(slack, "{t},{count}")?;
+            for &s in row.slack {
+                write!(slack, ",{}", u8::from(s))?;
+            }
+            writeln!(slack)?;
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.events.flush()?;
+        if let Some((a, b)) = &mut self.seabed {
+            a.flush()?;
+            b.flush()?;
+        }
+        if let Some((a, b)) = &mut self.slack {
+            a.flush()?;
+            b.flush()?;
+        }
+        Ok(())
+    }
+}
+
 impl Observer for Writers {
+    fn events(&mut self, events: &[chain_core::unilateral::Event]) -> Result<(), String> {
+        let Some(u) = &mut self.unilateral else {
+            return Ok(());
+        };
+        for e in events {
+            let kind = match e.kind {
+                chain_core::unilateral::EventKind::Landing => "landing",
+                chain_core::unilateral::EventKind::LiftOff => "lift_off",
+                chain_core::unilateral::EventKind::Slack => "slack",
+                chain_core::unilateral::EventKind::Snap => "snap",
+            };
+            writeln!(
+                u.events,
+                "{},{kind},{},{},{}",
+                e.t, e.index, e.impulse, e.energy_loss
+            )
+            .map_err(|e| format!("events.csv: {e}"))?;
+        }
+        Ok(())
+    }
+
     fn row(&mut self, row: &Row) -> Result<(), String> {
         write_row(&mut self.nodes, row.t, row.nodes).map_err(|e| format!("nodes.csv: {e}"))?;
         write_row(&mut self.forces, row.t, row.forces).map_err(|e| format!("forces.csv: {e}"))?;
+        if let Some(u) = &mut self.unilateral {
+            u.row(row)
+                .map_err(|e| format!("seabed or slack files: {e}"))?;
+        }
         if self.row_index.is_multiple_of(self.series_stride) {
             self.plot.record(row);
         }
@@ -231,6 +353,9 @@ fn choose_with_effects(
         (Engine::Generated, None) => {
             let names = model.physics.names().join(", ");
             let hint = match model.effect_set() {
+                None if model.physics.unilateral() => {
+                    "a seabed and slack links (their events and impacts) are for the generic kernel only".to_string()
+                }
                 None => {
                     "a current given as a profile U(y) is for the generic kernel only".to_string()
                 }
@@ -327,6 +452,55 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
     writeln!(nodes_csv, "{header_nodes}").map_err(write_err(&nodes_path))?;
     writeln!(forces_csv, "{header_forces}").map_err(write_err(&forces_path))?;
 
+    let unilateral = if model.physics.unilateral() {
+        let with_header = |name: &str, header: String| -> Result<BufWriter<File>, CliError> {
+            let mut w = open(name)?;
+            writeln!(w, "{header}").map_err(write_err(&args.out.join(name)))?;
+            Ok(w)
+        };
+        let per = |prefix: &str, count: usize| -> String {
+            (1..=count).map(|k| format!(",{prefix}{k}")).collect()
+        };
+        let seabed = match model.physics.seabed {
+            Some(_) => Some((
+                with_header(
+                    "seabed.csv",
+                    "t,touchdown_node,touchdown_x,touchdown_y,lying_length,resting_nodes".into(),
+                )?,
+                with_header("reactions.csv", format!("t{}", per("R", n + 1)))?,
+            )),
+            None => None,
+        };
+        let slack = match model.physics.slack {
+            Some(_) => Some((
+                with_header("tensions.csv", format!("t{}", per("T", n)))?,
+                with_header("slack.csv", format!("t,slack_links{}", per("s", n)))?,
+            )),
+            None => None,
+        };
+        let events = with_header("events.csv", "t,kind,index,impulse,energy_loss".into())?;
+        let free = model.physics.free_end;
+        Some(UnilateralWriters {
+            seabed,
+            slack,
+            events,
+            bed: model.physics.seabed.map_or(f64::NAN, |b| b.height),
+            lengths: chain_core::effects::LinkTable::of(model).length,
+            ends: [
+                (0, chain_core::effects::Side::Left),
+                (n, chain_core::effects::Side::Right),
+            ]
+            .into_iter()
+            .filter(|(_, side)| free != Some(*side))
+            .map(|(k, _)| k)
+            .collect(),
+            touchdown_x: [f64::INFINITY, f64::NEG_INFINITY],
+            lying: [f64::INFINITY, f64::NEG_INFINITY],
+        })
+    } else {
+        None
+    };
+
     let opts = RunOptions {
         duration: output.duration,
         interval: output.interval,
@@ -361,6 +535,7 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
     let mut writers = Writers {
         nodes: nodes_csv,
         forces: forces_csv,
+        unilateral,
         // At most 4000 plot samples and 41 snapshots, reserved up front: the memory of a
         // run does not depend on its duration.
         plot: PlotData::with_capacity(
@@ -412,6 +587,11 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
         if let Err(e) = w.flush() {
             error.get_or_insert(format!("{}: {e}", p.display()));
         }
+    }
+    if let Some(u) = &mut writers.unilateral
+        && let Err(e) = u.flush()
+    {
+        error.get_or_insert(format!("seabed, slack or events files: {e}"));
     }
     writers.plot.finish();
     if let Err(e) = plots::draw_all(&writers.plot, &args.out) {
@@ -478,6 +658,45 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
             "first_above_threshold_s": c.first_above,
         }),
     );
+    if let Some(ev) = &report.events {
+        let mut value = json!(ev);
+        // Slack intervals per link: from its going slack to its next snap (or the end).
+        let mut open_since: std::collections::BTreeMap<usize, f64> = Default::default();
+        let mut intervals = Vec::new();
+        for e in &ev.events {
+            use chain_core::unilateral::EventKind;
+            match e.kind {
+                EventKind::Slack => {
+                    open_since.entry(e.index).or_insert(e.t);
+                }
+                EventKind::Snap => {
+                    if let Some(from) = open_since.remove(&e.index) {
+                        intervals.push(json!({"link": e.index, "from_s": from, "to_s": e.t}));
+                    }
+                }
+                _ => {}
+            }
+        }
+        for (link, from) in open_since {
+            intervals.push(json!({"link": link, "from_s": from, "to_s": null}));
+        }
+        let v = value.as_object_mut().expect("an object");
+        v.insert("slack_intervals".into(), json!(intervals));
+        if let Some(u) = &writers.unilateral
+            && u.seabed.is_some()
+            && u.lying[0].is_finite()
+        {
+            v.insert(
+                "touchdown_x_m".into(),
+                json!({"min": u.touchdown_x[0], "max": u.touchdown_x[1]}),
+            );
+            v.insert(
+                "lying_length_m".into(),
+                json!({"min": u.lying[0], "max": u.lying[1]}),
+            );
+        }
+        s.insert("contact_events".into(), value);
+    }
     write_summary(&summary_path, &summary)?;
     Ok(Outcome {
         completed,

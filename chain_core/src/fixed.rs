@@ -104,6 +104,10 @@ impl<K: Kernel, const X: usize, const H: usize> FixedChain<K, X, H> {
             gx: &[],
             gy: &[],
             signs: &mut [],
+            contact: &[],
+            slack: &[],
+            reaction: &mut [],
+            tension: &mut [],
         };
         self.kernel.solve(&self.constants, view)?;
         self.solved = true;

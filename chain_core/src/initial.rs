@@ -85,8 +85,24 @@ pub fn initial_state(model: &Model, spec: &InitialSpec) -> Result<Initial, Scene
             } else {
                 catenary(&model.chain, left_pos, right_pos)
             }
-            .map_err(|e| SceneError::new("initial.shape", e.to_string()))?;
-            (c.nodes.clone(), None, Some(c))
+            .map_err(|e| SceneError::new("initial.shape", e.to_string()));
+            match model.physics.seabed {
+                Some(bed) => {
+                    let below =
+                        |c: &Catenary| c.nodes.iter().any(|p| p[1] < bed.height - CONSISTENCY * a);
+                    match c {
+                        Ok(c) if !below(&c) => (c.nodes.clone(), None, Some(c)),
+                        _ => {
+                            let c = on_the_bed(model, bed.height, left_pos, right_pos)?;
+                            (c.nodes.clone(), None, Some(c))
+                        }
+                    }
+                }
+                None => {
+                    let c = c?;
+                    (c.nodes.clone(), None, Some(c))
+                }
+            }
         }
         InitialSpec::Explicit { nodes, velocities } => {
             let tol = CONSISTENCY * a;
@@ -156,6 +172,21 @@ pub fn initial_state(model: &Model, spec: &InitialSpec) -> Result<Initial, Scene
                     }
                 }
             }
+            if let Some(bed) = model.physics.seabed
+                && let Some(k) = nodes
+                    .iter()
+                    .position(|p| p[1] < bed.height - CONSISTENCY * a)
+            {
+                return Err(SceneError::new(
+                    "initial.y",
+                    format!(
+                        "node {} is at y = {} m, below the seabed at {} m",
+                        k + 1,
+                        nodes[k][1],
+                        bed.height
+                    ),
+                ));
+            }
             (nodes.clone(), velocities.clone(), None)
         }
     };
@@ -176,5 +207,53 @@ pub fn initial_state(model: &Model, spec: &InitialSpec) -> Result<Initial, Scene
             velocities,
         },
         catenary: cat,
+    })
+}
+
+/// The static shape with part of the chain lying on the seabed at `bed`
+/// ([`crate::statics::seabed_statics`]): a uniform chain (in water, fully submerged, with its
+/// submerged weight) anchored on the bed at the left end, the fairlead above it to the right.
+fn on_the_bed(
+    model: &Model,
+    bed: f64,
+    left: [f64; 2],
+    right: [f64; 2],
+) -> Result<Catenary, SceneError> {
+    let p = &model.physics;
+    let a = model.chain.link_length();
+    let refuse = |why: &str| {
+        Err(SceneError::new(
+            "initial.shape",
+            format!(
+                "the hanging shape at t = 0 reaches below the seabed, and the static shape on the bed is computed only for {why}; give [initial] shape = \"explicit\" positions"
+            ),
+        ))
+    };
+    if !p.segments.is_empty() || !p.points.is_empty() || p.free_end.is_some() {
+        return refuse("a uniform chain without point bodies, both ends prescribed");
+    }
+    if (left[1] - bed).abs() > CONSISTENCY * a || right[1] <= bed || right[0] <= left[0] {
+        return refuse(
+            "an anchor at the left end on the bed and the fairlead above it, to its right",
+        );
+    }
+    let mut chain = model.chain.clone();
+    if let Some(w) = p.water {
+        if w.level < right[1] {
+            return refuse("a chain wholly under water or dry");
+        }
+        // The submerged weight.
+        chain.gravity *= 1.0 - w.density * p.displacement / chain.mass_per_length;
+    }
+    let s = crate::statics::seabed_statics(&chain, left, right)
+        .map_err(|e| SceneError::new("initial.shape", e.to_string()))?;
+    let mut nodes = s.nodes;
+    for q in nodes.iter_mut().take(s.touchdown + 1) {
+        q[1] = bed;
+    }
+    Ok(Catenary {
+        nodes,
+        pin_forces: s.pin_forces,
+        iterations: 0,
     })
 }

@@ -125,6 +125,15 @@ pub struct Series {
     /// at node l+1; [`crate::effects::drag`]): hints in, the signs used out. Empty without
     /// drag.
     pub signs: Vec<f64>,
+    /// One-sided constraints ([`crate::effects::seabed`], [`crate::effects::slack`]): the
+    /// active set over the subinterval and the multipliers' series. Empty without them.
+    pub contact: Vec<bool>,
+    pub slack: Vec<bool>,
+    /// Bed reaction of each node, scaled like `h`: `reaction[k*(M+1) + j]` (zero off the
+    /// bed).
+    pub reaction: Vec<f64>,
+    /// Mean tension T_l of each link, scaled like `h`: `tension[l*(M+1) + j]`.
+    pub tension: Vec<f64>,
 }
 
 impl Series {
@@ -145,7 +154,20 @@ impl Series {
             gx: Vec::new(),
             gy: Vec::new(),
             signs: Vec::new(),
+            contact: Vec::new(),
+            slack: Vec::new(),
+            reaction: Vec::new(),
+            tension: Vec::new(),
         }
+    }
+    /// Reserves the one-sided constraints' active set and multiplier series.
+    pub fn with_unilateral(mut self) -> Self {
+        let (n, f) = (self.links, self.terms + 1);
+        self.contact = vec![false; n + 1];
+        self.slack = vec![false; n];
+        self.reaction = vec![0.0; (n + 1) * f];
+        self.tension = vec![0.0; n * f];
+        self
     }
     /// Reserves the drag branch signs.
     pub fn with_drag_signs(mut self) -> Self {
@@ -249,6 +271,12 @@ pub struct SeriesMut<'a> {
     pub gy: &'a [f64],
     /// Drag branch signs (see [`Series::signs`]), empty without drag.
     pub signs: &'a mut [f64],
+    /// The one-sided constraints' active set and multipliers ([`Series::contact`]),
+    /// empty without them.
+    pub contact: &'a [bool],
+    pub slack: &'a [bool],
+    pub reaction: &'a mut [f64],
+    pub tension: &'a mut [f64],
 }
 
 impl Series {
@@ -265,6 +293,10 @@ impl Series {
             gx: &self.gx,
             gy: &self.gy,
             signs: &mut self.signs,
+            contact: &self.contact,
+            slack: &self.slack,
+            reaction: &mut self.reaction,
+            tension: &mut self.tension,
         }
     }
 }
@@ -280,6 +312,8 @@ pub enum KernelError {
     Shape { links: usize, terms: usize },
     #[error("the current's profile U(y) cannot be evaluated at a node's height (node {node})")]
     Current { node: usize },
+    #[error("this kernel has no one-sided constraints and cannot compute impacts")]
+    NoImpacts,
 }
 
 impl From<Singular> for KernelError {
@@ -375,6 +409,37 @@ pub trait Kernel {
     /// number: `tests/tests/conditioning.rs` finds the condition number of the assembled
     /// matrix between 0.37 and 6 times it, on nearly straight and random chains.
     fn pivot_ratio(&self) -> f64;
+
+    /// The velocity jump of an impact at the subinterval's start ([`crate::effects::seabed`],
+    /// [`crate::effects::slack`]): reads positions (order 0), velocities (order 1) and the
+    /// active set of `s`, writes the velocities after the impact into order 1. Only kernels with one-sided constraints have
+    /// impacts; the default refuses.
+    fn impact(&mut self, _s: SeriesMut<'_>, _cause: Impact) -> Result<Impulses, KernelError> {
+        Err(KernelError::NoImpacts)
+    }
+}
+
+/// What causes an impact ([`Kernel::impact`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Impact {
+    /// Node k (zero-based) lands on the bed (already marked resting in the series).
+    Landing { node: usize },
+    /// Link l (zero-based) snaps taut (already marked taut) with restitution e.
+    Snap { link: usize, restitution: f64 },
+}
+
+/// What an impact did ([`Kernel::impact`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Impulses {
+    /// Impulses of the pin forces (H_1, V_1) and (H_{N+1}, V_{N+1}) at prescribed ends
+    /// (N s), in the seed's sign convention.
+    pub left: [f64; 2],
+    pub right: [f64; 2],
+    /// The snapping link's tension impulse, or the landing node's bed impulse (N s).
+    pub impulse: f64,
+    /// Kinetic energy before and after (J).
+    pub energy_before: f64,
+    pub energy_after: f64,
 }
 
 /// The four rows of link `l` (35a, 35b, 35c, 37 in that order) in scaled form, for the

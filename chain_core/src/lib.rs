@@ -37,3 +37,5 @@ pub mod scene;
 pub mod statics;
 #[cfg(feature = "std")]
 pub mod stepper;
+#[cfg(feature = "std")]
+pub mod unilateral;

@@ -92,12 +92,13 @@ impl Model {
 
     /// The effect set a generated kernel for this model must have, or `None` when no
     /// generated kernel can serve it (a current given as a profile U(y): generated kernels
-    /// take a uniform current). Models with effects beyond the seed's need a kernel with
+    /// take a uniform current; a seabed or slack links: their impacts are the effects
+    /// kernel's). Models with effects beyond the seed's need a kernel with
     /// `segments` (each link's own constants) set.
     pub fn effect_set(&self) -> Option<crate::effect_terms::EffectSet> {
         use crate::effects::{Current, Side};
         let p = &self.physics;
-        if matches!(p.current, Some(Current::Profile(_))) {
+        if matches!(p.current, Some(Current::Profile(_))) || p.unilateral() {
             return None;
         }
         let e = self.effects();

@@ -19,6 +19,13 @@ pub struct Row<'a> {
     pub nodes: &'a [[f64; 2]],
     /// (H_k, V_k), k = 1..N+1 (N), seed convention.
     pub forces: &'a [[f64; 2]],
+    /// With one-sided constraints ([`crate::unilateral`]): the bed reaction of each node
+    /// (N, upward; zero off the bed), the mean tension T_l of each link (N), which nodes
+    /// rest on the bed and which links are slack. Empty without them.
+    pub reactions: &'a [f64],
+    pub tensions: &'a [f64],
+    pub contact: &'a [bool],
+    pub slack: &'a [bool],
 }
 
 /// Receives the rows of a run.
@@ -27,6 +34,27 @@ pub trait Observer {
     fn row(&mut self, row: &Row) -> Result<(), String>;
     /// Called after each subinterval with the time reached.
     fn progress(&mut self, _t: f64) {}
+    /// The events of one-sided constraints, as they happen ([`crate::unilateral`]).
+    fn events(&mut self, _events: &[crate::unilateral::Event]) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+/// The one-sided constraints' events over a run.
+#[derive(Clone, Debug, Serialize)]
+pub struct EventSummary {
+    /// Counts per kind.
+    pub landings: u64,
+    pub lift_offs: u64,
+    pub slacks: u64,
+    pub snaps: u64,
+    /// Energy the impacts dissipated in all (J).
+    pub energy_loss: f64,
+    /// Largest snap impulse (N s) and its time, if any snap.
+    pub max_snap_impulse: Option<f64>,
+    pub t_of_max_snap: Option<f64>,
+    /// Every event, in time order.
+    pub events: Vec<crate::unilateral::Event>,
 }
 
 /// Minimum and maximum of a quantity over the output rows.
@@ -100,6 +128,8 @@ pub struct Report {
     pub projection: Option<[f64; 2]>,
     /// The per-subinterval matrix's pivot ratio over the run.
     pub conditioning: Conditioning,
+    /// Contact and slack events, with one-sided constraints.
+    pub events: Option<EventSummary>,
 }
 
 /// The pivot ratio of the per-subinterval matrix ([`Kernel::pivot_ratio`]) over a run.
@@ -172,7 +202,20 @@ struct Stats {
 }
 
 impl Stats {
-    fn observe_geometry(&mut self, t: f64, nodes: &[[f64; 2]]) {
+    fn observe_geometry(&mut self, t: f64, nodes: &[[f64; 2]], slack: &[bool]) {
+        if !slack.is_empty() {
+            // Slack links are shorter than a by design: only taut ones count.
+            for (l, w) in nodes.windows(2).enumerate() {
+                if !slack[l] {
+                    let len = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+                    self.max_len_err = self.max_len_err.max((len - self.lengths[l]).abs());
+                }
+            }
+            if self.drift_at.is_none() && self.max_len_err > LENGTH_ERROR_WARNING * self.a {
+                self.drift_at = Some(t);
+            }
+            return;
+        }
         // sqrt of the sum of squares (not hypot): lengths near a cannot overflow, and this
         // runs at every subinterval start. The uniform chain's loop apart (no per-link
         // length to load).
@@ -194,7 +237,11 @@ impl Stats {
         }
     }
     /// Link force at both ends of each link: the pin force along the link direction.
-    fn observe_forces(&mut self, t: f64, nodes: &[[f64; 2]], forces: &[[f64; 2]]) {
+    fn observe_forces(&mut self, t: f64, nodes: &[[f64; 2]], forces: &[[f64; 2]], slack: bool) {
+        if slack {
+            // Links go slack instead of carrying compression.
+            return;
+        }
         for l in 0..nodes.len() - 1 {
             let d = [nodes[l + 1][0] - nodes[l][0], nodes[l + 1][1] - nodes[l][1]];
             let along = |f: [f64; 2]| f[0] * d[0] + f[1] * d[1];
@@ -321,6 +368,22 @@ pub fn run<K: Kernel>(
         },
         compression: vec![None; n],
     };
+    let unilateral = model.physics.unilateral();
+    let slack_on = model.physics.slack.is_some();
+    let mut reactions = vec![0.0; if unilateral { n + 1 } else { 0 }];
+    let mut tensions = vec![0.0; if unilateral { n } else { 0 }];
+    let mut contact = vec![false; if unilateral { n + 1 } else { 0 }];
+    let mut slack = vec![false; if unilateral { n } else { 0 }];
+    let mut summary = unilateral.then(|| EventSummary {
+        landings: 0,
+        lift_offs: 0,
+        slacks: 0,
+        snaps: 0,
+        energy_loss: 0.0,
+        max_snap_impulse: None,
+        t_of_max_snap: None,
+        events: Vec::new(),
+    });
     let mut conditioning = Conditioning::new(stepper.stepping());
     let rows = opts.rows();
     let mut next_row = 0u64;
@@ -347,6 +410,37 @@ pub fn run<K: Kernel>(
         }
         subintervals += 1;
         let (t0, t1) = stepper.span();
+        if let Some(summary) = &mut summary {
+            let events = stepper.drain_events();
+            for e in &events {
+                use crate::unilateral::EventKind;
+                match e.kind {
+                    EventKind::Landing => summary.landings += 1,
+                    EventKind::LiftOff => summary.lift_offs += 1,
+                    EventKind::Slack => summary.slacks += 1,
+                    EventKind::Snap => {
+                        summary.snaps += 1;
+                        if summary.max_snap_impulse.is_none_or(|m| e.impulse > m) {
+                            summary.max_snap_impulse = Some(e.impulse);
+                            summary.t_of_max_snap = Some(e.t);
+                        }
+                    }
+                }
+                summary.energy_loss += e.energy_loss;
+            }
+            if !events.is_empty()
+                && let Err(e) = observer.events(&events)
+            {
+                error = Some(format!("writing events at t = {t0} s: {e}"));
+                failed_at = Some(t0);
+                summary.events.extend(events);
+                break;
+            }
+            summary.events.extend(events);
+            let s = stepper.series();
+            contact.copy_from_slice(&s.contact);
+            slack.copy_from_slice(&s.slack);
+        }
         conditioning.observe(t0, stepper.kernel().pivot_ratio());
         let step = stepper.step();
         // With a free end nothing holds the chain's ends apart.
@@ -360,8 +454,8 @@ pub fn run<K: Kernel>(
             let dense = stepper.dense();
             dense.positions(0.0, &mut nodes);
             dense.pin_forces(0.0, &mut forces);
-            stats.observe_geometry(t0, &nodes);
-            stats.observe_forces(t0, &nodes, &forces);
+            stats.observe_geometry(t0, &nodes, &slack);
+            stats.observe_forces(t0, &nodes, &forces, slack_on);
         }
         let rows_started =
             (next_row < rows && (next_row as f64 * opts.interval) <= t1).then(Instant::now);
@@ -374,13 +468,21 @@ pub fn run<K: Kernel>(
             let dense = stepper.dense();
             dense.positions(tau, &mut nodes);
             dense.pin_forces(tau, &mut forces);
-            stats.observe_geometry(t, &nodes);
-            stats.observe_forces(t, &nodes, &forces);
+            if unilateral {
+                dense.reactions(tau, &mut reactions);
+                dense.tensions(tau, &mut tensions);
+            }
+            stats.observe_geometry(t, &nodes, &slack);
+            stats.observe_forces(t, &nodes, &forces, slack_on);
             stats.observe_ends(&forces);
             if let Err(e) = observer.row(&Row {
                 t,
                 nodes: &nodes,
                 forces: &forces,
+                reactions: &reactions,
+                tensions: &tensions,
+                contact: &contact,
+                slack: &slack,
             }) {
                 error = Some(format!("writing output at t = {t} s: {e}"));
                 failed_at = Some(t);
@@ -472,5 +574,6 @@ pub fn run<K: Kernel>(
         steps: stepper.stats(),
         projection: stepper.projection_corrections(),
         conditioning,
+        events: summary,
     }
 }

@@ -4,7 +4,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::effects::{AddedMass, Current, Drag, Physics, PointBody, Segment, Side, Water};
+use crate::effects::{
+    AddedMass, Current, Drag, Physics, PointBody, Seabed, Segment, Side, Slack, Water,
+};
 use crate::expr::Expr;
 use crate::model::{Chain, EndMotion, LinkLoad, Model};
 pub use crate::stepper::Stepping;
@@ -139,6 +141,23 @@ pub struct WaterSection {
     pub density: Option<f64>,
 }
 
+/// A flat seabed (`[seabed]`): one-sided contact of the nodes with y = height.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeabedSection {
+    /// Height of the bottom (m).
+    pub height: f64,
+}
+
+/// Slack links (`[slack]`): links carry no compression and snap taut.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SlackSection {
+    /// Coefficient of restitution of a snap, in 0..=1 (default 0: plastic).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub restitution: Option<f64>,
+}
+
 /// Normal added mass (`[added_mass]`), with `[water]`.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -258,6 +277,10 @@ pub struct SceneFile {
     pub drag: Option<DragSection>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub current: Option<CurrentSection>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seabed: Option<SeabedSection>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slack: Option<SlackSection>,
 }
 
 /// How the initial state is made.
@@ -756,6 +779,37 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
             fy,
         });
     }
+    let seabed = match &file.seabed {
+        None => None,
+        Some(b) => Some(Seabed {
+            height: finite("seabed.height", b.height)?,
+        }),
+    };
+    let slack = match &file.slack {
+        None => None,
+        Some(sl) => {
+            if drag.is_some() {
+                return Err(SceneError::new(
+                    "slack",
+                    "slack links are not combined with [drag] (the tangential drag's shares at a slack link's nodes are not modelled)",
+                ));
+            }
+            let restitution = match sl.restitution {
+                None => 0.0,
+                Some(v) => {
+                    finite("slack.restitution", v)?;
+                    if !(0.0..=1.0).contains(&v) {
+                        return Err(SceneError::new(
+                            "slack.restitution",
+                            format!("must be in 0..=1, got {v}"),
+                        ));
+                    }
+                    v
+                }
+            };
+            Some(Slack { restitution })
+        }
+    };
     let physics = Physics {
         segments,
         displacement,
@@ -766,6 +820,8 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
         added_mass,
         drag,
         current,
+        seabed,
+        slack,
     };
 
     let mut loads = Vec::new();
@@ -833,6 +889,17 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
                 return Err(SceneError::new(
                     "solver.max_step",
                     "only with solver.tolerance (a fixed solver.step is already the step)",
+                ));
+            }
+            if file.seabed.is_some() || file.slack.is_some() {
+                let key = if file.seabed.is_some() {
+                    "seabed"
+                } else {
+                    "slack"
+                };
+                return Err(SceneError::new(
+                    key,
+                    "needs solver.tolerance: a fixed solver.step cannot end its subintervals at the contact and slack events",
                 ));
             }
             Stepping::Fixed {

@@ -245,6 +245,10 @@ pub struct Stepper<K: Kernel> {
     stats: StepStats,
     /// Projection onto the constraints at each subinterval start, when on.
     projector: Option<Projector>,
+    /// One-sided constraints (seabed, slack links), when the chain has them.
+    unilateral: Option<crate::unilateral::Unilateral>,
+    /// The trial T for the subinterval after an event's cut: the length before the cut.
+    resume: Option<f64>,
 }
 
 impl<K: Kernel> Stepper<K> {
@@ -295,6 +299,9 @@ impl<K: Kernel> Stepper<K> {
         if physics.drag.is_some() {
             series = series.with_drag_signs();
         }
+        if physics.unilateral() {
+            series = series.with_unilateral();
+        }
         let pl = series.position_len();
         for k in 0..=n {
             series.x[k * pl] = state.nodes[k][0];
@@ -332,6 +339,19 @@ impl<K: Kernel> Stepper<K> {
             Some(Side::Left) => 0..n,
             Some(Side::Right) => 1..n + 1,
         };
+        let unilateral = props
+            .as_ref()
+            .filter(|p| p.unilateral())
+            .map(|p| crate::unilateral::Unilateral::new(p, moving.clone(), m));
+        let mut kernel = kernel;
+        if let Some(u) = &unilateral {
+            u.start(&mut series);
+            // Velocities consistent with the resting nodes too (the impulse problem of a
+            // landing, its energy not counted: it is the initial state's).
+            if let Some(node) = series.contact.iter().position(|&c| c) {
+                let _ = kernel.impact(series.view(), crate::kernel::Impact::Landing { node });
+            }
+        }
         let loads = model
             .loads
             .iter()
@@ -382,6 +402,21 @@ impl<K: Kernel> Stepper<K> {
                 drag_crossings: 0,
             },
             projector: None,
+            unilateral,
+            resume: None,
+        }
+    }
+
+    /// The one-sided constraints' state, when the chain has them.
+    pub fn unilateral(&self) -> Option<&crate::unilateral::Unilateral> {
+        self.unilateral.as_ref()
+    }
+
+    /// Takes the events recorded since the last call (none without one-sided constraints).
+    pub fn drain_events(&mut self) -> Vec<crate::unilateral::Event> {
+        match &mut self.unilateral {
+            Some(u) => u.drain_events().collect(),
+            None => Vec::new(),
         }
     }
 
@@ -389,6 +424,9 @@ impl<K: Kernel> Stepper<K> {
     /// the length constraints (14) and their rate (16) on or off (off by default: the
     /// seed's method as published). See [`Projector`].
     pub fn with_projection(mut self, on: bool) -> Self {
+        // One-sided constraints: the projection would move resting nodes off the bed and
+        // hold slack links at their length; it is not used with them.
+        let on = on && self.unilateral.is_none();
         self.projector = on.then(|| {
             let p = Projector::new(self.series.links);
             match &self.props {
@@ -476,6 +514,15 @@ impl<K: Kernel> Stepper<K> {
             }
         }
         self.solved = false;
+        if let Some(trial) = self.resume.take() {
+            // Velocities are held as T v: to the new trial T.
+            let ratio = trial / self.step;
+            for k in self.moving.clone() {
+                self.series.x[k * pl + 1] *= ratio;
+                self.series.y[k * pl + 1] *= ratio;
+            }
+            self.step = trial;
+        }
         let step = self.step;
         for (i, end) in self.ends.iter_mut().enumerate() {
             let Some(end) = end else { continue };
@@ -527,9 +574,22 @@ impl<K: Kernel> Stepper<K> {
         if let Some(projector) = &mut self.projector {
             projector.project_in(shape, &mut self.series, self.constants.link_length);
         }
+        if let Some(u) = &mut self.unilateral {
+            u.apply_pending(&mut self.kernel, &mut self.series, t0)
+                .map_err(|source| StepError::Kernel { t: t0, source })?;
+        }
         self.kernel
             .solve(&self.constants, self.series.view())
             .map_err(|source| StepError::Kernel { t: t0, source })?;
+        if let Some(u) = &mut self.unilateral {
+            // Release what the solve says pulls the wrong way, and solve again; each round
+            // releases at least one constraint, so this ends.
+            while u.release(&mut self.series, t0) {
+                self.kernel
+                    .solve(&self.constants, self.series.view())
+                    .map_err(|source| StepError::Kernel { t: t0, source })?;
+            }
+        }
         let (xl, hl) = (shape.nodes() * pl, shape.nodes() * shape.force_len());
         let finite = all_finite(&self.series.x[..xl])
             && all_finite(&self.series.y[..xl])
@@ -629,7 +689,7 @@ impl<K: Kernel> Stepper<K> {
             }
         };
         self.stats.rejected += u64::from(checked.rejections);
-        let step = checked.step;
+        let mut step = checked.step;
         if !checked.accepted {
             return Err(StepError::StepTooSmall {
                 t: t0,
@@ -637,6 +697,17 @@ impl<K: Kernel> Stepper<K> {
                 tolerance,
                 residual: checked.residual.max(),
             });
+        }
+        if let Some(u) = &mut self.unilateral {
+            // End the subinterval at the first contact or slack event (unilateral); the
+            // next one starts from the uncut length again, so an event costs no run of
+            // short steps. An event at the very start (its function at zero to round-off,
+            // heading across) is taken 1e-9 of the step on, not at a step of zero length.
+            if let Some(tau) = u.first_event(&self.series) {
+                self.resume = Some(step);
+                step *= tau.max(1e-9);
+                rescale_in(shape, &mut self.series, step);
+            }
         }
         self.step = step;
         Ok(())
@@ -1071,7 +1142,12 @@ pub fn rescale_in<S: Shape>(shape: S, series: &mut Series, step: f64) {
             }
         }
     }
-    for v in [&mut series.h, &mut series.v] {
+    for v in [
+        &mut series.h,
+        &mut series.v,
+        &mut series.reaction,
+        &mut series.tension,
+    ] {
         for node in v.chunks_exact_mut(fl) {
             for (c, w) in node.iter_mut().zip(&powers[2..]) {
                 *c *= w;
@@ -1261,6 +1337,26 @@ impl Dense<'_> {
                 scale * horner(self.series.node_h(k), tau),
                 scale * horner(self.series.node_v(k), tau),
             ];
+        }
+    }
+
+    /// Bed reactions (N, upward) of every node at tau into `out` (zero off the bed; nothing
+    /// without a seabed).
+    pub fn reactions(&self, tau: f64, out: &mut [f64]) {
+        self.multipliers(&self.series.reaction, tau, out);
+    }
+
+    /// Mean tensions T_l (N) of every link at tau into `out` (nothing without one-sided
+    /// constraints).
+    pub fn tensions(&self, tau: f64, out: &mut [f64]) {
+        self.multipliers(&self.series.tension, tau, out);
+    }
+
+    fn multipliers(&self, series: &[f64], tau: f64, out: &mut [f64]) {
+        let scale = self.force_scale();
+        let fl = self.series.force_len();
+        for (o, c) in out.iter_mut().zip(series.chunks_exact(fl)) {
+            *o = scale * if tau == 0.0 { c[0] } else { horner(c, tau) };
         }
     }
 

@@ -38,7 +38,8 @@ use super::free_end::{NodeKind, Side};
 use super::{LinkTable, Physics};
 use crate::block::{BlockLu, MAX_COLS, node_width};
 use crate::kernel::{
-    Dynamic, Kernel, KernelError, LinkConstants, SIXTH, Series, SeriesMut, horner, phi2, quad_sum,
+    Dynamic, Impact, Impulses, Kernel, KernelError, LinkConstants, SIXTH, Series, SeriesMut,
+    horner, phi2, quad_sum,
 };
 use crate::model::Model;
 use crate::stepper::{Residual, at_one, raise_to_magnitude};
@@ -76,6 +77,10 @@ pub struct ChainProps {
     /// Reference link mass R (kg).
     pub reference_mass: f64,
     pub gravity: f64,
+    /// The seabed's height, with bed contact ([`super::seabed`]).
+    pub bed: Option<f64>,
+    /// The snaps' restitution, with slack links ([`super::slack`]).
+    pub restitution: Option<f64>,
 }
 
 impl ChainProps {
@@ -134,7 +139,14 @@ impl ChainProps {
             level: p.water.map(|w| w.level),
             reference_mass: r,
             gravity: g,
+            bed: p.seabed.map(|b| b.height),
+            restitution: p.slack.map(|s| s.restitution),
         }
+    }
+
+    /// Whether a one-sided constraint is on.
+    pub fn unilateral(&self) -> bool {
+        self.bed.is_some() || self.restitution.is_some()
     }
 
     /// The constants as generated kernels for effect sets take them
@@ -227,6 +239,68 @@ fn link_rows(p: &ChainProps, alpha: f64, l: usize, dir: [f64; 2]) -> [[f64; MAX_
     crate::effect_terms::link_rows(p.kind(l), p.kind(l + 1), node_width(l, p.links), &k, dir)
 }
 
+/// Link `l`'s row (37) exchanged for its stretch balance with zero tension
+/// ([`super::slack`]): c E_x + s E_y, E = H'_{l+1} + H_l - (rho/6)(X_{l+1} - X_l).
+fn slack_row(p: &ChainProps, l: usize, [c, s]: [f64; 2], row: &mut [f64; MAX_COLS]) {
+    let (near, far) = (p.kind(l), p.kind(l + 1));
+    let w = node_width(l, p.links);
+    let r6 = p.rho[l] * SIXTH;
+    *row = [0.0; MAX_COLS];
+    if let Some(h) = far.h_col() {
+        row[w + h] = c;
+        row[w + h + 1] = s;
+    }
+    if let Some(h) = near.h_col() {
+        row[h] = c;
+        row[h + 1] = s;
+    }
+    if let Some(x) = far.x_col() {
+        let k = r6 + p.node_mass[l + 1];
+        row[w + x] = -c * k;
+        row[w + x + 1] = -s * k;
+    }
+    if let Some(x) = near.x_col() {
+        // A free left end's H_l is mu X_l - G_l.
+        let k = r6
+            + if near == NodeKind::Free {
+                p.node_mass[l]
+            } else {
+                0.0
+            };
+        row[x] = c * k;
+        row[x + 1] = s * k;
+    }
+}
+
+/// A resting node's Y column exchanged for its bed reaction's ([`super::seabed`]): the
+/// reaction acts like a point force at the far node of link l (and at a free left end).
+fn contact_columns(
+    p: &ChainProps,
+    l: usize,
+    [c, s]: [f64; 2],
+    slack: bool,
+    contact: &[bool],
+    rows: &mut [[f64; MAX_COLS]; 4],
+) {
+    let (near, far) = (p.kind(l), p.kind(l + 1));
+    let w = node_width(l, p.links);
+    if let Some(x) = far.x_col().filter(|_| contact[l + 1]) {
+        let col = w + x + 1;
+        rows[0][col] = 0.0;
+        rows[1][col] = 1.0;
+        rows[2][col] = -c;
+        rows[3][col] = if slack { s } else { 0.0 };
+    }
+    if let Some(x) = near.x_col().filter(|_| contact[l]) {
+        let col = x + 1;
+        let free = near == NodeKind::Free;
+        rows[0][col] = 0.0;
+        rows[1][col] = if free { 1.0 } else { 0.0 };
+        rows[2][col] = 0.0;
+        rows[3][col] = if free && slack { -s } else { 0.0 };
+    }
+}
+
 /// The drag's running series over one subinterval ([`super::drag`]).
 #[derive(Clone, Debug)]
 struct DragState {
@@ -286,6 +360,10 @@ pub struct EffectKernel {
     nn: Vec<[f64; 3]>,
     /// Drag's series, when on.
     drag: Option<DragState>,
+    /// Stretch forces E_lr of each link ([`super::slack`]): `ex[l*(M+1) + r]`; empty
+    /// without one-sided constraints.
+    ex: Vec<f64>,
+    ey: Vec<f64>,
 }
 
 impl EffectKernel {
@@ -307,6 +385,8 @@ impl EffectKernel {
             fy: vec![0.0; n * f],
             nn: vec![[0.0; 3]; n * f],
             drag: (!props.drag_n.is_empty()).then(|| DragState::new(&props, terms)),
+            ex: vec![0.0; if props.unilateral() { n * f } else { 0 }],
+            ey: vec![0.0; if props.unilateral() { n * f } else { 0 }],
             props,
             terms,
         }
@@ -322,8 +402,14 @@ impl EffectKernel {
         &self.props
     }
 
-    /// Sets the directions and the frozen loads from node positions, and factorises.
-    fn prepare(&mut self, pos: impl Fn(usize) -> [f64; 2]) -> Result<(), KernelError> {
+    /// Sets the directions and the frozen loads from node positions, and factorises, with
+    /// the resting nodes `contact` and the slack links `slack` (empty: none).
+    fn prepare(
+        &mut self,
+        pos: impl Fn(usize) -> [f64; 2],
+        contact: &[bool],
+        slack: &[bool],
+    ) -> Result<(), KernelError> {
         let n = self.props.links;
         for l in 0..n {
             let (p0, p1) = (pos(l), pos(l + 1));
@@ -332,11 +418,55 @@ impl EffectKernel {
         }
         self.frozen.update(&self.props, |k| pos(k)[1]);
         for l in 0..n {
-            let rows = link_rows(&self.props, self.frozen.alpha[l], l, self.dirs[l]);
+            let rows = self.rows(l, contact, slack).1;
             self.lu.set_link(l, &rows);
         }
         self.lu.factor()?;
         Ok(())
+    }
+
+    /// Link l's rows before and after the resting nodes' columns are exchanged for their
+    /// reactions (the first keeps the Y columns, whose known values go to the right side).
+    fn rows(
+        &self,
+        l: usize,
+        contact: &[bool],
+        slack: &[bool],
+    ) -> ([[f64; MAX_COLS]; 4], [[f64; MAX_COLS]; 4]) {
+        let mut rows = link_rows(&self.props, self.frozen.alpha[l], l, self.dirs[l]);
+        let loose = slack.get(l).copied().unwrap_or(false);
+        if loose {
+            slack_row(&self.props, l, self.dirs[l], &mut rows[3]);
+        }
+        let plain = rows;
+        if !contact.is_empty() {
+            contact_columns(&self.props, l, self.dirs[l], loose, contact, &mut rows);
+        }
+        (plain, rows)
+    }
+
+    /// Kinetic energy (J) of node velocities `vel` with the inertia of the last
+    /// [`EffectKernel::prepare`]: each link's consistent mass (and its normal added mass),
+    /// the point masses.
+    fn kinetic_energy(&self, vel: impl Fn(usize) -> [f64; 2]) -> f64 {
+        let p = &self.props;
+        let mut e = 0.0;
+        for l in 0..p.links {
+            let (v0, v1) = (vel(l), vel(l + 1));
+            let quad = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
+            e += p.rho[l] * SIXTH * (quad(v0, v0) + quad(v0, v1) + quad(v1, v1));
+            let alpha = self.frozen.alpha[l];
+            if alpha != 0.0 {
+                let [c, s] = self.dirs[l];
+                let (n0, n1) = (-s * v0[0] + c * v0[1], -s * v1[0] + c * v1[1]);
+                e += alpha * SIXTH * (n0 * n0 + n0 * n1 + n1 * n1);
+            }
+        }
+        for k in 0..=p.links {
+            let v = vel(k);
+            e += 0.5 * p.node_mass[k] * (v[0] * v[0] + v[1] * v[1]);
+        }
+        e * p.reference_mass
     }
 
     /// Adds to link l's right sides the terms of a prescribed end's known second
@@ -358,7 +488,7 @@ impl EffectKernel {
         right_velocity: [f64; 2],
     ) -> Result<Vec<[f64; 2]>, KernelError> {
         let n = self.props.links;
-        self.prepare(|k| nodes[k])?;
+        self.prepare(|k| nodes[k], &[], &[])?;
         self.rhs.fill(0.0);
         let mut first = [0.0; 4];
         if self.props.kind(0) == NodeKind::Prescribed {
@@ -392,6 +522,120 @@ impl EffectKernel {
     }
 }
 
+impl EffectKernel {
+    /// The impact at the start of the subinterval in `s` ([`Kernel::impact`]): the velocity
+    /// jump dv of least kinetic energy, M dv = J^T Lambda, with J (v- + dv) = 0 for the taut
+    /// links (the snapping one: -e J v-), dv = -v- normal to the bed at resting nodes and
+    /// dv = 0 at prescribed ends ([`super::seabed`], [`super::slack`]). The same rows as the
+    /// accelerations' with every load zero: velocity jumps in the X, Y columns, impulses
+    /// (over R) in the force columns, so the staircase and its elimination are the same.
+    fn impact_jump(&mut self, s: SeriesMut<'_>, cause: Impact) -> Result<Impulses, KernelError> {
+        let snap = match cause {
+            Impact::Snap { link, restitution } => Some((link, restitution)),
+            Impact::Landing { .. } => None,
+        };
+        let n = self.props.links;
+        let m = self.terms;
+        let (pl, fl) = (m + 3, m + 1);
+        if s.x.len() != (n + 1) * pl || s.contact.len() != n + 1 || s.slack.len() != n {
+            return Err(KernelError::Shape { links: n, terms: m });
+        }
+        let _ = fl;
+        let inv_t = 1.0 / s.step;
+        let vel = |k: usize| [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t];
+        self.prepare(|k| [s.x[k * pl], s.y[k * pl]], s.contact, s.slack)?;
+        let before = self.kinetic_energy(vel);
+        for l in 0..n {
+            let (plain, _) = self.rows(l, s.contact, s.slack);
+            let (v0, v1) = (vel(l), vel(l + 1));
+            let [c, sn] = self.dirs[l];
+            let mut r = [0.0; 4];
+            if !s.slack[l] {
+                let e = match snap {
+                    Some((link, e)) if link == l => e,
+                    _ => 0.0,
+                };
+                r[3] = -(1.0 + e) * (c * (v1[0] - v0[0]) + sn * (v1[1] - v0[1]));
+            }
+            // Resting nodes' known jumps -vy- go to the right side.
+            let w = node_width(l, n);
+            for (k, off) in [(l, 0), (l + 1, w)] {
+                if let Some(x) = self.props.kind(k).x_col().filter(|_| s.contact[k]) {
+                    let dy = -vel(k)[1];
+                    for (ri, row) in r.iter_mut().zip(&plain) {
+                        *ri -= row[off + x + 1] * dy;
+                    }
+                }
+            }
+            self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+        }
+        self.lu.solve(&self.rhs, &mut self.sol);
+        let mut out = Impulses::default();
+        let rm = self.props.reference_mass;
+        for k in 0..=n {
+            let u = self.sol[k];
+            let kind = self.props.kind(k);
+            if let Some(x) = kind.x_col() {
+                let dy = if s.contact[k] {
+                    -s.y[k * pl + 1] * inv_t
+                } else {
+                    u[x + 1]
+                };
+                s.x[k * pl + 1] += u[x] * s.step;
+                s.y[k * pl + 1] += dy * s.step;
+                if s.contact[k] {
+                    s.y[k * pl + 1] = 0.0;
+                }
+                self.ax[k * fl] = u[x];
+                self.ay[k * fl] = dy;
+            } else {
+                self.ax[k * fl] = 0.0;
+                self.ay[k * fl] = 0.0;
+            }
+        }
+        if self.props.kind(0) == NodeKind::Prescribed {
+            out.left = [self.sol[0][0] * rm, self.sol[0][1] * rm];
+        }
+        if self.props.kind(n) == NodeKind::Prescribed {
+            out.right = [self.sol[n][0] * rm, self.sol[n][1] * rm];
+        }
+        if let Some((l, _)) = snap {
+            // The snapping link's tension impulse from its stretch balance (slack module).
+            let (k0, k1) = (l, l + 1);
+            let near = match self.props.kind(k0) {
+                NodeKind::Free => [
+                    self.props.node_mass[k0] * self.ax[k0 * fl],
+                    self.props.node_mass[k0] * self.ay[k0 * fl],
+                ],
+                _ => [self.sol[k0][0], self.sol[k0][1]],
+            };
+            let mu = self.props.node_mass[k1];
+            let mut far = [-mu * self.ax[k1 * fl], -mu * self.ay[k1 * fl]];
+            if let Some(h) = self.props.kind(k1).h_col() {
+                far[0] += self.sol[k1][h];
+                far[1] += self.sol[k1][h + 1];
+            }
+            if let Some(x) = self.props.kind(k1).x_col().filter(|_| s.contact[k1]) {
+                far[1] += self.sol[k1][x + 1];
+            }
+            let r6 = self.props.rho[l] * SIXTH;
+            let [c, sn] = self.dirs[l];
+            let ex = far[0] + near[0] - r6 * (self.ax[k1 * fl] - self.ax[k0 * fl]);
+            let ey = far[1] + near[1] - r6 * (self.ay[k1 * fl] - self.ay[k0 * fl]);
+            out.impulse = 0.5 * (c * ex + sn * ey) * rm;
+        }
+        if let Impact::Landing { node } = cause
+            && let Some(x) = self.props.kind(node).x_col()
+        {
+            out.impulse = self.sol[node][x + 1] * rm;
+        }
+        out.energy_before = before;
+        out.energy_after =
+            self.kinetic_energy(|k| [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t]);
+        Ok(out)
+    }
+}
+
 impl Kernel for EffectKernel {
     type Shape = Dynamic;
     fn shape(&self) -> Dynamic {
@@ -413,6 +657,10 @@ impl Kernel for EffectKernel {
         self.lu.pivot_ratio()
     }
 
+    fn impact(&mut self, s: SeriesMut<'_>, cause: Impact) -> Result<Impulses, KernelError> {
+        self.impact_jump(s, cause)
+    }
+
     fn solve(&mut self, _c: &LinkConstants, s: SeriesMut<'_>) -> Result<(), KernelError> {
         let n = self.props.links;
         let m = self.terms;
@@ -431,8 +679,20 @@ impl Kernel for EffectKernel {
         {
             return Err(KernelError::Shape { links: n, terms: m });
         }
+        let unilateral = !s.contact.is_empty();
+        if unilateral
+            && (s.contact.len() != n + 1
+                || s.slack.len() != n
+                || s.reaction.len() != (n + 1) * fl
+                || s.tension.len() != n * fl
+                || self.ex.len() != n * fl)
+        {
+            return Err(KernelError::Shape { links: n, terms: m });
+        }
         let inv_r = 1.0 / self.props.reference_mass;
-        self.prepare(|k| [s.x[k * pl], s.y[k * pl]])?;
+        self.prepare(|k| [s.x[k * pl], s.y[k * pl]], s.contact, s.slack)?;
+        let contact = |k: usize| unilateral && s.contact[k];
+        let loose = |l: usize| unilateral && s.slack[l];
         let added = self.frozen.alpha.iter().any(|&a| a != 0.0);
         for k in [0, n] {
             if self.props.kind(k) == NodeKind::Prescribed {
@@ -568,13 +828,45 @@ impl Kernel for EffectKernel {
                         rc -= t2 * mo * inv_r * inv_a;
                     }
                 }
-                let rd = quad_sum(j, da, db) * (-phi2(j) * 0.5 * inv_a);
+                let rd = if loose(l) {
+                    // The stretch balance with zero tension (slack): the lower orders of
+                    // E . d, the vertical load's shares and the far node's point load.
+                    let mut e = 0.0;
+                    for r in 0..j {
+                        e += self.ex[l * fl + r] * da[j - r] + self.ey[l * fl + r] * db[j - r];
+                    }
+                    let shares = if j == 0 {
+                        0.0
+                    } else {
+                        t2 * (self.frozen.vert[l] - 2.0 * self.frozen.vert_moment[l]) * db[j]
+                    };
+                    let mut rd = -(e + shares) * inv_a;
+                    if self.props.kind(k1).moves() {
+                        let [gx, gy] = node_load(k1, j, &self.frozen.node_vert);
+                        rd -= cl * gx + sl * gy;
+                    }
+                    if self.props.kind(k0) == NodeKind::Free {
+                        let [gx, gy] = node_load(k0, j, &self.frozen.node_vert);
+                        rd += cl * gx + sl * gy;
+                    }
+                    rd
+                } else {
+                    quad_sum(j, da, db) * (-phi2(j) * 0.5 * inv_a)
+                };
                 let mut r = [ra, rb, rc, rd];
                 if k0 == 0 && self.props.kind(0) == NodeKind::Prescribed {
                     self.add_prescribed(&mut r, l, true, self.ax[j], self.ay[j]);
+                    if loose(l) {
+                        r[3] = rd - self.props.rho[l] * SIXTH * (cl * self.ax[j] + sl * self.ay[j]);
+                    }
                 }
                 if k1 == n && self.props.kind(n) == NodeKind::Prescribed {
-                    self.add_prescribed(&mut r, l, false, self.ax[n * fl + j], self.ay[n * fl + j]);
+                    let (xa, ya) = (self.ax[n * fl + j], self.ay[n * fl + j]);
+                    let r3 = r[3];
+                    self.add_prescribed(&mut r, l, false, xa, ya);
+                    if loose(l) {
+                        r[3] = r3 + self.props.rho[l] * SIXTH * (cl * xa + sl * ya);
+                    }
                 }
                 for (i, v) in r.into_iter().enumerate() {
                     self.rhs[4 * l + i] = v;
@@ -584,17 +876,27 @@ impl Kernel for EffectKernel {
             for k in 0..=n {
                 let u = self.sol[k];
                 let kind = self.props.kind(k);
+                // The bed's reaction of a resting node, in its Y column.
+                let mut bed = 0.0;
                 if let Some(x) = kind.x_col() {
-                    let (xa, ya) = (u[x], u[x + 1]);
+                    let (xa, mut ya) = (u[x], u[x + 1]);
+                    if contact(k) {
+                        bed = ya;
+                        ya = 0.0;
+                    }
                     self.ax[k * fl + j] = xa;
                     self.ay[k * fl + j] = ya;
                     s.x[k * pl + j + 2] = xa * inv_phi;
                     s.y[k * pl + j + 2] = ya * inv_phi;
                 }
+                if unilateral {
+                    s.reaction[k * fl + j] = bed;
+                }
                 match kind {
                     NodeKind::Free => {
                         // The end's pin force from its own balance (free_end).
-                        let [gx, gy] = node_load(k, j, &self.frozen.node_vert);
+                        let [gx, mut gy] = node_load(k, j, &self.frozen.node_vert);
+                        gy += bed;
                         let mu = self.props.node_mass[k];
                         let (xa, ya) = (self.ax[k * fl + j], self.ay[k * fl + j]);
                         let sign = if k == 0 { -1.0 } else { 1.0 };
@@ -617,6 +919,9 @@ impl Kernel for EffectKernel {
                     let mu = self.props.node_mass[k1];
                     hx += gx - mu * self.ax[k1 * fl + j];
                     hy += gy - mu * self.ay[k1 * fl + j];
+                    if unilateral {
+                        hy += s.reaction[k1 * fl + j];
+                    }
                 }
                 self.fx[l * fl + j] =
                     hx - inertia * (2.0 * self.ax[k1 * fl + j] + self.ax[k0 * fl + j]) * SIXTH;
@@ -625,6 +930,25 @@ impl Kernel for EffectKernel {
                 let i = j + 2;
                 self.da[l * pl + i] = s.x[k1 * pl + i] - s.x[k0 * pl + i];
                 self.db[l * pl + i] = s.y[k1 * pl + i] - s.y[k0 * pl + i];
+                if unilateral {
+                    // The stretch force E_lj and the mean tension's order j (slack).
+                    let r6 = self.props.rho[l] * SIXTH;
+                    let ex =
+                        hx + s.h[k0 * fl + j] - r6 * (self.ax[k1 * fl + j] - self.ax[k0 * fl + j]);
+                    let ey =
+                        hy + s.v[k0 * fl + j] - r6 * (self.ay[k1 * fl + j] - self.ay[k0 * fl + j]);
+                    self.ex[l * fl + j] = ex;
+                    self.ey[l * fl + j] = ey;
+                    let (da, db) = (&self.da[l * pl..], &self.db[l * pl..]);
+                    let mut e = 0.0;
+                    for r in 0..=j {
+                        e += self.ex[l * fl + r] * da[j - r] + self.ey[l * fl + r] * db[j - r];
+                    }
+                    if j > 0 {
+                        e += t2 * (self.frozen.vert[l] - 2.0 * self.frozen.vert_moment[l]) * db[j];
+                    }
+                    s.tension[l * fl + j] = 0.5 * e * self.props.inv_a[l];
+                }
             }
         }
         if let Some(d) = &self.drag {
@@ -716,9 +1040,12 @@ pub fn residual(props: &ChainProps, series: &Series, work: &mut ResidualWork) ->
         let d0 = [right.2[0] - left.2[0], right.2[1] - left.2[1]];
         let d1 = [right.3[0] - left.3[0], right.3[1] - left.3[1]];
         let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
-        let inherited = dot(d0, d0) + 2.0 * dot(d0, d1);
-        raise(&mut r.length, (dot(d, d) - inherited) * 0.5 * inv_a2);
-        raise(&mut r.rate, (dot(d, dv) - dot(d0, d1)) * inv_a2);
+        // A slack link has no length constraint (slack module).
+        if !series.slack.get(l).copied().unwrap_or(false) {
+            let inherited = dot(d0, d0) + 2.0 * dot(d0, d1);
+            raise(&mut r.length, (dot(d, d) - inherited) * 0.5 * inv_a2);
+            raise(&mut r.rate, (dot(d, dv) - dot(d0, d1)) * inv_a2);
+        }
         raise(&mut scale, right.0[2]);
         raise(&mut scale, right.1[2]);
         let (k0, k1) = (l, l + 1);
@@ -731,6 +1058,9 @@ pub fn residual(props: &ChainProps, series: &Series, work: &mut ResidualWork) ->
             let mu = props.node_mass[k1];
             hx += gx - mu * right.0[2];
             hy += gy - mu * right.1[2];
+            if !series.reaction.is_empty() {
+                hy += sum(&series.reaction[k1 * fl..(k1 + 1) * fl]);
+            }
         }
         // The near node's force as link l sees it: -(H_l, V_l) (for a free left end, the
         // series already hold mu X - G).

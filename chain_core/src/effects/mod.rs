@@ -9,6 +9,8 @@
 //! | buoyancy (still water) | [`buoyancy`] | each link's vertical load P and its moment (25a, 25d) |
 //! | normal added mass | [`added_mass`] | each link's inertia |
 //! | Morison drag in a current | [`drag`] | each link's loads Q, P and moment M (25b-25d), order by order |
+//! | a flat seabed (one-sided contact, plastic landing) | [`seabed`] | a resting node's Y unknown, exchanged for its bed reaction |
+//! | slack links (tension only, snaps) | [`slack`] | a slack link's constraint row (37), exchanged for its stretch balance |
 //!
 //! # One factorisation per subinterval
 //! Every effect here is linear in the accelerations or independent of them, so the matrix
@@ -29,7 +31,9 @@
 //!
 //! Effects that would break the property, and are therefore not among these: an added
 //! mass or a drag linear in the accelerations through a coefficient that itself depends
-//! on the order-j unknowns (none of the laws here), or contact impulses (issue of events).
+//! on the order-j unknowns (none of the laws here). One-sided constraints (the seabed, slack
+//! links) change which unknowns and rows the system has only at events, where the stepper
+//! ends a subinterval ([`crate::events`]); inside a subinterval the set is fixed.
 //!
 //! The seed's examples (no effect beyond self-weight and distributed loads) keep running
 //! [`crate::kernel::GenericKernel`] and the generated kernels, untouched; a scene with
@@ -41,14 +45,18 @@ pub mod drag;
 pub mod free_end;
 pub mod kernel;
 pub mod points;
+pub mod seabed;
 pub mod segments;
+pub mod slack;
 pub mod statics;
 
 pub use drag::{Current, Drag};
 pub use free_end::{NodeKind, Side};
 pub use kernel::EffectKernel;
 pub use points::PointBody;
+pub use seabed::Seabed;
 pub use segments::Segment;
+pub use slack::Slack;
 
 /// Still water: its surface height and density. With water the links below the surface
 /// carry their submerged weight ([`buoyancy`]).
@@ -86,6 +94,10 @@ pub struct Physics {
     pub drag: Option<Drag>,
     /// The current, with drag (none: still water).
     pub current: Option<Current>,
+    /// A flat seabed the nodes rest on ([`seabed`]).
+    pub seabed: Option<Seabed>,
+    /// Links that go slack under compression and snap taut ([`slack`]).
+    pub slack: Option<Slack>,
 }
 
 impl Physics {
@@ -97,6 +109,13 @@ impl Physics {
             || self.water.is_some()
             || self.added_mass.is_some()
             || self.drag.is_some()
+            || self.unilateral()
+    }
+
+    /// Whether a one-sided constraint is on (a seabed or slack links): the stepper then
+    /// looks for its events and applies impacts.
+    pub fn unilateral(&self) -> bool {
+        self.seabed.is_some() || self.slack.is_some()
     }
 
     /// Names of the effects on, for summaries.
@@ -122,6 +141,12 @@ impl Physics {
         }
         if self.current.is_some() {
             v.push("current");
+        }
+        if self.seabed.is_some() {
+            v.push("seabed");
+        }
+        if self.slack.is_some() {
+            v.push("slack");
         }
         v
     }

@@ -1,0 +1,294 @@
+//! The stepper's side of the one-sided constraints ([`crate::effects::seabed`],
+//! [`crate::effects::slack`]): the active set (resting nodes, slack links), the search for
+//! the first event inside a solved subinterval, and the events applied at the next
+//! subinterval's start (a landing or a snap with its impact, a lift-off or a link going
+//! slack without one).
+//!
+//! Each event function is a polynomial in tau from the subinterval's series, and its first
+//! sign change is isolated by [`crate::events::first_sign_change`], so two close crossings
+//! are not missed:
+//!
+//! | event | function | sign before |
+//! |---|---|---|
+//! | landing of node k | y_k(tau) - b | + |
+//! | lift-off of node k | R_k(tau) (bed reaction) | + |
+//! | link l goes slack | T_l(tau) (mean tension) | + |
+//! | slack link l snaps | a_l^2 - \|d_l(tau)\|^2, to degree M + 2 | + |
+//!
+//! A function that starts at zero to round-off on the side it leaves (a node that has just
+//! lifted off, a link that has just gone slack) starts at zero, not below it, so it is not
+//! stopped for at tau = 0.
+
+use serde::Serialize;
+
+use crate::effects::kernel::ChainProps;
+use crate::events::first_sign_change;
+use crate::kernel::{Impact, Kernel, KernelError, Series};
+
+/// What happened at an event.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventKind {
+    /// A node reached the seabed (plastic impact).
+    Landing,
+    /// A resting node's reaction reached zero: it leaves the bed.
+    LiftOff,
+    /// A link's tension reached zero: it goes slack.
+    Slack,
+    /// A slack link reached its length: it snaps taut (impact).
+    Snap,
+}
+
+/// One event of a run.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Event {
+    /// Time (s).
+    pub t: f64,
+    pub kind: EventKind,
+    /// The node (landing, lift-off) or link (slack, snap), numbered from 1 as in the files.
+    pub index: usize,
+    /// The impact's impulse (N s): the bed's on the landing node, or the snapping link's
+    /// tension impulse; zero for events without an impact.
+    pub impulse: f64,
+    /// Energy the impact dissipated (J): the work of the prescribed ends' impulses less the
+    /// change of kinetic energy; zero without an impact.
+    pub energy_loss: f64,
+}
+
+/// The active set and the events of a chain with one-sided constraints.
+#[derive(Clone, Debug)]
+pub struct Unilateral {
+    bed: Option<f64>,
+    restitution: Option<f64>,
+    lengths: Vec<f64>,
+    /// Nodes whose motion is solved for.
+    moving: core::ops::Range<usize>,
+    /// The event found at the end of the last subinterval, applied at the next start.
+    pending: Option<(EventKind, usize)>,
+    /// Events since the observer last took them.
+    events: Vec<Event>,
+    /// Counts of each kind over the run: landing, lift-off, slack, snap.
+    pub counts: [u64; 4],
+    /// Event polynomial buffer.
+    poly: Vec<f64>,
+}
+
+impl Unilateral {
+    /// The constraints of `props`' chain, for series of M = `terms`.
+    pub fn new(props: &ChainProps, moving: core::ops::Range<usize>, terms: usize) -> Self {
+        Self {
+            bed: props.bed,
+            restitution: props.restitution,
+            lengths: props.a.clone(),
+            moving,
+            pending: None,
+            events: Vec::with_capacity(64),
+            counts: [0; 4],
+            poly: vec![0.0; terms + 3],
+        }
+    }
+
+    /// The active set at the start: the moving nodes at the bed (to 1e-9 of a link) rest
+    /// on it, set exactly there with no velocity into it; every link is taut.
+    pub fn start(&self, series: &mut Series) {
+        let pl = series.position_len();
+        if let Some(b) = self.bed {
+            for k in self.moving.clone() {
+                let tol = 1e-9 * self.lengths[k.min(self.lengths.len() - 1)];
+                if series.y[k * pl] <= b + tol {
+                    series.contact[k] = true;
+                    series.y[k * pl] = b;
+                    series.y[k * pl + 1] = series.y[k * pl + 1].max(0.0);
+                }
+            }
+        }
+    }
+
+    /// Applies the event found at the end of the last subinterval to the start of the one
+    /// in `series` (positions, velocities and the ends' series set), at time `t0`.
+    pub fn apply_pending<K: Kernel>(
+        &mut self,
+        kernel: &mut K,
+        series: &mut Series,
+        t0: f64,
+    ) -> Result<(), KernelError> {
+        let Some((kind, i)) = self.pending.take() else {
+            return Ok(());
+        };
+        let pl = series.position_len();
+        let mut event = Event {
+            t: t0,
+            kind,
+            index: i + 1,
+            impulse: 0.0,
+            energy_loss: 0.0,
+        };
+        let impact = match kind {
+            EventKind::Landing => {
+                series.contact[i] = true;
+                series.y[i * pl] = self.bed.expect("a bed for a landing");
+                Some(Impact::Landing { node: i })
+            }
+            EventKind::LiftOff => {
+                series.contact[i] = false;
+                None
+            }
+            EventKind::Slack => {
+                series.slack[i] = true;
+                None
+            }
+            EventKind::Snap => {
+                series.slack[i] = false;
+                Some(Impact::Snap {
+                    link: i,
+                    restitution: self.restitution.unwrap_or(0.0),
+                })
+            }
+        };
+        if let Some(cause) = impact {
+            let n = series.links;
+            let inv_t = 1.0 / series.step;
+            let end_velocity =
+                |s: &Series, k: usize| [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t];
+            let (vl, vr) = (end_velocity(series, 0), end_velocity(series, n));
+            let out = kernel.impact(series.view(), cause)?;
+            // The supports push the chain with -(H_1, V_1) and (H_{N+1}, V_{N+1}).
+            let work = out.right[0] * vr[0] + out.right[1] * vr[1]
+                - out.left[0] * vl[0]
+                - out.left[1] * vl[1];
+            event.impulse = out.impulse;
+            event.energy_loss = work - (out.energy_after - out.energy_before);
+            if let Impact::Snap { link, restitution } = cause
+                && restitution > 0.0
+            {
+                // Separating again: slack right after the snap.
+                series.slack[link] = true;
+            }
+        }
+        self.record(event);
+        Ok(())
+    }
+
+    fn record(&mut self, event: Event) {
+        let slot = match event.kind {
+            EventKind::Landing => 0,
+            EventKind::LiftOff => 1,
+            EventKind::Slack => 2,
+            EventKind::Snap => 3,
+        };
+        self.counts[slot] += 1;
+        self.events.push(event);
+    }
+
+    /// After a solve at `t0`: the resting node or taut link that pulls the wrong way most
+    /// (the most negative reaction or tension) is released (recorded as an event at `t0`).
+    /// Whether one was (the subinterval must then be solved again). One at a time: releasing
+    /// one changes the others' multipliers, as in an active-set method.
+    pub fn release(&mut self, series: &mut Series, t0: f64) -> bool {
+        let fl = series.force_len();
+        let mut worst: Option<(f64, EventKind, usize)> = None;
+        let mut consider = |v: f64, kind: EventKind, i: usize| {
+            if v < 0.0 && worst.is_none_or(|(w, _, _)| v < w) {
+                worst = Some((v, kind, i));
+            }
+        };
+        for k in 0..series.contact.len() {
+            if series.contact[k] {
+                consider(series.reaction[k * fl], EventKind::LiftOff, k);
+            }
+        }
+        if self.restitution.is_some() {
+            for l in 0..series.slack.len() {
+                if !series.slack[l] {
+                    consider(series.tension[l * fl], EventKind::Slack, l);
+                }
+            }
+        }
+        let Some((_, kind, i)) = worst else {
+            return false;
+        };
+        match kind {
+            EventKind::LiftOff => series.contact[i] = false,
+            _ => series.slack[i] = true,
+        }
+        self.record(Event {
+            t: t0,
+            kind,
+            index: i + 1,
+            impulse: 0.0,
+            energy_loss: 0.0,
+        });
+        true
+    }
+
+    /// The first event in (0, 1] of the solved subinterval in `series`, if any, which is
+    /// then applied at the next subinterval's start.
+    pub fn first_event(&mut self, series: &Series) -> Option<f64> {
+        let (pl, fl) = (series.position_len(), series.force_len());
+        let mut first: Option<(f64, EventKind, usize)> = None;
+        let mut consider = |poly: &mut [f64], kind: EventKind, i: usize| {
+            poly[0] = poly[0].max(0.0);
+            // Cleared at once when the constant term dominates the rest on [0, 1].
+            let rest: f64 = poly[1..].iter().map(|c| c.abs()).sum();
+            if poly[0] > rest {
+                return;
+            }
+            if let Some(tau) = first_sign_change(poly, 0.0)
+                && first.is_none_or(|(f, _, _)| tau < f)
+            {
+                first = Some((tau, kind, i));
+            }
+        };
+        if let Some(b) = self.bed {
+            for k in self.moving.clone() {
+                if series.contact[k] {
+                    let p = &mut self.poly[..fl];
+                    p.copy_from_slice(&series.reaction[k * fl..(k + 1) * fl]);
+                    consider(p, EventKind::LiftOff, k);
+                } else {
+                    let p = &mut self.poly[..pl];
+                    p.copy_from_slice(&series.y[k * pl..(k + 1) * pl]);
+                    p[0] -= b;
+                    consider(p, EventKind::Landing, k);
+                }
+            }
+        }
+        if self.restitution.is_some() {
+            for l in 0..series.links {
+                if series.slack[l] {
+                    // a^2 - |d|^2 to the series' degree.
+                    let p = &mut self.poly[..pl];
+                    let (x0, x1) = (&series.x[l * pl..], &series.x[(l + 1) * pl..]);
+                    let (y0, y1) = (&series.y[l * pl..], &series.y[(l + 1) * pl..]);
+                    for (j, pj) in p.iter_mut().enumerate() {
+                        let mut sq = 0.0;
+                        for i in 0..=j {
+                            sq += (x1[i] - x0[i]) * (x1[j - i] - x0[j - i])
+                                + (y1[i] - y0[i]) * (y1[j - i] - y0[j - i]);
+                        }
+                        *pj = -sq;
+                    }
+                    p[0] += self.lengths[l] * self.lengths[l];
+                    consider(p, EventKind::Snap, l);
+                } else {
+                    let p = &mut self.poly[..fl];
+                    p.copy_from_slice(&series.tension[l * fl..(l + 1) * fl]);
+                    consider(p, EventKind::Slack, l);
+                }
+            }
+        }
+        let (tau, kind, i) = first?;
+        self.pending = Some((kind, i));
+        Some(tau)
+    }
+
+    /// Drops a pending event (the subinterval it was found in is being recomputed).
+    pub fn clear_pending(&mut self) {
+        self.pending = None;
+    }
+
+    /// Takes the events recorded since the last call.
+    pub fn drain_events(&mut self) -> std::vec::Drain<'_, Event> {
+        self.events.drain(..)
+    }
+}
