@@ -13,8 +13,9 @@
 //!   upward reaction on each node, N);
 //! * with `[slack]`: `tensions.csv`, `t,T1,...,TN` (each link's mean tension, N) and
 //!   `slack.csv`, `t,slack_links,s1,...,sN` (1 for a slack link);
-//! * with either: `events.csv`, `t,kind,index,impulse,energy_loss` (landing, lift_off,
-//!   slack, snap; the node or link number; N s; J), written as the events happen;
+//! * with either: `events.csv`, `t,kind,index,impulse,energy_loss,end_work` (landing,
+//!   lift_off, slack, snap; the node or link number; the impact's impulse, N s; the energy
+//!   it dissipated and the work of the ends' impulses, J), written as the events happen;
 //! * `initial_shape.svg`, `right_end_trajectory.svg`, `snapshots.svg`, `end_forces.svg`,
 //!   `node_displacement.svg`: the seed's Figs. 3 to 8 for the scene.
 //!
@@ -270,8 +271,8 @@ impl Observer for Writers {
             };
             writeln!(
                 u.events,
-                "{},{kind},{},{},{}",
-                e.t, e.index, e.impulse, e.energy_loss
+                "{},{kind},{},{},{},{}",
+                e.t, e.index, e.impulse, e.energy_loss, e.end_work
             )
             .map_err(|e| format!("events.csv: {e}"))?;
         }
@@ -478,7 +479,10 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
             )),
             None => None,
         };
-        let events = with_header("events.csv", "t,kind,index,impulse,energy_loss".into())?;
+        let events = with_header(
+            "events.csv",
+            "t,kind,index,impulse,energy_loss,end_work".into(),
+        )?;
         let free = model.physics.free_end;
         Some(UnilateralWriters {
             seabed,

@@ -659,3 +659,100 @@ fn scenes_with_effects_run_from_the_cli() {
         }
     }
 }
+
+/// Scenes with a seabed and with slack links write the touchdown, reaction, tension, slack
+/// and event files, with their headers, and list every event in summary.json; a seabed
+/// scene cannot run on a generated kernel (its impacts are the effects kernel's).
+#[test]
+fn seabed_and_slack_scenes_write_their_files() {
+    for (name, files, headers) in [
+        (
+            "mooring_seabed",
+            vec!["seabed.csv", "reactions.csv", "events.csv"],
+            vec![
+                "t,touchdown_node,touchdown_x,touchdown_y,lying_length,resting_nodes",
+                "t,R1,R2,",
+                "t,kind,index,impulse,energy_loss,end_work",
+            ],
+        ),
+        (
+            "example2_slack",
+            vec!["tensions.csv", "slack.csv", "events.csv"],
+            vec![
+                "t,T1,T2,",
+                "t,slack_links,s1,s2,",
+                "t,kind,index,impulse,energy_loss,end_work",
+            ],
+        ),
+    ] {
+        let out = scratch(&format!("unilateral_{name}"));
+        let scene = repo().join(format!("scenes/{name}.toml"));
+        let status = chain()
+            .args([
+                "run",
+                scene.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .args(["--duration", "12"])
+            .status()
+            .unwrap();
+        assert!(status.success(), "{name}");
+        let s = summary(&out);
+        assert_eq!(s["status"], "completed", "{name}");
+        let ev = &s["contact_events"];
+        let listed = ev["events"].as_array().unwrap();
+        assert!(!listed.is_empty(), "{name}: events");
+        for (f, h) in files.iter().zip(&headers) {
+            let text = std::fs::read_to_string(out.join(f)).unwrap();
+            let header = text.lines().next().unwrap();
+            assert!(header.starts_with(h), "{name}: {f} header {header}");
+            if *f == "events.csv" {
+                // One line per event in summary.json, the same times to the last bit.
+                let times: Vec<f64> = text
+                    .lines()
+                    .skip(1)
+                    .map(|l| l.split(',').next().unwrap().parse().unwrap())
+                    .collect();
+                assert_eq!(times.len(), listed.len(), "{name}");
+                for (t, e) in times.iter().zip(listed) {
+                    assert_eq!(*t, e["t"].as_f64().unwrap(), "{name}");
+                }
+            }
+        }
+        if name == "mooring_seabed" {
+            let (_, rows) = read_csv(&out.join("seabed.csv"));
+            // The anchor's run of lying nodes: about 200 m lie on the bed.
+            for r in &rows {
+                assert!((150.0..250.0).contains(&r[4]), "lying length {}", r[4]);
+            }
+            let (_, reactions) = read_csv(&out.join("reactions.csv"));
+            for r in &reactions {
+                assert!(
+                    r[1..].iter().all(|&v| v >= -1e-6),
+                    "a bed that pulls: {r:?}"
+                );
+            }
+            assert!(ev["landings"].as_u64().unwrap() > 0);
+            let generated = chain()
+                .args([
+                    "run",
+                    scene.to_str().unwrap(),
+                    "--out",
+                    out.to_str().unwrap(),
+                ])
+                .args(["--duration", "1", "--engine", "generated"])
+                .output()
+                .unwrap();
+            assert!(!generated.status.success());
+            let msg = String::from_utf8_lossy(&generated.stderr);
+            assert!(msg.contains("generic kernel only"), "{msg}");
+        } else {
+            let (header, rows) = read_csv(&out.join("slack.csv"));
+            assert!(header.ends_with(",s10"));
+            assert!(rows.iter().any(|r| r[1] > 0.0), "a slack link");
+            assert!(ev["snaps"].as_u64().unwrap() > 0);
+            assert!(!ev["slack_intervals"].as_array().unwrap().is_empty());
+        }
+    }
+}

@@ -104,8 +104,8 @@ impl<K: Kernel, const X: usize, const H: usize> FixedChain<K, X, H> {
             gx: &[],
             gy: &[],
             signs: &mut [],
-            contact: &[],
-            slack: &[],
+            contact: &mut [],
+            slack: &mut [],
             reaction: &mut [],
             tension: &mut [],
         };

@@ -273,8 +273,10 @@ pub struct SeriesMut<'a> {
     pub signs: &'a mut [f64],
     /// The one-sided constraints' active set and multipliers ([`Series::contact`]),
     /// empty without them.
-    pub contact: &'a [bool],
-    pub slack: &'a [bool],
+    /// An impact ([`Kernel::impact`]) may release constraints here; a solve does not
+    /// change them.
+    pub contact: &'a mut [bool],
+    pub slack: &'a mut [bool],
     pub reaction: &'a mut [f64],
     pub tension: &'a mut [f64],
 }
@@ -293,8 +295,8 @@ impl Series {
             gx: &self.gx,
             gy: &self.gy,
             signs: &mut self.signs,
-            contact: &self.contact,
-            slack: &self.slack,
+            contact: &mut self.contact,
+            slack: &mut self.slack,
             reaction: &mut self.reaction,
             tension: &mut self.tension,
         }
@@ -426,6 +428,9 @@ pub enum Impact {
     Landing { node: usize },
     /// Link l (zero-based) snaps taut (already marked taut) with restitution e.
     Snap { link: usize, restitution: f64 },
+    /// The initial velocities made consistent with the resting nodes: every active
+    /// constraint kept (no release by the impulses' signs).
+    Start,
 }
 
 /// What an impact did ([`Kernel::impact`]).

@@ -658,6 +658,12 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
     };
     let displacement = displacement_of("chain.displacement", c.displacement)?;
     let diameter = displacement_of("chain.diameter", c.diameter)?;
+    if file.slack.is_some() && file.drag.is_some() {
+        return Err(SceneError::new(
+            "slack",
+            "slack links are not combined with [drag] (the tangential drag's shares at a slack link's nodes are not modelled)",
+        ));
+    }
     let drag = match &file.drag {
         None => None,
         Some(d) => {
@@ -788,12 +794,6 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
     let slack = match &file.slack {
         None => None,
         Some(sl) => {
-            if drag.is_some() {
-                return Err(SceneError::new(
-                    "slack",
-                    "slack links are not combined with [drag] (the tangential drag's shares at a slack link's nodes are not modelled)",
-                ));
-            }
             let restitution = match sl.restitution {
                 None => 0.0,
                 Some(v) => {

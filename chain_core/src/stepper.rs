@@ -348,8 +348,9 @@ impl<K: Kernel> Stepper<K> {
             u.start(&mut series);
             // Velocities consistent with the resting nodes too (the impulse problem of a
             // landing, its energy not counted: it is the initial state's).
-            if let Some(node) = series.contact.iter().position(|&c| c) {
-                let _ = kernel.impact(series.view(), crate::kernel::Impact::Landing { node });
+            let moving = state.velocities.iter().any(|v| v[0] != 0.0 || v[1] != 0.0);
+            if moving && series.contact.iter().any(|&c| c) {
+                let _ = kernel.impact(series.view(), crate::kernel::Impact::Start);
             }
         }
         let loads = model

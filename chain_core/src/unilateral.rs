@@ -17,13 +17,17 @@
 //!
 //! A function that starts at zero to round-off on the side it leaves (a node that has just
 //! lifted off, a link that has just gone slack) starts at zero, not below it, so it is not
-//! stopped for at tau = 0.
+//! stopped for at tau = 0; for those two, whose rate and curvature are zero as well when
+//! released (the multiplier has just reached zero), the first three coefficients are.
 
 use serde::Serialize;
 
 use crate::effects::kernel::ChainProps;
 use crate::events::first_sign_change;
 use crate::kernel::{Impact, Kernel, KernelError, Series};
+
+/// Stretching speed (m/s) below which a snap is plastic whatever the restitution.
+pub const PLASTIC_SNAP_SPEED: f64 = 1e-3;
 
 /// What happened at an event.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -53,6 +57,8 @@ pub struct Event {
     /// Energy the impact dissipated (J): the work of the prescribed ends' impulses less the
     /// change of kinetic energy; zero without an impact.
     pub energy_loss: f64,
+    /// Work of the prescribed ends' impulses on the chain (J), with an impact.
+    pub end_work: f64,
 }
 
 /// The active set and the events of a chain with one-sided constraints.
@@ -71,6 +77,12 @@ pub struct Unilateral {
     pub counts: [u64; 4],
     /// Event polynomial buffer.
     poly: Vec<f64>,
+    /// Nodes and links released at the current subinterval's start (lift-off, slack).
+    fresh_nodes: Vec<bool>,
+    fresh_links: Vec<bool>,
+    /// The active set before an impact, to record what it released.
+    was_contact: Vec<bool>,
+    was_slack: Vec<bool>,
 }
 
 impl Unilateral {
@@ -85,6 +97,10 @@ impl Unilateral {
             events: Vec::with_capacity(64),
             counts: [0; 4],
             poly: vec![0.0; terms + 3],
+            fresh_nodes: vec![false; props.links + 1],
+            fresh_links: vec![false; props.links],
+            was_contact: vec![false; props.links + 1],
+            was_slack: vec![false; props.links],
         }
     }
 
@@ -112,6 +128,8 @@ impl Unilateral {
         series: &mut Series,
         t0: f64,
     ) -> Result<(), KernelError> {
+        self.fresh_nodes.fill(false);
+        self.fresh_links.fill(false);
         let Some((kind, i)) = self.pending.take() else {
             return Ok(());
         };
@@ -122,6 +140,7 @@ impl Unilateral {
             index: i + 1,
             impulse: 0.0,
             energy_loss: 0.0,
+            end_work: 0.0,
         };
         let impact = match kind {
             EventKind::Landing => {
@@ -131,17 +150,35 @@ impl Unilateral {
             }
             EventKind::LiftOff => {
                 series.contact[i] = false;
+                self.fresh_nodes[i] = true;
                 None
             }
             EventKind::Slack => {
                 series.slack[i] = true;
+                self.fresh_links[i] = true;
                 None
             }
             EventKind::Snap => {
                 series.slack[i] = false;
+                // A snap that hardly stretches is plastic: with e > 0 a link pulled
+                // steadily would otherwise bounce at its length without end.
+                let (inv_t, a) = (1.0 / series.step, self.lengths[i]);
+                let d = [
+                    series.x[(i + 1) * pl] - series.x[i * pl],
+                    series.y[(i + 1) * pl] - series.y[i * pl],
+                ];
+                let dv = [
+                    (series.x[(i + 1) * pl + 1] - series.x[i * pl + 1]) * inv_t,
+                    (series.y[(i + 1) * pl + 1] - series.y[i * pl + 1]) * inv_t,
+                ];
+                let speed = (d[0] * dv[0] + d[1] * dv[1]) / a;
+                let restitution = match self.restitution {
+                    Some(e) if speed.abs() >= PLASTIC_SNAP_SPEED => e,
+                    _ => 0.0,
+                };
                 Some(Impact::Snap {
                     link: i,
-                    restitution: self.restitution.unwrap_or(0.0),
+                    restitution,
                 })
             }
         };
@@ -151,6 +188,8 @@ impl Unilateral {
             let end_velocity =
                 |s: &Series, k: usize| [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t];
             let (vl, vr) = (end_velocity(series, 0), end_velocity(series, n));
+            self.was_contact.copy_from_slice(&series.contact);
+            self.was_slack.copy_from_slice(&series.slack);
             let out = kernel.impact(series.view(), cause)?;
             // The supports push the chain with -(H_1, V_1) and (H_{N+1}, V_{N+1}).
             let work = out.right[0] * vr[0] + out.right[1] * vr[1]
@@ -158,6 +197,7 @@ impl Unilateral {
                 - out.left[1] * vl[1];
             event.impulse = out.impulse;
             event.energy_loss = work - (out.energy_after - out.energy_before);
+            event.end_work = work;
             if let Impact::Snap { link, restitution } = cause
                 && restitution > 0.0
             {
@@ -166,6 +206,36 @@ impl Unilateral {
             }
         }
         self.record(event);
+        if impact.is_some() {
+            // What the impact's unilateral impulses released, at the same instant.
+            for k in 0..series.contact.len() {
+                if self.was_contact[k] && !series.contact[k] {
+                    self.fresh_nodes[k] = true;
+                    self.record(Event {
+                        index: k + 1,
+                        kind: EventKind::LiftOff,
+                        impulse: 0.0,
+                        energy_loss: 0.0,
+                        end_work: 0.0,
+                        ..event
+                    });
+                }
+            }
+            for l in 0..series.slack.len() {
+                let snapped = kind == EventKind::Snap && l == i;
+                if !self.was_slack[l] && series.slack[l] && !snapped {
+                    self.fresh_links[l] = true;
+                    self.record(Event {
+                        index: l + 1,
+                        kind: EventKind::Slack,
+                        impulse: 0.0,
+                        energy_loss: 0.0,
+                        end_work: 0.0,
+                        ..event
+                    });
+                }
+            }
+        }
         Ok(())
     }
 
@@ -208,8 +278,14 @@ impl Unilateral {
             return false;
         };
         match kind {
-            EventKind::LiftOff => series.contact[i] = false,
-            _ => series.slack[i] = true,
+            EventKind::LiftOff => {
+                series.contact[i] = false;
+                self.fresh_nodes[i] = true;
+            }
+            _ => {
+                series.slack[i] = true;
+                self.fresh_links[i] = true;
+            }
         }
         self.record(Event {
             t: t0,
@@ -217,6 +293,7 @@ impl Unilateral {
             index: i + 1,
             impulse: 0.0,
             energy_loss: 0.0,
+            end_work: 0.0,
         });
         true
     }
@@ -226,8 +303,20 @@ impl Unilateral {
     pub fn first_event(&mut self, series: &Series) -> Option<f64> {
         let (pl, fl) = (series.position_len(), series.force_len());
         let mut first: Option<(f64, EventKind, usize)> = None;
+        let (fresh_nodes, fresh_links) = (&self.fresh_nodes, &self.fresh_links);
         let mut consider = |poly: &mut [f64], kind: EventKind, i: usize| {
-            poly[0] = poly[0].max(0.0);
+            // A constraint released at this start leaves with its function, its rate and
+            // its second derivative at zero to round-off (a reaction or tension that has
+            // just reached zero): not below zero, or it would be stopped for at once.
+            let fresh = match kind {
+                EventKind::Landing => fresh_nodes[i],
+                EventKind::Snap => fresh_links[i],
+                _ => false,
+            };
+            let clamped = if fresh { 3 } else { 1 };
+            for c in poly.iter_mut().take(clamped) {
+                *c = c.max(0.0);
+            }
             // Cleared at once when the constant term dominates the rest on [0, 1].
             let rest: f64 = poly[1..].iter().map(|c| c.abs()).sum();
             if poly[0] > rest {

@@ -445,6 +445,55 @@ const CASES: &[(&str, &str, &str, &str, &str)] = &[
         "water.density",
         "must be positive",
     ),
+    (
+        "seabed with a fixed step",
+        "[solver]",
+        "[seabed]\nheight = -10.0\n[solver]",
+        "seabed",
+        "needs solver.tolerance",
+    ),
+    (
+        "slack links with a fixed step",
+        "[solver]",
+        "[slack]\n[solver]",
+        "slack",
+        "needs solver.tolerance",
+    ),
+    (
+        "restitution above 1",
+        "[solver]",
+        "[slack]\nrestitution = 1.5\n[solver]",
+        "slack.restitution",
+        "must be in 0..=1",
+    ),
+    (
+        "seabed height not finite",
+        "[solver]",
+        "[seabed]\nheight = nan\n[solver]",
+        "seabed.height",
+        "must be a finite number",
+    ),
+    (
+        "seabed without its height",
+        "[solver]",
+        "[seabed]\n[solver]",
+        "seabed",
+        "missing field `height`",
+    ),
+    (
+        "slack links with drag",
+        "[solver]",
+        "[water]\n[drag]\n[slack]\n[solver]",
+        "slack",
+        "not combined with [drag]",
+    ),
+    (
+        "a catenary below the seabed, not anchored on it",
+        "[solver]\nterms = 5\nstep = 0.0125",
+        "[seabed]\nheight = -1.0\n[solver]\ntolerance = 1e-9",
+        "initial.shape",
+        "reaches below the seabed",
+    ),
 ];
 
 #[test]

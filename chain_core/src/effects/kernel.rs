@@ -364,6 +364,10 @@ pub struct EffectKernel {
     /// without one-sided constraints.
     ex: Vec<f64>,
     ey: Vec<f64>,
+    /// Node velocities before an impact, and the constraints its impulses released.
+    before: Vec<[f64; 2]>,
+    released_links: Vec<bool>,
+    released_nodes: Vec<bool>,
 }
 
 impl EffectKernel {
@@ -387,6 +391,9 @@ impl EffectKernel {
             drag: (!props.drag_n.is_empty()).then(|| DragState::new(&props, terms)),
             ex: vec![0.0; if props.unilateral() { n * f } else { 0 }],
             ey: vec![0.0; if props.unilateral() { n * f } else { 0 }],
+            before: vec![[0.0; 2]; n + 1],
+            released_links: vec![false; n],
+            released_nodes: vec![false; n + 1],
             props,
             terms,
         }
@@ -530,68 +537,157 @@ impl EffectKernel {
     /// accelerations' with every load zero: velocity jumps in the X, Y columns, impulses
     /// (over R) in the force columns, so the staircase and its elimination are the same.
     fn impact_jump(&mut self, s: SeriesMut<'_>, cause: Impact) -> Result<Impulses, KernelError> {
-        let snap = match cause {
-            Impact::Snap { link, restitution } => Some((link, restitution)),
-            Impact::Landing { .. } => None,
-        };
         let n = self.props.links;
         let m = self.terms;
         let (pl, fl) = (m + 3, m + 1);
         if s.x.len() != (n + 1) * pl || s.contact.len() != n + 1 || s.slack.len() != n {
             return Err(KernelError::Shape { links: n, terms: m });
         }
-        let _ = fl;
         let inv_t = 1.0 / s.step;
-        let vel = |k: usize| [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t];
-        self.prepare(|k| [s.x[k * pl], s.y[k * pl]], s.contact, s.slack)?;
-        let before = self.kinetic_energy(vel);
-        for l in 0..n {
-            let (plain, _) = self.rows(l, s.contact, s.slack);
-            let (v0, v1) = (vel(l), vel(l + 1));
-            let [c, sn] = self.dirs[l];
-            let mut r = [0.0; 4];
-            if !s.slack[l] {
-                let e = match snap {
-                    Some((link, e)) if link == l => e,
-                    _ => 0.0,
-                };
-                r[3] = -(1.0 + e) * (c * (v1[0] - v0[0]) + sn * (v1[1] - v0[1]));
+        for k in 0..=n {
+            self.before[k] = [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t];
+        }
+        let (snap, landing) = match cause {
+            Impact::Snap { link, restitution } => (Some((link, restitution)), None),
+            Impact::Landing { node } => (None, Some(node)),
+            Impact::Start => (None, None),
+        };
+        let rm = self.props.reference_mass;
+        let mut energy_before = 0.0;
+        // Unilateral impulses: a taut link whose tension impulse or a resting node whose
+        // bed impulse comes out negative is released and the impulse problem solved again
+        // (the impulses of a chain that only pulls, on a bed that only pushes).
+        for round in 0..=4 * n + 4 {
+            self.prepare(|k| [s.x[k * pl], s.y[k * pl]], s.contact, s.slack)?;
+            if round == 0 {
+                let v = &self.before;
+                energy_before = self.kinetic_energy(|k| v[k]);
             }
-            // Resting nodes' known jumps -vy- go to the right side.
-            let w = node_width(l, n);
-            for (k, off) in [(l, 0), (l + 1, w)] {
+            for l in 0..n {
+                let (plain, _) = self.rows(l, s.contact, s.slack);
+                let (v0, v1) = (self.before[l], self.before[l + 1]);
+                let [c, sn] = self.dirs[l];
+                let mut r = [0.0; 4];
+                if !s.slack[l] {
+                    let e = match snap {
+                        Some((link, e)) if link == l => e,
+                        _ => 0.0,
+                    };
+                    r[3] = -(1.0 + e) * (c * (v1[0] - v0[0]) + sn * (v1[1] - v0[1]));
+                }
+                // Resting nodes' known jumps -vy- go to the right side.
+                let w = node_width(l, n);
+                for (k, off) in [(l, 0), (l + 1, w)] {
+                    if let Some(x) = self.props.kind(k).x_col().filter(|_| s.contact[k]) {
+                        let dy = -self.before[k][1];
+                        for (ri, row) in r.iter_mut().zip(&plain) {
+                            *ri -= row[off + x + 1] * dy;
+                        }
+                    }
+                }
+                self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+            }
+            self.lu.solve(&self.rhs, &mut self.sol);
+            for k in 0..=n {
+                let u = self.sol[k];
+                let (dx, dy) = match self.props.kind(k).x_col() {
+                    Some(x) if s.contact[k] => (u[x], -self.before[k][1]),
+                    Some(x) => (u[x], u[x + 1]),
+                    None => (0.0, 0.0),
+                };
+                self.ax[k * fl] = dx;
+                self.ay[k * fl] = dy;
+            }
+            // The most negative multiplier impulse among those that must not pull or push
+            // the wrong way (not the snapping link's or the landing node's own).
+            let mut scale = 0.0f64;
+            let mut worst: Option<(f64, bool, usize)> = None;
+            // Links are one-sided only with slack links on.
+            let slack_on = self.props.restitution.is_some();
+            for l in 0..n {
+                if s.slack[l] || !slack_on {
+                    continue;
+                }
+                let imp = self.tension_impulse(l, s.contact);
+                scale = scale.max(imp.abs());
+                if snap.is_none_or(|(link, _)| link != l) && worst.is_none_or(|w| imp < w.0) {
+                    worst = Some((imp, true, l));
+                }
+            }
+            for k in 0..=n {
                 if let Some(x) = self.props.kind(k).x_col().filter(|_| s.contact[k]) {
-                    let dy = -vel(k)[1];
-                    for (ri, row) in r.iter_mut().zip(&plain) {
-                        *ri -= row[off + x + 1] * dy;
+                    let imp = self.sol[k][x + 1];
+                    scale = scale.max(imp.abs());
+                    if landing != Some(k) && worst.is_none_or(|w| imp < w.0) {
+                        worst = Some((imp, false, k));
                     }
                 }
             }
-            self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
-        }
-        self.lu.solve(&self.rhs, &mut self.sol);
-        let mut out = Impulses::default();
-        let rm = self.props.reference_mass;
-        for k in 0..=n {
-            let u = self.sol[k];
-            let kind = self.props.kind(k);
-            if let Some(x) = kind.x_col() {
-                let dy = if s.contact[k] {
-                    -s.y[k * pl + 1] * inv_t
-                } else {
-                    u[x + 1]
-                };
-                s.x[k * pl + 1] += u[x] * s.step;
-                s.y[k * pl + 1] += dy * s.step;
-                if s.contact[k] {
-                    s.y[k * pl + 1] = 0.0;
+            // Round-off is not a negative impulse: relative to the largest impulse, and to
+            // the pre-impact momentum scale.
+            let vmax = self
+                .before
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v[0].abs()).max(v[1].abs()));
+            let threshold = (1e-9 * scale).max(1e-12 * vmax * n as f64);
+            let one_sided = cause != Impact::Start;
+            match worst {
+                Some((imp, link, i)) if one_sided && threshold > 0.0 && imp < -threshold => {
+                    if link {
+                        s.slack[i] = true;
+                        self.released_links[i] = true;
+                    } else {
+                        s.contact[i] = false;
+                        self.released_nodes[i] = true;
+                    }
+                    continue;
                 }
-                self.ax[k * fl] = u[x];
-                self.ay[k * fl] = dy;
-            } else {
-                self.ax[k * fl] = 0.0;
-                self.ay[k * fl] = 0.0;
+                _ => {}
             }
+            // And one released here that the jump would stretch past its length or push
+            // into the bed comes back (the complementarity's other half).
+            let vmax = self
+                .before
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v[0].abs()).max(v[1].abs()));
+            let tol = 1e-9 * vmax;
+            let mut back: Option<(f64, bool, usize)> = None;
+            for l in 0..n {
+                if self.released_links[l] && s.slack[l] {
+                    let [c, sn] = self.dirs[l];
+                    let (v0, v1) = (self.before[l], self.before[l + 1]);
+                    let rate = c * (v1[0] + self.ax[(l + 1) * fl] - v0[0] - self.ax[l * fl])
+                        + sn * (v1[1] + self.ay[(l + 1) * fl] - v0[1] - self.ay[l * fl]);
+                    if rate > tol && back.is_none_or(|b| rate > b.0) {
+                        back = Some((rate, true, l));
+                    }
+                }
+            }
+            for k in 0..=n {
+                if self.released_nodes[k] && !s.contact[k] {
+                    let vy = self.before[k][1] + self.ay[k * fl];
+                    if -vy > tol && back.is_none_or(|b| -vy > b.0) {
+                        back = Some((-vy, false, k));
+                    }
+                }
+            }
+            match back {
+                Some((_, true, l)) => s.slack[l] = false,
+                Some((_, false, k)) => s.contact[k] = true,
+                None => break,
+            }
+        }
+        self.released_links.fill(false);
+        self.released_nodes.fill(false);
+        let mut out = Impulses::default();
+        for k in 0..=n {
+            let v = self.before[k];
+            s.x[k * pl + 1] = (v[0] + self.ax[k * fl]) * s.step;
+            s.y[k * pl + 1] = if s.contact[k] {
+                0.0
+            } else {
+                (v[1] + self.ay[k * fl]) * s.step
+            };
         }
         if self.props.kind(0) == NodeKind::Prescribed {
             out.left = [self.sol[0][0] * rm, self.sol[0][1] * rm];
@@ -599,40 +695,46 @@ impl EffectKernel {
         if self.props.kind(n) == NodeKind::Prescribed {
             out.right = [self.sol[n][0] * rm, self.sol[n][1] * rm];
         }
-        if let Some((l, _)) = snap {
-            // The snapping link's tension impulse from its stretch balance (slack module).
-            let (k0, k1) = (l, l + 1);
-            let near = match self.props.kind(k0) {
-                NodeKind::Free => [
-                    self.props.node_mass[k0] * self.ax[k0 * fl],
-                    self.props.node_mass[k0] * self.ay[k0 * fl],
-                ],
-                _ => [self.sol[k0][0], self.sol[k0][1]],
-            };
-            let mu = self.props.node_mass[k1];
-            let mut far = [-mu * self.ax[k1 * fl], -mu * self.ay[k1 * fl]];
-            if let Some(h) = self.props.kind(k1).h_col() {
-                far[0] += self.sol[k1][h];
-                far[1] += self.sol[k1][h + 1];
-            }
-            if let Some(x) = self.props.kind(k1).x_col().filter(|_| s.contact[k1]) {
-                far[1] += self.sol[k1][x + 1];
-            }
-            let r6 = self.props.rho[l] * SIXTH;
-            let [c, sn] = self.dirs[l];
-            let ex = far[0] + near[0] - r6 * (self.ax[k1 * fl] - self.ax[k0 * fl]);
-            let ey = far[1] + near[1] - r6 * (self.ay[k1 * fl] - self.ay[k0 * fl]);
-            out.impulse = 0.5 * (c * ex + sn * ey) * rm;
-        }
-        if let Impact::Landing { node } = cause
-            && let Some(x) = self.props.kind(node).x_col()
-        {
-            out.impulse = self.sol[node][x + 1] * rm;
-        }
-        out.energy_before = before;
+        out.impulse = match cause {
+            Impact::Snap { link, .. } => self.tension_impulse(link, s.contact) * rm,
+            Impact::Landing { node } => match self.props.kind(node).x_col() {
+                Some(x) if s.contact[node] => self.sol[node][x + 1] * rm,
+                _ => 0.0,
+            },
+            Impact::Start => 0.0,
+        };
+        out.energy_before = energy_before;
         out.energy_after =
             self.kinetic_energy(|k| [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t]);
         Ok(out)
+    }
+
+    /// Link l's tension impulse over R after [`EffectKernel::impact_jump`]'s solve, from its
+    /// stretch balance ([`super::slack`]) with the velocity jumps in `ax`, `ay` (order 0).
+    fn tension_impulse(&self, l: usize, contact: &[bool]) -> f64 {
+        let fl = self.terms + 1;
+        let (k0, k1) = (l, l + 1);
+        let near = match self.props.kind(k0) {
+            NodeKind::Free => [
+                self.props.node_mass[k0] * self.ax[k0 * fl],
+                self.props.node_mass[k0] * self.ay[k0 * fl],
+            ],
+            _ => [self.sol[k0][0], self.sol[k0][1]],
+        };
+        let mu = self.props.node_mass[k1];
+        let mut far = [-mu * self.ax[k1 * fl], -mu * self.ay[k1 * fl]];
+        if let Some(h) = self.props.kind(k1).h_col() {
+            far[0] += self.sol[k1][h];
+            far[1] += self.sol[k1][h + 1];
+        }
+        if let Some(x) = self.props.kind(k1).x_col().filter(|_| contact[k1]) {
+            far[1] += self.sol[k1][x + 1];
+        }
+        let r6 = self.props.rho[l] * SIXTH;
+        let [c, sn] = self.dirs[l];
+        let ex = far[0] + near[0] - r6 * (self.ax[k1 * fl] - self.ax[k0 * fl]);
+        let ey = far[1] + near[1] - r6 * (self.ay[k1 * fl] - self.ay[k0 * fl]);
+        0.5 * (c * ex + sn * ey)
     }
 }
 

@@ -23,7 +23,11 @@
 //! jump to those of least kinetic energy of the jump subject to every active constraint,
 //! with d . (v+_{l+1} - v+_l) = -e d . (v-_{l+1} - v-_l) for the snapping link (e the
 //! coefficient of restitution, 0 for a plastic snap; with e > 0 the link is slack again
-//! right after). The impulse is the snapping link's tension impulse.
+//! right after, and a snap stretching slower than 1e-3 m/s is plastic, or a link pulled
+//! steadily would bounce at its length without end). The impulse is the snapping link's
+//! tension impulse. Impacts are one-sided too: a taut link whose tension impulse (or a
+//! resting node whose bed impulse) would come out negative is released, and the impulse
+//! problem solved again without it.
 //!
 //! At each subinterval's start a taut link whose tension would be negative goes slack before
 //! the subinterval is solved again. Slack links are not combined with drag (the tangential
