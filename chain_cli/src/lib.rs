@@ -642,6 +642,7 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
             "max_step_s": if st.accepted > 0 { Some(st.max_step) } else { None },
             "terms": scene.solver.terms,
             "drag_crossings": st.drag_crossings,
+            "event_cuts": st.event_cuts,
         }),
     );
     s.insert(

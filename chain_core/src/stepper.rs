@@ -117,6 +117,8 @@ pub struct StepStats {
     /// Subintervals ended where a relative velocity of the drag changed sign
     /// ([`crate::effects::drag`]).
     pub drag_crossings: u64,
+    /// Subintervals ended early at a contact or slack event ([`crate::unilateral`]).
+    pub event_cuts: u64,
 }
 
 /// Largest growth of T from one subinterval to the next (after the first).
@@ -401,6 +403,7 @@ impl<K: Kernel> Stepper<K> {
                 min_step: f64::INFINITY,
                 max_step: 0.0,
                 drag_crossings: 0,
+                event_cuts: 0,
             },
             projector: None,
             unilateral,
@@ -706,6 +709,7 @@ impl<K: Kernel> Stepper<K> {
             // heading across) is taken 1e-9 of the step on, not at a step of zero length.
             if let Some(tau) = u.first_event(&self.series) {
                 self.resume = Some(step);
+                self.stats.event_cuts += 1;
                 step *= tau.max(1e-9);
                 rescale_in(shape, &mut self.series, step);
             }

@@ -221,6 +221,35 @@ impl Unilateral {
                     });
                 }
             }
+            // And what they closed: links snapped and nodes landed by the same impact (its
+            // impulse and loss are the first event's).
+            for k in 0..series.contact.len() {
+                if !self.was_contact[k]
+                    && series.contact[k]
+                    && !(kind == EventKind::Landing && k == i)
+                {
+                    self.record(Event {
+                        index: k + 1,
+                        kind: EventKind::Landing,
+                        impulse: 0.0,
+                        energy_loss: 0.0,
+                        end_work: 0.0,
+                        ..event
+                    });
+                }
+            }
+            for l in 0..series.slack.len() {
+                if self.was_slack[l] && !series.slack[l] && !(kind == EventKind::Snap && l == i) {
+                    self.record(Event {
+                        index: l + 1,
+                        kind: EventKind::Snap,
+                        impulse: 0.0,
+                        energy_loss: 0.0,
+                        end_work: 0.0,
+                        ..event
+                    });
+                }
+            }
             for l in 0..series.slack.len() {
                 let snapped = kind == EventKind::Snap && l == i;
                 if !self.was_slack[l] && series.slack[l] && !snapped {

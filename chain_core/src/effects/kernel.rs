@@ -652,8 +652,24 @@ impl EffectKernel {
                 .fold(0.0f64, |m, v| m.max(v[0].abs()).max(v[1].abs()));
             let tol = 1e-9 * vmax;
             let mut back: Option<(f64, bool, usize)> = None;
+            // Candidates: constraints released by this impact, and slack links at their
+            // full length and nodes at the bed (a zero gap: the impact may close them).
+            let gap_closed = |l: usize| {
+                let d = [
+                    s.x[(l + 1) * pl] - s.x[l * pl],
+                    s.y[(l + 1) * pl] - s.y[l * pl],
+                ];
+                let a = self.props.a[l];
+                d[0] * d[0] + d[1] * d[1] >= a * a * (1.0 - 1e-9)
+            };
+            let bed = self.props.bed;
+            let at_bed = |k: usize| {
+                bed.is_some_and(|b| {
+                    self.props.kind(k).moves() && s.y[k * pl] <= b + 1e-9 * self.props.a[0]
+                })
+            };
             for l in 0..n {
-                if self.released_links[l] && s.slack[l] {
+                if s.slack[l] && (self.released_links[l] || (slack_on && gap_closed(l))) {
                     let [c, sn] = self.dirs[l];
                     let (v0, v1) = (self.before[l], self.before[l + 1]);
                     let rate = c * (v1[0] + self.ax[(l + 1) * fl] - v0[0] - self.ax[l * fl])
@@ -664,7 +680,7 @@ impl EffectKernel {
                 }
             }
             for k in 0..=n {
-                if self.released_nodes[k] && !s.contact[k] {
+                if !s.contact[k] && (self.released_nodes[k] || at_bed(k)) {
                     let vy = self.before[k][1] + self.ay[k * fl];
                     if -vy > tol && back.is_none_or(|b| -vy > b.0) {
                         back = Some((-vy, false, k));
