@@ -424,9 +424,17 @@ impl EffectKernel {
             self.dirs[l] = [(p1[0] - p0[0]) * inv_a, (p1[1] - p0[1]) * inv_a];
         }
         self.frozen.update(&self.props, |k| pos(k)[1]);
-        for l in 0..n {
-            let rows = self.rows(l, contact, slack).1;
-            self.lu.set_link(l, &rows);
+        if contact.is_empty() {
+            // No one-sided constraint: the rows as they are.
+            for l in 0..n {
+                let rows = link_rows(&self.props, self.frozen.alpha[l], l, self.dirs[l]);
+                self.lu.set_link(l, &rows);
+            }
+        } else {
+            for l in 0..n {
+                let rows = self.rows(l, contact, slack).1;
+                self.lu.set_link(l, &rows);
+            }
         }
         self.lu.factor()?;
         Ok(())
@@ -780,6 +788,22 @@ impl Kernel for EffectKernel {
     }
 
     fn solve(&mut self, _c: &LinkConstants, s: SeriesMut<'_>) -> Result<(), KernelError> {
+        // Compiled twice: without one-sided constraints the loops carry none of their code.
+        if s.contact.is_empty() {
+            self.solve_orders::<false>(s)
+        } else {
+            self.solve_orders::<true>(s)
+        }
+    }
+}
+
+impl EffectKernel {
+    /// The M + 1 solves of a subinterval ([`Kernel::solve`]), with one-sided constraints
+    /// when `UNILATERAL`.
+    fn solve_orders<const UNILATERAL: bool>(
+        &mut self,
+        s: SeriesMut<'_>,
+    ) -> Result<(), KernelError> {
         let n = self.props.links;
         let m = self.terms;
         let pl = m + 3;
@@ -797,7 +821,7 @@ impl Kernel for EffectKernel {
         {
             return Err(KernelError::Shape { links: n, terms: m });
         }
-        let unilateral = !s.contact.is_empty();
+        let unilateral = UNILATERAL;
         if unilateral
             && (s.contact.len() != n + 1
                 || s.slack.len() != n
