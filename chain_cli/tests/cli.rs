@@ -753,6 +753,10 @@ fn seabed_and_slack_scenes_write_their_files() {
             assert!(rows.iter().any(|r| r[1] > 0.0), "a slack link");
             assert!(ev["snaps"].as_u64().unwrap() > 0);
             assert!(!ev["slack_intervals"].as_array().unwrap().is_empty());
+            // The snap's peak forces come after it and exceed its neighbourhood's start.
+            let peak = &ev["snap_peaks"][0];
+            assert!(peak["peak_support_force"].as_f64().unwrap() > 0.0);
+            assert!(peak["peak_link_tension"].as_f64().unwrap() > 0.0);
         }
     }
 }

@@ -55,6 +55,46 @@ pub struct EventSummary {
     pub t_of_max_snap: Option<f64>,
     /// Every event, in time order.
     pub events: Vec<crate::unilateral::Event>,
+    /// Each snap with an impulse, and the peak forces in the second after it.
+    pub snap_peaks: Vec<SnapPeak>,
+}
+
+/// The forces around a snap: their largest values from the snap to one second after it
+/// (at subinterval starts and output rows).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct SnapPeak {
+    /// Time (s), link (from 1) and tension impulse (N s) of the snap.
+    pub t: f64,
+    pub link: usize,
+    pub impulse: f64,
+    /// Largest support force magnitude at either prescribed end (N).
+    pub peak_support_force: f64,
+    /// Largest mean tension of the snapping link (N).
+    pub peak_link_tension: f64,
+}
+
+/// Window after a snap over which its peak forces are taken (s).
+const SNAP_WINDOW: f64 = 1.0;
+
+impl EventSummary {
+    /// Raises the peaks of the snaps whose window holds `t`.
+    fn observe(&mut self, t: f64, forces: &[[f64; 2]], tensions: &[f64]) {
+        let n = forces.len() - 1;
+        let support = forces[0][0]
+            .hypot(forces[0][1])
+            .max(forces[n][0].hypot(forces[n][1]));
+        for p in self.snap_peaks.iter_mut().rev() {
+            if t > p.t + SNAP_WINDOW {
+                break;
+            }
+            if t >= p.t {
+                p.peak_support_force = p.peak_support_force.max(support);
+                if let Some(&tl) = tensions.get(p.link - 1) {
+                    p.peak_link_tension = p.peak_link_tension.max(tl);
+                }
+            }
+        }
+    }
 }
 
 /// Minimum and maximum of a quantity over the output rows.
@@ -383,6 +423,7 @@ pub fn run<K: Kernel>(
         max_snap_impulse: None,
         t_of_max_snap: None,
         events: Vec::new(),
+        snap_peaks: Vec::new(),
     });
     let mut conditioning = Conditioning::new(stepper.stepping());
     let rows = opts.rows();
@@ -420,6 +461,15 @@ pub fn run<K: Kernel>(
                     EventKind::Slack => summary.slacks += 1,
                     EventKind::Snap => {
                         summary.snaps += 1;
+                        if e.impulse > 0.0 {
+                            summary.snap_peaks.push(SnapPeak {
+                                t: e.t,
+                                link: e.index,
+                                impulse: e.impulse,
+                                peak_support_force: 0.0,
+                                peak_link_tension: 0.0,
+                            });
+                        }
                         if summary.max_snap_impulse.is_none_or(|m| e.impulse > m) {
                             summary.max_snap_impulse = Some(e.impulse);
                             summary.t_of_max_snap = Some(e.t);
@@ -454,6 +504,10 @@ pub fn run<K: Kernel>(
             let dense = stepper.dense();
             dense.positions(0.0, &mut nodes);
             dense.pin_forces(0.0, &mut forces);
+            if let Some(summary) = &mut summary {
+                dense.tensions(0.0, &mut tensions);
+                summary.observe(t0, &forces, &tensions);
+            }
             stats.observe_geometry(t0, &nodes, &slack);
             stats.observe_forces(t0, &nodes, &forces, slack_on);
         }
@@ -475,6 +529,9 @@ pub fn run<K: Kernel>(
             stats.observe_geometry(t, &nodes, &slack);
             stats.observe_forces(t, &nodes, &forces, slack_on);
             stats.observe_ends(&forces);
+            if let Some(summary) = &mut summary {
+                summary.observe(t, &forces, &tensions);
+            }
             if let Err(e) = observer.row(&Row {
                 t,
                 nodes: &nodes,
