@@ -421,13 +421,25 @@ pub trait Kernel {
     }
 }
 
+/// Normal speed (m/s) below which an impact is gentle: plastic whatever the restitution,
+/// and its impulses release no other constraint (a release by such small impulses is
+/// undone at once by the forces: two taut links on either side of a slack one would
+/// release each other without end).
+pub const GENTLE_IMPACT: f64 = 1e-3;
+
 /// What causes an impact ([`Kernel::impact`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Impact {
     /// Node k (zero-based) lands on the bed (already marked resting in the series).
-    Landing { node: usize },
+    /// `gentle`: slower than [`crate::kernel::GENTLE_IMPACT`], its impulses release
+    /// nothing.
+    Landing { node: usize, gentle: bool },
     /// Link l (zero-based) snaps taut (already marked taut) with restitution e.
-    Snap { link: usize, restitution: f64 },
+    Snap {
+        link: usize,
+        restitution: f64,
+        gentle: bool,
+    },
     /// The initial velocities made consistent with the resting nodes: every active
     /// constraint kept (no release by the impulses' signs).
     Start,

@@ -24,10 +24,7 @@ use serde::Serialize;
 
 use crate::effects::kernel::ChainProps;
 use crate::events::first_sign_change;
-use crate::kernel::{Impact, Kernel, KernelError, Series};
-
-/// Stretching speed (m/s) below which a snap is plastic whatever the restitution.
-pub const PLASTIC_SNAP_SPEED: f64 = 1e-3;
+use crate::kernel::{GENTLE_IMPACT, Impact, Kernel, KernelError, Series};
 
 /// What happened at an event.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -146,7 +143,11 @@ impl Unilateral {
             EventKind::Landing => {
                 series.contact[i] = true;
                 series.y[i * pl] = self.bed.expect("a bed for a landing");
-                Some(Impact::Landing { node: i })
+                let speed = series.y[i * pl + 1] / series.step;
+                Some(Impact::Landing {
+                    node: i,
+                    gentle: speed.abs() < GENTLE_IMPACT,
+                })
             }
             EventKind::LiftOff => {
                 series.contact[i] = false;
@@ -172,13 +173,15 @@ impl Unilateral {
                     (series.y[(i + 1) * pl + 1] - series.y[i * pl + 1]) * inv_t,
                 ];
                 let speed = (d[0] * dv[0] + d[1] * dv[1]) / a;
+                let gentle = speed.abs() < GENTLE_IMPACT;
                 let restitution = match self.restitution {
-                    Some(e) if speed.abs() >= PLASTIC_SNAP_SPEED => e,
+                    Some(e) if !gentle => e,
                     _ => 0.0,
                 };
                 Some(Impact::Snap {
                     link: i,
                     restitution,
+                    gentle,
                 })
             }
         };
@@ -198,7 +201,9 @@ impl Unilateral {
             event.impulse = out.impulse;
             event.energy_loss = work - (out.energy_after - out.energy_before);
             event.end_work = work;
-            if let Impact::Snap { link, restitution } = cause
+            if let Impact::Snap {
+                link, restitution, ..
+            } = cause
                 && restitution > 0.0
             {
                 // Separating again: slack right after the snap.
@@ -210,7 +215,6 @@ impl Unilateral {
             // What the impact's unilateral impulses released, at the same instant.
             for k in 0..series.contact.len() {
                 if self.was_contact[k] && !series.contact[k] {
-                    self.fresh_nodes[k] = true;
                     self.record(Event {
                         index: k + 1,
                         kind: EventKind::LiftOff,
@@ -253,7 +257,6 @@ impl Unilateral {
             for l in 0..series.slack.len() {
                 let snapped = kind == EventKind::Snap && l == i;
                 if !self.was_slack[l] && series.slack[l] && !snapped {
-                    self.fresh_links[l] = true;
                     self.record(Event {
                         index: l + 1,
                         kind: EventKind::Slack,

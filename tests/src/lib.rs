@@ -11,3 +11,4 @@
 pub mod general;
 pub mod reference;
 pub mod scenes;
+pub mod unilateral;

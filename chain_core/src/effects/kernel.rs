@@ -555,10 +555,14 @@ impl EffectKernel {
         for k in 0..=n {
             self.before[k] = [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t];
         }
-        let (snap, landing) = match cause {
-            Impact::Snap { link, restitution } => (Some((link, restitution)), None),
-            Impact::Landing { node } => (None, Some(node)),
-            Impact::Start => (None, None),
+        let (snap, landing, gentle) = match cause {
+            Impact::Snap {
+                link,
+                restitution,
+                gentle,
+            } => (Some((link, restitution)), None, gentle),
+            Impact::Landing { node, gentle } => (None, Some(node), gentle),
+            Impact::Start => (None, None, true),
         };
         let rm = self.props.reference_mass;
         let mut energy_before = 0.0;
@@ -638,7 +642,7 @@ impl EffectKernel {
                 .iter()
                 .fold(0.0f64, |m, v| m.max(v[0].abs()).max(v[1].abs()));
             let threshold = (1e-9 * scale).max(1e-12 * vmax * n as f64);
-            let one_sided = cause != Impact::Start;
+            let one_sided = !gentle;
             match worst {
                 Some((imp, link, i)) if one_sided && threshold > 0.0 && imp < -threshold => {
                     if link {
@@ -721,7 +725,7 @@ impl EffectKernel {
         }
         out.impulse = match cause {
             Impact::Snap { link, .. } => self.tension_impulse(link, s.contact) * rm,
-            Impact::Landing { node } => match self.props.kind(node).x_col() {
+            Impact::Landing { node, .. } => match self.props.kind(node).x_col() {
                 Some(x) if s.contact[node] => self.sol[node][x + 1] * rm,
                 _ => 0.0,
             },

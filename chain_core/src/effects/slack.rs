@@ -27,7 +27,10 @@
 //! steadily would bounce at its length without end). The impulse is the snapping link's
 //! tension impulse. Impacts are one-sided too: a taut link whose tension impulse (or a
 //! resting node whose bed impulse) would come out negative is released, and the impulse
-//! problem solved again without it.
+//! problem solved again without it; slack links at their length and nodes at the bed that
+//! the jump would close are taken in. An impact slower than
+//! [`crate::kernel::GENTLE_IMPACT`] releases nothing (the forces do, just after): two taut
+//! links on either side of a slack one would otherwise release each other without end.
 //!
 //! At each subinterval's start a taut link whose tension would be negative goes slack before
 //! the subinterval is solved again. Slack links are not combined with drag (the tangential
