@@ -13,9 +13,11 @@
 //!   upward reaction on each node, N);
 //! * with `[slack]`: `tensions.csv`, `t,T1,...,TN` (each link's mean tension, N) and
 //!   `slack.csv`, `t,slack_links,s1,...,sN` (1 for a slack link);
-//! * with either: `events.csv`, `t,kind,index,impulse,energy_loss,end_work` (landing,
-//!   lift_off, slack, snap; the node or link number; the impact's impulse, N s; the energy
-//!   it dissipated and the work of the ends' impulses, J), written as the events happen;
+//! * with either: `events.csv`,
+//!   `t,kind,index,impulse,energy_loss,end_work,left_impulse_h,left_impulse_v,right_impulse_h,right_impulse_v`
+//!   (landing, lift_off, slack, snap; the node or link number; the impact's impulse, N s;
+//!   the energy it dissipated and the work of the ends' impulses, J; those impulses of
+//!   (H1, V1) and (H{N+1}, V{N+1}), N s), written as the events happen;
 //! * `initial_shape.svg`, `right_end_trajectory.svg`, `snapshots.svg`, `end_forces.svg`,
 //!   `node_displacement.svg`: the seed's Figs. 3 to 8 for the scene.
 //!
@@ -271,8 +273,16 @@ impl Observer for Writers {
             };
             writeln!(
                 u.events,
-                "{},{kind},{},{},{},{}",
-                e.t, e.index, e.impulse, e.energy_loss, e.end_work
+                "{},{kind},{},{},{},{},{},{},{},{}",
+                e.t,
+                e.index,
+                e.impulse,
+                e.energy_loss,
+                e.end_work,
+                e.left_impulse[0],
+                e.left_impulse[1],
+                e.right_impulse[0],
+                e.right_impulse[1]
             )
             .map_err(|e| format!("events.csv: {e}"))?;
         }
@@ -481,7 +491,7 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
         };
         let events = with_header(
             "events.csv",
-            "t,kind,index,impulse,energy_loss,end_work".into(),
+            "t,kind,index,impulse,energy_loss,end_work,left_impulse_h,left_impulse_v,right_impulse_h,right_impulse_v".into(),
         )?;
         let free = model.physics.free_end;
         Some(UnilateralWriters {

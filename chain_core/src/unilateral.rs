@@ -56,6 +56,10 @@ pub struct Event {
     pub energy_loss: f64,
     /// Work of the prescribed ends' impulses on the chain (J), with an impact.
     pub end_work: f64,
+    /// Impulses of the pin forces (H_1, V_1) and (H_{N+1}, V_{N+1}) at the prescribed ends
+    /// (N s, the seed's convention), with an impact.
+    pub left_impulse: [f64; 2],
+    pub right_impulse: [f64; 2],
 }
 
 /// The active set and the events of a chain with one-sided constraints.
@@ -138,6 +142,8 @@ impl Unilateral {
             impulse: 0.0,
             energy_loss: 0.0,
             end_work: 0.0,
+            left_impulse: [0.0; 2],
+            right_impulse: [0.0; 2],
         };
         let impact = match kind {
             EventKind::Landing => {
@@ -201,6 +207,8 @@ impl Unilateral {
             event.impulse = out.impulse;
             event.energy_loss = work - (out.energy_after - out.energy_before);
             event.end_work = work;
+            event.left_impulse = out.left;
+            event.right_impulse = out.right;
             if let Impact::Snap {
                 link, restitution, ..
             } = cause
@@ -221,6 +229,8 @@ impl Unilateral {
                         impulse: 0.0,
                         energy_loss: 0.0,
                         end_work: 0.0,
+                        left_impulse: [0.0; 2],
+                        right_impulse: [0.0; 2],
                         ..event
                     });
                 }
@@ -238,6 +248,8 @@ impl Unilateral {
                         impulse: 0.0,
                         energy_loss: 0.0,
                         end_work: 0.0,
+                        left_impulse: [0.0; 2],
+                        right_impulse: [0.0; 2],
                         ..event
                     });
                 }
@@ -250,6 +262,8 @@ impl Unilateral {
                         impulse: 0.0,
                         energy_loss: 0.0,
                         end_work: 0.0,
+                        left_impulse: [0.0; 2],
+                        right_impulse: [0.0; 2],
                         ..event
                     });
                 }
@@ -263,6 +277,8 @@ impl Unilateral {
                         impulse: 0.0,
                         energy_loss: 0.0,
                         end_work: 0.0,
+                        left_impulse: [0.0; 2],
+                        right_impulse: [0.0; 2],
                         ..event
                     });
                 }
@@ -326,6 +342,8 @@ impl Unilateral {
             impulse: 0.0,
             energy_loss: 0.0,
             end_work: 0.0,
+            left_impulse: [0.0; 2],
+            right_impulse: [0.0; 2],
         });
         true
     }

@@ -351,3 +351,59 @@ fn heave_moves_the_touchdown_without_chatter() {
         "{landings} landings for {crossings} nodes crossed back and forth in {periods} periods"
     );
 }
+
+#[test]
+fn example2_support_impulses_converge_in_n_after_the_snaps() {
+    // After the snaps the support force is a sequence of impulses (N s) and forces between
+    // them: what converges as N grows is the impulse the support gives over a window, the
+    // forces integrated (4-point Gauss-Legendre per subinterval piece) plus the impulses of
+    // the impacts. Below N of about 160 the slack part of the chain (about 0.3 m) is shorter
+    // than a link and the snaps differ; from there the windows' impulses settle: the change
+    // from N = 320 to 640 is below 0.5 % and at most a third of the change from 160 to 320.
+    let gl: [(f64, f64); 4] = [
+        (0.069_431_844_202_973_7, 0.173_927_422_568_726_9),
+        (0.330_009_478_207_571_9, 0.326_072_577_431_273_1),
+        (0.669_990_521_792_428_1, 0.326_072_577_431_273_1),
+        (0.930_568_155_797_026_3, 0.173_927_422_568_726_9),
+    ];
+    let edges = [0.8, 1.2, 1.6, 2.0, 3.0];
+    let windows = |links: usize| -> Vec<f64> {
+        let scene = example2(links, true);
+        let mut st = stepper(&scene);
+        let mut f = vec![[0.0; 2]; links + 1];
+        let mut win = vec![0.0; edges.len() - 1];
+        while st.next_start() < edges[edges.len() - 1] {
+            st.advance().unwrap_or_else(|e| panic!("{e}"));
+            for e in st.drain_events() {
+                if let Some(w) = (0..win.len()).find(|&w| edges[w] <= e.t && e.t < edges[w + 1]) {
+                    win[w] += e.right_impulse[1];
+                }
+            }
+            let (t0, t1) = st.span();
+            for w in 0..win.len() {
+                let (a, b) = (t0.max(edges[w]), t1.min(edges[w + 1]));
+                if b <= a {
+                    continue;
+                }
+                for (x, wt) in gl {
+                    let t = a + x * (b - a);
+                    st.dense().pin_forces((t - t0) / (t1 - t0), &mut f);
+                    win[w] += wt * (b - a) * f[links][1];
+                }
+            }
+        }
+        win
+    };
+    let ns = [160usize, 320, 640];
+    let runs: Vec<Vec<f64>> = ns.iter().map(|&n| windows(n)).collect();
+    println!("right support's vertical impulse (N s) over {edges:?} s");
+    for (n, w) in ns.iter().zip(&runs) {
+        println!("N = {n}: {w:?}");
+    }
+    for (w, ((&a, &b), &c)) in runs[0].iter().zip(&runs[1]).zip(&runs[2]).enumerate() {
+        let (d1, d2) = ((b - a).abs(), (c - b).abs());
+        println!("window {w}: changes {d1} then {d2} N s");
+        assert!(d2 <= 5e-3 * c.abs(), "window {w}: {d2} of {c}");
+        assert!(d2 <= d1 / 3.0, "window {w}: {d1} then {d2}");
+    }
+}
