@@ -191,6 +191,7 @@ impl Unilateral {
                 })
             }
         };
+        let mut bounced = None;
         if let Some(cause) = impact {
             let n = series.links;
             let inv_t = 1.0 / series.step;
@@ -216,9 +217,22 @@ impl Unilateral {
             {
                 // Separating again: slack right after the snap.
                 series.slack[link] = true;
+                bounced = Some(link);
             }
         }
         self.record(event);
+        if let Some(link) = bounced {
+            self.record(Event {
+                kind: EventKind::Slack,
+                index: link + 1,
+                impulse: 0.0,
+                energy_loss: 0.0,
+                end_work: 0.0,
+                left_impulse: [0.0; 2],
+                right_impulse: [0.0; 2],
+                ..event
+            });
+        }
         if impact.is_some() {
             // What the impact's unilateral impulses released, at the same instant.
             for k in 0..series.contact.len() {
