@@ -62,6 +62,22 @@ pub struct Event {
     pub right_impulse: [f64; 2],
 }
 
+impl Event {
+    /// An event at `t` without an impact of its own (no impulse, loss or work).
+    fn bare(t: f64, kind: EventKind, index: usize) -> Self {
+        Self {
+            t,
+            kind,
+            index,
+            impulse: 0.0,
+            energy_loss: 0.0,
+            end_work: 0.0,
+            left_impulse: [0.0; 2],
+            right_impulse: [0.0; 2],
+        }
+    }
+}
+
 /// The active set and the events of a chain with one-sided constraints.
 #[derive(Clone, Debug)]
 pub struct Unilateral {
@@ -74,8 +90,6 @@ pub struct Unilateral {
     pending: Option<(EventKind, usize)>,
     /// Events since the observer last took them.
     events: Vec<Event>,
-    /// Counts of each kind over the run: landing, lift-off, slack, snap.
-    pub counts: [u64; 4],
     /// Event polynomial buffer.
     poly: Vec<f64>,
     /// Nodes and links released at the current subinterval's start (lift-off, slack).
@@ -96,7 +110,6 @@ impl Unilateral {
             moving,
             pending: None,
             events: Vec::with_capacity(64),
-            counts: [0; 4],
             poly: vec![0.0; terms + 3],
             fresh_nodes: vec![false; props.links + 1],
             fresh_links: vec![false; props.links],
@@ -135,16 +148,7 @@ impl Unilateral {
             return Ok(());
         };
         let pl = series.position_len();
-        let mut event = Event {
-            t: t0,
-            kind,
-            index: i + 1,
-            impulse: 0.0,
-            energy_loss: 0.0,
-            end_work: 0.0,
-            left_impulse: [0.0; 2],
-            right_impulse: [0.0; 2],
-        };
+        let mut event = Event::bare(t0, kind, i + 1);
         let impact = match kind {
             EventKind::Landing => {
                 series.contact[i] = true;
@@ -220,33 +224,17 @@ impl Unilateral {
                 bounced = Some(link);
             }
         }
-        self.record(event);
+        self.events.push(event);
         if let Some(link) = bounced {
-            self.record(Event {
-                kind: EventKind::Slack,
-                index: link + 1,
-                impulse: 0.0,
-                energy_loss: 0.0,
-                end_work: 0.0,
-                left_impulse: [0.0; 2],
-                right_impulse: [0.0; 2],
-                ..event
-            });
+            self.events
+                .push(Event::bare(event.t, EventKind::Slack, link + 1));
         }
         if impact.is_some() {
             // What the impact's unilateral impulses released, at the same instant.
             for k in 0..series.contact.len() {
                 if self.was_contact[k] && !series.contact[k] {
-                    self.record(Event {
-                        index: k + 1,
-                        kind: EventKind::LiftOff,
-                        impulse: 0.0,
-                        energy_loss: 0.0,
-                        end_work: 0.0,
-                        left_impulse: [0.0; 2],
-                        right_impulse: [0.0; 2],
-                        ..event
-                    });
+                    self.events
+                        .push(Event::bare(event.t, EventKind::LiftOff, k + 1));
                 }
             }
             // And what they closed: links snapped and nodes landed by the same impact (its
@@ -256,60 +244,25 @@ impl Unilateral {
                     && series.contact[k]
                     && !(kind == EventKind::Landing && k == i)
                 {
-                    self.record(Event {
-                        index: k + 1,
-                        kind: EventKind::Landing,
-                        impulse: 0.0,
-                        energy_loss: 0.0,
-                        end_work: 0.0,
-                        left_impulse: [0.0; 2],
-                        right_impulse: [0.0; 2],
-                        ..event
-                    });
+                    self.events
+                        .push(Event::bare(event.t, EventKind::Landing, k + 1));
                 }
             }
             for l in 0..series.slack.len() {
                 if self.was_slack[l] && !series.slack[l] && !(kind == EventKind::Snap && l == i) {
-                    self.record(Event {
-                        index: l + 1,
-                        kind: EventKind::Snap,
-                        impulse: 0.0,
-                        energy_loss: 0.0,
-                        end_work: 0.0,
-                        left_impulse: [0.0; 2],
-                        right_impulse: [0.0; 2],
-                        ..event
-                    });
+                    self.events
+                        .push(Event::bare(event.t, EventKind::Snap, l + 1));
                 }
             }
             for l in 0..series.slack.len() {
                 let snapped = kind == EventKind::Snap && l == i;
                 if !self.was_slack[l] && series.slack[l] && !snapped {
-                    self.record(Event {
-                        index: l + 1,
-                        kind: EventKind::Slack,
-                        impulse: 0.0,
-                        energy_loss: 0.0,
-                        end_work: 0.0,
-                        left_impulse: [0.0; 2],
-                        right_impulse: [0.0; 2],
-                        ..event
-                    });
+                    self.events
+                        .push(Event::bare(event.t, EventKind::Slack, l + 1));
                 }
             }
         }
         Ok(())
-    }
-
-    fn record(&mut self, event: Event) {
-        let slot = match event.kind {
-            EventKind::Landing => 0,
-            EventKind::LiftOff => 1,
-            EventKind::Slack => 2,
-            EventKind::Snap => 3,
-        };
-        self.counts[slot] += 1;
-        self.events.push(event);
     }
 
     /// After a solve at `t0`: the resting node or taut link that pulls the wrong way most
@@ -349,16 +302,7 @@ impl Unilateral {
                 self.fresh_links[i] = true;
             }
         }
-        self.record(Event {
-            t: t0,
-            kind,
-            index: i + 1,
-            impulse: 0.0,
-            energy_loss: 0.0,
-            end_work: 0.0,
-            left_impulse: [0.0; 2],
-            right_impulse: [0.0; 2],
-        });
+        self.events.push(Event::bare(t0, kind, i + 1));
         true
     }
 

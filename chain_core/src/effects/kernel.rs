@@ -565,6 +565,11 @@ impl EffectKernel {
             Impact::Start => (None, None, true),
         };
         let rm = self.props.reference_mass;
+        // The largest pre-impact velocity component: the scale of the rounds' thresholds.
+        let vmax = self
+            .before
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v[0].abs()).max(v[1].abs()));
         let mut energy_before = 0.0;
         // Unilateral impulses: a taut link whose tension impulse or a resting node whose
         // bed impulse comes out negative is released and the impulse problem solved again
@@ -637,10 +642,6 @@ impl EffectKernel {
             }
             // Round-off is not a negative impulse: relative to the largest impulse, and to
             // the pre-impact momentum scale.
-            let vmax = self
-                .before
-                .iter()
-                .fold(0.0f64, |m, v| m.max(v[0].abs()).max(v[1].abs()));
             let threshold = (1e-9 * scale).max(1e-12 * vmax * n as f64);
             let one_sided = !gentle;
             match worst {
@@ -658,10 +659,6 @@ impl EffectKernel {
             }
             // And one released here that the jump would stretch past its length or push
             // into the bed comes back (the complementarity's other half).
-            let vmax = self
-                .before
-                .iter()
-                .fold(0.0f64, |m, v| m.max(v[0].abs()).max(v[1].abs()));
             let tol = 1e-9 * vmax;
             let mut back: Option<(f64, bool, usize)> = None;
             // Candidates: constraints released by this impact, and slack links at their
