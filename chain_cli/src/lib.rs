@@ -653,6 +653,7 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
             "terms": scene.solver.terms,
             "drag_crossings": st.drag_crossings,
             "event_cuts": st.event_cuts,
+            "drag_resolves": st.drag_resolves,
         }),
     );
     s.insert(

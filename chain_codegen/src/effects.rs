@@ -251,7 +251,7 @@ impl Gen {
         let order_calls: Vec<TokenStream> = (0..=m)
             .map(|j| {
                 let f = format_ident!("order_{}", j);
-                quote!(self.#f(x, y, h, v, q, p, gx, gy, signs, &dirs, t2, inv_t)?;)
+                quote!(self.#f(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;)
             })
             .collect();
         // Frozen loads (`chain_core::effects::kernel`'s `Frozen::update`).
@@ -328,9 +328,7 @@ impl Gen {
                 for l in 0..#nl {
                     let (pn, pt) = (&self.pn[l], &self.pt[l]);
                     for (i, s) in [pn.s0, pn.s1, pt.s0, pt.s1].into_iter().enumerate() {
-                        if s != 0.0 {
-                            signs[4 * l + i] = s;
-                        }
+                        signs[4 * l + i] = s;
                     }
                 }
             }
@@ -427,6 +425,7 @@ impl Gen {
                     #signs_check
                     let t2 = s.step * s.step;
                     let inv_t = 1.0 / s.step;
+                    let zero = s.drag_zero;
                     let mut dirs = [[0.0f64; 2]; #nl];
                     for l in 0..#nl {
                         let inv_a = self.inv_a[l];
@@ -468,7 +467,12 @@ impl Gen {
         let (nl, nn, fl, pl) = (lit(n), lit(n + 1), lit(self.fl()), lit(self.pl()));
         let xlen = lit((n + 1) * self.pl());
         let hlen = lit((n + 1) * self.fl());
-        let slen = lit(if e.drag { 4 * n } else { 0 });
+        // The drag's zero threshold (`Series::drag_zero`), read only by the drag's terms.
+        let zero = if e.drag {
+            format_ident!("zero")
+        } else {
+            format_ident!("_zero")
+        };
         let rhs_len = lit(4 * n);
         let jl = lit(j);
         let ph = phi2(j);
@@ -615,7 +619,7 @@ impl Gen {
                         &mut self.i0n[l],
                         &mut self.i0t[l],
                         u,
-                        &signs[4 * l..4 * l + 4],
+                        zero,
                         #jl,
                         (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                         (cn, ct, a),
@@ -734,7 +738,7 @@ impl Gen {
                 p: &[f64],
                 gx: &[f64],
                 gy: &[f64],
-                signs: &mut [f64; #slen],
+                #zero: f64,
                 dirs: &[[f64; 2]; #nl],
                 t2: f64,
                 inv_t: f64,

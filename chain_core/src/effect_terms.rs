@@ -100,21 +100,24 @@ pub fn uplift_factors(y0: f64, y1: f64, level: f64) -> (f64, f64) {
     (s1 - s0, 0.5 * (s1 * s1 - s0 * s0))
 }
 
-/// Relative velocities below this fraction of the link's nodes' relative speeds count as
-/// zero (round-off) when the sign of the branch is chosen.
+/// Relative velocities below this fraction of the motion's speed count as zero (round-off,
+/// or too small to choose a drag branch by): in the kernel, of the link's nodes' relative
+/// speeds through the order at hand; in the stepper, of the whole chain's over the
+/// subinterval ([`crate::effects::drag`], "Starts from rest").
 pub const ZERO_SPEED: f64 = 1e-10;
 
-/// The sign of the branch for a relative velocity starting at `w0`, `hint` the sign the
-/// previous subinterval ended with (0: none), `zero2` the square of the speed below which
-/// w0 is taken as zero.
-#[inline]
-pub fn branch(w0: f64, hint: f64, zero2: f64) -> f64 {
-    if w0 * w0 > zero2 { w0.signum() } else { hint }
-}
+/// No lead order found yet ([`PairSeries::lead`]).
+pub const NO_LEAD: usize = usize::MAX;
 
 /// Running series of one link's drag integrals for one component (normal or tangential):
 /// the endpoint series and the products and quotients their closed forms need.
 /// `L` is the number of orders held (M + 1 or more).
+///
+/// The endpoint series start at their lead order m, the first order at which either of
+/// them is not zero (coefficients below the threshold before it are set to zero): w =
+/// tau^m omega. The closed forms are then tau^(2m) times the same forms in omega, whose
+/// divisor omega_1 - omega_0 does not vanish at tau = 0 even when both nodes start at rest
+/// relative to the water. The products below are those of omega, held at index j - 2m.
 #[derive(Clone, Copy, Debug)]
 pub struct PairSeries<const L: usize> {
     pub w0: [f64; L],
@@ -126,11 +129,16 @@ pub struct PairSeries<const L: usize> {
     p01: [f64; L],
     q0: [f64; L],
     q1: [f64; L],
-    /// (w1 - w0)^2, the second quotient's divisor.
+    /// (omega_1 - omega_0)^2, the second quotient's divisor.
     bsq: [f64; L],
     /// Branch signs at the two nodes (0 while undecided).
     pub s0: f64,
     pub s1: f64,
+    /// The lead order m ([`NO_LEAD`] while both endpoints are zero).
+    pub lead: usize,
+    /// Sum over the orders so far of the larger of the two nodes' |u_x| + |u_y| (m/s): the
+    /// link's own speed scale for [`ZERO_SPEED`].
+    bound: f64,
 }
 
 impl<const L: usize> PairSeries<L> {
@@ -147,44 +155,89 @@ impl<const L: usize> PairSeries<L> {
         bsq: [0.0; L],
         s0: 0.0,
         s1: 0.0,
+        lead: NO_LEAD,
+        bound: 0.0,
     };
 
-    /// Coefficient j of I_0 and I_1, once `w0[j]`, `w1[j]` (and all lower orders) are set and
-    /// the signs decided (an undecided sign takes the other's, or +1).
+    /// Sets coefficient j of the endpoint series to `v0`, `v1` (order 0 starts a new
+    /// subinterval) and decides the branch signs: an endpoint's sign is that of its first
+    /// coefficient above the threshold, the larger of `zero` (m/s, from the stepper) and
+    /// [`ZERO_SPEED`] times the link's speed scale through order j (`speed`: the larger of
+    /// its nodes' |u_x| + |u_y| at order j). Before the lead order, coefficients below the
+    /// threshold are set to zero.
+    #[inline]
+    pub fn push(&mut self, j: usize, v0: f64, v1: f64, speed: f64, zero: f64) {
+        if j == 0 {
+            self.s0 = 0.0;
+            self.s1 = 0.0;
+            self.lead = NO_LEAD;
+            self.bound = 0.0;
+        }
+        self.bound += speed;
+        let own = ZERO_SPEED * self.bound;
+        let threshold = if zero > own { zero } else { own };
+        let (above0, above1) = (v0.abs() > threshold, v1.abs() > threshold);
+        if self.lead == NO_LEAD {
+            if !above0 && !above1 {
+                self.w0[j] = 0.0;
+                self.w1[j] = 0.0;
+                return;
+            }
+            self.lead = j;
+        }
+        self.w0[j] = v0;
+        self.w1[j] = v1;
+        if self.s0 == 0.0 && above0 {
+            self.s0 = v0.signum();
+        }
+        if self.s1 == 0.0 && above1 {
+            self.s1 = v1.signum();
+        }
+    }
+
+    /// Coefficient j of I_0 and I_1, once [`Self::push`] has set order j (and all lower
+    /// orders); an undecided sign takes the other's. Zero below order 2m.
     pub fn integrals(&mut self, j: usize, with_moment: bool) -> [f64; 2] {
-        let cauchy = |a: &[f64], b: &[f64]| -> f64 { (0..=j).map(|i| a[i] * b[j - i]).sum() };
-        self.sq0[j] = cauchy(&self.w0, &self.w0);
-        self.sq1[j] = cauchy(&self.w1, &self.w1);
-        self.p01[j] = cauchy(&self.w0, &self.w1);
+        let m = self.lead;
+        if m == NO_LEAD || j < 2 * m {
+            return [0.0, 0.0];
+        }
+        // Index i of the omega series' products (omega_r = w_{m+r}, known for r <= i).
+        let i = j - 2 * m;
+        let (w0, w1) = (&self.w0[m..], &self.w1[m..]);
+        let cauchy = |a: &[f64], b: &[f64]| -> f64 { (0..=i).map(|r| a[r] * b[i - r]).sum() };
+        self.sq0[i] = cauchy(w0, w0);
+        self.sq1[i] = cauchy(w1, w1);
+        self.p01[i] = cauchy(w0, w1);
         // The opposite-sign branch's series, kept up to date unless both signs are decided
-        // and equal (a sign decided at order 1 may still select that branch), while
-        // beta_0 = w1_0 - w0_0 is not zero.
+        // and equal (a sign decided later may still select that branch), while
+        // beta_0 = omega1_0 - omega0_0 is not zero.
         let may_mix = !(self.s0 != 0.0 && self.s0 == self.s1);
-        let beta = |i: usize| self.w1[i] - self.w0[i];
+        let beta = |r: usize| w1[r] - w0[r];
         let b0 = beta(0);
         if may_mix && b0 != 0.0 {
-            self.cu0[j] = cauchy(&self.sq0, &self.w0);
-            self.cu1[j] = cauchy(&self.sq1, &self.w1);
+            self.cu0[i] = cauchy(&self.sq0, w0);
+            self.cu1[i] = cauchy(&self.sq1, w1);
             let inv_b0 = 1.0 / b0;
-            let mut acc = self.cu1[j] + self.cu0[j];
-            for i in 1..=j {
-                acc -= beta(i) * self.q0[j - i];
+            let mut acc = self.cu1[i] + self.cu0[i];
+            for r in 1..=i {
+                acc -= beta(r) * self.q0[i - r];
             }
-            self.q0[j] = acc * inv_b0;
+            self.q0[i] = acc * inv_b0;
             if with_moment {
                 // N1 = 3 w1^4 - 4 w1^3 w0 - w0^4 over beta^2.
                 let mut b2 = 0.0;
-                for i in 0..=j {
-                    b2 += beta(i) * beta(j - i);
+                for r in 0..=i {
+                    b2 += beta(r) * beta(i - r);
                 }
-                self.bsq[j] = b2;
+                self.bsq[i] = b2;
                 let mut acc = 3.0 * cauchy(&self.sq1, &self.sq1)
-                    - 4.0 * cauchy(&self.cu1, &self.w0)
+                    - 4.0 * cauchy(&self.cu1, w0)
                     - cauchy(&self.sq0, &self.sq0);
-                for i in 1..=j {
-                    acc -= self.bsq[i] * self.q1[j - i];
+                for r in 1..=i {
+                    acc -= self.bsq[r] * self.q1[i - r];
                 }
-                self.q1[j] = acc * (inv_b0 * inv_b0);
+                self.q1[i] = acc * (inv_b0 * inv_b0);
             }
         }
         let (s0, s1) = match (self.s0, self.s1) {
@@ -193,21 +246,22 @@ impl<const L: usize> PairSeries<L> {
             (a, b) => (a, b),
         };
         if s0 == s1 {
-            let i0 = s0 * (self.sq0[j] + self.p01[j] + self.sq1[j]) * (1.0 / 3.0);
+            let i0 = s0 * (self.sq0[i] + self.p01[i] + self.sq1[i]) * (1.0 / 3.0);
             let i1 = if with_moment {
-                s0 * (self.sq0[j] * (1.0 / 12.0) + self.p01[j] * (1.0 / 6.0) + self.sq1[j] * 0.25)
+                s0 * (self.sq0[i] * (1.0 / 12.0) + self.p01[i] * (1.0 / 6.0) + self.sq1[i] * 0.25)
             } else {
                 0.0
             };
             return [i0, i1];
         }
-        // Opposite signs (beta_0 = |w1_0| + |w0_0| > 0 once both are decided by order 0).
+        // Opposite signs: both decided, so beta_0 = +-(|omega1_0| + |omega0_0|) or, with
+        // one decided at a later order, the other's omega_0, not zero.
         let i1 = if with_moment {
-            s1 * self.q1[j] * (1.0 / 12.0)
+            s1 * self.q1[i] * (1.0 / 12.0)
         } else {
             0.0
         };
-        [s1 * self.q0[j] * (1.0 / 3.0), i1]
+        [s1 * self.q0[i] * (1.0 / 3.0), i1]
     }
 }
 
@@ -406,11 +460,12 @@ pub struct NodeVelocities<'a> {
 }
 
 /// Order j of a link's drag force (F_x, F_y, N) and moment about its near node (the seed's
-/// sense): the endpoint series' coefficient j, the branch signs (decided at order 0 from
-/// the start values, or from `hints` when those are zero to round-off, or at order 1 from
-/// the series), the closed-form integrals' coefficient j and their products with the
-/// direction series (`crate::effects::drag`). `i0n`, `i0t` hold the link's I_0 series
-/// (orders below j set by earlier calls); `hints` its four branch hints.
+/// sense): the endpoint series' coefficient j, the branch signs ([`PairSeries::push`]:
+/// decided by each endpoint's first coefficient above the threshold, so a start from rest
+/// takes the branch the motion is about to take), the closed-form integrals' coefficient j
+/// and their products with the direction series (`crate::effects::drag`). `i0n`, `i0t`
+/// hold the link's I_0 series (orders below j set by earlier calls); `zero` is the
+/// stepper's threshold for a relative velocity to count as zero (m/s).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn drag_order<const L: usize>(
@@ -419,16 +474,15 @@ pub fn drag_order<const L: usize>(
     i0n: &mut [f64],
     i0t: &mut [f64],
     u: NodeVelocities<'_>,
-    hints: &[f64],
+    zero: f64,
     j: usize,
     (da, db, inv_a): (&[f64], &[f64], f64),
     (cn, ct, a): (f64, f64, f64),
 ) -> [f64; 3] {
-    // Relative velocities below this are zero to round-off: a fraction of the link's
-    // nodes' relative speeds at the start (zero at a start from rest in still water).
-    // Squared, to compare without a square root (none in `core`).
-    let speed2 = |v: [&[f64]; 2]| v[0][0] * v[0][0] + v[1][0] * v[1][0];
-    let zero2 = ZERO_SPEED * ZERO_SPEED * speed2(u.near).max(speed2(u.far));
+    // The link's speed scale at order j: the larger of its nodes' |u_x| + |u_y|.
+    let size = |v: [&[f64]; 2]| v[0][j].abs() + v[1][j].abs();
+    let (near, far) = (size(u.near), size(u.far));
+    let speed = if near > far { near } else { far };
     // Coefficient j of n . u_k and e . u_k, n = (-dB, dA)/a, e = (dA, dB)/a.
     let project = |v: [&[f64]; 2], normal: bool| -> f64 {
         let mut acc = 0.0;
@@ -442,54 +496,14 @@ pub fn drag_order<const L: usize>(
         }
         acc * inv_a
     };
-    let values = [
-        project(u.near, true),
-        project(u.far, true),
+    normal.push(j, project(u.near, true), project(u.far, true), speed, zero);
+    tangential.push(
+        j,
         project(u.near, false),
         project(u.far, false),
-    ];
-    for (p, pair) in [&mut *normal, &mut *tangential].into_iter().enumerate() {
-        let (v0, v1) = (values[2 * p], values[2 * p + 1]);
-        if j == 0 {
-            let h0 = hints[2 * p];
-            let h1 = hints[2 * p + 1];
-            pair.s0 = branch(v0, h0, zero2);
-            pair.s1 = branch(v1, h1, zero2);
-            if pair.s0 * pair.s1 < 0.0 && v0 * v0 <= zero2 && v1 * v1 <= zero2 {
-                // Both at zero with opposite hints (the tangential velocity, the same at both
-                // nodes, crossing zero): no order 0 to divide by; decided at order 1.
-                pair.s0 = 0.0;
-                pair.s1 = 0.0;
-            }
-            // Zero to round-off: exactly zero (the branch is then what the motion selects).
-            pair.w0[0] = if v0 * v0 > zero2 { v0 } else { 0.0 };
-            pair.w1[0] = if v1 * v1 > zero2 { v1 } else { 0.0 };
-        } else {
-            pair.w0[j] = v0;
-            pair.w1[j] = v1;
-            if j == 1 {
-                let undecided = (pair.s0 == 0.0, pair.s1 == 0.0);
-                if pair.s0 == 0.0 && v0 * v0 > zero2 {
-                    pair.s0 = v0.signum();
-                }
-                if pair.s1 == 0.0 && v1 * v1 > zero2 {
-                    pair.s1 = v1.signum();
-                }
-                // Both nodes at rest relative to the water at the start and leaving in
-                // opposite directions: the quotient branch has no order 0 to divide by; the
-                // larger takes both (the residual check sees the difference).
-                if undecided == (true, true) && pair.s0 * pair.s1 < 0.0 {
-                    let s = if v0.abs() > v1.abs() {
-                        pair.s0
-                    } else {
-                        pair.s1
-                    };
-                    pair.s0 = s;
-                    pair.s1 = s;
-                }
-            }
-        }
-    }
+        speed,
+        zero,
+    );
     let [n0, n1] = normal.integrals(j, true);
     let [t0, _] = tangential.integrals(j, false);
     i0n[j] = n0;

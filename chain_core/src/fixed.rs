@@ -95,6 +95,8 @@ impl<K: Kernel, const X: usize, const H: usize> FixedChain<K, X, H> {
         self.set_end(n, right);
         let view = SeriesMut {
             step: self.step,
+            // The fixed-size kernels have no loads given in absolute time.
+            t0: 0.0,
             x: &mut self.x,
             y: &mut self.y,
             h: &mut self.h,
@@ -104,6 +106,7 @@ impl<K: Kernel, const X: usize, const H: usize> FixedChain<K, X, H> {
             gx: &[],
             gy: &[],
             signs: &mut [],
+            drag_zero: 0.0,
             contact: &mut [],
             slack: &mut [],
             reaction: &mut [],

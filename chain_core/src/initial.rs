@@ -200,6 +200,15 @@ pub fn initial_state(model: &Model, spec: &InitialSpec) -> Result<Initial, Scene
             .impulse_velocities(a, &nodes, left_vel, right_vel)
             .map_err(|e| SceneError::new("initial", format!("no consistent velocities: {e}")))?,
     };
+    // With one-sided constraints: consistent with them too (the resting nodes and the taut
+    // links), one-sided, as the stepper starts.
+    let velocities = if model.physics.unilateral() && velocities.iter().any(|v| *v != [0.0; 2]) {
+        EffectKernel::for_model(model, 1)
+            .start_velocities(&nodes, &velocities)
+            .map_err(|e| SceneError::new("initial", format!("no consistent velocities: {e}")))?
+    } else {
+        velocities
+    };
     Ok(Initial {
         state: State {
             t,

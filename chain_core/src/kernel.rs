@@ -107,6 +107,9 @@ pub struct Series {
     pub terms: usize,
     /// Subinterval length T (s).
     pub step: f64,
+    /// Time at the subinterval's start t_p (s): what loads given in absolute time (a
+    /// current U(y, t)) are evaluated from.
+    pub t0: f64,
     pub x: Vec<f64>,
     pub y: Vec<f64>,
     pub h: Vec<f64>,
@@ -122,9 +125,13 @@ pub struct Series {
     /// Like `gx`, towards +Y.
     pub gy: Vec<f64>,
     /// Drag branch signs, 4 per link (normal at node l, at node l+1, tangential at node l,
-    /// at node l+1; [`crate::effects::drag`]): hints in, the signs used out. Empty without
-    /// drag.
+    /// at node l+1; [`crate::effects::drag`]): the signs a solve used (0: a relative
+    /// velocity that stayed zero through order M). Empty without drag.
     pub signs: Vec<f64>,
+    /// Relative velocities (m/s) at or below this count as zero when a solve chooses the
+    /// drag's branches, beside each link's own round-off scale ([`crate::effects::drag`],
+    /// "Starts from rest"); set by the stepper from the chain's motion.
+    pub drag_zero: f64,
     /// One-sided constraints ([`crate::effects::seabed`], [`crate::effects::slack`]): the
     /// active set over the subinterval and the multipliers' series. Empty without them.
     pub contact: Vec<bool>,
@@ -145,6 +152,7 @@ impl Series {
             links,
             terms,
             step: 0.0,
+            t0: 0.0,
             x: vec![0.0; nodes * (terms + 3)],
             y: vec![0.0; nodes * (terms + 3)],
             h: vec![0.0; nodes * (terms + 1)],
@@ -154,6 +162,7 @@ impl Series {
             gx: Vec::new(),
             gy: Vec::new(),
             signs: Vec::new(),
+            drag_zero: 0.0,
             contact: Vec::new(),
             slack: Vec::new(),
             reaction: Vec::new(),
@@ -259,6 +268,8 @@ pub fn continue_coordinate(coeffs: &mut [f64]) {
 pub struct SeriesMut<'a> {
     /// Subinterval length T (s).
     pub step: f64,
+    /// See [`Series::t0`].
+    pub t0: f64,
     pub x: &'a mut [f64],
     pub y: &'a mut [f64],
     pub h: &'a mut [f64],
@@ -271,6 +282,8 @@ pub struct SeriesMut<'a> {
     pub gy: &'a [f64],
     /// Drag branch signs (see [`Series::signs`]), empty without drag.
     pub signs: &'a mut [f64],
+    /// See [`Series::drag_zero`].
+    pub drag_zero: f64,
     /// The one-sided constraints' active set and multipliers ([`Series::contact`]),
     /// empty without them.
     /// An impact ([`Kernel::impact`]) may release constraints here; a solve does not
@@ -286,6 +299,7 @@ impl Series {
     pub fn view(&mut self) -> SeriesMut<'_> {
         SeriesMut {
             step: self.step,
+            t0: self.t0,
             x: &mut self.x,
             y: &mut self.y,
             h: &mut self.h,
@@ -295,6 +309,7 @@ impl Series {
             gx: &self.gx,
             gy: &self.gy,
             signs: &mut self.signs,
+            drag_zero: self.drag_zero,
             contact: &mut self.contact,
             slack: &mut self.slack,
             reaction: &mut self.reaction,
@@ -312,10 +327,14 @@ pub enum KernelError {
     Singular { node: usize },
     #[error("the series buffers do not fit this kernel (N = {links}, M = {terms})")]
     Shape { links: usize, terms: usize },
-    #[error("the current's profile U(y) cannot be evaluated at a node's height (node {node})")]
+    #[error("the current U(y, t) cannot be evaluated at a node's height (node {node})")]
     Current { node: usize },
     #[error("this kernel has no one-sided constraints and cannot compute impacts")]
     NoImpacts,
+    #[error(
+        "the drag on link {link} is no longer finite (order {order} of its series): a relative velocity or the current is not finite there"
+    )]
+    Drag { link: usize, order: usize },
 }
 
 impl From<Singular> for KernelError {
@@ -440,8 +459,10 @@ pub enum Impact {
         restitution: f64,
         gentle: bool,
     },
-    /// The initial velocities made consistent with the resting nodes: every active
-    /// constraint kept (no release by the impulses' signs).
+    /// The initial velocities made consistent with the one-sided constraints: the velocity
+    /// change of least kinetic energy that keeps the resting nodes on the bed and the taut
+    /// links at their length, releasing (one-sided, as in any impact) a node the start
+    /// would pull into the bed or a link it would push.
     Start,
 }
 

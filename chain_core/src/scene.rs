@@ -125,7 +125,7 @@ pub struct DragSection {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CurrentSection {
-    /// U(y) (m/s, towards +X): a number or an expression in `y`.
+    /// U(y, t) (m/s, towards +X): a number or an expression in `y` (m) and `t` (s).
     pub x: ExprText,
 }
 
@@ -714,7 +714,7 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
             Some(match &c.x {
                 ExprText::Number(v) => Current::Uniform(finite("current.x", *v)?),
                 ExprText::Text(src) => {
-                    let e = Expr::parse(src, &["y"]).map_err(|err| {
+                    let e = Expr::parse(src, &["y", "t"]).map_err(|err| {
                         SceneError::new("current.x", format!("{err} in \"{src}\""))
                     })?;
                     match e.constant_value() {

@@ -44,6 +44,10 @@ pub enum StaticsError {
         "the catenary iteration did not converge (residual {residual} m): the chain hangs almost vertically for these ends; give explicit initial positions"
     )]
     NoConvergence { residual: f64 },
+    #[error(
+        "no static shape of {links} links lies on the seabed between these ends: with {lying} whole links on the bed the rest would dip into it, and with one more the fairlead is out of reach (the touchdown falls inside a link); change chain.links or give explicit initial positions"
+    )]
+    NoWholeLinkTouchdown { links: usize, lying: usize },
 }
 
 /// Closure residual (sum a cos - dx, sum a sin - dy) and its Jacobian in (u, w).
@@ -390,7 +394,10 @@ pub fn seabed_statics(
         }
     }
     let k = hi;
-    let c = suspended(k).ok_or(StaticsError::NoConvergence { residual: 0.0 })?;
+    let c = suspended(k).ok_or(StaticsError::NoWholeLinkTouchdown {
+        links: n,
+        lying: lo,
+    })?;
     let [h, vk] = c.pin_forces[0];
     if vk > 0.5 * p {
         // No integer touchdown with the bed pushing: the discrete chain would have to

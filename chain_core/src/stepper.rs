@@ -44,10 +44,15 @@ pub enum StepError {
         what: String,
         source: EvalError,
     },
-    #[error(
-        "at t = {t} s: the solution is no longer finite (the series diverged: reduce solver.step or raise solver.terms)"
-    )]
-    NonFinite { t: f64 },
+    #[error("at t = {t} s: {what} is no longer finite ({advice})")]
+    NonFinite {
+        t: f64,
+        /// The first quantity found not finite, lowest order first (for example "the
+        /// position of node 3 (order 4)").
+        what: String,
+        /// What to change, for the stepping in use.
+        advice: String,
+    },
     #[error(
         "at t = {t} s: no step meets solver.tolerance = {tolerance:e} (step shrank to {step:e} s, residual {residual:e}): the motion is too violent for the tolerance, or the tolerance is below what round-off allows here; loosen solver.tolerance or raise solver.terms"
     )]
@@ -81,6 +86,35 @@ fn all_finite(v: &[f64]) -> bool {
         total += lane;
     }
     total.is_finite()
+}
+
+/// The first coefficient of a solved subinterval that is not finite, by order (the lowest
+/// order is the cause, the higher ones follow from it), named as a quantity and a node or
+/// link (1-based, as in the output files).
+fn first_non_finite(series: &Series) -> String {
+    let (pl, fl) = (series.position_len(), series.force_len());
+    let nodes = series.links + 1;
+    let bad = |v: &[f64], len: usize, count: usize, order: usize| {
+        (0..count).find(|&k| v.get(k * len + order).is_some_and(|c| !c.is_finite()))
+    };
+    for j in 0..pl {
+        if let Some(k) = bad(&series.x, pl, nodes, j).or_else(|| bad(&series.y, pl, nodes, j)) {
+            return format!("the position of node {} (order {j} of its series)", k + 1);
+        }
+        if j >= fl {
+            continue;
+        }
+        if let Some(k) = bad(&series.h, fl, nodes, j).or_else(|| bad(&series.v, fl, nodes, j)) {
+            return format!("the pin force at node {} (order {j})", k + 1);
+        }
+        if let Some(k) = bad(&series.reaction, fl, nodes, j) {
+            return format!("the seabed's reaction at node {} (order {j})", k + 1);
+        }
+        if let Some(l) = bad(&series.tension, fl, series.links, j) {
+            return format!("the tension of link {} (order {j})", l + 1);
+        }
+    }
+    "the solution".to_string()
 }
 
 /// Raises `acc` to |v| when that is larger: the running maxima of the step rule and the
@@ -119,6 +153,9 @@ pub struct StepStats {
     pub drag_crossings: u64,
     /// Subintervals ended early at a contact or slack event ([`crate::unilateral`]).
     pub event_cuts: u64,
+    /// Subintervals solved a second time because a relative velocity of the drag started
+    /// at zero to the motion's scale ([`crate::effects::drag`], "Starts from rest").
+    pub drag_resolves: u64,
 }
 
 /// Largest growth of T from one subinterval to the next (after the first).
@@ -348,10 +385,11 @@ impl<K: Kernel> Stepper<K> {
         let mut kernel = kernel;
         if let Some(u) = &unilateral {
             u.start(&mut series);
-            // Velocities consistent with the resting nodes too (the impulse problem of a
-            // landing, its energy not counted: it is the initial state's).
+            // Velocities consistent with the one-sided constraints (the impulse problem of
+            // an impact, one-sided, its energy not counted: it is the initial state's).
+            // From `initial::initial_state` they already are, and nothing changes.
             let moving = state.velocities.iter().any(|v| v[0] != 0.0 || v[1] != 0.0);
-            if moving && series.contact.iter().any(|&c| c) {
+            if moving {
                 let _ = kernel.impact(series.view(), crate::kernel::Impact::Start);
             }
         }
@@ -404,6 +442,7 @@ impl<K: Kernel> Stepper<K> {
                 max_step: 0.0,
                 drag_crossings: 0,
                 event_cuts: 0,
+                drag_resolves: 0,
             },
             projector: None,
             unilateral,
@@ -575,6 +614,7 @@ impl<K: Kernel> Stepper<K> {
             }
         }
         self.series.step = step;
+        self.series.t0 = t0;
         if let Some(projector) = &mut self.projector {
             projector.project_in(shape, &mut self.series, self.constants.link_length);
         }
@@ -582,28 +622,12 @@ impl<K: Kernel> Stepper<K> {
             u.apply_pending(&mut self.kernel, &mut self.series, t0)
                 .map_err(|source| StepError::Kernel { t: t0, source })?;
         }
-        self.kernel
-            .solve(&self.constants, self.series.view())
-            .map_err(|source| StepError::Kernel { t: t0, source })?;
-        if let Some(u) = &mut self.unilateral {
-            // Release what the solve says pulls the wrong way, and solve again; each round
-            // releases at least one constraint, so this ends.
-            while u.release(&mut self.series, t0) {
-                self.kernel
-                    .solve(&self.constants, self.series.view())
-                    .map_err(|source| StepError::Kernel { t: t0, source })?;
-            }
-        }
-        let (xl, hl) = (shape.nodes() * pl, shape.nodes() * shape.force_len());
-        let finite = all_finite(&self.series.x[..xl])
-            && all_finite(&self.series.y[..xl])
-            && all_finite(&self.series.h[..hl])
-            && all_finite(&self.series.v[..hl]);
-        if !finite {
-            return Err(StepError::NonFinite { t: t0 });
-        }
+        self.solve_orders(t0)?;
         let t1 = match self.stepping {
-            Stepping::Fixed { step } => self.t_start + (p + 1) as f64 * step,
+            Stepping::Fixed { step } => {
+                self.resolve_drag(t0)?;
+                self.t_start + (p + 1) as f64 * step
+            }
             Stepping::Adaptive {
                 tolerance,
                 max_step,
@@ -612,14 +636,12 @@ impl<K: Kernel> Stepper<K> {
                 t0 + self.step
             }
         };
-        if let (
-            Some(ResidualWork {
-                drag: Some(check), ..
-            }),
-            Some(props),
-        ) = (&mut self.work, &self.props)
+        if let Some(ResidualWork {
+            drag: Some(check), ..
+        }) = &self.work
         {
-            check.hints(props, &mut self.series);
+            // The next subinterval's threshold: this one's motion.
+            self.series.drag_zero = crate::effect_terms::ZERO_SPEED * check.motion_scale();
         }
         self.t0 = t0;
         self.t_next = t1;
@@ -628,6 +650,78 @@ impl<K: Kernel> Stepper<K> {
         self.stats.max_step = self.stats.max_step.max(self.step);
         self.next += 1;
         self.solved = true;
+        Ok(())
+    }
+
+    /// The kernel's M + 1 solves of the subinterval starting at `t0`, with the one-sided
+    /// constraints' releases (each round releases at least one, so this ends), then the
+    /// check that every coefficient is finite.
+    fn solve_orders(&mut self, t0: f64) -> Result<(), StepError> {
+        self.kernel
+            .solve(&self.constants, self.series.view())
+            .map_err(|source| StepError::Kernel { t: t0, source })?;
+        if let Some(u) = &mut self.unilateral {
+            // Release what the solve says pulls the wrong way, and solve again.
+            while u.release(&mut self.series, t0) {
+                self.kernel
+                    .solve(&self.constants, self.series.view())
+                    .map_err(|source| StepError::Kernel { t: t0, source })?;
+            }
+        }
+        let shape = self.kernel.shape();
+        let (xl, hl) = (
+            shape.nodes() * shape.position_len(),
+            shape.nodes() * shape.force_len(),
+        );
+        let finite = all_finite(&self.series.x[..xl])
+            && all_finite(&self.series.y[..xl])
+            && all_finite(&self.series.h[..hl])
+            && all_finite(&self.series.v[..hl])
+            && all_finite(&self.series.reaction)
+            && all_finite(&self.series.tension);
+        if finite {
+            return Ok(());
+        }
+        Err(StepError::NonFinite {
+            t: t0,
+            what: first_non_finite(&self.series),
+            advice: match self.stepping {
+                Stepping::Fixed { step } => format!(
+                    "the series diverged with the fixed step T = {step} s: reduce solver.step or raise solver.terms, or give solver.tolerance"
+                ),
+                Stepping::Adaptive { .. } => format!(
+                    "tolerance-driven steps: the solve with the trial step T = {} s gave it; the step control cannot remove a value that is not finite at the subinterval's start, such as a load or current expression undefined here or a chain folded onto itself",
+                    self.step
+                ),
+            },
+        })
+    }
+
+    /// A relative velocity of the drag that starts at zero to the motion's scale takes the
+    /// branch of the motion that follows (effects::drag, "Starts from rest"): the subinterval
+    /// is solved again, at its present length, with the motion's threshold when the kernel
+    /// took a branch of its own for it. With tolerance-driven steps this runs at the chosen
+    /// length, where the series converge and the motion's scale means something.
+    fn resolve_drag(&mut self, t0: f64) -> Result<(), StepError> {
+        let zero = match (&mut self.work, &self.props) {
+            (
+                Some(ResidualWork {
+                    drag: Some(check), ..
+                }),
+                Some(props),
+            ) => check.resolve_threshold(props, &self.series),
+            _ => None,
+        };
+        if let Some(zero) = zero {
+            self.series.drag_zero = zero;
+            self.solve_orders(t0)?;
+            self.stats.drag_resolves += 1;
+            if let (Some(work), Some(props)) = (&mut self.work, &self.props)
+                && let Some(check) = &mut work.drag
+            {
+                check.velocities(props.current.as_ref(), &self.series);
+            }
+        }
         Ok(())
     }
 
@@ -661,6 +755,10 @@ impl<K: Kernel> Stepper<K> {
                 tolerance,
             });
         }
+        if self.work.as_ref().is_some_and(|w| w.drag.is_some()) {
+            rescale_in(shape, &mut self.series, step);
+            self.resolve_drag(t0)?;
+        }
         let checked = match &self.props {
             None => shorten_until_accepted_in(
                 shape,
@@ -675,8 +773,7 @@ impl<K: Kernel> Stepper<K> {
                 let work = self.work.as_mut().expect("buffers with the properties");
                 if let Some(check) = &mut work.drag {
                     // End the subinterval where a relative velocity changes sign
-                    // (effects::drag, "Zero crossings").
-                    rescale_in(shape, &mut self.series, step);
+                    // (effects::drag, "Zero crossings"); the series are at `step` already.
                     if let Some(tau) = check.first_crossing(props, &self.series) {
                         step *= tau;
                         self.stats.drag_crossings += 1;

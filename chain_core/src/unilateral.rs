@@ -118,17 +118,18 @@ impl Unilateral {
         }
     }
 
-    /// The active set at the start: the moving nodes at the bed (to 1e-9 of a link) rest
-    /// on it, set exactly there with no velocity into it; every link is taut.
+    /// The active set at the start: the moving nodes at the bed
+    /// ([`crate::effects::seabed::rests_at_start`]) rest on it, set exactly there; every
+    /// link is taut. The stepper then makes the velocities consistent with it
+    /// ([`crate::kernel::Impact::Start`]), which may release some.
     pub fn start(&self, series: &mut Series) {
         let pl = series.position_len();
         if let Some(b) = self.bed {
             for k in self.moving.clone() {
-                let tol = 1e-9 * self.lengths[k.min(self.lengths.len() - 1)];
-                if series.y[k * pl] <= b + tol {
+                let a = self.lengths[k.min(self.lengths.len() - 1)];
+                if crate::effects::seabed::rests_at_start(series.y[k * pl], b, a) {
                     series.contact[k] = true;
                     series.y[k * pl] = b;
-                    series.y[k * pl + 1] = series.y[k * pl + 1].max(0.0);
                 }
             }
         }

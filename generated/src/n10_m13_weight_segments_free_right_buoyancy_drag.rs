@@ -2402,7 +2402,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         p: &[f64],
         gx: &[f64],
         gy: &[f64],
-        signs: &mut [f64; 40],
+        zero: f64,
         dirs: &[[f64; 2]; 10],
         t2: f64,
         inv_t: f64,
@@ -2437,7 +2437,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     &mut self.i0n[l],
                     &mut self.i0t[l],
                     u,
-                    &signs[4 * l..4 * l + 4],
+                    zero,
                     0,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
@@ -3244,7 +3244,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         p: &[f64],
         gx: &[f64],
         gy: &[f64],
-        signs: &mut [f64; 40],
+        zero: f64,
         dirs: &[[f64; 2]; 10],
         t2: f64,
         inv_t: f64,
@@ -3284,7 +3284,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     &mut self.i0n[l],
                     &mut self.i0t[l],
                     u,
-                    &signs[4 * l..4 * l + 4],
+                    zero,
                     1,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
@@ -4091,7 +4091,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         p: &[f64],
         gx: &[f64],
         gy: &[f64],
-        signs: &mut [f64; 40],
+        zero: f64,
         dirs: &[[f64; 2]; 10],
         t2: f64,
         inv_t: f64,
@@ -4131,7 +4131,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     &mut self.i0n[l],
                     &mut self.i0t[l],
                     u,
-                    &signs[4 * l..4 * l + 4],
+                    zero,
                     2,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
@@ -4938,7 +4938,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         p: &[f64],
         gx: &[f64],
         gy: &[f64],
-        signs: &mut [f64; 40],
+        zero: f64,
         dirs: &[[f64; 2]; 10],
         t2: f64,
         inv_t: f64,
@@ -4978,7 +4978,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     &mut self.i0n[l],
                     &mut self.i0t[l],
                     u,
-                    &signs[4 * l..4 * l + 4],
+                    zero,
                     3,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
@@ -5785,7 +5785,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         p: &[f64],
         gx: &[f64],
         gy: &[f64],
-        signs: &mut [f64; 40],
+        zero: f64,
         dirs: &[[f64; 2]; 10],
         t2: f64,
         inv_t: f64,
@@ -5825,7 +5825,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     &mut self.i0n[l],
                     &mut self.i0t[l],
                     u,
-                    &signs[4 * l..4 * l + 4],
+                    zero,
                     4,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
@@ -6632,7 +6632,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         p: &[f64],
         gx: &[f64],
         gy: &[f64],
-        signs: &mut [f64; 40],
+        zero: f64,
         dirs: &[[f64; 2]; 10],
         t2: f64,
         inv_t: f64,
@@ -6672,7 +6672,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     &mut self.i0n[l],
                     &mut self.i0t[l],
                     u,
-                    &signs[4 * l..4 * l + 4],
+                    zero,
                     5,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
@@ -7479,7 +7479,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         p: &[f64],
         gx: &[f64],
         gy: &[f64],
-        signs: &mut [f64; 40],
+        zero: f64,
         dirs: &[[f64; 2]; 10],
         t2: f64,
         inv_t: f64,
@@ -7519,7 +7519,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     &mut self.i0n[l],
                     &mut self.i0t[l],
                     u,
-                    &signs[4 * l..4 * l + 4],
+                    zero,
                     6,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
@@ -8326,7 +8326,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         p: &[f64],
         gx: &[f64],
         gy: &[f64],
-        signs: &mut [f64; 40],
+        zero: f64,
         dirs: &[[f64; 2]; 10],
         t2: f64,
         inv_t: f64,
@@ -8366,7 +8366,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     &mut self.i0n[l],
                     &mut self.i0t[l],
                     u,
-                    &signs[4 * l..4 * l + 4],
+                    zero,
                     7,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
@@ -9173,7 +9173,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         p: &[f64],
         gx: &[f64],
         gy: &[f64],
-        signs: &mut [f64; 40],
+        zero: f64,
         dirs: &[[f64; 2]; 10],
         t2: f64,
         inv_t: f64,
@@ -9213,7 +9213,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     &mut self.i0n[l],
                     &mut self.i0t[l],
                     u,
-                    &signs[4 * l..4 * l + 4],
+                    zero,
                     8,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
@@ -10020,7 +10020,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         p: &[f64],
         gx: &[f64],
         gy: &[f64],
-        signs: &mut [f64; 40],
+        zero: f64,
         dirs: &[[f64; 2]; 10],
         t2: f64,
         inv_t: f64,
@@ -10060,7 +10060,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     &mut self.i0n[l],
                     &mut self.i0t[l],
                     u,
-                    &signs[4 * l..4 * l + 4],
+                    zero,
                     9,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
@@ -10867,7 +10867,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         p: &[f64],
         gx: &[f64],
         gy: &[f64],
-        signs: &mut [f64; 40],
+        zero: f64,
         dirs: &[[f64; 2]; 10],
         t2: f64,
         inv_t: f64,
@@ -10907,7 +10907,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     &mut self.i0n[l],
                     &mut self.i0t[l],
                     u,
-                    &signs[4 * l..4 * l + 4],
+                    zero,
                     10,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
@@ -11714,7 +11714,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         p: &[f64],
         gx: &[f64],
         gy: &[f64],
-        signs: &mut [f64; 40],
+        zero: f64,
         dirs: &[[f64; 2]; 10],
         t2: f64,
         inv_t: f64,
@@ -11754,7 +11754,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     &mut self.i0n[l],
                     &mut self.i0t[l],
                     u,
-                    &signs[4 * l..4 * l + 4],
+                    zero,
                     11,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
@@ -12561,7 +12561,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         p: &[f64],
         gx: &[f64],
         gy: &[f64],
-        signs: &mut [f64; 40],
+        zero: f64,
         dirs: &[[f64; 2]; 10],
         t2: f64,
         inv_t: f64,
@@ -12601,7 +12601,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     &mut self.i0n[l],
                     &mut self.i0t[l],
                     u,
-                    &signs[4 * l..4 * l + 4],
+                    zero,
                     12,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
@@ -13408,7 +13408,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         p: &[f64],
         gx: &[f64],
         gy: &[f64],
-        signs: &mut [f64; 40],
+        zero: f64,
         dirs: &[[f64; 2]; 10],
         t2: f64,
         inv_t: f64,
@@ -13448,7 +13448,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     &mut self.i0n[l],
                     &mut self.i0t[l],
                     u,
-                    &signs[4 * l..4 * l + 4],
+                    zero,
                     13,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
@@ -14404,6 +14404,7 @@ impl ::chain_core::kernel::Kernel for KernelN10M13WeightSegmentsFreeRightBuoyanc
         let signs: &mut [f64; 40] = s.signs.try_into().map_err(|_| shape)?;
         let t2 = s.step * s.step;
         let inv_t = 1.0 / s.step;
+        let zero = s.drag_zero;
         let mut dirs = [[0.0f64; 2]; 10];
         for l in 0..10 {
             let inv_a = self.inv_a[l];
@@ -14470,26 +14471,24 @@ impl ::chain_core::kernel::Kernel for KernelN10M13WeightSegmentsFreeRightBuoyanc
                 self.db[l][i] = y[(l + 1) * 16 + i] - y[l * 16 + i];
             }
         }
-        self.order_0(x, y, h, v, q, p, gx, gy, signs, &dirs, t2, inv_t)?;
-        self.order_1(x, y, h, v, q, p, gx, gy, signs, &dirs, t2, inv_t)?;
-        self.order_2(x, y, h, v, q, p, gx, gy, signs, &dirs, t2, inv_t)?;
-        self.order_3(x, y, h, v, q, p, gx, gy, signs, &dirs, t2, inv_t)?;
-        self.order_4(x, y, h, v, q, p, gx, gy, signs, &dirs, t2, inv_t)?;
-        self.order_5(x, y, h, v, q, p, gx, gy, signs, &dirs, t2, inv_t)?;
-        self.order_6(x, y, h, v, q, p, gx, gy, signs, &dirs, t2, inv_t)?;
-        self.order_7(x, y, h, v, q, p, gx, gy, signs, &dirs, t2, inv_t)?;
-        self.order_8(x, y, h, v, q, p, gx, gy, signs, &dirs, t2, inv_t)?;
-        self.order_9(x, y, h, v, q, p, gx, gy, signs, &dirs, t2, inv_t)?;
-        self.order_10(x, y, h, v, q, p, gx, gy, signs, &dirs, t2, inv_t)?;
-        self.order_11(x, y, h, v, q, p, gx, gy, signs, &dirs, t2, inv_t)?;
-        self.order_12(x, y, h, v, q, p, gx, gy, signs, &dirs, t2, inv_t)?;
-        self.order_13(x, y, h, v, q, p, gx, gy, signs, &dirs, t2, inv_t)?;
+        self.order_0(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        self.order_1(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        self.order_2(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        self.order_3(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        self.order_4(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        self.order_5(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        self.order_6(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        self.order_7(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        self.order_8(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        self.order_9(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        self.order_10(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        self.order_11(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        self.order_12(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        self.order_13(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
         for l in 0..10 {
             let (pn, pt) = (&self.pn[l], &self.pt[l]);
             for (i, s) in [pn.s0, pn.s1, pt.s0, pt.s1].into_iter().enumerate() {
-                if s != 0.0 {
-                    signs[4 * l + i] = s;
-                }
+                signs[4 * l + i] = s;
             }
         }
         Ok(())

@@ -58,20 +58,23 @@ impl End {
     }
 }
 
-/// Horizontal current (+X) as a function of the height y.
+/// Horizontal current (+X) as a function of the height y (and, `Varying`, of time).
 pub enum Current {
     /// The same at all heights: the drag integrand is split exactly at the sign changes of u.n, u.e.
     Uniform(f64),
     /// A profile U(y): composite rule (16 panels x 8 Gauss points per link), panels split at sign
     /// changes of u.n and u.e between their ends (root by bisection).
     Profile(Box<dyn Fn(f64) -> f64>),
+    /// U(y, t): a current that ramps up or turns; along a link as `Profile`.
+    Varying(Box<dyn Fn(f64, f64) -> f64>),
 }
 
 impl Current {
-    pub fn at(&self, y: f64) -> f64 {
+    pub fn at(&self, y: f64, t: f64) -> f64 {
         match self {
             Current::Uniform(u) => *u,
             Current::Profile(f) => f(y),
+            Current::Varying(f) => f(y, t),
         }
     }
 }
@@ -397,7 +400,14 @@ impl GeneralChain {
     }
 
     /// Generalized drag forces on the two nodes of link l by virtual work.
-    fn link_drag(&self, d: &Drag, l: usize, z: &[[f64; 2]], v: &[[f64; 2]]) -> [[f64; 2]; 2] {
+    fn link_drag(
+        &self,
+        d: &Drag,
+        l: usize,
+        t: f64,
+        z: &[[f64; 2]],
+        v: &[[f64; 2]],
+    ) -> [[f64; 2]; 2] {
         let (z0, z1, v0, v1) = (z[l], z[l + 1], v[l], v[l + 1]);
         let a = self.lengths[l];
         let (e, nv) = frame(z0, z1);
@@ -408,7 +418,7 @@ impl GeneralChain {
         let comps = |s: f64| -> (f64, f64) {
             let vs = lerp(v0, v1, s);
             let y = (1.0 - s) * z0[1] + s * z1[1];
-            let u = [vs[0] - d.current.at(y), vs[1]];
+            let u = [vs[0] - d.current.at(y, t), vs[1]];
             (dot(u, nv), dot(u, e))
         };
         let mut breaks = vec![0.0];
@@ -451,7 +461,7 @@ impl GeneralChain {
         };
         match d.current {
             Current::Uniform(_) => add_roots(0.0, 1.0, true, &mut breaks),
-            Current::Profile(_) => {
+            Current::Profile(_) | Current::Varying(_) => {
                 let panels = 16;
                 for p in 0..panels {
                     let s0 = p as f64 / panels as f64;
@@ -483,12 +493,12 @@ impl GeneralChain {
     }
 
     /// Generalized drag forces at every node (zeros without drag).
-    fn drag_forces(&self, z: &[[f64; 2]], v: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    pub fn drag_forces(&self, t: f64, z: &[[f64; 2]], v: &[[f64; 2]]) -> Vec<[f64; 2]> {
         let n = self.links();
         let mut f = vec![[0.0; 2]; n + 1];
         if let Some(d) = &self.drag {
             for l in 0..n {
-                let g = self.link_drag(d, l, z, v);
+                let g = self.link_drag(d, l, t, z, v);
                 for p in 0..2 {
                     f[l][p] += g[0][p];
                     f[l + 1][p] += g[1][p];
@@ -531,7 +541,7 @@ impl GeneralChain {
         let c = self.constraint_matrix(z);
         let fc = self.conservative_forces();
         let fp = self.point_forces(t);
-        let fd = self.drag_forces(z, v);
+        let fd = self.drag_forces(t, z, v);
         let mut rhs = DVector::<f64>::zeros(nz + c.nrows());
         for k in 0..=n {
             for p in 0..2 {
@@ -583,9 +593,11 @@ impl GeneralChain {
 
     /// Total force on link l other than the pin forces: weight, uplift, added-mass force
     /// -A n (n . mean acceleration), and the drag (if `with_drag`).
+    #[allow(clippy::too_many_arguments)]
     fn link_force(
         &self,
         l: usize,
+        t: f64,
         z: &[[f64; 2]],
         v: &[[f64; 2]],
         acc: &[[f64; 2]],
@@ -600,7 +612,7 @@ impl GeneralChain {
             f[1] += s * nv[1];
         }
         if with_drag && let Some(d) = &self.drag {
-            let g = self.link_drag(d, l, z, v);
+            let g = self.link_drag(d, l, t, z, v);
             f[0] += g[0][0] + g[1][0];
             f[1] += g[0][1] + g[1][1];
         }
@@ -634,7 +646,7 @@ impl GeneralChain {
         pins.push(node_out(0, ls));
         let mut far = [0.0; 2];
         for l in 0..n {
-            let fl = self.link_force(l, z, v, acc, with_drag);
+            let fl = self.link_force(l, t, z, v, acc, with_drag);
             let am = lerp(acc[l], acc[l + 1], 0.5);
             let r = self.masses[l];
             let p = pins[l];
@@ -885,8 +897,8 @@ impl GeneralChain {
     /// Power of the drag forces on the chain (integral of f . v, v the chain's velocity, not the
     /// relative one) = sum over nodes of the generalized drag force times the node velocity.
     /// Zero without drag.
-    pub fn drag_power(&self, _t: f64, nodes: &[[f64; 2]], velocities: &[[f64; 2]]) -> f64 {
-        let f = self.drag_forces(nodes, velocities);
+    pub fn drag_power(&self, t: f64, nodes: &[[f64; 2]], velocities: &[[f64; 2]]) -> f64 {
+        let f = self.drag_forces(t, nodes, velocities);
         f.iter().zip(velocities).map(|(f, v)| dot(*f, *v)).sum()
     }
 
@@ -949,7 +961,7 @@ impl GeneralChain {
         }
         if with_drag {
             let zero = vec![[0.0; 2]; z.len()];
-            for (k, fd) in self.drag_forces(z, &zero).into_iter().enumerate() {
+            for (k, fd) in self.drag_forces(t, z, &zero).into_iter().enumerate() {
                 f[k][0] += fd[0];
                 f[k][1] += fd[1];
             }
@@ -1648,7 +1660,7 @@ mod tests {
                 current,
             });
             let d = c.drag.as_ref().unwrap();
-            let got = c.link_drag(d, 0, &z, &v);
+            let got = c.link_drag(d, 0, 0.0, &z, &v);
             let (e, nv) = frame(z[0], z[1]);
             let (kn, kt) = (
                 0.5 * 1000.0 * 0.1 * 1.1,
@@ -1662,7 +1674,7 @@ mod tests {
                 let s = (i as f64 + 0.5) / m as f64;
                 let vs = lerp(v[0], v[1], s);
                 let y = lerp(z[0], z[1], s)[1];
-                let u = [vs[0] - d.current.at(y), vs[1]];
+                let u = [vs[0] - d.current.at(y, 0.0), vs[1]];
                 let (un, ut) = (dot(u, nv), dot(u, e));
                 if i > 0 && un.signum() != prev_sign {
                     crossings += 1;

@@ -233,6 +233,14 @@ pub struct ContactChain {
     /// `integrate` panics ("chattering?") when more events than this are logged (default
     /// 100 000).
     pub max_events: usize,
+    /// Vertical upward force per link in total (N), half to each node (submerged links'
+    /// buoyancy), N entries (default zeros). Counted in [`ContactChain::potential_energy`].
+    pub uplift: Vec<f64>,
+    /// Morison drag, computed by [`crate::general::GeneralChain::drag_forces`] of this chain
+    /// (its lengths and `drag` are what is used): the same quadrature along each link, split
+    /// at the relative velocities' sign changes. None: no drag. The drag's work is not in the
+    /// energy bookkeeping of this integrator.
+    pub drag: Option<crate::general::GeneralChain>,
 }
 
 /// Default of [`ContactChain::snap_plastic_speed`] (m/s).
@@ -312,6 +320,8 @@ impl ContactChain {
             snap_plastic_speed: SNAP_PLASTIC_SPEED,
             unilateral_impacts: true,
             max_events: 100_000,
+            uplift: vec![0.0; n],
+            drag: None,
         }
     }
 
@@ -377,12 +387,15 @@ impl ContactChain {
         m
     }
 
-    fn forces(&self) -> Vec<[f64; 2]> {
+    fn forces(&self, t: f64, z: &[[f64; 2]], v: &[[f64; 2]]) -> Vec<[f64; 2]> {
         let n = self.links();
         let g = self.gravity;
-        let mut f = vec![[0.0; 2]; n + 1];
+        let mut f = match &self.drag {
+            Some(d) => d.drag_forces(t, z, v),
+            None => vec![[0.0; 2]; n + 1],
+        };
         for l in 0..n {
-            let fy = -0.5 * self.masses[l] * g;
+            let fy = 0.5 * (self.uplift[l] - self.masses[l] * g);
             f[l][1] += fy;
             f[l + 1][1] += fy;
         }
@@ -458,7 +471,7 @@ impl ContactChain {
         let n = self.links();
         let nz = 2 * (n + 1);
         let rows = self.rows(act, None);
-        let f = self.forces();
+        let f = self.forces(t, z, v);
         let mut rhs = DVector::<f64>::zeros(nz + rows.len());
         for k in 0..=n {
             rhs[2 * k] = f[k][0];
@@ -695,7 +708,7 @@ impl ContactChain {
         let g = self.gravity;
         let mut e = 0.0;
         for l in 0..self.links() {
-            e += self.masses[l] * g * 0.5 * (nodes[l][1] + nodes[l + 1][1]);
+            e += (self.masses[l] * g - self.uplift[l]) * 0.5 * (nodes[l][1] + nodes[l + 1][1]);
         }
         for (k, p) in nodes.iter().enumerate() {
             e += self.node_masses[k] * g * p[1];

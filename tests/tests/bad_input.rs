@@ -434,9 +434,9 @@ const CASES: &[(&str, &str, &str, &str, &str)] = &[
     (
         "current expression",
         "gravity = 9.81\n",
-        "gravity = 9.81\ndiameter = 0.1\n[water]\n[drag]\n[current]\nx = \"1 + t\"\n",
+        "gravity = 9.81\ndiameter = 0.1\n[water]\n[drag]\n[current]\nx = \"1 + x\"\n",
         "current.x",
-        "allowed variables: y",
+        "allowed variables: y, t",
     ),
     (
         "water density",
@@ -548,4 +548,113 @@ fn explicit_initial_data_are_checked() {
         "{head}[initial]\nx = [0, 0.6, 1.2]\ny = [0, -0.8, 0]\nvx = [0, 0.25, 0.4]\nvy = [0, 0.1875, 0]\n"
     );
     assert!(error_of(&bad_end_v).contains("prescribed end velocity"));
+}
+
+/// A kernel that solves like the generic one and then spoils one coefficient: the pin force
+/// V at node 3, order 2 (a stand-in for any arithmetic that goes wrong), to check what the
+/// stepper says about a value that is not finite.
+struct Spoiled(chain_core::kernel::GenericKernel);
+
+impl chain_core::kernel::Kernel for Spoiled {
+    type Shape = chain_core::kernel::Dynamic;
+    fn shape(&self) -> Self::Shape {
+        self.0.shape()
+    }
+    fn links(&self) -> usize {
+        self.0.links()
+    }
+    fn terms(&self) -> usize {
+        self.0.terms()
+    }
+    fn solve(
+        &mut self,
+        c: &chain_core::kernel::LinkConstants,
+        s: chain_core::kernel::SeriesMut<'_>,
+    ) -> Result<(), chain_core::kernel::KernelError> {
+        let fl = self.0.terms() + 1;
+        let chain_core::kernel::SeriesMut {
+            step,
+            t0,
+            x,
+            y,
+            h,
+            v,
+            q,
+            p,
+            gx,
+            gy,
+            signs,
+            drag_zero,
+            contact,
+            slack,
+            reaction,
+            tension,
+        } = s;
+        let view = chain_core::kernel::SeriesMut {
+            step,
+            t0,
+            x,
+            y,
+            h,
+            v: &mut *v,
+            q,
+            p,
+            gx,
+            gy,
+            signs,
+            drag_zero,
+            contact,
+            slack,
+            reaction,
+            tension,
+        };
+        self.0.solve(c, view)?;
+        v[2 * fl + 2] = f64::NAN;
+        Ok(())
+    }
+    fn engine(&self) -> &str {
+        "spoiled"
+    }
+    fn pivot_ratio(&self) -> f64 {
+        self.0.pivot_ratio()
+    }
+}
+
+/// A value that is not finite is named by quantity, node and order, and the advice fits
+/// the stepping: a fixed step's names solver.step and solver.terms, a tolerance-driven
+/// run's says what was tried (and does not tell the user to reduce a step they did not set).
+#[test]
+fn a_value_that_is_not_finite_is_named() {
+    use chain_core::kernel::{GenericKernel, Kernel};
+    use chain_core::stepper::{Stepper, Stepping};
+    let s = common::scene(&common::example1(5, 0.0125, 1.0, 0.1));
+    let init = chain_core::initial::initial_state(&s.model, &s.initial).unwrap();
+    for stepping in [
+        Stepping::Fixed { step: 0.0125 },
+        Stepping::Adaptive {
+            tolerance: 1e-9,
+            max_step: 1.0,
+        },
+    ] {
+        let kernel = Spoiled(GenericKernel::new(10, 5));
+        assert_eq!(kernel.links(), 10);
+        let mut stepper = Stepper::with_stepping(&s.model, kernel, &init.state, stepping);
+        let err = stepper.advance().unwrap_err().to_string();
+        assert!(
+            err.starts_with("at t = 0 s: the pin force at node 3 (order 2) is no longer finite"),
+            "{err}"
+        );
+        match stepping {
+            Stepping::Fixed { .. } => {
+                assert!(
+                    err.contains("solver.step") && err.contains("solver.terms"),
+                    "{err}"
+                )
+            }
+            Stepping::Adaptive { .. } => assert!(
+                err.contains("tolerance-driven") && !err.contains("reduce solver.step"),
+                "{err}"
+            ),
+        }
+    }
 }

@@ -8,7 +8,7 @@ use chain_core::initial::initial_state;
 use chain_core::stepper::Stepper;
 use chain_tests::general::{self, End, GeneralChain};
 use chain_tests::reference::EndKinematics;
-use common::{end_force_scale, scene, solve, toml_list};
+use common::{end_force_scale, gauss8, scene, solve, toml_list};
 
 const G: f64 = 9.81;
 const RHO: f64 = 1025.0;
@@ -154,28 +154,6 @@ fn reference_chain(left: End, cn: f64, ct: f64, current: general::Current) -> Ge
         current,
     });
     c
-}
-
-/// Gauss-Legendre nodes and weights on [0, 1], 8 points.
-fn gauss8() -> [(f64, f64); 8] {
-    let x = [
-        0.1834346424956498,
-        0.525_532_409_916_329,
-        0.7966664774136267,
-        0.9602898564975363,
-    ];
-    let w = [
-        0.362_683_783_378_362,
-        0.3137066458778873,
-        0.2223810344533745,
-        0.1012285362903763,
-    ];
-    let mut out = [(0.0, 0.0); 8];
-    for i in 0..4 {
-        out[2 * i] = (0.5 - 0.5 * x[i], 0.5 * w[i]);
-        out[2 * i + 1] = (0.5 + 0.5 * x[i], 0.5 * w[i]);
-    }
-    out
 }
 
 /// Energy: a chain swinging from a fixed point in still water loses exactly the work of

@@ -38,19 +38,47 @@
 //! |w| w = s w^2 is analytic while w keeps its sign s; where a node's normal or tangential
 //! relative velocity changes sign the law has a kink (continuous first derivative, jumping
 //! second), and a series carried across it would continue the wrong branch. So:
-//! * each subinterval fixes the signs at its start (the sign of w_0 at tau = 0; when that
-//!   is zero to round-off, the sign the motion takes it to: from the end of the previous
-//!   subinterval, or from the next order of the series at a start from rest);
+//! * each subinterval chooses each endpoint's sign s from its series: the sign of its first
+//!   coefficient that is not zero to round-off (below). Where the velocity is well away
+//!   from zero that is w_0; at a crossing, or at a start from rest, the first non-zero
+//!   order, the branch the motion is about to take;
 //! * after the step length is chosen, the polynomials w(tau) of every link's nodes are
-//!   searched for their first sign change in (0, 1] ([`first_sign_change`]: Bernstein
-//!   coefficients and subdivision, so that two close crossings are not missed), and the
-//!   subinterval is cut there: the next one starts at the kink with the other branch;
+//!   searched for the first tau in (0, 1] where s w falls below minus the zero threshold
+//!   ([`first_sign_change`]: Bernstein coefficients and subdivision, so that two close
+//!   crossings are not missed), and the subinterval is cut there: the next one starts at
+//!   the kink with the other branch;
 //! * the residual check evaluates the drag at tau = 1 with the closed forms above and the
-//!   signs of that instant, so a branch taken wrongly (a start from rest where two nodes
-//!   leave in opposite directions) shows as a residual and shortens the step.
+//!   signs of that instant, so a branch taken wrongly shows as a residual and shortens the
+//!   step.
+//!
+//! # Starts from rest
+//! A line at rest in still water starts with every relative velocity exactly zero: w =
+//! w_m tau^m + ..., m >= 1. The same-sign forms are products and need nothing more. The
+//! opposite-sign forms divide by w_1 - w_0, whose series then starts at order m too: they
+//! are evaluated on the reduced series omega = w / tau^m, whose divisor omega_1 - omega_0
+//! is not zero at tau = 0, and are tau^(2m) times those ([`PairSeries`]). Coefficient j
+//! then needs omega up to j - 2m, that is w up to j - m, known when order j is solved.
+//!
+//! "Zero" is relative to the motion's scale, never absolute:
+//! * in the kernel, a coefficient of order j counts as zero when it is at most
+//!   [`ZERO_SPEED`] times the link's nodes' relative speeds through order j (round-off in
+//!   the products that make it), or at most the stepper's threshold `Series::drag_zero`;
+//! * the stepper's threshold is [`ZERO_SPEED`] times the chain's largest relative speed
+//!   over the subinterval (the sum of the magnitudes of its coefficients,
+//!   [`DragCheck::motion_scale`]). After a solve, if an endpoint's starting value lies
+//!   between the threshold the kernel used and this one (a line at rest in a current of
+//!   1e-12 m/s, or a node beside a fixed anchor), the subinterval is solved again with it:
+//!   such a velocity takes the branch of the motion that follows instead of a crossing
+//!   a fraction 1e-10 into the step;
+//! * the crossing search looks for s w below minus the larger of the two thresholds, so a
+//!   relative velocity that is zero for all time (a fixed node in still water) or zero to
+//!   round-off is not a crossing to chase.
 //!
 //! With fixed steps (no step control) the crossings are not located: the error of a
 //! subinterval containing one is of the order of (c_n/mu) T^2 |w'|^2 there.
+
+use super::kernel::ChainProps;
+use crate::kernel::Series;
 
 /// Drag coefficients of the scene.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -61,15 +89,27 @@ pub struct Drag {
     pub tangential: f64,
 }
 
-/// The current's profile U(y) (m/s towards +X).
+/// The current U(y, t) (m/s towards +X).
 #[derive(Clone, Debug)]
 pub enum Current {
     Uniform(f64),
-    /// An expression in `y`.
+    /// An expression in `y` and `t`: a profile over depth, a current that ramps up or turns.
     Profile(crate::expr::Expr),
 }
 
-pub use crate::effect_terms::{PairSeries, ZERO_SPEED, branch, exact_integrals, integrals_at};
+/// The series of t over a subinterval, t0 + T tau, for an expression in (y, t): `out`
+/// holds its first `out.len()` coefficients.
+pub fn time_series(t0: f64, step: f64, out: &mut [f64]) {
+    out.fill(0.0);
+    if let Some(c) = out.get_mut(0) {
+        *c = t0;
+    }
+    if let Some(c) = out.get_mut(1) {
+        *c = step;
+    }
+}
+
+pub use crate::effect_terms::{PairSeries, ZERO_SPEED, exact_integrals, integrals_at};
 
 pub use crate::events::first_sign_change;
 
@@ -117,13 +157,12 @@ mod tests {
             (1.0, -0.5, -0.7, 0.2),
         ] {
             let mut p = PairSeries::<31>::ZERO;
-            p.s0 = f64::signum(a0);
-            p.s1 = f64::signum(b0);
             let mut sums = [0.0; 2];
             let tau: f64 = 0.3;
             for j in 0..=k {
-                p.w0[j] = [a0, a1].get(j).copied().unwrap_or(0.0);
-                p.w1[j] = [b0, b1].get(j).copied().unwrap_or(0.0);
+                let v0 = [a0, a1].get(j).copied().unwrap_or(0.0);
+                let v1 = [b0, b1].get(j).copied().unwrap_or(0.0);
+                p.push(j, v0, v1, v0.abs().max(v1.abs()), 0.0);
                 let [i0, i1] = p.integrals(j, true);
                 sums[0] += i0 * tau.powi(j as i32);
                 sums[1] += i1 * tau.powi(j as i32);
@@ -137,16 +176,17 @@ mod tests {
     }
 }
 
-/// The drag's checks between the kernel's solves: the first sign change of the nodes'
-/// relative velocities in a subinterval, the branch hints for the next one, and the drag at
-/// tau = 1 for the residual check. Buffers are allocated once.
+/// The drag's checks between the kernel's solves: the motion's scale and the threshold of
+/// zero ("Starts from rest"), the first sign change of the nodes' relative velocities in a
+/// subinterval, and the drag at tau = 1 for the residual check. Buffers are allocated once.
 #[derive(Clone, Debug)]
 pub struct DragCheck {
     /// Relative velocity series of each node (m/s), degree M + 1: `vx[k*(M+2) + i]`.
     vx: Vec<f64>,
     vy: Vec<f64>,
-    /// Current series at one node, and the expression's work area.
+    /// Current series at one node, the series of t, and the expression's work area.
     cur: Vec<f64>,
+    time: Vec<f64>,
     work: Option<crate::expr::TaylorWork>,
     /// One endpoint's w(tau), degree M + 1.
     w: Vec<f64>,
@@ -180,6 +220,15 @@ pub const ENDPOINTS: [Endpoint; 4] = [
     },
 ];
 
+/// Link l's drag coefficient (per unit length) for the component of `which`.
+fn coefficient(props: &ChainProps, l: usize, which: Endpoint) -> f64 {
+    if which.normal {
+        props.drag_n[l]
+    } else {
+        props.drag_t[l]
+    }
+}
+
 impl DragCheck {
     pub fn new(current: Option<&Current>, links: usize, terms: usize) -> Self {
         let len = terms + 2;
@@ -187,6 +236,7 @@ impl DragCheck {
             vx: vec![0.0; (links + 1) * len],
             vy: vec![0.0; (links + 1) * len],
             cur: vec![0.0; len],
+            time: vec![0.0; len],
             work: match current {
                 Some(Current::Profile(e)) => Some(e.work(len)),
                 _ => None,
@@ -196,26 +246,28 @@ impl DragCheck {
         }
     }
 
-    /// The current at height `y` (m/s).
-    pub fn current_at(&mut self, current: Option<&Current>, y: f64) -> f64 {
+    /// The current at height `y` (m) and time `t` (s), in m/s.
+    pub fn current_at(&mut self, current: Option<&Current>, y: f64, t: f64) -> f64 {
         match current {
             None => 0.0,
             Some(Current::Uniform(u)) => *u,
             Some(Current::Profile(e)) => {
                 let work = self.work.as_mut().expect("work for a profile");
-                let input = [y];
+                let (input, time) = ([y], [t]);
                 let mut out = [0.0];
-                e.taylor(&[&input], &mut out, work)
+                e.taylor(&[&input, &time], &mut out, work)
                     .map_or(f64::NAN, |_| out[0])
             }
         }
     }
 
-    /// Relative velocity series of every node from `series` (degree M + 1).
-    fn velocities(&mut self, current: Option<&Current>, series: &crate::kernel::Series) {
+    /// Relative velocity series of every node from `series` (degree M + 1), for
+    /// [`Self::motion_scale`] and [`Self::first_crossing`] (again after every solve).
+    pub fn velocities(&mut self, current: Option<&Current>, series: &Series) {
         let len = self.terms + 2;
         let pl = series.position_len();
         let inv_t = 1.0 / series.step;
+        time_series(series.t0, series.step, &mut self.time);
         for k in 0..=series.links {
             let x = &series.x[k * pl..(k + 1) * pl];
             let y = &series.y[k * pl..(k + 1) * pl];
@@ -227,7 +279,7 @@ impl DragCheck {
                 }
                 Some(Current::Profile(e)) => {
                     let work = self.work.as_mut().expect("work for a profile");
-                    if e.taylor(&[y], &mut self.cur, work).is_err() {
+                    if e.taylor(&[y, &self.time], &mut self.cur, work).is_err() {
                         self.cur.fill(f64::NAN);
                     }
                 }
@@ -240,7 +292,7 @@ impl DragCheck {
     }
 
     /// Fills `self.w` with link l's relative velocity `which` as a polynomial in tau.
-    fn endpoint(&mut self, series: &crate::kernel::Series, inv_a: f64, l: usize, which: Endpoint) {
+    fn endpoint(&mut self, series: &Series, inv_a: f64, l: usize, which: Endpoint) {
         let len = self.terms + 2;
         let pl = series.position_len();
         let k = if which.far { l + 1 } else { l };
@@ -260,42 +312,81 @@ impl DragCheck {
         }
     }
 
-    /// Below this a relative velocity of link l counts as zero: [`ZERO_SPEED`] times its
-    /// nodes' relative speeds at the start of the subinterval.
-    fn zero(&self, l: usize) -> f64 {
+    /// The chain's motion scale over the subinterval in `series` (m/s), from the last
+    /// [`Self::velocities`]: the largest over the nodes of the sum of the magnitudes of
+    /// their relative velocity coefficients (|u_x| + |u_y|), a bound of their relative
+    /// speeds on tau in [0, 1].
+    pub fn motion_scale(&self) -> f64 {
         let len = self.terms + 2;
-        let speed2 = |k: usize| {
-            let (x, y) = (self.vx[k * len], self.vy[k * len]);
-            x * x + y * y
-        };
-        ZERO_SPEED * speed2(l).max(speed2(l + 1)).sqrt()
+        let mut scale = 0.0f64;
+        for (vx, vy) in self.vx.chunks_exact(len).zip(self.vy.chunks_exact(len)) {
+            let s: f64 = vx.iter().zip(vy).map(|(x, y)| x.abs() + y.abs()).sum();
+            scale = scale.max(s);
+        }
+        scale
+    }
+
+    /// After a solve with `series.drag_zero` as the threshold: the threshold to solve the
+    /// subinterval again with, if an endpoint's starting value is above the one the kernel
+    /// used (the larger of `series.drag_zero` and [`ZERO_SPEED`] times the link's nodes'
+    /// starting speeds) but at most [`ZERO_SPEED`] times the chain's motion over the
+    /// subinterval ([`Self::motion_scale`]). See the module's "Starts from rest". Also
+    /// leaves the velocities for [`Self::motion_scale`].
+    pub fn resolve_threshold(&mut self, props: &ChainProps, series: &Series) -> Option<f64> {
+        self.velocities(props.current.as_ref(), series);
+        let threshold = ZERO_SPEED * self.motion_scale();
+        if threshold <= series.drag_zero {
+            return None;
+        }
+        let len = self.terms + 2;
+        let pl = series.position_len();
+        let size = |k: usize| self.vx[k * len].abs() + self.vy[k * len].abs();
+        for l in 0..series.links {
+            let used = series.drag_zero.max(ZERO_SPEED * size(l).max(size(l + 1)));
+            let d = [
+                series.x[(l + 1) * pl] - series.x[l * pl],
+                series.y[(l + 1) * pl] - series.y[l * pl],
+            ];
+            for which in ENDPOINTS {
+                if coefficient(props, l, which) == 0.0 {
+                    continue;
+                }
+                let k = if which.far { l + 1 } else { l };
+                let (ux, uy) = (self.vx[k * len], self.vy[k * len]);
+                let w = if which.normal {
+                    -d[1] * ux + d[0] * uy
+                } else {
+                    d[0] * ux + d[1] * uy
+                } * props.inv_a[l];
+                if w.abs() > used && w.abs() <= threshold {
+                    return Some(threshold);
+                }
+            }
+        }
+        None
     }
 
     /// The first tau in (0, 1] of the subinterval in `series` where a submerged link's
-    /// relative velocity leaves the branch the kernel took (`series.signs`): where
-    /// s w(tau) falls below -zero ([`first_sign_change`] of s w + zero). A velocity that
-    /// starts at zero to round-off on the branch it is heading to is not stopped for.
-    pub fn first_crossing(
-        &mut self,
-        props: &super::kernel::ChainProps,
-        series: &crate::kernel::Series,
-    ) -> Option<f64> {
-        self.velocities(props.current.as_ref(), series);
+    /// relative velocity leaves the branch the kernel took (`series.signs`): where s w(tau)
+    /// falls below -zero ([`first_sign_change`] of s w + zero), zero the larger of the
+    /// kernel's threshold `series.drag_zero` and [`ZERO_SPEED`] times the chain's motion
+    /// over the subinterval. An endpoint the kernel left undecided (zero through order M)
+    /// takes the sign of its first coefficient above zero, if any. From the velocities of
+    /// the last [`Self::velocities`] or [`Self::resolve_threshold`] on these series.
+    pub fn first_crossing(&mut self, props: &ChainProps, series: &Series) -> Option<f64> {
+        let zero = series.drag_zero.max(ZERO_SPEED * self.motion_scale());
         let mut first: Option<f64> = None;
         for l in 0..series.links {
-            let zero = self.zero(l);
             for (e, which) in ENDPOINTS.into_iter().enumerate() {
-                let c = if which.normal {
-                    props.drag_n[l]
-                } else {
-                    props.drag_t[l]
-                };
-                if c == 0.0 {
+                if coefficient(props, l, which) == 0.0 {
                     continue;
                 }
                 self.endpoint(series, props.inv_a[l], l, which);
                 let s = match series.signs[4 * l + e] {
-                    0.0 => 1.0,
+                    0.0 => match self.w.iter().find(|v| v.abs() > zero) {
+                        Some(v) => v.signum(),
+                        None => continue,
+                    },
                     s => s,
                 };
                 for v in self.w.iter_mut() {
@@ -308,72 +399,5 @@ impl DragCheck {
             }
         }
         first
-    }
-
-    /// Writes into `series.signs` the branch each relative velocity leaves the subinterval
-    /// with: the sign of w(1), or where that is zero to round-off (at a crossing) the sign
-    /// of w'(1), the branch it is heading to. The next subinterval uses it when its start
-    /// value is zero to round-off. From the polynomials' values and derivatives at tau = 1
-    /// (O(N M), no products of series).
-    pub fn hints(&mut self, props: &super::kernel::ChainProps, series: &mut crate::kernel::Series) {
-        let pl = series.position_len();
-        let inv_t = 1.0 / series.step;
-        let current = props.current.as_ref();
-        // Value, tau-derivative and second tau-derivative at tau = 1 of node k's coordinates,
-        // and its velocity relative to the current with that velocity's tau-derivative.
-        let end = |k: usize, work: &mut Option<crate::expr::TaylorWork>| {
-            let x = crate::stepper::at_one(&series.x[k * pl..(k + 1) * pl]);
-            let y = crate::stepper::at_one(&series.y[k * pl..(k + 1) * pl]);
-            let (u, du) = match current {
-                None => (0.0, 0.0),
-                Some(Current::Uniform(u)) => (*u, 0.0),
-                Some(Current::Profile(e)) => {
-                    let w = work.as_mut().expect("work for a profile");
-                    let mut out = [0.0; 2];
-                    match e.taylor(&[&[y[0], y[1]]], &mut out, w) {
-                        Ok(()) => (out[0], out[1]),
-                        Err(_) => (f64::NAN, f64::NAN),
-                    }
-                }
-            };
-            (
-                [x[0], y[0]],
-                [x[1], y[1]],
-                [x[1] * inv_t - u, y[1] * inv_t],
-                [x[2] * inv_t - du, y[2] * inv_t],
-            )
-        };
-        let mut left = end(0, &mut self.work);
-        for l in 0..series.links {
-            let right = end(l + 1, &mut self.work);
-            let inv_a = props.inv_a[l];
-            let d = [
-                (right.0[0] - left.0[0]) * inv_a,
-                (right.0[1] - left.0[1]) * inv_a,
-            ];
-            let dd = [
-                (right.1[0] - left.1[0]) * inv_a,
-                (right.1[1] - left.1[1]) * inv_a,
-            ];
-            let speed = |u: [f64; 2]| u[0].hypot(u[1]);
-            let zero = ZERO_SPEED * speed(left.2).max(speed(right.2));
-            for (e, which) in ENDPOINTS.into_iter().enumerate() {
-                let node = if which.far { &right } else { &left };
-                let (u, du) = (node.2, node.3);
-                // w = n . u with n = (-dy, dx)/a (normal) or e = (dx, dy)/a (tangential).
-                let (dir, ddir) = if which.normal {
-                    ([-d[1], d[0]], [-dd[1], dd[0]])
-                } else {
-                    (d, dd)
-                };
-                let v = dir[0] * u[0] + dir[1] * u[1];
-                let dv = ddir[0] * u[0] + ddir[1] * u[1] + dir[0] * du[0] + dir[1] * du[1];
-                let hint = if v.abs() > zero || dv == 0.0 { v } else { dv };
-                if hint != 0.0 {
-                    series.signs[4 * l + e] = hint.signum();
-                }
-            }
-            left = right;
-        }
     }
 }

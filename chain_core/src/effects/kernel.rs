@@ -307,8 +307,9 @@ struct DragState {
     /// Relative velocities of each node (m/s): `ux[k*(M+1) + i]`.
     ux: Vec<f64>,
     uy: Vec<f64>,
-    /// The current's series at each node, and the expression's work area.
+    /// The current's series at each node, the series of t, and the expression's work area.
     cur: Vec<f64>,
+    time: Vec<f64>,
     work: Option<crate::expr::TaylorWork>,
     /// Normal and tangential pair series of each link.
     normal: Vec<PairSeries<PAIR>>,
@@ -325,6 +326,7 @@ impl DragState {
             ux: vec![0.0; (n + 1) * f],
             uy: vec![0.0; (n + 1) * f],
             cur: vec![0.0; (n + 1) * f],
+            time: vec![0.0; f],
             work: match &props.current {
                 Some(super::Current::Profile(e)) => Some(e.work(f)),
                 _ => None,
@@ -562,7 +564,8 @@ impl EffectKernel {
                 gentle,
             } => (Some((link, restitution)), None, gentle),
             Impact::Landing { node, gentle } => (None, Some(node), gentle),
-            Impact::Start => (None, None, true),
+            // One-sided like any impact: a resting node the start would pull down lifts off.
+            Impact::Start => (None, None, false),
         };
         let rm = self.props.reference_mass;
         // The largest pre-impact velocity component: the scale of the rounds' thresholds.
@@ -734,6 +737,40 @@ impl EffectKernel {
         Ok(out)
     }
 
+    /// The velocities a run starts from with one-sided constraints: `velocities` (at
+    /// `nodes`) changed by the least kinetic energy so that the nodes at the bed
+    /// ([`super::seabed::rests_at_start`]) keep on it and the links at their length, one-sided
+    /// ([`Impact::Start`]: a node the start would pull into the bed lifts off, with slack
+    /// links a link it would push goes slack). The stepper's start does the same and then
+    /// changes nothing. Allocates its series (set-up only).
+    pub fn start_velocities(
+        &mut self,
+        nodes: &[[f64; 2]],
+        velocities: &[[f64; 2]],
+    ) -> Result<Vec<[f64; 2]>, KernelError> {
+        let n = self.props.links;
+        let mut series = Series::new(n, self.terms, false).with_unilateral();
+        series.step = 1.0;
+        let pl = series.position_len();
+        for k in 0..=n {
+            series.x[k * pl] = nodes[k][0];
+            series.y[k * pl] = nodes[k][1];
+            series.x[k * pl + 1] = velocities[k][0];
+            series.y[k * pl + 1] = velocities[k][1];
+            if let Some(b) = self.props.bed {
+                let a = self.props.a[k.min(n - 1)];
+                if self.props.kind(k).moves() && super::seabed::rests_at_start(nodes[k][1], b, a) {
+                    series.contact[k] = true;
+                    series.y[k * pl] = b;
+                }
+            }
+        }
+        self.impact_jump(series.view(), Impact::Start)?;
+        Ok((0..=n)
+            .map(|k| [series.x[k * pl + 1], series.y[k * pl + 1]])
+            .collect())
+    }
+
     /// Link l's tension impulse over R after [`EffectKernel::impact_jump`]'s solve, from its
     /// stretch balance ([`super::slack`]) with the velocity jumps in `ax`, `ay` (order 0).
     fn tension_impulse(&self, l: usize, contact: &[bool]) -> f64 {
@@ -864,6 +901,9 @@ impl EffectKernel {
             [gx, gy]
         };
         let inv_t = 1.0 / s.step;
+        if let Some(d) = &mut self.drag {
+            super::drag::time_series(s.t0, s.step, &mut d.time);
+        }
         for j in 0..=m {
             let inv_phi = 1.0 / phi2(j);
             if let Some(d) = &mut self.drag {
@@ -877,7 +917,8 @@ impl EffectKernel {
                         Some(super::Current::Profile(e)) => {
                             let work = d.work.as_mut().expect("work for a profile");
                             let out = &mut d.cur[k * fl..k * fl + j + 1];
-                            e.taylor(&[&s.y[k * pl..k * pl + j + 1]], out, work)
+                            let time = &d.time[..j + 1];
+                            e.taylor(&[&s.y[k * pl..k * pl + j + 1], time], out, work)
                                 .map_err(|_| KernelError::Current { node: k + 1 })?;
                             out[j]
                         }
@@ -961,11 +1002,17 @@ impl EffectKernel {
                             &mut d.i0n[l * fl..(l + 1) * fl],
                             &mut d.i0t[l * fl..(l + 1) * fl],
                             u,
-                            &s.signs[4 * l..4 * l + 4],
+                            s.drag_zero,
                             j,
                             (da, db, inv_a),
                             (cn, ct, a),
                         );
+                        if !(fx + fy + mo).is_finite() {
+                            return Err(KernelError::Drag {
+                                link: l + 1,
+                                order: j,
+                            });
+                        }
                         ra -= t2 * fx * inv_r;
                         rb -= t2 * fy * inv_r;
                         rc -= t2 * mo * inv_r * inv_a;
@@ -1099,9 +1146,7 @@ impl EffectKernel {
             for l in 0..n {
                 let (pn, pt) = (&d.normal[l], &d.tangential[l]);
                 for (e, v) in [pn.s0, pn.s1, pt.s0, pt.s1].into_iter().enumerate() {
-                    if v != 0.0 {
-                        s.signs[4 * l + e] = v;
-                    }
+                    s.signs[4 * l + e] = v;
                 }
             }
         }
@@ -1173,6 +1218,7 @@ pub fn residual(props: &ChainProps, series: &Series, work: &mut ResidualWork) ->
     raise(&mut scale, left.0[2]);
     raise(&mut scale, left.1[2]);
     let inv_t = 1.0 / t;
+    let t_end = series.t0 + t;
     for l in 0..n {
         let right = node(l + 1);
         let inv_a = props.inv_a[l];
@@ -1239,11 +1285,11 @@ pub fn residual(props: &ChainProps, series: &Series, work: &mut ResidualWork) ->
             if cn != 0.0 || ct != 0.0 {
                 let cur = props.current.as_ref();
                 let u0 = [
-                    left.0[1] * inv_t - check.current_at(cur, left.1[0]),
+                    left.0[1] * inv_t - check.current_at(cur, left.1[0], t_end),
                     left.1[1] * inv_t,
                 ];
                 let u1 = [
-                    right.0[1] * inv_t - check.current_at(cur, right.1[0]),
+                    right.0[1] * inv_t - check.current_at(cur, right.1[0], t_end),
                     right.1[1] * inv_t,
                 ];
                 let nrm = [-sn, c];
