@@ -462,8 +462,12 @@ pub enum Impact {
     /// The initial velocities made consistent with the one-sided constraints: the velocity
     /// change of least kinetic energy that keeps the resting nodes on the bed and the taut
     /// links at their length, releasing (one-sided, as in any impact) a node the start
-    /// would pull into the bed or a link it would push.
-    Start,
+    /// would pull into the bed or a link it would push. `left` and `right` are the
+    /// prescribed ends' velocity jumps (zero when the series' velocities already hold the
+    /// ends' own: a projection of given velocities; the ends' velocities with every other
+    /// node at rest: the least-energy start itself, the kinetic energy of the result being
+    /// what is least).
+    Start { left: [f64; 2], right: [f64; 2] },
 }
 
 /// What an impact did ([`Kernel::impact`]).

@@ -383,14 +383,16 @@ impl<K: Kernel> Stepper<K> {
             .filter(|p| p.unilateral())
             .map(|p| crate::unilateral::Unilateral::new(p, moving.clone(), m));
         let mut kernel = kernel;
-        if let Some(u) = &unilateral {
+        let mut unilateral = unilateral;
+        if let Some(u) = &mut unilateral {
             u.start(&mut series);
             // Velocities consistent with the one-sided constraints (the impulse problem of
             // an impact, one-sided, its energy not counted: it is the initial state's).
-            // From `initial::initial_state` they already are, and nothing changes.
+            // From `initial::initial_state` they already are, and nothing changes. A
+            // kernel without impacts has no one-sided constraints to start.
             let moving = state.velocities.iter().any(|v| v[0] != 0.0 || v[1] != 0.0);
             if moving {
-                let _ = kernel.impact(series.view(), crate::kernel::Impact::Start);
+                let _ = u.start_impact(&mut kernel, &mut series, state.t);
             }
         }
         let loads = model

@@ -135,6 +135,44 @@ impl Unilateral {
         }
     }
 
+    /// Makes the velocities at the start consistent with the active set
+    /// ([`Impact::Start`], one-sided) and logs at `t0` what that releases or closes (lift-
+    /// offs, slack links; landings and snaps); the start's energy is the initial state's, not
+    /// an impact's loss. Velocities from [`crate::initial::initial_state`] are consistent
+    /// already: the active set is then what it found.
+    pub fn start_impact<K: Kernel>(
+        &mut self,
+        kernel: &mut K,
+        series: &mut Series,
+        t0: f64,
+    ) -> Result<(), KernelError> {
+        self.was_contact.copy_from_slice(&series.contact);
+        self.was_slack.copy_from_slice(&series.slack);
+        let ends = [[0.0; 2]; 2];
+        kernel.impact(
+            series.view(),
+            Impact::Start {
+                left: ends[0],
+                right: ends[1],
+            },
+        )?;
+        for k in 0..series.contact.len() {
+            match (self.was_contact[k], series.contact[k]) {
+                (true, false) => self.events.push(Event::bare(t0, EventKind::LiftOff, k + 1)),
+                (false, true) => self.events.push(Event::bare(t0, EventKind::Landing, k + 1)),
+                _ => {}
+            }
+        }
+        for l in 0..series.slack.len() {
+            match (self.was_slack[l], series.slack[l]) {
+                (false, true) => self.events.push(Event::bare(t0, EventKind::Slack, l + 1)),
+                (true, false) => self.events.push(Event::bare(t0, EventKind::Snap, l + 1)),
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
     /// Applies the event found at the end of the last subinterval to the start of the one
     /// in `series` (positions, velocities and the ends' series set), at time `t0`.
     pub fn apply_pending<K: Kernel>(

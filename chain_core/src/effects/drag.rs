@@ -220,6 +220,37 @@ pub const ENDPOINTS: [Endpoint; 4] = [
     },
 ];
 
+/// From `tau`, where the polynomial `c` has fallen just below zero (by the crossing band),
+/// back to its root: at most three Newton steps, each kept only while it stays in
+/// (0, tau] and brings the value closer to zero.
+fn back_to_the_root(c: &[f64], tau: f64) -> f64 {
+    let value_slope = |t: f64| {
+        let (mut v, mut d) = (0.0, 0.0);
+        for &ci in c.iter().rev() {
+            d = d * t + v;
+            v = v * t + ci;
+        }
+        (v, d)
+    };
+    let mut t = tau;
+    let (mut v, mut d) = value_slope(t);
+    for _ in 0..3 {
+        if d == 0.0 || v == 0.0 {
+            break;
+        }
+        let next = t - v / d;
+        if !(next > 0.0 && next <= tau) {
+            break;
+        }
+        let (vn, dn) = value_slope(next);
+        if vn.abs() >= v.abs() {
+            break;
+        }
+        (t, v, d) = (next, vn, dn);
+    }
+    t
+}
+
 /// Link l's drag coefficient (per unit length) for the component of `which`.
 fn coefficient(props: &ChainProps, l: usize, which: Endpoint) -> f64 {
     if which.normal {
@@ -394,6 +425,10 @@ impl DragCheck {
                 }
                 self.w[0] += zero;
                 if let Some(tau) = first_sign_change(&self.w, 0.0) {
+                    // Cut where s w itself is zero, not at the band's edge: the next
+                    // subinterval then starts with w zero to round-off.
+                    self.w[0] -= zero;
+                    let tau = back_to_the_root(&self.w, tau);
                     first = Some(first.map_or(tau, |f: f64| f.min(tau)));
                 }
             }

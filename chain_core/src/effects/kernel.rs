@@ -565,13 +565,19 @@ impl EffectKernel {
             } => (Some((link, restitution)), None, gentle),
             Impact::Landing { node, gentle } => (None, Some(node), gentle),
             // One-sided like any impact: a resting node the start would pull down lifts off.
-            Impact::Start => (None, None, false),
+            Impact::Start { .. } => (None, None, false),
+        };
+        // The prescribed ends' known velocity jumps (zero but at a start from rest).
+        let jumps = match cause {
+            Impact::Start { left, right } => [left, right],
+            _ => [[0.0; 2]; 2],
         };
         let rm = self.props.reference_mass;
         // The largest pre-impact velocity component: the scale of the rounds' thresholds.
         let vmax = self
             .before
             .iter()
+            .chain(&jumps)
             .fold(0.0f64, |m, v| m.max(v[0].abs()).max(v[1].abs()));
         let mut energy_before = 0.0;
         // Unilateral impulses: a taut link whose tension impulse or a resting node whose
@@ -595,6 +601,19 @@ impl EffectKernel {
                     };
                     r[3] = -(1.0 + e) * (c * (v1[0] - v0[0]) + sn * (v1[1] - v0[1]));
                 }
+                // A prescribed end's known jump, as its known acceleration in a solve (with a
+                // slack link's stretch balance in place of its rate row).
+                for (near, end, jump) in [(true, 0, jumps[0]), (false, n, jumps[1])] {
+                    let at_end = if near { l == 0 } else { l + 1 == n };
+                    if at_end && jump != [0.0; 2] && self.props.kind(end) == NodeKind::Prescribed {
+                        let r3 = r[3];
+                        self.add_prescribed(&mut r, l, near, jump[0], jump[1]);
+                        if s.slack[l] {
+                            let share = self.props.rho[l] * SIXTH * (c * jump[0] + sn * jump[1]);
+                            r[3] = if near { r3 - share } else { r3 + share };
+                        }
+                    }
+                }
                 // Resting nodes' known jumps -vy- go to the right side.
                 let w = node_width(l, n);
                 for (k, off) in [(l, 0), (l + 1, w)] {
@@ -613,7 +632,8 @@ impl EffectKernel {
                 let (dx, dy) = match self.props.kind(k).x_col() {
                     Some(x) if s.contact[k] => (u[x], -self.before[k][1]),
                     Some(x) => (u[x], u[x + 1]),
-                    None => (0.0, 0.0),
+                    None if k == 0 => (jumps[0][0], jumps[0][1]),
+                    None => (jumps[1][0], jumps[1][1]),
                 };
                 self.ax[k * fl] = dx;
                 self.ay[k * fl] = dy;
@@ -729,7 +749,7 @@ impl EffectKernel {
                 Some(x) if s.contact[node] => self.sol[node][x + 1] * rm,
                 _ => 0.0,
             },
-            Impact::Start => 0.0,
+            Impact::Start { .. } => 0.0,
         };
         out.energy_before = energy_before;
         out.energy_after =
@@ -737,16 +757,19 @@ impl EffectKernel {
         Ok(out)
     }
 
-    /// The velocities a run starts from with one-sided constraints: `velocities` (at
-    /// `nodes`) changed by the least kinetic energy so that the nodes at the bed
-    /// ([`super::seabed::rests_at_start`]) keep on it and the links at their length, one-sided
-    /// ([`Impact::Start`]: a node the start would pull into the bed lifts off, with slack
-    /// links a link it would push goes slack). The stepper's start does the same and then
-    /// changes nothing. Allocates its series (set-up only).
+    /// The velocities a run starts from with one-sided constraints, at `nodes`: with
+    /// `given` velocities, those changed by the least kinetic energy of the change; without,
+    /// the velocities of least kinetic energy with the prescribed ends' `ends` velocities;
+    /// either way such that the nodes at the bed ([`super::seabed::rests_at_start`]) keep on
+    /// it and the links at their length, one-sided ([`Impact::Start`]: a node the start
+    /// would pull into the bed lifts off, with slack links a link it would push goes slack).
+    /// The stepper's start does the same from these and changes nothing. Allocates its
+    /// series (set-up only).
     pub fn start_velocities(
         &mut self,
         nodes: &[[f64; 2]],
-        velocities: &[[f64; 2]],
+        given: Option<&[[f64; 2]]>,
+        ends: [[f64; 2]; 2],
     ) -> Result<Vec<[f64; 2]>, KernelError> {
         let n = self.props.links;
         let mut series = Series::new(n, self.terms, false).with_unilateral();
@@ -755,8 +778,9 @@ impl EffectKernel {
         for k in 0..=n {
             series.x[k * pl] = nodes[k][0];
             series.y[k * pl] = nodes[k][1];
-            series.x[k * pl + 1] = velocities[k][0];
-            series.y[k * pl + 1] = velocities[k][1];
+            let v = given.map_or([0.0; 2], |g| g[k]);
+            series.x[k * pl + 1] = v[0];
+            series.y[k * pl + 1] = v[1];
             if let Some(b) = self.props.bed {
                 let a = self.props.a[k.min(n - 1)];
                 if self.props.kind(k).moves() && super::seabed::rests_at_start(nodes[k][1], b, a) {
@@ -765,7 +789,11 @@ impl EffectKernel {
                 }
             }
         }
-        self.impact_jump(series.view(), Impact::Start)?;
+        let [left, right] = match given {
+            Some(_) => [[0.0; 2]; 2],
+            None => ends,
+        };
+        self.impact_jump(series.view(), Impact::Start { left, right })?;
         Ok((0..=n)
             .map(|k| [series.x[k * pl + 1], series.y[k * pl + 1]])
             .collect())
