@@ -119,6 +119,60 @@ interval = 0.1
     assert_eq!(worst, 0.0);
 }
 
+/// The same kernel on the same line at rest in still water, its top starting from rest
+/// (zero velocity; zero velocity and acceleration vertically): the drag's branches from the
+/// first non-zero orders and the opposite-sign forms on the reduced series, in both
+/// kernels. Bound: bitwise equal.
+#[test]
+fn generated_kernel_with_drag_from_rest_in_still_water_matches() {
+    let text = r#"
+[chain]
+gravity = 9.81
+[[segments]]
+links = 3
+length = 6.0
+weight = 300.0
+displacement = 0.004
+diameter = 0.08
+[[segments]]
+links = 3
+length = 9.0
+weight = 40.0
+displacement = 0.003
+diameter = 0.05
+[[points]]
+node = 7
+mass = 50.0
+volume = 0.01
+[[points]]
+node = 3
+mass = 10.0
+[water]
+level = 50.0
+[added_mass]
+[drag]
+tangential = 0.4
+[left]
+x = "1.5*(1 - cos(0.9*t))"
+y = "0.5*t*t*t"
+[right]
+free = true
+[solver]
+tolerance = 1e-9
+terms = 7
+[output]
+duration = 3.0
+interval = 0.1
+"#;
+    let (worst, steps) = compare(
+        text,
+        KernelN6M7WeightSegmentsPointsFreeRightBuoyancyAddedMassDrag::new(),
+        |k, p| k.set_params(&p.params()).unwrap(),
+    );
+    assert!(steps > 50);
+    assert_eq!(worst, 0.0);
+}
+
 chain_macros::chain_solver!(
     links = 5,
     terms = 4,
