@@ -469,9 +469,8 @@ impl<K: Kernel> Stepper<K> {
     /// the length constraints (14) and their rate (16) on or off (off by default: the
     /// seed's method as published). See [`Projector`].
     pub fn with_projection(mut self, on: bool) -> Self {
-        // One-sided constraints: the projection would move resting nodes off the bed and
-        // hold slack links at their length; it is not used with them.
-        let on = on && self.unilateral.is_none();
+        // With one-sided constraints the projection is onto the active ones (the resting
+        // nodes stay on the bed, the slack links free): Projector::project_in.
         self.projector = on.then(|| {
             let p = Projector::new(self.series.links);
             match &self.props {
@@ -932,6 +931,10 @@ pub struct Projector {
     lengths: Option<Vec<f64>>,
     /// A free end, whose node is projected like an interior one.
     free: Option<Side>,
+    /// The one-sided constraints' active set of the subinterval projected (resting nodes,
+    /// slack links), copied from the series; empty without them.
+    contact: Vec<bool>,
+    slack: Vec<bool>,
     /// Largest position (m) and velocity (m/s) corrections so far.
     pub max_position: f64,
     pub max_velocity: f64,
@@ -950,6 +953,8 @@ impl Projector {
             rhs: vec![0.0; links],
             lengths: None,
             free: None,
+            contact: Vec::with_capacity(links + 1),
+            slack: Vec::with_capacity(links),
             max_position: 0.0,
             max_velocity: 0.0,
         }
@@ -975,11 +980,21 @@ impl Projector {
         }
     }
 
-    /// Factorises J J^T at `d` (Thomas' forward elimination).
+    /// Factorises J J^T at `d` (Thomas' forward elimination). With `ONE_SIDED`, J has no
+    /// row for a slack link (an identity row in its place) and no column for the vertical
+    /// coordinate of a node resting on the bed (`self.contact`, `self.slack`).
     #[inline]
-    fn factor<S: Shape>(&mut self, shape: S) {
+    fn factor<S: Shape, const ONE_SIDED: bool>(&mut self, shape: S) {
         let n = shape.links();
         let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
+        // The products over node k's coordinates that the projection moves.
+        let dot_at = |k: usize, u: [f64; 2], w: [f64; 2]| {
+            if ONE_SIDED && self.contact[k] {
+                u[0] * w[0]
+            } else {
+                dot(u, w)
+            }
+        };
         let mut prev_inv = 0.0;
         let (free_left, free_right) = (
             self.free == Some(Side::Left),
@@ -987,14 +1002,26 @@ impl Projector {
         );
         for k in 0..n {
             // The end links touch one moving node (two at a free end), the others two.
-            let interior = (k > 0 || free_left) as u8 + (k + 1 < n || free_right) as u8;
+            let (near, far) = (k > 0 || free_left, k + 1 < n || free_right);
             // Links k and k+1 share interior node k+1: J_k J_{k+1}^T = -d_k . d_{k+1}.
             self.off[k] = if k + 1 < n {
-                -dot(self.d[k], self.d[k + 1])
+                if ONE_SIDED && (self.slack[k] || self.slack[k + 1]) {
+                    0.0
+                } else {
+                    -dot_at(k + 1, self.d[k], self.d[k + 1])
+                }
             } else {
                 0.0
             };
-            let mut diag = f64::from(interior) * dot(self.d[k], self.d[k]);
+            let mut diag = if !ONE_SIDED {
+                f64::from(near as u8 + far as u8) * dot(self.d[k], self.d[k])
+            } else if self.slack[k] {
+                1.0
+            } else {
+                let d = self.d[k];
+                let part = |moves: bool, node: usize| if moves { dot_at(node, d, d) } else { 0.0 };
+                part(near, k) + part(far, k + 1)
+            };
             if k > 0 {
                 let w = self.off[k - 1] * prev_inv;
                 self.mult[k] = w;
@@ -1019,10 +1046,16 @@ impl Projector {
     }
 
     /// Subtracts J^T lambda (lambda in `rhs`, J at the current `d`) from coefficient
-    /// `order` of the interior nodes: node i moves by d_i lambda_i - d_{i-1} lambda_{i-1}.
-    /// Returns the largest component moved.
+    /// `order` of the interior nodes: node i moves by d_i lambda_i - d_{i-1} lambda_{i-1}
+    /// (with `ONE_SIDED`, a resting node only along the bed; a slack link's lambda is
+    /// zero). Returns the largest component moved.
     #[inline]
-    fn correct<S: Shape>(&self, shape: S, series: &mut Series, order: usize) -> f64 {
+    fn correct<S: Shape, const ONE_SIDED: bool>(
+        &self,
+        shape: S,
+        series: &mut Series,
+        order: usize,
+    ) -> f64 {
         let pl = shape.position_len();
         let n = shape.links();
         let mut largest = 0.0f64;
@@ -1032,8 +1065,11 @@ impl Projector {
                 self.d[i][1] * self.rhs[i] - self.d[i - 1][1] * self.rhs[i - 1],
             ];
             series.x[i * pl + order] += delta[0];
-            series.y[i * pl + order] += delta[1];
-            largest = largest.max(delta[0].abs().max(delta[1].abs()));
+            largest = largest.max(delta[0].abs());
+            if !(ONE_SIDED && self.contact[i]) {
+                series.y[i * pl + order] += delta[1];
+                largest = largest.max(delta[1].abs());
+            }
         }
         // A free end moves with its one link: +d_0 lambda_0 at node 1, -d_{N-1} lambda_{N-1}
         // at node N+1.
@@ -1050,8 +1086,11 @@ impl Projector {
         };
         if let Some((i, delta)) = end {
             series.x[i * pl + order] += delta[0];
-            series.y[i * pl + order] += delta[1];
-            largest = largest.max(delta[0].abs().max(delta[1].abs()));
+            largest = largest.max(delta[0].abs());
+            if !(ONE_SIDED && self.contact[i]) {
+                series.y[i * pl + order] += delta[1];
+                largest = largest.max(delta[1].abs());
+            }
         }
         largest
     }
@@ -1062,9 +1101,34 @@ impl Projector {
         self.project_in(dynamic(series), series, a)
     }
 
-    /// [`Projector::project`] for a series of shape `shape`.
+    /// [`Projector::project`] for a series of shape `shape`. With one-sided constraints
+    /// (`series.contact`, `series.slack` not empty) onto the active ones: the taut links'
+    /// lengths and rates, the resting nodes staying on the bed (their vertical coordinate
+    /// and velocity, exactly the bed's and zero, are not moved), the slack links free.
     #[inline]
     pub fn project_in<S: Shape>(&mut self, shape: S, series: &mut Series, a: f64) {
+        if series.contact.is_empty() && series.slack.is_empty() {
+            self.project_with::<S, false>(shape, series, a);
+        } else {
+            let n = shape.links();
+            self.contact.clear();
+            self.contact.extend_from_slice(&series.contact);
+            self.contact.resize(n + 1, false);
+            self.slack.clear();
+            self.slack.extend_from_slice(&series.slack);
+            self.slack.resize(n, false);
+            self.project_with::<S, true>(shape, series, a);
+        }
+    }
+
+    /// [`Projector::project_in`], the one-sided rows compiled in or out.
+    #[inline]
+    fn project_with<S: Shape, const ONE_SIDED: bool>(
+        &mut self,
+        shape: S,
+        series: &mut Series,
+        a: f64,
+    ) {
         let n = shape.links();
         let pl = shape.position_len();
         let t = series.step;
@@ -1092,15 +1156,25 @@ impl Projector {
                     }
                 }
             }
+            if ONE_SIDED {
+                // A slack link is free within its length: no row.
+                worst = 0.0;
+                for k in 0..n {
+                    if self.slack[k] {
+                        self.rhs[k] = 0.0;
+                    }
+                    worst = worst.max(self.rhs[k].abs());
+                }
+            }
             if worst <= 1e-15 * a * a {
                 break;
             }
             if !factored {
-                self.factor(shape);
+                self.factor::<S, ONE_SIDED>(shape);
                 factored = true;
             }
             self.solve(shape);
-            let dz = self.correct(shape, series, 0);
+            let dz = self.correct::<S, ONE_SIDED>(shape, series, 0);
             moved = moved.max(dz);
         }
         self.max_position = self.max_position.max(moved);
@@ -1111,13 +1185,17 @@ impl Projector {
                 series.x[(k + 1) * pl + 1] - series.x[k * pl + 1],
                 series.y[(k + 1) * pl + 1] - series.y[k * pl + 1],
             ];
-            self.rhs[k] = self.d[k][0] * dv[0] + self.d[k][1] * dv[1];
+            self.rhs[k] = if ONE_SIDED && self.slack[k] {
+                0.0
+            } else {
+                self.d[k][0] * dv[0] + self.d[k][1] * dv[1]
+            };
         }
         if !factored || moved > REFACTOR * a {
-            self.factor(shape);
+            self.factor::<S, ONE_SIDED>(shape);
         }
         self.solve(shape);
-        let dv = self.correct(shape, series, 1);
+        let dv = self.correct::<S, ONE_SIDED>(shape, series, 1);
         self.max_velocity = self.max_velocity.max(dv / t);
     }
 }

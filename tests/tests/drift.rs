@@ -125,3 +125,48 @@ interval = 1.0
     );
     assert!(worst < 1e-8, "energy drift {worst}");
 }
+
+/// Drift control with one-sided constraints: `scenes/mooring_seabed.toml` (a seabed, plastic
+/// landings, the touchdown moving) for 600 s, with and without the projection, which holds
+/// the taut links' lengths and rates and leaves the resting nodes on the bed. Bounds: with
+/// it the link lengths within 1e-12 a over every output row, and no node below the bed by
+/// more than 1e-9 m; without it they drift past that (measured 1.1e-9 a at 600 s), so the
+/// bound tests the projection.
+#[test]
+fn projection_with_a_seabed_holds_the_link_lengths() {
+    let base = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenes/mooring_seabed.toml"
+    ))
+    .unwrap()
+    .replace("duration = 60.0", "duration = 600.0")
+    .replace("interval = 0.1", "interval = 1.0");
+    let a = 10.0;
+    let mut errors = Vec::new();
+    for projection in [true, false] {
+        let text = base.replace(
+            "tolerance = 1e-9",
+            &format!("tolerance = 1e-9\nprojection = {projection}"),
+        );
+        let (_, report, rows) = solve(&scene(&text), None, None);
+        assert!(report.completed, "{:?}", report.error);
+        let e = worst_length_error(&rows, a);
+        let lowest = rows
+            .iter()
+            .flat_map(|r| r.nodes.iter())
+            .map(|p| p[1])
+            .fold(f64::INFINITY, f64::min);
+        eprintln!(
+            "seabed, projection {projection}: {} steps, {} events, link-length error {e:e} a, lowest node {lowest:e} m, corrections {:?}",
+            report.steps.accepted,
+            report.events.as_ref().map_or(0, |e| e.events.len()),
+            report.projection
+        );
+        if projection {
+            assert!(lowest >= -1e-9, "a node {lowest} m below the bed");
+        }
+        errors.push(e);
+    }
+    assert!(errors[0] < 1e-12, "with projection: {}", errors[0]);
+    assert!(errors[1] > 1e-12, "without projection: {}", errors[1]);
+}
