@@ -66,7 +66,7 @@ fn example1_writes_every_output() {
         );
         assert_eq!(f[0], n[0]);
     }
-    // The right support's force jumps at t = 0+ to about (448.63, 1003.48) N (physics notes).
+    // The right support's force jumps at t = 0+ to about (448.63, 1003.48) N (docs/physics.md).
     assert!((forces[0][21] - 448.63).abs() < 0.01 && (forces[0][22] - 1003.48).abs() < 0.01);
     let s = summary(&out);
     assert_eq!(s["status"], "completed");

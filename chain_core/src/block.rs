@@ -12,7 +12,7 @@
 //! the work is O(N) per factorisation and per solve, and no block outside the staircase
 //! is ever touched. Pivoting is needed: some diagonal entries are structurally zero.
 //! Marching the force recursion (35a, 35b) from one end instead would be a shooting method
-//! that amplifies round-off exponentially with N (physics notes); this sweep eliminates
+//! that amplifies round-off exponentially with N (docs/physics.md); this sweep eliminates
 //! with pivots chosen for size, as banded LU does.
 //!
 //! Written by hand because no linear-algebra crate has a block-staircase (or banded) LU

@@ -14,7 +14,7 @@
 //! c_k = (A_{k+1,0} - A_{k0})/a, s_k = (B_{k+1,0} - B_{k0})/a of link k at the start of the
 //! subinterval: the matrix is the same for every order j, for every step T and for every
 //! mass, so one factorisation per subinterval serves all M + 1 orders
-//! (physics notes, "Structure worth exploiting").
+//! (docs/physics.md, "One matrix for every order").
 //!
 //! # Equations of link k at order j (scaled; the erratum of Eq. 35c applied)
 //!

@@ -5,7 +5,7 @@
 //! from the previous subinterval's polynomials at tau = 1 (continuation): A_{k0} = x_k(1),
 //! A_{k1} = T x_k'(1) / T_prev. The end nodes' coefficients of every order come from
 //! Taylor-mode arithmetic on their expressions: coefficient j of f(t_p + T tau) is
-//! f^{(j)}(t_p) T^j / j! (physics notes).
+//! f^{(j)}(t_p) T^j / j! (docs/physics.md).
 //!
 //! # Step control
 //! With [`Stepping::Fixed`] every subinterval has the same T and t_p = t_0 + p T. With

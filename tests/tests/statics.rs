@@ -28,7 +28,7 @@ fn example1_chain() -> Chain {
     }
 }
 
-/// Example 1's catenary against the physics notes (printed to 1e-6 m, so 1e-6 m bound) and
+/// Example 1's catenary against docs/physics.md (printed to 1e-6 m, so 1e-6 m bound) and
 /// the seed's Table 1 (printed to 0.01 m, with known print errors up to 0.03 m: 0.05 m
 /// bound); pin forces against the notes' H and V_1 (printed to 1e-6 N on ~1e3 N, so 1e-6
 /// relative bounds the rounding by two orders).

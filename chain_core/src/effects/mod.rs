@@ -14,8 +14,8 @@
 //!
 //! # One factorisation per subinterval
 //! Every effect here is linear in the accelerations or independent of them, so the matrix
-//! of each order j stays the same for j = 0..=M (physics notes, "Structure worth
-//! exploiting") and one factorisation still serves all orders:
+//! of each order j stays the same for j = 0..=M (docs/physics.md, "One matrix for every
+//! order") and one factorisation still serves all orders:
 //! * segments and point masses change constant coefficients of the matrix;
 //! * the added mass of link l, -(A_l / a_l) n (n . r''(s)), has the configuration's normal
 //!   n(t): its order-0 part n_0 n_0^T multiplies the unknown accelerations of order j
