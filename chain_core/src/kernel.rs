@@ -427,7 +427,7 @@ pub trait Kernel {
     /// The largest pivot magnitude over the smallest in the last factorisation: a cheap
     /// estimate of the per-subinterval matrix's condition, infinite when the system is
     /// singular (a chain taut or folded straight). Its square estimates the condition
-    /// number: `tests/tests/conditioning.rs` finds the condition number of the assembled
+    /// number: `tests/tests/integration/conditioning.rs` finds the condition number of the assembled
     /// matrix between 0.37 and 6 times it, on nearly straight and random chains.
     fn pivot_ratio(&self) -> f64;
 

@@ -1,6 +1,6 @@
 //! Every invalid scene ends in a one-line error that names the key and the reason.
 
-mod common;
+use crate::common;
 
 use chain_core::initial::initial_state;
 use chain_core::scene::parse_scene;

@@ -2,7 +2,7 @@
 //! bound against the independent integrator (`chain_tests::reference`), the independent
 //! static solution, or an exact similarity of the equations.
 
-mod common;
+use crate::common;
 
 use chain_core::model::Chain;
 use chain_core::statics::catenary;

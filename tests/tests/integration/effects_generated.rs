@@ -2,7 +2,7 @@
 //! tolerance-driven runs of scenes with those effects, series compared after every
 //! subinterval (both kernels call the same effect terms in the same order).
 
-mod common;
+use crate::common;
 
 use chain_core::effects::EffectKernel;
 use chain_core::effects::kernel::ChainProps;

@@ -1,7 +1,7 @@
 //! Analytic properties of the dynamic solution: rest, energy conservation with fixed ends,
 //! and the energy balance with moving ends.
 
-mod common;
+use crate::common;
 
 use chain_core::initial::initial_state;
 use chain_core::kernel::GenericKernel;

@@ -34,7 +34,7 @@
 //! subinterval is missed: node 6 lifted off by the snap at 2.2014 s lands again at 2.2214 s in
 //! the reference, while the solver lets it sink 2.6e-4 m into the bed until 2.2238 s.
 
-mod common;
+use crate::common;
 
 use chain_core::effects::EffectKernel;
 use chain_core::initial::initial_state;

@@ -1,7 +1,7 @@
 //! Drift control (`solver.projection`, on by default): the link lengths stay on the
 //! constraints over long runs, and energy is conserved with fixed ends.
 
-mod common;
+use crate::common;
 
 use chain_core::initial::initial_state;
 use chain_core::kernel::GenericKernel;

@@ -2,7 +2,7 @@
 //! (node coordinates, KKT systems, Newton statics, RK4): segments, point masses and
 //! forces, a free end, buoyancy and normal added mass.
 
-mod common;
+use crate::common;
 
 use chain_tests::general::{End, GeneralChain};
 use chain_tests::reference::EndKinematics;

@@ -2,7 +2,7 @@
 //! a chain hanging from a fixed point with a free end (Bernoulli's frequencies), buoyancy
 //! (neutral buoyancy, submerged weight) and normal added mass (the frequency shift).
 
-mod common;
+use crate::common;
 
 use common::{Stored, scene, solve, toml_list, v_shape};
 use nalgebra::{DMatrix, SymmetricEigen};

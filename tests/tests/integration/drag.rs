@@ -1,7 +1,7 @@
 //! Morison drag in a current (`chain_core::effects::drag`) against analytic limits, the
 //! energy balance and the independent reference integrator of `chain_tests::general`.
 
-mod common;
+use crate::common;
 
 use chain_core::effects::EffectKernel;
 use chain_core::initial::initial_state;

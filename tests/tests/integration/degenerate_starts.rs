@@ -8,7 +8,7 @@
 //! error is the failure this test reports. Scenes the format refuses (slack links with
 //! drag, which are not modelled) are not generated.
 
-mod common;
+use crate::common;
 
 use chain_core::effects::EffectKernel;
 use chain_core::initial::initial_state;

@@ -2,7 +2,7 @@
 //! pivot ratio of the block factorisation, `Kernel::pivot_ratio`) against the condition
 //! number of the assembled matrix, and the warning a run gives when it grows large.
 
-mod common;
+use crate::common;
 
 use chain_core::block::{BlockLu, node_width};
 use chain_core::kernel::{factor, link_block};

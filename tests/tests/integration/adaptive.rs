@@ -1,7 +1,7 @@
 //! Tolerance-driven stepping: the rescaling it relies on, its residual check, and how the
 //! error of whole runs follows the tolerance.
 
-mod common;
+use crate::common;
 
 use chain_core::initial::initial_state;
 use chain_core::kernel::{GenericKernel, Series};

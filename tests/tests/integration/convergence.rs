@@ -8,7 +8,7 @@
 //! a subinterval carry their own truncation, also O(T^(M+1)). Halving T must therefore
 //! divide both errors by about 2^(M+1), until they reach the reference's accuracy.
 
-mod common;
+use crate::common;
 
 use chain_tests::scenes;
 use common::*;

@@ -6,7 +6,7 @@
 //! sign changes) and by its energy balance: the work of the supports equals the change of
 //! energy plus the work of the drag (and the impacts' losses on the bed).
 
-mod common;
+use crate::common;
 
 use chain_core::effects::EffectKernel;
 use chain_core::initial::initial_state;

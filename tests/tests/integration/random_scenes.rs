@@ -3,7 +3,7 @@
 //! positions must agree to 1e-8 m and end forces to 1e-6 of the run's largest end force,
 //! the bounds the solver promises with tight settings.
 
-mod common;
+use crate::common;
 
 use chain_tests::reference::{EndKinematics, ReferenceChain};
 use common::*;

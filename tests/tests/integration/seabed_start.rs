@@ -7,7 +7,7 @@
 //! `scenes/mooring_seabed.toml` (the fairlead heaving at 1.2 m/s) and on the same line with
 //! the fairlead starting sideways.
 
-mod common;
+use crate::common;
 
 use chain_core::initial::initial_state;
 use common::scene;

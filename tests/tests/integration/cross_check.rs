@@ -10,7 +10,7 @@
 //! scene here agrees with the reference to 1e-8 relative in end forces and 1e-8 m: the
 //! accuracy the tolerance-driven stepping promises for it.
 
-mod common;
+use crate::common;
 
 use chain_tests::reference::{EndKinematics, ReferenceChain};
 use chain_tests::scenes;

@@ -2,7 +2,7 @@
 //! 1000 links (a = L/N, down to 0.047 m), with tolerance-driven steps: the link lengths are
 //! kept and the end forces converge, as N grows, towards the continuous cable's.
 
-mod common;
+use crate::common;
 
 use common::*;
 
