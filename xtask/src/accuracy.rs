@@ -583,26 +583,45 @@ fn summary(
     opts: RunOptions,
     repeats: usize,
 ) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "# Work-precision: {} (N = {}, {} s, rows every {} s)\n",
-        path.display(),
-        scene.model.chain.links,
-        opts.duration,
-        opts.interval
-    );
-    let _ = writeln!(
-        s,
-        "Reference: tolerance 1e-14, M = {} ({} subintervals); {rk_note}. Times: median of at least {repeats} runs of the whole run loop, and of as many as fill 0.05 s (no rows kept, no files); the Runge-Kutta times are single runs.\n",
-        reference.terms, reference.steps
-    );
-    let _ = writeln!(
-        s,
-        "| end-force error at most | cheapest series run | its time (s) | cheapest tolerance run | its time (s) | Runge-Kutta 4 | its time (s) |"
-    );
-    let _ = writeln!(s, "| --- | --- | --- | --- | --- | --- | --- |");
+    /// One accuracy level of the table.
+    #[derive(serde::Serialize)]
+    struct Level {
+        level: String,
+        series: String,
+        series_time: String,
+        tolerance: String,
+        tolerance_time: String,
+        rk: String,
+        rk_time: String,
+    }
+    /// The worst ratio of tolerance-driven steps to the cheapest fixed ones.
+    #[derive(serde::Serialize)]
+    struct Worst {
+        what: &'static str,
+        against: &'static str,
+        ratio: String,
+        run: String,
+        run_time: String,
+        run_error: String,
+        fixed: String,
+        fixed_time: String,
+        fixed_error: String,
+    }
+    #[derive(serde::Serialize)]
+    struct Summary<'a> {
+        scene: String,
+        links: usize,
+        duration: String,
+        interval: String,
+        reference_terms: usize,
+        reference_steps: u64,
+        rk_note: &'a str,
+        repeats: usize,
+        levels: Vec<Level>,
+        worst: Vec<Worst>,
+    }
     let ok = |e: &&Entry| e.completed && e.force_err.is_finite();
+    let mut levels = Vec::new();
     for level in (2..=12).map(|k| 10f64.powi(-k)) {
         let cheapest = |pred: &dyn Fn(&Entry) -> bool| {
             entries
@@ -611,21 +630,27 @@ fn summary(
                 .filter(|e| e.force_err <= level && pred(e))
                 .min_by(|a, b| a.wall.total_cmp(&b.wall))
         };
-        let series = cheapest(&|e| e.method != "rk4");
-        let tol = cheapest(&|e| e.method == "tolerance");
-        let rk = cheapest(&|e| e.method == "rk4");
         let cell = |e: Option<&Entry>| match e {
             Some(e) => (e.label(), format!("{:.2e}", e.wall)),
             None => ("none in the grid".into(), String::new()),
         };
-        let (a, at) = cell(series);
-        let (b, bt) = cell(tol);
-        let (c, ct) = cell(rk);
-        let _ = writeln!(s, "| {level:.0e} | {a} | {at} | {b} | {bt} | {c} | {ct} |");
+        let (series, series_time) = cell(cheapest(&|e| e.method != "rk4"));
+        let (tolerance, tolerance_time) = cell(cheapest(&|e| e.method == "tolerance"));
+        let (rk, rk_time) = cell(cheapest(&|e| e.method == "rk4"));
+        levels.push(Level {
+            level: format!("{level:.0e}"),
+            series,
+            series_time,
+            tolerance,
+            tolerance_time,
+            rk,
+            rk_time,
+        });
     }
     // The tolerance-driven runs against the cheapest fixed settings reaching the same
     // error, with the same kernel: with M from the tolerance against any fixed (T, M); with
     // a given M against fixed T at that M.
+    let mut worst_lines = Vec::new();
     for (what, same_m) in [("M from the tolerance", false), ("M given", true)] {
         let mut worst: Option<(f64, &Entry, &Entry)> = None;
         for e in entries.iter().filter(ok).filter(|e| {
@@ -645,22 +670,103 @@ fn summary(
             }
         }
         if let Some((ratio, e, f)) = worst {
-            let _ = writeln!(
-                s,
-                "\nTolerance-driven steps ({what}) against the cheapest fixed {}, same kernel, reaching the same end-force error: at worst {ratio:.2}x ({}: {:.2e} s, error {:.1e}; {}: {:.2e} s, error {:.1e}).",
-                if same_m {
+            worst_lines.push(Worst {
+                what,
+                against: if same_m {
                     "T with the same M"
                 } else {
                     "(T, M)"
                 },
-                e.label(),
-                e.wall,
-                e.force_err,
-                f.label(),
-                f.wall,
-                f.force_err
-            );
+                ratio: format!("{ratio:.2}"),
+                run: e.label(),
+                run_time: format!("{:.2e}", e.wall),
+                run_error: format!("{:.1e}", e.force_err),
+                fixed: f.label(),
+                fixed_time: format!("{:.2e}", f.wall),
+                fixed_error: format!("{:.1e}", f.force_err),
+            });
         }
     }
-    s
+    let context = Summary {
+        scene: path.display().to_string(),
+        links: scene.model.chain.links,
+        duration: opts.duration.to_string(),
+        interval: opts.interval.to_string(),
+        reference_terms: reference.terms,
+        reference_steps: reference.steps,
+        rk_note,
+        repeats,
+        levels,
+        worst: worst_lines,
+    };
+    chain_codegen::render_text("summary.md", SUMMARY_TEMPLATE, &context)
+}
+
+/// The report's `summary.md` (`xtask/templates/work_precision_summary.md`).
+const SUMMARY_TEMPLATE: &str = include_str!("../templates/work_precision_summary.md");
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The summary's text from its template, on three made-up runs: the table's cells, the
+    /// empty ones, the Runge-Kutta column and the worst-ratio line, word for word as the
+    /// report has always written them (the checked-in `docs/accuracy/*/summary.md`).
+    #[test]
+    fn summary_renders_the_report_text() {
+        let path = Path::new("scenes/example1.toml");
+        let text = std::fs::read_to_string(root_file(path)).unwrap();
+        let scene = parse_scene(&text).unwrap();
+        let entry = |method, terms, step, tolerance, wall, force_err| Entry {
+            method,
+            kernel: if method == "rk4" {
+                "reference"
+            } else {
+                "generic"
+            }
+            .into(),
+            terms,
+            step,
+            tolerance,
+            steps: 100,
+            rejected: 0,
+            wall,
+            force_err,
+            pos_err: 0.0,
+            completed: true,
+        };
+        let entries = vec![
+            entry("fixed", 5, 0.1, f64::NAN, 1e-3, 5e-3),
+            entry("tolerance", 5, 0.0, 1e-3, 5e-4, 5e-3),
+            entry("rk4", 4, 0.01, f64::NAN, 1e-2, 1e-5),
+        ];
+        let opts = RunOptions {
+            duration: 10.0,
+            interval: 0.1,
+        };
+        let md = summary(path, &scene, &entries, &entries[1], "a note", opts, 5);
+        let tol = "generic M = 5, tolerance 1e-3 | 5.00e-4";
+        let rk = "Runge-Kutta 4, h = 0.01 s | 1.00e-2";
+        let none = "none in the grid | ";
+        let mut want = String::from(
+            "# Work-precision: scenes/example1.toml (N = 10, 10 s, rows every 0.1 s)\n\n\
+             Reference: tolerance 1e-14, M = 5 (100 subintervals); a note. Times: median of at least 5 runs of the whole run loop, and of as many as fill 0.05 s (no rows kept, no files); the Runge-Kutta times are single runs.\n\n\
+             | end-force error at most | cheapest series run | its time (s) | cheapest tolerance run | its time (s) | Runge-Kutta 4 | its time (s) |\n\
+             | --- | --- | --- | --- | --- | --- | --- |\n",
+        );
+        want += &format!("| 1e-2 | {tol} | {tol} | {rk} |\n");
+        for level in ["1e-3", "1e-4", "1e-5"] {
+            want += &format!("| {level} | {none} | {none} | {rk} |\n");
+        }
+        for k in 6..=12 {
+            want += &format!("| 1e-{k} | {none} | {none} | {none} |\n");
+        }
+        want += "\nTolerance-driven steps (M from the tolerance) against the cheapest fixed (T, M), same kernel, reaching the same end-force error: at worst 0.50x (generic M = 5, tolerance 1e-3: 5.00e-4 s, error 5.0e-3; generic M = 5, T = 0.1 s: 1.00e-3 s, error 5.0e-3).\n";
+        assert_eq!(md, want);
+    }
+
+    /// A path relative to the workspace root.
+    fn root_file(path: &Path) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(path)
+    }
 }

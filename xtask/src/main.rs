@@ -122,7 +122,8 @@ fn command_for(spec: &Spec) -> String {
 }
 
 const REGISTRY: &str = "generated/kernels.txt";
-const REGISTRY_HEADER: &str = "# Kernels in this crate, one per line: links terms effects (comma-separated, or \"none\").\n# Maintained by `cargo xtask gen --links N --terms M [--effects ...]`; do not edit by hand.\n";
+/// The registry's text (`xtask/templates/kernels.txt`).
+const REGISTRY_TEMPLATE: &str = include_str!("../templates/kernels.txt");
 
 fn read_registry(root: &Path) -> Result<Vec<Spec>, String> {
     let text =
@@ -154,16 +155,25 @@ fn read_registry(root: &Path) -> Result<Vec<Spec>, String> {
 }
 
 fn registry_text(specs: &[Spec]) -> String {
-    let mut s = REGISTRY_HEADER.to_string();
-    for spec in specs {
-        s.push_str(&format!(
-            "{} {} {}\n",
-            spec.links,
-            spec.terms,
-            effects_text(&spec.effects)
-        ));
+    #[derive(serde::Serialize)]
+    struct Line {
+        links: usize,
+        terms: usize,
+        effects: String,
     }
-    s
+    #[derive(serde::Serialize)]
+    struct Registry {
+        kernels: Vec<Line>,
+    }
+    let kernels = specs
+        .iter()
+        .map(|spec| Line {
+            links: spec.links,
+            terms: spec.terms,
+            effects: effects_text(&spec.effects),
+        })
+        .collect();
+    chain_codegen::render_text("kernels.txt", REGISTRY_TEMPLATE, &Registry { kernels })
 }
 
 /// `generated/src/lib.rs`: the modules and the registry of kernels.
