@@ -6,7 +6,7 @@
 //! (which drives a [`kernel::Kernel`]) -> dense output -> [`run`] observers (writers).
 
 //!
-//! Without the default `std` feature only [`kernel`], [`block`] and [`fixed`] are built, `no_std`
+//! Without the default `std` feature only [`numerics`], [`kernel`], [`block`], [`events`], [`effect_terms`] and [`fixed`] are built, `no_std`
 //! (with `alloc` for the generic kernel's buffers): what generated kernels implement and
 //! share.
 
@@ -29,6 +29,7 @@ pub mod initial;
 pub mod kernel;
 #[cfg(feature = "std")]
 pub mod model;
+pub mod numerics;
 #[cfg(feature = "std")]
 pub mod run;
 #[cfg(feature = "std")]

@@ -11,8 +11,7 @@ use crate::expr::Expr;
 use crate::model::{Chain, EndMotion, LinkLoad, Model};
 pub use crate::stepper::Stepping;
 
-/// Largest number of series orders M accepted.
-pub const MAX_TERMS: usize = 32;
+pub use crate::numerics::MAX_TERMS;
 
 /// An invalid scene: the key (dotted path, e.g. `chain.links`) and what is wrong.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

@@ -24,6 +24,8 @@ use crate::kernel::{
     Dynamic, Kernel, KernelError, LinkConstants, SIXTH, Series, Shape, continue_coordinate, horner,
 };
 use crate::model::Model;
+pub use crate::numerics::Residual;
+use crate::numerics::{at_one, raise_to_magnitude};
 
 /// Positions and velocities of every node at one time.
 #[derive(Clone, Debug, PartialEq)]
@@ -117,17 +119,6 @@ fn first_non_finite(series: &Series) -> String {
     "the solution".to_string()
 }
 
-/// Raises `acc` to |v| when that is larger: the running maxima of the step rule and the
-/// residual check. The series are finite there (checked after the solve), so a plain
-/// comparison serves, without the NaN handling of f64::max on every dependent step.
-#[inline(always)]
-pub(crate) fn raise_to_magnitude(acc: &mut f64, v: f64) {
-    let v = v.abs();
-    if v > *acc {
-        *acc = v;
-    }
-}
-
 /// How each subinterval's length T is chosen.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub enum Stepping {
@@ -162,35 +153,6 @@ pub struct StepStats {
 const MAX_GROWTH: f64 = 10.0;
 /// Most consecutive shortenings of one subinterval before giving up.
 const MAX_REJECTIONS: u32 = 40;
-
-/// Residuals of the truncated series at tau = 1 of a subinterval, each relative to its
-/// scale; what the orders j = 0..=M leave unsatisfied.
-///
-/// * `length`: the change over the subinterval of (|d_k|^2 - a^2) / (2 a^2) beyond its
-///   inherited first two orders (d_k the vector of link k). Eq. (37) makes orders 2..=M+2
-///   of |d_k|^2 vanish, so this is the truncation of the length constraint (14).
-/// * `rate`: likewise for d_k . d_k' / a^2 (the constraint's time derivative, Eq. 16,
-///   in tau units).
-/// * `moment`: Eq. (35c) of each link evaluated with the polynomials at tau = 1, divided
-///   by the force scale (largest |H|, |V|, |X|, |Y| and T^2 g, all in metres after
-///   scaling). Eqs. (35a, 35b) are linear and hold for the polynomials exactly.
-///
-/// * `force`: Eqs. (35a, 35b) at tau = 1, for chains whose loads are not polynomials in
-///   tau (added mass, drag: [`crate::effects::kernel::residual`]); 0 otherwise.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Residual {
-    pub length: f64,
-    pub rate: f64,
-    pub moment: f64,
-    pub force: f64,
-}
-
-impl Residual {
-    /// The largest of them.
-    pub fn max(&self) -> f64 {
-        self.length.max(self.rate).max(self.moment).max(self.force)
-    }
-}
 
 /// An expression with its preallocated Taylor buffers and its output series.
 #[derive(Clone, Debug)]
@@ -1309,7 +1271,7 @@ pub fn rescale_in<S: Shape>(shape: S, series: &mut Series, step: f64) {
     }
     let (pl, fl) = (shape.position_len(), shape.force_len());
     // s^j for j < M + 3 (running products, once); forces use s^(j+2).
-    let mut powers = [0.0; crate::scene::MAX_TERMS + 3];
+    let mut powers = [0.0; crate::numerics::MAX_TERMS + 3];
     let powers = &mut powers[..pl];
     let mut w = 1.0;
     for p in powers.iter_mut() {
@@ -1344,20 +1306,6 @@ pub fn rescale_in<S: Shape>(shape: S, series: &mut Series, step: f64) {
         }
     }
     series.step = step;
-}
-
-/// Value, first and second tau-derivatives of a polynomial at tau = 1: the sums of c_j,
-/// j c_j and j (j - 1) c_j, accumulated independently (no Horner dependency chain).
-#[inline]
-pub(crate) fn at_one(c: &[f64]) -> [f64; 3] {
-    let (mut p, mut d1, mut d2) = (0.0, 0.0, 0.0);
-    for (j, &cj) in c.iter().enumerate() {
-        let jf = j as f64;
-        p += cj;
-        d1 += jf * cj;
-        d2 += jf * (jf - 1.0) * cj;
-    }
-    [p, d1, d2]
 }
 
 /// The residuals of a solved subinterval at tau = 1 (see [`Residual`]). One pass over the

@@ -33,7 +33,7 @@ use crate::effect_terms::{
 };
 
 /// Orders the drag's pair series hold in the hand-written kernel: every M accepted.
-const PAIR: usize = crate::scene::MAX_TERMS + 1;
+const PAIR: usize = crate::numerics::MAX_TERMS + 1;
 use super::free_end::{NodeKind, Side};
 use super::{LinkTable, Physics};
 use crate::block::{BlockLu, MAX_COLS, node_width};
@@ -42,7 +42,7 @@ use crate::kernel::{
     horner, phi2, quad_sum,
 };
 use crate::model::Model;
-use crate::stepper::{Residual, at_one, raise_to_magnitude};
+use crate::numerics::{Residual, at_one, raise_to_magnitude};
 
 /// The chain's constant properties, per link and per node, relative to the reference link
 /// mass R (the chain's total mass over N).
