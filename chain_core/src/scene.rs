@@ -869,6 +869,27 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
         loads.push(LinkLoad { links: ids, q, p });
     }
 
+    let solver = solver_section(&file)?;
+    let output = output_section(&file, links)?;
+    let initial = initial_section(&file, links)?;
+    Ok(Scene {
+        model: Model {
+            chain,
+            left,
+            right,
+            loads,
+            physics,
+        },
+        initial,
+        solver,
+        output,
+        file,
+    })
+}
+
+/// `[solver]`: the stepping (a fixed step or a tolerance, and what each needs), the number
+/// of orders M and the drift control.
+fn solver_section(file: &SceneFile) -> Result<SolverSettings, SceneError> {
     let solver = &file.solver;
     let stepping = match (solver.step, solver.tolerance) {
         (Some(_), Some(_)) => {
@@ -943,6 +964,15 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
             ));
         }
     };
+    Ok(SolverSettings {
+        terms,
+        stepping,
+        projection: solver.projection.unwrap_or(true),
+    })
+}
+
+/// `[output]`: the duration, the rows' interval and the plotted node of a chain of `links`.
+fn output_section(file: &SceneFile, links: usize) -> Result<OutputSettings, SceneError> {
     let duration = positive("output.duration", file.output.duration)?;
     let interval = positive("output.interval", file.output.interval)?;
     check_rows(duration, interval).map_err(|m| SceneError::new("output.interval", m))?;
@@ -956,7 +986,16 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
             ));
         }
     };
+    Ok(OutputSettings {
+        duration,
+        interval,
+        node,
+    })
+}
 
+/// `[initial]`: the static shape, or explicit positions (and velocities) of the `links + 1`
+/// nodes.
+fn initial_section(file: &SceneFile, links: usize) -> Result<InitialSpec, SceneError> {
     let initial = match &file.initial {
         None => InitialSpec::Catenary,
         Some(init) => {
@@ -1024,25 +1063,5 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
             }
         }
     };
-    Ok(Scene {
-        model: Model {
-            chain,
-            left,
-            right,
-            loads,
-            physics,
-        },
-        initial,
-        solver: SolverSettings {
-            terms,
-            stepping,
-            projection: solver.projection.unwrap_or(true),
-        },
-        output: OutputSettings {
-            duration,
-            interval,
-            node,
-        },
-        file,
-    })
+    Ok(initial)
 }
