@@ -616,45 +616,7 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
     };
     let left = end("left", &file.left, Side::Left)?;
     let right = end("right", &file.right, Side::Right)?;
-    let water = match &file.water {
-        None => None,
-        Some(w) => {
-            let level = match w.level {
-                Some(v) => finite("water.level", v)?,
-                None => 0.0,
-            };
-            let density = match w.density {
-                Some(v) => positive("water.density", v)?,
-                None => 1025.0,
-            };
-            Some(Water { level, density })
-        }
-    };
-    let added_mass = match &file.added_mass {
-        None => None,
-        Some(a) => {
-            if water.is_none() {
-                return Err(SceneError::new(
-                    "added_mass",
-                    "needs [water] (the added mass is that of the displaced water)",
-                ));
-            }
-            let coefficient = match a.coefficient {
-                Some(v) => {
-                    finite("added_mass.coefficient", v)?;
-                    if v < 0.0 {
-                        return Err(SceneError::new(
-                            "added_mass.coefficient",
-                            format!("must not be negative, got {v}"),
-                        ));
-                    }
-                    v
-                }
-                None => 1.0,
-            };
-            Some(AddedMass { coefficient })
-        }
-    };
+    let (water, added_mass) = water_sections(&file)?;
     let displacement = displacement_of("chain.displacement", c.displacement)?;
     let diameter = displacement_of("chain.diameter", c.diameter)?;
     if file.slack.is_some() && file.drag.is_some() {
@@ -784,6 +746,87 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
             fy,
         });
     }
+    let (seabed, slack) = contact_sections(&file)?;
+    let physics = Physics {
+        segments,
+        displacement,
+        diameter,
+        points,
+        free_end,
+        water,
+        added_mass,
+        drag,
+        current,
+        seabed,
+        slack,
+    };
+
+    let loads = loads_section(&file, links)?;
+
+    let solver = solver_section(&file)?;
+    let output = output_section(&file, links)?;
+    let initial = initial_section(&file, links)?;
+    Ok(Scene {
+        model: Model {
+            chain,
+            left,
+            right,
+            loads,
+            physics,
+        },
+        initial,
+        solver,
+        output,
+        file,
+    })
+}
+
+/// `[water]` and `[added_mass]` (which needs water).
+fn water_sections(file: &SceneFile) -> Result<(Option<Water>, Option<AddedMass>), SceneError> {
+    let water = match &file.water {
+        None => None,
+        Some(w) => {
+            let level = match w.level {
+                Some(v) => finite("water.level", v)?,
+                None => 0.0,
+            };
+            let density = match w.density {
+                Some(v) => positive("water.density", v)?,
+                None => 1025.0,
+            };
+            Some(Water { level, density })
+        }
+    };
+    let added_mass = match &file.added_mass {
+        None => None,
+        Some(a) => {
+            if water.is_none() {
+                return Err(SceneError::new(
+                    "added_mass",
+                    "needs [water] (the added mass is that of the displaced water)",
+                ));
+            }
+            let coefficient = match a.coefficient {
+                Some(v) => {
+                    finite("added_mass.coefficient", v)?;
+                    if v < 0.0 {
+                        return Err(SceneError::new(
+                            "added_mass.coefficient",
+                            format!("must not be negative, got {v}"),
+                        ));
+                    }
+                    v
+                }
+                None => 1.0,
+            };
+            Some(AddedMass { coefficient })
+        }
+    };
+    Ok((water, added_mass))
+}
+
+/// `[seabed]` and `[slack]`: the one-sided constraints.
+fn contact_sections(file: &SceneFile) -> Result<(Option<Seabed>, Option<Slack>), SceneError> {
     let seabed = match &file.seabed {
         None => None,
         Some(b) => Some(Seabed {
@@ -809,20 +852,11 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
             Some(Slack { restitution })
         }
     };
-    let physics = Physics {
-        segments,
-        displacement,
-        diameter,
-        points,
-        free_end,
-        water,
-        added_mass,
-        drag,
-        current,
-        seabed,
-        slack,
-    };
+    Ok((seabed, slack))
+}
 
+/// `[[loads]]`: distributed loads on the links of a chain of `links`.
+fn loads_section(file: &SceneFile, links: usize) -> Result<Vec<LinkLoad>, SceneError> {
     let mut loads = Vec::new();
     for (i, l) in file.loads.iter().enumerate() {
         let key = format!("loads[{i}]");
@@ -868,23 +902,7 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
         }
         loads.push(LinkLoad { links: ids, q, p });
     }
-
-    let solver = solver_section(&file)?;
-    let output = output_section(&file, links)?;
-    let initial = initial_section(&file, links)?;
-    Ok(Scene {
-        model: Model {
-            chain,
-            left,
-            right,
-            loads,
-            physics,
-        },
-        initial,
-        solver,
-        output,
-        file,
-    })
+    Ok(loads)
 }
 
 /// `[solver]`: the stepping (a fixed step or a tolerance, and what each needs), the number
