@@ -194,11 +194,18 @@ pub fn initial_state(model: &Model, spec: &InitialSpec) -> Result<Initial, Scene
         SceneError::new("initial", format!("no consistent velocities: {e}"))
     };
     let one_sided = model.physics.unilateral();
-    let velocities = match given_velocities.clone() {
+    let velocities = match given_velocities {
+        // Given velocities with one-sided constraints: made consistent with them too (the
+        // resting nodes and the taut links), one-sided, as the stepper starts.
+        Some(v) if one_sided && v.iter().any(|v| *v != [0.0; 2]) => {
+            EffectKernel::for_model(model, 1)
+                .start_velocities(&nodes, Some(&v), [left_vel, right_vel])
+                .map_err(no_consistent)?
+        }
         Some(v) => v,
         None if left_vel == [0.0; 2] && right_vel == [0.0; 2] => vec![[0.0; 2]; n + 1],
-        // With one-sided constraints the least-energy start is solved with them (below),
-        // from rest: a link the start would push is released by its own impulse.
+        // With one-sided constraints the least-energy start is solved with them, from
+        // rest: a link the start would push is released by its own impulse.
         None if one_sided => EffectKernel::for_model(model, 1)
             .start_velocities(&nodes, None, [left_vel, right_vel])
             .map_err(no_consistent)?,
@@ -208,16 +215,6 @@ pub fn initial_state(model: &Model, spec: &InitialSpec) -> Result<Initial, Scene
         None => kernel
             .impulse_velocities(a, &nodes, left_vel, right_vel)
             .map_err(no_consistent)?,
-    };
-    // Given velocities with one-sided constraints: consistent with them too (the resting
-    // nodes and the taut links), one-sided, as the stepper starts.
-    let velocities = match &given_velocities {
-        Some(v) if one_sided && v.iter().any(|v| *v != [0.0; 2]) => {
-            EffectKernel::for_model(model, 1)
-                .start_velocities(&nodes, Some(v), [left_vel, right_vel])
-                .map_err(no_consistent)?
-        }
-        _ => velocities,
     };
     Ok(Initial {
         state: State {

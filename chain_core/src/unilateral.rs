@@ -148,29 +148,44 @@ impl Unilateral {
     ) -> Result<(), KernelError> {
         self.was_contact.copy_from_slice(&series.contact);
         self.was_slack.copy_from_slice(&series.slack);
-        let ends = [[0.0; 2]; 2];
+        let at_rest = [0.0; 2];
         kernel.impact(
             series.view(),
             Impact::Start {
-                left: ends[0],
-                right: ends[1],
+                left: at_rest,
+                right: at_rest,
             },
         )?;
+        self.log_changes(series, t0, None);
+        Ok(())
+    }
+
+    /// Logs at `t` what an impact changed in the active set since `was_contact` and
+    /// `was_slack` were taken: lift-offs, landings, snaps, then slack links, each by index,
+    /// as events without an impulse of their own; `own` is the impact's own event, already
+    /// logged.
+    fn log_changes(&mut self, series: &Series, t: f64, own: Option<(EventKind, usize)>) {
+        let not_own = |kind: EventKind, i: usize| own != Some((kind, i));
         for k in 0..series.contact.len() {
-            match (self.was_contact[k], series.contact[k]) {
-                (true, false) => self.events.push(Event::bare(t0, EventKind::LiftOff, k + 1)),
-                (false, true) => self.events.push(Event::bare(t0, EventKind::Landing, k + 1)),
-                _ => {}
+            if self.was_contact[k] && !series.contact[k] {
+                self.events.push(Event::bare(t, EventKind::LiftOff, k + 1));
+            }
+        }
+        for k in 0..series.contact.len() {
+            if !self.was_contact[k] && series.contact[k] && not_own(EventKind::Landing, k) {
+                self.events.push(Event::bare(t, EventKind::Landing, k + 1));
             }
         }
         for l in 0..series.slack.len() {
-            match (self.was_slack[l], series.slack[l]) {
-                (false, true) => self.events.push(Event::bare(t0, EventKind::Slack, l + 1)),
-                (true, false) => self.events.push(Event::bare(t0, EventKind::Snap, l + 1)),
-                _ => {}
+            if self.was_slack[l] && !series.slack[l] && not_own(EventKind::Snap, l) {
+                self.events.push(Event::bare(t, EventKind::Snap, l + 1));
             }
         }
-        Ok(())
+        for l in 0..series.slack.len() {
+            if !self.was_slack[l] && series.slack[l] && not_own(EventKind::Snap, l) {
+                self.events.push(Event::bare(t, EventKind::Slack, l + 1));
+            }
+        }
     }
 
     /// Applies the event found at the end of the last subinterval to the start of the one
@@ -269,37 +284,9 @@ impl Unilateral {
                 .push(Event::bare(event.t, EventKind::Slack, link + 1));
         }
         if impact.is_some() {
-            // What the impact's unilateral impulses released, at the same instant.
-            for k in 0..series.contact.len() {
-                if self.was_contact[k] && !series.contact[k] {
-                    self.events
-                        .push(Event::bare(event.t, EventKind::LiftOff, k + 1));
-                }
-            }
-            // And what they closed: links snapped and nodes landed by the same impact (its
-            // impulse and loss are the first event's).
-            for k in 0..series.contact.len() {
-                if !self.was_contact[k]
-                    && series.contact[k]
-                    && !(kind == EventKind::Landing && k == i)
-                {
-                    self.events
-                        .push(Event::bare(event.t, EventKind::Landing, k + 1));
-                }
-            }
-            for l in 0..series.slack.len() {
-                if self.was_slack[l] && !series.slack[l] && !(kind == EventKind::Snap && l == i) {
-                    self.events
-                        .push(Event::bare(event.t, EventKind::Snap, l + 1));
-                }
-            }
-            for l in 0..series.slack.len() {
-                let snapped = kind == EventKind::Snap && l == i;
-                if !self.was_slack[l] && series.slack[l] && !snapped {
-                    self.events
-                        .push(Event::bare(event.t, EventKind::Slack, l + 1));
-                }
-            }
+            // What the impact's unilateral impulses released and closed, at the same
+            // instant (its impulse and loss are the first event's).
+            self.log_changes(series, event.t, Some((kind, i)));
         }
         Ok(())
     }

@@ -190,6 +190,8 @@ pub struct DragCheck {
     work: Option<crate::expr::TaylorWork>,
     /// One endpoint's w(tau), degree M + 1.
     w: Vec<f64>,
+    /// [`Self::motion_scale`] of the last [`Self::velocities`].
+    scale: f64,
     terms: usize,
 }
 
@@ -273,6 +275,7 @@ impl DragCheck {
                 _ => None,
             },
             w: vec![0.0; len],
+            scale: 0.0,
             terms,
         }
     }
@@ -320,6 +323,13 @@ impl DragCheck {
                 self.vy[k * len + i] = (i + 1) as f64 * y[i + 1] * inv_t;
             }
         }
+        // The motion's scale, once per set of velocities.
+        let mut scale = 0.0f64;
+        for (vx, vy) in self.vx.chunks_exact(len).zip(self.vy.chunks_exact(len)) {
+            let s: f64 = vx.iter().zip(vy).map(|(x, y)| x.abs() + y.abs()).sum();
+            scale = scale.max(s);
+        }
+        self.scale = scale;
     }
 
     /// Fills `self.w` with link l's relative velocity `which` as a polynomial in tau.
@@ -343,18 +353,12 @@ impl DragCheck {
         }
     }
 
-    /// The chain's motion scale over the subinterval in `series` (m/s), from the last
+    /// The chain's motion scale over the subinterval (m/s), computed by the last
     /// [`Self::velocities`]: the largest over the nodes of the sum of the magnitudes of
     /// their relative velocity coefficients (|u_x| + |u_y|), a bound of their relative
     /// speeds on tau in [0, 1].
     pub fn motion_scale(&self) -> f64 {
-        let len = self.terms + 2;
-        let mut scale = 0.0f64;
-        for (vx, vy) in self.vx.chunks_exact(len).zip(self.vy.chunks_exact(len)) {
-            let s: f64 = vx.iter().zip(vy).map(|(x, y)| x.abs() + y.abs()).sum();
-            scale = scale.max(s);
-        }
-        scale
+        self.scale
     }
 
     /// After a solve with `series.drag_zero` as the threshold: the threshold to solve the

@@ -493,6 +493,27 @@ impl EffectKernel {
         add_prescribed_terms(r, near, rho, alpha, self.dirs[l], xa, ya);
     }
 
+    /// A prescribed end's known acceleration (or, in an impact, velocity jump) `xa` in link
+    /// l's rows ([`Self::add_prescribed`]); for a slack link, whose row (37) is its stretch
+    /// balance instead ([`super::slack`]), with the end's share of the link's consistent
+    /// mass along it, -(near end) or +(far end) rho/6 d . xa, in place of row (37)'s terms.
+    fn add_prescribed_end(
+        &self,
+        r: &mut [f64; 4],
+        l: usize,
+        near: bool,
+        xa: [f64; 2],
+        slack: bool,
+    ) {
+        let r3 = r[3];
+        self.add_prescribed(r, l, near, xa[0], xa[1]);
+        if slack {
+            let [c, s] = self.dirs[l];
+            let share = self.props.rho[l] * SIXTH * (c * xa[0] + s * xa[1]);
+            r[3] = if near { r3 - share } else { r3 + share };
+        }
+    }
+
     /// Velocities of minimum kinetic energy (links, added mass and point masses) consistent
     /// with the prescribed ends' velocities and the constraints (16) at `nodes`: the
     /// impulse problem of [`crate::kernel::GenericKernel::impulse_velocities`] with the
@@ -606,12 +627,7 @@ impl EffectKernel {
                 for (near, end, jump) in [(true, 0, jumps[0]), (false, n, jumps[1])] {
                     let at_end = if near { l == 0 } else { l + 1 == n };
                     if at_end && jump != [0.0; 2] && self.props.kind(end) == NodeKind::Prescribed {
-                        let r3 = r[3];
-                        self.add_prescribed(&mut r, l, near, jump[0], jump[1]);
-                        if s.slack[l] {
-                            let share = self.props.rho[l] * SIXTH * (c * jump[0] + sn * jump[1]);
-                            r[3] = if near { r3 - share } else { r3 + share };
-                        }
+                        self.add_prescribed_end(&mut r, l, near, jump, s.slack[l]);
                     }
                 }
                 // Resting nodes' known jumps -vy- go to the right side.
@@ -1073,18 +1089,11 @@ impl EffectKernel {
                 };
                 let mut r = [ra, rb, rc, rd];
                 if k0 == 0 && self.props.kind(0) == NodeKind::Prescribed {
-                    self.add_prescribed(&mut r, l, true, self.ax[j], self.ay[j]);
-                    if loose(l) {
-                        r[3] = rd - self.props.rho[l] * SIXTH * (cl * self.ax[j] + sl * self.ay[j]);
-                    }
+                    self.add_prescribed_end(&mut r, l, true, [self.ax[j], self.ay[j]], loose(l));
                 }
                 if k1 == n && self.props.kind(n) == NodeKind::Prescribed {
-                    let (xa, ya) = (self.ax[n * fl + j], self.ay[n * fl + j]);
-                    let r3 = r[3];
-                    self.add_prescribed(&mut r, l, false, xa, ya);
-                    if loose(l) {
-                        r[3] = r3 + self.props.rho[l] * SIXTH * (cl * xa + sl * ya);
-                    }
+                    let xa = [self.ax[n * fl + j], self.ay[n * fl + j]];
+                    self.add_prescribed_end(&mut r, l, false, xa, loose(l));
                 }
                 for (i, v) in r.into_iter().enumerate() {
                     self.rhs[4 * l + i] = v;

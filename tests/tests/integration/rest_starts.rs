@@ -180,12 +180,6 @@ fn energy_balance(s: &Scene, drag_model: &GeneralChain) -> (f64, f64) {
     (balance.abs(), scale)
 }
 
-/// Largest position difference (m) and support-force difference at node `end` (N) between
-/// the solver's rows and reference samples at the same times.
-fn compare(rows: &[Stored], samples: &[general::GeneralSample], end: usize) -> (f64, f64) {
-    common::against_general(rows, samples, end)
-}
-
 /// The bounds of the report: positions to 1e-8 m and the support force to 1e-7 of its
 /// largest value (the scenes' tolerance is 1e-9; the reference's RK4 error at its step is
 /// below 1e-10 m here), and the energy balance to 1e-9 of the energy scale (the
@@ -235,7 +229,7 @@ fn hanging_line_starting_from_rest_in_still_water() {
         2.5e-4,
         &times,
     );
-    let (dp, df) = compare(&rows, &samples, 0);
+    let (dp, df) = common::against_general(&rows, &samples, 0);
     let energy = energy_balance(&s, &reference);
     println!("{} subintervals", report.subintervals);
     check("hanging, from rest", &rows, dp, df, energy);
@@ -271,7 +265,7 @@ fn two_ended_line_starting_from_rest_in_still_water() {
         let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
         let samples =
             reference.integrate(0.0, &init.state.nodes, &init.state.velocities, 5e-4, &times);
-        let (dp, df) = compare(&rows, &samples, 10);
+        let (dp, df) = common::against_general(&rows, &samples, 10);
         let energy = energy_balance(&s, &reference);
         println!(
             "current {u:e}: {} subintervals, min step {:e} s",
@@ -403,7 +397,7 @@ fn line_released_into_a_current_that_starts() {
     );
     let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
     let samples = reference.integrate(0.0, &init.state.nodes, &init.state.velocities, 5e-4, &times);
-    let (dp, df) = compare(&rows, &samples, 0);
+    let (dp, df) = common::against_general(&rows, &samples, 0);
     let energy = energy_balance(&s, &reference);
     println!("{} subintervals", report.subintervals);
     check("current from rest", &rows, dp, df, energy);
