@@ -6,7 +6,7 @@
 //! [`first_sign_change`] isolates them with the polynomial's Bernstein coefficients.
 //! `no_std`, no allocation.
 
-use crate::kernel::horner;
+use crate::numerics::horner;
 
 /// First tau in (`from`, 1] where the polynomial with coefficients `c` (in tau) changes
 /// sign, if any. The polynomial's Bernstein coefficients on an interval bound it (their

@@ -1,13 +1,19 @@
 //! The initial state (the seed's Section 2.2): positions satisfying Eq. (15) and velocities
 //! satisfying Eq. (16).
 
-use crate::effects::{EffectKernel, LinkTable, Side};
+use crate::effects::EffectKernel;
 use crate::expr::{EvalError, Expr};
 use crate::kernel::GenericKernel;
-use crate::model::{EndMotion, Model};
-use crate::scene::{InitialSpec, SceneError};
+use crate::model::{EndMotion, InitialSpec, LinkTable, Model, SceneError, Side};
 use crate::statics::{Catenary, catenary};
-use crate::stepper::State;
+
+/// Positions and velocities of every node at one time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct State {
+    pub t: f64,
+    pub nodes: Vec<[f64; 2]>,
+    pub velocities: Vec<[f64; 2]>,
+}
 
 /// Position and velocity of a prescribed end at time t, from its Taylor coefficients.
 pub fn end_state(end: &EndMotion, t: f64) -> Result<([f64; 2], [f64; 2]), EvalError> {

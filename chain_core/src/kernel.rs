@@ -50,6 +50,7 @@ use alloc::vec;
 use alloc::vec::Vec;
 
 use crate::block::{BlockLu, MAX_COLS, Singular, node_width};
+pub use crate::numerics::horner;
 
 /// phi_{2j} = (j + 1)(j + 2), Eq. (27).
 #[inline]
@@ -222,12 +223,6 @@ impl Series {
     }
 }
 
-/// Value at tau of the polynomial with coefficients `c` (Horner's rule): the dense output
-/// of a subinterval (Eq. 22).
-#[inline]
-pub fn horner(c: &[f64], tau: f64) -> f64 {
-    c.iter().rev().fold(0.0, |acc, &cj| acc * tau + cj)
-}
 
 /// Adds to link 0's four right sides (35a, 35b, 35c, 37) the terms of node 1's known
 /// second derivatives (or, in the impulse problem, velocities) `(xa, ya)`.

@@ -26,6 +26,8 @@ pub mod expr;
 pub mod fixed;
 #[cfg(feature = "std")]
 pub mod initial;
+#[cfg(all(test, feature = "std"))]
+mod layers;
 pub mod kernel;
 #[cfg(feature = "std")]
 pub mod model;

@@ -1,7 +1,37 @@
 //! The validated physical model: the chain, its prescribed ends and the loads on it.
 
-use crate::effects::Physics;
+pub use crate::effect_terms::Side;
 use crate::expr::Expr;
+
+/// An invalid scene (what [`crate::scene`] reads, and the initial state built from it): the key (dotted path, e.g. `chain.links`) and what is wrong.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{key}: {message}")]
+pub struct SceneError {
+    pub key: String,
+    pub message: String,
+}
+
+impl SceneError {
+    pub fn new(key: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            key: key.into(),
+            message: message.into(),
+        }
+    }
+}
+
+/// How the initial state is made.
+#[derive(Clone, Debug, PartialEq)]
+pub enum InitialSpec {
+    /// Static catenary between the ends at t = 0; minimum-kinetic-energy velocities.
+    Catenary,
+    /// Given node positions (all N + 1 nodes), and velocities or none (then the
+    /// minimum-kinetic-energy velocities consistent with the ends).
+    Explicit {
+        nodes: Vec<[f64; 2]>,
+        velocities: Option<Vec<[f64; 2]>>,
+    },
+}
 
 /// N uniform, inextensible links pinned end to end (the seed's Section 2).
 #[derive(Clone, Debug)]
@@ -96,7 +126,7 @@ impl Model {
     /// kernel's). Models with effects beyond the seed's need a kernel with
     /// `segments` (each link's own constants) set.
     pub fn effect_set(&self) -> Option<crate::effect_terms::EffectSet> {
-        use crate::effects::{Current, Side};
+        
         let p = &self.physics;
         if matches!(p.current, Some(Current::Profile(_))) || p.unilateral() {
             return None;
@@ -119,5 +149,214 @@ impl Model {
     /// any effect beyond the seed's self-weight and distributed loads.
     pub fn has_extra_effects(&self) -> bool {
         self.physics.any()
+    }
+}
+
+// The effects beyond the seed's, as a scene declares them: their data here, their
+// equations in `crate::effects`.
+
+/// A point body at a node.
+#[derive(Clone, Debug)]
+pub struct PointBody {
+    /// Zero-based node (an interior node or a free end).
+    pub node: usize,
+    /// Mass (kg); its weight acts with the chain's gravity.
+    pub mass: f64,
+    /// Displaced volume (m^3): buoyancy rho_w g V while the node is under water.
+    pub volume: f64,
+    /// Applied force components (N, towards +X and +Y) as expressions in t.
+    pub fx: Option<Expr>,
+    pub fy: Option<Expr>,
+}
+
+/// A run of identical links.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Segment {
+    /// Number of links in the segment.
+    pub links: usize,
+    /// Total length of the segment (m).
+    pub length: f64,
+    /// Mass per unit length (kg/m).
+    pub mass_per_length: f64,
+    /// Displaced volume per unit length (m^3/m), for buoyancy and added mass.
+    pub displacement: f64,
+    /// Hydrodynamic diameter (m), for drag.
+    pub diameter: f64,
+}
+
+impl Segment {
+    /// Length of each of its links (m).
+    pub fn link_length(&self) -> f64 {
+        self.length / self.links as f64
+    }
+}
+
+/// Slack links and the restitution of their snaps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Slack {
+    /// Coefficient of restitution e in [0, 1] of a snap (0: plastic).
+    pub restitution: f64,
+}
+
+/// The seabed: the horizontal line y = `height`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Seabed {
+    /// Height of the bottom (m, the Y of the scene).
+    pub height: f64,
+}
+
+/// Drag coefficients of the scene.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Drag {
+    /// Normal coefficient C_n (on the diameter).
+    pub normal: f64,
+    /// Tangential coefficient C_t (on the perimeter pi d).
+    pub tangential: f64,
+}
+
+/// The current U(y, t) (m/s towards +X).
+#[derive(Clone, Debug)]
+pub enum Current {
+    Uniform(f64),
+    /// An expression in `y` and `t`: a profile over depth, a current that ramps up or turns.
+    Profile(Expr),
+}
+
+/// Still water: its surface height and density. With water the links below the surface
+/// carry their submerged weight ([`crate::effects::buoyancy`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Water {
+    /// Height of the still water surface (m, the Y of the scene).
+    pub level: f64,
+    /// Density (kg/m^3).
+    pub density: f64,
+}
+
+/// Normal added mass per unit length Ca rho_w A (A the displaced area per unit length of
+/// the segment), on the links below the surface ([`crate::effects::added_mass`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AddedMass {
+    /// Added-mass coefficient Ca (1 for a cylinder in potential flow).
+    pub coefficient: f64,
+}
+
+/// The effects a model uses beyond the seed's, with their data; all off by default.
+#[derive(Clone, Debug, Default)]
+pub struct Physics {
+    /// Segments from node 1 to node N+1; empty: the uniform chain of [`Chain`].
+    pub segments: Vec<Segment>,
+    /// Displaced volume per unit length (m^3/m) of the uniform chain (segments carry their
+    /// own); used by buoyancy and added mass.
+    pub displacement: f64,
+    /// Hydrodynamic diameter (m) of the uniform chain (segments carry their own); used by
+    /// drag.
+    pub diameter: f64,
+    pub points: Vec<PointBody>,
+    pub free_end: Option<Side>,
+    pub water: Option<Water>,
+    pub added_mass: Option<AddedMass>,
+    pub drag: Option<Drag>,
+    /// The current, with drag (none: still water).
+    pub current: Option<Current>,
+    /// A flat seabed the nodes rest on ([`crate::effects::seabed`]).
+    pub seabed: Option<Seabed>,
+    /// Links that go slack under compression and snap taut ([`crate::effects::slack`]).
+    pub slack: Option<Slack>,
+}
+
+impl Physics {
+    /// Whether any effect is on.
+    pub fn any(&self) -> bool {
+        !self.segments.is_empty()
+            || !self.points.is_empty()
+            || self.free_end.is_some()
+            || self.water.is_some()
+            || self.added_mass.is_some()
+            || self.drag.is_some()
+            || self.unilateral()
+    }
+
+    /// Whether a one-sided constraint is on (a seabed or slack links): the stepper then
+    /// looks for its events and applies impacts.
+    pub fn unilateral(&self) -> bool {
+        self.seabed.is_some() || self.slack.is_some()
+    }
+
+    /// Names of the effects on, for summaries.
+    pub fn names(&self) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        if !self.segments.is_empty() {
+            v.push("segments");
+        }
+        if !self.points.is_empty() {
+            v.push("points");
+        }
+        if self.free_end.is_some() {
+            v.push("free_end");
+        }
+        if self.water.is_some() {
+            v.push("buoyancy");
+        }
+        if self.added_mass.is_some() {
+            v.push("added_mass");
+        }
+        if self.drag.is_some() {
+            v.push("drag");
+        }
+        if self.current.is_some() {
+            v.push("current");
+        }
+        if self.seabed.is_some() {
+            v.push("seabed");
+        }
+        if self.slack.is_some() {
+            v.push("slack");
+        }
+        v
+    }
+}
+
+/// Per-link properties, resolved from the uniform chain or its segments.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinkTable {
+    /// Length a_l of each link (m).
+    pub length: Vec<f64>,
+    /// Mass R_l of each link (kg).
+    pub mass: Vec<f64>,
+    /// Displaced volume per unit length of each link (m^3/m).
+    pub displacement: Vec<f64>,
+    /// Hydrodynamic diameter of each link (m).
+    pub diameter: Vec<f64>,
+}
+
+impl LinkTable {
+    /// The table of `model`'s chain.
+    pub fn of(model: &Model) -> Self {
+        let c = &model.chain;
+        if model.physics.segments.is_empty() {
+            let a = c.link_length();
+            return Self {
+                length: vec![a; c.links],
+                mass: vec![c.link_mass(); c.links],
+                displacement: vec![model.physics.displacement; c.links],
+                diameter: vec![model.physics.diameter; c.links],
+            };
+        }
+        let mut t = Self {
+            length: Vec::with_capacity(c.links),
+            mass: Vec::with_capacity(c.links),
+            displacement: Vec::with_capacity(c.links),
+            diameter: Vec::with_capacity(c.links),
+        };
+        for s in &model.physics.segments {
+            let a = s.link_length();
+            for _ in 0..s.links {
+                t.length.push(a);
+                t.mass.push(s.mass_per_length * a);
+                t.displacement.push(s.displacement);
+                t.diameter.push(s.diameter);
+            }
+        }
+        t
     }
 }

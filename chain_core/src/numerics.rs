@@ -1,9 +1,16 @@
-//! Leaf numerics that every layer may use: the limit on the series' orders, the value and
-//! derivatives of a polynomial at tau = 1, running maxima, and the residuals a step is
+//! Leaf numerics that every layer may use: the limit on the series' orders, Horner's rule, the
+//! value and derivatives of a polynomial at tau = 1, running maxima, and the residuals a step is
 //! checked by. Nothing here imports from the rest of the crate. `no_std`, no allocation.
 
 /// Largest number of series orders M accepted.
 pub const MAX_TERMS: usize = 32;
+
+/// Value at tau of the polynomial with coefficients `c` (Horner's rule): the dense output
+/// of a subinterval (Eq. 22).
+#[inline]
+pub fn horner(c: &[f64], tau: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, &cj| acc * tau + cj)
+}
 
 /// Raises `acc` to |v| when that is larger: the running maxima of the step rule and the
 /// residual check. The series are finite there (checked after the solve), so a plain

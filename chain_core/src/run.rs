@@ -396,7 +396,7 @@ pub fn run<K: Kernel>(
     let mut forces = vec![[0.0; 2]; n + 1];
     let mut stats = Stats {
         a,
-        lengths: crate::effects::LinkTable::of(model).length,
+        lengths: crate::model::LinkTable::of(model).length,
         uniform: model.physics.segments.is_empty(),
         max_len_err: 0.0,
         drift_at: None,

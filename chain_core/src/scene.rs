@@ -4,31 +4,15 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::effects::{
-    AddedMass, Current, Drag, Physics, PointBody, Seabed, Segment, Side, Slack, Water,
-};
 use crate::expr::Expr;
-use crate::model::{Chain, EndMotion, LinkLoad, Model};
-pub use crate::stepper::Stepping;
+use crate::model::{
+    AddedMass, Chain, Current, Drag, EndMotion, LinkLoad, Model, Physics, PointBody, Seabed,
+    Segment, Side, Slack, Water,
+};
+pub use crate::model::{InitialSpec, SceneError};
+pub use crate::stepper::{SolverSettings, Stepping};
 
 pub use crate::numerics::MAX_TERMS;
-
-/// An invalid scene: the key (dotted path, e.g. `chain.links`) and what is wrong.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("{key}: {message}")]
-pub struct SceneError {
-    pub key: String,
-    pub message: String,
-}
-
-impl SceneError {
-    pub fn new(key: impl Into<String>, message: impl Into<String>) -> Self {
-        Self {
-            key: key.into(),
-            message: message.into(),
-        }
-    }
-}
 
 /// An expression given as a TOML string or number.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -280,28 +264,6 @@ pub struct SceneFile {
     pub seabed: Option<SeabedSection>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slack: Option<SlackSection>,
-}
-
-/// How the initial state is made.
-#[derive(Clone, Debug, PartialEq)]
-pub enum InitialSpec {
-    /// Static catenary between the ends at t = 0; minimum-kinetic-energy velocities.
-    Catenary,
-    /// Given node positions (all N + 1 nodes), and velocities or none (then the
-    /// minimum-kinetic-energy velocities consistent with the ends).
-    Explicit {
-        nodes: Vec<[f64; 2]>,
-        velocities: Option<Vec<[f64; 2]>>,
-    },
-}
-
-/// Step settings.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct SolverSettings {
-    pub terms: usize,
-    pub stepping: Stepping,
-    /// Drift control at each subinterval start ([`crate::stepper::Projector`]).
-    pub projection: bool,
 }
 
 /// Most output rows a run may write: beyond this an interval is surely a mistake (the

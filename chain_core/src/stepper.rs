@@ -17,7 +17,8 @@
 //! second solve. The step is then checked a posteriori by the residuals at tau = 1 (see
 //! [`Residual`]); a step that fails is shortened by rescaling again (counted as rejected).
 
-use crate::effects::Side;
+pub use crate::initial::State;
+use crate::model::Side;
 use crate::effects::kernel::{ChainProps, ResidualWork};
 use crate::expr::{EvalError, Expr, TaylorWork};
 use crate::kernel::{
@@ -27,12 +28,13 @@ use crate::model::Model;
 pub use crate::numerics::Residual;
 use crate::numerics::{at_one, raise_to_magnitude};
 
-/// Positions and velocities of every node at one time.
-#[derive(Clone, Debug, PartialEq)]
-pub struct State {
-    pub t: f64,
-    pub nodes: Vec<[f64; 2]>,
-    pub velocities: Vec<[f64; 2]>,
+/// Step settings (a scene's `[solver]` section).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct SolverSettings {
+    pub terms: usize,
+    pub stepping: Stepping,
+    /// Drift control at each subinterval start ([`Projector`]).
+    pub projection: bool,
 }
 
 /// Why a subinterval could not be computed.
@@ -265,7 +267,7 @@ impl<K: Kernel> Stepper<K> {
         model: &Model,
         kernel: K,
         state: &State,
-        settings: &crate::scene::SolverSettings,
+        settings: &SolverSettings,
     ) -> Self {
         Self::with_stepping(model, kernel, state, settings.stepping)
             .with_projection(settings.projection)

@@ -79,23 +79,8 @@
 
 use super::kernel::ChainProps;
 use crate::kernel::Series;
+pub use crate::model::{Current, Drag};
 
-/// Drag coefficients of the scene.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Drag {
-    /// Normal coefficient C_n (on the diameter).
-    pub normal: f64,
-    /// Tangential coefficient C_t (on the perimeter pi d).
-    pub tangential: f64,
-}
-
-/// The current U(y, t) (m/s towards +X).
-#[derive(Clone, Debug)]
-pub enum Current {
-    Uniform(f64),
-    /// An expression in `y` and `t`: a profile over depth, a current that ramps up or turns.
-    Profile(crate::expr::Expr),
-}
 
 /// The series of t over a subinterval, t0 + T tau, for an expression in (y, t): `out`
 /// holds its first `out.len()` coefficients.

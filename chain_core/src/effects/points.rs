@@ -11,18 +11,5 @@
 //! G = F - (0, m g) to their right sides. At a free end the same balance gives the end's
 //! pin force ([`crate::effects::free_end`]).
 
-use crate::expr::Expr;
+pub use crate::model::PointBody;
 
-/// A point body at a node.
-#[derive(Clone, Debug)]
-pub struct PointBody {
-    /// Zero-based node (an interior node or a free end).
-    pub node: usize,
-    /// Mass (kg); its weight acts with the chain's gravity.
-    pub mass: f64,
-    /// Displaced volume (m^3): buoyancy rho_w g V while the node is under water.
-    pub volume: f64,
-    /// Applied force components (N, towards +X and +Y) as expressions in t.
-    pub fx: Option<Expr>,
-    pub fy: Option<Expr>,
-}

@@ -38,9 +38,4 @@ pub fn rests_at_start(y: f64, bed: f64, a: f64) -> bool {
     y <= bed + 1e-9 * a
 }
 
-/// The seabed: the horizontal line y = `height`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Seabed {
-    /// Height of the bottom (m, the Y of the scene).
-    pub height: f64,
-}
+pub use crate::model::Seabed;

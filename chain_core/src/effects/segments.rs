@@ -7,24 +7,4 @@
 //! equation (35c, divided by R a_l) and the constraint (37, divided by 2 a_l / phi_{2j}).
 //! The matrix stays the same for every order (see [`crate::effects`]).
 
-/// A run of identical links.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Segment {
-    /// Number of links in the segment.
-    pub links: usize,
-    /// Total length of the segment (m).
-    pub length: f64,
-    /// Mass per unit length (kg/m).
-    pub mass_per_length: f64,
-    /// Displaced volume per unit length (m^3/m), for buoyancy and added mass.
-    pub displacement: f64,
-    /// Hydrodynamic diameter (m), for drag.
-    pub diameter: f64,
-}
-
-impl Segment {
-    /// Length of each of its links (m).
-    pub fn link_length(&self) -> f64 {
-        self.length / self.links as f64
-    }
-}
+pub use crate::model::Segment;

@@ -36,9 +36,4 @@
 //! the subinterval is solved again. Slack links are not combined with drag (the tangential
 //! drag's shares at the two nodes are not in the stretch balance).
 
-/// Slack links and the restitution of their snaps.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Slack {
-    /// Coefficient of restitution e in [0, 1] of a snap (0: plastic).
-    pub restitution: f64,
-}
+pub use crate::model::Slack;
