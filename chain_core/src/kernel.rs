@@ -223,7 +223,6 @@ impl Series {
     }
 }
 
-
 /// Adds to link 0's four right sides (35a, 35b, 35c, 37) the terms of node 1's known
 /// second derivatives (or, in the impulse problem, velocities) `(xa, ya)`.
 #[inline]

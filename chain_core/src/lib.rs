@@ -26,12 +26,14 @@ pub mod expr;
 pub mod fixed;
 #[cfg(feature = "std")]
 pub mod initial;
+pub mod kernel;
 #[cfg(all(test, feature = "std"))]
 mod layers;
-pub mod kernel;
 #[cfg(feature = "std")]
 pub mod model;
 pub mod numerics;
+#[cfg(feature = "std")]
+pub mod problem;
 #[cfg(feature = "std")]
 pub mod run;
 #[cfg(feature = "std")]

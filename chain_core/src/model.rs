@@ -126,7 +126,6 @@ impl Model {
     /// kernel's). Models with effects beyond the seed's need a kernel with
     /// `segments` (each link's own constants) set.
     pub fn effect_set(&self) -> Option<crate::effect_terms::EffectSet> {
-        
         let p = &self.physics;
         if matches!(p.current, Some(Current::Profile(_))) || p.unilateral() {
             return None;

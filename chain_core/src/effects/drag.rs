@@ -81,7 +81,6 @@ use super::kernel::ChainProps;
 use crate::kernel::Series;
 pub use crate::model::{Current, Drag};
 
-
 /// The series of t over a subinterval, t0 + T tau, for an expression in (y, t): `out`
 /// holds its first `out.len()` coefficients.
 pub fn time_series(t0: f64, step: f64, out: &mut [f64]) {

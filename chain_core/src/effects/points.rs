@@ -12,4 +12,3 @@
 //! pin force ([`crate::effects::free_end`]).
 
 pub use crate::model::PointBody;
-

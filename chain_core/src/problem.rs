@@ -1,0 +1,331 @@
+//! What equations a scene has, behind the one trait the stepper drives ([`Equations`]).
+//!
+//! The stepper's loop is the same for every scene: continue the series, fill the ends' and
+//! loads' series, let the equations prepare the subinterval's start, solve the M + 1 orders,
+//! choose T, check the residuals, cut at events. What differs from scene to scene is here:
+//!
+//! | | [`SeedEquations`] (the seed's uniform chain) | [`EffectEquations`] (effects, one-sided constraints) |
+//! |---|---|---|
+//! | residual check at tau = 1 | [`seed_residual`]: Eqs. (14), (16), (35c) | [`crate::effects::kernel::residual`]: each link's own constants, the effects' terms |
+//! | step cuts | none | a drag's relative velocity crossing zero ([`crate::effects::drag`]); a landing, lift-off, slack or snap ([`crate::unilateral`]) |
+//! | impacts | none | at the run's start and at each event ([`crate::kernel::Impact`]) |
+//! | drift projection | the uniform links | each link's own length, a free end, the active set |
+//!
+//! The stepper holds its equations as a `Box<dyn Equations<K>>` chosen once from the model
+//! ([`equations_for`]): its calls are a handful per subinterval, beside the M + 1 solves,
+//! so the indirection costs nothing measurable (docs/performance.md).
+
+use crate::effects::drag::DragCheck;
+use crate::effects::kernel::{ChainProps, ResidualWork};
+use crate::kernel::{Kernel, KernelError, LinkConstants, SIXTH, Series, Shape};
+use crate::model::{Model, Side};
+use crate::numerics::{Residual, at_one, horner, raise_to_magnitude};
+use crate::unilateral::{Event, Unilateral};
+
+/// The equations of a scene as the stepper sees them: what it asks before and after each
+/// solve. Every method has the seed's answer as its default (nothing to do, nothing to cut),
+/// except the residual check.
+pub trait Equations<K: Kernel> {
+    /// The run's start at `t`, positions and velocities in `series`: the one-sided
+    /// constraints' active set and, when the chain moves (`moving`), the velocities made
+    /// consistent with it ([`Unilateral::start_impact`]).
+    fn start(&mut self, _kernel: &mut K, _series: &mut Series, _t: f64, _moving: bool) {}
+
+    /// Each link's length and a free end, for the drift projection; `None`: the uniform
+    /// links of the constants, both ends prescribed.
+    fn geometry(&self) -> Option<(&[f64], Option<Side>)> {
+        None
+    }
+
+    /// The subinterval's start at `t0`, before its solve: the event found at the end of the
+    /// last one applied (an impact changes the velocities and the active set).
+    fn prepare(
+        &mut self,
+        _kernel: &mut K,
+        _series: &mut Series,
+        _t0: f64,
+    ) -> Result<(), KernelError> {
+        Ok(())
+    }
+
+    /// After a solve at `t0`: releases what pulls the wrong way (a resting node's negative
+    /// reaction, a taut link's negative tension). Whether the subinterval must be solved
+    /// again.
+    fn release(&mut self, _series: &mut Series, _t0: f64) -> bool {
+        false
+    }
+
+    /// Whether the equations have drag: its branches are decided at the subinterval's
+    /// chosen length, so a tolerance-driven step re-solves there.
+    fn has_drag(&self) -> bool {
+        false
+    }
+
+    /// With drag, the threshold for a relative velocity to count as zero when the solved
+    /// subinterval took a branch of its own for one that starts at zero to the motion's
+    /// scale (`crate::effects::drag`, "Starts from rest"): the subinterval is then solved
+    /// again with it.
+    fn drag_threshold(&mut self, _series: &Series) -> Option<f64> {
+        None
+    }
+
+    /// After the re-solve with [`Equations::drag_threshold`]: the relative velocities taken
+    /// again from the new series.
+    fn drag_resolved(&mut self, _series: &Series) {}
+
+    /// The first zero crossing of a relative velocity in (0, 1) of the solved subinterval
+    /// (`crate::effects::drag`, "Zero crossings"), where the subinterval ends.
+    fn crossing(&mut self, _series: &Series) -> Option<f64> {
+        None
+    }
+
+    /// The residuals of the solved subinterval at tau = 1 (see [`Residual`]).
+    fn residual(&mut self, shape: K::Shape, series: &Series, constants: &LinkConstants)
+    -> Residual;
+
+    /// The first one-sided event in (0, 1] of the accepted subinterval, applied at the next
+    /// start ([`Unilateral::first_event`]).
+    fn event(&mut self, _series: &Series) -> Option<f64> {
+        None
+    }
+
+    /// The threshold below which the next subinterval's relative velocities count as zero:
+    /// a fraction of this one's motion (m/s); `None` without drag.
+    fn next_drag_zero(&self) -> Option<f64> {
+        None
+    }
+
+    /// The one-sided constraints' state, when the chain has them.
+    fn unilateral(&self) -> Option<&Unilateral> {
+        None
+    }
+
+    /// Takes the events recorded since the last call (none without one-sided constraints).
+    fn drain_events(&mut self) -> Vec<Event> {
+        Vec::new()
+    }
+}
+
+/// The seed's equations: N uniform links under self-weight and distributed loads, both
+/// ends prescribed (Eqs. 35a-35c, 37).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SeedEquations;
+
+impl<K: Kernel> Equations<K> for SeedEquations {
+    fn residual(&mut self, shape: K::Shape, series: &Series, c: &LinkConstants) -> Residual {
+        seed_residual(shape, series, c)
+    }
+}
+
+/// The equations of a chain with effects beyond the seed's: each link's own constants,
+/// water, added mass, drag, point bodies, a free end, and the one-sided constraints (a
+/// seabed, slack links) when the scene has them.
+#[derive(Clone, Debug)]
+pub struct EffectEquations {
+    props: ChainProps,
+    work: ResidualWork,
+    unilateral: Option<Unilateral>,
+}
+
+impl EffectEquations {
+    /// The equations of `model`, whose moving nodes are `moving`, for series of M = `terms`.
+    pub fn new(model: &Model, moving: core::ops::Range<usize>, terms: usize) -> Self {
+        let props = ChainProps::of(model);
+        let work = ResidualWork::new(&props, terms);
+        let unilateral = props
+            .unilateral()
+            .then(|| Unilateral::new(&props, moving, terms));
+        Self {
+            props,
+            work,
+            unilateral,
+        }
+    }
+
+    fn drag(&mut self) -> Option<&mut DragCheck> {
+        self.work.drag.as_mut()
+    }
+}
+
+impl<K: Kernel> Equations<K> for EffectEquations {
+    fn start(&mut self, kernel: &mut K, series: &mut Series, t: f64, moving: bool) {
+        let Some(u) = &mut self.unilateral else {
+            return;
+        };
+        u.start(series);
+        // Velocities consistent with the one-sided constraints (the impulse problem of an
+        // impact, one-sided, its energy not counted: it is the initial state's). From
+        // `initial::initial_state` they already are, and nothing changes. A kernel without
+        // impacts has no one-sided constraints to start.
+        if moving {
+            let _ = u.start_impact(kernel, series, t);
+        }
+    }
+
+    fn geometry(&self) -> Option<(&[f64], Option<Side>)> {
+        Some((&self.props.a, self.props.free))
+    }
+
+    fn prepare(&mut self, kernel: &mut K, series: &mut Series, t0: f64) -> Result<(), KernelError> {
+        match &mut self.unilateral {
+            Some(u) => u.apply_pending(kernel, series, t0),
+            None => Ok(()),
+        }
+    }
+
+    fn release(&mut self, series: &mut Series, t0: f64) -> bool {
+        self.unilateral
+            .as_mut()
+            .is_some_and(|u| u.release(series, t0))
+    }
+
+    fn has_drag(&self) -> bool {
+        self.work.drag.is_some()
+    }
+
+    fn drag_threshold(&mut self, series: &Series) -> Option<f64> {
+        let props = &self.props;
+        self.work
+            .drag
+            .as_mut()
+            .and_then(|check| check.resolve_threshold(props, series))
+    }
+
+    fn drag_resolved(&mut self, series: &Series) {
+        let current = self.props.current.clone();
+        if let Some(check) = self.drag() {
+            check.velocities(current.as_ref(), series);
+        }
+    }
+
+    fn crossing(&mut self, series: &Series) -> Option<f64> {
+        let props = &self.props;
+        self.work
+            .drag
+            .as_mut()
+            .and_then(|check| check.first_crossing(props, series))
+    }
+
+    fn residual(&mut self, _shape: K::Shape, series: &Series, _c: &LinkConstants) -> Residual {
+        crate::effects::kernel::residual(&self.props, series, &mut self.work)
+    }
+
+    fn event(&mut self, series: &Series) -> Option<f64> {
+        self.unilateral.as_mut().and_then(|u| u.first_event(series))
+    }
+
+    fn next_drag_zero(&self) -> Option<f64> {
+        self.work
+            .drag
+            .as_ref()
+            .map(|check| crate::effect_terms::ZERO_SPEED * check.motion_scale())
+    }
+
+    fn unilateral(&self) -> Option<&Unilateral> {
+        self.unilateral.as_ref()
+    }
+
+    fn drain_events(&mut self) -> Vec<Event> {
+        match &mut self.unilateral {
+            Some(u) => u.drain_events().collect(),
+            None => Vec::new(),
+        }
+    }
+}
+
+/// The equations of `model` for a stepper whose kernel is `K`: the seed's when the model
+/// has no effect beyond self-weight and distributed loads, else the effects'. The one place
+/// the choice is made.
+pub fn equations_for<K: Kernel>(
+    model: &Model,
+    moving: core::ops::Range<usize>,
+    terms: usize,
+) -> Box<dyn Equations<K>> {
+    if model.has_extra_effects() {
+        Box::new(EffectEquations::new(model, moving, terms))
+    } else {
+        Box::new(SeedEquations)
+    }
+}
+
+/// The seed's residuals of a solved subinterval at tau = 1 (see [`Residual`]): each link's
+/// length (14) and its rate (16) against the values they inherit from the subinterval's
+/// start, and the moment equation (35c, divided by R a) against the chain's force scale.
+/// One pass over the nodes: each node's polynomials are evaluated once.
+#[inline]
+pub fn seed_residual<S: Shape>(shape: S, series: &Series, c: &LinkConstants) -> Residual {
+    let n = shape.links();
+    let a = c.link_length;
+    let t = series.step;
+    let (pl, fl) = (shape.position_len(), shape.force_len());
+    let loads = !series.q.is_empty();
+    let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
+    let sub = |u: [f64; 2], w: [f64; 2]| [u[0] - w[0], u[1] - w[1]];
+    // Position, tau-velocity and X, Y (second tau-derivatives) at tau = 1, orders 0 and 1.
+    let node = |k: usize| {
+        let (xs, ys) = (
+            &series.x[k * pl..(k + 1) * pl],
+            &series.y[k * pl..(k + 1) * pl],
+        );
+        let hx = at_one(xs);
+        let hy = at_one(ys);
+        (
+            [hx[0], hy[0]],
+            [hx[1], hy[1]],
+            [hx[2], hy[2]],
+            [xs[0], ys[0]],
+            [xs[1], ys[1]],
+        )
+    };
+    // Reciprocals once: divisions in the loop would cost more than the rest of it.
+    let (inv_a, inv_a2) = (1.0 / a, 1.0 / (a * a));
+    let weight_moment = 0.5 * t * t * c.gravity * inv_a;
+    let load_moment = if loads {
+        0.5 * t * t * inv_a / c.mass_per_length
+    } else {
+        0.0
+    };
+    let mut scale = t * t * c.gravity;
+    let mut moment_max = 0.0f64;
+    let mut r = Residual::default();
+    let mut left = node(0);
+    raise_to_magnitude(&mut scale, left.2[0]);
+    raise_to_magnitude(&mut scale, left.2[1]);
+    for k in 0..n {
+        let right = node(k + 1);
+        let d = sub(right.0, left.0);
+        let dv = sub(right.1, left.1);
+        let d0 = sub(right.3, left.3);
+        let d1 = sub(right.4, left.4);
+        let inherited = dot(d0, d0) + 2.0 * dot(d0, d1);
+        raise_to_magnitude(&mut r.length, (dot(d, d) - inherited) * (0.5 * inv_a2));
+        raise_to_magnitude(&mut r.rate, (dot(d, dv) - dot(d0, d1)) * inv_a2);
+        let sum = |c: &[f64]| c.iter().sum::<f64>();
+        let h1 = sum(&series.h[(k + 1) * fl..(k + 2) * fl]);
+        let v1 = sum(&series.v[(k + 1) * fl..(k + 2) * fl]);
+        if k == 0 {
+            let h0 = sum(&series.h[..fl]);
+            let v0 = sum(&series.v[..fl]);
+            raise_to_magnitude(&mut scale, h0);
+            raise_to_magnitude(&mut scale, v0);
+        }
+        raise_to_magnitude(&mut scale, h1);
+        raise_to_magnitude(&mut scale, v1);
+        raise_to_magnitude(&mut scale, right.2[0]);
+        raise_to_magnitude(&mut scale, right.2[1]);
+        let fx = h1 - (2.0 * right.2[0] + left.2[0]) * SIXTH;
+        let fy = v1 - (2.0 * right.2[1] + left.2[1]) * SIXTH;
+        let mut moment = (d[1] * fx - d[0] * fy) * inv_a + weight_moment * d[0];
+        if loads {
+            let q = horner(&series.q[k * fl..(k + 1) * fl], 1.0);
+            let p = horner(&series.p[k * fl..(k + 1) * fl], 1.0);
+            moment += load_moment * (q * d[1] + p * d[0]);
+        }
+        raise_to_magnitude(&mut moment_max, moment);
+        left = right;
+    }
+    if scale > 0.0 {
+        r.moment = moment_max / scale;
+    }
+    r
+}

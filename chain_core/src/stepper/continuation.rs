@@ -1,0 +1,147 @@
+//! The series known before a subinterval's solve: each prescribed end's coordinates, each
+//! load group's q and p and each point force, as Taylor series in tau of their expressions
+//! (coefficient j of f(t_p + T tau) is f^(j)(t_p) T^j / j!).
+
+use super::{StepError, Stepper};
+use crate::expr::{EvalError, Expr, TaylorWork};
+use crate::kernel::{Kernel, Shape, continue_coordinate};
+
+/// An expression with its preallocated Taylor buffers and its output series.
+#[derive(Clone, Debug)]
+pub(super) struct TimeSeries {
+    expr: Expr,
+    what: String,
+    work: TaylorWork,
+    pub(super) out: Vec<f64>,
+    /// The expression has no variable, and `out` already holds its series.
+    constant: bool,
+    filled: bool,
+}
+
+impl TimeSeries {
+    pub(super) fn new(expr: &Expr, what: &str, len: usize) -> Self {
+        Self {
+            work: expr.work(len),
+            expr: expr.clone(),
+            what: what.to_string(),
+            out: vec![0.0; len],
+            constant: expr.is_constant(),
+            filled: false,
+        }
+    }
+    pub(super) fn fill(&mut self, t0: f64, step: f64) -> Result<(), StepError> {
+        if self.constant && self.filled {
+            // A constant's series is (c, 0, 0, ...) at any t0 and T.
+            return Ok(());
+        }
+        self.expr
+            .taylor_in_time(t0, step, &mut self.out, &mut self.work)
+            .map_err(|source| StepError::Expression {
+                t: t0,
+                what: self.what.clone(),
+                source,
+            })?;
+        if self.out.iter().all(|v| v.is_finite()) {
+            self.filled = true;
+            Ok(())
+        } else {
+            Err(StepError::Expression {
+                t: t0,
+                what: self.what.clone(),
+                source: EvalError::NonFinite {
+                    op: "the expression",
+                },
+            })
+        }
+    }
+}
+
+/// One load group's series and the links it acts on.
+#[derive(Clone, Debug)]
+pub(super) struct LoadSeries {
+    pub(super) links: Vec<usize>,
+    pub(super) q: Option<TimeSeries>,
+    pub(super) p: Option<TimeSeries>,
+}
+
+impl<K: Kernel> Stepper<K> {
+    /// Continuation (Eq. 22 at tau = 1): the moving nodes' position and velocity at the end
+    /// of the last solved subinterval become orders 0 and 1 of the next, and after an
+    /// event's cut the velocities (held as T v) go to the resumed trial T.
+    pub(super) fn continue_series(&mut self) {
+        let pl = self.kernel.shape().position_len();
+        if self.solved {
+            // Continuation: position and velocity at tau = 1 become orders 0 and 1.
+            for k in self.moving.clone() {
+                continue_coordinate(&mut self.series.x[k * pl..(k + 1) * pl]);
+                continue_coordinate(&mut self.series.y[k * pl..(k + 1) * pl]);
+            }
+        }
+        self.solved = false;
+        if let Some(trial) = self.resume.take() {
+            // Velocities are held as T v: to the new trial T.
+            let ratio = trial / self.step;
+            for k in self.moving.clone() {
+                self.series.x[k * pl + 1] *= ratio;
+                self.series.y[k * pl + 1] *= ratio;
+            }
+            self.step = trial;
+        }
+    }
+
+    /// The series known before the solve of the subinterval starting at `t0` with the
+    /// present T: the prescribed ends' coordinates, the distributed loads summed over their
+    /// groups, the point forces.
+    pub(super) fn fill_known(&mut self, t0: f64) -> Result<(), StepError> {
+        let shape = self.kernel.shape();
+        let (n, pl) = (shape.links(), shape.position_len());
+        let step = self.step;
+        for (i, end) in self.ends.iter_mut().enumerate() {
+            let Some(end) = end else { continue };
+            end.fill(t0, step)?;
+            let (k, coords) = match i {
+                0 => (0, &mut self.series.x),
+                1 => (0, &mut self.series.y),
+                2 => (n, &mut self.series.x),
+                _ => (n, &mut self.series.y),
+            };
+            coords[k * pl..(k + 1) * pl].copy_from_slice(&end.out);
+        }
+        if !self.loads.is_empty() {
+            let fl = shape.force_len();
+            self.series.q.fill(0.0);
+            self.series.p.fill(0.0);
+            for load in &mut self.loads {
+                for (series, dst) in [
+                    (&mut load.q, &mut self.series.q),
+                    (&mut load.p, &mut self.series.p),
+                ] {
+                    if let Some(series) = series {
+                        series.fill(t0, step)?;
+                        for &l in &load.links {
+                            for (d, v) in dst[l * fl..(l + 1) * fl].iter_mut().zip(&series.out) {
+                                *d += v;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        if !self.node_forces.is_empty() {
+            let fl = shape.force_len();
+            self.series.gx.fill(0.0);
+            self.series.gy.fill(0.0);
+            for (k, fx, fy) in &mut self.node_forces {
+                for (series, dst) in [(fx, &mut self.series.gx), (fy, &mut self.series.gy)] {
+                    if let Some(series) = series {
+                        series.fill(t0, step)?;
+                        for (d, v) in dst[*k * fl..(*k + 1) * fl].iter_mut().zip(&series.out) {
+                            *d += v;
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,307 @@
+//! Drift control at each subinterval's start: the projection onto the length constraints
+//! and their rate (and, with one-sided constraints, onto the active ones).
+
+use super::control::dynamic;
+use crate::kernel::{Series, Shape};
+use crate::model::Side;
+
+/// Drift control: brings the interior nodes' positions and velocities at a subinterval's
+/// start (orders 0 and 1 of its series, after continuation) back onto the length
+/// constraints (14), |d_k|^2 = a^2, and their rate (16), d_k . d_k' = 0, with the ends
+/// as prescribed.
+///
+/// Positions: Gauss-Newton on phi_k = (|d_k|^2 - a^2)/2 with the least-squares (minimum
+/// Euclidean norm) correction dz = -J^T (J J^T)^-1 phi, J the constraints' Jacobian (row
+/// k: -d_k at node k, +d_k at node k+1, interior nodes only). J J^T is tridiagonal (links
+/// share one node), so each iteration is O(N) (Thomas' algorithm, no pivoting: J J^T is
+/// symmetric positive definite while the chain is not folded onto itself); at most three
+/// iterations, stopping once every |phi_k| <= 1e-15 a^2. J J^T is factorised once, at the
+/// configuration before the correction, and the factors are reused by the later
+/// iterations (a chord iteration: each one multiplies the error by about the relative
+/// size of the correction, 1e-10 or less here) and by the velocity projection onto
+/// J v = 0 (with the ends' prescribed velocities on the right), whose residual is then
+/// that relative size times the velocity drift. A correction larger than 1e-6 a is
+/// refactorised. Hand-written: the tridiagonal structure is what makes it O(N) and
+/// allocation-free.
+#[derive(Clone, Debug)]
+pub struct Projector {
+    /// Link vectors d_k of the configuration J is taken at.
+    d: Vec<[f64; 2]>,
+    /// Thomas factors of J J^T: the off-diagonal, the elimination multipliers and the
+    /// reciprocals of the eliminated diagonal.
+    off: Vec<f64>,
+    mult: Vec<f64>,
+    inv_diag: Vec<f64>,
+    rhs: Vec<f64>,
+    /// Each link's length when they differ (segments); `None`: all equal to the `a` given.
+    lengths: Option<Vec<f64>>,
+    /// A free end, whose node is projected like an interior one.
+    free: Option<Side>,
+    /// The one-sided constraints' active set of the subinterval projected (resting nodes,
+    /// slack links), copied from the series; empty without them.
+    contact: Vec<bool>,
+    slack: Vec<bool>,
+    /// Largest position (m) and velocity (m/s) corrections so far.
+    pub max_position: f64,
+    pub max_velocity: f64,
+}
+
+/// Corrections above this fraction of a are followed by a fresh factorisation of J J^T.
+const REFACTOR: f64 = 1e-6;
+
+impl Projector {
+    pub fn new(links: usize) -> Self {
+        Self {
+            d: vec![[0.0; 2]; links],
+            off: vec![0.0; links],
+            mult: vec![0.0; links],
+            inv_diag: vec![0.0; links],
+            rhs: vec![0.0; links],
+            lengths: None,
+            free: None,
+            contact: Vec::with_capacity(links + 1),
+            slack: Vec::with_capacity(links),
+            max_position: 0.0,
+            max_velocity: 0.0,
+        }
+    }
+
+    /// Projects onto links of lengths `lengths` (the `a` of [`Projector::project`] is then
+    /// only the scale of its thresholds), with `free`'s node moving too.
+    pub fn with_geometry(mut self, lengths: Vec<f64>, free: Option<Side>) -> Self {
+        self.lengths = Some(lengths);
+        self.free = free;
+        self
+    }
+
+    /// Link vectors of order 0 of `series` into `d`.
+    #[inline]
+    fn load_links<S: Shape>(&mut self, shape: S, series: &Series) {
+        let pl = shape.position_len();
+        for k in 0..shape.links() {
+            self.d[k] = [
+                series.x[(k + 1) * pl] - series.x[k * pl],
+                series.y[(k + 1) * pl] - series.y[k * pl],
+            ];
+        }
+    }
+
+    /// Factorises J J^T at `d` (Thomas' forward elimination). With `ONE_SIDED`, J has no
+    /// row for a slack link (an identity row in its place) and no column for the vertical
+    /// coordinate of a node resting on the bed (`self.contact`, `self.slack`).
+    #[inline]
+    fn factor<S: Shape, const ONE_SIDED: bool>(&mut self, shape: S) {
+        let n = shape.links();
+        let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
+        // The products over node k's coordinates that the projection moves.
+        let dot_at = |k: usize, u: [f64; 2], w: [f64; 2]| {
+            if ONE_SIDED && self.contact[k] {
+                u[0] * w[0]
+            } else {
+                dot(u, w)
+            }
+        };
+        let mut prev_inv = 0.0;
+        let (free_left, free_right) = (
+            self.free == Some(Side::Left),
+            self.free == Some(Side::Right),
+        );
+        for k in 0..n {
+            // The end links touch one moving node (two at a free end), the others two.
+            let (near, far) = (k > 0 || free_left, k + 1 < n || free_right);
+            // Links k and k+1 share interior node k+1: J_k J_{k+1}^T = -d_k . d_{k+1}.
+            self.off[k] = if k + 1 < n {
+                if ONE_SIDED && (self.slack[k] || self.slack[k + 1]) {
+                    0.0
+                } else {
+                    -dot_at(k + 1, self.d[k], self.d[k + 1])
+                }
+            } else {
+                0.0
+            };
+            let mut diag = if !ONE_SIDED {
+                f64::from(near as u8 + far as u8) * dot(self.d[k], self.d[k])
+            } else if self.slack[k] {
+                1.0
+            } else {
+                let d = self.d[k];
+                let part = |moves: bool, node: usize| if moves { dot_at(node, d, d) } else { 0.0 };
+                part(near, k) + part(far, k + 1)
+            };
+            if k > 0 {
+                let w = self.off[k - 1] * prev_inv;
+                self.mult[k] = w;
+                diag -= w * self.off[k - 1];
+            }
+            prev_inv = 1.0 / diag;
+            self.inv_diag[k] = prev_inv;
+        }
+    }
+
+    /// Solves (J J^T) lambda = rhs in place with the factors (`rhs` becomes lambda).
+    #[inline]
+    fn solve<S: Shape>(&mut self, shape: S) {
+        let n = shape.links();
+        for k in 1..n {
+            self.rhs[k] -= self.mult[k] * self.rhs[k - 1];
+        }
+        self.rhs[n - 1] *= self.inv_diag[n - 1];
+        for k in (0..n - 1).rev() {
+            self.rhs[k] = (self.rhs[k] - self.off[k] * self.rhs[k + 1]) * self.inv_diag[k];
+        }
+    }
+
+    /// Subtracts J^T lambda (lambda in `rhs`, J at the current `d`) from coefficient
+    /// `order` of the interior nodes: node i moves by d_i lambda_i - d_{i-1} lambda_{i-1}
+    /// (with `ONE_SIDED`, a resting node only along the bed; a slack link's lambda is
+    /// zero). Returns the largest component moved.
+    #[inline]
+    fn correct<S: Shape, const ONE_SIDED: bool>(
+        &self,
+        shape: S,
+        series: &mut Series,
+        order: usize,
+    ) -> f64 {
+        let pl = shape.position_len();
+        let n = shape.links();
+        let mut largest = 0.0f64;
+        for i in 1..n {
+            let delta = [
+                self.d[i][0] * self.rhs[i] - self.d[i - 1][0] * self.rhs[i - 1],
+                self.d[i][1] * self.rhs[i] - self.d[i - 1][1] * self.rhs[i - 1],
+            ];
+            series.x[i * pl + order] += delta[0];
+            largest = largest.max(delta[0].abs());
+            if !(ONE_SIDED && self.contact[i]) {
+                series.y[i * pl + order] += delta[1];
+                largest = largest.max(delta[1].abs());
+            }
+        }
+        // A free end moves with its one link: +d_0 lambda_0 at node 1, -d_{N-1} lambda_{N-1}
+        // at node N+1.
+        let end = match self.free {
+            None => None,
+            Some(Side::Left) => Some((0, [self.d[0][0] * self.rhs[0], self.d[0][1] * self.rhs[0]])),
+            Some(Side::Right) => Some((
+                n,
+                [
+                    -self.d[n - 1][0] * self.rhs[n - 1],
+                    -self.d[n - 1][1] * self.rhs[n - 1],
+                ],
+            )),
+        };
+        if let Some((i, delta)) = end {
+            series.x[i * pl + order] += delta[0];
+            largest = largest.max(delta[0].abs());
+            if !(ONE_SIDED && self.contact[i]) {
+                series.y[i * pl + order] += delta[1];
+                largest = largest.max(delta[1].abs());
+            }
+        }
+        largest
+    }
+
+    /// Projects orders 0 (positions) and 1 (tau-velocities, T v) of `series`' interior
+    /// nodes; records the largest corrections.
+    pub fn project(&mut self, series: &mut Series, a: f64) {
+        self.project_in(dynamic(series), series, a)
+    }
+
+    /// [`Projector::project`] for a series of shape `shape`. With one-sided constraints
+    /// (`series.contact`, `series.slack` not empty) onto the active ones: the taut links'
+    /// lengths and rates, the resting nodes staying on the bed (their vertical coordinate
+    /// and velocity, exactly the bed's and zero, are not moved), the slack links free.
+    #[inline]
+    pub fn project_in<S: Shape>(&mut self, shape: S, series: &mut Series, a: f64) {
+        if series.contact.is_empty() && series.slack.is_empty() {
+            self.project_with::<S, false>(shape, series, a);
+        } else {
+            let n = shape.links();
+            self.contact.clear();
+            self.contact.extend_from_slice(&series.contact);
+            self.contact.resize(n + 1, false);
+            self.slack.clear();
+            self.slack.extend_from_slice(&series.slack);
+            self.slack.resize(n, false);
+            self.project_with::<S, true>(shape, series, a);
+        }
+    }
+
+    /// [`Projector::project_in`], the one-sided rows compiled in or out.
+    #[inline]
+    fn project_with<S: Shape, const ONE_SIDED: bool>(
+        &mut self,
+        shape: S,
+        series: &mut Series,
+        a: f64,
+    ) {
+        let n = shape.links();
+        let pl = shape.position_len();
+        let t = series.step;
+        let mut factored = false;
+        let mut moved = 0.0f64;
+        for _ in 0..3 {
+            self.load_links(shape, series);
+            let mut worst = 0.0f64;
+            // The uniform chain's loop apart: no per-link length to load.
+            match &self.lengths {
+                None => {
+                    for k in 0..n {
+                        let d = self.d[k];
+                        let phi = 0.5 * (d[0] * d[0] + d[1] * d[1] - a * a);
+                        self.rhs[k] = phi;
+                        worst = worst.max(phi.abs());
+                    }
+                }
+                Some(lengths) => {
+                    for k in 0..n {
+                        let (d, ak) = (self.d[k], lengths[k]);
+                        let phi = 0.5 * (d[0] * d[0] + d[1] * d[1] - ak * ak);
+                        self.rhs[k] = phi;
+                        worst = worst.max(phi.abs());
+                    }
+                }
+            }
+            if ONE_SIDED {
+                // A slack link is free within its length: no row.
+                worst = 0.0;
+                for k in 0..n {
+                    if self.slack[k] {
+                        self.rhs[k] = 0.0;
+                    }
+                    worst = worst.max(self.rhs[k].abs());
+                }
+            }
+            if worst <= 1e-15 * a * a {
+                break;
+            }
+            if !factored {
+                self.factor::<S, ONE_SIDED>(shape);
+                factored = true;
+            }
+            self.solve(shape);
+            let dz = self.correct::<S, ONE_SIDED>(shape, series, 0);
+            moved = moved.max(dz);
+        }
+        self.max_position = self.max_position.max(moved);
+        // Velocities at the projected positions.
+        self.load_links(shape, series);
+        for k in 0..n {
+            let dv = [
+                series.x[(k + 1) * pl + 1] - series.x[k * pl + 1],
+                series.y[(k + 1) * pl + 1] - series.y[k * pl + 1],
+            ];
+            self.rhs[k] = if ONE_SIDED && self.slack[k] {
+                0.0
+            } else {
+                self.d[k][0] * dv[0] + self.d[k][1] * dv[1]
+            };
+        }
+        if !factored || moved > REFACTOR * a {
+            self.factor::<S, ONE_SIDED>(shape);
+        }
+        self.solve(shape);
+        let dv = self.correct::<S, ONE_SIDED>(shape, series, 1);
+        self.max_velocity = self.max_velocity.max(dv / t);
+    }
+}
