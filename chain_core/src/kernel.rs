@@ -71,7 +71,7 @@ pub const THIRD: f64 = 1.0 / 3.0;
 /// r <-> j + 2 - r, so it is twice the pairs r < (j + 2)/2 plus, for even j, the middle
 /// term r = (j + 2)/2. The generated kernels write out these same operations in this
 /// order.
-#[inline]
+#[inline(always)]
 pub fn quad_sum(j: usize, da: &[f64], db: &[f64]) -> f64 {
     let mut pairs = 0.0;
     // r < (j + 2)/2.

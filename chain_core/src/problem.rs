@@ -248,6 +248,27 @@ pub fn equations_for<K: Kernel>(
     }
 }
 
+/// Node k's position, tau-velocity and X, Y (second tau-derivatives) at tau = 1, and its
+/// orders 0 and 1. Always inlined: called once per node in the residual's loop.
+#[inline(always)]
+fn node_at_one(series: &Series, pl: usize, k: usize) -> NodeAtOne {
+    let (xs, ys) = (
+        &series.x[k * pl..(k + 1) * pl],
+        &series.y[k * pl..(k + 1) * pl],
+    );
+    let hx = at_one(xs);
+    let hy = at_one(ys);
+    (
+        [hx[0], hy[0]],
+        [hx[1], hy[1]],
+        [hx[2], hy[2]],
+        [xs[0], ys[0]],
+        [xs[1], ys[1]],
+    )
+}
+
+type NodeAtOne = ([f64; 2], [f64; 2], [f64; 2], [f64; 2], [f64; 2]);
+
 /// The seed's residuals of a solved subinterval at tau = 1 (see [`Residual`]): each link's
 /// length (14) and its rate (16) against the values they inherit from the subinterval's
 /// start, and the moment equation (35c, divided by R a) against the chain's force scale.
@@ -261,22 +282,7 @@ pub fn seed_residual<S: Shape>(shape: S, series: &Series, c: &LinkConstants) -> 
     let loads = !series.q.is_empty();
     let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
     let sub = |u: [f64; 2], w: [f64; 2]| [u[0] - w[0], u[1] - w[1]];
-    // Position, tau-velocity and X, Y (second tau-derivatives) at tau = 1, orders 0 and 1.
-    let node = |k: usize| {
-        let (xs, ys) = (
-            &series.x[k * pl..(k + 1) * pl],
-            &series.y[k * pl..(k + 1) * pl],
-        );
-        let hx = at_one(xs);
-        let hy = at_one(ys);
-        (
-            [hx[0], hy[0]],
-            [hx[1], hy[1]],
-            [hx[2], hy[2]],
-            [xs[0], ys[0]],
-            [xs[1], ys[1]],
-        )
-    };
+    let node = |k: usize| node_at_one(series, pl, k);
     // Reciprocals once: divisions in the loop would cost more than the rest of it.
     let (inv_a, inv_a2) = (1.0 / a, 1.0 / (a * a));
     let weight_moment = 0.5 * t * t * c.gravity * inv_a;
