@@ -343,45 +343,147 @@ fn available() -> String {
     list.join("; ")
 }
 
-/// The kernel for a scene with effects beyond the seed's: a generated one for its size and
-/// effect set when there is one (and `engine` allows), else the hand-written effects kernel.
-fn choose_with_effects(
+/// The kernel for `model` with M = `terms`, as `engine` asks: a generated kernel when one
+/// matches the model's effect set (and `engine` allows it), else the hand-written kernel
+/// of the model's equations (the seed's, or the kernel for effects). Kernels for effects
+/// take their chain's constants.
+fn choose_kernel(
     model: &chain_core::model::Model,
     engine: Engine,
     terms: usize,
 ) -> Result<Chosen, CliError> {
     let n = model.chain.links;
-    let props = chain_core::effects::kernel::ChainProps::of(model);
+    let props = model
+        .has_extra_effects()
+        .then(|| chain_core::effects::kernel::ChainProps::of(model));
     let found = model
         .effect_set()
         .and_then(|set| generated::kernel_for_set(n, terms, set))
-        .and_then(|mut k| k.set_params(&props.params()).ok().map(|_| k));
+        .and_then(|mut k| match &props {
+            Some(p) => k.set_params(&p.params()).ok().map(|_| k),
+            None => Some(k),
+        });
     match (engine, found) {
-        (Engine::Generic, _) | (Engine::Auto, None) => {
-            Ok(Chosen::Effects(EffectKernel::new(props, terms)))
-        }
+        (Engine::Generic, _) | (Engine::Auto, None) => Ok(match props {
+            Some(props) => Chosen::Effects(EffectKernel::new(props, terms)),
+            None => Chosen::Generic(GenericKernel::new(n, terms)),
+        }),
         (Engine::Generated | Engine::Auto, Some(k)) => Ok(Chosen::Generated(k)),
-        (Engine::Generated, None) => {
-            let names = model.physics.names().join(", ");
-            let hint = match model.effect_set() {
-                None if model.physics.unilateral() => {
-                    "a seabed and slack links (their events and impacts) are for the generic kernel only".to_string()
-                }
-                None => {
-                    "a current given as a profile U(y) is for the generic kernel only".to_string()
-                }
-                // The generator's names of the set (`segments` included: every kernel for
-                // effects takes each link's constants).
-                Some(set) => format!(
-                    "generate one with `cargo xtask gen --links {n} --terms {terms} --effects {}` and rebuild",
-                    set.names().join(",")
-                ),
-            };
-            Err(CliError::NoGeneratedKernel(format!(
-                "no generated kernel for N = {n}, M = {terms} and the effects {names}; {hint}"
-            )))
-        }
+        (Engine::Generated, None) => Err(CliError::NoGeneratedKernel(no_generated_kernel(
+            model, terms,
+        ))),
     }
+}
+
+/// Why no generated kernel serves `model` with M = `terms`, and what to do.
+fn no_generated_kernel(model: &chain_core::model::Model, terms: usize) -> String {
+    let n = model.chain.links;
+    if !model.has_extra_effects() {
+        let effects = model.effects();
+        let mut names = Vec::new();
+        if effects.self_weight {
+            names.push("weight");
+        }
+        if effects.distributed_loads {
+            names.push("loads");
+        }
+        let names = if names.is_empty() {
+            "none".to_string()
+        } else {
+            names.join(",")
+        };
+        return format!(
+            "no generated kernel for N = {n}, M = {terms}, effects {names}; available: {}; generate one with `cargo xtask gen --links {n} --terms {terms} --effects {names}` and rebuild",
+            available()
+        );
+    }
+    let names = model.physics.names().join(", ");
+    let hint = match model.effect_set() {
+        None if model.physics.unilateral() => {
+            "a seabed and slack links (their events and impacts) are for the generic kernel only"
+                .to_string()
+        }
+        None => "a current given as a profile U(y) is for the generic kernel only".to_string(),
+        // The generator's names of the set (`segments` included: every kernel for effects
+        // takes each link's constants).
+        Some(set) => format!(
+            "generate one with `cargo xtask gen --links {n} --terms {terms} --effects {}` and rebuild",
+            set.names().join(",")
+        ),
+    };
+    format!("no generated kernel for N = {n}, M = {terms} and the effects {names}; {hint}")
+}
+
+/// The files of the one-sided constraints, with their headers, when the model has them:
+/// `seabed.csv` and `reactions.csv` with a seabed, `tensions.csv` and `slack.csv` with
+/// slack links, `events.csv` with either.
+fn unilateral_writers(
+    out: &Path,
+    model: &chain_core::model::Model,
+) -> Result<Option<UnilateralWriters>, CliError> {
+    if !model.physics.unilateral() {
+        return Ok(None);
+    }
+    let n = model.chain.links;
+    let open = |name: &str| open_output(out, name);
+    let with_header = |name: &str, header: String| -> Result<BufWriter<File>, CliError> {
+        let mut w = open(name)?;
+        writeln!(w, "{header}").map_err(write_err(&out.join(name)))?;
+        Ok(w)
+    };
+    let per = |prefix: &str, count: usize| -> String {
+        (1..=count).map(|k| format!(",{prefix}{k}")).collect()
+    };
+    let seabed = match model.physics.seabed {
+        Some(_) => Some((
+            with_header(
+                "seabed.csv",
+                "t,touchdown_node,touchdown_x,touchdown_y,lying_length,resting_nodes".into(),
+            )?,
+            with_header("reactions.csv", format!("t{}", per("R", n + 1)))?,
+        )),
+        None => None,
+    };
+    let slack = match model.physics.slack {
+        Some(_) => Some((
+            with_header("tensions.csv", format!("t{}", per("T", n)))?,
+            with_header("slack.csv", format!("t,slack_links{}", per("s", n)))?,
+        )),
+        None => None,
+    };
+    let events = with_header(
+        "events.csv",
+        "t,kind,index,impulse,energy_loss,end_work,left_impulse_h,left_impulse_v,right_impulse_h,right_impulse_v".into(),
+    )?;
+    let free = model.physics.free_end;
+    Ok(Some(UnilateralWriters {
+        seabed,
+        slack,
+        events,
+        bed: model.physics.seabed.map_or(f64::NAN, |b| b.height),
+        lengths: chain_core::model::LinkTable::of(model).length,
+        ends: [
+            (0, chain_core::model::Side::Left),
+            (n, chain_core::model::Side::Right),
+        ]
+        .into_iter()
+        .filter(|(_, side)| free != Some(*side))
+        .map(|(k, _)| k)
+        .collect(),
+        touchdown_x: [f64::INFINITY, f64::NEG_INFINITY],
+        lying: [f64::INFINITY, f64::NEG_INFINITY],
+    }))
+}
+
+/// A buffered writer on the file `name` in `out`, created or truncated.
+fn open_output(out: &Path, name: &str) -> Result<BufWriter<File>, CliError> {
+    let p = out.join(name);
+    File::create(&p)
+        .map(BufWriter::new)
+        .map_err(|source| CliError::Write {
+            path: p.display().to_string(),
+            source,
+        })
 }
 
 /// Runs a scene and writes every output; returns how the run ended. Errors before the run
@@ -408,48 +510,10 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
     let model = &scene.model;
     let n = model.chain.links;
 
-    let effects = model.effects();
-    let terms = scene.solver.terms;
-    let chosen = if model.has_extra_effects() {
-        choose_with_effects(model, args.engine, terms)?
-    } else {
-        let found = generated::kernel_for(n, terms, effects.self_weight, effects.distributed_loads);
-        match (args.engine, found) {
-            (Engine::Generic, _) | (Engine::Auto, None) => {
-                Chosen::Generic(GenericKernel::new(n, terms))
-            }
-            (Engine::Generated | Engine::Auto, Some(k)) => Chosen::Generated(k),
-            (Engine::Generated, None) => {
-                let mut names = Vec::new();
-                if effects.self_weight {
-                    names.push("weight");
-                }
-                if effects.distributed_loads {
-                    names.push("loads");
-                }
-                let names = if names.is_empty() {
-                    "none".to_string()
-                } else {
-                    names.join(",")
-                };
-                return Err(CliError::NoGeneratedKernel(format!(
-                    "no generated kernel for N = {n}, M = {terms}, effects {names}; available: {}; generate one with `cargo xtask gen --links {n} --terms {terms} --effects {names}` and rebuild",
-                    available()
-                )));
-            }
-        }
-    };
+    let chosen = choose_kernel(model, args.engine, scene.solver.terms)?;
 
     std::fs::create_dir_all(&args.out).map_err(write_err(&args.out))?;
-    let open = |name: &str| -> Result<BufWriter<File>, CliError> {
-        let p = args.out.join(name);
-        File::create(&p)
-            .map(BufWriter::new)
-            .map_err(|source| CliError::Write {
-                path: p.display().to_string(),
-                source,
-            })
-    };
+    let open = |name: &str| open_output(&args.out, name);
     let mut nodes_csv = open("nodes.csv")?;
     let mut forces_csv = open("forces.csv")?;
     let mut header_nodes = String::from("t");
@@ -463,57 +527,7 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
     writeln!(nodes_csv, "{header_nodes}").map_err(write_err(&nodes_path))?;
     writeln!(forces_csv, "{header_forces}").map_err(write_err(&forces_path))?;
 
-    let unilateral = if model.physics.unilateral() {
-        let with_header = |name: &str, header: String| -> Result<BufWriter<File>, CliError> {
-            let mut w = open(name)?;
-            writeln!(w, "{header}").map_err(write_err(&args.out.join(name)))?;
-            Ok(w)
-        };
-        let per = |prefix: &str, count: usize| -> String {
-            (1..=count).map(|k| format!(",{prefix}{k}")).collect()
-        };
-        let seabed = match model.physics.seabed {
-            Some(_) => Some((
-                with_header(
-                    "seabed.csv",
-                    "t,touchdown_node,touchdown_x,touchdown_y,lying_length,resting_nodes".into(),
-                )?,
-                with_header("reactions.csv", format!("t{}", per("R", n + 1)))?,
-            )),
-            None => None,
-        };
-        let slack = match model.physics.slack {
-            Some(_) => Some((
-                with_header("tensions.csv", format!("t{}", per("T", n)))?,
-                with_header("slack.csv", format!("t,slack_links{}", per("s", n)))?,
-            )),
-            None => None,
-        };
-        let events = with_header(
-            "events.csv",
-            "t,kind,index,impulse,energy_loss,end_work,left_impulse_h,left_impulse_v,right_impulse_h,right_impulse_v".into(),
-        )?;
-        let free = model.physics.free_end;
-        Some(UnilateralWriters {
-            seabed,
-            slack,
-            events,
-            bed: model.physics.seabed.map_or(f64::NAN, |b| b.height),
-            lengths: chain_core::effects::LinkTable::of(model).length,
-            ends: [
-                (0, chain_core::effects::Side::Left),
-                (n, chain_core::effects::Side::Right),
-            ]
-            .into_iter()
-            .filter(|(_, side)| free != Some(*side))
-            .map(|(k, _)| k)
-            .collect(),
-            touchdown_x: [f64::INFINITY, f64::NEG_INFINITY],
-            lying: [f64::INFINITY, f64::NEG_INFINITY],
-        })
-    } else {
-        None
-    };
+    let unilateral = unilateral_writers(&args.out, model)?;
 
     let opts = RunOptions {
         duration: output.duration,
@@ -611,6 +625,29 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
     if let Err(e) = plots::draw_all(&writers.plot, &args.out) {
         error.get_or_insert(format!("plots: {e}"));
     }
+    let completed = error.is_none();
+    record_outcome(&mut summary, &scene, &report, &writers, &error, started);
+    write_summary(&summary_path, &summary)?;
+    Ok(Outcome {
+        completed,
+        error,
+        report,
+        summary,
+    })
+}
+
+/// The run's outcome into `summary`: the status and error, the counts and times, the
+/// extremes, the warnings, the steps, the projection's corrections, the conditioning and,
+/// with one-sided constraints, the events with the slack intervals and the touchdown's
+/// range.
+fn record_outcome(
+    summary: &mut serde_json::Value,
+    scene: &Scene,
+    report: &chain_core::run::Report,
+    writers: &Writers,
+    error: &Option<String>,
+    started: Instant,
+) {
     let completed = error.is_none();
     let s = summary.as_object_mut().expect("summary is an object");
     s.insert(
@@ -713,13 +750,6 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
         }
         s.insert("contact_events".into(), value);
     }
-    write_summary(&summary_path, &summary)?;
-    Ok(Outcome {
-        completed,
-        error,
-        report,
-        summary,
-    })
 }
 
 /// The solver settings as run: the keys of fixed stepping (`engine`, `terms`, `step_s`)

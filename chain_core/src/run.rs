@@ -77,6 +77,50 @@ pub struct SnapPeak {
 const SNAP_WINDOW: f64 = 1.0;
 
 impl EventSummary {
+    fn new() -> Self {
+        Self {
+            landings: 0,
+            lift_offs: 0,
+            slacks: 0,
+            snaps: 0,
+            energy_loss: 0.0,
+            max_snap_impulse: None,
+            t_of_max_snap: None,
+            events: Vec::new(),
+            snap_peaks: Vec::new(),
+        }
+    }
+
+    /// Counts `events` by kind, adds their losses and opens a peak window for each snap
+    /// with an impulse (the events themselves are kept by the caller).
+    fn count(&mut self, events: &[crate::unilateral::Event]) {
+        use crate::unilateral::EventKind;
+        for e in events {
+            match e.kind {
+                EventKind::Landing => self.landings += 1,
+                EventKind::LiftOff => self.lift_offs += 1,
+                EventKind::Slack => self.slacks += 1,
+                EventKind::Snap => {
+                    self.snaps += 1;
+                    if e.impulse > 0.0 {
+                        self.snap_peaks.push(SnapPeak {
+                            t: e.t,
+                            link: e.index,
+                            impulse: e.impulse,
+                            peak_support_force: 0.0,
+                            peak_link_tension: 0.0,
+                        });
+                    }
+                    if self.max_snap_impulse.is_none_or(|m| e.impulse > m) {
+                        self.max_snap_impulse = Some(e.impulse);
+                        self.t_of_max_snap = Some(e.t);
+                    }
+                }
+            }
+            self.energy_loss += e.energy_loss;
+        }
+    }
+
     /// Raises the peaks of the snaps whose window holds `t`.
     fn observe(&mut self, t: f64, forces: &[[f64; 2]], tensions: &[f64]) {
         let n = forces.len() - 1;
@@ -242,6 +286,23 @@ struct Stats {
 }
 
 impl Stats {
+    fn new(model: &Model) -> Self {
+        Self {
+            a: model.chain.link_length(),
+            lengths: crate::model::LinkTable::of(model).length,
+            uniform: model.physics.segments.is_empty(),
+            max_len_err: 0.0,
+            drift_at: None,
+            ends: EndForces {
+                left_h: Range::empty(),
+                left_v: Range::empty(),
+                right_h: Range::empty(),
+                right_v: Range::empty(),
+            },
+            compression: vec![None; model.chain.links],
+        }
+    }
+
     fn observe_geometry(&mut self, t: f64, nodes: &[[f64; 2]], slack: &[bool]) {
         if !slack.is_empty() {
             // Slack links are shorter than a by design: only taut ones count.
@@ -383,6 +444,67 @@ fn beyond_reach<K: Kernel>(stepper: &Stepper<K>, length: f64) -> Option<f64> {
     None
 }
 
+/// The chain at one instant, in the buffers an output row points into (allocated once per
+/// run): positions, pin forces and, with one-sided constraints, the multipliers and the
+/// active set.
+struct Frame {
+    nodes: Vec<[f64; 2]>,
+    forces: Vec<[f64; 2]>,
+    reactions: Vec<f64>,
+    tensions: Vec<f64>,
+    contact: Vec<bool>,
+    slack: Vec<bool>,
+}
+
+impl Frame {
+    fn new(n: usize, unilateral: bool) -> Self {
+        let (nodes, links) = if unilateral { (n + 1, n) } else { (0, 0) };
+        Self {
+            nodes: vec![[0.0; 2]; n + 1],
+            forces: vec![[0.0; 2]; n + 1],
+            reactions: vec![0.0; nodes],
+            tensions: vec![0.0; links],
+            contact: vec![false; nodes],
+            slack: vec![false; links],
+        }
+    }
+
+    /// Positions and pin forces at `tau` of the subinterval in `dense`, and the bed
+    /// reactions and link tensions when `multipliers`.
+    fn sample(&mut self, dense: &crate::stepper::Dense<'_>, tau: f64, multipliers: bool) {
+        dense.positions(tau, &mut self.nodes);
+        dense.pin_forces(tau, &mut self.forces);
+        if multipliers {
+            dense.reactions(tau, &mut self.reactions);
+            dense.tensions(tau, &mut self.tensions);
+        }
+    }
+
+    fn row(&self, t: f64) -> Row<'_> {
+        Row {
+            t,
+            nodes: &self.nodes,
+            forces: &self.forces,
+            reactions: &self.reactions,
+            tensions: &self.tensions,
+            contact: &self.contact,
+            slack: &self.slack,
+        }
+    }
+}
+
+/// What a run that stops with `e` at `t` says: the error, or, for steps that vanish as
+/// the ends reach the chain's length, that the chain is pulled taut.
+fn step_failure(model: &Model, e: &StepError, t: f64) -> String {
+    match (e, taut_at(model, t)) {
+        (StepError::StepVanishes { .. }, Some(chord)) => format!(
+            "at t = {t} s: the prescribed ends are {chord} m apart, the chain length {} m: the chain is pulled taut (the steps the tolerance allows vanish there)",
+            model.chain.length
+        ),
+        _ => e.to_string(),
+    }
+}
+
 /// Runs `stepper` for `opts.duration`, handing each output row to `observer`.
 pub fn run<K: Kernel>(
     model: &Model,
@@ -390,41 +512,11 @@ pub fn run<K: Kernel>(
     opts: RunOptions,
     observer: &mut dyn Observer,
 ) -> Report {
-    let n = model.chain.links;
-    let a = model.chain.link_length();
-    let mut nodes = vec![[0.0; 2]; n + 1];
-    let mut forces = vec![[0.0; 2]; n + 1];
-    let mut stats = Stats {
-        a,
-        lengths: crate::model::LinkTable::of(model).length,
-        uniform: model.physics.segments.is_empty(),
-        max_len_err: 0.0,
-        drift_at: None,
-        ends: EndForces {
-            left_h: Range::empty(),
-            left_v: Range::empty(),
-            right_h: Range::empty(),
-            right_v: Range::empty(),
-        },
-        compression: vec![None; n],
-    };
+    let mut stats = Stats::new(model);
     let unilateral = model.physics.unilateral();
     let slack_on = model.physics.slack.is_some();
-    let mut reactions = vec![0.0; if unilateral { n + 1 } else { 0 }];
-    let mut tensions = vec![0.0; if unilateral { n } else { 0 }];
-    let mut contact = vec![false; if unilateral { n + 1 } else { 0 }];
-    let mut slack = vec![false; if unilateral { n } else { 0 }];
-    let mut summary = unilateral.then(|| EventSummary {
-        landings: 0,
-        lift_offs: 0,
-        slacks: 0,
-        snaps: 0,
-        energy_loss: 0.0,
-        max_snap_impulse: None,
-        t_of_max_snap: None,
-        events: Vec::new(),
-        snap_peaks: Vec::new(),
-    });
+    let mut frame = Frame::new(model.chain.links, unilateral);
+    let mut summary = unilateral.then(EventSummary::new);
     let mut conditioning = Conditioning::new(stepper.stepping());
     let rows = opts.rows();
     let mut next_row = 0u64;
@@ -439,45 +531,14 @@ pub fn run<K: Kernel>(
         if let Err(e) = result {
             let t = stepper.next_start();
             failed_at = Some(t);
-            error = Some(match (&e, taut_at(model, t)) {
-                // Steps that vanish as the ends reach the chain's length: say so.
-                (StepError::StepVanishes { .. }, Some(chord)) => format!(
-                    "at t = {t} s: the prescribed ends are {chord} m apart, the chain length {} m: the chain is pulled taut (the steps the tolerance allows vanish there)",
-                    model.chain.length
-                ),
-                _ => e.to_string(),
-            });
+            error = Some(step_failure(model, &e, t));
             break;
         }
         subintervals += 1;
         let (t0, t1) = stepper.span();
         if let Some(summary) = &mut summary {
             let events = stepper.drain_events();
-            for e in &events {
-                use crate::unilateral::EventKind;
-                match e.kind {
-                    EventKind::Landing => summary.landings += 1,
-                    EventKind::LiftOff => summary.lift_offs += 1,
-                    EventKind::Slack => summary.slacks += 1,
-                    EventKind::Snap => {
-                        summary.snaps += 1;
-                        if e.impulse > 0.0 {
-                            summary.snap_peaks.push(SnapPeak {
-                                t: e.t,
-                                link: e.index,
-                                impulse: e.impulse,
-                                peak_support_force: 0.0,
-                                peak_link_tension: 0.0,
-                            });
-                        }
-                        if summary.max_snap_impulse.is_none_or(|m| e.impulse > m) {
-                            summary.max_snap_impulse = Some(e.impulse);
-                            summary.t_of_max_snap = Some(e.t);
-                        }
-                    }
-                }
-                summary.energy_loss += e.energy_loss;
-            }
+            summary.count(&events);
             if !events.is_empty()
                 && let Err(e) = observer.events(&events)
             {
@@ -488,8 +549,8 @@ pub fn run<K: Kernel>(
             }
             summary.events.extend(events);
             let s = stepper.series();
-            contact.copy_from_slice(&s.contact);
-            slack.copy_from_slice(&s.slack);
+            frame.contact.copy_from_slice(&s.contact);
+            frame.slack.copy_from_slice(&s.slack);
         }
         conditioning.observe(t0, stepper.kernel().pivot_ratio());
         let step = stepper.step();
@@ -500,17 +561,13 @@ pub fn run<K: Kernel>(
             None
         };
         let limit = reach.map_or(t1, |tau| t0 + tau * step);
-        {
-            let dense = stepper.dense();
-            dense.positions(0.0, &mut nodes);
-            dense.pin_forces(0.0, &mut forces);
-            if let Some(summary) = &mut summary {
-                dense.tensions(0.0, &mut tensions);
-                summary.observe(t0, &forces, &tensions);
-            }
-            stats.observe_geometry(t0, &nodes, &slack);
-            stats.observe_forces(t0, &nodes, &forces, slack_on);
+        // The subinterval's start, for the statistics and the snaps' peaks.
+        frame.sample(&stepper.dense(), 0.0, unilateral);
+        if let Some(summary) = &mut summary {
+            summary.observe(t0, &frame.forces, &frame.tensions);
         }
+        stats.observe_geometry(t0, &frame.nodes, &frame.slack);
+        stats.observe_forces(t0, &frame.nodes, &frame.forces, slack_on);
         let rows_started =
             (next_row < rows && (next_row as f64 * opts.interval) <= t1).then(Instant::now);
         while next_row < rows {
@@ -519,28 +576,14 @@ pub fn run<K: Kernel>(
                 break;
             }
             let tau = ((t - t0) / step).clamp(0.0, 1.0);
-            let dense = stepper.dense();
-            dense.positions(tau, &mut nodes);
-            dense.pin_forces(tau, &mut forces);
-            if unilateral {
-                dense.reactions(tau, &mut reactions);
-                dense.tensions(tau, &mut tensions);
-            }
-            stats.observe_geometry(t, &nodes, &slack);
-            stats.observe_forces(t, &nodes, &forces, slack_on);
-            stats.observe_ends(&forces);
+            frame.sample(&stepper.dense(), tau, unilateral);
+            stats.observe_geometry(t, &frame.nodes, &frame.slack);
+            stats.observe_forces(t, &frame.nodes, &frame.forces, slack_on);
+            stats.observe_ends(&frame.forces);
             if let Some(summary) = &mut summary {
-                summary.observe(t, &forces, &tensions);
+                summary.observe(t, &frame.forces, &frame.tensions);
             }
-            if let Err(e) = observer.row(&Row {
-                t,
-                nodes: &nodes,
-                forces: &forces,
-                reactions: &reactions,
-                tensions: &tensions,
-                contact: &contact,
-                slack: &slack,
-            }) {
+            if let Err(e) = observer.row(&frame.row(t)) {
                 error = Some(format!("writing output at t = {t} s: {e}"));
                 failed_at = Some(t);
                 break 'steps;
@@ -562,6 +605,41 @@ pub fn run<K: Kernel>(
         observer.progress(t1.min(opts.duration));
     }
     let compression: Vec<Compression> = stats.compression.iter().flatten().copied().collect();
+    let warnings = warnings(
+        model,
+        stepper.stepping(),
+        &stats,
+        &compression,
+        &conditioning,
+    );
+    Report {
+        completed: error.is_none(),
+        error,
+        failed_at,
+        subintervals,
+        output_rows: next_row,
+        last_output_t,
+        solve_wall_time_s: (loop_started.elapsed().as_secs_f64() - output_time).max(0.0),
+        max_link_length_error: stats.max_len_err,
+        end_forces: stats.ends,
+        compression,
+        warnings,
+        steps: stepper.stats(),
+        projection: stepper.projection_corrections(),
+        conditioning,
+        events: summary,
+    }
+}
+
+/// The run's warnings, one line each: links in compression, an ill-conditioned matrix,
+/// link lengths drifting past [`LENGTH_ERROR_WARNING`], drag with fixed steps.
+fn warnings(
+    model: &Model,
+    stepping: Stepping,
+    stats: &Stats,
+    compression: &[Compression],
+    conditioning: &Conditioning,
+) -> Vec<String> {
     let mut warnings = Vec::new();
     // One line for all links (per-link details are in `compression`).
     if let Some(worst) = compression
@@ -598,7 +676,7 @@ pub fn run<K: Kernel>(
         ));
     }
     if let Some(t) = stats.drift_at {
-        let advice = match stepper.stepping() {
+        let advice = match stepping {
             Stepping::Fixed { .. } => {
                 "the step is too long for this motion; reduce solver.step or raise solver.terms"
             }
@@ -611,26 +689,10 @@ pub fn run<K: Kernel>(
             stats.max_len_err
         ));
     }
-    if model.physics.drag.is_some() && matches!(stepper.stepping(), Stepping::Fixed { .. }) {
+    if model.physics.drag.is_some() && matches!(stepping, Stepping::Fixed { .. }) {
         warnings.push(
             "drag with a fixed solver.step: the subintervals do not stop where a node's velocity relative to the water changes sign, so the drag's kink is crossed inside them (an error of order T^2 there); give solver.tolerance instead".to_string(),
         );
     }
-    Report {
-        completed: error.is_none(),
-        error,
-        failed_at,
-        subintervals,
-        output_rows: next_row,
-        last_output_t,
-        solve_wall_time_s: (loop_started.elapsed().as_secs_f64() - output_time).max(0.0),
-        max_link_length_error: stats.max_len_err,
-        end_forces: stats.ends,
-        compression,
-        warnings,
-        steps: stepper.stats(),
-        projection: stepper.projection_corrections(),
-        conditioning,
-        events: summary,
-    }
+    warnings
 }
