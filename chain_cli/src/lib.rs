@@ -381,10 +381,10 @@ fn no_generated_kernel(model: &chain_core::model::Model, terms: usize) -> String
     if !model.has_extra_effects() {
         let effects = model.effects();
         let mut names = Vec::new();
-        if effects.self_weight {
+        if effects.weight {
             names.push("weight");
         }
-        if effects.distributed_loads {
+        if effects.loads {
             names.push("loads");
         }
         let names = if names.is_empty() {
@@ -547,8 +547,8 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
             "weight_per_length_n_m": model.chain.weight_per_length(),
             "gravity_m_s2": model.chain.gravity,
             "effects": {
-                "self_weight": model.effects().self_weight,
-                "distributed_loads": model.effects().distributed_loads,
+                "self_weight": model.effects().weight,
+                "distributed_loads": model.effects().loads,
                 "others": model.physics.names(),
                 "free_end": model.physics.free_end,
             },

@@ -26,14 +26,14 @@ pub const MAX_LINKS: usize = 200;
 
 /// The effects a kernel contains code for (one definition with the runtime's, which
 /// looks kernels up by it).
-pub use chain_core::effect_terms::EffectSet as Effects;
+pub use chain_core::effect_terms::EffectSet;
 
 /// What to generate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Spec {
     pub links: usize,
     pub terms: usize,
-    pub effects: Effects,
+    pub effects: EffectSet,
 }
 
 /// A spec outside what the generator supports.
@@ -55,7 +55,7 @@ impl fmt::Display for SpecError {
                 write!(
                     f,
                     "unknown effect `{e}`: expected one of {}",
-                    Effects::NAMES.join(", ")
+                    EffectSet::NAMES.join(", ")
                 )
             }
             SpecError::Combination(why) => write!(f, "effects {why}"),
@@ -67,7 +67,7 @@ impl std::error::Error for SpecError {}
 
 impl Spec {
     /// A checked spec.
-    pub fn new(links: usize, terms: usize, effects: Effects) -> Result<Self, SpecError> {
+    pub fn new(links: usize, terms: usize, effects: EffectSet) -> Result<Self, SpecError> {
         if !(2..=MAX_LINKS).contains(&links) {
             return Err(SpecError::Links(links));
         }

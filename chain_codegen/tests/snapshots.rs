@@ -3,14 +3,14 @@
 //! snapshots, so a stale snapshot fails the run; `no_unreferenced_snapshots` fails on a
 //! snapshot file no test produces.
 
-use chain_codegen::{Effects, Spec, kernel_file};
+use chain_codegen::{EffectSet, Spec, kernel_file};
 
-const SPECS: &[(&str, usize, usize, Effects)] = &[
+const SPECS: &[(&str, usize, usize, EffectSet)] = &[
     (
         "n3_m2_weight",
         3,
         2,
-        Effects {
+        EffectSet {
             weight: true,
             ..NONE
         },
@@ -19,7 +19,7 @@ const SPECS: &[(&str, usize, usize, Effects)] = &[
         "n2_m2_weight_loads",
         2,
         2,
-        Effects {
+        EffectSet {
             weight: true,
             loads: true,
             ..NONE
@@ -31,7 +31,7 @@ const SPECS: &[(&str, usize, usize, Effects)] = &[
         "n2_m1_weight_segments_points_free_right_buoyancy_drag",
         2,
         1,
-        Effects {
+        EffectSet {
             weight: true,
             segments: true,
             points: true,
@@ -44,7 +44,7 @@ const SPECS: &[(&str, usize, usize, Effects)] = &[
 ];
 
 /// No effect at all.
-const NONE: Effects = Effects {
+const NONE: EffectSet = EffectSet {
     weight: false,
     loads: false,
     segments: false,
@@ -95,9 +95,9 @@ fn no_unreferenced_snapshots() {
 /// The generator refuses specs outside its range with messages naming the bound.
 #[test]
 fn invalid_specs_are_refused() {
-    let e = Effects {
+    let e = EffectSet {
         weight: true,
-        ..Effects::default()
+        ..EffectSet::default()
     };
     assert_eq!(
         Spec::new(1, 5, e).unwrap_err().to_string(),
@@ -107,12 +107,12 @@ fn invalid_specs_are_refused() {
         Spec::new(10, 0, e).unwrap_err().to_string(),
         "terms must be in 1..=32, got 0"
     );
-    let mut effects = Effects::default();
+    let mut effects = EffectSet::default();
     assert!(!effects.set("wind"));
     assert!(effects.set("drag"));
     // Drag needs water; two free ends are refused.
     assert!(Spec::new(4, 3, effects).is_err());
-    let mut two = Effects::default();
+    let mut two = EffectSet::default();
     two.set("free_left");
     two.set("free_right");
     assert!(Spec::new(4, 3, two).is_err());
@@ -130,7 +130,7 @@ fn effect_kernels_contain_only_their_effects() {
         ("drag", "drag_order"),
     ];
     for (on, _) in markers {
-        let mut effects = Effects::default();
+        let mut effects = EffectSet::default();
         effects.set("weight");
         effects.set(on);
         if on == "drag" {

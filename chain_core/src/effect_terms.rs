@@ -451,7 +451,7 @@ pub struct EffectParams<'a> {
     pub current: Option<f64>,
 }
 
-/// The relative velocities' series of one link's two nodes (m/s), coefficient i at [i]:
+/// The relative velocities' series of one link's two nodes (m/s), coefficient i at index i:
 /// near node (x, y), far node (x, y).
 #[derive(Clone, Copy, Debug)]
 pub struct NodeVelocities<'a> {
@@ -519,8 +519,11 @@ pub fn drag_order<const L: usize>(
     [-a * fx, -a * fy, cn * a * a * n1]
 }
 
-/// The effects a kernel has code for: a generated kernel's set (`chain_codegen::Effects`
-/// is this type), or what a model needs ([`crate::model::Model::effect_set`]).
+/// Which effects are on: the one effect-set type of the project. A generated kernel's set
+/// (`chain_codegen::Spec::effects`, the registry `generated/kernels.txt`, the `--effects`
+/// of `cargo xtask gen` and of `chain_solver!`), and what a model uses
+/// (`crate::model::Model::effects`); the effects' data are the model's
+/// (`crate::model::Physics`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct EffectSet {
     /// Self-weight (gravity terms of Eqs. 35b, 35c).

@@ -1,6 +1,6 @@
 //! The validated physical model: the chain, its prescribed ends and the loads on it.
 
-pub use crate::effect_terms::Side;
+pub use crate::effect_terms::{EffectSet, Side};
 use crate::expr::Expr;
 
 /// An invalid scene (what [`crate::scene`] reads, and the initial state built from it): the key (dotted path, e.g. `chain.links`) and what is wrong.
@@ -88,15 +88,6 @@ pub struct LinkLoad {
     pub p: Option<Expr>,
 }
 
-/// The effects a scene switches on. Each one costs only when present.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Effects {
-    /// Self-weight (on when the gravity is not zero).
-    pub self_weight: bool,
-    /// Distributed loads q, p (on when the scene lists any).
-    pub distributed_loads: bool,
-}
-
 /// Everything the solver needs to know about the physics of a scene.
 #[derive(Clone, Debug)]
 pub struct Model {
@@ -112,11 +103,23 @@ pub struct Model {
 }
 
 impl Model {
-    /// Which effects this model uses.
-    pub fn effects(&self) -> Effects {
-        Effects {
-            self_weight: self.chain.gravity != 0.0,
-            distributed_loads: !self.loads.is_empty(),
+    /// The effects this model uses, as the one effect-set type the kernels, the generator
+    /// and its registry share: self-weight (gravity not zero), distributed loads (any
+    /// listed), and, with any effect beyond the seed's, each link's own constants
+    /// (`segments`) and the effects on. The seabed, slack links and a current profile,
+    /// which no generated kernel has, are in [`Model::physics`].
+    pub fn effects(&self) -> EffectSet {
+        let p = &self.physics;
+        EffectSet {
+            weight: self.chain.gravity != 0.0,
+            loads: !self.loads.is_empty(),
+            segments: self.has_extra_effects(),
+            points: !p.points.is_empty(),
+            free_left: p.free_end == Some(Side::Left),
+            free_right: p.free_end == Some(Side::Right),
+            buoyancy: p.water.is_some(),
+            added_mass: p.added_mass.is_some(),
+            drag: p.drag.is_some(),
         }
     }
 
@@ -125,23 +128,12 @@ impl Model {
     /// take a uniform current; a seabed or slack links: their impacts are the effects
     /// kernel's). Models with effects beyond the seed's need a kernel with
     /// `segments` (each link's own constants) set.
-    pub fn effect_set(&self) -> Option<crate::effect_terms::EffectSet> {
+    pub fn effect_set(&self) -> Option<EffectSet> {
         let p = &self.physics;
         if matches!(p.current, Some(Current::Profile(_))) || p.unilateral() {
             return None;
         }
-        let e = self.effects();
-        Some(crate::effect_terms::EffectSet {
-            weight: e.self_weight,
-            loads: e.distributed_loads,
-            segments: self.has_extra_effects(),
-            points: !p.points.is_empty(),
-            free_left: p.free_end == Some(Side::Left),
-            free_right: p.free_end == Some(Side::Right),
-            buoyancy: p.water.is_some(),
-            added_mass: p.added_mass.is_some(),
-            drag: p.drag.is_some(),
-        })
+        Some(self.effects())
     }
 
     /// Whether the model needs the effects kernel ([`crate::effects::EffectKernel`]):

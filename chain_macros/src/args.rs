@@ -1,6 +1,6 @@
 //! The macro's arguments: `links = <int>, terms = <int>, effects = [<name>, ...]`.
 
-use chain_codegen::{Effects, MAX_LINKS, MAX_TERMS, Spec};
+use chain_codegen::{EffectSet, MAX_LINKS, MAX_TERMS, Spec};
 use proc_macro2::{Span, TokenStream};
 use syn::parse::{Parse, ParseStream, Parser};
 use syn::punctuated::Punctuated;
@@ -44,7 +44,7 @@ fn add(errors: &mut Option<syn::Error>, e: syn::Error) {
 pub fn parse(input: TokenStream) -> syn::Result<Spec> {
     let args = Punctuated::<Arg, Token![,]>::parse_terminated.parse2(input)?;
     let mut errors = None;
-    let (mut links, mut terms, mut effects): (Option<usize>, Option<usize>, Option<Effects>) =
+    let (mut links, mut terms, mut effects): (Option<usize>, Option<usize>, Option<EffectSet>) =
         (None, None, None);
     let mut seen: Vec<String> = Vec::new();
     for arg in args {
@@ -82,7 +82,7 @@ pub fn parse(input: TokenStream) -> syn::Result<Spec> {
                 ),
             },
             ("effects", Arg::Effects { names, .. }) => {
-                let mut e = Effects::default();
+                let mut e = EffectSet::default();
                 for n in &names {
                     if !e.set(&n.to_string()) {
                         add(
@@ -91,7 +91,7 @@ pub fn parse(input: TokenStream) -> syn::Result<Spec> {
                                 n,
                                 format!(
                                     "unknown effect `{n}`: expected one of {}",
-                                    Effects::NAMES.join(", ")
+                                    EffectSet::NAMES.join(", ")
                                 ),
                             ),
                         );
@@ -139,9 +139,9 @@ pub fn parse(input: TokenStream) -> syn::Result<Spec> {
     Spec::new(
         links,
         terms,
-        effects.unwrap_or(Effects {
+        effects.unwrap_or(EffectSet {
             weight: true,
-            ..Effects::default()
+            ..EffectSet::default()
         }),
     )
     .map_err(|e| syn::Error::new(Span::call_site(), e.to_string()))

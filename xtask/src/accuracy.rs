@@ -234,7 +234,7 @@ fn reference_chain(model: &Model) -> Option<ReferenceChain> {
         links: n,
         length: model.chain.length,
         mass_per_length: model.chain.mass_per_length,
-        gravity: if effects.self_weight {
+        gravity: if effects.weight {
             model.chain.gravity
         } else {
             0.0
@@ -294,8 +294,7 @@ pub fn report(o: &Options) -> Result<(), String> {
     let model = &scene.model;
     let n = model.chain.links;
     let effects = model.effects();
-    let generated_for =
-        |m: usize| generated::kernel_for(n, m, effects.self_weight, effects.distributed_loads);
+    let generated_for = |m: usize| generated::kernel_for(n, m, effects.weight, effects.loads);
 
     eprintln!("reference: tolerance 1e-14");
     let ref_tol = 1e-14;

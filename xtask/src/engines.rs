@@ -145,8 +145,7 @@ pub fn report(opts: &Options) -> Result<(), String> {
         });
     }
     let effects = model.effects();
-    let kernel = generated::kernel_for(n, m, effects.self_weight, effects.distributed_loads)
-        .ok_or_else(missing)?;
+    let kernel = generated::kernel_for(n, m, effects.weight, effects.loads).ok_or_else(missing)?;
     kernel.with(Lockstep {
         opts,
         text,

@@ -15,7 +15,7 @@ mod scaling;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use chain_codegen::{Effects, Spec, kernel_file};
+use chain_codegen::{EffectSet, Spec, kernel_file};
 use clap::{Parser, Subcommand};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
@@ -86,8 +86,8 @@ fn root() -> PathBuf {
         .to_path_buf()
 }
 
-fn parse_effects(text: &str) -> Result<Effects, String> {
-    let mut e = Effects::default();
+fn parse_effects(text: &str) -> Result<EffectSet, String> {
+    let mut e = EffectSet::default();
     if text.trim() == "none" || text.trim().is_empty() {
         return Ok(e);
     }
@@ -95,14 +95,14 @@ fn parse_effects(text: &str) -> Result<Effects, String> {
         if !e.set(name) {
             return Err(format!(
                 "unknown effect `{name}`: expected one of {} or none",
-                Effects::NAMES.join(", ")
+                EffectSet::NAMES.join(", ")
             ));
         }
     }
     Ok(e)
 }
 
-fn effects_text(e: &Effects) -> String {
+fn effects_text(e: &EffectSet) -> String {
     let names = e.names();
     if names.is_empty() {
         "none".into()
@@ -463,9 +463,9 @@ mod tests {
         let seed = Spec::new(
             10,
             5,
-            Effects {
+            EffectSet {
                 weight: true,
-                ..Effects::default()
+                ..EffectSet::default()
             },
         )
         .unwrap();

@@ -13,3 +13,20 @@
 //! order j of the three entries.
 
 pub use crate::effect_terms::normal_tensor;
+
+/// The known part of link l's added-mass term at order j: sum over r = 1..=j of
+/// N_r S_{j-r}, with N = n n^T (`nn[r]` = (xx, xy, yy)) and S = X_l + X_{l+1} the sum of
+/// its nodes' scaled accelerations (`near`, `far`: X and Y series). Order 0 of N multiplies
+/// the unknowns of order j and is in the matrix.
+#[inline]
+pub fn known_part(nn: &[[f64; 3]], near: [&[f64]; 2], far: [&[f64]; 2], j: usize) -> [f64; 2] {
+    let (mut sx, mut sy) = (0.0, 0.0);
+    for r in 1..=j {
+        let [nxx, nxy, nyy] = nn[r];
+        let ux = near[0][j - r] + far[0][j - r];
+        let uy = near[1][j - r] + far[1][j - r];
+        sx += nxx * ux + nxy * uy;
+        sy += nxy * ux + nyy * uy;
+    }
+    [sx, sy]
+}

@@ -77,9 +77,16 @@
 //! With fixed steps (no step control) the crossings are not located: the error of a
 //! subinterval containing one is of the order of (c_n/mu) T^2 |w'|^2 there.
 
+use alloc::vec;
+use alloc::vec::Vec;
+
 use super::kernel::ChainProps;
+use crate::effect_terms::{NodeVelocities, drag_order};
 use crate::kernel::Series;
 pub use crate::model::{Current, Drag};
+
+/// Orders the drag's pair series hold in the hand-written kernel: every M accepted.
+const PAIR: usize = crate::numerics::MAX_TERMS + 1;
 
 /// The series of t over a subinterval, t0 + T tau, for an expression in (y, t): `out`
 /// holds its first `out.len()` coefficients.
@@ -90,6 +97,134 @@ pub fn time_series(t0: f64, step: f64, out: &mut [f64]) {
     }
     if let Some(c) = out.get_mut(1) {
         *c = step;
+    }
+}
+
+/// The drag's running series over one subinterval, as the kernel for effects builds them
+/// order by order: each node's velocity relative to the current, each link's pair series
+/// and I_0 series.
+#[derive(Clone, Debug)]
+pub struct DragState {
+    /// Relative velocities of each node (m/s): `ux[k*(M+1) + i]`.
+    ux: Vec<f64>,
+    uy: Vec<f64>,
+    /// The current's series at each node, the series of t, and the expression's work area.
+    cur: Vec<f64>,
+    time: Vec<f64>,
+    work: Option<crate::expr::TaylorWork>,
+    /// Normal and tangential pair series of each link.
+    normal: Vec<PairSeries<PAIR>>,
+    tangential: Vec<PairSeries<PAIR>>,
+    /// I_0 series of each link, normal and tangential: `i0n[l*(M+1) + i]`.
+    i0n: Vec<f64>,
+    i0t: Vec<f64>,
+}
+
+impl DragState {
+    pub fn new(props: &ChainProps, terms: usize) -> Self {
+        let (n, f) = (props.links, terms + 1);
+        Self {
+            ux: vec![0.0; (n + 1) * f],
+            uy: vec![0.0; (n + 1) * f],
+            cur: vec![0.0; (n + 1) * f],
+            time: vec![0.0; f],
+            work: match &props.current {
+                Some(Current::Profile(e)) => Some(e.work(f)),
+                _ => None,
+            },
+            normal: vec![PairSeries::ZERO; n],
+            tangential: vec![PairSeries::ZERO; n],
+            i0n: vec![0.0; n * f],
+            i0t: vec![0.0; n * f],
+        }
+    }
+
+    /// The subinterval's start at `t0`, of length `step`: the series of t for a current
+    /// that varies in time.
+    pub fn start(&mut self, t0: f64, step: f64) {
+        time_series(t0, step, &mut self.time);
+    }
+
+    /// Order j of every node's velocity relative to the current, u = r' - (U, 0), from the
+    /// positions' order j + 1 (known when order j is solved) of `x`, `y` (coefficients
+    /// `x[k*(M+3) + i]`); `inv_t` = 1 / T.
+    pub fn relative_velocities(
+        &mut self,
+        current: Option<&Current>,
+        x: &[f64],
+        y: &[f64],
+        j: usize,
+        inv_t: f64,
+    ) -> Result<(), crate::kernel::KernelError> {
+        let fl = self.time.len();
+        let pl = fl + 2;
+        let nodes = self.ux.len() / fl;
+        for k in 0..nodes {
+            let u = match current {
+                None => 0.0,
+                Some(Current::Uniform(u)) if j == 0 => *u,
+                Some(Current::Uniform(_)) => 0.0,
+                Some(Current::Profile(e)) => {
+                    let work = self.work.as_mut().expect("work for a profile");
+                    let out = &mut self.cur[k * fl..k * fl + j + 1];
+                    let time = &self.time[..j + 1];
+                    e.taylor(&[&y[k * pl..k * pl + j + 1], time], out, work)
+                        .map_err(|_| crate::kernel::KernelError::Current { node: k + 1 })?;
+                    out[j]
+                }
+            };
+            self.ux[k * fl + j] = (j + 1) as f64 * x[k * pl + j + 1] * inv_t - u;
+            self.uy[k * fl + j] = (j + 1) as f64 * y[k * pl + j + 1] * inv_t;
+        }
+        Ok(())
+    }
+
+    /// Order j of link l's drag force and moment ([`crate::effect_terms::drag_order`]),
+    /// from its nodes' relative velocities; an error names the link and order when the
+    /// series is not finite there.
+    pub fn link_order(
+        &mut self,
+        l: usize,
+        j: usize,
+        zero: f64,
+        directions: (&[f64], &[f64], f64),
+        coefficients: (f64, f64, f64),
+    ) -> Result<[f64; 3], crate::kernel::KernelError> {
+        let fl = self.time.len();
+        let (k0, k1) = (l, l + 1);
+        let (ux, uy) = (&self.ux, &self.uy);
+        let u = NodeVelocities {
+            near: [&ux[k0 * fl..(k0 + 1) * fl], &uy[k0 * fl..(k0 + 1) * fl]],
+            far: [&ux[k1 * fl..(k1 + 1) * fl], &uy[k1 * fl..(k1 + 1) * fl]],
+        };
+        let [fx, fy, mo] = drag_order(
+            &mut self.normal[l],
+            &mut self.tangential[l],
+            &mut self.i0n[l * fl..(l + 1) * fl],
+            &mut self.i0t[l * fl..(l + 1) * fl],
+            u,
+            zero,
+            j,
+            directions,
+            coefficients,
+        );
+        if !(fx + fy + mo).is_finite() {
+            return Err(crate::kernel::KernelError::Drag {
+                link: l + 1,
+                order: j,
+            });
+        }
+        Ok([fx, fy, mo])
+    }
+
+    /// The branch signs the solve used, 4 per link ([`crate::kernel::Series::signs`]).
+    pub fn record_signs(&self, signs: &mut [f64]) {
+        for l in 0..self.normal.len() {
+            let (pn, pt) = (&self.normal[l], &self.tangential[l]);
+            for (e, v) in [pn.s0, pn.s1, pt.s0, pt.s1].into_iter().enumerate() {
+                signs[4 * l + e] = v;
+            }
+        }
     }
 }
 
@@ -247,6 +382,45 @@ fn coefficient(props: &ChainProps, l: usize, which: Endpoint) -> f64 {
 }
 
 impl DragCheck {
+    /// Link l's share of the residual at tau = 1 ([`crate::effects::kernel::residual`]):
+    /// the closed-form drag at that instant's relative velocities, as the increments of the
+    /// residual's (35a), (35b) and moment (35c) rows, T^2 F / R and T^2 c_n a^2 I_1 / (R a).
+    /// `nodes` holds each node's tau-velocity x' and height y and tau-velocity y' at tau = 1
+    /// (near, far), `direction` the link's (cos, sin), `t_end` the time at tau = 1.
+    pub fn link_at_end(
+        &mut self,
+        current: Option<&Current>,
+        t_end: f64,
+        nodes: [[f64; 3]; 2],
+        [c, sn]: [f64; 2],
+        (cn, ct, a, inv_a): (f64, f64, f64, f64),
+        (t2, inv_r, inv_t): (f64, f64, f64),
+    ) -> [f64; 3] {
+        let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
+        let [near, far] = nodes;
+        let u0 = [
+            near[0] * inv_t - self.current_at(current, near[1], t_end),
+            near[2] * inv_t,
+        ];
+        let u1 = [
+            far[0] * inv_t - self.current_at(current, far[1], t_end),
+            far[2] * inv_t,
+        ];
+        let nrm = [-sn, c];
+        let tan = [c, sn];
+        let [i0n, i1n] = exact_integrals(dot(nrm, u0), dot(nrm, u1));
+        let [i0t, _] = exact_integrals(dot(tan, u0), dot(tan, u1));
+        let f_drag = [
+            -a * (cn * i0n * nrm[0] + ct * i0t * tan[0]),
+            -a * (cn * i0n * nrm[1] + ct * i0t * tan[1]),
+        ];
+        [
+            t2 * f_drag[0] * inv_r,
+            t2 * f_drag[1] * inv_r,
+            t2 * cn * a * a * i1n * inv_r * inv_a,
+        ]
+    }
+
     pub fn new(current: Option<&Current>, links: usize, terms: usize) -> Self {
         let len = terms + 2;
         Self {

@@ -12,3 +12,15 @@
 //! free node's acceleration as an unknown instead of a known term.
 
 pub use crate::effect_terms::{NodeKind, Side};
+
+/// A free end's pin force of order j from its own balance: H = G - mu X at a free right
+/// end, its negative at a free left end (the seed's sign convention), with G the end's point
+/// load (and bed reaction) and mu its point mass, both over R.
+#[inline]
+pub fn pin_force(load: [f64; 2], mass: f64, acceleration: [f64; 2], left: bool) -> [f64; 2] {
+    let sign = if left { -1.0 } else { 1.0 };
+    [
+        sign * (load[0] - mass * acceleration[0]),
+        sign * (load[1] - mass * acceleration[1]),
+    ]
+}

@@ -26,14 +26,11 @@ use alloc::vec;
 use alloc::vec::Vec;
 
 use super::added_mass::normal_tensor;
-use super::drag::DragCheck;
+use super::drag::{DragCheck, DragState};
 use crate::effect_terms::{
-    LinkCoefficients, NodeVelocities, PairSeries, add_prescribed as add_prescribed_terms,
-    drag_order, frozen_link, frozen_node,
+    LinkCoefficients, add_prescribed as add_prescribed_terms, frozen_link, frozen_node,
 };
 
-/// Orders the drag's pair series hold in the hand-written kernel: every M accepted.
-const PAIR: usize = crate::numerics::MAX_TERMS + 1;
 use super::free_end::{NodeKind, Side};
 use super::{LinkTable, Physics};
 use crate::block::{BlockLu, MAX_COLS, node_width};
@@ -298,44 +295,6 @@ fn contact_columns(
         rows[1][col] = if free { 1.0 } else { 0.0 };
         rows[2][col] = 0.0;
         rows[3][col] = if free && slack { -s } else { 0.0 };
-    }
-}
-
-/// The drag's running series over one subinterval ([`super::drag`]).
-#[derive(Clone, Debug)]
-struct DragState {
-    /// Relative velocities of each node (m/s): `ux[k*(M+1) + i]`.
-    ux: Vec<f64>,
-    uy: Vec<f64>,
-    /// The current's series at each node, the series of t, and the expression's work area.
-    cur: Vec<f64>,
-    time: Vec<f64>,
-    work: Option<crate::expr::TaylorWork>,
-    /// Normal and tangential pair series of each link.
-    normal: Vec<PairSeries<PAIR>>,
-    tangential: Vec<PairSeries<PAIR>>,
-    /// I_0 series of each link, normal and tangential: `i0n[l*(M+1) + i]`.
-    i0n: Vec<f64>,
-    i0t: Vec<f64>,
-}
-
-impl DragState {
-    fn new(props: &ChainProps, terms: usize) -> Self {
-        let (n, f) = (props.links, terms + 1);
-        Self {
-            ux: vec![0.0; (n + 1) * f],
-            uy: vec![0.0; (n + 1) * f],
-            cur: vec![0.0; (n + 1) * f],
-            time: vec![0.0; f],
-            work: match &props.current {
-                Some(super::Current::Profile(e)) => Some(e.work(f)),
-                _ => None,
-            },
-            normal: vec![PairSeries::ZERO; n],
-            tangential: vec![PairSeries::ZERO; n],
-            i0n: vec![0.0; n * f],
-            i0t: vec![0.0; n * f],
-        }
     }
 }
 
@@ -881,16 +840,55 @@ impl Kernel for EffectKernel {
 
 impl EffectKernel {
     /// The M + 1 solves of a subinterval ([`Kernel::solve`]), with one-sided constraints
-    /// when `UNILATERAL`.
+    /// when `UNILATERAL`: the shapes checked, the matrix of the subinterval's start
+    /// factorised, then for each order j the right sides of every link (each effect's terms
+    /// from its module), one substitution, the nodes' unknowns and the links' forces.
     fn solve_orders<const UNILATERAL: bool>(
         &mut self,
-        s: SeriesMut<'_>,
+        mut s: SeriesMut<'_>,
     ) -> Result<(), KernelError> {
-        let n = self.props.links;
-        let m = self.terms;
+        let (n, m) = (self.props.links, self.terms);
+        self.check_shape::<UNILATERAL>(&s)?;
         let pl = m + 3;
-        let fl = m + 1;
-        let t2 = s.step * s.step;
+        self.prepare(|k| [s.x[k * pl], s.y[k * pl]], s.contact, s.slack)?;
+        let c = OrderConstants {
+            t2: s.step * s.step,
+            inv_r: 1.0 / self.props.reference_mass,
+            inv_t: 1.0 / s.step,
+            loads: !s.q.is_empty(),
+            forces: !s.gx.is_empty(),
+            added: self.frozen.alpha.iter().any(|&a| a != 0.0),
+        };
+        self.start_orders(&s);
+        for j in 0..=m {
+            if let Some(d) = &mut self.drag {
+                d.relative_velocities(self.props.current.as_ref(), &*s.x, &*s.y, j, c.inv_t)?;
+            }
+            for l in 0..n {
+                let r = self.link_right_sides::<UNILATERAL>(&s, &c, l, j)?;
+                self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+            }
+            self.lu.solve(&self.rhs, &mut self.sol);
+            let inv_phi = 1.0 / phi2(j);
+            for k in 0..=n {
+                self.node_unknowns::<UNILATERAL>(&mut s, &c, k, j, inv_phi);
+            }
+            for l in 0..n {
+                self.link_forces::<UNILATERAL>(&mut s, &c, l, j);
+            }
+        }
+        if let Some(d) = &self.drag {
+            // The branches used, for the residual check and the crossing search.
+            d.record_signs(s.signs);
+        }
+        Ok(())
+    }
+
+    /// Whether the series have this kernel's sizes (and, with `UNILATERAL`, the active set
+    /// and multipliers theirs).
+    fn check_shape<const UNILATERAL: bool>(&self, s: &SeriesMut<'_>) -> Result<(), KernelError> {
+        let (n, m) = (self.props.links, self.terms);
+        let (pl, fl) = (m + 3, m + 1);
         let loads = !s.q.is_empty();
         let forces = !s.gx.is_empty();
         if s.x.len() != (n + 1) * pl
@@ -903,8 +901,7 @@ impl EffectKernel {
         {
             return Err(KernelError::Shape { links: n, terms: m });
         }
-        let unilateral = UNILATERAL;
-        if unilateral
+        if UNILATERAL
             && (s.contact.len() != n + 1
                 || s.slack.len() != n
                 || s.reaction.len() != (n + 1) * fl
@@ -913,11 +910,15 @@ impl EffectKernel {
         {
             return Err(KernelError::Shape { links: n, terms: m });
         }
-        let inv_r = 1.0 / self.props.reference_mass;
-        self.prepare(|k| [s.x[k * pl], s.y[k * pl]], s.contact, s.slack)?;
-        let contact = |k: usize| unilateral && s.contact[k];
-        let loose = |l: usize| unilateral && s.slack[l];
-        let added = self.frozen.alpha.iter().any(|&a| a != 0.0);
+        Ok(())
+    }
+
+    /// What every order reads before the first is solved: a prescribed end's scaled
+    /// accelerations of every order (phi_{2j} times its position coefficient j + 2), each
+    /// link's vector of orders 0 and 1, and the drag's series of t.
+    fn start_orders(&mut self, s: &SeriesMut<'_>) {
+        let (n, m) = (self.props.links, self.terms);
+        let (pl, fl) = (m + 3, m + 1);
         for k in [0, n] {
             if self.props.kind(k) == NodeKind::Prescribed {
                 for j in 0..=m {
@@ -932,263 +933,262 @@ impl EffectKernel {
                 self.db[l * pl + i] = s.y[(l + 1) * pl + i] - s.y[l * pl + i];
             }
         }
-        // The point load G_kj of node k at order j (scaled): force less submerged weight.
-        let node_load = |k: usize, j: usize, node_vert: &[f64]| -> [f64; 2] {
-            let (gx, mut gy) = if forces {
-                (t2 * s.gx[k * fl + j] * inv_r, t2 * s.gy[k * fl + j] * inv_r)
-            } else {
-                (0.0, 0.0)
-            };
-            if j == 0 {
-                gy -= t2 * node_vert[k];
-            }
-            [gx, gy]
-        };
-        let inv_t = 1.0 / s.step;
         if let Some(d) = &mut self.drag {
-            super::drag::time_series(s.t0, s.step, &mut d.time);
+            d.start(s.t0, s.step);
         }
-        for j in 0..=m {
-            let inv_phi = 1.0 / phi2(j);
-            if let Some(d) = &mut self.drag {
-                // Order j of every node's velocity relative to the current (positions of
-                // order j + 1 are known).
-                for k in 0..=n {
-                    let u = match &self.props.current {
-                        None => 0.0,
-                        Some(super::Current::Uniform(u)) if j == 0 => *u,
-                        Some(super::Current::Uniform(_)) => 0.0,
-                        Some(super::Current::Profile(e)) => {
-                            let work = d.work.as_mut().expect("work for a profile");
-                            let out = &mut d.cur[k * fl..k * fl + j + 1];
-                            let time = &d.time[..j + 1];
-                            e.taylor(&[&s.y[k * pl..k * pl + j + 1], time], out, work)
-                                .map_err(|_| KernelError::Current { node: k + 1 })?;
-                            out[j]
-                        }
-                    };
-                    d.ux[k * fl + j] = (j + 1) as f64 * s.x[k * pl + j + 1] * inv_t - u;
-                    d.uy[k * fl + j] = (j + 1) as f64 * s.y[k * pl + j + 1] * inv_t;
-                }
-            }
-            for l in 0..n {
-                let (k0, k1) = (l, l + 1);
-                let [cl, sl] = self.dirs[l];
-                let a = self.props.a[l];
-                let inv_a = self.props.inv_a[l];
-                let da = &self.da[l * pl..(l + 1) * pl];
-                let db = &self.db[l * pl..(l + 1) * pl];
-                if added {
-                    self.nn[l * fl + j] = normal_tensor(j, da, db, inv_a * inv_a);
-                }
-                let mut ra = 0.0;
-                let mut rb = if j == 0 {
-                    t2 * self.frozen.vert[l]
-                } else {
-                    0.0
-                };
-                let mut rc = -t2 * self.frozen.vert_moment[l] * da[j] * inv_a;
-                let mut cauchy = 0.0;
-                for r in 0..j {
-                    cauchy += self.fx[l * fl + r] * db[j - r] - self.fy[l * fl + r] * da[j - r];
-                }
-                rc -= cauchy * inv_a;
-                if loads {
-                    let q = &s.q[l * fl..(l + 1) * fl];
-                    let p = &s.p[l * fl..(l + 1) * fl];
-                    ra -= t2 * q[j] * a * inv_r;
-                    rb += t2 * p[j] * a * inv_r;
-                    let mut moment = 0.0;
-                    for r in 0..=j {
-                        moment += q[r] * db[j - r] + p[r] * da[j - r];
-                    }
-                    rc -= t2 * moment * 0.5 * inv_r;
-                }
-                // Point loads at the far node (interior or free) and at a free near end.
-                if self.props.kind(k1).moves() {
-                    let [gx, gy] = node_load(k1, j, &self.frozen.node_vert);
-                    ra -= gx;
-                    rb -= gy;
-                    rc -= sl * gx - cl * gy;
-                }
-                if self.props.kind(k0) == NodeKind::Free {
-                    let [gx, gy] = node_load(k0, j, &self.frozen.node_vert);
-                    ra -= gx;
-                    rb -= gy;
-                }
-                // Added mass: n n^T of orders r >= 1 times the known S_{j-r}.
-                let alpha = self.frozen.alpha[l];
-                if alpha != 0.0 {
-                    let (mut sx, mut sy) = (0.0, 0.0);
-                    for r in 1..=j {
-                        let [nxx, nxy, nyy] = self.nn[l * fl + r];
-                        let ux = self.ax[k0 * fl + j - r] + self.ax[k1 * fl + j - r];
-                        let uy = self.ay[k0 * fl + j - r] + self.ay[k1 * fl + j - r];
-                        sx += nxx * ux + nxy * uy;
-                        sy += nxy * ux + nyy * uy;
-                    }
-                    ra += 0.5 * alpha * sx;
-                    rb += 0.5 * alpha * sy;
-                }
-                // Drag (explicit at order j).
-                if let Some(d) = &mut self.drag {
-                    let wet = self.frozen.wet[l];
-                    let (cn, ct) = (self.props.drag_n[l] * wet, self.props.drag_t[l] * wet);
-                    if cn != 0.0 || ct != 0.0 {
-                        let (ux, uy) = (&d.ux, &d.uy);
-                        let u = NodeVelocities {
-                            near: [&ux[k0 * fl..(k0 + 1) * fl], &uy[k0 * fl..(k0 + 1) * fl]],
-                            far: [&ux[k1 * fl..(k1 + 1) * fl], &uy[k1 * fl..(k1 + 1) * fl]],
-                        };
-                        let [fx, fy, mo] = drag_order(
-                            &mut d.normal[l],
-                            &mut d.tangential[l],
-                            &mut d.i0n[l * fl..(l + 1) * fl],
-                            &mut d.i0t[l * fl..(l + 1) * fl],
-                            u,
-                            s.drag_zero,
-                            j,
-                            (da, db, inv_a),
-                            (cn, ct, a),
-                        );
-                        if !(fx + fy + mo).is_finite() {
-                            return Err(KernelError::Drag {
-                                link: l + 1,
-                                order: j,
-                            });
-                        }
-                        ra -= t2 * fx * inv_r;
-                        rb -= t2 * fy * inv_r;
-                        rc -= t2 * mo * inv_r * inv_a;
-                    }
-                }
-                let rd = if loose(l) {
-                    // The stretch balance with zero tension (slack): the lower orders of
-                    // E . d, the vertical load's shares and the far node's point load.
-                    let mut e = 0.0;
-                    for r in 0..j {
-                        e += self.ex[l * fl + r] * da[j - r] + self.ey[l * fl + r] * db[j - r];
-                    }
-                    let shares = if j == 0 {
-                        0.0
-                    } else {
-                        t2 * (self.frozen.vert[l] - 2.0 * self.frozen.vert_moment[l]) * db[j]
-                    };
-                    let mut rd = -(e + shares) * inv_a;
-                    if self.props.kind(k1).moves() {
-                        let [gx, gy] = node_load(k1, j, &self.frozen.node_vert);
-                        rd -= cl * gx + sl * gy;
-                    }
-                    if self.props.kind(k0) == NodeKind::Free {
-                        let [gx, gy] = node_load(k0, j, &self.frozen.node_vert);
-                        rd += cl * gx + sl * gy;
-                    }
-                    rd
-                } else {
-                    quad_sum(j, da, db) * (-phi2(j) * 0.5 * inv_a)
-                };
-                let mut r = [ra, rb, rc, rd];
-                if k0 == 0 && self.props.kind(0) == NodeKind::Prescribed {
-                    self.add_prescribed_end(&mut r, l, true, [self.ax[j], self.ay[j]], loose(l));
-                }
-                if k1 == n && self.props.kind(n) == NodeKind::Prescribed {
-                    let xa = [self.ax[n * fl + j], self.ay[n * fl + j]];
-                    self.add_prescribed_end(&mut r, l, false, xa, loose(l));
-                }
-                for (i, v) in r.into_iter().enumerate() {
-                    self.rhs[4 * l + i] = v;
-                }
-            }
-            self.lu.solve(&self.rhs, &mut self.sol);
-            for k in 0..=n {
-                let u = self.sol[k];
-                let kind = self.props.kind(k);
-                // The bed's reaction of a resting node, in its Y column.
-                let mut bed = 0.0;
-                if let Some(x) = kind.x_col() {
-                    let (xa, mut ya) = (u[x], u[x + 1]);
-                    if contact(k) {
-                        bed = ya;
-                        ya = 0.0;
-                    }
-                    self.ax[k * fl + j] = xa;
-                    self.ay[k * fl + j] = ya;
-                    s.x[k * pl + j + 2] = xa * inv_phi;
-                    s.y[k * pl + j + 2] = ya * inv_phi;
-                }
-                if unilateral {
-                    s.reaction[k * fl + j] = bed;
-                }
-                match kind {
-                    NodeKind::Free => {
-                        // The end's pin force from its own balance (free_end).
-                        let [gx, mut gy] = node_load(k, j, &self.frozen.node_vert);
-                        gy += bed;
-                        let mu = self.props.node_mass[k];
-                        let (xa, ya) = (self.ax[k * fl + j], self.ay[k * fl + j]);
-                        let sign = if k == 0 { -1.0 } else { 1.0 };
-                        s.h[k * fl + j] = sign * (gx - mu * xa);
-                        s.v[k * fl + j] = sign * (gy - mu * ya);
-                    }
-                    _ => {
-                        s.h[k * fl + j] = u[0];
-                        s.v[k * fl + j] = u[1];
-                    }
-                }
-            }
-            for l in 0..n {
-                let (k0, k1) = (l, l + 1);
-                let inertia = self.props.rho[l] + self.frozen.alpha[l];
-                // H'_{l+1}: the far node's force as link l sees it.
-                let (mut hx, mut hy) = (s.h[k1 * fl + j], s.v[k1 * fl + j]);
-                if self.props.kind(k1) == NodeKind::Interior {
-                    let [gx, gy] = node_load(k1, j, &self.frozen.node_vert);
-                    let mu = self.props.node_mass[k1];
-                    hx += gx - mu * self.ax[k1 * fl + j];
-                    hy += gy - mu * self.ay[k1 * fl + j];
-                    if unilateral {
-                        hy += s.reaction[k1 * fl + j];
-                    }
-                }
-                self.fx[l * fl + j] =
-                    hx - inertia * (2.0 * self.ax[k1 * fl + j] + self.ax[k0 * fl + j]) * SIXTH;
-                self.fy[l * fl + j] =
-                    hy - inertia * (2.0 * self.ay[k1 * fl + j] + self.ay[k0 * fl + j]) * SIXTH;
-                let i = j + 2;
-                self.da[l * pl + i] = s.x[k1 * pl + i] - s.x[k0 * pl + i];
-                self.db[l * pl + i] = s.y[k1 * pl + i] - s.y[k0 * pl + i];
-                if unilateral {
-                    // The stretch force E_lj and the mean tension's order j (slack).
-                    let r6 = self.props.rho[l] * SIXTH;
-                    let ex =
-                        hx + s.h[k0 * fl + j] - r6 * (self.ax[k1 * fl + j] - self.ax[k0 * fl + j]);
-                    let ey =
-                        hy + s.v[k0 * fl + j] - r6 * (self.ay[k1 * fl + j] - self.ay[k0 * fl + j]);
-                    self.ex[l * fl + j] = ex;
-                    self.ey[l * fl + j] = ey;
-                    let (da, db) = (&self.da[l * pl..], &self.db[l * pl..]);
-                    let mut e = 0.0;
-                    for r in 0..=j {
-                        e += self.ex[l * fl + r] * da[j - r] + self.ey[l * fl + r] * db[j - r];
-                    }
-                    if j > 0 {
-                        e += t2 * (self.frozen.vert[l] - 2.0 * self.frozen.vert_moment[l]) * db[j];
-                    }
-                    s.tension[l * fl + j] = 0.5 * e * self.props.inv_a[l];
-                }
-            }
-        }
-        if let Some(d) = &self.drag {
-            // The branches used, for the residual check and the crossing search.
-            for l in 0..n {
-                let (pn, pt) = (&d.normal[l], &d.tangential[l]);
-                for (e, v) in [pn.s0, pn.s1, pt.s0, pt.s1].into_iter().enumerate() {
-                    s.signs[4 * l + e] = v;
-                }
-            }
-        }
-        Ok(())
     }
+
+    /// The point load G_kj of node k at order j (scaled): force less submerged weight
+    /// ([`super::points::point_load`]).
+    #[inline]
+    fn node_load(&self, s: &SeriesMut<'_>, c: &OrderConstants, k: usize, j: usize) -> [f64; 2] {
+        let fl = self.terms + 1;
+        super::points::point_load(
+            c.forces.then(|| [s.gx[k * fl + j], s.gy[k * fl + j]]),
+            self.frozen.node_vert[k],
+            j,
+            c.t2,
+            c.inv_r,
+        )
+    }
+
+    /// The four right sides of link l at order j (35a, 35b, 35c, and 37 or a slack link's
+    /// stretch balance): the frozen vertical load and its moment (buoyancy), the lower
+    /// orders' Cauchy product of the moment equation, the distributed loads, the point
+    /// loads, the added mass's known part, the drag, the prescribed ends' known terms.
+    #[inline]
+    fn link_right_sides<const UNILATERAL: bool>(
+        &mut self,
+        s: &SeriesMut<'_>,
+        c: &OrderConstants,
+        l: usize,
+        j: usize,
+    ) -> Result<[f64; 4], KernelError> {
+        let (n, m) = (self.props.links, self.terms);
+        let (pl, fl) = (m + 3, m + 1);
+        let (t2, inv_r, loads, added) = (c.t2, c.inv_r, c.loads, c.added);
+        let loose = |l: usize| UNILATERAL && s.slack[l];
+        let (k0, k1) = (l, l + 1);
+        let [cl, sl] = self.dirs[l];
+        let a = self.props.a[l];
+        let inv_a = self.props.inv_a[l];
+        let da = &self.da[l * pl..(l + 1) * pl];
+        let db = &self.db[l * pl..(l + 1) * pl];
+        if added {
+            self.nn[l * fl + j] = normal_tensor(j, da, db, inv_a * inv_a);
+        }
+        let mut ra = 0.0;
+        let mut rb = if j == 0 {
+            t2 * self.frozen.vert[l]
+        } else {
+            0.0
+        };
+        let mut rc = -t2 * self.frozen.vert_moment[l] * da[j] * inv_a;
+        let mut cauchy = 0.0;
+        for r in 0..j {
+            cauchy += self.fx[l * fl + r] * db[j - r] - self.fy[l * fl + r] * da[j - r];
+        }
+        rc -= cauchy * inv_a;
+        if loads {
+            let q = &s.q[l * fl..(l + 1) * fl];
+            let p = &s.p[l * fl..(l + 1) * fl];
+            ra -= t2 * q[j] * a * inv_r;
+            rb += t2 * p[j] * a * inv_r;
+            let mut moment = 0.0;
+            for r in 0..=j {
+                moment += q[r] * db[j - r] + p[r] * da[j - r];
+            }
+            rc -= t2 * moment * 0.5 * inv_r;
+        }
+        // Point loads at the far node (interior or free) and at a free near end.
+        if self.props.kind(k1).moves() {
+            let [gx, gy] = self.node_load(s, c, k1, j);
+            ra -= gx;
+            rb -= gy;
+            rc -= sl * gx - cl * gy;
+        }
+        if self.props.kind(k0) == NodeKind::Free {
+            let [gx, gy] = self.node_load(s, c, k0, j);
+            ra -= gx;
+            rb -= gy;
+        }
+        // Added mass: n n^T of orders r >= 1 times the known S_{j-r}.
+        let alpha = self.frozen.alpha[l];
+        if alpha != 0.0 {
+            let [sx, sy] = super::added_mass::known_part(
+                &self.nn[l * fl..(l + 1) * fl],
+                [
+                    &self.ax[k0 * fl..(k0 + 1) * fl],
+                    &self.ay[k0 * fl..(k0 + 1) * fl],
+                ],
+                [
+                    &self.ax[k1 * fl..(k1 + 1) * fl],
+                    &self.ay[k1 * fl..(k1 + 1) * fl],
+                ],
+                j,
+            );
+            ra += 0.5 * alpha * sx;
+            rb += 0.5 * alpha * sy;
+        }
+        // Drag (explicit at order j).
+        if let Some(d) = &mut self.drag {
+            let wet = self.frozen.wet[l];
+            let (cn, ct) = (self.props.drag_n[l] * wet, self.props.drag_t[l] * wet);
+            if cn != 0.0 || ct != 0.0 {
+                let [fx, fy, mo] = d.link_order(l, j, s.drag_zero, (da, db, inv_a), (cn, ct, a))?;
+                ra -= t2 * fx * inv_r;
+                rb -= t2 * fy * inv_r;
+                rc -= t2 * mo * inv_r * inv_a;
+            }
+        }
+        let rd = if loose(l) {
+            // The stretch balance with zero tension (slack): the lower orders of
+            // E . d, the vertical load's shares and the far node's point load.
+            let mut rd = super::slack::stretch_balance_known(
+                [
+                    &self.ex[l * fl..(l + 1) * fl],
+                    &self.ey[l * fl..(l + 1) * fl],
+                ],
+                [da, db],
+                j,
+                t2 * (self.frozen.vert[l] - 2.0 * self.frozen.vert_moment[l]),
+            ) * inv_a;
+            if self.props.kind(k1).moves() {
+                let [gx, gy] = self.node_load(s, c, k1, j);
+                rd -= cl * gx + sl * gy;
+            }
+            if self.props.kind(k0) == NodeKind::Free {
+                let [gx, gy] = self.node_load(s, c, k0, j);
+                rd += cl * gx + sl * gy;
+            }
+            rd
+        } else {
+            quad_sum(j, da, db) * (-phi2(j) * 0.5 * inv_a)
+        };
+        let mut r = [ra, rb, rc, rd];
+        if k0 == 0 && self.props.kind(0) == NodeKind::Prescribed {
+            self.add_prescribed_end(&mut r, l, true, [self.ax[j], self.ay[j]], loose(l));
+        }
+        if k1 == n && self.props.kind(n) == NodeKind::Prescribed {
+            let xa = [self.ax[n * fl + j], self.ay[n * fl + j]];
+            self.add_prescribed_end(&mut r, l, false, xa, loose(l));
+        }
+        Ok(r)
+    }
+
+    /// Node k's unknowns of order j from the solution: its accelerations (a resting node's
+    /// Y column holds its bed reaction), its pin force (a free end's from its balance).
+    #[inline]
+    fn node_unknowns<const UNILATERAL: bool>(
+        &mut self,
+        s: &mut SeriesMut<'_>,
+        c: &OrderConstants,
+        k: usize,
+        j: usize,
+        inv_phi: f64,
+    ) {
+        let (pl, fl) = (self.terms + 3, self.terms + 1);
+        let contact = |k: usize| UNILATERAL && s.contact[k];
+        let u = self.sol[k];
+        let kind = self.props.kind(k);
+        // The bed's reaction of a resting node, in its Y column.
+        let mut bed = 0.0;
+        if let Some(x) = kind.x_col() {
+            let (xa, mut ya) = (u[x], u[x + 1]);
+            if contact(k) {
+                bed = ya;
+                ya = 0.0;
+            }
+            self.ax[k * fl + j] = xa;
+            self.ay[k * fl + j] = ya;
+            s.x[k * pl + j + 2] = xa * inv_phi;
+            s.y[k * pl + j + 2] = ya * inv_phi;
+        }
+        if UNILATERAL {
+            s.reaction[k * fl + j] = bed;
+        }
+        match kind {
+            NodeKind::Free => {
+                // The end's pin force from its own balance (free_end).
+                let [gx, gy] = self.node_load(s, c, k, j);
+                let [h, v] = super::free_end::pin_force(
+                    [gx, gy + bed],
+                    self.props.node_mass[k],
+                    [self.ax[k * fl + j], self.ay[k * fl + j]],
+                    k == 0,
+                );
+                s.h[k * fl + j] = h;
+                s.v[k * fl + j] = v;
+            }
+            _ => {
+                s.h[k * fl + j] = u[0];
+                s.v[k * fl + j] = u[1];
+            }
+        }
+    }
+
+    /// Link l's effective far forces F of order j (35c), its vector's order j + 2 and, with
+    /// one-sided constraints, its stretch force and mean tension ([`super::slack`]).
+    #[inline]
+    fn link_forces<const UNILATERAL: bool>(
+        &mut self,
+        s: &mut SeriesMut<'_>,
+        c: &OrderConstants,
+        l: usize,
+        j: usize,
+    ) {
+        let (pl, fl) = (self.terms + 3, self.terms + 1);
+        let t2 = c.t2;
+        let (k0, k1) = (l, l + 1);
+        let inertia = self.props.rho[l] + self.frozen.alpha[l];
+        // H'_{l+1}: the far node's force as link l sees it.
+        let (mut hx, mut hy) = (s.h[k1 * fl + j], s.v[k1 * fl + j]);
+        if self.props.kind(k1) == NodeKind::Interior {
+            let [gx, gy] = self.node_load(s, c, k1, j);
+            let mu = self.props.node_mass[k1];
+            hx += gx - mu * self.ax[k1 * fl + j];
+            hy += gy - mu * self.ay[k1 * fl + j];
+            if UNILATERAL {
+                hy += s.reaction[k1 * fl + j];
+            }
+        }
+        self.fx[l * fl + j] =
+            hx - inertia * (2.0 * self.ax[k1 * fl + j] + self.ax[k0 * fl + j]) * SIXTH;
+        self.fy[l * fl + j] =
+            hy - inertia * (2.0 * self.ay[k1 * fl + j] + self.ay[k0 * fl + j]) * SIXTH;
+        let i = j + 2;
+        self.da[l * pl + i] = s.x[k1 * pl + i] - s.x[k0 * pl + i];
+        self.db[l * pl + i] = s.y[k1 * pl + i] - s.y[k0 * pl + i];
+        if UNILATERAL {
+            // The stretch force E_lj and the mean tension's order j (slack).
+            let r6 = self.props.rho[l] * SIXTH;
+            let ex = hx + s.h[k0 * fl + j] - r6 * (self.ax[k1 * fl + j] - self.ax[k0 * fl + j]);
+            let ey = hy + s.v[k0 * fl + j] - r6 * (self.ay[k1 * fl + j] - self.ay[k0 * fl + j]);
+            self.ex[l * fl + j] = ex;
+            self.ey[l * fl + j] = ey;
+            let e = super::slack::stretch_projection(
+                [
+                    &self.ex[l * fl..(l + 1) * fl],
+                    &self.ey[l * fl..(l + 1) * fl],
+                ],
+                [&self.da[l * pl..], &self.db[l * pl..]],
+                j,
+                t2 * (self.frozen.vert[l] - 2.0 * self.frozen.vert_moment[l]),
+            );
+            s.tension[l * fl + j] = 0.5 * e * self.props.inv_a[l];
+        }
+    }
+}
+
+/// The constants of one subinterval's orders: T^2, 1/R, 1/T, and which of the series'
+/// optional parts are present.
+struct OrderConstants {
+    t2: f64,
+    inv_r: f64,
+    inv_t: f64,
+    loads: bool,
+    forces: bool,
+    added: bool,
 }
 
 /// Buffers of [`residual`], allocated once: the frozen loads and the drag's check.
@@ -1320,26 +1320,20 @@ pub fn residual(props: &ChainProps, series: &Series, work: &mut ResidualWork) ->
             let wet = frozen.wet[l];
             let (cn, ct) = (props.drag_n[l] * wet, props.drag_t[l] * wet);
             if cn != 0.0 || ct != 0.0 {
-                let cur = props.current.as_ref();
-                let u0 = [
-                    left.0[1] * inv_t - check.current_at(cur, left.1[0], t_end),
-                    left.1[1] * inv_t,
-                ];
-                let u1 = [
-                    right.0[1] * inv_t - check.current_at(cur, right.1[0], t_end),
-                    right.1[1] * inv_t,
-                ];
-                let nrm = [-sn, c];
-                let tan = [c, sn];
-                let [i0n, i1n] = super::drag::exact_integrals(dot(nrm, u0), dot(nrm, u1));
-                let [i0t, _] = super::drag::exact_integrals(dot(tan, u0), dot(tan, u1));
-                let f_drag = [
-                    -a * (cn * i0n * nrm[0] + ct * i0t * tan[0]),
-                    -a * (cn * i0n * nrm[1] + ct * i0t * tan[1]),
-                ];
-                fa += t2 * f_drag[0] * inv_r;
-                fb += t2 * f_drag[1] * inv_r;
-                moment += t2 * cn * a * a * i1n * inv_r * inv_a;
+                let [dfa, dfb, dm] = check.link_at_end(
+                    props.current.as_ref(),
+                    t_end,
+                    [
+                        [left.0[1], left.1[0], left.1[1]],
+                        [right.0[1], right.1[0], right.1[1]],
+                    ],
+                    [c, sn],
+                    (cn, ct, a, inv_a),
+                    (t2, inv_r, inv_t),
+                );
+                fa += dfa;
+                fb += dfb;
+                moment += dm;
             }
         }
         raise(&mut force_max, fa);

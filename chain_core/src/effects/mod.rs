@@ -1,16 +1,20 @@
 //! Effects beyond the seed's model: each one a part that a scene switches on and that adds
 //! its terms to the subinterval's equations (35a-35c, 37) and nothing else.
 //!
-//! | effect | module | enters |
-//! |---|---|---|
-//! | segments (links of different length and mass) | [`segments`] | each link's a_l and mass R_l |
-//! | point masses and point forces at nodes | [`points`] | the node's inertia; loads G_k(t) |
-//! | a free end | [`free_end`] | the end node's unknowns (X, Y instead of H, V) |
-//! | buoyancy (still water) | [`buoyancy`] | each link's vertical load P and its moment (25a, 25d) |
-//! | normal added mass | [`added_mass`] | each link's inertia |
-//! | Morison drag in a current | [`drag`] | each link's loads Q, P and moment M (25b-25d), order by order |
-//! | a flat seabed (one-sided contact, plastic landing) | [`seabed`] | a resting node's Y unknown, exchanged for its bed reaction |
-//! | slack links (tension only, snaps) | [`slack`] | a slack link's constraint row (37), exchanged for its stretch balance |
+//! | effect | module | enters | its arithmetic |
+//! |---|---|---|---|
+//! | segments (links of different length and mass) | [`segments`] | each link's a_l and mass R_l | the per-link table ([`crate::model::LinkTable`]) and [`kernel::ChainProps`] |
+//! | point masses and point forces at nodes | [`points`] | the node's inertia; loads G_k(t) | [`points::point_load`] |
+//! | a free end | [`free_end`] | the end node's unknowns (X, Y instead of H, V) | [`free_end::pin_force`], the node kinds |
+//! | buoyancy (still water) | [`buoyancy`] | each link's vertical load P and its moment (25a, 25d) | [`buoyancy::uplift_factors`], the frozen loads |
+//! | normal added mass | [`added_mass`] | each link's inertia | [`added_mass::normal_tensor`], [`added_mass::known_part`] |
+//! | Morison drag in a current | [`drag`] | each link's loads Q, P and moment M (25b-25d), order by order | [`drag::DragState`] (the orders), [`drag::DragCheck`] (crossings, the residual's share) |
+//! | a flat seabed (one-sided contact, plastic landing) | [`seabed`] | a resting node's Y unknown, exchanged for its bed reaction | [`seabed::rests_at_start`], the contact columns |
+//! | slack links (tension only, snaps) | [`slack`] | a slack link's constraint row (37), exchanged for its stretch balance | [`slack::stretch_balance_known`], [`slack::stretch_projection`] |
+//!
+//! The kernel for effects ([`kernel::EffectKernel`]) assembles each order from these: its
+//! per-order steps (`link_right_sides`, `node_unknowns`, `link_forces`) call each effect's
+//! function where the effect enters.
 //!
 //! # One factorisation per subinterval
 //! Every effect here is linear in the accelerations or independent of them, so the matrix

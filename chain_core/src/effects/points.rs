@@ -12,3 +12,24 @@
 //! pin force ([`crate::effects::free_end`]).
 
 pub use crate::model::PointBody;
+
+/// The scaled point load G_kj of a node at order j (the module's balance, scaled by T^2 / R
+/// as every pin force is): its applied force's coefficient j, T^2 F_j / R, less at order 0
+/// its submerged weight (`submerged_weight`, already over R) times T^2.
+#[inline]
+pub fn point_load(
+    force: Option<[f64; 2]>,
+    submerged_weight: f64,
+    j: usize,
+    t2: f64,
+    inv_r: f64,
+) -> [f64; 2] {
+    let (gx, mut gy) = match force {
+        Some([fx, fy]) => (t2 * fx * inv_r, t2 * fy * inv_r),
+        None => (0.0, 0.0),
+    };
+    if j == 0 {
+        gy -= t2 * submerged_weight;
+    }
+    [gx, gy]
+}

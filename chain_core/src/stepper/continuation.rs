@@ -5,10 +5,11 @@
 use super::{StepError, Stepper};
 use crate::expr::{EvalError, Expr, TaylorWork};
 use crate::kernel::{Kernel, Shape, continue_coordinate};
+use crate::model::{Model, Side};
 
 /// An expression with its preallocated Taylor buffers and its output series.
 #[derive(Clone, Debug)]
-pub(super) struct TimeSeries {
+struct TimeSeries {
     expr: Expr,
     what: String,
     work: TaylorWork,
@@ -58,10 +59,73 @@ impl TimeSeries {
 
 /// One load group's series and the links it acts on.
 #[derive(Clone, Debug)]
-pub(super) struct LoadSeries {
+struct LoadSeries {
     pub(super) links: Vec<usize>,
     pub(super) q: Option<TimeSeries>,
     pub(super) p: Option<TimeSeries>,
+}
+
+/// The series known before each solve, from the scene's expressions: the prescribed ends'
+/// coordinates, each load group's q and p, each point force.
+#[derive(Clone, Debug)]
+pub(super) struct KnownSeries {
+    /// The prescribed ends' coordinate series (left x, y, right x, y); `None` for a free
+    /// end's.
+    ends: [Option<TimeSeries>; 4],
+    loads: Vec<LoadSeries>,
+    /// Point forces: node and series of each component given.
+    node_forces: Vec<(usize, Option<TimeSeries>, Option<TimeSeries>)>,
+}
+
+impl KnownSeries {
+    /// The expressions of `model` with their buffers for series of M = `m`.
+    pub(super) fn of(model: &Model, m: usize) -> Self {
+        let physics = &model.physics;
+        let pl = m + 3;
+        let free = physics.free_end;
+        let left = (free != Some(Side::Left)).then_some(&model.left);
+        let right = (free != Some(Side::Right)).then_some(&model.right);
+        let ends = [
+            left.map(|e| TimeSeries::new(&e.x, "left.x", pl)),
+            left.map(|e| TimeSeries::new(&e.y, "left.y", pl)),
+            right.map(|e| TimeSeries::new(&e.x, "right.x", pl)),
+            right.map(|e| TimeSeries::new(&e.y, "right.y", pl)),
+        ];
+        let node_forces = physics
+            .points
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.fx.is_some() || b.fy.is_some())
+            .map(|(i, b)| {
+                let series = |e: &Option<Expr>, c: &str| {
+                    e.as_ref()
+                        .map(|e| TimeSeries::new(e, &format!("points[{i}].{c}"), m + 1))
+                };
+                (b.node, series(&b.fx, "fx"), series(&b.fy, "fy"))
+            })
+            .collect();
+        let loads = model
+            .loads
+            .iter()
+            .enumerate()
+            .map(|(i, load)| LoadSeries {
+                links: load.links.clone(),
+                q: load
+                    .q
+                    .as_ref()
+                    .map(|e| TimeSeries::new(e, &format!("loads[{i}].q"), m + 1)),
+                p: load
+                    .p
+                    .as_ref()
+                    .map(|e| TimeSeries::new(e, &format!("loads[{i}].p"), m + 1)),
+            })
+            .collect();
+        Self {
+            ends,
+            loads,
+            node_forces,
+        }
+    }
 }
 
 impl<K: Kernel> Stepper<K> {
@@ -96,7 +160,7 @@ impl<K: Kernel> Stepper<K> {
         let shape = self.kernel.shape();
         let (n, pl) = (shape.links(), shape.position_len());
         let step = self.step;
-        for (i, end) in self.ends.iter_mut().enumerate() {
+        for (i, end) in self.known.ends.iter_mut().enumerate() {
             let Some(end) = end else { continue };
             end.fill(t0, step)?;
             let (k, coords) = match i {
@@ -107,11 +171,11 @@ impl<K: Kernel> Stepper<K> {
             };
             coords[k * pl..(k + 1) * pl].copy_from_slice(&end.out);
         }
-        if !self.loads.is_empty() {
+        if !self.known.loads.is_empty() {
             let fl = shape.force_len();
             self.series.q.fill(0.0);
             self.series.p.fill(0.0);
-            for load in &mut self.loads {
+            for load in &mut self.known.loads {
                 for (series, dst) in [
                     (&mut load.q, &mut self.series.q),
                     (&mut load.p, &mut self.series.p),
@@ -127,11 +191,11 @@ impl<K: Kernel> Stepper<K> {
                 }
             }
         }
-        if !self.node_forces.is_empty() {
+        if !self.known.node_forces.is_empty() {
             let fl = shape.force_len();
             self.series.gx.fill(0.0);
             self.series.gy.fill(0.0);
-            for (k, fx, fy) in &mut self.node_forces {
+            for (k, fx, fy) in &mut self.known.node_forces {
                 for (series, dst) in [(fx, &mut self.series.gx), (fy, &mut self.series.gy)] {
                     if let Some(series) = series {
                         series.fill(t0, step)?;

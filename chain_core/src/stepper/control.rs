@@ -177,7 +177,7 @@ pub struct Checked {
 /// Rescales a solved subinterval to `step` and checks its [`residual`]; while it exceeds
 /// `tolerance`, shortens T by 0.9 (tol / r)^(1/(M+1)) (the residual is dominated by the
 /// first neglected order, ~T^(M+1)), kept in [0.2, 0.9], and checks again. No solve is
-/// repeated: the series is rescaled. Gives up after [`MAX_REJECTIONS`] shortenings or
+/// repeated: the series is rescaled. Gives up after `MAX_REJECTIONS` (40) shortenings or
 /// when T falls below `min_step`.
 pub fn shorten_until_accepted(
     series: &mut Series,

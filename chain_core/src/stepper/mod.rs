@@ -19,9 +19,9 @@
 
 //!
 //! # Files
-//! This module holds the stepper's loop ([`Stepper::advance`]); [`continuation`] the series
-//! known before a solve (the ends' and loads' Taylor series), [`control`] the choice of T and
-//! the a-posteriori check, [`projection`] the drift control, [`dense`] the evaluation inside
+//! This module holds the stepper's loop ([`Stepper::advance`]); `continuation.rs` the series
+//! known before a solve (the ends' and loads' Taylor series), `control.rs` the choice of T and
+//! the a-posteriori check, `projection.rs` the drift control, `dense.rs` the evaluation inside
 //! a subinterval. What equations a scene has is [`crate::problem`]'s.
 
 mod continuation;
@@ -29,7 +29,7 @@ mod control;
 mod dense;
 mod projection;
 
-use continuation::{LoadSeries, TimeSeries};
+use continuation::KnownSeries;
 pub use control::{
     Checked, jorba_zou_step, jorba_zou_step_in, rescale, rescale_in, residual,
     shorten_until_accepted, shorten_until_accepted_in, shorten_until_accepted_with,
@@ -37,7 +37,7 @@ pub use control::{
 pub use dense::Dense;
 pub use projection::Projector;
 
-use crate::expr::{EvalError, Expr};
+use crate::expr::EvalError;
 pub use crate::initial::State;
 use crate::kernel::{Kernel, KernelError, LinkConstants, Series, Shape};
 use crate::model::Model;
@@ -169,17 +169,59 @@ pub struct StepStats {
     pub drag_resolves: u64,
 }
 
+/// T of the first subinterval: the fixed step, or the first trial of tolerance-driven
+/// steps, a fraction of the link's pendulum time (any value works, the solved series is
+/// rescaled to the chosen T).
+fn first_trial(model: &Model, stepping: Stepping) -> f64 {
+    match stepping {
+        Stepping::Fixed { step } => step,
+        Stepping::Adaptive { max_step, .. } => {
+            let a = model.chain.link_length();
+            let g = model.chain.gravity;
+            let guess = if g > 0.0 { 0.1 * (a / g).sqrt() } else { 0.01 };
+            guess.min(max_step)
+        }
+    }
+}
+
+/// The series of the first subinterval, of length `step` and M = `m`, with the parts the
+/// model's effects need (point forces, drag signs, the one-sided constraints' state) and
+/// orders 0 and 1 from `state` (velocities held as T v).
+fn starting_series(model: &Model, state: &State, m: usize, step: f64) -> Series {
+    let n = model.chain.links;
+    let physics = &model.physics;
+    let forced = physics
+        .points
+        .iter()
+        .any(|b| b.fx.is_some() || b.fy.is_some());
+    let mut series = Series::new(n, m, model.effects().loads);
+    if forced {
+        series = series.with_node_forces();
+    }
+    if physics.drag.is_some() {
+        series = series.with_drag_signs();
+    }
+    if physics.unilateral() {
+        series = series.with_unilateral();
+    }
+    let pl = series.position_len();
+    for k in 0..=n {
+        series.x[k * pl] = state.nodes[k][0];
+        series.y[k * pl] = state.nodes[k][1];
+        series.x[k * pl + 1] = step * state.velocities[k][0];
+        series.y[k * pl + 1] = step * state.velocities[k][1];
+    }
+    series.step = step;
+    series
+}
+
 /// Drives a [`Kernel`] from one subinterval to the next.
 pub struct Stepper<K: Kernel> {
     kernel: K,
     constants: LinkConstants,
     series: Series,
-    /// The prescribed ends' coordinate series (left x, y, right x, y); `None` for a free
-    /// end's.
-    ends: [Option<TimeSeries>; 4],
-    loads: Vec<LoadSeries>,
-    /// Point forces: node and series of each component given.
-    node_forces: Vec<(usize, Option<TimeSeries>, Option<TimeSeries>)>,
+    /// The prescribed ends', loads' and point forces' expressions, as Taylor series.
+    known: KnownSeries,
     /// What equations the scene has ([`crate::problem`]): their residual check, step cuts,
     /// impacts and the geometry of the projection.
     equations: Box<dyn Equations<K>>,
@@ -225,66 +267,14 @@ impl<K: Kernel> Stepper<K> {
 
     /// A stepper whose subinterval lengths follow `stepping`, starting at `state`.
     pub fn with_stepping(model: &Model, kernel: K, state: &State, stepping: Stepping) -> Self {
-        let step = match stepping {
-            Stepping::Fixed { step } => step,
-            // The first trial: a fraction of the link's pendulum time (any value works,
-            // the solved series is rescaled to the chosen T).
-            Stepping::Adaptive { max_step, .. } => {
-                let a = model.chain.link_length();
-                let g = model.chain.gravity;
-                let guess = if g > 0.0 { 0.1 * (a / g).sqrt() } else { 0.01 };
-                guess.min(max_step)
-            }
-        };
+        let step = first_trial(model, stepping);
         let n = model.chain.links;
         let m = kernel.terms();
         assert_eq!(kernel.links(), n, "kernel and model disagree on N");
         let effects = model.effects();
-        let physics = &model.physics;
-        let forced = physics
-            .points
-            .iter()
-            .any(|b| b.fx.is_some() || b.fy.is_some());
-        let mut series = Series::new(n, m, effects.distributed_loads);
-        if forced {
-            series = series.with_node_forces();
-        }
-        if physics.drag.is_some() {
-            series = series.with_drag_signs();
-        }
-        if physics.unilateral() {
-            series = series.with_unilateral();
-        }
-        let pl = series.position_len();
-        for k in 0..=n {
-            series.x[k * pl] = state.nodes[k][0];
-            series.y[k * pl] = state.nodes[k][1];
-            series.x[k * pl + 1] = step * state.velocities[k][0];
-            series.y[k * pl + 1] = step * state.velocities[k][1];
-        }
-        series.step = step;
-        let free = physics.free_end;
-        let left = (free != Some(Side::Left)).then_some(&model.left);
-        let right = (free != Some(Side::Right)).then_some(&model.right);
-        let ends = [
-            left.map(|e| TimeSeries::new(&e.x, "left.x", pl)),
-            left.map(|e| TimeSeries::new(&e.y, "left.y", pl)),
-            right.map(|e| TimeSeries::new(&e.x, "right.x", pl)),
-            right.map(|e| TimeSeries::new(&e.y, "right.y", pl)),
-        ];
-        let node_forces = physics
-            .points
-            .iter()
-            .enumerate()
-            .filter(|(_, b)| b.fx.is_some() || b.fy.is_some())
-            .map(|(i, b)| {
-                let series = |e: &Option<Expr>, c: &str| {
-                    e.as_ref()
-                        .map(|e| TimeSeries::new(e, &format!("points[{i}].{c}"), m + 1))
-                };
-                (b.node, series(&b.fx, "fx"), series(&b.fy, "fy"))
-            })
-            .collect();
+        let mut series = starting_series(model, state, m, step);
+        let free = model.physics.free_end;
+        let known = KnownSeries::of(model, m);
         let moving = match free {
             None => 1..n,
             Some(Side::Left) => 0..n,
@@ -294,26 +284,10 @@ impl<K: Kernel> Stepper<K> {
         let mut kernel = kernel;
         let in_motion = state.velocities.iter().any(|v| v[0] != 0.0 || v[1] != 0.0);
         equations.start(&mut kernel, &mut series, state.t, in_motion);
-        let loads = model
-            .loads
-            .iter()
-            .enumerate()
-            .map(|(i, load)| LoadSeries {
-                links: load.links.clone(),
-                q: load
-                    .q
-                    .as_ref()
-                    .map(|e| TimeSeries::new(e, &format!("loads[{i}].q"), m + 1)),
-                p: load
-                    .p
-                    .as_ref()
-                    .map(|e| TimeSeries::new(e, &format!("loads[{i}].p"), m + 1)),
-            })
-            .collect();
         let constants = LinkConstants {
             link_length: model.chain.link_length(),
             mass_per_length: model.chain.mass_per_length,
-            gravity: if effects.self_weight {
+            gravity: if effects.weight {
                 model.chain.gravity
             } else {
                 0.0
@@ -323,9 +297,7 @@ impl<K: Kernel> Stepper<K> {
             kernel,
             constants,
             series,
-            ends,
-            loads,
-            node_forces,
+            known,
             equations,
             moving,
             stepping,
