@@ -20,7 +20,7 @@ pub const LAYERS: &[(&str, &[&str])] = &[
     ("problem", &["unilateral", "problem"]),
     ("initial state", &["initial"]),
     ("stepper", &["stepper"]),
-    ("run", &["run"]),
+    ("run", &["run", "coupling"]),
     ("scene", &["scene"]),
 ];
 

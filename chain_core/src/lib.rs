@@ -17,6 +17,8 @@
 extern crate alloc;
 
 pub mod block;
+#[cfg(feature = "std")]
+pub mod coupling;
 pub mod effect_terms;
 #[cfg(feature = "std")]
 pub mod effects;

@@ -100,6 +100,10 @@ pub struct Model {
     /// The effects beyond the seed's model (segments, point bodies, a free end, water,
     /// added mass), each off unless the scene declares it.
     pub physics: Physics,
+    /// The end a host drives through the coupling API (`[left]` or `[right]` with
+    /// `coupled = true`), if any: its expressions give its motion for a whole run and its
+    /// position at the start.
+    pub coupled: Option<Side>,
 }
 
 impl Model {

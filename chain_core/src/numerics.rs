@@ -65,3 +65,118 @@ impl Residual {
         self.length.max(self.rate).max(self.moment).max(self.force)
     }
 }
+
+/// A polynomial in absolute time, p(t) = sum_i c_i (t - origin)^i, of degree at most 5: the
+/// path of a coupled end over one host step (a Hermite interpolant,
+/// [`TimePolynomial::hermite`]), which the stepper turns into each subinterval's series.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimePolynomial {
+    pub origin: f64,
+    pub c: [f64; 6],
+}
+
+impl TimePolynomial {
+    /// The constant `v`.
+    pub const fn constant(v: f64) -> Self {
+        Self {
+            origin: 0.0,
+            c: [v, 0.0, 0.0, 0.0, 0.0, 0.0],
+        }
+    }
+
+    /// The Hermite interpolant on [t0, t1] through `(p, v)` at t0 and t1 (cubic), or, with
+    /// accelerations `(p, v, a)` at both, the quintic one. Its first and second derivatives
+    /// at t0 are v0 (and a0), so consecutive steps join with continuous velocities.
+    pub fn hermite(t0: f64, t1: f64, start: [f64; 3], end: [f64; 3], quintic: bool) -> Self {
+        let h = t1 - t0;
+        let [p0, v0, a0] = start;
+        let [p1, v1, a1] = end;
+        let mut c = [p0, v0, 0.0, 0.0, 0.0, 0.0];
+        if quintic {
+            // The cubic, quartic and quintic coefficients meeting p1, v1, a1 at s = h.
+            let dp = p1 - p0 - v0 * h - 0.5 * a0 * h * h;
+            let dv = v1 - v0 - a0 * h;
+            let da = a1 - a0;
+            c[2] = 0.5 * a0;
+            c[3] = (10.0 * dp - 4.0 * dv * h + 0.5 * da * h * h) / (h * h * h);
+            c[4] = (-15.0 * dp + 7.0 * dv * h - da * h * h) / (h * h * h * h);
+            c[5] = (6.0 * dp - 3.0 * dv * h + 0.5 * da * h * h) / (h * h * h * h * h);
+        } else {
+            let slope = (p1 - p0) / h;
+            c[2] = (3.0 * slope - 2.0 * v0 - v1) / h;
+            c[3] = (v0 + v1 - 2.0 * slope) / (h * h);
+        }
+        Self { origin: t0, c }
+    }
+
+    /// Value, first and second derivatives at `t`.
+    pub fn at(&self, t: f64) -> [f64; 3] {
+        let s = t - self.origin;
+        let (mut p, mut d1, mut d2) = (0.0, 0.0, 0.0);
+        for i in (0..6).rev() {
+            d2 = d2 * s + 2.0 * d1;
+            d1 = d1 * s + p;
+            p = p * s + self.c[i];
+        }
+        [p, d1, d2]
+    }
+
+    /// The coefficients of p(t0 + step tau) in tau into `out` (zero past degree 5): a
+    /// Taylor shift to t0 (repeated synthetic division), then coefficient j times step^j.
+    pub fn taylor_in_time(&self, t0: f64, step: f64, out: &mut [f64]) {
+        let d = t0 - self.origin;
+        let mut b = self.c;
+        for i in 0..5 {
+            for j in (i..5).rev() {
+                b[j] += d * b[j + 1];
+            }
+        }
+        let mut w = 1.0;
+        for (j, o) in out.iter_mut().enumerate() {
+            *o = if j < 6 { b[j] * w } else { 0.0 };
+            w *= step;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The interpolants meet their end conditions (bound 1e-12: a few roundings of values
+    /// of order one), and the Taylor coefficients at any t0 reproduce the polynomial.
+    #[test]
+    fn hermite_meets_its_ends_and_shifts_exactly() {
+        let (t0, t1) = (2.0, 2.25);
+        let start = [1.5, -0.3, 0.8];
+        let end = [1.6, 0.4, -1.1];
+        for quintic in [false, true] {
+            let p = TimePolynomial::hermite(t0, t1, start, end, quintic);
+            let [a, b] = [p.at(t0), p.at(t1)];
+            let n = if quintic { 3 } else { 2 };
+            for i in 0..n {
+                assert!((a[i] - start[i]).abs() < 1e-12, "{quintic} start {i}");
+                assert!((b[i] - end[i]).abs() < 1e-12, "{quintic} end {i}");
+            }
+            let (tp, step) = (2.1, 0.07);
+            let mut out = [0.0; 8];
+            p.taylor_in_time(tp, step, &mut out);
+            for tau in [0.0, 0.3, 1.0] {
+                let series = horner(&out, tau);
+                let direct = p.at(tp + step * tau)[0];
+                assert!((series - direct).abs() < 1e-12, "{quintic} tau {tau}");
+            }
+            assert_eq!(out[6..], [0.0, 0.0]);
+        }
+        // A cubic is its own cubic Hermite interpolant (exact up to round-off).
+        let cubic = |t: f64| {
+            [
+                1.0 + t * (0.5 + t * (-0.2 + 0.1 * t)),
+                0.5 + t * (-0.4 + 0.3 * t),
+                -0.4 + 0.6 * t,
+            ]
+        };
+        let p = TimePolynomial::hermite(t0, t1, cubic(t0), cubic(t1), false);
+        assert!((p.at(2.1)[0] - cubic(2.1)[0]).abs() < 1e-12);
+    }
+}

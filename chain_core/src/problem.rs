@@ -104,6 +104,9 @@ pub trait Equations<K: Kernel> {
     fn drain_events(&mut self) -> Vec<Event> {
         Vec::new()
     }
+
+    /// A copy of the whole state (a stepper's checkpoint).
+    fn clone_box(&self) -> Box<dyn Equations<K>>;
 }
 
 /// The seed's equations: N uniform links under self-weight and distributed loads, both
@@ -114,6 +117,10 @@ pub struct SeedEquations;
 impl<K: Kernel> Equations<K> for SeedEquations {
     fn residual(&mut self, shape: K::Shape, series: &Series, c: &LinkConstants) -> Residual {
         seed_residual(shape, series, c)
+    }
+
+    fn clone_box(&self) -> Box<dyn Equations<K>> {
+        Box::new(*self)
     }
 }
 
@@ -230,6 +237,10 @@ impl<K: Kernel> Equations<K> for EffectEquations {
             Some(u) => u.drain_events().collect(),
             None => Vec::new(),
         }
+    }
+
+    fn clone_box(&self) -> Box<dyn Equations<K>> {
+        Box::new(self.clone())
     }
 }
 

@@ -68,6 +68,11 @@ pub struct EndSection {
     /// `true`: this end moves freely (at most one end).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub free: Option<bool>,
+    /// `true`: a host drives this end through the coupling API ([`crate::coupling`]); its
+    /// `x`, `y` are its motion for `chain run` and its position at the start (at most one
+    /// end).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupled: Option<bool>,
 }
 
 /// One run of identical links (`[[segments]]`, from node 1 on).
@@ -535,7 +540,23 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
         gravity,
     };
     let mut free_end = None;
+    let mut coupled = None;
     let mut end = |key: &str, e: &EndSection, side: Side| -> Result<EndMotion, SceneError> {
+        if e.coupled == Some(true) {
+            if e.free == Some(true) {
+                return Err(SceneError::new(
+                    format!("{key}.coupled"),
+                    "a coupled end is driven by the host, not free: remove coupled or free",
+                ));
+            }
+            if coupled.is_some() {
+                return Err(SceneError::new(
+                    format!("{key}.coupled"),
+                    "only one end may be coupled",
+                ));
+            }
+            coupled = Some(side);
+        }
         if e.free == Some(true) {
             for (k, v) in [("x", &e.x), ("y", &e.y)] {
                 if v.is_some() {
@@ -735,6 +756,7 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
             right,
             loads,
             physics,
+            coupled,
         },
         initial,
         solver,

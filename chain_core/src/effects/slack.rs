@@ -38,10 +38,10 @@
 
 pub use crate::model::Slack;
 
-/// The known part of a slack link's stretch balance at order j, -(sum_{r<j} E_r . d_{j-r}
-/// + the vertical load's shares), with E the stretch forces' series (`e`: x, y), d the link
-/// vector's (`d`: dA, dB) and `shares` the factor T^2 (P_l - 2 W_l) of dB_j in the shares
-/// (nothing at order 0); the caller divides by a_l.
+/// The known part of a slack link's stretch balance at order j: minus the sum over r < j
+/// of E_r . d_{j-r} and the vertical load's shares, with E the stretch forces' series
+/// (`e`: x, y), d the link vector's (`d`: dA, dB) and `shares` the factor T^2 (P_l - 2 W_l)
+/// of dB_j in the shares (nothing at order 0); the caller divides by a_l.
 #[inline]
 pub fn stretch_balance_known(e: [&[f64]; 2], d: [&[f64]; 2], j: usize, shares: f64) -> f64 {
     let mut sum = 0.0;

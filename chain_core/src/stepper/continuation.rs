@@ -6,6 +6,7 @@ use super::{StepError, Stepper};
 use crate::expr::{EvalError, Expr, TaylorWork};
 use crate::kernel::{Kernel, Shape, continue_coordinate};
 use crate::model::{Model, Side};
+use crate::numerics::TimePolynomial;
 
 /// An expression with its preallocated Taylor buffers and its output series.
 #[derive(Clone, Debug)]
@@ -17,6 +18,8 @@ struct TimeSeries {
     /// The expression has no variable, and `out` already holds its series.
     constant: bool,
     filled: bool,
+    /// A path in time that replaces the expression (a coupled end's, set by the host).
+    path: Option<TimePolynomial>,
 }
 
 impl TimeSeries {
@@ -28,9 +31,22 @@ impl TimeSeries {
             out: vec![0.0; len],
             constant: expr.is_constant(),
             filled: false,
+            path: None,
         }
     }
     pub(super) fn fill(&mut self, t0: f64, step: f64) -> Result<(), StepError> {
+        if let Some(path) = &self.path {
+            path.taylor_in_time(t0, step, &mut self.out);
+            return if self.out.iter().all(|v| v.is_finite()) {
+                Ok(())
+            } else {
+                Err(StepError::Expression {
+                    t: t0,
+                    what: self.what.clone(),
+                    source: EvalError::NonFinite { op: "the path" },
+                })
+            };
+        }
         if self.constant && self.filled {
             // A constant's series is (c, 0, 0, ...) at any t0 and T.
             return Ok(());
@@ -124,6 +140,30 @@ impl KnownSeries {
             ends,
             loads,
             node_forces,
+        }
+    }
+}
+
+impl KnownSeries {
+    /// Replaces the expressions of the prescribed end at `side` by the paths `x`, `y` (a
+    /// coupled end's motion over the host's step); false when that end is free.
+    pub(super) fn set_end_path(
+        &mut self,
+        side: Side,
+        x: TimePolynomial,
+        y: TimePolynomial,
+    ) -> bool {
+        let first = match side {
+            Side::Left => 0,
+            Side::Right => 2,
+        };
+        match &mut self.ends[first..first + 2] {
+            [Some(ex), Some(ey)] => {
+                ex.path = Some(x);
+                ey.path = Some(y);
+                true
+            }
+            _ => false,
         }
     }
 }

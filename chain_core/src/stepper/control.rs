@@ -43,6 +43,15 @@ impl<K: Kernel> Stepper<K> {
                 tolerance,
             });
         }
+        if let Some(stop) = self.stop
+            && t0 + step > stop
+            && stop > t0
+        {
+            // End exactly at the stop (a coupling step's end); the next subinterval starts
+            // from the uncut length again, as after an event's cut.
+            self.resume = Some(step);
+            step = stop - t0;
+        }
         if self.equations.has_drag() {
             rescale_in(shape, &mut self.series, step);
             self.resolve_drag(t0)?;

@@ -43,6 +43,7 @@ use crate::kernel::{Kernel, KernelError, LinkConstants, Series, Shape};
 use crate::model::Model;
 use crate::model::Side;
 pub use crate::numerics::Residual;
+use crate::numerics::TimePolynomial;
 pub use crate::problem::seed_residual as residual_in;
 use crate::problem::{Equations, equations_for};
 
@@ -244,6 +245,34 @@ pub struct Stepper<K: Kernel> {
     projector: Option<Projector>,
     /// The trial T for the subinterval after an event's cut: the length before the cut.
     resume: Option<f64>,
+    /// A time the tolerance-driven subintervals end at exactly (a coupling step's end).
+    stop: Option<f64>,
+}
+
+impl<K: Kernel + Clone> Clone for Stepper<K> {
+    /// The whole state: continuing the copy gives the numbers the original would, to the
+    /// last bit (a coupling step's checkpoint).
+    fn clone(&self) -> Self {
+        Self {
+            kernel: self.kernel.clone(),
+            constants: self.constants,
+            series: self.series.clone(),
+            known: self.known.clone(),
+            equations: self.equations.clone_box(),
+            moving: self.moving.clone(),
+            stepping: self.stepping,
+            step: self.step,
+            t_start: self.t_start,
+            t0: self.t0,
+            t_next: self.t_next,
+            next: self.next,
+            solved: self.solved,
+            stats: self.stats,
+            projector: self.projector.clone(),
+            resume: self.resume,
+            stop: self.stop,
+        }
+    }
 }
 
 impl<K: Kernel> Stepper<K> {
@@ -318,7 +347,21 @@ impl<K: Kernel> Stepper<K> {
             },
             projector: None,
             resume: None,
+            stop: None,
         }
+    }
+
+    /// Makes the prescribed end at `side` follow the paths `x`, `y` instead of its
+    /// expressions from the next subinterval on (a coupled end, [`crate::coupling`]); false
+    /// when that end is free.
+    pub fn set_end_path(&mut self, side: Side, x: TimePolynomial, y: TimePolynomial) -> bool {
+        self.known.set_end_path(side, x, y)
+    }
+
+    /// With tolerance-driven steps, ends the subinterval that would pass `t` exactly there
+    /// (none: no such time). Fixed steps ignore it.
+    pub fn stop_at(&mut self, t: Option<f64>) {
+        self.stop = t;
     }
 
     /// The one-sided constraints' state, when the chain has them.

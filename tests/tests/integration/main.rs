@@ -12,6 +12,7 @@ mod adaptive;
 mod bad_input;
 mod conditioning;
 mod convergence;
+mod coupling;
 mod cross_check;
 mod degenerate_starts;
 mod drag;

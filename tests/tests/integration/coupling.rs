@@ -1,0 +1,242 @@
+//! The coupling API (`chain_core::coupling`): a host drives one end step by step.
+//!
+//! A host whose end motion is a cubic in time gives, at each step's end, the cubic's exact
+//! position and velocity: the cubic Hermite interpolant between two samples is that cubic,
+//! so the coupled line must follow the run with the same motion prescribed as an
+//! expression. The two take different subintervals (the coupled one ends one at each host
+//! step), so they agree to the tolerance's level, not to the last bit. Repeated steps and
+//! checkpoints must give the same numbers to the last bit; bad calls must leave the line as
+//! it was.
+
+use crate::common;
+
+use chain_core::coupling::{CoupledLine, CouplingError};
+use chain_core::effects::EffectKernel;
+use chain_core::kernel::GenericKernel;
+use chain_core::scene::Scene;
+use common::{scene, solve};
+
+/// Example 1's chain (N = 10, L = 47 m, 50 N/m), the left end fixed, the right end coupled
+/// with the cubic motion x = 30 + 0.3 t^2 - 0.05 t^3, y = 20 - 0.2 t^2 (at rest at t = 0),
+/// tolerance 1e-10, rows every 0.05 s for 2 s.
+fn cubic_scene() -> Scene {
+    scene(
+        r#"
+[chain]
+links = 10
+length = 47.0
+weight = 50.0
+gravity = 9.81
+[left]
+x = "0"
+y = "0"
+[right]
+x = "30 + 0.3*t*t - 0.05*t*t*t"
+y = "20 - 0.2*t*t"
+coupled = true
+[solver]
+terms = 5
+tolerance = 1e-10
+[output]
+duration = 2.0
+interval = 0.05
+"#,
+    )
+}
+
+/// The cubic motion's position and velocity at t.
+fn cubic(t: f64) -> ([f64; 2], [f64; 2]) {
+    (
+        [30.0 + 0.3 * t * t - 0.05 * t * t * t, 20.0 - 0.2 * t * t],
+        [0.6 * t - 0.15 * t * t, -0.4 * t],
+    )
+}
+
+fn line(s: &Scene) -> CoupledLine<GenericKernel> {
+    let kernel = GenericKernel::new(s.model.chain.links, s.solver.terms);
+    CoupledLine::new(&s.model, &s.solver, kernel).expect("a coupled scene")
+}
+
+/// The coupled line against the run with the motion prescribed: the force on the coupled
+/// point is minus the right end's pin force of the run at every host step (bound 1e-10 of
+/// the force scale: two solutions at tolerance 1e-10 with different subintervals, observed
+/// 2e-12 apart; a path off by one sample, dt = 0.05 s, would differ by about 1e-2).
+#[test]
+fn a_cubic_host_follows_the_prescribed_run() {
+    let s = cubic_scene();
+    let (init, report, rows) = solve(&s, None, None);
+    assert!(report.completed, "{:?}", report.error);
+    let mut line = line(&s);
+    let (x0, v0) = cubic(0.0);
+    let f0 = line.init(x0, v0).expect("init");
+    let n = s.model.chain.links;
+    let scale = rows
+        .iter()
+        .map(|r| r.forces[n][0].hypot(r.forces[n][1]))
+        .fold(0.0, f64::max);
+    // At rest, init's force is the static one (bound 1e-9 of the scale: the statics'
+    // Newton tolerance and the solve's round-off).
+    let statics = &init.catenary.expect("a catenary start").pin_forces[n];
+    assert!(
+        (f0[0] + statics[0]).abs().max((f0[1] + statics[1]).abs()) < 1e-9 * scale,
+        "force at t = 0: {f0:?} against the statics' {statics:?}"
+    );
+    let dt = 0.05;
+    let mut worst = 0.0f64;
+    for (i, row) in rows.iter().enumerate().skip(1) {
+        let t = (i - 1) as f64 * dt;
+        let (x, xd) = cubic(t + dt);
+        let out = line.step(t, dt, x, xd, None).expect("step");
+        assert!((row.t - (t + dt)).abs() < 1e-12);
+        let f = &row.forces[n];
+        worst = worst.max((out.force[0] + f[0]).abs().max((out.force[1] + f[1]).abs()));
+    }
+    assert!(
+        worst < 1e-10 * scale,
+        "largest force difference {worst} N (scale {scale} N)"
+    );
+    // The coupled end is where the host put it.
+    let stepper = line.stepper().expect("initialised");
+    let mut nodes = vec![[0.0; 2]; n + 1];
+    let (t0, _) = stepper.span();
+    let tau = ((2.0 - t0) / stepper.step()).clamp(0.0, 1.0);
+    stepper.dense().positions(tau, &mut nodes);
+    let (x, _) = cubic(2.0);
+    assert!((nodes[n][0] - x[0]).abs() < 1e-12 && (nodes[n][1] - x[1]).abs() < 1e-12);
+}
+
+/// A step repeated from its start time (a corrector) gives what the first call gave, to
+/// the last bit, whatever a call in between did; a restored checkpoint continues to the
+/// same numbers as the uninterrupted line.
+#[test]
+fn repeated_steps_and_checkpoints_are_bitwise() {
+    let s = cubic_scene();
+    let mut a = line(&s);
+    let (x0, v0) = cubic(0.0);
+    a.init(x0, v0).expect("init");
+    let dt = 0.1;
+    let mut forces = Vec::new();
+    let mut checkpoint = None;
+    for i in 0..10 {
+        let t = i as f64 * dt;
+        if i == 4 {
+            checkpoint = Some(a.checkpoint().expect("a state"));
+        }
+        let (x, xd) = cubic(t + dt);
+        let first = a.step(t, dt, x, xd, None).expect("step");
+        // A predictor with another guess, then the corrector with the right one.
+        let guess = a.step(t, dt, [x[0] + 0.01, x[1]], xd, None).expect("guess");
+        assert_ne!(guess.force, first.force);
+        let again = a.step(t, dt, x, xd, None).expect("corrector");
+        assert_eq!(again, first, "step {i} repeated");
+        forces.push(first.force);
+    }
+    a.restore(&checkpoint.expect("taken"));
+    assert_eq!(a.time(), Some(0.4));
+    for (i, force) in forces.iter().enumerate().skip(4) {
+        let t = i as f64 * dt;
+        let (x, xd) = cubic(t + dt);
+        let out = a.step(t, dt, x, xd, None).expect("step after restore");
+        assert_eq!(out.force, *force, "step {i} after the restore");
+    }
+}
+
+/// Bad calls: an error naming what is wrong, and the line unchanged (the next good step
+/// gives what it would have given).
+#[test]
+fn bad_calls_are_refused_and_change_nothing() {
+    let s = cubic_scene();
+    let mut a = line(&s);
+    let (x, xd) = cubic(0.1);
+    assert_eq!(
+        a.step(0.0, 0.1, x, xd, None),
+        Err(CouplingError::NotInitialised)
+    );
+    let (x0, v0) = cubic(0.0);
+    a.init(x0, v0).expect("init");
+    let mut b = line(&s);
+    b.init(x0, v0).expect("init");
+    let nan = [f64::NAN, 1.0];
+    let e = a.step(0.0, 0.1, nan, xd, None).unwrap_err();
+    assert!(e.to_string().contains("x is not finite"), "{e}");
+    let e = a.step(0.0, 0.1, x, [1.0, f64::INFINITY], None).unwrap_err();
+    assert!(e.to_string().contains("xd is not finite"), "{e}");
+    for dt in [0.0, -0.1, f64::NAN] {
+        let e = a.step(0.0, dt, x, xd, None).unwrap_err();
+        assert!(e.to_string().contains("dt must be a positive"), "{e}");
+    }
+    let e = a.step(0.5, 0.1, x, xd, None).unwrap_err();
+    assert!(e.to_string().contains("the line is at t = 0 s"), "{e}");
+    // Beyond reach: the chain (47 m) cannot span 80 m; the failed step changes nothing.
+    let e = a.step(0.0, 0.1, [80.0, 20.0], [0.0; 2], None).unwrap_err();
+    assert!(matches!(e, CouplingError::Step(_)), "{e}");
+    assert_eq!(a.time(), Some(0.0));
+    let good_a = a.step(0.0, 0.1, x, xd, None).expect("good step");
+    let good_b = b.step(0.0, 0.1, x, xd, None).expect("good step");
+    assert_eq!(good_a, good_b);
+    // A scene without a coupled end, and fixed steps, are refused up front.
+    let plain = scene(&common::example1(5, 0.0125, 1.0, 0.1));
+    let kernel = GenericKernel::new(10, 5);
+    assert!(matches!(
+        CoupledLine::new(&plain.model, &plain.solver, kernel.clone()),
+        Err(CouplingError::NotCoupled)
+    ));
+}
+
+/// The shipped seabed line with its fairlead coupled, heaving as in the scene: the host's
+/// samples of the scene's own motion, with accelerations (quintic paths; the first step,
+/// from init's sample without one, cubic), give the scene's run with the same events
+/// (bound 1e-6 of the force scale, observed 9e-8: the first step's cubic path is off the
+/// sine's acceleration by about 5e-5 m/s^2, and the landings' times follow the path).
+#[test]
+fn a_coupled_fairlead_on_the_seabed_follows_the_run() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenes/mooring_seabed.toml"
+    ))
+    .expect("the shipped scene")
+    .replace(
+        "y = \"200 + 2*sin(0.6*t)\"",
+        "y = \"200 + 2*sin(0.6*t)\"\ncoupled = true",
+    )
+    .replace("duration = 60.0", "duration = 6.0")
+    .replace("interval = 0.1", "interval = 0.05");
+    let s = scene(&text);
+    assert_eq!(s.model.coupled, Some(chain_core::model::Side::Right));
+    let (_, report, rows) = solve(&s, None, None);
+    assert!(report.completed, "{:?}", report.error);
+    let kernel = EffectKernel::for_model(&s.model, s.solver.terms);
+    let mut line = CoupledLine::new(&s.model, &s.solver, kernel).expect("coupled");
+    let motion = |t: f64| {
+        (
+            [400.0, 200.0 + 2.0 * (0.6 * t).sin()],
+            [0.0, 1.2 * (0.6 * t).cos()],
+            [0.0, -0.72 * (0.6 * t).sin()],
+        )
+    };
+    let (x0, v0, _) = motion(0.0);
+    line.init(x0, v0).expect("init");
+    let n = s.model.chain.links;
+    let scale = rows
+        .iter()
+        .map(|r| r.forces[n][0].hypot(r.forces[n][1]))
+        .fold(0.0, f64::max);
+    let dt = 0.05;
+    let mut worst = 0.0f64;
+    let mut events = 0;
+    for (i, row) in rows.iter().enumerate().skip(1) {
+        let t = (i - 1) as f64 * dt;
+        let (x, xd, xdd) = motion(t + dt);
+        let out = line.step(t, dt, x, xd, Some(xdd)).expect("step");
+        events += out.events.len();
+        let f = &row.forces[n];
+        worst = worst.max((out.force[0] + f[0]).abs().max((out.force[1] + f[1]).abs()));
+    }
+    let run_events = report.events.as_ref().map_or(0, |e| e.events.len());
+    assert!(run_events > 0, "the scene's heave lands nodes");
+    assert_eq!(events, run_events, "the same events");
+    assert!(
+        worst < 1e-6 * scale,
+        "largest force difference {worst} N (scale {scale} N)"
+    );
+}
