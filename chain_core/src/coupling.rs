@@ -50,7 +50,39 @@ pub enum CouplingError {
     Initial(#[from] SceneError),
     #[error(transparent)]
     Step(#[from] StepError),
+    #[error("not a saved line state: {0}")]
+    BadState(String),
+    #[error(
+        "the state was saved by chain_core {saved} (format {format}); this is {this} (format {STATE_FORMAT})"
+    )]
+    StateVersion {
+        saved: String,
+        format: u32,
+        this: &'static str,
+    },
+    #[error("the state was saved from another line (another scene or solver settings)")]
+    OtherLine,
 }
+
+/// The saved state's format: raised whenever what [`CoupledLine::to_bytes`] writes changes.
+pub const STATE_FORMAT: u32 = 1;
+
+/// What [`CoupledLine::to_bytes`] writes (postcard-encoded): a header naming the format,
+/// the crate version and the line, then the line's time, last sample and stepper state.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Saved {
+    magic: [u8; 8],
+    format: u32,
+    version: String,
+    line: u64,
+    t: f64,
+    sample: Sample,
+    stepper: crate::stepper::StepperState,
+    events: Vec<Event>,
+}
+
+/// The first bytes of a saved state.
+const MAGIC: [u8; 8] = *b"chainst\0";
 
 /// What one host step gives back.
 #[derive(Clone, Debug, PartialEq)]
@@ -66,7 +98,7 @@ pub struct StepOutput {
 }
 
 /// A sample of the coupled end: position, velocity and, if the host gave it, acceleration.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 struct Sample {
     x: [f64; 2],
     xd: [f64; 2],
@@ -79,6 +111,20 @@ pub struct Checkpoint<K: Kernel + Clone> {
     t: f64,
     sample: Sample,
     stepper: Stepper<K>,
+    /// Events not yet given to the host (those of the start, until the first step).
+    events: Vec<Event>,
+}
+
+impl<K: Kernel + Clone> Checkpoint<K> {
+    /// Takes `other`'s state without allocating (events aside: none between steps but
+    /// the start's).
+    fn copy_from(&mut self, other: &Checkpoint<K>) {
+        self.t = other.t;
+        self.sample = other.sample;
+        self.stepper.copy_from(&other.stepper);
+        self.events.clear();
+        self.events.extend_from_slice(&other.events);
+    }
 }
 
 /// A line with one end coupled to a host.
@@ -88,8 +134,13 @@ pub struct CoupledLine<K: Kernel + Clone> {
     settings: SolverSettings,
     kernel: K,
     state: Option<Checkpoint<K>>,
-    /// The state at the start of the last step, for a repeated step.
+    /// The state at the start of the last step, for a repeated step (when
+    /// `has_previous`; otherwise a buffer).
     previous: Option<Checkpoint<K>>,
+    has_previous: bool,
+    /// Where a step is computed (a copy of the state it starts from), so that a failed step
+    /// changes nothing; its buffers are reused from step to step.
+    scratch: Option<Checkpoint<K>>,
     /// Pin forces of every node at one instant.
     forces: Vec<[f64; 2]>,
 }
@@ -109,6 +160,8 @@ impl<K: Kernel + Clone> CoupledLine<K> {
             kernel,
             state: None,
             previous: None,
+            has_previous: false,
+            scratch: None,
             forces: vec![[0.0; 2]; model.chain.links + 1],
         })
     }
@@ -140,14 +193,18 @@ impl<K: Kernel + Clone> CoupledLine<K> {
             Side::Right => model.right = end,
         }
         let init = initial_state(&model, &InitialSpec::Catenary)?;
-        let stepper =
+        let mut stepper =
             Stepper::with_settings(&model, self.kernel.clone(), &init.state, &self.settings);
+        // The start's events (a node the start lifts off, a link it leaves slack) go to
+        // the host with the first step's.
+        let events = stepper.drain_events();
         self.state = Some(Checkpoint {
             t: 0.0,
             sample: Sample { x, xd, xdd: None },
             stepper,
+            events,
         });
-        self.previous = None;
+        self.spare_buffers();
         // The force at t = 0: order 0 of the first subinterval, solved on a copy.
         let mut probe = self.state.clone().expect("just set");
         self.force_at_start(&mut probe)
@@ -174,25 +231,57 @@ impl<K: Kernel + Clone> CoupledLine<K> {
         }
         let now = self.state.as_ref().ok_or(CouplingError::NotInitialised)?;
         // A new step starts from the line's state; a repeated one from the state at the
-        // last step's start. Either way on a copy, so that a failure changes nothing.
+        // last step's start. Either way on a copy (the scratch state, whose buffers are
+        // reused: no allocation in a step without events), so that a failure changes
+        // nothing.
         let repeat = !same_time(t, now.t);
-        let mut run = match &self.previous {
-            _ if !repeat => now.clone(),
-            Some(p) if same_time(p.t, t) => p.clone(),
+        let previous = self.previous.as_ref().filter(|_| self.has_previous);
+        let from = match previous {
+            _ if !repeat => now,
+            Some(p) if same_time(p.t, t) => p,
             _ => {
                 return Err(CouplingError::WrongTime {
                     t,
                     at: now.t,
-                    previous: self.previous.as_ref().map_or(f64::NAN, |p| p.t),
+                    previous: previous.map_or(f64::NAN, |p| p.t),
                 });
             }
         };
-        let output = self.advance(&mut run, t + dt, Sample { x, xd, xdd })?;
+        let run = match &mut self.scratch {
+            Some(scratch) => {
+                scratch.copy_from(from);
+                scratch
+            }
+            None => self.scratch.insert(from.clone()),
+        };
+        let output = advance(
+            self.side,
+            &mut self.forces,
+            run,
+            t + dt,
+            Sample { x, xd, xdd },
+        )?;
+        // The computed state becomes the line's; the one it started from, the previous.
         if !repeat {
-            self.previous = self.state.take();
+            std::mem::swap(&mut self.previous, &mut self.state);
+            self.has_previous = true;
         }
-        self.state = Some(run);
+        std::mem::swap(&mut self.state, &mut self.scratch);
         Ok(output)
+    }
+
+    /// After a new state (init, restore, from_bytes): no previous step to repeat, and the
+    /// previous and scratch states allocated as copies of it, so that steps allocate
+    /// nothing.
+    fn spare_buffers(&mut self) {
+        self.has_previous = false;
+        let state = self.state.as_ref().expect("a state");
+        for spare in [&mut self.previous, &mut self.scratch] {
+            match spare {
+                Some(s) => s.copy_from(state),
+                None => *spare = Some(state.clone()),
+            }
+        }
     }
 
     /// The line's whole state, to give back to [`CoupledLine::restore`].
@@ -204,7 +293,85 @@ impl<K: Kernel + Clone> CoupledLine<K> {
     /// last bit.
     pub fn restore(&mut self, checkpoint: &Checkpoint<K>) {
         self.state = Some(checkpoint.clone());
-        self.previous = None;
+        self.spare_buffers();
+    }
+
+    /// The line's state as bytes: its time, the coupled end's last sample and the stepper's
+    /// state, after a header with the format, the crate's version and a fingerprint of the
+    /// line (its model and solver settings). [`CoupledLine::from_bytes`] on a line of the
+    /// same scene continues from it to the same numbers, to the last bit.
+    pub fn to_bytes(&self) -> Result<Vec<u8>, CouplingError> {
+        let state = self.state.as_ref().ok_or(CouplingError::NotInitialised)?;
+        let saved = Saved {
+            magic: MAGIC,
+            format: STATE_FORMAT,
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            line: self.fingerprint(),
+            t: state.t,
+            sample: state.sample,
+            stepper: state.stepper.state(),
+            events: state.events.clone(),
+        };
+        postcard::to_allocvec(&saved).map_err(|e| CouplingError::BadState(e.to_string()))
+    }
+
+    /// Takes back a state from [`CoupledLine::to_bytes`]. Refused, with the line unchanged,
+    /// when the bytes are not such a state (truncated, corrupt), come from another version
+    /// or format, or from another line. The line need not be initialised.
+    pub fn from_bytes(&mut self, bytes: &[u8]) -> Result<(), CouplingError> {
+        let saved: Saved = postcard::from_bytes(bytes)
+            .map_err(|e| CouplingError::BadState(format!("{e} ({} bytes)", bytes.len())))?;
+        if saved.magic != MAGIC {
+            return Err(CouplingError::BadState("no state header".into()));
+        }
+        let this = env!("CARGO_PKG_VERSION");
+        if saved.format != STATE_FORMAT || saved.version != this {
+            return Err(CouplingError::StateVersion {
+                saved: saved.version,
+                format: saved.format,
+                this,
+            });
+        }
+        if saved.line != self.fingerprint() {
+            return Err(CouplingError::OtherLine);
+        }
+        // A stepper of this line to take the state: the present one, or one built at the
+        // saved sample (its statics are then overwritten).
+        let mut stepper = match &self.state {
+            Some(s) => s.stepper.clone(),
+            None => {
+                let mut fresh = Self::new(&self.model, &self.settings, self.kernel.clone())?;
+                fresh.init(saved.sample.x, saved.sample.xd)?;
+                fresh.state.expect("initialised").stepper
+            }
+        };
+        stepper
+            .set_state(&saved.stepper)
+            .map_err(CouplingError::BadState)?;
+        // Events the stepper holds are its own start's, not the saved line's.
+        stepper.drain_events();
+        self.state = Some(Checkpoint {
+            t: saved.t,
+            sample: saved.sample,
+            stepper,
+            events: saved.events,
+        });
+        self.spare_buffers();
+        Ok(())
+    }
+
+    /// A fingerprint of the line: FNV-1a over the debug text of its model and solver
+    /// settings (stable within a version, which the state's header also checks). Written by
+    /// hand: a 64-bit hash of a short text, where a hashing crate would add a dependency
+    /// for ten lines.
+    fn fingerprint(&self) -> u64 {
+        let text = format!("{:?}|{:?}|{:?}", self.model, self.settings, self.side);
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in text.bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+        h
     }
 
     /// The line's time (s): the end of the last step.
@@ -217,89 +384,91 @@ impl<K: Kernel + Clone> CoupledLine<K> {
         self.state.as_ref().map(|s| &s.stepper)
     }
 
-    /// Runs `run` to `t_end`, the coupled end following the Hermite interpolant from
-    /// `run`'s sample to `end`.
-    fn advance(
-        &mut self,
-        run: &mut Checkpoint<K>,
-        t_end: f64,
-        end: Sample,
-    ) -> Result<StepOutput, CouplingError> {
-        let start = run.sample;
-        let quintic = start.xdd.is_some() && end.xdd.is_some();
-        let path = |i: usize| {
-            TimePolynomial::hermite(
-                run.t,
-                t_end,
-                [start.x[i], start.xd[i], start.xdd.map_or(0.0, |a| a[i])],
-                [end.x[i], end.xd[i], end.xdd.map_or(0.0, |a| a[i])],
-                quintic,
-            )
-        };
-        let (px, py) = (path(0), path(1));
-        let stepper = &mut run.stepper;
-        stepper.set_end_path(self.side, px, py);
-        stepper.stop_at(Some(t_end));
-        let mut events = Vec::new();
-        let mut subintervals = 0;
-        // A step ends when the subintervals reach t_end to round-off.
-        let reached = |t: f64| t_end - t <= 1e-12 * t_end.abs().max(1.0);
-        while !reached(stepper.next_start()) {
-            stepper.advance()?;
-            subintervals += 1;
-            events.extend(stepper.drain_events());
-        }
-        stepper.stop_at(None);
-        let (t0, _) = stepper.span();
-        let tau = ((t_end - t0) / stepper.step()).clamp(0.0, 1.0);
-        stepper.dense().pin_forces(tau, &mut self.forces);
-        let force = self.end_force_of_forces();
-        let mut impulse = [0.0; 2];
-        let sign = self.sign();
-        for e in &events {
-            let i = match self.side {
-                Side::Left => e.left_impulse,
-                Side::Right => e.right_impulse,
-            };
-            impulse[0] += sign * i[0];
-            impulse[1] += sign * i[1];
-        }
-        run.t = t_end;
-        run.sample = end;
-        Ok(StepOutput {
-            force,
-            impulse,
-            events,
-            subintervals,
-        })
-    }
-
-    /// +1 at a coupled left end, -1 at a right one: the line's force on the point from the
-    /// pin force there.
-    fn sign(&self) -> f64 {
-        match self.side {
-            Side::Left => 1.0,
-            Side::Right => -1.0,
-        }
-    }
-
-    fn end_force_of_forces(&self) -> [f64; 2] {
-        let k = match self.side {
-            Side::Left => 0,
-            Side::Right => self.forces.len() - 1,
-        };
-        let s = self.sign();
-        [s * self.forces[k][0], s * self.forces[k][1]]
-    }
-
     /// The force on the coupled point at the start of `probe`'s first subinterval, which
     /// is solved (and discarded) for it.
     fn force_at_start(&mut self, probe: &mut Checkpoint<K>) -> Result<[f64; 2], CouplingError> {
         let stepper = &mut probe.stepper;
         stepper.advance()?;
         stepper.dense().pin_forces(0.0, &mut self.forces);
-        Ok(self.end_force_of_forces())
+        Ok(end_force(self.side, &self.forces))
     }
+}
+
+/// Runs `run` to `t_end`, the coupled end following the Hermite interpolant from
+/// `run`'s sample to `end`.
+fn advance<K: Kernel + Clone>(
+    side: Side,
+    forces: &mut [[f64; 2]],
+    run: &mut Checkpoint<K>,
+    t_end: f64,
+    end: Sample,
+) -> Result<StepOutput, CouplingError> {
+    let start = run.sample;
+    let quintic = start.xdd.is_some() && end.xdd.is_some();
+    let path = |i: usize| {
+        TimePolynomial::hermite(
+            run.t,
+            t_end,
+            [start.x[i], start.xd[i], start.xdd.map_or(0.0, |a| a[i])],
+            [end.x[i], end.xd[i], end.xdd.map_or(0.0, |a| a[i])],
+            quintic,
+        )
+    };
+    let (px, py) = (path(0), path(1));
+    let stepper = &mut run.stepper;
+    stepper.set_end_path(side, px, py);
+    stepper.stop_at(Some(t_end));
+    let mut events = std::mem::take(&mut run.events);
+    let mut subintervals = 0;
+    // A step ends when the subintervals reach t_end to round-off.
+    let reached = |t: f64| t_end - t <= 1e-12 * t_end.abs().max(1.0);
+    while !reached(stepper.next_start()) {
+        stepper.advance()?;
+        subintervals += 1;
+        events.extend(stepper.drain_events());
+    }
+    stepper.stop_at(None);
+    let (t0, _) = stepper.span();
+    let tau = ((t_end - t0) / stepper.step()).clamp(0.0, 1.0);
+    stepper.dense().pin_forces(tau, forces);
+    let force = end_force(side, forces);
+    let mut impulse = [0.0; 2];
+    let sign = sign(side);
+    for e in &events {
+        let i = match side {
+            Side::Left => e.left_impulse,
+            Side::Right => e.right_impulse,
+        };
+        impulse[0] += sign * i[0];
+        impulse[1] += sign * i[1];
+    }
+    run.t = t_end;
+    run.sample = end;
+    Ok(StepOutput {
+        force,
+        impulse,
+        events,
+        subintervals,
+    })
+}
+
+/// +1 at a coupled left end, -1 at a right one: the line's force on the point from the
+/// pin force there.
+fn sign(side: Side) -> f64 {
+    match side {
+        Side::Left => 1.0,
+        Side::Right => -1.0,
+    }
+}
+
+/// The line's force on the coupled point at `side` from every node's pin force.
+fn end_force(side: Side, forces: &[[f64; 2]]) -> [f64; 2] {
+    let k = match side {
+        Side::Left => 0,
+        Side::Right => forces.len() - 1,
+    };
+    let s = sign(side);
+    [s * forces[k][0], s * forces[k][1]]
 }
 
 /// Whether a host's time `a` is the line's time `b`: equal to round-off (a host that

@@ -20,7 +20,7 @@ use crate::effects::kernel::{ChainProps, ResidualWork};
 use crate::kernel::{Kernel, KernelError, LinkConstants, SIXTH, Series, Shape};
 use crate::model::{Model, Side};
 use crate::numerics::{Residual, at_one, horner, raise_to_magnitude};
-use crate::unilateral::{Event, Unilateral};
+use crate::unilateral::{Event, EventKind, Unilateral};
 
 /// The equations of a scene as the stepper sees them: what it asks before and after each
 /// solve. Every method has the seed's answer as its default (nothing to do, nothing to cut),
@@ -107,6 +107,18 @@ pub trait Equations<K: Kernel> {
 
     /// A copy of the whole state (a stepper's checkpoint).
     fn clone_box(&self) -> Box<dyn Equations<K>>;
+
+    /// What the equations carry from one subinterval to the next beyond the series: the
+    /// one-sided event found at the last subinterval's end ([`Unilateral::pending`]).
+    fn pending(&self) -> Option<(EventKind, usize)> {
+        None
+    }
+
+    /// Sets what [`Equations::pending`] gives (a saved state's); false when these
+    /// equations cannot hold it (no one-sided constraints).
+    fn set_pending(&mut self, pending: Option<(EventKind, usize)>) -> bool {
+        pending.is_none()
+    }
 }
 
 /// The seed's equations: N uniform links under self-weight and distributed loads, both
@@ -241,6 +253,20 @@ impl<K: Kernel> Equations<K> for EffectEquations {
 
     fn clone_box(&self) -> Box<dyn Equations<K>> {
         Box::new(self.clone())
+    }
+
+    fn pending(&self) -> Option<(EventKind, usize)> {
+        self.unilateral.as_ref().and_then(|u| u.pending())
+    }
+
+    fn set_pending(&mut self, pending: Option<(EventKind, usize)>) -> bool {
+        match &mut self.unilateral {
+            Some(u) => {
+                u.set_pending(pending);
+                true
+            }
+            None => pending.is_none(),
+        }
     }
 }
 

@@ -27,7 +27,7 @@ use crate::events::first_sign_change;
 use crate::kernel::{GENTLE_IMPACT, Impact, Kernel, KernelError, Series};
 
 /// What happened at an event.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EventKind {
     /// A node reached the seabed (plastic impact).
@@ -41,7 +41,7 @@ pub enum EventKind {
 }
 
 /// One event of a run.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Event {
     /// Time (s).
     pub t: f64,
@@ -403,6 +403,17 @@ impl Unilateral {
         let (tau, kind, i) = first?;
         self.pending = Some((kind, i));
         Some(tau)
+    }
+
+    /// The event found at the end of the last subinterval, to be applied at the next start:
+    /// the one piece of the active set's bookkeeping a subinterval hands to the next.
+    pub fn pending(&self) -> Option<(EventKind, usize)> {
+        self.pending
+    }
+
+    /// Sets the pending event (a saved state's).
+    pub fn set_pending(&mut self, pending: Option<(EventKind, usize)>) {
+        self.pending = pending;
     }
 
     /// Drops a pending event (the subinterval it was found in is being recomputed).

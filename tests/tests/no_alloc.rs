@@ -157,3 +157,43 @@ interval = 0.1
     );
     assert!(stepper.next_start() > 0.5 && f[0][1] < 0.0);
 }
+
+/// A coupled line's host steps allocate nothing after init (which sets up the previous
+/// and scratch states): steps without events, the seed's chain with its right end coupled
+/// and moving, new steps and repeated ones.
+#[test]
+fn coupling_steps_do_not_allocate() {
+    let text = common::example1(5, 0.0125, 10.0, 0.1)
+        .replace("[right]", "[right]\ncoupled = true")
+        .replace("step = 0.0125", "tolerance = 1e-9");
+    let s = common::scene(&text);
+    let kernel = GenericKernel::new(10, 5);
+    let mut line = chain_core::coupling::CoupledLine::new(&s.model, &s.solver, kernel)
+        .expect("a coupled scene");
+    let motion = |t: f64| {
+        (
+            [30.0 + 5.0 * (0.5 * t).cos(), 20.0 + 3.0 * (1.25 * t).cos()],
+            [-2.5 * (0.5 * t).sin(), -3.75 * (1.25 * t).sin()],
+        )
+    };
+    let (x0, v0) = motion(0.0);
+    line.init(x0, v0).expect("init");
+    let dt = 0.05;
+    let step = |line: &mut chain_core::coupling::CoupledLine<GenericKernel>, i: usize| {
+        let t = i as f64 * dt;
+        let (x, xd) = motion(t + dt);
+        line.step(t, dt, x, xd, None).expect("step").force
+    };
+    let before = allocations();
+    let mut f = [0.0; 2];
+    for i in 0..100 {
+        f = step(&mut line, i);
+        if i % 10 == 0 {
+            // A corrector: the same step again.
+            assert_eq!(step(&mut line, i), f);
+        }
+    }
+    let after = allocations();
+    assert_eq!(after - before, 0, "allocations during 110 host steps");
+    assert!(f[1] < 0.0, "the line pulls the fairlead down: {f:?}");
+}

@@ -145,6 +145,15 @@ impl KnownSeries {
 }
 
 impl KnownSeries {
+    /// The ends' paths of `other` (of the same scene).
+    pub(super) fn copy_paths_from(&mut self, other: &KnownSeries) {
+        for (to, from) in self.ends.iter_mut().zip(&other.ends) {
+            if let (Some(to), Some(from)) = (to, from) {
+                to.path = from.path;
+            }
+        }
+    }
+
     /// Replaces the expressions of the prescribed end at `side` by the paths `x`, `y` (a
     /// coupled end's motion over the host's step); false when that end is free.
     pub(super) fn set_end_path(

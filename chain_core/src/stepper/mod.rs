@@ -28,6 +28,7 @@ mod continuation;
 mod control;
 mod dense;
 mod projection;
+mod state;
 
 use continuation::KnownSeries;
 pub use control::{
@@ -36,6 +37,7 @@ pub use control::{
 };
 pub use dense::Dense;
 pub use projection::Projector;
+pub use state::StepperState;
 
 use crate::expr::EvalError;
 pub use crate::initial::State;
@@ -151,7 +153,7 @@ pub enum Stepping {
 }
 
 /// Counts and extremes of the subintervals taken.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StepStats {
     /// Subintervals solved and kept.
     pub accepted: u64,

@@ -240,3 +240,74 @@ fn a_coupled_fairlead_on_the_seabed_follows_the_run() {
         "largest force difference {worst} N (scale {scale} N)"
     );
 }
+
+/// A saved state: a line of the same scene that takes it continues to the same forces, to
+/// the last bit, as the line it was saved from (with one-sided constraints, mid-motion,
+/// and into a line never initialised); a truncated or corrupt buffer, and another line's
+/// state, are refused with the line unchanged.
+#[test]
+fn saved_states_continue_bitwise_and_bad_ones_are_refused() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenes/mooring_seabed.toml"
+    ))
+    .expect("the shipped scene")
+    .replace(
+        "y = \"200 + 2*sin(0.6*t)\"",
+        "y = \"200 + 2*sin(0.6*t)\"\ncoupled = true",
+    );
+    let s = scene(&text);
+    let kernel = || EffectKernel::for_model(&s.model, s.solver.terms);
+    let motion = |t: f64| {
+        (
+            [400.0, 200.0 + 2.0 * (0.6 * t).sin()],
+            [0.0, 1.2 * (0.6 * t).cos()],
+        )
+    };
+    let mut a = CoupledLine::new(&s.model, &s.solver, kernel()).expect("coupled");
+    let (x0, v0) = motion(0.0);
+    a.init(x0, v0).expect("init");
+    let dt = 0.1;
+    let mut saved = Vec::new();
+    let mut after = Vec::new();
+    for i in 0..60 {
+        let t = i as f64 * dt;
+        if i == 12 {
+            saved = a.to_bytes().expect("a state");
+        }
+        let (x, xd) = motion(t + dt);
+        let out = a.step(t, dt, x, xd, None).expect("step");
+        if i >= 12 {
+            after.push(out);
+        }
+    }
+    assert!(
+        after.iter().any(|o| !o.events.is_empty()),
+        "the saved stretch has landings or lift-offs"
+    );
+    let mut b = CoupledLine::new(&s.model, &s.solver, kernel()).expect("coupled");
+    b.from_bytes(&saved).expect("the saved state");
+    assert_eq!(b.time(), Some(1.2000000000000002));
+    for (k, expected) in after.iter().enumerate() {
+        let t = (12 + k) as f64 * dt;
+        let (x, xd) = motion(t + dt);
+        let out = b.step(t, dt, x, xd, None).expect("step after from_bytes");
+        assert_eq!(&out, expected, "step {} after from_bytes", 12 + k);
+    }
+    // Bad buffers and another line's state: refused, the line unchanged.
+    let before = b.to_bytes().expect("b's state");
+    for cut in [0, 1, 9, saved.len() / 2, saved.len() - 1] {
+        let e = b.from_bytes(&saved[..cut]).unwrap_err();
+        assert!(matches!(e, CouplingError::BadState(_)), "cut at {cut}: {e}");
+    }
+    let mut corrupt = saved.clone();
+    corrupt[3] ^= 0x55;
+    assert!(b.from_bytes(&corrupt).is_err());
+    let other = cubic_scene();
+    let mut c = line(&other);
+    let (x0, v0) = cubic(0.0);
+    c.init(x0, v0).expect("init");
+    let e = b.from_bytes(&c.to_bytes().expect("c's state")).unwrap_err();
+    assert_eq!(e, CouplingError::OtherLine);
+    assert_eq!(b.to_bytes().expect("b's state"), before);
+}
