@@ -46,6 +46,15 @@ pub enum CouplingError {
         "a step from t = {t} s, but the line is at t = {at} s (a repeated step starts at {previous} s)"
     )]
     WrongTime { t: f64, at: f64, previous: f64 },
+    #[error(
+        "the coupled end at ({x}, {y}) is {distance} m from the other end, beyond the chain's length {length} m"
+    )]
+    BeyondReach {
+        x: f64,
+        y: f64,
+        distance: f64,
+        length: f64,
+    },
     #[error("initial state: {0}")]
     Initial(#[from] SceneError),
     #[error(transparent)]
@@ -143,6 +152,11 @@ pub struct CoupledLine<K: Kernel + Clone> {
     scratch: Option<Checkpoint<K>>,
     /// Pin forces of every node at one instant.
     forces: Vec<[f64; 2]>,
+    /// Pin forces of every node at init's state (the coupled end not accelerating).
+    start_forces: Vec<[f64; 2]>,
+    /// The other end's x and y expressions with their Taylor buffers, for the reach check
+    /// (none when it is free).
+    other_end: Option<[(Expr, crate::expr::TaylorWork); 2]>,
 }
 
 impl<K: Kernel + Clone> CoupledLine<K> {
@@ -163,6 +177,17 @@ impl<K: Kernel + Clone> CoupledLine<K> {
             has_previous: false,
             scratch: None,
             forces: vec![[0.0; 2]; model.chain.links + 1],
+            start_forces: vec![[0.0; 2]; model.chain.links + 1],
+            other_end: model.physics.free_end.is_none().then(|| {
+                let other = match side {
+                    Side::Left => &model.right,
+                    Side::Right => &model.left,
+                };
+                [other.x.clone(), other.y.clone()].map(|e| {
+                    let work = e.work(1);
+                    (e, work)
+                })
+            }),
         })
     }
 
@@ -198,6 +223,11 @@ impl<K: Kernel + Clone> CoupledLine<K> {
         // The start's events (a node the start lifts off, a link it leaves slack) go to
         // the host with the first step's.
         let events = stepper.drain_events();
+        // The forces at t = 0: order 0 of the first subinterval, solved on a copy (before
+        // anything changes, so that a failure leaves the line as it was).
+        let mut probe = stepper.clone();
+        probe.advance()?;
+        probe.dense().pin_forces(0.0, &mut self.start_forces);
         self.state = Some(Checkpoint {
             t: 0.0,
             sample: Sample { x, xd, xdd: None },
@@ -205,9 +235,7 @@ impl<K: Kernel + Clone> CoupledLine<K> {
             events,
         });
         self.spare_buffers();
-        // The force at t = 0: order 0 of the first subinterval, solved on a copy.
-        let mut probe = self.state.clone().expect("just set");
-        self.force_at_start(&mut probe)
+        Ok(end_force(self.side, &self.start_forces))
     }
 
     /// Advances the line from `t` to `t + dt`, the coupled end reaching `x`, `xd` (and
@@ -229,6 +257,7 @@ impl<K: Kernel + Clone> CoupledLine<K> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(CouplingError::BadStep { dt });
         }
+        self.within_reach(x, t + dt)?;
         let now = self.state.as_ref().ok_or(CouplingError::NotInitialised)?;
         // A new step starts from the line's state; a repeated one from the state at the
         // last step's start. Either way on a copy (the scratch state, whose buffers are
@@ -268,6 +297,65 @@ impl<K: Kernel + Clone> CoupledLine<K> {
         }
         std::mem::swap(&mut self.state, &mut self.scratch);
         Ok(output)
+    }
+
+    /// Whether the coupled end at `x` is within the chain's length of the other end at
+    /// time `t` (a free other end is always within reach).
+    fn within_reach(&mut self, x: [f64; 2], t: f64) -> Result<(), CouplingError> {
+        let Some(other) = &mut self.other_end else {
+            return Ok(());
+        };
+        let mut p = [0.0; 2];
+        for (c, (e, work)) in p.iter_mut().zip(other.iter_mut()) {
+            let mut value = [0.0];
+            if e.taylor_in_time(t, 1.0, &mut value, work).is_err() {
+                // The step reports an end that cannot be evaluated, naming it.
+                return Ok(());
+            }
+            *c = value[0];
+        }
+        let distance = (x[0] - p[0]).hypot(x[1] - p[1]);
+        let length = self.model.chain.length;
+        if distance > length {
+            return Err(CouplingError::BeyondReach {
+                x: x[0],
+                y: x[1],
+                distance,
+                length,
+            });
+        }
+        Ok(())
+    }
+
+    /// Node positions (m) at the line's time into `out` (N + 1 nodes).
+    pub fn positions(&self, out: &mut [[f64; 2]]) -> Result<(), CouplingError> {
+        let (stepper, tau) = self.at_time()?;
+        stepper.dense().positions(tau, out);
+        Ok(())
+    }
+
+    /// Pin forces (H_k, V_k) (N, the seed's convention) at the line's time into `out`.
+    pub fn pin_forces(&self, out: &mut [[f64; 2]]) -> Result<(), CouplingError> {
+        let (stepper, tau) = self.at_time()?;
+        if stepper.stats().accepted == 0 {
+            // Before the first step: init's forces (its series are not solved yet).
+            out.copy_from_slice(&self.start_forces);
+        } else {
+            stepper.dense().pin_forces(tau, out);
+        }
+        Ok(())
+    }
+
+    /// The stepper and the tau of the line's time in its last subinterval (0 before the
+    /// first step: the start of the first subinterval, not yet solved, is the state).
+    fn at_time(&self) -> Result<(&Stepper<K>, f64), CouplingError> {
+        let state = self.state.as_ref().ok_or(CouplingError::NotInitialised)?;
+        let stepper = &state.stepper;
+        if stepper.stats().accepted == 0 {
+            return Ok((stepper, 0.0));
+        }
+        let (t0, _) = stepper.span();
+        Ok((stepper, ((state.t - t0) / stepper.step()).clamp(0.0, 1.0)))
     }
 
     /// After a new state (init, restore, from_bytes): no previous step to repeat, and the
@@ -337,12 +425,13 @@ impl<K: Kernel + Clone> CoupledLine<K> {
         }
         // A stepper of this line to take the state: the present one, or one built at the
         // saved sample (its statics are then overwritten).
-        let mut stepper = match &self.state {
-            Some(s) => s.stepper.clone(),
+        let (mut stepper, start_forces) = match &self.state {
+            Some(s) => (s.stepper.clone(), None),
             None => {
                 let mut fresh = Self::new(&self.model, &self.settings, self.kernel.clone())?;
                 fresh.init(saved.sample.x, saved.sample.xd)?;
-                fresh.state.expect("initialised").stepper
+                let forces = fresh.start_forces;
+                (fresh.state.expect("initialised").stepper, Some(forces))
             }
         };
         stepper
@@ -350,6 +439,9 @@ impl<K: Kernel + Clone> CoupledLine<K> {
             .map_err(CouplingError::BadState)?;
         // Events the stepper holds are its own start's, not the saved line's.
         stepper.drain_events();
+        if let Some(forces) = start_forces {
+            self.start_forces = forces;
+        }
         self.state = Some(Checkpoint {
             t: saved.t,
             sample: saved.sample,
@@ -382,15 +474,6 @@ impl<K: Kernel + Clone> CoupledLine<K> {
     /// The stepper at the line's time, for its positions and forces.
     pub fn stepper(&self) -> Option<&Stepper<K>> {
         self.state.as_ref().map(|s| &s.stepper)
-    }
-
-    /// The force on the coupled point at the start of `probe`'s first subinterval, which
-    /// is solved (and discarded) for it.
-    fn force_at_start(&mut self, probe: &mut Checkpoint<K>) -> Result<[f64; 2], CouplingError> {
-        let stepper = &mut probe.stepper;
-        stepper.advance()?;
-        stepper.dense().pin_forces(0.0, &mut self.forces);
-        Ok(end_force(self.side, &self.forces))
     }
 }
 

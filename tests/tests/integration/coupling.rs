@@ -169,7 +169,10 @@ fn bad_calls_are_refused_and_change_nothing() {
     assert!(e.to_string().contains("the line is at t = 0 s"), "{e}");
     // Beyond reach: the chain (47 m) cannot span 80 m; the failed step changes nothing.
     let e = a.step(0.0, 0.1, [80.0, 20.0], [0.0; 2], None).unwrap_err();
-    assert!(matches!(e, CouplingError::Step(_)), "{e}");
+    assert!(
+        e.to_string().contains("beyond the chain's length 47 m"),
+        "{e}"
+    );
     assert_eq!(a.time(), Some(0.0));
     let good_a = a.step(0.0, 0.1, x, xd, None).expect("good step");
     let good_b = b.step(0.0, 0.1, x, xd, None).expect("good step");
