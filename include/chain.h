@@ -39,7 +39,8 @@
 #define CHAIN_ERR_SINGULAR -5
 
 /*
- The solution is no longer finite, or the step control cannot meet the tolerance.
+ The solution is no longer finite, or the step control cannot meet the tolerance (also
+ within the limit on subintervals per host step).
  */
 #define CHAIN_ERR_NON_FINITE -6
 

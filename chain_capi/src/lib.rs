@@ -35,7 +35,8 @@ pub const CHAIN_ERR_NOT_INITIALISED: c_int = -3;
 pub const CHAIN_ERR_BEYOND_REACH: c_int = -4;
 /// The system of a subinterval is singular (a chain taut or folded straight).
 pub const CHAIN_ERR_SINGULAR: c_int = -5;
-/// The solution is no longer finite, or the step control cannot meet the tolerance.
+/// The solution is no longer finite, or the step control cannot meet the tolerance (also
+/// within the limit on subintervals per host step).
 pub const CHAIN_ERR_NON_FINITE: c_int = -6;
 /// A state buffer that is truncated, corrupt, of another version or of another line.
 pub const CHAIN_ERR_STATE: c_int = -7;
@@ -98,7 +99,7 @@ fn code_of(e: &CouplingError) -> c_int {
         | CouplingError::WrongTime { .. } => CHAIN_ERR_ARGUMENT,
         CouplingError::BeyondReach { .. } => CHAIN_ERR_BEYOND_REACH,
         CouplingError::Step(StepError::Kernel { .. }) => CHAIN_ERR_SINGULAR,
-        CouplingError::Step(_) => CHAIN_ERR_NON_FINITE,
+        CouplingError::Step(_) | CouplingError::TooManySubintervals { .. } => CHAIN_ERR_NON_FINITE,
         CouplingError::BadState(_)
         | CouplingError::StateVersion { .. }
         | CouplingError::OtherLine => CHAIN_ERR_STATE,

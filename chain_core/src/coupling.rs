@@ -55,6 +55,10 @@ pub enum CouplingError {
         distance: f64,
         length: f64,
     },
+    #[error(
+        "the step from t = {t} s needs more than {MAX_SUBINTERVALS} subintervals: the coupled end moves too fast for the tolerance (velocities far beyond the chain's, or a path that leaves the chain's reach within the step)"
+    )]
+    TooManySubintervals { t: f64 },
     #[error("initial state: {0}")]
     Initial(#[from] SceneError),
     #[error(transparent)]
@@ -72,6 +76,10 @@ pub enum CouplingError {
     #[error("the state was saved from another line (another scene or solver settings)")]
     OtherLine,
 }
+
+/// Most subintervals one host step may take: beyond it the step is refused (a host's
+/// kinematics that no chain can follow would otherwise make the step run without end).
+pub const MAX_SUBINTERVALS: u64 = 20_000;
 
 /// The saved state's format: raised whenever what [`CoupledLine::to_bytes`] writes changes.
 pub const STATE_FORMAT: u32 = 1;
@@ -506,6 +514,9 @@ fn advance<K: Kernel + Clone>(
     // A step ends when the subintervals reach t_end to round-off.
     let reached = |t: f64| t_end - t <= 1e-12 * t_end.abs().max(1.0);
     while !reached(stepper.next_start()) {
+        if subintervals >= MAX_SUBINTERVALS {
+            return Err(CouplingError::TooManySubintervals { t: run.t });
+        }
         stepper.advance()?;
         subintervals += 1;
         events.extend(stepper.drain_events());
