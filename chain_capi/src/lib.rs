@@ -52,8 +52,6 @@ pub struct ChainSystem {
     /// warning was given.
     out_of_plane: f64,
     warned: bool,
-    /// Pin forces of every node, for the queries.
-    forces: Vec<[f64; 2]>,
     nodes: Vec<[f64; 2]>,
 }
 
@@ -138,6 +136,15 @@ unsafe fn read<const N: usize>(p: *const f64, what: &str) -> Result<[f64; N], c_
     Ok(out)
 }
 
+/// The system at `sys` for a query, or an argument error.
+///
+/// # Safety
+/// `sys` is null or a pointer from [`chain_create`] not yet closed.
+unsafe fn system_ref<'a>(sys: *const ChainSystem) -> Result<&'a ChainSystem, c_int> {
+    // SAFETY: the caller's pointer is from chain_create and not closed.
+    unsafe { sys.as_ref() }.ok_or_else(|| fail(CHAIN_ERR_ARGUMENT, "the system is a null pointer"))
+}
+
 /// The system at `sys`, or an argument error.
 ///
 /// # Safety
@@ -205,7 +212,6 @@ fn new_system(scene: &Scene) -> Result<ChainSystem, CouplingError> {
         span: 0.0,
         out_of_plane: 0.0,
         warned: false,
-        forces: vec![[0.0; 2]; n + 1],
         nodes: vec![[0.0; 2]; n + 1],
     })
 }
@@ -217,8 +223,9 @@ fn new_system(scene: &Scene) -> Result<ChainSystem, CouplingError> {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn chain_ncoupled_dof(sys: *const ChainSystem, n: *mut c_uint) -> c_int {
     guard(|| {
-        if sys.is_null() {
-            return fail(CHAIN_ERR_ARGUMENT, "the system is a null pointer");
+        // SAFETY: as the caller promises.
+        if let Err(code) = unsafe { system_ref(sys) } {
+            return code;
         }
         if n.is_null() {
             return fail(CHAIN_ERR_ARGUMENT, "n is a null pointer");
@@ -401,8 +408,9 @@ pub unsafe extern "C" fn chain_get_fast_tens(
 ) -> c_int {
     guard(|| {
         // SAFETY: as the caller promises.
-        let Some(sys) = (unsafe { sys.as_ref() }) else {
-            return fail(CHAIN_ERR_ARGUMENT, "the system is a null pointer");
+        let sys = match unsafe { system_ref(sys) } {
+            Ok(s) => s,
+            Err(code) => return code,
         };
         if n_lines.is_null() {
             return fail(CHAIN_ERR_ARGUMENT, "n_lines is a null pointer");
@@ -424,7 +432,7 @@ pub unsafe extern "C" fn chain_get_fast_tens(
                 return fail(CHAIN_ERR_ARGUMENT, format!("{what} is a null pointer"));
             }
         }
-        let mut forces = sys.forces.clone();
+        let mut forces = vec![[0.0; 2]; sys.nodes.len()];
         let (side, result) = on_line!(&sys.line, l => (l.side(), l.pin_forces(&mut forces)));
         if let Err(e) = result {
             return fail(code_of(&e), e.to_string());
@@ -459,8 +467,9 @@ pub unsafe extern "C" fn chain_get_line_node_pos(
 ) -> c_int {
     guard(|| {
         // SAFETY: as the caller promises.
-        let Some(sys) = (unsafe { sys.as_ref() }) else {
-            return fail(CHAIN_ERR_ARGUMENT, "the system is a null pointer");
+        let sys = match unsafe { system_ref(sys) } {
+            Ok(s) => s,
+            Err(code) => return code,
         };
         if pos.is_null() {
             return fail(CHAIN_ERR_ARGUMENT, "pos is a null pointer");
@@ -502,8 +511,9 @@ pub unsafe extern "C" fn chain_serialize(
 ) -> c_int {
     guard(|| {
         // SAFETY: as the caller promises.
-        let Some(sys) = (unsafe { sys.as_ref() }) else {
-            return fail(CHAIN_ERR_ARGUMENT, "the system is a null pointer");
+        let sys = match unsafe { system_ref(sys) } {
+            Ok(s) => s,
+            Err(code) => return code,
         };
         if size.is_null() {
             return fail(CHAIN_ERR_ARGUMENT, "size is a null pointer");

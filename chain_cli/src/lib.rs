@@ -379,19 +379,8 @@ fn choose_kernel(
 fn no_generated_kernel(model: &chain_core::model::Model, terms: usize) -> String {
     let n = model.chain.links;
     if !model.has_extra_effects() {
-        let effects = model.effects();
-        let mut names = Vec::new();
-        if effects.weight {
-            names.push("weight");
-        }
-        if effects.loads {
-            names.push("loads");
-        }
-        let names = if names.is_empty() {
-            "none".to_string()
-        } else {
-            names.join(",")
-        };
+        // The seed's set: weight and loads only.
+        let names = model.effects().list();
         return format!(
             "no generated kernel for N = {n}, M = {terms}, effects {names}; available: {}; generate one with `cargo xtask gen --links {n} --terms {terms} --effects {names}` and rebuild",
             available()
@@ -408,7 +397,7 @@ fn no_generated_kernel(model: &chain_core::model::Model, terms: usize) -> String
         // takes each link's constants).
         Some(set) => format!(
             "generate one with `cargo xtask gen --links {n} --terms {terms} --effects {}` and rebuild",
-            set.names().join(",")
+            set.list()
         ),
     };
     format!("no generated kernel for N = {n}, M = {terms} and the effects {names}; {hint}")

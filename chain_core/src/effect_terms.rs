@@ -598,6 +598,16 @@ impl EffectSet {
             .collect()
     }
 
+    /// The names of the effects on, comma-separated as `--effects` takes them, or `none`.
+    pub fn list(&self) -> alloc::string::String {
+        let names = self.names();
+        if names.is_empty() {
+            "none".into()
+        } else {
+            names.join(",")
+        }
+    }
+
     /// Whether any effect beyond the seed's (weight, loads) is on: the kernel is then one
     /// for `crate::effects` (the effects kernel's arithmetic).
     pub fn beyond_seed(&self) -> bool {

@@ -103,12 +103,7 @@ fn parse_effects(text: &str) -> Result<EffectSet, String> {
 }
 
 fn effects_text(e: &EffectSet) -> String {
-    let names = e.names();
-    if names.is_empty() {
-        "none".into()
-    } else {
-        names.join(",")
-    }
+    e.list()
 }
 
 /// The command that generates one kernel.

@@ -44,6 +44,29 @@ interval = 0.05
     )
 }
 
+/// The shipped seabed scene (`scenes/mooring_seabed.toml`) with its fairlead coupled.
+fn coupled_seabed() -> String {
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenes/mooring_seabed.toml"
+    ))
+    .expect("the shipped scene")
+    .replace(
+        "y = \"200 + 2*sin(0.6*t)\"",
+        "y = \"200 + 2*sin(0.6*t)\"\ncoupled = true",
+    )
+}
+
+/// The seabed scene's fairlead motion (heave 2 m at 0.6 rad/s): position, velocity and
+/// acceleration at t.
+fn heave(t: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
+    (
+        [400.0, 200.0 + 2.0 * (0.6 * t).sin()],
+        [0.0, 1.2 * (0.6 * t).cos()],
+        [0.0, -0.72 * (0.6 * t).sin()],
+    )
+}
+
 /// The cubic motion's position and velocity at t.
 fn cubic(t: f64) -> ([f64; 2], [f64; 2]) {
     (
@@ -193,31 +216,16 @@ fn bad_calls_are_refused_and_change_nothing() {
 /// sine's acceleration by about 5e-5 m/s^2, and the landings' times follow the path).
 #[test]
 fn a_coupled_fairlead_on_the_seabed_follows_the_run() {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../scenes/mooring_seabed.toml"
-    ))
-    .expect("the shipped scene")
-    .replace(
-        "y = \"200 + 2*sin(0.6*t)\"",
-        "y = \"200 + 2*sin(0.6*t)\"\ncoupled = true",
-    )
-    .replace("duration = 60.0", "duration = 6.0")
-    .replace("interval = 0.1", "interval = 0.05");
+    let text = coupled_seabed()
+        .replace("duration = 60.0", "duration = 6.0")
+        .replace("interval = 0.1", "interval = 0.05");
     let s = scene(&text);
     assert_eq!(s.model.coupled, Some(chain_core::model::Side::Right));
     let (_, report, rows) = solve(&s, None, None);
     assert!(report.completed, "{:?}", report.error);
     let kernel = EffectKernel::for_model(&s.model, s.solver.terms);
     let mut line = CoupledLine::new(&s.model, &s.solver, kernel).expect("coupled");
-    let motion = |t: f64| {
-        (
-            [400.0, 200.0 + 2.0 * (0.6 * t).sin()],
-            [0.0, 1.2 * (0.6 * t).cos()],
-            [0.0, -0.72 * (0.6 * t).sin()],
-        )
-    };
-    let (x0, v0, _) = motion(0.0);
+    let (x0, v0, _) = heave(0.0);
     line.init(x0, v0).expect("init");
     let n = s.model.chain.links;
     let scale = rows
@@ -229,7 +237,7 @@ fn a_coupled_fairlead_on_the_seabed_follows_the_run() {
     let mut events = 0;
     for (i, row) in rows.iter().enumerate().skip(1) {
         let t = (i - 1) as f64 * dt;
-        let (x, xd, xdd) = motion(t + dt);
+        let (x, xd, xdd) = heave(t + dt);
         let out = line.step(t, dt, x, xd, Some(xdd)).expect("step");
         events += out.events.len();
         let f = &row.forces[n];
@@ -250,22 +258,11 @@ fn a_coupled_fairlead_on_the_seabed_follows_the_run() {
 /// state, are refused with the line unchanged.
 #[test]
 fn saved_states_continue_bitwise_and_bad_ones_are_refused() {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../scenes/mooring_seabed.toml"
-    ))
-    .expect("the shipped scene")
-    .replace(
-        "y = \"200 + 2*sin(0.6*t)\"",
-        "y = \"200 + 2*sin(0.6*t)\"\ncoupled = true",
-    );
-    let s = scene(&text);
+    let s = scene(&coupled_seabed());
     let kernel = || EffectKernel::for_model(&s.model, s.solver.terms);
     let motion = |t: f64| {
-        (
-            [400.0, 200.0 + 2.0 * (0.6 * t).sin()],
-            [0.0, 1.2 * (0.6 * t).cos()],
-        )
+        let (x, xd, _) = heave(t);
+        (x, xd)
     };
     let mut a = CoupledLine::new(&s.model, &s.solver, kernel()).expect("coupled");
     let (x0, v0) = motion(0.0);
