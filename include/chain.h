@@ -55,7 +55,8 @@
 #define CHAIN_ERR_INTERNAL -99
 
 /*
- A coupled line (opaque).
+ A system of coupled lines (opaque): one line of a TOML scene, or the lines of a
+ MoorDyn file, each with one coupled point (points may be shared).
  */
 typedef struct ChainSystem ChainSystem;
 
@@ -64,9 +65,10 @@ extern "C" {
 #endif // __cplusplus
 
 /*
- Creates the system of the scene file at `path` (a TOML scene with one end
- `coupled = true` and `solver.tolerance`). Returns NULL on error
- ([`chain_last_error`] says why). MoorDyn input files are not read yet.
+ Creates the system of the file at `path`: a TOML scene with one end `coupled = true`
+ and `solver.tolerance`, or a MoorDyn v2 input file (its lines, each chain of them with
+ one coupled point; see `docs/coupling.md`). Returns NULL on error ([`chain_last_error`]
+ says why). A MoorDyn file's warnings (settings ignored) go to stderr.
 
  # Safety
  `path` is null or a NUL-terminated string.
@@ -74,7 +76,7 @@ extern "C" {
 struct ChainSystem *chain_create(const char *path);
 
 /*
- The number of coupled degrees of freedom into `*n`: 3 per coupled point (one here).
+ The number of coupled degrees of freedom into `*n`: 3 per coupled point.
 
  # Safety
  `sys` is null or from [`chain_create`]; `n` is null or writable.
@@ -82,23 +84,25 @@ struct ChainSystem *chain_create(const char *path);
 int chain_ncoupled_dof(const struct ChainSystem *sys, unsigned int *n);
 
 /*
- Initialises the system at t = 0 with the coupled point at `x` and velocity `xd` (3
- doubles each): the static shape with the point there, velocities consistent with `xd`.
+ Initialises the system at t = 0 with the coupled points at `x` and velocities `xd` (3
+ doubles per coupled point each): the static shape of each line with its point there,
+ velocities consistent with `xd`. On error no line changes.
 
  # Safety
- `sys` from [`chain_create`]; `x`, `xd` null or 3 readable doubles.
+ `sys` from [`chain_create`]; `x`, `xd` null or 3 readable doubles per coupled point.
  */
 int chain_init(struct ChainSystem *sys, const double *x, const double *xd);
 
 /*
- Advances the system from `*t` to `*t + *dt`, the coupled point reaching `x`, `xd` (3
- doubles each) there; writes the force of the line on the point into `f` (3 doubles, N)
- and advances `*t` by `*dt`. Calling it again with the same `*t` as the last call's start
- repeats that step (a corrector).
+ Advances the system from `*t` to `*t + *dt`, the coupled points reaching `x`, `xd` (3
+ doubles per coupled point each) there; writes the force of the lines on each point
+ into `f` (3 doubles per point, N) and advances `*t` by `*dt`. Calling it again with the
+ same `*t` as the last call's start repeats that step (a corrector).
 
  # Safety
- `sys` from [`chain_create`]; `x`, `xd` null or 3 readable doubles; `f` null or 3
- writable doubles; `t`, `dt` null or a readable (and, for `t`, writable) double.
+ `sys` from [`chain_create`]; `x`, `xd` null or 3 readable doubles per coupled point;
+ `f` null or 3 writable doubles per point; `t`, `dt` null or a readable (and, for `t`,
+ writable) double.
  */
 int chain_step(struct ChainSystem *sys,
                const double *x,
@@ -108,11 +112,12 @@ int chain_step(struct ChainSystem *sys,
                double *dt);
 
 /*
- [`chain_step`] with the coupled point's acceleration `xdd` (3 doubles) at the step's
- end: the point's path over the step is then the quintic Hermite interpolant.
+ [`chain_step`] with the coupled points' accelerations `xdd` (3 doubles per point) at
+ the step's end: each point's path over the step is then the quintic Hermite
+ interpolant.
 
  # Safety
- As [`chain_step`]; `xdd` null or 3 readable doubles.
+ As [`chain_step`]; `xdd` null or 3 readable doubles per coupled point.
  */
 int chain_step_acc(struct ChainSystem *sys,
                    const double *x,
@@ -124,8 +129,12 @@ int chain_step_acc(struct ChainSystem *sys,
 
 /*
  The tensions at the ends of each line, in MoorDyn's `GetFASTtens` layout: for line i
- (`*n_lines` of them, 1 here), the horizontal and vertical magnitudes of the line's force
- at the fairlead (the coupled point) and at the anchor (the other end), N.
+ (`*n_lines` of them, at most the system's), the horizontal and vertical magnitudes of
+ the line's force at its end B (the fairlead end) and at its end A (the anchor end), N.
+ For a TOML scene's line, the fairlead is the coupled end. At a joint carrying a point
+ body, a line's force is that on the first link beyond the joint (the pin force the
+ outputs report there): it differs from the force on the line's own last link by the
+ body's load.
 
  # Safety
  `sys` from [`chain_create`]; `n_lines` readable; each array null or `*n_lines` writable
@@ -139,8 +148,9 @@ int chain_get_fast_tens(const struct ChainSystem *sys,
                         double *anch_v);
 
 /*
- The position of node `node` (0 at the scene's left end to N at its right) of line
- `line` (1, the only one) at the system's time into `pos` (3 doubles, m, z up).
+ The position of node `node` of line `line` at the system's time into `pos` (3 doubles,
+ m, z up). For a TOML scene: line 1, nodes 0 (the scene's left end) to N. For a MoorDyn
+ file: its line IDs, nodes 0 (end A) to NumSegs (end B), as MoorDyn numbers them.
 
  # Safety
  `sys` from [`chain_create`]; `pos` null or 3 writable doubles.
@@ -161,7 +171,8 @@ int chain_get_line_node_pos(const struct ChainSystem *sys,
 int chain_serialize(const struct ChainSystem *sys, size_t *size, uint8_t *data);
 
 /*
- Takes back a state from [`chain_serialize`] of a system of the same scene file.
+ Takes back a state from [`chain_serialize`] of a system of the same file. On error no
+ line changes.
 
  # Safety
  `sys` from [`chain_create`]; `data` null or `size` readable bytes.

@@ -19,6 +19,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use chain_core::coupling::{CoupledLine, CouplingError};
 use chain_core::effects::EffectKernel;
 use chain_core::kernel::GenericKernel;
+use chain_core::moordyn::{Plane, PointKind};
 use chain_core::scene::Scene;
 use chain_core::stepper::StepError;
 
@@ -43,16 +44,41 @@ pub const CHAIN_ERR_STATE: c_int = -7;
 /// An internal error (a bug): the message says where.
 pub const CHAIN_ERR_INTERNAL: c_int = -99;
 
-/// A coupled line (opaque).
+/// A system of coupled lines (opaque): one line of a TOML scene, or the lines of a
+/// MoorDyn file, each with one coupled point (points may be shared).
 pub struct ChainSystem {
+    members: Vec<Member>,
+    /// The number of coupled points (3 degrees of freedom each).
+    points: usize,
+    /// The lines as the caller numbers them (from 1): the scene's one line, or the MoorDyn
+    /// file's lines, each a part of a member.
+    lines: Vec<LineRef>,
+}
+
+/// One chain: its line, its plane and the coupled point it follows.
+struct Member {
     line: Line,
+    plane: Plane,
+    /// Index of its coupled point among the system's.
+    point: usize,
     /// The line's horizontal span at the start (m), for the out-of-plane warning.
     span: f64,
-    /// Largest out-of-plane coordinate of the coupled point so far (m), and whether the
+    /// Largest out-of-plane distance of the coupled point so far (m), and whether the
     /// warning was given.
     out_of_plane: f64,
     warned: bool,
     nodes: Vec<[f64; 2]>,
+    /// The line's force on its coupled point after the last step (N, in its plane).
+    force: [f64; 2],
+}
+
+/// A caller's line: the member it belongs to and its nodes there.
+#[derive(Clone, Copy)]
+struct LineRef {
+    member: usize,
+    first_node: usize,
+    links: usize,
+    reversed: bool,
 }
 
 /// The line on the kernel its scene needs.
@@ -154,9 +180,10 @@ unsafe fn system<'a>(sys: *mut ChainSystem) -> Result<&'a mut ChainSystem, c_int
     unsafe { sys.as_mut() }.ok_or_else(|| fail(CHAIN_ERR_ARGUMENT, "the system is a null pointer"))
 }
 
-/// Creates the system of the scene file at `path` (a TOML scene with one end
-/// `coupled = true` and `solver.tolerance`). Returns NULL on error
-/// ([`chain_last_error`] says why). MoorDyn input files are not read yet.
+/// Creates the system of the file at `path`: a TOML scene with one end `coupled = true`
+/// and `solver.tolerance`, or a MoorDyn v2 input file (its lines, each chain of them with
+/// one coupled point; see `docs/coupling.md`). Returns NULL on error ([`chain_last_error`]
+/// says why). A MoorDyn file's warnings (settings ignored) go to stderr.
 ///
 /// # Safety
 /// `path` is null or a NUL-terminated string.
@@ -175,25 +202,30 @@ pub unsafe extern "C" fn chain_create(path: *const c_char) -> *mut ChainSystem {
             Ok(t) => t,
             Err(e) => return fail(CHAIN_ERR_FILE, format!("{path}: {e}")),
         };
-        let scene = match chain_core::scene::parse_scene(&text) {
-            Ok(s) => s,
-            Err(e) => return fail(CHAIN_ERR_FILE, format!("{path}: {e}")),
+        let built = if chain_core::moordyn::is_moordyn(&text) {
+            moordyn_system(&path, &text)
+        } else {
+            match chain_core::scene::parse_scene(&text) {
+                Ok(scene) => scene_system(&scene).map_err(|e| (code_of(&e), e.to_string())),
+                Err(e) => Err((CHAIN_ERR_FILE, e.to_string())),
+            }
         };
-        match new_system(&scene) {
+        match built {
             Ok(s) => {
                 out = Box::into_raw(Box::new(s));
                 CHAIN_OK
             }
-            Err(e) => fail(code_of(&e), format!("{path}: {e}")),
+            Err((code, e)) => fail(code, format!("{path}: {e}")),
         }
     });
     out
 }
 
-fn new_system(scene: &Scene) -> Result<ChainSystem, CouplingError> {
+/// The line of `scene` on the kernel it needs.
+fn coupled_line(scene: &Scene) -> Result<Line, CouplingError> {
     let model = &scene.model;
     let m = scene.solver.terms;
-    let line = if model.has_extra_effects() {
+    Ok(if model.has_extra_effects() {
         Line::Effects(CoupledLine::new(
             model,
             &scene.solver,
@@ -205,18 +237,98 @@ fn new_system(scene: &Scene) -> Result<ChainSystem, CouplingError> {
             &scene.solver,
             GenericKernel::new(model.chain.links, m),
         )?)
-    };
-    let n = model.chain.links;
-    Ok(ChainSystem {
-        line,
-        span: 0.0,
-        out_of_plane: 0.0,
-        warned: false,
-        nodes: vec![[0.0; 2]; n + 1],
     })
 }
 
-/// The number of coupled degrees of freedom into `*n`: 3 per coupled point (one here).
+fn member(scene: &Scene, plane: Plane, point: usize) -> Result<Member, CouplingError> {
+    Ok(Member {
+        line: coupled_line(scene)?,
+        plane,
+        point,
+        span: 0.0,
+        out_of_plane: 0.0,
+        warned: false,
+        nodes: vec![[0.0; 2]; scene.model.chain.links + 1],
+        force: [0.0; 2],
+    })
+}
+
+/// A TOML scene's system: one line, in the x-z plane.
+fn scene_system(scene: &Scene) -> Result<ChainSystem, CouplingError> {
+    let plane = Plane {
+        direction: [1.0, 0.0],
+        offset: 0.0,
+    };
+    let links = scene.model.chain.links;
+    Ok(ChainSystem {
+        members: vec![member(scene, plane, 0)?],
+        points: 1,
+        lines: vec![LineRef {
+            member: 0,
+            first_node: 0,
+            links,
+            reversed: false,
+        }],
+    })
+}
+
+/// A MoorDyn file's system: each chain of its lines, coupled at one of its points.
+fn moordyn_system(path: &str, text: &str) -> Result<ChainSystem, (c_int, String)> {
+    let file =
+        chain_core::moordyn::read_moordyn(text).map_err(|e| (CHAIN_ERR_FILE, e.to_string()))?;
+    for w in &file.warnings {
+        eprintln!("warning: {path}: {w}");
+    }
+    let mut members = Vec::new();
+    let mut lines = Vec::new();
+    for chain in &file.chains {
+        let first = chain.parts[0].id;
+        let coupled = (0..2).find(|&e| chain.end_kinds[e] == PointKind::Coupled);
+        let Some(end) = coupled else {
+            return Err((
+                CHAIN_ERR_FILE,
+                format!(
+                    "line {first}: its chain of lines has no coupled point (a host can only drive coupled points)"
+                ),
+            ));
+        };
+        let point = file
+            .coupled_points
+            .iter()
+            .position(|&p| p == chain.ends[end])
+            .expect("a coupled end is a coupled point");
+        let scene = chain_core::scene::parse_scene(&chain.toml(path))
+            .map_err(|e| (CHAIN_ERR_FILE, format!("line {first}: {e}")))?;
+        let m = members.len();
+        members.push(member(&scene, chain.plane, point).map_err(|e| (code_of(&e), e.to_string()))?);
+        for part in &chain.parts {
+            if lines.len() < part.id {
+                lines.resize(
+                    part.id,
+                    LineRef {
+                        member: usize::MAX,
+                        first_node: 0,
+                        links: 0,
+                        reversed: false,
+                    },
+                );
+            }
+            lines[part.id - 1] = LineRef {
+                member: m,
+                first_node: part.first_node,
+                links: part.links,
+                reversed: part.reversed,
+            };
+        }
+    }
+    Ok(ChainSystem {
+        members,
+        points: file.coupled_points.len(),
+        lines,
+    })
+}
+
+/// The number of coupled degrees of freedom into `*n`: 3 per coupled point.
 ///
 /// # Safety
 /// `sys` is null or from [`chain_create`]; `n` is null or writable.
@@ -224,23 +336,26 @@ fn new_system(scene: &Scene) -> Result<ChainSystem, CouplingError> {
 pub unsafe extern "C" fn chain_ncoupled_dof(sys: *const ChainSystem, n: *mut c_uint) -> c_int {
     guard(|| {
         // SAFETY: as the caller promises.
-        if let Err(code) = unsafe { system_ref(sys) } {
-            return code;
-        }
+        let sys = match unsafe { system_ref(sys) } {
+            Ok(s) => s,
+            Err(code) => return code,
+        };
         if n.is_null() {
             return fail(CHAIN_ERR_ARGUMENT, "n is a null pointer");
         }
         // SAFETY: checked non-null; writable as the caller promises.
-        unsafe { *n = 3 };
+        unsafe { *n = (3 * sys.points) as c_uint };
         CHAIN_OK
     })
 }
 
-impl ChainSystem {
-    /// The scene's plane coordinates of a point (x, y, z): (x, z); tracks the y.
+impl Member {
+    /// The plane coordinates of the coupled point `p` (x, y, z); tracks its distance from
+    /// the plane.
     fn in_plane(&mut self, p: [f64; 3]) -> [f64; 2] {
-        if p[1].is_finite() && p[1].abs() > self.out_of_plane {
-            self.out_of_plane = p[1].abs();
+        let (q, across) = self.plane.to_scene(p);
+        if across.is_finite() && across.abs() > self.out_of_plane {
+            self.out_of_plane = across.abs();
             if !self.warned && self.span > 0.0 && self.out_of_plane > 0.01 * self.span {
                 self.warned = true;
                 eprintln!(
@@ -249,51 +364,100 @@ impl ChainSystem {
                 );
             }
         }
-        [p[0], p[2]]
-    }
-
-    /// The coupled end's force in three dimensions.
-    fn spatial(f: [f64; 2]) -> [f64; 3] {
-        [f[0], 0.0, f[1]]
+        q
     }
 }
 
-/// Initialises the system at t = 0 with the coupled point at `x` and velocity `xd` (3
-/// doubles each): the static shape with the point there, velocities consistent with `xd`.
+/// The 3 doubles of coupled point `i` in `values`.
+fn point3(values: &[f64], i: usize) -> [f64; 3] {
+    [values[3 * i], values[3 * i + 1], values[3 * i + 2]]
+}
+
+/// `n` doubles at `p` (null: an argument error naming `what`).
 ///
 /// # Safety
-/// `sys` from [`chain_create`]; `x`, `xd` null or 3 readable doubles.
+/// `p` is null or points to `n` readable doubles that outlive the slice.
+unsafe fn slice<'a>(p: *const f64, n: usize, what: &str) -> Result<&'a [f64], c_int> {
+    if p.is_null() {
+        return Err(fail(
+            CHAIN_ERR_ARGUMENT,
+            format!("{what} is a null pointer"),
+        ));
+    }
+    // SAFETY: the caller gives n readable doubles at p.
+    Ok(unsafe { std::slice::from_raw_parts(p, n) })
+}
+
+/// Initialises the system at t = 0 with the coupled points at `x` and velocities `xd` (3
+/// doubles per coupled point each): the static shape of each line with its point there,
+/// velocities consistent with `xd`. On error no line changes.
+///
+/// # Safety
+/// `sys` from [`chain_create`]; `x`, `xd` null or 3 readable doubles per coupled point.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn chain_init(sys: *mut ChainSystem, x: *const f64, xd: *const f64) -> c_int {
     guard(|| {
         // SAFETY: as the caller promises.
-        let (sys, x, xd) = match unsafe { (system(sys), read::<3>(x, "x"), read::<3>(xd, "xd")) } {
-            (Ok(s), Ok(x), Ok(xd)) => (s, x, xd),
-            (Err(c), _, _) | (_, Err(c), _) | (_, _, Err(c)) => return c,
+        let sys = match unsafe { system(sys) } {
+            Ok(s) => s,
+            Err(c) => return c,
         };
-        let (px, pv) = (sys.in_plane(x), [xd[0], xd[2]]);
-        let result = on_line!(&mut sys.line, l => l.init(px, pv).map(|_| ()));
-        match result {
-            Ok(()) => {
-                // The span: the coupled point's horizontal distance from the other end.
-                let _ = on_line!(&sys.line, l => l.positions(&mut sys.nodes));
-                let n = sys.nodes.len() - 1;
-                sys.span = (sys.nodes[n][0] - sys.nodes[0][0]).abs();
-                CHAIN_OK
+        let n = 3 * sys.points;
+        // SAFETY: as the caller promises.
+        let (x, xd) = match unsafe { (slice(x, n, "x"), slice(xd, n, "xd")) } {
+            (Ok(x), Ok(xd)) => (x, xd),
+            (Err(c), _) | (_, Err(c)) => return c,
+        };
+        // Each line is initialised on a copy; the copies replace the lines only when all
+        // succeed.
+        let mut fresh = Vec::with_capacity(sys.members.len());
+        for (k, m) in sys.members.iter().enumerate() {
+            let mut line = match &m.line {
+                Line::Seed(l) => Line::Seed(l.clone()),
+                Line::Effects(l) => Line::Effects(l.clone()),
+            };
+            let (q, _) = m.plane.to_scene(point3(x, m.point));
+            let (v, _) = m.plane.vector_to_scene(point3(xd, m.point));
+            if let Err(e) = on_line!(&mut line, l => l.init(q, v).map(|_| ())) {
+                return fail(code_of(&e), with_line(sys, k, e.to_string()));
             }
-            Err(e) => fail(code_of(&e), e.to_string()),
+            fresh.push(line);
         }
+        for (m, line) in sys.members.iter_mut().zip(fresh) {
+            m.line = line;
+            m.out_of_plane = 0.0;
+            m.warned = false;
+            let _ = on_line!(&m.line, l => l.positions(&mut m.nodes));
+            let n = m.nodes.len() - 1;
+            // The span: the coupled point's horizontal distance from the other end.
+            m.span = (m.nodes[n][0] - m.nodes[0][0]).abs();
+            let p = m.point;
+            m.in_plane(point3(x, p));
+        }
+        CHAIN_OK
     })
 }
 
-/// Advances the system from `*t` to `*t + *dt`, the coupled point reaching `x`, `xd` (3
-/// doubles each) there; writes the force of the line on the point into `f` (3 doubles, N)
-/// and advances `*t` by `*dt`. Calling it again with the same `*t` as the last call's start
-/// repeats that step (a corrector).
+/// `message`, naming member `k`'s first line when the system has several members.
+fn with_line(sys: &ChainSystem, k: usize, message: String) -> String {
+    if sys.members.len() == 1 {
+        return message;
+    }
+    match sys.lines.iter().position(|l| l.member == k) {
+        Some(i) => format!("line {}: {message}", i + 1),
+        None => message,
+    }
+}
+
+/// Advances the system from `*t` to `*t + *dt`, the coupled points reaching `x`, `xd` (3
+/// doubles per coupled point each) there; writes the force of the lines on each point
+/// into `f` (3 doubles per point, N) and advances `*t` by `*dt`. Calling it again with the
+/// same `*t` as the last call's start repeats that step (a corrector).
 ///
 /// # Safety
-/// `sys` from [`chain_create`]; `x`, `xd` null or 3 readable doubles; `f` null or 3
-/// writable doubles; `t`, `dt` null or a readable (and, for `t`, writable) double.
+/// `sys` from [`chain_create`]; `x`, `xd` null or 3 readable doubles per coupled point;
+/// `f` null or 3 writable doubles per point; `t`, `dt` null or a readable (and, for `t`,
+/// writable) double.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn chain_step(
     sys: *mut ChainSystem,
@@ -307,11 +471,12 @@ pub unsafe extern "C" fn chain_step(
     unsafe { step(sys, x, xd, std::ptr::null(), f, t, dt) }
 }
 
-/// [`chain_step`] with the coupled point's acceleration `xdd` (3 doubles) at the step's
-/// end: the point's path over the step is then the quintic Hermite interpolant.
+/// [`chain_step`] with the coupled points' accelerations `xdd` (3 doubles per point) at
+/// the step's end: each point's path over the step is then the quintic Hermite
+/// interpolant.
 ///
 /// # Safety
-/// As [`chain_step`]; `xdd` null or 3 readable doubles.
+/// As [`chain_step`]; `xdd` null or 3 readable doubles per coupled point.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn chain_step_acc(
     sys: *mut ChainSystem,
@@ -342,57 +507,82 @@ unsafe fn step(
 ) -> c_int {
     guard(|| {
         // SAFETY: as the caller promises.
-        let (sys, x, xd, t0, h) = match unsafe {
+        let sys = match unsafe { system(sys) } {
+            Ok(s) => s,
+            Err(c) => return c,
+        };
+        let n = 3 * sys.points;
+        // SAFETY: as the caller promises.
+        let (x, xd, t0, h) = match unsafe {
             (
-                system(sys),
-                read::<3>(x, "x"),
-                read::<3>(xd, "xd"),
+                slice(x, n, "x"),
+                slice(xd, n, "xd"),
                 read::<1>(t, "t"),
                 read::<1>(dt, "dt"),
             )
         } {
-            (Ok(s), Ok(x), Ok(xd), Ok(t0), Ok(h)) => (s, x, xd, t0[0], h[0]),
-            (Err(c), ..) | (_, Err(c), ..) | (_, _, Err(c), ..) => return c,
-            (.., Err(c), _) | (.., Err(c)) => return c,
+            (Ok(x), Ok(xd), Ok(t0), Ok(h)) => (x, xd, t0[0], h[0]),
+            (Err(c), ..) | (_, Err(c), ..) | (_, _, Err(c), _) | (.., Err(c)) => return c,
         };
         let a = if xdd.is_null() {
             None
         } else {
-            // SAFETY: 3 readable doubles, as the caller promises.
-            match unsafe { read::<3>(xdd, "xdd") } {
-                Ok(a) => Some([a[0], a[2]]),
+            // SAFETY: 3 readable doubles per point, as the caller promises.
+            match unsafe { slice(xdd, n, "xdd") } {
+                Ok(a) => Some(a),
                 Err(c) => return c,
             }
         };
         if f.is_null() {
             return fail(CHAIN_ERR_ARGUMENT, "f is a null pointer");
         }
-        let (warned, out_of_plane) = (sys.warned, sys.out_of_plane);
-        let px = sys.in_plane(x);
-        let result = on_line!(&mut sys.line, l => l.step(t0, h, px, [xd[0], xd[2]], a));
-        match result {
-            Ok(out) => {
-                let force = ChainSystem::spatial(out.force);
-                // SAFETY: 3 writable doubles at f, a writable double at t.
-                unsafe {
-                    std::ptr::copy_nonoverlapping(force.as_ptr(), f, 3);
-                    *t = t0 + h;
+        let mut failure = None;
+        for k in 0..sys.members.len() {
+            let m = &mut sys.members[k];
+            let (warned, out_of_plane) = (m.warned, m.out_of_plane);
+            let q = m.in_plane(point3(x, m.point));
+            let (v, _) = m.plane.vector_to_scene(point3(xd, m.point));
+            let acc = a.map(|a| m.plane.vector_to_scene(point3(a, m.point)).0);
+            match on_line!(&mut m.line, l => l.step(t0, h, q, v, acc)) {
+                Ok(out) => m.force = out.force,
+                Err(e) => {
+                    // The state as before the call: the out-of-plane record too.
+                    m.warned = warned;
+                    m.out_of_plane = out_of_plane;
+                    failure = Some((k, e));
+                    break;
                 }
-                CHAIN_OK
-            }
-            Err(e) => {
-                // The state as before the call: the out-of-plane record too.
-                sys.warned = warned;
-                sys.out_of_plane = out_of_plane;
-                fail(code_of(&e), e.to_string())
             }
         }
+        if let Some((k, e)) = failure {
+            // The lines that stepped go back to where they were.
+            for m in &mut sys.members[..k] {
+                on_line!(&mut m.line, l => l.undo_step());
+            }
+            return fail(code_of(&e), with_line(sys, k, e.to_string()));
+        }
+        // SAFETY: 3 writable doubles per point at f, a writable double at t.
+        unsafe {
+            std::ptr::write_bytes(f, 0, n);
+            for m in &sys.members {
+                let g = m.plane.vector_to_global(m.force);
+                for (i, c) in g.iter().enumerate() {
+                    *f.add(3 * m.point + i) += c;
+                }
+            }
+            *t = t0 + h;
+        }
+        CHAIN_OK
     })
 }
 
 /// The tensions at the ends of each line, in MoorDyn's `GetFASTtens` layout: for line i
-/// (`*n_lines` of them, 1 here), the horizontal and vertical magnitudes of the line's force
-/// at the fairlead (the coupled point) and at the anchor (the other end), N.
+/// (`*n_lines` of them, at most the system's), the horizontal and vertical magnitudes of
+/// the line's force at its end B (the fairlead end) and at its end A (the anchor end), N.
+/// For a TOML scene's line, the fairlead is the coupled end. At a joint carrying a point
+/// body, a line's force is that on the first link beyond the joint (the pin force the
+/// outputs report there): it differs from the force on the line's own last link by the
+/// body's load.
 ///
 /// # Safety
 /// `sys` from [`chain_create`]; `n_lines` readable; each array null or `*n_lines` writable
@@ -416,10 +606,14 @@ pub unsafe extern "C" fn chain_get_fast_tens(
             return fail(CHAIN_ERR_ARGUMENT, "n_lines is a null pointer");
         }
         // SAFETY: checked non-null.
-        if unsafe { *n_lines } < 1 {
+        let count = unsafe { *n_lines };
+        if count < 1 || count as usize > sys.lines.len() {
             return fail(
                 CHAIN_ERR_ARGUMENT,
-                "n_lines must be at least 1 (the system has 1 line)",
+                format!(
+                    "n_lines must be in 1..={} (the system's lines), got {count}",
+                    sys.lines.len()
+                ),
             );
         }
         for (p, what) in [
@@ -432,29 +626,43 @@ pub unsafe extern "C" fn chain_get_fast_tens(
                 return fail(CHAIN_ERR_ARGUMENT, format!("{what} is a null pointer"));
             }
         }
-        let mut forces = vec![[0.0; 2]; sys.nodes.len()];
-        let (side, result) = on_line!(&sys.line, l => (l.side(), l.pin_forces(&mut forces)));
-        if let Err(e) = result {
-            return fail(code_of(&e), e.to_string());
+        let mut forces: Vec<Vec<[f64; 2]>> = Vec::with_capacity(sys.members.len());
+        for m in &sys.members {
+            let mut f = vec![[0.0; 2]; m.nodes.len()];
+            if let Err(e) = on_line!(&m.line, l => l.pin_forces(&mut f)) {
+                return fail(code_of(&e), e.to_string());
+            }
+            forces.push(f);
         }
-        let n = forces.len() - 1;
-        let (fair, anch) = match side {
-            chain_core::model::Side::Right => (forces[n], forces[0]),
-            chain_core::model::Side::Left => (forces[0], forces[n]),
-        };
-        // SAFETY: each array has at least one writable double.
-        unsafe {
-            *fair_h = fair[0].abs();
-            *fair_v = fair[1].abs();
-            *anch_h = anch[0].abs();
-            *anch_v = anch[1].abs();
+        for (i, r) in sys.lines.iter().take(count as usize).enumerate() {
+            let f = &forces[r.member];
+            let (first, last) = (r.first_node, r.first_node + r.links);
+            let (a, b) = if sys.members.len() == 1 && sys.lines.len() == 1 {
+                // A scene's line: the fairlead is the coupled end.
+                match on_line!(&sys.members[0].line, l => l.side()) {
+                    chain_core::model::Side::Right => (first, last),
+                    chain_core::model::Side::Left => (last, first),
+                }
+            } else if r.reversed {
+                (last, first)
+            } else {
+                (first, last)
+            };
+            // SAFETY: each array has *n_lines writable doubles.
+            unsafe {
+                *fair_h.add(i) = f[b][0].abs();
+                *fair_v.add(i) = f[b][1].abs();
+                *anch_h.add(i) = f[a][0].abs();
+                *anch_v.add(i) = f[a][1].abs();
+            }
         }
         CHAIN_OK
     })
 }
 
-/// The position of node `node` (0 at the scene's left end to N at its right) of line
-/// `line` (1, the only one) at the system's time into `pos` (3 doubles, m, z up).
+/// The position of node `node` of line `line` at the system's time into `pos` (3 doubles,
+/// m, z up). For a TOML scene: line 1, nodes 0 (the scene's left end) to N. For a MoorDyn
+/// file: its line IDs, nodes 0 (end A) to NumSegs (end B), as MoorDyn numbers them.
 ///
 /// # Safety
 /// `sys` from [`chain_create`]; `pos` null or 3 writable doubles.
@@ -474,27 +682,82 @@ pub unsafe extern "C" fn chain_get_line_node_pos(
         if pos.is_null() {
             return fail(CHAIN_ERR_ARGUMENT, "pos is a null pointer");
         }
-        if line != 1 {
+        if line < 1 || line as usize > sys.lines.len() {
             return fail(
                 CHAIN_ERR_ARGUMENT,
-                format!("line {line}: the system has line 1 only"),
+                format!("line {line}: the system has lines 1 to {}", sys.lines.len()),
             );
         }
-        let mut nodes = sys.nodes.clone();
-        if node as usize >= nodes.len() {
+        let r = sys.lines[line as usize - 1];
+        if node as usize > r.links {
             return fail(
                 CHAIN_ERR_ARGUMENT,
-                format!("node {node}: the line has nodes 0 to {}", nodes.len() - 1),
+                format!("node {node}: line {line} has nodes 0 to {}", r.links),
             );
         }
-        if let Err(e) = on_line!(&sys.line, l => l.positions(&mut nodes)) {
+        let m = &sys.members[r.member];
+        let mut nodes = m.nodes.clone();
+        if let Err(e) = on_line!(&m.line, l => l.positions(&mut nodes)) {
             return fail(code_of(&e), e.to_string());
         }
-        let p = nodes[node as usize];
+        let k = if r.reversed {
+            r.first_node + r.links - node as usize
+        } else {
+            r.first_node + node as usize
+        };
+        let p = m.plane.to_global(nodes[k]);
         // SAFETY: 3 writable doubles.
-        unsafe { std::ptr::copy_nonoverlapping([p[0], 0.0, p[1]].as_ptr(), pos, 3) };
+        unsafe { std::ptr::copy_nonoverlapping(p.as_ptr(), pos, 3) };
         CHAIN_OK
     })
+}
+
+/// The first bytes of a saved system of several lines (a system of one line saves that
+/// line's state alone).
+const SYSTEM_MAGIC: [u8; 8] = *b"chainsy\0";
+
+/// The system's state: its one line's, or [`SYSTEM_MAGIC`], the number of lines (u32,
+/// little-endian) and each line's state after its length (u64, little-endian).
+fn system_bytes(sys: &ChainSystem) -> Result<Vec<u8>, CouplingError> {
+    if let [m] = sys.members.as_slice() {
+        return on_line!(&m.line, l => l.to_bytes());
+    }
+    let mut out = SYSTEM_MAGIC.to_vec();
+    out.extend_from_slice(&(sys.members.len() as u32).to_le_bytes());
+    for m in &sys.members {
+        let b = on_line!(&m.line, l => l.to_bytes())?;
+        out.extend_from_slice(&(b.len() as u64).to_le_bytes());
+        out.extend_from_slice(&b);
+    }
+    Ok(out)
+}
+
+/// The lines' states in `bytes` (from [`system_bytes`] of a system of `count` lines).
+fn split_states(bytes: &[u8], count: usize) -> Result<Vec<&[u8]>, CouplingError> {
+    if count == 1 {
+        return Ok(vec![bytes]);
+    }
+    let bad = |why: &str| CouplingError::BadState(format!("{why} ({} bytes)", bytes.len()));
+    let rest = bytes
+        .strip_prefix(&SYSTEM_MAGIC[..])
+        .ok_or_else(|| bad("not the state of a system of several lines"))?;
+    let (n, mut rest) = rest.split_at_checked(4).ok_or_else(|| bad("truncated"))?;
+    if u32::from_le_bytes(n.try_into().expect("4 bytes")) as usize != count {
+        return Err(CouplingError::OtherLine);
+    }
+    let mut parts = Vec::with_capacity(count);
+    for _ in 0..count {
+        let (len, r) = rest.split_at_checked(8).ok_or_else(|| bad("truncated"))?;
+        let len = u64::from_le_bytes(len.try_into().expect("8 bytes"));
+        let len = usize::try_from(len).map_err(|_| bad("corrupt"))?;
+        let (part, r) = r.split_at_checked(len).ok_or_else(|| bad("truncated"))?;
+        parts.push(part);
+        rest = r;
+    }
+    if !rest.is_empty() {
+        return Err(bad("trailing bytes"));
+    }
+    Ok(parts)
 }
 
 /// The system's state as bytes: with `data` NULL, its size into `*size`; else writes it
@@ -518,7 +781,7 @@ pub unsafe extern "C" fn chain_serialize(
         if size.is_null() {
             return fail(CHAIN_ERR_ARGUMENT, "size is a null pointer");
         }
-        let bytes = match on_line!(&sys.line, l => l.to_bytes()) {
+        let bytes = match system_bytes(sys) {
             Ok(b) => b,
             Err(e) => return fail(code_of(&e), e.to_string()),
         };
@@ -539,7 +802,8 @@ pub unsafe extern "C" fn chain_serialize(
     })
 }
 
-/// Takes back a state from [`chain_serialize`] of a system of the same scene file.
+/// Takes back a state from [`chain_serialize`] of a system of the same file. On error no
+/// line changes.
 ///
 /// # Safety
 /// `sys` from [`chain_create`]; `data` null or `size` readable bytes.
@@ -560,10 +824,33 @@ pub unsafe extern "C" fn chain_deserialize(
         }
         // SAFETY: size readable bytes at data.
         let bytes = unsafe { std::slice::from_raw_parts(data, size) };
-        match on_line!(&mut sys.line, l => l.from_bytes(bytes)) {
-            Ok(()) => CHAIN_OK,
-            Err(e) => fail(code_of(&e), e.to_string()),
+        let parts = match split_states(bytes, sys.members.len()) {
+            Ok(p) => p,
+            Err(e) => return fail(code_of(&e), e.to_string()),
+        };
+        if let [m] = sys.members.as_mut_slice() {
+            return match on_line!(&mut m.line, l => l.from_bytes(parts[0])) {
+                Ok(()) => CHAIN_OK,
+                Err(e) => fail(code_of(&e), e.to_string()),
+            };
         }
+        // Several lines: each takes its state on a copy; the copies replace the lines only
+        // when all succeed.
+        let mut fresh = Vec::with_capacity(sys.members.len());
+        for (k, (m, part)) in sys.members.iter().zip(&parts).enumerate() {
+            let mut line = match &m.line {
+                Line::Seed(l) => Line::Seed(l.clone()),
+                Line::Effects(l) => Line::Effects(l.clone()),
+            };
+            if let Err(e) = on_line!(&mut line, l => l.from_bytes(part)) {
+                return fail(code_of(&e), with_line(sys, k, e.to_string()));
+            }
+            fresh.push(line);
+        }
+        for (m, line) in sys.members.iter_mut().zip(fresh) {
+            m.line = line;
+        }
+        CHAIN_OK
     })
 }
 

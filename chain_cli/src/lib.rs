@@ -105,6 +105,11 @@ pub enum CliError {
         path: String,
         source: chain_core::scene::SceneError,
     },
+    #[error("{path}: {source}")]
+    MoorDyn {
+        path: String,
+        source: chain_core::moordyn::MoorDynError,
+    },
     #[error("--duration: {0}")]
     Duration(String),
     #[error("--engine generated: {0}")]
@@ -142,6 +147,46 @@ pub fn load_scene(path: &Path) -> Result<Scene, CliError> {
     parse_scene(&text).map_err(|source| CliError::Scene {
         path: shown,
         source,
+    })
+}
+
+/// What `chain import-moordyn` wrote.
+#[derive(Clone, Debug)]
+pub struct Imported {
+    /// The scene files written, one per chain of lines.
+    pub scenes: Vec<PathBuf>,
+    pub warnings: Vec<String>,
+}
+
+/// Reads a MoorDyn v2 input file and writes the equivalent TOML scene of each chain of its
+/// lines into `out` (`line<ID>.toml`, by the chain's first MoorDyn line). Each scene is
+/// checked by parsing it back before it is written.
+pub fn import_moordyn(path: &Path, out: &Path) -> Result<Imported, CliError> {
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| CliError::ReadScene {
+        path: shown.clone(),
+        source,
+    })?;
+    let system = chain_core::moordyn::read_moordyn(&text).map_err(|source| CliError::MoorDyn {
+        path: shown.clone(),
+        source,
+    })?;
+    std::fs::create_dir_all(out).map_err(write_err(out))?;
+    let mut scenes = Vec::new();
+    for chain in &system.chains {
+        let toml = chain.toml(&shown);
+        let name = format!("line{}.toml", chain.parts[0].id);
+        parse_scene(&toml).map_err(|source| CliError::Scene {
+            path: format!("{shown} (its {name})"),
+            source,
+        })?;
+        let file = out.join(&name);
+        std::fs::write(&file, toml).map_err(write_err(&file))?;
+        scenes.push(file);
+    }
+    Ok(Imported {
+        scenes,
+        warnings: system.warnings,
     })
 }
 

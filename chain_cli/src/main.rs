@@ -31,6 +31,15 @@ enum Command {
         #[arg(long, value_enum, default_value_t = EngineArg::Auto)]
         engine: EngineArg,
     },
+    /// Read a MoorDyn v2 input file and write the equivalent TOML scene of each of its
+    /// lines (chains of lines joined by free points) into DIR.
+    ImportMoordyn {
+        /// MoorDyn v2 input file.
+        file: std::path::PathBuf,
+        /// Output directory (created if missing).
+        #[arg(long)]
+        out: std::path::PathBuf,
+    },
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -80,6 +89,21 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Command::ImportMoordyn { file, out } => match chain_cli::import_moordyn(&file, &out) {
+            Ok(imported) => {
+                for w in &imported.warnings {
+                    eprintln!("warning: {w}");
+                }
+                for s in &imported.scenes {
+                    println!("{}", s.display());
+                }
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        },
     }
 }
 

@@ -760,3 +760,61 @@ fn seabed_and_slack_scenes_write_their_files() {
         }
     }
 }
+
+#[test]
+fn import_moordyn_writes_a_scene_that_runs_and_names_a_bad_line() {
+    let out = scratch("import_moordyn");
+    let file = repo().join("scenes/moordyn/mooring_seabed.dat");
+    let done = chain()
+        .arg("import-moordyn")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    let scene = out.join("line1.toml");
+    assert_eq!(
+        String::from_utf8_lossy(&done.stdout).trim(),
+        scene.display().to_string()
+    );
+    // The ignored settings are named on stderr.
+    assert!(String::from_utf8_lossy(&done.stderr).contains("the options dtm"));
+    // The scene holds the coupled end where the file puts it and runs.
+    let text = std::fs::read_to_string(&scene).unwrap();
+    assert!(text.contains("coupled = true"), "{text}");
+    let status = chain()
+        .arg("run")
+        .arg(&scene)
+        .arg("--out")
+        .arg(out.join("run"))
+        .arg("--duration")
+        .arg("1")
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let s = summary(&out.join("run"));
+    assert_eq!(s["status"], "completed");
+
+    // A bad line: exit code 2 and the file's line number.
+    let bad = out.join("bad.dat");
+    let text = std::fs::read_to_string(&file).unwrap().replace(
+        "chain      0.1     81.54943   1e9    -1          0 ",
+        "chain      0.1     81.54943   1e9    -1          7e4 ",
+    );
+    std::fs::write(&bad, text).unwrap();
+    let refused = chain()
+        .arg("import-moordyn")
+        .arg(&bad)
+        .arg("--out")
+        .arg(out.join("bad"))
+        .output()
+        .unwrap();
+    assert_eq!(refused.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(err.contains("line 8: line type chain: EI = 7e4"), "{err}");
+}

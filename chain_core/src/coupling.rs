@@ -145,6 +145,7 @@ impl<K: Kernel + Clone> Checkpoint<K> {
 }
 
 /// A line with one end coupled to a host.
+#[derive(Clone)]
 pub struct CoupledLine<K: Kernel + Clone> {
     model: Model,
     side: Side,
@@ -155,6 +156,9 @@ pub struct CoupledLine<K: Kernel + Clone> {
     /// `has_previous`; otherwise a buffer).
     previous: Option<Checkpoint<K>>,
     has_previous: bool,
+    /// How the last step changed the states, for [`CoupledLine::undo_step`]: whether it
+    /// was a repeat and whether a previous state was kept before it (none: nothing to undo).
+    last_step: Option<(bool, bool)>,
     /// Where a step is computed (a copy of the state it starts from), so that a failed step
     /// changes nothing; its buffers are reused from step to step.
     scratch: Option<Checkpoint<K>>,
@@ -183,6 +187,7 @@ impl<K: Kernel + Clone> CoupledLine<K> {
             state: None,
             previous: None,
             has_previous: false,
+            last_step: None,
             scratch: None,
             forces: vec![[0.0; 2]; model.chain.links + 1],
             start_forces: vec![[0.0; 2]; model.chain.links + 1],
@@ -299,12 +304,32 @@ impl<K: Kernel + Clone> CoupledLine<K> {
             Sample { x, xd, xdd },
         )?;
         // The computed state becomes the line's; the one it started from, the previous.
+        self.last_step = Some((repeat, self.has_previous));
         if !repeat {
             std::mem::swap(&mut self.previous, &mut self.state);
             self.has_previous = true;
         }
         std::mem::swap(&mut self.state, &mut self.scratch);
         Ok(output)
+    }
+
+    /// Takes back the last successful [`CoupledLine::step`]: the line is again as it was
+    /// before it, to the last bit (the states only change places, nothing is recomputed or
+    /// allocated). A system of several lines uses it to leave every line as it was when one
+    /// of them fails. Returns whether there was a step to take back (one at most: after a
+    /// step, a restore, a `from_bytes` or an `init`, a second call does nothing).
+    pub fn undo_step(&mut self) -> bool {
+        let Some((repeat, had_previous)) = self.last_step.take() else {
+            return false;
+        };
+        // After a new step: state = computed, previous = its start, scratch = the previous
+        // before it. After a repeat: state = computed, scratch = the state it replaced.
+        std::mem::swap(&mut self.state, &mut self.scratch);
+        if !repeat {
+            std::mem::swap(&mut self.previous, &mut self.state);
+            self.has_previous = had_previous;
+        }
+        true
     }
 
     /// Whether the coupled end at `x` is within the chain's length of the other end at
@@ -371,6 +396,7 @@ impl<K: Kernel + Clone> CoupledLine<K> {
     /// nothing.
     fn spare_buffers(&mut self) {
         self.has_previous = false;
+        self.last_step = None;
         let state = self.state.as_ref().expect("a state");
         for spare in [&mut self.previous, &mut self.scratch] {
             match spare {

@@ -21,7 +21,7 @@ pub const LAYERS: &[(&str, &[&str])] = &[
     ("initial state", &["initial"]),
     ("stepper", &["stepper"]),
     ("run", &["run", "coupling"]),
-    ("scene", &["scene"]),
+    ("scene", &["scene", "moordyn"]),
 ];
 
 /// The layer of `module`, if it has one.

@@ -33,6 +33,8 @@ pub mod kernel;
 mod layers;
 #[cfg(feature = "std")]
 pub mod model;
+#[cfg(feature = "std")]
+pub mod moordyn;
 pub mod numerics;
 #[cfg(feature = "std")]
 pub mod problem;

@@ -177,6 +177,10 @@ pub struct Segment {
     pub displacement: f64,
     /// Hydrodynamic diameter (m), for drag.
     pub diameter: f64,
+    /// The segment's own drag and added mass coefficients, in place of the chain's.
+    pub drag_normal: Option<f64>,
+    pub drag_tangential: Option<f64>,
+    pub added_mass: Option<f64>,
 }
 
 impl Segment {
@@ -322,19 +326,30 @@ pub struct LinkTable {
     pub displacement: Vec<f64>,
     /// Hydrodynamic diameter of each link (m).
     pub diameter: Vec<f64>,
+    /// Normal and tangential drag coefficients and the added mass coefficient of each
+    /// link (zero where the effect is off): the chain's, or its segment's own.
+    pub drag_normal: Vec<f64>,
+    pub drag_tangential: Vec<f64>,
+    pub added_mass: Vec<f64>,
 }
 
 impl LinkTable {
     /// The table of `model`'s chain.
     pub fn of(model: &Model) -> Self {
         let c = &model.chain;
-        if model.physics.segments.is_empty() {
+        let p = &model.physics;
+        let (cn, ct) = p.drag.map_or((0.0, 0.0), |d| (d.normal, d.tangential));
+        let ca = p.added_mass.map_or(0.0, |m| m.coefficient);
+        if p.segments.is_empty() {
             let a = c.link_length();
             return Self {
                 length: vec![a; c.links],
                 mass: vec![c.link_mass(); c.links],
-                displacement: vec![model.physics.displacement; c.links],
-                diameter: vec![model.physics.diameter; c.links],
+                displacement: vec![p.displacement; c.links],
+                diameter: vec![p.diameter; c.links],
+                drag_normal: vec![cn; c.links],
+                drag_tangential: vec![ct; c.links],
+                added_mass: vec![ca; c.links],
             };
         }
         let mut t = Self {
@@ -342,14 +357,22 @@ impl LinkTable {
             mass: Vec::with_capacity(c.links),
             displacement: Vec::with_capacity(c.links),
             diameter: Vec::with_capacity(c.links),
+            drag_normal: Vec::with_capacity(c.links),
+            drag_tangential: Vec::with_capacity(c.links),
+            added_mass: Vec::with_capacity(c.links),
         };
-        for s in &model.physics.segments {
+        for s in &p.segments {
             let a = s.link_length();
             for _ in 0..s.links {
                 t.length.push(a);
                 t.mass.push(s.mass_per_length * a);
                 t.displacement.push(s.displacement);
                 t.diameter.push(s.diameter);
+                // A segment's own coefficient applies only with its effect on (the scene
+                // checks it).
+                t.drag_normal.push(s.drag_normal.unwrap_or(cn));
+                t.drag_tangential.push(s.drag_tangential.unwrap_or(ct));
+                t.added_mass.push(s.added_mass.unwrap_or(ca));
             }
         }
         t

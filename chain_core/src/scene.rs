@@ -95,6 +95,16 @@ pub struct SegmentSection {
     /// Hydrodynamic diameter (m), for drag.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub diameter: Option<f64>,
+    /// This segment's normal drag coefficient, in place of `drag.normal` (needs `[drag]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drag_normal: Option<f64>,
+    /// This segment's tangential drag coefficient, in place of `drag.tangential`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drag_tangential: Option<f64>,
+    /// This segment's added mass coefficient, in place of `added_mass.coefficient` (needs
+    /// `[added_mass]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub added_mass: Option<f64>,
 }
 
 /// Morison drag (`[drag]`), with `[water]` and a diameter.
@@ -511,12 +521,37 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
             links += seg.links as usize;
             length += seg_length;
             mass += mu * seg_length;
+            let coefficient = |name: &str, v: Option<f64>, section: &str, on: bool| {
+                let key = format!("{key}.{name}");
+                match v {
+                    None => Ok(None),
+                    Some(_) if !on => Err(SceneError::new(
+                        &key,
+                        format!("a segment's coefficient needs [{section}]"),
+                    )),
+                    Some(v) => displacement_of(&key, Some(v)).map(Some),
+                }
+            };
+            let drag_on = file.drag.is_some();
             segments.push(Segment {
                 links: seg.links as usize,
                 length: seg_length,
                 mass_per_length: mu,
                 displacement,
                 diameter,
+                drag_normal: coefficient("drag_normal", seg.drag_normal, "drag", drag_on)?,
+                drag_tangential: coefficient(
+                    "drag_tangential",
+                    seg.drag_tangential,
+                    "drag",
+                    drag_on,
+                )?,
+                added_mass: coefficient(
+                    "added_mass",
+                    seg.added_mass,
+                    "added_mass",
+                    file.added_mass.is_some(),
+                )?,
             });
         }
         if links < 2 {

@@ -91,7 +91,6 @@ impl ChainProps {
         let inv_r = 1.0 / r;
         let p: &Physics = &model.physics;
         let density = p.water.map_or(0.0, |w| w.density);
-        let ca = p.added_mass.map_or(0.0, |m| m.coefficient);
         let mut node_mass = vec![0.0; n + 1];
         let mut node_weight = vec![0.0; n + 1];
         let mut node_uplift = vec![0.0; n + 1];
@@ -110,24 +109,27 @@ impl ChainProps {
                 .map(|l| density * g * table.displacement[l] * table.length[l] * inv_r)
                 .collect(),
             added: (0..n)
-                .map(|l| ca * density * table.displacement[l] * table.length[l] * inv_r)
+                .map(|l| {
+                    table.added_mass[l] * density * table.displacement[l] * table.length[l] * inv_r
+                })
                 .collect(),
             node_mass,
             node_weight,
             node_uplift,
             drag_n: match p.drag {
-                Some(d) => table
-                    .diameter
-                    .iter()
-                    .map(|dia| 0.5 * density * dia * d.normal)
+                Some(_) => (0..n)
+                    .map(|l| 0.5 * density * table.diameter[l] * table.drag_normal[l])
                     .collect(),
                 None => Vec::new(),
             },
             drag_t: match p.drag {
-                Some(d) => table
-                    .diameter
-                    .iter()
-                    .map(|dia| 0.5 * density * core::f64::consts::PI * dia * d.tangential)
+                Some(_) => (0..n)
+                    .map(|l| {
+                        0.5 * density
+                            * core::f64::consts::PI
+                            * table.diameter[l]
+                            * table.drag_tangential[l]
+                    })
                     .collect(),
                 None => Vec::new(),
             },

@@ -24,6 +24,7 @@ mod effects_reference;
 mod equivalence;
 mod hard_cases;
 mod large_n;
+mod moordyn;
 mod random_scenes;
 mod reference_selftest;
 mod rest_starts;
