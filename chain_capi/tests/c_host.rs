@@ -3,8 +3,9 @@
 //! same calls through the ABI), its restored state must continue to the same forces, and
 //! its bad calls must return their codes (the host checks them and exits non-zero if not).
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+
+use std::path::Path;
 
 use chain_core::coupling::CoupledLine;
 use chain_core::kernel::GenericKernel;
@@ -31,49 +32,14 @@ duration = 2.0
 interval = 0.05
 "#;
 
-/// The folder holding the library this test was built with (target/<profile>/deps).
-fn library_dir() -> PathBuf {
-    let exe = std::env::current_exe().expect("the test's path");
-    let deps = exe.parent().expect("deps").to_path_buf();
-    for dir in [deps.clone(), deps.parent().expect("profile").to_path_buf()] {
-        if dir.join("libchain_capi.so").exists() {
-            return dir;
-        }
-    }
-    panic!("libchain_capi.so not found beside {}", exe.display());
-}
-
 #[test]
 fn a_c_host_gets_the_rust_numbers() {
     let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("c_host");
     std::fs::create_dir_all(&out).expect("a folder for the host");
     let scene = out.join("coupled.toml");
     std::fs::write(&scene, SCENE).expect("the scene");
-    let crate_dir = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let lib = library_dir();
-    let host = out.join("host");
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let built = Command::new(&cc)
-        .arg("-std=c99")
-        .arg("-Wall")
-        .arg("-Werror")
-        .arg(crate_dir.join("tests/c/host.c"))
-        .arg("-I")
-        .arg(crate_dir.join("../include"))
-        .arg("-L")
-        .arg(&lib)
-        .arg(format!("-Wl,-rpath,{}", lib.display()))
-        .arg("-lchain_capi")
-        .arg("-o")
-        .arg(&host)
-        .output()
-        .unwrap_or_else(|e| panic!("{cc}: {e}"));
-    assert!(
-        built.status.success(),
-        "the host does not build:\n{}",
-        String::from_utf8_lossy(&built.stderr)
-    );
-    let ran = Command::new(&host)
+    let host = common::build_host("host", &out);
+    let ran = common::host_command(&host)
         .arg(&scene)
         .output()
         .expect("the host runs");

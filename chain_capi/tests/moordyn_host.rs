@@ -15,7 +15,6 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 
 use chain_core::moordyn::read_moordyn;
 use chain_core::scene::{ExprText, SceneFile};
@@ -122,7 +121,7 @@ fn a_c_host_runs_a_moordyn_file_as_chain_run_runs_its_scenes() {
     let file = out.join("two_lines.dat");
     std::fs::write(&file, FILE).expect("the MoorDyn file");
     let host = common::build_host("moordyn_host", &out);
-    let ran = Command::new(&host)
+    let ran = common::host_command(&host)
         .arg(&file)
         .args(VESSEL.map(|v| v.to_string()))
         .output()

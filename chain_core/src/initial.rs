@@ -232,9 +232,16 @@ pub fn initial_state(model: &Model, spec: &InitialSpec) -> Result<Initial, Scene
     })
 }
 
-/// The static shape with part of the chain lying on the seabed at `bed`
-/// ([`crate::statics::seabed_statics`]): a uniform chain (in water, fully submerged, with its
-/// submerged weight) anchored on the bed at the left end, the fairlead above it to the right.
+/// The static shape with part of the chain lying on the seabed at `bed`.
+///
+/// A uniform chain without point bodies (in water, fully submerged, with its submerged
+/// weight, or dry) anchored on the bed at the left end with the fairlead above it to the
+/// right keeps [`crate::statics::seabed_statics`] (the shipped scenes' starts, unchanged to
+/// the bit). Every other line with both ends prescribed on or above the bed (segments, point
+/// bodies, the anchor on either side, both ends on the bed), and that case when
+/// `seabed_statics` finds no shape, is solved by
+/// [`crate::effects::bed_statics::bed_equilibrium`]; a free end and a line crossing the
+/// water surface are refused.
 fn on_the_bed(
     model: &Model,
     bed: f64,
@@ -243,39 +250,43 @@ fn on_the_bed(
 ) -> Result<Catenary, SceneError> {
     let p = &model.physics;
     let a = model.chain.link_length();
-    let refuse = |why: &str| {
-        Err(SceneError::new(
-            "initial.shape",
-            format!(
-                "the hanging shape at t = 0 reaches below the seabed, and the static shape on the bed is computed only for {why}; give [initial] shape = \"explicit\" positions"
-            ),
-        ))
-    };
-    if !p.segments.is_empty() || !p.points.is_empty() || p.free_end.is_some() {
-        return refuse("a uniform chain without point bodies, both ends prescribed");
-    }
-    if (left[1] - bed).abs() > CONSISTENCY * a || right[1] <= bed || right[0] <= left[0] {
-        return refuse(
-            "an anchor at the left end on the bed and the fairlead above it, to its right",
-        );
-    }
-    let mut chain = model.chain.clone();
-    if let Some(w) = p.water {
-        if w.level < right[1] {
-            return refuse("a chain wholly under water or dry");
+    let uniform = p.segments.is_empty() && p.points.is_empty() && p.free_end.is_none();
+    let anchored_left =
+        (left[1] - bed).abs() <= CONSISTENCY * a && right[1] > bed && right[0] > left[0];
+    let submerged_or_dry = p.water.is_none_or(|w| w.level >= right[1]);
+    if uniform && anchored_left && submerged_or_dry {
+        let mut chain = model.chain.clone();
+        if let Some(w) = p.water {
+            // The submerged weight.
+            chain.gravity *= 1.0 - w.density * p.displacement / chain.mass_per_length;
         }
-        // The submerged weight.
-        chain.gravity *= 1.0 - w.density * p.displacement / chain.mass_per_length;
+        match crate::statics::seabed_statics(&chain, left, right) {
+            Ok(s) => {
+                let mut nodes = s.nodes;
+                for q in nodes.iter_mut().take(s.touchdown + 1) {
+                    q[1] = bed;
+                }
+                return Ok(Catenary {
+                    nodes,
+                    pin_forces: s.pin_forces,
+                    iterations: 0,
+                });
+            }
+            Err(old) => {
+                return crate::effects::bed_statics::bed_equilibrium(model, bed, left, right)
+                    .map(|s| s.catenary())
+                    .map_err(|_| SceneError::new("initial.shape", old.to_string()));
+            }
+        }
     }
-    let s = crate::statics::seabed_statics(&chain, left, right)
-        .map_err(|e| SceneError::new("initial.shape", e.to_string()))?;
-    let mut nodes = s.nodes;
-    for q in nodes.iter_mut().take(s.touchdown + 1) {
-        q[1] = bed;
-    }
-    Ok(Catenary {
-        nodes,
-        pin_forces: s.pin_forces,
-        iterations: 0,
-    })
+    crate::effects::bed_statics::bed_equilibrium(model, bed, left, right)
+        .map(|s| s.catenary())
+        .map_err(|e| {
+            SceneError::new(
+                "initial.shape",
+                format!(
+                    "the hanging shape at t = 0 reaches below the seabed, and the static shape on the bed {e}; give [initial] shape = \"explicit\" positions"
+                ),
+            )
+        })
 }

@@ -2,7 +2,9 @@
 //! generalisation of [`crate::reference`] (same formulation, no power series, no `chain_core`):
 //!
 //! * segments: per-link length `a_l` and mass `R_l` (link l joins nodes l and l+1, l = 0..N-1);
-//! * point masses `node_masses[k]` and applied point forces `node_force(t, k)` at the nodes;
+//! * point masses `node_masses[k]` and applied point forces `node_force(t, k)` at the nodes,
+//!   and optionally point forces `node_force_state(t, k, z_k, v_k)` that depend on the node's
+//!   own position and velocity as well (a spring and a damper on a body at a free end);
 //! * either end prescribed ([`End::Prescribed`]) or free ([`End::Free`]);
 //! * normal added mass `A_l` (Morison: fluid inertial force per unit length
 //!   -(A_l / a_l) n (n . r_tt)), giving the configuration-dependent link block
@@ -103,6 +105,13 @@ pub struct GeneralChain {
     pub node_masses: Vec<f64>,
     /// Applied point force (N, +X, +Y) at node k at time t, excluding the point mass's weight.
     pub node_force: Box<dyn Fn(f64, usize) -> [f64; 2]>,
+    /// Optional applied point force (N, +X, +Y) at node k at time t that depends on the node's
+    /// position z_k and velocity v_k too (a spring and a damper), added to `node_force` wherever
+    /// that enters: the equations of motion, the marched pin forces, the statics (at rest, with
+    /// its stiffness by central differences), the force scale and the point-force power. None
+    /// (the default) leaves every result as without it.
+    #[allow(clippy::type_complexity)]
+    pub node_force_state: Option<Box<dyn Fn(f64, usize, [f64; 2], [f64; 2]) -> [f64; 2]>>,
     pub gravity: f64,
     pub drag: Option<Drag>,
     /// Per-link drag diameters overriding `drag.diameter` (segments of different lines).
@@ -248,6 +257,7 @@ impl GeneralChain {
             uplift: vec![0.0; n],
             node_masses: vec![0.0; n + 1],
             node_force: Box::new(|_, _| [0.0; 2]),
+            node_force_state: None,
             gravity,
             drag: None,
             drag_diameters: None,
@@ -525,9 +535,22 @@ impl GeneralChain {
         f
     }
 
-    fn point_forces(&self, t: f64) -> Vec<[f64; 2]> {
+    /// The applied point force at node k: `node_force`, plus `node_force_state` at the node's
+    /// position and velocity when there is one.
+    fn point_force(&self, t: f64, k: usize, zk: [f64; 2], vk: [f64; 2]) -> [f64; 2] {
+        let f = (self.node_force)(t, k);
+        match &self.node_force_state {
+            None => f,
+            Some(fs) => {
+                let g = fs(t, k, zk, vk);
+                [f[0] + g[0], f[1] + g[1]]
+            }
+        }
+    }
+
+    fn point_forces(&self, t: f64, z: &[[f64; 2]], v: &[[f64; 2]]) -> Vec<[f64; 2]> {
         (0..=self.links())
-            .map(|k| (self.node_force)(t, k))
+            .map(|k| self.point_force(t, k, z[k], v[k]))
             .collect()
     }
 
@@ -540,7 +563,7 @@ impl GeneralChain {
         let mass = self.mass_matrix(z);
         let c = self.constraint_matrix(z);
         let fc = self.conservative_forces();
-        let fp = self.point_forces(t);
+        let fp = self.point_forces(t, z, v);
         let fd = self.drag_forces(t, z, v);
         let mut rhs = DVector::<f64>::zeros(nz + c.nrows());
         for k in 0..=n {
@@ -634,7 +657,7 @@ impl GeneralChain {
         // Node k: m a = S + P_k - P'_k + F_k - m g y^, so P_k = m a - F_k + m g y^ + P'_k - S.
         let node_out = |k: usize, incoming: [f64; 2]| -> [f64; 2] {
             let m = self.node_masses[k];
-            let f = (self.node_force)(t, k);
+            let f = self.point_force(t, k, z[k], v[k]);
             [
                 m * acc[k][0] - f[0] + incoming[0],
                 m * acc[k][1] - f[1] + m * g + incoming[1],
@@ -902,10 +925,24 @@ impl GeneralChain {
         f.iter().zip(velocities).map(|(f, v)| dot(*f, *v)).sum()
     }
 
-    /// Power of the applied point forces `node_force(t, k)`.
+    /// Power of the applied point forces `node_force(t, k)` (those that depend on time only;
+    /// with `node_force_state`, see [`Self::point_force_power_at`]).
     pub fn point_force_power(&self, t: f64, velocities: &[[f64; 2]]) -> f64 {
         (0..velocities.len())
             .map(|k| dot((self.node_force)(t, k), velocities[k]))
+            .sum()
+    }
+
+    /// Power of all the applied point forces, `node_force` and `node_force_state` at the
+    /// nodes' positions and velocities (the point-force power of [`Work`]).
+    pub fn point_force_power_at(&self, t: f64, nodes: &[[f64; 2]], velocities: &[[f64; 2]]) -> f64 {
+        (0..velocities.len())
+            .map(|k| {
+                dot(
+                    self.point_force(t, k, nodes[k], velocities[k]),
+                    velocities[k],
+                )
+            })
             .sum()
     }
 
@@ -955,12 +992,12 @@ impl GeneralChain {
     /// rest if `with_drag`).
     fn static_forces(&self, t: f64, z: &[[f64; 2]], with_drag: bool) -> Vec<[f64; 2]> {
         let mut f = self.conservative_forces();
-        for (k, fp) in self.point_forces(t).into_iter().enumerate() {
+        let zero = vec![[0.0; 2]; z.len()];
+        for (k, fp) in self.point_forces(t, z, &zero).into_iter().enumerate() {
             f[k][0] += fp[0];
             f[k][1] += fp[1];
         }
         if with_drag {
-            let zero = vec![[0.0; 2]; z.len()];
             for (k, fd) in self.drag_forces(t, z, &zero).into_iter().enumerate() {
                 f[k][0] += fd[0];
                 f[k][1] += fd[1];
@@ -980,6 +1017,19 @@ impl GeneralChain {
             s += self.node_masses[k] * g + f[0].abs() + f[1].abs();
         }
         s.max(1e-300)
+    }
+
+    /// [`Self::force_scale`] with the sizes of `node_force_state` at (z, v) added (the same
+    /// number without it).
+    fn force_scale_at(&self, t: f64, z: &[[f64; 2]], v: &[[f64; 2]]) -> f64 {
+        let mut s = self.force_scale(t);
+        if let Some(fs) = &self.node_force_state {
+            for k in 0..=self.links() {
+                let f = fs(t, k, z[k], v[k]);
+                s += f[0].abs() + f[1].abs();
+            }
+        }
+        s
     }
 
     /// Static equilibrium at time t with the ends prescribed (positions at t) or free, without drag.
@@ -1009,7 +1059,7 @@ impl GeneralChain {
         assert_eq!(guess.len(), n + 1);
         let m = self.n_constraints();
         let ends = self.ends_at(t);
-        let fs = self.force_scale(t);
+        let fs = self.force_scale_at(t, guess, &vec![[0.0; 2]; n + 1]);
         let aref = self.lengths.iter().sum::<f64>() / n as f64;
         let mut z = guess.to_vec();
         for (node, ek) in &ends {
@@ -1054,15 +1104,15 @@ impl GeneralChain {
             // Jacobian [[df/dz - sum lambda_l H_l, -C^T], [C, 0]].
             let c = self.constraint_matrix(&z);
             let mut jac = DMatrix::<f64>::zeros(nz + m, nz + m);
-            if with_drag {
+            if with_drag || self.node_force_state.is_some() {
                 for col in 0..nz {
                     let hstep = 1e-6 * aref;
                     let (k, p) = (col / 2, col % 2);
                     let mut zp = z.clone();
                     zp[k][p] += hstep;
-                    let fp = self.static_forces(t, &zp, true);
+                    let fp = self.static_forces(t, &zp, with_drag);
                     zp[k][p] -= 2.0 * hstep;
-                    let fm = self.static_forces(t, &zp, true);
+                    let fm = self.static_forces(t, &zp, with_drag);
                     for kk in 0..=n {
                         for q in 0..2 {
                             jac[(2 * kk + q, col)] = (fp[kk][q] - fm[kk][q]) / (2.0 * hstep);
@@ -1141,6 +1191,10 @@ impl GeneralChain {
     /// M_eff = Z^T M Z, Cholesky transform and symmetric eigen.
     pub fn linear_modes(&self, nodes_at_rest: &[[f64; 2]]) -> (Vec<f64>, Vec<Vec<[f64; 2]>>) {
         self.check();
+        assert!(
+            self.node_force_state.is_none(),
+            "linear_modes does not take the stiffness and damping of node_force_state"
+        );
         let n = self.links();
         let nz = 2 * (n + 1);
         let z = nodes_at_rest;
@@ -1482,6 +1536,71 @@ mod tests {
                 assert_eq!(am, 0.0);
             }
         }
+    }
+
+    /// A body on a spring and a damper at the free end (`node_force_state`, depending on the
+    /// node's position and velocity): the statics hold it where the spring balances the chain's
+    /// pull and the body's weight (1e-9 of the force scale); released with a velocity, E - E0 is
+    /// the RK4-integrated work of the spring and the damper (1e-9 of the largest kinetic energy),
+    /// the instantaneous balance holds with `point_force_power_at`, the damper takes energy out,
+    /// and the marched free-end residual vanishes (1e-9 of the force scale).
+    #[test]
+    fn spring_and_damper_at_the_free_end() {
+        let n = 6;
+        let mut c = GeneralChain::uniform(n, 12.0, 2.0, 9.81, End::fixed([0.0, 0.0]), End::Free);
+        c.node_masses[n] = 30.0;
+        let (k, d, p_eq) = ([400.0, 900.0], [20.0, 40.0], [9.0, 3.0]);
+        let body = move |z: [f64; 2], v: [f64; 2]| -> [f64; 2] {
+            [0, 1].map(|i| -k[i] * (z[i] - p_eq[i]) - d[i] * v[i])
+        };
+        c.node_force_state = Some(Box::new(
+            move |_, node, z, v| {
+                if node == n { body(z, v) } else { [0.0; 2] }
+            },
+        ));
+        let guess: Vec<[f64; 2]> = (0..=n)
+            .map(|j| {
+                let s = j as f64 / n as f64;
+                [9.0 * s, 3.0 * s - 4.0 * s * (1.0 - s)]
+            })
+            .collect();
+        let st = c.static_shape(0.0, &guess);
+        let rest = vec![[0.0; 2]; n + 1];
+        let scale = c.force_scale_at(0.0, &st.nodes, &rest);
+        let f = body(st.nodes[n], [0.0; 2]);
+        let pull = st.pin_forces[n];
+        let r = [
+            f[0] - pull[0],
+            f[1] - c.node_masses[n] * c.gravity - pull[1],
+        ];
+        eprintln!(
+            "spring at the free end: rests at {:?} after {} iterations, balance {:e} N",
+            st.nodes[n],
+            st.iterations,
+            r[0].hypot(r[1])
+        );
+        assert!(r[0].hypot(r[1]) < 1e-9 * scale, "{r:?}");
+        let v: Vec<[f64; 2]> = (0..=n).map(|j| [0.2 * j as f64, -0.1 * j as f64]).collect();
+        let times: Vec<f64> = (0..=30).map(|i| 0.1 * i as f64).collect();
+        let s = c.integrate(0.0, &st.nodes, &v, 1e-3, &times);
+        let e0 = c.energy(&s[0].nodes, &s[0].velocities);
+        let ke = max_kinetic(&c, &s);
+        for x in &s {
+            let e = c.energy(&x.nodes, &x.velocities);
+            assert!((e - e0 - x.work.total()).abs() < 1e-9 * ke);
+            let rate = c.energy_rate(x);
+            let pw = c.support_power(x) + c.point_force_power_at(x.t, &x.nodes, &x.velocities);
+            assert!((rate - pw).abs() < 1e-9 * ke, "{rate} vs {pw}");
+            let r = c.free_end_residual(x);
+            let scale = c.force_scale_at(x.t, &x.nodes, &x.velocities);
+            assert!(r[0].hypot(r[1]) < 1e-9 * scale);
+        }
+        // The spring's potential energy about its neutral point, for the damper's loss.
+        let spring =
+            |z: [f64; 2]| 0.5 * (k[0] * (z[0] - p_eq[0]).powi(2) + k[1] * (z[1] - p_eq[1]).powi(2));
+        let last = s.last().unwrap();
+        let total = |x: &GeneralSample| c.energy(&x.nodes, &x.velocities) + spring(x.nodes[n]);
+        assert!(total(last) < total(&s[0]), "the damper dissipates");
     }
 
     /// Drag in a uniform current, fixed end, free end: E(0) - E(T) = -integral of drag_power,

@@ -16,6 +16,15 @@ pub fn library_dir() -> PathBuf {
     panic!("libchain_capi.so not found beside {}", exe.display());
 }
 
+/// A command running the host at `host` on the library this test was built with: cargo's
+/// LD_LIBRARY_PATH puts target/<profile> first, where another build's library may be, and
+/// LD_LIBRARY_PATH goes before the host's run path.
+pub fn host_command(host: &Path) -> Command {
+    let mut cmd = Command::new(host);
+    cmd.env("LD_LIBRARY_PATH", library_dir());
+    cmd
+}
+
 /// Builds `tests/c/<name>.c` into `out/<name>` (warnings are errors) and returns its path.
 pub fn build_host(name: &str, out: &Path) -> PathBuf {
     let crate_dir = Path::new(env!("CARGO_MANIFEST_DIR"));

@@ -44,6 +44,7 @@
 //! any effect here runs [`EffectKernel`].
 
 pub mod added_mass;
+pub mod bed_statics;
 pub mod buoyancy;
 pub mod drag;
 pub mod free_end;

@@ -488,11 +488,11 @@ const CASES: &[(&str, &str, &str, &str, &str)] = &[
         "not combined with [drag]",
     ),
     (
-        "a catenary below the seabed, not anchored on it",
+        "a catenary below the seabed that crosses the water surface",
         "[solver]\nterms = 5\nstep = 0.0125",
-        "[seabed]\nheight = -1.0\n[solver]\ntolerance = 1e-9",
+        "[water]\nlevel = 10.0\n[seabed]\nheight = -1.0\n[solver]\ntolerance = 1e-9",
         "initial.shape",
-        "reaches below the seabed",
+        "reaches below the seabed, and the static shape on the bed is computed only for a line wholly under water or wholly dry",
     ),
 ];
 

@@ -10,6 +10,7 @@ mod common;
 
 mod adaptive;
 mod bad_input;
+mod bed_statics;
 mod conditioning;
 mod convergence;
 mod coupling;
@@ -25,6 +26,7 @@ mod equivalence;
 mod hard_cases;
 mod large_n;
 mod moordyn;
+mod moorpy;
 mod random_scenes;
 mod reference_selftest;
 mod rest_starts;
