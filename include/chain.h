@@ -18,8 +18,9 @@
 #define CHAIN_ERR_FILE -1
 
 /*
- A bad argument: a null pointer, a non-finite value, `*dt <= 0`, a line or node out of
- range, a buffer too small.
+ A bad argument: a null pointer, a non-finite value, `*dt <= 0`, a step from another
+ time or (fixed subintervals) not ending on one, a line or node out of range, a buffer
+ too small.
  */
 #define CHAIN_ERR_ARGUMENT -2
 
@@ -66,7 +67,7 @@ extern "C" {
 
 /*
  Creates the system of the file at `path`: a TOML scene with one end `coupled = true`
- and `solver.tolerance`, or a MoorDyn v2 input file (its lines, each chain of them with
+ (tolerance-driven or fixed subintervals), or a MoorDyn v2 input file (its lines, each chain of them with
  one coupled point; see `docs/coupling.md`). Returns NULL on error ([`chain_last_error`]
  says why). A MoorDyn file's warnings (settings ignored) go to stderr.
 

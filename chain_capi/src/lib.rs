@@ -27,8 +27,9 @@ use chain_core::stepper::StepError;
 pub const CHAIN_OK: c_int = 0;
 /// The input file is missing, unreadable or invalid (the message names the key).
 pub const CHAIN_ERR_FILE: c_int = -1;
-/// A bad argument: a null pointer, a non-finite value, `*dt <= 0`, a line or node out of
-/// range, a buffer too small.
+/// A bad argument: a null pointer, a non-finite value, `*dt <= 0`, a step from another
+/// time or (fixed subintervals) not ending on one, a line or node out of range, a buffer
+/// too small.
 pub const CHAIN_ERR_ARGUMENT: c_int = -2;
 /// A step or a query before `chain_init`.
 pub const CHAIN_ERR_NOT_INITIALISED: c_int = -3;
@@ -114,12 +115,11 @@ fn fail(code: c_int, message: impl Into<String>) -> c_int {
 /// The code of a coupling error.
 fn code_of(e: &CouplingError) -> c_int {
     match e {
-        CouplingError::NotCoupled | CouplingError::FixedSteps | CouplingError::Initial(_) => {
-            CHAIN_ERR_FILE
-        }
+        CouplingError::NotCoupled | CouplingError::Initial(_) => CHAIN_ERR_FILE,
         CouplingError::NotInitialised => CHAIN_ERR_NOT_INITIALISED,
         CouplingError::NonFinite { .. }
         | CouplingError::BadStep { .. }
+        | CouplingError::NotOnStep { .. }
         | CouplingError::WrongTime { .. } => CHAIN_ERR_ARGUMENT,
         CouplingError::BeyondReach { .. } => CHAIN_ERR_BEYOND_REACH,
         CouplingError::Step(StepError::Kernel { .. }) => CHAIN_ERR_SINGULAR,
@@ -181,7 +181,7 @@ unsafe fn system<'a>(sys: *mut ChainSystem) -> Result<&'a mut ChainSystem, c_int
 }
 
 /// Creates the system of the file at `path`: a TOML scene with one end `coupled = true`
-/// and `solver.tolerance`, or a MoorDyn v2 input file (its lines, each chain of them with
+/// (tolerance-driven or fixed subintervals), or a MoorDyn v2 input file (its lines, each chain of them with
 /// one coupled point; see `docs/coupling.md`). Returns NULL on error ([`chain_last_error`]
 /// says why). A MoorDyn file's warnings (settings ignored) go to stderr.
 ///

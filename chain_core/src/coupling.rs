@@ -8,6 +8,11 @@
 //! when both samples have accelerations), so its velocity is continuous from step to step;
 //! inside a host step the solver takes its own tolerance-driven subintervals, with the
 //! scene's effects, events and impacts, and the last one ends exactly at the step's end.
+//! With fixed subintervals (`solver.step` T, as the seed's method and a fixed-rate
+//! controller run) each host step must end on a multiple of T; the driver is the same
+//! (the stepper with its drift control), on any kernel: the hand-written ones or a
+//! generated one (`generated::KernelN10M5Weight` and its kind), which
+//! `tests/tests/no_alloc.rs` steps without allocating.
 //!
 //! Signs: the host's force is the force of the line on the coupled point, what the host
 //! adds to its body: at a coupled right end -(H_{N+1}, V_{N+1}), at a coupled left end
@@ -33,9 +38,9 @@ pub enum CouplingError {
     #[error("the scene has no coupled end: give [left] or [right] coupled = true")]
     NotCoupled,
     #[error(
-        "coupling needs tolerance-driven steps (solver.tolerance): the subintervals must end where the host's steps do"
+        "with fixed subintervals of {step} s the host's steps must end on one: t + dt = {t_end} s is not a multiple of {step} s"
     )]
-    FixedSteps,
+    NotOnStep { t_end: f64, step: f64 },
     #[error("the line is not initialised: call init first")]
     NotInitialised,
     #[error("{what} is not finite: {value:?}")]
@@ -173,12 +178,10 @@ pub struct CoupledLine<K: Kernel + Clone> {
 
 impl<K: Kernel + Clone> CoupledLine<K> {
     /// The line of `model` (which must have a coupled end) with the scene's solver
-    /// `settings` (tolerance-driven) and `kernel`; [`CoupledLine::init`] gives its start.
+    /// `settings` (tolerance-driven or fixed subintervals) and `kernel`;
+    /// [`CoupledLine::init`] gives its start.
     pub fn new(model: &Model, settings: &SolverSettings, kernel: K) -> Result<Self, CouplingError> {
         let side = model.coupled.ok_or(CouplingError::NotCoupled)?;
-        if matches!(settings.stepping, Stepping::Fixed { .. }) {
-            return Err(CouplingError::FixedSteps);
-        }
         Ok(Self {
             model: model.clone(),
             side,
@@ -269,6 +272,15 @@ impl<K: Kernel + Clone> CoupledLine<K> {
         }
         if !(dt.is_finite() && dt > 0.0) {
             return Err(CouplingError::BadStep { dt });
+        }
+        if let Stepping::Fixed { step } = self.settings.stepping {
+            // Fixed subintervals t_p = p T (the line starts at t = 0): a host step ends on
+            // one, to round-off.
+            let t_end = t + dt;
+            let p = (t_end / step).round();
+            if p < 1.0 || (p * step - t_end).abs() > 1e-9 * step {
+                return Err(CouplingError::NotOnStep { t_end, step });
+            }
         }
         self.within_reach(x, t + dt)?;
         let now = self.state.as_ref().ok_or(CouplingError::NotInitialised)?;

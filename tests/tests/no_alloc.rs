@@ -197,3 +197,51 @@ fn coupling_steps_do_not_allocate() {
     assert_eq!(after - before, 0, "allocations during 110 host steps");
     assert!(f[1] < 0.0, "the line pulls the fairlead down: {f:?}");
 }
+
+/// The fixed-rate controller's case through the same driver: a generated kernel
+/// (`generated::KernelN10M5Weight`) with the seed's fixed subintervals (T = 0.0125 s, four
+/// per host step of 0.05 s), drift control on, allocates nothing per host step, and gives
+/// the hand-written kernel's forces to the last bit.
+#[test]
+fn a_generated_kernel_with_fixed_steps_couples_without_allocating() {
+    let text = common::example1(5, 0.0125, 10.0, 0.1).replace("[right]", "[right]\ncoupled = true");
+    let s = common::scene(&text);
+    assert!(matches!(
+        s.solver.stepping,
+        chain_core::stepper::Stepping::Fixed { .. }
+    ));
+    let motion = |t: f64| {
+        (
+            [30.0 + 5.0 * (0.5 * t).cos(), 20.0 + 3.0 * (1.25 * t).cos()],
+            [-2.5 * (0.5 * t).sin(), -3.75 * (1.25 * t).sin()],
+        )
+    };
+    let mut generated = chain_core::coupling::CoupledLine::new(
+        &s.model,
+        &s.solver,
+        generated::KernelN10M5Weight::new(),
+    )
+    .expect("a coupled scene");
+    let mut generic =
+        chain_core::coupling::CoupledLine::new(&s.model, &s.solver, GenericKernel::new(10, 5))
+            .expect("a coupled scene");
+    let (x0, v0) = motion(0.0);
+    generated.init(x0, v0).expect("init");
+    generic.init(x0, v0).expect("init");
+    let dt = 0.05;
+    let mut forces = vec![[0.0; 2]; 100];
+    let before = allocations();
+    for (i, f) in forces.iter_mut().enumerate() {
+        let t = i as f64 * dt;
+        let (x, xd) = motion(t + dt);
+        *f = generated.step(t, dt, x, xd, None).expect("step").force;
+    }
+    let after = allocations();
+    assert_eq!(after - before, 0, "allocations during 100 host steps");
+    for (i, f) in forces.iter().enumerate() {
+        let t = i as f64 * dt;
+        let (x, xd) = motion(t + dt);
+        let g = generic.step(t, dt, x, xd, None).expect("step").force;
+        assert_eq!(*f, g, "host step {i}");
+    }
+}

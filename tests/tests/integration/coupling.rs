@@ -200,7 +200,7 @@ fn bad_calls_are_refused_and_change_nothing() {
     let good_a = a.step(0.0, 0.1, x, xd, None).expect("good step");
     let good_b = b.step(0.0, 0.1, x, xd, None).expect("good step");
     assert_eq!(good_a, good_b);
-    // A scene without a coupled end, and fixed steps, are refused up front.
+    // A scene without a coupled end is refused up front.
     let plain = scene(&common::example1(5, 0.0125, 1.0, 0.1));
     let kernel = GenericKernel::new(10, 5);
     assert!(matches!(
@@ -310,4 +310,51 @@ fn saved_states_continue_bitwise_and_bad_ones_are_refused() {
     let e = b.from_bytes(&c.to_bytes().expect("c's state")).unwrap_err();
     assert_eq!(e, CouplingError::OtherLine);
     assert_eq!(b.to_bytes().expect("b's state"), before);
+}
+
+/// Fixed subintervals (the seed's T = 0.0125 s) with the cubic host of the first test: a
+/// host stepping 0.05 s with the cubic's samples (its own cubic Hermite interpolant) follows
+/// the run with the cubic prescribed, on the same subintervals, to round-off (the path's
+/// Taylor coefficients from the Hermite form instead of the expression): bound 1e-11 of the
+/// force scale, measured 6.7e-13. A host step that does not end on a subinterval is refused.
+#[test]
+fn fixed_subintervals_follow_the_run() {
+    let mut s = cubic_scene();
+    s.solver.stepping = chain_core::stepper::Stepping::Fixed { step: 0.0125 };
+    let (_, report, rows) = solve(&s, None, None);
+    assert!(report.completed);
+    let mut line = CoupledLine::new(&s.model, &s.solver, GenericKernel::new(10, 5))
+        .expect("fixed steps couple");
+    let motion = |t: f64| {
+        (
+            [30.0 + 0.3 * t * t - 0.05 * t * t * t, 20.0 - 0.2 * t * t],
+            [0.6 * t - 0.15 * t * t, -0.4 * t],
+        )
+    };
+    let (x0, v0) = motion(0.0);
+    line.init(x0, v0).expect("init");
+    let scale = rows
+        .iter()
+        .flat_map(|r| r.forces.iter())
+        .map(|f| f[0].hypot(f[1]))
+        .fold(0.0, f64::max);
+    let dt = 0.05;
+    let (bad, _) = motion(0.03);
+    let e = line
+        .step(0.0, 0.03, bad, v0, None)
+        .expect_err("0.03 s is not on a subinterval");
+    assert!(matches!(e, CouplingError::NotOnStep { .. }), "{e}");
+    assert!(e.to_string().contains("not a multiple of 0.0125 s"), "{e}");
+    let mut worst = 0.0f64;
+    for (i, row) in rows.iter().enumerate().skip(1) {
+        let t = (i - 1) as f64 * dt;
+        let (x, xd) = motion(t + dt);
+        let f = line.step(t, dt, x, xd, None).expect("step").force;
+        let n = row.forces.len() - 1;
+        let want = [-row.forces[n][0], -row.forces[n][1]];
+        worst = worst.max((f[0] - want[0]).hypot(f[1] - want[1]) / scale);
+        assert_eq!(line.stepper().unwrap().stats().accepted as usize, 4 * i);
+    }
+    eprintln!("fixed subintervals: {worst:e} of the force scale from the run");
+    assert!(worst < 1e-11, "{worst:e}");
 }
