@@ -57,7 +57,7 @@
 
 /*
  A system of coupled lines (opaque): one line of a TOML scene, or the lines of a
- MoorDyn file, each with one coupled point (points may be shared).
+ MoorDyn file, each chain of them with one coupled point (points may be shared).
  */
 typedef struct ChainSystem ChainSystem;
 
@@ -67,9 +67,10 @@ extern "C" {
 
 /*
  Creates the system of the file at `path`: a TOML scene with one end `coupled = true`
- (tolerance-driven or fixed subintervals), or a MoorDyn v2 input file (its lines, each chain of them with
- one coupled point; see `docs/coupling.md`). Returns NULL on error ([`chain_last_error`]
- says why). A MoorDyn file's warnings (settings ignored) go to stderr.
+ (tolerance-driven or fixed subintervals), or a MoorDyn v2 input file (its lines, each
+ chain of them with one coupled point; see `docs/coupling.md`). Returns NULL on error
+ ([`chain_last_error`] says why). A MoorDyn file's warnings (settings ignored) go to
+ stderr.
 
  # Safety
  `path` is null or a NUL-terminated string.

@@ -1,12 +1,14 @@
-//! The C ABI: a line of a scene file coupled to a host, with names shaped like MoorDyn's
-//! C API (`MoorDyn_Create`, `MoorDyn_Init`, `MoorDyn_Step`, ...) so hosts port easily.
-//! The header `include/chain.h` is generated from this file by cbindgen.
+//! The C ABI: the lines of a scene or MoorDyn file coupled to a host, with names shaped
+//! like MoorDyn's C API (`MoorDyn_Create`, `MoorDyn_Init`, `MoorDyn_Step`, ...) so hosts
+//! port easily. A thin layer over `chain_core::system::CoupledSystem`, which holds the
+//! system's logic (planes, points shared by lines, atomic steps); the header
+//! `include/chain.h` is generated from this file by cbindgen.
 //!
 //! Coordinates are three-dimensional with z up, as MoorDyn's: a scene's plane is its x-z
-//! plane (the scene's y is the height z). The line is planar: a coupled point's
-//! out-of-plane coordinate y is not simulated; its largest size is tracked, and a warning
-//! goes to stderr once it passes 1 % of the line's horizontal span. Forces come back in
-//! three dimensions (their y component zero).
+//! plane (the scene's y is the height z); a MoorDyn file's lines each live in the vertical
+//! plane through their ends. Lines are planar: a coupled point's motion out of a line's
+//! plane is not simulated; its largest size is tracked, and a warning goes to stderr once it
+//! passes 1 % of the line's horizontal span. Forces come back in three dimensions.
 //!
 //! Every function returns [`CHAIN_OK`] or a negative code, and [`chain_last_error`] gives
 //! the last error's one-line message (per thread). After an error the system is as it was
@@ -16,12 +18,9 @@ use std::cell::RefCell;
 use std::ffi::{CStr, CString, c_char, c_int, c_uint};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use chain_core::coupling::{CoupledLine, CouplingError};
-use chain_core::effects::EffectKernel;
-use chain_core::kernel::GenericKernel;
-use chain_core::moordyn::{Plane, PointKind};
-use chain_core::scene::Scene;
+use chain_core::coupling::CouplingError;
 use chain_core::stepper::StepError;
+use chain_core::system::{CoupledSystem, SystemError};
 
 /// Success.
 pub const CHAIN_OK: c_int = 0;
@@ -46,59 +45,18 @@ pub const CHAIN_ERR_STATE: c_int = -7;
 pub const CHAIN_ERR_INTERNAL: c_int = -99;
 
 /// A system of coupled lines (opaque): one line of a TOML scene, or the lines of a
-/// MoorDyn file, each with one coupled point (points may be shared).
+/// MoorDyn file, each chain of them with one coupled point (points may be shared).
 pub struct ChainSystem {
-    members: Vec<Member>,
-    /// The number of coupled points (3 degrees of freedom each).
-    points: usize,
-    /// The lines as the caller numbers them (from 1): the scene's one line, or the MoorDyn
-    /// file's lines, each a part of a member.
-    lines: Vec<LineRef>,
+    system: CoupledSystem,
 }
 
-/// One chain: its line, its plane and the coupled point it follows.
-struct Member {
-    line: Line,
-    plane: Plane,
-    /// Index of its coupled point among the system's.
-    point: usize,
-    /// The line's horizontal span at the start (m), for the out-of-plane warning.
-    span: f64,
-    /// Largest out-of-plane distance of the coupled point so far (m), and whether the
-    /// warning was given.
-    out_of_plane: f64,
-    warned: bool,
-    nodes: Vec<[f64; 2]>,
-    /// The line's force on its coupled point after the last step (N, in its plane).
-    force: [f64; 2],
-}
-
-/// A caller's line: the member it belongs to and its nodes there.
-#[derive(Clone, Copy)]
-struct LineRef {
-    member: usize,
-    first_node: usize,
-    links: usize,
-    reversed: bool,
-}
-
-/// The line on the kernel its scene needs.
-// The system is one allocation (chain_create's Box): boxing a variant would add an
-// indirection to every call for nothing.
-#[allow(clippy::large_enum_variant)]
-enum Line {
-    Seed(CoupledLine<GenericKernel>),
-    Effects(CoupledLine<EffectKernel>),
-}
-
-/// Calls `$body` on the line whatever its kernel.
-macro_rules! on_line {
-    ($line:expr, $l:ident => $body:expr) => {
-        match $line {
-            Line::Seed($l) => $body,
-            Line::Effects($l) => $body,
+impl ChainSystem {
+    /// Repeats the system's new warnings on stderr.
+    fn warn(&mut self) {
+        for w in self.system.take_warnings() {
+            eprintln!("warning: {w}");
         }
-    };
+    }
 }
 
 thread_local! {
@@ -110,6 +68,20 @@ fn fail(code: c_int, message: impl Into<String>) -> c_int {
     let text = message.into().replace('\0', " ");
     LAST_ERROR.with(|e| *e.borrow_mut() = CString::new(text).unwrap_or_default());
     code
+}
+
+/// The code of a system error.
+fn system_code(e: &SystemError) -> c_int {
+    match e {
+        SystemError::File(_) => CHAIN_ERR_FILE,
+        SystemError::Argument(_) => CHAIN_ERR_ARGUMENT,
+        SystemError::Coupling { source, .. } => code_of(source),
+    }
+}
+
+/// Records a system error (its code and message) and returns its code.
+fn system_fail(e: &SystemError) -> c_int {
+    fail(system_code(e), e.to_string())
 }
 
 /// The code of a coupling error.
@@ -181,9 +153,10 @@ unsafe fn system<'a>(sys: *mut ChainSystem) -> Result<&'a mut ChainSystem, c_int
 }
 
 /// Creates the system of the file at `path`: a TOML scene with one end `coupled = true`
-/// (tolerance-driven or fixed subintervals), or a MoorDyn v2 input file (its lines, each chain of them with
-/// one coupled point; see `docs/coupling.md`). Returns NULL on error ([`chain_last_error`]
-/// says why). A MoorDyn file's warnings (settings ignored) go to stderr.
+/// (tolerance-driven or fixed subintervals), or a MoorDyn v2 input file (its lines, each
+/// chain of them with one coupled point; see `docs/coupling.md`). Returns NULL on error
+/// ([`chain_last_error`] says why). A MoorDyn file's warnings (settings ignored) go to
+/// stderr.
 ///
 /// # Safety
 /// `path` is null or a NUL-terminated string.
@@ -202,130 +175,18 @@ pub unsafe extern "C" fn chain_create(path: *const c_char) -> *mut ChainSystem {
             Ok(t) => t,
             Err(e) => return fail(CHAIN_ERR_FILE, format!("{path}: {e}")),
         };
-        let built = if chain_core::moordyn::is_moordyn(&text) {
-            moordyn_system(&path, &text)
-        } else {
-            match chain_core::scene::parse_scene(&text) {
-                Ok(scene) => scene_system(&scene).map_err(|e| (code_of(&e), e.to_string())),
-                Err(e) => Err((CHAIN_ERR_FILE, e.to_string())),
-            }
-        };
-        match built {
-            Ok(s) => {
-                out = Box::into_raw(Box::new(s));
+        match CoupledSystem::from_text(&path, &text) {
+            Ok(mut system) => {
+                for w in system.take_warnings() {
+                    eprintln!("warning: {path}: {w}");
+                }
+                out = Box::into_raw(Box::new(ChainSystem { system }));
                 CHAIN_OK
             }
-            Err((code, e)) => fail(code, format!("{path}: {e}")),
+            Err(e) => fail(system_code(&e), format!("{path}: {e}")),
         }
     });
     out
-}
-
-/// The line of `scene` on the kernel it needs.
-fn coupled_line(scene: &Scene) -> Result<Line, CouplingError> {
-    let model = &scene.model;
-    let m = scene.solver.terms;
-    Ok(if model.has_extra_effects() {
-        Line::Effects(CoupledLine::new(
-            model,
-            &scene.solver,
-            EffectKernel::for_model(model, m),
-        )?)
-    } else {
-        Line::Seed(CoupledLine::new(
-            model,
-            &scene.solver,
-            GenericKernel::new(model.chain.links, m),
-        )?)
-    })
-}
-
-fn member(scene: &Scene, plane: Plane, point: usize) -> Result<Member, CouplingError> {
-    Ok(Member {
-        line: coupled_line(scene)?,
-        plane,
-        point,
-        span: 0.0,
-        out_of_plane: 0.0,
-        warned: false,
-        nodes: vec![[0.0; 2]; scene.model.chain.links + 1],
-        force: [0.0; 2],
-    })
-}
-
-/// A TOML scene's system: one line, in the x-z plane.
-fn scene_system(scene: &Scene) -> Result<ChainSystem, CouplingError> {
-    let plane = Plane {
-        direction: [1.0, 0.0],
-        offset: 0.0,
-    };
-    let links = scene.model.chain.links;
-    Ok(ChainSystem {
-        members: vec![member(scene, plane, 0)?],
-        points: 1,
-        lines: vec![LineRef {
-            member: 0,
-            first_node: 0,
-            links,
-            reversed: false,
-        }],
-    })
-}
-
-/// A MoorDyn file's system: each chain of its lines, coupled at one of its points.
-fn moordyn_system(path: &str, text: &str) -> Result<ChainSystem, (c_int, String)> {
-    let file =
-        chain_core::moordyn::read_moordyn(text).map_err(|e| (CHAIN_ERR_FILE, e.to_string()))?;
-    for w in &file.warnings {
-        eprintln!("warning: {path}: {w}");
-    }
-    let mut members = Vec::new();
-    let mut lines = Vec::new();
-    for chain in &file.chains {
-        let first = chain.parts[0].id;
-        let coupled = (0..2).find(|&e| chain.end_kinds[e] == PointKind::Coupled);
-        let Some(end) = coupled else {
-            return Err((
-                CHAIN_ERR_FILE,
-                format!(
-                    "line {first}: its chain of lines has no coupled point (a host can only drive coupled points)"
-                ),
-            ));
-        };
-        let point = file
-            .coupled_points
-            .iter()
-            .position(|&p| p == chain.ends[end])
-            .expect("a coupled end is a coupled point");
-        let scene = chain_core::scene::parse_scene(&chain.toml(path))
-            .map_err(|e| (CHAIN_ERR_FILE, format!("line {first}: {e}")))?;
-        let m = members.len();
-        members.push(member(&scene, chain.plane, point).map_err(|e| (code_of(&e), e.to_string()))?);
-        for part in &chain.parts {
-            if lines.len() < part.id {
-                lines.resize(
-                    part.id,
-                    LineRef {
-                        member: usize::MAX,
-                        first_node: 0,
-                        links: 0,
-                        reversed: false,
-                    },
-                );
-            }
-            lines[part.id - 1] = LineRef {
-                member: m,
-                first_node: part.first_node,
-                links: part.links,
-                reversed: part.reversed,
-            };
-        }
-    }
-    Ok(ChainSystem {
-        members,
-        points: file.coupled_points.len(),
-        lines,
-    })
 }
 
 /// The number of coupled degrees of freedom into `*n`: 3 per coupled point.
@@ -344,33 +205,9 @@ pub unsafe extern "C" fn chain_ncoupled_dof(sys: *const ChainSystem, n: *mut c_u
             return fail(CHAIN_ERR_ARGUMENT, "n is a null pointer");
         }
         // SAFETY: checked non-null; writable as the caller promises.
-        unsafe { *n = (3 * sys.points) as c_uint };
+        unsafe { *n = (3 * sys.system.coupled_points()) as c_uint };
         CHAIN_OK
     })
-}
-
-impl Member {
-    /// The plane coordinates of the coupled point `p` (x, y, z); tracks its distance from
-    /// the plane.
-    fn in_plane(&mut self, p: [f64; 3]) -> [f64; 2] {
-        let (q, across) = self.plane.to_scene(p);
-        if across.is_finite() && across.abs() > self.out_of_plane {
-            self.out_of_plane = across.abs();
-            if !self.warned && self.span > 0.0 && self.out_of_plane > 0.01 * self.span {
-                self.warned = true;
-                eprintln!(
-                    "warning: the coupled point is {} m out of the line's plane, more than 1 % of its horizontal span {} m: the line is planar and does not follow it",
-                    self.out_of_plane, self.span
-                );
-            }
-        }
-        q
-    }
-}
-
-/// The 3 doubles of coupled point `i` in `values`.
-fn point3(values: &[f64], i: usize) -> [f64; 3] {
-    [values[3 * i], values[3 * i + 1], values[3 * i + 2]]
 }
 
 /// `n` doubles at `p` (null: an argument error naming `what`).
@@ -402,51 +239,19 @@ pub unsafe extern "C" fn chain_init(sys: *mut ChainSystem, x: *const f64, xd: *c
             Ok(s) => s,
             Err(c) => return c,
         };
-        let n = 3 * sys.points;
+        let n = 3 * sys.system.coupled_points();
         // SAFETY: as the caller promises.
         let (x, xd) = match unsafe { (slice(x, n, "x"), slice(xd, n, "xd")) } {
             (Ok(x), Ok(xd)) => (x, xd),
             (Err(c), _) | (_, Err(c)) => return c,
         };
-        // Each line is initialised on a copy; the copies replace the lines only when all
-        // succeed.
-        let mut fresh = Vec::with_capacity(sys.members.len());
-        for (k, m) in sys.members.iter().enumerate() {
-            let mut line = match &m.line {
-                Line::Seed(l) => Line::Seed(l.clone()),
-                Line::Effects(l) => Line::Effects(l.clone()),
-            };
-            let (q, _) = m.plane.to_scene(point3(x, m.point));
-            let (v, _) = m.plane.vector_to_scene(point3(xd, m.point));
-            if let Err(e) = on_line!(&mut line, l => l.init(q, v).map(|_| ())) {
-                return fail(code_of(&e), with_line(sys, k, e.to_string()));
-            }
-            fresh.push(line);
+        let result = sys.system.init(x, xd);
+        sys.warn();
+        match result {
+            Ok(()) => CHAIN_OK,
+            Err(e) => system_fail(&e),
         }
-        for (m, line) in sys.members.iter_mut().zip(fresh) {
-            m.line = line;
-            m.out_of_plane = 0.0;
-            m.warned = false;
-            let _ = on_line!(&m.line, l => l.positions(&mut m.nodes));
-            let n = m.nodes.len() - 1;
-            // The span: the coupled point's horizontal distance from the other end.
-            m.span = (m.nodes[n][0] - m.nodes[0][0]).abs();
-            let p = m.point;
-            m.in_plane(point3(x, p));
-        }
-        CHAIN_OK
     })
-}
-
-/// `message`, naming member `k`'s first line when the system has several members.
-fn with_line(sys: &ChainSystem, k: usize, message: String) -> String {
-    if sys.members.len() == 1 {
-        return message;
-    }
-    match sys.lines.iter().position(|l| l.member == k) {
-        Some(i) => format!("line {}: {message}", i + 1),
-        None => message,
-    }
 }
 
 /// Advances the system from `*t` to `*t + *dt`, the coupled points reaching `x`, `xd` (3
@@ -511,7 +316,7 @@ unsafe fn step(
             Ok(s) => s,
             Err(c) => return c,
         };
-        let n = 3 * sys.points;
+        let n = 3 * sys.system.coupled_points();
         // SAFETY: as the caller promises.
         let (x, xd, t0, h) = match unsafe {
             (
@@ -536,43 +341,18 @@ unsafe fn step(
         if f.is_null() {
             return fail(CHAIN_ERR_ARGUMENT, "f is a null pointer");
         }
-        let mut failure = None;
-        for k in 0..sys.members.len() {
-            let m = &mut sys.members[k];
-            let (warned, out_of_plane) = (m.warned, m.out_of_plane);
-            let q = m.in_plane(point3(x, m.point));
-            let (v, _) = m.plane.vector_to_scene(point3(xd, m.point));
-            let acc = a.map(|a| m.plane.vector_to_scene(point3(a, m.point)).0);
-            match on_line!(&mut m.line, l => l.step(t0, h, q, v, acc)) {
-                Ok(out) => m.force = out.force,
-                Err(e) => {
-                    // The state as before the call: the out-of-plane record too.
-                    m.warned = warned;
-                    m.out_of_plane = out_of_plane;
-                    failure = Some((k, e));
-                    break;
-                }
+        // SAFETY: 3 writable doubles per point at f, as the caller promises.
+        let forces = unsafe { std::slice::from_raw_parts_mut(f, n) };
+        let result = sys.system.step(t0, h, x, xd, a, forces);
+        sys.warn();
+        match result {
+            Ok(()) => {
+                // SAFETY: a writable double at t.
+                unsafe { *t = t0 + h };
+                CHAIN_OK
             }
+            Err(e) => system_fail(&e),
         }
-        if let Some((k, e)) = failure {
-            // The lines that stepped go back to where they were.
-            for m in &mut sys.members[..k] {
-                on_line!(&mut m.line, l => l.undo_step());
-            }
-            return fail(code_of(&e), with_line(sys, k, e.to_string()));
-        }
-        // SAFETY: 3 writable doubles per point at f, a writable double at t.
-        unsafe {
-            std::ptr::write_bytes(f, 0, n);
-            for m in &sys.members {
-                let g = m.plane.vector_to_global(m.force);
-                for (i, c) in g.iter().enumerate() {
-                    *f.add(3 * m.point + i) += c;
-                }
-            }
-            *t = t0 + h;
-        }
-        CHAIN_OK
     })
 }
 
@@ -607,15 +387,6 @@ pub unsafe extern "C" fn chain_get_fast_tens(
         }
         // SAFETY: checked non-null.
         let count = unsafe { *n_lines };
-        if count < 1 || count as usize > sys.lines.len() {
-            return fail(
-                CHAIN_ERR_ARGUMENT,
-                format!(
-                    "n_lines must be in 1..={} (the system's lines), got {count}",
-                    sys.lines.len()
-                ),
-            );
-        }
         for (p, what) in [
             (fair_h, "fair_h"),
             (fair_v, "fair_v"),
@@ -626,34 +397,24 @@ pub unsafe extern "C" fn chain_get_fast_tens(
                 return fail(CHAIN_ERR_ARGUMENT, format!("{what} is a null pointer"));
             }
         }
-        let mut forces: Vec<Vec<[f64; 2]>> = Vec::with_capacity(sys.members.len());
-        for m in &sys.members {
-            let mut f = vec![[0.0; 2]; m.nodes.len()];
-            if let Err(e) = on_line!(&m.line, l => l.pin_forces(&mut f)) {
-                return fail(code_of(&e), e.to_string());
-            }
-            forces.push(f);
+        let lines = sys.system.lines();
+        if count < 1 || count as usize > lines {
+            return fail(
+                CHAIN_ERR_ARGUMENT,
+                format!("n_lines must be in 1..={lines} (the system's lines), got {count}"),
+            );
         }
-        for (i, r) in sys.lines.iter().take(count as usize).enumerate() {
-            let f = &forces[r.member];
-            let (first, last) = (r.first_node, r.first_node + r.links);
-            let (a, b) = if sys.members.len() == 1 && sys.lines.len() == 1 {
-                // A scene's line: the fairlead is the coupled end.
-                match on_line!(&sys.members[0].line, l => l.side()) {
-                    chain_core::model::Side::Right => (first, last),
-                    chain_core::model::Side::Left => (last, first),
-                }
-            } else if r.reversed {
-                (last, first)
-            } else {
-                (first, last)
-            };
+        let mut out = vec![[0.0; 4]; count as usize];
+        if let Err(e) = sys.system.fast_tensions(&mut out) {
+            return system_fail(&e);
+        }
+        for (i, o) in out.iter().enumerate() {
             // SAFETY: each array has *n_lines writable doubles.
             unsafe {
-                *fair_h.add(i) = f[b][0].abs();
-                *fair_v.add(i) = f[b][1].abs();
-                *anch_h.add(i) = f[a][0].abs();
-                *anch_v.add(i) = f[a][1].abs();
+                *fair_h.add(i) = o[0];
+                *fair_v.add(i) = o[1];
+                *anch_h.add(i) = o[2];
+                *anch_v.add(i) = o[3];
             }
         }
         CHAIN_OK
@@ -682,82 +443,15 @@ pub unsafe extern "C" fn chain_get_line_node_pos(
         if pos.is_null() {
             return fail(CHAIN_ERR_ARGUMENT, "pos is a null pointer");
         }
-        if line < 1 || line as usize > sys.lines.len() {
-            return fail(
-                CHAIN_ERR_ARGUMENT,
-                format!("line {line}: the system has lines 1 to {}", sys.lines.len()),
-            );
+        match sys.system.node_position(line as usize, node as usize) {
+            Ok(p) => {
+                // SAFETY: 3 writable doubles.
+                unsafe { std::ptr::copy_nonoverlapping(p.as_ptr(), pos, 3) };
+                CHAIN_OK
+            }
+            Err(e) => system_fail(&e),
         }
-        let r = sys.lines[line as usize - 1];
-        if node as usize > r.links {
-            return fail(
-                CHAIN_ERR_ARGUMENT,
-                format!("node {node}: line {line} has nodes 0 to {}", r.links),
-            );
-        }
-        let m = &sys.members[r.member];
-        let mut nodes = m.nodes.clone();
-        if let Err(e) = on_line!(&m.line, l => l.positions(&mut nodes)) {
-            return fail(code_of(&e), e.to_string());
-        }
-        let k = if r.reversed {
-            r.first_node + r.links - node as usize
-        } else {
-            r.first_node + node as usize
-        };
-        let p = m.plane.to_global(nodes[k]);
-        // SAFETY: 3 writable doubles.
-        unsafe { std::ptr::copy_nonoverlapping(p.as_ptr(), pos, 3) };
-        CHAIN_OK
     })
-}
-
-/// The first bytes of a saved system of several lines (a system of one line saves that
-/// line's state alone).
-const SYSTEM_MAGIC: [u8; 8] = *b"chainsy\0";
-
-/// The system's state: its one line's, or [`SYSTEM_MAGIC`], the number of lines (u32,
-/// little-endian) and each line's state after its length (u64, little-endian).
-fn system_bytes(sys: &ChainSystem) -> Result<Vec<u8>, CouplingError> {
-    if let [m] = sys.members.as_slice() {
-        return on_line!(&m.line, l => l.to_bytes());
-    }
-    let mut out = SYSTEM_MAGIC.to_vec();
-    out.extend_from_slice(&(sys.members.len() as u32).to_le_bytes());
-    for m in &sys.members {
-        let b = on_line!(&m.line, l => l.to_bytes())?;
-        out.extend_from_slice(&(b.len() as u64).to_le_bytes());
-        out.extend_from_slice(&b);
-    }
-    Ok(out)
-}
-
-/// The lines' states in `bytes` (from [`system_bytes`] of a system of `count` lines).
-fn split_states(bytes: &[u8], count: usize) -> Result<Vec<&[u8]>, CouplingError> {
-    if count == 1 {
-        return Ok(vec![bytes]);
-    }
-    let bad = |why: &str| CouplingError::BadState(format!("{why} ({} bytes)", bytes.len()));
-    let rest = bytes
-        .strip_prefix(&SYSTEM_MAGIC[..])
-        .ok_or_else(|| bad("not the state of a system of several lines"))?;
-    let (n, mut rest) = rest.split_at_checked(4).ok_or_else(|| bad("truncated"))?;
-    if u32::from_le_bytes(n.try_into().expect("4 bytes")) as usize != count {
-        return Err(CouplingError::OtherLine);
-    }
-    let mut parts = Vec::with_capacity(count);
-    for _ in 0..count {
-        let (len, r) = rest.split_at_checked(8).ok_or_else(|| bad("truncated"))?;
-        let len = u64::from_le_bytes(len.try_into().expect("8 bytes"));
-        let len = usize::try_from(len).map_err(|_| bad("corrupt"))?;
-        let (part, r) = r.split_at_checked(len).ok_or_else(|| bad("truncated"))?;
-        parts.push(part);
-        rest = r;
-    }
-    if !rest.is_empty() {
-        return Err(bad("trailing bytes"));
-    }
-    Ok(parts)
 }
 
 /// The system's state as bytes: with `data` NULL, its size into `*size`; else writes it
@@ -781,9 +475,9 @@ pub unsafe extern "C" fn chain_serialize(
         if size.is_null() {
             return fail(CHAIN_ERR_ARGUMENT, "size is a null pointer");
         }
-        let bytes = match system_bytes(sys) {
+        let bytes = match sys.system.to_bytes() {
             Ok(b) => b,
-            Err(e) => return fail(code_of(&e), e.to_string()),
+            Err(e) => return system_fail(&e),
         };
         // SAFETY: size is readable and writable; data has *size writable bytes.
         unsafe {
@@ -824,33 +518,10 @@ pub unsafe extern "C" fn chain_deserialize(
         }
         // SAFETY: size readable bytes at data.
         let bytes = unsafe { std::slice::from_raw_parts(data, size) };
-        let parts = match split_states(bytes, sys.members.len()) {
-            Ok(p) => p,
-            Err(e) => return fail(code_of(&e), e.to_string()),
-        };
-        if let [m] = sys.members.as_mut_slice() {
-            return match on_line!(&mut m.line, l => l.from_bytes(parts[0])) {
-                Ok(()) => CHAIN_OK,
-                Err(e) => fail(code_of(&e), e.to_string()),
-            };
+        match sys.system.from_bytes(bytes) {
+            Ok(()) => CHAIN_OK,
+            Err(e) => system_fail(&e),
         }
-        // Several lines: each takes its state on a copy; the copies replace the lines only
-        // when all succeed.
-        let mut fresh = Vec::with_capacity(sys.members.len());
-        for (k, (m, part)) in sys.members.iter().zip(&parts).enumerate() {
-            let mut line = match &m.line {
-                Line::Seed(l) => Line::Seed(l.clone()),
-                Line::Effects(l) => Line::Effects(l.clone()),
-            };
-            if let Err(e) = on_line!(&mut line, l => l.from_bytes(part)) {
-                return fail(code_of(&e), with_line(sys, k, e.to_string()));
-            }
-            fresh.push(line);
-        }
-        for (m, line) in sys.members.iter_mut().zip(fresh) {
-            m.line = line;
-        }
-        CHAIN_OK
     })
 }
 

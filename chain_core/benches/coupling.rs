@@ -2,8 +2,13 @@
 //! line (N = 50, tolerance 1e-9) with its fairlead coupled and heaving 2 m at 0.6 rad/s, at
 //! a host step of 0.05 s, and example 1's chain (N = 10, M = 5, tolerance 1e-10) with its
 //! right end coupled and moving as in the scene, at 0.0125 s. Each timed host step runs
-//! from the same state, that after 200 host steps (10 s and 2.5 s: the motion well
-//! started), restored before it.
+//! from the same state, that after 200 host steps of the seabed line (10 s) and 400 of
+//! example 1 (5 s): the motion well started, restored before it. Both run the hand-written
+//! kernels (the effects kernel and the generic one); example 1 on its generated kernel
+//! (N = 10, M = 5) is timed beside the generic one in `generated/benches/coupling.rs`
+//! (`cargo bench -p generated --bench coupling`): the `generated` crate depends on this
+//! one, and a dev-dependency back would build it for every test of this crate. The seabed
+//! line has no generated kernel (N = 50 with seabed contact).
 //!
 //! `cargo bench -p chain_core --bench coupling`
 

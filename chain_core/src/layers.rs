@@ -22,6 +22,7 @@ pub const LAYERS: &[(&str, &[&str])] = &[
     ("stepper", &["stepper"]),
     ("run", &["run", "coupling"]),
     ("scene", &["scene", "moordyn"]),
+    ("system", &["system"]),
 ];
 
 /// The layer of `module`, if it has one.

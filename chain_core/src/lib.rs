@@ -47,4 +47,6 @@ pub mod statics;
 #[cfg(feature = "std")]
 pub mod stepper;
 #[cfg(feature = "std")]
+pub mod system;
+#[cfg(feature = "std")]
 pub mod unilateral;
