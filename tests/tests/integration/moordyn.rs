@@ -203,3 +203,83 @@ fn a_branching_point_and_a_doubly_coupled_chain_are_refused() {
     let e = read_moordyn("[chain]\nlinks = 3\n").expect_err("a TOML scene");
     assert!(e.message.contains("LINE TYPES"), "{e}");
 }
+
+mod fuzz {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Words a mutated file is made of: numbers of every kind, attachments, section names.
+    const WORDS: &[&str] = &[
+        "0",
+        "1",
+        "2",
+        "3",
+        "-1",
+        "1e9",
+        "nan",
+        "inf",
+        "-0",
+        "1e400",
+        "0.5",
+        "Fixed",
+        "Vessel",
+        "Free",
+        "Body1",
+        "R1A",
+        "P2",
+        "C9",
+        "chain",
+        "wire",
+        "---",
+        "LINES",
+        "POINTS",
+        "LINE TYPES",
+        "OPTIONS",
+        "WtrDpth",
+        "tolerance",
+        "#",
+        "|",
+        "é",
+        "",
+    ];
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+        /// Random edits of a valid file (lines dropped, duplicated, words replaced) are read
+        /// or refused with a message, never a panic; what is read gives scenes that parse
+        /// or are refused with a message.
+        #[test]
+        fn mutated_files_are_read_or_refused(
+            edits in proptest::collection::vec((0usize..40, 0usize..12, 0usize..WORDS.len(), 0u8..4), 1..8)
+        ) {
+            let base = OLD_NAMES;
+            let mut lines: Vec<String> = base.lines().map(String::from).collect();
+            for (row, col, word, kind) in edits {
+                let row = row % lines.len();
+                match kind {
+                    0 => { lines.remove(row); if lines.is_empty() { lines.push(String::new()); } }
+                    1 => { let l = lines[row].clone(); lines.insert(row, l); }
+                    _ => {
+                        let mut words: Vec<String> = lines[row].split_whitespace().map(String::from).collect();
+                        if words.is_empty() { words.push(String::new()); }
+                        let c = col % words.len();
+                        words[c] = WORDS[word].to_string();
+                        lines[row] = words.join(" ");
+                    }
+                }
+            }
+            let text = lines.join("\n");
+            match read_moordyn(&text) {
+                Ok(system) => {
+                    for chain in &system.chains {
+                        match parse_scene(&chain.toml("fuzz")) {
+                            Ok(_) => {}
+                            Err(e) => prop_assert!(!e.to_string().is_empty()),
+                        }
+                    }
+                }
+                Err(e) => prop_assert!(!e.message.is_empty()),
+            }
+        }
+    }
+}
