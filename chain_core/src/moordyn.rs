@@ -151,18 +151,18 @@ impl ImportedChain {
         let ids: Vec<String> = self.parts.iter().map(|p| p.id.to_string()).collect();
         let [ex, ey] = self.plane.direction;
         let body = toml::to_string(&self.scene).expect("a scene serialises to TOML");
+        let lines = if ids.len() == 1 { "line" } else { "lines" };
+        // The file's name in a comment line: no line break may end the comment early.
+        let source = source.replace(['\n', '\r'], " ");
         format!(
-            "# Imported from the MoorDyn file {source}: line(s) {} from point {} to point {}.\n\
-             # The scene's plane is the vertical plane through the two ends: its x runs along\n\
-             # (X, Y) direction ({ex}, {ey}) (x = {ex} X + {ey} Y), its y is MoorDyn's z; the plane is\n\
-             # {} m from the origin ({} X + {} Y = {}). A coupled end is held where the file puts it:\n\
-             # give it a motion (its x and y as expressions in t) to run it with `chain run`.\n\n{body}\n",
+            "# Imported from the MoorDyn file {source}: {lines} {}, from point {} to point {}.\n\
+             # The scene's plane is the vertical plane through the two ends: x = ex X + ey Y with\n\
+             # ex = {ex}, ey = {ey}; y is MoorDyn's z. The plane is -ey X + ex Y = {} (m).\n\
+             # A coupled end is held where the file puts it: give it a motion (its x and y as\n\
+             # expressions in t) to run the scene with `chain run`.\n\n{body}\n",
             ids.join(", "),
             self.ends[0],
             self.ends[1],
-            self.plane.offset,
-            0.0 - ey,
-            ex,
             self.plane.offset,
         )
     }
