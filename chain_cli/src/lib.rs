@@ -526,6 +526,18 @@ fn open_output(out: &Path, name: &str) -> Result<BufWriter<File>, CliError> {
 pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
     let started = Instant::now();
     let scene = load_scene(&args.scene)?;
+    run_scene(&scene, &args.scene.display().to_string(), args, started)
+}
+
+/// [`run`] of a scene already read (from a file named `scene_file`, as `summary.json` and
+/// errors name it; `args.scene` is not read), the clock started at `started`: what the
+/// Python package runs, so that its numbers are the command's.
+pub fn run_scene(
+    scene: &Scene,
+    scene_file: &str,
+    args: &RunArgs,
+    started: Instant,
+) -> Result<Outcome, CliError> {
     let mut output = scene.output;
     if let Some(d) = args.duration {
         if !(d.is_finite() && d > 0.0) {
@@ -536,9 +548,8 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
         chain_core::scene::check_rows(d, output.interval).map_err(CliError::Duration)?;
         output.duration = d;
     }
-    let scene_path = args.scene.display().to_string();
     let init = initial_state(&scene.model, &scene.initial).map_err(|source| CliError::Scene {
-        path: scene_path,
+        path: scene_file.to_string(),
         source,
     })?;
     let model = &scene.model;
@@ -571,7 +582,7 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
     let mut summary = json!({
         "status": "running",
         "completed": false,
-        "scene_file": args.scene.display().to_string(),
+        "scene_file": scene_file,
         "scene": scene.file,
         "model": {
             "links": n,
@@ -587,9 +598,9 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
                 "free_end": model.physics.free_end,
             },
         },
-        "solver": solver_json(&scene, match &chosen { Chosen::Generic(k) => k.engine().to_string(), Chosen::Generated(k) => k.engine().to_string(), Chosen::Effects(k) => k.engine().to_string() }),
+        "solver": solver_json(scene, match &chosen { Chosen::Generic(k) => k.engine().to_string(), Chosen::Generated(k) => k.engine().to_string(), Chosen::Effects(k) => k.engine().to_string() }),
         "output": { "duration_s": output.duration, "interval_s": output.interval, "rows_planned": rows, "plot_node": output.node + 1 },
-        "initial": initial_json(&scene, &init),
+        "initial": initial_json(scene, &init),
     });
     let summary_path = args.out.join("summary.json");
     write_summary(&summary_path, &summary)?;
@@ -660,7 +671,7 @@ pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
         error.get_or_insert(format!("plots: {e}"));
     }
     let completed = error.is_none();
-    record_outcome(&mut summary, &scene, &report, &writers, &error, started);
+    record_outcome(&mut summary, scene, &report, &writers, &error, started);
     write_summary(&summary_path, &summary)?;
     Ok(Outcome {
         completed,

@@ -217,8 +217,23 @@ impl<K: Kernel + Clone> CoupledLine<K> {
     /// `xd` (and the other end's). Returns the force on the coupled point there with the
     /// coupled end not accelerating (at rest: the static force).
     pub fn init(&mut self, x: [f64; 2], xd: [f64; 2]) -> Result<[f64; 2], CouplingError> {
+        self.init_with_acceleration(x, xd, None)
+    }
+
+    /// [`CoupledLine::init`] with the coupled end's acceleration `xdd` at t = 0, when the
+    /// host knows it: the first step's path is then quintic too (the start itself does not
+    /// depend on it: an inextensible chain's velocities follow from the end's velocity).
+    pub fn init_with_acceleration(
+        &mut self,
+        x: [f64; 2],
+        xd: [f64; 2],
+        xdd: Option<[f64; 2]>,
+    ) -> Result<[f64; 2], CouplingError> {
         finite("x", x)?;
         finite("xd", xd)?;
+        if let Some(a) = xdd {
+            finite("xdd", a)?;
+        }
         // The coupled end's motion as the initial state reads it: x + xd t, written with
         // Rust's shortest round-trip formatting, so the expression holds x and xd exactly.
         let line = |p: f64, v: f64| {
@@ -246,7 +261,7 @@ impl<K: Kernel + Clone> CoupledLine<K> {
         probe.dense().pin_forces(0.0, &mut self.start_forces);
         self.state = Some(Checkpoint {
             t: 0.0,
-            sample: Sample { x, xd, xdd: None },
+            sample: Sample { x, xd, xdd },
             stepper,
             events,
         });

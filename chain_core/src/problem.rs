@@ -24,8 +24,9 @@ use crate::unilateral::{Event, EventKind, Unilateral};
 
 /// The equations of a scene as the stepper sees them: what it asks before and after each
 /// solve. Every method has the seed's answer as its default (nothing to do, nothing to cut),
-/// except the residual check.
-pub trait Equations<K: Kernel> {
+/// except the residual check. `Send + Sync`: a stepper may run on another thread (the
+/// Python package releases the GIL while it steps; batches run cases in parallel).
+pub trait Equations<K: Kernel>: Send + Sync {
     /// The run's start at `t`, positions and velocities in `series`: the one-sided
     /// constraints' active set and, when the chain moves (`moving`), the velocities made
     /// consistent with it ([`Unilateral::start_impact`]).

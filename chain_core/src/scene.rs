@@ -326,6 +326,81 @@ pub struct Scene {
     pub file: SceneFile,
 }
 
+/// The scene `text` with the keys in `overrides` set, each a dotted path into the file's
+/// tables ("chain.links", "right.y", "segments.1.length" for the second `[[segments]]`),
+/// creating tables that are missing; the result is validated as a scene file is, and its
+/// text returned. An error names the key (the path that cannot be set) or the scene's
+/// first invalid key, on one line.
+pub fn with_overrides(
+    text: &str,
+    overrides: &[(String, toml::Value)],
+) -> Result<String, SceneError> {
+    let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+        SceneError::new("scene", format!("invalid TOML: {}", e.message().trim()))
+    })?;
+    for (key, value) in overrides {
+        let parts: Vec<&str> = key.split('.').collect();
+        if parts.iter().any(|p| p.is_empty()) {
+            return Err(SceneError::new(
+                key,
+                "is not a dotted key (like chain.links)",
+            ));
+        }
+        set_path(&mut table, &parts, 0, key, value.clone())?;
+    }
+    let out = toml::to_string(&table).map_err(|e| SceneError::new("scene", e.to_string()))?;
+    parse_scene(&out)?;
+    Ok(out)
+}
+
+/// Sets `parts[at..]` of `key` in `here` to `value`.
+fn set_path(
+    here: &mut toml::Table,
+    parts: &[&str],
+    at: usize,
+    key: &str,
+    value: toml::Value,
+) -> Result<(), SceneError> {
+    let name = parts[at];
+    if at + 1 == parts.len() {
+        here.insert(name.to_string(), value);
+        return Ok(());
+    }
+    let so_far = parts[..=at].join(".");
+    match here
+        .entry(name.to_string())
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+    {
+        toml::Value::Table(t) => set_path(t, parts, at + 1, key, value),
+        toml::Value::Array(items) => {
+            let count = items.len();
+            let index = parts[at + 1].parse::<usize>().map_err(|_| {
+                SceneError::new(
+                    key,
+                    format!("{so_far} is an array: give an entry's index, such as {so_far}.0"),
+                )
+            })?;
+            if at + 2 == parts.len() {
+                return Err(SceneError::new(
+                    key,
+                    format!("give a key of {so_far}.{index}, such as {so_far}.{index}.links"),
+                ));
+            }
+            match items.get_mut(index) {
+                Some(toml::Value::Table(t)) => set_path(t, parts, at + 2, key, value),
+                _ => Err(SceneError::new(
+                    key,
+                    format!("{so_far} has {count} entries, no entry {index} to set"),
+                )),
+            }
+        }
+        _ => Err(SceneError::new(
+            key,
+            format!("{so_far} is a value, not a table"),
+        )),
+    }
+}
+
 /// Parses and validates a scene from TOML text.
 pub fn parse_scene(text: &str) -> Result<Scene, SceneError> {
     let line_col = |offset: usize| {

@@ -253,6 +253,78 @@ pub struct SeabedCatenary {
     pub suspended_span: f64,
 }
 
+/// The continuous inextensible catenary between two points (no seabed): its horizontal
+/// force and the vertical forces along its tangent at both ends.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContinuousCatenary {
+    /// Horizontal force H (N), the same along the cable.
+    pub horizontal: f64,
+    /// The vertical component of the tension at end A (the lower x) and at end B (N),
+    /// along the cable from A to B: H sinh(m - a) at A (negative where the cable leaves A
+    /// downwards) and H sinh(m + a) at B.
+    pub vertical_a: f64,
+    pub vertical_b: f64,
+}
+
+/// The continuous inextensible catenary of `length` and `weight` per unit length (N/m)
+/// from end A to end B, `span` > 0 away horizontally and `height` above (negative: below).
+///
+/// With c = H / w, the cable is y = c cosh((x - x0) / c) + const; writing a = span / (2 c)
+/// and m = (span / 2 - x0) / c, the two closures are length = 2 c sinh(a) cosh(m) and
+/// height = 2 c sinh(a) sinh(m), so tanh(m) = height / length and 2 c sinh(a) =
+/// sqrt(length^2 - height^2), whose left side falls with c from infinity to span: c by
+/// bisection on ln c to round-off. An error when the cable cannot reach
+/// (sqrt(span^2 + height^2) >= length).
+pub fn continuous_catenary(
+    length: f64,
+    weight: f64,
+    span: f64,
+    height: f64,
+) -> Result<ContinuousCatenary, StaticsError> {
+    let chord = span.hypot(height);
+    if chord >= length || chord.is_nan() || span.is_nan() || span <= 0.0 {
+        return Err(StaticsError::ChordTooLong { chord, length });
+    }
+    if weight <= 0.0 || weight.is_nan() {
+        return Err(StaticsError::NoGravity);
+    }
+    let reach = (length * length - height * height).sqrt();
+    // 2 c sinh(span / 2c) - reach: decreasing in c, positive at small c.
+    let closure = |c: f64| 2.0 * c * (0.5 * span / c).sinh() - reach;
+    let (mut lo, mut hi) = (span / 1400.0, span);
+    while closure(hi) > 0.0 {
+        hi *= 2.0;
+        if hi > 1e30 * length {
+            return Err(StaticsError::NoConvergence {
+                residual: closure(hi).abs(),
+            });
+        }
+    }
+    while closure(lo) < 0.0 || !closure(lo).is_finite() {
+        lo *= 1.5;
+    }
+    for _ in 0..300 {
+        let mid = (lo * hi).sqrt();
+        if closure(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo <= 1e-15 * hi {
+            break;
+        }
+    }
+    let c = 0.5 * (lo + hi);
+    let a = 0.5 * span / c;
+    let m = (height / length).atanh();
+    let h = c * weight;
+    Ok(ContinuousCatenary {
+        horizontal: h,
+        vertical_a: h * (m - a).sinh(),
+        vertical_b: h * (m + a).sinh(),
+    })
+}
+
 /// The continuous seabed catenary of a cable of `length` and `weight` per unit length
 /// (N/m) from an anchor on the seabed to a fairlead `span` away horizontally and `height`
 /// above the bed, in still equilibrium with no friction on the bottom.

@@ -279,14 +279,29 @@ impl CoupledSystem {
     /// The static state at t = 0 with the coupled points at `x` and velocities `xd` (3
     /// values per point each): each line's static shape with its point there ([`CoupledLine::init`]).
     pub fn init(&mut self, x: &[f64], xd: &[f64]) -> Result<(), SystemError> {
+        self.init_with_acceleration(x, xd, None)
+    }
+
+    /// [`CoupledSystem::init`] with the coupled points' accelerations at t = 0 (the first
+    /// step's paths then quintic, [`CoupledLine::init_with_acceleration`]).
+    pub fn init_with_acceleration(
+        &mut self,
+        x: &[f64],
+        xd: &[f64],
+        xdd: Option<&[f64]>,
+    ) -> Result<(), SystemError> {
         self.check_len("x", x)?;
         self.check_len("xd", xd)?;
+        if let Some(a) = xdd {
+            self.check_len("xdd", a)?;
+        }
         let mut fresh = Vec::with_capacity(self.members.len());
         for (k, m) in self.members.iter().enumerate() {
             let mut line = m.line.clone();
             let (q, _) = m.plane.to_scene(point3(x, m.point));
             let (v, _) = m.plane.vector_to_scene(point3(xd, m.point));
-            on_line!(&mut line, l => l.init(q, v).map(|_| ()))
+            let a = xdd.map(|a| m.plane.vector_to_scene(point3(a, m.point)).0);
+            on_line!(&mut line, l => l.init_with_acceleration(q, v, a).map(|_| ()))
                 .map_err(|e| coupling(self.line_of(k), e))?;
             fresh.push(line);
         }

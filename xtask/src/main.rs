@@ -65,6 +65,9 @@ enum Command {
     Scaling,
     /// Cost per subinterval of each effect, against the seed's paths (example 1's chain).
     Effects,
+    /// Every test, Rust and Python: `cargo test --workspace`, then the Python package built
+    /// into a virtual environment and its pytest tests (python/run-tests).
+    Test,
     /// Generic and generated kernel on the same run, advanced in alternation.
     Engines {
         /// Scene file (TOML); a generated kernel must match its N, M and effects.
@@ -415,6 +418,7 @@ fn main() -> ExitCode {
             max_run_seconds,
         }),
         Command::Scaling => scaling::report(),
+        Command::Test => test_all(),
         Command::Effects => effects::run(),
         Command::Engines {
             scene,
@@ -433,6 +437,28 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// `cargo test --workspace`, then `python/run-tests`, from the workspace's root; stops at
+/// the first that fails.
+fn test_all() -> Result<(), String> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let steps: [(&str, Vec<&str>); 2] = [
+        (cargo.as_str(), vec!["test", "--workspace"]),
+        ("python/run-tests", vec![]),
+    ];
+    for (program, args) in steps {
+        let status = std::process::Command::new(program)
+            .args(&args)
+            .current_dir(&root)
+            .status()
+            .map_err(|e| format!("{program}: {e}"))?;
+        if !status.success() {
+            return Err(format!("{program} {} failed ({status})", args.join(" ")));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
