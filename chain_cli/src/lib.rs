@@ -25,6 +25,7 @@
 
 mod plots;
 
+pub mod batch;
 use std::fs::File;
 use std::io::{BufWriter, IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -112,6 +113,8 @@ pub enum CliError {
     },
     #[error("--duration: {0}")]
     Duration(String),
+    #[error("{0}")]
+    Batch(String),
     #[error("--engine generated: {0}")]
     NoGeneratedKernel(String),
     #[error("{path}: cannot write: {source}")]

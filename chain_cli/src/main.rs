@@ -31,6 +31,21 @@ enum Command {
         #[arg(long, value_enum, default_value_t = EngineArg::Auto)]
         engine: EngineArg,
     },
+    /// Run the cases of a manifest (a base scene and overrides), each into DIR/<case id>/,
+    /// in parallel; one row per case in DIR/cases.csv. Finished cases are skipped.
+    Batch {
+        /// Case manifest (TOML).
+        manifest: std::path::PathBuf,
+        /// Output directory (created if missing).
+        #[arg(long)]
+        out: std::path::PathBuf,
+        /// Cases run at once (default: the machine's cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// I/N: run every N-th case from the I-th (0-based), for job arrays.
+        #[arg(long, value_parser = shard)]
+        shard: Option<(usize, usize)>,
+    },
     /// Read a MoorDyn v2 input file and write the equivalent TOML scene of each of its
     /// lines (chains of lines joined by free points) into DIR.
     ImportMoordyn {
@@ -40,6 +55,25 @@ enum Command {
         #[arg(long)]
         out: std::path::PathBuf,
     },
+}
+
+/// `I/N` of `--shard`.
+fn shard(text: &str) -> Result<(usize, usize), String> {
+    let (i, n) = text
+        .split_once('/')
+        .ok_or_else(|| format!("'{text}' is not I/N"))?;
+    let i: usize = i
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{i}' is not a number"))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{n}' is not a number"))?;
+    if n == 0 || i >= n {
+        return Err(format!("{i}/{n}: N must be at least 1 and I in 0..N"));
+    }
+    Ok((i, n))
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -89,6 +123,35 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Command::Batch {
+            manifest,
+            out,
+            jobs,
+            shard,
+        } => match chain_cli::batch::run_batch(&chain_cli::batch::BatchArgs {
+            manifest,
+            out,
+            jobs,
+            shard,
+        }) {
+            Ok(done) => {
+                let failed = done.rows.iter().filter(|r| r.status != "completed").count();
+                println!(
+                    "{}: {} cases, {failed} failed",
+                    done.table.display(),
+                    done.rows.len()
+                );
+                if failed == 0 {
+                    ExitCode::SUCCESS
+                } else {
+                    ExitCode::from(1)
+                }
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        },
         Command::ImportMoordyn { file, out } => match chain_cli::import_moordyn(&file, &out) {
             Ok(imported) => {
                 for w in &imported.warnings {

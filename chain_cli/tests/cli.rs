@@ -818,3 +818,190 @@ fn import_moordyn_writes_a_scene_that_runs_and_names_a_bad_line() {
     let err = String::from_utf8_lossy(&refused.stderr);
     assert!(err.contains("line 8: line type chain: EI = 7e4"), "{err}");
 }
+
+/// A product manifest on the seabed line: four cases (two heave amplitudes by two link
+/// counts), a fifth that fails (the fairlead pulled out of reach) recorded while the rest
+/// go on; each case's numbers are `chain run`'s of its resolved scene; a re-run skips what
+/// is finished; two shards together are the whole batch, each case once.
+#[test]
+fn batch_runs_resumes_and_shards() {
+    let out = scratch("batch");
+    let manifest = out.join("manifest.toml");
+    std::fs::write(
+        &manifest,
+        format!(
+            "base = {:?}\nduration = 4.0\n\
+             [[cases]]\nname = \"heave 2 m\"\n\"right.y\" = \"200 + 2*sin(0.6*t)\"\n\
+             [[cases]]\nname = \"heave 4 m, 60 links\"\n\"right.y\" = \"200 + 4*sin(0.6*t)\"\n\"chain.links\" = 60\n\
+             [[cases]]\nname = \"out of reach\"\n\"right.x\" = \"400 + 100*t\"\n",
+            repo().join("scenes/mooring_seabed.toml").display().to_string()
+        ),
+    )
+    .unwrap();
+    let batch = |extra: &[&str]| {
+        let mut c = chain();
+        c.arg("batch")
+            .arg(&manifest)
+            .arg("--out")
+            .arg(out.join("run"));
+        c.args(extra);
+        c.output().unwrap()
+    };
+    let first = batch(&["--jobs", "2"]);
+    // One case failed: exit code 1, the table written.
+    assert_eq!(
+        first.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let table = std::fs::read_to_string(out.join("run/cases.csv")).unwrap();
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(lines.len(), 4, "{table}");
+    assert!(lines[0].starts_with(
+        "id,name,status,error,wall_time_s,right.y,chain.links,right.x,fairlead_tension_max"
+    ));
+    assert!(lines[1].contains(",heave 2 m,completed,,"), "{}", lines[1]);
+    assert!(
+        lines[2].contains(",\"heave 4 m, 60 links\",completed,,"),
+        "{}",
+        lines[2]
+    );
+    assert!(lines[3].contains(",out of reach,failed,"), "{}", lines[3]);
+    assert!(
+        lines[3].contains("beyond") || lines[3].contains("reach") || lines[3].contains("apart"),
+        "{}",
+        lines[3]
+    );
+    // Case 2's fairlead tension maximum is that of `chain run` of its resolved scene.
+    let id = lines[2].split(',').next().unwrap();
+    let scene = out.join("run").join(id).join("scene.toml");
+    let status = chain()
+        .arg("run")
+        .arg(&scene)
+        .arg("--out")
+        .arg(out.join("alone"))
+        .arg("--duration")
+        .arg("4")
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let (_, forces) = read_csv(&out.join("alone/forces.csv"));
+    let max = forces
+        .iter()
+        .map(|r| r[r.len() - 2].hypot(r[r.len() - 1]))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let col = header
+        .iter()
+        .position(|h| *h == "fairlead_tension_max")
+        .unwrap();
+    // Fields up to the tension columns hold no quoted commas but the name: split the row
+    // after its quoted name.
+    let after_name = lines[2].split_once("\",").unwrap().1;
+    let fields: Vec<&str> = after_name.split(',').collect();
+    let value: f64 = fields[col - 2].parse().unwrap();
+    assert_eq!(value, max, "the table's maximum is the run's, bitwise");
+    // A re-run skips every finished case (failed ones too) and writes the same table.
+    let forces_before = std::fs::metadata(out.join("run").join(id).join("forces.csv"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    let again = batch(&[]);
+    assert_eq!(again.status.code(), Some(1));
+    assert_eq!(
+        std::fs::read_to_string(out.join("run/cases.csv")).unwrap(),
+        table
+    );
+    let forces_after = std::fs::metadata(out.join("run").join(id).join("forces.csv"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    assert_eq!(
+        forces_before, forces_after,
+        "a finished case is not run again"
+    );
+    // Shards into a fresh folder: together every case exactly once.
+    let mut ids = Vec::new();
+    for shard in ["0/2", "1/2"] {
+        let mut c = chain();
+        let done = c
+            .arg("batch")
+            .arg(&manifest)
+            .arg("--out")
+            .arg(out.join("shards"))
+            .arg("--shard")
+            .arg(shard)
+            .output()
+            .unwrap();
+        assert!(done.status.code().is_some());
+        let name = format!("cases-shard-{}-of-2.csv", &shard[..1]);
+        let t = std::fs::read_to_string(out.join("shards").join(name)).unwrap();
+        ids.extend(
+            t.lines()
+                .skip(1)
+                .map(|l| l.split(',').next().unwrap().to_string()),
+        );
+    }
+    ids.sort();
+    let mut all: Vec<String> = lines[1..]
+        .iter()
+        .map(|l| l.split(',').next().unwrap().to_string())
+        .collect();
+    all.sort();
+    assert_eq!(ids, all);
+}
+
+#[test]
+fn bad_manifests_are_refused_with_their_key() {
+    let out = scratch("bad_manifest");
+    let base = repo().join("scenes/example1.toml").display().to_string();
+    for (text, fragment) in [
+        (
+            format!("base = {base:?}\n[[cases]]\n\"chain.links\" = 1\n"),
+            "case 1 (chain.links=1): chain.links: must be at least 2, got 1",
+        ),
+        (
+            format!("base = {base:?}\n[product]\n\"chain.links\" = []\n"),
+            "product.chain.links: must be a non-empty list of values",
+        ),
+        (
+            format!(
+                "base = {base:?}\n[[cases]]\n\"chain.links\" = 20\n[product]\n\"chain.links\" = [5]\n"
+            ),
+            "give [[cases]] or [product], not both",
+        ),
+        (
+            format!("base = {base:?}\ncolour = 1\n[[cases]]\n\"chain.links\" = 20\n"),
+            "colour: unknown key",
+        ),
+        (
+            "[[cases]]\n\"chain.links\" = 20\n".to_string(),
+            "base: missing",
+        ),
+        (
+            format!(
+                "base = {base:?}\n[[cases]]\n\"chain.links\" = 20\n[[cases]]\n\"chain.links\" = 20\n"
+            ),
+            "case 2 (chain.links=20) runs the same scene as case 1",
+        ),
+        (
+            format!("base = {base:?}\nduration = -1\n[[cases]]\n\"chain.links\" = 20\n"),
+            "duration: must be positive",
+        ),
+    ] {
+        let manifest = out.join("m.toml");
+        std::fs::write(&manifest, &text).unwrap();
+        let done = chain()
+            .arg("batch")
+            .arg(&manifest)
+            .arg("--out")
+            .arg(out.join("run"))
+            .output()
+            .unwrap();
+        assert_eq!(done.status.code(), Some(2), "{text}");
+        let err = String::from_utf8_lossy(&done.stderr);
+        assert!(err.contains(fragment), "{text}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+}

@@ -21,7 +21,7 @@ pub const LAYERS: &[(&str, &[&str])] = &[
     ("initial state", &["initial"]),
     ("stepper", &["stepper"]),
     ("run", &["run", "coupling"]),
-    ("scene", &["scene", "moordyn"]),
+    ("scene", &["scene", "moordyn", "batch"]),
     ("system", &["system"]),
 ];
 

@@ -16,6 +16,8 @@
 
 extern crate alloc;
 
+#[cfg(feature = "std")]
+pub mod batch;
 pub mod block;
 #[cfg(feature = "std")]
 pub mod coupling;

@@ -477,12 +477,82 @@ fn catenary_links<'py>(
     Ok((ha, va, -hb, -vb, info))
 }
 
+fn manifest(path: &str) -> PyResult<chain_core::batch::Manifest> {
+    chain_core::batch::read_manifest(Path::new(path)).map_err(value_error)
+}
+
+/// The cases of the manifest at `path`: (index, id, name) each, in its order.
+#[pyfunction]
+fn batch_cases(path: &str) -> PyResult<Vec<(usize, String, String)>> {
+    Ok(manifest(path)?
+        .cases
+        .into_iter()
+        .map(|c| (c.index, c.id, c.name))
+        .collect())
+}
+
+/// Runs case `index` of the manifest at `path` into `out/<id>/` (or reads its row back
+/// when it is finished there), the GIL released; its row as JSON text.
+#[pyfunction]
+fn run_case(py: Python<'_>, path: &str, index: usize, out: &str) -> PyResult<String> {
+    let m = manifest(path)?;
+    let case = m
+        .cases
+        .get(index)
+        .ok_or_else(|| {
+            value_error(format!(
+                "{path}: no case {index} (it has {})",
+                m.cases.len()
+            ))
+        })?
+        .clone();
+    let out = PathBuf::from(out);
+    let row = py.detach(|| chain_cli::batch::run_case(&m, &case, &out));
+    serde_json::to_string(&row).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
+/// Runs every case of the manifest at `path` on `jobs` threads (None: the machine's cores),
+/// as `chain batch` does, the GIL released; the rows as JSON texts.
+#[pyfunction]
+#[pyo3(signature = (path, out, jobs=None))]
+fn run_batch(py: Python<'_>, path: &str, out: &str, jobs: Option<usize>) -> PyResult<Vec<String>> {
+    let args = chain_cli::batch::BatchArgs {
+        manifest: PathBuf::from(path),
+        out: PathBuf::from(out),
+        jobs,
+        shard: None,
+    };
+    let done = py
+        .detach(|| chain_cli::batch::run_batch(&args))
+        .map_err(value_error)?;
+    done.rows
+        .iter()
+        .map(|r| serde_json::to_string(r).map_err(|e| PyRuntimeError::new_err(e.to_string())))
+        .collect()
+}
+
+/// `cases.csv`'s text for the manifest at `path` and rows (JSON texts from `run_case`).
+#[pyfunction]
+fn cases_csv(path: &str, rows: Vec<String>) -> PyResult<String> {
+    let m = manifest(path)?;
+    let rows = rows
+        .iter()
+        .map(|r| serde_json::from_str(r).map_err(value_error))
+        .collect::<PyResult<Vec<chain_cli::batch::CaseRow>>>()?;
+    Ok(chain_cli::batch::cases_csv(&m, &rows))
+}
+
 #[pymodule]
 fn _moorchain(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<_Scene>()?;
     m.add_class::<_Line>()?;
     m.add_function(wrap_pyfunction!(catenary, m)?)?;
     m.add_function(wrap_pyfunction!(catenary_links, m)?)?;
+    m.add_function(wrap_pyfunction!(batch_cases, m)?)?;
+    m.add_function(wrap_pyfunction!(run_case, m)?)?;
+    m.add_function(wrap_pyfunction!(run_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(cases_csv, m)?)?;
+    m.add("RESULT_COLUMNS", chain_cli::batch::RESULT_COLUMNS.to_vec())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
