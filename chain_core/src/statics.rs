@@ -253,6 +253,36 @@ pub struct SeabedCatenary {
     pub suspended_span: f64,
 }
 
+/// The root of `f`, increasing in c > 0 and negative at `lo`: `hi` doubled until `f(hi)`
+/// is not negative (an error past 1e30 `length`), then bisection on ln c to 1e-15 of c.
+fn root_on_log(
+    f: impl Fn(f64) -> f64,
+    mut lo: f64,
+    mut hi: f64,
+    length: f64,
+) -> Result<f64, StaticsError> {
+    while f(hi) < 0.0 {
+        hi *= 2.0;
+        if hi > 1e30 * length {
+            return Err(StaticsError::NoConvergence {
+                residual: f(hi).abs(),
+            });
+        }
+    }
+    for _ in 0..300 {
+        let mid = (lo * hi).sqrt();
+        if f(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo <= 1e-15 * hi {
+            break;
+        }
+    }
+    Ok(0.5 * (lo + hi))
+}
+
 /// The continuous inextensible catenary between two points (no seabed): its horizontal
 /// force and the vertical forces along its tangent at both ends.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -292,29 +322,12 @@ pub fn continuous_catenary(
     // 2 c sinh(span / 2c) - reach: decreasing in c, positive at small c.
     let closure = |c: f64| 2.0 * c * (0.5 * span / c).sinh() - reach;
     let (mut lo, mut hi) = (span / 1400.0, span);
-    while closure(hi) > 0.0 {
-        hi *= 2.0;
-        if hi > 1e30 * length {
-            return Err(StaticsError::NoConvergence {
-                residual: closure(hi).abs(),
-            });
-        }
-    }
+    // sinh overflows at very small c: start where the closure is finite.
     while closure(lo) < 0.0 || !closure(lo).is_finite() {
         lo *= 1.5;
+        hi = hi.max(lo);
     }
-    for _ in 0..300 {
-        let mid = (lo * hi).sqrt();
-        if closure(mid) > 0.0 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-        if hi - lo <= 1e-15 * hi {
-            break;
-        }
-    }
-    let c = 0.5 * (lo + hi);
+    let c = root_on_log(|c| -closure(c), lo, hi, length)?;
     let a = 0.5 * span / c;
     let m = (height / length).atanh();
     let h = c * weight;
@@ -359,27 +372,7 @@ pub fn seabed_catenary(
         let xs = c * (ls / c).asinh();
         (length - ls) + xs - span
     };
-    let (mut lo, mut hi) = (1e-12 * length, 1.0 * length);
-    while closure(hi) < 0.0 {
-        hi *= 2.0;
-        if hi > 1e30 * length {
-            return Err(StaticsError::NoConvergence {
-                residual: closure(hi).abs(),
-            });
-        }
-    }
-    for _ in 0..200 {
-        let mid = (lo * hi).sqrt();
-        if closure(mid) < 0.0 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-        if hi - lo <= 1e-15 * hi {
-            break;
-        }
-    }
-    let c = 0.5 * (lo + hi);
+    let c = root_on_log(closure, 1e-12 * length, 1.0 * length, length)?;
     let suspended = (height * height + 2.0 * c * height).sqrt();
     Ok(SeabedCatenary {
         horizontal: c * weight,

@@ -269,9 +269,16 @@ impl _Scene {
     }
 }
 
+/// A bad file, scene or argument: `ValueError`; a refused or failed step: `RuntimeError`.
 fn system_error(e: SystemError) -> PyErr {
-    match e {
-        SystemError::File(_) | SystemError::Argument(_) => value_error(e),
+    use chain_core::coupling::CouplingError;
+    match &e {
+        SystemError::File(_)
+        | SystemError::Argument(_)
+        | SystemError::Coupling {
+            source: CouplingError::NotCoupled | CouplingError::Initial(_),
+            ..
+        } => value_error(e),
         SystemError::Coupling { .. } => PyRuntimeError::new_err(e.to_string()),
     }
 }

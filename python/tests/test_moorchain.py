@@ -188,6 +188,9 @@ def test_bad_input_raises_with_the_commands_message(tmp_path):
         text = (SCENES / "moordyn" / "mooring_seabed.dat").read_text()
         bad.write_text(text.replace("-1          0 ", "-1          5 "))
         moorchain.Scene.from_moordyn(bad)
+    # A line from a scene without a coupled end.
+    with pytest.raises(ValueError, match="no coupled end"):
+        moorchain.Line(SCENES / "example1.toml")
     # A run that fails part-way: the ends pulled apart beyond the chain's length.
     scene = moorchain.Scene.from_toml(SCENES / "example1.toml").with_({"right.x": "35 + 10*t"})
     with pytest.raises(moorchain.RunError) as failed:
