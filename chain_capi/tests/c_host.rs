@@ -11,33 +11,16 @@ use chain_core::coupling::CoupledLine;
 use chain_core::kernel::GenericKernel;
 
 /// Example 1's chain with its right end coupled (tolerance-driven steps).
-const SCENE: &str = r#"
-[chain]
-links = 10
-length = 47.0
-weight = 50.0
-gravity = 9.81
-[left]
-x = "0"
-y = "0"
-[right]
-x = "30"
-y = "20"
-coupled = true
-[solver]
-terms = 5
-tolerance = 1e-10
-[output]
-duration = 2.0
-interval = 0.05
-"#;
+fn scene() -> String {
+    common::coupled_example1(10, Some(5), 1e-10)
+}
 
 #[test]
 fn a_c_host_gets_the_rust_numbers() {
     let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("c_host");
     std::fs::create_dir_all(&out).expect("a folder for the host");
     let scene = out.join("coupled.toml");
-    std::fs::write(&scene, SCENE).expect("the scene");
+    std::fs::write(&scene, self::scene()).expect("the scene");
     let host = common::build_host("host", &out);
     let ran = common::host_command(&host)
         .arg(&scene)
@@ -49,19 +32,7 @@ fn a_c_host_gets_the_rust_numbers() {
         "the host failed:\n{}\n{stdout}",
         String::from_utf8_lossy(&ran.stderr)
     );
-    let rows = |tag: &str| -> Vec<[f64; 4]> {
-        stdout
-            .lines()
-            .filter_map(|l| l.strip_prefix(tag))
-            .map(|l| {
-                let v: Vec<f64> = l
-                    .split_whitespace()
-                    .map(|w| w.parse().expect("a number"))
-                    .collect();
-                [v[0], v[1], v[2], v[3]]
-            })
-            .collect()
-    };
+    let rows = |tag: &str| common::rows(&stdout, tag);
     let steps = rows("step ");
     let again = rows("again ");
     assert_eq!(steps.len(), 40);
@@ -73,7 +44,7 @@ fn a_c_host_gets_the_rust_numbers() {
     );
 
     // The same steps through the Rust API.
-    let s = chain_core::scene::parse_scene(SCENE).expect("the scene");
+    let s = chain_core::scene::parse_scene(&self::scene()).expect("the scene");
     let mut line =
         CoupledLine::new(&s.model, &s.solver, GenericKernel::new(10, 5)).expect("coupled");
     let motion = |t: f64| {

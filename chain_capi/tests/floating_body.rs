@@ -39,25 +39,9 @@ use chain_tests::general::{End, GeneralChain};
 use chain_tests::reference::static_catenary;
 
 /// The line: example 1's chain with its right end coupled, the fairlead at (30, 20) m.
-const SCENE: &str = r#"
-[chain]
-links = 10
-length = 47.0
-weight = 50.0
-gravity = 9.81
-[left]
-x = "0"
-y = "0"
-[right]
-x = "30"
-y = "20"
-coupled = true
-[solver]
-tolerance = 1e-10
-[output]
-duration = 10.0
-interval = 0.1
-"#;
+fn scene() -> String {
+    common::coupled_example1(10, None, 1e-10)
+}
 
 const LINKS: usize = 10;
 const LENGTH: f64 = 47.0;
@@ -93,7 +77,7 @@ fn host() -> &'static (PathBuf, PathBuf) {
         let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("floating_body");
         std::fs::create_dir_all(&out).expect("a folder for the host");
         let scene = out.join("line.toml");
-        std::fs::write(&scene, SCENE).expect("the scene");
+        std::fs::write(&scene, self::scene()).expect("the scene");
         let host = common::build_host("floating_body", &out);
         (host, scene)
     })

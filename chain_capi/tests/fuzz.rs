@@ -6,29 +6,15 @@
 use std::ffi::CString;
 use std::path::Path;
 
+mod common;
+
 use chain_capi::*;
 use proptest::prelude::*;
 
-const SCENE: &str = r#"
-[chain]
-links = 6
-length = 47.0
-weight = 50.0
-gravity = 9.81
-[left]
-x = "0"
-y = "0"
-[right]
-x = "30"
-y = "20"
-coupled = true
-[solver]
-terms = 5
-tolerance = 1e-9
-[output]
-duration = 1.0
-interval = 0.1
-"#;
+/// Example 1's chain in 6 links with its right end coupled.
+fn scene() -> String {
+    common::coupled_example1(6, Some(5), 1e-9)
+}
 
 /// A system of the scene above, initialised with the coupled point at (30, 0, 20) at rest,
 /// after two steps (t = 0.1 s), and its saved state.
@@ -39,7 +25,7 @@ fn system() -> (*mut ChainSystem, Vec<u8>) {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fuzz");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(format!("scene{call}.toml"));
-    std::fs::write(&path, SCENE).unwrap();
+    std::fs::write(&path, scene()).unwrap();
     let c = CString::new(path.to_str().unwrap()).unwrap();
     // SAFETY: a NUL-terminated path; pointers to live arrays below.
     unsafe {

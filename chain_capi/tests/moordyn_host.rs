@@ -61,21 +61,6 @@ const DT: f64 = 0.05;
 const STEPS: usize = 200;
 const VESSEL: [f64; 3] = [0.0, 0.0, -10.0];
 
-/// Parses the host's rows tagged `tag`: t and 3 force components.
-fn rows(stdout: &str, tag: &str) -> Vec<[f64; 4]> {
-    stdout
-        .lines()
-        .filter_map(|l| l.strip_prefix(tag))
-        .map(|l| {
-            let v: Vec<f64> = l
-                .split_whitespace()
-                .map(|w| w.parse().expect("a number"))
-                .collect();
-            [v[0], v[1], v[2], v[3]]
-        })
-        .collect()
-}
-
 /// `chain run` of an imported scene with its coupled end heaving; the end's pin force at
 /// every row (the forces.csv columns of node 1 or N + 1).
 fn run_scene(path: &Path, out: &Path, left_coupled: bool) -> Vec<(f64, [f64; 2])> {
@@ -132,8 +117,8 @@ fn a_c_host_runs_a_moordyn_file_as_chain_run_runs_its_scenes() {
     // The file's ignored settings are named once, on stderr.
     assert!(stderr.contains("dtm, kbot, cbot"), "{stderr}");
     assert!(stderr.contains("CaAx = 0.5 ignored"), "{stderr}");
-    let steps = rows(&stdout, "step ");
-    let again = rows(&stdout, "again ");
+    let steps = common::rows(&stdout, "step ");
+    let again = common::rows(&stdout, "again ");
     assert_eq!(steps.len(), STEPS);
     // Saved after step 100 and restored at the end: the same forces, to the last bit.
     assert_eq!(&steps[100..], &again[..]);

@@ -72,15 +72,13 @@ fn extreme(values: &[f64], max: bool) -> Option<f64> {
         .reduce(if max { f64::max } else { f64::min })
 }
 
-/// The data rows of a CSV file of the case's outputs (none when it is not there).
+/// The data rows of a CSV file of the case's outputs (none when it is not there or cannot
+/// be read: the results it would give are then empty).
 fn rows(path: &Path) -> Vec<Vec<String>> {
-    std::fs::read_to_string(path)
-        .map(|t| {
-            t.lines()
-                .skip(1)
-                .map(|l| l.split(',').map(String::from).collect())
-                .collect()
-        })
+    crate::read_output(path)
+        .ok()
+        .flatten()
+        .map(|(_, rows)| rows)
         .unwrap_or_default()
 }
 

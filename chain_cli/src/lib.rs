@@ -153,6 +153,32 @@ pub fn load_scene(path: &Path) -> Result<Scene, CliError> {
     })
 }
 
+/// A CSV file's header and rows, as text.
+pub type Table = (Vec<String>, Vec<Vec<String>>);
+
+/// A CSV file `chain run` wrote, read back: its header and its rows' fields, as text (none
+/// when the file is not there: the run's scene has no such output). Written by hand: the
+/// files are the command's own, plain commas with no quoting, where a CSV crate would add
+/// a dependency for a split.
+pub fn read_output(path: &Path) -> std::io::Result<Option<Table>> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(e),
+    };
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(String::from)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    Ok(Some((header, rows)))
+}
+
 /// What `chain import-moordyn` wrote.
 #[derive(Clone, Debug)]
 pub struct Imported {

@@ -19,6 +19,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::numerics::fnv1a;
 use crate::scene::with_overrides;
 
 /// Why a manifest was refused: one line naming the key.
@@ -50,18 +51,6 @@ pub struct Manifest {
     /// Every overridden key, in the order they first appear.
     pub keys: Vec<String>,
     pub cases: Vec<Case>,
-}
-
-/// FNV-1a, 64 bits. Written by hand: a stable hash of a short text, where a hashing crate
-/// would add a dependency for ten lines (and the id must not change between versions of
-/// one).
-fn fnv1a(text: &str) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes() {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
 }
 
 /// The text of an override's value as a case's name and `cases.csv` show it: a string as

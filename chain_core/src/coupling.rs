@@ -513,18 +513,14 @@ impl<K: Kernel + Clone> CoupledLine<K> {
         Ok(())
     }
 
-    /// A fingerprint of the line: FNV-1a over the debug text of its model and solver
-    /// settings (stable within a version, which the state's header also checks). Written by
-    /// hand: a 64-bit hash of a short text, where a hashing crate would add a dependency
-    /// for ten lines.
+    /// A fingerprint of the line: FNV-1a ([`crate::numerics::fnv1a`]) over the debug text of
+    /// its model and solver settings (stable within a version, which the state's header also
+    /// checks).
     fn fingerprint(&self) -> u64 {
-        let text = format!("{:?}|{:?}|{:?}", self.model, self.settings, self.side);
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for b in text.bytes() {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-        h
+        crate::numerics::fnv1a(&format!(
+            "{:?}|{:?}|{:?}",
+            self.model, self.settings, self.side
+        ))
     }
 
     /// The line's time (s): the end of the last step.

@@ -139,6 +139,19 @@ impl TimePolynomial {
     }
 }
 
+/// FNV-1a, 64 bits, of `text`: the fingerprint of a coupled line's state and the id of a
+/// batch's case. Written by hand: a stable hash of a short text, where a hashing crate
+/// would add a dependency for ten lines (and the ids must not change between versions of
+/// one).
+pub fn fnv1a(text: &str) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

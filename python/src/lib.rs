@@ -83,29 +83,10 @@ fn scratch_dir() -> PathBuf {
     ))
 }
 
-/// A CSV file's header and rows, as text.
-type Table = (Vec<String>, Vec<Vec<String>>);
-
-/// The rows of a CSV file written by `chain run`: its header and its fields (a file that
-/// is not there: None). Written by hand: the files are `chain run`'s own, plain commas with
-/// no quoting, where a CSV crate would add a dependency for a split.
-fn read_csv(path: &Path) -> PyResult<Option<Table>> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(PyRuntimeError::new_err(format!("{}: {e}", path.display()))),
-    };
-    let mut lines = text.lines();
-    let header = lines
-        .next()
-        .unwrap_or("")
-        .split(',')
-        .map(String::from)
-        .collect();
-    let rows = lines
-        .map(|l| l.split(',').map(String::from).collect())
-        .collect();
-    Ok(Some((header, rows)))
+/// A CSV file `chain run` wrote, read back ([`chain_cli::read_output`]).
+fn read_csv(path: &Path) -> PyResult<Option<chain_cli::Table>> {
+    chain_cli::read_output(path)
+        .map_err(|e| PyRuntimeError::new_err(format!("{}: {e}", path.display())))
 }
 
 fn numbers(rows: &[Vec<String>], skip: usize) -> PyResult<Vec<f64>> {

@@ -1,5 +1,7 @@
-//! What the C hosts' tests share: finding the library they were built with and building a
-//! host from `tests/c/` against it and `include/chain.h` with the system's C compiler.
+//! What the C ABI's tests share: example 1's chain with its right end coupled, finding the
+//! library they were built with, building a host from `tests/c/` against it and
+//! `include/chain.h` with the system's C compiler, and reading what a host prints.
+#![allow(dead_code)] // each test binary uses its part
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -53,4 +55,33 @@ pub fn build_host(name: &str, out: &Path) -> PathBuf {
         String::from_utf8_lossy(&built.stderr)
     );
     host
+}
+
+/// Example 1's chain (47 m, 50 N/m, g = 9.81 m/s^2; left end at the origin) in `links`
+/// links with its right end coupled at (30, 20) m, tolerance-driven steps of `tolerance`
+/// with `terms` orders (None: the tolerance's default).
+pub fn coupled_example1(links: usize, terms: Option<usize>, tolerance: f64) -> String {
+    let terms = terms.map_or(String::new(), |m| format!("terms = {m}\n"));
+    format!(
+        "[chain]\nlinks = {links}\nlength = 47.0\nweight = 50.0\ngravity = 9.81\n\
+         [left]\nx = \"0\"\ny = \"0\"\n\
+         [right]\nx = \"30\"\ny = \"20\"\ncoupled = true\n\
+         [solver]\n{terms}tolerance = {tolerance:e}\n\
+         [output]\nduration = 1.0\ninterval = 0.1\n"
+    )
+}
+
+/// The rows a host printed after `tag`: t and three numbers each.
+pub fn rows(stdout: &str, tag: &str) -> Vec<[f64; 4]> {
+    stdout
+        .lines()
+        .filter_map(|l| l.strip_prefix(tag))
+        .map(|l| {
+            let v: Vec<f64> = l
+                .split_whitespace()
+                .map(|w| w.parse().expect("a number"))
+                .collect();
+            [v[0], v[1], v[2], v[3]]
+        })
+        .collect()
 }
