@@ -85,6 +85,7 @@ fn run_scene(path: &Path, out: &Path, left_coupled: bool) -> Vec<(f64, [f64; 2])
         duration: None,
         progress: false,
         engine: chain_cli::Engine::Auto,
+        report: false,
     })
     .expect("the scene runs");
     assert!(outcome.completed, "{:?}", outcome.error);

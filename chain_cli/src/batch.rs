@@ -37,6 +37,7 @@ pub const RESULT_COLUMNS: &[&str] = &[
     "snaps",
     "lying_length_min",
     "lying_length_max",
+    "largest_elastic_peak",
 ];
 
 /// One case's row of `cases.csv`.
@@ -126,6 +127,11 @@ fn results(dir: &Path) -> Vec<Option<f64>> {
         counts("snap"),
         extreme(&lying, false),
         extreme(&lying, true),
+        // events.csv's elastic_peak column (N), empty without an axial stiffness.
+        events
+            .iter()
+            .filter_map(|r| r.get(10).and_then(|w| w.parse::<f64>().ok()))
+            .reduce(f64::max),
     ]
 }
 
@@ -171,6 +177,7 @@ pub fn run_case(manifest: &Manifest, case: &Case, out: &Path) -> CaseRow {
             duration: manifest.duration,
             progress: false,
             engine: Engine::Auto,
+            report: true,
         };
         let outcome = run_scene(&scene, &scene_path.display().to_string(), &args, started)
             .map_err(|e: CliError| e.to_string())?;
@@ -305,5 +312,12 @@ pub fn run_batch(args: &BatchArgs) -> Result<BatchOutcome, CliError> {
         path: table.display().to_string(),
         source,
     })?;
+    let index = match args.shard {
+        None => "index.html".to_string(),
+        Some((i, n)) => format!("index-shard-{i}-of-{n}.html"),
+    };
+    let title = format!("chain batch: {}", args.manifest.display());
+    crate::report::write_index(&args.out, &index, &manifest.keys, &rows, &title)
+        .map_err(|e| CliError::Batch(format!("{index}: {e}")))?;
     Ok(BatchOutcome { rows, table })
 }

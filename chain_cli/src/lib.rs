@@ -14,18 +14,21 @@
 //! * with `[slack]`: `tensions.csv`, `t,T1,...,TN` (each link's mean tension, N) and
 //!   `slack.csv`, `t,slack_links,s1,...,sN` (1 for a slack link);
 //! * with either: `events.csv`,
-//!   `t,kind,index,impulse,energy_loss,end_work,left_impulse_h,left_impulse_v,right_impulse_h,right_impulse_v`
+//!   `t,kind,index,impulse,energy_loss,end_work,left_impulse_h,left_impulse_v,right_impulse_h,right_impulse_v,elastic_peak`
 //!   (landing, lift_off, slack, snap; the node or link number; the impact's impulse, N s;
 //!   the energy it dissipated and the work of the ends' impulses, J; those impulses of
-//!   (H1, V1) and (H{N+1}, V{N+1}), N s), written as the events happen;
+//!   (H1, V1) and (H{N+1}, V{N+1}), N s; with `chain.axial_stiffness`, an impact's elastic
+//!   peak tension, N, [`chain_core::snap_load`], else empty), written as the events happen;
 //! * `initial_shape.svg`, `right_end_trajectory.svg`, `snapshots.svg`, `end_forces.svg`,
-//!   `node_displacement.svg`: the seed's Figs. 3 to 8 for the scene.
+//!   `node_displacement.svg`: the seed's Figs. 3 to 8 for the scene;
+//! * `report.html` (unless `--no-report`): the page of [`report`], written last.
 //!
 //! Numbers are written with Rust's `{}` formatting of f64, which round-trips exactly.
 
 mod plots;
 
 pub mod batch;
+pub mod report;
 use std::fs::File;
 use std::io::{BufWriter, IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -91,6 +94,8 @@ pub struct RunArgs {
     pub progress: bool,
     /// Which kernel to use.
     pub engine: Engine,
+    /// Write report.html ([`report`]) after the run.
+    pub report: bool,
 }
 
 /// A scene or set-up error, before any stepping: one line naming what is wrong.
@@ -253,6 +258,8 @@ struct UnilateralWriters {
     /// `tensions.csv` and `slack.csv`, with slack links.
     slack: Option<(BufWriter<File>, BufWriter<File>)>,
     events: BufWriter<File>,
+    /// The elastic peaks of impacts, with an axial stiffness.
+    snap_load: Option<chain_core::snap_load::SnapLoad>,
     bed: f64,
     lengths: Vec<f64>,
     /// Prescribed ends (zero-based nodes) that can rest on the bed.
@@ -345,9 +352,14 @@ impl Observer for Writers {
                 chain_core::unilateral::EventKind::Slack => "slack",
                 chain_core::unilateral::EventKind::Snap => "snap",
             };
+            let peak = u
+                .snap_load
+                .as_ref()
+                .and_then(|s| s.peak(e))
+                .map_or(String::new(), |p| p.to_string());
             writeln!(
                 u.events,
-                "{},{kind},{},{},{},{},{},{},{},{}",
+                "{},{kind},{},{},{},{},{},{},{},{},{peak}",
                 e.t,
                 e.index,
                 e.impulse,
@@ -516,13 +528,14 @@ fn unilateral_writers(
     };
     let events = with_header(
         "events.csv",
-        "t,kind,index,impulse,energy_loss,end_work,left_impulse_h,left_impulse_v,right_impulse_h,right_impulse_v".into(),
+        "t,kind,index,impulse,energy_loss,end_work,left_impulse_h,left_impulse_v,right_impulse_h,right_impulse_v,elastic_peak".into(),
     )?;
     let free = model.physics.free_end;
     Ok(Some(UnilateralWriters {
         seabed,
         slack,
         events,
+        snap_load: chain_core::snap_load::SnapLoad::of(model),
         bed: model.physics.seabed.map_or(f64::NAN, |b| b.height),
         lengths: chain_core::model::LinkTable::of(model).length,
         ends: [
@@ -620,6 +633,7 @@ pub fn run_scene(
             "mass_per_length_kg_m": model.chain.mass_per_length,
             "weight_per_length_n_m": model.chain.weight_per_length(),
             "gravity_m_s2": model.chain.gravity,
+            "axial_stiffness_n": model.axial_stiffness,
             "effects": {
                 "self_weight": model.effects().weight,
                 "distributed_loads": model.effects().loads,
@@ -699,8 +713,14 @@ pub fn run_scene(
     if let Err(e) = plots::draw_all(&writers.plot, &args.out) {
         error.get_or_insert(format!("plots: {e}"));
     }
-    let completed = error.is_none();
     record_outcome(&mut summary, scene, &report, &writers, &error, started);
+    if args.report
+        && let Err(e) = report::write_with(&args.out, &summary)
+    {
+        error.get_or_insert(format!("report.html: {e}"));
+        record_outcome(&mut summary, scene, &report, &writers, &error, started);
+    }
+    let completed = error.is_none();
     write_summary(&summary_path, &summary)?;
     Ok(Outcome {
         completed,

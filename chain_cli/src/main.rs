@@ -17,7 +17,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scene: writes nodes.csv, forces.csv, summary.json and SVG plots into DIR.
+    /// Run a scene: writes nodes.csv, forces.csv, summary.json, SVG plots and report.html
+    /// into DIR.
     Run {
         /// Scene file (TOML).
         scene: std::path::PathBuf,
@@ -30,6 +31,14 @@ enum Command {
         /// Kernel: a generated one when it matches the scene (auto), or force one.
         #[arg(long, value_enum, default_value_t = EngineArg::Auto)]
         engine: EngineArg,
+        /// Do not write report.html.
+        #[arg(long)]
+        no_report: bool,
+    },
+    /// Write DIR/report.html from the outputs of a run in DIR (its summary.json and files).
+    Report {
+        /// Output directory of a `chain run` (or of a batch case).
+        dir: std::path::PathBuf,
     },
     /// Run the cases of a manifest (a base scene and overrides), each into DIR/<case id>/,
     /// in parallel; one row per case in DIR/cases.csv. Finished cases are skipped.
@@ -91,6 +100,7 @@ fn main() -> ExitCode {
             out,
             duration,
             engine,
+            no_report,
         } => {
             let engine = match engine {
                 EngineArg::Auto => chain_cli::Engine::Auto,
@@ -103,6 +113,7 @@ fn main() -> ExitCode {
                 duration,
                 progress: true,
                 engine,
+                report: !no_report,
             };
             match chain_cli::run(&opts) {
                 Ok(summary) if summary.completed => {
@@ -146,6 +157,16 @@ fn main() -> ExitCode {
                 } else {
                     ExitCode::from(1)
                 }
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        },
+        Command::Report { dir } => match chain_cli::report::write(&dir) {
+            Ok(path) => {
+                println!("{}", path.display());
+                ExitCode::SUCCESS
             }
             Err(e) => {
                 eprintln!("error: {e}");

@@ -1005,3 +1005,93 @@ fn bad_manifests_are_refused_with_their_key() {
         assert_eq!(err.trim().lines().count(), 1, "{err}");
     }
 }
+
+/// Snap loads in newtons: with `chain.axial_stiffness` (example 2 with slack links ships
+/// one), each snap's events.csv row carries its elastic peak T_before + dv sqrt(EA mu),
+/// recomputed here from the event's own numbers in summary.json (to 1e-12 relative: one
+/// product and a sum), the same peaks as summary.json's snap_peaks, and the largest
+/// reported; without it the column is empty and summary.json has no peaks.
+#[test]
+fn snap_peaks_in_newtons_with_an_axial_stiffness() {
+    let scene = repo().join("scenes/example2_slack.toml");
+    let text = std::fs::read_to_string(&scene).unwrap();
+    let ea: f64 = 2.0e8;
+    assert!(
+        text.contains("axial_stiffness = 2.0e8"),
+        "the shipped scene's EA"
+    );
+    let without = scratch("snap_peaks_without");
+    let no_ea = without.join("scene.toml");
+    std::fs::write(&no_ea, text.replace("axial_stiffness = 2.0e8  # N\n", "")).unwrap();
+    for (scene, out, with_ea) in [
+        (scene.clone(), scratch("snap_peaks_with"), true),
+        (no_ea, without.clone(), false),
+    ] {
+        let status = chain()
+            .arg("run")
+            .arg(&scene)
+            .arg("--out")
+            .arg(&out)
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let s = summary(&out);
+        let ev = &s["contact_events"];
+        let events = ev["events"].as_array().unwrap();
+        let csv = std::fs::read_to_string(out.join("events.csv")).unwrap();
+        let mut lines = csv.lines();
+        assert!(
+            lines
+                .next()
+                .unwrap()
+                .ends_with(",right_impulse_v,elastic_peak")
+        );
+        let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+        assert_eq!(rows.len(), events.len());
+        let mu = 50.0 / 9.81;
+        let mut snaps = 0;
+        let mut largest: f64 = 0.0;
+        for (row, e) in rows.iter().zip(events) {
+            let impact = e["impulse"].as_f64().unwrap() > 0.0;
+            let field = row[10];
+            if !(with_ea && impact) {
+                assert_eq!(field, "", "{row:?}");
+                continue;
+            }
+            let peak: f64 = field.parse().unwrap();
+            let expected = e["tension_before"].as_f64().unwrap()
+                + e["axial_velocity_jump"].as_f64().unwrap() * (ea * mu).sqrt();
+            assert!(
+                (peak - expected).abs() <= 1e-12 * expected,
+                "{row:?}: {peak} N, recomputed {expected} N"
+            );
+            assert!(peak > 0.0);
+            largest = largest.max(peak);
+            if row[1] == "snap" {
+                snaps += 1;
+            }
+        }
+        let peaks = ev["snap_peaks"].as_array().unwrap();
+        if with_ea {
+            assert!(snaps > 0, "example 2 snaps");
+            assert_eq!(peaks.len(), snaps);
+            for p in peaks {
+                let row = rows
+                    .iter()
+                    .find(|r| {
+                        r[1] == "snap" && r[0].parse::<f64>().unwrap() == p["t"].as_f64().unwrap()
+                    })
+                    .expect("the snap's row");
+                assert_eq!(
+                    p["elastic_peak_n"].as_f64().unwrap(),
+                    row[10].parse::<f64>().unwrap()
+                );
+                assert!(p["tension_before_n"].as_f64().unwrap() >= 0.0);
+            }
+            assert_eq!(ev["max_elastic_peak_n"].as_f64().unwrap(), largest);
+        } else {
+            assert!(peaks.iter().all(|p| p["elastic_peak_n"].is_null()));
+            assert!(ev["max_elastic_peak_n"].is_null());
+        }
+    }
+}

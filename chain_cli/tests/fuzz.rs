@@ -167,6 +167,7 @@ fn attempt(dir: &Path, case: usize, text: &str) -> Result<bool, String> {
         duration: Some(0.02),
         progress: false,
         engine: Engine::Auto,
+        report: false,
     };
     match run(&args) {
         Ok(outcome) => match outcome.error {

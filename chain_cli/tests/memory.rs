@@ -76,6 +76,7 @@ fn peak_of(dir: &Path, duration: f64, interval: f64) -> usize {
         duration: Some(duration),
         progress: false,
         engine: Engine::Generic,
+        report: false,
     };
     let base = IN_USE.load(Ordering::Relaxed);
     PEAK.store(base, Ordering::Relaxed);

@@ -18,6 +18,7 @@ pub const LAYERS: &[(&str, &[&str])] = &[
     ("model", &["model"]),
     ("effects and statics", &["effects", "statics"]),
     ("problem", &["unilateral", "problem"]),
+    ("snap loads", &["snap_load"]),
     ("initial state", &["initial"]),
     ("stepper", &["stepper"]),
     ("run", &["run", "coupling"]),

@@ -45,6 +45,8 @@ pub mod run;
 #[cfg(feature = "std")]
 pub mod scene;
 #[cfg(feature = "std")]
+pub mod snap_load;
+#[cfg(feature = "std")]
 pub mod statics;
 #[cfg(feature = "std")]
 pub mod stepper;

@@ -104,6 +104,10 @@ pub struct Model {
     /// `coupled = true`), if any: its expressions give its motion for a whole run and its
     /// position at the start.
     pub coupled: Option<Side>,
+    /// Axial stiffness EA of each link (N), when the scene gives one: the equations do not
+    /// use it (links are inextensible); [`crate::effects::snap_load`] turns impacts into
+    /// elastic peak tensions with it.
+    pub axial_stiffness: Option<Vec<f64>>,
 }
 
 impl Model {

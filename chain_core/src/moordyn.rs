@@ -15,8 +15,9 @@
 //! line number and the reason: bending stiffness (EI), vortex-induced vibration (Cl),
 //! bodies and rods, a point joining more than two lines, a steady point force out of the
 //! line's plane, water kinematics (waves, currents), a bathymetry file, bed friction.
-//! Settings that have no meaning here are ignored with a warning that lists them: the
-//! axial stiffness and damping EA and BA (links are inextensible), the tangential added
+//! A line type's EA becomes the scene's `axial_stiffness` (the elastic snap peaks; the
+//! links stay inextensible). Settings that have no meaning here are ignored with a warning
+//! that lists them: the axial damping BA, the tangential added
 //! mass CaAx, the time step settings `dtM`, `CFL`, `tScheme` (steps here are chosen by a
 //! tolerance: an option line `1e-9 tolerance` sets it, 1e-9 by default), the bed's
 //! stiffness and damping `kBot`, `cBot` (contact here is one-sided and rigid) and the
@@ -237,6 +238,8 @@ struct LineType {
     cd: f64,
     ca: f64,
     cd_axial: f64,
+    /// EA (N), when a number: the scene's axial stiffness, for elastic snap peaks.
+    ea: Option<f64>,
 }
 
 struct Point {
@@ -375,6 +378,17 @@ pub fn read_moordyn(text: &str) -> Result<MoorDynSystem, MoorDynError> {
                         }
                         Ok(v)
                     };
+                    // EA may also name a file of a nonlinear stiffness curve: no single EA.
+                    let ea = w[3]
+                        .parse::<f64>()
+                        .ok()
+                        .filter(|v| v.is_finite() && *v > 0.0);
+                    if ea.is_none() {
+                        warnings.push(format!(
+                            "line {r}: line type {name}: EA = {} is not a positive number: no elastic snap peaks",
+                            w[3]
+                        ));
+                    }
                     let cd = coefficient("Cd", w[6])?;
                     let ca = coefficient("Ca", w[7])?;
                     let cd_axial = coefficient("CdAx", w[8])?;
@@ -401,6 +415,7 @@ pub fn read_moordyn(text: &str) -> Result<MoorDynSystem, MoorDynError> {
                                 cd,
                                 ca,
                                 cd_axial,
+                                ea,
                             },
                         )
                         .is_some()
@@ -409,7 +424,10 @@ pub fn read_moordyn(text: &str) -> Result<MoorDynSystem, MoorDynError> {
                     }
                 }
                 if !body.is_empty() {
-                    ignored.push("EA and BA (links are inextensible)".into());
+                    ignored.push(
+                        "BA, and EA in the equations (links are inextensible; EA gives the elastic snap peaks)"
+                            .into(),
+                    );
                 }
             }
             Section::RodTypes => {}
@@ -963,6 +981,8 @@ fn chain_scene(
     let area = |d: f64| std::f64::consts::PI * d * d / 4.0;
     let uniform = parts.len() == 1;
     let t0 = type_of(&parts[0]);
+    // The scene needs every segment's EA or none.
+    let every_ea = parts.iter().all(|p| type_of(p).ea.is_some());
     let segments: Vec<SegmentSection> = if uniform {
         Vec::new()
     } else {
@@ -980,6 +1000,7 @@ fn chain_scene(
                     drag_normal: drag_on.then_some(t.cd),
                     drag_tangential: drag_on.then_some(t.cd_axial),
                     added_mass: added_on.then_some(t.ca),
+                    axial_stiffness: every_ea.then_some(t.ea).flatten(),
                 }
             })
             .collect()
@@ -993,6 +1014,7 @@ fn chain_scene(
             weight: None,
             mass: uniform.then_some(t0.mass),
             gravity: Some(gravity),
+            axial_stiffness: uniform.then_some(t0.ea).flatten(),
         },
         left: end_section(ends[0], kinds[0]),
         right: end_section(ends[1], kinds[1]),

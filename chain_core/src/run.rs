@@ -57,6 +57,14 @@ pub struct EventSummary {
     pub events: Vec<crate::unilateral::Event>,
     /// Each snap with an impulse, and the peak forces in the second after it.
     pub snap_peaks: Vec<SnapPeak>,
+    /// With an axial stiffness: the largest elastic peak tension of the impacts (snaps and
+    /// landings, [`crate::snap_load`], N), its time and its event's kind and index.
+    pub max_elastic_peak_n: Option<f64>,
+    pub t_of_max_elastic_peak_s: Option<f64>,
+    pub max_elastic_peak_kind: Option<crate::unilateral::EventKind>,
+    pub max_elastic_peak_index: Option<usize>,
+    #[serde(skip)]
+    snap_load: Option<crate::snap_load::SnapLoad>,
 }
 
 /// The forces around a snap: their largest values from the snap to one second after it
@@ -71,14 +79,24 @@ pub struct SnapPeak {
     pub peak_support_force: f64,
     /// Largest mean tension of the snapping link (N).
     pub peak_link_tension: f64,
+    /// The largest tension of the snapping link and its neighbours just before it (N).
+    pub tension_before_n: f64,
+    /// With an axial stiffness: the elastic peak tension estimate, Eq. (S2) of
+    /// [`crate::snap_load`] (N).
+    pub elastic_peak_n: Option<f64>,
 }
 
 /// Window after a snap over which its peak forces are taken (s).
 const SNAP_WINDOW: f64 = 1.0;
 
 impl EventSummary {
-    fn new() -> Self {
+    fn new(model: &Model) -> Self {
         Self {
+            max_elastic_peak_n: None,
+            t_of_max_elastic_peak_s: None,
+            max_elastic_peak_kind: None,
+            max_elastic_peak_index: None,
+            snap_load: crate::snap_load::SnapLoad::of(model),
             landings: 0,
             lift_offs: 0,
             slacks: 0,
@@ -96,6 +114,15 @@ impl EventSummary {
     fn count(&mut self, events: &[crate::unilateral::Event]) {
         use crate::unilateral::EventKind;
         for e in events {
+            let peak = self.snap_load.as_ref().and_then(|s| s.peak(e));
+            if let Some(p) = peak
+                && self.max_elastic_peak_n.is_none_or(|m| p > m)
+            {
+                self.max_elastic_peak_n = Some(p);
+                self.t_of_max_elastic_peak_s = Some(e.t);
+                self.max_elastic_peak_kind = Some(e.kind);
+                self.max_elastic_peak_index = Some(e.index);
+            }
             match e.kind {
                 EventKind::Landing => self.landings += 1,
                 EventKind::LiftOff => self.lift_offs += 1,
@@ -109,6 +136,8 @@ impl EventSummary {
                             impulse: e.impulse,
                             peak_support_force: 0.0,
                             peak_link_tension: 0.0,
+                            tension_before_n: e.tension_before,
+                            elastic_peak_n: peak,
                         });
                     }
                     if self.max_snap_impulse.is_none_or(|m| e.impulse > m) {
@@ -516,7 +545,7 @@ pub fn run<K: Kernel>(
     let unilateral = model.physics.unilateral();
     let slack_on = model.physics.slack.is_some();
     let mut frame = Frame::new(model.chain.links, unilateral);
-    let mut summary = unilateral.then(EventSummary::new);
+    let mut summary = unilateral.then(|| EventSummary::new(model));
     let mut conditioning = Conditioning::new(stepper.stepping());
     let rows = opts.rows();
     let mut next_row = 0u64;

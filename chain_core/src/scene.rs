@@ -55,6 +55,11 @@ pub struct ChainSection {
     /// Gravity (m/s^2), default 9.81.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gravity: Option<f64>,
+    /// Axial stiffness EA (N) of the line the links stand for: not in the equations (links
+    /// are inextensible), it turns each impact's velocity jump into an elastic peak
+    /// tension ([`crate::effects::snap_load`]); with segments, theirs where they give none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axial_stiffness: Option<f64>,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -105,6 +110,9 @@ pub struct SegmentSection {
     /// `[added_mass]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub added_mass: Option<f64>,
+    /// This segment's axial stiffness EA (N), in place of `chain.axial_stiffness`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axial_stiffness: Option<f64>,
 }
 
 /// Morison drag (`[drag]`), with `[water]` and a diameter.
@@ -855,6 +863,7 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
     };
 
     let loads = loads_section(&file, links)?;
+    let axial_stiffness = axial_stiffness_section(&file, links)?;
 
     let solver = solver_section(&file)?;
     let output = output_section(&file, links)?;
@@ -867,12 +876,44 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
             loads,
             physics,
             coupled,
+            axial_stiffness,
         },
         initial,
         solver,
         output,
         file,
     })
+}
+
+/// `chain.axial_stiffness` and the segments' own: EA of each link (N), or none when no
+/// section gives one; with segments, each needs its own or the chain's.
+fn axial_stiffness_section(file: &SceneFile, links: usize) -> Result<Option<Vec<f64>>, SceneError> {
+    let chain = match file.chain.axial_stiffness {
+        Some(v) => Some(positive("chain.axial_stiffness", v)?),
+        None => None,
+    };
+    if file.segments.is_empty() {
+        return Ok(chain.map(|ea| vec![ea; links]));
+    }
+    if chain.is_none() && file.segments.iter().all(|s| s.axial_stiffness.is_none()) {
+        return Ok(None);
+    }
+    let mut per_link = Vec::with_capacity(links);
+    for (i, seg) in file.segments.iter().enumerate() {
+        let key = format!("segments[{i}].axial_stiffness");
+        let ea = match (seg.axial_stiffness, chain) {
+            (Some(v), _) => positive(&key, v)?,
+            (None, Some(v)) => v,
+            (None, None) => {
+                return Err(SceneError::new(
+                    key,
+                    "missing: another segment gives an axial stiffness, so give this one's too (or chain.axial_stiffness for all)",
+                ));
+            }
+        };
+        per_link.extend(std::iter::repeat_n(ea, seg.links as usize));
+    }
+    Ok(Some(per_link))
 }
 
 /// `[water]` and `[added_mass]` (which needs water).

@@ -60,6 +60,17 @@ pub struct Event {
     /// (N s, the seed's convention), with an impact.
     pub left_impulse: [f64; 2],
     pub right_impulse: [f64; 2],
+    /// The impact's velocity jump along the line where it happens (m/s, zero without an
+    /// impact): for a snap of link l, the larger of its two nodes' jumps along l; for a
+    /// landing, the node's jump along the larger of its links. The elastic wave of that
+    /// jump is what [`crate::snap_load`] turns into a peak tension.
+    #[serde(default)]
+    pub axial_velocity_jump: f64,
+    /// The largest mean tension T (N) just before the impact of the links at it: the
+    /// snapping link and its neighbours, or the landing node's links (zero without an
+    /// impact).
+    #[serde(default)]
+    pub tension_before: f64,
 }
 
 impl Event {
@@ -74,7 +85,89 @@ impl Event {
             end_work: 0.0,
             left_impulse: [0.0; 2],
             right_impulse: [0.0; 2],
+            axial_velocity_jump: 0.0,
+            tension_before: 0.0,
         }
+    }
+}
+
+/// Where an impact happens along the line, for its velocity jump and the tension before it
+/// ([`Event::axial_velocity_jump`], [`Event::tension_before`]): the impact's nodes (one or
+/// two, zero-based), the links along which their jump is taken, and the links whose
+/// tension counts.
+struct ImpactSite {
+    nodes: [usize; 2],
+    node_count: usize,
+    links: [usize; 2],
+    link_count: usize,
+    neighbours: core::ops::Range<usize>,
+}
+
+impl ImpactSite {
+    /// The site of a snap of link `l` or a landing of node `k` in a chain of `n` links.
+    fn of(kind: EventKind, i: usize, n: usize) -> Self {
+        match kind {
+            EventKind::Snap => Self {
+                nodes: [i, i + 1],
+                node_count: 2,
+                links: [i, i],
+                link_count: 1,
+                neighbours: i.saturating_sub(1)..(i + 2).min(n),
+            },
+            _ => {
+                let first = i.saturating_sub(1);
+                let last = i.min(n - 1);
+                Self {
+                    nodes: [i, i],
+                    node_count: 1,
+                    links: [first, last],
+                    link_count: if first == last { 1 } else { 2 },
+                    neighbours: first..last + 1,
+                }
+            }
+        }
+    }
+
+    /// The nodes' velocities (held as T v in `series`, in m/s here).
+    fn velocities(&self, series: &Series) -> [[f64; 2]; 2] {
+        let (pl, inv_t) = (series.position_len(), 1.0 / series.step);
+        self.nodes
+            .map(|k| [series.x[k * pl + 1] * inv_t, series.y[k * pl + 1] * inv_t])
+    }
+
+    /// The largest tension T_l(1) of the neighbour links at the end of the subinterval
+    /// that leads to the impact (the series still holds it, rescaled to end there).
+    /// `reference_mass` R converts the series' scaled tensions to newtons (R / T^2).
+    fn tension_before(&self, series: &Series, reference_mass: f64) -> f64 {
+        let fl = series.force_len();
+        let scale = reference_mass / (series.step * series.step);
+        self.neighbours
+            .clone()
+            .map(|l| scale * crate::numerics::at_one(&series.tension[l * fl..(l + 1) * fl])[0])
+            .fold(0.0, f64::max)
+    }
+
+    /// The largest jump from `before` to the velocities now in `series`, along the site's
+    /// links: max |(v+_k - v-_k) . d_l| / |d_l|.
+    fn axial_jump(&self, series: &Series, before: [[f64; 2]; 2]) -> f64 {
+        let pl = series.position_len();
+        let after = self.velocities(series);
+        let mut jump: f64 = 0.0;
+        for &l in &self.links[..self.link_count] {
+            let d = [
+                series.x[(l + 1) * pl] - series.x[l * pl],
+                series.y[(l + 1) * pl] - series.y[l * pl],
+            ];
+            let len = d[0].hypot(d[1]);
+            if len == 0.0 {
+                continue;
+            }
+            for j in 0..self.node_count {
+                let dv = [after[j][0] - before[j][0], after[j][1] - before[j][1]];
+                jump = jump.max((dv[0] * d[0] + dv[1] * d[1]).abs() / len);
+            }
+        }
+        jump
     }
 }
 
@@ -84,6 +177,8 @@ pub struct Unilateral {
     bed: Option<f64>,
     restitution: Option<f64>,
     lengths: Vec<f64>,
+    /// The reference link mass R (kg), the series' force unit times T^2.
+    reference_mass: f64,
     /// Nodes whose motion is solved for.
     moving: core::ops::Range<usize>,
     /// The event found at the end of the last subinterval, applied at the next start.
@@ -107,6 +202,7 @@ impl Unilateral {
             bed: props.bed,
             restitution: props.restitution,
             lengths: props.a.clone(),
+            reference_mass: props.reference_mass,
             moving,
             pending: None,
             events: Vec::with_capacity(64),
@@ -258,7 +354,11 @@ impl Unilateral {
             let (vl, vr) = (end_velocity(series, 0), end_velocity(series, n));
             self.was_contact.copy_from_slice(&series.contact);
             self.was_slack.copy_from_slice(&series.slack);
+            let site = ImpactSite::of(kind, i, n);
+            let before = site.velocities(series);
+            event.tension_before = site.tension_before(series, self.reference_mass);
             let out = kernel.impact(series.view(), cause)?;
+            event.axial_velocity_jump = site.axial_jump(series, before);
             // The supports push the chain with -(H_1, V_1) and (H_{N+1}, V_{N+1}).
             let work = out.right[0] * vr[0] + out.right[1] * vr[1]
                 - out.left[0] * vl[0]

@@ -180,6 +180,7 @@ impl _Scene {
             duration,
             progress: false,
             engine: chain_cli::Engine::Auto,
+            report: keep,
         };
         let name = self.name.clone();
         let outcome = py.detach(|| chain_cli::run_scene(&scene, &name, &args, Instant::now()));
@@ -227,6 +228,8 @@ impl _Scene {
                     let e = PyDict::new(py);
                     for (k, w) in header.iter().zip(&r) {
                         match (k.as_str(), w.parse::<f64>()) {
+                            // An empty field: no value (elastic_peak without EA).
+                            (_, Err(_)) if w.is_empty() => e.set_item(k, py.None())?,
                             ("kind", _) | (_, Err(_)) => e.set_item(k, w)?,
                             ("index", Ok(v)) => e.set_item(k, v as i64)?,
                             (_, Ok(v)) => e.set_item(k, v)?,

@@ -60,8 +60,11 @@ def test_a_run_gives_the_commands_numbers_to_the_last_bit(tmp_path, name, durati
         rows = events.read_text().splitlines()[1:]
         assert len(result.events) == len(rows)
         for e, r in zip(result.events, rows):
-            assert e["kind"] == r.split(",")[1]
-            assert e["t"] == float(r.split(",")[0])
+            fields = r.split(",")
+            assert e["kind"] == fields[1]
+            assert e["t"] == float(fields[0])
+            # The elastic peak (N) of an impact with an axial stiffness, else None.
+            assert e["elastic_peak"] == (float(fields[10]) if fields[10] else None)
     assert result.summary["status"] == "completed"
     assert result.summary["subintervals"] > 0
     # The files written with out= are the command's.

@@ -10,6 +10,7 @@
 mod accuracy;
 mod effects;
 mod engines;
+mod report_speed;
 mod scaling;
 
 use std::path::{Path, PathBuf};
@@ -68,6 +69,8 @@ enum Command {
     /// Every test, Rust and Python: `cargo test --workspace`, then the Python package built
     /// into a virtual environment and its pytest tests (python/run-tests).
     Test,
+    /// What writing report.html costs against the run, for every shipped scene.
+    ReportSpeed,
     /// Generic and generated kernel on the same run, advanced in alternation.
     Engines {
         /// Scene file (TOML); a generated kernel must match its N, M and effects.
@@ -420,6 +423,7 @@ fn main() -> ExitCode {
         Command::Scaling => scaling::report(),
         Command::Test => test_all(),
         Command::Effects => effects::run(),
+        Command::ReportSpeed => report_speed::report(),
         Command::Engines {
             scene,
             duration,
@@ -444,7 +448,9 @@ fn main() -> ExitCode {
 fn test_all() -> Result<(), String> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let steps: [(&str, Vec<&str>); 2] = [
+    // The report's tests open pages in headless Chromium: installed first when missing.
+    let steps: [(&str, Vec<&str>); 3] = [
+        ("tests/browser/setup", vec![]),
         (cargo.as_str(), vec!["test", "--workspace"]),
         ("python/run-tests", vec![]),
     ];

@@ -24,6 +24,13 @@ fn base() -> String {
 /// (description, replace this, by this, the error must start with, and contain)
 const CASES: &[(&str, &str, &str, &str, &str)] = &[
     (
+        "negative axial stiffness",
+        "links = 10",
+        "links = 10\naxial_stiffness = -1e8",
+        "chain.axial_stiffness",
+        "-100000000",
+    ),
+    (
         "unknown key",
         "links = 10",
         "links = 10\ncolour = \"red\"",

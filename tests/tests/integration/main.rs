@@ -31,6 +31,7 @@ mod random_scenes;
 mod reference_selftest;
 mod rest_starts;
 mod seabed_start;
+mod snap_load;
 mod statics;
 mod unilateral;
 mod unilateral_reference;
