@@ -525,13 +525,21 @@ fn animation_data(dir: &Path, summary: &Value) -> Result<(Animation, usize, usiz
         }
         rows
     });
-    let tension_max = tensions
+    // The colour scale's top: the 98th percentile of the links' tensions over the frames,
+    // so that the short peaks of snaps do not wash every other frame out to blue.
+    let mut all: Vec<f64> = tensions
         .iter()
         .flatten()
         .flatten()
         .copied()
-        .filter(|v| v.is_finite())
-        .fold(0.0, f64::max)
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .collect();
+    all.sort_by(f64::total_cmp);
+    let tension_max = all
+        .get((all.len() as f64 * 0.98) as usize)
+        .or(all.last())
+        .copied()
+        .unwrap_or(0.0)
         .max(1e-12);
     // The prescribed ends' paths (a free end's path is the chain's own).
     let free = summary["model"]["effects"]["free_end"].as_str();
@@ -816,7 +824,7 @@ pub fn render(dir: &Path, summary: &Value) -> Result<String, ReportError> {
         let mut parts = vec!["dashed grey: the prescribed ends' paths".to_string()];
         if data.tensions.is_some() {
             parts.push(format!(
-                "links coloured by mean tension, blue 0 to red {} N",
+                "links coloured by mean tension, blue 0 through orange to red {} N and above (the 98th percentile of the frames' tensions)",
                 sig(data.tension_max)
             ));
         }

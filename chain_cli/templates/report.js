@@ -48,9 +48,12 @@ window.addEventListener("error", function (e) {
   const lines = [], dots = [];
   for (let l = 0; l < links; l++) lines.push(el("line", { "stroke-width": 3, "stroke-linecap": "round", class: "link" }));
   for (let k = 0; k <= links; k++) dots.push(el("circle", { r: 2.5, class: "node" }));
-  function colour(s) { // 0 -> blue, 1 -> red
-    const r = Math.round(40 + 200 * s), g = Math.round(90 + 40 * (1 - Math.abs(2 * s - 1))), bl = Math.round(220 - 190 * s);
-    return "rgb(" + r + "," + g + "," + bl + ")";
+  // Tension colours: blue (0) through orange to red (the scale's top), linear in between.
+  const stops = [[30, 90, 220], [245, 150, 30], [200, 20, 20]];
+  function colour(s) {
+    const x = 2 * s, i = Math.min(1, Math.floor(x)), f = x - i;
+    const c = stops[i].map((v, k) => Math.round(v + f * (stops[i + 1][k] - v)));
+    return "rgb(" + c.join(",") + ")";
   }
   let current = 0;
   function draw(i) {

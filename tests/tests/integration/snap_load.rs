@@ -73,9 +73,9 @@ const EA: f64 = 1e9;
 
 /// A taut bar (tension T0, both ends held) whose right end is set moving outwards at dv:
 /// until the front comes back from the held end, every spring the front has passed
-/// carries T0 + dv sqrt(EA mu), the estimate, to round-off (bound 1e-8 relative: a
-/// spring's tension is k times a difference of positions of about 10 m, and k = 2e10 N/m
-/// times their round-off, 2e-15 m, is 4e-5 N, 1e-9 of T0).
+/// carries T0 + dv sqrt(EA mu), the estimate, to round-off (bound 1e-11 relative: the
+/// displacements are held, not positions along a 10 m bar, so a stretch is a difference
+/// of numbers of its own size; 2.5e-13 seen).
 #[test]
 fn struck_taut_bar_matches_the_wave_solution() {
     let (n, t0, dv) = (200usize, 5e4, 0.7);
@@ -102,13 +102,15 @@ fn struck_taut_bar_matches_the_wave_solution() {
     let struck = |t: f64| (-dv * t, -dv);
     let expected = elastic_peak(t0, dv, impedance(EA, MU));
     let steps = n - 2; // before the front reaches the held node
+    let mut worst: f64 = 0.0;
     for s in 0..steps {
         line.step(s as f64 * dt, dt, &struck);
         // Springs 0..=s have seen the front.
         for j in 0..=s.min(n - 1) {
             let err = (line.tension[j] - expected).abs() / expected;
+            worst = worst.max(err);
             assert!(
-                err < 1e-8,
+                err < 1e-11,
                 "step {s}, spring {j}: tension {} N, wave solution {expected} N (relative error {err:e})",
                 line.tension[j]
             );
@@ -116,12 +118,13 @@ fn struck_taut_bar_matches_the_wave_solution() {
         // Ahead of the front, the bar is untouched.
         for j in s + 1..n - 1 {
             assert!(
-                (line.tension[j] - t0).abs() < 1e-8 * t0,
+                (line.tension[j] - t0).abs() < 1e-11 * t0,
                 "step {s}, spring {j} ahead of the front: {} N, not T0 = {t0} N",
                 line.tension[j]
             );
         }
     }
+    eprintln!("struck bar: largest relative error behind the front {worst:e}");
 }
 
 /// A line at rest, untensioned, its end joined through a slack gap and pulled away at u:
@@ -129,7 +132,7 @@ fn struck_taut_bar_matches_the_wave_solution() {
 /// (Kelvin-Voigt at the segment's sqrt(k m), the critical damping lumped-mass codes
 /// suggest, in order of magnitude), the peak of the mean tension over the first metre
 /// approaches u sqrt(EA mu) as the masses get more: the error shrinks at each doubling
-/// and is below 1e-4 at 400 masses. (Without damping a lattice rings at its front, its
+/// (6.7e-3, 8.2e-4, 1.8e-5, 2.5e-8 at 50, 100, 200, 400 masses) and is below 1e-6 at 400. (Without damping a lattice rings at its front, its
 /// point peak 18 to 24 % high at any number of masses: the estimate is the continuum's.)
 #[test]
 fn lumped_mass_snap_approaches_the_estimate() {
@@ -171,6 +174,7 @@ fn lumped_mass_snap_approaches_the_estimate() {
         }
         errors.push((n, (peak - expected).abs() / expected));
     }
+    eprintln!("lumped-mass snap, (masses, relative error of the peak mean tension): {errors:?}");
     for w in errors.windows(2) {
         assert!(
             w[1].1 < w[0].1 || w[1].1 < 1e-6,
@@ -179,7 +183,7 @@ fn lumped_mass_snap_approaches_the_estimate() {
     }
     let (_, last) = errors[errors.len() - 1];
     assert!(
-        last < 1e-4,
+        last < 1e-6,
         "at 400 masses the peak is {last:e} from the estimate {expected} N: {errors:?}"
     );
 }
