@@ -1,23 +1,9 @@
 //! The `chain` binary end to end: outputs, exit codes, errors, failed runs.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn chain() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_chain"))
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// A fresh, empty directory under the target directory for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod common;
+use common::{chain, repo, scratch};
 
 fn read_csv(path: &Path) -> (String, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(path).unwrap();

@@ -11,20 +11,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn chain() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_chain"))
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod common;
+use common::{chain, repo, scratch};
 
 /// The Chromium binary: `$CHROMIUM`, or the first of the Debian and upstream names on the
 /// PATH. A missing browser fails the test with what to install: the page must be seen.
