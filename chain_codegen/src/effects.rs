@@ -16,6 +16,7 @@ use chain_core::effect_terms::{LinkCoefficients, NodeKind};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
+use super::nodes::At;
 use super::{Gen, lit, phi2};
 
 impl Gen {
@@ -68,12 +69,13 @@ impl Gen {
         p
     }
 
-    /// Link l's rows into node l's block, from `chain_core::effect_terms::link_rows`.
-    pub(crate) fn effect_link_rows(&self, l: usize) -> TokenStream {
+    /// Link k's rows into node k's block, from `chain_core::effect_terms::link_rows`.
+    pub(crate) fn effect_link_rows(&self, at: At) -> TokenStream {
         let core = &self.core;
         let e = &self.s.effects;
+        let l = self.node_of(at);
         let carried = if l == 0 { 0 } else { 2 };
-        let (kl, k1) = (lit(l), lit(l + 1));
+        let (kl, k1) = (self.idx(at, 0), self.idx(at, 1));
         let (near, far) = (self.kind_tokens(l), self.kind_tokens(l + 1));
         let w = lit(self.s.width(l));
         let alpha = if e.added_mass {
@@ -114,6 +116,7 @@ impl Gen {
         let hlen = lit((n + 1) * self.fl());
         let qlen = lit(n * self.fl());
         let slen = lit(4 * n);
+        let rhs_len = lit(4 * n);
         let name = format!("generated {}", self.s.module_name());
         let mlit = lit(m);
         let doc = format!(
@@ -244,8 +247,8 @@ impl Gen {
                 self.current = p.current.ok_or(shape)?;
             });
         }
-        let factor_fns: Vec<TokenStream> = (0..=n).map(|k| self.factor_node(k)).collect();
-        let factor_calls = self.factor_calls();
+        let factor_fn = self.factor_fn();
+        let substitute_fn = self.substitute_fn();
         let common = self.kernel_common(&name);
         let order_fns: Vec<TokenStream> = (0..=m).map(|j| self.effect_order(j)).collect();
         let order_calls: Vec<TokenStream> = (0..=m)
@@ -354,6 +357,11 @@ impl Gen {
                 db: [[f64; #pl]; #nl],
                 fx: [[f64; #fl]; #nl],
                 fy: [[f64; #fl]; #nl],
+                /// One order's right sides (4 per link), the pivot rows' right sides and the
+                /// unknowns of each node (`chain_core::block::BlockLu::solve`).
+                rhs: [f64; #rhs_len],
+                ys: [[f64; 4]; #nn],
+                sol: [[f64; 4]; #nn],
                 #(#fields)*
             }
 
@@ -380,6 +388,9 @@ impl Gen {
                         db: [[0.0; #pl]; #nl],
                         fx: [[0.0; #fl]; #nl],
                         fy: [[0.0; #fl]; #nl],
+                        rhs: [0.0; #rhs_len],
+                        ys: [[0.0; 4]; #nn],
+                        sol: [[0.0; 4]; #nn],
                         #(#inits)*
                     }
                 }
@@ -396,7 +407,8 @@ impl Gen {
                     Ok(())
                 }
 
-                #(#factor_fns)*
+                #factor_fn
+                #substitute_fn
                 #(#order_fns)*
             }
 
@@ -441,7 +453,7 @@ impl Gen {
                         #(#frozen_sets)*
                     }
                     #frozen_nodes
-                    #(#factor_calls)*
+                    self.factor(&dirs)?;
                     #(#end_acc)*
                     for l in 0..#nl {
                         for i in 0..2 {
@@ -473,7 +485,6 @@ impl Gen {
         } else {
             format_ident!("_zero")
         };
-        let rhs_len = lit(4 * n);
         let jl = lit(j);
         let ph = phi2(j);
         let j1 = proc_macro2::Literal::f64_suffixed((j + 1) as f64);
@@ -662,16 +673,14 @@ impl Gen {
             let mut r = [ra, rb, rc, rd];
             #left_end
             #right_end
-            rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+            self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         });
-        let forward = self.forward_tokens();
-        let backward = self.backward_tokens();
         // New coefficients (`EffectKernel::solve`): accelerations of moving nodes, pin forces.
-        let scatter = (0..=n).map(|k| {
-            let uk = format_ident!("u{}", k);
-            let kl = lit(k);
-            let hi = lit(k * self.fl() + j);
-            let xi2 = lit(k * self.pl() + j + 2);
+        let scatter = |at: At, uk: &TokenStream| {
+            let k = self.node_of(at);
+            let kl = self.idx(at, 0);
+            let hi = self.flat(at, self.fl(), j);
+            let xi2 = self.flat(at, self.pl(), j + 2);
             let kind = self.node_kind(k);
             let mut s = quote!();
             let xc = match kind {
@@ -710,7 +719,8 @@ impl Gen {
                 }),
             }
             s
-        });
+        };
+        let scatter = self.each_node(&scatter);
         let interior_load = if e.points {
             quote! {
                 if k1 < #nl {
@@ -747,14 +757,11 @@ impl Gen {
                 let inv_phi = 1.0 / #ph;
                 #(#pre)*
                 #node_load
-                let mut rhs = [0.0f64; #rhs_len];
                 for l in 0..#nl {
                     #(#link)*
                 }
-                let mut carried = [0.0f64; 2];
-                #(#forward)*
-                #(#backward)*
-                #(#scatter)*
+                self.substitute();
+                #scatter
                 for l in 0..#nl {
                     let (k0, k1) = (l, l + 1);
                     let inertia = self.rho[l] + #alpha_l;

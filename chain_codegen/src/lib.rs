@@ -3,11 +3,15 @@
 //! For a [`Spec`] (links N, terms M, effects) it emits the Rust source of a kernel that
 //! implements `chain_core::kernel::Kernel` for exactly that N and M: fixed-size arrays,
 //! every order's Cauchy products (Eqs. 34a-34f) written out with their fixed lengths, the
-//! constants phi_{2j} (Eq. 27) folded, the block elimination along the chain
-//! (`chain_core::block`) written out node by node with each block's fixed shape, so no
-//! block outside the chain's staircase is touched, and every index a literal into a
-//! fixed-size array. The emitted code repeats the generic kernel's floating-point
-//! operations in the same order, so both give the same numbers.
+//! constants phi_{2j} (Eq. 27) folded, and the block elimination along the chain
+//! (`chain_core::block`) with each block's fixed shape, so no block outside the chain's
+//! staircase is touched and every column is a literal. Where the chain repeats itself the
+//! code loops over the links: each order's per-link work (its Cauchy products, the link's
+//! right sides) is emitted once and run in a loop over the links, and the elimination of
+//! the interior nodes, all alike, once as a loop over them (`nodes`); the ends and the
+//! last interior node are written out. The source grows with M, not with N. The emitted
+//! code repeats the generic kernel's floating-point operations in the same order, so both
+//! give the same numbers.
 //!
 //! One generator serves the proc-macro (`chain_macros`) and `cargo xtask gen`: a
 //! proc-macro crate can export only macros, so the generator is this ordinary library.
@@ -15,13 +19,15 @@
 use std::fmt;
 
 mod effects;
+mod nodes;
 
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 
 /// Largest number of orders M (the runtime accepts the same range).
 pub const MAX_TERMS: usize = 32;
-/// Largest number of links a kernel is generated for (the code grows like N M^2).
+/// Largest number of links a kernel is generated for (the source does not grow with N;
+/// the kernel's arrays do, (N + 1)(M + 3) coefficients each).
 pub const MAX_LINKS: usize = 200;
 
 /// The effects a kernel contains code for (one definition with the runtime's, which
@@ -269,6 +275,7 @@ impl Gen {
         let xlen = lit((n + 1) * self.pl());
         let hlen = lit((n + 1) * self.fl());
         let qlen = lit(n * self.fl());
+        let rhs_len = lit(4 * n);
         let name = format!("generated {}", self.s.module_name());
         let nlit = lit(n);
         let nl = lit(n);
@@ -282,8 +289,8 @@ impl Gen {
                 self.s.effects.names().join(", ")
             }
         );
-        let factor_fns: Vec<TokenStream> = (0..=n).map(|k| self.factor_node(k)).collect();
-        let factor_calls = self.factor_calls();
+        let factor_fn = self.factor_fn();
+        let substitute_fn = self.substitute_fn();
         let common = self.kernel_common(&name);
         let order_fns: Vec<TokenStream> = (0..=m).map(|j| self.order(j)).collect();
         let (load_args, load_params) = self.load_args();
@@ -302,29 +309,6 @@ impl Gen {
         } else {
             quote!()
         };
-        let dirs: Vec<TokenStream> = (0..n)
-            .map(|l| {
-                let (i0, i1) = (lit(l * self.pl()), lit((l + 1) * self.pl()));
-                let li = lit(l);
-                quote!(dirs[#li] = [(x[#i1] - x[#i0]) * inv_a, (y[#i1] - y[#i0]) * inv_a];)
-            })
-            .collect();
-        let first_diffs: Vec<TokenStream> = (0..n)
-            .flat_map(|l| {
-                (0..2).map(move |i| {
-                    let (ll, il, i1, i0) = (
-                        lit(l),
-                        lit(i),
-                        lit((l + 1) * self.pl() + i),
-                        lit(l * self.pl() + i),
-                    );
-                    quote! {
-                        self.da[#ll][#il] = x[#i1] - x[#i0];
-                        self.db[#ll][#il] = y[#i1] - y[#i0];
-                    }
-                })
-            })
-            .collect();
         let end_acc = self.end_accelerations();
         quote! {
             #[doc = #doc]
@@ -347,6 +331,11 @@ impl Gen {
                 /// Effective forces Fx_{lr}, Fy_{lr} at each link's far node.
                 fx: [[f64; #fl]; #nl],
                 fy: [[f64; #fl]; #nl],
+                /// One order's right sides (4 per link), the pivot rows' right sides and the
+                /// unknowns of each node (`chain_core::block::BlockLu::solve`).
+                rhs: [f64; #rhs_len],
+                ys: [[f64; 4]; #nn],
+                sol: [[f64; 4]; #nn],
             }
 
             impl #ty {
@@ -372,10 +361,14 @@ impl Gen {
                         db: [[0.0; #pl]; #nl],
                         fx: [[0.0; #fl]; #nl],
                         fy: [[0.0; #fl]; #nl],
+                        rhs: [0.0; #rhs_len],
+                        ys: [[0.0; 4]; #nn],
+                        sol: [[0.0; 4]; #nn],
                     }
                 }
 
-                #(#factor_fns)*
+                #factor_fn
+                #substitute_fn
                 #(#order_fns)*
             }
 
@@ -405,10 +398,20 @@ impl Gen {
                     let gravity = c.gravity;
                     let mu = c.mass_per_length;
                     let mut dirs = [[0.0f64; 2]; #nlit];
-                    #(#dirs)*
-                    #(#factor_calls)*
+                    for l in 0..#nlit {
+                        dirs[l] = [
+                            (x[(l + 1) * #pl] - x[l * #pl]) * inv_a,
+                            (y[(l + 1) * #pl] - y[l * #pl]) * inv_a,
+                        ];
+                    }
+                    self.factor(&dirs)?;
                     #(#end_acc)*
-                    #(#first_diffs)*
+                    for l in 0..#nlit {
+                        for i in 0..2 {
+                            self.da[l][i] = x[(l + 1) * #pl + i] - x[l * #pl + i];
+                            self.db[l][i] = y[(l + 1) * #pl + i] - y[l * #pl + i];
+                        }
+                    }
                     #(#order_calls)*
                     Ok(())
                 }
@@ -434,31 +437,12 @@ impl Gen {
             .collect()
     }
 
-    /// The calls of the node factorisations, in order.
-    fn factor_calls(&self) -> Vec<TokenStream> {
-        (0..=self.n())
-            .map(|k| {
-                let f = format_ident!("factor_node_{}", k);
-                quote!(self.#f(&dirs)?;)
-            })
-            .collect()
-    }
-
     /// The `Kernel` methods every generated kernel has alike: sizes, name and the pivot
     /// ratio (`chain_core::block::BlockLu::pivot_ratio`: every pivot's reciprocal).
     fn kernel_common(&self, name: &str) -> TokenStream {
         let core = &self.core;
         let (nl, ml) = (lit(self.n()), lit(self.m()));
-        let pivot_terms = (0..=self.n()).flat_map(|k| {
-            (0..self.s.width(k)).map(move |c| {
-                let (kl, cl) = (lit(k), lit(c));
-                quote! {
-                    let r = self.inv[#kl][#cl].abs();
-                    lo = lo.min(r);
-                    hi = hi.max(r);
-                }
-            })
-        });
+        let pivot_terms = self.pivot_terms();
         quote! {
             fn shape(&self) -> Self::Shape {
                 #core::kernel::Fixed
@@ -474,7 +458,7 @@ impl Gen {
             }
             fn pivot_ratio(&self) -> f64 {
                 let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-                #(#pivot_terms)*
+                #pivot_terms
                 hi / lo
             }
         }
@@ -588,13 +572,14 @@ impl Gen {
         cells
     }
 
-    /// Link l's rows into node l's block.
-    fn link_rows(&self, l: usize) -> TokenStream {
+    /// Link k's rows into node k's block (after the rows carried into it).
+    pub(crate) fn link_rows(&self, at: nodes::At) -> TokenStream {
         if self.s.effects.beyond_seed() {
-            return self.effect_link_rows(l);
+            return self.effect_link_rows(at);
         }
+        let l = self.node_of(at);
         let carried = if l == 0 { 0 } else { 2 };
-        let k = lit(l);
+        let k = self.idx(at, 0);
         let cells: Vec<Vec<TokenStream>> = self
             .link_cells(l)
             .into_iter()
@@ -614,371 +599,9 @@ impl Gen {
         }
     }
 
-    /// Carry of node k - 1's leftover rows, link k's rows and the elimination at node k
-    /// (`chain_core::block::{carry, eliminate}`).
-    fn factor_node(&self, k: usize) -> TokenStream {
-        let core = &self.core;
-        let f = format_ident!("factor_node_{}", k);
-        let kl = lit(k);
-        let mut body = Vec::new();
-        if k > 0 {
-            let prev = k - 1;
-            let pw = self.s.width(prev);
-            let carried = self.s.rows(prev) - pw;
-            let pl = lit(prev);
-            for i in 0..carried {
-                let il = lit(i);
-                let cells = (0..8).map(|j| {
-                    if j < self.s.next(prev) {
-                        let (r, c) = (lit(pw + i), lit(pw + j));
-                        quote!(self.a[#pl][#r][#c])
-                    } else {
-                        quote!(0.0)
-                    }
-                });
-                body.push(quote!(self.a[#kl][#il] = [#(#cells),*];));
-            }
-        }
-        if k < self.n() {
-            body.push(self.link_rows(k));
-        }
-        let width = self.s.width(k);
-        let node = lit(k + 1);
-        let plan = self.plan(k);
-        for c in 0..width {
-            let cl = lit(c);
-            let others: Vec<usize> = plan.candidates[c]
-                .iter()
-                .copied()
-                .filter(|&r| r != c)
-                .collect();
-            let search = others.iter().map(|&r| {
-                let rl = lit(r);
-                quote! {
-                    let value = self.a[#kl][#rl][#cl].abs();
-                    if value > best {
-                        best = value;
-                        p = #rl;
-                    }
-                }
-            });
-            let swaps = others.iter().map(|&r| {
-                let rl = lit(r);
-                quote!(#rl => self.a[#kl].swap(#rl, #cl),)
-            });
-            let updates = plan.eliminated[c].iter().map(|&r| {
-                let rl = lit(r);
-                let cells = plan.upper[c].iter().map(|&j| {
-                    let jl = lit(j);
-                    quote!(self.a[#kl][#rl][#jl] -= l * self.a[#kl][#cl][#jl];)
-                });
-                quote! {
-                    let l = self.a[#kl][#rl][#cl] * inv;
-                    self.l[#kl][#rl][#cl] = l;
-                    self.a[#kl][#rl][#cl] = 0.0;
-                    if l != 0.0 {
-                        #(#cells)*
-                    }
-                }
-            });
-            let general = quote! {
-                let mut p = #cl;
-                let mut best = self.a[#kl][#cl][#cl].abs();
-                #(#search)*
-                if best == 0.0 || !best.is_finite() {
-                    return Err(#core::kernel::KernelError::Singular { node: #node });
-                }
-                self.piv[#kl][#cl] = p;
-                match p {
-                    #(#swaps)*
-                    _ => {}
-                }
-                let inv = 1.0 / self.a[#kl][#cl][#cl];
-                self.inv[#kl][#cl] = inv;
-                #(#updates)*
-            };
-            match self.link_pivot(k, c, &plan) {
-                Some((condition, fast)) => body.push(quote! {
-                    if #condition { #fast } else { #general }
-                }),
-                None => body.push(general),
-            }
-        }
-        let n = lit(self.n());
-        let doc = format!(
-            " Node {k}: carried rows, link {k}'s rows and elimination of the node's unknowns."
-        );
-        quote! {
-            #[doc = #doc]
-            #[allow(unused_mut, unused_assignments)]
-            fn #f(&mut self, dirs: &[[f64; 2]; #n]) -> Result<(), #core::kernel::KernelError> {
-                let _ = dirs;
-                #(#body)*
-                Ok(())
-            }
-        }
-    }
-
-    /// Back substitution of rows `rows` of node k's U (`chain_core::block::backward`):
-    /// the coupling to the next node first, row by row, then the triangular part from
-    /// the last row up, each row's known unknowns from the last computed down.
-    fn backward_rows(&self, k: usize, rows: std::ops::Range<usize>) -> TokenStream {
-        let kl = lit(k);
-        let width = self.s.width(k);
-        let next = self.s.next(k);
-        let (uk, yk, un) = (
-            format_ident!("u{}", k),
-            format_ident!("y{}", k),
-            format_ident!("u{}", k + 1),
-        );
-        let plan = self.plan(k);
-        let mut stmts = Vec::new();
-        for c in rows.clone() {
-            let cl = lit(c);
-            let pc = format_ident!("p{}", c);
-            let upper = &plan.upper[c];
-            let coupled = (0..next)
-                .filter(|j| upper.contains(&(width + j)))
-                .map(|jj| {
-                    let (col, jl) = (lit(width + jj), lit(jj));
-                    quote!(#pc -= self.a[#kl][#cl][#col] * #un[#jl];)
-                });
-            stmts.push(quote! {
-                let mut #pc = #yk[#cl];
-                #(#coupled)*
-            });
-        }
-        for c in rows.rev() {
-            let cl = lit(c);
-            let pc = format_ident!("p{}", c);
-            let upper = &plan.upper[c];
-            let own = (c + 1..width)
-                .rev()
-                .filter(|j| upper.contains(j))
-                .map(|jj| {
-                    let jl = lit(jj);
-                    quote!(#pc -= self.a[#kl][#cl][#jl] * #uk[#jl];)
-                });
-            stmts.push(quote! {
-                #(#own)*
-                #uk[#cl] = #pc * self.inv[#kl][#cl];
-            });
-        }
-        quote!(#(#stmts)*)
-    }
-
-    /// Back substitution of rows 0 and 1 of node k's U when they are link k's rows (35a)
-    /// and (35b) as set up (their pivots -1, so the reciprocals are -1): the constants of
-    /// [`Gen::link_cells`] folded into [`Gen::backward_rows`]' operations, in its order.
-    /// A term with a zero coefficient is left out (subtracting an exact zero changes
-    /// nothing but, at most, the sign of a zero); a coefficient -0.5 subtracts exactly
-    /// -(0.5 u), which is adding 0.5 u.
-    fn backward_link_rows(&self, k: usize) -> TokenStream {
-        let n = self.n();
-        let (uk, yk, un) = (
-            format_ident!("u{}", k),
-            format_ident!("y{}", k),
-            format_ident!("u{}", k + 1),
-        );
-        // Node k+1's X, Y enter (35a, 35b) only when it is an interior node.
-        let next_interior = k + 1 < n;
-        let mut out = Vec::new();
-        for (c, x) in [(0usize, 2usize), (1, 3)] {
-            let pc = format_ident!("p{}", c);
-            let (cl, xl) = (lit(c), lit(x));
-            let far = if next_interior {
-                quote!(#pc += 0.5 * #un[#xl];)
-            } else {
-                quote!()
-            };
-            out.push(quote! {
-                let mut #pc = #yk[#cl] - #un[#cl];
-                #far
-            });
-        }
-        // Triangular part, last row first: u1 after u3, u0 after u2 (rows 2 and 3 are done).
-        for (c, x) in [(1usize, 3usize), (0, 2)] {
-            let pc = format_ident!("p{}", c);
-            let (cl, xl) = (lit(c), lit(x));
-            let own = if k > 0 {
-                quote!(#pc += 0.5 * #uk[#xl];)
-            } else {
-                quote!()
-            };
-            out.push(quote! {
-                #own
-                #uk[#cl] = -#pc;
-            });
-        }
-        quote!(#(#out)*)
-    }
-
-    /// At an interior node k, columns 0 (H_k) and 1 (V_k): when both rows that compete
-    /// with link k's own row (35a), resp. (35b), hold less than 1 in magnitude there, partial
-    /// pivoting picks that row, whose entry is exactly -1 (it is as set up: nothing has
-    /// touched it). The elimination is then written with the row's constants folded
-    /// (reciprocal -1, so multipliers are exact negatives; a -0.5 entry subtracts exactly
-    /// -(0.5 l); zero entries are left out, which changes at most the sign of a zero), in
-    /// the order of `chain_core::block::eliminate`. Returns the condition and the fast
-    /// branch, or `None` where this does not apply.
-    fn link_pivot(
-        &self,
-        k: usize,
-        c: usize,
-        plan: &NodePlan,
-    ) -> Option<(TokenStream, TokenStream)> {
-        let n = self.n();
-        if k == 0 || k >= n || c > 1 || self.s.effects.beyond_seed() {
-            return None;
-        }
-        // Rows at column c: the two competitors, then the link row.
-        let (competitors, link_row) = if c == 0 { ([0, 1], 2) } else { ([1, 2], 3) };
-        let eliminated = if c == 0 { vec![1, 2] } else { vec![2, 3] };
-        if plan.candidates[c] != [competitors[0], competitors[1], link_row]
-            || plan.eliminated[c] != eliminated
-        {
-            return None;
-        }
-        let (kl, cl, ll) = (lit(k), lit(c), lit(link_row));
-        let (r0, r1) = (lit(competitors[0]), lit(competitors[1]));
-        let w = self.s.width(k);
-        // (35a) for c = 0: -0.5 at X_k (col 2), 1 at H_{k+1} (col w), -0.5 at X_{k+1}
-        // (col w + 2) when node k+1 is interior; (35b) the same one column on.
-        let own = lit(2 + c);
-        let far = lit(w + c);
-        let far_x = lit(w + 2 + c);
-        let next_interior = k + 1 < n;
-        let updates = eliminated.iter().map(|&r| {
-            let rl = lit(r);
-            let x_next = if next_interior {
-                quote!(self.a[#kl][#rl][#far_x] += 0.5 * l;)
-            } else {
-                quote!()
-            };
-            quote! {
-                let l = -self.a[#kl][#rl][#cl];
-                self.l[#kl][#rl][#cl] = l;
-                self.a[#kl][#rl][#cl] = 0.0;
-                self.a[#kl][#rl][#own] += 0.5 * l;
-                self.a[#kl][#rl][#far] -= l;
-                #x_next
-            }
-        });
-        Some((
-            quote!(self.a[#kl][#r0][#cl].abs() < 1.0 && self.a[#kl][#r1][#cl].abs() < 1.0),
-            quote! {
-                self.piv[#kl][#cl] = #ll;
-                self.a[#kl].swap(#ll, #cl);
-                self.inv[#kl][#cl] = -1.0;
-                #(#updates)*
-            },
-        ))
-    }
-
-    /// Forward substitution node by node (`chain_core::block::forward`), from `rhs`.
-    fn forward_tokens(&self) -> Vec<TokenStream> {
-        let n = self.n();
-        let mut forward = Vec::new();
-        for k in 0..=n {
-            let kl = lit(k);
-            let rows = self.s.rows(k);
-            let width = self.s.width(k);
-            let carried = rows - if k < n { 4 } else { 0 };
-            let mut init: Vec<TokenStream> = (0..carried)
-                .map(|i| {
-                    let il = lit(i);
-                    quote!(carried[#il])
-                })
-                .collect();
-            if k < n {
-                init.extend((0..4).map(|i| {
-                    let ri = lit(4 * k + i);
-                    quote!(rhs[#ri])
-                }));
-            }
-            let rl = lit(rows);
-            let plan = self.plan(k);
-            let mut steps = Vec::new();
-            for c in 0..width {
-                let cl = lit(c);
-                let swaps = plan.candidates[c].iter().filter(|&&r| r != c).map(|&r| {
-                    let r = lit(r);
-                    quote!(#r => b.swap(#r, #cl),)
-                });
-                let upd = plan.eliminated[c].iter().map(|&r| {
-                    let r = lit(r);
-                    quote!(b[#r] -= self.l[#kl][#r][#cl] * bc;)
-                });
-                steps.push(quote! {
-                    match self.piv[#kl][#cl] {
-                        #(#swaps)*
-                        _ => {}
-                    }
-                    let bc = b[#cl];
-                    #(#upd)*
-                });
-            }
-            let yk = format_ident!("y{}", k);
-            let ys = (0..width).map(|c| {
-                let c = lit(c);
-                quote!(b[#c])
-            });
-            let left = rows - width;
-            let carry_out = (0..left).map(|i| {
-                let (il, bi) = (lit(i), lit(width + i));
-                quote!(carried[#il] = b[#bi];)
-            });
-            forward.push(quote! {
-                let mut b: [f64; #rl] = [#(#init),*];
-                #(#steps)*
-                let #yk = [#(#ys),*];
-                #(#carry_out)*
-            });
-        }
-        forward
-    }
-
-    /// Back substitution from the last node (`chain_core::block::backward`), into `u0`,
-    /// `u1`, ...; with the seed's link-row fast paths unless the kernel has effects.
-    fn backward_tokens(&self) -> Vec<TokenStream> {
-        let n = self.n();
-        let mut backward = Vec::new();
-        for k in (0..=n).rev() {
-            let kl = lit(k);
-            let width = self.s.width(k);
-            let uk = format_ident!("u{}", k);
-            let wl = lit(width);
-            let general = self.backward_rows(k, 0..width);
-            let body = if k < n && !self.s.effects.beyond_seed() {
-                // Node 0 always, an interior node when its first two pivots were link k's
-                // own rows (35a, 35b): those rows of U are constants (see `link_cells`).
-                let fast = self.backward_link_rows(k);
-                if k == 0 {
-                    quote! { #fast }
-                } else {
-                    let rest = self.backward_rows(k, 2..width);
-                    quote! {
-                        if self.piv[#kl][0] == 2 && self.piv[#kl][1] == 3 {
-                            #rest
-                            #fast
-                        } else {
-                            #general
-                        }
-                    }
-                }
-            } else {
-                general
-            };
-            backward.push(quote! {
-                let mut #uk = [0.0f64; #wl];
-                #body
-            });
-        }
-        backward
-    }
-
-    /// Order j: right sides of Eqs. (35a-35c, 37) with the Cauchy products written out,
-    /// forward and back substitution through every node's block, and the new coefficients.
+    /// Order j: right sides of Eqs. (35a-35c, 37) with the Cauchy products (34a-34f)
+    /// written out for this order, link by link in a loop; forward and back substitution
+    /// through every node's block; the new coefficients.
     fn order(&self, j: usize) -> TokenStream {
         let n = self.n();
         let pl = self.pl();
@@ -988,158 +611,128 @@ impl Gen {
         let weight = self.s.effects.weight;
         let loads = self.s.effects.loads;
         let jl = lit(j);
-        let xi = |k: usize, i: usize| lit(k * pl + i);
-        let fi = |k: usize, i: usize| lit(k * fl + i);
-        let da = |l: usize, i: usize| {
-            let (ll, il) = (lit(l), lit(i));
-            quote!(self.da[#ll][#il])
+        let (nl, last) = (lit(n), lit(n - 1));
+        let (pll, fll) = (lit(pl), lit(fl));
+        let da = |i: usize| {
+            let il = lit(i);
+            quote!(self.da[l][#il])
         };
-        let db = |l: usize, i: usize| {
-            let (ll, il) = (lit(l), lit(i));
-            quote!(self.db[#ll][#il])
+        let db = |i: usize| {
+            let il = lit(i);
+            quote!(self.db[l][#il])
         };
-        let mut links = Vec::new();
-        for l in 0..n {
-            let (k0, k1) = (l, l + 1);
-            let (k1l, ll) = (lit(k1), lit(l));
-            let rb0 = if weight && j == 0 {
-                quote!(t2 * gravity)
-            } else {
-                quote!(0.0)
-            };
-            let daj = da(l, j);
-            let rc0 = if weight {
-                quote!(-t2 * gravity * #daj * half_inv_a)
-            } else {
-                quote!(0.0)
-            };
-            let mut stmts = vec![quote! {
-                let [cl, sl] = dirs[#ll];
-                let mut ra = 0.0f64;
-                let mut rb: f64 = #rb0;
-                let mut rc: f64 = #rc0;
-            }];
-            if j > 0 {
-                let terms = (0..j).map(|r| {
-                    let rl = lit(r);
-                    let (dbr, dar) = (db(l, j - r), da(l, j - r));
-                    quote! {
-                        cauchy += self.fx[#ll][#rl] * #dbr - self.fy[#ll][#rl] * #dar;
-                    }
-                });
-                stmts.push(quote! {
-                    let mut cauchy = 0.0f64;
-                    #(#terms)*
-                    rc -= cauchy * inv_a;
-                });
-            }
-            if loads {
-                let qj = fi(l, j);
-                let terms = (0..=j).map(|r| {
-                    let qr = fi(l, r);
-                    let (dbr, dar) = (db(l, j - r), da(l, j - r));
-                    quote!(moment += q[#qr] * #dbr + p[#qr] * #dar;)
-                });
-                stmts.push(quote! {
-                    ra -= t2 * q[#qj] * inv_mu;
-                    rb += t2 * p[#qj] * inv_mu;
-                    let mut moment = 0.0f64;
-                    #(#terms)*
-                    rc -= t2 * moment * (half_inv_a * inv_mu);
-                });
-            }
-            // `chain_core::kernel::quad_sum`: symmetric pairs once, doubled, then the middle term.
-            let pairs = (1..(j + 3) / 2).map(|r| {
-                let (d1, d2, e1, e2) = (da(l, r), da(l, j + 2 - r), db(l, r), db(l, j + 2 - r));
-                quote!(pairs += #d1 * #d2 + #e1 * #e2;)
+        let rb0 = if weight && j == 0 {
+            quote!(t2 * gravity)
+        } else {
+            quote!(0.0)
+        };
+        let daj = da(j);
+        let rc0 = if weight {
+            quote!(-t2 * gravity * #daj * half_inv_a)
+        } else {
+            quote!(0.0)
+        };
+        let mut stmts = vec![quote! {
+            let [cl, sl] = dirs[l];
+            let mut ra = 0.0f64;
+            let mut rb: f64 = #rb0;
+            let mut rc: f64 = #rc0;
+        }];
+        if j > 0 {
+            let terms = (0..j).map(|r| {
+                let rl = lit(r);
+                let (dbr, dar) = (db(j - r), da(j - r));
+                quote! {
+                    cauchy += self.fx[l][#rl] * #dbr - self.fy[l][#rl] * #dar;
+                }
             });
-            let middle = if j.is_multiple_of(2) {
-                let r = j / 2 + 1;
-                let (d, e) = (da(l, r), db(l, r));
-                quote!(quad += #d * #d + #e * #e;)
-            } else {
-                quote!()
-            };
-            let ph = phi2(j);
             stmts.push(quote! {
-                let mut pairs = 0.0f64;
-                #(#pairs)*
-                let mut quad = 2.0 * pairs;
-                #middle
-                let mut rd = quad * (-#ph * half_inv_a);
+                let mut cauchy = 0.0f64;
+                #(#terms)*
+                rc -= cauchy * inv_a;
             });
-            if k0 == 0 {
-                stmts.push(quote! {
-                    let (xa, ya) = (self.ax[0][#jl], self.ay[0][#jl]);
-                    ra += 0.5 * xa;
-                    rb += 0.5 * ya;
-                    rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
-                    rd += cl * xa + sl * ya;
-                });
-            }
-            if k1 == n {
-                stmts.push(quote! {
-                    let (xa, ya) = (self.ax[#k1l][#jl], self.ay[#k1l][#jl]);
-                    ra += 0.5 * xa;
-                    rb += 0.5 * ya;
-                    rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
-                    rd -= cl * xa + sl * ya;
-                });
-            }
-            let r0 = lit(4 * l);
-            let (r1, r2, r3) = (lit(4 * l + 1), lit(4 * l + 2), lit(4 * l + 3));
-            stmts.push(quote! {
-                rhs[#r0] = ra;
-                rhs[#r1] = rb;
-                rhs[#r2] = rc;
-                rhs[#r3] = rd;
-            });
-            links.push(quote!({ #(#stmts)* }));
         }
-        let forward = self.forward_tokens();
-        let backward = self.backward_tokens();
-        // New coefficients.
-        let scatter = (0..=n).map(|k| {
-            let uk = format_ident!("u{}", k);
-            let (hi, kl) = (fi(k, j), lit(k));
+        if loads {
+            let terms = (0..=j).map(|r| {
+                let rl = lit(r);
+                let (dbr, dar) = (db(j - r), da(j - r));
+                quote!(moment += q[l * #fll + #rl] * #dbr + p[l * #fll + #rl] * #dar;)
+            });
+            stmts.push(quote! {
+                ra -= t2 * q[l * #fll + #jl] * inv_mu;
+                rb += t2 * p[l * #fll + #jl] * inv_mu;
+                let mut moment = 0.0f64;
+                #(#terms)*
+                rc -= t2 * moment * (half_inv_a * inv_mu);
+            });
+        }
+        // `chain_core::kernel::quad_sum`: symmetric pairs once, doubled, then the middle term.
+        let pairs = (1..(j + 3) / 2).map(|r| {
+            let (d1, d2, e1, e2) = (da(r), da(j + 2 - r), db(r), db(j + 2 - r));
+            quote!(pairs += #d1 * #d2 + #e1 * #e2;)
+        });
+        let middle = if j.is_multiple_of(2) {
+            let r = j / 2 + 1;
+            let (d, e) = (da(r), db(r));
+            quote!(quad += #d * #d + #e * #e;)
+        } else {
+            quote!()
+        };
+        let ph = phi2(j);
+        stmts.push(quote! {
+            let mut pairs = 0.0f64;
+            #(#pairs)*
+            let mut quad = 2.0 * pairs;
+            #middle
+            let mut rd = quad * (-#ph * half_inv_a);
+            if l == 0 {
+                let (xa, ya) = (self.ax[0][#jl], self.ay[0][#jl]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
+                rd += cl * xa + sl * ya;
+            }
+            if l == #last {
+                let (xa, ya) = (self.ax[#nl][#jl], self.ay[#nl][#jl]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
+                rd -= cl * xa + sl * ya;
+            }
+            self.rhs[4 * l] = ra;
+            self.rhs[4 * l + 1] = rb;
+            self.rhs[4 * l + 2] = rc;
+            self.rhs[4 * l + 3] = rd;
+        });
+        // New coefficients of node k, stored as soon as the back substitution has them.
+        let scatter = |at: nodes::At, u: &TokenStream| {
+            let k = if at == nodes::At::Loop { 1 } else { self.node_of(at) };
+            let (hi, kl) = (self.flat(at, fl, j), self.idx(at, 0));
             let mut s = quote! {
-                h[#hi] = #uk[0];
-                v[#hi] = #uk[1];
+                h[#hi] = #u[0];
+                v[#hi] = #u[1];
             };
             if k > 0 && k < n {
-                let xi2 = xi(k, j + 2);
-                let ph = phi2(j);
+                let xi2 = self.flat(at, pl, j + 2);
                 s.extend(quote! {
-                    self.ax[#kl][#jl] = #uk[2];
-                    self.ay[#kl][#jl] = #uk[3];
-                    x[#xi2] = #uk[2] * (1.0 / #ph);
-                    y[#xi2] = #uk[3] * (1.0 / #ph);
+                    self.ax[#kl][#jl] = #u[2];
+                    self.ay[#kl][#jl] = #u[3];
+                    x[#xi2] = #u[2] * (1.0 / #ph);
+                    y[#xi2] = #u[3] * (1.0 / #ph);
                 });
             }
             s
-        });
-        // What later orders reuse: effective forces of order j and differences of order j+2.
-        let reuse = (0..n).map(|l| {
-            let (ll, k0l, k1l) = (lit(l), lit(l), lit(l + 1));
-            let h1 = fi(l + 1, j);
-            let (i1, i0, i2) = (xi(l + 1, j + 2), xi(l, j + 2), lit(j + 2));
-            quote! {
-                self.fx[#ll][#jl] = h[#h1] - (2.0 * self.ax[#k1l][#jl] + self.ax[#k0l][#jl]) * (1.0 / 6.0);
-                self.fy[#ll][#jl] = v[#h1] - (2.0 * self.ay[#k1l][#jl] + self.ay[#k0l][#jl]) * (1.0 / 6.0);
-                self.da[#ll][#i2] = x[#i1] - x[#i0];
-                self.db[#ll][#i2] = y[#i1] - y[#i0];
-            }
-        });
+        };
+        let scatter = self.each_node(&scatter);
         let xlen = lit((n + 1) * pl);
         let hlen = lit((n + 1) * fl);
-        let nlit = lit(n);
-        let rhs_len = lit(4 * n);
+        let j2 = lit(j + 2);
         let doc = format!(
             " Order j = {j}: the linear system for X_{{k{j}}}, Y_{{k{j}}}, H_{{k{j}}}, V_{{k{j}}}."
         );
         quote! {
             #[doc = #doc]
-            #[allow(clippy::too_many_arguments, unused_variables, unused_mut, clippy::eq_op, clippy::identity_op)]
+            #[allow(clippy::too_many_arguments, unused_variables, unused_mut, clippy::eq_op, clippy::identity_op, clippy::erasing_op)]
             fn #f(
                 &mut self,
                 x: &mut [f64; #xlen],
@@ -1147,7 +740,7 @@ impl Gen {
                 h: &mut [f64; #hlen],
                 v: &mut [f64; #hlen],
                 #load_params
-                dirs: &[[f64; 2]; #nlit],
+                dirs: &[[f64; 2]; #nl],
                 a: f64,
                 t2: f64,
                 gravity: f64,
@@ -1157,13 +750,19 @@ impl Gen {
                 let inv_a = 1.0 / a;
                 let half_inv_a = 0.5 * inv_a;
                 let inv_mu = 1.0 / mu;
-                let mut rhs = [0.0f64; #rhs_len];
-                #(#links)*
-                let mut carried = [0.0f64; 2];
-                #(#forward)*
-                #(#backward)*
-                #(#scatter)*
-                #(#reuse)*
+                for l in 0..#nl {
+                    #(#stmts)*
+                }
+                self.substitute();
+                #scatter
+                // What later orders reuse: effective forces of order j and differences of
+                // order j + 2.
+                for l in 0..#nl {
+                    self.fx[l][#jl] = h[(l + 1) * #fll + #jl] - (2.0 * self.ax[l + 1][#jl] + self.ax[l][#jl]) * (1.0 / 6.0);
+                    self.fy[l][#jl] = v[(l + 1) * #fll + #jl] - (2.0 * self.ay[l + 1][#jl] + self.ay[l][#jl]) * (1.0 / 6.0);
+                    self.da[l][#j2] = x[(l + 1) * #pll + #j2] - x[l * #pll + #j2];
+                    self.db[l][#j2] = y[(l + 1) * #pll + #j2] - y[l * #pll + #j2];
+                }
             }
         }
     }

@@ -24,6 +24,11 @@ pub struct KernelN10M5Weight {
     /// Effective forces Fx_{lr}, Fy_{lr} at each link's far node.
     fx: [[f64; 6]; 10],
     fy: [[f64; 6]; 10],
+    /// One order's right sides (4 per link), the pivot rows' right sides and the
+    /// unknowns of each node (`chain_core::block::BlockLu::solve`).
+    rhs: [f64; 40],
+    ys: [[f64; 4]; 11],
+    sol: [[f64; 4]; 11],
 }
 impl KernelN10M5Weight {
     /// Number of links N.
@@ -47,2542 +52,874 @@ impl KernelN10M5Weight {
             db: [[0.0; 8]; 10],
             fx: [[0.0; 6]; 10],
             fy: [[0.0; 6]; 10],
+            rhs: [0.0; 40],
+            ys: [[0.0; 4]; 11],
+            sol: [[0.0; 4]; 11],
         }
     }
-    /// Node 0: carried rows, link 0's rows and elimination of the node's unknowns.
+    /// The matrix of Eqs. (35a-35c, 37) for the links' directions `dirs`, factorised
+    /// node by node (`chain_core::kernel::factor`).
     #[allow(unused_mut, unused_assignments)]
-    fn factor_node_0(
+    fn factor(
         &mut self,
         dirs: &[[f64; 2]; 10],
     ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        let [c, s] = dirs[0];
-        self.a[0][0] = [-1.0, 0.0, 1.0, 0.0, -0.5, 0.0, 0.0, 0.0];
-        self.a[0][1] = [0.0, -1.0, 0.0, 1.0, 0.0, -0.5, 0.0, 0.0];
-        self.a[0][2] = [0.0, 0.0, s, -c, -s * (1.0 / 3.0), c * (1.0 / 3.0), 0.0, 0.0];
-        self.a[0][3] = [0.0, 0.0, 0.0, 0.0, c, s, 0.0, 0.0];
-        let mut p = 0;
-        let mut best = self.a[0][0][0].abs();
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 1,
-            });
-        }
-        self.piv[0][0] = p;
-        match p {
-            _ => {}
-        }
-        let inv = 1.0 / self.a[0][0][0];
-        self.inv[0][0] = inv;
-        let mut p = 1;
-        let mut best = self.a[0][1][1].abs();
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 1,
-            });
-        }
-        self.piv[0][1] = p;
-        match p {
-            _ => {}
-        }
-        let inv = 1.0 / self.a[0][1][1];
-        self.inv[0][1] = inv;
-        Ok(())
-    }
-    /// Node 1: carried rows, link 1's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_1(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[1][0] = [
-            self.a[0][2][2],
-            self.a[0][2][3],
-            self.a[0][2][4],
-            self.a[0][2][5],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[1][1] = [
-            self.a[0][3][2],
-            self.a[0][3][3],
-            self.a[0][3][4],
-            self.a[0][3][5],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let [c, s] = dirs[1];
-        self.a[1][2] = [-1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5, 0.0];
-        self.a[1][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5];
-        self.a[1][4] = [
-            0.0,
-            0.0,
-            -s * (1.0 / 6.0),
-            c * (1.0 / 6.0),
-            s,
-            -c,
-            -s * (1.0 / 3.0),
-            c * (1.0 / 3.0),
-        ];
-        self.a[1][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
-        if self.a[1][0][0].abs() < 1.0 && self.a[1][1][0].abs() < 1.0 {
-            self.piv[1][0] = 2;
-            self.a[1].swap(2, 0);
-            self.inv[1][0] = -1.0;
-            let l = -self.a[1][1][0];
-            self.l[1][1][0] = l;
-            self.a[1][1][0] = 0.0;
-            self.a[1][1][2] += 0.5 * l;
-            self.a[1][1][4] -= l;
-            self.a[1][1][6] += 0.5 * l;
-            let l = -self.a[1][2][0];
-            self.l[1][2][0] = l;
-            self.a[1][2][0] = 0.0;
-            self.a[1][2][2] += 0.5 * l;
-            self.a[1][2][4] -= l;
-            self.a[1][2][6] += 0.5 * l;
-        } else {
+        {
+            let [c, s] = dirs[0];
+            self.a[0][0] = [-1.0, 0.0, 1.0, 0.0, -0.5, 0.0, 0.0, 0.0];
+            self.a[0][1] = [0.0, -1.0, 0.0, 1.0, 0.0, -0.5, 0.0, 0.0];
+            self.a[0][2] = [
+                0.0,
+                0.0,
+                s,
+                -c,
+                -s * (1.0 / 3.0),
+                c * (1.0 / 3.0),
+                0.0,
+                0.0,
+            ];
+            self.a[0][3] = [0.0, 0.0, 0.0, 0.0, c, s, 0.0, 0.0];
             let mut p = 0;
-            let mut best = self.a[1][0][0].abs();
-            let value = self.a[1][1][0].abs();
-            if value > best {
-                best = value;
-                p = 1;
-            }
-            let value = self.a[1][2][0].abs();
-            if value > best {
-                best = value;
-                p = 2;
-            }
+            let mut best = self.a[0][0][0].abs();
             if best == 0.0 || !best.is_finite() {
                 return Err(::chain_core::kernel::KernelError::Singular {
-                    node: 2,
+                    node: 1,
                 });
             }
-            self.piv[1][0] = p;
+            self.piv[0][0] = p;
             match p {
-                1 => self.a[1].swap(1, 0),
-                2 => self.a[1].swap(2, 0),
                 _ => {}
             }
-            let inv = 1.0 / self.a[1][0][0];
-            self.inv[1][0] = inv;
-            let l = self.a[1][1][0] * inv;
-            self.l[1][1][0] = l;
-            self.a[1][1][0] = 0.0;
-            if l != 0.0 {
-                self.a[1][1][1] -= l * self.a[1][0][1];
-                self.a[1][1][2] -= l * self.a[1][0][2];
-                self.a[1][1][3] -= l * self.a[1][0][3];
-                self.a[1][1][4] -= l * self.a[1][0][4];
-                self.a[1][1][6] -= l * self.a[1][0][6];
-            }
-            let l = self.a[1][2][0] * inv;
-            self.l[1][2][0] = l;
-            self.a[1][2][0] = 0.0;
-            if l != 0.0 {
-                self.a[1][2][1] -= l * self.a[1][0][1];
-                self.a[1][2][2] -= l * self.a[1][0][2];
-                self.a[1][2][3] -= l * self.a[1][0][3];
-                self.a[1][2][4] -= l * self.a[1][0][4];
-                self.a[1][2][6] -= l * self.a[1][0][6];
-            }
-        }
-        if self.a[1][1][1].abs() < 1.0 && self.a[1][2][1].abs() < 1.0 {
-            self.piv[1][1] = 3;
-            self.a[1].swap(3, 1);
-            self.inv[1][1] = -1.0;
-            let l = -self.a[1][2][1];
-            self.l[1][2][1] = l;
-            self.a[1][2][1] = 0.0;
-            self.a[1][2][3] += 0.5 * l;
-            self.a[1][2][5] -= l;
-            self.a[1][2][7] += 0.5 * l;
-            let l = -self.a[1][3][1];
-            self.l[1][3][1] = l;
-            self.a[1][3][1] = 0.0;
-            self.a[1][3][3] += 0.5 * l;
-            self.a[1][3][5] -= l;
-            self.a[1][3][7] += 0.5 * l;
-        } else {
+            let inv = 1.0 / self.a[0][0][0];
+            self.inv[0][0] = inv;
             let mut p = 1;
-            let mut best = self.a[1][1][1].abs();
-            let value = self.a[1][2][1].abs();
-            if value > best {
-                best = value;
-                p = 2;
+            let mut best = self.a[0][1][1].abs();
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 1,
+                });
             }
-            let value = self.a[1][3][1].abs();
+            self.piv[0][1] = p;
+            match p {
+                _ => {}
+            }
+            let inv = 1.0 / self.a[0][1][1];
+            self.inv[0][1] = inv;
+            self.a[1][0] = [
+                self.a[0][2][2],
+                self.a[0][2][3],
+                self.a[0][2][4],
+                self.a[0][2][5],
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
+            self.a[1][1] = [
+                self.a[0][3][2],
+                self.a[0][3][3],
+                self.a[0][3][4],
+                self.a[0][3][5],
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
+        }
+        for k in 1..9 {
+            let [c, s] = dirs[k];
+            self.a[k][2] = [-1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5, 0.0];
+            self.a[k][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5];
+            self.a[k][4] = [
+                0.0,
+                0.0,
+                -s * (1.0 / 6.0),
+                c * (1.0 / 6.0),
+                s,
+                -c,
+                -s * (1.0 / 3.0),
+                c * (1.0 / 3.0),
+            ];
+            self.a[k][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
+            if self.a[k][0][0].abs() < 1.0 && self.a[k][1][0].abs() < 1.0 {
+                self.piv[k][0] = 2;
+                self.a[k].swap(2, 0);
+                self.inv[k][0] = -1.0;
+                let l = -self.a[k][1][0];
+                self.l[k][1][0] = l;
+                self.a[k][1][0] = 0.0;
+                self.a[k][1][2] += 0.5 * l;
+                self.a[k][1][4] -= l;
+                self.a[k][1][6] += 0.5 * l;
+                let l = -self.a[k][2][0];
+                self.l[k][2][0] = l;
+                self.a[k][2][0] = 0.0;
+                self.a[k][2][2] += 0.5 * l;
+                self.a[k][2][4] -= l;
+                self.a[k][2][6] += 0.5 * l;
+            } else {
+                let mut p = 0;
+                let mut best = self.a[k][0][0].abs();
+                let value = self.a[k][1][0].abs();
+                if value > best {
+                    best = value;
+                    p = 1;
+                }
+                let value = self.a[k][2][0].abs();
+                if value > best {
+                    best = value;
+                    p = 2;
+                }
+                if best == 0.0 || !best.is_finite() {
+                    return Err(::chain_core::kernel::KernelError::Singular {
+                        node: k + 1,
+                    });
+                }
+                self.piv[k][0] = p;
+                match p {
+                    1 => self.a[k].swap(1, 0),
+                    2 => self.a[k].swap(2, 0),
+                    _ => {}
+                }
+                let inv = 1.0 / self.a[k][0][0];
+                self.inv[k][0] = inv;
+                let l = self.a[k][1][0] * inv;
+                self.l[k][1][0] = l;
+                self.a[k][1][0] = 0.0;
+                if l != 0.0 {
+                    self.a[k][1][1] -= l * self.a[k][0][1];
+                    self.a[k][1][2] -= l * self.a[k][0][2];
+                    self.a[k][1][3] -= l * self.a[k][0][3];
+                    self.a[k][1][4] -= l * self.a[k][0][4];
+                    self.a[k][1][6] -= l * self.a[k][0][6];
+                }
+                let l = self.a[k][2][0] * inv;
+                self.l[k][2][0] = l;
+                self.a[k][2][0] = 0.0;
+                if l != 0.0 {
+                    self.a[k][2][1] -= l * self.a[k][0][1];
+                    self.a[k][2][2] -= l * self.a[k][0][2];
+                    self.a[k][2][3] -= l * self.a[k][0][3];
+                    self.a[k][2][4] -= l * self.a[k][0][4];
+                    self.a[k][2][6] -= l * self.a[k][0][6];
+                }
+            }
+            if self.a[k][1][1].abs() < 1.0 && self.a[k][2][1].abs() < 1.0 {
+                self.piv[k][1] = 3;
+                self.a[k].swap(3, 1);
+                self.inv[k][1] = -1.0;
+                let l = -self.a[k][2][1];
+                self.l[k][2][1] = l;
+                self.a[k][2][1] = 0.0;
+                self.a[k][2][3] += 0.5 * l;
+                self.a[k][2][5] -= l;
+                self.a[k][2][7] += 0.5 * l;
+                let l = -self.a[k][3][1];
+                self.l[k][3][1] = l;
+                self.a[k][3][1] = 0.0;
+                self.a[k][3][3] += 0.5 * l;
+                self.a[k][3][5] -= l;
+                self.a[k][3][7] += 0.5 * l;
+            } else {
+                let mut p = 1;
+                let mut best = self.a[k][1][1].abs();
+                let value = self.a[k][2][1].abs();
+                if value > best {
+                    best = value;
+                    p = 2;
+                }
+                let value = self.a[k][3][1].abs();
+                if value > best {
+                    best = value;
+                    p = 3;
+                }
+                if best == 0.0 || !best.is_finite() {
+                    return Err(::chain_core::kernel::KernelError::Singular {
+                        node: k + 1,
+                    });
+                }
+                self.piv[k][1] = p;
+                match p {
+                    2 => self.a[k].swap(2, 1),
+                    3 => self.a[k].swap(3, 1),
+                    _ => {}
+                }
+                let inv = 1.0 / self.a[k][1][1];
+                self.inv[k][1] = inv;
+                let l = self.a[k][2][1] * inv;
+                self.l[k][2][1] = l;
+                self.a[k][2][1] = 0.0;
+                if l != 0.0 {
+                    self.a[k][2][2] -= l * self.a[k][1][2];
+                    self.a[k][2][3] -= l * self.a[k][1][3];
+                    self.a[k][2][4] -= l * self.a[k][1][4];
+                    self.a[k][2][5] -= l * self.a[k][1][5];
+                    self.a[k][2][6] -= l * self.a[k][1][6];
+                    self.a[k][2][7] -= l * self.a[k][1][7];
+                }
+                let l = self.a[k][3][1] * inv;
+                self.l[k][3][1] = l;
+                self.a[k][3][1] = 0.0;
+                if l != 0.0 {
+                    self.a[k][3][2] -= l * self.a[k][1][2];
+                    self.a[k][3][3] -= l * self.a[k][1][3];
+                    self.a[k][3][4] -= l * self.a[k][1][4];
+                    self.a[k][3][5] -= l * self.a[k][1][5];
+                    self.a[k][3][6] -= l * self.a[k][1][6];
+                    self.a[k][3][7] -= l * self.a[k][1][7];
+                }
+            }
+            let mut p = 2;
+            let mut best = self.a[k][2][2].abs();
+            let value = self.a[k][3][2].abs();
             if value > best {
                 best = value;
                 p = 3;
             }
-            if best == 0.0 || !best.is_finite() {
-                return Err(::chain_core::kernel::KernelError::Singular {
-                    node: 2,
-                });
-            }
-            self.piv[1][1] = p;
-            match p {
-                2 => self.a[1].swap(2, 1),
-                3 => self.a[1].swap(3, 1),
-                _ => {}
-            }
-            let inv = 1.0 / self.a[1][1][1];
-            self.inv[1][1] = inv;
-            let l = self.a[1][2][1] * inv;
-            self.l[1][2][1] = l;
-            self.a[1][2][1] = 0.0;
-            if l != 0.0 {
-                self.a[1][2][2] -= l * self.a[1][1][2];
-                self.a[1][2][3] -= l * self.a[1][1][3];
-                self.a[1][2][4] -= l * self.a[1][1][4];
-                self.a[1][2][5] -= l * self.a[1][1][5];
-                self.a[1][2][6] -= l * self.a[1][1][6];
-                self.a[1][2][7] -= l * self.a[1][1][7];
-            }
-            let l = self.a[1][3][1] * inv;
-            self.l[1][3][1] = l;
-            self.a[1][3][1] = 0.0;
-            if l != 0.0 {
-                self.a[1][3][2] -= l * self.a[1][1][2];
-                self.a[1][3][3] -= l * self.a[1][1][3];
-                self.a[1][3][4] -= l * self.a[1][1][4];
-                self.a[1][3][5] -= l * self.a[1][1][5];
-                self.a[1][3][6] -= l * self.a[1][1][6];
-                self.a[1][3][7] -= l * self.a[1][1][7];
-            }
-        }
-        let mut p = 2;
-        let mut best = self.a[1][2][2].abs();
-        let value = self.a[1][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[1][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[1][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 2,
-            });
-        }
-        self.piv[1][2] = p;
-        match p {
-            3 => self.a[1].swap(3, 2),
-            4 => self.a[1].swap(4, 2),
-            5 => self.a[1].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[1][2][2];
-        self.inv[1][2] = inv;
-        let l = self.a[1][3][2] * inv;
-        self.l[1][3][2] = l;
-        self.a[1][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[1][3][3] -= l * self.a[1][2][3];
-            self.a[1][3][4] -= l * self.a[1][2][4];
-            self.a[1][3][5] -= l * self.a[1][2][5];
-            self.a[1][3][6] -= l * self.a[1][2][6];
-            self.a[1][3][7] -= l * self.a[1][2][7];
-        }
-        let l = self.a[1][4][2] * inv;
-        self.l[1][4][2] = l;
-        self.a[1][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[1][4][3] -= l * self.a[1][2][3];
-            self.a[1][4][4] -= l * self.a[1][2][4];
-            self.a[1][4][5] -= l * self.a[1][2][5];
-            self.a[1][4][6] -= l * self.a[1][2][6];
-            self.a[1][4][7] -= l * self.a[1][2][7];
-        }
-        let l = self.a[1][5][2] * inv;
-        self.l[1][5][2] = l;
-        self.a[1][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[1][5][3] -= l * self.a[1][2][3];
-            self.a[1][5][4] -= l * self.a[1][2][4];
-            self.a[1][5][5] -= l * self.a[1][2][5];
-            self.a[1][5][6] -= l * self.a[1][2][6];
-            self.a[1][5][7] -= l * self.a[1][2][7];
-        }
-        let mut p = 3;
-        let mut best = self.a[1][3][3].abs();
-        let value = self.a[1][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[1][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 2,
-            });
-        }
-        self.piv[1][3] = p;
-        match p {
-            4 => self.a[1].swap(4, 3),
-            5 => self.a[1].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[1][3][3];
-        self.inv[1][3] = inv;
-        let l = self.a[1][4][3] * inv;
-        self.l[1][4][3] = l;
-        self.a[1][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[1][4][4] -= l * self.a[1][3][4];
-            self.a[1][4][5] -= l * self.a[1][3][5];
-            self.a[1][4][6] -= l * self.a[1][3][6];
-            self.a[1][4][7] -= l * self.a[1][3][7];
-        }
-        let l = self.a[1][5][3] * inv;
-        self.l[1][5][3] = l;
-        self.a[1][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[1][5][4] -= l * self.a[1][3][4];
-            self.a[1][5][5] -= l * self.a[1][3][5];
-            self.a[1][5][6] -= l * self.a[1][3][6];
-            self.a[1][5][7] -= l * self.a[1][3][7];
-        }
-        Ok(())
-    }
-    /// Node 2: carried rows, link 2's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_2(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[2][0] = [
-            self.a[1][4][4],
-            self.a[1][4][5],
-            self.a[1][4][6],
-            self.a[1][4][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[2][1] = [
-            self.a[1][5][4],
-            self.a[1][5][5],
-            self.a[1][5][6],
-            self.a[1][5][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let [c, s] = dirs[2];
-        self.a[2][2] = [-1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5, 0.0];
-        self.a[2][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5];
-        self.a[2][4] = [
-            0.0,
-            0.0,
-            -s * (1.0 / 6.0),
-            c * (1.0 / 6.0),
-            s,
-            -c,
-            -s * (1.0 / 3.0),
-            c * (1.0 / 3.0),
-        ];
-        self.a[2][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
-        if self.a[2][0][0].abs() < 1.0 && self.a[2][1][0].abs() < 1.0 {
-            self.piv[2][0] = 2;
-            self.a[2].swap(2, 0);
-            self.inv[2][0] = -1.0;
-            let l = -self.a[2][1][0];
-            self.l[2][1][0] = l;
-            self.a[2][1][0] = 0.0;
-            self.a[2][1][2] += 0.5 * l;
-            self.a[2][1][4] -= l;
-            self.a[2][1][6] += 0.5 * l;
-            let l = -self.a[2][2][0];
-            self.l[2][2][0] = l;
-            self.a[2][2][0] = 0.0;
-            self.a[2][2][2] += 0.5 * l;
-            self.a[2][2][4] -= l;
-            self.a[2][2][6] += 0.5 * l;
-        } else {
-            let mut p = 0;
-            let mut best = self.a[2][0][0].abs();
-            let value = self.a[2][1][0].abs();
+            let value = self.a[k][4][2].abs();
             if value > best {
                 best = value;
-                p = 1;
+                p = 4;
             }
-            let value = self.a[2][2][0].abs();
+            let value = self.a[k][5][2].abs();
             if value > best {
                 best = value;
-                p = 2;
+                p = 5;
             }
             if best == 0.0 || !best.is_finite() {
                 return Err(::chain_core::kernel::KernelError::Singular {
-                    node: 3,
+                    node: k + 1,
                 });
             }
-            self.piv[2][0] = p;
+            self.piv[k][2] = p;
             match p {
-                1 => self.a[2].swap(1, 0),
-                2 => self.a[2].swap(2, 0),
+                3 => self.a[k].swap(3, 2),
+                4 => self.a[k].swap(4, 2),
+                5 => self.a[k].swap(5, 2),
                 _ => {}
             }
-            let inv = 1.0 / self.a[2][0][0];
-            self.inv[2][0] = inv;
-            let l = self.a[2][1][0] * inv;
-            self.l[2][1][0] = l;
-            self.a[2][1][0] = 0.0;
+            let inv = 1.0 / self.a[k][2][2];
+            self.inv[k][2] = inv;
+            let l = self.a[k][3][2] * inv;
+            self.l[k][3][2] = l;
+            self.a[k][3][2] = 0.0;
             if l != 0.0 {
-                self.a[2][1][1] -= l * self.a[2][0][1];
-                self.a[2][1][2] -= l * self.a[2][0][2];
-                self.a[2][1][3] -= l * self.a[2][0][3];
-                self.a[2][1][4] -= l * self.a[2][0][4];
-                self.a[2][1][6] -= l * self.a[2][0][6];
+                self.a[k][3][3] -= l * self.a[k][2][3];
+                self.a[k][3][4] -= l * self.a[k][2][4];
+                self.a[k][3][5] -= l * self.a[k][2][5];
+                self.a[k][3][6] -= l * self.a[k][2][6];
+                self.a[k][3][7] -= l * self.a[k][2][7];
             }
-            let l = self.a[2][2][0] * inv;
-            self.l[2][2][0] = l;
-            self.a[2][2][0] = 0.0;
+            let l = self.a[k][4][2] * inv;
+            self.l[k][4][2] = l;
+            self.a[k][4][2] = 0.0;
             if l != 0.0 {
-                self.a[2][2][1] -= l * self.a[2][0][1];
-                self.a[2][2][2] -= l * self.a[2][0][2];
-                self.a[2][2][3] -= l * self.a[2][0][3];
-                self.a[2][2][4] -= l * self.a[2][0][4];
-                self.a[2][2][6] -= l * self.a[2][0][6];
+                self.a[k][4][3] -= l * self.a[k][2][3];
+                self.a[k][4][4] -= l * self.a[k][2][4];
+                self.a[k][4][5] -= l * self.a[k][2][5];
+                self.a[k][4][6] -= l * self.a[k][2][6];
+                self.a[k][4][7] -= l * self.a[k][2][7];
             }
-        }
-        if self.a[2][1][1].abs() < 1.0 && self.a[2][2][1].abs() < 1.0 {
-            self.piv[2][1] = 3;
-            self.a[2].swap(3, 1);
-            self.inv[2][1] = -1.0;
-            let l = -self.a[2][2][1];
-            self.l[2][2][1] = l;
-            self.a[2][2][1] = 0.0;
-            self.a[2][2][3] += 0.5 * l;
-            self.a[2][2][5] -= l;
-            self.a[2][2][7] += 0.5 * l;
-            let l = -self.a[2][3][1];
-            self.l[2][3][1] = l;
-            self.a[2][3][1] = 0.0;
-            self.a[2][3][3] += 0.5 * l;
-            self.a[2][3][5] -= l;
-            self.a[2][3][7] += 0.5 * l;
-        } else {
-            let mut p = 1;
-            let mut best = self.a[2][1][1].abs();
-            let value = self.a[2][2][1].abs();
+            let l = self.a[k][5][2] * inv;
+            self.l[k][5][2] = l;
+            self.a[k][5][2] = 0.0;
+            if l != 0.0 {
+                self.a[k][5][3] -= l * self.a[k][2][3];
+                self.a[k][5][4] -= l * self.a[k][2][4];
+                self.a[k][5][5] -= l * self.a[k][2][5];
+                self.a[k][5][6] -= l * self.a[k][2][6];
+                self.a[k][5][7] -= l * self.a[k][2][7];
+            }
+            let mut p = 3;
+            let mut best = self.a[k][3][3].abs();
+            let value = self.a[k][4][3].abs();
             if value > best {
                 best = value;
-                p = 2;
+                p = 4;
             }
-            let value = self.a[2][3][1].abs();
+            let value = self.a[k][5][3].abs();
+            if value > best {
+                best = value;
+                p = 5;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: k + 1,
+                });
+            }
+            self.piv[k][3] = p;
+            match p {
+                4 => self.a[k].swap(4, 3),
+                5 => self.a[k].swap(5, 3),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[k][3][3];
+            self.inv[k][3] = inv;
+            let l = self.a[k][4][3] * inv;
+            self.l[k][4][3] = l;
+            self.a[k][4][3] = 0.0;
+            if l != 0.0 {
+                self.a[k][4][4] -= l * self.a[k][3][4];
+                self.a[k][4][5] -= l * self.a[k][3][5];
+                self.a[k][4][6] -= l * self.a[k][3][6];
+                self.a[k][4][7] -= l * self.a[k][3][7];
+            }
+            let l = self.a[k][5][3] * inv;
+            self.l[k][5][3] = l;
+            self.a[k][5][3] = 0.0;
+            if l != 0.0 {
+                self.a[k][5][4] -= l * self.a[k][3][4];
+                self.a[k][5][5] -= l * self.a[k][3][5];
+                self.a[k][5][6] -= l * self.a[k][3][6];
+                self.a[k][5][7] -= l * self.a[k][3][7];
+            }
+            self.a[k + 1][0] = [
+                self.a[k][4][4],
+                self.a[k][4][5],
+                self.a[k][4][6],
+                self.a[k][4][7],
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
+            self.a[k + 1][1] = [
+                self.a[k][5][4],
+                self.a[k][5][5],
+                self.a[k][5][6],
+                self.a[k][5][7],
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
+        }
+        {
+            let [c, s] = dirs[9];
+            self.a[9][2] = [-1.0, 0.0, -0.5, 0.0, 1.0, 0.0, 0.0, 0.0];
+            self.a[9][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, 0.0];
+            self.a[9][4] = [
+                0.0,
+                0.0,
+                -s * (1.0 / 6.0),
+                c * (1.0 / 6.0),
+                s,
+                -c,
+                0.0,
+                0.0,
+            ];
+            self.a[9][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, 0.0, 0.0];
+            if self.a[9][0][0].abs() < 1.0 && self.a[9][1][0].abs() < 1.0 {
+                self.piv[9][0] = 2;
+                self.a[9].swap(2, 0);
+                self.inv[9][0] = -1.0;
+                let l = -self.a[9][1][0];
+                self.l[9][1][0] = l;
+                self.a[9][1][0] = 0.0;
+                self.a[9][1][2] += 0.5 * l;
+                self.a[9][1][4] -= l;
+                let l = -self.a[9][2][0];
+                self.l[9][2][0] = l;
+                self.a[9][2][0] = 0.0;
+                self.a[9][2][2] += 0.5 * l;
+                self.a[9][2][4] -= l;
+            } else {
+                let mut p = 0;
+                let mut best = self.a[9][0][0].abs();
+                let value = self.a[9][1][0].abs();
+                if value > best {
+                    best = value;
+                    p = 1;
+                }
+                let value = self.a[9][2][0].abs();
+                if value > best {
+                    best = value;
+                    p = 2;
+                }
+                if best == 0.0 || !best.is_finite() {
+                    return Err(::chain_core::kernel::KernelError::Singular {
+                        node: 10,
+                    });
+                }
+                self.piv[9][0] = p;
+                match p {
+                    1 => self.a[9].swap(1, 0),
+                    2 => self.a[9].swap(2, 0),
+                    _ => {}
+                }
+                let inv = 1.0 / self.a[9][0][0];
+                self.inv[9][0] = inv;
+                let l = self.a[9][1][0] * inv;
+                self.l[9][1][0] = l;
+                self.a[9][1][0] = 0.0;
+                if l != 0.0 {
+                    self.a[9][1][1] -= l * self.a[9][0][1];
+                    self.a[9][1][2] -= l * self.a[9][0][2];
+                    self.a[9][1][3] -= l * self.a[9][0][3];
+                    self.a[9][1][4] -= l * self.a[9][0][4];
+                }
+                let l = self.a[9][2][0] * inv;
+                self.l[9][2][0] = l;
+                self.a[9][2][0] = 0.0;
+                if l != 0.0 {
+                    self.a[9][2][1] -= l * self.a[9][0][1];
+                    self.a[9][2][2] -= l * self.a[9][0][2];
+                    self.a[9][2][3] -= l * self.a[9][0][3];
+                    self.a[9][2][4] -= l * self.a[9][0][4];
+                }
+            }
+            if self.a[9][1][1].abs() < 1.0 && self.a[9][2][1].abs() < 1.0 {
+                self.piv[9][1] = 3;
+                self.a[9].swap(3, 1);
+                self.inv[9][1] = -1.0;
+                let l = -self.a[9][2][1];
+                self.l[9][2][1] = l;
+                self.a[9][2][1] = 0.0;
+                self.a[9][2][3] += 0.5 * l;
+                self.a[9][2][5] -= l;
+                let l = -self.a[9][3][1];
+                self.l[9][3][1] = l;
+                self.a[9][3][1] = 0.0;
+                self.a[9][3][3] += 0.5 * l;
+                self.a[9][3][5] -= l;
+            } else {
+                let mut p = 1;
+                let mut best = self.a[9][1][1].abs();
+                let value = self.a[9][2][1].abs();
+                if value > best {
+                    best = value;
+                    p = 2;
+                }
+                let value = self.a[9][3][1].abs();
+                if value > best {
+                    best = value;
+                    p = 3;
+                }
+                if best == 0.0 || !best.is_finite() {
+                    return Err(::chain_core::kernel::KernelError::Singular {
+                        node: 10,
+                    });
+                }
+                self.piv[9][1] = p;
+                match p {
+                    2 => self.a[9].swap(2, 1),
+                    3 => self.a[9].swap(3, 1),
+                    _ => {}
+                }
+                let inv = 1.0 / self.a[9][1][1];
+                self.inv[9][1] = inv;
+                let l = self.a[9][2][1] * inv;
+                self.l[9][2][1] = l;
+                self.a[9][2][1] = 0.0;
+                if l != 0.0 {
+                    self.a[9][2][2] -= l * self.a[9][1][2];
+                    self.a[9][2][3] -= l * self.a[9][1][3];
+                    self.a[9][2][4] -= l * self.a[9][1][4];
+                    self.a[9][2][5] -= l * self.a[9][1][5];
+                }
+                let l = self.a[9][3][1] * inv;
+                self.l[9][3][1] = l;
+                self.a[9][3][1] = 0.0;
+                if l != 0.0 {
+                    self.a[9][3][2] -= l * self.a[9][1][2];
+                    self.a[9][3][3] -= l * self.a[9][1][3];
+                    self.a[9][3][4] -= l * self.a[9][1][4];
+                    self.a[9][3][5] -= l * self.a[9][1][5];
+                }
+            }
+            let mut p = 2;
+            let mut best = self.a[9][2][2].abs();
+            let value = self.a[9][3][2].abs();
             if value > best {
                 best = value;
                 p = 3;
             }
-            if best == 0.0 || !best.is_finite() {
-                return Err(::chain_core::kernel::KernelError::Singular {
-                    node: 3,
-                });
-            }
-            self.piv[2][1] = p;
-            match p {
-                2 => self.a[2].swap(2, 1),
-                3 => self.a[2].swap(3, 1),
-                _ => {}
-            }
-            let inv = 1.0 / self.a[2][1][1];
-            self.inv[2][1] = inv;
-            let l = self.a[2][2][1] * inv;
-            self.l[2][2][1] = l;
-            self.a[2][2][1] = 0.0;
-            if l != 0.0 {
-                self.a[2][2][2] -= l * self.a[2][1][2];
-                self.a[2][2][3] -= l * self.a[2][1][3];
-                self.a[2][2][4] -= l * self.a[2][1][4];
-                self.a[2][2][5] -= l * self.a[2][1][5];
-                self.a[2][2][6] -= l * self.a[2][1][6];
-                self.a[2][2][7] -= l * self.a[2][1][7];
-            }
-            let l = self.a[2][3][1] * inv;
-            self.l[2][3][1] = l;
-            self.a[2][3][1] = 0.0;
-            if l != 0.0 {
-                self.a[2][3][2] -= l * self.a[2][1][2];
-                self.a[2][3][3] -= l * self.a[2][1][3];
-                self.a[2][3][4] -= l * self.a[2][1][4];
-                self.a[2][3][5] -= l * self.a[2][1][5];
-                self.a[2][3][6] -= l * self.a[2][1][6];
-                self.a[2][3][7] -= l * self.a[2][1][7];
-            }
-        }
-        let mut p = 2;
-        let mut best = self.a[2][2][2].abs();
-        let value = self.a[2][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[2][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[2][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 3,
-            });
-        }
-        self.piv[2][2] = p;
-        match p {
-            3 => self.a[2].swap(3, 2),
-            4 => self.a[2].swap(4, 2),
-            5 => self.a[2].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[2][2][2];
-        self.inv[2][2] = inv;
-        let l = self.a[2][3][2] * inv;
-        self.l[2][3][2] = l;
-        self.a[2][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[2][3][3] -= l * self.a[2][2][3];
-            self.a[2][3][4] -= l * self.a[2][2][4];
-            self.a[2][3][5] -= l * self.a[2][2][5];
-            self.a[2][3][6] -= l * self.a[2][2][6];
-            self.a[2][3][7] -= l * self.a[2][2][7];
-        }
-        let l = self.a[2][4][2] * inv;
-        self.l[2][4][2] = l;
-        self.a[2][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[2][4][3] -= l * self.a[2][2][3];
-            self.a[2][4][4] -= l * self.a[2][2][4];
-            self.a[2][4][5] -= l * self.a[2][2][5];
-            self.a[2][4][6] -= l * self.a[2][2][6];
-            self.a[2][4][7] -= l * self.a[2][2][7];
-        }
-        let l = self.a[2][5][2] * inv;
-        self.l[2][5][2] = l;
-        self.a[2][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[2][5][3] -= l * self.a[2][2][3];
-            self.a[2][5][4] -= l * self.a[2][2][4];
-            self.a[2][5][5] -= l * self.a[2][2][5];
-            self.a[2][5][6] -= l * self.a[2][2][6];
-            self.a[2][5][7] -= l * self.a[2][2][7];
-        }
-        let mut p = 3;
-        let mut best = self.a[2][3][3].abs();
-        let value = self.a[2][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[2][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 3,
-            });
-        }
-        self.piv[2][3] = p;
-        match p {
-            4 => self.a[2].swap(4, 3),
-            5 => self.a[2].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[2][3][3];
-        self.inv[2][3] = inv;
-        let l = self.a[2][4][3] * inv;
-        self.l[2][4][3] = l;
-        self.a[2][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[2][4][4] -= l * self.a[2][3][4];
-            self.a[2][4][5] -= l * self.a[2][3][5];
-            self.a[2][4][6] -= l * self.a[2][3][6];
-            self.a[2][4][7] -= l * self.a[2][3][7];
-        }
-        let l = self.a[2][5][3] * inv;
-        self.l[2][5][3] = l;
-        self.a[2][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[2][5][4] -= l * self.a[2][3][4];
-            self.a[2][5][5] -= l * self.a[2][3][5];
-            self.a[2][5][6] -= l * self.a[2][3][6];
-            self.a[2][5][7] -= l * self.a[2][3][7];
-        }
-        Ok(())
-    }
-    /// Node 3: carried rows, link 3's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_3(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[3][0] = [
-            self.a[2][4][4],
-            self.a[2][4][5],
-            self.a[2][4][6],
-            self.a[2][4][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[3][1] = [
-            self.a[2][5][4],
-            self.a[2][5][5],
-            self.a[2][5][6],
-            self.a[2][5][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let [c, s] = dirs[3];
-        self.a[3][2] = [-1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5, 0.0];
-        self.a[3][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5];
-        self.a[3][4] = [
-            0.0,
-            0.0,
-            -s * (1.0 / 6.0),
-            c * (1.0 / 6.0),
-            s,
-            -c,
-            -s * (1.0 / 3.0),
-            c * (1.0 / 3.0),
-        ];
-        self.a[3][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
-        if self.a[3][0][0].abs() < 1.0 && self.a[3][1][0].abs() < 1.0 {
-            self.piv[3][0] = 2;
-            self.a[3].swap(2, 0);
-            self.inv[3][0] = -1.0;
-            let l = -self.a[3][1][0];
-            self.l[3][1][0] = l;
-            self.a[3][1][0] = 0.0;
-            self.a[3][1][2] += 0.5 * l;
-            self.a[3][1][4] -= l;
-            self.a[3][1][6] += 0.5 * l;
-            let l = -self.a[3][2][0];
-            self.l[3][2][0] = l;
-            self.a[3][2][0] = 0.0;
-            self.a[3][2][2] += 0.5 * l;
-            self.a[3][2][4] -= l;
-            self.a[3][2][6] += 0.5 * l;
-        } else {
-            let mut p = 0;
-            let mut best = self.a[3][0][0].abs();
-            let value = self.a[3][1][0].abs();
+            let value = self.a[9][4][2].abs();
             if value > best {
                 best = value;
-                p = 1;
+                p = 4;
             }
-            let value = self.a[3][2][0].abs();
+            let value = self.a[9][5][2].abs();
             if value > best {
                 best = value;
-                p = 2;
-            }
-            if best == 0.0 || !best.is_finite() {
-                return Err(::chain_core::kernel::KernelError::Singular {
-                    node: 4,
-                });
-            }
-            self.piv[3][0] = p;
-            match p {
-                1 => self.a[3].swap(1, 0),
-                2 => self.a[3].swap(2, 0),
-                _ => {}
-            }
-            let inv = 1.0 / self.a[3][0][0];
-            self.inv[3][0] = inv;
-            let l = self.a[3][1][0] * inv;
-            self.l[3][1][0] = l;
-            self.a[3][1][0] = 0.0;
-            if l != 0.0 {
-                self.a[3][1][1] -= l * self.a[3][0][1];
-                self.a[3][1][2] -= l * self.a[3][0][2];
-                self.a[3][1][3] -= l * self.a[3][0][3];
-                self.a[3][1][4] -= l * self.a[3][0][4];
-                self.a[3][1][6] -= l * self.a[3][0][6];
-            }
-            let l = self.a[3][2][0] * inv;
-            self.l[3][2][0] = l;
-            self.a[3][2][0] = 0.0;
-            if l != 0.0 {
-                self.a[3][2][1] -= l * self.a[3][0][1];
-                self.a[3][2][2] -= l * self.a[3][0][2];
-                self.a[3][2][3] -= l * self.a[3][0][3];
-                self.a[3][2][4] -= l * self.a[3][0][4];
-                self.a[3][2][6] -= l * self.a[3][0][6];
-            }
-        }
-        if self.a[3][1][1].abs() < 1.0 && self.a[3][2][1].abs() < 1.0 {
-            self.piv[3][1] = 3;
-            self.a[3].swap(3, 1);
-            self.inv[3][1] = -1.0;
-            let l = -self.a[3][2][1];
-            self.l[3][2][1] = l;
-            self.a[3][2][1] = 0.0;
-            self.a[3][2][3] += 0.5 * l;
-            self.a[3][2][5] -= l;
-            self.a[3][2][7] += 0.5 * l;
-            let l = -self.a[3][3][1];
-            self.l[3][3][1] = l;
-            self.a[3][3][1] = 0.0;
-            self.a[3][3][3] += 0.5 * l;
-            self.a[3][3][5] -= l;
-            self.a[3][3][7] += 0.5 * l;
-        } else {
-            let mut p = 1;
-            let mut best = self.a[3][1][1].abs();
-            let value = self.a[3][2][1].abs();
-            if value > best {
-                best = value;
-                p = 2;
-            }
-            let value = self.a[3][3][1].abs();
-            if value > best {
-                best = value;
-                p = 3;
-            }
-            if best == 0.0 || !best.is_finite() {
-                return Err(::chain_core::kernel::KernelError::Singular {
-                    node: 4,
-                });
-            }
-            self.piv[3][1] = p;
-            match p {
-                2 => self.a[3].swap(2, 1),
-                3 => self.a[3].swap(3, 1),
-                _ => {}
-            }
-            let inv = 1.0 / self.a[3][1][1];
-            self.inv[3][1] = inv;
-            let l = self.a[3][2][1] * inv;
-            self.l[3][2][1] = l;
-            self.a[3][2][1] = 0.0;
-            if l != 0.0 {
-                self.a[3][2][2] -= l * self.a[3][1][2];
-                self.a[3][2][3] -= l * self.a[3][1][3];
-                self.a[3][2][4] -= l * self.a[3][1][4];
-                self.a[3][2][5] -= l * self.a[3][1][5];
-                self.a[3][2][6] -= l * self.a[3][1][6];
-                self.a[3][2][7] -= l * self.a[3][1][7];
-            }
-            let l = self.a[3][3][1] * inv;
-            self.l[3][3][1] = l;
-            self.a[3][3][1] = 0.0;
-            if l != 0.0 {
-                self.a[3][3][2] -= l * self.a[3][1][2];
-                self.a[3][3][3] -= l * self.a[3][1][3];
-                self.a[3][3][4] -= l * self.a[3][1][4];
-                self.a[3][3][5] -= l * self.a[3][1][5];
-                self.a[3][3][6] -= l * self.a[3][1][6];
-                self.a[3][3][7] -= l * self.a[3][1][7];
-            }
-        }
-        let mut p = 2;
-        let mut best = self.a[3][2][2].abs();
-        let value = self.a[3][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[3][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[3][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 4,
-            });
-        }
-        self.piv[3][2] = p;
-        match p {
-            3 => self.a[3].swap(3, 2),
-            4 => self.a[3].swap(4, 2),
-            5 => self.a[3].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[3][2][2];
-        self.inv[3][2] = inv;
-        let l = self.a[3][3][2] * inv;
-        self.l[3][3][2] = l;
-        self.a[3][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[3][3][3] -= l * self.a[3][2][3];
-            self.a[3][3][4] -= l * self.a[3][2][4];
-            self.a[3][3][5] -= l * self.a[3][2][5];
-            self.a[3][3][6] -= l * self.a[3][2][6];
-            self.a[3][3][7] -= l * self.a[3][2][7];
-        }
-        let l = self.a[3][4][2] * inv;
-        self.l[3][4][2] = l;
-        self.a[3][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[3][4][3] -= l * self.a[3][2][3];
-            self.a[3][4][4] -= l * self.a[3][2][4];
-            self.a[3][4][5] -= l * self.a[3][2][5];
-            self.a[3][4][6] -= l * self.a[3][2][6];
-            self.a[3][4][7] -= l * self.a[3][2][7];
-        }
-        let l = self.a[3][5][2] * inv;
-        self.l[3][5][2] = l;
-        self.a[3][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[3][5][3] -= l * self.a[3][2][3];
-            self.a[3][5][4] -= l * self.a[3][2][4];
-            self.a[3][5][5] -= l * self.a[3][2][5];
-            self.a[3][5][6] -= l * self.a[3][2][6];
-            self.a[3][5][7] -= l * self.a[3][2][7];
-        }
-        let mut p = 3;
-        let mut best = self.a[3][3][3].abs();
-        let value = self.a[3][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[3][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 4,
-            });
-        }
-        self.piv[3][3] = p;
-        match p {
-            4 => self.a[3].swap(4, 3),
-            5 => self.a[3].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[3][3][3];
-        self.inv[3][3] = inv;
-        let l = self.a[3][4][3] * inv;
-        self.l[3][4][3] = l;
-        self.a[3][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[3][4][4] -= l * self.a[3][3][4];
-            self.a[3][4][5] -= l * self.a[3][3][5];
-            self.a[3][4][6] -= l * self.a[3][3][6];
-            self.a[3][4][7] -= l * self.a[3][3][7];
-        }
-        let l = self.a[3][5][3] * inv;
-        self.l[3][5][3] = l;
-        self.a[3][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[3][5][4] -= l * self.a[3][3][4];
-            self.a[3][5][5] -= l * self.a[3][3][5];
-            self.a[3][5][6] -= l * self.a[3][3][6];
-            self.a[3][5][7] -= l * self.a[3][3][7];
-        }
-        Ok(())
-    }
-    /// Node 4: carried rows, link 4's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_4(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[4][0] = [
-            self.a[3][4][4],
-            self.a[3][4][5],
-            self.a[3][4][6],
-            self.a[3][4][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[4][1] = [
-            self.a[3][5][4],
-            self.a[3][5][5],
-            self.a[3][5][6],
-            self.a[3][5][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let [c, s] = dirs[4];
-        self.a[4][2] = [-1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5, 0.0];
-        self.a[4][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5];
-        self.a[4][4] = [
-            0.0,
-            0.0,
-            -s * (1.0 / 6.0),
-            c * (1.0 / 6.0),
-            s,
-            -c,
-            -s * (1.0 / 3.0),
-            c * (1.0 / 3.0),
-        ];
-        self.a[4][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
-        if self.a[4][0][0].abs() < 1.0 && self.a[4][1][0].abs() < 1.0 {
-            self.piv[4][0] = 2;
-            self.a[4].swap(2, 0);
-            self.inv[4][0] = -1.0;
-            let l = -self.a[4][1][0];
-            self.l[4][1][0] = l;
-            self.a[4][1][0] = 0.0;
-            self.a[4][1][2] += 0.5 * l;
-            self.a[4][1][4] -= l;
-            self.a[4][1][6] += 0.5 * l;
-            let l = -self.a[4][2][0];
-            self.l[4][2][0] = l;
-            self.a[4][2][0] = 0.0;
-            self.a[4][2][2] += 0.5 * l;
-            self.a[4][2][4] -= l;
-            self.a[4][2][6] += 0.5 * l;
-        } else {
-            let mut p = 0;
-            let mut best = self.a[4][0][0].abs();
-            let value = self.a[4][1][0].abs();
-            if value > best {
-                best = value;
-                p = 1;
-            }
-            let value = self.a[4][2][0].abs();
-            if value > best {
-                best = value;
-                p = 2;
-            }
-            if best == 0.0 || !best.is_finite() {
-                return Err(::chain_core::kernel::KernelError::Singular {
-                    node: 5,
-                });
-            }
-            self.piv[4][0] = p;
-            match p {
-                1 => self.a[4].swap(1, 0),
-                2 => self.a[4].swap(2, 0),
-                _ => {}
-            }
-            let inv = 1.0 / self.a[4][0][0];
-            self.inv[4][0] = inv;
-            let l = self.a[4][1][0] * inv;
-            self.l[4][1][0] = l;
-            self.a[4][1][0] = 0.0;
-            if l != 0.0 {
-                self.a[4][1][1] -= l * self.a[4][0][1];
-                self.a[4][1][2] -= l * self.a[4][0][2];
-                self.a[4][1][3] -= l * self.a[4][0][3];
-                self.a[4][1][4] -= l * self.a[4][0][4];
-                self.a[4][1][6] -= l * self.a[4][0][6];
-            }
-            let l = self.a[4][2][0] * inv;
-            self.l[4][2][0] = l;
-            self.a[4][2][0] = 0.0;
-            if l != 0.0 {
-                self.a[4][2][1] -= l * self.a[4][0][1];
-                self.a[4][2][2] -= l * self.a[4][0][2];
-                self.a[4][2][3] -= l * self.a[4][0][3];
-                self.a[4][2][4] -= l * self.a[4][0][4];
-                self.a[4][2][6] -= l * self.a[4][0][6];
-            }
-        }
-        if self.a[4][1][1].abs() < 1.0 && self.a[4][2][1].abs() < 1.0 {
-            self.piv[4][1] = 3;
-            self.a[4].swap(3, 1);
-            self.inv[4][1] = -1.0;
-            let l = -self.a[4][2][1];
-            self.l[4][2][1] = l;
-            self.a[4][2][1] = 0.0;
-            self.a[4][2][3] += 0.5 * l;
-            self.a[4][2][5] -= l;
-            self.a[4][2][7] += 0.5 * l;
-            let l = -self.a[4][3][1];
-            self.l[4][3][1] = l;
-            self.a[4][3][1] = 0.0;
-            self.a[4][3][3] += 0.5 * l;
-            self.a[4][3][5] -= l;
-            self.a[4][3][7] += 0.5 * l;
-        } else {
-            let mut p = 1;
-            let mut best = self.a[4][1][1].abs();
-            let value = self.a[4][2][1].abs();
-            if value > best {
-                best = value;
-                p = 2;
-            }
-            let value = self.a[4][3][1].abs();
-            if value > best {
-                best = value;
-                p = 3;
-            }
-            if best == 0.0 || !best.is_finite() {
-                return Err(::chain_core::kernel::KernelError::Singular {
-                    node: 5,
-                });
-            }
-            self.piv[4][1] = p;
-            match p {
-                2 => self.a[4].swap(2, 1),
-                3 => self.a[4].swap(3, 1),
-                _ => {}
-            }
-            let inv = 1.0 / self.a[4][1][1];
-            self.inv[4][1] = inv;
-            let l = self.a[4][2][1] * inv;
-            self.l[4][2][1] = l;
-            self.a[4][2][1] = 0.0;
-            if l != 0.0 {
-                self.a[4][2][2] -= l * self.a[4][1][2];
-                self.a[4][2][3] -= l * self.a[4][1][3];
-                self.a[4][2][4] -= l * self.a[4][1][4];
-                self.a[4][2][5] -= l * self.a[4][1][5];
-                self.a[4][2][6] -= l * self.a[4][1][6];
-                self.a[4][2][7] -= l * self.a[4][1][7];
-            }
-            let l = self.a[4][3][1] * inv;
-            self.l[4][3][1] = l;
-            self.a[4][3][1] = 0.0;
-            if l != 0.0 {
-                self.a[4][3][2] -= l * self.a[4][1][2];
-                self.a[4][3][3] -= l * self.a[4][1][3];
-                self.a[4][3][4] -= l * self.a[4][1][4];
-                self.a[4][3][5] -= l * self.a[4][1][5];
-                self.a[4][3][6] -= l * self.a[4][1][6];
-                self.a[4][3][7] -= l * self.a[4][1][7];
-            }
-        }
-        let mut p = 2;
-        let mut best = self.a[4][2][2].abs();
-        let value = self.a[4][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[4][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[4][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 5,
-            });
-        }
-        self.piv[4][2] = p;
-        match p {
-            3 => self.a[4].swap(3, 2),
-            4 => self.a[4].swap(4, 2),
-            5 => self.a[4].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[4][2][2];
-        self.inv[4][2] = inv;
-        let l = self.a[4][3][2] * inv;
-        self.l[4][3][2] = l;
-        self.a[4][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[4][3][3] -= l * self.a[4][2][3];
-            self.a[4][3][4] -= l * self.a[4][2][4];
-            self.a[4][3][5] -= l * self.a[4][2][5];
-            self.a[4][3][6] -= l * self.a[4][2][6];
-            self.a[4][3][7] -= l * self.a[4][2][7];
-        }
-        let l = self.a[4][4][2] * inv;
-        self.l[4][4][2] = l;
-        self.a[4][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[4][4][3] -= l * self.a[4][2][3];
-            self.a[4][4][4] -= l * self.a[4][2][4];
-            self.a[4][4][5] -= l * self.a[4][2][5];
-            self.a[4][4][6] -= l * self.a[4][2][6];
-            self.a[4][4][7] -= l * self.a[4][2][7];
-        }
-        let l = self.a[4][5][2] * inv;
-        self.l[4][5][2] = l;
-        self.a[4][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[4][5][3] -= l * self.a[4][2][3];
-            self.a[4][5][4] -= l * self.a[4][2][4];
-            self.a[4][5][5] -= l * self.a[4][2][5];
-            self.a[4][5][6] -= l * self.a[4][2][6];
-            self.a[4][5][7] -= l * self.a[4][2][7];
-        }
-        let mut p = 3;
-        let mut best = self.a[4][3][3].abs();
-        let value = self.a[4][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[4][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 5,
-            });
-        }
-        self.piv[4][3] = p;
-        match p {
-            4 => self.a[4].swap(4, 3),
-            5 => self.a[4].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[4][3][3];
-        self.inv[4][3] = inv;
-        let l = self.a[4][4][3] * inv;
-        self.l[4][4][3] = l;
-        self.a[4][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[4][4][4] -= l * self.a[4][3][4];
-            self.a[4][4][5] -= l * self.a[4][3][5];
-            self.a[4][4][6] -= l * self.a[4][3][6];
-            self.a[4][4][7] -= l * self.a[4][3][7];
-        }
-        let l = self.a[4][5][3] * inv;
-        self.l[4][5][3] = l;
-        self.a[4][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[4][5][4] -= l * self.a[4][3][4];
-            self.a[4][5][5] -= l * self.a[4][3][5];
-            self.a[4][5][6] -= l * self.a[4][3][6];
-            self.a[4][5][7] -= l * self.a[4][3][7];
-        }
-        Ok(())
-    }
-    /// Node 5: carried rows, link 5's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_5(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[5][0] = [
-            self.a[4][4][4],
-            self.a[4][4][5],
-            self.a[4][4][6],
-            self.a[4][4][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[5][1] = [
-            self.a[4][5][4],
-            self.a[4][5][5],
-            self.a[4][5][6],
-            self.a[4][5][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let [c, s] = dirs[5];
-        self.a[5][2] = [-1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5, 0.0];
-        self.a[5][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5];
-        self.a[5][4] = [
-            0.0,
-            0.0,
-            -s * (1.0 / 6.0),
-            c * (1.0 / 6.0),
-            s,
-            -c,
-            -s * (1.0 / 3.0),
-            c * (1.0 / 3.0),
-        ];
-        self.a[5][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
-        if self.a[5][0][0].abs() < 1.0 && self.a[5][1][0].abs() < 1.0 {
-            self.piv[5][0] = 2;
-            self.a[5].swap(2, 0);
-            self.inv[5][0] = -1.0;
-            let l = -self.a[5][1][0];
-            self.l[5][1][0] = l;
-            self.a[5][1][0] = 0.0;
-            self.a[5][1][2] += 0.5 * l;
-            self.a[5][1][4] -= l;
-            self.a[5][1][6] += 0.5 * l;
-            let l = -self.a[5][2][0];
-            self.l[5][2][0] = l;
-            self.a[5][2][0] = 0.0;
-            self.a[5][2][2] += 0.5 * l;
-            self.a[5][2][4] -= l;
-            self.a[5][2][6] += 0.5 * l;
-        } else {
-            let mut p = 0;
-            let mut best = self.a[5][0][0].abs();
-            let value = self.a[5][1][0].abs();
-            if value > best {
-                best = value;
-                p = 1;
-            }
-            let value = self.a[5][2][0].abs();
-            if value > best {
-                best = value;
-                p = 2;
-            }
-            if best == 0.0 || !best.is_finite() {
-                return Err(::chain_core::kernel::KernelError::Singular {
-                    node: 6,
-                });
-            }
-            self.piv[5][0] = p;
-            match p {
-                1 => self.a[5].swap(1, 0),
-                2 => self.a[5].swap(2, 0),
-                _ => {}
-            }
-            let inv = 1.0 / self.a[5][0][0];
-            self.inv[5][0] = inv;
-            let l = self.a[5][1][0] * inv;
-            self.l[5][1][0] = l;
-            self.a[5][1][0] = 0.0;
-            if l != 0.0 {
-                self.a[5][1][1] -= l * self.a[5][0][1];
-                self.a[5][1][2] -= l * self.a[5][0][2];
-                self.a[5][1][3] -= l * self.a[5][0][3];
-                self.a[5][1][4] -= l * self.a[5][0][4];
-                self.a[5][1][6] -= l * self.a[5][0][6];
-            }
-            let l = self.a[5][2][0] * inv;
-            self.l[5][2][0] = l;
-            self.a[5][2][0] = 0.0;
-            if l != 0.0 {
-                self.a[5][2][1] -= l * self.a[5][0][1];
-                self.a[5][2][2] -= l * self.a[5][0][2];
-                self.a[5][2][3] -= l * self.a[5][0][3];
-                self.a[5][2][4] -= l * self.a[5][0][4];
-                self.a[5][2][6] -= l * self.a[5][0][6];
-            }
-        }
-        if self.a[5][1][1].abs() < 1.0 && self.a[5][2][1].abs() < 1.0 {
-            self.piv[5][1] = 3;
-            self.a[5].swap(3, 1);
-            self.inv[5][1] = -1.0;
-            let l = -self.a[5][2][1];
-            self.l[5][2][1] = l;
-            self.a[5][2][1] = 0.0;
-            self.a[5][2][3] += 0.5 * l;
-            self.a[5][2][5] -= l;
-            self.a[5][2][7] += 0.5 * l;
-            let l = -self.a[5][3][1];
-            self.l[5][3][1] = l;
-            self.a[5][3][1] = 0.0;
-            self.a[5][3][3] += 0.5 * l;
-            self.a[5][3][5] -= l;
-            self.a[5][3][7] += 0.5 * l;
-        } else {
-            let mut p = 1;
-            let mut best = self.a[5][1][1].abs();
-            let value = self.a[5][2][1].abs();
-            if value > best {
-                best = value;
-                p = 2;
-            }
-            let value = self.a[5][3][1].abs();
-            if value > best {
-                best = value;
-                p = 3;
-            }
-            if best == 0.0 || !best.is_finite() {
-                return Err(::chain_core::kernel::KernelError::Singular {
-                    node: 6,
-                });
-            }
-            self.piv[5][1] = p;
-            match p {
-                2 => self.a[5].swap(2, 1),
-                3 => self.a[5].swap(3, 1),
-                _ => {}
-            }
-            let inv = 1.0 / self.a[5][1][1];
-            self.inv[5][1] = inv;
-            let l = self.a[5][2][1] * inv;
-            self.l[5][2][1] = l;
-            self.a[5][2][1] = 0.0;
-            if l != 0.0 {
-                self.a[5][2][2] -= l * self.a[5][1][2];
-                self.a[5][2][3] -= l * self.a[5][1][3];
-                self.a[5][2][4] -= l * self.a[5][1][4];
-                self.a[5][2][5] -= l * self.a[5][1][5];
-                self.a[5][2][6] -= l * self.a[5][1][6];
-                self.a[5][2][7] -= l * self.a[5][1][7];
-            }
-            let l = self.a[5][3][1] * inv;
-            self.l[5][3][1] = l;
-            self.a[5][3][1] = 0.0;
-            if l != 0.0 {
-                self.a[5][3][2] -= l * self.a[5][1][2];
-                self.a[5][3][3] -= l * self.a[5][1][3];
-                self.a[5][3][4] -= l * self.a[5][1][4];
-                self.a[5][3][5] -= l * self.a[5][1][5];
-                self.a[5][3][6] -= l * self.a[5][1][6];
-                self.a[5][3][7] -= l * self.a[5][1][7];
-            }
-        }
-        let mut p = 2;
-        let mut best = self.a[5][2][2].abs();
-        let value = self.a[5][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[5][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[5][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 6,
-            });
-        }
-        self.piv[5][2] = p;
-        match p {
-            3 => self.a[5].swap(3, 2),
-            4 => self.a[5].swap(4, 2),
-            5 => self.a[5].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[5][2][2];
-        self.inv[5][2] = inv;
-        let l = self.a[5][3][2] * inv;
-        self.l[5][3][2] = l;
-        self.a[5][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[5][3][3] -= l * self.a[5][2][3];
-            self.a[5][3][4] -= l * self.a[5][2][4];
-            self.a[5][3][5] -= l * self.a[5][2][5];
-            self.a[5][3][6] -= l * self.a[5][2][6];
-            self.a[5][3][7] -= l * self.a[5][2][7];
-        }
-        let l = self.a[5][4][2] * inv;
-        self.l[5][4][2] = l;
-        self.a[5][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[5][4][3] -= l * self.a[5][2][3];
-            self.a[5][4][4] -= l * self.a[5][2][4];
-            self.a[5][4][5] -= l * self.a[5][2][5];
-            self.a[5][4][6] -= l * self.a[5][2][6];
-            self.a[5][4][7] -= l * self.a[5][2][7];
-        }
-        let l = self.a[5][5][2] * inv;
-        self.l[5][5][2] = l;
-        self.a[5][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[5][5][3] -= l * self.a[5][2][3];
-            self.a[5][5][4] -= l * self.a[5][2][4];
-            self.a[5][5][5] -= l * self.a[5][2][5];
-            self.a[5][5][6] -= l * self.a[5][2][6];
-            self.a[5][5][7] -= l * self.a[5][2][7];
-        }
-        let mut p = 3;
-        let mut best = self.a[5][3][3].abs();
-        let value = self.a[5][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[5][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 6,
-            });
-        }
-        self.piv[5][3] = p;
-        match p {
-            4 => self.a[5].swap(4, 3),
-            5 => self.a[5].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[5][3][3];
-        self.inv[5][3] = inv;
-        let l = self.a[5][4][3] * inv;
-        self.l[5][4][3] = l;
-        self.a[5][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[5][4][4] -= l * self.a[5][3][4];
-            self.a[5][4][5] -= l * self.a[5][3][5];
-            self.a[5][4][6] -= l * self.a[5][3][6];
-            self.a[5][4][7] -= l * self.a[5][3][7];
-        }
-        let l = self.a[5][5][3] * inv;
-        self.l[5][5][3] = l;
-        self.a[5][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[5][5][4] -= l * self.a[5][3][4];
-            self.a[5][5][5] -= l * self.a[5][3][5];
-            self.a[5][5][6] -= l * self.a[5][3][6];
-            self.a[5][5][7] -= l * self.a[5][3][7];
-        }
-        Ok(())
-    }
-    /// Node 6: carried rows, link 6's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_6(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[6][0] = [
-            self.a[5][4][4],
-            self.a[5][4][5],
-            self.a[5][4][6],
-            self.a[5][4][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[6][1] = [
-            self.a[5][5][4],
-            self.a[5][5][5],
-            self.a[5][5][6],
-            self.a[5][5][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let [c, s] = dirs[6];
-        self.a[6][2] = [-1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5, 0.0];
-        self.a[6][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5];
-        self.a[6][4] = [
-            0.0,
-            0.0,
-            -s * (1.0 / 6.0),
-            c * (1.0 / 6.0),
-            s,
-            -c,
-            -s * (1.0 / 3.0),
-            c * (1.0 / 3.0),
-        ];
-        self.a[6][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
-        if self.a[6][0][0].abs() < 1.0 && self.a[6][1][0].abs() < 1.0 {
-            self.piv[6][0] = 2;
-            self.a[6].swap(2, 0);
-            self.inv[6][0] = -1.0;
-            let l = -self.a[6][1][0];
-            self.l[6][1][0] = l;
-            self.a[6][1][0] = 0.0;
-            self.a[6][1][2] += 0.5 * l;
-            self.a[6][1][4] -= l;
-            self.a[6][1][6] += 0.5 * l;
-            let l = -self.a[6][2][0];
-            self.l[6][2][0] = l;
-            self.a[6][2][0] = 0.0;
-            self.a[6][2][2] += 0.5 * l;
-            self.a[6][2][4] -= l;
-            self.a[6][2][6] += 0.5 * l;
-        } else {
-            let mut p = 0;
-            let mut best = self.a[6][0][0].abs();
-            let value = self.a[6][1][0].abs();
-            if value > best {
-                best = value;
-                p = 1;
-            }
-            let value = self.a[6][2][0].abs();
-            if value > best {
-                best = value;
-                p = 2;
-            }
-            if best == 0.0 || !best.is_finite() {
-                return Err(::chain_core::kernel::KernelError::Singular {
-                    node: 7,
-                });
-            }
-            self.piv[6][0] = p;
-            match p {
-                1 => self.a[6].swap(1, 0),
-                2 => self.a[6].swap(2, 0),
-                _ => {}
-            }
-            let inv = 1.0 / self.a[6][0][0];
-            self.inv[6][0] = inv;
-            let l = self.a[6][1][0] * inv;
-            self.l[6][1][0] = l;
-            self.a[6][1][0] = 0.0;
-            if l != 0.0 {
-                self.a[6][1][1] -= l * self.a[6][0][1];
-                self.a[6][1][2] -= l * self.a[6][0][2];
-                self.a[6][1][3] -= l * self.a[6][0][3];
-                self.a[6][1][4] -= l * self.a[6][0][4];
-                self.a[6][1][6] -= l * self.a[6][0][6];
-            }
-            let l = self.a[6][2][0] * inv;
-            self.l[6][2][0] = l;
-            self.a[6][2][0] = 0.0;
-            if l != 0.0 {
-                self.a[6][2][1] -= l * self.a[6][0][1];
-                self.a[6][2][2] -= l * self.a[6][0][2];
-                self.a[6][2][3] -= l * self.a[6][0][3];
-                self.a[6][2][4] -= l * self.a[6][0][4];
-                self.a[6][2][6] -= l * self.a[6][0][6];
-            }
-        }
-        if self.a[6][1][1].abs() < 1.0 && self.a[6][2][1].abs() < 1.0 {
-            self.piv[6][1] = 3;
-            self.a[6].swap(3, 1);
-            self.inv[6][1] = -1.0;
-            let l = -self.a[6][2][1];
-            self.l[6][2][1] = l;
-            self.a[6][2][1] = 0.0;
-            self.a[6][2][3] += 0.5 * l;
-            self.a[6][2][5] -= l;
-            self.a[6][2][7] += 0.5 * l;
-            let l = -self.a[6][3][1];
-            self.l[6][3][1] = l;
-            self.a[6][3][1] = 0.0;
-            self.a[6][3][3] += 0.5 * l;
-            self.a[6][3][5] -= l;
-            self.a[6][3][7] += 0.5 * l;
-        } else {
-            let mut p = 1;
-            let mut best = self.a[6][1][1].abs();
-            let value = self.a[6][2][1].abs();
-            if value > best {
-                best = value;
-                p = 2;
-            }
-            let value = self.a[6][3][1].abs();
-            if value > best {
-                best = value;
-                p = 3;
-            }
-            if best == 0.0 || !best.is_finite() {
-                return Err(::chain_core::kernel::KernelError::Singular {
-                    node: 7,
-                });
-            }
-            self.piv[6][1] = p;
-            match p {
-                2 => self.a[6].swap(2, 1),
-                3 => self.a[6].swap(3, 1),
-                _ => {}
-            }
-            let inv = 1.0 / self.a[6][1][1];
-            self.inv[6][1] = inv;
-            let l = self.a[6][2][1] * inv;
-            self.l[6][2][1] = l;
-            self.a[6][2][1] = 0.0;
-            if l != 0.0 {
-                self.a[6][2][2] -= l * self.a[6][1][2];
-                self.a[6][2][3] -= l * self.a[6][1][3];
-                self.a[6][2][4] -= l * self.a[6][1][4];
-                self.a[6][2][5] -= l * self.a[6][1][5];
-                self.a[6][2][6] -= l * self.a[6][1][6];
-                self.a[6][2][7] -= l * self.a[6][1][7];
-            }
-            let l = self.a[6][3][1] * inv;
-            self.l[6][3][1] = l;
-            self.a[6][3][1] = 0.0;
-            if l != 0.0 {
-                self.a[6][3][2] -= l * self.a[6][1][2];
-                self.a[6][3][3] -= l * self.a[6][1][3];
-                self.a[6][3][4] -= l * self.a[6][1][4];
-                self.a[6][3][5] -= l * self.a[6][1][5];
-                self.a[6][3][6] -= l * self.a[6][1][6];
-                self.a[6][3][7] -= l * self.a[6][1][7];
-            }
-        }
-        let mut p = 2;
-        let mut best = self.a[6][2][2].abs();
-        let value = self.a[6][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[6][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[6][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 7,
-            });
-        }
-        self.piv[6][2] = p;
-        match p {
-            3 => self.a[6].swap(3, 2),
-            4 => self.a[6].swap(4, 2),
-            5 => self.a[6].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[6][2][2];
-        self.inv[6][2] = inv;
-        let l = self.a[6][3][2] * inv;
-        self.l[6][3][2] = l;
-        self.a[6][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[6][3][3] -= l * self.a[6][2][3];
-            self.a[6][3][4] -= l * self.a[6][2][4];
-            self.a[6][3][5] -= l * self.a[6][2][5];
-            self.a[6][3][6] -= l * self.a[6][2][6];
-            self.a[6][3][7] -= l * self.a[6][2][7];
-        }
-        let l = self.a[6][4][2] * inv;
-        self.l[6][4][2] = l;
-        self.a[6][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[6][4][3] -= l * self.a[6][2][3];
-            self.a[6][4][4] -= l * self.a[6][2][4];
-            self.a[6][4][5] -= l * self.a[6][2][5];
-            self.a[6][4][6] -= l * self.a[6][2][6];
-            self.a[6][4][7] -= l * self.a[6][2][7];
-        }
-        let l = self.a[6][5][2] * inv;
-        self.l[6][5][2] = l;
-        self.a[6][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[6][5][3] -= l * self.a[6][2][3];
-            self.a[6][5][4] -= l * self.a[6][2][4];
-            self.a[6][5][5] -= l * self.a[6][2][5];
-            self.a[6][5][6] -= l * self.a[6][2][6];
-            self.a[6][5][7] -= l * self.a[6][2][7];
-        }
-        let mut p = 3;
-        let mut best = self.a[6][3][3].abs();
-        let value = self.a[6][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[6][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 7,
-            });
-        }
-        self.piv[6][3] = p;
-        match p {
-            4 => self.a[6].swap(4, 3),
-            5 => self.a[6].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[6][3][3];
-        self.inv[6][3] = inv;
-        let l = self.a[6][4][3] * inv;
-        self.l[6][4][3] = l;
-        self.a[6][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[6][4][4] -= l * self.a[6][3][4];
-            self.a[6][4][5] -= l * self.a[6][3][5];
-            self.a[6][4][6] -= l * self.a[6][3][6];
-            self.a[6][4][7] -= l * self.a[6][3][7];
-        }
-        let l = self.a[6][5][3] * inv;
-        self.l[6][5][3] = l;
-        self.a[6][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[6][5][4] -= l * self.a[6][3][4];
-            self.a[6][5][5] -= l * self.a[6][3][5];
-            self.a[6][5][6] -= l * self.a[6][3][6];
-            self.a[6][5][7] -= l * self.a[6][3][7];
-        }
-        Ok(())
-    }
-    /// Node 7: carried rows, link 7's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_7(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[7][0] = [
-            self.a[6][4][4],
-            self.a[6][4][5],
-            self.a[6][4][6],
-            self.a[6][4][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[7][1] = [
-            self.a[6][5][4],
-            self.a[6][5][5],
-            self.a[6][5][6],
-            self.a[6][5][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let [c, s] = dirs[7];
-        self.a[7][2] = [-1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5, 0.0];
-        self.a[7][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5];
-        self.a[7][4] = [
-            0.0,
-            0.0,
-            -s * (1.0 / 6.0),
-            c * (1.0 / 6.0),
-            s,
-            -c,
-            -s * (1.0 / 3.0),
-            c * (1.0 / 3.0),
-        ];
-        self.a[7][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
-        if self.a[7][0][0].abs() < 1.0 && self.a[7][1][0].abs() < 1.0 {
-            self.piv[7][0] = 2;
-            self.a[7].swap(2, 0);
-            self.inv[7][0] = -1.0;
-            let l = -self.a[7][1][0];
-            self.l[7][1][0] = l;
-            self.a[7][1][0] = 0.0;
-            self.a[7][1][2] += 0.5 * l;
-            self.a[7][1][4] -= l;
-            self.a[7][1][6] += 0.5 * l;
-            let l = -self.a[7][2][0];
-            self.l[7][2][0] = l;
-            self.a[7][2][0] = 0.0;
-            self.a[7][2][2] += 0.5 * l;
-            self.a[7][2][4] -= l;
-            self.a[7][2][6] += 0.5 * l;
-        } else {
-            let mut p = 0;
-            let mut best = self.a[7][0][0].abs();
-            let value = self.a[7][1][0].abs();
-            if value > best {
-                best = value;
-                p = 1;
-            }
-            let value = self.a[7][2][0].abs();
-            if value > best {
-                best = value;
-                p = 2;
-            }
-            if best == 0.0 || !best.is_finite() {
-                return Err(::chain_core::kernel::KernelError::Singular {
-                    node: 8,
-                });
-            }
-            self.piv[7][0] = p;
-            match p {
-                1 => self.a[7].swap(1, 0),
-                2 => self.a[7].swap(2, 0),
-                _ => {}
-            }
-            let inv = 1.0 / self.a[7][0][0];
-            self.inv[7][0] = inv;
-            let l = self.a[7][1][0] * inv;
-            self.l[7][1][0] = l;
-            self.a[7][1][0] = 0.0;
-            if l != 0.0 {
-                self.a[7][1][1] -= l * self.a[7][0][1];
-                self.a[7][1][2] -= l * self.a[7][0][2];
-                self.a[7][1][3] -= l * self.a[7][0][3];
-                self.a[7][1][4] -= l * self.a[7][0][4];
-                self.a[7][1][6] -= l * self.a[7][0][6];
-            }
-            let l = self.a[7][2][0] * inv;
-            self.l[7][2][0] = l;
-            self.a[7][2][0] = 0.0;
-            if l != 0.0 {
-                self.a[7][2][1] -= l * self.a[7][0][1];
-                self.a[7][2][2] -= l * self.a[7][0][2];
-                self.a[7][2][3] -= l * self.a[7][0][3];
-                self.a[7][2][4] -= l * self.a[7][0][4];
-                self.a[7][2][6] -= l * self.a[7][0][6];
-            }
-        }
-        if self.a[7][1][1].abs() < 1.0 && self.a[7][2][1].abs() < 1.0 {
-            self.piv[7][1] = 3;
-            self.a[7].swap(3, 1);
-            self.inv[7][1] = -1.0;
-            let l = -self.a[7][2][1];
-            self.l[7][2][1] = l;
-            self.a[7][2][1] = 0.0;
-            self.a[7][2][3] += 0.5 * l;
-            self.a[7][2][5] -= l;
-            self.a[7][2][7] += 0.5 * l;
-            let l = -self.a[7][3][1];
-            self.l[7][3][1] = l;
-            self.a[7][3][1] = 0.0;
-            self.a[7][3][3] += 0.5 * l;
-            self.a[7][3][5] -= l;
-            self.a[7][3][7] += 0.5 * l;
-        } else {
-            let mut p = 1;
-            let mut best = self.a[7][1][1].abs();
-            let value = self.a[7][2][1].abs();
-            if value > best {
-                best = value;
-                p = 2;
-            }
-            let value = self.a[7][3][1].abs();
-            if value > best {
-                best = value;
-                p = 3;
-            }
-            if best == 0.0 || !best.is_finite() {
-                return Err(::chain_core::kernel::KernelError::Singular {
-                    node: 8,
-                });
-            }
-            self.piv[7][1] = p;
-            match p {
-                2 => self.a[7].swap(2, 1),
-                3 => self.a[7].swap(3, 1),
-                _ => {}
-            }
-            let inv = 1.0 / self.a[7][1][1];
-            self.inv[7][1] = inv;
-            let l = self.a[7][2][1] * inv;
-            self.l[7][2][1] = l;
-            self.a[7][2][1] = 0.0;
-            if l != 0.0 {
-                self.a[7][2][2] -= l * self.a[7][1][2];
-                self.a[7][2][3] -= l * self.a[7][1][3];
-                self.a[7][2][4] -= l * self.a[7][1][4];
-                self.a[7][2][5] -= l * self.a[7][1][5];
-                self.a[7][2][6] -= l * self.a[7][1][6];
-                self.a[7][2][7] -= l * self.a[7][1][7];
-            }
-            let l = self.a[7][3][1] * inv;
-            self.l[7][3][1] = l;
-            self.a[7][3][1] = 0.0;
-            if l != 0.0 {
-                self.a[7][3][2] -= l * self.a[7][1][2];
-                self.a[7][3][3] -= l * self.a[7][1][3];
-                self.a[7][3][4] -= l * self.a[7][1][4];
-                self.a[7][3][5] -= l * self.a[7][1][5];
-                self.a[7][3][6] -= l * self.a[7][1][6];
-                self.a[7][3][7] -= l * self.a[7][1][7];
-            }
-        }
-        let mut p = 2;
-        let mut best = self.a[7][2][2].abs();
-        let value = self.a[7][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[7][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[7][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 8,
-            });
-        }
-        self.piv[7][2] = p;
-        match p {
-            3 => self.a[7].swap(3, 2),
-            4 => self.a[7].swap(4, 2),
-            5 => self.a[7].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[7][2][2];
-        self.inv[7][2] = inv;
-        let l = self.a[7][3][2] * inv;
-        self.l[7][3][2] = l;
-        self.a[7][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[7][3][3] -= l * self.a[7][2][3];
-            self.a[7][3][4] -= l * self.a[7][2][4];
-            self.a[7][3][5] -= l * self.a[7][2][5];
-            self.a[7][3][6] -= l * self.a[7][2][6];
-            self.a[7][3][7] -= l * self.a[7][2][7];
-        }
-        let l = self.a[7][4][2] * inv;
-        self.l[7][4][2] = l;
-        self.a[7][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[7][4][3] -= l * self.a[7][2][3];
-            self.a[7][4][4] -= l * self.a[7][2][4];
-            self.a[7][4][5] -= l * self.a[7][2][5];
-            self.a[7][4][6] -= l * self.a[7][2][6];
-            self.a[7][4][7] -= l * self.a[7][2][7];
-        }
-        let l = self.a[7][5][2] * inv;
-        self.l[7][5][2] = l;
-        self.a[7][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[7][5][3] -= l * self.a[7][2][3];
-            self.a[7][5][4] -= l * self.a[7][2][4];
-            self.a[7][5][5] -= l * self.a[7][2][5];
-            self.a[7][5][6] -= l * self.a[7][2][6];
-            self.a[7][5][7] -= l * self.a[7][2][7];
-        }
-        let mut p = 3;
-        let mut best = self.a[7][3][3].abs();
-        let value = self.a[7][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[7][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 8,
-            });
-        }
-        self.piv[7][3] = p;
-        match p {
-            4 => self.a[7].swap(4, 3),
-            5 => self.a[7].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[7][3][3];
-        self.inv[7][3] = inv;
-        let l = self.a[7][4][3] * inv;
-        self.l[7][4][3] = l;
-        self.a[7][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[7][4][4] -= l * self.a[7][3][4];
-            self.a[7][4][5] -= l * self.a[7][3][5];
-            self.a[7][4][6] -= l * self.a[7][3][6];
-            self.a[7][4][7] -= l * self.a[7][3][7];
-        }
-        let l = self.a[7][5][3] * inv;
-        self.l[7][5][3] = l;
-        self.a[7][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[7][5][4] -= l * self.a[7][3][4];
-            self.a[7][5][5] -= l * self.a[7][3][5];
-            self.a[7][5][6] -= l * self.a[7][3][6];
-            self.a[7][5][7] -= l * self.a[7][3][7];
-        }
-        Ok(())
-    }
-    /// Node 8: carried rows, link 8's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_8(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[8][0] = [
-            self.a[7][4][4],
-            self.a[7][4][5],
-            self.a[7][4][6],
-            self.a[7][4][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[8][1] = [
-            self.a[7][5][4],
-            self.a[7][5][5],
-            self.a[7][5][6],
-            self.a[7][5][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let [c, s] = dirs[8];
-        self.a[8][2] = [-1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5, 0.0];
-        self.a[8][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5];
-        self.a[8][4] = [
-            0.0,
-            0.0,
-            -s * (1.0 / 6.0),
-            c * (1.0 / 6.0),
-            s,
-            -c,
-            -s * (1.0 / 3.0),
-            c * (1.0 / 3.0),
-        ];
-        self.a[8][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
-        if self.a[8][0][0].abs() < 1.0 && self.a[8][1][0].abs() < 1.0 {
-            self.piv[8][0] = 2;
-            self.a[8].swap(2, 0);
-            self.inv[8][0] = -1.0;
-            let l = -self.a[8][1][0];
-            self.l[8][1][0] = l;
-            self.a[8][1][0] = 0.0;
-            self.a[8][1][2] += 0.5 * l;
-            self.a[8][1][4] -= l;
-            self.a[8][1][6] += 0.5 * l;
-            let l = -self.a[8][2][0];
-            self.l[8][2][0] = l;
-            self.a[8][2][0] = 0.0;
-            self.a[8][2][2] += 0.5 * l;
-            self.a[8][2][4] -= l;
-            self.a[8][2][6] += 0.5 * l;
-        } else {
-            let mut p = 0;
-            let mut best = self.a[8][0][0].abs();
-            let value = self.a[8][1][0].abs();
-            if value > best {
-                best = value;
-                p = 1;
-            }
-            let value = self.a[8][2][0].abs();
-            if value > best {
-                best = value;
-                p = 2;
-            }
-            if best == 0.0 || !best.is_finite() {
-                return Err(::chain_core::kernel::KernelError::Singular {
-                    node: 9,
-                });
-            }
-            self.piv[8][0] = p;
-            match p {
-                1 => self.a[8].swap(1, 0),
-                2 => self.a[8].swap(2, 0),
-                _ => {}
-            }
-            let inv = 1.0 / self.a[8][0][0];
-            self.inv[8][0] = inv;
-            let l = self.a[8][1][0] * inv;
-            self.l[8][1][0] = l;
-            self.a[8][1][0] = 0.0;
-            if l != 0.0 {
-                self.a[8][1][1] -= l * self.a[8][0][1];
-                self.a[8][1][2] -= l * self.a[8][0][2];
-                self.a[8][1][3] -= l * self.a[8][0][3];
-                self.a[8][1][4] -= l * self.a[8][0][4];
-                self.a[8][1][6] -= l * self.a[8][0][6];
-            }
-            let l = self.a[8][2][0] * inv;
-            self.l[8][2][0] = l;
-            self.a[8][2][0] = 0.0;
-            if l != 0.0 {
-                self.a[8][2][1] -= l * self.a[8][0][1];
-                self.a[8][2][2] -= l * self.a[8][0][2];
-                self.a[8][2][3] -= l * self.a[8][0][3];
-                self.a[8][2][4] -= l * self.a[8][0][4];
-                self.a[8][2][6] -= l * self.a[8][0][6];
-            }
-        }
-        if self.a[8][1][1].abs() < 1.0 && self.a[8][2][1].abs() < 1.0 {
-            self.piv[8][1] = 3;
-            self.a[8].swap(3, 1);
-            self.inv[8][1] = -1.0;
-            let l = -self.a[8][2][1];
-            self.l[8][2][1] = l;
-            self.a[8][2][1] = 0.0;
-            self.a[8][2][3] += 0.5 * l;
-            self.a[8][2][5] -= l;
-            self.a[8][2][7] += 0.5 * l;
-            let l = -self.a[8][3][1];
-            self.l[8][3][1] = l;
-            self.a[8][3][1] = 0.0;
-            self.a[8][3][3] += 0.5 * l;
-            self.a[8][3][5] -= l;
-            self.a[8][3][7] += 0.5 * l;
-        } else {
-            let mut p = 1;
-            let mut best = self.a[8][1][1].abs();
-            let value = self.a[8][2][1].abs();
-            if value > best {
-                best = value;
-                p = 2;
-            }
-            let value = self.a[8][3][1].abs();
-            if value > best {
-                best = value;
-                p = 3;
-            }
-            if best == 0.0 || !best.is_finite() {
-                return Err(::chain_core::kernel::KernelError::Singular {
-                    node: 9,
-                });
-            }
-            self.piv[8][1] = p;
-            match p {
-                2 => self.a[8].swap(2, 1),
-                3 => self.a[8].swap(3, 1),
-                _ => {}
-            }
-            let inv = 1.0 / self.a[8][1][1];
-            self.inv[8][1] = inv;
-            let l = self.a[8][2][1] * inv;
-            self.l[8][2][1] = l;
-            self.a[8][2][1] = 0.0;
-            if l != 0.0 {
-                self.a[8][2][2] -= l * self.a[8][1][2];
-                self.a[8][2][3] -= l * self.a[8][1][3];
-                self.a[8][2][4] -= l * self.a[8][1][4];
-                self.a[8][2][5] -= l * self.a[8][1][5];
-                self.a[8][2][6] -= l * self.a[8][1][6];
-                self.a[8][2][7] -= l * self.a[8][1][7];
-            }
-            let l = self.a[8][3][1] * inv;
-            self.l[8][3][1] = l;
-            self.a[8][3][1] = 0.0;
-            if l != 0.0 {
-                self.a[8][3][2] -= l * self.a[8][1][2];
-                self.a[8][3][3] -= l * self.a[8][1][3];
-                self.a[8][3][4] -= l * self.a[8][1][4];
-                self.a[8][3][5] -= l * self.a[8][1][5];
-                self.a[8][3][6] -= l * self.a[8][1][6];
-                self.a[8][3][7] -= l * self.a[8][1][7];
-            }
-        }
-        let mut p = 2;
-        let mut best = self.a[8][2][2].abs();
-        let value = self.a[8][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[8][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[8][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 9,
-            });
-        }
-        self.piv[8][2] = p;
-        match p {
-            3 => self.a[8].swap(3, 2),
-            4 => self.a[8].swap(4, 2),
-            5 => self.a[8].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[8][2][2];
-        self.inv[8][2] = inv;
-        let l = self.a[8][3][2] * inv;
-        self.l[8][3][2] = l;
-        self.a[8][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[8][3][3] -= l * self.a[8][2][3];
-            self.a[8][3][4] -= l * self.a[8][2][4];
-            self.a[8][3][5] -= l * self.a[8][2][5];
-            self.a[8][3][6] -= l * self.a[8][2][6];
-            self.a[8][3][7] -= l * self.a[8][2][7];
-        }
-        let l = self.a[8][4][2] * inv;
-        self.l[8][4][2] = l;
-        self.a[8][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[8][4][3] -= l * self.a[8][2][3];
-            self.a[8][4][4] -= l * self.a[8][2][4];
-            self.a[8][4][5] -= l * self.a[8][2][5];
-            self.a[8][4][6] -= l * self.a[8][2][6];
-            self.a[8][4][7] -= l * self.a[8][2][7];
-        }
-        let l = self.a[8][5][2] * inv;
-        self.l[8][5][2] = l;
-        self.a[8][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[8][5][3] -= l * self.a[8][2][3];
-            self.a[8][5][4] -= l * self.a[8][2][4];
-            self.a[8][5][5] -= l * self.a[8][2][5];
-            self.a[8][5][6] -= l * self.a[8][2][6];
-            self.a[8][5][7] -= l * self.a[8][2][7];
-        }
-        let mut p = 3;
-        let mut best = self.a[8][3][3].abs();
-        let value = self.a[8][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[8][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 9,
-            });
-        }
-        self.piv[8][3] = p;
-        match p {
-            4 => self.a[8].swap(4, 3),
-            5 => self.a[8].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[8][3][3];
-        self.inv[8][3] = inv;
-        let l = self.a[8][4][3] * inv;
-        self.l[8][4][3] = l;
-        self.a[8][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[8][4][4] -= l * self.a[8][3][4];
-            self.a[8][4][5] -= l * self.a[8][3][5];
-            self.a[8][4][6] -= l * self.a[8][3][6];
-            self.a[8][4][7] -= l * self.a[8][3][7];
-        }
-        let l = self.a[8][5][3] * inv;
-        self.l[8][5][3] = l;
-        self.a[8][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[8][5][4] -= l * self.a[8][3][4];
-            self.a[8][5][5] -= l * self.a[8][3][5];
-            self.a[8][5][6] -= l * self.a[8][3][6];
-            self.a[8][5][7] -= l * self.a[8][3][7];
-        }
-        Ok(())
-    }
-    /// Node 9: carried rows, link 9's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_9(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[9][0] = [
-            self.a[8][4][4],
-            self.a[8][4][5],
-            self.a[8][4][6],
-            self.a[8][4][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[9][1] = [
-            self.a[8][5][4],
-            self.a[8][5][5],
-            self.a[8][5][6],
-            self.a[8][5][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let [c, s] = dirs[9];
-        self.a[9][2] = [-1.0, 0.0, -0.5, 0.0, 1.0, 0.0, 0.0, 0.0];
-        self.a[9][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, 0.0];
-        self.a[9][4] = [0.0, 0.0, -s * (1.0 / 6.0), c * (1.0 / 6.0), s, -c, 0.0, 0.0];
-        self.a[9][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, 0.0, 0.0];
-        if self.a[9][0][0].abs() < 1.0 && self.a[9][1][0].abs() < 1.0 {
-            self.piv[9][0] = 2;
-            self.a[9].swap(2, 0);
-            self.inv[9][0] = -1.0;
-            let l = -self.a[9][1][0];
-            self.l[9][1][0] = l;
-            self.a[9][1][0] = 0.0;
-            self.a[9][1][2] += 0.5 * l;
-            self.a[9][1][4] -= l;
-            let l = -self.a[9][2][0];
-            self.l[9][2][0] = l;
-            self.a[9][2][0] = 0.0;
-            self.a[9][2][2] += 0.5 * l;
-            self.a[9][2][4] -= l;
-        } else {
-            let mut p = 0;
-            let mut best = self.a[9][0][0].abs();
-            let value = self.a[9][1][0].abs();
-            if value > best {
-                best = value;
-                p = 1;
-            }
-            let value = self.a[9][2][0].abs();
-            if value > best {
-                best = value;
-                p = 2;
+                p = 5;
             }
             if best == 0.0 || !best.is_finite() {
                 return Err(::chain_core::kernel::KernelError::Singular {
                     node: 10,
                 });
             }
-            self.piv[9][0] = p;
+            self.piv[9][2] = p;
             match p {
-                1 => self.a[9].swap(1, 0),
-                2 => self.a[9].swap(2, 0),
+                3 => self.a[9].swap(3, 2),
+                4 => self.a[9].swap(4, 2),
+                5 => self.a[9].swap(5, 2),
                 _ => {}
             }
-            let inv = 1.0 / self.a[9][0][0];
-            self.inv[9][0] = inv;
-            let l = self.a[9][1][0] * inv;
-            self.l[9][1][0] = l;
-            self.a[9][1][0] = 0.0;
+            let inv = 1.0 / self.a[9][2][2];
+            self.inv[9][2] = inv;
+            let l = self.a[9][3][2] * inv;
+            self.l[9][3][2] = l;
+            self.a[9][3][2] = 0.0;
             if l != 0.0 {
-                self.a[9][1][1] -= l * self.a[9][0][1];
-                self.a[9][1][2] -= l * self.a[9][0][2];
-                self.a[9][1][3] -= l * self.a[9][0][3];
-                self.a[9][1][4] -= l * self.a[9][0][4];
+                self.a[9][3][3] -= l * self.a[9][2][3];
+                self.a[9][3][4] -= l * self.a[9][2][4];
+                self.a[9][3][5] -= l * self.a[9][2][5];
             }
-            let l = self.a[9][2][0] * inv;
-            self.l[9][2][0] = l;
-            self.a[9][2][0] = 0.0;
+            let l = self.a[9][4][2] * inv;
+            self.l[9][4][2] = l;
+            self.a[9][4][2] = 0.0;
             if l != 0.0 {
-                self.a[9][2][1] -= l * self.a[9][0][1];
-                self.a[9][2][2] -= l * self.a[9][0][2];
-                self.a[9][2][3] -= l * self.a[9][0][3];
-                self.a[9][2][4] -= l * self.a[9][0][4];
+                self.a[9][4][3] -= l * self.a[9][2][3];
+                self.a[9][4][4] -= l * self.a[9][2][4];
+                self.a[9][4][5] -= l * self.a[9][2][5];
             }
-        }
-        if self.a[9][1][1].abs() < 1.0 && self.a[9][2][1].abs() < 1.0 {
-            self.piv[9][1] = 3;
-            self.a[9].swap(3, 1);
-            self.inv[9][1] = -1.0;
-            let l = -self.a[9][2][1];
-            self.l[9][2][1] = l;
-            self.a[9][2][1] = 0.0;
-            self.a[9][2][3] += 0.5 * l;
-            self.a[9][2][5] -= l;
-            let l = -self.a[9][3][1];
-            self.l[9][3][1] = l;
-            self.a[9][3][1] = 0.0;
-            self.a[9][3][3] += 0.5 * l;
-            self.a[9][3][5] -= l;
-        } else {
-            let mut p = 1;
-            let mut best = self.a[9][1][1].abs();
-            let value = self.a[9][2][1].abs();
+            let l = self.a[9][5][2] * inv;
+            self.l[9][5][2] = l;
+            self.a[9][5][2] = 0.0;
+            if l != 0.0 {
+                self.a[9][5][3] -= l * self.a[9][2][3];
+                self.a[9][5][4] -= l * self.a[9][2][4];
+                self.a[9][5][5] -= l * self.a[9][2][5];
+            }
+            let mut p = 3;
+            let mut best = self.a[9][3][3].abs();
+            let value = self.a[9][4][3].abs();
             if value > best {
                 best = value;
-                p = 2;
+                p = 4;
             }
-            let value = self.a[9][3][1].abs();
+            let value = self.a[9][5][3].abs();
             if value > best {
                 best = value;
-                p = 3;
+                p = 5;
             }
             if best == 0.0 || !best.is_finite() {
                 return Err(::chain_core::kernel::KernelError::Singular {
                     node: 10,
                 });
             }
-            self.piv[9][1] = p;
+            self.piv[9][3] = p;
             match p {
-                2 => self.a[9].swap(2, 1),
-                3 => self.a[9].swap(3, 1),
+                4 => self.a[9].swap(4, 3),
+                5 => self.a[9].swap(5, 3),
                 _ => {}
             }
-            let inv = 1.0 / self.a[9][1][1];
-            self.inv[9][1] = inv;
-            let l = self.a[9][2][1] * inv;
-            self.l[9][2][1] = l;
-            self.a[9][2][1] = 0.0;
+            let inv = 1.0 / self.a[9][3][3];
+            self.inv[9][3] = inv;
+            let l = self.a[9][4][3] * inv;
+            self.l[9][4][3] = l;
+            self.a[9][4][3] = 0.0;
             if l != 0.0 {
-                self.a[9][2][2] -= l * self.a[9][1][2];
-                self.a[9][2][3] -= l * self.a[9][1][3];
-                self.a[9][2][4] -= l * self.a[9][1][4];
-                self.a[9][2][5] -= l * self.a[9][1][5];
+                self.a[9][4][4] -= l * self.a[9][3][4];
+                self.a[9][4][5] -= l * self.a[9][3][5];
             }
-            let l = self.a[9][3][1] * inv;
-            self.l[9][3][1] = l;
-            self.a[9][3][1] = 0.0;
+            let l = self.a[9][5][3] * inv;
+            self.l[9][5][3] = l;
+            self.a[9][5][3] = 0.0;
             if l != 0.0 {
-                self.a[9][3][2] -= l * self.a[9][1][2];
-                self.a[9][3][3] -= l * self.a[9][1][3];
-                self.a[9][3][4] -= l * self.a[9][1][4];
-                self.a[9][3][5] -= l * self.a[9][1][5];
+                self.a[9][5][4] -= l * self.a[9][3][4];
+                self.a[9][5][5] -= l * self.a[9][3][5];
             }
+            self.a[10][0] = [
+                self.a[9][4][4],
+                self.a[9][4][5],
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
+            self.a[10][1] = [
+                self.a[9][5][4],
+                self.a[9][5][5],
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
         }
-        let mut p = 2;
-        let mut best = self.a[9][2][2].abs();
-        let value = self.a[9][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[9][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[9][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 10,
-            });
-        }
-        self.piv[9][2] = p;
-        match p {
-            3 => self.a[9].swap(3, 2),
-            4 => self.a[9].swap(4, 2),
-            5 => self.a[9].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[9][2][2];
-        self.inv[9][2] = inv;
-        let l = self.a[9][3][2] * inv;
-        self.l[9][3][2] = l;
-        self.a[9][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[9][3][3] -= l * self.a[9][2][3];
-            self.a[9][3][4] -= l * self.a[9][2][4];
-            self.a[9][3][5] -= l * self.a[9][2][5];
-        }
-        let l = self.a[9][4][2] * inv;
-        self.l[9][4][2] = l;
-        self.a[9][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[9][4][3] -= l * self.a[9][2][3];
-            self.a[9][4][4] -= l * self.a[9][2][4];
-            self.a[9][4][5] -= l * self.a[9][2][5];
-        }
-        let l = self.a[9][5][2] * inv;
-        self.l[9][5][2] = l;
-        self.a[9][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[9][5][3] -= l * self.a[9][2][3];
-            self.a[9][5][4] -= l * self.a[9][2][4];
-            self.a[9][5][5] -= l * self.a[9][2][5];
-        }
-        let mut p = 3;
-        let mut best = self.a[9][3][3].abs();
-        let value = self.a[9][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[9][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 10,
-            });
-        }
-        self.piv[9][3] = p;
-        match p {
-            4 => self.a[9].swap(4, 3),
-            5 => self.a[9].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[9][3][3];
-        self.inv[9][3] = inv;
-        let l = self.a[9][4][3] * inv;
-        self.l[9][4][3] = l;
-        self.a[9][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[9][4][4] -= l * self.a[9][3][4];
-            self.a[9][4][5] -= l * self.a[9][3][5];
-        }
-        let l = self.a[9][5][3] * inv;
-        self.l[9][5][3] = l;
-        self.a[9][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[9][5][4] -= l * self.a[9][3][4];
-            self.a[9][5][5] -= l * self.a[9][3][5];
+        {
+            let mut p = 0;
+            let mut best = self.a[10][0][0].abs();
+            let value = self.a[10][1][0].abs();
+            if value > best {
+                best = value;
+                p = 1;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 11,
+                });
+            }
+            self.piv[10][0] = p;
+            match p {
+                1 => self.a[10].swap(1, 0),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[10][0][0];
+            self.inv[10][0] = inv;
+            let l = self.a[10][1][0] * inv;
+            self.l[10][1][0] = l;
+            self.a[10][1][0] = 0.0;
+            if l != 0.0 {
+                self.a[10][1][1] -= l * self.a[10][0][1];
+            }
+            let mut p = 1;
+            let mut best = self.a[10][1][1].abs();
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 11,
+                });
+            }
+            self.piv[10][1] = p;
+            match p {
+                _ => {}
+            }
+            let inv = 1.0 / self.a[10][1][1];
+            self.inv[10][1] = inv;
         }
         Ok(())
     }
-    /// Node 10: carried rows, link 10's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_10(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[10][0] = [self.a[9][4][4], self.a[9][4][5], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        self.a[10][1] = [self.a[9][5][4], self.a[9][5][5], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        let mut p = 0;
-        let mut best = self.a[10][0][0].abs();
-        let value = self.a[10][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 11,
-            });
-        }
-        self.piv[10][0] = p;
-        match p {
-            1 => self.a[10].swap(1, 0),
+    /// Forward and back substitution of one order's right sides `self.rhs` through the
+    /// factorised matrix; node k's unknowns into `self.sol[k]`.
+    #[allow(unused_mut, unused_assignments, unused_variables)]
+    fn substitute(&mut self) {
+        let mut carried = [0.0f64; 2];
+        let mut b: [f64; 4] = [self.rhs[0], self.rhs[1], self.rhs[2], self.rhs[3]];
+        match self.piv[0][0] {
             _ => {}
         }
-        let inv = 1.0 / self.a[10][0][0];
-        self.inv[10][0] = inv;
-        let l = self.a[10][1][0] * inv;
-        self.l[10][1][0] = l;
-        self.a[10][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[10][1][1] -= l * self.a[10][0][1];
-        }
-        let mut p = 1;
-        let mut best = self.a[10][1][1].abs();
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 11,
-            });
-        }
-        self.piv[10][1] = p;
-        match p {
+        let bc = b[0];
+        match self.piv[0][1] {
             _ => {}
         }
-        let inv = 1.0 / self.a[10][1][1];
-        self.inv[10][1] = inv;
-        Ok(())
+        let bc = b[1];
+        let y0 = [b[0], b[1]];
+        carried[0] = b[2];
+        carried[1] = b[3];
+        for k in 1..9 {
+            let mut b: [f64; 6] = [
+                carried[0],
+                carried[1],
+                self.rhs[k * 4],
+                self.rhs[k * 4 + 1],
+                self.rhs[k * 4 + 2],
+                self.rhs[k * 4 + 3],
+            ];
+            match self.piv[k][0] {
+                1 => b.swap(1, 0),
+                2 => b.swap(2, 0),
+                _ => {}
+            }
+            let bc = b[0];
+            b[1] -= self.l[k][1][0] * bc;
+            b[2] -= self.l[k][2][0] * bc;
+            match self.piv[k][1] {
+                2 => b.swap(2, 1),
+                3 => b.swap(3, 1),
+                _ => {}
+            }
+            let bc = b[1];
+            b[2] -= self.l[k][2][1] * bc;
+            b[3] -= self.l[k][3][1] * bc;
+            match self.piv[k][2] {
+                3 => b.swap(3, 2),
+                4 => b.swap(4, 2),
+                5 => b.swap(5, 2),
+                _ => {}
+            }
+            let bc = b[2];
+            b[3] -= self.l[k][3][2] * bc;
+            b[4] -= self.l[k][4][2] * bc;
+            b[5] -= self.l[k][5][2] * bc;
+            match self.piv[k][3] {
+                4 => b.swap(4, 3),
+                5 => b.swap(5, 3),
+                _ => {}
+            }
+            let bc = b[3];
+            b[4] -= self.l[k][4][3] * bc;
+            b[5] -= self.l[k][5][3] * bc;
+            self.ys[k] = [b[0], b[1], b[2], b[3]];
+            carried[0] = b[4];
+            carried[1] = b[5];
+        }
+        let mut b: [f64; 6] = [
+            carried[0],
+            carried[1],
+            self.rhs[36],
+            self.rhs[37],
+            self.rhs[38],
+            self.rhs[39],
+        ];
+        match self.piv[9][0] {
+            1 => b.swap(1, 0),
+            2 => b.swap(2, 0),
+            _ => {}
+        }
+        let bc = b[0];
+        b[1] -= self.l[9][1][0] * bc;
+        b[2] -= self.l[9][2][0] * bc;
+        match self.piv[9][1] {
+            2 => b.swap(2, 1),
+            3 => b.swap(3, 1),
+            _ => {}
+        }
+        let bc = b[1];
+        b[2] -= self.l[9][2][1] * bc;
+        b[3] -= self.l[9][3][1] * bc;
+        match self.piv[9][2] {
+            3 => b.swap(3, 2),
+            4 => b.swap(4, 2),
+            5 => b.swap(5, 2),
+            _ => {}
+        }
+        let bc = b[2];
+        b[3] -= self.l[9][3][2] * bc;
+        b[4] -= self.l[9][4][2] * bc;
+        b[5] -= self.l[9][5][2] * bc;
+        match self.piv[9][3] {
+            4 => b.swap(4, 3),
+            5 => b.swap(5, 3),
+            _ => {}
+        }
+        let bc = b[3];
+        b[4] -= self.l[9][4][3] * bc;
+        b[5] -= self.l[9][5][3] * bc;
+        let y9 = [b[0], b[1], b[2], b[3]];
+        carried[0] = b[4];
+        carried[1] = b[5];
+        let mut b: [f64; 2] = [carried[0], carried[1]];
+        match self.piv[10][0] {
+            1 => b.swap(1, 0),
+            _ => {}
+        }
+        let bc = b[0];
+        b[1] -= self.l[10][1][0] * bc;
+        match self.piv[10][1] {
+            _ => {}
+        }
+        let bc = b[1];
+        let y10 = [b[0], b[1]];
+        let mut u10 = [0.0f64; 2];
+        let mut p0 = y10[0];
+        let mut p1 = y10[1];
+        u10[1] = p1 * self.inv[10][1];
+        p0 -= self.a[10][0][1] * u10[1];
+        u10[0] = p0 * self.inv[10][0];
+        self.sol[10] = [u10[0], u10[1], 0.0, 0.0];
+        let mut u9 = [0.0f64; 4];
+        if self.piv[9][0] == 2 && self.piv[9][1] == 3 {
+            let mut p2 = y9[2];
+            p2 -= self.a[9][2][4] * u10[0];
+            p2 -= self.a[9][2][5] * u10[1];
+            let mut p3 = y9[3];
+            p3 -= self.a[9][3][4] * u10[0];
+            p3 -= self.a[9][3][5] * u10[1];
+            u9[3] = p3 * self.inv[9][3];
+            p2 -= self.a[9][2][3] * u9[3];
+            u9[2] = p2 * self.inv[9][2];
+            let mut p0 = y9[0] - u10[0];
+            let mut p1 = y9[1] - u10[1];
+            p1 += 0.5 * u9[3];
+            u9[1] = -p1;
+            p0 += 0.5 * u9[2];
+            u9[0] = -p0;
+        } else {
+            let mut p0 = y9[0];
+            p0 -= self.a[9][0][4] * u10[0];
+            let mut p1 = y9[1];
+            p1 -= self.a[9][1][4] * u10[0];
+            p1 -= self.a[9][1][5] * u10[1];
+            let mut p2 = y9[2];
+            p2 -= self.a[9][2][4] * u10[0];
+            p2 -= self.a[9][2][5] * u10[1];
+            let mut p3 = y9[3];
+            p3 -= self.a[9][3][4] * u10[0];
+            p3 -= self.a[9][3][5] * u10[1];
+            u9[3] = p3 * self.inv[9][3];
+            p2 -= self.a[9][2][3] * u9[3];
+            u9[2] = p2 * self.inv[9][2];
+            p1 -= self.a[9][1][3] * u9[3];
+            p1 -= self.a[9][1][2] * u9[2];
+            u9[1] = p1 * self.inv[9][1];
+            p0 -= self.a[9][0][3] * u9[3];
+            p0 -= self.a[9][0][2] * u9[2];
+            p0 -= self.a[9][0][1] * u9[1];
+            u9[0] = p0 * self.inv[9][0];
+        }
+        self.sol[9] = u9;
+        let mut after = u9;
+        for k in (1..9).rev() {
+            let mut u = [0.0f64; 4];
+            if self.piv[k][0] == 2 && self.piv[k][1] == 3 {
+                let mut p2 = self.ys[k][2];
+                p2 -= self.a[k][2][4] * after[0];
+                p2 -= self.a[k][2][5] * after[1];
+                p2 -= self.a[k][2][6] * after[2];
+                p2 -= self.a[k][2][7] * after[3];
+                let mut p3 = self.ys[k][3];
+                p3 -= self.a[k][3][4] * after[0];
+                p3 -= self.a[k][3][5] * after[1];
+                p3 -= self.a[k][3][6] * after[2];
+                p3 -= self.a[k][3][7] * after[3];
+                u[3] = p3 * self.inv[k][3];
+                p2 -= self.a[k][2][3] * u[3];
+                u[2] = p2 * self.inv[k][2];
+                let mut p0 = self.ys[k][0] - after[0];
+                p0 += 0.5 * after[2];
+                let mut p1 = self.ys[k][1] - after[1];
+                p1 += 0.5 * after[3];
+                p1 += 0.5 * u[3];
+                u[1] = -p1;
+                p0 += 0.5 * u[2];
+                u[0] = -p0;
+            } else {
+                let mut p0 = self.ys[k][0];
+                p0 -= self.a[k][0][4] * after[0];
+                p0 -= self.a[k][0][6] * after[2];
+                let mut p1 = self.ys[k][1];
+                p1 -= self.a[k][1][4] * after[0];
+                p1 -= self.a[k][1][5] * after[1];
+                p1 -= self.a[k][1][6] * after[2];
+                p1 -= self.a[k][1][7] * after[3];
+                let mut p2 = self.ys[k][2];
+                p2 -= self.a[k][2][4] * after[0];
+                p2 -= self.a[k][2][5] * after[1];
+                p2 -= self.a[k][2][6] * after[2];
+                p2 -= self.a[k][2][7] * after[3];
+                let mut p3 = self.ys[k][3];
+                p3 -= self.a[k][3][4] * after[0];
+                p3 -= self.a[k][3][5] * after[1];
+                p3 -= self.a[k][3][6] * after[2];
+                p3 -= self.a[k][3][7] * after[3];
+                u[3] = p3 * self.inv[k][3];
+                p2 -= self.a[k][2][3] * u[3];
+                u[2] = p2 * self.inv[k][2];
+                p1 -= self.a[k][1][3] * u[3];
+                p1 -= self.a[k][1][2] * u[2];
+                u[1] = p1 * self.inv[k][1];
+                p0 -= self.a[k][0][3] * u[3];
+                p0 -= self.a[k][0][2] * u[2];
+                p0 -= self.a[k][0][1] * u[1];
+                u[0] = p0 * self.inv[k][0];
+            }
+            self.sol[k] = u;
+            after = u;
+        }
+        let u1 = after;
+        let mut u0 = [0.0f64; 2];
+        let mut p0 = y0[0] - u1[0];
+        p0 += 0.5 * u1[2];
+        let mut p1 = y0[1] - u1[1];
+        p1 += 0.5 * u1[3];
+        u0[1] = -p1;
+        u0[0] = -p0;
+        self.sol[0] = [u0[0], u0[1], 0.0, 0.0];
     }
     /// Order j = 0: the linear system for X_{k0}, Y_{k0}, H_{k0}, V_{k0}.
     #[allow(
@@ -2590,7 +927,8 @@ impl KernelN10M5Weight {
         unused_variables,
         unused_mut,
         clippy::eq_op,
-        clippy::identity_op
+        clippy::identity_op,
+        clippy::erasing_op
     )]
     fn order_0(
         &mut self,
@@ -2607,1148 +945,55 @@ impl KernelN10M5Weight {
         let inv_a = 1.0 / a;
         let half_inv_a = 0.5 * inv_a;
         let inv_mu = 1.0 / mu;
-        let mut rhs = [0.0f64; 40];
-        {
-            let [cl, sl] = dirs[0];
+        for l in 0..10 {
+            let [cl, sl] = dirs[l];
             let mut ra = 0.0f64;
             let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * self.da[0][0] * half_inv_a;
+            let mut rc: f64 = -t2 * gravity * self.da[l][0] * half_inv_a;
             let mut pairs = 0.0f64;
             let mut quad = 2.0 * pairs;
-            quad += self.da[0][1] * self.da[0][1] + self.db[0][1] * self.db[0][1];
+            quad += self.da[l][1] * self.da[l][1] + self.db[l][1] * self.db[l][1];
             let mut rd = quad * (-2f64 * half_inv_a);
-            let (xa, ya) = (self.ax[0][0], self.ay[0][0]);
-            ra += 0.5 * xa;
-            rb += 0.5 * ya;
-            rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
-            rd += cl * xa + sl * ya;
-            rhs[0] = ra;
-            rhs[1] = rb;
-            rhs[2] = rc;
-            rhs[3] = rd;
+            if l == 0 {
+                let (xa, ya) = (self.ax[0][0], self.ay[0][0]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
+                rd += cl * xa + sl * ya;
+            }
+            if l == 9 {
+                let (xa, ya) = (self.ax[10][0], self.ay[10][0]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
+                rd -= cl * xa + sl * ya;
+            }
+            self.rhs[4 * l] = ra;
+            self.rhs[4 * l + 1] = rb;
+            self.rhs[4 * l + 2] = rc;
+            self.rhs[4 * l + 3] = rd;
         }
-        {
-            let [cl, sl] = dirs[1];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * self.da[1][0] * half_inv_a;
-            let mut pairs = 0.0f64;
-            let mut quad = 2.0 * pairs;
-            quad += self.da[1][1] * self.da[1][1] + self.db[1][1] * self.db[1][1];
-            let mut rd = quad * (-2f64 * half_inv_a);
-            rhs[4] = ra;
-            rhs[5] = rb;
-            rhs[6] = rc;
-            rhs[7] = rd;
+        self.substitute();
+        h[0] = self.sol[0][0];
+        v[0] = self.sol[0][1];
+        for k in 1..10 {
+            h[k * 6] = self.sol[k][0];
+            v[k * 6] = self.sol[k][1];
+            self.ax[k][0] = self.sol[k][2];
+            self.ay[k][0] = self.sol[k][3];
+            x[k * 8 + 2] = self.sol[k][2] * (1.0 / 2f64);
+            y[k * 8 + 2] = self.sol[k][3] * (1.0 / 2f64);
         }
-        {
-            let [cl, sl] = dirs[2];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * self.da[2][0] * half_inv_a;
-            let mut pairs = 0.0f64;
-            let mut quad = 2.0 * pairs;
-            quad += self.da[2][1] * self.da[2][1] + self.db[2][1] * self.db[2][1];
-            let mut rd = quad * (-2f64 * half_inv_a);
-            rhs[8] = ra;
-            rhs[9] = rb;
-            rhs[10] = rc;
-            rhs[11] = rd;
+        h[60] = self.sol[10][0];
+        v[60] = self.sol[10][1];
+        for l in 0..10 {
+            self.fx[l][0] = h[(l + 1) * 6 + 0]
+                - (2.0 * self.ax[l + 1][0] + self.ax[l][0]) * (1.0 / 6.0);
+            self.fy[l][0] = v[(l + 1) * 6 + 0]
+                - (2.0 * self.ay[l + 1][0] + self.ay[l][0]) * (1.0 / 6.0);
+            self.da[l][2] = x[(l + 1) * 8 + 2] - x[l * 8 + 2];
+            self.db[l][2] = y[(l + 1) * 8 + 2] - y[l * 8 + 2];
         }
-        {
-            let [cl, sl] = dirs[3];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * self.da[3][0] * half_inv_a;
-            let mut pairs = 0.0f64;
-            let mut quad = 2.0 * pairs;
-            quad += self.da[3][1] * self.da[3][1] + self.db[3][1] * self.db[3][1];
-            let mut rd = quad * (-2f64 * half_inv_a);
-            rhs[12] = ra;
-            rhs[13] = rb;
-            rhs[14] = rc;
-            rhs[15] = rd;
-        }
-        {
-            let [cl, sl] = dirs[4];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * self.da[4][0] * half_inv_a;
-            let mut pairs = 0.0f64;
-            let mut quad = 2.0 * pairs;
-            quad += self.da[4][1] * self.da[4][1] + self.db[4][1] * self.db[4][1];
-            let mut rd = quad * (-2f64 * half_inv_a);
-            rhs[16] = ra;
-            rhs[17] = rb;
-            rhs[18] = rc;
-            rhs[19] = rd;
-        }
-        {
-            let [cl, sl] = dirs[5];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * self.da[5][0] * half_inv_a;
-            let mut pairs = 0.0f64;
-            let mut quad = 2.0 * pairs;
-            quad += self.da[5][1] * self.da[5][1] + self.db[5][1] * self.db[5][1];
-            let mut rd = quad * (-2f64 * half_inv_a);
-            rhs[20] = ra;
-            rhs[21] = rb;
-            rhs[22] = rc;
-            rhs[23] = rd;
-        }
-        {
-            let [cl, sl] = dirs[6];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * self.da[6][0] * half_inv_a;
-            let mut pairs = 0.0f64;
-            let mut quad = 2.0 * pairs;
-            quad += self.da[6][1] * self.da[6][1] + self.db[6][1] * self.db[6][1];
-            let mut rd = quad * (-2f64 * half_inv_a);
-            rhs[24] = ra;
-            rhs[25] = rb;
-            rhs[26] = rc;
-            rhs[27] = rd;
-        }
-        {
-            let [cl, sl] = dirs[7];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * self.da[7][0] * half_inv_a;
-            let mut pairs = 0.0f64;
-            let mut quad = 2.0 * pairs;
-            quad += self.da[7][1] * self.da[7][1] + self.db[7][1] * self.db[7][1];
-            let mut rd = quad * (-2f64 * half_inv_a);
-            rhs[28] = ra;
-            rhs[29] = rb;
-            rhs[30] = rc;
-            rhs[31] = rd;
-        }
-        {
-            let [cl, sl] = dirs[8];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * self.da[8][0] * half_inv_a;
-            let mut pairs = 0.0f64;
-            let mut quad = 2.0 * pairs;
-            quad += self.da[8][1] * self.da[8][1] + self.db[8][1] * self.db[8][1];
-            let mut rd = quad * (-2f64 * half_inv_a);
-            rhs[32] = ra;
-            rhs[33] = rb;
-            rhs[34] = rc;
-            rhs[35] = rd;
-        }
-        {
-            let [cl, sl] = dirs[9];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * self.da[9][0] * half_inv_a;
-            let mut pairs = 0.0f64;
-            let mut quad = 2.0 * pairs;
-            quad += self.da[9][1] * self.da[9][1] + self.db[9][1] * self.db[9][1];
-            let mut rd = quad * (-2f64 * half_inv_a);
-            let (xa, ya) = (self.ax[10][0], self.ay[10][0]);
-            ra += 0.5 * xa;
-            rb += 0.5 * ya;
-            rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
-            rd -= cl * xa + sl * ya;
-            rhs[36] = ra;
-            rhs[37] = rb;
-            rhs[38] = rc;
-            rhs[39] = rd;
-        }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        if self.piv[9][0] == 2 && self.piv[9][1] == 3 {
-            let mut p2 = y9[2];
-            p2 -= self.a[9][2][4] * u10[0];
-            p2 -= self.a[9][2][5] * u10[1];
-            let mut p3 = y9[3];
-            p3 -= self.a[9][3][4] * u10[0];
-            p3 -= self.a[9][3][5] * u10[1];
-            u9[3] = p3 * self.inv[9][3];
-            p2 -= self.a[9][2][3] * u9[3];
-            u9[2] = p2 * self.inv[9][2];
-            let mut p0 = y9[0] - u10[0];
-            let mut p1 = y9[1] - u10[1];
-            p1 += 0.5 * u9[3];
-            u9[1] = -p1;
-            p0 += 0.5 * u9[2];
-            u9[0] = -p0;
-        } else {
-            let mut p0 = y9[0];
-            p0 -= self.a[9][0][4] * u10[0];
-            let mut p1 = y9[1];
-            p1 -= self.a[9][1][4] * u10[0];
-            p1 -= self.a[9][1][5] * u10[1];
-            let mut p2 = y9[2];
-            p2 -= self.a[9][2][4] * u10[0];
-            p2 -= self.a[9][2][5] * u10[1];
-            let mut p3 = y9[3];
-            p3 -= self.a[9][3][4] * u10[0];
-            p3 -= self.a[9][3][5] * u10[1];
-            u9[3] = p3 * self.inv[9][3];
-            p2 -= self.a[9][2][3] * u9[3];
-            u9[2] = p2 * self.inv[9][2];
-            p1 -= self.a[9][1][3] * u9[3];
-            p1 -= self.a[9][1][2] * u9[2];
-            u9[1] = p1 * self.inv[9][1];
-            p0 -= self.a[9][0][3] * u9[3];
-            p0 -= self.a[9][0][2] * u9[2];
-            p0 -= self.a[9][0][1] * u9[1];
-            u9[0] = p0 * self.inv[9][0];
-        }
-        let mut u8 = [0.0f64; 4];
-        if self.piv[8][0] == 2 && self.piv[8][1] == 3 {
-            let mut p2 = y8[2];
-            p2 -= self.a[8][2][4] * u9[0];
-            p2 -= self.a[8][2][5] * u9[1];
-            p2 -= self.a[8][2][6] * u9[2];
-            p2 -= self.a[8][2][7] * u9[3];
-            let mut p3 = y8[3];
-            p3 -= self.a[8][3][4] * u9[0];
-            p3 -= self.a[8][3][5] * u9[1];
-            p3 -= self.a[8][3][6] * u9[2];
-            p3 -= self.a[8][3][7] * u9[3];
-            u8[3] = p3 * self.inv[8][3];
-            p2 -= self.a[8][2][3] * u8[3];
-            u8[2] = p2 * self.inv[8][2];
-            let mut p0 = y8[0] - u9[0];
-            p0 += 0.5 * u9[2];
-            let mut p1 = y8[1] - u9[1];
-            p1 += 0.5 * u9[3];
-            p1 += 0.5 * u8[3];
-            u8[1] = -p1;
-            p0 += 0.5 * u8[2];
-            u8[0] = -p0;
-        } else {
-            let mut p0 = y8[0];
-            p0 -= self.a[8][0][4] * u9[0];
-            p0 -= self.a[8][0][6] * u9[2];
-            let mut p1 = y8[1];
-            p1 -= self.a[8][1][4] * u9[0];
-            p1 -= self.a[8][1][5] * u9[1];
-            p1 -= self.a[8][1][6] * u9[2];
-            p1 -= self.a[8][1][7] * u9[3];
-            let mut p2 = y8[2];
-            p2 -= self.a[8][2][4] * u9[0];
-            p2 -= self.a[8][2][5] * u9[1];
-            p2 -= self.a[8][2][6] * u9[2];
-            p2 -= self.a[8][2][7] * u9[3];
-            let mut p3 = y8[3];
-            p3 -= self.a[8][3][4] * u9[0];
-            p3 -= self.a[8][3][5] * u9[1];
-            p3 -= self.a[8][3][6] * u9[2];
-            p3 -= self.a[8][3][7] * u9[3];
-            u8[3] = p3 * self.inv[8][3];
-            p2 -= self.a[8][2][3] * u8[3];
-            u8[2] = p2 * self.inv[8][2];
-            p1 -= self.a[8][1][3] * u8[3];
-            p1 -= self.a[8][1][2] * u8[2];
-            u8[1] = p1 * self.inv[8][1];
-            p0 -= self.a[8][0][3] * u8[3];
-            p0 -= self.a[8][0][2] * u8[2];
-            p0 -= self.a[8][0][1] * u8[1];
-            u8[0] = p0 * self.inv[8][0];
-        }
-        let mut u7 = [0.0f64; 4];
-        if self.piv[7][0] == 2 && self.piv[7][1] == 3 {
-            let mut p2 = y7[2];
-            p2 -= self.a[7][2][4] * u8[0];
-            p2 -= self.a[7][2][5] * u8[1];
-            p2 -= self.a[7][2][6] * u8[2];
-            p2 -= self.a[7][2][7] * u8[3];
-            let mut p3 = y7[3];
-            p3 -= self.a[7][3][4] * u8[0];
-            p3 -= self.a[7][3][5] * u8[1];
-            p3 -= self.a[7][3][6] * u8[2];
-            p3 -= self.a[7][3][7] * u8[3];
-            u7[3] = p3 * self.inv[7][3];
-            p2 -= self.a[7][2][3] * u7[3];
-            u7[2] = p2 * self.inv[7][2];
-            let mut p0 = y7[0] - u8[0];
-            p0 += 0.5 * u8[2];
-            let mut p1 = y7[1] - u8[1];
-            p1 += 0.5 * u8[3];
-            p1 += 0.5 * u7[3];
-            u7[1] = -p1;
-            p0 += 0.5 * u7[2];
-            u7[0] = -p0;
-        } else {
-            let mut p0 = y7[0];
-            p0 -= self.a[7][0][4] * u8[0];
-            p0 -= self.a[7][0][6] * u8[2];
-            let mut p1 = y7[1];
-            p1 -= self.a[7][1][4] * u8[0];
-            p1 -= self.a[7][1][5] * u8[1];
-            p1 -= self.a[7][1][6] * u8[2];
-            p1 -= self.a[7][1][7] * u8[3];
-            let mut p2 = y7[2];
-            p2 -= self.a[7][2][4] * u8[0];
-            p2 -= self.a[7][2][5] * u8[1];
-            p2 -= self.a[7][2][6] * u8[2];
-            p2 -= self.a[7][2][7] * u8[3];
-            let mut p3 = y7[3];
-            p3 -= self.a[7][3][4] * u8[0];
-            p3 -= self.a[7][3][5] * u8[1];
-            p3 -= self.a[7][3][6] * u8[2];
-            p3 -= self.a[7][3][7] * u8[3];
-            u7[3] = p3 * self.inv[7][3];
-            p2 -= self.a[7][2][3] * u7[3];
-            u7[2] = p2 * self.inv[7][2];
-            p1 -= self.a[7][1][3] * u7[3];
-            p1 -= self.a[7][1][2] * u7[2];
-            u7[1] = p1 * self.inv[7][1];
-            p0 -= self.a[7][0][3] * u7[3];
-            p0 -= self.a[7][0][2] * u7[2];
-            p0 -= self.a[7][0][1] * u7[1];
-            u7[0] = p0 * self.inv[7][0];
-        }
-        let mut u6 = [0.0f64; 4];
-        if self.piv[6][0] == 2 && self.piv[6][1] == 3 {
-            let mut p2 = y6[2];
-            p2 -= self.a[6][2][4] * u7[0];
-            p2 -= self.a[6][2][5] * u7[1];
-            p2 -= self.a[6][2][6] * u7[2];
-            p2 -= self.a[6][2][7] * u7[3];
-            let mut p3 = y6[3];
-            p3 -= self.a[6][3][4] * u7[0];
-            p3 -= self.a[6][3][5] * u7[1];
-            p3 -= self.a[6][3][6] * u7[2];
-            p3 -= self.a[6][3][7] * u7[3];
-            u6[3] = p3 * self.inv[6][3];
-            p2 -= self.a[6][2][3] * u6[3];
-            u6[2] = p2 * self.inv[6][2];
-            let mut p0 = y6[0] - u7[0];
-            p0 += 0.5 * u7[2];
-            let mut p1 = y6[1] - u7[1];
-            p1 += 0.5 * u7[3];
-            p1 += 0.5 * u6[3];
-            u6[1] = -p1;
-            p0 += 0.5 * u6[2];
-            u6[0] = -p0;
-        } else {
-            let mut p0 = y6[0];
-            p0 -= self.a[6][0][4] * u7[0];
-            p0 -= self.a[6][0][6] * u7[2];
-            let mut p1 = y6[1];
-            p1 -= self.a[6][1][4] * u7[0];
-            p1 -= self.a[6][1][5] * u7[1];
-            p1 -= self.a[6][1][6] * u7[2];
-            p1 -= self.a[6][1][7] * u7[3];
-            let mut p2 = y6[2];
-            p2 -= self.a[6][2][4] * u7[0];
-            p2 -= self.a[6][2][5] * u7[1];
-            p2 -= self.a[6][2][6] * u7[2];
-            p2 -= self.a[6][2][7] * u7[3];
-            let mut p3 = y6[3];
-            p3 -= self.a[6][3][4] * u7[0];
-            p3 -= self.a[6][3][5] * u7[1];
-            p3 -= self.a[6][3][6] * u7[2];
-            p3 -= self.a[6][3][7] * u7[3];
-            u6[3] = p3 * self.inv[6][3];
-            p2 -= self.a[6][2][3] * u6[3];
-            u6[2] = p2 * self.inv[6][2];
-            p1 -= self.a[6][1][3] * u6[3];
-            p1 -= self.a[6][1][2] * u6[2];
-            u6[1] = p1 * self.inv[6][1];
-            p0 -= self.a[6][0][3] * u6[3];
-            p0 -= self.a[6][0][2] * u6[2];
-            p0 -= self.a[6][0][1] * u6[1];
-            u6[0] = p0 * self.inv[6][0];
-        }
-        let mut u5 = [0.0f64; 4];
-        if self.piv[5][0] == 2 && self.piv[5][1] == 3 {
-            let mut p2 = y5[2];
-            p2 -= self.a[5][2][4] * u6[0];
-            p2 -= self.a[5][2][5] * u6[1];
-            p2 -= self.a[5][2][6] * u6[2];
-            p2 -= self.a[5][2][7] * u6[3];
-            let mut p3 = y5[3];
-            p3 -= self.a[5][3][4] * u6[0];
-            p3 -= self.a[5][3][5] * u6[1];
-            p3 -= self.a[5][3][6] * u6[2];
-            p3 -= self.a[5][3][7] * u6[3];
-            u5[3] = p3 * self.inv[5][3];
-            p2 -= self.a[5][2][3] * u5[3];
-            u5[2] = p2 * self.inv[5][2];
-            let mut p0 = y5[0] - u6[0];
-            p0 += 0.5 * u6[2];
-            let mut p1 = y5[1] - u6[1];
-            p1 += 0.5 * u6[3];
-            p1 += 0.5 * u5[3];
-            u5[1] = -p1;
-            p0 += 0.5 * u5[2];
-            u5[0] = -p0;
-        } else {
-            let mut p0 = y5[0];
-            p0 -= self.a[5][0][4] * u6[0];
-            p0 -= self.a[5][0][6] * u6[2];
-            let mut p1 = y5[1];
-            p1 -= self.a[5][1][4] * u6[0];
-            p1 -= self.a[5][1][5] * u6[1];
-            p1 -= self.a[5][1][6] * u6[2];
-            p1 -= self.a[5][1][7] * u6[3];
-            let mut p2 = y5[2];
-            p2 -= self.a[5][2][4] * u6[0];
-            p2 -= self.a[5][2][5] * u6[1];
-            p2 -= self.a[5][2][6] * u6[2];
-            p2 -= self.a[5][2][7] * u6[3];
-            let mut p3 = y5[3];
-            p3 -= self.a[5][3][4] * u6[0];
-            p3 -= self.a[5][3][5] * u6[1];
-            p3 -= self.a[5][3][6] * u6[2];
-            p3 -= self.a[5][3][7] * u6[3];
-            u5[3] = p3 * self.inv[5][3];
-            p2 -= self.a[5][2][3] * u5[3];
-            u5[2] = p2 * self.inv[5][2];
-            p1 -= self.a[5][1][3] * u5[3];
-            p1 -= self.a[5][1][2] * u5[2];
-            u5[1] = p1 * self.inv[5][1];
-            p0 -= self.a[5][0][3] * u5[3];
-            p0 -= self.a[5][0][2] * u5[2];
-            p0 -= self.a[5][0][1] * u5[1];
-            u5[0] = p0 * self.inv[5][0];
-        }
-        let mut u4 = [0.0f64; 4];
-        if self.piv[4][0] == 2 && self.piv[4][1] == 3 {
-            let mut p2 = y4[2];
-            p2 -= self.a[4][2][4] * u5[0];
-            p2 -= self.a[4][2][5] * u5[1];
-            p2 -= self.a[4][2][6] * u5[2];
-            p2 -= self.a[4][2][7] * u5[3];
-            let mut p3 = y4[3];
-            p3 -= self.a[4][3][4] * u5[0];
-            p3 -= self.a[4][3][5] * u5[1];
-            p3 -= self.a[4][3][6] * u5[2];
-            p3 -= self.a[4][3][7] * u5[3];
-            u4[3] = p3 * self.inv[4][3];
-            p2 -= self.a[4][2][3] * u4[3];
-            u4[2] = p2 * self.inv[4][2];
-            let mut p0 = y4[0] - u5[0];
-            p0 += 0.5 * u5[2];
-            let mut p1 = y4[1] - u5[1];
-            p1 += 0.5 * u5[3];
-            p1 += 0.5 * u4[3];
-            u4[1] = -p1;
-            p0 += 0.5 * u4[2];
-            u4[0] = -p0;
-        } else {
-            let mut p0 = y4[0];
-            p0 -= self.a[4][0][4] * u5[0];
-            p0 -= self.a[4][0][6] * u5[2];
-            let mut p1 = y4[1];
-            p1 -= self.a[4][1][4] * u5[0];
-            p1 -= self.a[4][1][5] * u5[1];
-            p1 -= self.a[4][1][6] * u5[2];
-            p1 -= self.a[4][1][7] * u5[3];
-            let mut p2 = y4[2];
-            p2 -= self.a[4][2][4] * u5[0];
-            p2 -= self.a[4][2][5] * u5[1];
-            p2 -= self.a[4][2][6] * u5[2];
-            p2 -= self.a[4][2][7] * u5[3];
-            let mut p3 = y4[3];
-            p3 -= self.a[4][3][4] * u5[0];
-            p3 -= self.a[4][3][5] * u5[1];
-            p3 -= self.a[4][3][6] * u5[2];
-            p3 -= self.a[4][3][7] * u5[3];
-            u4[3] = p3 * self.inv[4][3];
-            p2 -= self.a[4][2][3] * u4[3];
-            u4[2] = p2 * self.inv[4][2];
-            p1 -= self.a[4][1][3] * u4[3];
-            p1 -= self.a[4][1][2] * u4[2];
-            u4[1] = p1 * self.inv[4][1];
-            p0 -= self.a[4][0][3] * u4[3];
-            p0 -= self.a[4][0][2] * u4[2];
-            p0 -= self.a[4][0][1] * u4[1];
-            u4[0] = p0 * self.inv[4][0];
-        }
-        let mut u3 = [0.0f64; 4];
-        if self.piv[3][0] == 2 && self.piv[3][1] == 3 {
-            let mut p2 = y3[2];
-            p2 -= self.a[3][2][4] * u4[0];
-            p2 -= self.a[3][2][5] * u4[1];
-            p2 -= self.a[3][2][6] * u4[2];
-            p2 -= self.a[3][2][7] * u4[3];
-            let mut p3 = y3[3];
-            p3 -= self.a[3][3][4] * u4[0];
-            p3 -= self.a[3][3][5] * u4[1];
-            p3 -= self.a[3][3][6] * u4[2];
-            p3 -= self.a[3][3][7] * u4[3];
-            u3[3] = p3 * self.inv[3][3];
-            p2 -= self.a[3][2][3] * u3[3];
-            u3[2] = p2 * self.inv[3][2];
-            let mut p0 = y3[0] - u4[0];
-            p0 += 0.5 * u4[2];
-            let mut p1 = y3[1] - u4[1];
-            p1 += 0.5 * u4[3];
-            p1 += 0.5 * u3[3];
-            u3[1] = -p1;
-            p0 += 0.5 * u3[2];
-            u3[0] = -p0;
-        } else {
-            let mut p0 = y3[0];
-            p0 -= self.a[3][0][4] * u4[0];
-            p0 -= self.a[3][0][6] * u4[2];
-            let mut p1 = y3[1];
-            p1 -= self.a[3][1][4] * u4[0];
-            p1 -= self.a[3][1][5] * u4[1];
-            p1 -= self.a[3][1][6] * u4[2];
-            p1 -= self.a[3][1][7] * u4[3];
-            let mut p2 = y3[2];
-            p2 -= self.a[3][2][4] * u4[0];
-            p2 -= self.a[3][2][5] * u4[1];
-            p2 -= self.a[3][2][6] * u4[2];
-            p2 -= self.a[3][2][7] * u4[3];
-            let mut p3 = y3[3];
-            p3 -= self.a[3][3][4] * u4[0];
-            p3 -= self.a[3][3][5] * u4[1];
-            p3 -= self.a[3][3][6] * u4[2];
-            p3 -= self.a[3][3][7] * u4[3];
-            u3[3] = p3 * self.inv[3][3];
-            p2 -= self.a[3][2][3] * u3[3];
-            u3[2] = p2 * self.inv[3][2];
-            p1 -= self.a[3][1][3] * u3[3];
-            p1 -= self.a[3][1][2] * u3[2];
-            u3[1] = p1 * self.inv[3][1];
-            p0 -= self.a[3][0][3] * u3[3];
-            p0 -= self.a[3][0][2] * u3[2];
-            p0 -= self.a[3][0][1] * u3[1];
-            u3[0] = p0 * self.inv[3][0];
-        }
-        let mut u2 = [0.0f64; 4];
-        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            p2 -= self.a[2][2][6] * u3[2];
-            p2 -= self.a[2][2][7] * u3[3];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            p3 -= self.a[2][3][6] * u3[2];
-            p3 -= self.a[2][3][7] * u3[3];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            let mut p0 = y2[0] - u3[0];
-            p0 += 0.5 * u3[2];
-            let mut p1 = y2[1] - u3[1];
-            p1 += 0.5 * u3[3];
-            p1 += 0.5 * u2[3];
-            u2[1] = -p1;
-            p0 += 0.5 * u2[2];
-            u2[0] = -p0;
-        } else {
-            let mut p0 = y2[0];
-            p0 -= self.a[2][0][4] * u3[0];
-            p0 -= self.a[2][0][6] * u3[2];
-            let mut p1 = y2[1];
-            p1 -= self.a[2][1][4] * u3[0];
-            p1 -= self.a[2][1][5] * u3[1];
-            p1 -= self.a[2][1][6] * u3[2];
-            p1 -= self.a[2][1][7] * u3[3];
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            p2 -= self.a[2][2][6] * u3[2];
-            p2 -= self.a[2][2][7] * u3[3];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            p3 -= self.a[2][3][6] * u3[2];
-            p3 -= self.a[2][3][7] * u3[3];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            p1 -= self.a[2][1][3] * u2[3];
-            p1 -= self.a[2][1][2] * u2[2];
-            u2[1] = p1 * self.inv[2][1];
-            p0 -= self.a[2][0][3] * u2[3];
-            p0 -= self.a[2][0][2] * u2[2];
-            p0 -= self.a[2][0][1] * u2[1];
-            u2[0] = p0 * self.inv[2][0];
-        }
-        let mut u1 = [0.0f64; 4];
-        if self.piv[1][0] == 2 && self.piv[1][1] == 3 {
-            let mut p2 = y1[2];
-            p2 -= self.a[1][2][4] * u2[0];
-            p2 -= self.a[1][2][5] * u2[1];
-            p2 -= self.a[1][2][6] * u2[2];
-            p2 -= self.a[1][2][7] * u2[3];
-            let mut p3 = y1[3];
-            p3 -= self.a[1][3][4] * u2[0];
-            p3 -= self.a[1][3][5] * u2[1];
-            p3 -= self.a[1][3][6] * u2[2];
-            p3 -= self.a[1][3][7] * u2[3];
-            u1[3] = p3 * self.inv[1][3];
-            p2 -= self.a[1][2][3] * u1[3];
-            u1[2] = p2 * self.inv[1][2];
-            let mut p0 = y1[0] - u2[0];
-            p0 += 0.5 * u2[2];
-            let mut p1 = y1[1] - u2[1];
-            p1 += 0.5 * u2[3];
-            p1 += 0.5 * u1[3];
-            u1[1] = -p1;
-            p0 += 0.5 * u1[2];
-            u1[0] = -p0;
-        } else {
-            let mut p0 = y1[0];
-            p0 -= self.a[1][0][4] * u2[0];
-            p0 -= self.a[1][0][6] * u2[2];
-            let mut p1 = y1[1];
-            p1 -= self.a[1][1][4] * u2[0];
-            p1 -= self.a[1][1][5] * u2[1];
-            p1 -= self.a[1][1][6] * u2[2];
-            p1 -= self.a[1][1][7] * u2[3];
-            let mut p2 = y1[2];
-            p2 -= self.a[1][2][4] * u2[0];
-            p2 -= self.a[1][2][5] * u2[1];
-            p2 -= self.a[1][2][6] * u2[2];
-            p2 -= self.a[1][2][7] * u2[3];
-            let mut p3 = y1[3];
-            p3 -= self.a[1][3][4] * u2[0];
-            p3 -= self.a[1][3][5] * u2[1];
-            p3 -= self.a[1][3][6] * u2[2];
-            p3 -= self.a[1][3][7] * u2[3];
-            u1[3] = p3 * self.inv[1][3];
-            p2 -= self.a[1][2][3] * u1[3];
-            u1[2] = p2 * self.inv[1][2];
-            p1 -= self.a[1][1][3] * u1[3];
-            p1 -= self.a[1][1][2] * u1[2];
-            u1[1] = p1 * self.inv[1][1];
-            p0 -= self.a[1][0][3] * u1[3];
-            p0 -= self.a[1][0][2] * u1[2];
-            p0 -= self.a[1][0][1] * u1[1];
-            u1[0] = p0 * self.inv[1][0];
-        }
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0] - u1[0];
-        p0 += 0.5 * u1[2];
-        let mut p1 = y0[1] - u1[1];
-        p1 += 0.5 * u1[3];
-        u0[1] = -p1;
-        u0[0] = -p0;
-        h[0] = u0[0];
-        v[0] = u0[1];
-        h[6] = u1[0];
-        v[6] = u1[1];
-        self.ax[1][0] = u1[2];
-        self.ay[1][0] = u1[3];
-        x[10] = u1[2] * (1.0 / 2f64);
-        y[10] = u1[3] * (1.0 / 2f64);
-        h[12] = u2[0];
-        v[12] = u2[1];
-        self.ax[2][0] = u2[2];
-        self.ay[2][0] = u2[3];
-        x[18] = u2[2] * (1.0 / 2f64);
-        y[18] = u2[3] * (1.0 / 2f64);
-        h[18] = u3[0];
-        v[18] = u3[1];
-        self.ax[3][0] = u3[2];
-        self.ay[3][0] = u3[3];
-        x[26] = u3[2] * (1.0 / 2f64);
-        y[26] = u3[3] * (1.0 / 2f64);
-        h[24] = u4[0];
-        v[24] = u4[1];
-        self.ax[4][0] = u4[2];
-        self.ay[4][0] = u4[3];
-        x[34] = u4[2] * (1.0 / 2f64);
-        y[34] = u4[3] * (1.0 / 2f64);
-        h[30] = u5[0];
-        v[30] = u5[1];
-        self.ax[5][0] = u5[2];
-        self.ay[5][0] = u5[3];
-        x[42] = u5[2] * (1.0 / 2f64);
-        y[42] = u5[3] * (1.0 / 2f64);
-        h[36] = u6[0];
-        v[36] = u6[1];
-        self.ax[6][0] = u6[2];
-        self.ay[6][0] = u6[3];
-        x[50] = u6[2] * (1.0 / 2f64);
-        y[50] = u6[3] * (1.0 / 2f64);
-        h[42] = u7[0];
-        v[42] = u7[1];
-        self.ax[7][0] = u7[2];
-        self.ay[7][0] = u7[3];
-        x[58] = u7[2] * (1.0 / 2f64);
-        y[58] = u7[3] * (1.0 / 2f64);
-        h[48] = u8[0];
-        v[48] = u8[1];
-        self.ax[8][0] = u8[2];
-        self.ay[8][0] = u8[3];
-        x[66] = u8[2] * (1.0 / 2f64);
-        y[66] = u8[3] * (1.0 / 2f64);
-        h[54] = u9[0];
-        v[54] = u9[1];
-        self.ax[9][0] = u9[2];
-        self.ay[9][0] = u9[3];
-        x[74] = u9[2] * (1.0 / 2f64);
-        y[74] = u9[3] * (1.0 / 2f64);
-        h[60] = u10[0];
-        v[60] = u10[1];
-        self.fx[0][0] = h[6] - (2.0 * self.ax[1][0] + self.ax[0][0]) * (1.0 / 6.0);
-        self.fy[0][0] = v[6] - (2.0 * self.ay[1][0] + self.ay[0][0]) * (1.0 / 6.0);
-        self.da[0][2] = x[10] - x[2];
-        self.db[0][2] = y[10] - y[2];
-        self.fx[1][0] = h[12] - (2.0 * self.ax[2][0] + self.ax[1][0]) * (1.0 / 6.0);
-        self.fy[1][0] = v[12] - (2.0 * self.ay[2][0] + self.ay[1][0]) * (1.0 / 6.0);
-        self.da[1][2] = x[18] - x[10];
-        self.db[1][2] = y[18] - y[10];
-        self.fx[2][0] = h[18] - (2.0 * self.ax[3][0] + self.ax[2][0]) * (1.0 / 6.0);
-        self.fy[2][0] = v[18] - (2.0 * self.ay[3][0] + self.ay[2][0]) * (1.0 / 6.0);
-        self.da[2][2] = x[26] - x[18];
-        self.db[2][2] = y[26] - y[18];
-        self.fx[3][0] = h[24] - (2.0 * self.ax[4][0] + self.ax[3][0]) * (1.0 / 6.0);
-        self.fy[3][0] = v[24] - (2.0 * self.ay[4][0] + self.ay[3][0]) * (1.0 / 6.0);
-        self.da[3][2] = x[34] - x[26];
-        self.db[3][2] = y[34] - y[26];
-        self.fx[4][0] = h[30] - (2.0 * self.ax[5][0] + self.ax[4][0]) * (1.0 / 6.0);
-        self.fy[4][0] = v[30] - (2.0 * self.ay[5][0] + self.ay[4][0]) * (1.0 / 6.0);
-        self.da[4][2] = x[42] - x[34];
-        self.db[4][2] = y[42] - y[34];
-        self.fx[5][0] = h[36] - (2.0 * self.ax[6][0] + self.ax[5][0]) * (1.0 / 6.0);
-        self.fy[5][0] = v[36] - (2.0 * self.ay[6][0] + self.ay[5][0]) * (1.0 / 6.0);
-        self.da[5][2] = x[50] - x[42];
-        self.db[5][2] = y[50] - y[42];
-        self.fx[6][0] = h[42] - (2.0 * self.ax[7][0] + self.ax[6][0]) * (1.0 / 6.0);
-        self.fy[6][0] = v[42] - (2.0 * self.ay[7][0] + self.ay[6][0]) * (1.0 / 6.0);
-        self.da[6][2] = x[58] - x[50];
-        self.db[6][2] = y[58] - y[50];
-        self.fx[7][0] = h[48] - (2.0 * self.ax[8][0] + self.ax[7][0]) * (1.0 / 6.0);
-        self.fy[7][0] = v[48] - (2.0 * self.ay[8][0] + self.ay[7][0]) * (1.0 / 6.0);
-        self.da[7][2] = x[66] - x[58];
-        self.db[7][2] = y[66] - y[58];
-        self.fx[8][0] = h[54] - (2.0 * self.ax[9][0] + self.ax[8][0]) * (1.0 / 6.0);
-        self.fy[8][0] = v[54] - (2.0 * self.ay[9][0] + self.ay[8][0]) * (1.0 / 6.0);
-        self.da[8][2] = x[74] - x[66];
-        self.db[8][2] = y[74] - y[66];
-        self.fx[9][0] = h[60] - (2.0 * self.ax[10][0] + self.ax[9][0]) * (1.0 / 6.0);
-        self.fy[9][0] = v[60] - (2.0 * self.ay[10][0] + self.ay[9][0]) * (1.0 / 6.0);
-        self.da[9][2] = x[82] - x[74];
-        self.db[9][2] = y[82] - y[74];
     }
     /// Order j = 1: the linear system for X_{k1}, Y_{k1}, H_{k1}, V_{k1}.
     #[allow(
@@ -3756,7 +1001,8 @@ impl KernelN10M5Weight {
         unused_variables,
         unused_mut,
         clippy::eq_op,
-        clippy::identity_op
+        clippy::identity_op,
+        clippy::erasing_op
     )]
     fn order_1(
         &mut self,
@@ -3773,1178 +1019,58 @@ impl KernelN10M5Weight {
         let inv_a = 1.0 / a;
         let half_inv_a = 0.5 * inv_a;
         let inv_mu = 1.0 / mu;
-        let mut rhs = [0.0f64; 40];
-        {
-            let [cl, sl] = dirs[0];
+        for l in 0..10 {
+            let [cl, sl] = dirs[l];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[0][1] * half_inv_a;
+            let mut rc: f64 = -t2 * gravity * self.da[l][1] * half_inv_a;
             let mut cauchy = 0.0f64;
-            cauchy += self.fx[0][0] * self.db[0][1] - self.fy[0][0] * self.da[0][1];
+            cauchy += self.fx[l][0] * self.db[l][1] - self.fy[l][0] * self.da[l][1];
             rc -= cauchy * inv_a;
             let mut pairs = 0.0f64;
-            pairs += self.da[0][1] * self.da[0][2] + self.db[0][1] * self.db[0][2];
+            pairs += self.da[l][1] * self.da[l][2] + self.db[l][1] * self.db[l][2];
             let mut quad = 2.0 * pairs;
             let mut rd = quad * (-6f64 * half_inv_a);
-            let (xa, ya) = (self.ax[0][1], self.ay[0][1]);
-            ra += 0.5 * xa;
-            rb += 0.5 * ya;
-            rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
-            rd += cl * xa + sl * ya;
-            rhs[0] = ra;
-            rhs[1] = rb;
-            rhs[2] = rc;
-            rhs[3] = rd;
+            if l == 0 {
+                let (xa, ya) = (self.ax[0][1], self.ay[0][1]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
+                rd += cl * xa + sl * ya;
+            }
+            if l == 9 {
+                let (xa, ya) = (self.ax[10][1], self.ay[10][1]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
+                rd -= cl * xa + sl * ya;
+            }
+            self.rhs[4 * l] = ra;
+            self.rhs[4 * l + 1] = rb;
+            self.rhs[4 * l + 2] = rc;
+            self.rhs[4 * l + 3] = rd;
         }
-        {
-            let [cl, sl] = dirs[1];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[1][1] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[1][0] * self.db[1][1] - self.fy[1][0] * self.da[1][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[1][1] * self.da[1][2] + self.db[1][1] * self.db[1][2];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-6f64 * half_inv_a);
-            rhs[4] = ra;
-            rhs[5] = rb;
-            rhs[6] = rc;
-            rhs[7] = rd;
+        self.substitute();
+        h[1] = self.sol[0][0];
+        v[1] = self.sol[0][1];
+        for k in 1..10 {
+            h[k * 6 + 1] = self.sol[k][0];
+            v[k * 6 + 1] = self.sol[k][1];
+            self.ax[k][1] = self.sol[k][2];
+            self.ay[k][1] = self.sol[k][3];
+            x[k * 8 + 3] = self.sol[k][2] * (1.0 / 6f64);
+            y[k * 8 + 3] = self.sol[k][3] * (1.0 / 6f64);
         }
-        {
-            let [cl, sl] = dirs[2];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[2][1] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[2][0] * self.db[2][1] - self.fy[2][0] * self.da[2][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[2][1] * self.da[2][2] + self.db[2][1] * self.db[2][2];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-6f64 * half_inv_a);
-            rhs[8] = ra;
-            rhs[9] = rb;
-            rhs[10] = rc;
-            rhs[11] = rd;
+        h[61] = self.sol[10][0];
+        v[61] = self.sol[10][1];
+        for l in 0..10 {
+            self.fx[l][1] = h[(l + 1) * 6 + 1]
+                - (2.0 * self.ax[l + 1][1] + self.ax[l][1]) * (1.0 / 6.0);
+            self.fy[l][1] = v[(l + 1) * 6 + 1]
+                - (2.0 * self.ay[l + 1][1] + self.ay[l][1]) * (1.0 / 6.0);
+            self.da[l][3] = x[(l + 1) * 8 + 3] - x[l * 8 + 3];
+            self.db[l][3] = y[(l + 1) * 8 + 3] - y[l * 8 + 3];
         }
-        {
-            let [cl, sl] = dirs[3];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[3][1] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[3][0] * self.db[3][1] - self.fy[3][0] * self.da[3][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[3][1] * self.da[3][2] + self.db[3][1] * self.db[3][2];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-6f64 * half_inv_a);
-            rhs[12] = ra;
-            rhs[13] = rb;
-            rhs[14] = rc;
-            rhs[15] = rd;
-        }
-        {
-            let [cl, sl] = dirs[4];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[4][1] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[4][0] * self.db[4][1] - self.fy[4][0] * self.da[4][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[4][1] * self.da[4][2] + self.db[4][1] * self.db[4][2];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-6f64 * half_inv_a);
-            rhs[16] = ra;
-            rhs[17] = rb;
-            rhs[18] = rc;
-            rhs[19] = rd;
-        }
-        {
-            let [cl, sl] = dirs[5];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[5][1] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[5][0] * self.db[5][1] - self.fy[5][0] * self.da[5][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[5][1] * self.da[5][2] + self.db[5][1] * self.db[5][2];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-6f64 * half_inv_a);
-            rhs[20] = ra;
-            rhs[21] = rb;
-            rhs[22] = rc;
-            rhs[23] = rd;
-        }
-        {
-            let [cl, sl] = dirs[6];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[6][1] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[6][0] * self.db[6][1] - self.fy[6][0] * self.da[6][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[6][1] * self.da[6][2] + self.db[6][1] * self.db[6][2];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-6f64 * half_inv_a);
-            rhs[24] = ra;
-            rhs[25] = rb;
-            rhs[26] = rc;
-            rhs[27] = rd;
-        }
-        {
-            let [cl, sl] = dirs[7];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[7][1] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[7][0] * self.db[7][1] - self.fy[7][0] * self.da[7][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[7][1] * self.da[7][2] + self.db[7][1] * self.db[7][2];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-6f64 * half_inv_a);
-            rhs[28] = ra;
-            rhs[29] = rb;
-            rhs[30] = rc;
-            rhs[31] = rd;
-        }
-        {
-            let [cl, sl] = dirs[8];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[8][1] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[8][0] * self.db[8][1] - self.fy[8][0] * self.da[8][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[8][1] * self.da[8][2] + self.db[8][1] * self.db[8][2];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-6f64 * half_inv_a);
-            rhs[32] = ra;
-            rhs[33] = rb;
-            rhs[34] = rc;
-            rhs[35] = rd;
-        }
-        {
-            let [cl, sl] = dirs[9];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[9][1] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[9][0] * self.db[9][1] - self.fy[9][0] * self.da[9][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[9][1] * self.da[9][2] + self.db[9][1] * self.db[9][2];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-6f64 * half_inv_a);
-            let (xa, ya) = (self.ax[10][1], self.ay[10][1]);
-            ra += 0.5 * xa;
-            rb += 0.5 * ya;
-            rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
-            rd -= cl * xa + sl * ya;
-            rhs[36] = ra;
-            rhs[37] = rb;
-            rhs[38] = rc;
-            rhs[39] = rd;
-        }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        if self.piv[9][0] == 2 && self.piv[9][1] == 3 {
-            let mut p2 = y9[2];
-            p2 -= self.a[9][2][4] * u10[0];
-            p2 -= self.a[9][2][5] * u10[1];
-            let mut p3 = y9[3];
-            p3 -= self.a[9][3][4] * u10[0];
-            p3 -= self.a[9][3][5] * u10[1];
-            u9[3] = p3 * self.inv[9][3];
-            p2 -= self.a[9][2][3] * u9[3];
-            u9[2] = p2 * self.inv[9][2];
-            let mut p0 = y9[0] - u10[0];
-            let mut p1 = y9[1] - u10[1];
-            p1 += 0.5 * u9[3];
-            u9[1] = -p1;
-            p0 += 0.5 * u9[2];
-            u9[0] = -p0;
-        } else {
-            let mut p0 = y9[0];
-            p0 -= self.a[9][0][4] * u10[0];
-            let mut p1 = y9[1];
-            p1 -= self.a[9][1][4] * u10[0];
-            p1 -= self.a[9][1][5] * u10[1];
-            let mut p2 = y9[2];
-            p2 -= self.a[9][2][4] * u10[0];
-            p2 -= self.a[9][2][5] * u10[1];
-            let mut p3 = y9[3];
-            p3 -= self.a[9][3][4] * u10[0];
-            p3 -= self.a[9][3][5] * u10[1];
-            u9[3] = p3 * self.inv[9][3];
-            p2 -= self.a[9][2][3] * u9[3];
-            u9[2] = p2 * self.inv[9][2];
-            p1 -= self.a[9][1][3] * u9[3];
-            p1 -= self.a[9][1][2] * u9[2];
-            u9[1] = p1 * self.inv[9][1];
-            p0 -= self.a[9][0][3] * u9[3];
-            p0 -= self.a[9][0][2] * u9[2];
-            p0 -= self.a[9][0][1] * u9[1];
-            u9[0] = p0 * self.inv[9][0];
-        }
-        let mut u8 = [0.0f64; 4];
-        if self.piv[8][0] == 2 && self.piv[8][1] == 3 {
-            let mut p2 = y8[2];
-            p2 -= self.a[8][2][4] * u9[0];
-            p2 -= self.a[8][2][5] * u9[1];
-            p2 -= self.a[8][2][6] * u9[2];
-            p2 -= self.a[8][2][7] * u9[3];
-            let mut p3 = y8[3];
-            p3 -= self.a[8][3][4] * u9[0];
-            p3 -= self.a[8][3][5] * u9[1];
-            p3 -= self.a[8][3][6] * u9[2];
-            p3 -= self.a[8][3][7] * u9[3];
-            u8[3] = p3 * self.inv[8][3];
-            p2 -= self.a[8][2][3] * u8[3];
-            u8[2] = p2 * self.inv[8][2];
-            let mut p0 = y8[0] - u9[0];
-            p0 += 0.5 * u9[2];
-            let mut p1 = y8[1] - u9[1];
-            p1 += 0.5 * u9[3];
-            p1 += 0.5 * u8[3];
-            u8[1] = -p1;
-            p0 += 0.5 * u8[2];
-            u8[0] = -p0;
-        } else {
-            let mut p0 = y8[0];
-            p0 -= self.a[8][0][4] * u9[0];
-            p0 -= self.a[8][0][6] * u9[2];
-            let mut p1 = y8[1];
-            p1 -= self.a[8][1][4] * u9[0];
-            p1 -= self.a[8][1][5] * u9[1];
-            p1 -= self.a[8][1][6] * u9[2];
-            p1 -= self.a[8][1][7] * u9[3];
-            let mut p2 = y8[2];
-            p2 -= self.a[8][2][4] * u9[0];
-            p2 -= self.a[8][2][5] * u9[1];
-            p2 -= self.a[8][2][6] * u9[2];
-            p2 -= self.a[8][2][7] * u9[3];
-            let mut p3 = y8[3];
-            p3 -= self.a[8][3][4] * u9[0];
-            p3 -= self.a[8][3][5] * u9[1];
-            p3 -= self.a[8][3][6] * u9[2];
-            p3 -= self.a[8][3][7] * u9[3];
-            u8[3] = p3 * self.inv[8][3];
-            p2 -= self.a[8][2][3] * u8[3];
-            u8[2] = p2 * self.inv[8][2];
-            p1 -= self.a[8][1][3] * u8[3];
-            p1 -= self.a[8][1][2] * u8[2];
-            u8[1] = p1 * self.inv[8][1];
-            p0 -= self.a[8][0][3] * u8[3];
-            p0 -= self.a[8][0][2] * u8[2];
-            p0 -= self.a[8][0][1] * u8[1];
-            u8[0] = p0 * self.inv[8][0];
-        }
-        let mut u7 = [0.0f64; 4];
-        if self.piv[7][0] == 2 && self.piv[7][1] == 3 {
-            let mut p2 = y7[2];
-            p2 -= self.a[7][2][4] * u8[0];
-            p2 -= self.a[7][2][5] * u8[1];
-            p2 -= self.a[7][2][6] * u8[2];
-            p2 -= self.a[7][2][7] * u8[3];
-            let mut p3 = y7[3];
-            p3 -= self.a[7][3][4] * u8[0];
-            p3 -= self.a[7][3][5] * u8[1];
-            p3 -= self.a[7][3][6] * u8[2];
-            p3 -= self.a[7][3][7] * u8[3];
-            u7[3] = p3 * self.inv[7][3];
-            p2 -= self.a[7][2][3] * u7[3];
-            u7[2] = p2 * self.inv[7][2];
-            let mut p0 = y7[0] - u8[0];
-            p0 += 0.5 * u8[2];
-            let mut p1 = y7[1] - u8[1];
-            p1 += 0.5 * u8[3];
-            p1 += 0.5 * u7[3];
-            u7[1] = -p1;
-            p0 += 0.5 * u7[2];
-            u7[0] = -p0;
-        } else {
-            let mut p0 = y7[0];
-            p0 -= self.a[7][0][4] * u8[0];
-            p0 -= self.a[7][0][6] * u8[2];
-            let mut p1 = y7[1];
-            p1 -= self.a[7][1][4] * u8[0];
-            p1 -= self.a[7][1][5] * u8[1];
-            p1 -= self.a[7][1][6] * u8[2];
-            p1 -= self.a[7][1][7] * u8[3];
-            let mut p2 = y7[2];
-            p2 -= self.a[7][2][4] * u8[0];
-            p2 -= self.a[7][2][5] * u8[1];
-            p2 -= self.a[7][2][6] * u8[2];
-            p2 -= self.a[7][2][7] * u8[3];
-            let mut p3 = y7[3];
-            p3 -= self.a[7][3][4] * u8[0];
-            p3 -= self.a[7][3][5] * u8[1];
-            p3 -= self.a[7][3][6] * u8[2];
-            p3 -= self.a[7][3][7] * u8[3];
-            u7[3] = p3 * self.inv[7][3];
-            p2 -= self.a[7][2][3] * u7[3];
-            u7[2] = p2 * self.inv[7][2];
-            p1 -= self.a[7][1][3] * u7[3];
-            p1 -= self.a[7][1][2] * u7[2];
-            u7[1] = p1 * self.inv[7][1];
-            p0 -= self.a[7][0][3] * u7[3];
-            p0 -= self.a[7][0][2] * u7[2];
-            p0 -= self.a[7][0][1] * u7[1];
-            u7[0] = p0 * self.inv[7][0];
-        }
-        let mut u6 = [0.0f64; 4];
-        if self.piv[6][0] == 2 && self.piv[6][1] == 3 {
-            let mut p2 = y6[2];
-            p2 -= self.a[6][2][4] * u7[0];
-            p2 -= self.a[6][2][5] * u7[1];
-            p2 -= self.a[6][2][6] * u7[2];
-            p2 -= self.a[6][2][7] * u7[3];
-            let mut p3 = y6[3];
-            p3 -= self.a[6][3][4] * u7[0];
-            p3 -= self.a[6][3][5] * u7[1];
-            p3 -= self.a[6][3][6] * u7[2];
-            p3 -= self.a[6][3][7] * u7[3];
-            u6[3] = p3 * self.inv[6][3];
-            p2 -= self.a[6][2][3] * u6[3];
-            u6[2] = p2 * self.inv[6][2];
-            let mut p0 = y6[0] - u7[0];
-            p0 += 0.5 * u7[2];
-            let mut p1 = y6[1] - u7[1];
-            p1 += 0.5 * u7[3];
-            p1 += 0.5 * u6[3];
-            u6[1] = -p1;
-            p0 += 0.5 * u6[2];
-            u6[0] = -p0;
-        } else {
-            let mut p0 = y6[0];
-            p0 -= self.a[6][0][4] * u7[0];
-            p0 -= self.a[6][0][6] * u7[2];
-            let mut p1 = y6[1];
-            p1 -= self.a[6][1][4] * u7[0];
-            p1 -= self.a[6][1][5] * u7[1];
-            p1 -= self.a[6][1][6] * u7[2];
-            p1 -= self.a[6][1][7] * u7[3];
-            let mut p2 = y6[2];
-            p2 -= self.a[6][2][4] * u7[0];
-            p2 -= self.a[6][2][5] * u7[1];
-            p2 -= self.a[6][2][6] * u7[2];
-            p2 -= self.a[6][2][7] * u7[3];
-            let mut p3 = y6[3];
-            p3 -= self.a[6][3][4] * u7[0];
-            p3 -= self.a[6][3][5] * u7[1];
-            p3 -= self.a[6][3][6] * u7[2];
-            p3 -= self.a[6][3][7] * u7[3];
-            u6[3] = p3 * self.inv[6][3];
-            p2 -= self.a[6][2][3] * u6[3];
-            u6[2] = p2 * self.inv[6][2];
-            p1 -= self.a[6][1][3] * u6[3];
-            p1 -= self.a[6][1][2] * u6[2];
-            u6[1] = p1 * self.inv[6][1];
-            p0 -= self.a[6][0][3] * u6[3];
-            p0 -= self.a[6][0][2] * u6[2];
-            p0 -= self.a[6][0][1] * u6[1];
-            u6[0] = p0 * self.inv[6][0];
-        }
-        let mut u5 = [0.0f64; 4];
-        if self.piv[5][0] == 2 && self.piv[5][1] == 3 {
-            let mut p2 = y5[2];
-            p2 -= self.a[5][2][4] * u6[0];
-            p2 -= self.a[5][2][5] * u6[1];
-            p2 -= self.a[5][2][6] * u6[2];
-            p2 -= self.a[5][2][7] * u6[3];
-            let mut p3 = y5[3];
-            p3 -= self.a[5][3][4] * u6[0];
-            p3 -= self.a[5][3][5] * u6[1];
-            p3 -= self.a[5][3][6] * u6[2];
-            p3 -= self.a[5][3][7] * u6[3];
-            u5[3] = p3 * self.inv[5][3];
-            p2 -= self.a[5][2][3] * u5[3];
-            u5[2] = p2 * self.inv[5][2];
-            let mut p0 = y5[0] - u6[0];
-            p0 += 0.5 * u6[2];
-            let mut p1 = y5[1] - u6[1];
-            p1 += 0.5 * u6[3];
-            p1 += 0.5 * u5[3];
-            u5[1] = -p1;
-            p0 += 0.5 * u5[2];
-            u5[0] = -p0;
-        } else {
-            let mut p0 = y5[0];
-            p0 -= self.a[5][0][4] * u6[0];
-            p0 -= self.a[5][0][6] * u6[2];
-            let mut p1 = y5[1];
-            p1 -= self.a[5][1][4] * u6[0];
-            p1 -= self.a[5][1][5] * u6[1];
-            p1 -= self.a[5][1][6] * u6[2];
-            p1 -= self.a[5][1][7] * u6[3];
-            let mut p2 = y5[2];
-            p2 -= self.a[5][2][4] * u6[0];
-            p2 -= self.a[5][2][5] * u6[1];
-            p2 -= self.a[5][2][6] * u6[2];
-            p2 -= self.a[5][2][7] * u6[3];
-            let mut p3 = y5[3];
-            p3 -= self.a[5][3][4] * u6[0];
-            p3 -= self.a[5][3][5] * u6[1];
-            p3 -= self.a[5][3][6] * u6[2];
-            p3 -= self.a[5][3][7] * u6[3];
-            u5[3] = p3 * self.inv[5][3];
-            p2 -= self.a[5][2][3] * u5[3];
-            u5[2] = p2 * self.inv[5][2];
-            p1 -= self.a[5][1][3] * u5[3];
-            p1 -= self.a[5][1][2] * u5[2];
-            u5[1] = p1 * self.inv[5][1];
-            p0 -= self.a[5][0][3] * u5[3];
-            p0 -= self.a[5][0][2] * u5[2];
-            p0 -= self.a[5][0][1] * u5[1];
-            u5[0] = p0 * self.inv[5][0];
-        }
-        let mut u4 = [0.0f64; 4];
-        if self.piv[4][0] == 2 && self.piv[4][1] == 3 {
-            let mut p2 = y4[2];
-            p2 -= self.a[4][2][4] * u5[0];
-            p2 -= self.a[4][2][5] * u5[1];
-            p2 -= self.a[4][2][6] * u5[2];
-            p2 -= self.a[4][2][7] * u5[3];
-            let mut p3 = y4[3];
-            p3 -= self.a[4][3][4] * u5[0];
-            p3 -= self.a[4][3][5] * u5[1];
-            p3 -= self.a[4][3][6] * u5[2];
-            p3 -= self.a[4][3][7] * u5[3];
-            u4[3] = p3 * self.inv[4][3];
-            p2 -= self.a[4][2][3] * u4[3];
-            u4[2] = p2 * self.inv[4][2];
-            let mut p0 = y4[0] - u5[0];
-            p0 += 0.5 * u5[2];
-            let mut p1 = y4[1] - u5[1];
-            p1 += 0.5 * u5[3];
-            p1 += 0.5 * u4[3];
-            u4[1] = -p1;
-            p0 += 0.5 * u4[2];
-            u4[0] = -p0;
-        } else {
-            let mut p0 = y4[0];
-            p0 -= self.a[4][0][4] * u5[0];
-            p0 -= self.a[4][0][6] * u5[2];
-            let mut p1 = y4[1];
-            p1 -= self.a[4][1][4] * u5[0];
-            p1 -= self.a[4][1][5] * u5[1];
-            p1 -= self.a[4][1][6] * u5[2];
-            p1 -= self.a[4][1][7] * u5[3];
-            let mut p2 = y4[2];
-            p2 -= self.a[4][2][4] * u5[0];
-            p2 -= self.a[4][2][5] * u5[1];
-            p2 -= self.a[4][2][6] * u5[2];
-            p2 -= self.a[4][2][7] * u5[3];
-            let mut p3 = y4[3];
-            p3 -= self.a[4][3][4] * u5[0];
-            p3 -= self.a[4][3][5] * u5[1];
-            p3 -= self.a[4][3][6] * u5[2];
-            p3 -= self.a[4][3][7] * u5[3];
-            u4[3] = p3 * self.inv[4][3];
-            p2 -= self.a[4][2][3] * u4[3];
-            u4[2] = p2 * self.inv[4][2];
-            p1 -= self.a[4][1][3] * u4[3];
-            p1 -= self.a[4][1][2] * u4[2];
-            u4[1] = p1 * self.inv[4][1];
-            p0 -= self.a[4][0][3] * u4[3];
-            p0 -= self.a[4][0][2] * u4[2];
-            p0 -= self.a[4][0][1] * u4[1];
-            u4[0] = p0 * self.inv[4][0];
-        }
-        let mut u3 = [0.0f64; 4];
-        if self.piv[3][0] == 2 && self.piv[3][1] == 3 {
-            let mut p2 = y3[2];
-            p2 -= self.a[3][2][4] * u4[0];
-            p2 -= self.a[3][2][5] * u4[1];
-            p2 -= self.a[3][2][6] * u4[2];
-            p2 -= self.a[3][2][7] * u4[3];
-            let mut p3 = y3[3];
-            p3 -= self.a[3][3][4] * u4[0];
-            p3 -= self.a[3][3][5] * u4[1];
-            p3 -= self.a[3][3][6] * u4[2];
-            p3 -= self.a[3][3][7] * u4[3];
-            u3[3] = p3 * self.inv[3][3];
-            p2 -= self.a[3][2][3] * u3[3];
-            u3[2] = p2 * self.inv[3][2];
-            let mut p0 = y3[0] - u4[0];
-            p0 += 0.5 * u4[2];
-            let mut p1 = y3[1] - u4[1];
-            p1 += 0.5 * u4[3];
-            p1 += 0.5 * u3[3];
-            u3[1] = -p1;
-            p0 += 0.5 * u3[2];
-            u3[0] = -p0;
-        } else {
-            let mut p0 = y3[0];
-            p0 -= self.a[3][0][4] * u4[0];
-            p0 -= self.a[3][0][6] * u4[2];
-            let mut p1 = y3[1];
-            p1 -= self.a[3][1][4] * u4[0];
-            p1 -= self.a[3][1][5] * u4[1];
-            p1 -= self.a[3][1][6] * u4[2];
-            p1 -= self.a[3][1][7] * u4[3];
-            let mut p2 = y3[2];
-            p2 -= self.a[3][2][4] * u4[0];
-            p2 -= self.a[3][2][5] * u4[1];
-            p2 -= self.a[3][2][6] * u4[2];
-            p2 -= self.a[3][2][7] * u4[3];
-            let mut p3 = y3[3];
-            p3 -= self.a[3][3][4] * u4[0];
-            p3 -= self.a[3][3][5] * u4[1];
-            p3 -= self.a[3][3][6] * u4[2];
-            p3 -= self.a[3][3][7] * u4[3];
-            u3[3] = p3 * self.inv[3][3];
-            p2 -= self.a[3][2][3] * u3[3];
-            u3[2] = p2 * self.inv[3][2];
-            p1 -= self.a[3][1][3] * u3[3];
-            p1 -= self.a[3][1][2] * u3[2];
-            u3[1] = p1 * self.inv[3][1];
-            p0 -= self.a[3][0][3] * u3[3];
-            p0 -= self.a[3][0][2] * u3[2];
-            p0 -= self.a[3][0][1] * u3[1];
-            u3[0] = p0 * self.inv[3][0];
-        }
-        let mut u2 = [0.0f64; 4];
-        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            p2 -= self.a[2][2][6] * u3[2];
-            p2 -= self.a[2][2][7] * u3[3];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            p3 -= self.a[2][3][6] * u3[2];
-            p3 -= self.a[2][3][7] * u3[3];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            let mut p0 = y2[0] - u3[0];
-            p0 += 0.5 * u3[2];
-            let mut p1 = y2[1] - u3[1];
-            p1 += 0.5 * u3[3];
-            p1 += 0.5 * u2[3];
-            u2[1] = -p1;
-            p0 += 0.5 * u2[2];
-            u2[0] = -p0;
-        } else {
-            let mut p0 = y2[0];
-            p0 -= self.a[2][0][4] * u3[0];
-            p0 -= self.a[2][0][6] * u3[2];
-            let mut p1 = y2[1];
-            p1 -= self.a[2][1][4] * u3[0];
-            p1 -= self.a[2][1][5] * u3[1];
-            p1 -= self.a[2][1][6] * u3[2];
-            p1 -= self.a[2][1][7] * u3[3];
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            p2 -= self.a[2][2][6] * u3[2];
-            p2 -= self.a[2][2][7] * u3[3];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            p3 -= self.a[2][3][6] * u3[2];
-            p3 -= self.a[2][3][7] * u3[3];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            p1 -= self.a[2][1][3] * u2[3];
-            p1 -= self.a[2][1][2] * u2[2];
-            u2[1] = p1 * self.inv[2][1];
-            p0 -= self.a[2][0][3] * u2[3];
-            p0 -= self.a[2][0][2] * u2[2];
-            p0 -= self.a[2][0][1] * u2[1];
-            u2[0] = p0 * self.inv[2][0];
-        }
-        let mut u1 = [0.0f64; 4];
-        if self.piv[1][0] == 2 && self.piv[1][1] == 3 {
-            let mut p2 = y1[2];
-            p2 -= self.a[1][2][4] * u2[0];
-            p2 -= self.a[1][2][5] * u2[1];
-            p2 -= self.a[1][2][6] * u2[2];
-            p2 -= self.a[1][2][7] * u2[3];
-            let mut p3 = y1[3];
-            p3 -= self.a[1][3][4] * u2[0];
-            p3 -= self.a[1][3][5] * u2[1];
-            p3 -= self.a[1][3][6] * u2[2];
-            p3 -= self.a[1][3][7] * u2[3];
-            u1[3] = p3 * self.inv[1][3];
-            p2 -= self.a[1][2][3] * u1[3];
-            u1[2] = p2 * self.inv[1][2];
-            let mut p0 = y1[0] - u2[0];
-            p0 += 0.5 * u2[2];
-            let mut p1 = y1[1] - u2[1];
-            p1 += 0.5 * u2[3];
-            p1 += 0.5 * u1[3];
-            u1[1] = -p1;
-            p0 += 0.5 * u1[2];
-            u1[0] = -p0;
-        } else {
-            let mut p0 = y1[0];
-            p0 -= self.a[1][0][4] * u2[0];
-            p0 -= self.a[1][0][6] * u2[2];
-            let mut p1 = y1[1];
-            p1 -= self.a[1][1][4] * u2[0];
-            p1 -= self.a[1][1][5] * u2[1];
-            p1 -= self.a[1][1][6] * u2[2];
-            p1 -= self.a[1][1][7] * u2[3];
-            let mut p2 = y1[2];
-            p2 -= self.a[1][2][4] * u2[0];
-            p2 -= self.a[1][2][5] * u2[1];
-            p2 -= self.a[1][2][6] * u2[2];
-            p2 -= self.a[1][2][7] * u2[3];
-            let mut p3 = y1[3];
-            p3 -= self.a[1][3][4] * u2[0];
-            p3 -= self.a[1][3][5] * u2[1];
-            p3 -= self.a[1][3][6] * u2[2];
-            p3 -= self.a[1][3][7] * u2[3];
-            u1[3] = p3 * self.inv[1][3];
-            p2 -= self.a[1][2][3] * u1[3];
-            u1[2] = p2 * self.inv[1][2];
-            p1 -= self.a[1][1][3] * u1[3];
-            p1 -= self.a[1][1][2] * u1[2];
-            u1[1] = p1 * self.inv[1][1];
-            p0 -= self.a[1][0][3] * u1[3];
-            p0 -= self.a[1][0][2] * u1[2];
-            p0 -= self.a[1][0][1] * u1[1];
-            u1[0] = p0 * self.inv[1][0];
-        }
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0] - u1[0];
-        p0 += 0.5 * u1[2];
-        let mut p1 = y0[1] - u1[1];
-        p1 += 0.5 * u1[3];
-        u0[1] = -p1;
-        u0[0] = -p0;
-        h[1] = u0[0];
-        v[1] = u0[1];
-        h[7] = u1[0];
-        v[7] = u1[1];
-        self.ax[1][1] = u1[2];
-        self.ay[1][1] = u1[3];
-        x[11] = u1[2] * (1.0 / 6f64);
-        y[11] = u1[3] * (1.0 / 6f64);
-        h[13] = u2[0];
-        v[13] = u2[1];
-        self.ax[2][1] = u2[2];
-        self.ay[2][1] = u2[3];
-        x[19] = u2[2] * (1.0 / 6f64);
-        y[19] = u2[3] * (1.0 / 6f64);
-        h[19] = u3[0];
-        v[19] = u3[1];
-        self.ax[3][1] = u3[2];
-        self.ay[3][1] = u3[3];
-        x[27] = u3[2] * (1.0 / 6f64);
-        y[27] = u3[3] * (1.0 / 6f64);
-        h[25] = u4[0];
-        v[25] = u4[1];
-        self.ax[4][1] = u4[2];
-        self.ay[4][1] = u4[3];
-        x[35] = u4[2] * (1.0 / 6f64);
-        y[35] = u4[3] * (1.0 / 6f64);
-        h[31] = u5[0];
-        v[31] = u5[1];
-        self.ax[5][1] = u5[2];
-        self.ay[5][1] = u5[3];
-        x[43] = u5[2] * (1.0 / 6f64);
-        y[43] = u5[3] * (1.0 / 6f64);
-        h[37] = u6[0];
-        v[37] = u6[1];
-        self.ax[6][1] = u6[2];
-        self.ay[6][1] = u6[3];
-        x[51] = u6[2] * (1.0 / 6f64);
-        y[51] = u6[3] * (1.0 / 6f64);
-        h[43] = u7[0];
-        v[43] = u7[1];
-        self.ax[7][1] = u7[2];
-        self.ay[7][1] = u7[3];
-        x[59] = u7[2] * (1.0 / 6f64);
-        y[59] = u7[3] * (1.0 / 6f64);
-        h[49] = u8[0];
-        v[49] = u8[1];
-        self.ax[8][1] = u8[2];
-        self.ay[8][1] = u8[3];
-        x[67] = u8[2] * (1.0 / 6f64);
-        y[67] = u8[3] * (1.0 / 6f64);
-        h[55] = u9[0];
-        v[55] = u9[1];
-        self.ax[9][1] = u9[2];
-        self.ay[9][1] = u9[3];
-        x[75] = u9[2] * (1.0 / 6f64);
-        y[75] = u9[3] * (1.0 / 6f64);
-        h[61] = u10[0];
-        v[61] = u10[1];
-        self.fx[0][1] = h[7] - (2.0 * self.ax[1][1] + self.ax[0][1]) * (1.0 / 6.0);
-        self.fy[0][1] = v[7] - (2.0 * self.ay[1][1] + self.ay[0][1]) * (1.0 / 6.0);
-        self.da[0][3] = x[11] - x[3];
-        self.db[0][3] = y[11] - y[3];
-        self.fx[1][1] = h[13] - (2.0 * self.ax[2][1] + self.ax[1][1]) * (1.0 / 6.0);
-        self.fy[1][1] = v[13] - (2.0 * self.ay[2][1] + self.ay[1][1]) * (1.0 / 6.0);
-        self.da[1][3] = x[19] - x[11];
-        self.db[1][3] = y[19] - y[11];
-        self.fx[2][1] = h[19] - (2.0 * self.ax[3][1] + self.ax[2][1]) * (1.0 / 6.0);
-        self.fy[2][1] = v[19] - (2.0 * self.ay[3][1] + self.ay[2][1]) * (1.0 / 6.0);
-        self.da[2][3] = x[27] - x[19];
-        self.db[2][3] = y[27] - y[19];
-        self.fx[3][1] = h[25] - (2.0 * self.ax[4][1] + self.ax[3][1]) * (1.0 / 6.0);
-        self.fy[3][1] = v[25] - (2.0 * self.ay[4][1] + self.ay[3][1]) * (1.0 / 6.0);
-        self.da[3][3] = x[35] - x[27];
-        self.db[3][3] = y[35] - y[27];
-        self.fx[4][1] = h[31] - (2.0 * self.ax[5][1] + self.ax[4][1]) * (1.0 / 6.0);
-        self.fy[4][1] = v[31] - (2.0 * self.ay[5][1] + self.ay[4][1]) * (1.0 / 6.0);
-        self.da[4][3] = x[43] - x[35];
-        self.db[4][3] = y[43] - y[35];
-        self.fx[5][1] = h[37] - (2.0 * self.ax[6][1] + self.ax[5][1]) * (1.0 / 6.0);
-        self.fy[5][1] = v[37] - (2.0 * self.ay[6][1] + self.ay[5][1]) * (1.0 / 6.0);
-        self.da[5][3] = x[51] - x[43];
-        self.db[5][3] = y[51] - y[43];
-        self.fx[6][1] = h[43] - (2.0 * self.ax[7][1] + self.ax[6][1]) * (1.0 / 6.0);
-        self.fy[6][1] = v[43] - (2.0 * self.ay[7][1] + self.ay[6][1]) * (1.0 / 6.0);
-        self.da[6][3] = x[59] - x[51];
-        self.db[6][3] = y[59] - y[51];
-        self.fx[7][1] = h[49] - (2.0 * self.ax[8][1] + self.ax[7][1]) * (1.0 / 6.0);
-        self.fy[7][1] = v[49] - (2.0 * self.ay[8][1] + self.ay[7][1]) * (1.0 / 6.0);
-        self.da[7][3] = x[67] - x[59];
-        self.db[7][3] = y[67] - y[59];
-        self.fx[8][1] = h[55] - (2.0 * self.ax[9][1] + self.ax[8][1]) * (1.0 / 6.0);
-        self.fy[8][1] = v[55] - (2.0 * self.ay[9][1] + self.ay[8][1]) * (1.0 / 6.0);
-        self.da[8][3] = x[75] - x[67];
-        self.db[8][3] = y[75] - y[67];
-        self.fx[9][1] = h[61] - (2.0 * self.ax[10][1] + self.ax[9][1]) * (1.0 / 6.0);
-        self.fy[9][1] = v[61] - (2.0 * self.ay[10][1] + self.ay[9][1]) * (1.0 / 6.0);
-        self.da[9][3] = x[83] - x[75];
-        self.db[9][3] = y[83] - y[75];
     }
     /// Order j = 2: the linear system for X_{k2}, Y_{k2}, H_{k2}, V_{k2}.
     #[allow(
@@ -4952,7 +1078,8 @@ impl KernelN10M5Weight {
         unused_variables,
         unused_mut,
         clippy::eq_op,
-        clippy::identity_op
+        clippy::identity_op,
+        clippy::erasing_op
     )]
     fn order_2(
         &mut self,
@@ -4969,1198 +1096,60 @@ impl KernelN10M5Weight {
         let inv_a = 1.0 / a;
         let half_inv_a = 0.5 * inv_a;
         let inv_mu = 1.0 / mu;
-        let mut rhs = [0.0f64; 40];
-        {
-            let [cl, sl] = dirs[0];
+        for l in 0..10 {
+            let [cl, sl] = dirs[l];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[0][2] * half_inv_a;
+            let mut rc: f64 = -t2 * gravity * self.da[l][2] * half_inv_a;
             let mut cauchy = 0.0f64;
-            cauchy += self.fx[0][0] * self.db[0][2] - self.fy[0][0] * self.da[0][2];
-            cauchy += self.fx[0][1] * self.db[0][1] - self.fy[0][1] * self.da[0][1];
+            cauchy += self.fx[l][0] * self.db[l][2] - self.fy[l][0] * self.da[l][2];
+            cauchy += self.fx[l][1] * self.db[l][1] - self.fy[l][1] * self.da[l][1];
             rc -= cauchy * inv_a;
             let mut pairs = 0.0f64;
-            pairs += self.da[0][1] * self.da[0][3] + self.db[0][1] * self.db[0][3];
+            pairs += self.da[l][1] * self.da[l][3] + self.db[l][1] * self.db[l][3];
             let mut quad = 2.0 * pairs;
-            quad += self.da[0][2] * self.da[0][2] + self.db[0][2] * self.db[0][2];
+            quad += self.da[l][2] * self.da[l][2] + self.db[l][2] * self.db[l][2];
             let mut rd = quad * (-12f64 * half_inv_a);
-            let (xa, ya) = (self.ax[0][2], self.ay[0][2]);
-            ra += 0.5 * xa;
-            rb += 0.5 * ya;
-            rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
-            rd += cl * xa + sl * ya;
-            rhs[0] = ra;
-            rhs[1] = rb;
-            rhs[2] = rc;
-            rhs[3] = rd;
+            if l == 0 {
+                let (xa, ya) = (self.ax[0][2], self.ay[0][2]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
+                rd += cl * xa + sl * ya;
+            }
+            if l == 9 {
+                let (xa, ya) = (self.ax[10][2], self.ay[10][2]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
+                rd -= cl * xa + sl * ya;
+            }
+            self.rhs[4 * l] = ra;
+            self.rhs[4 * l + 1] = rb;
+            self.rhs[4 * l + 2] = rc;
+            self.rhs[4 * l + 3] = rd;
         }
-        {
-            let [cl, sl] = dirs[1];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[1][2] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[1][0] * self.db[1][2] - self.fy[1][0] * self.da[1][2];
-            cauchy += self.fx[1][1] * self.db[1][1] - self.fy[1][1] * self.da[1][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[1][1] * self.da[1][3] + self.db[1][1] * self.db[1][3];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[1][2] * self.da[1][2] + self.db[1][2] * self.db[1][2];
-            let mut rd = quad * (-12f64 * half_inv_a);
-            rhs[4] = ra;
-            rhs[5] = rb;
-            rhs[6] = rc;
-            rhs[7] = rd;
+        self.substitute();
+        h[2] = self.sol[0][0];
+        v[2] = self.sol[0][1];
+        for k in 1..10 {
+            h[k * 6 + 2] = self.sol[k][0];
+            v[k * 6 + 2] = self.sol[k][1];
+            self.ax[k][2] = self.sol[k][2];
+            self.ay[k][2] = self.sol[k][3];
+            x[k * 8 + 4] = self.sol[k][2] * (1.0 / 12f64);
+            y[k * 8 + 4] = self.sol[k][3] * (1.0 / 12f64);
         }
-        {
-            let [cl, sl] = dirs[2];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[2][2] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[2][0] * self.db[2][2] - self.fy[2][0] * self.da[2][2];
-            cauchy += self.fx[2][1] * self.db[2][1] - self.fy[2][1] * self.da[2][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[2][1] * self.da[2][3] + self.db[2][1] * self.db[2][3];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[2][2] * self.da[2][2] + self.db[2][2] * self.db[2][2];
-            let mut rd = quad * (-12f64 * half_inv_a);
-            rhs[8] = ra;
-            rhs[9] = rb;
-            rhs[10] = rc;
-            rhs[11] = rd;
+        h[62] = self.sol[10][0];
+        v[62] = self.sol[10][1];
+        for l in 0..10 {
+            self.fx[l][2] = h[(l + 1) * 6 + 2]
+                - (2.0 * self.ax[l + 1][2] + self.ax[l][2]) * (1.0 / 6.0);
+            self.fy[l][2] = v[(l + 1) * 6 + 2]
+                - (2.0 * self.ay[l + 1][2] + self.ay[l][2]) * (1.0 / 6.0);
+            self.da[l][4] = x[(l + 1) * 8 + 4] - x[l * 8 + 4];
+            self.db[l][4] = y[(l + 1) * 8 + 4] - y[l * 8 + 4];
         }
-        {
-            let [cl, sl] = dirs[3];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[3][2] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[3][0] * self.db[3][2] - self.fy[3][0] * self.da[3][2];
-            cauchy += self.fx[3][1] * self.db[3][1] - self.fy[3][1] * self.da[3][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[3][1] * self.da[3][3] + self.db[3][1] * self.db[3][3];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[3][2] * self.da[3][2] + self.db[3][2] * self.db[3][2];
-            let mut rd = quad * (-12f64 * half_inv_a);
-            rhs[12] = ra;
-            rhs[13] = rb;
-            rhs[14] = rc;
-            rhs[15] = rd;
-        }
-        {
-            let [cl, sl] = dirs[4];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[4][2] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[4][0] * self.db[4][2] - self.fy[4][0] * self.da[4][2];
-            cauchy += self.fx[4][1] * self.db[4][1] - self.fy[4][1] * self.da[4][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[4][1] * self.da[4][3] + self.db[4][1] * self.db[4][3];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[4][2] * self.da[4][2] + self.db[4][2] * self.db[4][2];
-            let mut rd = quad * (-12f64 * half_inv_a);
-            rhs[16] = ra;
-            rhs[17] = rb;
-            rhs[18] = rc;
-            rhs[19] = rd;
-        }
-        {
-            let [cl, sl] = dirs[5];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[5][2] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[5][0] * self.db[5][2] - self.fy[5][0] * self.da[5][2];
-            cauchy += self.fx[5][1] * self.db[5][1] - self.fy[5][1] * self.da[5][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[5][1] * self.da[5][3] + self.db[5][1] * self.db[5][3];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[5][2] * self.da[5][2] + self.db[5][2] * self.db[5][2];
-            let mut rd = quad * (-12f64 * half_inv_a);
-            rhs[20] = ra;
-            rhs[21] = rb;
-            rhs[22] = rc;
-            rhs[23] = rd;
-        }
-        {
-            let [cl, sl] = dirs[6];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[6][2] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[6][0] * self.db[6][2] - self.fy[6][0] * self.da[6][2];
-            cauchy += self.fx[6][1] * self.db[6][1] - self.fy[6][1] * self.da[6][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[6][1] * self.da[6][3] + self.db[6][1] * self.db[6][3];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[6][2] * self.da[6][2] + self.db[6][2] * self.db[6][2];
-            let mut rd = quad * (-12f64 * half_inv_a);
-            rhs[24] = ra;
-            rhs[25] = rb;
-            rhs[26] = rc;
-            rhs[27] = rd;
-        }
-        {
-            let [cl, sl] = dirs[7];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[7][2] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[7][0] * self.db[7][2] - self.fy[7][0] * self.da[7][2];
-            cauchy += self.fx[7][1] * self.db[7][1] - self.fy[7][1] * self.da[7][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[7][1] * self.da[7][3] + self.db[7][1] * self.db[7][3];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[7][2] * self.da[7][2] + self.db[7][2] * self.db[7][2];
-            let mut rd = quad * (-12f64 * half_inv_a);
-            rhs[28] = ra;
-            rhs[29] = rb;
-            rhs[30] = rc;
-            rhs[31] = rd;
-        }
-        {
-            let [cl, sl] = dirs[8];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[8][2] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[8][0] * self.db[8][2] - self.fy[8][0] * self.da[8][2];
-            cauchy += self.fx[8][1] * self.db[8][1] - self.fy[8][1] * self.da[8][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[8][1] * self.da[8][3] + self.db[8][1] * self.db[8][3];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[8][2] * self.da[8][2] + self.db[8][2] * self.db[8][2];
-            let mut rd = quad * (-12f64 * half_inv_a);
-            rhs[32] = ra;
-            rhs[33] = rb;
-            rhs[34] = rc;
-            rhs[35] = rd;
-        }
-        {
-            let [cl, sl] = dirs[9];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[9][2] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[9][0] * self.db[9][2] - self.fy[9][0] * self.da[9][2];
-            cauchy += self.fx[9][1] * self.db[9][1] - self.fy[9][1] * self.da[9][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[9][1] * self.da[9][3] + self.db[9][1] * self.db[9][3];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[9][2] * self.da[9][2] + self.db[9][2] * self.db[9][2];
-            let mut rd = quad * (-12f64 * half_inv_a);
-            let (xa, ya) = (self.ax[10][2], self.ay[10][2]);
-            ra += 0.5 * xa;
-            rb += 0.5 * ya;
-            rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
-            rd -= cl * xa + sl * ya;
-            rhs[36] = ra;
-            rhs[37] = rb;
-            rhs[38] = rc;
-            rhs[39] = rd;
-        }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        if self.piv[9][0] == 2 && self.piv[9][1] == 3 {
-            let mut p2 = y9[2];
-            p2 -= self.a[9][2][4] * u10[0];
-            p2 -= self.a[9][2][5] * u10[1];
-            let mut p3 = y9[3];
-            p3 -= self.a[9][3][4] * u10[0];
-            p3 -= self.a[9][3][5] * u10[1];
-            u9[3] = p3 * self.inv[9][3];
-            p2 -= self.a[9][2][3] * u9[3];
-            u9[2] = p2 * self.inv[9][2];
-            let mut p0 = y9[0] - u10[0];
-            let mut p1 = y9[1] - u10[1];
-            p1 += 0.5 * u9[3];
-            u9[1] = -p1;
-            p0 += 0.5 * u9[2];
-            u9[0] = -p0;
-        } else {
-            let mut p0 = y9[0];
-            p0 -= self.a[9][0][4] * u10[0];
-            let mut p1 = y9[1];
-            p1 -= self.a[9][1][4] * u10[0];
-            p1 -= self.a[9][1][5] * u10[1];
-            let mut p2 = y9[2];
-            p2 -= self.a[9][2][4] * u10[0];
-            p2 -= self.a[9][2][5] * u10[1];
-            let mut p3 = y9[3];
-            p3 -= self.a[9][3][4] * u10[0];
-            p3 -= self.a[9][3][5] * u10[1];
-            u9[3] = p3 * self.inv[9][3];
-            p2 -= self.a[9][2][3] * u9[3];
-            u9[2] = p2 * self.inv[9][2];
-            p1 -= self.a[9][1][3] * u9[3];
-            p1 -= self.a[9][1][2] * u9[2];
-            u9[1] = p1 * self.inv[9][1];
-            p0 -= self.a[9][0][3] * u9[3];
-            p0 -= self.a[9][0][2] * u9[2];
-            p0 -= self.a[9][0][1] * u9[1];
-            u9[0] = p0 * self.inv[9][0];
-        }
-        let mut u8 = [0.0f64; 4];
-        if self.piv[8][0] == 2 && self.piv[8][1] == 3 {
-            let mut p2 = y8[2];
-            p2 -= self.a[8][2][4] * u9[0];
-            p2 -= self.a[8][2][5] * u9[1];
-            p2 -= self.a[8][2][6] * u9[2];
-            p2 -= self.a[8][2][7] * u9[3];
-            let mut p3 = y8[3];
-            p3 -= self.a[8][3][4] * u9[0];
-            p3 -= self.a[8][3][5] * u9[1];
-            p3 -= self.a[8][3][6] * u9[2];
-            p3 -= self.a[8][3][7] * u9[3];
-            u8[3] = p3 * self.inv[8][3];
-            p2 -= self.a[8][2][3] * u8[3];
-            u8[2] = p2 * self.inv[8][2];
-            let mut p0 = y8[0] - u9[0];
-            p0 += 0.5 * u9[2];
-            let mut p1 = y8[1] - u9[1];
-            p1 += 0.5 * u9[3];
-            p1 += 0.5 * u8[3];
-            u8[1] = -p1;
-            p0 += 0.5 * u8[2];
-            u8[0] = -p0;
-        } else {
-            let mut p0 = y8[0];
-            p0 -= self.a[8][0][4] * u9[0];
-            p0 -= self.a[8][0][6] * u9[2];
-            let mut p1 = y8[1];
-            p1 -= self.a[8][1][4] * u9[0];
-            p1 -= self.a[8][1][5] * u9[1];
-            p1 -= self.a[8][1][6] * u9[2];
-            p1 -= self.a[8][1][7] * u9[3];
-            let mut p2 = y8[2];
-            p2 -= self.a[8][2][4] * u9[0];
-            p2 -= self.a[8][2][5] * u9[1];
-            p2 -= self.a[8][2][6] * u9[2];
-            p2 -= self.a[8][2][7] * u9[3];
-            let mut p3 = y8[3];
-            p3 -= self.a[8][3][4] * u9[0];
-            p3 -= self.a[8][3][5] * u9[1];
-            p3 -= self.a[8][3][6] * u9[2];
-            p3 -= self.a[8][3][7] * u9[3];
-            u8[3] = p3 * self.inv[8][3];
-            p2 -= self.a[8][2][3] * u8[3];
-            u8[2] = p2 * self.inv[8][2];
-            p1 -= self.a[8][1][3] * u8[3];
-            p1 -= self.a[8][1][2] * u8[2];
-            u8[1] = p1 * self.inv[8][1];
-            p0 -= self.a[8][0][3] * u8[3];
-            p0 -= self.a[8][0][2] * u8[2];
-            p0 -= self.a[8][0][1] * u8[1];
-            u8[0] = p0 * self.inv[8][0];
-        }
-        let mut u7 = [0.0f64; 4];
-        if self.piv[7][0] == 2 && self.piv[7][1] == 3 {
-            let mut p2 = y7[2];
-            p2 -= self.a[7][2][4] * u8[0];
-            p2 -= self.a[7][2][5] * u8[1];
-            p2 -= self.a[7][2][6] * u8[2];
-            p2 -= self.a[7][2][7] * u8[3];
-            let mut p3 = y7[3];
-            p3 -= self.a[7][3][4] * u8[0];
-            p3 -= self.a[7][3][5] * u8[1];
-            p3 -= self.a[7][3][6] * u8[2];
-            p3 -= self.a[7][3][7] * u8[3];
-            u7[3] = p3 * self.inv[7][3];
-            p2 -= self.a[7][2][3] * u7[3];
-            u7[2] = p2 * self.inv[7][2];
-            let mut p0 = y7[0] - u8[0];
-            p0 += 0.5 * u8[2];
-            let mut p1 = y7[1] - u8[1];
-            p1 += 0.5 * u8[3];
-            p1 += 0.5 * u7[3];
-            u7[1] = -p1;
-            p0 += 0.5 * u7[2];
-            u7[0] = -p0;
-        } else {
-            let mut p0 = y7[0];
-            p0 -= self.a[7][0][4] * u8[0];
-            p0 -= self.a[7][0][6] * u8[2];
-            let mut p1 = y7[1];
-            p1 -= self.a[7][1][4] * u8[0];
-            p1 -= self.a[7][1][5] * u8[1];
-            p1 -= self.a[7][1][6] * u8[2];
-            p1 -= self.a[7][1][7] * u8[3];
-            let mut p2 = y7[2];
-            p2 -= self.a[7][2][4] * u8[0];
-            p2 -= self.a[7][2][5] * u8[1];
-            p2 -= self.a[7][2][6] * u8[2];
-            p2 -= self.a[7][2][7] * u8[3];
-            let mut p3 = y7[3];
-            p3 -= self.a[7][3][4] * u8[0];
-            p3 -= self.a[7][3][5] * u8[1];
-            p3 -= self.a[7][3][6] * u8[2];
-            p3 -= self.a[7][3][7] * u8[3];
-            u7[3] = p3 * self.inv[7][3];
-            p2 -= self.a[7][2][3] * u7[3];
-            u7[2] = p2 * self.inv[7][2];
-            p1 -= self.a[7][1][3] * u7[3];
-            p1 -= self.a[7][1][2] * u7[2];
-            u7[1] = p1 * self.inv[7][1];
-            p0 -= self.a[7][0][3] * u7[3];
-            p0 -= self.a[7][0][2] * u7[2];
-            p0 -= self.a[7][0][1] * u7[1];
-            u7[0] = p0 * self.inv[7][0];
-        }
-        let mut u6 = [0.0f64; 4];
-        if self.piv[6][0] == 2 && self.piv[6][1] == 3 {
-            let mut p2 = y6[2];
-            p2 -= self.a[6][2][4] * u7[0];
-            p2 -= self.a[6][2][5] * u7[1];
-            p2 -= self.a[6][2][6] * u7[2];
-            p2 -= self.a[6][2][7] * u7[3];
-            let mut p3 = y6[3];
-            p3 -= self.a[6][3][4] * u7[0];
-            p3 -= self.a[6][3][5] * u7[1];
-            p3 -= self.a[6][3][6] * u7[2];
-            p3 -= self.a[6][3][7] * u7[3];
-            u6[3] = p3 * self.inv[6][3];
-            p2 -= self.a[6][2][3] * u6[3];
-            u6[2] = p2 * self.inv[6][2];
-            let mut p0 = y6[0] - u7[0];
-            p0 += 0.5 * u7[2];
-            let mut p1 = y6[1] - u7[1];
-            p1 += 0.5 * u7[3];
-            p1 += 0.5 * u6[3];
-            u6[1] = -p1;
-            p0 += 0.5 * u6[2];
-            u6[0] = -p0;
-        } else {
-            let mut p0 = y6[0];
-            p0 -= self.a[6][0][4] * u7[0];
-            p0 -= self.a[6][0][6] * u7[2];
-            let mut p1 = y6[1];
-            p1 -= self.a[6][1][4] * u7[0];
-            p1 -= self.a[6][1][5] * u7[1];
-            p1 -= self.a[6][1][6] * u7[2];
-            p1 -= self.a[6][1][7] * u7[3];
-            let mut p2 = y6[2];
-            p2 -= self.a[6][2][4] * u7[0];
-            p2 -= self.a[6][2][5] * u7[1];
-            p2 -= self.a[6][2][6] * u7[2];
-            p2 -= self.a[6][2][7] * u7[3];
-            let mut p3 = y6[3];
-            p3 -= self.a[6][3][4] * u7[0];
-            p3 -= self.a[6][3][5] * u7[1];
-            p3 -= self.a[6][3][6] * u7[2];
-            p3 -= self.a[6][3][7] * u7[3];
-            u6[3] = p3 * self.inv[6][3];
-            p2 -= self.a[6][2][3] * u6[3];
-            u6[2] = p2 * self.inv[6][2];
-            p1 -= self.a[6][1][3] * u6[3];
-            p1 -= self.a[6][1][2] * u6[2];
-            u6[1] = p1 * self.inv[6][1];
-            p0 -= self.a[6][0][3] * u6[3];
-            p0 -= self.a[6][0][2] * u6[2];
-            p0 -= self.a[6][0][1] * u6[1];
-            u6[0] = p0 * self.inv[6][0];
-        }
-        let mut u5 = [0.0f64; 4];
-        if self.piv[5][0] == 2 && self.piv[5][1] == 3 {
-            let mut p2 = y5[2];
-            p2 -= self.a[5][2][4] * u6[0];
-            p2 -= self.a[5][2][5] * u6[1];
-            p2 -= self.a[5][2][6] * u6[2];
-            p2 -= self.a[5][2][7] * u6[3];
-            let mut p3 = y5[3];
-            p3 -= self.a[5][3][4] * u6[0];
-            p3 -= self.a[5][3][5] * u6[1];
-            p3 -= self.a[5][3][6] * u6[2];
-            p3 -= self.a[5][3][7] * u6[3];
-            u5[3] = p3 * self.inv[5][3];
-            p2 -= self.a[5][2][3] * u5[3];
-            u5[2] = p2 * self.inv[5][2];
-            let mut p0 = y5[0] - u6[0];
-            p0 += 0.5 * u6[2];
-            let mut p1 = y5[1] - u6[1];
-            p1 += 0.5 * u6[3];
-            p1 += 0.5 * u5[3];
-            u5[1] = -p1;
-            p0 += 0.5 * u5[2];
-            u5[0] = -p0;
-        } else {
-            let mut p0 = y5[0];
-            p0 -= self.a[5][0][4] * u6[0];
-            p0 -= self.a[5][0][6] * u6[2];
-            let mut p1 = y5[1];
-            p1 -= self.a[5][1][4] * u6[0];
-            p1 -= self.a[5][1][5] * u6[1];
-            p1 -= self.a[5][1][6] * u6[2];
-            p1 -= self.a[5][1][7] * u6[3];
-            let mut p2 = y5[2];
-            p2 -= self.a[5][2][4] * u6[0];
-            p2 -= self.a[5][2][5] * u6[1];
-            p2 -= self.a[5][2][6] * u6[2];
-            p2 -= self.a[5][2][7] * u6[3];
-            let mut p3 = y5[3];
-            p3 -= self.a[5][3][4] * u6[0];
-            p3 -= self.a[5][3][5] * u6[1];
-            p3 -= self.a[5][3][6] * u6[2];
-            p3 -= self.a[5][3][7] * u6[3];
-            u5[3] = p3 * self.inv[5][3];
-            p2 -= self.a[5][2][3] * u5[3];
-            u5[2] = p2 * self.inv[5][2];
-            p1 -= self.a[5][1][3] * u5[3];
-            p1 -= self.a[5][1][2] * u5[2];
-            u5[1] = p1 * self.inv[5][1];
-            p0 -= self.a[5][0][3] * u5[3];
-            p0 -= self.a[5][0][2] * u5[2];
-            p0 -= self.a[5][0][1] * u5[1];
-            u5[0] = p0 * self.inv[5][0];
-        }
-        let mut u4 = [0.0f64; 4];
-        if self.piv[4][0] == 2 && self.piv[4][1] == 3 {
-            let mut p2 = y4[2];
-            p2 -= self.a[4][2][4] * u5[0];
-            p2 -= self.a[4][2][5] * u5[1];
-            p2 -= self.a[4][2][6] * u5[2];
-            p2 -= self.a[4][2][7] * u5[3];
-            let mut p3 = y4[3];
-            p3 -= self.a[4][3][4] * u5[0];
-            p3 -= self.a[4][3][5] * u5[1];
-            p3 -= self.a[4][3][6] * u5[2];
-            p3 -= self.a[4][3][7] * u5[3];
-            u4[3] = p3 * self.inv[4][3];
-            p2 -= self.a[4][2][3] * u4[3];
-            u4[2] = p2 * self.inv[4][2];
-            let mut p0 = y4[0] - u5[0];
-            p0 += 0.5 * u5[2];
-            let mut p1 = y4[1] - u5[1];
-            p1 += 0.5 * u5[3];
-            p1 += 0.5 * u4[3];
-            u4[1] = -p1;
-            p0 += 0.5 * u4[2];
-            u4[0] = -p0;
-        } else {
-            let mut p0 = y4[0];
-            p0 -= self.a[4][0][4] * u5[0];
-            p0 -= self.a[4][0][6] * u5[2];
-            let mut p1 = y4[1];
-            p1 -= self.a[4][1][4] * u5[0];
-            p1 -= self.a[4][1][5] * u5[1];
-            p1 -= self.a[4][1][6] * u5[2];
-            p1 -= self.a[4][1][7] * u5[3];
-            let mut p2 = y4[2];
-            p2 -= self.a[4][2][4] * u5[0];
-            p2 -= self.a[4][2][5] * u5[1];
-            p2 -= self.a[4][2][6] * u5[2];
-            p2 -= self.a[4][2][7] * u5[3];
-            let mut p3 = y4[3];
-            p3 -= self.a[4][3][4] * u5[0];
-            p3 -= self.a[4][3][5] * u5[1];
-            p3 -= self.a[4][3][6] * u5[2];
-            p3 -= self.a[4][3][7] * u5[3];
-            u4[3] = p3 * self.inv[4][3];
-            p2 -= self.a[4][2][3] * u4[3];
-            u4[2] = p2 * self.inv[4][2];
-            p1 -= self.a[4][1][3] * u4[3];
-            p1 -= self.a[4][1][2] * u4[2];
-            u4[1] = p1 * self.inv[4][1];
-            p0 -= self.a[4][0][3] * u4[3];
-            p0 -= self.a[4][0][2] * u4[2];
-            p0 -= self.a[4][0][1] * u4[1];
-            u4[0] = p0 * self.inv[4][0];
-        }
-        let mut u3 = [0.0f64; 4];
-        if self.piv[3][0] == 2 && self.piv[3][1] == 3 {
-            let mut p2 = y3[2];
-            p2 -= self.a[3][2][4] * u4[0];
-            p2 -= self.a[3][2][5] * u4[1];
-            p2 -= self.a[3][2][6] * u4[2];
-            p2 -= self.a[3][2][7] * u4[3];
-            let mut p3 = y3[3];
-            p3 -= self.a[3][3][4] * u4[0];
-            p3 -= self.a[3][3][5] * u4[1];
-            p3 -= self.a[3][3][6] * u4[2];
-            p3 -= self.a[3][3][7] * u4[3];
-            u3[3] = p3 * self.inv[3][3];
-            p2 -= self.a[3][2][3] * u3[3];
-            u3[2] = p2 * self.inv[3][2];
-            let mut p0 = y3[0] - u4[0];
-            p0 += 0.5 * u4[2];
-            let mut p1 = y3[1] - u4[1];
-            p1 += 0.5 * u4[3];
-            p1 += 0.5 * u3[3];
-            u3[1] = -p1;
-            p0 += 0.5 * u3[2];
-            u3[0] = -p0;
-        } else {
-            let mut p0 = y3[0];
-            p0 -= self.a[3][0][4] * u4[0];
-            p0 -= self.a[3][0][6] * u4[2];
-            let mut p1 = y3[1];
-            p1 -= self.a[3][1][4] * u4[0];
-            p1 -= self.a[3][1][5] * u4[1];
-            p1 -= self.a[3][1][6] * u4[2];
-            p1 -= self.a[3][1][7] * u4[3];
-            let mut p2 = y3[2];
-            p2 -= self.a[3][2][4] * u4[0];
-            p2 -= self.a[3][2][5] * u4[1];
-            p2 -= self.a[3][2][6] * u4[2];
-            p2 -= self.a[3][2][7] * u4[3];
-            let mut p3 = y3[3];
-            p3 -= self.a[3][3][4] * u4[0];
-            p3 -= self.a[3][3][5] * u4[1];
-            p3 -= self.a[3][3][6] * u4[2];
-            p3 -= self.a[3][3][7] * u4[3];
-            u3[3] = p3 * self.inv[3][3];
-            p2 -= self.a[3][2][3] * u3[3];
-            u3[2] = p2 * self.inv[3][2];
-            p1 -= self.a[3][1][3] * u3[3];
-            p1 -= self.a[3][1][2] * u3[2];
-            u3[1] = p1 * self.inv[3][1];
-            p0 -= self.a[3][0][3] * u3[3];
-            p0 -= self.a[3][0][2] * u3[2];
-            p0 -= self.a[3][0][1] * u3[1];
-            u3[0] = p0 * self.inv[3][0];
-        }
-        let mut u2 = [0.0f64; 4];
-        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            p2 -= self.a[2][2][6] * u3[2];
-            p2 -= self.a[2][2][7] * u3[3];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            p3 -= self.a[2][3][6] * u3[2];
-            p3 -= self.a[2][3][7] * u3[3];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            let mut p0 = y2[0] - u3[0];
-            p0 += 0.5 * u3[2];
-            let mut p1 = y2[1] - u3[1];
-            p1 += 0.5 * u3[3];
-            p1 += 0.5 * u2[3];
-            u2[1] = -p1;
-            p0 += 0.5 * u2[2];
-            u2[0] = -p0;
-        } else {
-            let mut p0 = y2[0];
-            p0 -= self.a[2][0][4] * u3[0];
-            p0 -= self.a[2][0][6] * u3[2];
-            let mut p1 = y2[1];
-            p1 -= self.a[2][1][4] * u3[0];
-            p1 -= self.a[2][1][5] * u3[1];
-            p1 -= self.a[2][1][6] * u3[2];
-            p1 -= self.a[2][1][7] * u3[3];
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            p2 -= self.a[2][2][6] * u3[2];
-            p2 -= self.a[2][2][7] * u3[3];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            p3 -= self.a[2][3][6] * u3[2];
-            p3 -= self.a[2][3][7] * u3[3];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            p1 -= self.a[2][1][3] * u2[3];
-            p1 -= self.a[2][1][2] * u2[2];
-            u2[1] = p1 * self.inv[2][1];
-            p0 -= self.a[2][0][3] * u2[3];
-            p0 -= self.a[2][0][2] * u2[2];
-            p0 -= self.a[2][0][1] * u2[1];
-            u2[0] = p0 * self.inv[2][0];
-        }
-        let mut u1 = [0.0f64; 4];
-        if self.piv[1][0] == 2 && self.piv[1][1] == 3 {
-            let mut p2 = y1[2];
-            p2 -= self.a[1][2][4] * u2[0];
-            p2 -= self.a[1][2][5] * u2[1];
-            p2 -= self.a[1][2][6] * u2[2];
-            p2 -= self.a[1][2][7] * u2[3];
-            let mut p3 = y1[3];
-            p3 -= self.a[1][3][4] * u2[0];
-            p3 -= self.a[1][3][5] * u2[1];
-            p3 -= self.a[1][3][6] * u2[2];
-            p3 -= self.a[1][3][7] * u2[3];
-            u1[3] = p3 * self.inv[1][3];
-            p2 -= self.a[1][2][3] * u1[3];
-            u1[2] = p2 * self.inv[1][2];
-            let mut p0 = y1[0] - u2[0];
-            p0 += 0.5 * u2[2];
-            let mut p1 = y1[1] - u2[1];
-            p1 += 0.5 * u2[3];
-            p1 += 0.5 * u1[3];
-            u1[1] = -p1;
-            p0 += 0.5 * u1[2];
-            u1[0] = -p0;
-        } else {
-            let mut p0 = y1[0];
-            p0 -= self.a[1][0][4] * u2[0];
-            p0 -= self.a[1][0][6] * u2[2];
-            let mut p1 = y1[1];
-            p1 -= self.a[1][1][4] * u2[0];
-            p1 -= self.a[1][1][5] * u2[1];
-            p1 -= self.a[1][1][6] * u2[2];
-            p1 -= self.a[1][1][7] * u2[3];
-            let mut p2 = y1[2];
-            p2 -= self.a[1][2][4] * u2[0];
-            p2 -= self.a[1][2][5] * u2[1];
-            p2 -= self.a[1][2][6] * u2[2];
-            p2 -= self.a[1][2][7] * u2[3];
-            let mut p3 = y1[3];
-            p3 -= self.a[1][3][4] * u2[0];
-            p3 -= self.a[1][3][5] * u2[1];
-            p3 -= self.a[1][3][6] * u2[2];
-            p3 -= self.a[1][3][7] * u2[3];
-            u1[3] = p3 * self.inv[1][3];
-            p2 -= self.a[1][2][3] * u1[3];
-            u1[2] = p2 * self.inv[1][2];
-            p1 -= self.a[1][1][3] * u1[3];
-            p1 -= self.a[1][1][2] * u1[2];
-            u1[1] = p1 * self.inv[1][1];
-            p0 -= self.a[1][0][3] * u1[3];
-            p0 -= self.a[1][0][2] * u1[2];
-            p0 -= self.a[1][0][1] * u1[1];
-            u1[0] = p0 * self.inv[1][0];
-        }
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0] - u1[0];
-        p0 += 0.5 * u1[2];
-        let mut p1 = y0[1] - u1[1];
-        p1 += 0.5 * u1[3];
-        u0[1] = -p1;
-        u0[0] = -p0;
-        h[2] = u0[0];
-        v[2] = u0[1];
-        h[8] = u1[0];
-        v[8] = u1[1];
-        self.ax[1][2] = u1[2];
-        self.ay[1][2] = u1[3];
-        x[12] = u1[2] * (1.0 / 12f64);
-        y[12] = u1[3] * (1.0 / 12f64);
-        h[14] = u2[0];
-        v[14] = u2[1];
-        self.ax[2][2] = u2[2];
-        self.ay[2][2] = u2[3];
-        x[20] = u2[2] * (1.0 / 12f64);
-        y[20] = u2[3] * (1.0 / 12f64);
-        h[20] = u3[0];
-        v[20] = u3[1];
-        self.ax[3][2] = u3[2];
-        self.ay[3][2] = u3[3];
-        x[28] = u3[2] * (1.0 / 12f64);
-        y[28] = u3[3] * (1.0 / 12f64);
-        h[26] = u4[0];
-        v[26] = u4[1];
-        self.ax[4][2] = u4[2];
-        self.ay[4][2] = u4[3];
-        x[36] = u4[2] * (1.0 / 12f64);
-        y[36] = u4[3] * (1.0 / 12f64);
-        h[32] = u5[0];
-        v[32] = u5[1];
-        self.ax[5][2] = u5[2];
-        self.ay[5][2] = u5[3];
-        x[44] = u5[2] * (1.0 / 12f64);
-        y[44] = u5[3] * (1.0 / 12f64);
-        h[38] = u6[0];
-        v[38] = u6[1];
-        self.ax[6][2] = u6[2];
-        self.ay[6][2] = u6[3];
-        x[52] = u6[2] * (1.0 / 12f64);
-        y[52] = u6[3] * (1.0 / 12f64);
-        h[44] = u7[0];
-        v[44] = u7[1];
-        self.ax[7][2] = u7[2];
-        self.ay[7][2] = u7[3];
-        x[60] = u7[2] * (1.0 / 12f64);
-        y[60] = u7[3] * (1.0 / 12f64);
-        h[50] = u8[0];
-        v[50] = u8[1];
-        self.ax[8][2] = u8[2];
-        self.ay[8][2] = u8[3];
-        x[68] = u8[2] * (1.0 / 12f64);
-        y[68] = u8[3] * (1.0 / 12f64);
-        h[56] = u9[0];
-        v[56] = u9[1];
-        self.ax[9][2] = u9[2];
-        self.ay[9][2] = u9[3];
-        x[76] = u9[2] * (1.0 / 12f64);
-        y[76] = u9[3] * (1.0 / 12f64);
-        h[62] = u10[0];
-        v[62] = u10[1];
-        self.fx[0][2] = h[8] - (2.0 * self.ax[1][2] + self.ax[0][2]) * (1.0 / 6.0);
-        self.fy[0][2] = v[8] - (2.0 * self.ay[1][2] + self.ay[0][2]) * (1.0 / 6.0);
-        self.da[0][4] = x[12] - x[4];
-        self.db[0][4] = y[12] - y[4];
-        self.fx[1][2] = h[14] - (2.0 * self.ax[2][2] + self.ax[1][2]) * (1.0 / 6.0);
-        self.fy[1][2] = v[14] - (2.0 * self.ay[2][2] + self.ay[1][2]) * (1.0 / 6.0);
-        self.da[1][4] = x[20] - x[12];
-        self.db[1][4] = y[20] - y[12];
-        self.fx[2][2] = h[20] - (2.0 * self.ax[3][2] + self.ax[2][2]) * (1.0 / 6.0);
-        self.fy[2][2] = v[20] - (2.0 * self.ay[3][2] + self.ay[2][2]) * (1.0 / 6.0);
-        self.da[2][4] = x[28] - x[20];
-        self.db[2][4] = y[28] - y[20];
-        self.fx[3][2] = h[26] - (2.0 * self.ax[4][2] + self.ax[3][2]) * (1.0 / 6.0);
-        self.fy[3][2] = v[26] - (2.0 * self.ay[4][2] + self.ay[3][2]) * (1.0 / 6.0);
-        self.da[3][4] = x[36] - x[28];
-        self.db[3][4] = y[36] - y[28];
-        self.fx[4][2] = h[32] - (2.0 * self.ax[5][2] + self.ax[4][2]) * (1.0 / 6.0);
-        self.fy[4][2] = v[32] - (2.0 * self.ay[5][2] + self.ay[4][2]) * (1.0 / 6.0);
-        self.da[4][4] = x[44] - x[36];
-        self.db[4][4] = y[44] - y[36];
-        self.fx[5][2] = h[38] - (2.0 * self.ax[6][2] + self.ax[5][2]) * (1.0 / 6.0);
-        self.fy[5][2] = v[38] - (2.0 * self.ay[6][2] + self.ay[5][2]) * (1.0 / 6.0);
-        self.da[5][4] = x[52] - x[44];
-        self.db[5][4] = y[52] - y[44];
-        self.fx[6][2] = h[44] - (2.0 * self.ax[7][2] + self.ax[6][2]) * (1.0 / 6.0);
-        self.fy[6][2] = v[44] - (2.0 * self.ay[7][2] + self.ay[6][2]) * (1.0 / 6.0);
-        self.da[6][4] = x[60] - x[52];
-        self.db[6][4] = y[60] - y[52];
-        self.fx[7][2] = h[50] - (2.0 * self.ax[8][2] + self.ax[7][2]) * (1.0 / 6.0);
-        self.fy[7][2] = v[50] - (2.0 * self.ay[8][2] + self.ay[7][2]) * (1.0 / 6.0);
-        self.da[7][4] = x[68] - x[60];
-        self.db[7][4] = y[68] - y[60];
-        self.fx[8][2] = h[56] - (2.0 * self.ax[9][2] + self.ax[8][2]) * (1.0 / 6.0);
-        self.fy[8][2] = v[56] - (2.0 * self.ay[9][2] + self.ay[8][2]) * (1.0 / 6.0);
-        self.da[8][4] = x[76] - x[68];
-        self.db[8][4] = y[76] - y[68];
-        self.fx[9][2] = h[62] - (2.0 * self.ax[10][2] + self.ax[9][2]) * (1.0 / 6.0);
-        self.fy[9][2] = v[62] - (2.0 * self.ay[10][2] + self.ay[9][2]) * (1.0 / 6.0);
-        self.da[9][4] = x[84] - x[76];
-        self.db[9][4] = y[84] - y[76];
     }
     /// Order j = 3: the linear system for X_{k3}, Y_{k3}, H_{k3}, V_{k3}.
     #[allow(
@@ -6168,7 +1157,8 @@ impl KernelN10M5Weight {
         unused_variables,
         unused_mut,
         clippy::eq_op,
-        clippy::identity_op
+        clippy::identity_op,
+        clippy::erasing_op
     )]
     fn order_3(
         &mut self,
@@ -6185,1208 +1175,61 @@ impl KernelN10M5Weight {
         let inv_a = 1.0 / a;
         let half_inv_a = 0.5 * inv_a;
         let inv_mu = 1.0 / mu;
-        let mut rhs = [0.0f64; 40];
-        {
-            let [cl, sl] = dirs[0];
+        for l in 0..10 {
+            let [cl, sl] = dirs[l];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[0][3] * half_inv_a;
+            let mut rc: f64 = -t2 * gravity * self.da[l][3] * half_inv_a;
             let mut cauchy = 0.0f64;
-            cauchy += self.fx[0][0] * self.db[0][3] - self.fy[0][0] * self.da[0][3];
-            cauchy += self.fx[0][1] * self.db[0][2] - self.fy[0][1] * self.da[0][2];
-            cauchy += self.fx[0][2] * self.db[0][1] - self.fy[0][2] * self.da[0][1];
+            cauchy += self.fx[l][0] * self.db[l][3] - self.fy[l][0] * self.da[l][3];
+            cauchy += self.fx[l][1] * self.db[l][2] - self.fy[l][1] * self.da[l][2];
+            cauchy += self.fx[l][2] * self.db[l][1] - self.fy[l][2] * self.da[l][1];
             rc -= cauchy * inv_a;
             let mut pairs = 0.0f64;
-            pairs += self.da[0][1] * self.da[0][4] + self.db[0][1] * self.db[0][4];
-            pairs += self.da[0][2] * self.da[0][3] + self.db[0][2] * self.db[0][3];
+            pairs += self.da[l][1] * self.da[l][4] + self.db[l][1] * self.db[l][4];
+            pairs += self.da[l][2] * self.da[l][3] + self.db[l][2] * self.db[l][3];
             let mut quad = 2.0 * pairs;
             let mut rd = quad * (-20f64 * half_inv_a);
-            let (xa, ya) = (self.ax[0][3], self.ay[0][3]);
-            ra += 0.5 * xa;
-            rb += 0.5 * ya;
-            rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
-            rd += cl * xa + sl * ya;
-            rhs[0] = ra;
-            rhs[1] = rb;
-            rhs[2] = rc;
-            rhs[3] = rd;
+            if l == 0 {
+                let (xa, ya) = (self.ax[0][3], self.ay[0][3]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
+                rd += cl * xa + sl * ya;
+            }
+            if l == 9 {
+                let (xa, ya) = (self.ax[10][3], self.ay[10][3]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
+                rd -= cl * xa + sl * ya;
+            }
+            self.rhs[4 * l] = ra;
+            self.rhs[4 * l + 1] = rb;
+            self.rhs[4 * l + 2] = rc;
+            self.rhs[4 * l + 3] = rd;
         }
-        {
-            let [cl, sl] = dirs[1];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[1][3] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[1][0] * self.db[1][3] - self.fy[1][0] * self.da[1][3];
-            cauchy += self.fx[1][1] * self.db[1][2] - self.fy[1][1] * self.da[1][2];
-            cauchy += self.fx[1][2] * self.db[1][1] - self.fy[1][2] * self.da[1][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[1][1] * self.da[1][4] + self.db[1][1] * self.db[1][4];
-            pairs += self.da[1][2] * self.da[1][3] + self.db[1][2] * self.db[1][3];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-20f64 * half_inv_a);
-            rhs[4] = ra;
-            rhs[5] = rb;
-            rhs[6] = rc;
-            rhs[7] = rd;
+        self.substitute();
+        h[3] = self.sol[0][0];
+        v[3] = self.sol[0][1];
+        for k in 1..10 {
+            h[k * 6 + 3] = self.sol[k][0];
+            v[k * 6 + 3] = self.sol[k][1];
+            self.ax[k][3] = self.sol[k][2];
+            self.ay[k][3] = self.sol[k][3];
+            x[k * 8 + 5] = self.sol[k][2] * (1.0 / 20f64);
+            y[k * 8 + 5] = self.sol[k][3] * (1.0 / 20f64);
         }
-        {
-            let [cl, sl] = dirs[2];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[2][3] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[2][0] * self.db[2][3] - self.fy[2][0] * self.da[2][3];
-            cauchy += self.fx[2][1] * self.db[2][2] - self.fy[2][1] * self.da[2][2];
-            cauchy += self.fx[2][2] * self.db[2][1] - self.fy[2][2] * self.da[2][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[2][1] * self.da[2][4] + self.db[2][1] * self.db[2][4];
-            pairs += self.da[2][2] * self.da[2][3] + self.db[2][2] * self.db[2][3];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-20f64 * half_inv_a);
-            rhs[8] = ra;
-            rhs[9] = rb;
-            rhs[10] = rc;
-            rhs[11] = rd;
+        h[63] = self.sol[10][0];
+        v[63] = self.sol[10][1];
+        for l in 0..10 {
+            self.fx[l][3] = h[(l + 1) * 6 + 3]
+                - (2.0 * self.ax[l + 1][3] + self.ax[l][3]) * (1.0 / 6.0);
+            self.fy[l][3] = v[(l + 1) * 6 + 3]
+                - (2.0 * self.ay[l + 1][3] + self.ay[l][3]) * (1.0 / 6.0);
+            self.da[l][5] = x[(l + 1) * 8 + 5] - x[l * 8 + 5];
+            self.db[l][5] = y[(l + 1) * 8 + 5] - y[l * 8 + 5];
         }
-        {
-            let [cl, sl] = dirs[3];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[3][3] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[3][0] * self.db[3][3] - self.fy[3][0] * self.da[3][3];
-            cauchy += self.fx[3][1] * self.db[3][2] - self.fy[3][1] * self.da[3][2];
-            cauchy += self.fx[3][2] * self.db[3][1] - self.fy[3][2] * self.da[3][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[3][1] * self.da[3][4] + self.db[3][1] * self.db[3][4];
-            pairs += self.da[3][2] * self.da[3][3] + self.db[3][2] * self.db[3][3];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-20f64 * half_inv_a);
-            rhs[12] = ra;
-            rhs[13] = rb;
-            rhs[14] = rc;
-            rhs[15] = rd;
-        }
-        {
-            let [cl, sl] = dirs[4];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[4][3] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[4][0] * self.db[4][3] - self.fy[4][0] * self.da[4][3];
-            cauchy += self.fx[4][1] * self.db[4][2] - self.fy[4][1] * self.da[4][2];
-            cauchy += self.fx[4][2] * self.db[4][1] - self.fy[4][2] * self.da[4][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[4][1] * self.da[4][4] + self.db[4][1] * self.db[4][4];
-            pairs += self.da[4][2] * self.da[4][3] + self.db[4][2] * self.db[4][3];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-20f64 * half_inv_a);
-            rhs[16] = ra;
-            rhs[17] = rb;
-            rhs[18] = rc;
-            rhs[19] = rd;
-        }
-        {
-            let [cl, sl] = dirs[5];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[5][3] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[5][0] * self.db[5][3] - self.fy[5][0] * self.da[5][3];
-            cauchy += self.fx[5][1] * self.db[5][2] - self.fy[5][1] * self.da[5][2];
-            cauchy += self.fx[5][2] * self.db[5][1] - self.fy[5][2] * self.da[5][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[5][1] * self.da[5][4] + self.db[5][1] * self.db[5][4];
-            pairs += self.da[5][2] * self.da[5][3] + self.db[5][2] * self.db[5][3];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-20f64 * half_inv_a);
-            rhs[20] = ra;
-            rhs[21] = rb;
-            rhs[22] = rc;
-            rhs[23] = rd;
-        }
-        {
-            let [cl, sl] = dirs[6];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[6][3] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[6][0] * self.db[6][3] - self.fy[6][0] * self.da[6][3];
-            cauchy += self.fx[6][1] * self.db[6][2] - self.fy[6][1] * self.da[6][2];
-            cauchy += self.fx[6][2] * self.db[6][1] - self.fy[6][2] * self.da[6][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[6][1] * self.da[6][4] + self.db[6][1] * self.db[6][4];
-            pairs += self.da[6][2] * self.da[6][3] + self.db[6][2] * self.db[6][3];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-20f64 * half_inv_a);
-            rhs[24] = ra;
-            rhs[25] = rb;
-            rhs[26] = rc;
-            rhs[27] = rd;
-        }
-        {
-            let [cl, sl] = dirs[7];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[7][3] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[7][0] * self.db[7][3] - self.fy[7][0] * self.da[7][3];
-            cauchy += self.fx[7][1] * self.db[7][2] - self.fy[7][1] * self.da[7][2];
-            cauchy += self.fx[7][2] * self.db[7][1] - self.fy[7][2] * self.da[7][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[7][1] * self.da[7][4] + self.db[7][1] * self.db[7][4];
-            pairs += self.da[7][2] * self.da[7][3] + self.db[7][2] * self.db[7][3];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-20f64 * half_inv_a);
-            rhs[28] = ra;
-            rhs[29] = rb;
-            rhs[30] = rc;
-            rhs[31] = rd;
-        }
-        {
-            let [cl, sl] = dirs[8];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[8][3] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[8][0] * self.db[8][3] - self.fy[8][0] * self.da[8][3];
-            cauchy += self.fx[8][1] * self.db[8][2] - self.fy[8][1] * self.da[8][2];
-            cauchy += self.fx[8][2] * self.db[8][1] - self.fy[8][2] * self.da[8][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[8][1] * self.da[8][4] + self.db[8][1] * self.db[8][4];
-            pairs += self.da[8][2] * self.da[8][3] + self.db[8][2] * self.db[8][3];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-20f64 * half_inv_a);
-            rhs[32] = ra;
-            rhs[33] = rb;
-            rhs[34] = rc;
-            rhs[35] = rd;
-        }
-        {
-            let [cl, sl] = dirs[9];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[9][3] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[9][0] * self.db[9][3] - self.fy[9][0] * self.da[9][3];
-            cauchy += self.fx[9][1] * self.db[9][2] - self.fy[9][1] * self.da[9][2];
-            cauchy += self.fx[9][2] * self.db[9][1] - self.fy[9][2] * self.da[9][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[9][1] * self.da[9][4] + self.db[9][1] * self.db[9][4];
-            pairs += self.da[9][2] * self.da[9][3] + self.db[9][2] * self.db[9][3];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-20f64 * half_inv_a);
-            let (xa, ya) = (self.ax[10][3], self.ay[10][3]);
-            ra += 0.5 * xa;
-            rb += 0.5 * ya;
-            rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
-            rd -= cl * xa + sl * ya;
-            rhs[36] = ra;
-            rhs[37] = rb;
-            rhs[38] = rc;
-            rhs[39] = rd;
-        }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        if self.piv[9][0] == 2 && self.piv[9][1] == 3 {
-            let mut p2 = y9[2];
-            p2 -= self.a[9][2][4] * u10[0];
-            p2 -= self.a[9][2][5] * u10[1];
-            let mut p3 = y9[3];
-            p3 -= self.a[9][3][4] * u10[0];
-            p3 -= self.a[9][3][5] * u10[1];
-            u9[3] = p3 * self.inv[9][3];
-            p2 -= self.a[9][2][3] * u9[3];
-            u9[2] = p2 * self.inv[9][2];
-            let mut p0 = y9[0] - u10[0];
-            let mut p1 = y9[1] - u10[1];
-            p1 += 0.5 * u9[3];
-            u9[1] = -p1;
-            p0 += 0.5 * u9[2];
-            u9[0] = -p0;
-        } else {
-            let mut p0 = y9[0];
-            p0 -= self.a[9][0][4] * u10[0];
-            let mut p1 = y9[1];
-            p1 -= self.a[9][1][4] * u10[0];
-            p1 -= self.a[9][1][5] * u10[1];
-            let mut p2 = y9[2];
-            p2 -= self.a[9][2][4] * u10[0];
-            p2 -= self.a[9][2][5] * u10[1];
-            let mut p3 = y9[3];
-            p3 -= self.a[9][3][4] * u10[0];
-            p3 -= self.a[9][3][5] * u10[1];
-            u9[3] = p3 * self.inv[9][3];
-            p2 -= self.a[9][2][3] * u9[3];
-            u9[2] = p2 * self.inv[9][2];
-            p1 -= self.a[9][1][3] * u9[3];
-            p1 -= self.a[9][1][2] * u9[2];
-            u9[1] = p1 * self.inv[9][1];
-            p0 -= self.a[9][0][3] * u9[3];
-            p0 -= self.a[9][0][2] * u9[2];
-            p0 -= self.a[9][0][1] * u9[1];
-            u9[0] = p0 * self.inv[9][0];
-        }
-        let mut u8 = [0.0f64; 4];
-        if self.piv[8][0] == 2 && self.piv[8][1] == 3 {
-            let mut p2 = y8[2];
-            p2 -= self.a[8][2][4] * u9[0];
-            p2 -= self.a[8][2][5] * u9[1];
-            p2 -= self.a[8][2][6] * u9[2];
-            p2 -= self.a[8][2][7] * u9[3];
-            let mut p3 = y8[3];
-            p3 -= self.a[8][3][4] * u9[0];
-            p3 -= self.a[8][3][5] * u9[1];
-            p3 -= self.a[8][3][6] * u9[2];
-            p3 -= self.a[8][3][7] * u9[3];
-            u8[3] = p3 * self.inv[8][3];
-            p2 -= self.a[8][2][3] * u8[3];
-            u8[2] = p2 * self.inv[8][2];
-            let mut p0 = y8[0] - u9[0];
-            p0 += 0.5 * u9[2];
-            let mut p1 = y8[1] - u9[1];
-            p1 += 0.5 * u9[3];
-            p1 += 0.5 * u8[3];
-            u8[1] = -p1;
-            p0 += 0.5 * u8[2];
-            u8[0] = -p0;
-        } else {
-            let mut p0 = y8[0];
-            p0 -= self.a[8][0][4] * u9[0];
-            p0 -= self.a[8][0][6] * u9[2];
-            let mut p1 = y8[1];
-            p1 -= self.a[8][1][4] * u9[0];
-            p1 -= self.a[8][1][5] * u9[1];
-            p1 -= self.a[8][1][6] * u9[2];
-            p1 -= self.a[8][1][7] * u9[3];
-            let mut p2 = y8[2];
-            p2 -= self.a[8][2][4] * u9[0];
-            p2 -= self.a[8][2][5] * u9[1];
-            p2 -= self.a[8][2][6] * u9[2];
-            p2 -= self.a[8][2][7] * u9[3];
-            let mut p3 = y8[3];
-            p3 -= self.a[8][3][4] * u9[0];
-            p3 -= self.a[8][3][5] * u9[1];
-            p3 -= self.a[8][3][6] * u9[2];
-            p3 -= self.a[8][3][7] * u9[3];
-            u8[3] = p3 * self.inv[8][3];
-            p2 -= self.a[8][2][3] * u8[3];
-            u8[2] = p2 * self.inv[8][2];
-            p1 -= self.a[8][1][3] * u8[3];
-            p1 -= self.a[8][1][2] * u8[2];
-            u8[1] = p1 * self.inv[8][1];
-            p0 -= self.a[8][0][3] * u8[3];
-            p0 -= self.a[8][0][2] * u8[2];
-            p0 -= self.a[8][0][1] * u8[1];
-            u8[0] = p0 * self.inv[8][0];
-        }
-        let mut u7 = [0.0f64; 4];
-        if self.piv[7][0] == 2 && self.piv[7][1] == 3 {
-            let mut p2 = y7[2];
-            p2 -= self.a[7][2][4] * u8[0];
-            p2 -= self.a[7][2][5] * u8[1];
-            p2 -= self.a[7][2][6] * u8[2];
-            p2 -= self.a[7][2][7] * u8[3];
-            let mut p3 = y7[3];
-            p3 -= self.a[7][3][4] * u8[0];
-            p3 -= self.a[7][3][5] * u8[1];
-            p3 -= self.a[7][3][6] * u8[2];
-            p3 -= self.a[7][3][7] * u8[3];
-            u7[3] = p3 * self.inv[7][3];
-            p2 -= self.a[7][2][3] * u7[3];
-            u7[2] = p2 * self.inv[7][2];
-            let mut p0 = y7[0] - u8[0];
-            p0 += 0.5 * u8[2];
-            let mut p1 = y7[1] - u8[1];
-            p1 += 0.5 * u8[3];
-            p1 += 0.5 * u7[3];
-            u7[1] = -p1;
-            p0 += 0.5 * u7[2];
-            u7[0] = -p0;
-        } else {
-            let mut p0 = y7[0];
-            p0 -= self.a[7][0][4] * u8[0];
-            p0 -= self.a[7][0][6] * u8[2];
-            let mut p1 = y7[1];
-            p1 -= self.a[7][1][4] * u8[0];
-            p1 -= self.a[7][1][5] * u8[1];
-            p1 -= self.a[7][1][6] * u8[2];
-            p1 -= self.a[7][1][7] * u8[3];
-            let mut p2 = y7[2];
-            p2 -= self.a[7][2][4] * u8[0];
-            p2 -= self.a[7][2][5] * u8[1];
-            p2 -= self.a[7][2][6] * u8[2];
-            p2 -= self.a[7][2][7] * u8[3];
-            let mut p3 = y7[3];
-            p3 -= self.a[7][3][4] * u8[0];
-            p3 -= self.a[7][3][5] * u8[1];
-            p3 -= self.a[7][3][6] * u8[2];
-            p3 -= self.a[7][3][7] * u8[3];
-            u7[3] = p3 * self.inv[7][3];
-            p2 -= self.a[7][2][3] * u7[3];
-            u7[2] = p2 * self.inv[7][2];
-            p1 -= self.a[7][1][3] * u7[3];
-            p1 -= self.a[7][1][2] * u7[2];
-            u7[1] = p1 * self.inv[7][1];
-            p0 -= self.a[7][0][3] * u7[3];
-            p0 -= self.a[7][0][2] * u7[2];
-            p0 -= self.a[7][0][1] * u7[1];
-            u7[0] = p0 * self.inv[7][0];
-        }
-        let mut u6 = [0.0f64; 4];
-        if self.piv[6][0] == 2 && self.piv[6][1] == 3 {
-            let mut p2 = y6[2];
-            p2 -= self.a[6][2][4] * u7[0];
-            p2 -= self.a[6][2][5] * u7[1];
-            p2 -= self.a[6][2][6] * u7[2];
-            p2 -= self.a[6][2][7] * u7[3];
-            let mut p3 = y6[3];
-            p3 -= self.a[6][3][4] * u7[0];
-            p3 -= self.a[6][3][5] * u7[1];
-            p3 -= self.a[6][3][6] * u7[2];
-            p3 -= self.a[6][3][7] * u7[3];
-            u6[3] = p3 * self.inv[6][3];
-            p2 -= self.a[6][2][3] * u6[3];
-            u6[2] = p2 * self.inv[6][2];
-            let mut p0 = y6[0] - u7[0];
-            p0 += 0.5 * u7[2];
-            let mut p1 = y6[1] - u7[1];
-            p1 += 0.5 * u7[3];
-            p1 += 0.5 * u6[3];
-            u6[1] = -p1;
-            p0 += 0.5 * u6[2];
-            u6[0] = -p0;
-        } else {
-            let mut p0 = y6[0];
-            p0 -= self.a[6][0][4] * u7[0];
-            p0 -= self.a[6][0][6] * u7[2];
-            let mut p1 = y6[1];
-            p1 -= self.a[6][1][4] * u7[0];
-            p1 -= self.a[6][1][5] * u7[1];
-            p1 -= self.a[6][1][6] * u7[2];
-            p1 -= self.a[6][1][7] * u7[3];
-            let mut p2 = y6[2];
-            p2 -= self.a[6][2][4] * u7[0];
-            p2 -= self.a[6][2][5] * u7[1];
-            p2 -= self.a[6][2][6] * u7[2];
-            p2 -= self.a[6][2][7] * u7[3];
-            let mut p3 = y6[3];
-            p3 -= self.a[6][3][4] * u7[0];
-            p3 -= self.a[6][3][5] * u7[1];
-            p3 -= self.a[6][3][6] * u7[2];
-            p3 -= self.a[6][3][7] * u7[3];
-            u6[3] = p3 * self.inv[6][3];
-            p2 -= self.a[6][2][3] * u6[3];
-            u6[2] = p2 * self.inv[6][2];
-            p1 -= self.a[6][1][3] * u6[3];
-            p1 -= self.a[6][1][2] * u6[2];
-            u6[1] = p1 * self.inv[6][1];
-            p0 -= self.a[6][0][3] * u6[3];
-            p0 -= self.a[6][0][2] * u6[2];
-            p0 -= self.a[6][0][1] * u6[1];
-            u6[0] = p0 * self.inv[6][0];
-        }
-        let mut u5 = [0.0f64; 4];
-        if self.piv[5][0] == 2 && self.piv[5][1] == 3 {
-            let mut p2 = y5[2];
-            p2 -= self.a[5][2][4] * u6[0];
-            p2 -= self.a[5][2][5] * u6[1];
-            p2 -= self.a[5][2][6] * u6[2];
-            p2 -= self.a[5][2][7] * u6[3];
-            let mut p3 = y5[3];
-            p3 -= self.a[5][3][4] * u6[0];
-            p3 -= self.a[5][3][5] * u6[1];
-            p3 -= self.a[5][3][6] * u6[2];
-            p3 -= self.a[5][3][7] * u6[3];
-            u5[3] = p3 * self.inv[5][3];
-            p2 -= self.a[5][2][3] * u5[3];
-            u5[2] = p2 * self.inv[5][2];
-            let mut p0 = y5[0] - u6[0];
-            p0 += 0.5 * u6[2];
-            let mut p1 = y5[1] - u6[1];
-            p1 += 0.5 * u6[3];
-            p1 += 0.5 * u5[3];
-            u5[1] = -p1;
-            p0 += 0.5 * u5[2];
-            u5[0] = -p0;
-        } else {
-            let mut p0 = y5[0];
-            p0 -= self.a[5][0][4] * u6[0];
-            p0 -= self.a[5][0][6] * u6[2];
-            let mut p1 = y5[1];
-            p1 -= self.a[5][1][4] * u6[0];
-            p1 -= self.a[5][1][5] * u6[1];
-            p1 -= self.a[5][1][6] * u6[2];
-            p1 -= self.a[5][1][7] * u6[3];
-            let mut p2 = y5[2];
-            p2 -= self.a[5][2][4] * u6[0];
-            p2 -= self.a[5][2][5] * u6[1];
-            p2 -= self.a[5][2][6] * u6[2];
-            p2 -= self.a[5][2][7] * u6[3];
-            let mut p3 = y5[3];
-            p3 -= self.a[5][3][4] * u6[0];
-            p3 -= self.a[5][3][5] * u6[1];
-            p3 -= self.a[5][3][6] * u6[2];
-            p3 -= self.a[5][3][7] * u6[3];
-            u5[3] = p3 * self.inv[5][3];
-            p2 -= self.a[5][2][3] * u5[3];
-            u5[2] = p2 * self.inv[5][2];
-            p1 -= self.a[5][1][3] * u5[3];
-            p1 -= self.a[5][1][2] * u5[2];
-            u5[1] = p1 * self.inv[5][1];
-            p0 -= self.a[5][0][3] * u5[3];
-            p0 -= self.a[5][0][2] * u5[2];
-            p0 -= self.a[5][0][1] * u5[1];
-            u5[0] = p0 * self.inv[5][0];
-        }
-        let mut u4 = [0.0f64; 4];
-        if self.piv[4][0] == 2 && self.piv[4][1] == 3 {
-            let mut p2 = y4[2];
-            p2 -= self.a[4][2][4] * u5[0];
-            p2 -= self.a[4][2][5] * u5[1];
-            p2 -= self.a[4][2][6] * u5[2];
-            p2 -= self.a[4][2][7] * u5[3];
-            let mut p3 = y4[3];
-            p3 -= self.a[4][3][4] * u5[0];
-            p3 -= self.a[4][3][5] * u5[1];
-            p3 -= self.a[4][3][6] * u5[2];
-            p3 -= self.a[4][3][7] * u5[3];
-            u4[3] = p3 * self.inv[4][3];
-            p2 -= self.a[4][2][3] * u4[3];
-            u4[2] = p2 * self.inv[4][2];
-            let mut p0 = y4[0] - u5[0];
-            p0 += 0.5 * u5[2];
-            let mut p1 = y4[1] - u5[1];
-            p1 += 0.5 * u5[3];
-            p1 += 0.5 * u4[3];
-            u4[1] = -p1;
-            p0 += 0.5 * u4[2];
-            u4[0] = -p0;
-        } else {
-            let mut p0 = y4[0];
-            p0 -= self.a[4][0][4] * u5[0];
-            p0 -= self.a[4][0][6] * u5[2];
-            let mut p1 = y4[1];
-            p1 -= self.a[4][1][4] * u5[0];
-            p1 -= self.a[4][1][5] * u5[1];
-            p1 -= self.a[4][1][6] * u5[2];
-            p1 -= self.a[4][1][7] * u5[3];
-            let mut p2 = y4[2];
-            p2 -= self.a[4][2][4] * u5[0];
-            p2 -= self.a[4][2][5] * u5[1];
-            p2 -= self.a[4][2][6] * u5[2];
-            p2 -= self.a[4][2][7] * u5[3];
-            let mut p3 = y4[3];
-            p3 -= self.a[4][3][4] * u5[0];
-            p3 -= self.a[4][3][5] * u5[1];
-            p3 -= self.a[4][3][6] * u5[2];
-            p3 -= self.a[4][3][7] * u5[3];
-            u4[3] = p3 * self.inv[4][3];
-            p2 -= self.a[4][2][3] * u4[3];
-            u4[2] = p2 * self.inv[4][2];
-            p1 -= self.a[4][1][3] * u4[3];
-            p1 -= self.a[4][1][2] * u4[2];
-            u4[1] = p1 * self.inv[4][1];
-            p0 -= self.a[4][0][3] * u4[3];
-            p0 -= self.a[4][0][2] * u4[2];
-            p0 -= self.a[4][0][1] * u4[1];
-            u4[0] = p0 * self.inv[4][0];
-        }
-        let mut u3 = [0.0f64; 4];
-        if self.piv[3][0] == 2 && self.piv[3][1] == 3 {
-            let mut p2 = y3[2];
-            p2 -= self.a[3][2][4] * u4[0];
-            p2 -= self.a[3][2][5] * u4[1];
-            p2 -= self.a[3][2][6] * u4[2];
-            p2 -= self.a[3][2][7] * u4[3];
-            let mut p3 = y3[3];
-            p3 -= self.a[3][3][4] * u4[0];
-            p3 -= self.a[3][3][5] * u4[1];
-            p3 -= self.a[3][3][6] * u4[2];
-            p3 -= self.a[3][3][7] * u4[3];
-            u3[3] = p3 * self.inv[3][3];
-            p2 -= self.a[3][2][3] * u3[3];
-            u3[2] = p2 * self.inv[3][2];
-            let mut p0 = y3[0] - u4[0];
-            p0 += 0.5 * u4[2];
-            let mut p1 = y3[1] - u4[1];
-            p1 += 0.5 * u4[3];
-            p1 += 0.5 * u3[3];
-            u3[1] = -p1;
-            p0 += 0.5 * u3[2];
-            u3[0] = -p0;
-        } else {
-            let mut p0 = y3[0];
-            p0 -= self.a[3][0][4] * u4[0];
-            p0 -= self.a[3][0][6] * u4[2];
-            let mut p1 = y3[1];
-            p1 -= self.a[3][1][4] * u4[0];
-            p1 -= self.a[3][1][5] * u4[1];
-            p1 -= self.a[3][1][6] * u4[2];
-            p1 -= self.a[3][1][7] * u4[3];
-            let mut p2 = y3[2];
-            p2 -= self.a[3][2][4] * u4[0];
-            p2 -= self.a[3][2][5] * u4[1];
-            p2 -= self.a[3][2][6] * u4[2];
-            p2 -= self.a[3][2][7] * u4[3];
-            let mut p3 = y3[3];
-            p3 -= self.a[3][3][4] * u4[0];
-            p3 -= self.a[3][3][5] * u4[1];
-            p3 -= self.a[3][3][6] * u4[2];
-            p3 -= self.a[3][3][7] * u4[3];
-            u3[3] = p3 * self.inv[3][3];
-            p2 -= self.a[3][2][3] * u3[3];
-            u3[2] = p2 * self.inv[3][2];
-            p1 -= self.a[3][1][3] * u3[3];
-            p1 -= self.a[3][1][2] * u3[2];
-            u3[1] = p1 * self.inv[3][1];
-            p0 -= self.a[3][0][3] * u3[3];
-            p0 -= self.a[3][0][2] * u3[2];
-            p0 -= self.a[3][0][1] * u3[1];
-            u3[0] = p0 * self.inv[3][0];
-        }
-        let mut u2 = [0.0f64; 4];
-        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            p2 -= self.a[2][2][6] * u3[2];
-            p2 -= self.a[2][2][7] * u3[3];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            p3 -= self.a[2][3][6] * u3[2];
-            p3 -= self.a[2][3][7] * u3[3];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            let mut p0 = y2[0] - u3[0];
-            p0 += 0.5 * u3[2];
-            let mut p1 = y2[1] - u3[1];
-            p1 += 0.5 * u3[3];
-            p1 += 0.5 * u2[3];
-            u2[1] = -p1;
-            p0 += 0.5 * u2[2];
-            u2[0] = -p0;
-        } else {
-            let mut p0 = y2[0];
-            p0 -= self.a[2][0][4] * u3[0];
-            p0 -= self.a[2][0][6] * u3[2];
-            let mut p1 = y2[1];
-            p1 -= self.a[2][1][4] * u3[0];
-            p1 -= self.a[2][1][5] * u3[1];
-            p1 -= self.a[2][1][6] * u3[2];
-            p1 -= self.a[2][1][7] * u3[3];
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            p2 -= self.a[2][2][6] * u3[2];
-            p2 -= self.a[2][2][7] * u3[3];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            p3 -= self.a[2][3][6] * u3[2];
-            p3 -= self.a[2][3][7] * u3[3];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            p1 -= self.a[2][1][3] * u2[3];
-            p1 -= self.a[2][1][2] * u2[2];
-            u2[1] = p1 * self.inv[2][1];
-            p0 -= self.a[2][0][3] * u2[3];
-            p0 -= self.a[2][0][2] * u2[2];
-            p0 -= self.a[2][0][1] * u2[1];
-            u2[0] = p0 * self.inv[2][0];
-        }
-        let mut u1 = [0.0f64; 4];
-        if self.piv[1][0] == 2 && self.piv[1][1] == 3 {
-            let mut p2 = y1[2];
-            p2 -= self.a[1][2][4] * u2[0];
-            p2 -= self.a[1][2][5] * u2[1];
-            p2 -= self.a[1][2][6] * u2[2];
-            p2 -= self.a[1][2][7] * u2[3];
-            let mut p3 = y1[3];
-            p3 -= self.a[1][3][4] * u2[0];
-            p3 -= self.a[1][3][5] * u2[1];
-            p3 -= self.a[1][3][6] * u2[2];
-            p3 -= self.a[1][3][7] * u2[3];
-            u1[3] = p3 * self.inv[1][3];
-            p2 -= self.a[1][2][3] * u1[3];
-            u1[2] = p2 * self.inv[1][2];
-            let mut p0 = y1[0] - u2[0];
-            p0 += 0.5 * u2[2];
-            let mut p1 = y1[1] - u2[1];
-            p1 += 0.5 * u2[3];
-            p1 += 0.5 * u1[3];
-            u1[1] = -p1;
-            p0 += 0.5 * u1[2];
-            u1[0] = -p0;
-        } else {
-            let mut p0 = y1[0];
-            p0 -= self.a[1][0][4] * u2[0];
-            p0 -= self.a[1][0][6] * u2[2];
-            let mut p1 = y1[1];
-            p1 -= self.a[1][1][4] * u2[0];
-            p1 -= self.a[1][1][5] * u2[1];
-            p1 -= self.a[1][1][6] * u2[2];
-            p1 -= self.a[1][1][7] * u2[3];
-            let mut p2 = y1[2];
-            p2 -= self.a[1][2][4] * u2[0];
-            p2 -= self.a[1][2][5] * u2[1];
-            p2 -= self.a[1][2][6] * u2[2];
-            p2 -= self.a[1][2][7] * u2[3];
-            let mut p3 = y1[3];
-            p3 -= self.a[1][3][4] * u2[0];
-            p3 -= self.a[1][3][5] * u2[1];
-            p3 -= self.a[1][3][6] * u2[2];
-            p3 -= self.a[1][3][7] * u2[3];
-            u1[3] = p3 * self.inv[1][3];
-            p2 -= self.a[1][2][3] * u1[3];
-            u1[2] = p2 * self.inv[1][2];
-            p1 -= self.a[1][1][3] * u1[3];
-            p1 -= self.a[1][1][2] * u1[2];
-            u1[1] = p1 * self.inv[1][1];
-            p0 -= self.a[1][0][3] * u1[3];
-            p0 -= self.a[1][0][2] * u1[2];
-            p0 -= self.a[1][0][1] * u1[1];
-            u1[0] = p0 * self.inv[1][0];
-        }
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0] - u1[0];
-        p0 += 0.5 * u1[2];
-        let mut p1 = y0[1] - u1[1];
-        p1 += 0.5 * u1[3];
-        u0[1] = -p1;
-        u0[0] = -p0;
-        h[3] = u0[0];
-        v[3] = u0[1];
-        h[9] = u1[0];
-        v[9] = u1[1];
-        self.ax[1][3] = u1[2];
-        self.ay[1][3] = u1[3];
-        x[13] = u1[2] * (1.0 / 20f64);
-        y[13] = u1[3] * (1.0 / 20f64);
-        h[15] = u2[0];
-        v[15] = u2[1];
-        self.ax[2][3] = u2[2];
-        self.ay[2][3] = u2[3];
-        x[21] = u2[2] * (1.0 / 20f64);
-        y[21] = u2[3] * (1.0 / 20f64);
-        h[21] = u3[0];
-        v[21] = u3[1];
-        self.ax[3][3] = u3[2];
-        self.ay[3][3] = u3[3];
-        x[29] = u3[2] * (1.0 / 20f64);
-        y[29] = u3[3] * (1.0 / 20f64);
-        h[27] = u4[0];
-        v[27] = u4[1];
-        self.ax[4][3] = u4[2];
-        self.ay[4][3] = u4[3];
-        x[37] = u4[2] * (1.0 / 20f64);
-        y[37] = u4[3] * (1.0 / 20f64);
-        h[33] = u5[0];
-        v[33] = u5[1];
-        self.ax[5][3] = u5[2];
-        self.ay[5][3] = u5[3];
-        x[45] = u5[2] * (1.0 / 20f64);
-        y[45] = u5[3] * (1.0 / 20f64);
-        h[39] = u6[0];
-        v[39] = u6[1];
-        self.ax[6][3] = u6[2];
-        self.ay[6][3] = u6[3];
-        x[53] = u6[2] * (1.0 / 20f64);
-        y[53] = u6[3] * (1.0 / 20f64);
-        h[45] = u7[0];
-        v[45] = u7[1];
-        self.ax[7][3] = u7[2];
-        self.ay[7][3] = u7[3];
-        x[61] = u7[2] * (1.0 / 20f64);
-        y[61] = u7[3] * (1.0 / 20f64);
-        h[51] = u8[0];
-        v[51] = u8[1];
-        self.ax[8][3] = u8[2];
-        self.ay[8][3] = u8[3];
-        x[69] = u8[2] * (1.0 / 20f64);
-        y[69] = u8[3] * (1.0 / 20f64);
-        h[57] = u9[0];
-        v[57] = u9[1];
-        self.ax[9][3] = u9[2];
-        self.ay[9][3] = u9[3];
-        x[77] = u9[2] * (1.0 / 20f64);
-        y[77] = u9[3] * (1.0 / 20f64);
-        h[63] = u10[0];
-        v[63] = u10[1];
-        self.fx[0][3] = h[9] - (2.0 * self.ax[1][3] + self.ax[0][3]) * (1.0 / 6.0);
-        self.fy[0][3] = v[9] - (2.0 * self.ay[1][3] + self.ay[0][3]) * (1.0 / 6.0);
-        self.da[0][5] = x[13] - x[5];
-        self.db[0][5] = y[13] - y[5];
-        self.fx[1][3] = h[15] - (2.0 * self.ax[2][3] + self.ax[1][3]) * (1.0 / 6.0);
-        self.fy[1][3] = v[15] - (2.0 * self.ay[2][3] + self.ay[1][3]) * (1.0 / 6.0);
-        self.da[1][5] = x[21] - x[13];
-        self.db[1][5] = y[21] - y[13];
-        self.fx[2][3] = h[21] - (2.0 * self.ax[3][3] + self.ax[2][3]) * (1.0 / 6.0);
-        self.fy[2][3] = v[21] - (2.0 * self.ay[3][3] + self.ay[2][3]) * (1.0 / 6.0);
-        self.da[2][5] = x[29] - x[21];
-        self.db[2][5] = y[29] - y[21];
-        self.fx[3][3] = h[27] - (2.0 * self.ax[4][3] + self.ax[3][3]) * (1.0 / 6.0);
-        self.fy[3][3] = v[27] - (2.0 * self.ay[4][3] + self.ay[3][3]) * (1.0 / 6.0);
-        self.da[3][5] = x[37] - x[29];
-        self.db[3][5] = y[37] - y[29];
-        self.fx[4][3] = h[33] - (2.0 * self.ax[5][3] + self.ax[4][3]) * (1.0 / 6.0);
-        self.fy[4][3] = v[33] - (2.0 * self.ay[5][3] + self.ay[4][3]) * (1.0 / 6.0);
-        self.da[4][5] = x[45] - x[37];
-        self.db[4][5] = y[45] - y[37];
-        self.fx[5][3] = h[39] - (2.0 * self.ax[6][3] + self.ax[5][3]) * (1.0 / 6.0);
-        self.fy[5][3] = v[39] - (2.0 * self.ay[6][3] + self.ay[5][3]) * (1.0 / 6.0);
-        self.da[5][5] = x[53] - x[45];
-        self.db[5][5] = y[53] - y[45];
-        self.fx[6][3] = h[45] - (2.0 * self.ax[7][3] + self.ax[6][3]) * (1.0 / 6.0);
-        self.fy[6][3] = v[45] - (2.0 * self.ay[7][3] + self.ay[6][3]) * (1.0 / 6.0);
-        self.da[6][5] = x[61] - x[53];
-        self.db[6][5] = y[61] - y[53];
-        self.fx[7][3] = h[51] - (2.0 * self.ax[8][3] + self.ax[7][3]) * (1.0 / 6.0);
-        self.fy[7][3] = v[51] - (2.0 * self.ay[8][3] + self.ay[7][3]) * (1.0 / 6.0);
-        self.da[7][5] = x[69] - x[61];
-        self.db[7][5] = y[69] - y[61];
-        self.fx[8][3] = h[57] - (2.0 * self.ax[9][3] + self.ax[8][3]) * (1.0 / 6.0);
-        self.fy[8][3] = v[57] - (2.0 * self.ay[9][3] + self.ay[8][3]) * (1.0 / 6.0);
-        self.da[8][5] = x[77] - x[69];
-        self.db[8][5] = y[77] - y[69];
-        self.fx[9][3] = h[63] - (2.0 * self.ax[10][3] + self.ax[9][3]) * (1.0 / 6.0);
-        self.fy[9][3] = v[63] - (2.0 * self.ay[10][3] + self.ay[9][3]) * (1.0 / 6.0);
-        self.da[9][5] = x[85] - x[77];
-        self.db[9][5] = y[85] - y[77];
     }
     /// Order j = 4: the linear system for X_{k4}, Y_{k4}, H_{k4}, V_{k4}.
     #[allow(
@@ -7394,7 +1237,8 @@ impl KernelN10M5Weight {
         unused_variables,
         unused_mut,
         clippy::eq_op,
-        clippy::identity_op
+        clippy::identity_op,
+        clippy::erasing_op
     )]
     fn order_4(
         &mut self,
@@ -7411,1228 +1255,63 @@ impl KernelN10M5Weight {
         let inv_a = 1.0 / a;
         let half_inv_a = 0.5 * inv_a;
         let inv_mu = 1.0 / mu;
-        let mut rhs = [0.0f64; 40];
-        {
-            let [cl, sl] = dirs[0];
+        for l in 0..10 {
+            let [cl, sl] = dirs[l];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[0][4] * half_inv_a;
+            let mut rc: f64 = -t2 * gravity * self.da[l][4] * half_inv_a;
             let mut cauchy = 0.0f64;
-            cauchy += self.fx[0][0] * self.db[0][4] - self.fy[0][0] * self.da[0][4];
-            cauchy += self.fx[0][1] * self.db[0][3] - self.fy[0][1] * self.da[0][3];
-            cauchy += self.fx[0][2] * self.db[0][2] - self.fy[0][2] * self.da[0][2];
-            cauchy += self.fx[0][3] * self.db[0][1] - self.fy[0][3] * self.da[0][1];
+            cauchy += self.fx[l][0] * self.db[l][4] - self.fy[l][0] * self.da[l][4];
+            cauchy += self.fx[l][1] * self.db[l][3] - self.fy[l][1] * self.da[l][3];
+            cauchy += self.fx[l][2] * self.db[l][2] - self.fy[l][2] * self.da[l][2];
+            cauchy += self.fx[l][3] * self.db[l][1] - self.fy[l][3] * self.da[l][1];
             rc -= cauchy * inv_a;
             let mut pairs = 0.0f64;
-            pairs += self.da[0][1] * self.da[0][5] + self.db[0][1] * self.db[0][5];
-            pairs += self.da[0][2] * self.da[0][4] + self.db[0][2] * self.db[0][4];
+            pairs += self.da[l][1] * self.da[l][5] + self.db[l][1] * self.db[l][5];
+            pairs += self.da[l][2] * self.da[l][4] + self.db[l][2] * self.db[l][4];
             let mut quad = 2.0 * pairs;
-            quad += self.da[0][3] * self.da[0][3] + self.db[0][3] * self.db[0][3];
+            quad += self.da[l][3] * self.da[l][3] + self.db[l][3] * self.db[l][3];
             let mut rd = quad * (-30f64 * half_inv_a);
-            let (xa, ya) = (self.ax[0][4], self.ay[0][4]);
-            ra += 0.5 * xa;
-            rb += 0.5 * ya;
-            rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
-            rd += cl * xa + sl * ya;
-            rhs[0] = ra;
-            rhs[1] = rb;
-            rhs[2] = rc;
-            rhs[3] = rd;
+            if l == 0 {
+                let (xa, ya) = (self.ax[0][4], self.ay[0][4]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
+                rd += cl * xa + sl * ya;
+            }
+            if l == 9 {
+                let (xa, ya) = (self.ax[10][4], self.ay[10][4]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
+                rd -= cl * xa + sl * ya;
+            }
+            self.rhs[4 * l] = ra;
+            self.rhs[4 * l + 1] = rb;
+            self.rhs[4 * l + 2] = rc;
+            self.rhs[4 * l + 3] = rd;
         }
-        {
-            let [cl, sl] = dirs[1];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[1][4] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[1][0] * self.db[1][4] - self.fy[1][0] * self.da[1][4];
-            cauchy += self.fx[1][1] * self.db[1][3] - self.fy[1][1] * self.da[1][3];
-            cauchy += self.fx[1][2] * self.db[1][2] - self.fy[1][2] * self.da[1][2];
-            cauchy += self.fx[1][3] * self.db[1][1] - self.fy[1][3] * self.da[1][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[1][1] * self.da[1][5] + self.db[1][1] * self.db[1][5];
-            pairs += self.da[1][2] * self.da[1][4] + self.db[1][2] * self.db[1][4];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[1][3] * self.da[1][3] + self.db[1][3] * self.db[1][3];
-            let mut rd = quad * (-30f64 * half_inv_a);
-            rhs[4] = ra;
-            rhs[5] = rb;
-            rhs[6] = rc;
-            rhs[7] = rd;
+        self.substitute();
+        h[4] = self.sol[0][0];
+        v[4] = self.sol[0][1];
+        for k in 1..10 {
+            h[k * 6 + 4] = self.sol[k][0];
+            v[k * 6 + 4] = self.sol[k][1];
+            self.ax[k][4] = self.sol[k][2];
+            self.ay[k][4] = self.sol[k][3];
+            x[k * 8 + 6] = self.sol[k][2] * (1.0 / 30f64);
+            y[k * 8 + 6] = self.sol[k][3] * (1.0 / 30f64);
         }
-        {
-            let [cl, sl] = dirs[2];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[2][4] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[2][0] * self.db[2][4] - self.fy[2][0] * self.da[2][4];
-            cauchy += self.fx[2][1] * self.db[2][3] - self.fy[2][1] * self.da[2][3];
-            cauchy += self.fx[2][2] * self.db[2][2] - self.fy[2][2] * self.da[2][2];
-            cauchy += self.fx[2][3] * self.db[2][1] - self.fy[2][3] * self.da[2][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[2][1] * self.da[2][5] + self.db[2][1] * self.db[2][5];
-            pairs += self.da[2][2] * self.da[2][4] + self.db[2][2] * self.db[2][4];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[2][3] * self.da[2][3] + self.db[2][3] * self.db[2][3];
-            let mut rd = quad * (-30f64 * half_inv_a);
-            rhs[8] = ra;
-            rhs[9] = rb;
-            rhs[10] = rc;
-            rhs[11] = rd;
+        h[64] = self.sol[10][0];
+        v[64] = self.sol[10][1];
+        for l in 0..10 {
+            self.fx[l][4] = h[(l + 1) * 6 + 4]
+                - (2.0 * self.ax[l + 1][4] + self.ax[l][4]) * (1.0 / 6.0);
+            self.fy[l][4] = v[(l + 1) * 6 + 4]
+                - (2.0 * self.ay[l + 1][4] + self.ay[l][4]) * (1.0 / 6.0);
+            self.da[l][6] = x[(l + 1) * 8 + 6] - x[l * 8 + 6];
+            self.db[l][6] = y[(l + 1) * 8 + 6] - y[l * 8 + 6];
         }
-        {
-            let [cl, sl] = dirs[3];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[3][4] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[3][0] * self.db[3][4] - self.fy[3][0] * self.da[3][4];
-            cauchy += self.fx[3][1] * self.db[3][3] - self.fy[3][1] * self.da[3][3];
-            cauchy += self.fx[3][2] * self.db[3][2] - self.fy[3][2] * self.da[3][2];
-            cauchy += self.fx[3][3] * self.db[3][1] - self.fy[3][3] * self.da[3][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[3][1] * self.da[3][5] + self.db[3][1] * self.db[3][5];
-            pairs += self.da[3][2] * self.da[3][4] + self.db[3][2] * self.db[3][4];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[3][3] * self.da[3][3] + self.db[3][3] * self.db[3][3];
-            let mut rd = quad * (-30f64 * half_inv_a);
-            rhs[12] = ra;
-            rhs[13] = rb;
-            rhs[14] = rc;
-            rhs[15] = rd;
-        }
-        {
-            let [cl, sl] = dirs[4];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[4][4] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[4][0] * self.db[4][4] - self.fy[4][0] * self.da[4][4];
-            cauchy += self.fx[4][1] * self.db[4][3] - self.fy[4][1] * self.da[4][3];
-            cauchy += self.fx[4][2] * self.db[4][2] - self.fy[4][2] * self.da[4][2];
-            cauchy += self.fx[4][3] * self.db[4][1] - self.fy[4][3] * self.da[4][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[4][1] * self.da[4][5] + self.db[4][1] * self.db[4][5];
-            pairs += self.da[4][2] * self.da[4][4] + self.db[4][2] * self.db[4][4];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[4][3] * self.da[4][3] + self.db[4][3] * self.db[4][3];
-            let mut rd = quad * (-30f64 * half_inv_a);
-            rhs[16] = ra;
-            rhs[17] = rb;
-            rhs[18] = rc;
-            rhs[19] = rd;
-        }
-        {
-            let [cl, sl] = dirs[5];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[5][4] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[5][0] * self.db[5][4] - self.fy[5][0] * self.da[5][4];
-            cauchy += self.fx[5][1] * self.db[5][3] - self.fy[5][1] * self.da[5][3];
-            cauchy += self.fx[5][2] * self.db[5][2] - self.fy[5][2] * self.da[5][2];
-            cauchy += self.fx[5][3] * self.db[5][1] - self.fy[5][3] * self.da[5][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[5][1] * self.da[5][5] + self.db[5][1] * self.db[5][5];
-            pairs += self.da[5][2] * self.da[5][4] + self.db[5][2] * self.db[5][4];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[5][3] * self.da[5][3] + self.db[5][3] * self.db[5][3];
-            let mut rd = quad * (-30f64 * half_inv_a);
-            rhs[20] = ra;
-            rhs[21] = rb;
-            rhs[22] = rc;
-            rhs[23] = rd;
-        }
-        {
-            let [cl, sl] = dirs[6];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[6][4] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[6][0] * self.db[6][4] - self.fy[6][0] * self.da[6][4];
-            cauchy += self.fx[6][1] * self.db[6][3] - self.fy[6][1] * self.da[6][3];
-            cauchy += self.fx[6][2] * self.db[6][2] - self.fy[6][2] * self.da[6][2];
-            cauchy += self.fx[6][3] * self.db[6][1] - self.fy[6][3] * self.da[6][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[6][1] * self.da[6][5] + self.db[6][1] * self.db[6][5];
-            pairs += self.da[6][2] * self.da[6][4] + self.db[6][2] * self.db[6][4];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[6][3] * self.da[6][3] + self.db[6][3] * self.db[6][3];
-            let mut rd = quad * (-30f64 * half_inv_a);
-            rhs[24] = ra;
-            rhs[25] = rb;
-            rhs[26] = rc;
-            rhs[27] = rd;
-        }
-        {
-            let [cl, sl] = dirs[7];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[7][4] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[7][0] * self.db[7][4] - self.fy[7][0] * self.da[7][4];
-            cauchy += self.fx[7][1] * self.db[7][3] - self.fy[7][1] * self.da[7][3];
-            cauchy += self.fx[7][2] * self.db[7][2] - self.fy[7][2] * self.da[7][2];
-            cauchy += self.fx[7][3] * self.db[7][1] - self.fy[7][3] * self.da[7][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[7][1] * self.da[7][5] + self.db[7][1] * self.db[7][5];
-            pairs += self.da[7][2] * self.da[7][4] + self.db[7][2] * self.db[7][4];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[7][3] * self.da[7][3] + self.db[7][3] * self.db[7][3];
-            let mut rd = quad * (-30f64 * half_inv_a);
-            rhs[28] = ra;
-            rhs[29] = rb;
-            rhs[30] = rc;
-            rhs[31] = rd;
-        }
-        {
-            let [cl, sl] = dirs[8];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[8][4] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[8][0] * self.db[8][4] - self.fy[8][0] * self.da[8][4];
-            cauchy += self.fx[8][1] * self.db[8][3] - self.fy[8][1] * self.da[8][3];
-            cauchy += self.fx[8][2] * self.db[8][2] - self.fy[8][2] * self.da[8][2];
-            cauchy += self.fx[8][3] * self.db[8][1] - self.fy[8][3] * self.da[8][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[8][1] * self.da[8][5] + self.db[8][1] * self.db[8][5];
-            pairs += self.da[8][2] * self.da[8][4] + self.db[8][2] * self.db[8][4];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[8][3] * self.da[8][3] + self.db[8][3] * self.db[8][3];
-            let mut rd = quad * (-30f64 * half_inv_a);
-            rhs[32] = ra;
-            rhs[33] = rb;
-            rhs[34] = rc;
-            rhs[35] = rd;
-        }
-        {
-            let [cl, sl] = dirs[9];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[9][4] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[9][0] * self.db[9][4] - self.fy[9][0] * self.da[9][4];
-            cauchy += self.fx[9][1] * self.db[9][3] - self.fy[9][1] * self.da[9][3];
-            cauchy += self.fx[9][2] * self.db[9][2] - self.fy[9][2] * self.da[9][2];
-            cauchy += self.fx[9][3] * self.db[9][1] - self.fy[9][3] * self.da[9][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[9][1] * self.da[9][5] + self.db[9][1] * self.db[9][5];
-            pairs += self.da[9][2] * self.da[9][4] + self.db[9][2] * self.db[9][4];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[9][3] * self.da[9][3] + self.db[9][3] * self.db[9][3];
-            let mut rd = quad * (-30f64 * half_inv_a);
-            let (xa, ya) = (self.ax[10][4], self.ay[10][4]);
-            ra += 0.5 * xa;
-            rb += 0.5 * ya;
-            rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
-            rd -= cl * xa + sl * ya;
-            rhs[36] = ra;
-            rhs[37] = rb;
-            rhs[38] = rc;
-            rhs[39] = rd;
-        }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        if self.piv[9][0] == 2 && self.piv[9][1] == 3 {
-            let mut p2 = y9[2];
-            p2 -= self.a[9][2][4] * u10[0];
-            p2 -= self.a[9][2][5] * u10[1];
-            let mut p3 = y9[3];
-            p3 -= self.a[9][3][4] * u10[0];
-            p3 -= self.a[9][3][5] * u10[1];
-            u9[3] = p3 * self.inv[9][3];
-            p2 -= self.a[9][2][3] * u9[3];
-            u9[2] = p2 * self.inv[9][2];
-            let mut p0 = y9[0] - u10[0];
-            let mut p1 = y9[1] - u10[1];
-            p1 += 0.5 * u9[3];
-            u9[1] = -p1;
-            p0 += 0.5 * u9[2];
-            u9[0] = -p0;
-        } else {
-            let mut p0 = y9[0];
-            p0 -= self.a[9][0][4] * u10[0];
-            let mut p1 = y9[1];
-            p1 -= self.a[9][1][4] * u10[0];
-            p1 -= self.a[9][1][5] * u10[1];
-            let mut p2 = y9[2];
-            p2 -= self.a[9][2][4] * u10[0];
-            p2 -= self.a[9][2][5] * u10[1];
-            let mut p3 = y9[3];
-            p3 -= self.a[9][3][4] * u10[0];
-            p3 -= self.a[9][3][5] * u10[1];
-            u9[3] = p3 * self.inv[9][3];
-            p2 -= self.a[9][2][3] * u9[3];
-            u9[2] = p2 * self.inv[9][2];
-            p1 -= self.a[9][1][3] * u9[3];
-            p1 -= self.a[9][1][2] * u9[2];
-            u9[1] = p1 * self.inv[9][1];
-            p0 -= self.a[9][0][3] * u9[3];
-            p0 -= self.a[9][0][2] * u9[2];
-            p0 -= self.a[9][0][1] * u9[1];
-            u9[0] = p0 * self.inv[9][0];
-        }
-        let mut u8 = [0.0f64; 4];
-        if self.piv[8][0] == 2 && self.piv[8][1] == 3 {
-            let mut p2 = y8[2];
-            p2 -= self.a[8][2][4] * u9[0];
-            p2 -= self.a[8][2][5] * u9[1];
-            p2 -= self.a[8][2][6] * u9[2];
-            p2 -= self.a[8][2][7] * u9[3];
-            let mut p3 = y8[3];
-            p3 -= self.a[8][3][4] * u9[0];
-            p3 -= self.a[8][3][5] * u9[1];
-            p3 -= self.a[8][3][6] * u9[2];
-            p3 -= self.a[8][3][7] * u9[3];
-            u8[3] = p3 * self.inv[8][3];
-            p2 -= self.a[8][2][3] * u8[3];
-            u8[2] = p2 * self.inv[8][2];
-            let mut p0 = y8[0] - u9[0];
-            p0 += 0.5 * u9[2];
-            let mut p1 = y8[1] - u9[1];
-            p1 += 0.5 * u9[3];
-            p1 += 0.5 * u8[3];
-            u8[1] = -p1;
-            p0 += 0.5 * u8[2];
-            u8[0] = -p0;
-        } else {
-            let mut p0 = y8[0];
-            p0 -= self.a[8][0][4] * u9[0];
-            p0 -= self.a[8][0][6] * u9[2];
-            let mut p1 = y8[1];
-            p1 -= self.a[8][1][4] * u9[0];
-            p1 -= self.a[8][1][5] * u9[1];
-            p1 -= self.a[8][1][6] * u9[2];
-            p1 -= self.a[8][1][7] * u9[3];
-            let mut p2 = y8[2];
-            p2 -= self.a[8][2][4] * u9[0];
-            p2 -= self.a[8][2][5] * u9[1];
-            p2 -= self.a[8][2][6] * u9[2];
-            p2 -= self.a[8][2][7] * u9[3];
-            let mut p3 = y8[3];
-            p3 -= self.a[8][3][4] * u9[0];
-            p3 -= self.a[8][3][5] * u9[1];
-            p3 -= self.a[8][3][6] * u9[2];
-            p3 -= self.a[8][3][7] * u9[3];
-            u8[3] = p3 * self.inv[8][3];
-            p2 -= self.a[8][2][3] * u8[3];
-            u8[2] = p2 * self.inv[8][2];
-            p1 -= self.a[8][1][3] * u8[3];
-            p1 -= self.a[8][1][2] * u8[2];
-            u8[1] = p1 * self.inv[8][1];
-            p0 -= self.a[8][0][3] * u8[3];
-            p0 -= self.a[8][0][2] * u8[2];
-            p0 -= self.a[8][0][1] * u8[1];
-            u8[0] = p0 * self.inv[8][0];
-        }
-        let mut u7 = [0.0f64; 4];
-        if self.piv[7][0] == 2 && self.piv[7][1] == 3 {
-            let mut p2 = y7[2];
-            p2 -= self.a[7][2][4] * u8[0];
-            p2 -= self.a[7][2][5] * u8[1];
-            p2 -= self.a[7][2][6] * u8[2];
-            p2 -= self.a[7][2][7] * u8[3];
-            let mut p3 = y7[3];
-            p3 -= self.a[7][3][4] * u8[0];
-            p3 -= self.a[7][3][5] * u8[1];
-            p3 -= self.a[7][3][6] * u8[2];
-            p3 -= self.a[7][3][7] * u8[3];
-            u7[3] = p3 * self.inv[7][3];
-            p2 -= self.a[7][2][3] * u7[3];
-            u7[2] = p2 * self.inv[7][2];
-            let mut p0 = y7[0] - u8[0];
-            p0 += 0.5 * u8[2];
-            let mut p1 = y7[1] - u8[1];
-            p1 += 0.5 * u8[3];
-            p1 += 0.5 * u7[3];
-            u7[1] = -p1;
-            p0 += 0.5 * u7[2];
-            u7[0] = -p0;
-        } else {
-            let mut p0 = y7[0];
-            p0 -= self.a[7][0][4] * u8[0];
-            p0 -= self.a[7][0][6] * u8[2];
-            let mut p1 = y7[1];
-            p1 -= self.a[7][1][4] * u8[0];
-            p1 -= self.a[7][1][5] * u8[1];
-            p1 -= self.a[7][1][6] * u8[2];
-            p1 -= self.a[7][1][7] * u8[3];
-            let mut p2 = y7[2];
-            p2 -= self.a[7][2][4] * u8[0];
-            p2 -= self.a[7][2][5] * u8[1];
-            p2 -= self.a[7][2][6] * u8[2];
-            p2 -= self.a[7][2][7] * u8[3];
-            let mut p3 = y7[3];
-            p3 -= self.a[7][3][4] * u8[0];
-            p3 -= self.a[7][3][5] * u8[1];
-            p3 -= self.a[7][3][6] * u8[2];
-            p3 -= self.a[7][3][7] * u8[3];
-            u7[3] = p3 * self.inv[7][3];
-            p2 -= self.a[7][2][3] * u7[3];
-            u7[2] = p2 * self.inv[7][2];
-            p1 -= self.a[7][1][3] * u7[3];
-            p1 -= self.a[7][1][2] * u7[2];
-            u7[1] = p1 * self.inv[7][1];
-            p0 -= self.a[7][0][3] * u7[3];
-            p0 -= self.a[7][0][2] * u7[2];
-            p0 -= self.a[7][0][1] * u7[1];
-            u7[0] = p0 * self.inv[7][0];
-        }
-        let mut u6 = [0.0f64; 4];
-        if self.piv[6][0] == 2 && self.piv[6][1] == 3 {
-            let mut p2 = y6[2];
-            p2 -= self.a[6][2][4] * u7[0];
-            p2 -= self.a[6][2][5] * u7[1];
-            p2 -= self.a[6][2][6] * u7[2];
-            p2 -= self.a[6][2][7] * u7[3];
-            let mut p3 = y6[3];
-            p3 -= self.a[6][3][4] * u7[0];
-            p3 -= self.a[6][3][5] * u7[1];
-            p3 -= self.a[6][3][6] * u7[2];
-            p3 -= self.a[6][3][7] * u7[3];
-            u6[3] = p3 * self.inv[6][3];
-            p2 -= self.a[6][2][3] * u6[3];
-            u6[2] = p2 * self.inv[6][2];
-            let mut p0 = y6[0] - u7[0];
-            p0 += 0.5 * u7[2];
-            let mut p1 = y6[1] - u7[1];
-            p1 += 0.5 * u7[3];
-            p1 += 0.5 * u6[3];
-            u6[1] = -p1;
-            p0 += 0.5 * u6[2];
-            u6[0] = -p0;
-        } else {
-            let mut p0 = y6[0];
-            p0 -= self.a[6][0][4] * u7[0];
-            p0 -= self.a[6][0][6] * u7[2];
-            let mut p1 = y6[1];
-            p1 -= self.a[6][1][4] * u7[0];
-            p1 -= self.a[6][1][5] * u7[1];
-            p1 -= self.a[6][1][6] * u7[2];
-            p1 -= self.a[6][1][7] * u7[3];
-            let mut p2 = y6[2];
-            p2 -= self.a[6][2][4] * u7[0];
-            p2 -= self.a[6][2][5] * u7[1];
-            p2 -= self.a[6][2][6] * u7[2];
-            p2 -= self.a[6][2][7] * u7[3];
-            let mut p3 = y6[3];
-            p3 -= self.a[6][3][4] * u7[0];
-            p3 -= self.a[6][3][5] * u7[1];
-            p3 -= self.a[6][3][6] * u7[2];
-            p3 -= self.a[6][3][7] * u7[3];
-            u6[3] = p3 * self.inv[6][3];
-            p2 -= self.a[6][2][3] * u6[3];
-            u6[2] = p2 * self.inv[6][2];
-            p1 -= self.a[6][1][3] * u6[3];
-            p1 -= self.a[6][1][2] * u6[2];
-            u6[1] = p1 * self.inv[6][1];
-            p0 -= self.a[6][0][3] * u6[3];
-            p0 -= self.a[6][0][2] * u6[2];
-            p0 -= self.a[6][0][1] * u6[1];
-            u6[0] = p0 * self.inv[6][0];
-        }
-        let mut u5 = [0.0f64; 4];
-        if self.piv[5][0] == 2 && self.piv[5][1] == 3 {
-            let mut p2 = y5[2];
-            p2 -= self.a[5][2][4] * u6[0];
-            p2 -= self.a[5][2][5] * u6[1];
-            p2 -= self.a[5][2][6] * u6[2];
-            p2 -= self.a[5][2][7] * u6[3];
-            let mut p3 = y5[3];
-            p3 -= self.a[5][3][4] * u6[0];
-            p3 -= self.a[5][3][5] * u6[1];
-            p3 -= self.a[5][3][6] * u6[2];
-            p3 -= self.a[5][3][7] * u6[3];
-            u5[3] = p3 * self.inv[5][3];
-            p2 -= self.a[5][2][3] * u5[3];
-            u5[2] = p2 * self.inv[5][2];
-            let mut p0 = y5[0] - u6[0];
-            p0 += 0.5 * u6[2];
-            let mut p1 = y5[1] - u6[1];
-            p1 += 0.5 * u6[3];
-            p1 += 0.5 * u5[3];
-            u5[1] = -p1;
-            p0 += 0.5 * u5[2];
-            u5[0] = -p0;
-        } else {
-            let mut p0 = y5[0];
-            p0 -= self.a[5][0][4] * u6[0];
-            p0 -= self.a[5][0][6] * u6[2];
-            let mut p1 = y5[1];
-            p1 -= self.a[5][1][4] * u6[0];
-            p1 -= self.a[5][1][5] * u6[1];
-            p1 -= self.a[5][1][6] * u6[2];
-            p1 -= self.a[5][1][7] * u6[3];
-            let mut p2 = y5[2];
-            p2 -= self.a[5][2][4] * u6[0];
-            p2 -= self.a[5][2][5] * u6[1];
-            p2 -= self.a[5][2][6] * u6[2];
-            p2 -= self.a[5][2][7] * u6[3];
-            let mut p3 = y5[3];
-            p3 -= self.a[5][3][4] * u6[0];
-            p3 -= self.a[5][3][5] * u6[1];
-            p3 -= self.a[5][3][6] * u6[2];
-            p3 -= self.a[5][3][7] * u6[3];
-            u5[3] = p3 * self.inv[5][3];
-            p2 -= self.a[5][2][3] * u5[3];
-            u5[2] = p2 * self.inv[5][2];
-            p1 -= self.a[5][1][3] * u5[3];
-            p1 -= self.a[5][1][2] * u5[2];
-            u5[1] = p1 * self.inv[5][1];
-            p0 -= self.a[5][0][3] * u5[3];
-            p0 -= self.a[5][0][2] * u5[2];
-            p0 -= self.a[5][0][1] * u5[1];
-            u5[0] = p0 * self.inv[5][0];
-        }
-        let mut u4 = [0.0f64; 4];
-        if self.piv[4][0] == 2 && self.piv[4][1] == 3 {
-            let mut p2 = y4[2];
-            p2 -= self.a[4][2][4] * u5[0];
-            p2 -= self.a[4][2][5] * u5[1];
-            p2 -= self.a[4][2][6] * u5[2];
-            p2 -= self.a[4][2][7] * u5[3];
-            let mut p3 = y4[3];
-            p3 -= self.a[4][3][4] * u5[0];
-            p3 -= self.a[4][3][5] * u5[1];
-            p3 -= self.a[4][3][6] * u5[2];
-            p3 -= self.a[4][3][7] * u5[3];
-            u4[3] = p3 * self.inv[4][3];
-            p2 -= self.a[4][2][3] * u4[3];
-            u4[2] = p2 * self.inv[4][2];
-            let mut p0 = y4[0] - u5[0];
-            p0 += 0.5 * u5[2];
-            let mut p1 = y4[1] - u5[1];
-            p1 += 0.5 * u5[3];
-            p1 += 0.5 * u4[3];
-            u4[1] = -p1;
-            p0 += 0.5 * u4[2];
-            u4[0] = -p0;
-        } else {
-            let mut p0 = y4[0];
-            p0 -= self.a[4][0][4] * u5[0];
-            p0 -= self.a[4][0][6] * u5[2];
-            let mut p1 = y4[1];
-            p1 -= self.a[4][1][4] * u5[0];
-            p1 -= self.a[4][1][5] * u5[1];
-            p1 -= self.a[4][1][6] * u5[2];
-            p1 -= self.a[4][1][7] * u5[3];
-            let mut p2 = y4[2];
-            p2 -= self.a[4][2][4] * u5[0];
-            p2 -= self.a[4][2][5] * u5[1];
-            p2 -= self.a[4][2][6] * u5[2];
-            p2 -= self.a[4][2][7] * u5[3];
-            let mut p3 = y4[3];
-            p3 -= self.a[4][3][4] * u5[0];
-            p3 -= self.a[4][3][5] * u5[1];
-            p3 -= self.a[4][3][6] * u5[2];
-            p3 -= self.a[4][3][7] * u5[3];
-            u4[3] = p3 * self.inv[4][3];
-            p2 -= self.a[4][2][3] * u4[3];
-            u4[2] = p2 * self.inv[4][2];
-            p1 -= self.a[4][1][3] * u4[3];
-            p1 -= self.a[4][1][2] * u4[2];
-            u4[1] = p1 * self.inv[4][1];
-            p0 -= self.a[4][0][3] * u4[3];
-            p0 -= self.a[4][0][2] * u4[2];
-            p0 -= self.a[4][0][1] * u4[1];
-            u4[0] = p0 * self.inv[4][0];
-        }
-        let mut u3 = [0.0f64; 4];
-        if self.piv[3][0] == 2 && self.piv[3][1] == 3 {
-            let mut p2 = y3[2];
-            p2 -= self.a[3][2][4] * u4[0];
-            p2 -= self.a[3][2][5] * u4[1];
-            p2 -= self.a[3][2][6] * u4[2];
-            p2 -= self.a[3][2][7] * u4[3];
-            let mut p3 = y3[3];
-            p3 -= self.a[3][3][4] * u4[0];
-            p3 -= self.a[3][3][5] * u4[1];
-            p3 -= self.a[3][3][6] * u4[2];
-            p3 -= self.a[3][3][7] * u4[3];
-            u3[3] = p3 * self.inv[3][3];
-            p2 -= self.a[3][2][3] * u3[3];
-            u3[2] = p2 * self.inv[3][2];
-            let mut p0 = y3[0] - u4[0];
-            p0 += 0.5 * u4[2];
-            let mut p1 = y3[1] - u4[1];
-            p1 += 0.5 * u4[3];
-            p1 += 0.5 * u3[3];
-            u3[1] = -p1;
-            p0 += 0.5 * u3[2];
-            u3[0] = -p0;
-        } else {
-            let mut p0 = y3[0];
-            p0 -= self.a[3][0][4] * u4[0];
-            p0 -= self.a[3][0][6] * u4[2];
-            let mut p1 = y3[1];
-            p1 -= self.a[3][1][4] * u4[0];
-            p1 -= self.a[3][1][5] * u4[1];
-            p1 -= self.a[3][1][6] * u4[2];
-            p1 -= self.a[3][1][7] * u4[3];
-            let mut p2 = y3[2];
-            p2 -= self.a[3][2][4] * u4[0];
-            p2 -= self.a[3][2][5] * u4[1];
-            p2 -= self.a[3][2][6] * u4[2];
-            p2 -= self.a[3][2][7] * u4[3];
-            let mut p3 = y3[3];
-            p3 -= self.a[3][3][4] * u4[0];
-            p3 -= self.a[3][3][5] * u4[1];
-            p3 -= self.a[3][3][6] * u4[2];
-            p3 -= self.a[3][3][7] * u4[3];
-            u3[3] = p3 * self.inv[3][3];
-            p2 -= self.a[3][2][3] * u3[3];
-            u3[2] = p2 * self.inv[3][2];
-            p1 -= self.a[3][1][3] * u3[3];
-            p1 -= self.a[3][1][2] * u3[2];
-            u3[1] = p1 * self.inv[3][1];
-            p0 -= self.a[3][0][3] * u3[3];
-            p0 -= self.a[3][0][2] * u3[2];
-            p0 -= self.a[3][0][1] * u3[1];
-            u3[0] = p0 * self.inv[3][0];
-        }
-        let mut u2 = [0.0f64; 4];
-        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            p2 -= self.a[2][2][6] * u3[2];
-            p2 -= self.a[2][2][7] * u3[3];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            p3 -= self.a[2][3][6] * u3[2];
-            p3 -= self.a[2][3][7] * u3[3];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            let mut p0 = y2[0] - u3[0];
-            p0 += 0.5 * u3[2];
-            let mut p1 = y2[1] - u3[1];
-            p1 += 0.5 * u3[3];
-            p1 += 0.5 * u2[3];
-            u2[1] = -p1;
-            p0 += 0.5 * u2[2];
-            u2[0] = -p0;
-        } else {
-            let mut p0 = y2[0];
-            p0 -= self.a[2][0][4] * u3[0];
-            p0 -= self.a[2][0][6] * u3[2];
-            let mut p1 = y2[1];
-            p1 -= self.a[2][1][4] * u3[0];
-            p1 -= self.a[2][1][5] * u3[1];
-            p1 -= self.a[2][1][6] * u3[2];
-            p1 -= self.a[2][1][7] * u3[3];
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            p2 -= self.a[2][2][6] * u3[2];
-            p2 -= self.a[2][2][7] * u3[3];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            p3 -= self.a[2][3][6] * u3[2];
-            p3 -= self.a[2][3][7] * u3[3];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            p1 -= self.a[2][1][3] * u2[3];
-            p1 -= self.a[2][1][2] * u2[2];
-            u2[1] = p1 * self.inv[2][1];
-            p0 -= self.a[2][0][3] * u2[3];
-            p0 -= self.a[2][0][2] * u2[2];
-            p0 -= self.a[2][0][1] * u2[1];
-            u2[0] = p0 * self.inv[2][0];
-        }
-        let mut u1 = [0.0f64; 4];
-        if self.piv[1][0] == 2 && self.piv[1][1] == 3 {
-            let mut p2 = y1[2];
-            p2 -= self.a[1][2][4] * u2[0];
-            p2 -= self.a[1][2][5] * u2[1];
-            p2 -= self.a[1][2][6] * u2[2];
-            p2 -= self.a[1][2][7] * u2[3];
-            let mut p3 = y1[3];
-            p3 -= self.a[1][3][4] * u2[0];
-            p3 -= self.a[1][3][5] * u2[1];
-            p3 -= self.a[1][3][6] * u2[2];
-            p3 -= self.a[1][3][7] * u2[3];
-            u1[3] = p3 * self.inv[1][3];
-            p2 -= self.a[1][2][3] * u1[3];
-            u1[2] = p2 * self.inv[1][2];
-            let mut p0 = y1[0] - u2[0];
-            p0 += 0.5 * u2[2];
-            let mut p1 = y1[1] - u2[1];
-            p1 += 0.5 * u2[3];
-            p1 += 0.5 * u1[3];
-            u1[1] = -p1;
-            p0 += 0.5 * u1[2];
-            u1[0] = -p0;
-        } else {
-            let mut p0 = y1[0];
-            p0 -= self.a[1][0][4] * u2[0];
-            p0 -= self.a[1][0][6] * u2[2];
-            let mut p1 = y1[1];
-            p1 -= self.a[1][1][4] * u2[0];
-            p1 -= self.a[1][1][5] * u2[1];
-            p1 -= self.a[1][1][6] * u2[2];
-            p1 -= self.a[1][1][7] * u2[3];
-            let mut p2 = y1[2];
-            p2 -= self.a[1][2][4] * u2[0];
-            p2 -= self.a[1][2][5] * u2[1];
-            p2 -= self.a[1][2][6] * u2[2];
-            p2 -= self.a[1][2][7] * u2[3];
-            let mut p3 = y1[3];
-            p3 -= self.a[1][3][4] * u2[0];
-            p3 -= self.a[1][3][5] * u2[1];
-            p3 -= self.a[1][3][6] * u2[2];
-            p3 -= self.a[1][3][7] * u2[3];
-            u1[3] = p3 * self.inv[1][3];
-            p2 -= self.a[1][2][3] * u1[3];
-            u1[2] = p2 * self.inv[1][2];
-            p1 -= self.a[1][1][3] * u1[3];
-            p1 -= self.a[1][1][2] * u1[2];
-            u1[1] = p1 * self.inv[1][1];
-            p0 -= self.a[1][0][3] * u1[3];
-            p0 -= self.a[1][0][2] * u1[2];
-            p0 -= self.a[1][0][1] * u1[1];
-            u1[0] = p0 * self.inv[1][0];
-        }
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0] - u1[0];
-        p0 += 0.5 * u1[2];
-        let mut p1 = y0[1] - u1[1];
-        p1 += 0.5 * u1[3];
-        u0[1] = -p1;
-        u0[0] = -p0;
-        h[4] = u0[0];
-        v[4] = u0[1];
-        h[10] = u1[0];
-        v[10] = u1[1];
-        self.ax[1][4] = u1[2];
-        self.ay[1][4] = u1[3];
-        x[14] = u1[2] * (1.0 / 30f64);
-        y[14] = u1[3] * (1.0 / 30f64);
-        h[16] = u2[0];
-        v[16] = u2[1];
-        self.ax[2][4] = u2[2];
-        self.ay[2][4] = u2[3];
-        x[22] = u2[2] * (1.0 / 30f64);
-        y[22] = u2[3] * (1.0 / 30f64);
-        h[22] = u3[0];
-        v[22] = u3[1];
-        self.ax[3][4] = u3[2];
-        self.ay[3][4] = u3[3];
-        x[30] = u3[2] * (1.0 / 30f64);
-        y[30] = u3[3] * (1.0 / 30f64);
-        h[28] = u4[0];
-        v[28] = u4[1];
-        self.ax[4][4] = u4[2];
-        self.ay[4][4] = u4[3];
-        x[38] = u4[2] * (1.0 / 30f64);
-        y[38] = u4[3] * (1.0 / 30f64);
-        h[34] = u5[0];
-        v[34] = u5[1];
-        self.ax[5][4] = u5[2];
-        self.ay[5][4] = u5[3];
-        x[46] = u5[2] * (1.0 / 30f64);
-        y[46] = u5[3] * (1.0 / 30f64);
-        h[40] = u6[0];
-        v[40] = u6[1];
-        self.ax[6][4] = u6[2];
-        self.ay[6][4] = u6[3];
-        x[54] = u6[2] * (1.0 / 30f64);
-        y[54] = u6[3] * (1.0 / 30f64);
-        h[46] = u7[0];
-        v[46] = u7[1];
-        self.ax[7][4] = u7[2];
-        self.ay[7][4] = u7[3];
-        x[62] = u7[2] * (1.0 / 30f64);
-        y[62] = u7[3] * (1.0 / 30f64);
-        h[52] = u8[0];
-        v[52] = u8[1];
-        self.ax[8][4] = u8[2];
-        self.ay[8][4] = u8[3];
-        x[70] = u8[2] * (1.0 / 30f64);
-        y[70] = u8[3] * (1.0 / 30f64);
-        h[58] = u9[0];
-        v[58] = u9[1];
-        self.ax[9][4] = u9[2];
-        self.ay[9][4] = u9[3];
-        x[78] = u9[2] * (1.0 / 30f64);
-        y[78] = u9[3] * (1.0 / 30f64);
-        h[64] = u10[0];
-        v[64] = u10[1];
-        self.fx[0][4] = h[10] - (2.0 * self.ax[1][4] + self.ax[0][4]) * (1.0 / 6.0);
-        self.fy[0][4] = v[10] - (2.0 * self.ay[1][4] + self.ay[0][4]) * (1.0 / 6.0);
-        self.da[0][6] = x[14] - x[6];
-        self.db[0][6] = y[14] - y[6];
-        self.fx[1][4] = h[16] - (2.0 * self.ax[2][4] + self.ax[1][4]) * (1.0 / 6.0);
-        self.fy[1][4] = v[16] - (2.0 * self.ay[2][4] + self.ay[1][4]) * (1.0 / 6.0);
-        self.da[1][6] = x[22] - x[14];
-        self.db[1][6] = y[22] - y[14];
-        self.fx[2][4] = h[22] - (2.0 * self.ax[3][4] + self.ax[2][4]) * (1.0 / 6.0);
-        self.fy[2][4] = v[22] - (2.0 * self.ay[3][4] + self.ay[2][4]) * (1.0 / 6.0);
-        self.da[2][6] = x[30] - x[22];
-        self.db[2][6] = y[30] - y[22];
-        self.fx[3][4] = h[28] - (2.0 * self.ax[4][4] + self.ax[3][4]) * (1.0 / 6.0);
-        self.fy[3][4] = v[28] - (2.0 * self.ay[4][4] + self.ay[3][4]) * (1.0 / 6.0);
-        self.da[3][6] = x[38] - x[30];
-        self.db[3][6] = y[38] - y[30];
-        self.fx[4][4] = h[34] - (2.0 * self.ax[5][4] + self.ax[4][4]) * (1.0 / 6.0);
-        self.fy[4][4] = v[34] - (2.0 * self.ay[5][4] + self.ay[4][4]) * (1.0 / 6.0);
-        self.da[4][6] = x[46] - x[38];
-        self.db[4][6] = y[46] - y[38];
-        self.fx[5][4] = h[40] - (2.0 * self.ax[6][4] + self.ax[5][4]) * (1.0 / 6.0);
-        self.fy[5][4] = v[40] - (2.0 * self.ay[6][4] + self.ay[5][4]) * (1.0 / 6.0);
-        self.da[5][6] = x[54] - x[46];
-        self.db[5][6] = y[54] - y[46];
-        self.fx[6][4] = h[46] - (2.0 * self.ax[7][4] + self.ax[6][4]) * (1.0 / 6.0);
-        self.fy[6][4] = v[46] - (2.0 * self.ay[7][4] + self.ay[6][4]) * (1.0 / 6.0);
-        self.da[6][6] = x[62] - x[54];
-        self.db[6][6] = y[62] - y[54];
-        self.fx[7][4] = h[52] - (2.0 * self.ax[8][4] + self.ax[7][4]) * (1.0 / 6.0);
-        self.fy[7][4] = v[52] - (2.0 * self.ay[8][4] + self.ay[7][4]) * (1.0 / 6.0);
-        self.da[7][6] = x[70] - x[62];
-        self.db[7][6] = y[70] - y[62];
-        self.fx[8][4] = h[58] - (2.0 * self.ax[9][4] + self.ax[8][4]) * (1.0 / 6.0);
-        self.fy[8][4] = v[58] - (2.0 * self.ay[9][4] + self.ay[8][4]) * (1.0 / 6.0);
-        self.da[8][6] = x[78] - x[70];
-        self.db[8][6] = y[78] - y[70];
-        self.fx[9][4] = h[64] - (2.0 * self.ax[10][4] + self.ax[9][4]) * (1.0 / 6.0);
-        self.fy[9][4] = v[64] - (2.0 * self.ay[10][4] + self.ay[9][4]) * (1.0 / 6.0);
-        self.da[9][6] = x[86] - x[78];
-        self.db[9][6] = y[86] - y[78];
     }
     /// Order j = 5: the linear system for X_{k5}, Y_{k5}, H_{k5}, V_{k5}.
     #[allow(
@@ -8640,7 +1319,8 @@ impl KernelN10M5Weight {
         unused_variables,
         unused_mut,
         clippy::eq_op,
-        clippy::identity_op
+        clippy::identity_op,
+        clippy::erasing_op
     )]
     fn order_5(
         &mut self,
@@ -8657,1238 +1337,64 @@ impl KernelN10M5Weight {
         let inv_a = 1.0 / a;
         let half_inv_a = 0.5 * inv_a;
         let inv_mu = 1.0 / mu;
-        let mut rhs = [0.0f64; 40];
-        {
-            let [cl, sl] = dirs[0];
+        for l in 0..10 {
+            let [cl, sl] = dirs[l];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[0][5] * half_inv_a;
+            let mut rc: f64 = -t2 * gravity * self.da[l][5] * half_inv_a;
             let mut cauchy = 0.0f64;
-            cauchy += self.fx[0][0] * self.db[0][5] - self.fy[0][0] * self.da[0][5];
-            cauchy += self.fx[0][1] * self.db[0][4] - self.fy[0][1] * self.da[0][4];
-            cauchy += self.fx[0][2] * self.db[0][3] - self.fy[0][2] * self.da[0][3];
-            cauchy += self.fx[0][3] * self.db[0][2] - self.fy[0][3] * self.da[0][2];
-            cauchy += self.fx[0][4] * self.db[0][1] - self.fy[0][4] * self.da[0][1];
+            cauchy += self.fx[l][0] * self.db[l][5] - self.fy[l][0] * self.da[l][5];
+            cauchy += self.fx[l][1] * self.db[l][4] - self.fy[l][1] * self.da[l][4];
+            cauchy += self.fx[l][2] * self.db[l][3] - self.fy[l][2] * self.da[l][3];
+            cauchy += self.fx[l][3] * self.db[l][2] - self.fy[l][3] * self.da[l][2];
+            cauchy += self.fx[l][4] * self.db[l][1] - self.fy[l][4] * self.da[l][1];
             rc -= cauchy * inv_a;
             let mut pairs = 0.0f64;
-            pairs += self.da[0][1] * self.da[0][6] + self.db[0][1] * self.db[0][6];
-            pairs += self.da[0][2] * self.da[0][5] + self.db[0][2] * self.db[0][5];
-            pairs += self.da[0][3] * self.da[0][4] + self.db[0][3] * self.db[0][4];
+            pairs += self.da[l][1] * self.da[l][6] + self.db[l][1] * self.db[l][6];
+            pairs += self.da[l][2] * self.da[l][5] + self.db[l][2] * self.db[l][5];
+            pairs += self.da[l][3] * self.da[l][4] + self.db[l][3] * self.db[l][4];
             let mut quad = 2.0 * pairs;
             let mut rd = quad * (-42f64 * half_inv_a);
-            let (xa, ya) = (self.ax[0][5], self.ay[0][5]);
-            ra += 0.5 * xa;
-            rb += 0.5 * ya;
-            rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
-            rd += cl * xa + sl * ya;
-            rhs[0] = ra;
-            rhs[1] = rb;
-            rhs[2] = rc;
-            rhs[3] = rd;
+            if l == 0 {
+                let (xa, ya) = (self.ax[0][5], self.ay[0][5]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
+                rd += cl * xa + sl * ya;
+            }
+            if l == 9 {
+                let (xa, ya) = (self.ax[10][5], self.ay[10][5]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
+                rd -= cl * xa + sl * ya;
+            }
+            self.rhs[4 * l] = ra;
+            self.rhs[4 * l + 1] = rb;
+            self.rhs[4 * l + 2] = rc;
+            self.rhs[4 * l + 3] = rd;
         }
-        {
-            let [cl, sl] = dirs[1];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[1][5] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[1][0] * self.db[1][5] - self.fy[1][0] * self.da[1][5];
-            cauchy += self.fx[1][1] * self.db[1][4] - self.fy[1][1] * self.da[1][4];
-            cauchy += self.fx[1][2] * self.db[1][3] - self.fy[1][2] * self.da[1][3];
-            cauchy += self.fx[1][3] * self.db[1][2] - self.fy[1][3] * self.da[1][2];
-            cauchy += self.fx[1][4] * self.db[1][1] - self.fy[1][4] * self.da[1][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[1][1] * self.da[1][6] + self.db[1][1] * self.db[1][6];
-            pairs += self.da[1][2] * self.da[1][5] + self.db[1][2] * self.db[1][5];
-            pairs += self.da[1][3] * self.da[1][4] + self.db[1][3] * self.db[1][4];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-42f64 * half_inv_a);
-            rhs[4] = ra;
-            rhs[5] = rb;
-            rhs[6] = rc;
-            rhs[7] = rd;
+        self.substitute();
+        h[5] = self.sol[0][0];
+        v[5] = self.sol[0][1];
+        for k in 1..10 {
+            h[k * 6 + 5] = self.sol[k][0];
+            v[k * 6 + 5] = self.sol[k][1];
+            self.ax[k][5] = self.sol[k][2];
+            self.ay[k][5] = self.sol[k][3];
+            x[k * 8 + 7] = self.sol[k][2] * (1.0 / 42f64);
+            y[k * 8 + 7] = self.sol[k][3] * (1.0 / 42f64);
         }
-        {
-            let [cl, sl] = dirs[2];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[2][5] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[2][0] * self.db[2][5] - self.fy[2][0] * self.da[2][5];
-            cauchy += self.fx[2][1] * self.db[2][4] - self.fy[2][1] * self.da[2][4];
-            cauchy += self.fx[2][2] * self.db[2][3] - self.fy[2][2] * self.da[2][3];
-            cauchy += self.fx[2][3] * self.db[2][2] - self.fy[2][3] * self.da[2][2];
-            cauchy += self.fx[2][4] * self.db[2][1] - self.fy[2][4] * self.da[2][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[2][1] * self.da[2][6] + self.db[2][1] * self.db[2][6];
-            pairs += self.da[2][2] * self.da[2][5] + self.db[2][2] * self.db[2][5];
-            pairs += self.da[2][3] * self.da[2][4] + self.db[2][3] * self.db[2][4];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-42f64 * half_inv_a);
-            rhs[8] = ra;
-            rhs[9] = rb;
-            rhs[10] = rc;
-            rhs[11] = rd;
+        h[65] = self.sol[10][0];
+        v[65] = self.sol[10][1];
+        for l in 0..10 {
+            self.fx[l][5] = h[(l + 1) * 6 + 5]
+                - (2.0 * self.ax[l + 1][5] + self.ax[l][5]) * (1.0 / 6.0);
+            self.fy[l][5] = v[(l + 1) * 6 + 5]
+                - (2.0 * self.ay[l + 1][5] + self.ay[l][5]) * (1.0 / 6.0);
+            self.da[l][7] = x[(l + 1) * 8 + 7] - x[l * 8 + 7];
+            self.db[l][7] = y[(l + 1) * 8 + 7] - y[l * 8 + 7];
         }
-        {
-            let [cl, sl] = dirs[3];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[3][5] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[3][0] * self.db[3][5] - self.fy[3][0] * self.da[3][5];
-            cauchy += self.fx[3][1] * self.db[3][4] - self.fy[3][1] * self.da[3][4];
-            cauchy += self.fx[3][2] * self.db[3][3] - self.fy[3][2] * self.da[3][3];
-            cauchy += self.fx[3][3] * self.db[3][2] - self.fy[3][3] * self.da[3][2];
-            cauchy += self.fx[3][4] * self.db[3][1] - self.fy[3][4] * self.da[3][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[3][1] * self.da[3][6] + self.db[3][1] * self.db[3][6];
-            pairs += self.da[3][2] * self.da[3][5] + self.db[3][2] * self.db[3][5];
-            pairs += self.da[3][3] * self.da[3][4] + self.db[3][3] * self.db[3][4];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-42f64 * half_inv_a);
-            rhs[12] = ra;
-            rhs[13] = rb;
-            rhs[14] = rc;
-            rhs[15] = rd;
-        }
-        {
-            let [cl, sl] = dirs[4];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[4][5] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[4][0] * self.db[4][5] - self.fy[4][0] * self.da[4][5];
-            cauchy += self.fx[4][1] * self.db[4][4] - self.fy[4][1] * self.da[4][4];
-            cauchy += self.fx[4][2] * self.db[4][3] - self.fy[4][2] * self.da[4][3];
-            cauchy += self.fx[4][3] * self.db[4][2] - self.fy[4][3] * self.da[4][2];
-            cauchy += self.fx[4][4] * self.db[4][1] - self.fy[4][4] * self.da[4][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[4][1] * self.da[4][6] + self.db[4][1] * self.db[4][6];
-            pairs += self.da[4][2] * self.da[4][5] + self.db[4][2] * self.db[4][5];
-            pairs += self.da[4][3] * self.da[4][4] + self.db[4][3] * self.db[4][4];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-42f64 * half_inv_a);
-            rhs[16] = ra;
-            rhs[17] = rb;
-            rhs[18] = rc;
-            rhs[19] = rd;
-        }
-        {
-            let [cl, sl] = dirs[5];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[5][5] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[5][0] * self.db[5][5] - self.fy[5][0] * self.da[5][5];
-            cauchy += self.fx[5][1] * self.db[5][4] - self.fy[5][1] * self.da[5][4];
-            cauchy += self.fx[5][2] * self.db[5][3] - self.fy[5][2] * self.da[5][3];
-            cauchy += self.fx[5][3] * self.db[5][2] - self.fy[5][3] * self.da[5][2];
-            cauchy += self.fx[5][4] * self.db[5][1] - self.fy[5][4] * self.da[5][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[5][1] * self.da[5][6] + self.db[5][1] * self.db[5][6];
-            pairs += self.da[5][2] * self.da[5][5] + self.db[5][2] * self.db[5][5];
-            pairs += self.da[5][3] * self.da[5][4] + self.db[5][3] * self.db[5][4];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-42f64 * half_inv_a);
-            rhs[20] = ra;
-            rhs[21] = rb;
-            rhs[22] = rc;
-            rhs[23] = rd;
-        }
-        {
-            let [cl, sl] = dirs[6];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[6][5] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[6][0] * self.db[6][5] - self.fy[6][0] * self.da[6][5];
-            cauchy += self.fx[6][1] * self.db[6][4] - self.fy[6][1] * self.da[6][4];
-            cauchy += self.fx[6][2] * self.db[6][3] - self.fy[6][2] * self.da[6][3];
-            cauchy += self.fx[6][3] * self.db[6][2] - self.fy[6][3] * self.da[6][2];
-            cauchy += self.fx[6][4] * self.db[6][1] - self.fy[6][4] * self.da[6][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[6][1] * self.da[6][6] + self.db[6][1] * self.db[6][6];
-            pairs += self.da[6][2] * self.da[6][5] + self.db[6][2] * self.db[6][5];
-            pairs += self.da[6][3] * self.da[6][4] + self.db[6][3] * self.db[6][4];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-42f64 * half_inv_a);
-            rhs[24] = ra;
-            rhs[25] = rb;
-            rhs[26] = rc;
-            rhs[27] = rd;
-        }
-        {
-            let [cl, sl] = dirs[7];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[7][5] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[7][0] * self.db[7][5] - self.fy[7][0] * self.da[7][5];
-            cauchy += self.fx[7][1] * self.db[7][4] - self.fy[7][1] * self.da[7][4];
-            cauchy += self.fx[7][2] * self.db[7][3] - self.fy[7][2] * self.da[7][3];
-            cauchy += self.fx[7][3] * self.db[7][2] - self.fy[7][3] * self.da[7][2];
-            cauchy += self.fx[7][4] * self.db[7][1] - self.fy[7][4] * self.da[7][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[7][1] * self.da[7][6] + self.db[7][1] * self.db[7][6];
-            pairs += self.da[7][2] * self.da[7][5] + self.db[7][2] * self.db[7][5];
-            pairs += self.da[7][3] * self.da[7][4] + self.db[7][3] * self.db[7][4];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-42f64 * half_inv_a);
-            rhs[28] = ra;
-            rhs[29] = rb;
-            rhs[30] = rc;
-            rhs[31] = rd;
-        }
-        {
-            let [cl, sl] = dirs[8];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[8][5] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[8][0] * self.db[8][5] - self.fy[8][0] * self.da[8][5];
-            cauchy += self.fx[8][1] * self.db[8][4] - self.fy[8][1] * self.da[8][4];
-            cauchy += self.fx[8][2] * self.db[8][3] - self.fy[8][2] * self.da[8][3];
-            cauchy += self.fx[8][3] * self.db[8][2] - self.fy[8][3] * self.da[8][2];
-            cauchy += self.fx[8][4] * self.db[8][1] - self.fy[8][4] * self.da[8][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[8][1] * self.da[8][6] + self.db[8][1] * self.db[8][6];
-            pairs += self.da[8][2] * self.da[8][5] + self.db[8][2] * self.db[8][5];
-            pairs += self.da[8][3] * self.da[8][4] + self.db[8][3] * self.db[8][4];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-42f64 * half_inv_a);
-            rhs[32] = ra;
-            rhs[33] = rb;
-            rhs[34] = rc;
-            rhs[35] = rd;
-        }
-        {
-            let [cl, sl] = dirs[9];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[9][5] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[9][0] * self.db[9][5] - self.fy[9][0] * self.da[9][5];
-            cauchy += self.fx[9][1] * self.db[9][4] - self.fy[9][1] * self.da[9][4];
-            cauchy += self.fx[9][2] * self.db[9][3] - self.fy[9][2] * self.da[9][3];
-            cauchy += self.fx[9][3] * self.db[9][2] - self.fy[9][3] * self.da[9][2];
-            cauchy += self.fx[9][4] * self.db[9][1] - self.fy[9][4] * self.da[9][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[9][1] * self.da[9][6] + self.db[9][1] * self.db[9][6];
-            pairs += self.da[9][2] * self.da[9][5] + self.db[9][2] * self.db[9][5];
-            pairs += self.da[9][3] * self.da[9][4] + self.db[9][3] * self.db[9][4];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-42f64 * half_inv_a);
-            let (xa, ya) = (self.ax[10][5], self.ay[10][5]);
-            ra += 0.5 * xa;
-            rb += 0.5 * ya;
-            rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
-            rd -= cl * xa + sl * ya;
-            rhs[36] = ra;
-            rhs[37] = rb;
-            rhs[38] = rc;
-            rhs[39] = rd;
-        }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        if self.piv[9][0] == 2 && self.piv[9][1] == 3 {
-            let mut p2 = y9[2];
-            p2 -= self.a[9][2][4] * u10[0];
-            p2 -= self.a[9][2][5] * u10[1];
-            let mut p3 = y9[3];
-            p3 -= self.a[9][3][4] * u10[0];
-            p3 -= self.a[9][3][5] * u10[1];
-            u9[3] = p3 * self.inv[9][3];
-            p2 -= self.a[9][2][3] * u9[3];
-            u9[2] = p2 * self.inv[9][2];
-            let mut p0 = y9[0] - u10[0];
-            let mut p1 = y9[1] - u10[1];
-            p1 += 0.5 * u9[3];
-            u9[1] = -p1;
-            p0 += 0.5 * u9[2];
-            u9[0] = -p0;
-        } else {
-            let mut p0 = y9[0];
-            p0 -= self.a[9][0][4] * u10[0];
-            let mut p1 = y9[1];
-            p1 -= self.a[9][1][4] * u10[0];
-            p1 -= self.a[9][1][5] * u10[1];
-            let mut p2 = y9[2];
-            p2 -= self.a[9][2][4] * u10[0];
-            p2 -= self.a[9][2][5] * u10[1];
-            let mut p3 = y9[3];
-            p3 -= self.a[9][3][4] * u10[0];
-            p3 -= self.a[9][3][5] * u10[1];
-            u9[3] = p3 * self.inv[9][3];
-            p2 -= self.a[9][2][3] * u9[3];
-            u9[2] = p2 * self.inv[9][2];
-            p1 -= self.a[9][1][3] * u9[3];
-            p1 -= self.a[9][1][2] * u9[2];
-            u9[1] = p1 * self.inv[9][1];
-            p0 -= self.a[9][0][3] * u9[3];
-            p0 -= self.a[9][0][2] * u9[2];
-            p0 -= self.a[9][0][1] * u9[1];
-            u9[0] = p0 * self.inv[9][0];
-        }
-        let mut u8 = [0.0f64; 4];
-        if self.piv[8][0] == 2 && self.piv[8][1] == 3 {
-            let mut p2 = y8[2];
-            p2 -= self.a[8][2][4] * u9[0];
-            p2 -= self.a[8][2][5] * u9[1];
-            p2 -= self.a[8][2][6] * u9[2];
-            p2 -= self.a[8][2][7] * u9[3];
-            let mut p3 = y8[3];
-            p3 -= self.a[8][3][4] * u9[0];
-            p3 -= self.a[8][3][5] * u9[1];
-            p3 -= self.a[8][3][6] * u9[2];
-            p3 -= self.a[8][3][7] * u9[3];
-            u8[3] = p3 * self.inv[8][3];
-            p2 -= self.a[8][2][3] * u8[3];
-            u8[2] = p2 * self.inv[8][2];
-            let mut p0 = y8[0] - u9[0];
-            p0 += 0.5 * u9[2];
-            let mut p1 = y8[1] - u9[1];
-            p1 += 0.5 * u9[3];
-            p1 += 0.5 * u8[3];
-            u8[1] = -p1;
-            p0 += 0.5 * u8[2];
-            u8[0] = -p0;
-        } else {
-            let mut p0 = y8[0];
-            p0 -= self.a[8][0][4] * u9[0];
-            p0 -= self.a[8][0][6] * u9[2];
-            let mut p1 = y8[1];
-            p1 -= self.a[8][1][4] * u9[0];
-            p1 -= self.a[8][1][5] * u9[1];
-            p1 -= self.a[8][1][6] * u9[2];
-            p1 -= self.a[8][1][7] * u9[3];
-            let mut p2 = y8[2];
-            p2 -= self.a[8][2][4] * u9[0];
-            p2 -= self.a[8][2][5] * u9[1];
-            p2 -= self.a[8][2][6] * u9[2];
-            p2 -= self.a[8][2][7] * u9[3];
-            let mut p3 = y8[3];
-            p3 -= self.a[8][3][4] * u9[0];
-            p3 -= self.a[8][3][5] * u9[1];
-            p3 -= self.a[8][3][6] * u9[2];
-            p3 -= self.a[8][3][7] * u9[3];
-            u8[3] = p3 * self.inv[8][3];
-            p2 -= self.a[8][2][3] * u8[3];
-            u8[2] = p2 * self.inv[8][2];
-            p1 -= self.a[8][1][3] * u8[3];
-            p1 -= self.a[8][1][2] * u8[2];
-            u8[1] = p1 * self.inv[8][1];
-            p0 -= self.a[8][0][3] * u8[3];
-            p0 -= self.a[8][0][2] * u8[2];
-            p0 -= self.a[8][0][1] * u8[1];
-            u8[0] = p0 * self.inv[8][0];
-        }
-        let mut u7 = [0.0f64; 4];
-        if self.piv[7][0] == 2 && self.piv[7][1] == 3 {
-            let mut p2 = y7[2];
-            p2 -= self.a[7][2][4] * u8[0];
-            p2 -= self.a[7][2][5] * u8[1];
-            p2 -= self.a[7][2][6] * u8[2];
-            p2 -= self.a[7][2][7] * u8[3];
-            let mut p3 = y7[3];
-            p3 -= self.a[7][3][4] * u8[0];
-            p3 -= self.a[7][3][5] * u8[1];
-            p3 -= self.a[7][3][6] * u8[2];
-            p3 -= self.a[7][3][7] * u8[3];
-            u7[3] = p3 * self.inv[7][3];
-            p2 -= self.a[7][2][3] * u7[3];
-            u7[2] = p2 * self.inv[7][2];
-            let mut p0 = y7[0] - u8[0];
-            p0 += 0.5 * u8[2];
-            let mut p1 = y7[1] - u8[1];
-            p1 += 0.5 * u8[3];
-            p1 += 0.5 * u7[3];
-            u7[1] = -p1;
-            p0 += 0.5 * u7[2];
-            u7[0] = -p0;
-        } else {
-            let mut p0 = y7[0];
-            p0 -= self.a[7][0][4] * u8[0];
-            p0 -= self.a[7][0][6] * u8[2];
-            let mut p1 = y7[1];
-            p1 -= self.a[7][1][4] * u8[0];
-            p1 -= self.a[7][1][5] * u8[1];
-            p1 -= self.a[7][1][6] * u8[2];
-            p1 -= self.a[7][1][7] * u8[3];
-            let mut p2 = y7[2];
-            p2 -= self.a[7][2][4] * u8[0];
-            p2 -= self.a[7][2][5] * u8[1];
-            p2 -= self.a[7][2][6] * u8[2];
-            p2 -= self.a[7][2][7] * u8[3];
-            let mut p3 = y7[3];
-            p3 -= self.a[7][3][4] * u8[0];
-            p3 -= self.a[7][3][5] * u8[1];
-            p3 -= self.a[7][3][6] * u8[2];
-            p3 -= self.a[7][3][7] * u8[3];
-            u7[3] = p3 * self.inv[7][3];
-            p2 -= self.a[7][2][3] * u7[3];
-            u7[2] = p2 * self.inv[7][2];
-            p1 -= self.a[7][1][3] * u7[3];
-            p1 -= self.a[7][1][2] * u7[2];
-            u7[1] = p1 * self.inv[7][1];
-            p0 -= self.a[7][0][3] * u7[3];
-            p0 -= self.a[7][0][2] * u7[2];
-            p0 -= self.a[7][0][1] * u7[1];
-            u7[0] = p0 * self.inv[7][0];
-        }
-        let mut u6 = [0.0f64; 4];
-        if self.piv[6][0] == 2 && self.piv[6][1] == 3 {
-            let mut p2 = y6[2];
-            p2 -= self.a[6][2][4] * u7[0];
-            p2 -= self.a[6][2][5] * u7[1];
-            p2 -= self.a[6][2][6] * u7[2];
-            p2 -= self.a[6][2][7] * u7[3];
-            let mut p3 = y6[3];
-            p3 -= self.a[6][3][4] * u7[0];
-            p3 -= self.a[6][3][5] * u7[1];
-            p3 -= self.a[6][3][6] * u7[2];
-            p3 -= self.a[6][3][7] * u7[3];
-            u6[3] = p3 * self.inv[6][3];
-            p2 -= self.a[6][2][3] * u6[3];
-            u6[2] = p2 * self.inv[6][2];
-            let mut p0 = y6[0] - u7[0];
-            p0 += 0.5 * u7[2];
-            let mut p1 = y6[1] - u7[1];
-            p1 += 0.5 * u7[3];
-            p1 += 0.5 * u6[3];
-            u6[1] = -p1;
-            p0 += 0.5 * u6[2];
-            u6[0] = -p0;
-        } else {
-            let mut p0 = y6[0];
-            p0 -= self.a[6][0][4] * u7[0];
-            p0 -= self.a[6][0][6] * u7[2];
-            let mut p1 = y6[1];
-            p1 -= self.a[6][1][4] * u7[0];
-            p1 -= self.a[6][1][5] * u7[1];
-            p1 -= self.a[6][1][6] * u7[2];
-            p1 -= self.a[6][1][7] * u7[3];
-            let mut p2 = y6[2];
-            p2 -= self.a[6][2][4] * u7[0];
-            p2 -= self.a[6][2][5] * u7[1];
-            p2 -= self.a[6][2][6] * u7[2];
-            p2 -= self.a[6][2][7] * u7[3];
-            let mut p3 = y6[3];
-            p3 -= self.a[6][3][4] * u7[0];
-            p3 -= self.a[6][3][5] * u7[1];
-            p3 -= self.a[6][3][6] * u7[2];
-            p3 -= self.a[6][3][7] * u7[3];
-            u6[3] = p3 * self.inv[6][3];
-            p2 -= self.a[6][2][3] * u6[3];
-            u6[2] = p2 * self.inv[6][2];
-            p1 -= self.a[6][1][3] * u6[3];
-            p1 -= self.a[6][1][2] * u6[2];
-            u6[1] = p1 * self.inv[6][1];
-            p0 -= self.a[6][0][3] * u6[3];
-            p0 -= self.a[6][0][2] * u6[2];
-            p0 -= self.a[6][0][1] * u6[1];
-            u6[0] = p0 * self.inv[6][0];
-        }
-        let mut u5 = [0.0f64; 4];
-        if self.piv[5][0] == 2 && self.piv[5][1] == 3 {
-            let mut p2 = y5[2];
-            p2 -= self.a[5][2][4] * u6[0];
-            p2 -= self.a[5][2][5] * u6[1];
-            p2 -= self.a[5][2][6] * u6[2];
-            p2 -= self.a[5][2][7] * u6[3];
-            let mut p3 = y5[3];
-            p3 -= self.a[5][3][4] * u6[0];
-            p3 -= self.a[5][3][5] * u6[1];
-            p3 -= self.a[5][3][6] * u6[2];
-            p3 -= self.a[5][3][7] * u6[3];
-            u5[3] = p3 * self.inv[5][3];
-            p2 -= self.a[5][2][3] * u5[3];
-            u5[2] = p2 * self.inv[5][2];
-            let mut p0 = y5[0] - u6[0];
-            p0 += 0.5 * u6[2];
-            let mut p1 = y5[1] - u6[1];
-            p1 += 0.5 * u6[3];
-            p1 += 0.5 * u5[3];
-            u5[1] = -p1;
-            p0 += 0.5 * u5[2];
-            u5[0] = -p0;
-        } else {
-            let mut p0 = y5[0];
-            p0 -= self.a[5][0][4] * u6[0];
-            p0 -= self.a[5][0][6] * u6[2];
-            let mut p1 = y5[1];
-            p1 -= self.a[5][1][4] * u6[0];
-            p1 -= self.a[5][1][5] * u6[1];
-            p1 -= self.a[5][1][6] * u6[2];
-            p1 -= self.a[5][1][7] * u6[3];
-            let mut p2 = y5[2];
-            p2 -= self.a[5][2][4] * u6[0];
-            p2 -= self.a[5][2][5] * u6[1];
-            p2 -= self.a[5][2][6] * u6[2];
-            p2 -= self.a[5][2][7] * u6[3];
-            let mut p3 = y5[3];
-            p3 -= self.a[5][3][4] * u6[0];
-            p3 -= self.a[5][3][5] * u6[1];
-            p3 -= self.a[5][3][6] * u6[2];
-            p3 -= self.a[5][3][7] * u6[3];
-            u5[3] = p3 * self.inv[5][3];
-            p2 -= self.a[5][2][3] * u5[3];
-            u5[2] = p2 * self.inv[5][2];
-            p1 -= self.a[5][1][3] * u5[3];
-            p1 -= self.a[5][1][2] * u5[2];
-            u5[1] = p1 * self.inv[5][1];
-            p0 -= self.a[5][0][3] * u5[3];
-            p0 -= self.a[5][0][2] * u5[2];
-            p0 -= self.a[5][0][1] * u5[1];
-            u5[0] = p0 * self.inv[5][0];
-        }
-        let mut u4 = [0.0f64; 4];
-        if self.piv[4][0] == 2 && self.piv[4][1] == 3 {
-            let mut p2 = y4[2];
-            p2 -= self.a[4][2][4] * u5[0];
-            p2 -= self.a[4][2][5] * u5[1];
-            p2 -= self.a[4][2][6] * u5[2];
-            p2 -= self.a[4][2][7] * u5[3];
-            let mut p3 = y4[3];
-            p3 -= self.a[4][3][4] * u5[0];
-            p3 -= self.a[4][3][5] * u5[1];
-            p3 -= self.a[4][3][6] * u5[2];
-            p3 -= self.a[4][3][7] * u5[3];
-            u4[3] = p3 * self.inv[4][3];
-            p2 -= self.a[4][2][3] * u4[3];
-            u4[2] = p2 * self.inv[4][2];
-            let mut p0 = y4[0] - u5[0];
-            p0 += 0.5 * u5[2];
-            let mut p1 = y4[1] - u5[1];
-            p1 += 0.5 * u5[3];
-            p1 += 0.5 * u4[3];
-            u4[1] = -p1;
-            p0 += 0.5 * u4[2];
-            u4[0] = -p0;
-        } else {
-            let mut p0 = y4[0];
-            p0 -= self.a[4][0][4] * u5[0];
-            p0 -= self.a[4][0][6] * u5[2];
-            let mut p1 = y4[1];
-            p1 -= self.a[4][1][4] * u5[0];
-            p1 -= self.a[4][1][5] * u5[1];
-            p1 -= self.a[4][1][6] * u5[2];
-            p1 -= self.a[4][1][7] * u5[3];
-            let mut p2 = y4[2];
-            p2 -= self.a[4][2][4] * u5[0];
-            p2 -= self.a[4][2][5] * u5[1];
-            p2 -= self.a[4][2][6] * u5[2];
-            p2 -= self.a[4][2][7] * u5[3];
-            let mut p3 = y4[3];
-            p3 -= self.a[4][3][4] * u5[0];
-            p3 -= self.a[4][3][5] * u5[1];
-            p3 -= self.a[4][3][6] * u5[2];
-            p3 -= self.a[4][3][7] * u5[3];
-            u4[3] = p3 * self.inv[4][3];
-            p2 -= self.a[4][2][3] * u4[3];
-            u4[2] = p2 * self.inv[4][2];
-            p1 -= self.a[4][1][3] * u4[3];
-            p1 -= self.a[4][1][2] * u4[2];
-            u4[1] = p1 * self.inv[4][1];
-            p0 -= self.a[4][0][3] * u4[3];
-            p0 -= self.a[4][0][2] * u4[2];
-            p0 -= self.a[4][0][1] * u4[1];
-            u4[0] = p0 * self.inv[4][0];
-        }
-        let mut u3 = [0.0f64; 4];
-        if self.piv[3][0] == 2 && self.piv[3][1] == 3 {
-            let mut p2 = y3[2];
-            p2 -= self.a[3][2][4] * u4[0];
-            p2 -= self.a[3][2][5] * u4[1];
-            p2 -= self.a[3][2][6] * u4[2];
-            p2 -= self.a[3][2][7] * u4[3];
-            let mut p3 = y3[3];
-            p3 -= self.a[3][3][4] * u4[0];
-            p3 -= self.a[3][3][5] * u4[1];
-            p3 -= self.a[3][3][6] * u4[2];
-            p3 -= self.a[3][3][7] * u4[3];
-            u3[3] = p3 * self.inv[3][3];
-            p2 -= self.a[3][2][3] * u3[3];
-            u3[2] = p2 * self.inv[3][2];
-            let mut p0 = y3[0] - u4[0];
-            p0 += 0.5 * u4[2];
-            let mut p1 = y3[1] - u4[1];
-            p1 += 0.5 * u4[3];
-            p1 += 0.5 * u3[3];
-            u3[1] = -p1;
-            p0 += 0.5 * u3[2];
-            u3[0] = -p0;
-        } else {
-            let mut p0 = y3[0];
-            p0 -= self.a[3][0][4] * u4[0];
-            p0 -= self.a[3][0][6] * u4[2];
-            let mut p1 = y3[1];
-            p1 -= self.a[3][1][4] * u4[0];
-            p1 -= self.a[3][1][5] * u4[1];
-            p1 -= self.a[3][1][6] * u4[2];
-            p1 -= self.a[3][1][7] * u4[3];
-            let mut p2 = y3[2];
-            p2 -= self.a[3][2][4] * u4[0];
-            p2 -= self.a[3][2][5] * u4[1];
-            p2 -= self.a[3][2][6] * u4[2];
-            p2 -= self.a[3][2][7] * u4[3];
-            let mut p3 = y3[3];
-            p3 -= self.a[3][3][4] * u4[0];
-            p3 -= self.a[3][3][5] * u4[1];
-            p3 -= self.a[3][3][6] * u4[2];
-            p3 -= self.a[3][3][7] * u4[3];
-            u3[3] = p3 * self.inv[3][3];
-            p2 -= self.a[3][2][3] * u3[3];
-            u3[2] = p2 * self.inv[3][2];
-            p1 -= self.a[3][1][3] * u3[3];
-            p1 -= self.a[3][1][2] * u3[2];
-            u3[1] = p1 * self.inv[3][1];
-            p0 -= self.a[3][0][3] * u3[3];
-            p0 -= self.a[3][0][2] * u3[2];
-            p0 -= self.a[3][0][1] * u3[1];
-            u3[0] = p0 * self.inv[3][0];
-        }
-        let mut u2 = [0.0f64; 4];
-        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            p2 -= self.a[2][2][6] * u3[2];
-            p2 -= self.a[2][2][7] * u3[3];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            p3 -= self.a[2][3][6] * u3[2];
-            p3 -= self.a[2][3][7] * u3[3];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            let mut p0 = y2[0] - u3[0];
-            p0 += 0.5 * u3[2];
-            let mut p1 = y2[1] - u3[1];
-            p1 += 0.5 * u3[3];
-            p1 += 0.5 * u2[3];
-            u2[1] = -p1;
-            p0 += 0.5 * u2[2];
-            u2[0] = -p0;
-        } else {
-            let mut p0 = y2[0];
-            p0 -= self.a[2][0][4] * u3[0];
-            p0 -= self.a[2][0][6] * u3[2];
-            let mut p1 = y2[1];
-            p1 -= self.a[2][1][4] * u3[0];
-            p1 -= self.a[2][1][5] * u3[1];
-            p1 -= self.a[2][1][6] * u3[2];
-            p1 -= self.a[2][1][7] * u3[3];
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            p2 -= self.a[2][2][6] * u3[2];
-            p2 -= self.a[2][2][7] * u3[3];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            p3 -= self.a[2][3][6] * u3[2];
-            p3 -= self.a[2][3][7] * u3[3];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            p1 -= self.a[2][1][3] * u2[3];
-            p1 -= self.a[2][1][2] * u2[2];
-            u2[1] = p1 * self.inv[2][1];
-            p0 -= self.a[2][0][3] * u2[3];
-            p0 -= self.a[2][0][2] * u2[2];
-            p0 -= self.a[2][0][1] * u2[1];
-            u2[0] = p0 * self.inv[2][0];
-        }
-        let mut u1 = [0.0f64; 4];
-        if self.piv[1][0] == 2 && self.piv[1][1] == 3 {
-            let mut p2 = y1[2];
-            p2 -= self.a[1][2][4] * u2[0];
-            p2 -= self.a[1][2][5] * u2[1];
-            p2 -= self.a[1][2][6] * u2[2];
-            p2 -= self.a[1][2][7] * u2[3];
-            let mut p3 = y1[3];
-            p3 -= self.a[1][3][4] * u2[0];
-            p3 -= self.a[1][3][5] * u2[1];
-            p3 -= self.a[1][3][6] * u2[2];
-            p3 -= self.a[1][3][7] * u2[3];
-            u1[3] = p3 * self.inv[1][3];
-            p2 -= self.a[1][2][3] * u1[3];
-            u1[2] = p2 * self.inv[1][2];
-            let mut p0 = y1[0] - u2[0];
-            p0 += 0.5 * u2[2];
-            let mut p1 = y1[1] - u2[1];
-            p1 += 0.5 * u2[3];
-            p1 += 0.5 * u1[3];
-            u1[1] = -p1;
-            p0 += 0.5 * u1[2];
-            u1[0] = -p0;
-        } else {
-            let mut p0 = y1[0];
-            p0 -= self.a[1][0][4] * u2[0];
-            p0 -= self.a[1][0][6] * u2[2];
-            let mut p1 = y1[1];
-            p1 -= self.a[1][1][4] * u2[0];
-            p1 -= self.a[1][1][5] * u2[1];
-            p1 -= self.a[1][1][6] * u2[2];
-            p1 -= self.a[1][1][7] * u2[3];
-            let mut p2 = y1[2];
-            p2 -= self.a[1][2][4] * u2[0];
-            p2 -= self.a[1][2][5] * u2[1];
-            p2 -= self.a[1][2][6] * u2[2];
-            p2 -= self.a[1][2][7] * u2[3];
-            let mut p3 = y1[3];
-            p3 -= self.a[1][3][4] * u2[0];
-            p3 -= self.a[1][3][5] * u2[1];
-            p3 -= self.a[1][3][6] * u2[2];
-            p3 -= self.a[1][3][7] * u2[3];
-            u1[3] = p3 * self.inv[1][3];
-            p2 -= self.a[1][2][3] * u1[3];
-            u1[2] = p2 * self.inv[1][2];
-            p1 -= self.a[1][1][3] * u1[3];
-            p1 -= self.a[1][1][2] * u1[2];
-            u1[1] = p1 * self.inv[1][1];
-            p0 -= self.a[1][0][3] * u1[3];
-            p0 -= self.a[1][0][2] * u1[2];
-            p0 -= self.a[1][0][1] * u1[1];
-            u1[0] = p0 * self.inv[1][0];
-        }
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0] - u1[0];
-        p0 += 0.5 * u1[2];
-        let mut p1 = y0[1] - u1[1];
-        p1 += 0.5 * u1[3];
-        u0[1] = -p1;
-        u0[0] = -p0;
-        h[5] = u0[0];
-        v[5] = u0[1];
-        h[11] = u1[0];
-        v[11] = u1[1];
-        self.ax[1][5] = u1[2];
-        self.ay[1][5] = u1[3];
-        x[15] = u1[2] * (1.0 / 42f64);
-        y[15] = u1[3] * (1.0 / 42f64);
-        h[17] = u2[0];
-        v[17] = u2[1];
-        self.ax[2][5] = u2[2];
-        self.ay[2][5] = u2[3];
-        x[23] = u2[2] * (1.0 / 42f64);
-        y[23] = u2[3] * (1.0 / 42f64);
-        h[23] = u3[0];
-        v[23] = u3[1];
-        self.ax[3][5] = u3[2];
-        self.ay[3][5] = u3[3];
-        x[31] = u3[2] * (1.0 / 42f64);
-        y[31] = u3[3] * (1.0 / 42f64);
-        h[29] = u4[0];
-        v[29] = u4[1];
-        self.ax[4][5] = u4[2];
-        self.ay[4][5] = u4[3];
-        x[39] = u4[2] * (1.0 / 42f64);
-        y[39] = u4[3] * (1.0 / 42f64);
-        h[35] = u5[0];
-        v[35] = u5[1];
-        self.ax[5][5] = u5[2];
-        self.ay[5][5] = u5[3];
-        x[47] = u5[2] * (1.0 / 42f64);
-        y[47] = u5[3] * (1.0 / 42f64);
-        h[41] = u6[0];
-        v[41] = u6[1];
-        self.ax[6][5] = u6[2];
-        self.ay[6][5] = u6[3];
-        x[55] = u6[2] * (1.0 / 42f64);
-        y[55] = u6[3] * (1.0 / 42f64);
-        h[47] = u7[0];
-        v[47] = u7[1];
-        self.ax[7][5] = u7[2];
-        self.ay[7][5] = u7[3];
-        x[63] = u7[2] * (1.0 / 42f64);
-        y[63] = u7[3] * (1.0 / 42f64);
-        h[53] = u8[0];
-        v[53] = u8[1];
-        self.ax[8][5] = u8[2];
-        self.ay[8][5] = u8[3];
-        x[71] = u8[2] * (1.0 / 42f64);
-        y[71] = u8[3] * (1.0 / 42f64);
-        h[59] = u9[0];
-        v[59] = u9[1];
-        self.ax[9][5] = u9[2];
-        self.ay[9][5] = u9[3];
-        x[79] = u9[2] * (1.0 / 42f64);
-        y[79] = u9[3] * (1.0 / 42f64);
-        h[65] = u10[0];
-        v[65] = u10[1];
-        self.fx[0][5] = h[11] - (2.0 * self.ax[1][5] + self.ax[0][5]) * (1.0 / 6.0);
-        self.fy[0][5] = v[11] - (2.0 * self.ay[1][5] + self.ay[0][5]) * (1.0 / 6.0);
-        self.da[0][7] = x[15] - x[7];
-        self.db[0][7] = y[15] - y[7];
-        self.fx[1][5] = h[17] - (2.0 * self.ax[2][5] + self.ax[1][5]) * (1.0 / 6.0);
-        self.fy[1][5] = v[17] - (2.0 * self.ay[2][5] + self.ay[1][5]) * (1.0 / 6.0);
-        self.da[1][7] = x[23] - x[15];
-        self.db[1][7] = y[23] - y[15];
-        self.fx[2][5] = h[23] - (2.0 * self.ax[3][5] + self.ax[2][5]) * (1.0 / 6.0);
-        self.fy[2][5] = v[23] - (2.0 * self.ay[3][5] + self.ay[2][5]) * (1.0 / 6.0);
-        self.da[2][7] = x[31] - x[23];
-        self.db[2][7] = y[31] - y[23];
-        self.fx[3][5] = h[29] - (2.0 * self.ax[4][5] + self.ax[3][5]) * (1.0 / 6.0);
-        self.fy[3][5] = v[29] - (2.0 * self.ay[4][5] + self.ay[3][5]) * (1.0 / 6.0);
-        self.da[3][7] = x[39] - x[31];
-        self.db[3][7] = y[39] - y[31];
-        self.fx[4][5] = h[35] - (2.0 * self.ax[5][5] + self.ax[4][5]) * (1.0 / 6.0);
-        self.fy[4][5] = v[35] - (2.0 * self.ay[5][5] + self.ay[4][5]) * (1.0 / 6.0);
-        self.da[4][7] = x[47] - x[39];
-        self.db[4][7] = y[47] - y[39];
-        self.fx[5][5] = h[41] - (2.0 * self.ax[6][5] + self.ax[5][5]) * (1.0 / 6.0);
-        self.fy[5][5] = v[41] - (2.0 * self.ay[6][5] + self.ay[5][5]) * (1.0 / 6.0);
-        self.da[5][7] = x[55] - x[47];
-        self.db[5][7] = y[55] - y[47];
-        self.fx[6][5] = h[47] - (2.0 * self.ax[7][5] + self.ax[6][5]) * (1.0 / 6.0);
-        self.fy[6][5] = v[47] - (2.0 * self.ay[7][5] + self.ay[6][5]) * (1.0 / 6.0);
-        self.da[6][7] = x[63] - x[55];
-        self.db[6][7] = y[63] - y[55];
-        self.fx[7][5] = h[53] - (2.0 * self.ax[8][5] + self.ax[7][5]) * (1.0 / 6.0);
-        self.fy[7][5] = v[53] - (2.0 * self.ay[8][5] + self.ay[7][5]) * (1.0 / 6.0);
-        self.da[7][7] = x[71] - x[63];
-        self.db[7][7] = y[71] - y[63];
-        self.fx[8][5] = h[59] - (2.0 * self.ax[9][5] + self.ax[8][5]) * (1.0 / 6.0);
-        self.fy[8][5] = v[59] - (2.0 * self.ay[9][5] + self.ay[8][5]) * (1.0 / 6.0);
-        self.da[8][7] = x[79] - x[71];
-        self.db[8][7] = y[79] - y[71];
-        self.fx[9][5] = h[65] - (2.0 * self.ax[10][5] + self.ax[9][5]) * (1.0 / 6.0);
-        self.fy[9][5] = v[65] - (2.0 * self.ay[10][5] + self.ay[9][5]) * (1.0 / 6.0);
-        self.da[9][7] = x[87] - x[79];
-        self.db[9][7] = y[87] - y[79];
     }
 }
 impl Default for KernelN10M5Weight {
@@ -9918,102 +1424,20 @@ impl ::chain_core::kernel::Kernel for KernelN10M5Weight {
         let r = self.inv[0][1].abs();
         lo = lo.min(r);
         hi = hi.max(r);
-        let r = self.inv[1][0].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[1][1].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[1][2].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[1][3].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[2][0].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[2][1].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[2][2].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[2][3].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[3][0].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[3][1].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[3][2].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[3][3].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[4][0].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[4][1].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[4][2].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[4][3].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[5][0].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[5][1].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[5][2].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[5][3].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[6][0].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[6][1].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[6][2].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[6][3].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[7][0].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[7][1].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[7][2].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[7][3].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[8][0].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[8][1].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[8][2].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[8][3].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
+        for k in 1..9 {
+            let r = self.inv[k][0].abs();
+            lo = lo.min(r);
+            hi = hi.max(r);
+            let r = self.inv[k][1].abs();
+            lo = lo.min(r);
+            hi = hi.max(r);
+            let r = self.inv[k][2].abs();
+            lo = lo.min(r);
+            hi = hi.max(r);
+            let r = self.inv[k][3].abs();
+            lo = lo.min(r);
+            hi = hi.max(r);
+        }
         let r = self.inv[9][0].abs();
         lo = lo.min(r);
         hi = hi.max(r);
@@ -10053,27 +1477,13 @@ impl ::chain_core::kernel::Kernel for KernelN10M5Weight {
         let gravity = c.gravity;
         let mu = c.mass_per_length;
         let mut dirs = [[0.0f64; 2]; 10];
-        dirs[0] = [(x[8] - x[0]) * inv_a, (y[8] - y[0]) * inv_a];
-        dirs[1] = [(x[16] - x[8]) * inv_a, (y[16] - y[8]) * inv_a];
-        dirs[2] = [(x[24] - x[16]) * inv_a, (y[24] - y[16]) * inv_a];
-        dirs[3] = [(x[32] - x[24]) * inv_a, (y[32] - y[24]) * inv_a];
-        dirs[4] = [(x[40] - x[32]) * inv_a, (y[40] - y[32]) * inv_a];
-        dirs[5] = [(x[48] - x[40]) * inv_a, (y[48] - y[40]) * inv_a];
-        dirs[6] = [(x[56] - x[48]) * inv_a, (y[56] - y[48]) * inv_a];
-        dirs[7] = [(x[64] - x[56]) * inv_a, (y[64] - y[56]) * inv_a];
-        dirs[8] = [(x[72] - x[64]) * inv_a, (y[72] - y[64]) * inv_a];
-        dirs[9] = [(x[80] - x[72]) * inv_a, (y[80] - y[72]) * inv_a];
-        self.factor_node_0(&dirs)?;
-        self.factor_node_1(&dirs)?;
-        self.factor_node_2(&dirs)?;
-        self.factor_node_3(&dirs)?;
-        self.factor_node_4(&dirs)?;
-        self.factor_node_5(&dirs)?;
-        self.factor_node_6(&dirs)?;
-        self.factor_node_7(&dirs)?;
-        self.factor_node_8(&dirs)?;
-        self.factor_node_9(&dirs)?;
-        self.factor_node_10(&dirs)?;
+        for l in 0..10 {
+            dirs[l] = [
+                (x[(l + 1) * 8] - x[l * 8]) * inv_a,
+                (y[(l + 1) * 8] - y[l * 8]) * inv_a,
+            ];
+        }
+        self.factor(&dirs)?;
         self.ax[0][0] = 2f64 * x[2];
         self.ay[0][0] = 2f64 * y[2];
         self.ax[0][1] = 6f64 * x[3];
@@ -10098,46 +1508,12 @@ impl ::chain_core::kernel::Kernel for KernelN10M5Weight {
         self.ay[10][4] = 30f64 * y[86];
         self.ax[10][5] = 42f64 * x[87];
         self.ay[10][5] = 42f64 * y[87];
-        self.da[0][0] = x[8] - x[0];
-        self.db[0][0] = y[8] - y[0];
-        self.da[0][1] = x[9] - x[1];
-        self.db[0][1] = y[9] - y[1];
-        self.da[1][0] = x[16] - x[8];
-        self.db[1][0] = y[16] - y[8];
-        self.da[1][1] = x[17] - x[9];
-        self.db[1][1] = y[17] - y[9];
-        self.da[2][0] = x[24] - x[16];
-        self.db[2][0] = y[24] - y[16];
-        self.da[2][1] = x[25] - x[17];
-        self.db[2][1] = y[25] - y[17];
-        self.da[3][0] = x[32] - x[24];
-        self.db[3][0] = y[32] - y[24];
-        self.da[3][1] = x[33] - x[25];
-        self.db[3][1] = y[33] - y[25];
-        self.da[4][0] = x[40] - x[32];
-        self.db[4][0] = y[40] - y[32];
-        self.da[4][1] = x[41] - x[33];
-        self.db[4][1] = y[41] - y[33];
-        self.da[5][0] = x[48] - x[40];
-        self.db[5][0] = y[48] - y[40];
-        self.da[5][1] = x[49] - x[41];
-        self.db[5][1] = y[49] - y[41];
-        self.da[6][0] = x[56] - x[48];
-        self.db[6][0] = y[56] - y[48];
-        self.da[6][1] = x[57] - x[49];
-        self.db[6][1] = y[57] - y[49];
-        self.da[7][0] = x[64] - x[56];
-        self.db[7][0] = y[64] - y[56];
-        self.da[7][1] = x[65] - x[57];
-        self.db[7][1] = y[65] - y[57];
-        self.da[8][0] = x[72] - x[64];
-        self.db[8][0] = y[72] - y[64];
-        self.da[8][1] = x[73] - x[65];
-        self.db[8][1] = y[73] - y[65];
-        self.da[9][0] = x[80] - x[72];
-        self.db[9][0] = y[80] - y[72];
-        self.da[9][1] = x[81] - x[73];
-        self.db[9][1] = y[81] - y[73];
+        for l in 0..10 {
+            for i in 0..2 {
+                self.da[l][i] = x[(l + 1) * 8 + i] - x[l * 8 + i];
+                self.db[l][i] = y[(l + 1) * 8 + i] - y[l * 8 + i];
+            }
+        }
         self.order_0(x, y, h, v, &dirs, a, t2, gravity, mu);
         self.order_1(x, y, h, v, &dirs, a, t2, gravity, mu);
         self.order_2(x, y, h, v, &dirs, a, t2, gravity, mu);

@@ -24,6 +24,11 @@ pub struct KernelN3M2Weight {
     /// Effective forces Fx_{lr}, Fy_{lr} at each link's far node.
     fx: [[f64; 3]; 3],
     fy: [[f64; 3]; 3],
+    /// One order's right sides (4 per link), the pivot rows' right sides and the
+    /// unknowns of each node (`chain_core::block::BlockLu::solve`).
+    rhs: [f64; 12],
+    ys: [[f64; 4]; 4],
+    sol: [[f64; 4]; 4],
 }
 impl KernelN3M2Weight {
     /// Number of links N.
@@ -47,617 +52,874 @@ impl KernelN3M2Weight {
             db: [[0.0; 5]; 3],
             fx: [[0.0; 3]; 3],
             fy: [[0.0; 3]; 3],
+            rhs: [0.0; 12],
+            ys: [[0.0; 4]; 4],
+            sol: [[0.0; 4]; 4],
         }
     }
-    /// Node 0: carried rows, link 0's rows and elimination of the node's unknowns.
+    /// The matrix of Eqs. (35a-35c, 37) for the links' directions `dirs`, factorised
+    /// node by node (`chain_core::kernel::factor`).
     #[allow(unused_mut, unused_assignments)]
-    fn factor_node_0(
+    fn factor(
         &mut self,
         dirs: &[[f64; 2]; 3],
     ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        let [c, s] = dirs[0];
-        self.a[0][0] = [-1.0, 0.0, 1.0, 0.0, -0.5, 0.0, 0.0, 0.0];
-        self.a[0][1] = [0.0, -1.0, 0.0, 1.0, 0.0, -0.5, 0.0, 0.0];
-        self.a[0][2] = [0.0, 0.0, s, -c, -s * (1.0 / 3.0), c * (1.0 / 3.0), 0.0, 0.0];
-        self.a[0][3] = [0.0, 0.0, 0.0, 0.0, c, s, 0.0, 0.0];
-        let mut p = 0;
-        let mut best = self.a[0][0][0].abs();
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 1,
-            });
-        }
-        self.piv[0][0] = p;
-        match p {
-            _ => {}
-        }
-        let inv = 1.0 / self.a[0][0][0];
-        self.inv[0][0] = inv;
-        let mut p = 1;
-        let mut best = self.a[0][1][1].abs();
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 1,
-            });
-        }
-        self.piv[0][1] = p;
-        match p {
-            _ => {}
-        }
-        let inv = 1.0 / self.a[0][1][1];
-        self.inv[0][1] = inv;
-        Ok(())
-    }
-    /// Node 1: carried rows, link 1's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_1(
-        &mut self,
-        dirs: &[[f64; 2]; 3],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[1][0] = [
-            self.a[0][2][2],
-            self.a[0][2][3],
-            self.a[0][2][4],
-            self.a[0][2][5],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[1][1] = [
-            self.a[0][3][2],
-            self.a[0][3][3],
-            self.a[0][3][4],
-            self.a[0][3][5],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let [c, s] = dirs[1];
-        self.a[1][2] = [-1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5, 0.0];
-        self.a[1][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5];
-        self.a[1][4] = [
-            0.0,
-            0.0,
-            -s * (1.0 / 6.0),
-            c * (1.0 / 6.0),
-            s,
-            -c,
-            -s * (1.0 / 3.0),
-            c * (1.0 / 3.0),
-        ];
-        self.a[1][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
-        if self.a[1][0][0].abs() < 1.0 && self.a[1][1][0].abs() < 1.0 {
-            self.piv[1][0] = 2;
-            self.a[1].swap(2, 0);
-            self.inv[1][0] = -1.0;
-            let l = -self.a[1][1][0];
-            self.l[1][1][0] = l;
-            self.a[1][1][0] = 0.0;
-            self.a[1][1][2] += 0.5 * l;
-            self.a[1][1][4] -= l;
-            self.a[1][1][6] += 0.5 * l;
-            let l = -self.a[1][2][0];
-            self.l[1][2][0] = l;
-            self.a[1][2][0] = 0.0;
-            self.a[1][2][2] += 0.5 * l;
-            self.a[1][2][4] -= l;
-            self.a[1][2][6] += 0.5 * l;
-        } else {
+        {
+            let [c, s] = dirs[0];
+            self.a[0][0] = [-1.0, 0.0, 1.0, 0.0, -0.5, 0.0, 0.0, 0.0];
+            self.a[0][1] = [0.0, -1.0, 0.0, 1.0, 0.0, -0.5, 0.0, 0.0];
+            self.a[0][2] = [
+                0.0,
+                0.0,
+                s,
+                -c,
+                -s * (1.0 / 3.0),
+                c * (1.0 / 3.0),
+                0.0,
+                0.0,
+            ];
+            self.a[0][3] = [0.0, 0.0, 0.0, 0.0, c, s, 0.0, 0.0];
             let mut p = 0;
-            let mut best = self.a[1][0][0].abs();
-            let value = self.a[1][1][0].abs();
-            if value > best {
-                best = value;
-                p = 1;
-            }
-            let value = self.a[1][2][0].abs();
-            if value > best {
-                best = value;
-                p = 2;
-            }
+            let mut best = self.a[0][0][0].abs();
             if best == 0.0 || !best.is_finite() {
                 return Err(::chain_core::kernel::KernelError::Singular {
-                    node: 2,
+                    node: 1,
                 });
             }
-            self.piv[1][0] = p;
+            self.piv[0][0] = p;
             match p {
-                1 => self.a[1].swap(1, 0),
-                2 => self.a[1].swap(2, 0),
                 _ => {}
             }
-            let inv = 1.0 / self.a[1][0][0];
-            self.inv[1][0] = inv;
-            let l = self.a[1][1][0] * inv;
-            self.l[1][1][0] = l;
-            self.a[1][1][0] = 0.0;
-            if l != 0.0 {
-                self.a[1][1][1] -= l * self.a[1][0][1];
-                self.a[1][1][2] -= l * self.a[1][0][2];
-                self.a[1][1][3] -= l * self.a[1][0][3];
-                self.a[1][1][4] -= l * self.a[1][0][4];
-                self.a[1][1][6] -= l * self.a[1][0][6];
-            }
-            let l = self.a[1][2][0] * inv;
-            self.l[1][2][0] = l;
-            self.a[1][2][0] = 0.0;
-            if l != 0.0 {
-                self.a[1][2][1] -= l * self.a[1][0][1];
-                self.a[1][2][2] -= l * self.a[1][0][2];
-                self.a[1][2][3] -= l * self.a[1][0][3];
-                self.a[1][2][4] -= l * self.a[1][0][4];
-                self.a[1][2][6] -= l * self.a[1][0][6];
-            }
-        }
-        if self.a[1][1][1].abs() < 1.0 && self.a[1][2][1].abs() < 1.0 {
-            self.piv[1][1] = 3;
-            self.a[1].swap(3, 1);
-            self.inv[1][1] = -1.0;
-            let l = -self.a[1][2][1];
-            self.l[1][2][1] = l;
-            self.a[1][2][1] = 0.0;
-            self.a[1][2][3] += 0.5 * l;
-            self.a[1][2][5] -= l;
-            self.a[1][2][7] += 0.5 * l;
-            let l = -self.a[1][3][1];
-            self.l[1][3][1] = l;
-            self.a[1][3][1] = 0.0;
-            self.a[1][3][3] += 0.5 * l;
-            self.a[1][3][5] -= l;
-            self.a[1][3][7] += 0.5 * l;
-        } else {
+            let inv = 1.0 / self.a[0][0][0];
+            self.inv[0][0] = inv;
             let mut p = 1;
-            let mut best = self.a[1][1][1].abs();
-            let value = self.a[1][2][1].abs();
-            if value > best {
-                best = value;
-                p = 2;
+            let mut best = self.a[0][1][1].abs();
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 1,
+                });
             }
-            let value = self.a[1][3][1].abs();
+            self.piv[0][1] = p;
+            match p {
+                _ => {}
+            }
+            let inv = 1.0 / self.a[0][1][1];
+            self.inv[0][1] = inv;
+            self.a[1][0] = [
+                self.a[0][2][2],
+                self.a[0][2][3],
+                self.a[0][2][4],
+                self.a[0][2][5],
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
+            self.a[1][1] = [
+                self.a[0][3][2],
+                self.a[0][3][3],
+                self.a[0][3][4],
+                self.a[0][3][5],
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
+        }
+        for k in 1..2 {
+            let [c, s] = dirs[k];
+            self.a[k][2] = [-1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5, 0.0];
+            self.a[k][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, -0.5];
+            self.a[k][4] = [
+                0.0,
+                0.0,
+                -s * (1.0 / 6.0),
+                c * (1.0 / 6.0),
+                s,
+                -c,
+                -s * (1.0 / 3.0),
+                c * (1.0 / 3.0),
+            ];
+            self.a[k][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, c, s];
+            if self.a[k][0][0].abs() < 1.0 && self.a[k][1][0].abs() < 1.0 {
+                self.piv[k][0] = 2;
+                self.a[k].swap(2, 0);
+                self.inv[k][0] = -1.0;
+                let l = -self.a[k][1][0];
+                self.l[k][1][0] = l;
+                self.a[k][1][0] = 0.0;
+                self.a[k][1][2] += 0.5 * l;
+                self.a[k][1][4] -= l;
+                self.a[k][1][6] += 0.5 * l;
+                let l = -self.a[k][2][0];
+                self.l[k][2][0] = l;
+                self.a[k][2][0] = 0.0;
+                self.a[k][2][2] += 0.5 * l;
+                self.a[k][2][4] -= l;
+                self.a[k][2][6] += 0.5 * l;
+            } else {
+                let mut p = 0;
+                let mut best = self.a[k][0][0].abs();
+                let value = self.a[k][1][0].abs();
+                if value > best {
+                    best = value;
+                    p = 1;
+                }
+                let value = self.a[k][2][0].abs();
+                if value > best {
+                    best = value;
+                    p = 2;
+                }
+                if best == 0.0 || !best.is_finite() {
+                    return Err(::chain_core::kernel::KernelError::Singular {
+                        node: k + 1,
+                    });
+                }
+                self.piv[k][0] = p;
+                match p {
+                    1 => self.a[k].swap(1, 0),
+                    2 => self.a[k].swap(2, 0),
+                    _ => {}
+                }
+                let inv = 1.0 / self.a[k][0][0];
+                self.inv[k][0] = inv;
+                let l = self.a[k][1][0] * inv;
+                self.l[k][1][0] = l;
+                self.a[k][1][0] = 0.0;
+                if l != 0.0 {
+                    self.a[k][1][1] -= l * self.a[k][0][1];
+                    self.a[k][1][2] -= l * self.a[k][0][2];
+                    self.a[k][1][3] -= l * self.a[k][0][3];
+                    self.a[k][1][4] -= l * self.a[k][0][4];
+                    self.a[k][1][6] -= l * self.a[k][0][6];
+                }
+                let l = self.a[k][2][0] * inv;
+                self.l[k][2][0] = l;
+                self.a[k][2][0] = 0.0;
+                if l != 0.0 {
+                    self.a[k][2][1] -= l * self.a[k][0][1];
+                    self.a[k][2][2] -= l * self.a[k][0][2];
+                    self.a[k][2][3] -= l * self.a[k][0][3];
+                    self.a[k][2][4] -= l * self.a[k][0][4];
+                    self.a[k][2][6] -= l * self.a[k][0][6];
+                }
+            }
+            if self.a[k][1][1].abs() < 1.0 && self.a[k][2][1].abs() < 1.0 {
+                self.piv[k][1] = 3;
+                self.a[k].swap(3, 1);
+                self.inv[k][1] = -1.0;
+                let l = -self.a[k][2][1];
+                self.l[k][2][1] = l;
+                self.a[k][2][1] = 0.0;
+                self.a[k][2][3] += 0.5 * l;
+                self.a[k][2][5] -= l;
+                self.a[k][2][7] += 0.5 * l;
+                let l = -self.a[k][3][1];
+                self.l[k][3][1] = l;
+                self.a[k][3][1] = 0.0;
+                self.a[k][3][3] += 0.5 * l;
+                self.a[k][3][5] -= l;
+                self.a[k][3][7] += 0.5 * l;
+            } else {
+                let mut p = 1;
+                let mut best = self.a[k][1][1].abs();
+                let value = self.a[k][2][1].abs();
+                if value > best {
+                    best = value;
+                    p = 2;
+                }
+                let value = self.a[k][3][1].abs();
+                if value > best {
+                    best = value;
+                    p = 3;
+                }
+                if best == 0.0 || !best.is_finite() {
+                    return Err(::chain_core::kernel::KernelError::Singular {
+                        node: k + 1,
+                    });
+                }
+                self.piv[k][1] = p;
+                match p {
+                    2 => self.a[k].swap(2, 1),
+                    3 => self.a[k].swap(3, 1),
+                    _ => {}
+                }
+                let inv = 1.0 / self.a[k][1][1];
+                self.inv[k][1] = inv;
+                let l = self.a[k][2][1] * inv;
+                self.l[k][2][1] = l;
+                self.a[k][2][1] = 0.0;
+                if l != 0.0 {
+                    self.a[k][2][2] -= l * self.a[k][1][2];
+                    self.a[k][2][3] -= l * self.a[k][1][3];
+                    self.a[k][2][4] -= l * self.a[k][1][4];
+                    self.a[k][2][5] -= l * self.a[k][1][5];
+                    self.a[k][2][6] -= l * self.a[k][1][6];
+                    self.a[k][2][7] -= l * self.a[k][1][7];
+                }
+                let l = self.a[k][3][1] * inv;
+                self.l[k][3][1] = l;
+                self.a[k][3][1] = 0.0;
+                if l != 0.0 {
+                    self.a[k][3][2] -= l * self.a[k][1][2];
+                    self.a[k][3][3] -= l * self.a[k][1][3];
+                    self.a[k][3][4] -= l * self.a[k][1][4];
+                    self.a[k][3][5] -= l * self.a[k][1][5];
+                    self.a[k][3][6] -= l * self.a[k][1][6];
+                    self.a[k][3][7] -= l * self.a[k][1][7];
+                }
+            }
+            let mut p = 2;
+            let mut best = self.a[k][2][2].abs();
+            let value = self.a[k][3][2].abs();
             if value > best {
                 best = value;
                 p = 3;
             }
+            let value = self.a[k][4][2].abs();
+            if value > best {
+                best = value;
+                p = 4;
+            }
+            let value = self.a[k][5][2].abs();
+            if value > best {
+                best = value;
+                p = 5;
+            }
             if best == 0.0 || !best.is_finite() {
                 return Err(::chain_core::kernel::KernelError::Singular {
-                    node: 2,
+                    node: k + 1,
                 });
             }
-            self.piv[1][1] = p;
+            self.piv[k][2] = p;
             match p {
-                2 => self.a[1].swap(2, 1),
-                3 => self.a[1].swap(3, 1),
+                3 => self.a[k].swap(3, 2),
+                4 => self.a[k].swap(4, 2),
+                5 => self.a[k].swap(5, 2),
                 _ => {}
             }
-            let inv = 1.0 / self.a[1][1][1];
-            self.inv[1][1] = inv;
-            let l = self.a[1][2][1] * inv;
-            self.l[1][2][1] = l;
-            self.a[1][2][1] = 0.0;
+            let inv = 1.0 / self.a[k][2][2];
+            self.inv[k][2] = inv;
+            let l = self.a[k][3][2] * inv;
+            self.l[k][3][2] = l;
+            self.a[k][3][2] = 0.0;
             if l != 0.0 {
-                self.a[1][2][2] -= l * self.a[1][1][2];
-                self.a[1][2][3] -= l * self.a[1][1][3];
-                self.a[1][2][4] -= l * self.a[1][1][4];
-                self.a[1][2][5] -= l * self.a[1][1][5];
-                self.a[1][2][6] -= l * self.a[1][1][6];
-                self.a[1][2][7] -= l * self.a[1][1][7];
+                self.a[k][3][3] -= l * self.a[k][2][3];
+                self.a[k][3][4] -= l * self.a[k][2][4];
+                self.a[k][3][5] -= l * self.a[k][2][5];
+                self.a[k][3][6] -= l * self.a[k][2][6];
+                self.a[k][3][7] -= l * self.a[k][2][7];
             }
-            let l = self.a[1][3][1] * inv;
-            self.l[1][3][1] = l;
-            self.a[1][3][1] = 0.0;
+            let l = self.a[k][4][2] * inv;
+            self.l[k][4][2] = l;
+            self.a[k][4][2] = 0.0;
             if l != 0.0 {
-                self.a[1][3][2] -= l * self.a[1][1][2];
-                self.a[1][3][3] -= l * self.a[1][1][3];
-                self.a[1][3][4] -= l * self.a[1][1][4];
-                self.a[1][3][5] -= l * self.a[1][1][5];
-                self.a[1][3][6] -= l * self.a[1][1][6];
-                self.a[1][3][7] -= l * self.a[1][1][7];
+                self.a[k][4][3] -= l * self.a[k][2][3];
+                self.a[k][4][4] -= l * self.a[k][2][4];
+                self.a[k][4][5] -= l * self.a[k][2][5];
+                self.a[k][4][6] -= l * self.a[k][2][6];
+                self.a[k][4][7] -= l * self.a[k][2][7];
             }
-        }
-        let mut p = 2;
-        let mut best = self.a[1][2][2].abs();
-        let value = self.a[1][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[1][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[1][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 2,
-            });
-        }
-        self.piv[1][2] = p;
-        match p {
-            3 => self.a[1].swap(3, 2),
-            4 => self.a[1].swap(4, 2),
-            5 => self.a[1].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[1][2][2];
-        self.inv[1][2] = inv;
-        let l = self.a[1][3][2] * inv;
-        self.l[1][3][2] = l;
-        self.a[1][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[1][3][3] -= l * self.a[1][2][3];
-            self.a[1][3][4] -= l * self.a[1][2][4];
-            self.a[1][3][5] -= l * self.a[1][2][5];
-            self.a[1][3][6] -= l * self.a[1][2][6];
-            self.a[1][3][7] -= l * self.a[1][2][7];
-        }
-        let l = self.a[1][4][2] * inv;
-        self.l[1][4][2] = l;
-        self.a[1][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[1][4][3] -= l * self.a[1][2][3];
-            self.a[1][4][4] -= l * self.a[1][2][4];
-            self.a[1][4][5] -= l * self.a[1][2][5];
-            self.a[1][4][6] -= l * self.a[1][2][6];
-            self.a[1][4][7] -= l * self.a[1][2][7];
-        }
-        let l = self.a[1][5][2] * inv;
-        self.l[1][5][2] = l;
-        self.a[1][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[1][5][3] -= l * self.a[1][2][3];
-            self.a[1][5][4] -= l * self.a[1][2][4];
-            self.a[1][5][5] -= l * self.a[1][2][5];
-            self.a[1][5][6] -= l * self.a[1][2][6];
-            self.a[1][5][7] -= l * self.a[1][2][7];
-        }
-        let mut p = 3;
-        let mut best = self.a[1][3][3].abs();
-        let value = self.a[1][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[1][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 2,
-            });
-        }
-        self.piv[1][3] = p;
-        match p {
-            4 => self.a[1].swap(4, 3),
-            5 => self.a[1].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[1][3][3];
-        self.inv[1][3] = inv;
-        let l = self.a[1][4][3] * inv;
-        self.l[1][4][3] = l;
-        self.a[1][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[1][4][4] -= l * self.a[1][3][4];
-            self.a[1][4][5] -= l * self.a[1][3][5];
-            self.a[1][4][6] -= l * self.a[1][3][6];
-            self.a[1][4][7] -= l * self.a[1][3][7];
-        }
-        let l = self.a[1][5][3] * inv;
-        self.l[1][5][3] = l;
-        self.a[1][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[1][5][4] -= l * self.a[1][3][4];
-            self.a[1][5][5] -= l * self.a[1][3][5];
-            self.a[1][5][6] -= l * self.a[1][3][6];
-            self.a[1][5][7] -= l * self.a[1][3][7];
-        }
-        Ok(())
-    }
-    /// Node 2: carried rows, link 2's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_2(
-        &mut self,
-        dirs: &[[f64; 2]; 3],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[2][0] = [
-            self.a[1][4][4],
-            self.a[1][4][5],
-            self.a[1][4][6],
-            self.a[1][4][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[2][1] = [
-            self.a[1][5][4],
-            self.a[1][5][5],
-            self.a[1][5][6],
-            self.a[1][5][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let [c, s] = dirs[2];
-        self.a[2][2] = [-1.0, 0.0, -0.5, 0.0, 1.0, 0.0, 0.0, 0.0];
-        self.a[2][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, 0.0];
-        self.a[2][4] = [0.0, 0.0, -s * (1.0 / 6.0), c * (1.0 / 6.0), s, -c, 0.0, 0.0];
-        self.a[2][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, 0.0, 0.0];
-        if self.a[2][0][0].abs() < 1.0 && self.a[2][1][0].abs() < 1.0 {
-            self.piv[2][0] = 2;
-            self.a[2].swap(2, 0);
-            self.inv[2][0] = -1.0;
-            let l = -self.a[2][1][0];
-            self.l[2][1][0] = l;
-            self.a[2][1][0] = 0.0;
-            self.a[2][1][2] += 0.5 * l;
-            self.a[2][1][4] -= l;
-            let l = -self.a[2][2][0];
-            self.l[2][2][0] = l;
-            self.a[2][2][0] = 0.0;
-            self.a[2][2][2] += 0.5 * l;
-            self.a[2][2][4] -= l;
-        } else {
-            let mut p = 0;
-            let mut best = self.a[2][0][0].abs();
-            let value = self.a[2][1][0].abs();
+            let l = self.a[k][5][2] * inv;
+            self.l[k][5][2] = l;
+            self.a[k][5][2] = 0.0;
+            if l != 0.0 {
+                self.a[k][5][3] -= l * self.a[k][2][3];
+                self.a[k][5][4] -= l * self.a[k][2][4];
+                self.a[k][5][5] -= l * self.a[k][2][5];
+                self.a[k][5][6] -= l * self.a[k][2][6];
+                self.a[k][5][7] -= l * self.a[k][2][7];
+            }
+            let mut p = 3;
+            let mut best = self.a[k][3][3].abs();
+            let value = self.a[k][4][3].abs();
             if value > best {
                 best = value;
-                p = 1;
+                p = 4;
             }
-            let value = self.a[2][2][0].abs();
+            let value = self.a[k][5][3].abs();
             if value > best {
                 best = value;
-                p = 2;
+                p = 5;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: k + 1,
+                });
+            }
+            self.piv[k][3] = p;
+            match p {
+                4 => self.a[k].swap(4, 3),
+                5 => self.a[k].swap(5, 3),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[k][3][3];
+            self.inv[k][3] = inv;
+            let l = self.a[k][4][3] * inv;
+            self.l[k][4][3] = l;
+            self.a[k][4][3] = 0.0;
+            if l != 0.0 {
+                self.a[k][4][4] -= l * self.a[k][3][4];
+                self.a[k][4][5] -= l * self.a[k][3][5];
+                self.a[k][4][6] -= l * self.a[k][3][6];
+                self.a[k][4][7] -= l * self.a[k][3][7];
+            }
+            let l = self.a[k][5][3] * inv;
+            self.l[k][5][3] = l;
+            self.a[k][5][3] = 0.0;
+            if l != 0.0 {
+                self.a[k][5][4] -= l * self.a[k][3][4];
+                self.a[k][5][5] -= l * self.a[k][3][5];
+                self.a[k][5][6] -= l * self.a[k][3][6];
+                self.a[k][5][7] -= l * self.a[k][3][7];
+            }
+            self.a[k + 1][0] = [
+                self.a[k][4][4],
+                self.a[k][4][5],
+                self.a[k][4][6],
+                self.a[k][4][7],
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
+            self.a[k + 1][1] = [
+                self.a[k][5][4],
+                self.a[k][5][5],
+                self.a[k][5][6],
+                self.a[k][5][7],
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
+        }
+        {
+            let [c, s] = dirs[2];
+            self.a[2][2] = [-1.0, 0.0, -0.5, 0.0, 1.0, 0.0, 0.0, 0.0];
+            self.a[2][3] = [0.0, -1.0, 0.0, -0.5, 0.0, 1.0, 0.0, 0.0];
+            self.a[2][4] = [
+                0.0,
+                0.0,
+                -s * (1.0 / 6.0),
+                c * (1.0 / 6.0),
+                s,
+                -c,
+                0.0,
+                0.0,
+            ];
+            self.a[2][5] = [0.0, 0.0, -c, -s, 0.0, 0.0, 0.0, 0.0];
+            if self.a[2][0][0].abs() < 1.0 && self.a[2][1][0].abs() < 1.0 {
+                self.piv[2][0] = 2;
+                self.a[2].swap(2, 0);
+                self.inv[2][0] = -1.0;
+                let l = -self.a[2][1][0];
+                self.l[2][1][0] = l;
+                self.a[2][1][0] = 0.0;
+                self.a[2][1][2] += 0.5 * l;
+                self.a[2][1][4] -= l;
+                let l = -self.a[2][2][0];
+                self.l[2][2][0] = l;
+                self.a[2][2][0] = 0.0;
+                self.a[2][2][2] += 0.5 * l;
+                self.a[2][2][4] -= l;
+            } else {
+                let mut p = 0;
+                let mut best = self.a[2][0][0].abs();
+                let value = self.a[2][1][0].abs();
+                if value > best {
+                    best = value;
+                    p = 1;
+                }
+                let value = self.a[2][2][0].abs();
+                if value > best {
+                    best = value;
+                    p = 2;
+                }
+                if best == 0.0 || !best.is_finite() {
+                    return Err(::chain_core::kernel::KernelError::Singular {
+                        node: 3,
+                    });
+                }
+                self.piv[2][0] = p;
+                match p {
+                    1 => self.a[2].swap(1, 0),
+                    2 => self.a[2].swap(2, 0),
+                    _ => {}
+                }
+                let inv = 1.0 / self.a[2][0][0];
+                self.inv[2][0] = inv;
+                let l = self.a[2][1][0] * inv;
+                self.l[2][1][0] = l;
+                self.a[2][1][0] = 0.0;
+                if l != 0.0 {
+                    self.a[2][1][1] -= l * self.a[2][0][1];
+                    self.a[2][1][2] -= l * self.a[2][0][2];
+                    self.a[2][1][3] -= l * self.a[2][0][3];
+                    self.a[2][1][4] -= l * self.a[2][0][4];
+                }
+                let l = self.a[2][2][0] * inv;
+                self.l[2][2][0] = l;
+                self.a[2][2][0] = 0.0;
+                if l != 0.0 {
+                    self.a[2][2][1] -= l * self.a[2][0][1];
+                    self.a[2][2][2] -= l * self.a[2][0][2];
+                    self.a[2][2][3] -= l * self.a[2][0][3];
+                    self.a[2][2][4] -= l * self.a[2][0][4];
+                }
+            }
+            if self.a[2][1][1].abs() < 1.0 && self.a[2][2][1].abs() < 1.0 {
+                self.piv[2][1] = 3;
+                self.a[2].swap(3, 1);
+                self.inv[2][1] = -1.0;
+                let l = -self.a[2][2][1];
+                self.l[2][2][1] = l;
+                self.a[2][2][1] = 0.0;
+                self.a[2][2][3] += 0.5 * l;
+                self.a[2][2][5] -= l;
+                let l = -self.a[2][3][1];
+                self.l[2][3][1] = l;
+                self.a[2][3][1] = 0.0;
+                self.a[2][3][3] += 0.5 * l;
+                self.a[2][3][5] -= l;
+            } else {
+                let mut p = 1;
+                let mut best = self.a[2][1][1].abs();
+                let value = self.a[2][2][1].abs();
+                if value > best {
+                    best = value;
+                    p = 2;
+                }
+                let value = self.a[2][3][1].abs();
+                if value > best {
+                    best = value;
+                    p = 3;
+                }
+                if best == 0.0 || !best.is_finite() {
+                    return Err(::chain_core::kernel::KernelError::Singular {
+                        node: 3,
+                    });
+                }
+                self.piv[2][1] = p;
+                match p {
+                    2 => self.a[2].swap(2, 1),
+                    3 => self.a[2].swap(3, 1),
+                    _ => {}
+                }
+                let inv = 1.0 / self.a[2][1][1];
+                self.inv[2][1] = inv;
+                let l = self.a[2][2][1] * inv;
+                self.l[2][2][1] = l;
+                self.a[2][2][1] = 0.0;
+                if l != 0.0 {
+                    self.a[2][2][2] -= l * self.a[2][1][2];
+                    self.a[2][2][3] -= l * self.a[2][1][3];
+                    self.a[2][2][4] -= l * self.a[2][1][4];
+                    self.a[2][2][5] -= l * self.a[2][1][5];
+                }
+                let l = self.a[2][3][1] * inv;
+                self.l[2][3][1] = l;
+                self.a[2][3][1] = 0.0;
+                if l != 0.0 {
+                    self.a[2][3][2] -= l * self.a[2][1][2];
+                    self.a[2][3][3] -= l * self.a[2][1][3];
+                    self.a[2][3][4] -= l * self.a[2][1][4];
+                    self.a[2][3][5] -= l * self.a[2][1][5];
+                }
+            }
+            let mut p = 2;
+            let mut best = self.a[2][2][2].abs();
+            let value = self.a[2][3][2].abs();
+            if value > best {
+                best = value;
+                p = 3;
+            }
+            let value = self.a[2][4][2].abs();
+            if value > best {
+                best = value;
+                p = 4;
+            }
+            let value = self.a[2][5][2].abs();
+            if value > best {
+                best = value;
+                p = 5;
             }
             if best == 0.0 || !best.is_finite() {
                 return Err(::chain_core::kernel::KernelError::Singular {
                     node: 3,
                 });
             }
-            self.piv[2][0] = p;
+            self.piv[2][2] = p;
             match p {
-                1 => self.a[2].swap(1, 0),
-                2 => self.a[2].swap(2, 0),
+                3 => self.a[2].swap(3, 2),
+                4 => self.a[2].swap(4, 2),
+                5 => self.a[2].swap(5, 2),
                 _ => {}
             }
-            let inv = 1.0 / self.a[2][0][0];
-            self.inv[2][0] = inv;
-            let l = self.a[2][1][0] * inv;
-            self.l[2][1][0] = l;
-            self.a[2][1][0] = 0.0;
+            let inv = 1.0 / self.a[2][2][2];
+            self.inv[2][2] = inv;
+            let l = self.a[2][3][2] * inv;
+            self.l[2][3][2] = l;
+            self.a[2][3][2] = 0.0;
             if l != 0.0 {
-                self.a[2][1][1] -= l * self.a[2][0][1];
-                self.a[2][1][2] -= l * self.a[2][0][2];
-                self.a[2][1][3] -= l * self.a[2][0][3];
-                self.a[2][1][4] -= l * self.a[2][0][4];
+                self.a[2][3][3] -= l * self.a[2][2][3];
+                self.a[2][3][4] -= l * self.a[2][2][4];
+                self.a[2][3][5] -= l * self.a[2][2][5];
             }
-            let l = self.a[2][2][0] * inv;
-            self.l[2][2][0] = l;
-            self.a[2][2][0] = 0.0;
+            let l = self.a[2][4][2] * inv;
+            self.l[2][4][2] = l;
+            self.a[2][4][2] = 0.0;
             if l != 0.0 {
-                self.a[2][2][1] -= l * self.a[2][0][1];
-                self.a[2][2][2] -= l * self.a[2][0][2];
-                self.a[2][2][3] -= l * self.a[2][0][3];
-                self.a[2][2][4] -= l * self.a[2][0][4];
+                self.a[2][4][3] -= l * self.a[2][2][3];
+                self.a[2][4][4] -= l * self.a[2][2][4];
+                self.a[2][4][5] -= l * self.a[2][2][5];
             }
-        }
-        if self.a[2][1][1].abs() < 1.0 && self.a[2][2][1].abs() < 1.0 {
-            self.piv[2][1] = 3;
-            self.a[2].swap(3, 1);
-            self.inv[2][1] = -1.0;
-            let l = -self.a[2][2][1];
-            self.l[2][2][1] = l;
-            self.a[2][2][1] = 0.0;
-            self.a[2][2][3] += 0.5 * l;
-            self.a[2][2][5] -= l;
-            let l = -self.a[2][3][1];
-            self.l[2][3][1] = l;
-            self.a[2][3][1] = 0.0;
-            self.a[2][3][3] += 0.5 * l;
-            self.a[2][3][5] -= l;
-        } else {
-            let mut p = 1;
-            let mut best = self.a[2][1][1].abs();
-            let value = self.a[2][2][1].abs();
+            let l = self.a[2][5][2] * inv;
+            self.l[2][5][2] = l;
+            self.a[2][5][2] = 0.0;
+            if l != 0.0 {
+                self.a[2][5][3] -= l * self.a[2][2][3];
+                self.a[2][5][4] -= l * self.a[2][2][4];
+                self.a[2][5][5] -= l * self.a[2][2][5];
+            }
+            let mut p = 3;
+            let mut best = self.a[2][3][3].abs();
+            let value = self.a[2][4][3].abs();
             if value > best {
                 best = value;
-                p = 2;
+                p = 4;
             }
-            let value = self.a[2][3][1].abs();
+            let value = self.a[2][5][3].abs();
             if value > best {
                 best = value;
-                p = 3;
+                p = 5;
             }
             if best == 0.0 || !best.is_finite() {
                 return Err(::chain_core::kernel::KernelError::Singular {
                     node: 3,
                 });
             }
-            self.piv[2][1] = p;
+            self.piv[2][3] = p;
             match p {
-                2 => self.a[2].swap(2, 1),
-                3 => self.a[2].swap(3, 1),
+                4 => self.a[2].swap(4, 3),
+                5 => self.a[2].swap(5, 3),
                 _ => {}
             }
-            let inv = 1.0 / self.a[2][1][1];
-            self.inv[2][1] = inv;
-            let l = self.a[2][2][1] * inv;
-            self.l[2][2][1] = l;
-            self.a[2][2][1] = 0.0;
+            let inv = 1.0 / self.a[2][3][3];
+            self.inv[2][3] = inv;
+            let l = self.a[2][4][3] * inv;
+            self.l[2][4][3] = l;
+            self.a[2][4][3] = 0.0;
             if l != 0.0 {
-                self.a[2][2][2] -= l * self.a[2][1][2];
-                self.a[2][2][3] -= l * self.a[2][1][3];
-                self.a[2][2][4] -= l * self.a[2][1][4];
-                self.a[2][2][5] -= l * self.a[2][1][5];
+                self.a[2][4][4] -= l * self.a[2][3][4];
+                self.a[2][4][5] -= l * self.a[2][3][5];
             }
-            let l = self.a[2][3][1] * inv;
-            self.l[2][3][1] = l;
-            self.a[2][3][1] = 0.0;
+            let l = self.a[2][5][3] * inv;
+            self.l[2][5][3] = l;
+            self.a[2][5][3] = 0.0;
             if l != 0.0 {
-                self.a[2][3][2] -= l * self.a[2][1][2];
-                self.a[2][3][3] -= l * self.a[2][1][3];
-                self.a[2][3][4] -= l * self.a[2][1][4];
-                self.a[2][3][5] -= l * self.a[2][1][5];
+                self.a[2][5][4] -= l * self.a[2][3][4];
+                self.a[2][5][5] -= l * self.a[2][3][5];
             }
+            self.a[3][0] = [
+                self.a[2][4][4],
+                self.a[2][4][5],
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
+            self.a[3][1] = [
+                self.a[2][5][4],
+                self.a[2][5][5],
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
         }
-        let mut p = 2;
-        let mut best = self.a[2][2][2].abs();
-        let value = self.a[2][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[2][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[2][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 3,
-            });
-        }
-        self.piv[2][2] = p;
-        match p {
-            3 => self.a[2].swap(3, 2),
-            4 => self.a[2].swap(4, 2),
-            5 => self.a[2].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[2][2][2];
-        self.inv[2][2] = inv;
-        let l = self.a[2][3][2] * inv;
-        self.l[2][3][2] = l;
-        self.a[2][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[2][3][3] -= l * self.a[2][2][3];
-            self.a[2][3][4] -= l * self.a[2][2][4];
-            self.a[2][3][5] -= l * self.a[2][2][5];
-        }
-        let l = self.a[2][4][2] * inv;
-        self.l[2][4][2] = l;
-        self.a[2][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[2][4][3] -= l * self.a[2][2][3];
-            self.a[2][4][4] -= l * self.a[2][2][4];
-            self.a[2][4][5] -= l * self.a[2][2][5];
-        }
-        let l = self.a[2][5][2] * inv;
-        self.l[2][5][2] = l;
-        self.a[2][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[2][5][3] -= l * self.a[2][2][3];
-            self.a[2][5][4] -= l * self.a[2][2][4];
-            self.a[2][5][5] -= l * self.a[2][2][5];
-        }
-        let mut p = 3;
-        let mut best = self.a[2][3][3].abs();
-        let value = self.a[2][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[2][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 3,
-            });
-        }
-        self.piv[2][3] = p;
-        match p {
-            4 => self.a[2].swap(4, 3),
-            5 => self.a[2].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[2][3][3];
-        self.inv[2][3] = inv;
-        let l = self.a[2][4][3] * inv;
-        self.l[2][4][3] = l;
-        self.a[2][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[2][4][4] -= l * self.a[2][3][4];
-            self.a[2][4][5] -= l * self.a[2][3][5];
-        }
-        let l = self.a[2][5][3] * inv;
-        self.l[2][5][3] = l;
-        self.a[2][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[2][5][4] -= l * self.a[2][3][4];
-            self.a[2][5][5] -= l * self.a[2][3][5];
+        {
+            let mut p = 0;
+            let mut best = self.a[3][0][0].abs();
+            let value = self.a[3][1][0].abs();
+            if value > best {
+                best = value;
+                p = 1;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 4,
+                });
+            }
+            self.piv[3][0] = p;
+            match p {
+                1 => self.a[3].swap(1, 0),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[3][0][0];
+            self.inv[3][0] = inv;
+            let l = self.a[3][1][0] * inv;
+            self.l[3][1][0] = l;
+            self.a[3][1][0] = 0.0;
+            if l != 0.0 {
+                self.a[3][1][1] -= l * self.a[3][0][1];
+            }
+            let mut p = 1;
+            let mut best = self.a[3][1][1].abs();
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 4,
+                });
+            }
+            self.piv[3][1] = p;
+            match p {
+                _ => {}
+            }
+            let inv = 1.0 / self.a[3][1][1];
+            self.inv[3][1] = inv;
         }
         Ok(())
     }
-    /// Node 3: carried rows, link 3's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_3(
-        &mut self,
-        dirs: &[[f64; 2]; 3],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[3][0] = [self.a[2][4][4], self.a[2][4][5], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        self.a[3][1] = [self.a[2][5][4], self.a[2][5][5], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        let mut p = 0;
-        let mut best = self.a[3][0][0].abs();
-        let value = self.a[3][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 4,
-            });
-        }
-        self.piv[3][0] = p;
-        match p {
-            1 => self.a[3].swap(1, 0),
+    /// Forward and back substitution of one order's right sides `self.rhs` through the
+    /// factorised matrix; node k's unknowns into `self.sol[k]`.
+    #[allow(unused_mut, unused_assignments, unused_variables)]
+    fn substitute(&mut self) {
+        let mut carried = [0.0f64; 2];
+        let mut b: [f64; 4] = [self.rhs[0], self.rhs[1], self.rhs[2], self.rhs[3]];
+        match self.piv[0][0] {
             _ => {}
         }
-        let inv = 1.0 / self.a[3][0][0];
-        self.inv[3][0] = inv;
-        let l = self.a[3][1][0] * inv;
-        self.l[3][1][0] = l;
-        self.a[3][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[3][1][1] -= l * self.a[3][0][1];
-        }
-        let mut p = 1;
-        let mut best = self.a[3][1][1].abs();
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 4,
-            });
-        }
-        self.piv[3][1] = p;
-        match p {
+        let bc = b[0];
+        match self.piv[0][1] {
             _ => {}
         }
-        let inv = 1.0 / self.a[3][1][1];
-        self.inv[3][1] = inv;
-        Ok(())
+        let bc = b[1];
+        let y0 = [b[0], b[1]];
+        carried[0] = b[2];
+        carried[1] = b[3];
+        for k in 1..2 {
+            let mut b: [f64; 6] = [
+                carried[0],
+                carried[1],
+                self.rhs[k * 4],
+                self.rhs[k * 4 + 1],
+                self.rhs[k * 4 + 2],
+                self.rhs[k * 4 + 3],
+            ];
+            match self.piv[k][0] {
+                1 => b.swap(1, 0),
+                2 => b.swap(2, 0),
+                _ => {}
+            }
+            let bc = b[0];
+            b[1] -= self.l[k][1][0] * bc;
+            b[2] -= self.l[k][2][0] * bc;
+            match self.piv[k][1] {
+                2 => b.swap(2, 1),
+                3 => b.swap(3, 1),
+                _ => {}
+            }
+            let bc = b[1];
+            b[2] -= self.l[k][2][1] * bc;
+            b[3] -= self.l[k][3][1] * bc;
+            match self.piv[k][2] {
+                3 => b.swap(3, 2),
+                4 => b.swap(4, 2),
+                5 => b.swap(5, 2),
+                _ => {}
+            }
+            let bc = b[2];
+            b[3] -= self.l[k][3][2] * bc;
+            b[4] -= self.l[k][4][2] * bc;
+            b[5] -= self.l[k][5][2] * bc;
+            match self.piv[k][3] {
+                4 => b.swap(4, 3),
+                5 => b.swap(5, 3),
+                _ => {}
+            }
+            let bc = b[3];
+            b[4] -= self.l[k][4][3] * bc;
+            b[5] -= self.l[k][5][3] * bc;
+            self.ys[k] = [b[0], b[1], b[2], b[3]];
+            carried[0] = b[4];
+            carried[1] = b[5];
+        }
+        let mut b: [f64; 6] = [
+            carried[0],
+            carried[1],
+            self.rhs[8],
+            self.rhs[9],
+            self.rhs[10],
+            self.rhs[11],
+        ];
+        match self.piv[2][0] {
+            1 => b.swap(1, 0),
+            2 => b.swap(2, 0),
+            _ => {}
+        }
+        let bc = b[0];
+        b[1] -= self.l[2][1][0] * bc;
+        b[2] -= self.l[2][2][0] * bc;
+        match self.piv[2][1] {
+            2 => b.swap(2, 1),
+            3 => b.swap(3, 1),
+            _ => {}
+        }
+        let bc = b[1];
+        b[2] -= self.l[2][2][1] * bc;
+        b[3] -= self.l[2][3][1] * bc;
+        match self.piv[2][2] {
+            3 => b.swap(3, 2),
+            4 => b.swap(4, 2),
+            5 => b.swap(5, 2),
+            _ => {}
+        }
+        let bc = b[2];
+        b[3] -= self.l[2][3][2] * bc;
+        b[4] -= self.l[2][4][2] * bc;
+        b[5] -= self.l[2][5][2] * bc;
+        match self.piv[2][3] {
+            4 => b.swap(4, 3),
+            5 => b.swap(5, 3),
+            _ => {}
+        }
+        let bc = b[3];
+        b[4] -= self.l[2][4][3] * bc;
+        b[5] -= self.l[2][5][3] * bc;
+        let y2 = [b[0], b[1], b[2], b[3]];
+        carried[0] = b[4];
+        carried[1] = b[5];
+        let mut b: [f64; 2] = [carried[0], carried[1]];
+        match self.piv[3][0] {
+            1 => b.swap(1, 0),
+            _ => {}
+        }
+        let bc = b[0];
+        b[1] -= self.l[3][1][0] * bc;
+        match self.piv[3][1] {
+            _ => {}
+        }
+        let bc = b[1];
+        let y3 = [b[0], b[1]];
+        let mut u3 = [0.0f64; 2];
+        let mut p0 = y3[0];
+        let mut p1 = y3[1];
+        u3[1] = p1 * self.inv[3][1];
+        p0 -= self.a[3][0][1] * u3[1];
+        u3[0] = p0 * self.inv[3][0];
+        self.sol[3] = [u3[0], u3[1], 0.0, 0.0];
+        let mut u2 = [0.0f64; 4];
+        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            let mut p0 = y2[0] - u3[0];
+            let mut p1 = y2[1] - u3[1];
+            p1 += 0.5 * u2[3];
+            u2[1] = -p1;
+            p0 += 0.5 * u2[2];
+            u2[0] = -p0;
+        } else {
+            let mut p0 = y2[0];
+            p0 -= self.a[2][0][4] * u3[0];
+            let mut p1 = y2[1];
+            p1 -= self.a[2][1][4] * u3[0];
+            p1 -= self.a[2][1][5] * u3[1];
+            let mut p2 = y2[2];
+            p2 -= self.a[2][2][4] * u3[0];
+            p2 -= self.a[2][2][5] * u3[1];
+            let mut p3 = y2[3];
+            p3 -= self.a[2][3][4] * u3[0];
+            p3 -= self.a[2][3][5] * u3[1];
+            u2[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u2[3];
+            u2[2] = p2 * self.inv[2][2];
+            p1 -= self.a[2][1][3] * u2[3];
+            p1 -= self.a[2][1][2] * u2[2];
+            u2[1] = p1 * self.inv[2][1];
+            p0 -= self.a[2][0][3] * u2[3];
+            p0 -= self.a[2][0][2] * u2[2];
+            p0 -= self.a[2][0][1] * u2[1];
+            u2[0] = p0 * self.inv[2][0];
+        }
+        self.sol[2] = u2;
+        let mut after = u2;
+        for k in (1..2).rev() {
+            let mut u = [0.0f64; 4];
+            if self.piv[k][0] == 2 && self.piv[k][1] == 3 {
+                let mut p2 = self.ys[k][2];
+                p2 -= self.a[k][2][4] * after[0];
+                p2 -= self.a[k][2][5] * after[1];
+                p2 -= self.a[k][2][6] * after[2];
+                p2 -= self.a[k][2][7] * after[3];
+                let mut p3 = self.ys[k][3];
+                p3 -= self.a[k][3][4] * after[0];
+                p3 -= self.a[k][3][5] * after[1];
+                p3 -= self.a[k][3][6] * after[2];
+                p3 -= self.a[k][3][7] * after[3];
+                u[3] = p3 * self.inv[k][3];
+                p2 -= self.a[k][2][3] * u[3];
+                u[2] = p2 * self.inv[k][2];
+                let mut p0 = self.ys[k][0] - after[0];
+                p0 += 0.5 * after[2];
+                let mut p1 = self.ys[k][1] - after[1];
+                p1 += 0.5 * after[3];
+                p1 += 0.5 * u[3];
+                u[1] = -p1;
+                p0 += 0.5 * u[2];
+                u[0] = -p0;
+            } else {
+                let mut p0 = self.ys[k][0];
+                p0 -= self.a[k][0][4] * after[0];
+                p0 -= self.a[k][0][6] * after[2];
+                let mut p1 = self.ys[k][1];
+                p1 -= self.a[k][1][4] * after[0];
+                p1 -= self.a[k][1][5] * after[1];
+                p1 -= self.a[k][1][6] * after[2];
+                p1 -= self.a[k][1][7] * after[3];
+                let mut p2 = self.ys[k][2];
+                p2 -= self.a[k][2][4] * after[0];
+                p2 -= self.a[k][2][5] * after[1];
+                p2 -= self.a[k][2][6] * after[2];
+                p2 -= self.a[k][2][7] * after[3];
+                let mut p3 = self.ys[k][3];
+                p3 -= self.a[k][3][4] * after[0];
+                p3 -= self.a[k][3][5] * after[1];
+                p3 -= self.a[k][3][6] * after[2];
+                p3 -= self.a[k][3][7] * after[3];
+                u[3] = p3 * self.inv[k][3];
+                p2 -= self.a[k][2][3] * u[3];
+                u[2] = p2 * self.inv[k][2];
+                p1 -= self.a[k][1][3] * u[3];
+                p1 -= self.a[k][1][2] * u[2];
+                u[1] = p1 * self.inv[k][1];
+                p0 -= self.a[k][0][3] * u[3];
+                p0 -= self.a[k][0][2] * u[2];
+                p0 -= self.a[k][0][1] * u[1];
+                u[0] = p0 * self.inv[k][0];
+            }
+            self.sol[k] = u;
+            after = u;
+        }
+        let u1 = after;
+        let mut u0 = [0.0f64; 2];
+        let mut p0 = y0[0] - u1[0];
+        p0 += 0.5 * u1[2];
+        let mut p1 = y0[1] - u1[1];
+        p1 += 0.5 * u1[3];
+        u0[1] = -p1;
+        u0[0] = -p0;
+        self.sol[0] = [u0[0], u0[1], 0.0, 0.0];
     }
     /// Order j = 0: the linear system for X_{k0}, Y_{k0}, H_{k0}, V_{k0}.
     #[allow(
@@ -665,7 +927,8 @@ impl KernelN3M2Weight {
         unused_variables,
         unused_mut,
         clippy::eq_op,
-        clippy::identity_op
+        clippy::identity_op,
+        clippy::erasing_op
     )]
     fn order_0(
         &mut self,
@@ -682,294 +945,55 @@ impl KernelN3M2Weight {
         let inv_a = 1.0 / a;
         let half_inv_a = 0.5 * inv_a;
         let inv_mu = 1.0 / mu;
-        let mut rhs = [0.0f64; 12];
-        {
-            let [cl, sl] = dirs[0];
+        for l in 0..3 {
+            let [cl, sl] = dirs[l];
             let mut ra = 0.0f64;
             let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * self.da[0][0] * half_inv_a;
+            let mut rc: f64 = -t2 * gravity * self.da[l][0] * half_inv_a;
             let mut pairs = 0.0f64;
             let mut quad = 2.0 * pairs;
-            quad += self.da[0][1] * self.da[0][1] + self.db[0][1] * self.db[0][1];
+            quad += self.da[l][1] * self.da[l][1] + self.db[l][1] * self.db[l][1];
             let mut rd = quad * (-2f64 * half_inv_a);
-            let (xa, ya) = (self.ax[0][0], self.ay[0][0]);
-            ra += 0.5 * xa;
-            rb += 0.5 * ya;
-            rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
-            rd += cl * xa + sl * ya;
-            rhs[0] = ra;
-            rhs[1] = rb;
-            rhs[2] = rc;
-            rhs[3] = rd;
+            if l == 0 {
+                let (xa, ya) = (self.ax[0][0], self.ay[0][0]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
+                rd += cl * xa + sl * ya;
+            }
+            if l == 2 {
+                let (xa, ya) = (self.ax[3][0], self.ay[3][0]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
+                rd -= cl * xa + sl * ya;
+            }
+            self.rhs[4 * l] = ra;
+            self.rhs[4 * l + 1] = rb;
+            self.rhs[4 * l + 2] = rc;
+            self.rhs[4 * l + 3] = rd;
         }
-        {
-            let [cl, sl] = dirs[1];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * self.da[1][0] * half_inv_a;
-            let mut pairs = 0.0f64;
-            let mut quad = 2.0 * pairs;
-            quad += self.da[1][1] * self.da[1][1] + self.db[1][1] * self.db[1][1];
-            let mut rd = quad * (-2f64 * half_inv_a);
-            rhs[4] = ra;
-            rhs[5] = rb;
-            rhs[6] = rc;
-            rhs[7] = rd;
+        self.substitute();
+        h[0] = self.sol[0][0];
+        v[0] = self.sol[0][1];
+        for k in 1..3 {
+            h[k * 3] = self.sol[k][0];
+            v[k * 3] = self.sol[k][1];
+            self.ax[k][0] = self.sol[k][2];
+            self.ay[k][0] = self.sol[k][3];
+            x[k * 5 + 2] = self.sol[k][2] * (1.0 / 2f64);
+            y[k * 5 + 2] = self.sol[k][3] * (1.0 / 2f64);
         }
-        {
-            let [cl, sl] = dirs[2];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * self.da[2][0] * half_inv_a;
-            let mut pairs = 0.0f64;
-            let mut quad = 2.0 * pairs;
-            quad += self.da[2][1] * self.da[2][1] + self.db[2][1] * self.db[2][1];
-            let mut rd = quad * (-2f64 * half_inv_a);
-            let (xa, ya) = (self.ax[3][0], self.ay[3][0]);
-            ra += 0.5 * xa;
-            rb += 0.5 * ya;
-            rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
-            rd -= cl * xa + sl * ya;
-            rhs[8] = ra;
-            rhs[9] = rb;
-            rhs[10] = rc;
-            rhs[11] = rd;
+        h[9] = self.sol[3][0];
+        v[9] = self.sol[3][1];
+        for l in 0..3 {
+            self.fx[l][0] = h[(l + 1) * 3 + 0]
+                - (2.0 * self.ax[l + 1][0] + self.ax[l][0]) * (1.0 / 6.0);
+            self.fy[l][0] = v[(l + 1) * 3 + 0]
+                - (2.0 * self.ay[l + 1][0] + self.ay[l][0]) * (1.0 / 6.0);
+            self.da[l][2] = x[(l + 1) * 5 + 2] - x[l * 5 + 2];
+            self.db[l][2] = y[(l + 1) * 5 + 2] - y[l * 5 + 2];
         }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        match self.piv[3][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y3 = [b[0], b[1]];
-        let mut u3 = [0.0f64; 2];
-        let mut p0 = y3[0];
-        let mut p1 = y3[1];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
-        let mut u2 = [0.0f64; 4];
-        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            let mut p0 = y2[0] - u3[0];
-            let mut p1 = y2[1] - u3[1];
-            p1 += 0.5 * u2[3];
-            u2[1] = -p1;
-            p0 += 0.5 * u2[2];
-            u2[0] = -p0;
-        } else {
-            let mut p0 = y2[0];
-            p0 -= self.a[2][0][4] * u3[0];
-            let mut p1 = y2[1];
-            p1 -= self.a[2][1][4] * u3[0];
-            p1 -= self.a[2][1][5] * u3[1];
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            p1 -= self.a[2][1][3] * u2[3];
-            p1 -= self.a[2][1][2] * u2[2];
-            u2[1] = p1 * self.inv[2][1];
-            p0 -= self.a[2][0][3] * u2[3];
-            p0 -= self.a[2][0][2] * u2[2];
-            p0 -= self.a[2][0][1] * u2[1];
-            u2[0] = p0 * self.inv[2][0];
-        }
-        let mut u1 = [0.0f64; 4];
-        if self.piv[1][0] == 2 && self.piv[1][1] == 3 {
-            let mut p2 = y1[2];
-            p2 -= self.a[1][2][4] * u2[0];
-            p2 -= self.a[1][2][5] * u2[1];
-            p2 -= self.a[1][2][6] * u2[2];
-            p2 -= self.a[1][2][7] * u2[3];
-            let mut p3 = y1[3];
-            p3 -= self.a[1][3][4] * u2[0];
-            p3 -= self.a[1][3][5] * u2[1];
-            p3 -= self.a[1][3][6] * u2[2];
-            p3 -= self.a[1][3][7] * u2[3];
-            u1[3] = p3 * self.inv[1][3];
-            p2 -= self.a[1][2][3] * u1[3];
-            u1[2] = p2 * self.inv[1][2];
-            let mut p0 = y1[0] - u2[0];
-            p0 += 0.5 * u2[2];
-            let mut p1 = y1[1] - u2[1];
-            p1 += 0.5 * u2[3];
-            p1 += 0.5 * u1[3];
-            u1[1] = -p1;
-            p0 += 0.5 * u1[2];
-            u1[0] = -p0;
-        } else {
-            let mut p0 = y1[0];
-            p0 -= self.a[1][0][4] * u2[0];
-            p0 -= self.a[1][0][6] * u2[2];
-            let mut p1 = y1[1];
-            p1 -= self.a[1][1][4] * u2[0];
-            p1 -= self.a[1][1][5] * u2[1];
-            p1 -= self.a[1][1][6] * u2[2];
-            p1 -= self.a[1][1][7] * u2[3];
-            let mut p2 = y1[2];
-            p2 -= self.a[1][2][4] * u2[0];
-            p2 -= self.a[1][2][5] * u2[1];
-            p2 -= self.a[1][2][6] * u2[2];
-            p2 -= self.a[1][2][7] * u2[3];
-            let mut p3 = y1[3];
-            p3 -= self.a[1][3][4] * u2[0];
-            p3 -= self.a[1][3][5] * u2[1];
-            p3 -= self.a[1][3][6] * u2[2];
-            p3 -= self.a[1][3][7] * u2[3];
-            u1[3] = p3 * self.inv[1][3];
-            p2 -= self.a[1][2][3] * u1[3];
-            u1[2] = p2 * self.inv[1][2];
-            p1 -= self.a[1][1][3] * u1[3];
-            p1 -= self.a[1][1][2] * u1[2];
-            u1[1] = p1 * self.inv[1][1];
-            p0 -= self.a[1][0][3] * u1[3];
-            p0 -= self.a[1][0][2] * u1[2];
-            p0 -= self.a[1][0][1] * u1[1];
-            u1[0] = p0 * self.inv[1][0];
-        }
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0] - u1[0];
-        p0 += 0.5 * u1[2];
-        let mut p1 = y0[1] - u1[1];
-        p1 += 0.5 * u1[3];
-        u0[1] = -p1;
-        u0[0] = -p0;
-        h[0] = u0[0];
-        v[0] = u0[1];
-        h[3] = u1[0];
-        v[3] = u1[1];
-        self.ax[1][0] = u1[2];
-        self.ay[1][0] = u1[3];
-        x[7] = u1[2] * (1.0 / 2f64);
-        y[7] = u1[3] * (1.0 / 2f64);
-        h[6] = u2[0];
-        v[6] = u2[1];
-        self.ax[2][0] = u2[2];
-        self.ay[2][0] = u2[3];
-        x[12] = u2[2] * (1.0 / 2f64);
-        y[12] = u2[3] * (1.0 / 2f64);
-        h[9] = u3[0];
-        v[9] = u3[1];
-        self.fx[0][0] = h[3] - (2.0 * self.ax[1][0] + self.ax[0][0]) * (1.0 / 6.0);
-        self.fy[0][0] = v[3] - (2.0 * self.ay[1][0] + self.ay[0][0]) * (1.0 / 6.0);
-        self.da[0][2] = x[7] - x[2];
-        self.db[0][2] = y[7] - y[2];
-        self.fx[1][0] = h[6] - (2.0 * self.ax[2][0] + self.ax[1][0]) * (1.0 / 6.0);
-        self.fy[1][0] = v[6] - (2.0 * self.ay[2][0] + self.ay[1][0]) * (1.0 / 6.0);
-        self.da[1][2] = x[12] - x[7];
-        self.db[1][2] = y[12] - y[7];
-        self.fx[2][0] = h[9] - (2.0 * self.ax[3][0] + self.ax[2][0]) * (1.0 / 6.0);
-        self.fy[2][0] = v[9] - (2.0 * self.ay[3][0] + self.ay[2][0]) * (1.0 / 6.0);
-        self.da[2][2] = x[17] - x[12];
-        self.db[2][2] = y[17] - y[12];
     }
     /// Order j = 1: the linear system for X_{k1}, Y_{k1}, H_{k1}, V_{k1}.
     #[allow(
@@ -977,7 +1001,8 @@ impl KernelN3M2Weight {
         unused_variables,
         unused_mut,
         clippy::eq_op,
-        clippy::identity_op
+        clippy::identity_op,
+        clippy::erasing_op
     )]
     fn order_1(
         &mut self,
@@ -994,303 +1019,58 @@ impl KernelN3M2Weight {
         let inv_a = 1.0 / a;
         let half_inv_a = 0.5 * inv_a;
         let inv_mu = 1.0 / mu;
-        let mut rhs = [0.0f64; 12];
-        {
-            let [cl, sl] = dirs[0];
+        for l in 0..3 {
+            let [cl, sl] = dirs[l];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[0][1] * half_inv_a;
+            let mut rc: f64 = -t2 * gravity * self.da[l][1] * half_inv_a;
             let mut cauchy = 0.0f64;
-            cauchy += self.fx[0][0] * self.db[0][1] - self.fy[0][0] * self.da[0][1];
+            cauchy += self.fx[l][0] * self.db[l][1] - self.fy[l][0] * self.da[l][1];
             rc -= cauchy * inv_a;
             let mut pairs = 0.0f64;
-            pairs += self.da[0][1] * self.da[0][2] + self.db[0][1] * self.db[0][2];
+            pairs += self.da[l][1] * self.da[l][2] + self.db[l][1] * self.db[l][2];
             let mut quad = 2.0 * pairs;
             let mut rd = quad * (-6f64 * half_inv_a);
-            let (xa, ya) = (self.ax[0][1], self.ay[0][1]);
-            ra += 0.5 * xa;
-            rb += 0.5 * ya;
-            rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
-            rd += cl * xa + sl * ya;
-            rhs[0] = ra;
-            rhs[1] = rb;
-            rhs[2] = rc;
-            rhs[3] = rd;
+            if l == 0 {
+                let (xa, ya) = (self.ax[0][1], self.ay[0][1]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
+                rd += cl * xa + sl * ya;
+            }
+            if l == 2 {
+                let (xa, ya) = (self.ax[3][1], self.ay[3][1]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
+                rd -= cl * xa + sl * ya;
+            }
+            self.rhs[4 * l] = ra;
+            self.rhs[4 * l + 1] = rb;
+            self.rhs[4 * l + 2] = rc;
+            self.rhs[4 * l + 3] = rd;
         }
-        {
-            let [cl, sl] = dirs[1];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[1][1] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[1][0] * self.db[1][1] - self.fy[1][0] * self.da[1][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[1][1] * self.da[1][2] + self.db[1][1] * self.db[1][2];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-6f64 * half_inv_a);
-            rhs[4] = ra;
-            rhs[5] = rb;
-            rhs[6] = rc;
-            rhs[7] = rd;
+        self.substitute();
+        h[1] = self.sol[0][0];
+        v[1] = self.sol[0][1];
+        for k in 1..3 {
+            h[k * 3 + 1] = self.sol[k][0];
+            v[k * 3 + 1] = self.sol[k][1];
+            self.ax[k][1] = self.sol[k][2];
+            self.ay[k][1] = self.sol[k][3];
+            x[k * 5 + 3] = self.sol[k][2] * (1.0 / 6f64);
+            y[k * 5 + 3] = self.sol[k][3] * (1.0 / 6f64);
         }
-        {
-            let [cl, sl] = dirs[2];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[2][1] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[2][0] * self.db[2][1] - self.fy[2][0] * self.da[2][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[2][1] * self.da[2][2] + self.db[2][1] * self.db[2][2];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-6f64 * half_inv_a);
-            let (xa, ya) = (self.ax[3][1], self.ay[3][1]);
-            ra += 0.5 * xa;
-            rb += 0.5 * ya;
-            rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
-            rd -= cl * xa + sl * ya;
-            rhs[8] = ra;
-            rhs[9] = rb;
-            rhs[10] = rc;
-            rhs[11] = rd;
+        h[10] = self.sol[3][0];
+        v[10] = self.sol[3][1];
+        for l in 0..3 {
+            self.fx[l][1] = h[(l + 1) * 3 + 1]
+                - (2.0 * self.ax[l + 1][1] + self.ax[l][1]) * (1.0 / 6.0);
+            self.fy[l][1] = v[(l + 1) * 3 + 1]
+                - (2.0 * self.ay[l + 1][1] + self.ay[l][1]) * (1.0 / 6.0);
+            self.da[l][3] = x[(l + 1) * 5 + 3] - x[l * 5 + 3];
+            self.db[l][3] = y[(l + 1) * 5 + 3] - y[l * 5 + 3];
         }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        match self.piv[3][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y3 = [b[0], b[1]];
-        let mut u3 = [0.0f64; 2];
-        let mut p0 = y3[0];
-        let mut p1 = y3[1];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
-        let mut u2 = [0.0f64; 4];
-        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            let mut p0 = y2[0] - u3[0];
-            let mut p1 = y2[1] - u3[1];
-            p1 += 0.5 * u2[3];
-            u2[1] = -p1;
-            p0 += 0.5 * u2[2];
-            u2[0] = -p0;
-        } else {
-            let mut p0 = y2[0];
-            p0 -= self.a[2][0][4] * u3[0];
-            let mut p1 = y2[1];
-            p1 -= self.a[2][1][4] * u3[0];
-            p1 -= self.a[2][1][5] * u3[1];
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            p1 -= self.a[2][1][3] * u2[3];
-            p1 -= self.a[2][1][2] * u2[2];
-            u2[1] = p1 * self.inv[2][1];
-            p0 -= self.a[2][0][3] * u2[3];
-            p0 -= self.a[2][0][2] * u2[2];
-            p0 -= self.a[2][0][1] * u2[1];
-            u2[0] = p0 * self.inv[2][0];
-        }
-        let mut u1 = [0.0f64; 4];
-        if self.piv[1][0] == 2 && self.piv[1][1] == 3 {
-            let mut p2 = y1[2];
-            p2 -= self.a[1][2][4] * u2[0];
-            p2 -= self.a[1][2][5] * u2[1];
-            p2 -= self.a[1][2][6] * u2[2];
-            p2 -= self.a[1][2][7] * u2[3];
-            let mut p3 = y1[3];
-            p3 -= self.a[1][3][4] * u2[0];
-            p3 -= self.a[1][3][5] * u2[1];
-            p3 -= self.a[1][3][6] * u2[2];
-            p3 -= self.a[1][3][7] * u2[3];
-            u1[3] = p3 * self.inv[1][3];
-            p2 -= self.a[1][2][3] * u1[3];
-            u1[2] = p2 * self.inv[1][2];
-            let mut p0 = y1[0] - u2[0];
-            p0 += 0.5 * u2[2];
-            let mut p1 = y1[1] - u2[1];
-            p1 += 0.5 * u2[3];
-            p1 += 0.5 * u1[3];
-            u1[1] = -p1;
-            p0 += 0.5 * u1[2];
-            u1[0] = -p0;
-        } else {
-            let mut p0 = y1[0];
-            p0 -= self.a[1][0][4] * u2[0];
-            p0 -= self.a[1][0][6] * u2[2];
-            let mut p1 = y1[1];
-            p1 -= self.a[1][1][4] * u2[0];
-            p1 -= self.a[1][1][5] * u2[1];
-            p1 -= self.a[1][1][6] * u2[2];
-            p1 -= self.a[1][1][7] * u2[3];
-            let mut p2 = y1[2];
-            p2 -= self.a[1][2][4] * u2[0];
-            p2 -= self.a[1][2][5] * u2[1];
-            p2 -= self.a[1][2][6] * u2[2];
-            p2 -= self.a[1][2][7] * u2[3];
-            let mut p3 = y1[3];
-            p3 -= self.a[1][3][4] * u2[0];
-            p3 -= self.a[1][3][5] * u2[1];
-            p3 -= self.a[1][3][6] * u2[2];
-            p3 -= self.a[1][3][7] * u2[3];
-            u1[3] = p3 * self.inv[1][3];
-            p2 -= self.a[1][2][3] * u1[3];
-            u1[2] = p2 * self.inv[1][2];
-            p1 -= self.a[1][1][3] * u1[3];
-            p1 -= self.a[1][1][2] * u1[2];
-            u1[1] = p1 * self.inv[1][1];
-            p0 -= self.a[1][0][3] * u1[3];
-            p0 -= self.a[1][0][2] * u1[2];
-            p0 -= self.a[1][0][1] * u1[1];
-            u1[0] = p0 * self.inv[1][0];
-        }
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0] - u1[0];
-        p0 += 0.5 * u1[2];
-        let mut p1 = y0[1] - u1[1];
-        p1 += 0.5 * u1[3];
-        u0[1] = -p1;
-        u0[0] = -p0;
-        h[1] = u0[0];
-        v[1] = u0[1];
-        h[4] = u1[0];
-        v[4] = u1[1];
-        self.ax[1][1] = u1[2];
-        self.ay[1][1] = u1[3];
-        x[8] = u1[2] * (1.0 / 6f64);
-        y[8] = u1[3] * (1.0 / 6f64);
-        h[7] = u2[0];
-        v[7] = u2[1];
-        self.ax[2][1] = u2[2];
-        self.ay[2][1] = u2[3];
-        x[13] = u2[2] * (1.0 / 6f64);
-        y[13] = u2[3] * (1.0 / 6f64);
-        h[10] = u3[0];
-        v[10] = u3[1];
-        self.fx[0][1] = h[4] - (2.0 * self.ax[1][1] + self.ax[0][1]) * (1.0 / 6.0);
-        self.fy[0][1] = v[4] - (2.0 * self.ay[1][1] + self.ay[0][1]) * (1.0 / 6.0);
-        self.da[0][3] = x[8] - x[3];
-        self.db[0][3] = y[8] - y[3];
-        self.fx[1][1] = h[7] - (2.0 * self.ax[2][1] + self.ax[1][1]) * (1.0 / 6.0);
-        self.fy[1][1] = v[7] - (2.0 * self.ay[2][1] + self.ay[1][1]) * (1.0 / 6.0);
-        self.da[1][3] = x[13] - x[8];
-        self.db[1][3] = y[13] - y[8];
-        self.fx[2][1] = h[10] - (2.0 * self.ax[3][1] + self.ax[2][1]) * (1.0 / 6.0);
-        self.fy[2][1] = v[10] - (2.0 * self.ay[3][1] + self.ay[2][1]) * (1.0 / 6.0);
-        self.da[2][3] = x[18] - x[13];
-        self.db[2][3] = y[18] - y[13];
     }
     /// Order j = 2: the linear system for X_{k2}, Y_{k2}, H_{k2}, V_{k2}.
     #[allow(
@@ -1298,7 +1078,8 @@ impl KernelN3M2Weight {
         unused_variables,
         unused_mut,
         clippy::eq_op,
-        clippy::identity_op
+        clippy::identity_op,
+        clippy::erasing_op
     )]
     fn order_2(
         &mut self,
@@ -1315,309 +1096,60 @@ impl KernelN3M2Weight {
         let inv_a = 1.0 / a;
         let half_inv_a = 0.5 * inv_a;
         let inv_mu = 1.0 / mu;
-        let mut rhs = [0.0f64; 12];
-        {
-            let [cl, sl] = dirs[0];
+        for l in 0..3 {
+            let [cl, sl] = dirs[l];
             let mut ra = 0.0f64;
             let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[0][2] * half_inv_a;
+            let mut rc: f64 = -t2 * gravity * self.da[l][2] * half_inv_a;
             let mut cauchy = 0.0f64;
-            cauchy += self.fx[0][0] * self.db[0][2] - self.fy[0][0] * self.da[0][2];
-            cauchy += self.fx[0][1] * self.db[0][1] - self.fy[0][1] * self.da[0][1];
+            cauchy += self.fx[l][0] * self.db[l][2] - self.fy[l][0] * self.da[l][2];
+            cauchy += self.fx[l][1] * self.db[l][1] - self.fy[l][1] * self.da[l][1];
             rc -= cauchy * inv_a;
             let mut pairs = 0.0f64;
-            pairs += self.da[0][1] * self.da[0][3] + self.db[0][1] * self.db[0][3];
+            pairs += self.da[l][1] * self.da[l][3] + self.db[l][1] * self.db[l][3];
             let mut quad = 2.0 * pairs;
-            quad += self.da[0][2] * self.da[0][2] + self.db[0][2] * self.db[0][2];
+            quad += self.da[l][2] * self.da[l][2] + self.db[l][2] * self.db[l][2];
             let mut rd = quad * (-12f64 * half_inv_a);
-            let (xa, ya) = (self.ax[0][2], self.ay[0][2]);
-            ra += 0.5 * xa;
-            rb += 0.5 * ya;
-            rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
-            rd += cl * xa + sl * ya;
-            rhs[0] = ra;
-            rhs[1] = rb;
-            rhs[2] = rc;
-            rhs[3] = rd;
+            if l == 0 {
+                let (xa, ya) = (self.ax[0][2], self.ay[0][2]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
+                rd += cl * xa + sl * ya;
+            }
+            if l == 2 {
+                let (xa, ya) = (self.ax[3][2], self.ay[3][2]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
+                rd -= cl * xa + sl * ya;
+            }
+            self.rhs[4 * l] = ra;
+            self.rhs[4 * l + 1] = rb;
+            self.rhs[4 * l + 2] = rc;
+            self.rhs[4 * l + 3] = rd;
         }
-        {
-            let [cl, sl] = dirs[1];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[1][2] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[1][0] * self.db[1][2] - self.fy[1][0] * self.da[1][2];
-            cauchy += self.fx[1][1] * self.db[1][1] - self.fy[1][1] * self.da[1][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[1][1] * self.da[1][3] + self.db[1][1] * self.db[1][3];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[1][2] * self.da[1][2] + self.db[1][2] * self.db[1][2];
-            let mut rd = quad * (-12f64 * half_inv_a);
-            rhs[4] = ra;
-            rhs[5] = rb;
-            rhs[6] = rc;
-            rhs[7] = rd;
+        self.substitute();
+        h[2] = self.sol[0][0];
+        v[2] = self.sol[0][1];
+        for k in 1..3 {
+            h[k * 3 + 2] = self.sol[k][0];
+            v[k * 3 + 2] = self.sol[k][1];
+            self.ax[k][2] = self.sol[k][2];
+            self.ay[k][2] = self.sol[k][3];
+            x[k * 5 + 4] = self.sol[k][2] * (1.0 / 12f64);
+            y[k * 5 + 4] = self.sol[k][3] * (1.0 / 12f64);
         }
-        {
-            let [cl, sl] = dirs[2];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[2][2] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[2][0] * self.db[2][2] - self.fy[2][0] * self.da[2][2];
-            cauchy += self.fx[2][1] * self.db[2][1] - self.fy[2][1] * self.da[2][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[2][1] * self.da[2][3] + self.db[2][1] * self.db[2][3];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[2][2] * self.da[2][2] + self.db[2][2] * self.db[2][2];
-            let mut rd = quad * (-12f64 * half_inv_a);
-            let (xa, ya) = (self.ax[3][2], self.ay[3][2]);
-            ra += 0.5 * xa;
-            rb += 0.5 * ya;
-            rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
-            rd -= cl * xa + sl * ya;
-            rhs[8] = ra;
-            rhs[9] = rb;
-            rhs[10] = rc;
-            rhs[11] = rd;
+        h[11] = self.sol[3][0];
+        v[11] = self.sol[3][1];
+        for l in 0..3 {
+            self.fx[l][2] = h[(l + 1) * 3 + 2]
+                - (2.0 * self.ax[l + 1][2] + self.ax[l][2]) * (1.0 / 6.0);
+            self.fy[l][2] = v[(l + 1) * 3 + 2]
+                - (2.0 * self.ay[l + 1][2] + self.ay[l][2]) * (1.0 / 6.0);
+            self.da[l][4] = x[(l + 1) * 5 + 4] - x[l * 5 + 4];
+            self.db[l][4] = y[(l + 1) * 5 + 4] - y[l * 5 + 4];
         }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        match self.piv[3][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y3 = [b[0], b[1]];
-        let mut u3 = [0.0f64; 2];
-        let mut p0 = y3[0];
-        let mut p1 = y3[1];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
-        let mut u2 = [0.0f64; 4];
-        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            let mut p0 = y2[0] - u3[0];
-            let mut p1 = y2[1] - u3[1];
-            p1 += 0.5 * u2[3];
-            u2[1] = -p1;
-            p0 += 0.5 * u2[2];
-            u2[0] = -p0;
-        } else {
-            let mut p0 = y2[0];
-            p0 -= self.a[2][0][4] * u3[0];
-            let mut p1 = y2[1];
-            p1 -= self.a[2][1][4] * u3[0];
-            p1 -= self.a[2][1][5] * u3[1];
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            p1 -= self.a[2][1][3] * u2[3];
-            p1 -= self.a[2][1][2] * u2[2];
-            u2[1] = p1 * self.inv[2][1];
-            p0 -= self.a[2][0][3] * u2[3];
-            p0 -= self.a[2][0][2] * u2[2];
-            p0 -= self.a[2][0][1] * u2[1];
-            u2[0] = p0 * self.inv[2][0];
-        }
-        let mut u1 = [0.0f64; 4];
-        if self.piv[1][0] == 2 && self.piv[1][1] == 3 {
-            let mut p2 = y1[2];
-            p2 -= self.a[1][2][4] * u2[0];
-            p2 -= self.a[1][2][5] * u2[1];
-            p2 -= self.a[1][2][6] * u2[2];
-            p2 -= self.a[1][2][7] * u2[3];
-            let mut p3 = y1[3];
-            p3 -= self.a[1][3][4] * u2[0];
-            p3 -= self.a[1][3][5] * u2[1];
-            p3 -= self.a[1][3][6] * u2[2];
-            p3 -= self.a[1][3][7] * u2[3];
-            u1[3] = p3 * self.inv[1][3];
-            p2 -= self.a[1][2][3] * u1[3];
-            u1[2] = p2 * self.inv[1][2];
-            let mut p0 = y1[0] - u2[0];
-            p0 += 0.5 * u2[2];
-            let mut p1 = y1[1] - u2[1];
-            p1 += 0.5 * u2[3];
-            p1 += 0.5 * u1[3];
-            u1[1] = -p1;
-            p0 += 0.5 * u1[2];
-            u1[0] = -p0;
-        } else {
-            let mut p0 = y1[0];
-            p0 -= self.a[1][0][4] * u2[0];
-            p0 -= self.a[1][0][6] * u2[2];
-            let mut p1 = y1[1];
-            p1 -= self.a[1][1][4] * u2[0];
-            p1 -= self.a[1][1][5] * u2[1];
-            p1 -= self.a[1][1][6] * u2[2];
-            p1 -= self.a[1][1][7] * u2[3];
-            let mut p2 = y1[2];
-            p2 -= self.a[1][2][4] * u2[0];
-            p2 -= self.a[1][2][5] * u2[1];
-            p2 -= self.a[1][2][6] * u2[2];
-            p2 -= self.a[1][2][7] * u2[3];
-            let mut p3 = y1[3];
-            p3 -= self.a[1][3][4] * u2[0];
-            p3 -= self.a[1][3][5] * u2[1];
-            p3 -= self.a[1][3][6] * u2[2];
-            p3 -= self.a[1][3][7] * u2[3];
-            u1[3] = p3 * self.inv[1][3];
-            p2 -= self.a[1][2][3] * u1[3];
-            u1[2] = p2 * self.inv[1][2];
-            p1 -= self.a[1][1][3] * u1[3];
-            p1 -= self.a[1][1][2] * u1[2];
-            u1[1] = p1 * self.inv[1][1];
-            p0 -= self.a[1][0][3] * u1[3];
-            p0 -= self.a[1][0][2] * u1[2];
-            p0 -= self.a[1][0][1] * u1[1];
-            u1[0] = p0 * self.inv[1][0];
-        }
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0] - u1[0];
-        p0 += 0.5 * u1[2];
-        let mut p1 = y0[1] - u1[1];
-        p1 += 0.5 * u1[3];
-        u0[1] = -p1;
-        u0[0] = -p0;
-        h[2] = u0[0];
-        v[2] = u0[1];
-        h[5] = u1[0];
-        v[5] = u1[1];
-        self.ax[1][2] = u1[2];
-        self.ay[1][2] = u1[3];
-        x[9] = u1[2] * (1.0 / 12f64);
-        y[9] = u1[3] * (1.0 / 12f64);
-        h[8] = u2[0];
-        v[8] = u2[1];
-        self.ax[2][2] = u2[2];
-        self.ay[2][2] = u2[3];
-        x[14] = u2[2] * (1.0 / 12f64);
-        y[14] = u2[3] * (1.0 / 12f64);
-        h[11] = u3[0];
-        v[11] = u3[1];
-        self.fx[0][2] = h[5] - (2.0 * self.ax[1][2] + self.ax[0][2]) * (1.0 / 6.0);
-        self.fy[0][2] = v[5] - (2.0 * self.ay[1][2] + self.ay[0][2]) * (1.0 / 6.0);
-        self.da[0][4] = x[9] - x[4];
-        self.db[0][4] = y[9] - y[4];
-        self.fx[1][2] = h[8] - (2.0 * self.ax[2][2] + self.ax[1][2]) * (1.0 / 6.0);
-        self.fy[1][2] = v[8] - (2.0 * self.ay[2][2] + self.ay[1][2]) * (1.0 / 6.0);
-        self.da[1][4] = x[14] - x[9];
-        self.db[1][4] = y[14] - y[9];
-        self.fx[2][2] = h[11] - (2.0 * self.ax[3][2] + self.ax[2][2]) * (1.0 / 6.0);
-        self.fy[2][2] = v[11] - (2.0 * self.ay[3][2] + self.ay[2][2]) * (1.0 / 6.0);
-        self.da[2][4] = x[19] - x[14];
-        self.db[2][4] = y[19] - y[14];
     }
 }
 impl Default for KernelN3M2Weight {
@@ -1647,18 +1179,20 @@ impl ::chain_core::kernel::Kernel for KernelN3M2Weight {
         let r = self.inv[0][1].abs();
         lo = lo.min(r);
         hi = hi.max(r);
-        let r = self.inv[1][0].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[1][1].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[1][2].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[1][3].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
+        for k in 1..2 {
+            let r = self.inv[k][0].abs();
+            lo = lo.min(r);
+            hi = hi.max(r);
+            let r = self.inv[k][1].abs();
+            lo = lo.min(r);
+            hi = hi.max(r);
+            let r = self.inv[k][2].abs();
+            lo = lo.min(r);
+            hi = hi.max(r);
+            let r = self.inv[k][3].abs();
+            lo = lo.min(r);
+            hi = hi.max(r);
+        }
         let r = self.inv[2][0].abs();
         lo = lo.min(r);
         hi = hi.max(r);
@@ -1698,13 +1232,13 @@ impl ::chain_core::kernel::Kernel for KernelN3M2Weight {
         let gravity = c.gravity;
         let mu = c.mass_per_length;
         let mut dirs = [[0.0f64; 2]; 3];
-        dirs[0] = [(x[5] - x[0]) * inv_a, (y[5] - y[0]) * inv_a];
-        dirs[1] = [(x[10] - x[5]) * inv_a, (y[10] - y[5]) * inv_a];
-        dirs[2] = [(x[15] - x[10]) * inv_a, (y[15] - y[10]) * inv_a];
-        self.factor_node_0(&dirs)?;
-        self.factor_node_1(&dirs)?;
-        self.factor_node_2(&dirs)?;
-        self.factor_node_3(&dirs)?;
+        for l in 0..3 {
+            dirs[l] = [
+                (x[(l + 1) * 5] - x[l * 5]) * inv_a,
+                (y[(l + 1) * 5] - y[l * 5]) * inv_a,
+            ];
+        }
+        self.factor(&dirs)?;
         self.ax[0][0] = 2f64 * x[2];
         self.ay[0][0] = 2f64 * y[2];
         self.ax[0][1] = 6f64 * x[3];
@@ -1717,18 +1251,12 @@ impl ::chain_core::kernel::Kernel for KernelN3M2Weight {
         self.ay[3][1] = 6f64 * y[18];
         self.ax[3][2] = 12f64 * x[19];
         self.ay[3][2] = 12f64 * y[19];
-        self.da[0][0] = x[5] - x[0];
-        self.db[0][0] = y[5] - y[0];
-        self.da[0][1] = x[6] - x[1];
-        self.db[0][1] = y[6] - y[1];
-        self.da[1][0] = x[10] - x[5];
-        self.db[1][0] = y[10] - y[5];
-        self.da[1][1] = x[11] - x[6];
-        self.db[1][1] = y[11] - y[6];
-        self.da[2][0] = x[15] - x[10];
-        self.db[2][0] = y[15] - y[10];
-        self.da[2][1] = x[16] - x[11];
-        self.db[2][1] = y[16] - y[11];
+        for l in 0..3 {
+            for i in 0..2 {
+                self.da[l][i] = x[(l + 1) * 5 + i] - x[l * 5 + i];
+                self.db[l][i] = y[(l + 1) * 5 + i] - y[l * 5 + i];
+            }
+        }
         self.order_0(x, y, h, v, &dirs, a, t2, gravity, mu);
         self.order_1(x, y, h, v, &dirs, a, t2, gravity, mu);
         self.order_2(x, y, h, v, &dirs, a, t2, gravity, mu);

@@ -1,0 +1,595 @@
+//! The block elimination along the chain (`chain_core::block`) as emitted code: the
+//! factorisation, the forward and the back substitution of every node.
+//!
+//! The chain repeats itself: every interior node k = 1..N-2 has node 1's structure (four
+//! unknowns, six rows, an interior node after it), so its code is emitted once, as the body
+//! of a loop over those nodes with each block's fixed shape, literal columns and the
+//! structural zeros left out; the ends (nodes 0 and N) and the last interior node N-1
+//! (whose link ends at a prescribed node) are written out. The source then grows with M,
+//! not with N, and the loop's body stays in the instruction cache at every N.
+
+use proc_macro2::{Ident, TokenStream};
+use quote::{format_ident, quote};
+
+use super::{Gen, NodePlan, lit};
+
+/// Where one node's code goes: written out for node k (literal indices), or once as the
+/// body of the loop over the interior nodes 1..N-1 (index `k`), which all have node 1's
+/// structure.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum At {
+    Node(usize),
+    Loop,
+}
+
+/// The names one node's back substitution reads and writes: its unknowns, its pivot rows'
+/// right sides and the next node's unknowns.
+pub(crate) struct Names {
+    pub u: Ident,
+    pub y: TokenStream,
+    pub after: Ident,
+}
+
+impl Gen {
+    /// Whether the chain has interior nodes with node 1's structure (N >= 3): the loop.
+    pub(crate) fn looped(&self) -> bool {
+        self.n() >= 3
+    }
+
+    /// The node whose structure `at` has.
+    pub(crate) fn node_of(&self, at: At) -> usize {
+        match at {
+            At::Node(k) => k,
+            At::Loop => 1,
+        }
+    }
+
+    /// Index of node k + `offset` (or link k + `offset`).
+    pub(crate) fn idx(&self, at: At, offset: isize) -> TokenStream {
+        match at {
+            At::Node(k) => {
+                let i = lit((k as isize + offset) as usize);
+                quote!(#i)
+            }
+            At::Loop if offset == 0 => quote!(k),
+            At::Loop if offset > 0 => {
+                let o = lit(offset as usize);
+                quote!(k + #o)
+            }
+            At::Loop => {
+                let o = lit((-offset) as usize);
+                quote!(k - #o)
+            }
+        }
+    }
+
+    /// Index k * stride + add into a flat buffer.
+    pub(crate) fn flat(&self, at: At, stride: usize, add: usize) -> TokenStream {
+        match at {
+            At::Node(k) => {
+                let i = lit(k * stride + add);
+                quote!(#i)
+            }
+            At::Loop => {
+                let (s, a) = (lit(stride), lit(add));
+                if add == 0 {
+                    quote!(k * #s)
+                } else {
+                    quote!(k * #s + #a)
+                }
+            }
+        }
+    }
+
+    /// The nodes in elimination order, with the loop in its place.
+    pub(crate) fn walk(&self) -> Vec<At> {
+        let n = self.n();
+        let mut at = vec![At::Node(0)];
+        if self.looped() {
+            at.push(At::Loop);
+        }
+        at.push(At::Node(n - 1));
+        at.push(At::Node(n));
+        at
+    }
+
+    /// The loop over the interior nodes 1..N-1 around `body`, forwards or backwards.
+    pub(crate) fn node_loop(&self, body: TokenStream, backwards: bool) -> TokenStream {
+        let last = lit(self.n() - 1);
+        if backwards {
+            quote!(for k in (1..#last).rev() { #body })
+        } else {
+            quote!(for k in 1..#last { #body })
+        }
+    }
+
+    /// The factorisation of the subinterval's matrix: link k's rows into node k's block
+    /// and the elimination of node k's unknowns (`chain_core::block::eliminate`), node by
+    /// node, each node's leftover rows carried into the next node's block
+    /// (`chain_core::block::carry`).
+    pub(crate) fn factor_fn(&self) -> TokenStream {
+        let core = &self.core;
+        let n = lit(self.n());
+        let nodes = self.walk().into_iter().map(|at| {
+            let body = self.factor_body(at);
+            match at {
+                At::Loop => self.node_loop(body, false),
+                At::Node(_) => quote!({ #body }),
+            }
+        });
+        quote! {
+            /// The matrix of Eqs. (35a-35c, 37) for the links' directions `dirs`, factorised
+            /// node by node (`chain_core::kernel::factor`).
+            #[allow(unused_mut, unused_assignments)]
+            fn factor(&mut self, dirs: &[[f64; 2]; #n]) -> Result<(), #core::kernel::KernelError> {
+                #(#nodes)*
+                Ok(())
+            }
+        }
+    }
+
+    /// One node's factorisation: its link's rows, the elimination of its unknowns, its
+    /// leftover rows carried into the next node's block.
+    fn factor_body(&self, at: At) -> TokenStream {
+        let core = &self.core;
+        let k = self.node_of(at);
+        let kl = self.idx(at, 0);
+        let mut body = Vec::new();
+        if k < self.n() {
+            body.push(self.link_rows(at));
+        }
+        let width = self.s.width(k);
+        let node = self.idx(at, 1);
+        let plan = self.plan(k);
+        for c in 0..width {
+            let cl = lit(c);
+            let others: Vec<usize> = plan.candidates[c]
+                .iter()
+                .copied()
+                .filter(|&r| r != c)
+                .collect();
+            let search = others.iter().map(|&r| {
+                let rl = lit(r);
+                quote! {
+                    let value = self.a[#kl][#rl][#cl].abs();
+                    if value > best {
+                        best = value;
+                        p = #rl;
+                    }
+                }
+            });
+            let swaps = others.iter().map(|&r| {
+                let rl = lit(r);
+                quote!(#rl => self.a[#kl].swap(#rl, #cl),)
+            });
+            let updates = plan.eliminated[c].iter().map(|&r| {
+                let rl = lit(r);
+                let cells = plan.upper[c].iter().map(|&j| {
+                    let jl = lit(j);
+                    quote!(self.a[#kl][#rl][#jl] -= l * self.a[#kl][#cl][#jl];)
+                });
+                quote! {
+                    let l = self.a[#kl][#rl][#cl] * inv;
+                    self.l[#kl][#rl][#cl] = l;
+                    self.a[#kl][#rl][#cl] = 0.0;
+                    if l != 0.0 {
+                        #(#cells)*
+                    }
+                }
+            });
+            let general = quote! {
+                let mut p = #cl;
+                let mut best = self.a[#kl][#cl][#cl].abs();
+                #(#search)*
+                if best == 0.0 || !best.is_finite() {
+                    return Err(#core::kernel::KernelError::Singular { node: #node });
+                }
+                self.piv[#kl][#cl] = p;
+                match p {
+                    #(#swaps)*
+                    _ => {}
+                }
+                let inv = 1.0 / self.a[#kl][#cl][#cl];
+                self.inv[#kl][#cl] = inv;
+                #(#updates)*
+            };
+            match self.link_pivot(at, c, &plan) {
+                Some((condition, fast)) => body.push(quote! {
+                    if #condition { #fast } else { #general }
+                }),
+                None => body.push(general),
+            }
+        }
+        if k < self.n() {
+            // The rows left over (in node k+1's columns) become node k+1's first rows; their
+            // coupling columns are zero.
+            let carried = self.s.rows(k) - width;
+            let next = self.s.next(k);
+            let kn = self.idx(at, 1);
+            for i in 0..carried {
+                let il = lit(i);
+                let cells = (0..8).map(|j| {
+                    if j < next {
+                        let (r, c) = (lit(width + i), lit(width + j));
+                        quote!(self.a[#kl][#r][#c])
+                    } else {
+                        quote!(0.0)
+                    }
+                });
+                body.push(quote!(self.a[#kn][#il] = [#(#cells),*];));
+            }
+        }
+        quote!(#(#body)*)
+    }
+
+    /// At an interior node, columns 0 (H_k) and 1 (V_k): when both rows that compete
+    /// with link k's own row (35a), resp. (35b), hold less than 1 in magnitude there, partial
+    /// pivoting picks that row, whose entry is exactly -1 (it is as set up: nothing has
+    /// touched it). The elimination is then written with the row's constants folded
+    /// (reciprocal -1, so multipliers are exact negatives; a -0.5 entry subtracts exactly
+    /// -(0.5 l); zero entries are left out, which changes at most the sign of a zero), in
+    /// the order of `chain_core::block::eliminate`. Returns the condition and the fast
+    /// branch, or `None` where this does not apply.
+    fn link_pivot(&self, at: At, c: usize, plan: &NodePlan) -> Option<(TokenStream, TokenStream)> {
+        let n = self.n();
+        let k = self.node_of(at);
+        if k == 0 || k >= n || c > 1 || self.s.effects.beyond_seed() {
+            return None;
+        }
+        // Rows at column c: the two competitors, then the link row.
+        let (competitors, link_row) = if c == 0 { ([0, 1], 2) } else { ([1, 2], 3) };
+        let eliminated = if c == 0 { vec![1, 2] } else { vec![2, 3] };
+        if plan.candidates[c] != [competitors[0], competitors[1], link_row]
+            || plan.eliminated[c] != eliminated
+        {
+            return None;
+        }
+        let (kl, cl, ll) = (self.idx(at, 0), lit(c), lit(link_row));
+        let (r0, r1) = (lit(competitors[0]), lit(competitors[1]));
+        let w = self.s.width(k);
+        // (35a) for c = 0: -0.5 at X_k (col 2), 1 at H_{k+1} (col w), -0.5 at X_{k+1}
+        // (col w + 2) when node k+1 is interior; (35b) the same one column on.
+        let own = lit(2 + c);
+        let far = lit(w + c);
+        let far_x = lit(w + 2 + c);
+        let next_interior = k + 1 < n;
+        let updates = eliminated.iter().map(|&r| {
+            let rl = lit(r);
+            let x_next = if next_interior {
+                quote!(self.a[#kl][#rl][#far_x] += 0.5 * l;)
+            } else {
+                quote!()
+            };
+            quote! {
+                let l = -self.a[#kl][#rl][#cl];
+                self.l[#kl][#rl][#cl] = l;
+                self.a[#kl][#rl][#cl] = 0.0;
+                self.a[#kl][#rl][#own] += 0.5 * l;
+                self.a[#kl][#rl][#far] -= l;
+                #x_next
+            }
+        });
+        Some((
+            quote!(self.a[#kl][#r0][#cl].abs() < 1.0 && self.a[#kl][#r1][#cl].abs() < 1.0),
+            quote! {
+                self.piv[#kl][#cl] = #ll;
+                self.a[#kl].swap(#ll, #cl);
+                self.inv[#kl][#cl] = -1.0;
+                #(#updates)*
+            },
+        ))
+    }
+
+    /// Forward substitution through one node (`chain_core::block::forward`): the carried
+    /// right sides and link k's from `rhs`; the pivot rows' right sides go to `y<k>` (a
+    /// node written out) or `ys[k]` (the loop), the leftover ones to `carried`.
+    pub(crate) fn forward_node(&self, at: At) -> TokenStream {
+        let n = self.n();
+        let k = self.node_of(at);
+        let kl = self.idx(at, 0);
+        let rows = self.s.rows(k);
+        let width = self.s.width(k);
+        let carried = rows - if k < n { 4 } else { 0 };
+        let mut init: Vec<TokenStream> = (0..carried)
+            .map(|i| {
+                let il = lit(i);
+                quote!(carried[#il])
+            })
+            .collect();
+        if k < n {
+            init.extend((0..4).map(|i| {
+                let ri = self.flat(at, 4, i);
+                quote!(self.rhs[#ri])
+            }));
+        }
+        let rl = lit(rows);
+        let plan = self.plan(k);
+        let mut steps = Vec::new();
+        for c in 0..width {
+            let cl = lit(c);
+            let swaps = plan.candidates[c].iter().filter(|&&r| r != c).map(|&r| {
+                let r = lit(r);
+                quote!(#r => b.swap(#r, #cl),)
+            });
+            let upd = plan.eliminated[c].iter().map(|&r| {
+                let r = lit(r);
+                quote!(b[#r] -= self.l[#kl][#r][#cl] * bc;)
+            });
+            steps.push(quote! {
+                match self.piv[#kl][#cl] {
+                    #(#swaps)*
+                    _ => {}
+                }
+                let bc = b[#cl];
+                #(#upd)*
+            });
+        }
+        let ys = (0..width).map(|c| {
+            let c = lit(c);
+            quote!(b[#c])
+        });
+        let store = match at {
+            At::Node(k) => {
+                let yk = format_ident!("y{}", k);
+                quote!(let #yk = [#(#ys),*];)
+            }
+            At::Loop => quote!(self.ys[k] = [#(#ys),*];),
+        };
+        let left = rows - width;
+        let carry_out = (0..left).map(|i| {
+            let (il, bi) = (lit(i), lit(width + i));
+            quote!(carried[#il] = b[#bi];)
+        });
+        quote! {
+            let mut b: [f64; #rl] = [#(#init),*];
+            #(#steps)*
+            #store
+            #(#carry_out)*
+        }
+    }
+
+    /// The names of node `at`'s back substitution.
+    pub(crate) fn names(&self, at: At) -> Names {
+        match at {
+            At::Node(k) => {
+                let y = format_ident!("y{}", k);
+                Names {
+                    u: format_ident!("u{}", k),
+                    y: quote!(#y),
+                    after: format_ident!("u{}", k + 1),
+                }
+            }
+            At::Loop => Names {
+                u: format_ident!("u"),
+                y: quote!(self.ys[k]),
+                after: format_ident!("after"),
+            },
+        }
+    }
+
+    /// Back substitution of one node (`chain_core::block::backward`) into its unknowns
+    /// (`u<k>`, or `u` in the loop); with the seed's link-row fast paths unless the kernel
+    /// has effects.
+    pub(crate) fn backward_node(&self, at: At) -> TokenStream {
+        let n = self.n();
+        let k = self.node_of(at);
+        let kl = self.idx(at, 0);
+        let width = self.s.width(k);
+        let names = self.names(at);
+        let uk = &names.u;
+        let wl = lit(width);
+        let general = self.backward_rows(at, 0..width, &names);
+        let body = if k < n && !self.s.effects.beyond_seed() {
+            // Node 0 always, an interior node when its first two pivots were link k's
+            // own rows (35a, 35b): those rows of U are constants (see `link_cells`).
+            let fast = self.backward_link_rows(at, &names);
+            if k == 0 {
+                quote! { #fast }
+            } else {
+                let rest = self.backward_rows(at, 2..width, &names);
+                quote! {
+                    if self.piv[#kl][0] == 2 && self.piv[#kl][1] == 3 {
+                        #rest
+                        #fast
+                    } else {
+                        #general
+                    }
+                }
+            }
+        } else {
+            general
+        };
+        quote! {
+            let mut #uk = [0.0f64; #wl];
+            #body
+        }
+    }
+
+    /// Back substitution of rows `rows` of node k's U (`chain_core::block::backward`):
+    /// the coupling to the next node first, row by row, then the triangular part from
+    /// the last row up, each row's known unknowns from the last computed down.
+    fn backward_rows(&self, at: At, rows: std::ops::Range<usize>, names: &Names) -> TokenStream {
+        let k = self.node_of(at);
+        let kl = self.idx(at, 0);
+        let width = self.s.width(k);
+        let next = self.s.next(k);
+        let (uk, yk, un) = (&names.u, &names.y, &names.after);
+        let plan = self.plan(k);
+        let mut stmts = Vec::new();
+        for c in rows.clone() {
+            let cl = lit(c);
+            let pc = format_ident!("p{}", c);
+            let upper = &plan.upper[c];
+            let coupled = (0..next)
+                .filter(|j| upper.contains(&(width + j)))
+                .map(|jj| {
+                    let (col, jl) = (lit(width + jj), lit(jj));
+                    quote!(#pc -= self.a[#kl][#cl][#col] * #un[#jl];)
+                });
+            stmts.push(quote! {
+                let mut #pc = #yk[#cl];
+                #(#coupled)*
+            });
+        }
+        for c in rows.rev() {
+            let cl = lit(c);
+            let pc = format_ident!("p{}", c);
+            let upper = &plan.upper[c];
+            let own = (c + 1..width)
+                .rev()
+                .filter(|j| upper.contains(j))
+                .map(|jj| {
+                    let jl = lit(jj);
+                    quote!(#pc -= self.a[#kl][#cl][#jl] * #uk[#jl];)
+                });
+            stmts.push(quote! {
+                #(#own)*
+                #uk[#cl] = #pc * self.inv[#kl][#cl];
+            });
+        }
+        quote!(#(#stmts)*)
+    }
+
+    /// Back substitution of rows 0 and 1 of node k's U when they are link k's rows (35a)
+    /// and (35b) as set up (their pivots -1, so the reciprocals are -1): the constants of
+    /// [`Gen::link_cells`] folded into [`Gen::backward_rows`]' operations, in its order.
+    /// A term with a zero coefficient is left out (subtracting an exact zero changes
+    /// nothing but, at most, the sign of a zero); a coefficient -0.5 subtracts exactly
+    /// -(0.5 u), which is adding 0.5 u.
+    fn backward_link_rows(&self, at: At, names: &Names) -> TokenStream {
+        let n = self.n();
+        let k = self.node_of(at);
+        let (uk, yk, un) = (&names.u, &names.y, &names.after);
+        // Node k+1's X, Y enter (35a, 35b) only when it is an interior node.
+        let next_interior = k + 1 < n;
+        let mut out = Vec::new();
+        for (c, x) in [(0usize, 2usize), (1, 3)] {
+            let pc = format_ident!("p{}", c);
+            let (cl, xl) = (lit(c), lit(x));
+            let far = if next_interior {
+                quote!(#pc += 0.5 * #un[#xl];)
+            } else {
+                quote!()
+            };
+            out.push(quote! {
+                let mut #pc = #yk[#cl] - #un[#cl];
+                #far
+            });
+        }
+        // Triangular part, last row first: u1 after u3, u0 after u2 (rows 2 and 3 are done).
+        for (c, x) in [(1usize, 3usize), (0, 2)] {
+            let pc = format_ident!("p{}", c);
+            let (cl, xl) = (lit(c), lit(x));
+            let own = if k > 0 {
+                quote!(#pc += 0.5 * #uk[#xl];)
+            } else {
+                quote!()
+            };
+            out.push(quote! {
+                #own
+                #uk[#cl] = -#pc;
+            });
+        }
+        quote!(#(#out)*)
+    }
+
+    /// The solve of one order through the factorised matrix (`chain_core::block::BlockLu::solve`),
+    /// from the right sides `self.rhs` (4 per link): forward substitution node by node, then
+    /// back substitution from the last node, node k's unknowns into `self.sol[k]` (H, V and,
+    /// inside the chain, X, Y). One function for every order: its code is shared by them.
+    pub(crate) fn substitute_fn(&self) -> TokenStream {
+        let n = self.n();
+        let mut out = vec![quote! {
+            let mut carried = [0.0f64; 2];
+        }];
+        for at in self.walk() {
+            let f = self.forward_node(at);
+            out.push(match at {
+                At::Loop => self.node_loop(f, false),
+                At::Node(_) => f,
+            });
+        }
+        let mut walk = self.walk();
+        walk.reverse();
+        for at in walk {
+            let b = self.backward_node(at);
+            let names = self.names(at);
+            let u = &names.u;
+            let kl = self.idx(at, 0);
+            let store = if self.s.width(self.node_of(at)) == 4 {
+                quote!(self.sol[#kl] = #u;)
+            } else {
+                quote!(self.sol[#kl] = [#u[0], #u[1], 0.0, 0.0];)
+            };
+            out.push(match at {
+                At::Loop => {
+                    let last = format_ident!("u{}", n - 1);
+                    let looped = self.node_loop(
+                        quote! {
+                            #b
+                            #store
+                            after = u;
+                        },
+                        true,
+                    );
+                    quote! {
+                        let mut after = #last;
+                        #looped
+                        let u1 = after;
+                    }
+                }
+                At::Node(_) => quote! {
+                    #b
+                    #store
+                },
+            });
+        }
+        quote! {
+            /// Forward and back substitution of one order's right sides `self.rhs` through the
+            /// factorised matrix; node k's unknowns into `self.sol[k]`.
+            #[allow(unused_mut, unused_assignments, unused_variables)]
+            fn substitute(&mut self) {
+                #(#out)*
+            }
+        }
+    }
+
+    /// Code for every node, from `node(at, unknowns)`: node 0, the loop over the interior
+    /// nodes 1..N (index `k`), node N; `unknowns` names the node's entry of `self.sol`.
+    pub(crate) fn each_node(&self, node: &dyn Fn(At, &TokenStream) -> TokenStream) -> TokenStream {
+        let n = self.n();
+        let first = node(At::Node(0), &quote!(self.sol[0]));
+        let inner = node(At::Loop, &quote!(self.sol[k]));
+        let nl = lit(n);
+        let end = node(At::Node(n), &quote!(self.sol[#nl]));
+        quote! {
+            #first
+            for k in 1..#nl {
+                #inner
+            }
+            #end
+        }
+    }
+
+    /// Terms of the pivot ratio (`chain_core::block::BlockLu::pivot_ratio`) node by node.
+    pub(crate) fn pivot_terms(&self) -> TokenStream {
+        let out = self.walk().into_iter().map(|at| {
+            let k = self.node_of(at);
+            let kl = self.idx(at, 0);
+            let terms = (0..self.s.width(k)).map(|c| {
+                let cl = lit(c);
+                quote! {
+                    let r = self.inv[#kl][#cl].abs();
+                    lo = lo.min(r);
+                    hi = hi.max(r);
+                }
+            });
+            let body = quote!(#(#terms)*);
+            match at {
+                At::Loop => self.node_loop(body, false),
+                At::Node(_) => body,
+            }
+        });
+        quote!(#(#out)*)
+    }
+}
