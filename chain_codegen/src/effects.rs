@@ -248,7 +248,7 @@ impl Gen {
             });
         }
         let factor_fn = self.factor_fn();
-        let substitute_fn = self.substitute_fn();
+        let substitute_fn = self.substitution_fns();
         let common = self.kernel_common(&name);
         let order_fns: Vec<TokenStream> = (0..=m).map(|j| self.effect_order(j)).collect();
         let order_calls: Vec<TokenStream> = (0..=m)
@@ -357,11 +357,10 @@ impl Gen {
                 db: [[f64; #pl]; #nl],
                 fx: [[f64; #fl]; #nl],
                 fy: [[f64; #fl]; #nl],
-                /// One order's right sides (4 per link), the pivot rows' right sides and the
-                /// unknowns of each node (`chain_core::block::BlockLu::solve`).
+                /// One order's right sides (4 per link) and the pivot rows' right sides of
+                /// each node after the forward substitution (`chain_core::block::BlockLu::solve`).
                 rhs: [f64; #rhs_len],
                 ys: [[f64; 4]; #nn],
-                sol: [[f64; 4]; #nn],
                 #(#fields)*
             }
 
@@ -390,7 +389,6 @@ impl Gen {
                         fy: [[0.0; #fl]; #nl],
                         rhs: [0.0; #rhs_len],
                         ys: [[0.0; 4]; #nn],
-                        sol: [[0.0; 4]; #nn],
                         #(#inits)*
                     }
                 }
@@ -720,7 +718,8 @@ impl Gen {
             }
             s
         };
-        let scatter = self.each_node(&scatter);
+        let node = |at: At| scatter(at, &quote!(u));
+        let sweep = self.backward_sweep(&node);
         let interior_load = if e.points {
             quote! {
                 if k1 < #nl {
@@ -760,8 +759,8 @@ impl Gen {
                 for l in 0..#nl {
                     #(#link)*
                 }
-                self.substitute();
-                #scatter
+                self.forward();
+                #sweep
                 for l in 0..#nl {
                     let (k0, k1) = (l, l + 1);
                     let inertia = self.rho[l] + #alpha_l;

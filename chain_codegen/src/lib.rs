@@ -290,14 +290,14 @@ impl Gen {
             }
         );
         let factor_fn = self.factor_fn();
-        let substitute_fn = self.substitute_fn();
+        let substitute_fn = self.substitution_fns();
         let common = self.kernel_common(&name);
         let order_fns: Vec<TokenStream> = (0..=m).map(|j| self.order(j)).collect();
         let (load_args, load_params) = self.load_args();
         let order_calls: Vec<TokenStream> = (0..=m)
             .map(|j| {
                 let f = format_ident!("order_{}", j);
-                quote!(self.#f(x, y, h, v, #load_args &dirs, a, t2, gravity, mu);)
+                quote!(self.#f(x, y, h, v, #load_args &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);)
             })
             .collect();
         let _ = load_params;
@@ -331,11 +331,10 @@ impl Gen {
                 /// Effective forces Fx_{lr}, Fy_{lr} at each link's far node.
                 fx: [[f64; #fl]; #nl],
                 fy: [[f64; #fl]; #nl],
-                /// One order's right sides (4 per link), the pivot rows' right sides and the
-                /// unknowns of each node (`chain_core::block::BlockLu::solve`).
+                /// One order's right sides (4 per link) and the pivot rows' right sides of
+                /// each node after the forward substitution (`chain_core::block::BlockLu::solve`).
                 rhs: [f64; #rhs_len],
                 ys: [[f64; 4]; #nn],
-                sol: [[f64; 4]; #nn],
             }
 
             impl #ty {
@@ -363,7 +362,6 @@ impl Gen {
                         fy: [[0.0; #fl]; #nl],
                         rhs: [0.0; #rhs_len],
                         ys: [[0.0; 4]; #nn],
-                        sol: [[0.0; 4]; #nn],
                     }
                 }
 
@@ -411,6 +409,12 @@ impl Gen {
                             self.da[l][i] = x[(l + 1) * #pl + i] - x[l * #pl + i];
                             self.db[l][i] = y[(l + 1) * #pl + i] - y[l * #pl + i];
                         }
+                    }
+                    // Reciprocals, as `chain_core::kernel::GenericKernel::solve` uses them.
+                    let half_inv_a = 0.5 * inv_a;
+                    let inv_mu = 1.0 / mu;
+                    for l in 0..#nlit {
+                        self.rhs_0(l, &dirs, #load_args t2, gravity, inv_a, half_inv_a, inv_mu);
                     }
                     #(#order_calls)*
                     Ok(())
@@ -704,33 +708,74 @@ impl Gen {
             self.rhs[4 * l + 2] = rc;
             self.rhs[4 * l + 3] = rd;
         });
-        // New coefficients of node k, stored as soon as the back substitution has them.
-        let scatter = |at: nodes::At, u: &TokenStream| {
-            let k = if at == nodes::At::Loop { 1 } else { self.node_of(at) };
+        let m = self.m();
+        let rhs_f = format_ident!("rhs_{}", j);
+        let (load_args, _) = self.load_args();
+        let next_rhs = if j < m {
+            let g = format_ident!("rhs_{}", j + 1);
+            quote!(self.#g(l, dirs, #load_args t2, gravity, inv_a, half_inv_a, inv_mu);)
+        } else {
+            quote!()
+        };
+        let j2 = lit(j + 2);
+        // Each node's new coefficients as soon as the back substitution has them; then, for
+        // link k (nodes k and k+1 known), what later orders reuse (the effective forces of
+        // order j and the differences of order j + 2) and the next order's right sides.
+        let node = |at: nodes::At| {
+            let k = self.node_of(at);
             let (hi, kl) = (self.flat(at, fl, j), self.idx(at, 0));
             let mut s = quote! {
-                h[#hi] = #u[0];
-                v[#hi] = #u[1];
+                h[#hi] = u[0];
+                v[#hi] = u[1];
             };
             if k > 0 && k < n {
                 let xi2 = self.flat(at, pl, j + 2);
                 s.extend(quote! {
-                    self.ax[#kl][#jl] = #u[2];
-                    self.ay[#kl][#jl] = #u[3];
-                    x[#xi2] = #u[2] * (1.0 / #ph);
-                    y[#xi2] = #u[3] * (1.0 / #ph);
+                    self.ax[#kl][#jl] = u[2];
+                    self.ay[#kl][#jl] = u[3];
+                    x[#xi2] = u[2] * (1.0 / #ph);
+                    y[#xi2] = u[3] * (1.0 / #ph);
+                });
+            }
+            if k < n {
+                s.extend(quote! {
+                    let l = #kl;
+                    self.fx[l][#jl] = h[(l + 1) * #fll + #jl] - (2.0 * self.ax[l + 1][#jl] + self.ax[l][#jl]) * (1.0 / 6.0);
+                    self.fy[l][#jl] = v[(l + 1) * #fll + #jl] - (2.0 * self.ay[l + 1][#jl] + self.ay[l][#jl]) * (1.0 / 6.0);
+                    self.da[l][#j2] = x[(l + 1) * #pll + #j2] - x[l * #pll + #j2];
+                    self.db[l][#j2] = y[(l + 1) * #pll + #j2] - y[l * #pll + #j2];
+                    #next_rhs
                 });
             }
             s
         };
-        let scatter = self.each_node(&scatter);
+        let sweep = self.backward_sweep(&node);
         let xlen = lit((n + 1) * pl);
         let hlen = lit((n + 1) * fl);
-        let j2 = lit(j + 2);
         let doc = format!(
-            " Order j = {j}: the linear system for X_{{k{j}}}, Y_{{k{j}}}, H_{{k{j}}}, V_{{k{j}}}."
+            " Order j = {j}: the linear system for X_{{k{j}}}, Y_{{k{j}}}, H_{{k{j}}}, V_{{k{j}}}, from its right sides in `self.rhs`; the right sides of order j + 1 are computed link by link as the back substitution reaches them."
+        );
+        let rhs_doc = format!(
+            " Link l's right sides of Eqs. (35a-35c, 37) at order j = {j} into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations."
         );
         quote! {
+            #[doc = #rhs_doc]
+            #[inline(always)]
+            #[allow(clippy::too_many_arguments, unused_variables, unused_mut, clippy::eq_op, clippy::identity_op, clippy::erasing_op)]
+            fn #rhs_f(
+                &mut self,
+                l: usize,
+                dirs: &[[f64; 2]; #nl],
+                #load_params
+                t2: f64,
+                gravity: f64,
+                inv_a: f64,
+                half_inv_a: f64,
+                inv_mu: f64,
+            ) {
+                #(#stmts)*
+            }
+
             #[doc = #doc]
             #[allow(clippy::too_many_arguments, unused_variables, unused_mut, clippy::eq_op, clippy::identity_op, clippy::erasing_op)]
             fn #f(
@@ -741,28 +786,14 @@ impl Gen {
                 v: &mut [f64; #hlen],
                 #load_params
                 dirs: &[[f64; 2]; #nl],
-                a: f64,
                 t2: f64,
                 gravity: f64,
-                mu: f64,
+                inv_a: f64,
+                half_inv_a: f64,
+                inv_mu: f64,
             ) {
-                // Reciprocals, as `chain_core::kernel::GenericKernel::solve` uses them.
-                let inv_a = 1.0 / a;
-                let half_inv_a = 0.5 * inv_a;
-                let inv_mu = 1.0 / mu;
-                for l in 0..#nl {
-                    #(#stmts)*
-                }
-                self.substitute();
-                #scatter
-                // What later orders reuse: effective forces of order j and differences of
-                // order j + 2.
-                for l in 0..#nl {
-                    self.fx[l][#jl] = h[(l + 1) * #fll + #jl] - (2.0 * self.ax[l + 1][#jl] + self.ax[l][#jl]) * (1.0 / 6.0);
-                    self.fy[l][#jl] = v[(l + 1) * #fll + #jl] - (2.0 * self.ay[l + 1][#jl] + self.ay[l][#jl]) * (1.0 / 6.0);
-                    self.da[l][#j2] = x[(l + 1) * #pll + #j2] - x[l * #pll + #j2];
-                    self.db[l][#j2] = y[(l + 1) * #pll + #j2] - y[l * #pll + #j2];
-                }
+                self.forward();
+                #sweep
             }
         }
     }

@@ -281,8 +281,8 @@ impl Gen {
     }
 
     /// Forward substitution through one node (`chain_core::block::forward`): the carried
-    /// right sides and link k's from `rhs`; the pivot rows' right sides go to `y<k>` (a
-    /// node written out) or `ys[k]` (the loop), the leftover ones to `carried`.
+    /// right sides and link k's from `self.rhs`; the pivot rows' right sides go to
+    /// `self.ys[k]`, the leftover ones to `carried`.
     pub(crate) fn forward_node(&self, at: At) -> TokenStream {
         let n = self.n();
         let k = self.node_of(at);
@@ -328,13 +328,8 @@ impl Gen {
             let c = lit(c);
             quote!(b[#c])
         });
-        let store = match at {
-            At::Node(k) => {
-                let yk = format_ident!("y{}", k);
-                quote!(let #yk = [#(#ys),*];)
-            }
-            At::Loop => quote!(self.ys[k] = [#(#ys),*];),
-        };
+        let pad = (width..4).map(|_| quote!(0.0));
+        let store = quote!(self.ys[#kl] = [#(#ys,)* #(#pad),*];);
         let left = rows - width;
         let carry_out = (0..left).map(|i| {
             let (il, bi) = (lit(i), lit(width + i));
@@ -350,20 +345,11 @@ impl Gen {
 
     /// The names of node `at`'s back substitution.
     pub(crate) fn names(&self, at: At) -> Names {
-        match at {
-            At::Node(k) => {
-                let y = format_ident!("y{}", k);
-                Names {
-                    u: format_ident!("u{}", k),
-                    y: quote!(#y),
-                    after: format_ident!("u{}", k + 1),
-                }
-            }
-            At::Loop => Names {
-                u: format_ident!("u"),
-                y: quote!(self.ys[k]),
-                after: format_ident!("after"),
-            },
+        let kl = self.idx(at, 0);
+        Names {
+            u: format_ident!("u"),
+            y: quote!(self.ys[#kl]),
+            after: format_ident!("after"),
         }
     }
 
@@ -493,82 +479,112 @@ impl Gen {
         quote!(#(#out)*)
     }
 
-    /// The solve of one order through the factorised matrix (`chain_core::block::BlockLu::solve`),
-    /// from the right sides `self.rhs` (4 per link): forward substitution node by node, then
-    /// back substitution from the last node, node k's unknowns into `self.sol[k]` (H, V and,
-    /// inside the chain, X, Y). One function for every order: its code is shared by them.
-    pub(crate) fn substitute_fn(&self) -> TokenStream {
-        let n = self.n();
-        let mut out = vec![quote! {
+    /// The name of the function of node `at`'s back substitution.
+    fn back_name(&self, at: At) -> Ident {
+        match at {
+            At::Node(0) => format_ident!("back_first"),
+            At::Loop => format_ident!("back_inner"),
+            At::Node(k) if k == self.n() => format_ident!("back_end"),
+            At::Node(_) => format_ident!("back_last"),
+        }
+    }
+
+    /// The forward substitution of one order (`chain_core::block::BlockLu::solve`'s first
+    /// half) from the right sides `self.rhs` (4 per link), node by node, into `self.ys`; and
+    /// each node's back substitution (the second half) as a function of the next node's
+    /// unknowns, which each order's sweep from the last node calls
+    /// ([`Gen::backward_sweep`]). One copy of this code serves every order.
+    pub(crate) fn substitution_fns(&self) -> TokenStream {
+        let mut forward = vec![quote! {
             let mut carried = [0.0f64; 2];
         }];
         for at in self.walk() {
             let f = self.forward_node(at);
-            out.push(match at {
+            forward.push(match at {
                 At::Loop => self.node_loop(f, false),
                 At::Node(_) => f,
             });
         }
+        let backs = self.walk().into_iter().map(|at| {
+            let k = self.node_of(at);
+            let name = self.back_name(at);
+            let body = self.backward_node(at);
+            let w = lit(self.s.width(k));
+            let next = self.s.next(k);
+            let index = if at == At::Loop {
+                quote!(k: usize,)
+            } else {
+                quote!()
+            };
+            let after = if next > 0 {
+                let nl = lit(next);
+                quote!(after: &[f64; #nl])
+            } else {
+                quote!()
+            };
+            let doc = match at {
+                At::Loop => " Back substitution of interior node k (1..N-1) from node k+1's unknowns.".to_string(),
+                At::Node(k) => format!(" Back substitution of node {k} from the next node's unknowns."),
+            };
+            quote! {
+                #[doc = #doc]
+                #[inline(always)]
+                #[allow(unused_mut, unused_variables)]
+                fn #name(&self, #index #after) -> [f64; #w] {
+                    #body
+                    u
+                }
+            }
+        });
+        quote! {
+            /// Forward substitution of one order's right sides `self.rhs` through the
+            /// factorised matrix, node by node; the pivot rows' right sides into `self.ys`.
+            #[allow(unused_mut, unused_assignments, unused_variables)]
+            fn forward(&mut self) {
+                #(#forward)*
+            }
+            #(#backs)*
+        }
+    }
+
+    /// One order's back substitution from the last node to the first, each node's
+    /// unknowns `u` (2 or 4) handed to `node(at)` as soon as they are known (with `after`,
+    /// the next node's unknowns, still at hand).
+    pub(crate) fn backward_sweep(&self, node: &dyn Fn(At) -> TokenStream) -> TokenStream {
         let mut walk = self.walk();
         walk.reverse();
+        let mut out = Vec::new();
         for at in walk {
-            let b = self.backward_node(at);
-            let names = self.names(at);
-            let u = &names.u;
-            let kl = self.idx(at, 0);
-            let store = if self.s.width(self.node_of(at)) == 4 {
-                quote!(self.sol[#kl] = #u;)
-            } else {
-                quote!(self.sol[#kl] = [#u[0], #u[1], 0.0, 0.0];)
-            };
+            let name = self.back_name(at);
+            let code = node(at);
             out.push(match at {
+                At::Node(k) if k == self.n() => quote! {
+                    let u = self.#name();
+                    #code
+                    let after = u;
+                },
                 At::Loop => {
-                    let last = format_ident!("u{}", n - 1);
                     let looped = self.node_loop(
                         quote! {
-                            #b
-                            #store
+                            let u = self.#name(k, &after);
+                            #code
                             after = u;
                         },
                         true,
                     );
                     quote! {
-                        let mut after = #last;
+                        let mut after = after;
                         #looped
-                        let u1 = after;
                     }
                 }
                 At::Node(_) => quote! {
-                    #b
-                    #store
+                    let u = self.#name(&after);
+                    #code
+                    let after = u;
                 },
             });
         }
-        quote! {
-            /// Forward and back substitution of one order's right sides `self.rhs` through the
-            /// factorised matrix; node k's unknowns into `self.sol[k]`.
-            #[allow(unused_mut, unused_assignments, unused_variables)]
-            fn substitute(&mut self) {
-                #(#out)*
-            }
-        }
-    }
-
-    /// Code for every node, from `node(at, unknowns)`: node 0, the loop over the interior
-    /// nodes 1..N (index `k`), node N; `unknowns` names the node's entry of `self.sol`.
-    pub(crate) fn each_node(&self, node: &dyn Fn(At, &TokenStream) -> TokenStream) -> TokenStream {
-        let n = self.n();
-        let first = node(At::Node(0), &quote!(self.sol[0]));
-        let inner = node(At::Loop, &quote!(self.sol[k]));
-        let nl = lit(n);
-        let end = node(At::Node(n), &quote!(self.sol[#nl]));
-        quote! {
-            #first
-            for k in 1..#nl {
-                #inner
-            }
-            #end
-        }
+        quote!(#(#out)*)
     }
 
     /// Terms of the pivot ratio (`chain_core::block::BlockLu::pivot_ratio`) node by node.

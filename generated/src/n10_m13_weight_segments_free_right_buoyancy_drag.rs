@@ -17,11 +17,10 @@ pub struct KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
     db: [[f64; 16]; 10],
     fx: [[f64; 14]; 10],
     fy: [[f64; 14]; 10],
-    /// One order's right sides (4 per link), the pivot rows' right sides and the
-    /// unknowns of each node (`chain_core::block::BlockLu::solve`).
+    /// One order's right sides (4 per link) and the pivot rows' right sides of
+    /// each node after the forward substitution (`chain_core::block::BlockLu::solve`).
     rhs: [f64; 40],
     ys: [[f64; 4]; 11],
-    sol: [[f64; 4]; 11],
     /// Each link's length, its reciprocal, mass ratio and weight over R.
     len: [f64; 10],
     inv_a: [f64; 10],
@@ -71,7 +70,6 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             fy: [[0.0; 14]; 10],
             rhs: [0.0; 40],
             ys: [[0.0; 4]; 11],
-            sol: [[0.0; 4]; 11],
             len: [0.0; 10],
             inv_a: [0.0; 10],
             rho: [0.0; 10],
@@ -695,10 +693,10 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         }
         Ok(())
     }
-    /// Forward and back substitution of one order's right sides `self.rhs` through the
-    /// factorised matrix; node k's unknowns into `self.sol[k]`.
+    /// Forward substitution of one order's right sides `self.rhs` through the
+    /// factorised matrix, node by node; the pivot rows' right sides into `self.ys`.
     #[allow(unused_mut, unused_assignments, unused_variables)]
-    fn substitute(&mut self) {
+    fn forward(&mut self) {
         let mut carried = [0.0f64; 2];
         let mut b: [f64; 4] = [self.rhs[0], self.rhs[1], self.rhs[2], self.rhs[3]];
         match self.piv[0][0] {
@@ -709,7 +707,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             _ => {}
         }
         let bc = b[1];
-        let y0 = [b[0], b[1]];
+        self.ys[0] = [b[0], b[1], 0.0, 0.0];
         carried[0] = b[2];
         carried[1] = b[3];
         for k in 1..9 {
@@ -801,7 +799,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         let bc = b[3];
         b[4] -= self.l[9][4][3] * bc;
         b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
+        self.ys[9] = [b[0], b[1], b[2], b[3]];
         carried[0] = b[4];
         carried[1] = b[5];
         let mut b: [f64; 2] = [carried[0], carried[1]];
@@ -815,82 +813,97 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             _ => {}
         }
         let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        self.sol[10] = [u10[0], u10[1], 0.0, 0.0];
-        let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
-        self.sol[9] = u9;
-        let mut after = u9;
-        for k in (1..9).rev() {
-            let mut u = [0.0f64; 4];
-            let mut p0 = self.ys[k][0];
-            p0 -= self.a[k][0][4] * after[0];
-            p0 -= self.a[k][0][6] * after[2];
-            let mut p1 = self.ys[k][1];
-            p1 -= self.a[k][1][4] * after[0];
-            p1 -= self.a[k][1][5] * after[1];
-            p1 -= self.a[k][1][6] * after[2];
-            p1 -= self.a[k][1][7] * after[3];
-            let mut p2 = self.ys[k][2];
-            p2 -= self.a[k][2][4] * after[0];
-            p2 -= self.a[k][2][5] * after[1];
-            p2 -= self.a[k][2][6] * after[2];
-            p2 -= self.a[k][2][7] * after[3];
-            let mut p3 = self.ys[k][3];
-            p3 -= self.a[k][3][4] * after[0];
-            p3 -= self.a[k][3][5] * after[1];
-            p3 -= self.a[k][3][6] * after[2];
-            p3 -= self.a[k][3][7] * after[3];
-            u[3] = p3 * self.inv[k][3];
-            p2 -= self.a[k][2][3] * u[3];
-            u[2] = p2 * self.inv[k][2];
-            p1 -= self.a[k][1][3] * u[3];
-            p1 -= self.a[k][1][2] * u[2];
-            u[1] = p1 * self.inv[k][1];
-            p0 -= self.a[k][0][3] * u[3];
-            p0 -= self.a[k][0][2] * u[2];
-            p0 -= self.a[k][0][1] * u[1];
-            u[0] = p0 * self.inv[k][0];
-            self.sol[k] = u;
-            after = u;
-        }
-        let u1 = after;
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
-        self.sol[0] = [u0[0], u0[1], 0.0, 0.0];
+        self.ys[10] = [b[0], b[1], 0.0, 0.0];
+    }
+    /// Back substitution of node 0 from the next node's unknowns.
+    #[inline(always)]
+    #[allow(unused_mut, unused_variables)]
+    fn back_first(&self, after: &[f64; 4]) -> [f64; 2] {
+        let mut u = [0.0f64; 2];
+        let mut p0 = self.ys[0][0];
+        p0 -= self.a[0][0][2] * after[0];
+        p0 -= self.a[0][0][4] * after[2];
+        let mut p1 = self.ys[0][1];
+        p1 -= self.a[0][1][3] * after[1];
+        p1 -= self.a[0][1][5] * after[3];
+        u[1] = p1 * self.inv[0][1];
+        u[0] = p0 * self.inv[0][0];
+        u
+    }
+    /// Back substitution of interior node k (1..N-1) from node k+1's unknowns.
+    #[inline(always)]
+    #[allow(unused_mut, unused_variables)]
+    fn back_inner(&self, k: usize, after: &[f64; 4]) -> [f64; 4] {
+        let mut u = [0.0f64; 4];
+        let mut p0 = self.ys[k][0];
+        p0 -= self.a[k][0][4] * after[0];
+        p0 -= self.a[k][0][6] * after[2];
+        let mut p1 = self.ys[k][1];
+        p1 -= self.a[k][1][4] * after[0];
+        p1 -= self.a[k][1][5] * after[1];
+        p1 -= self.a[k][1][6] * after[2];
+        p1 -= self.a[k][1][7] * after[3];
+        let mut p2 = self.ys[k][2];
+        p2 -= self.a[k][2][4] * after[0];
+        p2 -= self.a[k][2][5] * after[1];
+        p2 -= self.a[k][2][6] * after[2];
+        p2 -= self.a[k][2][7] * after[3];
+        let mut p3 = self.ys[k][3];
+        p3 -= self.a[k][3][4] * after[0];
+        p3 -= self.a[k][3][5] * after[1];
+        p3 -= self.a[k][3][6] * after[2];
+        p3 -= self.a[k][3][7] * after[3];
+        u[3] = p3 * self.inv[k][3];
+        p2 -= self.a[k][2][3] * u[3];
+        u[2] = p2 * self.inv[k][2];
+        p1 -= self.a[k][1][3] * u[3];
+        p1 -= self.a[k][1][2] * u[2];
+        u[1] = p1 * self.inv[k][1];
+        p0 -= self.a[k][0][3] * u[3];
+        p0 -= self.a[k][0][2] * u[2];
+        p0 -= self.a[k][0][1] * u[1];
+        u[0] = p0 * self.inv[k][0];
+        u
+    }
+    /// Back substitution of node 9 from the next node's unknowns.
+    #[inline(always)]
+    #[allow(unused_mut, unused_variables)]
+    fn back_last(&self, after: &[f64; 2]) -> [f64; 4] {
+        let mut u = [0.0f64; 4];
+        let mut p0 = self.ys[9][0];
+        p0 -= self.a[9][0][4] * after[0];
+        let mut p1 = self.ys[9][1];
+        p1 -= self.a[9][1][4] * after[0];
+        p1 -= self.a[9][1][5] * after[1];
+        let mut p2 = self.ys[9][2];
+        p2 -= self.a[9][2][4] * after[0];
+        p2 -= self.a[9][2][5] * after[1];
+        let mut p3 = self.ys[9][3];
+        p3 -= self.a[9][3][4] * after[0];
+        p3 -= self.a[9][3][5] * after[1];
+        u[3] = p3 * self.inv[9][3];
+        p2 -= self.a[9][2][3] * u[3];
+        u[2] = p2 * self.inv[9][2];
+        p1 -= self.a[9][1][3] * u[3];
+        p1 -= self.a[9][1][2] * u[2];
+        u[1] = p1 * self.inv[9][1];
+        p0 -= self.a[9][0][3] * u[3];
+        p0 -= self.a[9][0][2] * u[2];
+        p0 -= self.a[9][0][1] * u[1];
+        u[0] = p0 * self.inv[9][0];
+        u
+    }
+    /// Back substitution of node 10 from the next node's unknowns.
+    #[inline(always)]
+    #[allow(unused_mut, unused_variables)]
+    fn back_end(&self) -> [f64; 2] {
+        let mut u = [0.0f64; 2];
+        let mut p0 = self.ys[10][0];
+        let mut p1 = self.ys[10][1];
+        u[1] = p1 * self.inv[10][1];
+        p0 -= self.a[10][0][1] * u[1];
+        u[0] = p0 * self.inv[10][0];
+        u
     }
     /// Order j = 0 of the subinterval.
     #[allow(
@@ -971,23 +984,38 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             }
             self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        self.substitute();
-        h[0] = self.sol[0][0];
-        v[0] = self.sol[0][1];
-        for k in 1..10 {
-            self.ax[k][0] = self.sol[k][2];
-            self.ay[k][0] = self.sol[k][3];
-            x[k * 16 + 2] = self.sol[k][2] * inv_phi;
-            y[k * 16 + 2] = self.sol[k][3] * inv_phi;
-            h[k * 14] = self.sol[k][0];
-            v[k * 14] = self.sol[k][1];
-        }
-        self.ax[10][0] = self.sol[10][0];
-        self.ay[10][0] = self.sol[10][1];
-        x[162] = self.sol[10][0] * inv_phi;
-        y[162] = self.sol[10][1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][0] = u[0];
+        self.ay[10][0] = u[1];
+        x[162] = u[0] * inv_phi;
+        y[162] = u[1] * inv_phi;
         h[140] = 0.0;
         v[140] = 0.0;
+        let after = u;
+        let u = self.back_last(&after);
+        self.ax[9][0] = u[2];
+        self.ay[9][0] = u[3];
+        x[146] = u[2] * inv_phi;
+        y[146] = u[3] * inv_phi;
+        h[126] = u[0];
+        v[126] = u[1];
+        let after = u;
+        let mut after = after;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][0] = u[2];
+            self.ay[k][0] = u[3];
+            x[k * 16 + 2] = u[2] * inv_phi;
+            y[k * 16 + 2] = u[3] * inv_phi;
+            h[k * 14] = u[0];
+            v[k * 14] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[0] = u[0];
+        v[0] = u[1];
+        let after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1087,23 +1115,38 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             }
             self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        self.substitute();
-        h[1] = self.sol[0][0];
-        v[1] = self.sol[0][1];
-        for k in 1..10 {
-            self.ax[k][1] = self.sol[k][2];
-            self.ay[k][1] = self.sol[k][3];
-            x[k * 16 + 3] = self.sol[k][2] * inv_phi;
-            y[k * 16 + 3] = self.sol[k][3] * inv_phi;
-            h[k * 14 + 1] = self.sol[k][0];
-            v[k * 14 + 1] = self.sol[k][1];
-        }
-        self.ax[10][1] = self.sol[10][0];
-        self.ay[10][1] = self.sol[10][1];
-        x[163] = self.sol[10][0] * inv_phi;
-        y[163] = self.sol[10][1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][1] = u[0];
+        self.ay[10][1] = u[1];
+        x[163] = u[0] * inv_phi;
+        y[163] = u[1] * inv_phi;
         h[141] = 0.0;
         v[141] = 0.0;
+        let after = u;
+        let u = self.back_last(&after);
+        self.ax[9][1] = u[2];
+        self.ay[9][1] = u[3];
+        x[147] = u[2] * inv_phi;
+        y[147] = u[3] * inv_phi;
+        h[127] = u[0];
+        v[127] = u[1];
+        let after = u;
+        let mut after = after;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][1] = u[2];
+            self.ay[k][1] = u[3];
+            x[k * 16 + 3] = u[2] * inv_phi;
+            y[k * 16 + 3] = u[3] * inv_phi;
+            h[k * 14 + 1] = u[0];
+            v[k * 14 + 1] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[1] = u[0];
+        v[1] = u[1];
+        let after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1203,23 +1246,38 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             }
             self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        self.substitute();
-        h[2] = self.sol[0][0];
-        v[2] = self.sol[0][1];
-        for k in 1..10 {
-            self.ax[k][2] = self.sol[k][2];
-            self.ay[k][2] = self.sol[k][3];
-            x[k * 16 + 4] = self.sol[k][2] * inv_phi;
-            y[k * 16 + 4] = self.sol[k][3] * inv_phi;
-            h[k * 14 + 2] = self.sol[k][0];
-            v[k * 14 + 2] = self.sol[k][1];
-        }
-        self.ax[10][2] = self.sol[10][0];
-        self.ay[10][2] = self.sol[10][1];
-        x[164] = self.sol[10][0] * inv_phi;
-        y[164] = self.sol[10][1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][2] = u[0];
+        self.ay[10][2] = u[1];
+        x[164] = u[0] * inv_phi;
+        y[164] = u[1] * inv_phi;
         h[142] = 0.0;
         v[142] = 0.0;
+        let after = u;
+        let u = self.back_last(&after);
+        self.ax[9][2] = u[2];
+        self.ay[9][2] = u[3];
+        x[148] = u[2] * inv_phi;
+        y[148] = u[3] * inv_phi;
+        h[128] = u[0];
+        v[128] = u[1];
+        let after = u;
+        let mut after = after;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][2] = u[2];
+            self.ay[k][2] = u[3];
+            x[k * 16 + 4] = u[2] * inv_phi;
+            y[k * 16 + 4] = u[3] * inv_phi;
+            h[k * 14 + 2] = u[0];
+            v[k * 14 + 2] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[2] = u[0];
+        v[2] = u[1];
+        let after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1319,23 +1377,38 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             }
             self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        self.substitute();
-        h[3] = self.sol[0][0];
-        v[3] = self.sol[0][1];
-        for k in 1..10 {
-            self.ax[k][3] = self.sol[k][2];
-            self.ay[k][3] = self.sol[k][3];
-            x[k * 16 + 5] = self.sol[k][2] * inv_phi;
-            y[k * 16 + 5] = self.sol[k][3] * inv_phi;
-            h[k * 14 + 3] = self.sol[k][0];
-            v[k * 14 + 3] = self.sol[k][1];
-        }
-        self.ax[10][3] = self.sol[10][0];
-        self.ay[10][3] = self.sol[10][1];
-        x[165] = self.sol[10][0] * inv_phi;
-        y[165] = self.sol[10][1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][3] = u[0];
+        self.ay[10][3] = u[1];
+        x[165] = u[0] * inv_phi;
+        y[165] = u[1] * inv_phi;
         h[143] = 0.0;
         v[143] = 0.0;
+        let after = u;
+        let u = self.back_last(&after);
+        self.ax[9][3] = u[2];
+        self.ay[9][3] = u[3];
+        x[149] = u[2] * inv_phi;
+        y[149] = u[3] * inv_phi;
+        h[129] = u[0];
+        v[129] = u[1];
+        let after = u;
+        let mut after = after;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][3] = u[2];
+            self.ay[k][3] = u[3];
+            x[k * 16 + 5] = u[2] * inv_phi;
+            y[k * 16 + 5] = u[3] * inv_phi;
+            h[k * 14 + 3] = u[0];
+            v[k * 14 + 3] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[3] = u[0];
+        v[3] = u[1];
+        let after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1435,23 +1508,38 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             }
             self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        self.substitute();
-        h[4] = self.sol[0][0];
-        v[4] = self.sol[0][1];
-        for k in 1..10 {
-            self.ax[k][4] = self.sol[k][2];
-            self.ay[k][4] = self.sol[k][3];
-            x[k * 16 + 6] = self.sol[k][2] * inv_phi;
-            y[k * 16 + 6] = self.sol[k][3] * inv_phi;
-            h[k * 14 + 4] = self.sol[k][0];
-            v[k * 14 + 4] = self.sol[k][1];
-        }
-        self.ax[10][4] = self.sol[10][0];
-        self.ay[10][4] = self.sol[10][1];
-        x[166] = self.sol[10][0] * inv_phi;
-        y[166] = self.sol[10][1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][4] = u[0];
+        self.ay[10][4] = u[1];
+        x[166] = u[0] * inv_phi;
+        y[166] = u[1] * inv_phi;
         h[144] = 0.0;
         v[144] = 0.0;
+        let after = u;
+        let u = self.back_last(&after);
+        self.ax[9][4] = u[2];
+        self.ay[9][4] = u[3];
+        x[150] = u[2] * inv_phi;
+        y[150] = u[3] * inv_phi;
+        h[130] = u[0];
+        v[130] = u[1];
+        let after = u;
+        let mut after = after;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][4] = u[2];
+            self.ay[k][4] = u[3];
+            x[k * 16 + 6] = u[2] * inv_phi;
+            y[k * 16 + 6] = u[3] * inv_phi;
+            h[k * 14 + 4] = u[0];
+            v[k * 14 + 4] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[4] = u[0];
+        v[4] = u[1];
+        let after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1551,23 +1639,38 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             }
             self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        self.substitute();
-        h[5] = self.sol[0][0];
-        v[5] = self.sol[0][1];
-        for k in 1..10 {
-            self.ax[k][5] = self.sol[k][2];
-            self.ay[k][5] = self.sol[k][3];
-            x[k * 16 + 7] = self.sol[k][2] * inv_phi;
-            y[k * 16 + 7] = self.sol[k][3] * inv_phi;
-            h[k * 14 + 5] = self.sol[k][0];
-            v[k * 14 + 5] = self.sol[k][1];
-        }
-        self.ax[10][5] = self.sol[10][0];
-        self.ay[10][5] = self.sol[10][1];
-        x[167] = self.sol[10][0] * inv_phi;
-        y[167] = self.sol[10][1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][5] = u[0];
+        self.ay[10][5] = u[1];
+        x[167] = u[0] * inv_phi;
+        y[167] = u[1] * inv_phi;
         h[145] = 0.0;
         v[145] = 0.0;
+        let after = u;
+        let u = self.back_last(&after);
+        self.ax[9][5] = u[2];
+        self.ay[9][5] = u[3];
+        x[151] = u[2] * inv_phi;
+        y[151] = u[3] * inv_phi;
+        h[131] = u[0];
+        v[131] = u[1];
+        let after = u;
+        let mut after = after;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][5] = u[2];
+            self.ay[k][5] = u[3];
+            x[k * 16 + 7] = u[2] * inv_phi;
+            y[k * 16 + 7] = u[3] * inv_phi;
+            h[k * 14 + 5] = u[0];
+            v[k * 14 + 5] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[5] = u[0];
+        v[5] = u[1];
+        let after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1667,23 +1770,38 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             }
             self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        self.substitute();
-        h[6] = self.sol[0][0];
-        v[6] = self.sol[0][1];
-        for k in 1..10 {
-            self.ax[k][6] = self.sol[k][2];
-            self.ay[k][6] = self.sol[k][3];
-            x[k * 16 + 8] = self.sol[k][2] * inv_phi;
-            y[k * 16 + 8] = self.sol[k][3] * inv_phi;
-            h[k * 14 + 6] = self.sol[k][0];
-            v[k * 14 + 6] = self.sol[k][1];
-        }
-        self.ax[10][6] = self.sol[10][0];
-        self.ay[10][6] = self.sol[10][1];
-        x[168] = self.sol[10][0] * inv_phi;
-        y[168] = self.sol[10][1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][6] = u[0];
+        self.ay[10][6] = u[1];
+        x[168] = u[0] * inv_phi;
+        y[168] = u[1] * inv_phi;
         h[146] = 0.0;
         v[146] = 0.0;
+        let after = u;
+        let u = self.back_last(&after);
+        self.ax[9][6] = u[2];
+        self.ay[9][6] = u[3];
+        x[152] = u[2] * inv_phi;
+        y[152] = u[3] * inv_phi;
+        h[132] = u[0];
+        v[132] = u[1];
+        let after = u;
+        let mut after = after;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][6] = u[2];
+            self.ay[k][6] = u[3];
+            x[k * 16 + 8] = u[2] * inv_phi;
+            y[k * 16 + 8] = u[3] * inv_phi;
+            h[k * 14 + 6] = u[0];
+            v[k * 14 + 6] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[6] = u[0];
+        v[6] = u[1];
+        let after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1783,23 +1901,38 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             }
             self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        self.substitute();
-        h[7] = self.sol[0][0];
-        v[7] = self.sol[0][1];
-        for k in 1..10 {
-            self.ax[k][7] = self.sol[k][2];
-            self.ay[k][7] = self.sol[k][3];
-            x[k * 16 + 9] = self.sol[k][2] * inv_phi;
-            y[k * 16 + 9] = self.sol[k][3] * inv_phi;
-            h[k * 14 + 7] = self.sol[k][0];
-            v[k * 14 + 7] = self.sol[k][1];
-        }
-        self.ax[10][7] = self.sol[10][0];
-        self.ay[10][7] = self.sol[10][1];
-        x[169] = self.sol[10][0] * inv_phi;
-        y[169] = self.sol[10][1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][7] = u[0];
+        self.ay[10][7] = u[1];
+        x[169] = u[0] * inv_phi;
+        y[169] = u[1] * inv_phi;
         h[147] = 0.0;
         v[147] = 0.0;
+        let after = u;
+        let u = self.back_last(&after);
+        self.ax[9][7] = u[2];
+        self.ay[9][7] = u[3];
+        x[153] = u[2] * inv_phi;
+        y[153] = u[3] * inv_phi;
+        h[133] = u[0];
+        v[133] = u[1];
+        let after = u;
+        let mut after = after;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][7] = u[2];
+            self.ay[k][7] = u[3];
+            x[k * 16 + 9] = u[2] * inv_phi;
+            y[k * 16 + 9] = u[3] * inv_phi;
+            h[k * 14 + 7] = u[0];
+            v[k * 14 + 7] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[7] = u[0];
+        v[7] = u[1];
+        let after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1899,23 +2032,38 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             }
             self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        self.substitute();
-        h[8] = self.sol[0][0];
-        v[8] = self.sol[0][1];
-        for k in 1..10 {
-            self.ax[k][8] = self.sol[k][2];
-            self.ay[k][8] = self.sol[k][3];
-            x[k * 16 + 10] = self.sol[k][2] * inv_phi;
-            y[k * 16 + 10] = self.sol[k][3] * inv_phi;
-            h[k * 14 + 8] = self.sol[k][0];
-            v[k * 14 + 8] = self.sol[k][1];
-        }
-        self.ax[10][8] = self.sol[10][0];
-        self.ay[10][8] = self.sol[10][1];
-        x[170] = self.sol[10][0] * inv_phi;
-        y[170] = self.sol[10][1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][8] = u[0];
+        self.ay[10][8] = u[1];
+        x[170] = u[0] * inv_phi;
+        y[170] = u[1] * inv_phi;
         h[148] = 0.0;
         v[148] = 0.0;
+        let after = u;
+        let u = self.back_last(&after);
+        self.ax[9][8] = u[2];
+        self.ay[9][8] = u[3];
+        x[154] = u[2] * inv_phi;
+        y[154] = u[3] * inv_phi;
+        h[134] = u[0];
+        v[134] = u[1];
+        let after = u;
+        let mut after = after;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][8] = u[2];
+            self.ay[k][8] = u[3];
+            x[k * 16 + 10] = u[2] * inv_phi;
+            y[k * 16 + 10] = u[3] * inv_phi;
+            h[k * 14 + 8] = u[0];
+            v[k * 14 + 8] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[8] = u[0];
+        v[8] = u[1];
+        let after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -2015,23 +2163,38 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             }
             self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        self.substitute();
-        h[9] = self.sol[0][0];
-        v[9] = self.sol[0][1];
-        for k in 1..10 {
-            self.ax[k][9] = self.sol[k][2];
-            self.ay[k][9] = self.sol[k][3];
-            x[k * 16 + 11] = self.sol[k][2] * inv_phi;
-            y[k * 16 + 11] = self.sol[k][3] * inv_phi;
-            h[k * 14 + 9] = self.sol[k][0];
-            v[k * 14 + 9] = self.sol[k][1];
-        }
-        self.ax[10][9] = self.sol[10][0];
-        self.ay[10][9] = self.sol[10][1];
-        x[171] = self.sol[10][0] * inv_phi;
-        y[171] = self.sol[10][1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][9] = u[0];
+        self.ay[10][9] = u[1];
+        x[171] = u[0] * inv_phi;
+        y[171] = u[1] * inv_phi;
         h[149] = 0.0;
         v[149] = 0.0;
+        let after = u;
+        let u = self.back_last(&after);
+        self.ax[9][9] = u[2];
+        self.ay[9][9] = u[3];
+        x[155] = u[2] * inv_phi;
+        y[155] = u[3] * inv_phi;
+        h[135] = u[0];
+        v[135] = u[1];
+        let after = u;
+        let mut after = after;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][9] = u[2];
+            self.ay[k][9] = u[3];
+            x[k * 16 + 11] = u[2] * inv_phi;
+            y[k * 16 + 11] = u[3] * inv_phi;
+            h[k * 14 + 9] = u[0];
+            v[k * 14 + 9] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[9] = u[0];
+        v[9] = u[1];
+        let after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -2131,23 +2294,38 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             }
             self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        self.substitute();
-        h[10] = self.sol[0][0];
-        v[10] = self.sol[0][1];
-        for k in 1..10 {
-            self.ax[k][10] = self.sol[k][2];
-            self.ay[k][10] = self.sol[k][3];
-            x[k * 16 + 12] = self.sol[k][2] * inv_phi;
-            y[k * 16 + 12] = self.sol[k][3] * inv_phi;
-            h[k * 14 + 10] = self.sol[k][0];
-            v[k * 14 + 10] = self.sol[k][1];
-        }
-        self.ax[10][10] = self.sol[10][0];
-        self.ay[10][10] = self.sol[10][1];
-        x[172] = self.sol[10][0] * inv_phi;
-        y[172] = self.sol[10][1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][10] = u[0];
+        self.ay[10][10] = u[1];
+        x[172] = u[0] * inv_phi;
+        y[172] = u[1] * inv_phi;
         h[150] = 0.0;
         v[150] = 0.0;
+        let after = u;
+        let u = self.back_last(&after);
+        self.ax[9][10] = u[2];
+        self.ay[9][10] = u[3];
+        x[156] = u[2] * inv_phi;
+        y[156] = u[3] * inv_phi;
+        h[136] = u[0];
+        v[136] = u[1];
+        let after = u;
+        let mut after = after;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][10] = u[2];
+            self.ay[k][10] = u[3];
+            x[k * 16 + 12] = u[2] * inv_phi;
+            y[k * 16 + 12] = u[3] * inv_phi;
+            h[k * 14 + 10] = u[0];
+            v[k * 14 + 10] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[10] = u[0];
+        v[10] = u[1];
+        let after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -2247,23 +2425,38 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             }
             self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        self.substitute();
-        h[11] = self.sol[0][0];
-        v[11] = self.sol[0][1];
-        for k in 1..10 {
-            self.ax[k][11] = self.sol[k][2];
-            self.ay[k][11] = self.sol[k][3];
-            x[k * 16 + 13] = self.sol[k][2] * inv_phi;
-            y[k * 16 + 13] = self.sol[k][3] * inv_phi;
-            h[k * 14 + 11] = self.sol[k][0];
-            v[k * 14 + 11] = self.sol[k][1];
-        }
-        self.ax[10][11] = self.sol[10][0];
-        self.ay[10][11] = self.sol[10][1];
-        x[173] = self.sol[10][0] * inv_phi;
-        y[173] = self.sol[10][1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][11] = u[0];
+        self.ay[10][11] = u[1];
+        x[173] = u[0] * inv_phi;
+        y[173] = u[1] * inv_phi;
         h[151] = 0.0;
         v[151] = 0.0;
+        let after = u;
+        let u = self.back_last(&after);
+        self.ax[9][11] = u[2];
+        self.ay[9][11] = u[3];
+        x[157] = u[2] * inv_phi;
+        y[157] = u[3] * inv_phi;
+        h[137] = u[0];
+        v[137] = u[1];
+        let after = u;
+        let mut after = after;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][11] = u[2];
+            self.ay[k][11] = u[3];
+            x[k * 16 + 13] = u[2] * inv_phi;
+            y[k * 16 + 13] = u[3] * inv_phi;
+            h[k * 14 + 11] = u[0];
+            v[k * 14 + 11] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[11] = u[0];
+        v[11] = u[1];
+        let after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -2363,23 +2556,38 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             }
             self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        self.substitute();
-        h[12] = self.sol[0][0];
-        v[12] = self.sol[0][1];
-        for k in 1..10 {
-            self.ax[k][12] = self.sol[k][2];
-            self.ay[k][12] = self.sol[k][3];
-            x[k * 16 + 14] = self.sol[k][2] * inv_phi;
-            y[k * 16 + 14] = self.sol[k][3] * inv_phi;
-            h[k * 14 + 12] = self.sol[k][0];
-            v[k * 14 + 12] = self.sol[k][1];
-        }
-        self.ax[10][12] = self.sol[10][0];
-        self.ay[10][12] = self.sol[10][1];
-        x[174] = self.sol[10][0] * inv_phi;
-        y[174] = self.sol[10][1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][12] = u[0];
+        self.ay[10][12] = u[1];
+        x[174] = u[0] * inv_phi;
+        y[174] = u[1] * inv_phi;
         h[152] = 0.0;
         v[152] = 0.0;
+        let after = u;
+        let u = self.back_last(&after);
+        self.ax[9][12] = u[2];
+        self.ay[9][12] = u[3];
+        x[158] = u[2] * inv_phi;
+        y[158] = u[3] * inv_phi;
+        h[138] = u[0];
+        v[138] = u[1];
+        let after = u;
+        let mut after = after;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][12] = u[2];
+            self.ay[k][12] = u[3];
+            x[k * 16 + 14] = u[2] * inv_phi;
+            y[k * 16 + 14] = u[3] * inv_phi;
+            h[k * 14 + 12] = u[0];
+            v[k * 14 + 12] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[12] = u[0];
+        v[12] = u[1];
+        let after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -2479,23 +2687,38 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             }
             self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        self.substitute();
-        h[13] = self.sol[0][0];
-        v[13] = self.sol[0][1];
-        for k in 1..10 {
-            self.ax[k][13] = self.sol[k][2];
-            self.ay[k][13] = self.sol[k][3];
-            x[k * 16 + 15] = self.sol[k][2] * inv_phi;
-            y[k * 16 + 15] = self.sol[k][3] * inv_phi;
-            h[k * 14 + 13] = self.sol[k][0];
-            v[k * 14 + 13] = self.sol[k][1];
-        }
-        self.ax[10][13] = self.sol[10][0];
-        self.ay[10][13] = self.sol[10][1];
-        x[175] = self.sol[10][0] * inv_phi;
-        y[175] = self.sol[10][1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][13] = u[0];
+        self.ay[10][13] = u[1];
+        x[175] = u[0] * inv_phi;
+        y[175] = u[1] * inv_phi;
         h[153] = 0.0;
         v[153] = 0.0;
+        let after = u;
+        let u = self.back_last(&after);
+        self.ax[9][13] = u[2];
+        self.ay[9][13] = u[3];
+        x[159] = u[2] * inv_phi;
+        y[159] = u[3] * inv_phi;
+        h[139] = u[0];
+        v[139] = u[1];
+        let after = u;
+        let mut after = after;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][13] = u[2];
+            self.ay[k][13] = u[3];
+            x[k * 16 + 15] = u[2] * inv_phi;
+            y[k * 16 + 15] = u[3] * inv_phi;
+            h[k * 14 + 13] = u[0];
+            v[k * 14 + 13] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[13] = u[0];
+        v[13] = u[1];
+        let after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;

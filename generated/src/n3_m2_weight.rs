@@ -24,11 +24,10 @@ pub struct KernelN3M2Weight {
     /// Effective forces Fx_{lr}, Fy_{lr} at each link's far node.
     fx: [[f64; 3]; 3],
     fy: [[f64; 3]; 3],
-    /// One order's right sides (4 per link), the pivot rows' right sides and the
-    /// unknowns of each node (`chain_core::block::BlockLu::solve`).
+    /// One order's right sides (4 per link) and the pivot rows' right sides of
+    /// each node after the forward substitution (`chain_core::block::BlockLu::solve`).
     rhs: [f64; 12],
     ys: [[f64; 4]; 4],
-    sol: [[f64; 4]; 4],
 }
 impl KernelN3M2Weight {
     /// Number of links N.
@@ -54,7 +53,6 @@ impl KernelN3M2Weight {
             fy: [[0.0; 3]; 3],
             rhs: [0.0; 12],
             ys: [[0.0; 4]; 4],
-            sol: [[0.0; 4]; 4],
         }
     }
     /// The matrix of Eqs. (35a-35c, 37) for the links' directions `dirs`, factorised
@@ -684,10 +682,10 @@ impl KernelN3M2Weight {
         }
         Ok(())
     }
-    /// Forward and back substitution of one order's right sides `self.rhs` through the
-    /// factorised matrix; node k's unknowns into `self.sol[k]`.
+    /// Forward substitution of one order's right sides `self.rhs` through the
+    /// factorised matrix, node by node; the pivot rows' right sides into `self.ys`.
     #[allow(unused_mut, unused_assignments, unused_variables)]
-    fn substitute(&mut self) {
+    fn forward(&mut self) {
         let mut carried = [0.0f64; 2];
         let mut b: [f64; 4] = [self.rhs[0], self.rhs[1], self.rhs[2], self.rhs[3]];
         match self.piv[0][0] {
@@ -698,7 +696,7 @@ impl KernelN3M2Weight {
             _ => {}
         }
         let bc = b[1];
-        let y0 = [b[0], b[1]];
+        self.ys[0] = [b[0], b[1], 0.0, 0.0];
         carried[0] = b[2];
         carried[1] = b[3];
         for k in 1..2 {
@@ -790,7 +788,7 @@ impl KernelN3M2Weight {
         let bc = b[3];
         b[4] -= self.l[2][4][3] * bc;
         b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
+        self.ys[2] = [b[0], b[1], b[2], b[3]];
         carried[0] = b[4];
         carried[1] = b[5];
         let mut b: [f64; 2] = [carried[0], carried[1]];
@@ -804,124 +802,186 @@ impl KernelN3M2Weight {
             _ => {}
         }
         let bc = b[1];
-        let y3 = [b[0], b[1]];
-        let mut u3 = [0.0f64; 2];
-        let mut p0 = y3[0];
-        let mut p1 = y3[1];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
-        self.sol[3] = [u3[0], u3[1], 0.0, 0.0];
-        let mut u2 = [0.0f64; 4];
-        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            let mut p0 = y2[0] - u3[0];
-            let mut p1 = y2[1] - u3[1];
-            p1 += 0.5 * u2[3];
-            u2[1] = -p1;
-            p0 += 0.5 * u2[2];
-            u2[0] = -p0;
-        } else {
-            let mut p0 = y2[0];
-            p0 -= self.a[2][0][4] * u3[0];
-            let mut p1 = y2[1];
-            p1 -= self.a[2][1][4] * u3[0];
-            p1 -= self.a[2][1][5] * u3[1];
-            let mut p2 = y2[2];
-            p2 -= self.a[2][2][4] * u3[0];
-            p2 -= self.a[2][2][5] * u3[1];
-            let mut p3 = y2[3];
-            p3 -= self.a[2][3][4] * u3[0];
-            p3 -= self.a[2][3][5] * u3[1];
-            u2[3] = p3 * self.inv[2][3];
-            p2 -= self.a[2][2][3] * u2[3];
-            u2[2] = p2 * self.inv[2][2];
-            p1 -= self.a[2][1][3] * u2[3];
-            p1 -= self.a[2][1][2] * u2[2];
-            u2[1] = p1 * self.inv[2][1];
-            p0 -= self.a[2][0][3] * u2[3];
-            p0 -= self.a[2][0][2] * u2[2];
-            p0 -= self.a[2][0][1] * u2[1];
-            u2[0] = p0 * self.inv[2][0];
-        }
-        self.sol[2] = u2;
-        let mut after = u2;
-        for k in (1..2).rev() {
-            let mut u = [0.0f64; 4];
-            if self.piv[k][0] == 2 && self.piv[k][1] == 3 {
-                let mut p2 = self.ys[k][2];
-                p2 -= self.a[k][2][4] * after[0];
-                p2 -= self.a[k][2][5] * after[1];
-                p2 -= self.a[k][2][6] * after[2];
-                p2 -= self.a[k][2][7] * after[3];
-                let mut p3 = self.ys[k][3];
-                p3 -= self.a[k][3][4] * after[0];
-                p3 -= self.a[k][3][5] * after[1];
-                p3 -= self.a[k][3][6] * after[2];
-                p3 -= self.a[k][3][7] * after[3];
-                u[3] = p3 * self.inv[k][3];
-                p2 -= self.a[k][2][3] * u[3];
-                u[2] = p2 * self.inv[k][2];
-                let mut p0 = self.ys[k][0] - after[0];
-                p0 += 0.5 * after[2];
-                let mut p1 = self.ys[k][1] - after[1];
-                p1 += 0.5 * after[3];
-                p1 += 0.5 * u[3];
-                u[1] = -p1;
-                p0 += 0.5 * u[2];
-                u[0] = -p0;
-            } else {
-                let mut p0 = self.ys[k][0];
-                p0 -= self.a[k][0][4] * after[0];
-                p0 -= self.a[k][0][6] * after[2];
-                let mut p1 = self.ys[k][1];
-                p1 -= self.a[k][1][4] * after[0];
-                p1 -= self.a[k][1][5] * after[1];
-                p1 -= self.a[k][1][6] * after[2];
-                p1 -= self.a[k][1][7] * after[3];
-                let mut p2 = self.ys[k][2];
-                p2 -= self.a[k][2][4] * after[0];
-                p2 -= self.a[k][2][5] * after[1];
-                p2 -= self.a[k][2][6] * after[2];
-                p2 -= self.a[k][2][7] * after[3];
-                let mut p3 = self.ys[k][3];
-                p3 -= self.a[k][3][4] * after[0];
-                p3 -= self.a[k][3][5] * after[1];
-                p3 -= self.a[k][3][6] * after[2];
-                p3 -= self.a[k][3][7] * after[3];
-                u[3] = p3 * self.inv[k][3];
-                p2 -= self.a[k][2][3] * u[3];
-                u[2] = p2 * self.inv[k][2];
-                p1 -= self.a[k][1][3] * u[3];
-                p1 -= self.a[k][1][2] * u[2];
-                u[1] = p1 * self.inv[k][1];
-                p0 -= self.a[k][0][3] * u[3];
-                p0 -= self.a[k][0][2] * u[2];
-                p0 -= self.a[k][0][1] * u[1];
-                u[0] = p0 * self.inv[k][0];
-            }
-            self.sol[k] = u;
-            after = u;
-        }
-        let u1 = after;
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0] - u1[0];
-        p0 += 0.5 * u1[2];
-        let mut p1 = y0[1] - u1[1];
-        p1 += 0.5 * u1[3];
-        u0[1] = -p1;
-        u0[0] = -p0;
-        self.sol[0] = [u0[0], u0[1], 0.0, 0.0];
+        self.ys[3] = [b[0], b[1], 0.0, 0.0];
     }
-    /// Order j = 0: the linear system for X_{k0}, Y_{k0}, H_{k0}, V_{k0}.
+    /// Back substitution of node 0 from the next node's unknowns.
+    #[inline(always)]
+    #[allow(unused_mut, unused_variables)]
+    fn back_first(&self, after: &[f64; 4]) -> [f64; 2] {
+        let mut u = [0.0f64; 2];
+        let mut p0 = self.ys[0][0] - after[0];
+        p0 += 0.5 * after[2];
+        let mut p1 = self.ys[0][1] - after[1];
+        p1 += 0.5 * after[3];
+        u[1] = -p1;
+        u[0] = -p0;
+        u
+    }
+    /// Back substitution of interior node k (1..N-1) from node k+1's unknowns.
+    #[inline(always)]
+    #[allow(unused_mut, unused_variables)]
+    fn back_inner(&self, k: usize, after: &[f64; 4]) -> [f64; 4] {
+        let mut u = [0.0f64; 4];
+        if self.piv[k][0] == 2 && self.piv[k][1] == 3 {
+            let mut p2 = self.ys[k][2];
+            p2 -= self.a[k][2][4] * after[0];
+            p2 -= self.a[k][2][5] * after[1];
+            p2 -= self.a[k][2][6] * after[2];
+            p2 -= self.a[k][2][7] * after[3];
+            let mut p3 = self.ys[k][3];
+            p3 -= self.a[k][3][4] * after[0];
+            p3 -= self.a[k][3][5] * after[1];
+            p3 -= self.a[k][3][6] * after[2];
+            p3 -= self.a[k][3][7] * after[3];
+            u[3] = p3 * self.inv[k][3];
+            p2 -= self.a[k][2][3] * u[3];
+            u[2] = p2 * self.inv[k][2];
+            let mut p0 = self.ys[k][0] - after[0];
+            p0 += 0.5 * after[2];
+            let mut p1 = self.ys[k][1] - after[1];
+            p1 += 0.5 * after[3];
+            p1 += 0.5 * u[3];
+            u[1] = -p1;
+            p0 += 0.5 * u[2];
+            u[0] = -p0;
+        } else {
+            let mut p0 = self.ys[k][0];
+            p0 -= self.a[k][0][4] * after[0];
+            p0 -= self.a[k][0][6] * after[2];
+            let mut p1 = self.ys[k][1];
+            p1 -= self.a[k][1][4] * after[0];
+            p1 -= self.a[k][1][5] * after[1];
+            p1 -= self.a[k][1][6] * after[2];
+            p1 -= self.a[k][1][7] * after[3];
+            let mut p2 = self.ys[k][2];
+            p2 -= self.a[k][2][4] * after[0];
+            p2 -= self.a[k][2][5] * after[1];
+            p2 -= self.a[k][2][6] * after[2];
+            p2 -= self.a[k][2][7] * after[3];
+            let mut p3 = self.ys[k][3];
+            p3 -= self.a[k][3][4] * after[0];
+            p3 -= self.a[k][3][5] * after[1];
+            p3 -= self.a[k][3][6] * after[2];
+            p3 -= self.a[k][3][7] * after[3];
+            u[3] = p3 * self.inv[k][3];
+            p2 -= self.a[k][2][3] * u[3];
+            u[2] = p2 * self.inv[k][2];
+            p1 -= self.a[k][1][3] * u[3];
+            p1 -= self.a[k][1][2] * u[2];
+            u[1] = p1 * self.inv[k][1];
+            p0 -= self.a[k][0][3] * u[3];
+            p0 -= self.a[k][0][2] * u[2];
+            p0 -= self.a[k][0][1] * u[1];
+            u[0] = p0 * self.inv[k][0];
+        }
+        u
+    }
+    /// Back substitution of node 2 from the next node's unknowns.
+    #[inline(always)]
+    #[allow(unused_mut, unused_variables)]
+    fn back_last(&self, after: &[f64; 2]) -> [f64; 4] {
+        let mut u = [0.0f64; 4];
+        if self.piv[2][0] == 2 && self.piv[2][1] == 3 {
+            let mut p2 = self.ys[2][2];
+            p2 -= self.a[2][2][4] * after[0];
+            p2 -= self.a[2][2][5] * after[1];
+            let mut p3 = self.ys[2][3];
+            p3 -= self.a[2][3][4] * after[0];
+            p3 -= self.a[2][3][5] * after[1];
+            u[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u[3];
+            u[2] = p2 * self.inv[2][2];
+            let mut p0 = self.ys[2][0] - after[0];
+            let mut p1 = self.ys[2][1] - after[1];
+            p1 += 0.5 * u[3];
+            u[1] = -p1;
+            p0 += 0.5 * u[2];
+            u[0] = -p0;
+        } else {
+            let mut p0 = self.ys[2][0];
+            p0 -= self.a[2][0][4] * after[0];
+            let mut p1 = self.ys[2][1];
+            p1 -= self.a[2][1][4] * after[0];
+            p1 -= self.a[2][1][5] * after[1];
+            let mut p2 = self.ys[2][2];
+            p2 -= self.a[2][2][4] * after[0];
+            p2 -= self.a[2][2][5] * after[1];
+            let mut p3 = self.ys[2][3];
+            p3 -= self.a[2][3][4] * after[0];
+            p3 -= self.a[2][3][5] * after[1];
+            u[3] = p3 * self.inv[2][3];
+            p2 -= self.a[2][2][3] * u[3];
+            u[2] = p2 * self.inv[2][2];
+            p1 -= self.a[2][1][3] * u[3];
+            p1 -= self.a[2][1][2] * u[2];
+            u[1] = p1 * self.inv[2][1];
+            p0 -= self.a[2][0][3] * u[3];
+            p0 -= self.a[2][0][2] * u[2];
+            p0 -= self.a[2][0][1] * u[1];
+            u[0] = p0 * self.inv[2][0];
+        }
+        u
+    }
+    /// Back substitution of node 3 from the next node's unknowns.
+    #[inline(always)]
+    #[allow(unused_mut, unused_variables)]
+    fn back_end(&self) -> [f64; 2] {
+        let mut u = [0.0f64; 2];
+        let mut p0 = self.ys[3][0];
+        let mut p1 = self.ys[3][1];
+        u[1] = p1 * self.inv[3][1];
+        p0 -= self.a[3][0][1] * u[1];
+        u[0] = p0 * self.inv[3][0];
+        u
+    }
+    /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 0 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
+    #[inline(always)]
+    #[allow(
+        clippy::too_many_arguments,
+        unused_variables,
+        unused_mut,
+        clippy::eq_op,
+        clippy::identity_op,
+        clippy::erasing_op
+    )]
+    fn rhs_0(
+        &mut self,
+        l: usize,
+        dirs: &[[f64; 2]; 3],
+        t2: f64,
+        gravity: f64,
+        inv_a: f64,
+        half_inv_a: f64,
+        inv_mu: f64,
+    ) {
+        let [cl, sl] = dirs[l];
+        let mut ra = 0.0f64;
+        let mut rb: f64 = t2 * gravity;
+        let mut rc: f64 = -t2 * gravity * self.da[l][0] * half_inv_a;
+        let mut pairs = 0.0f64;
+        let mut quad = 2.0 * pairs;
+        quad += self.da[l][1] * self.da[l][1] + self.db[l][1] * self.db[l][1];
+        let mut rd = quad * (-2f64 * half_inv_a);
+        if l == 0 {
+            let (xa, ya) = (self.ax[0][0], self.ay[0][0]);
+            ra += 0.5 * xa;
+            rb += 0.5 * ya;
+            rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
+            rd += cl * xa + sl * ya;
+        }
+        if l == 2 {
+            let (xa, ya) = (self.ax[3][0], self.ay[3][0]);
+            ra += 0.5 * xa;
+            rb += 0.5 * ya;
+            rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
+            rd -= cl * xa + sl * ya;
+        }
+        self.rhs[4 * l] = ra;
+        self.rhs[4 * l + 1] = rb;
+        self.rhs[4 * l + 2] = rc;
+        self.rhs[4 * l + 3] = rd;
+    }
+    /// Order j = 0: the linear system for X_{k0}, Y_{k0}, H_{k0}, V_{k0}, from its right sides in `self.rhs`; the right sides of order j + 1 are computed link by link as the back substitution reaches them.
     #[allow(
         clippy::too_many_arguments,
         unused_variables,
@@ -937,65 +997,116 @@ impl KernelN3M2Weight {
         h: &mut [f64; 12],
         v: &mut [f64; 12],
         dirs: &[[f64; 2]; 3],
-        a: f64,
         t2: f64,
         gravity: f64,
-        mu: f64,
+        inv_a: f64,
+        half_inv_a: f64,
+        inv_mu: f64,
     ) {
-        let inv_a = 1.0 / a;
-        let half_inv_a = 0.5 * inv_a;
-        let inv_mu = 1.0 / mu;
-        for l in 0..3 {
-            let [cl, sl] = dirs[l];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = t2 * gravity;
-            let mut rc: f64 = -t2 * gravity * self.da[l][0] * half_inv_a;
-            let mut pairs = 0.0f64;
-            let mut quad = 2.0 * pairs;
-            quad += self.da[l][1] * self.da[l][1] + self.db[l][1] * self.db[l][1];
-            let mut rd = quad * (-2f64 * half_inv_a);
-            if l == 0 {
-                let (xa, ya) = (self.ax[0][0], self.ay[0][0]);
-                ra += 0.5 * xa;
-                rb += 0.5 * ya;
-                rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
-                rd += cl * xa + sl * ya;
-            }
-            if l == 2 {
-                let (xa, ya) = (self.ax[3][0], self.ay[3][0]);
-                ra += 0.5 * xa;
-                rb += 0.5 * ya;
-                rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
-                rd -= cl * xa + sl * ya;
-            }
-            self.rhs[4 * l] = ra;
-            self.rhs[4 * l + 1] = rb;
-            self.rhs[4 * l + 2] = rc;
-            self.rhs[4 * l + 3] = rd;
-        }
-        self.substitute();
-        h[0] = self.sol[0][0];
-        v[0] = self.sol[0][1];
-        for k in 1..3 {
-            h[k * 3] = self.sol[k][0];
-            v[k * 3] = self.sol[k][1];
-            self.ax[k][0] = self.sol[k][2];
-            self.ay[k][0] = self.sol[k][3];
-            x[k * 5 + 2] = self.sol[k][2] * (1.0 / 2f64);
-            y[k * 5 + 2] = self.sol[k][3] * (1.0 / 2f64);
-        }
-        h[9] = self.sol[3][0];
-        v[9] = self.sol[3][1];
-        for l in 0..3 {
+        self.forward();
+        let u = self.back_end();
+        h[9] = u[0];
+        v[9] = u[1];
+        let after = u;
+        let u = self.back_last(&after);
+        h[6] = u[0];
+        v[6] = u[1];
+        self.ax[2][0] = u[2];
+        self.ay[2][0] = u[3];
+        x[12] = u[2] * (1.0 / 2f64);
+        y[12] = u[3] * (1.0 / 2f64);
+        let l = 2;
+        self.fx[l][0] = h[(l + 1) * 3 + 0]
+            - (2.0 * self.ax[l + 1][0] + self.ax[l][0]) * (1.0 / 6.0);
+        self.fy[l][0] = v[(l + 1) * 3 + 0]
+            - (2.0 * self.ay[l + 1][0] + self.ay[l][0]) * (1.0 / 6.0);
+        self.da[l][2] = x[(l + 1) * 5 + 2] - x[l * 5 + 2];
+        self.db[l][2] = y[(l + 1) * 5 + 2] - y[l * 5 + 2];
+        self.rhs_1(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        let after = u;
+        let mut after = after;
+        for k in (1..2).rev() {
+            let u = self.back_inner(k, &after);
+            h[k * 3] = u[0];
+            v[k * 3] = u[1];
+            self.ax[k][0] = u[2];
+            self.ay[k][0] = u[3];
+            x[k * 5 + 2] = u[2] * (1.0 / 2f64);
+            y[k * 5 + 2] = u[3] * (1.0 / 2f64);
+            let l = k;
             self.fx[l][0] = h[(l + 1) * 3 + 0]
                 - (2.0 * self.ax[l + 1][0] + self.ax[l][0]) * (1.0 / 6.0);
             self.fy[l][0] = v[(l + 1) * 3 + 0]
                 - (2.0 * self.ay[l + 1][0] + self.ay[l][0]) * (1.0 / 6.0);
             self.da[l][2] = x[(l + 1) * 5 + 2] - x[l * 5 + 2];
             self.db[l][2] = y[(l + 1) * 5 + 2] - y[l * 5 + 2];
+            self.rhs_1(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+            after = u;
         }
+        let u = self.back_first(&after);
+        h[0] = u[0];
+        v[0] = u[1];
+        let l = 0;
+        self.fx[l][0] = h[(l + 1) * 3 + 0]
+            - (2.0 * self.ax[l + 1][0] + self.ax[l][0]) * (1.0 / 6.0);
+        self.fy[l][0] = v[(l + 1) * 3 + 0]
+            - (2.0 * self.ay[l + 1][0] + self.ay[l][0]) * (1.0 / 6.0);
+        self.da[l][2] = x[(l + 1) * 5 + 2] - x[l * 5 + 2];
+        self.db[l][2] = y[(l + 1) * 5 + 2] - y[l * 5 + 2];
+        self.rhs_1(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        let after = u;
     }
-    /// Order j = 1: the linear system for X_{k1}, Y_{k1}, H_{k1}, V_{k1}.
+    /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 1 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
+    #[inline(always)]
+    #[allow(
+        clippy::too_many_arguments,
+        unused_variables,
+        unused_mut,
+        clippy::eq_op,
+        clippy::identity_op,
+        clippy::erasing_op
+    )]
+    fn rhs_1(
+        &mut self,
+        l: usize,
+        dirs: &[[f64; 2]; 3],
+        t2: f64,
+        gravity: f64,
+        inv_a: f64,
+        half_inv_a: f64,
+        inv_mu: f64,
+    ) {
+        let [cl, sl] = dirs[l];
+        let mut ra = 0.0f64;
+        let mut rb: f64 = 0.0;
+        let mut rc: f64 = -t2 * gravity * self.da[l][1] * half_inv_a;
+        let mut cauchy = 0.0f64;
+        cauchy += self.fx[l][0] * self.db[l][1] - self.fy[l][0] * self.da[l][1];
+        rc -= cauchy * inv_a;
+        let mut pairs = 0.0f64;
+        pairs += self.da[l][1] * self.da[l][2] + self.db[l][1] * self.db[l][2];
+        let mut quad = 2.0 * pairs;
+        let mut rd = quad * (-6f64 * half_inv_a);
+        if l == 0 {
+            let (xa, ya) = (self.ax[0][1], self.ay[0][1]);
+            ra += 0.5 * xa;
+            rb += 0.5 * ya;
+            rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
+            rd += cl * xa + sl * ya;
+        }
+        if l == 2 {
+            let (xa, ya) = (self.ax[3][1], self.ay[3][1]);
+            ra += 0.5 * xa;
+            rb += 0.5 * ya;
+            rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
+            rd -= cl * xa + sl * ya;
+        }
+        self.rhs[4 * l] = ra;
+        self.rhs[4 * l + 1] = rb;
+        self.rhs[4 * l + 2] = rc;
+        self.rhs[4 * l + 3] = rd;
+    }
+    /// Order j = 1: the linear system for X_{k1}, Y_{k1}, H_{k1}, V_{k1}, from its right sides in `self.rhs`; the right sides of order j + 1 are computed link by link as the back substitution reaches them.
     #[allow(
         clippy::too_many_arguments,
         unused_variables,
@@ -1011,68 +1122,118 @@ impl KernelN3M2Weight {
         h: &mut [f64; 12],
         v: &mut [f64; 12],
         dirs: &[[f64; 2]; 3],
-        a: f64,
         t2: f64,
         gravity: f64,
-        mu: f64,
+        inv_a: f64,
+        half_inv_a: f64,
+        inv_mu: f64,
     ) {
-        let inv_a = 1.0 / a;
-        let half_inv_a = 0.5 * inv_a;
-        let inv_mu = 1.0 / mu;
-        for l in 0..3 {
-            let [cl, sl] = dirs[l];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[l][1] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[l][0] * self.db[l][1] - self.fy[l][0] * self.da[l][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[l][1] * self.da[l][2] + self.db[l][1] * self.db[l][2];
-            let mut quad = 2.0 * pairs;
-            let mut rd = quad * (-6f64 * half_inv_a);
-            if l == 0 {
-                let (xa, ya) = (self.ax[0][1], self.ay[0][1]);
-                ra += 0.5 * xa;
-                rb += 0.5 * ya;
-                rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
-                rd += cl * xa + sl * ya;
-            }
-            if l == 2 {
-                let (xa, ya) = (self.ax[3][1], self.ay[3][1]);
-                ra += 0.5 * xa;
-                rb += 0.5 * ya;
-                rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
-                rd -= cl * xa + sl * ya;
-            }
-            self.rhs[4 * l] = ra;
-            self.rhs[4 * l + 1] = rb;
-            self.rhs[4 * l + 2] = rc;
-            self.rhs[4 * l + 3] = rd;
-        }
-        self.substitute();
-        h[1] = self.sol[0][0];
-        v[1] = self.sol[0][1];
-        for k in 1..3 {
-            h[k * 3 + 1] = self.sol[k][0];
-            v[k * 3 + 1] = self.sol[k][1];
-            self.ax[k][1] = self.sol[k][2];
-            self.ay[k][1] = self.sol[k][3];
-            x[k * 5 + 3] = self.sol[k][2] * (1.0 / 6f64);
-            y[k * 5 + 3] = self.sol[k][3] * (1.0 / 6f64);
-        }
-        h[10] = self.sol[3][0];
-        v[10] = self.sol[3][1];
-        for l in 0..3 {
+        self.forward();
+        let u = self.back_end();
+        h[10] = u[0];
+        v[10] = u[1];
+        let after = u;
+        let u = self.back_last(&after);
+        h[7] = u[0];
+        v[7] = u[1];
+        self.ax[2][1] = u[2];
+        self.ay[2][1] = u[3];
+        x[13] = u[2] * (1.0 / 6f64);
+        y[13] = u[3] * (1.0 / 6f64);
+        let l = 2;
+        self.fx[l][1] = h[(l + 1) * 3 + 1]
+            - (2.0 * self.ax[l + 1][1] + self.ax[l][1]) * (1.0 / 6.0);
+        self.fy[l][1] = v[(l + 1) * 3 + 1]
+            - (2.0 * self.ay[l + 1][1] + self.ay[l][1]) * (1.0 / 6.0);
+        self.da[l][3] = x[(l + 1) * 5 + 3] - x[l * 5 + 3];
+        self.db[l][3] = y[(l + 1) * 5 + 3] - y[l * 5 + 3];
+        self.rhs_2(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        let after = u;
+        let mut after = after;
+        for k in (1..2).rev() {
+            let u = self.back_inner(k, &after);
+            h[k * 3 + 1] = u[0];
+            v[k * 3 + 1] = u[1];
+            self.ax[k][1] = u[2];
+            self.ay[k][1] = u[3];
+            x[k * 5 + 3] = u[2] * (1.0 / 6f64);
+            y[k * 5 + 3] = u[3] * (1.0 / 6f64);
+            let l = k;
             self.fx[l][1] = h[(l + 1) * 3 + 1]
                 - (2.0 * self.ax[l + 1][1] + self.ax[l][1]) * (1.0 / 6.0);
             self.fy[l][1] = v[(l + 1) * 3 + 1]
                 - (2.0 * self.ay[l + 1][1] + self.ay[l][1]) * (1.0 / 6.0);
             self.da[l][3] = x[(l + 1) * 5 + 3] - x[l * 5 + 3];
             self.db[l][3] = y[(l + 1) * 5 + 3] - y[l * 5 + 3];
+            self.rhs_2(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+            after = u;
         }
+        let u = self.back_first(&after);
+        h[1] = u[0];
+        v[1] = u[1];
+        let l = 0;
+        self.fx[l][1] = h[(l + 1) * 3 + 1]
+            - (2.0 * self.ax[l + 1][1] + self.ax[l][1]) * (1.0 / 6.0);
+        self.fy[l][1] = v[(l + 1) * 3 + 1]
+            - (2.0 * self.ay[l + 1][1] + self.ay[l][1]) * (1.0 / 6.0);
+        self.da[l][3] = x[(l + 1) * 5 + 3] - x[l * 5 + 3];
+        self.db[l][3] = y[(l + 1) * 5 + 3] - y[l * 5 + 3];
+        self.rhs_2(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        let after = u;
     }
-    /// Order j = 2: the linear system for X_{k2}, Y_{k2}, H_{k2}, V_{k2}.
+    /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 2 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
+    #[inline(always)]
+    #[allow(
+        clippy::too_many_arguments,
+        unused_variables,
+        unused_mut,
+        clippy::eq_op,
+        clippy::identity_op,
+        clippy::erasing_op
+    )]
+    fn rhs_2(
+        &mut self,
+        l: usize,
+        dirs: &[[f64; 2]; 3],
+        t2: f64,
+        gravity: f64,
+        inv_a: f64,
+        half_inv_a: f64,
+        inv_mu: f64,
+    ) {
+        let [cl, sl] = dirs[l];
+        let mut ra = 0.0f64;
+        let mut rb: f64 = 0.0;
+        let mut rc: f64 = -t2 * gravity * self.da[l][2] * half_inv_a;
+        let mut cauchy = 0.0f64;
+        cauchy += self.fx[l][0] * self.db[l][2] - self.fy[l][0] * self.da[l][2];
+        cauchy += self.fx[l][1] * self.db[l][1] - self.fy[l][1] * self.da[l][1];
+        rc -= cauchy * inv_a;
+        let mut pairs = 0.0f64;
+        pairs += self.da[l][1] * self.da[l][3] + self.db[l][1] * self.db[l][3];
+        let mut quad = 2.0 * pairs;
+        quad += self.da[l][2] * self.da[l][2] + self.db[l][2] * self.db[l][2];
+        let mut rd = quad * (-12f64 * half_inv_a);
+        if l == 0 {
+            let (xa, ya) = (self.ax[0][2], self.ay[0][2]);
+            ra += 0.5 * xa;
+            rb += 0.5 * ya;
+            rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
+            rd += cl * xa + sl * ya;
+        }
+        if l == 2 {
+            let (xa, ya) = (self.ax[3][2], self.ay[3][2]);
+            ra += 0.5 * xa;
+            rb += 0.5 * ya;
+            rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
+            rd -= cl * xa + sl * ya;
+        }
+        self.rhs[4 * l] = ra;
+        self.rhs[4 * l + 1] = rb;
+        self.rhs[4 * l + 2] = rc;
+        self.rhs[4 * l + 3] = rd;
+    }
+    /// Order j = 2: the linear system for X_{k2}, Y_{k2}, H_{k2}, V_{k2}, from its right sides in `self.rhs`; the right sides of order j + 1 are computed link by link as the back substitution reaches them.
     #[allow(
         clippy::too_many_arguments,
         unused_variables,
@@ -1088,68 +1249,61 @@ impl KernelN3M2Weight {
         h: &mut [f64; 12],
         v: &mut [f64; 12],
         dirs: &[[f64; 2]; 3],
-        a: f64,
         t2: f64,
         gravity: f64,
-        mu: f64,
+        inv_a: f64,
+        half_inv_a: f64,
+        inv_mu: f64,
     ) {
-        let inv_a = 1.0 / a;
-        let half_inv_a = 0.5 * inv_a;
-        let inv_mu = 1.0 / mu;
-        for l in 0..3 {
-            let [cl, sl] = dirs[l];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = 0.0;
-            let mut rc: f64 = -t2 * gravity * self.da[l][2] * half_inv_a;
-            let mut cauchy = 0.0f64;
-            cauchy += self.fx[l][0] * self.db[l][2] - self.fy[l][0] * self.da[l][2];
-            cauchy += self.fx[l][1] * self.db[l][1] - self.fy[l][1] * self.da[l][1];
-            rc -= cauchy * inv_a;
-            let mut pairs = 0.0f64;
-            pairs += self.da[l][1] * self.da[l][3] + self.db[l][1] * self.db[l][3];
-            let mut quad = 2.0 * pairs;
-            quad += self.da[l][2] * self.da[l][2] + self.db[l][2] * self.db[l][2];
-            let mut rd = quad * (-12f64 * half_inv_a);
-            if l == 0 {
-                let (xa, ya) = (self.ax[0][2], self.ay[0][2]);
-                ra += 0.5 * xa;
-                rb += 0.5 * ya;
-                rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
-                rd += cl * xa + sl * ya;
-            }
-            if l == 2 {
-                let (xa, ya) = (self.ax[3][2], self.ay[3][2]);
-                ra += 0.5 * xa;
-                rb += 0.5 * ya;
-                rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
-                rd -= cl * xa + sl * ya;
-            }
-            self.rhs[4 * l] = ra;
-            self.rhs[4 * l + 1] = rb;
-            self.rhs[4 * l + 2] = rc;
-            self.rhs[4 * l + 3] = rd;
-        }
-        self.substitute();
-        h[2] = self.sol[0][0];
-        v[2] = self.sol[0][1];
-        for k in 1..3 {
-            h[k * 3 + 2] = self.sol[k][0];
-            v[k * 3 + 2] = self.sol[k][1];
-            self.ax[k][2] = self.sol[k][2];
-            self.ay[k][2] = self.sol[k][3];
-            x[k * 5 + 4] = self.sol[k][2] * (1.0 / 12f64);
-            y[k * 5 + 4] = self.sol[k][3] * (1.0 / 12f64);
-        }
-        h[11] = self.sol[3][0];
-        v[11] = self.sol[3][1];
-        for l in 0..3 {
+        self.forward();
+        let u = self.back_end();
+        h[11] = u[0];
+        v[11] = u[1];
+        let after = u;
+        let u = self.back_last(&after);
+        h[8] = u[0];
+        v[8] = u[1];
+        self.ax[2][2] = u[2];
+        self.ay[2][2] = u[3];
+        x[14] = u[2] * (1.0 / 12f64);
+        y[14] = u[3] * (1.0 / 12f64);
+        let l = 2;
+        self.fx[l][2] = h[(l + 1) * 3 + 2]
+            - (2.0 * self.ax[l + 1][2] + self.ax[l][2]) * (1.0 / 6.0);
+        self.fy[l][2] = v[(l + 1) * 3 + 2]
+            - (2.0 * self.ay[l + 1][2] + self.ay[l][2]) * (1.0 / 6.0);
+        self.da[l][4] = x[(l + 1) * 5 + 4] - x[l * 5 + 4];
+        self.db[l][4] = y[(l + 1) * 5 + 4] - y[l * 5 + 4];
+        let after = u;
+        let mut after = after;
+        for k in (1..2).rev() {
+            let u = self.back_inner(k, &after);
+            h[k * 3 + 2] = u[0];
+            v[k * 3 + 2] = u[1];
+            self.ax[k][2] = u[2];
+            self.ay[k][2] = u[3];
+            x[k * 5 + 4] = u[2] * (1.0 / 12f64);
+            y[k * 5 + 4] = u[3] * (1.0 / 12f64);
+            let l = k;
             self.fx[l][2] = h[(l + 1) * 3 + 2]
                 - (2.0 * self.ax[l + 1][2] + self.ax[l][2]) * (1.0 / 6.0);
             self.fy[l][2] = v[(l + 1) * 3 + 2]
                 - (2.0 * self.ay[l + 1][2] + self.ay[l][2]) * (1.0 / 6.0);
             self.da[l][4] = x[(l + 1) * 5 + 4] - x[l * 5 + 4];
             self.db[l][4] = y[(l + 1) * 5 + 4] - y[l * 5 + 4];
+            after = u;
         }
+        let u = self.back_first(&after);
+        h[2] = u[0];
+        v[2] = u[1];
+        let l = 0;
+        self.fx[l][2] = h[(l + 1) * 3 + 2]
+            - (2.0 * self.ax[l + 1][2] + self.ax[l][2]) * (1.0 / 6.0);
+        self.fy[l][2] = v[(l + 1) * 3 + 2]
+            - (2.0 * self.ay[l + 1][2] + self.ay[l][2]) * (1.0 / 6.0);
+        self.da[l][4] = x[(l + 1) * 5 + 4] - x[l * 5 + 4];
+        self.db[l][4] = y[(l + 1) * 5 + 4] - y[l * 5 + 4];
+        let after = u;
     }
 }
 impl Default for KernelN3M2Weight {
@@ -1257,9 +1411,14 @@ impl ::chain_core::kernel::Kernel for KernelN3M2Weight {
                 self.db[l][i] = y[(l + 1) * 5 + i] - y[l * 5 + i];
             }
         }
-        self.order_0(x, y, h, v, &dirs, a, t2, gravity, mu);
-        self.order_1(x, y, h, v, &dirs, a, t2, gravity, mu);
-        self.order_2(x, y, h, v, &dirs, a, t2, gravity, mu);
+        let half_inv_a = 0.5 * inv_a;
+        let inv_mu = 1.0 / mu;
+        for l in 0..3 {
+            self.rhs_0(l, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        }
+        self.order_0(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        self.order_1(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        self.order_2(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
         Ok(())
     }
 }
