@@ -22,6 +22,10 @@ pub struct Options {
     pub scene: std::path::PathBuf,
     pub duration: Option<f64>,
     pub chunk: f64,
+    /// Overrides of the scene's chain.links, solver.terms and solver.tolerance.
+    pub links: Option<usize>,
+    pub terms: Option<usize>,
+    pub tolerance: Option<f64>,
 }
 
 /// Time spent advancing `stepper` until its next subinterval starts at or after `until`.
@@ -121,6 +125,22 @@ pub fn report(opts: &Options) -> Result<(), String> {
     }
     let text = std::fs::read_to_string(&opts.scene)
         .map_err(|e| format!("{}: {e}", opts.scene.display()))?;
+    let mut overrides = Vec::new();
+    if let Some(n) = opts.links {
+        overrides.push(("chain.links".to_string(), toml::Value::Integer(n as i64)));
+    }
+    if let Some(m) = opts.terms {
+        overrides.push(("solver.terms".to_string(), toml::Value::Integer(m as i64)));
+    }
+    if let Some(tol) = opts.tolerance {
+        overrides.push(("solver.tolerance".to_string(), toml::Value::Float(tol)));
+    }
+    let text = if overrides.is_empty() {
+        text
+    } else {
+        chain_core::scene::with_overrides(&text, &overrides)
+            .map_err(|e| format!("{}: {e}", opts.scene.display()))?
+    };
     let scene = parse_scene(&text).map_err(|e| format!("{}: {e}", opts.scene.display()))?;
     let model = &scene.model;
     let (n, m) = (model.chain.links, scene.solver.terms);

@@ -78,6 +78,16 @@ enum Command {
         /// Simulated seconds per turn of each engine.
         #[arg(long, default_value_t = 1.0)]
         chunk: f64,
+        /// Number of links, instead of the scene's chain.links (the chain's length, weight
+        /// and ends kept).
+        #[arg(long)]
+        links: Option<usize>,
+        /// Number of orders M, instead of the scene's solver.terms.
+        #[arg(long)]
+        terms: Option<usize>,
+        /// Local error tolerance, instead of the scene's solver.tolerance.
+        #[arg(long)]
+        tolerance: Option<f64>,
     },
 }
 
@@ -424,10 +434,16 @@ fn main() -> ExitCode {
             scene,
             duration,
             chunk,
+            links,
+            terms,
+            tolerance,
         } => engines::report(&engines::Options {
             scene,
             duration,
             chunk,
+            links,
+            terms,
+            tolerance,
         }),
     };
     match result {
