@@ -154,3 +154,46 @@ fn effect_kernels_contain_only_their_effects() {
         }
     }
 }
+
+/// The source grows with M, not with N: with the seed's weight and with every effect, a
+/// kernel file has the same number of lines at N = 10, 50 and 200 for M = 5, 8, 12 and 32
+/// (only the sizes' literals differ), and stays under 5 000 lines for M up to 12 (the
+/// sizes measured in docs/performance.md). Bound: 5 000 lines, the bound the kernels are
+/// held to so that one compiles in seconds.
+#[test]
+fn source_does_not_grow_with_the_chain() {
+    let weight = EffectSet {
+        weight: true,
+        ..NONE
+    };
+    let every = EffectSet {
+        weight: true,
+        loads: true,
+        segments: true,
+        points: true,
+        free_right: true,
+        buoyancy: true,
+        added_mass: true,
+        drag: true,
+        ..NONE
+    };
+    for effects in [weight, every] {
+        for terms in [5, 8, 12, 32] {
+            let lines: Vec<usize> = [10, 50, 200]
+                .iter()
+                .map(|&links| {
+                    let spec = Spec::new(links, terms, effects).unwrap();
+                    kernel_file(&spec, "test").lines().count()
+                })
+                .collect();
+            assert!(
+                lines.iter().all(|&l| l == lines[0]),
+                "M = {terms}, {}: lines at N = 10, 50, 200: {lines:?}",
+                effects.names().join(",")
+            );
+            if terms <= 12 {
+                assert!(lines[0] < 5000, "M = {terms}: {} lines", lines[0]);
+            }
+        }
+    }
+}

@@ -245,3 +245,34 @@ fn a_generated_kernel_with_fixed_steps_couples_without_allocating() {
         assert_eq!(*f, g, "host step {i}");
     }
 }
+
+// A kernel of a real line's size expanded by the proc-macro in this test crate.
+chain_macros::chain_solver!(links = 50, terms = 8, effects = [weight]);
+
+/// The N = 50, M = 8 kernel expanded here by `chain_solver!` allocates nothing per step:
+/// 200 tolerance-driven subintervals of example 1's motion with 50 links (kernel,
+/// continuation, step control, residual check, drift projection, dense output). Bound:
+/// zero allocations, since every buffer is a fixed-size array in the kernel or sized when
+/// the stepper is built.
+#[test]
+fn a_macro_kernel_of_fifty_links_steps_without_allocating() {
+    let text = common::example1(8, 0.0125, 10.0, 0.1)
+        .replace("links = 10", "links = 50")
+        .replace("step = 0.0125", "tolerance = 1e-9");
+    let s = common::scene(&text);
+    assert_eq!(s.model.chain.links, 50);
+    let init = initial_state(&s.model, &s.initial).unwrap();
+    let mut stepper =
+        Stepper::with_settings(&s.model, KernelN50M8Weight::new(), &init.state, &s.solver);
+    let mut f = vec![[0.0; 2]; 51];
+    stepper.advance().unwrap();
+    let before = allocations();
+    for _ in 0..200 {
+        stepper.advance().unwrap();
+        stepper.dense().pin_forces(0.5, &mut f);
+    }
+    let after = allocations();
+    assert_eq!(after - before, 0, "allocations during 200 subintervals at N = 50");
+    // The run went somewhere: time advanced and the fairlead carries the chain's weight.
+    assert!(stepper.next_start() > 0.1 && f[50][1] > 0.0, "{f:?}");
+}

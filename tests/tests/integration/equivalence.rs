@@ -153,3 +153,95 @@ fn wrong_sizes_are_an_error() {
         chain_core::kernel::KernelError::Shape { links: 4, terms: 3 }
     );
 }
+
+// A kernel of a real line's size, expanded by the proc-macro here: its loops over the
+// links and nodes run 48 times (the interior nodes but the last).
+chain_macros::chain_solver!(links = 50, terms = 8, effects = [weight]);
+
+/// Example 1's scene (its chain's length and weight, its ends' motion) with `links` links,
+/// `terms` orders, tolerance-driven steps to 1e-9 and `duration` seconds, plus `extra`.
+fn example1_with(links: usize, terms: usize, duration: f64, extra: &str) -> String {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenes/example1.toml"
+    ))
+    .unwrap();
+    let overrides = [
+        ("chain.links", toml::Value::Integer(links as i64)),
+        ("solver.terms", toml::Value::Integer(terms as i64)),
+        ("solver.tolerance", toml::Value::Float(1e-9)),
+        ("output.duration", toml::Value::Float(duration)),
+    ]
+    .map(|(k, v)| (k.to_string(), v));
+    chain_core::scene::with_overrides(&text, &overrides).unwrap() + extra
+}
+
+/// Runs `text` with the generic kernel and with `generated` side by side, their series
+/// compared with `==` after every subinterval (which does not tell the sign of a zero
+/// apart); returns the number of subintervals, or where they first differ.
+fn lockstep<K: Kernel>(text: &str, generated: K) -> Result<u64, String> {
+    use chain_core::initial::initial_state;
+    use chain_core::stepper::Stepper;
+    let s = chain_core::scene::parse_scene(text).unwrap();
+    let init = initial_state(&s.model, &s.initial).unwrap();
+    let (n, m) = (generated.links(), generated.terms());
+    let mut a = Stepper::with_settings(&s.model, GenericKernel::new(n, m), &init.state, &s.solver);
+    let mut b = Stepper::with_settings(&s.model, generated, &init.state, &s.solver);
+    let mut steps = 0u64;
+    while a.next_start() < s.output.duration {
+        a.advance().unwrap();
+        b.advance().unwrap();
+        steps += 1;
+        let (p, q) = (a.series(), b.series());
+        if p.x != q.x || p.y != q.y || p.h != q.h || p.v != q.v || a.next_start() != b.next_start()
+        {
+            return Err(format!(
+                "N = {n}, M = {m}: the series differ after subinterval {steps} (t = {})",
+                a.next_start()
+            ));
+        }
+    }
+    Ok(steps)
+}
+
+/// The N = 50, M = 8 kernel expanded by `chain_solver!` against the generic kernel over
+/// 5 s of example 1's motion with 50 links, tolerance-driven (so a difference in any bit
+/// would also change the steps taken). Bound: bitwise equal after every subinterval, since
+/// the generated code performs the generic kernel's operations in the same order (less
+/// those on exact zeros, which change at most the sign of a zero).
+#[test]
+fn macro_kernel_of_fifty_links_matches_over_a_whole_run() {
+    let steps = lockstep(&example1_with(50, 8, 5.0, ""), KernelN50M8Weight::new()).unwrap();
+    // Guard against a vacuous run: 5 s at N = 50 take a few hundred subintervals.
+    assert!(steps > 100, "{steps} subintervals");
+}
+
+/// Every shipped kernel of the seed's effects (N up to 200, M up to 12) against the
+/// generic kernel over 2 s of example 1's motion with its N and M. Bound: bitwise equal
+/// after every subinterval (as above).
+#[test]
+fn shipped_kernels_match_over_whole_runs() {
+    for &(links, terms, weight, loads) in generated::KERNELS {
+        if !weight || loads {
+            continue;
+        }
+        let k = generated::kernel_for(links, terms, weight, loads).unwrap();
+        let steps = lockstep(&example1_with(links, terms, 2.0, ""), k).unwrap();
+        // Guard against a vacuous run: the calm start takes the longest steps, still more
+        // than 10 in 2 s at N = 10, M = 12.
+        assert!(steps > 10, "N = {links}, M = {terms}: {steps} subintervals");
+    }
+}
+
+/// The kernel with distributed loads (expanded above, N = 4, M = 3) over a whole run with
+/// loads on two links. Bound: bitwise equal after every subinterval.
+#[test]
+fn macro_kernel_with_loads_matches_over_a_whole_run() {
+    let loads = "[[loads]]\nlinks = [2, 3]\nq = \"30*sin(t)\"\np = \"20 + 5*t\"\n";
+    let steps = lockstep(
+        &example1_with(4, 3, 2.0, loads),
+        KernelN4M3WeightLoads::new(),
+    )
+    .unwrap();
+    assert!(steps > 10, "{steps} subintervals");
+}
