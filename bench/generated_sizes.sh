@@ -26,14 +26,16 @@ sizes="10 5 300 10
 200 12 20 1"
 
 if [ "$what" != callgrind ]; then
-    echo "| N | M | simulated (s) | subintervals | generic (us per subinterval) | generated (us) | generated / generic |"
-    echo "| --- | --- | --- | --- | --- | --- | --- |"
+    echo "| N | M | simulated (s) | subintervals | generic (us per subinterval) | generated (us) | generated / generic | kernel alone: generic (us) | generated (us) | generated / generic |"
+    echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
     echo "$sizes" | while read -r n m wall cg; do
         out=$($xtask engines $scene --links "$n" --terms "$m" --tolerance 1e-9 --duration "$wall")
         steps=$(echo "$out" | sed -n 's/.* \([0-9]*\) subintervals each.*/\1/p')
         g=$(echo "$out" | sed -n 's/^generic: .*(\([0-9.]*\) us per subinterval).*/\1/p')
         f=$(echo "$out" | sed -n 's/^generated: .*(\([0-9.]*\) us per subinterval).*/\1/p')
-        echo "| $n | $m | $wall | $steps | $g | $f | $(printf "%.3f" "$(echo "$f / $g" | bc -l)") |"
+        kg=$(echo "$out" | sed -n 's/^kernel only.*hand-written \([0-9.]*\) us.*/\1/p')
+        kf=$(echo "$out" | sed -n 's/^kernel only.*generated \([0-9.]*\) us.*/\1/p')
+        echo "| $n | $m | $wall | $steps | $g | $f | $(printf "%.3f" "$(echo "$f / $g" | bc -l)") | $kg | $kf | $(printf "%.3f" "$(echo "$kf / $kg" | bc -l)") |"
     done
 fi
 

@@ -698,12 +698,20 @@ impl Gen {
             match kind {
                 NodeKind::Free if e.points => {
                     // Left: the negative (-1 times, exactly).
-                    let sign = if k == 0 { quote!(-) } else { quote!() };
                     s.extend(quote! {
                         let [gx, gy] = node_load(#kl, &self.node_vert);
                         let mu = self.node_mass[#kl];
-                        h[#hi] = #sign(gx - mu * self.ax[#kl][#jl]);
-                        v[#hi] = #sign(gy - mu * self.ay[#kl][#jl]);
+                    });
+                    s.extend(if k == 0 {
+                        quote! {
+                            h[#hi] = -(gx - mu * self.ax[#kl][#jl]);
+                            v[#hi] = -(gy - mu * self.ay[#kl][#jl]);
+                        }
+                    } else {
+                        quote! {
+                            h[#hi] = gx - mu * self.ax[#kl][#jl];
+                            v[#hi] = gy - mu * self.ay[#kl][#jl];
+                        }
                     });
                 }
                 // No body at the free end: its pin force is zero.

@@ -197,6 +197,7 @@ impl<const L: usize> PairSeries<L> {
 
     /// Coefficient j of I_0 and I_1, once [`Self::push`] has set order j (and all lower
     /// orders); an undecided sign takes the other's. Zero below order 2m.
+    #[inline(always)]
     pub fn integrals(&mut self, j: usize, with_moment: bool) -> [f64; 2] {
         let m = self.lead;
         if m == NO_LEAD || j < 2 * m {
@@ -467,7 +468,7 @@ pub struct NodeVelocities<'a> {
 /// hold the link's I_0 series (orders below j set by earlier calls); `zero` is the
 /// stepper's threshold for a relative velocity to count as zero (m/s).
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 pub fn drag_order<const L: usize>(
     normal: &mut PairSeries<L>,
     tangential: &mut PairSeries<L>,

@@ -11,6 +11,7 @@ pub mod n10_m12_weight;
 pub mod n10_m13_weight_segments_free_right_buoyancy_drag;
 pub mod n50_m5_weight;
 pub mod n50_m8_weight;
+pub mod n50_m8_weight_segments_points_free_right_buoyancy_drag;
 pub mod n50_m12_weight;
 pub mod n200_m5_weight;
 pub mod n200_m8_weight;
@@ -23,6 +24,7 @@ pub use n10_m12_weight::KernelN10M12Weight;
 pub use n10_m13_weight_segments_free_right_buoyancy_drag::KernelN10M13WeightSegmentsFreeRightBuoyancyDrag;
 pub use n50_m5_weight::KernelN50M5Weight;
 pub use n50_m8_weight::KernelN50M8Weight;
+pub use n50_m8_weight_segments_points_free_right_buoyancy_drag::KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag;
 pub use n50_m12_weight::KernelN50M12Weight;
 pub use n200_m5_weight::KernelN200M5Weight;
 pub use n200_m8_weight::KernelN200M8Weight;
@@ -58,6 +60,21 @@ pub const EFFECT_KERNELS: &[(usize, usize, EffectSet)] = &[
             drag: true,
         },
     ),
+    (
+        50usize,
+        8usize,
+        EffectSet {
+            weight: true,
+            loads: false,
+            segments: true,
+            points: true,
+            free_left: false,
+            free_right: true,
+            buoyancy: true,
+            added_mass: false,
+            drag: true,
+        },
+    ),
 ];
 /// Any of this crate's kernels, as one type (no allocation needed).
 #[derive(Clone, Debug)]
@@ -73,6 +90,9 @@ pub enum AnyKernel {
     ),
     KernelN50M5Weight(KernelN50M5Weight),
     KernelN50M8Weight(KernelN50M8Weight),
+    KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag(
+        KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag,
+    ),
     KernelN50M12Weight(KernelN50M12Weight),
     KernelN200M5Weight(KernelN200M5Weight),
     KernelN200M8Weight(KernelN200M8Weight),
@@ -211,6 +231,27 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
         ) => Some(AnyKernel::KernelN50M8Weight(KernelN50M8Weight::new())),
         (
             50usize,
+            8usize,
+            EffectSet {
+                weight: true,
+                loads: false,
+                segments: true,
+                points: true,
+                free_left: false,
+                free_right: true,
+                buoyancy: true,
+                added_mass: false,
+                drag: true,
+            },
+        ) => {
+            Some(
+                AnyKernel::KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag(
+                    KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag::new(),
+                ),
+            )
+        }
+        (
+            50usize,
             12usize,
             EffectSet {
                 weight: true,
@@ -314,6 +355,9 @@ impl AnyKernel {
             }
             AnyKernel::KernelN50M5Weight(_) => Ok(()),
             AnyKernel::KernelN50M8Weight(_) => Ok(()),
+            AnyKernel::KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag(k) => {
+                k.set_params(p)
+            }
             AnyKernel::KernelN50M12Weight(_) => Ok(()),
             AnyKernel::KernelN200M5Weight(_) => Ok(()),
             AnyKernel::KernelN200M8Weight(_) => Ok(()),
@@ -331,6 +375,9 @@ impl AnyKernel {
             AnyKernel::KernelN10M13WeightSegmentsFreeRightBuoyancyDrag(k) => work.call(k),
             AnyKernel::KernelN50M5Weight(k) => work.call(k),
             AnyKernel::KernelN50M8Weight(k) => work.call(k),
+            AnyKernel::KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag(k) => {
+                work.call(k)
+            }
             AnyKernel::KernelN50M12Weight(k) => work.call(k),
             AnyKernel::KernelN200M5Weight(k) => work.call(k),
             AnyKernel::KernelN200M8Weight(k) => work.call(k),
@@ -356,6 +403,9 @@ impl chain_core::kernel::Kernel for AnyKernel {
             AnyKernel::KernelN10M13WeightSegmentsFreeRightBuoyancyDrag(k) => k.links(),
             AnyKernel::KernelN50M5Weight(k) => k.links(),
             AnyKernel::KernelN50M8Weight(k) => k.links(),
+            AnyKernel::KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag(k) => {
+                k.links()
+            }
             AnyKernel::KernelN50M12Weight(k) => k.links(),
             AnyKernel::KernelN200M5Weight(k) => k.links(),
             AnyKernel::KernelN200M8Weight(k) => k.links(),
@@ -372,6 +422,9 @@ impl chain_core::kernel::Kernel for AnyKernel {
             AnyKernel::KernelN10M13WeightSegmentsFreeRightBuoyancyDrag(k) => k.terms(),
             AnyKernel::KernelN50M5Weight(k) => k.terms(),
             AnyKernel::KernelN50M8Weight(k) => k.terms(),
+            AnyKernel::KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag(k) => {
+                k.terms()
+            }
             AnyKernel::KernelN50M12Weight(k) => k.terms(),
             AnyKernel::KernelN200M5Weight(k) => k.terms(),
             AnyKernel::KernelN200M8Weight(k) => k.terms(),
@@ -388,6 +441,9 @@ impl chain_core::kernel::Kernel for AnyKernel {
             AnyKernel::KernelN10M13WeightSegmentsFreeRightBuoyancyDrag(k) => k.engine(),
             AnyKernel::KernelN50M5Weight(k) => k.engine(),
             AnyKernel::KernelN50M8Weight(k) => k.engine(),
+            AnyKernel::KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag(k) => {
+                k.engine()
+            }
             AnyKernel::KernelN50M12Weight(k) => k.engine(),
             AnyKernel::KernelN200M5Weight(k) => k.engine(),
             AnyKernel::KernelN200M8Weight(k) => k.engine(),
@@ -406,6 +462,9 @@ impl chain_core::kernel::Kernel for AnyKernel {
             }
             AnyKernel::KernelN50M5Weight(k) => k.pivot_ratio(),
             AnyKernel::KernelN50M8Weight(k) => k.pivot_ratio(),
+            AnyKernel::KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag(k) => {
+                k.pivot_ratio()
+            }
             AnyKernel::KernelN50M12Weight(k) => k.pivot_ratio(),
             AnyKernel::KernelN200M5Weight(k) => k.pivot_ratio(),
             AnyKernel::KernelN200M8Weight(k) => k.pivot_ratio(),
@@ -428,6 +487,9 @@ impl chain_core::kernel::Kernel for AnyKernel {
             }
             AnyKernel::KernelN50M5Weight(k) => k.solve(c, s),
             AnyKernel::KernelN50M8Weight(k) => k.solve(c, s),
+            AnyKernel::KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag(k) => {
+                k.solve(c, s)
+            }
             AnyKernel::KernelN50M12Weight(k) => k.solve(c, s),
             AnyKernel::KernelN200M5Weight(k) => k.solve(c, s),
             AnyKernel::KernelN200M8Weight(k) => k.solve(c, s),

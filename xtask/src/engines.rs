@@ -62,7 +62,7 @@ impl generated::WithKernel for Lockstep<'_> {
 
 /// The hand-written kernel `hand_written` and the generated `kernel` advanced in
 /// alternation on `scene`, timed, their series compared after every chunk.
-fn lockstep<H: Kernel, K: Kernel>(
+fn lockstep<H: Kernel + Clone, K: Kernel + Clone>(
     opts: &Options,
     scene: &chain_core::scene::Scene,
     hand_written: H,
@@ -111,7 +111,64 @@ fn lockstep<H: Kernel, K: Kernel>(
         1e6 * t_generated / steps as f64
     );
     println!("generic / generated: {:.2}", t_generic / t_generated);
+    let (a, b) = kernel_only(&generic, &generated)?;
+    println!(
+        "kernel only (Kernel::solve of the last subinterval, repeated): hand-written {:.3} us, generated {:.3} us, ratio {:.2}",
+        1e6 * a,
+        1e6 * b,
+        a / b
+    );
     Ok(())
+}
+
+/// Seconds per `Kernel::solve` of each engine's kernel alone, on the series of the
+/// steppers' last subinterval (a solve reads its orders 0 and 1, the ends' and the loads'
+/// series and rewrites the rest, so it can be repeated on the same buffers): the faster of
+/// seven rounds, each timing a block of solves of one kernel, then the other's, which goes
+/// first alternating.
+fn kernel_only<H: Kernel + Clone, K: Kernel + Clone>(
+    hand: &Stepper<H>,
+    generated: &Stepper<K>,
+) -> Result<(f64, f64), String> {
+    let (mut kh, mut kg) = (hand.kernel().clone(), generated.kernel().clone());
+    let (mut sh, mut sg) = (hand.series().clone(), generated.series().clone());
+    let (ch, cg) = (*hand.constants(), *generated.constants());
+    let err = |e: chain_core::kernel::KernelError| e.to_string();
+    // Block size: about 20 ms of the hand-written kernel.
+    let started = Instant::now();
+    kh.solve(&ch, sh.view()).map_err(err)?;
+    let once = started.elapsed().as_secs_f64().max(1e-7);
+    let block = ((0.02 / once) as usize).clamp(10, 100_000);
+    let (mut best_h, mut best_g) = (f64::INFINITY, f64::INFINITY);
+    for round in 0..7 {
+        let mut time_h = || -> Result<f64, String> {
+            let t = Instant::now();
+            for _ in 0..block {
+                kh.solve(&ch, sh.view()).map_err(err)?;
+            }
+            Ok(t.elapsed().as_secs_f64() / block as f64)
+        };
+        let mut time_g = || -> Result<f64, String> {
+            let t = Instant::now();
+            for _ in 0..block {
+                kg.solve(&cg, sg.view()).map_err(err)?;
+            }
+            Ok(t.elapsed().as_secs_f64() / block as f64)
+        };
+        let (h, g) = if round % 2 == 0 {
+            let h = time_h()?;
+            (h, time_g()?)
+        } else {
+            let g = time_g()?;
+            (time_h()?, g)
+        };
+        best_h = best_h.min(h);
+        best_g = best_g.min(g);
+    }
+    if sh.h != sg.h || sh.x != sg.x {
+        return Err("the kernels' repeated solves differ".into());
+    }
+    Ok((best_h, best_g))
 }
 
 pub fn report(opts: &Options) -> Result<(), String> {

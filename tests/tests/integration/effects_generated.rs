@@ -258,3 +258,24 @@ interval = 0.1
     assert!(steps > 20);
     assert_eq!(worst, 0.0);
 }
+
+/// The shipped kernel for a real line's size and effect set (N = 50, M = 8: segments, a
+/// point body, a free end, buoyancy, drag in a current; `scenes/hanging_line.toml`, whose
+/// kernel it is) over 4 s of that scene, tolerance-driven. Bound: bitwise equal after every
+/// subinterval, as the smaller kernels above.
+#[test]
+fn shipped_kernel_of_fifty_links_with_effects_matches() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenes/hanging_line.toml"
+    ))
+    .unwrap()
+    .replace("duration = 30.0", "duration = 4.0");
+    let s = common::scene(&text);
+    let set = s.model.effect_set().expect("an effect set a kernel can have");
+    let kernel = generated::kernel_for_set(50, 8, set).expect("the shipped N = 50 kernel");
+    let (worst, steps) = compare(&text, kernel, |k, p| k.set_params(&p.params()).unwrap());
+    // Guard against a vacuous run: 4 s of the swinging line take well over 100 steps.
+    assert!(steps > 100, "{steps} subintervals");
+    assert_eq!(worst, 0.0);
+}
