@@ -46,7 +46,7 @@ if [ "$what" != wall ]; then
     echo "$sizes" | while read -r n m wall cg; do
         file=$(mktemp)
         valgrind --tool=callgrind --demangle=no --callgrind-out-file="$file" \
-            $xtask engines $scene --links "$n" --terms "$m" --tolerance 1e-9 --duration "$cg" \
+            $xtask engines $scene --links "$n" --terms "$m" --tolerance 1e-9 --duration "$cg" --kernel-rounds 0 \
             >/dev/null 2>&1
         ann=$(callgrind_annotate --inclusive=yes "$file" 2>/dev/null)
         advances=$(echo "$ann" | grep '_ZN5xtask7engines10advance_to' | awk '{gsub(",","",$1); print $1}')

@@ -70,8 +70,8 @@ impl generated::WithKernel for RunWith<'_> {
     }
 }
 
-/// A kernel chosen at run time: the generic one or a generated one (held by value: the
-/// generated kernels are fixed-size, and one of them lives for the whole run).
+/// A kernel chosen at run time: the generic one or a generated one (boxed in `AnyKernel`,
+/// and handed by value to the stepper of the run, which it lives in for the whole run).
 #[allow(clippy::large_enum_variant)]
 enum Chosen {
     Generic(GenericKernel),

@@ -561,7 +561,7 @@ impl Gen {
                 At::Node(k) if k == self.n() => quote! {
                     let u = self.#name();
                     #code
-                    let after = u;
+                    let mut after = u;
                 },
                 At::Loop => {
                     let looped = self.node_loop(
@@ -572,15 +572,12 @@ impl Gen {
                         },
                         true,
                     );
-                    quote! {
-                        let mut after = after;
-                        #looped
-                    }
+                    looped
                 }
                 At::Node(_) => quote! {
                     let u = self.#name(&after);
                     #code
-                    let after = u;
+                    let mut after = u;
                 },
             });
         }

@@ -46,12 +46,22 @@ fn main() {
     );
     println!("| t (s) | fairlead force H (N) | V (N) |");
     println!("| --- | --- | --- |");
-    for tick in 0..=800u32 {
+    let mut busy = std::time::Duration::ZERO;
+    let ticks = 800u32;
+    for tick in 0..=ticks {
         let t = f64::from(tick) * dt;
-        solver.tick(&anchor, &fairlead(t)).expect("tick");
+        let sample = fairlead(t);
+        let started = std::time::Instant::now();
+        solver.tick(&anchor, &sample).expect("tick");
+        busy += started.elapsed();
         if tick % 80 == 0 {
             let [h, v] = solver.pin_force(10, 0.0);
             println!("| {t} | {h:.3} | {v:.3} |");
         }
     }
+    println!(
+        "time per tick: {:.2} us (mean of {} ticks of {dt} s)",
+        1e6 * busy.as_secs_f64() / f64::from(ticks + 1),
+        ticks + 1
+    );
 }

@@ -1007,7 +1007,7 @@ impl KernelN10M11Weight {
         let u = self.back_end();
         h[120] = u[0];
         v[120] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[108] = u[0];
         v[108] = u[1];
@@ -1023,8 +1023,7 @@ impl KernelN10M11Weight {
         self.da[l][2] = x[(l + 1) * 14 + 2] - x[l * 14 + 2];
         self.db[l][2] = y[(l + 1) * 14 + 2] - y[l * 14 + 2];
         self.rhs_1(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 12] = u[0];
@@ -1054,7 +1053,7 @@ impl KernelN10M11Weight {
         self.da[l][2] = x[(l + 1) * 14 + 2] - x[l * 14 + 2];
         self.db[l][2] = y[(l + 1) * 14 + 2] - y[l * 14 + 2];
         self.rhs_1(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 1 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1132,7 +1131,7 @@ impl KernelN10M11Weight {
         let u = self.back_end();
         h[121] = u[0];
         v[121] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[109] = u[0];
         v[109] = u[1];
@@ -1148,8 +1147,7 @@ impl KernelN10M11Weight {
         self.da[l][3] = x[(l + 1) * 14 + 3] - x[l * 14 + 3];
         self.db[l][3] = y[(l + 1) * 14 + 3] - y[l * 14 + 3];
         self.rhs_2(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 12 + 1] = u[0];
@@ -1179,7 +1177,7 @@ impl KernelN10M11Weight {
         self.da[l][3] = x[(l + 1) * 14 + 3] - x[l * 14 + 3];
         self.db[l][3] = y[(l + 1) * 14 + 3] - y[l * 14 + 3];
         self.rhs_2(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 2 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1259,7 +1257,7 @@ impl KernelN10M11Weight {
         let u = self.back_end();
         h[122] = u[0];
         v[122] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[110] = u[0];
         v[110] = u[1];
@@ -1275,8 +1273,7 @@ impl KernelN10M11Weight {
         self.da[l][4] = x[(l + 1) * 14 + 4] - x[l * 14 + 4];
         self.db[l][4] = y[(l + 1) * 14 + 4] - y[l * 14 + 4];
         self.rhs_3(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 12 + 2] = u[0];
@@ -1306,7 +1303,7 @@ impl KernelN10M11Weight {
         self.da[l][4] = x[(l + 1) * 14 + 4] - x[l * 14 + 4];
         self.db[l][4] = y[(l + 1) * 14 + 4] - y[l * 14 + 4];
         self.rhs_3(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 3 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1387,7 +1384,7 @@ impl KernelN10M11Weight {
         let u = self.back_end();
         h[123] = u[0];
         v[123] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[111] = u[0];
         v[111] = u[1];
@@ -1403,8 +1400,7 @@ impl KernelN10M11Weight {
         self.da[l][5] = x[(l + 1) * 14 + 5] - x[l * 14 + 5];
         self.db[l][5] = y[(l + 1) * 14 + 5] - y[l * 14 + 5];
         self.rhs_4(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 12 + 3] = u[0];
@@ -1434,7 +1430,7 @@ impl KernelN10M11Weight {
         self.da[l][5] = x[(l + 1) * 14 + 5] - x[l * 14 + 5];
         self.db[l][5] = y[(l + 1) * 14 + 5] - y[l * 14 + 5];
         self.rhs_4(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 4 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1517,7 +1513,7 @@ impl KernelN10M11Weight {
         let u = self.back_end();
         h[124] = u[0];
         v[124] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[112] = u[0];
         v[112] = u[1];
@@ -1533,8 +1529,7 @@ impl KernelN10M11Weight {
         self.da[l][6] = x[(l + 1) * 14 + 6] - x[l * 14 + 6];
         self.db[l][6] = y[(l + 1) * 14 + 6] - y[l * 14 + 6];
         self.rhs_5(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 12 + 4] = u[0];
@@ -1564,7 +1559,7 @@ impl KernelN10M11Weight {
         self.da[l][6] = x[(l + 1) * 14 + 6] - x[l * 14 + 6];
         self.db[l][6] = y[(l + 1) * 14 + 6] - y[l * 14 + 6];
         self.rhs_5(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 5 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1648,7 +1643,7 @@ impl KernelN10M11Weight {
         let u = self.back_end();
         h[125] = u[0];
         v[125] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[113] = u[0];
         v[113] = u[1];
@@ -1664,8 +1659,7 @@ impl KernelN10M11Weight {
         self.da[l][7] = x[(l + 1) * 14 + 7] - x[l * 14 + 7];
         self.db[l][7] = y[(l + 1) * 14 + 7] - y[l * 14 + 7];
         self.rhs_6(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 12 + 5] = u[0];
@@ -1695,7 +1689,7 @@ impl KernelN10M11Weight {
         self.da[l][7] = x[(l + 1) * 14 + 7] - x[l * 14 + 7];
         self.db[l][7] = y[(l + 1) * 14 + 7] - y[l * 14 + 7];
         self.rhs_6(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 6 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1781,7 +1775,7 @@ impl KernelN10M11Weight {
         let u = self.back_end();
         h[126] = u[0];
         v[126] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[114] = u[0];
         v[114] = u[1];
@@ -1797,8 +1791,7 @@ impl KernelN10M11Weight {
         self.da[l][8] = x[(l + 1) * 14 + 8] - x[l * 14 + 8];
         self.db[l][8] = y[(l + 1) * 14 + 8] - y[l * 14 + 8];
         self.rhs_7(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 12 + 6] = u[0];
@@ -1828,7 +1821,7 @@ impl KernelN10M11Weight {
         self.da[l][8] = x[(l + 1) * 14 + 8] - x[l * 14 + 8];
         self.db[l][8] = y[(l + 1) * 14 + 8] - y[l * 14 + 8];
         self.rhs_7(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 7 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1915,7 +1908,7 @@ impl KernelN10M11Weight {
         let u = self.back_end();
         h[127] = u[0];
         v[127] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[115] = u[0];
         v[115] = u[1];
@@ -1931,8 +1924,7 @@ impl KernelN10M11Weight {
         self.da[l][9] = x[(l + 1) * 14 + 9] - x[l * 14 + 9];
         self.db[l][9] = y[(l + 1) * 14 + 9] - y[l * 14 + 9];
         self.rhs_8(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 12 + 7] = u[0];
@@ -1962,7 +1954,7 @@ impl KernelN10M11Weight {
         self.da[l][9] = x[(l + 1) * 14 + 9] - x[l * 14 + 9];
         self.db[l][9] = y[(l + 1) * 14 + 9] - y[l * 14 + 9];
         self.rhs_8(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 8 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -2051,7 +2043,7 @@ impl KernelN10M11Weight {
         let u = self.back_end();
         h[128] = u[0];
         v[128] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[116] = u[0];
         v[116] = u[1];
@@ -2067,8 +2059,7 @@ impl KernelN10M11Weight {
         self.da[l][10] = x[(l + 1) * 14 + 10] - x[l * 14 + 10];
         self.db[l][10] = y[(l + 1) * 14 + 10] - y[l * 14 + 10];
         self.rhs_9(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 12 + 8] = u[0];
@@ -2098,7 +2089,7 @@ impl KernelN10M11Weight {
         self.da[l][10] = x[(l + 1) * 14 + 10] - x[l * 14 + 10];
         self.db[l][10] = y[(l + 1) * 14 + 10] - y[l * 14 + 10];
         self.rhs_9(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 9 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -2188,7 +2179,7 @@ impl KernelN10M11Weight {
         let u = self.back_end();
         h[129] = u[0];
         v[129] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[117] = u[0];
         v[117] = u[1];
@@ -2204,8 +2195,7 @@ impl KernelN10M11Weight {
         self.da[l][11] = x[(l + 1) * 14 + 11] - x[l * 14 + 11];
         self.db[l][11] = y[(l + 1) * 14 + 11] - y[l * 14 + 11];
         self.rhs_10(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 12 + 9] = u[0];
@@ -2235,7 +2225,7 @@ impl KernelN10M11Weight {
         self.da[l][11] = x[(l + 1) * 14 + 11] - x[l * 14 + 11];
         self.db[l][11] = y[(l + 1) * 14 + 11] - y[l * 14 + 11];
         self.rhs_10(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 10 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -2327,7 +2317,7 @@ impl KernelN10M11Weight {
         let u = self.back_end();
         h[130] = u[0];
         v[130] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[118] = u[0];
         v[118] = u[1];
@@ -2343,8 +2333,7 @@ impl KernelN10M11Weight {
         self.da[l][12] = x[(l + 1) * 14 + 12] - x[l * 14 + 12];
         self.db[l][12] = y[(l + 1) * 14 + 12] - y[l * 14 + 12];
         self.rhs_11(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 12 + 10] = u[0];
@@ -2374,7 +2363,7 @@ impl KernelN10M11Weight {
         self.da[l][12] = x[(l + 1) * 14 + 12] - x[l * 14 + 12];
         self.db[l][12] = y[(l + 1) * 14 + 12] - y[l * 14 + 12];
         self.rhs_11(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 11 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -2467,7 +2456,7 @@ impl KernelN10M11Weight {
         let u = self.back_end();
         h[131] = u[0];
         v[131] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[119] = u[0];
         v[119] = u[1];
@@ -2482,8 +2471,7 @@ impl KernelN10M11Weight {
             - (2.0 * self.ay[l + 1][11] + self.ay[l][11]) * (1.0 / 6.0);
         self.da[l][13] = x[(l + 1) * 14 + 13] - x[l * 14 + 13];
         self.db[l][13] = y[(l + 1) * 14 + 13] - y[l * 14 + 13];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 12 + 11] = u[0];
@@ -2511,7 +2499,7 @@ impl KernelN10M11Weight {
             - (2.0 * self.ay[l + 1][11] + self.ay[l][11]) * (1.0 / 6.0);
         self.da[l][13] = x[(l + 1) * 14 + 13] - x[l * 14 + 13];
         self.db[l][13] = y[(l + 1) * 14 + 13] - y[l * 14 + 13];
-        let after = u;
+        let mut after = u;
     }
 }
 impl Default for KernelN10M11Weight {

@@ -992,7 +992,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[162] = u[1] * inv_phi;
         h[140] = 0.0;
         v[140] = 0.0;
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[9][0] = u[2];
         self.ay[9][0] = u[3];
@@ -1000,8 +1000,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[146] = u[3] * inv_phi;
         h[126] = u[0];
         v[126] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][0] = u[2];
@@ -1015,7 +1014,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[0] = u[0];
         v[0] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1123,7 +1122,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[163] = u[1] * inv_phi;
         h[141] = 0.0;
         v[141] = 0.0;
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[9][1] = u[2];
         self.ay[9][1] = u[3];
@@ -1131,8 +1130,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[147] = u[3] * inv_phi;
         h[127] = u[0];
         v[127] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][1] = u[2];
@@ -1146,7 +1144,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[1] = u[0];
         v[1] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1254,7 +1252,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[164] = u[1] * inv_phi;
         h[142] = 0.0;
         v[142] = 0.0;
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[9][2] = u[2];
         self.ay[9][2] = u[3];
@@ -1262,8 +1260,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[148] = u[3] * inv_phi;
         h[128] = u[0];
         v[128] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][2] = u[2];
@@ -1277,7 +1274,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[2] = u[0];
         v[2] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1385,7 +1382,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[165] = u[1] * inv_phi;
         h[143] = 0.0;
         v[143] = 0.0;
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[9][3] = u[2];
         self.ay[9][3] = u[3];
@@ -1393,8 +1390,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[149] = u[3] * inv_phi;
         h[129] = u[0];
         v[129] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][3] = u[2];
@@ -1408,7 +1404,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[3] = u[0];
         v[3] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1516,7 +1512,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[166] = u[1] * inv_phi;
         h[144] = 0.0;
         v[144] = 0.0;
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[9][4] = u[2];
         self.ay[9][4] = u[3];
@@ -1524,8 +1520,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[150] = u[3] * inv_phi;
         h[130] = u[0];
         v[130] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][4] = u[2];
@@ -1539,7 +1534,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[4] = u[0];
         v[4] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1647,7 +1642,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[167] = u[1] * inv_phi;
         h[145] = 0.0;
         v[145] = 0.0;
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[9][5] = u[2];
         self.ay[9][5] = u[3];
@@ -1655,8 +1650,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[151] = u[3] * inv_phi;
         h[131] = u[0];
         v[131] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][5] = u[2];
@@ -1670,7 +1664,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[5] = u[0];
         v[5] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1778,7 +1772,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[168] = u[1] * inv_phi;
         h[146] = 0.0;
         v[146] = 0.0;
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[9][6] = u[2];
         self.ay[9][6] = u[3];
@@ -1786,8 +1780,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[152] = u[3] * inv_phi;
         h[132] = u[0];
         v[132] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][6] = u[2];
@@ -1801,7 +1794,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[6] = u[0];
         v[6] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1909,7 +1902,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[169] = u[1] * inv_phi;
         h[147] = 0.0;
         v[147] = 0.0;
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[9][7] = u[2];
         self.ay[9][7] = u[3];
@@ -1917,8 +1910,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[153] = u[3] * inv_phi;
         h[133] = u[0];
         v[133] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][7] = u[2];
@@ -1932,7 +1924,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[7] = u[0];
         v[7] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -2040,7 +2032,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[170] = u[1] * inv_phi;
         h[148] = 0.0;
         v[148] = 0.0;
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[9][8] = u[2];
         self.ay[9][8] = u[3];
@@ -2048,8 +2040,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[154] = u[3] * inv_phi;
         h[134] = u[0];
         v[134] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][8] = u[2];
@@ -2063,7 +2054,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[8] = u[0];
         v[8] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -2171,7 +2162,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[171] = u[1] * inv_phi;
         h[149] = 0.0;
         v[149] = 0.0;
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[9][9] = u[2];
         self.ay[9][9] = u[3];
@@ -2179,8 +2170,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[155] = u[3] * inv_phi;
         h[135] = u[0];
         v[135] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][9] = u[2];
@@ -2194,7 +2184,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[9] = u[0];
         v[9] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -2302,7 +2292,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[172] = u[1] * inv_phi;
         h[150] = 0.0;
         v[150] = 0.0;
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[9][10] = u[2];
         self.ay[9][10] = u[3];
@@ -2310,8 +2300,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[156] = u[3] * inv_phi;
         h[136] = u[0];
         v[136] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][10] = u[2];
@@ -2325,7 +2314,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[10] = u[0];
         v[10] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -2433,7 +2422,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[173] = u[1] * inv_phi;
         h[151] = 0.0;
         v[151] = 0.0;
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[9][11] = u[2];
         self.ay[9][11] = u[3];
@@ -2441,8 +2430,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[157] = u[3] * inv_phi;
         h[137] = u[0];
         v[137] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][11] = u[2];
@@ -2456,7 +2444,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[11] = u[0];
         v[11] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -2564,7 +2552,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[174] = u[1] * inv_phi;
         h[152] = 0.0;
         v[152] = 0.0;
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[9][12] = u[2];
         self.ay[9][12] = u[3];
@@ -2572,8 +2560,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[158] = u[3] * inv_phi;
         h[138] = u[0];
         v[138] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][12] = u[2];
@@ -2587,7 +2574,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[12] = u[0];
         v[12] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -2695,7 +2682,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[175] = u[1] * inv_phi;
         h[153] = 0.0;
         v[153] = 0.0;
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[9][13] = u[2];
         self.ay[9][13] = u[3];
@@ -2703,8 +2690,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         y[159] = u[3] * inv_phi;
         h[139] = u[0];
         v[139] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][13] = u[2];
@@ -2718,7 +2704,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[13] = u[0];
         v[13] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;

@@ -1007,7 +1007,7 @@ impl KernelN10M8Weight {
         let u = self.back_end();
         h[90] = u[0];
         v[90] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[81] = u[0];
         v[81] = u[1];
@@ -1023,8 +1023,7 @@ impl KernelN10M8Weight {
         self.da[l][2] = x[(l + 1) * 11 + 2] - x[l * 11 + 2];
         self.db[l][2] = y[(l + 1) * 11 + 2] - y[l * 11 + 2];
         self.rhs_1(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 9] = u[0];
@@ -1054,7 +1053,7 @@ impl KernelN10M8Weight {
         self.da[l][2] = x[(l + 1) * 11 + 2] - x[l * 11 + 2];
         self.db[l][2] = y[(l + 1) * 11 + 2] - y[l * 11 + 2];
         self.rhs_1(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 1 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1132,7 +1131,7 @@ impl KernelN10M8Weight {
         let u = self.back_end();
         h[91] = u[0];
         v[91] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[82] = u[0];
         v[82] = u[1];
@@ -1148,8 +1147,7 @@ impl KernelN10M8Weight {
         self.da[l][3] = x[(l + 1) * 11 + 3] - x[l * 11 + 3];
         self.db[l][3] = y[(l + 1) * 11 + 3] - y[l * 11 + 3];
         self.rhs_2(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 9 + 1] = u[0];
@@ -1179,7 +1177,7 @@ impl KernelN10M8Weight {
         self.da[l][3] = x[(l + 1) * 11 + 3] - x[l * 11 + 3];
         self.db[l][3] = y[(l + 1) * 11 + 3] - y[l * 11 + 3];
         self.rhs_2(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 2 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1259,7 +1257,7 @@ impl KernelN10M8Weight {
         let u = self.back_end();
         h[92] = u[0];
         v[92] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[83] = u[0];
         v[83] = u[1];
@@ -1275,8 +1273,7 @@ impl KernelN10M8Weight {
         self.da[l][4] = x[(l + 1) * 11 + 4] - x[l * 11 + 4];
         self.db[l][4] = y[(l + 1) * 11 + 4] - y[l * 11 + 4];
         self.rhs_3(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 9 + 2] = u[0];
@@ -1306,7 +1303,7 @@ impl KernelN10M8Weight {
         self.da[l][4] = x[(l + 1) * 11 + 4] - x[l * 11 + 4];
         self.db[l][4] = y[(l + 1) * 11 + 4] - y[l * 11 + 4];
         self.rhs_3(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 3 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1387,7 +1384,7 @@ impl KernelN10M8Weight {
         let u = self.back_end();
         h[93] = u[0];
         v[93] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[84] = u[0];
         v[84] = u[1];
@@ -1403,8 +1400,7 @@ impl KernelN10M8Weight {
         self.da[l][5] = x[(l + 1) * 11 + 5] - x[l * 11 + 5];
         self.db[l][5] = y[(l + 1) * 11 + 5] - y[l * 11 + 5];
         self.rhs_4(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 9 + 3] = u[0];
@@ -1434,7 +1430,7 @@ impl KernelN10M8Weight {
         self.da[l][5] = x[(l + 1) * 11 + 5] - x[l * 11 + 5];
         self.db[l][5] = y[(l + 1) * 11 + 5] - y[l * 11 + 5];
         self.rhs_4(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 4 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1517,7 +1513,7 @@ impl KernelN10M8Weight {
         let u = self.back_end();
         h[94] = u[0];
         v[94] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[85] = u[0];
         v[85] = u[1];
@@ -1533,8 +1529,7 @@ impl KernelN10M8Weight {
         self.da[l][6] = x[(l + 1) * 11 + 6] - x[l * 11 + 6];
         self.db[l][6] = y[(l + 1) * 11 + 6] - y[l * 11 + 6];
         self.rhs_5(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 9 + 4] = u[0];
@@ -1564,7 +1559,7 @@ impl KernelN10M8Weight {
         self.da[l][6] = x[(l + 1) * 11 + 6] - x[l * 11 + 6];
         self.db[l][6] = y[(l + 1) * 11 + 6] - y[l * 11 + 6];
         self.rhs_5(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 5 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1648,7 +1643,7 @@ impl KernelN10M8Weight {
         let u = self.back_end();
         h[95] = u[0];
         v[95] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[86] = u[0];
         v[86] = u[1];
@@ -1664,8 +1659,7 @@ impl KernelN10M8Weight {
         self.da[l][7] = x[(l + 1) * 11 + 7] - x[l * 11 + 7];
         self.db[l][7] = y[(l + 1) * 11 + 7] - y[l * 11 + 7];
         self.rhs_6(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 9 + 5] = u[0];
@@ -1695,7 +1689,7 @@ impl KernelN10M8Weight {
         self.da[l][7] = x[(l + 1) * 11 + 7] - x[l * 11 + 7];
         self.db[l][7] = y[(l + 1) * 11 + 7] - y[l * 11 + 7];
         self.rhs_6(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 6 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1781,7 +1775,7 @@ impl KernelN10M8Weight {
         let u = self.back_end();
         h[96] = u[0];
         v[96] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[87] = u[0];
         v[87] = u[1];
@@ -1797,8 +1791,7 @@ impl KernelN10M8Weight {
         self.da[l][8] = x[(l + 1) * 11 + 8] - x[l * 11 + 8];
         self.db[l][8] = y[(l + 1) * 11 + 8] - y[l * 11 + 8];
         self.rhs_7(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 9 + 6] = u[0];
@@ -1828,7 +1821,7 @@ impl KernelN10M8Weight {
         self.da[l][8] = x[(l + 1) * 11 + 8] - x[l * 11 + 8];
         self.db[l][8] = y[(l + 1) * 11 + 8] - y[l * 11 + 8];
         self.rhs_7(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 7 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1915,7 +1908,7 @@ impl KernelN10M8Weight {
         let u = self.back_end();
         h[97] = u[0];
         v[97] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[88] = u[0];
         v[88] = u[1];
@@ -1931,8 +1924,7 @@ impl KernelN10M8Weight {
         self.da[l][9] = x[(l + 1) * 11 + 9] - x[l * 11 + 9];
         self.db[l][9] = y[(l + 1) * 11 + 9] - y[l * 11 + 9];
         self.rhs_8(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 9 + 7] = u[0];
@@ -1962,7 +1954,7 @@ impl KernelN10M8Weight {
         self.da[l][9] = x[(l + 1) * 11 + 9] - x[l * 11 + 9];
         self.db[l][9] = y[(l + 1) * 11 + 9] - y[l * 11 + 9];
         self.rhs_8(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 8 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -2051,7 +2043,7 @@ impl KernelN10M8Weight {
         let u = self.back_end();
         h[98] = u[0];
         v[98] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[89] = u[0];
         v[89] = u[1];
@@ -2066,8 +2058,7 @@ impl KernelN10M8Weight {
             - (2.0 * self.ay[l + 1][8] + self.ay[l][8]) * (1.0 / 6.0);
         self.da[l][10] = x[(l + 1) * 11 + 10] - x[l * 11 + 10];
         self.db[l][10] = y[(l + 1) * 11 + 10] - y[l * 11 + 10];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..9).rev() {
             let u = self.back_inner(k, &after);
             h[k * 9 + 8] = u[0];
@@ -2095,7 +2086,7 @@ impl KernelN10M8Weight {
             - (2.0 * self.ay[l + 1][8] + self.ay[l][8]) * (1.0 / 6.0);
         self.da[l][10] = x[(l + 1) * 11 + 10] - x[l * 11 + 10];
         self.db[l][10] = y[(l + 1) * 11 + 10] - y[l * 11 + 10];
-        let after = u;
+        let mut after = u;
     }
 }
 impl Default for KernelN10M8Weight {

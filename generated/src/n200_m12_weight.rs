@@ -1007,7 +1007,7 @@ impl KernelN200M12Weight {
         let u = self.back_end();
         h[2600] = u[0];
         v[2600] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[2587] = u[0];
         v[2587] = u[1];
@@ -1023,8 +1023,7 @@ impl KernelN200M12Weight {
         self.da[l][2] = x[(l + 1) * 15 + 2] - x[l * 15 + 2];
         self.db[l][2] = y[(l + 1) * 15 + 2] - y[l * 15 + 2];
         self.rhs_1(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13] = u[0];
@@ -1054,7 +1053,7 @@ impl KernelN200M12Weight {
         self.da[l][2] = x[(l + 1) * 15 + 2] - x[l * 15 + 2];
         self.db[l][2] = y[(l + 1) * 15 + 2] - y[l * 15 + 2];
         self.rhs_1(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 1 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1132,7 +1131,7 @@ impl KernelN200M12Weight {
         let u = self.back_end();
         h[2601] = u[0];
         v[2601] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[2588] = u[0];
         v[2588] = u[1];
@@ -1148,8 +1147,7 @@ impl KernelN200M12Weight {
         self.da[l][3] = x[(l + 1) * 15 + 3] - x[l * 15 + 3];
         self.db[l][3] = y[(l + 1) * 15 + 3] - y[l * 15 + 3];
         self.rhs_2(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 1] = u[0];
@@ -1179,7 +1177,7 @@ impl KernelN200M12Weight {
         self.da[l][3] = x[(l + 1) * 15 + 3] - x[l * 15 + 3];
         self.db[l][3] = y[(l + 1) * 15 + 3] - y[l * 15 + 3];
         self.rhs_2(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 2 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1259,7 +1257,7 @@ impl KernelN200M12Weight {
         let u = self.back_end();
         h[2602] = u[0];
         v[2602] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[2589] = u[0];
         v[2589] = u[1];
@@ -1275,8 +1273,7 @@ impl KernelN200M12Weight {
         self.da[l][4] = x[(l + 1) * 15 + 4] - x[l * 15 + 4];
         self.db[l][4] = y[(l + 1) * 15 + 4] - y[l * 15 + 4];
         self.rhs_3(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 2] = u[0];
@@ -1306,7 +1303,7 @@ impl KernelN200M12Weight {
         self.da[l][4] = x[(l + 1) * 15 + 4] - x[l * 15 + 4];
         self.db[l][4] = y[(l + 1) * 15 + 4] - y[l * 15 + 4];
         self.rhs_3(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 3 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1387,7 +1384,7 @@ impl KernelN200M12Weight {
         let u = self.back_end();
         h[2603] = u[0];
         v[2603] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[2590] = u[0];
         v[2590] = u[1];
@@ -1403,8 +1400,7 @@ impl KernelN200M12Weight {
         self.da[l][5] = x[(l + 1) * 15 + 5] - x[l * 15 + 5];
         self.db[l][5] = y[(l + 1) * 15 + 5] - y[l * 15 + 5];
         self.rhs_4(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 3] = u[0];
@@ -1434,7 +1430,7 @@ impl KernelN200M12Weight {
         self.da[l][5] = x[(l + 1) * 15 + 5] - x[l * 15 + 5];
         self.db[l][5] = y[(l + 1) * 15 + 5] - y[l * 15 + 5];
         self.rhs_4(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 4 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1517,7 +1513,7 @@ impl KernelN200M12Weight {
         let u = self.back_end();
         h[2604] = u[0];
         v[2604] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[2591] = u[0];
         v[2591] = u[1];
@@ -1533,8 +1529,7 @@ impl KernelN200M12Weight {
         self.da[l][6] = x[(l + 1) * 15 + 6] - x[l * 15 + 6];
         self.db[l][6] = y[(l + 1) * 15 + 6] - y[l * 15 + 6];
         self.rhs_5(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 4] = u[0];
@@ -1564,7 +1559,7 @@ impl KernelN200M12Weight {
         self.da[l][6] = x[(l + 1) * 15 + 6] - x[l * 15 + 6];
         self.db[l][6] = y[(l + 1) * 15 + 6] - y[l * 15 + 6];
         self.rhs_5(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 5 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1648,7 +1643,7 @@ impl KernelN200M12Weight {
         let u = self.back_end();
         h[2605] = u[0];
         v[2605] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[2592] = u[0];
         v[2592] = u[1];
@@ -1664,8 +1659,7 @@ impl KernelN200M12Weight {
         self.da[l][7] = x[(l + 1) * 15 + 7] - x[l * 15 + 7];
         self.db[l][7] = y[(l + 1) * 15 + 7] - y[l * 15 + 7];
         self.rhs_6(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 5] = u[0];
@@ -1695,7 +1689,7 @@ impl KernelN200M12Weight {
         self.da[l][7] = x[(l + 1) * 15 + 7] - x[l * 15 + 7];
         self.db[l][7] = y[(l + 1) * 15 + 7] - y[l * 15 + 7];
         self.rhs_6(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 6 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1781,7 +1775,7 @@ impl KernelN200M12Weight {
         let u = self.back_end();
         h[2606] = u[0];
         v[2606] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[2593] = u[0];
         v[2593] = u[1];
@@ -1797,8 +1791,7 @@ impl KernelN200M12Weight {
         self.da[l][8] = x[(l + 1) * 15 + 8] - x[l * 15 + 8];
         self.db[l][8] = y[(l + 1) * 15 + 8] - y[l * 15 + 8];
         self.rhs_7(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 6] = u[0];
@@ -1828,7 +1821,7 @@ impl KernelN200M12Weight {
         self.da[l][8] = x[(l + 1) * 15 + 8] - x[l * 15 + 8];
         self.db[l][8] = y[(l + 1) * 15 + 8] - y[l * 15 + 8];
         self.rhs_7(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 7 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1915,7 +1908,7 @@ impl KernelN200M12Weight {
         let u = self.back_end();
         h[2607] = u[0];
         v[2607] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[2594] = u[0];
         v[2594] = u[1];
@@ -1931,8 +1924,7 @@ impl KernelN200M12Weight {
         self.da[l][9] = x[(l + 1) * 15 + 9] - x[l * 15 + 9];
         self.db[l][9] = y[(l + 1) * 15 + 9] - y[l * 15 + 9];
         self.rhs_8(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 7] = u[0];
@@ -1962,7 +1954,7 @@ impl KernelN200M12Weight {
         self.da[l][9] = x[(l + 1) * 15 + 9] - x[l * 15 + 9];
         self.db[l][9] = y[(l + 1) * 15 + 9] - y[l * 15 + 9];
         self.rhs_8(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 8 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -2051,7 +2043,7 @@ impl KernelN200M12Weight {
         let u = self.back_end();
         h[2608] = u[0];
         v[2608] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[2595] = u[0];
         v[2595] = u[1];
@@ -2067,8 +2059,7 @@ impl KernelN200M12Weight {
         self.da[l][10] = x[(l + 1) * 15 + 10] - x[l * 15 + 10];
         self.db[l][10] = y[(l + 1) * 15 + 10] - y[l * 15 + 10];
         self.rhs_9(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 8] = u[0];
@@ -2098,7 +2089,7 @@ impl KernelN200M12Weight {
         self.da[l][10] = x[(l + 1) * 15 + 10] - x[l * 15 + 10];
         self.db[l][10] = y[(l + 1) * 15 + 10] - y[l * 15 + 10];
         self.rhs_9(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 9 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -2188,7 +2179,7 @@ impl KernelN200M12Weight {
         let u = self.back_end();
         h[2609] = u[0];
         v[2609] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[2596] = u[0];
         v[2596] = u[1];
@@ -2204,8 +2195,7 @@ impl KernelN200M12Weight {
         self.da[l][11] = x[(l + 1) * 15 + 11] - x[l * 15 + 11];
         self.db[l][11] = y[(l + 1) * 15 + 11] - y[l * 15 + 11];
         self.rhs_10(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 9] = u[0];
@@ -2235,7 +2225,7 @@ impl KernelN200M12Weight {
         self.da[l][11] = x[(l + 1) * 15 + 11] - x[l * 15 + 11];
         self.db[l][11] = y[(l + 1) * 15 + 11] - y[l * 15 + 11];
         self.rhs_10(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 10 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -2327,7 +2317,7 @@ impl KernelN200M12Weight {
         let u = self.back_end();
         h[2610] = u[0];
         v[2610] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[2597] = u[0];
         v[2597] = u[1];
@@ -2343,8 +2333,7 @@ impl KernelN200M12Weight {
         self.da[l][12] = x[(l + 1) * 15 + 12] - x[l * 15 + 12];
         self.db[l][12] = y[(l + 1) * 15 + 12] - y[l * 15 + 12];
         self.rhs_11(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 10] = u[0];
@@ -2374,7 +2363,7 @@ impl KernelN200M12Weight {
         self.da[l][12] = x[(l + 1) * 15 + 12] - x[l * 15 + 12];
         self.db[l][12] = y[(l + 1) * 15 + 12] - y[l * 15 + 12];
         self.rhs_11(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 11 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -2467,7 +2456,7 @@ impl KernelN200M12Weight {
         let u = self.back_end();
         h[2611] = u[0];
         v[2611] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[2598] = u[0];
         v[2598] = u[1];
@@ -2483,8 +2472,7 @@ impl KernelN200M12Weight {
         self.da[l][13] = x[(l + 1) * 15 + 13] - x[l * 15 + 13];
         self.db[l][13] = y[(l + 1) * 15 + 13] - y[l * 15 + 13];
         self.rhs_12(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 11] = u[0];
@@ -2514,7 +2502,7 @@ impl KernelN200M12Weight {
         self.da[l][13] = x[(l + 1) * 15 + 13] - x[l * 15 + 13];
         self.db[l][13] = y[(l + 1) * 15 + 13] - y[l * 15 + 13];
         self.rhs_12(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 12 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -2609,7 +2597,7 @@ impl KernelN200M12Weight {
         let u = self.back_end();
         h[2612] = u[0];
         v[2612] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[2599] = u[0];
         v[2599] = u[1];
@@ -2624,8 +2612,7 @@ impl KernelN200M12Weight {
             - (2.0 * self.ay[l + 1][12] + self.ay[l][12]) * (1.0 / 6.0);
         self.da[l][14] = x[(l + 1) * 15 + 14] - x[l * 15 + 14];
         self.db[l][14] = y[(l + 1) * 15 + 14] - y[l * 15 + 14];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 12] = u[0];
@@ -2653,7 +2640,7 @@ impl KernelN200M12Weight {
             - (2.0 * self.ay[l + 1][12] + self.ay[l][12]) * (1.0 / 6.0);
         self.da[l][14] = x[(l + 1) * 15 + 14] - x[l * 15 + 14];
         self.db[l][14] = y[(l + 1) * 15 + 14] - y[l * 15 + 14];
-        let after = u;
+        let mut after = u;
     }
 }
 impl Default for KernelN200M12Weight {

@@ -1007,7 +1007,7 @@ impl KernelN200M5Weight {
         let u = self.back_end();
         h[1200] = u[0];
         v[1200] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[1194] = u[0];
         v[1194] = u[1];
@@ -1023,8 +1023,7 @@ impl KernelN200M5Weight {
         self.da[l][2] = x[(l + 1) * 8 + 2] - x[l * 8 + 2];
         self.db[l][2] = y[(l + 1) * 8 + 2] - y[l * 8 + 2];
         self.rhs_1(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 6] = u[0];
@@ -1054,7 +1053,7 @@ impl KernelN200M5Weight {
         self.da[l][2] = x[(l + 1) * 8 + 2] - x[l * 8 + 2];
         self.db[l][2] = y[(l + 1) * 8 + 2] - y[l * 8 + 2];
         self.rhs_1(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 1 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1132,7 +1131,7 @@ impl KernelN200M5Weight {
         let u = self.back_end();
         h[1201] = u[0];
         v[1201] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[1195] = u[0];
         v[1195] = u[1];
@@ -1148,8 +1147,7 @@ impl KernelN200M5Weight {
         self.da[l][3] = x[(l + 1) * 8 + 3] - x[l * 8 + 3];
         self.db[l][3] = y[(l + 1) * 8 + 3] - y[l * 8 + 3];
         self.rhs_2(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 6 + 1] = u[0];
@@ -1179,7 +1177,7 @@ impl KernelN200M5Weight {
         self.da[l][3] = x[(l + 1) * 8 + 3] - x[l * 8 + 3];
         self.db[l][3] = y[(l + 1) * 8 + 3] - y[l * 8 + 3];
         self.rhs_2(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 2 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1259,7 +1257,7 @@ impl KernelN200M5Weight {
         let u = self.back_end();
         h[1202] = u[0];
         v[1202] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[1196] = u[0];
         v[1196] = u[1];
@@ -1275,8 +1273,7 @@ impl KernelN200M5Weight {
         self.da[l][4] = x[(l + 1) * 8 + 4] - x[l * 8 + 4];
         self.db[l][4] = y[(l + 1) * 8 + 4] - y[l * 8 + 4];
         self.rhs_3(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 6 + 2] = u[0];
@@ -1306,7 +1303,7 @@ impl KernelN200M5Weight {
         self.da[l][4] = x[(l + 1) * 8 + 4] - x[l * 8 + 4];
         self.db[l][4] = y[(l + 1) * 8 + 4] - y[l * 8 + 4];
         self.rhs_3(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 3 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1387,7 +1384,7 @@ impl KernelN200M5Weight {
         let u = self.back_end();
         h[1203] = u[0];
         v[1203] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[1197] = u[0];
         v[1197] = u[1];
@@ -1403,8 +1400,7 @@ impl KernelN200M5Weight {
         self.da[l][5] = x[(l + 1) * 8 + 5] - x[l * 8 + 5];
         self.db[l][5] = y[(l + 1) * 8 + 5] - y[l * 8 + 5];
         self.rhs_4(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 6 + 3] = u[0];
@@ -1434,7 +1430,7 @@ impl KernelN200M5Weight {
         self.da[l][5] = x[(l + 1) * 8 + 5] - x[l * 8 + 5];
         self.db[l][5] = y[(l + 1) * 8 + 5] - y[l * 8 + 5];
         self.rhs_4(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 4 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1517,7 +1513,7 @@ impl KernelN200M5Weight {
         let u = self.back_end();
         h[1204] = u[0];
         v[1204] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[1198] = u[0];
         v[1198] = u[1];
@@ -1533,8 +1529,7 @@ impl KernelN200M5Weight {
         self.da[l][6] = x[(l + 1) * 8 + 6] - x[l * 8 + 6];
         self.db[l][6] = y[(l + 1) * 8 + 6] - y[l * 8 + 6];
         self.rhs_5(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 6 + 4] = u[0];
@@ -1564,7 +1559,7 @@ impl KernelN200M5Weight {
         self.da[l][6] = x[(l + 1) * 8 + 6] - x[l * 8 + 6];
         self.db[l][6] = y[(l + 1) * 8 + 6] - y[l * 8 + 6];
         self.rhs_5(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 5 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1648,7 +1643,7 @@ impl KernelN200M5Weight {
         let u = self.back_end();
         h[1205] = u[0];
         v[1205] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[1199] = u[0];
         v[1199] = u[1];
@@ -1663,8 +1658,7 @@ impl KernelN200M5Weight {
             - (2.0 * self.ay[l + 1][5] + self.ay[l][5]) * (1.0 / 6.0);
         self.da[l][7] = x[(l + 1) * 8 + 7] - x[l * 8 + 7];
         self.db[l][7] = y[(l + 1) * 8 + 7] - y[l * 8 + 7];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..199).rev() {
             let u = self.back_inner(k, &after);
             h[k * 6 + 5] = u[0];
@@ -1692,7 +1686,7 @@ impl KernelN200M5Weight {
             - (2.0 * self.ay[l + 1][5] + self.ay[l][5]) * (1.0 / 6.0);
         self.da[l][7] = x[(l + 1) * 8 + 7] - x[l * 8 + 7];
         self.db[l][7] = y[(l + 1) * 8 + 7] - y[l * 8 + 7];
-        let after = u;
+        let mut after = u;
     }
 }
 impl Default for KernelN200M5Weight {

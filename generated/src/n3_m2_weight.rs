@@ -1007,7 +1007,7 @@ impl KernelN3M2Weight {
         let u = self.back_end();
         h[9] = u[0];
         v[9] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[6] = u[0];
         v[6] = u[1];
@@ -1023,8 +1023,7 @@ impl KernelN3M2Weight {
         self.da[l][2] = x[(l + 1) * 5 + 2] - x[l * 5 + 2];
         self.db[l][2] = y[(l + 1) * 5 + 2] - y[l * 5 + 2];
         self.rhs_1(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..2).rev() {
             let u = self.back_inner(k, &after);
             h[k * 3] = u[0];
@@ -1054,7 +1053,7 @@ impl KernelN3M2Weight {
         self.da[l][2] = x[(l + 1) * 5 + 2] - x[l * 5 + 2];
         self.db[l][2] = y[(l + 1) * 5 + 2] - y[l * 5 + 2];
         self.rhs_1(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 1 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1132,7 +1131,7 @@ impl KernelN3M2Weight {
         let u = self.back_end();
         h[10] = u[0];
         v[10] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[7] = u[0];
         v[7] = u[1];
@@ -1148,8 +1147,7 @@ impl KernelN3M2Weight {
         self.da[l][3] = x[(l + 1) * 5 + 3] - x[l * 5 + 3];
         self.db[l][3] = y[(l + 1) * 5 + 3] - y[l * 5 + 3];
         self.rhs_2(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..2).rev() {
             let u = self.back_inner(k, &after);
             h[k * 3 + 1] = u[0];
@@ -1179,7 +1177,7 @@ impl KernelN3M2Weight {
         self.da[l][3] = x[(l + 1) * 5 + 3] - x[l * 5 + 3];
         self.db[l][3] = y[(l + 1) * 5 + 3] - y[l * 5 + 3];
         self.rhs_2(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 2 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1259,7 +1257,7 @@ impl KernelN3M2Weight {
         let u = self.back_end();
         h[11] = u[0];
         v[11] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[8] = u[0];
         v[8] = u[1];
@@ -1274,8 +1272,7 @@ impl KernelN3M2Weight {
             - (2.0 * self.ay[l + 1][2] + self.ay[l][2]) * (1.0 / 6.0);
         self.da[l][4] = x[(l + 1) * 5 + 4] - x[l * 5 + 4];
         self.db[l][4] = y[(l + 1) * 5 + 4] - y[l * 5 + 4];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..2).rev() {
             let u = self.back_inner(k, &after);
             h[k * 3 + 2] = u[0];
@@ -1303,7 +1300,7 @@ impl KernelN3M2Weight {
             - (2.0 * self.ay[l + 1][2] + self.ay[l][2]) * (1.0 / 6.0);
         self.da[l][4] = x[(l + 1) * 5 + 4] - x[l * 5 + 4];
         self.db[l][4] = y[(l + 1) * 5 + 4] - y[l * 5 + 4];
-        let after = u;
+        let mut after = u;
     }
 }
 impl Default for KernelN3M2Weight {

@@ -1007,7 +1007,7 @@ impl KernelN50M12Weight {
         let u = self.back_end();
         h[650] = u[0];
         v[650] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[637] = u[0];
         v[637] = u[1];
@@ -1023,8 +1023,7 @@ impl KernelN50M12Weight {
         self.da[l][2] = x[(l + 1) * 15 + 2] - x[l * 15 + 2];
         self.db[l][2] = y[(l + 1) * 15 + 2] - y[l * 15 + 2];
         self.rhs_1(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13] = u[0];
@@ -1054,7 +1053,7 @@ impl KernelN50M12Weight {
         self.da[l][2] = x[(l + 1) * 15 + 2] - x[l * 15 + 2];
         self.db[l][2] = y[(l + 1) * 15 + 2] - y[l * 15 + 2];
         self.rhs_1(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 1 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1132,7 +1131,7 @@ impl KernelN50M12Weight {
         let u = self.back_end();
         h[651] = u[0];
         v[651] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[638] = u[0];
         v[638] = u[1];
@@ -1148,8 +1147,7 @@ impl KernelN50M12Weight {
         self.da[l][3] = x[(l + 1) * 15 + 3] - x[l * 15 + 3];
         self.db[l][3] = y[(l + 1) * 15 + 3] - y[l * 15 + 3];
         self.rhs_2(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 1] = u[0];
@@ -1179,7 +1177,7 @@ impl KernelN50M12Weight {
         self.da[l][3] = x[(l + 1) * 15 + 3] - x[l * 15 + 3];
         self.db[l][3] = y[(l + 1) * 15 + 3] - y[l * 15 + 3];
         self.rhs_2(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 2 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1259,7 +1257,7 @@ impl KernelN50M12Weight {
         let u = self.back_end();
         h[652] = u[0];
         v[652] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[639] = u[0];
         v[639] = u[1];
@@ -1275,8 +1273,7 @@ impl KernelN50M12Weight {
         self.da[l][4] = x[(l + 1) * 15 + 4] - x[l * 15 + 4];
         self.db[l][4] = y[(l + 1) * 15 + 4] - y[l * 15 + 4];
         self.rhs_3(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 2] = u[0];
@@ -1306,7 +1303,7 @@ impl KernelN50M12Weight {
         self.da[l][4] = x[(l + 1) * 15 + 4] - x[l * 15 + 4];
         self.db[l][4] = y[(l + 1) * 15 + 4] - y[l * 15 + 4];
         self.rhs_3(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 3 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1387,7 +1384,7 @@ impl KernelN50M12Weight {
         let u = self.back_end();
         h[653] = u[0];
         v[653] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[640] = u[0];
         v[640] = u[1];
@@ -1403,8 +1400,7 @@ impl KernelN50M12Weight {
         self.da[l][5] = x[(l + 1) * 15 + 5] - x[l * 15 + 5];
         self.db[l][5] = y[(l + 1) * 15 + 5] - y[l * 15 + 5];
         self.rhs_4(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 3] = u[0];
@@ -1434,7 +1430,7 @@ impl KernelN50M12Weight {
         self.da[l][5] = x[(l + 1) * 15 + 5] - x[l * 15 + 5];
         self.db[l][5] = y[(l + 1) * 15 + 5] - y[l * 15 + 5];
         self.rhs_4(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 4 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1517,7 +1513,7 @@ impl KernelN50M12Weight {
         let u = self.back_end();
         h[654] = u[0];
         v[654] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[641] = u[0];
         v[641] = u[1];
@@ -1533,8 +1529,7 @@ impl KernelN50M12Weight {
         self.da[l][6] = x[(l + 1) * 15 + 6] - x[l * 15 + 6];
         self.db[l][6] = y[(l + 1) * 15 + 6] - y[l * 15 + 6];
         self.rhs_5(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 4] = u[0];
@@ -1564,7 +1559,7 @@ impl KernelN50M12Weight {
         self.da[l][6] = x[(l + 1) * 15 + 6] - x[l * 15 + 6];
         self.db[l][6] = y[(l + 1) * 15 + 6] - y[l * 15 + 6];
         self.rhs_5(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 5 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1648,7 +1643,7 @@ impl KernelN50M12Weight {
         let u = self.back_end();
         h[655] = u[0];
         v[655] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[642] = u[0];
         v[642] = u[1];
@@ -1664,8 +1659,7 @@ impl KernelN50M12Weight {
         self.da[l][7] = x[(l + 1) * 15 + 7] - x[l * 15 + 7];
         self.db[l][7] = y[(l + 1) * 15 + 7] - y[l * 15 + 7];
         self.rhs_6(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 5] = u[0];
@@ -1695,7 +1689,7 @@ impl KernelN50M12Weight {
         self.da[l][7] = x[(l + 1) * 15 + 7] - x[l * 15 + 7];
         self.db[l][7] = y[(l + 1) * 15 + 7] - y[l * 15 + 7];
         self.rhs_6(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 6 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1781,7 +1775,7 @@ impl KernelN50M12Weight {
         let u = self.back_end();
         h[656] = u[0];
         v[656] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[643] = u[0];
         v[643] = u[1];
@@ -1797,8 +1791,7 @@ impl KernelN50M12Weight {
         self.da[l][8] = x[(l + 1) * 15 + 8] - x[l * 15 + 8];
         self.db[l][8] = y[(l + 1) * 15 + 8] - y[l * 15 + 8];
         self.rhs_7(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 6] = u[0];
@@ -1828,7 +1821,7 @@ impl KernelN50M12Weight {
         self.da[l][8] = x[(l + 1) * 15 + 8] - x[l * 15 + 8];
         self.db[l][8] = y[(l + 1) * 15 + 8] - y[l * 15 + 8];
         self.rhs_7(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 7 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1915,7 +1908,7 @@ impl KernelN50M12Weight {
         let u = self.back_end();
         h[657] = u[0];
         v[657] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[644] = u[0];
         v[644] = u[1];
@@ -1931,8 +1924,7 @@ impl KernelN50M12Weight {
         self.da[l][9] = x[(l + 1) * 15 + 9] - x[l * 15 + 9];
         self.db[l][9] = y[(l + 1) * 15 + 9] - y[l * 15 + 9];
         self.rhs_8(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 7] = u[0];
@@ -1962,7 +1954,7 @@ impl KernelN50M12Weight {
         self.da[l][9] = x[(l + 1) * 15 + 9] - x[l * 15 + 9];
         self.db[l][9] = y[(l + 1) * 15 + 9] - y[l * 15 + 9];
         self.rhs_8(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 8 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -2051,7 +2043,7 @@ impl KernelN50M12Weight {
         let u = self.back_end();
         h[658] = u[0];
         v[658] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[645] = u[0];
         v[645] = u[1];
@@ -2067,8 +2059,7 @@ impl KernelN50M12Weight {
         self.da[l][10] = x[(l + 1) * 15 + 10] - x[l * 15 + 10];
         self.db[l][10] = y[(l + 1) * 15 + 10] - y[l * 15 + 10];
         self.rhs_9(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 8] = u[0];
@@ -2098,7 +2089,7 @@ impl KernelN50M12Weight {
         self.da[l][10] = x[(l + 1) * 15 + 10] - x[l * 15 + 10];
         self.db[l][10] = y[(l + 1) * 15 + 10] - y[l * 15 + 10];
         self.rhs_9(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 9 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -2188,7 +2179,7 @@ impl KernelN50M12Weight {
         let u = self.back_end();
         h[659] = u[0];
         v[659] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[646] = u[0];
         v[646] = u[1];
@@ -2204,8 +2195,7 @@ impl KernelN50M12Weight {
         self.da[l][11] = x[(l + 1) * 15 + 11] - x[l * 15 + 11];
         self.db[l][11] = y[(l + 1) * 15 + 11] - y[l * 15 + 11];
         self.rhs_10(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 9] = u[0];
@@ -2235,7 +2225,7 @@ impl KernelN50M12Weight {
         self.da[l][11] = x[(l + 1) * 15 + 11] - x[l * 15 + 11];
         self.db[l][11] = y[(l + 1) * 15 + 11] - y[l * 15 + 11];
         self.rhs_10(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 10 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -2327,7 +2317,7 @@ impl KernelN50M12Weight {
         let u = self.back_end();
         h[660] = u[0];
         v[660] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[647] = u[0];
         v[647] = u[1];
@@ -2343,8 +2333,7 @@ impl KernelN50M12Weight {
         self.da[l][12] = x[(l + 1) * 15 + 12] - x[l * 15 + 12];
         self.db[l][12] = y[(l + 1) * 15 + 12] - y[l * 15 + 12];
         self.rhs_11(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 10] = u[0];
@@ -2374,7 +2363,7 @@ impl KernelN50M12Weight {
         self.da[l][12] = x[(l + 1) * 15 + 12] - x[l * 15 + 12];
         self.db[l][12] = y[(l + 1) * 15 + 12] - y[l * 15 + 12];
         self.rhs_11(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 11 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -2467,7 +2456,7 @@ impl KernelN50M12Weight {
         let u = self.back_end();
         h[661] = u[0];
         v[661] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[648] = u[0];
         v[648] = u[1];
@@ -2483,8 +2472,7 @@ impl KernelN50M12Weight {
         self.da[l][13] = x[(l + 1) * 15 + 13] - x[l * 15 + 13];
         self.db[l][13] = y[(l + 1) * 15 + 13] - y[l * 15 + 13];
         self.rhs_12(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 11] = u[0];
@@ -2514,7 +2502,7 @@ impl KernelN50M12Weight {
         self.da[l][13] = x[(l + 1) * 15 + 13] - x[l * 15 + 13];
         self.db[l][13] = y[(l + 1) * 15 + 13] - y[l * 15 + 13];
         self.rhs_12(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 12 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -2609,7 +2597,7 @@ impl KernelN50M12Weight {
         let u = self.back_end();
         h[662] = u[0];
         v[662] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[649] = u[0];
         v[649] = u[1];
@@ -2624,8 +2612,7 @@ impl KernelN50M12Weight {
             - (2.0 * self.ay[l + 1][12] + self.ay[l][12]) * (1.0 / 6.0);
         self.da[l][14] = x[(l + 1) * 15 + 14] - x[l * 15 + 14];
         self.db[l][14] = y[(l + 1) * 15 + 14] - y[l * 15 + 14];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 13 + 12] = u[0];
@@ -2653,7 +2640,7 @@ impl KernelN50M12Weight {
             - (2.0 * self.ay[l + 1][12] + self.ay[l][12]) * (1.0 / 6.0);
         self.da[l][14] = x[(l + 1) * 15 + 14] - x[l * 15 + 14];
         self.db[l][14] = y[(l + 1) * 15 + 14] - y[l * 15 + 14];
-        let after = u;
+        let mut after = u;
     }
 }
 impl Default for KernelN50M12Weight {

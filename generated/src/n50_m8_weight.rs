@@ -1007,7 +1007,7 @@ impl KernelN50M8Weight {
         let u = self.back_end();
         h[450] = u[0];
         v[450] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[441] = u[0];
         v[441] = u[1];
@@ -1023,8 +1023,7 @@ impl KernelN50M8Weight {
         self.da[l][2] = x[(l + 1) * 11 + 2] - x[l * 11 + 2];
         self.db[l][2] = y[(l + 1) * 11 + 2] - y[l * 11 + 2];
         self.rhs_1(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 9] = u[0];
@@ -1054,7 +1053,7 @@ impl KernelN50M8Weight {
         self.da[l][2] = x[(l + 1) * 11 + 2] - x[l * 11 + 2];
         self.db[l][2] = y[(l + 1) * 11 + 2] - y[l * 11 + 2];
         self.rhs_1(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 1 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1132,7 +1131,7 @@ impl KernelN50M8Weight {
         let u = self.back_end();
         h[451] = u[0];
         v[451] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[442] = u[0];
         v[442] = u[1];
@@ -1148,8 +1147,7 @@ impl KernelN50M8Weight {
         self.da[l][3] = x[(l + 1) * 11 + 3] - x[l * 11 + 3];
         self.db[l][3] = y[(l + 1) * 11 + 3] - y[l * 11 + 3];
         self.rhs_2(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 9 + 1] = u[0];
@@ -1179,7 +1177,7 @@ impl KernelN50M8Weight {
         self.da[l][3] = x[(l + 1) * 11 + 3] - x[l * 11 + 3];
         self.db[l][3] = y[(l + 1) * 11 + 3] - y[l * 11 + 3];
         self.rhs_2(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 2 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1259,7 +1257,7 @@ impl KernelN50M8Weight {
         let u = self.back_end();
         h[452] = u[0];
         v[452] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[443] = u[0];
         v[443] = u[1];
@@ -1275,8 +1273,7 @@ impl KernelN50M8Weight {
         self.da[l][4] = x[(l + 1) * 11 + 4] - x[l * 11 + 4];
         self.db[l][4] = y[(l + 1) * 11 + 4] - y[l * 11 + 4];
         self.rhs_3(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 9 + 2] = u[0];
@@ -1306,7 +1303,7 @@ impl KernelN50M8Weight {
         self.da[l][4] = x[(l + 1) * 11 + 4] - x[l * 11 + 4];
         self.db[l][4] = y[(l + 1) * 11 + 4] - y[l * 11 + 4];
         self.rhs_3(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 3 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1387,7 +1384,7 @@ impl KernelN50M8Weight {
         let u = self.back_end();
         h[453] = u[0];
         v[453] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[444] = u[0];
         v[444] = u[1];
@@ -1403,8 +1400,7 @@ impl KernelN50M8Weight {
         self.da[l][5] = x[(l + 1) * 11 + 5] - x[l * 11 + 5];
         self.db[l][5] = y[(l + 1) * 11 + 5] - y[l * 11 + 5];
         self.rhs_4(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 9 + 3] = u[0];
@@ -1434,7 +1430,7 @@ impl KernelN50M8Weight {
         self.da[l][5] = x[(l + 1) * 11 + 5] - x[l * 11 + 5];
         self.db[l][5] = y[(l + 1) * 11 + 5] - y[l * 11 + 5];
         self.rhs_4(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 4 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1517,7 +1513,7 @@ impl KernelN50M8Weight {
         let u = self.back_end();
         h[454] = u[0];
         v[454] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[445] = u[0];
         v[445] = u[1];
@@ -1533,8 +1529,7 @@ impl KernelN50M8Weight {
         self.da[l][6] = x[(l + 1) * 11 + 6] - x[l * 11 + 6];
         self.db[l][6] = y[(l + 1) * 11 + 6] - y[l * 11 + 6];
         self.rhs_5(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 9 + 4] = u[0];
@@ -1564,7 +1559,7 @@ impl KernelN50M8Weight {
         self.da[l][6] = x[(l + 1) * 11 + 6] - x[l * 11 + 6];
         self.db[l][6] = y[(l + 1) * 11 + 6] - y[l * 11 + 6];
         self.rhs_5(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 5 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1648,7 +1643,7 @@ impl KernelN50M8Weight {
         let u = self.back_end();
         h[455] = u[0];
         v[455] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[446] = u[0];
         v[446] = u[1];
@@ -1664,8 +1659,7 @@ impl KernelN50M8Weight {
         self.da[l][7] = x[(l + 1) * 11 + 7] - x[l * 11 + 7];
         self.db[l][7] = y[(l + 1) * 11 + 7] - y[l * 11 + 7];
         self.rhs_6(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 9 + 5] = u[0];
@@ -1695,7 +1689,7 @@ impl KernelN50M8Weight {
         self.da[l][7] = x[(l + 1) * 11 + 7] - x[l * 11 + 7];
         self.db[l][7] = y[(l + 1) * 11 + 7] - y[l * 11 + 7];
         self.rhs_6(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 6 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1781,7 +1775,7 @@ impl KernelN50M8Weight {
         let u = self.back_end();
         h[456] = u[0];
         v[456] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[447] = u[0];
         v[447] = u[1];
@@ -1797,8 +1791,7 @@ impl KernelN50M8Weight {
         self.da[l][8] = x[(l + 1) * 11 + 8] - x[l * 11 + 8];
         self.db[l][8] = y[(l + 1) * 11 + 8] - y[l * 11 + 8];
         self.rhs_7(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 9 + 6] = u[0];
@@ -1828,7 +1821,7 @@ impl KernelN50M8Weight {
         self.da[l][8] = x[(l + 1) * 11 + 8] - x[l * 11 + 8];
         self.db[l][8] = y[(l + 1) * 11 + 8] - y[l * 11 + 8];
         self.rhs_7(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 7 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -1915,7 +1908,7 @@ impl KernelN50M8Weight {
         let u = self.back_end();
         h[457] = u[0];
         v[457] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[448] = u[0];
         v[448] = u[1];
@@ -1931,8 +1924,7 @@ impl KernelN50M8Weight {
         self.da[l][9] = x[(l + 1) * 11 + 9] - x[l * 11 + 9];
         self.db[l][9] = y[(l + 1) * 11 + 9] - y[l * 11 + 9];
         self.rhs_8(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 9 + 7] = u[0];
@@ -1962,7 +1954,7 @@ impl KernelN50M8Weight {
         self.da[l][9] = x[(l + 1) * 11 + 9] - x[l * 11 + 9];
         self.db[l][9] = y[(l + 1) * 11 + 9] - y[l * 11 + 9];
         self.rhs_8(l, dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        let after = u;
+        let mut after = u;
     }
     /// Link l's right sides of Eqs. (35a-35c, 37) at order j = 8 into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations.
     #[inline(always)]
@@ -2051,7 +2043,7 @@ impl KernelN50M8Weight {
         let u = self.back_end();
         h[458] = u[0];
         v[458] = u[1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         h[449] = u[0];
         v[449] = u[1];
@@ -2066,8 +2058,7 @@ impl KernelN50M8Weight {
             - (2.0 * self.ay[l + 1][8] + self.ay[l][8]) * (1.0 / 6.0);
         self.da[l][10] = x[(l + 1) * 11 + 10] - x[l * 11 + 10];
         self.db[l][10] = y[(l + 1) * 11 + 10] - y[l * 11 + 10];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             h[k * 9 + 8] = u[0];
@@ -2095,7 +2086,7 @@ impl KernelN50M8Weight {
             - (2.0 * self.ay[l + 1][8] + self.ay[l][8]) * (1.0 / 6.0);
         self.da[l][10] = x[(l + 1) * 11 + 10] - x[l * 11 + 10];
         self.db[l][10] = y[(l + 1) * 11 + 10] - y[l * 11 + 10];
-        let after = u;
+        let mut after = u;
     }
 }
 impl Default for KernelN50M8Weight {

@@ -1024,7 +1024,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         let mu = self.node_mass[50];
         h[450] = gx - mu * self.ax[50][0];
         v[450] = gy - mu * self.ay[50][0];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[49][0] = u[2];
         self.ay[49][0] = u[3];
@@ -1032,8 +1032,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         y[541] = u[3] * inv_phi;
         h[441] = u[0];
         v[441] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][0] = u[2];
@@ -1047,7 +1046,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[0] = u[0];
         v[0] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..50 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1176,7 +1175,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         let mu = self.node_mass[50];
         h[451] = gx - mu * self.ax[50][1];
         v[451] = gy - mu * self.ay[50][1];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[49][1] = u[2];
         self.ay[49][1] = u[3];
@@ -1184,8 +1183,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         y[542] = u[3] * inv_phi;
         h[442] = u[0];
         v[442] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][1] = u[2];
@@ -1199,7 +1197,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[1] = u[0];
         v[1] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..50 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1328,7 +1326,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         let mu = self.node_mass[50];
         h[452] = gx - mu * self.ax[50][2];
         v[452] = gy - mu * self.ay[50][2];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[49][2] = u[2];
         self.ay[49][2] = u[3];
@@ -1336,8 +1334,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         y[543] = u[3] * inv_phi;
         h[443] = u[0];
         v[443] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][2] = u[2];
@@ -1351,7 +1348,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[2] = u[0];
         v[2] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..50 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1480,7 +1477,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         let mu = self.node_mass[50];
         h[453] = gx - mu * self.ax[50][3];
         v[453] = gy - mu * self.ay[50][3];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[49][3] = u[2];
         self.ay[49][3] = u[3];
@@ -1488,8 +1485,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         y[544] = u[3] * inv_phi;
         h[444] = u[0];
         v[444] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][3] = u[2];
@@ -1503,7 +1499,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[3] = u[0];
         v[3] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..50 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1632,7 +1628,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         let mu = self.node_mass[50];
         h[454] = gx - mu * self.ax[50][4];
         v[454] = gy - mu * self.ay[50][4];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[49][4] = u[2];
         self.ay[49][4] = u[3];
@@ -1640,8 +1636,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         y[545] = u[3] * inv_phi;
         h[445] = u[0];
         v[445] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][4] = u[2];
@@ -1655,7 +1650,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[4] = u[0];
         v[4] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..50 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1784,7 +1779,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         let mu = self.node_mass[50];
         h[455] = gx - mu * self.ax[50][5];
         v[455] = gy - mu * self.ay[50][5];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[49][5] = u[2];
         self.ay[49][5] = u[3];
@@ -1792,8 +1787,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         y[546] = u[3] * inv_phi;
         h[446] = u[0];
         v[446] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][5] = u[2];
@@ -1807,7 +1801,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[5] = u[0];
         v[5] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..50 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -1936,7 +1930,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         let mu = self.node_mass[50];
         h[456] = gx - mu * self.ax[50][6];
         v[456] = gy - mu * self.ay[50][6];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[49][6] = u[2];
         self.ay[49][6] = u[3];
@@ -1944,8 +1938,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         y[547] = u[3] * inv_phi;
         h[447] = u[0];
         v[447] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][6] = u[2];
@@ -1959,7 +1952,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[6] = u[0];
         v[6] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..50 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -2088,7 +2081,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         let mu = self.node_mass[50];
         h[457] = gx - mu * self.ax[50][7];
         v[457] = gy - mu * self.ay[50][7];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[49][7] = u[2];
         self.ay[49][7] = u[3];
@@ -2096,8 +2089,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         y[548] = u[3] * inv_phi;
         h[448] = u[0];
         v[448] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][7] = u[2];
@@ -2111,7 +2103,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[7] = u[0];
         v[7] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..50 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -2240,7 +2232,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         let mu = self.node_mass[50];
         h[458] = gx - mu * self.ax[50][8];
         v[458] = gy - mu * self.ay[50][8];
-        let after = u;
+        let mut after = u;
         let u = self.back_last(&after);
         self.ax[49][8] = u[2];
         self.ay[49][8] = u[3];
@@ -2248,8 +2240,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         y[549] = u[3] * inv_phi;
         h[449] = u[0];
         v[449] = u[1];
-        let after = u;
-        let mut after = after;
+        let mut after = u;
         for k in (1..49).rev() {
             let u = self.back_inner(k, &after);
             self.ax[k][8] = u[2];
@@ -2263,7 +2254,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         let u = self.back_first(&after);
         h[8] = u[0];
         v[8] = u[1];
-        let after = u;
+        let mut after = u;
         for l in 0..50 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;

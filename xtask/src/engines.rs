@@ -26,6 +26,8 @@ pub struct Options {
     pub links: Option<usize>,
     pub terms: Option<usize>,
     pub tolerance: Option<f64>,
+    /// Rounds of the kernels' solves timed alone after the run (0: none).
+    pub kernel_rounds: usize,
 }
 
 /// Time spent advancing `stepper` until its next subinterval starts at or after `until`.
@@ -111,7 +113,10 @@ fn lockstep<H: Kernel + Clone, K: Kernel + Clone>(
         1e6 * t_generated / steps as f64
     );
     println!("generic / generated: {:.2}", t_generic / t_generated);
-    let (a, b) = kernel_only(&generic, &generated)?;
+    if opts.kernel_rounds == 0 {
+        return Ok(());
+    }
+    let (a, b) = kernel_only(&generic, &generated, opts.kernel_rounds)?;
     println!(
         "kernel only (Kernel::solve of the last subinterval, repeated): hand-written {:.3} us, generated {:.3} us, ratio {:.2}",
         1e6 * a,
@@ -123,12 +128,13 @@ fn lockstep<H: Kernel + Clone, K: Kernel + Clone>(
 
 /// Seconds per `Kernel::solve` of each engine's kernel alone, on the series of the
 /// steppers' last subinterval (a solve reads its orders 0 and 1, the ends' and the loads'
-/// series and rewrites the rest, so it can be repeated on the same buffers): the faster of
-/// seven rounds, each timing a block of solves of one kernel, then the other's, which goes
-/// first alternating.
+/// series and rewrites the rest, so it can be repeated on the same buffers): the fastest
+/// of `rounds` rounds, each timing a block of solves of one kernel, then the other's, which
+/// goes first alternating.
 fn kernel_only<H: Kernel + Clone, K: Kernel + Clone>(
     hand: &Stepper<H>,
     generated: &Stepper<K>,
+    rounds: usize,
 ) -> Result<(f64, f64), String> {
     let (mut kh, mut kg) = (hand.kernel().clone(), generated.kernel().clone());
     let (mut sh, mut sg) = (hand.series().clone(), generated.series().clone());
@@ -140,7 +146,7 @@ fn kernel_only<H: Kernel + Clone, K: Kernel + Clone>(
     let once = started.elapsed().as_secs_f64().max(1e-7);
     let block = ((0.02 / once) as usize).clamp(10, 100_000);
     let (mut best_h, mut best_g) = (f64::INFINITY, f64::INFINITY);
-    for round in 0..7 {
+    for round in 0..rounds {
         let mut time_h = || -> Result<f64, String> {
             let t = Instant::now();
             for _ in 0..block {
