@@ -367,6 +367,8 @@ impl Gen {
             // Every token of a `chain_solver!` expansion has the macro call's span, which
             // misleads this lint's line-based heuristic (the generated files pass it).
             #[allow(clippy::possible_missing_comma)]
+            // The loops over links and nodes index several arrays with one index.
+            #[allow(clippy::needless_range_loop)]
             impl #ty {
                 /// Number of links N.
                 pub const LINKS: usize = #nl;
@@ -417,6 +419,7 @@ impl Gen {
             }
 
             #[allow(clippy::possible_missing_comma)]
+            #[allow(clippy::needless_range_loop)]
             impl #core::kernel::Kernel for #ty {
                 type Shape = #core::kernel::Fixed<#nl, #mlit>;
                 #common

@@ -337,6 +337,8 @@ impl Gen {
                 ys: [[f64; 4]; #nn],
             }
 
+            // The loops over links and nodes index several arrays with one index.
+            #[allow(clippy::needless_range_loop)]
             impl #ty {
                 /// Number of links N.
                 pub const LINKS: usize = #nlit;
@@ -376,6 +378,7 @@ impl Gen {
                 }
             }
 
+            #[allow(clippy::needless_range_loop)]
             impl #core::kernel::Kernel for #ty {
                 type Shape = #core::kernel::Fixed<#nlit, #mlit>;
                 #common

@@ -563,17 +563,14 @@ impl Gen {
                     #code
                     let mut after = u;
                 },
-                At::Loop => {
-                    let looped = self.node_loop(
-                        quote! {
-                            let u = self.#name(k, &after);
-                            #code
-                            after = u;
-                        },
-                        true,
-                    );
-                    looped
-                }
+                At::Loop => self.node_loop(
+                    quote! {
+                        let u = self.#name(k, &after);
+                        #code
+                        after = u;
+                    },
+                    true,
+                ),
                 At::Node(_) => quote! {
                     let u = self.#name(&after);
                     #code

@@ -121,7 +121,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 added_mass: false,
                 drag: false,
             },
-        ) => Some(AnyKernel::KernelN3M2Weight(Box::new(KernelN3M2Weight::new()))),
+        ) => Some(AnyKernel::KernelN3M2Weight(Box::default())),
         (
             10usize,
             5usize,
@@ -136,7 +136,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 added_mass: false,
                 drag: false,
             },
-        ) => Some(AnyKernel::KernelN10M5Weight(Box::new(KernelN10M5Weight::new()))),
+        ) => Some(AnyKernel::KernelN10M5Weight(Box::default())),
         (
             10usize,
             8usize,
@@ -151,7 +151,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 added_mass: false,
                 drag: false,
             },
-        ) => Some(AnyKernel::KernelN10M8Weight(Box::new(KernelN10M8Weight::new()))),
+        ) => Some(AnyKernel::KernelN10M8Weight(Box::default())),
         (
             10usize,
             11usize,
@@ -166,7 +166,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 added_mass: false,
                 drag: false,
             },
-        ) => Some(AnyKernel::KernelN10M11Weight(Box::new(KernelN10M11Weight::new()))),
+        ) => Some(AnyKernel::KernelN10M11Weight(Box::default())),
         (
             10usize,
             12usize,
@@ -181,7 +181,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 added_mass: false,
                 drag: false,
             },
-        ) => Some(AnyKernel::KernelN10M12Weight(Box::new(KernelN10M12Weight::new()))),
+        ) => Some(AnyKernel::KernelN10M12Weight(Box::default())),
         (
             10usize,
             13usize,
@@ -199,7 +199,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
         ) => {
             Some(
                 AnyKernel::KernelN10M13WeightSegmentsFreeRightBuoyancyDrag(
-                    Box::new(KernelN10M13WeightSegmentsFreeRightBuoyancyDrag::new()),
+                    Box::default(),
                 ),
             )
         }
@@ -217,7 +217,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 added_mass: false,
                 drag: false,
             },
-        ) => Some(AnyKernel::KernelN50M5Weight(Box::new(KernelN50M5Weight::new()))),
+        ) => Some(AnyKernel::KernelN50M5Weight(Box::default())),
         (
             50usize,
             8usize,
@@ -232,7 +232,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 added_mass: false,
                 drag: false,
             },
-        ) => Some(AnyKernel::KernelN50M8Weight(Box::new(KernelN50M8Weight::new()))),
+        ) => Some(AnyKernel::KernelN50M8Weight(Box::default())),
         (
             50usize,
             8usize,
@@ -250,7 +250,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
         ) => {
             Some(
                 AnyKernel::KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag(
-                    Box::new(KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag::new()),
+                    Box::default(),
                 ),
             )
         }
@@ -268,7 +268,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 added_mass: false,
                 drag: false,
             },
-        ) => Some(AnyKernel::KernelN50M12Weight(Box::new(KernelN50M12Weight::new()))),
+        ) => Some(AnyKernel::KernelN50M12Weight(Box::default())),
         (
             200usize,
             5usize,
@@ -283,7 +283,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 added_mass: false,
                 drag: false,
             },
-        ) => Some(AnyKernel::KernelN200M5Weight(Box::new(KernelN200M5Weight::new()))),
+        ) => Some(AnyKernel::KernelN200M5Weight(Box::default())),
         (
             200usize,
             8usize,
@@ -298,7 +298,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 added_mass: false,
                 drag: false,
             },
-        ) => Some(AnyKernel::KernelN200M8Weight(Box::new(KernelN200M8Weight::new()))),
+        ) => Some(AnyKernel::KernelN200M8Weight(Box::default())),
         (
             200usize,
             12usize,
@@ -313,7 +313,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 added_mass: false,
                 drag: false,
             },
-        ) => Some(AnyKernel::KernelN200M12Weight(Box::new(KernelN200M12Weight::new()))),
+        ) => Some(AnyKernel::KernelN200M12Weight(Box::default())),
         _ => None,
     }
 }

@@ -29,6 +29,7 @@ pub struct KernelN10M12Weight {
     rhs: [f64; 40],
     ys: [[f64; 4]; 11],
 }
+#[allow(clippy::needless_range_loop)]
 impl KernelN10M12Weight {
     /// Number of links N.
     pub const LINKS: usize = 10;
@@ -2648,6 +2649,7 @@ impl Default for KernelN10M12Weight {
         Self::new()
     }
 }
+#[allow(clippy::needless_range_loop)]
 impl ::chain_core::kernel::Kernel for KernelN10M12Weight {
     type Shape = ::chain_core::kernel::Fixed<10, 12>;
     fn shape(&self) -> Self::Shape {

@@ -49,6 +49,7 @@ pub struct KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
     i0t: [[f64; 14]; 10],
 }
 #[allow(clippy::possible_missing_comma)]
+#[allow(clippy::needless_range_loop)]
 impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
     /// Number of links N.
     pub const LINKS: usize = 10;
@@ -2727,6 +2728,7 @@ impl Default for KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
     }
 }
 #[allow(clippy::possible_missing_comma)]
+#[allow(clippy::needless_range_loop)]
 impl ::chain_core::kernel::Kernel for KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
     type Shape = ::chain_core::kernel::Fixed<10, 13>;
     fn shape(&self) -> Self::Shape {

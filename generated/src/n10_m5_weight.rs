@@ -29,6 +29,7 @@ pub struct KernelN10M5Weight {
     rhs: [f64; 40],
     ys: [[f64; 4]; 11],
 }
+#[allow(clippy::needless_range_loop)]
 impl KernelN10M5Weight {
     /// Number of links N.
     pub const LINKS: usize = 10;
@@ -1694,6 +1695,7 @@ impl Default for KernelN10M5Weight {
         Self::new()
     }
 }
+#[allow(clippy::needless_range_loop)]
 impl ::chain_core::kernel::Kernel for KernelN10M5Weight {
     type Shape = ::chain_core::kernel::Fixed<10, 5>;
     fn shape(&self) -> Self::Shape {

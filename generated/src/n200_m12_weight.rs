@@ -29,6 +29,7 @@ pub struct KernelN200M12Weight {
     rhs: [f64; 800],
     ys: [[f64; 4]; 201],
 }
+#[allow(clippy::needless_range_loop)]
 impl KernelN200M12Weight {
     /// Number of links N.
     pub const LINKS: usize = 200;
@@ -2648,6 +2649,7 @@ impl Default for KernelN200M12Weight {
         Self::new()
     }
 }
+#[allow(clippy::needless_range_loop)]
 impl ::chain_core::kernel::Kernel for KernelN200M12Weight {
     type Shape = ::chain_core::kernel::Fixed<200, 12>;
     fn shape(&self) -> Self::Shape {

@@ -29,6 +29,7 @@ pub struct KernelN200M5Weight {
     rhs: [f64; 800],
     ys: [[f64; 4]; 201],
 }
+#[allow(clippy::needless_range_loop)]
 impl KernelN200M5Weight {
     /// Number of links N.
     pub const LINKS: usize = 200;
@@ -1694,6 +1695,7 @@ impl Default for KernelN200M5Weight {
         Self::new()
     }
 }
+#[allow(clippy::needless_range_loop)]
 impl ::chain_core::kernel::Kernel for KernelN200M5Weight {
     type Shape = ::chain_core::kernel::Fixed<200, 5>;
     fn shape(&self) -> Self::Shape {

@@ -29,6 +29,7 @@ pub struct KernelN3M2Weight {
     rhs: [f64; 12],
     ys: [[f64; 4]; 4],
 }
+#[allow(clippy::needless_range_loop)]
 impl KernelN3M2Weight {
     /// Number of links N.
     pub const LINKS: usize = 3;
@@ -1308,6 +1309,7 @@ impl Default for KernelN3M2Weight {
         Self::new()
     }
 }
+#[allow(clippy::needless_range_loop)]
 impl ::chain_core::kernel::Kernel for KernelN3M2Weight {
     type Shape = ::chain_core::kernel::Fixed<3, 2>;
     fn shape(&self) -> Self::Shape {

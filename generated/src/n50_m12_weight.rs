@@ -29,6 +29,7 @@ pub struct KernelN50M12Weight {
     rhs: [f64; 200],
     ys: [[f64; 4]; 51],
 }
+#[allow(clippy::needless_range_loop)]
 impl KernelN50M12Weight {
     /// Number of links N.
     pub const LINKS: usize = 50;
@@ -2648,6 +2649,7 @@ impl Default for KernelN50M12Weight {
         Self::new()
     }
 }
+#[allow(clippy::needless_range_loop)]
 impl ::chain_core::kernel::Kernel for KernelN50M12Weight {
     type Shape = ::chain_core::kernel::Fixed<50, 12>;
     fn shape(&self) -> Self::Shape {

@@ -29,6 +29,7 @@ pub struct KernelN50M8Weight {
     rhs: [f64; 200],
     ys: [[f64; 4]; 51],
 }
+#[allow(clippy::needless_range_loop)]
 impl KernelN50M8Weight {
     /// Number of links N.
     pub const LINKS: usize = 50;
@@ -2094,6 +2095,7 @@ impl Default for KernelN50M8Weight {
         Self::new()
     }
 }
+#[allow(clippy::needless_range_loop)]
 impl ::chain_core::kernel::Kernel for KernelN50M8Weight {
     type Shape = ::chain_core::kernel::Fixed<50, 8>;
     fn shape(&self) -> Self::Shape {

@@ -55,6 +55,7 @@ pub struct KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
     i0t: [[f64; 9]; 50],
 }
 #[allow(clippy::possible_missing_comma)]
+#[allow(clippy::needless_range_loop)]
 impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
     /// Number of links N.
     pub const LINKS: usize = 50;
@@ -2283,6 +2284,7 @@ impl Default for KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
     }
 }
 #[allow(clippy::possible_missing_comma)]
+#[allow(clippy::needless_range_loop)]
 impl ::chain_core::kernel::Kernel
 for KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
     type Shape = ::chain_core::kernel::Fixed<50, 8>;

@@ -238,7 +238,7 @@ fn lib_text(specs: &[Spec]) -> String {
         });
     let arms = specs.iter().zip(&tys).zip(&sets).map(|((s, ty), set)| {
         let (n, m) = (s.links, s.terms);
-        quote!((#n, #m, #set) => Some(AnyKernel::#ty(Box::new(#ty::new()))),)
+        quote!((#n, #m, #set) => Some(AnyKernel::#ty(Box::default())),)
     });
     let params_arms = specs.iter().zip(&tys).map(|(s, ty)| {
         if s.effects.beyond_seed() {
