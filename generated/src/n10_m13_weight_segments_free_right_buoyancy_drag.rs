@@ -17,6 +17,10 @@ pub struct KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
     db: [[f64; 16]; 10],
     fx: [[f64; 14]; 10],
     fy: [[f64; 14]; 10],
+    /// One order's right sides (4 per link) and the pivot rows' right sides of
+    /// each node after the forward substitution (`chain_core::block::BlockLu::solve`).
+    rhs: [f64; 40],
+    ys: [[f64; 4]; 11],
     /// Each link's length, its reciprocal, mass ratio and weight over R.
     len: [f64; 10],
     inv_a: [f64; 10],
@@ -45,6 +49,7 @@ pub struct KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
     i0t: [[f64; 14]; 10],
 }
 #[allow(clippy::possible_missing_comma)]
+#[allow(clippy::needless_range_loop)]
 impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
     /// Number of links N.
     pub const LINKS: usize = 10;
@@ -64,6 +69,8 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             db: [[0.0; 16]; 10],
             fx: [[0.0; 14]; 10],
             fy: [[0.0; 14]; 10],
+            rhs: [0.0; 40],
+            ys: [[0.0; 4]; 11],
             len: [0.0; 10],
             inv_a: [0.0; 10],
             rho: [0.0; 10],
@@ -119,2268 +126,785 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
         self.current = p.current.ok_or(shape)?;
         Ok(())
     }
-    /// Node 0: carried rows, link 0's rows and elimination of the node's unknowns.
+    /// The matrix of Eqs. (35a-35c, 37) for the links' directions `dirs`, factorised
+    /// node by node (`chain_core::kernel::factor`).
     #[allow(unused_mut, unused_assignments)]
-    fn factor_node_0(
+    fn factor(
         &mut self,
         dirs: &[[f64; 2]; 10],
     ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        let coefficients = ::chain_core::effect_terms::LinkCoefficients {
-            rho: self.rho[0],
-            alpha: 0.0,
-            mu_near: 0.0,
-            mu_far: 0.0,
-        };
-        let rows = ::chain_core::effect_terms::link_rows(
-            ::chain_core::effect_terms::NodeKind::Prescribed,
-            ::chain_core::effect_terms::NodeKind::Interior,
-            2,
-            &coefficients,
-            dirs[0],
-        );
-        self.a[0][0] = rows[0];
-        self.a[0][1] = rows[1];
-        self.a[0][2] = rows[2];
-        self.a[0][3] = rows[3];
-        let mut p = 0;
-        let mut best = self.a[0][0][0].abs();
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 1,
-            });
-        }
-        self.piv[0][0] = p;
-        match p {
-            _ => {}
-        }
-        let inv = 1.0 / self.a[0][0][0];
-        self.inv[0][0] = inv;
-        let mut p = 1;
-        let mut best = self.a[0][1][1].abs();
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 1,
-            });
-        }
-        self.piv[0][1] = p;
-        match p {
-            _ => {}
-        }
-        let inv = 1.0 / self.a[0][1][1];
-        self.inv[0][1] = inv;
-        Ok(())
-    }
-    /// Node 1: carried rows, link 1's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_1(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[1][0] = [
-            self.a[0][2][2],
-            self.a[0][2][3],
-            self.a[0][2][4],
-            self.a[0][2][5],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[1][1] = [
-            self.a[0][3][2],
-            self.a[0][3][3],
-            self.a[0][3][4],
-            self.a[0][3][5],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let coefficients = ::chain_core::effect_terms::LinkCoefficients {
-            rho: self.rho[1],
-            alpha: 0.0,
-            mu_near: 0.0,
-            mu_far: 0.0,
-        };
-        let rows = ::chain_core::effect_terms::link_rows(
-            ::chain_core::effect_terms::NodeKind::Interior,
-            ::chain_core::effect_terms::NodeKind::Interior,
-            4,
-            &coefficients,
-            dirs[1],
-        );
-        self.a[1][2] = rows[0];
-        self.a[1][3] = rows[1];
-        self.a[1][4] = rows[2];
-        self.a[1][5] = rows[3];
-        let mut p = 0;
-        let mut best = self.a[1][0][0].abs();
-        let value = self.a[1][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
-        }
-        let value = self.a[1][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 2,
-            });
-        }
-        self.piv[1][0] = p;
-        match p {
-            1 => self.a[1].swap(1, 0),
-            2 => self.a[1].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[1][0][0];
-        self.inv[1][0] = inv;
-        let l = self.a[1][1][0] * inv;
-        self.l[1][1][0] = l;
-        self.a[1][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[1][1][1] -= l * self.a[1][0][1];
-            self.a[1][1][2] -= l * self.a[1][0][2];
-            self.a[1][1][3] -= l * self.a[1][0][3];
-            self.a[1][1][4] -= l * self.a[1][0][4];
-            self.a[1][1][6] -= l * self.a[1][0][6];
-        }
-        let l = self.a[1][2][0] * inv;
-        self.l[1][2][0] = l;
-        self.a[1][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[1][2][1] -= l * self.a[1][0][1];
-            self.a[1][2][2] -= l * self.a[1][0][2];
-            self.a[1][2][3] -= l * self.a[1][0][3];
-            self.a[1][2][4] -= l * self.a[1][0][4];
-            self.a[1][2][6] -= l * self.a[1][0][6];
-        }
-        let mut p = 1;
-        let mut best = self.a[1][1][1].abs();
-        let value = self.a[1][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[1][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 2,
-            });
-        }
-        self.piv[1][1] = p;
-        match p {
-            2 => self.a[1].swap(2, 1),
-            3 => self.a[1].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[1][1][1];
-        self.inv[1][1] = inv;
-        let l = self.a[1][2][1] * inv;
-        self.l[1][2][1] = l;
-        self.a[1][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[1][2][2] -= l * self.a[1][1][2];
-            self.a[1][2][3] -= l * self.a[1][1][3];
-            self.a[1][2][4] -= l * self.a[1][1][4];
-            self.a[1][2][5] -= l * self.a[1][1][5];
-            self.a[1][2][6] -= l * self.a[1][1][6];
-            self.a[1][2][7] -= l * self.a[1][1][7];
-        }
-        let l = self.a[1][3][1] * inv;
-        self.l[1][3][1] = l;
-        self.a[1][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[1][3][2] -= l * self.a[1][1][2];
-            self.a[1][3][3] -= l * self.a[1][1][3];
-            self.a[1][3][4] -= l * self.a[1][1][4];
-            self.a[1][3][5] -= l * self.a[1][1][5];
-            self.a[1][3][6] -= l * self.a[1][1][6];
-            self.a[1][3][7] -= l * self.a[1][1][7];
-        }
-        let mut p = 2;
-        let mut best = self.a[1][2][2].abs();
-        let value = self.a[1][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[1][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[1][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 2,
-            });
-        }
-        self.piv[1][2] = p;
-        match p {
-            3 => self.a[1].swap(3, 2),
-            4 => self.a[1].swap(4, 2),
-            5 => self.a[1].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[1][2][2];
-        self.inv[1][2] = inv;
-        let l = self.a[1][3][2] * inv;
-        self.l[1][3][2] = l;
-        self.a[1][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[1][3][3] -= l * self.a[1][2][3];
-            self.a[1][3][4] -= l * self.a[1][2][4];
-            self.a[1][3][5] -= l * self.a[1][2][5];
-            self.a[1][3][6] -= l * self.a[1][2][6];
-            self.a[1][3][7] -= l * self.a[1][2][7];
-        }
-        let l = self.a[1][4][2] * inv;
-        self.l[1][4][2] = l;
-        self.a[1][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[1][4][3] -= l * self.a[1][2][3];
-            self.a[1][4][4] -= l * self.a[1][2][4];
-            self.a[1][4][5] -= l * self.a[1][2][5];
-            self.a[1][4][6] -= l * self.a[1][2][6];
-            self.a[1][4][7] -= l * self.a[1][2][7];
-        }
-        let l = self.a[1][5][2] * inv;
-        self.l[1][5][2] = l;
-        self.a[1][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[1][5][3] -= l * self.a[1][2][3];
-            self.a[1][5][4] -= l * self.a[1][2][4];
-            self.a[1][5][5] -= l * self.a[1][2][5];
-            self.a[1][5][6] -= l * self.a[1][2][6];
-            self.a[1][5][7] -= l * self.a[1][2][7];
-        }
-        let mut p = 3;
-        let mut best = self.a[1][3][3].abs();
-        let value = self.a[1][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[1][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 2,
-            });
-        }
-        self.piv[1][3] = p;
-        match p {
-            4 => self.a[1].swap(4, 3),
-            5 => self.a[1].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[1][3][3];
-        self.inv[1][3] = inv;
-        let l = self.a[1][4][3] * inv;
-        self.l[1][4][3] = l;
-        self.a[1][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[1][4][4] -= l * self.a[1][3][4];
-            self.a[1][4][5] -= l * self.a[1][3][5];
-            self.a[1][4][6] -= l * self.a[1][3][6];
-            self.a[1][4][7] -= l * self.a[1][3][7];
-        }
-        let l = self.a[1][5][3] * inv;
-        self.l[1][5][3] = l;
-        self.a[1][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[1][5][4] -= l * self.a[1][3][4];
-            self.a[1][5][5] -= l * self.a[1][3][5];
-            self.a[1][5][6] -= l * self.a[1][3][6];
-            self.a[1][5][7] -= l * self.a[1][3][7];
-        }
-        Ok(())
-    }
-    /// Node 2: carried rows, link 2's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_2(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[2][0] = [
-            self.a[1][4][4],
-            self.a[1][4][5],
-            self.a[1][4][6],
-            self.a[1][4][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[2][1] = [
-            self.a[1][5][4],
-            self.a[1][5][5],
-            self.a[1][5][6],
-            self.a[1][5][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let coefficients = ::chain_core::effect_terms::LinkCoefficients {
-            rho: self.rho[2],
-            alpha: 0.0,
-            mu_near: 0.0,
-            mu_far: 0.0,
-        };
-        let rows = ::chain_core::effect_terms::link_rows(
-            ::chain_core::effect_terms::NodeKind::Interior,
-            ::chain_core::effect_terms::NodeKind::Interior,
-            4,
-            &coefficients,
-            dirs[2],
-        );
-        self.a[2][2] = rows[0];
-        self.a[2][3] = rows[1];
-        self.a[2][4] = rows[2];
-        self.a[2][5] = rows[3];
-        let mut p = 0;
-        let mut best = self.a[2][0][0].abs();
-        let value = self.a[2][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
-        }
-        let value = self.a[2][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 3,
-            });
-        }
-        self.piv[2][0] = p;
-        match p {
-            1 => self.a[2].swap(1, 0),
-            2 => self.a[2].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[2][0][0];
-        self.inv[2][0] = inv;
-        let l = self.a[2][1][0] * inv;
-        self.l[2][1][0] = l;
-        self.a[2][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[2][1][1] -= l * self.a[2][0][1];
-            self.a[2][1][2] -= l * self.a[2][0][2];
-            self.a[2][1][3] -= l * self.a[2][0][3];
-            self.a[2][1][4] -= l * self.a[2][0][4];
-            self.a[2][1][6] -= l * self.a[2][0][6];
-        }
-        let l = self.a[2][2][0] * inv;
-        self.l[2][2][0] = l;
-        self.a[2][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[2][2][1] -= l * self.a[2][0][1];
-            self.a[2][2][2] -= l * self.a[2][0][2];
-            self.a[2][2][3] -= l * self.a[2][0][3];
-            self.a[2][2][4] -= l * self.a[2][0][4];
-            self.a[2][2][6] -= l * self.a[2][0][6];
-        }
-        let mut p = 1;
-        let mut best = self.a[2][1][1].abs();
-        let value = self.a[2][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[2][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 3,
-            });
-        }
-        self.piv[2][1] = p;
-        match p {
-            2 => self.a[2].swap(2, 1),
-            3 => self.a[2].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[2][1][1];
-        self.inv[2][1] = inv;
-        let l = self.a[2][2][1] * inv;
-        self.l[2][2][1] = l;
-        self.a[2][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[2][2][2] -= l * self.a[2][1][2];
-            self.a[2][2][3] -= l * self.a[2][1][3];
-            self.a[2][2][4] -= l * self.a[2][1][4];
-            self.a[2][2][5] -= l * self.a[2][1][5];
-            self.a[2][2][6] -= l * self.a[2][1][6];
-            self.a[2][2][7] -= l * self.a[2][1][7];
-        }
-        let l = self.a[2][3][1] * inv;
-        self.l[2][3][1] = l;
-        self.a[2][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[2][3][2] -= l * self.a[2][1][2];
-            self.a[2][3][3] -= l * self.a[2][1][3];
-            self.a[2][3][4] -= l * self.a[2][1][4];
-            self.a[2][3][5] -= l * self.a[2][1][5];
-            self.a[2][3][6] -= l * self.a[2][1][6];
-            self.a[2][3][7] -= l * self.a[2][1][7];
-        }
-        let mut p = 2;
-        let mut best = self.a[2][2][2].abs();
-        let value = self.a[2][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[2][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[2][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 3,
-            });
-        }
-        self.piv[2][2] = p;
-        match p {
-            3 => self.a[2].swap(3, 2),
-            4 => self.a[2].swap(4, 2),
-            5 => self.a[2].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[2][2][2];
-        self.inv[2][2] = inv;
-        let l = self.a[2][3][2] * inv;
-        self.l[2][3][2] = l;
-        self.a[2][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[2][3][3] -= l * self.a[2][2][3];
-            self.a[2][3][4] -= l * self.a[2][2][4];
-            self.a[2][3][5] -= l * self.a[2][2][5];
-            self.a[2][3][6] -= l * self.a[2][2][6];
-            self.a[2][3][7] -= l * self.a[2][2][7];
-        }
-        let l = self.a[2][4][2] * inv;
-        self.l[2][4][2] = l;
-        self.a[2][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[2][4][3] -= l * self.a[2][2][3];
-            self.a[2][4][4] -= l * self.a[2][2][4];
-            self.a[2][4][5] -= l * self.a[2][2][5];
-            self.a[2][4][6] -= l * self.a[2][2][6];
-            self.a[2][4][7] -= l * self.a[2][2][7];
-        }
-        let l = self.a[2][5][2] * inv;
-        self.l[2][5][2] = l;
-        self.a[2][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[2][5][3] -= l * self.a[2][2][3];
-            self.a[2][5][4] -= l * self.a[2][2][4];
-            self.a[2][5][5] -= l * self.a[2][2][5];
-            self.a[2][5][6] -= l * self.a[2][2][6];
-            self.a[2][5][7] -= l * self.a[2][2][7];
-        }
-        let mut p = 3;
-        let mut best = self.a[2][3][3].abs();
-        let value = self.a[2][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[2][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 3,
-            });
-        }
-        self.piv[2][3] = p;
-        match p {
-            4 => self.a[2].swap(4, 3),
-            5 => self.a[2].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[2][3][3];
-        self.inv[2][3] = inv;
-        let l = self.a[2][4][3] * inv;
-        self.l[2][4][3] = l;
-        self.a[2][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[2][4][4] -= l * self.a[2][3][4];
-            self.a[2][4][5] -= l * self.a[2][3][5];
-            self.a[2][4][6] -= l * self.a[2][3][6];
-            self.a[2][4][7] -= l * self.a[2][3][7];
-        }
-        let l = self.a[2][5][3] * inv;
-        self.l[2][5][3] = l;
-        self.a[2][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[2][5][4] -= l * self.a[2][3][4];
-            self.a[2][5][5] -= l * self.a[2][3][5];
-            self.a[2][5][6] -= l * self.a[2][3][6];
-            self.a[2][5][7] -= l * self.a[2][3][7];
-        }
-        Ok(())
-    }
-    /// Node 3: carried rows, link 3's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_3(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[3][0] = [
-            self.a[2][4][4],
-            self.a[2][4][5],
-            self.a[2][4][6],
-            self.a[2][4][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[3][1] = [
-            self.a[2][5][4],
-            self.a[2][5][5],
-            self.a[2][5][6],
-            self.a[2][5][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let coefficients = ::chain_core::effect_terms::LinkCoefficients {
-            rho: self.rho[3],
-            alpha: 0.0,
-            mu_near: 0.0,
-            mu_far: 0.0,
-        };
-        let rows = ::chain_core::effect_terms::link_rows(
-            ::chain_core::effect_terms::NodeKind::Interior,
-            ::chain_core::effect_terms::NodeKind::Interior,
-            4,
-            &coefficients,
-            dirs[3],
-        );
-        self.a[3][2] = rows[0];
-        self.a[3][3] = rows[1];
-        self.a[3][4] = rows[2];
-        self.a[3][5] = rows[3];
-        let mut p = 0;
-        let mut best = self.a[3][0][0].abs();
-        let value = self.a[3][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
-        }
-        let value = self.a[3][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 4,
-            });
-        }
-        self.piv[3][0] = p;
-        match p {
-            1 => self.a[3].swap(1, 0),
-            2 => self.a[3].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[3][0][0];
-        self.inv[3][0] = inv;
-        let l = self.a[3][1][0] * inv;
-        self.l[3][1][0] = l;
-        self.a[3][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[3][1][1] -= l * self.a[3][0][1];
-            self.a[3][1][2] -= l * self.a[3][0][2];
-            self.a[3][1][3] -= l * self.a[3][0][3];
-            self.a[3][1][4] -= l * self.a[3][0][4];
-            self.a[3][1][6] -= l * self.a[3][0][6];
-        }
-        let l = self.a[3][2][0] * inv;
-        self.l[3][2][0] = l;
-        self.a[3][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[3][2][1] -= l * self.a[3][0][1];
-            self.a[3][2][2] -= l * self.a[3][0][2];
-            self.a[3][2][3] -= l * self.a[3][0][3];
-            self.a[3][2][4] -= l * self.a[3][0][4];
-            self.a[3][2][6] -= l * self.a[3][0][6];
-        }
-        let mut p = 1;
-        let mut best = self.a[3][1][1].abs();
-        let value = self.a[3][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[3][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 4,
-            });
-        }
-        self.piv[3][1] = p;
-        match p {
-            2 => self.a[3].swap(2, 1),
-            3 => self.a[3].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[3][1][1];
-        self.inv[3][1] = inv;
-        let l = self.a[3][2][1] * inv;
-        self.l[3][2][1] = l;
-        self.a[3][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[3][2][2] -= l * self.a[3][1][2];
-            self.a[3][2][3] -= l * self.a[3][1][3];
-            self.a[3][2][4] -= l * self.a[3][1][4];
-            self.a[3][2][5] -= l * self.a[3][1][5];
-            self.a[3][2][6] -= l * self.a[3][1][6];
-            self.a[3][2][7] -= l * self.a[3][1][7];
-        }
-        let l = self.a[3][3][1] * inv;
-        self.l[3][3][1] = l;
-        self.a[3][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[3][3][2] -= l * self.a[3][1][2];
-            self.a[3][3][3] -= l * self.a[3][1][3];
-            self.a[3][3][4] -= l * self.a[3][1][4];
-            self.a[3][3][5] -= l * self.a[3][1][5];
-            self.a[3][3][6] -= l * self.a[3][1][6];
-            self.a[3][3][7] -= l * self.a[3][1][7];
-        }
-        let mut p = 2;
-        let mut best = self.a[3][2][2].abs();
-        let value = self.a[3][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[3][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[3][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 4,
-            });
-        }
-        self.piv[3][2] = p;
-        match p {
-            3 => self.a[3].swap(3, 2),
-            4 => self.a[3].swap(4, 2),
-            5 => self.a[3].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[3][2][2];
-        self.inv[3][2] = inv;
-        let l = self.a[3][3][2] * inv;
-        self.l[3][3][2] = l;
-        self.a[3][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[3][3][3] -= l * self.a[3][2][3];
-            self.a[3][3][4] -= l * self.a[3][2][4];
-            self.a[3][3][5] -= l * self.a[3][2][5];
-            self.a[3][3][6] -= l * self.a[3][2][6];
-            self.a[3][3][7] -= l * self.a[3][2][7];
-        }
-        let l = self.a[3][4][2] * inv;
-        self.l[3][4][2] = l;
-        self.a[3][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[3][4][3] -= l * self.a[3][2][3];
-            self.a[3][4][4] -= l * self.a[3][2][4];
-            self.a[3][4][5] -= l * self.a[3][2][5];
-            self.a[3][4][6] -= l * self.a[3][2][6];
-            self.a[3][4][7] -= l * self.a[3][2][7];
-        }
-        let l = self.a[3][5][2] * inv;
-        self.l[3][5][2] = l;
-        self.a[3][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[3][5][3] -= l * self.a[3][2][3];
-            self.a[3][5][4] -= l * self.a[3][2][4];
-            self.a[3][5][5] -= l * self.a[3][2][5];
-            self.a[3][5][6] -= l * self.a[3][2][6];
-            self.a[3][5][7] -= l * self.a[3][2][7];
-        }
-        let mut p = 3;
-        let mut best = self.a[3][3][3].abs();
-        let value = self.a[3][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[3][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 4,
-            });
-        }
-        self.piv[3][3] = p;
-        match p {
-            4 => self.a[3].swap(4, 3),
-            5 => self.a[3].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[3][3][3];
-        self.inv[3][3] = inv;
-        let l = self.a[3][4][3] * inv;
-        self.l[3][4][3] = l;
-        self.a[3][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[3][4][4] -= l * self.a[3][3][4];
-            self.a[3][4][5] -= l * self.a[3][3][5];
-            self.a[3][4][6] -= l * self.a[3][3][6];
-            self.a[3][4][7] -= l * self.a[3][3][7];
-        }
-        let l = self.a[3][5][3] * inv;
-        self.l[3][5][3] = l;
-        self.a[3][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[3][5][4] -= l * self.a[3][3][4];
-            self.a[3][5][5] -= l * self.a[3][3][5];
-            self.a[3][5][6] -= l * self.a[3][3][6];
-            self.a[3][5][7] -= l * self.a[3][3][7];
+        {
+            let coefficients = ::chain_core::effect_terms::LinkCoefficients {
+                rho: self.rho[0],
+                alpha: 0.0,
+                mu_near: 0.0,
+                mu_far: 0.0,
+            };
+            let rows = ::chain_core::effect_terms::link_rows(
+                ::chain_core::effect_terms::NodeKind::Prescribed,
+                ::chain_core::effect_terms::NodeKind::Interior,
+                2,
+                &coefficients,
+                dirs[0],
+            );
+            self.a[0][0] = rows[0];
+            self.a[0][1] = rows[1];
+            self.a[0][2] = rows[2];
+            self.a[0][3] = rows[3];
+            let mut p = 0;
+            let mut best = self.a[0][0][0].abs();
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 1,
+                });
+            }
+            self.piv[0][0] = p;
+            match p {
+                _ => {}
+            }
+            let inv = 1.0 / self.a[0][0][0];
+            self.inv[0][0] = inv;
+            let mut p = 1;
+            let mut best = self.a[0][1][1].abs();
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 1,
+                });
+            }
+            self.piv[0][1] = p;
+            match p {
+                _ => {}
+            }
+            let inv = 1.0 / self.a[0][1][1];
+            self.inv[0][1] = inv;
+            self.a[1][0] = [
+                self.a[0][2][2],
+                self.a[0][2][3],
+                self.a[0][2][4],
+                self.a[0][2][5],
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
+            self.a[1][1] = [
+                self.a[0][3][2],
+                self.a[0][3][3],
+                self.a[0][3][4],
+                self.a[0][3][5],
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
+        }
+        for k in 1..9 {
+            let coefficients = ::chain_core::effect_terms::LinkCoefficients {
+                rho: self.rho[k],
+                alpha: 0.0,
+                mu_near: 0.0,
+                mu_far: 0.0,
+            };
+            let rows = ::chain_core::effect_terms::link_rows(
+                ::chain_core::effect_terms::NodeKind::Interior,
+                ::chain_core::effect_terms::NodeKind::Interior,
+                4,
+                &coefficients,
+                dirs[k],
+            );
+            self.a[k][2] = rows[0];
+            self.a[k][3] = rows[1];
+            self.a[k][4] = rows[2];
+            self.a[k][5] = rows[3];
+            let mut p = 0;
+            let mut best = self.a[k][0][0].abs();
+            let value = self.a[k][1][0].abs();
+            if value > best {
+                best = value;
+                p = 1;
+            }
+            let value = self.a[k][2][0].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: k + 1,
+                });
+            }
+            self.piv[k][0] = p;
+            match p {
+                1 => self.a[k].swap(1, 0),
+                2 => self.a[k].swap(2, 0),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[k][0][0];
+            self.inv[k][0] = inv;
+            let l = self.a[k][1][0] * inv;
+            self.l[k][1][0] = l;
+            self.a[k][1][0] = 0.0;
+            if l != 0.0 {
+                self.a[k][1][1] -= l * self.a[k][0][1];
+                self.a[k][1][2] -= l * self.a[k][0][2];
+                self.a[k][1][3] -= l * self.a[k][0][3];
+                self.a[k][1][4] -= l * self.a[k][0][4];
+                self.a[k][1][6] -= l * self.a[k][0][6];
+            }
+            let l = self.a[k][2][0] * inv;
+            self.l[k][2][0] = l;
+            self.a[k][2][0] = 0.0;
+            if l != 0.0 {
+                self.a[k][2][1] -= l * self.a[k][0][1];
+                self.a[k][2][2] -= l * self.a[k][0][2];
+                self.a[k][2][3] -= l * self.a[k][0][3];
+                self.a[k][2][4] -= l * self.a[k][0][4];
+                self.a[k][2][6] -= l * self.a[k][0][6];
+            }
+            let mut p = 1;
+            let mut best = self.a[k][1][1].abs();
+            let value = self.a[k][2][1].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            let value = self.a[k][3][1].abs();
+            if value > best {
+                best = value;
+                p = 3;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: k + 1,
+                });
+            }
+            self.piv[k][1] = p;
+            match p {
+                2 => self.a[k].swap(2, 1),
+                3 => self.a[k].swap(3, 1),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[k][1][1];
+            self.inv[k][1] = inv;
+            let l = self.a[k][2][1] * inv;
+            self.l[k][2][1] = l;
+            self.a[k][2][1] = 0.0;
+            if l != 0.0 {
+                self.a[k][2][2] -= l * self.a[k][1][2];
+                self.a[k][2][3] -= l * self.a[k][1][3];
+                self.a[k][2][4] -= l * self.a[k][1][4];
+                self.a[k][2][5] -= l * self.a[k][1][5];
+                self.a[k][2][6] -= l * self.a[k][1][6];
+                self.a[k][2][7] -= l * self.a[k][1][7];
+            }
+            let l = self.a[k][3][1] * inv;
+            self.l[k][3][1] = l;
+            self.a[k][3][1] = 0.0;
+            if l != 0.0 {
+                self.a[k][3][2] -= l * self.a[k][1][2];
+                self.a[k][3][3] -= l * self.a[k][1][3];
+                self.a[k][3][4] -= l * self.a[k][1][4];
+                self.a[k][3][5] -= l * self.a[k][1][5];
+                self.a[k][3][6] -= l * self.a[k][1][6];
+                self.a[k][3][7] -= l * self.a[k][1][7];
+            }
+            let mut p = 2;
+            let mut best = self.a[k][2][2].abs();
+            let value = self.a[k][3][2].abs();
+            if value > best {
+                best = value;
+                p = 3;
+            }
+            let value = self.a[k][4][2].abs();
+            if value > best {
+                best = value;
+                p = 4;
+            }
+            let value = self.a[k][5][2].abs();
+            if value > best {
+                best = value;
+                p = 5;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: k + 1,
+                });
+            }
+            self.piv[k][2] = p;
+            match p {
+                3 => self.a[k].swap(3, 2),
+                4 => self.a[k].swap(4, 2),
+                5 => self.a[k].swap(5, 2),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[k][2][2];
+            self.inv[k][2] = inv;
+            let l = self.a[k][3][2] * inv;
+            self.l[k][3][2] = l;
+            self.a[k][3][2] = 0.0;
+            if l != 0.0 {
+                self.a[k][3][3] -= l * self.a[k][2][3];
+                self.a[k][3][4] -= l * self.a[k][2][4];
+                self.a[k][3][5] -= l * self.a[k][2][5];
+                self.a[k][3][6] -= l * self.a[k][2][6];
+                self.a[k][3][7] -= l * self.a[k][2][7];
+            }
+            let l = self.a[k][4][2] * inv;
+            self.l[k][4][2] = l;
+            self.a[k][4][2] = 0.0;
+            if l != 0.0 {
+                self.a[k][4][3] -= l * self.a[k][2][3];
+                self.a[k][4][4] -= l * self.a[k][2][4];
+                self.a[k][4][5] -= l * self.a[k][2][5];
+                self.a[k][4][6] -= l * self.a[k][2][6];
+                self.a[k][4][7] -= l * self.a[k][2][7];
+            }
+            let l = self.a[k][5][2] * inv;
+            self.l[k][5][2] = l;
+            self.a[k][5][2] = 0.0;
+            if l != 0.0 {
+                self.a[k][5][3] -= l * self.a[k][2][3];
+                self.a[k][5][4] -= l * self.a[k][2][4];
+                self.a[k][5][5] -= l * self.a[k][2][5];
+                self.a[k][5][6] -= l * self.a[k][2][6];
+                self.a[k][5][7] -= l * self.a[k][2][7];
+            }
+            let mut p = 3;
+            let mut best = self.a[k][3][3].abs();
+            let value = self.a[k][4][3].abs();
+            if value > best {
+                best = value;
+                p = 4;
+            }
+            let value = self.a[k][5][3].abs();
+            if value > best {
+                best = value;
+                p = 5;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: k + 1,
+                });
+            }
+            self.piv[k][3] = p;
+            match p {
+                4 => self.a[k].swap(4, 3),
+                5 => self.a[k].swap(5, 3),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[k][3][3];
+            self.inv[k][3] = inv;
+            let l = self.a[k][4][3] * inv;
+            self.l[k][4][3] = l;
+            self.a[k][4][3] = 0.0;
+            if l != 0.0 {
+                self.a[k][4][4] -= l * self.a[k][3][4];
+                self.a[k][4][5] -= l * self.a[k][3][5];
+                self.a[k][4][6] -= l * self.a[k][3][6];
+                self.a[k][4][7] -= l * self.a[k][3][7];
+            }
+            let l = self.a[k][5][3] * inv;
+            self.l[k][5][3] = l;
+            self.a[k][5][3] = 0.0;
+            if l != 0.0 {
+                self.a[k][5][4] -= l * self.a[k][3][4];
+                self.a[k][5][5] -= l * self.a[k][3][5];
+                self.a[k][5][6] -= l * self.a[k][3][6];
+                self.a[k][5][7] -= l * self.a[k][3][7];
+            }
+            self.a[k + 1][0] = [
+                self.a[k][4][4],
+                self.a[k][4][5],
+                self.a[k][4][6],
+                self.a[k][4][7],
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
+            self.a[k + 1][1] = [
+                self.a[k][5][4],
+                self.a[k][5][5],
+                self.a[k][5][6],
+                self.a[k][5][7],
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
+        }
+        {
+            let coefficients = ::chain_core::effect_terms::LinkCoefficients {
+                rho: self.rho[9],
+                alpha: 0.0,
+                mu_near: 0.0,
+                mu_far: 0.0,
+            };
+            let rows = ::chain_core::effect_terms::link_rows(
+                ::chain_core::effect_terms::NodeKind::Interior,
+                ::chain_core::effect_terms::NodeKind::Free,
+                4,
+                &coefficients,
+                dirs[9],
+            );
+            self.a[9][2] = rows[0];
+            self.a[9][3] = rows[1];
+            self.a[9][4] = rows[2];
+            self.a[9][5] = rows[3];
+            let mut p = 0;
+            let mut best = self.a[9][0][0].abs();
+            let value = self.a[9][1][0].abs();
+            if value > best {
+                best = value;
+                p = 1;
+            }
+            let value = self.a[9][2][0].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 10,
+                });
+            }
+            self.piv[9][0] = p;
+            match p {
+                1 => self.a[9].swap(1, 0),
+                2 => self.a[9].swap(2, 0),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[9][0][0];
+            self.inv[9][0] = inv;
+            let l = self.a[9][1][0] * inv;
+            self.l[9][1][0] = l;
+            self.a[9][1][0] = 0.0;
+            if l != 0.0 {
+                self.a[9][1][1] -= l * self.a[9][0][1];
+                self.a[9][1][2] -= l * self.a[9][0][2];
+                self.a[9][1][3] -= l * self.a[9][0][3];
+                self.a[9][1][4] -= l * self.a[9][0][4];
+            }
+            let l = self.a[9][2][0] * inv;
+            self.l[9][2][0] = l;
+            self.a[9][2][0] = 0.0;
+            if l != 0.0 {
+                self.a[9][2][1] -= l * self.a[9][0][1];
+                self.a[9][2][2] -= l * self.a[9][0][2];
+                self.a[9][2][3] -= l * self.a[9][0][3];
+                self.a[9][2][4] -= l * self.a[9][0][4];
+            }
+            let mut p = 1;
+            let mut best = self.a[9][1][1].abs();
+            let value = self.a[9][2][1].abs();
+            if value > best {
+                best = value;
+                p = 2;
+            }
+            let value = self.a[9][3][1].abs();
+            if value > best {
+                best = value;
+                p = 3;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 10,
+                });
+            }
+            self.piv[9][1] = p;
+            match p {
+                2 => self.a[9].swap(2, 1),
+                3 => self.a[9].swap(3, 1),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[9][1][1];
+            self.inv[9][1] = inv;
+            let l = self.a[9][2][1] * inv;
+            self.l[9][2][1] = l;
+            self.a[9][2][1] = 0.0;
+            if l != 0.0 {
+                self.a[9][2][2] -= l * self.a[9][1][2];
+                self.a[9][2][3] -= l * self.a[9][1][3];
+                self.a[9][2][4] -= l * self.a[9][1][4];
+                self.a[9][2][5] -= l * self.a[9][1][5];
+            }
+            let l = self.a[9][3][1] * inv;
+            self.l[9][3][1] = l;
+            self.a[9][3][1] = 0.0;
+            if l != 0.0 {
+                self.a[9][3][2] -= l * self.a[9][1][2];
+                self.a[9][3][3] -= l * self.a[9][1][3];
+                self.a[9][3][4] -= l * self.a[9][1][4];
+                self.a[9][3][5] -= l * self.a[9][1][5];
+            }
+            let mut p = 2;
+            let mut best = self.a[9][2][2].abs();
+            let value = self.a[9][3][2].abs();
+            if value > best {
+                best = value;
+                p = 3;
+            }
+            let value = self.a[9][4][2].abs();
+            if value > best {
+                best = value;
+                p = 4;
+            }
+            let value = self.a[9][5][2].abs();
+            if value > best {
+                best = value;
+                p = 5;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 10,
+                });
+            }
+            self.piv[9][2] = p;
+            match p {
+                3 => self.a[9].swap(3, 2),
+                4 => self.a[9].swap(4, 2),
+                5 => self.a[9].swap(5, 2),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[9][2][2];
+            self.inv[9][2] = inv;
+            let l = self.a[9][3][2] * inv;
+            self.l[9][3][2] = l;
+            self.a[9][3][2] = 0.0;
+            if l != 0.0 {
+                self.a[9][3][3] -= l * self.a[9][2][3];
+                self.a[9][3][4] -= l * self.a[9][2][4];
+                self.a[9][3][5] -= l * self.a[9][2][5];
+            }
+            let l = self.a[9][4][2] * inv;
+            self.l[9][4][2] = l;
+            self.a[9][4][2] = 0.0;
+            if l != 0.0 {
+                self.a[9][4][3] -= l * self.a[9][2][3];
+                self.a[9][4][4] -= l * self.a[9][2][4];
+                self.a[9][4][5] -= l * self.a[9][2][5];
+            }
+            let l = self.a[9][5][2] * inv;
+            self.l[9][5][2] = l;
+            self.a[9][5][2] = 0.0;
+            if l != 0.0 {
+                self.a[9][5][3] -= l * self.a[9][2][3];
+                self.a[9][5][4] -= l * self.a[9][2][4];
+                self.a[9][5][5] -= l * self.a[9][2][5];
+            }
+            let mut p = 3;
+            let mut best = self.a[9][3][3].abs();
+            let value = self.a[9][4][3].abs();
+            if value > best {
+                best = value;
+                p = 4;
+            }
+            let value = self.a[9][5][3].abs();
+            if value > best {
+                best = value;
+                p = 5;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 10,
+                });
+            }
+            self.piv[9][3] = p;
+            match p {
+                4 => self.a[9].swap(4, 3),
+                5 => self.a[9].swap(5, 3),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[9][3][3];
+            self.inv[9][3] = inv;
+            let l = self.a[9][4][3] * inv;
+            self.l[9][4][3] = l;
+            self.a[9][4][3] = 0.0;
+            if l != 0.0 {
+                self.a[9][4][4] -= l * self.a[9][3][4];
+                self.a[9][4][5] -= l * self.a[9][3][5];
+            }
+            let l = self.a[9][5][3] * inv;
+            self.l[9][5][3] = l;
+            self.a[9][5][3] = 0.0;
+            if l != 0.0 {
+                self.a[9][5][4] -= l * self.a[9][3][4];
+                self.a[9][5][5] -= l * self.a[9][3][5];
+            }
+            self.a[10][0] = [
+                self.a[9][4][4],
+                self.a[9][4][5],
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
+            self.a[10][1] = [
+                self.a[9][5][4],
+                self.a[9][5][5],
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
+        }
+        {
+            let mut p = 0;
+            let mut best = self.a[10][0][0].abs();
+            let value = self.a[10][1][0].abs();
+            if value > best {
+                best = value;
+                p = 1;
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 11,
+                });
+            }
+            self.piv[10][0] = p;
+            match p {
+                1 => self.a[10].swap(1, 0),
+                _ => {}
+            }
+            let inv = 1.0 / self.a[10][0][0];
+            self.inv[10][0] = inv;
+            let l = self.a[10][1][0] * inv;
+            self.l[10][1][0] = l;
+            self.a[10][1][0] = 0.0;
+            if l != 0.0 {
+                self.a[10][1][1] -= l * self.a[10][0][1];
+            }
+            let mut p = 1;
+            let mut best = self.a[10][1][1].abs();
+            if best == 0.0 || !best.is_finite() {
+                return Err(::chain_core::kernel::KernelError::Singular {
+                    node: 11,
+                });
+            }
+            self.piv[10][1] = p;
+            match p {
+                _ => {}
+            }
+            let inv = 1.0 / self.a[10][1][1];
+            self.inv[10][1] = inv;
         }
         Ok(())
     }
-    /// Node 4: carried rows, link 4's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_4(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[4][0] = [
-            self.a[3][4][4],
-            self.a[3][4][5],
-            self.a[3][4][6],
-            self.a[3][4][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
+    /// Forward substitution of one order's right sides `self.rhs` through the
+    /// factorised matrix, node by node; the pivot rows' right sides into `self.ys`.
+    #[allow(unused_mut, unused_assignments, unused_variables)]
+    fn forward(&mut self) {
+        let mut carried = [0.0f64; 2];
+        let mut b: [f64; 4] = [self.rhs[0], self.rhs[1], self.rhs[2], self.rhs[3]];
+        match self.piv[0][0] {
+            _ => {}
+        }
+        let bc = b[0];
+        match self.piv[0][1] {
+            _ => {}
+        }
+        let bc = b[1];
+        self.ys[0] = [b[0], b[1], 0.0, 0.0];
+        carried[0] = b[2];
+        carried[1] = b[3];
+        for k in 1..9 {
+            let mut b: [f64; 6] = [
+                carried[0],
+                carried[1],
+                self.rhs[k * 4],
+                self.rhs[k * 4 + 1],
+                self.rhs[k * 4 + 2],
+                self.rhs[k * 4 + 3],
+            ];
+            match self.piv[k][0] {
+                1 => b.swap(1, 0),
+                2 => b.swap(2, 0),
+                _ => {}
+            }
+            let bc = b[0];
+            b[1] -= self.l[k][1][0] * bc;
+            b[2] -= self.l[k][2][0] * bc;
+            match self.piv[k][1] {
+                2 => b.swap(2, 1),
+                3 => b.swap(3, 1),
+                _ => {}
+            }
+            let bc = b[1];
+            b[2] -= self.l[k][2][1] * bc;
+            b[3] -= self.l[k][3][1] * bc;
+            match self.piv[k][2] {
+                3 => b.swap(3, 2),
+                4 => b.swap(4, 2),
+                5 => b.swap(5, 2),
+                _ => {}
+            }
+            let bc = b[2];
+            b[3] -= self.l[k][3][2] * bc;
+            b[4] -= self.l[k][4][2] * bc;
+            b[5] -= self.l[k][5][2] * bc;
+            match self.piv[k][3] {
+                4 => b.swap(4, 3),
+                5 => b.swap(5, 3),
+                _ => {}
+            }
+            let bc = b[3];
+            b[4] -= self.l[k][4][3] * bc;
+            b[5] -= self.l[k][5][3] * bc;
+            self.ys[k] = [b[0], b[1], b[2], b[3]];
+            carried[0] = b[4];
+            carried[1] = b[5];
+        }
+        let mut b: [f64; 6] = [
+            carried[0],
+            carried[1],
+            self.rhs[36],
+            self.rhs[37],
+            self.rhs[38],
+            self.rhs[39],
         ];
-        self.a[4][1] = [
-            self.a[3][5][4],
-            self.a[3][5][5],
-            self.a[3][5][6],
-            self.a[3][5][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let coefficients = ::chain_core::effect_terms::LinkCoefficients {
-            rho: self.rho[4],
-            alpha: 0.0,
-            mu_near: 0.0,
-            mu_far: 0.0,
-        };
-        let rows = ::chain_core::effect_terms::link_rows(
-            ::chain_core::effect_terms::NodeKind::Interior,
-            ::chain_core::effect_terms::NodeKind::Interior,
-            4,
-            &coefficients,
-            dirs[4],
-        );
-        self.a[4][2] = rows[0];
-        self.a[4][3] = rows[1];
-        self.a[4][4] = rows[2];
-        self.a[4][5] = rows[3];
-        let mut p = 0;
-        let mut best = self.a[4][0][0].abs();
-        let value = self.a[4][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
-        }
-        let value = self.a[4][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 5,
-            });
-        }
-        self.piv[4][0] = p;
-        match p {
-            1 => self.a[4].swap(1, 0),
-            2 => self.a[4].swap(2, 0),
+        match self.piv[9][0] {
+            1 => b.swap(1, 0),
+            2 => b.swap(2, 0),
             _ => {}
         }
-        let inv = 1.0 / self.a[4][0][0];
-        self.inv[4][0] = inv;
-        let l = self.a[4][1][0] * inv;
-        self.l[4][1][0] = l;
-        self.a[4][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[4][1][1] -= l * self.a[4][0][1];
-            self.a[4][1][2] -= l * self.a[4][0][2];
-            self.a[4][1][3] -= l * self.a[4][0][3];
-            self.a[4][1][4] -= l * self.a[4][0][4];
-            self.a[4][1][6] -= l * self.a[4][0][6];
-        }
-        let l = self.a[4][2][0] * inv;
-        self.l[4][2][0] = l;
-        self.a[4][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[4][2][1] -= l * self.a[4][0][1];
-            self.a[4][2][2] -= l * self.a[4][0][2];
-            self.a[4][2][3] -= l * self.a[4][0][3];
-            self.a[4][2][4] -= l * self.a[4][0][4];
-            self.a[4][2][6] -= l * self.a[4][0][6];
-        }
-        let mut p = 1;
-        let mut best = self.a[4][1][1].abs();
-        let value = self.a[4][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[4][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 5,
-            });
-        }
-        self.piv[4][1] = p;
-        match p {
-            2 => self.a[4].swap(2, 1),
-            3 => self.a[4].swap(3, 1),
+        let bc = b[0];
+        b[1] -= self.l[9][1][0] * bc;
+        b[2] -= self.l[9][2][0] * bc;
+        match self.piv[9][1] {
+            2 => b.swap(2, 1),
+            3 => b.swap(3, 1),
             _ => {}
         }
-        let inv = 1.0 / self.a[4][1][1];
-        self.inv[4][1] = inv;
-        let l = self.a[4][2][1] * inv;
-        self.l[4][2][1] = l;
-        self.a[4][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[4][2][2] -= l * self.a[4][1][2];
-            self.a[4][2][3] -= l * self.a[4][1][3];
-            self.a[4][2][4] -= l * self.a[4][1][4];
-            self.a[4][2][5] -= l * self.a[4][1][5];
-            self.a[4][2][6] -= l * self.a[4][1][6];
-            self.a[4][2][7] -= l * self.a[4][1][7];
-        }
-        let l = self.a[4][3][1] * inv;
-        self.l[4][3][1] = l;
-        self.a[4][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[4][3][2] -= l * self.a[4][1][2];
-            self.a[4][3][3] -= l * self.a[4][1][3];
-            self.a[4][3][4] -= l * self.a[4][1][4];
-            self.a[4][3][5] -= l * self.a[4][1][5];
-            self.a[4][3][6] -= l * self.a[4][1][6];
-            self.a[4][3][7] -= l * self.a[4][1][7];
-        }
-        let mut p = 2;
-        let mut best = self.a[4][2][2].abs();
-        let value = self.a[4][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[4][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[4][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 5,
-            });
-        }
-        self.piv[4][2] = p;
-        match p {
-            3 => self.a[4].swap(3, 2),
-            4 => self.a[4].swap(4, 2),
-            5 => self.a[4].swap(5, 2),
+        let bc = b[1];
+        b[2] -= self.l[9][2][1] * bc;
+        b[3] -= self.l[9][3][1] * bc;
+        match self.piv[9][2] {
+            3 => b.swap(3, 2),
+            4 => b.swap(4, 2),
+            5 => b.swap(5, 2),
             _ => {}
         }
-        let inv = 1.0 / self.a[4][2][2];
-        self.inv[4][2] = inv;
-        let l = self.a[4][3][2] * inv;
-        self.l[4][3][2] = l;
-        self.a[4][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[4][3][3] -= l * self.a[4][2][3];
-            self.a[4][3][4] -= l * self.a[4][2][4];
-            self.a[4][3][5] -= l * self.a[4][2][5];
-            self.a[4][3][6] -= l * self.a[4][2][6];
-            self.a[4][3][7] -= l * self.a[4][2][7];
-        }
-        let l = self.a[4][4][2] * inv;
-        self.l[4][4][2] = l;
-        self.a[4][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[4][4][3] -= l * self.a[4][2][3];
-            self.a[4][4][4] -= l * self.a[4][2][4];
-            self.a[4][4][5] -= l * self.a[4][2][5];
-            self.a[4][4][6] -= l * self.a[4][2][6];
-            self.a[4][4][7] -= l * self.a[4][2][7];
-        }
-        let l = self.a[4][5][2] * inv;
-        self.l[4][5][2] = l;
-        self.a[4][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[4][5][3] -= l * self.a[4][2][3];
-            self.a[4][5][4] -= l * self.a[4][2][4];
-            self.a[4][5][5] -= l * self.a[4][2][5];
-            self.a[4][5][6] -= l * self.a[4][2][6];
-            self.a[4][5][7] -= l * self.a[4][2][7];
-        }
-        let mut p = 3;
-        let mut best = self.a[4][3][3].abs();
-        let value = self.a[4][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[4][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 5,
-            });
-        }
-        self.piv[4][3] = p;
-        match p {
-            4 => self.a[4].swap(4, 3),
-            5 => self.a[4].swap(5, 3),
+        let bc = b[2];
+        b[3] -= self.l[9][3][2] * bc;
+        b[4] -= self.l[9][4][2] * bc;
+        b[5] -= self.l[9][5][2] * bc;
+        match self.piv[9][3] {
+            4 => b.swap(4, 3),
+            5 => b.swap(5, 3),
             _ => {}
         }
-        let inv = 1.0 / self.a[4][3][3];
-        self.inv[4][3] = inv;
-        let l = self.a[4][4][3] * inv;
-        self.l[4][4][3] = l;
-        self.a[4][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[4][4][4] -= l * self.a[4][3][4];
-            self.a[4][4][5] -= l * self.a[4][3][5];
-            self.a[4][4][6] -= l * self.a[4][3][6];
-            self.a[4][4][7] -= l * self.a[4][3][7];
+        let bc = b[3];
+        b[4] -= self.l[9][4][3] * bc;
+        b[5] -= self.l[9][5][3] * bc;
+        self.ys[9] = [b[0], b[1], b[2], b[3]];
+        carried[0] = b[4];
+        carried[1] = b[5];
+        let mut b: [f64; 2] = [carried[0], carried[1]];
+        match self.piv[10][0] {
+            1 => b.swap(1, 0),
+            _ => {}
         }
-        let l = self.a[4][5][3] * inv;
-        self.l[4][5][3] = l;
-        self.a[4][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[4][5][4] -= l * self.a[4][3][4];
-            self.a[4][5][5] -= l * self.a[4][3][5];
-            self.a[4][5][6] -= l * self.a[4][3][6];
-            self.a[4][5][7] -= l * self.a[4][3][7];
+        let bc = b[0];
+        b[1] -= self.l[10][1][0] * bc;
+        match self.piv[10][1] {
+            _ => {}
         }
-        Ok(())
+        let bc = b[1];
+        self.ys[10] = [b[0], b[1], 0.0, 0.0];
     }
-    /// Node 5: carried rows, link 5's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_5(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[5][0] = [
-            self.a[4][4][4],
-            self.a[4][4][5],
-            self.a[4][4][6],
-            self.a[4][4][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[5][1] = [
-            self.a[4][5][4],
-            self.a[4][5][5],
-            self.a[4][5][6],
-            self.a[4][5][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let coefficients = ::chain_core::effect_terms::LinkCoefficients {
-            rho: self.rho[5],
-            alpha: 0.0,
-            mu_near: 0.0,
-            mu_far: 0.0,
-        };
-        let rows = ::chain_core::effect_terms::link_rows(
-            ::chain_core::effect_terms::NodeKind::Interior,
-            ::chain_core::effect_terms::NodeKind::Interior,
-            4,
-            &coefficients,
-            dirs[5],
-        );
-        self.a[5][2] = rows[0];
-        self.a[5][3] = rows[1];
-        self.a[5][4] = rows[2];
-        self.a[5][5] = rows[3];
-        let mut p = 0;
-        let mut best = self.a[5][0][0].abs();
-        let value = self.a[5][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
-        }
-        let value = self.a[5][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 6,
-            });
-        }
-        self.piv[5][0] = p;
-        match p {
-            1 => self.a[5].swap(1, 0),
-            2 => self.a[5].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[5][0][0];
-        self.inv[5][0] = inv;
-        let l = self.a[5][1][0] * inv;
-        self.l[5][1][0] = l;
-        self.a[5][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[5][1][1] -= l * self.a[5][0][1];
-            self.a[5][1][2] -= l * self.a[5][0][2];
-            self.a[5][1][3] -= l * self.a[5][0][3];
-            self.a[5][1][4] -= l * self.a[5][0][4];
-            self.a[5][1][6] -= l * self.a[5][0][6];
-        }
-        let l = self.a[5][2][0] * inv;
-        self.l[5][2][0] = l;
-        self.a[5][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[5][2][1] -= l * self.a[5][0][1];
-            self.a[5][2][2] -= l * self.a[5][0][2];
-            self.a[5][2][3] -= l * self.a[5][0][3];
-            self.a[5][2][4] -= l * self.a[5][0][4];
-            self.a[5][2][6] -= l * self.a[5][0][6];
-        }
-        let mut p = 1;
-        let mut best = self.a[5][1][1].abs();
-        let value = self.a[5][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[5][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 6,
-            });
-        }
-        self.piv[5][1] = p;
-        match p {
-            2 => self.a[5].swap(2, 1),
-            3 => self.a[5].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[5][1][1];
-        self.inv[5][1] = inv;
-        let l = self.a[5][2][1] * inv;
-        self.l[5][2][1] = l;
-        self.a[5][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[5][2][2] -= l * self.a[5][1][2];
-            self.a[5][2][3] -= l * self.a[5][1][3];
-            self.a[5][2][4] -= l * self.a[5][1][4];
-            self.a[5][2][5] -= l * self.a[5][1][5];
-            self.a[5][2][6] -= l * self.a[5][1][6];
-            self.a[5][2][7] -= l * self.a[5][1][7];
-        }
-        let l = self.a[5][3][1] * inv;
-        self.l[5][3][1] = l;
-        self.a[5][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[5][3][2] -= l * self.a[5][1][2];
-            self.a[5][3][3] -= l * self.a[5][1][3];
-            self.a[5][3][4] -= l * self.a[5][1][4];
-            self.a[5][3][5] -= l * self.a[5][1][5];
-            self.a[5][3][6] -= l * self.a[5][1][6];
-            self.a[5][3][7] -= l * self.a[5][1][7];
-        }
-        let mut p = 2;
-        let mut best = self.a[5][2][2].abs();
-        let value = self.a[5][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[5][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[5][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 6,
-            });
-        }
-        self.piv[5][2] = p;
-        match p {
-            3 => self.a[5].swap(3, 2),
-            4 => self.a[5].swap(4, 2),
-            5 => self.a[5].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[5][2][2];
-        self.inv[5][2] = inv;
-        let l = self.a[5][3][2] * inv;
-        self.l[5][3][2] = l;
-        self.a[5][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[5][3][3] -= l * self.a[5][2][3];
-            self.a[5][3][4] -= l * self.a[5][2][4];
-            self.a[5][3][5] -= l * self.a[5][2][5];
-            self.a[5][3][6] -= l * self.a[5][2][6];
-            self.a[5][3][7] -= l * self.a[5][2][7];
-        }
-        let l = self.a[5][4][2] * inv;
-        self.l[5][4][2] = l;
-        self.a[5][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[5][4][3] -= l * self.a[5][2][3];
-            self.a[5][4][4] -= l * self.a[5][2][4];
-            self.a[5][4][5] -= l * self.a[5][2][5];
-            self.a[5][4][6] -= l * self.a[5][2][6];
-            self.a[5][4][7] -= l * self.a[5][2][7];
-        }
-        let l = self.a[5][5][2] * inv;
-        self.l[5][5][2] = l;
-        self.a[5][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[5][5][3] -= l * self.a[5][2][3];
-            self.a[5][5][4] -= l * self.a[5][2][4];
-            self.a[5][5][5] -= l * self.a[5][2][5];
-            self.a[5][5][6] -= l * self.a[5][2][6];
-            self.a[5][5][7] -= l * self.a[5][2][7];
-        }
-        let mut p = 3;
-        let mut best = self.a[5][3][3].abs();
-        let value = self.a[5][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[5][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 6,
-            });
-        }
-        self.piv[5][3] = p;
-        match p {
-            4 => self.a[5].swap(4, 3),
-            5 => self.a[5].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[5][3][3];
-        self.inv[5][3] = inv;
-        let l = self.a[5][4][3] * inv;
-        self.l[5][4][3] = l;
-        self.a[5][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[5][4][4] -= l * self.a[5][3][4];
-            self.a[5][4][5] -= l * self.a[5][3][5];
-            self.a[5][4][6] -= l * self.a[5][3][6];
-            self.a[5][4][7] -= l * self.a[5][3][7];
-        }
-        let l = self.a[5][5][3] * inv;
-        self.l[5][5][3] = l;
-        self.a[5][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[5][5][4] -= l * self.a[5][3][4];
-            self.a[5][5][5] -= l * self.a[5][3][5];
-            self.a[5][5][6] -= l * self.a[5][3][6];
-            self.a[5][5][7] -= l * self.a[5][3][7];
-        }
-        Ok(())
+    /// Back substitution of node 0 from the next node's unknowns.
+    #[inline(always)]
+    #[allow(unused_mut, unused_variables)]
+    fn back_first(&self, after: &[f64; 4]) -> [f64; 2] {
+        let mut u = [0.0f64; 2];
+        let mut p0 = self.ys[0][0];
+        p0 -= self.a[0][0][2] * after[0];
+        p0 -= self.a[0][0][4] * after[2];
+        let mut p1 = self.ys[0][1];
+        p1 -= self.a[0][1][3] * after[1];
+        p1 -= self.a[0][1][5] * after[3];
+        u[1] = p1 * self.inv[0][1];
+        u[0] = p0 * self.inv[0][0];
+        u
     }
-    /// Node 6: carried rows, link 6's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_6(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[6][0] = [
-            self.a[5][4][4],
-            self.a[5][4][5],
-            self.a[5][4][6],
-            self.a[5][4][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[6][1] = [
-            self.a[5][5][4],
-            self.a[5][5][5],
-            self.a[5][5][6],
-            self.a[5][5][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let coefficients = ::chain_core::effect_terms::LinkCoefficients {
-            rho: self.rho[6],
-            alpha: 0.0,
-            mu_near: 0.0,
-            mu_far: 0.0,
-        };
-        let rows = ::chain_core::effect_terms::link_rows(
-            ::chain_core::effect_terms::NodeKind::Interior,
-            ::chain_core::effect_terms::NodeKind::Interior,
-            4,
-            &coefficients,
-            dirs[6],
-        );
-        self.a[6][2] = rows[0];
-        self.a[6][3] = rows[1];
-        self.a[6][4] = rows[2];
-        self.a[6][5] = rows[3];
-        let mut p = 0;
-        let mut best = self.a[6][0][0].abs();
-        let value = self.a[6][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
-        }
-        let value = self.a[6][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 7,
-            });
-        }
-        self.piv[6][0] = p;
-        match p {
-            1 => self.a[6].swap(1, 0),
-            2 => self.a[6].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[6][0][0];
-        self.inv[6][0] = inv;
-        let l = self.a[6][1][0] * inv;
-        self.l[6][1][0] = l;
-        self.a[6][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[6][1][1] -= l * self.a[6][0][1];
-            self.a[6][1][2] -= l * self.a[6][0][2];
-            self.a[6][1][3] -= l * self.a[6][0][3];
-            self.a[6][1][4] -= l * self.a[6][0][4];
-            self.a[6][1][6] -= l * self.a[6][0][6];
-        }
-        let l = self.a[6][2][0] * inv;
-        self.l[6][2][0] = l;
-        self.a[6][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[6][2][1] -= l * self.a[6][0][1];
-            self.a[6][2][2] -= l * self.a[6][0][2];
-            self.a[6][2][3] -= l * self.a[6][0][3];
-            self.a[6][2][4] -= l * self.a[6][0][4];
-            self.a[6][2][6] -= l * self.a[6][0][6];
-        }
-        let mut p = 1;
-        let mut best = self.a[6][1][1].abs();
-        let value = self.a[6][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[6][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 7,
-            });
-        }
-        self.piv[6][1] = p;
-        match p {
-            2 => self.a[6].swap(2, 1),
-            3 => self.a[6].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[6][1][1];
-        self.inv[6][1] = inv;
-        let l = self.a[6][2][1] * inv;
-        self.l[6][2][1] = l;
-        self.a[6][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[6][2][2] -= l * self.a[6][1][2];
-            self.a[6][2][3] -= l * self.a[6][1][3];
-            self.a[6][2][4] -= l * self.a[6][1][4];
-            self.a[6][2][5] -= l * self.a[6][1][5];
-            self.a[6][2][6] -= l * self.a[6][1][6];
-            self.a[6][2][7] -= l * self.a[6][1][7];
-        }
-        let l = self.a[6][3][1] * inv;
-        self.l[6][3][1] = l;
-        self.a[6][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[6][3][2] -= l * self.a[6][1][2];
-            self.a[6][3][3] -= l * self.a[6][1][3];
-            self.a[6][3][4] -= l * self.a[6][1][4];
-            self.a[6][3][5] -= l * self.a[6][1][5];
-            self.a[6][3][6] -= l * self.a[6][1][6];
-            self.a[6][3][7] -= l * self.a[6][1][7];
-        }
-        let mut p = 2;
-        let mut best = self.a[6][2][2].abs();
-        let value = self.a[6][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[6][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[6][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 7,
-            });
-        }
-        self.piv[6][2] = p;
-        match p {
-            3 => self.a[6].swap(3, 2),
-            4 => self.a[6].swap(4, 2),
-            5 => self.a[6].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[6][2][2];
-        self.inv[6][2] = inv;
-        let l = self.a[6][3][2] * inv;
-        self.l[6][3][2] = l;
-        self.a[6][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[6][3][3] -= l * self.a[6][2][3];
-            self.a[6][3][4] -= l * self.a[6][2][4];
-            self.a[6][3][5] -= l * self.a[6][2][5];
-            self.a[6][3][6] -= l * self.a[6][2][6];
-            self.a[6][3][7] -= l * self.a[6][2][7];
-        }
-        let l = self.a[6][4][2] * inv;
-        self.l[6][4][2] = l;
-        self.a[6][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[6][4][3] -= l * self.a[6][2][3];
-            self.a[6][4][4] -= l * self.a[6][2][4];
-            self.a[6][4][5] -= l * self.a[6][2][5];
-            self.a[6][4][6] -= l * self.a[6][2][6];
-            self.a[6][4][7] -= l * self.a[6][2][7];
-        }
-        let l = self.a[6][5][2] * inv;
-        self.l[6][5][2] = l;
-        self.a[6][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[6][5][3] -= l * self.a[6][2][3];
-            self.a[6][5][4] -= l * self.a[6][2][4];
-            self.a[6][5][5] -= l * self.a[6][2][5];
-            self.a[6][5][6] -= l * self.a[6][2][6];
-            self.a[6][5][7] -= l * self.a[6][2][7];
-        }
-        let mut p = 3;
-        let mut best = self.a[6][3][3].abs();
-        let value = self.a[6][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[6][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 7,
-            });
-        }
-        self.piv[6][3] = p;
-        match p {
-            4 => self.a[6].swap(4, 3),
-            5 => self.a[6].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[6][3][3];
-        self.inv[6][3] = inv;
-        let l = self.a[6][4][3] * inv;
-        self.l[6][4][3] = l;
-        self.a[6][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[6][4][4] -= l * self.a[6][3][4];
-            self.a[6][4][5] -= l * self.a[6][3][5];
-            self.a[6][4][6] -= l * self.a[6][3][6];
-            self.a[6][4][7] -= l * self.a[6][3][7];
-        }
-        let l = self.a[6][5][3] * inv;
-        self.l[6][5][3] = l;
-        self.a[6][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[6][5][4] -= l * self.a[6][3][4];
-            self.a[6][5][5] -= l * self.a[6][3][5];
-            self.a[6][5][6] -= l * self.a[6][3][6];
-            self.a[6][5][7] -= l * self.a[6][3][7];
-        }
-        Ok(())
+    /// Back substitution of interior node k (1..N-1) from node k+1's unknowns.
+    #[inline(always)]
+    #[allow(unused_mut, unused_variables)]
+    fn back_inner(&self, k: usize, after: &[f64; 4]) -> [f64; 4] {
+        let mut u = [0.0f64; 4];
+        let mut p0 = self.ys[k][0];
+        p0 -= self.a[k][0][4] * after[0];
+        p0 -= self.a[k][0][6] * after[2];
+        let mut p1 = self.ys[k][1];
+        p1 -= self.a[k][1][4] * after[0];
+        p1 -= self.a[k][1][5] * after[1];
+        p1 -= self.a[k][1][6] * after[2];
+        p1 -= self.a[k][1][7] * after[3];
+        let mut p2 = self.ys[k][2];
+        p2 -= self.a[k][2][4] * after[0];
+        p2 -= self.a[k][2][5] * after[1];
+        p2 -= self.a[k][2][6] * after[2];
+        p2 -= self.a[k][2][7] * after[3];
+        let mut p3 = self.ys[k][3];
+        p3 -= self.a[k][3][4] * after[0];
+        p3 -= self.a[k][3][5] * after[1];
+        p3 -= self.a[k][3][6] * after[2];
+        p3 -= self.a[k][3][7] * after[3];
+        u[3] = p3 * self.inv[k][3];
+        p2 -= self.a[k][2][3] * u[3];
+        u[2] = p2 * self.inv[k][2];
+        p1 -= self.a[k][1][3] * u[3];
+        p1 -= self.a[k][1][2] * u[2];
+        u[1] = p1 * self.inv[k][1];
+        p0 -= self.a[k][0][3] * u[3];
+        p0 -= self.a[k][0][2] * u[2];
+        p0 -= self.a[k][0][1] * u[1];
+        u[0] = p0 * self.inv[k][0];
+        u
     }
-    /// Node 7: carried rows, link 7's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_7(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[7][0] = [
-            self.a[6][4][4],
-            self.a[6][4][5],
-            self.a[6][4][6],
-            self.a[6][4][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[7][1] = [
-            self.a[6][5][4],
-            self.a[6][5][5],
-            self.a[6][5][6],
-            self.a[6][5][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let coefficients = ::chain_core::effect_terms::LinkCoefficients {
-            rho: self.rho[7],
-            alpha: 0.0,
-            mu_near: 0.0,
-            mu_far: 0.0,
-        };
-        let rows = ::chain_core::effect_terms::link_rows(
-            ::chain_core::effect_terms::NodeKind::Interior,
-            ::chain_core::effect_terms::NodeKind::Interior,
-            4,
-            &coefficients,
-            dirs[7],
-        );
-        self.a[7][2] = rows[0];
-        self.a[7][3] = rows[1];
-        self.a[7][4] = rows[2];
-        self.a[7][5] = rows[3];
-        let mut p = 0;
-        let mut best = self.a[7][0][0].abs();
-        let value = self.a[7][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
-        }
-        let value = self.a[7][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 8,
-            });
-        }
-        self.piv[7][0] = p;
-        match p {
-            1 => self.a[7].swap(1, 0),
-            2 => self.a[7].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[7][0][0];
-        self.inv[7][0] = inv;
-        let l = self.a[7][1][0] * inv;
-        self.l[7][1][0] = l;
-        self.a[7][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[7][1][1] -= l * self.a[7][0][1];
-            self.a[7][1][2] -= l * self.a[7][0][2];
-            self.a[7][1][3] -= l * self.a[7][0][3];
-            self.a[7][1][4] -= l * self.a[7][0][4];
-            self.a[7][1][6] -= l * self.a[7][0][6];
-        }
-        let l = self.a[7][2][0] * inv;
-        self.l[7][2][0] = l;
-        self.a[7][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[7][2][1] -= l * self.a[7][0][1];
-            self.a[7][2][2] -= l * self.a[7][0][2];
-            self.a[7][2][3] -= l * self.a[7][0][3];
-            self.a[7][2][4] -= l * self.a[7][0][4];
-            self.a[7][2][6] -= l * self.a[7][0][6];
-        }
-        let mut p = 1;
-        let mut best = self.a[7][1][1].abs();
-        let value = self.a[7][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[7][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 8,
-            });
-        }
-        self.piv[7][1] = p;
-        match p {
-            2 => self.a[7].swap(2, 1),
-            3 => self.a[7].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[7][1][1];
-        self.inv[7][1] = inv;
-        let l = self.a[7][2][1] * inv;
-        self.l[7][2][1] = l;
-        self.a[7][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[7][2][2] -= l * self.a[7][1][2];
-            self.a[7][2][3] -= l * self.a[7][1][3];
-            self.a[7][2][4] -= l * self.a[7][1][4];
-            self.a[7][2][5] -= l * self.a[7][1][5];
-            self.a[7][2][6] -= l * self.a[7][1][6];
-            self.a[7][2][7] -= l * self.a[7][1][7];
-        }
-        let l = self.a[7][3][1] * inv;
-        self.l[7][3][1] = l;
-        self.a[7][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[7][3][2] -= l * self.a[7][1][2];
-            self.a[7][3][3] -= l * self.a[7][1][3];
-            self.a[7][3][4] -= l * self.a[7][1][4];
-            self.a[7][3][5] -= l * self.a[7][1][5];
-            self.a[7][3][6] -= l * self.a[7][1][6];
-            self.a[7][3][7] -= l * self.a[7][1][7];
-        }
-        let mut p = 2;
-        let mut best = self.a[7][2][2].abs();
-        let value = self.a[7][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[7][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[7][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 8,
-            });
-        }
-        self.piv[7][2] = p;
-        match p {
-            3 => self.a[7].swap(3, 2),
-            4 => self.a[7].swap(4, 2),
-            5 => self.a[7].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[7][2][2];
-        self.inv[7][2] = inv;
-        let l = self.a[7][3][2] * inv;
-        self.l[7][3][2] = l;
-        self.a[7][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[7][3][3] -= l * self.a[7][2][3];
-            self.a[7][3][4] -= l * self.a[7][2][4];
-            self.a[7][3][5] -= l * self.a[7][2][5];
-            self.a[7][3][6] -= l * self.a[7][2][6];
-            self.a[7][3][7] -= l * self.a[7][2][7];
-        }
-        let l = self.a[7][4][2] * inv;
-        self.l[7][4][2] = l;
-        self.a[7][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[7][4][3] -= l * self.a[7][2][3];
-            self.a[7][4][4] -= l * self.a[7][2][4];
-            self.a[7][4][5] -= l * self.a[7][2][5];
-            self.a[7][4][6] -= l * self.a[7][2][6];
-            self.a[7][4][7] -= l * self.a[7][2][7];
-        }
-        let l = self.a[7][5][2] * inv;
-        self.l[7][5][2] = l;
-        self.a[7][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[7][5][3] -= l * self.a[7][2][3];
-            self.a[7][5][4] -= l * self.a[7][2][4];
-            self.a[7][5][5] -= l * self.a[7][2][5];
-            self.a[7][5][6] -= l * self.a[7][2][6];
-            self.a[7][5][7] -= l * self.a[7][2][7];
-        }
-        let mut p = 3;
-        let mut best = self.a[7][3][3].abs();
-        let value = self.a[7][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[7][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 8,
-            });
-        }
-        self.piv[7][3] = p;
-        match p {
-            4 => self.a[7].swap(4, 3),
-            5 => self.a[7].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[7][3][3];
-        self.inv[7][3] = inv;
-        let l = self.a[7][4][3] * inv;
-        self.l[7][4][3] = l;
-        self.a[7][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[7][4][4] -= l * self.a[7][3][4];
-            self.a[7][4][5] -= l * self.a[7][3][5];
-            self.a[7][4][6] -= l * self.a[7][3][6];
-            self.a[7][4][7] -= l * self.a[7][3][7];
-        }
-        let l = self.a[7][5][3] * inv;
-        self.l[7][5][3] = l;
-        self.a[7][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[7][5][4] -= l * self.a[7][3][4];
-            self.a[7][5][5] -= l * self.a[7][3][5];
-            self.a[7][5][6] -= l * self.a[7][3][6];
-            self.a[7][5][7] -= l * self.a[7][3][7];
-        }
-        Ok(())
+    /// Back substitution of node 9 from the next node's unknowns.
+    #[inline(always)]
+    #[allow(unused_mut, unused_variables)]
+    fn back_last(&self, after: &[f64; 2]) -> [f64; 4] {
+        let mut u = [0.0f64; 4];
+        let mut p0 = self.ys[9][0];
+        p0 -= self.a[9][0][4] * after[0];
+        let mut p1 = self.ys[9][1];
+        p1 -= self.a[9][1][4] * after[0];
+        p1 -= self.a[9][1][5] * after[1];
+        let mut p2 = self.ys[9][2];
+        p2 -= self.a[9][2][4] * after[0];
+        p2 -= self.a[9][2][5] * after[1];
+        let mut p3 = self.ys[9][3];
+        p3 -= self.a[9][3][4] * after[0];
+        p3 -= self.a[9][3][5] * after[1];
+        u[3] = p3 * self.inv[9][3];
+        p2 -= self.a[9][2][3] * u[3];
+        u[2] = p2 * self.inv[9][2];
+        p1 -= self.a[9][1][3] * u[3];
+        p1 -= self.a[9][1][2] * u[2];
+        u[1] = p1 * self.inv[9][1];
+        p0 -= self.a[9][0][3] * u[3];
+        p0 -= self.a[9][0][2] * u[2];
+        p0 -= self.a[9][0][1] * u[1];
+        u[0] = p0 * self.inv[9][0];
+        u
     }
-    /// Node 8: carried rows, link 8's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_8(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[8][0] = [
-            self.a[7][4][4],
-            self.a[7][4][5],
-            self.a[7][4][6],
-            self.a[7][4][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[8][1] = [
-            self.a[7][5][4],
-            self.a[7][5][5],
-            self.a[7][5][6],
-            self.a[7][5][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let coefficients = ::chain_core::effect_terms::LinkCoefficients {
-            rho: self.rho[8],
-            alpha: 0.0,
-            mu_near: 0.0,
-            mu_far: 0.0,
-        };
-        let rows = ::chain_core::effect_terms::link_rows(
-            ::chain_core::effect_terms::NodeKind::Interior,
-            ::chain_core::effect_terms::NodeKind::Interior,
-            4,
-            &coefficients,
-            dirs[8],
-        );
-        self.a[8][2] = rows[0];
-        self.a[8][3] = rows[1];
-        self.a[8][4] = rows[2];
-        self.a[8][5] = rows[3];
-        let mut p = 0;
-        let mut best = self.a[8][0][0].abs();
-        let value = self.a[8][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
-        }
-        let value = self.a[8][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 9,
-            });
-        }
-        self.piv[8][0] = p;
-        match p {
-            1 => self.a[8].swap(1, 0),
-            2 => self.a[8].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[8][0][0];
-        self.inv[8][0] = inv;
-        let l = self.a[8][1][0] * inv;
-        self.l[8][1][0] = l;
-        self.a[8][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[8][1][1] -= l * self.a[8][0][1];
-            self.a[8][1][2] -= l * self.a[8][0][2];
-            self.a[8][1][3] -= l * self.a[8][0][3];
-            self.a[8][1][4] -= l * self.a[8][0][4];
-            self.a[8][1][6] -= l * self.a[8][0][6];
-        }
-        let l = self.a[8][2][0] * inv;
-        self.l[8][2][0] = l;
-        self.a[8][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[8][2][1] -= l * self.a[8][0][1];
-            self.a[8][2][2] -= l * self.a[8][0][2];
-            self.a[8][2][3] -= l * self.a[8][0][3];
-            self.a[8][2][4] -= l * self.a[8][0][4];
-            self.a[8][2][6] -= l * self.a[8][0][6];
-        }
-        let mut p = 1;
-        let mut best = self.a[8][1][1].abs();
-        let value = self.a[8][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[8][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 9,
-            });
-        }
-        self.piv[8][1] = p;
-        match p {
-            2 => self.a[8].swap(2, 1),
-            3 => self.a[8].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[8][1][1];
-        self.inv[8][1] = inv;
-        let l = self.a[8][2][1] * inv;
-        self.l[8][2][1] = l;
-        self.a[8][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[8][2][2] -= l * self.a[8][1][2];
-            self.a[8][2][3] -= l * self.a[8][1][3];
-            self.a[8][2][4] -= l * self.a[8][1][4];
-            self.a[8][2][5] -= l * self.a[8][1][5];
-            self.a[8][2][6] -= l * self.a[8][1][6];
-            self.a[8][2][7] -= l * self.a[8][1][7];
-        }
-        let l = self.a[8][3][1] * inv;
-        self.l[8][3][1] = l;
-        self.a[8][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[8][3][2] -= l * self.a[8][1][2];
-            self.a[8][3][3] -= l * self.a[8][1][3];
-            self.a[8][3][4] -= l * self.a[8][1][4];
-            self.a[8][3][5] -= l * self.a[8][1][5];
-            self.a[8][3][6] -= l * self.a[8][1][6];
-            self.a[8][3][7] -= l * self.a[8][1][7];
-        }
-        let mut p = 2;
-        let mut best = self.a[8][2][2].abs();
-        let value = self.a[8][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[8][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[8][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 9,
-            });
-        }
-        self.piv[8][2] = p;
-        match p {
-            3 => self.a[8].swap(3, 2),
-            4 => self.a[8].swap(4, 2),
-            5 => self.a[8].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[8][2][2];
-        self.inv[8][2] = inv;
-        let l = self.a[8][3][2] * inv;
-        self.l[8][3][2] = l;
-        self.a[8][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[8][3][3] -= l * self.a[8][2][3];
-            self.a[8][3][4] -= l * self.a[8][2][4];
-            self.a[8][3][5] -= l * self.a[8][2][5];
-            self.a[8][3][6] -= l * self.a[8][2][6];
-            self.a[8][3][7] -= l * self.a[8][2][7];
-        }
-        let l = self.a[8][4][2] * inv;
-        self.l[8][4][2] = l;
-        self.a[8][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[8][4][3] -= l * self.a[8][2][3];
-            self.a[8][4][4] -= l * self.a[8][2][4];
-            self.a[8][4][5] -= l * self.a[8][2][5];
-            self.a[8][4][6] -= l * self.a[8][2][6];
-            self.a[8][4][7] -= l * self.a[8][2][7];
-        }
-        let l = self.a[8][5][2] * inv;
-        self.l[8][5][2] = l;
-        self.a[8][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[8][5][3] -= l * self.a[8][2][3];
-            self.a[8][5][4] -= l * self.a[8][2][4];
-            self.a[8][5][5] -= l * self.a[8][2][5];
-            self.a[8][5][6] -= l * self.a[8][2][6];
-            self.a[8][5][7] -= l * self.a[8][2][7];
-        }
-        let mut p = 3;
-        let mut best = self.a[8][3][3].abs();
-        let value = self.a[8][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[8][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 9,
-            });
-        }
-        self.piv[8][3] = p;
-        match p {
-            4 => self.a[8].swap(4, 3),
-            5 => self.a[8].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[8][3][3];
-        self.inv[8][3] = inv;
-        let l = self.a[8][4][3] * inv;
-        self.l[8][4][3] = l;
-        self.a[8][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[8][4][4] -= l * self.a[8][3][4];
-            self.a[8][4][5] -= l * self.a[8][3][5];
-            self.a[8][4][6] -= l * self.a[8][3][6];
-            self.a[8][4][7] -= l * self.a[8][3][7];
-        }
-        let l = self.a[8][5][3] * inv;
-        self.l[8][5][3] = l;
-        self.a[8][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[8][5][4] -= l * self.a[8][3][4];
-            self.a[8][5][5] -= l * self.a[8][3][5];
-            self.a[8][5][6] -= l * self.a[8][3][6];
-            self.a[8][5][7] -= l * self.a[8][3][7];
-        }
-        Ok(())
-    }
-    /// Node 9: carried rows, link 9's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_9(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[9][0] = [
-            self.a[8][4][4],
-            self.a[8][4][5],
-            self.a[8][4][6],
-            self.a[8][4][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        self.a[9][1] = [
-            self.a[8][5][4],
-            self.a[8][5][5],
-            self.a[8][5][6],
-            self.a[8][5][7],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        let coefficients = ::chain_core::effect_terms::LinkCoefficients {
-            rho: self.rho[9],
-            alpha: 0.0,
-            mu_near: 0.0,
-            mu_far: 0.0,
-        };
-        let rows = ::chain_core::effect_terms::link_rows(
-            ::chain_core::effect_terms::NodeKind::Interior,
-            ::chain_core::effect_terms::NodeKind::Free,
-            4,
-            &coefficients,
-            dirs[9],
-        );
-        self.a[9][2] = rows[0];
-        self.a[9][3] = rows[1];
-        self.a[9][4] = rows[2];
-        self.a[9][5] = rows[3];
-        let mut p = 0;
-        let mut best = self.a[9][0][0].abs();
-        let value = self.a[9][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
-        }
-        let value = self.a[9][2][0].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 10,
-            });
-        }
-        self.piv[9][0] = p;
-        match p {
-            1 => self.a[9].swap(1, 0),
-            2 => self.a[9].swap(2, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[9][0][0];
-        self.inv[9][0] = inv;
-        let l = self.a[9][1][0] * inv;
-        self.l[9][1][0] = l;
-        self.a[9][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[9][1][1] -= l * self.a[9][0][1];
-            self.a[9][1][2] -= l * self.a[9][0][2];
-            self.a[9][1][3] -= l * self.a[9][0][3];
-            self.a[9][1][4] -= l * self.a[9][0][4];
-        }
-        let l = self.a[9][2][0] * inv;
-        self.l[9][2][0] = l;
-        self.a[9][2][0] = 0.0;
-        if l != 0.0 {
-            self.a[9][2][1] -= l * self.a[9][0][1];
-            self.a[9][2][2] -= l * self.a[9][0][2];
-            self.a[9][2][3] -= l * self.a[9][0][3];
-            self.a[9][2][4] -= l * self.a[9][0][4];
-        }
-        let mut p = 1;
-        let mut best = self.a[9][1][1].abs();
-        let value = self.a[9][2][1].abs();
-        if value > best {
-            best = value;
-            p = 2;
-        }
-        let value = self.a[9][3][1].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 10,
-            });
-        }
-        self.piv[9][1] = p;
-        match p {
-            2 => self.a[9].swap(2, 1),
-            3 => self.a[9].swap(3, 1),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[9][1][1];
-        self.inv[9][1] = inv;
-        let l = self.a[9][2][1] * inv;
-        self.l[9][2][1] = l;
-        self.a[9][2][1] = 0.0;
-        if l != 0.0 {
-            self.a[9][2][2] -= l * self.a[9][1][2];
-            self.a[9][2][3] -= l * self.a[9][1][3];
-            self.a[9][2][4] -= l * self.a[9][1][4];
-            self.a[9][2][5] -= l * self.a[9][1][5];
-        }
-        let l = self.a[9][3][1] * inv;
-        self.l[9][3][1] = l;
-        self.a[9][3][1] = 0.0;
-        if l != 0.0 {
-            self.a[9][3][2] -= l * self.a[9][1][2];
-            self.a[9][3][3] -= l * self.a[9][1][3];
-            self.a[9][3][4] -= l * self.a[9][1][4];
-            self.a[9][3][5] -= l * self.a[9][1][5];
-        }
-        let mut p = 2;
-        let mut best = self.a[9][2][2].abs();
-        let value = self.a[9][3][2].abs();
-        if value > best {
-            best = value;
-            p = 3;
-        }
-        let value = self.a[9][4][2].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[9][5][2].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 10,
-            });
-        }
-        self.piv[9][2] = p;
-        match p {
-            3 => self.a[9].swap(3, 2),
-            4 => self.a[9].swap(4, 2),
-            5 => self.a[9].swap(5, 2),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[9][2][2];
-        self.inv[9][2] = inv;
-        let l = self.a[9][3][2] * inv;
-        self.l[9][3][2] = l;
-        self.a[9][3][2] = 0.0;
-        if l != 0.0 {
-            self.a[9][3][3] -= l * self.a[9][2][3];
-            self.a[9][3][4] -= l * self.a[9][2][4];
-            self.a[9][3][5] -= l * self.a[9][2][5];
-        }
-        let l = self.a[9][4][2] * inv;
-        self.l[9][4][2] = l;
-        self.a[9][4][2] = 0.0;
-        if l != 0.0 {
-            self.a[9][4][3] -= l * self.a[9][2][3];
-            self.a[9][4][4] -= l * self.a[9][2][4];
-            self.a[9][4][5] -= l * self.a[9][2][5];
-        }
-        let l = self.a[9][5][2] * inv;
-        self.l[9][5][2] = l;
-        self.a[9][5][2] = 0.0;
-        if l != 0.0 {
-            self.a[9][5][3] -= l * self.a[9][2][3];
-            self.a[9][5][4] -= l * self.a[9][2][4];
-            self.a[9][5][5] -= l * self.a[9][2][5];
-        }
-        let mut p = 3;
-        let mut best = self.a[9][3][3].abs();
-        let value = self.a[9][4][3].abs();
-        if value > best {
-            best = value;
-            p = 4;
-        }
-        let value = self.a[9][5][3].abs();
-        if value > best {
-            best = value;
-            p = 5;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 10,
-            });
-        }
-        self.piv[9][3] = p;
-        match p {
-            4 => self.a[9].swap(4, 3),
-            5 => self.a[9].swap(5, 3),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[9][3][3];
-        self.inv[9][3] = inv;
-        let l = self.a[9][4][3] * inv;
-        self.l[9][4][3] = l;
-        self.a[9][4][3] = 0.0;
-        if l != 0.0 {
-            self.a[9][4][4] -= l * self.a[9][3][4];
-            self.a[9][4][5] -= l * self.a[9][3][5];
-        }
-        let l = self.a[9][5][3] * inv;
-        self.l[9][5][3] = l;
-        self.a[9][5][3] = 0.0;
-        if l != 0.0 {
-            self.a[9][5][4] -= l * self.a[9][3][4];
-            self.a[9][5][5] -= l * self.a[9][3][5];
-        }
-        Ok(())
-    }
-    /// Node 10: carried rows, link 10's rows and elimination of the node's unknowns.
-    #[allow(unused_mut, unused_assignments)]
-    fn factor_node_10(
-        &mut self,
-        dirs: &[[f64; 2]; 10],
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
-        let _ = dirs;
-        self.a[10][0] = [self.a[9][4][4], self.a[9][4][5], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        self.a[10][1] = [self.a[9][5][4], self.a[9][5][5], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        let mut p = 0;
-        let mut best = self.a[10][0][0].abs();
-        let value = self.a[10][1][0].abs();
-        if value > best {
-            best = value;
-            p = 1;
-        }
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 11,
-            });
-        }
-        self.piv[10][0] = p;
-        match p {
-            1 => self.a[10].swap(1, 0),
-            _ => {}
-        }
-        let inv = 1.0 / self.a[10][0][0];
-        self.inv[10][0] = inv;
-        let l = self.a[10][1][0] * inv;
-        self.l[10][1][0] = l;
-        self.a[10][1][0] = 0.0;
-        if l != 0.0 {
-            self.a[10][1][1] -= l * self.a[10][0][1];
-        }
-        let mut p = 1;
-        let mut best = self.a[10][1][1].abs();
-        if best == 0.0 || !best.is_finite() {
-            return Err(::chain_core::kernel::KernelError::Singular {
-                node: 11,
-            });
-        }
-        self.piv[10][1] = p;
-        match p {
-            _ => {}
-        }
-        let inv = 1.0 / self.a[10][1][1];
-        self.inv[10][1] = inv;
-        Ok(())
+    /// Back substitution of node 10 from the next node's unknowns.
+    #[inline(always)]
+    #[allow(unused_mut, unused_variables)]
+    fn back_end(&self) -> [f64; 2] {
+        let mut u = [0.0f64; 2];
+        let mut p0 = self.ys[10][0];
+        let mut p1 = self.ys[10][1];
+        u[1] = p1 * self.inv[10][1];
+        p0 -= self.a[10][0][1] * u[1];
+        u[0] = p0 * self.inv[10][0];
+        u
     }
     /// Order j = 0 of the subinterval.
     #[allow(
@@ -2413,7 +937,6 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             self.ux[k][0] = 1f64 * x[k * 16 + 0 + 1] * inv_t - self.current;
             self.uy[k][0] = 1f64 * y[k * 16 + 0 + 1] * inv_t;
         }
-        let mut rhs = [0.0f64; 40];
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let [cl, sl] = dirs[l];
@@ -2460,755 +983,39 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     self.ay[0][0],
                 );
             }
-            rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+            self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
-        let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
-        let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
-        let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
-        let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
-        let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
-        let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
-        let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
-        let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
-        h[0] = u0[0];
-        v[0] = u0[1];
-        self.ax[1][0] = u1[2];
-        self.ay[1][0] = u1[3];
-        x[18] = u1[2] * inv_phi;
-        y[18] = u1[3] * inv_phi;
-        h[14] = u1[0];
-        v[14] = u1[1];
-        self.ax[2][0] = u2[2];
-        self.ay[2][0] = u2[3];
-        x[34] = u2[2] * inv_phi;
-        y[34] = u2[3] * inv_phi;
-        h[28] = u2[0];
-        v[28] = u2[1];
-        self.ax[3][0] = u3[2];
-        self.ay[3][0] = u3[3];
-        x[50] = u3[2] * inv_phi;
-        y[50] = u3[3] * inv_phi;
-        h[42] = u3[0];
-        v[42] = u3[1];
-        self.ax[4][0] = u4[2];
-        self.ay[4][0] = u4[3];
-        x[66] = u4[2] * inv_phi;
-        y[66] = u4[3] * inv_phi;
-        h[56] = u4[0];
-        v[56] = u4[1];
-        self.ax[5][0] = u5[2];
-        self.ay[5][0] = u5[3];
-        x[82] = u5[2] * inv_phi;
-        y[82] = u5[3] * inv_phi;
-        h[70] = u5[0];
-        v[70] = u5[1];
-        self.ax[6][0] = u6[2];
-        self.ay[6][0] = u6[3];
-        x[98] = u6[2] * inv_phi;
-        y[98] = u6[3] * inv_phi;
-        h[84] = u6[0];
-        v[84] = u6[1];
-        self.ax[7][0] = u7[2];
-        self.ay[7][0] = u7[3];
-        x[114] = u7[2] * inv_phi;
-        y[114] = u7[3] * inv_phi;
-        h[98] = u7[0];
-        v[98] = u7[1];
-        self.ax[8][0] = u8[2];
-        self.ay[8][0] = u8[3];
-        x[130] = u8[2] * inv_phi;
-        y[130] = u8[3] * inv_phi;
-        h[112] = u8[0];
-        v[112] = u8[1];
-        self.ax[9][0] = u9[2];
-        self.ay[9][0] = u9[3];
-        x[146] = u9[2] * inv_phi;
-        y[146] = u9[3] * inv_phi;
-        h[126] = u9[0];
-        v[126] = u9[1];
-        self.ax[10][0] = u10[0];
-        self.ay[10][0] = u10[1];
-        x[162] = u10[0] * inv_phi;
-        y[162] = u10[1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][0] = u[0];
+        self.ay[10][0] = u[1];
+        x[162] = u[0] * inv_phi;
+        y[162] = u[1] * inv_phi;
         h[140] = 0.0;
         v[140] = 0.0;
+        let mut after = u;
+        let u = self.back_last(&after);
+        self.ax[9][0] = u[2];
+        self.ay[9][0] = u[3];
+        x[146] = u[2] * inv_phi;
+        y[146] = u[3] * inv_phi;
+        h[126] = u[0];
+        v[126] = u[1];
+        let mut after = u;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][0] = u[2];
+            self.ay[k][0] = u[3];
+            x[k * 16 + 2] = u[2] * inv_phi;
+            y[k * 16 + 2] = u[3] * inv_phi;
+            h[k * 14] = u[0];
+            v[k * 14] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[0] = u[0];
+        v[0] = u[1];
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -3255,7 +1062,6 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             self.ux[k][1] = 2f64 * x[k * 16 + 1 + 1] * inv_t - 0.0;
             self.uy[k][1] = 2f64 * y[k * 16 + 1 + 1] * inv_t;
         }
-        let mut rhs = [0.0f64; 40];
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let [cl, sl] = dirs[l];
@@ -3307,755 +1113,39 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     self.ay[0][1],
                 );
             }
-            rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+            self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
-        let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
-        let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
-        let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
-        let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
-        let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
-        let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
-        let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
-        let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
-        h[1] = u0[0];
-        v[1] = u0[1];
-        self.ax[1][1] = u1[2];
-        self.ay[1][1] = u1[3];
-        x[19] = u1[2] * inv_phi;
-        y[19] = u1[3] * inv_phi;
-        h[15] = u1[0];
-        v[15] = u1[1];
-        self.ax[2][1] = u2[2];
-        self.ay[2][1] = u2[3];
-        x[35] = u2[2] * inv_phi;
-        y[35] = u2[3] * inv_phi;
-        h[29] = u2[0];
-        v[29] = u2[1];
-        self.ax[3][1] = u3[2];
-        self.ay[3][1] = u3[3];
-        x[51] = u3[2] * inv_phi;
-        y[51] = u3[3] * inv_phi;
-        h[43] = u3[0];
-        v[43] = u3[1];
-        self.ax[4][1] = u4[2];
-        self.ay[4][1] = u4[3];
-        x[67] = u4[2] * inv_phi;
-        y[67] = u4[3] * inv_phi;
-        h[57] = u4[0];
-        v[57] = u4[1];
-        self.ax[5][1] = u5[2];
-        self.ay[5][1] = u5[3];
-        x[83] = u5[2] * inv_phi;
-        y[83] = u5[3] * inv_phi;
-        h[71] = u5[0];
-        v[71] = u5[1];
-        self.ax[6][1] = u6[2];
-        self.ay[6][1] = u6[3];
-        x[99] = u6[2] * inv_phi;
-        y[99] = u6[3] * inv_phi;
-        h[85] = u6[0];
-        v[85] = u6[1];
-        self.ax[7][1] = u7[2];
-        self.ay[7][1] = u7[3];
-        x[115] = u7[2] * inv_phi;
-        y[115] = u7[3] * inv_phi;
-        h[99] = u7[0];
-        v[99] = u7[1];
-        self.ax[8][1] = u8[2];
-        self.ay[8][1] = u8[3];
-        x[131] = u8[2] * inv_phi;
-        y[131] = u8[3] * inv_phi;
-        h[113] = u8[0];
-        v[113] = u8[1];
-        self.ax[9][1] = u9[2];
-        self.ay[9][1] = u9[3];
-        x[147] = u9[2] * inv_phi;
-        y[147] = u9[3] * inv_phi;
-        h[127] = u9[0];
-        v[127] = u9[1];
-        self.ax[10][1] = u10[0];
-        self.ay[10][1] = u10[1];
-        x[163] = u10[0] * inv_phi;
-        y[163] = u10[1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][1] = u[0];
+        self.ay[10][1] = u[1];
+        x[163] = u[0] * inv_phi;
+        y[163] = u[1] * inv_phi;
         h[141] = 0.0;
         v[141] = 0.0;
+        let mut after = u;
+        let u = self.back_last(&after);
+        self.ax[9][1] = u[2];
+        self.ay[9][1] = u[3];
+        x[147] = u[2] * inv_phi;
+        y[147] = u[3] * inv_phi;
+        h[127] = u[0];
+        v[127] = u[1];
+        let mut after = u;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][1] = u[2];
+            self.ay[k][1] = u[3];
+            x[k * 16 + 3] = u[2] * inv_phi;
+            y[k * 16 + 3] = u[3] * inv_phi;
+            h[k * 14 + 1] = u[0];
+            v[k * 14 + 1] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[1] = u[0];
+        v[1] = u[1];
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -4102,7 +1192,6 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             self.ux[k][2] = 3f64 * x[k * 16 + 2 + 1] * inv_t - 0.0;
             self.uy[k][2] = 3f64 * y[k * 16 + 2 + 1] * inv_t;
         }
-        let mut rhs = [0.0f64; 40];
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let [cl, sl] = dirs[l];
@@ -4154,755 +1243,39 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     self.ay[0][2],
                 );
             }
-            rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+            self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
-        let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
-        let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
-        let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
-        let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
-        let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
-        let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
-        let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
-        let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
-        h[2] = u0[0];
-        v[2] = u0[1];
-        self.ax[1][2] = u1[2];
-        self.ay[1][2] = u1[3];
-        x[20] = u1[2] * inv_phi;
-        y[20] = u1[3] * inv_phi;
-        h[16] = u1[0];
-        v[16] = u1[1];
-        self.ax[2][2] = u2[2];
-        self.ay[2][2] = u2[3];
-        x[36] = u2[2] * inv_phi;
-        y[36] = u2[3] * inv_phi;
-        h[30] = u2[0];
-        v[30] = u2[1];
-        self.ax[3][2] = u3[2];
-        self.ay[3][2] = u3[3];
-        x[52] = u3[2] * inv_phi;
-        y[52] = u3[3] * inv_phi;
-        h[44] = u3[0];
-        v[44] = u3[1];
-        self.ax[4][2] = u4[2];
-        self.ay[4][2] = u4[3];
-        x[68] = u4[2] * inv_phi;
-        y[68] = u4[3] * inv_phi;
-        h[58] = u4[0];
-        v[58] = u4[1];
-        self.ax[5][2] = u5[2];
-        self.ay[5][2] = u5[3];
-        x[84] = u5[2] * inv_phi;
-        y[84] = u5[3] * inv_phi;
-        h[72] = u5[0];
-        v[72] = u5[1];
-        self.ax[6][2] = u6[2];
-        self.ay[6][2] = u6[3];
-        x[100] = u6[2] * inv_phi;
-        y[100] = u6[3] * inv_phi;
-        h[86] = u6[0];
-        v[86] = u6[1];
-        self.ax[7][2] = u7[2];
-        self.ay[7][2] = u7[3];
-        x[116] = u7[2] * inv_phi;
-        y[116] = u7[3] * inv_phi;
-        h[100] = u7[0];
-        v[100] = u7[1];
-        self.ax[8][2] = u8[2];
-        self.ay[8][2] = u8[3];
-        x[132] = u8[2] * inv_phi;
-        y[132] = u8[3] * inv_phi;
-        h[114] = u8[0];
-        v[114] = u8[1];
-        self.ax[9][2] = u9[2];
-        self.ay[9][2] = u9[3];
-        x[148] = u9[2] * inv_phi;
-        y[148] = u9[3] * inv_phi;
-        h[128] = u9[0];
-        v[128] = u9[1];
-        self.ax[10][2] = u10[0];
-        self.ay[10][2] = u10[1];
-        x[164] = u10[0] * inv_phi;
-        y[164] = u10[1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][2] = u[0];
+        self.ay[10][2] = u[1];
+        x[164] = u[0] * inv_phi;
+        y[164] = u[1] * inv_phi;
         h[142] = 0.0;
         v[142] = 0.0;
+        let mut after = u;
+        let u = self.back_last(&after);
+        self.ax[9][2] = u[2];
+        self.ay[9][2] = u[3];
+        x[148] = u[2] * inv_phi;
+        y[148] = u[3] * inv_phi;
+        h[128] = u[0];
+        v[128] = u[1];
+        let mut after = u;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][2] = u[2];
+            self.ay[k][2] = u[3];
+            x[k * 16 + 4] = u[2] * inv_phi;
+            y[k * 16 + 4] = u[3] * inv_phi;
+            h[k * 14 + 2] = u[0];
+            v[k * 14 + 2] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[2] = u[0];
+        v[2] = u[1];
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -4949,7 +1322,6 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             self.ux[k][3] = 4f64 * x[k * 16 + 3 + 1] * inv_t - 0.0;
             self.uy[k][3] = 4f64 * y[k * 16 + 3 + 1] * inv_t;
         }
-        let mut rhs = [0.0f64; 40];
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let [cl, sl] = dirs[l];
@@ -5001,755 +1373,39 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     self.ay[0][3],
                 );
             }
-            rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+            self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
-        let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
-        let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
-        let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
-        let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
-        let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
-        let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
-        let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
-        let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
-        h[3] = u0[0];
-        v[3] = u0[1];
-        self.ax[1][3] = u1[2];
-        self.ay[1][3] = u1[3];
-        x[21] = u1[2] * inv_phi;
-        y[21] = u1[3] * inv_phi;
-        h[17] = u1[0];
-        v[17] = u1[1];
-        self.ax[2][3] = u2[2];
-        self.ay[2][3] = u2[3];
-        x[37] = u2[2] * inv_phi;
-        y[37] = u2[3] * inv_phi;
-        h[31] = u2[0];
-        v[31] = u2[1];
-        self.ax[3][3] = u3[2];
-        self.ay[3][3] = u3[3];
-        x[53] = u3[2] * inv_phi;
-        y[53] = u3[3] * inv_phi;
-        h[45] = u3[0];
-        v[45] = u3[1];
-        self.ax[4][3] = u4[2];
-        self.ay[4][3] = u4[3];
-        x[69] = u4[2] * inv_phi;
-        y[69] = u4[3] * inv_phi;
-        h[59] = u4[0];
-        v[59] = u4[1];
-        self.ax[5][3] = u5[2];
-        self.ay[5][3] = u5[3];
-        x[85] = u5[2] * inv_phi;
-        y[85] = u5[3] * inv_phi;
-        h[73] = u5[0];
-        v[73] = u5[1];
-        self.ax[6][3] = u6[2];
-        self.ay[6][3] = u6[3];
-        x[101] = u6[2] * inv_phi;
-        y[101] = u6[3] * inv_phi;
-        h[87] = u6[0];
-        v[87] = u6[1];
-        self.ax[7][3] = u7[2];
-        self.ay[7][3] = u7[3];
-        x[117] = u7[2] * inv_phi;
-        y[117] = u7[3] * inv_phi;
-        h[101] = u7[0];
-        v[101] = u7[1];
-        self.ax[8][3] = u8[2];
-        self.ay[8][3] = u8[3];
-        x[133] = u8[2] * inv_phi;
-        y[133] = u8[3] * inv_phi;
-        h[115] = u8[0];
-        v[115] = u8[1];
-        self.ax[9][3] = u9[2];
-        self.ay[9][3] = u9[3];
-        x[149] = u9[2] * inv_phi;
-        y[149] = u9[3] * inv_phi;
-        h[129] = u9[0];
-        v[129] = u9[1];
-        self.ax[10][3] = u10[0];
-        self.ay[10][3] = u10[1];
-        x[165] = u10[0] * inv_phi;
-        y[165] = u10[1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][3] = u[0];
+        self.ay[10][3] = u[1];
+        x[165] = u[0] * inv_phi;
+        y[165] = u[1] * inv_phi;
         h[143] = 0.0;
         v[143] = 0.0;
+        let mut after = u;
+        let u = self.back_last(&after);
+        self.ax[9][3] = u[2];
+        self.ay[9][3] = u[3];
+        x[149] = u[2] * inv_phi;
+        y[149] = u[3] * inv_phi;
+        h[129] = u[0];
+        v[129] = u[1];
+        let mut after = u;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][3] = u[2];
+            self.ay[k][3] = u[3];
+            x[k * 16 + 5] = u[2] * inv_phi;
+            y[k * 16 + 5] = u[3] * inv_phi;
+            h[k * 14 + 3] = u[0];
+            v[k * 14 + 3] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[3] = u[0];
+        v[3] = u[1];
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -5796,7 +1452,6 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             self.ux[k][4] = 5f64 * x[k * 16 + 4 + 1] * inv_t - 0.0;
             self.uy[k][4] = 5f64 * y[k * 16 + 4 + 1] * inv_t;
         }
-        let mut rhs = [0.0f64; 40];
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let [cl, sl] = dirs[l];
@@ -5848,755 +1503,39 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     self.ay[0][4],
                 );
             }
-            rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+            self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
-        let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
-        let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
-        let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
-        let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
-        let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
-        let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
-        let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
-        let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
-        h[4] = u0[0];
-        v[4] = u0[1];
-        self.ax[1][4] = u1[2];
-        self.ay[1][4] = u1[3];
-        x[22] = u1[2] * inv_phi;
-        y[22] = u1[3] * inv_phi;
-        h[18] = u1[0];
-        v[18] = u1[1];
-        self.ax[2][4] = u2[2];
-        self.ay[2][4] = u2[3];
-        x[38] = u2[2] * inv_phi;
-        y[38] = u2[3] * inv_phi;
-        h[32] = u2[0];
-        v[32] = u2[1];
-        self.ax[3][4] = u3[2];
-        self.ay[3][4] = u3[3];
-        x[54] = u3[2] * inv_phi;
-        y[54] = u3[3] * inv_phi;
-        h[46] = u3[0];
-        v[46] = u3[1];
-        self.ax[4][4] = u4[2];
-        self.ay[4][4] = u4[3];
-        x[70] = u4[2] * inv_phi;
-        y[70] = u4[3] * inv_phi;
-        h[60] = u4[0];
-        v[60] = u4[1];
-        self.ax[5][4] = u5[2];
-        self.ay[5][4] = u5[3];
-        x[86] = u5[2] * inv_phi;
-        y[86] = u5[3] * inv_phi;
-        h[74] = u5[0];
-        v[74] = u5[1];
-        self.ax[6][4] = u6[2];
-        self.ay[6][4] = u6[3];
-        x[102] = u6[2] * inv_phi;
-        y[102] = u6[3] * inv_phi;
-        h[88] = u6[0];
-        v[88] = u6[1];
-        self.ax[7][4] = u7[2];
-        self.ay[7][4] = u7[3];
-        x[118] = u7[2] * inv_phi;
-        y[118] = u7[3] * inv_phi;
-        h[102] = u7[0];
-        v[102] = u7[1];
-        self.ax[8][4] = u8[2];
-        self.ay[8][4] = u8[3];
-        x[134] = u8[2] * inv_phi;
-        y[134] = u8[3] * inv_phi;
-        h[116] = u8[0];
-        v[116] = u8[1];
-        self.ax[9][4] = u9[2];
-        self.ay[9][4] = u9[3];
-        x[150] = u9[2] * inv_phi;
-        y[150] = u9[3] * inv_phi;
-        h[130] = u9[0];
-        v[130] = u9[1];
-        self.ax[10][4] = u10[0];
-        self.ay[10][4] = u10[1];
-        x[166] = u10[0] * inv_phi;
-        y[166] = u10[1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][4] = u[0];
+        self.ay[10][4] = u[1];
+        x[166] = u[0] * inv_phi;
+        y[166] = u[1] * inv_phi;
         h[144] = 0.0;
         v[144] = 0.0;
+        let mut after = u;
+        let u = self.back_last(&after);
+        self.ax[9][4] = u[2];
+        self.ay[9][4] = u[3];
+        x[150] = u[2] * inv_phi;
+        y[150] = u[3] * inv_phi;
+        h[130] = u[0];
+        v[130] = u[1];
+        let mut after = u;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][4] = u[2];
+            self.ay[k][4] = u[3];
+            x[k * 16 + 6] = u[2] * inv_phi;
+            y[k * 16 + 6] = u[3] * inv_phi;
+            h[k * 14 + 4] = u[0];
+            v[k * 14 + 4] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[4] = u[0];
+        v[4] = u[1];
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -6643,7 +1582,6 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             self.ux[k][5] = 6f64 * x[k * 16 + 5 + 1] * inv_t - 0.0;
             self.uy[k][5] = 6f64 * y[k * 16 + 5 + 1] * inv_t;
         }
-        let mut rhs = [0.0f64; 40];
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let [cl, sl] = dirs[l];
@@ -6695,755 +1633,39 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     self.ay[0][5],
                 );
             }
-            rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+            self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
-        let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
-        let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
-        let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
-        let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
-        let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
-        let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
-        let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
-        let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
-        h[5] = u0[0];
-        v[5] = u0[1];
-        self.ax[1][5] = u1[2];
-        self.ay[1][5] = u1[3];
-        x[23] = u1[2] * inv_phi;
-        y[23] = u1[3] * inv_phi;
-        h[19] = u1[0];
-        v[19] = u1[1];
-        self.ax[2][5] = u2[2];
-        self.ay[2][5] = u2[3];
-        x[39] = u2[2] * inv_phi;
-        y[39] = u2[3] * inv_phi;
-        h[33] = u2[0];
-        v[33] = u2[1];
-        self.ax[3][5] = u3[2];
-        self.ay[3][5] = u3[3];
-        x[55] = u3[2] * inv_phi;
-        y[55] = u3[3] * inv_phi;
-        h[47] = u3[0];
-        v[47] = u3[1];
-        self.ax[4][5] = u4[2];
-        self.ay[4][5] = u4[3];
-        x[71] = u4[2] * inv_phi;
-        y[71] = u4[3] * inv_phi;
-        h[61] = u4[0];
-        v[61] = u4[1];
-        self.ax[5][5] = u5[2];
-        self.ay[5][5] = u5[3];
-        x[87] = u5[2] * inv_phi;
-        y[87] = u5[3] * inv_phi;
-        h[75] = u5[0];
-        v[75] = u5[1];
-        self.ax[6][5] = u6[2];
-        self.ay[6][5] = u6[3];
-        x[103] = u6[2] * inv_phi;
-        y[103] = u6[3] * inv_phi;
-        h[89] = u6[0];
-        v[89] = u6[1];
-        self.ax[7][5] = u7[2];
-        self.ay[7][5] = u7[3];
-        x[119] = u7[2] * inv_phi;
-        y[119] = u7[3] * inv_phi;
-        h[103] = u7[0];
-        v[103] = u7[1];
-        self.ax[8][5] = u8[2];
-        self.ay[8][5] = u8[3];
-        x[135] = u8[2] * inv_phi;
-        y[135] = u8[3] * inv_phi;
-        h[117] = u8[0];
-        v[117] = u8[1];
-        self.ax[9][5] = u9[2];
-        self.ay[9][5] = u9[3];
-        x[151] = u9[2] * inv_phi;
-        y[151] = u9[3] * inv_phi;
-        h[131] = u9[0];
-        v[131] = u9[1];
-        self.ax[10][5] = u10[0];
-        self.ay[10][5] = u10[1];
-        x[167] = u10[0] * inv_phi;
-        y[167] = u10[1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][5] = u[0];
+        self.ay[10][5] = u[1];
+        x[167] = u[0] * inv_phi;
+        y[167] = u[1] * inv_phi;
         h[145] = 0.0;
         v[145] = 0.0;
+        let mut after = u;
+        let u = self.back_last(&after);
+        self.ax[9][5] = u[2];
+        self.ay[9][5] = u[3];
+        x[151] = u[2] * inv_phi;
+        y[151] = u[3] * inv_phi;
+        h[131] = u[0];
+        v[131] = u[1];
+        let mut after = u;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][5] = u[2];
+            self.ay[k][5] = u[3];
+            x[k * 16 + 7] = u[2] * inv_phi;
+            y[k * 16 + 7] = u[3] * inv_phi;
+            h[k * 14 + 5] = u[0];
+            v[k * 14 + 5] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[5] = u[0];
+        v[5] = u[1];
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -7490,7 +1712,6 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             self.ux[k][6] = 7f64 * x[k * 16 + 6 + 1] * inv_t - 0.0;
             self.uy[k][6] = 7f64 * y[k * 16 + 6 + 1] * inv_t;
         }
-        let mut rhs = [0.0f64; 40];
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let [cl, sl] = dirs[l];
@@ -7542,755 +1763,39 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     self.ay[0][6],
                 );
             }
-            rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+            self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
-        let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
-        let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
-        let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
-        let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
-        let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
-        let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
-        let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
-        let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
-        h[6] = u0[0];
-        v[6] = u0[1];
-        self.ax[1][6] = u1[2];
-        self.ay[1][6] = u1[3];
-        x[24] = u1[2] * inv_phi;
-        y[24] = u1[3] * inv_phi;
-        h[20] = u1[0];
-        v[20] = u1[1];
-        self.ax[2][6] = u2[2];
-        self.ay[2][6] = u2[3];
-        x[40] = u2[2] * inv_phi;
-        y[40] = u2[3] * inv_phi;
-        h[34] = u2[0];
-        v[34] = u2[1];
-        self.ax[3][6] = u3[2];
-        self.ay[3][6] = u3[3];
-        x[56] = u3[2] * inv_phi;
-        y[56] = u3[3] * inv_phi;
-        h[48] = u3[0];
-        v[48] = u3[1];
-        self.ax[4][6] = u4[2];
-        self.ay[4][6] = u4[3];
-        x[72] = u4[2] * inv_phi;
-        y[72] = u4[3] * inv_phi;
-        h[62] = u4[0];
-        v[62] = u4[1];
-        self.ax[5][6] = u5[2];
-        self.ay[5][6] = u5[3];
-        x[88] = u5[2] * inv_phi;
-        y[88] = u5[3] * inv_phi;
-        h[76] = u5[0];
-        v[76] = u5[1];
-        self.ax[6][6] = u6[2];
-        self.ay[6][6] = u6[3];
-        x[104] = u6[2] * inv_phi;
-        y[104] = u6[3] * inv_phi;
-        h[90] = u6[0];
-        v[90] = u6[1];
-        self.ax[7][6] = u7[2];
-        self.ay[7][6] = u7[3];
-        x[120] = u7[2] * inv_phi;
-        y[120] = u7[3] * inv_phi;
-        h[104] = u7[0];
-        v[104] = u7[1];
-        self.ax[8][6] = u8[2];
-        self.ay[8][6] = u8[3];
-        x[136] = u8[2] * inv_phi;
-        y[136] = u8[3] * inv_phi;
-        h[118] = u8[0];
-        v[118] = u8[1];
-        self.ax[9][6] = u9[2];
-        self.ay[9][6] = u9[3];
-        x[152] = u9[2] * inv_phi;
-        y[152] = u9[3] * inv_phi;
-        h[132] = u9[0];
-        v[132] = u9[1];
-        self.ax[10][6] = u10[0];
-        self.ay[10][6] = u10[1];
-        x[168] = u10[0] * inv_phi;
-        y[168] = u10[1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][6] = u[0];
+        self.ay[10][6] = u[1];
+        x[168] = u[0] * inv_phi;
+        y[168] = u[1] * inv_phi;
         h[146] = 0.0;
         v[146] = 0.0;
+        let mut after = u;
+        let u = self.back_last(&after);
+        self.ax[9][6] = u[2];
+        self.ay[9][6] = u[3];
+        x[152] = u[2] * inv_phi;
+        y[152] = u[3] * inv_phi;
+        h[132] = u[0];
+        v[132] = u[1];
+        let mut after = u;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][6] = u[2];
+            self.ay[k][6] = u[3];
+            x[k * 16 + 8] = u[2] * inv_phi;
+            y[k * 16 + 8] = u[3] * inv_phi;
+            h[k * 14 + 6] = u[0];
+            v[k * 14 + 6] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[6] = u[0];
+        v[6] = u[1];
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -8337,7 +1842,6 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             self.ux[k][7] = 8f64 * x[k * 16 + 7 + 1] * inv_t - 0.0;
             self.uy[k][7] = 8f64 * y[k * 16 + 7 + 1] * inv_t;
         }
-        let mut rhs = [0.0f64; 40];
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let [cl, sl] = dirs[l];
@@ -8389,755 +1893,39 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     self.ay[0][7],
                 );
             }
-            rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+            self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
-        let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
-        let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
-        let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
-        let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
-        let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
-        let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
-        let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
-        let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
-        h[7] = u0[0];
-        v[7] = u0[1];
-        self.ax[1][7] = u1[2];
-        self.ay[1][7] = u1[3];
-        x[25] = u1[2] * inv_phi;
-        y[25] = u1[3] * inv_phi;
-        h[21] = u1[0];
-        v[21] = u1[1];
-        self.ax[2][7] = u2[2];
-        self.ay[2][7] = u2[3];
-        x[41] = u2[2] * inv_phi;
-        y[41] = u2[3] * inv_phi;
-        h[35] = u2[0];
-        v[35] = u2[1];
-        self.ax[3][7] = u3[2];
-        self.ay[3][7] = u3[3];
-        x[57] = u3[2] * inv_phi;
-        y[57] = u3[3] * inv_phi;
-        h[49] = u3[0];
-        v[49] = u3[1];
-        self.ax[4][7] = u4[2];
-        self.ay[4][7] = u4[3];
-        x[73] = u4[2] * inv_phi;
-        y[73] = u4[3] * inv_phi;
-        h[63] = u4[0];
-        v[63] = u4[1];
-        self.ax[5][7] = u5[2];
-        self.ay[5][7] = u5[3];
-        x[89] = u5[2] * inv_phi;
-        y[89] = u5[3] * inv_phi;
-        h[77] = u5[0];
-        v[77] = u5[1];
-        self.ax[6][7] = u6[2];
-        self.ay[6][7] = u6[3];
-        x[105] = u6[2] * inv_phi;
-        y[105] = u6[3] * inv_phi;
-        h[91] = u6[0];
-        v[91] = u6[1];
-        self.ax[7][7] = u7[2];
-        self.ay[7][7] = u7[3];
-        x[121] = u7[2] * inv_phi;
-        y[121] = u7[3] * inv_phi;
-        h[105] = u7[0];
-        v[105] = u7[1];
-        self.ax[8][7] = u8[2];
-        self.ay[8][7] = u8[3];
-        x[137] = u8[2] * inv_phi;
-        y[137] = u8[3] * inv_phi;
-        h[119] = u8[0];
-        v[119] = u8[1];
-        self.ax[9][7] = u9[2];
-        self.ay[9][7] = u9[3];
-        x[153] = u9[2] * inv_phi;
-        y[153] = u9[3] * inv_phi;
-        h[133] = u9[0];
-        v[133] = u9[1];
-        self.ax[10][7] = u10[0];
-        self.ay[10][7] = u10[1];
-        x[169] = u10[0] * inv_phi;
-        y[169] = u10[1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][7] = u[0];
+        self.ay[10][7] = u[1];
+        x[169] = u[0] * inv_phi;
+        y[169] = u[1] * inv_phi;
         h[147] = 0.0;
         v[147] = 0.0;
+        let mut after = u;
+        let u = self.back_last(&after);
+        self.ax[9][7] = u[2];
+        self.ay[9][7] = u[3];
+        x[153] = u[2] * inv_phi;
+        y[153] = u[3] * inv_phi;
+        h[133] = u[0];
+        v[133] = u[1];
+        let mut after = u;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][7] = u[2];
+            self.ay[k][7] = u[3];
+            x[k * 16 + 9] = u[2] * inv_phi;
+            y[k * 16 + 9] = u[3] * inv_phi;
+            h[k * 14 + 7] = u[0];
+            v[k * 14 + 7] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[7] = u[0];
+        v[7] = u[1];
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -9184,7 +1972,6 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             self.ux[k][8] = 9f64 * x[k * 16 + 8 + 1] * inv_t - 0.0;
             self.uy[k][8] = 9f64 * y[k * 16 + 8 + 1] * inv_t;
         }
-        let mut rhs = [0.0f64; 40];
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let [cl, sl] = dirs[l];
@@ -9236,755 +2023,39 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     self.ay[0][8],
                 );
             }
-            rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+            self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
-        let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
-        let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
-        let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
-        let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
-        let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
-        let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
-        let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
-        let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
-        h[8] = u0[0];
-        v[8] = u0[1];
-        self.ax[1][8] = u1[2];
-        self.ay[1][8] = u1[3];
-        x[26] = u1[2] * inv_phi;
-        y[26] = u1[3] * inv_phi;
-        h[22] = u1[0];
-        v[22] = u1[1];
-        self.ax[2][8] = u2[2];
-        self.ay[2][8] = u2[3];
-        x[42] = u2[2] * inv_phi;
-        y[42] = u2[3] * inv_phi;
-        h[36] = u2[0];
-        v[36] = u2[1];
-        self.ax[3][8] = u3[2];
-        self.ay[3][8] = u3[3];
-        x[58] = u3[2] * inv_phi;
-        y[58] = u3[3] * inv_phi;
-        h[50] = u3[0];
-        v[50] = u3[1];
-        self.ax[4][8] = u4[2];
-        self.ay[4][8] = u4[3];
-        x[74] = u4[2] * inv_phi;
-        y[74] = u4[3] * inv_phi;
-        h[64] = u4[0];
-        v[64] = u4[1];
-        self.ax[5][8] = u5[2];
-        self.ay[5][8] = u5[3];
-        x[90] = u5[2] * inv_phi;
-        y[90] = u5[3] * inv_phi;
-        h[78] = u5[0];
-        v[78] = u5[1];
-        self.ax[6][8] = u6[2];
-        self.ay[6][8] = u6[3];
-        x[106] = u6[2] * inv_phi;
-        y[106] = u6[3] * inv_phi;
-        h[92] = u6[0];
-        v[92] = u6[1];
-        self.ax[7][8] = u7[2];
-        self.ay[7][8] = u7[3];
-        x[122] = u7[2] * inv_phi;
-        y[122] = u7[3] * inv_phi;
-        h[106] = u7[0];
-        v[106] = u7[1];
-        self.ax[8][8] = u8[2];
-        self.ay[8][8] = u8[3];
-        x[138] = u8[2] * inv_phi;
-        y[138] = u8[3] * inv_phi;
-        h[120] = u8[0];
-        v[120] = u8[1];
-        self.ax[9][8] = u9[2];
-        self.ay[9][8] = u9[3];
-        x[154] = u9[2] * inv_phi;
-        y[154] = u9[3] * inv_phi;
-        h[134] = u9[0];
-        v[134] = u9[1];
-        self.ax[10][8] = u10[0];
-        self.ay[10][8] = u10[1];
-        x[170] = u10[0] * inv_phi;
-        y[170] = u10[1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][8] = u[0];
+        self.ay[10][8] = u[1];
+        x[170] = u[0] * inv_phi;
+        y[170] = u[1] * inv_phi;
         h[148] = 0.0;
         v[148] = 0.0;
+        let mut after = u;
+        let u = self.back_last(&after);
+        self.ax[9][8] = u[2];
+        self.ay[9][8] = u[3];
+        x[154] = u[2] * inv_phi;
+        y[154] = u[3] * inv_phi;
+        h[134] = u[0];
+        v[134] = u[1];
+        let mut after = u;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][8] = u[2];
+            self.ay[k][8] = u[3];
+            x[k * 16 + 10] = u[2] * inv_phi;
+            y[k * 16 + 10] = u[3] * inv_phi;
+            h[k * 14 + 8] = u[0];
+            v[k * 14 + 8] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[8] = u[0];
+        v[8] = u[1];
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -10031,7 +2102,6 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             self.ux[k][9] = 10f64 * x[k * 16 + 9 + 1] * inv_t - 0.0;
             self.uy[k][9] = 10f64 * y[k * 16 + 9 + 1] * inv_t;
         }
-        let mut rhs = [0.0f64; 40];
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let [cl, sl] = dirs[l];
@@ -10083,755 +2153,39 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     self.ay[0][9],
                 );
             }
-            rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+            self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
-        let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
-        let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
-        let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
-        let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
-        let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
-        let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
-        let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
-        let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
-        h[9] = u0[0];
-        v[9] = u0[1];
-        self.ax[1][9] = u1[2];
-        self.ay[1][9] = u1[3];
-        x[27] = u1[2] * inv_phi;
-        y[27] = u1[3] * inv_phi;
-        h[23] = u1[0];
-        v[23] = u1[1];
-        self.ax[2][9] = u2[2];
-        self.ay[2][9] = u2[3];
-        x[43] = u2[2] * inv_phi;
-        y[43] = u2[3] * inv_phi;
-        h[37] = u2[0];
-        v[37] = u2[1];
-        self.ax[3][9] = u3[2];
-        self.ay[3][9] = u3[3];
-        x[59] = u3[2] * inv_phi;
-        y[59] = u3[3] * inv_phi;
-        h[51] = u3[0];
-        v[51] = u3[1];
-        self.ax[4][9] = u4[2];
-        self.ay[4][9] = u4[3];
-        x[75] = u4[2] * inv_phi;
-        y[75] = u4[3] * inv_phi;
-        h[65] = u4[0];
-        v[65] = u4[1];
-        self.ax[5][9] = u5[2];
-        self.ay[5][9] = u5[3];
-        x[91] = u5[2] * inv_phi;
-        y[91] = u5[3] * inv_phi;
-        h[79] = u5[0];
-        v[79] = u5[1];
-        self.ax[6][9] = u6[2];
-        self.ay[6][9] = u6[3];
-        x[107] = u6[2] * inv_phi;
-        y[107] = u6[3] * inv_phi;
-        h[93] = u6[0];
-        v[93] = u6[1];
-        self.ax[7][9] = u7[2];
-        self.ay[7][9] = u7[3];
-        x[123] = u7[2] * inv_phi;
-        y[123] = u7[3] * inv_phi;
-        h[107] = u7[0];
-        v[107] = u7[1];
-        self.ax[8][9] = u8[2];
-        self.ay[8][9] = u8[3];
-        x[139] = u8[2] * inv_phi;
-        y[139] = u8[3] * inv_phi;
-        h[121] = u8[0];
-        v[121] = u8[1];
-        self.ax[9][9] = u9[2];
-        self.ay[9][9] = u9[3];
-        x[155] = u9[2] * inv_phi;
-        y[155] = u9[3] * inv_phi;
-        h[135] = u9[0];
-        v[135] = u9[1];
-        self.ax[10][9] = u10[0];
-        self.ay[10][9] = u10[1];
-        x[171] = u10[0] * inv_phi;
-        y[171] = u10[1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][9] = u[0];
+        self.ay[10][9] = u[1];
+        x[171] = u[0] * inv_phi;
+        y[171] = u[1] * inv_phi;
         h[149] = 0.0;
         v[149] = 0.0;
+        let mut after = u;
+        let u = self.back_last(&after);
+        self.ax[9][9] = u[2];
+        self.ay[9][9] = u[3];
+        x[155] = u[2] * inv_phi;
+        y[155] = u[3] * inv_phi;
+        h[135] = u[0];
+        v[135] = u[1];
+        let mut after = u;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][9] = u[2];
+            self.ay[k][9] = u[3];
+            x[k * 16 + 11] = u[2] * inv_phi;
+            y[k * 16 + 11] = u[3] * inv_phi;
+            h[k * 14 + 9] = u[0];
+            v[k * 14 + 9] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[9] = u[0];
+        v[9] = u[1];
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -10878,7 +2232,6 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             self.ux[k][10] = 11f64 * x[k * 16 + 10 + 1] * inv_t - 0.0;
             self.uy[k][10] = 11f64 * y[k * 16 + 10 + 1] * inv_t;
         }
-        let mut rhs = [0.0f64; 40];
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let [cl, sl] = dirs[l];
@@ -10930,755 +2283,39 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     self.ay[0][10],
                 );
             }
-            rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+            self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
-        let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
-        let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
-        let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
-        let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
-        let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
-        let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
-        let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
-        let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
-        h[10] = u0[0];
-        v[10] = u0[1];
-        self.ax[1][10] = u1[2];
-        self.ay[1][10] = u1[3];
-        x[28] = u1[2] * inv_phi;
-        y[28] = u1[3] * inv_phi;
-        h[24] = u1[0];
-        v[24] = u1[1];
-        self.ax[2][10] = u2[2];
-        self.ay[2][10] = u2[3];
-        x[44] = u2[2] * inv_phi;
-        y[44] = u2[3] * inv_phi;
-        h[38] = u2[0];
-        v[38] = u2[1];
-        self.ax[3][10] = u3[2];
-        self.ay[3][10] = u3[3];
-        x[60] = u3[2] * inv_phi;
-        y[60] = u3[3] * inv_phi;
-        h[52] = u3[0];
-        v[52] = u3[1];
-        self.ax[4][10] = u4[2];
-        self.ay[4][10] = u4[3];
-        x[76] = u4[2] * inv_phi;
-        y[76] = u4[3] * inv_phi;
-        h[66] = u4[0];
-        v[66] = u4[1];
-        self.ax[5][10] = u5[2];
-        self.ay[5][10] = u5[3];
-        x[92] = u5[2] * inv_phi;
-        y[92] = u5[3] * inv_phi;
-        h[80] = u5[0];
-        v[80] = u5[1];
-        self.ax[6][10] = u6[2];
-        self.ay[6][10] = u6[3];
-        x[108] = u6[2] * inv_phi;
-        y[108] = u6[3] * inv_phi;
-        h[94] = u6[0];
-        v[94] = u6[1];
-        self.ax[7][10] = u7[2];
-        self.ay[7][10] = u7[3];
-        x[124] = u7[2] * inv_phi;
-        y[124] = u7[3] * inv_phi;
-        h[108] = u7[0];
-        v[108] = u7[1];
-        self.ax[8][10] = u8[2];
-        self.ay[8][10] = u8[3];
-        x[140] = u8[2] * inv_phi;
-        y[140] = u8[3] * inv_phi;
-        h[122] = u8[0];
-        v[122] = u8[1];
-        self.ax[9][10] = u9[2];
-        self.ay[9][10] = u9[3];
-        x[156] = u9[2] * inv_phi;
-        y[156] = u9[3] * inv_phi;
-        h[136] = u9[0];
-        v[136] = u9[1];
-        self.ax[10][10] = u10[0];
-        self.ay[10][10] = u10[1];
-        x[172] = u10[0] * inv_phi;
-        y[172] = u10[1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][10] = u[0];
+        self.ay[10][10] = u[1];
+        x[172] = u[0] * inv_phi;
+        y[172] = u[1] * inv_phi;
         h[150] = 0.0;
         v[150] = 0.0;
+        let mut after = u;
+        let u = self.back_last(&after);
+        self.ax[9][10] = u[2];
+        self.ay[9][10] = u[3];
+        x[156] = u[2] * inv_phi;
+        y[156] = u[3] * inv_phi;
+        h[136] = u[0];
+        v[136] = u[1];
+        let mut after = u;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][10] = u[2];
+            self.ay[k][10] = u[3];
+            x[k * 16 + 12] = u[2] * inv_phi;
+            y[k * 16 + 12] = u[3] * inv_phi;
+            h[k * 14 + 10] = u[0];
+            v[k * 14 + 10] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[10] = u[0];
+        v[10] = u[1];
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -11725,7 +2362,6 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             self.ux[k][11] = 12f64 * x[k * 16 + 11 + 1] * inv_t - 0.0;
             self.uy[k][11] = 12f64 * y[k * 16 + 11 + 1] * inv_t;
         }
-        let mut rhs = [0.0f64; 40];
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let [cl, sl] = dirs[l];
@@ -11777,755 +2413,39 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     self.ay[0][11],
                 );
             }
-            rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+            self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
-        let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
-        let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
-        let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
-        let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
-        let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
-        let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
-        let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
-        let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
-        h[11] = u0[0];
-        v[11] = u0[1];
-        self.ax[1][11] = u1[2];
-        self.ay[1][11] = u1[3];
-        x[29] = u1[2] * inv_phi;
-        y[29] = u1[3] * inv_phi;
-        h[25] = u1[0];
-        v[25] = u1[1];
-        self.ax[2][11] = u2[2];
-        self.ay[2][11] = u2[3];
-        x[45] = u2[2] * inv_phi;
-        y[45] = u2[3] * inv_phi;
-        h[39] = u2[0];
-        v[39] = u2[1];
-        self.ax[3][11] = u3[2];
-        self.ay[3][11] = u3[3];
-        x[61] = u3[2] * inv_phi;
-        y[61] = u3[3] * inv_phi;
-        h[53] = u3[0];
-        v[53] = u3[1];
-        self.ax[4][11] = u4[2];
-        self.ay[4][11] = u4[3];
-        x[77] = u4[2] * inv_phi;
-        y[77] = u4[3] * inv_phi;
-        h[67] = u4[0];
-        v[67] = u4[1];
-        self.ax[5][11] = u5[2];
-        self.ay[5][11] = u5[3];
-        x[93] = u5[2] * inv_phi;
-        y[93] = u5[3] * inv_phi;
-        h[81] = u5[0];
-        v[81] = u5[1];
-        self.ax[6][11] = u6[2];
-        self.ay[6][11] = u6[3];
-        x[109] = u6[2] * inv_phi;
-        y[109] = u6[3] * inv_phi;
-        h[95] = u6[0];
-        v[95] = u6[1];
-        self.ax[7][11] = u7[2];
-        self.ay[7][11] = u7[3];
-        x[125] = u7[2] * inv_phi;
-        y[125] = u7[3] * inv_phi;
-        h[109] = u7[0];
-        v[109] = u7[1];
-        self.ax[8][11] = u8[2];
-        self.ay[8][11] = u8[3];
-        x[141] = u8[2] * inv_phi;
-        y[141] = u8[3] * inv_phi;
-        h[123] = u8[0];
-        v[123] = u8[1];
-        self.ax[9][11] = u9[2];
-        self.ay[9][11] = u9[3];
-        x[157] = u9[2] * inv_phi;
-        y[157] = u9[3] * inv_phi;
-        h[137] = u9[0];
-        v[137] = u9[1];
-        self.ax[10][11] = u10[0];
-        self.ay[10][11] = u10[1];
-        x[173] = u10[0] * inv_phi;
-        y[173] = u10[1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][11] = u[0];
+        self.ay[10][11] = u[1];
+        x[173] = u[0] * inv_phi;
+        y[173] = u[1] * inv_phi;
         h[151] = 0.0;
         v[151] = 0.0;
+        let mut after = u;
+        let u = self.back_last(&after);
+        self.ax[9][11] = u[2];
+        self.ay[9][11] = u[3];
+        x[157] = u[2] * inv_phi;
+        y[157] = u[3] * inv_phi;
+        h[137] = u[0];
+        v[137] = u[1];
+        let mut after = u;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][11] = u[2];
+            self.ay[k][11] = u[3];
+            x[k * 16 + 13] = u[2] * inv_phi;
+            y[k * 16 + 13] = u[3] * inv_phi;
+            h[k * 14 + 11] = u[0];
+            v[k * 14 + 11] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[11] = u[0];
+        v[11] = u[1];
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -12572,7 +2492,6 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             self.ux[k][12] = 13f64 * x[k * 16 + 12 + 1] * inv_t - 0.0;
             self.uy[k][12] = 13f64 * y[k * 16 + 12 + 1] * inv_t;
         }
-        let mut rhs = [0.0f64; 40];
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let [cl, sl] = dirs[l];
@@ -12624,755 +2543,39 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     self.ay[0][12],
                 );
             }
-            rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+            self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
-        let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
-        let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
-        let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
-        let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
-        let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
-        let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
-        let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
-        let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
-        h[12] = u0[0];
-        v[12] = u0[1];
-        self.ax[1][12] = u1[2];
-        self.ay[1][12] = u1[3];
-        x[30] = u1[2] * inv_phi;
-        y[30] = u1[3] * inv_phi;
-        h[26] = u1[0];
-        v[26] = u1[1];
-        self.ax[2][12] = u2[2];
-        self.ay[2][12] = u2[3];
-        x[46] = u2[2] * inv_phi;
-        y[46] = u2[3] * inv_phi;
-        h[40] = u2[0];
-        v[40] = u2[1];
-        self.ax[3][12] = u3[2];
-        self.ay[3][12] = u3[3];
-        x[62] = u3[2] * inv_phi;
-        y[62] = u3[3] * inv_phi;
-        h[54] = u3[0];
-        v[54] = u3[1];
-        self.ax[4][12] = u4[2];
-        self.ay[4][12] = u4[3];
-        x[78] = u4[2] * inv_phi;
-        y[78] = u4[3] * inv_phi;
-        h[68] = u4[0];
-        v[68] = u4[1];
-        self.ax[5][12] = u5[2];
-        self.ay[5][12] = u5[3];
-        x[94] = u5[2] * inv_phi;
-        y[94] = u5[3] * inv_phi;
-        h[82] = u5[0];
-        v[82] = u5[1];
-        self.ax[6][12] = u6[2];
-        self.ay[6][12] = u6[3];
-        x[110] = u6[2] * inv_phi;
-        y[110] = u6[3] * inv_phi;
-        h[96] = u6[0];
-        v[96] = u6[1];
-        self.ax[7][12] = u7[2];
-        self.ay[7][12] = u7[3];
-        x[126] = u7[2] * inv_phi;
-        y[126] = u7[3] * inv_phi;
-        h[110] = u7[0];
-        v[110] = u7[1];
-        self.ax[8][12] = u8[2];
-        self.ay[8][12] = u8[3];
-        x[142] = u8[2] * inv_phi;
-        y[142] = u8[3] * inv_phi;
-        h[124] = u8[0];
-        v[124] = u8[1];
-        self.ax[9][12] = u9[2];
-        self.ay[9][12] = u9[3];
-        x[158] = u9[2] * inv_phi;
-        y[158] = u9[3] * inv_phi;
-        h[138] = u9[0];
-        v[138] = u9[1];
-        self.ax[10][12] = u10[0];
-        self.ay[10][12] = u10[1];
-        x[174] = u10[0] * inv_phi;
-        y[174] = u10[1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][12] = u[0];
+        self.ay[10][12] = u[1];
+        x[174] = u[0] * inv_phi;
+        y[174] = u[1] * inv_phi;
         h[152] = 0.0;
         v[152] = 0.0;
+        let mut after = u;
+        let u = self.back_last(&after);
+        self.ax[9][12] = u[2];
+        self.ay[9][12] = u[3];
+        x[158] = u[2] * inv_phi;
+        y[158] = u[3] * inv_phi;
+        h[138] = u[0];
+        v[138] = u[1];
+        let mut after = u;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][12] = u[2];
+            self.ay[k][12] = u[3];
+            x[k * 16 + 14] = u[2] * inv_phi;
+            y[k * 16 + 14] = u[3] * inv_phi;
+            h[k * 14 + 12] = u[0];
+            v[k * 14 + 12] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[12] = u[0];
+        v[12] = u[1];
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -13419,7 +2622,6 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
             self.ux[k][13] = 14f64 * x[k * 16 + 13 + 1] * inv_t - 0.0;
             self.uy[k][13] = 14f64 * y[k * 16 + 13 + 1] * inv_t;
         }
-        let mut rhs = [0.0f64; 40];
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let [cl, sl] = dirs[l];
@@ -13471,755 +2673,39 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     self.ay[0][13],
                 );
             }
-            rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+            self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
         }
-        let mut carried = [0.0f64; 2];
-        let mut b: [f64; 4] = [rhs[0], rhs[1], rhs[2], rhs[3]];
-        match self.piv[0][0] {
-            _ => {}
-        }
-        let bc = b[0];
-        match self.piv[0][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y0 = [b[0], b[1]];
-        carried[0] = b[2];
-        carried[1] = b[3];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[4], rhs[5], rhs[6], rhs[7]];
-        match self.piv[1][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[1][1][0] * bc;
-        b[2] -= self.l[1][2][0] * bc;
-        match self.piv[1][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[1][2][1] * bc;
-        b[3] -= self.l[1][3][1] * bc;
-        match self.piv[1][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[1][3][2] * bc;
-        b[4] -= self.l[1][4][2] * bc;
-        b[5] -= self.l[1][5][2] * bc;
-        match self.piv[1][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[1][4][3] * bc;
-        b[5] -= self.l[1][5][3] * bc;
-        let y1 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [carried[0], carried[1], rhs[8], rhs[9], rhs[10], rhs[11]];
-        match self.piv[2][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[2][1][0] * bc;
-        b[2] -= self.l[2][2][0] * bc;
-        match self.piv[2][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[2][2][1] * bc;
-        b[3] -= self.l[2][3][1] * bc;
-        match self.piv[2][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[2][3][2] * bc;
-        b[4] -= self.l[2][4][2] * bc;
-        b[5] -= self.l[2][5][2] * bc;
-        match self.piv[2][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[2][4][3] * bc;
-        b[5] -= self.l[2][5][3] * bc;
-        let y2 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[12],
-            rhs[13],
-            rhs[14],
-            rhs[15],
-        ];
-        match self.piv[3][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[3][1][0] * bc;
-        b[2] -= self.l[3][2][0] * bc;
-        match self.piv[3][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[3][2][1] * bc;
-        b[3] -= self.l[3][3][1] * bc;
-        match self.piv[3][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[3][3][2] * bc;
-        b[4] -= self.l[3][4][2] * bc;
-        b[5] -= self.l[3][5][2] * bc;
-        match self.piv[3][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[3][4][3] * bc;
-        b[5] -= self.l[3][5][3] * bc;
-        let y3 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[16],
-            rhs[17],
-            rhs[18],
-            rhs[19],
-        ];
-        match self.piv[4][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[4][1][0] * bc;
-        b[2] -= self.l[4][2][0] * bc;
-        match self.piv[4][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[4][2][1] * bc;
-        b[3] -= self.l[4][3][1] * bc;
-        match self.piv[4][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[4][3][2] * bc;
-        b[4] -= self.l[4][4][2] * bc;
-        b[5] -= self.l[4][5][2] * bc;
-        match self.piv[4][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[4][4][3] * bc;
-        b[5] -= self.l[4][5][3] * bc;
-        let y4 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[20],
-            rhs[21],
-            rhs[22],
-            rhs[23],
-        ];
-        match self.piv[5][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[5][1][0] * bc;
-        b[2] -= self.l[5][2][0] * bc;
-        match self.piv[5][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[5][2][1] * bc;
-        b[3] -= self.l[5][3][1] * bc;
-        match self.piv[5][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[5][3][2] * bc;
-        b[4] -= self.l[5][4][2] * bc;
-        b[5] -= self.l[5][5][2] * bc;
-        match self.piv[5][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[5][4][3] * bc;
-        b[5] -= self.l[5][5][3] * bc;
-        let y5 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[24],
-            rhs[25],
-            rhs[26],
-            rhs[27],
-        ];
-        match self.piv[6][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[6][1][0] * bc;
-        b[2] -= self.l[6][2][0] * bc;
-        match self.piv[6][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[6][2][1] * bc;
-        b[3] -= self.l[6][3][1] * bc;
-        match self.piv[6][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[6][3][2] * bc;
-        b[4] -= self.l[6][4][2] * bc;
-        b[5] -= self.l[6][5][2] * bc;
-        match self.piv[6][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[6][4][3] * bc;
-        b[5] -= self.l[6][5][3] * bc;
-        let y6 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[28],
-            rhs[29],
-            rhs[30],
-            rhs[31],
-        ];
-        match self.piv[7][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[7][1][0] * bc;
-        b[2] -= self.l[7][2][0] * bc;
-        match self.piv[7][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[7][2][1] * bc;
-        b[3] -= self.l[7][3][1] * bc;
-        match self.piv[7][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[7][3][2] * bc;
-        b[4] -= self.l[7][4][2] * bc;
-        b[5] -= self.l[7][5][2] * bc;
-        match self.piv[7][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[7][4][3] * bc;
-        b[5] -= self.l[7][5][3] * bc;
-        let y7 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[32],
-            rhs[33],
-            rhs[34],
-            rhs[35],
-        ];
-        match self.piv[8][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[8][1][0] * bc;
-        b[2] -= self.l[8][2][0] * bc;
-        match self.piv[8][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[8][2][1] * bc;
-        b[3] -= self.l[8][3][1] * bc;
-        match self.piv[8][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[8][3][2] * bc;
-        b[4] -= self.l[8][4][2] * bc;
-        b[5] -= self.l[8][5][2] * bc;
-        match self.piv[8][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[8][4][3] * bc;
-        b[5] -= self.l[8][5][3] * bc;
-        let y8 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 6] = [
-            carried[0],
-            carried[1],
-            rhs[36],
-            rhs[37],
-            rhs[38],
-            rhs[39],
-        ];
-        match self.piv[9][0] {
-            1 => b.swap(1, 0),
-            2 => b.swap(2, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[9][1][0] * bc;
-        b[2] -= self.l[9][2][0] * bc;
-        match self.piv[9][1] {
-            2 => b.swap(2, 1),
-            3 => b.swap(3, 1),
-            _ => {}
-        }
-        let bc = b[1];
-        b[2] -= self.l[9][2][1] * bc;
-        b[3] -= self.l[9][3][1] * bc;
-        match self.piv[9][2] {
-            3 => b.swap(3, 2),
-            4 => b.swap(4, 2),
-            5 => b.swap(5, 2),
-            _ => {}
-        }
-        let bc = b[2];
-        b[3] -= self.l[9][3][2] * bc;
-        b[4] -= self.l[9][4][2] * bc;
-        b[5] -= self.l[9][5][2] * bc;
-        match self.piv[9][3] {
-            4 => b.swap(4, 3),
-            5 => b.swap(5, 3),
-            _ => {}
-        }
-        let bc = b[3];
-        b[4] -= self.l[9][4][3] * bc;
-        b[5] -= self.l[9][5][3] * bc;
-        let y9 = [b[0], b[1], b[2], b[3]];
-        carried[0] = b[4];
-        carried[1] = b[5];
-        let mut b: [f64; 2] = [carried[0], carried[1]];
-        match self.piv[10][0] {
-            1 => b.swap(1, 0),
-            _ => {}
-        }
-        let bc = b[0];
-        b[1] -= self.l[10][1][0] * bc;
-        match self.piv[10][1] {
-            _ => {}
-        }
-        let bc = b[1];
-        let y10 = [b[0], b[1]];
-        let mut u10 = [0.0f64; 2];
-        let mut p0 = y10[0];
-        let mut p1 = y10[1];
-        u10[1] = p1 * self.inv[10][1];
-        p0 -= self.a[10][0][1] * u10[1];
-        u10[0] = p0 * self.inv[10][0];
-        let mut u9 = [0.0f64; 4];
-        let mut p0 = y9[0];
-        p0 -= self.a[9][0][4] * u10[0];
-        let mut p1 = y9[1];
-        p1 -= self.a[9][1][4] * u10[0];
-        p1 -= self.a[9][1][5] * u10[1];
-        let mut p2 = y9[2];
-        p2 -= self.a[9][2][4] * u10[0];
-        p2 -= self.a[9][2][5] * u10[1];
-        let mut p3 = y9[3];
-        p3 -= self.a[9][3][4] * u10[0];
-        p3 -= self.a[9][3][5] * u10[1];
-        u9[3] = p3 * self.inv[9][3];
-        p2 -= self.a[9][2][3] * u9[3];
-        u9[2] = p2 * self.inv[9][2];
-        p1 -= self.a[9][1][3] * u9[3];
-        p1 -= self.a[9][1][2] * u9[2];
-        u9[1] = p1 * self.inv[9][1];
-        p0 -= self.a[9][0][3] * u9[3];
-        p0 -= self.a[9][0][2] * u9[2];
-        p0 -= self.a[9][0][1] * u9[1];
-        u9[0] = p0 * self.inv[9][0];
-        let mut u8 = [0.0f64; 4];
-        let mut p0 = y8[0];
-        p0 -= self.a[8][0][4] * u9[0];
-        p0 -= self.a[8][0][6] * u9[2];
-        let mut p1 = y8[1];
-        p1 -= self.a[8][1][4] * u9[0];
-        p1 -= self.a[8][1][5] * u9[1];
-        p1 -= self.a[8][1][6] * u9[2];
-        p1 -= self.a[8][1][7] * u9[3];
-        let mut p2 = y8[2];
-        p2 -= self.a[8][2][4] * u9[0];
-        p2 -= self.a[8][2][5] * u9[1];
-        p2 -= self.a[8][2][6] * u9[2];
-        p2 -= self.a[8][2][7] * u9[3];
-        let mut p3 = y8[3];
-        p3 -= self.a[8][3][4] * u9[0];
-        p3 -= self.a[8][3][5] * u9[1];
-        p3 -= self.a[8][3][6] * u9[2];
-        p3 -= self.a[8][3][7] * u9[3];
-        u8[3] = p3 * self.inv[8][3];
-        p2 -= self.a[8][2][3] * u8[3];
-        u8[2] = p2 * self.inv[8][2];
-        p1 -= self.a[8][1][3] * u8[3];
-        p1 -= self.a[8][1][2] * u8[2];
-        u8[1] = p1 * self.inv[8][1];
-        p0 -= self.a[8][0][3] * u8[3];
-        p0 -= self.a[8][0][2] * u8[2];
-        p0 -= self.a[8][0][1] * u8[1];
-        u8[0] = p0 * self.inv[8][0];
-        let mut u7 = [0.0f64; 4];
-        let mut p0 = y7[0];
-        p0 -= self.a[7][0][4] * u8[0];
-        p0 -= self.a[7][0][6] * u8[2];
-        let mut p1 = y7[1];
-        p1 -= self.a[7][1][4] * u8[0];
-        p1 -= self.a[7][1][5] * u8[1];
-        p1 -= self.a[7][1][6] * u8[2];
-        p1 -= self.a[7][1][7] * u8[3];
-        let mut p2 = y7[2];
-        p2 -= self.a[7][2][4] * u8[0];
-        p2 -= self.a[7][2][5] * u8[1];
-        p2 -= self.a[7][2][6] * u8[2];
-        p2 -= self.a[7][2][7] * u8[3];
-        let mut p3 = y7[3];
-        p3 -= self.a[7][3][4] * u8[0];
-        p3 -= self.a[7][3][5] * u8[1];
-        p3 -= self.a[7][3][6] * u8[2];
-        p3 -= self.a[7][3][7] * u8[3];
-        u7[3] = p3 * self.inv[7][3];
-        p2 -= self.a[7][2][3] * u7[3];
-        u7[2] = p2 * self.inv[7][2];
-        p1 -= self.a[7][1][3] * u7[3];
-        p1 -= self.a[7][1][2] * u7[2];
-        u7[1] = p1 * self.inv[7][1];
-        p0 -= self.a[7][0][3] * u7[3];
-        p0 -= self.a[7][0][2] * u7[2];
-        p0 -= self.a[7][0][1] * u7[1];
-        u7[0] = p0 * self.inv[7][0];
-        let mut u6 = [0.0f64; 4];
-        let mut p0 = y6[0];
-        p0 -= self.a[6][0][4] * u7[0];
-        p0 -= self.a[6][0][6] * u7[2];
-        let mut p1 = y6[1];
-        p1 -= self.a[6][1][4] * u7[0];
-        p1 -= self.a[6][1][5] * u7[1];
-        p1 -= self.a[6][1][6] * u7[2];
-        p1 -= self.a[6][1][7] * u7[3];
-        let mut p2 = y6[2];
-        p2 -= self.a[6][2][4] * u7[0];
-        p2 -= self.a[6][2][5] * u7[1];
-        p2 -= self.a[6][2][6] * u7[2];
-        p2 -= self.a[6][2][7] * u7[3];
-        let mut p3 = y6[3];
-        p3 -= self.a[6][3][4] * u7[0];
-        p3 -= self.a[6][3][5] * u7[1];
-        p3 -= self.a[6][3][6] * u7[2];
-        p3 -= self.a[6][3][7] * u7[3];
-        u6[3] = p3 * self.inv[6][3];
-        p2 -= self.a[6][2][3] * u6[3];
-        u6[2] = p2 * self.inv[6][2];
-        p1 -= self.a[6][1][3] * u6[3];
-        p1 -= self.a[6][1][2] * u6[2];
-        u6[1] = p1 * self.inv[6][1];
-        p0 -= self.a[6][0][3] * u6[3];
-        p0 -= self.a[6][0][2] * u6[2];
-        p0 -= self.a[6][0][1] * u6[1];
-        u6[0] = p0 * self.inv[6][0];
-        let mut u5 = [0.0f64; 4];
-        let mut p0 = y5[0];
-        p0 -= self.a[5][0][4] * u6[0];
-        p0 -= self.a[5][0][6] * u6[2];
-        let mut p1 = y5[1];
-        p1 -= self.a[5][1][4] * u6[0];
-        p1 -= self.a[5][1][5] * u6[1];
-        p1 -= self.a[5][1][6] * u6[2];
-        p1 -= self.a[5][1][7] * u6[3];
-        let mut p2 = y5[2];
-        p2 -= self.a[5][2][4] * u6[0];
-        p2 -= self.a[5][2][5] * u6[1];
-        p2 -= self.a[5][2][6] * u6[2];
-        p2 -= self.a[5][2][7] * u6[3];
-        let mut p3 = y5[3];
-        p3 -= self.a[5][3][4] * u6[0];
-        p3 -= self.a[5][3][5] * u6[1];
-        p3 -= self.a[5][3][6] * u6[2];
-        p3 -= self.a[5][3][7] * u6[3];
-        u5[3] = p3 * self.inv[5][3];
-        p2 -= self.a[5][2][3] * u5[3];
-        u5[2] = p2 * self.inv[5][2];
-        p1 -= self.a[5][1][3] * u5[3];
-        p1 -= self.a[5][1][2] * u5[2];
-        u5[1] = p1 * self.inv[5][1];
-        p0 -= self.a[5][0][3] * u5[3];
-        p0 -= self.a[5][0][2] * u5[2];
-        p0 -= self.a[5][0][1] * u5[1];
-        u5[0] = p0 * self.inv[5][0];
-        let mut u4 = [0.0f64; 4];
-        let mut p0 = y4[0];
-        p0 -= self.a[4][0][4] * u5[0];
-        p0 -= self.a[4][0][6] * u5[2];
-        let mut p1 = y4[1];
-        p1 -= self.a[4][1][4] * u5[0];
-        p1 -= self.a[4][1][5] * u5[1];
-        p1 -= self.a[4][1][6] * u5[2];
-        p1 -= self.a[4][1][7] * u5[3];
-        let mut p2 = y4[2];
-        p2 -= self.a[4][2][4] * u5[0];
-        p2 -= self.a[4][2][5] * u5[1];
-        p2 -= self.a[4][2][6] * u5[2];
-        p2 -= self.a[4][2][7] * u5[3];
-        let mut p3 = y4[3];
-        p3 -= self.a[4][3][4] * u5[0];
-        p3 -= self.a[4][3][5] * u5[1];
-        p3 -= self.a[4][3][6] * u5[2];
-        p3 -= self.a[4][3][7] * u5[3];
-        u4[3] = p3 * self.inv[4][3];
-        p2 -= self.a[4][2][3] * u4[3];
-        u4[2] = p2 * self.inv[4][2];
-        p1 -= self.a[4][1][3] * u4[3];
-        p1 -= self.a[4][1][2] * u4[2];
-        u4[1] = p1 * self.inv[4][1];
-        p0 -= self.a[4][0][3] * u4[3];
-        p0 -= self.a[4][0][2] * u4[2];
-        p0 -= self.a[4][0][1] * u4[1];
-        u4[0] = p0 * self.inv[4][0];
-        let mut u3 = [0.0f64; 4];
-        let mut p0 = y3[0];
-        p0 -= self.a[3][0][4] * u4[0];
-        p0 -= self.a[3][0][6] * u4[2];
-        let mut p1 = y3[1];
-        p1 -= self.a[3][1][4] * u4[0];
-        p1 -= self.a[3][1][5] * u4[1];
-        p1 -= self.a[3][1][6] * u4[2];
-        p1 -= self.a[3][1][7] * u4[3];
-        let mut p2 = y3[2];
-        p2 -= self.a[3][2][4] * u4[0];
-        p2 -= self.a[3][2][5] * u4[1];
-        p2 -= self.a[3][2][6] * u4[2];
-        p2 -= self.a[3][2][7] * u4[3];
-        let mut p3 = y3[3];
-        p3 -= self.a[3][3][4] * u4[0];
-        p3 -= self.a[3][3][5] * u4[1];
-        p3 -= self.a[3][3][6] * u4[2];
-        p3 -= self.a[3][3][7] * u4[3];
-        u3[3] = p3 * self.inv[3][3];
-        p2 -= self.a[3][2][3] * u3[3];
-        u3[2] = p2 * self.inv[3][2];
-        p1 -= self.a[3][1][3] * u3[3];
-        p1 -= self.a[3][1][2] * u3[2];
-        u3[1] = p1 * self.inv[3][1];
-        p0 -= self.a[3][0][3] * u3[3];
-        p0 -= self.a[3][0][2] * u3[2];
-        p0 -= self.a[3][0][1] * u3[1];
-        u3[0] = p0 * self.inv[3][0];
-        let mut u2 = [0.0f64; 4];
-        let mut p0 = y2[0];
-        p0 -= self.a[2][0][4] * u3[0];
-        p0 -= self.a[2][0][6] * u3[2];
-        let mut p1 = y2[1];
-        p1 -= self.a[2][1][4] * u3[0];
-        p1 -= self.a[2][1][5] * u3[1];
-        p1 -= self.a[2][1][6] * u3[2];
-        p1 -= self.a[2][1][7] * u3[3];
-        let mut p2 = y2[2];
-        p2 -= self.a[2][2][4] * u3[0];
-        p2 -= self.a[2][2][5] * u3[1];
-        p2 -= self.a[2][2][6] * u3[2];
-        p2 -= self.a[2][2][7] * u3[3];
-        let mut p3 = y2[3];
-        p3 -= self.a[2][3][4] * u3[0];
-        p3 -= self.a[2][3][5] * u3[1];
-        p3 -= self.a[2][3][6] * u3[2];
-        p3 -= self.a[2][3][7] * u3[3];
-        u2[3] = p3 * self.inv[2][3];
-        p2 -= self.a[2][2][3] * u2[3];
-        u2[2] = p2 * self.inv[2][2];
-        p1 -= self.a[2][1][3] * u2[3];
-        p1 -= self.a[2][1][2] * u2[2];
-        u2[1] = p1 * self.inv[2][1];
-        p0 -= self.a[2][0][3] * u2[3];
-        p0 -= self.a[2][0][2] * u2[2];
-        p0 -= self.a[2][0][1] * u2[1];
-        u2[0] = p0 * self.inv[2][0];
-        let mut u1 = [0.0f64; 4];
-        let mut p0 = y1[0];
-        p0 -= self.a[1][0][4] * u2[0];
-        p0 -= self.a[1][0][6] * u2[2];
-        let mut p1 = y1[1];
-        p1 -= self.a[1][1][4] * u2[0];
-        p1 -= self.a[1][1][5] * u2[1];
-        p1 -= self.a[1][1][6] * u2[2];
-        p1 -= self.a[1][1][7] * u2[3];
-        let mut p2 = y1[2];
-        p2 -= self.a[1][2][4] * u2[0];
-        p2 -= self.a[1][2][5] * u2[1];
-        p2 -= self.a[1][2][6] * u2[2];
-        p2 -= self.a[1][2][7] * u2[3];
-        let mut p3 = y1[3];
-        p3 -= self.a[1][3][4] * u2[0];
-        p3 -= self.a[1][3][5] * u2[1];
-        p3 -= self.a[1][3][6] * u2[2];
-        p3 -= self.a[1][3][7] * u2[3];
-        u1[3] = p3 * self.inv[1][3];
-        p2 -= self.a[1][2][3] * u1[3];
-        u1[2] = p2 * self.inv[1][2];
-        p1 -= self.a[1][1][3] * u1[3];
-        p1 -= self.a[1][1][2] * u1[2];
-        u1[1] = p1 * self.inv[1][1];
-        p0 -= self.a[1][0][3] * u1[3];
-        p0 -= self.a[1][0][2] * u1[2];
-        p0 -= self.a[1][0][1] * u1[1];
-        u1[0] = p0 * self.inv[1][0];
-        let mut u0 = [0.0f64; 2];
-        let mut p0 = y0[0];
-        p0 -= self.a[0][0][2] * u1[0];
-        p0 -= self.a[0][0][4] * u1[2];
-        let mut p1 = y0[1];
-        p1 -= self.a[0][1][3] * u1[1];
-        p1 -= self.a[0][1][5] * u1[3];
-        u0[1] = p1 * self.inv[0][1];
-        u0[0] = p0 * self.inv[0][0];
-        h[13] = u0[0];
-        v[13] = u0[1];
-        self.ax[1][13] = u1[2];
-        self.ay[1][13] = u1[3];
-        x[31] = u1[2] * inv_phi;
-        y[31] = u1[3] * inv_phi;
-        h[27] = u1[0];
-        v[27] = u1[1];
-        self.ax[2][13] = u2[2];
-        self.ay[2][13] = u2[3];
-        x[47] = u2[2] * inv_phi;
-        y[47] = u2[3] * inv_phi;
-        h[41] = u2[0];
-        v[41] = u2[1];
-        self.ax[3][13] = u3[2];
-        self.ay[3][13] = u3[3];
-        x[63] = u3[2] * inv_phi;
-        y[63] = u3[3] * inv_phi;
-        h[55] = u3[0];
-        v[55] = u3[1];
-        self.ax[4][13] = u4[2];
-        self.ay[4][13] = u4[3];
-        x[79] = u4[2] * inv_phi;
-        y[79] = u4[3] * inv_phi;
-        h[69] = u4[0];
-        v[69] = u4[1];
-        self.ax[5][13] = u5[2];
-        self.ay[5][13] = u5[3];
-        x[95] = u5[2] * inv_phi;
-        y[95] = u5[3] * inv_phi;
-        h[83] = u5[0];
-        v[83] = u5[1];
-        self.ax[6][13] = u6[2];
-        self.ay[6][13] = u6[3];
-        x[111] = u6[2] * inv_phi;
-        y[111] = u6[3] * inv_phi;
-        h[97] = u6[0];
-        v[97] = u6[1];
-        self.ax[7][13] = u7[2];
-        self.ay[7][13] = u7[3];
-        x[127] = u7[2] * inv_phi;
-        y[127] = u7[3] * inv_phi;
-        h[111] = u7[0];
-        v[111] = u7[1];
-        self.ax[8][13] = u8[2];
-        self.ay[8][13] = u8[3];
-        x[143] = u8[2] * inv_phi;
-        y[143] = u8[3] * inv_phi;
-        h[125] = u8[0];
-        v[125] = u8[1];
-        self.ax[9][13] = u9[2];
-        self.ay[9][13] = u9[3];
-        x[159] = u9[2] * inv_phi;
-        y[159] = u9[3] * inv_phi;
-        h[139] = u9[0];
-        v[139] = u9[1];
-        self.ax[10][13] = u10[0];
-        self.ay[10][13] = u10[1];
-        x[175] = u10[0] * inv_phi;
-        y[175] = u10[1] * inv_phi;
+        self.forward();
+        let u = self.back_end();
+        self.ax[10][13] = u[0];
+        self.ay[10][13] = u[1];
+        x[175] = u[0] * inv_phi;
+        y[175] = u[1] * inv_phi;
         h[153] = 0.0;
         v[153] = 0.0;
+        let mut after = u;
+        let u = self.back_last(&after);
+        self.ax[9][13] = u[2];
+        self.ay[9][13] = u[3];
+        x[159] = u[2] * inv_phi;
+        y[159] = u[3] * inv_phi;
+        h[139] = u[0];
+        v[139] = u[1];
+        let mut after = u;
+        for k in (1..9).rev() {
+            let u = self.back_inner(k, &after);
+            self.ax[k][13] = u[2];
+            self.ay[k][13] = u[3];
+            x[k * 16 + 15] = u[2] * inv_phi;
+            y[k * 16 + 15] = u[3] * inv_phi;
+            h[k * 14 + 13] = u[0];
+            v[k * 14 + 13] = u[1];
+            after = u;
+        }
+        let u = self.back_first(&after);
+        h[13] = u[0];
+        v[13] = u[1];
+        let mut after = u;
         for l in 0..10 {
             let (k0, k1) = (l, l + 1);
             let inertia = self.rho[l] + 0.0;
@@ -14242,6 +2728,7 @@ impl Default for KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
     }
 }
 #[allow(clippy::possible_missing_comma)]
+#[allow(clippy::needless_range_loop)]
 impl ::chain_core::kernel::Kernel for KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
     type Shape = ::chain_core::kernel::Fixed<10, 13>;
     fn shape(&self) -> Self::Shape {
@@ -14264,102 +2751,20 @@ impl ::chain_core::kernel::Kernel for KernelN10M13WeightSegmentsFreeRightBuoyanc
         let r = self.inv[0][1].abs();
         lo = lo.min(r);
         hi = hi.max(r);
-        let r = self.inv[1][0].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[1][1].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[1][2].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[1][3].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[2][0].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[2][1].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[2][2].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[2][3].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[3][0].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[3][1].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[3][2].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[3][3].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[4][0].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[4][1].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[4][2].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[4][3].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[5][0].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[5][1].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[5][2].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[5][3].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[6][0].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[6][1].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[6][2].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[6][3].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[7][0].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[7][1].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[7][2].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[7][3].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[8][0].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[8][1].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[8][2].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
-        let r = self.inv[8][3].abs();
-        lo = lo.min(r);
-        hi = hi.max(r);
+        for k in 1..9 {
+            let r = self.inv[k][0].abs();
+            lo = lo.min(r);
+            hi = hi.max(r);
+            let r = self.inv[k][1].abs();
+            lo = lo.min(r);
+            hi = hi.max(r);
+            let r = self.inv[k][2].abs();
+            lo = lo.min(r);
+            hi = hi.max(r);
+            let r = self.inv[k][3].abs();
+            lo = lo.min(r);
+            hi = hi.max(r);
+        }
         let r = self.inv[9][0].abs();
         lo = lo.min(r);
         hi = hi.max(r);
@@ -14426,17 +2831,7 @@ impl ::chain_core::kernel::Kernel for KernelN10M13WeightSegmentsFreeRightBuoyanc
             self.vert_moment[l] = frozen[1];
             self.wet[l] = frozen[3];
         }
-        self.factor_node_0(&dirs)?;
-        self.factor_node_1(&dirs)?;
-        self.factor_node_2(&dirs)?;
-        self.factor_node_3(&dirs)?;
-        self.factor_node_4(&dirs)?;
-        self.factor_node_5(&dirs)?;
-        self.factor_node_6(&dirs)?;
-        self.factor_node_7(&dirs)?;
-        self.factor_node_8(&dirs)?;
-        self.factor_node_9(&dirs)?;
-        self.factor_node_10(&dirs)?;
+        self.factor(&dirs)?;
         self.ax[0][0] = 2f64 * x[2];
         self.ay[0][0] = 2f64 * y[2];
         self.ax[0][1] = 6f64 * x[3];
