@@ -523,8 +523,13 @@ impl Gen {
                 quote!()
             };
             let doc = match at {
-                At::Loop => " Back substitution of interior node k (1..N-1) from node k+1's unknowns.".to_string(),
-                At::Node(k) => format!(" Back substitution of node {k} from the next node's unknowns."),
+                At::Loop => {
+                    " Back substitution of interior node k (1..N-1) from node k+1's unknowns."
+                        .to_string()
+                }
+                At::Node(k) => {
+                    format!(" Back substitution of node {k} from the next node's unknowns.")
+                }
             };
             quote! {
                 #[doc = #doc]

@@ -22,20 +22,75 @@ pub fn first_sign_change(c: &[f64], from: f64) -> Option<f64> {
     }
     // Bernstein coefficients on [0, 1]: b_k = sum_{i<=k} C(k,i)/C(d,i) c_i.
     let mut b = [0.0; MAX_DEGREE + 1];
+    let mut row = [0.0; MAX_DEGREE + 1];
     for k in 0..=d {
-        let mut s = 0.0;
-        let mut ck_i = 1.0; // C(k, i)
-        let mut cd_i = 1.0; // C(d, i)
-        for i in 0..=k {
-            if i > 0 {
-                ck_i *= (k + 1 - i) as f64 / i as f64;
-                cd_i *= (d + 1 - i) as f64 / i as f64;
-            }
-            s += ck_i / cd_i * c[i];
-        }
-        b[k] = s;
+        ratio_row(d, k, &mut row);
+        b[k] = bernstein_coefficient(&row[..=k], c);
     }
     search(&b[..=d], 0.0, 1.0, from, c, 0)
+}
+
+/// The factors C(k, i) / C(d, i), i = 0..=k, of row k of the power basis's change to the
+/// Bernstein basis of degree d, into `out[..=k]`.
+fn ratio_row(d: usize, k: usize, out: &mut [f64]) {
+    let mut ck_i = 1.0; // C(k, i)
+    let mut cd_i = 1.0; // C(d, i)
+    for i in 0..=k {
+        if i > 0 {
+            ck_i *= (k + 1 - i) as f64 / i as f64;
+            cd_i *= (d + 1 - i) as f64 / i as f64;
+        }
+        out[i] = ck_i / cd_i;
+    }
+}
+
+/// b_k = sum_i ratio_i c_i, summed in order.
+fn bernstein_coefficient(ratios: &[f64], c: &[f64]) -> f64 {
+    let mut s = 0.0;
+    for (r, ci) in ratios.iter().zip(c) {
+        s += r * ci;
+    }
+    s
+}
+
+/// [`first_sign_change`] for many polynomials of one degree: the basis change's factors
+/// computed once (by the same operations, so the results are the same to the last bit).
+/// The drag's crossing search converts four polynomials per link per subinterval.
+#[derive(Clone, Debug)]
+pub struct SignChanges {
+    degree: usize,
+    /// Row k's factors at `ratios[k * (degree + 1)..][..=k]`.
+    ratios: alloc::vec::Vec<f64>,
+}
+
+impl SignChanges {
+    /// For polynomials of degree `degree` (at most 35).
+    pub fn new(degree: usize) -> Self {
+        let n = degree + 1;
+        let mut ratios = alloc::vec![0.0; n * n];
+        for k in 0..=degree {
+            ratio_row(degree, k, &mut ratios[k * n..(k + 1) * n]);
+        }
+        Self { degree, ratios }
+    }
+
+    /// [`first_sign_change`] of `c`, a polynomial of this degree (another degree is
+    /// converted the slow way).
+    pub fn first(&self, c: &[f64], from: f64) -> Option<f64> {
+        let d = c.len() - 1;
+        if d != self.degree {
+            return first_sign_change(c, from);
+        }
+        if c.iter().skip(1).all(|&x| x == 0.0) {
+            return None;
+        }
+        let n = d + 1;
+        let mut b = [0.0; MAX_DEGREE + 1];
+        for k in 0..=d {
+            b[k] = bernstein_coefficient(&self.ratios[k * n..k * n + k + 1], c);
+        }
+        search(&b[..=d], 0.0, 1.0, from, c, 0)
+    }
 }
 
 /// Subdivision search on [lo, hi] with Bernstein coefficients `b`.
@@ -107,6 +162,35 @@ const MAX_DEGREE: usize = 32 + 3;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The table of [`SignChanges`] gives [`first_sign_change`]'s answer to the last bit:
+    /// 2000 polynomials of degree 9 with roots inside, near and outside [0, 1] (from a
+    /// fixed linear congruential sequence), and one of another degree.
+    #[test]
+    fn sign_changes_table_matches_the_direct_conversion() {
+        let table = SignChanges::new(9);
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut found = 0;
+        for _ in 0..2000 {
+            let c: Vec<f64> = (0..10).map(|j| next() / (1 + j) as f64).collect();
+            let direct = first_sign_change(&c, 0.0);
+            assert_eq!(
+                table.first(&c, 0.0).map(f64::to_bits),
+                direct.map(f64::to_bits),
+                "{c:?}"
+            );
+            found += usize::from(direct.is_some());
+        }
+        assert!(found > 100, "too few crossings to compare: {found}");
+        let short = [0.5, -1.0, 0.1];
+        assert_eq!(table.first(&short, 0.0), first_sign_change(&short, 0.0));
+    }
 
     /// Sign changes: a simple root, a close pair (both inside (0, 1): the first is found
     /// though the ends have the same sign) and a tangency (not reported).

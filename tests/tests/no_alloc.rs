@@ -272,7 +272,11 @@ fn a_macro_kernel_of_fifty_links_steps_without_allocating() {
         stepper.dense().pin_forces(0.5, &mut f);
     }
     let after = allocations();
-    assert_eq!(after - before, 0, "allocations during 200 subintervals at N = 50");
+    assert_eq!(
+        after - before,
+        0,
+        "allocations during 200 subintervals at N = 50"
+    );
     // The run went somewhere: time advanced and the fairlead carries the chain's weight.
     assert!(stepper.next_start() > 0.1 && f[50][1] > 0.0, "{f:?}");
 }

@@ -309,6 +309,12 @@ pub struct DragCheck {
     work: Option<crate::expr::TaylorWork>,
     /// One endpoint's w(tau), degree M + 1.
     w: Vec<f64>,
+    /// The root search for polynomials of w's degree, M + 1.
+    sign_changes: crate::events::SignChanges,
+    /// The link's difference series d(tau) = r_{l+1} - r_l, degree M + 1, taken once per
+    /// link for its four endpoints.
+    da: Vec<f64>,
+    db: Vec<f64>,
     /// [`Self::motion_scale`] of the last [`Self::velocities`].
     scale: f64,
     terms: usize,
@@ -433,6 +439,9 @@ impl DragCheck {
                 _ => None,
             },
             w: vec![0.0; len],
+            da: vec![0.0; len],
+            db: vec![0.0; len],
+            sign_changes: crate::events::SignChanges::new(len - 1),
             scale: 0.0,
             terms,
         }
@@ -490,24 +499,48 @@ impl DragCheck {
         self.scale = scale;
     }
 
-    /// Fills `self.w` with link l's relative velocity `which` as a polynomial in tau.
-    fn endpoint(&mut self, series: &Series, inv_a: f64, l: usize, which: Endpoint) {
+    /// Fills `self.da`, `self.db` with link l's difference series d = r_{l+1} - r_l.
+    fn link_difference(&mut self, series: &Series, l: usize) {
         let len = self.terms + 2;
         let pl = series.position_len();
+        let (x0, x1) = (
+            &series.x[l * pl..l * pl + len],
+            &series.x[(l + 1) * pl..(l + 1) * pl + len],
+        );
+        let (y0, y1) = (
+            &series.y[l * pl..l * pl + len],
+            &series.y[(l + 1) * pl..(l + 1) * pl + len],
+        );
+        for i in 0..len {
+            self.da[i] = x1[i] - x0[i];
+            self.db[i] = y1[i] - y0[i];
+        }
+    }
+
+    /// Fills `self.w` with link l's relative velocity `which` as a polynomial in tau: the
+    /// Cauchy product of the link's direction d (from [`Self::link_difference`]) with the
+    /// node's relative velocity, over a_l (the normal n = (-d_y, d_x) / a_l, the tangent
+    /// d / a_l).
+    fn endpoint(&mut self, inv_a: f64, l: usize, which: Endpoint) {
+        let len = self.terms + 2;
         let k = if which.far { l + 1 } else { l };
-        for j in 0..len {
+        let (ux, uy) = (
+            &self.vx[k * len..(k + 1) * len],
+            &self.vy[k * len..(k + 1) * len],
+        );
+        let (da, db) = (&self.da[..len], &self.db[..len]);
+        for (j, w) in self.w[..len].iter_mut().enumerate() {
             let mut acc = 0.0;
-            for i in 0..=j {
-                let da = series.x[(l + 1) * pl + i] - series.x[l * pl + i];
-                let db = series.y[(l + 1) * pl + i] - series.y[l * pl + i];
-                let (ux, uy) = (self.vx[k * len + j - i], self.vy[k * len + j - i]);
-                acc += if which.normal {
-                    -db * ux + da * uy
-                } else {
-                    da * ux + db * uy
-                };
+            if which.normal {
+                for i in 0..=j {
+                    acc += -db[i] * ux[j - i] + da[i] * uy[j - i];
+                }
+            } else {
+                for i in 0..=j {
+                    acc += da[i] * ux[j - i] + db[i] * uy[j - i];
+                }
             }
-            self.w[j] = acc * inv_a;
+            *w = acc * inv_a;
         }
     }
 
@@ -570,11 +603,16 @@ impl DragCheck {
         let zero = series.drag_zero.max(ZERO_SPEED * self.motion_scale());
         let mut first: Option<f64> = None;
         for l in 0..series.links {
+            let mut difference = false;
             for (e, which) in ENDPOINTS.into_iter().enumerate() {
                 if coefficient(props, l, which) == 0.0 {
                     continue;
                 }
-                self.endpoint(series, props.inv_a[l], l, which);
+                if !difference {
+                    self.link_difference(series, l);
+                    difference = true;
+                }
+                self.endpoint(props.inv_a[l], l, which);
                 let s = match series.signs[4 * l + e] {
                     0.0 => match self.w.iter().find(|v| v.abs() > zero) {
                         Some(v) => v.signum(),
@@ -586,7 +624,14 @@ impl DragCheck {
                     *v *= s;
                 }
                 self.w[0] += zero;
-                if let Some(tau) = first_sign_change(&self.w, 0.0) {
+                // Cleared at once when the constant term dominates the rest: then s w + zero
+                // >= w_0 - sum |w_j| > 0 on all of [0, 1] and the root search (its Bernstein
+                // form and subdivision, most of this function's cost) has nothing to find.
+                let rest: f64 = self.w[1..].iter().map(|c| c.abs()).sum();
+                if self.w[0] > rest {
+                    continue;
+                }
+                if let Some(tau) = self.sign_changes.first(&self.w, 0.0) {
                     // Cut where s w itself is zero, not at the band's edge: the next
                     // subinterval then starts with w zero to round-off.
                     self.w[0] -= zero;

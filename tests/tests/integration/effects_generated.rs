@@ -272,7 +272,10 @@ fn shipped_kernel_of_fifty_links_with_effects_matches() {
     .unwrap()
     .replace("duration = 30.0", "duration = 4.0");
     let s = common::scene(&text);
-    let set = s.model.effect_set().expect("an effect set a kernel can have");
+    let set = s
+        .model
+        .effect_set()
+        .expect("an effect set a kernel can have");
     let kernel = generated::kernel_for_set(50, 8, set).expect("the shipped N = 50 kernel");
     let (worst, steps) = compare(&text, kernel, |k, p| k.set_params(&p.params()).unwrap());
     // Guard against a vacuous run: 4 s of the swinging line take well over 100 steps.
