@@ -579,29 +579,18 @@ type Events = (Vec<String>, Vec<EventLine>);
 
 fn events_of(dir: &Path) -> Result<Option<Events>, ReportError> {
     let path = dir.join("events.csv");
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(read_err(&path, e)),
+    let Some((header, rows)) = crate::read_output(&path).map_err(|e| read_err(&path, e))? else {
+        return Ok(None);
     };
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .unwrap_or("")
-        .split(',')
-        .map(String::from)
-        .collect();
-    let events = lines
-        .map(|l| {
-            let fields: Vec<String> = l.split(',').map(String::from).collect();
-            EventLine {
-                t: fields
-                    .first()
-                    .and_then(|w| w.parse().ok())
-                    .unwrap_or(f64::NAN),
-                kind: fields.get(1).cloned().unwrap_or_default(),
-                fields,
-            }
+    let events = rows
+        .into_iter()
+        .map(|fields| EventLine {
+            t: fields
+                .first()
+                .and_then(|w| w.parse().ok())
+                .unwrap_or(f64::NAN),
+            kind: fields.get(1).cloned().unwrap_or_default(),
+            fields,
         })
         .collect();
     Ok(Some((header, events)))
@@ -685,7 +674,7 @@ pub fn render(dir: &Path, summary: &Value) -> Result<String, ReportError> {
             num(&model["weight_per_length_n_m"]),
         ),
         nv("gravity (m/s²)", num(&model["gravity_m_s2"])),
-        nv("axial stiffness EA (N)", ea_text),
+        nv("axial stiffness EA (N)", ea_text.clone()),
         nv(
             "effects on",
             if on.is_empty() {
@@ -808,7 +797,7 @@ pub fn render(dir: &Path, summary: &Value) -> Result<String, ReportError> {
         match ce["max_elastic_peak_n"].as_f64() {
             Some(p) => format!(
                 "Elastic peaks T_before + dv sqrt(EA mu) with EA = {} N. Largest: {} N at t = {} s ({} {}).",
-                model_rows[6].value,
+                ea_text,
                 sig(p),
                 num(&ce["t_of_max_elastic_peak_s"]),
                 num(&ce["max_elastic_peak_kind"]),
@@ -816,7 +805,7 @@ pub fn render(dir: &Path, summary: &Value) -> Result<String, ReportError> {
             ),
             None => format!(
                 "Elastic peaks T_before + dv sqrt(EA mu) with EA = {} N: no impact in this run.",
-                model_rows[6].value
+                ea_text
             ),
         }
     };

@@ -14,10 +14,11 @@ use crate::numerics::horner;
 /// coefficients of one sign are cleared and the others halved (de Casteljau), left first:
 /// no pair of close crossings is missed down to a width of 2^-40. Tangencies (a root of
 /// even multiplicity) do not change the branch and are not reported. Written by hand: the
-/// degree is at most M + 1 and this runs on every subinterval without allocating.
+/// degree is at most M + 1 and this runs on every subinterval without allocating. A
+/// polynomial positive on all of [0, 1] by its coefficients alone is cleared at once.
 pub fn first_sign_change(c: &[f64], from: f64) -> Option<f64> {
     let d = c.len() - 1;
-    if c.iter().skip(1).all(|&x| x == 0.0) {
+    if cleared(c) {
         return None;
     }
     // Bernstein coefficients on [0, 1]: b_k = sum_{i<=k} C(k,i)/C(d,i) c_i.
@@ -28,6 +29,15 @@ pub fn first_sign_change(c: &[f64], from: f64) -> Option<f64> {
         b[k] = bernstein_coefficient(&row[..=k], c);
     }
     search(&b[..=d], 0.0, 1.0, from, c, 0)
+}
+
+/// Whether `c` has no sign change on [0, 1] to look for, before any Bernstein form: a
+/// constant polynomial, or one whose constant term dominates the rest (then c(tau) >=
+/// c_0 - sum |c_j| > 0 on all of [0, 1]). Most of the event and crossing functions a
+/// subinterval checks are far from zero, and this clears them at the cost of a sum.
+fn cleared(c: &[f64]) -> bool {
+    let rest: f64 = c[1..].iter().map(|x| x.abs()).sum();
+    c.iter().skip(1).all(|&x| x == 0.0) || c[0] > rest
 }
 
 /// The factors C(k, i) / C(d, i), i = 0..=k, of row k of the power basis's change to the
@@ -81,7 +91,7 @@ impl SignChanges {
         if d != self.degree {
             return first_sign_change(c, from);
         }
-        if c.iter().skip(1).all(|&x| x == 0.0) {
+        if cleared(c) {
             return None;
         }
         let n = d + 1;

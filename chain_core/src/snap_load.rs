@@ -26,7 +26,7 @@
 //! motion is the inextensible model's.
 
 use crate::model::{LinkTable, Model};
-use crate::unilateral::{Event, EventKind};
+use crate::unilateral::{Event, EventKind, links_at_node};
 
 /// The characteristic impedance sqrt(EA mu) (N s/m) of a line of axial stiffness `ea` (N)
 /// and mass per length `mu` (kg/m), Eq. (S1).
@@ -70,10 +70,7 @@ impl SnapLoad {
         let z = match event.kind {
             EventKind::Snap => *self.impedance.get(event.index.checked_sub(1)?)?,
             EventKind::Landing => {
-                // Node k (from 1) joins links k - 1 and k.
-                let k = event.index.checked_sub(1)?;
-                let first = k.saturating_sub(1);
-                let last = k.min(n - 1);
+                let (first, last) = links_at_node(event.index.checked_sub(1)?, n);
                 self.impedance[first..=last]
                     .iter()
                     .copied()

@@ -91,6 +91,12 @@ impl Event {
     }
 }
 
+/// The first and last of the links that meet at node `k` (zero-based) of a chain of `n`
+/// links: k - 1 and k, one link at an end.
+pub fn links_at_node(k: usize, n: usize) -> (usize, usize) {
+    (k.saturating_sub(1), k.min(n - 1))
+}
+
 /// Where an impact happens along the line, for its velocity jump and the tension before it
 /// ([`Event::axial_velocity_jump`], [`Event::tension_before`]): the impact's nodes (one or
 /// two, zero-based), the links along which their jump is taken, and the links whose
@@ -115,8 +121,7 @@ impl ImpactSite {
                 neighbours: i.saturating_sub(1)..(i + 2).min(n),
             },
             _ => {
-                let first = i.saturating_sub(1);
-                let last = i.min(n - 1);
+                let (first, last) = links_at_node(i, n);
                 Self {
                     nodes: [i, i],
                     node_count: 1,
@@ -450,11 +455,6 @@ impl Unilateral {
             let clamped = if fresh { 3 } else { 1 };
             for c in poly.iter_mut().take(clamped) {
                 *c = c.max(0.0);
-            }
-            // Cleared at once when the constant term dominates the rest on [0, 1].
-            let rest: f64 = poly[1..].iter().map(|c| c.abs()).sum();
-            if poly[0] > rest {
-                return;
             }
             if let Some(tau) = first_sign_change(poly, 0.0)
                 && first.is_none_or(|(f, _, _)| tau < f)

@@ -147,26 +147,12 @@ fn kernel_only<H: Kernel + Clone, K: Kernel + Clone>(
     let block = ((0.02 / once) as usize).clamp(10, 100_000);
     let (mut best_h, mut best_g) = (f64::INFINITY, f64::INFINITY);
     for round in 0..rounds {
-        let mut time_h = || -> Result<f64, String> {
-            let t = Instant::now();
-            for _ in 0..block {
-                kh.solve(&ch, sh.view()).map_err(err)?;
-            }
-            Ok(t.elapsed().as_secs_f64() / block as f64)
-        };
-        let mut time_g = || -> Result<f64, String> {
-            let t = Instant::now();
-            for _ in 0..block {
-                kg.solve(&cg, sg.view()).map_err(err)?;
-            }
-            Ok(t.elapsed().as_secs_f64() / block as f64)
-        };
         let (h, g) = if round % 2 == 0 {
-            let h = time_h()?;
-            (h, time_g()?)
+            let h = per_solve(&mut kh, &ch, &mut sh, block)?;
+            (h, per_solve(&mut kg, &cg, &mut sg, block)?)
         } else {
-            let g = time_g()?;
-            (time_h()?, g)
+            let g = per_solve(&mut kg, &cg, &mut sg, block)?;
+            (per_solve(&mut kh, &ch, &mut sh, block)?, g)
         };
         best_h = best_h.min(h);
         best_g = best_g.min(g);
@@ -175,6 +161,22 @@ fn kernel_only<H: Kernel + Clone, K: Kernel + Clone>(
         return Err("the kernels' repeated solves differ".into());
     }
     Ok((best_h, best_g))
+}
+
+/// Seconds per solve of `kernel` on `series`, over a block of `block` solves.
+fn per_solve<K: Kernel>(
+    kernel: &mut K,
+    constants: &chain_core::kernel::LinkConstants,
+    series: &mut chain_core::kernel::Series,
+    block: usize,
+) -> Result<f64, String> {
+    let t = Instant::now();
+    for _ in 0..block {
+        kernel
+            .solve(constants, series.view())
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(t.elapsed().as_secs_f64() / block as f64)
 }
 
 pub fn report(opts: &Options) -> Result<(), String> {

@@ -624,13 +624,6 @@ impl DragCheck {
                     *v *= s;
                 }
                 self.w[0] += zero;
-                // Cleared at once when the constant term dominates the rest: then s w + zero
-                // >= w_0 - sum |w_j| > 0 on all of [0, 1] and the root search (its Bernstein
-                // form and subdivision, most of this function's cost) has nothing to find.
-                let rest: f64 = self.w[1..].iter().map(|c| c.abs()).sum();
-                if self.w[0] > rest {
-                    continue;
-                }
                 if let Some(tau) = self.sign_changes.first(&self.w, 0.0) {
                     // Cut where s w itself is zero, not at the band's edge: the next
                     // subinterval then starts with w zero to round-off.
