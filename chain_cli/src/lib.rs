@@ -474,8 +474,8 @@ fn no_generated_kernel(model: &chain_core::model::Model, terms: usize) -> String
     }
     let names = model.physics.names().join(", ");
     let hint = match model.effect_set() {
-        None if model.physics.unilateral() => {
-            "a seabed and slack links (their events and impacts) are for the generic kernel only"
+        None if model.physics.slack.is_some() => {
+            "slack links (their stretch balances and snaps) are for the generic kernel only"
                 .to_string()
         }
         None => "a current given as a profile U(y) is for the generic kernel only".to_string(),

@@ -647,8 +647,9 @@ fn scenes_with_effects_run_from_the_cli() {
 }
 
 /// Scenes with a seabed and with slack links write the touchdown, reaction, tension, slack
-/// and event files, with their headers, and list every event in summary.json; a seabed
-/// scene cannot run on a generated kernel (its impacts are the effects kernel's).
+/// and event files, with their headers, and list every event in summary.json; the seabed
+/// scene runs on its generated kernel with the hand-written kernel's numbers, a scene with
+/// slack links cannot (its snaps are the effects kernel's).
 #[test]
 fn seabed_and_slack_scenes_write_their_files() {
     for (name, files, headers) in [
@@ -720,6 +721,32 @@ fn seabed_and_slack_scenes_write_their_files() {
                 );
             }
             assert!(ev["landings"].as_u64().unwrap() > 0);
+            // The run took the shipped seabed kernel; the hand-written one writes the same
+            // files to the last bit.
+            assert_eq!(
+                s["solver"]["engine"],
+                "generated n50_m12_weight_segments_seabed"
+            );
+            let generic = scratch("unilateral_mooring_seabed_generic");
+            let status = chain()
+                .args(["run", scene.to_str().unwrap(), "--out"])
+                .arg(&generic)
+                .args(["--duration", "12", "--engine", "generic", "--no-report"])
+                .status()
+                .unwrap();
+            assert!(status.success());
+            for f in [
+                "forces.csv",
+                "nodes.csv",
+                "reactions.csv",
+                "seabed.csv",
+                "events.csv",
+            ] {
+                let a = std::fs::read(out.join(f)).unwrap();
+                let b = std::fs::read(generic.join(f)).unwrap();
+                assert!(a == b, "{f}: generated and generic kernels differ");
+            }
+        } else {
             let generated = chain()
                 .args([
                     "run",
@@ -733,7 +760,6 @@ fn seabed_and_slack_scenes_write_their_files() {
             assert!(!generated.status.success());
             let msg = String::from_utf8_lossy(&generated.stderr);
             assert!(msg.contains("generic kernel only"), "{msg}");
-        } else {
             let (header, rows) = read_csv(&out.join("slack.csv"));
             assert!(header.ends_with(",s10"));
             assert!(rows.iter().any(|r| r[1] > 0.0), "a slack link");

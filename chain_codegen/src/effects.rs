@@ -66,6 +66,24 @@ impl Gen {
                 p[r][c] = rows[r][c] != 0.0;
             }
         }
+        if e.seabed {
+            // And the rows with both nodes resting (their Y columns the bed reactions').
+            let mut resting = rows;
+            chain_core::effect_terms::contact_columns(
+                self.node_kind(l),
+                self.node_kind(l + 1),
+                w,
+                [0.6, 0.8],
+                false,
+                [true, true],
+                &mut resting,
+            );
+            for r in 0..4 {
+                for c in 0..8 {
+                    p[r][c] |= resting[r][c] != 0.0;
+                }
+            }
+        }
         p
     }
 
@@ -88,6 +106,18 @@ impl Gen {
         } else {
             (quote!(0.0), quote!(0.0))
         };
+        // Resting nodes' Y columns exchanged for their bed reactions'.
+        let resting = if e.seabed {
+            quote! {
+                let mut rows = rows;
+                let rests = [self.contact[#kl], self.contact[#k1]];
+                if rests[0] || rests[1] {
+                    #core::effect_terms::contact_columns(#near, #far, #w, dirs[#kl], false, rests, &mut rows);
+                }
+            }
+        } else {
+            quote!()
+        };
         let copies = (0..4).map(|r| {
             let (rl, dst) = (lit(r), lit(carried + r));
             quote!(self.a[#kl][#dst] = rows[#rl];)
@@ -100,6 +130,7 @@ impl Gen {
                 mu_far: #mu_far,
             };
             let rows = #core::effect_terms::link_rows(#near, #far, #w, &coefficients, dirs[#kl]);
+            #resting
             #(#copies)*
         }
     }
@@ -247,6 +278,40 @@ impl Gen {
                 self.current = p.current.ok_or(shape)?;
             });
         }
+        if e.seabed {
+            fields.push(quote! {
+                /// The resting nodes of the factorised matrix, R (kg), the bed's height (m), the
+                /// links' directions, the stretch forces' series (`chain_core::effects::slack`).
+                contact: [bool; #nn],
+                reference_mass: f64,
+                bed: f64,
+                dirs: [[f64; 2]; #nl],
+                ex: [[f64; #fl]; #nl],
+                ey: [[f64; #fl]; #nl],
+                /// An impact's solution, velocities before it, jumps and released nodes
+                /// (`chain_core::jump`).
+                sol: [[f64; 4]; #nn],
+                before: [[f64; 2]; #nn],
+                jump: [[f64; 2]; #nn],
+                released: [bool; #nn],
+            });
+            inits.push(quote! {
+                contact: [false; #nn],
+                reference_mass: 0.0,
+                bed: 0.0,
+                dirs: [[0.0; 2]; #nl],
+                ex: [[0.0; #fl]; #nl],
+                ey: [[0.0; #fl]; #nl],
+                sol: [[0.0; 4]; #nn],
+                before: [[0.0; 2]; #nn],
+                jump: [[0.0; 2]; #nn],
+                released: [false; #nn],
+            });
+            sets.push(quote! {
+                self.reference_mass = p.reference_mass;
+                self.bed = p.bed.ok_or(shape)?;
+            });
+        }
         let factor_fn = self.factor_fn();
         let substitute_fn = self.substitution_fns();
         let common = self.kernel_common(&name);
@@ -254,7 +319,12 @@ impl Gen {
         let order_calls: Vec<TokenStream> = (0..=m)
             .map(|j| {
                 let f = format_ident!("order_{}", j);
-                quote!(self.#f(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;)
+                let seabed = if e.seabed {
+                    quote!(reaction, tension,)
+                } else {
+                    quote!()
+                };
+                quote!(self.#f(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t, #seabed)?;)
             })
             .collect();
         // Frozen loads (`chain_core::effects::kernel`'s `Frozen::update`).
@@ -291,6 +361,61 @@ impl Gen {
                     );
                 }
             }
+        } else {
+            quote!()
+        };
+        // Directions and frozen loads at the subinterval's start, and the factorisation.
+        let prepare = quote! {
+            let mut dirs = [[0.0f64; 2]; #nl];
+            for l in 0..#nl {
+                let inv_a = self.inv_a[l];
+                dirs[l] = [
+                    (x[(l + 1) * #pl] - x[l * #pl]) * inv_a,
+                    (y[(l + 1) * #pl] - y[l * #pl]) * inv_a,
+                ];
+            }
+            for l in 0..#nl {
+                let frozen = #core::effect_terms::frozen_link(
+                    self.weight[l], #uplift, #added, #level, y[l * #pl], y[(l + 1) * #pl],
+                );
+                #(#frozen_sets)*
+            }
+            #frozen_nodes
+            self.factor(&dirs)?;
+        };
+        // The active set and multipliers: a seabed kernel needs them (and no slack link).
+        let seabed_check = if e.seabed {
+            quote! {
+                let contact: &[bool; #nn] = (&*s.contact).try_into().map_err(|_| shape)?;
+                let reaction: &mut [f64; #hlen] = s.reaction.try_into().map_err(|_| shape)?;
+                let tension: &mut [f64; #qlen] = s.tension.try_into().map_err(|_| shape)?;
+                if s.slack.len() != #nl || s.slack.iter().any(|&loose| loose) {
+                    return Err(shape);
+                }
+                self.contact = *contact;
+            }
+        } else {
+            quote!()
+        };
+        let impact = if e.seabed {
+            quote! {
+                fn impact(
+                    &mut self,
+                    s: #core::kernel::SeriesMut<'_>,
+                    cause: #core::kernel::Impact,
+                ) -> Result<#core::kernel::Impulses, #core::kernel::KernelError> {
+                    let shape = #core::kernel::KernelError::Shape { links: #nl, terms: #mlit };
+                    if s.x.len() != #xlen || s.y.len() != #xlen || s.contact.len() != #nn || s.slack.len() != #nl {
+                        return Err(shape);
+                    }
+                    #core::jump::least_energy_jump(self, s, cause, #mlit)
+                }
+            }
+        } else {
+            quote!()
+        };
+        let jump_impl = if e.seabed {
+            self.jump_impl(&ty, &prepare)
         } else {
             quote!()
         };
@@ -374,6 +499,10 @@ impl Gen {
                 pub const LINKS: usize = #nl;
                 /// Number of orders M.
                 pub const TERMS: usize = #mlit;
+                /// Length of each position-coefficient buffer, (N + 1)(M + 3).
+                pub const X_LEN: usize = #xlen;
+                /// Length of each force-coefficient buffer, (N + 1)(M + 1).
+                pub const H_LEN: usize = #hlen;
 
                 /// A kernel with zeroed buffers and constants; give the chain's with
                 /// [`Self::set_params`] before solving. It allocates nothing, ever.
@@ -423,6 +552,7 @@ impl Gen {
             impl #core::kernel::Kernel for #ty {
                 type Shape = #core::kernel::Fixed<#nl, #mlit>;
                 #common
+                #[allow(unused_variables)]
                 fn solve(
                     &mut self,
                     _c: &#core::kernel::LinkConstants,
@@ -439,22 +569,8 @@ impl Gen {
                     let t2 = s.step * s.step;
                     let inv_t = 1.0 / s.step;
                     let zero = s.drag_zero;
-                    let mut dirs = [[0.0f64; 2]; #nl];
-                    for l in 0..#nl {
-                        let inv_a = self.inv_a[l];
-                        dirs[l] = [
-                            (x[(l + 1) * #pl] - x[l * #pl]) * inv_a,
-                            (y[(l + 1) * #pl] - y[l * #pl]) * inv_a,
-                        ];
-                    }
-                    for l in 0..#nl {
-                        let frozen = #core::effect_terms::frozen_link(
-                            self.weight[l], #uplift, #added, #level, y[l * #pl], y[(l + 1) * #pl],
-                        );
-                        #(#frozen_sets)*
-                    }
-                    #frozen_nodes
-                    self.factor(&dirs)?;
+                    #seabed_check
+                    #prepare
                     #(#end_acc)*
                     for l in 0..#nl {
                         for i in 0..2 {
@@ -465,6 +581,176 @@ impl Gen {
                     #(#order_calls)*
                     #signs_out
                     Ok(())
+                }
+                #impact
+            }
+
+            #jump_impl
+        }
+    }
+
+    /// A seabed kernel's part in an impact (`chain_core::jump::JumpKernel`): its matrix at
+    /// the impact's positions with the active set, one solve with it (the same forward and
+    /// back substitution as an order's), the kinetic energy with its inertia. Its chain has
+    /// no free end and no slack link.
+    fn jump_impl(&self, ty: &proc_macro2::Ident, prepare: &TokenStream) -> TokenStream {
+        let core = &self.core;
+        let e = self.s.effects;
+        let n = self.n();
+        let (nl, nn) = (lit(n), lit(n + 1));
+        let xlen = lit((n + 1) * self.pl());
+        let mlit = lit(self.m());
+        let alpha = if e.added_mass {
+            quote!(self.alpha[l])
+        } else {
+            quote!(0.0)
+        };
+        let (mu_near, mu_far) = if e.points {
+            (quote!(self.node_mass[l]), quote!(self.node_mass[l + 1]))
+        } else {
+            (quote!(0.0), quote!(0.0))
+        };
+        let store = |at: At| {
+            let k = self.node_of(at);
+            let kl = self.idx(at, 0);
+            if self.s.width(k) == 4 {
+                quote!(self.sol[#kl] = u;)
+            } else {
+                quote!(self.sol[#kl] = [u[0], u[1], 0.0, 0.0];)
+            }
+        };
+        let sweep = self.backward_sweep(&store);
+        let added_energy = if e.added_mass {
+            quote! {
+                let alpha = self.alpha[l];
+                if alpha != 0.0 {
+                    let [c, s] = self.dirs[l];
+                    let (n0, n1) = (-s * v0[0] + c * v0[1], -s * v1[0] + c * v1[1]);
+                    e += alpha * #core::kernel::SIXTH * (n0 * n0 + n0 * n1 + n1 * n1);
+                }
+            }
+        } else {
+            quote!()
+        };
+        let point_energy = if e.points {
+            quote! {
+                for k in 0..#nn {
+                    let v = vel(k);
+                    e += 0.5 * self.node_mass[k] * (v[0] * v[0] + v[1] * v[1]);
+                }
+            }
+        } else {
+            quote!()
+        };
+        quote! {
+            #[allow(clippy::needless_range_loop)]
+            impl #core::jump::JumpKernel for #ty {
+                fn jump_links(&self) -> usize {
+                    #nl
+                }
+                fn node_kind(&self, k: usize) -> #core::effect_terms::NodeKind {
+                    #core::effect_terms::NodeKind::of(k, #nl, None)
+                }
+                fn reference_mass(&self) -> f64 {
+                    self.reference_mass
+                }
+                fn link_length(&self, l: usize) -> f64 {
+                    self.len[l]
+                }
+                fn bed(&self) -> Option<f64> {
+                    Some(self.bed)
+                }
+                fn slack_on(&self) -> bool {
+                    false
+                }
+                fn factor_at(
+                    &mut self,
+                    x: &[f64],
+                    y: &[f64],
+                    contact: &[bool],
+                    slack: &[bool],
+                ) -> Result<(), #core::kernel::KernelError> {
+                    let shape = #core::kernel::KernelError::Shape { links: #nl, terms: #mlit };
+                    let x: &[f64; #xlen] = x.try_into().map_err(|_| shape)?;
+                    let y: &[f64; #xlen] = y.try_into().map_err(|_| shape)?;
+                    let contact: &[bool; #nn] = contact.try_into().map_err(|_| shape)?;
+                    if slack.iter().any(|&loose| loose) {
+                        return Err(shape);
+                    }
+                    self.contact = *contact;
+                    #prepare
+                    self.dirs = dirs;
+                    Ok(())
+                }
+                fn dir(&self, l: usize) -> [f64; 2] {
+                    self.dirs[l]
+                }
+                fn plain_rows(&self, l: usize, _slack: bool) -> [[f64; #core::block::MAX_COLS]; 4] {
+                    let coefficients = #core::effect_terms::LinkCoefficients {
+                        rho: self.rho[l],
+                        alpha: #alpha,
+                        mu_near: #mu_near,
+                        mu_far: #mu_far,
+                    };
+                    #core::effect_terms::link_rows(
+                        self.node_kind(l),
+                        self.node_kind(l + 1),
+                        #core::block::node_width(l, #nl),
+                        &coefficients,
+                        self.dirs[l],
+                    )
+                }
+                fn add_prescribed_end(&self, r: &mut [f64; 4], l: usize, near: bool, xa: [f64; 2], _slack: bool) {
+                    #core::effect_terms::add_prescribed(r, near, self.rho[l], #alpha, self.dirs[l], xa[0], xa[1]);
+                }
+                fn set_rhs(&mut self, l: usize, r: [f64; 4]) {
+                    self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+                }
+                #[allow(unused_mut, unused_variables)]
+                fn solve_jump(&mut self) {
+                    self.forward();
+                    #sweep
+                }
+                fn sol(&self, k: usize) -> [f64; 4] {
+                    self.sol[k]
+                }
+                fn before(&self, k: usize) -> [f64; 2] {
+                    self.before[k]
+                }
+                fn set_before(&mut self, k: usize, v: [f64; 2]) {
+                    self.before[k] = v;
+                }
+                fn jump(&self, k: usize) -> [f64; 2] {
+                    self.jump[k]
+                }
+                fn set_jump(&mut self, k: usize, v: [f64; 2]) {
+                    self.jump[k] = v;
+                }
+                fn released(&self, node: bool, i: usize) -> bool {
+                    node && self.released[i]
+                }
+                fn set_released(&mut self, node: bool, i: usize) {
+                    if node {
+                        self.released[i] = true;
+                    }
+                }
+                fn clear_released(&mut self) {
+                    self.released = [false; #nn];
+                }
+                fn kinetic_energy(&self, vel: impl Fn(usize) -> [f64; 2]) -> f64 {
+                    let mut e = 0.0;
+                    for l in 0..#nl {
+                        let (v0, v1) = (vel(l), vel(l + 1));
+                        let quad = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
+                        e += self.rho[l] * #core::kernel::SIXTH * (quad(v0, v0) + quad(v0, v1) + quad(v1, v1));
+                        #added_energy
+                    }
+                    #point_energy
+                    e * self.reference_mass
+                }
+                /// No slack links in this kernel: no tension impulse.
+                fn tension_impulse(&self, _l: usize, _contact: &[bool]) -> f64 {
+                    0.0
                 }
             }
         }
@@ -691,12 +977,31 @@ impl Gen {
             };
             if let Some(xc) = xc {
                 let (xa, ya) = (lit(xc), lit(xc + 1));
-                s.extend(quote! {
-                    self.ax[#kl][#jl] = #uk[#xa];
-                    self.ay[#kl][#jl] = #uk[#ya];
-                    x[#xi2] = #uk[#xa] * inv_phi;
-                    y[#xi2] = #uk[#ya] * inv_phi;
-                });
+                if e.seabed {
+                    // A resting node's Y column holds its bed reaction (no free end here).
+                    s.extend(quote! {
+                        let (xa, mut ya) = (#uk[#xa], #uk[#ya]);
+                        let mut bed = 0.0;
+                        if self.contact[#kl] {
+                            bed = ya;
+                            ya = 0.0;
+                        }
+                        self.ax[#kl][#jl] = xa;
+                        self.ay[#kl][#jl] = ya;
+                        x[#xi2] = xa * inv_phi;
+                        y[#xi2] = ya * inv_phi;
+                        reaction[#hi] = bed;
+                    });
+                } else {
+                    s.extend(quote! {
+                        self.ax[#kl][#jl] = #uk[#xa];
+                        self.ay[#kl][#jl] = #uk[#ya];
+                        x[#xi2] = #uk[#xa] * inv_phi;
+                        y[#xi2] = #uk[#ya] * inv_phi;
+                    });
+                }
+            } else if e.seabed {
+                s.extend(quote!(reaction[#hi] = 0.0;));
             }
             match kind {
                 NodeKind::Free if e.points => {
@@ -743,6 +1048,33 @@ impl Gen {
         } else {
             quote!()
         };
+        // The bed's reaction at an interior far node, and the link's stretch force and
+        // mean tension (`chain_core::effects::slack`).
+        let (bed_load, tension, seabed_params) = if e.seabed {
+            let qlen = lit(n * self.fl());
+            (
+                quote! {
+                    if k1 < #nl {
+                        hy += reaction[k1 * #fl + #jl];
+                    }
+                },
+                quote! {
+                    let r6 = self.rho[l] * #core::kernel::SIXTH;
+                    self.ex[l][#jl] = hx + h[k0 * #fl + #jl] - r6 * (self.ax[k1][#jl] - self.ax[k0][#jl]);
+                    self.ey[l][#jl] = hy + v[k0 * #fl + #jl] - r6 * (self.ay[k1][#jl] - self.ay[k0][#jl]);
+                    let e = #core::effect_terms::stretch_projection(
+                        [self.ex[l].as_slice(), self.ey[l].as_slice()],
+                        [self.da[l].as_slice(), self.db[l].as_slice()],
+                        #jl,
+                        t2 * (self.vert[l] - 2.0 * self.vert_moment[l]),
+                    );
+                    tension[l * #fl + #jl] = 0.5 * e * self.inv_a[l];
+                },
+                quote!(reaction: &mut [f64; #hlen], tension: &mut [f64; #qlen],),
+            )
+        } else {
+            (quote!(), quote!(), quote!())
+        };
         let doc = format!(" Order j = {j} of the subinterval.");
         let j2 = lit(j + 2);
         quote! {
@@ -762,6 +1094,7 @@ impl Gen {
                 dirs: &[[f64; 2]; #nl],
                 t2: f64,
                 inv_t: f64,
+                #seabed_params
             ) -> Result<(), #core::kernel::KernelError> {
                 let inv_r = self.inv_r;
                 let inv_phi = 1.0 / #ph;
@@ -777,10 +1110,12 @@ impl Gen {
                     let inertia = self.rho[l] + #alpha_l;
                     let (mut hx, mut hy) = (h[k1 * #fl + #jl], v[k1 * #fl + #jl]);
                     #interior_load
+                    #bed_load
                     self.fx[l][#jl] = hx - inertia * (2.0 * self.ax[k1][#jl] + self.ax[k0][#jl]) * #core::kernel::SIXTH;
                     self.fy[l][#jl] = hy - inertia * (2.0 * self.ay[k1][#jl] + self.ay[k0][#jl]) * #core::kernel::SIXTH;
                     self.da[l][#j2] = x[k1 * #pl + #j2] - x[k0 * #pl + #j2];
                     self.db[l][#j2] = y[k1 * #pl + #j2] - y[k0 * #pl + #j2];
+                    #tension
                 }
                 Ok(())
             }

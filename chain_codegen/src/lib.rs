@@ -90,6 +90,11 @@ impl Spec {
                 "drag needs buoyancy (the water's density)",
             ));
         }
+        if effects.seabed && (effects.free_left || effects.free_right) {
+            return Err(SpecError::Combination(
+                "seabed with a free end: the effects kernel has it, no generated kernel",
+            ));
+        }
         if effects.free_left && effects.free_right {
             return Err(SpecError::Combination(
                 "free_left and free_right: at most one end is free",

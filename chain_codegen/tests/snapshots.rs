@@ -41,6 +41,19 @@ const SPECS: &[(&str, usize, usize, EffectSet)] = &[
             ..NONE
         },
     ),
+    // A seabed: the resting nodes' reaction columns, the bed reactions and link tensions
+    // of each order, and the impact's solve (`chain_core::jump::JumpKernel`).
+    (
+        "n2_m1_weight_segments_seabed",
+        2,
+        1,
+        EffectSet {
+            weight: true,
+            segments: true,
+            seabed: true,
+            ..NONE
+        },
+    ),
 ];
 
 /// No effect at all.
@@ -54,6 +67,7 @@ const NONE: EffectSet = EffectSet {
     buoyancy: false,
     added_mass: false,
     drag: false,
+    seabed: false,
 };
 
 #[test]
@@ -116,18 +130,24 @@ fn invalid_specs_are_refused() {
     two.set("free_left");
     two.set("free_right");
     assert!(Spec::new(4, 3, two).is_err());
+    // A seabed with a free end is the effects kernel's.
+    let mut bed = EffectSet::default();
+    bed.set("seabed");
+    bed.set("free_left");
+    assert!(Spec::new(4, 3, bed).is_err());
 }
 
 /// A kernel for an effect set contains the code of those effects and of no other: each
 /// effect's characteristic call or term appears in the source exactly when it is on.
 #[test]
 fn effect_kernels_contain_only_their_effects() {
-    let markers: [(&str, &str); 5] = [
+    let markers: [(&str, &str); 6] = [
         ("loads", "moment += q["),
         ("points", "node_load"),
         ("buoyancy", "self.uplift[l]"),
         ("added_mass", "normal_tensor"),
         ("drag", "drag_order"),
+        ("seabed", "contact_columns"),
     ];
     for (on, _) in markers {
         let mut effects = EffectSet::default();
@@ -157,7 +177,7 @@ fn effect_kernels_contain_only_their_effects() {
 
 /// The source grows with M, not with N: with the seed's weight and with every effect, a
 /// kernel file has the same number of lines at N = 10, 50 and 200 for M = 5, 8, 12 and 32
-/// (only the sizes' literals differ), and stays under 5 000 lines for M up to 12 (the
+/// (only the sizes' literals differ; a seabed kernel's too), and stays under 5 000 lines for M up to 12 (the
 /// sizes measured in docs/performance.md). Bound: 5 000 lines, the bound the kernels are
 /// held to so that one compiles in seconds.
 #[test]
@@ -177,7 +197,13 @@ fn source_does_not_grow_with_the_chain() {
         drag: true,
         ..NONE
     };
-    for effects in [weight, every] {
+    // And every effect a seabed kernel can have (no free end with a seabed).
+    let bed = EffectSet {
+        free_right: false,
+        seabed: true,
+        ..every
+    };
+    for effects in [weight, every, bed] {
         for terms in [5, 8, 12, 32] {
             let lines: Vec<usize> = [10, 50, 200]
                 .iter()

@@ -391,6 +391,66 @@ pub fn add_prescribed(
     }
 }
 
+/// A resting node's Y column exchanged for its bed reaction's (`crate::effects::seabed`) in
+/// a link's rows (`rests`: whether its near and far node rest on the bed): the reaction
+/// acts like a point force at the far node (and at a free near end); `slack` when row 3 is
+/// the link's stretch balance (`crate::effects::slack`).
+#[inline]
+pub fn contact_columns(
+    near: NodeKind,
+    far: NodeKind,
+    w: usize,
+    [c, s]: [f64; 2],
+    slack: bool,
+    [near_rests, far_rests]: [bool; 2],
+    rows: &mut [[f64; MAX_COLS]; 4],
+) {
+    if let Some(x) = far.x_col().filter(|_| far_rests) {
+        let col = w + x + 1;
+        rows[0][col] = 0.0;
+        rows[1][col] = 1.0;
+        rows[2][col] = -c;
+        rows[3][col] = if slack { s } else { 0.0 };
+    }
+    if let Some(x) = near.x_col().filter(|_| near_rests) {
+        let col = x + 1;
+        let free = near == NodeKind::Free;
+        rows[0][col] = 0.0;
+        rows[1][col] = if free { 1.0 } else { 0.0 };
+        rows[2][col] = 0.0;
+        rows[3][col] = if free && slack { -s } else { 0.0 };
+    }
+}
+
+/// The known part of a slack link's stretch balance at order j (`crate::effects::slack`):
+/// minus the sum over r < j of E_r . d_{j-r} and the vertical load's shares, with E the
+/// stretch forces' series (`e`: x, y), d the link vector's (`d`: dA, dB) and `shares` the
+/// factor T^2 (P_l - 2 W_l) of dB_j in the shares (nothing at order 0); the caller divides
+/// by a_l.
+#[inline]
+pub fn stretch_balance_known(e: [&[f64]; 2], d: [&[f64]; 2], j: usize, shares: f64) -> f64 {
+    let mut sum = 0.0;
+    for r in 0..j {
+        sum += e[0][r] * d[0][j - r] + e[1][r] * d[1][j - r];
+    }
+    let shares = if j == 0 { 0.0 } else { shares * d[1][j] };
+    -(sum + shares)
+}
+
+/// Order j of E . d plus the vertical load's shares (as in [`stretch_balance_known`],
+/// with E of order j now solved): twice a_l times the link's mean tension T_l.
+#[inline]
+pub fn stretch_projection(e: [&[f64]; 2], d: [&[f64]; 2], j: usize, shares: f64) -> f64 {
+    let mut sum = 0.0;
+    for r in 0..=j {
+        sum += e[0][r] * d[0][j - r] + e[1][r] * d[1][j - r];
+    }
+    if j > 0 {
+        sum += shares * d[1][j];
+    }
+    sum
+}
+
 /// A link's loads frozen over a subinterval from its nodes' heights `y0`, `y1` at the
 /// start: net downward load P_l / R, its moment factor W_l / R, the added mass over R of
 /// its submerged part and the submerged fraction (1 without water), from its weight,
@@ -450,6 +510,8 @@ pub struct EffectParams<'a> {
     /// A uniform current (m/s), or `None` (still water, or a profile, which kernels
     /// taking these parameters do not handle).
     pub current: Option<f64>,
+    /// The seabed's height (m), with bed contact.
+    pub bed: Option<f64>,
 }
 
 /// The relative velocities' series of one link's two nodes (m/s), coefficient i at index i:
@@ -546,11 +608,14 @@ pub struct EffectSet {
     pub added_mass: bool,
     /// Morison drag (`crate::effects::drag`), in still water or a uniform current.
     pub drag: bool,
+    /// A flat seabed: nodes resting on it, landings and lift-offs
+    /// (`crate::effects::seabed`).
+    pub seabed: bool,
 }
 
 impl EffectSet {
     /// Every effect name a spec may list.
-    pub const NAMES: [&'static str; 9] = [
+    pub const NAMES: [&'static str; 10] = [
         "weight",
         "loads",
         "segments",
@@ -560,6 +625,7 @@ impl EffectSet {
         "buoyancy",
         "added_mass",
         "drag",
+        "seabed",
     ];
 
     /// Sets the effect called `name`; false when there is no such effect.
@@ -574,6 +640,7 @@ impl EffectSet {
             "buoyancy" => self.buoyancy = true,
             "added_mass" => self.added_mass = true,
             "drag" => self.drag = true,
+            "seabed" => self.seabed = true,
             _ => return false,
         }
         true
@@ -591,6 +658,7 @@ impl EffectSet {
             self.buoyancy,
             self.added_mass,
             self.drag,
+            self.seabed,
         ];
         Self::NAMES
             .iter()
@@ -619,5 +687,6 @@ impl EffectSet {
             || self.buoyancy
             || self.added_mass
             || self.drag
+            || self.seabed
     }
 }

@@ -290,3 +290,47 @@ fn on_the_bed(
             )
         })
 }
+
+/// What a fixed-size line ([`crate::fixed::FixedLine`]) of `model` starts from: the
+/// initial state, the nodes resting on the bed (as a run's start marks them,
+/// [`crate::effects::seabed::rests_at_start`]), the chain's constants for a kernel for
+/// effects (`props.params()`, `props.reference_mass`) and the ends' kinematics at t = 0.
+#[derive(Clone, Debug)]
+pub struct FixedStart {
+    pub state: State,
+    pub resting: Vec<bool>,
+    pub props: crate::effects::kernel::ChainProps,
+    pub ends: [crate::fixed::EndSample; 2],
+}
+
+/// The start of a fixed-size line of `model` ([`FixedStart`]), from [`initial_state`].
+pub fn fixed_start(model: &Model, spec: &InitialSpec) -> Result<FixedStart, SceneError> {
+    let init = initial_state(model, spec)?;
+    let n = model.chain.links;
+    let props = crate::effects::kernel::ChainProps::of(model);
+    let resting = (0..=n)
+        .map(|k| {
+            let moves = props.kind(k).moves();
+            props.bed.is_some_and(|b| {
+                moves
+                    && crate::effects::seabed::rests_at_start(
+                        init.state.nodes[k][1],
+                        b,
+                        props.a[k.min(n - 1)],
+                    )
+            })
+        })
+        .collect();
+    let sample = |end: &EndMotion, key: &str| {
+        end_kinematics(end, 0.0)
+            .map(|[pos, vel, acc]| crate::fixed::EndSample { pos, vel, acc })
+            .map_err(|e| SceneError::new(key, format!("cannot be evaluated at t = 0: {e}")))
+    };
+    let ends = [sample(&model.left, "left")?, sample(&model.right, "right")?];
+    Ok(FixedStart {
+        state: init.state,
+        resting,
+        props,
+        ends,
+    })
+}

@@ -14,7 +14,7 @@ use std::path::Path;
 /// The layers from the bottom up, and the modules of each.
 pub const LAYERS: &[(&str, &[&str])] = &[
     ("leaf numerics", &["numerics", "block", "events", "expr"]),
-    ("kernels", &["kernel", "effect_terms", "fixed"]),
+    ("kernels", &["kernel", "effect_terms", "fixed", "jump"]),
     ("model", &["model"]),
     ("effects and statics", &["effects", "statics"]),
     ("problem", &["unilateral", "problem"]),

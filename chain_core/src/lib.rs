@@ -6,7 +6,7 @@
 //! (which drives a [`kernel::Kernel`]) -> dense output -> [`run`] observers (writers).
 
 //!
-//! Without the default `std` feature only [`numerics`], [`kernel`], [`block`], [`events`], [`effect_terms`] and [`fixed`] are built, `no_std`
+//! Without the default `std` feature only [`numerics`], [`kernel`], [`block`], [`events`], [`effect_terms`], [`jump`] and [`fixed`] are built, `no_std`
 //! (with `alloc` for the generic kernel's buffers): what generated kernels implement and
 //! share.
 
@@ -30,6 +30,7 @@ pub mod expr;
 pub mod fixed;
 #[cfg(feature = "std")]
 pub mod initial;
+pub mod jump;
 pub mod kernel;
 #[cfg(all(test, feature = "std"))]
 mod layers;

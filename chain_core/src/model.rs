@@ -114,8 +114,8 @@ impl Model {
     /// The effects this model uses, as the one effect-set type the kernels, the generator
     /// and its registry share: self-weight (gravity not zero), distributed loads (any
     /// listed), and, with any effect beyond the seed's, each link's own constants
-    /// (`segments`) and the effects on. The seabed, slack links and a current profile,
-    /// which no generated kernel has, are in [`Model::physics`].
+    /// (`segments`) and the effects on (the seabed among them). Slack links and a current
+    /// profile, which no generated kernel has, are in [`Model::physics`].
     pub fn effects(&self) -> EffectSet {
         let p = &self.physics;
         EffectSet {
@@ -128,17 +128,18 @@ impl Model {
             buoyancy: p.water.is_some(),
             added_mass: p.added_mass.is_some(),
             drag: p.drag.is_some(),
+            seabed: p.seabed.is_some(),
         }
     }
 
     /// The effect set a generated kernel for this model must have, or `None` when no
     /// generated kernel can serve it (a current given as a profile U(y): generated kernels
-    /// take a uniform current; a seabed or slack links: their impacts are the effects
-    /// kernel's). Models with effects beyond the seed's need a kernel with
+    /// take a uniform current; slack links: their stretch balances and snaps are the
+    /// effects kernel's). Models with effects beyond the seed's need a kernel with
     /// `segments` (each link's own constants) set.
     pub fn effect_set(&self) -> Option<EffectSet> {
         let p = &self.physics;
-        if matches!(p.current, Some(Current::Profile(_))) || p.unilateral() {
+        if matches!(p.current, Some(Current::Profile(_))) || p.slack.is_some() {
             return None;
         }
         Some(self.effects())

@@ -15,6 +15,7 @@ pub mod n50_m5_weight;
 pub mod n50_m8_weight;
 pub mod n50_m8_weight_segments_points_free_right_buoyancy_drag;
 pub mod n50_m12_weight;
+pub mod n50_m12_weight_segments_seabed;
 pub mod n200_m5_weight;
 pub mod n200_m8_weight;
 pub mod n200_m12_weight;
@@ -28,6 +29,7 @@ pub use n50_m5_weight::KernelN50M5Weight;
 pub use n50_m8_weight::KernelN50M8Weight;
 pub use n50_m8_weight_segments_points_free_right_buoyancy_drag::KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag;
 pub use n50_m12_weight::KernelN50M12Weight;
+pub use n50_m12_weight_segments_seabed::KernelN50M12WeightSegmentsSeabed;
 pub use n200_m5_weight::KernelN200M5Weight;
 pub use n200_m8_weight::KernelN200M8Weight;
 pub use n200_m12_weight::KernelN200M12Weight;
@@ -60,6 +62,7 @@ pub const EFFECT_KERNELS: &[(usize, usize, EffectSet)] = &[
             buoyancy: true,
             added_mass: false,
             drag: true,
+            seabed: false,
         },
     ),
     (
@@ -75,6 +78,23 @@ pub const EFFECT_KERNELS: &[(usize, usize, EffectSet)] = &[
             buoyancy: true,
             added_mass: false,
             drag: true,
+            seabed: false,
+        },
+    ),
+    (
+        50usize,
+        12usize,
+        EffectSet {
+            weight: true,
+            loads: false,
+            segments: true,
+            points: false,
+            free_left: false,
+            free_right: false,
+            buoyancy: false,
+            added_mass: false,
+            drag: false,
+            seabed: true,
         },
     ),
 ];
@@ -98,6 +118,7 @@ pub enum AnyKernel {
         Box<KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag>,
     ),
     KernelN50M12Weight(Box<KernelN50M12Weight>),
+    KernelN50M12WeightSegmentsSeabed(Box<KernelN50M12WeightSegmentsSeabed>),
     KernelN200M5Weight(Box<KernelN200M5Weight>),
     KernelN200M8Weight(Box<KernelN200M8Weight>),
     KernelN200M12Weight(Box<KernelN200M12Weight>),
@@ -120,6 +141,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 buoyancy: false,
                 added_mass: false,
                 drag: false,
+                seabed: false,
             },
         ) => Some(AnyKernel::KernelN3M2Weight(Box::default())),
         (
@@ -135,6 +157,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 buoyancy: false,
                 added_mass: false,
                 drag: false,
+                seabed: false,
             },
         ) => Some(AnyKernel::KernelN10M5Weight(Box::default())),
         (
@@ -150,6 +173,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 buoyancy: false,
                 added_mass: false,
                 drag: false,
+                seabed: false,
             },
         ) => Some(AnyKernel::KernelN10M8Weight(Box::default())),
         (
@@ -165,6 +189,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 buoyancy: false,
                 added_mass: false,
                 drag: false,
+                seabed: false,
             },
         ) => Some(AnyKernel::KernelN10M11Weight(Box::default())),
         (
@@ -180,6 +205,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 buoyancy: false,
                 added_mass: false,
                 drag: false,
+                seabed: false,
             },
         ) => Some(AnyKernel::KernelN10M12Weight(Box::default())),
         (
@@ -195,6 +221,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 buoyancy: true,
                 added_mass: false,
                 drag: true,
+                seabed: false,
             },
         ) => {
             Some(
@@ -216,6 +243,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 buoyancy: false,
                 added_mass: false,
                 drag: false,
+                seabed: false,
             },
         ) => Some(AnyKernel::KernelN50M5Weight(Box::default())),
         (
@@ -231,6 +259,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 buoyancy: false,
                 added_mass: false,
                 drag: false,
+                seabed: false,
             },
         ) => Some(AnyKernel::KernelN50M8Weight(Box::default())),
         (
@@ -246,6 +275,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 buoyancy: true,
                 added_mass: false,
                 drag: true,
+                seabed: false,
             },
         ) => {
             Some(
@@ -267,8 +297,25 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 buoyancy: false,
                 added_mass: false,
                 drag: false,
+                seabed: false,
             },
         ) => Some(AnyKernel::KernelN50M12Weight(Box::default())),
+        (
+            50usize,
+            12usize,
+            EffectSet {
+                weight: true,
+                loads: false,
+                segments: true,
+                points: false,
+                free_left: false,
+                free_right: false,
+                buoyancy: false,
+                added_mass: false,
+                drag: false,
+                seabed: true,
+            },
+        ) => Some(AnyKernel::KernelN50M12WeightSegmentsSeabed(Box::default())),
         (
             200usize,
             5usize,
@@ -282,6 +329,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 buoyancy: false,
                 added_mass: false,
                 drag: false,
+                seabed: false,
             },
         ) => Some(AnyKernel::KernelN200M5Weight(Box::default())),
         (
@@ -297,6 +345,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 buoyancy: false,
                 added_mass: false,
                 drag: false,
+                seabed: false,
             },
         ) => Some(AnyKernel::KernelN200M8Weight(Box::default())),
         (
@@ -312,6 +361,7 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
                 buoyancy: false,
                 added_mass: false,
                 drag: false,
+                seabed: false,
             },
         ) => Some(AnyKernel::KernelN200M12Weight(Box::default())),
         _ => None,
@@ -363,6 +413,7 @@ impl AnyKernel {
                 k.set_params(p)
             }
             AnyKernel::KernelN50M12Weight(_) => Ok(()),
+            AnyKernel::KernelN50M12WeightSegmentsSeabed(k) => k.set_params(p),
             AnyKernel::KernelN200M5Weight(_) => Ok(()),
             AnyKernel::KernelN200M8Weight(_) => Ok(()),
             AnyKernel::KernelN200M12Weight(_) => Ok(()),
@@ -385,6 +436,7 @@ impl AnyKernel {
                 work.call(*k)
             }
             AnyKernel::KernelN50M12Weight(k) => work.call(*k),
+            AnyKernel::KernelN50M12WeightSegmentsSeabed(k) => work.call(*k),
             AnyKernel::KernelN200M5Weight(k) => work.call(*k),
             AnyKernel::KernelN200M8Weight(k) => work.call(*k),
             AnyKernel::KernelN200M12Weight(k) => work.call(*k),
@@ -413,6 +465,7 @@ impl chain_core::kernel::Kernel for AnyKernel {
                 k.links()
             }
             AnyKernel::KernelN50M12Weight(k) => k.links(),
+            AnyKernel::KernelN50M12WeightSegmentsSeabed(k) => k.links(),
             AnyKernel::KernelN200M5Weight(k) => k.links(),
             AnyKernel::KernelN200M8Weight(k) => k.links(),
             AnyKernel::KernelN200M12Weight(k) => k.links(),
@@ -432,6 +485,7 @@ impl chain_core::kernel::Kernel for AnyKernel {
                 k.terms()
             }
             AnyKernel::KernelN50M12Weight(k) => k.terms(),
+            AnyKernel::KernelN50M12WeightSegmentsSeabed(k) => k.terms(),
             AnyKernel::KernelN200M5Weight(k) => k.terms(),
             AnyKernel::KernelN200M8Weight(k) => k.terms(),
             AnyKernel::KernelN200M12Weight(k) => k.terms(),
@@ -451,6 +505,7 @@ impl chain_core::kernel::Kernel for AnyKernel {
                 k.engine()
             }
             AnyKernel::KernelN50M12Weight(k) => k.engine(),
+            AnyKernel::KernelN50M12WeightSegmentsSeabed(k) => k.engine(),
             AnyKernel::KernelN200M5Weight(k) => k.engine(),
             AnyKernel::KernelN200M8Weight(k) => k.engine(),
             AnyKernel::KernelN200M12Weight(k) => k.engine(),
@@ -472,6 +527,7 @@ impl chain_core::kernel::Kernel for AnyKernel {
                 k.pivot_ratio()
             }
             AnyKernel::KernelN50M12Weight(k) => k.pivot_ratio(),
+            AnyKernel::KernelN50M12WeightSegmentsSeabed(k) => k.pivot_ratio(),
             AnyKernel::KernelN200M5Weight(k) => k.pivot_ratio(),
             AnyKernel::KernelN200M8Weight(k) => k.pivot_ratio(),
             AnyKernel::KernelN200M12Weight(k) => k.pivot_ratio(),
@@ -497,9 +553,36 @@ impl chain_core::kernel::Kernel for AnyKernel {
                 k.solve(c, s)
             }
             AnyKernel::KernelN50M12Weight(k) => k.solve(c, s),
+            AnyKernel::KernelN50M12WeightSegmentsSeabed(k) => k.solve(c, s),
             AnyKernel::KernelN200M5Weight(k) => k.solve(c, s),
             AnyKernel::KernelN200M8Weight(k) => k.solve(c, s),
             AnyKernel::KernelN200M12Weight(k) => k.solve(c, s),
+        }
+    }
+    fn impact(
+        &mut self,
+        s: chain_core::kernel::SeriesMut<'_>,
+        cause: chain_core::kernel::Impact,
+    ) -> Result<chain_core::kernel::Impulses, chain_core::kernel::KernelError> {
+        match self {
+            AnyKernel::KernelN3M2Weight(k) => k.impact(s, cause),
+            AnyKernel::KernelN10M5Weight(k) => k.impact(s, cause),
+            AnyKernel::KernelN10M8Weight(k) => k.impact(s, cause),
+            AnyKernel::KernelN10M11Weight(k) => k.impact(s, cause),
+            AnyKernel::KernelN10M12Weight(k) => k.impact(s, cause),
+            AnyKernel::KernelN10M13WeightSegmentsFreeRightBuoyancyDrag(k) => {
+                k.impact(s, cause)
+            }
+            AnyKernel::KernelN50M5Weight(k) => k.impact(s, cause),
+            AnyKernel::KernelN50M8Weight(k) => k.impact(s, cause),
+            AnyKernel::KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag(k) => {
+                k.impact(s, cause)
+            }
+            AnyKernel::KernelN50M12Weight(k) => k.impact(s, cause),
+            AnyKernel::KernelN50M12WeightSegmentsSeabed(k) => k.impact(s, cause),
+            AnyKernel::KernelN200M5Weight(k) => k.impact(s, cause),
+            AnyKernel::KernelN200M8Weight(k) => k.impact(s, cause),
+            AnyKernel::KernelN200M12Weight(k) => k.impact(s, cause),
         }
     }
 }

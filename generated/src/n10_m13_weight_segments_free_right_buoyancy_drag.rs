@@ -55,6 +55,10 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
     pub const LINKS: usize = 10;
     /// Number of orders M.
     pub const TERMS: usize = 13;
+    /// Length of each position-coefficient buffer, (N + 1)(M + 3).
+    pub const X_LEN: usize = 176;
+    /// Length of each force-coefficient buffer, (N + 1)(M + 1).
+    pub const H_LEN: usize = 154;
     /// A kernel with zeroed buffers and constants; give the chain's with
     /// [`Self::set_params`] before solving. It allocates nothing, ever.
     pub const fn new() -> Self {
@@ -2785,6 +2789,7 @@ impl ::chain_core::kernel::Kernel for KernelN10M13WeightSegmentsFreeRightBuoyanc
         hi = hi.max(r);
         hi / lo
     }
+    #[allow(unused_variables)]
     fn solve(
         &mut self,
         _c: &::chain_core::kernel::LinkConstants,

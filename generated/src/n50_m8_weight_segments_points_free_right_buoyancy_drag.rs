@@ -61,6 +61,10 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
     pub const LINKS: usize = 50;
     /// Number of orders M.
     pub const TERMS: usize = 8;
+    /// Length of each position-coefficient buffer, (N + 1)(M + 3).
+    pub const X_LEN: usize = 561;
+    /// Length of each force-coefficient buffer, (N + 1)(M + 1).
+    pub const H_LEN: usize = 459;
     /// A kernel with zeroed buffers and constants; give the chain's with
     /// [`Self::set_params`] before solving. It allocates nothing, ever.
     pub const fn new() -> Self {
@@ -2342,6 +2346,7 @@ for KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         hi = hi.max(r);
         hi / lo
     }
+    #[allow(unused_variables)]
     fn solve(
         &mut self,
         _c: &::chain_core::kernel::LinkConstants,

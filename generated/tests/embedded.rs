@@ -1,12 +1,15 @@
-//! The generated kernel embedded as a controller would use it: a `FixedChain` on the
-//! stack, ticked with measured end motion. A counting global allocator shows that ticks
-//! allocate nothing, and the ticks reproduce the runtime stepper driven by the same
-//! (constant-acceleration) end motion to 1e-9 relative in the fairlead force.
+//! Generated kernels embedded as a controller would use them: a `FixedChain` and a
+//! `FixedLine` (with seabed contact) on the stack, ticked with measured end motion. A
+//! counting global allocator shows that ticks allocate nothing; the `FixedChain`'s ticks
+//! reproduce the runtime stepper driven by the same (constant-acceleration) end motion to
+//! 1e-9 relative in the fairlead force, the `FixedLine`'s reproduce a run of the shipped
+//! seabed scene (tolerance-driven, with drift projection) to 1e-8 of the largest fairlead
+//! force, with the same landings and lift-offs.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use chain_core::fixed::{EndSample, FixedChain};
+use chain_core::fixed::{EndSample, FixedChain, FixedLine, TickError};
 use chain_core::kernel::{Kernel, LinkConstants, continue_coordinate};
 use generated::KernelN10M5Weight as K;
 
@@ -115,4 +118,138 @@ fn ticks_do_not_allocate_and_match_the_stepper() {
         worst < 1e-9,
         "fixed-size ticks differ from the generic path by {worst:e}"
     );
+}
+
+/// The shipped seabed scene's fairlead: x = 400 m, y = 200 + 2 sin(0.6 t) m.
+fn heave(t: f64) -> EndSample {
+    EndSample {
+        pos: [400.0, 200.0 + 2.0 * (0.6 * t).sin()],
+        vel: [0.0, 1.2 * (0.6 * t).cos()],
+        acc: [0.0, -0.72 * (0.6 * t).sin()],
+    }
+}
+
+type Seabed = generated::KernelN50M12WeightSegmentsSeabed;
+type SeabedLine = FixedLine<
+    Seabed,
+    { Seabed::X_LEN },
+    { Seabed::H_LEN },
+    { Seabed::LINKS + 1 },
+    { Seabed::LINKS },
+    { Seabed::LINKS * (Seabed::TERMS + 1) },
+>;
+
+/// 20 s of `scenes/mooring_seabed.toml` (the 50-link line, 200 m of it on the bed) ticked
+/// every 50 ms on its generated kernel, against the runtime stepper on the same kernel
+/// (tolerance 1e-9, its own subintervals and drift projection) read at the ticks' ends.
+/// Bounds: no allocation in the ticks; the fairlead force within 1e-8 of its largest
+/// value (the stepper's tolerance is 1e-9 per subinterval; 1.5e-9 is observed over 60 s,
+/// `cargo run --release -p generated --example controller`); the same number of landings
+/// and lift-offs (at least 4 of each: the touchdown moves). A tick with a sample that is
+/// not finite, or too long for the series to converge, fails and leaves the line as it
+/// was.
+#[test]
+fn seabed_line_ticks_do_not_allocate_and_match_a_run() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/mooring_seabed.toml");
+    let scene = chain_core::scene::parse_scene(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let start = chain_core::initial::fixed_start(&scene.model, &scene.initial).unwrap();
+    let kernel = || {
+        let mut k = Seabed::new();
+        k.set_params(&start.props.params()).unwrap();
+        k
+    };
+    let dt = 0.05;
+    let mut line = SeabedLine::new(
+        kernel(),
+        start.props.reference_mass,
+        start.props.bed,
+        dt,
+        0.0,
+        &start.state.nodes,
+        &start.state.velocities,
+        &start.resting,
+        start.ends,
+    )
+    .unwrap();
+    let ticks = 400u32;
+    let mut forces = vec![[0.0; 2]; ticks as usize + 1];
+    let before = allocations();
+    for tick in 1..=ticks {
+        let t = f64::from(tick) * dt;
+        line.tick(&start.ends[0], &heave(t)).unwrap();
+        forces[tick as usize] = line.pin_force(50);
+    }
+    assert_eq!(
+        allocations() - before,
+        0,
+        "allocations during {ticks} ticks"
+    );
+    let [landings, lift_offs, _] = line.counts();
+    // The run.
+    let init = chain_core::initial::initial_state(&scene.model, &scene.initial).unwrap();
+    let mut stepper = chain_core::stepper::Stepper::with_settings(
+        &scene.model,
+        kernel(),
+        &init.state,
+        &scene.solver,
+    );
+    let (mut worst, mut scale) = (0.0f64, 0.0f64);
+    let (mut run_landings, mut run_lift_offs) = (0u64, 0u64);
+    let mut all = [[0.0; 2]; 51];
+    for tick in 1..=ticks {
+        let t = f64::from(tick) * dt;
+        while stepper.next_start() < t - 1e-12 {
+            stepper.advance().unwrap();
+            for e in stepper.drain_events() {
+                match e.kind {
+                    chain_core::unilateral::EventKind::Landing => run_landings += 1,
+                    chain_core::unilateral::EventKind::LiftOff => run_lift_offs += 1,
+                    _ => {}
+                }
+            }
+        }
+        let (a, b) = stepper.span();
+        stepper.dense().pin_forces((t - a) / (b - a), &mut all);
+        let (f, g) = (forces[tick as usize], all[50]);
+        worst = worst.max((f[0] - g[0]).hypot(f[1] - g[1]));
+        scale = scale.max(g[0].hypot(g[1]));
+    }
+    println!(
+        "fixed line: {landings} landings, {lift_offs} lift-offs; run: {run_landings}, {run_lift_offs}; largest force difference {:e} of {scale} N",
+        worst / scale
+    );
+    assert!(
+        worst < 1e-8 * scale,
+        "{:e} of the largest force",
+        worst / scale
+    );
+    assert_eq!((landings, lift_offs), (run_landings, run_lift_offs));
+    assert!(landings >= 4 && lift_offs >= 4);
+    // Failed ticks change nothing.
+    let (t, f) = (line.time(), line.pin_force(50));
+    let mut bad = heave(t + dt);
+    bad.pos[1] = f64::NAN;
+    assert_eq!(line.tick(&start.ends[0], &bad), Err(TickError::Sample));
+    let mut long = line.clone();
+    let far = SeabedLine::new(
+        kernel(),
+        start.props.reference_mass,
+        start.props.bed,
+        40.0,
+        t,
+        &(0..=50).map(|k| long.position(k)).collect::<Vec<_>>(),
+        &[[0.0; 2]; 51],
+        &(0..=50).map(|k| long.resting(k)).collect::<Vec<_>>(),
+        [start.ends[0], heave(t)],
+    );
+    let mut far = far.unwrap();
+    let before_far = (far.time(), far.position(25));
+    assert!(
+        far.tick(&start.ends[0], &heave(t + 40.0)).is_err(),
+        "a 40 s tick"
+    );
+    assert_eq!((far.time(), far.position(25)), before_far);
+    assert_eq!((line.time(), line.pin_force(50)), (t, f));
+    long.tick(&start.ends[0], &heave(t + dt)).unwrap();
+    assert!(long.time() > t);
 }

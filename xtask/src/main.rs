@@ -207,7 +207,7 @@ fn lib_text(specs: &[Spec]) -> String {
     });
     let sets = specs.iter().map(|s| {
         let e = s.effects;
-        let (w, l, sg, pt, fl, fr, b, am, d) = (
+        let (w, l, sg, pt, fl, fr, b, am, d, sb) = (
             e.weight,
             e.loads,
             e.segments,
@@ -217,6 +217,7 @@ fn lib_text(specs: &[Spec]) -> String {
             e.buoyancy,
             e.added_mass,
             e.drag,
+            e.seabed,
         );
         quote!(EffectSet {
             weight: #w,
@@ -228,6 +229,7 @@ fn lib_text(specs: &[Spec]) -> String {
             buoyancy: #b,
             added_mass: #am,
             drag: #d,
+            seabed: #sb,
         })
     });
     let sets: Vec<TokenStream> = sets.collect();
@@ -332,6 +334,9 @@ fn lib_text(specs: &[Spec]) -> String {
             }
             fn solve(&mut self, c: &chain_core::kernel::LinkConstants, s: chain_core::kernel::SeriesMut<'_>) -> Result<(), chain_core::kernel::KernelError> {
                 match self { #(AnyKernel::#tys(k) => k.solve(c, s),)* }
+            }
+            fn impact(&mut self, s: chain_core::kernel::SeriesMut<'_>, cause: chain_core::kernel::Impact) -> Result<chain_core::kernel::Impulses, chain_core::kernel::KernelError> {
+                match self { #(AnyKernel::#tys(k) => k.impact(s, cause),)* }
             }
         }
     };

@@ -170,6 +170,7 @@ impl ChainProps {
                 Some(super::Current::Uniform(u)) => Some(*u),
                 Some(super::Current::Profile(_)) => None,
             },
+            bed: self.bed,
         }
     }
 
@@ -271,33 +272,25 @@ fn slack_row(p: &ChainProps, l: usize, [c, s]: [f64; 2], row: &mut [f64; MAX_COL
     }
 }
 
-/// A resting node's Y column exchanged for its bed reaction's ([`super::seabed`]): the
-/// reaction acts like a point force at the far node of link l (and at a free left end).
+/// A resting node's Y column exchanged for its bed reaction's
+/// ([`crate::effect_terms::contact_columns`]).
 fn contact_columns(
     p: &ChainProps,
     l: usize,
-    [c, s]: [f64; 2],
+    dir: [f64; 2],
     slack: bool,
     contact: &[bool],
     rows: &mut [[f64; MAX_COLS]; 4],
 ) {
-    let (near, far) = (p.kind(l), p.kind(l + 1));
-    let w = node_width(l, p.links);
-    if let Some(x) = far.x_col().filter(|_| contact[l + 1]) {
-        let col = w + x + 1;
-        rows[0][col] = 0.0;
-        rows[1][col] = 1.0;
-        rows[2][col] = -c;
-        rows[3][col] = if slack { s } else { 0.0 };
-    }
-    if let Some(x) = near.x_col().filter(|_| contact[l]) {
-        let col = x + 1;
-        let free = near == NodeKind::Free;
-        rows[0][col] = 0.0;
-        rows[1][col] = if free { 1.0 } else { 0.0 };
-        rows[2][col] = 0.0;
-        rows[3][col] = if free && slack { -s } else { 0.0 };
-    }
+    crate::effect_terms::contact_columns(
+        p.kind(l),
+        p.kind(l + 1),
+        node_width(l, p.links),
+        dir,
+        slack,
+        [contact[l], contact[l + 1]],
+        rows,
+    );
 }
 
 /// The generic kernel for chains with effects ([`crate::effects`]).
@@ -331,6 +324,8 @@ pub struct EffectKernel {
     before: Vec<[f64; 2]>,
     released_links: Vec<bool>,
     released_nodes: Vec<bool>,
+    /// The velocity jumps of the last impact solve.
+    jump: Vec<[f64; 2]>,
 }
 
 impl EffectKernel {
@@ -357,6 +352,7 @@ impl EffectKernel {
             before: vec![[0.0; 2]; n + 1],
             released_links: vec![false; n],
             released_nodes: vec![false; n + 1],
+            jump: vec![[0.0; 2]; n + 1],
             props,
             terms,
         }
@@ -522,216 +518,14 @@ impl EffectKernel {
 }
 
 impl EffectKernel {
-    /// The impact at the start of the subinterval in `s` ([`Kernel::impact`]): the velocity
-    /// jump dv of least kinetic energy, M dv = J^T Lambda, with J (v- + dv) = 0 for the taut
-    /// links (the snapping one: -e J v-), dv = -v- normal to the bed at resting nodes and
-    /// dv = 0 at prescribed ends ([`super::seabed`], [`super::slack`]). The same rows as the
-    /// accelerations' with every load zero: velocity jumps in the X, Y columns, impulses
-    /// (over R) in the force columns, so the staircase and its elimination are the same.
+    /// The impact at the start of the subinterval in `s` ([`Kernel::impact`]): the rounds
+    /// of [`crate::jump::least_energy_jump`] on this kernel's matrix.
     fn impact_jump(&mut self, s: SeriesMut<'_>, cause: Impact) -> Result<Impulses, KernelError> {
-        let n = self.props.links;
-        let m = self.terms;
-        let (pl, fl) = (m + 3, m + 1);
-        if s.x.len() != (n + 1) * pl || s.contact.len() != n + 1 || s.slack.len() != n {
+        let (n, m) = (self.props.links, self.terms);
+        if s.x.len() != (n + 1) * (m + 3) || s.contact.len() != n + 1 || s.slack.len() != n {
             return Err(KernelError::Shape { links: n, terms: m });
         }
-        let inv_t = 1.0 / s.step;
-        for k in 0..=n {
-            self.before[k] = [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t];
-        }
-        let (snap, landing, gentle) = match cause {
-            Impact::Snap {
-                link,
-                restitution,
-                gentle,
-            } => (Some((link, restitution)), None, gentle),
-            Impact::Landing { node, gentle } => (None, Some(node), gentle),
-            // One-sided like any impact: a resting node the start would pull down lifts off.
-            Impact::Start { .. } => (None, None, false),
-        };
-        // The prescribed ends' known velocity jumps (zero but at a start from rest).
-        let jumps = match cause {
-            Impact::Start { left, right } => [left, right],
-            _ => [[0.0; 2]; 2],
-        };
-        let rm = self.props.reference_mass;
-        // The largest pre-impact velocity component: the scale of the rounds' thresholds.
-        let vmax = self
-            .before
-            .iter()
-            .chain(&jumps)
-            .fold(0.0f64, |m, v| m.max(v[0].abs()).max(v[1].abs()));
-        let mut energy_before = 0.0;
-        // Unilateral impulses: a taut link whose tension impulse or a resting node whose
-        // bed impulse comes out negative is released and the impulse problem solved again
-        // (the impulses of a chain that only pulls, on a bed that only pushes).
-        for round in 0..=4 * n + 4 {
-            self.prepare(|k| [s.x[k * pl], s.y[k * pl]], s.contact, s.slack)?;
-            if round == 0 {
-                let v = &self.before;
-                energy_before = self.kinetic_energy(|k| v[k]);
-            }
-            for l in 0..n {
-                let (plain, _) = self.rows(l, s.contact, s.slack);
-                let (v0, v1) = (self.before[l], self.before[l + 1]);
-                let [c, sn] = self.dirs[l];
-                let mut r = [0.0; 4];
-                if !s.slack[l] {
-                    let e = match snap {
-                        Some((link, e)) if link == l => e,
-                        _ => 0.0,
-                    };
-                    r[3] = -(1.0 + e) * (c * (v1[0] - v0[0]) + sn * (v1[1] - v0[1]));
-                }
-                // A prescribed end's known jump, as its known acceleration in a solve (with a
-                // slack link's stretch balance in place of its rate row).
-                for (near, end, jump) in [(true, 0, jumps[0]), (false, n, jumps[1])] {
-                    let at_end = if near { l == 0 } else { l + 1 == n };
-                    if at_end && jump != [0.0; 2] && self.props.kind(end) == NodeKind::Prescribed {
-                        self.add_prescribed_end(&mut r, l, near, jump, s.slack[l]);
-                    }
-                }
-                // Resting nodes' known jumps -vy- go to the right side.
-                let w = node_width(l, n);
-                for (k, off) in [(l, 0), (l + 1, w)] {
-                    if let Some(x) = self.props.kind(k).x_col().filter(|_| s.contact[k]) {
-                        let dy = -self.before[k][1];
-                        for (ri, row) in r.iter_mut().zip(&plain) {
-                            *ri -= row[off + x + 1] * dy;
-                        }
-                    }
-                }
-                self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
-            }
-            self.lu.solve(&self.rhs, &mut self.sol);
-            for k in 0..=n {
-                let u = self.sol[k];
-                let (dx, dy) = match self.props.kind(k).x_col() {
-                    Some(x) if s.contact[k] => (u[x], -self.before[k][1]),
-                    Some(x) => (u[x], u[x + 1]),
-                    None if k == 0 => (jumps[0][0], jumps[0][1]),
-                    None => (jumps[1][0], jumps[1][1]),
-                };
-                self.ax[k * fl] = dx;
-                self.ay[k * fl] = dy;
-            }
-            // The most negative multiplier impulse among those that must not pull or push
-            // the wrong way (not the snapping link's or the landing node's own).
-            let mut scale = 0.0f64;
-            let mut worst: Option<(f64, bool, usize)> = None;
-            // Links are one-sided only with slack links on.
-            let slack_on = self.props.restitution.is_some();
-            for l in 0..n {
-                if s.slack[l] || !slack_on {
-                    continue;
-                }
-                let imp = self.tension_impulse(l, s.contact);
-                scale = scale.max(imp.abs());
-                if snap.is_none_or(|(link, _)| link != l) && worst.is_none_or(|w| imp < w.0) {
-                    worst = Some((imp, true, l));
-                }
-            }
-            for k in 0..=n {
-                if let Some(x) = self.props.kind(k).x_col().filter(|_| s.contact[k]) {
-                    let imp = self.sol[k][x + 1];
-                    scale = scale.max(imp.abs());
-                    if landing != Some(k) && worst.is_none_or(|w| imp < w.0) {
-                        worst = Some((imp, false, k));
-                    }
-                }
-            }
-            // Round-off is not a negative impulse: relative to the largest impulse, and to
-            // the pre-impact momentum scale.
-            let threshold = (1e-9 * scale).max(1e-12 * vmax * n as f64);
-            let one_sided = !gentle;
-            match worst {
-                Some((imp, link, i)) if one_sided && threshold > 0.0 && imp < -threshold => {
-                    if link {
-                        s.slack[i] = true;
-                        self.released_links[i] = true;
-                    } else {
-                        s.contact[i] = false;
-                        self.released_nodes[i] = true;
-                    }
-                    continue;
-                }
-                _ => {}
-            }
-            // And one released here that the jump would stretch past its length or push
-            // into the bed comes back (the complementarity's other half).
-            let tol = 1e-9 * vmax;
-            let mut back: Option<(f64, bool, usize)> = None;
-            // Candidates: constraints released by this impact, and slack links at their
-            // full length and nodes at the bed (a zero gap: the impact may close them).
-            let gap_closed = |l: usize| {
-                let d = [
-                    s.x[(l + 1) * pl] - s.x[l * pl],
-                    s.y[(l + 1) * pl] - s.y[l * pl],
-                ];
-                let a = self.props.a[l];
-                d[0] * d[0] + d[1] * d[1] >= a * a * (1.0 - 1e-9)
-            };
-            let bed = self.props.bed;
-            let at_bed = |k: usize| {
-                bed.is_some_and(|b| {
-                    self.props.kind(k).moves() && s.y[k * pl] <= b + 1e-9 * self.props.a[0]
-                })
-            };
-            for l in 0..n {
-                if s.slack[l] && (self.released_links[l] || (slack_on && gap_closed(l))) {
-                    let [c, sn] = self.dirs[l];
-                    let (v0, v1) = (self.before[l], self.before[l + 1]);
-                    let rate = c * (v1[0] + self.ax[(l + 1) * fl] - v0[0] - self.ax[l * fl])
-                        + sn * (v1[1] + self.ay[(l + 1) * fl] - v0[1] - self.ay[l * fl]);
-                    if rate > tol && back.is_none_or(|b| rate > b.0) {
-                        back = Some((rate, true, l));
-                    }
-                }
-            }
-            for k in 0..=n {
-                if !s.contact[k] && (self.released_nodes[k] || at_bed(k)) {
-                    let vy = self.before[k][1] + self.ay[k * fl];
-                    if -vy > tol && back.is_none_or(|b| -vy > b.0) {
-                        back = Some((-vy, false, k));
-                    }
-                }
-            }
-            match back {
-                Some((_, true, l)) => s.slack[l] = false,
-                Some((_, false, k)) => s.contact[k] = true,
-                None => break,
-            }
-        }
-        self.released_links.fill(false);
-        self.released_nodes.fill(false);
-        let mut out = Impulses::default();
-        for k in 0..=n {
-            let v = self.before[k];
-            s.x[k * pl + 1] = (v[0] + self.ax[k * fl]) * s.step;
-            s.y[k * pl + 1] = if s.contact[k] {
-                0.0
-            } else {
-                (v[1] + self.ay[k * fl]) * s.step
-            };
-        }
-        if self.props.kind(0) == NodeKind::Prescribed {
-            out.left = [self.sol[0][0] * rm, self.sol[0][1] * rm];
-        }
-        if self.props.kind(n) == NodeKind::Prescribed {
-            out.right = [self.sol[n][0] * rm, self.sol[n][1] * rm];
-        }
-        out.impulse = match cause {
-            Impact::Snap { link, .. } => self.tension_impulse(link, s.contact) * rm,
-            Impact::Landing { node, .. } => match self.props.kind(node).x_col() {
-                Some(x) if s.contact[node] => self.sol[node][x + 1] * rm,
-                _ => 0.0,
-            },
-            Impact::Start { .. } => 0.0,
-        };
-        out.energy_before = energy_before;
-        out.energy_after =
-            self.kinetic_energy(|k| [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t]);
-        Ok(out)
+        crate::jump::least_energy_jump(self, s, cause, m)
     }
 
     /// The velocities a run starts from with one-sided constraints, at `nodes`: with
@@ -775,21 +569,112 @@ impl EffectKernel {
             .map(|k| [series.x[k * pl + 1], series.y[k * pl + 1]])
             .collect())
     }
+}
 
-    /// Link l's tension impulse over R after [`EffectKernel::impact_jump`]'s solve, from its
+impl crate::jump::JumpKernel for EffectKernel {
+    fn jump_links(&self) -> usize {
+        self.props.links
+    }
+    fn node_kind(&self, k: usize) -> NodeKind {
+        self.props.kind(k)
+    }
+    fn reference_mass(&self) -> f64 {
+        self.props.reference_mass
+    }
+    fn link_length(&self, l: usize) -> f64 {
+        self.props.a[l]
+    }
+    fn bed(&self) -> Option<f64> {
+        self.props.bed
+    }
+    fn slack_on(&self) -> bool {
+        self.props.restitution.is_some()
+    }
+    fn factor_at(
+        &mut self,
+        x: &[f64],
+        y: &[f64],
+        contact: &[bool],
+        slack: &[bool],
+    ) -> Result<(), KernelError> {
+        let pl = self.terms + 3;
+        self.prepare(|k| [x[k * pl], y[k * pl]], contact, slack)
+    }
+    fn dir(&self, l: usize) -> [f64; 2] {
+        self.dirs[l]
+    }
+    fn plain_rows(&self, l: usize, slack: bool) -> [[f64; MAX_COLS]; 4] {
+        let mut rows = link_rows(&self.props, self.frozen.alpha[l], l, self.dirs[l]);
+        if slack {
+            slack_row(&self.props, l, self.dirs[l], &mut rows[3]);
+        }
+        rows
+    }
+    fn add_prescribed_end(
+        &self,
+        r: &mut [f64; 4],
+        l: usize,
+        near: bool,
+        xa: [f64; 2],
+        slack: bool,
+    ) {
+        EffectKernel::add_prescribed_end(self, r, l, near, xa, slack)
+    }
+    fn set_rhs(&mut self, l: usize, r: [f64; 4]) {
+        self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+    }
+    fn solve_jump(&mut self) {
+        self.lu.solve(&self.rhs, &mut self.sol);
+    }
+    fn sol(&self, k: usize) -> [f64; 4] {
+        self.sol[k]
+    }
+    fn before(&self, k: usize) -> [f64; 2] {
+        self.before[k]
+    }
+    fn set_before(&mut self, k: usize, v: [f64; 2]) {
+        self.before[k] = v;
+    }
+    fn jump(&self, k: usize) -> [f64; 2] {
+        self.jump[k]
+    }
+    fn set_jump(&mut self, k: usize, v: [f64; 2]) {
+        self.jump[k] = v;
+    }
+    fn released(&self, node: bool, i: usize) -> bool {
+        if node {
+            self.released_nodes[i]
+        } else {
+            self.released_links[i]
+        }
+    }
+    fn set_released(&mut self, node: bool, i: usize) {
+        if node {
+            self.released_nodes[i] = true;
+        } else {
+            self.released_links[i] = true;
+        }
+    }
+    fn clear_released(&mut self) {
+        self.released_links.fill(false);
+        self.released_nodes.fill(false);
+    }
+    fn kinetic_energy(&self, vel: impl Fn(usize) -> [f64; 2]) -> f64 {
+        EffectKernel::kinetic_energy(self, vel)
+    }
+    /// Link l's tension impulse over R after a jump's solve, from its
     /// stretch balance ([`super::slack`]) with the velocity jumps in `ax`, `ay` (order 0).
     fn tension_impulse(&self, l: usize, contact: &[bool]) -> f64 {
-        let fl = self.terms + 1;
         let (k0, k1) = (l, l + 1);
         let near = match self.props.kind(k0) {
             NodeKind::Free => [
-                self.props.node_mass[k0] * self.ax[k0 * fl],
-                self.props.node_mass[k0] * self.ay[k0 * fl],
+                self.props.node_mass[k0] * self.jump[k0][0],
+                self.props.node_mass[k0] * self.jump[k0][1],
             ],
             _ => [self.sol[k0][0], self.sol[k0][1]],
         };
         let mu = self.props.node_mass[k1];
-        let mut far = [-mu * self.ax[k1 * fl], -mu * self.ay[k1 * fl]];
+        let mut far = [-mu * self.jump[k1][0], -mu * self.jump[k1][1]];
         if let Some(h) = self.props.kind(k1).h_col() {
             far[0] += self.sol[k1][h];
             far[1] += self.sol[k1][h + 1];
@@ -799,8 +684,8 @@ impl EffectKernel {
         }
         let r6 = self.props.rho[l] * SIXTH;
         let [c, sn] = self.dirs[l];
-        let ex = far[0] + near[0] - r6 * (self.ax[k1 * fl] - self.ax[k0 * fl]);
-        let ey = far[1] + near[1] - r6 * (self.ay[k1 * fl] - self.ay[k0 * fl]);
+        let ex = far[0] + near[0] - r6 * (self.jump[k1][0] - self.jump[k0][0]);
+        let ey = far[1] + near[1] - r6 * (self.jump[k1][1] - self.jump[k0][1]);
         0.5 * (c * ex + sn * ey)
     }
 }

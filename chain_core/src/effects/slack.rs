@@ -38,30 +38,4 @@
 
 pub use crate::model::Slack;
 
-/// The known part of a slack link's stretch balance at order j: minus the sum over r < j
-/// of E_r . d_{j-r} and the vertical load's shares, with E the stretch forces' series
-/// (`e`: x, y), d the link vector's (`d`: dA, dB) and `shares` the factor T^2 (P_l - 2 W_l)
-/// of dB_j in the shares (nothing at order 0); the caller divides by a_l.
-#[inline]
-pub fn stretch_balance_known(e: [&[f64]; 2], d: [&[f64]; 2], j: usize, shares: f64) -> f64 {
-    let mut sum = 0.0;
-    for r in 0..j {
-        sum += e[0][r] * d[0][j - r] + e[1][r] * d[1][j - r];
-    }
-    let shares = if j == 0 { 0.0 } else { shares * d[1][j] };
-    -(sum + shares)
-}
-
-/// Order j of E . d plus the vertical load's shares (as in [`stretch_balance_known`],
-/// with E of order j now solved): twice a_l times the link's mean tension T_l.
-#[inline]
-pub fn stretch_projection(e: [&[f64]; 2], d: [&[f64]; 2], j: usize, shares: f64) -> f64 {
-    let mut sum = 0.0;
-    for r in 0..=j {
-        sum += e[0][r] * d[0][j - r] + e[1][r] * d[1][j - r];
-    }
-    if j > 0 {
-        sum += shares * d[1][j];
-    }
-    sum
-}
+pub use crate::effect_terms::{stretch_balance_known, stretch_projection};

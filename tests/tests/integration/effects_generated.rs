@@ -20,7 +20,16 @@ chain_macros::chain_solver!(
 /// Largest difference between two steppers' series, relative to each array's largest entry.
 fn differ(a: &Series, b: &Series) -> f64 {
     let mut worst = 0.0f64;
-    for (u, w) in [(&a.x, &b.x), (&a.y, &b.y), (&a.h, &b.h), (&a.v, &b.v)] {
+    let pairs = [
+        (&a.x, &b.x),
+        (&a.y, &b.y),
+        (&a.h, &b.h),
+        (&a.v, &b.v),
+        (&a.reaction, &b.reaction),
+        (&a.tension, &b.tension),
+    ];
+    for (u, w) in pairs {
+        assert_eq!(u.len(), w.len(), "series of one length");
         let scale = u.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
         for (p, q) in u.iter().zip(w) {
             worst = worst.max((p - q).abs() / scale);
@@ -48,18 +57,40 @@ fn compare<K: Kernel>(
         &s.solver,
     );
     let mut b = Stepper::with_settings(&s.model, generated, &init.state, &s.solver);
-    let (mut worst, mut steps) = (0.0f64, 0u64);
+    let (mut worst, mut steps, mut events) = (0.0f64, 0u64, 0usize);
     while a.next_start() < s.output.duration {
         a.advance().unwrap();
         b.advance().unwrap();
         worst = worst.max(differ(a.series(), b.series()));
+        // The same resting nodes, and the same events with the same impulses.
+        assert_eq!(
+            a.series().contact,
+            b.series().contact,
+            "at t = {}",
+            a.next_start()
+        );
+        let (ea, eb) = (a.drain_events(), b.drain_events());
+        assert_eq!(ea.len(), eb.len());
+        for (p, q) in ea.iter().zip(&eb) {
+            assert_eq!((p.t, p.kind, p.index), (q.t, q.kind, q.index));
+            assert_eq!(p.impulse, q.impulse);
+            assert_eq!(p.right_impulse, q.right_impulse);
+            assert_eq!(p.energy_loss, q.energy_loss);
+        }
+        events += ea.len();
         steps += 1;
     }
     println!(
-        "{} over {steps} subintervals: largest difference {worst:e}",
+        "{} over {steps} subintervals, {events} events: largest difference {worst:e}",
         b.kernel().engine()
     );
+    LAST_EVENTS.set(events);
     (worst, steps)
+}
+
+thread_local! {
+    /// The number of events of the last [`compare`] on this thread.
+    static LAST_EVENTS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
 }
 
 /// Every effect but loads, a free right end: segments, a point body with a force and a
@@ -280,5 +311,85 @@ fn shipped_kernel_of_fifty_links_with_effects_matches() {
     let (worst, steps) = compare(&text, kernel, |k, p| k.set_params(&p.params()).unwrap());
     // Guard against a vacuous run: 4 s of the swinging line take well over 100 steps.
     assert!(steps > 100, "{steps} subintervals");
+    assert_eq!(worst, 0.0);
+}
+
+/// The shipped seabed kernel (N = 50, M = 12: segments, a seabed; `scenes/mooring_seabed.toml`,
+/// whose kernel it is) over 20 s of that scene: nodes resting on the bed, landings with
+/// their impacts (the rounds of `chain_core::jump`, on the generated matrix) and
+/// lift-offs. Bound: bitwise equal after every subinterval, the bed reactions and the
+/// link tensions too, and the same events with the same impulses.
+#[test]
+fn shipped_seabed_kernel_matches() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenes/mooring_seabed.toml"
+    ))
+    .unwrap()
+    .replace("duration = 60.0", "duration = 20.0");
+    let s = common::scene(&text);
+    let set = s.model.effect_set().expect("a seabed kernel's effect set");
+    let kernel = generated::kernel_for_set(50, 12, set).expect("the shipped seabed kernel");
+    let (worst, steps) = compare(&text, kernel, |k, p| k.set_params(&p.params()).unwrap());
+    let events = LAST_EVENTS.get();
+    // Guard against a vacuous run: 20 s of the heaving line take about 300 subintervals,
+    // with landings and lift-offs of the touchdown's nodes.
+    assert!(steps > 200, "{steps} subintervals");
+    assert!(events >= 4, "{events} events");
+    assert_eq!(worst, 0.0);
+}
+
+chain_macros::chain_solver!(
+    links = 8,
+    terms = 6,
+    effects = [weight, points, buoyancy, added_mass, drag, seabed]
+);
+
+/// A seabed kernel with every effect it can have: a short line in water on the bed with a
+/// clump weight, added mass and drag, its fairlead moving from rest so that nodes lift off
+/// and land again (impacts with the added mass's inertia and the point mass in the jump's
+/// energy). Bound: bitwise equal, events too.
+#[test]
+fn generated_seabed_kernel_with_water_and_a_clump_matches() {
+    let text = r#"
+[chain]
+links = 8
+length = 16.0
+weight = 300.0
+displacement = 0.004
+diameter = 0.08
+[[points]]
+node = 3
+mass = 40.0
+volume = 0.002
+[water]
+level = 20.0
+[added_mass]
+[drag]
+[seabed]
+height = 0.0
+[left]
+x = "0"
+y = "0"
+[right]
+x = "13.5 + 0.3*(1 - cos(1.2*t))"
+y = "4 + (1 - cos(0.9*t))"
+[solver]
+tolerance = 1e-9
+terms = 6
+[output]
+duration = 8.0
+interval = 0.1
+"#;
+    let (worst, steps) = compare(
+        text,
+        KernelN8M6WeightSegmentsPointsBuoyancyAddedMassDragSeabed::new(),
+        |k, p| k.set_params(&p.params()).unwrap(),
+    );
+    let events = LAST_EVENTS.get();
+    // Guard against a vacuous run: about 700 subintervals and a dozen landings and
+    // lift-offs (`chain run` of the same scene).
+    assert!(steps > 300, "{steps} subintervals");
+    assert!(events >= 6, "{events} events");
     assert_eq!(worst, 0.0);
 }

@@ -1,0 +1,289 @@
+//! The velocity jump of an impact, for every kernel that has one-sided constraints: the
+//! hand-written effects kernel (`crate::effects::EffectKernel`) and generated kernels
+//! with a seabed. One definition of the rounds, so that both give the same numbers to the
+//! last bit; each kernel brings its own factorisation and solve ([`JumpKernel`]). `no_std`,
+//! no allocation.
+//!
+//! The jump dv of least kinetic energy, M dv = J^T Lambda, with J (v- + dv) = 0 for the
+//! taut links (the snapping one: -e J v-), dv = -v- normal to the bed at resting nodes and
+//! dv = 0 at prescribed ends (`crate::effects::seabed`, `crate::effects::slack`). The rows
+//! are the accelerations' with every load zero: velocity jumps in the X, Y columns,
+//! impulses (over R) in the force columns, so the staircase and its elimination are the
+//! accelerations' too.
+
+use crate::block::{MAX_COLS, node_width};
+use crate::effect_terms::NodeKind;
+use crate::kernel::{Impact, Impulses, KernelError, SeriesMut};
+
+/// What [`least_energy_jump`] needs of a kernel: the chain's layout and constants, the
+/// subinterval matrix at given positions with the active set, one solve with it, the
+/// kinetic energy with its inertia, (with slack links) a link's tension impulse, and its
+/// buffers for the rounds: the node velocities before the impact (m/s), the jumps of the
+/// last solve, the right sides (4 per link), the solution (each node's unknowns), and the
+/// constraints released by this impact's impulses.
+pub trait JumpKernel {
+    /// N.
+    fn jump_links(&self) -> usize;
+    /// The kind of node k.
+    fn node_kind(&self, k: usize) -> NodeKind;
+    /// The reference link mass R (kg).
+    fn reference_mass(&self) -> f64;
+    /// Link l's length a_l (m).
+    fn link_length(&self, l: usize) -> f64;
+    /// The seabed's height, with bed contact.
+    fn bed(&self) -> Option<f64>;
+    /// Whether links may go slack (then they are one-sided).
+    fn slack_on(&self) -> bool;
+    /// Directions and loads from the node positions in `x`, `y` (the position
+    /// coefficients, M + 3 per node, of which the first), the rows with the resting nodes
+    /// `contact` and the slack links `slack` exchanged, and the factorisation.
+    fn factor_at(
+        &mut self,
+        x: &[f64],
+        y: &[f64],
+        contact: &[bool],
+        slack: &[bool],
+    ) -> Result<(), KernelError>;
+    /// Link l's direction (c, s) of the last [`JumpKernel::factor_at`].
+    fn dir(&self, l: usize) -> [f64; 2];
+    /// Link l's rows of the last factorisation before the resting nodes' columns are
+    /// exchanged (a slack link's with its stretch balance).
+    fn plain_rows(&self, l: usize, slack: bool) -> [[f64; MAX_COLS]; 4];
+    /// Adds a prescribed end's known velocity jump `xa` to link l's right sides (`near`:
+    /// node l, else node l + 1), for a slack link as its stretch balance has it.
+    fn add_prescribed_end(&self, r: &mut [f64; 4], l: usize, near: bool, xa: [f64; 2], slack: bool);
+    /// Sets link l's four right sides of the next [`JumpKernel::solve_jump`].
+    fn set_rhs(&mut self, l: usize, r: [f64; 4]);
+    /// Solves with the right sides set; node k's unknowns are then [`JumpKernel::sol`].
+    fn solve_jump(&mut self);
+    /// Node k's unknowns of the last solve.
+    fn sol(&self, k: usize) -> [f64; 4];
+    /// Node k's velocity before the impact (m/s).
+    fn before(&self, k: usize) -> [f64; 2];
+    fn set_before(&mut self, k: usize, v: [f64; 2]);
+    /// Node k's velocity jump of the last solve (m/s).
+    fn jump(&self, k: usize) -> [f64; 2];
+    fn set_jump(&mut self, k: usize, v: [f64; 2]);
+    /// Whether this impact released link l (`node`: false) or node l (true), and the
+    /// marks set or all cleared.
+    fn released(&self, node: bool, i: usize) -> bool;
+    fn set_released(&mut self, node: bool, i: usize);
+    fn clear_released(&mut self);
+    /// Kinetic energy (J) of node velocities `vel` with the inertia of the last
+    /// factorisation.
+    fn kinetic_energy(&self, vel: impl Fn(usize) -> [f64; 2]) -> f64;
+    /// Link l's tension impulse over R after a solve, from its stretch balance with the
+    /// jumps of [`JumpKernel::jump`] (slack links only).
+    fn tension_impulse(&self, l: usize, contact: &[bool]) -> f64;
+}
+
+/// The impact at the start of the subinterval in `s` (`crate::kernel::Kernel::impact`),
+/// M + 3 position coefficients per node (`terms` = M): the velocity jump of least kinetic
+/// energy (the module's docs), one-sided. A taut link whose tension impulse or a resting
+/// node whose bed impulse comes out negative is released and the problem solved again
+/// without it; then one released here (or a slack link at its full length, a node at the
+/// bed) that the jump would stretch past its length or push into the bed is taken back;
+/// until neither happens (an active-set solution of the impact's complementarity). Writes
+/// the velocities after the jump into `s` (order 1 of the positions) and the active set
+/// into `s.contact`, `s.slack`.
+pub fn least_energy_jump<K: JumpKernel>(
+    kernel: &mut K,
+    s: SeriesMut<'_>,
+    cause: Impact,
+    terms: usize,
+) -> Result<Impulses, KernelError> {
+    let n = kernel.jump_links();
+    let pl = terms + 3;
+    let inv_t = 1.0 / s.step;
+    for k in 0..=n {
+        kernel.set_before(k, [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t]);
+    }
+    let (snap, landing, gentle) = match cause {
+        Impact::Snap {
+            link,
+            restitution,
+            gentle,
+        } => (Some((link, restitution)), None, gentle),
+        Impact::Landing { node, gentle } => (None, Some(node), gentle),
+        // One-sided like any impact: a resting node the start would pull down lifts off.
+        Impact::Start { .. } => (None, None, false),
+    };
+    // The prescribed ends' known velocity jumps (zero but at a start from rest).
+    let jumps = match cause {
+        Impact::Start { left, right } => [left, right],
+        _ => [[0.0; 2]; 2],
+    };
+    let rm = kernel.reference_mass();
+    // The largest pre-impact velocity component: the scale of the rounds' thresholds.
+    let vmax = (0..=n)
+        .map(|k| kernel.before(k))
+        .chain(jumps)
+        .fold(0.0f64, |m, v| m.max(v[0].abs()).max(v[1].abs()));
+    let mut energy_before = 0.0;
+    // Links are one-sided only with slack links on.
+    let slack_on = kernel.slack_on();
+    for round in 0..=4 * n + 4 {
+        kernel.factor_at(s.x, s.y, s.contact, s.slack)?;
+        if round == 0 {
+            energy_before = kernel.kinetic_energy(|k| kernel.before(k));
+        }
+        for l in 0..n {
+            let plain = kernel.plain_rows(l, s.slack[l]);
+            let (v0, v1) = (kernel.before(l), kernel.before(l + 1));
+            let [c, sn] = kernel.dir(l);
+            let mut r = [0.0; 4];
+            if !s.slack[l] {
+                let e = match snap {
+                    Some((link, e)) if link == l => e,
+                    _ => 0.0,
+                };
+                r[3] = -(1.0 + e) * (c * (v1[0] - v0[0]) + sn * (v1[1] - v0[1]));
+            }
+            // A prescribed end's known jump, as its known acceleration in a solve (with a
+            // slack link's stretch balance in place of its rate row).
+            for (near, end, jump) in [(true, 0, jumps[0]), (false, n, jumps[1])] {
+                let at_end = if near { l == 0 } else { l + 1 == n };
+                if at_end && jump != [0.0; 2] && kernel.node_kind(end) == NodeKind::Prescribed {
+                    kernel.add_prescribed_end(&mut r, l, near, jump, s.slack[l]);
+                }
+            }
+            // Resting nodes' known jumps -vy- go to the right side.
+            let w = node_width(l, n);
+            for (k, off) in [(l, 0), (l + 1, w)] {
+                if let Some(x) = kernel.node_kind(k).x_col().filter(|_| s.contact[k]) {
+                    let dy = -kernel.before(k)[1];
+                    for (ri, row) in r.iter_mut().zip(&plain) {
+                        *ri -= row[off + x + 1] * dy;
+                    }
+                }
+            }
+            kernel.set_rhs(l, r);
+        }
+        kernel.solve_jump();
+        for k in 0..=n {
+            let u = kernel.sol(k);
+            let (dx, dy) = match kernel.node_kind(k).x_col() {
+                Some(x) if s.contact[k] => (u[x], -kernel.before(k)[1]),
+                Some(x) => (u[x], u[x + 1]),
+                None if k == 0 => (jumps[0][0], jumps[0][1]),
+                None => (jumps[1][0], jumps[1][1]),
+            };
+            kernel.set_jump(k, [dx, dy]);
+        }
+        // The most negative multiplier impulse among those that must not pull or push
+        // the wrong way (not the snapping link's or the landing node's own).
+        let mut scale = 0.0f64;
+        let mut worst: Option<(f64, bool, usize)> = None;
+        for l in 0..n {
+            if s.slack[l] || !slack_on {
+                continue;
+            }
+            let imp = kernel.tension_impulse(l, s.contact);
+            scale = scale.max(imp.abs());
+            if snap.is_none_or(|(link, _)| link != l) && worst.is_none_or(|w| imp < w.0) {
+                worst = Some((imp, true, l));
+            }
+        }
+        for k in 0..=n {
+            if let Some(x) = kernel.node_kind(k).x_col().filter(|_| s.contact[k]) {
+                let imp = kernel.sol(k)[x + 1];
+                scale = scale.max(imp.abs());
+                if landing != Some(k) && worst.is_none_or(|w| imp < w.0) {
+                    worst = Some((imp, false, k));
+                }
+            }
+        }
+        // Round-off is not a negative impulse: relative to the largest impulse, and to
+        // the pre-impact momentum scale.
+        let threshold = (1e-9 * scale).max(1e-12 * vmax * n as f64);
+        let one_sided = !gentle;
+        match worst {
+            Some((imp, link, i)) if one_sided && threshold > 0.0 && imp < -threshold => {
+                if link {
+                    s.slack[i] = true;
+                    kernel.set_released(false, i);
+                } else {
+                    s.contact[i] = false;
+                    kernel.set_released(true, i);
+                }
+                continue;
+            }
+            _ => {}
+        }
+        // And one released here that the jump would stretch past its length or push
+        // into the bed comes back (the complementarity's other half).
+        let tol = 1e-9 * vmax;
+        let mut back: Option<(f64, bool, usize)> = None;
+        // Candidates: constraints released by this impact, and slack links at their
+        // full length and nodes at the bed (a zero gap: the impact may close them).
+        let gap_closed = |l: usize| {
+            let d = [
+                s.x[(l + 1) * pl] - s.x[l * pl],
+                s.y[(l + 1) * pl] - s.y[l * pl],
+            ];
+            let a = kernel.link_length(l);
+            d[0] * d[0] + d[1] * d[1] >= a * a * (1.0 - 1e-9)
+        };
+        let bed = kernel.bed();
+        let a0 = kernel.link_length(0);
+        let at_bed = |k: usize| {
+            bed.is_some_and(|b| kernel.node_kind(k).moves() && s.y[k * pl] <= b + 1e-9 * a0)
+        };
+        for l in 0..n {
+            if s.slack[l] && (kernel.released(false, l) || (slack_on && gap_closed(l))) {
+                let [c, sn] = kernel.dir(l);
+                let (v0, v1) = (kernel.before(l), kernel.before(l + 1));
+                let (j0, j1) = (kernel.jump(l), kernel.jump(l + 1));
+                let rate =
+                    c * (v1[0] + j1[0] - v0[0] - j0[0]) + sn * (v1[1] + j1[1] - v0[1] - j0[1]);
+                if rate > tol && back.is_none_or(|b| rate > b.0) {
+                    back = Some((rate, true, l));
+                }
+            }
+        }
+        for k in 0..=n {
+            if !s.contact[k] && (kernel.released(true, k) || at_bed(k)) {
+                let vy = kernel.before(k)[1] + kernel.jump(k)[1];
+                if -vy > tol && back.is_none_or(|b| -vy > b.0) {
+                    back = Some((-vy, false, k));
+                }
+            }
+        }
+        match back {
+            Some((_, true, l)) => s.slack[l] = false,
+            Some((_, false, k)) => s.contact[k] = true,
+            None => break,
+        }
+    }
+    kernel.clear_released();
+    let mut out = Impulses::default();
+    for k in 0..=n {
+        let (v, dv) = (kernel.before(k), kernel.jump(k));
+        s.x[k * pl + 1] = (v[0] + dv[0]) * s.step;
+        s.y[k * pl + 1] = if s.contact[k] {
+            0.0
+        } else {
+            (v[1] + dv[1]) * s.step
+        };
+    }
+    if kernel.node_kind(0) == NodeKind::Prescribed {
+        let u = kernel.sol(0);
+        out.left = [u[0] * rm, u[1] * rm];
+    }
+    if kernel.node_kind(n) == NodeKind::Prescribed {
+        let u = kernel.sol(n);
+        out.right = [u[0] * rm, u[1] * rm];
+    }
+    out.impulse = match cause {
+        Impact::Snap { link, .. } => kernel.tension_impulse(link, s.contact) * rm,
+        Impact::Landing { node, .. } => match kernel.node_kind(node).x_col() {
+            Some(x) if s.contact[node] => kernel.sol(node)[x + 1] * rm,
+            _ => 0.0,
+        },
+        Impact::Start { .. } => 0.0,
+    };
+    out.energy_before = energy_before;
+    out.energy_after =
+        kernel.kinetic_energy(|k| [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t]);
+    Ok(out)
+}
