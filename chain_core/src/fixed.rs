@@ -244,6 +244,19 @@ pub struct FixedLine<
     const Q: usize,
 > {
     kernel: K,
+    s: LineState<X, H, NODES, LINKS, Q>,
+}
+
+/// Everything of a [`FixedLine`] but its kernel (whose buffers each solve rewrites and
+/// whose constants do not change): what a tick saves to restore on failure.
+#[derive(Clone, Debug)]
+struct LineState<
+    const X: usize,
+    const H: usize,
+    const NODES: usize,
+    const LINKS: usize,
+    const Q: usize,
+> {
     /// The reference link mass R (kg): the series' forces are R / T^2 times newtons.
     reference_mass: f64,
     bed: Option<f64>,
@@ -272,7 +285,7 @@ pub struct FixedLine<
 }
 
 impl<
-    K: Kernel + Clone,
+    K: Kernel,
     const X: usize,
     const H: usize,
     const NODES: usize,
@@ -311,8 +324,7 @@ impl<
         {
             return Err(shape);
         }
-        let mut line = Self {
-            kernel,
+        let s = LineState {
             reference_mass,
             bed,
             tick,
@@ -334,15 +346,16 @@ impl<
             lift_offs: 0,
             subintervals: 0,
         };
+        let mut line = Self { kernel, s };
         let pl = m + 3;
         for k in 0..=n {
-            line.x[k * pl] = nodes[k][0];
-            line.y[k * pl] = nodes[k][1];
-            line.x[k * pl + 1] = tick * velocities[k][0];
-            line.y[k * pl + 1] = tick * velocities[k][1];
+            line.s.x[k * pl] = nodes[k][0];
+            line.s.y[k * pl] = nodes[k][1];
+            line.s.x[k * pl + 1] = tick * velocities[k][0];
+            line.s.y[k * pl + 1] = tick * velocities[k][1];
             if let Some(b) = bed.filter(|_| resting[k] && k > 0 && k < n) {
-                line.contact[k] = true;
-                line.y[k * pl] = b;
+                line.s.contact[k] = true;
+                line.s.y[k * pl] = b;
             }
         }
         // A moving line's velocities made consistent with the resting nodes, one-sided (a
@@ -351,15 +364,15 @@ impl<
         // change.
         let moving = velocities.iter().any(|v| v[0] != 0.0 || v[1] != 0.0);
         if bed.is_some() && moving {
-            let before = line.contact;
+            let before = line.s.contact;
             let cause = Impact::Start {
                 left: [0.0; 2],
                 right: [0.0; 2],
             };
-            line.kernel.impact(view!(line, t), cause)?;
+            line.kernel.impact(view!(line.s, t), cause)?;
             for k in 0..NODES {
-                if before[k] && !line.contact[k] {
-                    line.lift_offs += 1;
+                if before[k] && !line.s.contact[k] {
+                    line.s.lift_offs += 1;
                 }
             }
         }
@@ -379,20 +392,23 @@ impl<
         if !finite(left) || !finite(right) {
             return Err(TickError::Sample);
         }
-        // Work on a copy, so that a failed tick leaves the line as it was (a copy of a
-        // value on the stack: nothing allocated).
-        let mut next = self.clone();
-        next.advance(left, right)?;
-        *self = next;
-        Ok(())
+        // A failed tick leaves the line as it was: the state is saved (a copy on the
+        // stack, nothing allocated) and put back; the kernel's buffers are rewritten by
+        // each solve and its constants do not change.
+        let saved = self.s.clone();
+        let result = self.advance(left, right);
+        if result.is_err() {
+            self.s = saved;
+        }
+        result
     }
 
     fn advance(&mut self, left: &EndSample, right: &EndSample) -> Result<(), TickError> {
         let n = LINKS;
         let m = self.kernel.terms();
         let (pl, fl) = (m + 3, m + 1);
-        let (t_start, t_end) = (self.t, self.t + self.tick);
-        let paths = [(&self.samples[0], left), (&self.samples[1], right)].map(|(a, b)| {
+        let (t_start, t_end) = (self.s.t, self.s.t + self.s.tick);
+        let paths = [(&self.s.samples[0], left), (&self.s.samples[1], right)].map(|(a, b)| {
             [0, 1].map(|i| {
                 TimePolynomial::hermite(
                     t_start,
@@ -415,51 +431,51 @@ impl<
             let step = t_end - t0;
             // The moving nodes' start from the last subinterval's end (Eqs. 19, 22), its
             // velocity coefficient rescaled to this subinterval's length.
-            let ratio = step / self.step;
+            let ratio = step / self.s.step;
             for k in 1..n {
-                for c in [&mut self.x, &mut self.y] {
+                for c in [&mut self.s.x, &mut self.s.y] {
                     let node = &mut c[k * pl..(k + 1) * pl];
-                    if self.solved {
+                    if self.s.solved {
                         continue_coordinate(node);
                     }
                     node[1] *= ratio;
                     node[2..].fill(0.0);
                 }
             }
-            self.step = step;
+            self.s.step = step;
             for (k, path) in [(0, &paths[0]), (n, &paths[1])] {
-                path[0].taylor_in_time(t0, step, &mut self.x[k * pl..(k + 1) * pl]);
-                path[1].taylor_in_time(t0, step, &mut self.y[k * pl..(k + 1) * pl]);
+                path[0].taylor_in_time(t0, step, &mut self.s.x[k * pl..(k + 1) * pl]);
+                path[1].taylor_in_time(t0, step, &mut self.s.y[k * pl..(k + 1) * pl]);
             }
-            self.fresh = [false; NODES];
+            self.s.fresh = [false; NODES];
             self.apply_pending(t0)?;
             self.solve(t0)?;
             // Release a resting node the solve pulls down, one at a time, and solve again.
             while let Some(k) = self.most_negative_reaction() {
-                self.contact[k] = false;
-                self.fresh[k] = true;
-                self.lift_offs += 1;
+                self.s.contact[k] = false;
+                self.s.fresh[k] = true;
+                self.s.lift_offs += 1;
                 self.solve(t0)?;
             }
-            self.solved = true;
-            self.subintervals += 1;
+            self.s.solved = true;
+            self.s.subintervals += 1;
             match self.first_event(pl, fl) {
                 Some((tau, event)) if tau < 1.0 => {
                     // Cut at the event (one 1e-9 of the subinterval on at the very start).
                     let s = tau.max(1e-9);
                     self.rescale(s, pl, fl);
-                    self.pending = Some(event);
+                    self.s.pending = Some(event);
                     t0 += step * s;
                 }
                 Some((_, event)) => {
-                    self.pending = Some(event);
+                    self.s.pending = Some(event);
                     break;
                 }
                 None => break,
             }
         }
-        self.t = t_end;
-        self.samples = [*left, *right];
+        self.s.t = t_end;
+        self.s.samples = [*left, *right];
         Ok(())
     }
 
@@ -472,51 +488,51 @@ impl<
             *wj = p;
             p *= s;
         }
-        for c in [&mut self.x, &mut self.y] {
+        for c in [&mut self.s.x, &mut self.s.y] {
             for node in c.chunks_exact_mut(pl) {
                 for (cj, wj) in node.iter_mut().zip(&w) {
                     *cj *= wj;
                 }
             }
         }
-        for c in [&mut self.h, &mut self.v, &mut self.reaction] {
+        for c in [&mut self.s.h, &mut self.s.v, &mut self.s.reaction] {
             for node in c.chunks_exact_mut(fl) {
                 for (cj, wj) in node.iter_mut().zip(&w[2..]) {
                     *cj *= wj;
                 }
             }
         }
-        for link in self.tension.chunks_exact_mut(fl) {
+        for link in self.s.tension.chunks_exact_mut(fl) {
             for (cj, wj) in link.iter_mut().zip(&w[2..]) {
                 *cj *= wj;
             }
         }
-        self.step *= s;
+        self.s.step *= s;
     }
 
     /// The event found at the end of the last subinterval, at this one's start: a landing
     /// node set on the bed with its impact, a lifting node released.
     fn apply_pending(&mut self, t0: f64) -> Result<(), TickError> {
         let pl = self.kernel.terms() + 3;
-        match self.pending.take() {
+        match self.s.pending.take() {
             Some(BedEvent::Landing(k)) => {
-                let Some(b) = self.bed else { return Ok(()) };
-                self.contact[k] = true;
-                self.y[k * pl] = b;
-                let speed = self.y[k * pl + 1] / self.step;
+                let Some(b) = self.s.bed else { return Ok(()) };
+                self.s.contact[k] = true;
+                self.s.y[k * pl] = b;
+                let speed = self.s.y[k * pl + 1] / self.s.step;
                 let cause = Impact::Landing {
                     node: k,
                     gentle: speed.abs() < GENTLE_IMPACT,
                 };
                 self.kernel
-                    .impact(view!(self, t0), cause)
+                    .impact(view!(self.s, t0), cause)
                     .map_err(|source| TickError::Kernel { t: t0, source })?;
-                self.landings += 1;
+                self.s.landings += 1;
             }
             Some(BedEvent::LiftOff(k)) => {
-                self.contact[k] = false;
-                self.fresh[k] = true;
-                self.lift_offs += 1;
+                self.s.contact[k] = false;
+                self.s.fresh[k] = true;
+                self.s.lift_offs += 1;
             }
             None => {}
         }
@@ -530,15 +546,15 @@ impl<
             gravity: 0.0,
         };
         self.kernel
-            .solve(&constants, view!(self, t0))
+            .solve(&constants, view!(self.s, t0))
             .map_err(|source| TickError::Kernel { t: t0, source })?;
         let finite = [
-            &self.x[..],
-            &self.y,
-            &self.h,
-            &self.v,
-            &self.reaction,
-            &self.tension,
+            &self.s.x[..],
+            &self.s.y,
+            &self.s.h,
+            &self.s.v,
+            &self.s.reaction,
+            &self.s.tension,
         ]
         .iter()
         .all(|s| s.iter().all(|v| v.is_finite()));
@@ -554,8 +570,8 @@ impl<
         let fl = self.kernel.terms() + 1;
         let mut worst: Option<(f64, usize)> = None;
         for k in 0..NODES {
-            let r = self.reaction[k * fl];
-            if self.contact[k] && r < 0.0 && worst.is_none_or(|(w, _)| r < w) {
+            let r = self.s.reaction[k * fl];
+            if self.s.contact[k] && r < 0.0 && worst.is_none_or(|(w, _)| r < w) {
                 worst = Some((r, k));
             }
         }
@@ -564,19 +580,19 @@ impl<
 
     /// The first landing or lift-off in (0, 1] of the solved subinterval.
     fn first_event(&self, pl: usize, fl: usize) -> Option<(f64, BedEvent)> {
-        let b = self.bed?;
+        let b = self.s.bed?;
         let mut first: Option<(f64, BedEvent)> = None;
         let mut poly = [0.0; crate::numerics::MAX_TERMS + 3];
         for k in 1..LINKS {
-            let (p, event, fresh) = if self.contact[k] {
+            let (p, event, fresh) = if self.s.contact[k] {
                 let p = &mut poly[..fl];
-                p.copy_from_slice(&self.reaction[k * fl..(k + 1) * fl]);
+                p.copy_from_slice(&self.s.reaction[k * fl..(k + 1) * fl]);
                 (p, BedEvent::LiftOff(k), false)
             } else {
                 let p = &mut poly[..pl];
-                p.copy_from_slice(&self.y[k * pl..(k + 1) * pl]);
+                p.copy_from_slice(&self.s.y[k * pl..(k + 1) * pl]);
                 p[0] -= b;
-                (p, BedEvent::Landing(k), self.fresh[k])
+                (p, BedEvent::Landing(k), self.s.fresh[k])
             };
             // A node just lifted off starts with its height, rate and curvature at zero to
             // round-off: not below zero, or it would be stopped for at once.
@@ -594,7 +610,7 @@ impl<
 
     /// Time at the end of the last tick (s).
     pub fn time(&self) -> f64 {
-        self.t
+        self.s.t
     }
 
     /// Pin force (H_k, V_k) of node k (zero-based) at the end of the last tick (N), in the
@@ -602,25 +618,25 @@ impl<
     /// left one with (-H_1, -V_1).
     pub fn pin_force(&self, k: usize) -> [f64; 2] {
         let fl = self.kernel.terms() + 1;
-        let scale = self.reference_mass / (self.step * self.step);
+        let scale = self.s.reference_mass / (self.s.step * self.s.step);
         let sum = |s: &[f64]| s[k * fl..(k + 1) * fl].iter().sum::<f64>();
-        [scale * sum(&self.h), scale * sum(&self.v)]
+        [scale * sum(&self.s.h), scale * sum(&self.s.v)]
     }
 
     /// Position of node k at the end of the last tick (m).
     pub fn position(&self, k: usize) -> [f64; 2] {
         let pl = self.kernel.terms() + 3;
         let sum = |s: &[f64]| s[k * pl..(k + 1) * pl].iter().sum::<f64>();
-        [sum(&self.x), sum(&self.y)]
+        [sum(&self.s.x), sum(&self.s.y)]
     }
 
     /// Whether node k rests on the bed (at the last subinterval's start).
     pub fn resting(&self, k: usize) -> bool {
-        self.contact[k]
+        self.s.contact[k]
     }
 
     /// Landings and lift-offs so far, and the subintervals solved.
     pub fn counts(&self) -> [u64; 3] {
-        [self.landings, self.lift_offs, self.subintervals]
+        [self.s.landings, self.s.lift_offs, self.s.subintervals]
     }
 }

@@ -4,7 +4,8 @@
 //! fairlead's position, velocity and acceleration (here the scene's heave, as a floating
 //! body's sensors would give them) and reads back the fairlead force; nodes land on the
 //! bed and lift off inside the ticks. The whole solver state is one value on the stack;
-//! nothing is allocated after the set-up. At the end the same scene runs as `chain run`
+//! nothing is allocated after the set-up. `TICK=0.1` before the command sets another tick
+//! (s). At the end the same scene runs as `chain run`
 //! runs it (tolerance-driven steps, drift projection) and the two fairlead forces are
 //! compared at the output times.
 //!
