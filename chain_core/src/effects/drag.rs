@@ -263,6 +263,71 @@ mod tests {
         }
     }
 
+    /// The crossing search's bound is sound: on 4000 random links (difference and relative
+    /// velocity series of degree 7 from a fixed linear congruential sequence, their higher
+    /// orders scaled down by 0.05 to 0.3 an order as a subinterval's series are, half of
+    /// them moving well clear of zero), every endpoint that `DragCheck::one_signed` skips
+    /// has no sign change of s w + zero on [0, 1] by the full search (12 459 of the 32 000
+    /// endpoint-sign pairs are skipped). Bounds: no skipped endpoint with a crossing; at
+    /// least a quarter skipped, or the test would pass with a bound that skips nothing.
+    #[test]
+    fn crossing_bound_skips_only_endpoints_without_a_crossing() {
+        let terms = 6;
+        let len = terms + 2;
+        let mut check = DragCheck::new(None, 1, terms);
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let (mut skipped, mut total) = (0, 0);
+        for _ in 0..4000 {
+            let decay = 0.05 + 0.25 * next().abs();
+            // Half the links move well clear of zero (a leading velocity of 3 m/s).
+            let lead = if next() > 0.0 { 3.0 } else { 0.0 };
+            for i in 0..len {
+                let w = decay.powi(i as i32);
+                let first = if i == 0 { 1.0 } else { 0.0 };
+                check.da[i] = next() * w + first;
+                check.db[i] = next() * w;
+                for k in 0..2 {
+                    check.vx[k * len + i] = next() * w + lead * first;
+                    check.vy[k * len + i] = next() * w + lead * first;
+                }
+            }
+            let abs_sum = |c: &[f64]| c.iter().map(|v| v.abs()).sum::<f64>();
+            let mut sums = [[abs_sum(&check.da[..len]), abs_sum(&check.db[..len])]; 3];
+            for (side, k) in [(1, 0), (2, 1)] {
+                sums[side] = [
+                    abs_sum(&check.vx[k * len..(k + 1) * len]),
+                    abs_sum(&check.vy[k * len..(k + 1) * len]),
+                ];
+            }
+            let (inv_a, zero) = (0.9, 1e-10);
+            for which in ENDPOINTS {
+                for s in [1.0, -1.0] {
+                    total += 1;
+                    if !check.one_signed(inv_a, 0, which, &sums, s, zero) {
+                        continue;
+                    }
+                    skipped += 1;
+                    check.endpoint(inv_a, 0, which);
+                    let w: Vec<f64> = check
+                        .w
+                        .iter()
+                        .enumerate()
+                        .map(|(j, v)| s * v + if j == 0 { zero } else { 0.0 })
+                        .collect();
+                    assert_eq!(crate::events::first_sign_change(&w, 0.0), None, "{w:?}");
+                }
+            }
+        }
+        println!("{skipped} of {total} endpoints skipped by the bound");
+        assert!(4 * skipped > total, "{skipped} of {total} skipped");
+    }
+
     /// The running series of [`PairSeries`] are those of the closed forms along a path:
     /// for polynomial endpoint velocities, the series of I_0, I_1 summed at tau = 0.3 agree
     /// with the closed forms at the velocities of that instant, on both branches (bound
@@ -544,6 +609,46 @@ impl DragCheck {
         }
     }
 
+    /// Whether link l's relative velocity `which`, w(tau) = sum_j w_j tau^j (the Cauchy
+    /// product of [`Self::endpoint`]), keeps s w + zero > 0 on all of [0, 1] by a bound
+    /// alone, before its product is formed: w_0 is the product's first term, and
+    /// sum_{j>=1} |w_j| <= (sum |d| sum |u| - |d_0| |u_0|) / a over the two products of
+    /// the normal's or the tangent's components (`sums`: |dA|, |dB|, then the near and
+    /// the far node's |u_x|, |u_y|). Such an endpoint has no crossing: [`first_crossing`]
+    /// would clear it after the product (`crate::events`), to the same answer. The bound
+    /// is taken with a margin of 1e-12 of itself, for its rounding.
+    ///
+    /// [`first_crossing`]: Self::first_crossing
+    fn one_signed(
+        &self,
+        inv_a: f64,
+        l: usize,
+        which: Endpoint,
+        sums: &[[f64; 2]; 3],
+        s: f64,
+        zero: f64,
+    ) -> bool {
+        let len = self.terms + 2;
+        let k = if which.far { l + 1 } else { l };
+        let (ux, uy) = (self.vx[k * len], self.vy[k * len]);
+        let (da, db) = (self.da[0], self.db[0]);
+        let [sa, sb] = sums[0];
+        let [sx, sy] = sums[if which.far { 2 } else { 1 }];
+        // The normal pairs dB with u_x and dA with u_y; the tangent dA with u_x, dB with u_y.
+        let (w0, rest) = if which.normal {
+            (
+                (-db * ux + da * uy) * inv_a,
+                (sb * sx - db.abs() * ux.abs()) + (sa * sy - da.abs() * uy.abs()),
+            )
+        } else {
+            (
+                (da * ux + db * uy) * inv_a,
+                (sa * sx - da.abs() * ux.abs()) + (sb * sy - db.abs() * uy.abs()),
+            )
+        };
+        s * w0 + zero > rest * inv_a * (1.0 + 1e-12)
+    }
+
     /// The chain's motion scale over the subinterval (m/s), computed by the last
     /// [`Self::velocities`]: the largest over the nodes of the sum of the magnitudes of
     /// their relative velocity coefficients (|u_x| + |u_y|), a bound of their relative
@@ -601,9 +706,13 @@ impl DragCheck {
     /// the last [`Self::velocities`] or [`Self::resolve_threshold`] on these series.
     pub fn first_crossing(&mut self, props: &ChainProps, series: &Series) -> Option<f64> {
         let zero = series.drag_zero.max(ZERO_SPEED * self.motion_scale());
+        let len = self.terms + 2;
         let mut first: Option<f64> = None;
         for l in 0..series.links {
             let mut difference = false;
+            // Sums of the magnitudes of the link's difference coefficients and of its
+            // nodes' relative velocity coefficients, for the bound below.
+            let mut sums = [[0.0f64; 2]; 3];
             for (e, which) in ENDPOINTS.into_iter().enumerate() {
                 if coefficient(props, l, which) == 0.0 {
                     continue;
@@ -611,6 +720,18 @@ impl DragCheck {
                 if !difference {
                     self.link_difference(series, l);
                     difference = true;
+                    let abs_sum = |c: &[f64]| c.iter().map(|v| v.abs()).sum::<f64>();
+                    sums[0] = [abs_sum(&self.da[..len]), abs_sum(&self.db[..len])];
+                    for (side, k) in [(1, l), (2, l + 1)] {
+                        sums[side] = [
+                            abs_sum(&self.vx[k * len..(k + 1) * len]),
+                            abs_sum(&self.vy[k * len..(k + 1) * len]),
+                        ];
+                    }
+                }
+                let s = series.signs[4 * l + e];
+                if s != 0.0 && self.one_signed(props.inv_a[l], l, which, &sums, s, zero) {
+                    continue;
                 }
                 self.endpoint(props.inv_a[l], l, which);
                 let s = match series.signs[4 * l + e] {
