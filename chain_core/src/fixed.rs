@@ -211,6 +211,8 @@ pub enum TickError {
     TooManyEvents { t: f64, cuts: usize },
     #[error("a sample is not finite")]
     Sample,
+    #[error("the tick must be a positive number of seconds, got {0}")]
+    Tick(f64),
 }
 
 /// A line with one-sided bed contact in fixed-size storage, for fixed-rate controllers: its
@@ -296,7 +298,8 @@ impl<
     /// A line at time `t` with nodes at `nodes` moving with `velocities` (N + 1 of each,
     /// m and m/s), the nodes `resting` on the bed at height `bed` (with a bed), the ends
     /// at `ends` (left, right), ticking `tick` seconds; `reference_mass` is the kernel's R
-    /// (the chain's mass over N). Fails with `Shape` when the sizes do not fit the kernel.
+    /// (the chain's mass over N). Fails with `Shape` when the sizes do not fit the kernel,
+    /// with [`TickError::Tick`] for a tick that is not a positive number of seconds.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         kernel: K,
@@ -308,9 +311,15 @@ impl<
         velocities: &[[f64; 2]],
         resting: &[bool],
         ends: [EndSample; 2],
-    ) -> Result<Self, KernelError> {
+    ) -> Result<Self, TickError> {
         let (n, m) = (kernel.links(), kernel.terms());
-        let shape = KernelError::Shape { links: n, terms: m };
+        if !tick.is_finite() || tick <= 0.0 {
+            return Err(TickError::Tick(tick));
+        }
+        let shape = TickError::Kernel {
+            t,
+            source: KernelError::Shape { links: n, terms: m },
+        };
         if X != (n + 1) * (m + 3)
             || H != (n + 1) * (m + 1)
             || NODES != n + 1
@@ -319,8 +328,6 @@ impl<
             || nodes.len() != n + 1
             || velocities.len() != n + 1
             || resting.len() != n + 1
-            || tick.is_nan()
-            || tick <= 0.0
         {
             return Err(shape);
         }
@@ -369,7 +376,9 @@ impl<
                 left: [0.0; 2],
                 right: [0.0; 2],
             };
-            line.kernel.impact(view!(line.s, t), cause)?;
+            line.kernel
+                .impact(view!(line.s, t), cause)
+                .map_err(|source| TickError::Kernel { t, source })?;
             for k in 0..NODES {
                 if before[k] && !line.s.contact[k] {
                     line.s.lift_offs += 1;

@@ -105,7 +105,7 @@ pub struct Model {
     /// position at the start.
     pub coupled: Option<Side>,
     /// Axial stiffness EA of each link (N), when the scene gives one: the equations do not
-    /// use it (links are inextensible); [`crate::effects::snap_load`] turns impacts into
+    /// use it (links are inextensible); [`crate::snap_load`] turns impacts into
     /// elastic peak tensions with it.
     pub axial_stiffness: Option<Vec<f64>>,
 }

@@ -57,7 +57,7 @@ pub struct ChainSection {
     pub gravity: Option<f64>,
     /// Axial stiffness EA (N) of the line the links stand for: not in the equations (links
     /// are inextensible), it turns each impact's velocity jump into an elastic peak
-    /// tension ([`crate::effects::snap_load`]); with segments, theirs where they give none.
+    /// tension ([`crate::snap_load`]); with segments, theirs where they give none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub axial_stiffness: Option<f64>,
 }

@@ -243,6 +243,19 @@ fn seabed_line_ticks_do_not_allocate_and_match_a_run() {
         [start.ends[0], heave(t)],
     );
     let mut far = far.unwrap();
+    // A tick that is not a positive time is refused at construction, by name.
+    let zero_tick = SeabedLine::new(
+        kernel(),
+        start.props.reference_mass,
+        start.props.bed,
+        0.0,
+        0.0,
+        &start.state.nodes,
+        &start.state.velocities,
+        &start.resting,
+        start.ends,
+    );
+    assert!(matches!(zero_tick, Err(TickError::Tick(0.0))));
     let before_far = (far.time(), far.position(25));
     assert!(
         far.tick(&start.ends[0], &heave(t + 40.0)).is_err(),

@@ -17,7 +17,8 @@
 //!   (v+ - v-)^T M (v+ - v-) minimal, subject to every constraint then active (taut
 //!   links' rates (16), resting nodes, prescribed ends). That is the impulse problem
 //!   M (v+ - v-) = J^T Lambda, J v+ = b, solved with the same matrix as the accelerations
-//!   ([`crate::kernel::Kernel::impact`]); its energy loss is 1/2 (v+ - v-)^T M (v+ - v-)
+//!   ([`crate::kernel::Kernel::impact`], the rounds of [`crate::jump`], which generated
+//!   kernels with a seabed run on their own matrix); its energy loss is 1/2 (v+ - v-)^T M (v+ - v-)
 //!   with the ends at rest. The impulses are one-sided: a resting node whose bed impulse
 //!   or a taut link whose tension impulse would be negative is released and the problem
 //!   solved again without it (an active-set solution of the impact's complementarity).
