@@ -620,27 +620,16 @@ impl Gen {
             }
         };
         let sweep = self.backward_sweep(&store);
-        let added_energy = if e.added_mass {
-            quote! {
-                let alpha = self.alpha[l];
-                if alpha != 0.0 {
-                    let [c, s] = self.dirs[l];
-                    let (n0, n1) = (-s * v0[0] + c * v0[1], -s * v1[0] + c * v1[1]);
-                    e += alpha * #core::kernel::SIXTH * (n0 * n0 + n0 * n1 + n1 * n1);
-                }
-            }
+        // The arrays of the effects on, or none (`chain_core::effect_terms::kinetic_energy`).
+        let added = if e.added_mass {
+            quote!(&self.alpha)
         } else {
-            quote!()
+            quote!(&[])
         };
-        let point_energy = if e.points {
-            quote! {
-                for k in 0..#nn {
-                    let v = vel(k);
-                    e += 0.5 * self.node_mass[k] * (v[0] * v[0] + v[1] * v[1]);
-                }
-            }
+        let point_masses = if e.points {
+            quote!(&self.node_mass)
         } else {
-            quote!()
+            quote!(&[])
         };
         quote! {
             #[allow(clippy::needless_range_loop)]
@@ -738,14 +727,9 @@ impl Gen {
                     self.released = [false; #nn];
                 }
                 fn kinetic_energy(&self, vel: impl Fn(usize) -> [f64; 2]) -> f64 {
-                    let mut e = 0.0;
-                    for l in 0..#nl {
-                        let (v0, v1) = (vel(l), vel(l + 1));
-                        let quad = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
-                        e += self.rho[l] * #core::kernel::SIXTH * (quad(v0, v0) + quad(v0, v1) + quad(v1, v1));
-                        #added_energy
-                    }
-                    #point_energy
+                    let e = #core::effect_terms::kinetic_energy(
+                        &self.rho, #added, &self.dirs, #point_masses, vel,
+                    );
                     e * self.reference_mass
                 }
                 /// No slack links in this kernel: no tension impulse.

@@ -451,6 +451,37 @@ pub fn stretch_projection(e: [&[f64]; 2], d: [&[f64]; 2], j: usize, shares: f64)
     sum
 }
 
+/// Kinetic energy over R (J/kg) of node velocities `vel` (m/s): each link's consistent
+/// mass rho_l / 6 (|v_l|^2 + v_l.v_{l+1} + |v_{l+1}|^2), the normal added mass `alpha`
+/// (empty: none) on the normal components at directions `dirs`, and the point masses
+/// `node_mass` (empty: none); the caller multiplies by R.
+#[inline]
+pub fn kinetic_energy(
+    rho: &[f64],
+    alpha: &[f64],
+    dirs: &[[f64; 2]],
+    node_mass: &[f64],
+    vel: impl Fn(usize) -> [f64; 2],
+) -> f64 {
+    let mut e = 0.0;
+    for l in 0..rho.len() {
+        let (v0, v1) = (vel(l), vel(l + 1));
+        let quad = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
+        e += rho[l] * SIXTH * (quad(v0, v0) + quad(v0, v1) + quad(v1, v1));
+        let alpha = alpha.get(l).copied().unwrap_or(0.0);
+        if alpha != 0.0 {
+            let [c, s] = dirs[l];
+            let (n0, n1) = (-s * v0[0] + c * v0[1], -s * v1[0] + c * v1[1]);
+            e += alpha * SIXTH * (n0 * n0 + n0 * n1 + n1 * n1);
+        }
+    }
+    for (k, mu) in node_mass.iter().enumerate() {
+        let v = vel(k);
+        e += 0.5 * mu * (v[0] * v[0] + v[1] * v[1]);
+    }
+    e
+}
+
 /// A link's loads frozen over a subinterval from its nodes' heights `y0`, `y1` at the
 /// start: net downward load P_l / R, its moment factor W_l / R, the added mass over R of
 /// its submerged part and the submerged fraction (1 without water), from its weight,

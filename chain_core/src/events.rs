@@ -31,6 +31,20 @@ pub fn first_sign_change(c: &[f64], from: f64) -> Option<f64> {
     search(&b[..=d], 0.0, 1.0, from, c, 0)
 }
 
+/// The first tau in (0, 1] where a one-sided constraint's function (a node's height above
+/// the bed, a reaction, a tension, a slack link's a^2 - |d|^2), given by its coefficients
+/// in tau in `poly` (changed), changes sign. A constraint released at the subinterval's
+/// start (`fresh`) leaves with its function, rate and curvature at zero to round-off, so
+/// its first three coefficients are taken not below zero (else only the first): not below
+/// zero, or it would be stopped for at once.
+pub fn first_departure(poly: &mut [f64], fresh: bool) -> Option<f64> {
+    let clamped = if fresh { 3 } else { 1 };
+    for c in poly.iter_mut().take(clamped) {
+        *c = c.max(0.0);
+    }
+    first_sign_change(poly, 0.0)
+}
+
 /// Whether `c` has no sign change on [0, 1] to look for, before any Bernstein form: a
 /// constant polynomial, or one whose constant term dominates the rest (then c(tau) >=
 /// c_0 - sum |c_j| > 0 on all of [0, 1]). Most of the event and crossing functions a

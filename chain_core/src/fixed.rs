@@ -8,12 +8,12 @@
 //! `X_LEN` and `H_LEN`, so `FixedChain<KernelN10M5Weight, { KernelN10M5Weight::X_LEN },
 //! { KernelN10M5Weight::H_LEN }>` names the type.
 
-use crate::events::first_sign_change;
+use crate::events::first_departure;
 use crate::kernel::{
     GENTLE_IMPACT, Impact, Kernel, KernelError, LinkConstants, SeriesMut, continue_coordinate,
     horner,
 };
-use crate::numerics::TimePolynomial;
+use crate::numerics::{TimePolynomial, scale_orders, step_powers};
 
 /// Position (m), velocity (m/s) and acceleration (m/s^2) of a prescribed end at a tick.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -491,30 +491,18 @@ impl<
     /// The last subinterval's series to `s` times its length (position coefficient j times
     /// s^j, force coefficient j times s^(j+2), as the stepper's rescale).
     fn rescale(&mut self, s: f64, pl: usize, fl: usize) {
-        let mut w = [0.0; crate::numerics::MAX_TERMS + 3];
-        let mut p = 1.0;
-        for wj in w.iter_mut().take(pl) {
-            *wj = p;
-            p *= s;
+        let powers = step_powers(s, pl);
+        let powers = &powers[..pl];
+        for c in [&mut self.s.x[..], &mut self.s.y] {
+            scale_orders(c, pl, powers);
         }
-        for c in [&mut self.s.x, &mut self.s.y] {
-            for node in c.chunks_exact_mut(pl) {
-                for (cj, wj) in node.iter_mut().zip(&w) {
-                    *cj *= wj;
-                }
-            }
-        }
-        for c in [&mut self.s.h, &mut self.s.v, &mut self.s.reaction] {
-            for node in c.chunks_exact_mut(fl) {
-                for (cj, wj) in node.iter_mut().zip(&w[2..]) {
-                    *cj *= wj;
-                }
-            }
-        }
-        for link in self.s.tension.chunks_exact_mut(fl) {
-            for (cj, wj) in link.iter_mut().zip(&w[2..]) {
-                *cj *= wj;
-            }
+        for c in [
+            &mut self.s.h[..],
+            &mut self.s.v,
+            &mut self.s.reaction,
+            &mut self.s.tension,
+        ] {
+            scale_orders(c, fl, &powers[2..]);
         }
         self.s.step *= s;
     }
@@ -603,12 +591,7 @@ impl<
                 p[0] -= b;
                 (p, BedEvent::Landing(k), self.s.fresh[k])
             };
-            // A node just lifted off starts with its height, rate and curvature at zero to
-            // round-off: not below zero, or it would be stopped for at once.
-            for c in p.iter_mut().take(if fresh { 3 } else { 1 }) {
-                *c = c.max(0.0);
-            }
-            if let Some(tau) = first_sign_change(p, 0.0)
+            if let Some(tau) = first_departure(p, fresh)
                 && first.is_none_or(|(f, _)| tau < f)
             {
                 first = Some((tau, event));

@@ -293,7 +293,7 @@ fn on_the_bed(
 
 /// What a fixed-size line ([`crate::fixed::FixedLine`]) of `model` starts from: the
 /// initial state, the nodes resting on the bed (as a run's start marks them,
-/// [`crate::effects::seabed::rests_at_start`]), the chain's constants for a kernel for
+/// `ChainProps::rests_at_start`), the chain's constants for a kernel for
 /// effects (`props.params()`, `props.reference_mass`) and the ends' kinematics at t = 0.
 #[derive(Clone, Debug)]
 pub struct FixedStart {
@@ -309,17 +309,7 @@ pub fn fixed_start(model: &Model, spec: &InitialSpec) -> Result<FixedStart, Scen
     let n = model.chain.links;
     let props = crate::effects::kernel::ChainProps::of(model);
     let resting = (0..=n)
-        .map(|k| {
-            let moves = props.kind(k).moves();
-            props.bed.is_some_and(|b| {
-                moves
-                    && crate::effects::seabed::rests_at_start(
-                        init.state.nodes[k][1],
-                        b,
-                        props.a[k.min(n - 1)],
-                    )
-            })
-        })
+        .map(|k| props.rests_at_start(k, init.state.nodes[k][1]))
         .collect();
     let sample = |end: &EndMotion, key: &str| {
         end_kinematics(end, 0.0)

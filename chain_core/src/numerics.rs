@@ -66,6 +66,31 @@ impl Residual {
     }
 }
 
+/// s^j for j < `len` (at most M + 3), by running products: the factors that rescale a
+/// Taylor series in tau = (t - t_p)/T to the length s T (coefficient j times s^j).
+#[inline]
+pub fn step_powers(s: f64, len: usize) -> [f64; MAX_TERMS + 3] {
+    let mut powers = [0.0; MAX_TERMS + 3];
+    let mut w = 1.0;
+    for p in powers.iter_mut().take(len) {
+        *p = w;
+        w *= s;
+    }
+    powers
+}
+
+/// Multiplies each run of `stride` coefficients in `c` (one node's or link's series)
+/// coefficient by coefficient by `powers` (of [`step_powers`], or `powers[2..]` for the
+/// scaled forces, whose coefficient j carries T^(j+2)).
+#[inline]
+pub fn scale_orders(c: &mut [f64], stride: usize, powers: &[f64]) {
+    for run in c.chunks_exact_mut(stride) {
+        for (cj, w) in run.iter_mut().zip(powers) {
+            *cj *= w;
+        }
+    }
+}
+
 /// A polynomial in absolute time, p(t) = sum_i c_i (t - origin)^i, of degree at most 5: the
 /// path of a coupled end over one host step (a Hermite interpolant,
 /// [`TimePolynomial::hermite`]), which the stepper turns into each subinterval's series.

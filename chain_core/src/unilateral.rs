@@ -23,7 +23,7 @@
 use serde::Serialize;
 
 use crate::effects::kernel::ChainProps;
-use crate::events::first_sign_change;
+use crate::events::first_departure;
 use crate::kernel::{GENTLE_IMPACT, Impact, Kernel, KernelError, Series};
 
 /// What happened at an event.
@@ -444,19 +444,13 @@ impl Unilateral {
         let mut first: Option<(f64, EventKind, usize)> = None;
         let (fresh_nodes, fresh_links) = (&self.fresh_nodes, &self.fresh_links);
         let mut consider = |poly: &mut [f64], kind: EventKind, i: usize| {
-            // A constraint released at this start leaves with its function, its rate and
-            // its second derivative at zero to round-off (a reaction or tension that has
-            // just reached zero): not below zero, or it would be stopped for at once.
+            // A constraint released at this start (a node lifted off, a link gone slack).
             let fresh = match kind {
                 EventKind::Landing => fresh_nodes[i],
                 EventKind::Snap => fresh_links[i],
                 _ => false,
             };
-            let clamped = if fresh { 3 } else { 1 };
-            for c in poly.iter_mut().take(clamped) {
-                *c = c.max(0.0);
-            }
-            if let Some(tau) = first_sign_change(poly, 0.0)
+            if let Some(tau) = first_departure(poly, fresh)
                 && first.is_none_or(|(f, _, _)| tau < f)
             {
                 first = Some((tau, kind, i));

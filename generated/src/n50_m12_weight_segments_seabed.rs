@@ -3339,14 +3339,13 @@ impl ::chain_core::jump::JumpKernel for KernelN50M12WeightSegmentsSeabed {
         self.released = [false; 51];
     }
     fn kinetic_energy(&self, vel: impl Fn(usize) -> [f64; 2]) -> f64 {
-        let mut e = 0.0;
-        for l in 0..50 {
-            let (v0, v1) = (vel(l), vel(l + 1));
-            let quad = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
-            e
-                += self.rho[l] * ::chain_core::kernel::SIXTH
-                    * (quad(v0, v0) + quad(v0, v1) + quad(v1, v1));
-        }
+        let e = ::chain_core::effect_terms::kinetic_energy(
+            &self.rho,
+            &[],
+            &self.dirs,
+            &[],
+            vel,
+        );
         e * self.reference_mass
     }
     /// No slack links in this kernel: no tension impulse.

@@ -179,6 +179,14 @@ impl ChainProps {
     pub fn kind(&self, k: usize) -> NodeKind {
         NodeKind::of(k, self.links, self.free)
     }
+
+    /// Whether node k, at height `y`, rests on the bed at a run's start: a moving node
+    /// within [`super::seabed::rests_at_start`]'s distance of a bed.
+    pub fn rests_at_start(&self, k: usize, y: f64) -> bool {
+        let a = self.a[k.min(self.links - 1)];
+        self.bed
+            .is_some_and(|b| self.kind(k).moves() && super::seabed::rests_at_start(y, b, a))
+    }
 }
 
 /// What the effects load each link and node with over one subinterval, from its start.
@@ -424,22 +432,13 @@ impl EffectKernel {
     /// the point masses.
     fn kinetic_energy(&self, vel: impl Fn(usize) -> [f64; 2]) -> f64 {
         let p = &self.props;
-        let mut e = 0.0;
-        for l in 0..p.links {
-            let (v0, v1) = (vel(l), vel(l + 1));
-            let quad = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
-            e += p.rho[l] * SIXTH * (quad(v0, v0) + quad(v0, v1) + quad(v1, v1));
-            let alpha = self.frozen.alpha[l];
-            if alpha != 0.0 {
-                let [c, s] = self.dirs[l];
-                let (n0, n1) = (-s * v0[0] + c * v0[1], -s * v1[0] + c * v1[1]);
-                e += alpha * SIXTH * (n0 * n0 + n0 * n1 + n1 * n1);
-            }
-        }
-        for k in 0..=p.links {
-            let v = vel(k);
-            e += 0.5 * p.node_mass[k] * (v[0] * v[0] + v[1] * v[1]);
-        }
+        let e = crate::effect_terms::kinetic_energy(
+            &p.rho,
+            &self.frozen.alpha,
+            &self.dirs,
+            &p.node_mass,
+            vel,
+        );
         e * p.reference_mass
     }
 
@@ -552,12 +551,13 @@ impl EffectKernel {
             let v = given.map_or([0.0; 2], |g| g[k]);
             series.x[k * pl + 1] = v[0];
             series.y[k * pl + 1] = v[1];
-            if let Some(b) = self.props.bed {
-                let a = self.props.a[k.min(n - 1)];
-                if self.props.kind(k).moves() && super::seabed::rests_at_start(nodes[k][1], b, a) {
-                    series.contact[k] = true;
-                    series.y[k * pl] = b;
-                }
+            if let Some(b) = self
+                .props
+                .bed
+                .filter(|_| self.props.rests_at_start(k, nodes[k][1]))
+            {
+                series.contact[k] = true;
+                series.y[k * pl] = b;
             }
         }
         let [left, right] = match given {

@@ -4,7 +4,7 @@
 
 use super::{StepError, Stepper};
 use crate::kernel::{Dynamic, Kernel, LinkConstants, Series, Shape};
-use crate::numerics::{Residual, raise_to_magnitude};
+use crate::numerics::{Residual, raise_to_magnitude, scale_orders, step_powers};
 use crate::problem::seed_residual as residual_in;
 
 /// Largest growth of T from one subinterval to the next (after the first).
@@ -279,20 +279,10 @@ pub fn rescale_in<S: Shape>(shape: S, series: &mut Series, step: f64) {
     }
     let (pl, fl) = (shape.position_len(), shape.force_len());
     // s^j for j < M + 3 (running products, once); forces use s^(j+2).
-    let mut powers = [0.0; crate::numerics::MAX_TERMS + 3];
-    let powers = &mut powers[..pl];
-    let mut w = 1.0;
-    for p in powers.iter_mut() {
-        *p = w;
-        w *= s;
-    }
-    let powers = &*powers;
+    let powers = step_powers(s, pl);
+    let powers = &powers[..pl];
     for v in [&mut series.x, &mut series.y] {
-        for node in v.chunks_exact_mut(pl) {
-            for (c, w) in node.iter_mut().zip(powers) {
-                *c *= w;
-            }
-        }
+        scale_orders(v, pl, powers);
     }
     for v in [
         &mut series.h,
@@ -300,18 +290,10 @@ pub fn rescale_in<S: Shape>(shape: S, series: &mut Series, step: f64) {
         &mut series.reaction,
         &mut series.tension,
     ] {
-        for node in v.chunks_exact_mut(fl) {
-            for (c, w) in node.iter_mut().zip(&powers[2..]) {
-                *c *= w;
-            }
-        }
+        scale_orders(v, fl, &powers[2..]);
     }
     for v in [&mut series.q, &mut series.p, &mut series.gx, &mut series.gy] {
-        for link in v.chunks_exact_mut(fl) {
-            for (c, w) in link.iter_mut().zip(powers) {
-                *c *= w;
-            }
-        }
+        scale_orders(v, fl, powers);
     }
     series.step = step;
 }
