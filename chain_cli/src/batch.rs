@@ -16,44 +16,10 @@ use std::time::Instant;
 
 use chain_core::batch::{Case, Manifest};
 
-use crate::{CliError, Engine, RunArgs, run_scene};
+use crate::error::CliError;
+use crate::run::{Engine, RunArgs, run_scene};
 
-/// The results columns of `cases.csv`, after id, name, status, error, wall_time_s and the
-/// overridden keys. Tensions are the pin forces' magnitudes at the right end (the
-/// fairlead, node N + 1) and the left end (the anchor, node 1) over the output rows (N).
-pub const RESULT_COLUMNS: &[&str] = &[
-    "fairlead_tension_max",
-    "fairlead_tension_min",
-    "fairlead_tension_mean",
-    "fairlead_tension_std",
-    "anchor_tension_max",
-    "anchor_tension_min",
-    "anchor_tension_mean",
-    "anchor_tension_std",
-    "largest_snap_impulse",
-    "landings",
-    "lift_offs",
-    "slacks",
-    "snaps",
-    "lying_length_min",
-    "lying_length_max",
-    "largest_elastic_peak",
-];
-
-/// One case's row of `cases.csv`.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct CaseRow {
-    pub id: String,
-    pub name: String,
-    /// `completed` or `failed`.
-    pub status: String,
-    pub error: Option<String>,
-    pub wall_time_s: f64,
-    /// The overridden keys' values ([`chain_core::batch::value_text`]).
-    pub overrides: Vec<(String, String)>,
-    /// [`RESULT_COLUMNS`]' values (None where the run has none: no slack, no bed).
-    pub results: Vec<Option<f64>>,
-}
+pub use crate::cases::{CaseRow, RESULT_COLUMNS};
 
 /// Mean and standard deviation (population) of `values` (empty: None).
 fn mean_std(values: &[f64]) -> (Option<f64>, Option<f64>) {
@@ -76,7 +42,7 @@ fn extreme(values: &[f64], max: bool) -> Option<f64> {
 /// The data rows of a CSV file of the case's outputs (none when it is not there or cannot
 /// be read: the results it would give are then empty).
 fn rows(path: &Path) -> Vec<Vec<String>> {
-    crate::read_output(path)
+    crate::output::read_output(path)
         .ok()
         .flatten()
         .map(|(_, rows)| rows)

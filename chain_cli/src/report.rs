@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 use serde_json::Value;
 
-use crate::batch::{CaseRow, RESULT_COLUMNS};
+use crate::cases::{CaseRow, RESULT_COLUMNS};
 
 /// Most frames of the animation.
 pub const MAX_FRAMES: usize = 2000;
@@ -579,7 +579,8 @@ type Events = (Vec<String>, Vec<EventLine>);
 
 fn events_of(dir: &Path) -> Result<Option<Events>, ReportError> {
     let path = dir.join("events.csv");
-    let Some((header, rows)) = crate::read_output(&path).map_err(|e| read_err(&path, e))? else {
+    let Some((header, rows)) = crate::output::read_output(&path).map_err(|e| read_err(&path, e))?
+    else {
         return Ok(None);
     };
     let events = rows

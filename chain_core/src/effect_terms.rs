@@ -518,7 +518,7 @@ pub fn frozen_node(weight: f64, uplift: f64, level: Option<f64>, y: f64) -> f64 
 }
 
 /// The chain's per-link and per-node constants relative to the reference link mass R, as a
-/// kernel for effects takes them (`crate::effects::kernel::ChainProps::params`).
+/// kernel for effects takes them (`crate::model::ChainProps::params`).
 #[derive(Clone, Copy, Debug)]
 pub struct EffectParams<'a> {
     /// Link lengths a_l (m), mass ratios R_l / R, weights g R_l / R and full uplifts

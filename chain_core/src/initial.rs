@@ -299,7 +299,7 @@ fn on_the_bed(
 pub struct FixedStart {
     pub state: State,
     pub resting: Vec<bool>,
-    pub props: crate::effects::kernel::ChainProps,
+    pub props: crate::model::ChainProps,
     pub ends: [crate::fixed::EndSample; 2],
 }
 
@@ -307,7 +307,7 @@ pub struct FixedStart {
 pub fn fixed_start(model: &Model, spec: &InitialSpec) -> Result<FixedStart, SceneError> {
     let init = initial_state(model, spec)?;
     let n = model.chain.links;
-    let props = crate::effects::kernel::ChainProps::of(model);
+    let props = crate::model::ChainProps::of(model);
     let resting = (0..=n)
         .map(|k| props.rests_at_start(k, init.state.nodes[k][1]))
         .collect();

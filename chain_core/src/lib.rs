@@ -32,8 +32,6 @@ pub mod fixed;
 pub mod initial;
 pub mod jump;
 pub mod kernel;
-#[cfg(all(test, feature = "std"))]
-mod layers;
 #[cfg(feature = "std")]
 pub mod model;
 #[cfg(feature = "std")]
@@ -45,6 +43,8 @@ pub mod problem;
 pub mod run;
 #[cfg(feature = "std")]
 pub mod scene;
+#[cfg(feature = "std")]
+pub mod settings;
 #[cfg(feature = "std")]
 pub mod snap_load;
 #[cfg(feature = "std")]

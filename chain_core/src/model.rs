@@ -1,5 +1,6 @@
 //! The validated physical model: the chain, its prescribed ends and the loads on it.
 
+use crate::effect_terms::NodeKind;
 pub use crate::effect_terms::{EffectSet, Side};
 use crate::expr::Expr;
 
@@ -209,6 +210,14 @@ pub struct Seabed {
     pub height: f64,
 }
 
+/// Whether a moving node at height `y` rests on the bed at `bed` at the start of a run:
+/// within 1e-9 of its link's length `a` above it (the static shape's lying nodes are
+/// exactly on it; positions read from a file to about that).
+#[inline]
+pub fn rests_at_start(y: f64, bed: f64, a: f64) -> bool {
+    y <= bed + 1e-9 * a
+}
+
 /// Drag coefficients of the scene.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Drag {
@@ -381,5 +390,153 @@ impl LinkTable {
             }
         }
         t
+    }
+}
+
+/// The chain's constant properties, per link and per node, relative to the reference link
+/// mass R (the chain's total mass over N).
+#[derive(Clone, Debug)]
+pub struct ChainProps {
+    pub links: usize,
+    /// Link lengths a_l (m) and their reciprocals.
+    pub a: Vec<f64>,
+    pub inv_a: Vec<f64>,
+    /// R_l / R.
+    pub rho: Vec<f64>,
+    /// Weight g R_l / R of each link (m/s^2), and its full submerged uplift (zero without
+    /// water): rho_w g A_l a_l / R.
+    pub weight: Vec<f64>,
+    pub uplift: Vec<f64>,
+    /// Normal added mass of each link when fully submerged, over R.
+    pub added: Vec<f64>,
+    /// Point mass over R at each node, its weight g m_k / R and its full uplift
+    /// rho_w g V_k / R (m/s^2).
+    pub node_mass: Vec<f64>,
+    pub node_weight: Vec<f64>,
+    pub node_uplift: Vec<f64>,
+    pub free: Option<Side>,
+    /// Still water level, when there is water.
+    pub level: Option<f64>,
+    /// Drag coefficients per unit length of each link when fully submerged:
+    /// c_n = rho_w d C_n / 2 and c_t = rho_w pi d C_t / 2 ([`crate::effects::drag`]); empty without drag.
+    pub drag_n: Vec<f64>,
+    pub drag_t: Vec<f64>,
+    /// The current, with drag.
+    pub current: Option<Current>,
+    /// Reference link mass R (kg).
+    pub reference_mass: f64,
+    pub gravity: f64,
+    /// The seabed's height, with bed contact ([`crate::effects::seabed`]).
+    pub bed: Option<f64>,
+    /// The snaps' restitution, with slack links ([`crate::effects::slack`]).
+    pub restitution: Option<f64>,
+}
+
+impl ChainProps {
+    /// The properties of `model`'s chain and effects.
+    pub fn of(model: &Model) -> Self {
+        let c = &model.chain;
+        let n = c.links;
+        let g = c.gravity;
+        let table = LinkTable::of(model);
+        let r = c.link_mass();
+        let inv_r = 1.0 / r;
+        let p: &Physics = &model.physics;
+        let density = p.water.map_or(0.0, |w| w.density);
+        let mut node_mass = vec![0.0; n + 1];
+        let mut node_weight = vec![0.0; n + 1];
+        let mut node_uplift = vec![0.0; n + 1];
+        for b in &p.points {
+            node_mass[b.node] += b.mass * inv_r;
+            node_weight[b.node] += g * b.mass * inv_r;
+            node_uplift[b.node] += density * g * b.volume * inv_r;
+        }
+        Self {
+            links: n,
+            a: table.length.clone(),
+            inv_a: table.length.iter().map(|a| 1.0 / a).collect(),
+            rho: table.mass.iter().map(|m| m * inv_r).collect(),
+            weight: table.mass.iter().map(|m| g * m * inv_r).collect(),
+            uplift: (0..n)
+                .map(|l| density * g * table.displacement[l] * table.length[l] * inv_r)
+                .collect(),
+            added: (0..n)
+                .map(|l| {
+                    table.added_mass[l] * density * table.displacement[l] * table.length[l] * inv_r
+                })
+                .collect(),
+            node_mass,
+            node_weight,
+            node_uplift,
+            drag_n: match p.drag {
+                Some(_) => (0..n)
+                    .map(|l| 0.5 * density * table.diameter[l] * table.drag_normal[l])
+                    .collect(),
+                None => Vec::new(),
+            },
+            drag_t: match p.drag {
+                Some(_) => (0..n)
+                    .map(|l| {
+                        0.5 * density
+                            * core::f64::consts::PI
+                            * table.diameter[l]
+                            * table.drag_tangential[l]
+                    })
+                    .collect(),
+                None => Vec::new(),
+            },
+            current: p.current.clone(),
+            free: p.free_end,
+            level: p.water.map(|w| w.level),
+            reference_mass: r,
+            gravity: g,
+            bed: p.seabed.map(|b| b.height),
+            restitution: p.slack.map(|s| s.restitution),
+        }
+    }
+
+    /// Whether a one-sided constraint is on.
+    pub fn unilateral(&self) -> bool {
+        self.bed.is_some() || self.restitution.is_some()
+    }
+
+    /// The constants as generated kernels for effect sets take them
+    /// ([`crate::effect_terms::EffectParams`]).
+    pub fn params(&self) -> crate::effect_terms::EffectParams<'_> {
+        crate::effect_terms::EffectParams {
+            a: &self.a,
+            rho: &self.rho,
+            weight: &self.weight,
+            uplift: &self.uplift,
+            added: &self.added,
+            drag_n: &self.drag_n,
+            drag_t: &self.drag_t,
+            node_mass: &self.node_mass,
+            node_weight: &self.node_weight,
+            node_uplift: &self.node_uplift,
+            level: self.level,
+            reference_mass: self.reference_mass,
+            gravity: self.gravity,
+            current: match &self.current {
+                None => Some(0.0),
+                Some(Current::Uniform(u)) => Some(*u),
+                Some(Current::Profile(_)) => None,
+            },
+            bed: self.bed,
+        }
+    }
+
+    /// The kind of node k.
+    #[inline]
+    pub fn kind(&self, k: usize) -> NodeKind {
+        NodeKind::of(k, self.links, self.free)
+    }
+
+    /// Whether node k, at height `y`, rests on the bed at a run's start: a moving node
+    /// within [`rests_at_start`]'s distance of a bed.
+    pub fn rests_at_start(&self, k: usize, y: f64) -> bool {
+        let a = self.a[k.min(self.links - 1)];
+        self.bed
+            .is_some_and(|b| self.kind(k).moves() && rests_at_start(y, b, a))
     }
 }

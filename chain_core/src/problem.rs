@@ -16,8 +16,9 @@
 //! so the indirection costs nothing measurable (docs/performance.md).
 
 use crate::effects::drag::DragCheck;
-use crate::effects::kernel::{ChainProps, ResidualWork};
+use crate::effects::kernel::ResidualWork;
 use crate::kernel::{Kernel, KernelError, LinkConstants, SIXTH, Series, Shape};
+use crate::model::ChainProps;
 use crate::model::{Model, Side};
 use crate::numerics::{Residual, at_one, horner, raise_to_magnitude};
 use crate::unilateral::{Event, EventKind, Unilateral};

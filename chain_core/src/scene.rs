@@ -10,7 +10,7 @@ use crate::model::{
     Segment, Side, Slack, Water,
 };
 pub use crate::model::{InitialSpec, SceneError};
-pub use crate::stepper::{SolverSettings, Stepping};
+pub use crate::settings::{SolverSettings, Stepping};
 
 pub use crate::numerics::MAX_TERMS;
 

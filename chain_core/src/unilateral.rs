@@ -22,9 +22,9 @@
 
 use serde::Serialize;
 
-use crate::effects::kernel::ChainProps;
 use crate::events::first_departure;
 use crate::kernel::{GENTLE_IMPACT, Impact, Kernel, KernelError, Series};
+use crate::model::ChainProps;
 
 /// What happened at an event.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]

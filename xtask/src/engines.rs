@@ -215,7 +215,7 @@ pub fn report(opts: &Options) -> Result<(), String> {
         )
     };
     if model.has_extra_effects() {
-        let props = chain_core::effects::kernel::ChainProps::of(model);
+        let props = chain_core::model::ChainProps::of(model);
         let mut kernel = model
             .effect_set()
             .and_then(|set| generated::kernel_for_set(n, m, set))

@@ -10,6 +10,7 @@
 mod accuracy;
 mod effects;
 mod engines;
+mod layers;
 mod report_speed;
 mod scaling;
 
@@ -71,6 +72,9 @@ enum Command {
     Test,
     /// What writing report.html costs against the run, for every shipped scene.
     ReportSpeed,
+    /// Check that chain_core's and chain_cli's files import only from their own layer or
+    /// the ones below, without cycles (the table in xtask/src/layers.rs).
+    Layers,
     /// Generic and generated kernel on the same run, advanced in alternation.
     Engines {
         /// Scene file (TOML); a generated kernel must match its N, M and effects.
@@ -448,6 +452,7 @@ fn main() -> ExitCode {
         Command::Test => test_all(),
         Command::Effects => effects::run(),
         Command::ReportSpeed => report_speed::report(),
+        Command::Layers => layers::report(&root()),
         Command::Engines {
             scene,
             duration,

@@ -48,7 +48,7 @@
 //!   step.
 
 use super::buoyancy::uplift_factors;
-use super::kernel::ChainProps;
+use crate::model::ChainProps;
 use crate::model::Model;
 use crate::statics::Catenary;
 

@@ -80,9 +80,9 @@
 use alloc::vec;
 use alloc::vec::Vec;
 
-use super::kernel::ChainProps;
 use crate::effect_terms::{NodeVelocities, drag_order};
 use crate::kernel::Series;
+use crate::model::ChainProps;
 pub use crate::model::{Current, Drag};
 
 /// Orders the drag's pair series hold in the hand-written kernel: every M accepted.

@@ -31,12 +31,4 @@
 //! Friction along the bottom is not modelled in the dynamics (the static solve
 //! [`crate::statics::seabed_statics`] has no friction either).
 
-/// Whether a moving node at height `y` rests on the bed at `bed` at the start of a run:
-/// within 1e-9 of its link's length `a` above it (the static shape's lying nodes are
-/// exactly on it; positions read from a file to about that).
-#[inline]
-pub fn rests_at_start(y: f64, bed: f64, a: f64) -> bool {
-    y <= bed + 1e-9 * a
-}
-
-pub use crate::model::Seabed;
+pub use crate::model::{Seabed, rests_at_start};

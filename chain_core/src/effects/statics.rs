@@ -16,7 +16,7 @@
 
 use super::Side;
 use super::buoyancy::uplift_factors;
-use super::kernel::ChainProps;
+use crate::model::ChainProps;
 use crate::model::Model;
 use crate::statics::{Catenary, StaticsError, catenary};
 

@@ -48,15 +48,7 @@ pub use crate::numerics::Residual;
 use crate::numerics::TimePolynomial;
 pub use crate::problem::seed_residual as residual_in;
 use crate::problem::{Equations, equations_for};
-
-/// Step settings (a scene's `[solver]` section).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
-pub struct SolverSettings {
-    pub terms: usize,
-    pub stepping: Stepping,
-    /// Drift control at each subinterval start ([`Projector`]).
-    pub projection: bool,
-}
+pub use crate::settings::{SolverSettings, Stepping};
 
 /// Why a subinterval could not be computed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -140,16 +132,6 @@ fn first_non_finite(series: &Series) -> String {
         }
     }
     "the solution".to_string()
-}
-
-/// How each subinterval's length T is chosen.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
-pub enum Stepping {
-    /// The same T (s) for every subinterval.
-    Fixed { step: f64 },
-    /// T chosen per subinterval for a local error `tolerance` (relative: positions to the
-    /// link length a, pin forces to the chain's force scale), at most `max_step` (s).
-    Adaptive { tolerance: f64, max_step: f64 },
 }
 
 /// Counts and extremes of the subintervals taken.

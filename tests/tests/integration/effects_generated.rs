@@ -5,9 +5,9 @@
 use crate::common;
 
 use chain_core::effects::EffectKernel;
-use chain_core::effects::kernel::ChainProps;
 use chain_core::initial::initial_state;
 use chain_core::kernel::{Kernel, Series};
+use chain_core::model::ChainProps;
 
 use chain_core::stepper::Stepper;
 

@@ -1,0 +1,374 @@
+//! `chain run` and `chain import-moordyn`: a scene in, the kernel chosen, the run driven
+//! into the writers of [`crate::output`].
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use chain_core::effects::EffectKernel;
+use chain_core::initial::initial_state;
+use chain_core::kernel::{GenericKernel, Kernel};
+use chain_core::run::{Report, RunOptions};
+use chain_core::scene::{Scene, parse_scene};
+use chain_core::stepper::Stepper;
+use serde_json::json;
+
+use crate::error::{CliError, write_err};
+use crate::output::{
+    Writers, initial_json, open_output, record_outcome, solver_json, unilateral_writers,
+    write_summary,
+};
+use crate::plots::{self, PlotData};
+
+/// Which kernel computes the subintervals.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Engine {
+    /// The generated kernel when one matches the scene's (N, M, effects), else the generic.
+    #[default]
+    Auto,
+    /// The hand-written generic kernel.
+    Generic,
+    /// A generated kernel; an error when none matches.
+    Generated,
+}
+
+/// A run with a kernel known by its type (see [`generated::WithKernel`]).
+struct RunWith<'a> {
+    model: &'a chain_core::model::Model,
+    state: &'a chain_core::stepper::State,
+    solver: &'a chain_core::scene::SolverSettings,
+    opts: chain_core::run::RunOptions,
+    observer: &'a mut dyn chain_core::run::Observer,
+}
+
+impl generated::WithKernel for RunWith<'_> {
+    type Output = chain_core::run::Report;
+    fn call<K: Kernel + Clone>(self, kernel: K) -> Self::Output {
+        let mut stepper = Stepper::with_settings(self.model, kernel, self.state, self.solver);
+        chain_core::run::run(self.model, &mut stepper, self.opts, self.observer)
+    }
+}
+
+/// A kernel chosen at run time: the generic one or a generated one (boxed in `AnyKernel`,
+/// and handed by value to the stepper of the run, which it lives in for the whole run).
+#[allow(clippy::large_enum_variant)]
+enum Chosen {
+    Generic(GenericKernel),
+    Generated(generated::AnyKernel),
+    /// A scene with effects beyond the seed's ([`chain_core::effects`]).
+    Effects(EffectKernel),
+}
+
+/// What `chain run` was asked to do.
+#[derive(Clone, Debug)]
+pub struct RunArgs {
+    pub scene: PathBuf,
+    pub out: PathBuf,
+    /// Overrides the scene's output.duration.
+    pub duration: Option<f64>,
+    /// Show a progress bar on stderr when it is a terminal and the run is long.
+    pub progress: bool,
+    /// Which kernel to use.
+    pub engine: Engine,
+    /// Write report.html ([`report`]) after the run.
+    pub report: bool,
+}
+
+/// How a run ended.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    pub completed: bool,
+    pub error: Option<String>,
+    pub report: Report,
+    pub summary: serde_json::Value,
+}
+
+/// Reads and validates a scene file.
+pub fn load_scene(path: &Path) -> Result<Scene, CliError> {
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| CliError::ReadScene {
+        path: shown.clone(),
+        source,
+    })?;
+    parse_scene(&text).map_err(|source| CliError::Scene {
+        path: shown,
+        source,
+    })
+}
+
+/// What `chain import-moordyn` wrote.
+#[derive(Clone, Debug)]
+pub struct Imported {
+    /// The scene files written, one per chain of lines.
+    pub scenes: Vec<PathBuf>,
+    pub warnings: Vec<String>,
+}
+
+/// Reads a MoorDyn v2 input file and writes the equivalent TOML scene of each chain of its
+/// lines into `out` (`line<ID>.toml`, by the chain's first MoorDyn line). Each scene is
+/// checked by parsing it back before it is written.
+pub fn import_moordyn(path: &Path, out: &Path) -> Result<Imported, CliError> {
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| CliError::ReadScene {
+        path: shown.clone(),
+        source,
+    })?;
+    let system = chain_core::moordyn::read_moordyn(&text).map_err(|source| CliError::MoorDyn {
+        path: shown.clone(),
+        source,
+    })?;
+    std::fs::create_dir_all(out).map_err(write_err(out))?;
+    let mut scenes = Vec::new();
+    for chain in &system.chains {
+        let toml = chain.toml(&shown);
+        let name = format!("line{}.toml", chain.parts[0].id);
+        parse_scene(&toml).map_err(|source| CliError::Scene {
+            path: format!("{shown} (its {name})"),
+            source,
+        })?;
+        let file = out.join(&name);
+        std::fs::write(&file, toml).map_err(write_err(&file))?;
+        scenes.push(file);
+    }
+    Ok(Imported {
+        scenes,
+        warnings: system.warnings,
+    })
+}
+
+/// The generated kernels on offer, for error messages.
+fn available() -> String {
+    let list: Vec<String> = generated::KERNELS
+        .iter()
+        .map(|(n, m, w, l)| format!("N = {n}, M = {m} (weight {w}, loads {l})"))
+        .collect();
+    list.join("; ")
+}
+
+/// The kernel for `model` with M = `terms`, as `engine` asks: a generated kernel when one
+/// matches the model's effect set (and `engine` allows it), else the hand-written kernel
+/// of the model's equations (the seed's, or the kernel for effects). Kernels for effects
+/// take their chain's constants.
+fn choose_kernel(
+    model: &chain_core::model::Model,
+    engine: Engine,
+    terms: usize,
+) -> Result<Chosen, CliError> {
+    let n = model.chain.links;
+    let props = model
+        .has_extra_effects()
+        .then(|| chain_core::model::ChainProps::of(model));
+    let found = model
+        .effect_set()
+        .and_then(|set| generated::kernel_for_set(n, terms, set))
+        .and_then(|mut k| match &props {
+            Some(p) => k.set_params(&p.params()).ok().map(|_| k),
+            None => Some(k),
+        });
+    match (engine, found) {
+        (Engine::Generic, _) | (Engine::Auto, None) => Ok(match props {
+            Some(props) => Chosen::Effects(EffectKernel::new(props, terms)),
+            None => Chosen::Generic(GenericKernel::new(n, terms)),
+        }),
+        (Engine::Generated | Engine::Auto, Some(k)) => Ok(Chosen::Generated(k)),
+        (Engine::Generated, None) => Err(CliError::NoGeneratedKernel(no_generated_kernel(
+            model, terms,
+        ))),
+    }
+}
+
+/// Why no generated kernel serves `model` with M = `terms`, and what to do.
+fn no_generated_kernel(model: &chain_core::model::Model, terms: usize) -> String {
+    let n = model.chain.links;
+    if !model.has_extra_effects() {
+        // The seed's set: weight and loads only.
+        let names = model.effects().list();
+        return format!(
+            "no generated kernel for N = {n}, M = {terms}, effects {names}; available: {}; generate one with `cargo xtask gen --links {n} --terms {terms} --effects {names}` and rebuild",
+            available()
+        );
+    }
+    let names = model.physics.names().join(", ");
+    let hint = match model.effect_set() {
+        None if model.physics.slack.is_some() => {
+            "slack links (their stretch balances and snaps) are for the generic kernel only"
+                .to_string()
+        }
+        None => "a current given as a profile U(y) is for the generic kernel only".to_string(),
+        // The generator's names of the set (`segments` included: every kernel for effects
+        // takes each link's constants).
+        Some(set) => format!(
+            "generate one with `cargo xtask gen --links {n} --terms {terms} --effects {}` and rebuild",
+            set.list()
+        ),
+    };
+    format!("no generated kernel for N = {n}, M = {terms} and the effects {names}; {hint}")
+}
+
+/// Runs a scene and writes every output; returns how the run ended. Errors before the run
+/// (scene, output directory) are `Err`; a run that fails part-way is `Ok` with
+/// `completed == false`, and everything written up to the failure is kept.
+pub fn run(args: &RunArgs) -> Result<Outcome, CliError> {
+    let started = Instant::now();
+    let scene = load_scene(&args.scene)?;
+    run_scene(&scene, &args.scene.display().to_string(), args, started)
+}
+
+/// [`run`] of a scene already read (from a file named `scene_file`, as `summary.json` and
+/// errors name it; `args.scene` is not read), the clock started at `started`: what the
+/// Python package runs, so that its numbers are the command's.
+pub fn run_scene(
+    scene: &Scene,
+    scene_file: &str,
+    args: &RunArgs,
+    started: Instant,
+) -> Result<Outcome, CliError> {
+    let mut output = scene.output;
+    if let Some(d) = args.duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(CliError::Duration(format!(
+                "must be a positive number of seconds, got {d}"
+            )));
+        }
+        chain_core::scene::check_rows(d, output.interval).map_err(CliError::Duration)?;
+        output.duration = d;
+    }
+    let init = initial_state(&scene.model, &scene.initial).map_err(|source| CliError::Scene {
+        path: scene_file.to_string(),
+        source,
+    })?;
+    let model = &scene.model;
+    let n = model.chain.links;
+
+    let chosen = choose_kernel(model, args.engine, scene.solver.terms)?;
+
+    std::fs::create_dir_all(&args.out).map_err(write_err(&args.out))?;
+    let open = |name: &str| open_output(&args.out, name);
+    let mut nodes_csv = open("nodes.csv")?;
+    let mut forces_csv = open("forces.csv")?;
+    let mut header_nodes = String::from("t");
+    let mut header_forces = String::from("t");
+    for k in 1..=n + 1 {
+        header_nodes.push_str(&format!(",x{k},y{k}"));
+        header_forces.push_str(&format!(",H{k},V{k}"));
+    }
+    let nodes_path = args.out.join("nodes.csv");
+    let forces_path = args.out.join("forces.csv");
+    writeln!(nodes_csv, "{header_nodes}").map_err(write_err(&nodes_path))?;
+    writeln!(forces_csv, "{header_forces}").map_err(write_err(&forces_path))?;
+
+    let unilateral = unilateral_writers(&args.out, model)?;
+
+    let opts = RunOptions {
+        duration: output.duration,
+        interval: output.interval,
+    };
+    let rows = opts.rows();
+    let mut summary = json!({
+        "status": "running",
+        "completed": false,
+        "scene_file": scene_file,
+        "scene": scene.file,
+        "model": {
+            "links": n,
+            "length_m": model.chain.length,
+            "link_length_m": model.chain.link_length(),
+            "mass_per_length_kg_m": model.chain.mass_per_length,
+            "weight_per_length_n_m": model.chain.weight_per_length(),
+            "gravity_m_s2": model.chain.gravity,
+            "axial_stiffness_n": model.axial_stiffness,
+            "effects": {
+                "self_weight": model.effects().weight,
+                "distributed_loads": model.effects().loads,
+                "others": model.physics.names(),
+                "free_end": model.physics.free_end,
+            },
+        },
+        "solver": solver_json(scene, match &chosen { Chosen::Generic(k) => k.engine().to_string(), Chosen::Generated(k) => k.engine().to_string(), Chosen::Effects(k) => k.engine().to_string() }),
+        "output": { "duration_s": output.duration, "interval_s": output.interval, "rows_planned": rows, "plot_node": output.node + 1 },
+        "initial": initial_json(scene, &init),
+    });
+    let summary_path = args.out.join("summary.json");
+    write_summary(&summary_path, &summary)?;
+
+    let mut writers = Writers {
+        nodes: nodes_csv,
+        forces: forces_csv,
+        unilateral,
+        // At most 4000 plot samples and 41 snapshots, reserved up front: the memory of a
+        // run does not depend on its duration.
+        plot: PlotData::with_capacity(
+            &init.state.nodes,
+            output.node,
+            rows.div_ceil(rows.div_ceil(4000).max(1)) as usize + 1,
+            rows.div_ceil(rows.div_ceil(40).max(1)) as usize + 1,
+        ),
+        row_index: 0,
+        series_stride: rows.div_ceil(4000).max(1),
+        snapshot_stride: rows.div_ceil(40).max(1),
+        bar: None,
+        progress_calls: 0,
+        shown: u64::MAX,
+        progress: args.progress && std::io::stderr().is_terminal(),
+        started,
+        duration: output.duration,
+    };
+    let report = match chosen {
+        Chosen::Generic(k) => chain_core::run::run(
+            model,
+            &mut Stepper::with_settings(model, k, &init.state, &scene.solver),
+            opts,
+            &mut writers,
+        ),
+        Chosen::Effects(k) => chain_core::run::run(
+            model,
+            &mut Stepper::with_settings(model, k, &init.state, &scene.solver),
+            opts,
+            &mut writers,
+        ),
+        // By the kernel's own type, so the stepper is compiled for its fixed sizes.
+        Chosen::Generated(k) => k.with(RunWith {
+            model,
+            state: &init.state,
+            solver: &scene.solver,
+            opts,
+            observer: &mut writers,
+        }),
+    };
+    if let Some(bar) = writers.bar.take() {
+        bar.finish_and_clear();
+    }
+    let mut error = report.error.clone();
+    for (w, p) in [
+        (&mut writers.nodes, &nodes_path),
+        (&mut writers.forces, &forces_path),
+    ] {
+        if let Err(e) = w.flush() {
+            error.get_or_insert(format!("{}: {e}", p.display()));
+        }
+    }
+    if let Some(u) = &mut writers.unilateral
+        && let Err(e) = u.flush()
+    {
+        error.get_or_insert(format!("seabed, slack or events files: {e}"));
+    }
+    writers.plot.finish();
+    if let Err(e) = plots::draw_all(&writers.plot, &args.out) {
+        error.get_or_insert(format!("plots: {e}"));
+    }
+    record_outcome(&mut summary, scene, &report, &writers, &error, started);
+    if args.report
+        && let Err(e) = crate::report::write_with(&args.out, &summary)
+    {
+        error.get_or_insert(format!("report.html: {e}"));
+        record_outcome(&mut summary, scene, &report, &writers, &error, started);
+    }
+    let completed = error.is_none();
+    write_summary(&summary_path, &summary)?;
+    Ok(Outcome {
+        completed,
+        error,
+        report,
+        summary,
+    })
+}
