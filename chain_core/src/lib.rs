@@ -24,6 +24,8 @@ pub mod coupling;
 pub mod effect_terms;
 #[cfg(feature = "std")]
 pub mod effects;
+#[cfg(feature = "std")]
+pub mod equations;
 pub mod events;
 #[cfg(feature = "std")]
 pub mod expr;
@@ -37,8 +39,6 @@ pub mod model;
 #[cfg(feature = "std")]
 pub mod moordyn;
 pub mod numerics;
-#[cfg(feature = "std")]
-pub mod problem;
 #[cfg(feature = "std")]
 pub mod run;
 #[cfg(feature = "std")]

@@ -39,7 +39,7 @@ pub const TABLE: &[(&str, Layers)] = &[
             ("model", &["model"]),
             ("scene", &["scene", "moordyn", "batch"]),
             ("effects and statics", &["effects", "statics"]),
-            ("problem", &["unilateral", "problem"]),
+            ("equations", &["unilateral", "equations"]),
             ("snap loads", &["snap_load"]),
             ("initial state", &["initial"]),
             ("stepper", &["stepper"]),

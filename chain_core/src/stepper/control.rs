@@ -5,7 +5,7 @@
 use super::{StepError, Stepper};
 use crate::kernel::{Dynamic, Kernel, LinkConstants, Series, Shape};
 use crate::numerics::{Residual, raise_to_magnitude, scale_orders, step_powers};
-use crate::problem::seed_residual as residual_in;
+use crate::equations::seed_residual as residual_in;
 
 /// Largest growth of T from one subinterval to the next (after the first).
 const MAX_GROWTH: f64 = 10.0;

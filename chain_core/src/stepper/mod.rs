@@ -22,7 +22,7 @@
 //! This module holds the stepper's loop ([`Stepper::advance`]); `continuation.rs` the series
 //! known before a solve (the ends' and loads' Taylor series), `control.rs` the choice of T and
 //! the a-posteriori check, `projection.rs` the drift control, `dense.rs` the evaluation inside
-//! a subinterval. What equations a scene has is [`crate::problem`]'s.
+//! a subinterval. What equations a scene has is [`crate::equations`]'s.
 
 mod continuation;
 mod control;
@@ -46,8 +46,8 @@ use crate::model::Model;
 use crate::model::Side;
 pub use crate::numerics::Residual;
 use crate::numerics::TimePolynomial;
-pub use crate::problem::seed_residual as residual_in;
-use crate::problem::{Equations, equations_for};
+pub use crate::equations::seed_residual as residual_in;
+use crate::equations::{Equations, equations_for};
 pub use crate::settings::{SolverSettings, Stepping};
 
 /// Why a subinterval could not be computed.
@@ -207,7 +207,7 @@ pub struct Stepper<K: Kernel> {
     series: Series,
     /// The prescribed ends', loads' and point forces' expressions, as Taylor series.
     known: KnownSeries,
-    /// What equations the scene has ([`crate::problem`]): their residual check, step cuts,
+    /// What equations the scene has ([`crate::equations`]): their residual check, step cuts,
     /// impacts and the geometry of the projection.
     equations: Box<dyn Equations<K>>,
     /// Nodes whose motion is solved for: interior nodes and a free end.
