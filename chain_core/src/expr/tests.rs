@@ -7,47 +7,8 @@ use proptest::prelude::*;
 use proptest::strategy::Union;
 use std::f64::consts::PI;
 
-/// Counts heap allocations per thread, to check that `taylor` does not allocate.
-/// (If the crate ever defines its own `#[global_allocator]` for tests, drop this.)
-mod counting {
-    use std::alloc::{GlobalAlloc, Layout, System};
-    use std::cell::Cell;
-
-    thread_local! {
-        static ALLOCS: Cell<usize> = const { Cell::new(0) };
-    }
-
-    fn bump() {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-    }
-
-    pub fn allocations() -> usize {
-        ALLOCS.with(|c| c.get())
-    }
-
-    pub struct Counting;
-
-    unsafe impl GlobalAlloc for Counting {
-        unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-            bump();
-            unsafe { System.alloc(layout) }
-        }
-        unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-            bump();
-            unsafe { System.alloc_zeroed(layout) }
-        }
-        unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-            bump();
-            unsafe { System.realloc(ptr, layout, new_size) }
-        }
-        unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-            unsafe { System.dealloc(ptr, layout) }
-        }
-    }
-
-    #[global_allocator]
-    static GLOBAL: Counting = Counting;
-}
+#[global_allocator]
+static GLOBAL: counting_alloc::Counting = counting_alloc::Counting;
 
 /// Number of coefficients in the analytic tests.
 const N: usize = 12;
@@ -515,12 +476,12 @@ fn taylor_does_not_allocate() {
     let mut x = [0.0; 16];
     x[0] = 1.3;
     x[1] = 0.2;
-    let before = counting::allocations();
+    let before = counting_alloc::allocations();
     e.taylor_in_time(1.3, 0.2, &mut out, &mut w).unwrap();
     e.taylor(&[&x], &mut out, &mut w).unwrap();
     assert!(e.taylor_in_time(-1.0, 0.2, &mut out, &mut w).is_err());
     assert!(e.taylor(&[], &mut out, &mut w).is_err());
-    assert_eq!(counting::allocations(), before);
+    assert_eq!(counting_alloc::allocations(), before);
 }
 
 // ---------------------------------------------- analytic Taylor coefficients

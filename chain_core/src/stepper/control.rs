@@ -3,9 +3,9 @@
 //! they meet the tolerance.
 
 use super::{StepError, Stepper};
+use crate::equations::seed_residual as residual_in;
 use crate::kernel::{Dynamic, Kernel, LinkConstants, Series, Shape};
 use crate::numerics::{Residual, raise_to_magnitude, scale_orders, step_powers};
-use crate::equations::seed_residual as residual_in;
 
 /// Largest growth of T from one subinterval to the next (after the first).
 const MAX_GROWTH: f64 = 10.0;

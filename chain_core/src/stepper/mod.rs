@@ -39,6 +39,8 @@ pub use dense::Dense;
 pub use projection::Projector;
 pub use state::StepperState;
 
+pub use crate::equations::seed_residual as residual_in;
+use crate::equations::{Equations, equations_for};
 use crate::expr::EvalError;
 pub use crate::initial::State;
 use crate::kernel::{Kernel, KernelError, LinkConstants, Series, Shape};
@@ -46,8 +48,6 @@ use crate::model::Model;
 use crate::model::Side;
 pub use crate::numerics::Residual;
 use crate::numerics::TimePolynomial;
-pub use crate::equations::seed_residual as residual_in;
-use crate::equations::{Equations, equations_for};
 pub use crate::settings::{SolverSettings, Stepping};
 
 /// Why a subinterval could not be computed.
