@@ -8,11 +8,8 @@
 //! `X_LEN` and `H_LEN`, so `FixedChain<KernelN10M5Weight, { KernelN10M5Weight::X_LEN },
 //! { KernelN10M5Weight::H_LEN }>` names the type.
 
-use crate::events::first_departure;
-use crate::kernel::{
-    GENTLE_IMPACT, Impact, Kernel, KernelError, LinkConstants, SeriesMut, continue_coordinate,
-    horner,
-};
+use crate::active_set::{Constraints, EventKind, ImpactOutcome, Record, Solved, Work};
+use crate::kernel::{Kernel, KernelError, LinkConstants, SeriesMut, continue_coordinate, horner};
 use crate::numerics::{TimePolynomial, scale_orders, step_powers};
 
 /// Position (m), velocity (m/s) and acceleration (m/s^2) of a prescribed end at a tick.
@@ -141,59 +138,13 @@ impl<K: Kernel, const X: usize, const H: usize> FixedChain<K, X, H> {
     }
 }
 
-/// The series of a [`FixedLine`] as a kernel takes them (with a bed, the active set and
-/// multipliers too).
-#[allow(clippy::too_many_arguments)]
-fn line_view<'a>(
-    step: f64,
-    t0: f64,
-    bed: bool,
-    [x, y]: [&'a mut [f64]; 2],
-    [h, v, reaction]: [&'a mut [f64]; 3],
-    tension: &'a mut [f64],
-    contact: &'a mut [bool],
-    slack: &'a mut [bool],
-) -> SeriesMut<'a> {
-    SeriesMut {
-        step,
-        t0,
-        x,
-        y,
-        h,
-        v,
-        q: &[],
-        p: &[],
-        gx: &[],
-        gy: &[],
-        signs: &mut [],
-        drag_zero: 0.0,
-        contact: if bed { contact } else { &mut [] },
-        slack: if bed { slack } else { &mut [] },
-        reaction: if bed { reaction } else { &mut [] },
-        tension: if bed { tension } else { &mut [] },
-    }
-}
-
-macro_rules! view {
-    ($line:expr, $t0:expr) => {
-        line_view(
-            $line.step,
-            $t0,
-            $line.bed.is_some(),
-            [&mut $line.x, &mut $line.y],
-            [&mut $line.h, &mut $line.v, &mut $line.reaction],
-            &mut $line.tension,
-            &mut $line.contact,
-            &mut $line.slack,
-        )
-    };
-}
-
-/// A one-sided event of a [`FixedLine`]: node k (zero-based) lands on the bed or lifts off.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BedEvent {
-    Landing(usize),
-    LiftOff(usize),
+/// The one-sided constraints of a [`FixedLine`]: a seabed at `bed`, slack links with
+/// `restitution` (either, both or neither), and each link's length a_l (N of them, m).
+#[derive(Clone, Copy, Debug)]
+pub struct OneSided<'a> {
+    pub bed: Option<f64>,
+    pub restitution: Option<f64>,
+    pub lengths: &'a [f64],
 }
 
 /// Why a [`FixedLine`] tick failed; the line is then as it was before the tick.
@@ -215,23 +166,24 @@ pub enum TickError {
     Tick(f64),
 }
 
-/// A line with one-sided bed contact in fixed-size storage, for fixed-rate controllers: its
-/// whole state (the kernel, the series, the active set) is this value, on the stack, and a
-/// tick allocates nothing. Both ends are prescribed by samples (position, velocity,
-/// acceleration) at each tick; over a tick each follows the quintic Hermite interpolant
-/// between its last two samples ([`TimePolynomial::hermite`], as a coupled end does). The
-/// kernel solves the tick in one subinterval, or in several where a node lands on the bed
-/// or lifts off inside it: the subinterval is cut at the event (Bernstein isolation,
-/// [`crate::events::first_sign_change`], of each moving node's height above the bed or
-/// its bed reaction), the landing's impact is the kernel's ([`Kernel::impact`], the least
-/// kinetic energy jump of [`crate::jump`]), and the next subinterval takes the rest of the
-/// tick. These are the rules of a run's one-sided constraints (`crate::unilateral`): a
-/// resting node whose reaction is negative at a subinterval's start lifts off before it
-/// is solved again, a node just lifted off is not stopped for at once, a landing slower
-/// than [`GENTLE_IMPACT`] releases nothing. Without step control: the tick must be short
+/// A line with one-sided constraints (bed contact, slack links) in fixed-size storage,
+/// for fixed-rate controllers: its whole state (the kernel, the series, the active set) is
+/// this value, on the stack, and a tick allocates nothing. Both ends are prescribed by
+/// samples (position, velocity, acceleration) at each tick; over a tick each follows the
+/// quintic Hermite interpolant between its last two samples ([`TimePolynomial::hermite`],
+/// as a coupled end does). The kernel solves the tick in one subinterval, or in several
+/// where a one-sided event happens inside it (a node lands on the bed or lifts off, a link
+/// goes slack or snaps taut): the subinterval is cut at the event and the next one takes
+/// the rest of the tick. The events' rules are a run's, the same code
+/// ([`crate::active_set`]): found by Bernstein isolation of their functions, applied at
+/// the next start with the impacts of a landing and a snap ([`Kernel::impact`], the least
+/// kinetic energy jump of [`crate::jump`]), a resting node or taut link pulling the wrong
+/// way at a start released before the subinterval is solved again, a landing slower than
+/// [`crate::kernel::GENTLE_IMPACT`] releasing nothing. Without step control: the tick must be short
 /// enough for the series of M terms to converge (what a run's tolerance would choose), and
 /// without drift projection. Kernels with drag are not for it (the drag's branch re-solves
-/// are the stepper's).
+/// are the stepper's). Slack links need a kernel that has them (the effects kernel,
+/// `crate::effects::EffectKernel`; generated kernels have a seabed only).
 ///
 /// Sizes: `X` = (N + 1)(M + 3), `H` = (N + 1)(M + 1), `NODES` = N + 1, `LINKS` = N,
 /// `Q` = N (M + 1); a generated kernel names them,
@@ -249,6 +201,38 @@ pub struct FixedLine<
     s: LineState<X, H, NODES, LINKS, Q>,
 }
 
+/// The events of a [`FixedLine`], counted by kind: the one thing it keeps of them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EventCounts {
+    pub landings: u64,
+    pub lift_offs: u64,
+    pub slacks: u64,
+    pub snaps: u64,
+}
+
+impl Record for EventCounts {
+    fn bare(&mut self, _t: f64, kind: EventKind, _index: usize) {
+        let count = match kind {
+            EventKind::Landing => &mut self.landings,
+            EventKind::LiftOff => &mut self.lift_offs,
+            EventKind::Slack => &mut self.slacks,
+            EventKind::Snap => &mut self.snaps,
+        };
+        *count += 1;
+    }
+
+    fn impact(
+        &mut self,
+        t: f64,
+        kind: EventKind,
+        index: usize,
+        _outcome: &ImpactOutcome,
+        _s: &SeriesMut<'_>,
+    ) {
+        self.bare(t, kind, index);
+    }
+}
+
 /// Everything of a [`FixedLine`] but its kernel (whose buffers each solve rewrites and
 /// whose constants do not change): what a tick saves to restore on failure.
 #[derive(Clone, Debug)]
@@ -262,6 +246,8 @@ struct LineState<
     /// The reference link mass R (kg): the series' forces are R / T^2 times newtons.
     reference_mass: f64,
     bed: Option<f64>,
+    restitution: Option<f64>,
+    lengths: [f64; LINKS],
     tick: f64,
     /// Time at the end of the last tick (s), and the samples there.
     t: f64,
@@ -277,13 +263,83 @@ struct LineState<
     contact: [bool; NODES],
     slack: [bool; LINKS],
     solved: bool,
-    /// Nodes lifted off at the current subinterval's start, and the event found at the
-    /// end of the last subinterval (applied at the next one's start).
-    fresh: [bool; NODES],
-    pending: Option<BedEvent>,
-    landings: u64,
-    lift_offs: u64,
+    /// The active-set engine's work space ([`Work`]): the nodes and links released at the
+    /// current subinterval's start, the active set before an impact.
+    fresh_nodes: [bool; NODES],
+    fresh_links: [bool; LINKS],
+    was_contact: [bool; NODES],
+    was_slack: [bool; LINKS],
+    /// The event found at the end of the last subinterval, applied at the next one's start.
+    pending: Option<(EventKind, usize)>,
+    counts: EventCounts,
     subintervals: u64,
+}
+
+/// An event function's coefficients, the engine's polynomial buffer (on the stack).
+type Poly = [f64; crate::numerics::MAX_TERMS + 3];
+
+impl<const X: usize, const H: usize, const NODES: usize, const LINKS: usize, const Q: usize>
+    LineState<X, H, NODES, LINKS, Q>
+{
+    /// The engine's view of the line at `t0`: its constraints, the series as a kernel
+    /// takes them (with the active set and multipliers when it has one-sided constraints),
+    /// the work space with `poly`, and the event counts.
+    fn parts<'a>(
+        &'a mut self,
+        t0: f64,
+        poly: &'a mut Poly,
+    ) -> (
+        Constraints<'a>,
+        SeriesMut<'a>,
+        Work<'a>,
+        &'a mut EventCounts,
+    ) {
+        let one_sided = self.bed.is_some() || self.restitution.is_some();
+        let c = Constraints {
+            bed: self.bed,
+            restitution: self.restitution,
+            lengths: &self.lengths,
+            moving: (1, LINKS),
+        };
+        let s = SeriesMut {
+            step: self.step,
+            t0,
+            x: &mut self.x,
+            y: &mut self.y,
+            h: &mut self.h,
+            v: &mut self.v,
+            q: &[],
+            p: &[],
+            gx: &[],
+            gy: &[],
+            signs: &mut [],
+            drag_zero: 0.0,
+            contact: if one_sided {
+                &mut self.contact
+            } else {
+                &mut []
+            },
+            slack: if one_sided { &mut self.slack } else { &mut [] },
+            reaction: if one_sided {
+                &mut self.reaction
+            } else {
+                &mut []
+            },
+            tension: if one_sided {
+                &mut self.tension
+            } else {
+                &mut []
+            },
+        };
+        let work = Work {
+            fresh_nodes: &mut self.fresh_nodes,
+            fresh_links: &mut self.fresh_links,
+            was_contact: &mut self.was_contact,
+            was_slack: &mut self.was_slack,
+            poly,
+        };
+        (c, s, work, &mut self.counts)
+    }
 }
 
 impl<
@@ -296,15 +352,16 @@ impl<
 > FixedLine<K, X, H, NODES, LINKS, Q>
 {
     /// A line at time `t` with nodes at `nodes` moving with `velocities` (N + 1 of each,
-    /// m and m/s), the nodes `resting` on the bed at height `bed` (with a bed), the ends
-    /// at `ends` (left, right), ticking `tick` seconds; `reference_mass` is the kernel's R
-    /// (the chain's mass over N). Fails with `Shape` when the sizes do not fit the kernel,
-    /// with [`TickError::Tick`] for a tick that is not a positive number of seconds.
+    /// m and m/s), the nodes `resting` on the bed (with a bed), its one-sided constraints
+    /// `one_sided`, the ends at `ends` (left, right), ticking `tick` seconds;
+    /// `reference_mass` is the kernel's R (the chain's mass over N). Fails with `Shape`
+    /// when the sizes do not fit the kernel, with [`TickError::Tick`] for a tick that is
+    /// not a positive number of seconds.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         kernel: K,
         reference_mass: f64,
-        bed: Option<f64>,
+        one_sided: OneSided<'_>,
         tick: f64,
         t: f64,
         nodes: &[[f64; 2]],
@@ -328,12 +385,44 @@ impl<
             || nodes.len() != n + 1
             || velocities.len() != n + 1
             || resting.len() != n + 1
+            || one_sided.lengths.len() != n
         {
             return Err(shape);
         }
-        let s = LineState {
+        let mut line = Self {
+            kernel,
+            s: Self::state(reference_mass, &one_sided, tick, t, ends),
+        };
+        line.s.place(m + 3, nodes, velocities, resting);
+        // A moving line's velocities made consistent with the active set, one-sided (a
+        // node the start pulls up lifts off), as a run starts (`crate::equations`); from
+        // `crate::initial::initial_state` they are already, and only the active set may
+        // change.
+        let moving = velocities.iter().any(|v| v[0] != 0.0 || v[1] != 0.0);
+        if (one_sided.bed.is_some() || one_sided.restitution.is_some()) && moving {
+            let mut poly: Poly = [0.0; crate::numerics::MAX_TERMS + 3];
+            let (_, mut s, mut work, counts) = line.s.parts(t, &mut poly);
+            crate::active_set::start_impact(&mut line.kernel, &mut s, &mut work, t, counts)
+                .map_err(|source| TickError::Kernel { t, source })?;
+        }
+        Ok(line)
+    }
+
+    /// The state of a new line, at rest at the origin.
+    fn state(
+        reference_mass: f64,
+        one_sided: &OneSided<'_>,
+        tick: f64,
+        t: f64,
+        ends: [EndSample; 2],
+    ) -> LineState<X, H, NODES, LINKS, Q> {
+        let mut lengths = [0.0; LINKS];
+        lengths.copy_from_slice(one_sided.lengths);
+        LineState {
             reference_mass,
-            bed,
+            bed: one_sided.bed,
+            restitution: one_sided.restitution,
+            lengths,
             tick,
             t,
             samples: ends,
@@ -347,45 +436,14 @@ impl<
             contact: [false; NODES],
             slack: [false; LINKS],
             solved: false,
-            fresh: [false; NODES],
+            fresh_nodes: [false; NODES],
+            fresh_links: [false; LINKS],
+            was_contact: [false; NODES],
+            was_slack: [false; LINKS],
             pending: None,
-            landings: 0,
-            lift_offs: 0,
+            counts: EventCounts::default(),
             subintervals: 0,
-        };
-        let mut line = Self { kernel, s };
-        let pl = m + 3;
-        for k in 0..=n {
-            line.s.x[k * pl] = nodes[k][0];
-            line.s.y[k * pl] = nodes[k][1];
-            line.s.x[k * pl + 1] = tick * velocities[k][0];
-            line.s.y[k * pl + 1] = tick * velocities[k][1];
-            if let Some(b) = bed.filter(|_| resting[k] && k > 0 && k < n) {
-                line.s.contact[k] = true;
-                line.s.y[k * pl] = b;
-            }
         }
-        // A moving line's velocities made consistent with the resting nodes, one-sided (a
-        // node the start pulls up lifts off), as a run starts (`crate::problem`); from
-        // `crate::initial::initial_state` they are already, and only the active set may
-        // change.
-        let moving = velocities.iter().any(|v| v[0] != 0.0 || v[1] != 0.0);
-        if bed.is_some() && moving {
-            let before = line.s.contact;
-            let cause = Impact::Start {
-                left: [0.0; 2],
-                right: [0.0; 2],
-            };
-            line.kernel
-                .impact(view!(line.s, t), cause)
-                .map_err(|source| TickError::Kernel { t, source })?;
-            for k in 0..NODES {
-                if before[k] && !line.s.contact[k] {
-                    line.s.lift_offs += 1;
-                }
-            }
-        }
-        Ok(line)
     }
 
     /// Advances one tick to the ends' samples `left` and `right` at its end. On an error
@@ -412,6 +470,9 @@ impl<
         result
     }
 
+    /// The tick to the samples `left` and `right`: one subinterval after another from the
+    /// last tick's end, each cut at the first event inside it, until one reaches the
+    /// tick's end.
     fn advance(&mut self, left: &EndSample, right: &EndSample) -> Result<(), TickError> {
         let n = LINKS;
         let m = self.kernel.terms();
@@ -438,54 +499,61 @@ impl<
                 });
             }
             let step = t_end - t0;
-            // The moving nodes' start from the last subinterval's end (Eqs. 19, 22), its
-            // velocity coefficient rescaled to this subinterval's length.
-            let ratio = step / self.s.step;
-            for k in 1..n {
-                for c in [&mut self.s.x, &mut self.s.y] {
-                    let node = &mut c[k * pl..(k + 1) * pl];
-                    if self.s.solved {
-                        continue_coordinate(node);
-                    }
-                    node[1] *= ratio;
-                    node[2..].fill(0.0);
-                }
-            }
-            self.s.step = step;
+            self.s.continue_to(step, pl);
             for (k, path) in [(0, &paths[0]), (n, &paths[1])] {
                 path[0].taylor_in_time(t0, step, &mut self.s.x[k * pl..(k + 1) * pl]);
                 path[1].taylor_in_time(t0, step, &mut self.s.y[k * pl..(k + 1) * pl]);
             }
-            self.s.fresh = [false; NODES];
-            self.apply_pending(t0)?;
-            self.solve(t0)?;
-            // Release a resting node the solve pulls down, one at a time, and solve again.
-            while let Some(k) = self.most_negative_reaction() {
-                self.s.contact[k] = false;
-                self.s.fresh[k] = true;
-                self.s.lift_offs += 1;
-                self.solve(t0)?;
-            }
-            self.s.solved = true;
-            self.s.subintervals += 1;
-            match self.first_event(pl, fl) {
-                Some((tau, event)) if tau < 1.0 => {
+            match self.subinterval(t0)? {
+                Some(tau) if tau < 1.0 => {
                     // Cut at the event (one 1e-9 of the subinterval on at the very start).
                     let s = tau.max(1e-9);
                     self.rescale(s, pl, fl);
-                    self.s.pending = Some(event);
                     t0 += step * s;
                 }
-                Some((_, event)) => {
-                    self.s.pending = Some(event);
-                    break;
-                }
-                None => break,
+                _ => break,
             }
         }
         self.s.t = t_end;
         self.s.samples = [*left, *right];
         Ok(())
+    }
+
+    /// One subinterval from `t0`, its ends' series set: the pending event applied, the
+    /// solve, the releases (each solved again), and the first event inside it found
+    /// (pending for the next start). Its tau, if any.
+    fn subinterval(&mut self, t0: f64) -> Result<Option<f64>, TickError> {
+        let mut poly: Poly = [0.0; crate::numerics::MAX_TERMS + 3];
+        let kernel_error = |source| TickError::Kernel { t: t0, source };
+        let pending = self.s.pending.take();
+        {
+            let (c, mut s, mut work, counts) = self.s.parts(t0, &mut poly);
+            crate::active_set::apply_pending(
+                &c,
+                pending,
+                &mut self.kernel,
+                &mut s,
+                &mut work,
+                t0,
+                counts,
+            )
+            .map_err(kernel_error)?;
+        }
+        self.solve(t0)?;
+        // Release what the solve says pulls the wrong way, one at a time, and solve again.
+        loop {
+            let (c, mut s, mut work, counts) = self.s.parts(t0, &mut poly);
+            if !crate::active_set::release(&c, &mut s, &mut work, t0, counts) {
+                break;
+            }
+            self.solve(t0)?;
+        }
+        self.s.solved = true;
+        self.s.subintervals += 1;
+        let (c, s, mut work, _) = self.s.parts(t0, &mut poly);
+        let first = crate::active_set::first_event(&c, Solved::from(&s), &mut work);
+        self.s.pending = first.map(|(_, kind, i)| (kind, i));
+        Ok(first.map(|(tau, _, _)| tau))
     }
 
     /// The last subinterval's series to `s` times its length (position coefficient j times
@@ -507,43 +575,18 @@ impl<
         self.s.step *= s;
     }
 
-    /// The event found at the end of the last subinterval, at this one's start: a landing
-    /// node set on the bed with its impact, a lifting node released.
-    fn apply_pending(&mut self, t0: f64) -> Result<(), TickError> {
-        let pl = self.kernel.terms() + 3;
-        match self.s.pending.take() {
-            Some(BedEvent::Landing(k)) => {
-                let Some(b) = self.s.bed else { return Ok(()) };
-                self.s.contact[k] = true;
-                self.s.y[k * pl] = b;
-                let speed = self.s.y[k * pl + 1] / self.s.step;
-                let cause = Impact::Landing {
-                    node: k,
-                    gentle: speed.abs() < GENTLE_IMPACT,
-                };
-                self.kernel
-                    .impact(view!(self.s, t0), cause)
-                    .map_err(|source| TickError::Kernel { t: t0, source })?;
-                self.s.landings += 1;
-            }
-            Some(BedEvent::LiftOff(k)) => {
-                self.s.contact[k] = false;
-                self.s.fresh[k] = true;
-                self.s.lift_offs += 1;
-            }
-            None => {}
-        }
-        Ok(())
-    }
-
+    /// The kernel's solve of the subinterval at `t0`, and the check that its series are
+    /// finite.
     fn solve(&mut self, t0: f64) -> Result<(), TickError> {
         let constants = LinkConstants {
             link_length: 0.0,
             mass_per_length: 0.0,
             gravity: 0.0,
         };
+        let mut poly: Poly = [0.0; crate::numerics::MAX_TERMS + 3];
+        let (_, s, _, _) = self.s.parts(t0, &mut poly);
         self.kernel
-            .solve(&constants, view!(self.s, t0))
+            .solve(&constants, s)
             .map_err(|source| TickError::Kernel { t: t0, source })?;
         let finite = [
             &self.s.x[..],
@@ -560,44 +603,6 @@ impl<
         } else {
             Err(TickError::NonFinite { t: t0 })
         }
-    }
-
-    /// The resting node with the most negative bed reaction at the subinterval's start.
-    fn most_negative_reaction(&self) -> Option<usize> {
-        let fl = self.kernel.terms() + 1;
-        let mut worst: Option<(f64, usize)> = None;
-        for k in 0..NODES {
-            let r = self.s.reaction[k * fl];
-            if self.s.contact[k] && r < 0.0 && worst.is_none_or(|(w, _)| r < w) {
-                worst = Some((r, k));
-            }
-        }
-        worst.map(|(_, k)| k)
-    }
-
-    /// The first landing or lift-off in (0, 1] of the solved subinterval.
-    fn first_event(&self, pl: usize, fl: usize) -> Option<(f64, BedEvent)> {
-        let b = self.s.bed?;
-        let mut first: Option<(f64, BedEvent)> = None;
-        let mut poly = [0.0; crate::numerics::MAX_TERMS + 3];
-        for k in 1..LINKS {
-            let (p, event, fresh) = if self.s.contact[k] {
-                let p = &mut poly[..fl];
-                p.copy_from_slice(&self.s.reaction[k * fl..(k + 1) * fl]);
-                (p, BedEvent::LiftOff(k), false)
-            } else {
-                let p = &mut poly[..pl];
-                p.copy_from_slice(&self.s.y[k * pl..(k + 1) * pl]);
-                p[0] -= b;
-                (p, BedEvent::Landing(k), self.s.fresh[k])
-            };
-            if let Some(tau) = first_departure(p, fresh)
-                && first.is_none_or(|(f, _)| tau < f)
-            {
-                first = Some((tau, event));
-            }
-        }
-        first
     }
 
     /// Time at the end of the last tick (s).
@@ -627,8 +632,59 @@ impl<
         self.s.contact[k]
     }
 
+    /// Whether link l is slack (at the last subinterval's start).
+    pub fn is_slack(&self, l: usize) -> bool {
+        self.s.slack[l]
+    }
+
     /// Landings and lift-offs so far, and the subintervals solved.
     pub fn counts(&self) -> [u64; 3] {
-        [self.s.landings, self.s.lift_offs, self.s.subintervals]
+        [
+            self.s.counts.landings,
+            self.s.counts.lift_offs,
+            self.s.subintervals,
+        ]
+    }
+
+    /// Every kind of event so far.
+    pub fn events(&self) -> EventCounts {
+        self.s.counts
+    }
+}
+
+impl<const X: usize, const H: usize, const NODES: usize, const LINKS: usize, const Q: usize>
+    LineState<X, H, NODES, LINKS, Q>
+{
+    /// The nodes at `nodes` moving with `velocities` (velocities held as T v), those
+    /// `resting` on the bed (interior nodes, with a bed) set exactly on it.
+    fn place(&mut self, pl: usize, nodes: &[[f64; 2]], velocities: &[[f64; 2]], resting: &[bool]) {
+        let n = LINKS;
+        for k in 0..=n {
+            self.x[k * pl] = nodes[k][0];
+            self.y[k * pl] = nodes[k][1];
+            self.x[k * pl + 1] = self.tick * velocities[k][0];
+            self.y[k * pl + 1] = self.tick * velocities[k][1];
+            if let Some(b) = self.bed.filter(|_| resting[k] && k > 0 && k < n) {
+                self.contact[k] = true;
+                self.y[k * pl] = b;
+            }
+        }
+    }
+
+    /// The moving nodes' start from the last subinterval's end (Eqs. 19, 22), their
+    /// velocity coefficients rescaled to the next subinterval's length `step`.
+    fn continue_to(&mut self, step: f64, pl: usize) {
+        let ratio = step / self.step;
+        for k in 1..LINKS {
+            for c in [&mut self.x, &mut self.y] {
+                let node = &mut c[k * pl..(k + 1) * pl];
+                if self.solved {
+                    continue_coordinate(node);
+                }
+                node[1] *= ratio;
+                node[2..].fill(0.0);
+            }
+        }
+        self.step = step;
     }
 }

@@ -288,6 +288,30 @@ pub struct SeriesMut<'a> {
     pub tension: &'a mut [f64],
 }
 
+impl SeriesMut<'_> {
+    /// The same view for a shorter borrow (to hand to a kernel and keep this one).
+    pub fn reborrow(&mut self) -> SeriesMut<'_> {
+        SeriesMut {
+            step: self.step,
+            t0: self.t0,
+            x: self.x,
+            y: self.y,
+            h: self.h,
+            v: self.v,
+            q: self.q,
+            p: self.p,
+            gx: self.gx,
+            gy: self.gy,
+            signs: self.signs,
+            drag_zero: self.drag_zero,
+            contact: self.contact,
+            slack: self.slack,
+            reaction: self.reaction,
+            tension: self.tension,
+        }
+    }
+}
+
 impl Series {
     /// The view a kernel works on.
     pub fn view(&mut self) -> SeriesMut<'_> {

@@ -210,13 +210,7 @@ pub struct Seabed {
     pub height: f64,
 }
 
-/// Whether a moving node at height `y` rests on the bed at `bed` at the start of a run:
-/// within 1e-9 of its link's length `a` above it (the static shape's lying nodes are
-/// exactly on it; positions read from a file to about that).
-#[inline]
-pub fn rests_at_start(y: f64, bed: f64, a: f64) -> bool {
-    y <= bed + 1e-9 * a
-}
+pub use crate::active_set::rests_at_start;
 
 /// Drag coefficients of the scene.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -492,6 +486,16 @@ impl ChainProps {
             gravity: g,
             bed: p.seabed.map(|b| b.height),
             restitution: p.slack.map(|s| s.restitution),
+        }
+    }
+
+    /// The one-sided constraints as a fixed-size line takes them
+    /// ([`crate::fixed::FixedLine::new`]).
+    pub fn one_sided(&self) -> crate::fixed::OneSided<'_> {
+        crate::fixed::OneSided {
+            bed: self.bed,
+            restitution: self.restitution,
+            lengths: &self.a,
         }
     }
 

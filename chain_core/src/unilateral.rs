@@ -1,44 +1,15 @@
 //! The stepper's side of the one-sided constraints ([`crate::effects::seabed`],
-//! [`crate::effects::slack`]): the active set (resting nodes, slack links), the search for
-//! the first event inside a solved subinterval, and the events applied at the next
-//! subinterval's start (a landing or a snap with its impact, a lift-off or a link going
-//! slack without one).
-//!
-//! Each event function is a polynomial in tau from the subinterval's series, and its first
-//! sign change is isolated by [`crate::events::first_sign_change`], so two close crossings
-//! are not missed:
-//!
-//! | event | function | sign before |
-//! |---|---|---|
-//! | landing of node k | y_k(tau) - b | + |
-//! | lift-off of node k | R_k(tau) (bed reaction) | + |
-//! | link l goes slack | T_l(tau) (mean tension) | + |
-//! | slack link l snaps | a_l^2 - \|d_l(tau)\|^2, to degree M + 2 | + |
-//!
-//! A function that starts at zero to round-off on the side it leaves (a node that has just
-//! lifted off, a link that has just gone slack) starts at zero, not below it, so it is not
-//! stopped for at tau = 0; for those two, whose rate and curvature are zero as well when
-//! released (the multiplier has just reached zero), the first three coefficients are.
+//! [`crate::effects::slack`]): the active set's rules run by [`crate::active_set`] (the
+//! engine a [`crate::fixed::FixedLine`] drives too), over the stepper's series, with the
+//! events of a run recorded as [`Event`]s: their impulses, energies, and each impact's
+//! velocity jump along the line and the tension before it.
 
 use serde::Serialize;
 
-use crate::events::first_departure;
-use crate::kernel::{GENTLE_IMPACT, Impact, Kernel, KernelError, Series};
+use crate::active_set::{Constraints, ImpactOutcome, Record, Work};
+pub use crate::active_set::{EventKind, links_at_node};
+use crate::kernel::{Kernel, KernelError, Series, SeriesMut};
 use crate::model::ChainProps;
-
-/// What happened at an event.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum EventKind {
-    /// A node reached the seabed (plastic impact).
-    Landing,
-    /// A resting node's reaction reached zero: it leaves the bed.
-    LiftOff,
-    /// A link's tension reached zero: it goes slack.
-    Slack,
-    /// A slack link reached its length: it snaps taut (impact).
-    Snap,
-}
 
 /// One event of a run.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
@@ -91,12 +62,6 @@ impl Event {
     }
 }
 
-/// The first and last of the links that meet at node `k` (zero-based) of a chain of `n`
-/// links: k - 1 and k, one link at an end.
-pub fn links_at_node(k: usize, n: usize) -> (usize, usize) {
-    (k.saturating_sub(1), k.min(n - 1))
-}
-
 /// Where an impact happens along the line, for its velocity jump and the tension before it
 /// ([`Event::axial_velocity_jump`], [`Event::tension_before`]): the impact's nodes (one or
 /// two, zero-based), the links along which their jump is taken, and the links whose
@@ -133,35 +98,35 @@ impl ImpactSite {
         }
     }
 
-    /// The nodes' velocities (held as T v in `series`, in m/s here).
-    fn velocities(&self, series: &Series) -> [[f64; 2]; 2] {
-        let (pl, inv_t) = (series.position_len(), 1.0 / series.step);
+    /// The nodes' velocities (held as T v in `s`, `pl` coefficients per node; in m/s
+    /// here).
+    fn velocities(&self, s: &SeriesMut<'_>, pl: usize) -> [[f64; 2]; 2] {
+        let inv_t = 1.0 / s.step;
         self.nodes
-            .map(|k| [series.x[k * pl + 1] * inv_t, series.y[k * pl + 1] * inv_t])
+            .map(|k| [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t])
     }
 
     /// The largest tension T_l(1) of the neighbour links at the end of the subinterval
-    /// that leads to the impact (the series still holds it, rescaled to end there).
-    /// `reference_mass` R converts the series' scaled tensions to newtons (R / T^2).
-    fn tension_before(&self, series: &Series, reference_mass: f64) -> f64 {
-        let fl = series.force_len();
-        let scale = reference_mass / (series.step * series.step);
+    /// that leads to the impact (the series still holds it, rescaled to end there, `fl`
+    /// coefficients per link). `reference_mass` R converts the series' scaled tensions to
+    /// newtons (R / T^2).
+    fn tension_before(&self, s: &SeriesMut<'_>, fl: usize, reference_mass: f64) -> f64 {
+        let scale = reference_mass / (s.step * s.step);
         self.neighbours
             .clone()
-            .map(|l| scale * crate::numerics::at_one(&series.tension[l * fl..(l + 1) * fl])[0])
+            .map(|l| scale * crate::numerics::at_one(&s.tension[l * fl..(l + 1) * fl])[0])
             .fold(0.0, f64::max)
     }
 
-    /// The largest jump from `before` to the velocities now in `series`, along the site's
+    /// The largest jump from `before` to the velocities now in `s`, along the site's
     /// links: max |(v+_k - v-_k) . d_l| / |d_l|.
-    fn axial_jump(&self, series: &Series, before: [[f64; 2]; 2]) -> f64 {
-        let pl = series.position_len();
-        let after = self.velocities(series);
+    fn axial_jump(&self, s: &SeriesMut<'_>, pl: usize, before: [[f64; 2]; 2]) -> f64 {
+        let after = self.velocities(s, pl);
         let mut jump: f64 = 0.0;
         for &l in &self.links[..self.link_count] {
             let d = [
-                series.x[(l + 1) * pl] - series.x[l * pl],
-                series.y[(l + 1) * pl] - series.y[l * pl],
+                s.x[(l + 1) * pl] - s.x[l * pl],
+                s.y[(l + 1) * pl] - s.y[l * pl],
             ];
             let len = d[0].hypot(d[1]);
             if len == 0.0 {
@@ -173,6 +138,59 @@ impl ImpactSite {
             }
         }
         jump
+    }
+}
+
+/// The events of a run as the engine tells them ([`Record`]), kept as [`Event`]s (indices
+/// from 1, as in the files), with each impact's site measured before and after it.
+struct Log<'a> {
+    events: &'a mut Vec<Event>,
+    links: usize,
+    reference_mass: f64,
+    /// The impact's site and its nodes' velocities before it, between the two calls.
+    site: Option<(ImpactSite, [[f64; 2]; 2], f64)>,
+}
+
+impl Log<'_> {
+    /// The position and force coefficients per node of `s`.
+    fn lens(&self, s: &SeriesMut<'_>) -> (usize, usize) {
+        (s.x.len() / (self.links + 1), s.h.len() / (self.links + 1))
+    }
+}
+
+impl Record for Log<'_> {
+    fn bare(&mut self, t: f64, kind: EventKind, index: usize) {
+        self.events.push(Event::bare(t, kind, index + 1));
+    }
+
+    fn before_impact(&mut self, s: &SeriesMut<'_>, kind: EventKind, index: usize) {
+        let (pl, fl) = self.lens(s);
+        let site = ImpactSite::of(kind, index, self.links);
+        let before = site.velocities(s, pl);
+        let tension = site.tension_before(s, fl, self.reference_mass);
+        self.site = Some((site, before, tension));
+    }
+
+    fn impact(
+        &mut self,
+        t: f64,
+        kind: EventKind,
+        index: usize,
+        outcome: &ImpactOutcome,
+        s: &SeriesMut<'_>,
+    ) {
+        let mut event = Event::bare(t, kind, index + 1);
+        if let Some((site, before, tension)) = self.site.take() {
+            event.tension_before = tension;
+            event.axial_velocity_jump = site.axial_jump(s, self.lens(s).0, before);
+        }
+        let out = &outcome.impulses;
+        event.impulse = out.impulse;
+        event.energy_loss = outcome.energy_loss;
+        event.end_work = outcome.end_work;
+        event.left_impulse = out.left;
+        event.right_impulse = out.right;
+        self.events.push(event);
     }
 }
 
@@ -190,12 +208,12 @@ pub struct Unilateral {
     pending: Option<(EventKind, usize)>,
     /// Events since the observer last took them.
     events: Vec<Event>,
-    /// Event polynomial buffer.
+    /// The engine's work space ([`Work`]): an event polynomial, the nodes and links
+    /// released at the current subinterval's start (lift-off, slack), and the active set
+    /// before an impact.
     poly: Vec<f64>,
-    /// Nodes and links released at the current subinterval's start (lift-off, slack).
     fresh_nodes: Vec<bool>,
     fresh_links: Vec<bool>,
-    /// The active set before an impact, to record what it released.
     was_contact: Vec<bool>,
     was_slack: Vec<bool>,
 }
@@ -219,282 +237,85 @@ impl Unilateral {
         }
     }
 
-    /// The active set at the start: the moving nodes at the bed
-    /// ([`crate::effects::seabed::rests_at_start`]) rest on it, set exactly there; every
-    /// link is taut. The stepper then makes the velocities consistent with it
-    /// ([`crate::kernel::Impact::Start`]), which may release some.
-    pub fn start(&self, series: &mut Series) {
-        let pl = series.position_len();
-        if let Some(b) = self.bed {
-            for k in self.moving.clone() {
-                let a = self.lengths[k.min(self.lengths.len() - 1)];
-                if crate::effects::seabed::rests_at_start(series.y[k * pl], b, a) {
-                    series.contact[k] = true;
-                    series.y[k * pl] = b;
-                }
-            }
-        }
+    /// The engine's view of the constraints, its work space and the events' log.
+    fn parts(&mut self) -> (Constraints<'_>, Work<'_>, Log<'_>) {
+        (
+            Constraints {
+                bed: self.bed,
+                restitution: self.restitution,
+                lengths: &self.lengths,
+                moving: (self.moving.start, self.moving.end),
+            },
+            Work {
+                fresh_nodes: &mut self.fresh_nodes,
+                fresh_links: &mut self.fresh_links,
+                was_contact: &mut self.was_contact,
+                was_slack: &mut self.was_slack,
+                poly: &mut self.poly,
+            },
+            Log {
+                events: &mut self.events,
+                links: self.lengths.len(),
+                reference_mass: self.reference_mass,
+                site: None,
+            },
+        )
     }
 
-    /// Makes the velocities at the start consistent with the active set
-    /// ([`Impact::Start`], one-sided) and logs at `t0` what that releases or closes (lift-
-    /// offs, slack links; landings and snaps); the start's energy is the initial state's, not
-    /// an impact's loss. Velocities from [`crate::initial::initial_state`] are consistent
-    /// already: the active set is then what it found.
+    /// The active set at the start ([`crate::active_set::start`]): the moving nodes at the
+    /// bed rest on it, every link is taut. The stepper then makes the velocities
+    /// consistent with it ([`crate::kernel::Impact::Start`]), which may release some.
+    pub fn start(&mut self, series: &mut Series) {
+        let (c, _, _) = self.parts();
+        crate::active_set::start(&c, &mut series.view());
+    }
+
+    /// Makes the velocities at the start consistent with the active set and logs at `t0`
+    /// what that releases or closes ([`crate::active_set::start_impact`]).
     pub fn start_impact<K: Kernel>(
         &mut self,
         kernel: &mut K,
         series: &mut Series,
         t0: f64,
     ) -> Result<(), KernelError> {
-        self.was_contact.copy_from_slice(&series.contact);
-        self.was_slack.copy_from_slice(&series.slack);
-        let at_rest = [0.0; 2];
-        kernel.impact(
-            series.view(),
-            Impact::Start {
-                left: at_rest,
-                right: at_rest,
-            },
-        )?;
-        self.log_changes(series, t0, None);
-        Ok(())
-    }
-
-    /// Logs at `t` what an impact changed in the active set since `was_contact` and
-    /// `was_slack` were taken: lift-offs, landings, snaps, then slack links, each by index,
-    /// as events without an impulse of their own; `own` is the impact's own event, already
-    /// logged.
-    fn log_changes(&mut self, series: &Series, t: f64, own: Option<(EventKind, usize)>) {
-        let not_own = |kind: EventKind, i: usize| own != Some((kind, i));
-        for k in 0..series.contact.len() {
-            if self.was_contact[k] && !series.contact[k] {
-                self.events.push(Event::bare(t, EventKind::LiftOff, k + 1));
-            }
-        }
-        for k in 0..series.contact.len() {
-            if !self.was_contact[k] && series.contact[k] && not_own(EventKind::Landing, k) {
-                self.events.push(Event::bare(t, EventKind::Landing, k + 1));
-            }
-        }
-        for l in 0..series.slack.len() {
-            if self.was_slack[l] && !series.slack[l] && not_own(EventKind::Snap, l) {
-                self.events.push(Event::bare(t, EventKind::Snap, l + 1));
-            }
-        }
-        for l in 0..series.slack.len() {
-            if !self.was_slack[l] && series.slack[l] && not_own(EventKind::Snap, l) {
-                self.events.push(Event::bare(t, EventKind::Slack, l + 1));
-            }
-        }
+        let (_, mut work, mut log) = self.parts();
+        crate::active_set::start_impact(kernel, &mut series.view(), &mut work, t0, &mut log)
     }
 
     /// Applies the event found at the end of the last subinterval to the start of the one
-    /// in `series` (positions, velocities and the ends' series set), at time `t0`.
+    /// in `series` (positions, velocities and the ends' series set), at time `t0`
+    /// ([`crate::active_set::apply_pending`]).
     pub fn apply_pending<K: Kernel>(
         &mut self,
         kernel: &mut K,
         series: &mut Series,
         t0: f64,
     ) -> Result<(), KernelError> {
-        self.fresh_nodes.fill(false);
-        self.fresh_links.fill(false);
-        let Some((kind, i)) = self.pending.take() else {
-            return Ok(());
-        };
-        let pl = series.position_len();
-        let mut event = Event::bare(t0, kind, i + 1);
-        let impact = match kind {
-            EventKind::Landing => {
-                series.contact[i] = true;
-                series.y[i * pl] = self.bed.expect("a bed for a landing");
-                let speed = series.y[i * pl + 1] / series.step;
-                Some(Impact::Landing {
-                    node: i,
-                    gentle: speed.abs() < GENTLE_IMPACT,
-                })
-            }
-            EventKind::LiftOff => {
-                series.contact[i] = false;
-                self.fresh_nodes[i] = true;
-                None
-            }
-            EventKind::Slack => {
-                series.slack[i] = true;
-                self.fresh_links[i] = true;
-                None
-            }
-            EventKind::Snap => {
-                series.slack[i] = false;
-                // A snap that hardly stretches is plastic: with e > 0 a link pulled
-                // steadily would otherwise bounce at its length without end.
-                let (inv_t, a) = (1.0 / series.step, self.lengths[i]);
-                let d = [
-                    series.x[(i + 1) * pl] - series.x[i * pl],
-                    series.y[(i + 1) * pl] - series.y[i * pl],
-                ];
-                let dv = [
-                    (series.x[(i + 1) * pl + 1] - series.x[i * pl + 1]) * inv_t,
-                    (series.y[(i + 1) * pl + 1] - series.y[i * pl + 1]) * inv_t,
-                ];
-                let speed = (d[0] * dv[0] + d[1] * dv[1]) / a;
-                let gentle = speed.abs() < GENTLE_IMPACT;
-                let restitution = match self.restitution {
-                    Some(e) if !gentle => e,
-                    _ => 0.0,
-                };
-                Some(Impact::Snap {
-                    link: i,
-                    restitution,
-                    gentle,
-                })
-            }
-        };
-        let mut bounced = None;
-        if let Some(cause) = impact {
-            let n = series.links;
-            let inv_t = 1.0 / series.step;
-            let end_velocity =
-                |s: &Series, k: usize| [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t];
-            let (vl, vr) = (end_velocity(series, 0), end_velocity(series, n));
-            self.was_contact.copy_from_slice(&series.contact);
-            self.was_slack.copy_from_slice(&series.slack);
-            let site = ImpactSite::of(kind, i, n);
-            let before = site.velocities(series);
-            event.tension_before = site.tension_before(series, self.reference_mass);
-            let out = kernel.impact(series.view(), cause)?;
-            event.axial_velocity_jump = site.axial_jump(series, before);
-            // The supports push the chain with -(H_1, V_1) and (H_{N+1}, V_{N+1}).
-            let work = out.right[0] * vr[0] + out.right[1] * vr[1]
-                - out.left[0] * vl[0]
-                - out.left[1] * vl[1];
-            event.impulse = out.impulse;
-            event.energy_loss = work - (out.energy_after - out.energy_before);
-            event.end_work = work;
-            event.left_impulse = out.left;
-            event.right_impulse = out.right;
-            if let Impact::Snap {
-                link, restitution, ..
-            } = cause
-                && restitution > 0.0
-            {
-                // Separating again: slack right after the snap.
-                series.slack[link] = true;
-                bounced = Some(link);
-            }
-        }
-        self.events.push(event);
-        if let Some(link) = bounced {
-            self.events
-                .push(Event::bare(event.t, EventKind::Slack, link + 1));
-        }
-        if impact.is_some() {
-            // What the impact's unilateral impulses released and closed, at the same
-            // instant (its impulse and loss are the first event's).
-            self.log_changes(series, event.t, Some((kind, i)));
-        }
-        Ok(())
+        let pending = self.pending.take();
+        let (c, mut work, mut log) = self.parts();
+        crate::active_set::apply_pending(
+            &c,
+            pending,
+            kernel,
+            &mut series.view(),
+            &mut work,
+            t0,
+            &mut log,
+        )
     }
 
-    /// After a solve at `t0`: the resting node or taut link that pulls the wrong way most
-    /// (the most negative reaction or tension) is released (recorded as an event at `t0`).
-    /// Whether one was (the subinterval must then be solved again). One at a time: releasing
-    /// one changes the others' multipliers, as in an active-set method.
+    /// After a solve at `t0`: releases the resting node or taut link that pulls the wrong
+    /// way most, logged at `t0`; whether one was ([`crate::active_set::release`]).
     pub fn release(&mut self, series: &mut Series, t0: f64) -> bool {
-        let fl = series.force_len();
-        let mut worst: Option<(f64, EventKind, usize)> = None;
-        let mut consider = |v: f64, kind: EventKind, i: usize| {
-            if v < 0.0 && worst.is_none_or(|(w, _, _)| v < w) {
-                worst = Some((v, kind, i));
-            }
-        };
-        for k in 0..series.contact.len() {
-            if series.contact[k] {
-                consider(series.reaction[k * fl], EventKind::LiftOff, k);
-            }
-        }
-        if self.restitution.is_some() {
-            for l in 0..series.slack.len() {
-                if !series.slack[l] {
-                    consider(series.tension[l * fl], EventKind::Slack, l);
-                }
-            }
-        }
-        let Some((_, kind, i)) = worst else {
-            return false;
-        };
-        match kind {
-            EventKind::LiftOff => {
-                series.contact[i] = false;
-                self.fresh_nodes[i] = true;
-            }
-            _ => {
-                series.slack[i] = true;
-                self.fresh_links[i] = true;
-            }
-        }
-        self.events.push(Event::bare(t0, kind, i + 1));
-        true
+        let (c, mut work, mut log) = self.parts();
+        crate::active_set::release(&c, &mut series.view(), &mut work, t0, &mut log)
     }
 
     /// The first event in (0, 1] of the solved subinterval in `series`, if any, which is
-    /// then applied at the next subinterval's start.
+    /// then applied at the next subinterval's start ([`crate::active_set::first_event`]).
     pub fn first_event(&mut self, series: &Series) -> Option<f64> {
-        let (pl, fl) = (series.position_len(), series.force_len());
-        let mut first: Option<(f64, EventKind, usize)> = None;
-        let (fresh_nodes, fresh_links) = (&self.fresh_nodes, &self.fresh_links);
-        let mut consider = |poly: &mut [f64], kind: EventKind, i: usize| {
-            // A constraint released at this start (a node lifted off, a link gone slack).
-            let fresh = match kind {
-                EventKind::Landing => fresh_nodes[i],
-                EventKind::Snap => fresh_links[i],
-                _ => false,
-            };
-            if let Some(tau) = first_departure(poly, fresh)
-                && first.is_none_or(|(f, _, _)| tau < f)
-            {
-                first = Some((tau, kind, i));
-            }
-        };
-        if let Some(b) = self.bed {
-            for k in self.moving.clone() {
-                if series.contact[k] {
-                    let p = &mut self.poly[..fl];
-                    p.copy_from_slice(&series.reaction[k * fl..(k + 1) * fl]);
-                    consider(p, EventKind::LiftOff, k);
-                } else {
-                    let p = &mut self.poly[..pl];
-                    p.copy_from_slice(&series.y[k * pl..(k + 1) * pl]);
-                    p[0] -= b;
-                    consider(p, EventKind::Landing, k);
-                }
-            }
-        }
-        if self.restitution.is_some() {
-            for l in 0..series.links {
-                if series.slack[l] {
-                    // a^2 - |d|^2 to the series' degree.
-                    let p = &mut self.poly[..pl];
-                    let (x0, x1) = (&series.x[l * pl..], &series.x[(l + 1) * pl..]);
-                    let (y0, y1) = (&series.y[l * pl..], &series.y[(l + 1) * pl..]);
-                    for (j, pj) in p.iter_mut().enumerate() {
-                        let mut sq = 0.0;
-                        for i in 0..=j {
-                            sq += (x1[i] - x0[i]) * (x1[j - i] - x0[j - i])
-                                + (y1[i] - y0[i]) * (y1[j - i] - y0[j - i]);
-                        }
-                        *pj = -sq;
-                    }
-                    p[0] += self.lengths[l] * self.lengths[l];
-                    consider(p, EventKind::Snap, l);
-                } else {
-                    let p = &mut self.poly[..fl];
-                    p.copy_from_slice(&series.tension[l * fl..(l + 1) * fl]);
-                    consider(p, EventKind::Slack, l);
-                }
-            }
-        }
-        let (tau, kind, i) = first?;
+        let (c, mut work, _) = self.parts();
+        let (tau, kind, i) = crate::active_set::first_event(&c, series.into(), &mut work)?;
         self.pending = Some((kind, i));
         Some(tau)
     }

@@ -56,7 +56,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut line = Line::new(
         kernel,
         start.props.reference_mass,
-        start.props.bed,
+        start.props.one_sided(),
         dt,
         0.0,
         &start.state.nodes,

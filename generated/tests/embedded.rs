@@ -134,7 +134,7 @@ fn seabed_line_ticks_do_not_allocate_and_match_a_run() {
     let mut line = SeabedLine::new(
         kernel(),
         start.props.reference_mass,
-        start.props.bed,
+        start.props.one_sided(),
         dt,
         0.0,
         &start.state.nodes,
@@ -206,7 +206,7 @@ fn seabed_line_ticks_do_not_allocate_and_match_a_run() {
     let far = SeabedLine::new(
         kernel(),
         start.props.reference_mass,
-        start.props.bed,
+        start.props.one_sided(),
         40.0,
         t,
         &(0..=50).map(|k| long.position(k)).collect::<Vec<_>>(),
@@ -219,7 +219,7 @@ fn seabed_line_ticks_do_not_allocate_and_match_a_run() {
     let zero_tick = SeabedLine::new(
         kernel(),
         start.props.reference_mass,
-        start.props.bed,
+        start.props.one_sided(),
         0.0,
         0.0,
         &start.state.nodes,
@@ -237,4 +237,104 @@ fn seabed_line_ticks_do_not_allocate_and_match_a_run() {
     assert_eq!((line.time(), line.pin_force(50)), (t, f));
     long.tick(&start.ends[0], &heave(t + dt)).unwrap();
     assert!(long.time() > t);
+}
+
+/// The fixed-size line with slack links, on the active-set engine a run uses: the seed's
+/// second example with slack links (scenes/example2_slack.toml: N = 10, M = 13 from its
+/// tolerance 1e-10, plastic snaps; the right end pulled down faster than g, so links near
+/// it go slack and snap taut again), on the effects kernel, ticked every 5 ms with the
+/// right end's exact samples, against a run of the scene. Bounds: the same number of
+/// slack and snap events (35 and 34); the fairlead force within 1e-8 of its largest value
+/// over 10 s (observed: 3e-10; the line follows the ends' quintic Hermite paths between
+/// samples, O(dt^6) from the scene's cosines, without the run's drift projection and step
+/// control, and a snap's jump in the force turns any difference in its time into a force
+/// difference at once); no allocation in a tick.
+#[test]
+fn slack_line_ticks_match_a_run() {
+    use chain_core::effects::EffectKernel;
+    use chain_core::fixed::FixedLine;
+    use chain_core::unilateral::EventKind;
+    type SlackLine = FixedLine<EffectKernel, 176, 154, 11, 10, 140>;
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/example2_slack.toml");
+    let scene = chain_core::scene::parse_scene(&std::fs::read_to_string(path).unwrap()).unwrap();
+    assert_eq!(scene.solver.terms, 13);
+    let start = chain_core::initial::fixed_start(&scene.model, &scene.initial).unwrap();
+    let kernel = || EffectKernel::new(start.props.clone(), scene.solver.terms);
+    let right = |t: f64| EndSample {
+        pos: [30.0 + 5.0 * (0.25 * t).cos(), 20.0 + 3.0 * (2.25 * t).cos()],
+        vel: [-1.25 * (0.25 * t).sin(), -6.75 * (2.25 * t).sin()],
+        acc: [-0.3125 * (0.25 * t).cos(), -15.1875 * (2.25 * t).cos()],
+    };
+    assert_eq!(right(0.0).pos, start.ends[1].pos);
+    let dt = 0.005;
+    let mut line = SlackLine::new(
+        kernel(),
+        start.props.reference_mass,
+        start.props.one_sided(),
+        dt,
+        0.0,
+        &start.state.nodes,
+        &start.state.velocities,
+        &start.resting,
+        start.ends,
+    )
+    .unwrap();
+    let ticks = 2000u32;
+    let mut forces = vec![[0.0; 2]; ticks as usize + 1];
+    let before = allocations();
+    for tick in 1..=ticks {
+        line.tick(&start.ends[0], &right(f64::from(tick) * dt))
+            .unwrap();
+        forces[tick as usize] = line.pin_force(10);
+    }
+    assert_eq!(
+        allocations() - before,
+        0,
+        "allocations during {ticks} ticks"
+    );
+    let events = line.events();
+    let init = chain_core::initial::initial_state(&scene.model, &scene.initial).unwrap();
+    let mut stepper = chain_core::stepper::Stepper::with_settings(
+        &scene.model,
+        kernel(),
+        &init.state,
+        &scene.solver,
+    );
+    let (mut worst, mut scale) = (0.0f64, 0.0f64);
+    let (mut slacks, mut snaps) = (0u64, 0u64);
+    let mut all = [[0.0; 2]; 11];
+    for tick in 1..=ticks {
+        let t = f64::from(tick) * dt;
+        while stepper.next_start() < t - 1e-12 {
+            stepper.advance().unwrap();
+            for e in stepper.drain_events() {
+                match e.kind {
+                    EventKind::Slack => slacks += 1,
+                    EventKind::Snap => snaps += 1,
+                    _ => {}
+                }
+            }
+        }
+        let (a, b) = stepper.span();
+        stepper.dense().pin_forces((t - a) / (b - a), &mut all);
+        let (f, g) = (forces[tick as usize], all[10]);
+        worst = worst.max((f[0] - g[0]).hypot(f[1] - g[1]));
+        scale = scale.max(g[0].hypot(g[1]));
+    }
+    println!(
+        "fixed line: {} slack, {} snaps; run: {slacks}, {snaps}; largest force difference {:e} of {scale} N",
+        events.slacks,
+        events.snaps,
+        worst / scale
+    );
+    assert!(
+        slacks >= 2 && snaps >= 2,
+        "the scene's links go slack and snap"
+    );
+    assert_eq!((events.slacks, events.snaps), (slacks, snaps));
+    assert!(
+        worst < 1e-8 * scale,
+        "{:e} of the largest force",
+        worst / scale
+    );
 }

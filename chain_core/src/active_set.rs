@@ -1,0 +1,472 @@
+//! The one-sided constraints' rules, once, for every driver: the stepper's
+//! [`crate::unilateral::Unilateral`] and the fixed-size [`crate::fixed::FixedLine`]. The
+//! active set (resting nodes, slack links) lives in the series (`contact`, `slack`); this
+//! module decides how it changes ([`crate::effects::seabed`], [`crate::effects::slack`]):
+//!
+//! * at a run's start, the moving nodes at the bed rest on it ([`start`]), and a moving
+//!   chain's velocities are made consistent with that ([`start_impact`], one-sided);
+//! * after a solve, the resting node or taut link that pulls the wrong way most is released
+//!   ([`release`]), and the subinterval is solved again, until none does;
+//! * in an accepted subinterval, the first event ([`first_event`]): each event function is
+//!   a polynomial in tau from the series, and its first sign change is isolated by
+//!   [`crate::events::first_departure`], so two close crossings are not missed:
+//!
+//!   | event | function | sign before |
+//!   |---|---|---|
+//!   | landing of node k | y_k(tau) - b | + |
+//!   | lift-off of node k | R_k(tau) (bed reaction) | + |
+//!   | link l goes slack | T_l(tau) (mean tension) | + |
+//!   | slack link l snaps | a_l^2 - \|d_l(tau)\|^2, to degree M + 2 | + |
+//!
+//!   A function that starts at zero to round-off on the side it leaves (a node that has
+//!   just lifted off, a link that has just gone slack) starts at zero, not below it, so it
+//!   is not stopped for at tau = 0;
+//! * at the next subinterval's start, that event is applied ([`apply_pending`]): a landing
+//!   or a snap with its impact ([`crate::kernel::Kernel::impact`], the least-energy jump
+//!   of [`crate::jump`]), a lift-off or a link going slack without one.
+//!
+//! What a driver keeps of the events is its own: it gets each through [`Record`]. No
+//! allocation: the work space is the caller's ([`Work`], faer's scratch style), `no_std`.
+
+use crate::kernel::{GENTLE_IMPACT, Impact, Impulses, Kernel, KernelError, Series, SeriesMut};
+
+/// What happened at an event.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "std",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
+pub enum EventKind {
+    /// A node reached the seabed (plastic impact).
+    Landing,
+    /// A resting node's reaction reached zero: it leaves the bed.
+    LiftOff,
+    /// A link's tension reached zero: it goes slack.
+    Slack,
+    /// A slack link reached its length: it snaps taut (impact).
+    Snap,
+}
+
+/// Whether a moving node at height `y` rests on the bed at `bed` at the start of a run:
+/// within 1e-9 of its link's length `a` above it (the static shape's lying nodes are
+/// exactly on it; positions read from a file to about that).
+#[inline]
+pub fn rests_at_start(y: f64, bed: f64, a: f64) -> bool {
+    y <= bed + 1e-9 * a
+}
+
+/// The first and last of the links that meet at node `k` (zero-based) of a chain of `n`
+/// links: k - 1 and k, one link at an end.
+pub fn links_at_node(k: usize, n: usize) -> (usize, usize) {
+    (k.saturating_sub(1), k.min(n - 1))
+}
+
+/// The one-sided constraints of a chain: what the rules read.
+#[derive(Clone, Copy, Debug)]
+pub struct Constraints<'a> {
+    /// The seabed's height, with bed contact.
+    pub bed: Option<f64>,
+    /// The snaps' restitution, with slack links.
+    pub restitution: Option<f64>,
+    /// Each link's length a_l (m).
+    pub lengths: &'a [f64],
+    /// The nodes whose motion is solved for: `moving.0..moving.1`.
+    pub moving: (usize, usize),
+}
+
+/// The caller's work space for the rules: flags of the constraints released at the
+/// current subinterval's start, the active set before an impact, and an event polynomial
+/// (M + 3 long).
+pub struct Work<'a> {
+    /// Nodes lifted off and links gone slack at the current subinterval's start (N + 1
+    /// and N).
+    pub fresh_nodes: &'a mut [bool],
+    pub fresh_links: &'a mut [bool],
+    /// The active set before an impact (N + 1 and N), to tell what it released.
+    pub was_contact: &'a mut [bool],
+    pub was_slack: &'a mut [bool],
+    /// An event function's coefficients.
+    pub poly: &'a mut [f64],
+}
+
+/// An impact's outcome, as the event that caused it records it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ImpactOutcome {
+    /// The kernel's impulses and kinetic energies ([`crate::kernel::Impulses`]).
+    pub impulses: Impulses,
+    /// Work of the prescribed ends' impulses on the chain (J).
+    pub end_work: f64,
+    /// Energy the impact dissipated (J): the ends' work less the change of kinetic energy.
+    pub energy_loss: f64,
+}
+
+/// What a driver keeps of the events, told as they happen (indices zero-based).
+pub trait Record {
+    /// An event at `t` without an impact of its own: a lift-off or a link going slack,
+    /// or what an impact released or closed.
+    fn bare(&mut self, t: f64, kind: EventKind, index: usize);
+    /// Just before the impact of the pending event `kind` at `index`: `s` holds the
+    /// subinterval's start with the velocities before it.
+    fn before_impact(&mut self, _s: &SeriesMut<'_>, _kind: EventKind, _index: usize) {}
+    /// The pending event applied at `t` with its impact (a landing, a snap); `s` holds the
+    /// velocities after it.
+    fn impact(
+        &mut self,
+        t: f64,
+        kind: EventKind,
+        index: usize,
+        outcome: &ImpactOutcome,
+        s: &SeriesMut<'_>,
+    );
+}
+
+/// N, and the position and force series' lengths per node, of the series `s` of the chain
+/// of `c`.
+fn sizes(c: &Constraints<'_>, s: &SeriesMut<'_>) -> (usize, usize, usize) {
+    let n = c.lengths.len();
+    (n, s.x.len() / (n + 1), s.h.len() / (n + 1))
+}
+
+/// The active set at a run's start: the moving nodes at the bed ([`rests_at_start`]) rest
+/// on it, set exactly there; every link is taut.
+pub fn start(c: &Constraints<'_>, s: &mut SeriesMut<'_>) {
+    let (_, pl, _) = sizes(c, s);
+    if let Some(b) = c.bed {
+        for k in c.moving.0..c.moving.1 {
+            let a = c.lengths[k.min(c.lengths.len() - 1)];
+            if rests_at_start(s.y[k * pl], b, a) {
+                s.contact[k] = true;
+                s.y[k * pl] = b;
+            }
+        }
+    }
+}
+
+/// Makes the velocities at a start consistent with the active set ([`Impact::Start`],
+/// one-sided) and records at `t` what that releases or closes; the start's energy is the
+/// initial state's, not an impact's loss. Velocities from [`crate::initial`] are
+/// consistent already: the active set is then what it found.
+pub fn start_impact<K: Kernel>(
+    kernel: &mut K,
+    s: &mut SeriesMut<'_>,
+    work: &mut Work<'_>,
+    t: f64,
+    record: &mut impl Record,
+) -> Result<(), KernelError> {
+    work.was_contact.copy_from_slice(s.contact);
+    work.was_slack.copy_from_slice(s.slack);
+    let at_rest = [0.0; 2];
+    let cause = Impact::Start {
+        left: at_rest,
+        right: at_rest,
+    };
+    kernel.impact(s.reborrow(), cause)?;
+    record_changes(s, work, t, None, record);
+    Ok(())
+}
+
+/// Records at `t` what an impact changed in the active set since `work.was_contact` and
+/// `work.was_slack` were taken: lift-offs, landings, snaps, then slack links, each by
+/// index, as events without an impulse of their own; `own` is the impact's own event,
+/// already recorded.
+fn record_changes(
+    s: &SeriesMut<'_>,
+    work: &Work<'_>,
+    t: f64,
+    own: Option<(EventKind, usize)>,
+    record: &mut impl Record,
+) {
+    let not_own = |kind: EventKind, i: usize| own != Some((kind, i));
+    for k in 0..s.contact.len() {
+        if work.was_contact[k] && !s.contact[k] {
+            record.bare(t, EventKind::LiftOff, k);
+        }
+    }
+    for k in 0..s.contact.len() {
+        if !work.was_contact[k] && s.contact[k] && not_own(EventKind::Landing, k) {
+            record.bare(t, EventKind::Landing, k);
+        }
+    }
+    for l in 0..s.slack.len() {
+        if work.was_slack[l] && !s.slack[l] && not_own(EventKind::Snap, l) {
+            record.bare(t, EventKind::Snap, l);
+        }
+    }
+    for l in 0..s.slack.len() {
+        if !work.was_slack[l] && s.slack[l] && not_own(EventKind::Snap, l) {
+            record.bare(t, EventKind::Slack, l);
+        }
+    }
+}
+
+/// The impact of applying `kind` at `i` to the start in `s`, with the active set changed
+/// for it (a landing node set on the bed, a snapping link taut); `None` for events
+/// without one (the flags of what they release are set).
+fn enter_event(
+    c: &Constraints<'_>,
+    s: &mut SeriesMut<'_>,
+    work: &mut Work<'_>,
+    kind: EventKind,
+    i: usize,
+) -> Option<Impact> {
+    let (_, pl, _) = sizes(c, s);
+    match kind {
+        EventKind::Landing => {
+            s.contact[i] = true;
+            s.y[i * pl] = c.bed.expect("a bed for a landing");
+            let speed = s.y[i * pl + 1] / s.step;
+            Some(Impact::Landing {
+                node: i,
+                gentle: speed.abs() < GENTLE_IMPACT,
+            })
+        }
+        EventKind::LiftOff => {
+            s.contact[i] = false;
+            work.fresh_nodes[i] = true;
+            None
+        }
+        EventKind::Slack => {
+            s.slack[i] = true;
+            work.fresh_links[i] = true;
+            None
+        }
+        EventKind::Snap => {
+            s.slack[i] = false;
+            // A snap that hardly stretches is plastic: with e > 0 a link pulled steadily
+            // would otherwise bounce at its length without end.
+            let (inv_t, a) = (1.0 / s.step, c.lengths[i]);
+            let d = [
+                s.x[(i + 1) * pl] - s.x[i * pl],
+                s.y[(i + 1) * pl] - s.y[i * pl],
+            ];
+            let dv = [
+                (s.x[(i + 1) * pl + 1] - s.x[i * pl + 1]) * inv_t,
+                (s.y[(i + 1) * pl + 1] - s.y[i * pl + 1]) * inv_t,
+            ];
+            let speed = (d[0] * dv[0] + d[1] * dv[1]) / a;
+            let gentle = speed.abs() < GENTLE_IMPACT;
+            let restitution = match c.restitution {
+                Some(e) if !gentle => e,
+                _ => 0.0,
+            };
+            Some(Impact::Snap {
+                link: i,
+                restitution,
+                gentle,
+            })
+        }
+    }
+}
+
+/// Applies the event found at the end of the last subinterval (`pending`) to the start of
+/// the one in `s` (positions, velocities and the ends' series set), at time `t0`: the
+/// active set changed, a landing's or a snap's impact, each event recorded (the event,
+/// then a bounce's slack link, then what the impact released or closed).
+#[allow(clippy::too_many_arguments)]
+pub fn apply_pending<K: Kernel>(
+    c: &Constraints<'_>,
+    pending: Option<(EventKind, usize)>,
+    kernel: &mut K,
+    s: &mut SeriesMut<'_>,
+    work: &mut Work<'_>,
+    t0: f64,
+    record: &mut impl Record,
+) -> Result<(), KernelError> {
+    work.fresh_nodes.fill(false);
+    work.fresh_links.fill(false);
+    let Some((kind, i)) = pending else {
+        return Ok(());
+    };
+    let Some(cause) = enter_event(c, s, work, kind, i) else {
+        record.bare(t0, kind, i);
+        return Ok(());
+    };
+    let (n, pl, _) = sizes(c, s);
+    let inv_t = 1.0 / s.step;
+    let end_velocity =
+        |s: &SeriesMut<'_>, k: usize| [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t];
+    let (vl, vr) = (end_velocity(s, 0), end_velocity(s, n));
+    work.was_contact.copy_from_slice(s.contact);
+    work.was_slack.copy_from_slice(s.slack);
+    record.before_impact(s, kind, i);
+    let out = kernel.impact(s.reborrow(), cause)?;
+    // The supports push the chain with -(H_1, V_1) and (H_{N+1}, V_{N+1}).
+    let work_done =
+        out.right[0] * vr[0] + out.right[1] * vr[1] - out.left[0] * vl[0] - out.left[1] * vl[1];
+    let outcome = ImpactOutcome {
+        impulses: out,
+        end_work: work_done,
+        energy_loss: work_done - (out.energy_after - out.energy_before),
+    };
+    record.impact(t0, kind, i, &outcome, s);
+    if let Impact::Snap {
+        link, restitution, ..
+    } = cause
+        && restitution > 0.0
+    {
+        // Separating again: slack right after the snap.
+        s.slack[link] = true;
+        record.bare(t0, EventKind::Slack, link);
+    }
+    // What the impact's unilateral impulses released and closed, at the same instant (its
+    // impulse and loss are the first event's).
+    record_changes(s, work, t0, Some((kind, i)), record);
+    Ok(())
+}
+
+/// After a solve at `t0`: the resting node or taut link that pulls the wrong way most (the
+/// most negative reaction or tension at the start) is released and recorded. Whether one
+/// was (the subinterval must then be solved again). One at a time: releasing one changes
+/// the others' multipliers, as in an active-set method.
+pub fn release(
+    c: &Constraints<'_>,
+    s: &mut SeriesMut<'_>,
+    work: &mut Work<'_>,
+    t0: f64,
+    record: &mut impl Record,
+) -> bool {
+    let (_, _, fl) = sizes(c, s);
+    let mut worst: Option<(f64, EventKind, usize)> = None;
+    let mut consider = |v: f64, kind: EventKind, i: usize| {
+        if v < 0.0 && worst.is_none_or(|(w, _, _)| v < w) {
+            worst = Some((v, kind, i));
+        }
+    };
+    for k in 0..s.contact.len() {
+        if s.contact[k] {
+            consider(s.reaction[k * fl], EventKind::LiftOff, k);
+        }
+    }
+    if c.restitution.is_some() {
+        for l in 0..s.slack.len() {
+            if !s.slack[l] {
+                consider(s.tension[l * fl], EventKind::Slack, l);
+            }
+        }
+    }
+    let Some((_, kind, i)) = worst else {
+        return false;
+    };
+    match kind {
+        EventKind::LiftOff => {
+            s.contact[i] = false;
+            work.fresh_nodes[i] = true;
+        }
+        _ => {
+            s.slack[i] = true;
+            work.fresh_links[i] = true;
+        }
+    }
+    record.bare(t0, kind, i);
+    true
+}
+
+/// What [`first_event`] reads of a solved subinterval: positions, multipliers, the active
+/// set.
+#[derive(Clone, Copy, Debug)]
+pub struct Solved<'a> {
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+    pub reaction: &'a [f64],
+    pub tension: &'a [f64],
+    pub contact: &'a [bool],
+    pub slack: &'a [bool],
+}
+
+impl<'a> From<&'a Series> for Solved<'a> {
+    fn from(s: &'a Series) -> Self {
+        Self {
+            x: &s.x,
+            y: &s.y,
+            reaction: &s.reaction,
+            tension: &s.tension,
+            contact: &s.contact,
+            slack: &s.slack,
+        }
+    }
+}
+
+impl<'a> From<&'a SeriesMut<'_>> for Solved<'a> {
+    fn from(s: &'a SeriesMut<'_>) -> Self {
+        Self {
+            x: s.x,
+            y: s.y,
+            reaction: s.reaction,
+            tension: s.tension,
+            contact: s.contact,
+            slack: s.slack,
+        }
+    }
+}
+
+/// The first event in (0, 1] of the solved subinterval `s`, if any: its tau, kind and
+/// index (the caller applies it at the next start, [`apply_pending`]).
+pub fn first_event(
+    c: &Constraints<'_>,
+    s: Solved<'_>,
+    work: &mut Work<'_>,
+) -> Option<(f64, EventKind, usize)> {
+    let n = c.lengths.len();
+    // M + 3 position and M + 1 force coefficients per node.
+    let pl = s.x.len() / (n + 1);
+    let fl = pl - 2;
+    let mut first: Option<(f64, EventKind, usize)> = None;
+    let (fresh_nodes, fresh_links) = (&*work.fresh_nodes, &*work.fresh_links);
+    let mut consider = |poly: &mut [f64], kind: EventKind, i: usize| {
+        // A constraint released at this start (a node lifted off, a link gone slack).
+        let fresh = match kind {
+            EventKind::Landing => fresh_nodes[i],
+            EventKind::Snap => fresh_links[i],
+            _ => false,
+        };
+        if let Some(tau) = crate::events::first_departure(poly, fresh)
+            && first.is_none_or(|(f, _, _)| tau < f)
+        {
+            first = Some((tau, kind, i));
+        }
+    };
+    if let Some(b) = c.bed {
+        for k in c.moving.0..c.moving.1 {
+            if s.contact[k] {
+                let p = &mut work.poly[..fl];
+                p.copy_from_slice(&s.reaction[k * fl..(k + 1) * fl]);
+                consider(p, EventKind::LiftOff, k);
+            } else {
+                let p = &mut work.poly[..pl];
+                p.copy_from_slice(&s.y[k * pl..(k + 1) * pl]);
+                p[0] -= b;
+                consider(p, EventKind::Landing, k);
+            }
+        }
+    }
+    if c.restitution.is_some() {
+        for l in 0..n {
+            if s.slack[l] {
+                let p = &mut work.poly[..pl];
+                snap_function(s, pl, l, c.lengths[l], p);
+                consider(p, EventKind::Snap, l);
+            } else {
+                let p = &mut work.poly[..fl];
+                p.copy_from_slice(&s.tension[l * fl..(l + 1) * fl]);
+                consider(p, EventKind::Slack, l);
+            }
+        }
+    }
+    first
+}
+
+/// A slack link's snap function a^2 - |d_l(tau)|^2 to the series' degree, into `p`.
+fn snap_function(s: Solved<'_>, pl: usize, l: usize, a: f64, p: &mut [f64]) {
+    let (x0, x1) = (&s.x[l * pl..], &s.x[(l + 1) * pl..]);
+    let (y0, y1) = (&s.y[l * pl..], &s.y[(l + 1) * pl..]);
+    for (j, pj) in p.iter_mut().enumerate() {
+        let mut sq = 0.0;
+        for i in 0..=j {
+            sq += (x1[i] - x0[i]) * (x1[j - i] - x0[j - i])
+                + (y1[i] - y0[i]) * (y1[j - i] - y0[j - i]);
+        }
+        *pj = -sq;
+    }
+    p[0] += a * a;
+}
