@@ -17,6 +17,7 @@ use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
 use super::nodes::At;
+use super::skeleton::Skeleton;
 use super::{Gen, lit, phi2};
 
 impl Gen {
@@ -147,8 +148,6 @@ impl Gen {
         let hlen = lit((n + 1) * self.fl());
         let qlen = lit(n * self.fl());
         let slen = lit(4 * n);
-        let rhs_len = lit(4 * n);
-        let name = format!("generated {}", self.s.module_name());
         let mlit = lit(m);
         let doc = format!(
             " Generated kernel for N = {n} links and M = {m} terms with the effects {}: the arithmetic of `chain_core::effects::EffectKernel` for these sizes and effects only. The chain's constants come from `set_params`; positions in metres, forces in the kernel's scaled units (T^2 C / R, R the reference link mass), the seed's pin-force convention.",
@@ -312,9 +311,6 @@ impl Gen {
                 self.bed = p.bed.ok_or(shape)?;
             });
         }
-        let factor_fn = self.factor_fn();
-        let substitute_fn = self.substitution_fns();
-        let common = self.kernel_common(&name);
         let order_fns: Vec<TokenStream> = (0..=m).map(|j| self.effect_order(j)).collect();
         let order_calls: Vec<TokenStream> = (0..=m)
             .map(|j| {
@@ -468,125 +464,55 @@ impl Gen {
         } else {
             quote!(let signs: &mut [f64; 0] = &mut [];)
         };
-        quote! {
-            #[doc = #doc]
-            #[derive(Clone, Debug)]
-            pub struct #ty {
-                a: [[[f64; 8]; 6]; #nn],
-                l: [[[f64; 4]; 6]; #nn],
-                piv: [[usize; 4]; #nn],
-                inv: [[f64; 4]; #nn],
-                ax: [[f64; #fl]; #nn],
-                ay: [[f64; #fl]; #nn],
-                da: [[f64; #pl]; #nl],
-                db: [[f64; #pl]; #nl],
-                fx: [[f64; #fl]; #nl],
-                fy: [[f64; #fl]; #nl],
-                /// One order's right sides (4 per link) and the pivot rows' right sides of
-                /// each node after the forward substitution (`chain_core::block::BlockLu::solve`).
-                rhs: [f64; #rhs_len],
-                ys: [[f64; 4]; #nn],
-                #(#fields)*
+        let differences = self.first_differences();
+        let solve = quote! {
+            #loads_check
+            #forces_check
+            #signs_check
+            let t2 = s.step * s.step;
+            let inv_t = 1.0 / s.step;
+            let zero = s.drag_zero;
+            #seabed_check
+            #prepare
+            #(#end_acc)*
+            #differences
+            #(#order_calls)*
+            #signs_out
+        };
+        let shape = self.shape_error();
+        let setup = quote! {
+            /// Takes the chain's constants (lengths and masses of the links, and those of
+            /// this kernel's effects); an error if a table's length is not this kernel's
+            /// or, with drag, the current is a profile.
+            pub fn set_params(
+                &mut self,
+                p: &#core::effect_terms::EffectParams<'_>,
+            ) -> Result<(), #core::kernel::KernelError> {
+                #shape
+                #(#sets)*
+                Ok(())
             }
-
-            // Every token of a `chain_solver!` expansion has the macro call's span, which
-            // misleads this lint's line-based heuristic (the generated files pass it).
-            #[allow(clippy::possible_missing_comma)]
-            // The loops over links and nodes index several arrays with one index.
-            #[allow(clippy::needless_range_loop)]
-            impl #ty {
-                /// Number of links N.
-                pub const LINKS: usize = #nl;
-                /// Number of orders M.
-                pub const TERMS: usize = #mlit;
-                /// Length of each position-coefficient buffer, (N + 1)(M + 3).
-                pub const X_LEN: usize = #xlen;
-                /// Length of each force-coefficient buffer, (N + 1)(M + 1).
-                pub const H_LEN: usize = #hlen;
-
+        };
+        self.skeleton(Skeleton {
+            doc,
+            buffer_docs: false,
+            fields: quote!(#(#fields)*),
+            zeros: quote!(#(#inits)*),
+            new_doc: quote! {
                 /// A kernel with zeroed buffers and constants; give the chain's with
                 /// [`Self::set_params`] before solving. It allocates nothing, ever.
-                pub const fn new() -> Self {
-                    Self {
-                        a: [[[0.0; 8]; 6]; #nn],
-                        l: [[[0.0; 4]; 6]; #nn],
-                        piv: [[0; 4]; #nn],
-                        inv: [[0.0; 4]; #nn],
-                        ax: [[0.0; #fl]; #nn],
-                        ay: [[0.0; #fl]; #nn],
-                        da: [[0.0; #pl]; #nl],
-                        db: [[0.0; #pl]; #nl],
-                        fx: [[0.0; #fl]; #nl],
-                        fy: [[0.0; #fl]; #nl],
-                        rhs: [0.0; #rhs_len],
-                        ys: [[0.0; 4]; #nn],
-                        #(#inits)*
-                    }
-                }
-
-                /// Takes the chain's constants (lengths and masses of the links, and those of
-                /// this kernel's effects); an error if a table's length is not this kernel's
-                /// or, with drag, the current is a profile.
-                pub fn set_params(
-                    &mut self,
-                    p: &#core::effect_terms::EffectParams<'_>,
-                ) -> Result<(), #core::kernel::KernelError> {
-                    let shape = #core::kernel::KernelError::Shape { links: #nl, terms: #mlit };
-                    #(#sets)*
-                    Ok(())
-                }
-
-                #factor_fn
-                #substitute_fn
-                #(#order_fns)*
-            }
-
-            impl Default for #ty {
-                fn default() -> Self {
-                    Self::new()
-                }
-            }
-
-            #[allow(clippy::possible_missing_comma)]
-            #[allow(clippy::needless_range_loop)]
-            impl #core::kernel::Kernel for #ty {
-                type Shape = #core::kernel::Fixed<#nl, #mlit>;
-                #common
-                #[allow(unused_variables)]
-                fn solve(
-                    &mut self,
-                    _c: &#core::kernel::LinkConstants,
-                    s: #core::kernel::SeriesMut<'_>,
-                ) -> Result<(), #core::kernel::KernelError> {
-                    let shape = #core::kernel::KernelError::Shape { links: #nl, terms: #mlit };
-                    let x: &mut [f64; #xlen] = s.x.try_into().map_err(|_| shape)?;
-                    let y: &mut [f64; #xlen] = s.y.try_into().map_err(|_| shape)?;
-                    let h: &mut [f64; #hlen] = s.h.try_into().map_err(|_| shape)?;
-                    let v: &mut [f64; #hlen] = s.v.try_into().map_err(|_| shape)?;
-                    #loads_check
-                    #forces_check
-                    #signs_check
-                    let t2 = s.step * s.step;
-                    let inv_t = 1.0 / s.step;
-                    let zero = s.drag_zero;
-                    #seabed_check
-                    #prepare
-                    #(#end_acc)*
-                    for l in 0..#nl {
-                        for i in 0..2 {
-                            self.da[l][i] = x[(l + 1) * #pl + i] - x[l * #pl + i];
-                            self.db[l][i] = y[(l + 1) * #pl + i] - y[l * #pl + i];
-                        }
-                    }
-                    #(#order_calls)*
-                    #signs_out
-                    Ok(())
-                }
-                #impact
-            }
-
-            #jump_impl
-        }
+            },
+            // Every token of a `chain_solver!` expansion has the macro call's span, which
+            // misleads this lint's line-based heuristic (the generated files pass it).
+            allow: quote!(#[allow(clippy::possible_missing_comma)]),
+            setup,
+            orders: quote!(#(#order_fns)*),
+            solve_allow: quote!(#[allow(unused_variables)]),
+            constants: format_ident!("_c"),
+            solve,
+            impact,
+            after: jump_impl,
+        })
     }
 
     /// A seabed kernel's part in an impact (`chain_core::jump::JumpKernel`): its matrix at

@@ -20,9 +20,11 @@ use std::fmt;
 
 mod effects;
 mod nodes;
+mod skeleton;
 
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
+use skeleton::Skeleton;
 
 /// Largest number of orders M (the runtime accepts the same range).
 pub const MAX_TERMS: usize = 32;
@@ -271,21 +273,11 @@ impl Gen {
     }
 
     fn kernel(&self) -> TokenStream {
-        let core = &self.core;
-        let ty = format_ident!("{}", self.s.type_name());
         let n = self.n();
         let m = self.m();
-        let nn = lit(n + 1);
-        let fl = lit(self.fl());
-        let xlen = lit((n + 1) * self.pl());
-        let hlen = lit((n + 1) * self.fl());
         let qlen = lit(n * self.fl());
-        let rhs_len = lit(4 * n);
-        let name = format!("generated {}", self.s.module_name());
         let nlit = lit(n);
-        let nl = lit(n);
         let pl = lit(self.pl());
-        let mlit = lit(m);
         let doc = format!(
             " Generated kernel for N = {n} links and M = {m} terms (effects: {}). It implements the generic kernel's arithmetic for these sizes only; positions are in metres, forces in the kernel's scaled units (T^2 C / R, see `chain_core::kernel`), and the pin-force convention is the seed's: link k carries +(H_{{k+1}}, V_{{k+1}}) at node k+1 and -(H_k, V_k) at node k.",
             if self.s.effects.names().is_empty() {
@@ -294,9 +286,6 @@ impl Gen {
                 self.s.effects.names().join(", ")
             }
         );
-        let factor_fn = self.factor_fn();
-        let substitute_fn = self.substitution_fns();
-        let common = self.kernel_common(&name);
         let order_fns: Vec<TokenStream> = (0..=m).map(|j| self.order(j)).collect();
         let (load_args, load_params) = self.load_args();
         let order_calls: Vec<TokenStream> = (0..=m)
@@ -315,120 +304,49 @@ impl Gen {
             quote!()
         };
         let end_acc = self.end_accelerations();
-        quote! {
-            #[doc = #doc]
-            #[derive(Clone, Debug)]
-            pub struct #ty {
-                /// Block of each node after elimination (`chain_core::block::Step::a`).
-                a: [[[f64; 8]; 6]; #nn],
-                /// Multipliers of each node's elimination.
-                l: [[[f64; 4]; 6]; #nn],
-                /// Pivot row chosen at each column of each node.
-                piv: [[usize; 4]; #nn],
-                /// Reciprocals of U's diagonal.
-                inv: [[f64; 4]; #nn],
-                /// Second-derivative coefficients X_{kr}, Y_{kr} of every node.
-                ax: [[f64; #fl]; #nn],
-                ay: [[f64; #fl]; #nn],
-                /// Link differences dA_{li}, dB_{li} of the orders known so far.
-                da: [[f64; #pl]; #nl],
-                db: [[f64; #pl]; #nl],
-                /// Effective forces Fx_{lr}, Fy_{lr} at each link's far node.
-                fx: [[f64; #fl]; #nl],
-                fy: [[f64; #fl]; #nl],
-                /// One order's right sides (4 per link) and the pivot rows' right sides of
-                /// each node after the forward substitution (`chain_core::block::BlockLu::solve`).
-                rhs: [f64; #rhs_len],
-                ys: [[f64; 4]; #nn],
+        let differences = self.first_differences();
+        let solve = quote! {
+            #loads_check
+            let a = c.link_length;
+            let inv_a = 1.0 / a;
+            let t2 = s.step * s.step;
+            let gravity = c.gravity;
+            let mu = c.mass_per_length;
+            let mut dirs = [[0.0f64; 2]; #nlit];
+            for l in 0..#nlit {
+                dirs[l] = [
+                    (x[(l + 1) * #pl] - x[l * #pl]) * inv_a,
+                    (y[(l + 1) * #pl] - y[l * #pl]) * inv_a,
+                ];
             }
-
-            // The loops over links and nodes index several arrays with one index.
-            #[allow(clippy::needless_range_loop)]
-            impl #ty {
-                /// Number of links N.
-                pub const LINKS: usize = #nlit;
-                /// Number of orders M.
-                pub const TERMS: usize = #mlit;
-                /// Length of each position-coefficient buffer, (N + 1)(M + 3).
-                pub const X_LEN: usize = #xlen;
-                /// Length of each force-coefficient buffer, (N + 1)(M + 1).
-                pub const H_LEN: usize = #hlen;
-
+            self.factor(&dirs)?;
+            #(#end_acc)*
+            #differences
+            // Reciprocals, as `chain_core::kernel::GenericKernel::solve` uses them.
+            let half_inv_a = 0.5 * inv_a;
+            let inv_mu = 1.0 / mu;
+            for l in 0..#nlit {
+                self.rhs_0(l, &dirs, #load_args t2, gravity, inv_a, half_inv_a, inv_mu);
+            }
+            #(#order_calls)*
+        };
+        self.skeleton(Skeleton {
+            doc,
+            buffer_docs: true,
+            fields: quote!(),
+            zeros: quote!(),
+            new_doc: quote! {
                 /// A kernel with zeroed buffers; it allocates nothing, ever.
-                pub const fn new() -> Self {
-                    Self {
-                        a: [[[0.0; 8]; 6]; #nn],
-                        l: [[[0.0; 4]; 6]; #nn],
-                        piv: [[0; 4]; #nn],
-                        inv: [[0.0; 4]; #nn],
-                        ax: [[0.0; #fl]; #nn],
-                        ay: [[0.0; #fl]; #nn],
-                        da: [[0.0; #pl]; #nl],
-                        db: [[0.0; #pl]; #nl],
-                        fx: [[0.0; #fl]; #nl],
-                        fy: [[0.0; #fl]; #nl],
-                        rhs: [0.0; #rhs_len],
-                        ys: [[0.0; 4]; #nn],
-                    }
-                }
-
-                #factor_fn
-                #substitute_fn
-                #(#order_fns)*
-            }
-
-            impl Default for #ty {
-                fn default() -> Self {
-                    Self::new()
-                }
-            }
-
-            #[allow(clippy::needless_range_loop)]
-            impl #core::kernel::Kernel for #ty {
-                type Shape = #core::kernel::Fixed<#nlit, #mlit>;
-                #common
-                fn solve(
-                    &mut self,
-                    c: &#core::kernel::LinkConstants,
-                    s: #core::kernel::SeriesMut<'_>,
-                ) -> Result<(), #core::kernel::KernelError> {
-                    let shape = #core::kernel::KernelError::Shape { links: #nlit, terms: #mlit };
-                    let x: &mut [f64; #xlen] = s.x.try_into().map_err(|_| shape)?;
-                    let y: &mut [f64; #xlen] = s.y.try_into().map_err(|_| shape)?;
-                    let h: &mut [f64; #hlen] = s.h.try_into().map_err(|_| shape)?;
-                    let v: &mut [f64; #hlen] = s.v.try_into().map_err(|_| shape)?;
-                    #loads_check
-                    let a = c.link_length;
-                    let inv_a = 1.0 / a;
-                    let t2 = s.step * s.step;
-                    let gravity = c.gravity;
-                    let mu = c.mass_per_length;
-                    let mut dirs = [[0.0f64; 2]; #nlit];
-                    for l in 0..#nlit {
-                        dirs[l] = [
-                            (x[(l + 1) * #pl] - x[l * #pl]) * inv_a,
-                            (y[(l + 1) * #pl] - y[l * #pl]) * inv_a,
-                        ];
-                    }
-                    self.factor(&dirs)?;
-                    #(#end_acc)*
-                    for l in 0..#nlit {
-                        for i in 0..2 {
-                            self.da[l][i] = x[(l + 1) * #pl + i] - x[l * #pl + i];
-                            self.db[l][i] = y[(l + 1) * #pl + i] - y[l * #pl + i];
-                        }
-                    }
-                    // Reciprocals, as `chain_core::kernel::GenericKernel::solve` uses them.
-                    let half_inv_a = 0.5 * inv_a;
-                    let inv_mu = 1.0 / mu;
-                    for l in 0..#nlit {
-                        self.rhs_0(l, &dirs, #load_args t2, gravity, inv_a, half_inv_a, inv_mu);
-                    }
-                    #(#order_calls)*
-                    Ok(())
-                }
-            }
-        }
+            },
+            allow: quote!(),
+            setup: quote!(),
+            orders: quote!(#(#order_fns)*),
+            solve_allow: quote!(),
+            constants: format_ident!("c"),
+            solve,
+            impact: quote!(),
+            after: quote!(),
+        })
     }
 
     /// The prescribed ends' second-derivative coefficients X, Y of every order (Eq. 28).
@@ -447,33 +365,6 @@ impl Gen {
                 })
             })
             .collect()
-    }
-
-    /// The `Kernel` methods every generated kernel has alike: sizes, name and the pivot
-    /// ratio (`chain_core::block::BlockLu::pivot_ratio`: every pivot's reciprocal).
-    fn kernel_common(&self, name: &str) -> TokenStream {
-        let core = &self.core;
-        let (nl, ml) = (lit(self.n()), lit(self.m()));
-        let pivot_terms = self.pivot_terms();
-        quote! {
-            fn shape(&self) -> Self::Shape {
-                #core::kernel::Fixed
-            }
-            fn links(&self) -> usize {
-                #nl
-            }
-            fn terms(&self) -> usize {
-                #ml
-            }
-            fn engine(&self) -> &str {
-                #name
-            }
-            fn pivot_ratio(&self) -> f64 {
-                let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-                #pivot_terms
-                hi / lo
-            }
-        }
     }
 
     /// Arguments and parameters for the load series, when the effect is on.
