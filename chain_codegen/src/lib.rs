@@ -272,66 +272,12 @@ impl Gen {
         self.s.terms + 1
     }
 
+    /// The seed's kernel (a uniform chain, its weight and the distributed loads): the
+    /// shared skeleton ([`Gen::skeleton`]) with the seed's solve and orders.
     fn kernel(&self) -> TokenStream {
-        let n = self.n();
-        let m = self.m();
-        let qlen = lit(n * self.fl());
-        let nlit = lit(n);
-        let pl = lit(self.pl());
-        let doc = format!(
-            " Generated kernel for N = {n} links and M = {m} terms (effects: {}). It implements the generic kernel's arithmetic for these sizes only; positions are in metres, forces in the kernel's scaled units (T^2 C / R, see `chain_core::kernel`), and the pin-force convention is the seed's: link k carries +(H_{{k+1}}, V_{{k+1}}) at node k+1 and -(H_k, V_k) at node k.",
-            if self.s.effects.names().is_empty() {
-                "none".to_string()
-            } else {
-                self.s.effects.names().join(", ")
-            }
-        );
-        let order_fns: Vec<TokenStream> = (0..=m).map(|j| self.order(j)).collect();
-        let (load_args, load_params) = self.load_args();
-        let order_calls: Vec<TokenStream> = (0..=m)
-            .map(|j| {
-                let f = format_ident!("order_{}", j);
-                quote!(self.#f(x, y, h, v, #load_args &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);)
-            })
-            .collect();
-        let _ = load_params;
-        let loads_check = if self.s.effects.loads {
-            quote! {
-                let q: &[f64; #qlen] = s.q.try_into().map_err(|_| shape)?;
-                let p: &[f64; #qlen] = s.p.try_into().map_err(|_| shape)?;
-            }
-        } else {
-            quote!()
-        };
-        let end_acc = self.end_accelerations();
-        let differences = self.first_differences();
-        let solve = quote! {
-            #loads_check
-            let a = c.link_length;
-            let inv_a = 1.0 / a;
-            let t2 = s.step * s.step;
-            let gravity = c.gravity;
-            let mu = c.mass_per_length;
-            let mut dirs = [[0.0f64; 2]; #nlit];
-            for l in 0..#nlit {
-                dirs[l] = [
-                    (x[(l + 1) * #pl] - x[l * #pl]) * inv_a,
-                    (y[(l + 1) * #pl] - y[l * #pl]) * inv_a,
-                ];
-            }
-            self.factor(&dirs)?;
-            #(#end_acc)*
-            #differences
-            // Reciprocals, as `chain_core::kernel::GenericKernel::solve` uses them.
-            let half_inv_a = 0.5 * inv_a;
-            let inv_mu = 1.0 / mu;
-            for l in 0..#nlit {
-                self.rhs_0(l, &dirs, #load_args t2, gravity, inv_a, half_inv_a, inv_mu);
-            }
-            #(#order_calls)*
-        };
+        let orders = (0..=self.m()).map(|j| self.order(j));
         self.skeleton(Skeleton {
-            doc,
+            doc: self.seed_doc(),
             buffer_docs: true,
             fields: quote!(),
             zeros: quote!(),
@@ -340,13 +286,86 @@ impl Gen {
             },
             allow: quote!(),
             setup: quote!(),
-            orders: quote!(#(#order_fns)*),
+            orders: quote!(#(#orders)*),
             solve_allow: quote!(),
             constants: format_ident!("c"),
-            solve,
+            solve: self.seed_solve(),
             impact: quote!(),
             after: quote!(),
         })
+    }
+
+    /// The seed kernel's doc comment: its sizes, effects, units and pin-force convention.
+    fn seed_doc(&self) -> String {
+        let (n, m) = (self.n(), self.m());
+        format!(
+            " Generated kernel for N = {n} links and M = {m} terms (effects: {}). It implements the generic kernel's arithmetic for these sizes only; positions are in metres, forces in the kernel's scaled units (T^2 C / R, see `chain_core::kernel`), and the pin-force convention is the seed's: link k carries +(H_{{k+1}}, V_{{k+1}}) at node k+1 and -(H_k, V_k) at node k.",
+            if self.s.effects.names().is_empty() {
+                "none".to_string()
+            } else {
+                self.s.effects.names().join(", ")
+            }
+        )
+    }
+
+    /// `Kernel::solve`'s body for the seed (`chain_core::kernel::GenericKernel::solve`): the
+    /// load series, the factorised matrix ([`Gen::seed_matrix`]), the prescribed ends'
+    /// accelerations of every order (Eq. 28), the known link differences, order 0's right
+    /// sides link by link, then the orders 0..=M in turn.
+    fn seed_solve(&self) -> TokenStream {
+        let (n, m) = (self.n(), self.m());
+        let nl = lit(n);
+        let qlen = lit(n * self.fl());
+        let (load_args, _) = self.load_args();
+        let order_calls = (0..=m).map(|j| {
+            let f = format_ident!("order_{}", j);
+            quote!(self.#f(x, y, h, v, #load_args &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);)
+        });
+        let loads_check = if self.s.effects.loads {
+            quote! {
+                let q: &[f64; #qlen] = s.q.try_into().map_err(|_| shape)?;
+                let p: &[f64; #qlen] = s.p.try_into().map_err(|_| shape)?;
+            }
+        } else {
+            quote!()
+        };
+        let matrix = self.seed_matrix();
+        let end_acc = self.end_accelerations();
+        let differences = self.first_differences();
+        quote! {
+            #loads_check
+            #matrix
+            #(#end_acc)*
+            #differences
+            // Reciprocals, as `chain_core::kernel::GenericKernel::solve` uses them.
+            let half_inv_a = 0.5 * inv_a;
+            let inv_mu = 1.0 / mu;
+            for l in 0..#nl {
+                self.rhs_0(l, &dirs, #load_args t2, gravity, inv_a, half_inv_a, inv_mu);
+            }
+            #(#order_calls)*
+        }
+    }
+
+    /// The matrix of Eqs. (35a-35c, 37) of the subinterval: the chain's constants, the
+    /// links' direction cosines c_k, s_k at its start, and the matrix for them factorised.
+    fn seed_matrix(&self) -> TokenStream {
+        let (nl, pl) = (lit(self.n()), lit(self.pl()));
+        quote! {
+            let a = c.link_length;
+            let inv_a = 1.0 / a;
+            let t2 = s.step * s.step;
+            let gravity = c.gravity;
+            let mu = c.mass_per_length;
+            let mut dirs = [[0.0f64; 2]; #nl];
+            for l in 0..#nl {
+                dirs[l] = [
+                    (x[(l + 1) * #pl] - x[l * #pl]) * inv_a,
+                    (y[(l + 1) * #pl] - y[l * #pl]) * inv_a,
+                ];
+            }
+            self.factor(&dirs)?;
+        }
     }
 
     /// The prescribed ends' second-derivative coefficients X, Y of every order (Eq. 28).
@@ -502,158 +521,36 @@ impl Gen {
         }
     }
 
-    /// Order j: right sides of Eqs. (35a-35c, 37) with the Cauchy products (34a-34f)
-    /// written out for this order, link by link in a loop; forward and back substitution
-    /// through every node's block; the new coefficients.
+    /// dA_{li} of the link `l` at hand, the difference of its nodes' coefficients of order i.
+    fn da(&self, i: usize) -> TokenStream {
+        let il = lit(i);
+        quote!(self.da[l][#il])
+    }
+
+    /// dB_{li} of the link `l` at hand.
+    fn db(&self, i: usize) -> TokenStream {
+        let il = lit(i);
+        quote!(self.db[l][#il])
+    }
+
+    /// Order j of the seed: link l's right sides ([`Gen::link_rhs_fn`]) and the order's
+    /// solve ([`Gen::order_fn`]).
     fn order(&self, j: usize) -> TokenStream {
-        let n = self.n();
-        let pl = self.pl();
-        let fl = self.fl();
-        let f = format_ident!("order_{}", j);
+        let rhs = self.link_rhs_fn(j);
+        let solve = self.order_fn(j);
+        quote! {
+            #rhs
+            #solve
+        }
+    }
+
+    /// `rhs_j`: link l's right sides of Eqs. (35a-35c, 37) at order j into `self.rhs`, the
+    /// terms of [`Gen::link_rhs`].
+    fn link_rhs_fn(&self, j: usize) -> TokenStream {
+        let nl = lit(self.n());
         let (_, load_params) = self.load_args();
-        let weight = self.s.effects.weight;
-        let loads = self.s.effects.loads;
-        let jl = lit(j);
-        let (nl, last) = (lit(n), lit(n - 1));
-        let (pll, fll) = (lit(pl), lit(fl));
-        let da = |i: usize| {
-            let il = lit(i);
-            quote!(self.da[l][#il])
-        };
-        let db = |i: usize| {
-            let il = lit(i);
-            quote!(self.db[l][#il])
-        };
-        let rb0 = if weight && j == 0 {
-            quote!(t2 * gravity)
-        } else {
-            quote!(0.0)
-        };
-        let daj = da(j);
-        let rc0 = if weight {
-            quote!(-t2 * gravity * #daj * half_inv_a)
-        } else {
-            quote!(0.0)
-        };
-        let mut stmts = vec![quote! {
-            let [cl, sl] = dirs[l];
-            let mut ra = 0.0f64;
-            let mut rb: f64 = #rb0;
-            let mut rc: f64 = #rc0;
-        }];
-        if j > 0 {
-            let terms = (0..j).map(|r| {
-                let rl = lit(r);
-                let (dbr, dar) = (db(j - r), da(j - r));
-                quote! {
-                    cauchy += self.fx[l][#rl] * #dbr - self.fy[l][#rl] * #dar;
-                }
-            });
-            stmts.push(quote! {
-                let mut cauchy = 0.0f64;
-                #(#terms)*
-                rc -= cauchy * inv_a;
-            });
-        }
-        if loads {
-            let terms = (0..=j).map(|r| {
-                let rl = lit(r);
-                let (dbr, dar) = (db(j - r), da(j - r));
-                quote!(moment += q[l * #fll + #rl] * #dbr + p[l * #fll + #rl] * #dar;)
-            });
-            stmts.push(quote! {
-                ra -= t2 * q[l * #fll + #jl] * inv_mu;
-                rb += t2 * p[l * #fll + #jl] * inv_mu;
-                let mut moment = 0.0f64;
-                #(#terms)*
-                rc -= t2 * moment * (half_inv_a * inv_mu);
-            });
-        }
-        // `chain_core::kernel::quad_sum`: symmetric pairs once, doubled, then the middle term.
-        let pairs = (1..(j + 3) / 2).map(|r| {
-            let (d1, d2, e1, e2) = (da(r), da(j + 2 - r), db(r), db(j + 2 - r));
-            quote!(pairs += #d1 * #d2 + #e1 * #e2;)
-        });
-        let middle = if j.is_multiple_of(2) {
-            let r = j / 2 + 1;
-            let (d, e) = (da(r), db(r));
-            quote!(quad += #d * #d + #e * #e;)
-        } else {
-            quote!()
-        };
-        let ph = phi2(j);
-        stmts.push(quote! {
-            let mut pairs = 0.0f64;
-            #(#pairs)*
-            let mut quad = 2.0 * pairs;
-            #middle
-            let mut rd = quad * (-#ph * half_inv_a);
-            if l == 0 {
-                let (xa, ya) = (self.ax[0][#jl], self.ay[0][#jl]);
-                ra += 0.5 * xa;
-                rb += 0.5 * ya;
-                rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
-                rd += cl * xa + sl * ya;
-            }
-            if l == #last {
-                let (xa, ya) = (self.ax[#nl][#jl], self.ay[#nl][#jl]);
-                ra += 0.5 * xa;
-                rb += 0.5 * ya;
-                rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
-                rd -= cl * xa + sl * ya;
-            }
-            self.rhs[4 * l] = ra;
-            self.rhs[4 * l + 1] = rb;
-            self.rhs[4 * l + 2] = rc;
-            self.rhs[4 * l + 3] = rd;
-        });
-        let m = self.m();
         let rhs_f = format_ident!("rhs_{}", j);
-        let (load_args, _) = self.load_args();
-        let next_rhs = if j < m {
-            let g = format_ident!("rhs_{}", j + 1);
-            quote!(self.#g(l, dirs, #load_args t2, gravity, inv_a, half_inv_a, inv_mu);)
-        } else {
-            quote!()
-        };
-        let j2 = lit(j + 2);
-        // Each node's new coefficients as soon as the back substitution has them; then, for
-        // link k (nodes k and k+1 known), what later orders reuse (the effective forces of
-        // order j and the differences of order j + 2) and the next order's right sides.
-        let node = |at: nodes::At| {
-            let k = self.node_of(at);
-            let (hi, kl) = (self.flat(at, fl, j), self.idx(at, 0));
-            let mut s = quote! {
-                h[#hi] = u[0];
-                v[#hi] = u[1];
-            };
-            if k > 0 && k < n {
-                let xi2 = self.flat(at, pl, j + 2);
-                s.extend(quote! {
-                    self.ax[#kl][#jl] = u[2];
-                    self.ay[#kl][#jl] = u[3];
-                    x[#xi2] = u[2] * (1.0 / #ph);
-                    y[#xi2] = u[3] * (1.0 / #ph);
-                });
-            }
-            if k < n {
-                s.extend(quote! {
-                    let l = #kl;
-                    self.fx[l][#jl] = h[(l + 1) * #fll + #jl] - (2.0 * self.ax[l + 1][#jl] + self.ax[l][#jl]) * (1.0 / 6.0);
-                    self.fy[l][#jl] = v[(l + 1) * #fll + #jl] - (2.0 * self.ay[l + 1][#jl] + self.ay[l][#jl]) * (1.0 / 6.0);
-                    self.da[l][#j2] = x[(l + 1) * #pll + #j2] - x[l * #pll + #j2];
-                    self.db[l][#j2] = y[(l + 1) * #pll + #j2] - y[l * #pll + #j2];
-                    #next_rhs
-                });
-            }
-            s
-        };
-        let sweep = self.backward_sweep(&node);
-        let xlen = lit((n + 1) * pl);
-        let hlen = lit((n + 1) * fl);
-        let doc = format!(
-            " Order j = {j}: the linear system for X_{{k{j}}}, Y_{{k{j}}}, H_{{k{j}}}, V_{{k{j}}}, from its right sides in `self.rhs`; the right sides of order j + 1 are computed link by link as the back substitution reaches them."
-        );
+        let terms = self.link_rhs(j);
         let rhs_doc = format!(
             " Link l's right sides of Eqs. (35a-35c, 37) at order j = {j} into `self.rhs`: the weight and load terms, the known parts of the Cauchy products (34a-34f) and, at the end links, the prescribed ends' accelerations."
         );
@@ -672,9 +569,166 @@ impl Gen {
                 half_inv_a: f64,
                 inv_mu: f64,
             ) {
-                #(#stmts)*
+                #terms
             }
+        }
+    }
 
+    /// Link l's right sides ra (35a), rb (35b), rc (35c), rd (37) at order j, term by term
+    /// in the generic kernel's order: the weight's, the pin forces' known Cauchy products,
+    /// the loads', the constraint's quadratic sum, the prescribed ends' accelerations.
+    fn link_rhs(&self, j: usize) -> TokenStream {
+        let weight = self.seed_weight_terms(j);
+        let pin_forces = self.pin_force_products(j);
+        let loads = self.seed_load_terms(j);
+        let constraint = self.constraint_terms(j);
+        let ends = self.seed_end_terms(j);
+        quote! {
+            #weight
+            #pin_forces
+            #loads
+            #constraint
+            #ends
+            self.rhs[4 * l] = ra;
+            self.rhs[4 * l + 1] = rb;
+            self.rhs[4 * l + 2] = rc;
+            self.rhs[4 * l + 3] = rd;
+        }
+    }
+
+    /// The weight's terms of link l at order j, with which its right sides start: T^2 g in
+    /// (35b) at order 0 and -T^2 g dA_{lj} / (2a) in (35c); zeros without the weight.
+    fn seed_weight_terms(&self, j: usize) -> TokenStream {
+        let weight = self.s.effects.weight;
+        let rb0 = if weight && j == 0 {
+            quote!(t2 * gravity)
+        } else {
+            quote!(0.0)
+        };
+        let daj = self.da(j);
+        let rc0 = if weight {
+            quote!(-t2 * gravity * #daj * half_inv_a)
+        } else {
+            quote!(0.0)
+        };
+        quote! {
+            let [cl, sl] = dirs[l];
+            let mut ra = 0.0f64;
+            let mut rb: f64 = #rb0;
+            let mut rc: f64 = #rc0;
+        }
+    }
+
+    /// The known part of the pin forces' Cauchy products in (35c) at order j > 0 (Eqs.
+    /// 34a-34d): -(1/a) sum_{r<j} (Fx_{lr} dB_{l,j-r} - Fy_{lr} dA_{l,j-r}); none at order 0.
+    fn pin_force_products(&self, j: usize) -> TokenStream {
+        if j == 0 {
+            return quote!();
+        }
+        let terms = (0..j).map(|r| {
+            let rl = lit(r);
+            let (dbr, dar) = (self.db(j - r), self.da(j - r));
+            quote! {
+                cauchy += self.fx[l][#rl] * #dbr - self.fy[l][#rl] * #dar;
+            }
+        });
+        quote! {
+            let mut cauchy = 0.0f64;
+            #(#terms)*
+            rc -= cauchy * inv_a;
+        }
+    }
+
+    /// The distributed loads' terms of link l at order j: -T^2 q_{lj} / mu in (35a),
+    /// T^2 p_{lj} / mu in (35b) and the moment -T^2 M_{lj} / (R a) in (35c), its sum
+    /// (Eq. 10b; 34e-34f) written out; none without the loads.
+    fn seed_load_terms(&self, j: usize) -> TokenStream {
+        if !self.s.effects.loads {
+            return quote!();
+        }
+        let (jl, fll) = (lit(j), lit(self.fl()));
+        let terms = (0..=j).map(|r| {
+            let rl = lit(r);
+            let (dbr, dar) = (self.db(j - r), self.da(j - r));
+            quote!(moment += q[l * #fll + #rl] * #dbr + p[l * #fll + #rl] * #dar;)
+        });
+        quote! {
+            ra -= t2 * q[l * #fll + #jl] * inv_mu;
+            rb += t2 * p[l * #fll + #jl] * inv_mu;
+            let mut moment = 0.0f64;
+            #(#terms)*
+            rc -= t2 * moment * (half_inv_a * inv_mu);
+        }
+    }
+
+    /// The constraint's right side rd (37) at order j: -(phi_{2j} / 2a) sum_{r=1}^{j+1}
+    /// (dA_r dA_{j+2-r} + dB_r dB_{j+2-r}), the sum as `chain_core::kernel::quad_sum` forms
+    /// it (symmetric pairs once, doubled, then the middle term).
+    fn constraint_terms(&self, j: usize) -> TokenStream {
+        let pairs = (1..(j + 3) / 2).map(|r| {
+            let (d1, d2, e1, e2) = (
+                self.da(r),
+                self.da(j + 2 - r),
+                self.db(r),
+                self.db(j + 2 - r),
+            );
+            quote!(pairs += #d1 * #d2 + #e1 * #e2;)
+        });
+        let middle = if j.is_multiple_of(2) {
+            let r = j / 2 + 1;
+            let (d, e) = (self.da(r), self.db(r));
+            quote!(quad += #d * #d + #e * #e;)
+        } else {
+            quote!()
+        };
+        let ph = phi2(j);
+        quote! {
+            let mut pairs = 0.0f64;
+            #(#pairs)*
+            let mut quad = 2.0 * pairs;
+            #middle
+            let mut rd = quad * (-#ph * half_inv_a);
+        }
+    }
+
+    /// The prescribed ends' accelerations X, Y of order j (Eq. 28), known, moved to the
+    /// right sides of the first link (node 0) and of the last (node N) in (35a-35c, 37).
+    fn seed_end_terms(&self, j: usize) -> TokenStream {
+        let jl = lit(j);
+        let (nl, last) = (lit(self.n()), lit(self.n() - 1));
+        quote! {
+            if l == 0 {
+                let (xa, ya) = (self.ax[0][#jl], self.ay[0][#jl]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 6.0) * xa - cl * (1.0 / 6.0) * ya;
+                rd += cl * xa + sl * ya;
+            }
+            if l == #last {
+                let (xa, ya) = (self.ax[#nl][#jl], self.ay[#nl][#jl]);
+                ra += 0.5 * xa;
+                rb += 0.5 * ya;
+                rc += sl * (1.0 / 3.0) * xa - cl * (1.0 / 3.0) * ya;
+                rd -= cl * xa + sl * ya;
+            }
+        }
+    }
+
+    /// `order_j`: the linear system of order j for X_{kj}, Y_{kj}, H_{kj}, V_{kj} from its
+    /// right sides in `self.rhs`: the forward substitution, then the back substitution from
+    /// the last node, each node's new coefficients ([`Gen::order_node`]) as it reaches them.
+    fn order_fn(&self, j: usize) -> TokenStream {
+        let n = self.n();
+        let f = format_ident!("order_{}", j);
+        let (_, load_params) = self.load_args();
+        let nl = lit(n);
+        let sweep = self.backward_sweep(&|at| self.order_node(at, j));
+        let xlen = lit((n + 1) * self.pl());
+        let hlen = lit((n + 1) * self.fl());
+        let doc = format!(
+            " Order j = {j}: the linear system for X_{{k{j}}}, Y_{{k{j}}}, H_{{k{j}}}, V_{{k{j}}}, from its right sides in `self.rhs`; the right sides of order j + 1 are computed link by link as the back substitution reaches them."
+        );
+        quote! {
             #[doc = #doc]
             #[allow(clippy::too_many_arguments, unused_variables, unused_mut, clippy::eq_op, clippy::identity_op, clippy::erasing_op)]
             fn #f(
@@ -694,6 +748,58 @@ impl Gen {
                 self.forward();
                 #sweep
             }
+        }
+    }
+
+    /// Node k's new coefficients of order j as soon as the back substitution has its
+    /// unknowns `u`: its pin force H_{kj}, V_{kj}; at an interior node its accelerations
+    /// X_{kj}, Y_{kj} and the positions' coefficients A_{k,j+2} = X_{kj} / phi_{2j},
+    /// B_{k,j+2} = Y_{kj} / phi_{2j} (Eq. 28); then link k's ([`Gen::link_reuse`]).
+    fn order_node(&self, at: nodes::At, j: usize) -> TokenStream {
+        let n = self.n();
+        let k = self.node_of(at);
+        let (hi, kl) = (self.flat(at, self.fl(), j), self.idx(at, 0));
+        let (jl, ph) = (lit(j), phi2(j));
+        let mut s = quote! {
+            h[#hi] = u[0];
+            v[#hi] = u[1];
+        };
+        if k > 0 && k < n {
+            let xi2 = self.flat(at, self.pl(), j + 2);
+            s.extend(quote! {
+                self.ax[#kl][#jl] = u[2];
+                self.ay[#kl][#jl] = u[3];
+                x[#xi2] = u[2] * (1.0 / #ph);
+                y[#xi2] = u[3] * (1.0 / #ph);
+            });
+        }
+        if k < n {
+            s.extend(self.link_reuse(at, j));
+        }
+        s
+    }
+
+    /// For link k, once nodes k and k+1 are known at order j, what later orders reuse: the
+    /// effective forces Fx_{kj}, Fy_{kj} at its far node (35c), its differences dA_{k,j+2},
+    /// dB_{k,j+2}, and its right sides of order j + 1.
+    fn link_reuse(&self, at: nodes::At, j: usize) -> TokenStream {
+        let kl = self.idx(at, 0);
+        let (jl, j2) = (lit(j), lit(j + 2));
+        let (pll, fll) = (lit(self.pl()), lit(self.fl()));
+        let (load_args, _) = self.load_args();
+        let next_rhs = if j < self.m() {
+            let g = format_ident!("rhs_{}", j + 1);
+            quote!(self.#g(l, dirs, #load_args t2, gravity, inv_a, half_inv_a, inv_mu);)
+        } else {
+            quote!()
+        };
+        quote! {
+            let l = #kl;
+            self.fx[l][#jl] = h[(l + 1) * #fll + #jl] - (2.0 * self.ax[l + 1][#jl] + self.ax[l][#jl]) * (1.0 / 6.0);
+            self.fy[l][#jl] = v[(l + 1) * #fll + #jl] - (2.0 * self.ay[l + 1][#jl] + self.ay[l][#jl]) * (1.0 / 6.0);
+            self.da[l][#j2] = x[(l + 1) * #pll + #j2] - x[l * #pll + #j2];
+            self.db[l][#j2] = y[(l + 1) * #pll + #j2] - y[l * #pll + #j2];
+            #next_rhs
         }
     }
 }
