@@ -128,71 +128,18 @@ impl Gen {
         }
     }
 
-    /// One node's factorisation: its link's rows, the elimination of its unknowns, its
-    /// leftover rows carried into the next node's block.
+    /// One node's factorisation: its link's rows (35a-35c, 37), the elimination of its
+    /// unknowns column by column ([`Gen::eliminate_column`]), its leftover rows carried
+    /// into the next node's block ([`Gen::carry_rows`]).
     fn factor_body(&self, at: At) -> TokenStream {
-        let core = &self.core;
         let k = self.node_of(at);
-        let kl = self.idx(at, 0);
         let mut body = Vec::new();
         if k < self.n() {
             body.push(self.link_rows(at));
         }
-        let width = self.s.width(k);
-        let node = self.idx(at, 1);
         let plan = self.plan(k);
-        for c in 0..width {
-            let cl = lit(c);
-            let others: Vec<usize> = plan.candidates[c]
-                .iter()
-                .copied()
-                .filter(|&r| r != c)
-                .collect();
-            let search = others.iter().map(|&r| {
-                let rl = lit(r);
-                quote! {
-                    let value = self.a[#kl][#rl][#cl].abs();
-                    if value > best {
-                        best = value;
-                        p = #rl;
-                    }
-                }
-            });
-            let swaps = others.iter().map(|&r| {
-                let rl = lit(r);
-                quote!(#rl => self.a[#kl].swap(#rl, #cl),)
-            });
-            let updates = plan.eliminated[c].iter().map(|&r| {
-                let rl = lit(r);
-                let cells = plan.upper[c].iter().map(|&j| {
-                    let jl = lit(j);
-                    quote!(self.a[#kl][#rl][#jl] -= l * self.a[#kl][#cl][#jl];)
-                });
-                quote! {
-                    let l = self.a[#kl][#rl][#cl] * inv;
-                    self.l[#kl][#rl][#cl] = l;
-                    self.a[#kl][#rl][#cl] = 0.0;
-                    if l != 0.0 {
-                        #(#cells)*
-                    }
-                }
-            });
-            let general = quote! {
-                let mut p = #cl;
-                let mut best = self.a[#kl][#cl][#cl].abs();
-                #(#search)*
-                if best == 0.0 || !best.is_finite() {
-                    return Err(#core::kernel::KernelError::Singular { node: #node });
-                }
-                self.piv[#kl][#cl] = p;
-                match p {
-                    #(#swaps)*
-                    _ => {}
-                }
-                let inv = 1.0 / self.a[#kl][#cl][#cl];
-                self.inv[#kl][#cl] = inv;
-                #(#updates)*
-            };
+        for c in 0..self.s.width(k) {
+            let general = self.eliminate_column(at, c, &plan);
             match self.link_pivot(at, c, &plan) {
                 Some((condition, fast)) => body.push(quote! {
                     if #condition { #fast } else { #general }
@@ -201,25 +148,95 @@ impl Gen {
             }
         }
         if k < self.n() {
-            // The rows left over (in node k+1's columns) become node k+1's first rows; their
-            // coupling columns are zero.
-            let carried = self.s.rows(k) - width;
-            let next = self.s.next(k);
-            let kn = self.idx(at, 1);
-            for i in 0..carried {
-                let il = lit(i);
-                let cells = (0..8).map(|j| {
-                    if j < next {
-                        let (r, c) = (lit(width + i), lit(width + j));
-                        quote!(self.a[#kl][#r][#c])
-                    } else {
-                        quote!(0.0)
-                    }
-                });
-                body.push(quote!(self.a[#kn][#il] = [#(#cells),*];));
-            }
+            body.push(self.carry_rows(at));
         }
         quote!(#(#body)*)
+    }
+
+    /// Column c of node k's elimination with partial pivoting (`chain_core::block::eliminate`):
+    /// the search over the rows that may hold its pivot, a singular block's error, the
+    /// row swap, the pivot's reciprocal, and each row below that may be non-zero there
+    /// eliminated with its multiplier, only in the pivot row's non-zero columns.
+    fn eliminate_column(&self, at: At, c: usize, plan: &NodePlan) -> TokenStream {
+        let core = &self.core;
+        let kl = self.idx(at, 0);
+        let node = self.idx(at, 1);
+        let cl = lit(c);
+        let others: Vec<usize> = plan.candidates[c]
+            .iter()
+            .copied()
+            .filter(|&r| r != c)
+            .collect();
+        let search = others.iter().map(|&r| {
+            let rl = lit(r);
+            quote! {
+                let value = self.a[#kl][#rl][#cl].abs();
+                if value > best {
+                    best = value;
+                    p = #rl;
+                }
+            }
+        });
+        let swaps = others.iter().map(|&r| {
+            let rl = lit(r);
+            quote!(#rl => self.a[#kl].swap(#rl, #cl),)
+        });
+        let updates = plan.eliminated[c].iter().map(|&r| {
+            let rl = lit(r);
+            let cells = plan.upper[c].iter().map(|&j| {
+                let jl = lit(j);
+                quote!(self.a[#kl][#rl][#jl] -= l * self.a[#kl][#cl][#jl];)
+            });
+            quote! {
+                let l = self.a[#kl][#rl][#cl] * inv;
+                self.l[#kl][#rl][#cl] = l;
+                self.a[#kl][#rl][#cl] = 0.0;
+                if l != 0.0 {
+                    #(#cells)*
+                }
+            }
+        });
+        quote! {
+            let mut p = #cl;
+            let mut best = self.a[#kl][#cl][#cl].abs();
+            #(#search)*
+            if best == 0.0 || !best.is_finite() {
+                return Err(#core::kernel::KernelError::Singular { node: #node });
+            }
+            self.piv[#kl][#cl] = p;
+            match p {
+                #(#swaps)*
+                _ => {}
+            }
+            let inv = 1.0 / self.a[#kl][#cl][#cl];
+            self.inv[#kl][#cl] = inv;
+            #(#updates)*
+        }
+    }
+
+    /// The rows of node k's block left over after its elimination (in node k+1's columns)
+    /// as node k+1's first rows (`chain_core::block::carry`); their coupling columns are
+    /// zero.
+    fn carry_rows(&self, at: At) -> TokenStream {
+        let k = self.node_of(at);
+        let kl = self.idx(at, 0);
+        let width = self.s.width(k);
+        let carried = self.s.rows(k) - width;
+        let next = self.s.next(k);
+        let kn = self.idx(at, 1);
+        let rows = (0..carried).map(|i| {
+            let il = lit(i);
+            let cells = (0..8).map(|j| {
+                if j < next {
+                    let (r, c) = (lit(width + i), lit(width + j));
+                    quote!(self.a[#kl][#r][#c])
+                } else {
+                    quote!(0.0)
+                }
+            });
+            quote!(self.a[#kn][#il] = [#(#cells),*];)
+        });
+        quote!(#(#rows)*)
     }
 
     /// At an interior node, columns 0 (H_k) and 1 (V_k): when both rows that compete
