@@ -15,6 +15,12 @@
 //!
 //! One generator serves the proc-macro (`chain_macros`) and `cargo xtask gen`: a
 //! proc-macro crate can export only macros, so the generator is this ordinary library.
+//!
+//! What every kernel has, the struct with its buffers, the size constants, `new` and the
+//! `Kernel` impl around a solve, is emitted in one place (`skeleton`) for both families:
+//! the seed's kernels (this file: their solve and orders) and the kernels for effect sets
+//! (`effects`: theirs, with one section per effect). Both use the elimination along the
+//! chain of `nodes`.
 
 use std::fmt;
 
