@@ -98,105 +98,24 @@ pub fn least_energy_jump<K: JumpKernel>(
     for k in 0..=n {
         kernel.set_before(k, [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t]);
     }
-    let (snap, landing, gentle) = match cause {
-        Impact::Snap {
-            link,
-            restitution,
-            gentle,
-        } => (Some((link, restitution)), None, gentle),
-        Impact::Landing { node, gentle } => (None, Some(node), gentle),
-        // One-sided like any impact: a resting node the start would pull down lifts off.
-        Impact::Start { .. } => (None, None, false),
-    };
-    // The prescribed ends' known velocity jumps (zero but at a start from rest).
-    let jumps = match cause {
-        Impact::Start { left, right } => [left, right],
-        _ => [[0.0; 2]; 2],
-    };
-    let rm = kernel.reference_mass();
+    let cause = Cause::of(cause);
     // The largest pre-impact velocity component: the scale of the rounds' thresholds.
     let vmax = (0..=n)
         .map(|k| kernel.before(k))
-        .chain(jumps)
+        .chain(cause.jumps)
         .fold(0.0f64, |m, v| m.max(v[0].abs()).max(v[1].abs()));
     let mut energy_before = 0.0;
-    // Links are one-sided only with slack links on.
-    let slack_on = kernel.slack_on();
     for round in 0..=4 * n + 4 {
         kernel.factor_at(s.x, s.y, s.contact, s.slack)?;
         if round == 0 {
             energy_before = kernel.kinetic_energy(|k| kernel.before(k));
         }
-        for l in 0..n {
-            let plain = kernel.plain_rows(l, s.slack[l]);
-            let (v0, v1) = (kernel.before(l), kernel.before(l + 1));
-            let [c, sn] = kernel.dir(l);
-            let mut r = [0.0; 4];
-            if !s.slack[l] {
-                let e = match snap {
-                    Some((link, e)) if link == l => e,
-                    _ => 0.0,
-                };
-                r[3] = -(1.0 + e) * (c * (v1[0] - v0[0]) + sn * (v1[1] - v0[1]));
-            }
-            // A prescribed end's known jump, as its known acceleration in a solve (with a
-            // slack link's stretch balance in place of its rate row).
-            for (near, end, jump) in [(true, 0, jumps[0]), (false, n, jumps[1])] {
-                let at_end = if near { l == 0 } else { l + 1 == n };
-                if at_end && jump != [0.0; 2] && kernel.node_kind(end) == NodeKind::Prescribed {
-                    kernel.add_prescribed_end(&mut r, l, near, jump, s.slack[l]);
-                }
-            }
-            // Resting nodes' known jumps -vy- go to the right side.
-            let w = node_width(l, n);
-            for (k, off) in [(l, 0), (l + 1, w)] {
-                if let Some(x) = kernel.node_kind(k).x_col().filter(|_| s.contact[k]) {
-                    let dy = -kernel.before(k)[1];
-                    for (ri, row) in r.iter_mut().zip(&plain) {
-                        *ri -= row[off + x + 1] * dy;
-                    }
-                }
-            }
-            kernel.set_rhs(l, r);
-        }
-        kernel.solve_jump();
-        for k in 0..=n {
-            let u = kernel.sol(k);
-            let (dx, dy) = match kernel.node_kind(k).x_col() {
-                Some(x) if s.contact[k] => (u[x], -kernel.before(k)[1]),
-                Some(x) => (u[x], u[x + 1]),
-                None if k == 0 => (jumps[0][0], jumps[0][1]),
-                None => (jumps[1][0], jumps[1][1]),
-            };
-            kernel.set_jump(k, [dx, dy]);
-        }
-        // The most negative multiplier impulse among those that must not pull or push
-        // the wrong way (not the snapping link's or the landing node's own).
-        let mut scale = 0.0f64;
-        let mut worst: Option<(f64, bool, usize)> = None;
-        for l in 0..n {
-            if s.slack[l] || !slack_on {
-                continue;
-            }
-            let imp = kernel.tension_impulse(l, s.contact);
-            scale = scale.max(imp.abs());
-            if snap.is_none_or(|(link, _)| link != l) && worst.is_none_or(|w| imp < w.0) {
-                worst = Some((imp, true, l));
-            }
-        }
-        for k in 0..=n {
-            if let Some(x) = kernel.node_kind(k).x_col().filter(|_| s.contact[k]) {
-                let imp = kernel.sol(k)[x + 1];
-                scale = scale.max(imp.abs());
-                if landing != Some(k) && worst.is_none_or(|w| imp < w.0) {
-                    worst = Some((imp, false, k));
-                }
-            }
-        }
+        solve_round(kernel, &s, &cause);
         // Round-off is not a negative impulse: relative to the largest impulse, and to
         // the pre-impact momentum scale.
+        let (scale, worst) = most_negative_impulse(kernel, &s, &cause);
         let threshold = (1e-9 * scale).max(1e-12 * vmax * n as f64);
-        let one_sided = !gentle;
+        let one_sided = !cause.gentle;
         match worst {
             Some((imp, link, i)) if one_sided && threshold > 0.0 && imp < -threshold => {
                 if link {
@@ -210,52 +129,201 @@ pub fn least_energy_jump<K: JumpKernel>(
             }
             _ => {}
         }
-        // And one released here that the jump would stretch past its length or push
-        // into the bed comes back (the complementarity's other half).
-        let tol = 1e-9 * vmax;
-        let mut back: Option<(f64, bool, usize)> = None;
-        // Candidates: constraints released by this impact, and slack links at their
-        // full length and nodes at the bed (a zero gap: the impact may close them).
-        let gap_closed = |l: usize| {
-            let d = [
-                s.x[(l + 1) * pl] - s.x[l * pl],
-                s.y[(l + 1) * pl] - s.y[l * pl],
-            ];
-            let a = kernel.link_length(l);
-            d[0] * d[0] + d[1] * d[1] >= a * a * (1.0 - 1e-9)
-        };
-        let bed = kernel.bed();
-        let a0 = kernel.link_length(0);
-        let at_bed = |k: usize| {
-            bed.is_some_and(|b| kernel.node_kind(k).moves() && s.y[k * pl] <= b + 1e-9 * a0)
-        };
-        for l in 0..n {
-            if s.slack[l] && (kernel.released(false, l) || (slack_on && gap_closed(l))) {
-                let [c, sn] = kernel.dir(l);
-                let (v0, v1) = (kernel.before(l), kernel.before(l + 1));
-                let (j0, j1) = (kernel.jump(l), kernel.jump(l + 1));
-                let rate =
-                    c * (v1[0] + j1[0] - v0[0] - j0[0]) + sn * (v1[1] + j1[1] - v0[1] - j0[1]);
-                if rate > tol && back.is_none_or(|b| rate > b.0) {
-                    back = Some((rate, true, l));
-                }
-            }
-        }
-        for k in 0..=n {
-            if !s.contact[k] && (kernel.released(true, k) || at_bed(k)) {
-                let vy = kernel.before(k)[1] + kernel.jump(k)[1];
-                if -vy > tol && back.is_none_or(|b| -vy > b.0) {
-                    back = Some((-vy, false, k));
-                }
-            }
-        }
-        match back {
+        match taken_back(kernel, &s, pl, 1e-9 * vmax) {
             Some((_, true, l)) => s.slack[l] = false,
             Some((_, false, k)) => s.contact[k] = true,
             None => break,
         }
     }
     kernel.clear_released();
+    Ok(after_jump(kernel, s, pl, &cause, energy_before))
+}
+
+/// What an impact's rounds read of its cause: a snapping link with its restitution, a
+/// landing node, whether the impact is gentle (its impulses release nothing), and the
+/// prescribed ends' known velocity jumps (zero but at a start from rest).
+struct Cause {
+    impact: Impact,
+    snap: Option<(usize, f64)>,
+    landing: Option<usize>,
+    gentle: bool,
+    jumps: [[f64; 2]; 2],
+}
+
+impl Cause {
+    fn of(impact: Impact) -> Self {
+        let (snap, landing, gentle) = match impact {
+            Impact::Snap {
+                link,
+                restitution,
+                gentle,
+            } => (Some((link, restitution)), None, gentle),
+            Impact::Landing { node, gentle } => (None, Some(node), gentle),
+            // One-sided like any impact: a resting node the start would pull down lifts off.
+            Impact::Start { .. } => (None, None, false),
+        };
+        let jumps = match impact {
+            Impact::Start { left, right } => [left, right],
+            _ => [[0.0; 2]; 2],
+        };
+        Self {
+            impact,
+            snap,
+            landing,
+            gentle,
+            jumps,
+        }
+    }
+}
+
+/// One round's solve with the active set in `s`: each link's right sides (the taut links'
+/// rate rows -(1 + e) of their stretching rate, the prescribed ends' and the resting
+/// nodes' known jumps), the solve, and each node's velocity jump from it.
+fn solve_round<K: JumpKernel>(kernel: &mut K, s: &SeriesMut<'_>, cause: &Cause) {
+    let n = kernel.jump_links();
+    let jumps = cause.jumps;
+    for l in 0..n {
+        let plain = kernel.plain_rows(l, s.slack[l]);
+        let (v0, v1) = (kernel.before(l), kernel.before(l + 1));
+        let [c, sn] = kernel.dir(l);
+        let mut r = [0.0; 4];
+        if !s.slack[l] {
+            let e = match cause.snap {
+                Some((link, e)) if link == l => e,
+                _ => 0.0,
+            };
+            r[3] = -(1.0 + e) * (c * (v1[0] - v0[0]) + sn * (v1[1] - v0[1]));
+        }
+        // A prescribed end's known jump, as its known acceleration in a solve (with a
+        // slack link's stretch balance in place of its rate row).
+        for (near, end, jump) in [(true, 0, jumps[0]), (false, n, jumps[1])] {
+            let at_end = if near { l == 0 } else { l + 1 == n };
+            if at_end && jump != [0.0; 2] && kernel.node_kind(end) == NodeKind::Prescribed {
+                kernel.add_prescribed_end(&mut r, l, near, jump, s.slack[l]);
+            }
+        }
+        // Resting nodes' known jumps -vy- go to the right side.
+        let w = node_width(l, n);
+        for (k, off) in [(l, 0), (l + 1, w)] {
+            if let Some(x) = kernel.node_kind(k).x_col().filter(|_| s.contact[k]) {
+                let dy = -kernel.before(k)[1];
+                for (ri, row) in r.iter_mut().zip(&plain) {
+                    *ri -= row[off + x + 1] * dy;
+                }
+            }
+        }
+        kernel.set_rhs(l, r);
+    }
+    kernel.solve_jump();
+    for k in 0..=n {
+        let u = kernel.sol(k);
+        let (dx, dy) = match kernel.node_kind(k).x_col() {
+            Some(x) if s.contact[k] => (u[x], -kernel.before(k)[1]),
+            Some(x) => (u[x], u[x + 1]),
+            None if k == 0 => (jumps[0][0], jumps[0][1]),
+            None => (jumps[1][0], jumps[1][1]),
+        };
+        kernel.set_jump(k, [dx, dy]);
+    }
+}
+
+/// The largest impulse of the round's solve, and the most negative among those that must
+/// not pull or push the wrong way (a taut link's tension impulse, with slack links on; a
+/// resting node's bed impulse; not the snapping link's or the landing node's own): its
+/// value, whether it is a link's, and its index.
+fn most_negative_impulse<K: JumpKernel>(
+    kernel: &K,
+    s: &SeriesMut<'_>,
+    cause: &Cause,
+) -> (f64, Option<(f64, bool, usize)>) {
+    let n = kernel.jump_links();
+    // Links are one-sided only with slack links on.
+    let slack_on = kernel.slack_on();
+    let mut scale = 0.0f64;
+    let mut worst: Option<(f64, bool, usize)> = None;
+    for l in 0..n {
+        if s.slack[l] || !slack_on {
+            continue;
+        }
+        let imp = kernel.tension_impulse(l, s.contact);
+        scale = scale.max(imp.abs());
+        if cause.snap.is_none_or(|(link, _)| link != l) && worst.is_none_or(|w| imp < w.0) {
+            worst = Some((imp, true, l));
+        }
+    }
+    for k in 0..=n {
+        if let Some(x) = kernel.node_kind(k).x_col().filter(|_| s.contact[k]) {
+            let imp = kernel.sol(k)[x + 1];
+            scale = scale.max(imp.abs());
+            if cause.landing != Some(k) && worst.is_none_or(|w| imp < w.0) {
+                worst = Some((imp, false, k));
+            }
+        }
+    }
+    (scale, worst)
+}
+
+/// The constraint the round's jump would violate most, to be taken back (the
+/// complementarity's other half), beyond `tol` (m/s): among those released by this impact
+/// and the slack links at their full length and nodes at the bed (a zero gap the impact
+/// may close), the slack link stretched fastest or the node pushed into the bed fastest.
+fn taken_back<K: JumpKernel>(
+    kernel: &K,
+    s: &SeriesMut<'_>,
+    pl: usize,
+    tol: f64,
+) -> Option<(f64, bool, usize)> {
+    let n = kernel.jump_links();
+    let slack_on = kernel.slack_on();
+    let mut back: Option<(f64, bool, usize)> = None;
+    let gap_closed = |l: usize| {
+        let d = [
+            s.x[(l + 1) * pl] - s.x[l * pl],
+            s.y[(l + 1) * pl] - s.y[l * pl],
+        ];
+        let a = kernel.link_length(l);
+        d[0] * d[0] + d[1] * d[1] >= a * a * (1.0 - 1e-9)
+    };
+    let bed = kernel.bed();
+    let a0 = kernel.link_length(0);
+    let at_bed =
+        |k: usize| bed.is_some_and(|b| kernel.node_kind(k).moves() && s.y[k * pl] <= b + 1e-9 * a0);
+    for l in 0..n {
+        if s.slack[l] && (kernel.released(false, l) || (slack_on && gap_closed(l))) {
+            let [c, sn] = kernel.dir(l);
+            let (v0, v1) = (kernel.before(l), kernel.before(l + 1));
+            let (j0, j1) = (kernel.jump(l), kernel.jump(l + 1));
+            let rate = c * (v1[0] + j1[0] - v0[0] - j0[0]) + sn * (v1[1] + j1[1] - v0[1] - j0[1]);
+            if rate > tol && back.is_none_or(|b| rate > b.0) {
+                back = Some((rate, true, l));
+            }
+        }
+    }
+    for k in 0..=n {
+        if !s.contact[k] && (kernel.released(true, k) || at_bed(k)) {
+            let vy = kernel.before(k)[1] + kernel.jump(k)[1];
+            if -vy > tol && back.is_none_or(|b| -vy > b.0) {
+                back = Some((-vy, false, k));
+            }
+        }
+    }
+    back
+}
+
+/// The velocities after the jump written into `s` (a resting node's vertical one zero),
+/// and the impact's impulses: the prescribed ends' pin-force impulses, the snapping link's
+/// tension impulse or the landing node's bed impulse (N s), the kinetic energy before and
+/// after.
+fn after_jump<K: JumpKernel>(
+    kernel: &K,
+    s: SeriesMut<'_>,
+    pl: usize,
+    cause: &Cause,
+    energy_before: f64,
+) -> Impulses {
+    let n = kernel.jump_links();
+    let rm = kernel.reference_mass();
+    let inv_t = 1.0 / s.step;
     let mut out = Impulses::default();
     for k in 0..=n {
         let (v, dv) = (kernel.before(k), kernel.jump(k));
@@ -274,7 +342,7 @@ pub fn least_energy_jump<K: JumpKernel>(
         let u = kernel.sol(n);
         out.right = [u[0] * rm, u[1] * rm];
     }
-    out.impulse = match cause {
+    out.impulse = match cause.impact {
         Impact::Snap { link, .. } => kernel.tension_impulse(link, s.contact) * rm,
         Impact::Landing { node, .. } => match kernel.node_kind(node).x_col() {
             Some(x) if s.contact[node] => kernel.sol(node)[x + 1] * rm,
@@ -285,5 +353,5 @@ pub fn least_energy_jump<K: JumpKernel>(
     out.energy_before = energy_before;
     out.energy_after =
         kernel.kinetic_energy(|k| [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t]);
-    Ok(out)
+    out
 }

@@ -35,7 +35,10 @@ pub const TABLE: &[(&str, Layers)] = &[
                 "leaf numerics",
                 &["numerics", "block", "events", "expr", "settings"],
             ),
-            ("kernels", &["kernel", "effect_terms", "jump", "active_set", "fixed"]),
+            (
+                "kernels",
+                &["kernel", "effect_terms", "jump", "active_set", "fixed"],
+            ),
             ("model", &["model"]),
             ("scene", &["scene", "moordyn", "batch"]),
             ("effects and statics", &["effects", "statics"]),
