@@ -32,8 +32,8 @@ use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 use skeleton::Skeleton;
 
-/// Largest number of orders M (the runtime accepts the same range).
-pub const MAX_TERMS: usize = 32;
+/// Largest number of orders M: the runtime's own limit, defined once there.
+pub use chain_core::numerics::MAX_TERMS;
 /// Largest number of links a kernel is generated for (the source does not grow with N;
 /// the kernel's arrays do, (N + 1)(M + 3) coefficients each).
 pub const MAX_LINKS: usize = 200;
