@@ -280,414 +280,746 @@ fn letters_number(word: &str) -> (String, String) {
     (letters.to_uppercase(), rest.to_string())
 }
 
-/// Reads a MoorDyn v2 input file.
-pub fn read_moordyn(text: &str) -> Result<MoorDynSystem, MoorDynError> {
-    let rows: Vec<(usize, &str)> = text
-        .lines()
+impl Line {
+    /// The point the line starts from along a chain: its end A, or end B when `reversed`.
+    fn first_point(&self, reversed: bool) -> usize {
+        self.ends[if reversed { 1 } else { 0 }]
+    }
+
+    /// The point the line ends at along a chain: its end B, or end A when `reversed`.
+    fn last_point(&self, reversed: bool) -> usize {
+        self.ends[if reversed { 0 } else { 1 }]
+    }
+}
+
+/// A row of a section's body: its line number and its words.
+type Row<'a> = (usize, Vec<&'a str>);
+
+/// One section of the file: what its header names, the header's line number and the rows
+/// of its body (blank lines left out).
+struct SectionText<'a> {
+    section: Section,
+    header_row: usize,
+    body: Vec<Row<'a>>,
+}
+
+/// The file's lines without their comments, numbered from 1.
+fn comment_free_rows(text: &str) -> Vec<(usize, &str)> {
+    text.lines()
         .enumerate()
         .map(|(i, l)| (i + 1, l.split('#').next().unwrap_or("").trim_end()))
+        .collect()
+}
+
+/// The section whose header is `rows[i]`, and the index of the row after its body (the
+/// next header, or the end). Table sections have a names line and a units line after the
+/// header.
+fn section_at<'a>(
+    rows: &[(usize, &'a str)],
+    i: usize,
+) -> Result<(SectionText<'a>, usize), MoorDynError> {
+    let (header_row, l) = rows[i];
+    let section = section_of(&l.to_uppercase());
+    let skip = match section {
+        Section::Options | Section::Outputs | Section::Other => 1,
+        _ => 3,
+    };
+    let mut j = i + skip.min(rows.len() - i);
+    if skip == 3 {
+        for k in i + 1..(i + 3).min(rows.len()) {
+            if rows[k].1.contains("---") {
+                return refuse(
+                    rows[k].0,
+                    "a table section needs a names line and a units line after its header",
+                );
+            }
+        }
+    }
+    let body_start = j;
+    while j < rows.len() && !rows[j].1.contains("---") {
+        j += 1;
+    }
+    let body = rows[body_start..j]
+        .iter()
+        .map(|(r, l)| (*r, l.split_whitespace().collect::<Vec<_>>()))
+        .filter(|(_, w)| !w.is_empty())
         .collect();
-    let mut types: BTreeMap<String, LineType> = BTreeMap::new();
-    let mut points: Vec<Point> = Vec::new();
-    let mut lines: Vec<Line> = Vec::new();
-    let mut options: Vec<(usize, String, String)> = Vec::new();
-    let mut ignored: Vec<String> = Vec::new();
-    let mut warnings: Vec<String> = Vec::new();
-    let mut seen_types = false;
+    let text = SectionText {
+        section,
+        header_row,
+        body,
+    };
+    Ok((text, j))
+}
+
+/// A refusal of the whole file (no one line is to blame).
+fn refuse_file<T>(message: impl Into<String>) -> Result<T, MoorDynError> {
+    Err(MoorDynError {
+        line: None,
+        message: message.into(),
+    })
+}
+
+/// What the file's sections give, as read so far, and what they leave to say.
+#[derive(Default)]
+struct Tables {
+    types: BTreeMap<String, LineType>,
+    points: Vec<Point>,
+    lines: Vec<Line>,
+    /// Each option line: its line number, its name in lower case and its value.
+    options: Vec<(usize, String, String)>,
+    /// What the file sets that is not used here, for the closing warning.
+    ignored: Vec<String>,
+    warnings: Vec<String>,
+    /// Whether a LINE TYPES section has been read.
+    seen_types: bool,
+}
+
+/// Reads a MoorDyn v2 input file.
+pub fn read_moordyn(text: &str) -> Result<MoorDynSystem, MoorDynError> {
+    let rows = comment_free_rows(text);
+    let mut tables = Tables::default();
     let mut i = 0;
     while i < rows.len() {
-        let (row, l) = rows[i];
-        if !l.contains("---") {
+        if !rows[i].1.contains("---") {
             i += 1;
             continue;
         }
-        let section = section_of(&l.to_uppercase());
-        // Table sections have a names line and a units line after the header.
-        let skip = match section {
-            Section::Options | Section::Outputs | Section::Other => 1,
-            _ => 3,
-        };
-        let mut j = i + skip.min(rows.len() - i);
-        if skip == 3 {
-            for k in i + 1..(i + 3).min(rows.len()) {
-                if rows[k].1.contains("---") {
-                    return refuse(
-                        rows[k].0,
-                        "a table section needs a names line and a units line after its header",
-                    );
-                }
-            }
-        }
-        let body_start = j;
-        while j < rows.len() && !rows[j].1.contains("---") {
-            j += 1;
-        }
-        let body: Vec<(usize, Vec<&str>)> = rows[body_start..j]
-            .iter()
-            .map(|(r, l)| (*r, l.split_whitespace().collect::<Vec<_>>()))
-            .filter(|(_, w)| !w.is_empty())
-            .collect();
-        match section {
-            Section::LineTypes => {
-                seen_types = true;
-                for (r, w) in &body {
-                    let r = *r;
-                    if w.len() < 10 {
-                        return refuse(
-                            r,
-                            format!(
-                                "a line type needs 10 fields (TypeName Diam Mass/m EA BA/-zeta EI Cd Ca CdAx CaAx), got {}",
-                                w.len()
-                            ),
-                        );
-                    }
-                    let name = w[0].to_string();
-                    let diameter = number(r, "Diam", w[1])?;
-                    let mass = number(r, "Mass/m", w[2])?;
-                    if diameter <= 0.0 {
-                        return refuse(
-                            r,
-                            format!("line type {name}: Diam must be positive, got {diameter}"),
-                        );
-                    }
-                    if mass <= 0.0 {
-                        return refuse(
-                            r,
-                            format!("line type {name}: Mass/m must be positive, got {mass}"),
-                        );
-                    }
-                    match w[5].parse::<f64>() {
-                        Ok(0.0) => {}
-                        _ => {
-                            return refuse(
-                                r,
-                                format!(
-                                    "line type {name}: EI = {} (bending stiffness) is not modelled: links are pinned, give EI 0",
-                                    w[5]
-                                ),
-                            );
-                        }
-                    }
-                    let coefficient = |what: &str, word: &str| -> Result<f64, MoorDynError> {
-                        let v = number(r, what, word)?;
-                        if v < 0.0 {
-                            return refuse(
-                                r,
-                                format!("line type {name}: {what} must not be negative, got {v}"),
-                            );
-                        }
-                        Ok(v)
-                    };
-                    // EA may also name a file of a nonlinear stiffness curve: no single EA.
-                    let ea = w[3]
-                        .parse::<f64>()
-                        .ok()
-                        .filter(|v| v.is_finite() && *v > 0.0);
-                    if ea.is_none() {
-                        warnings.push(format!(
-                            "line {r}: line type {name}: EA = {} is not a positive number: no elastic snap peaks",
-                            w[3]
-                        ));
-                    }
-                    let cd = coefficient("Cd", w[6])?;
-                    let ca = coefficient("Ca", w[7])?;
-                    let cd_axial = coefficient("CdAx", w[8])?;
-                    let ca_axial = coefficient("CaAx", w[9])?;
-                    if w.len() >= 11 && number(r, "Cl", w[10])? > 0.0 {
-                        return refuse(
-                            r,
-                            format!(
-                                "line type {name}: Cl > 0 (vortex-induced vibration) is not modelled; give Cl 0"
-                            ),
-                        );
-                    }
-                    if ca_axial > 0.0 {
-                        warnings.push(format!(
-                            "line {r}: line type {name}: CaAx = {ca_axial} ignored (no tangential added mass here)"
-                        ));
-                    }
-                    if types
-                        .insert(
-                            name.clone(),
-                            LineType {
-                                diameter,
-                                mass,
-                                cd,
-                                ca,
-                                cd_axial,
-                                ea,
-                            },
-                        )
-                        .is_some()
-                    {
-                        return refuse(r, format!("line type {name} is defined twice"));
-                    }
-                }
-                if !body.is_empty() {
-                    ignored.push(
-                        "BA, and EA in the equations (links are inextensible; EA gives the elastic snap peaks)"
-                            .into(),
-                    );
-                }
-            }
-            Section::RodTypes => {}
-            Section::Bodies | Section::Rods => {
-                if let Some((r, _)) = body.first() {
-                    return refuse(
-                        *r,
-                        "bodies and rods are not simulated here: couple the line's point to the host instead (attachment Coupled)",
-                    );
-                }
-            }
-            Section::Points => {
-                for (r, w) in &body {
-                    let r = *r;
-                    if w.len() < 9 {
-                        return refuse(
-                            r,
-                            format!(
-                                "a point needs 9 fields (ID Attachment X Y Z Mass Volume CdA Ca), got {}",
-                                w.len()
-                            ),
-                        );
-                    }
-                    let id = number(r, "the point ID", w[0])?;
-                    if id != (points.len() + 1) as f64 {
-                        return refuse(r, "point IDs must be sequential, starting from 1");
-                    }
-                    let (letters, num) = letters_number(w[1]);
-                    let kind = match letters.as_str() {
-                        "ANCHOR" | "FIXED" | "FIX" => PointKind::Fixed,
-                        "FAIRLEAD" | "VESSEL" | "VES" | "COUPLED" | "CPLD" => PointKind::Coupled,
-                        "POINT" | "CONNECT" | "CON" | "FREE" => PointKind::Free,
-                        "BODY" | "TURBINE" => {
-                            return refuse(
-                                r,
-                                format!(
-                                    "point {id} is attached to {}{num}: bodies are not simulated here; make it Coupled and let the host move it",
-                                    w[1]
-                                ),
-                            );
-                        }
-                        _ => {
-                            return refuse(
-                                r,
-                                format!(
-                                    "point {id}: unrecognised attachment '{}' (Fixed, Anchor, Coupled, Vessel, Fairlead, Free, Point, Connect)",
-                                    w[1]
-                                ),
-                            );
-                        }
-                    };
-                    let position = [
-                        number(r, "X", w[2])?,
-                        number(r, "Y", w[3])?,
-                        number(r, "Z", w[4])?,
-                    ];
-                    let mass = number(r, "Mass", w[5])?;
-                    let volume = number(r, "Volume", w[6])?;
-                    if mass < 0.0 || volume < 0.0 {
-                        return refuse(
-                            r,
-                            format!("point {id}: Mass and Volume must not be negative"),
-                        );
-                    }
-                    // With 12 fields, MoorDyn reads a steady force FX FY FZ before CdA, Ca.
-                    let (force, cda, ca) = if w.len() >= 12 {
-                        (
-                            [
-                                number(r, "FX", w[7])?,
-                                number(r, "FY", w[8])?,
-                                number(r, "FZ", w[9])?,
-                            ],
-                            number(r, "CdA", w[10])?,
-                            number(r, "Ca", w[11])?,
-                        )
-                    } else {
-                        ([0.0; 3], number(r, "CdA", w[7])?, number(r, "Ca", w[8])?)
-                    };
-                    if kind == PointKind::Free && (cda != 0.0 || ca != 0.0) {
-                        warnings.push(format!(
-                            "line {r}: point {id}: CdA and Ca ignored (point bodies here have no drag or added mass)"
-                        ));
-                    }
-                    if kind != PointKind::Free
-                        && (mass != 0.0 || volume != 0.0 || force != [0.0; 3])
-                    {
-                        warnings.push(format!(
-                            "line {r}: point {id}: the mass, volume and force of a fixed or coupled point do not act on the line"
-                        ));
-                    }
-                    points.push(Point {
-                        kind,
-                        position,
-                        mass,
-                        volume,
-                        force,
-                        row: r,
-                        attached: Vec::new(),
-                    });
-                }
-            }
-            Section::Lines => {
-                if !seen_types {
-                    return refuse(
-                        row,
-                        "the lines come before any line type (LINE TYPES must come first)",
-                    );
-                }
-                for (r, w) in &body {
-                    let r = *r;
-                    if w.len() < 7 {
-                        return refuse(
-                            r,
-                            format!(
-                                "a line needs 7 fields (ID LineType AttachA AttachB UnstrLen NumSegs LineOutputs), got {}",
-                                w.len()
-                            ),
-                        );
-                    }
-                    let id = number(r, "the line ID", w[0])?;
-                    if id != (lines.len() + 1) as f64 {
-                        return refuse(r, "line IDs must be sequential, starting from 1");
-                    }
-                    if !types.contains_key(w[1]) {
-                        return refuse(r, format!("line {id}: unrecognised line type '{}'", w[1]));
-                    }
-                    let mut ends = [0usize; 2];
-                    for (e, word) in [w[2], w[3]].iter().enumerate() {
-                        let (letters, num) = letters_number(word);
-                        match letters.as_str() {
-                            "" | "C" | "CON" | "P" | "POINT" => {}
-                            "R" | "ROD" => {
-                                return refuse(
-                                    r,
-                                    format!(
-                                        "line {id} is attached to rod end {word}: rods are not simulated here"
-                                    ),
-                                );
-                            }
-                            _ => {
-                                return refuse(
-                                    r,
-                                    format!("line {id}: unrecognised attachment '{word}'"),
-                                );
-                            }
-                        }
-                        match num.parse::<usize>() {
-                            Ok(p) if p >= 1 && p <= points.len() => ends[e] = p,
-                            _ => {
-                                return refuse(
-                                    r,
-                                    format!(
-                                        "line {id}: attachment '{word}' is not a point of the file (1..={})",
-                                        points.len()
-                                    ),
-                                );
-                            }
-                        }
-                    }
-                    if ends[0] == ends[1] {
-                        return refuse(
-                            r,
-                            format!("line {id} starts and ends at point {}", ends[0]),
-                        );
-                    }
-                    let length = number(r, "UnstrLen", w[4])?;
-                    if length <= 0.0 {
-                        return refuse(
-                            r,
-                            format!("line {id}: UnstrLen must be positive, got {length}"),
-                        );
-                    }
-                    let segments = match w[5].parse::<usize>() {
-                        Ok(n) if (1..=1_000_000).contains(&n) => n,
-                        _ => {
-                            return refuse(
-                                r,
-                                format!(
-                                    "line {id}: NumSegs must be in 1..=1000000, got '{}'",
-                                    w[5]
-                                ),
-                            );
-                        }
-                    };
-                    let line_id = lines.len() + 1;
-                    points[ends[0] - 1].attached.push((line_id, 0));
-                    points[ends[1] - 1].attached.push((line_id, 1));
-                    lines.push(Line {
-                        type_name: w[1].to_string(),
-                        ends,
-                        length,
-                        segments,
-                        row: r,
-                    });
-                }
-            }
+        let (section, next) = section_at(&rows, i)?;
+        tables.read_section(&section)?;
+        i = next;
+    }
+    tables.check_complete()?;
+    let options = read_options(&tables.options, &mut tables.ignored, &mut tables.warnings)?;
+    let bed = seabed_height(&tables.points, options.depth, &mut tables.warnings);
+    check_joints(&tables.points, &mut tables.warnings)?;
+    let chains = tables.chains(&options, bed)?;
+    Ok(tables.into_system(chains))
+}
+
+impl Tables {
+    /// Reads one section into the tables (rod types and unknown sections are skipped).
+    fn read_section(&mut self, text: &SectionText) -> Result<(), MoorDynError> {
+        match text.section {
+            Section::LineTypes => self.read_line_types(&text.body),
+            Section::RodTypes | Section::Other => Ok(()),
+            Section::Bodies | Section::Rods => refuse_bodies_and_rods(&text.body),
+            Section::Points => self.read_points(&text.body),
+            Section::Lines => self.read_lines(text.header_row, &text.body),
             Section::Options => {
-                for (r, w) in &body {
-                    if w.len() < 2 {
-                        warnings.push(format!(
-                            "line {r}: option line without a value and a name ignored"
-                        ));
-                        continue;
-                    }
-                    options.push((*r, w[1].to_lowercase(), w[0].to_string()));
-                }
+                self.read_option_lines(&text.body);
+                Ok(())
             }
             Section::Outputs => {
-                if body.iter().any(|(_, w)| !w[0].eq_ignore_ascii_case("END")) {
-                    ignored.push("the OUTPUTS channels (chain run writes its own files)".into());
-                }
+                self.read_outputs(&text.body);
+                Ok(())
             }
-            Section::Other => {}
         }
-        i = j;
-    }
-    if !seen_types {
-        return Err(MoorDynError {
-            line: None,
-            message: "no LINE TYPES section: not a MoorDyn v2 input file".into(),
-        });
-    }
-    if lines.is_empty() {
-        return Err(MoorDynError {
-            line: None,
-            message: "no lines (a LINES section with at least one line is needed)".into(),
-        });
     }
 
-    // Options.
-    let mut gravity = 9.81;
-    let mut density = 1025.0;
-    let mut depth: Option<f64> = None;
-    let mut tolerance = DEFAULT_TOLERANCE;
+    /// LINE TYPES (LINE DICTIONARY): one line type a row, each name once.
+    fn read_line_types(&mut self, body: &[Row]) -> Result<(), MoorDynError> {
+        self.seen_types = true;
+        for (r, w) in body {
+            let (name, line_type) = line_type(*r, w, &mut self.warnings)?;
+            if self.types.insert(name.clone(), line_type).is_some() {
+                return refuse(*r, format!("line type {name} is defined twice"));
+            }
+        }
+        if !body.is_empty() {
+            self.ignored.push(
+                "BA, and EA in the equations (links are inextensible; EA gives the elastic snap peaks)"
+                    .into(),
+            );
+        }
+        Ok(())
+    }
+
+    /// POINTS (CONNECTION PROPERTIES, NODE PROPERTIES): one point a row, IDs from 1.
+    fn read_points(&mut self, body: &[Row]) -> Result<(), MoorDynError> {
+        for (r, w) in body {
+            let p = point(*r, w, self.points.len() + 1, &mut self.warnings)?;
+            self.points.push(p);
+        }
+        Ok(())
+    }
+
+    /// LINES (LINE PROPERTIES): one line a row, IDs from 1, between points read before;
+    /// each line is noted at the points of its two ends. The header's line is `header_row`.
+    fn read_lines(&mut self, header_row: usize, body: &[Row]) -> Result<(), MoorDynError> {
+        if !self.seen_types {
+            return refuse(
+                header_row,
+                "the lines come before any line type (LINE TYPES must come first)",
+            );
+        }
+        for (r, w) in body {
+            let l = line(*r, w, self.lines.len() + 1, &self.types, self.points.len())?;
+            let line_id = self.lines.len() + 1;
+            self.points[l.ends[0] - 1].attached.push((line_id, 0));
+            self.points[l.ends[1] - 1].attached.push((line_id, 1));
+            self.lines.push(l);
+        }
+        Ok(())
+    }
+
+    /// OPTIONS: `value name` rows, kept to be read once the whole file is.
+    fn read_option_lines(&mut self, body: &[Row]) {
+        for (r, w) in body {
+            if w.len() < 2 {
+                self.warnings.push(format!(
+                    "line {r}: option line without a value and a name ignored"
+                ));
+                continue;
+            }
+            self.options
+                .push((*r, w[1].to_lowercase(), w[0].to_string()));
+        }
+    }
+
+    /// OUTPUTS: channels other than END are ignored (chain run writes its own files).
+    fn read_outputs(&mut self, body: &[Row]) {
+        if body.iter().any(|(_, w)| !w[0].eq_ignore_ascii_case("END")) {
+            self.ignored
+                .push("the OUTPUTS channels (chain run writes its own files)".into());
+        }
+    }
+
+    /// Refuses a file without a LINE TYPES section or without lines.
+    fn check_complete(&self) -> Result<(), MoorDynError> {
+        if !self.seen_types {
+            return refuse_file("no LINE TYPES section: not a MoorDyn v2 input file");
+        }
+        if self.lines.is_empty() {
+            return refuse_file("no lines (a LINES section with at least one line is needed)");
+        }
+        Ok(())
+    }
+
+    /// Whether point `p` (1-based) joins two lines of one chain: a free point with two lines.
+    fn is_joint(&self, p: usize) -> bool {
+        self.points[p - 1].kind == PointKind::Free && self.points[p - 1].attached.len() == 2
+    }
+
+    /// The (line, end) attached at the joint `p` other than line `l`.
+    fn other_line(&self, p: usize, l: usize) -> (usize, usize) {
+        self.points[p - 1]
+            .attached
+            .iter()
+            .find(|(ol, _)| *ol != l)
+            .copied()
+            .expect("a joint has two lines")
+    }
+
+    /// The line type of a chain's part.
+    fn type_of(&self, part: &LinePart) -> &LineType {
+        &self.types[&self.lines[part.id - 1].type_name]
+    }
+
+    /// The chains: lines joined end to end through free points with two lines, one chain
+    /// from each line that no chain before took, in the file's order.
+    fn chains(&self, options: &Options, bed: f64) -> Result<Vec<ImportedChain>, MoorDynError> {
+        let mut used = vec![false; self.lines.len() + 1];
+        let mut chains = Vec::new();
+        for start in 1..=self.lines.len() {
+            if used[start] {
+                continue;
+            }
+            let first = self.first_line_of_chain(start)?;
+            let parts = self.chain_parts(first, &mut used);
+            let left = self.lines[parts[0].id - 1].first_point(parts[0].reversed);
+            let last = parts.last().expect("a chain has a line");
+            let right = self.lines[last.id - 1].last_point(last.reversed);
+            chains.push(chain_scene(self, parts, [left, right], options, bed)?);
+        }
+        Ok(chains)
+    }
+
+    /// The first line (and whether it runs reversed) of the chain through line `start`:
+    /// the walk back from its end A through the joints; a walk that comes back to `start`
+    /// is a closed loop, refused.
+    fn first_line_of_chain(&self, start: usize) -> Result<(usize, bool), MoorDynError> {
+        let mut first = (start, false);
+        let mut guard = 0;
+        loop {
+            let (l, rev) = first;
+            let back_point = self.lines[l - 1].first_point(rev);
+            if !self.is_joint(back_point) {
+                return Ok(first);
+            }
+            let other = self.other_line(back_point, l);
+            // The previous line ends at the joint: it is reversed if its end A is there.
+            first = (other.0, other.1 == 0);
+            guard += 1;
+            if other.0 == start || guard > self.lines.len() {
+                return refuse(
+                    self.lines[start - 1].row,
+                    format!("line {start} is part of a closed loop of lines"),
+                );
+            }
+        }
+    }
+
+    /// The parts of the chain that starts with `first`, walking forward through the
+    /// joints; each line taken is marked in `used`.
+    fn chain_parts(&self, first: (usize, bool), used: &mut [bool]) -> Vec<LinePart> {
+        let mut parts = Vec::new();
+        let mut current = first;
+        let mut node = 0;
+        loop {
+            let (l, rev) = current;
+            used[l] = true;
+            let line = &self.lines[l - 1];
+            parts.push(LinePart {
+                id: l,
+                first_node: node,
+                links: line.segments,
+                reversed: rev,
+            });
+            node += line.segments;
+            let forward_point = line.last_point(rev);
+            if !self.is_joint(forward_point) {
+                return parts;
+            }
+            let next = self.other_line(forward_point, l);
+            current = (next.0, next.1 == 1);
+        }
+    }
+
+    /// The system read: its chains, the coupled points that hold a line, and the warnings
+    /// (the list of what was ignored last).
+    fn into_system(mut self, chains: Vec<ImportedChain>) -> MoorDynSystem {
+        if !self.ignored.is_empty() {
+            self.warnings
+                .push(format!("ignored: {}", self.ignored.join("; ")));
+        }
+        let points = &self.points;
+        let coupled_points: Vec<usize> = (1..=points.len())
+            .filter(|&p| {
+                points[p - 1].kind == PointKind::Coupled && !points[p - 1].attached.is_empty()
+            })
+            .collect();
+        let coupled_positions = coupled_points
+            .iter()
+            .map(|&p| points[p - 1].position)
+            .collect();
+        MoorDynSystem {
+            chains,
+            coupled_points,
+            coupled_positions,
+            warnings: self.warnings,
+        }
+    }
+}
+
+/// BODIES and RODS: any row is refused (bodies and rods are not simulated here).
+fn refuse_bodies_and_rods(body: &[Row]) -> Result<(), MoorDynError> {
+    if let Some((r, _)) = body.first() {
+        return refuse(
+            *r,
+            "bodies and rods are not simulated here: couple the line's point to the host instead (attachment Coupled)",
+        );
+    }
+    Ok(())
+}
+
+/// A line type's row `TypeName Diam Mass/m EA BA/-zeta EI Cd Ca CdAx CaAx [Cl]` at line
+/// `r`: its name and what a scene uses of it. EI and Cl must be 0; an EA that is not a
+/// positive number (a stiffness curve's file) and a CaAx > 0 are warned of.
+fn line_type(
+    r: usize,
+    w: &[&str],
+    warnings: &mut Vec<String>,
+) -> Result<(String, LineType), MoorDynError> {
+    if w.len() < 10 {
+        return refuse(
+            r,
+            format!(
+                "a line type needs 10 fields (TypeName Diam Mass/m EA BA/-zeta EI Cd Ca CdAx CaAx), got {}",
+                w.len()
+            ),
+        );
+    }
+    let name = w[0].to_string();
+    let diameter = number(r, "Diam", w[1])?;
+    let mass = number(r, "Mass/m", w[2])?;
+    if diameter <= 0.0 {
+        return refuse(
+            r,
+            format!("line type {name}: Diam must be positive, got {diameter}"),
+        );
+    }
+    if mass <= 0.0 {
+        return refuse(
+            r,
+            format!("line type {name}: Mass/m must be positive, got {mass}"),
+        );
+    }
+    match w[5].parse::<f64>() {
+        Ok(0.0) => {}
+        _ => {
+            return refuse(
+                r,
+                format!(
+                    "line type {name}: EI = {} (bending stiffness) is not modelled: links are pinned, give EI 0",
+                    w[5]
+                ),
+            );
+        }
+    }
+    // EA may also name a file of a nonlinear stiffness curve: no single EA.
+    let ea = w[3]
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite() && *v > 0.0);
+    if ea.is_none() {
+        warnings.push(format!(
+            "line {r}: line type {name}: EA = {} is not a positive number: no elastic snap peaks",
+            w[3]
+        ));
+    }
+    let [cd, ca, cd_axial] = hydrodynamic_coefficients(r, &name, w, warnings)?;
+    let line_type = LineType {
+        diameter,
+        mass,
+        cd,
+        ca,
+        cd_axial,
+        ea,
+    };
+    Ok((name, line_type))
+}
+
+/// The Cd, Ca and CdAx of the line type `name` in its row `w` at line `r`, each a number
+/// not negative; its CaAx too (warned of as ignored when positive), and its Cl must be 0.
+fn hydrodynamic_coefficients(
+    r: usize,
+    name: &str,
+    w: &[&str],
+    warnings: &mut Vec<String>,
+) -> Result<[f64; 3], MoorDynError> {
+    let cd = coefficient(r, name, "Cd", w[6])?;
+    let ca = coefficient(r, name, "Ca", w[7])?;
+    let cd_axial = coefficient(r, name, "CdAx", w[8])?;
+    let ca_axial = coefficient(r, name, "CaAx", w[9])?;
+    if w.len() >= 11 && number(r, "Cl", w[10])? > 0.0 {
+        return refuse(
+            r,
+            format!(
+                "line type {name}: Cl > 0 (vortex-induced vibration) is not modelled; give Cl 0"
+            ),
+        );
+    }
+    if ca_axial > 0.0 {
+        warnings.push(format!(
+            "line {r}: line type {name}: CaAx = {ca_axial} ignored (no tangential added mass here)"
+        ));
+    }
+    Ok([cd, ca, cd_axial])
+}
+
+/// A hydrodynamic coefficient `what` of the line type `name` at line `r`: a number, not
+/// negative.
+fn coefficient(r: usize, name: &str, what: &str, word: &str) -> Result<f64, MoorDynError> {
+    let v = number(r, what, word)?;
+    if v < 0.0 {
+        return refuse(
+            r,
+            format!("line type {name}: {what} must not be negative, got {v}"),
+        );
+    }
+    Ok(v)
+}
+
+/// A point's row `ID Attachment X Y Z Mass Volume [FX FY FZ] CdA Ca` at line `r`, whose ID
+/// must be `id_expected`. A free point's CdA and Ca, and a fixed or coupled point's mass,
+/// volume and force, are warned of as ignored.
+fn point(
+    r: usize,
+    w: &[&str],
+    id_expected: usize,
+    warnings: &mut Vec<String>,
+) -> Result<Point, MoorDynError> {
+    if w.len() < 9 {
+        return refuse(
+            r,
+            format!(
+                "a point needs 9 fields (ID Attachment X Y Z Mass Volume CdA Ca), got {}",
+                w.len()
+            ),
+        );
+    }
+    let id = number(r, "the point ID", w[0])?;
+    if id != id_expected as f64 {
+        return refuse(r, "point IDs must be sequential, starting from 1");
+    }
+    let kind = point_kind(r, id, w[1])?;
+    let position = [
+        number(r, "X", w[2])?,
+        number(r, "Y", w[3])?,
+        number(r, "Z", w[4])?,
+    ];
+    let mass = number(r, "Mass", w[5])?;
+    let volume = number(r, "Volume", w[6])?;
+    if mass < 0.0 || volume < 0.0 {
+        return refuse(
+            r,
+            format!("point {id}: Mass and Volume must not be negative"),
+        );
+    }
+    let (force, cda, ca) = point_force_and_coefficients(r, w)?;
+    if kind == PointKind::Free && (cda != 0.0 || ca != 0.0) {
+        warnings.push(format!(
+            "line {r}: point {id}: CdA and Ca ignored (point bodies here have no drag or added mass)"
+        ));
+    }
+    if kind != PointKind::Free && (mass != 0.0 || volume != 0.0 || force != [0.0; 3]) {
+        warnings.push(format!(
+            "line {r}: point {id}: the mass, volume and force of a fixed or coupled point do not act on the line"
+        ));
+    }
+    Ok(Point {
+        kind,
+        position,
+        mass,
+        volume,
+        force,
+        row: r,
+        attached: Vec::new(),
+    })
+}
+
+/// The kind of point `id` by its attachment word at line `r`, by MoorDyn's names; a body
+/// or turbine attachment is refused.
+fn point_kind(r: usize, id: f64, word: &str) -> Result<PointKind, MoorDynError> {
+    let (letters, num) = letters_number(word);
+    match letters.as_str() {
+        "ANCHOR" | "FIXED" | "FIX" => Ok(PointKind::Fixed),
+        "FAIRLEAD" | "VESSEL" | "VES" | "COUPLED" | "CPLD" => Ok(PointKind::Coupled),
+        "POINT" | "CONNECT" | "CON" | "FREE" => Ok(PointKind::Free),
+        "BODY" | "TURBINE" => refuse(
+            r,
+            format!(
+                "point {id} is attached to {word}{num}: bodies are not simulated here; make it Coupled and let the host move it"
+            ),
+        ),
+        _ => refuse(
+            r,
+            format!(
+                "point {id}: unrecognised attachment '{word}' (Fixed, Anchor, Coupled, Vessel, Fairlead, Free, Point, Connect)"
+            ),
+        ),
+    }
+}
+
+/// A point row's steady force (FX FY FZ) and its CdA and Ca: with 12 fields, MoorDyn reads
+/// the force before CdA, Ca; with fewer there is none.
+fn point_force_and_coefficients(
+    r: usize,
+    w: &[&str],
+) -> Result<([f64; 3], f64, f64), MoorDynError> {
+    if w.len() >= 12 {
+        Ok((
+            [
+                number(r, "FX", w[7])?,
+                number(r, "FY", w[8])?,
+                number(r, "FZ", w[9])?,
+            ],
+            number(r, "CdA", w[10])?,
+            number(r, "Ca", w[11])?,
+        ))
+    } else {
+        Ok(([0.0; 3], number(r, "CdA", w[7])?, number(r, "Ca", w[8])?))
+    }
+}
+
+/// A line's row `ID LineType AttachA AttachB UnstrLen NumSegs LineOutputs` at line `r`,
+/// whose ID must be `id_expected`, of a type in `types`, between two of the `points`
+/// points read.
+fn line(
+    r: usize,
+    w: &[&str],
+    id_expected: usize,
+    types: &BTreeMap<String, LineType>,
+    points: usize,
+) -> Result<Line, MoorDynError> {
+    if w.len() < 7 {
+        return refuse(
+            r,
+            format!(
+                "a line needs 7 fields (ID LineType AttachA AttachB UnstrLen NumSegs LineOutputs), got {}",
+                w.len()
+            ),
+        );
+    }
+    let id = number(r, "the line ID", w[0])?;
+    if id != id_expected as f64 {
+        return refuse(r, "line IDs must be sequential, starting from 1");
+    }
+    if !types.contains_key(w[1]) {
+        return refuse(r, format!("line {id}: unrecognised line type '{}'", w[1]));
+    }
+    let ends = [
+        line_end(r, id, w[2], points)?,
+        line_end(r, id, w[3], points)?,
+    ];
+    if ends[0] == ends[1] {
+        return refuse(r, format!("line {id} starts and ends at point {}", ends[0]));
+    }
+    let length = number(r, "UnstrLen", w[4])?;
+    if length <= 0.0 {
+        return refuse(
+            r,
+            format!("line {id}: UnstrLen must be positive, got {length}"),
+        );
+    }
+    let segments = match w[5].parse::<usize>() {
+        Ok(n) if (1..=1_000_000).contains(&n) => n,
+        _ => {
+            return refuse(
+                r,
+                format!("line {id}: NumSegs must be in 1..=1000000, got '{}'", w[5]),
+            );
+        }
+    };
+    Ok(Line {
+        type_name: w[1].to_string(),
+        ends,
+        length,
+        segments,
+        row: r,
+    })
+}
+
+/// The point (1-based) an end's attachment word of line `id` names at line `r`: a point
+/// of the file's `points` (a rod end is refused).
+fn line_end(r: usize, id: f64, word: &str, points: usize) -> Result<usize, MoorDynError> {
+    let (letters, num) = letters_number(word);
+    match letters.as_str() {
+        "" | "C" | "CON" | "P" | "POINT" => {}
+        "R" | "ROD" => {
+            return refuse(
+                r,
+                format!("line {id} is attached to rod end {word}: rods are not simulated here"),
+            );
+        }
+        _ => {
+            return refuse(r, format!("line {id}: unrecognised attachment '{word}'"));
+        }
+    }
+    match num.parse::<usize>() {
+        Ok(p) if p >= 1 && p <= points => Ok(p),
+        _ => refuse(
+            r,
+            format!("line {id}: attachment '{word}' is not a point of the file (1..={points})"),
+        ),
+    }
+}
+
+/// The file's options as its scenes use them.
+struct Options {
+    gravity: f64,
+    density: f64,
+    /// WtrDpth (m), when given.
+    depth: Option<f64>,
+    tolerance: f64,
+}
+
+/// The option lines read in the file's order: g, rho, WtrDpth and the tolerance set;
+/// settings without meaning here are noted in `ignored`; water kinematics, bed friction
+/// and a bathymetry file are refused; unknown options are warned of.
+fn read_options(
+    option_lines: &[(usize, String, String)],
+    ignored: &mut Vec<String>,
+    warnings: &mut Vec<String>,
+) -> Result<Options, MoorDynError> {
+    let mut options = Options {
+        gravity: 9.81,
+        density: 1025.0,
+        depth: None,
+        tolerance: DEFAULT_TOLERANCE,
+    };
     let mut ignored_options: Vec<String> = Vec::new();
-    for (r, name, value) in &options {
-        let r = *r;
+    for (r, name, value) in option_lines {
+        options.apply(*r, name, value, &mut ignored_options, warnings)?;
+    }
+    if options.gravity < 0.0 {
+        return refuse_file(format!("g must not be negative, got {}", options.gravity));
+    }
+    if options.density < 0.0 {
+        return refuse_file(format!("rho must not be negative, got {}", options.density));
+    }
+    if !ignored_options.is_empty() {
+        ignored.push(format!(
+            "the options {} (steps here are chosen by the tolerance, {:e}; the bed is rigid and one-sided; the start is the static solution)",
+            ignored_options.join(", "),
+            options.tolerance
+        ));
+    }
+    Ok(options)
+}
+
+/// Option names whose settings have no meaning here (time steps, the bed's stiffness and
+/// damping, the initial condition's relaxation, MoorDyn's own outputs, wave grids).
+const IGNORED_OPTIONS: &[&str] = &[
+    "dtm",
+    "dt",
+    "cfl",
+    "tscheme",
+    "kbot",
+    "kb",
+    "cbot",
+    "cb",
+    "dtic",
+    "icdt",
+    "tmaxic",
+    "ictmax",
+    "cdscaleic",
+    "icdfac",
+    "threshic",
+    "icthresh",
+    "icgendynamic",
+    "gendynamicic",
+    "fileic",
+    "icfile",
+    "writelog",
+    "dtout",
+    "writeunits",
+    "disableoutput",
+    "disableouttime",
+    "fricdamp",
+    "statdynfricscale",
+    "dtwave",
+    "unifycurrentgrid",
+];
+
+impl Options {
+    /// Applies the option `name` (in lower case) = `value` of line `r`.
+    fn apply(
+        &mut self,
+        r: usize,
+        name: &str,
+        value: &str,
+        ignored_options: &mut Vec<String>,
+        warnings: &mut Vec<String>,
+    ) -> Result<(), MoorDynError> {
         let v = || number(r, name, value);
-        match name.as_str() {
-            "g" | "gravity" => gravity = v()?,
-            "rho" | "wtrdnsty" | "rhow" => density = v()?,
-            "wtrdpth" => depth = Some(value.parse::<f64>().map_err(|_| MoorDynError {
+        match name {
+            "g" | "gravity" => self.gravity = v()?,
+            "rho" | "wtrdnsty" | "rhow" => self.density = v()?,
+            "wtrdpth" => self.depth = Some(value.parse::<f64>().map_err(|_| MoorDynError {
                 line: Some(r),
                 message: format!(
                     "WtrDpth must be a number (a bathymetry file is not read here), got '{value}'"
                 ),
             })?),
             "tolerance" => {
-                tolerance = v()?;
-                if !(tolerance > 0.0 && tolerance < 1.0) {
+                self.tolerance = v()?;
+                if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
                     return refuse(r, format!("tolerance must be in (0, 1), got {value}"));
                 }
             }
-            "dtm" | "dt" | "cfl" | "tscheme" | "kbot" | "kb" | "cbot" | "cb" | "dtic" | "icdt"
-            | "tmaxic" | "ictmax" | "cdscaleic" | "icdfac" | "threshic" | "icthresh"
-            | "icgendynamic" | "gendynamicic" | "fileic" | "icfile" | "writelog" | "dtout"
-            | "writeunits" | "disableoutput" | "disableouttime" | "fricdamp"
-            | "statdynfricscale" | "dtwave" | "unifycurrentgrid" => {
-                ignored_options.push(name.clone())
-            }
+            _ if IGNORED_OPTIONS.contains(&name) => ignored_options.push(name.to_string()),
             "wavekin" | "currents" | "waterkin" => {
                 if value != "0" {
                     return refuse(
@@ -716,26 +1048,13 @@ pub fn read_moordyn(text: &str) -> Result<MoorDynSystem, MoorDynError> {
             }
             _ => warnings.push(format!("line {r}: unrecognised option '{name}' ignored")),
         }
+        Ok(())
     }
-    if gravity < 0.0 {
-        return Err(MoorDynError {
-            line: None,
-            message: format!("g must not be negative, got {gravity}"),
-        });
-    }
-    if density < 0.0 {
-        return Err(MoorDynError {
-            line: None,
-            message: format!("rho must not be negative, got {density}"),
-        });
-    }
-    if !ignored_options.is_empty() {
-        ignored.push(format!(
-            "the options {} (steps here are chosen by the tolerance, {tolerance:e}; the bed is rigid and one-sided; the start is the static solution)",
-            ignored_options.join(", ")
-        ));
-    }
-    // MoorDyn deepens the water to its lowest point.
+}
+
+/// The seabed's height: -WtrDpth (0 when not given), deepened to the lowest point as
+/// MoorDyn does; each point below a given depth is warned of.
+fn seabed_height(points: &[Point], depth: Option<f64>, warnings: &mut Vec<String>) -> f64 {
     let mut bed = -depth.unwrap_or(0.0);
     for (k, p) in points.iter().enumerate() {
         if p.position[2] < bed {
@@ -749,8 +1068,12 @@ pub fn read_moordyn(text: &str) -> Result<MoorDynSystem, MoorDynError> {
             bed = p.position[2];
         }
     }
+    bed
+}
 
-    // Chains: lines joined end to end through free points with two lines.
+/// Refuses a free point that joins more than two lines (a chain cannot branch); a point
+/// without a line is warned of.
+fn check_joints(points: &[Point], warnings: &mut Vec<String>) -> Result<(), MoorDynError> {
     for (k, p) in points.iter().enumerate() {
         if p.attached.len() > 2 && p.kind == PointKind::Free {
             return refuse(
@@ -770,119 +1093,83 @@ pub fn read_moordyn(text: &str) -> Result<MoorDynSystem, MoorDynError> {
             ));
         }
     }
-    let joint =
-        |p: usize| points[p - 1].kind == PointKind::Free && points[p - 1].attached.len() == 2;
-    let mut used = vec![false; lines.len() + 1];
-    let mut chains = Vec::new();
-    for start in 1..=lines.len() {
-        if used[start] {
-            continue;
-        }
-        // Walk back from end A of `start` to the chain's first line, then forward.
-        let mut first = (start, false); // (line, reversed)
-        let mut guard = 0;
-        loop {
-            let (l, rev) = first;
-            let back_point = lines[l - 1].ends[if rev { 1 } else { 0 }];
-            if !joint(back_point) {
-                break;
-            }
-            let other = points[back_point - 1]
-                .attached
-                .iter()
-                .find(|(ol, _)| *ol != l)
-                .copied()
-                .expect("a joint has two lines");
-            // The previous line ends at the joint: it is reversed if its end A is there.
-            first = (other.0, other.1 == 0);
-            guard += 1;
-            if other.0 == start || guard > lines.len() {
-                return refuse(
-                    lines[start - 1].row,
-                    format!("line {start} is part of a closed loop of lines"),
-                );
-            }
-        }
-        let mut parts = Vec::new();
-        let mut current = first;
-        let mut node = 0;
-        loop {
-            let (l, rev) = current;
-            used[l] = true;
-            parts.push(LinePart {
-                id: l,
-                first_node: node,
-                links: lines[l - 1].segments,
-                reversed: rev,
-            });
-            node += lines[l - 1].segments;
-            let forward_point = lines[l - 1].ends[if rev { 0 } else { 1 }];
-            if !joint(forward_point) {
-                break;
-            }
-            let next = points[forward_point - 1]
-                .attached
-                .iter()
-                .find(|(ol, _)| *ol != l)
-                .copied()
-                .expect("a joint has two lines");
-            current = (next.0, next.1 == 1);
-        }
-        let left = {
-            let (l, rev) = (parts[0].id, parts[0].reversed);
-            lines[l - 1].ends[if rev { 1 } else { 0 }]
-        };
-        let right = {
-            let last = parts.last().expect("a chain has a line");
-            lines[last.id - 1].ends[if last.reversed { 0 } else { 1 }]
-        };
-        chains.push(chain_scene(
-            &points,
-            &lines,
-            &types,
-            parts,
-            [left, right],
-            gravity,
-            density,
-            bed,
-            tolerance,
-        )?);
-    }
-    if !ignored.is_empty() {
-        warnings.push(format!("ignored: {}", ignored.join("; ")));
-    }
-    let coupled_points: Vec<usize> = (1..=points.len())
-        .filter(|&p| points[p - 1].kind == PointKind::Coupled && !points[p - 1].attached.is_empty())
-        .collect();
-    let coupled_positions = coupled_points
-        .iter()
-        .map(|&p| points[p - 1].position)
-        .collect();
-    Ok(MoorDynSystem {
-        chains,
-        coupled_points,
-        coupled_positions,
-        warnings,
-    })
+    Ok(())
 }
 
-/// The scene of one chain.
-#[allow(clippy::too_many_arguments)]
+/// The scene of one chain: its `parts` from the point `ends[0]` to the point `ends[1]`,
+/// under the file's `options` and with the seabed at `bed`.
 fn chain_scene(
-    points: &[Point],
-    lines: &[Line],
-    types: &BTreeMap<String, LineType>,
+    file: &Tables,
     parts: Vec<LinePart>,
     ends: [usize; 2],
-    gravity: f64,
-    density: f64,
+    options: &Options,
     bed: f64,
-    tolerance: f64,
 ) -> Result<ImportedChain, MoorDynError> {
+    let (points, lines) = (&file.points, &file.lines);
     let first_row = lines[parts[0].id - 1].row;
     let total: f64 = parts.iter().map(|p| lines[p.id - 1].length).sum();
     let links: usize = parts.iter().map(|p| p.links).sum();
     let kinds = [points[ends[0] - 1].kind, points[ends[1] - 1].kind];
+    check_supports(kinds, links, first_row)?;
+    let plane = chain_plane(
+        points[ends[0] - 1].position,
+        points[ends[1] - 1].position,
+        total,
+    );
+    let body_points = joint_bodies(file, &parts, ends, kinds, &plane, options.density)?;
+    let wet = Wetted::of(file, &parts, options.density);
+    let t0 = file.type_of(&parts[0]);
+    let scene = SceneFile {
+        chain: chain_section(file, &parts, links, total, options.gravity),
+        left: end_section(&points[ends[0] - 1], kinds[0], &plane),
+        right: end_section(&points[ends[1] - 1], kinds[1], &plane),
+        initial: None,
+        solver: SolverSection {
+            terms: None,
+            step: None,
+            tolerance: Some(options.tolerance),
+            max_step: None,
+            projection: None,
+        },
+        output: OutputSection {
+            duration: IMPORT_DURATION,
+            interval: IMPORT_INTERVAL,
+            node: None,
+        },
+        loads: Vec::new(),
+        segments: segment_sections(file, &parts, &wet),
+        water: wet.water.then_some(WaterSection {
+            level: Some(0.0),
+            density: Some(options.density),
+        }),
+        added_mass: wet.added_mass.then_some(AddedMassSection {
+            coefficient: Some(t0.ca),
+        }),
+        points: body_points,
+        drag: wet.drag.then_some(DragSection {
+            normal: Some(t0.cd),
+            tangential: Some(t0.cd_axial),
+        }),
+        current: None,
+        seabed: Some(SeabedSection { height: bed }),
+        slack: None,
+    };
+    Ok(ImportedChain {
+        scene,
+        plane,
+        parts,
+        ends,
+        end_kinds: kinds,
+    })
+}
+
+/// Refuses a chain that a scene cannot hold: two free ends, two coupled ends, fewer than
+/// 2 links. `first_row` is the line of its first MoorDyn line.
+fn check_supports(
+    kinds: [PointKind; 2],
+    links: usize,
+    first_row: usize,
+) -> Result<(), MoorDynError> {
     if kinds == [PointKind::Free; 2] {
         return refuse(
             first_row,
@@ -901,8 +1188,12 @@ fn chain_scene(
             "a chain needs at least 2 segments in all (NumSegs)",
         );
     }
-    // The plane: through the two ends (or the supported end and the free end's point).
-    let [a, b] = [points[ends[0] - 1].position, points[ends[1] - 1].position];
+    Ok(())
+}
+
+/// The chain's plane: the vertical plane through its ends `a` and `b` (the X direction
+/// when they are one above the other, relative to the chain's length `total`).
+fn chain_plane(a: [f64; 3], b: [f64; 3], total: f64) -> Plane {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let span = dx.hypot(dy);
     let direction = if span > 1e-9 * total {
@@ -911,149 +1202,175 @@ fn chain_scene(
         [1.0, 0.0]
     };
     let offset = -direction[1] * a[0] + direction[0] * a[1];
-    let plane = Plane { direction, offset };
-    // Joints: point bodies at the segment boundaries, their forces in the plane.
-    let mut body_points = Vec::new();
-    let mut node_point = |node: usize, p: usize| -> Result<(), MoorDynError> {
-        let pt = &points[p - 1];
-        let (f, across) = plane.vector_to_scene(pt.force);
-        if across.abs()
-            > 1e-12
-                * pt.force
-                    .iter()
-                    .map(|v| v.abs())
-                    .fold(0.0, f64::max)
-                    .max(f64::MIN_POSITIVE)
-        {
-            return refuse(
-                pt.row,
-                format!(
-                    "point {p}: its force has a component out of the line's vertical plane: the line would not stay planar"
-                ),
-            );
-        }
-        if pt.mass != 0.0 || pt.volume != 0.0 || f != [0.0; 2] {
-            body_points.push(PointSection {
-                node: node as i64 + 1,
-                mass: (pt.mass != 0.0).then_some(pt.mass),
-                volume: (pt.volume != 0.0 && density > 0.0).then_some(pt.volume),
-                fx: (f[0] != 0.0).then_some(ExprText::Number(f[0])),
-                fy: (f[1] != 0.0).then_some(ExprText::Number(f[1])),
-            });
-        }
-        Ok(())
-    };
+    Plane { direction, offset }
+}
+
+/// The point bodies of a chain: at a free end and at each joint between two of its lines,
+/// the point's mass, volume (in water of `density` > 0) and force in the plane.
+fn joint_bodies(
+    file: &Tables,
+    parts: &[LinePart],
+    ends: [usize; 2],
+    kinds: [PointKind; 2],
+    plane: &Plane,
+    density: f64,
+) -> Result<Vec<PointSection>, MoorDynError> {
+    let links: usize = parts.iter().map(|p| p.links).sum();
+    let mut at = Vec::new();
     if kinds[0] == PointKind::Free {
-        node_point(0, ends[0])?;
+        at.push((0, ends[0]));
     }
     for w in parts.windows(2) {
-        let l = &lines[w[0].id - 1];
-        let p = l.ends[if w[0].reversed { 0 } else { 1 }];
-        node_point(w[1].first_node, p)?;
+        let p = file.lines[w[0].id - 1].last_point(w[0].reversed);
+        at.push((w[1].first_node, p));
     }
     if kinds[1] == PointKind::Free {
-        node_point(links, ends[1])?;
+        at.push((links, ends[1]));
     }
-    let wet = density > 0.0;
-    let type_of = |p: &LinePart| &types[&lines[p.id - 1].type_name];
-    let drag_on = wet
-        && parts
-            .iter()
-            .any(|p| type_of(p).cd > 0.0 || type_of(p).cd_axial > 0.0);
-    let added_on = wet && parts.iter().any(|p| type_of(p).ca > 0.0);
-    let end_section = |p: usize, kind: PointKind| {
-        let (q, _) = plane.to_scene(points[p - 1].position);
-        match kind {
-            PointKind::Free => EndSection {
-                x: None,
-                y: None,
-                free: Some(true),
-                coupled: None,
-            },
-            _ => EndSection {
-                x: Some(ExprText::Number(q[0])),
-                y: Some(ExprText::Number(q[1])),
-                free: None,
-                coupled: (kind == PointKind::Coupled).then_some(true),
-            },
+    let mut bodies = Vec::new();
+    for (node, p) in at {
+        if let Some(body) = point_body(&file.points[p - 1], p, node, plane, density)? {
+            bodies.push(body);
         }
-    };
-    let area = |d: f64| std::f64::consts::PI * d * d / 4.0;
+    }
+    Ok(bodies)
+}
+
+/// The point body of point `p` at the chain's `node` (0-based), when it has a mass, a
+/// volume or a force; a force out of the chain's plane is refused.
+fn point_body(
+    pt: &Point,
+    p: usize,
+    node: usize,
+    plane: &Plane,
+    density: f64,
+) -> Result<Option<PointSection>, MoorDynError> {
+    let (f, across) = plane.vector_to_scene(pt.force);
+    if across.abs()
+        > 1e-12
+            * pt.force
+                .iter()
+                .map(|v| v.abs())
+                .fold(0.0, f64::max)
+                .max(f64::MIN_POSITIVE)
+    {
+        return refuse(
+            pt.row,
+            format!(
+                "point {p}: its force has a component out of the line's vertical plane: the line would not stay planar"
+            ),
+        );
+    }
+    if pt.mass == 0.0 && pt.volume == 0.0 && f == [0.0; 2] {
+        return Ok(None);
+    }
+    Ok(Some(PointSection {
+        node: node as i64 + 1,
+        mass: (pt.mass != 0.0).then_some(pt.mass),
+        volume: (pt.volume != 0.0 && density > 0.0).then_some(pt.volume),
+        fx: (f[0] != 0.0).then_some(ExprText::Number(f[0])),
+        fy: (f[1] != 0.0).then_some(ExprText::Number(f[1])),
+    }))
+}
+
+/// Which water sections an imported chain's scene has: water when the density is
+/// positive, drag when a line type of the chain has a Cd or CdAx, added mass when one
+/// has a Ca.
+struct Wetted {
+    water: bool,
+    drag: bool,
+    added_mass: bool,
+}
+
+impl Wetted {
+    /// The water sections of the chain of `parts`, in water of `density`.
+    fn of(file: &Tables, parts: &[LinePart], density: f64) -> Self {
+        let water = density > 0.0;
+        let drag = water
+            && parts
+                .iter()
+                .any(|p| file.type_of(p).cd > 0.0 || file.type_of(p).cd_axial > 0.0);
+        let added_mass = water && parts.iter().any(|p| file.type_of(p).ca > 0.0);
+        Wetted {
+            water,
+            drag,
+            added_mass,
+        }
+    }
+}
+
+/// The area of a circle of diameter `d`: a line's displaced volume per unit length.
+fn area(d: f64) -> f64 {
+    std::f64::consts::PI * d * d / 4.0
+}
+
+/// The scene's `[chain]`: a chain of one line gives its links, length and line type
+/// here; a chain of several gives them per segment, and only the gravity here.
+fn chain_section(
+    file: &Tables,
+    parts: &[LinePart],
+    links: usize,
+    total: f64,
+    gravity: f64,
+) -> ChainSection {
     let uniform = parts.len() == 1;
-    let t0 = type_of(&parts[0]);
-    // The scene needs every segment's EA or none.
-    let every_ea = parts.iter().all(|p| type_of(p).ea.is_some());
-    let segments: Vec<SegmentSection> = if uniform {
-        Vec::new()
-    } else {
-        parts
-            .iter()
-            .map(|p| {
-                let t = type_of(p);
-                SegmentSection {
-                    links: p.links as i64,
-                    length: lines[p.id - 1].length,
-                    weight: None,
-                    mass: Some(t.mass),
-                    displacement: Some(area(t.diameter)),
-                    diameter: Some(t.diameter),
-                    drag_normal: drag_on.then_some(t.cd),
-                    drag_tangential: drag_on.then_some(t.cd_axial),
-                    added_mass: added_on.then_some(t.ca),
-                    axial_stiffness: every_ea.then_some(t.ea).flatten(),
-                }
-            })
-            .collect()
-    };
-    let scene = SceneFile {
-        chain: ChainSection {
-            links: uniform.then_some(links as i64),
-            length: uniform.then_some(total),
-            displacement: uniform.then_some(area(t0.diameter)),
-            diameter: uniform.then_some(t0.diameter),
-            weight: None,
-            mass: uniform.then_some(t0.mass),
-            gravity: Some(gravity),
-            axial_stiffness: uniform.then_some(t0.ea).flatten(),
+    let t0 = file.type_of(&parts[0]);
+    ChainSection {
+        links: uniform.then_some(links as i64),
+        length: uniform.then_some(total),
+        displacement: uniform.then_some(area(t0.diameter)),
+        diameter: uniform.then_some(t0.diameter),
+        weight: None,
+        mass: uniform.then_some(t0.mass),
+        gravity: Some(gravity),
+        axial_stiffness: uniform.then_some(t0.ea).flatten(),
+    }
+}
+
+/// The scene's `[[segments]]`: one per line of a chain of several (none for one line),
+/// with the drag and added mass coefficients the scene's sections need, and every line's
+/// EA or none (a scene needs every segment's EA or none).
+fn segment_sections(file: &Tables, parts: &[LinePart], wet: &Wetted) -> Vec<SegmentSection> {
+    if parts.len() == 1 {
+        return Vec::new();
+    }
+    let every_ea = parts.iter().all(|p| file.type_of(p).ea.is_some());
+    parts
+        .iter()
+        .map(|p| {
+            let t = file.type_of(p);
+            SegmentSection {
+                links: p.links as i64,
+                length: file.lines[p.id - 1].length,
+                weight: None,
+                mass: Some(t.mass),
+                displacement: Some(area(t.diameter)),
+                diameter: Some(t.diameter),
+                drag_normal: wet.drag.then_some(t.cd),
+                drag_tangential: wet.drag.then_some(t.cd_axial),
+                added_mass: wet.added_mass.then_some(t.ca),
+                axial_stiffness: every_ea.then_some(t.ea).flatten(),
+            }
+        })
+        .collect()
+}
+
+/// A chain's end at point `pt` of `kind`: a fixed or coupled end is held at the point's
+/// place in the plane (a coupled one marked so); a free end is free.
+fn end_section(pt: &Point, kind: PointKind, plane: &Plane) -> EndSection {
+    let (q, _) = plane.to_scene(pt.position);
+    match kind {
+        PointKind::Free => EndSection {
+            x: None,
+            y: None,
+            free: Some(true),
+            coupled: None,
         },
-        left: end_section(ends[0], kinds[0]),
-        right: end_section(ends[1], kinds[1]),
-        initial: None,
-        solver: SolverSection {
-            terms: None,
-            step: None,
-            tolerance: Some(tolerance),
-            max_step: None,
-            projection: None,
+        _ => EndSection {
+            x: Some(ExprText::Number(q[0])),
+            y: Some(ExprText::Number(q[1])),
+            free: None,
+            coupled: (kind == PointKind::Coupled).then_some(true),
         },
-        output: OutputSection {
-            duration: IMPORT_DURATION,
-            interval: IMPORT_INTERVAL,
-            node: None,
-        },
-        loads: Vec::new(),
-        segments,
-        water: wet.then_some(WaterSection {
-            level: Some(0.0),
-            density: Some(density),
-        }),
-        added_mass: added_on.then_some(AddedMassSection {
-            coefficient: Some(t0.ca),
-        }),
-        points: body_points,
-        drag: drag_on.then_some(DragSection {
-            normal: Some(t0.cd),
-            tangential: Some(t0.cd_axial),
-        }),
-        current: None,
-        seabed: Some(SeabedSection { height: bed }),
-        slack: None,
-    };
-    Ok(ImportedChain {
-        scene,
-        plane,
-        parts,
-        ends,
-        end_kinds: kinds,
-    })
+    }
 }
