@@ -487,373 +487,51 @@ fn node_list(key: &str, values: &[f64], n: usize) -> Result<Vec<f64>, SceneError
     Ok(values.to_vec())
 }
 
-/// Checks a parsed scene file and builds the model and settings.
-pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
-    let c = &file.chain;
-    let gravity = match c.gravity {
-        Some(g) => {
-            finite("chain.gravity", g)?;
-            if g < 0.0 {
-                return Err(SceneError::new(
-                    "chain.gravity",
-                    format!("must not be negative (it acts towards -Y), got {g}"),
-                ));
-            }
-            g
-        }
-        None => 9.81,
-    };
-    let mass_of = |key: &str, weight: Option<f64>, mass: Option<f64>| match (weight, mass) {
-        (Some(_), Some(_)) => Err(SceneError::new(
-            format!("{key}.mass"),
-            format!("give either {key}.weight or {key}.mass, not both"),
-        )),
-        (Some(w), None) => {
-            positive(&format!("{key}.weight"), w)?;
-            if gravity == 0.0 {
-                return Err(SceneError::new(
-                    format!("{key}.weight"),
-                    format!("with gravity = 0 the weight gives no mass: give {key}.mass (kg/m)"),
-                ));
-            }
-            Ok(w / gravity)
-        }
-        (None, Some(m)) => positive(&format!("{key}.mass"), m),
-        (None, None) => Err(SceneError::new(
-            format!("{key}.weight"),
-            format!("missing: give {key}.weight (N/m) or {key}.mass (kg/m)"),
-        )),
-    };
-    let displacement_of = |key: &str, v: Option<f64>| -> Result<f64, SceneError> {
-        match v {
-            None => Ok(0.0),
-            Some(v) => {
-                finite(key, v)?;
-                if v < 0.0 {
-                    return Err(SceneError::new(
-                        key,
-                        format!("must not be negative, got {v}"),
-                    ));
-                }
-                Ok(v)
-            }
-        }
-    };
-    let mut segments = Vec::new();
-    let (links, length, mass_per_length) = if file.segments.is_empty() {
-        let links = match c.links {
-            None => {
-                return Err(SceneError::new(
-                    "chain.links",
-                    "missing: give chain.links (or [[segments]])",
-                ));
-            }
-            Some(l) if l < 2 => {
-                return Err(SceneError::new(
-                    "chain.links",
-                    format!("must be at least 2, got {l}"),
-                ));
-            }
-            Some(l) if l > 1_000_000 => {
-                return Err(SceneError::new(
-                    "chain.links",
-                    format!("must be at most 1000000, got {l}"),
-                ));
-            }
-            Some(l) => l as usize,
-        };
-        let length = match c.length {
-            None => {
-                return Err(SceneError::new(
-                    "chain.length",
-                    "missing: give chain.length (m) (or [[segments]])",
-                ));
-            }
-            Some(v) => positive("chain.length", v)?,
-        };
-        (links, length, mass_of("chain", c.weight, c.mass)?)
-    } else {
-        for (key, given) in [
-            ("chain.links", c.links.is_some()),
-            ("chain.length", c.length.is_some()),
-            ("chain.weight", c.weight.is_some()),
-            ("chain.mass", c.mass.is_some()),
-            ("chain.displacement", c.displacement.is_some()),
-            ("chain.diameter", c.diameter.is_some()),
-        ] {
-            if given {
-                return Err(SceneError::new(
-                    key,
-                    "with [[segments]] each segment gives its links, length and weight: remove it from [chain]",
-                ));
-            }
-        }
-        let (mut links, mut length, mut mass) = (0usize, 0.0, 0.0);
-        for (i, seg) in file.segments.iter().enumerate() {
-            let key = format!("segments[{i}]");
-            if seg.links < 1 || seg.links > 1_000_000 {
-                return Err(SceneError::new(
-                    format!("{key}.links"),
-                    format!("must be in 1..=1000000, got {}", seg.links),
-                ));
-            }
-            let seg_length = positive(&format!("{key}.length"), seg.length)?;
-            let mu = mass_of(&key, seg.weight, seg.mass)?;
-            let displacement = displacement_of(&format!("{key}.displacement"), seg.displacement)?;
-            let diameter = displacement_of(&format!("{key}.diameter"), seg.diameter)?;
-            links += seg.links as usize;
-            length += seg_length;
-            mass += mu * seg_length;
-            let coefficient = |name: &str, v: Option<f64>, section: &str, on: bool| {
-                let key = format!("{key}.{name}");
-                match v {
-                    None => Ok(None),
-                    Some(_) if !on => Err(SceneError::new(
-                        &key,
-                        format!("a segment's coefficient needs [{section}]"),
-                    )),
-                    Some(v) => displacement_of(&key, Some(v)).map(Some),
-                }
-            };
-            let drag_on = file.drag.is_some();
-            segments.push(Segment {
-                links: seg.links as usize,
-                length: seg_length,
-                mass_per_length: mu,
-                displacement,
-                diameter,
-                drag_normal: coefficient("drag_normal", seg.drag_normal, "drag", drag_on)?,
-                drag_tangential: coefficient(
-                    "drag_tangential",
-                    seg.drag_tangential,
-                    "drag",
-                    drag_on,
-                )?,
-                added_mass: coefficient(
-                    "added_mass",
-                    seg.added_mass,
-                    "added_mass",
-                    file.added_mass.is_some(),
-                )?,
-            });
-        }
-        if links < 2 {
-            return Err(SceneError::new(
-                "segments",
-                format!("the segments have {links} link in all; at least 2 are needed"),
-            ));
-        }
-        if links > 1_000_000 {
-            return Err(SceneError::new(
-                "segments",
-                format!("the segments have {links} links in all, more than 1000000"),
-            ));
-        }
-        (links, length, mass / length)
-    };
-    let chain = Chain {
-        links,
-        length,
-        mass_per_length,
-        gravity,
-    };
-    let mut free_end = None;
-    let mut coupled = None;
-    let mut end = |key: &str, e: &EndSection, side: Side| -> Result<EndMotion, SceneError> {
-        if e.coupled == Some(true) {
-            if e.free == Some(true) {
-                return Err(SceneError::new(
-                    format!("{key}.coupled"),
-                    "a coupled end is driven by the host, not free: remove coupled or free",
-                ));
-            }
-            if coupled.is_some() {
-                return Err(SceneError::new(
-                    format!("{key}.coupled"),
-                    "only one end may be coupled",
-                ));
-            }
-            coupled = Some(side);
-        }
-        if e.free == Some(true) {
-            for (k, v) in [("x", &e.x), ("y", &e.y)] {
-                if v.is_some() {
-                    return Err(SceneError::new(
-                        format!("{key}.{k}"),
-                        format!(
-                            "a free end has no prescribed motion: remove {key}.{k} or {key}.free"
-                        ),
-                    ));
-                }
-            }
-            if free_end.is_some() {
-                return Err(SceneError::new(
-                    format!("{key}.free"),
-                    "only one end may be free",
-                ));
-            }
-            free_end = Some(side);
-            // Never evaluated: the stepper solves for a free end's motion.
-            let zero = Expr::parse("0", &["t"]).expect("constant expression");
-            return Ok(EndMotion {
-                x: zero.clone(),
-                y: zero,
-            });
-        }
-        let get = |k: &str, v: &Option<ExprText>| {
-            v.as_ref()
-                .ok_or_else(|| {
-                    SceneError::new(
-                        format!("{key}.{k}"),
-                        format!("missing: give {key}.x and {key}.y (the end's motion), or {key}.free = true"),
-                    )
-                })
-                .and_then(|e| expression(&format!("{key}.{k}"), e))
-        };
-        Ok(EndMotion {
-            x: get("x", &e.x)?,
-            y: get("y", &e.y)?,
-        })
-    };
-    let left = end("left", &file.left, Side::Left)?;
-    let right = end("right", &file.right, Side::Right)?;
-    let (water, added_mass) = water_sections(&file)?;
-    let displacement = displacement_of("chain.displacement", c.displacement)?;
-    let diameter = displacement_of("chain.diameter", c.diameter)?;
-    if file.slack.is_some() && file.drag.is_some() {
+/// A finite number, not negative.
+fn non_negative(key: &str, v: f64) -> Result<f64, SceneError> {
+    finite(key, v)?;
+    if v < 0.0 {
         return Err(SceneError::new(
-            "slack",
-            "slack links are not combined with [drag] (the tangential drag's shares at a slack link's nodes are not modelled)",
+            key,
+            format!("must not be negative, got {v}"),
         ));
     }
-    let drag = match &file.drag {
-        None => None,
-        Some(d) => {
-            if water.is_none() {
-                return Err(SceneError::new("drag", "needs [water] (its density)"));
-            }
-            let coefficient = |k: &str, v: Option<f64>, default: f64| -> Result<f64, SceneError> {
-                match v {
-                    None => Ok(default),
-                    Some(v) => {
-                        finite(&format!("drag.{k}"), v)?;
-                        if v < 0.0 {
-                            return Err(SceneError::new(
-                                format!("drag.{k}"),
-                                format!("must not be negative, got {v}"),
-                            ));
-                        }
-                        Ok(v)
-                    }
-                }
-            };
-            let no_diameter = if segments.is_empty() {
-                diameter == 0.0
-            } else {
-                segments.iter().all(|s| s.diameter == 0.0)
-            };
-            if no_diameter {
-                return Err(SceneError::new(
-                    "drag",
-                    "needs a hydrodynamic diameter: give chain.diameter (or each segment's diameter)",
-                ));
-            }
-            Some(Drag {
-                normal: coefficient("normal", d.normal, 1.2)?,
-                tangential: coefficient("tangential", d.tangential, 0.0)?,
-            })
-        }
-    };
-    let current = match &file.current {
-        None => None,
-        Some(c) => {
-            if drag.is_none() {
-                return Err(SceneError::new(
-                    "current",
-                    "acts through drag: needs [drag]",
-                ));
-            }
-            Some(match &c.x {
-                ExprText::Number(v) => Current::Uniform(finite("current.x", *v)?),
-                ExprText::Text(src) => {
-                    let e = Expr::parse(src, &["y", "t"]).map_err(|err| {
-                        SceneError::new("current.x", format!("{err} in \"{src}\""))
-                    })?;
-                    match e.constant_value() {
-                        Some(v) => Current::Uniform(finite("current.x", v)?),
-                        None => Current::Profile(e),
-                    }
-                }
-            })
-        }
-    };
-    let mut points = Vec::new();
-    for (i, b) in file.points.iter().enumerate() {
-        let key = format!("points[{i}]");
-        if b.node < 1 || b.node > links as i64 + 1 {
-            return Err(SceneError::new(
-                format!("{key}.node"),
-                format!("node {} is not in 1..={}", b.node, links + 1),
-            ));
-        }
-        let node = (b.node - 1) as usize;
-        let prescribed = (node == 0 && free_end != Some(Side::Left))
-            || (node == links && free_end != Some(Side::Right));
-        if prescribed {
-            return Err(SceneError::new(
-                format!("{key}.node"),
-                format!(
-                    "node {} is a prescribed end: a body there moves with the end (include it in what drives the end)",
-                    b.node
-                ),
-            ));
-        }
-        let nonneg = |k: &str, v: Option<f64>| -> Result<f64, SceneError> {
-            match v {
-                None => Ok(0.0),
-                Some(v) => {
-                    finite(&format!("{key}.{k}"), v)?;
-                    if v < 0.0 {
-                        return Err(SceneError::new(
-                            format!("{key}.{k}"),
-                            format!("must not be negative, got {v}"),
-                        ));
-                    }
-                    Ok(v)
-                }
-            }
-        };
-        let mass = nonneg("mass", b.mass)?;
-        let volume = nonneg("volume", b.volume)?;
-        let fx =
-            b.fx.as_ref()
-                .map(|e| expression(&format!("{key}.fx"), e))
-                .transpose()?;
-        let fy =
-            b.fy.as_ref()
-                .map(|e| expression(&format!("{key}.fy"), e))
-                .transpose()?;
-        if mass == 0.0 && volume == 0.0 && fx.is_none() && fy.is_none() {
-            return Err(SceneError::new(
-                key,
-                "a point body needs a mass, a volume or a force (fx, fy)",
-            ));
-        }
-        points.push(PointBody {
-            node,
-            mass,
-            volume,
-            fx,
-            fy,
-        });
+    Ok(v)
+}
+
+/// `v` when given, a finite number not negative; `default` when absent.
+fn non_negative_or(key: &str, v: Option<f64>, default: f64) -> Result<f64, SceneError> {
+    match v {
+        None => Ok(default),
+        Some(v) => non_negative(key, v),
     }
+}
+
+/// Checks a parsed scene file and builds the model and settings.
+pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
+    let gravity = gravity_of(&file.chain)?;
+    let (chain, segments) = if file.segments.is_empty() {
+        (uniform_chain(&file.chain, gravity)?, Vec::new())
+    } else {
+        segmented_chain(&file, gravity)?
+    };
+    let links = chain.links;
+    let mut ends = EndRoles::default();
+    let left = ends.end_section("left", &file.left, Side::Left)?;
+    let right = ends.end_section("right", &file.right, Side::Right)?;
+    let (water, added_mass) = water_sections(&file)?;
+    let displacement = non_negative_or("chain.displacement", file.chain.displacement, 0.0)?;
+    let diameter = non_negative_or("chain.diameter", file.chain.diameter, 0.0)?;
+    let drag = drag_section(&file, water.is_some(), &segments, diameter)?;
+    let current = current_section(&file, drag.is_some())?;
+    let points = points_section(&file, links, ends.free)?;
     let (seabed, slack) = contact_sections(&file)?;
     let physics = Physics {
         segments,
         displacement,
         diameter,
         points,
-        free_end,
+        free_end: ends.free,
         water,
         added_mass,
         drag,
@@ -875,13 +553,407 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
             right,
             loads,
             physics,
-            coupled,
+            coupled: ends.coupled,
             axial_stiffness,
         },
         initial,
         solver,
         output,
         file,
+    })
+}
+
+/// `chain.gravity` (m/s^2): finite and not negative (it acts towards -Y), 9.81 when absent.
+fn gravity_of(c: &ChainSection) -> Result<f64, SceneError> {
+    match c.gravity {
+        Some(g) => {
+            finite("chain.gravity", g)?;
+            if g < 0.0 {
+                return Err(SceneError::new(
+                    "chain.gravity",
+                    format!("must not be negative (it acts towards -Y), got {g}"),
+                ));
+            }
+            Ok(g)
+        }
+        None => Ok(9.81),
+    }
+}
+
+/// The mass per unit length (kg/m) of `[chain]` or of a segment (`key`): its `mass`, or its
+/// `weight` over `gravity` (not 0); one of the two, positive.
+fn mass_per_length(
+    key: &str,
+    weight: Option<f64>,
+    mass: Option<f64>,
+    gravity: f64,
+) -> Result<f64, SceneError> {
+    match (weight, mass) {
+        (Some(_), Some(_)) => Err(SceneError::new(
+            format!("{key}.mass"),
+            format!("give either {key}.weight or {key}.mass, not both"),
+        )),
+        (Some(w), None) => {
+            positive(&format!("{key}.weight"), w)?;
+            if gravity == 0.0 {
+                return Err(SceneError::new(
+                    format!("{key}.weight"),
+                    format!("with gravity = 0 the weight gives no mass: give {key}.mass (kg/m)"),
+                ));
+            }
+            Ok(w / gravity)
+        }
+        (None, Some(m)) => positive(&format!("{key}.mass"), m),
+        (None, None) => Err(SceneError::new(
+            format!("{key}.weight"),
+            format!("missing: give {key}.weight (N/m) or {key}.mass (kg/m)"),
+        )),
+    }
+}
+
+/// `[chain]` of a uniform chain (no `[[segments]]`): its links (2..=1000000), length and
+/// mass per unit length.
+fn uniform_chain(c: &ChainSection, gravity: f64) -> Result<Chain, SceneError> {
+    let links = match c.links {
+        None => {
+            return Err(SceneError::new(
+                "chain.links",
+                "missing: give chain.links (or [[segments]])",
+            ));
+        }
+        Some(l) if l < 2 => {
+            return Err(SceneError::new(
+                "chain.links",
+                format!("must be at least 2, got {l}"),
+            ));
+        }
+        Some(l) if l > 1_000_000 => {
+            return Err(SceneError::new(
+                "chain.links",
+                format!("must be at most 1000000, got {l}"),
+            ));
+        }
+        Some(l) => l as usize,
+    };
+    let length = match c.length {
+        None => {
+            return Err(SceneError::new(
+                "chain.length",
+                "missing: give chain.length (m) (or [[segments]])",
+            ));
+        }
+        Some(v) => positive("chain.length", v)?,
+    };
+    Ok(Chain {
+        links,
+        length,
+        mass_per_length: mass_per_length("chain", c.weight, c.mass, gravity)?,
+        gravity,
+    })
+}
+
+/// `[[segments]]`: each segment, and the chain they make (its links, 2..=1000000 in all,
+/// its length and its mean mass per unit length). `[chain]` then gives none of what the
+/// segments give.
+fn segmented_chain(file: &SceneFile, gravity: f64) -> Result<(Chain, Vec<Segment>), SceneError> {
+    let c = &file.chain;
+    for (key, given) in [
+        ("chain.links", c.links.is_some()),
+        ("chain.length", c.length.is_some()),
+        ("chain.weight", c.weight.is_some()),
+        ("chain.mass", c.mass.is_some()),
+        ("chain.displacement", c.displacement.is_some()),
+        ("chain.diameter", c.diameter.is_some()),
+    ] {
+        if given {
+            return Err(SceneError::new(
+                key,
+                "with [[segments]] each segment gives its links, length and weight: remove it from [chain]",
+            ));
+        }
+    }
+    let mut segments = Vec::new();
+    let (mut links, mut length, mut mass) = (0usize, 0.0, 0.0);
+    for (i, seg) in file.segments.iter().enumerate() {
+        let segment = segment_section(file, i, seg, gravity)?;
+        links += segment.links;
+        length += segment.length;
+        mass += segment.mass_per_length * segment.length;
+        segments.push(segment);
+    }
+    if links < 2 {
+        return Err(SceneError::new(
+            "segments",
+            format!("the segments have {links} link in all; at least 2 are needed"),
+        ));
+    }
+    if links > 1_000_000 {
+        return Err(SceneError::new(
+            "segments",
+            format!("the segments have {links} links in all, more than 1000000"),
+        ));
+    }
+    let chain = Chain {
+        links,
+        length,
+        mass_per_length: mass / length,
+        gravity,
+    };
+    Ok((chain, segments))
+}
+
+/// The `i`th `[[segments]]` entry: its links (1..=1000000), length, mass per unit length,
+/// displacement and diameter, and its own coefficients (each needing its section).
+fn segment_section(
+    file: &SceneFile,
+    i: usize,
+    seg: &SegmentSection,
+    gravity: f64,
+) -> Result<Segment, SceneError> {
+    let key = format!("segments[{i}]");
+    if seg.links < 1 || seg.links > 1_000_000 {
+        return Err(SceneError::new(
+            format!("{key}.links"),
+            format!("must be in 1..=1000000, got {}", seg.links),
+        ));
+    }
+    let length = positive(&format!("{key}.length"), seg.length)?;
+    let mu = mass_per_length(&key, seg.weight, seg.mass, gravity)?;
+    let displacement = non_negative_or(&format!("{key}.displacement"), seg.displacement, 0.0)?;
+    let diameter = non_negative_or(&format!("{key}.diameter"), seg.diameter, 0.0)?;
+    let coefficient = |name: &str, v: Option<f64>, section: &str, on: bool| {
+        let key = format!("{key}.{name}");
+        match v {
+            None => Ok(None),
+            Some(_) if !on => Err(SceneError::new(
+                &key,
+                format!("a segment's coefficient needs [{section}]"),
+            )),
+            Some(v) => non_negative(&key, v).map(Some),
+        }
+    };
+    let drag_on = file.drag.is_some();
+    let added_mass_on = file.added_mass.is_some();
+    Ok(Segment {
+        links: seg.links as usize,
+        length,
+        mass_per_length: mu,
+        displacement,
+        diameter,
+        drag_normal: coefficient("drag_normal", seg.drag_normal, "drag", drag_on)?,
+        drag_tangential: coefficient("drag_tangential", seg.drag_tangential, "drag", drag_on)?,
+        added_mass: coefficient("added_mass", seg.added_mass, "added_mass", added_mass_on)?,
+    })
+}
+
+/// The ends found free and coupled as `[left]` and `[right]` are read (at most one each).
+#[derive(Default)]
+struct EndRoles {
+    free: Option<Side>,
+    coupled: Option<Side>,
+}
+
+impl EndRoles {
+    /// `[left]` or `[right]` (`key`), the end on `side`: a coupled end (not also free), a
+    /// free end (no motion), or a prescribed motion x(t), y(t).
+    fn end_section(
+        &mut self,
+        key: &str,
+        e: &EndSection,
+        side: Side,
+    ) -> Result<EndMotion, SceneError> {
+        if e.coupled == Some(true) {
+            if e.free == Some(true) {
+                return Err(SceneError::new(
+                    format!("{key}.coupled"),
+                    "a coupled end is driven by the host, not free: remove coupled or free",
+                ));
+            }
+            if self.coupled.is_some() {
+                return Err(SceneError::new(
+                    format!("{key}.coupled"),
+                    "only one end may be coupled",
+                ));
+            }
+            self.coupled = Some(side);
+        }
+        if e.free == Some(true) {
+            return self.free_end(key, e, side);
+        }
+        prescribed_motion(key, e)
+    }
+
+    /// A free end (`key`) on `side`: no x or y given, and the other end not free.
+    fn free_end(&mut self, key: &str, e: &EndSection, side: Side) -> Result<EndMotion, SceneError> {
+        for (k, v) in [("x", &e.x), ("y", &e.y)] {
+            if v.is_some() {
+                return Err(SceneError::new(
+                    format!("{key}.{k}"),
+                    format!("a free end has no prescribed motion: remove {key}.{k} or {key}.free"),
+                ));
+            }
+        }
+        if self.free.is_some() {
+            return Err(SceneError::new(
+                format!("{key}.free"),
+                "only one end may be free",
+            ));
+        }
+        self.free = Some(side);
+        // Never evaluated: the stepper solves for a free end's motion.
+        let zero = Expr::parse("0", &["t"]).expect("constant expression");
+        Ok(EndMotion {
+            x: zero.clone(),
+            y: zero,
+        })
+    }
+}
+
+/// The motion x(t), y(t) of the end `key`, both given as expressions in t.
+fn prescribed_motion(key: &str, e: &EndSection) -> Result<EndMotion, SceneError> {
+    let get = |k: &str, v: &Option<ExprText>| {
+        v.as_ref()
+            .ok_or_else(|| {
+                SceneError::new(
+                    format!("{key}.{k}"),
+                    format!(
+                        "missing: give {key}.x and {key}.y (the end's motion), or {key}.free = true"
+                    ),
+                )
+            })
+            .and_then(|e| expression(&format!("{key}.{k}"), e))
+    };
+    Ok(EndMotion {
+        x: get("x", &e.x)?,
+        y: get("y", &e.y)?,
+    })
+}
+
+/// `[drag]`: not with `[slack]`, and with `[water]` (`water`) and a hydrodynamic diameter
+/// (the chain's `diameter`, or a segment's); its coefficients not negative, C_n 1.2 and
+/// C_t 0 by default.
+fn drag_section(
+    file: &SceneFile,
+    water: bool,
+    segments: &[Segment],
+    diameter: f64,
+) -> Result<Option<Drag>, SceneError> {
+    if file.slack.is_some() && file.drag.is_some() {
+        return Err(SceneError::new(
+            "slack",
+            "slack links are not combined with [drag] (the tangential drag's shares at a slack link's nodes are not modelled)",
+        ));
+    }
+    let Some(d) = &file.drag else {
+        return Ok(None);
+    };
+    if !water {
+        return Err(SceneError::new("drag", "needs [water] (its density)"));
+    }
+    let no_diameter = if segments.is_empty() {
+        diameter == 0.0
+    } else {
+        segments.iter().all(|s| s.diameter == 0.0)
+    };
+    if no_diameter {
+        return Err(SceneError::new(
+            "drag",
+            "needs a hydrodynamic diameter: give chain.diameter (or each segment's diameter)",
+        ));
+    }
+    Ok(Some(Drag {
+        normal: non_negative_or("drag.normal", d.normal, 1.2)?,
+        tangential: non_negative_or("drag.tangential", d.tangential, 0.0)?,
+    }))
+}
+
+/// `[current]`: with `[drag]` (`drag`); U a number, or an expression in y and t (uniform
+/// when it is a constant).
+fn current_section(file: &SceneFile, drag: bool) -> Result<Option<Current>, SceneError> {
+    let Some(c) = &file.current else {
+        return Ok(None);
+    };
+    if !drag {
+        return Err(SceneError::new(
+            "current",
+            "acts through drag: needs [drag]",
+        ));
+    }
+    Ok(Some(match &c.x {
+        ExprText::Number(v) => Current::Uniform(finite("current.x", *v)?),
+        ExprText::Text(src) => {
+            let e = Expr::parse(src, &["y", "t"])
+                .map_err(|err| SceneError::new("current.x", format!("{err} in \"{src}\"")))?;
+            match e.constant_value() {
+                Some(v) => Current::Uniform(finite("current.x", v)?),
+                None => Current::Profile(e),
+            }
+        }
+    }))
+}
+
+/// `[[points]]`: the point bodies at the nodes of a chain of `links` whose free end, if
+/// any, is `free_end`.
+fn points_section(
+    file: &SceneFile,
+    links: usize,
+    free_end: Option<Side>,
+) -> Result<Vec<PointBody>, SceneError> {
+    let mut points = Vec::new();
+    for (i, b) in file.points.iter().enumerate() {
+        points.push(point_section(i, b, links, free_end)?);
+    }
+    Ok(points)
+}
+
+/// The `i`th `[[points]]` entry: at a node that is not a prescribed end, with a mass, a
+/// volume (not negative) or a force.
+fn point_section(
+    i: usize,
+    b: &PointSection,
+    links: usize,
+    free_end: Option<Side>,
+) -> Result<PointBody, SceneError> {
+    let key = format!("points[{i}]");
+    if b.node < 1 || b.node > links as i64 + 1 {
+        return Err(SceneError::new(
+            format!("{key}.node"),
+            format!("node {} is not in 1..={}", b.node, links + 1),
+        ));
+    }
+    let node = (b.node - 1) as usize;
+    let prescribed = (node == 0 && free_end != Some(Side::Left))
+        || (node == links && free_end != Some(Side::Right));
+    if prescribed {
+        return Err(SceneError::new(
+            format!("{key}.node"),
+            format!(
+                "node {} is a prescribed end: a body there moves with the end (include it in what drives the end)",
+                b.node
+            ),
+        ));
+    }
+    let mass = non_negative_or(&format!("{key}.mass"), b.mass, 0.0)?;
+    let volume = non_negative_or(&format!("{key}.volume"), b.volume, 0.0)?;
+    let force = |k: &str, e: &Option<ExprText>| {
+        e.as_ref()
+            .map(|e| expression(&format!("{key}.{k}"), e))
+            .transpose()
+    };
+    let fx = force("fx", &b.fx)?;
+    let fy = force("fy", &b.fy)?;
+    if mass == 0.0 && volume == 0.0 && fx.is_none() && fy.is_none() {
+        return Err(SceneError::new(
+            key,
+            "a point body needs a mass, a volume or a force (fx, fy)",
+        ));
+    }
+    Ok(PointBody {
+        node,
+        mass,
+        volume,
+        fx,
+        fy,
     })
 }
 
@@ -941,19 +1013,7 @@ fn water_sections(file: &SceneFile) -> Result<(Option<Water>, Option<AddedMass>)
                     "needs [water] (the added mass is that of the displaced water)",
                 ));
             }
-            let coefficient = match a.coefficient {
-                Some(v) => {
-                    finite("added_mass.coefficient", v)?;
-                    if v < 0.0 {
-                        return Err(SceneError::new(
-                            "added_mass.coefficient",
-                            format!("must not be negative, got {v}"),
-                        ));
-                    }
-                    v
-                }
-                None => 1.0,
-            };
+            let coefficient = non_negative_or("added_mass.coefficient", a.coefficient, 1.0)?;
             Some(AddedMass { coefficient })
         }
     };
@@ -1057,49 +1117,67 @@ fn solver_section(file: &SceneFile) -> Result<SolverSettings, SceneError> {
                 "missing: give solver.step (fixed subintervals, s) or solver.tolerance (chosen per subinterval)",
             ));
         }
-        (Some(step), None) => {
-            if solver.max_step.is_some() {
-                return Err(SceneError::new(
-                    "solver.max_step",
-                    "only with solver.tolerance (a fixed solver.step is already the step)",
-                ));
-            }
-            if file.seabed.is_some() || file.slack.is_some() {
-                let key = if file.seabed.is_some() {
-                    "seabed"
-                } else {
-                    "slack"
-                };
-                return Err(SceneError::new(
-                    key,
-                    "needs solver.tolerance: a fixed solver.step cannot end its subintervals at the contact and slack events",
-                ));
-            }
-            Stepping::Fixed {
-                step: positive("solver.step", step)?,
-            }
-        }
-        (None, Some(tolerance)) => {
-            let tolerance = positive("solver.tolerance", tolerance)?;
-            if !(MIN_TOLERANCE..1.0).contains(&tolerance) {
-                return Err(SceneError::new(
-                    "solver.tolerance",
-                    format!(
-                        "must be in {MIN_TOLERANCE:e}..1 (below that the checks meet round-off), got {tolerance:e}"
-                    ),
-                ));
-            }
-            let max_step = match solver.max_step {
-                Some(v) => positive("solver.max_step", v)?,
-                None => f64::INFINITY,
-            };
-            Stepping::Adaptive {
-                tolerance,
-                max_step,
-            }
-        }
+        (Some(step), None) => fixed_stepping(file, step)?,
+        (None, Some(tolerance)) => adaptive_stepping(solver, tolerance)?,
     };
-    let terms = match (solver.terms, stepping) {
+    Ok(SolverSettings {
+        terms: series_terms(solver, stepping)?,
+        stepping,
+        projection: solver.projection.unwrap_or(true),
+    })
+}
+
+/// `solver.step`: fixed subintervals of `step` (s), positive; no `solver.max_step`, and
+/// no `[seabed]` or `[slack]` (their events need the tolerance-driven stepping).
+fn fixed_stepping(file: &SceneFile, step: f64) -> Result<Stepping, SceneError> {
+    if file.solver.max_step.is_some() {
+        return Err(SceneError::new(
+            "solver.max_step",
+            "only with solver.tolerance (a fixed solver.step is already the step)",
+        ));
+    }
+    if file.seabed.is_some() || file.slack.is_some() {
+        let key = if file.seabed.is_some() {
+            "seabed"
+        } else {
+            "slack"
+        };
+        return Err(SceneError::new(
+            key,
+            "needs solver.tolerance: a fixed solver.step cannot end its subintervals at the contact and slack events",
+        ));
+    }
+    Ok(Stepping::Fixed {
+        step: positive("solver.step", step)?,
+    })
+}
+
+/// `solver.tolerance` in [`MIN_TOLERANCE`]..1, and `solver.max_step` (positive, no cap
+/// when absent).
+fn adaptive_stepping(solver: &SolverSection, tolerance: f64) -> Result<Stepping, SceneError> {
+    let tolerance = positive("solver.tolerance", tolerance)?;
+    if !(MIN_TOLERANCE..1.0).contains(&tolerance) {
+        return Err(SceneError::new(
+            "solver.tolerance",
+            format!(
+                "must be in {MIN_TOLERANCE:e}..1 (below that the checks meet round-off), got {tolerance:e}"
+            ),
+        ));
+    }
+    let max_step = match solver.max_step {
+        Some(v) => positive("solver.max_step", v)?,
+        None => f64::INFINITY,
+    };
+    Ok(Stepping::Adaptive {
+        tolerance,
+        max_step,
+    })
+}
+
+/// `solver.terms` (1..=[`MAX_TERMS`]): required with a fixed step; with a tolerance it
+/// defaults to [`terms_for_tolerance`].
+fn series_terms(solver: &SolverSection, stepping: Stepping) -> Result<usize, SceneError> {
+    match (solver.terms, stepping) {
         (Some(terms), _) => {
             if terms < 1 || terms > MAX_TERMS as i64 {
                 return Err(SceneError::new(
@@ -1107,21 +1185,14 @@ fn solver_section(file: &SceneFile) -> Result<SolverSettings, SceneError> {
                     format!("must be in 1..={MAX_TERMS}, got {terms}"),
                 ));
             }
-            terms as usize
+            Ok(terms as usize)
         }
-        (None, Stepping::Adaptive { tolerance, .. }) => terms_for_tolerance(tolerance),
-        (None, Stepping::Fixed { .. }) => {
-            return Err(SceneError::new(
-                "solver.terms",
-                "missing: a fixed solver.step needs solver.terms (or give solver.tolerance instead of step)",
-            ));
-        }
-    };
-    Ok(SolverSettings {
-        terms,
-        stepping,
-        projection: solver.projection.unwrap_or(true),
-    })
+        (None, Stepping::Adaptive { tolerance, .. }) => Ok(terms_for_tolerance(tolerance)),
+        (None, Stepping::Fixed { .. }) => Err(SceneError::new(
+            "solver.terms",
+            "missing: a fixed solver.step needs solver.terms (or give solver.tolerance instead of step)",
+        )),
+    }
 }
 
 /// `[output]`: the duration, the rows' interval and the plotted node of a chain of `links`.
