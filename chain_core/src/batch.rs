@@ -71,8 +71,33 @@ pub fn read_manifest(path: &Path) -> Result<Manifest, BatchError> {
     parse_manifest(&text, dir).map_err(|e| BatchError(format!("{shown_path}: {e}")))
 }
 
+/// A case's overrides: (dotted key, value), in the manifest's order.
+type Overrides = Vec<(String, toml::Value)>;
+
 /// Resolves the manifest `text`, whose base scene is relative to `dir`.
 pub fn parse_manifest(text: &str, dir: &Path) -> Result<Manifest, BatchError> {
+    let table = manifest_table(text)?;
+    let base = base_path(&table, dir)?;
+    let duration = duration_of(&table)?;
+    let base_text = std::fs::read_to_string(&base).map_err(|e| {
+        BatchError(format!(
+            "base: {}: cannot read the scene: {e}",
+            base.display()
+        ))
+    })?;
+    let mut keys: Vec<String> = Vec::new();
+    let listed = listed_cases(&table, &mut keys)?;
+    let cases = resolve_cases(&base_text, listed, duration)?;
+    Ok(Manifest {
+        base,
+        duration,
+        keys,
+        cases,
+    })
+}
+
+/// The manifest's TOML table, whose keys are among base, duration, cases and product.
+fn manifest_table(text: &str) -> Result<toml::Table, BatchError> {
     let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
         BatchError(format!("invalid TOML: {}", e.message().trim()))
     })?;
@@ -83,133 +108,154 @@ pub fn parse_manifest(text: &str, dir: &Path) -> Result<Manifest, BatchError> {
             )));
         }
     }
-    let base = match table.get("base") {
-        Some(toml::Value::String(s)) => dir.join(s),
-        Some(_) => {
-            return Err(BatchError(
-                "base: must be the base scene's path, a string".into(),
-            ));
-        }
-        None => return Err(BatchError("base: missing: the base scene's path".into())),
+    Ok(table)
+}
+
+/// `base`: the base scene's path, a string, joined to the manifest's folder `dir`.
+fn base_path(table: &toml::Table, dir: &Path) -> Result<PathBuf, BatchError> {
+    match table.get("base") {
+        Some(toml::Value::String(s)) => Ok(dir.join(s)),
+        Some(_) => Err(BatchError(
+            "base: must be the base scene's path, a string".into(),
+        )),
+        None => Err(BatchError("base: missing: the base scene's path".into())),
+    }
+}
+
+/// `duration`: a positive number of seconds (an integer or a float), when given.
+fn duration_of(table: &toml::Table) -> Result<Option<f64>, BatchError> {
+    let Some(v) = table.get("duration") else {
+        return Ok(None);
     };
-    let duration = match table.get("duration") {
-        None => None,
-        Some(v) => {
-            let d = v
-                .as_float()
-                .or_else(|| v.as_integer().map(|i| i as f64))
-                .ok_or_else(|| BatchError("duration: must be a number of seconds".into()))?;
-            if !(d.is_finite() && d > 0.0) {
-                return Err(BatchError(format!("duration: must be positive, got {d}")));
-            }
-            Some(d)
-        }
-    };
-    let base_text = std::fs::read_to_string(&base).map_err(|e| {
-        BatchError(format!(
-            "base: {}: cannot read the scene: {e}",
-            base.display()
-        ))
-    })?;
-    let mut keys: Vec<String> = Vec::new();
-    let mut note = |k: &str| {
-        if !keys.iter().any(|q| q == k) {
-            keys.push(k.to_string());
-        }
-    };
-    let listed: Vec<(String, Vec<(String, toml::Value)>)> =
-        match (table.get("cases"), table.get("product")) {
-            (Some(_), Some(_)) => {
-                return Err(BatchError("give [[cases]] or [product], not both".into()));
-            }
-            (None, None) => return Err(BatchError("no cases: give [[cases]] or [product]".into())),
-            (Some(toml::Value::Array(items)), None) => {
-                let mut out = Vec::new();
-                for (i, item) in items.iter().enumerate() {
-                    let toml::Value::Table(t) = item else {
-                        return Err(BatchError(format!(
-                            "cases[{i}]: must be a table ([[cases]])"
-                        )));
-                    };
-                    let mut overrides = Vec::new();
-                    let mut name = None;
-                    for (k, v) in t {
-                        if k == "name" {
-                            name = Some(value_text(v));
-                        } else {
-                            note(k);
-                            overrides.push((k.clone(), v.clone()));
-                        }
-                    }
-                    let name = name.unwrap_or_else(|| {
-                        overrides
-                            .iter()
-                            .map(|(k, v)| format!("{k}={}", value_text(v)))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    });
-                    out.push((name, overrides));
-                }
-                out
-            }
-            (Some(_), None) => {
-                return Err(BatchError(
-                    "cases: must be an array of tables ([[cases]])".into(),
-                ));
-            }
-            (None, Some(toml::Value::Table(p))) => {
-                let mut axes: Vec<(String, Vec<toml::Value>)> = Vec::new();
-                for (k, v) in p {
-                    match v {
-                        toml::Value::Array(values) if !values.is_empty() => {
-                            note(k);
-                            axes.push((k.clone(), values.clone()));
-                        }
-                        _ => {
-                            return Err(BatchError(format!(
-                                "product.{k}: must be a non-empty list of values"
-                            )));
-                        }
-                    }
-                }
-                if axes.is_empty() {
-                    return Err(BatchError("product: gives no key to vary".into()));
-                }
-                // Every combination, the last key varying fastest.
-                let total: usize = axes.iter().map(|(_, v)| v.len()).product();
-                if total > 1_000_000 {
-                    return Err(BatchError(format!(
-                        "product: {total} cases, more than 1000000"
-                    )));
-                }
-                (0..total)
-                    .map(|mut n| {
-                        let mut picks = vec![0; axes.len()];
-                        for (a, (_, values)) in axes.iter().enumerate().rev() {
-                            picks[a] = n % values.len();
-                            n /= values.len();
-                        }
-                        let overrides: Vec<(String, toml::Value)> = axes
-                            .iter()
-                            .zip(&picks)
-                            .map(|((k, values), &i)| (k.clone(), values[i].clone()))
-                            .collect();
-                        let name = overrides
-                            .iter()
-                            .map(|(k, v)| format!("{k}={}", value_text(v)))
-                            .collect::<Vec<_>>()
-                            .join(", ");
-                        (name, overrides)
-                    })
-                    .collect()
-            }
-            (None, Some(_)) => {
-                return Err(BatchError("product: must be a table ([product])".into()));
-            }
+    let d = v
+        .as_float()
+        .or_else(|| v.as_integer().map(|i| i as f64))
+        .ok_or_else(|| BatchError("duration: must be a number of seconds".into()))?;
+    if !(d.is_finite() && d > 0.0) {
+        return Err(BatchError(format!("duration: must be positive, got {d}")));
+    }
+    Ok(Some(d))
+}
+
+/// The cases that `[[cases]]` or `[product]` (one of the two) lists, each its name and
+/// overrides; each overridden key is noted in `keys` where it first appears.
+fn listed_cases(
+    table: &toml::Table,
+    keys: &mut Vec<String>,
+) -> Result<Vec<(String, Overrides)>, BatchError> {
+    match (table.get("cases"), table.get("product")) {
+        (Some(_), Some(_)) => Err(BatchError("give [[cases]] or [product], not both".into())),
+        (None, None) => Err(BatchError("no cases: give [[cases]] or [product]".into())),
+        (Some(toml::Value::Array(items)), None) => case_list(items, keys),
+        (Some(_), None) => Err(BatchError(
+            "cases: must be an array of tables ([[cases]])".into(),
+        )),
+        (None, Some(toml::Value::Table(p))) => product_cases(p, keys),
+        (None, Some(_)) => Err(BatchError("product: must be a table ([product])".into())),
+    }
+}
+
+/// Notes `k` in `keys` unless it is there already.
+fn note_key(keys: &mut Vec<String>, k: &str) {
+    if !keys.iter().any(|q| q == k) {
+        keys.push(k.to_string());
+    }
+}
+
+/// The name of a case without one: its overrides as `key=value, key=value`.
+fn overrides_name(overrides: &[(String, toml::Value)]) -> String {
+    overrides
+        .iter()
+        .map(|(k, v)| format!("{k}={}", value_text(v)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// `[[cases]]`: each a table of overrides, named by its `name` or else by its overrides.
+fn case_list(
+    items: &[toml::Value],
+    keys: &mut Vec<String>,
+) -> Result<Vec<(String, Overrides)>, BatchError> {
+    let mut out = Vec::new();
+    for (i, item) in items.iter().enumerate() {
+        let toml::Value::Table(t) = item else {
+            return Err(BatchError(format!(
+                "cases[{i}]: must be a table ([[cases]])"
+            )));
         };
+        let mut overrides = Vec::new();
+        let mut name = None;
+        for (k, v) in t {
+            if k == "name" {
+                name = Some(value_text(v));
+            } else {
+                note_key(keys, k);
+                overrides.push((k.clone(), v.clone()));
+            }
+        }
+        let name = name.unwrap_or_else(|| overrides_name(&overrides));
+        out.push((name, overrides));
+    }
+    Ok(out)
+}
+
+/// `[product]`: each key a non-empty list of values; a case for every combination (at
+/// most 1000000), the last key varying fastest, named by its overrides.
+fn product_cases(
+    p: &toml::Table,
+    keys: &mut Vec<String>,
+) -> Result<Vec<(String, Overrides)>, BatchError> {
+    let mut axes: Vec<(String, Vec<toml::Value>)> = Vec::new();
+    for (k, v) in p {
+        match v {
+            toml::Value::Array(values) if !values.is_empty() => {
+                note_key(keys, k);
+                axes.push((k.clone(), values.clone()));
+            }
+            _ => {
+                return Err(BatchError(format!(
+                    "product.{k}: must be a non-empty list of values"
+                )));
+            }
+        }
+    }
+    if axes.is_empty() {
+        return Err(BatchError("product: gives no key to vary".into()));
+    }
+    let total: usize = axes.iter().map(|(_, v)| v.len()).product();
+    if total > 1_000_000 {
+        return Err(BatchError(format!(
+            "product: {total} cases, more than 1000000"
+        )));
+    }
+    Ok((0..total)
+        .map(|mut n| {
+            let mut picks = vec![0; axes.len()];
+            for (a, (_, values)) in axes.iter().enumerate().rev() {
+                picks[a] = n % values.len();
+                n /= values.len();
+            }
+            let overrides: Overrides = axes
+                .iter()
+                .zip(&picks)
+                .map(|((k, values), &i)| (k.clone(), values[i].clone()))
+                .collect();
+            (overrides_name(&overrides), overrides)
+        })
+        .collect())
+}
+
+/// The `listed` cases resolved: each one's scene (the base scene `base_text` with its
+/// overrides, validated) and id (a hash of the scene and the `duration`); two cases that
+/// run the same scene are refused.
+fn resolve_cases(
+    base_text: &str,
+    listed: Vec<(String, Overrides)>,
+    duration: Option<f64>,
+) -> Result<Vec<Case>, BatchError> {
     let mut cases: Vec<Case> = Vec::with_capacity(listed.len());
     for (index, (name, overrides)) in listed.into_iter().enumerate() {
-        let scene = with_overrides(&base_text, &overrides)
+        let scene = with_overrides(base_text, &overrides)
             .map_err(|e| BatchError(format!("case {} ({name}): {e}", index + 1)))?;
         let id = format!(
             "{:016x}",
@@ -231,10 +277,5 @@ pub fn parse_manifest(text: &str, dir: &Path) -> Result<Manifest, BatchError> {
             id,
         });
     }
-    Ok(Manifest {
-        base,
-        duration,
-        keys,
-        cases,
-    })
+    Ok(cases)
 }
