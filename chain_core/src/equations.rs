@@ -7,8 +7,9 @@
 //! | | [`SeedEquations`] (the seed's uniform chain) | [`EffectEquations`] (effects, one-sided constraints) |
 //! |---|---|---|
 //! | residual check at tau = 1 | [`seed_residual`]: Eqs. (14), (16), (35c) | [`crate::effects::kernel::residual`]: each link's own constants, the effects' terms |
-//! | step cuts | none | a drag's relative velocity crossing zero ([`crate::effects::drag`]); a landing, lift-off, slack or snap ([`crate::unilateral`]) |
-//! | impacts | none | at the run's start and at each event ([`crate::kernel::Impact`]) |
+//! | step cuts ([`Equations::cut`]) | none | before the check, a drag's relative velocity crossing zero ([`crate::effects::drag`]); after it, a landing, lift-off, slack or snap ([`crate::unilateral`]) |
+//! | resets ([`Equations::reset`]) | none | at each event's next start, its impact ([`crate::kernel::Impact`]); and at the run's start ([`Equations::start`]) |
+//! | re-solves ([`Equations::resolve`]) | none | after each solve, a one-sided constraint released; at the chosen length, a drag branch taken from rest |
 //! | drift projection | the uniform links | each link's own length, a free end, the active set |
 //!
 //! The stepper holds its equations as a `Box<dyn Equations<K>>` chosen once from the model
@@ -23,8 +24,34 @@ use crate::model::{Model, Side};
 use crate::numerics::{Residual, at_one, horner, raise_to_magnitude};
 use crate::unilateral::{Event, EventKind, Unilateral};
 
+/// When the equations may have a solved subinterval solved again ([`Equations::resolve`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Resolve {
+    /// Right after each solve, at the trial length too: solved again for as long as the
+    /// equations ask (a one-sided constraint released at the start).
+    AfterSolve,
+    /// Once, at the subinterval's chosen length (a drag's relative velocity that starts at
+    /// zero to the motion's scale takes the branch of the motion that follows).
+    AtStep,
+}
+
+/// Where a solved subinterval may end early ([`Equations::cut`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Cut {
+    /// Before the residual check, with the series at the chosen length: the step ends at
+    /// the root and the next starts from there with the length the control chooses (a
+    /// drag's relative velocity changing sign).
+    BeforeCheck,
+    /// After the check: the step ends at the root, the event found is applied at the next
+    /// start ([`Equations::reset`]), and the next step resumes the uncut length (a
+    /// one-sided event).
+    AfterCheck,
+}
+
 /// The equations of a scene as the stepper sees them: what it asks before and after each
-/// solve. Every method has the seed's answer as its default (nothing to do, nothing to cut),
+/// solve, in a few general hooks (a reset at a step's start, re-solves after a solve, the
+/// roots that cut a step), so that an effect with events of its own adds no method here.
+/// Every method has the seed's answer as its default (nothing to do, nothing to cut),
 /// except the residual check. `Send + Sync`: a stepper may run on another thread (the
 /// Python package releases the GIL while it steps; batches run cases in parallel).
 pub trait Equations<K: Kernel>: Send + Sync {
@@ -39,9 +66,9 @@ pub trait Equations<K: Kernel>: Send + Sync {
         None
     }
 
-    /// The subinterval's start at `t0`, before its solve: the event found at the end of the
-    /// last one applied (an impact changes the velocities and the active set).
-    fn prepare(
+    /// The reset at a subinterval's start `t0`, before its solve: what the last step's cut
+    /// left pending applied (an impact changes the velocities and the active set).
+    fn reset(
         &mut self,
         _kernel: &mut K,
         _series: &mut Series,
@@ -50,34 +77,27 @@ pub trait Equations<K: Kernel>: Send + Sync {
         Ok(())
     }
 
-    /// After a solve at `t0`: releases what pulls the wrong way (a resting node's negative
-    /// reaction, a taut link's negative tension). Whether the subinterval must be solved
-    /// again.
-    fn release(&mut self, _series: &mut Series, _t0: f64) -> bool {
+    /// Whether the solve depends on the subinterval's length beyond the rescaling of its
+    /// coefficients (the drag's branches are chosen at it): a tolerance-driven step then
+    /// takes its [`Resolve::AtStep`] re-solve and its [`Cut::BeforeCheck`] cut at the
+    /// length it chose.
+    fn length_dependent(&self) -> bool {
         false
     }
 
-    /// Whether the equations have drag: its branches are decided at the subinterval's
-    /// chosen length, so a tolerance-driven step re-solves there.
-    fn has_drag(&self) -> bool {
+    /// After a solve at `t0`: whether the subinterval must be solved again, `when` says
+    /// at which point; the equations set in `series` what the new solve takes (an active
+    /// set with a constraint released, the drag's zero threshold).
+    fn resolve(&mut self, _series: &mut Series, _t0: f64, _when: Resolve) -> bool {
         false
     }
 
-    /// With drag, the threshold for a relative velocity to count as zero when the solved
-    /// subinterval took a branch of its own for one that starts at zero to the motion's
-    /// scale (`crate::effects::drag`, "Starts from rest"): the subinterval is then solved
-    /// again with it.
-    fn drag_threshold(&mut self, _series: &Series) -> Option<f64> {
-        None
-    }
+    /// After the re-solve a [`Resolve::AtStep`] asked for: what the equations take again
+    /// from the new series (the drag's relative velocities).
+    fn resolved(&mut self, _series: &Series) {}
 
-    /// After the re-solve with [`Equations::drag_threshold`]: the relative velocities taken
-    /// again from the new series.
-    fn drag_resolved(&mut self, _series: &Series) {}
-
-    /// The first zero crossing of a relative velocity in (0, 1) of the solved subinterval
-    /// (`crate::effects::drag`, "Zero crossings"), where the subinterval ends.
-    fn crossing(&mut self, _series: &Series) -> Option<f64> {
+    /// The first root in (0, 1] of the solved subinterval at which it ends (see [`Cut`]).
+    fn cut(&mut self, _series: &Series, _when: Cut) -> Option<f64> {
         None
     }
 
@@ -85,17 +105,9 @@ pub trait Equations<K: Kernel>: Send + Sync {
     fn residual(&mut self, shape: K::Shape, series: &Series, constants: &LinkConstants)
     -> Residual;
 
-    /// The first one-sided event in (0, 1] of the accepted subinterval, applied at the next
-    /// start ([`Unilateral::first_event`]).
-    fn event(&mut self, _series: &Series) -> Option<f64> {
-        None
-    }
-
-    /// The threshold below which the next subinterval's relative velocities count as zero:
-    /// a fraction of this one's motion (m/s); `None` without drag.
-    fn next_drag_zero(&self) -> Option<f64> {
-        None
-    }
+    /// After a subinterval is accepted: what the next one's series take from it (the
+    /// drag's zero threshold, a fraction of this one's motion).
+    fn accepted(&mut self, _series: &mut Series) {}
 
     /// The one-sided constraints' state, when the chain has them.
     fn unilateral(&self) -> Option<&Unilateral> {
@@ -187,59 +199,67 @@ impl<K: Kernel> Equations<K> for EffectEquations {
         Some((&self.props.a, self.props.free))
     }
 
-    fn prepare(&mut self, kernel: &mut K, series: &mut Series, t0: f64) -> Result<(), KernelError> {
+    fn reset(&mut self, kernel: &mut K, series: &mut Series, t0: f64) -> Result<(), KernelError> {
         match &mut self.unilateral {
             Some(u) => u.apply_pending(kernel, series, t0),
             None => Ok(()),
         }
     }
 
-    fn release(&mut self, series: &mut Series, t0: f64) -> bool {
-        self.unilateral
-            .as_mut()
-            .is_some_and(|u| u.release(series, t0))
-    }
-
-    fn has_drag(&self) -> bool {
+    fn length_dependent(&self) -> bool {
         self.work.drag.is_some()
     }
 
-    fn drag_threshold(&mut self, series: &Series) -> Option<f64> {
-        let props = &self.props;
-        self.work
-            .drag
-            .as_mut()
-            .and_then(|check| check.resolve_threshold(props, series))
+    fn resolve(&mut self, series: &mut Series, t0: f64, when: Resolve) -> bool {
+        match when {
+            Resolve::AfterSolve => self
+                .unilateral
+                .as_mut()
+                .is_some_and(|u| u.release(series, t0)),
+            Resolve::AtStep => {
+                let props = &self.props;
+                let zero = self
+                    .work
+                    .drag
+                    .as_mut()
+                    .and_then(|check| check.resolve_threshold(props, series));
+                if let Some(zero) = zero {
+                    series.drag_zero = zero;
+                }
+                zero.is_some()
+            }
+        }
     }
 
-    fn drag_resolved(&mut self, series: &Series) {
+    fn resolved(&mut self, series: &Series) {
         let current = self.props.current.clone();
         if let Some(check) = self.drag() {
             check.velocities(current.as_ref(), series);
         }
     }
 
-    fn crossing(&mut self, series: &Series) -> Option<f64> {
-        let props = &self.props;
-        self.work
-            .drag
-            .as_mut()
-            .and_then(|check| check.first_crossing(props, series))
+    fn cut(&mut self, series: &Series, when: Cut) -> Option<f64> {
+        match when {
+            Cut::BeforeCheck => {
+                let props = &self.props;
+                self.work
+                    .drag
+                    .as_mut()
+                    .and_then(|check| check.first_crossing(props, series))
+            }
+            Cut::AfterCheck => self.unilateral.as_mut().and_then(|u| u.first_event(series)),
+        }
     }
 
     fn residual(&mut self, _shape: K::Shape, series: &Series, _c: &LinkConstants) -> Residual {
         crate::effects::kernel::residual(&self.props, series, &mut self.work)
     }
 
-    fn event(&mut self, series: &Series) -> Option<f64> {
-        self.unilateral.as_mut().and_then(|u| u.first_event(series))
-    }
-
-    fn next_drag_zero(&self) -> Option<f64> {
-        self.work
-            .drag
-            .as_ref()
-            .map(|check| crate::effect_terms::ZERO_SPEED * check.motion_scale())
+    fn accepted(&mut self, series: &mut Series) {
+        if let Some(check) = &self.work.drag {
+            // The next subinterval's threshold: this one's motion.
+            series.drag_zero = crate::effect_terms::ZERO_SPEED * check.motion_scale();
+        }
     }
 
     fn unilateral(&self) -> Option<&Unilateral> {

@@ -3,6 +3,7 @@
 //! they meet the tolerance.
 
 use super::{StepError, Stepper};
+use crate::equations::Cut;
 use crate::equations::seed_residual as residual_in;
 use crate::kernel::{Dynamic, Kernel, LinkConstants, Series, Shape};
 use crate::numerics::{Residual, raise_to_magnitude, scale_orders, step_powers};
@@ -52,12 +53,12 @@ impl<K: Kernel> Stepper<K> {
             self.resume = Some(step);
             step = stop - t0;
         }
-        if self.equations.has_drag() {
+        if self.equations.length_dependent() {
             rescale_in(shape, &mut self.series, step);
             self.resolve_drag(t0)?;
             // End the subinterval where a relative velocity changes sign (effects::drag,
             // "Zero crossings"); the series are at `step` already.
-            if let Some(tau) = self.equations.crossing(&self.series) {
+            if let Some(tau) = self.equations.cut(&self.series, Cut::BeforeCheck) {
                 step *= tau;
                 self.stats.drag_crossings += 1;
             }
@@ -85,7 +86,7 @@ impl<K: Kernel> Stepper<K> {
         // one starts from the uncut length again, so an event costs no run of short steps.
         // An event at the very start (its function at zero to round-off, heading across) is
         // taken 1e-9 of the step on, not at a step of zero length.
-        if let Some(tau) = self.equations.event(&self.series) {
+        if let Some(tau) = self.equations.cut(&self.series, Cut::AfterCheck) {
             self.resume = Some(step);
             self.stats.event_cuts += 1;
             step *= tau.max(1e-9);

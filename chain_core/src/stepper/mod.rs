@@ -40,7 +40,7 @@ pub use projection::Projector;
 pub use state::StepperState;
 
 pub use crate::equations::seed_residual as residual_in;
-use crate::equations::{Equations, equations_for};
+use crate::equations::{Equations, Resolve, equations_for};
 use crate::expr::EvalError;
 pub use crate::initial::State;
 use crate::kernel::{Kernel, KernelError, LinkConstants, Series, Shape};
@@ -450,7 +450,7 @@ impl<K: Kernel> Stepper<K> {
             projector.project_in(shape, &mut self.series, self.constants.link_length);
         }
         self.equations
-            .prepare(&mut self.kernel, &mut self.series, t0)
+            .reset(&mut self.kernel, &mut self.series, t0)
             .map_err(|source| StepError::Kernel { t: t0, source })?;
         self.solve_orders(t0)?;
         let t1 = match self.stepping {
@@ -466,10 +466,7 @@ impl<K: Kernel> Stepper<K> {
                 t0 + self.step
             }
         };
-        if let Some(zero) = self.equations.next_drag_zero() {
-            // The next subinterval's threshold: this one's motion.
-            self.series.drag_zero = zero;
-        }
+        self.equations.accepted(&mut self.series);
         self.t0 = t0;
         self.t_next = t1;
         self.stats.accepted += 1;
@@ -488,7 +485,10 @@ impl<K: Kernel> Stepper<K> {
             .solve(&self.constants, self.series.view())
             .map_err(|source| StepError::Kernel { t: t0, source })?;
         // Release what the solve says pulls the wrong way, and solve again.
-        while self.equations.release(&mut self.series, t0) {
+        while self
+            .equations
+            .resolve(&mut self.series, t0, Resolve::AfterSolve)
+        {
             self.kernel
                 .solve(&self.constants, self.series.view())
                 .map_err(|source| StepError::Kernel { t: t0, source })?;
@@ -528,11 +528,13 @@ impl<K: Kernel> Stepper<K> {
     /// took a branch of its own for it. With tolerance-driven steps this runs at the chosen
     /// length, where the series converge and the motion's scale means something.
     fn resolve_drag(&mut self, t0: f64) -> Result<(), StepError> {
-        if let Some(zero) = self.equations.drag_threshold(&self.series) {
-            self.series.drag_zero = zero;
+        if self
+            .equations
+            .resolve(&mut self.series, t0, Resolve::AtStep)
+        {
             self.solve_orders(t0)?;
             self.stats.drag_resolves += 1;
-            self.equations.drag_resolved(&self.series);
+            self.equations.resolved(&self.series);
         }
         Ok(())
     }
