@@ -5,7 +5,8 @@
 //! * `nodes.csv`: `t,x1,y1,...,x{N+1},y{N+1}` (s, m), one row per output time;
 //! * `forces.csv`: `t,H1,V1,...,H{N+1},V{N+1}` (s, N), pin forces in the seed's convention:
 //!   the right support pushes the chain with (H{N+1}, V{N+1}), the left with (-H1, -V1);
-//! * `summary.json`: the scene as understood, run statistics, warnings, status;
+//! * `summary.json`: the scene as understood, run statistics, warnings, status
+//!   ([`Summary`]);
 //! * with a `[seabed]`: `seabed.csv`, `t,touchdown_node,touchdown_x,touchdown_y,lying_length,resting_nodes`
 //!   (the end of the run of nodes resting on the bed from the anchor: the left end if it
 //!   rests there, else the right; empty fields when neither does; the length of the links
@@ -33,8 +34,10 @@ mod run;
 
 pub mod batch;
 pub mod report;
+pub mod summary;
 
 pub use error::CliError;
 pub use output::{Table, read_output};
 pub use plots::PlotData;
 pub use run::{Engine, Imported, Outcome, RunArgs, import_moordyn, load_scene, run, run_scene};
+pub use summary::Summary;

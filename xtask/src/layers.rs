@@ -50,7 +50,7 @@ pub const TABLE: &[(&str, Layers)] = &[
     (
         "chain_cli/src",
         &[
-            ("data", &["error", "cases", "plots"]),
+            ("data", &["error", "cases", "plots", "summary"]),
             ("writers", &["output"]),
             ("report", &["report"]),
             ("run", &["run"]),
