@@ -6,13 +6,12 @@ use std::io::{BufWriter, Write};
 use std::path::Path;
 use std::time::Instant;
 
-use chain_core::run::{Observer, Row};
-use chain_core::scene::{InitialSpec, Scene};
-use chain_core::stepper::Stepping;
-use serde_json::json;
+use chain_core::run::{Observer, Report, Row, RunOptions};
+use chain_core::scene::{OutputSettings, SolverSettings};
 
 use crate::error::{CliError, write_err};
-use crate::plots::PlotData;
+use crate::plots::{self, PlotData};
+use crate::summary::{Range, RunOutcome, Summary};
 
 /// A CSV file's header and rows, as text.
 pub type Table = (Vec<String>, Vec<Vec<String>>);
@@ -42,24 +41,150 @@ pub fn read_output(path: &Path) -> std::io::Result<Option<Table>> {
 
 /// Streams rows to `nodes.csv` and `forces.csv` and keeps a bounded sample for the plots.
 pub(crate) struct Writers {
-    pub(crate) nodes: BufWriter<File>,
-    pub(crate) forces: BufWriter<File>,
-    pub(crate) unilateral: Option<UnilateralWriters>,
-    pub(crate) plot: PlotData,
-    pub(crate) row_index: u64,
-    pub(crate) series_stride: u64,
-    pub(crate) snapshot_stride: u64,
-    pub(crate) bar: Option<indicatif::ProgressBar>,
-    pub(crate) progress: bool,
-    pub(crate) started: Instant,
-    pub(crate) duration: f64,
+    nodes: BufWriter<File>,
+    forces: BufWriter<File>,
+    unilateral: Option<UnilateralWriters>,
+    plot: PlotData,
+    row_index: u64,
+    series_stride: u64,
+    snapshot_stride: u64,
+    bar: Option<indicatif::ProgressBar>,
+    progress: bool,
+    started: Instant,
+    duration: f64,
     /// Calls to `progress` so far and the bar position last shown: the clock is read and
     /// the bar redrawn only when that changes, not at every subinterval.
-    pub(crate) progress_calls: u64,
-    pub(crate) shown: u64,
+    progress_calls: u64,
+    shown: u64,
 }
 
-pub(crate) fn write_row(w: &mut impl Write, t: f64, values: &[[f64; 2]]) -> std::io::Result<()> {
+/// Most rows sampled for the plots' curves (every k-th row).
+const PLOT_SAMPLES: u64 = 4000;
+/// Most snapshots of the chain, less one (every k-th row, the first included).
+const SNAPSHOTS: u64 = 40;
+
+impl Writers {
+    /// The writers of a run of `model` into `out`: nodes.csv and forces.csv with their
+    /// headers, the one-sided constraints' files when the model has them, and the plots'
+    /// samples of the rows of `output` from the nodes `start`. At most [`PLOT_SAMPLES`]
+    /// samples and [`SNAPSHOTS`] + 1 snapshots, reserved up front: the memory of a run does
+    /// not depend on its duration. A progress bar when `progress` and the run is long.
+    pub(crate) fn open(
+        out: &Path,
+        model: &chain_core::model::Model,
+        output: &OutputSettings,
+        start: &[[f64; 2]],
+        progress: bool,
+        started: Instant,
+    ) -> Result<Self, CliError> {
+        let n = model.chain.links;
+        let nodes = row_file(out, "nodes.csv", ["x", "y"], n)?;
+        let forces = row_file(out, "forces.csv", ["H", "V"], n)?;
+        let unilateral = unilateral_writers(out, model)?;
+        let rows = RunOptions {
+            duration: output.duration,
+            interval: output.interval,
+        }
+        .rows();
+        let series_stride = rows.div_ceil(PLOT_SAMPLES).max(1);
+        let snapshot_stride = rows.div_ceil(SNAPSHOTS).max(1);
+        Ok(Self {
+            nodes,
+            forces,
+            unilateral,
+            plot: PlotData::with_capacity(
+                start,
+                output.node,
+                rows.div_ceil(series_stride) as usize + 1,
+                rows.div_ceil(snapshot_stride) as usize + 1,
+            ),
+            row_index: 0,
+            series_stride,
+            snapshot_stride,
+            bar: None,
+            progress_calls: 0,
+            shown: u64::MAX,
+            progress,
+            started,
+            duration: output.duration,
+        })
+    }
+
+    /// Ends the run's files: the progress bar cleared, every file flushed, the plots drawn
+    /// into `out`; the first failure goes into `error` unless it holds one already.
+    pub(crate) fn finish(&mut self, out: &Path, error: &mut Option<String>) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
+        }
+        for (w, name) in [
+            (&mut self.nodes, "nodes.csv"),
+            (&mut self.forces, "forces.csv"),
+        ] {
+            if let Err(e) = w.flush() {
+                error.get_or_insert(format!("{}: {e}", out.join(name).display()));
+            }
+        }
+        if let Some(u) = &mut self.unilateral
+            && let Err(e) = u.flush()
+        {
+            error.get_or_insert(format!("seabed, slack or events files: {e}"));
+        }
+        self.plot.finish();
+        if let Err(e) = plots::draw_all(&self.plot, out) {
+            error.get_or_insert(format!("plots: {e}"));
+        }
+    }
+
+    /// How the run that `report` tells of ended, for summary.json: run with `solver`,
+    /// failed with `error` if any, started at `started`; with a seabed, the touchdown's x
+    /// and the lying length these writers saw.
+    pub(crate) fn outcome(
+        &self,
+        report: &Report,
+        solver: &SolverSettings,
+        error: &Option<String>,
+        started: Instant,
+    ) -> RunOutcome {
+        let seabed = self.unilateral.as_ref().and_then(|u| {
+            (u.seabed.is_some() && u.lying[0].is_finite()).then_some([
+                Range {
+                    min: u.touchdown_x[0],
+                    max: u.touchdown_x[1],
+                },
+                Range {
+                    min: u.lying[0],
+                    max: u.lying[1],
+                },
+            ])
+        });
+        RunOutcome::of(
+            report,
+            solver,
+            error.clone(),
+            started.elapsed().as_secs_f64(),
+            seabed,
+        )
+    }
+}
+
+/// The file `name` of a row per output time in `out`, for a chain of `n` links, with its
+/// header: `t` and each node's `{x}k,{y}k`.
+fn row_file(
+    out: &Path,
+    name: &str,
+    [x, y]: [&str; 2],
+    n: usize,
+) -> Result<BufWriter<File>, CliError> {
+    let mut w = open_output(out, name)?;
+    let mut header = String::from("t");
+    for k in 1..=n + 1 {
+        header.push_str(&format!(",{x}{k},{y}{k}"));
+    }
+    writeln!(w, "{header}").map_err(write_err(&out.join(name)))?;
+    Ok(w)
+}
+
+fn write_row(w: &mut impl Write, t: f64, values: &[[f64; 2]]) -> std::io::Result<()> {
     write!(w, "{t}")?;
     for v in values {
         write!(w, ",{},{}", v[0], v[1])?;
@@ -68,21 +193,21 @@ pub(crate) fn write_row(w: &mut impl Write, t: f64, values: &[[f64; 2]]) -> std:
 }
 
 /// The one-sided constraints' files ([`chain_core::unilateral`]).
-pub(crate) struct UnilateralWriters {
+struct UnilateralWriters {
     /// `seabed.csv` and `reactions.csv`, with a seabed.
-    pub(crate) seabed: Option<(BufWriter<File>, BufWriter<File>)>,
+    seabed: Option<(BufWriter<File>, BufWriter<File>)>,
     /// `tensions.csv` and `slack.csv`, with slack links.
-    pub(crate) slack: Option<(BufWriter<File>, BufWriter<File>)>,
-    pub(crate) events: BufWriter<File>,
+    slack: Option<(BufWriter<File>, BufWriter<File>)>,
+    events: BufWriter<File>,
     /// The elastic peaks of impacts, with an axial stiffness.
-    pub(crate) snap_load: Option<chain_core::snap_load::SnapLoad>,
-    pub(crate) bed: f64,
-    pub(crate) lengths: Vec<f64>,
+    snap_load: Option<chain_core::snap_load::SnapLoad>,
+    bed: f64,
+    lengths: Vec<f64>,
     /// Prescribed ends (zero-based nodes) that can rest on the bed.
-    pub(crate) ends: Vec<usize>,
+    ends: Vec<usize>,
     /// Extremes of the touchdown's x and of the lying length over the rows.
-    pub(crate) touchdown_x: [f64; 2],
-    pub(crate) lying: [f64; 2],
+    touchdown_x: [f64; 2],
+    lying: [f64; 2],
 }
 
 impl UnilateralWriters {
@@ -142,7 +267,7 @@ impl UnilateralWriters {
         Ok(())
     }
 
-    pub(crate) fn flush(&mut self) -> std::io::Result<()> {
+    fn flush(&mut self) -> std::io::Result<()> {
         self.events.flush()?;
         if let Some((a, b)) = &mut self.seabed {
             a.flush()?;
@@ -239,7 +364,7 @@ impl Observer for Writers {
 /// The files of the one-sided constraints, with their headers, when the model has them:
 /// `seabed.csv` and `reactions.csv` with a seabed, `tensions.csv` and `slack.csv` with
 /// slack links, `events.csv` with either.
-pub(crate) fn unilateral_writers(
+fn unilateral_writers(
     out: &Path,
     model: &chain_core::model::Model,
 ) -> Result<Option<UnilateralWriters>, CliError> {
@@ -299,7 +424,7 @@ pub(crate) fn unilateral_writers(
 }
 
 /// A buffered writer on the file `name` in `out`, created or truncated.
-pub(crate) fn open_output(out: &Path, name: &str) -> Result<BufWriter<File>, CliError> {
+fn open_output(out: &Path, name: &str) -> Result<BufWriter<File>, CliError> {
     let p = out.join(name);
     File::create(&p)
         .map(BufWriter::new)
@@ -309,166 +434,7 @@ pub(crate) fn open_output(out: &Path, name: &str) -> Result<BufWriter<File>, Cli
         })
 }
 
-/// The run's outcome into `summary`: the status and error, the counts and times, the
-/// extremes, the warnings, the steps, the projection's corrections, the conditioning and,
-/// with one-sided constraints, the events with the slack intervals and the touchdown's
-/// range.
-pub(crate) fn record_outcome(
-    summary: &mut serde_json::Value,
-    scene: &Scene,
-    report: &chain_core::run::Report,
-    writers: &Writers,
-    error: &Option<String>,
-    started: Instant,
-) {
-    let completed = error.is_none();
-    let s = summary.as_object_mut().expect("summary is an object");
-    s.insert(
-        "status".into(),
-        json!(if completed { "completed" } else { "failed" }),
-    );
-    s.insert("completed".into(), json!(completed));
-    s.insert("error".into(), json!(error));
-    s.insert("failed_at_s".into(), json!(report.failed_at));
-    s.insert("subintervals".into(), json!(report.subintervals));
-    s.insert("output_rows".into(), json!(report.output_rows));
-    s.insert(
-        "last_output_t_s".into(),
-        json!(if report.last_output_t.is_nan() {
-            None
-        } else {
-            Some(report.last_output_t)
-        }),
-    );
-    s.insert("solve_wall_time_s".into(), json!(report.solve_wall_time_s));
-    s.insert(
-        "run_wall_time_s".into(),
-        json!(started.elapsed().as_secs_f64()),
-    );
-    s.insert(
-        "max_link_length_error_m".into(),
-        json!(report.max_link_length_error),
-    );
-    s.insert("end_forces_n".into(), json!(report.end_forces));
-    s.insert("compression".into(), json!(report.compression));
-    s.insert("warnings".into(), json!(report.warnings));
-    let st = report.steps;
-    s.insert(
-        "steps".into(),
-        json!({
-            "accepted": st.accepted,
-            "rejected": st.rejected,
-            "min_step_s": if st.accepted > 0 { Some(st.min_step) } else { None },
-            "max_step_s": if st.accepted > 0 { Some(st.max_step) } else { None },
-            "terms": scene.solver.terms,
-            "drag_crossings": st.drag_crossings,
-            "event_cuts": st.event_cuts,
-            "drag_resolves": st.drag_resolves,
-        }),
-    );
-    s.insert(
-        "projection".into(),
-        json!({
-            "enabled": scene.solver.projection,
-            "max_position_correction_m": report.projection.map(|p| p[0]),
-            "max_velocity_correction_m_s": report.projection.map(|p| p[1]),
-        }),
-    );
-    let c = report.conditioning;
-    s.insert(
-        "conditioning".into(),
-        json!({
-            "max_pivot_ratio": c.max_pivot_ratio,
-            "t_of_max_s": if c.t_of_max.is_finite() { Some(c.t_of_max) } else { None },
-            "threshold": c.threshold,
-            "first_above_threshold_s": c.first_above,
-        }),
-    );
-    if let Some(ev) = &report.events {
-        let mut value = json!(ev);
-        // Slack intervals per link: from its going slack to its next snap (or the end).
-        let mut open_since: std::collections::BTreeMap<usize, f64> = Default::default();
-        let mut intervals = Vec::new();
-        for e in &ev.events {
-            use chain_core::unilateral::EventKind;
-            match e.kind {
-                EventKind::Slack => {
-                    open_since.entry(e.index).or_insert(e.t);
-                }
-                EventKind::Snap => {
-                    if let Some(from) = open_since.remove(&e.index) {
-                        intervals.push(json!({"link": e.index, "from_s": from, "to_s": e.t}));
-                    }
-                }
-                _ => {}
-            }
-        }
-        for (link, from) in open_since {
-            intervals.push(json!({"link": link, "from_s": from, "to_s": null}));
-        }
-        let v = value.as_object_mut().expect("an object");
-        v.insert("slack_intervals".into(), json!(intervals));
-        if let Some(u) = &writers.unilateral
-            && u.seabed.is_some()
-            && u.lying[0].is_finite()
-        {
-            v.insert(
-                "touchdown_x_m".into(),
-                json!({"min": u.touchdown_x[0], "max": u.touchdown_x[1]}),
-            );
-            v.insert(
-                "lying_length_m".into(),
-                json!({"min": u.lying[0], "max": u.lying[1]}),
-            );
-        }
-        s.insert("contact_events".into(), value);
-    }
-}
-
-/// The solver settings as run: the keys of fixed stepping (`engine`, `terms`, `step_s`)
-/// first, then `stepping` and, for tolerance-driven steps, `tolerance` and `max_step_s`
-/// (null: no cap); `step_s` is null when T is chosen per subinterval.
-pub(crate) fn solver_json(scene: &Scene, engine: String) -> serde_json::Value {
-    match scene.solver.stepping {
-        Stepping::Fixed { step } => json!({
-            "engine": engine,
-            "terms": scene.solver.terms,
-            "step_s": step,
-            "stepping": "fixed",
-        }),
-        Stepping::Adaptive {
-            tolerance,
-            max_step,
-        } => json!({
-            "engine": engine,
-            "terms": scene.solver.terms,
-            "step_s": null,
-            "stepping": "tolerance",
-            "tolerance": tolerance,
-            "max_step_s": if max_step.is_finite() { Some(max_step) } else { None },
-        }),
-    }
-}
-
-pub(crate) fn initial_json(
-    scene: &Scene,
-    init: &chain_core::initial::Initial,
-) -> serde_json::Value {
-    let shape = match scene.initial {
-        InitialSpec::Catenary => "catenary",
-        InitialSpec::Explicit { .. } => "explicit",
-    };
-    let mut v =
-        json!({ "shape": shape, "nodes": init.state.nodes, "velocities": init.state.velocities });
-    if let Some(c) = &init.catenary {
-        let n = c.pin_forces.len() - 1;
-        v["static_pin_forces_n"] = json!({ "H": c.pin_forces[0][0], "V1": c.pin_forces[0][1], "V_last": c.pin_forces[n][1] });
-        v["catenary_iterations"] = json!(c.iterations);
-    }
-    v
-}
-
-pub(crate) fn write_summary(path: &Path, summary: &serde_json::Value) -> Result<(), CliError> {
-    let text = serde_json::to_string_pretty(summary).expect("json values serialise");
-    std::fs::write(path, text + "\n").map_err(write_err(path))
+/// Writes `summary.json` at `path`.
+pub(crate) fn write_summary(path: &Path, summary: &Summary) -> Result<(), CliError> {
+    std::fs::write(path, summary.to_json()).map_err(write_err(path))
 }

@@ -11,9 +11,11 @@
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
-use serde_json::Value;
 
 use crate::cases::{CaseRow, RESULT_COLUMNS};
+use crate::summary::{
+    ContactEvents, Effects, End, EndForces, Model, RunOutcome, Solver, Status, StepControl, Summary,
+};
 
 /// Most frames of the animation.
 pub const MAX_FRAMES: usize = 2000;
@@ -83,12 +85,27 @@ fn sig(v: f64) -> String {
     }
 }
 
-fn num(v: &Value) -> String {
-    match v {
-        Value::Null => "-".into(),
-        Value::Number(n) => n.as_f64().map_or(n.to_string(), sig),
-        Value::String(s) => s.clone(),
-        other => other.to_string(),
+/// A number of the summary for a table: [`sig`], or "-" when it is not finite (null in
+/// summary.json).
+fn num(v: f64) -> String {
+    if v.is_finite() { sig(v) } else { "-".into() }
+}
+
+/// [`num`] of a number the summary may not have ("-" when it has none).
+fn opt(v: Option<f64>) -> String {
+    v.map_or("-".into(), num)
+}
+
+/// A count of the summary for a table.
+fn int(n: u64) -> String {
+    sig(n as f64)
+}
+
+/// A name of the summary as summary.json spells it (an enum's serde name).
+fn label(v: &impl Serialize) -> String {
+    match serde_json::to_value(v) {
+        Ok(serde_json::Value::String(s)) => s,
+        _ => "-".into(),
     }
 }
 
@@ -342,13 +359,26 @@ fn force_curves(path: &Path) -> Result<[Curve; 2], ReportError> {
     Ok(curves)
 }
 
+/// The end-force plot's chart: t (s) against the support force (N).
+type ForceChart<'a, 'b> = plotters::chart::ChartContext<
+    'a,
+    plotters::backend::SVGBackend<'b>,
+    plotters::coord::cartesian::Cartesian2d<
+        plotters::coord::types::RangedCoordf64,
+        plotters::coord::types::RangedCoordf64,
+    >,
+>;
+
+/// What drawing on the end-force plot gives.
+type Drawn = Result<(), Box<dyn std::error::Error>>;
+
 /// The end-force plot as an SVG string (plotters' SVG backend), with the events as
 /// vertical marks coloured by kind, the compression intervals shaded and the first time
-/// past the conditioning threshold dashed.
+/// past the conditioning threshold dashed (from the run's `outcome`, when it has one).
 fn forces_svg(
     curves: &[Curve; 2],
     events: &[EventLine],
-    summary: &Value,
+    outcome: Option<&RunOutcome>,
 ) -> Result<String, Box<dyn std::error::Error>> {
     use plotters::prelude::*;
     let mut svg = String::new();
@@ -364,69 +394,96 @@ fn forces_svg(
             .filter(|v| v.is_finite())
             .fold(0.0, f64::max)
             .max(1e-9);
+        let top = 1.08 * fmax;
         let mut chart = ChartBuilder::on(&root)
             .margin(10)
             .x_label_area_size(35)
             .y_label_area_size(70)
-            .build_cartesian_2d(t0..t1, 0.0..1.08 * fmax)?;
+            .build_cartesian_2d(t0..t1, 0.0..top)?;
         chart
             .configure_mesh()
             .x_desc("t (s)")
             .y_desc("support force (N)")
             .draw()?;
-        let red = RGBColor(200, 40, 40);
-        for c in summary["compression"].as_array().into_iter().flatten() {
-            if let (Some(a), Some(b)) = (c["first_t"].as_f64(), c["last_t"].as_f64()) {
-                chart.draw_series(std::iter::once(Rectangle::new(
-                    [(a, 0.0), (b.max(a + (t1 - t0) * 1e-3), 1.08 * fmax)],
-                    red.mix(0.12).filled(),
-                )))?;
-            }
+        if let Some(outcome) = outcome {
+            mark_run(&mut chart, outcome, (t1 - t0) * 1e-3, top)?;
         }
-        if let Some(t) = summary["conditioning"]["first_above_threshold_s"].as_f64() {
-            chart.draw_series(DashedLineSeries::new(
-                [(t, 0.0), (t, 1.08 * fmax)],
-                6,
-                4,
-                RGBColor(230, 140, 0).stroke_width(2),
-            ))?;
-        }
-        let colour = |kind: &str| match kind {
-            "snap" => RGBColor(210, 30, 30),
-            "landing" => RGBColor(40, 90, 220),
-            "lift_off" => RGBColor(20, 170, 190),
-            _ => RGBColor(150, 150, 150),
-        };
-        for e in events.iter().take(MAX_EVENT_ROWS) {
-            chart.draw_series(std::iter::once(PathElement::new(
-                [(e.t, 0.0), (e.t, 1.08 * fmax)],
-                colour(&e.kind).mix(0.6).stroke_width(1),
-            )))?;
-        }
-        let left = RGBColor(30, 60, 160);
-        let right = RGBColor(220, 110, 20);
-        chart
-            .draw_series(LineSeries::new(
-                curves[0].iter().copied(),
-                left.stroke_width(2),
-            ))?
-            .label("left end")
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], left.stroke_width(2)));
-        chart
-            .draw_series(LineSeries::new(
-                curves[1].iter().copied(),
-                right.stroke_width(2),
-            ))?
-            .label("right end")
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], right.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
+        mark_events(&mut chart, events, top)?;
+        draw_end_curves(&mut chart, curves)?;
         root.present()?;
     }
     Ok(svg)
+}
+
+/// The run's compression intervals shaded red (each at least `min_width` s wide) and the
+/// first time past the conditioning threshold dashed orange, up to the plot's `top`.
+fn mark_run(chart: &mut ForceChart, outcome: &RunOutcome, min_width: f64, top: f64) -> Drawn {
+    use plotters::prelude::*;
+    let red = RGBColor(200, 40, 40);
+    for c in &outcome.compression {
+        let (a, b) = (c.first_t, c.last_t);
+        if a.is_finite() && b.is_finite() {
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [(a, 0.0), (b.max(a + min_width), top)],
+                red.mix(0.12).filled(),
+            )))?;
+        }
+    }
+    if let Some(t) = outcome
+        .conditioning
+        .first_above_threshold_s
+        .filter(|t| t.is_finite())
+    {
+        chart.draw_series(DashedLineSeries::new(
+            [(t, 0.0), (t, top)],
+            6,
+            4,
+            RGBColor(230, 140, 0).stroke_width(2),
+        ))?;
+    }
+    Ok(())
+}
+
+/// The first [`MAX_EVENT_ROWS`] events as vertical marks up to `top`, coloured by kind.
+fn mark_events(chart: &mut ForceChart, events: &[EventLine], top: f64) -> Drawn {
+    use plotters::prelude::*;
+    let colour = |kind: &str| match kind {
+        "snap" => RGBColor(210, 30, 30),
+        "landing" => RGBColor(40, 90, 220),
+        "lift_off" => RGBColor(20, 170, 190),
+        _ => RGBColor(150, 150, 150),
+    };
+    for e in events.iter().take(MAX_EVENT_ROWS) {
+        chart.draw_series(std::iter::once(PathElement::new(
+            [(e.t, 0.0), (e.t, top)],
+            colour(&e.kind).mix(0.6).stroke_width(1),
+        )))?;
+    }
+    Ok(())
+}
+
+/// The left and the right end's force curves, with their legend.
+fn draw_end_curves<'a, 'b: 'a>(chart: &mut ForceChart<'a, 'b>, curves: &[Curve; 2]) -> Drawn {
+    use plotters::prelude::*;
+    let ends = [
+        ("left end", RGBColor(30, 60, 160)),
+        ("right end", RGBColor(220, 110, 20)),
+    ];
+    for (curve, (name, colour)) in curves.iter().zip(ends) {
+        chart
+            .draw_series(LineSeries::new(
+                curve.iter().copied(),
+                colour.stroke_width(2),
+            ))?
+            .label(name)
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], colour.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
 }
 
 /// Reads a figure written by the run, without its XML declaration (none when absent).
@@ -455,32 +512,69 @@ struct Animation {
 }
 
 /// The animation's data: frame times, node positions, the links' tensions and slack flags
-/// and the resting nodes when the run has them, the water and the bed, the ends' paths.
-fn animation_data(dir: &Path, summary: &Value) -> Result<(Animation, usize, usize), ReportError> {
+/// and the resting nodes when the run has them, the water and the bed, the ends' paths;
+/// with the number of frames and of the rows they are chosen from.
+fn animation_data(dir: &Path, summary: &Summary) -> Result<(Animation, usize, usize), ReportError> {
     let nodes_path = dir.join("nodes.csv");
     if !nodes_path.exists() {
         return Err(read_err(&nodes_path, "missing"));
     }
     let total = count_rows(&nodes_path)?;
-    let chosen: Vec<usize> = if total <= MAX_FRAMES {
+    let chosen = frame_rows(total);
+    let frames = rows_at(&nodes_path, &chosen, 0)?.unwrap_or_default();
+    let model = &summary.model;
+    let t: Vec<f64> = frames.iter().map(|r| r[0]).collect();
+    let nodes: Vec<&[f64]> = frames.iter().map(|r| &r[1..]).collect();
+    let scene = &summary.scene;
+    let finite = |y: &f64| y.is_finite();
+    let water = scene.water.as_ref().and_then(|w| w.level).filter(finite);
+    let bed = scene.seabed.as_ref().map(|b| b.height).filter(finite);
+    let tensions = rows_at(&dir.join("tensions.csv"), &chosen, 1)?;
+    // Flags read from the text, no number parsed: slack.csv holds 0 or 1.
+    let slack = rows_with(&dir.join("slack.csv"), &chosen, 2, |w| u8::from(w == "1"))?;
+    let resting = resting_flags(dir, &chosen, &nodes, bed, model.link_length_m)?;
+    let count = t.len();
+    Ok((
+        Animation {
+            t,
+            links: model.links,
+            bounds: view_bounds(&nodes, water, bed),
+            paths: end_paths(&nodes, model.links, model.effects.free_end),
+            nodes: frames.iter().map(|r| r[1..].to_vec()).collect(),
+            tension_max: tension_scale(tensions.as_ref()),
+            tensions,
+            slack,
+            resting,
+            water,
+            bed,
+        },
+        count,
+        total,
+    ))
+}
+
+/// The rows of the `total` output rows shown as frames: every row, or [`MAX_FRAMES`]
+/// evenly chosen, the first and the last included.
+fn frame_rows(total: usize) -> Vec<usize> {
+    if total <= MAX_FRAMES {
         (0..total).collect()
     } else {
-        // Evenly chosen, the first and the last included.
         (0..MAX_FRAMES)
             .map(|i| (i as f64 * (total - 1) as f64 / (MAX_FRAMES - 1) as f64).round() as usize)
             .collect()
-    };
-    let frames = rows_at(&nodes_path, &chosen, 0)?.unwrap_or_default();
-    let links = summary["model"]["links"].as_u64().unwrap_or(0) as usize;
-    let t: Vec<f64> = frames.iter().map(|r| r[0]).collect();
-    let nodes: Vec<&[f64]> = frames.iter().map(|r| &r[1..]).collect();
+    }
+}
+
+/// The animation's view: the frames' nodes (`x1,y1,...` per frame), the water and the bed,
+/// with a margin of 3% of the larger extent (the unit square when nothing is finite).
+fn view_bounds(nodes: &[&[f64]], water: Option<f64>, bed: Option<f64>) -> [f64; 4] {
     let (mut xmin, mut xmax, mut ymin, mut ymax) = (
         f64::INFINITY,
         f64::NEG_INFINITY,
         f64::INFINITY,
         f64::NEG_INFINITY,
     );
-    for r in &nodes {
+    for r in nodes {
         for p in r.chunks_exact(2) {
             if p[0].is_finite() && p[1].is_finite() {
                 xmin = xmin.min(p[0]);
@@ -490,9 +584,6 @@ fn animation_data(dir: &Path, summary: &Value) -> Result<(Animation, usize, usiz
             }
         }
     }
-    let scene = &summary["scene"];
-    let water = scene["water"]["level"].as_f64();
-    let bed = scene["seabed"]["height"].as_f64();
     for y in [water, bed].into_iter().flatten() {
         ymin = ymin.min(y);
         ymax = ymax.max(y);
@@ -501,20 +592,25 @@ fn animation_data(dir: &Path, summary: &Value) -> Result<(Animation, usize, usiz
         (xmin, xmax, ymin, ymax) = (0.0, 1.0, 0.0, 1.0);
     }
     let margin = 0.03 * (xmax - xmin).max(ymax - ymin).max(1e-9);
-    let bounds = [xmin - margin, xmax + margin, ymin - margin, ymax + margin];
-    let per_link = |name: &str, skip: usize| -> Result<Option<Vec<Vec<f64>>>, ReportError> {
-        rows_at(&dir.join(name), &chosen, skip)
-    };
-    let tensions = per_link("tensions.csv", 1)?;
-    // Flags read from the text, no number parsed: slack.csv holds 0 or 1; a reaction is
-    // positive when it is neither zero ("0"), negative nor NaN (Rust's `{}` forms).
-    let slack = rows_with(&dir.join("slack.csv"), &chosen, 2, |w| u8::from(w == "1"))?;
-    let link_length = summary["model"]["link_length_m"].as_f64().unwrap_or(1.0);
+    [xmin - margin, xmax + margin, ymin - margin, ymax + margin]
+}
+
+/// Which nodes rest on the bed in the frames `chosen` (none without reactions.csv): a
+/// positive reaction, read from the text (neither zero, "0", negative nor NaN in Rust's
+/// `{}` forms), or a prescribed end at the bed `bed`, which rests there without a reaction
+/// in the file (to 1e-9 of the link length `link_length`).
+fn resting_flags(
+    dir: &Path,
+    chosen: &[usize],
+    nodes: &[&[f64]],
+    bed: Option<f64>,
+    link_length: f64,
+) -> Result<Option<Vec<Vec<u8>>>, ReportError> {
     let positive =
         |w: &str| u8::from(!(w.starts_with('-') || w == "0" || w == "NaN" || w.is_empty()));
-    let resting = rows_with(&dir.join("reactions.csv"), &chosen, 1, positive)?.map(|mut rows| {
-        // A prescribed end at the bed rests there without a reaction in the file.
-        for (r, p) in rows.iter_mut().zip(&nodes) {
+    let rows = rows_with(&dir.join("reactions.csv"), chosen, 1, positive)?;
+    Ok(rows.map(|mut rows| {
+        for (r, p) in rows.iter_mut().zip(nodes) {
             for (k, flag) in r.iter_mut().enumerate() {
                 let on_bed = bed.is_some_and(|b| {
                     p.get(2 * k + 1)
@@ -524,54 +620,40 @@ fn animation_data(dir: &Path, summary: &Value) -> Result<(Animation, usize, usiz
             }
         }
         rows
-    });
-    // The colour scale's top: the 98th percentile of the links' tensions over the frames,
-    // so that the short peaks of snaps do not wash every other frame out to blue.
+    }))
+}
+
+/// The colour scale's top: the 98th percentile of the links' positive tensions over the
+/// frames, so that the short peaks of snaps do not wash every other frame out to blue.
+fn tension_scale(tensions: Option<&Vec<Vec<f64>>>) -> f64 {
     let mut all: Vec<f64> = tensions
-        .iter()
+        .into_iter()
         .flatten()
         .flatten()
         .copied()
         .filter(|v| v.is_finite() && *v > 0.0)
         .collect();
     all.sort_by(f64::total_cmp);
-    let tension_max = all
-        .get((all.len() as f64 * 0.98) as usize)
+    all.get((all.len() as f64 * 0.98) as usize)
         .or(all.last())
         .copied()
         .unwrap_or(0.0)
-        .max(1e-12);
-    // The prescribed ends' paths (a free end's path is the chain's own).
-    let free = summary["model"]["effects"]["free_end"].as_str();
-    let mut paths = Vec::new();
-    for (side, k) in [("left", 0usize), ("right", links)] {
-        if free == Some(side) {
-            continue;
-        }
-        let path: Vec<[f64; 2]> = nodes
-            .iter()
-            .filter_map(|r| Some([*r.get(2 * k)?, *r.get(2 * k + 1)?]))
-            .collect();
-        paths.push(path);
-    }
-    let count = t.len();
-    Ok((
-        Animation {
-            t,
-            links,
-            nodes: frames.iter().map(|r| r[1..].to_vec()).collect(),
-            tensions,
-            tension_max,
-            slack,
-            resting,
-            water,
-            bed,
-            bounds,
-            paths,
-        },
-        count,
-        total,
-    ))
+        .max(1e-12)
+}
+
+/// The prescribed ends' paths over the frames (a free end's path is the chain's own), for
+/// a chain of `links` links.
+fn end_paths(nodes: &[&[f64]], links: usize, free: Option<End>) -> Vec<Vec<[f64; 2]>> {
+    [(End::Left, 0usize), (End::Right, links)]
+        .into_iter()
+        .filter(|&(side, _)| free != Some(side))
+        .map(|(_, k)| {
+            nodes
+                .iter()
+                .filter_map(|r| Some([*r.get(2 * k)?, *r.get(2 * k + 1)?]))
+                .collect()
+        })
+        .collect()
 }
 
 /// events.csv: its header and its events.
@@ -599,240 +681,314 @@ fn events_of(dir: &Path) -> Result<Option<Events>, ReportError> {
 
 /// The page of the run whose outputs are in `dir`, its summary `summary` (what
 /// summary.json holds).
-pub fn render(dir: &Path, summary: &Value) -> Result<String, ReportError> {
+pub fn render(dir: &Path, summary: &Summary) -> Result<String, ReportError> {
     let (data, frame_count, total_rows) = animation_data(dir, summary)?;
-    let forces_path = dir.join("forces.csv");
-    let forces = force_curves(&forces_path)?;
+    let outcome = summary.outcome.as_ref();
     let events = events_of(dir)?;
-    let empty = Vec::new();
-    let event_lines = events.as_ref().map_or(&empty, |(_, e)| e);
-    let forces_svg = forces_svg(&forces, event_lines, summary)
+    let event_lines = events.as_ref().map_or(&[][..], |(_, e)| e.as_slice());
+    let forces_path = dir.join("forces.csv");
+    let forces_svg = forces_svg(&force_curves(&forces_path)?, event_lines, outcome)
         .map_err(|e| read_err(&forces_path, format!("the end-force plot: {e}")))?;
-
-    let status = summary["status"].as_str().unwrap_or("unknown").to_string();
-    let model = &summary["model"];
-    let solver = &summary["solver"];
-    let scene_file = summary["scene_file"].as_str().unwrap_or("").to_string();
-    let title = format!(
-        "chain run: {}",
-        Path::new(&scene_file)
-            .file_name()
-            .map_or(scene_file.clone(), |f| f.to_string_lossy().into_owned())
-    );
-    let ea = &model["axial_stiffness_n"];
-    let ea_text = match ea.as_array() {
-        None => "none".to_string(),
-        Some(v) => {
-            let values: Vec<f64> = v.iter().filter_map(Value::as_f64).collect();
-            let (lo, hi) = values
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-                    (a.min(x), b.max(x))
-                });
-            if lo == hi {
-                sig(lo)
-            } else {
-                format!("{} to {}", sig(lo), sig(hi))
-            }
-        }
+    let ea = axial_stiffness_text(&summary.model);
+    let contact = outcome.and_then(|o| o.contact_events.as_ref());
+    let event_count = event_lines.len();
+    let page = Page {
+        title: title_of(&summary.scene_file),
+        style: STYLE,
+        script: SCRIPT,
+        status: label(&summary.status),
+        failed: summary.status == Status::Failed,
+        error: outcome.and_then(|o| o.error.clone()).unwrap_or_default(),
+        failed_at: outcome
+            .and_then(|o| o.failed_at_s)
+            .filter(|t| t.is_finite())
+            .map_or(String::new(), |t| t.to_string()),
+        scene_file: summary.scene_file.clone(),
+        rows: outcome.map_or("-".into(), |o| int(o.output_rows)),
+        last_t: opt(outcome.and_then(|o| o.last_output_t_s)),
+        subintervals: outcome.map_or("-".into(), |o| int(o.subintervals)),
+        solve_time: opt(outcome.map(|o| o.solve_wall_time_s)),
+        run_time: opt(outcome.map(|o| o.run_wall_time_s)),
+        frame_count,
+        frame_note: frame_note(total_rows, frame_count),
+        legend: legend(&data),
+        forces_svg,
+        warnings: outcome.map_or_else(Vec::new, |o| o.warnings.clone()),
+        extremes: extremes(outcome.map(|o| &o.end_forces_n)),
+        steps: step_rows(outcome),
+        has_events: events.is_some(),
+        event_count,
+        events_cut: event_count > MAX_EVENT_ROWS,
+        events_shown: event_count.min(MAX_EVENT_ROWS),
+        events: event_rows(events.as_ref()),
+        snap_peaks: snap_rows(contact),
+        elastic_note: elastic_note(&summary.model, contact, &ea),
+        model: model_rows(summary, ea),
+        scene_toml: scene_toml(&summary.scene),
+        figures: figures(dir),
+        // In a <script> element only "</" could end it early.
+        data: serde_json::to_string(&data)
+            .map_err(|e| ReportError::Template(e.to_string()))?
+            .replace("</", "<\\/"),
     };
-    let effects = &model["effects"];
+    fill("report", REPORT_TEMPLATE, &page)
+}
+
+/// The page's title: `chain run:` and the scene file's name.
+fn title_of(scene_file: &str) -> String {
+    let name = Path::new(scene_file)
+        .file_name()
+        .map_or(scene_file.to_string(), |f| f.to_string_lossy().into_owned());
+    format!("chain run: {name}")
+}
+
+/// A row of a name-value table.
+fn nv(name: &str, value: String) -> NameValue {
+    NameValue {
+        name: name.into(),
+        value,
+    }
+}
+
+/// The chain's EA (N): one value, the range over the links, or `none`.
+fn axial_stiffness_text(model: &Model) -> String {
+    let Some(ea) = &model.axial_stiffness_n else {
+        return "none".into();
+    };
+    let (lo, hi) = ea
+        .iter()
+        .filter(|x| x.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    if lo == hi {
+        sig(lo)
+    } else {
+        format!("{} to {}", sig(lo), sig(hi))
+    }
+}
+
+/// The effects on the chain, by name (`none` without any).
+fn effects_on(effects: &Effects) -> String {
     let mut on: Vec<String> = Vec::new();
-    if effects["self_weight"].as_bool() == Some(true) {
+    if effects.self_weight {
         on.push("self-weight".into());
     }
-    if effects["distributed_loads"].as_bool() == Some(true) {
+    if effects.distributed_loads {
         on.push("distributed loads".into());
     }
-    for o in effects["others"].as_array().into_iter().flatten() {
-        on.push(o.as_str().unwrap_or("").to_string());
+    on.extend(effects.others.iter().cloned());
+    if on.is_empty() {
+        "none".into()
+    } else {
+        on.join(", ")
     }
-    let stepping = match solver["stepping"].as_str() {
-        Some("tolerance") => format!(
+}
+
+/// How T was chosen: the fixed step, or the tolerance and the cap on the step.
+fn stepping_text(solver: &Solver) -> String {
+    match solver.stepping {
+        StepControl::Tolerance {
+            tolerance,
+            max_step_s,
+        } => format!(
             "tolerance {}, {}",
-            num(&solver["tolerance"]),
-            match solver["max_step_s"].as_f64() {
+            num(tolerance),
+            match max_step_s.filter(|m| m.is_finite()) {
                 Some(m) => format!("at most {} s", sig(m)),
                 None => "no cap on the step".into(),
             }
         ),
-        _ => format!("fixed step {} s", num(&solver["step_s"])),
-    };
-    let nv = |name: &str, value: String| NameValue {
-        name: name.into(),
-        value,
-    };
-    let model_rows = vec![
-        nv("links N", num(&model["links"])),
-        nv("length L (m)", num(&model["length_m"])),
-        nv("link length a (m)", num(&model["link_length_m"])),
-        nv(
-            "mass per length (kg/m)",
-            num(&model["mass_per_length_kg_m"]),
-        ),
-        nv(
-            "weight per length (N/m)",
-            num(&model["weight_per_length_n_m"]),
-        ),
-        nv("gravity (m/s²)", num(&model["gravity_m_s2"])),
-        nv("axial stiffness EA (N)", ea_text.clone()),
-        nv(
-            "effects on",
-            if on.is_empty() {
-                "none".into()
-            } else {
-                on.join(", ")
-            },
-        ),
+        StepControl::Fixed => format!("fixed step {} s", opt(solver.step_s)),
+    }
+}
+
+/// The table of the model, the solver, the output and the initial shape, with the EA as
+/// `ea` tells it.
+fn model_rows(summary: &Summary, ea: String) -> Vec<NameValue> {
+    let (model, solver, output) = (&summary.model, &summary.solver, &summary.output);
+    vec![
+        nv("links N", int(model.links as u64)),
+        nv("length L (m)", num(model.length_m)),
+        nv("link length a (m)", num(model.link_length_m)),
+        nv("mass per length (kg/m)", num(model.mass_per_length_kg_m)),
+        nv("weight per length (N/m)", num(model.weight_per_length_n_m)),
+        nv("gravity (m/s²)", num(model.gravity_m_s2)),
+        nv("axial stiffness EA (N)", ea),
+        nv("effects on", effects_on(&model.effects)),
         nv(
             "free end",
-            effects["free_end"].as_str().unwrap_or("none").to_string(),
+            model.effects.free_end.map_or("none".into(), |e| label(&e)),
         ),
-        nv("engine", num(&solver["engine"])),
-        nv("terms M", num(&solver["terms"])),
-        nv("steps", stepping),
+        nv("engine", solver.engine.clone()),
+        nv("terms M", int(solver.terms as u64)),
+        nv("steps", stepping_text(solver)),
         nv(
             "output",
             format!(
                 "{} s every {} s ({} rows planned)",
-                num(&summary["output"]["duration_s"]),
-                num(&summary["output"]["interval_s"]),
-                num(&summary["output"]["rows_planned"])
+                num(output.duration_s),
+                num(output.interval_s),
+                int(output.rows_planned)
             ),
         ),
-        nv("initial shape", num(&summary["initial"]["shape"])),
-    ];
-    let scene_toml =
-        serde_json::from_value::<chain_core::scene::SceneFile>(summary["scene"].clone())
-            .ok()
-            .and_then(|s| toml::to_string(&s).ok())
-            .unwrap_or_else(|| summary["scene"].to_string());
-
-    let ends = &summary["end_forces_n"];
-    let extremes = [
-        ("H1 (left)", "left_h"),
-        ("V1 (left)", "left_v"),
-        ("H_N+1 (right)", "right_h"),
-        ("V_N+1 (right)", "right_v"),
+        nv("initial shape", label(&summary.initial.shape)),
     ]
-    .iter()
-    .map(|(name, key)| Extreme {
-        name: (*name).into(),
-        min: num(&ends[*key]["min"]),
-        max: num(&ends[*key]["max"]),
-    })
-    .collect();
-    let st = &summary["steps"];
-    let steps = vec![
-        nv("accepted", num(&st["accepted"])),
-        nv("rejected", num(&st["rejected"])),
-        nv("shortest (s)", num(&st["min_step_s"])),
-        nv("longest (s)", num(&st["max_step_s"])),
-        nv("ended at events", num(&st["event_cuts"])),
-        nv("ended at drag crossings", num(&st["drag_crossings"])),
-        nv(
-            "largest link length error (m)",
-            num(&summary["max_link_length_error_m"]),
-        ),
-        nv(
-            "largest pivot ratio",
-            num(&summary["conditioning"]["max_pivot_ratio"]),
-        ),
-    ];
-    let warnings: Vec<String> = summary["warnings"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .filter_map(|w| w.as_str().map(String::from))
-        .collect();
+}
 
-    let (has_events, event_rows, event_count) = match &events {
-        None => (false, Vec::new(), 0),
-        Some((header, lines)) => {
-            let col = |name: &str| header.iter().position(|h| h == name);
-            let (ci, cimp, closs, cpeak) = (
-                col("index"),
-                col("impulse"),
-                col("energy_loss"),
-                col("elastic_peak"),
-            );
-            let field = |e: &EventLine, c: Option<usize>| -> String {
-                match c.and_then(|c| e.fields.get(c)) {
-                    Some(w) if w.is_empty() => "-".into(),
-                    Some(w) => w.parse::<f64>().map_or(w.clone(), sig),
-                    None => "-".into(),
-                }
-            };
-            let rows = lines
-                .iter()
-                .take(MAX_EVENT_ROWS)
-                .map(|e| EventRow {
-                    t: sig(e.t),
-                    kind: e.kind.clone(),
-                    index: field(e, ci),
-                    impulse: field(e, cimp),
-                    energy_loss: field(e, closs),
-                    elastic_peak: field(e, cpeak),
-                })
-                .collect();
-            (true, rows, lines.len())
-        }
-    };
-    let ce = &summary["contact_events"];
-    let snap_peaks = ce["snap_peaks"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .map(|p| SnapRow {
-            t: num(&p["t"]),
-            link: num(&p["link"]),
-            impulse: num(&p["impulse"]),
-            tension_before: num(&p["tension_before_n"]),
-            elastic_peak: num(&p["elastic_peak_n"]),
-            peak_link_tension: num(&p["peak_link_tension"]),
+/// The scene as TOML (as JSON when it has no TOML form).
+fn scene_toml(scene: &chain_core::scene::SceneFile) -> String {
+    toml::to_string(scene)
+        .unwrap_or_else(|_| serde_json::to_value(scene).map_or(String::new(), |v| v.to_string()))
+}
+
+/// The extremes of the end forces, `-` before the run ended.
+fn extremes(forces: Option<&EndForces>) -> Vec<Extreme> {
+    let names = ["H1 (left)", "V1 (left)", "H_N+1 (right)", "V_N+1 (right)"];
+    let ranges = forces.map(|f| [f.left_h, f.left_v, f.right_h, f.right_v]);
+    names
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            let range = ranges.map(|r| r[i]);
+            Extreme {
+                name: (*name).into(),
+                min: opt(range.map(|r| r.min)),
+                max: opt(range.map(|r| r.max)),
+            }
         })
-        .collect();
-    let elastic_note = if ea.is_null() {
-        "No elastic peaks: the scene gives no axial stiffness ([chain] axial_stiffness = EA, in N). The links are inextensible, so a snap's impulse is exact but a peak tension needs the line's stiffness: with EA, each impact's velocity jump dv gives the peak T_before + dv sqrt(EA mu).".to_string()
-    } else {
-        match ce["max_elastic_peak_n"].as_f64() {
-            Some(p) => format!(
-                "Elastic peaks T_before + dv sqrt(EA mu) with EA = {} N. Largest: {} N at t = {} s ({} {}).",
-                ea_text,
-                sig(p),
-                num(&ce["t_of_max_elastic_peak_s"]),
-                num(&ce["max_elastic_peak_kind"]),
-                num(&ce["max_elastic_peak_index"]),
-            ),
-            None => format!(
-                "Elastic peaks T_before + dv sqrt(EA mu) with EA = {} N: no impact in this run.",
-                ea_text
-            ),
+        .collect()
+}
+
+/// The table of the steps, the link length error and the conditioning, `-` before the run
+/// ended.
+fn step_rows(outcome: Option<&RunOutcome>) -> Vec<NameValue> {
+    let names = [
+        "accepted",
+        "rejected",
+        "shortest (s)",
+        "longest (s)",
+        "ended at events",
+        "ended at drag crossings",
+        "largest link length error (m)",
+        "largest pivot ratio",
+    ];
+    let values: [String; 8] = match outcome {
+        Some(o) => [
+            int(o.steps.accepted),
+            int(o.steps.rejected),
+            opt(o.steps.min_step_s),
+            opt(o.steps.max_step_s),
+            int(o.steps.event_cuts),
+            int(o.steps.drag_crossings),
+            num(o.max_link_length_error_m),
+            num(o.conditioning.max_pivot_ratio),
+        ],
+        None => std::array::from_fn(|_| "-".into()),
+    };
+    names.iter().zip(values).map(|(n, v)| nv(n, v)).collect()
+}
+
+/// The first [`MAX_EVENT_ROWS`] rows of events.csv for the events table.
+fn event_rows(events: Option<&Events>) -> Vec<EventRow> {
+    let Some((header, lines)) = events else {
+        return Vec::new();
+    };
+    let col = |name: &str| header.iter().position(|h| h == name);
+    let (ci, cimp, closs, cpeak) = (
+        col("index"),
+        col("impulse"),
+        col("energy_loss"),
+        col("elastic_peak"),
+    );
+    let field = |e: &EventLine, c: Option<usize>| -> String {
+        match c.and_then(|c| e.fields.get(c)) {
+            Some(w) if w.is_empty() => "-".into(),
+            Some(w) => w.parse::<f64>().map_or(w.clone(), sig),
+            None => "-".into(),
         }
     };
-    let legend = {
-        let mut parts = vec!["dashed grey: the prescribed ends' paths".to_string()];
-        if data.tensions.is_some() {
-            parts.push(format!(
-                "links coloured by mean tension, blue 0 through orange to red {} N and above (the 98th percentile of the frames' tensions)",
-                sig(data.tension_max)
-            ));
-        }
-        if data.slack.is_some() {
-            parts.push("slack links dashed light grey".into());
-        }
-        if data.resting.is_some() {
-            parts.push("nodes resting on the bed larger and brown".into());
-        }
-        if data.water.is_some() {
-            parts.push("blue line: the water level".into());
-        }
-        if data.bed.is_some() {
-            parts.push("brown line: the seabed".into());
-        }
-        parts.join("; ")
-    };
-    let figures = FIGURES
+    lines
+        .iter()
+        .take(MAX_EVENT_ROWS)
+        .map(|e| EventRow {
+            t: sig(e.t),
+            kind: e.kind.clone(),
+            index: field(e, ci),
+            impulse: field(e, cimp),
+            energy_loss: field(e, closs),
+            elastic_peak: field(e, cpeak),
+        })
+        .collect()
+}
+
+/// The table of the snaps' peaks.
+fn snap_rows(contact: Option<&ContactEvents>) -> Vec<SnapRow> {
+    contact
+        .map_or(&[][..], |c| c.snap_peaks.as_slice())
+        .iter()
+        .map(|p| SnapRow {
+            t: num(p.t),
+            link: int(p.link as u64),
+            impulse: num(p.impulse),
+            tension_before: num(p.tension_before_n),
+            elastic_peak: opt(p.elastic_peak_n),
+            peak_link_tension: num(p.peak_link_tension),
+        })
+        .collect()
+}
+
+/// What the page says of the impacts' elastic peaks: why there are none without an EA
+/// (`ea` as the page tells it), else the largest and where it was.
+fn elastic_note(model: &Model, contact: Option<&ContactEvents>, ea: &str) -> String {
+    if model.axial_stiffness_n.is_none() {
+        return "No elastic peaks: the scene gives no axial stiffness ([chain] axial_stiffness = EA, in N). The links are inextensible, so a snap's impulse is exact but a peak tension needs the line's stiffness: with EA, each impact's velocity jump dv gives the peak T_before + dv sqrt(EA mu).".to_string();
+    }
+    let largest = contact.and_then(|c| Some((c, c.max_elastic_peak_n.filter(|p| p.is_finite())?)));
+    match largest {
+        Some((c, p)) => format!(
+            "Elastic peaks T_before + dv sqrt(EA mu) with EA = {} N. Largest: {} N at t = {} s ({} {}).",
+            ea,
+            sig(p),
+            opt(c.t_of_max_elastic_peak_s),
+            label(&c.max_elastic_peak_kind),
+            c.max_elastic_peak_index
+                .map_or("-".into(), |i| int(i as u64)),
+        ),
+        None => format!(
+            "Elastic peaks T_before + dv sqrt(EA mu) with EA = {} N: no impact in this run.",
+            ea
+        ),
+    }
+}
+
+/// What the animation's colours and lines mean, for the data it shows.
+fn legend(data: &Animation) -> String {
+    let mut parts = vec!["dashed grey: the prescribed ends' paths".to_string()];
+    if data.tensions.is_some() {
+        parts.push(format!(
+            "links coloured by mean tension, blue 0 through orange to red {} N and above (the 98th percentile of the frames' tensions)",
+            sig(data.tension_max)
+        ));
+    }
+    if data.slack.is_some() {
+        parts.push("slack links dashed light grey".into());
+    }
+    if data.resting.is_some() {
+        parts.push("nodes resting on the bed larger and brown".into());
+    }
+    if data.water.is_some() {
+        parts.push("blue line: the water level".into());
+    }
+    if data.bed.is_some() {
+        parts.push("brown line: the seabed".into());
+    }
+    parts.join("; ")
+}
+
+/// The seed's figures that the run wrote into `dir`, in the page's order.
+fn figures(dir: &Path) -> Vec<Figure> {
+    FIGURES
         .iter()
         .filter_map(|(file, name)| {
             figure(dir, file).map(|svg| Figure {
@@ -840,8 +996,12 @@ pub fn render(dir: &Path, summary: &Value) -> Result<String, ReportError> {
                 svg,
             })
         })
-        .collect();
-    let frame_note = if total_rows > frame_count {
+        .collect()
+}
+
+/// Which of the `total_rows` output rows the `frame_count` frames are.
+fn frame_note(total_rows: usize, frame_count: usize) -> String {
+    if total_rows > frame_count {
         format!(
             "every {}th of {} rows",
             total_rows.div_ceil(frame_count.max(1)),
@@ -849,55 +1009,21 @@ pub fn render(dir: &Path, summary: &Value) -> Result<String, ReportError> {
         )
     } else {
         "every output row".into()
-    };
-    let page = Page {
-        title,
-        style: STYLE,
-        script: SCRIPT,
-        failed: status == "failed",
-        error: summary["error"].as_str().unwrap_or("").to_string(),
-        failed_at: summary["failed_at_s"]
-            .as_f64()
-            .map_or(String::new(), |t| t.to_string()),
-        status,
-        scene_file,
-        rows: num(&summary["output_rows"]),
-        last_t: num(&summary["last_output_t_s"]),
-        subintervals: num(&summary["subintervals"]),
-        solve_time: num(&summary["solve_wall_time_s"]),
-        run_time: num(&summary["run_wall_time_s"]),
-        frame_count,
-        frame_note,
-        legend,
-        forces_svg,
-        warnings,
-        extremes,
-        steps,
-        has_events,
-        event_count,
-        events_cut: event_count > MAX_EVENT_ROWS,
-        events_shown: event_count.min(MAX_EVENT_ROWS),
-        events: event_rows,
-        snap_peaks,
-        elastic_note,
-        model: model_rows,
-        scene_toml,
-        figures,
-        // In a <script> element only "</" could end it early.
-        data: serde_json::to_string(&data)
-            .map_err(|e| ReportError::Template(e.to_string()))?
-            .replace("</", "<\\/"),
-    };
+    }
+}
+
+/// The template `template` (named `name`) filled from `page`.
+fn fill(name: &str, template: &str, page: &impl Serialize) -> Result<String, ReportError> {
     let mut tt = tinytemplate::TinyTemplate::new();
-    tt.add_template("report", REPORT_TEMPLATE)
+    tt.add_template(name, template)
         .map_err(|e| ReportError::Template(e.to_string()))?;
-    tt.render("report", &page)
+    tt.render(name, page)
         .map_err(|e| ReportError::Template(e.to_string()))
 }
 
 /// Writes `dir/report.html` for the run whose outputs are in `dir` and whose summary is
 /// `summary`; returns its path.
-pub fn write_with(dir: &Path, summary: &Value) -> Result<PathBuf, ReportError> {
+pub fn write_with(dir: &Path, summary: &Summary) -> Result<PathBuf, ReportError> {
     let html = render(dir, summary)?;
     let path = dir.join("report.html");
     std::fs::write(&path, html).map_err(|source| ReportError::Write {
@@ -912,11 +1038,8 @@ pub fn write_with(dir: &Path, summary: &Value) -> Result<PathBuf, ReportError> {
 pub fn write(dir: &Path) -> Result<PathBuf, ReportError> {
     let path = dir.join("summary.json");
     let text = std::fs::read_to_string(&path).map_err(|e| read_err(&path, e))?;
-    let summary: Value = serde_json::from_str(&text)
+    let summary = Summary::from_json(&text)
         .map_err(|e| read_err(&path, format!("not the summary of a run: {e}")))?;
-    if !summary["model"].is_object() {
-        return Err(read_err(&path, "not the summary of a run: it has no model"));
-    }
     write_with(dir, &summary)
 }
 
@@ -999,12 +1122,7 @@ pub fn write_index(
         header,
         cases,
     };
-    let mut tt = tinytemplate::TinyTemplate::new();
-    tt.add_template("index", INDEX_TEMPLATE)
-        .map_err(|e| ReportError::Template(e.to_string()))?;
-    let html = tt
-        .render("index", &page)
-        .map_err(|e| ReportError::Template(e.to_string()))?;
+    let html = fill("index", INDEX_TEMPLATE, &page)?;
     let path = out.join(name);
     std::fs::write(&path, html).map_err(|source| ReportError::Write {
         path: path.display().to_string(),

@@ -1,7 +1,7 @@
 //! `chain run` and `chain import-moordyn`: a scene in, the kernel chosen, the run driven
 //! into the writers of [`crate::output`].
 
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -9,16 +9,12 @@ use chain_core::effects::EffectKernel;
 use chain_core::initial::initial_state;
 use chain_core::kernel::{GenericKernel, Kernel};
 use chain_core::run::{Report, RunOptions};
-use chain_core::scene::{Scene, parse_scene};
+use chain_core::scene::{OutputSettings, Scene, parse_scene};
 use chain_core::stepper::Stepper;
-use serde_json::json;
 
 use crate::error::{CliError, write_err};
-use crate::output::{
-    Writers, initial_json, open_output, record_outcome, solver_json, unilateral_writers,
-    write_summary,
-};
-use crate::plots::{self, PlotData};
+use crate::output::{Writers, write_summary};
+use crate::summary::Summary;
 
 /// Which kernel computes the subintervals.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -59,6 +55,17 @@ enum Chosen {
     Effects(EffectKernel),
 }
 
+impl Chosen {
+    /// The kernel's name, as summary.json gives it.
+    fn engine(&self) -> String {
+        match self {
+            Chosen::Generic(k) => k.engine().to_string(),
+            Chosen::Generated(k) => k.engine().to_string(),
+            Chosen::Effects(k) => k.engine().to_string(),
+        }
+    }
+}
+
 /// What `chain run` was asked to do.
 #[derive(Clone, Debug)]
 pub struct RunArgs {
@@ -80,6 +87,7 @@ pub struct Outcome {
     pub completed: bool,
     pub error: Option<String>,
     pub report: Report,
+    /// What summary.json holds ([`crate::summary::Summary`]), as a JSON value.
     pub summary: serde_json::Value,
 }
 
@@ -223,8 +231,55 @@ pub fn run_scene(
     args: &RunArgs,
     started: Instant,
 ) -> Result<Outcome, CliError> {
+    let output = output_settings(scene, args.duration)?;
+    let init = initial_state(&scene.model, &scene.initial).map_err(|source| CliError::Scene {
+        path: scene_file.to_string(),
+        source,
+    })?;
+    let chosen = choose_kernel(&scene.model, args.engine, scene.solver.terms)?;
+
+    std::fs::create_dir_all(&args.out).map_err(write_err(&args.out))?;
+    let progress = args.progress && std::io::stderr().is_terminal();
+    let mut writers = Writers::open(
+        &args.out,
+        &scene.model,
+        &output,
+        &init.state.nodes,
+        progress,
+        started,
+    )?;
+    let mut summary = Summary::start(scene, scene_file, chosen.engine(), &output, &init);
+    let summary_path = args.out.join("summary.json");
+    write_summary(&summary_path, &summary)?;
+
+    let opts = RunOptions {
+        duration: output.duration,
+        interval: output.interval,
+    };
+    let report = step(chosen, scene, &init.state, opts, &mut writers);
+    let mut error = report.error.clone();
+    writers.finish(&args.out, &mut error);
+    summary.record(writers.outcome(&report, &scene.solver, &error, started));
+    if args.report
+        && let Err(e) = crate::report::write_with(&args.out, &summary)
+    {
+        error.get_or_insert(format!("report.html: {e}"));
+        summary.record(writers.outcome(&report, &scene.solver, &error, started));
+    }
+    write_summary(&summary_path, &summary)?;
+    Ok(Outcome {
+        completed: error.is_none(),
+        error,
+        report,
+        summary: summary.to_value(),
+    })
+}
+
+/// The scene's output settings, with `duration` (`--duration`) in place of its own when
+/// given: a positive number of seconds that gives no more rows than a run may write.
+fn output_settings(scene: &Scene, duration: Option<f64>) -> Result<OutputSettings, CliError> {
     let mut output = scene.output;
-    if let Some(d) = args.duration {
+    if let Some(d) = duration {
         if !(d.is_finite() && d > 0.0) {
             return Err(CliError::Duration(format!(
                 "must be a positive number of seconds, got {d}"
@@ -233,142 +288,39 @@ pub fn run_scene(
         chain_core::scene::check_rows(d, output.interval).map_err(CliError::Duration)?;
         output.duration = d;
     }
-    let init = initial_state(&scene.model, &scene.initial).map_err(|source| CliError::Scene {
-        path: scene_file.to_string(),
-        source,
-    })?;
+    Ok(output)
+}
+
+/// Steps the scene's model from `state` with the chosen kernel over the rows of `opts`,
+/// each row handed to `writers`.
+fn step(
+    chosen: Chosen,
+    scene: &Scene,
+    state: &chain_core::stepper::State,
+    opts: RunOptions,
+    writers: &mut Writers,
+) -> Report {
     let model = &scene.model;
-    let n = model.chain.links;
-
-    let chosen = choose_kernel(model, args.engine, scene.solver.terms)?;
-
-    std::fs::create_dir_all(&args.out).map_err(write_err(&args.out))?;
-    let open = |name: &str| open_output(&args.out, name);
-    let mut nodes_csv = open("nodes.csv")?;
-    let mut forces_csv = open("forces.csv")?;
-    let mut header_nodes = String::from("t");
-    let mut header_forces = String::from("t");
-    for k in 1..=n + 1 {
-        header_nodes.push_str(&format!(",x{k},y{k}"));
-        header_forces.push_str(&format!(",H{k},V{k}"));
-    }
-    let nodes_path = args.out.join("nodes.csv");
-    let forces_path = args.out.join("forces.csv");
-    writeln!(nodes_csv, "{header_nodes}").map_err(write_err(&nodes_path))?;
-    writeln!(forces_csv, "{header_forces}").map_err(write_err(&forces_path))?;
-
-    let unilateral = unilateral_writers(&args.out, model)?;
-
-    let opts = RunOptions {
-        duration: output.duration,
-        interval: output.interval,
-    };
-    let rows = opts.rows();
-    let mut summary = json!({
-        "status": "running",
-        "completed": false,
-        "scene_file": scene_file,
-        "scene": scene.file,
-        "model": {
-            "links": n,
-            "length_m": model.chain.length,
-            "link_length_m": model.chain.link_length(),
-            "mass_per_length_kg_m": model.chain.mass_per_length,
-            "weight_per_length_n_m": model.chain.weight_per_length(),
-            "gravity_m_s2": model.chain.gravity,
-            "axial_stiffness_n": model.axial_stiffness,
-            "effects": {
-                "self_weight": model.effects().weight,
-                "distributed_loads": model.effects().loads,
-                "others": model.physics.names(),
-                "free_end": model.physics.free_end,
-            },
-        },
-        "solver": solver_json(scene, match &chosen { Chosen::Generic(k) => k.engine().to_string(), Chosen::Generated(k) => k.engine().to_string(), Chosen::Effects(k) => k.engine().to_string() }),
-        "output": { "duration_s": output.duration, "interval_s": output.interval, "rows_planned": rows, "plot_node": output.node + 1 },
-        "initial": initial_json(scene, &init),
-    });
-    let summary_path = args.out.join("summary.json");
-    write_summary(&summary_path, &summary)?;
-
-    let mut writers = Writers {
-        nodes: nodes_csv,
-        forces: forces_csv,
-        unilateral,
-        // At most 4000 plot samples and 41 snapshots, reserved up front: the memory of a
-        // run does not depend on its duration.
-        plot: PlotData::with_capacity(
-            &init.state.nodes,
-            output.node,
-            rows.div_ceil(rows.div_ceil(4000).max(1)) as usize + 1,
-            rows.div_ceil(rows.div_ceil(40).max(1)) as usize + 1,
-        ),
-        row_index: 0,
-        series_stride: rows.div_ceil(4000).max(1),
-        snapshot_stride: rows.div_ceil(40).max(1),
-        bar: None,
-        progress_calls: 0,
-        shown: u64::MAX,
-        progress: args.progress && std::io::stderr().is_terminal(),
-        started,
-        duration: output.duration,
-    };
-    let report = match chosen {
+    match chosen {
         Chosen::Generic(k) => chain_core::run::run(
             model,
-            &mut Stepper::with_settings(model, k, &init.state, &scene.solver),
+            &mut Stepper::with_settings(model, k, state, &scene.solver),
             opts,
-            &mut writers,
+            writers,
         ),
         Chosen::Effects(k) => chain_core::run::run(
             model,
-            &mut Stepper::with_settings(model, k, &init.state, &scene.solver),
+            &mut Stepper::with_settings(model, k, state, &scene.solver),
             opts,
-            &mut writers,
+            writers,
         ),
         // By the kernel's own type, so the stepper is compiled for its fixed sizes.
         Chosen::Generated(k) => k.with(RunWith {
             model,
-            state: &init.state,
+            state,
             solver: &scene.solver,
             opts,
-            observer: &mut writers,
+            observer: writers,
         }),
-    };
-    if let Some(bar) = writers.bar.take() {
-        bar.finish_and_clear();
     }
-    let mut error = report.error.clone();
-    for (w, p) in [
-        (&mut writers.nodes, &nodes_path),
-        (&mut writers.forces, &forces_path),
-    ] {
-        if let Err(e) = w.flush() {
-            error.get_or_insert(format!("{}: {e}", p.display()));
-        }
-    }
-    if let Some(u) = &mut writers.unilateral
-        && let Err(e) = u.flush()
-    {
-        error.get_or_insert(format!("seabed, slack or events files: {e}"));
-    }
-    writers.plot.finish();
-    if let Err(e) = plots::draw_all(&writers.plot, &args.out) {
-        error.get_or_insert(format!("plots: {e}"));
-    }
-    record_outcome(&mut summary, scene, &report, &writers, &error, started);
-    if args.report
-        && let Err(e) = crate::report::write_with(&args.out, &summary)
-    {
-        error.get_or_insert(format!("report.html: {e}"));
-        record_outcome(&mut summary, scene, &report, &writers, &error, started);
-    }
-    let completed = error.is_none();
-    write_summary(&summary_path, &summary)?;
-    Ok(Outcome {
-        completed,
-        error,
-        report,
-        summary,
-    })
 }
