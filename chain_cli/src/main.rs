@@ -92,102 +92,121 @@ enum EngineArg {
     Generated,
 }
 
+/// Parses the command line and runs the subcommand; the exit code says how it went.
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    match cli.command {
+    match Cli::parse().command {
         Command::Run {
             scene,
             out,
             duration,
             engine,
             no_report,
-        } => {
-            let engine = match engine {
+        } => run(chain_cli::RunArgs {
+            scene,
+            out,
+            duration,
+            progress: true,
+            engine: match engine {
                 EngineArg::Auto => chain_cli::Engine::Auto,
                 EngineArg::Generic => chain_cli::Engine::Generic,
                 EngineArg::Generated => chain_cli::Engine::Generated,
-            };
-            let opts = chain_cli::RunArgs {
-                scene,
-                out,
-                duration,
-                progress: true,
-                engine,
-                report: !no_report,
-            };
-            match chain_cli::run(&opts) {
-                Ok(summary) if summary.completed => {
-                    warn(&summary);
-                    ExitCode::SUCCESS
-                }
-                Ok(summary) => {
-                    warn(&summary);
-                    eprintln!(
-                        "error: {}",
-                        summary.error.as_deref().unwrap_or("the run failed")
-                    );
-                    ExitCode::from(1)
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::from(2)
-                }
-            }
-        }
+            },
+            report: !no_report,
+        }),
         Command::Batch {
             manifest,
             out,
             jobs,
             shard,
-        } => match chain_cli::batch::run_batch(&chain_cli::batch::BatchArgs {
+        } => batch(chain_cli::batch::BatchArgs {
             manifest,
             out,
             jobs,
             shard,
-        }) {
-            Ok(done) => {
-                let failed = done.rows.iter().filter(|r| r.status != "completed").count();
-                println!(
-                    "{}: {} cases, {failed} failed",
-                    done.table.display(),
-                    done.rows.len()
-                );
-                if failed == 0 {
-                    ExitCode::SUCCESS
-                } else {
-                    ExitCode::from(1)
-                }
-            }
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::from(2)
-            }
-        },
-        Command::Report { dir } => match chain_cli::report::write(&dir) {
-            Ok(path) => {
-                println!("{}", path.display());
+        }),
+        Command::Report { dir } => report(&dir),
+        Command::ImportMoordyn { file, out } => import_moordyn(&file, &out),
+    }
+}
+
+/// `chain run`: 0 when the run completed, 1 when it failed part-way (its error on stderr),
+/// 2 when it could not start.
+fn run(args: chain_cli::RunArgs) -> ExitCode {
+    match chain_cli::run(&args) {
+        Ok(outcome) if outcome.completed => {
+            warn(&outcome);
+            ExitCode::SUCCESS
+        }
+        Ok(outcome) => {
+            warn(&outcome);
+            eprintln!(
+                "error: {}",
+                outcome.error.as_deref().unwrap_or("the run failed")
+            );
+            ExitCode::from(1)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// `chain batch`: prints the table's path and the cases that failed; 1 when any did, 2
+/// when the batch could not start.
+fn batch(args: chain_cli::batch::BatchArgs) -> ExitCode {
+    match chain_cli::batch::run_batch(&args) {
+        Ok(done) => {
+            let failed = done.rows.iter().filter(|r| r.status != "completed").count();
+            println!(
+                "{}: {} cases, {failed} failed",
+                done.table.display(),
+                done.rows.len()
+            );
+            if failed == 0 {
                 ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
             }
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::from(2)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// `chain report DIR`: prints the page's path; 2 when it could not be written.
+fn report(dir: &std::path::Path) -> ExitCode {
+    match chain_cli::report::write(dir) {
+        Ok(path) => {
+            println!("{}", path.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// `chain import-moordyn`: prints each scene written (the file's warnings on stderr); 2
+/// when the file could not be imported.
+fn import_moordyn(file: &std::path::Path, out: &std::path::Path) -> ExitCode {
+    match chain_cli::import_moordyn(file, out) {
+        Ok(imported) => {
+            for w in &imported.warnings {
+                eprintln!("warning: {w}");
             }
-        },
-        Command::ImportMoordyn { file, out } => match chain_cli::import_moordyn(&file, &out) {
-            Ok(imported) => {
-                for w in &imported.warnings {
-                    eprintln!("warning: {w}");
-                }
-                for s in &imported.scenes {
-                    println!("{}", s.display());
-                }
-                ExitCode::SUCCESS
+            for s in &imported.scenes {
+                println!("{}", s.display());
             }
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::from(2)
-            }
-        },
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
     }
 }
 
