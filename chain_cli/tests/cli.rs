@@ -1107,3 +1107,112 @@ fn snap_peaks_in_newtons_with_an_axial_stiffness() {
         }
     }
 }
+
+/// Reads any JSON and checks, as it goes, that every object's keys come in increasing
+/// order (a `serde_json::Value` would sort them and hide it).
+struct SortedKeys;
+
+impl<'de> serde::Deserialize<'de> for SortedKeys {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(SortedKeys)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for SortedKeys {
+    type Value = SortedKeys;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("JSON")
+    }
+    fn visit_bool<E>(self, _: bool) -> Result<Self, E> {
+        Ok(self)
+    }
+    fn visit_i64<E>(self, _: i64) -> Result<Self, E> {
+        Ok(self)
+    }
+    fn visit_u64<E>(self, _: u64) -> Result<Self, E> {
+        Ok(self)
+    }
+    fn visit_f64<E>(self, _: f64) -> Result<Self, E> {
+        Ok(self)
+    }
+    fn visit_str<E>(self, _: &str) -> Result<Self, E> {
+        Ok(self)
+    }
+    fn visit_unit<E>(self) -> Result<Self, E> {
+        Ok(self)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Self, A::Error> {
+        while seq.next_element::<SortedKeys>()?.is_some() {}
+        Ok(self)
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Self, A::Error> {
+        let mut last: Option<String> = None;
+        while let Some(key) = map.next_key::<String>()? {
+            if let Some(before) = last.as_ref().filter(|before| **before >= key) {
+                return Err(serde::de::Error::custom(format!("{key} after {before}")));
+            }
+            map.next_value::<SortedKeys>()?;
+            last = Some(key);
+        }
+        Ok(self)
+    }
+}
+
+/// summary.json lists every object's keys in alphabetical order, reads back into
+/// `chain_cli::Summary` and writes the very same text (with seabed contact, slack links
+/// and snaps, and a failed run); the summary of a run that has not ended (status
+/// `running`, none of the outcome's keys) reads too, and an ended run's summary without
+/// its outcome is an error that names a missing key.
+#[test]
+fn summary_reads_back_as_written() {
+    let failed = scratch("summary_failed").join("pull.toml");
+    let example1 = std::fs::read_to_string(repo().join("scenes/example1.toml")).unwrap();
+    std::fs::write(
+        &failed,
+        example1
+            .replace("\"30 + 5*cos(0.5*t)\"", "\"35 + 10*t\"")
+            .replace("\"20 + 3*cos(1.25*t)\"", "23"),
+    )
+    .unwrap();
+    let runs = [
+        ("slack", repo().join("scenes/example2_slack.toml")),
+        ("seabed", repo().join("scenes/mooring_seabed.toml")),
+        ("failed", failed),
+    ];
+    for (name, scene) in runs {
+        let out = scratch(&format!("summary_{name}_out"));
+        chain()
+            .arg("run")
+            .arg(&scene)
+            .args(["--duration", "2", "--no-report", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+        serde_json::from_str::<SortedKeys>(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let read = chain_cli::Summary::from_json(&text).unwrap();
+        assert_eq!(read.to_json(), text, "{name}");
+        assert_eq!(read.completed, name != "failed");
+
+        let mut started: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let keys = [
+            "status",
+            "completed",
+            "scene_file",
+            "scene",
+            "model",
+            "solver",
+            "output",
+            "initial",
+        ];
+        let fields = started.as_object_mut().unwrap();
+        fields.retain(|k, _| keys.contains(&k.as_str()));
+        fields.insert("status".into(), "running".into());
+        fields.insert("completed".into(), false.into());
+        let running = chain_cli::Summary::from_json(&started.to_string()).unwrap();
+        assert!(running.outcome.is_none());
+        started["status"] = "completed".into();
+        let err = chain_cli::Summary::from_json(&started.to_string()).unwrap_err();
+        assert!(err.to_string().contains("missing field"), "{err}");
+    }
+}
