@@ -255,7 +255,8 @@ impl Tape {
 
 /// Runs the tape for `n` coefficients. Slot `i` is `slots[i*cap .. i*cap+n]`,
 /// auxiliary buffer `k` is `aux[k*cap .. k*cap+n]`. Requires `1 <= n <= cap`
-/// and valid variable inputs. Does not allocate.
+/// and valid variable inputs. Does not allocate. One match over the instructions, each
+/// arm the instruction's recurrence ([`super::taylor`]) or its named step below.
 pub(super) fn execute(
     ops: &[Op],
     input: Input<'_>,
@@ -267,19 +268,38 @@ pub(super) fn execute(
     for (i, op) in ops.iter().enumerate() {
         let (done, rest) = slots.split_at_mut(i * cap);
         let w = &mut rest[..n];
-        let earlier = Earlier { done, cap, n };
+        let s = |j: usize| &done[j * cap..j * cap + n];
         match *op {
-            Op::Const(_) | Op::Var(_) => load(*op, input, w),
-            Op::PowI { .. } | Op::PowR { .. } | Op::PowLn(_) => power(*op, &earlier, aux, w)?,
-            Op::Exp(_)
-            | Op::PowExp(_)
-            | Op::Ln(_)
-            | Op::Sqrt(_)
-            | Op::Sin { .. }
-            | Op::Cos { .. }
-            | Op::Tan { .. }
-            | Op::Tanh { .. } => function(*op, &earlier, aux, w)?,
-            _ => arithmetic(*op, &earlier, w)?,
+            Op::Const(c) => constant(c, w),
+            Op::Var(index) => variable(index, input, w),
+            Op::Neg(x) => map(s(x), w, |u| -u),
+            Op::Add(x, y) => zip(s(x), s(y), w, |u, v| u + v),
+            Op::Sub(x, y) => zip(s(x), s(y), w, |u, v| u - v),
+            Op::Mul(x, y) => cauchy(s(x), s(y), w),
+            Op::Div(x, y) => nonzero(s(y)[0]).map(|_| div(s(x), s(y), w))?,
+            Op::AddC(x, c) => {
+                w.copy_from_slice(s(x));
+                w[0] += c;
+            }
+            Op::RSubC(c, x) => {
+                map(s(x), w, |u| -u);
+                w[0] = c - s(x)[0];
+            }
+            Op::MulC(x, c) => map(s(x), w, |u| u * c),
+            Op::DivC(x, c) => nonzero(c).map(|_| map(s(x), w, |u| u / c))?,
+            Op::CDiv(c, x) => nonzero(s(x)[0]).map(|_| scaled_reciprocal(c, s(x), w))?,
+            Op::PowI { base, exp, aux: k } => {
+                pow_int(s(base), exp, &mut aux[k * cap..k * cap + n], w)?
+            }
+            Op::PowR { base, exp } => pow_constant(s(base), exp, w)?,
+            Op::PowLn(x) => pow_ln(s(x), w)?,
+            Op::Exp(x) | Op::PowExp(x) => exp(s(x), w),
+            Op::Ln(x) => natural_log(s(x), w)?,
+            Op::Sqrt(x) => square_root(s(x), w)?,
+            Op::Sin { arg, aux: k } => sin_cos(s(arg), w, &mut aux[k * cap..k * cap + n]),
+            Op::Cos { arg, aux: k } => sin_cos(s(arg), &mut aux[k * cap..k * cap + n], w),
+            Op::Tan { arg, aux: k } => tan(s(arg), w, &mut aux[k * cap..k * cap + n]),
+            Op::Tanh { arg, aux: k } => tanh(s(arg), w, &mut aux[k * cap..k * cap + n]),
         }
         if w.iter().any(|x| !x.is_finite()) {
             return Err(EvalError::NonFinite { op: op.name() });
@@ -288,189 +308,122 @@ pub(super) fn execute(
     Ok(())
 }
 
-/// The slots an instruction reads: those of the instructions before it, `n` coefficients
-/// each in strides of `cap`.
-struct Earlier<'a> {
-    done: &'a [f64],
-    cap: usize,
-    n: usize,
-}
-
-impl Earlier<'_> {
-    /// The series of slot `j`.
-    #[inline]
-    fn slot(&self, j: usize) -> &[f64] {
-        &self.done[j * self.cap..j * self.cap + self.n]
-    }
-
-    /// Auxiliary buffer `k` of `aux`.
-    #[inline]
-    fn aux<'b>(&self, aux: &'b mut [f64], k: usize) -> &'b mut [f64] {
-        &mut aux[k * self.cap..k * self.cap + self.n]
-    }
-}
-
-/// A constant's series, or a variable's: its input series, or `t0 + step tau`.
+/// A constant's series: `c`, then zeros.
 #[inline]
-fn load(op: Op, input: Input<'_>, w: &mut [f64]) {
-    match op {
-        Op::Const(c) => {
+fn constant(c: f64, w: &mut [f64]) {
+    w.fill(0.0);
+    w[0] = c;
+}
+
+/// A variable's series: its input series, or `t0 + step tau`.
+#[inline]
+fn variable(index: usize, input: Input<'_>, w: &mut [f64]) {
+    match input {
+        Input::Series(vars) => w.copy_from_slice(&vars[index][..w.len()]),
+        Input::Time { t0, step } => {
             w.fill(0.0);
-            w[0] = c;
-        }
-        Op::Var(index) => match input {
-            Input::Series(vars) => w.copy_from_slice(&vars[index][..w.len()]),
-            Input::Time { t0, step } => {
-                w.fill(0.0);
-                w[0] = t0;
-                if w.len() > 1 {
-                    w[1] = step;
-                }
+            w[0] = t0;
+            if w.len() > 1 {
+                w[1] = step;
             }
-        },
-        _ => unreachable!("load runs constants and variables"),
+        }
     }
 }
 
-/// The four operations and their constant-operand forms: coefficient by coefficient, or
-/// the Cauchy product and quotient of the series ([`super::taylor`]).
+/// `w_k = f(u_k)`, coefficient by coefficient.
 #[inline]
-fn arithmetic(op: Op, e: &Earlier<'_>, w: &mut [f64]) -> Result<(), EvalError> {
-    let s = |j: usize| e.slot(j);
-    match op {
-        Op::Neg(a) => {
-            for (wk, ak) in w.iter_mut().zip(s(a)) {
-                *wk = -ak;
-            }
+fn map(u: &[f64], w: &mut [f64], f: impl Fn(f64) -> f64) {
+    for (wk, uk) in w.iter_mut().zip(u) {
+        *wk = f(*uk);
+    }
+}
+
+/// `w_k = f(u_k, v_k)`, coefficient by coefficient.
+#[inline]
+fn zip(u: &[f64], v: &[f64], w: &mut [f64], f: impl Fn(f64, f64) -> f64) {
+    for ((wk, uk), vk) in w.iter_mut().zip(u).zip(v) {
+        *wk = f(*uk, *vk);
+    }
+}
+
+/// A divisor's leading coefficient, refused when zero.
+#[inline]
+fn nonzero(d: f64) -> Result<(), EvalError> {
+    if d == 0.0 {
+        Err(EvalError::DivisionByZero)
+    } else {
+        Ok(())
+    }
+}
+
+/// `u^exp` for a constant integer `exp`, by binary powering of `u` (or of `1/u` for a
+/// negative one) in the auxiliary buffer `sq`.
+#[inline]
+fn pow_int(u: &[f64], exp: i64, sq: &mut [f64], w: &mut [f64]) -> Result<(), EvalError> {
+    if exp < 0 {
+        if u[0] == 0.0 {
+            return Err(EvalError::NegativePowerOfZero { exponent: exp });
         }
-        Op::Add(a, b) => {
-            for ((wk, ak), bk) in w.iter_mut().zip(s(a)).zip(s(b)) {
-                *wk = ak + bk;
-            }
-        }
-        Op::Sub(a, b) => {
-            for ((wk, ak), bk) in w.iter_mut().zip(s(a)).zip(s(b)) {
-                *wk = ak - bk;
-            }
-        }
-        Op::Mul(a, b) => cauchy(s(a), s(b), w),
-        Op::Div(a, b) => {
-            if s(b)[0] == 0.0 {
-                return Err(EvalError::DivisionByZero);
-            }
-            div(s(a), s(b), w);
-        }
-        Op::AddC(a, c) => {
-            w.copy_from_slice(s(a));
-            w[0] += c;
-        }
-        Op::RSubC(c, a) => {
-            for (wk, ak) in w.iter_mut().zip(s(a)) {
-                *wk = -ak;
-            }
-            w[0] = c - s(a)[0];
-        }
-        Op::MulC(a, c) => {
-            for (wk, ak) in w.iter_mut().zip(s(a)) {
-                *wk = ak * c;
-            }
-        }
-        Op::DivC(a, c) => {
-            if c == 0.0 {
-                return Err(EvalError::DivisionByZero);
-            }
-            for (wk, ak) in w.iter_mut().zip(s(a)) {
-                *wk = ak / c;
-            }
-        }
-        Op::CDiv(c, a) => {
-            if s(a)[0] == 0.0 {
-                return Err(EvalError::DivisionByZero);
-            }
-            scaled_reciprocal(c, s(a), w);
-        }
-        _ => unreachable!("arithmetic runs the four operations"),
+        scaled_reciprocal(1.0, u, sq);
+    } else {
+        sq.copy_from_slice(u);
+    }
+    pow_int_in_place(sq, exp.unsigned_abs(), w);
+    Ok(())
+}
+
+/// `u^exp` for a constant non-integer `exp`: a positive base's recurrence, or zero at
+/// order 0 only for a zero base and a positive exponent.
+#[inline]
+fn pow_constant(u: &[f64], exp: f64, w: &mut [f64]) -> Result<(), EvalError> {
+    if u[0] < 0.0 || (u[0] == 0.0 && (w.len() > 1 || exp < 0.0)) {
+        return Err(EvalError::PowNonPositiveBase {
+            base: u[0],
+            exponent: exp,
+        });
+    }
+    if u[0] == 0.0 {
+        w[0] = 0.0; // 0^p with p > 0, order 0 only
+    } else {
+        pow_real(u, exp, w);
     }
     Ok(())
 }
 
-/// The powers: a constant integer exponent by binary powering, a constant real one by its
-/// recurrence, and the logarithm that starts `u^v = exp(v ln u)`, with their domain checks.
+/// `ln u` as the first step of `u^v = exp(v ln u)`: a positive base only.
 #[inline]
-fn power(op: Op, e: &Earlier<'_>, aux: &mut [f64], w: &mut [f64]) -> Result<(), EvalError> {
-    match op {
-        Op::PowI { base, exp, aux: k } => {
-            let u = e.slot(base);
-            let sq = e.aux(aux, k);
-            if exp < 0 {
-                if u[0] == 0.0 {
-                    return Err(EvalError::NegativePowerOfZero { exponent: exp });
-                }
-                scaled_reciprocal(1.0, u, sq);
-            } else {
-                sq.copy_from_slice(u);
-            }
-            pow_int_in_place(sq, exp.unsigned_abs(), w);
-        }
-        Op::PowR { base, exp } => {
-            let u = e.slot(base);
-            if u[0] < 0.0 || (u[0] == 0.0 && (e.n > 1 || exp < 0.0)) {
-                return Err(EvalError::PowNonPositiveBase {
-                    base: u[0],
-                    exponent: exp,
-                });
-            }
-            if u[0] == 0.0 {
-                w[0] = 0.0; // 0^p with p > 0, order 0 only
-            } else {
-                pow_real(u, exp, w);
-            }
-        }
-        Op::PowLn(a) => {
-            let u = e.slot(a);
-            if u[0] <= 0.0 {
-                return Err(EvalError::PowVariableExponent { base: u[0] });
-            }
-            ln(u, w);
-        }
-        _ => unreachable!("power runs the powers"),
+fn pow_ln(u: &[f64], w: &mut [f64]) -> Result<(), EvalError> {
+    if u[0] <= 0.0 {
+        return Err(EvalError::PowVariableExponent { base: u[0] });
     }
+    ln(u, w);
     Ok(())
 }
 
-/// The functions exp, ln, sqrt, sin, cos, tan and tanh by their recurrences, with their
-/// domain checks; sin and cos each compute the other into their auxiliary buffer, tan and
-/// tanh their `1 ± t²`.
+/// `ln u` of a positive `u`.
 #[inline]
-fn function(op: Op, e: &Earlier<'_>, aux: &mut [f64], w: &mut [f64]) -> Result<(), EvalError> {
-    match op {
-        Op::Exp(a) | Op::PowExp(a) => exp(e.slot(a), w),
-        Op::Ln(a) => {
-            let u = e.slot(a);
-            if u[0] <= 0.0 {
-                return Err(EvalError::LnNonPositive { value: u[0] });
-            }
-            ln(u, w);
+fn natural_log(u: &[f64], w: &mut [f64]) -> Result<(), EvalError> {
+    if u[0] <= 0.0 {
+        return Err(EvalError::LnNonPositive { value: u[0] });
+    }
+    ln(u, w);
+    Ok(())
+}
+
+/// `sqrt u` of a non-negative `u`: zero at order 0 only for a zero `u` (its derivative
+/// is infinite).
+#[inline]
+fn square_root(u: &[f64], w: &mut [f64]) -> Result<(), EvalError> {
+    if u[0] < 0.0 {
+        return Err(EvalError::SqrtNegative { value: u[0] });
+    }
+    if u[0] == 0.0 {
+        if w.len() > 1 {
+            return Err(EvalError::SqrtOfZero);
         }
-        Op::Sqrt(a) => {
-            let u = e.slot(a);
-            if u[0] < 0.0 {
-                return Err(EvalError::SqrtNegative { value: u[0] });
-            }
-            if u[0] == 0.0 {
-                if e.n > 1 {
-                    return Err(EvalError::SqrtOfZero);
-                }
-                w[0] = 0.0;
-            } else {
-                sqrt(u, w);
-            }
-        }
-        Op::Sin { arg, aux: k } => sin_cos(e.slot(arg), w, e.aux(aux, k)),
-        Op::Cos { arg, aux: k } => sin_cos(e.slot(arg), e.aux(aux, k), w),
-        Op::Tan { arg, aux: k } => tan(e.slot(arg), w, e.aux(aux, k)),
-        Op::Tanh { arg, aux: k } => tanh(e.slot(arg), w, e.aux(aux, k)),
-        _ => unreachable!("function runs the functions"),
+        w[0] = 0.0;
+    } else {
+        sqrt(u, w);
     }
     Ok(())
 }

@@ -1,0 +1,60 @@
+#!/bin/sh
+# Two builds side by side, for a change that must not cost speed (a refactoring): the
+# instructions of whole `chain run`s under valgrind's callgrind (repeatable), and the wall
+# times per subinterval of `xtask engines` (the generic and the generated kernel on one
+# run), the two builds run in alternation, the median of 5 of each.
+#
+#   sh bench/same_speed.sh BEFORE_DIR AFTER_DIR [callgrind|wall|both]
+#
+# BEFORE_DIR and AFTER_DIR hold each build's `chain` and `xtask` (target/release of two
+# checkouts, each built with `cargo build --release -p chain_cli -p xtask`). Writes two
+# Markdown tables to stdout (docs/performance.md, "The same speed after a refactoring").
+set -eu
+before=$1
+after=$2
+what=${3:-both}
+work=${TMPDIR:-/tmp}/same_speed.$$
+mkdir -p "$work"
+trap 'rm -rf "$work"' EXIT
+
+if [ "$what" != wall ]; then
+    echo "| scene | instructions before | after | after / before |"
+    echo "| --- | --- | --- | --- |"
+    for scene in example1 example2_slack mooring_seabed hanging_current hanging_line; do
+        for side in before after; do
+            eval dir=\$$side
+            valgrind --tool=callgrind --callgrind-out-file="$work/$side.out" \
+                "$dir/chain" run "scenes/$scene.toml" --out "$work/$side" --no-report \
+                >/dev/null 2>&1
+            grep -E '^(summary|totals):' "$work/$side.out" | head -n 1 | awk '{print $2}' \
+                >"$work/$side.count"
+        done
+        b=$(cat "$work/before.count")
+        a=$(cat "$work/after.count")
+        echo "| $scene | $b | $a | $(echo "$a $b" | awk '{printf "%.4f", $1 / $2}') |"
+    done
+    echo
+fi
+
+if [ "$what" != callgrind ]; then
+    echo "| scene | engine | before (us per subinterval) | after | after / before |"
+    echo "| --- | --- | --- | --- | --- |"
+    for scene in example1 mooring_seabed hanging_line; do
+        : >"$work/before.times"
+        : >"$work/after.times"
+        for _ in 1 2 3 4 5; do
+            for side in before after; do
+                eval dir=\$$side
+                "$dir/xtask" engines "scenes/$scene.toml" 2>/dev/null |
+                    awk '/^generic:/ {g = $4} /^generated:/ {h = $4} END {print substr(g, 2), h}' \
+                    | tr -d '(' >>"$work/$side.times"
+            done
+        done
+        for col in 1 2; do
+            engine=$([ $col = 1 ] && echo generic || echo generated)
+            b=$(awk -v c=$col '{print $c}' "$work/before.times" | sort -g | sed -n 3p)
+            a=$(awk -v c=$col '{print $c}' "$work/after.times" | sort -g | sed -n 3p)
+            echo "| $scene | $engine | $b | $a | $(echo "$a $b" | awk '{printf "%.3f", $1 / $2}') |"
+        done
+    done
+fi
