@@ -16,12 +16,14 @@
 //! ([`equations_for`]): its calls are a handful per subinterval, beside the M + 1 solves,
 //! so the indirection costs nothing measurable (docs/performance.md).
 
+use crate::effects::EffectKernel;
 use crate::effects::drag::DragCheck;
 use crate::effects::kernel::ResidualWork;
-use crate::kernel::{Kernel, KernelError, LinkConstants, SIXTH, Series, Shape};
+use crate::kernel::{GenericKernel, Kernel, KernelError, LinkConstants, SIXTH, Series, Shape};
 use crate::model::ChainProps;
-use crate::model::{Model, Side};
+use crate::model::{Model, SceneError, Side};
 use crate::numerics::{Residual, at_one, horner, raise_to_magnitude};
+use crate::statics::{Catenary, catenary};
 use crate::unilateral::{Event, EventKind, Unilateral};
 
 /// When the equations may have a solved subinterval solved again ([`Equations::resolve`]).
@@ -54,7 +56,7 @@ pub enum Cut {
 /// Every method has the seed's answer as its default (nothing to do, nothing to cut),
 /// except the residual check. `Send + Sync`: a stepper may run on another thread (the
 /// Python package releases the GIL while it steps; batches run cases in parallel).
-pub trait Equations<K: Kernel>: Send + Sync {
+pub trait Equations<K: Kernel>: Start + Send + Sync {
     /// The run's start at `t`, positions and velocities in `series`: the one-sided
     /// constraints' active set and, when the chain moves (`moving`), the velocities made
     /// consistent with it ([`Unilateral::start_impact`]).
@@ -132,6 +134,154 @@ pub trait Equations<K: Kernel>: Send + Sync {
     /// equations cannot hold it (no one-sided constraints).
     fn set_pending(&mut self, pending: Option<(EventKind, usize)>) -> bool {
         pending.is_none()
+    }
+}
+
+/// What a scene's equations give a run to start from, before any stepper exists: the
+/// static shape between the ends and the velocities consistent with the constraints
+/// (the seed's Section 2.2). The part of [`Equations`] that does not need a kernel.
+pub trait Start {
+    /// The static shape at t = 0 between the ends at `left` and `right` (Eq. 15 holds):
+    /// the catenary of the scene's chain, on the bed where it reaches it.
+    fn static_shape(
+        &self,
+        model: &Model,
+        left: [f64; 2],
+        right: [f64; 2],
+    ) -> Result<Catenary, SceneError>;
+
+    /// The velocities at t = 0 at positions `nodes`, with the ends moving at `ends` (left,
+    /// right): the `given` ones (made consistent with one-sided constraints), else the
+    /// least kinetic energy ones that satisfy Eq. (16) (zero when the ends are at rest).
+    fn start_velocities(
+        &self,
+        model: &Model,
+        nodes: &[[f64; 2]],
+        given: Option<Vec<[f64; 2]>>,
+        ends: [[f64; 2]; 2],
+    ) -> Result<Vec<[f64; 2]>, KernelError>;
+}
+
+/// The start of `model`'s equations ([`Start`]): the seed's or the effects', as
+/// [`equations_for`] chooses them.
+pub fn start_of(model: &Model) -> Box<dyn Start> {
+    if model.has_extra_effects() {
+        Box::new(EffectStart)
+    } else {
+        Box::new(SeedEquations)
+    }
+}
+
+impl Start for SeedEquations {
+    fn static_shape(
+        &self,
+        model: &Model,
+        left: [f64; 2],
+        right: [f64; 2],
+    ) -> Result<Catenary, SceneError> {
+        catenary(&model.chain, left, right)
+            .map_err(|e| SceneError::new("initial.shape", e.to_string()))
+    }
+
+    fn start_velocities(
+        &self,
+        model: &Model,
+        nodes: &[[f64; 2]],
+        given: Option<Vec<[f64; 2]>>,
+        [left, right]: [[f64; 2]; 2],
+    ) -> Result<Vec<[f64; 2]>, KernelError> {
+        let n = model.chain.links;
+        match given {
+            Some(v) => Ok(v),
+            None if left == [0.0; 2] && right == [0.0; 2] => Ok(vec![[0.0; 2]; n + 1]),
+            None => GenericKernel::new(n, 1).impulse_velocities(
+                model.chain.link_length(),
+                nodes,
+                left,
+                right,
+            ),
+        }
+    }
+}
+
+/// The start of the equations with effects ([`EffectEquations`]): it needs none of their
+/// run's state.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct EffectStart;
+
+impl Start for EffectStart {
+    /// The equilibrium with the effects ([`crate::effects::statics::equilibrium`]); with a
+    /// seabed that shape where it stays above the bed, else the shape lying on it
+    /// ([`crate::effects::bed_statics::static_shape_on_bed`]).
+    fn static_shape(
+        &self,
+        model: &Model,
+        left: [f64; 2],
+        right: [f64; 2],
+    ) -> Result<Catenary, SceneError> {
+        let c = crate::effects::statics::equilibrium(model, left, right)
+            .map_err(|e| SceneError::new("initial.shape", e.to_string()));
+        let Some(bed) = model.physics.seabed else {
+            return c;
+        };
+        let a = model.chain.link_length();
+        let below = |c: &Catenary| {
+            c.nodes
+                .iter()
+                .any(|p| p[1] < bed.height - crate::model::CONSISTENCY * a)
+        };
+        match c {
+            Ok(c) if !below(&c) => Ok(c),
+            _ => crate::effects::bed_statics::static_shape_on_bed(model, bed.height, left, right),
+        }
+    }
+
+    /// With one-sided constraints, given velocities that move are made consistent with
+    /// them too (the resting nodes and the taut links), one-sided, as the stepper starts,
+    /// and the least-energy start is solved with them, from rest (a link the start would
+    /// push is released by its own impulse); without, the effects kernel's least-energy
+    /// velocities.
+    fn start_velocities(
+        &self,
+        model: &Model,
+        nodes: &[[f64; 2]],
+        given: Option<Vec<[f64; 2]>>,
+        [left, right]: [[f64; 2]; 2],
+    ) -> Result<Vec<[f64; 2]>, KernelError> {
+        let n = model.chain.links;
+        let one_sided = model.physics.unilateral();
+        match given {
+            Some(v) if one_sided && v.iter().any(|v| *v != [0.0; 2]) => {
+                EffectKernel::for_model(model, 1).start_velocities(nodes, Some(&v), [left, right])
+            }
+            Some(v) => Ok(v),
+            None if left == [0.0; 2] && right == [0.0; 2] => Ok(vec![[0.0; 2]; n + 1]),
+            None if one_sided => {
+                EffectKernel::for_model(model, 1).start_velocities(nodes, None, [left, right])
+            }
+            None => EffectKernel::for_model(model, 1).impulse_velocities(nodes, left, right),
+        }
+    }
+}
+
+impl Start for EffectEquations {
+    fn static_shape(
+        &self,
+        model: &Model,
+        left: [f64; 2],
+        right: [f64; 2],
+    ) -> Result<Catenary, SceneError> {
+        EffectStart.static_shape(model, left, right)
+    }
+
+    fn start_velocities(
+        &self,
+        model: &Model,
+        nodes: &[[f64; 2]],
+        given: Option<Vec<[f64; 2]>>,
+        ends: [[f64; 2]; 2],
+    ) -> Result<Vec<[f64; 2]>, KernelError> {
+        EffectStart.start_velocities(model, nodes, given, ends)
     }
 }
 

@@ -212,6 +212,10 @@ pub struct Seabed {
 
 pub use crate::active_set::rests_at_start;
 
+/// Relative tolerance of Eqs. (15) and (16) for given initial data: 1e-9 a (m), and
+/// 1e-9 a per second for the rate of change of a link's length.
+pub const CONSISTENCY: f64 = 1e-9;
+
 /// Drag coefficients of the scene.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Drag {

@@ -49,7 +49,7 @@
 
 use super::buoyancy::uplift_factors;
 use crate::model::ChainProps;
-use crate::model::Model;
+use crate::model::{CONSISTENCY, Model, SceneError};
 use crate::statics::Catenary;
 
 /// The static shape on the bed and its forces.
@@ -888,4 +888,63 @@ fn finish(
         length_residual,
         force_scale: p.scale,
     })
+}
+
+/// The static shape with part of the chain lying on the seabed at `bed`.
+///
+/// A uniform chain without point bodies (in water, fully submerged, with its submerged
+/// weight, or dry) anchored on the bed at the left end with the fairlead above it to the
+/// right keeps [`crate::statics::seabed_statics`] (the shipped scenes' starts, unchanged to
+/// the bit). Every other line with both ends prescribed on or above the bed (segments, point
+/// bodies, the anchor on either side, both ends on the bed), and that case when
+/// `seabed_statics` finds no shape, is solved by
+/// [`crate::effects::bed_statics::bed_equilibrium`]; a free end and a line crossing the
+/// water surface are refused.
+pub fn static_shape_on_bed(
+    model: &Model,
+    bed: f64,
+    left: [f64; 2],
+    right: [f64; 2],
+) -> Result<Catenary, SceneError> {
+    let p = &model.physics;
+    let a = model.chain.link_length();
+    let uniform = p.segments.is_empty() && p.points.is_empty() && p.free_end.is_none();
+    let anchored_left =
+        (left[1] - bed).abs() <= CONSISTENCY * a && right[1] > bed && right[0] > left[0];
+    let submerged_or_dry = p.water.is_none_or(|w| w.level >= right[1]);
+    if uniform && anchored_left && submerged_or_dry {
+        let mut chain = model.chain.clone();
+        if let Some(w) = p.water {
+            // The submerged weight.
+            chain.gravity *= 1.0 - w.density * p.displacement / chain.mass_per_length;
+        }
+        match crate::statics::seabed_statics(&chain, left, right) {
+            Ok(s) => {
+                let mut nodes = s.nodes;
+                for q in nodes.iter_mut().take(s.touchdown + 1) {
+                    q[1] = bed;
+                }
+                return Ok(Catenary {
+                    nodes,
+                    pin_forces: s.pin_forces,
+                    iterations: 0,
+                });
+            }
+            Err(old) => {
+                return bed_equilibrium(model, bed, left, right)
+                    .map(|s| s.catenary())
+                    .map_err(|_| SceneError::new("initial.shape", old.to_string()));
+            }
+        }
+    }
+    bed_equilibrium(model, bed, left, right)
+        .map(|s| s.catenary())
+        .map_err(|e| {
+            SceneError::new(
+                "initial.shape",
+                format!(
+                    "the hanging shape at t = 0 reaches below the seabed, and the static shape on the bed {e}; give [initial] shape = \"explicit\" positions"
+                ),
+            )
+        })
 }
