@@ -425,6 +425,133 @@ fn fit_tensions(p: &Problem, s: &mut Iterate) {
     }
 }
 
+/// Takes node `k` off the bed: its height becomes an unknown again and its reaction zero.
+fn release(s: &mut Iterate, k: usize) {
+    s.on_bed[k] = false;
+    s.r[k] = 0.0;
+}
+
+/// Puts node `k` on the bed at `bed`: its reaction becomes the unknown, from zero.
+fn land(s: &mut Iterate, k: usize, bed: f64) {
+    s.on_bed[k] = true;
+    s.nodes[k][1] = bed;
+    s.r[k] = 0.0;
+}
+
+impl Problem<'_> {
+    /// At convergence for a contact set: releases the resting node whose reaction is most
+    /// negative beyond the round-off floor (the bed pulls there) and says so, or says there
+    /// is none (every reaction is non-negative: the complementarity holds).
+    fn release_pulling(&self, s: &mut Iterate) -> bool {
+        let worst = (1..self.links())
+            .filter(|&k| s.on_bed[k] && s.r[k] < -FLOOR * self.scale)
+            .min_by(|&i, &j| s.r[i].total_cmp(&s.r[j]));
+        if let Some(k) = worst {
+            release(s, k);
+        }
+        worst.is_some()
+    }
+
+    /// The node to release when the iteration stagnates (the contact set holds too many
+    /// nodes for an equilibrium): the most negative reaction, else the resting node next
+    /// to a free one (or an end) with the smallest reaction.
+    fn stalled_node(&self, s: &Iterate) -> Option<usize> {
+        let n = self.links();
+        let held: Vec<usize> = (1..n).filter(|&k| s.on_bed[k]).collect();
+        let edge = |k: usize| !s.on_bed[k - 1] || !s.on_bed[k + 1] || k == 1 || k + 1 == n;
+        held.iter()
+            .copied()
+            .filter(|&k| s.r[k] < 0.0)
+            .min_by(|&i, &j| s.r[i].total_cmp(&s.r[j]))
+            .or_else(|| {
+                held.iter()
+                    .copied()
+                    .filter(|&k| edge(k))
+                    .min_by(|&i, &j| s.r[i].total_cmp(&s.r[j]))
+            })
+    }
+
+    /// The free nodes at the bed (within `tiny`) that `step` would push into it.
+    fn pushed_nodes(&self, s: &Iterate, step: &[f64], tiny: f64) -> Vec<usize> {
+        (1..self.links())
+            .filter(|&k| !s.on_bed[k] && s.nodes[k][1] <= self.bed + tiny && step[3 * k - 1] < 0.0)
+            .collect()
+    }
+
+    /// The fraction of `step` at which the first free node reaches the bed (1 when none
+    /// does) and that node.
+    fn first_landing(&self, s: &Iterate, step: &[f64]) -> (f64, Option<usize>) {
+        let mut block = 1.0;
+        let mut blocking = None;
+        for k in 1..self.links() {
+            let dy = step[3 * k - 1];
+            if !s.on_bed[k] && dy < 0.0 {
+                let lam = (s.nodes[k][1] - self.bed) / -dy;
+                if lam < block {
+                    block = lam;
+                    blocking = Some(k);
+                }
+            }
+        }
+        (block, blocking)
+    }
+
+    /// The first fraction of `step` to try, at most `block`, and whether it was capped.
+    /// Far from the solution the full step can swing nodes across the line: no node moves
+    /// more than half the shortest link per step (then the residual may grow for a while;
+    /// near the solution the full step is taken and it falls quadratically).
+    fn first_fraction(&self, s: &Iterate, step: &[f64], block: f64) -> (f64, bool) {
+        let moves = (1..self.links())
+            .map(|k| {
+                let dy = if s.on_bed[k] { 0.0 } else { step[3 * k - 1] };
+                step[3 * k - 2].hypot(dy)
+            })
+            .fold(0.0, f64::max);
+        let cap = 0.5 * self.a.iter().copied().fold(f64::INFINITY, f64::min);
+        let capped = moves > cap;
+        let lambda = if capped {
+            block.min(cap / moves)
+        } else {
+            block
+        };
+        (lambda, capped)
+    }
+
+    /// The backtracking line search along `step` from `s` (merit `merit`): the step is cut
+    /// where the first free node reaches the bed, capped, and halved until the merit
+    /// decreases (any finite merit for a capped step; no increase for the step that lands a
+    /// node); the nodes a trial would put below the bed are put on its height. Returns the
+    /// accepted iterate, its merit and the node the step landed (when it was taken up to
+    /// that node's landing), or None after 60 halvings.
+    fn line_search(
+        &self,
+        s: &Iterate,
+        step: &[f64],
+        merit: f64,
+    ) -> Option<(Iterate, f64, Option<usize>)> {
+        let (block, blocking) = self.first_landing(s, step);
+        let (mut lambda, capped) = self.first_fraction(s, step, block);
+        for _ in 0..60 {
+            let mut trial = self.moved(s, step, lambda);
+            for k in 1..self.links() {
+                if !trial.on_bed[k] && trial.nodes[k][1] < self.bed {
+                    trial.nodes[k][1] = self.bed;
+                }
+            }
+            let m = self.merit(&trial);
+            if m < merit
+                || (capped && m.is_finite())
+                || (blocking.is_some() && lambda == block && m <= merit)
+            {
+                let landed = blocking.filter(|_| lambda == block);
+                return Some((trial, m, landed));
+            }
+            lambda *= 0.5;
+        }
+        None
+    }
+}
+
 /// The active-set Newton iteration from `start`. Returns the solution and the steps taken.
 fn solve_from(p: &Problem, mut s: Iterate) -> Result<(Iterate, usize), BedStaticsError> {
     let n = p.links();
@@ -444,137 +571,53 @@ fn solve_from(p: &Problem, mut s: Iterate) -> Result<(Iterate, usize), BedStatic
         } else {
             since += 1;
         }
-        if since > 8 && merit > TOLERANCE {
-            // The most negative reaction, else the held node next to a free one (or an
-            // end) with the smallest reaction.
-            let held: Vec<usize> = (1..n).filter(|&k| s.on_bed[k]).collect();
-            let edge = |k: usize| !s.on_bed[k - 1] || !s.on_bed[k + 1] || k == 1 || k + 1 == n;
-            let pick = held
-                .iter()
-                .copied()
-                .filter(|&k| s.r[k] < 0.0)
-                .min_by(|&i, &j| s.r[i].total_cmp(&s.r[j]))
-                .or_else(|| {
-                    held.iter()
-                        .copied()
-                        .filter(|&k| edge(k))
-                        .min_by(|&i, &j| s.r[i].total_cmp(&s.r[j]))
-                });
-            if let Some(k) = pick {
-                s.on_bed[k] = false;
-                s.r[k] = 0.0;
-                fit_tensions(p, &mut s);
-                merit = p.merit(&s);
-                (best, since) = (merit, 0);
-                continue;
-            }
+        if since > 8
+            && merit > TOLERANCE
+            && let Some(k) = p.stalled_node(&s)
+        {
+            release(&mut s, k);
+            fit_tensions(p, &mut s);
+            merit = p.merit(&s);
+            (best, since) = (merit, 0);
+            continue;
         }
         let res = p.residual(&s);
         if merit <= TOLERANCE {
             // Converged for this contact set: release the most negative reaction, if any.
-            let worst = (1..n)
-                .filter(|&k| s.on_bed[k] && s.r[k] < -FLOOR * p.scale)
-                .min_by(|&i, &j| s.r[i].total_cmp(&s.r[j]));
-            match worst {
-                Some(k) => {
-                    s.on_bed[k] = false;
-                    s.r[k] = 0.0;
-                    merit = p.merit(&s);
-                    continue;
-                }
-                None => return Ok((s, steps)),
+            if !p.release_pulling(&mut s) {
+                return Ok((s, steps));
             }
+            merit = p.merit(&s);
+            continue;
         }
         steps += 1;
         let Some(step) = p.step(&s, &res) else {
             return Err(BedStaticsError::NoConvergence { residual: merit });
         };
         // A free node on the bed that the step would push into it goes onto it first.
-        let pushed: Vec<usize> = (1..n)
-            .filter(|&k| !s.on_bed[k] && s.nodes[k][1] <= p.bed + tiny && step[3 * k - 1] < 0.0)
-            .collect();
+        let pushed = p.pushed_nodes(&s, &step, tiny);
         if !pushed.is_empty() {
             for k in pushed {
-                s.on_bed[k] = true;
-                s.nodes[k][1] = p.bed;
-                s.r[k] = 0.0;
+                land(&mut s, k, p.bed);
             }
             merit = p.merit(&s);
             continue;
         }
-        // Cut the step where the first free node reaches the bed.
-        let mut block = 1.0;
-        let mut blocking = None;
-        for k in 1..n {
-            let dy = step[3 * k - 1];
-            if !s.on_bed[k] && dy < 0.0 {
-                let lam = (s.nodes[k][1] - p.bed) / -dy;
-                if lam < block {
-                    block = lam;
-                    blocking = Some(k);
-                }
-            }
-        }
-        // Far from the solution the full step can swing nodes across the line: no node
-        // moves more than half the shortest link per step (then the residual may grow for
-        // a while; near the solution the full step is taken and it falls quadratically).
-        let moves = (1..n)
-            .map(|k| {
-                let dy = if s.on_bed[k] { 0.0 } else { step[3 * k - 1] };
-                step[3 * k - 2].hypot(dy)
-            })
-            .fold(0.0, f64::max);
-        let cap = 0.5 * p.a.iter().copied().fold(f64::INFINITY, f64::min);
-        let capped = moves > cap;
-        let mut lambda = if capped {
-            block.min(cap / moves)
-        } else {
-            block
-        };
-        let mut accepted = None;
-        for _ in 0..60 {
-            let mut trial = p.moved(&s, &step, lambda);
-            for k in 1..n {
-                if !trial.on_bed[k] && trial.nodes[k][1] < p.bed {
-                    trial.nodes[k][1] = p.bed;
-                }
-            }
-            let m = p.merit(&trial);
-            if m < merit
-                || (capped && m.is_finite())
-                || (blocking.is_some() && lambda == block && m <= merit)
-            {
-                accepted = Some((trial, m));
-                break;
-            }
-            lambda *= 0.5;
-        }
-        match accepted {
-            Some((trial, m)) => {
+        match p.line_search(&s, &step, merit) {
+            Some((trial, m, landed)) => {
                 s = trial;
                 merit = m;
-                if lambda == block
-                    && let Some(k) = blocking
-                {
-                    s.on_bed[k] = true;
-                    s.nodes[k][1] = p.bed;
-                    s.r[k] = 0.0;
+                if let Some(k) = landed {
+                    land(&mut s, k, p.bed);
                     merit = p.merit(&s);
                 }
             }
             None if merit <= FLOOR => {
                 // Round-off floor: treat as converged for this contact set.
-                let worst = (1..n)
-                    .filter(|&k| s.on_bed[k] && s.r[k] < -FLOOR * p.scale)
-                    .min_by(|&i, &j| s.r[i].total_cmp(&s.r[j]));
-                match worst {
-                    Some(k) => {
-                        s.on_bed[k] = false;
-                        s.r[k] = 0.0;
-                        merit = p.merit(&s);
-                    }
-                    None => return Ok((s, steps)),
+                if !p.release_pulling(&mut s) {
+                    return Ok((s, steps));
                 }
+                merit = p.merit(&s);
             }
             None => return Err(BedStaticsError::NoConvergence { residual: merit }),
         }
@@ -708,6 +751,36 @@ pub fn bed_equilibrium_from(
 ) -> Result<BedStatics, BedStaticsError> {
     let props = ChainProps::of(model);
     let n = props.links;
+    check_ends(&props, bed, left, right)?;
+    let wet = wet_by_ends(&props, bed, left, right)?;
+    let (w, f) = loads(model, &props, wet);
+    let problem = Problem {
+        a: &props.a,
+        f: &f,
+        bed,
+        scale: force_scale(model, &w, &f),
+    };
+    let starts = match guess {
+        Some(g) => {
+            let mut g = g.to_vec();
+            g[0] = left;
+            g[n] = right;
+            vec![start(&problem, &g, None)]
+        }
+        None => starts(model, &problem, &w, left, right),
+    };
+    let (s, steps) = first_solution(&problem, starts)?;
+    finish(model, &problem, &w, s, steps, wet)
+}
+
+/// What the method needs of the ends: both prescribed, under gravity, on or above the bed
+/// (to 1e-9 of a mean link) and closer together than the chain's length.
+fn check_ends(
+    props: &ChainProps,
+    bed: f64,
+    left: [f64; 2],
+    right: [f64; 2],
+) -> Result<(), BedStaticsError> {
     if props.free.is_some() {
         return Err(BedStaticsError::FreeEnd);
     }
@@ -715,7 +788,7 @@ pub fn bed_equilibrium_from(
         return Err(BedStaticsError::NoGravity);
     }
     let length: f64 = props.a.iter().sum();
-    let tol = 1e-9 * length / n as f64;
+    let tol = 1e-9 * length / props.links as f64;
     if left[1] < bed - tol || right[1] < bed - tol {
         return Err(BedStaticsError::EndBelowBed { bed });
     }
@@ -724,14 +797,29 @@ pub fn bed_equilibrium_from(
     if chord.is_nan() || chord >= length {
         return Err(BedStaticsError::ChordTooLong { chord, length });
     }
-    // Wholly under water or wholly dry, decided by the ends and checked at the end.
-    let wet = match props.level {
-        None => false,
-        Some(level) if left[1] <= level && right[1] <= level => true,
-        Some(level) if left[1] > level && right[1] > level && bed > level => false,
-        Some(_) => return Err(BedStaticsError::CrossesSurface),
-    };
-    let (w, f) = loads(model, &props, wet);
+    Ok(())
+}
+
+/// Whether the line is wholly under water (else wholly dry), decided by the ends (and
+/// checked on the solution by [`finish`]): an error when they are on either side of the
+/// surface, or above it with the bed under it.
+fn wet_by_ends(
+    props: &ChainProps,
+    bed: f64,
+    left: [f64; 2],
+    right: [f64; 2],
+) -> Result<bool, BedStaticsError> {
+    match props.level {
+        None => Ok(false),
+        Some(level) if left[1] <= level && right[1] <= level => Ok(true),
+        Some(level) if left[1] > level && right[1] > level && bed > level => Ok(false),
+        Some(_) => Err(BedStaticsError::CrossesSurface),
+    }
+}
+
+/// The force scale (N): the sum of the links' |W_l| and of the point bodies' own loads'
+/// magnitudes (F_k less the halves of its links' W_l), or 1 when that is zero.
+fn force_scale(model: &Model, w: &[f64], f: &[[f64; 2]]) -> f64 {
     let scale = w.iter().map(|v| v.abs()).sum::<f64>()
         + model
             .physics
@@ -748,69 +836,84 @@ pub fn bed_equilibrium_from(
                 own[0].hypot(own[1])
             })
             .sum::<f64>();
-    let scale = if scale > 0.0 { scale } else { 1.0 };
-    let problem = Problem {
-        a: &props.a,
-        f: &f,
-        bed,
-        scale,
-    };
-    let tensions_of = |pins: &[[f64; 2]]| -> Vec<f64> {
-        (0..n)
-            .map(|l| {
-                (pins[l][0])
-                    .hypot(pins[l][1] + 0.5 * w[l])
-                    .max(1e-3 * scale)
-            })
-            .collect()
-    };
-    let mut starts: Vec<Iterate> = Vec::new();
-    match guess {
-        Some(g) => {
-            let mut g = g.to_vec();
-            g[0] = left;
-            g[n] = right;
-            starts.push(start(&problem, &g, None));
-        }
-        None => {
-            let hanging = super::statics::equilibrium(model, left, right)
-                .or_else(|_| crate::statics::catenary(&model.chain, left, right));
-            if let Ok(c) = hanging
-                && c.nodes.len() == n + 1
-            {
-                starts.push(start(&problem, &c.nodes, Some(tensions_of(&c.pin_forces))));
-            }
-            // Lying along the bed from the lower end, then straight to the other.
-            starts.push(start(&problem, &lying(&props.a, bed, left, right), None));
-            // The tent: apex at the largest upward load, else at mid-length.
-            let up = (1..n)
-                .filter(|&k| f[k][1] > 0.0)
-                .max_by(|&i, &j| f[i][1].total_cmp(&f[j][1]));
-            let mut half = 1;
-            let mut run = 0.0;
-            for l in 0..n {
-                run += props.a[l];
-                if run >= 0.5 * length {
-                    half = (l + 1).clamp(1, n - 1);
-                    break;
-                }
-            }
-            for m in up.into_iter().chain([half]) {
-                if let Some(nodes) = tent(&props.a, m, left, right) {
-                    starts.push(start(&problem, &nodes, None));
-                }
-            }
+    if scale > 0.0 { scale } else { 1.0 }
+}
+
+/// The module's starts in turn: the hanging shape (if any), the line lying along the bed
+/// from the lower end, then the tents with their apex at the largest upward load (if any)
+/// and at mid-length (those that exist).
+fn starts(model: &Model, p: &Problem, w: &[f64], left: [f64; 2], right: [f64; 2]) -> Vec<Iterate> {
+    let mut starts: Vec<Iterate> = hanging_start(model, p, w, left, right)
+        .into_iter()
+        .collect();
+    // Lying along the bed from the lower end, then straight to the other.
+    starts.push(start(p, &lying(p.a, p.bed, left, right), None));
+    // The tent: apex at the largest upward load, else at mid-length.
+    let up = (1..p.links())
+        .filter(|&k| p.f[k][1] > 0.0)
+        .max_by(|&i, &j| p.f[i][1].total_cmp(&p.f[j][1]));
+    for m in up.into_iter().chain([mid_length_node(p.a)]) {
+        if let Some(nodes) = tent(p.a, m, left, right) {
+            starts.push(start(p, &nodes, None));
         }
     }
+    starts
+}
+
+/// The hanging start: the shape of [`super::statics::equilibrium`] (or the uniform chain's
+/// catenary) lifted onto the bed, each link's tension that of the force at its middle,
+/// |(H_l, V_l + W_l / 2)|, and at least 1e-3 of the force scale. None when neither shape is
+/// found.
+fn hanging_start(
+    model: &Model,
+    p: &Problem,
+    w: &[f64],
+    left: [f64; 2],
+    right: [f64; 2],
+) -> Option<Iterate> {
+    let n = p.links();
+    let hanging = super::statics::equilibrium(model, left, right)
+        .or_else(|_| crate::statics::catenary(&model.chain, left, right));
+    let c = hanging.ok().filter(|c| c.nodes.len() == n + 1)?;
+    let pins = &c.pin_forces;
+    let tensions = (0..n)
+        .map(|l| {
+            (pins[l][0])
+                .hypot(pins[l][1] + 0.5 * w[l])
+                .max(1e-3 * p.scale)
+        })
+        .collect();
+    Some(start(p, &c.nodes, Some(tensions)))
+}
+
+/// The interior node at mid-length: the first whose arc length from the left end reaches
+/// half the chain's length.
+fn mid_length_node(a: &[f64]) -> usize {
+    let n = a.len();
+    let length: f64 = a.iter().sum();
+    let mut run = 0.0;
+    for (l, al) in a.iter().enumerate() {
+        run += al;
+        if run >= 0.5 * length {
+            return (l + 1).clamp(1, n - 1);
+        }
+    }
+    1
+}
+
+/// The iteration from each start in turn, to the first that converges with every link in
+/// tension. A chain only pulls: an equilibrium with a link in compression (an inverted
+/// arch Newton may find) is not the line's, and the next start is tried. The error when
+/// none converges: [`BedStaticsError::Compressed`] if one found such an arch, else the last
+/// start's.
+fn first_solution(p: &Problem, starts: Vec<Iterate>) -> Result<(Iterate, usize), BedStaticsError> {
     let mut last = BedStaticsError::NoConvergence {
         residual: f64::INFINITY,
     };
     for s0 in starts {
-        match solve_from(&problem, s0) {
-            // A chain only pulls: an equilibrium with a link in compression (an inverted
-            // arch Newton may find) is not the line's; the next start is tried.
+        match solve_from(p, s0) {
             Ok((s, _)) if s.t.iter().any(|&t| t <= 0.0) => last = BedStaticsError::Compressed,
-            Ok((s, steps)) => return finish(model, &problem, &w, s, steps, wet),
+            Ok(solved) => return Ok(solved),
             Err(e) => {
                 if !matches!(last, BedStaticsError::Compressed) {
                     last = e;
