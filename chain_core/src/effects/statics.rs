@@ -53,14 +53,12 @@ fn link_loads(props: &ChainProps, nodes: &[[f64; 2]]) -> Vec<f64> {
         .collect()
 }
 
+/// A march's result: each link's unit direction and each node's pin force.
+type Marched = (Vec<[f64; 2]>, Vec<[f64; 2]>);
+
 /// Marches from node 1's force (H, V) (what link 1 carries there, the seed's sign):
 /// the link directions and every node's pin force.
-fn march(
-    props: &ChainProps,
-    w: &[f64],
-    g: &[[f64; 2]],
-    start: [f64; 2],
-) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
+fn march(props: &ChainProps, w: &[f64], g: &[[f64; 2]], start: [f64; 2]) -> Marched {
     let n = props.links;
     let mut dirs = Vec::with_capacity(n);
     let mut forces = Vec::with_capacity(n + 1);
@@ -89,7 +87,6 @@ pub fn equilibrium(
     right: [f64; 2],
 ) -> Result<Catenary, StaticsError> {
     let props = ChainProps::of(model);
-    let n = props.links;
     if props.gravity == 0.0 {
         return Err(StaticsError::NoGravity);
     }
@@ -99,93 +96,14 @@ pub fn equilibrium(
         None => Some(catenary(&model.chain, left, right)?),
         Some(_) => None,
     };
-    // A first shape: that catenary, or a vertical line down from the prescribed end.
-    let mut nodes: Vec<[f64; 2]> = match (&uniform, props.free) {
-        (Some(c), _) => c.nodes.clone(),
-        (None, side) => {
-            let start = if side == Some(Side::Left) {
-                right
-            } else {
-                left
-            };
-            let mut y = start[1];
-            let mut v = vec![start];
-            for l in 0..n {
-                y -= props.a[l];
-                v.push([start[0], y]);
-            }
-            if side == Some(Side::Left) {
-                v.reverse();
-            }
-            v
-        }
-    };
+    let mut nodes = first_shape(&props, uniform.as_ref(), left, right);
     let mut result = None;
     // The submerged fractions depend on the shape: iterate (one pass without water).
     for _ in 0..20 {
         let w = link_loads(&props, &nodes);
         let g = node_loads(model, &props, &nodes);
-        let (dirs, forces) = match props.free {
-            Some(Side::Right) => {
-                // March from the free end back: link N carries G_{N+1} at node N+1.
-                let mut far = g[n];
-                let mut dirs = vec![[0.0; 2]; n];
-                let mut forces = vec![[0.0; 2]; n + 1];
-                forces[n] = far;
-                for l in (0..n).rev() {
-                    let mid = [far[0], far[1] - 0.5 * w[l]];
-                    let m = mid[0].hypot(mid[1]);
-                    if m == 0.0 {
-                        return Err(StaticsError::NoConvergence { residual: 0.0 });
-                    }
-                    dirs[l] = [mid[0] / m, mid[1] / m];
-                    let near = [far[0], far[1] - w[l]];
-                    forces[l] = near;
-                    if l > 0 {
-                        far = [near[0] + g[l][0], near[1] + g[l][1]];
-                    }
-                }
-                (dirs, forces)
-            }
-            Some(Side::Left) => {
-                // Link 1 carries -(H_1, V_1) at node 1, and at rest H_1 = -G_1.
-                let start = [-g[0][0], -g[0][1]];
-                let (d, f) = march(&props, &w, &g, start);
-                if d.iter().any(|e| !e[0].is_finite()) {
-                    return Err(StaticsError::NoConvergence { residual: 0.0 });
-                }
-                (d, f)
-            }
-            None => {
-                let guess = uniform.as_ref().expect("both ends prescribed").pin_forces[0];
-                let start = solve_closure(&props, &w, &g, left, right, guess)?;
-                march(&props, &w, &g, start)
-            }
-        };
-        let mut next = vec![[0.0; 2]; n + 1];
-        match props.free {
-            Some(Side::Left) => {
-                next[n] = right;
-                for l in (0..n).rev() {
-                    next[l] = [
-                        next[l + 1][0] - props.a[l] * dirs[l][0],
-                        next[l + 1][1] - props.a[l] * dirs[l][1],
-                    ];
-                }
-            }
-            _ => {
-                next[0] = left;
-                for l in 0..n {
-                    next[l + 1] = [
-                        next[l][0] + props.a[l] * dirs[l][0],
-                        next[l][1] + props.a[l] * dirs[l][1],
-                    ];
-                }
-                if props.free.is_none() {
-                    next[n] = right;
-                }
-            }
-        }
+        let (dirs, forces) = directions(&props, &w, &g, uniform.as_ref(), left, right)?;
+        let next = place(&props, &dirs, left, right);
         let moved = nodes
             .iter()
             .zip(&next)
@@ -203,6 +121,124 @@ pub fn equilibrium(
         pin_forces,
         iterations: 0,
     })
+}
+
+/// A first shape: the uniform chain's catenary `uniform` (both ends prescribed), or a
+/// vertical line down from the prescribed end.
+fn first_shape(
+    props: &ChainProps,
+    uniform: Option<&Catenary>,
+    left: [f64; 2],
+    right: [f64; 2],
+) -> Vec<[f64; 2]> {
+    if let Some(c) = uniform {
+        return c.nodes.clone();
+    }
+    let side = props.free;
+    let start = if side == Some(Side::Left) {
+        right
+    } else {
+        left
+    };
+    let mut y = start[1];
+    let mut v = vec![start];
+    for l in 0..props.links {
+        y -= props.a[l];
+        v.push([start[0], y]);
+    }
+    if side == Some(Side::Left) {
+        v.reverse();
+    }
+    v
+}
+
+/// Every link's direction and every node's pin force for the link loads `w` and node loads
+/// `g`: marched from the free end's point load, or, both ends prescribed, from node 1's
+/// force that closes the line onto `right` ([`solve_closure`], from the force of the
+/// catenary `uniform`).
+fn directions(
+    props: &ChainProps,
+    w: &[f64],
+    g: &[[f64; 2]],
+    uniform: Option<&Catenary>,
+    left: [f64; 2],
+    right: [f64; 2],
+) -> Result<Marched, StaticsError> {
+    match props.free {
+        Some(Side::Right) => march_from_right(w, g),
+        Some(Side::Left) => {
+            // Link 1 carries -(H_1, V_1) at node 1, and at rest H_1 = -G_1.
+            let start = [-g[0][0], -g[0][1]];
+            let (d, f) = march(props, w, g, start);
+            if d.iter().any(|e| !e[0].is_finite()) {
+                return Err(StaticsError::NoConvergence { residual: 0.0 });
+            }
+            Ok((d, f))
+        }
+        None => {
+            let guess = uniform.expect("both ends prescribed").pin_forces[0];
+            let start = solve_closure(props, w, g, left, right, guess)?;
+            Ok(march(props, w, g, start))
+        }
+    }
+}
+
+/// The march from a free right end back to the left: link N carries G_{N+1} at node N + 1,
+/// each link lies along the force at its middle and the force changes by W_l along it; at
+/// node l the force on link l - 1 is that on link l plus G_l. An error where the force at a
+/// link's middle vanishes (no direction).
+fn march_from_right(w: &[f64], g: &[[f64; 2]]) -> Result<Marched, StaticsError> {
+    let n = w.len();
+    let mut far = g[n];
+    let mut dirs = vec![[0.0; 2]; n];
+    let mut forces = vec![[0.0; 2]; n + 1];
+    forces[n] = far;
+    for l in (0..n).rev() {
+        let mid = [far[0], far[1] - 0.5 * w[l]];
+        let m = mid[0].hypot(mid[1]);
+        if m == 0.0 {
+            return Err(StaticsError::NoConvergence { residual: 0.0 });
+        }
+        dirs[l] = [mid[0] / m, mid[1] / m];
+        let near = [far[0], far[1] - w[l]];
+        forces[l] = near;
+        if l > 0 {
+            far = [near[0] + g[l][0], near[1] + g[l][1]];
+        }
+    }
+    Ok((dirs, forces))
+}
+
+/// The nodes of links of length a_l along `dirs`, laid from the prescribed end (from the
+/// right one when the left end is free); both ends prescribed, the last node is put at
+/// `right`.
+fn place(props: &ChainProps, dirs: &[[f64; 2]], left: [f64; 2], right: [f64; 2]) -> Vec<[f64; 2]> {
+    let n = props.links;
+    let mut next = vec![[0.0; 2]; n + 1];
+    match props.free {
+        Some(Side::Left) => {
+            next[n] = right;
+            for l in (0..n).rev() {
+                next[l] = [
+                    next[l + 1][0] - props.a[l] * dirs[l][0],
+                    next[l + 1][1] - props.a[l] * dirs[l][1],
+                ];
+            }
+        }
+        _ => {
+            next[0] = left;
+            for l in 0..n {
+                next[l + 1] = [
+                    next[l][0] + props.a[l] * dirs[l][0],
+                    next[l][1] + props.a[l] * dirs[l][1],
+                ];
+            }
+            if props.free.is_none() {
+                next[n] = right;
+            }
+        }
+    }
+    next
 }
 
 /// Newton's method on the closure for node 1's force (H, V), both ends prescribed.
