@@ -414,26 +414,10 @@ pub fn seabed_statics(
     fairlead: [f64; 2],
 ) -> Result<SeabedStatics, StaticsError> {
     let n = chain.links;
-    let a = chain.link_length();
     let p = chain.link_weight();
-    let bed = anchor[1];
     if chain.gravity == 0.0 {
         return Err(StaticsError::NoGravity);
     }
-    // The suspended part with k links lying: its catenary, if it exists.
-    let suspended = |k: usize| -> Option<Catenary> {
-        let sub = Chain {
-            links: n - k,
-            length: (n - k) as f64 * a,
-            ..chain.clone()
-        };
-        if sub.links < 2 {
-            return None;
-        }
-        catenary(&sub, [anchor[0] + k as f64 * a, bed], fairlead).ok()
-    };
-    // V_k of the suspended part; beyond reach counts as taut (V_k large).
-    let v_k = |k: usize| suspended(k).map_or(f64::INFINITY, |c| c.pin_forces[0][1]);
     // With nothing on the bed: the whole chain's catenary (its errors are the scene's).
     let full = catenary(chain, anchor, fairlead)?;
     if full.pin_forces[0][1] >= -0.5 * p {
@@ -445,6 +429,60 @@ pub fn seabed_statics(
             reactions: vec![0.0; n + 1],
         });
     }
+    let (lo, k) = touchdown(chain, anchor, fairlead)?;
+    let c =
+        suspended_part(chain, anchor, fairlead, k).ok_or(StaticsError::NoWholeLinkTouchdown {
+            links: n,
+            lying: lo,
+        })?;
+    let vk = c.pin_forces[0][1];
+    if vk > 0.5 * p {
+        // No integer touchdown with the bed pushing: the discrete chain would have to
+        // lift node k; report it rather than a shape that pulls on the bed.
+        return Err(StaticsError::NoConvergence {
+            residual: vk - 0.5 * p,
+        });
+    }
+    Ok(lying_then_suspended(chain, anchor, k, c))
+}
+
+/// The suspended part of `chain` with its first `k` links lying on the bed along +x from
+/// `anchor`: the discrete catenary of the other N - k links from the touchdown node to
+/// `fairlead`, if it exists (and has at least two links).
+fn suspended_part(
+    chain: &Chain,
+    anchor: [f64; 2],
+    fairlead: [f64; 2],
+    k: usize,
+) -> Option<Catenary> {
+    let n = chain.links;
+    let a = chain.link_length();
+    let sub = Chain {
+        links: n - k,
+        length: (n - k) as f64 * a,
+        ..chain.clone()
+    };
+    if sub.links < 2 {
+        return None;
+    }
+    catenary(&sub, [anchor[0] + k as f64 * a, anchor[1]], fairlead).ok()
+}
+
+/// The touchdown search: the smallest k with V_k >= -P/2 (V_k the vertical force on link k
+/// at the touchdown node of [`suspended_part`]; beyond reach counts as taut, V_k large),
+/// by bisection on V_k's growth with k, from V_0 < -P/2. Returns the bracket's lower end
+/// (a k with V_k < -P/2) and the touchdown; an error when even N - 2 lying links leave
+/// the line too slack.
+fn touchdown(
+    chain: &Chain,
+    anchor: [f64; 2],
+    fairlead: [f64; 2],
+) -> Result<(usize, usize), StaticsError> {
+    let n = chain.links;
+    let p = chain.link_weight();
+    let v_k = |k: usize| {
+        suspended_part(chain, anchor, fairlead, k).map_or(f64::INFINITY, |c| c.pin_forces[0][1])
+    };
     // Smallest k with V_k >= -P/2 (V_0 < -P/2 here).
     let (mut lo, mut hi) = (0usize, n - 2);
     if v_k(hi) < -0.5 * p {
@@ -458,24 +496,22 @@ pub fn seabed_statics(
             lo = mid;
         }
     }
-    let k = hi;
-    let c = suspended(k).ok_or(StaticsError::NoWholeLinkTouchdown {
-        links: n,
-        lying: lo,
-    })?;
+    Ok((lo, hi))
+}
+
+/// The whole line with its first `k` links lying on the bed from `anchor`, then the
+/// suspended catenary `c`: each lying link carries (H, -P/2) at its near node, each lying
+/// interior node rests with reaction P and the touchdown node with P/2 - V_k.
+fn lying_then_suspended(chain: &Chain, anchor: [f64; 2], k: usize, c: Catenary) -> SeabedStatics {
+    let n = chain.links;
+    let a = chain.link_length();
+    let p = chain.link_weight();
     let [h, vk] = c.pin_forces[0];
-    if vk > 0.5 * p {
-        // No integer touchdown with the bed pushing: the discrete chain would have to
-        // lift node k; report it rather than a shape that pulls on the bed.
-        return Err(StaticsError::NoConvergence {
-            residual: vk - 0.5 * p,
-        });
-    }
     let mut nodes = Vec::with_capacity(n + 1);
     let mut pin_forces = Vec::with_capacity(n + 1);
     let mut reactions = vec![0.0; n + 1];
     for i in 0..k {
-        nodes.push([anchor[0] + i as f64 * a, bed]);
+        nodes.push([anchor[0] + i as f64 * a, anchor[1]]);
         pin_forces.push([h, -0.5 * p]);
         if i > 0 {
             reactions[i] = p;
@@ -486,12 +522,12 @@ pub fn seabed_statics(
     if k > 0 {
         reactions[k] = 0.5 * p - vk;
     }
-    Ok(SeabedStatics {
+    SeabedStatics {
         nodes,
         pin_forces,
         touchdown: k,
         reactions,
-    })
+    }
 }
 
 #[cfg(test)]
