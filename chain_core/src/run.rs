@@ -541,47 +541,83 @@ pub fn run<K: Kernel>(
     opts: RunOptions,
     observer: &mut dyn Observer,
 ) -> Report {
-    let mut stats = Stats::new(model);
-    let unilateral = model.physics.unilateral();
-    let slack_on = model.physics.slack.is_some();
-    let mut frame = Frame::new(model.chain.links, unilateral);
-    let mut summary = unilateral.then(|| EventSummary::new(model));
-    let mut conditioning = Conditioning::new(stepper.stepping());
-    let rows = opts.rows();
-    let mut next_row = 0u64;
-    let mut subintervals = 0u64;
-    let mut last_output_t = f64::NAN;
+    let mut recording = Recording::new(model, stepper.stepping(), opts);
     let loop_started = Instant::now();
-    let mut output_time = 0.0;
-    let mut error = None;
-    let mut failed_at = None;
-    'steps: while next_row < rows {
-        let result = stepper.advance();
-        if let Err(e) = result {
+    let mut stop = None;
+    while recording.next_row < recording.rows {
+        if let Err(e) = stepper.advance() {
             let t = stepper.next_start();
-            failed_at = Some(t);
-            error = Some(step_failure(model, &e, t));
+            stop = Some((step_failure(model, &e, t), t));
             break;
         }
-        subintervals += 1;
-        let (t0, t1) = stepper.span();
-        if let Some(summary) = &mut summary {
-            let events = stepper.drain_events();
-            summary.count(&events);
-            if !events.is_empty()
-                && let Err(e) = observer.events(&events)
-            {
-                error = Some(format!("writing events at t = {t0} s: {e}"));
-                failed_at = Some(t0);
-                summary.events.extend(events);
-                break;
-            }
-            summary.events.extend(events);
-            let s = stepper.series();
-            frame.contact.copy_from_slice(&s.contact);
-            frame.slack.copy_from_slice(&s.slack);
+        if let Err(s) = recording.subinterval(model, stepper, observer) {
+            stop = Some(s);
+            break;
         }
-        conditioning.observe(t0, stepper.kernel().pivot_ratio());
+        observer.progress(stepper.span().1.min(opts.duration));
+    }
+    recording.report(model, stepper, loop_started, stop)
+}
+
+/// A run as it goes: the frame its rows point into, the statistics, the events' summary
+/// (with one-sided constraints), the matrix's conditioning, and the counts of rows and
+/// subintervals.
+struct Recording {
+    stats: Stats,
+    unilateral: bool,
+    slack_on: bool,
+    frame: Frame,
+    summary: Option<EventSummary>,
+    conditioning: Conditioning,
+    opts: RunOptions,
+    /// The run's number of output rows and the next one's index.
+    rows: u64,
+    next_row: u64,
+    subintervals: u64,
+    /// Time of the last output row (s).
+    last_output_t: f64,
+    /// Wall time spent handing output rows to the observer (s).
+    output_time: f64,
+}
+
+impl Recording {
+    fn new(model: &Model, stepping: Stepping, opts: RunOptions) -> Self {
+        let stats = Stats::new(model);
+        let unilateral = model.physics.unilateral();
+        Self {
+            stats,
+            unilateral,
+            slack_on: model.physics.slack.is_some(),
+            frame: Frame::new(model.chain.links, unilateral),
+            summary: unilateral.then(|| EventSummary::new(model)),
+            conditioning: Conditioning::new(stepping),
+            opts,
+            rows: opts.rows(),
+            next_row: 0,
+            subintervals: 0,
+            last_output_t: f64::NAN,
+            output_time: 0.0,
+        }
+    }
+
+    /// Records the subinterval `stepper` has just computed: its events, its matrix's
+    /// conditioning, its start (for the statistics and the snaps' peaks) and the output
+    /// rows in it, up to where the prescribed ends get farther apart than the chain's
+    /// length. An error (its message and time) stops the run: an output the observer
+    /// refused, or the ends out of reach.
+    fn subinterval<K: Kernel>(
+        &mut self,
+        model: &Model,
+        stepper: &mut Stepper<K>,
+        observer: &mut dyn Observer,
+    ) -> Result<(), (String, f64)> {
+        self.subintervals += 1;
+        let (t0, t1) = stepper.span();
+        if let Some(summary) = &mut self.summary {
+            take_events(stepper, summary, &mut self.frame, observer).map_err(|e| (e, t0))?;
+        }
+        self.conditioning
+            .observe(t0, stepper.kernel().pivot_ratio());
         let step = stepper.step();
         // With a free end nothing holds the chain's ends apart.
         let reach = if model.physics.free_end.is_none() {
@@ -591,73 +627,129 @@ pub fn run<K: Kernel>(
         };
         let limit = reach.map_or(t1, |tau| t0 + tau * step);
         // The subinterval's start, for the statistics and the snaps' peaks.
-        frame.sample(&stepper.dense(), 0.0, unilateral);
-        if let Some(summary) = &mut summary {
+        let frame = &mut self.frame;
+        frame.sample(&stepper.dense(), 0.0, self.unilateral);
+        if let Some(summary) = &mut self.summary {
             summary.observe(t0, &frame.forces, &frame.tensions);
         }
-        stats.observe_geometry(t0, &frame.nodes, &frame.slack);
-        stats.observe_forces(t0, &frame.nodes, &frame.forces, slack_on);
-        let rows_started =
-            (next_row < rows && (next_row as f64 * opts.interval) <= t1).then(Instant::now);
-        while next_row < rows {
-            let t = next_row as f64 * opts.interval;
-            if t > t1 || (reach.is_some() && t >= limit) {
+        self.stats.observe_geometry(t0, &frame.nodes, &frame.slack);
+        self.stats
+            .observe_forces(t0, &frame.nodes, &frame.forces, self.slack_on);
+        let rows_started = (self.next_row < self.rows
+            && (self.next_row as f64 * self.opts.interval) <= t1)
+            .then(Instant::now);
+        self.output_rows(stepper, reach.map(|_| limit), observer)?;
+        if let Some(started) = rows_started {
+            self.output_time += started.elapsed().as_secs_f64();
+        }
+        if reach.is_some() {
+            let e = format!(
+                "at t = {limit} s: the prescribed ends are farther apart than the chain length {} m",
+                model.chain.length
+            );
+            return Err((e, limit));
+        }
+        Ok(())
+    }
+
+    /// The output rows in the current subinterval of `stepper` (up to its end, or before
+    /// `end` when the run stops there): each sampled at its exact time, observed by the
+    /// statistics and the snaps' peaks, and handed to `observer` (an error, its message and
+    /// the row's time, when it refuses one).
+    fn output_rows<K: Kernel>(
+        &mut self,
+        stepper: &Stepper<K>,
+        end: Option<f64>,
+        observer: &mut dyn Observer,
+    ) -> Result<(), (String, f64)> {
+        let (t0, t1) = stepper.span();
+        let step = stepper.step();
+        let frame = &mut self.frame;
+        while self.next_row < self.rows {
+            let t = self.next_row as f64 * self.opts.interval;
+            if t > t1 || end.is_some_and(|limit| t >= limit) {
                 break;
             }
             let tau = ((t - t0) / step).clamp(0.0, 1.0);
-            frame.sample(&stepper.dense(), tau, unilateral);
-            stats.observe_geometry(t, &frame.nodes, &frame.slack);
-            stats.observe_forces(t, &frame.nodes, &frame.forces, slack_on);
-            stats.observe_ends(&frame.forces);
-            if let Some(summary) = &mut summary {
+            frame.sample(&stepper.dense(), tau, self.unilateral);
+            self.stats.observe_geometry(t, &frame.nodes, &frame.slack);
+            self.stats
+                .observe_forces(t, &frame.nodes, &frame.forces, self.slack_on);
+            self.stats.observe_ends(&frame.forces);
+            if let Some(summary) = &mut self.summary {
                 summary.observe(t, &frame.forces, &frame.tensions);
             }
             if let Err(e) = observer.row(&frame.row(t)) {
-                error = Some(format!("writing output at t = {t} s: {e}"));
-                failed_at = Some(t);
-                break 'steps;
+                return Err((format!("writing output at t = {t} s: {e}"), t));
             }
-            last_output_t = t;
-            next_row += 1;
+            self.last_output_t = t;
+            self.next_row += 1;
         }
-        if let Some(started) = rows_started {
-            output_time += started.elapsed().as_secs_f64();
-        }
-        if reach.is_some() {
-            error = Some(format!(
-                "at t = {limit} s: the prescribed ends are farther apart than the chain length {} m",
-                model.chain.length
-            ));
-            failed_at = Some(limit);
-            break;
-        }
-        observer.progress(t1.min(opts.duration));
+        Ok(())
     }
-    let compression: Vec<Compression> = stats.compression.iter().flatten().copied().collect();
-    let warnings = warnings(
-        model,
-        stepper.stepping(),
-        &stats,
-        &compression,
-        &conditioning,
-    );
-    Report {
-        completed: error.is_none(),
-        error,
-        failed_at,
-        subintervals,
-        output_rows: next_row,
-        last_output_t,
-        solve_wall_time_s: (loop_started.elapsed().as_secs_f64() - output_time).max(0.0),
-        max_link_length_error: stats.max_len_err,
-        end_forces: stats.ends,
-        compression,
-        warnings,
-        steps: stepper.stats(),
-        projection: stepper.projection_corrections(),
-        conditioning,
-        events: summary,
+
+    /// The run's report: how it ended (`stop`: why and when it stopped early), its
+    /// statistics and warnings, the stepper's counts and the events.
+    fn report<K: Kernel>(
+        self,
+        model: &Model,
+        stepper: &Stepper<K>,
+        loop_started: Instant,
+        stop: Option<(String, f64)>,
+    ) -> Report {
+        let stats = self.stats;
+        let compression: Vec<Compression> = stats.compression.iter().flatten().copied().collect();
+        let warnings = warnings(
+            model,
+            stepper.stepping(),
+            &stats,
+            &compression,
+            &self.conditioning,
+        );
+        let (error, failed_at) = stop.unzip();
+        Report {
+            completed: error.is_none(),
+            error,
+            failed_at,
+            subintervals: self.subintervals,
+            output_rows: self.next_row,
+            last_output_t: self.last_output_t,
+            solve_wall_time_s: (loop_started.elapsed().as_secs_f64() - self.output_time).max(0.0),
+            max_link_length_error: stats.max_len_err,
+            end_forces: stats.ends,
+            compression,
+            warnings,
+            steps: stepper.stats(),
+            projection: stepper.projection_corrections(),
+            conditioning: self.conditioning,
+            events: self.summary,
+        }
     }
+}
+
+/// The events of the one-sided constraints in the subinterval `stepper` has just computed:
+/// counted, handed to `observer` (an error when it refuses them) and kept in `summary`;
+/// and the active set they leave, for the frame's rows.
+fn take_events<K: Kernel>(
+    stepper: &mut Stepper<K>,
+    summary: &mut EventSummary,
+    frame: &mut Frame,
+    observer: &mut dyn Observer,
+) -> Result<(), String> {
+    let t0 = stepper.span().0;
+    let events = stepper.drain_events();
+    summary.count(&events);
+    if !events.is_empty()
+        && let Err(e) = observer.events(&events)
+    {
+        summary.events.extend(events);
+        return Err(format!("writing events at t = {t0} s: {e}"));
+    }
+    summary.events.extend(events);
+    let s = stepper.series();
+    frame.contact.copy_from_slice(&s.contact);
+    frame.slack.copy_from_slice(&s.slack);
+    Ok(())
 }
 
 /// The run's warnings, one line each: links in compression, an ill-conditioned matrix,
