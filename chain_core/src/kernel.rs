@@ -673,13 +673,62 @@ impl Kernel for GenericKernel {
         self.lu.pivot_ratio()
     }
 
-    fn solve(&mut self, c: &LinkConstants, s: SeriesMut<'_>) -> Result<(), KernelError> {
-        let n = self.links;
-        let m = self.terms;
-        let pl = m + 3;
-        let fl = m + 1;
-        let a = c.link_length;
-        let t2 = s.step * s.step;
+    /// One factorisation of the subinterval's matrix (the link directions of order 0),
+    /// then for each order j = 0..=M the links' right sides (35a-35c, 37), one
+    /// substitution, the nodes' unknowns and the links' forces the later orders reuse.
+    fn solve(&mut self, c: &LinkConstants, mut s: SeriesMut<'_>) -> Result<(), KernelError> {
+        let (n, m) = (self.links, self.terms);
+        self.check_shape(&s)?;
+        let inv_a = 1.0 / c.link_length;
+        let o = OrderConstants {
+            t2: s.step * s.step,
+            gravity: c.gravity,
+            inv_a,
+            half_inv_a: 0.5 * inv_a,
+            inv_mu: 1.0 / c.mass_per_length,
+            loads: !s.q.is_empty(),
+        };
+        self.load_directions(inv_a, &s);
+        factor(&mut self.lu, &self.dirs)?;
+        self.start_orders(&s);
+        for j in 0..=m {
+            let rd_scale = -phi2(j) * o.half_inv_a;
+            let inv_phi = 1.0 / phi2(j);
+            for l in 0..n {
+                let r = self.link_right_sides(&s, &o, l, j, rd_scale);
+                for (i, v) in r.into_iter().enumerate() {
+                    self.rhs[4 * l + i] = v;
+                }
+            }
+            self.lu.solve(&self.rhs, &mut self.sol);
+            for node in 0..=n {
+                self.node_unknowns(&mut s, node, j, inv_phi);
+            }
+            for l in 0..n {
+                self.link_forces(&mut s, l, j);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The constants of one subinterval's orders: T^2, g, 1/a, 1/(2a), 1/mu, and whether the
+/// series carry distributed loads.
+struct OrderConstants {
+    t2: f64,
+    gravity: f64,
+    inv_a: f64,
+    half_inv_a: f64,
+    inv_mu: f64,
+    loads: bool,
+}
+
+impl GenericKernel {
+    /// Whether the series have this kernel's sizes.
+    #[inline]
+    fn check_shape(&self, s: &SeriesMut<'_>) -> Result<(), KernelError> {
+        let (n, m) = (self.links, self.terms);
+        let (pl, fl) = (m + 3, m + 1);
         let loads = !s.q.is_empty();
         if s.x.len() != (n + 1) * pl
             || s.y.len() != (n + 1) * pl
@@ -689,97 +738,120 @@ impl Kernel for GenericKernel {
         {
             return Err(KernelError::Shape { links: n, terms: m });
         }
-        let inv_a = 1.0 / a;
-        let half_inv_a = 0.5 * inv_a;
-        let inv_mu = 1.0 / c.mass_per_length;
-        self.load_directions(inv_a, &s);
-        factor(&mut self.lu, &self.dirs)?;
-        // Second-derivative coefficients of the prescribed ends, for every order.
+        Ok(())
+    }
+
+    /// What every order reads before the first is solved: the prescribed ends' second
+    /// derivatives of every order, X_{kj} = phi_{2j} A_{k,j+2} (Eq. 28), and each link's
+    /// differences dA_{li}, dB_{li} of the orders known so far (0 and 1; order i + 2 once
+    /// order i is solved, [`Self::link_forces`]), each computed once.
+    #[inline]
+    fn start_orders(&mut self, s: &SeriesMut<'_>) {
+        let (n, m) = (self.links, self.terms);
+        let (pl, fl) = (m + 3, m + 1);
         for &k in &[0, n] {
             for j in 0..=m {
                 self.ax[k * fl + j] = phi2(j) * s.x[k * pl + j + 2];
                 self.ay[k * fl + j] = phi2(j) * s.y[k * pl + j + 2];
             }
         }
-        // Link differences dA_{li}, dB_{li} of the orders known so far (0 and 1 now; order
-        // i + 2 once order i is solved), each computed once.
         for l in 0..n {
             for i in 0..2 {
                 self.da[l * pl + i] = s.x[(l + 1) * pl + i] - s.x[l * pl + i];
                 self.db[l * pl + i] = s.y[(l + 1) * pl + i] - s.y[l * pl + i];
             }
         }
-        for j in 0..=m {
-            let rd_scale = -phi2(j) * half_inv_a;
-            let inv_phi = 1.0 / phi2(j);
-            for l in 0..n {
-                let (k0, k1) = (l, l + 1);
-                let [cl, sl] = self.dirs[l];
-                let da = &self.da[l * pl..(l + 1) * pl];
-                let db = &self.db[l * pl..(l + 1) * pl];
-                let mut ra = 0.0;
-                let mut rb = if j == 0 { t2 * c.gravity } else { 0.0 };
-                // Weight moment (P/2) dA_{kj}, scaled by 1/(R a): g dA / (2a).
-                let mut rc = -t2 * c.gravity * da[j] * half_inv_a;
-                // Known parts of the Cauchy products (34a-34d): r < j.
-                let mut cauchy = 0.0;
-                for r in 0..j {
-                    cauchy += self.fx[l * fl + r] * db[j - r] - self.fy[l * fl + r] * da[j - r];
-                }
-                rc -= cauchy * inv_a;
-                if loads {
-                    let q = &s.q[l * fl..(l + 1) * fl];
-                    let p = &s.p[l * fl..(l + 1) * fl];
-                    ra -= t2 * q[j] * inv_mu;
-                    rb += t2 * p[j] * inv_mu;
-                    let mut moment = 0.0;
-                    for r in 0..=j {
-                        moment += q[r] * db[j - r] + p[r] * da[j - r];
-                    }
-                    rc -= t2 * moment * (half_inv_a * inv_mu);
-                }
-                // (37): the known part of alpha_{j+2} + beta_{j+2}.
-                let rd = quad_sum(j, da, db) * rd_scale;
-                // Known accelerations of the end nodes move to the right side.
-                let mut r = [ra, rb, rc, rd];
-                if k0 == 0 {
-                    add_left_end(&mut r, [cl, sl], self.ax[j], self.ay[j]);
-                }
-                if k1 == n {
-                    add_right_end(&mut r, [cl, sl], self.ax[n * fl + j], self.ay[n * fl + j]);
-                }
-                for (i, v) in r.into_iter().enumerate() {
-                    self.rhs[4 * l + i] = v;
-                }
-            }
-            self.lu.solve(&self.rhs, &mut self.sol);
-            for k in 0..=n {
-                let u = self.sol[k];
-                s.h[k * fl + j] = u[0];
-                s.v[k * fl + j] = u[1];
-                if k > 0 && k < n {
-                    let (xa, ya) = (u[2], u[3]);
-                    self.ax[k * fl + j] = xa;
-                    self.ay[k * fl + j] = ya;
-                    s.x[k * pl + j + 2] = xa * inv_phi;
-                    s.y[k * pl + j + 2] = ya * inv_phi;
-                }
-            }
-            // What later orders reuse: the effective forces of order j at each link's far
-            // node, Fx_{lj} = H_{l+1,j} - (2X_{l+1,j} + X_{lj})/6 (and Fy), and the link
-            // differences of order j + 2.
-            for l in 0..n {
-                let (k0, k1) = (l, l + 1);
-                self.fx[l * fl + j] =
-                    s.h[k1 * fl + j] - (2.0 * self.ax[k1 * fl + j] + self.ax[k0 * fl + j]) * SIXTH;
-                self.fy[l * fl + j] =
-                    s.v[k1 * fl + j] - (2.0 * self.ay[k1 * fl + j] + self.ay[k0 * fl + j]) * SIXTH;
-                let i = j + 2;
-                self.da[l * pl + i] = s.x[k1 * pl + i] - s.x[k0 * pl + i];
-                self.db[l * pl + i] = s.y[k1 * pl + i] - s.y[k0 * pl + i];
-            }
+    }
+
+    /// The four right sides of link l at order j, (35a), (35b), (35c) and (37): the
+    /// weight and its moment, the known parts of the Cauchy products (34a-34d, r < j), the
+    /// distributed loads and their moment M_{lj} (34e-34f), the known part of the
+    /// quadratic sum of (37) (`rd_scale` = -phi_{2j}/(2a)), and the prescribed ends'
+    /// known accelerations moved to the right side.
+    #[inline(always)]
+    fn link_right_sides(
+        &self,
+        s: &SeriesMut<'_>,
+        c: &OrderConstants,
+        l: usize,
+        j: usize,
+        rd_scale: f64,
+    ) -> [f64; 4] {
+        let (n, m) = (self.links, self.terms);
+        let (pl, fl) = (m + 3, m + 1);
+        let (t2, inv_a, half_inv_a, inv_mu) = (c.t2, c.inv_a, c.half_inv_a, c.inv_mu);
+        let (k0, k1) = (l, l + 1);
+        let [cl, sl] = self.dirs[l];
+        let da = &self.da[l * pl..(l + 1) * pl];
+        let db = &self.db[l * pl..(l + 1) * pl];
+        let mut ra = 0.0;
+        let mut rb = if j == 0 { t2 * c.gravity } else { 0.0 };
+        // Weight moment (P/2) dA_{kj}, scaled by 1/(R a): g dA / (2a).
+        let mut rc = -t2 * c.gravity * da[j] * half_inv_a;
+        // Known parts of the Cauchy products (34a-34d): r < j.
+        let mut cauchy = 0.0;
+        for r in 0..j {
+            cauchy += self.fx[l * fl + r] * db[j - r] - self.fy[l * fl + r] * da[j - r];
         }
-        Ok(())
+        rc -= cauchy * inv_a;
+        if c.loads {
+            let q = &s.q[l * fl..(l + 1) * fl];
+            let p = &s.p[l * fl..(l + 1) * fl];
+            ra -= t2 * q[j] * inv_mu;
+            rb += t2 * p[j] * inv_mu;
+            let mut moment = 0.0;
+            for r in 0..=j {
+                moment += q[r] * db[j - r] + p[r] * da[j - r];
+            }
+            rc -= t2 * moment * (half_inv_a * inv_mu);
+        }
+        // (37): the known part of alpha_{j+2} + beta_{j+2}.
+        let rd = quad_sum(j, da, db) * rd_scale;
+        // Known accelerations of the end nodes move to the right side.
+        let mut r = [ra, rb, rc, rd];
+        if k0 == 0 {
+            add_left_end(&mut r, [cl, sl], self.ax[j], self.ay[j]);
+        }
+        if k1 == n {
+            add_right_end(&mut r, [cl, sl], self.ax[n * fl + j], self.ay[n * fl + j]);
+        }
+        r
+    }
+
+    /// Node k's unknowns of order j from the solution (36): its pin force H_{kj}, V_{kj}
+    /// and, at an interior node, its accelerations X_{kj}, Y_{kj} and the position
+    /// coefficients A_{k,j+2} = X_{kj} / phi_{2j}, B_{k,j+2} (Eq. 28).
+    #[inline(always)]
+    fn node_unknowns(&mut self, s: &mut SeriesMut<'_>, k: usize, j: usize, inv_phi: f64) {
+        let (n, m) = (self.links, self.terms);
+        let (pl, fl) = (m + 3, m + 1);
+        let u = self.sol[k];
+        s.h[k * fl + j] = u[0];
+        s.v[k * fl + j] = u[1];
+        if k > 0 && k < n {
+            let (xa, ya) = (u[2], u[3]);
+            self.ax[k * fl + j] = xa;
+            self.ay[k * fl + j] = ya;
+            s.x[k * pl + j + 2] = xa * inv_phi;
+            s.y[k * pl + j + 2] = ya * inv_phi;
+        }
+    }
+
+    /// What later orders reuse of link l at order j: the effective forces at its far node
+    /// (the known parts of the Cauchy products 34a-34d), Fx_{lj} = H_{l+1,j} - (2X_{l+1,j}
+    /// + X_{lj})/6 and Fy_{lj} likewise, and its differences dA, dB of order j + 2.
+    #[inline(always)]
+    fn link_forces(&mut self, s: &mut SeriesMut<'_>, l: usize, j: usize) {
+        let m = self.terms;
+        let (pl, fl) = (m + 3, m + 1);
+        let (k0, k1) = (l, l + 1);
+        self.fx[l * fl + j] =
+            s.h[k1 * fl + j] - (2.0 * self.ax[k1 * fl + j] + self.ax[k0 * fl + j]) * SIXTH;
+        self.fy[l * fl + j] =
+            s.v[k1 * fl + j] - (2.0 * self.ay[k1 * fl + j] + self.ay[k0 * fl + j]) * SIXTH;
+        let i = j + 2;
+        self.da[l * pl + i] = s.x[k1 * pl + i] - s.x[k0 * pl + i];
+        self.db[l * pl + i] = s.y[k1 * pl + i] - s.y[k0 * pl + i];
     }
 }
 
