@@ -704,19 +704,48 @@ impl EffectKernel {
     ) -> Result<[f64; 4], KernelError> {
         let (n, m) = (self.props.links, self.terms);
         let (pl, fl) = (m + 3, m + 1);
-        let (t2, inv_r, loads, added) = (c.t2, c.inv_r, c.loads, c.added);
-        let loose = |l: usize| UNILATERAL && s.slack[l];
-        let (k0, k1) = (l, l + 1);
-        let [cl, sl] = self.dirs[l];
-        let a = self.props.a[l];
+        let loose = UNILATERAL && s.slack[l];
+        let inv_a = self.props.inv_a[l];
+        if c.added {
+            let da = &self.da[l * pl..(l + 1) * pl];
+            let db = &self.db[l * pl..(l + 1) * pl];
+            self.nn[l * fl + j] = normal_tensor(j, da, db, inv_a * inv_a);
+        }
+        let mut r = self.frozen_and_cauchy(c.t2, l, j);
+        if c.loads {
+            self.add_distributed_loads(&mut r, s, c, l, j);
+        }
+        self.add_point_loads(&mut r, s, c, l, j);
+        self.add_added_mass(&mut r, l, j);
+        self.add_drag(&mut r, s, c, l, j)?;
+        r[3] = if loose {
+            self.stretch_balance_known(s, c, l, j)
+        } else {
+            let da = &self.da[l * pl..(l + 1) * pl];
+            let db = &self.db[l * pl..(l + 1) * pl];
+            quad_sum(j, da, db) * (-phi2(j) * 0.5 * inv_a)
+        };
+        if l == 0 && self.props.kind(0) == NodeKind::Prescribed {
+            self.add_prescribed_end(&mut r, l, true, [self.ax[j], self.ay[j]], loose);
+        }
+        if l + 1 == n && self.props.kind(n) == NodeKind::Prescribed {
+            let xa = [self.ax[n * fl + j], self.ay[n * fl + j]];
+            self.add_prescribed_end(&mut r, l, false, xa, loose);
+        }
+        Ok(r)
+    }
+
+    /// Link l's right sides of (35a-35c) at order j before the loads: the frozen vertical
+    /// load T^2 P_l / R of (35b) at order 0, its moment -T^2 W_l dA_{lj} / (R a_l) and the
+    /// lower orders' Cauchy product -sum_{r<j} [F_x,r dB_{l,j-r} - F_y,r dA_{l,j-r}] / a_l
+    /// of (35c); row (37)'s side is left at zero.
+    #[inline(always)]
+    fn frozen_and_cauchy(&self, t2: f64, l: usize, j: usize) -> [f64; 4] {
+        let (pl, fl) = (self.terms + 3, self.terms + 1);
         let inv_a = self.props.inv_a[l];
         let da = &self.da[l * pl..(l + 1) * pl];
         let db = &self.db[l * pl..(l + 1) * pl];
-        if added {
-            self.nn[l * fl + j] = normal_tensor(j, da, db, inv_a * inv_a);
-        }
-        let mut ra = 0.0;
-        let mut rb = if j == 0 {
+        let rb = if j == 0 {
             t2 * self.frozen.vert[l]
         } else {
             0.0
@@ -727,30 +756,68 @@ impl EffectKernel {
             cauchy += self.fx[l * fl + r] * db[j - r] - self.fy[l * fl + r] * da[j - r];
         }
         rc -= cauchy * inv_a;
-        if loads {
-            let q = &s.q[l * fl..(l + 1) * fl];
-            let p = &s.p[l * fl..(l + 1) * fl];
-            ra -= t2 * q[j] * a * inv_r;
-            rb += t2 * p[j] * a * inv_r;
-            let mut moment = 0.0;
-            for r in 0..=j {
-                moment += q[r] * db[j - r] + p[r] * da[j - r];
-            }
-            rc -= t2 * moment * 0.5 * inv_r;
+        [0.0, rb, rc, 0.0]
+    }
+
+    /// The distributed loads of link l at order j in (35a-35c): -T^2 Q_lj a_l / R,
+    /// T^2 P_lj a_l / R and their moment -T^2 M_lj / (R a_l), M_lj = (a_l/2) sum_r (Q_r
+    /// dB_{l,j-r} + P_r dA_{l,j-r}) (34e-34f).
+    #[inline(always)]
+    fn add_distributed_loads(
+        &self,
+        r: &mut [f64; 4],
+        s: &SeriesMut<'_>,
+        c: &OrderConstants,
+        l: usize,
+        j: usize,
+    ) {
+        let (pl, fl) = (self.terms + 3, self.terms + 1);
+        let (t2, inv_r, a) = (c.t2, c.inv_r, self.props.a[l]);
+        let da = &self.da[l * pl..(l + 1) * pl];
+        let db = &self.db[l * pl..(l + 1) * pl];
+        let q = &s.q[l * fl..(l + 1) * fl];
+        let p = &s.p[l * fl..(l + 1) * fl];
+        r[0] -= t2 * q[j] * a * inv_r;
+        r[1] += t2 * p[j] * a * inv_r;
+        let mut moment = 0.0;
+        for i in 0..=j {
+            moment += q[i] * db[j - i] + p[i] * da[j - i];
         }
-        // Point loads at the far node (interior or free) and at a free near end.
+        r[2] -= t2 * moment * 0.5 * inv_r;
+    }
+
+    /// The point loads G of order j in link l's rows (35a-35c): the far node's (interior
+    /// or free) in H'_{l+1} and its moment, and a free near end's, H_l = mu_l X_l - G_l.
+    #[inline(always)]
+    fn add_point_loads(
+        &self,
+        r: &mut [f64; 4],
+        s: &SeriesMut<'_>,
+        c: &OrderConstants,
+        l: usize,
+        j: usize,
+    ) {
+        let (k0, k1) = (l, l + 1);
+        let [cl, sl] = self.dirs[l];
         if self.props.kind(k1).moves() {
             let [gx, gy] = self.node_load(s, c, k1, j);
-            ra -= gx;
-            rb -= gy;
-            rc -= sl * gx - cl * gy;
+            r[0] -= gx;
+            r[1] -= gy;
+            r[2] -= sl * gx - cl * gy;
         }
         if self.props.kind(k0) == NodeKind::Free {
             let [gx, gy] = self.node_load(s, c, k0, j);
-            ra -= gx;
-            rb -= gy;
+            r[0] -= gx;
+            r[1] -= gy;
         }
-        // Added mass: n n^T of orders r >= 1 times the known S_{j-r}.
+    }
+
+    /// The added mass's known part in (35a, 35b) at order j: alpha (N S)/2 with n n^T of
+    /// orders r >= 1 times the known S_{j-r} ([`super::added_mass::known_part`]).
+    #[inline(always)]
+    fn add_added_mass(&self, r: &mut [f64; 4], l: usize, j: usize) {
+        let fl = self.terms + 1;
+        let (k0, k1) = (l, l + 1);
         let alpha = self.frozen.alpha[l];
         if alpha != 0.0 {
             let [sx, sy] = super::added_mass::known_part(
@@ -765,53 +832,74 @@ impl EffectKernel {
                 ],
                 j,
             );
-            ra += 0.5 * alpha * sx;
-            rb += 0.5 * alpha * sy;
+            r[0] += 0.5 * alpha * sx;
+            r[1] += 0.5 * alpha * sy;
         }
-        // Drag (explicit at order j).
+    }
+
+    /// The drag on link l at order j, explicit, in (35a-35c) ([`super::drag`]): its force
+    /// -T^2 (f_x, f_y) / R and moment -T^2 m / (R a_l).
+    #[inline(always)]
+    fn add_drag(
+        &mut self,
+        r: &mut [f64; 4],
+        s: &SeriesMut<'_>,
+        c: &OrderConstants,
+        l: usize,
+        j: usize,
+    ) -> Result<(), KernelError> {
+        let pl = self.terms + 3;
+        let (t2, inv_r) = (c.t2, c.inv_r);
+        let (a, inv_a) = (self.props.a[l], self.props.inv_a[l]);
+        let da = &self.da[l * pl..(l + 1) * pl];
+        let db = &self.db[l * pl..(l + 1) * pl];
         if let Some(d) = &mut self.drag {
             let wet = self.frozen.wet[l];
             let (cn, ct) = (self.props.drag_n[l] * wet, self.props.drag_t[l] * wet);
             if cn != 0.0 || ct != 0.0 {
                 let [fx, fy, mo] = d.link_order(l, j, s.drag_zero, (da, db, inv_a), (cn, ct, a))?;
-                ra -= t2 * fx * inv_r;
-                rb -= t2 * fy * inv_r;
-                rc -= t2 * mo * inv_r * inv_a;
+                r[0] -= t2 * fx * inv_r;
+                r[1] -= t2 * fy * inv_r;
+                r[2] -= t2 * mo * inv_r * inv_a;
             }
         }
-        let rd = if loose(l) {
-            // The stretch balance with zero tension (slack): the lower orders of
-            // E . d, the vertical load's shares and the far node's point load.
-            let mut rd = super::slack::stretch_balance_known(
-                [
-                    &self.ex[l * fl..(l + 1) * fl],
-                    &self.ey[l * fl..(l + 1) * fl],
-                ],
-                [da, db],
-                j,
-                t2 * (self.frozen.vert[l] - 2.0 * self.frozen.vert_moment[l]),
-            ) * inv_a;
-            if self.props.kind(k1).moves() {
-                let [gx, gy] = self.node_load(s, c, k1, j);
-                rd -= cl * gx + sl * gy;
-            }
-            if self.props.kind(k0) == NodeKind::Free {
-                let [gx, gy] = self.node_load(s, c, k0, j);
-                rd += cl * gx + sl * gy;
-            }
-            rd
-        } else {
-            quad_sum(j, da, db) * (-phi2(j) * 0.5 * inv_a)
-        };
-        let mut r = [ra, rb, rc, rd];
-        if k0 == 0 && self.props.kind(0) == NodeKind::Prescribed {
-            self.add_prescribed_end(&mut r, l, true, [self.ax[j], self.ay[j]], loose(l));
+        Ok(())
+    }
+
+    /// A slack link's right side in place of (37) at order j: its stretch balance with
+    /// zero tension ([`super::slack`]), the lower orders of E . d, the vertical load's
+    /// shares and the point loads of the far node and of a free near end.
+    #[inline(always)]
+    fn stretch_balance_known(
+        &self,
+        s: &SeriesMut<'_>,
+        c: &OrderConstants,
+        l: usize,
+        j: usize,
+    ) -> f64 {
+        let (pl, fl) = (self.terms + 3, self.terms + 1);
+        let (k0, k1) = (l, l + 1);
+        let [cl, sl] = self.dirs[l];
+        let da = &self.da[l * pl..(l + 1) * pl];
+        let db = &self.db[l * pl..(l + 1) * pl];
+        let mut rd = super::slack::stretch_balance_known(
+            [
+                &self.ex[l * fl..(l + 1) * fl],
+                &self.ey[l * fl..(l + 1) * fl],
+            ],
+            [da, db],
+            j,
+            c.t2 * (self.frozen.vert[l] - 2.0 * self.frozen.vert_moment[l]),
+        ) * self.props.inv_a[l];
+        if self.props.kind(k1).moves() {
+            let [gx, gy] = self.node_load(s, c, k1, j);
+            rd -= cl * gx + sl * gy;
         }
-        if k1 == n && self.props.kind(n) == NodeKind::Prescribed {
-            let xa = [self.ax[n * fl + j], self.ay[n * fl + j]];
-            self.add_prescribed_end(&mut r, l, false, xa, loose(l));
+        if self.props.kind(k0) == NodeKind::Free {
+            let [gx, gy] = self.node_load(s, c, k0, j);
+            rd += cl * gx + sl * gy;
         }
-        Ok(r)
+        rd
     }
 
     /// Node k's unknowns of order j from the solution: its accelerations (a resting node's
