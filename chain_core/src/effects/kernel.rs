@@ -1044,124 +1044,32 @@ impl ResidualWork {
 /// like the kernel's, at the subinterval's start.
 pub fn residual(props: &ChainProps, series: &Series, work: &mut ResidualWork) -> Residual {
     let n = props.links;
-    let t = series.step;
-    let t2 = t * t;
-    let (pl, fl) = (series.position_len(), series.force_len());
-    let inv_r = 1.0 / props.reference_mass;
+    let pl = series.position_len();
     let ResidualWork { frozen, drag } = work;
     let mut drag = drag.as_mut();
     frozen.update(props, |k| series.y[k * pl]);
-    let frozen = &*frozen;
-    let loads = !series.q.is_empty();
-    let forces = !series.gx.is_empty();
-    let node = |k: usize| {
-        let xs = &series.x[k * pl..(k + 1) * pl];
-        let ys = &series.y[k * pl..(k + 1) * pl];
-        (at_one(xs), at_one(ys), [xs[0], ys[0]], [xs[1], ys[1]])
-    };
-    let node_load = |k: usize| -> [f64; 2] {
-        let (mut gx, mut gy) = (0.0, -t2 * frozen.node_vert[k]);
-        if forces {
-            gx += t2 * horner(&series.gx[k * fl..(k + 1) * fl], 1.0) * inv_r;
-            gy += t2 * horner(&series.gy[k * fl..(k + 1) * fl], 1.0) * inv_r;
-        }
-        [gx, gy]
-    };
-    let sum = |c: &[f64]| c.iter().sum::<f64>();
-    let mut scale = t2 * props.gravity;
+    let end = AtEnd::new(props, series, frozen);
+    let raise = raise_to_magnitude;
+    let mut scale = end.pin_force_scale();
     let mut moment_max = 0.0f64;
     let mut force_max = 0.0f64;
     let mut r = Residual::default();
-    let raise = raise_to_magnitude;
-    for k in 0..=n {
-        raise(&mut scale, sum(&series.h[k * fl..(k + 1) * fl]));
-        raise(&mut scale, sum(&series.v[k * fl..(k + 1) * fl]));
-    }
-    let mut left = node(0);
+    let mut left = end.node(0);
     raise(&mut scale, left.0[2]);
     raise(&mut scale, left.1[2]);
-    let inv_t = 1.0 / t;
-    let t_end = series.t0 + t;
     for l in 0..n {
-        let right = node(l + 1);
-        let inv_a = props.inv_a[l];
-        let a = props.a[l];
-        let inv_a2 = inv_a * inv_a;
-        let d = [right.0[0] - left.0[0], right.1[0] - left.1[0]];
-        let dv = [right.0[1] - left.0[1], right.1[1] - left.1[1]];
-        let d0 = [right.2[0] - left.2[0], right.2[1] - left.2[1]];
-        let d1 = [right.3[0] - left.3[0], right.3[1] - left.3[1]];
-        let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
+        let right = end.node(l + 1);
         // A slack link has no length constraint (slack module).
         if !series.slack.get(l).copied().unwrap_or(false) {
-            let inherited = dot(d0, d0) + 2.0 * dot(d0, d1);
-            raise(&mut r.length, (dot(d, d) - inherited) * 0.5 * inv_a2);
-            raise(&mut r.rate, (dot(d, dv) - dot(d0, d1)) * inv_a2);
+            end.constraint_residuals(&mut r, l, &left, &right);
         }
         raise(&mut scale, right.0[2]);
         raise(&mut scale, right.1[2]);
-        let (k0, k1) = (l, l + 1);
-        let (mut hx, mut hy) = (
-            sum(&series.h[k1 * fl..(k1 + 1) * fl]),
-            sum(&series.v[k1 * fl..(k1 + 1) * fl]),
-        );
-        if props.kind(k1) == NodeKind::Interior {
-            let [gx, gy] = node_load(k1);
-            let mu = props.node_mass[k1];
-            hx += gx - mu * right.0[2];
-            hy += gy - mu * right.1[2];
-            if !series.reaction.is_empty() {
-                hy += sum(&series.reaction[k1 * fl..(k1 + 1) * fl]);
-            }
-        }
-        // The near node's force as link l sees it: -(H_l, V_l) (for a free left end, the
-        // series already hold mu X - G).
-        let (h0, v0) = (
-            sum(&series.h[k0 * fl..(k0 + 1) * fl]),
-            sum(&series.v[k0 * fl..(k0 + 1) * fl]),
-        );
-        let rho = props.rho[l];
-        let alpha = frozen.alpha[l];
-        let inertia = rho + alpha;
-        let fx = hx - inertia * (2.0 * right.0[2] + left.0[2]) * SIXTH;
-        let fy = hy - inertia * (2.0 * right.1[2] + left.1[2]) * SIXTH;
-        let mut moment =
-            (d[1] * fx - d[0] * fy) * inv_a + t2 * frozen.vert_moment[l] * d[0] * inv_a;
-        // (35a, 35b): H'_{l+1} - H_l - rho S/2 - alpha (N S)/2 + T^2 (Q, -P)/R.
-        let sx = left.0[2] + right.0[2];
-        let sy = left.1[2] + right.1[2];
-        let (c, sn) = (d[0] * inv_a, d[1] * inv_a);
-        let (nxx, nxy, nyy) = (sn * sn, -c * sn, c * c);
-        let mut fa = hx - h0 - 0.5 * rho * sx - 0.5 * alpha * (nxx * sx + nxy * sy);
-        let mut fb =
-            hy - v0 - 0.5 * rho * sy - 0.5 * alpha * (nxy * sx + nyy * sy) - t2 * frozen.vert[l];
-        if loads {
-            let q = horner(&series.q[l * fl..(l + 1) * fl], 1.0);
-            let p = horner(&series.p[l * fl..(l + 1) * fl], 1.0);
-            moment += 0.5 * t2 * inv_r * (q * d[1] + p * d[0]);
-            fa += t2 * q * a * inv_r;
-            fb -= t2 * p * a * inv_r;
-        }
+        let mut balance = end.link_balance(l, &left, &right);
         if let Some(check) = drag.as_deref_mut() {
-            let wet = frozen.wet[l];
-            let (cn, ct) = (props.drag_n[l] * wet, props.drag_t[l] * wet);
-            if cn != 0.0 || ct != 0.0 {
-                let [dfa, dfb, dm] = check.link_at_end(
-                    props.current.as_ref(),
-                    t_end,
-                    [
-                        [left.0[1], left.1[0], left.1[1]],
-                        [right.0[1], right.1[0], right.1[1]],
-                    ],
-                    [c, sn],
-                    (cn, ct, a, inv_a),
-                    (t2, inv_r, inv_t),
-                );
-                fa += dfa;
-                fb += dfb;
-                moment += dm;
-            }
+            end.add_drag(check, &mut balance, l, &left, &right);
         }
+        let [fa, fb, moment] = balance;
         raise(&mut force_max, fa);
         raise(&mut force_max, fb);
         raise(&mut moment_max, moment);
@@ -1169,9 +1077,203 @@ pub fn residual(props: &ChainProps, series: &Series, work: &mut ResidualWork) ->
     }
     if scale > 0.0 {
         r.moment = moment_max / scale;
-        if drag.is_some() || frozen.alpha.iter().any(|&a| a != 0.0) {
+        if drag.is_some() || end.frozen.alpha.iter().any(|&a| a != 0.0) {
             r.force = force_max / scale;
         }
     }
     r
+}
+
+/// A node's coordinates at tau = 1, each as its value, first and second tau-derivatives
+/// ([`at_one`]), and its position's orders 0 and 1: (x, y, order 0, order 1).
+type NodeAtEnd = ([f64; 3], [f64; 3], [f64; 2], [f64; 2]);
+
+/// What the residual's steps read: the chain, the solved series, the frozen loads and the
+/// subinterval's constants T^2, 1/R, 1/T and the time at tau = 1.
+struct AtEnd<'a> {
+    props: &'a ChainProps,
+    series: &'a Series,
+    frozen: &'a Frozen,
+    t2: f64,
+    inv_r: f64,
+    inv_t: f64,
+    t_end: f64,
+    pl: usize,
+    fl: usize,
+    loads: bool,
+    forces: bool,
+}
+
+impl<'a> AtEnd<'a> {
+    #[inline(always)]
+    fn new(props: &'a ChainProps, series: &'a Series, frozen: &'a Frozen) -> Self {
+        let t = series.step;
+        Self {
+            props,
+            series,
+            frozen,
+            t2: t * t,
+            inv_r: 1.0 / props.reference_mass,
+            inv_t: 1.0 / t,
+            t_end: series.t0 + t,
+            pl: series.position_len(),
+            fl: series.force_len(),
+            loads: !series.q.is_empty(),
+            forces: !series.gx.is_empty(),
+        }
+    }
+
+    /// Node k's values at tau = 1 ([`NodeAtEnd`]).
+    #[inline(always)]
+    fn node(&self, k: usize) -> NodeAtEnd {
+        let pl = self.pl;
+        let xs = &self.series.x[k * pl..(k + 1) * pl];
+        let ys = &self.series.y[k * pl..(k + 1) * pl];
+        (at_one(xs), at_one(ys), [xs[0], ys[0]], [xs[1], ys[1]])
+    }
+
+    /// The sum of node or link k's coefficients of a force series `c`: its value at
+    /// tau = 1.
+    #[inline(always)]
+    fn sum(&self, c: &[f64], k: usize) -> f64 {
+        c[k * self.fl..(k + 1) * self.fl].iter().sum::<f64>()
+    }
+
+    /// The point load G_k of node k at tau = 1 (scaled): force less submerged weight.
+    #[inline(always)]
+    fn node_load(&self, k: usize) -> [f64; 2] {
+        let (t2, fl) = (self.t2, self.fl);
+        let (mut gx, mut gy) = (0.0, -t2 * self.frozen.node_vert[k]);
+        if self.forces {
+            gx += t2 * horner(&self.series.gx[k * fl..(k + 1) * fl], 1.0) * self.inv_r;
+            gy += t2 * horner(&self.series.gy[k * fl..(k + 1) * fl], 1.0) * self.inv_r;
+        }
+        [gx, gy]
+    }
+
+    /// The chain's force scale, the residuals' denominator, before the accelerations: T^2 g
+    /// raised to every node's pin force at tau = 1.
+    #[inline(always)]
+    fn pin_force_scale(&self) -> f64 {
+        let mut scale = self.t2 * self.props.gravity;
+        for k in 0..=self.props.links {
+            raise_to_magnitude(&mut scale, self.sum(&self.series.h, k));
+            raise_to_magnitude(&mut scale, self.sum(&self.series.v, k));
+        }
+        scale
+    }
+
+    /// Link l's length constraint (14) and its rate (16) at tau = 1 against the values
+    /// they inherit from the subinterval's start, over a_l^2, raised into `r`.
+    #[inline(always)]
+    fn constraint_residuals(
+        &self,
+        r: &mut Residual,
+        l: usize,
+        left: &NodeAtEnd,
+        right: &NodeAtEnd,
+    ) {
+        let inv_a = self.props.inv_a[l];
+        let inv_a2 = inv_a * inv_a;
+        let d = [right.0[0] - left.0[0], right.1[0] - left.1[0]];
+        let dv = [right.0[1] - left.0[1], right.1[1] - left.1[1]];
+        let d0 = [right.2[0] - left.2[0], right.2[1] - left.2[1]];
+        let d1 = [right.3[0] - left.3[0], right.3[1] - left.3[1]];
+        let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
+        let inherited = dot(d0, d0) + 2.0 * dot(d0, d1);
+        raise_to_magnitude(&mut r.length, (dot(d, d) - inherited) * 0.5 * inv_a2);
+        raise_to_magnitude(&mut r.rate, (dot(d, dv) - dot(d0, d1)) * inv_a2);
+    }
+
+    /// The far node's force as link l sees it at tau = 1: H'_{l+1} = H_{l+1} + G_{l+1} -
+    /// mu_{l+1} X_{l+1} at an interior node (with a resting node's bed reaction), else
+    /// H_{l+1}.
+    #[inline(always)]
+    fn far_force(&self, l: usize, right: &NodeAtEnd) -> [f64; 2] {
+        let (props, series) = (self.props, self.series);
+        let k1 = l + 1;
+        let (mut hx, mut hy) = (self.sum(&series.h, k1), self.sum(&series.v, k1));
+        if props.kind(k1) == NodeKind::Interior {
+            let [gx, gy] = self.node_load(k1);
+            let mu = props.node_mass[k1];
+            hx += gx - mu * right.0[2];
+            hy += gy - mu * right.1[2];
+            if !series.reaction.is_empty() {
+                hy += self.sum(&series.reaction, k1);
+            }
+        }
+        [hx, hy]
+    }
+
+    /// Link l's balances at tau = 1 without the drag: (35a, 35b) as H'_{l+1} - H_l -
+    /// rho S/2 - alpha (N S)/2 + T^2 (Q, -P)/R, and the moment equation (35c) over R a_l,
+    /// with the frozen vertical load, its moment and the distributed loads.
+    #[inline(always)]
+    fn link_balance(&self, l: usize, left: &NodeAtEnd, right: &NodeAtEnd) -> [f64; 3] {
+        let (props, series, frozen) = (self.props, self.series, self.frozen);
+        let (t2, inv_r, fl) = (self.t2, self.inv_r, self.fl);
+        let (a, inv_a) = (props.a[l], props.inv_a[l]);
+        let d = [right.0[0] - left.0[0], right.1[0] - left.1[0]];
+        let [hx, hy] = self.far_force(l, right);
+        // The near node's force as link l sees it: -(H_l, V_l) (for a free left end, the
+        // series already hold mu X - G).
+        let (h0, v0) = (self.sum(&series.h, l), self.sum(&series.v, l));
+        let rho = props.rho[l];
+        let alpha = frozen.alpha[l];
+        let inertia = rho + alpha;
+        let fx = hx - inertia * (2.0 * right.0[2] + left.0[2]) * SIXTH;
+        let fy = hy - inertia * (2.0 * right.1[2] + left.1[2]) * SIXTH;
+        let mut moment =
+            (d[1] * fx - d[0] * fy) * inv_a + t2 * frozen.vert_moment[l] * d[0] * inv_a;
+        let sx = left.0[2] + right.0[2];
+        let sy = left.1[2] + right.1[2];
+        let (c, sn) = (d[0] * inv_a, d[1] * inv_a);
+        let (nxx, nxy, nyy) = (sn * sn, -c * sn, c * c);
+        let mut fa = hx - h0 - 0.5 * rho * sx - 0.5 * alpha * (nxx * sx + nxy * sy);
+        let mut fb =
+            hy - v0 - 0.5 * rho * sy - 0.5 * alpha * (nxy * sx + nyy * sy) - t2 * frozen.vert[l];
+        if self.loads {
+            let q = horner(&series.q[l * fl..(l + 1) * fl], 1.0);
+            let p = horner(&series.p[l * fl..(l + 1) * fl], 1.0);
+            moment += 0.5 * t2 * inv_r * (q * d[1] + p * d[0]);
+            fa += t2 * q * a * inv_r;
+            fb -= t2 * p * a * inv_r;
+        }
+        [fa, fb, moment]
+    }
+
+    /// The drag's increments of link l's balances (35a, 35b) and moment (35c) at tau = 1,
+    /// in closed form at that instant's relative velocities
+    /// ([`DragCheck::link_at_end`]).
+    #[inline(always)]
+    fn add_drag(
+        &self,
+        check: &mut DragCheck,
+        balance: &mut [f64; 3],
+        l: usize,
+        left: &NodeAtEnd,
+        right: &NodeAtEnd,
+    ) {
+        let props = self.props;
+        let (a, inv_a) = (props.a[l], props.inv_a[l]);
+        let wet = self.frozen.wet[l];
+        let (cn, ct) = (props.drag_n[l] * wet, props.drag_t[l] * wet);
+        if cn != 0.0 || ct != 0.0 {
+            let d = [right.0[0] - left.0[0], right.1[0] - left.1[0]];
+            let [dfa, dfb, dm] = check.link_at_end(
+                props.current.as_ref(),
+                self.t_end,
+                [
+                    [left.0[1], left.1[0], left.1[1]],
+                    [right.0[1], right.1[0], right.1[1]],
+                ],
+                [d[0] * inv_a, d[1] * inv_a],
+                (cn, ct, a, inv_a),
+                (self.t2, self.inv_r, self.inv_t),
+            );
+            balance[0] += dfa;
+            balance[1] += dfb;
+            balance[2] += dm;
+        }
+    }
 }
