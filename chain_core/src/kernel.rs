@@ -838,8 +838,9 @@ impl GenericKernel {
     }
 
     /// What later orders reuse of link l at order j: the effective forces at its far node
-    /// (the known parts of the Cauchy products 34a-34d), Fx_{lj} = H_{l+1,j} - (2X_{l+1,j}
-    /// + X_{lj})/6 and Fy_{lj} likewise, and its differences dA, dB of order j + 2.
+    /// (the known parts of the Cauchy products 34a-34d),
+    /// Fx_{lj} = H_{l+1,j} - (2X_{l+1,j} + X_{lj})/6 and Fy_{lj} likewise, and its
+    /// differences dA, dB of order j + 2.
     #[inline(always)]
     fn link_forces(&mut self, s: &mut SeriesMut<'_>, l: usize, j: usize) {
         let m = self.terms;
