@@ -704,19 +704,48 @@ impl EffectKernel {
     ) -> Result<[f64; 4], KernelError> {
         let (n, m) = (self.props.links, self.terms);
         let (pl, fl) = (m + 3, m + 1);
-        let (t2, inv_r, loads, added) = (c.t2, c.inv_r, c.loads, c.added);
-        let loose = |l: usize| UNILATERAL && s.slack[l];
-        let (k0, k1) = (l, l + 1);
-        let [cl, sl] = self.dirs[l];
-        let a = self.props.a[l];
+        let loose = UNILATERAL && s.slack[l];
+        let inv_a = self.props.inv_a[l];
+        if c.added {
+            let da = &self.da[l * pl..(l + 1) * pl];
+            let db = &self.db[l * pl..(l + 1) * pl];
+            self.nn[l * fl + j] = normal_tensor(j, da, db, inv_a * inv_a);
+        }
+        let mut r = self.frozen_and_cauchy(c.t2, l, j);
+        if c.loads {
+            self.add_distributed_loads(&mut r, s, c, l, j);
+        }
+        self.add_point_loads(&mut r, s, c, l, j);
+        self.add_added_mass(&mut r, l, j);
+        self.add_drag(&mut r, s, c, l, j)?;
+        r[3] = if loose {
+            self.stretch_balance_known(s, c, l, j)
+        } else {
+            let da = &self.da[l * pl..(l + 1) * pl];
+            let db = &self.db[l * pl..(l + 1) * pl];
+            quad_sum(j, da, db) * (-phi2(j) * 0.5 * inv_a)
+        };
+        if l == 0 && self.props.kind(0) == NodeKind::Prescribed {
+            self.add_prescribed_end(&mut r, l, true, [self.ax[j], self.ay[j]], loose);
+        }
+        if l + 1 == n && self.props.kind(n) == NodeKind::Prescribed {
+            let xa = [self.ax[n * fl + j], self.ay[n * fl + j]];
+            self.add_prescribed_end(&mut r, l, false, xa, loose);
+        }
+        Ok(r)
+    }
+
+    /// Link l's right sides of (35a-35c) at order j before the loads: the frozen vertical
+    /// load T^2 P_l / R of (35b) at order 0, its moment -T^2 W_l dA_{lj} / (R a_l) and the
+    /// lower orders' Cauchy product -sum_{r<j} [F_x,r dB_{l,j-r} - F_y,r dA_{l,j-r}] / a_l
+    /// of (35c); row (37)'s side is left at zero.
+    #[inline(always)]
+    fn frozen_and_cauchy(&self, t2: f64, l: usize, j: usize) -> [f64; 4] {
+        let (pl, fl) = (self.terms + 3, self.terms + 1);
         let inv_a = self.props.inv_a[l];
         let da = &self.da[l * pl..(l + 1) * pl];
         let db = &self.db[l * pl..(l + 1) * pl];
-        if added {
-            self.nn[l * fl + j] = normal_tensor(j, da, db, inv_a * inv_a);
-        }
-        let mut ra = 0.0;
-        let mut rb = if j == 0 {
+        let rb = if j == 0 {
             t2 * self.frozen.vert[l]
         } else {
             0.0
@@ -727,30 +756,68 @@ impl EffectKernel {
             cauchy += self.fx[l * fl + r] * db[j - r] - self.fy[l * fl + r] * da[j - r];
         }
         rc -= cauchy * inv_a;
-        if loads {
-            let q = &s.q[l * fl..(l + 1) * fl];
-            let p = &s.p[l * fl..(l + 1) * fl];
-            ra -= t2 * q[j] * a * inv_r;
-            rb += t2 * p[j] * a * inv_r;
-            let mut moment = 0.0;
-            for r in 0..=j {
-                moment += q[r] * db[j - r] + p[r] * da[j - r];
-            }
-            rc -= t2 * moment * 0.5 * inv_r;
+        [0.0, rb, rc, 0.0]
+    }
+
+    /// The distributed loads of link l at order j in (35a-35c): -T^2 Q_lj a_l / R,
+    /// T^2 P_lj a_l / R and their moment -T^2 M_lj / (R a_l), M_lj = (a_l/2) sum_r (Q_r
+    /// dB_{l,j-r} + P_r dA_{l,j-r}) (34e-34f).
+    #[inline(always)]
+    fn add_distributed_loads(
+        &self,
+        r: &mut [f64; 4],
+        s: &SeriesMut<'_>,
+        c: &OrderConstants,
+        l: usize,
+        j: usize,
+    ) {
+        let (pl, fl) = (self.terms + 3, self.terms + 1);
+        let (t2, inv_r, a) = (c.t2, c.inv_r, self.props.a[l]);
+        let da = &self.da[l * pl..(l + 1) * pl];
+        let db = &self.db[l * pl..(l + 1) * pl];
+        let q = &s.q[l * fl..(l + 1) * fl];
+        let p = &s.p[l * fl..(l + 1) * fl];
+        r[0] -= t2 * q[j] * a * inv_r;
+        r[1] += t2 * p[j] * a * inv_r;
+        let mut moment = 0.0;
+        for i in 0..=j {
+            moment += q[i] * db[j - i] + p[i] * da[j - i];
         }
-        // Point loads at the far node (interior or free) and at a free near end.
+        r[2] -= t2 * moment * 0.5 * inv_r;
+    }
+
+    /// The point loads G of order j in link l's rows (35a-35c): the far node's (interior
+    /// or free) in H'_{l+1} and its moment, and a free near end's, H_l = mu_l X_l - G_l.
+    #[inline(always)]
+    fn add_point_loads(
+        &self,
+        r: &mut [f64; 4],
+        s: &SeriesMut<'_>,
+        c: &OrderConstants,
+        l: usize,
+        j: usize,
+    ) {
+        let (k0, k1) = (l, l + 1);
+        let [cl, sl] = self.dirs[l];
         if self.props.kind(k1).moves() {
             let [gx, gy] = self.node_load(s, c, k1, j);
-            ra -= gx;
-            rb -= gy;
-            rc -= sl * gx - cl * gy;
+            r[0] -= gx;
+            r[1] -= gy;
+            r[2] -= sl * gx - cl * gy;
         }
         if self.props.kind(k0) == NodeKind::Free {
             let [gx, gy] = self.node_load(s, c, k0, j);
-            ra -= gx;
-            rb -= gy;
+            r[0] -= gx;
+            r[1] -= gy;
         }
-        // Added mass: n n^T of orders r >= 1 times the known S_{j-r}.
+    }
+
+    /// The added mass's known part in (35a, 35b) at order j: alpha (N S)/2 with n n^T of
+    /// orders r >= 1 times the known S_{j-r} ([`super::added_mass::known_part`]).
+    #[inline(always)]
+    fn add_added_mass(&self, r: &mut [f64; 4], l: usize, j: usize) {
+        let fl = self.terms + 1;
+        let (k0, k1) = (l, l + 1);
         let alpha = self.frozen.alpha[l];
         if alpha != 0.0 {
             let [sx, sy] = super::added_mass::known_part(
@@ -765,53 +832,74 @@ impl EffectKernel {
                 ],
                 j,
             );
-            ra += 0.5 * alpha * sx;
-            rb += 0.5 * alpha * sy;
+            r[0] += 0.5 * alpha * sx;
+            r[1] += 0.5 * alpha * sy;
         }
-        // Drag (explicit at order j).
+    }
+
+    /// The drag on link l at order j, explicit, in (35a-35c) ([`super::drag`]): its force
+    /// -T^2 (f_x, f_y) / R and moment -T^2 m / (R a_l).
+    #[inline(always)]
+    fn add_drag(
+        &mut self,
+        r: &mut [f64; 4],
+        s: &SeriesMut<'_>,
+        c: &OrderConstants,
+        l: usize,
+        j: usize,
+    ) -> Result<(), KernelError> {
+        let pl = self.terms + 3;
+        let (t2, inv_r) = (c.t2, c.inv_r);
+        let (a, inv_a) = (self.props.a[l], self.props.inv_a[l]);
+        let da = &self.da[l * pl..(l + 1) * pl];
+        let db = &self.db[l * pl..(l + 1) * pl];
         if let Some(d) = &mut self.drag {
             let wet = self.frozen.wet[l];
             let (cn, ct) = (self.props.drag_n[l] * wet, self.props.drag_t[l] * wet);
             if cn != 0.0 || ct != 0.0 {
                 let [fx, fy, mo] = d.link_order(l, j, s.drag_zero, (da, db, inv_a), (cn, ct, a))?;
-                ra -= t2 * fx * inv_r;
-                rb -= t2 * fy * inv_r;
-                rc -= t2 * mo * inv_r * inv_a;
+                r[0] -= t2 * fx * inv_r;
+                r[1] -= t2 * fy * inv_r;
+                r[2] -= t2 * mo * inv_r * inv_a;
             }
         }
-        let rd = if loose(l) {
-            // The stretch balance with zero tension (slack): the lower orders of
-            // E . d, the vertical load's shares and the far node's point load.
-            let mut rd = super::slack::stretch_balance_known(
-                [
-                    &self.ex[l * fl..(l + 1) * fl],
-                    &self.ey[l * fl..(l + 1) * fl],
-                ],
-                [da, db],
-                j,
-                t2 * (self.frozen.vert[l] - 2.0 * self.frozen.vert_moment[l]),
-            ) * inv_a;
-            if self.props.kind(k1).moves() {
-                let [gx, gy] = self.node_load(s, c, k1, j);
-                rd -= cl * gx + sl * gy;
-            }
-            if self.props.kind(k0) == NodeKind::Free {
-                let [gx, gy] = self.node_load(s, c, k0, j);
-                rd += cl * gx + sl * gy;
-            }
-            rd
-        } else {
-            quad_sum(j, da, db) * (-phi2(j) * 0.5 * inv_a)
-        };
-        let mut r = [ra, rb, rc, rd];
-        if k0 == 0 && self.props.kind(0) == NodeKind::Prescribed {
-            self.add_prescribed_end(&mut r, l, true, [self.ax[j], self.ay[j]], loose(l));
+        Ok(())
+    }
+
+    /// A slack link's right side in place of (37) at order j: its stretch balance with
+    /// zero tension ([`super::slack`]), the lower orders of E . d, the vertical load's
+    /// shares and the point loads of the far node and of a free near end.
+    #[inline(always)]
+    fn stretch_balance_known(
+        &self,
+        s: &SeriesMut<'_>,
+        c: &OrderConstants,
+        l: usize,
+        j: usize,
+    ) -> f64 {
+        let (pl, fl) = (self.terms + 3, self.terms + 1);
+        let (k0, k1) = (l, l + 1);
+        let [cl, sl] = self.dirs[l];
+        let da = &self.da[l * pl..(l + 1) * pl];
+        let db = &self.db[l * pl..(l + 1) * pl];
+        let mut rd = super::slack::stretch_balance_known(
+            [
+                &self.ex[l * fl..(l + 1) * fl],
+                &self.ey[l * fl..(l + 1) * fl],
+            ],
+            [da, db],
+            j,
+            c.t2 * (self.frozen.vert[l] - 2.0 * self.frozen.vert_moment[l]),
+        ) * self.props.inv_a[l];
+        if self.props.kind(k1).moves() {
+            let [gx, gy] = self.node_load(s, c, k1, j);
+            rd -= cl * gx + sl * gy;
         }
-        if k1 == n && self.props.kind(n) == NodeKind::Prescribed {
-            let xa = [self.ax[n * fl + j], self.ay[n * fl + j]];
-            self.add_prescribed_end(&mut r, l, false, xa, loose(l));
+        if self.props.kind(k0) == NodeKind::Free {
+            let [gx, gy] = self.node_load(s, c, k0, j);
+            rd += cl * gx + sl * gy;
         }
-        Ok(r)
+        rd
     }
 
     /// Node k's unknowns of order j from the solution: its accelerations (a resting node's
@@ -956,124 +1044,32 @@ impl ResidualWork {
 /// like the kernel's, at the subinterval's start.
 pub fn residual(props: &ChainProps, series: &Series, work: &mut ResidualWork) -> Residual {
     let n = props.links;
-    let t = series.step;
-    let t2 = t * t;
-    let (pl, fl) = (series.position_len(), series.force_len());
-    let inv_r = 1.0 / props.reference_mass;
+    let pl = series.position_len();
     let ResidualWork { frozen, drag } = work;
     let mut drag = drag.as_mut();
     frozen.update(props, |k| series.y[k * pl]);
-    let frozen = &*frozen;
-    let loads = !series.q.is_empty();
-    let forces = !series.gx.is_empty();
-    let node = |k: usize| {
-        let xs = &series.x[k * pl..(k + 1) * pl];
-        let ys = &series.y[k * pl..(k + 1) * pl];
-        (at_one(xs), at_one(ys), [xs[0], ys[0]], [xs[1], ys[1]])
-    };
-    let node_load = |k: usize| -> [f64; 2] {
-        let (mut gx, mut gy) = (0.0, -t2 * frozen.node_vert[k]);
-        if forces {
-            gx += t2 * horner(&series.gx[k * fl..(k + 1) * fl], 1.0) * inv_r;
-            gy += t2 * horner(&series.gy[k * fl..(k + 1) * fl], 1.0) * inv_r;
-        }
-        [gx, gy]
-    };
-    let sum = |c: &[f64]| c.iter().sum::<f64>();
-    let mut scale = t2 * props.gravity;
+    let end = AtEnd::new(props, series, frozen);
+    let raise = raise_to_magnitude;
+    let mut scale = end.pin_force_scale();
     let mut moment_max = 0.0f64;
     let mut force_max = 0.0f64;
     let mut r = Residual::default();
-    let raise = raise_to_magnitude;
-    for k in 0..=n {
-        raise(&mut scale, sum(&series.h[k * fl..(k + 1) * fl]));
-        raise(&mut scale, sum(&series.v[k * fl..(k + 1) * fl]));
-    }
-    let mut left = node(0);
+    let mut left = end.node(0);
     raise(&mut scale, left.0[2]);
     raise(&mut scale, left.1[2]);
-    let inv_t = 1.0 / t;
-    let t_end = series.t0 + t;
     for l in 0..n {
-        let right = node(l + 1);
-        let inv_a = props.inv_a[l];
-        let a = props.a[l];
-        let inv_a2 = inv_a * inv_a;
-        let d = [right.0[0] - left.0[0], right.1[0] - left.1[0]];
-        let dv = [right.0[1] - left.0[1], right.1[1] - left.1[1]];
-        let d0 = [right.2[0] - left.2[0], right.2[1] - left.2[1]];
-        let d1 = [right.3[0] - left.3[0], right.3[1] - left.3[1]];
-        let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
+        let right = end.node(l + 1);
         // A slack link has no length constraint (slack module).
         if !series.slack.get(l).copied().unwrap_or(false) {
-            let inherited = dot(d0, d0) + 2.0 * dot(d0, d1);
-            raise(&mut r.length, (dot(d, d) - inherited) * 0.5 * inv_a2);
-            raise(&mut r.rate, (dot(d, dv) - dot(d0, d1)) * inv_a2);
+            end.constraint_residuals(&mut r, l, &left, &right);
         }
         raise(&mut scale, right.0[2]);
         raise(&mut scale, right.1[2]);
-        let (k0, k1) = (l, l + 1);
-        let (mut hx, mut hy) = (
-            sum(&series.h[k1 * fl..(k1 + 1) * fl]),
-            sum(&series.v[k1 * fl..(k1 + 1) * fl]),
-        );
-        if props.kind(k1) == NodeKind::Interior {
-            let [gx, gy] = node_load(k1);
-            let mu = props.node_mass[k1];
-            hx += gx - mu * right.0[2];
-            hy += gy - mu * right.1[2];
-            if !series.reaction.is_empty() {
-                hy += sum(&series.reaction[k1 * fl..(k1 + 1) * fl]);
-            }
-        }
-        // The near node's force as link l sees it: -(H_l, V_l) (for a free left end, the
-        // series already hold mu X - G).
-        let (h0, v0) = (
-            sum(&series.h[k0 * fl..(k0 + 1) * fl]),
-            sum(&series.v[k0 * fl..(k0 + 1) * fl]),
-        );
-        let rho = props.rho[l];
-        let alpha = frozen.alpha[l];
-        let inertia = rho + alpha;
-        let fx = hx - inertia * (2.0 * right.0[2] + left.0[2]) * SIXTH;
-        let fy = hy - inertia * (2.0 * right.1[2] + left.1[2]) * SIXTH;
-        let mut moment =
-            (d[1] * fx - d[0] * fy) * inv_a + t2 * frozen.vert_moment[l] * d[0] * inv_a;
-        // (35a, 35b): H'_{l+1} - H_l - rho S/2 - alpha (N S)/2 + T^2 (Q, -P)/R.
-        let sx = left.0[2] + right.0[2];
-        let sy = left.1[2] + right.1[2];
-        let (c, sn) = (d[0] * inv_a, d[1] * inv_a);
-        let (nxx, nxy, nyy) = (sn * sn, -c * sn, c * c);
-        let mut fa = hx - h0 - 0.5 * rho * sx - 0.5 * alpha * (nxx * sx + nxy * sy);
-        let mut fb =
-            hy - v0 - 0.5 * rho * sy - 0.5 * alpha * (nxy * sx + nyy * sy) - t2 * frozen.vert[l];
-        if loads {
-            let q = horner(&series.q[l * fl..(l + 1) * fl], 1.0);
-            let p = horner(&series.p[l * fl..(l + 1) * fl], 1.0);
-            moment += 0.5 * t2 * inv_r * (q * d[1] + p * d[0]);
-            fa += t2 * q * a * inv_r;
-            fb -= t2 * p * a * inv_r;
-        }
+        let mut balance = end.link_balance(l, &left, &right);
         if let Some(check) = drag.as_deref_mut() {
-            let wet = frozen.wet[l];
-            let (cn, ct) = (props.drag_n[l] * wet, props.drag_t[l] * wet);
-            if cn != 0.0 || ct != 0.0 {
-                let [dfa, dfb, dm] = check.link_at_end(
-                    props.current.as_ref(),
-                    t_end,
-                    [
-                        [left.0[1], left.1[0], left.1[1]],
-                        [right.0[1], right.1[0], right.1[1]],
-                    ],
-                    [c, sn],
-                    (cn, ct, a, inv_a),
-                    (t2, inv_r, inv_t),
-                );
-                fa += dfa;
-                fb += dfb;
-                moment += dm;
-            }
+            end.add_drag(check, &mut balance, l, &left, &right);
         }
+        let [fa, fb, moment] = balance;
         raise(&mut force_max, fa);
         raise(&mut force_max, fb);
         raise(&mut moment_max, moment);
@@ -1081,9 +1077,203 @@ pub fn residual(props: &ChainProps, series: &Series, work: &mut ResidualWork) ->
     }
     if scale > 0.0 {
         r.moment = moment_max / scale;
-        if drag.is_some() || frozen.alpha.iter().any(|&a| a != 0.0) {
+        if drag.is_some() || end.frozen.alpha.iter().any(|&a| a != 0.0) {
             r.force = force_max / scale;
         }
     }
     r
+}
+
+/// A node's coordinates at tau = 1, each as its value, first and second tau-derivatives
+/// ([`at_one`]), and its position's orders 0 and 1: (x, y, order 0, order 1).
+type NodeAtEnd = ([f64; 3], [f64; 3], [f64; 2], [f64; 2]);
+
+/// What the residual's steps read: the chain, the solved series, the frozen loads and the
+/// subinterval's constants T^2, 1/R, 1/T and the time at tau = 1.
+struct AtEnd<'a> {
+    props: &'a ChainProps,
+    series: &'a Series,
+    frozen: &'a Frozen,
+    t2: f64,
+    inv_r: f64,
+    inv_t: f64,
+    t_end: f64,
+    pl: usize,
+    fl: usize,
+    loads: bool,
+    forces: bool,
+}
+
+impl<'a> AtEnd<'a> {
+    #[inline(always)]
+    fn new(props: &'a ChainProps, series: &'a Series, frozen: &'a Frozen) -> Self {
+        let t = series.step;
+        Self {
+            props,
+            series,
+            frozen,
+            t2: t * t,
+            inv_r: 1.0 / props.reference_mass,
+            inv_t: 1.0 / t,
+            t_end: series.t0 + t,
+            pl: series.position_len(),
+            fl: series.force_len(),
+            loads: !series.q.is_empty(),
+            forces: !series.gx.is_empty(),
+        }
+    }
+
+    /// Node k's values at tau = 1 ([`NodeAtEnd`]).
+    #[inline(always)]
+    fn node(&self, k: usize) -> NodeAtEnd {
+        let pl = self.pl;
+        let xs = &self.series.x[k * pl..(k + 1) * pl];
+        let ys = &self.series.y[k * pl..(k + 1) * pl];
+        (at_one(xs), at_one(ys), [xs[0], ys[0]], [xs[1], ys[1]])
+    }
+
+    /// The sum of node or link k's coefficients of a force series `c`: its value at
+    /// tau = 1.
+    #[inline(always)]
+    fn sum(&self, c: &[f64], k: usize) -> f64 {
+        c[k * self.fl..(k + 1) * self.fl].iter().sum::<f64>()
+    }
+
+    /// The point load G_k of node k at tau = 1 (scaled): force less submerged weight.
+    #[inline(always)]
+    fn node_load(&self, k: usize) -> [f64; 2] {
+        let (t2, fl) = (self.t2, self.fl);
+        let (mut gx, mut gy) = (0.0, -t2 * self.frozen.node_vert[k]);
+        if self.forces {
+            gx += t2 * horner(&self.series.gx[k * fl..(k + 1) * fl], 1.0) * self.inv_r;
+            gy += t2 * horner(&self.series.gy[k * fl..(k + 1) * fl], 1.0) * self.inv_r;
+        }
+        [gx, gy]
+    }
+
+    /// The chain's force scale, the residuals' denominator, before the accelerations: T^2 g
+    /// raised to every node's pin force at tau = 1.
+    #[inline(always)]
+    fn pin_force_scale(&self) -> f64 {
+        let mut scale = self.t2 * self.props.gravity;
+        for k in 0..=self.props.links {
+            raise_to_magnitude(&mut scale, self.sum(&self.series.h, k));
+            raise_to_magnitude(&mut scale, self.sum(&self.series.v, k));
+        }
+        scale
+    }
+
+    /// Link l's length constraint (14) and its rate (16) at tau = 1 against the values
+    /// they inherit from the subinterval's start, over a_l^2, raised into `r`.
+    #[inline(always)]
+    fn constraint_residuals(
+        &self,
+        r: &mut Residual,
+        l: usize,
+        left: &NodeAtEnd,
+        right: &NodeAtEnd,
+    ) {
+        let inv_a = self.props.inv_a[l];
+        let inv_a2 = inv_a * inv_a;
+        let d = [right.0[0] - left.0[0], right.1[0] - left.1[0]];
+        let dv = [right.0[1] - left.0[1], right.1[1] - left.1[1]];
+        let d0 = [right.2[0] - left.2[0], right.2[1] - left.2[1]];
+        let d1 = [right.3[0] - left.3[0], right.3[1] - left.3[1]];
+        let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
+        let inherited = dot(d0, d0) + 2.0 * dot(d0, d1);
+        raise_to_magnitude(&mut r.length, (dot(d, d) - inherited) * 0.5 * inv_a2);
+        raise_to_magnitude(&mut r.rate, (dot(d, dv) - dot(d0, d1)) * inv_a2);
+    }
+
+    /// The far node's force as link l sees it at tau = 1: H'_{l+1} = H_{l+1} + G_{l+1} -
+    /// mu_{l+1} X_{l+1} at an interior node (with a resting node's bed reaction), else
+    /// H_{l+1}.
+    #[inline(always)]
+    fn far_force(&self, l: usize, right: &NodeAtEnd) -> [f64; 2] {
+        let (props, series) = (self.props, self.series);
+        let k1 = l + 1;
+        let (mut hx, mut hy) = (self.sum(&series.h, k1), self.sum(&series.v, k1));
+        if props.kind(k1) == NodeKind::Interior {
+            let [gx, gy] = self.node_load(k1);
+            let mu = props.node_mass[k1];
+            hx += gx - mu * right.0[2];
+            hy += gy - mu * right.1[2];
+            if !series.reaction.is_empty() {
+                hy += self.sum(&series.reaction, k1);
+            }
+        }
+        [hx, hy]
+    }
+
+    /// Link l's balances at tau = 1 without the drag: (35a, 35b) as H'_{l+1} - H_l -
+    /// rho S/2 - alpha (N S)/2 + T^2 (Q, -P)/R, and the moment equation (35c) over R a_l,
+    /// with the frozen vertical load, its moment and the distributed loads.
+    #[inline(always)]
+    fn link_balance(&self, l: usize, left: &NodeAtEnd, right: &NodeAtEnd) -> [f64; 3] {
+        let (props, series, frozen) = (self.props, self.series, self.frozen);
+        let (t2, inv_r, fl) = (self.t2, self.inv_r, self.fl);
+        let (a, inv_a) = (props.a[l], props.inv_a[l]);
+        let d = [right.0[0] - left.0[0], right.1[0] - left.1[0]];
+        let [hx, hy] = self.far_force(l, right);
+        // The near node's force as link l sees it: -(H_l, V_l) (for a free left end, the
+        // series already hold mu X - G).
+        let (h0, v0) = (self.sum(&series.h, l), self.sum(&series.v, l));
+        let rho = props.rho[l];
+        let alpha = frozen.alpha[l];
+        let inertia = rho + alpha;
+        let fx = hx - inertia * (2.0 * right.0[2] + left.0[2]) * SIXTH;
+        let fy = hy - inertia * (2.0 * right.1[2] + left.1[2]) * SIXTH;
+        let mut moment =
+            (d[1] * fx - d[0] * fy) * inv_a + t2 * frozen.vert_moment[l] * d[0] * inv_a;
+        let sx = left.0[2] + right.0[2];
+        let sy = left.1[2] + right.1[2];
+        let (c, sn) = (d[0] * inv_a, d[1] * inv_a);
+        let (nxx, nxy, nyy) = (sn * sn, -c * sn, c * c);
+        let mut fa = hx - h0 - 0.5 * rho * sx - 0.5 * alpha * (nxx * sx + nxy * sy);
+        let mut fb =
+            hy - v0 - 0.5 * rho * sy - 0.5 * alpha * (nxy * sx + nyy * sy) - t2 * frozen.vert[l];
+        if self.loads {
+            let q = horner(&series.q[l * fl..(l + 1) * fl], 1.0);
+            let p = horner(&series.p[l * fl..(l + 1) * fl], 1.0);
+            moment += 0.5 * t2 * inv_r * (q * d[1] + p * d[0]);
+            fa += t2 * q * a * inv_r;
+            fb -= t2 * p * a * inv_r;
+        }
+        [fa, fb, moment]
+    }
+
+    /// The drag's increments of link l's balances (35a, 35b) and moment (35c) at tau = 1,
+    /// in closed form at that instant's relative velocities
+    /// ([`DragCheck::link_at_end`]).
+    #[inline(always)]
+    fn add_drag(
+        &self,
+        check: &mut DragCheck,
+        balance: &mut [f64; 3],
+        l: usize,
+        left: &NodeAtEnd,
+        right: &NodeAtEnd,
+    ) {
+        let props = self.props;
+        let (a, inv_a) = (props.a[l], props.inv_a[l]);
+        let wet = self.frozen.wet[l];
+        let (cn, ct) = (props.drag_n[l] * wet, props.drag_t[l] * wet);
+        if cn != 0.0 || ct != 0.0 {
+            let d = [right.0[0] - left.0[0], right.1[0] - left.1[0]];
+            let [dfa, dfb, dm] = check.link_at_end(
+                props.current.as_ref(),
+                self.t_end,
+                [
+                    [left.0[1], left.1[0], left.1[1]],
+                    [right.0[1], right.1[0], right.1[1]],
+                ],
+                [d[0] * inv_a, d[1] * inv_a],
+                (cn, ct, a, inv_a),
+                (self.t2, self.inv_r, self.inv_t),
+            );
+            balance[0] += dfa;
+            balance[1] += dfb;
+            balance[2] += dm;
+        }
+    }
 }
