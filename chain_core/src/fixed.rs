@@ -269,31 +269,21 @@ struct LineState<
     fresh_links: [bool; LINKS],
     was_contact: [bool; NODES],
     was_slack: [bool; LINKS],
+    /// An event function's coefficients.
+    poly: [f64; crate::numerics::MAX_TERMS + 3],
     /// The event found at the end of the last subinterval, applied at the next one's start.
     pending: Option<(EventKind, usize)>,
     counts: EventCounts,
     subintervals: u64,
 }
 
-/// An event function's coefficients, the engine's polynomial buffer (on the stack).
-type Poly = [f64; crate::numerics::MAX_TERMS + 3];
-
 impl<const X: usize, const H: usize, const NODES: usize, const LINKS: usize, const Q: usize>
     LineState<X, H, NODES, LINKS, Q>
 {
     /// The engine's view of the line at `t0`: its constraints, the series as a kernel
     /// takes them (with the active set and multipliers when it has one-sided constraints),
-    /// the work space with `poly`, and the event counts.
-    fn parts<'a>(
-        &'a mut self,
-        t0: f64,
-        poly: &'a mut Poly,
-    ) -> (
-        Constraints<'a>,
-        SeriesMut<'a>,
-        Work<'a>,
-        &'a mut EventCounts,
-    ) {
+    /// the work space, and the event counts.
+    fn parts(&mut self, t0: f64) -> (Constraints<'_>, SeriesMut<'_>, Work<'_>, &mut EventCounts) {
         let one_sided = self.bed.is_some() || self.restitution.is_some();
         let c = Constraints {
             bed: self.bed,
@@ -336,7 +326,7 @@ impl<const X: usize, const H: usize, const NODES: usize, const LINKS: usize, con
             fresh_links: &mut self.fresh_links,
             was_contact: &mut self.was_contact,
             was_slack: &mut self.was_slack,
-            poly,
+            poly: &mut self.poly,
         };
         (c, s, work, &mut self.counts)
     }
@@ -400,8 +390,7 @@ impl<
         // change.
         let moving = velocities.iter().any(|v| v[0] != 0.0 || v[1] != 0.0);
         if (one_sided.bed.is_some() || one_sided.restitution.is_some()) && moving {
-            let mut poly: Poly = [0.0; crate::numerics::MAX_TERMS + 3];
-            let (_, mut s, mut work, counts) = line.s.parts(t, &mut poly);
+            let (_, mut s, mut work, counts) = line.s.parts(t);
             crate::active_set::start_impact(&mut line.kernel, &mut s, &mut work, t, counts)
                 .map_err(|source| TickError::Kernel { t, source })?;
         }
@@ -440,6 +429,7 @@ impl<
             fresh_links: [false; LINKS],
             was_contact: [false; NODES],
             was_slack: [false; LINKS],
+            poly: [0.0; crate::numerics::MAX_TERMS + 3],
             pending: None,
             counts: EventCounts::default(),
             subintervals: 0,
@@ -523,11 +513,10 @@ impl<
     /// solve, the releases (each solved again), and the first event inside it found
     /// (pending for the next start). Its tau, if any.
     fn subinterval(&mut self, t0: f64) -> Result<Option<f64>, TickError> {
-        let mut poly: Poly = [0.0; crate::numerics::MAX_TERMS + 3];
         let kernel_error = |source| TickError::Kernel { t: t0, source };
         let pending = self.s.pending.take();
         {
-            let (c, mut s, mut work, counts) = self.s.parts(t0, &mut poly);
+            let (c, mut s, mut work, counts) = self.s.parts(t0);
             crate::active_set::apply_pending(
                 &c,
                 pending,
@@ -542,7 +531,7 @@ impl<
         self.solve(t0)?;
         // Release what the solve says pulls the wrong way, one at a time, and solve again.
         loop {
-            let (c, mut s, mut work, counts) = self.s.parts(t0, &mut poly);
+            let (c, mut s, mut work, counts) = self.s.parts(t0);
             if !crate::active_set::release(&c, &mut s, &mut work, t0, counts) {
                 break;
             }
@@ -550,7 +539,7 @@ impl<
         }
         self.s.solved = true;
         self.s.subintervals += 1;
-        let (c, s, mut work, _) = self.s.parts(t0, &mut poly);
+        let (c, s, mut work, _) = self.s.parts(t0);
         let first = crate::active_set::first_event(&c, Solved::from(&s), &mut work);
         self.s.pending = first.map(|(_, kind, i)| (kind, i));
         Ok(first.map(|(tau, _, _)| tau))
@@ -583,8 +572,7 @@ impl<
             mass_per_length: 0.0,
             gravity: 0.0,
         };
-        let mut poly: Poly = [0.0; crate::numerics::MAX_TERMS + 3];
-        let (_, s, _, _) = self.s.parts(t0, &mut poly);
+        let (_, s, _, _) = self.s.parts(t0);
         self.kernel
             .solve(&constants, s)
             .map_err(|source| TickError::Kernel { t: t0, source })?;
