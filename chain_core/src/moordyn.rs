@@ -352,6 +352,34 @@ fn section_at<'a>(
     Ok((text, j))
 }
 
+/// Row `r`'s words `w` refused unless there are as many as the section's `fields` (their
+/// names, as the error lists them) for a `what` (a line type, a point, a line).
+fn need_fields(r: usize, w: &[&str], what: &str, fields: &str) -> Result<(), MoorDynError> {
+    let count = fields.split_whitespace().count();
+    if w.len() < count {
+        return refuse(
+            r,
+            format!("a {what} needs {count} fields ({fields}), got {}", w.len()),
+        );
+    }
+    Ok(())
+}
+
+/// The ID in row `r`'s first word, which must be `id_expected` (a section's IDs are
+/// sequential from 1).
+fn sequential_id(
+    r: usize,
+    w: &[&str],
+    what: &str,
+    id_expected: usize,
+) -> Result<f64, MoorDynError> {
+    let id = number(r, &format!("the {what} ID"), w[0])?;
+    if id != id_expected as f64 {
+        return refuse(r, format!("{what} IDs must be sequential, starting from 1"));
+    }
+    Ok(id)
+}
+
 /// A refusal of the whole file (no one line is to blame).
 fn refuse_file<T>(message: impl Into<String>) -> Result<T, MoorDynError> {
     Err(MoorDynError {
@@ -631,15 +659,12 @@ fn line_type(
     w: &[&str],
     warnings: &mut Vec<String>,
 ) -> Result<(String, LineType), MoorDynError> {
-    if w.len() < 10 {
-        return refuse(
-            r,
-            format!(
-                "a line type needs 10 fields (TypeName Diam Mass/m EA BA/-zeta EI Cd Ca CdAx CaAx), got {}",
-                w.len()
-            ),
-        );
-    }
+    need_fields(
+        r,
+        w,
+        "line type",
+        "TypeName Diam Mass/m EA BA/-zeta EI Cd Ca CdAx CaAx",
+    )?;
     let name = w[0].to_string();
     let diameter = number(r, "Diam", w[1])?;
     let mass = number(r, "Mass/m", w[2])?;
@@ -740,19 +765,8 @@ fn point(
     id_expected: usize,
     warnings: &mut Vec<String>,
 ) -> Result<Point, MoorDynError> {
-    if w.len() < 9 {
-        return refuse(
-            r,
-            format!(
-                "a point needs 9 fields (ID Attachment X Y Z Mass Volume CdA Ca), got {}",
-                w.len()
-            ),
-        );
-    }
-    let id = number(r, "the point ID", w[0])?;
-    if id != id_expected as f64 {
-        return refuse(r, "point IDs must be sequential, starting from 1");
-    }
+    need_fields(r, w, "point", "ID Attachment X Y Z Mass Volume CdA Ca")?;
+    let id = sequential_id(r, w, "point", id_expected)?;
     let kind = point_kind(r, id, w[1])?;
     let position = [
         number(r, "X", w[2])?,
@@ -843,19 +857,13 @@ fn line(
     types: &BTreeMap<String, LineType>,
     points: usize,
 ) -> Result<Line, MoorDynError> {
-    if w.len() < 7 {
-        return refuse(
-            r,
-            format!(
-                "a line needs 7 fields (ID LineType AttachA AttachB UnstrLen NumSegs LineOutputs), got {}",
-                w.len()
-            ),
-        );
-    }
-    let id = number(r, "the line ID", w[0])?;
-    if id != id_expected as f64 {
-        return refuse(r, "line IDs must be sequential, starting from 1");
-    }
+    need_fields(
+        r,
+        w,
+        "line",
+        "ID LineType AttachA AttachB UnstrLen NumSegs LineOutputs",
+    )?;
+    let id = sequential_id(r, w, "line", id_expected)?;
     if !types.contains_key(w[1]) {
         return refuse(r, format!("line {id}: unrecognised line type '{}'", w[1]));
     }
