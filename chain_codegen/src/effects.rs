@@ -246,7 +246,7 @@ impl Gen {
             #signs
             let t2 = s.step * s.step;
             let inv_t = 1.0 / s.step;
-            let zero = s.drag_zero;
+            let zero = s.drag.zero;
             #seabed
             #matrix
             #(#end_acc)*
@@ -574,14 +574,14 @@ impl Gen {
         let qlen = lit(self.n() * self.fl());
         if self.s.effects.loads {
             quote! {
-                let (q, p) = (s.q, s.p);
+                let [q, p] = s.load;
                 if !q.is_empty() && (q.len() != #qlen || p.len() != #qlen) {
                     return Err(shape);
                 }
             }
         } else {
             quote! {
-                if !s.q.is_empty() {
+                if !s.load[0].is_empty() {
                     return Err(shape);
                 }
                 let (q, p): (&[f64], &[f64]) = (&[], &[]);
@@ -663,14 +663,14 @@ impl Gen {
         let hlen = lit((self.n() + 1) * self.fl());
         if self.s.effects.points {
             quote! {
-                let (gx, gy) = (s.gx, s.gy);
+                let [gx, gy] = s.points;
                 if !gx.is_empty() && (gx.len() != #hlen || gy.len() != #hlen) {
                     return Err(shape);
                 }
             }
         } else {
             quote! {
-                if !s.gx.is_empty() {
+                if !s.points[0].is_empty() {
                     return Err(shape);
                 }
                 let (gx, gy): (&[f64], &[f64]) = (&[], &[]);
@@ -1053,7 +1053,7 @@ impl Gen {
     fn drag_signs_buffer(&self) -> TokenStream {
         if self.s.effects.drag {
             let slen = lit(4 * self.n());
-            quote!(let signs: &mut [f64; #slen] = s.signs.try_into().map_err(|_| shape)?;)
+            quote!(let signs: &mut [f64; #slen] = s.drag.signs.try_into().map_err(|_| shape)?;)
         } else {
             quote!(let signs: &mut [f64; 0] = &mut [];)
         }
@@ -1208,10 +1208,11 @@ impl Gen {
         let hlen = lit((n + 1) * self.fl());
         let qlen = lit(n * self.fl());
         quote! {
-            let contact: &[bool; #nn] = (&*s.contact).try_into().map_err(|_| shape)?;
-            let reaction: &mut [f64; #hlen] = s.reaction.try_into().map_err(|_| shape)?;
-            let tension: &mut [f64; #qlen] = s.tension.try_into().map_err(|_| shape)?;
-            if s.slack.len() != #nl || s.slack.iter().any(|&loose| loose) {
+            let o = s.one_sided;
+            let contact: &[bool; #nn] = (&*o.contact).try_into().map_err(|_| shape)?;
+            let reaction: &mut [f64; #hlen] = o.reaction.try_into().map_err(|_| shape)?;
+            let tension: &mut [f64; #qlen] = o.tension.try_into().map_err(|_| shape)?;
+            if o.slack.len() != #nl || o.slack.iter().any(|&loose| loose) {
                 return Err(shape);
             }
             self.contact = *contact;
@@ -1312,7 +1313,8 @@ impl Gen {
                 cause: #core::kernel::Impact,
             ) -> Result<#core::kernel::Impulses, #core::kernel::KernelError> {
                 #shape
-                if s.x.len() != #xlen || s.y.len() != #xlen || s.contact.len() != #nn || s.slack.len() != #nl {
+                let (o, [x, y]) = (&s.one_sided, &s.pos);
+                if [x.len(), y.len(), o.contact.len(), o.slack.len()] != [#xlen, #xlen, #nn, #nl] {
                     return Err(shape);
                 }
                 #core::jump::least_energy_jump(self, s, cause, #ml)

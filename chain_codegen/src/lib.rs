@@ -329,8 +329,8 @@ impl Gen {
         });
         let loads_check = if self.s.effects.loads {
             quote! {
-                let q: &[f64; #qlen] = s.q.try_into().map_err(|_| shape)?;
-                let p: &[f64; #qlen] = s.p.try_into().map_err(|_| shape)?;
+                let q: &[f64; #qlen] = s.load[0].try_into().map_err(|_| shape)?;
+                let p: &[f64; #qlen] = s.load[1].try_into().map_err(|_| shape)?;
             }
         } else {
             quote!()

@@ -251,10 +251,12 @@ impl Gen {
                 s: #core::kernel::SeriesMut<'_>,
             ) -> Result<(), #core::kernel::KernelError> {
                 #shape
-                let x: &mut [f64; #xlen] = s.x.try_into().map_err(|_| shape)?;
-                let y: &mut [f64; #xlen] = s.y.try_into().map_err(|_| shape)?;
-                let h: &mut [f64; #hlen] = s.h.try_into().map_err(|_| shape)?;
-                let v: &mut [f64; #hlen] = s.v.try_into().map_err(|_| shape)?;
+                let [x, y] = s.pos;
+                let [h, v] = s.force;
+                let x: &mut [f64; #xlen] = x.try_into().map_err(|_| shape)?;
+                let y: &mut [f64; #xlen] = y.try_into().map_err(|_| shape)?;
+                let h: &mut [f64; #hlen] = h.try_into().map_err(|_| shape)?;
+                let v: &mut [f64; #hlen] = v.try_into().map_err(|_| shape)?;
                 #body
                 Ok(())
             }

@@ -28,7 +28,9 @@
 //! What a driver keeps of the events is its own: it gets each through [`Record`]. No
 //! allocation: the work space is the caller's ([`Work`], faer's scratch style), `no_std`.
 
-use crate::kernel::{GENTLE_IMPACT, Impact, Impulses, Kernel, KernelError, Series, SeriesMut};
+use crate::kernel::{
+    GENTLE_IMPACT, Impact, Impulses, Kernel, KernelError, Series, SeriesMut, vertical,
+};
 
 /// What happened at an event.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -125,7 +127,7 @@ pub trait Record {
 /// of `c`.
 fn sizes(c: &Constraints<'_>, s: &SeriesMut<'_>) -> (usize, usize, usize) {
     let n = c.lengths.len();
-    (n, s.x.len() / (n + 1), s.h.len() / (n + 1))
+    (n, s.pos[0].len() / (n + 1), s.force[0].len() / (n + 1))
 }
 
 /// The active set at a run's start: the moving nodes at the bed ([`rests_at_start`]) rest
@@ -135,9 +137,9 @@ pub fn start(c: &Constraints<'_>, s: &mut SeriesMut<'_>) {
     if let Some(b) = c.bed {
         for k in c.moving.0..c.moving.1 {
             let a = c.lengths[k.min(c.lengths.len() - 1)];
-            if rests_at_start(s.y[k * pl], b, a) {
-                s.contact[k] = true;
-                s.y[k * pl] = b;
+            if rests_at_start(s.pos[1][k * pl], b, a) {
+                s.one_sided.contact[k] = true;
+                s.pos[1][k * pl] = b;
             }
         }
     }
@@ -154,8 +156,8 @@ pub fn start_impact<K: Kernel>(
     t: f64,
     record: &mut impl Record,
 ) -> Result<(), KernelError> {
-    work.was_contact.copy_from_slice(s.contact);
-    work.was_slack.copy_from_slice(s.slack);
+    work.was_contact.copy_from_slice(s.one_sided.contact);
+    work.was_slack.copy_from_slice(s.one_sided.slack);
     let at_rest = [0.0; 2];
     let cause = Impact::Start {
         left: at_rest,
@@ -178,23 +180,23 @@ fn record_changes(
     record: &mut impl Record,
 ) {
     let not_own = |kind: EventKind, i: usize| own != Some((kind, i));
-    for k in 0..s.contact.len() {
-        if work.was_contact[k] && !s.contact[k] {
+    for k in 0..s.one_sided.contact.len() {
+        if work.was_contact[k] && !s.one_sided.contact[k] {
             record.bare(t, EventKind::LiftOff, k);
         }
     }
-    for k in 0..s.contact.len() {
-        if !work.was_contact[k] && s.contact[k] && not_own(EventKind::Landing, k) {
+    for k in 0..s.one_sided.contact.len() {
+        if !work.was_contact[k] && s.one_sided.contact[k] && not_own(EventKind::Landing, k) {
             record.bare(t, EventKind::Landing, k);
         }
     }
-    for l in 0..s.slack.len() {
-        if work.was_slack[l] && !s.slack[l] && not_own(EventKind::Snap, l) {
+    for l in 0..s.one_sided.slack.len() {
+        if work.was_slack[l] && !s.one_sided.slack[l] && not_own(EventKind::Snap, l) {
             record.bare(t, EventKind::Snap, l);
         }
     }
-    for l in 0..s.slack.len() {
-        if !work.was_slack[l] && s.slack[l] && not_own(EventKind::Snap, l) {
+    for l in 0..s.one_sided.slack.len() {
+        if !work.was_slack[l] && s.one_sided.slack[l] && not_own(EventKind::Snap, l) {
             record.bare(t, EventKind::Slack, l);
         }
     }
@@ -213,36 +215,36 @@ fn enter_event(
     let (_, pl, _) = sizes(c, s);
     match kind {
         EventKind::Landing => {
-            s.contact[i] = true;
-            s.y[i * pl] = c.bed.expect("a bed for a landing");
-            let speed = s.y[i * pl + 1] / s.step;
+            s.one_sided.contact[i] = true;
+            s.pos[1][i * pl] = c.bed.expect("a bed for a landing");
+            let speed = s.pos[1][i * pl + 1] / s.step;
             Some(Impact::Landing {
                 node: i,
                 gentle: speed.abs() < GENTLE_IMPACT,
             })
         }
         EventKind::LiftOff => {
-            s.contact[i] = false;
+            s.one_sided.contact[i] = false;
             work.fresh_nodes[i] = true;
             None
         }
         EventKind::Slack => {
-            s.slack[i] = true;
+            s.one_sided.slack[i] = true;
             work.fresh_links[i] = true;
             None
         }
         EventKind::Snap => {
-            s.slack[i] = false;
+            s.one_sided.slack[i] = false;
             // A snap that hardly stretches is plastic: with e > 0 a link pulled steadily
             // would otherwise bounce at its length without end.
             let (inv_t, a) = (1.0 / s.step, c.lengths[i]);
             let d = [
-                s.x[(i + 1) * pl] - s.x[i * pl],
-                s.y[(i + 1) * pl] - s.y[i * pl],
+                s.pos[0][(i + 1) * pl] - s.pos[0][i * pl],
+                s.pos[1][(i + 1) * pl] - s.pos[1][i * pl],
             ];
             let dv = [
-                (s.x[(i + 1) * pl + 1] - s.x[i * pl + 1]) * inv_t,
-                (s.y[(i + 1) * pl + 1] - s.y[i * pl + 1]) * inv_t,
+                (s.pos[0][(i + 1) * pl + 1] - s.pos[0][i * pl + 1]) * inv_t,
+                (s.pos[1][(i + 1) * pl + 1] - s.pos[1][i * pl + 1]) * inv_t,
             ];
             let speed = (d[0] * dv[0] + d[1] * dv[1]) / a;
             let gentle = speed.abs() < GENTLE_IMPACT;
@@ -285,10 +287,10 @@ pub fn apply_pending<K: Kernel>(
     let (n, pl, _) = sizes(c, s);
     let inv_t = 1.0 / s.step;
     let end_velocity =
-        |s: &SeriesMut<'_>, k: usize| [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t];
+        |s: &SeriesMut<'_>, k: usize| [s.pos[0][k * pl + 1] * inv_t, s.pos[1][k * pl + 1] * inv_t];
     let (vl, vr) = (end_velocity(s, 0), end_velocity(s, n));
-    work.was_contact.copy_from_slice(s.contact);
-    work.was_slack.copy_from_slice(s.slack);
+    work.was_contact.copy_from_slice(s.one_sided.contact);
+    work.was_slack.copy_from_slice(s.one_sided.slack);
     record.before_impact(s, kind, i);
     let out = kernel.impact(s.reborrow(), cause)?;
     // The supports push the chain with -(H_1, V_1) and (H_{N+1}, V_{N+1}).
@@ -306,7 +308,7 @@ pub fn apply_pending<K: Kernel>(
         && restitution > 0.0
     {
         // Separating again: slack right after the snap.
-        s.slack[link] = true;
+        s.one_sided.slack[link] = true;
         record.bare(t0, EventKind::Slack, link);
     }
     // What the impact's unilateral impulses released and closed, at the same instant (its
@@ -333,15 +335,15 @@ pub fn release(
             worst = Some((v, kind, i));
         }
     };
-    for k in 0..s.contact.len() {
-        if s.contact[k] {
-            consider(s.reaction[k * fl], EventKind::LiftOff, k);
+    for k in 0..s.one_sided.contact.len() {
+        if s.one_sided.contact[k] {
+            consider(s.one_sided.reaction[k * fl], EventKind::LiftOff, k);
         }
     }
     if c.restitution.is_some() {
-        for l in 0..s.slack.len() {
-            if !s.slack[l] {
-                consider(s.tension[l * fl], EventKind::Slack, l);
+        for l in 0..s.one_sided.slack.len() {
+            if !s.one_sided.slack[l] {
+                consider(s.one_sided.tension[l * fl], EventKind::Slack, l);
             }
         }
     }
@@ -350,11 +352,11 @@ pub fn release(
     };
     match kind {
         EventKind::LiftOff => {
-            s.contact[i] = false;
+            s.one_sided.contact[i] = false;
             work.fresh_nodes[i] = true;
         }
         _ => {
-            s.slack[i] = true;
+            s.one_sided.slack[i] = true;
             work.fresh_links[i] = true;
         }
     }
@@ -362,54 +364,51 @@ pub fn release(
     true
 }
 
-/// What [`first_event`] reads of a solved subinterval: positions, multipliers, the active
-/// set.
+/// What [`first_event`] reads of a solved subinterval: positions of nodes with D
+/// coordinates (the last one vertical), multipliers, the active set.
 #[derive(Clone, Copy, Debug)]
-pub struct Solved<'a> {
-    pub x: &'a [f64],
-    pub y: &'a [f64],
+pub struct Solved<'a, const D: usize = 2> {
+    pub pos: [&'a [f64]; D],
     pub reaction: &'a [f64],
     pub tension: &'a [f64],
     pub contact: &'a [bool],
     pub slack: &'a [bool],
 }
 
-impl<'a> From<&'a Series> for Solved<'a> {
-    fn from(s: &'a Series) -> Self {
+impl<'a, const D: usize> From<&'a Series<D>> for Solved<'a, D> {
+    fn from(s: &'a Series<D>) -> Self {
         Self {
-            x: &s.x,
-            y: &s.y,
-            reaction: &s.reaction,
-            tension: &s.tension,
-            contact: &s.contact,
-            slack: &s.slack,
+            pos: s.pos.each_ref().map(|c| c.as_slice()),
+            reaction: &s.one_sided.reaction,
+            tension: &s.one_sided.tension,
+            contact: &s.one_sided.contact,
+            slack: &s.one_sided.slack,
         }
     }
 }
 
-impl<'a> From<&'a SeriesMut<'_>> for Solved<'a> {
-    fn from(s: &'a SeriesMut<'_>) -> Self {
+impl<'a, const D: usize> From<&'a SeriesMut<'_, D>> for Solved<'a, D> {
+    fn from(s: &'a SeriesMut<'_, D>) -> Self {
         Self {
-            x: s.x,
-            y: s.y,
-            reaction: s.reaction,
-            tension: s.tension,
-            contact: s.contact,
-            slack: s.slack,
+            pos: s.pos.each_ref().map(|c| &**c),
+            reaction: s.one_sided.reaction,
+            tension: s.one_sided.tension,
+            contact: s.one_sided.contact,
+            slack: s.one_sided.slack,
         }
     }
 }
 
 /// The first event in (0, 1] of the solved subinterval `s`, if any: its tau, kind and
 /// index (the caller applies it at the next start, [`apply_pending`]).
-pub fn first_event(
+pub fn first_event<const D: usize>(
     c: &Constraints<'_>,
-    s: Solved<'_>,
+    s: Solved<'_, D>,
     work: &mut Work<'_>,
 ) -> Option<(f64, EventKind, usize)> {
     let n = c.lengths.len();
     // M + 3 position and M + 1 force coefficients per node.
-    let pl = s.x.len() / (n + 1);
+    let pl = s.pos[0].len() / (n + 1);
     let fl = pl - 2;
     let mut first: Option<(f64, EventKind, usize)> = None;
     let (fresh_nodes, fresh_links) = (&*work.fresh_nodes, &*work.fresh_links);
@@ -434,7 +433,7 @@ pub fn first_event(
                 consider(p, EventKind::LiftOff, k);
             } else {
                 let p = &mut work.poly[..pl];
-                p.copy_from_slice(&s.y[k * pl..(k + 1) * pl]);
+                p.copy_from_slice(&s.pos[vertical(D)][k * pl..(k + 1) * pl]);
                 p[0] -= b;
                 consider(p, EventKind::Landing, k);
             }
@@ -457,14 +456,17 @@ pub fn first_event(
 }
 
 /// A slack link's snap function a^2 - |d_l(tau)|^2 to the series' degree, into `p`.
-fn snap_function(s: Solved<'_>, pl: usize, l: usize, a: f64, p: &mut [f64]) {
-    let (x0, x1) = (&s.x[l * pl..], &s.x[(l + 1) * pl..]);
-    let (y0, y1) = (&s.y[l * pl..], &s.y[(l + 1) * pl..]);
+fn snap_function<const D: usize>(s: Solved<'_, D>, pl: usize, l: usize, a: f64, p: &mut [f64]) {
+    // Coordinate c's difference d_l of order i.
+    let d = |c: usize, i: usize| s.pos[c][(l + 1) * pl + i] - s.pos[c][l * pl + i];
     for (j, pj) in p.iter_mut().enumerate() {
         let mut sq = 0.0;
         for i in 0..=j {
-            sq += (x1[i] - x0[i]) * (x1[j - i] - x0[j - i])
-                + (y1[i] - y0[i]) * (y1[j - i] - y0[j - i]);
+            let mut term = d(0, i) * d(0, j - i);
+            for c in 1..D {
+                term += d(c, i) * d(c, j - i);
+            }
+            sq += term;
         }
         *pj = -sq;
     }

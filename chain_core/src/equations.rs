@@ -374,7 +374,7 @@ impl<K: Kernel> Equations<K> for EffectEquations {
                     .as_mut()
                     .and_then(|check| check.resolve_threshold(props, series));
                 if let Some(zero) = zero {
-                    series.drag_zero = zero;
+                    series.drag.zero = zero;
                 }
                 zero.is_some()
             }
@@ -408,7 +408,7 @@ impl<K: Kernel> Equations<K> for EffectEquations {
     fn accepted(&mut self, series: &mut Series) {
         if let Some(check) = &self.work.drag {
             // The next subinterval's threshold: this one's motion.
-            series.drag_zero = crate::effect_terms::ZERO_SPEED * check.motion_scale();
+            series.drag.zero = crate::effect_terms::ZERO_SPEED * check.motion_scale();
         }
     }
 
@@ -462,8 +462,8 @@ pub fn equations_for<K: Kernel>(
 #[inline(always)]
 fn node_at_one(series: &Series, pl: usize, k: usize) -> NodeAtOne {
     let (xs, ys) = (
-        &series.x[k * pl..(k + 1) * pl],
-        &series.y[k * pl..(k + 1) * pl],
+        &series.pos[0][k * pl..(k + 1) * pl],
+        &series.pos[1][k * pl..(k + 1) * pl],
     );
     let hx = at_one(xs);
     let hy = at_one(ys);
@@ -488,7 +488,7 @@ pub fn seed_residual<S: Shape>(shape: S, series: &Series, c: &LinkConstants) -> 
     let a = c.link_length;
     let t = series.step;
     let (pl, fl) = (shape.position_len(), shape.force_len());
-    let loads = !series.q.is_empty();
+    let loads = !series.load[0].is_empty();
     let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
     let sub = |u: [f64; 2], w: [f64; 2]| [u[0] - w[0], u[1] - w[1]];
     let node = |k: usize| node_at_one(series, pl, k);
@@ -516,11 +516,11 @@ pub fn seed_residual<S: Shape>(shape: S, series: &Series, c: &LinkConstants) -> 
         raise_to_magnitude(&mut r.length, (dot(d, d) - inherited) * (0.5 * inv_a2));
         raise_to_magnitude(&mut r.rate, (dot(d, dv) - dot(d0, d1)) * inv_a2);
         let sum = |c: &[f64]| c.iter().sum::<f64>();
-        let h1 = sum(&series.h[(k + 1) * fl..(k + 2) * fl]);
-        let v1 = sum(&series.v[(k + 1) * fl..(k + 2) * fl]);
+        let h1 = sum(&series.force[0][(k + 1) * fl..(k + 2) * fl]);
+        let v1 = sum(&series.force[1][(k + 1) * fl..(k + 2) * fl]);
         if k == 0 {
-            let h0 = sum(&series.h[..fl]);
-            let v0 = sum(&series.v[..fl]);
+            let h0 = sum(&series.force[0][..fl]);
+            let v0 = sum(&series.force[1][..fl]);
             raise_to_magnitude(&mut scale, h0);
             raise_to_magnitude(&mut scale, v0);
         }
@@ -532,8 +532,8 @@ pub fn seed_residual<S: Shape>(shape: S, series: &Series, c: &LinkConstants) -> 
         let fy = v1 - (2.0 * right.2[1] + left.2[1]) * SIXTH;
         let mut moment = (d[1] * fx - d[0] * fy) * inv_a + weight_moment * d[0];
         if loads {
-            let q = horner(&series.q[k * fl..(k + 1) * fl], 1.0);
-            let p = horner(&series.p[k * fl..(k + 1) * fl], 1.0);
+            let q = horner(&series.load[0][k * fl..(k + 1) * fl], 1.0);
+            let p = horner(&series.load[1][k * fl..(k + 1) * fl], 1.0);
             moment += load_moment * (q * d[1] + p * d[0]);
         }
         raise_to_magnitude(&mut moment_max, moment);

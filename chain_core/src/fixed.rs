@@ -9,7 +9,9 @@
 //! { KernelN10M5Weight::H_LEN }>` names the type.
 
 use crate::active_set::{Constraints, EventKind, ImpactOutcome, Record, Solved, Work};
-use crate::kernel::{Kernel, KernelError, LinkConstants, SeriesMut, continue_coordinate, horner};
+use crate::kernel::{
+    Kernel, KernelError, LinkConstants, OneSidedView, SeriesMut, continue_coordinate, horner,
+};
 use crate::numerics::{TimePolynomial, scale_orders, step_powers};
 
 /// Position (m), velocity (m/s) and acceleration (m/s^2) of a prescribed end at a tick.
@@ -26,10 +28,10 @@ pub struct FixedChain<K: Kernel, const X: usize, const H: usize> {
     kernel: K,
     constants: LinkConstants,
     step: f64,
-    x: [f64; X],
-    y: [f64; X],
-    h: [f64; H],
-    v: [f64; H],
+    /// Position and scaled pin-force coefficients per coordinate, as in
+    /// [`crate::kernel::Series`].
+    pos: [[f64; X]; 2],
+    force: [[f64; H]; 2],
     solved: bool,
 }
 
@@ -55,18 +57,16 @@ impl<K: Kernel, const X: usize, const H: usize> FixedChain<K, X, H> {
             kernel,
             constants,
             step,
-            x: [0.0; X],
-            y: [0.0; X],
-            h: [0.0; H],
-            v: [0.0; H],
+            pos: [[0.0; X]; 2],
+            force: [[0.0; H]; 2],
             solved: false,
         };
         let pl = m + 3;
         for k in 0..=n {
-            c.x[k * pl] = nodes[k][0];
-            c.y[k * pl] = nodes[k][1];
-            c.x[k * pl + 1] = step * velocities[k][0];
-            c.y[k * pl + 1] = step * velocities[k][1];
+            c.pos[0][k * pl] = nodes[k][0];
+            c.pos[1][k * pl] = nodes[k][1];
+            c.pos[0][k * pl + 1] = step * velocities[k][0];
+            c.pos[1][k * pl + 1] = step * velocities[k][1];
         }
         Ok(c)
     }
@@ -74,7 +74,7 @@ impl<K: Kernel, const X: usize, const H: usize> FixedChain<K, X, H> {
     fn set_end(&mut self, k: usize, e: &EndSample) {
         let pl = self.kernel.terms() + 3;
         let t = self.step;
-        for (coords, i) in [(&mut self.x, 0), (&mut self.y, 1)] {
+        for (i, coords) in self.pos.iter_mut().enumerate() {
             let c = &mut coords[k * pl..(k + 1) * pl];
             c.fill(0.0);
             c[0] = e.pos[i];
@@ -89,8 +89,8 @@ impl<K: Kernel, const X: usize, const H: usize> FixedChain<K, X, H> {
         let pl = self.kernel.terms() + 3;
         if self.solved {
             for k in 1..n {
-                continue_coordinate(&mut self.x[k * pl..(k + 1) * pl]);
-                continue_coordinate(&mut self.y[k * pl..(k + 1) * pl]);
+                continue_coordinate(&mut self.pos[0][k * pl..(k + 1) * pl]);
+                continue_coordinate(&mut self.pos[1][k * pl..(k + 1) * pl]);
             }
         }
         self.set_end(0, left);
@@ -99,20 +99,9 @@ impl<K: Kernel, const X: usize, const H: usize> FixedChain<K, X, H> {
             step: self.step,
             // The fixed-size kernels have no loads given in absolute time.
             t0: 0.0,
-            x: &mut self.x,
-            y: &mut self.y,
-            h: &mut self.h,
-            v: &mut self.v,
-            q: &[],
-            p: &[],
-            gx: &[],
-            gy: &[],
-            signs: &mut [],
-            drag_zero: 0.0,
-            contact: &mut [],
-            slack: &mut [],
-            reaction: &mut [],
-            tension: &mut [],
+            pos: self.pos.each_mut().map(|c| c.as_mut_slice()),
+            force: self.force.each_mut().map(|c| c.as_mut_slice()),
+            ..SeriesMut::bare()
         };
         self.kernel.solve(&self.constants, view)?;
         self.solved = true;
@@ -127,14 +116,14 @@ impl<K: Kernel, const X: usize, const H: usize> FixedChain<K, X, H> {
         let c = &self.constants;
         let scale = c.mass_per_length * c.link_length / (self.step * self.step);
         let ev = |s: &[f64]| horner(&s[k * fl..(k + 1) * fl], tau);
-        [scale * ev(&self.h), scale * ev(&self.v)]
+        [scale * ev(&self.force[0]), scale * ev(&self.force[1])]
     }
 
     /// Position of node k (zero-based) at local time tau of the last tick (m).
     pub fn position(&self, k: usize, tau: f64) -> [f64; 2] {
         let pl = self.kernel.terms() + 3;
         let ev = |s: &[f64]| horner(&s[k * pl..(k + 1) * pl], tau);
-        [ev(&self.x), ev(&self.y)]
+        [ev(&self.pos[0]), ev(&self.pos[1])]
     }
 }
 
@@ -254,10 +243,10 @@ struct LineState<
     samples: [EndSample; 2],
     /// The last subinterval's series, its length, and whether it is solved.
     step: f64,
-    x: [f64; X],
-    y: [f64; X],
-    h: [f64; H],
-    v: [f64; H],
+    /// Position and scaled pin-force coefficients per coordinate, as in
+    /// [`crate::kernel::Series`].
+    pos: [[f64; X]; 2],
+    force: [[f64; H]; 2],
     reaction: [f64; H],
     tension: [f64; Q],
     contact: [bool; NODES],
@@ -294,32 +283,19 @@ impl<const X: usize, const H: usize, const NODES: usize, const LINKS: usize, con
         let s = SeriesMut {
             step: self.step,
             t0,
-            x: &mut self.x,
-            y: &mut self.y,
-            h: &mut self.h,
-            v: &mut self.v,
-            q: &[],
-            p: &[],
-            gx: &[],
-            gy: &[],
-            signs: &mut [],
-            drag_zero: 0.0,
-            contact: if one_sided {
-                &mut self.contact
+            pos: self.pos.each_mut().map(|c| c.as_mut_slice()),
+            force: self.force.each_mut().map(|c| c.as_mut_slice()),
+            one_sided: if one_sided {
+                OneSidedView {
+                    contact: &mut self.contact,
+                    slack: &mut self.slack,
+                    reaction: &mut self.reaction,
+                    tension: &mut self.tension,
+                }
             } else {
-                &mut []
+                OneSidedView::empty()
             },
-            slack: if one_sided { &mut self.slack } else { &mut [] },
-            reaction: if one_sided {
-                &mut self.reaction
-            } else {
-                &mut []
-            },
-            tension: if one_sided {
-                &mut self.tension
-            } else {
-                &mut []
-            },
+            ..SeriesMut::bare()
         };
         let work = Work {
             fresh_nodes: &mut self.fresh_nodes,
@@ -416,10 +392,8 @@ impl<
             t,
             samples: ends,
             step: tick,
-            x: [0.0; X],
-            y: [0.0; X],
-            h: [0.0; H],
-            v: [0.0; H],
+            pos: [[0.0; X]; 2],
+            force: [[0.0; H]; 2],
             reaction: [0.0; H],
             tension: [0.0; Q],
             contact: [false; NODES],
@@ -491,8 +465,8 @@ impl<
             let step = t_end - t0;
             self.s.continue_to(step, pl);
             for (k, path) in [(0, &paths[0]), (n, &paths[1])] {
-                path[0].taylor_in_time(t0, step, &mut self.s.x[k * pl..(k + 1) * pl]);
-                path[1].taylor_in_time(t0, step, &mut self.s.y[k * pl..(k + 1) * pl]);
+                path[0].taylor_in_time(t0, step, &mut self.s.pos[0][k * pl..(k + 1) * pl]);
+                path[1].taylor_in_time(t0, step, &mut self.s.pos[1][k * pl..(k + 1) * pl]);
             }
             match self.subinterval(t0)? {
                 Some(tau) if tau < 1.0 => {
@@ -550,15 +524,12 @@ impl<
     fn rescale(&mut self, s: f64, pl: usize, fl: usize) {
         let powers = step_powers(s, pl);
         let powers = &powers[..pl];
-        for c in [&mut self.s.x[..], &mut self.s.y] {
+        let [x, y] = &mut self.s.pos;
+        for c in [&mut x[..], y] {
             scale_orders(c, pl, powers);
         }
-        for c in [
-            &mut self.s.h[..],
-            &mut self.s.v,
-            &mut self.s.reaction,
-            &mut self.s.tension,
-        ] {
+        let [h, v] = &mut self.s.force;
+        for c in [&mut h[..], v, &mut self.s.reaction, &mut self.s.tension] {
             scale_orders(c, fl, &powers[2..]);
         }
         self.s.step *= s;
@@ -577,10 +548,10 @@ impl<
             .solve(&constants, s)
             .map_err(|source| TickError::Kernel { t: t0, source })?;
         let finite = [
-            &self.s.x[..],
-            &self.s.y,
-            &self.s.h,
-            &self.s.v,
+            &self.s.pos[0][..],
+            &self.s.pos[1],
+            &self.s.force[0],
+            &self.s.force[1],
             &self.s.reaction,
             &self.s.tension,
         ]
@@ -605,14 +576,14 @@ impl<
         let fl = self.kernel.terms() + 1;
         let scale = self.s.reference_mass / (self.s.step * self.s.step);
         let sum = |s: &[f64]| s[k * fl..(k + 1) * fl].iter().sum::<f64>();
-        [scale * sum(&self.s.h), scale * sum(&self.s.v)]
+        [scale * sum(&self.s.force[0]), scale * sum(&self.s.force[1])]
     }
 
     /// Position of node k at the end of the last tick (m).
     pub fn position(&self, k: usize) -> [f64; 2] {
         let pl = self.kernel.terms() + 3;
         let sum = |s: &[f64]| s[k * pl..(k + 1) * pl].iter().sum::<f64>();
-        [sum(&self.s.x), sum(&self.s.y)]
+        [sum(&self.s.pos[0]), sum(&self.s.pos[1])]
     }
 
     /// Whether node k rests on the bed (at the last subinterval's start).
@@ -648,13 +619,13 @@ impl<const X: usize, const H: usize, const NODES: usize, const LINKS: usize, con
     fn place(&mut self, pl: usize, nodes: &[[f64; 2]], velocities: &[[f64; 2]], resting: &[bool]) {
         let n = LINKS;
         for k in 0..=n {
-            self.x[k * pl] = nodes[k][0];
-            self.y[k * pl] = nodes[k][1];
-            self.x[k * pl + 1] = self.tick * velocities[k][0];
-            self.y[k * pl + 1] = self.tick * velocities[k][1];
+            self.pos[0][k * pl] = nodes[k][0];
+            self.pos[1][k * pl] = nodes[k][1];
+            self.pos[0][k * pl + 1] = self.tick * velocities[k][0];
+            self.pos[1][k * pl + 1] = self.tick * velocities[k][1];
             if let Some(b) = self.bed.filter(|_| resting[k] && k > 0 && k < n) {
                 self.contact[k] = true;
-                self.y[k * pl] = b;
+                self.pos[1][k * pl] = b;
             }
         }
     }
@@ -664,7 +635,7 @@ impl<const X: usize, const H: usize, const NODES: usize, const LINKS: usize, con
     fn continue_to(&mut self, step: f64, pl: usize) {
         let ratio = step / self.step;
         for k in 1..LINKS {
-            for c in [&mut self.x, &mut self.y] {
+            for c in &mut self.pos {
                 let node = &mut c[k * pl..(k + 1) * pl];
                 if self.solved {
                     continue_coordinate(node);

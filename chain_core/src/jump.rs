@@ -96,7 +96,10 @@ pub fn least_energy_jump<K: JumpKernel>(
     let pl = terms + 3;
     let inv_t = 1.0 / s.step;
     for k in 0..=n {
-        kernel.set_before(k, [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t]);
+        kernel.set_before(
+            k,
+            [s.pos[0][k * pl + 1] * inv_t, s.pos[1][k * pl + 1] * inv_t],
+        );
     }
     let cause = Cause::of(cause);
     // The largest pre-impact velocity component: the scale of the rounds' thresholds.
@@ -106,7 +109,7 @@ pub fn least_energy_jump<K: JumpKernel>(
         .fold(0.0f64, |m, v| m.max(v[0].abs()).max(v[1].abs()));
     let mut energy_before = 0.0;
     for round in 0..=4 * n + 4 {
-        kernel.factor_at(s.x, s.y, s.contact, s.slack)?;
+        kernel.factor_at(s.pos[0], s.pos[1], s.one_sided.contact, s.one_sided.slack)?;
         if round == 0 {
             energy_before = kernel.kinetic_energy(|k| kernel.before(k));
         }
@@ -119,10 +122,10 @@ pub fn least_energy_jump<K: JumpKernel>(
         match worst {
             Some((imp, link, i)) if one_sided && threshold > 0.0 && imp < -threshold => {
                 if link {
-                    s.slack[i] = true;
+                    s.one_sided.slack[i] = true;
                     kernel.set_released(false, i);
                 } else {
-                    s.contact[i] = false;
+                    s.one_sided.contact[i] = false;
                     kernel.set_released(true, i);
                 }
                 continue;
@@ -130,8 +133,8 @@ pub fn least_energy_jump<K: JumpKernel>(
             _ => {}
         }
         match taken_back(kernel, &s, pl, 1e-9 * vmax) {
-            Some((_, true, l)) => s.slack[l] = false,
-            Some((_, false, k)) => s.contact[k] = true,
+            Some((_, true, l)) => s.one_sided.slack[l] = false,
+            Some((_, false, k)) => s.one_sided.contact[k] = true,
             None => break,
         }
     }
@@ -183,11 +186,11 @@ fn solve_round<K: JumpKernel>(kernel: &mut K, s: &SeriesMut<'_>, cause: &Cause) 
     let n = kernel.jump_links();
     let jumps = cause.jumps;
     for l in 0..n {
-        let plain = kernel.plain_rows(l, s.slack[l]);
+        let plain = kernel.plain_rows(l, s.one_sided.slack[l]);
         let (v0, v1) = (kernel.before(l), kernel.before(l + 1));
         let [c, sn] = kernel.dir(l);
         let mut r = [0.0; 4];
-        if !s.slack[l] {
+        if !s.one_sided.slack[l] {
             let e = match cause.snap {
                 Some((link, e)) if link == l => e,
                 _ => 0.0,
@@ -199,13 +202,17 @@ fn solve_round<K: JumpKernel>(kernel: &mut K, s: &SeriesMut<'_>, cause: &Cause) 
         for (near, end, jump) in [(true, 0, jumps[0]), (false, n, jumps[1])] {
             let at_end = if near { l == 0 } else { l + 1 == n };
             if at_end && jump != [0.0; 2] && kernel.node_kind(end) == NodeKind::Prescribed {
-                kernel.add_prescribed_end(&mut r, l, near, jump, s.slack[l]);
+                kernel.add_prescribed_end(&mut r, l, near, jump, s.one_sided.slack[l]);
             }
         }
         // Resting nodes' known jumps -vy- go to the right side.
         let w = node_width(l, n);
         for (k, off) in [(l, 0), (l + 1, w)] {
-            if let Some(x) = kernel.node_kind(k).x_col().filter(|_| s.contact[k]) {
+            if let Some(x) = kernel
+                .node_kind(k)
+                .x_col()
+                .filter(|_| s.one_sided.contact[k])
+            {
                 let dy = -kernel.before(k)[1];
                 for (ri, row) in r.iter_mut().zip(&plain) {
                     *ri -= row[off + x + 1] * dy;
@@ -218,7 +225,7 @@ fn solve_round<K: JumpKernel>(kernel: &mut K, s: &SeriesMut<'_>, cause: &Cause) 
     for k in 0..=n {
         let u = kernel.sol(k);
         let (dx, dy) = match kernel.node_kind(k).x_col() {
-            Some(x) if s.contact[k] => (u[x], -kernel.before(k)[1]),
+            Some(x) if s.one_sided.contact[k] => (u[x], -kernel.before(k)[1]),
             Some(x) => (u[x], u[x + 1]),
             None if k == 0 => (jumps[0][0], jumps[0][1]),
             None => (jumps[1][0], jumps[1][1]),
@@ -242,17 +249,21 @@ fn most_negative_impulse<K: JumpKernel>(
     let mut scale = 0.0f64;
     let mut worst: Option<(f64, bool, usize)> = None;
     for l in 0..n {
-        if s.slack[l] || !slack_on {
+        if s.one_sided.slack[l] || !slack_on {
             continue;
         }
-        let imp = kernel.tension_impulse(l, s.contact);
+        let imp = kernel.tension_impulse(l, s.one_sided.contact);
         scale = scale.max(imp.abs());
         if cause.snap.is_none_or(|(link, _)| link != l) && worst.is_none_or(|w| imp < w.0) {
             worst = Some((imp, true, l));
         }
     }
     for k in 0..=n {
-        if let Some(x) = kernel.node_kind(k).x_col().filter(|_| s.contact[k]) {
+        if let Some(x) = kernel
+            .node_kind(k)
+            .x_col()
+            .filter(|_| s.one_sided.contact[k])
+        {
             let imp = kernel.sol(k)[x + 1];
             scale = scale.max(imp.abs());
             if cause.landing != Some(k) && worst.is_none_or(|w| imp < w.0) {
@@ -278,18 +289,19 @@ fn taken_back<K: JumpKernel>(
     let mut back: Option<(f64, bool, usize)> = None;
     let gap_closed = |l: usize| {
         let d = [
-            s.x[(l + 1) * pl] - s.x[l * pl],
-            s.y[(l + 1) * pl] - s.y[l * pl],
+            s.pos[0][(l + 1) * pl] - s.pos[0][l * pl],
+            s.pos[1][(l + 1) * pl] - s.pos[1][l * pl],
         ];
         let a = kernel.link_length(l);
         d[0] * d[0] + d[1] * d[1] >= a * a * (1.0 - 1e-9)
     };
     let bed = kernel.bed();
     let a0 = kernel.link_length(0);
-    let at_bed =
-        |k: usize| bed.is_some_and(|b| kernel.node_kind(k).moves() && s.y[k * pl] <= b + 1e-9 * a0);
+    let at_bed = |k: usize| {
+        bed.is_some_and(|b| kernel.node_kind(k).moves() && s.pos[1][k * pl] <= b + 1e-9 * a0)
+    };
     for l in 0..n {
-        if s.slack[l] && (kernel.released(false, l) || (slack_on && gap_closed(l))) {
+        if s.one_sided.slack[l] && (kernel.released(false, l) || (slack_on && gap_closed(l))) {
             let [c, sn] = kernel.dir(l);
             let (v0, v1) = (kernel.before(l), kernel.before(l + 1));
             let (j0, j1) = (kernel.jump(l), kernel.jump(l + 1));
@@ -300,7 +312,7 @@ fn taken_back<K: JumpKernel>(
         }
     }
     for k in 0..=n {
-        if !s.contact[k] && (kernel.released(true, k) || at_bed(k)) {
+        if !s.one_sided.contact[k] && (kernel.released(true, k) || at_bed(k)) {
             let vy = kernel.before(k)[1] + kernel.jump(k)[1];
             if -vy > tol && back.is_none_or(|b| -vy > b.0) {
                 back = Some((-vy, false, k));
@@ -327,8 +339,8 @@ fn after_jump<K: JumpKernel>(
     let mut out = Impulses::default();
     for k in 0..=n {
         let (v, dv) = (kernel.before(k), kernel.jump(k));
-        s.x[k * pl + 1] = (v[0] + dv[0]) * s.step;
-        s.y[k * pl + 1] = if s.contact[k] {
+        s.pos[0][k * pl + 1] = (v[0] + dv[0]) * s.step;
+        s.pos[1][k * pl + 1] = if s.one_sided.contact[k] {
             0.0
         } else {
             (v[1] + dv[1]) * s.step
@@ -343,15 +355,15 @@ fn after_jump<K: JumpKernel>(
         out.right = [u[0] * rm, u[1] * rm];
     }
     out.impulse = match cause.impact {
-        Impact::Snap { link, .. } => kernel.tension_impulse(link, s.contact) * rm,
+        Impact::Snap { link, .. } => kernel.tension_impulse(link, s.one_sided.contact) * rm,
         Impact::Landing { node, .. } => match kernel.node_kind(node).x_col() {
-            Some(x) if s.contact[node] => kernel.sol(node)[x + 1] * rm,
+            Some(x) if s.one_sided.contact[node] => kernel.sol(node)[x + 1] * rm,
             _ => 0.0,
         },
         Impact::Start { .. } => 0.0,
     };
     out.energy_before = energy_before;
     out.energy_after =
-        kernel.kinetic_energy(|k| [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t]);
+        kernel.kinetic_energy(|k| [s.pos[0][k * pl + 1] * inv_t, s.pos[1][k * pl + 1] * inv_t]);
     out
 }

@@ -97,13 +97,18 @@ pub struct LinkConstants {
     pub gravity: f64,
 }
 
-/// The series of one subinterval (Eq. 22 for one p): inputs and outputs of a kernel.
+/// The series of one subinterval (Eq. 22 for one p): inputs and outputs of a kernel, for
+/// nodes with D coordinates (the plane: D = 2, x horizontal and y up).
 ///
-/// Node k (zero-based, 0..=N) has position coefficients `x[k*(M+3) + j]`, j = 0..=M+2
-/// (the seed's A_{k+1,j}) and `y` likewise (B), and scaled pin-force coefficients
-/// `h[k*(M+1) + j]` = T^2 C_{k+1,j} / R, j = 0..=M, and `v` likewise (D).
+/// Coordinate i of node k (zero-based, 0..=N) has position coefficients
+/// `pos[i][k*(M+3) + j]`, j = 0..=M+2 (in the plane, `pos[0]` holds the seed's A_{k+1,j}
+/// and `pos[1]` its B_{k+1,j}), and scaled pin-force coefficients `force[i][k*(M+1) + j]`
+/// = T^2 C_{k+1,j} / R for i = 0 (D for i = 1), j = 0..=M. The last coordinate, D - 1, is
+/// the vertical ([`vertical`]). What an effect alone needs is grouped in its own buffers:
+/// [`PointForces`], [`DragBuffers`], [`OneSidedBuffers`], each empty when the scene does
+/// not have the effect.
 #[derive(Clone, Debug)]
-pub struct Series {
+pub struct Series<const D: usize = 2> {
     pub links: usize,
     pub terms: usize,
     /// Subinterval length T (s).
@@ -111,40 +116,78 @@ pub struct Series {
     /// Time at the subinterval's start t_p (s): what loads given in absolute time (a
     /// current U(y, t)) are evaluated from.
     pub t0: f64,
-    pub x: Vec<f64>,
-    pub y: Vec<f64>,
-    pub h: Vec<f64>,
-    pub v: Vec<f64>,
-    /// Distributed loads per unit length on link k, `q[k*(M+1) + j]` (N/m); empty when the
+    /// Position coefficients, one array per coordinate.
+    pub pos: [Vec<f64>; D],
+    /// Scaled pin-force coefficients, one array per coordinate.
+    pub force: [Vec<f64>; D],
+    /// Distributed loads per unit length on link k, `load[i][k*(M+1) + j]` (N/m), the
+    /// vertical one positive downwards like the weight (the seed's q and p); empty when the
     /// distributed-load effect is off.
-    pub q: Vec<f64>,
-    /// Like `q`, the vertical load p (positive downwards).
-    pub p: Vec<f64>,
-    /// Point forces at nodes (N, towards +X), `gx[k*(M+1) + j]`; empty unless a point
-    /// body has a force ([`crate::effects::points`]).
-    pub gx: Vec<f64>,
-    /// Like `gx`, towards +Y.
-    pub gy: Vec<f64>,
+    pub load: [Vec<f64>; D],
+    /// Point forces at nodes ([`crate::effects::points`]).
+    pub points: PointForces<D>,
+    /// Drag's branch signs and zero ([`crate::effects::drag`]).
+    pub drag: DragBuffers,
+    /// The one-sided constraints' active set and multipliers ([`crate::effects::seabed`],
+    /// [`crate::effects::slack`]).
+    pub one_sided: OneSidedBuffers,
+}
+
+/// The vertical coordinate of nodes with D coordinates: the last (y in the plane, z in
+/// space); gravity acts along its negative direction.
+#[inline(always)]
+pub const fn vertical(d: usize) -> usize {
+    d - 1
+}
+
+/// `[f(0), .., f(D - 1)]`, by a plain loop: `core::array::from_fn` and `<[T; D]>::map`
+/// go through a closure call per element that the compiler does not always inline, which
+/// measured 4 % of a whole run's instructions in the dense output and the projection.
+#[inline(always)]
+pub fn per_coordinate<T: Copy + Default, const D: usize>(mut f: impl FnMut(usize) -> T) -> [T; D] {
+    let mut v = [T::default(); D];
+    for (i, vi) in v.iter_mut().enumerate() {
+        *vi = f(i);
+    }
+    v
+}
+
+/// Point forces at nodes (N, along coordinate i), `force[i][k*(M+1) + j]`; empty unless a
+/// point body has a force ([`crate::effects::points`]).
+#[derive(Clone, Debug)]
+pub struct PointForces<const D: usize = 2> {
+    pub force: [Vec<f64>; D],
+}
+
+/// What a solve with drag keeps ([`crate::effects::drag`]).
+#[derive(Clone, Debug, Default)]
+pub struct DragBuffers {
     /// Drag branch signs, 4 per link (normal at node l, at node l+1, tangential at node l,
-    /// at node l+1; [`crate::effects::drag`]): the signs a solve used (0: a relative
-    /// velocity that stayed zero through order M). Empty without drag.
+    /// at node l+1): the signs a solve used (0: a relative velocity that stayed zero
+    /// through order M). Empty without drag.
     pub signs: Vec<f64>,
     /// Relative velocities (m/s) at or below this count as zero when a solve chooses the
-    /// drag's branches, beside each link's own round-off scale ([`crate::effects::drag`],
-    /// "Starts from rest"); set by the stepper from the chain's motion.
-    pub drag_zero: f64,
-    /// One-sided constraints ([`crate::effects::seabed`], [`crate::effects::slack`]): the
-    /// active set over the subinterval and the multipliers' series. Empty without them.
+    /// drag's branches, beside each link's own round-off scale ("Starts from rest"); set by
+    /// the stepper from the chain's motion.
+    pub zero: f64,
+}
+
+/// The one-sided constraints' active set over the subinterval and their multipliers'
+/// series ([`crate::effects::seabed`], [`crate::effects::slack`]). Empty without them.
+#[derive(Clone, Debug, Default)]
+pub struct OneSidedBuffers {
+    /// Whether node k rests on the bed.
     pub contact: Vec<bool>,
+    /// Whether link l is slack.
     pub slack: Vec<bool>,
-    /// Bed reaction of each node, scaled like `h`: `reaction[k*(M+1) + j]` (zero off the
-    /// bed).
+    /// Bed reaction of each node, scaled like `force`: `reaction[k*(M+1) + j]` (zero off
+    /// the bed).
     pub reaction: Vec<f64>,
-    /// Mean tension T_l of each link, scaled like `h`: `tension[l*(M+1) + j]`.
+    /// Mean tension T_l of each link, scaled like `force`: `tension[l*(M+1) + j]`.
     pub tension: Vec<f64>,
 }
 
-impl Series {
+impl<const D: usize> Series<D> {
     /// Zeroed series for N links and M terms; `loads` reserves the load series.
     pub fn new(links: usize, terms: usize, loads: bool) -> Self {
         let nodes = links + 1;
@@ -154,41 +197,36 @@ impl Series {
             terms,
             step: 0.0,
             t0: 0.0,
-            x: vec![0.0; nodes * (terms + 3)],
-            y: vec![0.0; nodes * (terms + 3)],
-            h: vec![0.0; nodes * (terms + 1)],
-            v: vec![0.0; nodes * (terms + 1)],
-            q: vec![0.0; load_len],
-            p: vec![0.0; load_len],
-            gx: Vec::new(),
-            gy: Vec::new(),
-            signs: Vec::new(),
-            drag_zero: 0.0,
-            contact: Vec::new(),
-            slack: Vec::new(),
-            reaction: Vec::new(),
-            tension: Vec::new(),
+            pos: core::array::from_fn(|_| vec![0.0; nodes * (terms + 3)]),
+            force: core::array::from_fn(|_| vec![0.0; nodes * (terms + 1)]),
+            load: core::array::from_fn(|_| vec![0.0; load_len]),
+            points: PointForces {
+                force: core::array::from_fn(|_| Vec::new()),
+            },
+            drag: DragBuffers::default(),
+            one_sided: OneSidedBuffers::default(),
         }
     }
     /// Reserves the one-sided constraints' active set and multiplier series.
     pub fn with_unilateral(mut self) -> Self {
         let (n, f) = (self.links, self.terms + 1);
-        self.contact = vec![false; n + 1];
-        self.slack = vec![false; n];
-        self.reaction = vec![0.0; (n + 1) * f];
-        self.tension = vec![0.0; n * f];
+        self.one_sided = OneSidedBuffers {
+            contact: vec![false; n + 1],
+            slack: vec![false; n],
+            reaction: vec![0.0; (n + 1) * f],
+            tension: vec![0.0; n * f],
+        };
         self
     }
     /// Reserves the drag branch signs.
     pub fn with_drag_signs(mut self) -> Self {
-        self.signs = vec![0.0; 4 * self.links];
+        self.drag.signs = vec![0.0; 4 * self.links];
         self
     }
     /// Reserves the point-force series of every node.
     pub fn with_node_forces(mut self) -> Self {
         let len = (self.links + 1) * (self.terms + 1);
-        self.gx = vec![0.0; len];
-        self.gy = vec![0.0; len];
+        self.points.force = core::array::from_fn(|_| vec![0.0; len]);
         self
     }
     /// Number of position coefficients per node, M + 3.
@@ -201,25 +239,35 @@ impl Series {
     pub fn force_len(&self) -> usize {
         self.terms + 1
     }
-    /// Position coefficients of node k (zero-based).
-    pub fn node_x(&self, k: usize) -> &[f64] {
+    /// Takes the values of `other`, series of the same sizes and effects, without
+    /// allocating.
+    pub fn copy_from(&mut self, other: &Series<D>) {
+        let pairs = (self.pos.iter_mut().zip(&other.pos))
+            .chain(self.force.iter_mut().zip(&other.force))
+            .chain(self.load.iter_mut().zip(&other.load))
+            .chain(self.points.force.iter_mut().zip(&other.points.force));
+        for (to, from) in pairs {
+            to.copy_from_slice(from);
+        }
+        self.drag.signs.copy_from_slice(&other.drag.signs);
+        let (s, o) = (&mut self.one_sided, &other.one_sided);
+        s.reaction.copy_from_slice(&o.reaction);
+        s.tension.copy_from_slice(&o.tension);
+        s.contact.copy_from_slice(&o.contact);
+        s.slack.copy_from_slice(&o.slack);
+        self.step = other.step;
+        self.t0 = other.t0;
+        self.drag.zero = other.drag.zero;
+    }
+    /// Coordinate i's position coefficients of node k (zero-based).
+    pub fn node_position(&self, i: usize, k: usize) -> &[f64] {
         let l = self.position_len();
-        &self.x[k * l..(k + 1) * l]
+        &self.pos[i][k * l..(k + 1) * l]
     }
-    /// Position coefficients of node k (zero-based).
-    pub fn node_y(&self, k: usize) -> &[f64] {
-        let l = self.position_len();
-        &self.y[k * l..(k + 1) * l]
-    }
-    /// Scaled force coefficients of node k (zero-based).
-    pub fn node_h(&self, k: usize) -> &[f64] {
+    /// Coordinate i's scaled force coefficients of node k (zero-based).
+    pub fn node_force(&self, i: usize, k: usize) -> &[f64] {
         let l = self.force_len();
-        &self.h[k * l..(k + 1) * l]
-    }
-    /// Scaled force coefficients of node k (zero-based).
-    pub fn node_v(&self, k: usize) -> &[f64] {
-        let l = self.force_len();
-        &self.v[k * l..(k + 1) * l]
+        &self.force[i][k * l..(k + 1) * l]
     }
 }
 
@@ -259,51 +307,79 @@ pub fn continue_coordinate(coeffs: &mut [f64]) {
 /// kernel reads and writes. Generated kernels check the lengths once and then work on
 /// fixed-size arrays.
 #[derive(Debug)]
-pub struct SeriesMut<'a> {
+pub struct SeriesMut<'a, const D: usize = 2> {
     /// Subinterval length T (s).
     pub step: f64,
     /// See [`Series::t0`].
     pub t0: f64,
-    pub x: &'a mut [f64],
-    pub y: &'a mut [f64],
-    pub h: &'a mut [f64],
-    pub v: &'a mut [f64],
+    /// See [`Series::pos`].
+    pub pos: [&'a mut [f64]; D],
+    /// See [`Series::force`].
+    pub force: [&'a mut [f64]; D],
     /// Load series per link, empty when the distributed-load effect is off.
-    pub q: &'a [f64],
-    pub p: &'a [f64],
+    pub load: [&'a [f64]; D],
     /// Point-force series per node, empty when no point body has a force.
-    pub gx: &'a [f64],
-    pub gy: &'a [f64],
-    /// Drag branch signs (see [`Series::signs`]), empty without drag.
+    pub points: [&'a [f64]; D],
+    /// See [`Series::drag`].
+    pub drag: DragView<'a>,
+    /// The one-sided constraints' active set and multipliers ([`Series::one_sided`]),
+    /// empty without them. An impact ([`Kernel::impact`]) may release constraints here; a
+    /// solve does not change them.
+    pub one_sided: OneSidedView<'a>,
+}
+
+/// A borrowed [`DragBuffers`].
+#[derive(Debug)]
+pub struct DragView<'a> {
     pub signs: &'a mut [f64],
-    /// See [`Series::drag_zero`].
-    pub drag_zero: f64,
-    /// The one-sided constraints' active set and multipliers ([`Series::contact`]),
-    /// empty without them.
-    /// An impact ([`Kernel::impact`]) may release constraints here; a solve does not
-    /// change them.
+    pub zero: f64,
+}
+
+/// A borrowed [`OneSidedBuffers`].
+#[derive(Debug)]
+pub struct OneSidedView<'a> {
     pub contact: &'a mut [bool],
     pub slack: &'a mut [bool],
     pub reaction: &'a mut [f64],
     pub tension: &'a mut [f64],
 }
 
-impl SeriesMut<'_> {
-    /// The same view for a shorter borrow (to hand to a kernel and keep this one).
-    pub fn reborrow(&mut self) -> SeriesMut<'_> {
+impl OneSidedView<'static> {
+    /// No one-sided constraints.
+    pub fn empty() -> Self {
+        OneSidedView {
+            contact: &mut [],
+            slack: &mut [],
+            reaction: &mut [],
+            tension: &mut [],
+        }
+    }
+}
+
+impl<const D: usize> SeriesMut<'static, D> {
+    /// A view of nothing: no coefficients, loads or effect buffers. The fixed-size drivers
+    /// fill in what their kernels read (`SeriesMut { pos, force, ..SeriesMut::bare() }`).
+    pub fn bare() -> Self {
         SeriesMut {
-            step: self.step,
-            t0: self.t0,
-            x: self.x,
-            y: self.y,
-            h: self.h,
-            v: self.v,
-            q: self.q,
-            p: self.p,
-            gx: self.gx,
-            gy: self.gy,
-            signs: self.signs,
-            drag_zero: self.drag_zero,
+            step: 0.0,
+            t0: 0.0,
+            pos: core::array::from_fn(|_| &mut [][..]),
+            force: core::array::from_fn(|_| &mut [][..]),
+            load: [&[]; D],
+            points: [&[]; D],
+            drag: DragView {
+                signs: &mut [],
+                zero: 0.0,
+            },
+            one_sided: OneSidedView::empty(),
+        }
+    }
+}
+
+impl OneSidedView<'_> {
+    /// The same view for a shorter borrow.
+    pub fn reborrow(&mut self) -> OneSidedView<'_> {
+        OneSidedView {
             contact: self.contact,
             slack: self.slack,
             reaction: self.reaction,
@@ -312,26 +388,45 @@ impl SeriesMut<'_> {
     }
 }
 
-impl Series {
-    /// The view a kernel works on.
-    pub fn view(&mut self) -> SeriesMut<'_> {
+impl<const D: usize> SeriesMut<'_, D> {
+    /// The same view for a shorter borrow (to hand to a kernel and keep this one).
+    pub fn reborrow(&mut self) -> SeriesMut<'_, D> {
         SeriesMut {
             step: self.step,
             t0: self.t0,
-            x: &mut self.x,
-            y: &mut self.y,
-            h: &mut self.h,
-            v: &mut self.v,
-            q: &self.q,
-            p: &self.p,
-            gx: &self.gx,
-            gy: &self.gy,
-            signs: &mut self.signs,
-            drag_zero: self.drag_zero,
-            contact: &mut self.contact,
-            slack: &mut self.slack,
-            reaction: &mut self.reaction,
-            tension: &mut self.tension,
+            pos: self.pos.each_mut().map(|c| &mut **c),
+            force: self.force.each_mut().map(|c| &mut **c),
+            load: self.load,
+            points: self.points,
+            drag: DragView {
+                signs: self.drag.signs,
+                zero: self.drag.zero,
+            },
+            one_sided: self.one_sided.reborrow(),
+        }
+    }
+}
+
+impl<const D: usize> Series<D> {
+    /// The view a kernel works on.
+    pub fn view(&mut self) -> SeriesMut<'_, D> {
+        SeriesMut {
+            step: self.step,
+            t0: self.t0,
+            pos: self.pos.each_mut().map(|c| c.as_mut_slice()),
+            force: self.force.each_mut().map(|c| c.as_mut_slice()),
+            load: self.load.each_ref().map(|c| c.as_slice()),
+            points: self.points.force.each_ref().map(|c| c.as_slice()),
+            drag: DragView {
+                signs: &mut self.drag.signs,
+                zero: self.drag.zero,
+            },
+            one_sided: OneSidedView {
+                contact: &mut self.one_sided.contact,
+                slack: &mut self.one_sided.slack,
+                reaction: &mut self.one_sided.reaction,
+                tension: &mut self.one_sided.tension,
+            },
         }
     }
 }
@@ -600,8 +695,8 @@ impl GenericKernel {
     fn load_directions(&mut self, inv_a: f64, s: &SeriesMut<'_>) {
         let pl = self.terms + 3;
         for l in 0..self.links {
-            let dx = s.x[(l + 1) * pl] - s.x[l * pl];
-            let dy = s.y[(l + 1) * pl] - s.y[l * pl];
+            let dx = s.pos[0][(l + 1) * pl] - s.pos[0][l * pl];
+            let dy = s.pos[1][(l + 1) * pl] - s.pos[1][l * pl];
             self.dirs[l] = [dx * inv_a, dy * inv_a];
         }
     }
@@ -686,7 +781,7 @@ impl Kernel for GenericKernel {
             inv_a,
             half_inv_a: 0.5 * inv_a,
             inv_mu: 1.0 / c.mass_per_length,
-            loads: !s.q.is_empty(),
+            loads: !s.load[0].is_empty(),
         };
         self.load_directions(inv_a, &s);
         factor(&mut self.lu, &self.dirs)?;
@@ -729,12 +824,12 @@ impl GenericKernel {
     fn check_shape(&self, s: &SeriesMut<'_>) -> Result<(), KernelError> {
         let (n, m) = (self.links, self.terms);
         let (pl, fl) = (m + 3, m + 1);
-        let loads = !s.q.is_empty();
-        if s.x.len() != (n + 1) * pl
-            || s.y.len() != (n + 1) * pl
-            || s.h.len() != (n + 1) * fl
-            || s.v.len() != (n + 1) * fl
-            || (loads && (s.q.len() != n * fl || s.p.len() != n * fl))
+        let loads = !s.load[0].is_empty();
+        if s.pos[0].len() != (n + 1) * pl
+            || s.pos[1].len() != (n + 1) * pl
+            || s.force[0].len() != (n + 1) * fl
+            || s.force[1].len() != (n + 1) * fl
+            || (loads && (s.load[0].len() != n * fl || s.load[1].len() != n * fl))
         {
             return Err(KernelError::Shape { links: n, terms: m });
         }
@@ -751,14 +846,14 @@ impl GenericKernel {
         let (pl, fl) = (m + 3, m + 1);
         for &k in &[0, n] {
             for j in 0..=m {
-                self.ax[k * fl + j] = phi2(j) * s.x[k * pl + j + 2];
-                self.ay[k * fl + j] = phi2(j) * s.y[k * pl + j + 2];
+                self.ax[k * fl + j] = phi2(j) * s.pos[0][k * pl + j + 2];
+                self.ay[k * fl + j] = phi2(j) * s.pos[1][k * pl + j + 2];
             }
         }
         for l in 0..n {
             for i in 0..2 {
-                self.da[l * pl + i] = s.x[(l + 1) * pl + i] - s.x[l * pl + i];
-                self.db[l * pl + i] = s.y[(l + 1) * pl + i] - s.y[l * pl + i];
+                self.da[l * pl + i] = s.pos[0][(l + 1) * pl + i] - s.pos[0][l * pl + i];
+                self.db[l * pl + i] = s.pos[1][(l + 1) * pl + i] - s.pos[1][l * pl + i];
             }
         }
     }
@@ -795,8 +890,8 @@ impl GenericKernel {
         }
         rc -= cauchy * inv_a;
         if c.loads {
-            let q = &s.q[l * fl..(l + 1) * fl];
-            let p = &s.p[l * fl..(l + 1) * fl];
+            let q = &s.load[0][l * fl..(l + 1) * fl];
+            let p = &s.load[1][l * fl..(l + 1) * fl];
             ra -= t2 * q[j] * inv_mu;
             rb += t2 * p[j] * inv_mu;
             let mut moment = 0.0;
@@ -826,14 +921,14 @@ impl GenericKernel {
         let (n, m) = (self.links, self.terms);
         let (pl, fl) = (m + 3, m + 1);
         let u = self.sol[k];
-        s.h[k * fl + j] = u[0];
-        s.v[k * fl + j] = u[1];
+        s.force[0][k * fl + j] = u[0];
+        s.force[1][k * fl + j] = u[1];
         if k > 0 && k < n {
             let (xa, ya) = (u[2], u[3]);
             self.ax[k * fl + j] = xa;
             self.ay[k * fl + j] = ya;
-            s.x[k * pl + j + 2] = xa * inv_phi;
-            s.y[k * pl + j + 2] = ya * inv_phi;
+            s.pos[0][k * pl + j + 2] = xa * inv_phi;
+            s.pos[1][k * pl + j + 2] = ya * inv_phi;
         }
     }
 
@@ -847,12 +942,12 @@ impl GenericKernel {
         let (pl, fl) = (m + 3, m + 1);
         let (k0, k1) = (l, l + 1);
         self.fx[l * fl + j] =
-            s.h[k1 * fl + j] - (2.0 * self.ax[k1 * fl + j] + self.ax[k0 * fl + j]) * SIXTH;
+            s.force[0][k1 * fl + j] - (2.0 * self.ax[k1 * fl + j] + self.ax[k0 * fl + j]) * SIXTH;
         self.fy[l * fl + j] =
-            s.v[k1 * fl + j] - (2.0 * self.ay[k1 * fl + j] + self.ay[k0 * fl + j]) * SIXTH;
+            s.force[1][k1 * fl + j] - (2.0 * self.ay[k1 * fl + j] + self.ay[k0 * fl + j]) * SIXTH;
         let i = j + 2;
-        self.da[l * pl + i] = s.x[k1 * pl + i] - s.x[k0 * pl + i];
-        self.db[l * pl + i] = s.y[k1 * pl + i] - s.y[k0 * pl + i];
+        self.da[l * pl + i] = s.pos[0][k1 * pl + i] - s.pos[0][k0 * pl + i];
+        self.db[l * pl + i] = s.pos[1][k1 * pl + i] - s.pos[1][k0 * pl + i];
     }
 }
 

@@ -416,7 +416,8 @@ fn chord<K: Kernel>(stepper: &Stepper<K>, tau: f64) -> f64 {
     let s = stepper.series();
     let ev = |c: &[f64]| horner(c, tau);
     let n = s.links;
-    (ev(s.node_x(n)) - ev(s.node_x(0))).hypot(ev(s.node_y(n)) - ev(s.node_y(0)))
+    (ev(s.node_position(0, n)) - ev(s.node_position(0, 0)))
+        .hypot(ev(s.node_position(1, n)) - ev(s.node_position(1, 0)))
 }
 
 /// The distance between the prescribed ends at time t when it is within 1e-6 of the chain
@@ -438,8 +439,8 @@ fn may_reach<K: Kernel>(stepper: &Stepper<K>, length: f64) -> bool {
     let s = stepper.series();
     let n = s.links;
     let bound = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| (q - p).abs()).sum::<f64>();
-    let bx = bound(s.node_x(0), s.node_x(n));
-    let by = bound(s.node_y(0), s.node_y(n));
+    let bx = bound(s.node_position(0, 0), s.node_position(0, n));
+    let by = bound(s.node_position(1, 0), s.node_position(1, n));
     bx * bx + by * by > length * length
 }
 
@@ -747,8 +748,8 @@ fn take_events<K: Kernel>(
     }
     summary.events.extend(events);
     let s = stepper.series();
-    frame.contact.copy_from_slice(&s.contact);
-    frame.slack.copy_from_slice(&s.slack);
+    frame.contact.copy_from_slice(&s.one_sided.contact);
+    frame.slack.copy_from_slice(&s.one_sided.slack);
     Ok(())
 }
 

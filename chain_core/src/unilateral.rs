@@ -103,7 +103,7 @@ impl ImpactSite {
     fn velocities(&self, s: &SeriesMut<'_>, pl: usize) -> [[f64; 2]; 2] {
         let inv_t = 1.0 / s.step;
         self.nodes
-            .map(|k| [s.x[k * pl + 1] * inv_t, s.y[k * pl + 1] * inv_t])
+            .map(|k| [s.pos[0][k * pl + 1] * inv_t, s.pos[1][k * pl + 1] * inv_t])
     }
 
     /// The largest tension T_l(1) of the neighbour links at the end of the subinterval
@@ -114,7 +114,7 @@ impl ImpactSite {
         let scale = reference_mass / (s.step * s.step);
         self.neighbours
             .clone()
-            .map(|l| scale * crate::numerics::at_one(&s.tension[l * fl..(l + 1) * fl])[0])
+            .map(|l| scale * crate::numerics::at_one(&s.one_sided.tension[l * fl..(l + 1) * fl])[0])
             .fold(0.0, f64::max)
     }
 
@@ -125,8 +125,8 @@ impl ImpactSite {
         let mut jump: f64 = 0.0;
         for &l in &self.links[..self.link_count] {
             let d = [
-                s.x[(l + 1) * pl] - s.x[l * pl],
-                s.y[(l + 1) * pl] - s.y[l * pl],
+                s.pos[0][(l + 1) * pl] - s.pos[0][l * pl],
+                s.pos[1][(l + 1) * pl] - s.pos[1][l * pl],
             ];
             let len = d[0].hypot(d[1]);
             if len == 0.0 {
@@ -154,7 +154,10 @@ struct Log<'a> {
 impl Log<'_> {
     /// The position and force coefficients per node of `s`.
     fn lens(&self, s: &SeriesMut<'_>) -> (usize, usize) {
-        (s.x.len() / (self.links + 1), s.h.len() / (self.links + 1))
+        (
+            s.pos[0].len() / (self.links + 1),
+            s.force[0].len() / (self.links + 1),
+        )
     }
 }
 

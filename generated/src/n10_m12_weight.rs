@@ -2715,10 +2715,12 @@ impl ::chain_core::kernel::Kernel for KernelN10M12Weight {
             links: 10,
             terms: 12,
         };
-        let x: &mut [f64; 165] = s.x.try_into().map_err(|_| shape)?;
-        let y: &mut [f64; 165] = s.y.try_into().map_err(|_| shape)?;
-        let h: &mut [f64; 143] = s.h.try_into().map_err(|_| shape)?;
-        let v: &mut [f64; 143] = s.v.try_into().map_err(|_| shape)?;
+        let [x, y] = s.pos;
+        let [h, v] = s.force;
+        let x: &mut [f64; 165] = x.try_into().map_err(|_| shape)?;
+        let y: &mut [f64; 165] = y.try_into().map_err(|_| shape)?;
+        let h: &mut [f64; 143] = h.try_into().map_err(|_| shape)?;
+        let v: &mut [f64; 143] = v.try_into().map_err(|_| shape)?;
         let a = c.link_length;
         let inv_a = 1.0 / a;
         let t2 = s.step * s.step;

@@ -2799,22 +2799,24 @@ impl ::chain_core::kernel::Kernel for KernelN10M13WeightSegmentsFreeRightBuoyanc
             links: 10,
             terms: 13,
         };
-        let x: &mut [f64; 176] = s.x.try_into().map_err(|_| shape)?;
-        let y: &mut [f64; 176] = s.y.try_into().map_err(|_| shape)?;
-        let h: &mut [f64; 154] = s.h.try_into().map_err(|_| shape)?;
-        let v: &mut [f64; 154] = s.v.try_into().map_err(|_| shape)?;
-        if !s.q.is_empty() {
+        let [x, y] = s.pos;
+        let [h, v] = s.force;
+        let x: &mut [f64; 176] = x.try_into().map_err(|_| shape)?;
+        let y: &mut [f64; 176] = y.try_into().map_err(|_| shape)?;
+        let h: &mut [f64; 154] = h.try_into().map_err(|_| shape)?;
+        let v: &mut [f64; 154] = v.try_into().map_err(|_| shape)?;
+        if !s.load[0].is_empty() {
             return Err(shape);
         }
         let (q, p): (&[f64], &[f64]) = (&[], &[]);
-        if !s.gx.is_empty() {
+        if !s.points[0].is_empty() {
             return Err(shape);
         }
         let (gx, gy): (&[f64], &[f64]) = (&[], &[]);
-        let signs: &mut [f64; 40] = s.signs.try_into().map_err(|_| shape)?;
+        let signs: &mut [f64; 40] = s.drag.signs.try_into().map_err(|_| shape)?;
         let t2 = s.step * s.step;
         let inv_t = 1.0 / s.step;
-        let zero = s.drag_zero;
+        let zero = s.drag.zero;
         let mut dirs = [[0.0f64; 2]; 10];
         for l in 0..10 {
             let inv_a = self.inv_a[l];

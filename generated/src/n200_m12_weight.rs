@@ -2715,10 +2715,12 @@ impl ::chain_core::kernel::Kernel for KernelN200M12Weight {
             links: 200,
             terms: 12,
         };
-        let x: &mut [f64; 3015] = s.x.try_into().map_err(|_| shape)?;
-        let y: &mut [f64; 3015] = s.y.try_into().map_err(|_| shape)?;
-        let h: &mut [f64; 2613] = s.h.try_into().map_err(|_| shape)?;
-        let v: &mut [f64; 2613] = s.v.try_into().map_err(|_| shape)?;
+        let [x, y] = s.pos;
+        let [h, v] = s.force;
+        let x: &mut [f64; 3015] = x.try_into().map_err(|_| shape)?;
+        let y: &mut [f64; 3015] = y.try_into().map_err(|_| shape)?;
+        let h: &mut [f64; 2613] = h.try_into().map_err(|_| shape)?;
+        let v: &mut [f64; 2613] = v.try_into().map_err(|_| shape)?;
         let a = c.link_length;
         let inv_a = 1.0 / a;
         let t2 = s.step * s.step;

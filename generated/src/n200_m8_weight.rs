@@ -2161,10 +2161,12 @@ impl ::chain_core::kernel::Kernel for KernelN200M8Weight {
             links: 200,
             terms: 8,
         };
-        let x: &mut [f64; 2211] = s.x.try_into().map_err(|_| shape)?;
-        let y: &mut [f64; 2211] = s.y.try_into().map_err(|_| shape)?;
-        let h: &mut [f64; 1809] = s.h.try_into().map_err(|_| shape)?;
-        let v: &mut [f64; 1809] = s.v.try_into().map_err(|_| shape)?;
+        let [x, y] = s.pos;
+        let [h, v] = s.force;
+        let x: &mut [f64; 2211] = x.try_into().map_err(|_| shape)?;
+        let y: &mut [f64; 2211] = y.try_into().map_err(|_| shape)?;
+        let h: &mut [f64; 1809] = h.try_into().map_err(|_| shape)?;
+        let v: &mut [f64; 1809] = v.try_into().map_err(|_| shape)?;
         let a = c.link_length;
         let inv_a = 1.0 / a;
         let t2 = s.step * s.step;

@@ -1375,10 +1375,12 @@ impl ::chain_core::kernel::Kernel for KernelN3M2Weight {
             links: 3,
             terms: 2,
         };
-        let x: &mut [f64; 20] = s.x.try_into().map_err(|_| shape)?;
-        let y: &mut [f64; 20] = s.y.try_into().map_err(|_| shape)?;
-        let h: &mut [f64; 12] = s.h.try_into().map_err(|_| shape)?;
-        let v: &mut [f64; 12] = s.v.try_into().map_err(|_| shape)?;
+        let [x, y] = s.pos;
+        let [h, v] = s.force;
+        let x: &mut [f64; 20] = x.try_into().map_err(|_| shape)?;
+        let y: &mut [f64; 20] = y.try_into().map_err(|_| shape)?;
+        let h: &mut [f64; 12] = h.try_into().map_err(|_| shape)?;
+        let v: &mut [f64; 12] = v.try_into().map_err(|_| shape)?;
         let a = c.link_length;
         let inv_a = 1.0 / a;
         let t2 = s.step * s.step;

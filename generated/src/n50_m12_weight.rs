@@ -2715,10 +2715,12 @@ impl ::chain_core::kernel::Kernel for KernelN50M12Weight {
             links: 50,
             terms: 12,
         };
-        let x: &mut [f64; 765] = s.x.try_into().map_err(|_| shape)?;
-        let y: &mut [f64; 765] = s.y.try_into().map_err(|_| shape)?;
-        let h: &mut [f64; 663] = s.h.try_into().map_err(|_| shape)?;
-        let v: &mut [f64; 663] = s.v.try_into().map_err(|_| shape)?;
+        let [x, y] = s.pos;
+        let [h, v] = s.force;
+        let x: &mut [f64; 765] = x.try_into().map_err(|_| shape)?;
+        let y: &mut [f64; 765] = y.try_into().map_err(|_| shape)?;
+        let h: &mut [f64; 663] = h.try_into().map_err(|_| shape)?;
+        let v: &mut [f64; 663] = v.try_into().map_err(|_| shape)?;
         let a = c.link_length;
         let inv_a = 1.0 / a;
         let t2 = s.step * s.step;

@@ -2860,26 +2860,29 @@ impl ::chain_core::kernel::Kernel for KernelN50M12WeightSegmentsSeabed {
             links: 50,
             terms: 12,
         };
-        let x: &mut [f64; 765] = s.x.try_into().map_err(|_| shape)?;
-        let y: &mut [f64; 765] = s.y.try_into().map_err(|_| shape)?;
-        let h: &mut [f64; 663] = s.h.try_into().map_err(|_| shape)?;
-        let v: &mut [f64; 663] = s.v.try_into().map_err(|_| shape)?;
-        if !s.q.is_empty() {
+        let [x, y] = s.pos;
+        let [h, v] = s.force;
+        let x: &mut [f64; 765] = x.try_into().map_err(|_| shape)?;
+        let y: &mut [f64; 765] = y.try_into().map_err(|_| shape)?;
+        let h: &mut [f64; 663] = h.try_into().map_err(|_| shape)?;
+        let v: &mut [f64; 663] = v.try_into().map_err(|_| shape)?;
+        if !s.load[0].is_empty() {
             return Err(shape);
         }
         let (q, p): (&[f64], &[f64]) = (&[], &[]);
-        if !s.gx.is_empty() {
+        if !s.points[0].is_empty() {
             return Err(shape);
         }
         let (gx, gy): (&[f64], &[f64]) = (&[], &[]);
         let signs: &mut [f64; 0] = &mut [];
         let t2 = s.step * s.step;
         let inv_t = 1.0 / s.step;
-        let zero = s.drag_zero;
-        let contact: &[bool; 51] = (&*s.contact).try_into().map_err(|_| shape)?;
-        let reaction: &mut [f64; 663] = s.reaction.try_into().map_err(|_| shape)?;
-        let tension: &mut [f64; 650] = s.tension.try_into().map_err(|_| shape)?;
-        if s.slack.len() != 50 || s.slack.iter().any(|&loose| loose) {
+        let zero = s.drag.zero;
+        let o = s.one_sided;
+        let contact: &[bool; 51] = (&*o.contact).try_into().map_err(|_| shape)?;
+        let reaction: &mut [f64; 663] = o.reaction.try_into().map_err(|_| shape)?;
+        let tension: &mut [f64; 650] = o.tension.try_into().map_err(|_| shape)?;
+        if o.slack.len() != 50 || o.slack.iter().any(|&loose| loose) {
             return Err(shape);
         }
         self.contact = *contact;
@@ -3181,9 +3184,8 @@ impl ::chain_core::kernel::Kernel for KernelN50M12WeightSegmentsSeabed {
             links: 50,
             terms: 12,
         };
-        if s.x.len() != 765 || s.y.len() != 765 || s.contact.len() != 51
-            || s.slack.len() != 50
-        {
+        let (o, [x, y]) = (&s.one_sided, &s.pos);
+        if [x.len(), y.len(), o.contact.len(), o.slack.len()] != [765, 765, 51, 50] {
             return Err(shape);
         }
         ::chain_core::jump::least_energy_jump(self, s, cause, 12)

@@ -1761,10 +1761,12 @@ impl ::chain_core::kernel::Kernel for KernelN50M5Weight {
             links: 50,
             terms: 5,
         };
-        let x: &mut [f64; 408] = s.x.try_into().map_err(|_| shape)?;
-        let y: &mut [f64; 408] = s.y.try_into().map_err(|_| shape)?;
-        let h: &mut [f64; 306] = s.h.try_into().map_err(|_| shape)?;
-        let v: &mut [f64; 306] = s.v.try_into().map_err(|_| shape)?;
+        let [x, y] = s.pos;
+        let [h, v] = s.force;
+        let x: &mut [f64; 408] = x.try_into().map_err(|_| shape)?;
+        let y: &mut [f64; 408] = y.try_into().map_err(|_| shape)?;
+        let h: &mut [f64; 306] = h.try_into().map_err(|_| shape)?;
+        let v: &mut [f64; 306] = v.try_into().map_err(|_| shape)?;
         let a = c.link_length;
         let inv_a = 1.0 / a;
         let t2 = s.step * s.step;

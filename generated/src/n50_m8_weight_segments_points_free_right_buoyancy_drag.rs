@@ -2356,22 +2356,24 @@ for KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
             links: 50,
             terms: 8,
         };
-        let x: &mut [f64; 561] = s.x.try_into().map_err(|_| shape)?;
-        let y: &mut [f64; 561] = s.y.try_into().map_err(|_| shape)?;
-        let h: &mut [f64; 459] = s.h.try_into().map_err(|_| shape)?;
-        let v: &mut [f64; 459] = s.v.try_into().map_err(|_| shape)?;
-        if !s.q.is_empty() {
+        let [x, y] = s.pos;
+        let [h, v] = s.force;
+        let x: &mut [f64; 561] = x.try_into().map_err(|_| shape)?;
+        let y: &mut [f64; 561] = y.try_into().map_err(|_| shape)?;
+        let h: &mut [f64; 459] = h.try_into().map_err(|_| shape)?;
+        let v: &mut [f64; 459] = v.try_into().map_err(|_| shape)?;
+        if !s.load[0].is_empty() {
             return Err(shape);
         }
         let (q, p): (&[f64], &[f64]) = (&[], &[]);
-        let (gx, gy) = (s.gx, s.gy);
+        let [gx, gy] = s.points;
         if !gx.is_empty() && (gx.len() != 459 || gy.len() != 459) {
             return Err(shape);
         }
-        let signs: &mut [f64; 200] = s.signs.try_into().map_err(|_| shape)?;
+        let signs: &mut [f64; 200] = s.drag.signs.try_into().map_err(|_| shape)?;
         let t2 = s.step * s.step;
         let inv_t = 1.0 / s.step;
-        let zero = s.drag_zero;
+        let zero = s.drag.zero;
         let mut dirs = [[0.0f64; 2]; 50];
         for l in 0..50 {
             let inv_a = self.inv_a[l];

@@ -51,8 +51,8 @@ fn ticks_do_not_allocate_and_match_the_stepper() {
     let mut series = chain_core::kernel::Series::new(10, 5, false);
     series.step = dt;
     for k in 0..=10 {
-        series.x[k * 8] = start.nodes[k][0];
-        series.y[k * 8] = start.nodes[k][1];
+        series.pos[0][k * 8] = start.nodes[k][0];
+        series.pos[1][k * 8] = start.nodes[k][1];
     }
     let before = allocations();
     let mut worst: f64 = 0.0;
@@ -62,12 +62,12 @@ fn ticks_do_not_allocate_and_match_the_stepper() {
         // Generic: continuation then the same end coefficients.
         if tick > 0 {
             for k in 1..10 {
-                continue_coordinate(&mut series.x[k * 8..(k + 1) * 8]);
-                continue_coordinate(&mut series.y[k * 8..(k + 1) * 8]);
+                continue_coordinate(&mut series.pos[0][k * 8..(k + 1) * 8]);
+                continue_coordinate(&mut series.pos[1][k * 8..(k + 1) * 8]);
             }
         }
         let e = fairlead(t);
-        for (c, i) in [(&mut series.x, 0), (&mut series.y, 1)] {
+        for (i, c) in series.pos.iter_mut().enumerate() {
             let s = &mut c[80..88];
             s.fill(0.0);
             s[0] = e.pos[i];
@@ -77,7 +77,7 @@ fn ticks_do_not_allocate_and_match_the_stepper() {
         generic.solve(&constants, series.view()).unwrap();
         let scale = 4.7 * 50.0 / 9.81 / (dt * dt);
         let f = fixed.pin_force(10, 0.0);
-        let g = [scale * series.h[60], scale * series.v[60]];
+        let g = [scale * series.force[0][60], scale * series.force[1][60]];
         worst = worst.max((f[0] - g[0]).abs().max((f[1] - g[1]).abs()) / g[1].abs());
     }
     let after = allocations();

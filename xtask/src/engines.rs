@@ -93,7 +93,12 @@ fn lockstep<H: Kernel + Clone, K: Kernel + Clone>(
         t_generated += b.0;
         steps += a.1;
         let (s, g) = (generic.series(), generated.series());
-        if a.1 != b.1 || s.x != g.x || s.y != g.y || s.h != g.h || s.v != g.v {
+        if a.1 != b.1
+            || s.pos[0] != g.pos[0]
+            || s.pos[1] != g.pos[1]
+            || s.force[0] != g.force[0]
+            || s.force[1] != g.force[1]
+        {
             return Err(format!(
                 "the engines' series differ by t = {until} s: not the same steps"
             ));
@@ -157,7 +162,7 @@ fn kernel_only<H: Kernel + Clone, K: Kernel + Clone>(
         best_h = best_h.min(h);
         best_g = best_g.min(g);
     }
-    if sh.h != sg.h || sh.x != sg.x {
+    if sh.force[0] != sg.force[0] || sh.pos[0] != sg.pos[0] {
         return Err("the kernels' repeated solves differ".into());
     }
     Ok((best_h, best_g))

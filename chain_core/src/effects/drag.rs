@@ -535,8 +535,8 @@ impl DragCheck {
         let inv_t = 1.0 / series.step;
         time_series(series.t0, series.step, &mut self.time);
         for k in 0..=series.links {
-            let x = &series.x[k * pl..(k + 1) * pl];
-            let y = &series.y[k * pl..(k + 1) * pl];
+            let x = &series.pos[0][k * pl..(k + 1) * pl];
+            let y = &series.pos[1][k * pl..(k + 1) * pl];
             match current {
                 None => self.cur.fill(0.0),
                 Some(Current::Uniform(u)) => {
@@ -569,12 +569,12 @@ impl DragCheck {
         let len = self.terms + 2;
         let pl = series.position_len();
         let (x0, x1) = (
-            &series.x[l * pl..l * pl + len],
-            &series.x[(l + 1) * pl..(l + 1) * pl + len],
+            &series.pos[0][l * pl..l * pl + len],
+            &series.pos[0][(l + 1) * pl..(l + 1) * pl + len],
         );
         let (y0, y1) = (
-            &series.y[l * pl..l * pl + len],
-            &series.y[(l + 1) * pl..(l + 1) * pl + len],
+            &series.pos[1][l * pl..l * pl + len],
+            &series.pos[1][(l + 1) * pl..(l + 1) * pl + len],
         );
         for i in 0..len {
             self.da[i] = x1[i] - x0[i];
@@ -666,17 +666,17 @@ impl DragCheck {
     pub fn resolve_threshold(&mut self, props: &ChainProps, series: &Series) -> Option<f64> {
         self.velocities(props.current.as_ref(), series);
         let threshold = ZERO_SPEED * self.motion_scale();
-        if threshold <= series.drag_zero {
+        if threshold <= series.drag.zero {
             return None;
         }
         let len = self.terms + 2;
         let pl = series.position_len();
         let size = |k: usize| self.vx[k * len].abs() + self.vy[k * len].abs();
         for l in 0..series.links {
-            let used = series.drag_zero.max(ZERO_SPEED * size(l).max(size(l + 1)));
+            let used = series.drag.zero.max(ZERO_SPEED * size(l).max(size(l + 1)));
             let d = [
-                series.x[(l + 1) * pl] - series.x[l * pl],
-                series.y[(l + 1) * pl] - series.y[l * pl],
+                series.pos[0][(l + 1) * pl] - series.pos[0][l * pl],
+                series.pos[1][(l + 1) * pl] - series.pos[1][l * pl],
             ];
             for which in ENDPOINTS {
                 if coefficient(props, l, which) == 0.0 {
@@ -705,7 +705,7 @@ impl DragCheck {
     /// takes the sign of its first coefficient above zero, if any. From the velocities of
     /// the last [`Self::velocities`] or [`Self::resolve_threshold`] on these series.
     pub fn first_crossing(&mut self, props: &ChainProps, series: &Series) -> Option<f64> {
-        let zero = series.drag_zero.max(ZERO_SPEED * self.motion_scale());
+        let zero = series.drag.zero.max(ZERO_SPEED * self.motion_scale());
         let len = self.terms + 2;
         let mut first: Option<f64> = None;
         for l in 0..series.links {
@@ -729,12 +729,12 @@ impl DragCheck {
                         ];
                     }
                 }
-                let s = series.signs[4 * l + e];
+                let s = series.drag.signs[4 * l + e];
                 if s != 0.0 && self.one_signed(props.inv_a[l], l, which, &sums, s, zero) {
                     continue;
                 }
                 self.endpoint(props.inv_a[l], l, which);
-                let s = match series.signs[4 * l + e] {
+                let s = match series.drag.signs[4 * l + e] {
                     0.0 => match self.w.iter().find(|v| v.abs() > zero) {
                         Some(v) => v.signum(),
                         None => continue,

@@ -372,7 +372,10 @@ impl EffectKernel {
     /// of [`crate::jump::least_energy_jump`] on this kernel's matrix.
     fn impact_jump(&mut self, s: SeriesMut<'_>, cause: Impact) -> Result<Impulses, KernelError> {
         let (n, m) = (self.props.links, self.terms);
-        if s.x.len() != (n + 1) * (m + 3) || s.contact.len() != n + 1 || s.slack.len() != n {
+        if s.pos[0].len() != (n + 1) * (m + 3)
+            || s.one_sided.contact.len() != n + 1
+            || s.one_sided.slack.len() != n
+        {
             return Err(KernelError::Shape { links: n, terms: m });
         }
         crate::jump::least_energy_jump(self, s, cause, m)
@@ -397,18 +400,18 @@ impl EffectKernel {
         series.step = 1.0;
         let pl = series.position_len();
         for k in 0..=n {
-            series.x[k * pl] = nodes[k][0];
-            series.y[k * pl] = nodes[k][1];
+            series.pos[0][k * pl] = nodes[k][0];
+            series.pos[1][k * pl] = nodes[k][1];
             let v = given.map_or([0.0; 2], |g| g[k]);
-            series.x[k * pl + 1] = v[0];
-            series.y[k * pl + 1] = v[1];
+            series.pos[0][k * pl + 1] = v[0];
+            series.pos[1][k * pl + 1] = v[1];
             if let Some(b) = self
                 .props
                 .bed
                 .filter(|_| self.props.rests_at_start(k, nodes[k][1]))
             {
-                series.contact[k] = true;
-                series.y[k * pl] = b;
+                series.one_sided.contact[k] = true;
+                series.pos[1][k * pl] = b;
             }
         }
         let [left, right] = match given {
@@ -417,7 +420,7 @@ impl EffectKernel {
         };
         self.impact_jump(series.view(), Impact::Start { left, right })?;
         Ok((0..=n)
-            .map(|k| [series.x[k * pl + 1], series.y[k * pl + 1]])
+            .map(|k| [series.pos[0][k * pl + 1], series.pos[1][k * pl + 1]])
             .collect())
     }
 }
@@ -568,7 +571,7 @@ impl Kernel for EffectKernel {
 
     fn solve(&mut self, _c: &LinkConstants, s: SeriesMut<'_>) -> Result<(), KernelError> {
         // Compiled twice: without one-sided constraints the loops carry none of their code.
-        if s.contact.is_empty() {
+        if s.one_sided.contact.is_empty() {
             self.solve_orders::<false>(s)
         } else {
             self.solve_orders::<true>(s)
@@ -588,19 +591,29 @@ impl EffectKernel {
         let (n, m) = (self.props.links, self.terms);
         self.check_shape::<UNILATERAL>(&s)?;
         let pl = m + 3;
-        self.prepare(|k| [s.x[k * pl], s.y[k * pl]], s.contact, s.slack)?;
+        self.prepare(
+            |k| [s.pos[0][k * pl], s.pos[1][k * pl]],
+            s.one_sided.contact,
+            s.one_sided.slack,
+        )?;
         let c = OrderConstants {
             t2: s.step * s.step,
             inv_r: 1.0 / self.props.reference_mass,
             inv_t: 1.0 / s.step,
-            loads: !s.q.is_empty(),
-            forces: !s.gx.is_empty(),
+            loads: !s.load[0].is_empty(),
+            forces: !s.points[0].is_empty(),
             added: self.frozen.alpha.iter().any(|&a| a != 0.0),
         };
         self.start_orders(&s);
         for j in 0..=m {
             if let Some(d) = &mut self.drag {
-                d.relative_velocities(self.props.current.as_ref(), &*s.x, &*s.y, j, c.inv_t)?;
+                d.relative_velocities(
+                    self.props.current.as_ref(),
+                    &*s.pos[0],
+                    &*s.pos[1],
+                    j,
+                    c.inv_t,
+                )?;
             }
             for l in 0..n {
                 let r = self.link_right_sides::<UNILATERAL>(&s, &c, l, j)?;
@@ -617,7 +630,7 @@ impl EffectKernel {
         }
         if let Some(d) = &self.drag {
             // The branches used, for the residual check and the crossing search.
-            d.record_signs(s.signs);
+            d.record_signs(s.drag.signs);
         }
         Ok(())
     }
@@ -627,23 +640,23 @@ impl EffectKernel {
     fn check_shape<const UNILATERAL: bool>(&self, s: &SeriesMut<'_>) -> Result<(), KernelError> {
         let (n, m) = (self.props.links, self.terms);
         let (pl, fl) = (m + 3, m + 1);
-        let loads = !s.q.is_empty();
-        let forces = !s.gx.is_empty();
-        if s.x.len() != (n + 1) * pl
-            || s.y.len() != (n + 1) * pl
-            || s.h.len() != (n + 1) * fl
-            || s.v.len() != (n + 1) * fl
-            || (loads && (s.q.len() != n * fl || s.p.len() != n * fl))
-            || (forces && (s.gx.len() != (n + 1) * fl || s.gy.len() != (n + 1) * fl))
-            || (self.drag.is_some() && s.signs.len() != 4 * n)
+        let loads = !s.load[0].is_empty();
+        let forces = !s.points[0].is_empty();
+        if s.pos[0].len() != (n + 1) * pl
+            || s.pos[1].len() != (n + 1) * pl
+            || s.force[0].len() != (n + 1) * fl
+            || s.force[1].len() != (n + 1) * fl
+            || (loads && (s.load[0].len() != n * fl || s.load[1].len() != n * fl))
+            || (forces && (s.points[0].len() != (n + 1) * fl || s.points[1].len() != (n + 1) * fl))
+            || (self.drag.is_some() && s.drag.signs.len() != 4 * n)
         {
             return Err(KernelError::Shape { links: n, terms: m });
         }
         if UNILATERAL
-            && (s.contact.len() != n + 1
-                || s.slack.len() != n
-                || s.reaction.len() != (n + 1) * fl
-                || s.tension.len() != n * fl
+            && (s.one_sided.contact.len() != n + 1
+                || s.one_sided.slack.len() != n
+                || s.one_sided.reaction.len() != (n + 1) * fl
+                || s.one_sided.tension.len() != n * fl
                 || self.ex.len() != n * fl)
         {
             return Err(KernelError::Shape { links: n, terms: m });
@@ -660,15 +673,15 @@ impl EffectKernel {
         for k in [0, n] {
             if self.props.kind(k) == NodeKind::Prescribed {
                 for j in 0..=m {
-                    self.ax[k * fl + j] = phi2(j) * s.x[k * pl + j + 2];
-                    self.ay[k * fl + j] = phi2(j) * s.y[k * pl + j + 2];
+                    self.ax[k * fl + j] = phi2(j) * s.pos[0][k * pl + j + 2];
+                    self.ay[k * fl + j] = phi2(j) * s.pos[1][k * pl + j + 2];
                 }
             }
         }
         for l in 0..n {
             for i in 0..2 {
-                self.da[l * pl + i] = s.x[(l + 1) * pl + i] - s.x[l * pl + i];
-                self.db[l * pl + i] = s.y[(l + 1) * pl + i] - s.y[l * pl + i];
+                self.da[l * pl + i] = s.pos[0][(l + 1) * pl + i] - s.pos[0][l * pl + i];
+                self.db[l * pl + i] = s.pos[1][(l + 1) * pl + i] - s.pos[1][l * pl + i];
             }
         }
         if let Some(d) = &mut self.drag {
@@ -682,7 +695,8 @@ impl EffectKernel {
     fn node_load(&self, s: &SeriesMut<'_>, c: &OrderConstants, k: usize, j: usize) -> [f64; 2] {
         let fl = self.terms + 1;
         super::points::point_load(
-            c.forces.then(|| [s.gx[k * fl + j], s.gy[k * fl + j]]),
+            c.forces
+                .then(|| [s.points[0][k * fl + j], s.points[1][k * fl + j]]),
             self.frozen.node_vert[k],
             j,
             c.t2,
@@ -704,7 +718,7 @@ impl EffectKernel {
     ) -> Result<[f64; 4], KernelError> {
         let (n, m) = (self.props.links, self.terms);
         let (pl, fl) = (m + 3, m + 1);
-        let loose = UNILATERAL && s.slack[l];
+        let loose = UNILATERAL && s.one_sided.slack[l];
         let inv_a = self.props.inv_a[l];
         if c.added {
             let da = &self.da[l * pl..(l + 1) * pl];
@@ -775,8 +789,8 @@ impl EffectKernel {
         let (t2, inv_r, a) = (c.t2, c.inv_r, self.props.a[l]);
         let da = &self.da[l * pl..(l + 1) * pl];
         let db = &self.db[l * pl..(l + 1) * pl];
-        let q = &s.q[l * fl..(l + 1) * fl];
-        let p = &s.p[l * fl..(l + 1) * fl];
+        let q = &s.load[0][l * fl..(l + 1) * fl];
+        let p = &s.load[1][l * fl..(l + 1) * fl];
         r[0] -= t2 * q[j] * a * inv_r;
         r[1] += t2 * p[j] * a * inv_r;
         let mut moment = 0.0;
@@ -857,7 +871,7 @@ impl EffectKernel {
             let wet = self.frozen.wet[l];
             let (cn, ct) = (self.props.drag_n[l] * wet, self.props.drag_t[l] * wet);
             if cn != 0.0 || ct != 0.0 {
-                let [fx, fy, mo] = d.link_order(l, j, s.drag_zero, (da, db, inv_a), (cn, ct, a))?;
+                let [fx, fy, mo] = d.link_order(l, j, s.drag.zero, (da, db, inv_a), (cn, ct, a))?;
                 r[0] -= t2 * fx * inv_r;
                 r[1] -= t2 * fy * inv_r;
                 r[2] -= t2 * mo * inv_r * inv_a;
@@ -914,7 +928,7 @@ impl EffectKernel {
         inv_phi: f64,
     ) {
         let (pl, fl) = (self.terms + 3, self.terms + 1);
-        let contact = |k: usize| UNILATERAL && s.contact[k];
+        let contact = |k: usize| UNILATERAL && s.one_sided.contact[k];
         let u = self.sol[k];
         let kind = self.props.kind(k);
         // The bed's reaction of a resting node, in its Y column.
@@ -927,11 +941,11 @@ impl EffectKernel {
             }
             self.ax[k * fl + j] = xa;
             self.ay[k * fl + j] = ya;
-            s.x[k * pl + j + 2] = xa * inv_phi;
-            s.y[k * pl + j + 2] = ya * inv_phi;
+            s.pos[0][k * pl + j + 2] = xa * inv_phi;
+            s.pos[1][k * pl + j + 2] = ya * inv_phi;
         }
         if UNILATERAL {
-            s.reaction[k * fl + j] = bed;
+            s.one_sided.reaction[k * fl + j] = bed;
         }
         match kind {
             NodeKind::Free => {
@@ -943,12 +957,12 @@ impl EffectKernel {
                     [self.ax[k * fl + j], self.ay[k * fl + j]],
                     k == 0,
                 );
-                s.h[k * fl + j] = h;
-                s.v[k * fl + j] = v;
+                s.force[0][k * fl + j] = h;
+                s.force[1][k * fl + j] = v;
             }
             _ => {
-                s.h[k * fl + j] = u[0];
-                s.v[k * fl + j] = u[1];
+                s.force[0][k * fl + j] = u[0];
+                s.force[1][k * fl + j] = u[1];
             }
         }
     }
@@ -968,14 +982,14 @@ impl EffectKernel {
         let (k0, k1) = (l, l + 1);
         let inertia = self.props.rho[l] + self.frozen.alpha[l];
         // H'_{l+1}: the far node's force as link l sees it.
-        let (mut hx, mut hy) = (s.h[k1 * fl + j], s.v[k1 * fl + j]);
+        let (mut hx, mut hy) = (s.force[0][k1 * fl + j], s.force[1][k1 * fl + j]);
         if self.props.kind(k1) == NodeKind::Interior {
             let [gx, gy] = self.node_load(s, c, k1, j);
             let mu = self.props.node_mass[k1];
             hx += gx - mu * self.ax[k1 * fl + j];
             hy += gy - mu * self.ay[k1 * fl + j];
             if UNILATERAL {
-                hy += s.reaction[k1 * fl + j];
+                hy += s.one_sided.reaction[k1 * fl + j];
             }
         }
         self.fx[l * fl + j] =
@@ -983,13 +997,15 @@ impl EffectKernel {
         self.fy[l * fl + j] =
             hy - inertia * (2.0 * self.ay[k1 * fl + j] + self.ay[k0 * fl + j]) * SIXTH;
         let i = j + 2;
-        self.da[l * pl + i] = s.x[k1 * pl + i] - s.x[k0 * pl + i];
-        self.db[l * pl + i] = s.y[k1 * pl + i] - s.y[k0 * pl + i];
+        self.da[l * pl + i] = s.pos[0][k1 * pl + i] - s.pos[0][k0 * pl + i];
+        self.db[l * pl + i] = s.pos[1][k1 * pl + i] - s.pos[1][k0 * pl + i];
         if UNILATERAL {
             // The stretch force E_lj and the mean tension's order j (slack).
             let r6 = self.props.rho[l] * SIXTH;
-            let ex = hx + s.h[k0 * fl + j] - r6 * (self.ax[k1 * fl + j] - self.ax[k0 * fl + j]);
-            let ey = hy + s.v[k0 * fl + j] - r6 * (self.ay[k1 * fl + j] - self.ay[k0 * fl + j]);
+            let ex =
+                hx + s.force[0][k0 * fl + j] - r6 * (self.ax[k1 * fl + j] - self.ax[k0 * fl + j]);
+            let ey =
+                hy + s.force[1][k0 * fl + j] - r6 * (self.ay[k1 * fl + j] - self.ay[k0 * fl + j]);
             self.ex[l * fl + j] = ex;
             self.ey[l * fl + j] = ey;
             let e = super::slack::stretch_projection(
@@ -1001,7 +1017,7 @@ impl EffectKernel {
                 j,
                 t2 * (self.frozen.vert[l] - 2.0 * self.frozen.vert_moment[l]),
             );
-            s.tension[l * fl + j] = 0.5 * e * self.props.inv_a[l];
+            s.one_sided.tension[l * fl + j] = 0.5 * e * self.props.inv_a[l];
         }
     }
 }
@@ -1047,7 +1063,7 @@ pub fn residual(props: &ChainProps, series: &Series, work: &mut ResidualWork) ->
     let pl = series.position_len();
     let ResidualWork { frozen, drag } = work;
     let mut drag = drag.as_mut();
-    frozen.update(props, |k| series.y[k * pl]);
+    frozen.update(props, |k| series.pos[1][k * pl]);
     let end = AtEnd::new(props, series, frozen);
     let raise = raise_to_magnitude;
     let mut scale = end.pin_force_scale();
@@ -1060,7 +1076,7 @@ pub fn residual(props: &ChainProps, series: &Series, work: &mut ResidualWork) ->
     for l in 0..n {
         let right = end.node(l + 1);
         // A slack link has no length constraint (slack module).
-        if !series.slack.get(l).copied().unwrap_or(false) {
+        if !series.one_sided.slack.get(l).copied().unwrap_or(false) {
             end.constraint_residuals(&mut r, l, &left, &right);
         }
         raise(&mut scale, right.0[2]);
@@ -1118,8 +1134,8 @@ impl<'a> AtEnd<'a> {
             t_end: series.t0 + t,
             pl: series.position_len(),
             fl: series.force_len(),
-            loads: !series.q.is_empty(),
-            forces: !series.gx.is_empty(),
+            loads: !series.load[0].is_empty(),
+            forces: !series.points.force[0].is_empty(),
         }
     }
 
@@ -1127,8 +1143,8 @@ impl<'a> AtEnd<'a> {
     #[inline(always)]
     fn node(&self, k: usize) -> NodeAtEnd {
         let pl = self.pl;
-        let xs = &self.series.x[k * pl..(k + 1) * pl];
-        let ys = &self.series.y[k * pl..(k + 1) * pl];
+        let xs = &self.series.pos[0][k * pl..(k + 1) * pl];
+        let ys = &self.series.pos[1][k * pl..(k + 1) * pl];
         (at_one(xs), at_one(ys), [xs[0], ys[0]], [xs[1], ys[1]])
     }
 
@@ -1145,8 +1161,8 @@ impl<'a> AtEnd<'a> {
         let (t2, fl) = (self.t2, self.fl);
         let (mut gx, mut gy) = (0.0, -t2 * self.frozen.node_vert[k]);
         if self.forces {
-            gx += t2 * horner(&self.series.gx[k * fl..(k + 1) * fl], 1.0) * self.inv_r;
-            gy += t2 * horner(&self.series.gy[k * fl..(k + 1) * fl], 1.0) * self.inv_r;
+            gx += t2 * horner(&self.series.points.force[0][k * fl..(k + 1) * fl], 1.0) * self.inv_r;
+            gy += t2 * horner(&self.series.points.force[1][k * fl..(k + 1) * fl], 1.0) * self.inv_r;
         }
         [gx, gy]
     }
@@ -1157,8 +1173,8 @@ impl<'a> AtEnd<'a> {
     fn pin_force_scale(&self) -> f64 {
         let mut scale = self.t2 * self.props.gravity;
         for k in 0..=self.props.links {
-            raise_to_magnitude(&mut scale, self.sum(&self.series.h, k));
-            raise_to_magnitude(&mut scale, self.sum(&self.series.v, k));
+            raise_to_magnitude(&mut scale, self.sum(&self.series.force[0], k));
+            raise_to_magnitude(&mut scale, self.sum(&self.series.force[1], k));
         }
         scale
     }
@@ -1192,14 +1208,17 @@ impl<'a> AtEnd<'a> {
     fn far_force(&self, l: usize, right: &NodeAtEnd) -> [f64; 2] {
         let (props, series) = (self.props, self.series);
         let k1 = l + 1;
-        let (mut hx, mut hy) = (self.sum(&series.h, k1), self.sum(&series.v, k1));
+        let (mut hx, mut hy) = (
+            self.sum(&series.force[0], k1),
+            self.sum(&series.force[1], k1),
+        );
         if props.kind(k1) == NodeKind::Interior {
             let [gx, gy] = self.node_load(k1);
             let mu = props.node_mass[k1];
             hx += gx - mu * right.0[2];
             hy += gy - mu * right.1[2];
-            if !series.reaction.is_empty() {
-                hy += self.sum(&series.reaction, k1);
+            if !series.one_sided.reaction.is_empty() {
+                hy += self.sum(&series.one_sided.reaction, k1);
             }
         }
         [hx, hy]
@@ -1217,7 +1236,7 @@ impl<'a> AtEnd<'a> {
         let [hx, hy] = self.far_force(l, right);
         // The near node's force as link l sees it: -(H_l, V_l) (for a free left end, the
         // series already hold mu X - G).
-        let (h0, v0) = (self.sum(&series.h, l), self.sum(&series.v, l));
+        let (h0, v0) = (self.sum(&series.force[0], l), self.sum(&series.force[1], l));
         let rho = props.rho[l];
         let alpha = frozen.alpha[l];
         let inertia = rho + alpha;
@@ -1233,8 +1252,8 @@ impl<'a> AtEnd<'a> {
         let mut fb =
             hy - v0 - 0.5 * rho * sy - 0.5 * alpha * (nxy * sx + nyy * sy) - t2 * frozen.vert[l];
         if self.loads {
-            let q = horner(&series.q[l * fl..(l + 1) * fl], 1.0);
-            let p = horner(&series.p[l * fl..(l + 1) * fl], 1.0);
+            let q = horner(&series.load[0][l * fl..(l + 1) * fl], 1.0);
+            let p = horner(&series.load[1][l * fl..(l + 1) * fl], 1.0);
             moment += 0.5 * t2 * inv_r * (q * d[1] + p * d[0]);
             fa += t2 * q * a * inv_r;
             fb -= t2 * p * a * inv_r;

@@ -186,8 +186,8 @@ impl<K: Kernel> Stepper<K> {
         if self.solved {
             // Continuation: position and velocity at tau = 1 become orders 0 and 1.
             for k in self.moving.clone() {
-                continue_coordinate(&mut self.series.x[k * pl..(k + 1) * pl]);
-                continue_coordinate(&mut self.series.y[k * pl..(k + 1) * pl]);
+                continue_coordinate(&mut self.series.pos[0][k * pl..(k + 1) * pl]);
+                continue_coordinate(&mut self.series.pos[1][k * pl..(k + 1) * pl]);
             }
         }
         self.solved = false;
@@ -195,8 +195,8 @@ impl<K: Kernel> Stepper<K> {
             // Velocities are held as T v: to the new trial T.
             let ratio = trial / self.step;
             for k in self.moving.clone() {
-                self.series.x[k * pl + 1] *= ratio;
-                self.series.y[k * pl + 1] *= ratio;
+                self.series.pos[0][k * pl + 1] *= ratio;
+                self.series.pos[1][k * pl + 1] *= ratio;
             }
             self.step = trial;
         }
@@ -213,22 +213,20 @@ impl<K: Kernel> Stepper<K> {
             let Some(end) = end else { continue };
             end.fill(t0, step)?;
             let (k, coords) = match i {
-                0 => (0, &mut self.series.x),
-                1 => (0, &mut self.series.y),
-                2 => (n, &mut self.series.x),
-                _ => (n, &mut self.series.y),
+                0 => (0, &mut self.series.pos[0]),
+                1 => (0, &mut self.series.pos[1]),
+                2 => (n, &mut self.series.pos[0]),
+                _ => (n, &mut self.series.pos[1]),
             };
             coords[k * pl..(k + 1) * pl].copy_from_slice(&end.out);
         }
         if !self.known.loads.is_empty() {
             let fl = shape.force_len();
-            self.series.q.fill(0.0);
-            self.series.p.fill(0.0);
+            let [q, p] = &mut self.series.load;
+            q.fill(0.0);
+            p.fill(0.0);
             for load in &mut self.known.loads {
-                for (series, dst) in [
-                    (&mut load.q, &mut self.series.q),
-                    (&mut load.p, &mut self.series.p),
-                ] {
+                for (series, dst) in [(&mut load.q, &mut *q), (&mut load.p, &mut *p)] {
                     if let Some(series) = series {
                         series.fill(t0, step)?;
                         for &l in &load.links {
@@ -242,10 +240,11 @@ impl<K: Kernel> Stepper<K> {
         }
         if !self.known.node_forces.is_empty() {
             let fl = shape.force_len();
-            self.series.gx.fill(0.0);
-            self.series.gy.fill(0.0);
+            let [gx, gy] = &mut self.series.points.force;
+            gx.fill(0.0);
+            gy.fill(0.0);
             for (k, fx, fy) in &mut self.known.node_forces {
-                for (series, dst) in [(fx, &mut self.series.gx), (fy, &mut self.series.gy)] {
+                for (series, dst) in [(fx, &mut *gx), (fy, &mut *gy)] {
                     if let Some(series) = series {
                         series.fill(t0, step)?;
                         for (d, v) in dst[*k * fl..(*k + 1) * fl].iter_mut().zip(&series.out) {

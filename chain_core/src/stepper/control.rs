@@ -115,7 +115,7 @@ pub fn jorba_zou_step(series: &Series, c: &LinkConstants, tolerance: f64) -> f64
 }
 
 /// The run-time shape of a series.
-pub(super) fn dynamic(series: &Series) -> Dynamic {
+pub(super) fn dynamic<const D: usize>(series: &Series<D>) -> Dynamic {
     Dynamic {
         links: series.links,
         terms: series.terms,
@@ -138,12 +138,12 @@ pub fn jorba_zou_step_in<S: Shape>(
     let (mut force_scale, mut c1, mut c2, mut cm) = (t * t * c.gravity, 0.0, 0.0, 0.0);
     for k in 0..nodes {
         let (x, y) = (
-            &series.x[k * pl..(k + 1) * pl],
-            &series.y[k * pl..(k + 1) * pl],
+            &series.pos[0][k * pl..(k + 1) * pl],
+            &series.pos[1][k * pl..(k + 1) * pl],
         );
         let (h, v) = (
-            &series.h[k * fl..(k + 1) * fl],
-            &series.v[k * fl..(k + 1) * fl],
+            &series.force[0][k * fl..(k + 1) * fl],
+            &series.force[1][k * fl..(k + 1) * fl],
         );
         raise_to_magnitude(&mut force_scale, h[0]);
         raise_to_magnitude(&mut force_scale, v[0]);
@@ -273,7 +273,7 @@ pub fn rescale(series: &mut Series, step: f64) {
 
 /// [`rescale`] for a series of shape `shape`.
 #[inline]
-pub fn rescale_in<S: Shape>(shape: S, series: &mut Series, step: f64) {
+pub fn rescale_in<S: Shape, const D: usize>(shape: S, series: &mut Series<D>, step: f64) {
     let s = step / series.step;
     if s == 1.0 {
         return;
@@ -282,18 +282,18 @@ pub fn rescale_in<S: Shape>(shape: S, series: &mut Series, step: f64) {
     // s^j for j < M + 3 (running products, once); forces use s^(j+2).
     let powers = step_powers(s, pl);
     let powers = &powers[..pl];
-    for v in [&mut series.x, &mut series.y] {
+    for v in &mut series.pos {
         scale_orders(v, pl, powers);
     }
-    for v in [
-        &mut series.h,
-        &mut series.v,
-        &mut series.reaction,
-        &mut series.tension,
-    ] {
+    for v in &mut series.force {
         scale_orders(v, fl, &powers[2..]);
     }
-    for v in [&mut series.q, &mut series.p, &mut series.gx, &mut series.gy] {
+    scale_orders(&mut series.one_sided.reaction, fl, &powers[2..]);
+    scale_orders(&mut series.one_sided.tension, fl, &powers[2..]);
+    for v in &mut series.load {
+        scale_orders(v, fl, powers);
+    }
+    for v in &mut series.points.force {
         scale_orders(v, fl, powers);
     }
     series.step = step;

@@ -1,12 +1,12 @@
 //! Dense output: a solved subinterval's positions, velocities, pin forces and multipliers
 //! at any tau in [0, 1], from its polynomials.
 
-use crate::kernel::{LinkConstants, Series, horner};
+use crate::kernel::{LinkConstants, Series, horner, per_coordinate};
 
 /// Evaluation of one subinterval's polynomials (positions to tau^(M+2), pin forces to
-/// tau^M) at any tau, with no extra solve.
-pub struct Dense<'a> {
-    pub(super) series: &'a Series,
+/// tau^M) at any tau, with no extra solve, for nodes with D coordinates.
+pub struct Dense<'a, const D: usize = 2> {
+    pub(super) series: &'a Series<D>,
     pub(super) constants: &'a LinkConstants,
 }
 
@@ -24,21 +24,19 @@ fn horner2(c: &[f64], tau: f64) -> [f64; 3] {
     [p, d1, d2]
 }
 
-impl Dense<'_> {
+impl<const D: usize> Dense<'_, D> {
     /// Node positions (m) at tau into `out` (N + 1 entries).
-    pub fn positions(&self, tau: f64, out: &mut [[f64; 2]]) {
+    pub fn positions(&self, tau: f64, out: &mut [[f64; D]]) {
+        let s = self.series;
         if tau == 0.0 {
             // Horner at 0 is the constant coefficient, exactly.
             for (k, o) in out.iter_mut().enumerate() {
-                *o = [self.series.node_x(k)[0], self.series.node_y(k)[0]];
+                *o = per_coordinate(|i| s.node_position(i, k)[0]);
             }
             return;
         }
         for (k, o) in out.iter_mut().enumerate() {
-            *o = [
-                horner(self.series.node_x(k), tau),
-                horner(self.series.node_y(k), tau),
-            ];
+            *o = per_coordinate(|i| horner(s.node_position(i, k), tau));
         }
     }
 
@@ -46,50 +44,45 @@ impl Dense<'_> {
     pub fn kinematics(
         &self,
         tau: f64,
-        pos: &mut [[f64; 2]],
-        vel: &mut [[f64; 2]],
-        acc: &mut [[f64; 2]],
+        pos: &mut [[f64; D]],
+        vel: &mut [[f64; D]],
+        acc: &mut [[f64; D]],
     ) {
         let t = self.series.step;
         for k in 0..pos.len() {
-            let hx = horner2(self.series.node_x(k), tau);
-            let hy = horner2(self.series.node_y(k), tau);
-            pos[k] = [hx[0], hy[0]];
-            vel[k] = [hx[1] / t, hy[1] / t];
-            acc[k] = [hx[2] / (t * t), hy[2] / (t * t)];
+            let h: [[f64; 3]; D] =
+                per_coordinate(|i| horner2(self.series.node_position(i, k), tau));
+            pos[k] = per_coordinate(|i| h[i][0]);
+            vel[k] = per_coordinate(|i| h[i][1] / t);
+            acc[k] = per_coordinate(|i| h[i][2] / (t * t));
         }
     }
 
-    /// Pin forces (H_k, V_k) in newtons at tau, in the seed's convention.
-    pub fn pin_forces(&self, tau: f64, out: &mut [[f64; 2]]) {
+    /// Pin forces (N) at tau, in the seed's convention ((H_k, V_k) in the plane).
+    pub fn pin_forces(&self, tau: f64, out: &mut [[f64; D]]) {
         let scale = self.force_scale();
+        let s = self.series;
         if tau == 0.0 {
             for (k, o) in out.iter_mut().enumerate() {
-                *o = [
-                    scale * self.series.node_h(k)[0],
-                    scale * self.series.node_v(k)[0],
-                ];
+                *o = per_coordinate(|i| scale * s.node_force(i, k)[0]);
             }
             return;
         }
         for (k, o) in out.iter_mut().enumerate() {
-            *o = [
-                scale * horner(self.series.node_h(k), tau),
-                scale * horner(self.series.node_v(k), tau),
-            ];
+            *o = per_coordinate(|i| scale * horner(s.node_force(i, k), tau));
         }
     }
 
     /// Bed reactions (N, upward) of every node at tau into `out` (zero off the bed; nothing
     /// without a seabed).
     pub fn reactions(&self, tau: f64, out: &mut [f64]) {
-        self.multipliers(&self.series.reaction, tau, out);
+        self.multipliers(&self.series.one_sided.reaction, tau, out);
     }
 
     /// Mean tensions T_l (N) of every link at tau into `out` (nothing without one-sided
     /// constraints).
     pub fn tensions(&self, tau: f64, out: &mut [f64]) {
-        self.multipliers(&self.series.tension, tau, out);
+        self.multipliers(&self.series.one_sided.tension, tau, out);
     }
 
     fn multipliers(&self, series: &[f64], tau: f64, out: &mut [f64]) {

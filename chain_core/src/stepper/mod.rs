@@ -115,19 +115,23 @@ fn first_non_finite(series: &Series) -> String {
         (0..count).find(|&k| v.get(k * len + order).is_some_and(|c| !c.is_finite()))
     };
     for j in 0..pl {
-        if let Some(k) = bad(&series.x, pl, nodes, j).or_else(|| bad(&series.y, pl, nodes, j)) {
+        if let Some(k) =
+            bad(&series.pos[0], pl, nodes, j).or_else(|| bad(&series.pos[1], pl, nodes, j))
+        {
             return format!("the position of node {} (order {j} of its series)", k + 1);
         }
         if j >= fl {
             continue;
         }
-        if let Some(k) = bad(&series.h, fl, nodes, j).or_else(|| bad(&series.v, fl, nodes, j)) {
+        if let Some(k) =
+            bad(&series.force[0], fl, nodes, j).or_else(|| bad(&series.force[1], fl, nodes, j))
+        {
             return format!("the pin force at node {} (order {j})", k + 1);
         }
-        if let Some(k) = bad(&series.reaction, fl, nodes, j) {
+        if let Some(k) = bad(&series.one_sided.reaction, fl, nodes, j) {
             return format!("the seabed's reaction at node {} (order {j})", k + 1);
         }
-        if let Some(l) = bad(&series.tension, fl, series.links, j) {
+        if let Some(l) = bad(&series.one_sided.tension, fl, series.links, j) {
             return format!("the tension of link {} (order {j})", l + 1);
         }
     }
@@ -191,10 +195,10 @@ fn starting_series(model: &Model, state: &State, m: usize, step: f64) -> Series 
     }
     let pl = series.position_len();
     for k in 0..=n {
-        series.x[k * pl] = state.nodes[k][0];
-        series.y[k * pl] = state.nodes[k][1];
-        series.x[k * pl + 1] = step * state.velocities[k][0];
-        series.y[k * pl + 1] = step * state.velocities[k][1];
+        series.pos[0][k * pl] = state.nodes[k][0];
+        series.pos[1][k * pl] = state.nodes[k][1];
+        series.pos[0][k * pl + 1] = step * state.velocities[k][0];
+        series.pos[1][k * pl + 1] = step * state.velocities[k][1];
     }
     series.step = step;
     series
@@ -498,12 +502,12 @@ impl<K: Kernel> Stepper<K> {
             shape.nodes() * shape.position_len(),
             shape.nodes() * shape.force_len(),
         );
-        let finite = all_finite(&self.series.x[..xl])
-            && all_finite(&self.series.y[..xl])
-            && all_finite(&self.series.h[..hl])
-            && all_finite(&self.series.v[..hl])
-            && all_finite(&self.series.reaction)
-            && all_finite(&self.series.tension);
+        let finite = all_finite(&self.series.pos[0][..xl])
+            && all_finite(&self.series.pos[1][..xl])
+            && all_finite(&self.series.force[0][..hl])
+            && all_finite(&self.series.force[1][..hl])
+            && all_finite(&self.series.one_sided.reaction)
+            && all_finite(&self.series.one_sided.tension);
         if finite {
             return Ok(());
         }

@@ -2,7 +2,7 @@
 //! and their rate (and, with one-sided constraints, onto the active ones).
 
 use super::control::dynamic;
-use crate::kernel::{Series, Shape};
+use crate::kernel::{Series, Shape, per_coordinate, vertical};
 use crate::model::Side;
 
 /// Drift control: brings the interior nodes' positions and velocities at a subinterval's
@@ -23,10 +23,12 @@ use crate::model::Side;
 /// that relative size times the velocity drift. A correction larger than 1e-6 a is
 /// refactorised. Hand-written: the tridiagonal structure is what makes it O(N) and
 /// allocation-free.
+///
+/// Written over D coordinates per node; the vertical is the last ([`vertical`]).
 #[derive(Clone, Debug)]
-pub struct Projector {
+pub struct Projector<const D: usize = 2> {
     /// Link vectors d_k of the configuration J is taken at.
-    d: Vec<[f64; 2]>,
+    d: Vec<[f64; D]>,
     /// Thomas factors of J J^T: the off-diagonal, the elimination multipliers and the
     /// reciprocals of the eliminated diagonal.
     off: Vec<f64>,
@@ -49,10 +51,27 @@ pub struct Projector {
 /// Corrections above this fraction of a are followed by a fresh factorisation of J J^T.
 const REFACTOR: f64 = 1e-6;
 
-impl Projector {
+/// u . w over the first `len` coordinates, summed from the first (the order of the plane's
+/// `u[0] w[0] + u[1] w[1]`, to the last bit).
+#[inline(always)]
+fn dot_first<const D: usize>(u: [f64; D], w: [f64; D], len: usize) -> f64 {
+    let mut s = u[0] * w[0];
+    for i in 1..len {
+        s += u[i] * w[i];
+    }
+    s
+}
+
+/// u . w.
+#[inline(always)]
+fn dot<const D: usize>(u: [f64; D], w: [f64; D]) -> f64 {
+    dot_first(u, w, D)
+}
+
+impl<const D: usize> Projector<D> {
     pub fn new(links: usize) -> Self {
         Self {
-            d: vec![[0.0; 2]; links],
+            d: vec![[0.0; D]; links],
             off: vec![0.0; links],
             mult: vec![0.0; links],
             inv_diag: vec![0.0; links],
@@ -76,13 +95,10 @@ impl Projector {
 
     /// Link vectors of order 0 of `series` into `d`.
     #[inline]
-    fn load_links<S: Shape>(&mut self, shape: S, series: &Series) {
+    fn load_links<S: Shape>(&mut self, shape: S, series: &Series<D>) {
         let pl = shape.position_len();
         for k in 0..shape.links() {
-            self.d[k] = [
-                series.x[(k + 1) * pl] - series.x[k * pl],
-                series.y[(k + 1) * pl] - series.y[k * pl],
-            ];
+            self.d[k] = per_coordinate(|i| series.pos[i][(k + 1) * pl] - series.pos[i][k * pl]);
         }
     }
 
@@ -92,11 +108,11 @@ impl Projector {
     #[inline]
     fn factor<S: Shape, const ONE_SIDED: bool>(&mut self, shape: S) {
         let n = shape.links();
-        let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
-        // The products over node k's coordinates that the projection moves.
-        let dot_at = |k: usize, u: [f64; 2], w: [f64; 2]| {
+        // The products over node k's coordinates that the projection moves: a resting
+        // node's horizontal ones only.
+        let dot_at = |k: usize, u: [f64; D], w: [f64; D]| {
             if ONE_SIDED && self.contact[k] {
-                u[0] * w[0]
+                dot_first(u, w, vertical(D))
             } else {
                 dot(u, w)
             }
@@ -159,51 +175,43 @@ impl Projector {
     fn correct<S: Shape, const ONE_SIDED: bool>(
         &self,
         shape: S,
-        series: &mut Series,
+        series: &mut Series<D>,
         order: usize,
     ) -> f64 {
         let pl = shape.position_len();
         let n = shape.links();
         let mut largest = 0.0f64;
-        for i in 1..n {
-            let delta = [
-                self.d[i][0] * self.rhs[i] - self.d[i - 1][0] * self.rhs[i - 1],
-                self.d[i][1] * self.rhs[i] - self.d[i - 1][1] * self.rhs[i - 1],
-            ];
-            series.x[i * pl + order] += delta[0];
-            largest = largest.max(delta[0].abs());
-            if !(ONE_SIDED && self.contact[i]) {
-                series.y[i * pl + order] += delta[1];
-                largest = largest.max(delta[1].abs());
+        // Node i's coordinates moved by `delta`: a resting node's horizontal ones only.
+        let mut shift = |i: usize, delta: [f64; D]| {
+            let moves = if ONE_SIDED && self.contact[i] {
+                vertical(D)
+            } else {
+                D
+            };
+            for (c, &d) in delta.iter().enumerate().take(moves) {
+                series.pos[c][i * pl + order] += d;
+                largest = largest.max(d.abs());
             }
+        };
+        for i in 1..n {
+            shift(
+                i,
+                per_coordinate(|c| self.d[i][c] * self.rhs[i] - self.d[i - 1][c] * self.rhs[i - 1]),
+            );
         }
         // A free end moves with its one link: +d_0 lambda_0 at node 1, -d_{N-1} lambda_{N-1}
         // at node N+1.
-        let end = match self.free {
-            None => None,
-            Some(Side::Left) => Some((0, [self.d[0][0] * self.rhs[0], self.d[0][1] * self.rhs[0]])),
-            Some(Side::Right) => Some((
-                n,
-                [
-                    -self.d[n - 1][0] * self.rhs[n - 1],
-                    -self.d[n - 1][1] * self.rhs[n - 1],
-                ],
-            )),
-        };
-        if let Some((i, delta)) = end {
-            series.x[i * pl + order] += delta[0];
-            largest = largest.max(delta[0].abs());
-            if !(ONE_SIDED && self.contact[i]) {
-                series.y[i * pl + order] += delta[1];
-                largest = largest.max(delta[1].abs());
-            }
+        match self.free {
+            None => {}
+            Some(Side::Left) => shift(0, per_coordinate(|c| self.d[0][c] * self.rhs[0])),
+            Some(Side::Right) => shift(n, per_coordinate(|c| -self.d[n - 1][c] * self.rhs[n - 1])),
         }
         largest
     }
 
     /// Projects orders 0 (positions) and 1 (tau-velocities, T v) of `series`' interior
     /// nodes; records the largest corrections.
-    pub fn project(&mut self, series: &mut Series, a: f64) {
+    pub fn project(&mut self, series: &mut Series<D>, a: f64) {
         self.project_in(dynamic(series), series, a)
     }
 
@@ -212,16 +220,16 @@ impl Projector {
     /// lengths and rates, the resting nodes staying on the bed (their vertical coordinate
     /// and velocity, exactly the bed's and zero, are not moved), the slack links free.
     #[inline]
-    pub fn project_in<S: Shape>(&mut self, shape: S, series: &mut Series, a: f64) {
-        if series.contact.is_empty() && series.slack.is_empty() {
+    pub fn project_in<S: Shape>(&mut self, shape: S, series: &mut Series<D>, a: f64) {
+        if series.one_sided.contact.is_empty() && series.one_sided.slack.is_empty() {
             self.project_with::<S, false>(shape, series, a);
         } else {
             let n = shape.links();
             self.contact.clear();
-            self.contact.extend_from_slice(&series.contact);
+            self.contact.extend_from_slice(&series.one_sided.contact);
             self.contact.resize(n + 1, false);
             self.slack.clear();
-            self.slack.extend_from_slice(&series.slack);
+            self.slack.extend_from_slice(&series.one_sided.slack);
             self.slack.resize(n, false);
             self.project_with::<S, true>(shape, series, a);
         }
@@ -232,7 +240,7 @@ impl Projector {
     fn project_with<S: Shape, const ONE_SIDED: bool>(
         &mut self,
         shape: S,
-        series: &mut Series,
+        series: &mut Series<D>,
         a: f64,
     ) {
         let n = shape.links();
@@ -248,7 +256,7 @@ impl Projector {
                 None => {
                     for k in 0..n {
                         let d = self.d[k];
-                        let phi = 0.5 * (d[0] * d[0] + d[1] * d[1] - a * a);
+                        let phi = 0.5 * (dot(d, d) - a * a);
                         self.rhs[k] = phi;
                         worst = worst.max(phi.abs());
                     }
@@ -256,7 +264,7 @@ impl Projector {
                 Some(lengths) => {
                     for k in 0..n {
                         let (d, ak) = (self.d[k], lengths[k]);
-                        let phi = 0.5 * (d[0] * d[0] + d[1] * d[1] - ak * ak);
+                        let phi = 0.5 * (dot(d, d) - ak * ak);
                         self.rhs[k] = phi;
                         worst = worst.max(phi.abs());
                     }
@@ -287,14 +295,12 @@ impl Projector {
         // Velocities at the projected positions.
         self.load_links(shape, series);
         for k in 0..n {
-            let dv = [
-                series.x[(k + 1) * pl + 1] - series.x[k * pl + 1],
-                series.y[(k + 1) * pl + 1] - series.y[k * pl + 1],
-            ];
+            let dv: [f64; D] =
+                per_coordinate(|i| series.pos[i][(k + 1) * pl + 1] - series.pos[i][k * pl + 1]);
             self.rhs[k] = if ONE_SIDED && self.slack[k] {
                 0.0
             } else {
-                self.d[k][0] * dv[0] + self.d[k][1] * dv[1]
+                dot(self.d[k], dv)
             };
         }
         if !factored || moved > REFACTOR * a {

@@ -54,20 +54,20 @@ impl SeriesState {
         Self {
             step: s.step,
             t0: s.t0,
-            drag_zero: s.drag_zero,
-            x: s.x.clone(),
-            y: s.y.clone(),
-            h: s.h.clone(),
-            v: s.v.clone(),
-            q: s.q.clone(),
-            p: s.p.clone(),
-            gx: s.gx.clone(),
-            gy: s.gy.clone(),
-            signs: s.signs.clone(),
-            contact: s.contact.clone(),
-            slack: s.slack.clone(),
-            reaction: s.reaction.clone(),
-            tension: s.tension.clone(),
+            drag_zero: s.drag.zero,
+            x: s.pos[0].clone(),
+            y: s.pos[1].clone(),
+            h: s.force[0].clone(),
+            v: s.force[1].clone(),
+            q: s.load[0].clone(),
+            p: s.load[1].clone(),
+            gx: s.points.force[0].clone(),
+            gy: s.points.force[1].clone(),
+            signs: s.drag.signs.clone(),
+            contact: s.one_sided.contact.clone(),
+            slack: s.one_sided.slack.clone(),
+            reaction: s.one_sided.reaction.clone(),
+            tension: s.one_sided.tension.clone(),
         }
     }
 
@@ -84,22 +84,22 @@ impl SeriesState {
             to.copy_from_slice(from);
             Ok(())
         }
-        copy("x", &self.x, &mut s.x)?;
-        copy("y", &self.y, &mut s.y)?;
-        copy("h", &self.h, &mut s.h)?;
-        copy("v", &self.v, &mut s.v)?;
-        copy("q", &self.q, &mut s.q)?;
-        copy("p", &self.p, &mut s.p)?;
-        copy("gx", &self.gx, &mut s.gx)?;
-        copy("gy", &self.gy, &mut s.gy)?;
-        copy("signs", &self.signs, &mut s.signs)?;
-        copy("contact", &self.contact, &mut s.contact)?;
-        copy("slack", &self.slack, &mut s.slack)?;
-        copy("reaction", &self.reaction, &mut s.reaction)?;
-        copy("tension", &self.tension, &mut s.tension)?;
+        copy("x", &self.x, &mut s.pos[0])?;
+        copy("y", &self.y, &mut s.pos[1])?;
+        copy("h", &self.h, &mut s.force[0])?;
+        copy("v", &self.v, &mut s.force[1])?;
+        copy("q", &self.q, &mut s.load[0])?;
+        copy("p", &self.p, &mut s.load[1])?;
+        copy("gx", &self.gx, &mut s.points.force[0])?;
+        copy("gy", &self.gy, &mut s.points.force[1])?;
+        copy("signs", &self.signs, &mut s.drag.signs)?;
+        copy("contact", &self.contact, &mut s.one_sided.contact)?;
+        copy("slack", &self.slack, &mut s.one_sided.slack)?;
+        copy("reaction", &self.reaction, &mut s.one_sided.reaction)?;
+        copy("tension", &self.tension, &mut s.one_sided.tension)?;
         s.step = self.step;
         s.t0 = self.t0;
-        s.drag_zero = self.drag_zero;
+        s.drag.zero = self.drag_zero;
         Ok(())
     }
 }
@@ -109,27 +109,7 @@ impl<K: Kernel> Stepper<K> {
     /// allocating: the series' values, the step control's memory, the pending event and
     /// the ends' paths (a coupled line's step starts from a copy this way).
     pub fn copy_from(&mut self, other: &Stepper<K>) {
-        let (s, o) = (&mut self.series, &other.series);
-        for (to, from) in [
-            (&mut s.x, &o.x),
-            (&mut s.y, &o.y),
-            (&mut s.h, &o.h),
-            (&mut s.v, &o.v),
-            (&mut s.q, &o.q),
-            (&mut s.p, &o.p),
-            (&mut s.gx, &o.gx),
-            (&mut s.gy, &o.gy),
-            (&mut s.signs, &o.signs),
-            (&mut s.reaction, &o.reaction),
-            (&mut s.tension, &o.tension),
-        ] {
-            to.copy_from_slice(from);
-        }
-        s.contact.copy_from_slice(&o.contact);
-        s.slack.copy_from_slice(&o.slack);
-        s.step = o.step;
-        s.t0 = o.t0;
-        s.drag_zero = o.drag_zero;
+        self.series.copy_from(&other.series);
         self.known.copy_paths_from(&other.known);
         self.step = other.step;
         self.t_start = other.t_start;

@@ -18,10 +18,10 @@ fn series_diff(a: &Series, b: &Series) -> f64 {
             .zip(w)
             .fold(0.0f64, |m, (p, q)| m.max((p - q).abs() / scale))
     };
-    rel(&a.x, &b.x)
-        .max(rel(&a.y, &b.y))
-        .max(rel(&a.h, &b.h))
-        .max(rel(&a.v, &b.v))
+    rel(&a.pos[0], &b.pos[0])
+        .max(rel(&a.pos[1], &b.pos[1]))
+        .max(rel(&a.force[0], &b.force[0]))
+        .max(rel(&a.force[1], &b.force[1]))
 }
 
 /// One subinterval of example 1 solved with T (the first one, from the catenary).

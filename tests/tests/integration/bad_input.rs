@@ -579,44 +579,9 @@ impl chain_core::kernel::Kernel for Spoiled {
         s: chain_core::kernel::SeriesMut<'_>,
     ) -> Result<(), chain_core::kernel::KernelError> {
         let fl = self.0.terms() + 1;
-        let chain_core::kernel::SeriesMut {
-            step,
-            t0,
-            x,
-            y,
-            h,
-            v,
-            q,
-            p,
-            gx,
-            gy,
-            signs,
-            drag_zero,
-            contact,
-            slack,
-            reaction,
-            tension,
-        } = s;
-        let view = chain_core::kernel::SeriesMut {
-            step,
-            t0,
-            x,
-            y,
-            h,
-            v: &mut *v,
-            q,
-            p,
-            gx,
-            gy,
-            signs,
-            drag_zero,
-            contact,
-            slack,
-            reaction,
-            tension,
-        };
-        self.0.solve(c, view)?;
-        v[2 * fl + 2] = f64::NAN;
+        let mut s = s;
+        self.0.solve(c, s.reborrow())?;
+        s.force[1][2 * fl + 2] = f64::NAN;
         Ok(())
     }
     fn engine(&self) -> &str {

@@ -21,12 +21,12 @@ chain_macros::chain_solver!(
 fn differ(a: &Series, b: &Series) -> f64 {
     let mut worst = 0.0f64;
     let pairs = [
-        (&a.x, &b.x),
-        (&a.y, &b.y),
-        (&a.h, &b.h),
-        (&a.v, &b.v),
-        (&a.reaction, &b.reaction),
-        (&a.tension, &b.tension),
+        (&a.pos[0], &b.pos[0]),
+        (&a.pos[1], &b.pos[1]),
+        (&a.force[0], &b.force[0]),
+        (&a.force[1], &b.force[1]),
+        (&a.one_sided.reaction, &b.one_sided.reaction),
+        (&a.one_sided.tension, &b.one_sided.tension),
     ];
     for (u, w) in pairs {
         assert_eq!(u.len(), w.len(), "series of one length");
@@ -64,8 +64,8 @@ fn compare<K: Kernel>(
         worst = worst.max(differ(a.series(), b.series()));
         // The same resting nodes, and the same events with the same impulses.
         assert_eq!(
-            a.series().contact,
-            b.series().contact,
+            a.series().one_sided.contact,
+            b.series().one_sided.contact,
             "at t = {}",
             a.next_start()
         );

@@ -23,25 +23,25 @@ fn random_series(
     // Positions: a random walk of links of length a (Eq. 15 holds exactly up to rounding).
     let (mut x, mut y) = (0.0, 0.0);
     for k in 0..=links {
-        s.x[k * pl] = x;
-        s.y[k * pl] = y;
+        s.pos[0][k * pl] = x;
+        s.pos[1][k * pl] = y;
         let angle = -1.2 + 2.4 * next().abs() + 0.5 * next();
         x += a * angle.cos();
         y += a * angle.sin();
     }
     // Velocities of interior nodes (times T) and every order of the ends.
     for k in 0..=links {
-        s.x[k * pl + 1] = 0.1 * next();
-        s.y[k * pl + 1] = 0.1 * next();
+        s.pos[0][k * pl + 1] = 0.1 * next();
+        s.pos[1][k * pl + 1] = 0.1 * next();
         if k == 0 || k == links {
             for j in 2..pl {
-                s.x[k * pl + j] = 0.05 * next() / j as f64;
-                s.y[k * pl + j] = 0.05 * next() / j as f64;
+                s.pos[0][k * pl + j] = 0.05 * next() / j as f64;
+                s.pos[1][k * pl + j] = 0.05 * next() / j as f64;
             }
         }
     }
     if loads {
-        for v in s.q.iter_mut().chain(s.p.iter_mut()) {
+        for v in s.load.iter_mut().flatten() {
             *v = 10.0 * next();
         }
     }
@@ -81,8 +81,8 @@ fn compare<K: Kernel>(generated: &mut K, weight: bool, loads: bool, seed: &[f64]
         let dirs: Vec<(f64, f64)> = (0..links)
             .map(|l| {
                 (
-                    s1.x[(l + 1) * pl] - s1.x[l * pl],
-                    s1.y[(l + 1) * pl] - s1.y[l * pl],
+                    s1.pos[0][(l + 1) * pl] - s1.pos[0][l * pl],
+                    s1.pos[1][(l + 1) * pl] - s1.pos[1][l * pl],
                 )
             })
             .collect();
@@ -90,20 +90,20 @@ fn compare<K: Kernel>(generated: &mut K, weight: bool, loads: bool, seed: &[f64]
     }
     generated.solve(&c, s2.view()).unwrap();
     // Guard against a vacuous comparison: the solve produced forces and accelerations.
-    assert!(s1.h.iter().any(|v| v.abs() > 1e-6) && s1.x[pl_of(terms) + 2] != 0.0);
+    assert!(s1.force[0].iter().any(|v| v.abs() > 1e-6) && s1.pos[0][pl_of(terms) + 2] != 0.0);
     let mut worst: f64 = 0.0;
     let (pl, fl) = (terms + 3, terms + 1);
     for j in 0..pl {
         let pick = |v: &[f64]| (0..=links).map(|k| v[k * pl + j]).collect::<Vec<_>>();
         worst = worst
-            .max(relative_max_diff(&pick(&s1.x), &pick(&s2.x)))
-            .max(relative_max_diff(&pick(&s1.y), &pick(&s2.y)));
+            .max(relative_max_diff(&pick(&s1.pos[0]), &pick(&s2.pos[0])))
+            .max(relative_max_diff(&pick(&s1.pos[1]), &pick(&s2.pos[1])));
     }
     for j in 0..fl {
         let pick = |v: &[f64]| (0..=links).map(|k| v[k * fl + j]).collect::<Vec<_>>();
         worst = worst
-            .max(relative_max_diff(&pick(&s1.h), &pick(&s2.h)))
-            .max(relative_max_diff(&pick(&s1.v), &pick(&s2.v)));
+            .max(relative_max_diff(&pick(&s1.force[0]), &pick(&s2.force[0])))
+            .max(relative_max_diff(&pick(&s1.force[1]), &pick(&s2.force[1])));
     }
     worst
 }
@@ -193,7 +193,11 @@ fn lockstep<K: Kernel>(text: &str, generated: K) -> Result<u64, String> {
         b.advance().unwrap();
         steps += 1;
         let (p, q) = (a.series(), b.series());
-        if p.x != q.x || p.y != q.y || p.h != q.h || p.v != q.v || a.next_start() != b.next_start()
+        if p.pos[0] != q.pos[0]
+            || p.pos[1] != q.pos[1]
+            || p.force[0] != q.force[0]
+            || p.force[1] != q.force[1]
+            || a.next_start() != b.next_start()
         {
             return Err(format!(
                 "N = {n}, M = {m}: the series differ after subinterval {steps} (t = {})",

@@ -177,7 +177,7 @@ fn slack_links_carry_no_compression() {
                     first_slack = Some(e);
                 }
             }
-            let slack = st.series().slack.clone();
+            let slack = st.series().one_sided.slack.clone();
             slack_seen += slack.iter().filter(|&&s| s).count();
             for i in 0..=8 {
                 let tau = i as f64 / 8.0;
@@ -302,7 +302,7 @@ fn heave_moves_the_touchdown_without_chatter() {
     while st.next_start() < 60.0 {
         st.advance().unwrap_or_else(|e| panic!("{e}"));
         events.extend(st.drain_events());
-        let contact = st.series().contact.clone();
+        let contact = st.series().one_sided.contact.clone();
         st.dense().positions(0.5, &mut pos);
         // Node 0 is the anchor on the bed: the lying run from it.
         let run = 1 + contact[1..].iter().take_while(|&&c| c).count();
