@@ -1134,8 +1134,8 @@ impl Gen {
     // Seabed: nodes resting on a flat bed, landings and lift-offs.
 
     /// The seabed's state: the resting nodes of the factorised matrix, R (kg), the bed's
-    /// height, the links' directions, the stretch forces' series, and an impact's solution,
-    /// velocities before it, jumps and released nodes (`chain_core::jump`).
+    /// height, the links' directions, the stretch forces' series, and an impact's solution
+    /// (`chain_core::jump`; the caller owns the rounds' other buffers, `JumpWork`).
     fn seabed_state(&self) -> State {
         if !self.s.effects.seabed {
             return State::default();
@@ -1151,12 +1151,8 @@ impl Gen {
                 dirs: [[f64; 2]; #nl],
                 ex: [[f64; #fl]; #nl],
                 ey: [[f64; #fl]; #nl],
-                /// An impact's solution, velocities before it, jumps and released nodes
-                /// (`chain_core::jump`).
+                /// An impact's solution (`chain_core::jump`).
                 sol: [[f64; 4]; #nn],
-                before: [[f64; 2]; #nn],
-                jump: [[f64; 2]; #nn],
-                released: [bool; #nn],
             },
             zeros: quote! {
                 contact: [false; #nn],
@@ -1166,9 +1162,6 @@ impl Gen {
                 ex: [[0.0; #fl]; #nl],
                 ey: [[0.0; #fl]; #nl],
                 sol: [[0.0; 4]; #nn],
-                before: [[0.0; 2]; #nn],
-                jump: [[0.0; 2]; #nn],
-                released: [false; #nn],
             },
             params: quote! {
                 self.reference_mass = p.reference_mass;
@@ -1311,20 +1304,21 @@ impl Gen {
                 &mut self,
                 s: #core::kernel::SeriesMut<'_>,
                 cause: #core::kernel::Impact,
+                work: #core::jump::JumpWork<'_>,
             ) -> Result<#core::kernel::Impulses, #core::kernel::KernelError> {
                 #shape
                 let (o, [x, y]) = (&s.one_sided, &s.pos);
                 if [x.len(), y.len(), o.contact.len(), o.slack.len()] != [#xlen, #xlen, #nn, #nl] {
                     return Err(shape);
                 }
-                #core::jump::least_energy_jump(self, s, cause, #ml)
+                #core::jump::least_energy_jump(self, s, cause, #ml, work)
             }
         }
     }
 
     /// A seabed kernel's part in an impact (`chain_core::jump::JumpKernel`): the chain's
     /// constants, its matrix at the impact's positions with the active set, one solve
-    /// with it, the impact's records, the kinetic energy with its inertia. Its chain has no
+    /// with it, the kinetic energy with its inertia. Its chain has no
     /// free end and no slack link.
     fn jump_impl(&self) -> TokenStream {
         let core = &self.core;
@@ -1333,7 +1327,6 @@ impl Gen {
         let factor = self.jump_factor_fn();
         let rows = self.jump_rows();
         let solve = self.jump_solve();
-        let records = self.jump_records();
         let energy = self.jump_energy();
         quote! {
             #[allow(clippy::needless_range_loop)]
@@ -1342,7 +1335,6 @@ impl Gen {
                 #factor
                 #rows
                 #solve
-                #records
                 #energy
             }
         }
@@ -1468,36 +1460,6 @@ impl Gen {
         }
     }
 
-    /// The impact's records: the velocities before it, the jumps, the released nodes.
-    fn jump_records(&self) -> TokenStream {
-        let nn = lit(self.n() + 1);
-        quote! {
-            fn before(&self, k: usize) -> [f64; 2] {
-                self.before[k]
-            }
-            fn set_before(&mut self, k: usize, v: [f64; 2]) {
-                self.before[k] = v;
-            }
-            fn jump(&self, k: usize) -> [f64; 2] {
-                self.jump[k]
-            }
-            fn set_jump(&mut self, k: usize, v: [f64; 2]) {
-                self.jump[k] = v;
-            }
-            fn released(&self, node: bool, i: usize) -> bool {
-                node && self.released[i]
-            }
-            fn set_released(&mut self, node: bool, i: usize) {
-                if node {
-                    self.released[i] = true;
-                }
-            }
-            fn clear_released(&mut self) {
-                self.released = [false; #nn];
-            }
-        }
-    }
-
     /// The kinetic energy of node velocities with the chain's inertia: the links'
     /// consistent masses, the added masses on the normal components, the point masses
     /// (`chain_core::effect_terms::kinetic_energy`); no tension impulse (no slack link).
@@ -1523,7 +1485,7 @@ impl Gen {
                 e * self.reference_mass
             }
             /// No slack links in this kernel: no tension impulse.
-            fn tension_impulse(&self, _l: usize, _contact: &[bool]) -> f64 {
+            fn tension_impulse(&self, _l: usize, _contact: &[bool], _jump: &[[f64; 2]]) -> f64 {
                 0.0
             }
         }

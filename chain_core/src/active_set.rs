@@ -28,6 +28,7 @@
 //! What a driver keeps of the events is its own: it gets each through [`Record`]. No
 //! allocation: the work space is the caller's ([`Work`], faer's scratch style), `no_std`.
 
+use crate::jump::JumpWork;
 use crate::kernel::{
     GENTLE_IMPACT, Impact, Impulses, Kernel, KernelError, Series, SeriesMut, vertical,
 };
@@ -90,6 +91,8 @@ pub struct Work<'a> {
     pub was_slack: &'a mut [bool],
     /// An event function's coefficients.
     pub poly: &'a mut [f64],
+    /// The impacts' rounds ([`crate::jump::least_energy_jump`]).
+    pub jump: JumpWork<'a>,
 }
 
 /// An impact's outcome, as the event that caused it records it.
@@ -163,7 +166,7 @@ pub fn start_impact<K: Kernel>(
         left: at_rest,
         right: at_rest,
     };
-    kernel.impact(s.reborrow(), cause)?;
+    kernel.impact(s.reborrow(), cause, work.jump.reborrow())?;
     record_changes(s, work, t, None, record);
     Ok(())
 }
@@ -292,7 +295,7 @@ pub fn apply_pending<K: Kernel>(
     work.was_contact.copy_from_slice(s.one_sided.contact);
     work.was_slack.copy_from_slice(s.one_sided.slack);
     record.before_impact(s, kind, i);
-    let out = kernel.impact(s.reborrow(), cause)?;
+    let out = kernel.impact(s.reborrow(), cause, work.jump.reborrow())?;
     // The supports push the chain with -(H_1, V_1) and (H_{N+1}, V_{N+1}).
     let work_done =
         out.right[0] * vr[0] + out.right[1] * vr[1] - out.left[0] * vl[0] - out.left[1] * vl[1];

@@ -9,6 +9,7 @@
 //! { KernelN10M5Weight::H_LEN }>` names the type.
 
 use crate::active_set::{Constraints, EventKind, ImpactOutcome, Record, Solved, Work};
+use crate::jump::JumpWork;
 use crate::kernel::{
     Kernel, KernelError, LinkConstants, OneSidedView, SeriesMut, continue_coordinate, horner,
 };
@@ -258,6 +259,12 @@ struct LineState<
     fresh_links: [bool; LINKS],
     was_contact: [bool; NODES],
     was_slack: [bool; LINKS],
+    /// The impacts' rounds ([`crate::jump::JumpWork`]): node velocities before an impact,
+    /// its jumps, what it released.
+    before: [[f64; 2]; NODES],
+    jump: [[f64; 2]; NODES],
+    released_nodes: [bool; NODES],
+    released_links: [bool; LINKS],
     /// An event function's coefficients.
     poly: [f64; crate::numerics::MAX_TERMS + 3],
     /// The event found at the end of the last subinterval, applied at the next one's start.
@@ -303,6 +310,12 @@ impl<const X: usize, const H: usize, const NODES: usize, const LINKS: usize, con
             was_contact: &mut self.was_contact,
             was_slack: &mut self.was_slack,
             poly: &mut self.poly,
+            jump: JumpWork {
+                before: &mut self.before,
+                jump: &mut self.jump,
+                released_nodes: &mut self.released_nodes,
+                released_links: &mut self.released_links,
+            },
         };
         (c, s, work, &mut self.counts)
     }
@@ -403,6 +416,10 @@ impl<
             fresh_links: [false; LINKS],
             was_contact: [false; NODES],
             was_slack: [false; LINKS],
+            before: [[0.0; 2]; NODES],
+            jump: [[0.0; 2]; NODES],
+            released_nodes: [false; NODES],
+            released_links: [false; LINKS],
             poly: [0.0; crate::numerics::MAX_TERMS + 3],
             pending: None,
             counts: EventCounts::default(),

@@ -11,16 +11,73 @@
 //! impulses (over R) in the force columns, so the staircase and its elimination are the
 //! accelerations' too.
 
+use alloc::vec;
+use alloc::vec::Vec;
+
 use crate::block::{MAX_COLS, node_width};
 use crate::effect_terms::NodeKind;
 use crate::kernel::{Impact, Impulses, KernelError, SeriesMut};
 
+/// The rounds' work space of an impact, owned by whoever asks for the impact
+/// ([`crate::kernel::Kernel::impact`]), as faer's routines take their scratch space: the
+/// kernel keeps only its matrix and its solve. For nodes with D coordinates; N + 1 nodes,
+/// N links.
+#[derive(Debug)]
+pub struct JumpWork<'a, const D: usize = 2> {
+    /// Node velocities before the impact (m/s).
+    pub before: &'a mut [[f64; D]],
+    /// Node velocity jumps of the last round's solve (m/s).
+    pub jump: &'a mut [[f64; D]],
+    /// The nodes and links this impact's impulses released.
+    pub released_nodes: &'a mut [bool],
+    pub released_links: &'a mut [bool],
+}
+
+impl<const D: usize> JumpWork<'_, D> {
+    /// The same work space for a shorter borrow.
+    pub fn reborrow(&mut self) -> JumpWork<'_, D> {
+        JumpWork {
+            before: self.before,
+            jump: self.jump,
+            released_nodes: self.released_nodes,
+            released_links: self.released_links,
+        }
+    }
+}
+
+/// Storage for a [`JumpWork`] of a chain of N links (set-up only: it allocates).
+#[derive(Clone, Debug, Default)]
+pub struct JumpBuffers<const D: usize = 2> {
+    before: Vec<[f64; D]>,
+    jump: Vec<[f64; D]>,
+    released_nodes: Vec<bool>,
+    released_links: Vec<bool>,
+}
+
+impl<const D: usize> JumpBuffers<D> {
+    pub fn new(links: usize) -> Self {
+        Self {
+            before: vec![[0.0; D]; links + 1],
+            jump: vec![[0.0; D]; links + 1],
+            released_nodes: vec![false; links + 1],
+            released_links: vec![false; links],
+        }
+    }
+    /// The work space in these buffers.
+    pub fn work(&mut self) -> JumpWork<'_, D> {
+        JumpWork {
+            before: &mut self.before,
+            jump: &mut self.jump,
+            released_nodes: &mut self.released_nodes,
+            released_links: &mut self.released_links,
+        }
+    }
+}
+
 /// What [`least_energy_jump`] needs of a kernel: the chain's layout and constants, the
-/// subinterval matrix at given positions with the active set, one solve with it, the
-/// kinetic energy with its inertia, (with slack links) a link's tension impulse, and its
-/// buffers for the rounds: the node velocities before the impact (m/s), the jumps of the
-/// last solve, the right sides (4 per link), the solution (each node's unknowns), and the
-/// constraints released by this impact's impulses.
+/// subinterval matrix at given positions with the active set, one solve with it (4 right
+/// sides per link, each node's unknowns), the kinetic energy with its inertia, and (with
+/// slack links) a link's tension impulse. The rounds' other buffers are a [`JumpWork`].
 pub trait JumpKernel {
     /// N.
     fn jump_links(&self) -> usize;
@@ -58,23 +115,12 @@ pub trait JumpKernel {
     fn solve_jump(&mut self);
     /// Node k's unknowns of the last solve.
     fn sol(&self, k: usize) -> [f64; 4];
-    /// Node k's velocity before the impact (m/s).
-    fn before(&self, k: usize) -> [f64; 2];
-    fn set_before(&mut self, k: usize, v: [f64; 2]);
-    /// Node k's velocity jump of the last solve (m/s).
-    fn jump(&self, k: usize) -> [f64; 2];
-    fn set_jump(&mut self, k: usize, v: [f64; 2]);
-    /// Whether this impact released link l (`node`: false) or node l (true), and the
-    /// marks set or all cleared.
-    fn released(&self, node: bool, i: usize) -> bool;
-    fn set_released(&mut self, node: bool, i: usize);
-    fn clear_released(&mut self);
     /// Kinetic energy (J) of node velocities `vel` with the inertia of the last
     /// factorisation.
     fn kinetic_energy(&self, vel: impl Fn(usize) -> [f64; 2]) -> f64;
     /// Link l's tension impulse over R after a solve, from its stretch balance with the
-    /// jumps of [`JumpKernel::jump`] (slack links only).
-    fn tension_impulse(&self, l: usize, contact: &[bool]) -> f64;
+    /// node velocity jumps `jump` of that solve (slack links only).
+    fn tension_impulse(&self, l: usize, contact: &[bool], jump: &[[f64; 2]]) -> f64;
 }
 
 /// The impact at the start of the subinterval in `s` (`crate::kernel::Kernel::impact`),
@@ -85,61 +131,59 @@ pub trait JumpKernel {
 /// bed) that the jump would stretch past its length or push into the bed is taken back;
 /// until neither happens (an active-set solution of the impact's complementarity). Writes
 /// the velocities after the jump into `s` (order 1 of the positions) and the active set
-/// into `s.contact`, `s.slack`.
+/// into `s.contact`, `s.slack`; `w` is the rounds' work space.
 pub fn least_energy_jump<K: JumpKernel>(
     kernel: &mut K,
     s: SeriesMut<'_>,
     cause: Impact,
     terms: usize,
+    mut w: JumpWork<'_>,
 ) -> Result<Impulses, KernelError> {
     let n = kernel.jump_links();
     let pl = terms + 3;
     let inv_t = 1.0 / s.step;
     for k in 0..=n {
-        kernel.set_before(
-            k,
-            [s.pos[0][k * pl + 1] * inv_t, s.pos[1][k * pl + 1] * inv_t],
-        );
+        w.before[k] = [s.pos[0][k * pl + 1] * inv_t, s.pos[1][k * pl + 1] * inv_t];
     }
     let cause = Cause::of(cause);
     // The largest pre-impact velocity component: the scale of the rounds' thresholds.
-    let vmax = (0..=n)
-        .map(|k| kernel.before(k))
+    let vmax = (w.before[..=n].iter().copied())
         .chain(cause.jumps)
         .fold(0.0f64, |m, v| m.max(v[0].abs()).max(v[1].abs()));
     let mut energy_before = 0.0;
     for round in 0..=4 * n + 4 {
         kernel.factor_at(s.pos[0], s.pos[1], s.one_sided.contact, s.one_sided.slack)?;
         if round == 0 {
-            energy_before = kernel.kinetic_energy(|k| kernel.before(k));
+            energy_before = kernel.kinetic_energy(|k| w.before[k]);
         }
-        solve_round(kernel, &s, &cause);
+        solve_round(kernel, &s, &cause, &mut w);
         // Round-off is not a negative impulse: relative to the largest impulse, and to
         // the pre-impact momentum scale.
-        let (scale, worst) = most_negative_impulse(kernel, &s, &cause);
+        let (scale, worst) = most_negative_impulse(kernel, &s, &cause, w.jump);
         let threshold = (1e-9 * scale).max(1e-12 * vmax * n as f64);
         let one_sided = !cause.gentle;
         match worst {
             Some((imp, link, i)) if one_sided && threshold > 0.0 && imp < -threshold => {
                 if link {
                     s.one_sided.slack[i] = true;
-                    kernel.set_released(false, i);
+                    w.released_links[i] = true;
                 } else {
                     s.one_sided.contact[i] = false;
-                    kernel.set_released(true, i);
+                    w.released_nodes[i] = true;
                 }
                 continue;
             }
             _ => {}
         }
-        match taken_back(kernel, &s, pl, 1e-9 * vmax) {
+        match taken_back(kernel, &s, pl, 1e-9 * vmax, &w) {
             Some((_, true, l)) => s.one_sided.slack[l] = false,
             Some((_, false, k)) => s.one_sided.contact[k] = true,
             None => break,
         }
     }
-    kernel.clear_released();
-    Ok(after_jump(kernel, s, pl, &cause, energy_before))
+    w.released_links.fill(false);
+    w.released_nodes.fill(false);
+    Ok(after_jump(kernel, s, pl, &cause, energy_before, &w))
 }
 
 /// What an impact's rounds read of its cause: a snapping link with its restitution, a
@@ -182,12 +226,17 @@ impl Cause {
 /// One round's solve with the active set in `s`: each link's right sides (the taut links'
 /// rate rows -(1 + e) of their stretching rate, the prescribed ends' and the resting
 /// nodes' known jumps), the solve, and each node's velocity jump from it.
-fn solve_round<K: JumpKernel>(kernel: &mut K, s: &SeriesMut<'_>, cause: &Cause) {
+fn solve_round<K: JumpKernel>(
+    kernel: &mut K,
+    s: &SeriesMut<'_>,
+    cause: &Cause,
+    w: &mut JumpWork<'_>,
+) {
     let n = kernel.jump_links();
     let jumps = cause.jumps;
     for l in 0..n {
         let plain = kernel.plain_rows(l, s.one_sided.slack[l]);
-        let (v0, v1) = (kernel.before(l), kernel.before(l + 1));
+        let (v0, v1) = (w.before[l], w.before[l + 1]);
         let [c, sn] = kernel.dir(l);
         let mut r = [0.0; 4];
         if !s.one_sided.slack[l] {
@@ -206,14 +255,14 @@ fn solve_round<K: JumpKernel>(kernel: &mut K, s: &SeriesMut<'_>, cause: &Cause) 
             }
         }
         // Resting nodes' known jumps -vy- go to the right side.
-        let w = node_width(l, n);
-        for (k, off) in [(l, 0), (l + 1, w)] {
+        let width = node_width(l, n);
+        for (k, off) in [(l, 0), (l + 1, width)] {
             if let Some(x) = kernel
                 .node_kind(k)
                 .x_col()
                 .filter(|_| s.one_sided.contact[k])
             {
-                let dy = -kernel.before(k)[1];
+                let dy = -w.before[k][1];
                 for (ri, row) in r.iter_mut().zip(&plain) {
                     *ri -= row[off + x + 1] * dy;
                 }
@@ -225,12 +274,12 @@ fn solve_round<K: JumpKernel>(kernel: &mut K, s: &SeriesMut<'_>, cause: &Cause) 
     for k in 0..=n {
         let u = kernel.sol(k);
         let (dx, dy) = match kernel.node_kind(k).x_col() {
-            Some(x) if s.one_sided.contact[k] => (u[x], -kernel.before(k)[1]),
+            Some(x) if s.one_sided.contact[k] => (u[x], -w.before[k][1]),
             Some(x) => (u[x], u[x + 1]),
             None if k == 0 => (jumps[0][0], jumps[0][1]),
             None => (jumps[1][0], jumps[1][1]),
         };
-        kernel.set_jump(k, [dx, dy]);
+        w.jump[k] = [dx, dy];
     }
 }
 
@@ -242,6 +291,7 @@ fn most_negative_impulse<K: JumpKernel>(
     kernel: &K,
     s: &SeriesMut<'_>,
     cause: &Cause,
+    jump: &[[f64; 2]],
 ) -> (f64, Option<(f64, bool, usize)>) {
     let n = kernel.jump_links();
     // Links are one-sided only with slack links on.
@@ -252,7 +302,7 @@ fn most_negative_impulse<K: JumpKernel>(
         if s.one_sided.slack[l] || !slack_on {
             continue;
         }
-        let imp = kernel.tension_impulse(l, s.one_sided.contact);
+        let imp = kernel.tension_impulse(l, s.one_sided.contact, jump);
         scale = scale.max(imp.abs());
         if cause.snap.is_none_or(|(link, _)| link != l) && worst.is_none_or(|w| imp < w.0) {
             worst = Some((imp, true, l));
@@ -283,6 +333,7 @@ fn taken_back<K: JumpKernel>(
     s: &SeriesMut<'_>,
     pl: usize,
     tol: f64,
+    w: &JumpWork<'_>,
 ) -> Option<(f64, bool, usize)> {
     let n = kernel.jump_links();
     let slack_on = kernel.slack_on();
@@ -301,10 +352,10 @@ fn taken_back<K: JumpKernel>(
         bed.is_some_and(|b| kernel.node_kind(k).moves() && s.pos[1][k * pl] <= b + 1e-9 * a0)
     };
     for l in 0..n {
-        if s.one_sided.slack[l] && (kernel.released(false, l) || (slack_on && gap_closed(l))) {
+        if s.one_sided.slack[l] && (w.released_links[l] || (slack_on && gap_closed(l))) {
             let [c, sn] = kernel.dir(l);
-            let (v0, v1) = (kernel.before(l), kernel.before(l + 1));
-            let (j0, j1) = (kernel.jump(l), kernel.jump(l + 1));
+            let (v0, v1) = (w.before[l], w.before[l + 1]);
+            let (j0, j1) = (w.jump[l], w.jump[l + 1]);
             let rate = c * (v1[0] + j1[0] - v0[0] - j0[0]) + sn * (v1[1] + j1[1] - v0[1] - j0[1]);
             if rate > tol && back.is_none_or(|b| rate > b.0) {
                 back = Some((rate, true, l));
@@ -312,8 +363,8 @@ fn taken_back<K: JumpKernel>(
         }
     }
     for k in 0..=n {
-        if !s.one_sided.contact[k] && (kernel.released(true, k) || at_bed(k)) {
-            let vy = kernel.before(k)[1] + kernel.jump(k)[1];
+        if !s.one_sided.contact[k] && (w.released_nodes[k] || at_bed(k)) {
+            let vy = w.before[k][1] + w.jump[k][1];
             if -vy > tol && back.is_none_or(|b| -vy > b.0) {
                 back = Some((-vy, false, k));
             }
@@ -332,13 +383,14 @@ fn after_jump<K: JumpKernel>(
     pl: usize,
     cause: &Cause,
     energy_before: f64,
+    w: &JumpWork<'_>,
 ) -> Impulses {
     let n = kernel.jump_links();
     let rm = kernel.reference_mass();
     let inv_t = 1.0 / s.step;
     let mut out = Impulses::default();
     for k in 0..=n {
-        let (v, dv) = (kernel.before(k), kernel.jump(k));
+        let (v, dv) = (w.before[k], w.jump[k]);
         s.pos[0][k * pl + 1] = (v[0] + dv[0]) * s.step;
         s.pos[1][k * pl + 1] = if s.one_sided.contact[k] {
             0.0
@@ -355,7 +407,7 @@ fn after_jump<K: JumpKernel>(
         out.right = [u[0] * rm, u[1] * rm];
     }
     out.impulse = match cause.impact {
-        Impact::Snap { link, .. } => kernel.tension_impulse(link, s.one_sided.contact) * rm,
+        Impact::Snap { link, .. } => kernel.tension_impulse(link, s.one_sided.contact, w.jump) * rm,
         Impact::Landing { node, .. } => match kernel.node_kind(node).x_col() {
             Some(x) if s.one_sided.contact[node] => kernel.sol(node)[x + 1] * rm,
             _ => 0.0,

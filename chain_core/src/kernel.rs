@@ -548,7 +548,12 @@ pub trait Kernel {
     /// [`crate::effects::slack`]): reads positions (order 0), velocities (order 1) and the
     /// active set of `s`, writes the velocities after the impact into order 1. Only kernels with one-sided constraints have
     /// impacts; the default refuses.
-    fn impact(&mut self, _s: SeriesMut<'_>, _cause: Impact) -> Result<Impulses, KernelError> {
+    fn impact(
+        &mut self,
+        _s: SeriesMut<'_>,
+        _cause: Impact,
+        _work: crate::jump::JumpWork<'_>,
+    ) -> Result<Impulses, KernelError> {
         Err(KernelError::NoImpacts)
     }
 }

@@ -8,6 +8,7 @@ use serde::Serialize;
 
 use crate::active_set::{Constraints, ImpactOutcome, Record, Work};
 pub use crate::active_set::{EventKind, links_at_node};
+use crate::jump::JumpBuffers;
 use crate::kernel::{Kernel, KernelError, Series, SeriesMut};
 use crate::model::ChainProps;
 
@@ -213,12 +214,13 @@ pub struct Unilateral {
     events: Vec<Event>,
     /// The engine's work space ([`Work`]): an event polynomial, the nodes and links
     /// released at the current subinterval's start (lift-off, slack), and the active set
-    /// before an impact.
+    /// before an impact, the impacts' rounds.
     poly: Vec<f64>,
     fresh_nodes: Vec<bool>,
     fresh_links: Vec<bool>,
     was_contact: Vec<bool>,
     was_slack: Vec<bool>,
+    jump: JumpBuffers,
 }
 
 impl Unilateral {
@@ -237,6 +239,7 @@ impl Unilateral {
             fresh_links: vec![false; props.links],
             was_contact: vec![false; props.links + 1],
             was_slack: vec![false; props.links],
+            jump: JumpBuffers::new(props.links),
         }
     }
 
@@ -255,6 +258,7 @@ impl Unilateral {
                 was_contact: &mut self.was_contact,
                 was_slack: &mut self.was_slack,
                 poly: &mut self.poly,
+                jump: self.jump.work(),
             },
             Log {
                 events: &mut self.events,

@@ -563,26 +563,27 @@ impl chain_core::kernel::Kernel for AnyKernel {
         &mut self,
         s: chain_core::kernel::SeriesMut<'_>,
         cause: chain_core::kernel::Impact,
+        work: chain_core::jump::JumpWork<'_>,
     ) -> Result<chain_core::kernel::Impulses, chain_core::kernel::KernelError> {
         match self {
-            AnyKernel::KernelN3M2Weight(k) => k.impact(s, cause),
-            AnyKernel::KernelN10M5Weight(k) => k.impact(s, cause),
-            AnyKernel::KernelN10M8Weight(k) => k.impact(s, cause),
-            AnyKernel::KernelN10M11Weight(k) => k.impact(s, cause),
-            AnyKernel::KernelN10M12Weight(k) => k.impact(s, cause),
+            AnyKernel::KernelN3M2Weight(k) => k.impact(s, cause, work),
+            AnyKernel::KernelN10M5Weight(k) => k.impact(s, cause, work),
+            AnyKernel::KernelN10M8Weight(k) => k.impact(s, cause, work),
+            AnyKernel::KernelN10M11Weight(k) => k.impact(s, cause, work),
+            AnyKernel::KernelN10M12Weight(k) => k.impact(s, cause, work),
             AnyKernel::KernelN10M13WeightSegmentsFreeRightBuoyancyDrag(k) => {
-                k.impact(s, cause)
+                k.impact(s, cause, work)
             }
-            AnyKernel::KernelN50M5Weight(k) => k.impact(s, cause),
-            AnyKernel::KernelN50M8Weight(k) => k.impact(s, cause),
+            AnyKernel::KernelN50M5Weight(k) => k.impact(s, cause, work),
+            AnyKernel::KernelN50M8Weight(k) => k.impact(s, cause, work),
             AnyKernel::KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag(k) => {
-                k.impact(s, cause)
+                k.impact(s, cause, work)
             }
-            AnyKernel::KernelN50M12Weight(k) => k.impact(s, cause),
-            AnyKernel::KernelN50M12WeightSegmentsSeabed(k) => k.impact(s, cause),
-            AnyKernel::KernelN200M5Weight(k) => k.impact(s, cause),
-            AnyKernel::KernelN200M8Weight(k) => k.impact(s, cause),
-            AnyKernel::KernelN200M12Weight(k) => k.impact(s, cause),
+            AnyKernel::KernelN50M12Weight(k) => k.impact(s, cause, work),
+            AnyKernel::KernelN50M12WeightSegmentsSeabed(k) => k.impact(s, cause, work),
+            AnyKernel::KernelN200M5Weight(k) => k.impact(s, cause, work),
+            AnyKernel::KernelN200M8Weight(k) => k.impact(s, cause, work),
+            AnyKernel::KernelN200M12Weight(k) => k.impact(s, cause, work),
         }
     }
 }

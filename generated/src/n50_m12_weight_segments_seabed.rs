@@ -39,12 +39,8 @@ pub struct KernelN50M12WeightSegmentsSeabed {
     dirs: [[f64; 2]; 50],
     ex: [[f64; 13]; 50],
     ey: [[f64; 13]; 50],
-    /// An impact's solution, velocities before it, jumps and released nodes
-    /// (`chain_core::jump`).
+    /// An impact's solution (`chain_core::jump`).
     sol: [[f64; 4]; 51],
-    before: [[f64; 2]; 51],
-    jump: [[f64; 2]; 51],
-    released: [bool; 51],
 }
 #[allow(clippy::possible_missing_comma)]
 #[allow(clippy::needless_range_loop)]
@@ -87,9 +83,6 @@ impl KernelN50M12WeightSegmentsSeabed {
             ex: [[0.0; 13]; 50],
             ey: [[0.0; 13]; 50],
             sol: [[0.0; 4]; 51],
-            before: [[0.0; 2]; 51],
-            jump: [[0.0; 2]; 51],
-            released: [false; 51],
         }
     }
     /// Takes the chain's constants (lengths and masses of the links, and those of
@@ -3179,6 +3172,7 @@ impl ::chain_core::kernel::Kernel for KernelN50M12WeightSegmentsSeabed {
         &mut self,
         s: ::chain_core::kernel::SeriesMut<'_>,
         cause: ::chain_core::kernel::Impact,
+        work: ::chain_core::jump::JumpWork<'_>,
     ) -> Result<::chain_core::kernel::Impulses, ::chain_core::kernel::KernelError> {
         let shape = ::chain_core::kernel::KernelError::Shape {
             links: 50,
@@ -3188,7 +3182,7 @@ impl ::chain_core::kernel::Kernel for KernelN50M12WeightSegmentsSeabed {
         if [x.len(), y.len(), o.contact.len(), o.slack.len()] != [765, 765, 51, 50] {
             return Err(shape);
         }
-        ::chain_core::jump::least_energy_jump(self, s, cause, 12)
+        ::chain_core::jump::least_energy_jump(self, s, cause, 12, work)
     }
 }
 #[allow(clippy::needless_range_loop)]
@@ -3317,29 +3311,6 @@ impl ::chain_core::jump::JumpKernel for KernelN50M12WeightSegmentsSeabed {
     fn sol(&self, k: usize) -> [f64; 4] {
         self.sol[k]
     }
-    fn before(&self, k: usize) -> [f64; 2] {
-        self.before[k]
-    }
-    fn set_before(&mut self, k: usize, v: [f64; 2]) {
-        self.before[k] = v;
-    }
-    fn jump(&self, k: usize) -> [f64; 2] {
-        self.jump[k]
-    }
-    fn set_jump(&mut self, k: usize, v: [f64; 2]) {
-        self.jump[k] = v;
-    }
-    fn released(&self, node: bool, i: usize) -> bool {
-        node && self.released[i]
-    }
-    fn set_released(&mut self, node: bool, i: usize) {
-        if node {
-            self.released[i] = true;
-        }
-    }
-    fn clear_released(&mut self) {
-        self.released = [false; 51];
-    }
     fn kinetic_energy(&self, vel: impl Fn(usize) -> [f64; 2]) -> f64 {
         let e = ::chain_core::effect_terms::kinetic_energy(
             &self.rho,
@@ -3351,7 +3322,7 @@ impl ::chain_core::jump::JumpKernel for KernelN50M12WeightSegmentsSeabed {
         e * self.reference_mass
     }
     /// No slack links in this kernel: no tension impulse.
-    fn tension_impulse(&self, _l: usize, _contact: &[bool]) -> f64 {
+    fn tension_impulse(&self, _l: usize, _contact: &[bool], _jump: &[[f64; 2]]) -> f64 {
         0.0
     }
 }

@@ -33,6 +33,7 @@ use crate::effect_terms::{
 
 use super::free_end::NodeKind;
 use crate::block::{BlockLu, MAX_COLS, node_width};
+use crate::jump::{JumpBuffers, JumpWork};
 use crate::kernel::{
     Dynamic, Impact, Impulses, Kernel, KernelError, LinkConstants, SIXTH, Series, SeriesMut,
     horner, phi2, quad_sum,
@@ -179,12 +180,6 @@ pub struct EffectKernel {
     /// without one-sided constraints.
     ex: Vec<f64>,
     ey: Vec<f64>,
-    /// Node velocities before an impact, and the constraints its impulses released.
-    before: Vec<[f64; 2]>,
-    released_links: Vec<bool>,
-    released_nodes: Vec<bool>,
-    /// The velocity jumps of the last impact solve.
-    jump: Vec<[f64; 2]>,
 }
 
 impl EffectKernel {
@@ -208,10 +203,6 @@ impl EffectKernel {
             drag: (!props.drag_n.is_empty()).then(|| DragState::new(&props, terms)),
             ex: vec![0.0; if props.unilateral() { n * f } else { 0 }],
             ey: vec![0.0; if props.unilateral() { n * f } else { 0 }],
-            before: vec![[0.0; 2]; n + 1],
-            released_links: vec![false; n],
-            released_nodes: vec![false; n + 1],
-            jump: vec![[0.0; 2]; n + 1],
             props,
             terms,
         }
@@ -370,7 +361,12 @@ impl EffectKernel {
 impl EffectKernel {
     /// The impact at the start of the subinterval in `s` ([`Kernel::impact`]): the rounds
     /// of [`crate::jump::least_energy_jump`] on this kernel's matrix.
-    fn impact_jump(&mut self, s: SeriesMut<'_>, cause: Impact) -> Result<Impulses, KernelError> {
+    fn impact_jump(
+        &mut self,
+        s: SeriesMut<'_>,
+        cause: Impact,
+        work: JumpWork<'_>,
+    ) -> Result<Impulses, KernelError> {
         let (n, m) = (self.props.links, self.terms);
         if s.pos[0].len() != (n + 1) * (m + 3)
             || s.one_sided.contact.len() != n + 1
@@ -378,7 +374,7 @@ impl EffectKernel {
         {
             return Err(KernelError::Shape { links: n, terms: m });
         }
-        crate::jump::least_energy_jump(self, s, cause, m)
+        crate::jump::least_energy_jump(self, s, cause, m, work)
     }
 
     /// The velocities a run starts from with one-sided constraints, at `nodes`: with
@@ -418,7 +414,8 @@ impl EffectKernel {
             Some(_) => [[0.0; 2]; 2],
             None => ends,
         };
-        self.impact_jump(series.view(), Impact::Start { left, right })?;
+        let mut work = JumpBuffers::new(n);
+        self.impact_jump(series.view(), Impact::Start { left, right }, work.work())?;
         Ok((0..=n)
             .map(|k| [series.pos[0][k * pl + 1], series.pos[1][k * pl + 1]])
             .collect())
@@ -483,52 +480,22 @@ impl crate::jump::JumpKernel for EffectKernel {
     fn sol(&self, k: usize) -> [f64; 4] {
         self.sol[k]
     }
-    fn before(&self, k: usize) -> [f64; 2] {
-        self.before[k]
-    }
-    fn set_before(&mut self, k: usize, v: [f64; 2]) {
-        self.before[k] = v;
-    }
-    fn jump(&self, k: usize) -> [f64; 2] {
-        self.jump[k]
-    }
-    fn set_jump(&mut self, k: usize, v: [f64; 2]) {
-        self.jump[k] = v;
-    }
-    fn released(&self, node: bool, i: usize) -> bool {
-        if node {
-            self.released_nodes[i]
-        } else {
-            self.released_links[i]
-        }
-    }
-    fn set_released(&mut self, node: bool, i: usize) {
-        if node {
-            self.released_nodes[i] = true;
-        } else {
-            self.released_links[i] = true;
-        }
-    }
-    fn clear_released(&mut self) {
-        self.released_links.fill(false);
-        self.released_nodes.fill(false);
-    }
     fn kinetic_energy(&self, vel: impl Fn(usize) -> [f64; 2]) -> f64 {
         EffectKernel::kinetic_energy(self, vel)
     }
     /// Link l's tension impulse over R after a jump's solve, from its
-    /// stretch balance ([`super::slack`]) with the velocity jumps in `ax`, `ay` (order 0).
-    fn tension_impulse(&self, l: usize, contact: &[bool]) -> f64 {
+    /// stretch balance ([`super::slack`]) with the velocity jumps `jump`.
+    fn tension_impulse(&self, l: usize, contact: &[bool], jump: &[[f64; 2]]) -> f64 {
         let (k0, k1) = (l, l + 1);
         let near = match self.props.kind(k0) {
             NodeKind::Free => [
-                self.props.node_mass[k0] * self.jump[k0][0],
-                self.props.node_mass[k0] * self.jump[k0][1],
+                self.props.node_mass[k0] * jump[k0][0],
+                self.props.node_mass[k0] * jump[k0][1],
             ],
             _ => [self.sol[k0][0], self.sol[k0][1]],
         };
         let mu = self.props.node_mass[k1];
-        let mut far = [-mu * self.jump[k1][0], -mu * self.jump[k1][1]];
+        let mut far = [-mu * jump[k1][0], -mu * jump[k1][1]];
         if let Some(h) = self.props.kind(k1).h_col() {
             far[0] += self.sol[k1][h];
             far[1] += self.sol[k1][h + 1];
@@ -538,8 +505,8 @@ impl crate::jump::JumpKernel for EffectKernel {
         }
         let r6 = self.props.rho[l] * SIXTH;
         let [c, sn] = self.dirs[l];
-        let ex = far[0] + near[0] - r6 * (self.jump[k1][0] - self.jump[k0][0]);
-        let ey = far[1] + near[1] - r6 * (self.jump[k1][1] - self.jump[k0][1]);
+        let ex = far[0] + near[0] - r6 * (jump[k1][0] - jump[k0][0]);
+        let ey = far[1] + near[1] - r6 * (jump[k1][1] - jump[k0][1]);
         0.5 * (c * ex + sn * ey)
     }
 }
@@ -565,8 +532,13 @@ impl Kernel for EffectKernel {
         self.lu.pivot_ratio()
     }
 
-    fn impact(&mut self, s: SeriesMut<'_>, cause: Impact) -> Result<Impulses, KernelError> {
-        self.impact_jump(s, cause)
+    fn impact(
+        &mut self,
+        s: SeriesMut<'_>,
+        cause: Impact,
+        work: JumpWork<'_>,
+    ) -> Result<Impulses, KernelError> {
+        self.impact_jump(s, cause, work)
     }
 
     fn solve(&mut self, _c: &LinkConstants, s: SeriesMut<'_>) -> Result<(), KernelError> {
