@@ -1304,7 +1304,7 @@ impl Gen {
                 &mut self,
                 s: #core::kernel::SeriesMut<'_>,
                 cause: #core::kernel::Impact,
-                work: #core::jump::JumpWork<'_>,
+                work: #core::kernel::JumpWork<'_>,
             ) -> Result<#core::kernel::Impulses, #core::kernel::KernelError> {
                 #shape
                 let (o, [x, y]) = (&s.one_sided, &s.pos);

@@ -28,7 +28,7 @@
 //! What a driver keeps of the events is its own: it gets each through [`Record`]. No
 //! allocation: the work space is the caller's ([`Work`], faer's scratch style), `no_std`.
 
-use crate::jump::JumpWork;
+use crate::kernel::JumpWork;
 use crate::kernel::{
     GENTLE_IMPACT, Impact, Impulses, Kernel, KernelError, Series, SeriesMut, vertical,
 };

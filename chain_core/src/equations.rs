@@ -19,7 +19,7 @@
 use crate::effects::EffectKernel;
 use crate::effects::drag::DragCheck;
 use crate::effects::kernel::ResidualWork;
-use crate::kernel::{GenericKernel, Kernel, KernelError, LinkConstants, SIXTH, Series, Shape};
+use crate::kernel::{Kernel, KernelError, LinkConstants, SIXTH, Series, Shape};
 use crate::model::ChainProps;
 use crate::model::{Model, SceneError, Side};
 use crate::numerics::{Residual, at_one, horner, raise_to_magnitude};
@@ -194,12 +194,7 @@ impl Start for SeedEquations {
         match given {
             Some(v) => Ok(v),
             None if left == [0.0; 2] && right == [0.0; 2] => Ok(vec![[0.0; 2]; n + 1]),
-            None => GenericKernel::new(n, 1).impulse_velocities(
-                model.chain.link_length(),
-                nodes,
-                left,
-                right,
-            ),
+            None => EffectKernel::for_model(model, 1).impulse_velocities(nodes, left, right),
         }
     }
 }

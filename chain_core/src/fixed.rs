@@ -9,7 +9,7 @@
 //! { KernelN10M5Weight::H_LEN }>` names the type.
 
 use crate::active_set::{Constraints, EventKind, ImpactOutcome, Record, Solved, Work};
-use crate::jump::JumpWork;
+use crate::kernel::JumpWork;
 use crate::kernel::{
     Kernel, KernelError, LinkConstants, OneSidedView, SeriesMut, continue_coordinate, horner,
 };
@@ -259,7 +259,7 @@ struct LineState<
     fresh_links: [bool; LINKS],
     was_contact: [bool; NODES],
     was_slack: [bool; LINKS],
-    /// The impacts' rounds ([`crate::jump::JumpWork`]): node velocities before an impact,
+    /// The impacts' rounds ([`crate::kernel::JumpWork`]): node velocities before an impact,
     /// its jumps, what it released.
     before: [[f64; 2]; NODES],
     jump: [[f64; 2]; NODES],

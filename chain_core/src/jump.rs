@@ -11,68 +11,9 @@
 //! impulses (over R) in the force columns, so the staircase and its elimination are the
 //! accelerations' too.
 
-use alloc::vec;
-use alloc::vec::Vec;
-
 use crate::block::{MAX_COLS, node_width};
 use crate::effect_terms::NodeKind;
-use crate::kernel::{Impact, Impulses, KernelError, SeriesMut};
-
-/// The rounds' work space of an impact, owned by whoever asks for the impact
-/// ([`crate::kernel::Kernel::impact`]), as faer's routines take their scratch space: the
-/// kernel keeps only its matrix and its solve. For nodes with D coordinates; N + 1 nodes,
-/// N links.
-#[derive(Debug)]
-pub struct JumpWork<'a, const D: usize = 2> {
-    /// Node velocities before the impact (m/s).
-    pub before: &'a mut [[f64; D]],
-    /// Node velocity jumps of the last round's solve (m/s).
-    pub jump: &'a mut [[f64; D]],
-    /// The nodes and links this impact's impulses released.
-    pub released_nodes: &'a mut [bool],
-    pub released_links: &'a mut [bool],
-}
-
-impl<const D: usize> JumpWork<'_, D> {
-    /// The same work space for a shorter borrow.
-    pub fn reborrow(&mut self) -> JumpWork<'_, D> {
-        JumpWork {
-            before: self.before,
-            jump: self.jump,
-            released_nodes: self.released_nodes,
-            released_links: self.released_links,
-        }
-    }
-}
-
-/// Storage for a [`JumpWork`] of a chain of N links (set-up only: it allocates).
-#[derive(Clone, Debug, Default)]
-pub struct JumpBuffers<const D: usize = 2> {
-    before: Vec<[f64; D]>,
-    jump: Vec<[f64; D]>,
-    released_nodes: Vec<bool>,
-    released_links: Vec<bool>,
-}
-
-impl<const D: usize> JumpBuffers<D> {
-    pub fn new(links: usize) -> Self {
-        Self {
-            before: vec![[0.0; D]; links + 1],
-            jump: vec![[0.0; D]; links + 1],
-            released_nodes: vec![false; links + 1],
-            released_links: vec![false; links],
-        }
-    }
-    /// The work space in these buffers.
-    pub fn work(&mut self) -> JumpWork<'_, D> {
-        JumpWork {
-            before: &mut self.before,
-            jump: &mut self.jump,
-            released_nodes: &mut self.released_nodes,
-            released_links: &mut self.released_links,
-        }
-    }
-}
+use crate::kernel::{Impact, Impulses, JumpWork, KernelError, SeriesMut};
 
 /// What [`least_energy_jump`] needs of a kernel: the chain's layout and constants, the
 /// subinterval matrix at given positions with the active set, one solve with it (4 right

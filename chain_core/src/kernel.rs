@@ -552,7 +552,7 @@ pub trait Kernel {
         &mut self,
         _s: SeriesMut<'_>,
         _cause: Impact,
-        _work: crate::jump::JumpWork<'_>,
+        _work: JumpWork<'_>,
     ) -> Result<Impulses, KernelError> {
         Err(KernelError::NoImpacts)
     }
@@ -586,6 +586,62 @@ pub enum Impact {
     /// node at rest: the least-energy start itself, the kinetic energy of the result being
     /// what is least).
     Start { left: [f64; 2], right: [f64; 2] },
+}
+
+/// The rounds' work space of an impact, owned by whoever asks for the impact
+/// ([`Kernel::impact`]), as faer's routines take their scratch space: the
+/// kernel keeps only its matrix and its solve ([`crate::jump`]). For nodes with D coordinates; N + 1 nodes,
+/// N links.
+#[derive(Debug)]
+pub struct JumpWork<'a, const D: usize = 2> {
+    /// Node velocities before the impact (m/s).
+    pub before: &'a mut [[f64; D]],
+    /// Node velocity jumps of the last round's solve (m/s).
+    pub jump: &'a mut [[f64; D]],
+    /// The nodes and links this impact's impulses released.
+    pub released_nodes: &'a mut [bool],
+    pub released_links: &'a mut [bool],
+}
+
+impl<const D: usize> JumpWork<'_, D> {
+    /// The same work space for a shorter borrow.
+    pub fn reborrow(&mut self) -> JumpWork<'_, D> {
+        JumpWork {
+            before: self.before,
+            jump: self.jump,
+            released_nodes: self.released_nodes,
+            released_links: self.released_links,
+        }
+    }
+}
+
+/// Storage for a [`JumpWork`] of a chain of N links (set-up only: it allocates).
+#[derive(Clone, Debug, Default)]
+pub struct JumpBuffers<const D: usize = 2> {
+    before: Vec<[f64; D]>,
+    jump: Vec<[f64; D]>,
+    released_nodes: Vec<bool>,
+    released_links: Vec<bool>,
+}
+
+impl<const D: usize> JumpBuffers<D> {
+    pub fn new(links: usize) -> Self {
+        Self {
+            before: vec![[0.0; D]; links + 1],
+            jump: vec![[0.0; D]; links + 1],
+            released_nodes: vec![false; links + 1],
+            released_links: vec![false; links],
+        }
+    }
+    /// The work space in these buffers.
+    pub fn work(&mut self) -> JumpWork<'_, D> {
+        JumpWork {
+            before: &mut self.before,
+            jump: &mut self.jump,
+            released_nodes: &mut self.released_nodes,
+            released_links: &mut self.released_links,
+        }
+    }
 }
 
 /// What an impact did ([`Kernel::impact`]).
@@ -654,30 +710,39 @@ pub fn factor(lu: &mut BlockLu, dirs: &[[f64; 2]]) -> Result<(), Singular> {
 pub struct GenericKernel {
     links: usize,
     terms: usize,
-    lu: BlockLu,
-    rhs: Vec<f64>,
-    /// Unknowns of each node from the last solve: H, V and (inside) X, Y.
-    sol: Vec<[f64; 4]>,
-    dirs: Vec<[f64; 2]>,
-    /// X_{kr}, Y_{kr} of every node (ends included): `ax[k*(M+1) + r]`.
-    ax: Vec<f64>,
-    ay: Vec<f64>,
-    /// Link differences dA_{li} = A_{l+1,i} - A_{li} and dB_{li}: `da[l*(M+3) + i]`.
-    da: Vec<f64>,
-    db: Vec<f64>,
-    /// Effective forces Fx_{lr} = H_{l+1,r} - (2X_{l+1,r} + X_{lr})/6 and Fy: `fx[l*(M+1) + r]`.
-    fx: Vec<f64>,
-    fy: Vec<f64>,
+    work: OrderBuffers,
 }
 
-impl GenericKernel {
-    /// Buffers for N links and M terms; nothing is allocated after this.
+/// What the orders of one subinterval keep between them, in the one layout both
+/// hand-written kernels use (the seed's [`GenericKernel`] and the effects kernel,
+/// `crate::effects::EffectKernel`); nothing is allocated after [`OrderBuffers::new`].
+#[derive(Clone, Debug)]
+pub struct OrderBuffers {
+    /// The subinterval's factorised matrix, the right sides of one order (4 per link).
+    pub lu: BlockLu,
+    pub rhs: Vec<f64>,
+    /// Unknowns of each node from the last solve: H, V and (inside) X, Y.
+    pub sol: Vec<[f64; 4]>,
+    /// Each link's direction cosines at the subinterval's start.
+    pub dirs: Vec<[f64; 2]>,
+    /// X_{kr}, Y_{kr} of every node (ends included): `ax[k*(M+1) + r]`.
+    pub ax: Vec<f64>,
+    pub ay: Vec<f64>,
+    /// Link differences dA_{li} = A_{l+1,i} - A_{li} and dB_{li}: `da[l*(M+3) + i]`.
+    pub da: Vec<f64>,
+    pub db: Vec<f64>,
+    /// Effective forces Fx_{lr} = H_{l+1,r} - (2X_{l+1,r} + X_{lr})/6 and Fy (35c):
+    /// `fx[l*(M+1) + r]`.
+    pub fx: Vec<f64>,
+    pub fy: Vec<f64>,
+}
+
+impl OrderBuffers {
+    /// Buffers for N links and M terms.
     pub fn new(links: usize, terms: usize) -> Self {
         let n = links;
         let f = terms + 1;
         Self {
-            links,
-            terms,
             lu: BlockLu::new(n),
             rhs: vec![0.0; 4 * n],
             sol: vec![[0.0; 4]; n + 1],
@@ -690,10 +755,21 @@ impl GenericKernel {
             fy: vec![0.0; n * f],
         }
     }
+}
+
+impl GenericKernel {
+    /// Buffers for N links and M terms; nothing is allocated after this.
+    pub fn new(links: usize, terms: usize) -> Self {
+        Self {
+            links,
+            terms,
+            work: OrderBuffers::new(links, terms),
+        }
+    }
 
     /// Factorisation of the last solved subinterval (for diagnostics).
     pub fn factors(&self) -> &BlockLu {
-        &self.lu
+        &self.work.lu
     }
 
     /// Direction cosines of each link from the order-0 positions, times 1/a.
@@ -702,51 +778,8 @@ impl GenericKernel {
         for l in 0..self.links {
             let dx = s.pos[0][(l + 1) * pl] - s.pos[0][l * pl];
             let dy = s.pos[1][(l + 1) * pl] - s.pos[1][l * pl];
-            self.dirs[l] = [dx * inv_a, dy * inv_a];
+            self.work.dirs[l] = [dx * inv_a, dy * inv_a];
         }
-    }
-
-    /// Velocities of minimum kinetic energy consistent with the end velocities and the
-    /// velocity constraints (16) at the configuration `nodes`: the velocities an impulsive
-    /// start from rest produces (Kelvin's theorem). The impulse problem is the system of
-    /// the subinterval with the accelerations replaced by velocities, the pin forces by
-    /// pin impulses and no lower-order terms, so it reuses [`factor`].
-    pub fn impulse_velocities(
-        &mut self,
-        a: f64,
-        nodes: &[[f64; 2]],
-        left_velocity: [f64; 2],
-        right_velocity: [f64; 2],
-    ) -> Result<Vec<[f64; 2]>, KernelError> {
-        let n = self.links;
-        let inv_a = 1.0 / a;
-        for l in 0..n {
-            self.dirs[l] = [
-                (nodes[l + 1][0] - nodes[l][0]) * inv_a,
-                (nodes[l + 1][1] - nodes[l][1]) * inv_a,
-            ];
-        }
-        factor(&mut self.lu, &self.dirs)?;
-        self.rhs.fill(0.0);
-        let mut first = [0.0; 4];
-        add_left_end(&mut first, self.dirs[0], left_velocity[0], left_velocity[1]);
-        let mut last = [0.0; 4];
-        add_right_end(
-            &mut last,
-            self.dirs[n - 1],
-            right_velocity[0],
-            right_velocity[1],
-        );
-        self.rhs[..4].copy_from_slice(&first);
-        self.rhs[4 * (n - 1)..4 * n].copy_from_slice(&last);
-        self.lu.solve(&self.rhs, &mut self.sol);
-        let mut v = Vec::with_capacity(n + 1);
-        v.push(left_velocity);
-        for k in 1..n {
-            v.push([self.sol[k][2], self.sol[k][3]]);
-        }
-        v.push(right_velocity);
-        Ok(v)
     }
 }
 
@@ -770,7 +803,7 @@ impl Kernel for GenericKernel {
     }
 
     fn pivot_ratio(&self) -> f64 {
-        self.lu.pivot_ratio()
+        self.work.lu.pivot_ratio()
     }
 
     /// One factorisation of the subinterval's matrix (the link directions of order 0),
@@ -789,7 +822,7 @@ impl Kernel for GenericKernel {
             loads: !s.load[0].is_empty(),
         };
         self.load_directions(inv_a, &s);
-        factor(&mut self.lu, &self.dirs)?;
+        factor(&mut self.work.lu, &self.work.dirs)?;
         self.start_orders(&s);
         for j in 0..=m {
             let rd_scale = -phi2(j) * o.half_inv_a;
@@ -797,10 +830,10 @@ impl Kernel for GenericKernel {
             for l in 0..n {
                 let r = self.link_right_sides(&s, &o, l, j, rd_scale);
                 for (i, v) in r.into_iter().enumerate() {
-                    self.rhs[4 * l + i] = v;
+                    self.work.rhs[4 * l + i] = v;
                 }
             }
-            self.lu.solve(&self.rhs, &mut self.sol);
+            self.work.lu.solve(&self.work.rhs, &mut self.work.sol);
             for node in 0..=n {
                 self.node_unknowns(&mut s, node, j, inv_phi);
             }
@@ -851,14 +884,14 @@ impl GenericKernel {
         let (pl, fl) = (m + 3, m + 1);
         for &k in &[0, n] {
             for j in 0..=m {
-                self.ax[k * fl + j] = phi2(j) * s.pos[0][k * pl + j + 2];
-                self.ay[k * fl + j] = phi2(j) * s.pos[1][k * pl + j + 2];
+                self.work.ax[k * fl + j] = phi2(j) * s.pos[0][k * pl + j + 2];
+                self.work.ay[k * fl + j] = phi2(j) * s.pos[1][k * pl + j + 2];
             }
         }
         for l in 0..n {
             for i in 0..2 {
-                self.da[l * pl + i] = s.pos[0][(l + 1) * pl + i] - s.pos[0][l * pl + i];
-                self.db[l * pl + i] = s.pos[1][(l + 1) * pl + i] - s.pos[1][l * pl + i];
+                self.work.da[l * pl + i] = s.pos[0][(l + 1) * pl + i] - s.pos[0][l * pl + i];
+                self.work.db[l * pl + i] = s.pos[1][(l + 1) * pl + i] - s.pos[1][l * pl + i];
             }
         }
     }
@@ -881,9 +914,9 @@ impl GenericKernel {
         let (pl, fl) = (m + 3, m + 1);
         let (t2, inv_a, half_inv_a, inv_mu) = (c.t2, c.inv_a, c.half_inv_a, c.inv_mu);
         let (k0, k1) = (l, l + 1);
-        let [cl, sl] = self.dirs[l];
-        let da = &self.da[l * pl..(l + 1) * pl];
-        let db = &self.db[l * pl..(l + 1) * pl];
+        let [cl, sl] = self.work.dirs[l];
+        let da = &self.work.da[l * pl..(l + 1) * pl];
+        let db = &self.work.db[l * pl..(l + 1) * pl];
         let mut ra = 0.0;
         let mut rb = if j == 0 { t2 * c.gravity } else { 0.0 };
         // Weight moment (P/2) dA_{kj}, scaled by 1/(R a): g dA / (2a).
@@ -891,7 +924,7 @@ impl GenericKernel {
         // Known parts of the Cauchy products (34a-34d): r < j.
         let mut cauchy = 0.0;
         for r in 0..j {
-            cauchy += self.fx[l * fl + r] * db[j - r] - self.fy[l * fl + r] * da[j - r];
+            cauchy += self.work.fx[l * fl + r] * db[j - r] - self.work.fy[l * fl + r] * da[j - r];
         }
         rc -= cauchy * inv_a;
         if c.loads {
@@ -910,10 +943,15 @@ impl GenericKernel {
         // Known accelerations of the end nodes move to the right side.
         let mut r = [ra, rb, rc, rd];
         if k0 == 0 {
-            add_left_end(&mut r, [cl, sl], self.ax[j], self.ay[j]);
+            add_left_end(&mut r, [cl, sl], self.work.ax[j], self.work.ay[j]);
         }
         if k1 == n {
-            add_right_end(&mut r, [cl, sl], self.ax[n * fl + j], self.ay[n * fl + j]);
+            add_right_end(
+                &mut r,
+                [cl, sl],
+                self.work.ax[n * fl + j],
+                self.work.ay[n * fl + j],
+            );
         }
         r
     }
@@ -925,13 +963,13 @@ impl GenericKernel {
     fn node_unknowns(&mut self, s: &mut SeriesMut<'_>, k: usize, j: usize, inv_phi: f64) {
         let (n, m) = (self.links, self.terms);
         let (pl, fl) = (m + 3, m + 1);
-        let u = self.sol[k];
+        let u = self.work.sol[k];
         s.force[0][k * fl + j] = u[0];
         s.force[1][k * fl + j] = u[1];
         if k > 0 && k < n {
             let (xa, ya) = (u[2], u[3]);
-            self.ax[k * fl + j] = xa;
-            self.ay[k * fl + j] = ya;
+            self.work.ax[k * fl + j] = xa;
+            self.work.ay[k * fl + j] = ya;
             s.pos[0][k * pl + j + 2] = xa * inv_phi;
             s.pos[1][k * pl + j + 2] = ya * inv_phi;
         }
@@ -946,13 +984,13 @@ impl GenericKernel {
         let m = self.terms;
         let (pl, fl) = (m + 3, m + 1);
         let (k0, k1) = (l, l + 1);
-        self.fx[l * fl + j] =
-            s.force[0][k1 * fl + j] - (2.0 * self.ax[k1 * fl + j] + self.ax[k0 * fl + j]) * SIXTH;
-        self.fy[l * fl + j] =
-            s.force[1][k1 * fl + j] - (2.0 * self.ay[k1 * fl + j] + self.ay[k0 * fl + j]) * SIXTH;
+        self.work.fx[l * fl + j] = s.force[0][k1 * fl + j]
+            - (2.0 * self.work.ax[k1 * fl + j] + self.work.ax[k0 * fl + j]) * SIXTH;
+        self.work.fy[l * fl + j] = s.force[1][k1 * fl + j]
+            - (2.0 * self.work.ay[k1 * fl + j] + self.work.ay[k0 * fl + j]) * SIXTH;
         let i = j + 2;
-        self.da[l * pl + i] = s.pos[0][k1 * pl + i] - s.pos[0][k0 * pl + i];
-        self.db[l * pl + i] = s.pos[1][k1 * pl + i] - s.pos[1][k0 * pl + i];
+        self.work.da[l * pl + i] = s.pos[0][k1 * pl + i] - s.pos[0][k0 * pl + i];
+        self.work.db[l * pl + i] = s.pos[1][k1 * pl + i] - s.pos[1][k0 * pl + i];
     }
 }
 

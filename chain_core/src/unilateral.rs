@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use crate::active_set::{Constraints, ImpactOutcome, Record, Work};
 pub use crate::active_set::{EventKind, links_at_node};
-use crate::jump::JumpBuffers;
+use crate::kernel::JumpBuffers;
 use crate::kernel::{Kernel, KernelError, Series, SeriesMut};
 use crate::model::ChainProps;
 

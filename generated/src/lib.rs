@@ -563,7 +563,7 @@ impl chain_core::kernel::Kernel for AnyKernel {
         &mut self,
         s: chain_core::kernel::SeriesMut<'_>,
         cause: chain_core::kernel::Impact,
-        work: chain_core::jump::JumpWork<'_>,
+        work: chain_core::kernel::JumpWork<'_>,
     ) -> Result<chain_core::kernel::Impulses, chain_core::kernel::KernelError> {
         match self {
             AnyKernel::KernelN3M2Weight(k) => k.impact(s, cause, work),

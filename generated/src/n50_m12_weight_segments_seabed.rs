@@ -3172,7 +3172,7 @@ impl ::chain_core::kernel::Kernel for KernelN50M12WeightSegmentsSeabed {
         &mut self,
         s: ::chain_core::kernel::SeriesMut<'_>,
         cause: ::chain_core::kernel::Impact,
-        work: ::chain_core::jump::JumpWork<'_>,
+        work: ::chain_core::kernel::JumpWork<'_>,
     ) -> Result<::chain_core::kernel::Impulses, ::chain_core::kernel::KernelError> {
         let shape = ::chain_core::kernel::KernelError::Shape {
             links: 50,

@@ -339,7 +339,7 @@ fn lib_text(specs: &[Spec]) -> String {
             fn solve(&mut self, c: &chain_core::kernel::LinkConstants, s: chain_core::kernel::SeriesMut<'_>) -> Result<(), chain_core::kernel::KernelError> {
                 match self { #(AnyKernel::#tys(k) => k.solve(c, s),)* }
             }
-            fn impact(&mut self, s: chain_core::kernel::SeriesMut<'_>, cause: chain_core::kernel::Impact, work: chain_core::jump::JumpWork<'_>) -> Result<chain_core::kernel::Impulses, chain_core::kernel::KernelError> {
+            fn impact(&mut self, s: chain_core::kernel::SeriesMut<'_>, cause: chain_core::kernel::Impact, work: chain_core::kernel::JumpWork<'_>) -> Result<chain_core::kernel::Impulses, chain_core::kernel::KernelError> {
                 match self { #(AnyKernel::#tys(k) => k.impact(s, cause, work),)* }
             }
         }

@@ -32,12 +32,12 @@ use crate::effect_terms::{
 };
 
 use super::free_end::NodeKind;
-use crate::block::{BlockLu, MAX_COLS, node_width};
-use crate::jump::{JumpBuffers, JumpWork};
+use crate::block::{MAX_COLS, node_width};
 use crate::kernel::{
-    Dynamic, Impact, Impulses, Kernel, KernelError, LinkConstants, SIXTH, Series, SeriesMut,
-    horner, phi2, quad_sum,
+    Dynamic, Impact, Impulses, Kernel, KernelError, LinkConstants, OrderBuffers, SIXTH, Series,
+    SeriesMut, horner, phi2, quad_sum,
 };
+use crate::kernel::{JumpBuffers, JumpWork};
 use crate::model::{ChainProps, Model};
 use crate::numerics::{Residual, at_one, raise_to_magnitude};
 
@@ -159,19 +159,8 @@ pub struct EffectKernel {
     props: ChainProps,
     terms: usize,
     frozen: Frozen,
-    lu: BlockLu,
-    rhs: Vec<f64>,
-    sol: Vec<[f64; 4]>,
-    dirs: Vec<[f64; 2]>,
-    /// X_{kr}, Y_{kr} of every node: `ax[k*(M+1) + r]`.
-    ax: Vec<f64>,
-    ay: Vec<f64>,
-    /// Link differences `da[l*(M+3) + i]`.
-    da: Vec<f64>,
-    db: Vec<f64>,
-    /// Effective far forces F_x,lr, F_y,lr (35c): `fx[l*(M+1) + r]`.
-    fx: Vec<f64>,
-    fy: Vec<f64>,
+    /// The orders' buffers, as the seed's kernel has them.
+    work: OrderBuffers,
     /// n n^T series of each link, `nn[l*(M+1) + r]` = (xx, xy, yy).
     nn: Vec<[f64; 3]>,
     /// Drag's series, when on.
@@ -189,16 +178,7 @@ impl EffectKernel {
         let f = terms + 1;
         Self {
             frozen: Frozen::new(n),
-            lu: BlockLu::new(n),
-            rhs: vec![0.0; 4 * n],
-            sol: vec![[0.0; 4]; n + 1],
-            dirs: vec![[0.0; 2]; n],
-            ax: vec![0.0; (n + 1) * f],
-            ay: vec![0.0; (n + 1) * f],
-            da: vec![0.0; n * (terms + 3)],
-            db: vec![0.0; n * (terms + 3)],
-            fx: vec![0.0; n * f],
-            fy: vec![0.0; n * f],
+            work: OrderBuffers::new(n, terms),
             nn: vec![[0.0; 3]; n * f],
             drag: (!props.drag_n.is_empty()).then(|| DragState::new(&props, terms)),
             ex: vec![0.0; if props.unilateral() { n * f } else { 0 }],
@@ -230,22 +210,22 @@ impl EffectKernel {
         for l in 0..n {
             let (p0, p1) = (pos(l), pos(l + 1));
             let inv_a = self.props.inv_a[l];
-            self.dirs[l] = [(p1[0] - p0[0]) * inv_a, (p1[1] - p0[1]) * inv_a];
+            self.work.dirs[l] = [(p1[0] - p0[0]) * inv_a, (p1[1] - p0[1]) * inv_a];
         }
         self.frozen.update(&self.props, |k| pos(k)[1]);
         if contact.is_empty() {
             // No one-sided constraint: the rows as they are.
             for l in 0..n {
-                let rows = link_rows(&self.props, self.frozen.alpha[l], l, self.dirs[l]);
-                self.lu.set_link(l, &rows);
+                let rows = link_rows(&self.props, self.frozen.alpha[l], l, self.work.dirs[l]);
+                self.work.lu.set_link(l, &rows);
             }
         } else {
             for l in 0..n {
                 let rows = self.rows(l, contact, slack).1;
-                self.lu.set_link(l, &rows);
+                self.work.lu.set_link(l, &rows);
             }
         }
-        self.lu.factor()?;
+        self.work.lu.factor()?;
         Ok(())
     }
 
@@ -257,14 +237,14 @@ impl EffectKernel {
         contact: &[bool],
         slack: &[bool],
     ) -> ([[f64; MAX_COLS]; 4], [[f64; MAX_COLS]; 4]) {
-        let mut rows = link_rows(&self.props, self.frozen.alpha[l], l, self.dirs[l]);
+        let mut rows = link_rows(&self.props, self.frozen.alpha[l], l, self.work.dirs[l]);
         let loose = slack.get(l).copied().unwrap_or(false);
         if loose {
-            slack_row(&self.props, l, self.dirs[l], &mut rows[3]);
+            slack_row(&self.props, l, self.work.dirs[l], &mut rows[3]);
         }
         let plain = rows;
         if !contact.is_empty() {
-            contact_columns(&self.props, l, self.dirs[l], loose, contact, &mut rows);
+            contact_columns(&self.props, l, self.work.dirs[l], loose, contact, &mut rows);
         }
         (plain, rows)
     }
@@ -277,7 +257,7 @@ impl EffectKernel {
         let e = crate::effect_terms::kinetic_energy(
             &p.rho,
             &self.frozen.alpha,
-            &self.dirs,
+            &self.work.dirs,
             &p.node_mass,
             vel,
         );
@@ -288,7 +268,7 @@ impl EffectKernel {
     /// derivatives (or velocities) `(xa, ya)`: `near` for node l, else node l+1.
     fn add_prescribed(&self, r: &mut [f64; 4], l: usize, near: bool, xa: f64, ya: f64) {
         let (rho, alpha) = (self.props.rho[l], self.frozen.alpha[l]);
-        add_prescribed_terms(r, near, rho, alpha, self.dirs[l], xa, ya);
+        add_prescribed_terms(r, near, rho, alpha, self.work.dirs[l], xa, ya);
     }
 
     /// A prescribed end's known acceleration (or, in an impact, velocity jump) `xa` in link
@@ -306,7 +286,7 @@ impl EffectKernel {
         let r3 = r[3];
         self.add_prescribed(r, l, near, xa[0], xa[1]);
         if slack {
-            let [c, s] = self.dirs[l];
+            let [c, s] = self.work.dirs[l];
             let share = self.props.rho[l] * SIXTH * (c * xa[0] + s * xa[1]);
             r[3] = if near { r3 - share } else { r3 + share };
         }
@@ -314,9 +294,12 @@ impl EffectKernel {
 
     /// Velocities of minimum kinetic energy (links, added mass and point masses) consistent
     /// with the prescribed ends' velocities and the constraints (16) at `nodes`: the
-    /// impulse problem of [`crate::kernel::GenericKernel::impulse_velocities`] with the
-    /// effects' inertia. A free end's velocity is solved for; `left`/`right` of a free end
-    /// are ignored.
+    /// velocities an impulsive start from rest produces (Kelvin's theorem). The impulse
+    /// problem is the subinterval's system with the accelerations replaced by velocities,
+    /// the pin forces by pin impulses and no lower-order terms. The one least-energy start
+    /// of every run, the seed's chain included (with its uniform links the same numbers to
+    /// the last bit as the seed's own solve gave). A free end's velocity is solved for;
+    /// `left`/`right` of a free end are ignored.
     pub fn impulse_velocities(
         &mut self,
         nodes: &[[f64; 2]],
@@ -325,7 +308,7 @@ impl EffectKernel {
     ) -> Result<Vec<[f64; 2]>, KernelError> {
         let n = self.props.links;
         self.prepare(|k| nodes[k], &[], &[])?;
-        self.rhs.fill(0.0);
+        self.work.rhs.fill(0.0);
         let mut first = [0.0; 4];
         if self.props.kind(0) == NodeKind::Prescribed {
             self.add_prescribed(&mut first, 0, true, left_velocity[0], left_velocity[1]);
@@ -341,17 +324,17 @@ impl EffectKernel {
             );
         }
         for i in 0..4 {
-            self.rhs[i] += first[i];
-            self.rhs[4 * (n - 1) + i] += last[i];
+            self.work.rhs[i] += first[i];
+            self.work.rhs[4 * (n - 1) + i] += last[i];
         }
-        self.lu.solve(&self.rhs, &mut self.sol);
+        self.work.lu.solve(&self.work.rhs, &mut self.work.sol);
         Ok((0..=n)
             .map(|k| match self.props.kind(k) {
                 NodeKind::Prescribed if k == 0 => left_velocity,
                 NodeKind::Prescribed => right_velocity,
                 kind => {
                     let x = kind.x_col().unwrap_or(0);
-                    [self.sol[k][x], self.sol[k][x + 1]]
+                    [self.work.sol[k][x], self.work.sol[k][x + 1]]
                 }
             })
             .collect())
@@ -452,12 +435,12 @@ impl crate::jump::JumpKernel for EffectKernel {
         self.prepare(|k| [x[k * pl], y[k * pl]], contact, slack)
     }
     fn dir(&self, l: usize) -> [f64; 2] {
-        self.dirs[l]
+        self.work.dirs[l]
     }
     fn plain_rows(&self, l: usize, slack: bool) -> [[f64; MAX_COLS]; 4] {
-        let mut rows = link_rows(&self.props, self.frozen.alpha[l], l, self.dirs[l]);
+        let mut rows = link_rows(&self.props, self.frozen.alpha[l], l, self.work.dirs[l]);
         if slack {
-            slack_row(&self.props, l, self.dirs[l], &mut rows[3]);
+            slack_row(&self.props, l, self.work.dirs[l], &mut rows[3]);
         }
         rows
     }
@@ -472,13 +455,13 @@ impl crate::jump::JumpKernel for EffectKernel {
         EffectKernel::add_prescribed_end(self, r, l, near, xa, slack)
     }
     fn set_rhs(&mut self, l: usize, r: [f64; 4]) {
-        self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+        self.work.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
     }
     fn solve_jump(&mut self) {
-        self.lu.solve(&self.rhs, &mut self.sol);
+        self.work.lu.solve(&self.work.rhs, &mut self.work.sol);
     }
     fn sol(&self, k: usize) -> [f64; 4] {
-        self.sol[k]
+        self.work.sol[k]
     }
     fn kinetic_energy(&self, vel: impl Fn(usize) -> [f64; 2]) -> f64 {
         EffectKernel::kinetic_energy(self, vel)
@@ -492,19 +475,19 @@ impl crate::jump::JumpKernel for EffectKernel {
                 self.props.node_mass[k0] * jump[k0][0],
                 self.props.node_mass[k0] * jump[k0][1],
             ],
-            _ => [self.sol[k0][0], self.sol[k0][1]],
+            _ => [self.work.sol[k0][0], self.work.sol[k0][1]],
         };
         let mu = self.props.node_mass[k1];
         let mut far = [-mu * jump[k1][0], -mu * jump[k1][1]];
         if let Some(h) = self.props.kind(k1).h_col() {
-            far[0] += self.sol[k1][h];
-            far[1] += self.sol[k1][h + 1];
+            far[0] += self.work.sol[k1][h];
+            far[1] += self.work.sol[k1][h + 1];
         }
         if let Some(x) = self.props.kind(k1).x_col().filter(|_| contact[k1]) {
-            far[1] += self.sol[k1][x + 1];
+            far[1] += self.work.sol[k1][x + 1];
         }
         let r6 = self.props.rho[l] * SIXTH;
-        let [c, sn] = self.dirs[l];
+        let [c, sn] = self.work.dirs[l];
         let ex = far[0] + near[0] - r6 * (jump[k1][0] - jump[k0][0]);
         let ey = far[1] + near[1] - r6 * (jump[k1][1] - jump[k0][1]);
         0.5 * (c * ex + sn * ey)
@@ -529,7 +512,7 @@ impl Kernel for EffectKernel {
         "generic"
     }
     fn pivot_ratio(&self) -> f64 {
-        self.lu.pivot_ratio()
+        self.work.lu.pivot_ratio()
     }
 
     fn impact(
@@ -589,9 +572,9 @@ impl EffectKernel {
             }
             for l in 0..n {
                 let r = self.link_right_sides::<UNILATERAL>(&s, &c, l, j)?;
-                self.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
+                self.work.rhs[4 * l..4 * l + 4].copy_from_slice(&r);
             }
-            self.lu.solve(&self.rhs, &mut self.sol);
+            self.work.lu.solve(&self.work.rhs, &mut self.work.sol);
             let inv_phi = 1.0 / phi2(j);
             for k in 0..=n {
                 self.node_unknowns::<UNILATERAL>(&mut s, &c, k, j, inv_phi);
@@ -645,15 +628,15 @@ impl EffectKernel {
         for k in [0, n] {
             if self.props.kind(k) == NodeKind::Prescribed {
                 for j in 0..=m {
-                    self.ax[k * fl + j] = phi2(j) * s.pos[0][k * pl + j + 2];
-                    self.ay[k * fl + j] = phi2(j) * s.pos[1][k * pl + j + 2];
+                    self.work.ax[k * fl + j] = phi2(j) * s.pos[0][k * pl + j + 2];
+                    self.work.ay[k * fl + j] = phi2(j) * s.pos[1][k * pl + j + 2];
                 }
             }
         }
         for l in 0..n {
             for i in 0..2 {
-                self.da[l * pl + i] = s.pos[0][(l + 1) * pl + i] - s.pos[0][l * pl + i];
-                self.db[l * pl + i] = s.pos[1][(l + 1) * pl + i] - s.pos[1][l * pl + i];
+                self.work.da[l * pl + i] = s.pos[0][(l + 1) * pl + i] - s.pos[0][l * pl + i];
+                self.work.db[l * pl + i] = s.pos[1][(l + 1) * pl + i] - s.pos[1][l * pl + i];
             }
         }
         if let Some(d) = &mut self.drag {
@@ -693,8 +676,8 @@ impl EffectKernel {
         let loose = UNILATERAL && s.one_sided.slack[l];
         let inv_a = self.props.inv_a[l];
         if c.added {
-            let da = &self.da[l * pl..(l + 1) * pl];
-            let db = &self.db[l * pl..(l + 1) * pl];
+            let da = &self.work.da[l * pl..(l + 1) * pl];
+            let db = &self.work.db[l * pl..(l + 1) * pl];
             self.nn[l * fl + j] = normal_tensor(j, da, db, inv_a * inv_a);
         }
         let mut r = self.frozen_and_cauchy(c.t2, l, j);
@@ -707,15 +690,15 @@ impl EffectKernel {
         r[3] = if loose {
             self.stretch_balance_known(s, c, l, j)
         } else {
-            let da = &self.da[l * pl..(l + 1) * pl];
-            let db = &self.db[l * pl..(l + 1) * pl];
+            let da = &self.work.da[l * pl..(l + 1) * pl];
+            let db = &self.work.db[l * pl..(l + 1) * pl];
             quad_sum(j, da, db) * (-phi2(j) * 0.5 * inv_a)
         };
         if l == 0 && self.props.kind(0) == NodeKind::Prescribed {
-            self.add_prescribed_end(&mut r, l, true, [self.ax[j], self.ay[j]], loose);
+            self.add_prescribed_end(&mut r, l, true, [self.work.ax[j], self.work.ay[j]], loose);
         }
         if l + 1 == n && self.props.kind(n) == NodeKind::Prescribed {
-            let xa = [self.ax[n * fl + j], self.ay[n * fl + j]];
+            let xa = [self.work.ax[n * fl + j], self.work.ay[n * fl + j]];
             self.add_prescribed_end(&mut r, l, false, xa, loose);
         }
         Ok(r)
@@ -729,8 +712,8 @@ impl EffectKernel {
     fn frozen_and_cauchy(&self, t2: f64, l: usize, j: usize) -> [f64; 4] {
         let (pl, fl) = (self.terms + 3, self.terms + 1);
         let inv_a = self.props.inv_a[l];
-        let da = &self.da[l * pl..(l + 1) * pl];
-        let db = &self.db[l * pl..(l + 1) * pl];
+        let da = &self.work.da[l * pl..(l + 1) * pl];
+        let db = &self.work.db[l * pl..(l + 1) * pl];
         let rb = if j == 0 {
             t2 * self.frozen.vert[l]
         } else {
@@ -739,7 +722,7 @@ impl EffectKernel {
         let mut rc = -t2 * self.frozen.vert_moment[l] * da[j] * inv_a;
         let mut cauchy = 0.0;
         for r in 0..j {
-            cauchy += self.fx[l * fl + r] * db[j - r] - self.fy[l * fl + r] * da[j - r];
+            cauchy += self.work.fx[l * fl + r] * db[j - r] - self.work.fy[l * fl + r] * da[j - r];
         }
         rc -= cauchy * inv_a;
         [0.0, rb, rc, 0.0]
@@ -759,8 +742,8 @@ impl EffectKernel {
     ) {
         let (pl, fl) = (self.terms + 3, self.terms + 1);
         let (t2, inv_r, a) = (c.t2, c.inv_r, self.props.a[l]);
-        let da = &self.da[l * pl..(l + 1) * pl];
-        let db = &self.db[l * pl..(l + 1) * pl];
+        let da = &self.work.da[l * pl..(l + 1) * pl];
+        let db = &self.work.db[l * pl..(l + 1) * pl];
         let q = &s.load[0][l * fl..(l + 1) * fl];
         let p = &s.load[1][l * fl..(l + 1) * fl];
         r[0] -= t2 * q[j] * a * inv_r;
@@ -784,7 +767,7 @@ impl EffectKernel {
         j: usize,
     ) {
         let (k0, k1) = (l, l + 1);
-        let [cl, sl] = self.dirs[l];
+        let [cl, sl] = self.work.dirs[l];
         if self.props.kind(k1).moves() {
             let [gx, gy] = self.node_load(s, c, k1, j);
             r[0] -= gx;
@@ -809,12 +792,12 @@ impl EffectKernel {
             let [sx, sy] = super::added_mass::known_part(
                 &self.nn[l * fl..(l + 1) * fl],
                 [
-                    &self.ax[k0 * fl..(k0 + 1) * fl],
-                    &self.ay[k0 * fl..(k0 + 1) * fl],
+                    &self.work.ax[k0 * fl..(k0 + 1) * fl],
+                    &self.work.ay[k0 * fl..(k0 + 1) * fl],
                 ],
                 [
-                    &self.ax[k1 * fl..(k1 + 1) * fl],
-                    &self.ay[k1 * fl..(k1 + 1) * fl],
+                    &self.work.ax[k1 * fl..(k1 + 1) * fl],
+                    &self.work.ay[k1 * fl..(k1 + 1) * fl],
                 ],
                 j,
             );
@@ -837,8 +820,8 @@ impl EffectKernel {
         let pl = self.terms + 3;
         let (t2, inv_r) = (c.t2, c.inv_r);
         let (a, inv_a) = (self.props.a[l], self.props.inv_a[l]);
-        let da = &self.da[l * pl..(l + 1) * pl];
-        let db = &self.db[l * pl..(l + 1) * pl];
+        let da = &self.work.da[l * pl..(l + 1) * pl];
+        let db = &self.work.db[l * pl..(l + 1) * pl];
         if let Some(d) = &mut self.drag {
             let wet = self.frozen.wet[l];
             let (cn, ct) = (self.props.drag_n[l] * wet, self.props.drag_t[l] * wet);
@@ -865,9 +848,9 @@ impl EffectKernel {
     ) -> f64 {
         let (pl, fl) = (self.terms + 3, self.terms + 1);
         let (k0, k1) = (l, l + 1);
-        let [cl, sl] = self.dirs[l];
-        let da = &self.da[l * pl..(l + 1) * pl];
-        let db = &self.db[l * pl..(l + 1) * pl];
+        let [cl, sl] = self.work.dirs[l];
+        let da = &self.work.da[l * pl..(l + 1) * pl];
+        let db = &self.work.db[l * pl..(l + 1) * pl];
         let mut rd = super::slack::stretch_balance_known(
             [
                 &self.ex[l * fl..(l + 1) * fl],
@@ -901,7 +884,7 @@ impl EffectKernel {
     ) {
         let (pl, fl) = (self.terms + 3, self.terms + 1);
         let contact = |k: usize| UNILATERAL && s.one_sided.contact[k];
-        let u = self.sol[k];
+        let u = self.work.sol[k];
         let kind = self.props.kind(k);
         // The bed's reaction of a resting node, in its Y column.
         let mut bed = 0.0;
@@ -911,8 +894,8 @@ impl EffectKernel {
                 bed = ya;
                 ya = 0.0;
             }
-            self.ax[k * fl + j] = xa;
-            self.ay[k * fl + j] = ya;
+            self.work.ax[k * fl + j] = xa;
+            self.work.ay[k * fl + j] = ya;
             s.pos[0][k * pl + j + 2] = xa * inv_phi;
             s.pos[1][k * pl + j + 2] = ya * inv_phi;
         }
@@ -926,7 +909,7 @@ impl EffectKernel {
                 let [h, v] = super::free_end::pin_force(
                     [gx, gy + bed],
                     self.props.node_mass[k],
-                    [self.ax[k * fl + j], self.ay[k * fl + j]],
+                    [self.work.ax[k * fl + j], self.work.ay[k * fl + j]],
                     k == 0,
                 );
                 s.force[0][k * fl + j] = h;
@@ -958,26 +941,26 @@ impl EffectKernel {
         if self.props.kind(k1) == NodeKind::Interior {
             let [gx, gy] = self.node_load(s, c, k1, j);
             let mu = self.props.node_mass[k1];
-            hx += gx - mu * self.ax[k1 * fl + j];
-            hy += gy - mu * self.ay[k1 * fl + j];
+            hx += gx - mu * self.work.ax[k1 * fl + j];
+            hy += gy - mu * self.work.ay[k1 * fl + j];
             if UNILATERAL {
                 hy += s.one_sided.reaction[k1 * fl + j];
             }
         }
-        self.fx[l * fl + j] =
-            hx - inertia * (2.0 * self.ax[k1 * fl + j] + self.ax[k0 * fl + j]) * SIXTH;
-        self.fy[l * fl + j] =
-            hy - inertia * (2.0 * self.ay[k1 * fl + j] + self.ay[k0 * fl + j]) * SIXTH;
+        self.work.fx[l * fl + j] =
+            hx - inertia * (2.0 * self.work.ax[k1 * fl + j] + self.work.ax[k0 * fl + j]) * SIXTH;
+        self.work.fy[l * fl + j] =
+            hy - inertia * (2.0 * self.work.ay[k1 * fl + j] + self.work.ay[k0 * fl + j]) * SIXTH;
         let i = j + 2;
-        self.da[l * pl + i] = s.pos[0][k1 * pl + i] - s.pos[0][k0 * pl + i];
-        self.db[l * pl + i] = s.pos[1][k1 * pl + i] - s.pos[1][k0 * pl + i];
+        self.work.da[l * pl + i] = s.pos[0][k1 * pl + i] - s.pos[0][k0 * pl + i];
+        self.work.db[l * pl + i] = s.pos[1][k1 * pl + i] - s.pos[1][k0 * pl + i];
         if UNILATERAL {
             // The stretch force E_lj and the mean tension's order j (slack).
             let r6 = self.props.rho[l] * SIXTH;
-            let ex =
-                hx + s.force[0][k0 * fl + j] - r6 * (self.ax[k1 * fl + j] - self.ax[k0 * fl + j]);
-            let ey =
-                hy + s.force[1][k0 * fl + j] - r6 * (self.ay[k1 * fl + j] - self.ay[k0 * fl + j]);
+            let ex = hx + s.force[0][k0 * fl + j]
+                - r6 * (self.work.ax[k1 * fl + j] - self.work.ax[k0 * fl + j]);
+            let ey = hy + s.force[1][k0 * fl + j]
+                - r6 * (self.work.ay[k1 * fl + j] - self.work.ay[k0 * fl + j]);
             self.ex[l * fl + j] = ex;
             self.ey[l * fl + j] = ey;
             let e = super::slack::stretch_projection(
@@ -985,7 +968,7 @@ impl EffectKernel {
                     &self.ex[l * fl..(l + 1) * fl],
                     &self.ey[l * fl..(l + 1) * fl],
                 ],
-                [&self.da[l * pl..], &self.db[l * pl..]],
+                [&self.work.da[l * pl..], &self.work.db[l * pl..]],
                 j,
                 t2 * (self.frozen.vert[l] - 2.0 * self.frozen.vert_moment[l]),
             );

@@ -186,8 +186,9 @@ impl<K: Kernel> Stepper<K> {
         if self.solved {
             // Continuation: position and velocity at tau = 1 become orders 0 and 1.
             for k in self.moving.clone() {
-                continue_coordinate(&mut self.series.pos[0][k * pl..(k + 1) * pl]);
-                continue_coordinate(&mut self.series.pos[1][k * pl..(k + 1) * pl]);
+                for c in &mut self.series.pos {
+                    continue_coordinate(&mut c[k * pl..(k + 1) * pl]);
+                }
             }
         }
         self.solved = false;
@@ -195,8 +196,9 @@ impl<K: Kernel> Stepper<K> {
             // Velocities are held as T v: to the new trial T.
             let ratio = trial / self.step;
             for k in self.moving.clone() {
-                self.series.pos[0][k * pl + 1] *= ratio;
-                self.series.pos[1][k * pl + 1] *= ratio;
+                for c in &mut self.series.pos {
+                    c[k * pl + 1] *= ratio;
+                }
             }
             self.step = trial;
         }

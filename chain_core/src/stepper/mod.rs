@@ -115,17 +115,13 @@ fn first_non_finite(series: &Series) -> String {
         (0..count).find(|&k| v.get(k * len + order).is_some_and(|c| !c.is_finite()))
     };
     for j in 0..pl {
-        if let Some(k) =
-            bad(&series.pos[0], pl, nodes, j).or_else(|| bad(&series.pos[1], pl, nodes, j))
-        {
+        if let Some(k) = series.pos.iter().find_map(|c| bad(c, pl, nodes, j)) {
             return format!("the position of node {} (order {j} of its series)", k + 1);
         }
         if j >= fl {
             continue;
         }
-        if let Some(k) =
-            bad(&series.force[0], fl, nodes, j).or_else(|| bad(&series.force[1], fl, nodes, j))
-        {
+        if let Some(k) = series.force.iter().find_map(|c| bad(c, fl, nodes, j)) {
             return format!("the pin force at node {} (order {j})", k + 1);
         }
         if let Some(k) = bad(&series.one_sided.reaction, fl, nodes, j) {
@@ -195,10 +191,10 @@ fn starting_series(model: &Model, state: &State, m: usize, step: f64) -> Series 
     }
     let pl = series.position_len();
     for k in 0..=n {
-        series.pos[0][k * pl] = state.nodes[k][0];
-        series.pos[1][k * pl] = state.nodes[k][1];
-        series.pos[0][k * pl + 1] = step * state.velocities[k][0];
-        series.pos[1][k * pl + 1] = step * state.velocities[k][1];
+        for (i, c) in series.pos.iter_mut().enumerate() {
+            c[k * pl] = state.nodes[k][i];
+            c[k * pl + 1] = step * state.velocities[k][i];
+        }
     }
     series.step = step;
     series
@@ -502,10 +498,8 @@ impl<K: Kernel> Stepper<K> {
             shape.nodes() * shape.position_len(),
             shape.nodes() * shape.force_len(),
         );
-        let finite = all_finite(&self.series.pos[0][..xl])
-            && all_finite(&self.series.pos[1][..xl])
-            && all_finite(&self.series.force[0][..hl])
-            && all_finite(&self.series.force[1][..hl])
+        let finite = self.series.pos.iter().all(|c| all_finite(&c[..xl]))
+            && self.series.force.iter().all(|c| all_finite(&c[..hl]))
             && all_finite(&self.series.one_sided.reaction)
             && all_finite(&self.series.one_sided.tension);
         if finite {
