@@ -1,14 +1,18 @@
 #!/bin/sh
 # Two builds side by side, for a change that must not cost speed (a refactoring): the
-# instructions of whole `chain run`s under valgrind's callgrind (repeatable), and the wall
-# times per subinterval of `xtask engines` (the generic and the generated kernel on one
-# run), the two builds run in alternation, the median of 5 of each.
+# instructions of whole `chain run`s and of `xtask engines` runs (the generic and the
+# generated kernel on one scene) under valgrind's callgrind (repeatable); the wall times per
+# subinterval of `xtask engines`, the two builds run in alternation, the median of 5 of
+# each; and the wall times of `xtask effects` (each effect's cost per subinterval), the
+# median of 3 of each, in alternation.
 #
 #   sh bench/same_speed.sh BEFORE_DIR AFTER_DIR [callgrind|wall|both]
 #
 # BEFORE_DIR and AFTER_DIR hold each build's `chain` and `xtask` (target/release of two
-# checkouts, each built with `cargo build --release -p chain_cli -p xtask`). Writes two
+# checkouts, each built with `cargo build --release -p chain_cli -p xtask`). Writes
 # Markdown tables to stdout (docs/performance.md, "The same speed after a refactoring").
+# `xtask effects` times itself (its repetitions follow the clock), so it is compared by
+# wall time only.
 set -eu
 before=$1
 after=$2
@@ -26,6 +30,21 @@ if [ "$what" != wall ]; then
             valgrind --tool=callgrind --callgrind-out-file="$work/$side.out" \
                 "$dir/chain" run "scenes/$scene.toml" --out "$work/$side" --no-report \
                 >/dev/null 2>&1
+            grep -E '^(summary|totals):' "$work/$side.out" | head -n 1 | awk '{print $2}' \
+                >"$work/$side.count"
+        done
+        b=$(cat "$work/before.count")
+        a=$(cat "$work/after.count")
+        echo "| $scene | $b | $a | $(echo "$a $b" | awk '{printf "%.4f", $1 / $2}') |"
+    done
+    echo
+    echo "| xtask engines (generic and generated, one process) | instructions before | after | after / before |"
+    echo "| --- | --- | --- | --- |"
+    for scene in example1 mooring_seabed; do
+        for side in before after; do
+            eval dir=\$$side
+            valgrind --tool=callgrind --callgrind-out-file="$work/$side.out" \
+                "$dir/xtask" engines "scenes/$scene.toml" --kernel-rounds 0 >/dev/null 2>&1
             grep -E '^(summary|totals):' "$work/$side.out" | head -n 1 | awk '{print $2}' \
                 >"$work/$side.count"
         done
@@ -57,4 +76,28 @@ if [ "$what" != callgrind ]; then
             echo "| $scene | $engine | $b | $a | $(echo "$a $b" | awk '{printf "%.3f", $1 / $2}') |"
         done
     done
+fi
+
+if [ "$what" != callgrind ]; then
+    echo
+    echo "| xtask effects: path, effects | before (us per subinterval) | after | after / before |"
+    echo "| --- | --- | --- | --- |"
+    for round in 1 2 3; do
+        for side in before after; do
+            eval dir=\$$side
+            "$dir/xtask" effects 2>/dev/null | awk -F'|' 'NR > 2 && NF > 4 {
+                gsub(/^ +| +$/, "", $2); gsub(/^ +| +$/, "", $3); gsub(/ /, "", $4)
+                print $2 ", " $3 "\t" $4 }' >"$work/$side.effects.$round"
+        done
+    done
+    for side in before after; do
+        # Per row, the median of the three rounds.
+        paste "$work/$side.effects.1" "$work/$side.effects.2" "$work/$side.effects.3" |
+            awk -F'\t' '{ a[1] = $2; a[2] = $4; a[3] = $6
+                for (i = 1; i <= 3; i++) for (j = i + 1; j <= 3; j++)
+                    if (a[j] < a[i]) { t = a[i]; a[i] = a[j]; a[j] = t }
+                print $1 "\t" a[2] }' >"$work/$side.effects"
+    done
+    paste "$work/before.effects" "$work/after.effects" |
+        awk -F'\t' '{printf "| %s | %s | %s | %.3f |\n", $1, $2, $4, $4 / $2}'
 fi
