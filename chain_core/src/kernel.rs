@@ -520,8 +520,10 @@ impl<const N: usize, const M: usize> Shape for Fixed<N, M> {
 }
 
 /// Solves the orders of one subinterval. Implemented by the hand-written generic kernel
-/// and by generated fixed-size kernels; the stepper drives either through this trait.
-pub trait Kernel {
+/// and by generated fixed-size kernels; the stepper drives either through this trait. For
+/// nodes with D coordinates: every kernel today is the plane's, D = 2 (the default), and a
+/// kernel in space will implement `Kernel<3>`.
+pub trait Kernel<const D: usize = 2> {
     /// The series' sizes, as the per-subinterval routines of the stepper see them.
     type Shape: Shape;
     /// This kernel's sizes.
@@ -534,7 +536,7 @@ pub trait Kernel {
     /// end nodes' positions and (when on) the load series, fills orders 2..=M+2 of the
     /// interior positions and orders 0..=M of every pin force: the M + 1 linear systems
     /// (35a-35c, 37), one factorisation, one back-substitution per order.
-    fn solve(&mut self, c: &LinkConstants, s: SeriesMut<'_>) -> Result<(), KernelError>;
+    fn solve(&mut self, c: &LinkConstants, s: SeriesMut<'_, D>) -> Result<(), KernelError>;
     /// What ran, for summaries: `generic`, or the generated kernel's name.
     fn engine(&self) -> &str;
     /// The largest pivot magnitude over the smallest in the last factorisation: a cheap
@@ -550,10 +552,10 @@ pub trait Kernel {
     /// impacts; the default refuses.
     fn impact(
         &mut self,
-        _s: SeriesMut<'_>,
-        _cause: Impact,
-        _work: JumpWork<'_>,
-    ) -> Result<Impulses, KernelError> {
+        _s: SeriesMut<'_, D>,
+        _cause: Impact<D>,
+        _work: JumpWork<'_, D>,
+    ) -> Result<Impulses<D>, KernelError> {
         Err(KernelError::NoImpacts)
     }
 }
@@ -566,7 +568,7 @@ pub const GENTLE_IMPACT: f64 = 1e-3;
 
 /// What causes an impact ([`Kernel::impact`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Impact {
+pub enum Impact<const D: usize = 2> {
     /// Node k (zero-based) lands on the bed (already marked resting in the series).
     /// `gentle`: slower than [`crate::kernel::GENTLE_IMPACT`], its impulses release
     /// nothing.
@@ -585,7 +587,7 @@ pub enum Impact {
     /// ends' own: a projection of given velocities; the ends' velocities with every other
     /// node at rest: the least-energy start itself, the kinetic energy of the result being
     /// what is least).
-    Start { left: [f64; 2], right: [f64; 2] },
+    Start { left: [f64; D], right: [f64; D] },
 }
 
 /// The rounds' work space of an impact, owned by whoever asks for the impact
@@ -645,17 +647,30 @@ impl<const D: usize> JumpBuffers<D> {
 }
 
 /// What an impact did ([`Kernel::impact`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Impulses {
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Impulses<const D: usize = 2> {
     /// Impulses of the pin forces (H_1, V_1) and (H_{N+1}, V_{N+1}) at prescribed ends
     /// (N s), in the seed's sign convention.
-    pub left: [f64; 2],
-    pub right: [f64; 2],
+    pub left: [f64; D],
+    pub right: [f64; D],
     /// The snapping link's tension impulse, or the landing node's bed impulse (N s).
     pub impulse: f64,
     /// Kinetic energy before and after (J).
     pub energy_before: f64,
     pub energy_after: f64,
+}
+
+// By hand: `Default` for `[f64; D]` is not implemented for a generic D.
+impl<const D: usize> Default for Impulses<D> {
+    fn default() -> Self {
+        Self {
+            left: [0.0; D],
+            right: [0.0; D],
+            impulse: 0.0,
+            energy_before: 0.0,
+            energy_after: 0.0,
+        }
+    }
 }
 
 /// The four rows of link `l` (35a, 35b, 35c, 37 in that order) in scaled form, for the
