@@ -81,7 +81,7 @@ pub struct Constraints<'a> {
 /// The caller's work space for the rules: flags of the constraints released at the
 /// current subinterval's start, the active set before an impact, and an event polynomial
 /// (M + 3 long).
-pub struct Work<'a> {
+pub struct Work<'a, const D: usize = 2> {
     /// Nodes lifted off and links gone slack at the current subinterval's start (N + 1
     /// and N).
     pub fresh_nodes: &'a mut [bool],
@@ -92,14 +92,14 @@ pub struct Work<'a> {
     /// An event function's coefficients.
     pub poly: &'a mut [f64],
     /// The impacts' rounds ([`crate::jump::least_energy_jump`]).
-    pub jump: JumpWork<'a>,
+    pub jump: JumpWork<'a, D>,
 }
 
 /// An impact's outcome, as the event that caused it records it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ImpactOutcome {
+pub struct ImpactOutcome<const D: usize = 2> {
     /// The kernel's impulses and kinetic energies ([`crate::kernel::Impulses`]).
-    pub impulses: Impulses,
+    pub impulses: Impulses<D>,
     /// Work of the prescribed ends' impulses on the chain (J).
     pub end_work: f64,
     /// Energy the impact dissipated (J): the ends' work less the change of kinetic energy.
@@ -107,13 +107,13 @@ pub struct ImpactOutcome {
 }
 
 /// What a driver keeps of the events, told as they happen (indices zero-based).
-pub trait Record {
+pub trait Record<const D: usize = 2> {
     /// An event at `t` without an impact of its own: a lift-off or a link going slack,
     /// or what an impact released or closed.
     fn bare(&mut self, t: f64, kind: EventKind, index: usize);
     /// Just before the impact of the pending event `kind` at `index`: `s` holds the
     /// subinterval's start with the velocities before it.
-    fn before_impact(&mut self, _s: &SeriesMut<'_>, _kind: EventKind, _index: usize) {}
+    fn before_impact(&mut self, _s: &SeriesMut<'_, D>, _kind: EventKind, _index: usize) {}
     /// The pending event applied at `t` with its impact (a landing, a snap); `s` holds the
     /// velocities after it.
     fn impact(
@@ -121,28 +121,29 @@ pub trait Record {
         t: f64,
         kind: EventKind,
         index: usize,
-        outcome: &ImpactOutcome,
-        s: &SeriesMut<'_>,
+        outcome: &ImpactOutcome<D>,
+        s: &SeriesMut<'_, D>,
     );
 }
 
 /// N, and the position and force series' lengths per node, of the series `s` of the chain
 /// of `c`.
-fn sizes(c: &Constraints<'_>, s: &SeriesMut<'_>) -> (usize, usize, usize) {
+fn sizes<const D: usize>(c: &Constraints<'_>, s: &SeriesMut<'_, D>) -> (usize, usize, usize) {
     let n = c.lengths.len();
     (n, s.pos[0].len() / (n + 1), s.force[0].len() / (n + 1))
 }
 
 /// The active set at a run's start: the moving nodes at the bed ([`rests_at_start`]) rest
 /// on it, set exactly there; every link is taut.
-pub fn start(c: &Constraints<'_>, s: &mut SeriesMut<'_>) {
+pub fn start<const D: usize>(c: &Constraints<'_>, s: &mut SeriesMut<'_, D>) {
     let (_, pl, _) = sizes(c, s);
+    let up = vertical(D);
     if let Some(b) = c.bed {
         for k in c.moving.0..c.moving.1 {
             let a = c.lengths[k.min(c.lengths.len() - 1)];
-            if rests_at_start(s.pos[1][k * pl], b, a) {
+            if rests_at_start(s.pos[up][k * pl], b, a) {
                 s.one_sided.contact[k] = true;
-                s.pos[1][k * pl] = b;
+                s.pos[up][k * pl] = b;
             }
         }
     }
@@ -152,16 +153,16 @@ pub fn start(c: &Constraints<'_>, s: &mut SeriesMut<'_>) {
 /// one-sided) and records at `t` what that releases or closes; the start's energy is the
 /// initial state's, not an impact's loss. Velocities from [`crate::initial`] are
 /// consistent already: the active set is then what it found.
-pub fn start_impact<K: Kernel>(
+pub fn start_impact<K: Kernel<D>, const D: usize>(
     kernel: &mut K,
-    s: &mut SeriesMut<'_>,
-    work: &mut Work<'_>,
+    s: &mut SeriesMut<'_, D>,
+    work: &mut Work<'_, D>,
     t: f64,
-    record: &mut impl Record,
+    record: &mut impl Record<D>,
 ) -> Result<(), KernelError> {
     work.was_contact.copy_from_slice(s.one_sided.contact);
     work.was_slack.copy_from_slice(s.one_sided.slack);
-    let at_rest = [0.0; 2];
+    let at_rest = [0.0; D];
     let cause = Impact::Start {
         left: at_rest,
         right: at_rest,
@@ -175,12 +176,12 @@ pub fn start_impact<K: Kernel>(
 /// `work.was_slack` were taken: lift-offs, landings, snaps, then slack links, each by
 /// index, as events without an impulse of their own; `own` is the impact's own event,
 /// already recorded.
-fn record_changes(
-    s: &SeriesMut<'_>,
-    work: &Work<'_>,
+fn record_changes<const D: usize>(
+    s: &SeriesMut<'_, D>,
+    work: &Work<'_, D>,
     t: f64,
     own: Option<(EventKind, usize)>,
-    record: &mut impl Record,
+    record: &mut impl Record<D>,
 ) {
     let not_own = |kind: EventKind, i: usize| own != Some((kind, i));
     for k in 0..s.one_sided.contact.len() {
@@ -208,19 +209,20 @@ fn record_changes(
 /// The impact of applying `kind` at `i` to the start in `s`, with the active set changed
 /// for it (a landing node set on the bed, a snapping link taut); `None` for events
 /// without one (the flags of what they release are set).
-fn enter_event(
+fn enter_event<const D: usize>(
     c: &Constraints<'_>,
-    s: &mut SeriesMut<'_>,
-    work: &mut Work<'_>,
+    s: &mut SeriesMut<'_, D>,
+    work: &mut Work<'_, D>,
     kind: EventKind,
     i: usize,
-) -> Option<Impact> {
+) -> Option<Impact<D>> {
     let (_, pl, _) = sizes(c, s);
+    let up = vertical(D);
     match kind {
         EventKind::Landing => {
             s.one_sided.contact[i] = true;
-            s.pos[1][i * pl] = c.bed.expect("a bed for a landing");
-            let speed = s.pos[1][i * pl + 1] / s.step;
+            s.pos[up][i * pl] = c.bed.expect("a bed for a landing");
+            let speed = s.pos[up][i * pl + 1] / s.step;
             Some(Impact::Landing {
                 node: i,
                 gentle: speed.abs() < GENTLE_IMPACT,
@@ -241,15 +243,13 @@ fn enter_event(
             // A snap that hardly stretches is plastic: with e > 0 a link pulled steadily
             // would otherwise bounce at its length without end.
             let (inv_t, a) = (1.0 / s.step, c.lengths[i]);
-            let d = [
-                s.pos[0][(i + 1) * pl] - s.pos[0][i * pl],
-                s.pos[1][(i + 1) * pl] - s.pos[1][i * pl],
-            ];
-            let dv = [
-                (s.pos[0][(i + 1) * pl + 1] - s.pos[0][i * pl + 1]) * inv_t,
-                (s.pos[1][(i + 1) * pl + 1] - s.pos[1][i * pl + 1]) * inv_t,
-            ];
-            let speed = (d[0] * dv[0] + d[1] * dv[1]) / a;
+            let d = |c: usize, j: usize| s.pos[c][(i + 1) * pl + j] - s.pos[c][i * pl + j];
+            // d . d' over the coordinates, summed from the first.
+            let mut stretch = d(0, 0) * (d(0, 1) * inv_t);
+            for c in 1..D {
+                stretch += d(c, 0) * (d(c, 1) * inv_t);
+            }
+            let speed = stretch / a;
             let gentle = speed.abs() < GENTLE_IMPACT;
             let restitution = match c.restitution {
                 Some(e) if !gentle => e,
@@ -269,14 +269,14 @@ fn enter_event(
 /// active set changed, a landing's or a snap's impact, each event recorded (the event,
 /// then a bounce's slack link, then what the impact released or closed).
 #[allow(clippy::too_many_arguments)]
-pub fn apply_pending<K: Kernel>(
+pub fn apply_pending<K: Kernel<D>, const D: usize>(
     c: &Constraints<'_>,
     pending: Option<(EventKind, usize)>,
     kernel: &mut K,
-    s: &mut SeriesMut<'_>,
-    work: &mut Work<'_>,
+    s: &mut SeriesMut<'_, D>,
+    work: &mut Work<'_, D>,
     t0: f64,
-    record: &mut impl Record,
+    record: &mut impl Record<D>,
 ) -> Result<(), KernelError> {
     work.fresh_nodes.fill(false);
     work.fresh_links.fill(false);
@@ -289,16 +289,27 @@ pub fn apply_pending<K: Kernel>(
     };
     let (n, pl, _) = sizes(c, s);
     let inv_t = 1.0 / s.step;
-    let end_velocity =
-        |s: &SeriesMut<'_>, k: usize| [s.pos[0][k * pl + 1] * inv_t, s.pos[1][k * pl + 1] * inv_t];
+    let end_velocity = |s: &SeriesMut<'_, D>, k: usize| -> [f64; D] {
+        let mut v = [0.0; D];
+        for (c, vc) in v.iter_mut().enumerate() {
+            *vc = s.pos[c][k * pl + 1] * inv_t;
+        }
+        v
+    };
     let (vl, vr) = (end_velocity(s, 0), end_velocity(s, n));
     work.was_contact.copy_from_slice(s.one_sided.contact);
     work.was_slack.copy_from_slice(s.one_sided.slack);
     record.before_impact(s, kind, i);
     let out = kernel.impact(s.reborrow(), cause, work.jump.reborrow())?;
     // The supports push the chain with -(H_1, V_1) and (H_{N+1}, V_{N+1}).
-    let work_done =
-        out.right[0] * vr[0] + out.right[1] * vr[1] - out.left[0] * vl[0] - out.left[1] * vl[1];
+    // Summed from the first coordinate: (r . vr) - l_0 vl_0 - l_1 vl_1 ...
+    let mut work_done = out.right[0] * vr[0];
+    for c in 1..D {
+        work_done += out.right[c] * vr[c];
+    }
+    for c in 0..D {
+        work_done -= out.left[c] * vl[c];
+    }
     let outcome = ImpactOutcome {
         impulses: out,
         end_work: work_done,
@@ -324,12 +335,12 @@ pub fn apply_pending<K: Kernel>(
 /// most negative reaction or tension at the start) is released and recorded. Whether one
 /// was (the subinterval must then be solved again). One at a time: releasing one changes
 /// the others' multipliers, as in an active-set method.
-pub fn release(
+pub fn release<const D: usize>(
     c: &Constraints<'_>,
-    s: &mut SeriesMut<'_>,
-    work: &mut Work<'_>,
+    s: &mut SeriesMut<'_, D>,
+    work: &mut Work<'_, D>,
     t0: f64,
-    record: &mut impl Record,
+    record: &mut impl Record<D>,
 ) -> bool {
     let (_, _, fl) = sizes(c, s);
     let mut worst: Option<(f64, EventKind, usize)> = None;
