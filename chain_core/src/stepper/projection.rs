@@ -311,3 +311,93 @@ impl<const D: usize> Projector<D> {
         self.max_velocity = self.max_velocity.max(dv / t);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A chain of `n` links of length 1 with M = 2, near its constraints but not on them:
+    /// nodes along a wave with a perturbation, moving. Coordinate 0 is x, `up` the
+    /// vertical and `side` (if any) the third, filled by `lateral(k)`.
+    fn chain<const D: usize>(n: usize, up: usize, lateral: impl Fn(usize) -> f64) -> Series<D> {
+        let mut s = Series::<D>::new(n, 2, false);
+        s.step = 1.0;
+        let pl = s.position_len();
+        for k in 0..=n {
+            let kf = k as f64;
+            s.pos[0][k * pl] = 0.8 * kf + 1e-4 * (3.0 * kf).sin();
+            s.pos[up][k * pl] = 0.55 * (0.9 * kf).sin();
+            s.pos[0][k * pl + 1] = 0.01 * (1.3 * kf).cos();
+            s.pos[up][k * pl + 1] = 0.02 * (0.7 * kf).sin();
+            for c in 1..D {
+                if c != up {
+                    s.pos[c][k * pl] = lateral(k);
+                    s.pos[c][k * pl + 1] = 0.5 * lateral(k);
+                }
+            }
+        }
+        s
+    }
+
+    /// The projection written over D is the plane's at D = 2 and, at D = 3, keeps planar
+    /// data planar to the last bit: a chain in the x-z plane projected in space gives the
+    /// plane's numbers exactly (the products of a zero coordinate add exact zeros), and
+    /// its out-of-plane coordinate stays zero. Bound: equality, since the arithmetic is
+    /// the same operations in the same order.
+    #[test]
+    fn planar_data_stays_planar_in_space() {
+        let n = 7;
+        let mut plane = chain::<2>(n, 1, |_| 0.0);
+        let mut space = chain::<3>(n, 2, |_| 0.0);
+        Projector::<2>::new(n).project(&mut plane, 1.0);
+        Projector::<3>::new(n).project(&mut space, 1.0);
+        assert_eq!(space.pos[0], plane.pos[0]);
+        assert_eq!(space.pos[2], plane.pos[1]);
+        assert!(space.pos[1].iter().all(|&y| y == 0.0));
+    }
+
+    /// Out of the plane at D = 3, a chain of unit links in space with its interior nodes
+    /// moved by up to 1e-6 (a drift) is brought back onto every link's length and its rate:
+    /// |d_k|^2 = a^2 to 1e-13 of a^2 (the chord iterations stop at 1e-15 a^2) and
+    /// d_k . d_k' = 0 to 1e-7 (m^2/s here): the velocity step solves with J J^T factorised
+    /// before the position correction, which leaves the correction's relative size, 1e-6,
+    /// times the velocity drift, 1e-2, times a few links' worth (the type's doc).
+    #[test]
+    fn projection_in_space_holds_the_constraints() {
+        let n = 7;
+        let mut s = Series::<3>::new(n, 2, false);
+        s.step = 1.0;
+        let pl = s.position_len();
+        let mut node = [0.0; 3];
+        for k in 0..=n {
+            let kf = k as f64;
+            for c in 0..3 {
+                let drift = if k > 0 && k < n {
+                    1e-6 * (kf + c as f64).sin()
+                } else {
+                    0.0
+                };
+                s.pos[c][k * pl] = node[c] + drift;
+                s.pos[c][k * pl + 1] = 0.01 * (1.3 * kf + c as f64).cos();
+            }
+            // The next unit link: azimuth and elevation varying along the chain.
+            let (azimuth, elevation) = (0.4 * kf, 0.6 * (0.8 * kf).sin());
+            let d = [
+                elevation.cos() * azimuth.cos(),
+                elevation.cos() * azimuth.sin(),
+                elevation.sin(),
+            ];
+            node = per_coordinate(|c| node[c] + d[c]);
+        }
+        Projector::<3>::new(n).project(&mut s, 1.0);
+        for k in 0..n {
+            let d: [f64; 3] = per_coordinate(|c| s.pos[c][(k + 1) * pl] - s.pos[c][k * pl]);
+            let dv: [f64; 3] =
+                per_coordinate(|c| s.pos[c][(k + 1) * pl + 1] - s.pos[c][k * pl + 1]);
+            let length = dot(d, d) - 1.0;
+            let rate = dot(d, dv);
+            assert!(length.abs() < 1e-13, "link {k}: |d|^2 - a^2 = {length}");
+            assert!(rate.abs() < 1e-7, "link {k}: d . d' = {rate}");
+        }
+    }
+}
