@@ -54,7 +54,7 @@ fn bench(c: &mut Criterion) {
                 for _ in 0..steps {
                     stepper.advance().unwrap();
                 }
-                stepper.series().x[0]
+                stepper.series().pos[0][0]
             })
         });
     }
