@@ -459,11 +459,11 @@ where
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    /// Deterministic pseudo-random numbers in [-1, 1).
-    fn lcg(state: &mut u64) -> f64 {
+    /// Deterministic pseudo-random numbers in [-1, 1) (also the kernel's tests').
+    pub(crate) fn lcg(state: &mut u64) -> f64 {
         *state = state
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
@@ -471,7 +471,7 @@ mod tests {
     }
 
     /// Column of node k's first unknown in the node-by-node ordering.
-    fn offset<const D: usize>(k: usize, n: usize) -> usize {
+    pub(crate) fn offset<const D: usize>(k: usize, n: usize) -> usize {
         (0..k).map(|i| Dim::<D>::node_width(i, n)).sum()
     }
 

@@ -1013,17 +1013,11 @@ impl GenericKernel {
 mod tests {
     use super::*;
 
-    /// Deterministic pseudo-random numbers in [-1, 1).
-    fn lcg(state: &mut u64) -> f64 {
-        *state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((*state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    }
+    use crate::block::tests::lcg;
 
-    /// Column of node k's first unknown in the global node-by-node ordering.
+    /// Column of node k's first unknown in the plane's node-by-node ordering.
     fn offset(k: usize, n: usize) -> usize {
-        (0..k).map(|i| node_width(i, n)).sum()
+        crate::block::tests::offset::<2>(k, n)
     }
 
     /// The block elimination solves the staircase system of random link directions: the
