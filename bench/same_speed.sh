@@ -21,36 +21,35 @@ work=${TMPDIR:-/tmp}/same_speed.$$
 mkdir -p "$work"
 trap 'rm -rf "$work"' EXIT
 
+# One row of instructions: the command (after the build's directory and the program's
+# name) run under callgrind by each build, the totals side by side.
+callgrind_row() {
+    label=$1
+    program=$2
+    shift 2
+    for side in before after; do
+        eval dir=\$$side
+        valgrind --tool=callgrind --callgrind-out-file="$work/$side.out" \
+            "$dir/$program" "$@" >/dev/null 2>&1
+        grep -E '^(summary|totals):' "$work/$side.out" | head -n 1 | awk '{print $2}' \
+            >"$work/$side.count"
+    done
+    b=$(cat "$work/before.count")
+    a=$(cat "$work/after.count")
+    echo "| $label | $b | $a | $(echo "$a $b" | awk '{printf "%.4f", $1 / $2}') |"
+}
+
 if [ "$what" != wall ]; then
     echo "| scene | instructions before | after | after / before |"
     echo "| --- | --- | --- | --- |"
     for scene in example1 example2_slack mooring_seabed hanging_current hanging_line; do
-        for side in before after; do
-            eval dir=\$$side
-            valgrind --tool=callgrind --callgrind-out-file="$work/$side.out" \
-                "$dir/chain" run "scenes/$scene.toml" --out "$work/$side" --no-report \
-                >/dev/null 2>&1
-            grep -E '^(summary|totals):' "$work/$side.out" | head -n 1 | awk '{print $2}' \
-                >"$work/$side.count"
-        done
-        b=$(cat "$work/before.count")
-        a=$(cat "$work/after.count")
-        echo "| $scene | $b | $a | $(echo "$a $b" | awk '{printf "%.4f", $1 / $2}') |"
+        callgrind_row "$scene" chain run "scenes/$scene.toml" --out "$work/run" --no-report
     done
     echo
     echo "| xtask engines (generic and generated, one process) | instructions before | after | after / before |"
     echo "| --- | --- | --- | --- |"
     for scene in example1 mooring_seabed; do
-        for side in before after; do
-            eval dir=\$$side
-            valgrind --tool=callgrind --callgrind-out-file="$work/$side.out" \
-                "$dir/xtask" engines "scenes/$scene.toml" --kernel-rounds 0 >/dev/null 2>&1
-            grep -E '^(summary|totals):' "$work/$side.out" | head -n 1 | awk '{print $2}' \
-                >"$work/$side.count"
-        done
-        b=$(cat "$work/before.count")
-        a=$(cat "$work/after.count")
-        echo "| $scene | $b | $a | $(echo "$a $b" | awk '{printf "%.4f", $1 / $2}') |"
+        callgrind_row "$scene" xtask engines "scenes/$scene.toml" --kernel-rounds 0
     done
     echo
 fi
