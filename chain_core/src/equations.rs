@@ -22,7 +22,8 @@ use crate::effects::kernel::ResidualWork;
 use crate::kernel::{Kernel, KernelError, LinkConstants, SIXTH, Series, Shape};
 use crate::model::ChainProps;
 use crate::model::{Model, SceneError, Side};
-use crate::numerics::{Residual, at_one, horner, raise_to_magnitude};
+use crate::numerics::{Residual, horner};
+use crate::residual::{LinkBalance, NodeAtEnd, residual_over};
 use crate::statics::{Catenary, catenary};
 use crate::unilateral::{Event, EventKind, Unilateral};
 
@@ -452,90 +453,87 @@ pub fn equations_for<K: Kernel>(
     }
 }
 
-/// Node k's position, tau-velocity and X, Y (second tau-derivatives) at tau = 1, and its
-/// orders 0 and 1. Always inlined: called once per node in the residual's loop.
-#[inline(always)]
-fn node_at_one(series: &Series, pl: usize, k: usize) -> NodeAtOne {
-    let (xs, ys) = (
-        &series.pos[0][k * pl..(k + 1) * pl],
-        &series.pos[1][k * pl..(k + 1) * pl],
-    );
-    let hx = at_one(xs);
-    let hy = at_one(ys);
-    (
-        [hx[0], hy[0]],
-        [hx[1], hy[1]],
-        [hx[2], hy[2]],
-        [xs[0], ys[0]],
-        [xs[1], ys[1]],
-    )
-}
-
-type NodeAtOne = ([f64; 2], [f64; 2], [f64; 2], [f64; 2], [f64; 2]);
-
-/// The seed's residuals of a solved subinterval at tau = 1 (see [`Residual`]): each link's
-/// length (14) and its rate (16) against the values they inherit from the subinterval's
-/// start, and the moment equation (35c, divided by R a) against the chain's force scale.
-/// One pass over the nodes: each node's polynomials are evaluated once.
+/// The seed's residuals of a solved subinterval at tau = 1 (see [`Residual`]): the
+/// skeleton's length (14) and rate (16) checks ([`residual_over`]) with the seed's moment
+/// equation (35c, divided by R a) against the chain's force scale ([`SeedBalance`]).
 #[inline]
 pub fn seed_residual<S: Shape>(shape: S, series: &Series, c: &LinkConstants) -> Residual {
-    let n = shape.links();
-    let a = c.link_length;
-    let t = series.step;
-    let (pl, fl) = (shape.position_len(), shape.force_len());
-    let loads = !series.load[0].is_empty();
-    let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
-    let sub = |u: [f64; 2], w: [f64; 2]| [u[0] - w[0], u[1] - w[1]];
-    let node = |k: usize| node_at_one(series, pl, k);
-    // Reciprocals once: divisions in the loop would cost more than the rest of it.
-    let (inv_a, inv_a2) = (1.0 / a, 1.0 / (a * a));
-    let weight_moment = 0.5 * t * t * c.gravity * inv_a;
-    let load_moment = if loads {
-        0.5 * t * t * inv_a / c.mass_per_length
-    } else {
-        0.0
-    };
-    let mut scale = t * t * c.gravity;
-    let mut moment_max = 0.0f64;
-    let mut r = Residual::default();
-    let mut left = node(0);
-    raise_to_magnitude(&mut scale, left.2[0]);
-    raise_to_magnitude(&mut scale, left.2[1]);
-    for k in 0..n {
-        let right = node(k + 1);
-        let d = sub(right.0, left.0);
-        let dv = sub(right.1, left.1);
-        let d0 = sub(right.3, left.3);
-        let d1 = sub(right.4, left.4);
-        let inherited = dot(d0, d0) + 2.0 * dot(d0, d1);
-        raise_to_magnitude(&mut r.length, (dot(d, d) - inherited) * (0.5 * inv_a2));
-        raise_to_magnitude(&mut r.rate, (dot(d, dv) - dot(d0, d1)) * inv_a2);
-        let sum = |c: &[f64]| c.iter().sum::<f64>();
-        let h1 = sum(&series.force[0][(k + 1) * fl..(k + 2) * fl]);
-        let v1 = sum(&series.force[1][(k + 1) * fl..(k + 2) * fl]);
-        if k == 0 {
-            let h0 = sum(&series.force[0][..fl]);
-            let v0 = sum(&series.force[1][..fl]);
-            raise_to_magnitude(&mut scale, h0);
-            raise_to_magnitude(&mut scale, v0);
+    residual_over(shape, series, &mut SeedBalance::new(shape, series, c))
+}
+
+/// The seed's link balance at tau = 1 ([`LinkBalance`]): the moment equation (35c) over
+/// R a, with the weight's moment and the distributed loads' (Eq. 10b), one link length
+/// for the whole chain.
+pub struct SeedBalance<'a> {
+    series: &'a Series,
+    fl: usize,
+    loads: bool,
+    t2_g: f64,
+    inv_a: f64,
+    inv_a2: f64,
+    weight_moment: f64,
+    load_moment: f64,
+}
+
+impl<'a> SeedBalance<'a> {
+    /// The constants of `series`'s subinterval, once per check. Reciprocals once:
+    /// divisions in the loop would cost more than the rest of it.
+    #[inline(always)]
+    pub fn new<S: Shape>(shape: S, series: &'a Series, c: &LinkConstants) -> Self {
+        let (a, t) = (c.link_length, series.step);
+        let loads = !series.load[0].is_empty();
+        let inv_a = 1.0 / a;
+        Self {
+            series,
+            fl: shape.force_len(),
+            loads,
+            t2_g: t * t * c.gravity,
+            inv_a,
+            inv_a2: 1.0 / (a * a),
+            weight_moment: 0.5 * t * t * c.gravity * inv_a,
+            load_moment: if loads {
+                0.5 * t * t * inv_a / c.mass_per_length
+            } else {
+                0.0
+            },
         }
-        raise_to_magnitude(&mut scale, h1);
-        raise_to_magnitude(&mut scale, v1);
-        raise_to_magnitude(&mut scale, right.2[0]);
-        raise_to_magnitude(&mut scale, right.2[1]);
-        let fx = h1 - (2.0 * right.2[0] + left.2[0]) * SIXTH;
-        let fy = v1 - (2.0 * right.2[1] + left.2[1]) * SIXTH;
-        let mut moment = (d[1] * fx - d[0] * fy) * inv_a + weight_moment * d[0];
-        if loads {
-            let q = horner(&series.load[0][k * fl..(k + 1) * fl], 1.0);
-            let p = horner(&series.load[1][k * fl..(k + 1) * fl], 1.0);
-            moment += load_moment * (q * d[1] + p * d[0]);
+    }
+}
+
+impl LinkBalance for SeedBalance<'_> {
+    #[inline(always)]
+    fn scale_floor(&self) -> f64 {
+        self.t2_g
+    }
+
+    #[inline(always)]
+    fn inv_length_squared(&self, _l: usize) -> f64 {
+        self.inv_a2
+    }
+
+    /// (35c) at tau = 1: (d_y F_x - d_x F_y) / a + T^2 g d_x / (2a) + the loads' moment,
+    /// with F = H_{k+1} - (2 X_{k+1} + X_k) / 6.
+    #[inline(always)]
+    fn balance(&mut self, k: usize, left: &NodeAtEnd, right: &NodeAtEnd) -> [f64; 3] {
+        let d = [
+            right.at_one[0][0] - left.at_one[0][0],
+            right.at_one[1][0] - left.at_one[1][0],
+        ];
+        let (ra, la) = (right.acceleration(), left.acceleration());
+        let fx = right.force[0] - (2.0 * ra[0] + la[0]) * SIXTH;
+        let fy = right.force[1] - (2.0 * ra[1] + la[1]) * SIXTH;
+        let mut moment = (d[1] * fx - d[0] * fy) * self.inv_a + self.weight_moment * d[0];
+        if self.loads {
+            let fl = self.fl;
+            let q = horner(&self.series.load[0][k * fl..(k + 1) * fl], 1.0);
+            let p = horner(&self.series.load[1][k * fl..(k + 1) * fl], 1.0);
+            moment += self.load_moment * (q * d[1] + p * d[0]);
         }
-        raise_to_magnitude(&mut moment_max, moment);
-        left = right;
+        [0.0, 0.0, moment]
     }
-    if scale > 0.0 {
-        r.moment = moment_max / scale;
+
+    #[inline(always)]
+    fn checks_force(&self) -> bool {
+        false
     }
-    r
 }

@@ -40,6 +40,7 @@ pub mod model;
 #[cfg(feature = "std")]
 pub mod moordyn;
 pub mod numerics;
+pub mod residual;
 #[cfg(feature = "std")]
 pub mod run;
 #[cfg(feature = "std")]

@@ -37,7 +37,14 @@ pub const TABLE: &[(&str, Layers)] = &[
             ),
             (
                 "kernels",
-                &["kernel", "effect_terms", "jump", "active_set", "fixed"],
+                &[
+                    "kernel",
+                    "residual",
+                    "effect_terms",
+                    "jump",
+                    "active_set",
+                    "fixed",
+                ],
             ),
             ("model", &["model"]),
             ("scene", &["scene", "moordyn", "batch"]),

@@ -39,7 +39,8 @@ use crate::kernel::{
 };
 use crate::kernel::{JumpBuffers, JumpWork};
 use crate::model::{ChainProps, Model};
-use crate::numerics::{Residual, at_one, raise_to_magnitude};
+use crate::numerics::Residual;
+use crate::residual::{LinkBalance, NodeAtEnd, residual_over};
 
 /// What the effects load each link and node with over one subinterval, from its start.
 #[derive(Clone, Debug)]
@@ -1014,50 +1015,51 @@ impl ResidualWork {
 /// the truncated series or a wrong branch miss shows here. The frozen loads are taken,
 /// like the kernel's, at the subinterval's start.
 pub fn residual(props: &ChainProps, series: &Series, work: &mut ResidualWork) -> Residual {
-    let n = props.links;
-    let pl = series.position_len();
     let ResidualWork { frozen, drag } = work;
-    let mut drag = drag.as_mut();
-    frozen.update(props, |k| series.pos[1][k * pl]);
-    let end = AtEnd::new(props, series, frozen);
-    let raise = raise_to_magnitude;
-    let mut scale = end.pin_force_scale();
-    let mut moment_max = 0.0f64;
-    let mut force_max = 0.0f64;
-    let mut r = Residual::default();
-    let mut left = end.node(0);
-    raise(&mut scale, left.0[2]);
-    raise(&mut scale, left.1[2]);
-    for l in 0..n {
-        let right = end.node(l + 1);
-        // A slack link has no length constraint (slack module).
-        if !series.one_sided.slack.get(l).copied().unwrap_or(false) {
-            end.constraint_residuals(&mut r, l, &left, &right);
-        }
-        raise(&mut scale, right.0[2]);
-        raise(&mut scale, right.1[2]);
-        let mut balance = end.link_balance(l, &left, &right);
-        if let Some(check) = drag.as_deref_mut() {
-            end.add_drag(check, &mut balance, l, &left, &right);
-        }
-        let [fa, fb, moment] = balance;
-        raise(&mut force_max, fa);
-        raise(&mut force_max, fb);
-        raise(&mut moment_max, moment);
-        left = right;
-    }
-    if scale > 0.0 {
-        r.moment = moment_max / scale;
-        if drag.is_some() || end.frozen.alpha.iter().any(|&a| a != 0.0) {
-            r.force = force_max / scale;
-        }
-    }
-    r
+    frozen.update(props, |k| series.pos[1][k * series.position_len()]);
+    let mut balance = EffectBalance {
+        end: AtEnd::new(props, series, frozen),
+        drag: drag.as_mut(),
+    };
+    let shape = Dynamic {
+        links: series.links,
+        terms: series.terms,
+    };
+    residual_over(shape, series, &mut balance)
 }
 
-/// A node's coordinates at tau = 1, each as its value, first and second tau-derivatives
-/// ([`at_one`]), and its position's orders 0 and 1: (x, y, order 0, order 1).
-type NodeAtEnd = ([f64; 3], [f64; 3], [f64; 2], [f64; 2]);
+/// The effects' link balance at tau = 1 ([`LinkBalance`]): [`AtEnd`]'s balances and, with
+/// drag, the drag's closed form.
+struct EffectBalance<'a> {
+    end: AtEnd<'a>,
+    drag: Option<&'a mut DragCheck>,
+}
+
+impl LinkBalance for EffectBalance<'_> {
+    #[inline(always)]
+    fn scale_floor(&self) -> f64 {
+        self.end.t2 * self.end.props.gravity
+    }
+
+    #[inline(always)]
+    fn inv_length_squared(&self, l: usize) -> f64 {
+        let inv_a = self.end.props.inv_a[l];
+        inv_a * inv_a
+    }
+
+    #[inline(always)]
+    fn balance(&mut self, l: usize, left: &NodeAtEnd, right: &NodeAtEnd) -> [f64; 3] {
+        let mut balance = self.end.link_balance(l, left, right);
+        if let Some(check) = self.drag.as_deref_mut() {
+            self.end.add_drag(check, &mut balance, l, left, right);
+        }
+        balance
+    }
+
+    fn checks_force(&self) -> bool {
+        self.drag.is_some() || self.end.frozen.alpha.iter().any(|&a| a != 0.0)
+    }
+}
 
 /// What the residual's steps read: the chain, the solved series, the frozen loads and the
 /// subinterval's constants T^2, 1/R, 1/T and the time at tau = 1.
@@ -1069,7 +1071,6 @@ struct AtEnd<'a> {
     inv_r: f64,
     inv_t: f64,
     t_end: f64,
-    pl: usize,
     fl: usize,
     loads: bool,
     forces: bool,
@@ -1087,27 +1088,10 @@ impl<'a> AtEnd<'a> {
             inv_r: 1.0 / props.reference_mass,
             inv_t: 1.0 / t,
             t_end: series.t0 + t,
-            pl: series.position_len(),
             fl: series.force_len(),
             loads: !series.load[0].is_empty(),
             forces: !series.points.force[0].is_empty(),
         }
-    }
-
-    /// Node k's values at tau = 1 ([`NodeAtEnd`]).
-    #[inline(always)]
-    fn node(&self, k: usize) -> NodeAtEnd {
-        let pl = self.pl;
-        let xs = &self.series.pos[0][k * pl..(k + 1) * pl];
-        let ys = &self.series.pos[1][k * pl..(k + 1) * pl];
-        (at_one(xs), at_one(ys), [xs[0], ys[0]], [xs[1], ys[1]])
-    }
-
-    /// The sum of node or link k's coefficients of a force series `c`: its value at
-    /// tau = 1.
-    #[inline(always)]
-    fn sum(&self, c: &[f64], k: usize) -> f64 {
-        c[k * self.fl..(k + 1) * self.fl].iter().sum::<f64>()
     }
 
     /// The point load G_k of node k at tau = 1 (scaled): force less submerged weight.
@@ -1122,40 +1106,6 @@ impl<'a> AtEnd<'a> {
         [gx, gy]
     }
 
-    /// The chain's force scale, the residuals' denominator, before the accelerations: T^2 g
-    /// raised to every node's pin force at tau = 1.
-    #[inline(always)]
-    fn pin_force_scale(&self) -> f64 {
-        let mut scale = self.t2 * self.props.gravity;
-        for k in 0..=self.props.links {
-            raise_to_magnitude(&mut scale, self.sum(&self.series.force[0], k));
-            raise_to_magnitude(&mut scale, self.sum(&self.series.force[1], k));
-        }
-        scale
-    }
-
-    /// Link l's length constraint (14) and its rate (16) at tau = 1 against the values
-    /// they inherit from the subinterval's start, over a_l^2, raised into `r`.
-    #[inline(always)]
-    fn constraint_residuals(
-        &self,
-        r: &mut Residual,
-        l: usize,
-        left: &NodeAtEnd,
-        right: &NodeAtEnd,
-    ) {
-        let inv_a = self.props.inv_a[l];
-        let inv_a2 = inv_a * inv_a;
-        let d = [right.0[0] - left.0[0], right.1[0] - left.1[0]];
-        let dv = [right.0[1] - left.0[1], right.1[1] - left.1[1]];
-        let d0 = [right.2[0] - left.2[0], right.2[1] - left.2[1]];
-        let d1 = [right.3[0] - left.3[0], right.3[1] - left.3[1]];
-        let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
-        let inherited = dot(d0, d0) + 2.0 * dot(d0, d1);
-        raise_to_magnitude(&mut r.length, (dot(d, d) - inherited) * 0.5 * inv_a2);
-        raise_to_magnitude(&mut r.rate, (dot(d, dv) - dot(d0, d1)) * inv_a2);
-    }
-
     /// The far node's force as link l sees it at tau = 1: H'_{l+1} = H_{l+1} + G_{l+1} -
     /// mu_{l+1} X_{l+1} at an interior node (with a resting node's bed reaction), else
     /// H_{l+1}.
@@ -1163,17 +1113,18 @@ impl<'a> AtEnd<'a> {
     fn far_force(&self, l: usize, right: &NodeAtEnd) -> [f64; 2] {
         let (props, series) = (self.props, self.series);
         let k1 = l + 1;
-        let (mut hx, mut hy) = (
-            self.sum(&series.force[0], k1),
-            self.sum(&series.force[1], k1),
-        );
+        let (mut hx, mut hy) = (right.force[0], right.force[1]);
         if props.kind(k1) == NodeKind::Interior {
             let [gx, gy] = self.node_load(k1);
             let mu = props.node_mass[k1];
-            hx += gx - mu * right.0[2];
-            hy += gy - mu * right.1[2];
+            let [ax, ay] = right.acceleration();
+            hx += gx - mu * ax;
+            hy += gy - mu * ay;
             if !series.one_sided.reaction.is_empty() {
-                hy += self.sum(&series.one_sided.reaction, k1);
+                let fl = self.fl;
+                hy += series.one_sided.reaction[k1 * fl..(k1 + 1) * fl]
+                    .iter()
+                    .sum::<f64>();
             }
         }
         [hx, hy]
@@ -1187,20 +1138,21 @@ impl<'a> AtEnd<'a> {
         let (props, series, frozen) = (self.props, self.series, self.frozen);
         let (t2, inv_r, fl) = (self.t2, self.inv_r, self.fl);
         let (a, inv_a) = (props.a[l], props.inv_a[l]);
-        let d = [right.0[0] - left.0[0], right.1[0] - left.1[0]];
+        let d = position_difference(left, right);
         let [hx, hy] = self.far_force(l, right);
         // The near node's force as link l sees it: -(H_l, V_l) (for a free left end, the
         // series already hold mu X - G).
-        let (h0, v0) = (self.sum(&series.force[0], l), self.sum(&series.force[1], l));
+        let [h0, v0] = left.force;
+        let (ra, la) = (right.acceleration(), left.acceleration());
         let rho = props.rho[l];
         let alpha = frozen.alpha[l];
         let inertia = rho + alpha;
-        let fx = hx - inertia * (2.0 * right.0[2] + left.0[2]) * SIXTH;
-        let fy = hy - inertia * (2.0 * right.1[2] + left.1[2]) * SIXTH;
+        let fx = hx - inertia * (2.0 * ra[0] + la[0]) * SIXTH;
+        let fy = hy - inertia * (2.0 * ra[1] + la[1]) * SIXTH;
         let mut moment =
             (d[1] * fx - d[0] * fy) * inv_a + t2 * frozen.vert_moment[l] * d[0] * inv_a;
-        let sx = left.0[2] + right.0[2];
-        let sy = left.1[2] + right.1[2];
+        let sx = la[0] + ra[0];
+        let sy = la[1] + ra[1];
         let (c, sn) = (d[0] * inv_a, d[1] * inv_a);
         let (nxx, nxy, nyy) = (sn * sn, -c * sn, c * c);
         let mut fa = hx - h0 - 0.5 * rho * sx - 0.5 * alpha * (nxx * sx + nxy * sy);
@@ -1233,13 +1185,14 @@ impl<'a> AtEnd<'a> {
         let wet = self.frozen.wet[l];
         let (cn, ct) = (props.drag_n[l] * wet, props.drag_t[l] * wet);
         if cn != 0.0 || ct != 0.0 {
-            let d = [right.0[0] - left.0[0], right.1[0] - left.1[0]];
+            let d = position_difference(left, right);
+            let (x, y) = (0, 1);
             let [dfa, dfb, dm] = check.link_at_end(
                 props.current.as_ref(),
                 self.t_end,
                 [
-                    [left.0[1], left.1[0], left.1[1]],
-                    [right.0[1], right.1[0], right.1[1]],
+                    [left.at_one[x][1], left.at_one[y][0], left.at_one[y][1]],
+                    [right.at_one[x][1], right.at_one[y][0], right.at_one[y][1]],
                 ],
                 [d[0] * inv_a, d[1] * inv_a],
                 (cn, ct, a, inv_a),
@@ -1250,4 +1203,13 @@ impl<'a> AtEnd<'a> {
             balance[2] += dm;
         }
     }
+}
+
+/// The link's vector at tau = 1, right node less left.
+#[inline(always)]
+fn position_difference(left: &NodeAtEnd, right: &NodeAtEnd) -> [f64; 2] {
+    [
+        right.at_one[0][0] - left.at_one[0][0],
+        right.at_one[1][0] - left.at_one[1][0],
+    ]
 }
