@@ -418,7 +418,7 @@ impl<'a, const D: usize> From<&'a SeriesMut<'_, D>> for Solved<'a, D> {
 pub fn first_event<const D: usize>(
     c: &Constraints<'_>,
     s: Solved<'_, D>,
-    work: &mut Work<'_>,
+    work: &mut Work<'_, D>,
 ) -> Option<(f64, EventKind, usize)> {
     let n = c.lengths.len();
     // M + 3 position and M + 1 force coefficients per node.

@@ -556,7 +556,7 @@ fn advance<K: Kernel + Clone>(
     };
     let (px, py) = (path(0), path(1));
     let stepper = &mut run.stepper;
-    stepper.set_end_path(side, px, py);
+    stepper.set_end_path(side, [px, py]);
     stepper.stop_at(Some(t_end));
     let mut events = std::mem::take(&mut run.events);
     let mut subintervals = 0;

@@ -16,6 +16,7 @@
 //! ([`equations_for`]): its calls are a handful per subinterval, beside the M + 1 solves,
 //! so the indirection costs nothing measurable (docs/performance.md).
 
+use crate::block::Dim;
 use crate::effects::EffectKernel;
 use crate::effects::drag::DragCheck;
 use crate::effects::kernel::ResidualWork;
@@ -57,11 +58,11 @@ pub enum Cut {
 /// Every method has the seed's answer as its default (nothing to do, nothing to cut),
 /// except the residual check. `Send + Sync`: a stepper may run on another thread (the
 /// Python package releases the GIL while it steps; batches run cases in parallel).
-pub trait Equations<K: Kernel>: Start + Send + Sync {
+pub trait Equations<K: Kernel<D>, const D: usize = 2>: Send + Sync {
     /// The run's start at `t`, positions and velocities in `series`: the one-sided
     /// constraints' active set and, when the chain moves (`moving`), the velocities made
     /// consistent with it ([`Unilateral::start_impact`]).
-    fn start(&mut self, _kernel: &mut K, _series: &mut Series, _t: f64, _moving: bool) {}
+    fn start(&mut self, _kernel: &mut K, _series: &mut Series<D>, _t: f64, _moving: bool) {}
 
     /// Each link's length and a free end, for the drift projection; `None`: the uniform
     /// links of the constants, both ends prescribed.
@@ -74,7 +75,7 @@ pub trait Equations<K: Kernel>: Start + Send + Sync {
     fn reset(
         &mut self,
         _kernel: &mut K,
-        _series: &mut Series,
+        _series: &mut Series<D>,
         _t0: f64,
     ) -> Result<(), KernelError> {
         Ok(())
@@ -91,39 +92,43 @@ pub trait Equations<K: Kernel>: Start + Send + Sync {
     /// After a solve at `t0`: whether the subinterval must be solved again, `when` says
     /// at which point; the equations set in `series` what the new solve takes (an active
     /// set with a constraint released, the drag's zero threshold).
-    fn resolve(&mut self, _series: &mut Series, _t0: f64, _when: Resolve) -> bool {
+    fn resolve(&mut self, _series: &mut Series<D>, _t0: f64, _when: Resolve) -> bool {
         false
     }
 
     /// After the re-solve a [`Resolve::AtStep`] asked for: what the equations take again
     /// from the new series (the drag's relative velocities).
-    fn resolved(&mut self, _series: &Series) {}
+    fn resolved(&mut self, _series: &Series<D>) {}
 
     /// The first root in (0, 1] of the solved subinterval at which it ends (see [`Cut`]).
-    fn cut(&mut self, _series: &Series, _when: Cut) -> Option<f64> {
+    fn cut(&mut self, _series: &Series<D>, _when: Cut) -> Option<f64> {
         None
     }
 
     /// The residuals of the solved subinterval at tau = 1 (see [`Residual`]).
-    fn residual(&mut self, shape: K::Shape, series: &Series, constants: &LinkConstants)
-    -> Residual;
+    fn residual(
+        &mut self,
+        shape: K::Shape,
+        series: &Series<D>,
+        constants: &LinkConstants,
+    ) -> Residual;
 
     /// After a subinterval is accepted: what the next one's series take from it (the
     /// drag's zero threshold, a fraction of this one's motion).
-    fn accepted(&mut self, _series: &mut Series) {}
+    fn accepted(&mut self, _series: &mut Series<D>) {}
 
     /// The one-sided constraints' state, when the chain has them.
-    fn unilateral(&self) -> Option<&Unilateral> {
+    fn unilateral(&self) -> Option<&Unilateral<D>> {
         None
     }
 
     /// Takes the events recorded since the last call (none without one-sided constraints).
-    fn drain_events(&mut self) -> Vec<Event> {
+    fn drain_events(&mut self) -> Vec<Event<D>> {
         Vec::new()
     }
 
     /// A copy of the whole state (a stepper's checkpoint).
-    fn clone_box(&self) -> Box<dyn Equations<K>>;
+    fn clone_box(&self) -> Box<dyn Equations<K, D>>;
 
     /// What the equations carry from one subinterval to the next beyond the series: the
     /// one-sided event found at the last subinterval's end ([`Unilateral::pending`]).
@@ -257,27 +262,6 @@ impl Start for EffectStart {
             }
             None => EffectKernel::for_model(model, 1).impulse_velocities(nodes, left, right),
         }
-    }
-}
-
-impl Start for EffectEquations {
-    fn static_shape(
-        &self,
-        model: &Model,
-        left: [f64; 2],
-        right: [f64; 2],
-    ) -> Result<Catenary, SceneError> {
-        EffectStart.static_shape(model, left, right)
-    }
-
-    fn start_velocities(
-        &self,
-        model: &Model,
-        nodes: &[[f64; 2]],
-        given: Option<Vec<[f64; 2]>>,
-        ends: [[f64; 2]; 2],
-    ) -> Result<Vec<[f64; 2]>, KernelError> {
-        EffectStart.start_velocities(model, nodes, given, ends)
     }
 }
 
@@ -450,6 +434,29 @@ pub fn equations_for<K: Kernel>(
         Box::new(EffectEquations::new(model, moving, terms))
     } else {
         Box::new(SeedEquations)
+    }
+}
+
+/// The equations a stepper of D coordinates takes from a model, implemented on
+/// [`Dim<D>`] for each dimension that has equations (the plane's: [`equations_for`]).
+/// The stepper asks for `Dim<D>: EquationsOf<D>`, so a new dimension brings its
+/// equations here and the stepper stays as it is.
+pub trait EquationsOf<const D: usize> {
+    /// The equations of `model`, whose moving nodes are `moving`, for series of M = `terms`.
+    fn equations<K: Kernel<D>>(
+        model: &Model,
+        moving: core::ops::Range<usize>,
+        terms: usize,
+    ) -> Box<dyn Equations<K, D>>;
+}
+
+impl EquationsOf<2> for Dim<2> {
+    fn equations<K: Kernel>(
+        model: &Model,
+        moving: core::ops::Range<usize>,
+        terms: usize,
+    ) -> Box<dyn Equations<K>> {
+        equations_for(model, moving, terms)
     }
 }
 

@@ -7,12 +7,13 @@ pub use crate::model::CONSISTENCY;
 use crate::model::{EndMotion, InitialSpec, LinkTable, Model, SceneError, Side};
 use crate::statics::Catenary;
 
-/// Positions and velocities of every node at one time.
+/// Positions and velocities of every node at one time, for nodes with D coordinates (the
+/// plane: D = 2, x horizontal and y up).
 #[derive(Clone, Debug, PartialEq)]
-pub struct State {
+pub struct State<const D: usize = 2> {
     pub t: f64,
-    pub nodes: Vec<[f64; 2]>,
-    pub velocities: Vec<[f64; 2]>,
+    pub nodes: Vec<[f64; D]>,
+    pub velocities: Vec<[f64; D]>,
 }
 
 /// Position and velocity of a prescribed end at time t, from its Taylor coefficients.

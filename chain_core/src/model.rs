@@ -78,6 +78,18 @@ pub struct EndMotion {
     pub y: Expr,
 }
 
+impl EndMotion {
+    /// Coordinate i's name and expression (x, then y); `None` beyond the plane's two. A
+    /// stepper of D coordinates reads coordinates 0..D (`stepper::continuation`).
+    pub fn coordinate(&self, i: usize) -> Option<(&'static str, &Expr)> {
+        match i {
+            0 => Some(("x", &self.x)),
+            1 => Some(("y", &self.y)),
+            _ => None,
+        }
+    }
+}
+
 /// Distributed loads per unit length on a set of links (the seed's q_k and p_k, Eq. 2-3):
 /// `q` horizontal, positive towards +X; `p` vertical, positive downwards, in addition to
 /// the self-weight. Both are uniform along each link and may vary in time.
@@ -87,6 +99,18 @@ pub struct LinkLoad {
     pub links: Vec<usize>,
     pub q: Option<Expr>,
     pub p: Option<Expr>,
+}
+
+impl LinkLoad {
+    /// Component i's name and expression, in the order of the series' load coordinates
+    /// (`q`, then `p`); `None` beyond the plane's two.
+    pub fn component(&self, i: usize) -> Option<(&'static str, Option<&Expr>)> {
+        match i {
+            0 => Some(("q", self.q.as_ref())),
+            1 => Some(("p", self.p.as_ref())),
+            _ => None,
+        }
+    }
 }
 
 /// Everything the solver needs to know about the physics of a scene.
@@ -168,6 +192,18 @@ pub struct PointBody {
     /// Applied force components (N, towards +X and +Y) as expressions in t.
     pub fx: Option<Expr>,
     pub fy: Option<Expr>,
+}
+
+impl PointBody {
+    /// The applied force's component i, its name and expression (`fx`, then `fy`); `None`
+    /// beyond the plane's two.
+    pub fn force(&self, i: usize) -> Option<(&'static str, Option<&Expr>)> {
+        match i {
+            0 => Some(("fx", self.fx.as_ref())),
+            1 => Some(("fy", self.fy.as_ref())),
+            _ => None,
+        }
+    }
 }
 
 /// A run of identical links.

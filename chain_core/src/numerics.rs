@@ -12,6 +12,28 @@ pub fn horner(c: &[f64], tau: f64) -> f64 {
     c.iter().rev().fold(0.0, |acc, &cj| acc * tau + cj)
 }
 
+/// The dot product u . w of two D-vectors, summed in coordinate order (in the plane
+/// u[0] w[0] + u[1] w[1], the plane's arithmetic to the last bit).
+#[inline(always)]
+pub fn dot<const D: usize>(u: [f64; D], w: [f64; D]) -> f64 {
+    let mut s = u[0] * w[0];
+    for i in 1..D {
+        s += u[i] * w[i];
+    }
+    s
+}
+
+/// |v|: `hypot` in the plane (as the plane's events and summaries have always measured
+/// it), the square root of [`dot`] otherwise.
+#[cfg(feature = "std")]
+#[inline]
+pub fn magnitude<const D: usize>(v: [f64; D]) -> f64 {
+    match v.as_slice() {
+        [x, y] => x.hypot(*y),
+        _ => dot(v, v).sqrt(),
+    }
+}
+
 /// Raises `acc` to |v| when that is larger: the running maxima of the step rule and the
 /// residual check. The series are finite there (checked after the solve), so a plain
 /// comparison serves, without the NaN handling of f64::max on every dependent step.

@@ -7,18 +7,26 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::kernel::{Kernel, horner};
+use crate::kernel::{Kernel, horner, per_coordinate, vertical};
 use crate::model::Model;
+use crate::numerics::{dot, magnitude};
 use crate::stepper::{StepError, StepStats, Stepper, Stepping};
+use crate::unilateral::Event;
 
-/// One output row: time, node positions and pin forces.
+/// b - a, coordinate by coordinate.
+#[inline(always)]
+fn difference<const D: usize>(a: [f64; D], b: [f64; D]) -> [f64; D] {
+    per_coordinate(|i| b[i] - a[i])
+}
+
+/// One output row: time, node positions and pin forces, for nodes with D coordinates.
 #[derive(Clone, Copy, Debug)]
-pub struct Row<'a> {
+pub struct Row<'a, const D: usize = 2> {
     pub t: f64,
-    /// (x_k, y_k), k = 1..N+1 (m).
-    pub nodes: &'a [[f64; 2]],
-    /// (H_k, V_k), k = 1..N+1 (N), seed convention.
-    pub forces: &'a [[f64; 2]],
+    /// (x_k, y_k) in the plane, k = 1..N+1 (m).
+    pub nodes: &'a [[f64; D]],
+    /// (H_k, V_k) in the plane, k = 1..N+1 (N), seed convention.
+    pub forces: &'a [[f64; D]],
     /// With one-sided constraints ([`crate::unilateral`]): the bed reaction of each node
     /// (N, upward; zero off the bed), the mean tension T_l of each link (N), which nodes
     /// rest on the bed and which links are slack. Empty without them.
@@ -28,21 +36,21 @@ pub struct Row<'a> {
     pub slack: &'a [bool],
 }
 
-/// Receives the rows of a run.
-pub trait Observer {
+/// Receives the rows of a run (of nodes with D coordinates).
+pub trait Observer<const D: usize = 2> {
     /// One output row; an error stops the run.
-    fn row(&mut self, row: &Row) -> Result<(), String>;
+    fn row(&mut self, row: &Row<'_, D>) -> Result<(), String>;
     /// Called after each subinterval with the time reached.
     fn progress(&mut self, _t: f64) {}
     /// The events of one-sided constraints, as they happen ([`crate::unilateral`]).
-    fn events(&mut self, _events: &[crate::unilateral::Event]) -> Result<(), String> {
+    fn events(&mut self, _events: &[Event<D>]) -> Result<(), String> {
         Ok(())
     }
 }
 
 /// The one-sided constraints' events over a run.
 #[derive(Clone, Debug, Serialize)]
-pub struct EventSummary {
+pub struct EventSummary<const D: usize = 2> {
     /// Counts per kind.
     pub landings: u64,
     pub lift_offs: u64,
@@ -54,7 +62,7 @@ pub struct EventSummary {
     pub max_snap_impulse: Option<f64>,
     pub t_of_max_snap: Option<f64>,
     /// Every event, in time order.
-    pub events: Vec<crate::unilateral::Event>,
+    pub events: Vec<Event<D>>,
     /// Each snap with an impulse, and the peak forces in the second after it.
     pub snap_peaks: Vec<SnapPeak>,
     /// With an axial stiffness: the largest elastic peak tension of the impacts (snaps and
@@ -89,7 +97,7 @@ pub struct SnapPeak {
 /// Window after a snap over which its peak forces are taken (s).
 const SNAP_WINDOW: f64 = 1.0;
 
-impl EventSummary {
+impl<const D: usize> EventSummary<D> {
     fn new(model: &Model) -> Self {
         Self {
             max_elastic_peak_n: None,
@@ -111,7 +119,7 @@ impl EventSummary {
 
     /// Counts `events` by kind, adds their losses and opens a peak window for each snap
     /// with an impulse (the events themselves are kept by the caller).
-    fn count(&mut self, events: &[crate::unilateral::Event]) {
+    fn count(&mut self, events: &[Event<D>]) {
         use crate::unilateral::EventKind;
         for e in events {
             let peak = self.snap_load.as_ref().and_then(|s| s.peak(e));
@@ -151,11 +159,9 @@ impl EventSummary {
     }
 
     /// Raises the peaks of the snaps whose window holds `t`.
-    fn observe(&mut self, t: f64, forces: &[[f64; 2]], tensions: &[f64]) {
+    fn observe(&mut self, t: f64, forces: &[[f64; D]], tensions: &[f64]) {
         let n = forces.len() - 1;
-        let support = forces[0][0]
-            .hypot(forces[0][1])
-            .max(forces[n][0].hypot(forces[n][1]));
+        let support = magnitude(forces[0]).max(magnitude(forces[n]));
         for p in self.snap_peaks.iter_mut().rev() {
             if t > p.t + SNAP_WINDOW {
                 break;
@@ -216,7 +222,7 @@ pub struct Compression {
 
 /// Statistics and status of a run.
 #[derive(Clone, Debug, Serialize)]
-pub struct Report {
+pub struct Report<const D: usize = 2> {
     pub completed: bool,
     pub error: Option<String>,
     /// Time at which the run failed (s), if it did.
@@ -242,7 +248,7 @@ pub struct Report {
     /// The per-subinterval matrix's pivot ratio over the run.
     pub conditioning: Conditioning,
     /// Contact and slack events, with one-sided constraints.
-    pub events: Option<EventSummary>,
+    pub events: Option<EventSummary<D>>,
 }
 
 /// The pivot ratio of the per-subinterval matrix ([`Kernel::pivot_ratio`]) over a run.
@@ -332,12 +338,12 @@ impl Stats {
         }
     }
 
-    fn observe_geometry(&mut self, t: f64, nodes: &[[f64; 2]], slack: &[bool]) {
+    fn observe_geometry<const D: usize>(&mut self, t: f64, nodes: &[[f64; D]], slack: &[bool]) {
         if !slack.is_empty() {
             // Slack links are shorter than a by design: only taut ones count.
             for (l, w) in nodes.windows(2).enumerate() {
                 if !slack[l] {
-                    let len = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+                    let len = magnitude(difference(w[0], w[1]));
                     self.max_len_err = self.max_len_err.max((len - self.lengths[l]).abs());
                 }
             }
@@ -349,9 +355,9 @@ impl Stats {
         // sqrt of the sum of squares (not hypot): lengths near a cannot overflow, and this
         // runs at every subinterval start. The uniform chain's loop apart (no per-link
         // length to load).
-        let len = |w: &[[f64; 2]]| {
-            let (dx, dy) = (w[1][0] - w[0][0], w[1][1] - w[0][1]);
-            (dx * dx + dy * dy).sqrt()
+        let len = |w: &[[f64; D]]| {
+            let d = difference(w[0], w[1]);
+            dot(d, d).sqrt()
         };
         if self.uniform {
             for w in nodes.windows(2) {
@@ -367,17 +373,22 @@ impl Stats {
         }
     }
     /// Link force at both ends of each link: the pin force along the link direction.
-    fn observe_forces(&mut self, t: f64, nodes: &[[f64; 2]], forces: &[[f64; 2]], slack: bool) {
+    fn observe_forces<const D: usize>(
+        &mut self,
+        t: f64,
+        nodes: &[[f64; D]],
+        forces: &[[f64; D]],
+        slack: bool,
+    ) {
         if slack {
             // Links go slack instead of carrying compression.
             return;
         }
         for l in 0..nodes.len() - 1 {
-            let d = [nodes[l + 1][0] - nodes[l][0], nodes[l + 1][1] - nodes[l][1]];
-            let along = |f: [f64; 2]| f[0] * d[0] + f[1] * d[1];
-            let least_along = along(forces[l]).min(along(forces[l + 1]));
+            let d = difference(nodes[l], nodes[l + 1]);
+            let least_along = dot(forces[l], d).min(dot(forces[l + 1], d));
             if least_along < 0.0 {
-                let least = least_along / (d[0] * d[0] + d[1] * d[1]).sqrt();
+                let least = least_along / dot(d, d).sqrt();
                 let c = self.compression[l].get_or_insert(Compression {
                     link: l + 1,
                     first_t: t,
@@ -393,12 +404,13 @@ impl Stats {
             }
         }
     }
-    fn observe_ends(&mut self, forces: &[[f64; 2]]) {
-        let n = forces.len() - 1;
+    /// The ends' horizontal (coordinate 0) and vertical pin forces.
+    fn observe_ends<const D: usize>(&mut self, forces: &[[f64; D]]) {
+        let (n, up) = (forces.len() - 1, vertical(D));
         self.ends.left_h.add(forces[0][0]);
-        self.ends.left_v.add(forces[0][1]);
+        self.ends.left_v.add(forces[0][up]);
         self.ends.right_h.add(forces[n][0]);
-        self.ends.right_v.add(forces[n][1]);
+        self.ends.right_v.add(forces[n][up]);
     }
 }
 
@@ -412,12 +424,13 @@ fn readable(v: f64) -> String {
 }
 
 /// Distance between the ends at local time tau of the stepper's current subinterval.
-fn chord<K: Kernel>(stepper: &Stepper<K>, tau: f64) -> f64 {
+fn chord<K: Kernel<D>, const D: usize>(stepper: &Stepper<K, D>, tau: f64) -> f64 {
     let s = stepper.series();
     let ev = |c: &[f64]| horner(c, tau);
     let n = s.links;
-    (ev(s.node_position(0, n)) - ev(s.node_position(0, 0)))
-        .hypot(ev(s.node_position(1, n)) - ev(s.node_position(1, 0)))
+    magnitude::<D>(per_coordinate(|i| {
+        ev(s.node_position(i, n)) - ev(s.node_position(i, 0))
+    }))
 }
 
 /// The distance between the prescribed ends at time t when it is within 1e-6 of the chain
@@ -435,18 +448,17 @@ fn taut_at(model: &Model, t: f64) -> Option<f64> {
 /// Whether the ends may be farther apart than `length` somewhere in the current
 /// subinterval: |d(tau)| <= sum_j |d_j| componentwise for tau in [0, 1] (d the ends'
 /// difference), a bound of O(M) cost that clears almost every subinterval.
-fn may_reach<K: Kernel>(stepper: &Stepper<K>, length: f64) -> bool {
+fn may_reach<K: Kernel<D>, const D: usize>(stepper: &Stepper<K, D>, length: f64) -> bool {
     let s = stepper.series();
     let n = s.links;
     let bound = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| (q - p).abs()).sum::<f64>();
-    let bx = bound(s.node_position(0, 0), s.node_position(0, n));
-    let by = bound(s.node_position(1, 0), s.node_position(1, n));
-    bx * bx + by * by > length * length
+    let b: [f64; D] = per_coordinate(|i| bound(s.node_position(i, 0), s.node_position(i, n)));
+    dot(b, b) > length * length
 }
 
 /// First local time in the current subinterval where the ends are farther apart than
 /// `length`, sampled at 16 points and refined by bisection.
-fn beyond_reach<K: Kernel>(stepper: &Stepper<K>, length: f64) -> Option<f64> {
+fn beyond_reach<K: Kernel<D>, const D: usize>(stepper: &Stepper<K, D>, length: f64) -> Option<f64> {
     const SAMPLES: usize = 16;
     if !may_reach(stepper, length) {
         return None;
@@ -477,21 +489,21 @@ fn beyond_reach<K: Kernel>(stepper: &Stepper<K>, length: f64) -> Option<f64> {
 /// The chain at one instant, in the buffers an output row points into (allocated once per
 /// run): positions, pin forces and, with one-sided constraints, the multipliers and the
 /// active set.
-struct Frame {
-    nodes: Vec<[f64; 2]>,
-    forces: Vec<[f64; 2]>,
+struct Frame<const D: usize> {
+    nodes: Vec<[f64; D]>,
+    forces: Vec<[f64; D]>,
     reactions: Vec<f64>,
     tensions: Vec<f64>,
     contact: Vec<bool>,
     slack: Vec<bool>,
 }
 
-impl Frame {
+impl<const D: usize> Frame<D> {
     fn new(n: usize, unilateral: bool) -> Self {
         let (nodes, links) = if unilateral { (n + 1, n) } else { (0, 0) };
         Self {
-            nodes: vec![[0.0; 2]; n + 1],
-            forces: vec![[0.0; 2]; n + 1],
+            nodes: vec![[0.0; D]; n + 1],
+            forces: vec![[0.0; D]; n + 1],
             reactions: vec![0.0; nodes],
             tensions: vec![0.0; links],
             contact: vec![false; nodes],
@@ -501,7 +513,7 @@ impl Frame {
 
     /// Positions and pin forces at `tau` of the subinterval in `dense`, and the bed
     /// reactions and link tensions when `multipliers`.
-    fn sample(&mut self, dense: &crate::stepper::Dense<'_>, tau: f64, multipliers: bool) {
+    fn sample(&mut self, dense: &crate::stepper::Dense<'_, D>, tau: f64, multipliers: bool) {
         dense.positions(tau, &mut self.nodes);
         dense.pin_forces(tau, &mut self.forces);
         if multipliers {
@@ -510,7 +522,7 @@ impl Frame {
         }
     }
 
-    fn row(&self, t: f64) -> Row<'_> {
+    fn row(&self, t: f64) -> Row<'_, D> {
         Row {
             t,
             nodes: &self.nodes,
@@ -536,12 +548,12 @@ fn step_failure(model: &Model, e: &StepError, t: f64) -> String {
 }
 
 /// Runs `stepper` for `opts.duration`, handing each output row to `observer`.
-pub fn run<K: Kernel>(
+pub fn run<K: Kernel<D>, const D: usize>(
     model: &Model,
-    stepper: &mut Stepper<K>,
+    stepper: &mut Stepper<K, D>,
     opts: RunOptions,
-    observer: &mut dyn Observer,
-) -> Report {
+    observer: &mut dyn Observer<D>,
+) -> Report<D> {
     let mut recording = Recording::new(model, stepper.stepping(), opts);
     let loop_started = Instant::now();
     let mut stop = None;
@@ -563,12 +575,12 @@ pub fn run<K: Kernel>(
 /// A run as it goes: the frame its rows point into, the statistics, the events' summary
 /// (with one-sided constraints), the matrix's conditioning, and the counts of rows and
 /// subintervals.
-struct Recording {
+struct Recording<const D: usize> {
     stats: Stats,
     unilateral: bool,
     slack_on: bool,
-    frame: Frame,
-    summary: Option<EventSummary>,
+    frame: Frame<D>,
+    summary: Option<EventSummary<D>>,
     conditioning: Conditioning,
     opts: RunOptions,
     /// The run's number of output rows and the next one's index.
@@ -581,7 +593,7 @@ struct Recording {
     output_time: f64,
 }
 
-impl Recording {
+impl<const D: usize> Recording<D> {
     fn new(model: &Model, stepping: Stepping, opts: RunOptions) -> Self {
         let stats = Stats::new(model);
         let unilateral = model.physics.unilateral();
@@ -606,11 +618,11 @@ impl Recording {
     /// rows in it, up to where the prescribed ends get farther apart than the chain's
     /// length. An error (its message and time) stops the run: an output the observer
     /// refused, or the ends out of reach.
-    fn subinterval<K: Kernel>(
+    fn subinterval<K: Kernel<D>>(
         &mut self,
         model: &Model,
-        stepper: &mut Stepper<K>,
-        observer: &mut dyn Observer,
+        stepper: &mut Stepper<K, D>,
+        observer: &mut dyn Observer<D>,
     ) -> Result<(), (String, f64)> {
         self.subintervals += 1;
         let (t0, t1) = stepper.span();
@@ -657,11 +669,11 @@ impl Recording {
     /// `end` when the run stops there): each sampled at its exact time, observed by the
     /// statistics and the snaps' peaks, and handed to `observer` (an error, its message and
     /// the row's time, when it refuses one).
-    fn output_rows<K: Kernel>(
+    fn output_rows<K: Kernel<D>>(
         &mut self,
-        stepper: &Stepper<K>,
+        stepper: &Stepper<K, D>,
         end: Option<f64>,
-        observer: &mut dyn Observer,
+        observer: &mut dyn Observer<D>,
     ) -> Result<(), (String, f64)> {
         let (t0, t1) = stepper.span();
         let step = stepper.step();
@@ -691,13 +703,13 @@ impl Recording {
 
     /// The run's report: how it ended (`stop`: why and when it stopped early), its
     /// statistics and warnings, the stepper's counts and the events.
-    fn report<K: Kernel>(
+    fn report<K: Kernel<D>>(
         self,
         model: &Model,
-        stepper: &Stepper<K>,
+        stepper: &Stepper<K, D>,
         loop_started: Instant,
         stop: Option<(String, f64)>,
-    ) -> Report {
+    ) -> Report<D> {
         let stats = self.stats;
         let compression: Vec<Compression> = stats.compression.iter().flatten().copied().collect();
         let warnings = warnings(
@@ -731,11 +743,11 @@ impl Recording {
 /// The events of the one-sided constraints in the subinterval `stepper` has just computed:
 /// counted, handed to `observer` (an error when it refuses them) and kept in `summary`;
 /// and the active set they leave, for the frame's rows.
-fn take_events<K: Kernel>(
-    stepper: &mut Stepper<K>,
-    summary: &mut EventSummary,
-    frame: &mut Frame,
-    observer: &mut dyn Observer,
+fn take_events<K: Kernel<D>, const D: usize>(
+    stepper: &mut Stepper<K, D>,
+    summary: &mut EventSummary<D>,
+    frame: &mut Frame<D>,
+    observer: &mut dyn Observer<D>,
 ) -> Result<(), String> {
     let t0 = stepper.span().0;
     let events = stepper.drain_events();

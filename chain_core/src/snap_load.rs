@@ -62,7 +62,7 @@ impl SnapLoad {
     /// The elastic peak (N) of an impact `event` (a snap or a landing with an impulse),
     /// Eq. (S2), with the impedance of the snapping link or the larger of the landing
     /// node's links; none for an event without an impact.
-    pub fn peak(&self, event: &Event) -> Option<f64> {
+    pub fn peak<const D: usize>(&self, event: &Event<D>) -> Option<f64> {
         if event.impulse <= 0.0 {
             return None;
         }

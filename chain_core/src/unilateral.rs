@@ -9,12 +9,13 @@ use serde::Serialize;
 use crate::active_set::{Constraints, ImpactOutcome, Record, Work};
 pub use crate::active_set::{EventKind, links_at_node};
 use crate::kernel::JumpBuffers;
-use crate::kernel::{Kernel, KernelError, Series, SeriesMut};
+use crate::kernel::{Kernel, KernelError, Series, SeriesMut, per_coordinate};
 use crate::model::ChainProps;
+use crate::numerics::{dot, magnitude};
 
-/// One event of a run.
+/// One event of a run, for nodes with D coordinates.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
-pub struct Event {
+pub struct Event<const D: usize = 2> {
     /// Time (s).
     pub t: f64,
     pub kind: EventKind,
@@ -30,8 +31,10 @@ pub struct Event {
     pub end_work: f64,
     /// Impulses of the pin forces (H_1, V_1) and (H_{N+1}, V_{N+1}) at the prescribed ends
     /// (N s, the seed's convention), with an impact.
-    pub left_impulse: [f64; 2],
-    pub right_impulse: [f64; 2],
+    #[serde(with = "serde_arrays")]
+    pub left_impulse: [f64; D],
+    #[serde(with = "serde_arrays")]
+    pub right_impulse: [f64; D],
     /// The impact's velocity jump along the line where it happens (m/s, zero without an
     /// impact): for a snap of link l, the larger of its two nodes' jumps along l; for a
     /// landing, the node's jump along the larger of its links. The elastic wave of that
@@ -45,7 +48,7 @@ pub struct Event {
     pub tension_before: f64,
 }
 
-impl Event {
+impl<const D: usize> Event<D> {
     /// An event at `t` without an impact of its own (no impulse, loss or work).
     fn bare(t: f64, kind: EventKind, index: usize) -> Self {
         Self {
@@ -55,8 +58,8 @@ impl Event {
             impulse: 0.0,
             energy_loss: 0.0,
             end_work: 0.0,
-            left_impulse: [0.0; 2],
-            right_impulse: [0.0; 2],
+            left_impulse: [0.0; D],
+            right_impulse: [0.0; D],
             axial_velocity_jump: 0.0,
             tension_before: 0.0,
         }
@@ -101,17 +104,22 @@ impl ImpactSite {
 
     /// The nodes' velocities (held as T v in `s`, `pl` coefficients per node; in m/s
     /// here).
-    fn velocities(&self, s: &SeriesMut<'_>, pl: usize) -> [[f64; 2]; 2] {
+    fn velocities<const D: usize>(&self, s: &SeriesMut<'_, D>, pl: usize) -> [[f64; D]; 2] {
         let inv_t = 1.0 / s.step;
         self.nodes
-            .map(|k| [s.pos[0][k * pl + 1] * inv_t, s.pos[1][k * pl + 1] * inv_t])
+            .map(|k| per_coordinate(|i| s.pos[i][k * pl + 1] * inv_t))
     }
 
     /// The largest tension T_l(1) of the neighbour links at the end of the subinterval
     /// that leads to the impact (the series still holds it, rescaled to end there, `fl`
     /// coefficients per link). `reference_mass` R converts the series' scaled tensions to
     /// newtons (R / T^2).
-    fn tension_before(&self, s: &SeriesMut<'_>, fl: usize, reference_mass: f64) -> f64 {
+    fn tension_before<const D: usize>(
+        &self,
+        s: &SeriesMut<'_, D>,
+        fl: usize,
+        reference_mass: f64,
+    ) -> f64 {
         let scale = reference_mass / (s.step * s.step);
         self.neighbours
             .clone()
@@ -121,21 +129,23 @@ impl ImpactSite {
 
     /// The largest jump from `before` to the velocities now in `s`, along the site's
     /// links: max |(v+_k - v-_k) . d_l| / |d_l|.
-    fn axial_jump(&self, s: &SeriesMut<'_>, pl: usize, before: [[f64; 2]; 2]) -> f64 {
+    fn axial_jump<const D: usize>(
+        &self,
+        s: &SeriesMut<'_, D>,
+        pl: usize,
+        before: [[f64; D]; 2],
+    ) -> f64 {
         let after = self.velocities(s, pl);
         let mut jump: f64 = 0.0;
         for &l in &self.links[..self.link_count] {
-            let d = [
-                s.pos[0][(l + 1) * pl] - s.pos[0][l * pl],
-                s.pos[1][(l + 1) * pl] - s.pos[1][l * pl],
-            ];
-            let len = d[0].hypot(d[1]);
+            let d: [f64; D] = per_coordinate(|i| s.pos[i][(l + 1) * pl] - s.pos[i][l * pl]);
+            let len = magnitude(d);
             if len == 0.0 {
                 continue;
             }
             for j in 0..self.node_count {
-                let dv = [after[j][0] - before[j][0], after[j][1] - before[j][1]];
-                jump = jump.max((dv[0] * d[0] + dv[1] * d[1]).abs() / len);
+                let dv: [f64; D] = per_coordinate(|i| after[j][i] - before[j][i]);
+                jump = jump.max(dot(dv, d).abs() / len);
             }
         }
         jump
@@ -144,17 +154,17 @@ impl ImpactSite {
 
 /// The events of a run as the engine tells them ([`Record`]), kept as [`Event`]s (indices
 /// from 1, as in the files), with each impact's site measured before and after it.
-struct Log<'a> {
-    events: &'a mut Vec<Event>,
+struct Log<'a, const D: usize> {
+    events: &'a mut Vec<Event<D>>,
     links: usize,
     reference_mass: f64,
     /// The impact's site and its nodes' velocities before it, between the two calls.
-    site: Option<(ImpactSite, [[f64; 2]; 2], f64)>,
+    site: Option<(ImpactSite, [[f64; D]; 2], f64)>,
 }
 
-impl Log<'_> {
+impl<const D: usize> Log<'_, D> {
     /// The position and force coefficients per node of `s`.
-    fn lens(&self, s: &SeriesMut<'_>) -> (usize, usize) {
+    fn lens(&self, s: &SeriesMut<'_, D>) -> (usize, usize) {
         (
             s.pos[0].len() / (self.links + 1),
             s.force[0].len() / (self.links + 1),
@@ -162,12 +172,12 @@ impl Log<'_> {
     }
 }
 
-impl Record for Log<'_> {
+impl<const D: usize> Record<D> for Log<'_, D> {
     fn bare(&mut self, t: f64, kind: EventKind, index: usize) {
         self.events.push(Event::bare(t, kind, index + 1));
     }
 
-    fn before_impact(&mut self, s: &SeriesMut<'_>, kind: EventKind, index: usize) {
+    fn before_impact(&mut self, s: &SeriesMut<'_, D>, kind: EventKind, index: usize) {
         let (pl, fl) = self.lens(s);
         let site = ImpactSite::of(kind, index, self.links);
         let before = site.velocities(s, pl);
@@ -180,8 +190,8 @@ impl Record for Log<'_> {
         t: f64,
         kind: EventKind,
         index: usize,
-        outcome: &ImpactOutcome,
-        s: &SeriesMut<'_>,
+        outcome: &ImpactOutcome<D>,
+        s: &SeriesMut<'_, D>,
     ) {
         let mut event = Event::bare(t, kind, index + 1);
         if let Some((site, before, tension)) = self.site.take() {
@@ -198,9 +208,10 @@ impl Record for Log<'_> {
     }
 }
 
-/// The active set and the events of a chain with one-sided constraints.
+/// The active set and the events of a chain with one-sided constraints, for nodes with D
+/// coordinates.
 #[derive(Clone, Debug)]
-pub struct Unilateral {
+pub struct Unilateral<const D: usize = 2> {
     bed: Option<f64>,
     restitution: Option<f64>,
     lengths: Vec<f64>,
@@ -211,7 +222,7 @@ pub struct Unilateral {
     /// The event found at the end of the last subinterval, applied at the next start.
     pending: Option<(EventKind, usize)>,
     /// Events since the observer last took them.
-    events: Vec<Event>,
+    events: Vec<Event<D>>,
     /// The engine's work space ([`Work`]): an event polynomial, the nodes and links
     /// released at the current subinterval's start (lift-off, slack), and the active set
     /// before an impact, the impacts' rounds.
@@ -220,10 +231,10 @@ pub struct Unilateral {
     fresh_links: Vec<bool>,
     was_contact: Vec<bool>,
     was_slack: Vec<bool>,
-    jump: JumpBuffers,
+    jump: JumpBuffers<D>,
 }
 
-impl Unilateral {
+impl<const D: usize> Unilateral<D> {
     /// The constraints of `props`' chain, for series of M = `terms`.
     pub fn new(props: &ChainProps, moving: core::ops::Range<usize>, terms: usize) -> Self {
         Self {
@@ -244,7 +255,7 @@ impl Unilateral {
     }
 
     /// The engine's view of the constraints, its work space and the events' log.
-    fn parts(&mut self) -> (Constraints<'_>, Work<'_>, Log<'_>) {
+    fn parts(&mut self) -> (Constraints<'_>, Work<'_, D>, Log<'_, D>) {
         (
             Constraints {
                 bed: self.bed,
@@ -272,17 +283,17 @@ impl Unilateral {
     /// The active set at the start ([`crate::active_set::start`]): the moving nodes at the
     /// bed rest on it, every link is taut. The stepper then makes the velocities
     /// consistent with it ([`crate::kernel::Impact::Start`]), which may release some.
-    pub fn start(&mut self, series: &mut Series) {
+    pub fn start(&mut self, series: &mut Series<D>) {
         let (c, _, _) = self.parts();
         crate::active_set::start(&c, &mut series.view());
     }
 
     /// Makes the velocities at the start consistent with the active set and logs at `t0`
     /// what that releases or closes ([`crate::active_set::start_impact`]).
-    pub fn start_impact<K: Kernel>(
+    pub fn start_impact<K: Kernel<D>>(
         &mut self,
         kernel: &mut K,
-        series: &mut Series,
+        series: &mut Series<D>,
         t0: f64,
     ) -> Result<(), KernelError> {
         let (_, mut work, mut log) = self.parts();
@@ -292,10 +303,10 @@ impl Unilateral {
     /// Applies the event found at the end of the last subinterval to the start of the one
     /// in `series` (positions, velocities and the ends' series set), at time `t0`
     /// ([`crate::active_set::apply_pending`]).
-    pub fn apply_pending<K: Kernel>(
+    pub fn apply_pending<K: Kernel<D>>(
         &mut self,
         kernel: &mut K,
-        series: &mut Series,
+        series: &mut Series<D>,
         t0: f64,
     ) -> Result<(), KernelError> {
         let pending = self.pending.take();
@@ -313,14 +324,14 @@ impl Unilateral {
 
     /// After a solve at `t0`: releases the resting node or taut link that pulls the wrong
     /// way most, logged at `t0`; whether one was ([`crate::active_set::release`]).
-    pub fn release(&mut self, series: &mut Series, t0: f64) -> bool {
+    pub fn release(&mut self, series: &mut Series<D>, t0: f64) -> bool {
         let (c, mut work, mut log) = self.parts();
         crate::active_set::release(&c, &mut series.view(), &mut work, t0, &mut log)
     }
 
     /// The first event in (0, 1] of the solved subinterval in `series`, if any, which is
     /// then applied at the next subinterval's start ([`crate::active_set::first_event`]).
-    pub fn first_event(&mut self, series: &Series) -> Option<f64> {
+    pub fn first_event(&mut self, series: &Series<D>) -> Option<f64> {
         let (c, mut work, _) = self.parts();
         let (tau, kind, i) = crate::active_set::first_event(&c, series.into(), &mut work)?;
         self.pending = Some((kind, i));
@@ -338,13 +349,8 @@ impl Unilateral {
         self.pending = pending;
     }
 
-    /// Drops a pending event (the subinterval it was found in is being recomputed).
-    pub fn clear_pending(&mut self) {
-        self.pending = None;
-    }
-
     /// Takes the events recorded since the last call.
-    pub fn drain_events(&mut self) -> std::vec::Drain<'_, Event> {
+    pub fn drain_events(&mut self) -> std::vec::Drain<'_, Event<D>> {
         self.events.drain(..)
     }
 }

@@ -5,7 +5,7 @@
 use super::{StepError, Stepper};
 use crate::expr::{EvalError, Expr, TaylorWork};
 use crate::kernel::{Kernel, Shape, continue_coordinate};
-use crate::model::{Model, Side};
+use crate::model::{EndMotion, Model, Side};
 use crate::numerics::TimePolynomial;
 
 /// An expression with its preallocated Taylor buffers and its output series.
@@ -73,67 +73,78 @@ impl TimeSeries {
     }
 }
 
-/// One load group's series and the links it acts on.
+/// One load group's series (each load coordinate's, `None` where not given) and the links
+/// it acts on.
 #[derive(Clone, Debug)]
-struct LoadSeries {
+struct LoadSeries<const D: usize> {
     pub(super) links: Vec<usize>,
-    pub(super) q: Option<TimeSeries>,
-    pub(super) p: Option<TimeSeries>,
+    pub(super) components: [Option<TimeSeries>; D],
 }
 
-/// The series known before each solve, from the scene's expressions: the prescribed ends'
-/// coordinates, each load group's q and p, each point force.
+/// The series known before each solve, from the scene's expressions, for nodes with D
+/// coordinates: the prescribed ends' coordinates, each load group's components, each point
+/// force.
 #[derive(Clone, Debug)]
-pub(super) struct KnownSeries {
-    /// The prescribed ends' coordinate series (left x, y, right x, y); `None` for a free
-    /// end's.
-    ends: [Option<TimeSeries>; 4],
-    loads: Vec<LoadSeries>,
+pub(super) struct KnownSeries<const D: usize> {
+    /// The prescribed ends' coordinate series (left, right; each coordinate in order);
+    /// `None` for a free end's.
+    ends: [Option<[TimeSeries; D]>; 2],
+    loads: Vec<LoadSeries<D>>,
     /// Point forces: node and series of each component given.
-    node_forces: Vec<(usize, Option<TimeSeries>, Option<TimeSeries>)>,
+    node_forces: Vec<(usize, [Option<TimeSeries>; D])>,
 }
 
-impl KnownSeries {
-    /// The expressions of `model` with their buffers for series of M = `m`.
+impl<const D: usize> KnownSeries<D> {
+    /// The expressions of `model` with their buffers for series of M = `m`: D coordinates
+    /// of each end ([`crate::model::EndMotion::coordinate`]), of each load and each point
+    /// force. The model must have D coordinates (the stepper's kernel and its model agree
+    /// on D as they do on N).
     pub(super) fn of(model: &Model, m: usize) -> Self {
         let physics = &model.physics;
         let pl = m + 3;
         let free = physics.free_end;
-        let left = (free != Some(Side::Left)).then_some(&model.left);
-        let right = (free != Some(Side::Right)).then_some(&model.right);
+        let no_coordinate = |i: usize| -> ! {
+            panic!("the model has no coordinate {i}: it and the stepper disagree on D")
+        };
+        let end = |side: Side, e: &EndMotion, prefix: &str| {
+            (free != Some(side)).then(|| {
+                core::array::from_fn(|i| {
+                    let (name, expr) = e.coordinate(i).unwrap_or_else(|| no_coordinate(i));
+                    TimeSeries::new(expr, &format!("{prefix}.{name}"), pl)
+                })
+            })
+        };
         let ends = [
-            left.map(|e| TimeSeries::new(&e.x, "left.x", pl)),
-            left.map(|e| TimeSeries::new(&e.y, "left.y", pl)),
-            right.map(|e| TimeSeries::new(&e.x, "right.x", pl)),
-            right.map(|e| TimeSeries::new(&e.y, "right.y", pl)),
+            end(Side::Left, &model.left, "left"),
+            end(Side::Right, &model.right, "right"),
         ];
+        let component = |c: Option<(&str, Option<&Expr>)>, i: usize, what: &str| {
+            let (name, expr) = c.unwrap_or_else(|| no_coordinate(i));
+            expr.map(|e| TimeSeries::new(e, &format!("{what}.{name}"), m + 1))
+        };
         let node_forces = physics
             .points
             .iter()
             .enumerate()
-            .filter(|(_, b)| b.fx.is_some() || b.fy.is_some())
+            .filter(|(_, b)| (0..D).any(|i| b.force(i).is_some_and(|(_, e)| e.is_some())))
             .map(|(i, b)| {
-                let series = |e: &Option<Expr>, c: &str| {
-                    e.as_ref()
-                        .map(|e| TimeSeries::new(e, &format!("points[{i}].{c}"), m + 1))
-                };
-                (b.node, series(&b.fx, "fx"), series(&b.fy, "fy"))
+                let what = format!("points[{i}]");
+                (
+                    b.node,
+                    core::array::from_fn(|c| component(b.force(c), c, &what)),
+                )
             })
             .collect();
         let loads = model
             .loads
             .iter()
             .enumerate()
-            .map(|(i, load)| LoadSeries {
-                links: load.links.clone(),
-                q: load
-                    .q
-                    .as_ref()
-                    .map(|e| TimeSeries::new(e, &format!("loads[{i}].q"), m + 1)),
-                p: load
-                    .p
-                    .as_ref()
-                    .map(|e| TimeSeries::new(e, &format!("loads[{i}].p"), m + 1)),
+            .map(|(i, load)| {
+                let what = format!("loads[{i}]");
+                LoadSeries {
+                    links: load.links.clone(),
+                    components: core::array::from_fn(|c| component(load.component(c), c, &what)),
+                }
             })
             .collect();
         Self {
@@ -142,42 +153,39 @@ impl KnownSeries {
             node_forces,
         }
     }
-}
 
-impl KnownSeries {
     /// The ends' paths of `other` (of the same scene).
-    pub(super) fn copy_paths_from(&mut self, other: &KnownSeries) {
+    pub(super) fn copy_paths_from(&mut self, other: &KnownSeries<D>) {
         for (to, from) in self.ends.iter_mut().zip(&other.ends) {
             if let (Some(to), Some(from)) = (to, from) {
-                to.path = from.path;
+                for (to, from) in to.iter_mut().zip(from) {
+                    to.path = from.path;
+                }
             }
         }
     }
 
-    /// Replaces the expressions of the prescribed end at `side` by the paths `x`, `y` (a
-    /// coupled end's motion over the host's step); false when that end is free.
-    pub(super) fn set_end_path(
-        &mut self,
-        side: Side,
-        x: TimePolynomial,
-        y: TimePolynomial,
-    ) -> bool {
-        let first = match side {
-            Side::Left => 0,
-            Side::Right => 2,
+    /// Replaces the expressions of the prescribed end at `side` by the paths `path`, one
+    /// per coordinate (a coupled end's motion over the host's step); false when that end
+    /// is free.
+    pub(super) fn set_end_path(&mut self, side: Side, path: [TimePolynomial; D]) -> bool {
+        let end = match side {
+            Side::Left => &mut self.ends[0],
+            Side::Right => &mut self.ends[1],
         };
-        match &mut self.ends[first..first + 2] {
-            [Some(ex), Some(ey)] => {
-                ex.path = Some(x);
-                ey.path = Some(y);
+        match end {
+            Some(coordinates) => {
+                for (c, p) in coordinates.iter_mut().zip(path) {
+                    c.path = Some(p);
+                }
                 true
             }
-            _ => false,
+            None => false,
         }
     }
 }
 
-impl<K: Kernel> Stepper<K> {
+impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
     /// Continuation (Eq. 22 at tau = 1): the moving nodes' position and velocity at the end
     /// of the last solved subinterval become orders 0 and 1 of the next, and after an
     /// event's cut the velocities (held as T v) go to the resumed trial T.
@@ -211,24 +219,20 @@ impl<K: Kernel> Stepper<K> {
         let shape = self.kernel.shape();
         let (n, pl) = (shape.links(), shape.position_len());
         let step = self.step;
-        for (i, end) in self.known.ends.iter_mut().enumerate() {
-            let Some(end) = end else { continue };
-            end.fill(t0, step)?;
-            let (k, coords) = match i {
-                0 => (0, &mut self.series.pos[0]),
-                1 => (0, &mut self.series.pos[1]),
-                2 => (n, &mut self.series.pos[0]),
-                _ => (n, &mut self.series.pos[1]),
-            };
-            coords[k * pl..(k + 1) * pl].copy_from_slice(&end.out);
+        for (end, k) in self.known.ends.iter_mut().zip([0, n]) {
+            let Some(coordinates) = end else { continue };
+            for (c, coords) in coordinates.iter_mut().zip(&mut self.series.pos) {
+                c.fill(t0, step)?;
+                coords[k * pl..(k + 1) * pl].copy_from_slice(&c.out);
+            }
         }
         if !self.known.loads.is_empty() {
             let fl = shape.force_len();
-            let [q, p] = &mut self.series.load;
-            q.fill(0.0);
-            p.fill(0.0);
+            for dst in &mut self.series.load {
+                dst.fill(0.0);
+            }
             for load in &mut self.known.loads {
-                for (series, dst) in [(&mut load.q, &mut *q), (&mut load.p, &mut *p)] {
+                for (series, dst) in load.components.iter_mut().zip(&mut self.series.load) {
                     if let Some(series) = series {
                         series.fill(t0, step)?;
                         for &l in &load.links {
@@ -242,11 +246,11 @@ impl<K: Kernel> Stepper<K> {
         }
         if !self.known.node_forces.is_empty() {
             let fl = shape.force_len();
-            let [gx, gy] = &mut self.series.points.force;
-            gx.fill(0.0);
-            gy.fill(0.0);
-            for (k, fx, fy) in &mut self.known.node_forces {
-                for (series, dst) in [(fx, &mut *gx), (fy, &mut *gy)] {
+            for dst in &mut self.series.points.force {
+                dst.fill(0.0);
+            }
+            for (k, components) in &mut self.known.node_forces {
+                for (series, dst) in components.iter_mut().zip(&mut self.series.points.force) {
                     if let Some(series) = series {
                         series.fill(t0, step)?;
                         for (d, v) in dst[*k * fl..(*k + 1) * fl].iter_mut().zip(&series.out) {

@@ -13,7 +13,7 @@ const MAX_GROWTH: f64 = 10.0;
 /// Most consecutive shortenings of one subinterval before giving up.
 const MAX_REJECTIONS: u32 = 40;
 
-impl<K: Kernel> Stepper<K> {
+impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
     /// Chooses T for the subinterval just solved with the trial `self.step`, rescales the
     /// series to it and checks the residuals, shortening until they meet `tolerance`.
     pub(super) fn control(
@@ -124,9 +124,9 @@ pub(super) fn dynamic<const D: usize>(series: &Series<D>) -> Dynamic {
 
 /// [`jorba_zou_step`] for a series of shape `shape`.
 #[inline]
-pub fn jorba_zou_step_in<S: Shape>(
+pub fn jorba_zou_step_in<S: Shape, const D: usize>(
     shape: S,
-    series: &Series,
+    series: &Series<D>,
     c: &LinkConstants,
     tolerance: f64,
 ) -> f64 {
@@ -137,25 +137,16 @@ pub fn jorba_zou_step_in<S: Shape>(
     // One pass over the nodes for every largest magnitude.
     let (mut force_scale, mut c1, mut c2, mut cm) = (t * t * c.gravity, 0.0, 0.0, 0.0);
     for k in 0..nodes {
-        let (x, y) = (
-            &series.pos[0][k * pl..(k + 1) * pl],
-            &series.pos[1][k * pl..(k + 1) * pl],
-        );
-        let (h, v) = (
-            &series.force[0][k * fl..(k + 1) * fl],
-            &series.force[1][k * fl..(k + 1) * fl],
-        );
-        raise_to_magnitude(&mut force_scale, h[0]);
-        raise_to_magnitude(&mut force_scale, v[0]);
-        // X_{k0} = phi_0 A_{k2} = 2 A_{k2}.
-        raise_to_magnitude(&mut force_scale, 2.0 * x[2]);
-        raise_to_magnitude(&mut force_scale, 2.0 * y[2]);
-        raise_to_magnitude(&mut c1, x[m + 1]);
-        raise_to_magnitude(&mut c1, y[m + 1]);
-        raise_to_magnitude(&mut c2, x[m + 2]);
-        raise_to_magnitude(&mut c2, y[m + 2]);
-        raise_to_magnitude(&mut cm, h[m]);
-        raise_to_magnitude(&mut cm, v[m]);
+        for (x, h) in series.pos.iter().zip(&series.force) {
+            let x = &x[k * pl..(k + 1) * pl];
+            let h = &h[k * fl..(k + 1) * fl];
+            raise_to_magnitude(&mut force_scale, h[0]);
+            // X_{k0} = phi_0 A_{k2} = 2 A_{k2}.
+            raise_to_magnitude(&mut force_scale, 2.0 * x[2]);
+            raise_to_magnitude(&mut c1, x[m + 1]);
+            raise_to_magnitude(&mut c2, x[m + 2]);
+            raise_to_magnitude(&mut cm, h[m]);
+        }
     }
     // In logarithms: one ln per candidate and one exp, not a pow per candidate.
     let mut ln_rho = f64::INFINITY;
@@ -229,10 +220,10 @@ pub fn shorten_until_accepted_in<S: Shape>(
 /// [`shorten_until_accepted_in`] with the residuals given by `residual` (the effects'
 /// chains check their own equations, [`crate::effects::kernel::residual`]).
 #[inline]
-pub fn shorten_until_accepted_with<S: Shape>(
+pub fn shorten_until_accepted_with<S: Shape, const D: usize>(
     shape: S,
-    series: &mut Series,
-    mut residual: impl FnMut(&Series) -> Residual,
+    series: &mut Series<D>,
+    mut residual: impl FnMut(&Series<D>) -> Residual,
     tolerance: f64,
     mut step: f64,
     min_step: f64,

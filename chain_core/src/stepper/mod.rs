@@ -39,8 +39,9 @@ pub use dense::Dense;
 pub use projection::Projector;
 pub use state::StepperState;
 
+use crate::block::Dim;
 pub use crate::equations::seed_residual as residual_in;
-use crate::equations::{Equations, Resolve, equations_for};
+use crate::equations::{Equations, EquationsOf, Resolve};
 use crate::expr::EvalError;
 pub use crate::initial::State;
 use crate::kernel::{Kernel, KernelError, LinkConstants, Series, Shape};
@@ -108,7 +109,7 @@ fn all_finite(v: &[f64]) -> bool {
 /// The first coefficient of a solved subinterval that is not finite, by order (the lowest
 /// order is the cause, the higher ones follow from it), named as a quantity and a node or
 /// link (1-based, as in the output files).
-fn first_non_finite(series: &Series) -> String {
+fn first_non_finite<const D: usize>(series: &Series<D>) -> String {
     let (pl, fl) = (series.position_len(), series.force_len());
     let nodes = series.links + 1;
     let bad = |v: &[f64], len: usize, count: usize, order: usize| {
@@ -172,14 +173,19 @@ fn first_trial(model: &Model, stepping: Stepping) -> f64 {
 /// The series of the first subinterval, of length `step` and M = `m`, with the parts the
 /// model's effects need (point forces, drag signs, the one-sided constraints' state) and
 /// orders 0 and 1 from `state` (velocities held as T v).
-fn starting_series(model: &Model, state: &State, m: usize, step: f64) -> Series {
+fn starting_series<const D: usize>(
+    model: &Model,
+    state: &State<D>,
+    m: usize,
+    step: f64,
+) -> Series<D> {
     let n = model.chain.links;
     let physics = &model.physics;
     let forced = physics
         .points
         .iter()
         .any(|b| b.fx.is_some() || b.fy.is_some());
-    let mut series = Series::new(n, m, model.effects().loads);
+    let mut series = Series::<D>::new(n, m, model.effects().loads);
     if forced {
         series = series.with_node_forces();
     }
@@ -200,16 +206,18 @@ fn starting_series(model: &Model, state: &State, m: usize, step: f64) -> Series 
     series
 }
 
-/// Drives a [`Kernel`] from one subinterval to the next.
-pub struct Stepper<K: Kernel> {
+/// Drives a [`Kernel`] from one subinterval to the next, for nodes with D coordinates (the
+/// plane: D = 2). Nothing here names a coordinate: the equations of a dimension come from
+/// [`EquationsOf`], its kernel is a `Kernel<D>`.
+pub struct Stepper<K: Kernel<D>, const D: usize = 2> {
     kernel: K,
     constants: LinkConstants,
-    series: Series,
+    series: Series<D>,
     /// The prescribed ends', loads' and point forces' expressions, as Taylor series.
-    known: KnownSeries,
+    known: KnownSeries<D>,
     /// What equations the scene has ([`crate::equations`]): their residual check, step cuts,
     /// impacts and the geometry of the projection.
-    equations: Box<dyn Equations<K>>,
+    equations: Box<dyn Equations<K, D>>,
     /// Nodes whose motion is solved for: interior nodes and a free end.
     moving: core::ops::Range<usize>,
     stepping: Stepping,
@@ -226,14 +234,14 @@ pub struct Stepper<K: Kernel> {
     solved: bool,
     stats: StepStats,
     /// Projection onto the constraints at each subinterval start, when on.
-    projector: Option<Projector>,
+    projector: Option<Projector<D>>,
     /// The trial T for the subinterval after an event's cut: the length before the cut.
     resume: Option<f64>,
     /// A time the tolerance-driven subintervals end at exactly (a coupling step's end).
     stop: Option<f64>,
 }
 
-impl<K: Kernel + Clone> Clone for Stepper<K> {
+impl<K: Kernel<D> + Clone, const D: usize> Clone for Stepper<K, D> {
     /// The whole state: continuing the copy gives the numbers the original would, to the
     /// last bit (a coupling step's checkpoint).
     fn clone(&self) -> Self {
@@ -259,10 +267,13 @@ impl<K: Kernel + Clone> Clone for Stepper<K> {
     }
 }
 
-impl<K: Kernel> Stepper<K> {
+impl<K: Kernel<D>, const D: usize> Stepper<K, D>
+where
+    Dim<D>: EquationsOf<D>,
+{
     /// A stepper with subinterval length `step`, starting at `state`: subinterval p starts
     /// at t_p = state.t + p T.
-    pub fn new(model: &Model, kernel: K, state: &State, step: f64) -> Self {
+    pub fn new(model: &Model, kernel: K, state: &State<D>, step: f64) -> Self {
         Self::with_stepping(model, kernel, state, Stepping::Fixed { step })
     }
 
@@ -271,7 +282,7 @@ impl<K: Kernel> Stepper<K> {
     pub fn with_settings(
         model: &Model,
         kernel: K,
-        state: &State,
+        state: &State<D>,
         settings: &SolverSettings,
     ) -> Self {
         Self::with_stepping(model, kernel, state, settings.stepping)
@@ -279,7 +290,7 @@ impl<K: Kernel> Stepper<K> {
     }
 
     /// A stepper whose subinterval lengths follow `stepping`, starting at `state`.
-    pub fn with_stepping(model: &Model, kernel: K, state: &State, stepping: Stepping) -> Self {
+    pub fn with_stepping(model: &Model, kernel: K, state: &State<D>, stepping: Stepping) -> Self {
         let step = first_trial(model, stepping);
         let n = model.chain.links;
         let m = kernel.terms();
@@ -293,9 +304,9 @@ impl<K: Kernel> Stepper<K> {
             Some(Side::Left) => 0..n,
             Some(Side::Right) => 1..n + 1,
         };
-        let mut equations = equations_for::<K>(model, moving.clone(), m);
+        let mut equations = Dim::<D>::equations::<K>(model, moving.clone(), m);
         let mut kernel = kernel;
-        let in_motion = state.velocities.iter().any(|v| v[0] != 0.0 || v[1] != 0.0);
+        let in_motion = state.velocities.iter().flatten().any(|&v| v != 0.0);
         equations.start(&mut kernel, &mut series, state.t, in_motion);
         let constants = LinkConstants {
             link_length: model.chain.link_length(),
@@ -334,12 +345,14 @@ impl<K: Kernel> Stepper<K> {
             stop: None,
         }
     }
+}
 
-    /// Makes the prescribed end at `side` follow the paths `x`, `y` instead of its
-    /// expressions from the next subinterval on (a coupled end, [`crate::coupling`]); false
-    /// when that end is free.
-    pub fn set_end_path(&mut self, side: Side, x: TimePolynomial, y: TimePolynomial) -> bool {
-        self.known.set_end_path(side, x, y)
+impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
+    /// Makes the prescribed end at `side` follow the paths `path` (one per coordinate)
+    /// instead of its expressions from the next subinterval on (a coupled end,
+    /// [`crate::coupling`]); false when that end is free.
+    pub fn set_end_path(&mut self, side: Side, path: [TimePolynomial; D]) -> bool {
+        self.known.set_end_path(side, path)
     }
 
     /// With tolerance-driven steps, ends the subinterval that would pass `t` exactly there
@@ -349,12 +362,12 @@ impl<K: Kernel> Stepper<K> {
     }
 
     /// The one-sided constraints' state, when the chain has them.
-    pub fn unilateral(&self) -> Option<&crate::unilateral::Unilateral> {
+    pub fn unilateral(&self) -> Option<&crate::unilateral::Unilateral<D>> {
         self.equations.unilateral()
     }
 
     /// Takes the events recorded since the last call (none without one-sided constraints).
-    pub fn drain_events(&mut self) -> Vec<crate::unilateral::Event> {
+    pub fn drain_events(&mut self) -> Vec<crate::unilateral::Event<D>> {
         self.equations.drain_events()
     }
 
@@ -365,7 +378,7 @@ impl<K: Kernel> Stepper<K> {
         // With one-sided constraints the projection is onto the active ones (the resting
         // nodes stay on the bed, the slack links free): Projector::project_in.
         self.projector = on.then(|| {
-            let p = Projector::new(self.series.links);
+            let p = Projector::<D>::new(self.series.links);
             match self.equations.geometry() {
                 Some((lengths, free)) => p.with_geometry(lengths.to_vec(), free),
                 None => p,
@@ -418,7 +431,7 @@ impl<K: Kernel> Stepper<K> {
     }
 
     /// The series of the last solved subinterval.
-    pub fn series(&self) -> &Series {
+    pub fn series(&self) -> &Series<D> {
         &self.series
     }
 
@@ -538,7 +551,7 @@ impl<K: Kernel> Stepper<K> {
     }
 
     /// Dense output of the last solved subinterval at local time tau in [0, 1].
-    pub fn dense(&self) -> Dense<'_> {
+    pub fn dense(&self) -> Dense<'_, D> {
         Dense {
             series: &self.series,
             constants: &self.constants,

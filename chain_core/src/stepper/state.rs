@@ -11,10 +11,12 @@ use super::{StepStats, Stepper};
 use crate::kernel::{Kernel, Series};
 use crate::unilateral::EventKind;
 
-/// See the module's documentation.
+/// See the module's documentation. For nodes with D coordinates; in the plane its encoding
+/// is the one saved lines have always had (each array of D series is written as its D
+/// series in order: x, y; h, v; q, p; gx, gy).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct StepperState {
-    series: SeriesState,
+pub struct StepperState<const D: usize = 2> {
+    series: SeriesState<D>,
     step: f64,
     t_start: f64,
     t0: f64,
@@ -30,18 +32,18 @@ pub struct StepperState {
 
 /// Every coefficient and flag of [`Series`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-struct SeriesState {
+struct SeriesState<const D: usize> {
     step: f64,
     t0: f64,
     drag_zero: f64,
-    x: Vec<f64>,
-    y: Vec<f64>,
-    h: Vec<f64>,
-    v: Vec<f64>,
-    q: Vec<f64>,
-    p: Vec<f64>,
-    gx: Vec<f64>,
-    gy: Vec<f64>,
+    #[serde(with = "serde_arrays")]
+    pos: [Vec<f64>; D],
+    #[serde(with = "serde_arrays")]
+    force: [Vec<f64>; D],
+    #[serde(with = "serde_arrays")]
+    load: [Vec<f64>; D],
+    #[serde(with = "serde_arrays")]
+    point_force: [Vec<f64>; D],
     signs: Vec<f64>,
     contact: Vec<bool>,
     slack: Vec<bool>,
@@ -49,20 +51,24 @@ struct SeriesState {
     tension: Vec<f64>,
 }
 
-impl SeriesState {
-    fn of(s: &Series) -> Self {
+/// The saved series' names in messages, by coordinate: position, pin force, load, point
+/// force.
+const NAMES: [[&str; 4]; 3] = [
+    ["x", "h", "q", "gx"],
+    ["y", "v", "p", "gy"],
+    ["z", "pin force z", "load z", "gz"],
+];
+
+impl<const D: usize> SeriesState<D> {
+    fn of(s: &Series<D>) -> Self {
         Self {
             step: s.step,
             t0: s.t0,
             drag_zero: s.drag.zero,
-            x: s.pos[0].clone(),
-            y: s.pos[1].clone(),
-            h: s.force[0].clone(),
-            v: s.force[1].clone(),
-            q: s.load[0].clone(),
-            p: s.load[1].clone(),
-            gx: s.points.force[0].clone(),
-            gy: s.points.force[1].clone(),
+            pos: s.pos.clone(),
+            force: s.force.clone(),
+            load: s.load.clone(),
+            point_force: s.points.force.clone(),
             signs: s.drag.signs.clone(),
             contact: s.one_sided.contact.clone(),
             slack: s.one_sided.slack.clone(),
@@ -72,7 +78,7 @@ impl SeriesState {
     }
 
     /// Copies into `s`, whose sizes must be these (a series of the same scene).
-    fn apply(&self, s: &mut Series) -> Result<(), String> {
+    fn apply(&self, s: &mut Series<D>) -> Result<(), String> {
         fn copy<T: Copy>(name: &str, from: &[T], to: &mut [T]) -> Result<(), String> {
             if from.len() != to.len() {
                 return Err(format!(
@@ -84,14 +90,13 @@ impl SeriesState {
             to.copy_from_slice(from);
             Ok(())
         }
-        copy("x", &self.x, &mut s.pos[0])?;
-        copy("y", &self.y, &mut s.pos[1])?;
-        copy("h", &self.h, &mut s.force[0])?;
-        copy("v", &self.v, &mut s.force[1])?;
-        copy("q", &self.q, &mut s.load[0])?;
-        copy("p", &self.p, &mut s.load[1])?;
-        copy("gx", &self.gx, &mut s.points.force[0])?;
-        copy("gy", &self.gy, &mut s.points.force[1])?;
+        for i in 0..D {
+            let [pos, force, load, point] = NAMES[i];
+            copy(pos, &self.pos[i], &mut s.pos[i])?;
+            copy(force, &self.force[i], &mut s.force[i])?;
+            copy(load, &self.load[i], &mut s.load[i])?;
+            copy(point, &self.point_force[i], &mut s.points.force[i])?;
+        }
         copy("signs", &self.signs, &mut s.drag.signs)?;
         copy("contact", &self.contact, &mut s.one_sided.contact)?;
         copy("slack", &self.slack, &mut s.one_sided.slack)?;
@@ -104,11 +109,11 @@ impl SeriesState {
     }
 }
 
-impl<K: Kernel> Stepper<K> {
+impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
     /// Takes the state of `other`, a stepper of the same scene and kernel, without
     /// allocating: the series' values, the step control's memory, the pending event and
     /// the ends' paths (a coupled line's step starts from a copy this way).
-    pub fn copy_from(&mut self, other: &Stepper<K>) {
+    pub fn copy_from(&mut self, other: &Stepper<K, D>) {
         self.series.copy_from(&other.series);
         self.known.copy_paths_from(&other.known);
         self.step = other.step;
@@ -129,7 +134,7 @@ impl<K: Kernel> Stepper<K> {
     }
 
     /// The state between subintervals (see [`StepperState`]).
-    pub fn state(&self) -> StepperState {
+    pub fn state(&self) -> StepperState<D> {
         StepperState {
             series: SeriesState::of(&self.series),
             step: self.step,
@@ -149,7 +154,7 @@ impl<K: Kernel> Stepper<K> {
     /// Takes `state` back: a stepper built from the same scene then continues as the one
     /// it was taken from. On an error (a state of another line's sizes or equations) the
     /// stepper is unchanged.
-    pub fn set_state(&mut self, state: &StepperState) -> Result<(), String> {
+    pub fn set_state(&mut self, state: &StepperState<D>) -> Result<(), String> {
         if state.projection.is_some() != self.projector.is_some() {
             return Err("the saved state's drift projection is not this line's".into());
         }
