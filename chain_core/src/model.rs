@@ -78,9 +78,25 @@ pub struct EndMotion {
     pub y: Expr,
 }
 
+/// Where coordinate i of a stepper with `dimension` coordinates comes from in a scene,
+/// whose coordinates are the plane's (0: x, 1: y, up): `Some(Some(c))` the scene's
+/// coordinate c, `Some(None)` none (it is zero throughout), `None` no such coordinate. In
+/// the plane each is itself; in space (`dimension` 3, z up) a planar scene lies in the
+/// x-z plane: x is its x, z its y, and y is zero.
+pub fn scene_coordinate(dimension: usize, i: usize) -> Option<Option<usize>> {
+    match (dimension, i) {
+        (2, 0 | 1) => Some(Some(i)),
+        (3, 0) => Some(Some(0)),
+        (3, 1) => Some(None),
+        (3, 2) => Some(Some(1)),
+        _ => None,
+    }
+}
+
 impl EndMotion {
     /// Coordinate i's name and expression (x, then y); `None` beyond the plane's two. A
-    /// stepper of D coordinates reads coordinates 0..D (`stepper::continuation`).
+    /// stepper of D coordinates reads them through [`scene_coordinate`]
+    /// (`stepper::continuation`).
     pub fn coordinate(&self, i: usize) -> Option<(&'static str, &Expr)> {
         match i {
             0 => Some(("x", &self.x)),

@@ -441,7 +441,7 @@ fn taut_at(model: &Model, t: f64) -> Option<f64> {
     }
     let left = crate::initial::end_kinematics(&model.left, t).ok()?[0];
     let right = crate::initial::end_kinematics(&model.right, t).ok()?[0];
-    let chord = (right[0] - left[0]).hypot(right[1] - left[1]);
+    let chord = magnitude(difference(left, right));
     (chord >= (1.0 - 1e-6) * model.chain.length).then_some(chord)
 }
 

@@ -5,7 +5,7 @@
 use super::{StepError, Stepper};
 use crate::expr::{EvalError, Expr, TaylorWork};
 use crate::kernel::{Kernel, Shape, continue_coordinate};
-use crate::model::{EndMotion, Model, Side};
+use crate::model::{EndMotion, Model, Side, scene_coordinate};
 use crate::numerics::TimePolynomial;
 
 /// An expression with its preallocated Taylor buffers and its output series.
@@ -96,21 +96,26 @@ pub(super) struct KnownSeries<const D: usize> {
 
 impl<const D: usize> KnownSeries<D> {
     /// The expressions of `model` with their buffers for series of M = `m`: D coordinates
-    /// of each end ([`crate::model::EndMotion::coordinate`]), of each load and each point
-    /// force. The model must have D coordinates (the stepper's kernel and its model agree
-    /// on D as they do on N).
+    /// of each end, each load and each point force, as [`scene_coordinate`] places the
+    /// scene's (a coordinate the scene does not have is zero).
     pub(super) fn of(model: &Model, m: usize) -> Self {
         let physics = &model.physics;
         let pl = m + 3;
         let free = physics.free_end;
-        let no_coordinate = |i: usize| -> ! {
-            panic!("the model has no coordinate {i}: it and the stepper disagree on D")
+        // The scene's coordinate of coordinate i, if any ([`scene_coordinate`]).
+        let source = |i: usize| {
+            scene_coordinate(D, i).unwrap_or_else(|| {
+                panic!(
+                    "a scene has no coordinate {i} of {D}: the model and the stepper disagree on D"
+                )
+            })
         };
+        let zero = Expr::parse("0", &["t"]).expect("0 is an expression");
         let end = |side: Side, e: &EndMotion, prefix: &str| {
             (free != Some(side)).then(|| {
-                core::array::from_fn(|i| {
-                    let (name, expr) = e.coordinate(i).unwrap_or_else(|| no_coordinate(i));
-                    TimeSeries::new(expr, &format!("{prefix}.{name}"), pl)
+                core::array::from_fn(|i| match source(i).and_then(|c| e.coordinate(c)) {
+                    Some((name, expr)) => TimeSeries::new(expr, &format!("{prefix}.{name}"), pl),
+                    None => TimeSeries::new(&zero, &format!("{prefix} (out of its plane)"), pl),
                 })
             })
         };
@@ -118,21 +123,19 @@ impl<const D: usize> KnownSeries<D> {
             end(Side::Left, &model.left, "left"),
             end(Side::Right, &model.right, "right"),
         ];
-        let component = |c: Option<(&str, Option<&Expr>)>, i: usize, what: &str| {
-            let (name, expr) = c.unwrap_or_else(|| no_coordinate(i));
+        let component = |c: Option<(&str, Option<&Expr>)>, what: &str| {
+            let (name, expr) = c?;
             expr.map(|e| TimeSeries::new(e, &format!("{what}.{name}"), m + 1))
         };
         let node_forces = physics
             .points
             .iter()
             .enumerate()
-            .filter(|(_, b)| (0..D).any(|i| b.force(i).is_some_and(|(_, e)| e.is_some())))
+            .filter(|(_, b)| b.fx.is_some() || b.fy.is_some())
             .map(|(i, b)| {
                 let what = format!("points[{i}]");
-                (
-                    b.node,
-                    core::array::from_fn(|c| component(b.force(c), c, &what)),
-                )
+                let force = |c: usize| component(source(c).and_then(|c| b.force(c)), &what);
+                (b.node, core::array::from_fn(force))
             })
             .collect();
         let loads = model
@@ -141,9 +144,10 @@ impl<const D: usize> KnownSeries<D> {
             .enumerate()
             .map(|(i, load)| {
                 let what = format!("loads[{i}]");
+                let part = |c: usize| component(source(c).and_then(|c| load.component(c)), &what);
                 LoadSeries {
                     links: load.links.clone(),
-                    components: core::array::from_fn(|c| component(load.component(c), c, &what)),
+                    components: core::array::from_fn(part),
                 }
             })
             .collect();

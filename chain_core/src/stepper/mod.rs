@@ -289,8 +289,26 @@ where
             .with_projection(settings.projection)
     }
 
-    /// A stepper whose subinterval lengths follow `stepping`, starting at `state`.
+    /// A stepper whose subinterval lengths follow `stepping`, starting at `state`, with the
+    /// equations of `model` ([`EquationsOf`]).
     pub fn with_stepping(model: &Model, kernel: K, state: &State<D>, stepping: Stepping) -> Self {
+        Self::with_equations(model, kernel, state, stepping, |moving, terms| {
+            Dim::<D>::equations::<K>(model, moving, terms)
+        })
+    }
+}
+
+impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
+    /// A stepper whose subinterval lengths follow `stepping`, starting at `state`, with the
+    /// equations `equations` gives for the moving nodes and M (a dimension or a set of
+    /// equations of the caller's own, beside those of [`EquationsOf`]).
+    pub fn with_equations(
+        model: &Model,
+        kernel: K,
+        state: &State<D>,
+        stepping: Stepping,
+        equations: impl FnOnce(core::ops::Range<usize>, usize) -> Box<dyn Equations<K, D>>,
+    ) -> Self {
         let step = first_trial(model, stepping);
         let n = model.chain.links;
         let m = kernel.terms();
@@ -304,7 +322,7 @@ where
             Some(Side::Left) => 0..n,
             Some(Side::Right) => 1..n + 1,
         };
-        let mut equations = Dim::<D>::equations::<K>(model, moving.clone(), m);
+        let mut equations = equations(moving.clone(), m);
         let mut kernel = kernel;
         let in_motion = state.velocities.iter().flatten().any(|&v| v != 0.0);
         equations.start(&mut kernel, &mut series, state.t, in_motion);
@@ -345,9 +363,7 @@ where
             stop: None,
         }
     }
-}
 
-impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
     /// Makes the prescribed end at `side` follow the paths `path` (one per coordinate)
     /// instead of its expressions from the next subinterval on (a coupled end,
     /// [`crate::coupling`]); false when that end is free.

@@ -32,6 +32,7 @@ mod reference_selftest;
 mod rest_starts;
 mod seabed_start;
 mod snap_load;
+mod space;
 mod statics;
 mod unilateral;
 mod unilateral_reference;
