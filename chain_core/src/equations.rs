@@ -189,19 +189,16 @@ impl Start for SeedEquations {
             .map_err(|e| SceneError::new("initial.shape", e.to_string()))
     }
 
+    /// The given velocities, else the least-energy ones: [`EffectStart`]'s rule, which
+    /// for a chain without one-sided constraints is exactly that.
     fn start_velocities(
         &self,
         model: &Model,
         nodes: &[[f64; 2]],
         given: Option<Vec<[f64; 2]>>,
-        [left, right]: [[f64; 2]; 2],
+        ends: [[f64; 2]; 2],
     ) -> Result<Vec<[f64; 2]>, KernelError> {
-        let n = model.chain.links;
-        match given {
-            Some(v) => Ok(v),
-            None if left == [0.0; 2] && right == [0.0; 2] => Ok(vec![[0.0; 2]; n + 1]),
-            None => EffectKernel::for_model(model, 1).impulse_velocities(nodes, left, right),
-        }
+        EffectStart.start_velocities(model, nodes, given, ends)
     }
 }
 
