@@ -206,7 +206,7 @@ impl<const L: usize> PairSeries<L> {
         // Index i of the omega series' products (omega_r = w_{m+r}, known for r <= i).
         let i = j - 2 * m;
         let (w0, w1) = (&self.w0[m..], &self.w1[m..]);
-        let cauchy = |a: &[f64], b: &[f64]| -> f64 { (0..=i).map(|r| a[r] * b[i - r]).sum() };
+        let cauchy = |a: &[f64], b: &[f64]| cauchy_at(a, b, i);
         self.sq0[i] = cauchy(w0, w0);
         self.sq1[i] = cauchy(w1, w1);
         self.p01[i] = cauchy(w0, w1);
@@ -264,6 +264,20 @@ impl<const L: usize> PairSeries<L> {
         };
         [s1 * self.q0[i] * (1.0 / 3.0), i1]
     }
+}
+
+/// Coefficient i of the Cauchy product of `a` and `b`, sum_{r <= i} a_r b_{i-r}, summed
+/// in order from -0.0 (as `Iterator::sum` does, so the bits are its). A plain loop: the
+/// iterator form was not inlined into the drag's per-order terms, where it ran 16 % of a
+/// step's instructions.
+#[inline(always)]
+pub fn cauchy_at(a: &[f64], b: &[f64], i: usize) -> f64 {
+    let (a, b) = (&a[..=i], &b[..=i]);
+    let mut acc = -0.0;
+    for r in 0..=i {
+        acc += a[r] * b[i - r];
+    }
+    acc
 }
 
 /// I_0 and I_1 of the closed forms for values `w0`, `w1` with branch signs `s0`, `s1`.
@@ -577,34 +591,30 @@ pub fn drag_order<const L: usize>(
     let size = |v: [&[f64]; 2]| v[0][j].abs() + v[1][j].abs();
     let (near, far) = (size(u.near), size(u.far));
     let speed = if near > far { near } else { far };
-    // Coefficient j of n . u_k and e . u_k, n = (-dB, dA)/a, e = (dA, dB)/a.
-    let project = |v: [&[f64]; 2], normal: bool| -> f64 {
-        let mut acc = 0.0;
-        for i in 0..=j {
-            let (ux, uy) = (v[0][j - i], v[1][j - i]);
-            acc += if normal {
-                -db[i] * ux + da[i] * uy
-            } else {
-                da[i] * ux + db[i] * uy
-            };
-        }
-        acc * inv_a
-    };
-    normal.push(j, project(u.near, true), project(u.far, true), speed, zero);
-    tangential.push(
-        j,
-        project(u.near, false),
-        project(u.far, false),
-        speed,
-        zero,
-    );
+    // Coefficient j of n . u_k and e . u_k, n = (-dB, dA)/a, e = (dA, dB)/a, for both
+    // nodes in one pass over the direction's orders (each sum in the order of i).
+    let (da, db) = (&da[..=j], &db[..=j]);
+    let [(nx, ny), (fx, fy)] = [u.near, u.far].map(|v| (&v[0][..=j], &v[1][..=j]));
+    let (mut near_n, mut near_t, mut far_n, mut far_t) = (0.0, 0.0, 0.0, 0.0);
+    for i in 0..j + 1 {
+        let (dai, dbi) = (da[i], db[i]);
+        let (ux, uy) = (nx[j - i], ny[j - i]);
+        near_n += -dbi * ux + dai * uy;
+        near_t += dai * ux + dbi * uy;
+        let (ux, uy) = (fx[j - i], fy[j - i]);
+        far_n += -dbi * ux + dai * uy;
+        far_t += dai * ux + dbi * uy;
+    }
+    normal.push(j, near_n * inv_a, far_n * inv_a, speed, zero);
+    tangential.push(j, near_t * inv_a, far_t * inv_a, speed, zero);
     let [n0, n1] = normal.integrals(j, true);
     let [t0, _] = tangential.integrals(j, false);
     i0n[j] = n0;
     i0t[j] = t0;
     // F = -a (c_n I0n n + c_t I0t e): Cauchy products with the direction series.
+    let (i0n, i0t) = (&i0n[..=j], &i0t[..=j]);
     let (mut fx, mut fy) = (0.0, 0.0);
-    for i in 0..=j {
+    for i in 0..j + 1 {
         let (dai, dbi) = (da[j - i] * inv_a, db[j - i] * inv_a);
         let (gn, gt) = (cn * i0n[i], ct * i0t[i]);
         fx += gn * -dbi + gt * dai;

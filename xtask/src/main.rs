@@ -8,6 +8,7 @@
 //! side on one run (see [`engines`]).
 
 mod accuracy;
+mod drag_cost;
 mod effects;
 mod engines;
 mod layers;
@@ -67,6 +68,17 @@ enum Command {
     Scaling,
     /// Cost per subinterval of each effect, against the seed's paths (example 1's chain).
     Effects,
+    /// What drag adds to a step: a 170 m line in water at N = 17, 68, 200, with and
+    /// without drag, fixed and tolerance-driven steps.
+    DragCost {
+        /// One variant, LINKS,STEPPING,VARIANT (fixed or adaptive; drag or none), run once
+        /// (for callgrind: bench/drag_cost.sh).
+        #[arg(long)]
+        only: Option<String>,
+        /// Simulated time (s).
+        #[arg(long, default_value_t = 10.0)]
+        duration: f64,
+    },
     /// Every test, Rust and Python: `cargo test --workspace`, then the Python package built
     /// into a virtual environment and its pytest tests (python/run-tests).
     Test,
@@ -451,6 +463,7 @@ fn main() -> ExitCode {
         Command::Scaling => scaling::report(),
         Command::Test => test_all(),
         Command::Effects => effects::run(),
+        Command::DragCost { only, duration } => drag_cost::run(only.as_deref(), duration),
         Command::ReportSpeed => report_speed::report(),
         Command::Layers => layers::report(&root()),
         Command::Engines {
