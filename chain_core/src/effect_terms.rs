@@ -165,7 +165,7 @@ impl<const L: usize> PairSeries<L> {
     /// [`ZERO_SPEED`] times the link's speed scale through order j (`speed`: the larger of
     /// its nodes' |u_x| + |u_y| at order j). Before the lead order, coefficients below the
     /// threshold are set to zero.
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, j: usize, v0: f64, v1: f64, speed: f64, zero: f64) {
         if j == 0 {
             self.s0 = 0.0;
