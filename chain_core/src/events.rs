@@ -129,6 +129,17 @@ fn search(b: &[f64], lo: f64, hi: f64, from: f64, c: &[f64], depth: u32) -> Opti
     }
     let start = lo.max(from);
     let (fa, fb) = (horner(c, start), horner(c, hi));
+    // One sign change of the control polygon: at most one root on [lo, hi] (the Bernstein
+    // form's variation bounds the roots'), and with the ends' signs differing exactly one,
+    // so bisection finds it without subdividing further: the same dyadic midpoints the
+    // subdivision would halve to, for a fraction of the work.
+    let changes = b
+        .windows(2)
+        .filter(|w| (w[0] < 0.0) != (w[1] < 0.0))
+        .count();
+    if changes == 1 && fa * fb < 0.0 {
+        return Some(bisect(c, start, hi));
+    }
     if depth >= 40 || hi - lo < 1e-12 {
         // Resolved: a crossing here if the ends' signs differ.
         if fa * fb < 0.0 || (fb == 0.0 && fa != 0.0) {
@@ -138,10 +149,6 @@ fn search(b: &[f64], lo: f64, hi: f64, from: f64, c: &[f64], depth: u32) -> Opti
         // flat there); the control polygon still changes sign an odd number of times: a
         // crossing, taken at the interval's start (stopping a little early only costs a
         // subinterval, missing it would cost the event).
-        let changes = b
-            .windows(2)
-            .filter(|w| (w[0] < 0.0) != (w[1] < 0.0))
-            .count();
         return (changes % 2 == 1).then_some(start);
     }
     // De Casteljau at the midpoint.
@@ -165,7 +172,8 @@ fn search(b: &[f64], lo: f64, hi: f64, from: f64, c: &[f64], depth: u32) -> Opti
 /// The sign change of `c` between `lo` and `hi` to round-off, by bisection.
 fn bisect(c: &[f64], mut lo: f64, mut hi: f64) -> f64 {
     let flo = horner(c, lo);
-    for _ in 0..80 {
+    // Until the bracket is two adjacent numbers (at most about 1100 halvings from [0, 1]).
+    for _ in 0..1100 {
         let mid = 0.5 * (lo + hi);
         if mid <= lo || mid >= hi {
             break;
