@@ -1329,7 +1329,9 @@ impl Gen {
         let solve = self.jump_solve();
         let energy = self.jump_energy();
         quote! {
-            #[allow(clippy::needless_range_loop)]
+            // As on the kernel's impls: a `chain_solver!` expansion's tokens all have the
+            // macro call's span, which misleads this lint.
+            #[allow(clippy::possible_missing_comma, clippy::needless_range_loop)]
             impl #core::jump::JumpKernel for #ty {
                 #chain
                 #factor

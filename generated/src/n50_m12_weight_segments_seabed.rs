@@ -3185,7 +3185,7 @@ impl ::chain_core::kernel::Kernel for KernelN50M12WeightSegmentsSeabed {
         ::chain_core::jump::least_energy_jump(self, s, cause, 12, work)
     }
 }
-#[allow(clippy::needless_range_loop)]
+#[allow(clippy::possible_missing_comma, clippy::needless_range_loop)]
 impl ::chain_core::jump::JumpKernel for KernelN50M12WeightSegmentsSeabed {
     fn jump_links(&self) -> usize {
         50

@@ -92,7 +92,7 @@ impl<'a> SpaceParts<'a> {
 
     /// Copies into the planar series `p` of the same sizes; the out-of-plane coordinate
     /// must be zero.
-    fn into_plane(&self, p: &mut Series<2>) {
+    fn copy_into_plane(&self, p: &mut Series<2>) {
         p.step = self.step;
         p.t0 = self.t0;
         for (c, &i) in IN_SPACE.iter().enumerate() {
@@ -187,7 +187,7 @@ impl<K: Kernel<2>> Kernel<3> for InSpace<K> {
     }
 
     fn solve(&mut self, c: &LinkConstants, mut s: SeriesMut<'_, 3>) -> Result<(), KernelError> {
-        SpaceParts::of_view(&s).into_plane(&mut self.series);
+        SpaceParts::of_view(&s).copy_into_plane(&mut self.series);
         self.plane.solve(c, self.series.view())?;
         from_plane(&self.series, &mut s);
         Ok(())
@@ -199,7 +199,7 @@ impl<K: Kernel<2>> Kernel<3> for InSpace<K> {
         cause: Impact<3>,
         work: JumpWork<'_, 3>,
     ) -> Result<Impulses<3>, KernelError> {
-        SpaceParts::of_view(&s).into_plane(&mut self.series);
+        SpaceParts::of_view(&s).copy_into_plane(&mut self.series);
         let cause = match cause {
             Impact::Landing { node, gentle } => Impact::Landing { node, gentle },
             Impact::Snap {
@@ -311,7 +311,7 @@ impl<K: Kernel<3>> Equations<K, 3> for InSpaceEquations {
     }
 
     fn residual(&mut self, shape: K::Shape, series: &Series<3>, c: &LinkConstants) -> Residual {
-        SpaceParts::of_series(series).into_plane(&mut self.plane);
+        SpaceParts::of_series(series).copy_into_plane(&mut self.plane);
         match &mut self.effects {
             Some((props, work)) => effect_residual(props, &self.plane, work),
             None => seed_residual(shape, &self.plane, c),
@@ -348,17 +348,20 @@ impl<K: Kernel<3>> Equations<K, 3> for InSpaceEquations {
     }
 }
 
+/// One recorded row: t, positions, pin forces, reactions, tensions, contact, slack.
+type RecordedRow<const D: usize> = (
+    f64,
+    Vec<[f64; D]>,
+    Vec<[f64; D]>,
+    Vec<f64>,
+    Vec<f64>,
+    Vec<bool>,
+    Vec<bool>,
+);
+
 /// Every row and event a run hands its observer, at D coordinates.
 struct Recorded<const D: usize> {
-    rows: Vec<(
-        f64,
-        Vec<[f64; D]>,
-        Vec<[f64; D]>,
-        Vec<f64>,
-        Vec<f64>,
-        Vec<bool>,
-        Vec<bool>,
-    )>,
+    rows: Vec<RecordedRow<D>>,
     events: Vec<Event<D>>,
 }
 
