@@ -519,10 +519,7 @@ impl LinkBalance for SeedBalance<'_> {
     /// with F = H_{k+1} - (2 X_{k+1} + X_k) / 6.
     #[inline(always)]
     fn balance(&mut self, k: usize, left: &NodeAtEnd, right: &NodeAtEnd) -> [f64; 3] {
-        let d = [
-            right.at_one[0][0] - left.at_one[0][0],
-            right.at_one[1][0] - left.at_one[1][0],
-        ];
+        let d = left.link_to(right);
         let (ra, la) = (right.acceleration(), left.acceleration());
         let fx = right.force[0] - (2.0 * ra[0] + la[0]) * SIXTH;
         let fy = right.force[1] - (2.0 * ra[1] + la[1]) * SIXTH;

@@ -44,6 +44,15 @@ impl NodeAtEnd {
         }
     }
 
+    /// The link's vector at tau = 1 from this node to `right`.
+    #[inline(always)]
+    pub fn link_to(&self, right: &NodeAtEnd) -> [f64; 2] {
+        [
+            right.at_one[0][0] - self.at_one[0][0],
+            right.at_one[1][0] - self.at_one[1][0],
+        ]
+    }
+
     /// The second tau-derivatives (X, Y) at tau = 1.
     #[inline(always)]
     pub fn acceleration(&self) -> [f64; 2] {
@@ -120,7 +129,7 @@ fn raise_node(scale: &mut f64, node: &NodeAtEnd) {
 fn constraint_residuals(r: &mut Residual, inv_a2: f64, left: &NodeAtEnd, right: &NodeAtEnd) {
     let diff =
         |f: fn(&NodeAtEnd, usize) -> f64| [f(right, 0) - f(left, 0), f(right, 1) - f(left, 1)];
-    let d = diff(|n, i| n.at_one[i][0]);
+    let d = left.link_to(right);
     let dv = diff(|n, i| n.at_one[i][1]);
     let d0 = diff(|n, i| n.order0[i]);
     let d1 = diff(|n, i| n.order1[i]);

@@ -1138,7 +1138,7 @@ impl<'a> AtEnd<'a> {
         let (props, series, frozen) = (self.props, self.series, self.frozen);
         let (t2, inv_r, fl) = (self.t2, self.inv_r, self.fl);
         let (a, inv_a) = (props.a[l], props.inv_a[l]);
-        let d = position_difference(left, right);
+        let d = left.link_to(right);
         let [hx, hy] = self.far_force(l, right);
         // The near node's force as link l sees it: -(H_l, V_l) (for a free left end, the
         // series already hold mu X - G).
@@ -1185,7 +1185,7 @@ impl<'a> AtEnd<'a> {
         let wet = self.frozen.wet[l];
         let (cn, ct) = (props.drag_n[l] * wet, props.drag_t[l] * wet);
         if cn != 0.0 || ct != 0.0 {
-            let d = position_difference(left, right);
+            let d = left.link_to(right);
             let (x, y) = (0, 1);
             let [dfa, dfb, dm] = check.link_at_end(
                 props.current.as_ref(),
@@ -1203,13 +1203,4 @@ impl<'a> AtEnd<'a> {
             balance[2] += dm;
         }
     }
-}
-
-/// The link's vector at tau = 1, right node less left.
-#[inline(always)]
-fn position_difference(left: &NodeAtEnd, right: &NodeAtEnd) -> [f64; 2] {
-    [
-        right.at_one[0][0] - left.at_one[0][0],
-        right.at_one[1][0] - left.at_one[1][0],
-    ]
 }
