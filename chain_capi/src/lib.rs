@@ -47,7 +47,8 @@ pub const CHAIN_ERR_INTERNAL: c_int = -99;
 /// A system of coupled lines (opaque): one line of a TOML scene, or the lines of a
 /// MoorDyn file, each chain of them with one coupled point (points may be shared).
 pub struct ChainSystem {
-    system: CoupledSystem,
+    /// Each line on a generated kernel where one fits its size and effects.
+    system: CoupledSystem<generated::AnyKernel>,
 }
 
 impl ChainSystem {
@@ -175,7 +176,7 @@ pub unsafe extern "C" fn chain_create(path: *const c_char) -> *mut ChainSystem {
             Ok(t) => t,
             Err(e) => return fail(CHAIN_ERR_FILE, format!("{path}: {e}")),
         };
-        match CoupledSystem::from_text(&path, &text) {
+        match CoupledSystem::from_text_in(&path, &text, &generated::Catalogue) {
             Ok(mut system) => {
                 for w in system.take_warnings() {
                     eprintln!("warning: {path}: {w}");

@@ -163,20 +163,12 @@ fn choose_kernel(
     terms: usize,
 ) -> Result<Chosen, CliError> {
     let n = model.chain.links;
-    let props = model
-        .has_extra_effects()
-        .then(|| chain_core::model::ChainProps::of(model));
-    let found = model
-        .effect_set()
-        .and_then(|set| generated::kernel_for_set(n, terms, set))
-        .and_then(|mut k| match &props {
-            Some(p) => k.set_params(&p.params()).ok().map(|_| k),
-            None => Some(k),
-        });
+    let found = model.kernel_from(&generated::Catalogue, terms);
     match (engine, found) {
-        (Engine::Generic, _) | (Engine::Auto, None) => Ok(match props {
-            Some(props) => Chosen::Effects(EffectKernel::new(props, terms)),
-            None => Chosen::Generic(GenericKernel::new(n, terms)),
+        (Engine::Generic, _) | (Engine::Auto, None) => Ok(if model.has_extra_effects() {
+            Chosen::Effects(EffectKernel::for_model(model, terms))
+        } else {
+            Chosen::Generic(GenericKernel::new(n, terms))
         }),
         (Engine::Generated | Engine::Auto, Some(k)) => Ok(Chosen::Generated(k)),
         (Engine::Generated, None) => Err(CliError::NoGeneratedKernel(no_generated_kernel(

@@ -523,6 +523,12 @@ impl<K: Kernel + Clone> CoupledLine<K> {
         ))
     }
 
+    /// The kernel's name: `generic` (the hand-written kernels) or a generated kernel's
+    /// ([`Kernel::engine`]).
+    pub fn engine(&self) -> &str {
+        self.kernel.engine()
+    }
+
     /// The line's time (s): the end of the last step.
     pub fn time(&self) -> Option<f64> {
         self.state.as_ref().map(|s| s.t)

@@ -560,6 +560,42 @@ pub trait Kernel<const D: usize = 2> {
     }
 }
 
+/// Kernels made for fixed sizes and effects before the run (the generated crate's), as a
+/// caller hands them to code that builds its own kernels (a coupled system, `chain run`'s
+/// choice), so that `chain_core` need not depend on the crate that holds them.
+pub trait KernelCatalogue {
+    /// The kernels' type (one type for all of them, such as the generated `AnyKernel`).
+    type Kernel: Kernel + Clone;
+    /// The kernel made for exactly `links` links, `terms` orders and the effects `set`, if
+    /// there is one; `params` are the chain's constants, which a kernel for effects beyond
+    /// the seed's takes (`None` for the seed's effects). `None` when no kernel fits, or
+    /// when the kernel refuses the constants.
+    fn find(
+        &self,
+        links: usize,
+        terms: usize,
+        set: crate::effect_terms::EffectSet,
+        params: Option<&crate::effect_terms::EffectParams<'_>>,
+    ) -> Option<Self::Kernel>;
+}
+
+/// The catalogue of no kernels: every line on the hand-written kernels.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct HandWritten;
+
+impl KernelCatalogue for HandWritten {
+    type Kernel = GenericKernel;
+    fn find(
+        &self,
+        _links: usize,
+        _terms: usize,
+        _set: crate::effect_terms::EffectSet,
+        _params: Option<&crate::effect_terms::EffectParams<'_>>,
+    ) -> Option<GenericKernel> {
+        None
+    }
+}
+
 /// Normal speed (m/s) below which an impact is gentle: plastic whatever the restitution,
 /// and its impulses release no other constraint (a release by such small impulses is
 /// undone at once by the forces: two taut links on either side of a slack one would

@@ -186,6 +186,20 @@ impl Model {
         Some(self.effects())
     }
 
+    /// The kernel `catalogue` made for this model's links, `terms` orders and effects, with
+    /// the chain's constants when its effects go beyond the seed's; `None` when none fits
+    /// (or the model's effects are not a set kernels are made for, [`Model::effect_set`]).
+    pub fn kernel_from<C: crate::kernel::KernelCatalogue>(
+        &self,
+        catalogue: &C,
+        terms: usize,
+    ) -> Option<C::Kernel> {
+        let set = self.effect_set()?;
+        let props = self.has_extra_effects().then(|| ChainProps::of(self));
+        let params = props.as_ref().map(ChainProps::params);
+        catalogue.find(self.chain.links, terms, set, params.as_ref())
+    }
+
     /// Whether the model needs the effects kernel ([`crate::effects::EffectKernel`]):
     /// any effect beyond the seed's self-weight and distributed loads.
     pub fn has_extra_effects(&self) -> bool {

@@ -15,7 +15,7 @@
 
 use crate::coupling::{CoupledLine, CouplingError};
 use crate::effects::EffectKernel;
-use crate::kernel::GenericKernel;
+use crate::kernel::{GenericKernel, HandWritten, Kernel, KernelCatalogue};
 use crate::model::Side;
 use crate::moordyn::{Plane, PointKind, read_moordyn};
 use crate::scene::{Scene, parse_scene};
@@ -38,13 +38,16 @@ pub enum SystemError {
     },
 }
 
-/// A line on the kernel its scene needs.
+/// A line on the kernel its scene needs: a kernel of the caller's catalogue
+/// ([`KernelCatalogue`], such as the generated crate's) where one fits, else the
+/// hand-written kernel of its equations.
 // Boxing a variant would add an indirection to every call for nothing.
 #[allow(clippy::large_enum_variant)]
 #[derive(Clone)]
-pub enum SystemLine {
+pub enum SystemLine<G: Kernel + Clone = GenericKernel> {
     Seed(CoupledLine<GenericKernel>),
     Effects(CoupledLine<EffectKernel>),
+    Catalogued(CoupledLine<G>),
 }
 
 /// Calls `$body` on the line whatever its kernel.
@@ -53,16 +56,30 @@ macro_rules! on_line {
         match $line {
             SystemLine::Seed($l) => $body,
             SystemLine::Effects($l) => $body,
+            SystemLine::Catalogued($l) => $body,
         }
     };
 }
 
 impl SystemLine {
-    /// The coupled line of `scene`.
+    /// The coupled line of `scene`, on the hand-written kernels.
     pub fn of(scene: &Scene) -> Result<Self, CouplingError> {
+        Self::of_in(scene, &HandWritten)
+    }
+}
+
+impl<G: Kernel + Clone> SystemLine<G> {
+    /// The coupled line of `scene`, on `catalogue`'s kernel for its links, terms and
+    /// effects where there is one ([`crate::model::Model::kernel_from`]).
+    pub fn of_in<C: KernelCatalogue<Kernel = G>>(
+        scene: &Scene,
+        catalogue: &C,
+    ) -> Result<Self, CouplingError> {
         let model = &scene.model;
         let m = scene.solver.terms;
-        Ok(if model.has_extra_effects() {
+        Ok(if let Some(kernel) = model.kernel_from(catalogue, m) {
+            SystemLine::Catalogued(CoupledLine::new(model, &scene.solver, kernel)?)
+        } else if model.has_extra_effects() {
             SystemLine::Effects(CoupledLine::new(
                 model,
                 &scene.solver,
@@ -80,8 +97,8 @@ impl SystemLine {
 
 /// One chain: its line, its plane and the coupled point it follows.
 #[derive(Clone)]
-struct Member {
-    line: SystemLine,
+struct Member<G: Kernel + Clone> {
+    line: SystemLine<G>,
     plane: Plane,
     /// Index of its coupled point among the system's.
     point: usize,
@@ -96,10 +113,15 @@ struct Member {
     force: [f64; 2],
 }
 
-impl Member {
-    fn new(scene: &Scene, plane: Plane, point: usize) -> Result<Self, CouplingError> {
+impl<G: Kernel + Clone> Member<G> {
+    fn new<C: KernelCatalogue<Kernel = G>>(
+        scene: &Scene,
+        plane: Plane,
+        point: usize,
+        catalogue: &C,
+    ) -> Result<Self, CouplingError> {
         Ok(Self {
-            line: SystemLine::of(scene)?,
+            line: SystemLine::of_in(scene, catalogue)?,
             plane,
             point,
             span: 0.0,
@@ -138,10 +160,11 @@ struct LineRef {
     reversed: bool,
 }
 
-/// A system of coupled lines.
+/// A system of coupled lines, each on the hand-written kernels or on a kernel of type `G`
+/// from the catalogue it was built with ([`CoupledSystem::from_text_in`]).
 #[derive(Clone)]
-pub struct CoupledSystem {
-    members: Vec<Member>,
+pub struct CoupledSystem<G: Kernel + Clone = GenericKernel> {
+    members: Vec<Member<G>>,
     /// The number of coupled points (3 degrees of freedom each).
     points: usize,
     /// The lines as the caller numbers them (from 1): the scene's one line, or the MoorDyn
@@ -163,23 +186,50 @@ const SYSTEM_MAGIC: [u8; 8] = *b"chainsy\0";
 impl CoupledSystem {
     /// The system of a file's text: a MoorDyn v2 input file (one with a `LINE TYPES` or
     /// `LINE DICTIONARY` header) or a TOML scene with a coupled end. `name` is the file's
-    /// name for the imported scenes' headers.
+    /// name for the imported scenes' headers. Every line on the hand-written kernels.
     pub fn from_text(name: &str, text: &str) -> Result<Self, SystemError> {
+        Self::from_text_in(name, text, &HandWritten)
+    }
+
+    /// The system of a TOML scene: its one line, in the x-z plane, on the hand-written
+    /// kernels.
+    pub fn from_scene(scene: &Scene) -> Result<Self, SystemError> {
+        Self::from_scene_in(scene, &HandWritten)
+    }
+
+    /// The system of a MoorDyn file ([`CoupledSystem::from_moordyn_in`]), on the
+    /// hand-written kernels.
+    pub fn from_moordyn(name: &str, text: &str) -> Result<Self, SystemError> {
+        Self::from_moordyn_in(name, text, &HandWritten)
+    }
+}
+
+impl<G: Kernel + Clone> CoupledSystem<G> {
+    /// [`CoupledSystem::from_text`] with each line on `catalogue`'s kernel where one fits
+    /// its links, terms and effects ([`SystemLine::of_in`]).
+    pub fn from_text_in<C: KernelCatalogue<Kernel = G>>(
+        name: &str,
+        text: &str,
+        catalogue: &C,
+    ) -> Result<Self, SystemError> {
         if crate::moordyn::is_moordyn(text) {
-            Self::from_moordyn(name, text)
+            Self::from_moordyn_in(name, text, catalogue)
         } else {
             let scene = parse_scene(text).map_err(|e| SystemError::File(e.to_string()))?;
-            Self::from_scene(&scene)
+            Self::from_scene_in(&scene, catalogue)
         }
     }
 
-    /// The system of a TOML scene: its one line, in the x-z plane.
-    pub fn from_scene(scene: &Scene) -> Result<Self, SystemError> {
+    /// [`CoupledSystem::from_scene`] with the line on `catalogue`'s kernel where one fits.
+    pub fn from_scene_in<C: KernelCatalogue<Kernel = G>>(
+        scene: &Scene,
+        catalogue: &C,
+    ) -> Result<Self, SystemError> {
         let plane = Plane {
             direction: [1.0, 0.0],
             offset: 0.0,
         };
-        let member = Member::new(scene, plane, 0).map_err(|e| coupling(None, e))?;
+        let member = Member::new(scene, plane, 0, catalogue).map_err(|e| coupling(None, e))?;
         Ok(Self {
             members: vec![member],
             points: 1,
@@ -193,9 +243,14 @@ impl CoupledSystem {
         })
     }
 
-    /// The system of a MoorDyn file: each chain of its lines, coupled at one of its points;
-    /// the file's warnings (settings ignored) wait in [`CoupledSystem::take_warnings`].
-    pub fn from_moordyn(name: &str, text: &str) -> Result<Self, SystemError> {
+    /// The system of a MoorDyn file: each chain of its lines, coupled at one of its points,
+    /// on `catalogue`'s kernel where one fits; the file's warnings (settings ignored) wait
+    /// in [`CoupledSystem::take_warnings`].
+    pub fn from_moordyn_in<C: KernelCatalogue<Kernel = G>>(
+        name: &str,
+        text: &str,
+        catalogue: &C,
+    ) -> Result<Self, SystemError> {
         let file = read_moordyn(text).map_err(|e| SystemError::File(e.to_string()))?;
         let mut members = Vec::new();
         let mut lines: Vec<Option<LineRef>> = Vec::new();
@@ -215,7 +270,8 @@ impl CoupledSystem {
                 .map_err(|e| SystemError::File(format!("line {first}: {e}")))?;
             let m = members.len();
             members.push(
-                Member::new(&scene, chain.plane, point).map_err(|e| coupling(Some(first), e))?,
+                Member::new(&scene, chain.plane, point, catalogue)
+                    .map_err(|e| coupling(Some(first), e))?,
             );
             for part in &chain.parts {
                 if lines.len() < part.id {
@@ -248,6 +304,24 @@ impl CoupledSystem {
     /// The number of lines as the caller numbers them (1 for a scene; a MoorDyn file's).
     pub fn lines(&self) -> usize {
         self.lines.len()
+    }
+
+    /// The kernel line `line` (the caller's numbering, from 1) runs on: `generic` for the
+    /// hand-written kernels, or a generated kernel's name.
+    pub fn engine(&self, line: usize) -> Result<&str, SystemError> {
+        let r = self.line_ref(line)?;
+        Ok(on_line!(&self.members[r.member].line, l => l.engine()))
+    }
+
+    /// The caller's line `line` (from 1).
+    fn line_ref(&self, line: usize) -> Result<LineRef, SystemError> {
+        if line < 1 || line > self.lines.len() {
+            return Err(SystemError::Argument(format!(
+                "line {line}: the system has lines 1 to {}",
+                self.lines.len()
+            )));
+        }
+        Ok(self.lines[line - 1])
     }
 
     /// The warnings given since the last call: a MoorDyn file's ignored settings, a coupled
@@ -428,13 +502,7 @@ impl CoupledSystem {
     /// TOML scene: line 1, nodes 0 (the scene's left end) to N. For a MoorDyn file: its
     /// line IDs, nodes 0 (end A) to NumSegs (end B), as MoorDyn numbers them.
     pub fn node_position(&self, line: usize, node: usize) -> Result<[f64; 3], SystemError> {
-        if line < 1 || line > self.lines.len() {
-            return Err(SystemError::Argument(format!(
-                "line {line}: the system has lines 1 to {}",
-                self.lines.len()
-            )));
-        }
-        let r = self.lines[line - 1];
+        let r = self.line_ref(line)?;
         if node > r.links {
             return Err(SystemError::Argument(format!(
                 "node {node}: line {line} has nodes 0 to {}",

@@ -367,6 +367,27 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
         _ => None,
     }
 }
+/// This crate's kernels as a `chain_core::kernel::KernelCatalogue`: what a coupled
+/// system (`chain_core::system::CoupledSystem::from_text_in`) or a run takes to put
+/// a line on a generated kernel where one fits.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Catalogue;
+impl chain_core::kernel::KernelCatalogue for Catalogue {
+    type Kernel = AnyKernel;
+    fn find(
+        &self,
+        links: usize,
+        terms: usize,
+        set: EffectSet,
+        params: Option<&chain_core::effect_terms::EffectParams<'_>>,
+    ) -> Option<AnyKernel> {
+        let mut kernel = kernel_for_set(links, terms, set)?;
+        match params {
+            Some(p) => kernel.set_params(p).ok().map(|_| kernel),
+            None => Some(kernel),
+        }
+    }
+}
 /// The kernel generated for exactly these links, terms and the seed's effects, if any.
 pub fn kernel_for(
     links: usize,

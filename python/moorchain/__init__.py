@@ -166,6 +166,11 @@ class Line:
         """The number of coupled points (3 coupled degrees of freedom each)."""
         return self._inner.coupled_points
 
+    def engine(self, line: int = 1) -> str:
+        """The kernel ``line`` runs on: a generated kernel's name where one fits the line's
+        links, terms and effects, else ``generic`` (the hand-written kernels)."""
+        return self._inner.engine(int(line))
+
     def init(self, x, xd, xdd=None) -> None:
         """The static state at t = 0 with the coupled points at ``x``, moving with ``xd``
         (and accelerating with ``xdd``, which makes the first step's path quintic)."""

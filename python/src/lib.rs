@@ -270,7 +270,8 @@ fn system_error(e: SystemError) -> PyErr {
 /// The coupled lines of a scene or a MoorDyn file (`chain_core::system::CoupledSystem`).
 #[pyclass(module = "moorchain._moorchain")]
 struct _Line {
-    system: CoupledSystem,
+    /// Each line on a generated kernel where one fits its size and effects.
+    system: CoupledSystem<generated::AnyKernel>,
 }
 
 fn values(a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f64>> {
@@ -283,7 +284,8 @@ fn values(a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f64>> {
 impl _Line {
     #[new]
     fn new(text: &str, name: &str) -> PyResult<Self> {
-        let mut system = CoupledSystem::from_text(name, text).map_err(system_error)?;
+        let mut system = CoupledSystem::from_text_in(name, text, &generated::Catalogue)
+            .map_err(system_error)?;
         for w in system.take_warnings() {
             eprintln!("warning: {name}: {w}");
         }
@@ -298,6 +300,14 @@ impl _Line {
     #[getter]
     fn lines(&self) -> usize {
         self.system.lines()
+    }
+
+    #[pyo3(signature = (line=1))]
+    fn engine(&self, line: usize) -> PyResult<String> {
+        self.system
+            .engine(line)
+            .map(str::to_string)
+            .map_err(system_error)
     }
 
     #[pyo3(signature = (x, xd, xdd=None))]

@@ -86,6 +86,8 @@ def test_a_line_follows_the_scenes_run():
     run = scene.run(duration=2.0)
     line = moorchain.Line(scene)
     assert line.coupled_points == 1
+    # N = 10, M = 5 and the seed's effects: the generated kernel, as the run has.
+    assert line.engine() == run.summary["solver"]["engine"] == "generated n10_m5_weight"
     dt = 0.0125
     x, v, a = example1_motion(0.0)
     line.init(x, v, a)

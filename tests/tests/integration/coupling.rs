@@ -358,3 +358,55 @@ fn fixed_subintervals_follow_the_run() {
     eprintln!("fixed subintervals: {worst:e} of the force scale from the run");
     assert!(worst < 1e-11, "{worst:e}");
 }
+
+/// A coupled system built with the generated crate's catalogue puts a line on the
+/// generated kernel of its size and effects (the seed's chain at N = 10, M = 5; the shipped
+/// seabed line at N = 50 with segments and the seabed), and it steps as the hand-written
+/// kernels do to the last bit: the generated kernels unroll the same sums in the same order
+/// (as the equivalence tests find for whole runs), over 2 s of host steps.
+#[test]
+fn a_coupled_system_runs_on_generated_kernels() {
+    use chain_core::system::CoupledSystem;
+    let example1 = "[chain]\nlinks = 10\nlength = 47.0\nweight = 50.0\n\
+         [left]\nx = \"0\"\ny = \"0\"\n[right]\nx = \"30\"\ny = \"20\"\ncoupled = true\n\
+         [solver]\nterms = 5\ntolerance = 1e-10\n[output]\nduration = 1.0\ninterval = 0.1\n";
+    let cases: [(&str, String, fn(f64) -> ([f64; 2], [f64; 2], [f64; 2])); 2] = [
+        ("generated n10_m5_weight", example1.to_string(), |t| {
+            let (x, v) = cubic(t);
+            (x, v, [0.0; 2])
+        }),
+        (
+            "generated n50_m12_weight_segments_seabed",
+            coupled_seabed(),
+            heave,
+        ),
+    ];
+    for (engine, text, motion) in cases {
+        let mut hand = CoupledSystem::from_text("scene.toml", &text).expect("a coupled scene");
+        let mut made = CoupledSystem::from_text_in("scene.toml", &text, &generated::Catalogue)
+            .expect("a coupled scene");
+        assert_eq!(hand.engine(1).expect("line 1"), "generic");
+        assert_eq!(made.engine(1).expect("line 1"), engine);
+        let space = |p: [f64; 2]| [p[0], 0.0, p[1]];
+        let (x, v, _) = motion(0.0);
+        hand.init(&space(x), &space(v)).expect("init");
+        made.init(&space(x), &space(v)).expect("init");
+        let (mut worst, mut largest) = (0.0f64, 0.0f64);
+        let dt = 0.05;
+        for k in 0..40 {
+            let t = k as f64 * dt;
+            let (x, v, _) = motion(t + dt);
+            let (mut f, mut g) = ([0.0; 3], [0.0; 3]);
+            hand.step(t, dt, &space(x), &space(v), None, &mut f)
+                .expect("step");
+            made.step(t, dt, &space(x), &space(v), None, &mut g)
+                .expect("step");
+            for i in 0..3 {
+                worst = worst.max((f[i] - g[i]).abs());
+                largest = largest.max(f[i].abs());
+            }
+        }
+        assert_eq!(worst, 0.0, "{engine}: {worst} N of {largest} N");
+        assert!(largest > 1e3, "{engine}: the line carries its weight ({largest} N)");
+    }
+}
