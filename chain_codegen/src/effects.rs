@@ -235,9 +235,17 @@ impl Gen {
         let end_acc = self.end_accelerations();
         let differences = self.first_differences();
         let (seabed_args, _) = self.seabed_order_args();
+        // Orders above `terms` are left to the caller (`Kernel::solve_terms`).
         let orders = (0..=self.m()).map(|j| {
             let f = format_ident!("order_{}", j);
-            quote!(self.#f(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t, #seabed_args)?;)
+            let call =
+                quote!(self.#f(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t, #seabed_args)?;);
+            if j == 0 {
+                call
+            } else {
+                let jl = lit(j);
+                quote!(if terms >= #jl { #call })
+            }
         });
         let signs_out = self.drag_signs_out();
         quote! {

@@ -323,9 +323,16 @@ impl Gen {
         let nl = lit(n);
         let qlen = lit(n * self.fl());
         let (load_args, _) = self.load_args();
+        // Orders above `terms` are left to the caller (`Kernel::solve_terms`).
         let order_calls = (0..=m).map(|j| {
             let f = format_ident!("order_{}", j);
-            quote!(self.#f(x, y, h, v, #load_args &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);)
+            let call = quote!(self.#f(x, y, h, v, #load_args &dirs, t2, gravity, inv_a, half_inv_a, inv_mu););
+            if j == 0 {
+                call
+            } else {
+                let jl = lit(j);
+                quote!(if terms >= #jl { #call })
+            }
         });
         let loads_check = if self.s.effects.loads {
             quote! {

@@ -243,13 +243,22 @@ impl Gen {
         let shape = self.shape_error();
         let xlen = lit((self.n() + 1) * self.pl());
         let hlen = lit((self.n() + 1) * self.fl());
+        let ml = lit(self.m());
         quote! {
-            #allow
             fn solve(
+                &mut self,
+                c: &#core::kernel::LinkConstants,
+                s: #core::kernel::SeriesMut<'_>,
+            ) -> Result<(), #core::kernel::KernelError> {
+                self.solve_terms(c, s, #ml).map(|_| ())
+            }
+            #allow
+            fn solve_terms(
                 &mut self,
                 #constants: &#core::kernel::LinkConstants,
                 s: #core::kernel::SeriesMut<'_>,
-            ) -> Result<(), #core::kernel::KernelError> {
+                terms: usize,
+            ) -> Result<usize, #core::kernel::KernelError> {
                 #shape
                 let [x, y] = s.pos;
                 let [h, v] = s.force;
@@ -258,7 +267,7 @@ impl Gen {
                 let h: &mut [f64; #hlen] = h.try_into().map_err(|_| shape)?;
                 let v: &mut [f64; #hlen] = v.try_into().map_err(|_| shape)?;
                 #body
-                Ok(())
+                Ok(terms.min(#ml))
             }
         }
     }

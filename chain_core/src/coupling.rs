@@ -174,6 +174,9 @@ pub struct CoupledLine<K: Kernel + Clone> {
     /// The other end's x and y expressions with their Taylor buffers, for the reach check
     /// (none when it is free).
     other_end: Option<[(Expr, crate::expr::TaylorWork); 2]>,
+    /// Whether host steps shorter than the series' reach are solved with the terms that
+    /// fit them ([`Stepper::with_order_fitting`]).
+    fitting: bool,
 }
 
 impl<K: Kernel + Clone> CoupledLine<K> {
@@ -204,7 +207,16 @@ impl<K: Kernel + Clone> CoupledLine<K> {
                     (e, work)
                 })
             }),
+            fitting: true,
         })
+    }
+
+    /// Whether host steps shorter than the series' reach are solved with the fewest terms
+    /// that meet the tolerance at their length (on by default; off solves every
+    /// subinterval with all M, for comparisons). Takes effect at [`CoupledLine::init`].
+    pub fn with_order_fitting(mut self, on: bool) -> Self {
+        self.fitting = on;
+        self
     }
 
     /// Which end is coupled.
@@ -250,7 +262,8 @@ impl<K: Kernel + Clone> CoupledLine<K> {
         }
         let init = initial_state(&model, &InitialSpec::Catenary)?;
         let mut stepper =
-            Stepper::with_settings(&model, self.kernel.clone(), &init.state, &self.settings);
+            Stepper::with_settings(&model, self.kernel.clone(), &init.state, &self.settings)
+                .with_order_fitting(self.fitting);
         // The start's events (a node the start lifts off, a link it leaves slack) go to
         // the host with the first step's.
         let events = stepper.drain_events();

@@ -731,3 +731,39 @@ impl EffectSet {
             || self.seabed
     }
 }
+
+/// Kernels made for fixed sizes and effects before the run (the generated crate's), as a
+/// caller hands them to code that builds its own kernels (a coupled system, `chain run`'s
+/// choice), so that `chain_core` need not depend on the crate that holds them.
+pub trait KernelCatalogue {
+    /// The kernels' type (one type for all of them, such as the generated `AnyKernel`).
+    type Kernel: crate::kernel::Kernel + Clone;
+    /// The kernel made for exactly `links` links, `terms` orders and the effects `set`, if
+    /// there is one; `params` are the chain's constants, which a kernel for effects beyond
+    /// the seed's takes (`None` for the seed's effects). `None` when no kernel fits, or
+    /// when the kernel refuses the constants.
+    fn find(
+        &self,
+        links: usize,
+        terms: usize,
+        set: EffectSet,
+        params: Option<&EffectParams<'_>>,
+    ) -> Option<Self::Kernel>;
+}
+
+/// The catalogue of no kernels: every line on the hand-written kernels.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct HandWritten;
+
+impl KernelCatalogue for HandWritten {
+    type Kernel = crate::kernel::GenericKernel;
+    fn find(
+        &self,
+        _links: usize,
+        _terms: usize,
+        _set: EffectSet,
+        _params: Option<&EffectParams<'_>>,
+    ) -> Option<crate::kernel::GenericKernel> {
+        None
+    }
+}

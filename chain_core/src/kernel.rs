@@ -389,6 +389,31 @@ impl OneSidedView<'_> {
 }
 
 impl<const D: usize> SeriesMut<'_, D> {
+    /// Zeroes the orders above `terms` of what a solve of that many terms leaves unsolved:
+    /// positions of orders `terms` + 3 to M + 2 of the nodes `moving` says move by the
+    /// equations (not the prescribed ends, whose path is known to every order), every
+    /// node's pin forces and every bed reaction and link tension of orders `terms` + 1 to
+    /// M. The series then read as those of `terms` terms wherever they are summed.
+    pub fn clear_orders_above(&mut self, terms: usize, m: usize, moving: impl Fn(usize) -> bool) {
+        let (pl, fl) = (m + 3, m + 1);
+        let nodes = self.force[0].len() / fl;
+        for k in 0..nodes {
+            if moving(k) {
+                for c in self.pos.iter_mut() {
+                    c[k * pl + terms + 3..(k + 1) * pl].fill(0.0);
+                }
+            }
+            for c in self.force.iter_mut() {
+                c[k * fl + terms + 1..(k + 1) * fl].fill(0.0);
+            }
+        }
+        for c in [&mut *self.one_sided.reaction, &mut *self.one_sided.tension] {
+            for chunk in c.chunks_exact_mut(fl) {
+                chunk[terms + 1..].fill(0.0);
+            }
+        }
+    }
+
     /// The same view for a shorter borrow (to hand to a kernel and keep this one).
     pub fn reborrow(&mut self) -> SeriesMut<'_, D> {
         SeriesMut {
@@ -537,6 +562,20 @@ pub trait Kernel<const D: usize = 2> {
     /// interior positions and orders 0..=M of every pin force: the M + 1 linear systems
     /// (35a-35c, 37), one factorisation, one back-substitution per order.
     fn solve(&mut self, c: &LinkConstants, s: SeriesMut<'_, D>) -> Result<(), KernelError>;
+    /// [`Kernel::solve`] of orders 0..=`terms` only (`terms` at most M): what a subinterval
+    /// forced shorter than the series' reach needs ("Orders that fit the step",
+    /// docs/physics.md). Fills the orders up to `terms` as `solve` does, leaves the higher
+    /// ones as they were (the caller clears them, [`SeriesMut::clear_orders_above`]), and
+    /// returns the number of terms it solved. The default solves all M.
+    fn solve_terms(
+        &mut self,
+        c: &LinkConstants,
+        s: SeriesMut<'_, D>,
+        terms: usize,
+    ) -> Result<usize, KernelError> {
+        let _ = terms;
+        self.solve(c, s).map(|()| self.terms())
+    }
     /// What ran, for summaries: `generic`, or the generated kernel's name.
     fn engine(&self) -> &str;
     /// The largest pivot magnitude over the smallest in the last factorisation: a cheap
@@ -557,42 +596,6 @@ pub trait Kernel<const D: usize = 2> {
         _work: JumpWork<'_, D>,
     ) -> Result<Impulses<D>, KernelError> {
         Err(KernelError::NoImpacts)
-    }
-}
-
-/// Kernels made for fixed sizes and effects before the run (the generated crate's), as a
-/// caller hands them to code that builds its own kernels (a coupled system, `chain run`'s
-/// choice), so that `chain_core` need not depend on the crate that holds them.
-pub trait KernelCatalogue {
-    /// The kernels' type (one type for all of them, such as the generated `AnyKernel`).
-    type Kernel: Kernel + Clone;
-    /// The kernel made for exactly `links` links, `terms` orders and the effects `set`, if
-    /// there is one; `params` are the chain's constants, which a kernel for effects beyond
-    /// the seed's takes (`None` for the seed's effects). `None` when no kernel fits, or
-    /// when the kernel refuses the constants.
-    fn find(
-        &self,
-        links: usize,
-        terms: usize,
-        set: crate::effect_terms::EffectSet,
-        params: Option<&crate::effect_terms::EffectParams<'_>>,
-    ) -> Option<Self::Kernel>;
-}
-
-/// The catalogue of no kernels: every line on the hand-written kernels.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct HandWritten;
-
-impl KernelCatalogue for HandWritten {
-    type Kernel = GenericKernel;
-    fn find(
-        &self,
-        _links: usize,
-        _terms: usize,
-        _set: crate::effect_terms::EffectSet,
-        _params: Option<&crate::effect_terms::EffectParams<'_>>,
-    ) -> Option<GenericKernel> {
-        None
     }
 }
 
@@ -860,8 +863,17 @@ impl Kernel for GenericKernel {
     /// One factorisation of the subinterval's matrix (the link directions of order 0),
     /// then for each order j = 0..=M the links' right sides (35a-35c, 37), one
     /// substitution, the nodes' unknowns and the links' forces the later orders reuse.
-    fn solve(&mut self, c: &LinkConstants, mut s: SeriesMut<'_>) -> Result<(), KernelError> {
-        let (n, m) = (self.links, self.terms);
+    fn solve(&mut self, c: &LinkConstants, s: SeriesMut<'_>) -> Result<(), KernelError> {
+        self.solve_terms(c, s, self.terms).map(|_| ())
+    }
+
+    fn solve_terms(
+        &mut self,
+        c: &LinkConstants,
+        mut s: SeriesMut<'_>,
+        terms: usize,
+    ) -> Result<usize, KernelError> {
+        let (n, m) = (self.links, terms.min(self.terms));
         self.check_shape(&s)?;
         let inv_a = 1.0 / c.link_length;
         let o = OrderConstants {
@@ -892,7 +904,7 @@ impl Kernel for GenericKernel {
                 self.link_forces(&mut s, l, j);
             }
         }
-        Ok(())
+        Ok(m)
     }
 }
 

@@ -189,7 +189,7 @@ impl Model {
     /// The kernel `catalogue` made for this model's links, `terms` orders and effects, with
     /// the chain's constants when its effects go beyond the seed's; `None` when none fits
     /// (or the model's effects are not a set kernels are made for, [`Model::effect_set`]).
-    pub fn kernel_from<C: crate::kernel::KernelCatalogue>(
+    pub fn kernel_from<C: crate::effect_terms::KernelCatalogue>(
         &self,
         catalogue: &C,
         terms: usize,

@@ -14,8 +14,9 @@
 //! work on copies that replace the lines only when all succeed.
 
 use crate::coupling::{CoupledLine, CouplingError};
+use crate::effect_terms::{HandWritten, KernelCatalogue};
 use crate::effects::EffectKernel;
-use crate::kernel::{GenericKernel, HandWritten, Kernel, KernelCatalogue};
+use crate::kernel::{GenericKernel, Kernel};
 use crate::model::Side;
 use crate::moordyn::{Plane, PointKind, read_moordyn};
 use crate::scene::{Scene, parse_scene};

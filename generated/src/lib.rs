@@ -367,12 +367,12 @@ pub fn kernel_for_set(links: usize, terms: usize, set: EffectSet) -> Option<AnyK
         _ => None,
     }
 }
-/// This crate's kernels as a `chain_core::kernel::KernelCatalogue`: what a coupled
+/// This crate's kernels as a `chain_core::effect_terms::KernelCatalogue`: what a coupled
 /// system (`chain_core::system::CoupledSystem::from_text_in`) or a run takes to put
 /// a line on a generated kernel where one fits.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Catalogue;
-impl chain_core::kernel::KernelCatalogue for Catalogue {
+impl chain_core::effect_terms::KernelCatalogue for Catalogue {
     type Kernel = AnyKernel;
     fn find(
         &self,
@@ -578,6 +578,33 @@ impl chain_core::kernel::Kernel for AnyKernel {
             AnyKernel::KernelN200M5Weight(k) => k.solve(c, s),
             AnyKernel::KernelN200M8Weight(k) => k.solve(c, s),
             AnyKernel::KernelN200M12Weight(k) => k.solve(c, s),
+        }
+    }
+    fn solve_terms(
+        &mut self,
+        c: &chain_core::kernel::LinkConstants,
+        s: chain_core::kernel::SeriesMut<'_>,
+        terms: usize,
+    ) -> Result<usize, chain_core::kernel::KernelError> {
+        match self {
+            AnyKernel::KernelN3M2Weight(k) => k.solve_terms(c, s, terms),
+            AnyKernel::KernelN10M5Weight(k) => k.solve_terms(c, s, terms),
+            AnyKernel::KernelN10M8Weight(k) => k.solve_terms(c, s, terms),
+            AnyKernel::KernelN10M11Weight(k) => k.solve_terms(c, s, terms),
+            AnyKernel::KernelN10M12Weight(k) => k.solve_terms(c, s, terms),
+            AnyKernel::KernelN10M13WeightSegmentsFreeRightBuoyancyDrag(k) => {
+                k.solve_terms(c, s, terms)
+            }
+            AnyKernel::KernelN50M5Weight(k) => k.solve_terms(c, s, terms),
+            AnyKernel::KernelN50M8Weight(k) => k.solve_terms(c, s, terms),
+            AnyKernel::KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag(k) => {
+                k.solve_terms(c, s, terms)
+            }
+            AnyKernel::KernelN50M12Weight(k) => k.solve_terms(c, s, terms),
+            AnyKernel::KernelN50M12WeightSegmentsSeabed(k) => k.solve_terms(c, s, terms),
+            AnyKernel::KernelN200M5Weight(k) => k.solve_terms(c, s, terms),
+            AnyKernel::KernelN200M8Weight(k) => k.solve_terms(c, s, terms),
+            AnyKernel::KernelN200M12Weight(k) => k.solve_terms(c, s, terms),
         }
     }
     fn impact(

@@ -2711,6 +2711,14 @@ impl ::chain_core::kernel::Kernel for KernelN50M12Weight {
         c: &::chain_core::kernel::LinkConstants,
         s: ::chain_core::kernel::SeriesMut<'_>,
     ) -> Result<(), ::chain_core::kernel::KernelError> {
+        self.solve_terms(c, s, 12).map(|_| ())
+    }
+    fn solve_terms(
+        &mut self,
+        c: &::chain_core::kernel::LinkConstants,
+        s: ::chain_core::kernel::SeriesMut<'_>,
+        terms: usize,
+    ) -> Result<usize, ::chain_core::kernel::KernelError> {
         let shape = ::chain_core::kernel::KernelError::Shape {
             links: 50,
             terms: 12,
@@ -2798,18 +2806,42 @@ impl ::chain_core::kernel::Kernel for KernelN50M12Weight {
             self.rhs_0(l, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
         }
         self.order_0(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        self.order_1(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        self.order_2(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        self.order_3(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        self.order_4(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        self.order_5(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        self.order_6(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        self.order_7(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        self.order_8(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        self.order_9(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        self.order_10(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        self.order_11(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        self.order_12(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
-        Ok(())
+        if terms >= 1 {
+            self.order_1(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        }
+        if terms >= 2 {
+            self.order_2(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        }
+        if terms >= 3 {
+            self.order_3(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        }
+        if terms >= 4 {
+            self.order_4(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        }
+        if terms >= 5 {
+            self.order_5(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        }
+        if terms >= 6 {
+            self.order_6(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        }
+        if terms >= 7 {
+            self.order_7(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        }
+        if terms >= 8 {
+            self.order_8(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        }
+        if terms >= 9 {
+            self.order_9(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        }
+        if terms >= 10 {
+            self.order_10(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        }
+        if terms >= 11 {
+            self.order_11(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        }
+        if terms >= 12 {
+            self.order_12(x, y, h, v, &dirs, t2, gravity, inv_a, half_inv_a, inv_mu);
+        }
+        Ok(terms.min(12))
     }
 }

@@ -2346,12 +2346,20 @@ for KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
         hi = hi.max(r);
         hi / lo
     }
-    #[allow(unused_variables)]
     fn solve(
+        &mut self,
+        c: &::chain_core::kernel::LinkConstants,
+        s: ::chain_core::kernel::SeriesMut<'_>,
+    ) -> Result<(), ::chain_core::kernel::KernelError> {
+        self.solve_terms(c, s, 8).map(|_| ())
+    }
+    #[allow(unused_variables)]
+    fn solve_terms(
         &mut self,
         _c: &::chain_core::kernel::LinkConstants,
         s: ::chain_core::kernel::SeriesMut<'_>,
-    ) -> Result<(), ::chain_core::kernel::KernelError> {
+        terms: usize,
+    ) -> Result<usize, ::chain_core::kernel::KernelError> {
         let shape = ::chain_core::kernel::KernelError::Shape {
             links: 50,
             terms: 8,
@@ -2429,20 +2437,36 @@ for KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
             }
         }
         self.order_0(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
-        self.order_1(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
-        self.order_2(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
-        self.order_3(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
-        self.order_4(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
-        self.order_5(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
-        self.order_6(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
-        self.order_7(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
-        self.order_8(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        if terms >= 1 {
+            self.order_1(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        }
+        if terms >= 2 {
+            self.order_2(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        }
+        if terms >= 3 {
+            self.order_3(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        }
+        if terms >= 4 {
+            self.order_4(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        }
+        if terms >= 5 {
+            self.order_5(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        }
+        if terms >= 6 {
+            self.order_6(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        }
+        if terms >= 7 {
+            self.order_7(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        }
+        if terms >= 8 {
+            self.order_8(x, y, h, v, q, p, gx, gy, zero, &dirs, t2, inv_t)?;
+        }
         for l in 0..50 {
             let (pn, pt) = (&self.pn[l], &self.pt[l]);
             for (i, s) in [pn.s0, pn.s1, pt.s0, pt.s1].into_iter().enumerate() {
                 signs[4 * l + i] = s;
             }
         }
-        Ok(())
+        Ok(terms.min(8))
     }
 }

@@ -26,6 +26,16 @@ pub const SIZES: [usize; 3] = [17, 68, 200];
 
 /// The line of N links with or without drag, stepped `stepping` ("fixed" or "adaptive").
 pub fn scene(links: usize, stepping: &str, drag: bool, duration: f64) -> Result<Scene, String> {
+    parse_scene(&scene_text(links, stepping, drag, duration)?).map_err(|e| e.to_string())
+}
+
+/// The scene file of [`scene`].
+pub fn scene_text(
+    links: usize,
+    stepping: &str,
+    drag: bool,
+    duration: f64,
+) -> Result<String, String> {
     let solver = match stepping {
         "fixed" => "terms = 7\nstep = 0.01",
         "adaptive" => "terms = 7\ntolerance = 1e-9",
@@ -64,7 +74,7 @@ duration = {duration}
 interval = 0.1
 "#
     );
-    parse_scene(&text).map_err(|e| e.to_string())
+    Ok(text)
 }
 
 /// Steps `scene` over its duration on the effects kernel: the subintervals taken. The one

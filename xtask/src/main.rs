@@ -8,6 +8,7 @@
 //! side on one run (see [`engines`]).
 
 mod accuracy;
+mod coupled_cost;
 mod drag_cost;
 mod effects;
 mod engines;
@@ -77,6 +78,17 @@ enum Command {
         only: Option<String>,
         /// Simulated time (s).
         #[arg(long, default_value_t = 10.0)]
+        duration: f64,
+    },
+    /// What a coupled line's host steps cost with the orders that fit them and with all M:
+    /// three lines at host steps of 5, 25 and 100 ms.
+    CoupledCost {
+        /// One variant, CASE,DT,VARIANT (seabed, drag or hanging; host step in s; fit or
+        /// all), run once (for callgrind: bench/coupled_cost.sh).
+        #[arg(long)]
+        only: Option<String>,
+        /// Simulated time (s).
+        #[arg(long, default_value_t = 20.0)]
         duration: f64,
     },
     /// Every test, Rust and Python: `cargo test --workspace`, then the Python package built
@@ -305,13 +317,13 @@ fn lib_text(specs: &[Spec]) -> String {
             }
         }
 
-        /// This crate's kernels as a `chain_core::kernel::KernelCatalogue`: what a coupled
+        /// This crate's kernels as a `chain_core::effect_terms::KernelCatalogue`: what a coupled
         /// system (`chain_core::system::CoupledSystem::from_text_in`) or a run takes to put
         /// a line on a generated kernel where one fits.
         #[derive(Clone, Copy, Debug, Default)]
         pub struct Catalogue;
 
-        impl chain_core::kernel::KernelCatalogue for Catalogue {
+        impl chain_core::effect_terms::KernelCatalogue for Catalogue {
             type Kernel = AnyKernel;
             fn find(
                 &self,
@@ -373,6 +385,9 @@ fn lib_text(specs: &[Spec]) -> String {
             }
             fn solve(&mut self, c: &chain_core::kernel::LinkConstants, s: chain_core::kernel::SeriesMut<'_>) -> Result<(), chain_core::kernel::KernelError> {
                 match self { #(AnyKernel::#tys(k) => k.solve(c, s),)* }
+            }
+            fn solve_terms(&mut self, c: &chain_core::kernel::LinkConstants, s: chain_core::kernel::SeriesMut<'_>, terms: usize) -> Result<usize, chain_core::kernel::KernelError> {
+                match self { #(AnyKernel::#tys(k) => k.solve_terms(c, s, terms),)* }
             }
             fn impact(&mut self, s: chain_core::kernel::SeriesMut<'_>, cause: chain_core::kernel::Impact, work: chain_core::kernel::JumpWork<'_>) -> Result<chain_core::kernel::Impulses, chain_core::kernel::KernelError> {
                 match self { #(AnyKernel::#tys(k) => k.impact(s, cause, work),)* }
@@ -487,6 +502,7 @@ fn main() -> ExitCode {
         Command::Test => test_all(),
         Command::Effects => effects::run(),
         Command::DragCost { only, duration } => drag_cost::run(only.as_deref(), duration),
+        Command::CoupledCost { only, duration } => coupled_cost::run(only.as_deref(), duration),
         Command::ReportSpeed => report_speed::report(),
         Command::Layers => layers::report(&root()),
         Command::Engines {

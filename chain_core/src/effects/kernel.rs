@@ -525,24 +525,37 @@ impl Kernel for EffectKernel {
         self.impact_jump(s, cause, work)
     }
 
-    fn solve(&mut self, _c: &LinkConstants, s: SeriesMut<'_>) -> Result<(), KernelError> {
+    fn solve(&mut self, c: &LinkConstants, s: SeriesMut<'_>) -> Result<(), KernelError> {
+        self.solve_terms(c, s, self.terms).map(|_| ())
+    }
+
+    fn solve_terms(
+        &mut self,
+        _c: &LinkConstants,
+        s: SeriesMut<'_>,
+        terms: usize,
+    ) -> Result<usize, KernelError> {
+        let m = terms.min(self.terms);
         // Compiled twice: without one-sided constraints the loops carry none of their code.
         if s.one_sided.contact.is_empty() {
-            self.solve_orders::<false>(s)
+            self.solve_orders::<false>(s, m)?;
         } else {
-            self.solve_orders::<true>(s)
+            self.solve_orders::<true>(s, m)?;
         }
+        Ok(m)
     }
 }
 
 impl EffectKernel {
-    /// The M + 1 solves of a subinterval ([`Kernel::solve`]), with one-sided constraints
-    /// when `UNILATERAL`: the shapes checked, the matrix of the subinterval's start
-    /// factorised, then for each order j the right sides of every link (each effect's terms
-    /// from its module), one substitution, the nodes' unknowns and the links' forces.
+    /// The `terms` + 1 solves of a subinterval ([`Kernel::solve_terms`]; M + 1 for
+    /// [`Kernel::solve`]), with one-sided constraints when `UNILATERAL`: the shapes
+    /// checked, the matrix of the subinterval's start factorised, then for each order j
+    /// the right sides of every link (each effect's terms from its module), one
+    /// substitution, the nodes' unknowns and the links' forces.
     fn solve_orders<const UNILATERAL: bool>(
         &mut self,
         mut s: SeriesMut<'_>,
+        terms: usize,
     ) -> Result<(), KernelError> {
         let (n, m) = (self.props.links, self.terms);
         self.check_shape::<UNILATERAL>(&s)?;
@@ -561,7 +574,7 @@ impl EffectKernel {
             added: self.frozen.alpha.iter().any(|&a| a != 0.0),
         };
         self.start_orders(&s);
-        for j in 0..=m {
+        for j in 0..=terms {
             if let Some(d) = &mut self.drag {
                 d.relative_velocities(
                     self.props.current.as_ref(),

@@ -2,7 +2,7 @@
 //! then rescaling) and its a-posteriori check by the residuals at tau = 1, shortening until
 //! they meet the tolerance.
 
-use super::{StepError, Stepper};
+use super::{StepError, Stepper, Stepping};
 use crate::equations::Cut;
 use crate::equations::seed_residual as residual_in;
 use crate::kernel::{Dynamic, Kernel, LinkConstants, Series, Shape};
@@ -24,8 +24,7 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
         max_step: f64,
     ) -> Result<(), StepError> {
         let shape = self.kernel.shape();
-        let trial = self.step;
-        let mut step = jorba_zou_step_in(shape, &self.series, &self.constants, tolerance);
+        let (mut step, trial) = self.rule_step(t0, tolerance)?;
         if !first {
             step = step.min(MAX_GROWTH * trial);
         }
@@ -97,6 +96,95 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
     }
 }
 
+impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
+    /// Jorba and Zou's length for the subinterval just solved, and the trial it grows
+    /// from. A forced subinterval solved with fewer terms ([`Stepper::fit_orders`]) reads
+    /// its length as the one M terms would reach ([`free_length_factor`]) and grows from
+    /// its free trial; when the fewer terms do not reach the forced length it is solved
+    /// again with all M at the same trial.
+    fn rule_step(&mut self, t0: f64, tolerance: f64) -> Result<(f64, f64), StepError> {
+        let shape = self.kernel.shape();
+        let trial = self.step;
+        let (series, constants) = (&self.series, &self.constants);
+        let step = jorba_zou_step_terms(shape, series, constants, tolerance, self.orders);
+        let Some(free) = self.free_trial.take() else {
+            return Ok((step, trial));
+        };
+        let m = shape.terms();
+        if step >= trial {
+            return Ok((step * free_length_factor(tolerance, self.orders, m), free));
+        }
+        self.stats.fit_fallbacks += 1;
+        self.orders = m;
+        self.solve_orders(t0)?;
+        let step = jorba_zou_step_in(shape, &self.series, &self.constants, tolerance);
+        Ok((step, free))
+    }
+}
+
+/// The terms that fit a subinterval forced to `forced` (s) where the series would reach
+/// `free` with all `m` (Jorba and Zou's length, [`jorba_zou_step`]): the position series'
+/// last order M + 2 has its term at the tolerance at `free`, so, with the geometric decay
+/// the rule assumes, |c_j| T^j = (T / rho)^j with rho = free tol^(-1/(M+2)). The fewest
+/// terms q whose last position order q + 2 is below the tolerance at `forced`, plus one
+/// for the margin the rule's safety factor keeps, at least 2 and at most `m`
+/// (docs/physics.md, "Orders that fit the step").
+pub fn fitting_terms(m: usize, tolerance: f64, free: f64, forced: f64) -> usize {
+    if !(forced > 0.0 && forced < free && tolerance > 0.0 && tolerance < 1.0) {
+        return m;
+    }
+    let ln_tol = tolerance.ln();
+    let ln_rho = free.ln() - ln_tol / (m + 2) as f64;
+    let orders = ln_tol / (forced.ln() - ln_rho);
+    if !orders.is_finite() {
+        return m;
+    }
+    let last = orders.ceil() as usize;
+    (last.saturating_sub(2) + 1).clamp(2, m)
+}
+
+/// Over the length the rule gives with `terms` terms, the length it would give with all
+/// `m` for the same series (the same geometric decay as [`fitting_terms`]): the position
+/// order reaches the tolerance at rho tol^(1/(q+2)), so the ratio is
+/// tol^(1/(M+2) - 1/(q+2)), at least 1.
+pub fn free_length_factor(tolerance: f64, terms: usize, m: usize) -> f64 {
+    if terms >= m || !(tolerance > 0.0 && tolerance < 1.0) {
+        return 1.0;
+    }
+    let exponent = 1.0 / (m + 2) as f64 - 1.0 / (terms + 2) as f64;
+    tolerance.powf(exponent).max(1.0)
+}
+
+impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
+    /// The terms to solve the subinterval starting at `t0` (index `p`) with: M, or fewer
+    /// when tolerance-driven steps must end at a stop (a coupling step's end) sooner than
+    /// the trial T ([`fitting_terms`]). Then the trial becomes the forced length (the
+    /// velocities, held as T v, rescaled to it) and the free trial is kept to resume
+    /// after it. The first subinterval, whose trial is a guess, takes M.
+    pub(super) fn fit_orders(&mut self, t0: f64, p: u64) -> usize {
+        let m = self.kernel.terms();
+        let (Stepping::Adaptive { tolerance, .. }, Some(stop)) = (self.stepping, self.stop) else {
+            return m;
+        };
+        let forced = stop - t0;
+        let terms = fitting_terms(m, tolerance, self.step, forced);
+        if p == 0 || terms >= m || !self.fitting {
+            return m;
+        }
+        let pl = self.kernel.shape().position_len();
+        let ratio = forced / self.step;
+        for k in self.moving.clone() {
+            for c in &mut self.series.pos {
+                c[k * pl + 1] *= ratio;
+            }
+        }
+        self.free_trial = Some(self.step);
+        self.step = forced;
+        self.stats.fitted += 1;
+        terms
+    }
+}
+
 /// Jorba and Zou's step (2005, Eqs. 3.8-3.9, with heyoka's safety factor
 /// exp(-0.7/(p-1))): for the last two orders of each kind of series, the T at which that
 /// order's term would equal the tolerance, the smallest of them.
@@ -130,7 +218,20 @@ pub fn jorba_zou_step_in<S: Shape, const D: usize>(
     c: &LinkConstants,
     tolerance: f64,
 ) -> f64 {
-    let m = shape.terms();
+    jorba_zou_step_terms(shape, series, c, tolerance, shape.terms())
+}
+
+/// [`jorba_zou_step_in`] for a series solved with `terms` terms (at most M, the higher
+/// orders zero): its last orders are those of `terms`.
+#[inline]
+pub fn jorba_zou_step_terms<S: Shape, const D: usize>(
+    shape: S,
+    series: &Series<D>,
+    c: &LinkConstants,
+    tolerance: f64,
+    terms: usize,
+) -> f64 {
+    let m = terms.min(shape.terms());
     let t = series.step;
     let nodes = shape.nodes();
     let (pl, fl) = (shape.position_len(), shape.force_len());
@@ -294,4 +395,39 @@ pub fn rescale_in<S: Shape, const D: usize>(shape: S, series: &mut Series<D>, st
 /// nodes: each node's polynomials are evaluated once.
 pub fn residual(series: &Series, c: &LinkConstants) -> Residual {
     residual_in(dynamic(series), series, c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The terms chosen are the fewest whose last position order is below the tolerance
+    /// at the forced length under the rule's geometric decay, plus one: one fewer (the
+    /// margin taken off) would still be below it, two fewer would not. All M when the step
+    /// is not forced shorter.
+    #[test]
+    fn fitting_terms_are_the_fewest_that_reach_the_tolerance() {
+        for (m, tol, free, forced) in [
+            (12, 1e-9, 0.1, 0.005),
+            (7, 1e-9, 0.25, 0.005),
+            (7, 1e-5, 0.3, 0.025),
+            (12, 1e-12, 0.05, 0.001),
+        ] {
+            let q = fitting_terms(m, tol, free, forced);
+            assert!((2..m).contains(&q), "{q} of {m}");
+            let rho = free * f64::powf(tol, -1.0 / (m + 2) as f64);
+            let term = |terms: usize| (forced / rho).powi(terms as i32 + 2);
+            assert!(term(q - 1) <= tol, "{q}: one fewer is still below {tol}");
+            if q > 2 {
+                assert!(term(q - 2) > tol, "{q}: two fewer would be below {tol}");
+            }
+            // The length the fewer terms reach, read back with all M, is the free one.
+            let reach = rho * tol.powf(1.0 / (q + 2) as f64);
+            let back = reach * free_length_factor(tol, q, m);
+            assert!((back / free - 1.0).abs() < 1e-12, "{back} for {free}");
+        }
+        assert_eq!(fitting_terms(7, 1e-9, 0.1, 0.2), 7);
+        assert_eq!(fitting_terms(7, 1e-9, 0.1, 0.0), 7);
+        assert_eq!(free_length_factor(1e-9, 7, 7), 1.0);
+    }
 }

@@ -153,6 +153,12 @@ pub struct StepStats {
     /// Subintervals solved a second time because a relative velocity of the drag started
     /// at zero to the motion's scale ([`crate::effects::drag`], "Starts from rest").
     pub drag_resolves: u64,
+    /// Subintervals forced shorter than the series' reach (a coupling step's end) and
+    /// solved with fewer terms than M ([`Stepper::fit_orders`]).
+    pub fitted: u64,
+    /// Of those, the subintervals solved again with all M terms because the fewer did not
+    /// reach the forced length.
+    pub fit_fallbacks: u64,
 }
 
 /// T of the first subinterval: the fixed step, or the first trial of tolerance-driven
@@ -239,6 +245,14 @@ pub struct Stepper<K: Kernel<D>, const D: usize = 2> {
     resume: Option<f64>,
     /// A time the tolerance-driven subintervals end at exactly (a coupling step's end).
     stop: Option<f64>,
+    /// Terms solved in the present subinterval: M, or fewer when the subinterval is forced
+    /// shorter than the series reach ([`Stepper::fit_orders`]).
+    orders: usize,
+    /// The trial T the present subinterval would have had when it is forced shorter and
+    /// solved with fewer terms (the length to resume after it).
+    free_trial: Option<f64>,
+    /// Whether forced subintervals take the terms that fit them ([`Stepper::fit_orders`]).
+    fitting: bool,
 }
 
 impl<K: Kernel<D> + Clone, const D: usize> Clone for Stepper<K, D> {
@@ -263,6 +277,9 @@ impl<K: Kernel<D> + Clone, const D: usize> Clone for Stepper<K, D> {
             projector: self.projector.clone(),
             resume: self.resume,
             stop: self.stop,
+            orders: self.orders,
+            free_trial: self.free_trial,
+            fitting: self.fitting,
         }
     }
 }
@@ -357,11 +374,24 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
                 drag_crossings: 0,
                 event_cuts: 0,
                 drag_resolves: 0,
+                fitted: 0,
+                fit_fallbacks: 0,
             },
             projector: None,
             resume: None,
             stop: None,
+            orders: m,
+            free_trial: None,
+            fitting: true,
         }
+    }
+
+    /// Whether subintervals forced shorter than the series' reach (a coupling step's end)
+    /// are solved with the terms that fit them ([`Stepper::fit_orders`]; on unless turned
+    /// off, for comparisons).
+    pub fn with_order_fitting(mut self, on: bool) -> Self {
+        self.fitting = on;
+        self
     }
 
     /// Makes the prescribed end at `side` follow the paths `path` (one per coordinate)
@@ -471,6 +501,7 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
             Stepping::Adaptive { .. } => self.t_next,
         };
         self.continue_series();
+        self.orders = self.fit_orders(t0, p);
         self.fill_known(t0)?;
         let step = self.step;
         self.series.step = step;
@@ -510,17 +541,13 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
     /// constraints' releases (each round releases at least one, so this ends), then the
     /// check that every coefficient is finite.
     fn solve_orders(&mut self, t0: f64) -> Result<(), StepError> {
-        self.kernel
-            .solve(&self.constants, self.series.view())
-            .map_err(|source| StepError::Kernel { t: t0, source })?;
+        self.solve_terms(t0)?;
         // Release what the solve says pulls the wrong way, and solve again.
         while self
             .equations
             .resolve(&mut self.series, t0, Resolve::AfterSolve)
         {
-            self.kernel
-                .solve(&self.constants, self.series.view())
-                .map_err(|source| StepError::Kernel { t: t0, source })?;
+            self.solve_terms(t0)?;
         }
         let shape = self.kernel.shape();
         let (xl, hl) = (
@@ -547,6 +574,29 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
                 ),
             },
         })
+    }
+
+    /// One solve of the kernel: all M terms, or the present subinterval's fewer
+    /// ([`Stepper::fit_orders`]), `orders` then the terms the kernel solved.
+    fn solve_terms(&mut self, t0: f64) -> Result<(), StepError> {
+        let kernel_error = |source| StepError::Kernel { t: t0, source };
+        if self.orders >= self.kernel.terms() {
+            self.kernel
+                .solve(&self.constants, self.series.view())
+                .map_err(kernel_error)
+        } else {
+            let (m, moving) = (self.kernel.terms(), self.moving.clone());
+            self.orders = self
+                .kernel
+                .solve_terms(&self.constants, self.series.view(), self.orders)
+                .map_err(kernel_error)?;
+            if self.orders < m {
+                self.series
+                    .view()
+                    .clear_orders_above(self.orders, m, |k| moving.contains(&k));
+            }
+            Ok(())
+        }
     }
 
     /// A relative velocity of the drag that starts at zero to the motion's scale takes the

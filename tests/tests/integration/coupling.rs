@@ -407,6 +407,62 @@ fn a_coupled_system_runs_on_generated_kernels() {
             }
         }
         assert_eq!(worst, 0.0, "{engine}: {worst} N of {largest} N");
-        assert!(largest > 1e3, "{engine}: the line carries its weight ({largest} N)");
+        assert!(
+            largest > 1e3,
+            "{engine}: the line carries its weight ({largest} N)"
+        );
     }
+}
+
+/// Host steps far shorter than the series' reach are solved with the terms that fit them
+/// ("Orders that fit the step"): the seabed line (M = 12, free subintervals of about
+/// 0.1 s) at host steps of 5 ms for 2 s, with its landings. Nearly every subinterval is
+/// fitted (at least 90 %), and the fairlead forces stay within the tolerance's reach of
+/// those with all M in every subinterval: 1e-8 of the largest (the tolerance 1e-9 is
+/// local, per subinterval, and 400 of them follow each other; observed 4e-12), with the
+/// same events.
+#[test]
+fn short_host_steps_take_the_terms_that_fit_them() {
+    let s = scene(&coupled_seabed());
+    let run = |fit: bool| {
+        let kernel = EffectKernel::for_model(&s.model, s.solver.terms);
+        let mut line = CoupledLine::new(&s.model, &s.solver, kernel)
+            .expect("coupled")
+            .with_order_fitting(fit);
+        let (x0, v0, a0) = heave(0.0);
+        line.init_with_acceleration(x0, v0, Some(a0)).expect("init");
+        let dt = 0.005;
+        let mut forces = Vec::new();
+        let mut events = 0;
+        for k in 0..400 {
+            let t = k as f64 * dt;
+            let (x, xd, xdd) = heave(t + dt);
+            let out = line.step(t, dt, x, xd, Some(xdd)).expect("step");
+            events += out.events.len();
+            forces.push(out.force);
+        }
+        let stats = line.stepper().expect("stepped").stats();
+        (forces, events, stats)
+    };
+    let (fitted, fitted_events, stats) = run(true);
+    let (all, all_events, all_stats) = run(false);
+    assert_eq!(all_stats.fitted, 0, "all M when fitting is off");
+    assert!(
+        stats.fitted as f64 >= 0.9 * stats.accepted as f64,
+        "{} of {} subintervals fitted",
+        stats.fitted,
+        stats.accepted
+    );
+    assert!(fitted_events > 0, "the heave lands nodes within 2 s");
+    assert_eq!(fitted_events, all_events, "the same events");
+    let scale = all.iter().flatten().fold(0.0f64, |m, f| m.max(f.abs()));
+    let worst = fitted
+        .iter()
+        .zip(&all)
+        .flat_map(|(p, q)| [(p[0] - q[0]).abs(), (p[1] - q[1]).abs()])
+        .fold(0.0f64, f64::max);
+    assert!(
+        worst <= 1e-8 * scale,
+        "largest force difference {worst} N of {scale} N"
+    );
 }
