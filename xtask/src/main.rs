@@ -9,6 +9,7 @@
 
 mod accuracy;
 mod coupled_cost;
+mod crossings;
 mod drag_cost;
 mod effects;
 mod engines;
@@ -87,6 +88,13 @@ enum Command {
         /// all), run once (for callgrind: bench/coupled_cost.sh).
         #[arg(long)]
         only: Option<String>,
+        /// Simulated time (s).
+        #[arg(long, default_value_t = 20.0)]
+        duration: f64,
+    },
+    /// Drag crossings carried inside a subinterval against crossings that end it: two
+    /// lines at tolerances 1e-5, 1e-7, 1e-9, subintervals and errors side by side.
+    Crossings {
         /// Simulated time (s).
         #[arg(long, default_value_t = 20.0)]
         duration: f64,
@@ -503,6 +511,7 @@ fn main() -> ExitCode {
         Command::Effects => effects::run(),
         Command::DragCost { only, duration } => drag_cost::run(only.as_deref(), duration),
         Command::CoupledCost { only, duration } => coupled_cost::run(only.as_deref(), duration),
+        Command::Crossings { duration } => crossings::run_report(duration),
         Command::ReportSpeed => report_speed::report(),
         Command::Layers => layers::report(&root()),
         Command::Engines {

@@ -45,8 +45,11 @@
 //! * after the step length is chosen, the polynomials w(tau) of every link's nodes are
 //!   searched for the first tau in (0, 1] where s w falls below minus the zero threshold
 //!   ([`first_sign_change`]: Bernstein coefficients and subdivision, so that two close
-//!   crossings are not missed), and the subinterval is cut there: the next one starts at
-//!   the kink with the other branch;
+//!   crossings are not missed). The crossing stays inside the subinterval when the
+//!   residual at tau = 1, with the sign of that instant, meets the tolerance (the frozen
+//!   branch's error is within it; docs/physics.md, "Crossings inside a step"); otherwise
+//!   the subinterval ends where that error would meet the tolerance, past the kink. The
+//!   next one starts with the other branch;
 //! * the residual check evaluates the drag at tau = 1 with the closed forms above and the
 //!   signs of that instant, so a branch taken wrongly shows as a residual and shortens the
 //!   step.

@@ -55,11 +55,28 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
         if self.equations.length_dependent() {
             rescale_in(shape, &mut self.series, step);
             self.resolve_drag(t0)?;
-            // End the subinterval where a relative velocity changes sign (effects::drag,
-            // "Zero crossings"); the series are at `step` already.
+            // Where a relative velocity changes sign (effects::drag, "Zero crossings"),
+            // carry the crossing when the residual at the step's end, with the branch of
+            // that instant, meets the tolerance: the frozen branch's error is within it.
+            // Otherwise end the subinterval there. The series are at `step` already.
             if let Some(tau) = self.equations.cut(&self.series, Cut::BeforeCheck) {
-                step *= tau;
-                self.stats.drag_crossings += 1;
+                let r = self
+                    .equations
+                    .residual(shape, &self.series, &self.constants)
+                    .max();
+                if self.carry_crossings && r <= tolerance {
+                    self.stats.crossings_carried += 1;
+                } else if self.carry_crossings && r.is_finite() {
+                    // The frozen branch's error grows as the square of the time past the
+                    // crossing: end where it would meet the tolerance (the check below
+                    // verifies it, shortening if need be).
+                    let past = (1.0 - tau) * 0.5 * (tolerance / r).sqrt();
+                    step *= tau + past;
+                    self.stats.drag_crossings += 1;
+                } else {
+                    step *= tau;
+                    self.stats.drag_crossings += 1;
+                }
             }
         }
         let (equations, constants) = (&mut self.equations, &self.constants);

@@ -148,6 +148,9 @@ pub struct StepStats {
     /// Subintervals ended where a relative velocity of the drag changed sign
     /// ([`crate::effects::drag`]).
     pub drag_crossings: u64,
+    /// Subintervals that carried such a crossing inside them, its frozen branch within
+    /// the tolerance.
+    pub crossings_carried: u64,
     /// Subintervals ended early at a contact or slack event ([`crate::unilateral`]).
     pub event_cuts: u64,
     /// Subintervals solved a second time because a relative velocity of the drag started
@@ -253,6 +256,9 @@ pub struct Stepper<K: Kernel<D>, const D: usize = 2> {
     free_trial: Option<f64>,
     /// Whether forced subintervals take the terms that fit them ([`Stepper::fit_orders`]).
     fitting: bool,
+    /// Whether a drag crossing whose frozen branch meets the tolerance stays inside the
+    /// subinterval ([`Stepper::with_carried_crossings`]).
+    carry_crossings: bool,
 }
 
 impl<K: Kernel<D> + Clone, const D: usize> Clone for Stepper<K, D> {
@@ -280,6 +286,7 @@ impl<K: Kernel<D> + Clone, const D: usize> Clone for Stepper<K, D> {
             orders: self.orders,
             free_trial: self.free_trial,
             fitting: self.fitting,
+            carry_crossings: self.carry_crossings,
         }
     }
 }
@@ -372,6 +379,7 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
                 min_step: f64::INFINITY,
                 max_step: 0.0,
                 drag_crossings: 0,
+                crossings_carried: 0,
                 event_cuts: 0,
                 drag_resolves: 0,
                 fitted: 0,
@@ -383,6 +391,7 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
             orders: m,
             free_trial: None,
             fitting: true,
+            carry_crossings: true,
         }
     }
 
@@ -391,6 +400,15 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
     /// off, for comparisons).
     pub fn with_order_fitting(mut self, on: bool) -> Self {
         self.fitting = on;
+        self
+    }
+
+    /// Whether a relative velocity of the drag that changes sign inside a subinterval stays
+    /// inside it when the residual at its end, with the branch of that instant, meets the
+    /// tolerance (on unless turned off, for comparisons; off: every crossing ends its
+    /// subinterval). See docs/physics.md, "Crossings inside a step".
+    pub fn with_carried_crossings(mut self, on: bool) -> Self {
+        self.carry_crossings = on;
         self
     }
 

@@ -328,3 +328,76 @@ fn shipped_mooring_scene_matches_the_reference_integrator() {
     assert!(dp < 1e-6, "{dp}");
     assert!(df < 1e-7 * scale, "{df}");
 }
+
+/// Crossings carried inside a subinterval (docs/physics.md, "Crossings inside a step"):
+/// the shipped hanging line (drag in a current, a free end, a clump), whose relative
+/// velocities cross zero some 25 times a second, for 10 s at tolerance 1e-5, against the
+/// same line at 1e-10 with every crossing ending its subinterval. The end forces of the
+/// carried run stay within 1e-4 of the largest (10 times the tolerance, which is local:
+/// the run with every crossing cut is held to the same bound; observed over 20 s 2.5e-5
+/// and 1.3e-5, `cargo xtask crossings`), with at most 0.6 of the subintervals (observed
+/// 0.38) and a fifth of the crossings that end one (observed 1/28).
+#[test]
+fn carried_crossings_follow_the_tolerance_in_fewer_steps() {
+    use chain_core::run::{RunOptions, run};
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenes/hanging_line.toml"
+    ))
+    .expect("the shipped scene")
+    .replace("tolerance = 1e-9", "tolerance = TOL");
+    let go = |tolerance: &str, carry: bool| {
+        let mut s = scene(&text.replace("TOL", tolerance));
+        s.output.duration = 10.0;
+        let init = initial_state(&s.model, &s.initial).expect("initial state");
+        let kernel = EffectKernel::for_model(&s.model, s.solver.terms);
+        let mut stepper = Stepper::with_settings(&s.model, kernel, &init.state, &s.solver)
+            .with_carried_crossings(carry);
+        let mut rows = common::Collect::default();
+        let opts = RunOptions {
+            duration: s.output.duration,
+            interval: s.output.interval,
+        };
+        let report = run(&s.model, &mut stepper, opts, &mut rows);
+        assert!(report.error.is_none(), "{:?}", report.error);
+        (rows.rows, stepper.stats())
+    };
+    let (reference, _) = go("1e-10", false);
+    let (carried, with) = go("1e-5", true);
+    let (cut, without) = go("1e-5", false);
+    let scale = reference
+        .iter()
+        .flat_map(|r| [r.forces[0], r.forces[r.forces.len() - 1]])
+        .flatten()
+        .fold(0.0f64, |m, f| m.max(f.abs()));
+    let error = |rows: &[common::Stored]| {
+        rows.iter()
+            .zip(&reference)
+            .flat_map(|(a, b)| {
+                let n = a.forces.len() - 1;
+                [0, 1].map(|i| {
+                    (a.forces[0][i] - b.forces[0][i])
+                        .abs()
+                        .max((a.forces[n][i] - b.forces[n][i]).abs())
+                })
+            })
+            .fold(0.0f64, f64::max)
+            / scale
+    };
+    let (e_carried, e_cut) = (error(&carried), error(&cut));
+    assert!(e_carried <= 1e-4, "carried: {e_carried}");
+    assert!(e_cut <= 1e-4, "cut: {e_cut}");
+    assert!(with.crossings_carried > 0);
+    assert!(
+        (with.accepted as f64) <= 0.6 * without.accepted as f64,
+        "{} subintervals carried, {} cut",
+        with.accepted,
+        without.accepted
+    );
+    assert!(
+        5 * with.drag_crossings <= without.drag_crossings,
+        "{} crossings cut when carried, {} when not",
+        with.drag_crossings,
+        without.drag_crossings
+    );
+}
