@@ -1115,6 +1115,7 @@ impl Gen {
                     #jl,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;

@@ -139,6 +139,10 @@ pub struct PairSeries<const L: usize> {
     /// Sum over the orders so far of the larger of the two nodes' |u_x| + |u_y| (m/s): the
     /// link's own speed scale for [`ZERO_SPEED`].
     bound: f64,
+    /// Whether the two endpoint series have been equal, to the last bit, at every order so
+    /// far (the tangential pair of a rigid link in still water or a uniform current,
+    /// [`drag_order`]): one product then serves the three.
+    equal: bool,
 }
 
 impl<const L: usize> PairSeries<L> {
@@ -157,6 +161,7 @@ impl<const L: usize> PairSeries<L> {
         s1: 0.0,
         lead: NO_LEAD,
         bound: 0.0,
+        equal: true,
     };
 
     /// Sets coefficient j of the endpoint series to `v0`, `v1` (order 0 starts a new
@@ -172,7 +177,9 @@ impl<const L: usize> PairSeries<L> {
             self.s1 = 0.0;
             self.lead = NO_LEAD;
             self.bound = 0.0;
+            self.equal = true;
         }
+        self.equal &= v0 == v1;
         self.bound += speed;
         let own = ZERO_SPEED * self.bound;
         let threshold = if zero > own { zero } else { own };
@@ -207,9 +214,24 @@ impl<const L: usize> PairSeries<L> {
         let i = j - 2 * m;
         let (w0, w1) = (&self.w0[m..], &self.w1[m..]);
         let cauchy = |a: &[f64], b: &[f64]| cauchy_at(a, b, i);
-        self.sq0[i] = cauchy(w0, w0);
-        self.sq1[i] = cauchy(w1, w1);
-        self.p01[i] = cauchy(w0, w1);
+        if self.equal && !with_moment {
+            // Equal endpoints decide their signs together, at the lead order: one branch,
+            // and (w0^2 + w0 w1 + w1^2) / 3 is w0^2.
+            let s = if self.s0 != 0.0 { self.s0 } else { 1.0 };
+            return [s * cauchy(w0, w0), 0.0];
+        }
+        // w0^2, w1^2 and w0 w1 in one pass, each summed in the order of r from -0.0 (the
+        // bits of three separate products).
+        let (mut sq0, mut sq1, mut p01) = (-0.0, -0.0, -0.0);
+        let reversed = w0[..=i].iter().rev().zip(w1[..=i].iter().rev());
+        for ((&a0, &a1), (&b0, &b1)) in w0[..=i].iter().zip(&w1[..=i]).zip(reversed) {
+            sq0 += a0 * b0;
+            sq1 += a1 * b1;
+            p01 += a0 * b1;
+        }
+        self.sq0[i] = sq0;
+        self.sq1[i] = sq1;
+        self.p01[i] = p01;
         // The opposite-sign branch's series, kept up to date unless both signs are decided
         // and equal (a sign decided later may still select that branch), while
         // beta_0 = omega1_0 - omega0_0 is not zero.
@@ -272,10 +294,10 @@ impl<const L: usize> PairSeries<L> {
 /// step's instructions.
 #[inline(always)]
 pub fn cauchy_at(a: &[f64], b: &[f64], i: usize) -> f64 {
-    let (a, b) = (&a[..=i], &b[..=i]);
     let mut acc = -0.0;
-    for r in 0..=i {
-        acc += a[r] * b[i - r];
+    // b reversed: the same terms in the same order, without a bounds check per term.
+    for (x, y) in a[..=i].iter().zip(b[..=i].iter().rev()) {
+        acc += x * y;
     }
     acc
 }
@@ -586,6 +608,7 @@ pub fn drag_order<const L: usize>(
     j: usize,
     (da, db, inv_a): (&[f64], &[f64], f64),
     (cn, ct, a): (f64, f64, f64),
+    rigid: bool,
 ) -> [f64; 3] {
     // The link's speed scale at order j: the larger of its nodes' |u_x| + |u_y|.
     let size = |v: [&[f64]; 2]| v[0][j].abs() + v[1][j].abs();
@@ -596,17 +619,29 @@ pub fn drag_order<const L: usize>(
     let (da, db) = (&da[..=j], &db[..=j]);
     let [(nx, ny), (fx, fy)] = [u.near, u.far].map(|v| (&v[0][..=j], &v[1][..=j]));
     let (mut near_n, mut near_t, mut far_n, mut far_t) = (0.0, 0.0, 0.0, 0.0);
-    for i in 0..j + 1 {
-        let (dai, dbi) = (da[i], db[i]);
-        let (ux, uy) = (nx[j - i], ny[j - i]);
+    // The velocities reversed (u_{j-i} beside d_i): the same terms in the same order,
+    // without a bounds check per term.
+    let velocities = nx
+        .iter()
+        .rev()
+        .zip(ny.iter().rev())
+        .zip(fx.iter().rev().zip(fy.iter().rev()));
+    for ((&dai, &dbi), ((&ux, &uy), (&vx, &vy))) in da.iter().zip(db).zip(velocities) {
         near_n += -dbi * ux + dai * uy;
         near_t += dai * ux + dbi * uy;
-        let (ux, uy) = (fx[j - i], fy[j - i]);
-        far_n += -dbi * ux + dai * uy;
-        far_t += dai * ux + dbi * uy;
+        far_n += -dbi * vx + dai * vy;
+        far_t += dai * vx + dbi * vy;
     }
     normal.push(j, near_n * inv_a, far_n * inv_a, speed, zero);
-    tangential.push(j, near_t * inv_a, far_t * inv_a, speed, zero);
+    if rigid {
+        // A rigid link's nodes move alike along it (e . (u_1 - u_0) = d . d' / a = 0, the
+        // length constraint's order j), so in still water or a uniform current the two
+        // tangential components differ by round-off only: both take their mean.
+        let t = 0.5 * (near_t + far_t) * inv_a;
+        tangential.push(j, t, t, speed, zero);
+    } else {
+        tangential.push(j, near_t * inv_a, far_t * inv_a, speed, zero);
+    }
     let [n0, n1] = normal.integrals(j, true);
     let [t0, _] = tangential.integrals(j, false);
     i0n[j] = n0;
@@ -614,9 +649,10 @@ pub fn drag_order<const L: usize>(
     // F = -a (c_n I0n n + c_t I0t e): Cauchy products with the direction series.
     let (i0n, i0t) = (&i0n[..=j], &i0t[..=j]);
     let (mut fx, mut fy) = (0.0, 0.0);
-    for i in 0..j + 1 {
-        let (dai, dbi) = (da[j - i] * inv_a, db[j - i] * inv_a);
-        let (gn, gt) = (cn * i0n[i], ct * i0t[i]);
+    let directions = da.iter().rev().zip(db.iter().rev());
+    for ((&n, &t), (&dai, &dbi)) in i0n.iter().zip(i0t).zip(directions) {
+        let (dai, dbi) = (dai * inv_a, dbi * inv_a);
+        let (gn, gt) = (cn * n, ct * t);
         fx += gn * -dbi + gt * dai;
         fy += gn * dai + gt * dbi;
     }

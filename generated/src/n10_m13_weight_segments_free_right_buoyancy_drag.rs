@@ -968,6 +968,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     0,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -1098,6 +1099,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     1,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -1228,6 +1230,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     2,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -1358,6 +1361,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     3,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -1488,6 +1492,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     4,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -1618,6 +1623,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     5,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -1748,6 +1754,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     6,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -1878,6 +1885,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     7,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -2008,6 +2016,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     8,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -2138,6 +2147,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     9,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -2268,6 +2278,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     10,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -2398,6 +2409,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     11,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -2528,6 +2540,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     12,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -2658,6 +2671,7 @@ impl KernelN10M13WeightSegmentsFreeRightBuoyancyDrag {
                     13,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;

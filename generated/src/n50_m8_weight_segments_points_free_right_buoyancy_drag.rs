@@ -998,6 +998,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
                     0,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -1149,6 +1150,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
                     1,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -1300,6 +1302,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
                     2,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -1451,6 +1454,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
                     3,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -1602,6 +1606,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
                     4,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -1753,6 +1758,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
                     5,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -1904,6 +1910,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
                     6,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -2055,6 +2062,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
                     7,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;
@@ -2206,6 +2214,7 @@ impl KernelN50M8WeightSegmentsPointsFreeRightBuoyancyDrag {
                     8,
                     (self.da[l].as_slice(), self.db[l].as_slice(), inv_a),
                     (cn, ct, a),
+                    true,
                 );
                 ra -= t2 * fx * inv_r;
                 rb -= t2 * fy * inv_r;

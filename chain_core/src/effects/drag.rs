@@ -121,6 +121,9 @@ pub struct DragState {
     /// I_0 series of each link, normal and tangential: `i0n[l*(M+1) + i]`.
     i0n: Vec<f64>,
     i0t: Vec<f64>,
+    /// Whether the current is the same at every node (none, or uniform): a rigid link's
+    /// tangential relative velocities are then equal at its nodes ([`drag_order`]).
+    rigid: bool,
 }
 
 impl DragState {
@@ -139,6 +142,7 @@ impl DragState {
             tangential: vec![PairSeries::ZERO; n],
             i0n: vec![0.0; n * f],
             i0t: vec![0.0; n * f],
+            rigid: !matches!(props.current, Some(Current::Profile(_))),
         }
     }
 
@@ -210,6 +214,7 @@ impl DragState {
             j,
             directions,
             coefficients,
+            self.rigid,
         );
         if !(fx + fy + mo).is_finite() {
             return Err(crate::kernel::KernelError::Drag {
@@ -238,6 +243,33 @@ pub use crate::events::first_sign_change;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A pair of equal endpoint series (the tangential pair of a rigid link in still
+    /// water) takes one product for its I_0: the same, to round-off (1e-15 of its
+    /// magnitude), as a pair whose endpoints differ by one unit in the last place, which
+    /// takes the closed form's three products; on both branches and from rest.
+    #[test]
+    fn equal_endpoints_give_the_closed_forms_integral() {
+        for series in [
+            [0.4f64, -0.3, 0.2, 0.05, -0.01, 0.003],
+            [-0.7, 0.1, 0.02, -0.03, 0.004, 0.0],
+            [0.0, 0.0, 0.5, -0.2, 0.1, 0.01],
+        ] {
+            let (mut equal, mut apart) = (PairSeries::<8>::ZERO, PairSeries::<8>::ZERO);
+            for (j, &v) in series.iter().enumerate() {
+                let speed = v.abs();
+                equal.push(j, v, v, speed, 0.0);
+                apart.push(j, v, v + v * f64::EPSILON, speed, 0.0);
+                let [a, _] = equal.integrals(j, false);
+                let [b, _] = apart.integrals(j, false);
+                let size = series.iter().map(|c| c * c).sum::<f64>();
+                assert!(
+                    (a - b).abs() <= 1e-15 * size,
+                    "{series:?} order {j}: {a} {b}"
+                );
+            }
+        }
+    }
 
     /// The closed forms against a fine midpoint rule, for both branches (bound 1e-9: the
     /// rule's error with 10^5 panels and a kink).
