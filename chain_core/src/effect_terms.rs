@@ -220,18 +220,7 @@ impl<const L: usize> PairSeries<L> {
             let s = if self.s0 != 0.0 { self.s0 } else { 1.0 };
             return [s * cauchy(w0, w0), 0.0];
         }
-        // w0^2, w1^2 and w0 w1 in one pass, each summed in the order of r from -0.0 (the
-        // bits of three separate products).
-        let (mut sq0, mut sq1, mut p01) = (-0.0, -0.0, -0.0);
-        let reversed = w0[..=i].iter().rev().zip(w1[..=i].iter().rev());
-        for ((&a0, &a1), (&b0, &b1)) in w0[..=i].iter().zip(&w1[..=i]).zip(reversed) {
-            sq0 += a0 * b0;
-            sq1 += a1 * b1;
-            p01 += a0 * b1;
-        }
-        self.sq0[i] = sq0;
-        self.sq1[i] = sq1;
-        self.p01[i] = p01;
+        [self.sq0[i], self.sq1[i], self.p01[i]] = squares_and_product(w0, w1, i);
         // The opposite-sign branch's series, kept up to date unless both signs are decided
         // and equal (a sign decided later may still select that branch), while
         // beta_0 = omega1_0 - omega0_0 is not zero.
@@ -300,6 +289,20 @@ pub fn cauchy_at(a: &[f64], b: &[f64], i: usize) -> f64 {
         acc += x * y;
     }
     acc
+}
+
+/// Coefficient i of w0^2, w1^2 and w0 w1 in one pass, each summed in the order of r from
+/// -0.0 (the bits of three [`cauchy_at`]).
+#[inline(always)]
+fn squares_and_product(w0: &[f64], w1: &[f64], i: usize) -> [f64; 3] {
+    let (mut sq0, mut sq1, mut p01) = (-0.0, -0.0, -0.0);
+    let reversed = w0[..=i].iter().rev().zip(w1[..=i].iter().rev());
+    for ((&a0, &a1), (&b0, &b1)) in w0[..=i].iter().zip(&w1[..=i]).zip(reversed) {
+        sq0 += a0 * b0;
+        sq1 += a1 * b1;
+        p01 += a0 * b1;
+    }
+    [sq0, sq1, p01]
 }
 
 /// I_0 and I_1 of the closed forms for values `w0`, `w1` with branch signs `s0`, `s1`.

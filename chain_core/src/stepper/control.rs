@@ -53,31 +53,7 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
             step = stop - t0;
         }
         if self.equations.length_dependent() {
-            rescale_in(shape, &mut self.series, step);
-            self.resolve_drag(t0)?;
-            // Where a relative velocity changes sign (effects::drag, "Zero crossings"),
-            // carry the crossing when the residual at the step's end, with the branch of
-            // that instant, meets the tolerance: the frozen branch's error is within it.
-            // Otherwise end the subinterval there. The series are at `step` already.
-            if let Some(tau) = self.equations.cut(&self.series, Cut::BeforeCheck) {
-                let r = self
-                    .equations
-                    .residual(shape, &self.series, &self.constants)
-                    .max();
-                if self.carry_crossings && r <= tolerance {
-                    self.stats.crossings_carried += 1;
-                } else if self.carry_crossings && r.is_finite() {
-                    // The frozen branch's error grows as the square of the time past the
-                    // crossing: end where it would meet the tolerance (the check below
-                    // verifies it, shortening if need be).
-                    let past = (1.0 - tau) * 0.5 * (tolerance / r).sqrt();
-                    step *= tau + past;
-                    self.stats.drag_crossings += 1;
-                } else {
-                    step *= tau;
-                    self.stats.drag_crossings += 1;
-                }
-            }
+            step = self.drag_crossing(t0, tolerance, step)?;
         }
         let (equations, constants) = (&mut self.equations, &self.constants);
         let checked = shorten_until_accepted_with(
@@ -114,6 +90,37 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
 }
 
 impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
+    /// With drag: the series at `step`, the drag's branches re-chosen there if a start from
+    /// rest asks it, and the step's length after its first crossing. Where a relative
+    /// velocity changes sign (effects::drag, "Zero crossings"), the crossing is carried
+    /// when the residual at the step's end, with the branch of that instant, meets the
+    /// tolerance: the frozen branch's error is within it. Otherwise the step ends where
+    /// that error, growing as the square of the time past the crossing, would meet the
+    /// tolerance (the residual check verifies it, shortening if need be); at the crossing
+    /// itself when carrying is off (docs/physics.md, "Crossings inside a step").
+    fn drag_crossing(&mut self, t0: f64, tolerance: f64, step: f64) -> Result<f64, StepError> {
+        let shape = self.kernel.shape();
+        rescale_in(shape, &mut self.series, step);
+        self.resolve_drag(t0)?;
+        let Some(tau) = self.equations.cut(&self.series, Cut::BeforeCheck) else {
+            return Ok(step);
+        };
+        let r = self
+            .equations
+            .residual(shape, &self.series, &self.constants)
+            .max();
+        if self.carry_crossings && r <= tolerance {
+            self.stats.crossings_carried += 1;
+            return Ok(step);
+        }
+        self.stats.drag_crossings += 1;
+        if self.carry_crossings && r.is_finite() {
+            let past = (1.0 - tau) * 0.5 * (tolerance / r).sqrt();
+            return Ok(step * (tau + past));
+        }
+        Ok(step * tau)
+    }
+
     /// Jorba and Zou's length for the subinterval just solved, and the trial it grows
     /// from. A forced subinterval solved with fewer terms ([`Stepper::fit_orders`]) reads
     /// its length as the one M terms would reach ([`free_length_factor`]) and grows from
