@@ -189,6 +189,7 @@ impl DragState {
     /// Order j of link l's drag force and moment ([`crate::effect_terms::drag_order`]),
     /// from its nodes' relative velocities; an error names the link and order when the
     /// series is not finite there.
+    #[inline(always)]
     pub fn link_order(
         &mut self,
         l: usize,
@@ -569,25 +570,28 @@ impl DragCheck {
         let pl = series.position_len();
         let inv_t = 1.0 / series.step;
         time_series(series.t0, series.step, &mut self.time);
-        for k in 0..=series.links {
-            let x = &series.pos[0][k * pl..(k + 1) * pl];
-            let y = &series.pos[1][k * pl..(k + 1) * pl];
-            match current {
-                None => self.cur.fill(0.0),
-                Some(Current::Uniform(u)) => {
-                    self.cur.fill(0.0);
-                    self.cur[0] = *u;
-                }
-                Some(Current::Profile(e)) => {
-                    let work = self.work.as_mut().expect("work for a profile");
-                    if e.taylor(&[y, &self.time], &mut self.cur, work).is_err() {
-                        self.cur.fill(f64::NAN);
-                    }
+        // The current's series: the same at every node unless it is a profile.
+        self.cur.fill(0.0);
+        if let Some(Current::Uniform(u)) = current {
+            self.cur[0] = *u;
+        }
+        let vx = self.vx.chunks_exact_mut(len);
+        let vy = self.vy.chunks_exact_mut(len);
+        let nodes = series.pos[0]
+            .chunks_exact(pl)
+            .zip(series.pos[1].chunks_exact(pl));
+        for ((x, y), (vx, vy)) in nodes.zip(vx.zip(vy)) {
+            if let Some(Current::Profile(e)) = current {
+                let work = self.work.as_mut().expect("work for a profile");
+                if e.taylor(&[y, &self.time], &mut self.cur, work).is_err() {
+                    self.cur.fill(f64::NAN);
                 }
             }
-            for i in 0..len {
-                self.vx[k * len + i] = (i + 1) as f64 * x[i + 1] * inv_t - self.cur[i];
-                self.vy[k * len + i] = (i + 1) as f64 * y[i + 1] * inv_t;
+            let rows = vx.iter_mut().zip(vy.iter_mut()).zip(&self.cur);
+            for (i, ((vx, vy), c)) in rows.enumerate() {
+                let order = (i + 1) as f64;
+                *vx = order * x[i + 1] * inv_t - c;
+                *vy = order * y[i + 1] * inv_t;
             }
         }
         // The motion's scale, once per set of velocities.
@@ -629,15 +633,19 @@ impl DragCheck {
             &self.vy[k * len..(k + 1) * len],
         );
         let (da, db) = (&self.da[..len], &self.db[..len]);
+        // u reversed (u_{j-i} beside d_i): the same terms in the same order, without a
+        // bounds check per term.
         for (j, w) in self.w[..len].iter_mut().enumerate() {
             let mut acc = 0.0;
+            let pairs = da[..=j].iter().zip(&db[..=j]);
+            let velocities = ux[..=j].iter().rev().zip(uy[..=j].iter().rev());
             if which.normal {
-                for i in 0..=j {
-                    acc += -db[i] * ux[j - i] + da[i] * uy[j - i];
+                for ((&dai, &dbi), (&x, &y)) in pairs.zip(velocities) {
+                    acc += -dbi * x + dai * y;
                 }
             } else {
-                for i in 0..=j {
-                    acc += da[i] * ux[j - i] + db[i] * uy[j - i];
+                for ((&dai, &dbi), (&x, &y)) in pairs.zip(velocities) {
+                    acc += dai * x + dbi * y;
                 }
             }
             *w = acc * inv_a;
@@ -742,6 +750,10 @@ impl DragCheck {
     pub fn first_crossing(&mut self, props: &ChainProps, series: &Series) -> Option<f64> {
         let zero = series.drag.zero.max(ZERO_SPEED * self.motion_scale());
         let len = self.terms + 2;
+        // A rigid link's tangential relative velocities are one (to round-off, and the
+        // solve took their mean, `crate::effect_terms::drag_order`) unless the current
+        // varies along it: the far node's is not searched again.
+        let rigid = !matches!(props.current, Some(Current::Profile(_)));
         let mut first: Option<f64> = None;
         for l in 0..series.links {
             let mut difference = false;
@@ -749,7 +761,7 @@ impl DragCheck {
             // nodes' relative velocity coefficients, for the bound below.
             let mut sums = [[0.0f64; 2]; 3];
             for (e, which) in ENDPOINTS.into_iter().enumerate() {
-                if coefficient(props, l, which) == 0.0 {
+                if coefficient(props, l, which) == 0.0 || (rigid && !which.normal && which.far) {
                     continue;
                 }
                 if !difference {
