@@ -418,6 +418,9 @@ pub struct DragCheck {
     db: Vec<f64>,
     /// [`Self::motion_scale`] of the last [`Self::velocities`].
     scale: f64,
+    /// Each node's sums of |u_x| and of |u_y| over the coefficients, from the last
+    /// [`Self::velocities`], for [`Self::one_signed`]'s bounds.
+    abs_sums: Vec<[f64; 2]>,
     terms: usize,
 }
 
@@ -544,6 +547,7 @@ impl DragCheck {
             db: vec![0.0; len],
             sign_changes: crate::events::SignChanges::new(len - 1),
             scale: 0.0,
+            abs_sums: vec![[0.0; 2]; links + 1],
             terms,
         }
     }
@@ -596,9 +600,12 @@ impl DragCheck {
         }
         // The motion's scale, once per set of velocities.
         let mut scale = 0.0f64;
-        for (vx, vy) in self.vx.chunks_exact(len).zip(self.vy.chunks_exact(len)) {
+        let nodes = self.vx.chunks_exact(len).zip(self.vy.chunks_exact(len));
+        for ((vx, vy), sums) in nodes.zip(&mut self.abs_sums) {
             let s: f64 = vx.iter().zip(vy).map(|(x, y)| x.abs() + y.abs()).sum();
             scale = scale.max(s);
+            let abs_sum = |c: &[f64]| c.iter().map(|v| v.abs()).sum::<f64>();
+            *sums = [abs_sum(vx), abs_sum(vy)];
         }
         self.scale = scale;
     }
@@ -769,12 +776,8 @@ impl DragCheck {
                     difference = true;
                     let abs_sum = |c: &[f64]| c.iter().map(|v| v.abs()).sum::<f64>();
                     sums[0] = [abs_sum(&self.da[..len]), abs_sum(&self.db[..len])];
-                    for (side, k) in [(1, l), (2, l + 1)] {
-                        sums[side] = [
-                            abs_sum(&self.vx[k * len..(k + 1) * len]),
-                            abs_sum(&self.vy[k * len..(k + 1) * len]),
-                        ];
-                    }
+                    sums[1] = self.abs_sums[l];
+                    sums[2] = self.abs_sums[l + 1];
                 }
                 let s = series.drag.signs[4 * l + e];
                 if s != 0.0 && self.one_signed(props.inv_a[l], l, which, &sums, s, zero) {

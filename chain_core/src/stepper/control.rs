@@ -52,18 +52,11 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
             self.resume = Some(step);
             step = stop - t0;
         }
+        let mut carried = None;
         if self.equations.length_dependent() {
-            step = self.drag_crossing(t0, tolerance, step)?;
+            (step, carried) = self.drag_crossing(t0, tolerance, step)?;
         }
-        let (equations, constants) = (&mut self.equations, &self.constants);
-        let checked = shorten_until_accepted_with(
-            shape,
-            &mut self.series,
-            |s| equations.residual(shape, s, constants),
-            tolerance,
-            step,
-            min_step,
-        );
+        let checked = self.check(carried, tolerance, step, min_step);
         self.stats.rejected += u64::from(checked.rejections);
         let mut step = checked.step;
         if !checked.accepted {
@@ -90,6 +83,35 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
 }
 
 impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
+    /// The residual check at `step` ([`shorten_until_accepted_with`]), or its result when a
+    /// carried crossing's residual was checked at this length already.
+    fn check(
+        &mut self,
+        carried: Option<Residual>,
+        tolerance: f64,
+        step: f64,
+        min_step: f64,
+    ) -> Checked {
+        if let Some(residual) = carried {
+            return Checked {
+                accepted: true,
+                step,
+                rejections: 0,
+                residual,
+            };
+        }
+        let shape = self.kernel.shape();
+        let (equations, constants) = (&mut self.equations, &self.constants);
+        shorten_until_accepted_with(
+            shape,
+            &mut self.series,
+            |s| equations.residual(shape, s, constants),
+            tolerance,
+            step,
+            min_step,
+        )
+    }
+
     /// With drag: the series at `step`, the drag's branches re-chosen there if a start from
     /// rest asks it, and the step's length after its first crossing. Where a relative
     /// velocity changes sign (effects::drag, "Zero crossings"), the crossing is carried
@@ -97,28 +119,34 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
     /// tolerance: the frozen branch's error is within it. Otherwise the step ends where
     /// that error, growing as the square of the time past the crossing, would meet the
     /// tolerance (the residual check verifies it, shortening if need be); at the crossing
-    /// itself when carrying is off (docs/physics.md, "Crossings inside a step").
-    fn drag_crossing(&mut self, t0: f64, tolerance: f64, step: f64) -> Result<f64, StepError> {
+    /// itself when carrying is off (docs/physics.md, "Crossings inside a step"). Returns
+    /// the length, and the residual there when the crossing was carried (checked already).
+    fn drag_crossing(
+        &mut self,
+        t0: f64,
+        tolerance: f64,
+        step: f64,
+    ) -> Result<(f64, Option<Residual>), StepError> {
         let shape = self.kernel.shape();
         rescale_in(shape, &mut self.series, step);
         self.resolve_drag(t0)?;
         let Some(tau) = self.equations.cut(&self.series, Cut::BeforeCheck) else {
-            return Ok(step);
+            return Ok((step, None));
         };
-        let r = self
+        let residual = self
             .equations
-            .residual(shape, &self.series, &self.constants)
-            .max();
+            .residual(shape, &self.series, &self.constants);
+        let r = residual.max();
         if self.carry_crossings && r <= tolerance {
             self.stats.crossings_carried += 1;
-            return Ok(step);
+            return Ok((step, Some(residual)));
         }
         self.stats.drag_crossings += 1;
         if self.carry_crossings && r.is_finite() {
             let past = (1.0 - tau) * 0.5 * (tolerance / r).sqrt();
-            return Ok(step * (tau + past));
+            return Ok((step * (tau + past), None));
         }
-        Ok(step * tau)
+        Ok((step * tau, None))
     }
 
     /// Jorba and Zou's length for the subinterval just solved, and the trial it grows
