@@ -24,6 +24,8 @@
 //! correction) is computed again from the state at that time, not from the last result;
 //! a step that fails leaves the line as it was before the call.
 
+mod span;
+
 use crate::expr::Expr;
 use crate::initial::initial_state;
 use crate::kernel::Kernel;
@@ -31,6 +33,7 @@ use crate::model::{EndMotion, InitialSpec, Model, SceneError, Side};
 use crate::numerics::TimePolynomial;
 use crate::stepper::{SolverSettings, StepError, Stepper, Stepping};
 use crate::unilateral::Event;
+use span::{Bounds, History, Retry};
 
 /// Why a coupling call failed. The line's state is then what it was before the call.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -87,7 +90,7 @@ pub enum CouplingError {
 pub const MAX_SUBINTERVALS: u64 = 20_000;
 
 /// The saved state's format: raised whenever what [`CoupledLine::to_bytes`] writes changes.
-pub const STATE_FORMAT: u32 = 1;
+pub const STATE_FORMAT: u32 = 2;
 
 /// What [`CoupledLine::to_bytes`] writes (postcard-encoded): a header naming the format,
 /// the crate version and the line, then the line's time, last sample and stepper state.
@@ -101,6 +104,7 @@ struct Saved {
     sample: Sample,
     stepper: crate::stepper::StepperState,
     events: Vec<Event>,
+    spanning: Spanning,
 }
 
 /// The first bytes of a saved state.
@@ -119,6 +123,29 @@ pub struct StepOutput {
     pub subintervals: u64,
 }
 
+/// A spanning subinterval's state ([`span`]): the host's last samples, the path the last
+/// subinterval was solved on while the host's samples stay on it, and when to try again.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+struct Spanning {
+    history: History,
+    /// The extrapolated path of the subinterval that spans the line's time, if one does.
+    path: Option<[TimePolynomial; 2]>,
+    /// Host samples found on that path.
+    held: u32,
+    retry: Retry,
+}
+
+impl Spanning {
+    fn new() -> Self {
+        Self {
+            history: History::new(),
+            path: None,
+            held: 0,
+            retry: Retry::new(),
+        }
+    }
+}
+
 /// A sample of the coupled end: position, velocity and, if the host gave it, acceleration.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 struct Sample {
@@ -135,17 +162,35 @@ pub struct Checkpoint<K: Kernel + Clone> {
     stepper: Stepper<K>,
     /// Events not yet given to the host (those of the start, until the first step).
     events: Vec<Event>,
+    spanning: Spanning,
+    /// Which contents the stepper holds: a number no other contents had, taken
+    /// ([`fresh_generation`]) before each change of the stepper, so that two checkpoints
+    /// of equal generation hold equal steppers and copying one onto the other can skip the
+    /// stepper (a host step answered from a span changes nothing in it).
+    generation: u64,
+}
+
+/// A generation no stepper contents had before ([`Checkpoint::generation`]): a count shared
+/// by every line of the process, so that a line's clone never reuses its original's.
+fn fresh_generation() -> u64 {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static NEXT: AtomicU64 = AtomicU64::new(1);
+    NEXT.fetch_add(1, Ordering::Relaxed)
 }
 
 impl<K: Kernel + Clone> Checkpoint<K> {
     /// Takes `other`'s state without allocating (events aside: none between steps but
-    /// the start's).
+    /// the start's), its stepper only if its generation differs.
     fn copy_from(&mut self, other: &Checkpoint<K>) {
         self.t = other.t;
         self.sample = other.sample;
-        self.stepper.copy_from(&other.stepper);
+        if self.generation != other.generation {
+            self.stepper.copy_from(&other.stepper);
+            self.generation = other.generation;
+        }
         self.events.clear();
         self.events.extend_from_slice(&other.events);
+        self.spanning = other.spanning;
     }
 }
 
@@ -177,6 +222,10 @@ pub struct CoupledLine<K: Kernel + Clone> {
     /// Whether host steps shorter than the series' reach are solved with the terms that
     /// fit them ([`Stepper::with_order_fitting`]).
     fitting: bool,
+    /// Whether a subinterval may span several host steps ([`CoupledLine::with_spanning`]).
+    spanning: bool,
+    /// The stepper before a spanning subinterval's try, to go back to when it fails.
+    rewind: Option<Stepper<K>>,
 }
 
 impl<K: Kernel + Clone> CoupledLine<K> {
@@ -208,6 +257,8 @@ impl<K: Kernel + Clone> CoupledLine<K> {
                 })
             }),
             fitting: true,
+            spanning: true,
+            rewind: None,
         })
     }
 
@@ -216,6 +267,14 @@ impl<K: Kernel + Clone> CoupledLine<K> {
     /// subinterval with all M, for comparisons). Takes effect at [`CoupledLine::init`].
     pub fn with_order_fitting(mut self, on: bool) -> Self {
         self.fitting = on;
+        self
+    }
+
+    /// Whether a subinterval may span several host steps when they are much shorter than
+    /// the series' reach (on by default; off: each host step ends a subinterval). See
+    /// docs/coupling.md, "Spanning subintervals".
+    pub fn with_spanning(mut self, on: bool) -> Self {
+        self.spanning = on;
         self
     }
 
@@ -272,11 +331,16 @@ impl<K: Kernel + Clone> CoupledLine<K> {
         let mut probe = stepper.clone();
         probe.advance()?;
         probe.dense().pin_forces(0.0, &mut self.start_forces);
+        let sample = Sample { x, xd, xdd };
+        let mut spanning = Spanning::new();
+        spanning.history.push(0.0, sample);
         self.state = Some(Checkpoint {
             t: 0.0,
-            sample: Sample { x, xd, xdd },
+            sample,
             stepper,
             events,
+            spanning,
+            generation: fresh_generation(),
         });
         self.spare_buffers();
         Ok(end_force(self.side, &self.start_forces))
@@ -336,13 +400,13 @@ impl<K: Kernel + Clone> CoupledLine<K> {
             }
             None => self.scratch.insert(from.clone()),
         };
-        let output = advance(
-            self.side,
-            &mut self.forces,
-            run,
-            t + dt,
-            Sample { x, xd, xdd },
-        )?;
+        let mut context = StepContext {
+            side: self.side,
+            forces: &mut self.forces,
+            rewind: self.rewind.as_mut().filter(|_| self.spanning),
+            limits: span_limits(&self.model, &self.settings),
+        };
+        let output = advance(&mut context, run, t + dt, Sample { x, xd, xdd })?;
         // The computed state becomes the line's; the one it started from, the previous.
         self.last_step = Some((repeat, self.has_previous));
         if !repeat {
@@ -444,6 +508,10 @@ impl<K: Kernel + Clone> CoupledLine<K> {
                 None => *spare = Some(state.clone()),
             }
         }
+        match &mut self.rewind {
+            Some(r) => r.copy_from(&state.stepper),
+            None => self.rewind = Some(state.stepper.clone()),
+        }
     }
 
     /// The line's whole state, to give back to [`CoupledLine::restore`].
@@ -473,6 +541,7 @@ impl<K: Kernel + Clone> CoupledLine<K> {
             sample: state.sample,
             stepper: state.stepper.state(),
             events: state.events.clone(),
+            spanning: state.spanning,
         };
         postcard::to_allocvec(&saved).map_err(|e| CouplingError::BadState(e.to_string()))
     }
@@ -521,6 +590,8 @@ impl<K: Kernel + Clone> CoupledLine<K> {
             sample: saved.sample,
             stepper,
             events: saved.events,
+            spanning: saved.spanning,
+            generation: fresh_generation(),
         });
         self.spare_buffers();
         Ok(())
@@ -553,15 +624,174 @@ impl<K: Kernel + Clone> CoupledLine<K> {
     }
 }
 
-/// Runs `run` to `t_end`, the coupled end following the Hermite interpolant from
-/// `run`'s sample to `end`.
-fn advance<K: Kernel + Clone>(
+/// What a step needs beside the state it runs on.
+struct StepContext<'a, K: Kernel + Clone> {
     side: Side,
-    forces: &mut [[f64; 2]],
+    /// Pin forces of every node at the step's end.
+    forces: &'a mut [[f64; 2]],
+    /// The buffer a spanning subinterval's try is undone from; none without spanning.
+    rewind: Option<&'a mut Stepper<K>>,
+    /// The tolerance, the link's length and gravity, for the spanning bounds ([`Bounds`]);
+    /// none with fixed subintervals (no spanning).
+    limits: Option<[f64; 3]>,
+}
+
+/// The tolerance, link length and gravity of [`StepContext::limits`].
+fn span_limits(model: &Model, settings: &SolverSettings) -> Option<[f64; 3]> {
+    match settings.stepping {
+        Stepping::Adaptive { tolerance, .. } => {
+            Some([tolerance, model.chain.link_length(), model.chain.gravity])
+        }
+        Stepping::Fixed { .. } => None,
+    }
+}
+
+/// Runs `run` to `t_end`, the coupled end reaching `end` there: on the spanning
+/// subinterval's path while the host's sample is on it ([`follow_span`]), on a new one
+/// if it can span the host's steps ([`start_span`]), else along the Hermite interpolant
+/// from `run`'s sample to `end` ([`along_samples`]).
+fn advance<K: Kernel + Clone>(
+    context: &mut StepContext<'_, K>,
     run: &mut Checkpoint<K>,
     t_end: f64,
     end: Sample,
 ) -> Result<StepOutput, CouplingError> {
+    let output = match follow_span(context, run, t_end, &end) {
+        Some(output) => output,
+        None => match start_span(context, run, t_end, &end) {
+            Some(output) => output,
+            None => {
+                run.spanning.retry.tick();
+                along_samples(context, run, t_end, end)?
+            }
+        },
+    };
+    run.spanning.history.push(t_end, end);
+    Ok(output)
+}
+
+/// The step's answer from the last subinterval's dense output at `t_end` (the coupled
+/// end's pin force alone), the line's end then at `sample`, with the step's events.
+fn answer<K: Kernel + Clone>(
+    context: &mut StepContext<'_, K>,
+    run: &mut Checkpoint<K>,
+    t_end: f64,
+    sample: Sample,
+    subintervals: u64,
+) -> StepOutput {
+    let (t0, _) = run.stepper.span();
+    let tau = ((t_end - t0) / run.stepper.step()).clamp(0.0, 1.0);
+    let k = match context.side {
+        Side::Left => 0,
+        Side::Right => context.forces.len() - 1,
+    };
+    let end = run.stepper.dense().pin_force(tau, k);
+    run.t = t_end;
+    run.sample = sample;
+    let s = sign(context.side);
+    StepOutput {
+        force: [s * end[0], s * end[1]],
+        impulse: [0.0; 2],
+        events: std::mem::take(&mut run.events),
+        subintervals,
+    }
+}
+
+/// The line's end on `path` at `t`, as a sample (with its acceleration when the host
+/// gives accelerations, so that the next Hermite step is quintic as the host's are).
+fn on_path_sample(path: &[TimePolynomial; 2], t: f64, accelerations: bool) -> Sample {
+    let [x, y] = span::kinematics(path, t);
+    Sample {
+        x: [x[0], y[0]],
+        xd: [x[1], y[1]],
+        xdd: accelerations.then_some([x[2], y[2]]),
+    }
+}
+
+/// With a spanning subinterval past the line's time: the step's answer from its dense
+/// output when the host's sample at `t_end` is on its path within the bounds and inside
+/// it. Otherwise the subinterval ends at the line's time ([`Stepper::truncate_at`]: the
+/// last sample that was on the path) and None.
+fn follow_span<K: Kernel + Clone>(
+    context: &mut StepContext<'_, K>,
+    run: &mut Checkpoint<K>,
+    t_end: f64,
+    end: &Sample,
+) -> Option<StepOutput> {
+    let path = run.spanning.path?;
+    let [tolerance, link, gravity] = context.limits?;
+    let (t0, t1) = run.stepper.span();
+    let (_, last) = run.spanning.history.newest()?;
+    let bounds = Bounds::new(tolerance, link, gravity, t1 - t0);
+    let inside = t_end <= t1 || same_time(t_end, t1);
+    if inside && span::on_path(&path, &bounds, (run.t, last), t_end, end) {
+        run.spanning.held += 1;
+        let sample = on_path_sample(&path, t_end, end.xdd.is_some());
+        return Some(answer(context, run, t_end, sample, 0));
+    }
+    if run.spanning.held >= 2 {
+        run.spanning.retry.held();
+    }
+    run.generation = fresh_generation();
+    run.stepper.truncate_at(run.t);
+    run.spanning.path = None;
+    run.spanning.held = 0;
+    None
+}
+
+/// A spanning subinterval from the line's time, on the path extrapolated from the host's
+/// samples ([`span::extrapolated`]), when the series' reach spans [`span::MIN_SPAN`] host
+/// steps of this one's length, no earlier failure asks to wait, and the subinterval
+/// reaches `t_end` without an event with the host's sample there on its path. Otherwise
+/// the stepper is as it was and None.
+fn start_span<K: Kernel + Clone>(
+    context: &mut StepContext<'_, K>,
+    run: &mut Checkpoint<K>,
+    t_end: f64,
+    end: &Sample,
+) -> Option<StepOutput> {
+    let [tolerance, link, gravity] = context.limits?;
+    let stepper = &mut run.stepper;
+    let ready = run.spanning.retry.wait == 0
+        && stepper.stats().accepted > 0
+        && same_time(stepper.next_start(), run.t);
+    let trial = stepper.trial_step();
+    if !ready || trial < span::MIN_SPAN * (t_end - run.t) {
+        return None;
+    }
+    let path = span::extrapolated(&run.spanning.history, run.t, &run.sample, trial)?;
+    let (_, last) = run.spanning.history.newest()?;
+    let rewind = context.rewind.as_deref_mut()?;
+    rewind.copy_from(stepper);
+    run.generation = fresh_generation();
+    stepper.set_end_path(context.side, path);
+    stepper.stop_at(None);
+    let solved = stepper.advance().is_ok();
+    // Events (drained either way: a failed try's must not reach the next step).
+    let quiet = stepper.drain_events().is_empty();
+    let (t0, t1) = stepper.span();
+    let bounds = Bounds::new(tolerance, link, gravity, t1 - t0);
+    let inside = t_end <= t1 || same_time(t_end, t1);
+    if solved && quiet && inside && span::on_path(&path, &bounds, (run.t, last), t_end, end) {
+        run.spanning.path = Some(path);
+        run.spanning.held = 1;
+        let sample = on_path_sample(&path, t_end, end.xdd.is_some());
+        return Some(answer(context, run, t_end, sample, 1));
+    }
+    run.stepper.copy_from(rewind);
+    run.spanning.retry.failed();
+    None
+}
+
+/// Runs `run` to `t_end`, the coupled end following the Hermite interpolant from
+/// `run`'s sample to `end`.
+fn along_samples<K: Kernel + Clone>(
+    context: &mut StepContext<'_, K>,
+    run: &mut Checkpoint<K>,
+    t_end: f64,
+    end: Sample,
+) -> Result<StepOutput, CouplingError> {
+    let (side, forces) = (context.side, &mut *context.forces);
     let start = run.sample;
     let quintic = start.xdd.is_some() && end.xdd.is_some();
     let path = |i: usize| {
@@ -574,6 +804,7 @@ fn advance<K: Kernel + Clone>(
         )
     };
     let (px, py) = (path(0), path(1));
+    run.generation = fresh_generation();
     let stepper = &mut run.stepper;
     stepper.set_end_path(side, [px, py]);
     stepper.stop_at(Some(t_end));

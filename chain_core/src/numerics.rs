@@ -117,6 +117,7 @@ pub fn scale_orders(c: &mut [f64], stride: usize, powers: &[f64]) {
 /// path of a coupled end over one host step (a Hermite interpolant,
 /// [`TimePolynomial::hermite`]), which the stepper turns into each subinterval's series.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "std", derive(serde::Serialize, serde::Deserialize))]
 pub struct TimePolynomial {
     pub origin: f64,
     pub c: [f64; 6],

@@ -10,13 +10,16 @@
 //! * `hanging`: the shipped hanging line (`scenes/hanging_line.toml`: two segments, a clump,
 //!   drag in a current, a free end), its top end moving 1.5 m and 0.8 m.
 //!
-//! For host steps of 5, 25 and 100 ms over `--duration` seconds, each line runs with the
-//! fitted orders and without (all M in every subinterval), in alternation, the best of
-//! three wall times kept. Both are compared with a run of the same host steps at a
-//! tolerance 1000 times smaller with all M (the line's converged answer for that host
-//! path): the largest fairlead force difference over the largest force. `--only
-//! CASE,DT,fit|all` runs one variant once and prints its subintervals, for instruction
-//! counts under callgrind (`bench/coupled_cost.sh`, counting inside [`host_steps`]).
+//! For host steps of 5, 25 and 100 ms over `--duration` seconds, each line runs in three
+//! ways, in alternation, the best of three wall times kept: with subintervals spanning
+//! several host steps and the fitted orders (`span`, the default), with each host step a
+//! subinterval of fitted orders (`fit`), and with all M in every subinterval (`all`).
+//! Each is compared with a run of the same host steps at a tolerance 1000 times smaller
+//! with all M and no spanning (the line's converged answer for that host path): the
+//! largest fairlead force difference over the largest force. `--only
+//! CASE,DT,span|fit|all` runs one variant once and prints its subintervals, for
+//! instruction counts under callgrind (`bench/coupled_cost.sh`, counting inside
+//! [`host_steps`]).
 
 use std::time::Instant;
 
@@ -120,16 +123,36 @@ struct Ran {
     fallbacks: u64,
 }
 
+/// How a coupled run's subintervals are taken: spanning host steps (with fitted orders),
+/// one per host step with fitted orders, or one per host step with all M.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Variant {
+    Span,
+    Fit,
+    All,
+}
+
+impl Variant {
+    fn parse(name: &str) -> Option<Self> {
+        match name {
+            "span" => Some(Self::Span),
+            "fit" => Some(Self::Fit),
+            "all" => Some(Self::All),
+            _ => None,
+        }
+    }
+}
+
 /// Drives `scene`'s coupled line on its hand-written kernel with host steps of `dt` for
-/// `duration` seconds, the orders fitted when `fit`: the fairlead force after each step.
-/// The one function `bench/coupled_cost.sh` counts the instructions of.
+/// `duration` seconds, its subintervals taken as `variant` says: the fairlead force after
+/// each step. The one function `bench/coupled_cost.sh` counts the instructions of.
 #[inline(never)]
 pub fn host_steps(
     scene: &Scene,
     motion: Motion,
     dt: f64,
     duration: f64,
-    fit: bool,
+    variant: Variant,
 ) -> Result<(Vec<[f64; 2]>, [u64; 3]), String> {
     let m = scene.solver.terms;
     let ran = if scene.model.has_extra_effects() {
@@ -142,7 +165,7 @@ pub fn host_steps(
             motion,
             dt,
             duration,
-            fit,
+            variant,
         )
     } else {
         drive(
@@ -154,7 +177,7 @@ pub fn host_steps(
             motion,
             dt,
             duration,
-            fit,
+            variant,
         )
     }?;
     Ok((ran.forces, [ran.subintervals, ran.fitted, ran.fallbacks]))
@@ -165,9 +188,12 @@ fn drive<K: Kernel + Clone>(
     motion: Motion,
     dt: f64,
     duration: f64,
-    fit: bool,
+    variant: Variant,
 ) -> Result<Ran, String> {
-    let mut line = line.map_err(|e| e.to_string())?.with_order_fitting(fit);
+    let mut line = line
+        .map_err(|e| e.to_string())?
+        .with_order_fitting(variant != Variant::All)
+        .with_spanning(variant == Variant::Span);
     let (x, v, a) = motion(0.0);
     line.init_with_acceleration(x, v, Some(a))
         .map_err(|e| e.to_string())?;
@@ -239,14 +265,15 @@ fn free_steps<K: Kernel>(
     Ok(steps)
 }
 
-/// `--only CASE,DT,fit|all` (or `CASE,free,-`: the free run): one run, its subintervals.
-fn only(spec: &str, duration: f64) -> Result<(), String> {
+/// `--only CASE,DT,span|fit|all` (or `CASE,free,-`: the free run): one run, its
+/// subintervals.
+fn only(spec: &str, duration: f64, tolerance: Option<f64>) -> Result<(), String> {
     let parts: Vec<&str> = spec.split(',').collect();
     let [name, dt, variant] = parts[..] else {
         return Err(format!("--only {spec}: CASE,DT,VARIANT"));
     };
     if dt == "free" {
-        let (scene, _) = case(name, None, true)?;
+        let (scene, _) = case(name, tolerance, true)?;
         let steps = free_run(&scene, duration)?;
         println!("subintervals {steps} fitted 0 fallbacks 0");
         return Ok(());
@@ -254,13 +281,10 @@ fn only(spec: &str, duration: f64) -> Result<(), String> {
     let dt: f64 = dt
         .parse()
         .map_err(|_| format!("--only {spec}: DT is a number (s)"))?;
-    let fit = match variant {
-        "fit" => true,
-        "all" => false,
-        other => return Err(format!("--only {spec}: variant `{other}`: fit or all")),
-    };
-    let (scene, motion) = case(name, None, false)?;
-    let (_, counts) = host_steps(&scene, motion, dt, duration, fit)?;
+    let variant = Variant::parse(variant)
+        .ok_or_else(|| format!("--only {spec}: variant `{variant}`: span, fit or all"))?;
+    let (scene, motion) = case(name, tolerance, false)?;
+    let (_, counts) = host_steps(&scene, motion, dt, duration, variant)?;
     println!(
         "subintervals {} fitted {} fallbacks {}",
         counts[0], counts[1], counts[2]
@@ -268,44 +292,44 @@ fn only(spec: &str, duration: f64) -> Result<(), String> {
     Ok(())
 }
 
-pub fn run(only_spec: Option<&str>, duration: f64) -> Result<(), String> {
+pub fn run(only_spec: Option<&str>, duration: f64, tolerance: Option<f64>) -> Result<(), String> {
     if let Some(spec) = only_spec {
-        return only(spec, duration);
+        return only(spec, duration, tolerance);
     }
     println!(
-        "| line | host step (s) | subintervals, fitted | all M | fitted with fewer terms | solved again | us per host step, fitted | all M | fitted / all | error fitted | error all M |"
+        "| line | host step (s) | subintervals, spanning | one per host step, fitted | all M | us per host step, spanning | fitted | all M | spanning / fitted | error spanning | error fitted | error all M |"
     );
-    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+    let variants = [Variant::Span, Variant::Fit, Variant::All];
     for name in ["seabed", "drag", "hanging"] {
-        let (scene, motion) = case(name, None, false)?;
+        let (scene, motion) = case(name, tolerance, false)?;
         let (reference_scene, _) = case(name, Some(1e-3 * tolerance_of(&scene)), false)?;
         for dt in HOST_STEPS {
             let steps = (duration / dt).round();
-            let (reference, _) = host_steps(&reference_scene, motion, dt, duration, false)?;
-            let (mut best_fit, mut best_all) = (f64::INFINITY, f64::INFINITY);
-            let (mut fit, mut all) = (None, None);
+            let (reference, _) = host_steps(&reference_scene, motion, dt, duration, Variant::All)?;
+            let mut best = [f64::INFINITY; 3];
+            let mut ran: [Option<(Vec<[f64; 2]>, [u64; 3])>; 3] = [None, None, None];
             for _ in 0..3 {
-                let started = Instant::now();
-                let f = host_steps(&scene, motion, dt, duration, true)?;
-                best_fit = best_fit.min(started.elapsed().as_secs_f64() / steps);
-                let started = Instant::now();
-                let a = host_steps(&scene, motion, dt, duration, false)?;
-                best_all = best_all.min(started.elapsed().as_secs_f64() / steps);
-                fit = Some(f);
-                all = Some(a);
+                for (i, variant) in variants.into_iter().enumerate() {
+                    let started = Instant::now();
+                    let r = host_steps(&scene, motion, dt, duration, variant)?;
+                    best[i] = best[i].min(started.elapsed().as_secs_f64() / steps);
+                    ran[i] = Some(r);
+                }
             }
-            let ((ffit, counts), (fall, all_counts)) = (fit.expect("ran"), all.expect("ran"));
+            let [span, fit, all] = ran.map(|r| r.expect("ran"));
             println!(
-                "| {name} | {dt} | {} | {} | {} | {} | {:.1} | {:.1} | {:.2} | {:.1e} | {:.1e} |",
-                counts[0],
-                all_counts[0],
-                counts[1],
-                counts[2],
-                best_fit * 1e6,
-                best_all * 1e6,
-                best_fit / best_all,
-                relative_error(&ffit, &reference),
-                relative_error(&fall, &reference),
+                "| {name} | {dt} | {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {:.1e} | {:.1e} | {:.1e} |",
+                span.1[0],
+                fit.1[0],
+                all.1[0],
+                best[0] * 1e6,
+                best[1] * 1e6,
+                best[2] * 1e6,
+                best[0] / best[1],
+                relative_error(&span.0, &reference),
+                relative_error(&fit.0, &reference),
+                relative_error(&all.0, &reference),
             );
         }
     }

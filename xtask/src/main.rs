@@ -84,13 +84,16 @@ enum Command {
     /// What a coupled line's host steps cost with the orders that fit them and with all M:
     /// three lines at host steps of 5, 25 and 100 ms.
     CoupledCost {
-        /// One variant, CASE,DT,VARIANT (seabed, drag or hanging; host step in s; fit or
-        /// all), run once (for callgrind: bench/coupled_cost.sh).
+        /// One variant, CASE,DT,VARIANT (seabed, drag or hanging; host step in s; span,
+        /// fit or all), run once (for callgrind: bench/coupled_cost.sh).
         #[arg(long)]
         only: Option<String>,
         /// Simulated time (s).
         #[arg(long, default_value_t = 20.0)]
         duration: f64,
+        /// Every line's tolerance instead of its scene's.
+        #[arg(long)]
+        tolerance: Option<f64>,
     },
     /// Drag crossings carried inside a subinterval against crossings that end it: two
     /// lines at tolerances 1e-5, 1e-7, 1e-9, subintervals and errors side by side.
@@ -510,7 +513,11 @@ fn main() -> ExitCode {
         Command::Test => test_all(),
         Command::Effects => effects::run(),
         Command::DragCost { only, duration } => drag_cost::run(only.as_deref(), duration),
-        Command::CoupledCost { only, duration } => coupled_cost::run(only.as_deref(), duration),
+        Command::CoupledCost {
+            only,
+            duration,
+            tolerance,
+        } => coupled_cost::run(only.as_deref(), duration, tolerance),
         Command::Crossings { duration } => crossings::run_report(duration),
         Command::ReportSpeed => report_speed::report(),
         Command::Layers => layers::report(&root()),

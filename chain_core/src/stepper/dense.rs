@@ -73,6 +73,13 @@ impl<const D: usize> Dense<'_, D> {
         }
     }
 
+    /// Node k's pin force (N) at tau ([`Dense::pin_forces`] for one node: a coupled end's
+    /// force without the others').
+    pub fn pin_force(&self, tau: f64, k: usize) -> [f64; D] {
+        let scale = self.force_scale();
+        per_coordinate(|i| scale * horner(self.series.node_force(i, k), tau))
+    }
+
     /// Bed reactions (N, upward) of every node at tau into `out` (zero off the bed; nothing
     /// without a seabed).
     pub fn reactions(&self, tau: f64, out: &mut [f64]) {

@@ -634,6 +634,37 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
         Ok(())
     }
 
+    /// The length the next tolerance-driven subinterval is tried with (s): the last one's,
+    /// or the length before a cut or a stop shortened it.
+    pub fn trial_step(&self) -> f64 {
+        self.resume.unwrap_or(self.step)
+    }
+
+    /// Ends the last solved subinterval at `t` instead of its end (its start < `t` < its
+    /// end), so that the next one starts from the state at `t`: its series are rescaled to
+    /// the shorter length ([`rescale_in`]: the same Taylor series, read over less time).
+    /// A one-sided event found at its old end is dropped (the next subinterval finds it
+    /// again if it still happens), and the next one is tried with the length before. For a
+    /// coupled line whose host has left the path a subinterval was solved on
+    /// ([`crate::coupling`], "Spanning subintervals"). Tolerance-driven steps only: with
+    /// fixed steps, or `t` outside the subinterval, nothing changes and it returns false.
+    pub fn truncate_at(&mut self, t: f64) -> bool {
+        let Stepping::Adaptive { .. } = self.stepping else {
+            return false;
+        };
+        if !(self.solved && t > self.t0 && t < self.t_next) {
+            return false;
+        }
+        let trial = self.trial_step();
+        let step = t - self.t0;
+        rescale_in(self.kernel.shape(), &mut self.series, step);
+        self.step = step;
+        self.t_next = t;
+        self.resume = Some(trial.max(step));
+        self.equations.set_pending(None);
+        true
+    }
+
     /// Dense output of the last solved subinterval at local time tau in [0, 1].
     pub fn dense(&self) -> Dense<'_, D> {
         Dense {

@@ -10,7 +10,7 @@
 
 use crate::common;
 
-use chain_core::coupling::{CoupledLine, CouplingError};
+use chain_core::coupling::{CoupledLine, CouplingError, StepOutput};
 use chain_core::effects::EffectKernel;
 use chain_core::kernel::GenericKernel;
 use chain_core::scene::Scene;
@@ -428,7 +428,8 @@ fn short_host_steps_take_the_terms_that_fit_them() {
         let kernel = EffectKernel::for_model(&s.model, s.solver.terms);
         let mut line = CoupledLine::new(&s.model, &s.solver, kernel)
             .expect("coupled")
-            .with_order_fitting(fit);
+            .with_order_fitting(fit)
+            .with_spanning(false);
         let (x0, v0, a0) = heave(0.0);
         line.init_with_acceleration(x0, v0, Some(a0)).expect("init");
         let dt = 0.005;
@@ -465,4 +466,163 @@ fn short_host_steps_take_the_terms_that_fit_them() {
         worst <= 1e-8 * scale,
         "largest force difference {worst} N of {scale} N"
     );
+}
+
+/// The seabed scene's heave with a jerk at t = 1 s: from then on the fairlead's vertical
+/// acceleration is 0.3 m/s^2 higher (a host whose motion suddenly changes).
+fn jerked_heave(t: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
+    let (mut x, mut v, mut a) = heave(t);
+    let s = (t - 1.0).max(0.0);
+    x[1] += 0.15 * s * s;
+    v[1] += 0.3 * s;
+    if t >= 1.0 {
+        a[1] += 0.3;
+    }
+    (x, v, a)
+}
+
+/// Subintervals that span host steps ("Spanning subintervals", docs/coupling.md): the
+/// seabed line (tolerance 1e-9) at host steps of 5 ms for 2 s, its fairlead heaving with a
+/// jerk at 1 s, the host giving accelerations and not. The yardstick is the host's true
+/// path: the same host steps with accelerations at tolerance 1e-12, each a subinterval.
+/// * With accelerations the fairlead force with spanning is within 2e-9 of the largest
+///   force (twice the tolerance: the bounds let the end's acceleration differ from the
+///   host's by tol g, which moves the force by tol times the weight of the line the end
+///   carries; measured 1.0e-9, where each host step a subinterval gives 5e-12).
+/// * Without accelerations, before the jerk, within 2e-9 too (measured 1.2e-9; each host
+///   step a subinterval, on cubic Hermite steps whose accelerations are the cubic's, 3e-8).
+///   Over the whole run both are 3 % off at the jerk, which a host without accelerations
+///   does not show: spanning no further than 1.001 times the steps without.
+///
+/// Spanning takes under a third of the subintervals (measured 79 and 84 of 401), with the
+/// same events step by step.
+#[test]
+fn subintervals_span_host_steps_and_follow_a_jerk() {
+    let s = scene(&coupled_seabed());
+    let mut reference_solver = s.solver;
+    if let chain_core::stepper::Stepping::Adaptive { tolerance, .. } =
+        &mut reference_solver.stepping
+    {
+        *tolerance = 1e-12;
+    }
+    let run = |solver: &chain_core::stepper::SolverSettings, span: bool, acc: bool| {
+        let kernel = EffectKernel::for_model(&s.model, s.solver.terms);
+        let line = CoupledLine::new(&s.model, solver, kernel).expect("coupled");
+        drive_jerked(line.with_spanning(span), acc, 400)
+    };
+    let reference = run(&reference_solver, false, true);
+    let scale = reference
+        .iter()
+        .flat_map(|o| o.force)
+        .fold(0.0f64, |m, f| m.max(f.abs()));
+    let error = |outputs: &[StepOutput], steps: usize| {
+        outputs
+            .iter()
+            .zip(&reference)
+            .take(steps)
+            .flat_map(|(p, q)| [0, 1].map(|i| (p.force[i] - q.force[i]).abs()))
+            .fold(0.0f64, f64::max)
+            / scale
+    };
+    let count = |o: &[StepOutput]| -> u64 { o.iter().map(|o| o.subintervals).sum() };
+    let events = |o: &[StepOutput]| -> Vec<usize> { o.iter().map(|o| o.events.len()).collect() };
+    for acc in [true, false] {
+        let spanning = run(&s.solver, true, acc);
+        let each = run(&s.solver, false, acc);
+        // Before the jerk (190 steps: to 0.95 s) without accelerations, all of it with.
+        let steps = if acc { 400 } else { 190 };
+        let (e_span, e_each) = (error(&spanning, steps), error(&each, steps));
+        assert!(
+            e_span <= 2e-9,
+            "acc {acc}: spanning error {e_span:e} (without spanning {e_each:e})"
+        );
+        if !acc {
+            let (all_span, all_each) = (error(&spanning, 400), error(&each, 400));
+            assert!(
+                all_span <= 1.001 * all_each,
+                "the whole run: spanning {all_span:e}, without {all_each:e}"
+            );
+        }
+        assert!(
+            3 * count(&spanning) < count(&each),
+            "acc {acc}: {} subintervals spanning, {} without",
+            count(&spanning),
+            count(&each)
+        );
+        assert_eq!(
+            events(&spanning),
+            events(&each),
+            "acc {acc}: the same events"
+        );
+    }
+}
+
+/// Drives `line` with [`jerked_heave`] (its accelerations when `acc`) for `steps` host steps
+/// of 5 ms from init: each step's output.
+fn drive_jerked<K: chain_core::kernel::Kernel + Clone>(
+    mut line: CoupledLine<K>,
+    acc: bool,
+    steps: usize,
+) -> Vec<StepOutput> {
+    let dt = 0.005;
+    let (x0, v0, a0) = jerked_heave(0.0);
+    line.init_with_acceleration(x0, v0, acc.then_some(a0))
+        .expect("init");
+    (0..steps)
+        .map(|k| {
+            let t = k as f64 * dt;
+            let (x, xd, xdd) = jerked_heave(t + dt);
+            line.step(t, dt, x, xd, acc.then_some(xdd)).expect("step")
+        })
+        .collect()
+}
+
+/// Inside a span (a host step answered from a subinterval solved before it, 0 subintervals
+/// of its own): a step repeated with another guess and then the right sample gives what
+/// the first call gave, to the last bit; a checkpoint and a saved state taken there
+/// continue to the same outputs as the uninterrupted line, to the last bit.
+#[test]
+fn spanning_steps_repeat_and_restore_bitwise() {
+    let s = scene(&coupled_seabed());
+    let kernel = || EffectKernel::for_model(&s.model, s.solver.terms);
+    let new_line = || CoupledLine::new(&s.model, &s.solver, kernel()).expect("coupled");
+    let expected = drive_jerked(new_line(), true, 300);
+    // A step inside a span, after the jerk.
+    let inside = (210..300)
+        .find(|&k| expected[k].subintervals == 0 && expected[k + 1].subintervals == 0)
+        .expect("a span after the jerk");
+    let dt = 0.005;
+    let mut a = new_line();
+    let (x0, v0, a0) = jerked_heave(0.0);
+    a.init_with_acceleration(x0, v0, Some(a0)).expect("init");
+    let (mut checkpoint, mut saved) = (None, Vec::new());
+    for (k, want) in expected.iter().enumerate() {
+        let t = k as f64 * dt;
+        if k == inside {
+            checkpoint = Some(a.checkpoint().expect("a state"));
+            saved = a.to_bytes().expect("a saved state");
+        }
+        let (x, xd, xdd) = jerked_heave(t + dt);
+        let first = a.step(t, dt, x, xd, Some(xdd)).expect("step");
+        assert_eq!(&first, want, "step {k}");
+        let guess = a
+            .step(t, dt, [x[0], x[1] + 0.01], xd, Some(xdd))
+            .expect("guess");
+        assert_ne!(guess.force, first.force);
+        let again = a.step(t, dt, x, xd, Some(xdd)).expect("corrector");
+        assert_eq!(again, first, "step {k} repeated");
+    }
+    a.restore(&checkpoint.expect("taken"));
+    let mut b = new_line();
+    b.from_bytes(&saved).expect("the saved state");
+    for (k, want) in expected.iter().enumerate().skip(inside) {
+        let t = k as f64 * dt;
+        let (x, xd, xdd) = jerked_heave(t + dt);
+        for line in [&mut a, &mut b] {
+            let out = line
+                .step(t, dt, x, xd, Some(xdd))
+                .expect("step after restore");
+            assert_eq!(&out, want, "step {k} after the restore");
+        }
+    }
 }
