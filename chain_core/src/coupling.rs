@@ -768,7 +768,11 @@ fn start_span<K: Kernel + Clone>(
     stepper.stop_at(None);
     let solved = stepper.advance().is_ok();
     // Events (drained either way: a failed try's must not reach the next step).
-    let quiet = stepper.drain_events().is_empty();
+    // A subinterval that ends at a one-sided event is not a span: the event is met by the
+    // steps on the host's own samples, as without spanning (a span's path is off them by up
+    // to the bounds, and a landing or a lift-off near its threshold, a grazing touch, turns
+    // on differences far smaller than the tolerance).
+    let quiet = stepper.drain_events().is_empty() && !stepper.ends_at_event();
     let (t0, t1) = stepper.span();
     let bounds = Bounds::new(tolerance, link, gravity, t1 - t0);
     let inside = t_end <= t1 || same_time(t_end, t1);

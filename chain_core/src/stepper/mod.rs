@@ -634,6 +634,12 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
         Ok(())
     }
 
+    /// Whether the last subinterval ended at a one-sided event (a landing, a lift-off, a
+    /// link going slack or taut) that the next one starts with.
+    pub fn ends_at_event(&self) -> bool {
+        self.equations.pending().is_some()
+    }
+
     /// The length the next tolerance-driven subinterval is tried with (s): the last one's,
     /// or the length before a cut or a stop shortened it.
     pub fn trial_step(&self) -> f64 {

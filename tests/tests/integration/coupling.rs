@@ -532,6 +532,11 @@ fn subintervals_span_host_steps_and_follow_a_jerk() {
         // Before the jerk (190 steps: to 0.95 s) without accelerations, all of it with.
         let steps = if acc { 400 } else { 190 };
         let (e_span, e_each) = (error(&spanning, steps), error(&each, steps));
+        eprintln!(
+            "accelerations {acc}: error spanning {e_span:.1e}, each host step {e_each:.1e}; subintervals {} and {}",
+            count(&spanning),
+            count(&each)
+        );
         assert!(
             e_span <= 2e-9,
             "acc {acc}: spanning error {e_span:e} (without spanning {e_each:e})"
