@@ -165,6 +165,54 @@ fn coupling_steps_do_not_allocate() {
     assert!(f[1] < 0.0, "the line pulls the fairlead down: {f:?}");
 }
 
+/// Host steps answered from subintervals that span them allocate nothing either: the seed's
+/// chain coupled as above at tolerance 1e-6 and host steps of 5 ms, with accelerations and
+/// without (the fit, the checks against the path, the truncations, the spans' tries and
+/// rewinds), 400 host steps of which most take no subinterval of their own.
+#[test]
+fn spanning_host_steps_do_not_allocate() {
+    let text = common::example1(5, 0.0125, 10.0, 0.1)
+        .replace("[right]", "[right]\ncoupled = true")
+        .replace("step = 0.0125", "tolerance = 1e-6");
+    let s = common::scene(&text);
+    let motion = |t: f64| {
+        (
+            [30.0 + 5.0 * (0.5 * t).cos(), 20.0 + 3.0 * (1.25 * t).cos()],
+            [-2.5 * (0.5 * t).sin(), -3.75 * (1.25 * t).sin()],
+            [-1.25 * (0.5 * t).cos(), -4.6875 * (1.25 * t).cos()],
+        )
+    };
+    for accelerations in [true, false] {
+        let kernel = GenericKernel::new(10, 5);
+        let mut line = chain_core::coupling::CoupledLine::new(&s.model, &s.solver, kernel)
+            .expect("a coupled scene");
+        let (x0, v0, a0) = motion(0.0);
+        line.init_with_acceleration(x0, v0, accelerations.then_some(a0))
+            .expect("init");
+        let dt = 0.005;
+        let before = allocations();
+        let mut subintervals = 0;
+        for i in 0..400 {
+            let t = i as f64 * dt;
+            let (x, xd, xdd) = motion(t + dt);
+            let out = line
+                .step(t, dt, x, xd, accelerations.then_some(xdd))
+                .expect("step");
+            subintervals += out.subintervals;
+        }
+        let after = allocations();
+        assert_eq!(
+            after - before,
+            0,
+            "allocations during 400 host steps ({accelerations})"
+        );
+        assert!(
+            subintervals < 200,
+            "{subintervals} subintervals for 400 host steps: the spans ({accelerations})"
+        );
+    }
+}
+
 /// The fixed-rate controller's case through the same driver: a generated kernel
 /// (`generated::KernelN10M5Weight`) with the seed's fixed subintervals (T = 0.0125 s, four
 /// per host step of 0.05 s), drift control on, allocates nothing per host step, and gives
