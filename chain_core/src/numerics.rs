@@ -113,14 +113,16 @@ pub fn scale_orders(c: &mut [f64], stride: usize, powers: &[f64]) {
     }
 }
 
-/// A polynomial in absolute time, p(t) = sum_i c_i (t - origin)^i, of degree at most 5: the
+/// A polynomial in absolute time, p(t) = sum_i c_i (t - origin)^i, of degree at most 7: the
 /// path of a coupled end over one host step (a Hermite interpolant,
 /// [`TimePolynomial::hermite`]), which the stepper turns into each subinterval's series.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "std", derive(serde::Serialize, serde::Deserialize))]
 pub struct TimePolynomial {
     pub origin: f64,
-    pub c: [f64; 6],
+    /// Coefficients of (t - origin)^j, j = 0 ..= 7 (a Hermite interpolant fills six; a
+    /// coupled line's spanning path, seven).
+    pub c: [f64; 8],
 }
 
 impl TimePolynomial {
@@ -128,7 +130,7 @@ impl TimePolynomial {
     pub const fn constant(v: f64) -> Self {
         Self {
             origin: 0.0,
-            c: [v, 0.0, 0.0, 0.0, 0.0, 0.0],
+            c: [v, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
         }
     }
 
@@ -139,7 +141,7 @@ impl TimePolynomial {
         let h = t1 - t0;
         let [p0, v0, a0] = start;
         let [p1, v1, a1] = end;
-        let mut c = [p0, v0, 0.0, 0.0, 0.0, 0.0];
+        let mut c = [p0, v0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
         if quintic {
             // The cubic, quartic and quintic coefficients meeting p1, v1, a1 at s = h.
             let dp = p1 - p0 - v0 * h - 0.5 * a0 * h * h;
@@ -161,7 +163,7 @@ impl TimePolynomial {
     pub fn at(&self, t: f64) -> [f64; 3] {
         let s = t - self.origin;
         let (mut p, mut d1, mut d2) = (0.0, 0.0, 0.0);
-        for i in (0..6).rev() {
+        for i in (0..8).rev() {
             d2 = d2 * s + 2.0 * d1;
             d1 = d1 * s + p;
             p = p * s + self.c[i];
@@ -169,19 +171,22 @@ impl TimePolynomial {
         [p, d1, d2]
     }
 
-    /// The coefficients of p(t0 + step tau) in tau into `out` (zero past degree 5): a
-    /// Taylor shift to t0 (repeated synthetic division), then coefficient j times step^j.
+    /// The coefficients of p(t0 + step tau) in tau into `out` (zero past degree 7): a
+    /// Taylor shift to t0 (repeated synthetic division, from the highest coefficient that
+    /// is not zero), then coefficient j times step^j.
     pub fn taylor_in_time(&self, t0: f64, step: f64, out: &mut [f64]) {
         let d = t0 - self.origin;
         let mut b = self.c;
-        for i in 0..5 {
-            for j in (i..5).rev() {
+        // At least degree 5, as the loops always ran for the Hermite interpolants.
+        let top = b.iter().rposition(|&c| c != 0.0).unwrap_or(0).max(5);
+        for i in 0..top {
+            for j in (i..top).rev() {
                 b[j] += d * b[j + 1];
             }
         }
         let mut w = 1.0;
         for (j, o) in out.iter_mut().enumerate() {
-            *o = if j < 6 { b[j] * w } else { 0.0 };
+            *o = if j < 8 { b[j] * w } else { 0.0 };
             w *= step;
         }
     }
@@ -228,6 +233,9 @@ mod tests {
                 assert!((series - direct).abs() < 1e-12, "{quintic} tau {tau}");
             }
             assert_eq!(out[6..], [0.0, 0.0]);
+            let mut longer = [0.0; 10];
+            p.taylor_in_time(tp, step, &mut longer);
+            assert_eq!(longer[6..], [0.0; 4]);
         }
         // A cubic is its own cubic Hermite interpolant (exact up to round-off).
         let cubic = |t: f64| {

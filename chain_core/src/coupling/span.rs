@@ -84,17 +84,26 @@ impl History {
 /// A condition of the fit: the velocity (kind 0) or acceleration (kind 1) at s = t - t_line.
 type Condition = (usize, f64, [f64; 2]);
 
+/// Conditions of the fit, and so the velocity's degree plus one.
+const CONDITIONS: usize = 7;
+
 /// The path a spanning subinterval is solved on, continued past the line's time `t`: a
-/// quintic in time through the coupled end's own position and velocity there, `end` (so
-/// that the end's motion is continuous), whose velocity is the host's quartic plus the
-/// end's offset from the host's velocity at `t`, held constant. The host's quartic meets
-/// its velocities and accelerations: with accelerations, the newest sample's (at `t`), an
-/// older sample's and the acceleration of one a fifth of the way back to it; without, the
-/// velocities of the newest and of four older samples. The older samples reach back as far
-/// as half the span's `trial` length (the oldest kept within it; at least four samples
-/// back): a longer base makes the quartic's error ahead larger, a shorter one its
-/// sensitivity to the samples' round-off (a quarter took 1.7 times the subintervals on the
-/// drag line of `cargo xtask coupled-cost` at 1e-9, 0.8 times on the seabed line).
+/// polynomial of degree 7 in time through the coupled end's own position and velocity
+/// there, `end` (so that the end's motion is continuous), whose velocity is the host's
+/// sextic plus the end's offset from the host's velocity at `t`, held constant. The host's
+/// sextic meets its velocities and accelerations: with accelerations, the velocity and
+/// acceleration of the newest sample (at `t`), of an older one (the base) and of one
+/// halfway back to it, and the acceleration of one a quarter of the way; without, the
+/// velocities of seven samples spread from the base to the newest. The base is the oldest
+/// sample kept within half the span's `trial` length, at least six samples back.
+///
+/// Why velocities and accelerations, not positions: a host's positions carry the round-off
+/// of their magnitude (1e-14 m at a fairlead 100 m from the origin), which an interpolant
+/// through them turns into accelerations wrong by that over the square of the base (1e-8
+/// m/s^2 at 10 ms), beyond what the bounds allow at tight tolerances; velocities and
+/// accelerations are of order one. Why degree 7: at tolerance 1e-9 the acceleration must
+/// stay within 1e-8 m/s^2 of the host's; on a heave of 2 m at 0.6 rad/s a quartic velocity
+/// holds that for 40 ms ahead, the sextic for more than the 80 ms the series reach.
 ///
 /// After a span that ended, the end's velocity and acceleration differ from the host's by
 /// up to the bounds. Fitting through the end's own would turn its velocity offset into an
@@ -102,13 +111,7 @@ type Condition = (usize, f64, [f64; 2]);
 /// offset is carried as a constant instead (no acceleration of its own, a position that
 /// drifts by it times the time, both checked), and the acceleration starts at the host's
 /// (it may jump: an inextensible chain's force jumps with it, by no more than the bound
-/// allows).
-///
-/// Why velocities and accelerations, not positions: a host's positions carry the round-off
-/// of their magnitude (1e-14 m at a fairlead 100 m from the origin), which an interpolant
-/// through them turns into accelerations wrong by that over the square of the base (1e-8
-/// m/s^2 at 10 ms), beyond what the bounds allow at tight tolerances; velocities and
-/// accelerations are of order one. None with fewer than five samples.
+/// allows). None with fewer than seven samples.
 pub(super) fn extrapolated(
     history: &History,
     t: f64,
@@ -116,55 +119,56 @@ pub(super) fn extrapolated(
     trial: f64,
 ) -> Option<[TimePolynomial; 2]> {
     let len = history.len;
-    if len < 5 {
+    if len < CONDITIONS {
         return None;
     }
     let newest = len - 1;
     let base = (0..newest)
         .find(|&i| t - history.time(i) <= 0.5 * trial)
         .unwrap_or(0)
-        .min(newest - 4);
+        .min(newest - (CONDITIONS - 1));
     let b = t - history.time(base);
     if !(b > 0.0) {
         return None;
     }
     let s = |i: usize| history.time(i) - t;
     let v = |i: usize| history.velocity(i);
-    let mut conditions = [(0, 0.0, v(newest)); 5];
-    match (history.acceleration(newest), history.acceleration(base)) {
-        (Some(a_end), Some(a_base)) => {
-            // The acceleration at u = s / b near -0.2: the three conditions left for the
-            // quartic's d_2..d_4 have determinant 2u(2u + 1)(u + 1), zero at the midpoint
-            // u = -1/2 and largest near u = -0.21.
-            let mid = base + (4 * (newest - base) + 2) / 5;
-            let a_mid = history.acceleration(mid)?;
-            conditions[1] = (1, 0.0, a_end);
-            conditions[2] = (0, s(base), v(base));
-            conditions[3] = (1, s(base), a_base);
-            conditions[4] = (1, s(mid), a_mid);
-        }
-        _ => {
-            // The base and three samples spread between it and the newest.
-            for (j, c) in conditions[1..].iter_mut().enumerate() {
-                let i = base + (j * (newest - base)) / 4;
-                *c = (0, s(i), v(i));
-            }
+    let k = newest - base;
+    let mut conditions = [(0, 0.0, v(newest)); CONDITIONS];
+    let accelerations = [newest, base, base + k / 2, base + (3 * k + 2) / 4]
+        .map(|i| history.acceleration(i).map(|a| (i, a)));
+    if let [Some(n), Some(o), Some(h), Some(q)] = accelerations {
+        let velocity = |i: usize| (0, s(i), v(i));
+        let acceleration = |(i, a): (usize, [f64; 2])| (1, s(i), a);
+        conditions[1..].copy_from_slice(&[
+            acceleration(n),
+            velocity(o.0),
+            acceleration(o),
+            velocity(h.0),
+            acceleration(h),
+            acceleration(q),
+        ]);
+    } else {
+        for (j, c) in conditions[1..].iter_mut().enumerate() {
+            let i = base + (j * k) / (CONDITIONS - 1);
+            *c = (0, s(i), v(i));
         }
     }
     // The end's offset from the host's velocity at t, carried as a constant: the path
     // starts at the end's velocity without an acceleration of its own.
     let velocity = |c: usize| {
-        quartic_through(&conditions, c, b).map(|mut d| {
+        polynomial_through(&conditions, c, b).map(|mut d| {
             d[0] += end.xd[c] - v(newest)[c];
             d
         })
     };
     let [dx, dy] = [velocity(0)?, velocity(1)?];
-    let path = |c: usize, d: [f64; 5]| {
+    let path = |c: usize, d: [f64; CONDITIONS]| {
         let mut p = TimePolynomial {
             origin: t,
-            c: [end.x[c], 0.0, 0.0, 0.0, 0.0, 0.0],
+            c: [0.0; 8],
         };
+        p.c[0] = end.x[c];
         for (k, dk) in d.iter().enumerate() {
             p.c[k + 1] = dk / (k + 1) as f64;
         }
@@ -173,41 +177,46 @@ pub(super) fn extrapolated(
     Some([path(0, dx), path(1, dy)])
 }
 
-/// The coefficients d_k (k = 0..4, in s) of the quartic v(s) = sum d_k s^k meeting the
+/// The coefficients d_k (k = 0..7, in s) of the velocity v(s) = sum d_k s^k meeting the
 /// `conditions` on coordinate `c`: v(s) = value (kind 0) or v'(s) = value (kind 1). Solved
 /// in u = s / `b`, where the rows are of order one, by Gaussian elimination with partial
-/// pivoting: written by hand for one 5 x 5 system (the crate carries no linear-algebra
-/// dependency for its own small solves). None when the conditions do not fix the quartic.
-fn quartic_through(conditions: &[Condition; 5], c: usize, b: f64) -> Option<[f64; 5]> {
-    let mut m = [[0.0f64; 6]; 5];
+/// pivoting: written by hand for one 7 x 7 system (the crate carries no linear-algebra
+/// dependency for its own small solves). None when the conditions do not fix it.
+fn polynomial_through(
+    conditions: &[Condition; CONDITIONS],
+    c: usize,
+    b: f64,
+) -> Option<[f64; CONDITIONS]> {
+    const N: usize = CONDITIONS;
+    let mut m = [[0.0f64; N + 1]; N];
     for (row, &(kind, s, value)) in m.iter_mut().zip(conditions) {
         let u = s / b;
-        for (k, entry) in row[..5].iter_mut().enumerate() {
+        for (k, entry) in row[..N].iter_mut().enumerate() {
             *entry = match kind {
                 0 => u.powi(k as i32),
                 _ if k == 0 => 0.0,
                 _ => k as f64 * u.powi(k as i32 - 1),
             };
         }
-        row[5] = if kind == 0 { value[c] } else { value[c] * b };
+        row[N] = if kind == 0 { value[c] } else { value[c] * b };
     }
-    for col in 0..5 {
-        let pivot = (col..5).max_by(|&i, &j| m[i][col].abs().total_cmp(&m[j][col].abs()))?;
+    for col in 0..N {
+        let pivot = (col..N).max_by(|&i, &j| m[i][col].abs().total_cmp(&m[j][col].abs()))?;
         if m[pivot][col].abs() < 1e-12 {
             return None;
         }
         m.swap(col, pivot);
-        for i in col + 1..5 {
+        for i in col + 1..N {
             let f = m[i][col] / m[col][col];
-            for k in col..6 {
+            for k in col..=N {
                 m[i][k] -= f * m[col][k];
             }
         }
     }
-    let mut e = [0.0; 5];
-    for i in (0..5).rev() {
-        let tail: f64 = (i + 1..5).map(|k| m[i][k] * e[k]).sum();
-        e[i] = (m[i][5] - tail) / m[i][i];
+    let mut e = [0.0; N];
+    for i in (0..N).rev() {
+        let tail: f64 = (i + 1..N).map(|k| m[i][k] * e[k]).sum();
+        e[i] = (m[i][N] - tail) / m[i][i];
     }
     // e_k = d_k b^k.
     let mut scale = 1.0;
@@ -319,13 +328,14 @@ mod tests {
     use super::*;
 
     /// A host moving harmonically (amplitude 2 m about x = 120 m, period 10 s) sampled
-    /// every 5 ms, with accelerations and without: the path extrapolated from its history
-    /// converges to it as the fit's reach shrinks, at the rate of a quartic velocity
-    /// (errors of orders 6, 5 and 4 in position, velocity and acceleration: halving the
-    /// trial length and the time ahead divides them by 64, 32 and 16; asserted at half
-    /// that, 32, 16 and 8, for the higher terms and round-off), and the next sample
-    /// is on the path at tolerance 1e-7 while the same sample with its acceleration off by
-    /// 1e-5 m/s^2, or its velocity by 1e-7 m/s, is not.
+    /// every 20 ms, with accelerations and without: the path extrapolated from its history
+    /// converges to it as the fit's reach shrinks, at the rate of a sextic velocity (errors
+    /// of orders 8, 7 and 6 in position, velocity and acceleration: halving the trial
+    /// length, so the base, and the time ahead divides them by 256, 128 and 64; measured
+    /// 232 to 235, 117 to 118 and 59 to 60, asserted at half, 128, 64 and 32, for the
+    /// higher terms and round-off), and the next sample is on the path at tolerance 1e-7
+    /// while the same sample with its acceleration off by 1e-5 m/s^2, or its velocity by
+    /// 1e-7 m/s, is not.
     #[test]
     fn a_smooth_host_stays_on_its_extrapolated_path() {
         let w = 2.0 * std::f64::consts::PI / 10.0;
@@ -334,7 +344,7 @@ mod tests {
             xd: [2.0 * w * (w * t).cos(), 0.0],
             xdd: acc.then(|| [-2.0 * w * w * (w * t).sin(), 0.0]),
         };
-        let dt = 0.005;
+        let dt = 0.02;
         for acc in [true, false] {
             let mut history = History::new();
             for i in 0..=40 {
@@ -348,8 +358,8 @@ mod tests {
                 let e = at(ahead, true);
                 [p - e.x[0], v - e.xd[0], a - e.xdd.unwrap()[0]].map(f64::abs)
             };
-            let (long, short) = (error(0.32), error(0.16));
-            for (i, ratio) in [32.0, 16.0, 8.0].into_iter().enumerate() {
+            let (long, short) = (error(1.28), error(0.64));
+            for (i, ratio) in [128.0, 64.0, 32.0].into_iter().enumerate() {
                 assert!(
                     short[i] * ratio <= long[i],
                     "{acc} {i}: {long:?} then {short:?}"

@@ -488,13 +488,13 @@ fn jerked_heave(t: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
 /// * With accelerations the fairlead force with spanning is within 2e-9 of the largest
 ///   force (twice the tolerance: the bounds let the end's acceleration differ from the
 ///   host's by tol g, which moves the force by tol times the weight of the line the end
-///   carries; measured 1.0e-9, where each host step a subinterval gives 5e-12).
-/// * Without accelerations, before the jerk, within 2e-9 too (measured 1.2e-9; each host
+///   carries; measured 8.6e-10, where each host step a subinterval gives 5e-12).
+/// * Without accelerations, before the jerk, within 2e-9 too (measured 1.0e-9; each host
 ///   step a subinterval, on cubic Hermite steps whose accelerations are the cubic's, 3e-8).
 ///   Over the whole run both are 3 % off at the jerk, which a host without accelerations
 ///   does not show: spanning no further than 1.001 times the steps without.
 ///
-/// Spanning takes under a third of the subintervals (measured 79 and 84 of 401), with the
+/// Spanning takes under a third of the subintervals (measured 42 and 49 of 401), with the
 /// same events step by step.
 #[test]
 fn subintervals_span_host_steps_and_follow_a_jerk() {
