@@ -681,16 +681,12 @@ fn answer<K: Kernel + Clone>(
 ) -> StepOutput {
     let (t0, _) = run.stepper.span();
     let tau = ((t_end - t0) / run.stepper.step()).clamp(0.0, 1.0);
-    let k = match context.side {
-        Side::Left => 0,
-        Side::Right => context.forces.len() - 1,
-    };
-    let end = run.stepper.dense().pin_force(tau, k);
+    let k = end_node(context.side, context.forces.len());
+    let pin = run.stepper.dense().pin_force(tau, k);
     run.t = t_end;
     run.sample = sample;
-    let s = sign(context.side);
     StepOutput {
-        force: [s * end[0], s * end[1]],
+        force: on_point(context.side, pin),
         impulse: [0.0; 2],
         events: std::mem::take(&mut run.events),
         subintervals,
@@ -708,6 +704,25 @@ fn on_path_sample(path: &[TimePolynomial; 2], t: f64, accelerations: bool) -> Sa
     }
 }
 
+/// Whether the host's sample `end` at `t_end` falls inside the last subinterval and on its
+/// `path` within the bounds ([`Bounds`] for `limits`, the subinterval's length and the
+/// host's previous sample).
+fn on_span<K: Kernel + Clone>(
+    [tolerance, link, gravity]: [f64; 3],
+    run: &Checkpoint<K>,
+    path: &[TimePolynomial; 2],
+    t_end: f64,
+    end: &Sample,
+) -> bool {
+    let (t0, t1) = run.stepper.span();
+    let Some((_, last)) = run.spanning.history.newest() else {
+        return false;
+    };
+    let bounds = Bounds::new(tolerance, link, gravity, t1 - t0);
+    let inside = t_end <= t1 || same_time(t_end, t1);
+    inside && span::on_path(path, &bounds, (run.t, last), t_end, end)
+}
+
 /// With a spanning subinterval past the line's time: the step's answer from its dense
 /// output when the host's sample at `t_end` is on its path within the bounds and inside
 /// it. Otherwise the subinterval ends at the line's time ([`Stepper::truncate_at`]: the
@@ -719,12 +734,8 @@ fn follow_span<K: Kernel + Clone>(
     end: &Sample,
 ) -> Option<StepOutput> {
     let path = run.spanning.path?;
-    let [tolerance, link, gravity] = context.limits?;
-    let (t0, t1) = run.stepper.span();
-    let (_, last) = run.spanning.history.newest()?;
-    let bounds = Bounds::new(tolerance, link, gravity, t1 - t0);
-    let inside = t_end <= t1 || same_time(t_end, t1);
-    if inside && span::on_path(&path, &bounds, (run.t, last), t_end, end) {
+    let limits = context.limits?;
+    if on_span(limits, run, &path, t_end, end) {
         run.spanning.held += 1;
         let sample = on_path_sample(&path, t_end, end.xdd.is_some());
         return Some(answer(context, run, t_end, sample, 0));
@@ -750,7 +761,7 @@ fn start_span<K: Kernel + Clone>(
     t_end: f64,
     end: &Sample,
 ) -> Option<StepOutput> {
-    let [tolerance, link, gravity] = context.limits?;
+    let limits = context.limits?;
     let stepper = &mut run.stepper;
     let ready = run.spanning.retry.wait == 0
         && stepper.stats().accepted > 0
@@ -760,7 +771,6 @@ fn start_span<K: Kernel + Clone>(
         return None;
     }
     let path = span::extrapolated(&run.spanning.history, run.t, &run.sample, trial)?;
-    let (_, last) = run.spanning.history.newest()?;
     let rewind = context.rewind.as_deref_mut()?;
     rewind.copy_from(stepper);
     run.generation = fresh_generation();
@@ -773,10 +783,7 @@ fn start_span<K: Kernel + Clone>(
     // to the bounds, and a landing or a lift-off near its threshold, a grazing touch, turns
     // on differences far smaller than the tolerance).
     let quiet = stepper.drain_events().is_empty() && !stepper.ends_at_event();
-    let (t0, t1) = stepper.span();
-    let bounds = Bounds::new(tolerance, link, gravity, t1 - t0);
-    let inside = t_end <= t1 || same_time(t_end, t1);
-    if solved && quiet && inside && span::on_path(&path, &bounds, (run.t, last), t_end, end) {
+    if solved && quiet && on_span(limits, run, &path, t_end, end) {
         run.spanning.path = Some(path);
         run.spanning.held = 1;
         let sample = on_path_sample(&path, t_end, end.xdd.is_some());
@@ -860,12 +867,21 @@ fn sign(side: Side) -> f64 {
 
 /// The line's force on the coupled point at `side` from every node's pin force.
 fn end_force(side: Side, forces: &[[f64; 2]]) -> [f64; 2] {
-    let k = match side {
+    on_point(side, forces[end_node(side, forces.len())])
+}
+
+/// The coupled end's node among `nodes`: the first at a left end, the last at a right one.
+fn end_node(side: Side, nodes: usize) -> usize {
+    match side {
         Side::Left => 0,
-        Side::Right => forces.len() - 1,
-    };
+        Side::Right => nodes - 1,
+    }
+}
+
+/// The line's force on the coupled point at `side` from the pin force `pin` of its node.
+fn on_point(side: Side, pin: [f64; 2]) -> [f64; 2] {
     let s = sign(side);
-    [s * forces[k][0], s * forces[k][1]]
+    [s * pin[0], s * pin[1]]
 }
 
 /// Whether a host's time `a` is the line's time `b`: equal to round-off (a host that

@@ -88,6 +88,18 @@ use crate::kernel::Series;
 use crate::model::ChainProps;
 pub use crate::model::{Current, Drag};
 
+/// Whether the current is the same at every node (none, or uniform): a rigid link's
+/// tangential relative velocities are then equal at its nodes, to round-off, and the solve
+/// takes their mean for both ([`drag_order`]).
+fn tangential_pairs_equal(props: &ChainProps) -> bool {
+    !matches!(props.current, Some(Current::Profile(_)))
+}
+
+/// The sum of |c_i| over a series' coefficients (the crossing search's bound).
+fn abs_sum(c: &[f64]) -> f64 {
+    c.iter().map(|v| v.abs()).sum()
+}
+
 /// Orders the drag's pair series hold in the hand-written kernel: every M accepted.
 const PAIR: usize = crate::numerics::MAX_TERMS + 1;
 
@@ -142,7 +154,7 @@ impl DragState {
             tangential: vec![PairSeries::ZERO; n],
             i0n: vec![0.0; n * f],
             i0t: vec![0.0; n * f],
-            rigid: !matches!(props.current, Some(Current::Profile(_))),
+            rigid: tangential_pairs_equal(props),
         }
     }
 
@@ -333,7 +345,6 @@ mod tests {
                     check.vy[k * len + i] = next() * w + lead * first;
                 }
             }
-            let abs_sum = |c: &[f64]| c.iter().map(|v| v.abs()).sum::<f64>();
             let mut sums = [[abs_sum(&check.da[..len]), abs_sum(&check.db[..len])]; 3];
             for (side, k) in [(1, 0), (2, 1)] {
                 sums[side] = [
@@ -604,7 +615,6 @@ impl DragCheck {
         for ((vx, vy), sums) in nodes.zip(&mut self.abs_sums) {
             let s: f64 = vx.iter().zip(vy).map(|(x, y)| x.abs() + y.abs()).sum();
             scale = scale.max(s);
-            let abs_sum = |c: &[f64]| c.iter().map(|v| v.abs()).sum::<f64>();
             *sums = [abs_sum(vx), abs_sum(vy)];
         }
         self.scale = scale;
@@ -760,7 +770,7 @@ impl DragCheck {
         // A rigid link's tangential relative velocities are one (to round-off, and the
         // solve took their mean, `crate::effect_terms::drag_order`) unless the current
         // varies along it: the far node's is not searched again.
-        let rigid = !matches!(props.current, Some(Current::Profile(_)));
+        let rigid = tangential_pairs_equal(props);
         let mut first: Option<f64> = None;
         for l in 0..series.links {
             let mut difference = false;
@@ -774,7 +784,6 @@ impl DragCheck {
                 if !difference {
                     self.link_difference(series, l);
                     difference = true;
-                    let abs_sum = |c: &[f64]| c.iter().map(|v| v.abs()).sum::<f64>();
                     sums[0] = [abs_sum(&self.da[..len]), abs_sum(&self.db[..len])];
                     sums[1] = self.abs_sums[l];
                     sums[2] = self.abs_sums[l + 1];

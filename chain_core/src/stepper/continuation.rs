@@ -205,15 +205,21 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
         }
         self.solved = false;
         if let Some(trial) = self.resume.take() {
-            // Velocities are held as T v: to the new trial T.
-            let ratio = trial / self.step;
-            for k in self.moving.clone() {
-                for c in &mut self.series.pos {
-                    c[k * pl + 1] *= ratio;
-                }
-            }
-            self.step = trial;
+            self.retrial(trial);
         }
+    }
+
+    /// Makes `trial` the next subinterval's T: the moving nodes' velocities, held as T v
+    /// (order 1), go to it.
+    pub(super) fn retrial(&mut self, trial: f64) {
+        let pl = self.kernel.shape().position_len();
+        let ratio = trial / self.step;
+        for k in self.moving.clone() {
+            for c in &mut self.series.pos {
+                c[k * pl + 1] *= ratio;
+            }
+        }
+        self.step = trial;
     }
 
     /// The series known before the solve of the subinterval starting at `t0` with the

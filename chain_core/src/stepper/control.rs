@@ -223,15 +223,8 @@ impl<K: Kernel<D>, const D: usize> Stepper<K, D> {
         if p == 0 || terms >= m || !self.fitting {
             return m;
         }
-        let pl = self.kernel.shape().position_len();
-        let ratio = forced / self.step;
-        for k in self.moving.clone() {
-            for c in &mut self.series.pos {
-                c[k * pl + 1] *= ratio;
-            }
-        }
         self.free_trial = Some(self.step);
-        self.step = forced;
+        self.retrial(forced);
         self.stats.fitted += 1;
         terms
     }

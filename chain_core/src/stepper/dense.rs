@@ -69,14 +69,18 @@ impl<const D: usize> Dense<'_, D> {
             return;
         }
         for (k, o) in out.iter_mut().enumerate() {
-            *o = per_coordinate(|i| scale * horner(s.node_force(i, k), tau));
+            *o = self.scaled_pin_force(scale, tau, k);
         }
     }
 
     /// Node k's pin force (N) at tau ([`Dense::pin_forces`] for one node: a coupled end's
     /// force without the others').
     pub fn pin_force(&self, tau: f64, k: usize) -> [f64; D] {
-        let scale = self.force_scale();
+        self.scaled_pin_force(self.force_scale(), tau, k)
+    }
+
+    /// Node k's pin force at tau, its series summed and times `scale` ([`Self::force_scale`]).
+    fn scaled_pin_force(&self, scale: f64, tau: f64, k: usize) -> [f64; D] {
         per_coordinate(|i| scale * horner(self.series.node_force(i, k), tau))
     }
 
