@@ -201,17 +201,18 @@ pub struct CoupledLine<K: Kernel + Clone> {
     side: Side,
     settings: SolverSettings,
     kernel: K,
-    state: Option<Checkpoint<K>>,
+    // The three states are boxed: a step swaps them (pointers, not the states' bytes).
+    state: Option<Box<Checkpoint<K>>>,
     /// The state at the start of the last step, for a repeated step (when
     /// `has_previous`; otherwise a buffer).
-    previous: Option<Checkpoint<K>>,
+    previous: Option<Box<Checkpoint<K>>>,
     has_previous: bool,
     /// How the last step changed the states, for [`CoupledLine::undo_step`]: whether it
     /// was a repeat and whether a previous state was kept before it (none: nothing to undo).
     last_step: Option<(bool, bool)>,
     /// Where a step is computed (a copy of the state it starts from), so that a failed step
     /// changes nothing; its buffers are reused from step to step.
-    scratch: Option<Checkpoint<K>>,
+    scratch: Option<Box<Checkpoint<K>>>,
     /// Pin forces of every node at one instant.
     forces: Vec<[f64; 2]>,
     /// Pin forces of every node at init's state (the coupled end not accelerating).
@@ -334,14 +335,14 @@ impl<K: Kernel + Clone> CoupledLine<K> {
         let sample = Sample { x, xd, xdd };
         let mut spanning = Spanning::new();
         spanning.history.push(0.0, sample);
-        self.state = Some(Checkpoint {
+        self.state = Some(Box::new(Checkpoint {
             t: 0.0,
             sample,
             stepper,
             events,
             spanning,
             generation: fresh_generation(),
-        });
+        }));
         self.spare_buffers();
         Ok(end_force(self.side, &self.start_forces))
     }
@@ -444,6 +445,11 @@ impl<K: Kernel + Clone> CoupledLine<K> {
         };
         let mut p = [0.0; 2];
         for (c, (e, work)) in p.iter_mut().zip(other.iter_mut()) {
+            // An anchor's constant coordinates need no evaluation (most lines' other end).
+            if let Some(value) = e.constant_value() {
+                *c = value;
+                continue;
+            }
             let mut value = [0.0];
             if e.taylor_in_time(t, 1.0, &mut value, work).is_err() {
                 // The step reports an end that cannot be evaluated, naming it.
@@ -516,13 +522,16 @@ impl<K: Kernel + Clone> CoupledLine<K> {
 
     /// The line's whole state, to give back to [`CoupledLine::restore`].
     pub fn checkpoint(&self) -> Result<Checkpoint<K>, CouplingError> {
-        self.state.clone().ok_or(CouplingError::NotInitialised)
+        self.state
+            .as_deref()
+            .cloned()
+            .ok_or(CouplingError::NotInitialised)
     }
 
     /// Goes back to `checkpoint`: the steps after it give the numbers they gave, to the
     /// last bit.
     pub fn restore(&mut self, checkpoint: &Checkpoint<K>) {
-        self.state = Some(checkpoint.clone());
+        self.state = Some(Box::new(checkpoint.clone()));
         self.spare_buffers();
     }
 
@@ -574,7 +583,8 @@ impl<K: Kernel + Clone> CoupledLine<K> {
                 let mut fresh = Self::new(&self.model, &self.settings, self.kernel.clone())?;
                 fresh.init(saved.sample.x, saved.sample.xd)?;
                 let forces = fresh.start_forces;
-                (fresh.state.expect("initialised").stepper, Some(forces))
+                let state = *fresh.state.expect("initialised");
+                (state.stepper, Some(forces))
             }
         };
         stepper
@@ -585,14 +595,14 @@ impl<K: Kernel + Clone> CoupledLine<K> {
         if let Some(forces) = start_forces {
             self.start_forces = forces;
         }
-        self.state = Some(Checkpoint {
+        self.state = Some(Box::new(Checkpoint {
             t: saved.t,
             sample: saved.sample,
             stepper,
             events: saved.events,
             spanning: saved.spanning,
             generation: fresh_generation(),
-        });
+        }));
         self.spare_buffers();
         Ok(())
     }
@@ -706,7 +716,9 @@ fn on_path_sample(path: &[TimePolynomial; 2], t: f64, accelerations: bool) -> Sa
 
 /// Whether the host's sample `end` at `t_end` falls inside the last subinterval and on its
 /// `path` within the bounds ([`Bounds`] for `limits`, the subinterval's length and the
-/// host's previous sample).
+/// host's previous sample). A subinterval that ends at a one-sided event answers only the
+/// samples before its end: the event itself is met on the host's own samples (the span is
+/// truncated at the last sample before it, which drops the event).
 fn on_span<K: Kernel + Clone>(
     [tolerance, link, gravity]: [f64; 3],
     run: &Checkpoint<K>,
@@ -719,7 +731,11 @@ fn on_span<K: Kernel + Clone>(
         return false;
     };
     let bounds = Bounds::new(tolerance, link, gravity, t1 - t0);
-    let inside = t_end <= t1 || same_time(t_end, t1);
+    let inside = if run.stepper.ends_at_event() {
+        t_end < t1 && !same_time(t_end, t1)
+    } else {
+        t_end <= t1 || same_time(t_end, t1)
+    };
     inside && span::on_path(path, &bounds, (run.t, last), t_end, end)
 }
 
@@ -777,12 +793,13 @@ fn start_span<K: Kernel + Clone>(
     stepper.set_end_path(context.side, path);
     stepper.stop_at(None);
     let solved = stepper.advance().is_ok();
-    // Events (drained either way: a failed try's must not reach the next step).
-    // A subinterval that ends at a one-sided event is not a span: the event is met by the
-    // steps on the host's own samples, as without spanning (a span's path is off them by up
-    // to the bounds, and a landing or a lift-off near its threshold, a grazing touch, turns
-    // on differences far smaller than the tolerance).
-    let quiet = stepper.drain_events().is_empty() && !stepper.ends_at_event();
+    // Events (drained either way: a failed try's must not reach the next step). A
+    // subinterval that starts at a one-sided event is not a span. One that ends at one
+    // answers the samples before it only (on_span): the event is met by the steps on the
+    // host's own samples, as without spanning (a span's path is off them by up to the
+    // bounds, and a landing or a lift-off near its threshold, a grazing touch, turns on
+    // differences far smaller than the tolerance).
+    let quiet = stepper.drain_events().is_empty();
     if solved && quiet && on_span(limits, run, &path, t_end, end) {
         run.spanning.path = Some(path);
         run.spanning.held = 1;

@@ -631,3 +631,71 @@ fn spanning_steps_repeat_and_restore_bitwise() {
         }
     }
 }
+
+/// A span whose subinterval ends at a one-sided event answers only the host steps before
+/// it; the event itself is met on the host's own samples ("Spanning subintervals",
+/// docs/coupling.md). The shipped seabed line at tolerance 1e-5 (its touchdown lands and
+/// lifts nodes as it heaves), host steps of 5 ms with accelerations for 10 s, against the
+/// same host steps each a subinterval at tolerance 1e-9:
+/// * the fairlead force within 5e-5 of the largest (5 times the tolerance: the free runs'
+///   errors are within 6.3 times theirs, docs/validation.md; measured 2.0e-5). A span that
+///   met the event on its own path, off the host's by up to the bounds, was 2e-3 off at a
+///   grazing touch;
+/// * the same events at the same host steps;
+/// * at most 1.3 times the subintervals of the free run with rows every 0.1 s (measured 115
+///   against 103; refusing every span that ends at an event took 154).
+#[test]
+fn spans_end_before_events_and_meet_them_on_the_hosts_samples() {
+    let with_tolerance = |text: &str, tol: &str| text.replace("tolerance = 1e-9", tol);
+    let coupled = scene(&with_tolerance(&coupled_seabed(), "tolerance = 1e-5"));
+    let reference_scene = scene(&with_tolerance(&coupled_seabed(), "tolerance = 1e-9"));
+    let steps = 2000;
+    let dt = 0.005;
+    let run = |s: &Scene, span: bool| {
+        let kernel = EffectKernel::for_model(&s.model, s.solver.terms);
+        let mut line = CoupledLine::new(&s.model, &s.solver, kernel)
+            .expect("coupled")
+            .with_spanning(span);
+        let (x0, v0, a0) = heave(0.0);
+        line.init_with_acceleration(x0, v0, Some(a0)).expect("init");
+        (0..steps)
+            .map(|k| {
+                let (x, xd, xdd) = heave((k + 1) as f64 * dt);
+                line.step(k as f64 * dt, dt, x, xd, Some(xdd))
+                    .expect("step")
+            })
+            .collect::<Vec<StepOutput>>()
+    };
+    let reference = run(&reference_scene, false);
+    let spanning = run(&coupled, true);
+    let scale = reference
+        .iter()
+        .flat_map(|o| o.force)
+        .fold(0.0f64, |m, f| m.max(f.abs()));
+    let error = spanning
+        .iter()
+        .zip(&reference)
+        .flat_map(|(p, q)| [0, 1].map(|i| (p.force[i] - q.force[i]).abs()))
+        .fold(0.0f64, f64::max)
+        / scale;
+    let events = |o: &[StepOutput]| -> Vec<usize> { o.iter().map(|o| o.events.len()).collect() };
+    let subintervals: u64 = spanning.iter().map(|o| o.subintervals).sum();
+    let mut free = scene(&with_tolerance(
+        &coupled_seabed().replace("\ncoupled = true", ""),
+        "tolerance = 1e-5",
+    ));
+    free.output.duration = steps as f64 * dt;
+    let (_, report, _) = solve(&free, None, None);
+    eprintln!(
+        "error {error:.1e}; subintervals {subintervals}, free run {}; events {}",
+        report.subintervals,
+        events(&spanning).iter().sum::<usize>()
+    );
+    assert!(error <= 5e-5, "spanning error {error:e}");
+    assert_eq!(events(&spanning), events(&reference), "the same events");
+    assert!(
+        10 * subintervals <= 13 * report.subintervals,
+        "{subintervals} subintervals, the free run {}",
+        report.subintervals
+    );
+}
