@@ -227,13 +227,37 @@ fn polynomial_through(
     e.iter().all(|v| v.is_finite()).then_some(e)
 }
 
+/// How far the return to the host's samples after a span may accelerate the end, in units
+/// of the acceleration bound (tol g): [`on_path`] keeps a sample's position and velocity
+/// offsets from the path within what a cubic Hermite step of the host's length takes back
+/// at RETURN tol g. A taut rigid line answers its end's acceleration with its whole mass,
+/// so an offset of tol a (8 cm at tolerance 1e-3 on 81 m links) taken back in one 25 ms
+/// step gave 7.5 times the line's tension
+/// (`coupling::a_span_returns_to_the_hosts_samples_without_a_jolt`). 8: at 1 the seabed
+/// line at 1e-5 and 5 ms took 101 subintervals where 8 takes 88 (no bound: 71), with
+/// errors of 2.7e-5, 1.7e-5 and 1.3e-5.
+const RETURN: f64 = 8.0;
+
+/// The least offsets the return's bound allows for a host that gives accelerations, in
+/// units in the last place of the sample's position and velocity: what the path's
+/// evaluation (degree 7, at the host's magnitudes) and the host's own numbers round to.
+/// At tolerance 1e-9 the return's bound is below them at 5 ms; the seabed line (its
+/// fairlead 447 m from the origin) then takes 294, 251, 186 and 165 subintervals in 10 s at
+/// 4, 16, 64 and 256 units, with fairlead errors of 9.6e-10, 1.2e-9, 8.0e-10 and 1.3e-9
+/// (the free run takes 123). Without accelerations the return is a cubic step whose end
+/// acceleration (and so the force it answers) takes 6 d / dt^2: 4 units there (at 64 the
+/// jerked seabed line of `coupling::subintervals_span_host_steps_and_follow_a_jerk` was
+/// 1.8e-7 off, against 3.8e-8 at 4 and 3.1e-8 on the host's cubic steps).
+const ROUNDING: f64 = 64.0;
+
 /// How far a host's sample may be from the spanning path, in the measures the residual
 /// check accepts for a subinterval's truncation (docs/coupling.md, "Spanning
 /// subintervals"): position within tol a (the length check on the last link), velocity
 /// within tol a / h (its rate check over the span's length h), acceleration within tol g
 /// (the moment check's floor, for an end the chain hangs from), and the velocity's change
 /// over the host's step within tol g dt (the mean acceleration over it, for a host that
-/// gives no accelerations).
+/// gives no accelerations). [`on_path`] tightens the first two for the return to the
+/// host's samples ([`RETURN`]).
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Bounds {
     pub position: f64,
@@ -277,8 +301,25 @@ pub(super) fn on_path(
     let acceleration = sample
         .xdd
         .is_none_or(|a| within(px[2] - a[0], py[2] - a[1], bounds.acceleration));
-    within(px[0] - sample.x[0], py[0] - sample.x[1], bounds.position)
-        && within(px[1] - sample.xd[0], py[1] - sample.xd[1], bounds.velocity)
+    // If the span ended at this sample, the next step would go from the path's state here
+    // to the host's next sample: a cubic Hermite step of length dt that takes a position
+    // offset d and a velocity offset w back by accelerations up to 6 d / dt^2 + 4 w / dt.
+    // Half of RETURN tol g each: d <= RETURN tol g dt^2 / 12, w <= RETURN tol g dt / 8, no
+    // less than ROUNDING units in the last place of the sample's own numbers.
+    let dt = t - t_prev;
+    // A host that gives accelerations returns on a quintic whose end takes its
+    // acceleration; without them the cubic's end acceleration carries 6 d / dt^2 into the
+    // force the step answers, and the least offsets are the host's own rounding.
+    let units = if sample.xdd.is_some() { ROUNDING } else { 4.0 };
+    let floor = |v: [f64; 2]| units * f64::EPSILON * squared(v[0], v[1]).sqrt();
+    let position = bounds
+        .position
+        .min((RETURN * bounds.acceleration * dt * dt / 12.0).max(floor(sample.x)));
+    let velocity = bounds
+        .velocity
+        .min((RETURN * bounds.acceleration * dt / 8.0).max(floor(sample.xd)));
+    within(px[0] - sample.x[0], py[0] - sample.x[1], position)
+        && within(px[1] - sample.xd[0], py[1] - sample.xd[1], velocity)
         && within(
             change(0, &px, &qx),
             change(1, &py, &qy),

@@ -489,12 +489,13 @@ fn jerked_heave(t: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
 ///   force (twice the tolerance: the bounds let the end's acceleration differ from the
 ///   host's by tol g, which moves the force by tol times the weight of the line the end
 ///   carries; measured 8.6e-10, where each host step a subinterval gives 5e-12).
-/// * Without accelerations, before the jerk, within 2e-9 too (measured 1.0e-9; each host
-///   step a subinterval, on cubic Hermite steps whose accelerations are the cubic's, 3e-8).
-///   Over the whole run both are 3 % off at the jerk, which a host without accelerations
-///   does not show: spanning no further than 1.001 times the steps without.
+/// * Without accelerations, before the jerk, no further than 1.3 times each host step a
+///   subinterval: both follow cubic Hermite steps whose accelerations are the cubic's
+///   (3.1e-8), spanning wherever it returns to the host's samples (measured 3.8e-8). Over
+///   the whole run both are 3 % off at the jerk, which a host without accelerations does
+///   not show: spanning no further than 1.001 times the steps without.
 ///
-/// Spanning takes under a third of the subintervals (measured 42 and 49 of 401), with the
+/// Spanning takes under a third of the subintervals (measured 44 and 86 of 401), with the
 /// same events step by step.
 #[test]
 fn subintervals_span_host_steps_and_follow_a_jerk() {
@@ -537,8 +538,9 @@ fn subintervals_span_host_steps_and_follow_a_jerk() {
             count(&spanning),
             count(&each)
         );
+        let bound = if acc { 2e-9 } else { 1.3 * e_each };
         assert!(
-            e_span <= 2e-9,
+            e_span <= bound,
             "acc {acc}: spanning error {e_span:e} (without spanning {e_each:e})"
         );
         if !acc {
@@ -642,7 +644,7 @@ fn spanning_steps_repeat_and_restore_bitwise() {
 ///   met the event on its own path, off the host's by up to the bounds, was 2e-3 off at a
 ///   grazing touch;
 /// * the same events at the same host steps;
-/// * at most 1.3 times the subintervals of the free run with rows every 0.1 s (measured 115
+/// * at most 1.3 times the subintervals of the free run with rows every 0.1 s (measured 116
 ///   against 103; refusing every span that ends at an event took 154).
 #[test]
 fn spans_end_before_events_and_meet_them_on_the_hosts_samples() {
@@ -697,5 +699,94 @@ fn spans_end_before_events_and_meet_them_on_the_hosts_samples() {
         10 * subintervals <= 13 * report.subintervals,
         "{subintervals} subintervals, the free run {}",
         report.subintervals
+    );
+}
+
+/// MoorDyn's 600 m water-depth chain (1700 m of 0.252 m chain at 390 kg/m in 21 links, the
+/// anchor 1500 m away on the bed, added mass and drag), its fairlead heaved 2 m at a 10 s
+/// period from rest, tolerance 1e-3, host steps of 25 ms without accelerations, 10 s. At
+/// this tolerance a span's path may leave the host's samples by centimetres; a span that
+/// ended there sent the end back to the samples within one host step, and a taut rigid
+/// line answers an end's acceleration with its whole mass: 37.6 MN at 5.1 s where the
+/// tension is 5 MN, with a cascade of landings and lift-offs. The bounds now keep the
+/// acceleration of that return within 8 tol g ("Spanning subintervals", docs/coupling.md).
+/// Against the free run at the same tolerance, every 0.1 s: the fairlead force within 1 %
+/// of the largest (the two runs' own errors against a converged one are 0.64 % and 0.84 %,
+/// bench/moordyn_equal.py's settings; measured here 0.51 %).
+#[test]
+fn a_span_returns_to_the_hosts_samples_without_a_jolt() {
+    let heave = |t: f64| {
+        let w = 2.0 * std::f64::consts::PI / 10.0;
+        let e = (-(t / 5.0f64).powi(2)).exp();
+        let (r, r1) = (1.0 - e, e * 2.0 * t / 25.0);
+        let (s, c) = ((w * t).sin(), (w * t).cos());
+        ([0.0, 2.0 * r * s], [0.0, 2.0 * (r1 * s + w * r * c)])
+    };
+    let text = |end: &str| {
+        format!(
+            r#"[chain]
+links = 21
+length = 1700.0
+mass = 390.0
+displacement = 0.049875924968391556
+diameter = 0.252
+gravity = 9.81
+[left]
+x = "1500.0"
+y = "-600.0"
+[right]
+x = "0"
+y = "2.0*(1 - exp(-(t/5.0)^2))*sin(0.6283185307179586*t)"
+{end}
+[water]
+level = 0.0
+density = 1025.0
+[added_mass]
+coefficient = 1.0
+[drag]
+normal = 1.37
+tangential = 0.64
+[seabed]
+height = -600.0
+[solver]
+tolerance = 1e-3
+[output]
+duration = 10.0
+interval = 0.1
+"#
+        )
+    };
+    let free = scene(&text(""));
+    let (_, report, rows) = solve(&free, None, None);
+    assert!(report.completed, "{:?}", report.error);
+    let coupled = scene(&text("coupled = true"));
+    let kernel = EffectKernel::for_model(&coupled.model, coupled.solver.terms);
+    let mut line = CoupledLine::new(&coupled.model, &coupled.solver, kernel).expect("coupled");
+    let (x0, v0) = heave(0.0);
+    line.init(x0, v0).expect("init");
+    let n = free.model.chain.links;
+    let scale = rows
+        .iter()
+        .map(|r| r.forces[n][0].hypot(r.forces[n][1]))
+        .fold(0.0, f64::max);
+    let dt = 0.025;
+    let mut worst = (0.0f64, 0.0);
+    for k in 0..400 {
+        let (x, xd) = heave((k + 1) as f64 * dt);
+        let out = line.step(k as f64 * dt, dt, x, xd, None).expect("step");
+        if (k + 1) % 4 == 0 {
+            let f = &rows[(k + 1) / 4].forces[n];
+            let d = (out.force[0] + f[0]).hypot(out.force[1] + f[1]) / scale;
+            if d > worst.0 {
+                worst = (d, (k + 1) as f64 * dt);
+            }
+        }
+    }
+    eprintln!("largest difference {:.2e} at t = {} s", worst.0, worst.1);
+    assert!(
+        worst.0 < 1e-2,
+        "fairlead force {:e} of the largest off the free run at t = {} s",
+        worst.0,
+        worst.1
     );
 }
