@@ -28,6 +28,7 @@ mod large_n;
 mod moordyn;
 mod moorpy;
 mod random_scenes;
+mod reference3d_selftest;
 mod reference_selftest;
 mod rest_starts;
 mod seabed_start;
