@@ -75,11 +75,17 @@ def ramped_sine(amplitude, omega, ramp):
     return f, expr
 
 
-def sine(amplitude, omega):
+def end_motion(x, y, x0=0.0, y0=0.0):
+    """The moving end's ((x, y), velocity, acceleration) at t from the two coordinates'
+    (value, rate, acceleration) functions, offset by (x0, y0)."""
     def f(t):
-        return (amplitude * math.sin(omega * t), amplitude * omega * math.cos(omega * t),
-                -amplitude * omega * omega * math.sin(omega * t))
-    return f, "%r*sin(%r*t)" % (amplitude, omega)
+        (a, b) = (x(t), y(t))
+        return (x0 + a[0], y0 + b[0]), (a[1], b[1]), (a[2], b[2])
+    return f
+
+
+def at_rest(t):
+    return (0.0, 0.0, 0.0)
 
 
 def links(base, factor):
@@ -129,7 +135,7 @@ def wd_case(depth, anchor_x, length, segments):
         "title": "MoorDyn's WD%04d_Chain: %g m of chain, anchor %g m away in %g m of water, "
                  "heaved 2 m at 10 s" % (depth, length, anchor_x, depth),
         "duration": 20.0, "base": [segments], "moving": "right",
-        "motion": lambda t: ((0.0, heave(t)[0]), (0.0, heave(t)[1]), (0.0, heave(t)[2])),
+        "motion": end_motion(at_rest, heave),
         "scene": lambda n, extra: """[chain]
 links = {n}
 length = {length!r}
@@ -182,7 +188,7 @@ def seabed_case():
         "title": "scenes/mooring_seabed.toml: 500 m of chain at 800 N/m in air, anchor on the "
                  "seabed 200 m below, heaved 2 m at 0.6 rad/s (ramped from rest)",
         "duration": 30.0, "base": [50], "moving": "right",
-        "motion": lambda t: ((400.0, 200.0 + heave(t)[0]), (0.0, heave(t)[1]), (0.0, heave(t)[2])),
+        "motion": end_motion(at_rest, heave, 400.0, 200.0),
         "scene": lambda n, extra: """[chain]
 links = {n}
 length = 500.0
@@ -232,7 +238,7 @@ def hanging_case():
         "title": "scenes/hanging_line.toml: 60 m of chain and 40 m of rope below a clump, hanging "
                  "free in a 0.8 m/s current, the top end moving in x and y",
         "duration": 30.0, "base": [30, 20], "moving": "left",
-        "motion": lambda t: ((sx(t)[0], sy(t)[0]), (sx(t)[1], sy(t)[1]), (sx(t)[2], sy(t)[2])),
+        "motion": end_motion(sx, sy),
         "scene": lambda n, extra: """[[segments]]
 links = {n0}
 length = 60.0
@@ -551,7 +557,6 @@ def call_overheads(lib, runs):
     ours = (time.perf_counter_ns() - s) / reps
     chain.close()
     system = runs.moordyn_system(1.0)[0]
-    (px, py), _, _ = runs.case["motion"](0.0)
     x, v = [px, 0.0, py + runs.case["shift"]], [0.0, 0.0, 0.0]
     call = moordyn.Step
     with CapturedOutput(runs.log):

@@ -152,6 +152,25 @@ impl Chain3 {
         m
     }
 
+    /// The KKT system's interior rows: `values` at the interior nodes less the ends' known
+    /// `left` and `right` (accelerations or velocities) times their mass coupling R/6 to
+    /// the neighbouring interior node.
+    fn interior_rows(&self, rhs: &mut DVector<f64>, values: &[V3], left: V3, right: V3) {
+        let (n, c) = (self.links, self.r() / 6.0);
+        for j in 0..n - 1 {
+            for d in 0..3 {
+                let mut val = values[j + 1][d];
+                if j == 0 {
+                    val -= c * left[d];
+                }
+                if j + 2 == n {
+                    val -= c * right[d];
+                }
+                rhs[3 * j + d] = val;
+            }
+        }
+    }
+
     fn solve(m: DMatrix<f64>, rhs: DVector<f64>) -> DVector<f64> {
         m.lu().solve(&rhs).expect("a singular KKT matrix")
     }
@@ -159,21 +178,9 @@ impl Chain3 {
     /// Accelerations at every node and the end forces (F_1, F_{N+1}) at (t, z, v).
     fn dynamics(&self, t: f64, z: &[V3], v: &[V3], le: &End3, re: &End3) -> (Vec<V3>, V3, V3) {
         let (n, ni) = (self.links, self.interior());
-        let c = self.r() / 6.0;
         let f = self.applied(t);
         let mut rhs = DVector::<f64>::zeros(ni + n);
-        for j in 0..n - 1 {
-            for d in 0..3 {
-                let mut val = f[j + 1][d];
-                if j == 0 {
-                    val -= c * le.acc[d];
-                }
-                if j + 2 == n {
-                    val -= c * re.acc[d];
-                }
-                rhs[3 * j + d] = val;
-            }
-        }
+        self.interior_rows(&mut rhs, &f, le.acc, re.acc);
         // d_k . (r''_{k+1} - r''_k) = -|d'_k|^2, the ends' accelerations moved right
         for k in 0..n {
             let (dk, dv) = (sub(z[k + 1], z[k]), sub(v[k + 1], v[k]));
@@ -210,21 +217,8 @@ impl Chain3 {
     /// constraints' rate with the ends' velocities `vl`, `vr`; all N + 1 velocities.
     fn project_velocities(&self, z: &[V3], w: &[V3], vl: V3, vr: V3) -> Vec<V3> {
         let (n, ni) = (self.links, self.interior());
-        let c = self.r() / 6.0;
-        let mw = self.mass_times(w);
         let mut rhs = DVector::<f64>::zeros(ni + n);
-        for j in 0..n - 1 {
-            for d in 0..3 {
-                let mut val = mw[j + 1][d];
-                if j == 0 {
-                    val -= c * vl[d];
-                }
-                if j + 2 == n {
-                    val -= c * vr[d];
-                }
-                rhs[3 * j + d] = val;
-            }
-        }
+        self.interior_rows(&mut rhs, &self.mass_times(w), vl, vr);
         rhs[ni] = dot(sub(z[1], z[0]), vl);
         rhs[ni + n - 1] -= dot(sub(z[n], z[n - 1]), vr);
         let sol = Self::solve(self.kkt(z), rhs);

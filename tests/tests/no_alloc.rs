@@ -7,6 +7,7 @@ mod common;
 use chain_core::initial::initial_state;
 use chain_core::kernel::GenericKernel;
 use chain_core::stepper::{Stepper, Stepping};
+use chain_tests::scenes::moving_right;
 
 #[global_allocator]
 static GLOBAL: counting_alloc::Counting = counting_alloc::Counting;
@@ -138,10 +139,8 @@ fn coupling_steps_do_not_allocate() {
     let mut line = chain_core::coupling::CoupledLine::new(&s.model, &s.solver, kernel)
         .expect("a coupled scene");
     let motion = |t: f64| {
-        (
-            [30.0 + 5.0 * (0.5 * t).cos(), 20.0 + 3.0 * (1.25 * t).cos()],
-            [-2.5 * (0.5 * t).sin(), -3.75 * (1.25 * t).sin()],
-        )
+        let end = moving_right(t);
+        (end.pos, end.vel)
     };
     let (x0, v0) = motion(0.0);
     line.init(x0, v0).expect("init");
@@ -176,11 +175,8 @@ fn spanning_host_steps_do_not_allocate() {
         .replace("step = 0.0125", "tolerance = 1e-6");
     let s = common::scene(&text);
     let motion = |t: f64| {
-        (
-            [30.0 + 5.0 * (0.5 * t).cos(), 20.0 + 3.0 * (1.25 * t).cos()],
-            [-2.5 * (0.5 * t).sin(), -3.75 * (1.25 * t).sin()],
-            [-1.25 * (0.5 * t).cos(), -4.6875 * (1.25 * t).cos()],
-        )
+        let end = moving_right(t);
+        (end.pos, end.vel, end.acc)
     };
     for accelerations in [true, false] {
         let kernel = GenericKernel::new(10, 5);

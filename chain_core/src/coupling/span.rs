@@ -250,6 +250,10 @@ const RETURN: f64 = 8.0;
 /// 1.8e-7 off, against 3.8e-8 at 4 and 3.1e-8 on the host's cubic steps).
 const ROUNDING: f64 = 64.0;
 
+/// [`ROUNDING`] for a host that gives no accelerations (its cubic return's end
+/// acceleration carries the offsets into the force the step answers).
+const ROUNDING_CUBIC: f64 = 4.0;
+
 /// How far a host's sample may be from the spanning path, in the measures the residual
 /// check accepts for a subinterval's truncation (docs/coupling.md, "Spanning
 /// subintervals"): position within tol a (the length check on the last link), velocity
@@ -302,15 +306,18 @@ pub(super) fn on_path(
         .xdd
         .is_none_or(|a| within(px[2] - a[0], py[2] - a[1], bounds.acceleration));
     // If the span ended at this sample, the next step would go from the path's state here
-    // to the host's next sample: a cubic Hermite step of length dt that takes a position
-    // offset d and a velocity offset w back by accelerations up to 6 d / dt^2 + 4 w / dt.
-    // Half of RETURN tol g each: d <= RETURN tol g dt^2 / 12, w <= RETURN tol g dt / 8, no
-    // less than ROUNDING units in the last place of the sample's own numbers.
+    // to the host's next sample: a Hermite step of length dt that takes a position offset d
+    // and a velocity offset w back by accelerations up to 6 d / dt^2 + 4 w / dt. Half of
+    // RETURN tol g each: d <= RETURN tol g dt^2 / 12, w <= RETURN tol g dt / 8, no less than
+    // the units in the last place of the sample's own numbers that ROUNDING and
+    // ROUNDING_CUBIC allow (a host with accelerations returns on a quintic that ends on its
+    // acceleration; without, on a cubic whose end acceleration takes 6 d / dt^2).
     let dt = t - t_prev;
-    // A host that gives accelerations returns on a quintic whose end takes its
-    // acceleration; without them the cubic's end acceleration carries 6 d / dt^2 into the
-    // force the step answers, and the least offsets are the host's own rounding.
-    let units = if sample.xdd.is_some() { ROUNDING } else { 4.0 };
+    let units = if sample.xdd.is_some() {
+        ROUNDING
+    } else {
+        ROUNDING_CUBIC
+    };
     let floor = |v: [f64; 2]| units * f64::EPSILON * squared(v[0], v[1]).sqrt();
     let position = bounds
         .position
@@ -323,7 +330,7 @@ pub(super) fn on_path(
         && within(
             change(0, &px, &qx),
             change(1, &py, &qy),
-            bounds.acceleration * (t - t_prev),
+            bounds.acceleration * dt,
         )
         && acceleration
 }
