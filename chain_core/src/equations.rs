@@ -457,6 +457,34 @@ impl EquationsOf<2> for Dim<2> {
     }
 }
 
+impl EquationsOf<3> for Dim<3> {
+    /// The seed's equations in space ([`SpaceSeedEquations`]): a scene in space has no
+    /// effect beyond self-weight and distributed loads (the scene reader refuses the
+    /// others in space, naming the key).
+    fn equations<K: Kernel<3>>(
+        _model: &Model,
+        _moving: core::ops::Range<usize>,
+        _terms: usize,
+    ) -> Box<dyn Equations<K, 3>> {
+        Box::new(SpaceSeedEquations)
+    }
+}
+
+/// The seed's equations in space: N uniform ball-jointed links under self-weight and
+/// distributed loads, both ends prescribed ([`crate::space`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SpaceSeedEquations;
+
+impl<K: Kernel<3>> Equations<K, 3> for SpaceSeedEquations {
+    fn residual(&mut self, shape: K::Shape, series: &Series<3>, c: &LinkConstants) -> Residual {
+        crate::space::space_residual(shape, series, c)
+    }
+
+    fn clone_box(&self) -> Box<dyn Equations<K, 3>> {
+        Box::new(*self)
+    }
+}
+
 /// The seed's residuals of a solved subinterval at tau = 1 (see [`Residual`]): the
 /// skeleton's length (14) and rate (16) checks ([`residual_over`]) with the seed's moment
 /// equation (35c, divided by R a) against the chain's force scale ([`SeedBalance`]).

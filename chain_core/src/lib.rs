@@ -49,6 +49,7 @@ pub mod scene;
 pub mod settings;
 #[cfg(feature = "std")]
 pub mod snap_load;
+pub mod space;
 #[cfg(feature = "std")]
 pub mod statics;
 #[cfg(feature = "std")]

@@ -10,66 +10,64 @@
 //! (`equations::SeedBalance`) and the effects' (`effects::kernel`) are its two
 //! implementations, and [`residual_over`] is the one loop that drives them.
 
-use crate::kernel::{Series, Shape};
-use crate::numerics::{Residual, at_one, raise_to_magnitude};
+use crate::kernel::{Series, Shape, per_coordinate};
+use crate::numerics::{Residual, at_one, dot, raise_to_magnitude};
 
-/// Node k of a solved subinterval at tau = 1: each coordinate's value and its first and
-/// second tau-derivatives ([`at_one`]), its position's orders 0 and 1, and its pin force
-/// (the sum of its coefficients).
+/// Node k of a solved subinterval at tau = 1, for nodes with D coordinates: each
+/// coordinate's value and its first and second tau-derivatives ([`at_one`]), its
+/// position's orders 0 and 1, and its pin force (the sum of its coefficients).
 #[derive(Clone, Copy, Debug)]
-pub struct NodeAtEnd {
+pub struct NodeAtEnd<const D: usize = 2> {
     /// `at_one[i]`: coordinate i's value, tau-velocity and second tau-derivative (X, Y).
-    pub at_one: [[f64; 3]; 2],
+    pub at_one: [[f64; 3]; D],
     /// The position's order 0 (the subinterval's start), per coordinate.
-    pub order0: [f64; 2],
+    pub order0: [f64; D],
     /// The position's order 1, per coordinate.
-    pub order1: [f64; 2],
-    /// The scaled pin force at tau = 1, per coordinate (H, V).
-    pub force: [f64; 2],
+    pub order1: [f64; D],
+    /// The scaled pin force at tau = 1, per coordinate (H, V in the plane).
+    pub force: [f64; D],
 }
 
-impl NodeAtEnd {
+impl<const D: usize> NodeAtEnd<D> {
     /// Node k of `series` ([`NodeAtEnd`]), with `pl` position and `fl` force coefficients
     /// per node. Always inlined: called once per node in the residual's loop.
     #[inline(always)]
-    pub fn of(series: &Series, pl: usize, fl: usize, k: usize) -> Self {
-        let xs = &series.pos[0][k * pl..(k + 1) * pl];
-        let ys = &series.pos[1][k * pl..(k + 1) * pl];
+    pub fn of(series: &Series<D>, pl: usize, fl: usize, k: usize) -> Self {
+        let coords = |i: usize| &series.pos[i][k * pl..(k + 1) * pl];
         let sum = |c: &[f64]| c[k * fl..(k + 1) * fl].iter().sum::<f64>();
         Self {
-            at_one: [at_one(xs), at_one(ys)],
-            order0: [xs[0], ys[0]],
-            order1: [xs[1], ys[1]],
-            force: [sum(&series.force[0]), sum(&series.force[1])],
+            at_one: per_coordinate(|i| at_one(coords(i))),
+            order0: per_coordinate(|i| coords(i)[0]),
+            order1: per_coordinate(|i| coords(i)[1]),
+            force: per_coordinate(|i| sum(&series.force[i])),
         }
     }
 
     /// The link's vector at tau = 1 from this node to `right`.
     #[inline(always)]
-    pub fn link_to(&self, right: &NodeAtEnd) -> [f64; 2] {
-        [
-            right.at_one[0][0] - self.at_one[0][0],
-            right.at_one[1][0] - self.at_one[1][0],
-        ]
+    pub fn link_to(&self, right: &NodeAtEnd<D>) -> [f64; D] {
+        per_coordinate(|i| right.at_one[i][0] - self.at_one[i][0])
     }
 
-    /// The second tau-derivatives (X, Y) at tau = 1.
+    /// The second tau-derivatives (X, Y in the plane) at tau = 1.
     #[inline(always)]
-    pub fn acceleration(&self) -> [f64; 2] {
-        [self.at_one[0][2], self.at_one[1][2]]
+    pub fn acceleration(&self) -> [f64; D] {
+        per_coordinate(|i| self.at_one[i][2])
     }
 }
 
 /// What a chain's equations add to the residual check: the balances of each link at
 /// tau = 1, and the constants the skeleton reads.
-pub trait LinkBalance {
+pub trait LinkBalance<const D: usize = 2> {
     /// The force scale's floor, T^2 g.
     fn scale_floor(&self) -> f64;
     /// 1 / a_l^2, the length residuals' denominator for link l.
     fn inv_length_squared(&self, l: usize) -> f64;
     /// Link l's force balances (35a, 35b) and moment equation (35c) at tau = 1, each
-    /// scaled as the kernel's rows are (zeros for what the chain does not check).
-    fn balance(&mut self, l: usize, left: &NodeAtEnd, right: &NodeAtEnd) -> [f64; 3];
+    /// scaled as the kernel's rows are (zeros for what the chain does not check); in space,
+    /// the largest components of the force balance and of the moment, in the first and
+    /// last slots.
+    fn balance(&mut self, l: usize, left: &NodeAtEnd<D>, right: &NodeAtEnd<D>) -> [f64; 3];
     /// Whether the force balances are checked ([`Residual::force`]): for loads that are
     /// not polynomials in tau.
     fn checks_force(&self) -> bool;
@@ -80,9 +78,9 @@ pub trait LinkBalance {
 /// over a_l^2, and `balance`'s equations against the chain's force scale. A slack link
 /// has no length constraint (`effects::slack`). One pass over the nodes.
 #[inline]
-pub fn residual_over<S: Shape, B: LinkBalance>(
+pub fn residual_over<S: Shape, B: LinkBalance<D>, const D: usize>(
     shape: S,
-    series: &Series,
+    series: &Series<D>,
     balance: &mut B,
 ) -> Residual {
     let (pl, fl) = (shape.position_len(), shape.force_len());
@@ -116,7 +114,7 @@ pub fn residual_over<S: Shape, B: LinkBalance>(
 
 /// Raises the force scale to a node's pin force and accelerations at tau = 1.
 #[inline(always)]
-fn raise_node(scale: &mut f64, node: &NodeAtEnd) {
+fn raise_node<const D: usize>(scale: &mut f64, node: &NodeAtEnd<D>) {
     for v in node.force.into_iter().chain(node.acceleration()) {
         raise_to_magnitude(scale, v);
     }
@@ -126,14 +124,17 @@ fn raise_node(scale: &mut f64, node: &NodeAtEnd) {
 /// inherit from the subinterval's start (orders 0 and 1), times `inv_a2` = 1 / a^2,
 /// raised into `r`.
 #[inline(always)]
-fn constraint_residuals(r: &mut Residual, inv_a2: f64, left: &NodeAtEnd, right: &NodeAtEnd) {
-    let diff =
-        |f: fn(&NodeAtEnd, usize) -> f64| [f(right, 0) - f(left, 0), f(right, 1) - f(left, 1)];
+fn constraint_residuals<const D: usize>(
+    r: &mut Residual,
+    inv_a2: f64,
+    left: &NodeAtEnd<D>,
+    right: &NodeAtEnd<D>,
+) {
+    let diff = |f: fn(&NodeAtEnd<D>, usize) -> f64| per_coordinate(|i| f(right, i) - f(left, i));
     let d = left.link_to(right);
     let dv = diff(|n, i| n.at_one[i][1]);
     let d0 = diff(|n, i| n.order0[i]);
     let d1 = diff(|n, i| n.order1[i]);
-    let dot = |u: [f64; 2], w: [f64; 2]| u[0] * w[0] + u[1] * w[1];
     let inherited = dot(d0, d0) + 2.0 * dot(d0, d1);
     raise_to_magnitude(&mut r.length, (dot(d, d) - inherited) * 0.5 * inv_a2);
     raise_to_magnitude(&mut r.rate, (dot(d, dv) - dot(d0, d1)) * inv_a2);

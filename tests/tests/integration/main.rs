@@ -34,6 +34,7 @@ mod rest_starts;
 mod seabed_start;
 mod snap_load;
 mod space;
+mod space_kernel;
 mod statics;
 mod unilateral;
 mod unilateral_reference;
