@@ -448,7 +448,9 @@ impl InitialState {
         Self {
             shape: match spec {
                 InitialSpec::Catenary => Shape::Catenary,
-                InitialSpec::Explicit { .. } => Shape::Explicit,
+                InitialSpec::Explicit { .. } | InitialSpec::ExplicitInSpace { .. } => {
+                    Shape::Explicit
+                }
             },
             nodes: init.state.nodes.clone(),
             velocities: init.state.velocities.clone(),

@@ -315,6 +315,7 @@ impl<K: Kernel + Clone> CoupledLine<K> {
         let end = EndMotion {
             x: line(x[0], xd[0]),
             y: line(x[1], xd[1]),
+            z: None,
         };
         match self.side {
             Side::Left => model.left = end,

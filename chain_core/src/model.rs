@@ -32,6 +32,12 @@ pub enum InitialSpec {
         nodes: Vec<[f64; 2]>,
         velocities: Option<Vec<[f64; 2]>>,
     },
+    /// The same in a scene in space: positions x, y, z of every node, and velocities or
+    /// none.
+    ExplicitInSpace {
+        nodes: Vec<[f64; 3]>,
+        velocities: Option<Vec<[f64; 3]>>,
+    },
 }
 
 /// N uniform, inextensible links pinned end to end (the seed's Section 2).
@@ -71,36 +77,41 @@ impl Chain {
     }
 }
 
-/// Prescribed motion of one end node: x(t), y(t) as expressions in `t`.
+/// Prescribed motion of one end node: x(t), y(t) as expressions in `t`, and z(t) in a
+/// scene in space (x and y horizontal, z up; in the plane y is up).
 #[derive(Clone, Debug)]
 pub struct EndMotion {
     pub x: Expr,
     pub y: Expr,
+    /// The vertical in a scene in space; `None` in the plane.
+    pub z: Option<Expr>,
 }
 
-/// Where coordinate i of a stepper with `dimension` coordinates comes from in a scene,
-/// whose coordinates are the plane's (0: x, 1: y, up): `Some(Some(c))` the scene's
-/// coordinate c, `Some(None)` none (it is zero throughout), `None` no such coordinate. In
-/// the plane each is itself; in space (`dimension` 3, z up) a planar scene lies in the
-/// x-z plane: x is its x, z its y, and y is zero.
-pub fn scene_coordinate(dimension: usize, i: usize) -> Option<Option<usize>> {
-    match (dimension, i) {
-        (2, 0 | 1) => Some(Some(i)),
-        (3, 0) => Some(Some(0)),
-        (3, 1) => Some(None),
-        (3, 2) => Some(Some(1)),
+/// Where coordinate i of a stepper with `dimension` coordinates comes from in a scene with
+/// `scene` coordinates (2: the plane's, x and y up; 3: space's, x, y and z up):
+/// `Some(Some(c))` the scene's coordinate c, `Some(None)` none (it is zero throughout),
+/// `None` no such coordinate. A scene's own dimension maps each coordinate to itself; in
+/// space (`dimension` 3, z up) a planar scene lies in the x-z plane: x is its x, z its y,
+/// and y is zero. A scene in space has no planar stepper.
+pub fn scene_coordinate(scene: usize, dimension: usize, i: usize) -> Option<Option<usize>> {
+    match (scene, dimension, i) {
+        (2, 2, 0 | 1) | (3, 3, 0..=2) => Some(Some(i)),
+        (2, 3, 0) => Some(Some(0)),
+        (2, 3, 1) => Some(None),
+        (2, 3, 2) => Some(Some(1)),
         _ => None,
     }
 }
 
 impl EndMotion {
-    /// Coordinate i's name and expression (x, then y); `None` beyond the plane's two. A
-    /// stepper of D coordinates reads them through [`scene_coordinate`]
-    /// (`stepper::continuation`).
+    /// Coordinate i's name and expression (x, y, then z in space); `None` beyond the
+    /// scene's coordinates. A stepper of D coordinates reads them through
+    /// [`scene_coordinate`] (`stepper::continuation`).
     pub fn coordinate(&self, i: usize) -> Option<(&'static str, &Expr)> {
         match i {
             0 => Some(("x", &self.x)),
             1 => Some(("y", &self.y)),
+            2 => self.z.as_ref().map(|z| ("z", z)),
             _ => None,
         }
     }
@@ -108,22 +119,31 @@ impl EndMotion {
 
 /// Distributed loads per unit length on a set of links (the seed's q_k and p_k, Eq. 2-3):
 /// `q` horizontal, positive towards +X; `p` vertical, positive downwards, in addition to
-/// the self-weight. Both are uniform along each link and may vary in time.
+/// the self-weight. Both are uniform along each link and may vary in time. In a scene in
+/// space, `q` is its `fx`, `lateral` its `fy` (towards +y) and `p` its `fz` negated.
 #[derive(Clone, Debug)]
 pub struct LinkLoad {
     /// Zero-based indices of the links the load acts on, ascending, without repeats.
     pub links: Vec<usize>,
     pub q: Option<Expr>,
     pub p: Option<Expr>,
+    /// Towards +y, in space only.
+    pub lateral: Option<Expr>,
+    /// Whether the load is a scene in space's (`fx`, `fy`, `fz`).
+    pub in_space: bool,
 }
 
 impl LinkLoad {
-    /// Component i's name and expression, in the order of the series' load coordinates
-    /// (`q`, then `p`); `None` beyond the plane's two.
+    /// Component i's name and expression, in the order of the series' load coordinates:
+    /// in the plane `q`, then `p`; in space `fx`, `fy`, then `fz` (whose series is `p`,
+    /// positive downwards as in the plane); `None` beyond the scene's coordinates.
     pub fn component(&self, i: usize) -> Option<(&'static str, Option<&Expr>)> {
-        match i {
-            0 => Some(("q", self.q.as_ref())),
-            1 => Some(("p", self.p.as_ref())),
+        match (self.in_space, i) {
+            (false, 0) => Some(("q", self.q.as_ref())),
+            (false, 1) => Some(("p", self.p.as_ref())),
+            (true, 0) => Some(("fx", self.q.as_ref())),
+            (true, 1) => Some(("fy", self.lateral.as_ref())),
+            (true, 2) => Some(("fz", self.p.as_ref())),
             _ => None,
         }
     }
@@ -152,6 +172,11 @@ pub struct Model {
 }
 
 impl Model {
+    /// Coordinates per node: 3 for a scene in space (its ends have z), else 2.
+    pub fn dimension(&self) -> usize {
+        if self.left.z.is_some() { 3 } else { 2 }
+    }
+
     /// The effects this model uses, as the one effect-set type the kernels, the generator
     /// and its registry share: self-weight (gravity not zero), distributed loads (any
     /// listed), and, with any effect beyond the seed's, each link's own constants

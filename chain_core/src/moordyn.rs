@@ -1371,12 +1371,14 @@ fn end_section(pt: &Point, kind: PointKind, plane: &Plane) -> EndSection {
         PointKind::Free => EndSection {
             x: None,
             y: None,
+            z: None,
             free: Some(true),
             coupled: None,
         },
         _ => EndSection {
             x: Some(ExprText::Number(q[0])),
             y: Some(ExprText::Number(q[1])),
+            z: None,
             free: None,
             coupled: (kind == PointKind::Coupled).then_some(true),
         },

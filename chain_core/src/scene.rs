@@ -65,11 +65,15 @@ pub struct ChainSection {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct EndSection {
-    /// Prescribed motion x(t), y(t) (m); absent for a free end.
+    /// Prescribed motion x(t), y(t) (m); absent for a free end. In the plane y is up.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub x: Option<ExprText>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub y: Option<ExprText>,
+    /// z(t) (m), up: given on both ends, it makes the scene one in space (x and y
+    /// horizontal, gravity along -z).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z: Option<ExprText>,
     /// `true`: this end moves freely (at most one end).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub free: Option<bool>,
@@ -206,6 +210,11 @@ pub struct InitialSection {
     pub vx: Option<Vec<f64>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vy: Option<Vec<f64>>,
+    /// In space: the nodes' z (up) and their z velocities.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vz: Option<Vec<f64>>,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -256,6 +265,13 @@ pub struct LoadSection {
     /// Vertical load per unit length (N/m), positive downwards like the weight.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub p: Option<ExprText>,
+    /// In space: the load per unit length (N/m) towards +x, +y and +z (up).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fx: Option<ExprText>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fy: Option<ExprText>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fz: Option<ExprText>,
 }
 
 /// The scene file as written (after TOML parsing, before validation).
@@ -516,6 +532,7 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
         segmented_chain(&file, gravity)?
     };
     let links = chain.links;
+    let in_space = in_space(&file)?;
     let mut ends = EndRoles::default();
     let left = ends.end_section("left", &file.left, Side::Left)?;
     let right = ends.end_section("right", &file.right, Side::Right)?;
@@ -540,12 +557,12 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
         slack,
     };
 
-    let loads = loads_section(&file, links)?;
+    let loads = loads_section(&file, links, in_space)?;
     let axial_stiffness = axial_stiffness_section(&file, links)?;
 
     let solver = solver_section(&file)?;
     let output = output_section(&file, links)?;
-    let initial = initial_section(&file, links)?;
+    let initial = initial_section(&file, links, in_space)?;
     Ok(Scene {
         model: Model {
             chain,
@@ -561,6 +578,62 @@ pub fn validate(file: SceneFile) -> Result<Scene, SceneError> {
         output,
         file,
     })
+}
+
+/// Whether the scene is in space: both ends give `z` (x and y horizontal, z up). One end
+/// with `z` and the other without is an error naming the missing key. A scene in space
+/// has the seed's physics (self-weight, distributed loads, both ends prescribed): the
+/// effects beyond it are refused in space, naming their key.
+fn in_space(file: &SceneFile) -> Result<bool, SceneError> {
+    let (l, r) = (&file.left, &file.right);
+    let space = match (l.z.is_some(), r.z.is_some()) {
+        (false, false) => return Ok(false),
+        (true, true) => true,
+        (true, false) | (false, true) => {
+            let (with, without, end) = if l.z.is_some() {
+                ("left", "right", r)
+            } else {
+                ("right", "left", l)
+            };
+            let key = if end.free == Some(true) {
+                format!("{without}.free")
+            } else {
+                format!("{without}.z")
+            };
+            let message = if end.free == Some(true) {
+                format!(
+                    "{with}.z makes the scene one in space, where a free end is not available yet: prescribe {without}.x, {without}.y and {without}.z"
+                )
+            } else {
+                format!(
+                    "missing: {with}.z makes the scene one in space (x, y horizontal, z up), so {without} needs z too; or remove {with}.z for a planar scene"
+                )
+            };
+            return Err(SceneError::new(key, message));
+        }
+    };
+    let c = &file.chain;
+    let effects = [
+        ("segments", !file.segments.is_empty()),
+        ("water", file.water.is_some()),
+        ("added_mass", file.added_mass.is_some()),
+        ("points", !file.points.is_empty()),
+        ("drag", file.drag.is_some()),
+        ("current", file.current.is_some()),
+        ("seabed", file.seabed.is_some()),
+        ("slack", file.slack.is_some()),
+        ("chain.displacement", c.displacement.is_some()),
+        ("chain.diameter", c.diameter.is_some()),
+        ("left.coupled", l.coupled == Some(true)),
+        ("right.coupled", r.coupled == Some(true)),
+    ];
+    if let Some((key, _)) = effects.iter().find(|(_, on)| *on) {
+        return Err(SceneError::new(
+            *key,
+            "not available in a scene in space yet (its ends have z): a scene in space has self-weight and [[loads]] with both ends prescribed; remove it, or write the scene in the plane (no z)",
+        ));
+    }
+    Ok(space)
 }
 
 /// `chain.gravity` (m/s^2): finite and not negative (it acts towards -Y), 9.81 when absent.
@@ -805,6 +878,7 @@ impl EndRoles {
         Ok(EndMotion {
             x: zero.clone(),
             y: zero,
+            z: None,
         })
     }
 }
@@ -823,9 +897,14 @@ fn prescribed_motion(key: &str, e: &EndSection) -> Result<EndMotion, SceneError>
             })
             .and_then(|e| expression(&format!("{key}.{k}"), e))
     };
+    let z =
+        e.z.as_ref()
+            .map(|z| expression(&format!("{key}.z"), z))
+            .transpose()?;
     Ok(EndMotion {
         x: get("x", &e.x)?,
         y: get("y", &e.y)?,
+        z,
     })
 }
 
@@ -1051,7 +1130,11 @@ fn contact_sections(file: &SceneFile) -> Result<(Option<Seabed>, Option<Slack>),
 }
 
 /// `[[loads]]`: distributed loads on the links of a chain of `links`.
-fn loads_section(file: &SceneFile, links: usize) -> Result<Vec<LinkLoad>, SceneError> {
+fn loads_section(
+    file: &SceneFile,
+    links: usize,
+    in_space: bool,
+) -> Result<Vec<LinkLoad>, SceneError> {
     let mut loads = Vec::new();
     for (i, l) in file.loads.iter().enumerate() {
         let key = format!("loads[{i}]");
@@ -1084,20 +1167,78 @@ fn loads_section(file: &SceneFile, links: usize) -> Result<Vec<LinkLoad>, SceneE
                 ids
             }
         };
-        let q =
-            l.q.as_ref()
-                .map(|e| expression(&format!("{key}.q"), e))
-                .transpose()?;
-        let p =
-            l.p.as_ref()
-                .map(|e| expression(&format!("{key}.p"), e))
-                .transpose()?;
-        if q.is_none() && p.is_none() {
-            return Err(SceneError::new(key, "a load needs q or p"));
-        }
-        loads.push(LinkLoad { links: ids, q, p });
+        let load = if in_space {
+            space_load(&key, l, ids)?
+        } else {
+            plane_load(&key, l, ids)?
+        };
+        loads.push(load);
     }
     Ok(loads)
+}
+
+/// A planar scene's load `key` on the links `ids`: `q` and `p`, at least one.
+fn plane_load(key: &str, l: &LoadSection, ids: Vec<usize>) -> Result<LinkLoad, SceneError> {
+    for (k, v) in [("fx", &l.fx), ("fy", &l.fy), ("fz", &l.fz)] {
+        if v.is_some() {
+            return Err(SceneError::new(
+                format!("{key}.{k}"),
+                "fx, fy, fz are for scenes in space (ends with z); in the plane give q (towards +x) and p (downwards)",
+            ));
+        }
+    }
+    let get = |k: &str, v: &Option<ExprText>| {
+        v.as_ref()
+            .map(|e| expression(&format!("{key}.{k}"), e))
+            .transpose()
+    };
+    let (q, p) = (get("q", &l.q)?, get("p", &l.p)?);
+    if q.is_none() && p.is_none() {
+        return Err(SceneError::new(key, "a load needs q or p"));
+    }
+    Ok(LinkLoad {
+        links: ids,
+        q,
+        p,
+        lateral: None,
+        in_space: false,
+    })
+}
+
+/// A scene in space's load `key` on the links `ids`: `fx`, `fy`, `fz` (towards +x, +y,
+/// +z), at least one; `fz` is held negated, as the model's `p` (downwards).
+fn space_load(key: &str, l: &LoadSection, ids: Vec<usize>) -> Result<LinkLoad, SceneError> {
+    for (k, v) in [("q", &l.q), ("p", &l.p)] {
+        if v.is_some() {
+            return Err(SceneError::new(
+                format!("{key}.{k}"),
+                "in a scene in space give fx, fy and fz (N/m, towards +x, +y, +z); q and p are the plane's",
+            ));
+        }
+    }
+    let get = |k: &str, v: &Option<ExprText>| {
+        v.as_ref()
+            .map(|e| expression(&format!("{key}.{k}"), e))
+            .transpose()
+    };
+    let (fx, fy, fz) = (get("fx", &l.fx)?, get("fy", &l.fy)?, get("fz", &l.fz)?);
+    if fx.is_none() && fy.is_none() && fz.is_none() {
+        return Err(SceneError::new(key, "a load needs fx, fy or fz"));
+    }
+    // Negation is exact: the series of -(fz) are those of fz negated, bit for bit.
+    let p = fz
+        .map(|e| {
+            Expr::parse(&format!("-({})", e.source()), &["t"])
+                .map_err(|err| SceneError::new(format!("{key}.fz"), err.to_string()))
+        })
+        .transpose()?;
+    Ok(LinkLoad {
+        links: ids,
+        q: fx,
+        p,
+        lateral: fy,
+        in_space: true,
+    })
 }
 
 /// `[solver]`: the stepping (a fixed step or a tolerance, and what each needs), the number
@@ -1218,74 +1359,105 @@ fn output_section(file: &SceneFile, links: usize) -> Result<OutputSettings, Scen
 }
 
 /// `[initial]`: the static shape, or explicit positions (and velocities) of the `links + 1`
-/// nodes.
-fn initial_section(file: &SceneFile, links: usize) -> Result<InitialSpec, SceneError> {
-    let initial = match &file.initial {
-        None => InitialSpec::Catenary,
-        Some(init) => {
-            let shape = init.shape.as_deref().unwrap_or(if init.x.is_some() {
-                "explicit"
-            } else {
-                "catenary"
-            });
-            match shape {
-                "catenary" => {
-                    for (k, v) in [
-                        ("x", &init.x),
-                        ("y", &init.y),
-                        ("vx", &init.vx),
-                        ("vy", &init.vy),
-                    ] {
-                        if v.is_some() {
-                            return Err(SceneError::new(
-                                format!("initial.{k}"),
-                                "only with shape = \"explicit\"",
-                            ));
-                        }
-                    }
-                    InitialSpec::Catenary
-                }
-                "explicit" => {
-                    let nn = links + 1;
-                    let xs = init.x.as_ref().ok_or_else(|| {
-                        SceneError::new("initial.x", "missing: explicit shape needs x and y")
-                    })?;
-                    let ys = init.y.as_ref().ok_or_else(|| {
-                        SceneError::new("initial.y", "missing: explicit shape needs x and y")
-                    })?;
-                    let xs = node_list("initial.x", xs, nn)?;
-                    let ys = node_list("initial.y", ys, nn)?;
-                    let nodes = xs.iter().zip(&ys).map(|(&x, &y)| [x, y]).collect();
-                    let velocities = match (&init.vx, &init.vy) {
-                        (None, None) => None,
-                        (Some(vx), Some(vy)) => {
-                            let vx = node_list("initial.vx", vx, nn)?;
-                            let vy = node_list("initial.vy", vy, nn)?;
-                            Some(vx.iter().zip(&vy).map(|(&x, &y)| [x, y]).collect())
-                        }
-                        (Some(_), None) => {
-                            return Err(SceneError::new(
-                                "initial.vy",
-                                "missing: give both vx and vy, or neither",
-                            ));
-                        }
-                        (None, Some(_)) => {
-                            return Err(SceneError::new(
-                                "initial.vx",
-                                "missing: give both vx and vy, or neither",
-                            ));
-                        }
-                    };
-                    InitialSpec::Explicit { nodes, velocities }
-                }
-                other => {
-                    return Err(SceneError::new(
-                        "initial.shape",
-                        format!("unknown shape \"{other}\": expected \"catenary\" or \"explicit\""),
-                    ));
-                }
+/// nodes: x, y in the plane; x, y, z in a scene in space (`in_space`).
+fn initial_section(
+    file: &SceneFile,
+    links: usize,
+    in_space: bool,
+) -> Result<InitialSpec, SceneError> {
+    let Some(init) = &file.initial else {
+        return Ok(InitialSpec::Catenary);
+    };
+    let given = [
+        ("x", &init.x),
+        ("y", &init.y),
+        ("z", &init.z),
+        ("vx", &init.vx),
+        ("vy", &init.vy),
+        ("vz", &init.vz),
+    ];
+    if !in_space && let Some((k, _)) = given.iter().find(|(k, v)| k.ends_with('z') && v.is_some()) {
+        return Err(SceneError::new(
+            format!("initial.{k}"),
+            "only in a scene in space (ends with z)",
+        ));
+    }
+    let shape = init.shape.as_deref().unwrap_or(if init.x.is_some() {
+        "explicit"
+    } else {
+        "catenary"
+    });
+    match shape {
+        "catenary" => {
+            if let Some((k, _)) = given.iter().find(|(_, v)| v.is_some()) {
+                return Err(SceneError::new(
+                    format!("initial.{k}"),
+                    "only with shape = \"explicit\"",
+                ));
             }
+            Ok(InitialSpec::Catenary)
+        }
+        "explicit" if in_space => {
+            let (nodes, velocities) = explicit_lists::<3>(&given, links + 1)?;
+            Ok(InitialSpec::ExplicitInSpace { nodes, velocities })
+        }
+        "explicit" => {
+            let (nodes, velocities) = explicit_lists::<2>(&given, links + 1)?;
+            Ok(InitialSpec::Explicit { nodes, velocities })
+        }
+        other => Err(SceneError::new(
+            "initial.shape",
+            format!("unknown shape \"{other}\": expected \"catenary\" or \"explicit\""),
+        )),
+    }
+}
+
+/// The positions of `nn` nodes from the first D lists of `given` (x, y and in space z),
+/// and their velocities from the lists v* (all D of them or none).
+fn explicit_lists<const D: usize>(
+    given: &[(&str, &Option<Vec<f64>>); 6],
+    nn: usize,
+) -> Result<ExplicitLists<D>, SceneError> {
+    let names: Vec<&str> = given[..D].iter().map(|(k, _)| *k).collect();
+    let all = names.join(", ");
+    let mut coords = Vec::with_capacity(D);
+    for (k, v) in &given[..D] {
+        let v = v.as_ref().ok_or_else(|| {
+            SceneError::new(
+                format!("initial.{k}"),
+                format!("missing: explicit shape needs {all}"),
+            )
+        })?;
+        coords.push(node_list(&format!("initial.{k}"), v, nn)?);
+    }
+    let nodes = (0..nn)
+        .map(|i| core::array::from_fn(|c| coords[c][i]))
+        .collect();
+    let rates = &given[3..3 + D];
+    let velocities = match rates.iter().find(|(_, v)| v.is_none()) {
+        Some(_) if rates.iter().all(|(_, v)| v.is_none()) => None,
+        Some((missing, _)) => {
+            let vs: Vec<&str> = rates.iter().map(|(k, _)| *k).collect();
+            return Err(SceneError::new(
+                format!("initial.{missing}"),
+                format!("missing: give all of {}, or none", vs.join(", ")),
+            ));
+        }
+        None => {
+            let mut vs = Vec::with_capacity(D);
+            for (k, v) in rates {
+                let v = v.as_ref().expect("checked above");
+                vs.push(node_list(&format!("initial.{k}"), v, nn)?);
+            }
+            Some(
+                (0..nn)
+                    .map(|i| core::array::from_fn(|c| vs[c][i]))
+                    .collect(),
+            )
         }
     };
-    Ok(initial)
+    Ok((nodes, velocities))
 }
+
+/// Explicit node positions and, if given, velocities.
+type ExplicitLists<const D: usize> = (Vec<[f64; D]>, Option<Vec<[f64; D]>>);

@@ -19,7 +19,8 @@
 //! with e = Delta_{k0} / l the link's direction at the subinterval's start and l = |Delta_{k0}|
 //! its actual length (never the nominal a: with a, the drift of the length leaks into the
 //! axial slot and grows), Pi = I - e e^T, f the distributed load per unit length (towards
-//! +x, +y, +z), mu the mass per unit length, and
+//! +x, +y, +z; the series hold its vertical component positive downwards, as the plane's
+//! p), mu the mass per unit length, and
 //!
 //! * u_j = F_{k+1,j} - (2 alpha_{k+1,j} + alpha_{kj}) / 6, the unknown part of the effective
 //!   force about node k, and kappa_j = -(T^2 g / 2) e_z delta_{j0} + T^2 f_{kj} / (2 mu) its
@@ -56,6 +57,11 @@ use crate::residual::{LinkBalance, NodeAtEnd, residual_over};
 
 /// The vertical coordinate in space.
 const Z: usize = 2;
+
+/// The direction of each coordinate of the series' loads: the vertical load is positive
+/// downwards, like the weight (the seed's p, and `LinkLoad::p` in every dimension), so
+/// f = (load_x, load_y, -load_z) is the load towards +x, +y, +z.
+const LOAD_SIGN: [f64; 3] = [1.0, 1.0, -1.0];
 
 /// u x w.
 #[inline(always)]
@@ -286,7 +292,7 @@ impl SpaceKernel {
         }
         if c.loads {
             for i in 0..3 {
-                kappa[i] += 0.5 * c.t2 * c.inv_mu * s.load[i][l * fl + j];
+                kappa[i] += 0.5 * c.t2 * c.inv_mu * LOAD_SIGN[i] * s.load[i][l * fl + j];
             }
         }
         kappa
@@ -314,7 +320,7 @@ impl SpaceKernel {
         }
         if c.loads {
             for i in 0..3 {
-                r[i] -= c.t2 * c.inv_mu * s.load[i][l * fl + j];
+                r[i] -= c.t2 * c.inv_mu * LOAD_SIGN[i] * s.load[i][l * fl + j];
             }
         }
         // sigma_j = sum_{r=1}^{j} Delta_r x G_{j-r}.
@@ -508,7 +514,7 @@ impl LinkBalance<3> for SpaceBalance<'_> {
             let fl = self.fl;
             for i in 0..3 {
                 let f = crate::numerics::horner(&self.series.load[i][k * fl..(k + 1) * fl], 1.0);
-                g[i] += self.load_share * f;
+                g[i] += self.load_share * LOAD_SIGN[i] * f;
             }
         }
         let mut moment = 0.0;

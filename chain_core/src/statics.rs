@@ -37,6 +37,10 @@ pub enum StaticsError {
     )]
     VerticallyAligned,
     #[error(
+        "the ends lie on one vertical at t = 0: a chain between them has no horizontal force to hang by, and its only equilibria are folded straight along that vertical (where the equations are singular); give explicit initial positions, or move an end sideways"
+    )]
+    OnOneVertical,
+    #[error(
         "no hanging shape with every link in tension exists for {links} links between these ends (the links are too long for the chord): give explicit initial positions or more links"
     )]
     TooSlack { links: usize },
@@ -235,6 +239,68 @@ pub fn catenary(chain: &Chain, left: [f64; 2], right: [f64; 2]) -> Result<Catena
         nodes,
         pin_forces,
         iterations,
+    })
+}
+
+/// The static shape and pin forces of a chain in space hanging between two points: the
+/// planar catenary in the vertical plane through the ends (docs/physics.md, "The static
+/// catenary in space").
+#[derive(Clone, Debug)]
+pub struct CatenaryInSpace {
+    /// Node positions (x_k, y_k, z_k), k = 1..N+1 (m).
+    pub nodes: Vec<[f64; 3]>,
+    /// Pin forces, k = 1..N+1 (N), in the seed's convention: H u + V_k e_z.
+    pub pin_forces: Vec<[f64; 3]>,
+    /// Newton iterations used.
+    pub iterations: usize,
+    /// u: the horizontal unit vector (x, y) from the left end towards the right, the
+    /// plane's horizontal axis.
+    pub direction: [f64; 2],
+}
+
+/// Static catenary in space of `chain` hanging from `left` (node 1) to `right` (node N+1),
+/// z up. With the weight only, the force balances make the horizontal part of every pin
+/// force the same vector, and each link's moment makes the link's horizontal projection
+/// parallel to it: the chain lies in one vertical plane, the one through the ends. So the
+/// plane's [`catenary`] over the horizontal span |r_h| and the rise, mapped by
+/// (s, z) -> left_h + s u + z e_z, is the shape; the pin forces are H u + V_k e_z.
+pub fn catenary_in_space(
+    chain: &Chain,
+    left: [f64; 3],
+    right: [f64; 3],
+) -> Result<CatenaryInSpace, StaticsError> {
+    let (dx, dy, dz) = (right[0] - left[0], right[1] - left[1], right[2] - left[2]);
+    let span = dx.hypot(dy);
+    let chord = span.hypot(dz);
+    if chord >= chain.length || chord.is_nan() {
+        return Err(StaticsError::ChordTooLong {
+            chord,
+            length: chain.length,
+        });
+    }
+    if span <= 1e-9 * chain.length {
+        return Err(StaticsError::OnOneVertical);
+    }
+    let u = [dx / span, dy / span];
+    let plane = catenary(chain, [0.0, left[2]], [span, right[2]])?;
+    let n = chain.links;
+    let mut nodes: Vec<[f64; 3]> = plane
+        .nodes
+        .iter()
+        .map(|p| [left[0] + u[0] * p[0], left[1] + u[1] * p[0], p[1]])
+        .collect();
+    nodes[0] = left;
+    nodes[n] = right;
+    let pin_forces = plane
+        .pin_forces
+        .iter()
+        .map(|f| [u[0] * f[0], u[1] * f[0], f[1]])
+        .collect();
+    Ok(CatenaryInSpace {
+        nodes,
+        pin_forces,
+        iterations: plane.iterations,
+        direction: u,
     })
 }
 

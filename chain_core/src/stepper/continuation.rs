@@ -103,8 +103,9 @@ impl<const D: usize> KnownSeries<D> {
         let pl = m + 3;
         let free = physics.free_end;
         // The scene's coordinate of coordinate i, if any ([`scene_coordinate`]).
+        let scene = model.dimension();
         let source = |i: usize| {
-            scene_coordinate(D, i).unwrap_or_else(|| {
+            scene_coordinate(scene, D, i).unwrap_or_else(|| {
                 panic!(
                     "a scene has no coordinate {i} of {D}: the model and the stepper disagree on D"
                 )

@@ -76,7 +76,8 @@ fn series_at(nodes: &[V3], vel: &[V3], acc: [V3; 2], load: V3, t: f64, m: usize)
     }
     for l in 0..n {
         for i in 0..3 {
-            s.load[i][l * (m + 1)] = load[i];
+            // The series' vertical load is positive downwards (the seed's p).
+            s.load[i][l * (m + 1)] = if i == 2 { -load[i] } else { load[i] };
         }
     }
     s
