@@ -30,6 +30,7 @@ mod cases;
 mod error;
 mod output;
 mod plots;
+mod plots_space;
 mod run;
 
 pub mod batch;
@@ -39,5 +40,7 @@ pub mod summary;
 pub use error::CliError;
 pub use output::{Table, read_output};
 pub use plots::PlotData;
-pub use run::{Engine, Imported, Outcome, RunArgs, import_moordyn, load_scene, run, run_scene};
+pub use run::{
+    Engine, Imported, Outcome, RunArgs, RunReport, import_moordyn, load_scene, run, run_scene,
+};
 pub use summary::Summary;

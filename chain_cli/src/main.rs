@@ -212,7 +212,7 @@ fn import_moordyn(file: &std::path::Path, out: &std::path::Path) -> ExitCode {
 
 /// Repeats the run's warnings (also in summary.json) on stderr.
 fn warn(outcome: &chain_cli::Outcome) {
-    for w in &outcome.report.warnings {
+    for w in outcome.report.warnings() {
         eprintln!("warning: {w}");
     }
 }

@@ -11,7 +11,8 @@ use chain_core::scene::{OutputSettings, SolverSettings};
 
 use crate::error::{CliError, write_err};
 use crate::plots::{self, PlotData};
-use crate::summary::{Range, RunOutcome, Summary};
+use crate::plots_space::{self, SpacePlots};
+use crate::summary::{ContactEvents, Range, RunOutcome, Summary};
 
 /// A CSV file's header and rows, as text.
 pub type Table = (Vec<String>, Vec<Vec<String>>);
@@ -39,12 +40,13 @@ pub fn read_output(path: &Path) -> std::io::Result<Option<Table>> {
     Ok(Some((header, rows)))
 }
 
-/// Streams rows to `nodes.csv` and `forces.csv` and keeps a bounded sample for the plots.
+/// Streams rows to `nodes.csv` and `forces.csv` and keeps a bounded sample for the plots,
+/// of a run in the plane ([`Observer`]) or in space ([`Observer<3>`]).
 pub(crate) struct Writers {
     nodes: BufWriter<File>,
     forces: BufWriter<File>,
     unilateral: Option<UnilateralWriters>,
-    plot: PlotData,
+    plot: Plots,
     row_index: u64,
     series_stride: u64,
     snapshot_stride: u64,
@@ -56,6 +58,12 @@ pub(crate) struct Writers {
     /// the bar redrawn only when that changes, not at every subinterval.
     progress_calls: u64,
     shown: u64,
+}
+
+/// The figures' samples: the plane's, or those of a run in space.
+enum Plots {
+    Plane(PlotData),
+    Space(Box<SpacePlots>),
 }
 
 /// Most rows sampled for the plots' curves (every k-th row).
@@ -78,26 +86,96 @@ impl Writers {
         started: Instant,
     ) -> Result<Self, CliError> {
         let n = model.chain.links;
-        let nodes = row_file(out, "nodes.csv", ["x", "y"], n)?;
-        let forces = row_file(out, "forces.csv", ["H", "V"], n)?;
+        let nodes = row_file(out, "nodes.csv", &["x", "y"], n)?;
+        let forces = row_file(out, "forces.csv", &["H", "V"], n)?;
         let unilateral = unilateral_writers(out, model)?;
-        let rows = RunOptions {
+        let (series, snapshots) = Self::samples(output);
+        let plot = Plots::Plane(PlotData::with_capacity(
+            start,
+            output.node,
+            series,
+            snapshots,
+        ));
+        Ok(Self::with_files(
+            [nodes, forces],
+            unilateral,
+            plot,
+            output,
+            progress,
+            started,
+        ))
+    }
+
+    /// [`Writers::open`] for a run in space from the nodes `start`: nodes.csv with x, y, z
+    /// of each node, forces.csv with Fx, Fy, Fz, and the figures in space.
+    pub(crate) fn open_in_space(
+        out: &Path,
+        model: &chain_core::model::Model,
+        output: &OutputSettings,
+        start: &[[f64; 3]],
+        progress: bool,
+        started: Instant,
+    ) -> Result<Self, CliError> {
+        let n = model.chain.links;
+        let nodes = row_file(out, "nodes.csv", &["x", "y", "z"], n)?;
+        let forces = row_file(out, "forces.csv", &["Fx", "Fy", "Fz"], n)?;
+        let (series, snapshots) = Self::samples(output);
+        let plot = Plots::Space(Box::new(SpacePlots::with_capacity(
+            start,
+            output.node,
+            series,
+            snapshots,
+        )));
+        Ok(Self::with_files(
+            [nodes, forces],
+            None,
+            plot,
+            output,
+            progress,
+            started,
+        ))
+    }
+
+    /// The number of curve samples and of snapshots of the rows of `output`.
+    fn samples(output: &OutputSettings) -> (usize, usize) {
+        let rows = Self::rows(output);
+        let (series_stride, snapshot_stride) = Self::strides(rows);
+        (
+            rows.div_ceil(series_stride) as usize + 1,
+            rows.div_ceil(snapshot_stride) as usize + 1,
+        )
+    }
+
+    fn rows(output: &OutputSettings) -> u64 {
+        RunOptions {
             duration: output.duration,
             interval: output.interval,
         }
-        .rows();
-        let series_stride = rows.div_ceil(PLOT_SAMPLES).max(1);
-        let snapshot_stride = rows.div_ceil(SNAPSHOTS).max(1);
-        Ok(Self {
+        .rows()
+    }
+
+    /// Every how many rows a curve sample and a snapshot are taken.
+    fn strides(rows: u64) -> (u64, u64) {
+        (
+            rows.div_ceil(PLOT_SAMPLES).max(1),
+            rows.div_ceil(SNAPSHOTS).max(1),
+        )
+    }
+
+    fn with_files(
+        [nodes, forces]: [BufWriter<File>; 2],
+        unilateral: Option<UnilateralWriters>,
+        plot: Plots,
+        output: &OutputSettings,
+        progress: bool,
+        started: Instant,
+    ) -> Self {
+        let (series_stride, snapshot_stride) = Self::strides(Self::rows(output));
+        Self {
             nodes,
             forces,
             unilateral,
-            plot: PlotData::with_capacity(
-                start,
-                output.node,
-                rows.div_ceil(series_stride) as usize + 1,
-                rows.div_ceil(snapshot_stride) as usize + 1,
-            ),
+            plot,
             row_index: 0,
             series_stride,
             snapshot_stride,
@@ -107,7 +185,7 @@ impl Writers {
             progress,
             started,
             duration: output.duration,
-        })
+        }
     }
 
     /// Ends the run's files: the progress bar cleared, every file flushed, the plots drawn
@@ -129,8 +207,17 @@ impl Writers {
         {
             error.get_or_insert(format!("seabed, slack or events files: {e}"));
         }
-        self.plot.finish();
-        if let Err(e) = plots::draw_all(&self.plot, out) {
+        let drawn = match &mut self.plot {
+            Plots::Plane(p) => {
+                p.finish();
+                plots::draw_all(p, out)
+            }
+            Plots::Space(p) => {
+                p.finish();
+                plots_space::draw_all(p, out)
+            }
+        };
+        if let Err(e) = drawn {
             error.get_or_insert(format!("plots: {e}"));
         }
     }
@@ -162,32 +249,61 @@ impl Writers {
             solver,
             error.clone(),
             started.elapsed().as_secs_f64(),
-            seabed,
+            report
+                .events
+                .as_ref()
+                .map(|ev| ContactEvents::of(ev, seabed)),
+        )
+    }
+
+    /// [`Writers::outcome`] of a run in space (no one-sided constraints).
+    pub(crate) fn outcome_in_space(
+        &self,
+        report: &Report<3>,
+        solver: &SolverSettings,
+        error: &Option<String>,
+        started: Instant,
+    ) -> RunOutcome {
+        RunOutcome::of(
+            report,
+            solver,
+            error.clone(),
+            started.elapsed().as_secs_f64(),
+            None,
         )
     }
 }
 
 /// The file `name` of a row per output time in `out`, for a chain of `n` links, with its
-/// header: `t` and each node's `{x}k,{y}k`.
+/// header: `t` and each node's columns `{c}k` for each of `columns` (`x, y` or `H, V` in
+/// the plane; `x, y, z` or `Fx, Fy, Fz` in space).
 fn row_file(
     out: &Path,
     name: &str,
-    [x, y]: [&str; 2],
+    columns: &[&str],
     n: usize,
 ) -> Result<BufWriter<File>, CliError> {
     let mut w = open_output(out, name)?;
     let mut header = String::from("t");
     for k in 1..=n + 1 {
-        header.push_str(&format!(",{x}{k},{y}{k}"));
+        for c in columns {
+            header.push_str(&format!(",{c}{k}"));
+        }
     }
     writeln!(w, "{header}").map_err(write_err(&out.join(name)))?;
     Ok(w)
 }
 
-fn write_row(w: &mut impl Write, t: f64, values: &[[f64; 2]]) -> std::io::Result<()> {
+fn write_row<const D: usize>(
+    w: &mut impl Write,
+    t: f64,
+    values: &[[f64; D]],
+) -> std::io::Result<()> {
     write!(w, "{t}")?;
     for v in values {
-        write!(w, ",{},{}", v[0], v[1])?;
+        for c in v {
+            write!(w, ",{c}")?;
+        }
     }
     writeln!(w)
 }
@@ -317,24 +433,69 @@ impl Observer for Writers {
     }
 
     fn row(&mut self, row: &Row) -> Result<(), String> {
-        write_row(&mut self.nodes, row.t, row.nodes).map_err(|e| format!("nodes.csv: {e}"))?;
-        write_row(&mut self.forces, row.t, row.forces).map_err(|e| format!("forces.csv: {e}"))?;
+        self.write_files(row)?;
         if let Some(u) = &mut self.unilateral {
             u.row(row)
                 .map_err(|e| format!("seabed or slack files: {e}"))?;
         }
-        if self.row_index.is_multiple_of(self.series_stride) {
-            self.plot.record(row);
+        let (record, snapshot) = self.samples_due();
+        if let Plots::Plane(p) = &mut self.plot {
+            if record {
+                p.record(row);
+            }
+            if snapshot {
+                p.snapshot(row);
+            }
+            p.remember(row);
         }
-        if self.row_index.is_multiple_of(self.snapshot_stride) {
-            self.plot.snapshot(row);
-        }
-        self.plot.remember(row);
         self.row_index += 1;
         Ok(())
     }
 
     fn progress(&mut self, t: f64) {
+        self.show_progress(t);
+    }
+}
+
+impl Observer<3> for Writers {
+    fn row(&mut self, row: &Row<'_, 3>) -> Result<(), String> {
+        self.write_files(row)?;
+        let (record, snapshot) = self.samples_due();
+        if let Plots::Space(p) = &mut self.plot {
+            if record {
+                p.record(row);
+            }
+            if snapshot {
+                p.snapshot(row);
+            }
+            p.remember(row);
+        }
+        self.row_index += 1;
+        Ok(())
+    }
+
+    fn progress(&mut self, t: f64) {
+        self.show_progress(t);
+    }
+}
+
+impl Writers {
+    /// The row's line in nodes.csv and in forces.csv.
+    fn write_files<const D: usize>(&mut self, row: &Row<'_, D>) -> Result<(), String> {
+        write_row(&mut self.nodes, row.t, row.nodes).map_err(|e| format!("nodes.csv: {e}"))?;
+        write_row(&mut self.forces, row.t, row.forces).map_err(|e| format!("forces.csv: {e}"))
+    }
+
+    /// Whether this row is sampled for the curves, and for the snapshots.
+    fn samples_due(&self) -> (bool, bool) {
+        (
+            self.row_index.is_multiple_of(self.series_stride),
+            self.row_index.is_multiple_of(self.snapshot_stride),
+        )
+    }
+
+    /// The progress bar at time `t`, when asked for and the run is long.
+    fn show_progress(&mut self, t: f64) {
         if !self.progress {
             return;
         }

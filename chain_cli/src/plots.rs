@@ -76,7 +76,7 @@ impl PlotData {
 
 type PlotResult = Result<(), Box<dyn std::error::Error>>;
 
-fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
+pub(crate) fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.filter(|v| v.is_finite()) {
         lo = lo.min(v);
@@ -90,7 +90,7 @@ fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 /// Equal-scale x and y ranges around a set of points, for a figure of aspect w:h.
-fn equal_bounds(
+pub(crate) fn equal_bounds(
     points: impl Iterator<Item = [f64; 2]> + Clone,
     w: f64,
     h: f64,
@@ -126,20 +126,33 @@ pub fn draw_all(data: &PlotData, dir: &Path) -> PlotResult {
 
 /// Fig. 3: the initial configuration.
 fn initial_shape(data: &PlotData, path: &Path) -> PlotResult {
+    initial_shape_with(data, path, "Initial configuration", PLANE_AXES)
+}
+
+/// The axes' descriptions of a figure of positions: x and y of the plane.
+pub(crate) const PLANE_AXES: [&str; 2] = ["x (m)", "y (m)"];
+
+/// The initial configuration of `data` under `caption`, its axes described by `axes`.
+pub(crate) fn initial_shape_with(
+    data: &PlotData,
+    path: &Path,
+    caption: &str,
+    axes: [&str; 2],
+) -> PlotResult {
     let (w, h) = (800u32, 600u32);
     let root = SVGBackend::new(path, (w, h)).into_drawing_area();
     root.fill(&WHITE)?;
     let (xr, yr) = equal_bounds(data.initial.iter().copied(), 700.0, 480.0);
     let mut chart = ChartBuilder::on(&root)
-        .caption("Initial configuration", ("sans-serif", 22))
+        .caption(caption, ("sans-serif", 22))
         .margin(15)
         .x_label_area_size(40)
         .y_label_area_size(50)
         .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
     chart
         .configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
+        .x_desc(axes[0])
+        .y_desc(axes[1])
         .draw()?;
     let pts: Vec<(f64, f64)> = data.initial.iter().map(|p| (p[0], p[1])).collect();
     chart.draw_series(LineSeries::new(pts.clone(), &BLUE))?;
@@ -152,28 +165,57 @@ fn initial_shape(data: &PlotData, path: &Path) -> PlotResult {
 fn right_end(data: &PlotData, path: &Path) -> PlotResult {
     let root = SVGBackend::new(path, (800, 600)).into_drawing_area();
     root.fill(&WHITE)?;
-    let (xr, yr) = equal_bounds(data.series.iter().map(|r| [r[1], r[2]]), 700.0, 480.0);
-    let mut chart = ChartBuilder::on(&root)
-        .caption("Right-end trajectory (prescribed)", ("sans-serif", 22))
+    right_end_panel(
+        &root,
+        data,
+        "Right-end trajectory (prescribed)",
+        PLANE_AXES,
+        (700.0, 480.0),
+    )?;
+    root.present()?;
+    Ok(())
+}
+
+/// The right end's path of `data` on `area`, equal scales for a plot of `size`.
+pub(crate) fn right_end_panel(
+    area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
+    data: &PlotData,
+    caption: &str,
+    axes: [&str; 2],
+    size: (f64, f64),
+) -> PlotResult {
+    let (xr, yr) = equal_bounds(data.series.iter().map(|r| [r[1], r[2]]), size.0, size.1);
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 22))
         .margin(15)
         .x_label_area_size(40)
         .y_label_area_size(50)
         .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
     chart
         .configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
+        .x_desc(axes[0])
+        .y_desc(axes[1])
         .draw()?;
     let pts: Vec<(f64, f64)> = data.series.iter().map(|r| (r[1], r[2])).collect();
     chart.draw_series(LineSeries::new(pts.clone(), &BLUE))?;
     let every = (pts.len() / 60).max(1);
     chart.draw_series(pts.iter().step_by(every).map(|&p| Circle::new(p, 3, BLUE)))?;
-    root.present()?;
     Ok(())
 }
 
 /// Fig. 5: the chain at successive times, blue at the start to orange at the end.
 fn snapshots(data: &PlotData, path: &Path) -> PlotResult {
+    snapshots_with(data, path, "Chain motion", PLANE_AXES)
+}
+
+/// The snapshots of `data` with the right end's path, under `caption` (the times and
+/// colours follow it), axes described by `axes`.
+pub(crate) fn snapshots_with(
+    data: &PlotData,
+    path: &Path,
+    caption: &str,
+    axes: [&str; 2],
+) -> PlotResult {
     let root = SVGBackend::new(path, (900, 650)).into_drawing_area();
     root.fill(&WHITE)?;
     let all = data
@@ -189,7 +231,7 @@ fn snapshots(data: &PlotData, path: &Path) -> PlotResult {
         .max(f64::MIN_POSITIVE);
     let mut chart = ChartBuilder::on(&root)
         .caption(
-            format!("Chain motion, t = 0 to {t_end} s (blue to orange)"),
+            format!("{caption}, t = 0 to {t_end} s (blue to orange)"),
             ("sans-serif", 22),
         )
         .margin(15)
@@ -198,8 +240,8 @@ fn snapshots(data: &PlotData, path: &Path) -> PlotResult {
         .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
     chart
         .configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
+        .x_desc(axes[0])
+        .y_desc(axes[1])
         .draw()?;
     for (t, nodes) in &data.snapshots {
         let color = blue_to_orange(t / t_end);
@@ -217,18 +259,19 @@ fn snapshots(data: &PlotData, path: &Path) -> PlotResult {
     Ok(())
 }
 
-fn time_panel(
+/// Curves of columns of `series` (column 0: t) against time on `area`.
+pub(crate) fn time_panel<R: AsRef<[f64]>>(
     area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
     caption: &str,
     y_desc: &str,
-    data: &PlotData,
+    series: &[R],
     curves: &[(usize, &str, RGBColor)],
 ) -> PlotResult {
-    let (t0, t1) = bounds(data.series.iter().map(|r| r[0]));
+    let (t0, t1) = bounds(series.iter().map(|r| r.as_ref()[0]));
     let (y0, y1) = bounds(
-        data.series
+        series
             .iter()
-            .flat_map(|r| curves.iter().map(move |c| r[c.0])),
+            .flat_map(|r| curves.iter().map(move |c| r.as_ref()[c.0])),
     );
     let mut chart = ChartBuilder::on(area)
         .caption(caption, ("sans-serif", 20))
@@ -244,7 +287,7 @@ fn time_panel(
     for &(col, label, color) in curves {
         chart
             .draw_series(LineSeries::new(
-                data.series.iter().map(|r| (r[0], r[col])),
+                series.iter().map(|r| (r.as_ref()[0], r.as_ref()[col])),
                 &color,
             ))?
             .label(label)
@@ -269,14 +312,14 @@ fn end_forces(data: &PlotData, path: &Path) -> PlotResult {
         &panels[0],
         &format!("Right end: the support pushes the chain with ({h}, {v})"),
         "force (N)",
-        data,
+        &data.series,
         &[(5, h.as_str(), BLUE), (6, v.as_str(), RED)],
     )?;
     time_panel(
         &panels[1],
         "Left end: the support pushes the chain with (-H1, -V1)",
         "force (N)",
-        data,
+        &data.series,
         &[(3, "H1", BLUE), (4, "V1", RED)],
     )?;
     root.present()?;
@@ -309,7 +352,7 @@ fn node_displacement(data: &PlotData, path: &Path) -> PlotResult {
         &root,
         &format!("Displacements of node {}", k + 1),
         "displacement (m)",
-        &shifted,
+        &shifted.series,
         &[(7, "horizontal", BLUE), (8, "vertical", RED)],
     )?;
     root.present()?;

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use chain_core::effects::EffectKernel;
-use chain_core::initial::initial_state;
+use chain_core::initial::{initial_state, initial_state_in_space};
 use chain_core::kernel::{GenericKernel, Kernel};
 use chain_core::run::{Report, RunOptions};
 use chain_core::scene::{OutputSettings, Scene, parse_scene};
@@ -14,7 +14,7 @@ use chain_core::stepper::Stepper;
 
 use crate::error::{CliError, write_err};
 use crate::output::{Writers, write_summary};
-use crate::summary::Summary;
+use crate::summary::{InitialState, Summary};
 
 /// Which kernel computes the subintervals.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -86,9 +86,40 @@ pub struct RunArgs {
 pub struct Outcome {
     pub completed: bool,
     pub error: Option<String>,
-    pub report: Report,
+    pub report: RunReport,
     /// What summary.json holds ([`crate::summary::Summary`]), as a JSON value.
     pub summary: serde_json::Value,
+}
+
+/// The run loop's report of a planar run or of one in space.
+#[derive(Clone, Debug)]
+pub enum RunReport {
+    Plane(Report),
+    Space(Report<3>),
+}
+
+impl RunReport {
+    /// The run's warnings (also in summary.json).
+    pub fn warnings(&self) -> &[String] {
+        match self {
+            RunReport::Plane(r) => &r.warnings,
+            RunReport::Space(r) => &r.warnings,
+        }
+    }
+    /// Output rows written.
+    pub fn output_rows(&self) -> u64 {
+        match self {
+            RunReport::Plane(r) => r.output_rows,
+            RunReport::Space(r) => r.output_rows,
+        }
+    }
+    /// Subintervals solved.
+    pub fn subintervals(&self) -> u64 {
+        match self {
+            RunReport::Plane(r) => r.subintervals,
+            RunReport::Space(r) => r.subintervals,
+        }
+    }
 }
 
 /// Reads and validates a scene file.
@@ -224,6 +255,9 @@ pub fn run_scene(
     started: Instant,
 ) -> Result<Outcome, CliError> {
     let output = output_settings(scene, args.duration)?;
+    if scene.model.dimension() == 3 {
+        return run_scene_in_space(scene, scene_file, args, &output, started);
+    }
     let init = initial_state(&scene.model, &scene.initial).map_err(|source| CliError::Scene {
         path: scene_file.to_string(),
         source,
@@ -240,7 +274,8 @@ pub fn run_scene(
         progress,
         started,
     )?;
-    let mut summary = Summary::start(scene, scene_file, chosen.engine(), &output, &init);
+    let initial = InitialState::of(&scene.initial, &init);
+    let mut summary = Summary::start(scene, scene_file, chosen.engine(), &output, initial);
     let summary_path = args.out.join("summary.json");
     write_summary(&summary_path, &summary)?;
 
@@ -262,7 +297,67 @@ pub fn run_scene(
     Ok(Outcome {
         completed: error.is_none(),
         error,
-        report,
+        report: RunReport::Plane(report),
+        summary: summary.to_value(),
+    })
+}
+
+/// [`run_scene`] of a scene in space ([`chain_core::space`]): the hand-written kernel in
+/// space (no generated one yet), the same writers with three coordinates per node.
+fn run_scene_in_space(
+    scene: &Scene,
+    scene_file: &str,
+    args: &RunArgs,
+    output: &OutputSettings,
+    started: Instant,
+) -> Result<Outcome, CliError> {
+    let model = &scene.model;
+    let init = initial_state_in_space(model, &scene.initial).map_err(|source| CliError::Scene {
+        path: scene_file.to_string(),
+        source,
+    })?;
+    let (n, terms) = (model.chain.links, scene.solver.terms);
+    if args.engine == Engine::Generated {
+        return Err(CliError::NoGeneratedKernel(format!(
+            "no generated kernel in space for N = {n}, M = {terms}: scenes in space run on the generic kernel (--engine generic or auto)"
+        )));
+    }
+    let kernel = chain_core::space::SpaceKernel::new(n, terms);
+    std::fs::create_dir_all(&args.out).map_err(write_err(&args.out))?;
+    let progress = args.progress && std::io::stderr().is_terminal();
+    let mut writers = Writers::open_in_space(
+        &args.out,
+        model,
+        output,
+        &init.state.nodes,
+        progress,
+        started,
+    )?;
+    let initial = InitialState::in_space(&scene.initial, &init);
+    let engine = kernel.engine().to_string();
+    let mut summary = Summary::start(scene, scene_file, engine, output, initial);
+    let summary_path = args.out.join("summary.json");
+    write_summary(&summary_path, &summary)?;
+    let opts = RunOptions {
+        duration: output.duration,
+        interval: output.interval,
+    };
+    let mut stepper = Stepper::with_settings(model, kernel, &init.state, &scene.solver);
+    let report = chain_core::run::run(model, &mut stepper, opts, &mut writers);
+    let mut error = report.error.clone();
+    writers.finish(&args.out, &mut error);
+    summary.record(writers.outcome_in_space(&report, &scene.solver, &error, started));
+    if args.report
+        && let Err(e) = crate::report::write_with(&args.out, &summary)
+    {
+        error.get_or_insert(format!("report.html: {e}"));
+        summary.record(writers.outcome_in_space(&report, &scene.solver, &error, started));
+    }
+    write_summary(&summary_path, &summary)?;
+    Ok(Outcome {
+        completed: error.is_none(),
+        error,
+        report: RunReport::Space(report),
         summary: summary.to_value(),
     })
 }

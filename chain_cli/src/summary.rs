@@ -14,7 +14,7 @@
 //! model, the solver, the output and the initial state) and when it ends, with
 //! [`RunOutcome`] added.
 
-use chain_core::initial::Initial;
+use chain_core::initial::{Initial, InitialInSpace};
 use chain_core::run::{EventSummary, Report};
 use chain_core::scene::{InitialSpec, OutputSettings, Scene, SceneFile};
 use chain_core::settings::{SolverSettings, Stepping};
@@ -34,6 +34,10 @@ pub struct Summary {
     pub solver: Solver,
     pub output: Output,
     pub initial: InitialState,
+    /// 3 for a scene in space (its nodes, velocities and forces then have x, y, z);
+    /// absent for a planar scene.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dimensions: Option<usize>,
     /// How the run ended: none while it runs. Its keys sit beside the others in the file.
     #[serde(flatten)]
     pub outcome: Option<RunOutcome>,
@@ -141,8 +145,8 @@ pub struct Output {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct InitialState {
     pub shape: Shape,
-    pub nodes: Vec<[f64; 2]>,
-    pub velocities: Vec<[f64; 2]>,
+    pub nodes: Points,
+    pub velocities: Points,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub static_pin_forces_n: Option<StaticPinForces>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -150,6 +154,15 @@ pub struct InitialState {
 }
 
 /// How the initial state was given.
+/// Points (or velocities) of every node: (x, y) in the plane, (x, y, z) in space. Written
+/// as the arrays alone.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Points {
+    Plane(Vec<[f64; 2]>),
+    Space(Vec<[f64; 3]>),
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Shape {
@@ -166,6 +179,11 @@ pub struct StaticPinForces {
     pub v1: f64,
     #[serde(rename = "V_last")]
     pub v_last: f64,
+    /// In space: the horizontal unit vector (x, y) of the vertical plane the catenary
+    /// hangs in, from the left end towards the right; H is the pin forces' horizontal
+    /// part along it. Absent in the plane.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub horizontal_direction: Option<[f64; 2]>,
 }
 
 /// How a run ended: its status, counts, times, extremes, warnings and statistics.
@@ -211,6 +229,12 @@ pub struct EndForces {
     pub left_v: Range,
     pub right_h: Range,
     pub right_v: Range,
+    /// In space, the y components (`left_h`, `right_h` are the x ones and `left_v`,
+    /// `right_v` the z); absent in the plane.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub left_y: Option<Range>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub right_y: Option<Range>,
 }
 
 /// Where and when a link carried compression.
@@ -326,7 +350,7 @@ impl Summary {
         scene_file: &str,
         engine: String,
         output: &OutputSettings,
-        init: &Initial,
+        initial: InitialState,
     ) -> Self {
         let rows = chain_core::run::RunOptions {
             duration: output.duration,
@@ -346,7 +370,8 @@ impl Summary {
                 rows_planned: rows,
                 plot_node: output.node + 1,
             },
-            initial: InitialState::of(&scene.initial, init),
+            dimensions: (scene.model.dimension() == 3).then_some(3),
+            initial,
             outcome: None,
         }
     }
@@ -442,24 +467,43 @@ impl Solver {
 }
 
 impl InitialState {
-    /// The state `init` built as `spec` asks.
-    fn of(spec: &InitialSpec, init: &Initial) -> Self {
+    /// The planar start `init` of a scene whose `[initial]` is `spec`.
+    pub fn of(spec: &InitialSpec, init: &Initial) -> Self {
         let catenary = init.catenary.as_ref();
         Self {
-            shape: match spec {
-                InitialSpec::Catenary => Shape::Catenary,
-                InitialSpec::Explicit { .. } | InitialSpec::ExplicitInSpace { .. } => {
-                    Shape::Explicit
-                }
-            },
-            nodes: init.state.nodes.clone(),
-            velocities: init.state.velocities.clone(),
+            shape: Shape::of(spec),
+            nodes: Points::Plane(init.state.nodes.clone()),
+            velocities: Points::Plane(init.state.velocities.clone()),
             static_pin_forces_n: catenary.map(|c| {
                 let n = c.pin_forces.len() - 1;
                 StaticPinForces {
                     h: c.pin_forces[0][0],
                     v1: c.pin_forces[0][1],
                     v_last: c.pin_forces[n][1],
+                    horizontal_direction: None,
+                }
+            }),
+            catenary_iterations: catenary.map(|c| c.iterations),
+        }
+    }
+
+    /// The start in space `init`: the static pin forces are the catenary's in its plane
+    /// (H along `horizontal_direction`, V up).
+    pub fn in_space(spec: &InitialSpec, init: &InitialInSpace) -> Self {
+        let catenary = init.catenary.as_ref();
+        Self {
+            shape: Shape::of(spec),
+            nodes: Points::Space(init.state.nodes.clone()),
+            velocities: Points::Space(init.state.velocities.clone()),
+            static_pin_forces_n: catenary.map(|c| {
+                let n = c.pin_forces.len() - 1;
+                let u = c.direction;
+                let f = c.pin_forces[0];
+                StaticPinForces {
+                    h: f[0] * u[0] + f[1] * u[1],
+                    v1: f[2],
+                    v_last: c.pin_forces[n][2],
+                    horizontal_direction: Some(u),
                 }
             }),
             catenary_iterations: catenary.map(|c| c.iterations),
@@ -467,16 +511,25 @@ impl InitialState {
     }
 }
 
+impl Shape {
+    fn of(spec: &InitialSpec) -> Self {
+        match spec {
+            InitialSpec::Catenary => Shape::Catenary,
+            InitialSpec::Explicit { .. } | InitialSpec::ExplicitInSpace { .. } => Shape::Explicit,
+        }
+    }
+}
+
 impl RunOutcome {
     /// The outcome of the run that `report` tells of, run with `solver`: `error` when it
-    /// failed (or its files did), `run_wall_time_s` from the start, and with a seabed the
-    /// touchdown's x and the lying length over the rows (`seabed`).
-    pub fn of(
-        report: &Report,
+    /// failed (or its files did), `run_wall_time_s` from the start, and with one-sided
+    /// constraints their events ([`ContactEvents::of`]).
+    pub fn of<const D: usize>(
+        report: &Report<D>,
         solver: &SolverSettings,
         error: Option<String>,
         run_wall_time_s: f64,
-        seabed: Option<[Range; 2]>,
+        contact_events: Option<ContactEvents>,
     ) -> Self {
         let st = report.steps;
         let stepped = st.accepted > 0;
@@ -514,10 +567,7 @@ impl RunOutcome {
                 threshold: c.threshold,
                 first_above_threshold_s: c.first_above,
             },
-            contact_events: report
-                .events
-                .as_ref()
-                .map(|ev| ContactEvents::of(ev, seabed)),
+            contact_events,
         }
     }
 }
@@ -539,6 +589,8 @@ impl EndForces {
             left_v: Range::of(&f.left_v),
             right_h: Range::of(&f.right_h),
             right_v: Range::of(&f.right_v),
+            left_y: f.left_y.as_ref().map(Range::of),
+            right_y: f.right_y.as_ref().map(Range::of),
         }
     }
 }
@@ -557,7 +609,7 @@ impl Compression {
 
 impl ContactEvents {
     /// The events `ev` with their slack intervals, and the touchdown's ranges `seabed`.
-    fn of(ev: &EventSummary, seabed: Option<[Range; 2]>) -> Self {
+    pub fn of(ev: &EventSummary, seabed: Option<[Range; 2]>) -> Self {
         Self {
             landings: ev.landings,
             lift_offs: ev.lift_offs,

@@ -82,8 +82,8 @@ fn peak_of(dir: &Path, duration: f64, interval: f64) -> usize {
     PEAK.store(base, Ordering::Relaxed);
     let outcome = run(&args).unwrap();
     assert!(outcome.completed, "{:?}", outcome.error);
-    assert_eq!(outcome.report.output_rows, 10_001);
-    assert_eq!(outcome.report.subintervals, (duration / 0.25) as u64);
+    assert_eq!(outcome.report.output_rows(), 10_001);
+    assert_eq!(outcome.report.subintervals(), (duration / 0.25) as u64);
     PEAK.load(Ordering::Relaxed) - base
 }
 

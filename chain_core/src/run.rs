@@ -205,6 +205,12 @@ pub struct EndForces {
     /// H_{N+1} and V_{N+1}: the right support pushes the chain with them.
     pub right_h: Range,
     pub right_v: Range,
+    /// In space, the y components (`left_h`, `right_h` are then the x components and
+    /// `left_v`, `right_v` the z); `None` in the plane.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub left_y: Option<Range>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub right_y: Option<Range>,
 }
 
 /// Where and when a link carried compression (a negative link force).
@@ -333,6 +339,8 @@ impl Stats {
                 left_v: Range::empty(),
                 right_h: Range::empty(),
                 right_v: Range::empty(),
+                left_y: None,
+                right_y: None,
             },
             compression: vec![None; model.chain.links],
         }
@@ -411,6 +419,16 @@ impl Stats {
         self.ends.left_v.add(forces[0][up]);
         self.ends.right_h.add(forces[n][0]);
         self.ends.right_v.add(forces[n][up]);
+        if D == 3 {
+            self.ends
+                .left_y
+                .get_or_insert_with(Range::empty)
+                .add(forces[0][1]);
+            self.ends
+                .right_y
+                .get_or_insert_with(Range::empty)
+                .add(forces[n][1]);
+        }
     }
 }
 
@@ -439,9 +457,13 @@ fn taut_at(model: &Model, t: f64) -> Option<f64> {
     if model.physics.free_end.is_some() {
         return None;
     }
-    let left = crate::initial::end_kinematics(&model.left, t).ok()?[0];
-    let right = crate::initial::end_kinematics(&model.right, t).ok()?[0];
-    let chord = magnitude(difference(left, right));
+    let chord = if model.dimension() == 3 {
+        let at = |e| crate::initial::end_kinematics_of::<3>(e, t).map(|k| k[0]);
+        magnitude(difference(at(&model.left).ok()?, at(&model.right).ok()?))
+    } else {
+        let at = |e| crate::initial::end_kinematics(e, t).map(|k| k[0]);
+        magnitude(difference(at(&model.left).ok()?, at(&model.right).ok()?))
+    };
     (chord >= (1.0 - 1e-6) * model.chain.length).then_some(chord)
 }
 
