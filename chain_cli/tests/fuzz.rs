@@ -9,6 +9,35 @@ use chain_cli::{Engine, RunArgs, run};
 use proptest::prelude::*;
 
 const EXAMPLE1: &str = include_str!("../../scenes/example1.toml");
+/// Example 1 in space, its right end swaying across its plane.
+const IN_SPACE: &str = include_str!("../../scenes/example1_space.toml");
+
+/// Lines that may be added to a scene in space: its own keys, the plane's, and effects
+/// it refuses.
+const EXTRA_SPACE: &[&str] = &[
+    "z = \"0\"",
+    "z = \"40\"",
+    "z = \"1/t\"",
+    "y = \"0\"",
+    "[[loads]]",
+    "fx = \"sin(t)\"",
+    "fy = \"1e6\"",
+    "fz = \"-50\"",
+    "q = \"1\"",
+    "p = \"1\"",
+    "[initial]",
+    "shape = \"explicit\"",
+    "x = [0, 1]",
+    "z = [0, 1]",
+    "vz = [0, 0]",
+    "free = true",
+    "coupled = true",
+    "[seabed]",
+    "height = -5",
+    "[water]",
+    "tolerance = 1e-6",
+    "step = 0.01",
+];
 /// Scenes with effects: a free end in a current; segments, a body, water, drag.
 const WITH_EFFECTS: [&str; 2] = [
     include_str!("../../scenes/hanging_current.toml"),
@@ -146,6 +175,28 @@ fn edit() -> impl Strategy<Value = Edit> {
     ]
 }
 
+/// The edits of a scene in space before the lines of [`EXTRA_SPACE`] go in.
+fn space_edit() -> impl Strategy<Value = Edit> {
+    prop_oneof![
+        4 => (0..64usize, 0..64usize).prop_map(|(i, v)| Edit::Value(i, v)),
+        2 => (0..64usize).prop_map(Edit::Delete),
+        1 => (0..2048usize, any::<u8>()).prop_map(|(i, b)| Edit::Byte(i, b)),
+    ]
+}
+
+/// Whether the run's nodes.csv and forces.csv in `out` hold a number that is not finite.
+fn writes_non_finite(out: &Path) -> bool {
+    ["nodes.csv", "forces.csv"].iter().any(|f| {
+        let rows = chain_cli::read_output(&out.join(f))
+            .unwrap()
+            .map(|(_, r)| r);
+        rows.unwrap_or_default()
+            .iter()
+            .flatten()
+            .any(|v| v.parse::<f64>().is_ok_and(|x| !x.is_finite()) || v == "NaN")
+    })
+}
+
 /// Runs one scene text; returns Ok(completed) or the error text.
 fn attempt(dir: &Path, case: usize, text: &str) -> Result<bool, String> {
     let scene = dir.join(format!("scene{case}.toml"));
@@ -219,6 +270,45 @@ proptest! {
         let text = apply(WITH_EFFECTS[base], &edits);
         match attempt(&dir, 0, &text) {
             Ok(_) => {}
+            Err(e) => {
+                prop_assert!(!e.is_empty(), "empty error for\n{text}");
+                prop_assert!(!e.contains('\n'), "error of more than one line: {e:?}\nfor\n{text}");
+            }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 300,
+        failure_persistence: None,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20261222),
+        ..ProptestConfig::default()
+    })]
+    /// The same for scenes in space, with the keys of space and of the plane, and effects
+    /// not yet solved in space, among the lines inserted: a one-line error, or a run
+    /// whose nodes and forces are all finite (a run that cannot go on stops with an
+    /// error, it does not write a NaN).
+    #[test]
+    fn mutated_scenes_in_space_never_panic(
+        edits in proptest::collection::vec(space_edit(), 1..3),
+        inserts in proptest::collection::vec((0..64usize, 0..64usize), 0..2),
+    ) {
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fuzz_space");
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut lines: Vec<String> = apply(IN_SPACE, &edits).lines().map(str::to_string).collect();
+        for (i, x) in inserts {
+            let at = i % (lines.len() + 1);
+            lines.insert(at, EXTRA_SPACE[x % EXTRA_SPACE.len()].to_string());
+        }
+        let text = lines.join("\n") + "\n";
+        match attempt(&dir, 0, &text) {
+            Ok(completed) => {
+                prop_assert!(
+                    !completed || !writes_non_finite(&dir.join("out0")),
+                    "a completed run wrote a number that is not finite for\n{text}"
+                );
+            }
             Err(e) => {
                 prop_assert!(!e.is_empty(), "empty error for\n{text}");
                 prop_assert!(!e.contains('\n'), "error of more than one line: {e:?}\nfor\n{text}");

@@ -243,8 +243,8 @@ pub fn catenary(chain: &Chain, left: [f64; 2], right: [f64; 2]) -> Result<Catena
 }
 
 /// The static shape and pin forces of a chain in space hanging between two points: the
-/// planar catenary in the vertical plane through the ends (docs/physics.md, "The static
-/// catenary in space").
+/// planar catenary in the vertical plane through the ends (docs/physics.md, "Lines in
+/// three dimensions: the method", Statics).
 #[derive(Clone, Debug)]
 pub struct CatenaryInSpace {
     /// Node positions (x_k, y_k, z_k), k = 1..N+1 (m).

@@ -35,6 +35,7 @@ mod seabed_start;
 mod snap_load;
 mod space;
 mod space_kernel;
+mod space_mechanics;
 mod space_runs;
 mod statics;
 mod unilateral;

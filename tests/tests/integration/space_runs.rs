@@ -11,7 +11,7 @@ use chain_tests::reference3d::{Chain3, End3, V3};
 use chain_tests::scenes::{G, L, N, WEIGHT};
 
 /// Every row of a run: t, nodes, pin forces.
-struct Rows<const D: usize>(Vec<(f64, Vec<[f64; D]>, Vec<[f64; D]>)>);
+pub(crate) struct Rows<const D: usize>(pub(crate) Vec<(f64, Vec<[f64; D]>, Vec<[f64; D]>)>);
 
 impl<const D: usize> Observer<D> for Rows<D> {
     fn row(&mut self, r: &Row<'_, D>) -> Result<(), String> {
@@ -20,12 +20,12 @@ impl<const D: usize> Observer<D> for Rows<D> {
     }
 }
 
-fn scene(text: &str) -> Scene {
+pub(crate) fn scene(text: &str) -> Scene {
     parse_scene(text).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// A run of the scene in space `text` with the kernel in space.
-fn run_in_space(text: &str) -> (Report<3>, Rows<3>) {
+pub(crate) fn run_in_space(text: &str) -> (Report<3>, Rows<3>) {
     let s = scene(text);
     let init = initial_state_in_space(&s.model, &s.initial).unwrap_or_else(|e| panic!("{e}"));
     let kernel = SpaceKernel::new(s.model.chain.links, s.solver.terms);
@@ -288,4 +288,165 @@ fn ends_moving_in_all_three_axes_match_the_reference() {
     assert!(reach > 1.0, "the line stays near its plane ({reach} m)");
     assert!(nodes < 1e-9, "nodes {nodes} m from the reference");
     assert!(forces < 1e-9, "end forces {forces} from the reference");
+}
+
+/// Parses a scene and builds its start (in space or in the plane, as the scene is);
+/// returns the error's text.
+fn error_of(text: &str) -> String {
+    let s = match parse_scene(text) {
+        Err(e) => return e.to_string(),
+        Ok(s) => s,
+    };
+    let start = if s.model.dimension() == 3 {
+        initial_state_in_space(&s.model, &s.initial).map(|_| ())
+    } else {
+        initial_state(&s.model, &s.initial).map(|_| ())
+    };
+    match start {
+        Err(e) => e.to_string(),
+        Ok(()) => panic!("scene was accepted:\n{text}"),
+    }
+}
+
+/// A two-link chain in space between (0, 0, 0) and `right`, with `extra` appended.
+fn short_scene(right: &str, extra: &str) -> String {
+    format!(
+        "[chain]\nlinks = 2\nlength = 2.0\nweight = 10\n[left]\nx = 0\ny = 0\nz = 0\n\
+         [right]\n{right}\n[solver]\nterms = 4\nstep = 0.01\n\
+         [output]\nduration = 0.1\ninterval = 0.05\n{extra}"
+    )
+}
+
+/// Bad input in space ends in a one-line error that starts with the key at fault and
+/// says why: one end with z and the other without, keys of the plane in space and of
+/// space in the plane, the effects not yet solved in space, explicit data that miss a
+/// coordinate or break Eq. (15), ends on one vertical (only folded equilibria) and ends
+/// too far apart.
+#[test]
+fn bad_scenes_in_space_name_their_key() {
+    let at = "x = 1.2\ny = 0.3\nz = 0.1";
+    let cases: &[(&str, String, &str, &str)] = &[
+        (
+            "z on one end only",
+            short_scene("x = 1.2\ny = 0.3", ""),
+            "right.z",
+            "left.z makes the scene one in space",
+        ),
+        (
+            "a free end in space",
+            format!(
+                "[chain]\nlinks = 2\nlength = 2.0\nweight = 10\n[left]\nfree = true\n\
+                 [right]\n{at}\n[solver]\nterms = 4\nstep = 0.01\n\
+                 [output]\nduration = 0.1\ninterval = 0.05\n"
+            ),
+            "left.free",
+            "a free end is not available yet",
+        ),
+        (
+            "the plane's load keys in space",
+            short_scene(at, "[[loads]]\nq = 1\n"),
+            "loads[0].q",
+            "give fx, fy and fz",
+        ),
+        (
+            "a seabed in space",
+            short_scene(at, "[seabed]\nheight = -1\n"),
+            "seabed",
+            "not available in a scene in space yet",
+        ),
+        (
+            "explicit positions without z",
+            short_scene(at, "[initial]\nx = [0, 0.6, 1.2]\ny = [0, 0, 0.3]\n"),
+            "initial.z",
+            "missing: explicit shape needs x, y, z",
+        ),
+        (
+            "velocities without vz",
+            short_scene(
+                at,
+                "[initial]\nx = [0, 0.6, 1.2]\ny = [0, 0, 0.3]\nz = [0, -0.8, 0.1]\nvx = [0, 0, 0]\nvy = [0, 0, 0]\n",
+            ),
+            "initial.vz",
+            "give all of vx, vy, vz, or none",
+        ),
+        (
+            "a link of the wrong length",
+            short_scene(
+                at,
+                "[initial]\nx = [0, 0.6, 1.2]\ny = [0, 0, 0.3]\nz = [0, -0.9, 0.1]\n",
+            ),
+            "initial.x/y/z",
+            "link 1 is",
+        ),
+        (
+            "ends on one vertical",
+            short_scene("x = 0\ny = 0\nz = -1.5", ""),
+            "initial.shape",
+            "the ends lie on one vertical",
+        ),
+        (
+            "ends too far apart",
+            short_scene("x = 1.5\ny = 1.5\nz = 0.5", ""),
+            "initial.shape",
+            "not less than the chain length",
+        ),
+    ];
+    for (what, text, key, fragment) in cases {
+        let msg = error_of(text);
+        assert!(!msg.contains('\n'), "{what}: error is not one line: {msg}");
+        assert!(
+            msg.starts_with(key),
+            "{what}: {msg:?} does not start with {key:?}"
+        );
+        assert!(msg.contains(fragment), "{what}: {msg:?} lacks {fragment:?}");
+    }
+    let planar = "[chain]\nlinks = 2\nlength = 2.0\nweight = 10\n[left]\nx = 0\ny = 0\n\
+                  [right]\nx = 1.2\ny = 0\n[solver]\nterms = 4\nstep = 0.01\n\
+                  [output]\nduration = 0.1\ninterval = 0.05\n";
+    for (extra, key, fragment) in [
+        ("[[loads]]\nfz = 1\n", "loads[0].fz", "for scenes in space"),
+        (
+            "[initial]\nx = [0, 0.6, 1.2]\ny = [0, -0.8, 0]\nz = [0, 0, 0]\n",
+            "initial.z",
+            "only in a scene in space",
+        ),
+    ] {
+        let msg = error_of(&format!("{planar}{extra}"));
+        assert!(msg.starts_with(key) && msg.contains(fragment), "{msg:?}");
+    }
+}
+
+/// A chain folded straight along the vertical between ends on one vertical has no
+/// equilibrium but folded ones, where the equations are singular: started there
+/// explicitly, the run stops at once with an error naming the singular matrix, and
+/// writes no number that is not finite.
+#[test]
+fn a_chain_folded_along_a_vertical_stops_with_an_error() {
+    let text = short_scene(
+        "x = 0\ny = 0\nz = \"0.1*sin(t)\"",
+        "[initial]\nx = [0, 0, 0]\ny = [0, 0, 0]\nz = [0, -1, 0]\n",
+    );
+    let s = scene(&text.replace("z = \"0.1*sin(t)\"", "z = 0"));
+    let init = initial_state_in_space(&s.model, &s.initial).expect("a folded start is consistent");
+    let kernel = SpaceKernel::new(2, s.solver.terms);
+    let mut stepper = Stepper::with_settings(&s.model, kernel, &init.state, &s.solver);
+    let mut rows = Rows(Vec::new());
+    let opts = RunOptions {
+        duration: 0.1,
+        interval: 0.05,
+    };
+    let report = run(&s.model, &mut stepper, opts, &mut rows);
+    let error = report.error.unwrap_or_default();
+    assert!(!report.completed && error.contains("singular"), "{error:?}");
+    assert!(
+        rows.0
+            .iter()
+            .all(|r| r.1.iter().chain(&r.2).flatten().all(|v| v.is_finite()))
+    );
+    // With the end moving, the least-energy start meets the same singular matrix.
+    let moving = error_of(&text);
+    assert!(
+        moving.starts_with("initial") && moving.contains("singular"),
+        "{moving:?}"
+    );
 }
