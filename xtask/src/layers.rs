@@ -40,6 +40,7 @@ pub const TABLE: &[(&str, Layers)] = &[
                 &[
                     "kernel",
                     "residual",
+                    "space",
                     "effect_terms",
                     "jump",
                     "active_set",
@@ -60,7 +61,7 @@ pub const TABLE: &[(&str, Layers)] = &[
     (
         "chain_cli/src",
         &[
-            ("data", &["error", "cases", "plots", "summary"]),
+            ("data", &["error", "cases", "plots", "plots_space", "summary"]),
             ("writers", &["output"]),
             ("report", &["report"]),
             ("run", &["run"]),

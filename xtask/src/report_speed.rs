@@ -41,7 +41,7 @@ pub fn report() -> Result<(), String> {
             let started = Instant::now();
             let outcome = chain_cli::run(&args).map_err(|e| e.to_string())?;
             run_best = run_best.min(started.elapsed().as_secs_f64());
-            rows = outcome.report.output_rows;
+            rows = outcome.report.output_rows();
             let started = Instant::now();
             chain_cli::report::write(Path::new(&dir)).map_err(|e| e.to_string())?;
             report_best = report_best.min(started.elapsed().as_secs_f64());
