@@ -16,6 +16,7 @@ mod engines;
 mod layers;
 mod report_speed;
 mod scaling;
+mod space;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -68,6 +69,14 @@ enum Command {
     },
     /// Cost per subinterval for N = 10 ... 1000 links (example 1's geometry).
     Scaling,
+    /// What lines in space cost against the plane's: subintervals at N = 10, 50, 200 and
+    /// M = 5, 12, example 1's whole run, growth in N up to 1000.
+    Space {
+        /// One case, DIMS,LINKS,TERMS,STEPS, stepped once (for callgrind:
+        /// bench/space_cost.sh).
+        #[arg(long)]
+        only: Option<String>,
+    },
     /// Cost per subinterval of each effect, against the seed's paths (example 1's chain).
     Effects,
     /// What drag adds to a step: a 170 m line in water at N = 17, 68, 200, with and
@@ -510,6 +519,7 @@ fn main() -> ExitCode {
             max_run_seconds,
         }),
         Command::Scaling => scaling::report(),
+        Command::Space { only } => space::run(only.as_deref()),
         Command::Test => test_all(),
         Command::Effects => effects::run(),
         Command::DragCost { only, duration } => drag_cost::run(only.as_deref(), duration),
