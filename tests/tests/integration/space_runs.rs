@@ -219,30 +219,19 @@ impl Swing {
     }
 }
 
-/// Both ends moving in all three axes, from the catenary in the vertical plane through
-/// the ends with the least-energy velocities, 10 s: the run at tolerance 1e-12 against
-/// the independent 3D reference (node coordinates, dense KKT, RK4 at 2.5e-4 s) agrees to
-/// 1e-9 m in every node and 1e-9 of the largest end force at every 0.5 s, the bound the
-/// issue sets (measured: printed). The line leaves its starting plane by metres.
-#[test]
-fn ends_moving_in_all_three_axes_match_the_reference() {
-    let left = Swing {
-        centre: [0.0, 0.0, 0.0],
-        amplitude: [0.6, 1.2, 0.8],
-        omega: [0.9, 0.6, 1.1],
-        phase: [0.0, 0.3, 1.0],
-    };
-    let right = Swing {
-        centre: [30.0, 2.0, 20.0],
-        amplitude: [5.0, 4.0, 3.0],
-        omega: [0.5, 0.7, 1.25],
-        phase: [1.2, 0.0, 0.4],
-    };
+/// The run of the scene in space with both ends' swings `ends`, the `[[loads]]` table
+/// `loads` (its body, or empty) and its load per length `load` for the reference, at
+/// tolerance 1e-12 over 10 s, against the independent 3D reference (node coordinates,
+/// dense KKT, RK4 at 2.5e-4 s) from the same start: the largest node distance (m), the
+/// largest end-force difference over the largest end force, and how far the line leaves
+/// the vertical plane it started in (m).
+fn against_reference(ends: [Swing; 2], loads: &str, load: fn(f64) -> V3) -> (f64, f64, f64) {
+    let [left, right] = ends;
     let text = format!(
         "[chain]\nlinks = {N}\nlength = {L}\nweight = {WEIGHT}\ngravity = {G}\n\
          [left]\n{}[right]\n{}\
          [solver]\ntolerance = 1e-12\n\
-         [output]\nduration = 10.0\ninterval = 0.5\n",
+         [output]\nduration = 10.0\ninterval = 0.5\n{loads}",
         left.table(),
         right.table()
     );
@@ -254,7 +243,7 @@ fn ends_moving_in_all_three_axes_match_the_reference() {
         length: L,
         mass_per_length: WEIGHT / G,
         gravity: G,
-        load: Box::new(|_| [0.0; 3]),
+        load: Box::new(load),
         left: Box::new(move |t| left.at(t)),
         right: Box::new(move |t| right.at(t)),
     };
@@ -266,6 +255,12 @@ fn ends_moving_in_all_three_axes_match_the_reference() {
         .flat_map(|r| r.left_force.iter().chain(&r.right_force))
         .fold(0.0f64, |m, f| m.max(f.abs()));
     let (mut nodes, mut forces, mut reach) = (0.0f64, 0.0f64, 0.0f64);
+    let start = init.state.nodes[N];
+    let (dx, dy) = (
+        start[0] - init.state.nodes[0][0],
+        start[1] - init.state.nodes[0][1],
+    );
+    let len = dx.hypot(dy);
     for (row, r) in rows.0.iter().zip(&reference) {
         for (p, q) in row.1.iter().zip(&r.nodes) {
             nodes = (0..3).fold(nodes, |m, i| m.max((p[i] - q[i]).abs()));
@@ -273,18 +268,54 @@ fn ends_moving_in_all_three_axes_match_the_reference() {
         for (f, g) in [(row.2[0], r.left_force), (row.2[N], r.right_force)] {
             forces = (0..3).fold(forces, |m, i| m.max((f[i] - g[i]).abs() / scale));
         }
-        // Distance from the vertical plane the line started in.
-        let u = init.state.nodes[N];
-        let (dx, dy) = (u[0], u[1]);
-        let len = dx.hypot(dy);
+        let o = init.state.nodes[0];
         for p in &row.1 {
-            reach = reach.max(((p[1] * dx - p[0] * dy) / len).abs());
+            reach = reach.max((((p[1] - o[1]) * dx - (p[0] - o[0]) * dy) / len).abs());
         }
     }
     eprintln!(
-        "three axes: nodes {nodes:.1e} m, end forces {forces:.1e} of the largest ({scale:.0} N), {} subintervals, {reach:.2} m out of the starting plane",
+        "nodes {nodes:.1e} m, end forces {forces:.1e} of the largest ({scale:.0} N), {} subintervals, {reach:.2} m out of the starting plane",
         report.subintervals
     );
+    (nodes, forces, reach)
+}
+
+const LEFT_SWING: Swing = Swing {
+    centre: [0.0, 0.0, 0.0],
+    amplitude: [0.6, 1.2, 0.8],
+    omega: [0.9, 0.6, 1.1],
+    phase: [0.0, 0.3, 1.0],
+};
+
+const RIGHT_SWING: Swing = Swing {
+    centre: [30.0, 2.0, 20.0],
+    amplitude: [5.0, 4.0, 3.0],
+    omega: [0.5, 0.7, 1.25],
+    phase: [1.2, 0.0, 0.4],
+};
+
+/// Both ends moving in all three axes, from the catenary in the vertical plane through
+/// the ends with the least-energy velocities, 10 s at tolerance 1e-12: the run agrees
+/// with the independent 3D reference to 1e-9 m in every node and 1e-9 of the largest end
+/// force at every 0.5 s, the bound the issue sets (measured 2.3e-12 m and 1.5e-12), and
+/// the line leaves its starting plane by metres.
+#[test]
+fn ends_moving_in_all_three_axes_match_the_reference() {
+    let (nodes, forces, reach) = against_reference([LEFT_SWING, RIGHT_SWING], "", |_| [0.0; 3]);
+    assert!(reach > 1.0, "the line stays near its plane ({reach} m)");
+    assert!(nodes < 1e-9, "nodes {nodes} m from the reference");
+    assert!(forces < 1e-9, "end forces {forces} from the reference");
+}
+
+/// The same with a distributed load on every link in all three directions, one of them
+/// varying in time (fx = 30 sin(0.8 t), fy = -20, fz = 15 N/m, against the weight's
+/// 50 N/m): the same bounds (measured 7.8e-11 m and 6.2e-12; the loads enter the force
+/// rows and the moment's Cauchy products, the reference applies them by virtual work).
+#[test]
+fn loads_in_all_three_directions_match_the_reference() {
+    let loads = "[[loads]]\nfx = \"30*sin(0.8*t)\"\nfy = \"-20\"\nfz = \"15\"\n";
+    let load = |t: f64| [30.0 * (0.8 * t).sin(), -20.0, 15.0];
+    let (nodes, forces, reach) = against_reference([LEFT_SWING, RIGHT_SWING], loads, load);
     assert!(reach > 1.0, "the line stays near its plane ({reach} m)");
     assert!(nodes < 1e-9, "nodes {nodes} m from the reference");
     assert!(forces < 1e-9, "end forces {forces} from the reference");
