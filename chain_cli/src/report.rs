@@ -3,7 +3,8 @@
 //! templates in `chain_cli/templates/`; and `index.html` for a batch, one row per case.
 //!
 //! The page has no network references: its style, its script (plain JavaScript, for the
-//! animation) and its figures are inline. The animation's frames (at most
+//! animation; for a run in space also the 3D viewer's, `report_space.js`) and its figures
+//! are inline. The animation's frames (at most
 //! [`MAX_FRAMES`], evenly chosen from nodes.csv) are JSON in the page, with the numbers as
 //! the files have them; the tables round to six significant digits for reading (every
 //! number is in the files).
@@ -14,7 +15,8 @@ use serde::Serialize;
 
 use crate::cases::{CaseRow, RESULT_COLUMNS};
 use crate::summary::{
-    ContactEvents, Effects, End, EndForces, Model, RunOutcome, Solver, Status, StepControl, Summary,
+    ContactEvents, Effects, End, EndForces, Model, Range, RunOutcome, Solver, Status, StepControl,
+    Summary,
 };
 
 /// Most frames of the animation.
@@ -29,12 +31,15 @@ const REPORT_TEMPLATE: &str = include_str!("../templates/report.html");
 const INDEX_TEMPLATE: &str = include_str!("../templates/index.html");
 const STYLE: &str = include_str!("../templates/report.css");
 const SCRIPT: &str = include_str!("../templates/report.js");
+/// The 3D viewer of a run in space, in the page only for such a run.
+const SPACE_SCRIPT: &str = include_str!("../templates/report_space.js");
 
 /// The seed's figures, in the order the page shows them.
 const FIGURES: &[(&str, &str)] = &[
     ("initial_shape.svg", "Initial shape (Fig. 3)"),
     ("right_end_trajectory.svg", "Right end's path (Fig. 4)"),
     ("snapshots.svg", "Snapshots (Figs. 5, 6)"),
+    ("plan_view.svg", "Snapshots in plan (x, y)"),
     ("end_forces.svg", "End pin forces (Fig. 8)"),
     (
         "node_displacement.svg",
@@ -258,6 +263,8 @@ struct Page {
     title: String,
     style: &'static str,
     script: &'static str,
+    space: bool,
+    space_script: &'static str,
     status: String,
     failed: bool,
     error: String,
@@ -315,9 +322,11 @@ fn flush_bucket(curves: &mut [Curve; 2], bucket: &mut Bucket) {
 }
 
 /// The end-force curves of forces.csv, thinned: for each of [`FORCE_BUCKETS`] buckets of
-/// rows, the points where |(H1, V1)| (left) and |(H{N+1}, V{N+1})| (right) are smallest
-/// and largest, so that peaks survive.
-fn force_curves(path: &Path) -> Result<[Curve; 2], ReportError> {
+/// rows, the points where the first and the last pin force's magnitudes are smallest and
+/// largest, so that peaks survive. Each pin force has `dim` components: |(H1, V1)| and
+/// |(H{N+1}, V{N+1})| in the plane, |(Fx1, Fy1, Fz1)| and |(Fx{N+1}, Fy{N+1}, Fz{N+1})| in
+/// space.
+fn force_curves(path: &Path, dim: usize) -> Result<[Curve; 2], ReportError> {
     let total = count_rows(path)?;
     let mut curves = [Vec::new(), Vec::new()];
     let Some(mut lines) = CsvLines::open(path)? else {
@@ -329,22 +338,18 @@ fn force_curves(path: &Path) -> Result<[Curve; 2], ReportError> {
     let mut i = 0usize;
     while let Some(line) = lines.next_line()? {
         i += 1;
-        // Only t, (H1, V1) and the last pair (H{N+1}, V{N+1}) of the row are parsed.
-        let number = |w: Option<&str>| w.and_then(|w| w.parse::<f64>().ok());
-        let mut head = line.splitn(4, ',');
-        let (Some(t), Some(h1), Some(v1)) = (
-            number(head.next()),
-            number(head.next()),
-            number(head.next()),
+        // Only t, the first pin force and the last of the row are parsed.
+        let mut head = line.splitn(dim + 2, ',');
+        let Some(t) = head.next().and_then(|w| w.parse::<f64>().ok()) else {
+            continue;
+        };
+        let (Some(left), Some(right)) = (
+            magnitude(head.take(dim), dim),
+            magnitude(line.rsplitn(dim + 1, ',').take(dim), dim),
         ) else {
             continue;
         };
-        let mut tail = line.rsplitn(3, ',');
-        let (Some(vn), Some(hn)) = (number(tail.next()), number(tail.next())) else {
-            continue;
-        };
-        let ends = [h1.hypot(v1), hn.hypot(vn)];
-        for (b, v) in bucket.iter_mut().zip(ends) {
+        for (b, v) in bucket.iter_mut().zip([left, right]) {
             let p = (t, v);
             *b = Some(match *b {
                 None => (p, p),
@@ -357,6 +362,18 @@ fn force_curves(path: &Path) -> Result<[Curve; 2], ReportError> {
     }
     flush_bucket(&mut curves, &mut bucket);
     Ok(curves)
+}
+
+/// The length of the vector whose `dim` components are the fields `words` (none unless
+/// there are that many numbers), by repeated `hypot`: |(a, b)| is `a.hypot(b)` exactly.
+fn magnitude<'a>(words: impl Iterator<Item = &'a str>, dim: usize) -> Option<f64> {
+    let mut n = 0;
+    let mut length = 0.0f64;
+    for w in words {
+        length = length.hypot(w.parse::<f64>().ok()?);
+        n += 1;
+    }
+    (n == dim).then_some(length)
 }
 
 /// The end-force plot's chart: t (s) against the support force (N).
@@ -495,9 +512,13 @@ fn figure(dir: &Path, name: &str) -> Option<String> {
 
 /// What the page's script reads (#data): serialised straight from these fields, not
 /// through a JSON value tree (a third of the report's time went there). Non-finite
-/// numbers become null.
+/// numbers become null. The nodes of a frame are `x1,y1,...` in the plane and
+/// `x1,y1,z1,...` in space (`dimensions` 3, absent in the plane); `bounds` are each axis's
+/// smallest and largest value in turn.
 #[derive(Serialize)]
 struct Animation {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    dimensions: Option<usize>,
     t: Vec<f64>,
     links: usize,
     nodes: Vec<Vec<f64>>,
@@ -507,13 +528,38 @@ struct Animation {
     resting: Option<Vec<Vec<u8>>>,
     water: Option<f64>,
     bed: Option<f64>,
-    bounds: [f64; 4],
-    paths: Vec<Vec<[f64; 2]>>,
+    bounds: Vec<f64>,
+    paths: Paths,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    grid: Option<Grid>,
+}
+
+/// The prescribed ends' paths over the frames: (x, y) points in the plane, (x, y, z) in
+/// space.
+#[derive(Serialize)]
+#[serde(untagged)]
+enum Paths {
+    Plane(Vec<Vec<[f64; 2]>>),
+    Space(Vec<Vec<[f64; 3]>>),
+}
+
+/// The 3D view's reference frame in space: a horizontal grid of square cells of side
+/// `step` (m) over `x` and `y` (each from the first value to the second) at the height
+/// `z[0]`, below every frame's nodes, and the vertical axis up from it to `z[1]`, with
+/// ticks on the multiples of `z_step` (m).
+#[derive(Serialize)]
+struct Grid {
+    step: f64,
+    x: [f64; 2],
+    y: [f64; 2],
+    z: [f64; 2],
+    z_step: f64,
 }
 
 /// The animation's data: frame times, node positions, the links' tensions and slack flags
-/// and the resting nodes when the run has them, the water and the bed, the ends' paths;
-/// with the number of frames and of the rows they are chosen from.
+/// and the resting nodes when the run has them, the water and the bed, the ends' paths
+/// (and the grid of the 3D view, in space); with the number of frames and of the rows they
+/// are chosen from.
 fn animation_data(dir: &Path, summary: &Summary) -> Result<(Animation, usize, usize), ReportError> {
     let nodes_path = dir.join("nodes.csv");
     if !nodes_path.exists() {
@@ -523,6 +569,7 @@ fn animation_data(dir: &Path, summary: &Summary) -> Result<(Animation, usize, us
     let chosen = frame_rows(total);
     let frames = rows_at(&nodes_path, &chosen, 0)?.unwrap_or_default();
     let model = &summary.model;
+    let dim = dimensions(summary);
     let t: Vec<f64> = frames.iter().map(|r| r[0]).collect();
     let nodes: Vec<&[f64]> = frames.iter().map(|r| &r[1..]).collect();
     let scene = &summary.scene;
@@ -532,14 +579,21 @@ fn animation_data(dir: &Path, summary: &Summary) -> Result<(Animation, usize, us
     let tensions = rows_at(&dir.join("tensions.csv"), &chosen, 1)?;
     // Flags read from the text, no number parsed: slack.csv holds 0 or 1.
     let slack = rows_with(&dir.join("slack.csv"), &chosen, 2, |w| u8::from(w == "1"))?;
-    let resting = resting_flags(dir, &chosen, &nodes, bed, model.link_length_m)?;
+    let resting = resting_flags(dir, &chosen, &nodes, bed, model.link_length_m, dim)?;
+    let bounds = view_bounds(&nodes, dim, water, bed);
+    let free = model.effects.free_end;
     let count = t.len();
     Ok((
         Animation {
+            dimensions: summary.dimensions,
             t,
             links: model.links,
-            bounds: view_bounds(&nodes, water, bed),
-            paths: end_paths(&nodes, model.links, model.effects.free_end),
+            grid: (dim == 3).then(|| grid(&bounds)),
+            bounds,
+            paths: match dim {
+                3 => Paths::Space(end_paths(&nodes, model.links, free)),
+                _ => Paths::Plane(end_paths(&nodes, model.links, free)),
+            },
             nodes: frames.iter().map(|r| r[1..].to_vec()).collect(),
             tension_max: tension_scale(tensions.as_ref()),
             tensions,
@@ -551,6 +605,11 @@ fn animation_data(dir: &Path, summary: &Summary) -> Result<(Animation, usize, us
         count,
         total,
     ))
+}
+
+/// The number of coordinates of a node of the run: 3 in space, 2 in the plane.
+fn dimensions(summary: &Summary) -> usize {
+    if summary.dimensions == Some(3) { 3 } else { 2 }
 }
 
 /// The rows of the `total` output rows shown as frames: every row, or [`MAX_FRAMES`]
@@ -565,46 +624,88 @@ fn frame_rows(total: usize) -> Vec<usize> {
     }
 }
 
-/// The animation's view: the frames' nodes (`x1,y1,...` per frame), the water and the bed,
-/// with a margin of 3% of the larger extent (the unit square when nothing is finite).
-fn view_bounds(nodes: &[&[f64]], water: Option<f64>, bed: Option<f64>) -> [f64; 4] {
-    let (mut xmin, mut xmax, mut ymin, mut ymax) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
+/// The animation's view: each axis's smallest and largest value over the frames' nodes
+/// (`dim` coordinates per node, the last one vertical), the vertical one over the water
+/// and the bed too, with a margin of 3% of the largest extent (the unit square or cube
+/// when nothing is finite).
+fn view_bounds(nodes: &[&[f64]], dim: usize, water: Option<f64>, bed: Option<f64>) -> Vec<f64> {
+    let mut lo = vec![f64::INFINITY; dim];
+    let mut hi = vec![f64::NEG_INFINITY; dim];
     for r in nodes {
-        for p in r.chunks_exact(2) {
-            if p[0].is_finite() && p[1].is_finite() {
-                xmin = xmin.min(p[0]);
-                xmax = xmax.max(p[0]);
-                ymin = ymin.min(p[1]);
-                ymax = ymax.max(p[1]);
+        for p in r.chunks_exact(dim) {
+            if p.iter().all(|v| v.is_finite()) {
+                for (a, &v) in p.iter().enumerate() {
+                    lo[a] = lo[a].min(v);
+                    hi[a] = hi[a].max(v);
+                }
             }
         }
     }
     for y in [water, bed].into_iter().flatten() {
-        ymin = ymin.min(y);
-        ymax = ymax.max(y);
+        lo[dim - 1] = lo[dim - 1].min(y);
+        hi[dim - 1] = hi[dim - 1].max(y);
     }
-    if !xmin.is_finite() {
-        (xmin, xmax, ymin, ymax) = (0.0, 1.0, 0.0, 1.0);
+    if !lo[0].is_finite() {
+        lo.fill(0.0);
+        hi.fill(1.0);
     }
-    let margin = 0.03 * (xmax - xmin).max(ymax - ymin).max(1e-9);
-    [xmin - margin, xmax + margin, ymin - margin, ymax + margin]
+    let extent = lo.iter().zip(&hi).map(|(a, b)| b - a).fold(0.0, f64::max);
+    let margin = 0.03 * extent.max(1e-9);
+    lo.iter()
+        .zip(&hi)
+        .flat_map(|(a, b)| [a - margin, b + margin])
+        .collect()
+}
+
+/// A round length near `v` (> 0): 1, 2 or 5 times a power of ten.
+fn round_step(v: f64) -> f64 {
+    let p = 10f64.powf(v.log10().floor());
+    let m = v / p;
+    p * if m < 1.5 {
+        1.0
+    } else if m < 3.5 {
+        2.0
+    } else if m < 7.5 {
+        5.0
+    } else {
+        10.0
+    }
+}
+
+/// The 3D view's grid for the view `bounds` (x, y, z in turn): about eight cells across
+/// the larger horizontal extent, the grid's edges on multiples of the step; the vertical
+/// axis with about five ticks, from the grid's height (the lowest z rounded down to a
+/// round quarter of the ticks' step) to a multiple of that step.
+fn grid(bounds: &[f64]) -> Grid {
+    let horizontal = (bounds[1] - bounds[0]).max(bounds[3] - bounds[2]);
+    let step = round_step((horizontal / 8.0).max(1e-9));
+    let z_step = round_step(((bounds[5] - bounds[4]) / 5.0).max(1e-9));
+    let fine = round_step(z_step / 4.0);
+    let out = |lo: f64, hi: f64, s: f64| [(lo / s).floor() * s, (hi / s).ceil() * s];
+    Grid {
+        step,
+        x: out(bounds[0], bounds[1], step),
+        y: out(bounds[2], bounds[3], step),
+        z: [
+            (bounds[4] / fine).floor() * fine,
+            (bounds[5] / z_step).ceil() * z_step,
+        ],
+        z_step,
+    }
 }
 
 /// Which nodes rest on the bed in the frames `chosen` (none without reactions.csv): a
 /// positive reaction, read from the text (neither zero, "0", negative nor NaN in Rust's
 /// `{}` forms), or a prescribed end at the bed `bed`, which rests there without a reaction
-/// in the file (to 1e-9 of the link length `link_length`).
+/// in the file (to 1e-9 of the link length `link_length`); a node's last of its `dim`
+/// coordinates is its height.
 fn resting_flags(
     dir: &Path,
     chosen: &[usize],
     nodes: &[&[f64]],
     bed: Option<f64>,
     link_length: f64,
+    dim: usize,
 ) -> Result<Option<Vec<Vec<u8>>>, ReportError> {
     let positive =
         |w: &str| u8::from(!(w.starts_with('-') || w == "0" || w == "NaN" || w.is_empty()));
@@ -613,7 +714,7 @@ fn resting_flags(
         for (r, p) in rows.iter_mut().zip(nodes) {
             for (k, flag) in r.iter_mut().enumerate() {
                 let on_bed = bed.is_some_and(|b| {
-                    p.get(2 * k + 1)
+                    p.get(dim * k + dim - 1)
                         .is_some_and(|y| (y - b).abs() <= 1e-9 * link_length)
                 });
                 *flag |= u8::from(on_bed);
@@ -642,15 +743,19 @@ fn tension_scale(tensions: Option<&Vec<Vec<f64>>>) -> f64 {
 }
 
 /// The prescribed ends' paths over the frames (a free end's path is the chain's own), for
-/// a chain of `links` links.
-fn end_paths(nodes: &[&[f64]], links: usize, free: Option<End>) -> Vec<Vec<[f64; 2]>> {
+/// a chain of `links` links whose nodes have `D` coordinates.
+fn end_paths<const D: usize>(
+    nodes: &[&[f64]],
+    links: usize,
+    free: Option<End>,
+) -> Vec<Vec<[f64; D]>> {
     [(End::Left, 0usize), (End::Right, links)]
         .into_iter()
         .filter(|&(side, _)| free != Some(side))
         .map(|(_, k)| {
             nodes
                 .iter()
-                .filter_map(|r| Some([*r.get(2 * k)?, *r.get(2 * k + 1)?]))
+                .filter_map(|r| r.get(D * k..D * k + D)?.try_into().ok())
                 .collect()
         })
         .collect()
@@ -687,7 +792,8 @@ pub fn render(dir: &Path, summary: &Summary) -> Result<String, ReportError> {
     let events = events_of(dir)?;
     let event_lines = events.as_ref().map_or(&[][..], |(_, e)| e.as_slice());
     let forces_path = dir.join("forces.csv");
-    let forces_svg = forces_svg(&force_curves(&forces_path)?, event_lines, outcome)
+    let dim = dimensions(summary);
+    let forces_svg = forces_svg(&force_curves(&forces_path, dim)?, event_lines, outcome)
         .map_err(|e| read_err(&forces_path, format!("the end-force plot: {e}")))?;
     let ea = axial_stiffness_text(&summary.model);
     let contact = outcome.and_then(|o| o.contact_events.as_ref());
@@ -696,6 +802,8 @@ pub fn render(dir: &Path, summary: &Summary) -> Result<String, ReportError> {
         title: title_of(&summary.scene_file),
         style: STYLE,
         script: SCRIPT,
+        space: dim == 3,
+        space_script: if dim == 3 { SPACE_SCRIPT } else { "" },
         status: label(&summary.status),
         failed: summary.status == Status::Failed,
         error: outcome.and_then(|o| o.error.clone()).unwrap_or_default(),
@@ -714,7 +822,7 @@ pub fn render(dir: &Path, summary: &Summary) -> Result<String, ReportError> {
         legend: legend(&data),
         forces_svg,
         warnings: outcome.map_or_else(Vec::new, |o| o.warnings.clone()),
-        extremes: extremes(outcome.map(|o| &o.end_forces_n)),
+        extremes: extremes(outcome.map(|o| &o.end_forces_n), dim),
         steps: step_rows(outcome),
         has_events: events.is_some(),
         event_count,
@@ -842,20 +950,32 @@ fn scene_toml(scene: &chain_core::scene::SceneFile) -> String {
         .unwrap_or_else(|_| serde_json::to_value(scene).map_or(String::new(), |v| v.to_string()))
 }
 
-/// The extremes of the end forces, `-` before the run ended.
-fn extremes(forces: Option<&EndForces>) -> Vec<Extreme> {
-    let names = ["H1 (left)", "V1 (left)", "H_N+1 (right)", "V_N+1 (right)"];
-    let ranges = forces.map(|f| [f.left_h, f.left_v, f.right_h, f.right_v]);
-    names
-        .iter()
-        .enumerate()
-        .map(|(i, name)| {
-            let range = ranges.map(|r| r[i]);
-            Extreme {
-                name: (*name).into(),
-                min: opt(range.map(|r| r.min)),
-                max: opt(range.map(|r| r.max)),
-            }
+/// The extremes of the end forces, `-` before the run ended: H and V of each end in the
+/// plane (`dim` 2), the x, y and z components in space (`left_h`, `left_y`, `left_v` and
+/// the right end's).
+fn extremes(forces: Option<&EndForces>, dim: usize) -> Vec<Extreme> {
+    let rows: Vec<(&str, Option<Range>)> = if dim == 3 {
+        vec![
+            ("Fx1 (left)", forces.map(|f| f.left_h)),
+            ("Fy1 (left)", forces.and_then(|f| f.left_y)),
+            ("Fz1 (left)", forces.map(|f| f.left_v)),
+            ("Fx_N+1 (right)", forces.map(|f| f.right_h)),
+            ("Fy_N+1 (right)", forces.and_then(|f| f.right_y)),
+            ("Fz_N+1 (right)", forces.map(|f| f.right_v)),
+        ]
+    } else {
+        vec![
+            ("H1 (left)", forces.map(|f| f.left_h)),
+            ("V1 (left)", forces.map(|f| f.left_v)),
+            ("H_N+1 (right)", forces.map(|f| f.right_h)),
+            ("V_N+1 (right)", forces.map(|f| f.right_v)),
+        ]
+    };
+    rows.into_iter()
+        .map(|(name, range)| Extreme {
+            name: name.into(),
+            min: opt(range.map(|r| r.min)),
+            max: opt(range.map(|r| r.max)),
         })
         .collect()
 }
@@ -982,6 +1102,14 @@ fn legend(data: &Animation) -> String {
     }
     if data.bed.is_some() {
         parts.push("brown line: the seabed".into());
+    }
+    if let Some(g) = &data.grid {
+        parts.push(format!(
+            "grey grid: the horizontal plane z = {} m below the chain, lines every {} m, with the x and y axes along two of its edges and the z axis up from their corner (ticks every {} m); light grey: the chain's shadow straight down on it; top right: the directions of x, y and z (the ones pointing away from the viewer dashed)",
+            sig(g.z[0]),
+            sig(g.step),
+            sig(g.z_step)
+        ));
     }
     parts.join("; ")
 }

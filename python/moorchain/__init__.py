@@ -46,7 +46,8 @@ class Result:
     """What a run wrote, as arrays (the columns of the ``chain run`` files).
 
     ``t`` (n,), ``nodes`` (n, N+1, 2) and ``forces`` (n, N+1, 2) (the pin forces (H, V),
-    the seed's convention, as in ``forces.csv``); with a seabed ``reactions`` (n, N+1),
+    the seed's convention, as in ``forces.csv``); for a scene in space (its ends have z)
+    ``nodes`` (n, N+1, 3) with x, y, z and ``forces`` (n, N+1, 3) with Fx, Fy, Fz; with a seabed ``reactions`` (n, N+1),
     with slack links ``tensions`` (n, N) and ``slack`` (n, N) (0/1 per link), otherwise
     None; ``events``: one dict per event with the columns of ``events.csv``; ``summary``:
     the dict of ``summary.json``.

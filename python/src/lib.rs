@@ -195,22 +195,24 @@ impl _Scene {
         };
         let result = PyDict::new(py);
         let n = scene.model.chain.links;
+        // Coordinates per node: x, y in the plane; x, y, z in space.
+        let d = scene.model.dimension();
         let read_all = || -> PyResult<()> {
             let (_, nodes) = read_csv(&dir.join("nodes.csv"))?.unwrap_or_default();
             let (_, forces) = read_csv(&dir.join("forces.csv"))?.unwrap_or_default();
             let rows = nodes.len().min(forces.len());
             let t: Vec<f64> = numbers(&nodes[..rows], 0)?
-                .chunks(2 * (n + 1) + 1)
+                .chunks(d * (n + 1) + 1)
                 .map(|r| r[0])
                 .collect();
             result.set_item("t", PyArray1::from_vec(py, t))?;
             result.set_item(
                 "nodes",
-                array(py, numbers(&nodes[..rows], 1)?, &[rows, n + 1, 2])?,
+                array(py, numbers(&nodes[..rows], 1)?, &[rows, n + 1, d])?,
             )?;
             result.set_item(
                 "forces",
-                array(py, numbers(&forces[..rows], 1)?, &[rows, n + 1, 2])?,
+                array(py, numbers(&forces[..rows], 1)?, &[rows, n + 1, d])?,
             )?;
             for (file, key, skip, width) in [
                 ("tensions.csv", "tensions", 1, n),

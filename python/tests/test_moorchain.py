@@ -37,7 +37,12 @@ def csv(path: Path) -> np.ndarray:
 
 @pytest.mark.parametrize(
     "name,duration",
-    [("example1.toml", 10.0), ("mooring_seabed.toml", 6.0), ("example2_slack.toml", 1.0)],
+    [
+        ("example1.toml", 10.0),
+        ("mooring_seabed.toml", 6.0),
+        ("example2_slack.toml", 1.0),
+        ("example1_space.toml", 5.0),
+    ],
 )
 def test_a_run_gives_the_commands_numbers_to_the_last_bit(tmp_path, name, duration):
     assert CHAIN.exists(), f"{CHAIN} is built by the Rust tests (cargo test --workspace)"
@@ -46,9 +51,12 @@ def test_a_run_gives_the_commands_numbers_to_the_last_bit(tmp_path, name, durati
     nodes = csv(tmp_path / "cli" / "nodes.csv")
     forces = csv(tmp_path / "cli" / "forces.csv")
     n = result.nodes.shape[1]
+    # x, y per node in the plane; x, y, z in space (summary.json's "dimensions").
+    d = result.summary.get("dimensions", 2)
+    assert result.nodes.shape[2] == d == (3 if name.endswith("_space.toml") else 2)
     assert np.array_equal(result.t, nodes[:, 0])
-    assert np.array_equal(result.nodes, nodes[:, 1:].reshape(-1, n, 2))
-    assert np.array_equal(result.forces, forces[:, 1:].reshape(-1, n, 2))
+    assert np.array_equal(result.nodes, nodes[:, 1:].reshape(-1, n, d))
+    assert np.array_equal(result.forces, forces[:, 1:].reshape(-1, n, d))
     for key, file, skip in [("reactions", "reactions.csv", 1), ("tensions", "tensions.csv", 1), ("slack", "slack.csv", 2)]:
         path = tmp_path / "cli" / file
         if path.exists():

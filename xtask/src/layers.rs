@@ -61,7 +61,10 @@ pub const TABLE: &[(&str, Layers)] = &[
     (
         "chain_cli/src",
         &[
-            ("data", &["error", "cases", "plots", "plots_space", "summary"]),
+            (
+                "data",
+                &["error", "cases", "plots", "plots_space", "summary"],
+            ),
             ("writers", &["output"]),
             ("report", &["report"]),
             ("run", &["run"]),
