@@ -294,6 +294,8 @@ fn row_file(
     Ok(w)
 }
 
+/// One row: `t` and each node's D values. One formatting call per node (not per value):
+/// the rows are most of what a run's writers cost.
 fn write_row<const D: usize>(
     w: &mut impl Write,
     t: f64,
@@ -301,8 +303,14 @@ fn write_row<const D: usize>(
 ) -> std::io::Result<()> {
     write!(w, "{t}")?;
     for v in values {
-        for c in v {
-            write!(w, ",{c}")?;
+        match v.as_slice() {
+            [x, y] => write!(w, ",{x},{y}")?,
+            [x, y, z] => write!(w, ",{x},{y},{z}")?,
+            other => {
+                for c in other {
+                    write!(w, ",{c}")?;
+                }
+            }
         }
     }
     writeln!(w)

@@ -11,7 +11,7 @@
 //! implementations, and [`residual_over`] is the one loop that drives them.
 
 use crate::kernel::{Series, Shape, per_coordinate};
-use crate::numerics::{Residual, at_one, dot, raise_to_magnitude};
+use crate::numerics::{Residual, at_one, raise_to_magnitude};
 
 /// Node k of a solved subinterval at tau = 1, for nodes with D coordinates: each
 /// coordinate's value and its first and second tau-derivatives ([`at_one`]), its
@@ -33,12 +33,16 @@ impl<const D: usize> NodeAtEnd<D> {
     /// per node. Always inlined: called once per node in the residual's loop.
     #[inline(always)]
     pub fn of(series: &Series<D>, pl: usize, fl: usize, k: usize) -> Self {
-        let coords = |i: usize| &series.pos[i][k * pl..(k + 1) * pl];
         let sum = |c: &[f64]| c[k * fl..(k + 1) * fl].iter().sum::<f64>();
+        // Each coordinate's coefficients sliced once; each quantity over the coordinates
+        // in one expression (the plane's form, which the compiler interleaves: a loop
+        // filling the node coordinate by coordinate measured 16 % more instructions in
+        // the residual check).
+        let c: [&[f64]; D] = per_coordinate(|i| &series.pos[i][k * pl..(k + 1) * pl]);
         Self {
-            at_one: per_coordinate(|i| at_one(coords(i))),
-            order0: per_coordinate(|i| coords(i)[0]),
-            order1: per_coordinate(|i| coords(i)[1]),
+            at_one: per_coordinate(|i| at_one(c[i])),
+            order0: per_coordinate(|i| c[i][0]),
+            order1: per_coordinate(|i| c[i][1]),
             force: per_coordinate(|i| sum(&series.force[i])),
         }
     }
@@ -130,12 +134,20 @@ fn constraint_residuals<const D: usize>(
     left: &NodeAtEnd<D>,
     right: &NodeAtEnd<D>,
 ) {
-    let diff = |f: fn(&NodeAtEnd<D>, usize) -> f64| per_coordinate(|i| f(right, i) - f(left, i));
-    let d = left.link_to(right);
-    let dv = diff(|n, i| n.at_one[i][1]);
-    let d0 = diff(|n, i| n.order0[i]);
-    let d1 = diff(|n, i| n.order1[i]);
-    let inherited = dot(d0, d0) + 2.0 * dot(d0, d1);
-    raise_to_magnitude(&mut r.length, (dot(d, d) - inherited) * 0.5 * inv_a2);
-    raise_to_magnitude(&mut r.rate, (dot(d, dv) - dot(d0, d1)) * inv_a2);
+    // The four dot products, each summed in coordinate order (the plane's arithmetic to
+    // the last bit: 0 + u0 w0 is u0 w0 exactly), in one pass over the coordinates.
+    let (mut dd, mut ddv, mut d0d0, mut d0d1) = (0.0, 0.0, 0.0, 0.0);
+    for i in 0..D {
+        let (a, b) = (&left.at_one[i], &right.at_one[i]);
+        let (d, dv) = (b[0] - a[0], b[1] - a[1]);
+        let d0 = right.order0[i] - left.order0[i];
+        let d1 = right.order1[i] - left.order1[i];
+        dd += d * d;
+        ddv += d * dv;
+        d0d0 += d0 * d0;
+        d0d1 += d0 * d1;
+    }
+    let inherited = d0d0 + 2.0 * d0d1;
+    raise_to_magnitude(&mut r.length, (dd - inherited) * 0.5 * inv_a2);
+    raise_to_magnitude(&mut r.rate, (ddv - d0d1) * inv_a2);
 }
