@@ -481,3 +481,46 @@ fn a_chain_folded_along_a_vertical_stops_with_an_error() {
         "{moving:?}"
     );
 }
+
+/// An explicit start in space equal to the catenary start (its nodes written out with
+/// Rust's shortest round-trip formatting), without velocities and then with the
+/// least-energy velocities written out too, runs to the same rows to the last bit: the
+/// explicit path checks Eqs. (15) and (16) and takes the same least-energy velocities.
+#[test]
+fn an_explicit_start_in_space_is_the_catenary_start() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenes/example1_space.toml"
+    ))
+    .unwrap()
+    .replace("duration = 20.0", "duration = 3.0");
+    let s = scene(&text);
+    let init = initial_state_in_space(&s.model, &s.initial).unwrap();
+    let list = |f: &dyn Fn(&[f64; 3]) -> f64, of: &[[f64; 3]]| {
+        let v: Vec<String> = of.iter().map(|p| format!("{}", f(p))).collect();
+        format!("[{}]", v.join(", "))
+    };
+    let nodes = &init.state.nodes;
+    let explicit = format!(
+        "x = {}\ny = {}\nz = {}\n",
+        list(&|p| p[0], nodes),
+        list(&|p| p[1], nodes),
+        list(&|p| p[2], nodes)
+    );
+    let v = &init.state.velocities;
+    let with_velocities = format!(
+        "{explicit}vx = {}\nvy = {}\nvz = {}\n",
+        list(&|p| p[0], v),
+        list(&|p| p[1], v),
+        list(&|p| p[2], v)
+    );
+    let (_, catenary) = run_in_space(&text);
+    for body in [explicit, with_velocities] {
+        let t = text.replace(
+            "shape = \"catenary\"\n",
+            &format!("shape = \"explicit\"\n{body}"),
+        );
+        let (_, rows) = run_in_space(&t);
+        assert_eq!(rows.0, catenary.0, "explicit start:\n{body}");
+    }
+}
