@@ -37,13 +37,18 @@ seconds() {
 
 echo "| kernel | lines | rustc, checked-in file (s) | rustc, chain_solver! (s) |"
 echo "| --- | --- | --- | --- |"
-grep -v '^#' generated/kernels.txt | while read -r n m effects; do
-    name="n${n}_m${m}_$(echo "$effects" | tr ',' '_')"
+grep -v '^#' generated/kernels.txt | while read -r n m effects dims; do
+    # A fourth field `dims=3` marks a kernel in space (module space_n..., macro dims = 3).
+    prefix="" macro_dims=""
+    if [ "${dims:-}" = "dims=3" ]; then
+        prefix="space_" macro_dims=", dims = 3"
+    fi
+    name="${prefix}n${n}_m${m}_$(echo "$effects" | tr ',' '_')"
     file=$root/generated/src/$name.rs
     printf '#![no_std]\n#[path = "%s"]\npub mod kernel;\n' "$file" >"$dir/src/lib.rs"
     t_file=$(seconds)
-    printf '#![no_std]\nchain_macros::chain_solver!(links = %s, terms = %s, effects = [%s]);\n' \
-        "$n" "$m" "$effects" >"$dir/src/lib.rs"
+    printf '#![no_std]\nchain_macros::chain_solver!(links = %s, terms = %s, effects = [%s]%s);\n' \
+        "$n" "$m" "$effects" "$macro_dims" >"$dir/src/lib.rs"
     t_macro=$(seconds)
     echo "| $name | $(wc -l <"$file") | $t_file | $t_macro |"
 done

@@ -302,8 +302,10 @@ pub fn run_scene(
     })
 }
 
-/// [`run_scene`] of a scene in space ([`chain_core::space`]): the hand-written kernel in
-/// space (no generated one yet), the same writers with three coordinates per node.
+/// [`run_scene`] of a scene in space ([`chain_core::space`]): the generated kernel in space
+/// when one matches the scene's N, M and effects (`generated::kernel_in_space_for`; unless
+/// `--engine generic`), else the hand-written one, the same writers with three
+/// coordinates per node.
 fn run_scene_in_space(
     scene: &Scene,
     scene_file: &str,
@@ -316,10 +318,19 @@ fn run_scene_in_space(
         path: scene_file.to_string(),
         source,
     })?;
-    let (n, terms) = (model.chain.links, scene.solver.terms);
-    if args.engine == Engine::Generated {
+    let (n, terms, effects) = (model.chain.links, scene.solver.terms, model.effects());
+    let found = match args.engine {
+        Engine::Generic => None,
+        _ => generated::kernel_in_space_for(n, terms, effects.weight, effects.loads),
+    };
+    if args.engine == Engine::Generated && found.is_none() {
+        let names = effects.list();
+        let available: Vec<String> = (generated::KERNELS_IN_SPACE.iter())
+            .map(|(n, m, w, l)| format!("N = {n}, M = {m} (weight {w}, loads {l})"))
+            .collect();
         return Err(CliError::NoGeneratedKernel(format!(
-            "no generated kernel in space for N = {n}, M = {terms}: scenes in space run on the generic kernel (--engine generic or auto)"
+            "no generated kernel in space for N = {n}, M = {terms}, effects {names}; available: {}; generate one with `cargo xtask gen --links {n} --terms {terms} --effects {names} --dims 3` and rebuild",
+            available.join("; ")
         )));
     }
     let kernel = chain_core::space::SpaceKernel::new(n, terms);
@@ -334,7 +345,10 @@ fn run_scene_in_space(
         started,
     )?;
     let initial = InitialState::in_space(&scene.initial, &init);
-    let engine = kernel.engine().to_string();
+    let engine = match &found {
+        Some(k) => k.engine().to_string(),
+        None => kernel.engine().to_string(),
+    };
     let mut summary = Summary::start(scene, scene_file, engine, output, initial);
     let summary_path = args.out.join("summary.json");
     write_summary(&summary_path, &summary)?;
@@ -342,8 +356,17 @@ fn run_scene_in_space(
         duration: output.duration,
         interval: output.interval,
     };
-    let mut stepper = Stepper::with_settings(model, kernel, &init.state, &scene.solver);
-    let report = chain_core::run::run(model, &mut stepper, opts, &mut writers);
+    let (state, solver, w) = (&init.state, &scene.solver, &mut writers);
+    let report = match found {
+        Some(k) => {
+            let mut stepper = Stepper::with_settings(model, k, state, solver);
+            chain_core::run::run(model, &mut stepper, opts, w)
+        }
+        None => {
+            let mut stepper = Stepper::with_settings(model, kernel, state, solver);
+            chain_core::run::run(model, &mut stepper, opts, w)
+        }
+    };
     let mut error = report.error.clone();
     writers.finish(&args.out, &mut error);
     summary.record(writers.outcome_in_space(&report, &scene.solver, &error, started));

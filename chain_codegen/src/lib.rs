@@ -21,12 +21,17 @@
 //! the seed's kernels (this file: their solve and orders) and the kernels for effect sets
 //! (`effects`: theirs, with one section per effect). Both use the elimination along the
 //! chain of `nodes`.
+//!
+//! A spec in space (`Spec::in_space`, three coordinates per node) gives a kernel in space
+//! (`space`): `Kernel<3>` with the arithmetic of `chain_core::space::SpaceKernel`, in the
+//! same loop form, over the same elimination of `nodes` at D = 3.
 
 use std::fmt;
 
 mod effects;
 mod nodes;
 mod skeleton;
+mod space;
 
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
@@ -48,6 +53,9 @@ pub struct Spec {
     pub links: usize,
     pub terms: usize,
     pub effects: EffectSet,
+    /// Coordinates per node: 2 for a kernel in the plane (`Kernel<2>`), 3 for one in space
+    /// (`Kernel<3>`, the arithmetic of `chain_core::space::SpaceKernel`).
+    pub dims: usize,
 }
 
 /// A spec outside what the generator supports.
@@ -58,6 +66,8 @@ pub enum SpecError {
     UnknownEffect(String),
     /// Effects that cannot go together.
     Combination(&'static str),
+    /// Coordinates per node other than 2 or 3.
+    Dims(usize),
 }
 
 impl fmt::Display for SpecError {
@@ -73,6 +83,7 @@ impl fmt::Display for SpecError {
                 )
             }
             SpecError::Combination(why) => write!(f, "effects {why}"),
+            SpecError::Dims(d) => write!(f, "dims must be 2 (the plane) or 3 (space), got {d}"),
         }
     }
 }
@@ -80,8 +91,32 @@ impl fmt::Display for SpecError {
 impl std::error::Error for SpecError {}
 
 impl Spec {
-    /// A checked spec.
+    /// A checked spec of a kernel in the plane.
     pub fn new(links: usize, terms: usize, effects: EffectSet) -> Result<Self, SpecError> {
+        Self::with_dims(links, terms, effects, 2)
+    }
+
+    /// A checked spec of a kernel in space (D = 3): the seed's effects only (weight and
+    /// distributed loads, each optional), as `chain_core::space::SpaceKernel` has them.
+    pub fn in_space(links: usize, terms: usize, effects: EffectSet) -> Result<Self, SpecError> {
+        Self::with_dims(links, terms, effects, 3)
+    }
+
+    /// A checked spec for `dims` coordinates per node (2 or 3).
+    pub fn with_dims(
+        links: usize,
+        terms: usize,
+        effects: EffectSet,
+        dims: usize,
+    ) -> Result<Self, SpecError> {
+        if dims != 2 && dims != 3 {
+            return Err(SpecError::Dims(dims));
+        }
+        if dims == 3 && effects.beyond_seed() {
+            return Err(SpecError::Combination(
+                "beyond the seed's (weight, loads) have no kernel in space",
+            ));
+        }
         if !(2..=MAX_LINKS).contains(&links) {
             return Err(SpecError::Links(links));
         }
@@ -112,12 +147,19 @@ impl Spec {
             links,
             terms,
             effects,
+            dims,
         })
     }
 
-    /// Module name of the kernel, e.g. `n10_m5_weight`.
+    /// Whether the kernel is one in space (`Kernel<3>`).
+    pub fn is_in_space(&self) -> bool {
+        self.dims == 3
+    }
+
+    /// Module name of the kernel, e.g. `n10_m5_weight` (`space_n10_m5_weight` in space).
     pub fn module_name(&self) -> String {
-        let mut s = format!("n{}_m{}", self.links, self.terms);
+        let prefix = if self.is_in_space() { "space_" } else { "" };
+        let mut s = format!("{prefix}n{}_m{}", self.links, self.terms);
         for e in self.effects.names() {
             s.push('_');
             s.push_str(e);
@@ -125,9 +167,11 @@ impl Spec {
         s
     }
 
-    /// Type name of the kernel, e.g. `KernelN10M5Weight`.
+    /// Type name of the kernel, e.g. `KernelN10M5Weight` (`SpaceKernelN10M5Weight` in
+    /// space).
     pub fn type_name(&self) -> String {
-        let mut s = format!("KernelN{}M{}", self.links, self.terms);
+        let prefix = if self.is_in_space() { "Space" } else { "" };
+        let mut s = format!("{prefix}KernelN{}M{}", self.links, self.terms);
         for e in self.effects.names() {
             for part in e.split('_') {
                 let mut c = part.chars();
@@ -140,19 +184,23 @@ impl Spec {
         s
     }
 
-    /// Unknowns of node k: 2 at the ends, 4 inside (as `chain_core::block::node_width`).
+    /// Unknowns of node k: D at the ends, 2D inside (as `chain_core::block::Dim::node_width`).
     fn width(&self, k: usize) -> usize {
-        if k == 0 || k == self.links { 2 } else { 4 }
+        if k == 0 || k == self.links {
+            self.dims
+        } else {
+            2 * self.dims
+        }
     }
 
-    /// Rows of node k's block: carried rows and the link's rows.
+    /// Rows of node k's block: carried rows (D) and the link's rows (2D).
     fn rows(&self, k: usize) -> usize {
         if k == 0 {
-            4
+            2 * self.dims
         } else if k < self.links {
-            6
+            3 * self.dims
         } else {
-            2
+            self.dims
         }
     }
 
@@ -178,7 +226,9 @@ pub fn kernel_tokens(spec: &Spec, core: &TokenStream) -> TokenStream {
         s: *spec,
         core: core.clone(),
     };
-    if spec.effects.beyond_seed() {
+    if spec.is_in_space() {
+        g.space_kernel()
+    } else if spec.effects.beyond_seed() {
         g.effect_kernel()
     } else {
         g.kernel()
@@ -206,6 +256,7 @@ pub fn kernel_file(spec: &Spec, command: &str) -> String {
     };
     let header = Header {
         command,
+        space: spec.is_in_space(),
         links: spec.links,
         terms: spec.terms,
         effects,
@@ -220,6 +271,8 @@ const KERNEL_HEADER: &str = include_str!("../templates/kernel_header.txt");
 #[derive(serde::Serialize)]
 struct Header<'a> {
     command: &'a str,
+    /// A kernel in space (three coordinates per node).
+    space: bool,
     links: usize,
     terms: usize,
     effects: String,
@@ -409,19 +462,20 @@ impl Gen {
         }
     }
 
-    /// Non-zero structure of link l's rows: the entries [`Gen::link_cells`] fills.
-    fn link_pattern(&self, l: usize) -> [[bool; 8]; 4] {
+    /// Non-zero structure of link l's rows (2D rows of 4D columns): the entries
+    /// [`Gen::link_cells`] fills, an effect set's pattern, or in space the pattern of
+    /// `chain_core::space::link_rows`.
+    fn link_pattern(&self, l: usize) -> Vec<Vec<bool>> {
+        if self.s.is_in_space() {
+            return self.space_pattern(l);
+        }
         if self.s.effects.beyond_seed() {
-            return self.effect_pattern(l);
+            return self.effect_pattern(l).iter().map(|r| r.to_vec()).collect();
         }
-        let cells = self.link_cells(l);
-        let mut p = [[false; 8]; 4];
-        for (r, row) in cells.iter().enumerate() {
-            for (j, cell) in row.iter().enumerate() {
-                p[r][j] = cell.is_some();
-            }
-        }
-        p
+        self.link_cells(l)
+            .iter()
+            .map(|row| row.iter().map(Option::is_some).collect())
+            .collect()
     }
 
     /// The symbolic elimination of node k's block (`chain_core::block::eliminate`).
@@ -429,16 +483,17 @@ impl Gen {
         let rows = self.s.rows(k);
         let width = self.s.width(k);
         let cols = width + self.s.next(k);
-        let carried = if k == 0 { 0 } else { 2 };
-        let mut pat = vec![[false; 8]; rows];
+        let d = self.s.dims;
+        let carried = if k == 0 { 0 } else { d };
+        let mut pat = vec![vec![false; 4 * d]; rows];
         for row in pat.iter_mut().take(carried) {
             for cell in row.iter_mut().take(width) {
                 *cell = true;
             }
         }
         if k < self.n() {
-            for (r, row) in self.link_pattern(k).iter().enumerate() {
-                pat[carried + r] = *row;
+            for (r, row) in self.link_pattern(k).into_iter().enumerate() {
+                pat[carried + r] = row;
             }
         }
         let mut plan = NodePlan {
@@ -451,14 +506,14 @@ impl Gen {
             cand.extend((c + 1..rows).filter(|&r| pat[r][c]));
             // Any candidate may become the pivot row: each of them may then hold what
             // any other held.
-            let mut union = [false; 8];
+            let mut union = vec![false; 4 * d];
             for &r in &cand {
-                for j in 0..8 {
+                for j in 0..4 * d {
                     union[j] |= pat[r][j];
                 }
             }
             for &r in &cand {
-                pat[r] = union;
+                pat[r] = union.clone();
             }
             let pivot: Vec<usize> = (c + 1..cols).filter(|&j| pat[c][j]).collect();
             let elim: Vec<usize> = (c + 1..rows).filter(|&r| pat[r][c]).collect();
@@ -509,6 +564,9 @@ impl Gen {
 
     /// Link k's rows into node k's block (after the rows carried into it).
     pub(crate) fn link_rows(&self, at: nodes::At) -> TokenStream {
+        if self.s.is_in_space() {
+            return self.space_link_rows(at);
+        }
         if self.s.effects.beyond_seed() {
             return self.effect_link_rows(at);
         }

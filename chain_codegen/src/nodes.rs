@@ -7,6 +7,10 @@
 //! structural zeros left out; the ends (nodes 0 and N) and the last interior node N-1
 //! (whose link ends at a prescribed node) are written out. The source then grows with M,
 //! not with N, and the loop's body stays in the instruction cache at every N.
+//!
+//! The code is written over the coordinates per node D (`Spec::dims`): in the plane (D = 2)
+//! the blocks above, in space (D = 3) interior nodes of six unknowns and blocks of nine
+//! rows, three carried from node to node (`chain_core::block::BlockLu::<3>`).
 
 use proc_macro2::{Ident, TokenStream};
 use quote::{format_ident, quote};
@@ -110,6 +114,12 @@ impl Gen {
     pub(crate) fn factor_fn(&self) -> TokenStream {
         let core = &self.core;
         let n = lit(self.n());
+        // In space the links' directions are the kernel's own (`self.dirs`).
+        let dirs = if self.s.is_in_space() {
+            quote!()
+        } else {
+            quote!(, dirs: &[[f64; 2]; #n])
+        };
         let nodes = self.walk().into_iter().map(|at| {
             let body = self.factor_body(at);
             match at {
@@ -117,11 +127,22 @@ impl Gen {
                 At::Node(_) => quote!({ #body }),
             }
         });
+        let doc = if self.s.is_in_space() {
+            quote! {
+                /// The matrix of the links' rows in space ((F) and (ML), `chain_core::space`)
+                /// for their directions `self.dirs`, factorised node by node as
+                /// `chain_core::block::BlockLu::<3>::factor` does.
+            }
+        } else {
+            quote! {
+                /// The matrix of Eqs. (35a-35c, 37) for the links' directions `dirs`, factorised
+                /// node by node (`chain_core::kernel::factor`).
+            }
+        };
         quote! {
-            /// The matrix of Eqs. (35a-35c, 37) for the links' directions `dirs`, factorised
-            /// node by node (`chain_core::kernel::factor`).
+            #doc
             #[allow(unused_mut, unused_assignments)]
-            fn factor(&mut self, dirs: &[[f64; 2]; #n]) -> Result<(), #core::kernel::KernelError> {
+            fn factor(&mut self #dirs) -> Result<(), #core::kernel::KernelError> {
                 #(#nodes)*
                 Ok(())
             }
@@ -226,7 +247,7 @@ impl Gen {
         let kn = self.idx(at, 1);
         let rows = (0..carried).map(|i| {
             let il = lit(i);
-            let cells = (0..8).map(|j| {
+            let cells = (0..4 * self.s.dims).map(|j| {
                 if j < next {
                     let (r, c) = (lit(width + i), lit(width + j));
                     quote!(self.a[#kl][#r][#c])
@@ -239,10 +260,11 @@ impl Gen {
         quote!(#(#rows)*)
     }
 
-    /// At an interior node, columns 0 (H_k) and 1 (V_k): when both rows that compete
-    /// with link k's own row (35a), resp. (35b), hold less than 1 in magnitude there, partial
-    /// pivoting picks that row, whose entry is exactly -1 (it is as set up: nothing has
-    /// touched it). The elimination is then written with the row's constants folded
+    /// At an interior node, columns 0 (H_k) and 1 (V_k) (in space the D = 3 columns of
+    /// F_k): when the D rows that compete with link k's own row (35a), resp. (35b) (in
+    /// space the force row (F) of that coordinate), hold less than 1 in magnitude there,
+    /// partial pivoting picks that row, whose entry is exactly -1 (it is as set up: nothing
+    /// has touched it). The elimination is then written with the row's constants folded
     /// (reciprocal -1, so multipliers are exact negatives; a -0.5 entry subtracts exactly
     /// -(0.5 l); zero entries are left out, which changes at most the sign of a zero), in
     /// the order of `chain_core::block::eliminate`. Returns the condition and the fast
@@ -250,25 +272,28 @@ impl Gen {
     fn link_pivot(&self, at: At, c: usize, plan: &NodePlan) -> Option<(TokenStream, TokenStream)> {
         let n = self.n();
         let k = self.node_of(at);
-        if k == 0 || k >= n || c > 1 || self.s.effects.beyond_seed() {
+        let d = self.s.dims;
+        if k == 0 || k >= n || c >= d || self.s.effects.beyond_seed() {
             return None;
         }
-        // Rows at column c: the two competitors, then the link row.
-        let (competitors, link_row) = if c == 0 { ([0, 1], 2) } else { ([1, 2], 3) };
-        let eliminated = if c == 0 { vec![1, 2] } else { vec![2, 3] };
-        if plan.candidates[c] != [competitors[0], competitors[1], link_row]
-            || plan.eliminated[c] != eliminated
-        {
+        // Rows at column c: the D competitors (carried rows, or rows an earlier column's
+        // exchange moved there), then the link row.
+        let competitors: Vec<usize> = (c..c + d).collect();
+        let link_row = c + d;
+        let eliminated: Vec<usize> = (c + 1..=c + d).collect();
+        let mut candidates = competitors.clone();
+        candidates.push(link_row);
+        if plan.candidates[c] != candidates || plan.eliminated[c] != eliminated {
             return None;
         }
         let (kl, cl, ll) = (self.idx(at, 0), lit(c), lit(link_row));
-        let (r0, r1) = (lit(competitors[0]), lit(competitors[1]));
         let w = self.s.width(k);
-        // (35a) for c = 0: -0.5 at X_k (col 2), 1 at H_{k+1} (col w), -0.5 at X_{k+1}
-        // (col w + 2) when node k+1 is interior; (35b) the same one column on.
-        let own = lit(2 + c);
+        // (35a) for c = 0: -0.5 at X_k (col D), 1 at H_{k+1} (col w), -0.5 at X_{k+1}
+        // (col w + D) when node k+1 is interior; (35b) (and in space the third force row)
+        // the same one column on.
+        let own = lit(d + c);
         let far = lit(w + c);
-        let far_x = lit(w + 2 + c);
+        let far_x = lit(w + d + c);
         let next_interior = k + 1 < n;
         let updates = eliminated.iter().map(|&r| {
             let rl = lit(r);
@@ -286,8 +311,16 @@ impl Gen {
                 #x_next
             }
         });
+        let mut condition = TokenStream::new();
+        for (i, &r) in competitors.iter().enumerate() {
+            let rl = lit(r);
+            if i > 0 {
+                condition.extend(quote!(&&));
+            }
+            condition.extend(quote!(self.a[#kl][#rl][#cl].abs() < 1.0));
+        }
         Some((
-            quote!(self.a[#kl][#r0][#cl].abs() < 1.0 && self.a[#kl][#r1][#cl].abs() < 1.0),
+            condition,
             quote! {
                 self.piv[#kl][#cl] = #ll;
                 self.a[#kl].swap(#ll, #cl);
@@ -306,7 +339,8 @@ impl Gen {
         let kl = self.idx(at, 0);
         let rows = self.s.rows(k);
         let width = self.s.width(k);
-        let carried = rows - if k < n { 4 } else { 0 };
+        let link = 2 * self.s.dims;
+        let carried = rows - if k < n { link } else { 0 };
         let mut init: Vec<TokenStream> = (0..carried)
             .map(|i| {
                 let il = lit(i);
@@ -314,8 +348,8 @@ impl Gen {
             })
             .collect();
         if k < n {
-            init.extend((0..4).map(|i| {
-                let ri = self.flat(at, 4, i);
+            init.extend((0..link).map(|i| {
+                let ri = self.flat(at, link, i);
                 quote!(self.rhs[#ri])
             }));
         }
@@ -345,7 +379,7 @@ impl Gen {
             let c = lit(c);
             quote!(b[#c])
         });
-        let pad = (width..4).map(|_| quote!(0.0));
+        let pad = (width..link).map(|_| quote!(0.0));
         let store = quote!(self.ys[#kl] = [#(#ys,)* #(#pad),*];);
         let left = rows - width;
         let carry_out = (0..left).map(|i| {
@@ -386,12 +420,21 @@ impl Gen {
             // Node 0 always, an interior node when its first two pivots were link k's
             // own rows (35a, 35b): those rows of U are constants (see `link_cells`).
             let fast = self.backward_link_rows(at, &names);
+            let d = self.s.dims;
             if k == 0 {
                 quote! { #fast }
             } else {
-                let rest = self.backward_rows(at, 2..width, &names);
+                let rest = self.backward_rows(at, d..width, &names);
+                let mut own_rows = TokenStream::new();
+                for c in 0..d {
+                    let (cl, rl) = (lit(c), lit(d + c));
+                    if c > 0 {
+                        own_rows.extend(quote!(&&));
+                    }
+                    own_rows.extend(quote!(self.piv[#kl][#cl] == #rl));
+                }
                 quote! {
-                    if self.piv[#kl][0] == 2 && self.piv[#kl][1] == 3 {
+                    if #own_rows {
                         #rest
                         #fast
                     } else {
@@ -453,22 +496,24 @@ impl Gen {
         quote!(#(#stmts)*)
     }
 
-    /// Back substitution of rows 0 and 1 of node k's U when they are link k's rows (35a)
-    /// and (35b) as set up (their pivots -1, so the reciprocals are -1): the constants of
-    /// [`Gen::link_cells`] folded into [`Gen::backward_rows`]' operations, in its order.
+    /// Back substitution of rows 0..D of node k's U when they are link k's rows (35a) and
+    /// (35b) (in space its three force rows (F)) as set up (their pivots -1, so the
+    /// reciprocals are -1): the constants of [`Gen::link_cells`] (in space
+    /// `Gen::space_cells`) folded into [`Gen::backward_rows`]' operations, in its order.
     /// A term with a zero coefficient is left out (subtracting an exact zero changes
     /// nothing but, at most, the sign of a zero); a coefficient -0.5 subtracts exactly
     /// -(0.5 u), which is adding 0.5 u.
     fn backward_link_rows(&self, at: At, names: &Names) -> TokenStream {
         let n = self.n();
         let k = self.node_of(at);
+        let d = self.s.dims;
         let (uk, yk, un) = (&names.u, &names.y, &names.after);
         // Node k+1's X, Y enter (35a, 35b) only when it is an interior node.
         let next_interior = k + 1 < n;
         let mut out = Vec::new();
-        for (c, x) in [(0usize, 2usize), (1, 3)] {
+        for c in 0..d {
             let pc = format_ident!("p{}", c);
-            let (cl, xl) = (lit(c), lit(x));
+            let (cl, xl) = (lit(c), lit(d + c));
             let far = if next_interior {
                 quote!(#pc += 0.5 * #un[#xl];)
             } else {
@@ -479,10 +524,10 @@ impl Gen {
                 #far
             });
         }
-        // Triangular part, last row first: u1 after u3, u0 after u2 (rows 2 and 3 are done).
-        for (c, x) in [(1usize, 3usize), (0, 2)] {
+        // Triangular part, last row first: u1 after u3, u0 after u2 (rows D..2D are done).
+        for c in (0..d).rev() {
             let pc = format_ident!("p{}", c);
-            let (cl, xl) = (lit(c), lit(x));
+            let (cl, xl) = (lit(c), lit(d + c));
             let own = if k > 0 {
                 quote!(#pc += 0.5 * #uk[#xl];)
             } else {
@@ -512,8 +557,9 @@ impl Gen {
     /// unknowns, which each order's sweep from the last node calls
     /// ([`Gen::backward_sweep`]). One copy of this code serves every order.
     pub(crate) fn substitution_fns(&self) -> TokenStream {
+        let dl = lit(self.s.dims);
         let mut forward = vec![quote! {
-            let mut carried = [0.0f64; 2];
+            let mut carried = [0.0f64; #dl];
         }];
         for at in self.walk() {
             let f = self.forward_node(at);

@@ -164,7 +164,7 @@ impl Gen {
     }
 
     /// The sizes as associated constants: N, M and the lengths of the series' buffers.
-    fn kernel_constants(&self) -> TokenStream {
+    pub(crate) fn kernel_constants(&self) -> TokenStream {
         let n = self.n();
         let (nl, ml) = (lit(n), lit(self.m()));
         let xlen = lit((n + 1) * self.pl());
@@ -210,7 +210,7 @@ impl Gen {
 
     /// The `Kernel` methods every generated kernel has alike: sizes, name and the pivot
     /// ratio (`chain_core::block::BlockLu::pivot_ratio`: every pivot's reciprocal).
-    fn kernel_common(&self) -> TokenStream {
+    pub(crate) fn kernel_common(&self) -> TokenStream {
         let core = &self.core;
         let (nl, ml) = (lit(self.n()), lit(self.m()));
         let name = format!("generated {}", self.s.module_name());

@@ -56,6 +56,31 @@ const SPECS: &[(&str, usize, usize, EffectSet)] = &[
     ),
 ];
 
+/// Kernels in space (`Kernel<3>`, `chain_core::space::SpaceKernel`'s arithmetic): the
+/// seed's weight at N = 3 (the interior nodes' loop appears once, as in a kernel of any
+/// size), and weight with distributed loads at N = 2 (no loop: the first and last nodes).
+const SPACE_SPECS: &[(&str, usize, usize, EffectSet)] = &[
+    (
+        "space_n3_m2_weight",
+        3,
+        2,
+        EffectSet {
+            weight: true,
+            ..NONE
+        },
+    ),
+    (
+        "space_n2_m2_weight_loads",
+        2,
+        2,
+        EffectSet {
+            weight: true,
+            loads: true,
+            ..NONE
+        },
+    ),
+];
+
 /// No effect at all.
 const NONE: EffectSet = EffectSet {
     weight: false,
@@ -84,6 +109,19 @@ fn kernels() {
 }
 
 #[test]
+fn kernels_in_space() {
+    for &(name, links, terms, effects) in SPACE_SPECS {
+        let spec = Spec::in_space(links, terms, effects).unwrap();
+        assert_eq!(spec.module_name(), name);
+        let command = format!(
+            "cargo xtask gen --links {links} --terms {terms} --effects {} --dims 3",
+            effects.names().join(",")
+        );
+        insta::assert_snapshot!(name, kernel_file(&spec, &command));
+    }
+}
+
+#[test]
 fn no_unreferenced_snapshots() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/snapshots");
     let mut found: Vec<String> = std::fs::read_dir(&dir)
@@ -95,6 +133,7 @@ fn no_unreferenced_snapshots() {
     found.sort();
     let mut expected: Vec<String> = SPECS
         .iter()
+        .chain(SPACE_SPECS)
         .map(|s| format!("snapshots__{}.snap", s.0))
         .collect();
     expected.sort();
@@ -135,6 +174,20 @@ fn invalid_specs_are_refused() {
     bed.set("seabed");
     bed.set("free_left");
     assert!(Spec::new(4, 3, bed).is_err());
+    // In space: two or three coordinates per node, and the seed's effects only.
+    assert_eq!(
+        Spec::with_dims(4, 3, e, 4).unwrap_err().to_string(),
+        "dims must be 2 (the plane) or 3 (space), got 4"
+    );
+    let mut drag = e;
+    drag.set("buoyancy");
+    drag.set("drag");
+    assert!(Spec::in_space(4, 3, drag).is_err());
+    assert!(Spec::in_space(4, 3, e).is_ok());
+    assert_eq!(
+        Spec::in_space(1, 3, e).unwrap_err().to_string(),
+        "links must be in 2..=200, got 1"
+    );
 }
 
 /// A kernel for an effect set contains the code of those effects and of no other: each
@@ -222,4 +275,63 @@ fn source_does_not_grow_with_the_chain() {
             }
         }
     }
+}
+
+/// The source of a kernel in space grows with M, not with N: with the weight, and with the
+/// weight and distributed loads, the file has the same number of lines, and the same text
+/// but for the sizes' literals (compared with every number replaced by one digit), at
+/// N = 10, 50 and 200 for M = 5, 12 and 32; and it stays under 6 000 lines for M up to 12.
+/// Bound: 6 000 lines, the plane's 5 000 with room for the third coordinate (4 806 lines at
+/// M = 12 with the weight, 5 161 with loads; the shipped N = 50, M = 12 kernel compiles in
+/// 2.4 s, docs/performance.md, "Generated kernels in space").
+#[test]
+fn source_in_space_does_not_grow_with_the_chain() {
+    let weight = EffectSet {
+        weight: true,
+        ..NONE
+    };
+    let loads = EffectSet {
+        loads: true,
+        ..weight
+    };
+    for effects in [weight, loads] {
+        for terms in [5, 12, 32] {
+            let files: Vec<String> = [10, 50, 200]
+                .iter()
+                .map(|&links| kernel_file(&Spec::in_space(links, terms, effects).unwrap(), "test"))
+                .collect();
+            let lines: Vec<usize> = files.iter().map(|f| f.lines().count()).collect();
+            let shapes: Vec<String> = files.iter().map(|f| without_numbers(f)).collect();
+            assert!(
+                lines.iter().all(|&l| l == lines[0]),
+                "M = {terms}, {}: lines at N = 10, 50, 200: {lines:?}",
+                effects.names().join(",")
+            );
+            assert!(
+                shapes.iter().all(|s| *s == shapes[0]),
+                "M = {terms}: the sources differ by more than their sizes' literals"
+            );
+            if terms <= 12 {
+                assert!(lines[0] < 6000, "M = {terms}: {} lines", lines[0]);
+            }
+        }
+    }
+}
+
+/// `text` with every run of digits replaced by one `0`.
+fn without_numbers(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut in_number = false;
+    for c in text.chars() {
+        if c.is_ascii_digit() {
+            if !in_number {
+                out.push('0');
+            }
+            in_number = true;
+        } else {
+            out.push(c);
+            in_number = false;
+        }
+    }
+    out
 }

@@ -6,7 +6,10 @@
 //!
 //! `X` is (N + 1)(M + 3) and `H` is (N + 1)(M + 1); generated kernels export both as
 //! `X_LEN` and `H_LEN`, so `FixedChain<KernelN10M5Weight, { KernelN10M5Weight::X_LEN },
-//! { KernelN10M5Weight::H_LEN }>` names the type.
+//! { KernelN10M5Weight::H_LEN }>` names the type. A chain in space takes a kernel in space
+//! and D = 3 (x, y horizontal, z up): `FixedChain<SpaceKernelN10M5Weight,
+//! { SpaceKernelN10M5Weight::X_LEN }, { SpaceKernelN10M5Weight::H_LEN }, 3>`, the same
+//! driver over three coordinates per node.
 
 use crate::active_set::{Constraints, EventKind, ImpactOutcome, Record, Solved, Work};
 use crate::kernel::JumpWork;
@@ -15,36 +18,49 @@ use crate::kernel::{
 };
 use crate::numerics::{TimePolynomial, scale_orders, step_powers};
 
-/// Position (m), velocity (m/s) and acceleration (m/s^2) of a prescribed end at a tick.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct EndSample {
-    pub pos: [f64; 2],
-    pub vel: [f64; 2],
-    pub acc: [f64; 2],
+/// Position (m), velocity (m/s) and acceleration (m/s^2) of a prescribed end at a tick,
+/// for nodes with D coordinates (the plane's two by default, three in space).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EndSample<const D: usize = 2> {
+    pub pos: [f64; D],
+    pub vel: [f64; D],
+    pub acc: [f64; D],
 }
 
-/// Solver state of one chain, all of it in this value (no heap).
+// By hand: `Default` for `[f64; D]` is not implemented for a generic D.
+impl<const D: usize> Default for EndSample<D> {
+    fn default() -> Self {
+        Self {
+            pos: [0.0; D],
+            vel: [0.0; D],
+            acc: [0.0; D],
+        }
+    }
+}
+
+/// Solver state of one chain, all of it in this value (no heap), for nodes with D
+/// coordinates (the plane by default; D = 3 with a kernel in space).
 #[derive(Clone, Debug)]
-pub struct FixedChain<K: Kernel, const X: usize, const H: usize> {
+pub struct FixedChain<K: Kernel<D>, const X: usize, const H: usize, const D: usize = 2> {
     kernel: K,
     constants: LinkConstants,
     step: f64,
     /// Position and scaled pin-force coefficients per coordinate, as in
     /// [`crate::kernel::Series`].
-    pos: [[f64; X]; 2],
-    force: [[f64; H]; 2],
+    pos: [[f64; X]; D],
+    force: [[f64; H]; D],
     solved: bool,
 }
 
-impl<K: Kernel, const X: usize, const H: usize> FixedChain<K, X, H> {
+impl<K: Kernel<D>, const X: usize, const H: usize, const D: usize> FixedChain<K, X, H, D> {
     /// A chain at rest or moving with `velocities`, nodes at `nodes` (N + 1 of each),
     /// stepping `step` seconds per tick. Fails with `Shape` when X, H do not fit the kernel.
     pub fn new(
         kernel: K,
         constants: LinkConstants,
         step: f64,
-        nodes: &[[f64; 2]],
-        velocities: &[[f64; 2]],
+        nodes: &[[f64; D]],
+        velocities: &[[f64; D]],
     ) -> Result<Self, KernelError> {
         let (n, m) = (kernel.links(), kernel.terms());
         if X != (n + 1) * (m + 3)
@@ -58,21 +74,24 @@ impl<K: Kernel, const X: usize, const H: usize> FixedChain<K, X, H> {
             kernel,
             constants,
             step,
-            pos: [[0.0; X]; 2],
-            force: [[0.0; H]; 2],
+            pos: [[0.0; X]; D],
+            force: [[0.0; H]; D],
             solved: false,
         };
         let pl = m + 3;
         for k in 0..=n {
-            c.pos[0][k * pl] = nodes[k][0];
-            c.pos[1][k * pl] = nodes[k][1];
-            c.pos[0][k * pl + 1] = step * velocities[k][0];
-            c.pos[1][k * pl + 1] = step * velocities[k][1];
+            for i in 0..D {
+                c.pos[i][k * pl] = nodes[k][i];
+                c.pos[i][k * pl + 1] = step * velocities[k][i];
+            }
         }
         Ok(c)
     }
 
-    fn set_end(&mut self, k: usize, e: &EndSample) {
+    /// Node k's Taylor coefficients over the tick from its sample: position, T times the
+    /// velocity, T^2/2 times the acceleration (the end's motion to second order, Eq. 22),
+    /// the higher orders zero.
+    fn set_end(&mut self, k: usize, e: &EndSample<D>) {
         let pl = self.kernel.terms() + 3;
         let t = self.step;
         for (i, coords) in self.pos.iter_mut().enumerate() {
@@ -84,14 +103,17 @@ impl<K: Kernel, const X: usize, const H: usize> FixedChain<K, X, H> {
         }
     }
 
-    /// Advances one tick with the ends' motion at its start.
-    pub fn tick(&mut self, left: &EndSample, right: &EndSample) -> Result<(), KernelError> {
+    /// Advances one tick with the ends' motion at its start: the interior nodes' series
+    /// continued to the tick's start (Eqs. 19, 22), the ends' from their samples, the
+    /// kernel's solve of every order.
+    pub fn tick(&mut self, left: &EndSample<D>, right: &EndSample<D>) -> Result<(), KernelError> {
         let n = self.kernel.links();
         let pl = self.kernel.terms() + 3;
         if self.solved {
             for k in 1..n {
-                continue_coordinate(&mut self.pos[0][k * pl..(k + 1) * pl]);
-                continue_coordinate(&mut self.pos[1][k * pl..(k + 1) * pl]);
+                for coords in self.pos.iter_mut() {
+                    continue_coordinate(&mut coords[k * pl..(k + 1) * pl]);
+                }
             }
         }
         self.set_end(0, left);
@@ -111,20 +133,36 @@ impl<K: Kernel, const X: usize, const H: usize> FixedChain<K, X, H> {
 
     /// Pin force (H_k, V_k) of node k (zero-based) at local time tau of the last tick (N),
     /// in the seed's convention: the right support pushes the chain with (H_{N+1}, V_{N+1}),
-    /// the left one with (-H_1, -V_1).
-    pub fn pin_force(&self, k: usize, tau: f64) -> [f64; 2] {
+    /// the left one with (-H_1, -V_1) (in space the vector F_k likewise). The series' forces
+    /// are T^2 C / R with R = mu a the reference link mass (`crate::kernel`'s scaled
+    /// unknowns), so C = (R / T^2) times the series summed at tau (Eq. 22).
+    pub fn pin_force(&self, k: usize, tau: f64) -> [f64; D] {
         let fl = self.kernel.terms() + 1;
         let c = &self.constants;
         let scale = c.mass_per_length * c.link_length / (self.step * self.step);
-        let ev = |s: &[f64]| horner(&s[k * fl..(k + 1) * fl], tau);
-        [scale * ev(&self.force[0]), scale * ev(&self.force[1])]
+        let mut f = [0.0; D];
+        for (fi, s) in f.iter_mut().zip(&self.force) {
+            *fi = scale * horner(&s[k * fl..(k + 1) * fl], tau);
+        }
+        f
     }
 
-    /// Position of node k (zero-based) at local time tau of the last tick (m).
-    pub fn position(&self, k: usize, tau: f64) -> [f64; 2] {
+    /// The last tick's series: position and scaled pin-force coefficients per coordinate,
+    /// in the layout of [`crate::kernel::Series`] (`pos[i][k*(M+3) + j]`,
+    /// `force[i][k*(M+1) + j]`).
+    pub fn coefficients(&self) -> (&[[f64; X]; D], &[[f64; H]; D]) {
+        (&self.pos, &self.force)
+    }
+
+    /// Position of node k (zero-based) at local time tau of the last tick (m), the series
+    /// summed at tau (Eq. 22).
+    pub fn position(&self, k: usize, tau: f64) -> [f64; D] {
         let pl = self.kernel.terms() + 3;
-        let ev = |s: &[f64]| horner(&s[k * pl..(k + 1) * pl], tau);
-        [ev(&self.pos[0]), ev(&self.pos[1])]
+        let mut p = [0.0; D];
+        for (pi, s) in p.iter_mut().zip(&self.pos) {
+            *pi = horner(&s[k * pl..(k + 1) * pl], tau);
+        }
+        p
     }
 }
 

@@ -6,7 +6,7 @@
 //! (which drives a [`kernel::Kernel`]) -> dense output -> [`run`] observers (writers).
 
 //!
-//! Without the default `std` feature only [`numerics`], [`kernel`], [`block`], [`events`], [`effect_terms`], [`jump`], [`active_set`] and [`fixed`] are built, `no_std`
+//! Without the default `std` feature only [`numerics`], [`kernel`], [`residual`], [`space`], [`block`], [`events`], [`effect_terms`], [`jump`], [`active_set`] and [`fixed`] are built, `no_std`
 //! (with `alloc` for the generic kernel's buffers): what generated kernels implement and
 //! share.
 

@@ -73,6 +73,16 @@ pub fn cross(u: [f64; 3], w: [f64; 3]) -> [f64; 3] {
     ]
 }
 
+/// Link direction e = d / l and 1 / l, with d = q - p from node p to node q and l = |d|
+/// its actual length (the module docs' (ML): never the nominal a), as the kernels in
+/// space (this one and the generated ones) take them at a subinterval's start.
+#[inline(always)]
+pub fn link_direction(p: [f64; 3], q: [f64; 3]) -> ([f64; 3], f64) {
+    let d = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+    let inv = 1.0 / libm::sqrt(dot(d, d));
+    ([d[0] * inv, d[1] * inv, d[2] * inv], inv)
+}
+
 /// The six rows of link `l` ((F) x, y, z, then (ML) x, y, z) for its direction `e` at the
 /// subinterval's start. Columns: node l's unknowns (F and, inside the chain, alpha), then
 /// node l+1's.
@@ -197,11 +207,9 @@ impl SpaceKernel {
     /// the factorised matrix they give.
     fn factor_at(&mut self, node: impl Fn(usize) -> [f64; 3]) -> Result<(), KernelError> {
         for l in 0..self.links {
-            let (p, q) = (node(l), node(l + 1));
-            let d = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
-            let inv = 1.0 / libm::sqrt(dot(d, d));
+            let (e, inv) = link_direction(node(l), node(l + 1));
             self.inv_len[l] = inv;
-            self.dirs[l] = [d[0] * inv, d[1] * inv, d[2] * inv];
+            self.dirs[l] = e;
             self.lu.set_link(l, &link_rows(l, self.links, self.dirs[l]));
         }
         self.lu.factor()?;

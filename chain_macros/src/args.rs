@@ -1,4 +1,5 @@
-//! The macro's arguments: `links = <int>, terms = <int>, effects = [<name>, ...]`.
+//! The macro's arguments: `links = <int>, terms = <int>, effects = [<name>, ...]` and,
+//! for a kernel in space, `dims = 3` (2, the plane, by default).
 
 use chain_codegen::{EffectSet, MAX_LINKS, MAX_TERMS, Spec};
 use proc_macro2::{Span, TokenStream};
@@ -46,6 +47,7 @@ pub fn parse(input: TokenStream) -> syn::Result<Spec> {
     let mut errors = None;
     let (mut links, mut terms, mut effects): (Option<usize>, Option<usize>, Option<EffectSet>) =
         (None, None, None);
+    let mut dims = 2;
     let mut seen: Vec<String> = Vec::new();
     for arg in args {
         let key = match &arg {
@@ -81,6 +83,13 @@ pub fn parse(input: TokenStream) -> syn::Result<Spec> {
                     ),
                 ),
             },
+            ("dims", Arg::Number { value, .. }) => match value.base10_parse::<usize>() {
+                Ok(d) if d == 2 || d == 3 => dims = d,
+                _ => add(
+                    &mut errors,
+                    syn::Error::new_spanned(&value, "dims must be 2 (the plane) or 3 (space)"),
+                ),
+            },
             ("effects", Arg::Effects { names, .. }) => {
                 let mut e = EffectSet::default();
                 for n in &names {
@@ -99,7 +108,7 @@ pub fn parse(input: TokenStream) -> syn::Result<Spec> {
                 }
                 effects = Some(e);
             }
-            ("links" | "terms", Arg::Effects { key, .. }) => {
+            ("links" | "terms" | "dims", Arg::Effects { key, .. }) => {
                 add(
                     &mut errors,
                     syn::Error::new_spanned(&key, format!("`{name}` takes an integer")),
@@ -116,7 +125,9 @@ pub fn parse(input: TokenStream) -> syn::Result<Spec> {
                     &mut errors,
                     syn::Error::new_spanned(
                         &key,
-                        format!("unknown argument `{name}`: expected links, terms or effects"),
+                        format!(
+                            "unknown argument `{name}`: expected links, terms, effects or dims"
+                        ),
                     ),
                 );
             }
@@ -136,13 +147,14 @@ pub fn parse(input: TokenStream) -> syn::Result<Spec> {
     let (Some(links), Some(terms)) = (links, terms) else {
         return Err(syn::Error::new(Span::call_site(), "missing links or terms"));
     };
-    Spec::new(
+    Spec::with_dims(
         links,
         terms,
         effects.unwrap_or(EffectSet {
             weight: true,
             ..EffectSet::default()
         }),
+        dims,
     )
     .map_err(|e| syn::Error::new(Span::call_site(), e.to_string()))
 }

@@ -1,5 +1,7 @@
 //! `cargo xtask engines SCENE`: the generic and the generated kernel on the same run, side
-//! by side in one process.
+//! by side in one process. A scene in space (its ends have z) runs the hand-written kernel
+//! in space (`chain_core::space::SpaceKernel`) against the generated one in space
+//! (`generated::kernel_in_space_for`), the same way.
 //!
 //! Both steppers start from the scene's initial state and are advanced in alternation,
 //! `--chunk` seconds of simulated time at a time (which one goes first alternates too), so
@@ -11,12 +13,15 @@
 
 use std::time::Instant;
 
+use chain_core::block::Dim;
 use chain_core::effects::EffectKernel;
-use chain_core::initial::initial_state;
+use chain_core::equations::EquationsOf;
+use chain_core::initial::{initial_state, initial_state_in_space};
 use chain_core::kernel::{GenericKernel, Kernel};
 
 use chain_core::scene::parse_scene;
-use chain_core::stepper::Stepper;
+use chain_core::space::SpaceKernel;
+use chain_core::stepper::{State, Stepper};
 
 pub struct Options {
     pub scene: std::path::PathBuf,
@@ -31,7 +36,10 @@ pub struct Options {
 }
 
 /// Time spent advancing `stepper` until its next subinterval starts at or after `until`.
-fn advance_to<K: Kernel>(stepper: &mut Stepper<K>, until: f64) -> Result<(f64, u64), String> {
+fn advance_to<K: Kernel<D>, const D: usize>(
+    stepper: &mut Stepper<K, D>,
+    until: f64,
+) -> Result<(f64, u64), String> {
     let started = Instant::now();
     let mut steps = 0;
     while stepper.next_start() < until {
@@ -53,29 +61,45 @@ impl generated::WithKernel for Lockstep<'_> {
     fn call<K: Kernel + Clone>(self, kernel: K) -> Self::Output {
         let scene = parse_scene(&self.text).map_err(|e| e.to_string())?;
         let (n, m) = (kernel.links(), kernel.terms());
+        let init = initial_state(&scene.model, &scene.initial).map_err(|e| e.to_string())?;
         if self.effects {
             let hand_written = EffectKernel::for_model(&scene.model, m);
-            lockstep(self.opts, &scene, hand_written, kernel)
+            lockstep(self.opts, &scene, &init.state, hand_written, kernel)
         } else {
-            lockstep(self.opts, &scene, GenericKernel::new(n, m), kernel)
+            let hand_written = GenericKernel::new(n, m);
+            lockstep(self.opts, &scene, &init.state, hand_written, kernel)
         }
     }
 }
 
+impl generated::WithKernel3 for Lockstep<'_> {
+    type Output = Result<(), String>;
+    fn call<K: Kernel<3> + Clone>(self, kernel: K) -> Self::Output {
+        let scene = parse_scene(&self.text).map_err(|e| e.to_string())?;
+        let (n, m) = (kernel.links(), kernel.terms());
+        let init =
+            initial_state_in_space(&scene.model, &scene.initial).map_err(|e| e.to_string())?;
+        let hand_written = SpaceKernel::new(n, m);
+        lockstep(self.opts, &scene, &init.state, hand_written, kernel)
+    }
+}
+
 /// The hand-written kernel `hand_written` and the generated `kernel` advanced in
-/// alternation on `scene`, timed, their series compared after every chunk.
-fn lockstep<H: Kernel + Clone, K: Kernel + Clone>(
+/// alternation on `scene` from `state`, timed, their series compared after every chunk.
+fn lockstep<H: Kernel<D> + Clone, K: Kernel<D> + Clone, const D: usize>(
     opts: &Options,
     scene: &chain_core::scene::Scene,
+    state: &State<D>,
     hand_written: H,
     kernel: K,
-) -> Result<(), String> {
-    let init = initial_state(&scene.model, &scene.initial).map_err(|e| e.to_string())?;
+) -> Result<(), String>
+where
+    Dim<D>: EquationsOf<D>,
+{
     let name = kernel.engine().to_string();
     let (n, m) = (kernel.links(), kernel.terms());
-    let mut generated = Stepper::with_settings(&scene.model, kernel, &init.state, &scene.solver);
-    let mut generic =
-        Stepper::with_settings(&scene.model, hand_written, &init.state, &scene.solver);
+    let mut generated = Stepper::with_settings(&scene.model, kernel, state, &scene.solver);
+    let mut generic = Stepper::with_settings(&scene.model, hand_written, state, &scene.solver);
     let duration = opts.duration.unwrap_or(scene.output.duration);
     let (mut t_generic, mut t_generated, mut steps) = (0.0, 0.0, 0u64);
     let mut until = 0.0;
@@ -93,20 +117,16 @@ fn lockstep<H: Kernel + Clone, K: Kernel + Clone>(
         t_generated += b.0;
         steps += a.1;
         let (s, g) = (generic.series(), generated.series());
-        if a.1 != b.1
-            || s.pos[0] != g.pos[0]
-            || s.pos[1] != g.pos[1]
-            || s.force[0] != g.force[0]
-            || s.force[1] != g.force[1]
-        {
+        if a.1 != b.1 || s.pos != g.pos || s.force != g.force {
             return Err(format!(
                 "the engines' series differ by t = {until} s: not the same steps"
             ));
         }
         chunk += 1;
     }
+    let space = if D == 3 { ", in space" } else { "" };
     println!(
-        "{} s of simulation, {steps} subintervals each (N = {n}, M = {m})",
+        "{} s of simulation, {steps} subintervals each (N = {n}, M = {m}{space})",
         generic.next_start()
     );
     println!(
@@ -136,9 +156,9 @@ fn lockstep<H: Kernel + Clone, K: Kernel + Clone>(
 /// series and rewrites the rest, so it can be repeated on the same buffers): the fastest
 /// of `rounds` rounds, each timing a block of solves of one kernel, then the other's, which
 /// goes first alternating.
-fn kernel_only<H: Kernel + Clone, K: Kernel + Clone>(
-    hand: &Stepper<H>,
-    generated: &Stepper<K>,
+fn kernel_only<H: Kernel<D> + Clone, K: Kernel<D> + Clone, const D: usize>(
+    hand: &Stepper<H, D>,
+    generated: &Stepper<K, D>,
     rounds: usize,
 ) -> Result<(f64, f64), String> {
     let (mut kh, mut kg) = (hand.kernel().clone(), generated.kernel().clone());
@@ -162,17 +182,17 @@ fn kernel_only<H: Kernel + Clone, K: Kernel + Clone>(
         best_h = best_h.min(h);
         best_g = best_g.min(g);
     }
-    if sh.force[0] != sg.force[0] || sh.pos[0] != sg.pos[0] {
+    if sh.force != sg.force || sh.pos != sg.pos {
         return Err("the kernels' repeated solves differ".into());
     }
     Ok((best_h, best_g))
 }
 
 /// Seconds per solve of `kernel` on `series`, over a block of `block` solves.
-fn per_solve<K: Kernel>(
+fn per_solve<K: Kernel<D>, const D: usize>(
     kernel: &mut K,
     constants: &chain_core::kernel::LinkConstants,
-    series: &mut chain_core::kernel::Series,
+    series: &mut chain_core::kernel::Series<D>,
     block: usize,
 ) -> Result<f64, String> {
     let t = Instant::now();
@@ -219,6 +239,16 @@ pub fn report(opts: &Options) -> Result<(), String> {
             "no generated kernel for N = {n}, M = {m} and this scene's effects (see generated/kernels.txt)"
         )
     };
+    if model.dimension() == 3 {
+        let effects = model.effects();
+        let kernel = generated::kernel_in_space_for(n, m, effects.weight, effects.loads)
+            .ok_or_else(missing)?;
+        return kernel.with(Lockstep {
+            opts,
+            text,
+            effects: false,
+        });
+    }
     if model.has_extra_effects() {
         let props = chain_core::model::ChainProps::of(model);
         let mut kernel = model

@@ -1,5 +1,6 @@
-//! Project chores. `cargo xtask gen --links 10 --terms 5 [--effects weight,loads]` generates
-//! a fixed-size kernel into `generated/` and registers it; `cargo xtask gen` regenerates
+//! Project chores. `cargo xtask gen --links 10 --terms 5 [--effects weight,loads] [--dims 3]`
+//! generates a fixed-size kernel (in the plane, or with `--dims 3` in space) into
+//! `generated/` and registers it; `cargo xtask gen` regenerates
 //! every registered kernel; `cargo xtask gen --check` fails, naming the command to run,
 //! when a checked-in file differs from what the generator makes now.
 //! `cargo xtask accuracy SCENE --out DIR` writes a work-precision report (see
@@ -46,6 +47,10 @@ enum Command {
         /// Effects of the kernel to add: comma-separated from weight, loads; or none.
         #[arg(long, default_value = "weight")]
         effects: String,
+        /// Coordinates per node of the kernel to add: 2 (the plane, `Kernel<2>`) or 3
+        /// (space, `Kernel<3>`: the seed's effects only).
+        #[arg(long, default_value_t = 2)]
+        dims: usize,
         /// Only check that the checked-in files are up to date.
         #[arg(long, conflicts_with_all = ["links", "terms"])]
         check: bool,
@@ -121,7 +126,8 @@ enum Command {
     Layers,
     /// Generic and generated kernel on the same run, advanced in alternation.
     Engines {
-        /// Scene file (TOML); a generated kernel must match its N, M and effects.
+        /// Scene file (TOML), in the plane or in space; a generated kernel must match its N,
+        /// M and effects.
         scene: PathBuf,
         /// Simulated time (s), instead of the scene's output.duration.
         #[arg(long)]
@@ -176,12 +182,23 @@ fn effects_text(e: &EffectSet) -> String {
 
 /// The command that generates one kernel.
 fn command_for(spec: &Spec) -> String {
+    let dims = if spec.is_in_space() { " --dims 3" } else { "" };
     format!(
-        "cargo xtask gen --links {} --terms {} --effects {}",
+        "cargo xtask gen --links {} --terms {} --effects {}{dims}",
         spec.links,
         spec.terms,
         effects_text(&spec.effects)
     )
+}
+
+/// A registry line's optional fourth field, the coordinates per node: `dims=2` (the
+/// default, also when absent) or `dims=3`.
+fn parse_dims(field: Option<&str>) -> Option<usize> {
+    match field {
+        None | Some("dims=2") => Some(2),
+        Some("dims=3") => Some(3),
+        Some(_) => None,
+    }
 }
 
 const REGISTRY: &str = "generated/kernels.txt";
@@ -200,18 +217,20 @@ fn read_registry(root: &Path) -> Result<Vec<Spec>, String> {
         let parts: Vec<&str> = line.split_whitespace().collect();
         let bad = || {
             format!(
-                "{REGISTRY}:{}: expected `links terms effects`, got `{line}`",
+                "{REGISTRY}:{}: expected `links terms effects [dims=3]`, got `{line}`",
                 i + 1
             )
         };
-        if parts.len() != 3 {
+        if parts.len() != 3 && parts.len() != 4 {
             return Err(bad());
         }
         let links = parts[0].parse().map_err(|_| bad())?;
         let terms = parts[1].parse().map_err(|_| bad())?;
         let effects = parse_effects(parts[2])?;
+        let dims = parse_dims(parts.get(3).copied()).ok_or_else(bad)?;
         specs.push(
-            Spec::new(links, terms, effects).map_err(|e| format!("{REGISTRY}:{}: {e}", i + 1))?,
+            Spec::with_dims(links, terms, effects, dims)
+                .map_err(|e| format!("{REGISTRY}:{}: {e}", i + 1))?,
         );
     }
     Ok(specs)
@@ -223,6 +242,8 @@ fn registry_text(specs: &[Spec]) -> String {
         links: usize,
         terms: usize,
         effects: String,
+        /// A kernel in space: the line's `dims=3`.
+        space: bool,
     }
     #[derive(serde::Serialize)]
     struct Registry {
@@ -234,17 +255,26 @@ fn registry_text(specs: &[Spec]) -> String {
             links: spec.links,
             terms: spec.terms,
             effects: effects_text(&spec.effects),
+            space: spec.is_in_space(),
         })
         .collect();
     chain_codegen::render_text("kernels.txt", REGISTRY_TEMPLATE, &Registry { kernels })
 }
 
 /// `generated/src/lib.rs`: the modules and the registry of kernels.
-fn lib_text(specs: &[Spec]) -> String {
-    let mods: Vec<_> = specs
+fn lib_text(all: &[Spec]) -> String {
+    let mods: Vec<_> = all
         .iter()
         .map(|s| format_ident!("{}", s.module_name()))
         .collect();
+    let all_tys: Vec<_> = all
+        .iter()
+        .map(|s| format_ident!("{}", s.type_name()))
+        .collect();
+    let in_space = space_lib_tokens(all);
+    // Below, the plane's kernels (`Kernel<2>`); those in space are `in_space`'s.
+    let specs: Vec<Spec> = all.iter().filter(|s| !s.is_in_space()).copied().collect();
+    let specs = &specs[..];
     let tys: Vec<_> = specs
         .iter()
         .map(|s| format_ident!("{}", s.type_name()))
@@ -303,13 +333,13 @@ fn lib_text(specs: &[Spec]) -> String {
     let tokens = quote! {
         #![no_std]
         #![cfg_attr(rustfmt, rustfmt::skip)]
-        #![doc = "Fixed-size kernels generated by `cargo xtask gen`, one module per (N, M, effects); see `kernels.txt`. Each implements `chain_core::kernel::Kernel`, allocates nothing and builds without std (`AnyKernel`, which holds any of them, boxes it)."]
+        #![doc = "Fixed-size kernels generated by `cargo xtask gen`, one module per (N, M, effects) in the plane or in space (the `space_` modules); see `kernels.txt`. Each implements `chain_core::kernel::Kernel` (the plane) or `chain_core::kernel::Kernel<3>` (space), allocates nothing and builds without std (`AnyKernel` and `AnyKernel3`, which hold any of them, box it)."]
 
         extern crate alloc;
         use alloc::boxed::Box;
 
         #(pub mod #mods;)*
-        #(pub use #mods::#tys;)*
+        #(pub use #mods::#all_tys;)*
 
         /// (links, terms, weight, loads) of every kernel of the seed's effects in this crate.
         pub const KERNELS: &[(usize, usize, bool, bool)] = &[#(#entries),*];
@@ -413,12 +443,92 @@ fn lib_text(specs: &[Spec]) -> String {
                 match self { #(AnyKernel::#tys(k) => k.impact(s, cause, work),)* }
             }
         }
+
+        #in_space
     };
     let file: syn::File = syn::parse2(tokens).expect("registry tokens parse");
     format!(
         "// @generated by `cargo xtask gen`: do not edit.\n\n{}",
         prettyplease::unparse(&file)
     )
+}
+
+/// The part of `generated/src/lib.rs` for the kernels in space (`Kernel<3>`): their table,
+/// `AnyKernel3`, `kernel_in_space_for` and `WithKernel3`, beside the plane's.
+fn space_lib_tokens(specs: &[Spec]) -> TokenStream {
+    let space: Vec<&Spec> = specs.iter().filter(|s| s.is_in_space()).collect();
+    let tys: Vec<_> = space
+        .iter()
+        .map(|s| format_ident!("{}", s.type_name()))
+        .collect();
+    let keys: Vec<TokenStream> = space
+        .iter()
+        .map(|s| {
+            let (n, m, w, l) = (s.links, s.terms, s.effects.weight, s.effects.loads);
+            quote!((#n, #m, #w, #l))
+        })
+        .collect();
+    let core = quote!(chain_core::kernel);
+    quote! {
+        /// (links, terms, weight, loads) of every kernel in space (`Kernel<3>`) in this crate.
+        pub const KERNELS_IN_SPACE: &[(usize, usize, bool, bool)] = &[#(#keys),*];
+
+        /// Any of this crate's kernels in space, as one type: each on the heap, as in
+        /// [`AnyKernel`]. Use the kernel types themselves for storage on the stack.
+        #[derive(Clone, Debug)]
+        pub enum AnyKernel3 {
+            #(#tys(Box<#tys>),)*
+        }
+
+        /// The kernel in space generated for exactly these links, terms and the seed's
+        /// effects, if any: what a scene in space runs on in place of
+        /// `chain_core::space::SpaceKernel`, to the same numbers.
+        pub fn kernel_in_space_for(links: usize, terms: usize, weight: bool, loads: bool) -> Option<AnyKernel3> {
+            match (links, terms, weight, loads) {
+                #(#keys => Some(AnyKernel3::#tys(Box::default())),)*
+                _ => None,
+            }
+        }
+
+        /// Work to do with one concrete kernel type in space, as [`WithKernel`] in the
+        /// plane: the stepper is then compiled for the kernel's fixed sizes.
+        pub trait WithKernel3 {
+            type Output;
+            fn call<K: #core::Kernel<3> + Clone>(self, kernel: K) -> Self::Output;
+        }
+
+        impl AnyKernel3 {
+            /// Hands the kernel inside, by its own type, to `work`.
+            pub fn with<W: WithKernel3>(self, work: W) -> W::Output {
+                match self { #(AnyKernel3::#tys(k) => work.call(*k),)* }
+            }
+        }
+
+        impl #core::Kernel<3> for AnyKernel3 {
+            type Shape = #core::Dynamic;
+            fn shape(&self) -> Self::Shape {
+                #core::Dynamic { links: self.links(), terms: self.terms() }
+            }
+            fn links(&self) -> usize {
+                match self { #(AnyKernel3::#tys(k) => k.links(),)* }
+            }
+            fn terms(&self) -> usize {
+                match self { #(AnyKernel3::#tys(k) => k.terms(),)* }
+            }
+            fn engine(&self) -> &str {
+                match self { #(AnyKernel3::#tys(k) => k.engine(),)* }
+            }
+            fn pivot_ratio(&self) -> f64 {
+                match self { #(AnyKernel3::#tys(k) => k.pivot_ratio(),)* }
+            }
+            fn solve(&mut self, c: &#core::LinkConstants, s: #core::SeriesMut<'_, 3>) -> Result<(), #core::KernelError> {
+                match self { #(AnyKernel3::#tys(k) => k.solve(c, s),)* }
+            }
+            fn solve_terms(&mut self, c: &#core::LinkConstants, s: #core::SeriesMut<'_, 3>, terms: usize) -> Result<usize, #core::KernelError> {
+                match self { #(AnyKernel3::#tys(k) => k.solve_terms(c, s, terms),)* }
+            }
+        }
+    }
 }
 
 /// Every file the generator owns, with the content it should have.
@@ -460,6 +570,7 @@ fn generate(
     links: Option<usize>,
     terms: Option<usize>,
     effects: &str,
+    dims: usize,
     check: bool,
 ) -> Result<(), String> {
     let root = root();
@@ -480,10 +591,12 @@ fn generate(
         ));
     }
     if let (Some(links), Some(terms)) = (links, terms) {
-        let spec = Spec::new(links, terms, parse_effects(effects)?).map_err(|e| e.to_string())?;
+        let spec = Spec::with_dims(links, terms, parse_effects(effects)?, dims)
+            .map_err(|e| e.to_string())?;
         if !specs.contains(&spec) {
             specs.push(spec);
-            specs.sort_by_key(|s| (s.links, s.terms, s.effects.names().join(",")));
+            // The plane's kernels first, as they always were; those in space after them.
+            specs.sort_by_key(|s| (s.dims, s.links, s.terms, s.effects.names().join(",")));
         }
     }
     for (p, text, _) in expected(&specs) {
@@ -503,8 +616,9 @@ fn main() -> ExitCode {
             links,
             terms,
             effects,
+            dims,
             check,
-        } => generate(links, terms, &effects, check),
+        } => generate(links, terms, &effects, dims, check),
         Command::Accuracy {
             scene,
             out,
@@ -613,5 +727,32 @@ mod tests {
         .unwrap();
         assert!(specs.contains(&seed));
         assert!(specs.iter().any(|s| s.links != 10 || s.terms != 5));
+    }
+
+    /// The shipped kernels in space are N = 10, M = 5 and N = 50, M = 12 with the weight,
+    /// registered with `dims=3` after the plane's (whose lines keep their form), each
+    /// regenerated by its own command.
+    #[test]
+    fn registry_has_the_kernels_in_space() {
+        let specs = read_registry(&root()).unwrap();
+        let weight = EffectSet {
+            weight: true,
+            ..EffectSet::default()
+        };
+        for (n, m) in [(10, 5), (50, 12)] {
+            let spec = Spec::in_space(n, m, weight).unwrap();
+            assert!(specs.contains(&spec), "N = {n}, M = {m} in space");
+            assert_eq!(
+                command_for(&spec),
+                format!("cargo xtask gen --links {n} --terms {m} --effects weight --dims 3")
+            );
+        }
+        let first_in_space = specs.iter().position(|s| s.is_in_space()).unwrap();
+        assert!(specs[first_in_space..].iter().all(|s| s.is_in_space()));
+        let text = registry_text(&specs);
+        assert!(text.contains("\n10 5 weight\n") && text.contains("\n10 5 weight dims=3\n"));
+        assert_eq!(parse_dims(None), Some(2));
+        assert_eq!(parse_dims(Some("dims=3")), Some(3));
+        assert_eq!(parse_dims(Some("3")), None);
     }
 }

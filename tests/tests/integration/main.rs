@@ -34,6 +34,7 @@ mod rest_starts;
 mod seabed_start;
 mod snap_load;
 mod space;
+mod space_generated;
 mod space_kernel;
 mod space_mechanics;
 mod space_runs;
