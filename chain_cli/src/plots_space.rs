@@ -110,11 +110,8 @@ impl SpacePlots {
         );
         let mut s = [0.0; 13];
         s[0] = row.t;
-        for i in 0..3 {
-            s[1 + i] = r[i];
-            s[4 + i] = f0[i];
-            s[7 + i] = fr[i];
-            s[10 + i] = nd[i];
+        for (at, v) in [(1, r), (4, f0), (7, fr), (10, nd)] {
+            s[at..at + 3].copy_from_slice(&v);
         }
         self.series.push(s);
         self.with_projections(row, |p, r| p.record(r));
