@@ -10,6 +10,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod general;
+pub mod general3d;
 pub mod reference;
 pub mod reference3d;
 pub mod scenes;

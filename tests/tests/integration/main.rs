@@ -23,6 +23,7 @@ mod effects;
 mod effects_generated;
 mod effects_reference;
 mod equivalence;
+mod general3d_selftest;
 mod hard_cases;
 mod large_n;
 mod moordyn;
